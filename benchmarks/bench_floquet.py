@@ -39,8 +39,14 @@ def numpy_variational(params, torque, x0, rtol=1e-10, atol=1e-12, *, full=False)
         f = [b * w * w - c / m * u, (A * np.cos(W * t) - mb * w * u) / al]
         return np.concatenate([f, (J @ Phi).ravel()])
 
-    sol = solve_ivp(rhs, (0, torque.period), np.concatenate([x0, np.eye(2).ravel()]),
-                    method="DOP853", rtol=rtol, atol=atol)
+    sol = solve_ivp(
+        rhs,
+        (0, torque.period),
+        np.concatenate([x0, np.eye(2).ravel()]),
+        method="DOP853",
+        rtol=rtol,
+        atol=atol,
+    )
     M = sol.y[2:, -1].reshape(2, 2)
     if full:
         return sol.y[:2, -1], M
@@ -85,14 +91,20 @@ def main(quick: bool = False) -> dict:
     _, t_warm = timed(lambda k: periodic_orbit(P, torques[k], guess=first), reps)
     x0s = [periodic_orbit(P, tq).mesh_states[0] for tq in torques]
     mu_ref, t_scipy = timed(lambda k: numpy_variational(P, torques[k], x0s[k]), reps)
-    _, t_scipy_casadi = timed(lambda k: scipy_variational_monodromy(
-        periodic_orbit(P, torques[k]), rtol=1e-10, atol=1e-12), max(3, reps // 4))
+    _, t_scipy_casadi = timed(
+        lambda k: scipy_variational_monodromy(
+            periodic_orbit(P, torques[k]), rtol=1e-10, atol=1e-12
+        ),
+        max(3, reps // 4),
+    )
     _, t_shoot = timed(lambda k: scipy_shooting(P, torques[k]), reps)
     diff = float(np.max(np.abs(np.sort(np.abs(mu)) - np.sort(np.abs(mu_ref)))))
 
     print(f"solver build + first orbit:                    {1e3 * t_build:8.1f} ms")
-    print(f"orbit + multipliers (HB start), median of {reps}: {1e3 * t_orbit:8.2f} ms "
-          f"(acceptance: <= 50 ms)")
+    print(
+        f"orbit + multipliers (HB start), median of {reps}: {1e3 * t_orbit:8.2f} ms "
+        f"(acceptance: <= 50 ms)"
+    )
     print(f"orbit + multipliers (warm start from neighbour): {1e3 * t_warm:6.2f} ms")
     print(f"baseline scipy DOP853 variational eqs (numpy):   {1e3 * t_scipy:6.2f} ms")
     print(f"  ratio baseline / swimopt (HB start):           {t_scipy / t_orbit:6.2f}")
@@ -108,14 +120,27 @@ def main(quick: bool = False) -> dict:
     smap = stability_map(P, A_values, Omega_values, progress=False)
     t_map = time.perf_counter() - t
     baseline_map = n * n * t_scipy
-    print(f"{n} x {n} stability map (continuation):          {t_map:8.2f} s "
-          f"({1e3 * t_map / n**2:.2f} ms per point, {smap.n_converged}/{n * n} converged)")
-    print(f"  {n * n} scipy variational integrations (baseline): {baseline_map:8.2f} s; "
-          f"ratio {baseline_map / t_map:.2f}")
-    return {"build_s": t_build, "orbit_s": t_orbit, "orbit_warm_s": t_warm,
-            "scipy_s": t_scipy, "shooting_s": t_shoot, "ratio_shooting": t_shoot / t_orbit,
-            "ratio": t_scipy / t_orbit, "ratio_warm": t_scipy / t_warm,
-            "map_s": t_map, "map_points": n * n, "multiplier_difference": diff}
+    print(
+        f"{n} x {n} stability map (continuation):          {t_map:8.2f} s "
+        f"({1e3 * t_map / n**2:.2f} ms per point, {smap.n_converged}/{n * n} converged)"
+    )
+    print(
+        f"  {n * n} scipy variational integrations (baseline): {baseline_map:8.2f} s; "
+        f"ratio {baseline_map / t_map:.2f}"
+    )
+    return {
+        "build_s": t_build,
+        "orbit_s": t_orbit,
+        "orbit_warm_s": t_warm,
+        "scipy_s": t_scipy,
+        "shooting_s": t_shoot,
+        "ratio_shooting": t_shoot / t_orbit,
+        "ratio": t_scipy / t_orbit,
+        "ratio_warm": t_scipy / t_warm,
+        "map_s": t_map,
+        "map_points": n * n,
+        "multiplier_difference": diff,
+    }
 
 
 if __name__ == "__main__":

@@ -59,9 +59,13 @@ def main() -> dict:
     args = ap.parse_args()
     sw = default_swimmer(n_panels=args.panels)
     Om = 2 * math.pi
-    ctrl = IntegralHeading(A=args.A, Omega=Om, K_I=0.25, samples_per_period=16,
-                           schedule=HeadingSchedule.from_degrees([(0.0, 0.0),
-                                                                  (args.t_turn, 90.0)]))
+    ctrl = IntegralHeading(
+        A=args.A,
+        Omega=Om,
+        K_I=0.25,
+        samples_per_period=16,
+        schedule=HeadingSchedule.from_degrees([(0.0, 0.0), (args.t_turn, 90.0)]),
+    )
     wall = time.perf_counter()
     cpu = time.process_time()
     run = simulate_free(sw, ctrl, args.t_final, steps_per_period=32, progress=True)
@@ -79,11 +83,15 @@ def main() -> dict:
         "peak_rss_MiB": peak_mib,
         "final_mean_heading_deg": math.degrees(float(pa["mean_heading"][-1])),
     }  # fmt: skip
-    print(f"free swimmer, {out['steps']} steps, {args.panels} panels, "
-          f"{out['final_vortices']} vortices at the end")
-    print(f"  coupled run:         {wall:8.1f} s wall, {cpu:.1f} s CPU  "
-          f"({out['flow_solves_per_step']:.2f} flow solves per step, "
-          f"{out['jacobian_evaluations']} Jacobians)")
+    print(
+        f"free swimmer, {out['steps']} steps, {args.panels} panels, "
+        f"{out['final_vortices']} vortices at the end"
+    )
+    print(
+        f"  coupled run:         {wall:8.1f} s wall, {cpu:.1f} s CPU  "
+        f"({out['flow_solves_per_step']:.2f} flow solves per step, "
+        f"{out['jacobian_evaluations']} Jacobians)"
+    )
     print(f"  baseline one-pass:   {base:8.1f} s")
     print(f"  ratio:               {wall / base:8.2f}")
     print(f"  peak memory (RSS):   {peak_mib:8.0f} MiB   (limit 2048)")

@@ -59,16 +59,23 @@ def main() -> dict:
     ref = fsolve_loop()
     t_fsolve = time.perf_counter() - t0
     diff = float(np.max(np.abs(ds.coefficients.values - ref)))
-    print(f"swimopt harmonic_balance_grid : {t_swimopt:7.3f} s "
-          f"({int(ds.converged.sum())}/10000 converged, "
-          f"max residual {float(ds.residual.max()):.1e})")
+    print(
+        f"swimopt harmonic_balance_grid : {t_swimopt:7.3f} s "
+        f"({int(ds.converged.sum())}/10000 converged, "
+        f"max residual {float(ds.residual.max()):.1e})"
+    )
     print(f"  (with the mean speed (18) of every point as well: {t_with_speed:.3f} s)")
     print(f"scipy fsolve loop             : {t_fsolve:7.3f} s")
     print(f"max |difference| of the coefficients: {diff:.2e} (required <= 1e-9)")
     ratio = t_fsolve / t_swimopt
     print(f"RATIO fsolve loop / swimopt grid = {ratio:.1f}x (100 x 100 one-term HB)")
-    return {"ratio": ratio, "with_speed_s": t_with_speed, "max_difference": diff,
-            "swimopt_s": t_swimopt, "fsolve_s": t_fsolve}
+    return {
+        "ratio": ratio,
+        "with_speed_s": t_with_speed,
+        "max_difference": diff,
+        "swimopt_s": t_swimopt,
+        "fsolve_s": t_fsolve,
+    }
 
 
 if __name__ == "__main__":

@@ -55,7 +55,8 @@ def bench_case(name: str, lc: LimitCycle, repeat: int) -> None:
     def rebuilt():
         y = cp.Variable(4, nonneg=True)
         cp.Problem(cp.Minimize(0.5 * cp.sum_squares(G @ y - h))).solve(
-            solver=cp.CLARABEL, **CLARABEL_OPTIONS)
+            solver=cp.CLARABEL, **CLARABEL_OPTIONS
+        )
 
     def cached():
         problem, Gp, hp, _ = _qp(G.shape[0])
@@ -69,14 +70,22 @@ def bench_case(name: str, lc: LimitCycle, repeat: int) -> None:
     t_rebuilt = timeit(rebuilt, max(20, repeat // 10))
     print(f"{name} ({G.shape[0]} x 4):")
     print(f"  baseline scipy lsq_linear (bvls)      {t_base * 1e3:8.3f} ms")
-    print(f"  cvxpy/Clarabel, cached DPP problem    {t_cached * 1e3:8.3f} ms"
-          f"   ratio {t_cached / t_base:6.1f}")
-    print(f"  ... + active-set polish               {t_polish * 1e3:8.3f} ms"
-          f"   ratio {t_polish / t_base:6.1f}")
-    print(f"  cvxpy/Clarabel, rebuilt every solve   {t_rebuilt * 1e3:8.3f} ms"
-          f"   ratio {t_rebuilt / t_base:6.1f}")
-    print(f"  identify_surrogate (whole call)       {t_full * 1e3:8.3f} ms"
-          f"   ratio {t_full / t_base:6.1f}")
+    print(
+        f"  cvxpy/Clarabel, cached DPP problem    {t_cached * 1e3:8.3f} ms"
+        f"   ratio {t_cached / t_base:6.1f}"
+    )
+    print(
+        f"  ... + active-set polish               {t_polish * 1e3:8.3f} ms"
+        f"   ratio {t_polish / t_base:6.1f}"
+    )
+    print(
+        f"  cvxpy/Clarabel, rebuilt every solve   {t_rebuilt * 1e3:8.3f} ms"
+        f"   ratio {t_rebuilt / t_base:6.1f}"
+    )
+    print(
+        f"  identify_surrogate (whole call)       {t_full * 1e3:8.3f} ms"
+        f"   ratio {t_full / t_base:6.1f}"
+    )
 
 
 if __name__ == "__main__":

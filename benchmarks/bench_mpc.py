@@ -66,8 +66,7 @@ def _python_control_problem(mpc):
         s, tt = z[:5], z[5]
         s_next = np.asarray(F(tt, s, float(np.atleast_1d(u)[0]), p_model)).ravel()
         th, xx, yy = z[6 : 6 + N], z[6 + N : 6 + 2 * N], z[6 + 2 * N :]
-        return np.concatenate([s_next, [tt + h], th[1:], [s[4]], xx[1:], [s[2]],
-                               yy[1:], [s[3]]])
+        return np.concatenate([s_next, [tt + h], th[1:], [s[4]], xx[1:], [s[2]], yy[1:], [s[3]]])
 
     sys = ct.NonlinearIOSystem(update, None, inputs=1, states=nz, dt=h, name="sleigh_mpc")
 
@@ -102,8 +101,16 @@ def main(snapshots: int = 3) -> dict:
     results = {}
     # --- 1. closed-loop step times (the real-time figure), both NLP solvers
     for solver in ("ipopt", "sqpmethod"):
-        mpc = MPCController(params, A=A, Omega=1.0, v_ref=0.2, schedule=schedule, slip=slip,
-                            tau_max=tau_max, solver=solver)
+        mpc = MPCController(
+            params,
+            A=A,
+            Omega=1.0,
+            v_ref=0.2,
+            schedule=schedule,
+            slip=slip,
+            tau_max=tau_max,
+            solver=solver,
+        )
         snaps = []
         # before, during and after the turn (it starts at step 76, t = 60)
         chosen = set(np.linspace(40, 120, snapshots).astype(int))
@@ -111,24 +118,35 @@ def main(snapshots: int = 3) -> dict:
 
         def command(state, _orig=orig, _mpc=mpc, _snaps=snaps, _chosen=chosen):
             if len(_mpc.stats.t) in _chosen:
-                _snaps.append((state, copy.deepcopy(_mpc._hist), _mpc._w0.copy(),
-                               _mpc._lam_g.copy(), _mpc._lam_x.copy()))
+                _snaps.append(
+                    (
+                        state,
+                        copy.deepcopy(_mpc._hist),
+                        _mpc._w0.copy(),
+                        _mpc._lam_g.copy(),
+                        _mpc._lam_x.copy(),
+                    )
+                )
             return _orig(state)
 
         mpc.command = command
         simulate(params, mpc, 150.0, slip=slip)
         st = mpc.stats.solve_time
-        results[solver] = {"median_ms": float(np.median(st) * 1e3),
-                           "p95_ms": float(np.percentile(st, 95) * 1e3),
-                           "max_ms": float(np.max(st) * 1e3), "steps": int(st.size),
-                           "failed": int(np.sum(~mpc.stats.success))}
+        results[solver] = {
+            "median_ms": float(np.median(st) * 1e3),
+            "p95_ms": float(np.percentile(st, 95) * 1e3),
+            "max_ms": float(np.max(st) * 1e3),
+            "steps": int(st.size),
+            "failed": int(np.sum(~mpc.stats.success)),
+        }
         if solver == "ipopt":
             snapshots_ipopt = snaps
     # --- 2. the same problems, python-control vs ours, same warm start
     ours, theirs, mpc_iosys, costs = [], [], [], []
     for state, hist, w_prev, lam_g, lam_x in snapshots_ipopt:
-        mine = MPCController(params, A=A, Omega=1.0, v_ref=0.2, schedule=schedule, slip=slip,
-                             tau_max=tau_max)
+        mine = MPCController(
+            params, A=A, Omega=1.0, v_ref=0.2, schedule=schedule, slip=slip, tau_max=tau_max
+        )
         mine._hist = copy.deepcopy(hist)
         mine._w0 = w_prev
         guess = mine._L.U(mine._guess(state.t, _vec(state)))
@@ -145,23 +163,40 @@ def main(snapshots: int = 3) -> dict:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             t0 = time.perf_counter()
-            res = opt.solve_ocp(sys, timepts, z0, cost, cons, terminal_cost=terminal,
-                                initial_guess=guess_pc[None, :], print_summary=False,
-                                minimize_options=SLSQP_OPTIONS)
+            res = opt.solve_ocp(
+                sys,
+                timepts,
+                z0,
+                cost,
+                cons,
+                terminal_cost=terminal,
+                initial_guess=guess_pc[None, :],
+                print_summary=False,
+                minimize_options=SLSQP_OPTIONS,
+            )
             theirs.append(time.perf_counter() - t0)
-            ctrl = opt.create_mpc_iosystem(sys, timepts, cost, cons, terminal_cost=terminal,
-                                           minimize_options=SLSQP_OPTIONS)
+            ctrl = opt.create_mpc_iosystem(
+                sys, timepts, cost, cons, terminal_cost=terminal, minimize_options=SLSQP_OPTIONS
+            )
             t0 = time.perf_counter()
             # its state is the previous plan, which its update shifts: the same warm start
             prev = np.asarray(mine._L.U(w_prev)).ravel()
             ctrl.updfcn(0.0, np.append(prev, prev[-1]), z0, {})
             mpc_iosys.append(time.perf_counter() - t0)
         U_pc = np.asarray(res.inputs).ravel()[: U_ours.size]
-        fresh = MPCController(params, A=A, Omega=1.0, v_ref=0.2, schedule=schedule, slip=slip,
-                              tau_max=tau_max)
+        fresh = MPCController(
+            params, A=A, Omega=1.0, v_ref=0.2, schedule=schedule, slip=slip, tau_max=tau_max
+        )
         fresh._hist = copy.deepcopy(hist)
-        costs.append((mpc_objective(fresh, state, U_ours), mpc_objective(fresh, state, U_pc),
-                      bool(res.success), float(U_ours[0]), float(U_pc[0])))
+        costs.append(
+            (
+                mpc_objective(fresh, state, U_ours),
+                mpc_objective(fresh, state, U_pc),
+                bool(res.success),
+                float(U_ours[0]),
+                float(U_pc[0]),
+            )
+        )
     med_ours_cl = results["ipopt"]["median_ms"]
     med_pc = float(np.median(theirs) * 1e3)
     results["snapshots"] = {
@@ -177,7 +212,8 @@ def main(snapshots: int = 3) -> dict:
     results["ratio_solve_ocp_vs_ours_same_snapshot"] = float(np.median(per))
     results["ratio_solve_ocp_vs_ours_same_snapshot_min"] = float(np.min(per))
     results["ratio_create_mpc_iosystem_vs_closed_loop_median"] = (
-        float(np.median(mpc_iosys) * 1e3) / med_ours_cl)
+        float(np.median(mpc_iosys) * 1e3) / med_ours_cl
+    )
     return results
 
 
@@ -191,20 +227,36 @@ if __name__ == "__main__":
     r = main(ap.parse_args().snapshots)
     for solver in ("ipopt", "sqpmethod"):
         s = r[solver]
-        print(f"MPC closed loop ({solver}): median {s['median_ms']:.2f} ms, p95 "
-              f"{s['p95_ms']:.2f} ms, max {s['max_ms']:.2f} ms over {s['steps']} steps, "
-              f"{s['failed']} failed")
+        print(
+            f"MPC closed loop ({solver}): median {s['median_ms']:.2f} ms, p95 "
+            f"{s['p95_ms']:.2f} ms, max {s['max_ms']:.2f} ms over {s['steps']} steps, "
+            f"{s['failed']} failed"
+        )
     sn = r["snapshots"]
-    for i, (a, b, c) in enumerate(zip(sn["ours_same_warm_start_ms"], sn["solve_ocp_ms"],
-                                      sn["create_mpc_iosystem_step_ms"], strict=True)):
+    for i, (a, b, c) in enumerate(
+        zip(
+            sn["ours_same_warm_start_ms"],
+            sn["solve_ocp_ms"],
+            sn["create_mpc_iosystem_step_ms"],
+            strict=True,
+        )
+    ):
         co, cp = sn["cost_ours_vs_solve_ocp"][i]
-        print(f"snapshot {i}: ours {a:.2f} ms, solve_ocp {b:.0f} ms, create_mpc_iosystem step "
-              f"{c:.0f} ms; cost ours {co:.6g} vs python-control {cp:.6g} "
-              f"(success {sn['solve_ocp_success'][i]})")
-    print(f"ratio solve_ocp / MPC closed-loop median step: "
-          f"{r['ratio_solve_ocp_vs_closed_loop_median']:.0f}x")
-    print(f"ratio solve_ocp / MPC on the same snapshots, each warm-started: median "
-          f"{r['ratio_solve_ocp_vs_ours_same_snapshot']:.0f}x, min "
-          f"{r['ratio_solve_ocp_vs_ours_same_snapshot_min']:.0f}x")
-    print(f"ratio create_mpc_iosystem step / MPC closed-loop median step: "
-          f"{r['ratio_create_mpc_iosystem_vs_closed_loop_median']:.0f}x")
+        print(
+            f"snapshot {i}: ours {a:.2f} ms, solve_ocp {b:.0f} ms, create_mpc_iosystem step "
+            f"{c:.0f} ms; cost ours {co:.6g} vs python-control {cp:.6g} "
+            f"(success {sn['solve_ocp_success'][i]})"
+        )
+    print(
+        f"ratio solve_ocp / MPC closed-loop median step: "
+        f"{r['ratio_solve_ocp_vs_closed_loop_median']:.0f}x"
+    )
+    print(
+        f"ratio solve_ocp / MPC on the same snapshots, each warm-started: median "
+        f"{r['ratio_solve_ocp_vs_ours_same_snapshot']:.0f}x, min "
+        f"{r['ratio_solve_ocp_vs_ours_same_snapshot_min']:.0f}x"
+    )
+    print(
+        f"ratio create_mpc_iosystem step / MPC closed-loop median step: "
+        f"{r['ratio_create_mpc_iosystem_vs_closed_loop_median']:.0f}x"
+    )

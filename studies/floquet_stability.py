@@ -93,7 +93,9 @@ def main(quick: bool = False) -> dict:
         fit = r[:, 0] < 0.2
         slope = float(np.polyfit(np.log(r[fit, 0]), np.log(r[fit, 1]), 1)[0])
         small[str(Omega)] = {
-            "A": r[:, 0].tolist(), "one_minus_rho": r[:, 1].tolist(), "u_c": r[:, 2].tolist(),
+            "A": r[:, 0].tolist(),
+            "one_minus_rho": r[:, 1].tolist(),
+            "u_c": r[:, 2].tolist(),
             "estimate_mb_uc_T_over_alpha": r[:, 3].tolist(),
             "slope_log_one_minus_rho_vs_log_A": slope,
             "ratio_to_estimate_at_smallest_A": float(r[0, 1] / r[0, 3]),
@@ -101,8 +103,7 @@ def main(quick: bool = False) -> dict:
     results["small_amplitude"] = small
 
     # 3a. the Fig. 2c slip over the same range
-    slip_map = stability_map(SLEIGH, A_values, Omega_values, slip=FIG2C_SLIP,
-                             progress=not quick)
+    slip_map = stability_map(SLEIGH, A_values, Omega_values, slip=FIG2C_SLIP, progress=not quick)
     slip_map.save(OUT, "map_slip")
     s = slip_map.summary()
     ds = slip_map.dataset.isel(slip_scale=0)
@@ -114,19 +115,20 @@ def main(quick: bool = False) -> dict:
     if unstable.any():
         jj, ii = np.nonzero(unstable)
         s["unstable_A_range"] = [float(A_values[ii].min()), float(A_values[ii].max())]
-        s["unstable_Omega_range"] = [float(Omega_values[jj].min()),
-                                     float(Omega_values[jj].max())]
+        s["unstable_Omega_range"] = [float(Omega_values[jj].min()), float(Omega_values[jj].max())]
         mu = ds.mu_real.values[unstable] + 1j * ds.mu_imag.values[unstable]
         lead = mu[np.arange(mu.shape[0]), np.argmax(np.abs(mu), axis=1)]
         s["unstable_leading_multiplier_real_positive"] = bool(
-            np.all((np.abs(lead.imag) < 1e-9) & (lead.real > 1)))
+            np.all((np.abs(lead.imag) < 1e-9) & (lead.real > 1))
+        )
     results["slip_map"] = s
 
     # 3b. along the slip amplitude at one forcing
     A0, W0 = 0.1, 1.0
     scales = np.linspace(0.0, 20.0, 21 if quick else 81)
-    line = stability_map(SLEIGH, [A0], [W0], slip=FIG2C_SLIP, slip_scales=scales,
-                         progress=False).dataset
+    line = stability_map(
+        SLEIGH, [A0], [W0], slip=FIG2C_SLIP, slip_scales=scales, progress=False
+    ).dataset
     rho_line = line.spectral_radius.values[:, 0, 0]
     uc_line = line.u_c.values[:, 0, 0]
     s_cross = _crossing(scales, rho_line)
@@ -141,14 +143,23 @@ def main(quick: bool = False) -> dict:
 
         s_cross = float(brentq(excess, scales[i - 1], scales[i], xtol=1e-10))
     results["slip_line"] = {
-        "A": A0, "Omega": W0, "slip_direction": FIG2C_SLIP.to_dict(),
-        "scales": scales.tolist(), "spectral_radius": rho_line.tolist(), "u_c": uc_line.tolist(),
+        "A": A0,
+        "Omega": W0,
+        "slip_direction": FIG2C_SLIP.to_dict(),
+        "scales": scales.tolist(),
+        "spectral_radius": rho_line.tolist(),
+        "u_c": uc_line.tolist(),
         "critical_scale": s_cross,
-        "critical_slip_amplitude": None if s_cross is None else
-        s_cross * math.hypot(FIG2C_SLIP.A_y, FIG2C_SLIP.B_y),
-        "u_c_at_critical": None if s_cross is None else periodic_orbit(
-            SLEIGH, CosineTorque(A=A0, Omega=W0),
-            slip=Slip(A_y=s_cross * FIG2C_SLIP.A_y, B_y=s_cross * FIG2C_SLIP.B_y)).u_c,
+        "critical_slip_amplitude": None
+        if s_cross is None
+        else s_cross * math.hypot(FIG2C_SLIP.A_y, FIG2C_SLIP.B_y),
+        "u_c_at_critical": None
+        if s_cross is None
+        else periodic_orbit(
+            SLEIGH,
+            CosineTorque(A=A0, Omega=W0),
+            slip=Slip(A_y=s_cross * FIG2C_SLIP.A_y, B_y=s_cross * FIG2C_SLIP.B_y),
+        ).u_c,
         "flags_fold": int(line.fold.values.sum()),
         "flags_period_doubling": int(line.period_doubling.values.sum()),
         "flags_torus": int(line.torus.values.sum()),
@@ -166,22 +177,38 @@ def main(quick: bool = False) -> dict:
     T = torque.period
     periods = 150 if quick else 400
     x0 = np.concatenate([orbit.mesh_states[0] + 1e-8 * v, [0.0, 0.0, 0.0]])
-    sol = solve_ivp(f, (0, periods * T), x0, method="DOP853", rtol=1e-11, atol=1e-13,
-                    t_eval=np.arange(periods + 1) * T, dense_output=True)
+    sol = solve_ivp(
+        f,
+        (0, periods * T),
+        x0,
+        method="DOP853",
+        rtol=1e-11,
+        atol=1e-13,
+        t_eval=np.arange(periods + 1) * T,
+        dense_output=True,
+    )
     dev = np.max(np.abs(sol.y[:2].T - orbit.mesh_states[0]), axis=1)
     growth = dev[1:11] / dev[:10]
-    final = _guess_from_simulation(sol, (periods - 1) * T, torque, orbit.intervals,
-                                   orbit.degree)
+    final = _guess_from_simulation(sol, (periods - 1) * T, torque, orbit.intervals, orbit.degree)
     new = periodic_orbit(SLEIGH, torque, slip=slip, guess=final)
     new_heading = periodic_orbit(SLEIGH, torque, slip=slip, guess=new, heading=True)
     # the other side of the unstable direction: the mirror branch of a pitchfork
     x0m = np.concatenate([orbit.mesh_states[0] - 1e-8 * v, [0.0, 0.0, 0.0]])
-    solm = solve_ivp(f, (0, periods * T), x0m, method="DOP853", rtol=1e-11, atol=1e-13,
-                     dense_output=True)
-    mirror = periodic_orbit(SLEIGH, torque, slip=slip, guess=_guess_from_simulation(
-        solm, (periods - 1) * T, torque, orbit.intervals, orbit.degree))
+    solm = solve_ivp(
+        f, (0, periods * T), x0m, method="DOP853", rtol=1e-11, atol=1e-13, dense_output=True
+    )
+    mirror = periodic_orbit(
+        SLEIGH,
+        torque,
+        slip=slip,
+        guess=_guess_from_simulation(
+            solm, (periods - 1) * T, torque, orbit.intervals, orbit.degree
+        ),
+    )
     results["simulation_check"] = {
-        "slip": slip.to_dict(), "A": A0, "Omega": W0,
+        "slip": slip.to_dict(),
+        "A": A0,
+        "Omega": W0,
         "symmetric_orbit_multipliers": [float(z.real) for z in orbit.multipliers],
         "symmetric_orbit_u_c": orbit.u_c,
         "symmetric_orbit_mean_omega": orbit.mean_omega,
@@ -193,8 +220,9 @@ def main(quick: bool = False) -> dict:
         "new_orbit_multipliers": [[float(z.real), float(z.imag)] for z in new.multipliers],
         "new_orbit_is_stable": new.is_stable,
         "new_orbit_heading_drift_per_period": new_heading.heading_drift,
-        "new_orbit_distance_to_simulation": float(np.max(np.abs(
-            sol.y[:2, -1] - new.mesh_states[0]))),
+        "new_orbit_distance_to_simulation": float(
+            np.max(np.abs(sol.y[:2, -1] - new.mesh_states[0]))
+        ),
         "mirror_orbit_mean_omega": mirror.mean_omega,
         "mirror_orbit_u_c": mirror.u_c,
         "mirror_orbit_spectral_radius": mirror.spectral_radius,
@@ -228,15 +256,19 @@ def main(quick: bool = False) -> dict:
     ax2.plot(scales * math.hypot(FIG2C_SLIP.A_y, FIG2C_SLIP.B_y), uc_line, "--", color="C1")
     ax2.set_ylabel("$u_c$ (dashed)")
     axes[1].semilogy(np.arange(periods + 1), dev, color="k", label="simulation")
-    axes[1].semilogy(np.arange(40), 1e-8 * abs(mu[k]) ** np.arange(40), ":", color="r",
-                     label=rf"$|\mu|^k$, $\mu$ = {abs(mu[k]):.4f}")
+    axes[1].semilogy(
+        np.arange(40),
+        1e-8 * abs(mu[k]) ** np.arange(40),
+        ":",
+        color="r",
+        label=rf"$|\mu|^k$, $\mu$ = {abs(mu[k]):.4f}",
+    )
     axes[1].set_xlabel("periods")
     axes[1].set_ylabel("distance from the symmetric orbit")
     axes[1].legend(fontsize=8)
     axes[1].set_title(f"perturbation growth (slip x{scale:g})")
     orbit.plot(ax=axes[2], label="symmetric orbit (unstable)", color="0.5")
-    new.plot(ax=axes[2], label=f"orbit reached (mean $\\omega$ = {new.mean_omega:.3f})",
-             color="C3")
+    new.plot(ax=axes[2], label=f"orbit reached (mean $\\omega$ = {new.mean_omega:.3f})", color="C3")
     axes[2].legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(OUT / "slip_instability.png", dpi=110)
@@ -248,10 +280,12 @@ def main(quick: bool = False) -> dict:
 
 def _answer(r: dict) -> str:
     h, s, line, sim = r["homogeneous_map"], r["slip_map"], r["slip_line"], r["simulation_check"]
-    slopes = ", ".join(f"{v['slope_log_one_minus_rho_vs_log_A']:.2f}"
-                       for v in r["small_amplitude"].values())
-    ratios = ", ".join(f"{v['ratio_to_estimate_at_smallest_A']:.2f}"
-                       for v in r["small_amplitude"].values())
+    slopes = ", ".join(
+        f"{v['slope_log_one_minus_rho_vs_log_A']:.2f}" for v in r["small_amplitude"].values()
+    )
+    ratios = ", ".join(
+        f"{v['ratio_to_estimate_at_smallest_A']:.2f}" for v in r["small_amplitude"].values()
+    )
     text = (
         f"With u_y = 0 the limit cycle is stable at every one of the {h['converged']} points "
         f"of A in [0.1, 5] x Omega in [0.2, 5] (largest spectral radius "
@@ -290,8 +324,10 @@ def _answer(r: dict) -> str:
         f"asymmetric orbit with mean omega = {sim['new_orbit_mean_omega']:.4f} (the sleigh "
         f"turns by {sim['new_orbit_heading_drift_per_period']:.4f} rad per period), "
         f"{'stable' if sim['new_orbit_is_stable'] else 'unstable'} with multipliers "
-        + ", ".join(f"{z[0]:.4g}" + (f"{z[1]:+.3g}i" if abs(z[1]) > 1e-12 else "")
-                    for z in sim["new_orbit_multipliers"])
+        + ", ".join(
+            f"{z[0]:.4g}" + (f"{z[1]:+.3g}i" if abs(z[1]) > 1e-12 else "")
+            for z in sim["new_orbit_multipliers"]
+        )
         + f"; the opposite perturbation reaches its mirror image (mean omega = "
         f"{sim['mirror_orbit_mean_omega']:.4f}): a symmetry-breaking pitchfork of the "
         "half-period symmetry (t -> t + T/2, omega -> -omega), from a straight-swimming gait "

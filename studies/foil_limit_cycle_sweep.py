@@ -30,9 +30,13 @@ OUT = Path("runs/foil_limit_cycle_sweep")
 
 def classify(checks: dict) -> bool:
     """The three criteria of the module docstring."""
-    return (checks["orbit_repeatability"] < 0.01 and checks["omega_dominant_harmonic"] == 1
-            and checks["omega_mean_over_amplitude"] < 0.02
-            and checks["u_x_dominant_harmonic"] == 2 and checks["u_x_mean_m_s"] > 0)
+    return (
+        checks["orbit_repeatability"] < 0.01
+        and checks["omega_dominant_harmonic"] == 1
+        and checks["omega_mean_over_amplitude"] < 0.02
+        and checks["u_x_dominant_harmonic"] == 2
+        and checks["u_x_mean_m_s"] > 0
+    )
 
 
 def main(quick: bool = False) -> dict:
@@ -49,16 +53,29 @@ def main(quick: bool = False) -> dict:
             run = simulate_free(sw, OpenLoop(A=A, Omega=Om), periods / f, steps_per_period=32)
             ch = figure_eight_checks(run, periods=1)
             pa = run.period_averages()
-            cases.append({"A_N": A, "frequency_Hz": f, "periods": periods,
-                          "limit_cycle": classify(ch), **ch,
-                          "mean_speed_bl_per_s": float(pa["mean_speed_bl"][-1]),
-                          "wall_time_s": run.stats["wall_time_s"],
-                          "mean_iterations": run.stats["mean_iterations"]})
-            print(f"f={f:g} Hz A={A:g} N: limit cycle {cases[-1]['limit_cycle']}, repeat "
-                  f"{100 * ch['orbit_repeatability']:.2f}%, v = "
-                  f"{cases[-1]['mean_speed_bl_per_s']:.3f} BL/s")
-    result = {"quick": quick, "n_panels": panels, "cases": cases,
-              "all_have_limit_cycles": all(c["limit_cycle"] for c in cases)}
+            cases.append(
+                {
+                    "A_N": A,
+                    "frequency_Hz": f,
+                    "periods": periods,
+                    "limit_cycle": classify(ch),
+                    **ch,
+                    "mean_speed_bl_per_s": float(pa["mean_speed_bl"][-1]),
+                    "wall_time_s": run.stats["wall_time_s"],
+                    "mean_iterations": run.stats["mean_iterations"],
+                }
+            )
+            print(
+                f"f={f:g} Hz A={A:g} N: limit cycle {cases[-1]['limit_cycle']}, repeat "
+                f"{100 * ch['orbit_repeatability']:.2f}%, v = "
+                f"{cases[-1]['mean_speed_bl_per_s']:.3f} BL/s"
+            )
+    result = {
+        "quick": quick,
+        "n_panels": panels,
+        "cases": cases,
+        "all_have_limit_cycles": all(c["limit_cycle"] for c in cases),
+    }
     (OUT / "results.json").write_text(json.dumps(result, indent=2, default=float))
     import matplotlib
 
@@ -68,8 +85,9 @@ def main(quick: bool = False) -> dict:
     fig, ax = plt.subplots(figsize=(5, 4))
     for f in frequencies:
         cs = [c for c in cases if c["frequency_Hz"] == f]
-        ax.plot([c["A_N"] for c in cs], [c["mean_speed_bl_per_s"] for c in cs], "o-",
-                label=f"{f:g} Hz")
+        ax.plot(
+            [c["A_N"] for c in cs], [c["mean_speed_bl_per_s"] for c in cs], "o-", label=f"{f:g} Hz"
+        )
         for c in cs:
             if not c["limit_cycle"]:
                 ax.plot(c["A_N"], c["mean_speed_bl_per_s"], "rx", ms=10)

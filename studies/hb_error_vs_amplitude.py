@@ -45,12 +45,14 @@ def main(quick: bool = False) -> dict:
                 exact = so.harmonic_balance(SLEIGH, torque, harmonics=10, guess=exact or one)
             except so.ConvergenceError:
                 break
-            rows.append({
-                "A": float(A),
-                "u_c_error": abs(one.u_c - exact.u_c) / abs(exact.u_c),
-                "speed_error": abs(one.mean_speed - exact.mean_speed) / abs(exact.mean_speed),
-                "ode_residual": one.ode_residual(),
-            })
+            rows.append(
+                {
+                    "A": float(A),
+                    "u_c_error": abs(one.u_c - exact.u_c) / abs(exact.u_c),
+                    "speed_error": abs(one.mean_speed - exact.mean_speed) / abs(exact.mean_speed),
+                    "ode_residual": one.ode_residual(),
+                }
+            )
         results[str(Omega)] = rows
         a = [r["A"] for r in rows]
         axes[0].loglog(a, [r["speed_error"] for r in rows], "o-", ms=3, label=f"Omega={Omega:g}")
@@ -70,12 +72,18 @@ def main(quick: bool = False) -> dict:
     summary = {}
     for Omega, rows in results.items():
         over = [r["A"] for r in rows if r["speed_error"] > 0.01]
-        summary[Omega] = {"A_at_1pct_speed_error": over[0] if over else None,
-                          "max_A_solved": rows[-1]["A"] if rows else None}
+        summary[Omega] = {
+            "A_at_1pct_speed_error": over[0] if over else None,
+            "max_A_solved": rows[-1]["A"] if rows else None,
+        }
     out = {"results": results, "summary": summary}
     (OUT / "results.json").write_text(json.dumps(out, indent=2))
-    lines = ["# One-term HB error against forcing amplitude", "",
-             "| Omega | A where the mean-speed error first exceeds 1% |", "|---|---|"]
+    lines = [
+        "# One-term HB error against forcing amplitude",
+        "",
+        "| Omega | A where the mean-speed error first exceeds 1% |",
+        "|---|---|",
+    ]
     lines += [f"| {k} | {v['A_at_1pct_speed_error']} |" for k, v in summary.items()]
     lines += ["", "![errors](hb_error_vs_amplitude.png)", ""]
     (OUT / "report.md").write_text("\n".join(lines))

@@ -43,8 +43,10 @@ def draw(rng: np.random.Generator) -> tuple[SleighParams, CosineTorque]:
     b = rng.uniform(0.2, 2.0)
     c = m * lu(0.1, 3.0)
     inertia = m * lu(0.2, 3.0)
-    return (SleighParams(m=m, b=b, c=c, I=inertia),
-            CosineTorque(A=lu(0.3, 10.0), Omega=lu(0.5, 3.0)))
+    return (
+        SleighParams(m=m, b=b, c=c, I=inertia),
+        CosineTorque(A=lu(0.3, 10.0), Omega=lu(0.5, 3.0)),
+    )
 
 
 def sample_record(params, torque, harmonics=(1, 2, 3)) -> dict:
@@ -53,9 +55,18 @@ def sample_record(params, torque, harmonics=(1, 2, 3)) -> dict:
     for K in harmonics:
         rt = round_trip(params, torque, harmonics=K, trajectory=tr, max_periods=MAX_PERIODS)
         d = rt.to_dict()
-        rec[f"K{K}"] = {k: d[k] for k in ("status", "identified", "parameter_errors",
-                                          "surrogate_mean_speed", "speed_error",
-                                          "condition_number", "relative_residual")}
+        rec[f"K{K}"] = {
+            k: d[k]
+            for k in (
+                "status",
+                "identified",
+                "parameter_errors",
+                "surrogate_mean_speed",
+                "speed_error",
+                "condition_number",
+                "relative_residual",
+            )
+        }
         rec["mean_speed"], rec["hb1_mismatch"] = rt.mean_speed, rt.hb1_mismatch
         rec["hb1_orbit_mismatch"] = rt.hb1_orbit_mismatch
         rec["one_term_accuracy"] = rt.one_term_accuracy
@@ -76,8 +87,13 @@ def main(quick: bool = False, out: Path | str = OUT, progress: bool = True) -> d
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     n_in, n_out = (10, 4) if quick else (30, 15)
-    config = {"version": 2, "seed": 20261214, "n_in": n_in, "n_out": n_out,
-              "max_draws": 6 * (n_in + n_out)}
+    config = {
+        "version": 2,
+        "seed": 20261214,
+        "n_in": n_in,
+        "n_out": n_out,
+        "max_draws": 6 * (n_in + n_out),
+    }
     cache = out / "samples.jsonl"
     records = _load_cache(cache, config)
     if not records:
@@ -121,24 +137,32 @@ def main(quick: bool = False, out: Path | str = OUT, progress: bool = True) -> d
     outside = [r for r in used if r["one_term_accuracy"] > ANSATZ_TOL]
 
     def worst(rs, K, key):
-        vals = [abs(r[f"K{K}"]["parameter_errors"][key]) if key != "speed"
-                else abs(r[f"K{K}"]["speed_error"]) for r in rs
-                if r[f"K{K}"]["status"] == "optimal"]
+        vals = [
+            abs(r[f"K{K}"]["parameter_errors"][key])
+            if key != "speed"
+            else abs(r[f"K{K}"]["speed_error"])
+            for r in rs
+            if r[f"K{K}"]["status"] == "optimal"
+        ]
         return float(max(vals)) if vals else math.nan
 
     keys = ("speed", "m", "b", "c", "alpha", "mb")
     result = {
-        "n_inside": len(inside), "n_outside": len(outside), "draws": draw_index + 1,
+        "n_inside": len(inside),
+        "n_outside": len(outside),
+        "draws": draw_index + 1,
         "skipped_slow": sum("skipped" in r for r in records),
         "inside": {f"K{K}": {k: worst(inside, K, k) for k in keys} for K in (1, 2, 3)},
         "outside": {f"K{K}": {k: worst(outside, K, k) for k in keys} for K in (1, 2, 3)},
-        "inside_speed_within_tol": all(abs(r["K1"]["speed_error"]) <= SPEED_TOL
-                                       for r in inside),
-        "acceptance_met": len(inside) >= 10 and all(
-            abs(r["K1"]["speed_error"]) <= SPEED_TOL for r in inside),
-        "m_b_anticorrelation": float(np.corrcoef(
-            [r["K1"]["parameter_errors"]["m"] for r in used],
-            [r["K1"]["parameter_errors"]["b"] for r in used])[0, 1]),
+        "inside_speed_within_tol": all(abs(r["K1"]["speed_error"]) <= SPEED_TOL for r in inside),
+        "acceptance_met": len(inside) >= 10
+        and all(abs(r["K1"]["speed_error"]) <= SPEED_TOL for r in inside),
+        "m_b_anticorrelation": float(
+            np.corrcoef(
+                [r["K1"]["parameter_errors"]["m"] for r in used],
+                [r["K1"]["parameter_errors"]["b"] for r in used],
+            )[0, 1]
+        ),
         "explanation": (
             "With K = 1 the identified m and b carry equal and opposite errors while m b, c "
             "and alpha are an order of magnitude more accurate: the omega balances (15d)-(15e) "
@@ -156,7 +180,8 @@ def main(quick: bool = False, out: Path | str = OUT, progress: bool = True) -> d
     if outside:
         worst = max(outside, key=lambda r: abs(r["K1"]["speed_error"]))
         result["outside_worst_K1_speed_case"] = {
-            "draw": worst["draw"], "mean_speed": worst["mean_speed"],
+            "draw": worst["draw"],
+            "mean_speed": worst["mean_speed"],
             "surrogate_mean_speed_K1": worst["K1"]["surrogate_mean_speed"],
             "surrogate_mean_speed_K3": worst["K3"]["surrogate_mean_speed"],
             "one_term_accuracy": worst["one_term_accuracy"],
@@ -171,47 +196,85 @@ def main(quick: bool = False, out: Path | str = OUT, progress: bool = True) -> d
 def _markdown(res: dict) -> str:
     head = "| range | K | mean speed | m | b | c | alpha | m b |\n|---|---|---|---|---|---|---|---|"
     rows = []
-    for rng, label in (("inside", f"one-term accurate to 1 % ({res['n_inside']} sleighs)"),
-                       ("outside", f"beyond ({res['n_outside']} sleighs)")):
+    for rng, label in (
+        ("inside", f"one-term accurate to 1 % ({res['n_inside']} sleighs)"),
+        ("outside", f"beyond ({res['n_outside']} sleighs)"),
+    ):
         for K in (1, 2, 3):
             e = res[rng][f"K{K}"]
-            rows.append(f"| {label} | {K} | " + " | ".join(
-                f"{e[k]:.2e}" for k in ("speed", "m", "b", "c", "alpha", "mb")) + " |")
+            rows.append(
+                f"| {label} | {K} | "
+                + " | ".join(f"{e[k]:.2e}" for k in ("speed", "m", "b", "c", "alpha", "mb"))
+                + " |"
+            )
     return (
         "# Round trip: known sleigh -> simulation -> fit -> (39) -> surrogate\n\n"
         "Largest relative errors (surrogate vs original) over the sleighs of each range.\n\n"
-        + head + "\n" + "\n".join(rows) + "\n\n"
+        + head
+        + "\n"
+        + "\n".join(rows)
+        + "\n\n"
         f"Correlation of the m and b errors (K = 1): {res['m_b_anticorrelation']:.3f}. "
         f"Acceptance (>= 10 sleighs inside, mean speed within 0.5 %): "
         f"{'met' if res['acceptance_met'] else 'NOT met'}.\n\n"
-        + (f"The worst mean-speed error beyond the range is a sleigh swimming slowly "
-           f"(v = {w['mean_speed']:.3g}; one-term mismatch {w['one_term_accuracy']:.2g}), "
-           f"whose K = 1 surrogate swims at {w['surrogate_mean_speed_K1']:.3g} and K = 3 "
-           f"surrogate at {w['surrogate_mean_speed_K3']:.3g}.\n\n"
-           if (w := res.get("outside_worst_K1_speed_case")) else "")
-        + res["explanation"] + "\n\n![](param_errors.png)\n\n![](speed_errors.png)\n"
+        + (
+            f"The worst mean-speed error beyond the range is a sleigh swimming slowly "
+            f"(v = {w['mean_speed']:.3g}; one-term mismatch {w['one_term_accuracy']:.2g}), "
+            f"whose K = 1 surrogate swims at {w['surrogate_mean_speed_K1']:.3g} and K = 3 "
+            f"surrogate at {w['surrogate_mean_speed_K3']:.3g}.\n\n"
+            if (w := res.get("outside_worst_K1_speed_case"))
+            else ""
+        )
+        + res["explanation"]
+        + "\n\n![](param_errors.png)\n\n![](speed_errors.png)\n"
     )
 
 
 def _write_csv(path: Path, recs: list[dict]) -> None:
-    cols = ["draw", "m", "b", "c", "alpha", "A", "Omega", "mean_speed", "hb1_mismatch",
-            "hb1_orbit_mismatch", "ode_residual"]
+    cols = [
+        "draw",
+        "m",
+        "b",
+        "c",
+        "alpha",
+        "A",
+        "Omega",
+        "mean_speed",
+        "hb1_mismatch",
+        "hb1_orbit_mismatch",
+        "ode_residual",
+    ]
     for K in (1, 2, 3):
-        cols += [f"K{K}_{k}" for k in ("speed_error", "err_m", "err_b", "err_c", "err_alpha",
-                                       "err_mb", "cond")]
+        cols += [
+            f"K{K}_{k}"
+            for k in ("speed_error", "err_m", "err_b", "err_c", "err_alpha", "err_mb", "cond")
+        ]
     rows = []
     for r in recs:
-        row = [r["draw"], *(r["params"][k] for k in ("m", "b", "c", "alpha")),
-               r["torque"]["A"], r["torque"]["Omega"], r["mean_speed"], r["hb1_mismatch"],
-               r["hb1_orbit_mismatch"], r["ode_residual"]]
+        row = [
+            r["draw"],
+            *(r["params"][k] for k in ("m", "b", "c", "alpha")),
+            r["torque"]["A"],
+            r["torque"]["Omega"],
+            r["mean_speed"],
+            r["hb1_mismatch"],
+            r["hb1_orbit_mismatch"],
+            r["ode_residual"],
+        ]
         for K in (1, 2, 3):
             e = r[f"K{K}"]
             pe = e["parameter_errors"]
-            row += [e["speed_error"], pe["m"], pe["b"], pe["c"], pe["alpha"], pe["mb"],
-                    e["condition_number"]]
+            row += [
+                e["speed_error"],
+                pe["m"],
+                pe["b"],
+                pe["c"],
+                pe["alpha"],
+                pe["mb"],
+                e["condition_number"],
+            ]
         rows.append(row)
-    np.savetxt(path, np.array(rows, dtype=float), delimiter=",", header=",".join(cols),
-               comments="")
+    np.savetxt(path, np.array(rows, dtype=float), delimiter=",", header=",".join(cols), comments="")
 
 
 def _plots(out: Path, inside, outside) -> None:

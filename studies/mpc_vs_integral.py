@@ -46,7 +46,8 @@ V_REF, OMEGA = 0.2, 1.0
 WAYPOINTS = [(0.0, 0.0), (20.0, 0.0), (20.0, 20.0), (38.0, 28.0), (38.0, 8.0)]
 T_TURN = 100.0  # the Fig. 3 switch: after both laws have settled on 0 degrees
 COLUMNS = [
-    ("maneuver", "maneuver", "{}"), ("limit", "torque limit", "{}"),
+    ("maneuver", "maneuver", "{}"),
+    ("limit", "torque limit", "{}"),
     ("controller", "controller", "{}"),
     ("settling_time_max", "settling to 2 deg (max over turns)", "{:.1f}"),
     ("overshoot_max", "overshoot [% of turn]", "{:.1%}"),
@@ -95,18 +96,25 @@ def main(quick: bool = False, out_dir: Path | str = OUT) -> dict:
                 setups.append(("mpc (no preview)", {"preview": False}))
                 if name == "fig3":
                     # ablation: an integral gain pushed to a 30 deg phase margin
-                    setups.append(("integral (PM 30)", {"criterion": "phase_margin",
-                                                        "phase_margin": 30.0}))
-            runs = run_controllers(PARAMS, V_REF, OMEGA, schedule, t_final, slip=SLIP,
-                                   tau_max=tau_max, setups=setups)
+                    setups.append(
+                        ("integral (PM 30)", {"criterion": "phase_margin", "phase_margin": 30.0})
+                    )
+            runs = run_controllers(
+                PARAMS, V_REF, OMEGA, schedule, t_final, slip=SLIP, tau_max=tau_max, setups=setups
+            )
             runs_by[(name, limit_name)] = runs
             for r in runs:
                 row = {"maneuver": name, "limit": limit_name, "controller": r.label}
                 row.update({k: v for k, v in r.metrics.items() if k != "turns"})
                 row["turns"] = r.metrics["turns"]
                 rows.append(row)
-            fig = plot_comparison(runs, schedule, v_ref=V_REF, tau_max=tau_max,
-                                  title=f"{name}, torque limit: {limit_name}")
+            fig = plot_comparison(
+                runs,
+                schedule,
+                v_ref=V_REF,
+                tau_max=tau_max,
+                title=f"{name}, torque limit: {limit_name}",
+            )
             key = f"{name}_{'limit' if tau_max else 'free'}"
             figures[key] = out / f"{key}.png"
             fig.savefig(figures[key], dpi=110)
@@ -132,9 +140,15 @@ def main(quick: bool = False, out_dir: Path | str = OUT) -> dict:
     from swimopt.controllers.design import integral_gain
 
     design = integral_gain(lc).to_dict()
-    summary = {"A": A, "tau_max_binding": tau_limit, "u_c": lc.u_c, "rows": rows,
-               "integral_gain_design": design,
-               "figures": {k: str(v) for k, v in figures.items()}, "quick": quick}
+    summary = {
+        "A": A,
+        "tau_max_binding": tau_limit,
+        "u_c": lc.u_c,
+        "rows": rows,
+        "integral_gain_design": design,
+        "figures": {k: str(v) for k, v in figures.items()},
+        "quick": quick,
+    }
     (out / "summary.json").write_text(json.dumps(summary, indent=2, default=float))
     (out / "report.md").write_text(_report(rows, figures, A, tau_limit, quick, design))
     return summary

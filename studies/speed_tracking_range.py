@@ -39,8 +39,11 @@ def main(quick: bool = False) -> dict:
         if V_REF < peak.speed:
             lc = so.amplitude_for_speed(SLEIGH, V_REF, float(Omega))
             traj = so.simulate(SLEIGH, lc.torque, 150 * lc.period)
-            row |= {"A_for_v_ref": lc.torque.A, "simulated_speed": traj.mean_speed(),
-                    "tracking_error": abs(traj.mean_speed() - V_REF) / V_REF}
+            row |= {
+                "A_for_v_ref": lc.torque.A,
+                "simulated_speed": traj.mean_speed(),
+                "tracking_error": abs(traj.mean_speed() - V_REF) / V_REF,
+            }
         rows.append(row)
     fig, axes = plt.subplots(1, 2, figsize=(11, 4))
     axes[0].semilogx(omegas, [r["peak_speed"] for r in rows], "o-")
@@ -48,9 +51,12 @@ def main(quick: bool = False) -> dict:
     axes[0].set_xlabel("Omega")
     axes[0].set_ylabel("peak mean speed (18)")
     axes[1].semilogx(omegas, [r["A_peak"] for r in rows], "o-", label="A at the peak")
-    axes[1].semilogx([r["Omega"] for r in rows if "A_for_v_ref" in r],
-                     [r["A_for_v_ref"] for r in rows if "A_for_v_ref" in r], "s-",
-                     label=f"A for v = {V_REF}")
+    axes[1].semilogx(
+        [r["Omega"] for r in rows if "A_for_v_ref" in r],
+        [r["A_for_v_ref"] for r in rows if "A_for_v_ref" in r],
+        "s-",
+        label=f"A for v = {V_REF}",
+    )
     axes[1].set_xlabel("Omega")
     axes[1].set_ylabel("A")
     axes[1].legend()
@@ -58,13 +64,19 @@ def main(quick: bool = False) -> dict:
     fig.savefig(OUT / "speed_tracking_range.png", dpi=120)
     plt.close(fig)
     (OUT / "results.json").write_text(json.dumps(rows, indent=2))
-    lines = ["# Reachable mean speeds", "", "| Omega | peak speed | A at peak | A for v=0.2 | "
-             "simulated v | error |", "|---|---|---|---|---|---|"]
+    lines = [
+        "# Reachable mean speeds",
+        "",
+        "| Omega | peak speed | A at peak | A for v=0.2 | simulated v | error |",
+        "|---|---|---|---|---|---|",
+    ]
     for r in rows:
-        lines.append(f"| {r['Omega']:.3f} | {r['peak_speed']:.4f} | {r['A_peak']:.3f} | "
-                     f"{r.get('A_for_v_ref', float('nan')):.4f} | "
-                     f"{r.get('simulated_speed', float('nan')):.5f} | "
-                     f"{r.get('tracking_error', float('nan')):.1e} |")
+        lines.append(
+            f"| {r['Omega']:.3f} | {r['peak_speed']:.4f} | {r['A_peak']:.3f} | "
+            f"{r.get('A_for_v_ref', float('nan')):.4f} | "
+            f"{r.get('simulated_speed', float('nan')):.5f} | "
+            f"{r.get('tracking_error', float('nan')):.1e} |"
+        )
     lines += ["", "![range](speed_tracking_range.png)", ""]
     (OUT / "report.md").write_text("\n".join(lines))
     print("\n".join(lines))

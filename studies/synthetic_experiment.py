@@ -66,8 +66,15 @@ def experiment(traj, record: float, noise: float, seed: int) -> dict:
     """One filmed record of ``record`` seconds (after the settling time)."""
     n = round((SETTLE + record) * FPS)
     sl = slice(0, n + 1)
-    track = synthetic_marker_track(traj.t[sl], traj.x[sl], traj.y[sl], traj.theta[sl],
-                                   separation=SEPARATION, noise=noise, rng=seed)
+    track = synthetic_marker_track(
+        traj.t[sl],
+        traj.x[sl],
+        traj.y[sl],
+        traj.theta[sl],
+        separation=SEPARATION,
+        noise=noise,
+        rng=seed,
+    )
     periods = math.floor(record * TORQUE.Omega / (2 * math.pi) + 1e-9)
     res = identify_from_markers(track, TORQUE.A, TORQUE.Omega, periods=periods)
     return {"z": res.limit_cycle.coefficients, "fit": res.fit, "res": res}
@@ -85,13 +92,13 @@ def main(quick: bool = False, out: Path | str = OUT, progress: bool = True) -> d
     t_total = SETTLE + max(lengths)
     traj = simulate(ROBOT, TORQUE, t_total, points_per_period=FPS)  # T = 1 s: 60 fps
     ref_traj = simulate_to_limit_cycle(ROBOT, TORQUE, points_per_period=FPS)
-    ref_lc = fit_limit_cycle(ref_traj.t, ref_traj.u_x, ref_traj.omega, TORQUE.Omega,
-                             periods=4, A=TORQUE.A)
+    ref_lc = fit_limit_cycle(
+        ref_traj.t, ref_traj.u_x, ref_traj.omega, TORQUE.Omega, periods=4, A=TORQUE.A
+    )
     ref = ref_lc.coefficients
     v_ref = ref_traj.mean_speed(1)
 
-    settings = [(L, NOISE) for L in lengths] + [(stated_length, s) for s in noises
-                                                if s != NOISE]
+    settings = [(L, NOISE) for L in lengths] + [(stated_length, s) for s in noises if s != NOISE]
     rows = []
     for L, s in tqdm(settings, desc=NAME, disable=not progress):
         reps = 1 if s == 0.0 else repeats
@@ -108,23 +115,43 @@ def main(quick: bool = False, out: Path | str = OUT, progress: bool = True) -> d
         row["speed_err_max"] = float(max(abs(d) for d in dvs))
         row["speed_err_median"] = float(np.median(np.abs(dvs)))
         for p in ("m", "b", "c", "alpha"):
-            row[f"err_{p}_max"] = float(max(abs(getattr(f, p) / getattr(ROBOT, p) - 1)
-                                            for f in fits))
+            row[f"err_{p}_max"] = float(
+                max(abs(getattr(f, p) / getattr(ROBOT, p) - 1) for f in fits)
+            )
         rows.append(row)
 
     stated = next(r for r in rows if r["record_s"] == stated_length and r["noise_m"] == NOISE)
-    shortest_ok = next((r["record_s"] for r in rows if r["noise_m"] == NOISE and max(
-        r["err_u_c_max"], r["err_x_2W_max"], r["err_w_W_max"]) <= HARMONIC_TOL
-        and r["speed_err_max"] <= SPEED_TOL), None)
+    shortest_ok = next(
+        (
+            r["record_s"]
+            for r in rows
+            if r["noise_m"] == NOISE
+            and max(r["err_u_c_max"], r["err_x_2W_max"], r["err_w_W_max"]) <= HARMONIC_TOL
+            and r["speed_err_max"] <= SPEED_TOL
+        ),
+        None,
+    )
     result = {
-        "robot": ROBOT.to_dict(), "torque": TORQUE.to_dict(), "fps": FPS, "noise_m": NOISE,
-        "marker_separation_m": SEPARATION, "body_length_m": BODY_LENGTH,
-        "reference": {"u_c": ref_lc.u_c, "A_x": ref_lc.A_x, "B_x": ref_lc.B_x,
-                      "A_w": ref_lc.A_w, "B_w": ref_lc.B_w, "mean_speed": v_ref,
-                      "mean_speed_bl_per_s": v_ref / BODY_LENGTH},
+        "robot": ROBOT.to_dict(),
+        "torque": TORQUE.to_dict(),
+        "fps": FPS,
+        "noise_m": NOISE,
+        "marker_separation_m": SEPARATION,
+        "body_length_m": BODY_LENGTH,
+        "reference": {
+            "u_c": ref_lc.u_c,
+            "A_x": ref_lc.A_x,
+            "B_x": ref_lc.B_x,
+            "A_w": ref_lc.A_w,
+            "B_w": ref_lc.B_w,
+            "mean_speed": v_ref,
+            "mean_speed_bl_per_s": v_ref / BODY_LENGTH,
+        },
         "stated_experiment": {"record_s": stated_length, **stated},
-        "harmonics_within_2pct": max(stated["err_u_c_max"], stated["err_x_2W_max"],
-                                     stated["err_w_W_max"]) <= HARMONIC_TOL,
+        "harmonics_within_2pct": max(
+            stated["err_u_c_max"], stated["err_x_2W_max"], stated["err_w_W_max"]
+        )
+        <= HARMONIC_TOL,
         "mean_speed_within_1pct": stated["speed_err_max"] <= SPEED_TOL,
         "shortest_record_meeting_both_s": shortest_ok,
         "grid": rows,
@@ -143,12 +170,19 @@ def main(quick: bool = False, out: Path | str = OUT, progress: bool = True) -> d
     _plots(out, rows, lengths, noises, stated_length)
     # the full report of the stated experiment, as `swimopt identify` writes it
     n = round((SETTLE + stated_length) * FPS)
-    track = synthetic_marker_track(traj.t[: n + 1], traj.x[: n + 1], traj.y[: n + 1],
-                                   traj.theta[: n + 1], separation=SEPARATION, noise=NOISE,
-                                   rng=7)
+    track = synthetic_marker_track(
+        traj.t[: n + 1],
+        traj.x[: n + 1],
+        traj.y[: n + 1],
+        traj.theta[: n + 1],
+        separation=SEPARATION,
+        noise=NOISE,
+        rng=7,
+    )
     csv = track.save_csv(out / "synthetic_markers.csv")
-    report = write_identify_report(csv, TORQUE.A, TORQUE.Omega, out / "report",
-                                   periods=int(stated_length))
+    report = write_identify_report(
+        csv, TORQUE.A, TORQUE.Omega, out / "report", periods=int(stated_length)
+    )
     result["report"] = str(report)
     (out / "summary.json").write_text(json.dumps(result, indent=2, default=float))
     (out / "study.md").write_text(_markdown(result))
@@ -156,12 +190,26 @@ def main(quick: bool = False, out: Path | str = OUT, progress: bool = True) -> d
 
 
 def _markdown(res: dict) -> str:
-    keys = ("err_u_c_max", "err_x_2W_max", "err_w_W_max", "speed_err_max", "err_m_max",
-            "err_b_max", "err_c_max", "err_alpha_max")
-    head = ("| record [s] | noise [mm] | u_c | (A_x, B_x) | (A_w, B_w) | mean speed | m | b | "
-            "c | alpha |\n|" + "---|" * 10)
-    rows = [f"| {r['record_s']:g} | {r['noise_m'] * 1e3:g} | "
-            + " | ".join(f"{r[k] * 100:.2g} %" for k in keys) + " |" for r in res["grid"]]
+    keys = (
+        "err_u_c_max",
+        "err_x_2W_max",
+        "err_w_W_max",
+        "speed_err_max",
+        "err_m_max",
+        "err_b_max",
+        "err_c_max",
+        "err_alpha_max",
+    )
+    head = (
+        "| record [s] | noise [mm] | u_c | (A_x, B_x) | (A_w, B_w) | mean speed | m | b | "
+        "c | alpha |\n|" + "---|" * 10
+    )
+    rows = [
+        f"| {r['record_s']:g} | {r['noise_m'] * 1e3:g} | "
+        + " | ".join(f"{r[k] * 100:.2g} %" for k in keys)
+        + " |"
+        for r in res["grid"]
+    ]
     st = res["stated_experiment"]
     return (
         "# Synthetic experiment: 60 fps, markers 20 cm apart on a 36 cm body\n\n"
@@ -179,8 +227,13 @@ def _markdown(res: dict) -> str:
 
 def _write(out: Path, rows: list[dict]) -> None:
     cols = list(rows[0])
-    np.savetxt(out / "grid.csv", np.array([[r[c] for c in cols] for r in rows], float),
-               delimiter=",", header=",".join(cols), comments="")
+    np.savetxt(
+        out / "grid.csv",
+        np.array([[r[c] for c in cols] for r in rows], float),
+        delimiter=",",
+        header=",".join(cols),
+        comments="",
+    )
 
 
 def _plots(out, rows, lengths, noises, stated_length) -> None:
@@ -189,14 +242,28 @@ def _plots(out, rows, lengths, noises, stated_length) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    labels = {"err_u_c_max": "u_c", "err_x_2W_max": "(A_x, B_x)", "err_w_W_max": "(A_w, B_w)",
-              "speed_err_max": "surrogate mean speed"}
+    labels = {
+        "err_u_c_max": "u_c",
+        "err_x_2W_max": "(A_x, B_x)",
+        "err_w_W_max": "(A_w, B_w)",
+        "speed_err_max": "surrogate mean speed",
+    }
     for name, sel, xkey, xlabel in (
-        ("errors_vs_length", [r for r in rows if r["noise_m"] == NOISE], "record_s",
-         f"record length after settling [s] (noise {NOISE * 1e3:g} mm)"),
-        ("errors_vs_noise", sorted([r for r in rows if r["record_s"] == stated_length
-                                    and r["noise_m"] > 0], key=lambda r: r["noise_m"]),
-         "noise_m", f"marker noise [m] (record {stated_length:g} s)"),
+        (
+            "errors_vs_length",
+            [r for r in rows if r["noise_m"] == NOISE],
+            "record_s",
+            f"record length after settling [s] (noise {NOISE * 1e3:g} mm)",
+        ),
+        (
+            "errors_vs_noise",
+            sorted(
+                [r for r in rows if r["record_s"] == stated_length and r["noise_m"] > 0],
+                key=lambda r: r["noise_m"],
+            ),
+            "noise_m",
+            f"marker noise [m] (record {stated_length:g} s)",
+        ),
     ):
         sel = sorted(sel, key=lambda r: r[xkey])
         fig, ax = plt.subplots(figsize=(6, 4.2))

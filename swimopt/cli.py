@@ -31,12 +31,15 @@ def _cmd_run(args) -> int:
 
     problem = load_problem(args.file)
     out = Path(args.out) if args.out else DEFAULT_RUNS / problem.name
-    output = run_problem(problem, out, quick=args.quick, progress=not args.no_progress,
-                         resume=args.resume)
+    output = run_problem(
+        problem, out, quick=args.quick, progress=not args.no_progress, resume=args.resume
+    )
     print(f"{problem.name}: written to {out}/ (report.md, summary.json, figures)")
     for c in output.comparisons:
-        print(f"  {c.quantity}: paper {c.paper:.6g}, swimopt {c.swimopt:.6g} "
-              f"(rel. error {c.rel_error:.2e})")
+        print(
+            f"  {c.quantity}: paper {c.paper:.6g}, swimopt {c.swimopt:.6g} "
+            f"(rel. error {c.rel_error:.2e})"
+        )
     return 0
 
 
@@ -53,15 +56,18 @@ def _cmd_reproduce(args) -> int:
     bar = tqdm(problems, desc="reproduce", unit="problem", disable=args.no_progress)
     for problem in bar:
         bar.set_postfix_str(problem.name)
-        output = run_problem(problem, out / problem.name, quick=not args.full, progress=False,
-                             resume=not args.fresh)
+        output = run_problem(
+            problem, out / problem.name, quick=not args.full, progress=False, resume=not args.fresh
+        )
         results.append((problem, output))
     report = write_reproduce_report(results, out, wall_time_s=time.perf_counter() - start)
     print(f"report: {report}")
     for problem, output in results:
         for c in output.comparisons:
-            print(f"  {problem.name:22s} {c.quantity:40s} paper {c.paper:<10.6g} "
-                  f"swimopt {c.swimopt:<12.6g} rel. error {c.rel_error:.2e}")
+            print(
+                f"  {problem.name:22s} {c.quantity:40s} paper {c.paper:<10.6g} "
+                f"swimopt {c.swimopt:<12.6g} rel. error {c.rel_error:.2e}"
+            )
     return 0
 
 
@@ -72,8 +78,7 @@ def _cmd_report(args) -> int:
 
         problem = load_problem(args.file)
         out = Path(args.out) if args.out else DEFAULT_RUNS / f"{problem.name}_floquet"
-        path = write_floquet_report(problem, out, quick=args.quick,
-                                    progress=not args.no_progress)
+        path = write_floquet_report(problem, out, quick=args.quick, progress=not args.no_progress)
         print(f"report: {path}")
         return 0
     raise SystemExit(f"unknown report '{args.what}'")
@@ -83,10 +88,18 @@ def _cmd_identify(args) -> int:
     from .identify.report import write_identify_report
 
     out = Path(args.out) if args.out else DEFAULT_RUNS / f"identify_{Path(args.data).stem}"
-    options = {k: v for k, v in (("periods", args.periods), ("window_time", args.window_time),
-                                 ("drift_tol", args.drift_tol)) if v is not None}
-    path = write_identify_report(args.data, args.A, args.Omega, out, harmonics=args.harmonics,
-                                 **options)
+    options = {
+        k: v
+        for k, v in (
+            ("periods", args.periods),
+            ("window_time", args.window_time),
+            ("drift_tol", args.drift_tol),
+        )
+        if v is not None
+    }
+    path = write_identify_report(
+        args.data, args.A, args.Omega, out, harmonics=args.harmonics, **options
+    )
     print(f"report: {path}")
     return 0
 
@@ -106,8 +119,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("file", help="a problem file (.toml) or the name of one in problems/")
     p.add_argument("--out", help="output folder (default runs/<name>)")
     p.add_argument("--quick", action="store_true", help="the short version")
-    p.add_argument("--resume", action="store_true",
-                   help="reuse finished work in the output folder")
+    p.add_argument("--resume", action="store_true", help="reuse finished work in the output folder")
     p.add_argument("--no-progress", action="store_true")
     p.set_defaults(func=_cmd_run)
 
@@ -131,12 +143,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--A", type=float, required=True, help="torque amplitude")
     p.add_argument("--Omega", type=float, required=True, help="forcing frequency [rad/s]")
     p.add_argument("--harmonics", type=int, default=1, help="harmonics of the fit (default 1)")
-    p.add_argument("--periods", type=int, help="whole periods fitted at the end of the record "
-                   "(default: the second half)")
-    p.add_argument("--window-time", type=float,
-                   help="Savitzky-Golay window [s] for the derivatives")
-    p.add_argument("--drift-tol", type=float,
-                   help="accepted drift between consecutive periods (default 0.01)")
+    p.add_argument(
+        "--periods",
+        type=int,
+        help="whole periods fitted at the end of the record (default: the second half)",
+    )
+    p.add_argument(
+        "--window-time", type=float, help="Savitzky-Golay window [s] for the derivatives"
+    )
+    p.add_argument(
+        "--drift-tol", type=float, help="accepted drift between consecutive periods (default 0.01)"
+    )
     p.add_argument("--out")
     p.set_defaults(func=_cmd_identify)
     return parser

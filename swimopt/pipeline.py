@@ -130,14 +130,17 @@ class FoilIdentification:
         r, s = self.run, self.sleigh
         axs[0].plot(r.u_x / L, np.degrees(r.omega), "b-", lw=0.7, label="foil")
         ks = s.t <= r.t[-1] + 1e-9
-        axs[0].plot(s.u_x[ks] / L, np.degrees(s.omega[ks]), "r--", lw=0.7,
-                    label="surrogate sleigh")
+        axs[0].plot(s.u_x[ks] / L, np.degrees(s.omega[ks]), "r--", lw=0.7, label="surrogate sleigh")
         axs[0].set_title(f"(a) from rest, first {r.t[-1]:.0f} s")
         N = r.steps_per_period
-        axs[1].plot(r.u_x[-N - 1:] / L, np.degrees(r.omega[-N - 1:]), "b-", label="foil")
+        axs[1].plot(r.u_x[-N - 1 :] / L, np.degrees(r.omega[-N - 1 :]), "b-", label="foil")
         lp = s.last_period()
-        axs[1].plot(np.append(lp["u_x"], lp["u_x"][0]) / L,
-                    np.degrees(np.append(lp["omega"], lp["omega"][0])), "r--", label="sleigh")
+        axs[1].plot(
+            np.append(lp["u_x"], lp["u_x"][0]) / L,
+            np.degrees(np.append(lp["omega"], lp["omega"][0])),
+            "r--",
+            label="sleigh",
+        )
         axs[1].set_title("(b) limit cycles")
         for a in axs[:2]:
             a.set_xlabel("u_x [BL/s]")
@@ -162,8 +165,7 @@ class FoilIdentification:
         d.mkdir(parents=True, exist_ok=True)
         self.run.save(d, "foil_run")
         self.sleigh.save(d, "surrogate_sleigh")
-        (d / "identification.json").write_text(json.dumps(self.to_dict(), indent=2,
-                                                          default=float))
+        (d / "identification.json").write_text(json.dumps(self.to_dict(), indent=2, default=float))
         return d
 
 
@@ -252,8 +254,11 @@ def identify_foil(
     fit = identify_surrogate(lc, weights=w, use_slip=slip == "te")
     if fit.params is None:
         raise InvalidParameterError("fit", fit.status, "an identifiable surrogate")
-    n_s = max(periods, 200) if sleigh_periods is None else check_int("sleigh_periods",
-                                                                      sleigh_periods, low=2)
+    n_s = (
+        max(periods, 200)
+        if sleigh_periods is None
+        else check_int("sleigh_periods", sleigh_periods, low=2)
+    )
     torque = CosineTorque(A=A, Omega=Omega)
     tr = simulate(fit.params, torque, n_s * torque.period, slip=fit.slip, points_per_period=64)
     v_f = run.mean_speed(1)
@@ -300,9 +305,10 @@ class FoilTurn:
         """Per-period mean heading (rad) and mean speed (m/s) of foil and sleigh."""
         pf = self.foil.period_averages()
         ps = self.sleigh.period_averages()
-        return {"foil": {"t": pf["t_end"], "heading": pf["mean_heading"],
-                         "speed": pf["mean_speed"]},
-                "sleigh": {"t": ps.t_end, "heading": ps.mean_heading, "speed": ps.mean_speed}}
+        return {
+            "foil": {"t": pf["t_end"], "heading": pf["mean_heading"], "speed": pf["mean_speed"]},
+            "sleigh": {"t": ps.t_end, "heading": ps.mean_heading, "speed": ps.mean_speed},
+        }
 
     def metrics(self) -> dict:
         """Final mean headings and speeds, and their errors (the acceptance figures)."""
@@ -325,8 +331,13 @@ class FoilTurn:
         }  # fmt: skip
 
     def to_dict(self) -> dict:
-        return {"method": self.method, "schedule": self.schedule.to_dict(),
-                "controller": repr(self.controller), **self.metrics(), "stats": self.stats}
+        return {
+            "method": self.method,
+            "schedule": self.schedule.to_dict(),
+            "controller": repr(self.controller),
+            **self.metrics(),
+            "stats": self.stats,
+        }
 
     def plot(self, ax=None):
         """Fig. 13: (a) mean heading, (b) mean speed, (c) velocity portrait; the figure."""
@@ -349,10 +360,12 @@ class FoilTurn:
         for a in axs[:2]:
             a.set_xlabel("t [s]")
             a.legend(fontsize=8)
-        axs[2].plot(self.sleigh.u_x / L, np.degrees(self.sleigh.omega), "r-", lw=0.5,
-                    label="sleigh")
-        axs[2].plot(self.foil.u_x / L, np.degrees(self.foil.omega), "b-", lw=0.5, alpha=0.6,
-                    label="foil")
+        axs[2].plot(
+            self.sleigh.u_x / L, np.degrees(self.sleigh.omega), "r-", lw=0.5, label="sleigh"
+        )
+        axs[2].plot(
+            self.foil.u_x / L, np.degrees(self.foil.omega), "b-", lw=0.5, alpha=0.6, label="foil"
+        )
         axs[2].set_xlabel("u_x [BL/s]")
         axs[2].set_ylabel("omega [deg/s]")
         axs[2].legend(fontsize=8)
@@ -367,8 +380,9 @@ class FoilTurn:
         d.mkdir(parents=True, exist_ok=True)
         self.foil.save(d, f"turn_foil_{self.method}")
         self.sleigh.save(d, f"turn_sleigh_{self.method}")
-        (d / f"turn_{self.method}.json").write_text(json.dumps(self.to_dict(), indent=2,
-                                                              default=float))
+        (d / f"turn_{self.method}.json").write_text(
+            json.dumps(self.to_dict(), indent=2, default=float)
+        )
         return d
 
 
@@ -456,8 +470,9 @@ def turn_foil(
         slip = Slip(A_y=base.A_y * A_new / A_ref, B_y=base.B_y * A_new / A_ref)
     ctrl = design_turn(surrogate, v_ref, Omega, schedule, method=method, slip=slip,
                        samples_per_period=samples_per_period, **design_options)  # fmt: skip
-    tr = simulate(surrogate, ctrl, t_final, slip=slip,
-                  points_per_period=max(64, samples_per_period))
+    tr = simulate(
+        surrogate, ctrl, t_final, slip=slip, points_per_period=max(64, samples_per_period)
+    )
     run = simulate_free(swimmer, ctrl, t_final, steps_per_period=steps_per_period,
                         checkpoint_dir=checkpoint_dir, checkpoint_every=checkpoint_every,
                         resume=resume, progress=progress)  # fmt: skip

@@ -127,9 +127,16 @@ def load_problem(path: str | Path) -> Problem:
             raise ProblemFileError(path, f"paper.{k}", "must be a finite number")
     settings = runner.settings_from_table(_table(doc, kind, path) or {}, str(path))
     return Problem(
-        name=doc["name"], kind=kind, description=doc.get("description", ""), path=path,
-        reproduce=reproduce, sleigh=sleigh, forcing=forcing, slip=slip,
-        paper={k: float(v) for k, v in paper.items()}, settings=settings,
+        name=doc["name"],
+        kind=kind,
+        description=doc.get("description", ""),
+        path=path,
+        reproduce=reproduce,
+        sleigh=sleigh,
+        forcing=forcing,
+        slip=slip,
+        paper={k: float(v) for k, v in paper.items()},
+        settings=settings,
     )
 
 

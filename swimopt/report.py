@@ -22,7 +22,11 @@ def _file_hash(path: Path) -> str:
 
 
 def run_problem(
-    problem: Problem, out_dir: Path, *, quick: bool = False, progress: bool = True,
+    problem: Problem,
+    out_dir: Path,
+    *,
+    quick: bool = False,
+    progress: bool = True,
     resume: bool = False,
 ) -> RunOutput:
     """Run a problem into ``out_dir`` and record its result in ``result.json``.

@@ -33,15 +33,18 @@ def test_every_shipped_problem_loads():
         assert p.name == path.stem
 
 
-@pytest.mark.parametrize(("edit", "key"), [
-    (("m = 1.0", "m = -1.0"), "sleigh.m"),
-    (("m = 1.0", "mass = 1.0"), "sleigh.mass"),
-    (("periods = 20", "periods = 2"), "limit_cycle.periods"),
-    (("periods = 20", "period = 20"), "limit_cycle.period"),
-    (('kind = "limit_cycle"', 'kind = "nope"'), "kind"),
-    (("Omega = 1.0", 'Omega = "fast"'), "forcing.Omega"),
-    (('description = "test"', 'description = "test"\ncolour = 1'), "colour"),
-])
+@pytest.mark.parametrize(
+    ("edit", "key"),
+    [
+        (("m = 1.0", "m = -1.0"), "sleigh.m"),
+        (("m = 1.0", "mass = 1.0"), "sleigh.mass"),
+        (("periods = 20", "periods = 2"), "limit_cycle.periods"),
+        (("periods = 20", "period = 20"), "limit_cycle.period"),
+        (('kind = "limit_cycle"', 'kind = "nope"'), "kind"),
+        (("Omega = 1.0", 'Omega = "fast"'), "forcing.Omega"),
+        (('description = "test"', 'description = "test"\ncolour = 1'), "colour"),
+    ],
+)
 def test_bad_problem_files_name_file_and_key(tmp_path, edit, key):
     path = tmp_path / "bad.toml"
     path.write_text(GOOD.replace(*edit))
@@ -109,12 +112,27 @@ def test_cli_identify_from_a_marker_csv(tmp_path, capsys):
 
     robot = SleighParams(m=2.0, b=0.08, c=8.0, I=0.03)
     traj = simulate(robot, CosineTorque(A=0.67, Omega=2 * math.pi), 90.0, points_per_period=60)
-    track = synthetic_marker_track(traj.t, traj.x, traj.y, traj.theta, separation=0.2,
-                                   noise=1e-3, rng=3)
+    track = synthetic_marker_track(
+        traj.t, traj.x, traj.y, traj.theta, separation=0.2, noise=1e-3, rng=3
+    )
     csv = track.save_csv(tmp_path / "film.csv")
     out = tmp_path / "out"
-    code = main(["identify", str(csv), "--A", "0.67", "--Omega", str(2 * math.pi),
-                 "--periods", "40", "--drift-tol", "0.02", "--out", str(out)])
+    code = main(
+        [
+            "identify",
+            str(csv),
+            "--A",
+            "0.67",
+            "--Omega",
+            str(2 * math.pi),
+            "--periods",
+            "40",
+            "--drift-tol",
+            "0.02",
+            "--out",
+            str(out),
+        ]
+    )
     assert code == 0
     summary = json.loads((out / "summary.json").read_text())
     assert abs(summary["surrogate"]["alpha"] - robot.alpha) / robot.alpha < 0.02

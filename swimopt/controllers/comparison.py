@@ -65,8 +65,9 @@ def waypoint_schedule(
         raise InvalidParameterError("waypoints", waypoints, "distinct consecutive points")
     bearings = np.degrees(np.unwrap(np.arctan2(legs[:, 1], legs[:, 0])))
     switches = t_first + np.cumsum(lengths[:-1]) / v_ref
-    steps = [(0.0, float(bearings[0]))] + [(float(t), float(b))
-                                           for t, b in zip(switches, bearings[1:], strict=True)]
+    steps = [(0.0, float(bearings[0]))] + [
+        (float(t), float(b)) for t, b in zip(switches, bearings[1:], strict=True)
+    ]
     return HeadingSchedule.from_degrees(steps), switches
 
 
@@ -125,8 +126,16 @@ def turn_metrics(
         before = (pa.t_end <= ts) & (pa.t_end > ts - preview_margin * T)
         left = np.nonzero(before & (np.abs(h - old) > band_deg))[0]
         lead = float(ts - pa.t_end[left[0]]) if left.size else 0.0
-        turns.append({"t_switch": float(ts), "from_deg": float(old), "to_deg": float(new),
-                      "settling_time": settle, "overshoot": overshoot, "lead_time": lead})
+        turns.append(
+            {
+                "t_switch": float(ts),
+                "from_deg": float(old),
+                "to_deg": float(new),
+                "settling_time": settle,
+                "overshoot": overshoot,
+                "lead_time": lead,
+            }
+        )
     speed = pa.mean_speed[skip_periods:]
     peak = float(np.max(np.abs(traj.tau)))
     t = getattr(traj, "t", None)
@@ -198,24 +207,30 @@ def run_controllers(
     runs = []
     for label, options in setups:
         method = label.split()[0]
-        ctrl = design_turn(params, v_ref, Omega, schedule, method=method, tau_max=tau_max,
-                           slip=slip, **options)
+        ctrl = design_turn(
+            params, v_ref, Omega, schedule, method=method, tau_max=tau_max, slip=slip, **options
+        )
         timed = _Timed(ctrl)
         traj = simulate(params, timed, t_final, slip=slip, progress=progress)
-        steps = (ctrl.stats.solve_time if hasattr(ctrl, "stats") else timed.times)
-        metrics = turn_metrics(traj, schedule, v_ref=v_ref, tau_max=tau_max,
-                               step_times=timed.times)
+        steps = ctrl.stats.solve_time if hasattr(ctrl, "stats") else timed.times
+        metrics = turn_metrics(traj, schedule, v_ref=v_ref, tau_max=tau_max, step_times=timed.times)
         if hasattr(ctrl, "stats"):
             s = ctrl.stats.summary()
-            metrics.update({
-                "solve_time_median_ms": s["solve_time_median_ms"],
-                "solve_time_p95_ms": s["solve_time_p95_ms"],
-                "failed_solves": s["failed_solves"],
-            })
+            metrics.update(
+                {
+                    "solve_time_median_ms": s["solve_time_median_ms"],
+                    "solve_time_p95_ms": s["solve_time_p95_ms"],
+                    "failed_solves": s["failed_solves"],
+                }
+            )
         else:
-            metrics.update({"solve_time_median_ms": float(np.median(steps) * 1e3),
-                            "solve_time_p95_ms": float(np.percentile(steps, 95) * 1e3),
-                            "failed_solves": 0})
+            metrics.update(
+                {
+                    "solve_time_median_ms": float(np.median(steps) * 1e3),
+                    "solve_time_p95_ms": float(np.percentile(steps, 95) * 1e3),
+                    "failed_solves": 0,
+                }
+            )
         if hasattr(ctrl, "design"):
             metrics["K_I"] = ctrl.design.K_I
         elif hasattr(ctrl, "inner") and hasattr(ctrl.inner, "design"):
@@ -224,8 +239,14 @@ def run_controllers(
     return runs
 
 
-def plot_comparison(runs: Sequence[TurnRun], schedule: HeadingSchedule, *, v_ref: float,
-                    tau_max: float | None = None, title: str = ""):
+def plot_comparison(
+    runs: Sequence[TurnRun],
+    schedule: HeadingSchedule,
+    *,
+    v_ref: float,
+    tau_max: float | None = None,
+    title: str = "",
+):
     """Mean heading, mean speed and torque of several runs, one above the other."""
     import matplotlib.pyplot as plt
 

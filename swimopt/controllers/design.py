@@ -108,10 +108,14 @@ def _analyse(limit_cycle, K_I, N, step_deg, band_deg, t_end, *, margins=True, re
     else:
         settle = float(t[outside[-1] + 1]) if outside.size else 0.0
     return {
-        "gain_margin": float(gm), "phase_margin_deg": float(pm), "crossover": float(wcp),
+        "gain_margin": float(gm),
+        "phase_margin_deg": float(pm),
+        "crossover": float(wcp),
         "spectral_radius": rho,
         "overshoot": float(max(0.0, np.max(y) - 1.0)) if rho < 1 else float("inf"),
-        "settling_time": settle, "t": t, "y": y,
+        "settling_time": settle,
+        "t": t,
+        "y": y,
     }
 
 
@@ -163,11 +167,27 @@ class IntegralGainDesign:
     response: np.ndarray = field(repr=False)
 
     def to_dict(self) -> dict:
-        return {k: getattr(self, k) for k in (
-            "K_I", "criterion", "target_phase_margin_deg", "phase_margin_deg", "gain_margin",
-            "crossover", "spectral_radius", "time_constant", "predicted_overshoot",
-            "predicted_settling_time", "damping", "u_c", "Omega", "samples_per_period",
-            "step_deg", "band_deg")}
+        return {
+            k: getattr(self, k)
+            for k in (
+                "K_I",
+                "criterion",
+                "target_phase_margin_deg",
+                "phase_margin_deg",
+                "gain_margin",
+                "crossover",
+                "spectral_radius",
+                "time_constant",
+                "predicted_overshoot",
+                "predicted_settling_time",
+                "damping",
+                "u_c",
+                "Omega",
+                "samples_per_period",
+                "step_deg",
+                "band_deg",
+            )
+        }
 
     def plot(self, ax=None):
         """The predicted step response of the mean heading (averaged model)."""
@@ -190,8 +210,13 @@ class IntegralGainDesign:
         d = Path(directory)
         d.mkdir(parents=True, exist_ok=True)
         (d / "integral_gain.json").write_text(json.dumps(self.to_dict(), indent=2))
-        np.savetxt(d / "integral_gain_step.csv", np.column_stack([self.t, self.response]),
-                   delimiter=",", header="t,normalized_mean_heading", comments="")
+        np.savetxt(
+            d / "integral_gain_step.csv",
+            np.column_stack([self.t, self.response]),
+            delimiter=",",
+            header="t,normalized_mean_heading",
+            comments="",
+        )
         return d
 
 
@@ -237,8 +262,9 @@ def integral_gain(
     step_deg = check_positive("step_deg", step_deg)
     band_deg = check_positive("band_deg", band_deg)
     if limit_cycle.u_c <= 0:
-        raise InvalidParameterError("limit_cycle.u_c", limit_cycle.u_c,
-                                    "> 0 (a sleigh swimming forward)")
+        raise InvalidParameterError(
+            "limit_cycle.u_c", limit_cycle.u_c, "> 0 (a sleigh swimming forward)"
+        )
     D = averaged_heading_damping(limit_cycle)
     T = 2 * math.pi / limit_cycle.Omega
     alpha = limit_cycle.params.alpha
@@ -247,14 +273,16 @@ def integral_gain(
     K_unit = D / T**2
 
     def pm_of(K):
-        return _analyse(limit_cycle, K, N, step_deg, band_deg, t_end,
-                        response=False)["phase_margin_deg"]
+        return _analyse(limit_cycle, K, N, step_deg, band_deg, t_end, response=False)[
+            "phase_margin_deg"
+        ]
 
     if criterion == "phase_margin":
         lo, hi = 1e-4 * K_unit, 1e2 * K_unit
         if pm_of(lo) < pm_target:
-            raise InvalidParameterError("phase_margin", phase_margin,
-                                        "a margin reachable by this loop (lower it)")
+            raise InvalidParameterError(
+                "phase_margin", phase_margin, "a margin reachable by this loop (lower it)"
+            )
         for _ in range(60):  # bisection in log K: the margin falls as the gain rises
             mid = math.sqrt(lo * hi)
             if pm_of(mid) > pm_target:
@@ -266,28 +294,43 @@ def integral_gain(
         K = math.sqrt(lo * hi)
     else:
         grid = K_unit * np.logspace(-2, 1, 31)
-        times = [_analyse(limit_cycle, k, N, step_deg, band_deg, t_end,
-                          margins=False)["settling_time"] for k in grid]
+        times = [
+            _analyse(limit_cycle, k, N, step_deg, band_deg, t_end, margins=False)["settling_time"]
+            for k in grid
+        ]
         i = int(np.argmin(times))
         if not math.isfinite(times[i]):
-            raise InvalidParameterError("criterion", criterion,
-                                        "'phase_margin' (no gain settles on this model)")
+            raise InvalidParameterError(
+                "criterion", criterion, "'phase_margin' (no gain settles on this model)"
+            )
         lo, hi = grid[max(i - 1, 0)], grid[min(i + 1, grid.size - 1)]
         fine = np.geomspace(lo, hi, 21)
-        times = [_analyse(limit_cycle, k, N, step_deg, band_deg, t_end,
-                          margins=False)["settling_time"] for k in fine]
+        times = [
+            _analyse(limit_cycle, k, N, step_deg, band_deg, t_end, margins=False)["settling_time"]
+            for k in fine
+        ]
         K = float(fine[int(np.argmin(times))])
     a = _analyse(limit_cycle, K, N, step_deg, band_deg, t_end)
     h = T / N
     return IntegralGainDesign(
-        K_I=float(K), criterion=criterion,
+        K_I=float(K),
+        criterion=criterion,
         target_phase_margin_deg=pm_target if criterion == "phase_margin" else None,
-        phase_margin_deg=a["phase_margin_deg"], gain_margin=a["gain_margin"],
-        crossover=a["crossover"], spectral_radius=a["spectral_radius"],
+        phase_margin_deg=a["phase_margin_deg"],
+        gain_margin=a["gain_margin"],
+        crossover=a["crossover"],
+        spectral_radius=a["spectral_radius"],
         time_constant=float(-h / math.log(a["spectral_radius"])),
-        predicted_overshoot=a["overshoot"], predicted_settling_time=a["settling_time"],
-        damping=D, u_c=float(limit_cycle.u_c), Omega=float(limit_cycle.Omega),
-        samples_per_period=N, step_deg=step_deg, band_deg=band_deg, t=a["t"], response=a["y"],
+        predicted_overshoot=a["overshoot"],
+        predicted_settling_time=a["settling_time"],
+        damping=D,
+        u_c=float(limit_cycle.u_c),
+        Omega=float(limit_cycle.Omega),
+        samples_per_period=N,
+        step_deg=step_deg,
+        band_deg=band_deg,
+        t=a["t"],
+        response=a["y"],
     )
 
 
@@ -357,13 +400,15 @@ def design_turn(
     if method not in METHODS:
         raise InvalidParameterError("method", method, f"one of {METHODS}")
     if method == "integral" and mpc_options:
-        raise InvalidParameterError("mpc_options", sorted(mpc_options),
-                                    "empty for method='integral'")
+        raise InvalidParameterError(
+            "mpc_options", sorted(mpc_options), "empty for method='integral'"
+        )
     v_ref = check_positive("v_ref", v_ref)
     Omega = check_positive("Omega", Omega)
     if not isinstance(heading_schedule, HeadingSchedule):
-        heading_schedule = HeadingSchedule.constant(check_real("heading_schedule",
-                                                               heading_schedule))
+        heading_schedule = HeadingSchedule.constant(
+            check_real("heading_schedule", heading_schedule)
+        )
     if tau_max is not None:
         tau_max = check_positive("tau_max", tau_max)
     lc = amplitude_for_speed(params, v_ref, Omega, slip=slip, harmonics=harmonics)
@@ -372,19 +417,32 @@ def design_turn(
         N = 32 if samples_per_period is None else samples_per_period
         if tau_max is not None and tau_max <= A:
             raise InvalidParameterError(
-                "tau_max", tau_max,
-                f"> A = {A:.6g} (the speed-tracking amplitude of the integral law)")
-        design = integral_gain(lc, criterion=criterion, phase_margin=phase_margin,
-                               samples_per_period=N)
-        ctrl = IntegralHeading(A=A, Omega=Omega, K_I=design.K_I, schedule=heading_schedule,
-                               samples_per_period=N)
+                "tau_max",
+                tau_max,
+                f"> A = {A:.6g} (the speed-tracking amplitude of the integral law)",
+            )
+        design = integral_gain(
+            lc, criterion=criterion, phase_margin=phase_margin, samples_per_period=N
+        )
+        ctrl = IntegralHeading(
+            A=A, Omega=Omega, K_I=design.K_I, schedule=heading_schedule, samples_per_period=N
+        )
         ctrl.design = design
         ctrl.limit_cycle = lc
         if tau_max is not None:
             ctrl = TorqueLimit(ctrl, tau_max)
         return ctrl
     N = 8 if samples_per_period is None else samples_per_period
-    ctrl = MPCController(params, A=A, Omega=Omega, v_ref=v_ref, schedule=heading_schedule,
-                         slip=slip, tau_max=tau_max, samples_per_period=N, **mpc_options)
+    ctrl = MPCController(
+        params,
+        A=A,
+        Omega=Omega,
+        v_ref=v_ref,
+        schedule=heading_schedule,
+        slip=slip,
+        tau_max=tau_max,
+        samples_per_period=N,
+        **mpc_options,
+    )
     ctrl.limit_cycle = lc
     return ctrl

@@ -101,8 +101,12 @@ class MPCWeights:
         )
 
     def to_dict(self) -> dict:
-        return {"heading": self.heading, "speed": self.speed, "torque": self.torque,
-                "rotor_slack": self.rotor_slack}
+        return {
+            "heading": self.heading,
+            "speed": self.speed,
+            "torque": self.torque,
+            "rotor_slack": self.rotor_slack,
+        }
 
 
 @dataclass(frozen=True)
@@ -254,10 +258,20 @@ class _Layout:
 
 def _split_p(P, L: _Layout) -> dict:
     out, i = {}, 0
-    for name, size in [("t0", 1), ("p", 7), ("s0", L.nx), ("hth", L.n_per), ("hx", L.n_per),
-                       ("hy", L.n_per), ("ref", L.n), ("uff", L.n), ("v_ref", 1), ("wth", 1),
-                       ("wv", 1), ("wu", 1)] + ([("Ir", 1), ("rmax", 1), ("ws", 1)]
-                                                 if L.rotor else []):
+    for name, size in [
+        ("t0", 1),
+        ("p", 7),
+        ("s0", L.nx),
+        ("hth", L.n_per),
+        ("hx", L.n_per),
+        ("hy", L.n_per),
+        ("ref", L.n),
+        ("uff", L.n),
+        ("v_ref", 1),
+        ("wth", 1),
+        ("wv", 1),
+        ("wu", 1),
+    ] + ([("Ir", 1), ("rmax", 1), ("ws", 1)] if L.rotor else []):
         out[name] = P[i : i + size]
         i += size
     return out
@@ -285,8 +299,16 @@ def _objective_terms(theta, x, y, U, q, L: _Layout):
 
 
 @lru_cache(maxsize=8)
-def _build(n_per: int, n: int, substeps: int, rotor: bool, solver: str, max_iter: int,
-           extra_options: tuple = (), jit: bool = False):
+def _build(
+    n_per: int,
+    n: int,
+    substeps: int,
+    rotor: bool,
+    solver: str,
+    max_iter: int,
+    extra_options: tuple = (),
+    jit: bool = False,
+):
     L = _Layout(n_per, n, 6 if rotor else 5, rotor)
     F = _rk4(n_per, substeps, rotor)
     w = ca.SX.sym("w", L.n_w)
@@ -315,28 +337,57 @@ def _build(n_per: int, n: int, substeps: int, rotor: bool, solver: str, max_iter
     x = ca.vertcat(q["hx"], X[2, :].T)
     y = ca.vertcat(q["hy"], X[3, :].T)
     J = _objective_terms(
-        [theta[i] for i in range(theta.shape[0])], [x[i] for i in range(x.shape[0])],
-        [y[i] for i in range(y.shape[0])], [U[i] for i in range(n)], q, L,
+        [theta[i] for i in range(theta.shape[0])],
+        [x[i] for i in range(x.shape[0])],
+        [y[i] for i in range(y.shape[0])],
+        [U[i] for i in range(n)],
+        q,
+        L,
     )
     if rotor:
         J = J + q["ws"] * ca.sum1(Sl + Sl**2) / n_per
     nlp = {"x": w, "p": P, "f": J, "g": ca.vertcat(*g)}
     if solver == "ipopt":
-        opts = {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False,
-                "ipopt.tol": 1e-6, "ipopt.max_iter": max_iter,
-                "ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-3,
-                "ipopt.warm_start_bound_push": 1e-6, "ipopt.warm_start_mult_bound_push": 1e-6}
+        opts = {
+            "ipopt.print_level": 0,
+            "ipopt.sb": "yes",
+            "print_time": False,
+            "ipopt.tol": 1e-6,
+            "ipopt.max_iter": max_iter,
+            "ipopt.warm_start_init_point": "yes",
+            "ipopt.mu_init": 1e-3,
+            "ipopt.warm_start_bound_push": 1e-6,
+            "ipopt.warm_start_mult_bound_push": 1e-6,
+        }
     else:
-        opts = {"qpsol": "qrqp", "print_time": False, "print_header": False,
-                "print_iteration": False, "print_status": False, "max_iter": max_iter,
-                "qpsol_options": {"print_iter": False, "print_header": False,
-                                  "print_info": False, "error_on_fail": False},
-                "error_on_fail": False, "tol_pr": 1e-8, "tol_du": 1e-6}
+        opts = {
+            "qpsol": "qrqp",
+            "print_time": False,
+            "print_header": False,
+            "print_iteration": False,
+            "print_status": False,
+            "max_iter": max_iter,
+            "qpsol_options": {
+                "print_iter": False,
+                "print_header": False,
+                "print_info": False,
+                "error_on_fail": False,
+            },
+            "error_on_fail": False,
+            "tol_pr": 1e-8,
+            "tol_du": 1e-6,
+        }
     opts.update(dict(extra_options))
     if jit:
         # compile the NLP's functions (derivatives included) to C once per process
-        opts.update({"jit": True, "compiler": "shell", "jit_cleanup": True,
-                     "jit_options": {"flags": ["-O2"], "verbose": False}})
+        opts.update(
+            {
+                "jit": True,
+                "compiler": "shell",
+                "jit_cleanup": True,
+                "jit_options": {"flags": ["-O2"], "verbose": False},
+            }
+        )
     nlp_solver = ca.nlpsol(f"mpc_{solver}_{n_per}_{n}_{int(rotor)}", solver, nlp, opts)
     return L, nlp_solver, np.array(lbg, dtype=float), np.array(ubg, dtype=float)
 
@@ -438,24 +489,29 @@ class MPCController:
             schedule = HeadingSchedule.constant(check_real("schedule", schedule))
         self.schedule = schedule
         self.slip = resolve_slip(slip)
-        self.samples_per_period = check_int("samples_per_period", samples_per_period,
-                                            low=4, high=64)
+        self.samples_per_period = check_int(
+            "samples_per_period", samples_per_period, low=4, high=64
+        )
         self.horizon_periods = check_int("horizon_periods", horizon_periods, low=2, high=10)
         self.substeps = check_int("substeps", substeps, low=1, high=8)
         self.tau_max = None if tau_max is None else check_positive("tau_max", tau_max)
         if self.tau_max is not None and self.tau_max <= 0.25 * math.pi * self.A:
             raise InvalidParameterError(
-                "tau_max", tau_max,
+                "tau_max",
+                tau_max,
                 f"> (pi/4) A = {0.25 * math.pi * self.A:.6g}: below it no waveform bounded by "
                 "tau_max has the fundamental A that the mean speed needs",
             )
-        self.rotor_inertia = (None if rotor_inertia is None
-                              else check_positive("rotor_inertia", rotor_inertia))
+        self.rotor_inertia = (
+            None if rotor_inertia is None else check_positive("rotor_inertia", rotor_inertia)
+        )
         if rotor_speed_max is not None and self.rotor_inertia is None:
-            raise InvalidParameterError("rotor_speed_max", rotor_speed_max,
-                                        "None unless rotor_inertia is given")
-        self.rotor_speed_max = (None if rotor_speed_max is None
-                                else check_positive("rotor_speed_max", rotor_speed_max))
+            raise InvalidParameterError(
+                "rotor_speed_max", rotor_speed_max, "None unless rotor_inertia is given"
+            )
+        self.rotor_speed_max = (
+            None if rotor_speed_max is None else check_positive("rotor_speed_max", rotor_speed_max)
+        )
         if weights is None:
             weights = MPCWeights()
         require("weights", weights, MPCWeights)
@@ -477,8 +533,14 @@ class MPCController:
         self._n = self.horizon_periods * self.samples_per_period
         self._rotor = self.rotor_inertia is not None
         self._L, self._solver, self._lbg, self._ubg = _build(
-            self.samples_per_period, self._n, self.substeps, self._rotor, solver, self.max_iter,
-            tuple(sorted((solver_options or {}).items())), jit,
+            self.samples_per_period,
+            self._n,
+            self.substeps,
+            self._rotor,
+            solver,
+            self.max_iter,
+            tuple(sorted((solver_options or {}).items())),
+            jit,
         )
         self._F = _rk4(self.samples_per_period, self.substeps, self._rotor)
         self._p_model = parameter_vector(params, self.slip, self.Omega)
@@ -501,9 +563,19 @@ class MPCController:
         self._last_t: float | None = None
         self._last_u = 0.0
         self._failures = 0
-        self._log: dict[str, list] = {k: [] for k in (
-            "t", "tau", "solve_time", "iterations", "success", "rotor_speed",
-            "rotor_violation", "objective")}
+        self._log: dict[str, list] = {
+            k: []
+            for k in (
+                "t",
+                "tau",
+                "solve_time",
+                "iterations",
+                "success",
+                "rotor_speed",
+                "rotor_violation",
+                "objective",
+            )
+        }
         self.last_plan: dict[str, np.ndarray] | None = None
 
     def command(self, state: PlantState) -> TorqueCommand:
@@ -563,8 +635,11 @@ class MPCController:
             self._hist[key].append(val)
         self._last_t, self._last_u = t0, u
         X = L.X(self._w0)
-        self.last_plan = {"t": t0 + self.sample_time * np.arange(L.n + 1),
-                          "theta": np.asarray(X[4]), "u": np.asarray(L.U(self._w0))}
+        self.last_plan = {
+            "t": t0 + self.sample_time * np.arange(L.n + 1),
+            "theta": np.asarray(X[4]),
+            "u": np.asarray(L.U(self._w0)),
+        }
         return TorqueCommand(0.0, self.Omega, u)
 
     # ------------------------------------------------------------------ parts
@@ -577,8 +652,18 @@ class MPCController:
     def _parameters(self, t0: float, s: np.ndarray, hist: dict | None = None) -> np.ndarray:
         hist = self._hist if hist is None else hist
         uff = feedforward_torque(self._A_ff, self.Omega, self.sample_time, t0, self._n)
-        parts = [[t0], self._p_model, s, list(hist["theta"]), list(hist["x"]),
-                 list(hist["y"]), self._references(t0), uff, [self.v_ref], self._w]
+        parts = [
+            [t0],
+            self._p_model,
+            s,
+            list(hist["theta"]),
+            list(hist["x"]),
+            list(hist["y"]),
+            self._references(t0),
+            uff,
+            [self.v_ref],
+            self._w,
+        ]
         if self._rotor:
             rmax = self.rotor_speed_max if self.rotor_speed_max is not None else 1e9
             parts.append([self.rotor_inertia, rmax, self.weights.rotor_slack])
@@ -606,8 +691,16 @@ class MPCController:
             U_old = np.asarray(L.U(self._w0)).ravel()
             # shift by one sample; the new last move repeats the one a period before
             U = np.append(U_old[1:], U_old[L.n - N])
-            X = np.column_stack([X_old[:, 1:], np.asarray(self._F(
-                t0 + (L.n - 1) * self.sample_time, X_old[:, -1], U[-1], self._p_model)).ravel()])
+            X = np.column_stack(
+                [
+                    X_old[:, 1:],
+                    np.asarray(
+                        self._F(
+                            t0 + (L.n - 1) * self.sample_time, X_old[:, -1], U[-1], self._p_model
+                        )
+                    ).ravel(),
+                ]
+            )
             X[:, 0] = s
         return L.pack(X, U)
 
@@ -616,7 +709,8 @@ class MPCController:
         X[:, 0] = s
         for k, u in enumerate(U):
             X[:, k + 1] = np.asarray(
-                self._F(t0 + k * self.sample_time, X[:, k], u, self._p_model)).ravel()
+                self._F(t0 + k * self.sample_time, X[:, k], u, self._p_model)
+            ).ravel()
         return X
 
     def _record(self, t0, s, u, solve_time, st, ok, objective) -> None:
@@ -655,18 +749,28 @@ class MPCController:
     def settings(self) -> dict:
         """The controller's settings (JSON-ready)."""
         return {
-            "method": "mpc", "A": self.A, "Omega": self.Omega, "v_ref": self.v_ref,
-            "tau_max": self.tau_max, "samples_per_period": self.samples_per_period,
-            "horizon_periods": self.horizon_periods, "substeps": self.substeps,
-            "rotor_inertia": self.rotor_inertia, "rotor_speed_max": self.rotor_speed_max,
-            "weights": self.weights.to_dict(), "preview": self.preview,
-            "solver": self.solver_name, "schedule": self.schedule.to_dict(),
+            "method": "mpc",
+            "A": self.A,
+            "Omega": self.Omega,
+            "v_ref": self.v_ref,
+            "tau_max": self.tau_max,
+            "samples_per_period": self.samples_per_period,
+            "horizon_periods": self.horizon_periods,
+            "substeps": self.substeps,
+            "rotor_inertia": self.rotor_inertia,
+            "rotor_speed_max": self.rotor_speed_max,
+            "weights": self.weights.to_dict(),
+            "preview": self.preview,
+            "solver": self.solver_name,
+            "schedule": self.schedule.to_dict(),
         }
 
     def __repr__(self) -> str:
-        return (f"MPCController(A={self.A:.6g}, Omega={self.Omega:.6g}, v_ref={self.v_ref:.6g}, "
-                f"tau_max={self.tau_max}, samples_per_period={self.samples_per_period}, "
-                f"horizon_periods={self.horizon_periods}, solver={self.solver_name!r})")
+        return (
+            f"MPCController(A={self.A:.6g}, Omega={self.Omega:.6g}, v_ref={self.v_ref:.6g}, "
+            f"tau_max={self.tau_max}, samples_per_period={self.samples_per_period}, "
+            f"horizon_periods={self.horizon_periods}, solver={self.solver_name!r})"
+        )
 
 
 def mpc_objective(controller: MPCController, state: PlantState, U) -> float:
@@ -686,10 +790,19 @@ def mpc_objective(controller: MPCController, state: PlantState, U) -> float:
     if c._rotor:
         s = np.append(s, c._h_rotor if c._h_rotor is not None else c.rotor_inertia * state.omega)
     N = c.samples_per_period
-    hist = {k: (list(c._hist[k]) if c._hist[k] else [v] * N)
-            for k, v in (("theta", state.theta), ("x", state.x), ("y", state.y))}
+    hist = {
+        k: (list(c._hist[k]) if c._hist[k] else [v] * N)
+        for k, v in (("theta", state.theta), ("x", state.x), ("y", state.y))
+    }
     X = c._rollout(state.t, s, U)
     q = _split_p(c._parameters(state.t, s, hist), c._L)
-    return float(_objective_terms(
-        np.concatenate([hist["theta"], X[4]]), np.concatenate([hist["x"], X[2]]),
-        np.concatenate([hist["y"], X[3]]), U, q, c._L))
+    return float(
+        _objective_terms(
+            np.concatenate([hist["theta"], X[4]]),
+            np.concatenate([hist["x"], X[2]]),
+            np.concatenate([hist["y"], X[3]]),
+            U,
+            q,
+            c._L,
+        )
+    )

@@ -46,11 +46,13 @@ class TorqueLimit:
     def __init__(self, controller, tau_max: float, *, subdivisions: int = 4) -> None:
         for attr in ("Omega", "sample_time", "command", "reset"):
             if not hasattr(controller, attr):
-                raise InvalidParameterError("controller", controller,
-                                            "an object with the Controller interface")
+                raise InvalidParameterError(
+                    "controller", controller, "an object with the Controller interface"
+                )
         if controller.sample_time is None:
-            raise InvalidParameterError("controller.sample_time", None,
-                                        "a feedback controller (not open loop)")
+            raise InvalidParameterError(
+                "controller.sample_time", None, "a feedback controller (not open loop)"
+            )
         self.inner = controller
         self.tau_max = check_positive("tau_max", tau_max)
         self.subdivisions = check_int("subdivisions", subdivisions, low=1, high=64)

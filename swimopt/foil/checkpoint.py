@@ -82,7 +82,8 @@ def load(path: Path, settings: dict):
             a, b = json.loads(stored), json.loads(_settings_json(settings))
             diff = sorted(k for k in set(a) | set(b) if a.get(k) != b.get(k))
             raise InvalidParameterError(
-                "checkpoint", str(path),
+                "checkpoint",
+                str(path),
                 f"a checkpoint of the same run (settings differ in: {', '.join(diff)})",
             )
         fs = d["flow_scalars"]

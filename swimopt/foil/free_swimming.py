@@ -203,8 +203,14 @@ class FreeSwimmer:
     def solver(self) -> PanelSolver:
         """A panel solver for the body (influence matrices built here)."""
         # a single pass per call: the free swimmer iterates the wake panel itself (_Stepper)
-        return PanelSolver(self.body, density=self.density, core_radius=self.core_radius,
-                           wake_method=self.wake_method, tolerance=1e100, max_iterations=1)
+        return PanelSolver(
+            self.body,
+            density=self.density,
+            core_radius=self.core_radius,
+            wake_method=self.wake_method,
+            tolerance=1e100,
+            max_iterations=1,
+        )
 
     def to_dict(self) -> dict:
         b = self.body
@@ -699,7 +705,8 @@ def _check_controller(controller) -> None:
     for attr in ("Omega", "sample_time", "command", "reset"):
         if not hasattr(controller, attr):
             raise InvalidParameterError(
-                "controller", controller,
+                "controller",
+                controller,
                 "an object with the controller interface of swimopt.torque",
             )
 
@@ -792,7 +799,8 @@ def simulate_free(
         sample_every = round(ts / dt)
         if sample_every < 1 or abs(sample_every * dt - ts) > 1e-9 * ts:
             raise InvalidParameterError(
-                "controller.sample_time", ts,
+                "controller.sample_time",
+                ts,
                 f"a whole number of time steps dt = T/steps_per_period = {dt:.6g} s",
             )
     if stop_after is not None:
@@ -856,8 +864,9 @@ def simulate_free(
             tau = float(cmd(t))
             if k >= 3:  # quadratic extrapolation of the last three steps (from the record)
                 a = rec.a
-                hist = np.array([[a["u_x"][i], a["v"][i], a["omega"][i]]
-                                 for i in (k, k - 1, k - 2)])
+                hist = np.array(
+                    [[a["u_x"][i], a["v"][i], a["omega"][i]] for i in (k, k - 1, k - 2)]
+                )
                 guess = 3.0 * hist[0] - 3.0 * hist[1] + hist[2]
             elif k >= 1:
                 guess = 2.0 * V_prev - V_prev2
@@ -960,5 +969,3 @@ class _Record:
         a["pushed"][i] = pushed
         a["panel_limited"][i] = int(limited)
         a["inexact"][i] = int(inexact)
-
-

@@ -68,7 +68,8 @@ def _check_series(t, u_x, omega, u_y=None) -> tuple[np.ndarray, ...]:
     if steps.size and np.any(steps <= 0):
         i = int(np.argmax(steps <= 0))
         raise InvalidParameterError(
-            "t", f"t[{i}]={arrays['t'][i]!r}, t[{i + 1}]={arrays['t'][i + 1]!r}",
+            "t",
+            f"t[{i}]={arrays['t'][i]!r}, t[{i + 1}]={arrays['t'][i + 1]!r}",
             "strictly increasing",
         )
     return tuple(arrays.get(k) for k in ("t", "u_x", "omega", "u_y"))
@@ -216,7 +217,8 @@ def fit_limit_cycle(
     if periods is None:
         if n_whole < 1:
             raise InsufficientDataError(
-                "t", f"a record of {span:.6g} time units",
+                "t",
+                f"a record of {span:.6g} time units",
                 f"at least one whole forcing period T={T:.6g}",
             )
         periods = min(10, max(2, n_whole // 2)) if n_whole >= 2 else 1
@@ -224,7 +226,8 @@ def fit_limit_cycle(
         periods = check_int("periods", periods, low=1)
         if periods > n_whole:
             raise InsufficientDataError(
-                "periods", periods,
+                "periods",
+                periods,
                 f"<= {n_whole}, the whole periods of T={T:.6g} in the record",
             )
     t_end = t[-1]
@@ -245,7 +248,8 @@ def fit_limit_cycle(
     if gaps.size and gaps.max() > max_gap:
         i = int(np.argmax(gaps))
         raise InsufficientDataError(
-            "t", f"a gap of {gaps[i]:.6g} between t={t_win[i]:.6g} and t={t_win[i + 1]:.6g}",
+            "t",
+            f"a gap of {gaps[i]:.6g} between t={t_win[i]:.6g} and t={t_win[i + 1]:.6g}",
             f"sampled without gaps longer than T/(4K) = {max_gap:.6g} in the fitted window "
             "(interpolate short gaps, or fit periods after the gap)",
         )
@@ -258,7 +262,8 @@ def fit_limit_cycle(
         n_sel = int(sel.sum())
         if n_sel < min_per_period:
             raise InsufficientDataError(
-                "t", f"{n_sel} samples in period [{lo:.6g}, {hi:.6g}]",
+                "t",
+                f"{n_sel} samples in period [{lo:.6g}, {hi:.6g}]",
                 f"at least {min_per_period} samples per period for K={K} (a gap, or a "
                 "sampling too sparse for the harmonics)",
             )
@@ -272,9 +277,7 @@ def fit_limit_cycle(
     res_x = rms(ux_w - ux_fit) / scale_x
     res_w = rms(w_w - w_fit) / scale_w
     nx = 2 * K + 1
-    drift, drift_stderr, drift_consecutive, significant = _drift(
-        per_period, nx, scale_x, scale_w
-    )
+    drift, drift_stderr, drift_consecutive, significant = _drift(per_period, nx, scale_x, scale_w)
     stats = {
         "solver": "lstsq",
         "status": "converged",
@@ -314,4 +317,3 @@ def fit_limit_cycle(
         params=None,
         stats=stats,
     )
-

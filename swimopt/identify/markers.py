@@ -98,23 +98,30 @@ class MarkerTrack:
         rear = _finite("rear", self.rear, ndim=2)
         for name, a in (("front", front), ("rear", rear)):
             if a.shape != (t.size, 2):
-                raise MarkerDataError(name, f"array of shape {a.shape}",
-                                      f"shape ({t.size}, 2), one (x, y) per time",
-                                      problem="format")
+                raise MarkerDataError(
+                    name,
+                    f"array of shape {a.shape}",
+                    f"shape ({t.size}, 2), one (x, y) per time",
+                    problem="format",
+                )
         steps = np.diff(t)
         if np.any(steps <= 0):
             i = int(np.argmax(steps <= 0))
             raise MarkerDataError(
-                "t", f"t[{i}]={t[i]!r} followed by t[{i + 1}]={t[i + 1]!r}",
+                "t",
+                f"t[{i}]={t[i]!r} followed by t[{i + 1}]={t[i + 1]!r}",
                 "strictly increasing (sort the frames, drop duplicates)",
                 problem="non_monotonic",
             )
         sep = np.hypot(*(front - rear).T)
         if np.any(sep == 0):
             i = int(np.argmax(sep == 0))
-            raise MarkerDataError("front", f"front == rear at t={t[i]!r}",
-                                  "distinct from the rear marker (the heading is undefined)",
-                                  problem="coincident_markers")
+            raise MarkerDataError(
+                "front",
+                f"front == rear at t={t[i]!r}",
+                "distinct from the rear marker (the heading is undefined)",
+                problem="coincident_markers",
+            )
         object.__setattr__(self, "t", t)
         object.__setattr__(self, "front", front)
         object.__setattr__(self, "rear", rear)
@@ -140,8 +147,7 @@ class MarkerTrack:
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         data = np.column_stack([self.t, self.front, self.rear])
-        np.savetxt(path, data, delimiter=",", header=",".join(COLUMNS), comments="",
-                   fmt="%.12g")
+        np.savetxt(path, data, delimiter=",", header=",".join(COLUMNS), comments="", fmt="%.12g")
         return path
 
 
@@ -151,14 +157,18 @@ def _finite(name, value, *, ndim) -> np.ndarray:
     except (TypeError, ValueError):
         raise MarkerDataError(name, value, "an array of real numbers", problem="format") from None
     if a.ndim != ndim:
-        raise MarkerDataError(name, f"array of shape {a.shape}", f"{ndim}-dimensional",
-                              problem="format")
+        raise MarkerDataError(
+            name, f"array of shape {a.shape}", f"{ndim}-dimensional", problem="format"
+        )
     bad = ~np.isfinite(a)
     if bad.any():
         i = int(np.argmax(bad.reshape(a.shape[0], -1).any(axis=1)))
-        raise MarkerDataError(name, f"NaN or inf in sample {i}",
-                              "finite (a lost marker: interpolate it or split the record)",
-                              problem="nan")
+        raise MarkerDataError(
+            name,
+            f"NaN or inf in sample {i}",
+            "finite (a lost marker: interpolate it or split the record)",
+            problem="nan",
+        )
     return a
 
 
@@ -179,8 +189,11 @@ def load_marker_csv(path: str | Path) -> MarkerTrack:
     if not path.is_file():
         raise MarkerDataError("path", str(path), "an existing CSV file", problem="format")
     with path.open(newline="") as fh:
-        rows = [(i + 1, r) for i, r in enumerate(csv.reader(fh))
-                if r and not r[0].lstrip().startswith("#")]
+        rows = [
+            (i + 1, r)
+            for i, r in enumerate(csv.reader(fh))
+            if r and not r[0].lstrip().startswith("#")
+        ]
     if not rows:
         raise MarkerDataError("path", str(path), "a CSV with data rows", problem="too_few_samples")
     order = list(range(5))
@@ -192,7 +205,9 @@ def load_marker_csv(path: str | Path) -> MarkerTrack:
             hit = [j for j, n in enumerate(names) if n in ALIASES[col]]
             if not hit:
                 raise MarkerDataError(
-                    col, f"header {first}", f"a column named one of {ALIASES[col]}",
+                    col,
+                    f"header {first}",
+                    f"a column named one of {ALIASES[col]}",
                     problem="format",
                 )
             order.append(hit[0])
@@ -200,21 +215,27 @@ def load_marker_csv(path: str | Path) -> MarkerTrack:
     data = np.empty((len(rows), 5))
     for k, (line, r) in enumerate(rows):
         if len(r) <= max(order):
-            raise MarkerDataError("path", f"line {line}: {r}", f"at least {max(order) + 1} "
-                                  "columns", problem="format")
+            raise MarkerDataError(
+                "path", f"line {line}: {r}", f"at least {max(order) + 1} columns", problem="format"
+            )
         for j, col in enumerate(order):
             cell = r[col].strip()
             if cell == "" or cell.lower() in ("nan", "na", "null"):
                 raise MarkerDataError(
-                    COLUMNS[j], f"missing value at line {line} of {path.name}",
+                    COLUMNS[j],
+                    f"missing value at line {line} of {path.name}",
                     "present in every frame (interpolate lost markers or split the record)",
                     problem="nan",
                 )
             try:
                 data[k, j] = float(cell)
             except ValueError:
-                raise MarkerDataError(COLUMNS[j], f"{cell!r} at line {line} of {path.name}",
-                                      "a number", problem="format") from None
+                raise MarkerDataError(
+                    COLUMNS[j],
+                    f"{cell!r} at line {line} of {path.name}",
+                    "a number",
+                    problem="format",
+                ) from None
     return MarkerTrack(t=data[:, 0], front=data[:, 1:3], rear=data[:, 3:5], source=str(path))
 
 
@@ -274,23 +295,37 @@ class BodyVelocities:
         ax.plot(self.u_x, k * self.omega, color="0.55", lw=0.6, label="markers, eq. (21)")
         if limit_cycle is not None:
             tt = np.linspace(0.0, limit_cycle.period, 400)
-            ax.plot(limit_cycle.u_x(tt), k * limit_cycle.omega(tt), "k--", lw=1.8,
-                    label=f"fitted limit cycle (K={limit_cycle.harmonics})")
+            ax.plot(
+                limit_cycle.u_x(tt),
+                k * limit_cycle.omega(tt),
+                "k--",
+                lw=1.8,
+                label=f"fitted limit cycle (K={limit_cycle.harmonics})",
+            )
         ax.set_xlabel(f"$u_x$ {speed_unit}".strip())
         ax.set_ylabel(r"$\omega$ [deg/time]" if omega_deg else r"$\omega$ [rad/time]")
         ax.legend(loc="best", fontsize=8)
         return fig
 
     def to_dict(self) -> dict:
-        return {"samples": int(self.t.size), "t_start": float(self.t[0]),
-                "t_end": float(self.t[-1]), "stats": self.stats}
+        return {
+            "samples": int(self.t.size),
+            "t_start": float(self.t[0]),
+            "t_end": float(self.t[-1]),
+            "stats": self.stats,
+        }
 
     def save(self, directory: str | Path, name: str = "body_velocities") -> Path:
         d = Path(directory)
         d.mkdir(parents=True, exist_ok=True)
         cols = ["t", "x", "y", "theta", "u_x", "v_y", "omega"]
-        np.savetxt(d / f"{name}.csv", np.column_stack([getattr(self, c) for c in cols]),
-                   delimiter=",", header=",".join(cols), comments="")
+        np.savetxt(
+            d / f"{name}.csv",
+            np.column_stack([getattr(self, c) for c in cols]),
+            delimiter=",",
+            header=",".join(cols),
+            comments="",
+        )
         (d / f"{name}.json").write_text(json.dumps(self.to_dict(), indent=2))
         return d
 
@@ -337,17 +372,20 @@ def body_velocities_from_markers(
     polyorder = check_int("polyorder", polyorder, low=2, high=6)
     t = track.t
     if t.size < 2:
-        raise MarkerDataError("t", f"{t.size} samples", "at least polyorder + 2 samples",
-                              problem="too_few_samples")
+        raise MarkerDataError(
+            "t", f"{t.size} samples", "at least polyorder + 2 samples", problem="too_few_samples"
+        )
     steps = np.diff(t)
     dt = float(np.median(steps))
     if steps.max() > GAP_FACTOR * dt:
         i = int(np.argmax(steps))
         raise MarkerDataError(
-            "t", f"a gap of {steps[i]:.6g} between t={t[i]:.6g} and t={t[i + 1]:.6g} "
+            "t",
+            f"a gap of {steps[i]:.6g} between t={t[i]:.6g} and t={t[i + 1]:.6g} "
             f"({steps[i] / dt:.1f} frames)",
             f"frames at most {GAP_FACTOR} x the median interval {dt:.6g} apart (split the "
-            "record at the gap or interpolate the lost frames)", problem="gap",
+            "record at the gap or interpolate the lost frames)",
+            problem="gap",
         )
     if window is not None and window_time is not None:
         raise InvalidParameterError("window", window, "not given together with window_time")
@@ -359,8 +397,9 @@ def body_velocities_from_markers(
     if window % 2 == 0:
         raise InvalidParameterError("window", window, "an odd number of samples")
     if t.size < window:
-        raise MarkerDataError("t", f"{t.size} samples", f"at least the window, {window}",
-                              problem="too_few_samples")
+        raise MarkerDataError(
+            "t", f"{t.size} samples", f"at least the window, {window}", problem="too_few_samples"
+        )
 
     centre, theta = track.centre, track.heading
     resampled = bool(np.max(np.abs(steps - dt)) > JITTER_TOL * dt)
@@ -386,12 +425,23 @@ def body_velocities_from_markers(
     v_y = -s * vel[:, 0] + c * vel[:, 1]
     sep = track.separation
     return BodyVelocities(
-        t=t, x=pos[:, 0], y=pos[:, 1], theta=th, u_x=u_x, v_y=v_y, omega=omega,
-        stats={"dt": dt, "window": window, "window_time": window * dt,
-               "polyorder": polyorder, "resampled": resampled,
-               "marker_separation_mean": float(sep.mean()),
-               "marker_separation_std": float(sep.std()),
-               "source": track.source},
+        t=t,
+        x=pos[:, 0],
+        y=pos[:, 1],
+        theta=th,
+        u_x=u_x,
+        v_y=v_y,
+        omega=omega,
+        stats={
+            "dt": dt,
+            "window": window,
+            "window_time": window * dt,
+            "polyorder": polyorder,
+            "resampled": resampled,
+            "marker_separation_mean": float(sep.mean()),
+            "marker_separation_std": float(sep.std()),
+            "source": track.source,
+        },
     )
 
 

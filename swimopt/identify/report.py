@@ -63,10 +63,13 @@ class MarkerIdentification:
         return self.velocities.plot(ax, limit_cycle=self.limit_cycle)
 
     def to_dict(self) -> dict:
-        return {"velocities": self.velocities.to_dict(),
-                "limit_cycle": self.limit_cycle.to_dict(), "surrogate": self.fit.to_dict(),
-                "measured_mean_speed": self.measured_mean_speed,
-                "surrogate_mean_speed": self.surrogate_mean_speed}
+        return {
+            "velocities": self.velocities.to_dict(),
+            "limit_cycle": self.limit_cycle.to_dict(),
+            "surrogate": self.fit.to_dict(),
+            "measured_mean_speed": self.measured_mean_speed,
+            "surrogate_mean_speed": self.surrogate_mean_speed,
+        }
 
     def save(self, directory: str | Path) -> Path:
         """Velocities (CSV), limit cycle and surrogate (JSON), and a summary JSON."""
@@ -74,8 +77,7 @@ class MarkerIdentification:
         self.velocities.save(d)
         self.limit_cycle.save(d)
         self.fit.save(d)
-        (d / "identification.json").write_text(
-            json.dumps(self.to_dict(), indent=2, default=float))
+        (d / "identification.json").write_text(json.dumps(self.to_dict(), indent=2, default=float))
         return d
 
 
@@ -141,14 +143,16 @@ def identify_from_markers(
     Omega = check_positive("Omega", Omega)
     K = check_int("harmonics", harmonics, low=1, high=40)
     T = 2.0 * math.pi / Omega
-    vel = body_velocities_from_markers(track, window_time=window_time or T / 4.0,
-                                       polyorder=polyorder)
+    vel = body_velocities_from_markers(
+        track, window_time=window_time or T / 4.0, polyorder=polyorder
+    )
     if periods is None:
         # the second half of the record: the transient from rest is usually in the first,
         # and the drift check says if it is not; noise wants as many periods as possible
         periods = max(1, math.floor((vel.t[-1] - vel.t[0]) / T + 1e-9) // 2)
-    lc = fit_limit_cycle(vel.t, vel.u_x, vel.omega, Omega, harmonics=K, periods=periods, A=A,
-                         drift_tol=drift_tol)
+    lc = fit_limit_cycle(
+        vel.t, vel.u_x, vel.omega, Omega, harmonics=K, periods=periods, A=A, drift_tol=drift_tol
+    )
     fit = identify_surrogate(lc, CosineTorque(A=A, Omega=Omega), weights=weights)
     v_meas = measured_mean_speed(vel, Omega, lc.stats["t_start"])
     v_sur = math.nan
@@ -157,8 +161,13 @@ def identify_from_markers(
             v_sur = simulate_to_limit_cycle(fit.params, fit.torque, max_periods=3000).mean_speed(1)
         except (SimulationError, ConvergenceError):
             v_sur = math.nan
-    return MarkerIdentification(velocities=vel, limit_cycle=lc, fit=fit,
-                                measured_mean_speed=v_meas, surrogate_mean_speed=v_sur)
+    return MarkerIdentification(
+        velocities=vel,
+        limit_cycle=lc,
+        fit=fit,
+        measured_mean_speed=v_meas,
+        surrogate_mean_speed=v_sur,
+    )
 
 
 def write_identify_report(
@@ -204,9 +213,17 @@ def write_identify_report(
     import matplotlib.pyplot as plt
 
     track = load_marker_csv(csv_path)
-    res = identify_from_markers(track, A, Omega, harmonics=harmonics, periods=periods,
-                                window_time=window_time, polyorder=polyorder,
-                                drift_tol=drift_tol, weights=weights)
+    res = identify_from_markers(
+        track,
+        A,
+        Omega,
+        harmonics=harmonics,
+        periods=periods,
+        window_time=window_time,
+        polyorder=polyorder,
+        drift_tol=drift_tol,
+        weights=weights,
+    )
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     vel, lc, fit = res.velocities, res.limit_cycle, res.fit
@@ -237,12 +254,18 @@ def write_identify_report(
     plt.close(fig)
 
     summary = {
-        "data": str(csv_path), "A": A, "Omega": Omega, "harmonics": lc.harmonics,
-        "samples": int(track.t.size), "fps": 1.0 / vel.stats["dt"],
+        "data": str(csv_path),
+        "A": A,
+        "Omega": Omega,
+        "harmonics": lc.harmonics,
+        "samples": int(track.t.size),
+        "fps": 1.0 / vel.stats["dt"],
         "velocities": vel.stats,
-        "limit_cycle": {k: lc.to_dict()[k] for k in ("u_c", "A_x", "B_x", "A_w", "B_w",
-                                                     "coefficients")},
-        "fit_residual": lc.stats["fit_residual"], "drift": lc.stats["drift"],
+        "limit_cycle": {
+            k: lc.to_dict()[k] for k in ("u_c", "A_x", "B_x", "A_w", "B_w", "coefficients")
+        },
+        "fit_residual": lc.stats["fit_residual"],
+        "drift": lc.stats["drift"],
         "fitted_periods": lc.stats["periods"],
         "surrogate": {k: getattr(fit, k) for k in (*PARAMETER_NAMES, "I")},
         "status": fit.status,
@@ -280,8 +303,7 @@ def write_identify_report(
         "",
         "![fit over time](fit_time.png)",
         "",
-        f"## Surrogate sleigh, problem (39) (K = {fit.harmonics}, weights "
-        f"{fit.weights.tolist()})",
+        f"## Surrogate sleigh, problem (39) (K = {fit.harmonics}, weights {fit.weights.tolist()})",
         "",
         f"Status **{fit.status}**; solver {fit.stats.get('solver')} "
         f"({fit.stats.get('solver_status')}); scipy BVLS agrees to "
@@ -296,8 +318,7 @@ def write_identify_report(
         "",
         "| equation | residual |",
         "|---|---|",
-        *(f"| {n} | {r:.3g} |" for n, r in zip(fit.equation_names, fit.residuals,
-                                                 strict=True)),
+        *(f"| {n} | {r:.3g} |" for n, r in zip(fit.equation_names, fit.residuals, strict=True)),
         "",
         "Mean speed (18): measured over the fitted periods "
         f"{res.measured_mean_speed:.6g}; surrogate (simulated to its limit cycle) "
@@ -307,8 +328,11 @@ def write_identify_report(
         "",
     ]
     if fit.I < 0:
-        lines.insert(-3, "The implied I is negative: only alpha enters the dynamics, so the "
-                     "surrogate is valid, but it is not a physical rigid body.\n")
+        lines.insert(
+            -3,
+            "The implied I is negative: only alpha enters the dynamics, so the "
+            "surrogate is valid, but it is not a physical rigid body.\n",
+        )
     report = out / "report.md"
     report.write_text("\n".join(lines))
     return report

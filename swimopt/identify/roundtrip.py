@@ -55,8 +55,9 @@ def simulate_to_limit_cycle(
     """Simulate from rest for :func:`settling_periods` periods (at most ``max_periods``)."""
     max_periods = check_int("max_periods", max_periods, low=10)
     n = min(settling_periods(params, torque), max_periods)
-    return simulate(params, torque, n * torque.period, slip=slip,
-                    points_per_period=points_per_period)
+    return simulate(
+        params, torque, n * torque.period, slip=slip, points_per_period=points_per_period
+    )
 
 
 @dataclass(frozen=True)
@@ -112,8 +113,13 @@ class RoundTrip:
     def parameter_errors(self) -> dict[str, float]:
         """Relative errors of ``m, b, c, alpha`` and of the product ``m b``."""
         f, P = self.fit, self.params
-        return {"m": f.m / P.m - 1, "b": f.b / P.b - 1, "c": f.c / P.c - 1,
-                "alpha": f.alpha / P.alpha - 1, "mb": f.x[0] / P.mb - 1}
+        return {
+            "m": f.m / P.m - 1,
+            "b": f.b / P.b - 1,
+            "c": f.c / P.c - 1,
+            "alpha": f.alpha / P.alpha - 1,
+            "mb": f.x[0] / P.mb - 1,
+        }
 
     def plot(self, ax=None):
         """The original's limit cycle (fitted) against the surrogate's (harmonic balance)."""
@@ -127,13 +133,22 @@ class RoundTrip:
 
     def to_dict(self) -> dict:
         return {
-            "params": self.params.to_dict(), "torque": self.torque.to_dict(),
-            "harmonics": self.fit.harmonics, "status": self.fit.status,
-            "identified": {"m": self.fit.m, "b": self.fit.b, "c": self.fit.c,
-                           "alpha": self.fit.alpha, "I": self.fit.I},
+            "params": self.params.to_dict(),
+            "torque": self.torque.to_dict(),
+            "harmonics": self.fit.harmonics,
+            "status": self.fit.status,
+            "identified": {
+                "m": self.fit.m,
+                "b": self.fit.b,
+                "c": self.fit.c,
+                "alpha": self.fit.alpha,
+                "I": self.fit.I,
+            },
             "parameter_errors": self.parameter_errors,
-            "mean_speed": self.mean_speed, "surrogate_mean_speed": self.surrogate_mean_speed,
-            "speed_error": self.speed_error, "hb1_mismatch": self.hb1_mismatch,
+            "mean_speed": self.mean_speed,
+            "surrogate_mean_speed": self.surrogate_mean_speed,
+            "speed_error": self.speed_error,
+            "hb1_mismatch": self.hb1_mismatch,
             "hb1_orbit_mismatch": self.hb1_orbit_mismatch,
             "one_term_accuracy": self.one_term_accuracy,
             "ode_residual": self.ode_residual,
@@ -186,8 +201,9 @@ def round_trip(
     tr = trajectory or simulate_to_limit_cycle(params, torque, max_periods=max_periods)
     v = tr.mean_speed(1)
     hb1 = harmonic_balance(params, torque)
-    lc = fit_limit_cycle(tr.t, tr.u_x, tr.omega, torque.Omega, harmonics=harmonics,
-                         periods=fit_periods, A=torque.A)
+    lc = fit_limit_cycle(
+        tr.t, tr.u_x, tr.omega, torque.Omega, harmonics=harmonics, periods=fit_periods, A=torque.A
+    )
     fit = identify_surrogate(lc)
     v_s = math.nan
     n_s = 0
@@ -195,10 +211,18 @@ def round_trip(
         tr_s = simulate_to_limit_cycle(fit.params, torque, max_periods=max_periods)
         v_s, n_s = tr_s.mean_speed(1), tr_s.n_periods
     return RoundTrip(
-        params=params, torque=torque, fit=fit, mean_speed=v, surrogate_mean_speed=v_s,
-        hb1_mismatch=abs(hb1.mean_speed / v - 1.0), hb1_orbit_mismatch=orbit_mismatch(hb1, tr),
+        params=params,
+        torque=torque,
+        fit=fit,
+        mean_speed=v,
+        surrogate_mean_speed=v_s,
+        hb1_mismatch=abs(hb1.mean_speed / v - 1.0),
+        hb1_orbit_mismatch=orbit_mismatch(hb1, tr),
         ode_residual=hb1.ode_residual(),
-        stats={"periods": tr.n_periods, "surrogate_periods": n_s,
-               "fit_drift": lc.stats["drift"], "fit_residual": lc.stats["fit_residual"]},
+        stats={
+            "periods": tr.n_periods,
+            "surrogate_periods": n_s,
+            "fit_drift": lc.stats["drift"],
+            "fit_residual": lc.stats["fit_residual"],
+        },
     )
-

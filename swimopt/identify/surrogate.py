@@ -50,8 +50,7 @@ __all__ = ["PARAMETER_NAMES", "SurrogateFit", "equation_names", "identify_surrog
 
 PARAMETER_NAMES = ("m", "b", "c", "alpha")
 X_NAMES = ("mb", "m", "c", "alpha")
-CLARABEL_OPTIONS = {"tol_gap_abs": 1e-12, "tol_gap_rel": 1e-12, "tol_feas": 1e-12,
-                    "max_iter": 200}
+CLARABEL_OPTIONS = {"tol_gap_abs": 1e-12, "tol_gap_rel": 1e-12, "tol_feas": 1e-12, "max_iter": 200}
 ACTIVE_TOL = 1e-9  # a scaled unknown below this (relative) sits on its bound x_j = 0
 ACTIVE_THRESHOLDS = (1e-9, 1e-7, 1e-5, 1e-3)  # candidates tried by the polish
 
@@ -132,13 +131,19 @@ def _solve_scaled(G: np.ndarray, h: np.ndarray) -> tuple[np.ndarray, dict]:
             break
     else:
         raise ConvergenceError(
-            "the surrogate QP (39) failed in Clarabel", status=str(status),
+            "the surrogate QP (39) failed in Clarabel",
+            status=str(status),
             hint=f"{last_error} check that the limit cycle harmonics are finite and that "
             "the balance matrix is not degenerate (a limit cycle with zero amplitudes)",
         )
     st = problem.solver_stats
-    info = {"solver": "clarabel", "solver_status": str(status), "clarabel_attempts": attempts,
-            "iterations": int(st.num_iters or 0), "solve_time_s": float(st.solve_time or 0.0)}
+    info = {
+        "solver": "clarabel",
+        "solver_status": str(status),
+        "clarabel_attempts": attempts,
+        "iterations": int(st.num_iters or 0),
+        "solve_time_s": float(st.solve_time or 0.0),
+    }
     y_ip = np.maximum(np.asarray(y.value, dtype=float), 0.0)
     scale = max(float(np.max(y_ip)), 1e-300)
     info["polish"] = "none (no active set passed the KKT check)"
@@ -279,7 +284,9 @@ class SurrogateFit:
         if self.params is None:
             raise InvalidParameterError("params", None, "a non-degenerate surrogate")
         return harmonic_balance(
-            self.params, self.torque, slip=self.slip,
+            self.params,
+            self.torque,
+            slip=self.slip,
             harmonics=self.harmonics if harmonics is None else harmonics,
             guess=self.limit_cycle,  # the data's orbit: a start next to the answer
         )
@@ -289,13 +296,16 @@ class SurrogateFit:
         out = {
             "status": self.status,
             "x": dict(zip(X_NAMES, map(float, self.x), strict=True)),
-            "m": self.m, "b": self.b, "c": self.c, "alpha": self.alpha, "I": self.I,
+            "m": self.m,
+            "b": self.b,
+            "c": self.c,
+            "alpha": self.alpha,
+            "I": self.I,
             "harmonics": self.harmonics,
             "torque": self.torque.to_dict(),
             "slip": self.slip.to_dict(),
             "weights": [float(w) for w in self.weights],
-            "residuals": dict(zip(self.equation_names, map(float, self.residuals),
-                                  strict=True)),
+            "residuals": dict(zip(self.equation_names, map(float, self.residuals), strict=True)),
             "relative_residual": self.relative_residual,
             "singular_values": [float(s) for s in self.singular_values],
             "condition_number": float(self.condition_number),
@@ -328,8 +338,13 @@ class SurrogateFit:
         if self.params is not None:
             try:
                 own = self.surrogate_limit_cycle()
-                ax.plot(own.u_x(tt), own.omega(tt), "r-", lw=1.0,
-                        label=f"surrogate sleigh, HB (K={own.harmonics})")
+                ax.plot(
+                    own.u_x(tt),
+                    own.omega(tt),
+                    "r-",
+                    lw=1.0,
+                    label=f"surrogate sleigh, HB (K={own.harmonics})",
+                )
             except ConvergenceError:
                 pass
         ax.set_xlabel(r"$u_x$")
@@ -405,7 +420,8 @@ def identify_surrogate(
         known = limit_cycle.params is not None or limit_cycle.stats.get("torque_known", True)
         if not known:
             raise InvalidParameterError(
-                "torque", None,
+                "torque",
+                None,
                 "a CosineTorque: the limit cycle was fitted without the torque amplitude A",
             )
         torque = limit_cycle.torque

@@ -216,8 +216,7 @@ def balance_function(K: int) -> ca.Function:
     x = ca.SX.sym("x", 4)
     f = ca.SX.sym("f", 4)
     e7, e8 = balance_equations(z, x, f, K)
-    return ca.Function(f"hb_balance_K{K}", [z, x, f], [ca.vertcat(e7, e8)], ["z", "x", "f"],
-                       ["e"])
+    return ca.Function(f"hb_balance_K{K}", [z, x, f], [ca.vertcat(e7, e8)], ["z", "x", "f"], ["e"])
 
 
 def balance_residual_batch(z: np.ndarray, x, f: np.ndarray, K: int) -> np.ndarray:
@@ -249,8 +248,12 @@ def _jacobian_tensors(K: int):
         return np.einsum("ki,ij->ikj", P, B).reshape(N, -1)
 
     return {
-        "x_dUx": PxT @ dUx, "x_Ux": PxT @ Ux, "w_dW": PwT @ dW,
-        "T7w": outer(PxT, W), "T8x": outer(PwT, Ux), "T8w": outer(PwT, W),
+        "x_dUx": PxT @ dUx,
+        "x_Ux": PxT @ Ux,
+        "w_dW": PwT @ dW,
+        "T7w": outer(PxT, W),
+        "T8x": outer(PwT, Ux),
+        "T8w": outer(PwT, W),
     }
 
 
@@ -275,8 +278,9 @@ def balance_jacobian_batch(z: np.ndarray, x, f: np.ndarray, K: int) -> np.ndarra
     J[:, :nx, :nx] = m * Omega[:, None, None] * T["x_dUx"] + c * T["x_Ux"]
     J[:, :nx, nx:] = ((-2 * mb * w - m * u_y) @ T["T7w"]).reshape(n, nx, nw)
     J[:, nx:, :nx] = ((mb * w) @ T["T8x"]).reshape(n, nw, nx)
-    J[:, nx:, nx:] = (alpha * Omega[:, None, None] * T["w_dW"]
-                      + ((mb * u_x) @ T["T8w"]).reshape(n, nw, nw))
+    J[:, nx:, nx:] = alpha * Omega[:, None, None] * T["w_dW"] + ((mb * u_x) @ T["T8w"]).reshape(
+        n, nw, nw
+    )
     return J
 
 

@@ -150,8 +150,9 @@ def _tableau(scheme: str, degree: int) -> tuple[np.ndarray, np.ndarray]:
 def collocation_mesh(scheme: str, degree: int) -> CollocationMesh:
     """The points and the matrices ``C``, ``D`` of a collocation scheme (cached)."""
     tau = np.concatenate([[0.0], ca.collocation_points(degree, scheme)])
-    mesh = CollocationMesh(scheme, degree, tau, np.zeros((degree + 1, degree)),
-                           np.zeros(degree + 1))
+    mesh = CollocationMesh(
+        scheme, degree, tau, np.zeros((degree + 1, degree)), np.zeros(degree + 1)
+    )
     dL = mesh.basis_derivative(tau[1:])  # (d, d+1)
     C = dL.T.copy()
     D = mesh.basis(np.array([1.0]))[0]
@@ -196,7 +197,7 @@ def unknown_index(N: int, d: int, n: int, heading: bool):
     block = (d + 1) * n
     base = np.arange(N)[:, None] * block
     X = base + np.arange(n)[None, :]
-    Z = (base[:, :, None] + n + np.arange(d)[None, :, None] * n + np.arange(n)[None, None, :])
+    Z = base[:, :, None] + n + np.arange(d)[None, :, None] * n + np.arange(n)[None, None, :]
     size = N * block + (1 if heading else 0)
     return X, Z, size
 
@@ -224,7 +225,8 @@ def _system(N: int, d: int, heading: bool, scheme: str, with_ipopt: bool = False
     Zvec = ca.vec(Zk)  # column-major: Z_k1, ..., Z_kd, matching the w layout
     interval = ca.Function("interval", [Xk, Zvec, tk, p], [Gk, Ek])
     jac = ca.Function(
-        "interval_jac", [Xk, Zvec, tk, p],
+        "interval_jac",
+        [Xk, Zvec, tk, p],
         [ca.jacobian(Gk, Xk), ca.jacobian(Gk, Zvec), ca.jacobian(Ek, Xk), ca.jacobian(Ek, Zvec)],
     )
 
@@ -260,10 +262,20 @@ def _system(N: int, d: int, heading: bool, scheme: str, with_ipopt: bool = False
 
     ipopt = None
     if with_ipopt:
-        opts = {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False,
-                "ipopt.tol": 1e-12, "ipopt.constr_viol_tol": 1e-12, "ipopt.max_iter": 300}
-        ipopt = ca.nlpsol(f"colloc_ipopt_{N}_{d}_{n}_{scheme}", "ipopt",
-                          {"x": w, "p": p, "f": 0, "g": g_all}, opts)
+        opts = {
+            "ipopt.print_level": 0,
+            "ipopt.sb": "yes",
+            "print_time": False,
+            "ipopt.tol": 1e-12,
+            "ipopt.constr_viol_tol": 1e-12,
+            "ipopt.max_iter": 300,
+        }
+        ipopt = ca.nlpsol(
+            f"colloc_ipopt_{N}_{d}_{n}_{scheme}",
+            "ipopt",
+            {"x": w, "p": p, "f": 0, "g": g_all},
+            opts,
+        )
     return _System(N, d, n, scheme, size, residual, newton, blocks, ipopt)
 
 
@@ -461,12 +473,13 @@ class PeriodicOrbit:
             fig = ax.figure
         t = np.linspace(0.0, self.period, 16 * self.intervals + 1)
         st = self.state(t)
-        style = {"color": "k", "lw": 1.5,
-                 "label": f"collocation ({self.scheme}, N={self.intervals}, d={self.degree})"
-                 } | style
+        style = {
+            "color": "k",
+            "lw": 1.5,
+            "label": f"collocation ({self.scheme}, N={self.intervals}, d={self.degree})",
+        } | style
         ax.plot(st[:, 0], st[:, 1], **style)
-        ax.plot(self.mesh_states[:-1, 0], self.mesh_states[:-1, 1], ".", color=style["color"],
-                ms=3)
+        ax.plot(self.mesh_states[:-1, 0], self.mesh_states[:-1, 1], ".", color=style["color"], ms=3)
         ax.set_xlabel(r"$u_x$")
         ax.set_ylabel(r"$\omega$")
         return fig
@@ -474,14 +487,21 @@ class PeriodicOrbit:
     def to_dict(self) -> dict:
         mu = self.multipliers
         out = {
-            "scheme": self.scheme, "intervals": self.intervals, "degree": self.degree,
-            "heading": self.heading, "order": self.order,
-            "params": self.params.to_dict(), "torque": self.torque.to_dict(),
-            "slip": self.slip.to_dict(), "period": self.period,
-            "u_c": self.u_c, "mean_speed": self.mean_speed,
+            "scheme": self.scheme,
+            "intervals": self.intervals,
+            "degree": self.degree,
+            "heading": self.heading,
+            "order": self.order,
+            "params": self.params.to_dict(),
+            "torque": self.torque.to_dict(),
+            "slip": self.slip.to_dict(),
+            "period": self.period,
+            "u_c": self.u_c,
+            "mean_speed": self.mean_speed,
             "multipliers_real": [float(v) for v in mu.real],
             "multipliers_imag": [float(v) for v in mu.imag],
-            "spectral_radius": self.spectral_radius, "is_stable": self.is_stable,
+            "spectral_radius": self.spectral_radius,
+            "is_stable": self.is_stable,
             "stats": {k: v for k, v in self.stats.items() if _jsonable(v)},
         }
         if self.heading:
@@ -495,8 +515,13 @@ class PeriodicOrbit:
         d.mkdir(parents=True, exist_ok=True)
         (d / f"{name}.json").write_text(json.dumps(self.to_dict(), indent=2))
         data = np.column_stack([self.mesh_times, self.mesh_states])
-        np.savetxt(d / f"{name}.csv", data, delimiter=",",
-                   header=",".join(("t", *self.state_names)), comments="")
+        np.savetxt(
+            d / f"{name}.csv",
+            data,
+            delimiter=",",
+            header=",".join(("t", *self.state_names)),
+            comments="",
+        )
         return d
 
 
@@ -611,11 +636,24 @@ def periodic_orbit(
     wall = time.perf_counter() - wall
     X, Z = _unpack(system, w, heading)
     orbit = PeriodicOrbit(
-        params=params, torque=torque, slip=slip, heading=heading, scheme=scheme,
-        intervals=N, degree=d, mesh_states=X, collocation_states=Z, unknowns=w,
+        params=params,
+        torque=torque,
+        slip=slip,
+        heading=heading,
+        scheme=scheme,
+        intervals=N,
+        degree=d,
+        mesh_states=X,
+        collocation_states=Z,
+        unknowns=w,
         monodromy=M,
-        stats={"solver": solver, "status": status, "iterations": iters,
-               "wall_time_s": wall, "residual": res},
+        stats={
+            "solver": solver,
+            "status": status,
+            "iterations": iters,
+            "wall_time_s": wall,
+            "residual": res,
+        },
     )
     object.__setattr__(orbit, "stats", orbit.stats | {"defect": defect(orbit)})
     return orbit
@@ -623,8 +661,9 @@ def periodic_orbit(
 
 def parameter_values(params: SleighParams, torque: CosineTorque, slip: Slip) -> np.ndarray:
     """The collocation system's parameter vector, :data:`PARAM_NAMES`."""
-    return np.array([params.m, params.b, params.c, params.alpha, slip.A_y, slip.B_y,
-                     torque.Omega, torque.A])
+    return np.array(
+        [params.m, params.b, params.c, params.alpha, slip.A_y, slip.B_y, torque.Omega, torque.A]
+    )
 
 
 def _newton(system: _System, w0, p, tol, *, max_iter: int = 30):
@@ -735,16 +774,20 @@ def _start(guess, params, torque, slip, N, d, heading, scheme) -> np.ndarray:
     if isinstance(guess, np.ndarray | list | tuple) and not isinstance(guess, PeriodicOrbit):
         g = np.asarray(guess, dtype=float)
         if g.shape != (size,) or not np.all(np.isfinite(g)):
-            raise InvalidParameterError("guess", f"array of shape {g.shape}",
-                                        f"a PeriodicOrbit, a LimitCycle or {size} finite numbers")
+            raise InvalidParameterError(
+                "guess",
+                f"array of shape {g.shape}",
+                f"a PeriodicOrbit, a LimitCycle or {size} finite numbers",
+            )
         return g
     if guess is None:
         from .harmonic_balance import harmonic_balance
 
         guess = harmonic_balance(params, torque, slip=slip, harmonics=1)
     if not isinstance(guess, PeriodicOrbit | LimitCycle):
-        raise InvalidParameterError("guess", guess,
-                                    "a PeriodicOrbit, a LimitCycle, an array or None")
+        raise InvalidParameterError(
+            "guess", guess, "a PeriodicOrbit, a LimitCycle, an array or None"
+        )
     mesh = collocation_mesh(scheme, d)
     # the guess is a shape in phase: evaluate at the same phases of the new period
     T = 2.0 * math.pi / torque.Omega

@@ -123,12 +123,16 @@ def variational_monodromy(orbit, *, rtol: float = 1e-12, atol: float = 1e-13) ->
     x0 = orbit.mesh_states[0]
     wall = time.perf_counter()
     try:
-        out = F(x0=np.concatenate([x0, np.eye(n).ravel(order="F")]),
-                p=parameter_values(orbit.params, orbit.torque, orbit.slip))
+        out = F(
+            x0=np.concatenate([x0, np.eye(n).ravel(order="F")]),
+            p=parameter_values(orbit.params, orbit.torque, orbit.slip),
+        )
     except RuntimeError as exc:
-        raise ConvergenceError("CVODES integration of the variational equations failed",
-                               status=str(exc).splitlines()[-1][:200],
-                               hint="loosen rtol/atol") from None
+        raise ConvergenceError(
+            "CVODES integration of the variational equations failed",
+            status=str(exc).splitlines()[-1][:200],
+            hint="loosen rtol/atol",
+        ) from None
     xf = np.asarray(out["xf"]).ravel()
     wall = time.perf_counter() - wall
     M = xf[n:].reshape(n, n, order="F")
@@ -195,12 +199,21 @@ def scipy_variational_monodromy(
 
     x0 = orbit.mesh_states[0]
     wall = time.perf_counter()
-    sol = solve_ivp(rhs, (0.0, orbit.period), np.concatenate([x0, np.eye(n).ravel()]),
-                    method=method, rtol=rtol, atol=atol)
+    sol = solve_ivp(
+        rhs,
+        (0.0, orbit.period),
+        np.concatenate([x0, np.eye(n).ravel()]),
+        method=method,
+        rtol=rtol,
+        atol=atol,
+    )
     wall = time.perf_counter() - wall
     if not sol.success:
-        raise ConvergenceError("scipy integration of the variational equations failed",
-                               status=str(sol.message), hint="loosen rtol/atol")
+        raise ConvergenceError(
+            "scipy integration of the variational equations failed",
+            status=str(sol.message),
+            hint="loosen rtol/atol",
+        )
     yT = sol.y[:, -1]
     M = yT[n:].reshape(n, n)
     return {
@@ -359,8 +372,14 @@ def floquet_analysis(
     refined = change = None
     if refine:
         fine = periodic_orbit(
-            orbit.params, orbit.torque, slip=orbit.slip, intervals=orbit.intervals * factor,
-            degree=orbit.degree, scheme=orbit.scheme, heading=orbit.heading, guess=orbit,
+            orbit.params,
+            orbit.torque,
+            slip=orbit.slip,
+            intervals=orbit.intervals * factor,
+            degree=orbit.degree,
+            scheme=orbit.scheme,
+            heading=orbit.heading,
+            guess=orbit,
         )
         refined = fine.multipliers
         change = multiplier_distance(mu, refined)
@@ -376,9 +395,15 @@ def floquet_analysis(
         stats["variational_return_gap"] = var["return_gap"]
     det_velocity = float(np.linalg.det(orbit.monodromy[:2, :2]))
     return FloquetAnalysis(
-        orbit=orbit, multipliers=mu, nontrivial=nontrivial, refined_multipliers=refined,
-        refinement_change=change, variational_multipliers=var_mu, crosscheck_difference=diff,
+        orbit=orbit,
+        multipliers=mu,
+        nontrivial=nontrivial,
+        refined_multipliers=refined,
+        refinement_change=change,
+        variational_multipliers=var_mu,
+        crosscheck_difference=diff,
         crosscheck_monodromy_difference=mdiff,
         trivial_multiplier_error=None if trivial is None else float(abs(trivial - 1.0)),
-        liouville_error=abs(det_velocity - liouville_determinant(orbit)), stats=stats,
+        liouville_error=abs(det_velocity - liouville_determinant(orbit)),
+        stats=stats,
     )

@@ -131,8 +131,9 @@ def harmonic_balance_grid(
     x = params.as_vector()
     wall = time.perf_counter()
     AA, WW = np.meshgrid(A_arr, W_arr, indexing="ij")
-    f = np.column_stack([AA.ravel(), WW.ravel(), np.full(AA.size, slip.A_y),
-                         np.full(AA.size, slip.B_y)])
+    f = np.column_stack(
+        [AA.ravel(), WW.ravel(), np.full(AA.size, slip.A_y), np.full(AA.size, slip.B_y)]
+    )
     z0 = initial_guess_batch(params, f[:, 0], f[:, 1], slip)
     if K > 1:
         z0 = np.array([HarmonicLayout(1).resize(g, K) for g in z0])
@@ -157,8 +158,16 @@ def harmonic_balance_grid(
             "converged": (dims, OK),
         },
         coords={"A": A_arr, "Omega": W_arr, "coefficient": np.arange(L.size)},
-        attrs={"harmonics": K, "m": params.m, "b": params.b, "c": params.c,
-               "alpha": params.alpha, "A_y": slip.A_y, "B_y": slip.B_y, "wall_time_s": wall},
+        attrs={
+            "harmonics": K,
+            "m": params.m,
+            "b": params.b,
+            "c": params.c,
+            "alpha": params.alpha,
+            "A_y": slip.A_y,
+            "B_y": slip.B_y,
+            "wall_time_s": wall,
+        },
     )
 
 

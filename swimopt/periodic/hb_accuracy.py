@@ -26,8 +26,9 @@ def orbit_distance(orbit: PeriodicOrbit, limit_cycle: LimitCycle) -> float:
     require("orbit", orbit, PeriodicOrbit)
     require("limit_cycle", limit_cycle, LimitCycle)
     if abs(orbit.Omega - limit_cycle.Omega) > 1e-12 * orbit.Omega:
-        raise InvalidParameterError("limit_cycle", limit_cycle.Omega,
-                                    f"a limit cycle at the orbit's Omega={orbit.Omega}")
+        raise InvalidParameterError(
+            "limit_cycle", limit_cycle.Omega, f"a limit cycle at the orbit's Omega={orbit.Omega}"
+        )
     t = orbit.mesh_times[:-1]
     du = np.abs(limit_cycle.u_x(t) - orbit.mesh_states[:-1, 0])
     dw = np.abs(limit_cycle.omega(t) - orbit.mesh_states[:-1, 1])
@@ -61,8 +62,7 @@ def hb_accuracy(
     out: dict[int, dict] = {}
     for K in harmonics:
         K = check_int("harmonics", K, low=1, high=40)
-        lc = harmonic_balance(orbit.params, orbit.torque, slip=orbit.slip, harmonics=K,
-                              guess=guess)
+        lc = harmonic_balance(orbit.params, orbit.torque, slip=orbit.slip, harmonics=K, guess=guess)
         guess = lc
         out[K] = {
             "orbit_error": orbit_distance(orbit, lc),

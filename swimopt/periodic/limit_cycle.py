@@ -117,7 +117,8 @@ class LimitCycle:
         if P is None:
             raise InvalidParameterError("params", None, "a SleighParams (the cycle has none)")
         e = balance_function(self.harmonics)(
-            self.coefficients, P.as_vector(),
+            self.coefficients,
+            P.as_vector(),
             [self.torque.A, self.Omega, self.slip.A_y, self.slip.B_y],
         )
         return float(np.max(np.abs(np.asarray(e))))
@@ -165,7 +166,11 @@ class LimitCycle:
         out = {
             "harmonics": self.harmonics,
             "coefficients": [float(v) for v in self.coefficients],
-            "u_c": self.u_c, "A_x": self.A_x, "B_x": self.B_x, "A_w": self.A_w, "B_w": self.B_w,
+            "u_c": self.u_c,
+            "A_x": self.A_x,
+            "B_x": self.B_x,
+            "A_w": self.A_w,
+            "B_w": self.B_w,
             "torque": self.torque.to_dict(),
             "slip": self.slip.to_dict(),
             "stats": {k: v for k, v in self.stats.items() if _jsonable(v)},

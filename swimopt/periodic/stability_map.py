@@ -54,6 +54,7 @@ CROSSING_LABELS = {
     "torus": "complex pair (torus)",
 }
 
+
 @dataclass(frozen=True)
 class StabilityMap:
     """The result of :func:`stability_map`.
@@ -113,8 +114,14 @@ class StabilityMap:
             }
         return out
 
-    def plot(self, ax=None, *, variable: str = "spectral_radius", slip_index: int = 0,
-             log: bool | None = None):
+    def plot(
+        self,
+        ax=None,
+        *,
+        variable: str = "spectral_radius",
+        slip_index: int = 0,
+        log: bool | None = None,
+    ):
         """A colour map of ``variable`` over ``(A, Omega)`` with the bifurcation flags."""
         import matplotlib.pyplot as plt
         from matplotlib.colors import LogNorm
@@ -141,8 +148,9 @@ class StabilityMap:
             flag = ds[name].isel(slip_scale=slip_index).values
             jj, ii = np.nonzero(flag)
             if jj.size:
-                ax.plot(A[ii], W[jj], marker, color=colour, ms=4, ls="none",
-                        label=CROSSING_LABELS[name])
+                ax.plot(
+                    A[ii], W[jj], marker, color=colour, ms=4, ls="none", label=CROSSING_LABELS[name]
+                )
         bad = ~ds["converged"].isel(slip_scale=slip_index).values
         jj, ii = np.nonzero(bad)
         if jj.size:
@@ -212,9 +220,11 @@ def bifurcation_flags(mu: np.ndarray, ok: np.ndarray) -> dict[str, np.ndarray]:
         both = ok[a] & ok[b]
         crossings = {
             "fold": (np.sign(r_plus[a]) != np.sign(r_plus[b]))
-            & np.isfinite(r_plus[a]) & np.isfinite(r_plus[b]),
+            & np.isfinite(r_plus[a])
+            & np.isfinite(r_plus[b]),
             "period_doubling": (np.sign(r_minus[a]) != np.sign(r_minus[b]))
-            & np.isfinite(r_minus[a]) & np.isfinite(r_minus[b]),
+            & np.isfinite(r_minus[a])
+            & np.isfinite(r_minus[b]),
             "torus": has_c[a] & has_c[b] & (np.sign(modulus_c[a]) != np.sign(modulus_c[b])),
         }
         beyond = {"fold": r_plus, "period_doubling": r_minus, "torus": modulus_c}
@@ -289,8 +299,9 @@ def stability_map(
         S_arr = np.array([1.0])
     else:
         if slip.is_homogeneous:
-            raise InvalidParameterError("slip_scales", slip_scales,
-                                        "used only with a nonzero slip (its direction)")
+            raise InvalidParameterError(
+                "slip_scales", slip_scales, "used only with a nonzero slip (its direction)"
+            )
         S_arr = check_array("slip_scales", slip_scales, ndim=1, min_length=1)
     N = check_int("intervals", intervals, low=4, high=2000)
     d = check_int("degree", degree, low=1, high=9)
@@ -303,13 +314,20 @@ def stability_map(
     nS, nW, nA = S_arr.size, W_arr.size, A_arr.size
     shape = (nS, nW, nA)
     arrays = {
-        "converged": np.zeros(shape, bool), "u_c": np.full(shape, np.nan),
-        "mean_speed": np.full(shape, np.nan), "spectral_radius": np.full(shape, np.nan),
-        "mu_real": np.full((*shape, 2), np.nan), "mu_imag": np.full((*shape, 2), np.nan),
-        "hb_error": np.full(shape, np.nan), "hb_mean_speed": np.full(shape, np.nan),
-        "defect": np.full(shape, np.nan), "iterations": np.full(shape, -1, np.int32),
-        "mesh_u_x": np.full((*shape, N), np.nan), "mesh_omega": np.full((*shape, N), np.nan),
-        "row_done": np.zeros((nS, nW), bool), "elapsed": np.zeros(1),
+        "converged": np.zeros(shape, bool),
+        "u_c": np.full(shape, np.nan),
+        "mean_speed": np.full(shape, np.nan),
+        "spectral_radius": np.full(shape, np.nan),
+        "mu_real": np.full((*shape, 2), np.nan),
+        "mu_imag": np.full((*shape, 2), np.nan),
+        "hb_error": np.full(shape, np.nan),
+        "hb_mean_speed": np.full(shape, np.nan),
+        "defect": np.full(shape, np.nan),
+        "iterations": np.full(shape, -1, np.int32),
+        "mesh_u_x": np.full((*shape, N), np.nan),
+        "mesh_omega": np.full((*shape, N), np.nan),
+        "row_done": np.zeros((nS, nW), bool),
+        "elapsed": np.zeros(1),
     }
     signature = _signature(params, slip, A_arr, W_arr, S_arr, N, d, scheme, K)
     ckpt = None if checkpoint is None else Path(checkpoint)
@@ -319,8 +337,13 @@ def stability_map(
     order = np.argsort(np.abs(A_arr), kind="stable")
     rows = [(s, j) for s in range(nS) for j in range(nW)]
     wall = time.perf_counter()
-    bar = tqdm(total=len(rows), desc="stability map", unit="row", disable=not progress,
-               initial=int(arrays["row_done"].sum()))
+    bar = tqdm(
+        total=len(rows),
+        desc="stability map",
+        unit="row",
+        disable=not progress,
+        initial=int(arrays["row_done"].sum()),
+    )
     row_start: PeriodicOrbit | None = None
     try:
         for s, j in rows:
@@ -355,23 +378,50 @@ def stability_map(
     # the slowest decay rate [1/time]: log(rho) / T, comparable across frequencies
     exponent = np.log(arrays["spectral_radius"]) * W_arr[None, :, None] / (2.0 * np.pi)
     dims = ("slip_scale", "Omega", "A")
-    data = {name: (dims, arrays[name]) for name in
-            ("converged", "u_c", "mean_speed", "spectral_radius", "hb_error", "hb_mean_speed",
-             "defect", "iterations")}
-    data |= {"mu_real": ((*dims, "multiplier"), arrays["mu_real"]),
-             "mu_imag": ((*dims, "multiplier"), arrays["mu_imag"]),
-             "mesh_u_x": ((*dims, "mesh"), arrays["mesh_u_x"]),
-             "mesh_omega": ((*dims, "mesh"), arrays["mesh_omega"]),
-             "max_floquet_exponent": (dims, exponent),
-             "stable": (dims, stable)}
+    data = {
+        name: (dims, arrays[name])
+        for name in (
+            "converged",
+            "u_c",
+            "mean_speed",
+            "spectral_radius",
+            "hb_error",
+            "hb_mean_speed",
+            "defect",
+            "iterations",
+        )
+    }
+    data |= {
+        "mu_real": ((*dims, "multiplier"), arrays["mu_real"]),
+        "mu_imag": ((*dims, "multiplier"), arrays["mu_imag"]),
+        "mesh_u_x": ((*dims, "mesh"), arrays["mesh_u_x"]),
+        "mesh_omega": ((*dims, "mesh"), arrays["mesh_omega"]),
+        "max_floquet_exponent": (dims, exponent),
+        "stable": (dims, stable),
+    }
     data |= {name: (dims, flag) for name, flag in flags.items()}
     ds = xr.Dataset(
         data,
-        coords={"slip_scale": S_arr, "Omega": W_arr, "A": A_arr, "multiplier": [0, 1],
-                "mesh": np.arange(N)},
-        attrs={"m": params.m, "b": params.b, "c": params.c, "alpha": params.alpha,
-               "A_y": slip.A_y, "B_y": slip.B_y, "intervals": N, "degree": d,
-               "scheme": scheme, "hb_harmonics": K, "wall_time_s": elapsed},
+        coords={
+            "slip_scale": S_arr,
+            "Omega": W_arr,
+            "A": A_arr,
+            "multiplier": [0, 1],
+            "mesh": np.arange(N),
+        },
+        attrs={
+            "m": params.m,
+            "b": params.b,
+            "c": params.c,
+            "alpha": params.alpha,
+            "A_y": slip.A_y,
+            "B_y": slip.B_y,
+            "intervals": N,
+            "degree": d,
+            "scheme": scheme,
+            "hb_harmonics": K,
+            "wall_time_s": elapsed,
+        },
     )
     return StabilityMap(dataset=ds)
 
@@ -383,8 +433,16 @@ def _solve_point(params, torque, slip, N, d, scheme, prev) -> PeriodicOrbit | No
         if prev.torque.A * torque.A < 0:
             guess = _mirrored(prev)  # A -> -A mirrors omega (exactly, without slip)
         try:
-            return periodic_orbit(params, torque, slip=slip, intervals=N, degree=d,
-                                  scheme=scheme, guess=guess, robust=False)
+            return periodic_orbit(
+                params,
+                torque,
+                slip=slip,
+                intervals=N,
+                degree=d,
+                scheme=scheme,
+                guess=guess,
+                robust=False,
+            )
         except ConvergenceError:
             pass
     try:
@@ -431,8 +489,10 @@ def _hb_errors(params, slip, S_arr, A_arr, W_arr, K, N, arrays) -> None:
         ok = grid["converged"].values.T
         hb_u = np.einsum("mc,jic->jim", Ux, Z[..., : 2 * K + 1])
         hb_w = np.einsum("mc,jic->jim", Wb, Z[..., 2 * K + 1 :])
-        err = np.maximum(np.abs(hb_u - arrays["mesh_u_x"][s]).max(axis=-1),
-                         np.abs(hb_w - arrays["mesh_omega"][s]).max(axis=-1))
+        err = np.maximum(
+            np.abs(hb_u - arrays["mesh_u_x"][s]).max(axis=-1),
+            np.abs(hb_w - arrays["mesh_omega"][s]).max(axis=-1),
+        )
         arrays["hb_error"][s] = np.where(ok & arrays["converged"][s], err, np.nan)
         arrays["hb_mean_speed"][s] = np.where(ok, grid["mean_speed"].values.T, np.nan)
 
@@ -455,6 +515,7 @@ def _save_checkpoint(path: Path, signature: str, arrays: dict) -> None:
 def _load_checkpoint(path: Path, signature: str, arrays: dict) -> dict:
     with np.load(path) as data:
         if str(data["signature"]) != signature:
-            raise InvalidParameterError("checkpoint", str(path),
-                                        "a checkpoint of the same map (same grid and settings)")
+            raise InvalidParameterError(
+                "checkpoint", str(path), "a checkpoint of the same map (same grid and settings)"
+            )
         return {k: data[k].copy() for k in arrays}

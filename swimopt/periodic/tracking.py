@@ -65,8 +65,9 @@ def _tracking_solver(K: int, maximize: bool) -> ca.Function:
 
 
 def _pvec(params: SleighParams, Omega: float, slip: Slip) -> np.ndarray:
-    return np.array([params.mb, params.m, params.c, params.alpha, params.b, Omega,
-                     slip.A_y, slip.B_y])
+    return np.array(
+        [params.mb, params.m, params.c, params.alpha, params.b, Omega, slip.A_y, slip.B_y]
+    )
 
 
 def _bracket_peak(params, Omega, slip, K, A_start: float, A_max: float):
@@ -132,15 +133,17 @@ def _peak_cached(params, Omega, slip, K, A_max) -> SpeedPeak:
     lbx = np.full(w0.size, -np.inf)
     ubx = np.full(w0.size, np.inf)
     lbx[-1], ubx[-1] = lo, hi
-    sol = solver(x0=w0, p=np.concatenate([_pvec(params, Omega, slip), [0.0]]),
-                 lbx=lbx, ubx=ubx, lbg=0, ubg=0)
+    sol = solver(
+        x0=w0, p=np.concatenate([_pvec(params, Omega, slip), [0.0]]), lbx=lbx, ubx=ubx, lbg=0, ubg=0
+    )
     status = solver.stats()["return_status"]
     w = np.asarray(sol["x"]).ravel()
     if status not in SUCCESS or not np.all(np.isfinite(w)):
         # the bracketing answer is still a valid lower bound of the peak
         return SpeedPeak(speed=v_best, A=A_best, limit_cycle=lc_best)
-    lc = harmonic_balance(params, CosineTorque(A=float(w[-1]), Omega=Omega), slip=slip,
-                          harmonics=K, guess=w[:-1])
+    lc = harmonic_balance(
+        params, CosineTorque(A=float(w[-1]), Omega=Omega), slip=slip, harmonics=K, guess=w[:-1]
+    )
     return SpeedPeak(speed=lc.mean_speed, A=float(w[-1]), limit_cycle=lc)
 
 
@@ -202,28 +205,46 @@ def amplitude_for_speed(
     lbx = np.full(w0.size, -np.inf)
     ubx = np.full(w0.size, np.inf)
     lbx[-1], ubx[-1] = 0.0, peak.A
-    sol = solver(x0=w0, p=np.concatenate([_pvec(params, Omega, slip), [v_ref]]),
-                 lbx=lbx, ubx=ubx, lbg=0, ubg=0)
+    sol = solver(
+        x0=w0,
+        p=np.concatenate([_pvec(params, Omega, slip), [v_ref]]),
+        lbx=lbx,
+        ubx=ubx,
+        lbg=0,
+        ubg=0,
+    )
     st = solver.stats()
     status = st["return_status"]
     w = np.asarray(sol["x"]).ravel()
     if status not in SUCCESS or not np.all(np.isfinite(w)):
         raise ConvergenceError(
             f"speed tracking for v_ref={v_ref:g} at Omega={Omega:g} failed",
-            status=status, hint="try harmonics=1, or a v_ref further below the peak speed",
+            status=status,
+            hint="try harmonics=1, or a v_ref further below the peak speed",
         )
     A = float(w[-1])
     torque = CosineTorque(A=A, Omega=Omega)
     z, res = newton_polish(w[:-1], K, params.as_vector(), [A, Omega, slip.A_y, slip.B_y])
     lc = LimitCycle(
-        coefficients=z, harmonics=K, torque=torque, slip=slip, params=params,
-        stats={"solver": "ipopt", "status": status, "iterations": int(st["iter_count"]),
-               "wall_time_s": time.perf_counter() - wall, "balance_residual": res,
-               "v_ref": v_ref, "peak_speed": peak.speed},
+        coefficients=z,
+        harmonics=K,
+        torque=torque,
+        slip=slip,
+        params=params,
+        stats={
+            "solver": "ipopt",
+            "status": status,
+            "iterations": int(st["iter_count"]),
+            "wall_time_s": time.perf_counter() - wall,
+            "balance_residual": res,
+            "v_ref": v_ref,
+            "peak_speed": peak.speed,
+        },
     )
     if abs(lc.mean_speed - v_ref) > 1e-8 * max(1.0, v_ref):
         raise ConvergenceError(
             f"speed tracking: mean speed {lc.mean_speed:.9g} != v_ref {v_ref:.9g}",
-            status=status, hint="the target may sit on the peak; lower v_ref slightly",
+            status=status,
+            hint="the target may sit on the peak; lower v_ref slightly",
         )
     return lc

@@ -87,8 +87,11 @@ class FloquetSettings:
         set_(self, "degree", check_int("degree", self.degree, low=1, high=9))
         if self.scheme not in ("legendre", "radau"):
             raise InvalidParameterError("scheme", self.scheme, "'legendre' or 'radau'")
-        set_(self, "refinement_degree",
-             check_int("refinement_degree", self.refinement_degree, low=1, high=6))
+        set_(
+            self,
+            "refinement_degree",
+            check_int("refinement_degree", self.refinement_degree, low=1, high=6),
+        )
         Ns = self.refinement_intervals
         if not isinstance(Ns, list | tuple) or len(Ns) < 2:
             raise InvalidParameterError("refinement_intervals", Ns, "at least two mesh sizes")
@@ -96,13 +99,15 @@ class FloquetSettings:
         if any(b <= a for a, b in itertools.pairwise(Ns)):
             raise InvalidParameterError("refinement_intervals", Ns, "strictly increasing")
         set_(self, "refinement_intervals", Ns)
-        set_(self, "crosscheck_sets",
-             check_int("crosscheck_sets", self.crosscheck_sets, low=2, high=40))
+        set_(
+            self,
+            "crosscheck_sets",
+            check_int("crosscheck_sets", self.crosscheck_sets, low=2, high=40),
+        )
         Ks = self.hb_harmonics
         if not isinstance(Ks, list | tuple) or not Ks:
             raise InvalidParameterError("hb_harmonics", Ks, "a non-empty list of integers")
-        set_(self, "hb_harmonics",
-             tuple(check_int("hb_harmonics", k, low=1, high=40) for k in Ks))
+        set_(self, "hb_harmonics", tuple(check_int("hb_harmonics", k, low=1, high=40) for k in Ks))
         if not isinstance(self.map_slip, bool):
             raise InvalidParameterError("map_slip", self.map_slip, "true or false")
 
@@ -152,24 +157,32 @@ def _refinement(params, torque, s: FloquetSettings, Ns):
         for N in Ns:
             orbit = periodic_orbit(params, torque, intervals=N, degree=d, scheme=scheme)
             if N_ref % N == 0:
-                ref_states = fine.mesh_states[:-1:N_ref // N, :2]
+                ref_states = fine.mesh_states[: -1 : N_ref // N, :2]
             else:
                 ref_states = fine.state(orbit.mesh_times[:-1])[:, :2]
             err = float(np.max(np.abs(ref_states - orbit.mesh_states[:-1, :2])))
             var = variational_monodromy(orbit)
-            rows.append({"scheme": scheme, "degree": d, "intervals": N, "order": orbit.order,
-                         "state_error": err,
-                         "multiplier_error": multiplier_distance(orbit.multipliers,
-                                                                 var["multipliers"]),
-                         "defect": orbit.stats["defect"]})
+            rows.append(
+                {
+                    "scheme": scheme,
+                    "degree": d,
+                    "intervals": N,
+                    "order": orbit.order,
+                    "state_error": err,
+                    "multiplier_error": multiplier_distance(orbit.multipliers, var["multipliers"]),
+                    "defect": orbit.stats["defect"],
+                }
+            )
     for scheme in ("legendre", "radau"):
         sub = [r for r in rows if r["scheme"] == scheme]
         for prev, row in itertools.pairwise(sub):
             ratio = row["intervals"] / prev["intervals"]
             row["state_slope"] = math.log(prev["state_error"] / row["state_error"]) / math.log(
-                ratio)
+                ratio
+            )
             row["multiplier_slope"] = math.log(
-                prev["multiplier_error"] / row["multiplier_error"]) / math.log(ratio)
+                prev["multiplier_error"] / row["multiplier_error"]
+            ) / math.log(ratio)
     slopes = {}
     for scheme in ("legendre", "radau"):
         sub = [r for r in rows if r["scheme"] == scheme]
@@ -181,9 +194,11 @@ def _refinement(params, torque, s: FloquetSettings, Ns):
         slopes[scheme] = {
             "order": sub[0]["order"],
             "state_slope": float(-np.polyfit(np.log(N[keep]), np.log(e[keep]), 1)[0])
-            if keep.sum() >= 2 else math.nan,
+            if keep.sum() >= 2
+            else math.nan,
             "multiplier_slope": float(-np.polyfit(np.log(N[keep_m]), np.log(em[keep_m]), 1)[0])
-            if keep_m.sum() >= 2 else math.nan,
+            if keep_m.sum() >= 2
+            else math.nan,
         }
     return rows, slopes, f"Legendre collocation with N = {N_ref}, d = 6 (order 12)"
 
@@ -199,24 +214,29 @@ def _crosscheck(params, sets, s: FloquetSettings):
 
     rows = []
     for torque, slip in sets:
-        orbit = periodic_orbit(params, torque, slip=slip, intervals=s.intervals,
-                               degree=s.degree, scheme=s.scheme)
+        orbit = periodic_orbit(
+            params, torque, slip=slip, intervals=s.intervals, degree=s.degree, scheme=s.scheme
+        )
         fa = floquet_analysis(orbit)
         sc = scipy_variational_monodromy(orbit)
         hb = hb_accuracy(orbit, harmonics=(5,))[5]
-        rows.append({
-            "A": torque.A, "Omega": torque.Omega,
-            "A_y": 0.0 if slip is None else slip.A_y, "B_y": 0.0 if slip is None else slip.B_y,
-            "multipliers": [[float(z.real), float(z.imag)] for z in fa.multipliers],
-            "spectral_radius": fa.spectral_radius,
-            "cvodes_difference": fa.crosscheck_difference,
-            "scipy_difference": multiplier_distance(fa.multipliers, sc["multipliers"]),
-            "refinement_change": fa.refinement_change,
-            "liouville_error": fa.liouville_error,
-            "hb5_error": hb["orbit_error"],
-            "orbit_time_s": orbit.stats["wall_time_s"],
-            "scipy_time_s": sc["wall_time_s"],
-        })
+        rows.append(
+            {
+                "A": torque.A,
+                "Omega": torque.Omega,
+                "A_y": 0.0 if slip is None else slip.A_y,
+                "B_y": 0.0 if slip is None else slip.B_y,
+                "multipliers": [[float(z.real), float(z.imag)] for z in fa.multipliers],
+                "spectral_radius": fa.spectral_radius,
+                "cvodes_difference": fa.crosscheck_difference,
+                "scipy_difference": multiplier_distance(fa.multipliers, sc["multipliers"]),
+                "refinement_change": fa.refinement_change,
+                "liouville_error": fa.liouville_error,
+                "hb5_error": hb["orbit_error"],
+                "orbit_time_s": orbit.stats["wall_time_s"],
+                "scipy_time_s": sc["wall_time_s"],
+            }
+        )
     return rows
 
 
@@ -263,8 +283,11 @@ def build_floquet_report(problem, out_dir, *, quick: bool = False, progress: boo
         if not isinstance(v, bool):
             raise InvalidParameterError(name, v, "True or False")
     if getattr(problem, "sleigh", None) is None or getattr(problem, "forcing", None) is None:
-        raise InvalidParameterError("problem", getattr(problem, "name", problem),
-                                    "a problem with a [sleigh] and a [forcing] table")
+        raise InvalidParameterError(
+            "problem",
+            getattr(problem, "name", problem),
+            "a problem with a [sleigh] and a [forcing] table",
+        )
     s = problem.settings if isinstance(problem.settings, FloquetSettings) else FloquetSettings()
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -276,18 +299,24 @@ def build_floquet_report(problem, out_dir, *, quick: bool = False, progress: boo
     # ---- the nominal orbits and their analysis
     orbit = periodic_orbit(P, torque, intervals=s.intervals, degree=s.degree, scheme=s.scheme)
     fa = floquet_analysis(orbit)
-    heading = floquet_analysis(periodic_orbit(P, torque, intervals=s.intervals, degree=s.degree,
-                                              scheme=s.scheme, heading=True), refine=False)
+    heading = floquet_analysis(
+        periodic_orbit(
+            P, torque, intervals=s.intervals, degree=s.degree, scheme=s.scheme, heading=True
+        ),
+        refine=False,
+    )
     orbit_slip = fa_slip = None
     if slip is not None:
-        orbit_slip = periodic_orbit(P, torque, slip=slip, intervals=s.intervals,
-                                    degree=s.degree, scheme=s.scheme)
+        orbit_slip = periodic_orbit(
+            P, torque, slip=slip, intervals=s.intervals, degree=s.degree, scheme=s.scheme
+        )
         fa_slip = floquet_analysis(orbit_slip)
     # time of one orbit with its multipliers once the solver exists (the first call above
     # built the CasADi functions)
     timing = periodic_orbit(P, torque, intervals=s.intervals, degree=s.degree, scheme=s.scheme)
-    object.__setattr__(orbit, "stats", orbit.stats | {"warm_wall_time_s":
-                                                      timing.stats["wall_time_s"]})
+    object.__setattr__(
+        orbit, "stats", orbit.stats | {"warm_wall_time_s": timing.stats["wall_time_s"]}
+    )
     hb = hb_accuracy(orbit, harmonics=tuple(s.hb_harmonics))
     hb1 = harmonic_balance(P, torque, harmonics=1)
 
@@ -296,13 +325,29 @@ def build_floquet_report(problem, out_dir, *, quick: bool = False, progress: boo
     A_values = np.linspace(*s.A_range, n)
     Omega_values = np.linspace(*s.Omega_range, n)
     if slip is not None and s.map_slip:
-        smap = stability_map(P, A_values, Omega_values, slip=slip, slip_scales=[0.0, 1.0],
-                             intervals=s.intervals, degree=s.degree, scheme=s.scheme,
-                             progress=progress, checkpoint=out / "stability_map.partial.npz")
+        smap = stability_map(
+            P,
+            A_values,
+            Omega_values,
+            slip=slip,
+            slip_scales=[0.0, 1.0],
+            intervals=s.intervals,
+            degree=s.degree,
+            scheme=s.scheme,
+            progress=progress,
+            checkpoint=out / "stability_map.partial.npz",
+        )
     else:
-        smap = stability_map(P, A_values, Omega_values, intervals=s.intervals, degree=s.degree,
-                             scheme=s.scheme, progress=progress,
-                             checkpoint=out / "stability_map.partial.npz")
+        smap = stability_map(
+            P,
+            A_values,
+            Omega_values,
+            intervals=s.intervals,
+            degree=s.degree,
+            scheme=s.scheme,
+            progress=progress,
+            checkpoint=out / "stability_map.partial.npz",
+        )
     smap.save(out)
     (out / "stability_map.partial.npz").unlink(missing_ok=True)
     msum = smap.summary()
@@ -319,8 +364,9 @@ def build_floquet_report(problem, out_dir, *, quick: bool = False, progress: boo
     t = np.linspace(0, orbit.period, 400)
     ax.plot(hb1.u_x(t), hb1.omega(t), "--", color="C0", lw=1.2, label="one-term HB (13)-(14)")
     if orbit_slip is not None:
-        orbit_slip.plot(ax=ax, color="C3", lw=1.2,
-                        label=f"collocation, $A_y$={slip.A_y:g}, $B_y$={slip.B_y:g}")
+        orbit_slip.plot(
+            ax=ax, color="C3", lw=1.2, label=f"collocation, $A_y$={slip.A_y:g}, $B_y$={slip.B_y:g}"
+        )
     ax.set_title(f"Periodic orbit, A = {torque.A:g}, $\\Omega$ = {torque.Omega:g}")
     ax.legend(fontsize=8)
     figures["orbit"] = _save(fig, out / "orbit.png", plt)
@@ -332,8 +378,14 @@ def build_floquet_report(problem, out_dir, *, quick: bool = False, progress: boo
     ax.plot(pts.real, pts.imag, ".", color="0.7", ms=2, label="all map points")
     fa.plot(ax=ax)
     if fa_slip is not None:
-        ax.plot(fa_slip.multipliers.real, fa_slip.multipliers.imag, "d", color="C2", mfc="none",
-                label="collocation, with slip")
+        ax.plot(
+            fa_slip.multipliers.real,
+            fa_slip.multipliers.imag,
+            "d",
+            color="C2",
+            mfc="none",
+            label="collocation, with slip",
+        )
     ax.set_xlim(-1.15, 1.15)
     ax.set_ylim(-1.15, 1.15)
     ax.legend(loc="upper left", fontsize=7)
@@ -361,12 +413,18 @@ def build_floquet_report(problem, out_dir, *, quick: bool = False, progress: boo
         N = np.array([r["intervals"] for r in sub])
         for ax, key in zip(axes, ("state_error", "multiplier_error"), strict=True):
             e = np.array([r[key] for r in sub])
-            ax.loglog(N, e, "o-", color=colour,
-                      label=f"{scheme} d={s.refinement_degree} "
-                            f"(slope {slopes[scheme][key.split('_')[0] + '_slope']:.2f})")
+            ax.loglog(
+                N,
+                e,
+                "o-",
+                color=colour,
+                label=f"{scheme} d={s.refinement_degree} "
+                f"(slope {slopes[scheme][key.split('_')[0] + '_slope']:.2f})",
+            )
             order = sub[0]["order"]
-            ax.loglog(N, e[0] * (N / N[0]) ** (-order), ":", color=colour,
-                      label=f"$N^{{-{order}}}$")
+            ax.loglog(
+                N, e[0] * (N / N[0]) ** (-order), ":", color=colour, label=f"$N^{{-{order}}}$"
+            )
     axes[0].set_title("orbit error at mesh points")
     axes[1].set_title("multiplier error (vs CVODES)")
     for ax in axes:
@@ -400,20 +458,48 @@ def build_floquet_report(problem, out_dir, *, quick: bool = False, progress: boo
         "wall_time_s": wall,
     }
     if orbit_slip is not None:
-        summary |= {"u_c_slip": orbit_slip.u_c, "spectral_radius_slip": fa_slip.spectral_radius,
-                    "crosscheck_difference_slip": fa_slip.crosscheck_difference}
+        summary |= {
+            "u_c_slip": orbit_slip.u_c,
+            "spectral_radius_slip": fa_slip.spectral_radius,
+            "crosscheck_difference_slip": fa_slip.crosscheck_difference,
+        }
     (out / "summary.json").write_text(json.dumps(summary, indent=2, default=float))
     (out / "refinement.json").write_text(json.dumps(ref_rows, indent=2))
     (out / "crosscheck.json").write_text(json.dumps(cc_rows, indent=2))
     orbit.save(out, "orbit")
     fa.save(out, "floquet")
 
-    md = _markdown(problem, s, torque, slip, orbit, fa, heading, orbit_slip, fa_slip, hb, smap,
-                   msum, ref_rows, slopes, ref_name, cc_rows, quick, wall, n)
+    md = _markdown(
+        problem,
+        s,
+        torque,
+        slip,
+        orbit,
+        fa,
+        heading,
+        orbit_slip,
+        fa_slip,
+        hb,
+        smap,
+        msum,
+        ref_rows,
+        slopes,
+        ref_name,
+        cc_rows,
+        quick,
+        wall,
+        n,
+    )
     report = out / "report.md"
     report.write_text(md)
-    return {"report": report, "summary": summary, "figures": figures, "orbit": orbit,
-            "orbit_slip": orbit_slip, "stability_map": smap}
+    return {
+        "report": report,
+        "summary": summary,
+        "figures": figures,
+        "orbit": orbit,
+        "orbit_slip": orbit_slip,
+        "stability_map": smap,
+    }
 
 
 def _save(fig, path: Path, plt) -> Path:
@@ -431,8 +517,10 @@ def _cx(z: complex) -> str:
 
 def stability_answer(msum: dict, ds) -> str:
     """Where, if anywhere, the limit cycle loses stability on the map (Markdown text)."""
-    text = (f"Of {msum['points']} grid points, {msum['converged']} converged; "
-            f"{msum['unstable_points']} have a multiplier outside the unit circle.\n")
+    text = (
+        f"Of {msum['points']} grid points, {msum['converged']} converged; "
+        f"{msum['unstable_points']} have a multiplier outside the unit circle.\n"
+    )
     A, W = ds["A"].values, ds["Omega"].values
     for k, scale in enumerate(ds["slip_scale"].values):
         sub = ds.isel(slip_scale=k)
@@ -442,51 +530,83 @@ def stability_answer(msum: dict, ds) -> str:
         label = "u_y = 0" if Ay == 0 and By == 0 else f"slip A_y = {Ay:g}, B_y = {By:g}"
         j, i = np.unravel_index(np.nanargmax(rho), rho.shape)
         unstable = ok & ~sub["stable"].values
-        flags = {name: int(sub[name].values.sum()) for name in
-                 ("fold", "period_doubling", "torus")}
+        flags = {name: int(sub[name].values.sum()) for name in ("fold", "period_doubling", "torus")}
         if not unstable.any():
-            text += (f"\n- {label}: stable at every point. Least stable: A = {A[i]:.3g}, "
-                     f"Omega = {W[j]:.3g}, spectral radius {rho[j, i]:.6f}.")
+            text += (
+                f"\n- {label}: stable at every point. Least stable: A = {A[i]:.3g}, "
+                f"Omega = {W[j]:.3g}, spectral radius {rho[j, i]:.6f}."
+            )
             if label == "u_y = 0":
-                text += (" Stability weakens towards small amplitudes, where the mean u_c, "
-                         "which damps omega through the m b omega u_x term of (8), vanishes "
-                         "like A^2.")
+                text += (
+                    " Stability weakens towards small amplitudes, where the mean u_c, "
+                    "which damps omega through the m b omega u_x term of (8), vanishes "
+                    "like A^2."
+                )
             continue
         jj, ii = np.nonzero(unstable)
         mu = sub["mu_real"].values + 1j * sub["mu_imag"].values
         lead = mu[j, i, 0]
-        kind = ("a real multiplier through +1" if abs(lead.imag) < 1e-9 and lead.real > 0 else
-                "a real multiplier through -1" if abs(lead.imag) < 1e-9 else
-                "a complex pair through the unit circle")
+        kind = (
+            "a real multiplier through +1"
+            if abs(lead.imag) < 1e-9 and lead.real > 0
+            else "a real multiplier through -1"
+            if abs(lead.imag) < 1e-9
+            else "a complex pair through the unit circle"
+        )
         u_c = sub["u_c"].values
         neg = int((ok & (u_c < 0)).sum())
-        text += (f"\n- {label}: unstable at {unstable.sum()} points, A in "
-                 f"[{A[ii].min():.3g}, {A[ii].max():.3g}], Omega in [{W[jj].min():.3g}, "
-                 f"{W[jj].max():.3g}]; multiplier crossings flagged: "
-                 + ", ".join(f"{CROSSING_LABELS[n]} {v}" for n, v in flags.items())
-                 + f". The largest multiplier is {_cx(lead)} at A = {A[i]:.3g}, "
-                 f"Omega = {W[j]:.3g}: {kind}. The mean u_c is negative at {neg} points: by "
-                 "Liouville (det M = exp(-T(c/m + m b u_c/alpha))) a slip-driven negative "
-                 "mean speed removes the damping of omega.")
+        text += (
+            f"\n- {label}: unstable at {unstable.sum()} points, A in "
+            f"[{A[ii].min():.3g}, {A[ii].max():.3g}], Omega in [{W[jj].min():.3g}, "
+            f"{W[jj].max():.3g}]; multiplier crossings flagged: "
+            + ", ".join(f"{CROSSING_LABELS[n]} {v}" for n, v in flags.items())
+            + f". The largest multiplier is {_cx(lead)} at A = {A[i]:.3g}, "
+            f"Omega = {W[j]:.3g}: {kind}. The mean u_c is negative at {neg} points: by "
+            "Liouville (det M = exp(-T(c/m + m b u_c/alpha))) a slip-driven negative "
+            "mean speed removes the damping of omega."
+        )
     return text + "\n"
 
 
-def _markdown(problem, s, torque, slip, orbit, fa, heading, orbit_slip, fa_slip, hb, smap,
-              msum, ref_rows, slopes, ref_name, cc_rows, quick, wall, n) -> str:
+def _markdown(
+    problem,
+    s,
+    torque,
+    slip,
+    orbit,
+    fa,
+    heading,
+    orbit_slip,
+    fa_slip,
+    hb,
+    smap,
+    msum,
+    ref_rows,
+    slopes,
+    ref_name,
+    cc_rows,
+    quick,
+    wall,
+    n,
+) -> str:
     P = orbit.params
     L = []
     L.append(f"# Floquet analysis: {problem.name}\n")
     if getattr(problem, "description", ""):
         L.append(f"{problem.description}\n")
-    L.append(f"Sleigh m = {P.m:g}, b = {P.b:g}, c = {P.c:g}, I = {P.I:g} (alpha = {P.alpha:g}); "
-             f"torque A cos(Omega t) with A = {torque.A:g}, Omega = {torque.Omega:g} "
-             f"(T = {orbit.period:.6g})"
-             + (f"; slip A_y = {slip.A_y:g}, B_y = {slip.B_y:g}" if slip is not None else "")
-             + ".\n")
-    L.append(f"Collocation: {s.scheme}, N = {s.intervals} intervals, d = {s.degree} points "
-             f"(order {orbit.order} at mesh points), Newton on the square system from the "
-             f"one-term harmonic balance. {'Quick run. ' if quick else ''}"
-             f"Written in {wall:.1f} s.\n")
+    L.append(
+        f"Sleigh m = {P.m:g}, b = {P.b:g}, c = {P.c:g}, I = {P.I:g} (alpha = {P.alpha:g}); "
+        f"torque A cos(Omega t) with A = {torque.A:g}, Omega = {torque.Omega:g} "
+        f"(T = {orbit.period:.6g})"
+        + (f"; slip A_y = {slip.A_y:g}, B_y = {slip.B_y:g}" if slip is not None else "")
+        + ".\n"
+    )
+    L.append(
+        f"Collocation: {s.scheme}, N = {s.intervals} intervals, d = {s.degree} points "
+        f"(order {orbit.order} at mesh points), Newton on the square system from the "
+        f"one-term harmonic balance. {'Quick run. ' if quick else ''}"
+        f"Written in {wall:.1f} s.\n"
+    )
 
     L.append("## The periodic orbit\n")
     L.append("![orbit in the velocity plane](orbit.png)\n")
@@ -497,91 +617,139 @@ def _markdown(problem, s, torque, slip, orbit, fa, heading, orbit_slip, fa_slip,
         L.append(f"| {name} | {a} |" + (f" {b} |" if orbit_slip is not None else ""))
 
     row("mean u_x (u_c)", f"{orbit.u_c:.10f}", orbit_slip and f"{orbit_slip.u_c:.10f}")
-    row("mean speed (18)", f"{orbit.mean_speed:.10f}",
-        orbit_slip and f"{orbit_slip.mean_speed:.10f}")
-    row("multipliers", ", ".join(_cx(z) for z in fa.multipliers),
-        fa_slip and ", ".join(_cx(z) for z in fa_slip.multipliers))
-    row("spectral radius", f"{fa.spectral_radius:.10f}",
-        fa_slip and f"{fa_slip.spectral_radius:.10f}")
-    row("Floquet exponents [1/time]", ", ".join(_cx(z) for z in fa.floquet_exponents),
-        fa_slip and ", ".join(_cx(z) for z in fa_slip.floquet_exponents))
+    row(
+        "mean speed (18)",
+        f"{orbit.mean_speed:.10f}",
+        orbit_slip and f"{orbit_slip.mean_speed:.10f}",
+    )
+    row(
+        "multipliers",
+        ", ".join(_cx(z) for z in fa.multipliers),
+        fa_slip and ", ".join(_cx(z) for z in fa_slip.multipliers),
+    )
+    row(
+        "spectral radius",
+        f"{fa.spectral_radius:.10f}",
+        fa_slip and f"{fa_slip.spectral_radius:.10f}",
+    )
+    row(
+        "Floquet exponents [1/time]",
+        ", ".join(_cx(z) for z in fa.floquet_exponents),
+        fa_slip and ", ".join(_cx(z) for z in fa_slip.floquet_exponents),
+    )
     row("stable", str(fa.is_stable), fa_slip and str(fa_slip.is_stable))
-    row("change under mesh doubling", f"{fa.refinement_change:.2e}",
-        fa_slip and f"{fa_slip.refinement_change:.2e}")
-    row("difference to CVODES variational eqs", f"{fa.crosscheck_difference:.2e}",
-        fa_slip and f"{fa_slip.crosscheck_difference:.2e}")
-    row("det M vs Liouville exp(-T(c/m + m b u_c/alpha))", f"{fa.liouville_error:.2e}",
-        fa_slip and f"{fa_slip.liouville_error:.2e}")
-    row("defect max|x' - f| between collocation points", f"{orbit.stats['defect']:.2e}",
-        orbit_slip and f"{orbit_slip.stats['defect']:.2e}")
-    row("orbit + monodromy time (solver built, from one-term HB)",
+    row(
+        "change under mesh doubling",
+        f"{fa.refinement_change:.2e}",
+        fa_slip and f"{fa_slip.refinement_change:.2e}",
+    )
+    row(
+        "difference to CVODES variational eqs",
+        f"{fa.crosscheck_difference:.2e}",
+        fa_slip and f"{fa_slip.crosscheck_difference:.2e}",
+    )
+    row(
+        "det M vs Liouville exp(-T(c/m + m b u_c/alpha))",
+        f"{fa.liouville_error:.2e}",
+        fa_slip and f"{fa_slip.liouville_error:.2e}",
+    )
+    row(
+        "defect max|x' - f| between collocation points",
+        f"{orbit.stats['defect']:.2e}",
+        orbit_slip and f"{orbit_slip.stats['defect']:.2e}",
+    )
+    row(
+        "orbit + monodromy time (solver built, from one-term HB)",
         f"{1e3 * orbit.stats['warm_wall_time_s']:.1f} ms",
-        orbit_slip and f"{1e3 * orbit_slip.stats['wall_time_s']:.1f} ms")
+        orbit_slip and f"{1e3 * orbit_slip.stats['wall_time_s']:.1f} ms",
+    )
     L.append("")
-    L.append(f"Heading-extended system (u_x, omega, theta): multipliers "
-             f"{', '.join(_cx(z) for z in heading.multipliers)}; the trivial multiplier of the "
-             f"rotation symmetry is 1 to {heading.trivial_multiplier_error:.1e}, and the heading "
-             f"drift over one period is {heading.orbit.heading_drift:.1e} rad.\n")
+    L.append(
+        f"Heading-extended system (u_x, omega, theta): multipliers "
+        f"{', '.join(_cx(z) for z in heading.multipliers)}; the trivial multiplier of the "
+        f"rotation symmetry is 1 to {heading.trivial_multiplier_error:.1e}, and the heading "
+        f"drift over one period is {heading.orbit.heading_drift:.1e} rad.\n"
+    )
 
     L.append("### Harmonic balance against the collocation orbit\n")
     L.append("| K | max orbit error (mesh points) | error of u_c | error of mean speed (18) |")
     L.append("|---|---|---|---|")
     for K, v in hb.items():
-        L.append(f"| {K} | {v['orbit_error']:.2e} | {v['u_c_error']:.2e} | "
-                 f"{v['mean_speed_error']:.2e} |")
+        L.append(
+            f"| {K} | {v['orbit_error']:.2e} | {v['u_c_error']:.2e} | {v['mean_speed_error']:.2e} |"
+        )
     L.append("")
 
     L.append("## Floquet multipliers\n")
     L.append("![multipliers in the complex plane](multipliers.png)\n")
-    L.append("Circles: collocation; crosses: CVODES on the variational equations; grey: every "
-             "point of the stability map.\n")
+    L.append(
+        "Circles: collocation; crosses: CVODES on the variational equations; grey: every "
+        "point of the stability map.\n"
+    )
 
     L.append("## Stability map\n")
     ds = smap.dataset
-    L.append(f"{n} x {n} grid, A in [{s.A_range[0]:g}, {s.A_range[1]:g}], Omega in "
-             f"[{s.Omega_range[0]:g}, {s.Omega_range[1]:g}]"
-             + (", homogeneous and with the problem's slip" if ds.sizes["slip_scale"] > 1
-                else "")
-             + f"; continuation along rows of constant Omega with warm starts; "
-             f"{msum['wall_time_s']:.1f} s in all. Data: `stability_map.nc` (netCDF).\n")
+    L.append(
+        f"{n} x {n} grid, A in [{s.A_range[0]:g}, {s.A_range[1]:g}], Omega in "
+        f"[{s.Omega_range[0]:g}, {s.Omega_range[1]:g}]"
+        + (", homogeneous and with the problem's slip" if ds.sizes["slip_scale"] > 1 else "")
+        + f"; continuation along rows of constant Omega with warm starts; "
+        f"{msum['wall_time_s']:.1f} s in all. Data: `stability_map.nc` (netCDF).\n"
+    )
     L.append("![stability map](stability_map.png)\n")
     L.append(stability_answer(msum, ds) + "\n")
-    L.append(f"Largest one-term HB error over the map: {msum['max_hb_error']:.3g}; largest "
-             f"collocation defect: {msum['max_defect']:.2e}.\n")
+    L.append(
+        f"Largest one-term HB error over the map: {msum['max_hb_error']:.3g}; largest "
+        f"collocation defect: {msum['max_defect']:.2e}.\n"
+    )
 
     L.append("## Mesh refinement\n")
-    L.append(f"At the nominal forcing, u_y = 0, degree d = {s.refinement_degree}; the orbit "
-             f"error is measured at the mesh points against {ref_name}, the multiplier error "
-             "against CVODES (rtol 1e-12).\n")
+    L.append(
+        f"At the nominal forcing, u_y = 0, degree d = {s.refinement_degree}; the orbit "
+        f"error is measured at the mesh points against {ref_name}, the multiplier error "
+        "against CVODES (rtol 1e-12).\n"
+    )
     L.append("![mesh refinement](refinement.png)\n")
     L.append("| scheme | N | predicted order | orbit error | slope | multiplier error | slope |")
     L.append("|---|---|---|---|---|---|---|")
     for r in ref_rows:
         sl = f"{r['state_slope']:.2f}" if "state_slope" in r else ""
         ml = f"{r['multiplier_slope']:.2f}" if "multiplier_slope" in r else ""
-        L.append(f"| {r['scheme']} | {r['intervals']} | {r['order']} | {r['state_error']:.3e} | "
-                 f"{sl} | {r['multiplier_error']:.3e} | {ml} |")
+        L.append(
+            f"| {r['scheme']} | {r['intervals']} | {r['order']} | {r['state_error']:.3e} | "
+            f"{sl} | {r['multiplier_error']:.3e} | {ml} |"
+        )
     L.append("")
     for scheme, v in slopes.items():
-        L.append(f"- {scheme}: least-squares slope {v['state_slope']:.2f} (orbit), "
-                 f"{v['multiplier_slope']:.2f} (multipliers); predicted {v['order']} "
-                 f"({'2d' if scheme == 'legendre' else '2d - 1'}).")
+        L.append(
+            f"- {scheme}: least-squares slope {v['state_slope']:.2f} (orbit), "
+            f"{v['multiplier_slope']:.2f} (multipliers); predicted {v['order']} "
+            f"({'2d' if scheme == 'legendre' else '2d - 1'})."
+        )
     L.append("")
 
     L.append("## Cross-check of the multipliers\n")
-    L.append("Collocation multipliers against two other integrators of the variational "
-             "equations over one period from the orbit's initial state: CVODES (BDF, "
-             "rtol 1e-12) and scipy DOP853 (rtol 1e-12).\n")
-    L.append("| A | Omega | A_y | B_y | multipliers (collocation) | vs CVODES | vs scipy | "
-             "mesh doubling | Liouville | HB K=5 error |")
+    L.append(
+        "Collocation multipliers against two other integrators of the variational "
+        "equations over one period from the orbit's initial state: CVODES (BDF, "
+        "rtol 1e-12) and scipy DOP853 (rtol 1e-12).\n"
+    )
+    L.append(
+        "| A | Omega | A_y | B_y | multipliers (collocation) | vs CVODES | vs scipy | "
+        "mesh doubling | Liouville | HB K=5 error |"
+    )
     L.append("|---|---|---|---|---|---|---|---|---|---|")
     for r in cc_rows:
         mus = ", ".join(_cx(complex(*z)) for z in r["multipliers"])
-        L.append(f"| {r['A']:.4g} | {r['Omega']:.4g} | {r['A_y']:g} | {r['B_y']:g} | {mus} | "
-                 f"{r['cvodes_difference']:.1e} | {r['scipy_difference']:.1e} | "
-                 f"{r['refinement_change']:.1e} | {r['liouville_error']:.1e} | "
-                 f"{r['hb5_error']:.1e} |")
+        L.append(
+            f"| {r['A']:.4g} | {r['Omega']:.4g} | {r['A_y']:g} | {r['B_y']:g} | {mus} | "
+            f"{r['cvodes_difference']:.1e} | {r['scipy_difference']:.1e} | "
+            f"{r['refinement_change']:.1e} | {r['liouville_error']:.1e} | "
+            f"{r['hb5_error']:.1e} |"
+        )
     L.append("")
-    L.append(f"Largest difference: {max(r['cvodes_difference'] for r in cc_rows):.1e} (CVODES), "
-             f"{max(r['scipy_difference'] for r in cc_rows):.1e} (scipy).\n")
+    L.append(
+        f"Largest difference: {max(r['cvodes_difference'] for r in cc_rows):.1e} (CVODES), "
+        f"{max(r['scipy_difference'] for r in cc_rows):.1e} (scipy).\n"
+    )
     return "\n".join(L)

@@ -32,17 +32,30 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) -
     summary = out["summary"]
     comparisons = []
     if "u0" in problem.paper:
-        comparisons.append(Comparison("Fig. 2: mean u_x (u_0), u_y = 0", problem.paper["u0"],
-                                      out["orbit"].u_c, "collocation orbit"))
+        comparisons.append(
+            Comparison(
+                "Fig. 2: mean u_x (u_0), u_y = 0",
+                problem.paper["u0"],
+                out["orbit"].u_c,
+                "collocation orbit",
+            )
+        )
     if "u0_slip" in problem.paper and out["orbit_slip"] is not None:
-        comparisons.append(Comparison("Fig. 2: mean u_x (u_0), with slip",
-                                      problem.paper["u0_slip"], out["orbit_slip"].u_c,
-                                      "collocation orbit"))
+        comparisons.append(
+            Comparison(
+                "Fig. 2: mean u_x (u_0), with slip",
+                problem.paper["u0_slip"],
+                out["orbit_slip"].u_c,
+                "collocation orbit",
+            )
+        )
     m = summary["map"]
     md = (
         f"Collocation orbit: u_c = {summary['u_c']:.7f}, multipliers "
-        + ", ".join(f"{z[0]:.6g}" + (f"{z[1]:+.3g}i" if abs(z[1]) > 1e-12 else "")
-                    for z in summary["multipliers"])
+        + ", ".join(
+            f"{z[0]:.6g}" + (f"{z[1]:+.3g}i" if abs(z[1]) > 1e-12 else "")
+            for z in summary["multipliers"]
+        )
         + f" (spectral radius {summary['spectral_radius']:.6f}, "
         f"{'stable' if summary['is_stable'] else 'unstable'}); CVODES cross-check "
         f"{summary['crosscheck_difference']:.1e}, mesh doubling "

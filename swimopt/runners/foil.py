@@ -72,26 +72,36 @@ class Settings:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "chord", check_positive("chord", self.chord))
-        object.__setattr__(self, "epsilon", check_real("epsilon", self.epsilon, low=0.0,
-                                                       high=1.0, low_open=True, high_open=True))
-        object.__setattr__(self, "n_panels", check_int("n_panels", self.n_panels, low=16,
-                                                       high=1024))
+        object.__setattr__(
+            self,
+            "epsilon",
+            check_real("epsilon", self.epsilon, low=0.0, high=1.0, low_open=True, high_open=True),
+        )
+        object.__setattr__(
+            self, "n_panels", check_int("n_panels", self.n_panels, low=16, high=1024)
+        )
         object.__setattr__(self, "density", check_positive("density", self.density))
         object.__setattr__(self, "buoyancy", check_positive("buoyancy", self.buoyancy))
-        object.__setattr__(self, "core_fraction", check_real(
-            "core_fraction", self.core_fraction, low=0.0, high=0.5, low_open=True))
+        object.__setattr__(
+            self,
+            "core_fraction",
+            check_real("core_fraction", self.core_fraction, low=0.0, high=0.5, low_open=True),
+        )
         for name in ("drag_linear", "drag_coefficient"):
             object.__setattr__(self, name, check_nonnegative(name, getattr(self, name)))
         fp = check_int("fit_periods", self.fit_periods, low=2)
         object.__setattr__(self, "fit_periods", fp)
         for name in ("periods", "quick_periods"):
             object.__setattr__(self, name, check_int(name, getattr(self, name), low=fp + 2))
-        object.__setattr__(self, "steps_per_period",
-                           check_int("steps_per_period", self.steps_per_period, low=8))
-        object.__setattr__(self, "harmonics", check_int("harmonics", self.harmonics, low=1,
-                                                        high=10))
-        object.__setattr__(self, "checkpoint_every",
-                           check_positive("checkpoint_every", self.checkpoint_every))
+        object.__setattr__(
+            self, "steps_per_period", check_int("steps_per_period", self.steps_per_period, low=8)
+        )
+        object.__setattr__(
+            self, "harmonics", check_int("harmonics", self.harmonics, low=1, high=10)
+        )
+        object.__setattr__(
+            self, "checkpoint_every", check_positive("checkpoint_every", self.checkpoint_every)
+        )
         if not isinstance(self.resume, bool):
             raise InvalidParameterError("resume", self.resume, "true or false")
 
@@ -124,8 +134,9 @@ def spectrum(run, periods: int = 1) -> dict[str, np.ndarray]:
         v = getattr(run, name)[sl]
         amps = [abs(float(np.mean(v)))]
         for k in range(1, 7):
-            amps.append(float(np.hypot(2 * np.mean(v * np.sin(k * ph)),
-                                       2 * np.mean(v * np.cos(k * ph)))))
+            amps.append(
+                float(np.hypot(2 * np.mean(v * np.sin(k * ph)), 2 * np.mean(v * np.cos(k * ph))))
+            )
         out[name] = np.array(amps)
     return out
 
@@ -188,16 +199,21 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True,
     fig, ax = plt.subplots(figsize=(5, 4))
     fr.plot(ax)
     tt = np.linspace(0, T, 200)
-    ax.plot(lc.u_x(tt) / L, np.degrees(lc.omega(tt)), "k--", lw=1.2,
-            label=f"fitted limit cycle (K={s.harmonics})")
+    ax.plot(
+        lc.u_x(tt) / L,
+        np.degrees(lc.omega(tt)),
+        "k--",
+        lw=1.2,
+        label=f"fitted limit cycle (K={s.harmonics})",
+    )
     ax.legend(fontsize=8)
     ax.set_title("Fig. 12b: the foil's figure-8 limit cycle")
     figures["fig12b_limit_cycle"] = out_dir / "fig12b_limit_cycle.png"
     fig.savefig(figures["fig12b_limit_cycle"], dpi=120)
     plt.close(fig)
 
-    slip = fr.slip[-s.steps_per_period:]
-    te = fr.te_body_vy[-s.steps_per_period:]
+    slip = fr.slip[-s.steps_per_period :]
+    te = fr.te_body_vy[-s.steps_per_period :]
     summary = {
         "quick": quick, "A_N": A, "Omega_rad_s": Omega, "periods": periods,
         "mean_speed_m_s": float(pa["mean_speed"][-1]),
@@ -216,10 +232,18 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True,
     }  # fmt: skip
     (out_dir / "summary_foil.json").write_text(json.dumps(summary, indent=2, default=float))
     comparisons = [
-        Comparison("Fig. 12b: dominant harmonic of omega / Omega", 1.0,
-                   float(checks["omega_dominant_harmonic"]), "last period of the foil"),
-        Comparison("Fig. 12b: dominant harmonic of u_x / Omega", 2.0,
-                   float(checks["u_x_dominant_harmonic"]), "last period of the foil"),
+        Comparison(
+            "Fig. 12b: dominant harmonic of omega / Omega",
+            1.0,
+            float(checks["omega_dominant_harmonic"]),
+            "last period of the foil",
+        ),
+        Comparison(
+            "Fig. 12b: dominant harmonic of u_x / Omega",
+            2.0,
+            float(checks["u_x_dominant_harmonic"]),
+            "last period of the foil",
+        ),
     ]
     md = (
         f"### Free-swimming foil ({'quick' if quick else 'full'}: {periods} periods)\n\n"

@@ -79,30 +79,37 @@ class Settings(FoilSettings):
     def __post_init__(self) -> None:
         super().__post_init__()
         object.__setattr__(self, "v_ref_bl", check_positive("v_ref_bl", self.v_ref_bl))
-        object.__setattr__(self, "turn_deg", check_real("turn_deg", self.turn_deg, low=-180.0,
-                                                        high=180.0))
+        object.__setattr__(
+            self, "turn_deg", check_real("turn_deg", self.turn_deg, low=-180.0, high=180.0)
+        )
         for a, b in (("t_turn", "t_final"), ("quick_t_turn", "quick_t_final")):
             tf = check_positive(b, getattr(self, b))
             object.__setattr__(self, b, tf)
-            object.__setattr__(self, a, check_real(a, getattr(self, a), low=0.0, high=tf,
-                                                   low_open=True, high_open=True))
+            object.__setattr__(
+                self,
+                a,
+                check_real(a, getattr(self, a), low=0.0, high=tf, low_open=True, high_open=True),
+            )
         n = check_int("samples_per_period", self.samples_per_period, low=4)
         if self.steps_per_period % n:
-            raise InvalidParameterError("samples_per_period", n,
-                                        f"a divisor of steps_per_period={self.steps_per_period}")
+            raise InvalidParameterError(
+                "samples_per_period", n, f"a divisor of steps_per_period={self.steps_per_period}"
+            )
         object.__setattr__(self, "samples_per_period", n)
         if not isinstance(self.mpc, bool):
             raise InvalidParameterError("mpc", self.mpc, "true or false")
         if self.slip not in ("te", "none"):
             raise InvalidParameterError("slip", self.slip, "'te' or 'none'")
         if self.criterion not in ("settling", "phase_margin"):
-            raise InvalidParameterError("criterion", self.criterion,
-                                        "'settling' or 'phase_margin'")
-        object.__setattr__(self, "phase_margin", check_real("phase_margin", self.phase_margin,
-                                                            low=20.0, high=85.0))
-        object.__setattr__(self, "mpc_tau_max_factor",
-                           check_real("mpc_tau_max_factor", self.mpc_tau_max_factor, low=1.0,
-                                      low_open=True))
+            raise InvalidParameterError("criterion", self.criterion, "'settling' or 'phase_margin'")
+        object.__setattr__(
+            self, "phase_margin", check_real("phase_margin", self.phase_margin, low=20.0, high=85.0)
+        )
+        object.__setattr__(
+            self,
+            "mpc_tau_max_factor",
+            check_real("mpc_tau_max_factor", self.mpc_tau_max_factor, low=1.0, low_open=True),
+        )
         if self.weights not in ("speed", "paper", "unit"):
             raise InvalidParameterError("weights", self.weights, "'speed', 'paper' or 'unit'")
 
@@ -141,8 +148,11 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True,
     methods = ["integral"] + (["mpc"] if (s.mpc and not quick) else [])
     turns = {}
     for method in methods:
-        design = ({"criterion": s.criterion, "phase_margin": s.phase_margin}
-                  if method == "integral" else {"tau_max": s.mpc_tau_max_factor * A})
+        design = (
+            {"criterion": s.criterion, "phase_margin": s.phase_margin}
+            if method == "integral"
+            else {"tau_max": s.mpc_tau_max_factor * A}
+        )
         turn = turn_foil(sw, ident.params, s.v_ref_bl * L, Omega, slip=ident.fit.slip,
                          slip_reference_A=A if s.slip == "te" else None, t_turn=t_turn,
                          t_final=t_final, turn_deg=s.turn_deg, method=method,
@@ -160,25 +170,48 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True,
         turns[method] = turn
 
     idd = ident.to_dict()
-    summary = {"quick": quick, "identification": idd,
-               "turns": {m: t.to_dict() for m, t in turns.items()}}
+    summary = {
+        "quick": quick,
+        "identification": idd,
+        "turns": {m: t.to_dict() for m, t in turns.items()},
+    }
     (out_dir / "summary_pipeline.json").write_text(json.dumps(summary, indent=2, default=float))
     m = turns["integral"].metrics()
     comparisons = [
-        Comparison("Fig. 12c: surrogate vs foil mean speed difference [%]", 0.18,
-                   100 * abs(ident.speed_error), "simulations from rest, last period"),
-        Comparison("Fig. 13a: final mean heading, foil minus sleigh [deg]", 1.0,
-                   abs(m["foil_minus_sleigh_heading_deg"]), f"integral law, t = {t_final:g} s"),
-        Comparison("Fig. 13b: final mean speed of the foil [BL/s]", 0.385,
-                   m["foil_speed_m_s"] / L, f"integral law, target {s.v_ref_bl:g} BL/s"),
+        Comparison(
+            "Fig. 12c: surrogate vs foil mean speed difference [%]",
+            0.18,
+            100 * abs(ident.speed_error),
+            "simulations from rest, last period",
+        ),
+        Comparison(
+            "Fig. 13a: final mean heading, foil minus sleigh [deg]",
+            1.0,
+            abs(m["foil_minus_sleigh_heading_deg"]),
+            f"integral law, t = {t_final:g} s",
+        ),
+        Comparison(
+            "Fig. 13b: final mean speed of the foil [BL/s]",
+            0.385,
+            m["foil_speed_m_s"] / L,
+            f"integral law, target {s.v_ref_bl:g} BL/s",
+        ),
     ]
     if "mpc" in turns:
         mm = turns["mpc"].metrics()
         comparisons += [
-            Comparison("Fig. 13a (MPC): final mean heading, foil minus sleigh [deg]", 1.0,
-                       abs(mm["foil_minus_sleigh_heading_deg"]), f"MPC, t = {t_final:g} s"),
-            Comparison("Fig. 13b (MPC): final mean speed of the foil [BL/s]", 0.385,
-                       mm["foil_speed_m_s"] / L, f"MPC, target {s.v_ref_bl:g} BL/s"),
+            Comparison(
+                "Fig. 13a (MPC): final mean heading, foil minus sleigh [deg]",
+                1.0,
+                abs(mm["foil_minus_sleigh_heading_deg"]),
+                f"MPC, t = {t_final:g} s",
+            ),
+            Comparison(
+                "Fig. 13b (MPC): final mean speed of the foil [BL/s]",
+                0.385,
+                mm["foil_speed_m_s"] / L,
+                f"MPC, target {s.v_ref_bl:g} BL/s",
+            ),
         ]
     f = ident.fit
     md = (

@@ -84,10 +84,12 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) -
         "max_mean_speed": float(ds.mean_speed.max()),
     }
     (out_dir / "summary.json").write_text(json.dumps(summary, indent=2))
-    md = (f"{summary['converged']} of {summary['points']} grid points solved in "
-          f"{summary['wall_time_s']:.2f} s (max residual of (15): {summary['max_residual']:.1e}); "
-          "the grid is in `hb_map.nc` (netCDF, dimensions A and Omega). Where the forcing is "
-          "slow and strong the heading swings by more than 90 degrees and (18), the velocity "
-          "projected on the mean heading, turns negative; the one-term ansatz is inaccurate "
-          "there (studies/hb_error_vs_amplitude.py).")
+    md = (
+        f"{summary['converged']} of {summary['points']} grid points solved in "
+        f"{summary['wall_time_s']:.2f} s (max residual of (15): {summary['max_residual']:.1e}); "
+        "the grid is in `hb_map.nc` (netCDF, dimensions A and Omega). Where the forcing is "
+        "slow and strong the heading swings by more than 90 degrees and (18), the velocity "
+        "projected on the mean heading, turns negative; the one-term ansatz is inaccurate "
+        "there (studies/hb_error_vs_amplitude.py)."
+    )
     return RunOutput(summary=summary, figures=figures, markdown=md)

@@ -80,22 +80,35 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) -
     torque = problem.forcing
     h = problem.paper
     z = HarmonicLayout(1).join(h["u_c"], [h["A_x"]], [h["B_x"]], [h["A_w"]], [h["B_w"]])
-    printed = LimitCycle(coefficients=z, harmonics=1, torque=torque,
-                         slip=problem.slip or Slip(), stats={"source": "printed in the paper"})
+    printed = LimitCycle(
+        coefficients=z,
+        harmonics=1,
+        torque=torque,
+        slip=problem.slip or Slip(),
+        stats={"source": "printed in the paper"},
+    )
     fit = identify_surrogate(printed, torque, weights=s.weights)
     fit.save(out_dir)
 
     comparisons = []
     for key in PARAMETER_KEYS:
         if key in h:
-            comparisons.append(Comparison(
-                f"Sect. 5, (39): surrogate {key}", h[key], getattr(fit, key),
-                f"Clarabel; weights '{s.weights}'; BVLS agrees to "
-                f"{fit.stats['second_solver_difference']:.1e}",
-            ))
+            comparisons.append(
+                Comparison(
+                    f"Sect. 5, (39): surrogate {key}",
+                    h[key],
+                    getattr(fit, key),
+                    f"Clarabel; weights '{s.weights}'; BVLS agrees to "
+                    f"{fit.stats['second_solver_difference']:.1e}",
+                )
+            )
 
     summary = {
-        "m": fit.m, "b": fit.b, "c": fit.c, "alpha": fit.alpha, "I_implied": fit.I,
+        "m": fit.m,
+        "b": fit.b,
+        "c": fit.c,
+        "alpha": fit.alpha,
+        "I_implied": fit.I,
         "status": fit.status,
         "condition_number": fit.condition_number,
         "relative_residual": fit.relative_residual,
@@ -106,36 +119,47 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) -
     }
     # first-order effect of rounding the printed harmonics to six decimals (+-5e-7)
     rounding = np.abs(fit.sensitivity) @ (ROUNDING / np.abs(z))
-    summary["rounding_effect_relative"] = dict(zip(PARAMETER_KEYS, rounding.tolist(),
-                                                   strict=True))
+    summary["rounding_effect_relative"] = dict(zip(PARAMETER_KEYS, rounding.tolist(), strict=True))
     figures = {}
     periods = min(s.periods, 250) if quick else s.periods
     if periods and fit.params is not None:
-        traj = simulate(fit.params, torque, periods * torque.period, slip=printed.slip,
-                        points_per_period=128)
+        traj = simulate(
+            fit.params, torque, periods * torque.period, slip=printed.slip, points_per_period=128
+        )
         pa = traj.period_averages()
         hb1 = fit.surrogate_limit_cycle(1)
-        summary.update({
-            "surrogate_mean_u_x_simulation": float(pa.mean_u_x[-1]),
-            "surrogate_mean_speed_simulation": float(pa.mean_speed[-1]),
-            "surrogate_hb1": hb1.to_dict(),
-            "simulated_periods": periods,
-        })
-        comparisons.append(Comparison(
-            "Sect. 5: u_c of the surrogate's limit cycle", h["u_c"], float(pa.mean_u_x[-1]),
-            f"simulation of the identified sleigh, {periods} periods from rest",
-        ))
+        summary.update(
+            {
+                "surrogate_mean_u_x_simulation": float(pa.mean_u_x[-1]),
+                "surrogate_mean_speed_simulation": float(pa.mean_speed[-1]),
+                "surrogate_hb1": hb1.to_dict(),
+                "simulated_periods": periods,
+            }
+        )
+        comparisons.append(
+            Comparison(
+                "Sect. 5: u_c of the surrogate's limit cycle",
+                h["u_c"],
+                float(pa.mean_u_x[-1]),
+                f"simulation of the identified sleigh, {periods} periods from rest",
+            )
+        )
         fig, (ax0, ax) = plt.subplots(1, 2, figsize=(10, 4.2))
         n_last = 2 * traj.points_per_period
         tt = np.linspace(0.0, printed.period, 400)
         ax0.plot(traj.u_x, traj.omega, color="0.6", lw=0.6, label="surrogate, from rest")
-        ax0.plot(printed.u_x(tt), printed.omega(tt), "k--", lw=1.4,
-                 label="printed harmonics (foil)")
+        ax0.plot(
+            printed.u_x(tt), printed.omega(tt), "k--", lw=1.4, label="printed harmonics (foil)"
+        )
         ax0.set_title("Fig. 12a-like: surrogate from rest")
-        ax.plot(traj.u_x[-n_last:], traj.omega[-n_last:], "r-", lw=1.4,
-                label="surrogate, converged (simulation)")
-        ax.plot(printed.u_x(tt), printed.omega(tt), "k--", lw=1.6,
-                label="printed harmonics (foil)")
+        ax.plot(
+            traj.u_x[-n_last:],
+            traj.omega[-n_last:],
+            "r-",
+            lw=1.4,
+            label="surrogate, converged (simulation)",
+        )
+        ax.plot(printed.u_x(tt), printed.omega(tt), "k--", lw=1.6, label="printed harmonics (foil)")
         ax.set_title("Fig. 12b-like: limit cycles")
         for a in (ax0, ax):
             a.set_xlabel(r"$u_x$")
@@ -160,20 +184,25 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) -
         f"{fit.stats['second_solver_difference']:.1e}.\n\n"
         "| parameter | paper | swimopt | difference |\n|---|---|---|---|\n" + rows + "\n\n"
         f"The implied I = alpha - m b^2 = {fit.I:.4g}"
-        + (" is negative (only alpha enters the dynamics: reported, not rejected). "
-           if fit.I < 0 else ". ")
+        + (
+            " is negative (only alpha enters the dynamics: reported, not rejected). "
+            if fit.I < 0
+            else ". "
+        )
         + f"Column-scaled condition number {fit.condition_number:.3g}; relative residual "
         f"{fit.relative_residual:.3g} (zero only for harmonics that are exactly a sleigh's "
         "one-term balance). Sensitivities of m to the harmonics, d log m / d log z = "
         + ", ".join(f"{v:+.2f}" for v in fit.sensitivity[0])
         + " for (u_c, A_x, B_x, A_w, B_w). Rounding the printed harmonics to six decimals "
         "moves the parameters by at most "
-        + ", ".join(f"{k} {v * 100:.2g} %" for k, v in zip(PARAMETER_KEYS, rounding,
-                                                             strict=True))
+        + ", ".join(f"{k} {v * 100:.2g} %" for k, v in zip(PARAMETER_KEYS, rounding, strict=True))
         + " (first order)"
-        + (", less than the differences to the printed values, which rounding therefore "
-           "does not explain (unrounded inputs or lsqlin's tolerances may)."
-           if max(diffs.values()) > 2 * max(rounding) else ".")
+        + (
+            ", less than the differences to the printed values, which rounding therefore "
+            "does not explain (unrounded inputs or lsqlin's tolerances may)."
+            if max(diffs.values()) > 2 * max(rounding)
+            else "."
+        )
     )
     return RunOutput(summary=summary, figures=figures, comparisons=comparisons, markdown=md)
 

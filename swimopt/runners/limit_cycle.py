@@ -78,11 +78,16 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) -
     if "u0" in problem.paper:
         u0 = problem.paper["u0"]
         comparisons += [
-            Comparison(f"Fig. {s.figure}: mean u_x (u_0)", u0, sim_u0,
-                       f"simulation, period {pa.mean_u_x.size} from rest"),
+            Comparison(
+                f"Fig. {s.figure}: mean u_x (u_0)",
+                u0,
+                sim_u0,
+                f"simulation, period {pa.mean_u_x.size} from rest",
+            ),
             Comparison(f"Fig. {s.figure}: mean u_x (u_0)", u0, hb1.u_c, "one-term HB (15)"),
-            Comparison(f"Fig. {s.figure}: mean u_x (u_0)", u0, hbK.u_c,
-                       f"{s.harmonics}-harmonic HB"),
+            Comparison(
+                f"Fig. {s.figure}: mean u_x (u_0)", u0, hbK.u_c, f"{s.harmonics}-harmonic HB"
+            ),
         ]
     summary = {
         "mean_u_x_simulation": sim_u0,

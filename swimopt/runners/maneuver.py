@@ -56,8 +56,11 @@ class Settings:
         set_(self, "t_final", check_positive("t_final", self.t_final))
         if self.K_I is not None:
             set_(self, "K_I", check_real("K_I", self.K_I, low=0.0))
-        set_(self, "samples_per_period",
-             check_int("samples_per_period", self.samples_per_period, low=4))
+        set_(
+            self,
+            "samples_per_period",
+            check_int("samples_per_period", self.samples_per_period, low=4),
+        )
         set_(self, "harmonics", check_int("harmonics", self.harmonics, low=1))
         set_(self, "headings", HeadingSchedule.validate_steps(self.headings))
 
@@ -91,8 +94,13 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) -
         K_I = integral_gain(lc, samples_per_period=s.samples_per_period, step_deg=turn).K_I
     else:
         K_I = s.K_I
-    ctrl = IntegralHeading(A=lc.torque.A, Omega=Omega, K_I=K_I, schedule=s.schedule,
-                           samples_per_period=s.samples_per_period)
+    ctrl = IntegralHeading(
+        A=lc.torque.A,
+        Omega=Omega,
+        K_I=K_I,
+        schedule=s.schedule,
+        samples_per_period=s.samples_per_period,
+    )
     traj = simulate(P, ctrl, s.t_final, slip=slip, progress=progress)
     pa = traj.period_averages()
     heading_deg = np.degrees(pa.mean_heading)
@@ -105,13 +113,25 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) -
 
     figures = {}
     panels = [
-        ("fig3a", "speed", lambda ax: traj.plot_speed(ax, reference=s.v_ref),
-         "Fig. 3a: mean speed (18) tracks the reference"),
+        (
+            "fig3a",
+            "speed",
+            lambda ax: traj.plot_speed(ax, reference=s.v_ref),
+            "Fig. 3a: mean speed (18) tracks the reference",
+        ),
         ("fig3b", "path", traj.plot_path, "Fig. 3b: path of the sleigh"),
-        ("fig3c", "velocity", lambda ax: traj.plot_velocity(ax, limit_cycle=lc),
-         "Fig. 3c: convergence to the limit cycle"),
-        ("fig3d", "heading", lambda ax: traj.plot_heading(ax, reference=s.schedule),
-         "Fig. 3d: heading and its period mean"),
+        (
+            "fig3c",
+            "velocity",
+            lambda ax: traj.plot_velocity(ax, limit_cycle=lc),
+            "Fig. 3c: convergence to the limit cycle",
+        ),
+        (
+            "fig3d",
+            "heading",
+            lambda ax: traj.plot_heading(ax, reference=s.schedule),
+            "Fig. 3d: heading and its period mean",
+        ),
     ]
     for key, what, draw, title in panels:
         fig, ax = plt.subplots(figsize=(5, 4))
@@ -120,10 +140,18 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) -
         figures[key] = save_figure(fig, out_dir / f"{key}_{what}.png")
     traj.save(out_dir)
     comparisons = [
-        Comparison("Fig. 3: final mean speed (18)", problem.paper.get("mean_speed", s.v_ref),
-                   final_speed, "closed loop, last 5 periods"),
-        Comparison("Fig. 3: final mean heading [deg]", problem.paper.get("heading_deg", target),
-                   final_heading, "closed loop, last 5 periods"),
+        Comparison(
+            "Fig. 3: final mean speed (18)",
+            problem.paper.get("mean_speed", s.v_ref),
+            final_speed,
+            "closed loop, last 5 periods",
+        ),
+        Comparison(
+            "Fig. 3: final mean heading [deg]",
+            problem.paper.get("heading_deg", target),
+            final_heading,
+            "closed loop, last 5 periods",
+        ),
     ]
     summary = {
         "amplitude": lc.torque.A,

@@ -64,24 +64,32 @@ class Settings:
         set_(self, "t_final", check_positive("t_final", self.t_final))
         set_(self, "quick_t_final", check_positive("quick_t_final", self.quick_t_final))
         set_(self, "band_deg", check_positive("band_deg", self.band_deg))
-        set_(self, "mpc_samples_per_period",
-             check_int("mpc_samples_per_period", self.mpc_samples_per_period, low=4, high=64))
-        set_(self, "mpc_horizon_periods",
-             check_int("mpc_horizon_periods", self.mpc_horizon_periods, low=2, high=10))
+        set_(
+            self,
+            "mpc_samples_per_period",
+            check_int("mpc_samples_per_period", self.mpc_samples_per_period, low=4, high=64),
+        )
+        set_(
+            self,
+            "mpc_horizon_periods",
+            check_int("mpc_horizon_periods", self.mpc_horizon_periods, low=2, high=10),
+        )
         set_(self, "headings", HeadingSchedule.validate_steps(self.headings))
         if isinstance(self.limits, str | bytes) or not hasattr(self.limits, "__iter__"):
             raise InvalidParameterError("limits", self.limits, "a list of numbers")
         limits = tuple(check_real(f"limits[{i}]", x, low=0.0) for i, x in enumerate(self.limits))
         if not limits or any(0.0 < x <= 1.0 for x in limits):
-            raise InvalidParameterError("limits", self.limits,
-                                        "a non-empty list of 0 (no limit) or factors > 1")
+            raise InvalidParameterError(
+                "limits", self.limits, "a non-empty list of 0 (no limit) or factors > 1"
+            )
         set_(self, "limits", limits)
         if isinstance(self.controllers, str) or not hasattr(self.controllers, "__iter__"):
             raise InvalidParameterError("controllers", self.controllers, "a list of names")
         ctrls = tuple(self.controllers)
         if not ctrls or any(c not in CONTROLLERS for c in ctrls) or len(set(ctrls)) != len(ctrls):
-            raise InvalidParameterError("controllers", self.controllers,
-                                        f"distinct names from {list(CONTROLLERS)}")
+            raise InvalidParameterError(
+                "controllers", self.controllers, f"distinct names from {list(CONTROLLERS)}"
+            )
         set_(self, "controllers", ctrls)
 
     @property
@@ -109,32 +117,55 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) -
     A = lc.torque.A
     t_final = min(s.quick_t_final, s.t_final) if quick else s.t_final
     schedule = s.schedule
-    mpc_opts = {"samples_per_period": s.mpc_samples_per_period,
-                "horizon_periods": s.mpc_horizon_periods}
+    mpc_opts = {
+        "samples_per_period": s.mpc_samples_per_period,
+        "horizon_periods": s.mpc_horizon_periods,
+    }
     setups = [(c, mpc_opts if c == "mpc" else {}) for c in s.controllers]
     rows, figures, comparisons = [], {}, []
     target = s.headings[-1][1]
     for factor in s.limits:
         tau_max = factor * A if factor > 0 else None
         label = f"{factor:g} A" if tau_max else "none"
-        runs = run_controllers(P, s.v_ref, Omega, schedule, t_final, slip=slip,
-                               tau_max=tau_max, setups=setups, progress=progress)
+        runs = run_controllers(
+            P,
+            s.v_ref,
+            Omega,
+            schedule,
+            t_final,
+            slip=slip,
+            tau_max=tau_max,
+            setups=setups,
+            progress=progress,
+        )
         for r in runs:
             m = {k: v for k, v in r.metrics.items() if k != "turns"}
             rows.append({"limit": label, "controller": r.label, **m, "turns": r.metrics["turns"]})
             pa = r.trajectory.period_averages()
             tail = slice(-5, None)
-            comparisons.append(Comparison(
-                f"Fig. 3 ({r.label}, limit {label}): final mean speed (18)",
-                problem.paper.get("mean_speed", s.v_ref), float(np.mean(pa.mean_speed[tail])),
-                "closed loop, last 5 periods"))
-            comparisons.append(Comparison(
-                f"Fig. 3 ({r.label}, limit {label}): final mean heading [deg]",
-                problem.paper.get("heading_deg", target),
-                float(np.degrees(np.mean(pa.mean_heading[tail]))),
-                "closed loop, last 5 periods"))
-        fig = plot_comparison(runs, schedule, v_ref=s.v_ref, tau_max=tau_max,
-                              title=f"{problem.name}: torque limit {label}")
+            comparisons.append(
+                Comparison(
+                    f"Fig. 3 ({r.label}, limit {label}): final mean speed (18)",
+                    problem.paper.get("mean_speed", s.v_ref),
+                    float(np.mean(pa.mean_speed[tail])),
+                    "closed loop, last 5 periods",
+                )
+            )
+            comparisons.append(
+                Comparison(
+                    f"Fig. 3 ({r.label}, limit {label}): final mean heading [deg]",
+                    problem.paper.get("heading_deg", target),
+                    float(np.degrees(np.mean(pa.mean_heading[tail]))),
+                    "closed loop, last 5 periods",
+                )
+            )
+        fig = plot_comparison(
+            runs,
+            schedule,
+            v_ref=s.v_ref,
+            tau_max=tau_max,
+            title=f"{problem.name}: torque limit {label}",
+        )
         key = f"comparison_{'free' if tau_max is None else 'limit'}"
         figures[key] = out_dir / f"{key}.png"
         fig.savefig(figures[key], dpi=110)
@@ -170,5 +201,6 @@ def _markdown(rows, A, s) -> str:
             f"{_fmt(r['settling_time_max'], '{:.1f}')} | {_fmt(r['overshoot_max'], '{:.1%}')} | "
             f"{r['speed_error_rms']:.4f} | {r['peak_abs_tau']:.4f} | "
             f"{r['torque_violation']:.1e} | {_fmt(r['solve_time_median_ms'], '{:.2f}')} | "
-            f"{_fmt(r['solve_time_p95_ms'], '{:.2f}')} |")
+            f"{_fmt(r['solve_time_p95_ms'], '{:.2f}')} |"
+        )
     return "\n".join(lines) + "\n"

@@ -80,7 +80,15 @@ class SleighFunctions:
     forced: ca.Function
     param_names: tuple[str, ...] = ("m", "b", "c", "alpha", "A_y", "B_y", "Omega")
     forced_param_names: tuple[str, ...] = (
-        "m", "b", "c", "alpha", "A_y", "B_y", "A", "Omega", "offset"
+        "m",
+        "b",
+        "c",
+        "alpha",
+        "A_y",
+        "B_y",
+        "A",
+        "Omega",
+        "offset",
     )
 
 
@@ -100,9 +108,11 @@ def sleigh_functions() -> SleighFunctions:
     # velocity depends only on s[0:2]; build it on its own symbols for clean inputs
     v = ca.SX.sym("v", 2)
     velocity = ca.Function(
-        "sleigh_velocity", [t, v, tau, p],
+        "sleigh_velocity",
+        [t, v, tau, p],
         [ca.substitute(ca.vertcat(du_x, domega), s[:2], v)],
-        ["t", "v", "tau", "p"], ["dv"],
+        ["t", "v", "tau", "p"],
+        ["dv"],
     )
     full = ca.Function("sleigh_full", [t, s, tau, p], [ds], ["t", "s", "tau", "p"], ["ds"])
     A, offset = ca.SX.sym("A"), ca.SX.sym("offset")
@@ -117,9 +127,7 @@ def sleigh_functions() -> SleighFunctions:
 def parameter_vector(params: SleighParams, slip: Slip | None, Omega: float) -> np.ndarray:
     """The parameter vector ``p`` of :class:`SleighFunctions`."""
     slip = resolve_slip(slip)
-    return np.array(
-        [params.m, params.b, params.c, params.alpha, slip.A_y, slip.B_y, float(Omega)]
-    )
+    return np.array([params.m, params.b, params.c, params.alpha, slip.A_y, slip.B_y, float(Omega)])
 
 
 class SleighModel:
@@ -199,6 +207,10 @@ def to_iosystem(
         return np.asarray(x)
 
     return control.NonlinearIOSystem(
-        updfcn, outfcn, inputs=["tau"], outputs=list(STATE_NAMES), states=list(STATE_NAMES),
+        updfcn,
+        outfcn,
+        inputs=["tau"],
+        outputs=list(STATE_NAMES),
+        states=list(STATE_NAMES),
         name=name,
     )

@@ -55,7 +55,8 @@ def _as_controller(controller) -> Controller:
     for attr in ("Omega", "sample_time", "command", "reset"):
         if not hasattr(controller, attr):
             raise InvalidParameterError(
-                "controller", controller,
+                "controller",
+                controller,
                 "a CosineTorque or an object with the Controller interface (swimopt.torque)",
             )
     return controller
@@ -192,8 +193,13 @@ def simulate(
         slip=slip,
         Omega=Omega,
         points_per_period=n_samples * sub,
-        stats={"wall_time_s": wall, "integrator": "cvodes", "rtol": rtol, "atol": atol,
-               "feedback_steps": 0 if ctrl.sample_time is None else n_steps},
+        stats={
+            "wall_time_s": wall,
+            "integrator": "cvodes",
+            "rtol": rtol,
+            "atol": atol,
+            "feedback_steps": 0 if ctrl.sample_time is None else n_steps,
+        },
     )
 
 

@@ -137,8 +137,12 @@ class Trajectory:
         N = self.points_per_period
         end = self.n_periods * N
         sl = slice(end - N, end)
-        return {"t": self.t[sl], "u_x": self.u_x[sl], "omega": self.omega[sl],
-                "theta": self.theta[sl]}
+        return {
+            "t": self.t[sl],
+            "u_x": self.u_x[sl],
+            "omega": self.omega[sl],
+            "theta": self.theta[sl],
+        }
 
     def harmonics(self, max_harmonic: int = 2) -> dict[str, np.ndarray]:
         """Fourier coefficients of ``u_x`` and ``omega`` over the last whole period.
@@ -170,8 +174,13 @@ class Trajectory:
         ax.plot(self.u_x[sl], self.omega[sl], "k:", lw=0.8, label="simulation")
         if limit_cycle is not None:
             tt = np.linspace(0, self.period, 400)
-            ax.plot(limit_cycle.u_x(tt), limit_cycle.omega(tt), "b-", lw=1.8,
-                    label=f"harmonic balance (K={limit_cycle.harmonics})")
+            ax.plot(
+                limit_cycle.u_x(tt),
+                limit_cycle.omega(tt),
+                "b-",
+                lw=1.8,
+                label=f"harmonic balance (K={limit_cycle.harmonics})",
+            )
         ax.set_xlabel(r"$u_x$")
         ax.set_ylabel(r"$\omega$")
         ax.legend(loc="best", fontsize=8)
@@ -195,8 +204,9 @@ class Trajectory:
         fig, ax = _fig_ax(ax, plt)
         pa = self.period_averages()
         ax.plot(self.t, np.degrees(self.theta), "k-", lw=0.6, label=r"$\theta$")
-        ax.plot(0.5 * (pa.t_start + pa.t_end), np.degrees(pa.mean_heading), "r.-",
-                label="period mean")
+        ax.plot(
+            0.5 * (pa.t_start + pa.t_end), np.degrees(pa.mean_heading), "r.-", label="period mean"
+        )
         if reference is not None:
             ax.step(self.t, np.degrees(reference(self.t)), "b--", where="post", label="reference")
         ax.set_xlabel("t")

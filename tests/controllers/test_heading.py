@@ -53,14 +53,17 @@ def test_schedule_lookup_and_validation():
         HeadingSchedule(times=(0.0,), headings=(math.nan,))
 
 
-@pytest.mark.parametrize(("kwargs", "name"), [
-    ({"K_I": -1.0}, "K_I"),
-    ({"K_I": math.nan}, "K_I"),
-    ({"Omega": 0.0}, "Omega"),
-    ({"samples_per_period": 2}, "samples_per_period"),
-    ({"samples_per_period": 8.5}, "samples_per_period"),
-    ({"A": math.inf}, "A"),
-])
+@pytest.mark.parametrize(
+    ("kwargs", "name"),
+    [
+        ({"K_I": -1.0}, "K_I"),
+        ({"K_I": math.nan}, "K_I"),
+        ({"Omega": 0.0}, "Omega"),
+        ({"samples_per_period": 2}, "samples_per_period"),
+        ({"samples_per_period": 8.5}, "samples_per_period"),
+        ({"A": math.inf}, "A"),
+    ],
+)
 def test_integral_heading_rejects_bad_settings(kwargs, name):
     base = {"A": 1.0, "Omega": 1.0, "K_I": 0.01}
     with pytest.raises(InvalidParameterError, match=name):

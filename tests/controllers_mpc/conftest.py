@@ -16,5 +16,12 @@ def fig3():
     slip = Slip(A_y=0.03, B_y=0.03)
     lc = amplitude_for_speed(params, 0.2, 1.0, slip=slip)
     schedule = HeadingSchedule.from_degrees([(0.0, 0.0), (T_TURN, 90.0)])
-    return {"params": params, "slip": slip, "lc": lc, "A": lc.torque.A, "schedule": schedule,
-            "T": 2 * math.pi, "t_turn": T_TURN}
+    return {
+        "params": params,
+        "slip": slip,
+        "lc": lc,
+        "A": lc.torque.A,
+        "schedule": schedule,
+        "T": 2 * math.pi,
+        "t_turn": T_TURN,
+    }

@@ -18,9 +18,16 @@ class _FakeTraj:
         n = len(heading_deg)
         self.period = T
         self.tau = np.asarray(tau)
-        self._pa = type("PA", (), {
-            "t_start": T * np.arange(n), "t_end": T * np.arange(1, n + 1),
-            "mean_heading": np.radians(heading_deg), "mean_speed": np.asarray(speed)})()
+        self._pa = type(
+            "PA",
+            (),
+            {
+                "t_start": T * np.arange(n),
+                "t_end": T * np.arange(1, n + 1),
+                "mean_heading": np.radians(heading_deg),
+                "mean_speed": np.asarray(speed),
+            },
+        )()
 
     def period_averages(self):
         return self._pa
@@ -129,7 +136,9 @@ def test_study_quick(tmp_path):
         if r["controller"] in ("integral", "mpc", "mpc (no preview)"):
             assert math.isfinite(r["settling_time_max"]), r["controller"]
     # with the binding limit MPC settles faster than the integral law
-    assert rows[("1.1 A", "mpc")]["settling_time_max"] < rows[("1.1 A", "integral")][
-        "settling_time_max"]
+    assert (
+        rows[("1.1 A", "mpc")]["settling_time_max"]
+        < rows[("1.1 A", "integral")]["settling_time_max"]
+    )
     assert (tmp_path / "report.md").exists()
     assert (tmp_path / "metrics.csv").exists()

@@ -92,8 +92,7 @@ def test_design_turn_returns_ready_controllers(fig3):
     c = design_turn(p, 0.2, 1.0, sch, slip=sl, tau_max=1.1 * A)
     assert isinstance(c, TorqueLimit)
     assert c.tau_max == pytest.approx(1.1 * A)
-    m = design_turn(p, 0.2, 1.0, sch, slip=sl, method="mpc", tau_max=1.1 * A,
-                    horizon_periods=3)
+    m = design_turn(p, 0.2, 1.0, sch, slip=sl, method="mpc", tau_max=1.1 * A, horizon_periods=3)
     assert isinstance(m, MPCController)
     assert m.horizon_periods == 3
     assert m.sample_time * 8 == pytest.approx(2 * math.pi)
@@ -130,16 +129,18 @@ def test_torque_limit_clips_and_is_transparent_below_the_limit(fig3):
     A = fig3["A"]
     law = IntegralHeading(A=A, Omega=1.0, K_I=0.01, schedule=fig3["schedule"])
     free = simulate(fig3["params"], law, 90.0, slip=fig3["slip"], points_per_period=128)
-    loose = TorqueLimit(IntegralHeading(A=A, Omega=1.0, K_I=0.01, schedule=fig3["schedule"]),
-                        10 * A)
+    loose = TorqueLimit(
+        IntegralHeading(A=A, Omega=1.0, K_I=0.01, schedule=fig3["schedule"]), 10 * A
+    )
     same = simulate(fig3["params"], loose, 90.0, slip=fig3["slip"], points_per_period=128)
     n = min(same.t.size, free.t.size)  # same grid; the runs may end one sample apart
     assert np.allclose(same.t[:n], free.t[:n])
     # identical law; only the integrator restarts differ (rtol 1e-10 over 90 time units)
     assert np.max(np.abs(same.theta[:n] - free.theta[:n])) < 1e-6
     tau_max = 1.02 * A
-    tight = TorqueLimit(IntegralHeading(A=A, Omega=1.0, K_I=0.01, schedule=fig3["schedule"]),
-                        tau_max)
+    tight = TorqueLimit(
+        IntegralHeading(A=A, Omega=1.0, K_I=0.01, schedule=fig3["schedule"]), tau_max
+    )
     clipped = simulate(fig3["params"], tight, 90.0, slip=fig3["slip"], points_per_period=128)
     assert np.max(np.abs(free.tau)) > tau_max
     assert np.max(np.abs(clipped.tau)) <= tau_max

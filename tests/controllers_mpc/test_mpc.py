@@ -29,8 +29,15 @@ def _settling_time(traj, target_deg, t_turn, band_deg=2.0):
 @pytest.fixture(scope="module")
 def limited_run(fig3):
     tau_max = 1.1 * fig3["A"]
-    mpc = MPCController(fig3["params"], A=fig3["A"], Omega=1.0, v_ref=0.2,
-                        schedule=fig3["schedule"], slip=fig3["slip"], tau_max=tau_max)
+    mpc = MPCController(
+        fig3["params"],
+        A=fig3["A"],
+        Omega=1.0,
+        v_ref=0.2,
+        schedule=fig3["schedule"],
+        slip=fig3["slip"],
+        tau_max=tau_max,
+    )
     traj = simulate(fig3["params"], mpc, 150.0, slip=fig3["slip"])
     return mpc, traj, tau_max
 
@@ -55,8 +62,9 @@ def test_fig3_turn_with_binding_torque_limit(fig3, limited_run):
 
 
 def test_unlimited_mpc_swims_at_the_reference_speed_straight(fig3):
-    mpc = MPCController(fig3["params"], A=fig3["A"], Omega=1.0, v_ref=0.2, schedule=0.0,
-                        slip=fig3["slip"])
+    mpc = MPCController(
+        fig3["params"], A=fig3["A"], Omega=1.0, v_ref=0.2, schedule=0.0, slip=fig3["slip"]
+    )
     traj = simulate(fig3["params"], mpc, 60.0, slip=fig3["slip"])
     pa = traj.period_averages()
     assert abs(pa.mean_speed[-1] - 0.2) < 0.002
@@ -80,31 +88,54 @@ def test_feedforward_fundamental_is_A():
 
 
 def test_nlp_cost_matches_an_independent_rollout(fig3):
-    mpc = MPCController(fig3["params"], A=fig3["A"], Omega=1.0, v_ref=0.2,
-                        schedule=fig3["schedule"], slip=fig3["slip"], tau_max=1.1 * fig3["A"])
+    mpc = MPCController(
+        fig3["params"],
+        A=fig3["A"],
+        Omega=1.0,
+        v_ref=0.2,
+        schedule=fig3["schedule"],
+        slip=fig3["slip"],
+        tau_max=1.1 * fig3["A"],
+    )
     state = PlantState(t=50.0, u_x=0.15, omega=0.1, x=3.0, y=0.2, theta=0.05)
     mpc.command(state)
     f_nlp = mpc.stats.objective[-1]
     # the optimum, evaluated by single shooting in numpy, has the NLP's cost...
-    mpc2 = MPCController(fig3["params"], A=fig3["A"], Omega=1.0, v_ref=0.2,
-                         schedule=fig3["schedule"], slip=fig3["slip"], tau_max=1.1 * fig3["A"])
+    mpc2 = MPCController(
+        fig3["params"],
+        A=fig3["A"],
+        Omega=1.0,
+        v_ref=0.2,
+        schedule=fig3["schedule"],
+        slip=fig3["slip"],
+        tau_max=1.1 * fig3["A"],
+    )
     U = mpc.last_plan["u"]
     assert mpc_objective(mpc2, state, U) == pytest.approx(f_nlp, rel=1e-5)
     # ... and beats the clipped feedforward and random feasible sequences
-    uff = np.clip(feedforward_torque(fig3["A"], 1.0, mpc.sample_time, 50.0, U.size),
-                  -1.1 * fig3["A"], 1.1 * fig3["A"])
+    uff = np.clip(
+        feedforward_torque(fig3["A"], 1.0, mpc.sample_time, 50.0, U.size),
+        -1.1 * fig3["A"],
+        1.1 * fig3["A"],
+    )
     assert f_nlp < mpc_objective(mpc2, state, uff)
     rng = np.random.default_rng(0)
     for _ in range(5):
-        trial = np.clip(U + 0.05 * rng.standard_normal(U.size), -1.1 * fig3["A"],
-                        1.1 * fig3["A"])
+        trial = np.clip(U + 0.05 * rng.standard_normal(U.size), -1.1 * fig3["A"], 1.1 * fig3["A"])
         assert f_nlp <= mpc_objective(mpc2, state, trial) + 1e-9
 
 
 def test_prediction_matches_the_plant(fig3):
     # the RK4 model of the NLP against CVODES (rtol 1e-10) on the same held torques
-    mpc = MPCController(fig3["params"], A=fig3["A"], Omega=1.0, v_ref=0.2, schedule=0.0,
-                        slip=fig3["slip"], substeps=2)
+    mpc = MPCController(
+        fig3["params"],
+        A=fig3["A"],
+        Omega=1.0,
+        v_ref=0.2,
+        schedule=0.0,
+        slip=fig3["slip"],
+        substeps=2,
+    )
     traj = simulate(fig3["params"], mpc, 40.0, slip=fig3["slip"])
     s = np.array([traj.u_x[-1], traj.omega[-1], traj.x[-1], traj.y[-1], traj.theta[-1]])
     U = mpc.last_plan["u"]
@@ -120,8 +151,9 @@ def test_prediction_matches_the_plant(fig3):
             return TorqueCommand(0.0, 1.0, float(U[self.k - 1]))
 
     # the replay starts at t = 0, so the rollout does too (the slip phase)
-    ref = simulate(fig3["params"], Replay(), U.size * mpc.sample_time - 1e-9,
-                   slip=fig3["slip"], x0=s)
+    ref = simulate(
+        fig3["params"], Replay(), U.size * mpc.sample_time - 1e-9, slip=fig3["slip"], x0=s
+    )
     X = mpc._rollout(0.0, s, U)
     end = np.array([ref.u_x[-1], ref.omega[-1], ref.x[-1], ref.y[-1], ref.theta[-1]])
     assert np.max(np.abs(X[:, -1] - end)) < 2e-3
@@ -129,9 +161,17 @@ def test_prediction_matches_the_plant(fig3):
 
 def test_rotor_speed_limit_is_respected_and_reported(fig3):
     I_r = 0.5
-    mpc = MPCController(fig3["params"], A=fig3["A"], Omega=1.0, v_ref=0.2,
-                        schedule=fig3["schedule"], slip=fig3["slip"], tau_max=1.1 * fig3["A"],
-                        rotor_inertia=I_r, rotor_speed_max=3.0)
+    mpc = MPCController(
+        fig3["params"],
+        A=fig3["A"],
+        Omega=1.0,
+        v_ref=0.2,
+        schedule=fig3["schedule"],
+        slip=fig3["slip"],
+        tau_max=1.1 * fig3["A"],
+        rotor_inertia=I_r,
+        rotor_speed_max=3.0,
+    )
     traj = simulate(fig3["params"], mpc, 90.0, slip=fig3["slip"])
     st = mpc.stats
     # independent: the rotor's momentum is -int tau dt from rest relative to the body; the
@@ -144,16 +184,31 @@ def test_rotor_speed_limit_is_respected_and_reported(fig3):
     assert np.max(np.abs(rotor)) < 3.1
     # a limit below the speed-tracking cycle's own rotor swing (about A/(Omega I_r) = 1.8)
     # is met by giving up speed: the constraint wins over the speed cost
-    tight = MPCController(fig3["params"], A=fig3["A"], Omega=1.0, v_ref=0.2, schedule=0.0,
-                          slip=fig3["slip"], rotor_inertia=I_r, rotor_speed_max=0.5)
+    tight = MPCController(
+        fig3["params"],
+        A=fig3["A"],
+        Omega=1.0,
+        v_ref=0.2,
+        schedule=0.0,
+        slip=fig3["slip"],
+        rotor_inertia=I_r,
+        rotor_speed_max=0.5,
+    )
     tr = simulate(fig3["params"], tight, 40.0, slip=fig3["slip"])
     assert tight.stats.summary()["max_rotor_violation"] < 0.05
     assert tr.period_averages().mean_speed[-1] < 0.15
 
 
 def test_failed_solves_raise_convergence_error(fig3):
-    mpc = MPCController(fig3["params"], A=fig3["A"], Omega=1.0, v_ref=0.2, slip=fig3["slip"],
-                        max_iter=1, max_failures=0)
+    mpc = MPCController(
+        fig3["params"],
+        A=fig3["A"],
+        Omega=1.0,
+        v_ref=0.2,
+        slip=fig3["slip"],
+        max_iter=1,
+        max_failures=0,
+    )
     with pytest.raises(ConvergenceError) as info:
         simulate(fig3["params"], mpc, 5.0, slip=fig3["slip"])
     assert "Maximum_Iterations" in info.value.status

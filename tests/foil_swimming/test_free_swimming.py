@@ -35,8 +35,7 @@ def swimmer():
 
 @pytest.fixture(scope="module")
 def short_run(swimmer):
-    return simulate_free(swimmer, OpenLoop(A=DEFAULT_TORQUE, Omega=OMEGA), 3.0,
-                         steps_per_period=32)
+    return simulate_free(swimmer, OpenLoop(A=DEFAULT_TORQUE, Omega=OMEGA), 3.0, steps_per_period=32)
 
 
 def test_body_frame_and_mass_properties():
@@ -83,8 +82,13 @@ def test_explicit_coupling_is_unstable_for_a_neutrally_buoyant_body(swimmer, spp
     """Added mass > body mass: the loosely coupled scheme diverges within a few steps, and a
     smaller time step does not help (the amplification per step is about m_a / m)."""
     with pytest.raises(SimulationError, match="diverged"):
-        simulate_free(swimmer, OpenLoop(A=DEFAULT_TORQUE, Omega=OMEGA), 3.0,
-                      steps_per_period=spp, coupling="explicit")
+        simulate_free(
+            swimmer,
+            OpenLoop(A=DEFAULT_TORQUE, Omega=OMEGA),
+            3.0,
+            steps_per_period=spp,
+            coupling="explicit",
+        )
 
 
 def test_kelvin_theorem_every_step(short_run):
@@ -101,8 +105,9 @@ def test_converges_in_the_time_step(swimmer):
     measured at 10 s on 48 panels: 0.386, 0.363, 0.353 BL/s, a ratio of 0.44)."""
     means, amps = [], []
     for spp in (16, 32, 64):
-        r = simulate_free(swimmer, OpenLoop(A=DEFAULT_TORQUE, Omega=OMEGA), 8.0,
-                          steps_per_period=spp)
+        r = simulate_free(
+            swimmer, OpenLoop(A=DEFAULT_TORQUE, Omega=OMEGA), 8.0, steps_per_period=spp
+        )
         last = slice(r.t.size - 1 - spp, r.t.size - 1)
         means.append(float(np.mean(r.u_x[last])))
         amps.append(0.5 * float(np.ptp(r.omega[last])))
@@ -116,17 +121,32 @@ def test_converges_in_the_time_step(swimmer):
 
 
 def test_resume_equals_uninterrupted(tmp_path, swimmer):
-    ctrl = IntegralHeading(A=DEFAULT_TORQUE, Omega=OMEGA, K_I=0.5, schedule=0.2,
-                           samples_per_period=8)
+    ctrl = IntegralHeading(
+        A=DEFAULT_TORQUE, Omega=OMEGA, K_I=0.5, schedule=0.2, samples_per_period=8
+    )
     full = simulate_free(swimmer, ctrl, 1.5, steps_per_period=16)
     d = tmp_path / "ck"
-    part = simulate_free(swimmer, ctrl, 1.5, steps_per_period=16, checkpoint_dir=d,
-                         checkpoint_every=0.25, stop_after=13)
+    part = simulate_free(
+        swimmer,
+        ctrl,
+        1.5,
+        steps_per_period=16,
+        checkpoint_dir=d,
+        checkpoint_every=0.25,
+        stop_after=13,
+    )
     assert not part.stats["complete"] and part.t.size == 13 + 1
     # an interruption after the last checkpoint loses at most one interval: checkpoint at step 12
     # (0.25 s = 4 steps) and the stop itself writes one at 13
-    resumed = simulate_free(swimmer, ctrl, 1.5, steps_per_period=16, checkpoint_dir=d,
-                            checkpoint_every=0.25, resume=True)
+    resumed = simulate_free(
+        swimmer,
+        ctrl,
+        1.5,
+        steps_per_period=16,
+        checkpoint_dir=d,
+        checkpoint_every=0.25,
+        resume=True,
+    )
     assert resumed.stats["resumed_from_step"] == 13
     for name in ("u_x", "v", "omega", "x", "y", "theta", "tau", "circulation"):
         np.testing.assert_array_equal(getattr(resumed, name), getattr(full, name), err_msg=name)
@@ -135,11 +155,23 @@ def test_resume_equals_uninterrupted(tmp_path, swimmer):
 
 def test_resume_rejects_a_foreign_checkpoint(tmp_path, swimmer):
     d = tmp_path / "ck"
-    simulate_free(swimmer, OpenLoop(A=1.0, Omega=OMEGA), 0.5, steps_per_period=16,
-                  checkpoint_dir=d, stop_after=3)
+    simulate_free(
+        swimmer,
+        OpenLoop(A=1.0, Omega=OMEGA),
+        0.5,
+        steps_per_period=16,
+        checkpoint_dir=d,
+        stop_after=3,
+    )
     with pytest.raises(InvalidParameterError, match="settings differ"):
-        simulate_free(swimmer, OpenLoop(A=2.0, Omega=OMEGA), 0.5, steps_per_period=16,
-                      checkpoint_dir=d, resume=True)
+        simulate_free(
+            swimmer,
+            OpenLoop(A=2.0, Omega=OMEGA),
+            0.5,
+            steps_per_period=16,
+            checkpoint_dir=d,
+            resume=True,
+        )
 
 
 @pytest.mark.parametrize(
@@ -165,8 +197,12 @@ def test_bad_swimmer_and_controller(swimmer):
         simulate_free(swimmer, object(), 1.0)
     assert exc.value.name == "controller"
     with pytest.raises(InvalidParameterError) as exc:  # 10 samples/period on 16 steps/period
-        simulate_free(swimmer, IntegralHeading(A=1.0, Omega=OMEGA, K_I=0.1,
-                                               samples_per_period=10), 1.0, steps_per_period=16)
+        simulate_free(
+            swimmer,
+            IntegralHeading(A=1.0, Omega=OMEGA, K_I=0.1, samples_per_period=10),
+            1.0,
+            steps_per_period=16,
+        )
     assert exc.value.name == "controller.sample_time"
     with pytest.raises(InvalidParameterError) as exc:
         FreeSwimmer(foil=swimmer.foil, mass=-1.0)

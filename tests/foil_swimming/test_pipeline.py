@@ -26,8 +26,9 @@ A = 8.1
 
 @pytest.fixture(scope="module")
 def lc_run():
-    return simulate_free(default_swimmer(n_panels=48), OpenLoop(A=A, Omega=OMEGA), 16.0,
-                         steps_per_period=32)
+    return simulate_free(
+        default_swimmer(n_panels=48), OpenLoop(A=A, Omega=OMEGA), 16.0, steps_per_period=32
+    )
 
 
 @pytest.mark.slow
@@ -47,8 +48,9 @@ def test_from_rest_to_a_figure_eight_limit_cycle(lc_run):
 def test_identified_surrogate_swims_at_the_foils_mean_speed(lc_run):
     from swimopt.pipeline import identify_foil
 
-    ident = identify_foil(default_swimmer(n_panels=48), A, OMEGA, periods=16, run=lc_run,
-                          sleigh_periods=300)
+    ident = identify_foil(
+        default_swimmer(n_panels=48), A, OMEGA, periods=16, run=lc_run, sleigh_periods=300
+    )
     assert ident.fit.status == "optimal"
     assert abs(ident.speed_error) < 5e-3
     # the knife edge is the trailing edge: b is of the order of its distance to the centroid
@@ -129,18 +131,19 @@ def test_foil_runner_quick_with_resume(tmp_path):
 
     root = Path(__file__).resolve().parents[2] / "problems"
     p = load_problem(root / "foil_swimmer.toml")
-    p = replace(p, settings=replace(p.settings, n_panels=32, quick_periods=8,
-                                    checkpoint_every=2.0))
+    p = replace(p, settings=replace(p.settings, n_panels=32, quick_periods=8, checkpoint_every=2.0))
     out = foil_runner.run(p, tmp_path, quick=True, progress=False)
     for f in out.figures.values():
         assert Path(f).is_file()
     assert {c.quantity: c.swimopt for c in out.comparisons}[
-        "Fig. 12b: dominant harmonic of u_x / Omega"] == 2.0
+        "Fig. 12b: dominant harmonic of u_x / Omega"
+    ] == 2.0
     again = foil_runner.run(p, tmp_path, quick=True, progress=False, resume=True)
     assert again.summary["coupling"]["resumed_from_step"] == 8 * 32
     assert again.summary["mean_speed_m_s"] == out.summary["mean_speed_m_s"]
-    np.testing.assert_allclose(again.summary["fit"]["u_c"], out.summary["fit"]["u_c"],
-                               rtol=0, atol=0)
+    np.testing.assert_allclose(
+        again.summary["fit"]["u_c"], out.summary["fit"]["u_c"], rtol=0, atol=0
+    )
 
 
 @pytest.mark.slow
@@ -167,8 +170,18 @@ def test_turn_designed_on_the_surrogate_steers_the_foil(lc_run):
     sw = default_swimmer(n_panels=48)
     ident = identify_foil(sw, A, OMEGA, periods=16, run=lc_run, sleigh_periods=200)
     v_ref = 0.38 * sw.chord
-    turn = turn_foil(sw, ident.params, v_ref, OMEGA, slip=ident.fit.slip, slip_reference_A=A,
-                     t_turn=10.0, t_final=18.0, criterion="phase_margin", phase_margin=45.0)
+    turn = turn_foil(
+        sw,
+        ident.params,
+        v_ref,
+        OMEGA,
+        slip=ident.fit.slip,
+        slip_reference_A=A,
+        t_turn=10.0,
+        t_final=18.0,
+        criterion="phase_margin",
+        phase_margin=45.0,
+    )
     av = turn.averages()["foil"]
     before = av["t"] <= 10.0 + 1e-9
     # heading held near 0 before the turn (after the start-up), speed near the target

@@ -19,15 +19,21 @@ TORQUE = CosineTorque(A=0.67, Omega=2 * math.pi)
 @pytest.fixture(scope="module")
 def filmed():
     traj = simulate(ROBOT, TORQUE, 105.0, points_per_period=60)  # 60 fps
-    ref = fit_limit_cycle(traj.t[-60 * 4 - 1:], traj.u_x[-60 * 4 - 1:],
-                          traj.omega[-60 * 4 - 1:], TORQUE.Omega, periods=4)
+    ref = fit_limit_cycle(
+        traj.t[-60 * 4 - 1 :],
+        traj.u_x[-60 * 4 - 1 :],
+        traj.omega[-60 * 4 - 1 :],
+        TORQUE.Omega,
+        periods=4,
+    )
     return traj, ref
 
 
 def test_noisy_film_recovers_harmonics_and_speed(filmed, tmp_path):
     traj, ref = filmed
-    track = synthetic_marker_track(traj.t, traj.x, traj.y, traj.theta, separation=0.2,
-                                   noise=1e-3, rng=11)
+    track = synthetic_marker_track(
+        traj.t, traj.x, traj.y, traj.theta, separation=0.2, noise=1e-3, rng=11
+    )
     res = identify_from_markers(track, TORQUE.A, TORQUE.Omega, periods=60)
     lc = res.limit_cycle
     assert lc.stats["drift"] < 0.01 or lc.stats["drift"] < 3 * lc.stats["drift_stderr"]
@@ -45,14 +51,21 @@ def test_noisy_film_recovers_harmonics_and_speed(filmed, tmp_path):
 
 def test_report(filmed, tmp_path):
     traj, _ = filmed
-    track = synthetic_marker_track(traj.t, traj.x, traj.y, traj.theta, separation=0.2,
-                                   noise=1e-3, rng=5)
+    track = synthetic_marker_track(
+        traj.t, traj.x, traj.y, traj.theta, separation=0.2, noise=1e-3, rng=5
+    )
     csv = track.save_csv(tmp_path / "film.csv")
     report = write_identify_report(csv, TORQUE.A, TORQUE.Omega, tmp_path / "out", periods=50)
     text = report.read_text()
     assert "Surrogate sleigh" in text and "| m | b | c | alpha" in text
-    for name in ("fig7_velocity.png", "fit_time.png", "surrogate_cycle.png", "summary.json",
-                 "surrogate.json", "body_velocities.csv"):
+    for name in (
+        "fig7_velocity.png",
+        "fit_time.png",
+        "surrogate_cycle.png",
+        "summary.json",
+        "surrogate.json",
+        "body_velocities.csv",
+    ):
         assert (tmp_path / "out" / name).is_file(), name
     summary = json.loads((tmp_path / "out" / "summary.json").read_text())
     assert summary["status"] == "optimal"

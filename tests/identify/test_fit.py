@@ -34,8 +34,13 @@ def test_exact_trigonometric_polynomial_nonuniform_samples():
 def test_fitting_fewer_harmonics_gives_the_fourier_coefficients():
     # whole periods: least squares on the K=1 basis = truncated Fourier series
     Omega, K = 1.3, 4
-    z = HarmonicLayout(K).join(0.3, [0.1, 0.02, 0.01, 0.003], [0.05, 0.01, 0, 0],
-                               [0.7, 0.05, 0.01, 0], [0.2, 0.02, 0, 0.001])
+    z = HarmonicLayout(K).join(
+        0.3,
+        [0.1, 0.02, 0.01, 0.003],
+        [0.05, 0.01, 0, 0],
+        [0.7, 0.05, 0.01, 0],
+        [0.2, 0.02, 0, 0.001],
+    )
     T = 2 * math.pi / Omega
     t = np.linspace(0, 5 * T, 5 * 200 + 1)
     u, w = _signal(z, K, Omega, t)

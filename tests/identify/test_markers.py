@@ -73,7 +73,8 @@ def test_jittered_timestamps_are_resampled():
     tj = np.round(t + rng.uniform(-2e-3, 2e-3, t.size), 3)  # millisecond timestamps
     theta, X, Y, _, _, _ = _analytic(tj)
     bv = body_velocities_from_markers(
-        synthetic_marker_track(tj, X, Y, theta, separation=0.18), window_time=1 / 8)
+        synthetic_marker_track(tj, X, Y, theta, separation=0.18), window_time=1 / 8
+    )
     assert bv.stats["resampled"]
     *_, om_u = _analytic(bv.t)
     inner = slice(20, -20)
@@ -92,7 +93,8 @@ def _rows(n=40, dt=1 / 60):
 
 def test_header_in_any_order_and_comments(tmp_path):
     text = "# tracked\nrear_x,rear_y,time,front_x,front_y\n" + "\n".join(
-        f"{0.01 * k},0,{k / 60:.6f},{0.1 + 0.01 * k},0" for k in range(30))
+        f"{0.01 * k},0,{k / 60:.6f},{0.1 + 0.01 * k},0" for k in range(30)
+    )
     tr = load_marker_csv(_write(tmp_path, text))
     assert tr.t.size == 30 and tr.front[0, 0] == pytest.approx(0.1)
     assert tr.heading[0] == pytest.approx(0.0)
@@ -149,8 +151,12 @@ def test_array_validation_and_settings():
         MarkerTrack(t=t, front=bad, rear=rear)
     assert err.value.problem == "nan"
     track = MarkerTrack(t=t, front=front, rear=rear)
-    for kwargs, name in (({"window": 8}, "window"), ({"polyorder": 1}, "polyorder"),
-                         ({"window": 3}, "window"), ({"window_time": -1.0}, "window_time")):
+    for kwargs, name in (
+        ({"window": 8}, "window"),
+        ({"polyorder": 1}, "polyorder"),
+        ({"window": 3}, "window"),
+        ({"window_time": -1.0}, "window_time"),
+    ):
         with pytest.raises(InvalidParameterError) as err:
             body_velocities_from_markers(track, **kwargs)
         assert err.value.name == name

@@ -30,8 +30,11 @@ def test_paper_example_problem_reproduces_printed_parameters(tmp_path):
 
 @pytest.mark.parametrize(
     ("table", "key"),
-    [({"weights": "best"}, "identify.weights"), ({"periods": 5}, "identify.periods"),
-     ({"tolerance": 1}, "identify.tolerance")],
+    [
+        ({"weights": "best"}, "identify.weights"),
+        ({"periods": 5}, "identify.periods"),
+        ({"tolerance": 1}, "identify.tolerance"),
+    ],
 )
 def test_bad_settings_are_named(table, key):
     with pytest.raises(ProblemFileError) as err:

@@ -27,13 +27,15 @@ def _printed_39():
     """C and d of (39) exactly as printed (independent of balance_matrix)."""
     Ax, Bx, Aw, Bw, uc = (PAPER_Z[k] for k in ("A_x", "B_x", "A_w", "B_w", "u_c"))
     W, A = PAPER_TORQUE.Omega, PAPER_TORQUE.A
-    C = np.array([
-        [Aw**2 + Bw**2, 0, -2 * uc, 0],
-        [Bw**2 - Aw**2, -4 * W * Ax, -2 * Bx, 0],
-        [Aw * Bw, 2 * Bx * W, -Ax, 0],
-        [Ax * Aw + Bx * Bw + 2 * uc * Bw, 0, 0, 2 * W * Aw],
-        [Bx * Aw - Ax * Bw - 2 * uc * Aw, 0, 0, 2 * W * Bw],
-    ])
+    C = np.array(
+        [
+            [Aw**2 + Bw**2, 0, -2 * uc, 0],
+            [Bw**2 - Aw**2, -4 * W * Ax, -2 * Bx, 0],
+            [Aw * Bw, 2 * Bx * W, -Ax, 0],
+            [Ax * Aw + Bx * Bw + 2 * uc * Bw, 0, 0, 2 * W * Aw],
+            [Bx * Aw - Ax * Bw - 2 * uc * Aw, 0, 0, 2 * W * Bw],
+        ]
+    )
     d = np.array([0, 0, 0, 2 * A, 0])
     return C, d
 
@@ -90,8 +92,9 @@ def test_recovers_a_sleigh_from_its_own_balance(K, slip):
     lc = harmonic_balance(P, tq, slip=slip, harmonics=K)
     for weights in ("paper", "unit"):
         fit = identify_surrogate(lc, weights=weights)
-        np.testing.assert_allclose([fit.m, fit.b, fit.c, fit.alpha],
-                                   [P.m, P.b, P.c, P.alpha], rtol=1e-8)
+        np.testing.assert_allclose(
+            [fit.m, fit.b, fit.c, fit.alpha], [P.m, P.b, P.c, P.alpha], rtol=1e-8
+        )
         assert fit.relative_residual < 1e-9
 
 
@@ -136,8 +139,7 @@ def test_problem_is_built_once():
     ],
 )
 def test_named_errors(args, kwargs, name):
-    args = tuple(_paper_limit_cycle() if a is None and i == 0 else a
-                 for i, a in enumerate(args))
+    args = tuple(_paper_limit_cycle() if a is None and i == 0 else a for i, a in enumerate(args))
     with pytest.raises(InvalidParameterError) as err:
         identify_surrogate(*args, **kwargs)
     assert err.value.name == name
@@ -156,8 +158,13 @@ def test_bounds_active_degenerate_and_second_solver(z, at_bound):
     assert fit.status == "degenerate" and fit.params is None
     assert set(fit.stats["active_bounds"]) == at_bound
     # independent: BVLS on the same weighted, unscaled system
-    ref = lsq_linear(fit.weights[:, None] * fit.C, fit.weights * fit.d, bounds=(0, np.inf),
-                     method="bvls", tol=1e-15).x
+    ref = lsq_linear(
+        fit.weights[:, None] * fit.C,
+        fit.weights * fit.d,
+        bounds=(0, np.inf),
+        method="bvls",
+        tol=1e-15,
+    ).x
     np.testing.assert_allclose(fit.x, ref, atol=1e-6 * np.max(np.abs(ref)))
     assert np.all(fit.x >= 0)
 

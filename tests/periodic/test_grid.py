@@ -21,8 +21,12 @@ def corrected_15(z, A, Om, m, mb, c, alpha, Ay, By):
         2 * Aw * Bw * mb - 2 * Ax * c + 4 * m * Om * Bx + Aw * By * m + Ay * Bw * m,
         -(Aw**2) * mb + Bw**2 * mb - 2 * Bx * c - 4 * m * Om * Ax - Aw * Ay * m + Bw * By * m,
         -Ax * Bw * mb + Aw * Bx * mb - 2 * Aw * mb * uc + 2 * alpha * Om * Bw + 2 * By * Om * mb,
-        -Ax * Aw * mb - Bx * Bw * mb - 2 * Bw * mb * uc - 2 * alpha * Om * Aw
-        - 2 * Ay * Om * mb + 2 * A,
+        -Ax * Aw * mb
+        - Bx * Bw * mb
+        - 2 * Bw * mb * uc
+        - 2 * alpha * Om * Aw
+        - 2 * Ay * Om * mb
+        + 2 * A,
     ]
 
 
@@ -36,9 +40,12 @@ def test_grid_matches_fsolve(slip):
     for i in range(A.size):
         for j in range(W.size):
             z = ds.coefficients.values[i, j]
-            ref = fsolve(corrected_15, z + 1e-3,
-                         args=(A[i], W[j], P.m, P.mb, P.c, P.alpha, slip.A_y, slip.B_y),
-                         xtol=1e-14)
+            ref = fsolve(
+                corrected_15,
+                z + 1e-3,
+                args=(A[i], W[j], P.m, P.mb, P.c, P.alpha, slip.A_y, slip.B_y),
+                xtol=1e-14,
+            )
             assert np.max(np.abs(ref - z)) < 1e-9
 
 
@@ -53,8 +60,14 @@ def test_batched_equations_and_jacobian_match_casadi(K):
     rng = np.random.default_rng(K)
     n = 20
     z = rng.normal(size=(n, 4 * K + 1))
-    f = np.column_stack([rng.normal(size=n), rng.uniform(0.2, 3, n), rng.normal(size=n) * 0.1,
-                         rng.normal(size=n) * 0.1])
+    f = np.column_stack(
+        [
+            rng.normal(size=n),
+            rng.uniform(0.2, 3, n),
+            rng.normal(size=n) * 0.1,
+            rng.normal(size=n) * 0.1,
+        ]
+    )
     x = P.as_vector()
     e, J = balance_residual_batch(z, x, f, K), balance_jacobian_batch(z, x, f, K)
     F = _residual_and_jacobian(K)

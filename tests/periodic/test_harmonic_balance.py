@@ -15,8 +15,12 @@ TORQUE = CosineTorque(A=1.0, Omega=1.0)
 def random_cases(n=20, seed=1):
     rng = np.random.default_rng(seed)
     for i in range(n):
-        params = SleighParams(m=rng.uniform(0.5, 2), b=rng.uniform(0.3, 1.5),
-                              c=rng.uniform(0.3, 2), I=rng.uniform(0.3, 2))
+        params = SleighParams(
+            m=rng.uniform(0.5, 2),
+            b=rng.uniform(0.3, 1.5),
+            c=rng.uniform(0.3, 2),
+            I=rng.uniform(0.3, 2),
+        )
         torque = CosineTorque(A=rng.uniform(0.3, 2), Omega=rng.uniform(0.7, 3))
         slip = Slip(A_y=rng.uniform(-0.05, 0.05), B_y=rng.uniform(-0.05, 0.05)) if i % 2 else None
         yield params, torque, slip
@@ -51,8 +55,10 @@ def test_hb_against_long_simulation(params, torque, slip):
     assert np.linalg.norm([hb1.A_x, hb1.B_x] - x2) / np.linalg.norm(x2) <= rho
     # the K-harmonic balance reproduces the simulated orbit itself
     lp = traj.last_period()
-    err = max(np.max(np.abs(hb6.u_x(lp["t"]) - lp["u_x"])),
-              np.max(np.abs(hb6.omega(lp["t"]) - lp["omega"])))
+    err = max(
+        np.max(np.abs(hb6.u_x(lp["t"]) - lp["u_x"])),
+        np.max(np.abs(hb6.omega(lp["t"]) - lp["omega"])),
+    )
     assert err < 1e-6
 
 
@@ -68,13 +74,15 @@ def printed_15(z, A, Om, m, b, c, alpha):
     """(15a)-(15e) exactly as printed (u_y = 0), with the forcing 2A in (15d)."""
     uc, Ax, Bx, Aw, Bw = z
     bm = b * m
-    return np.array([
-        Aw**2 * bm + Bw**2 * bm - 2 * c * uc,
-        2 * Aw * Bw * bm - 2 * Ax * c + 4 * m * Om * Bx,
-        -(Aw**2) * bm + Bw**2 * bm - 2 * Bx * c - 4 * m * Om * Ax,
-        -Ax * Bw * bm + Aw * Bx * bm - 2 * Aw * bm * uc + 2 * A + 2 * alpha * Om * Bw,
-        -Ax * Aw * bm - Bx * Bw * bm - 2 * Bw * bm * uc - 2 * alpha * Om * Aw,
-    ])
+    return np.array(
+        [
+            Aw**2 * bm + Bw**2 * bm - 2 * c * uc,
+            2 * Aw * Bw * bm - 2 * Ax * c + 4 * m * Om * Bx,
+            -(Aw**2) * bm + Bw**2 * bm - 2 * Bx * c - 4 * m * Om * Ax,
+            -Ax * Bw * bm + Aw * Bx * bm - 2 * Aw * bm * uc + 2 * A + 2 * alpha * Om * Bw,
+            -Ax * Aw * bm - Bx * Bw * bm - 2 * Bw * bm * uc - 2 * alpha * Om * Aw,
+        ]
+    )
 
 
 def test_printed_15d_15e_misprint_is_detected_by_simulation():
@@ -82,8 +90,9 @@ def test_printed_15d_15e_misprint_is_detected_by_simulation():
     the corrected one (forcing in (15e)) matches the simulation."""
     from scipy.optimize import fsolve
 
-    z_printed = fsolve(printed_15, [0.2, 0, 0, 0, 0.5], args=(1.0, 1.0, 1.0, 1.0, 0.5, 2.0),
-                       xtol=1e-13)
+    z_printed = fsolve(
+        printed_15, [0.2, 0, 0, 0, 0.5], args=(1.0, 1.0, 1.0, 1.0, 0.5, 2.0), xtol=1e-13
+    )
     traj = simulate(P, TORQUE, 200 * TORQUE.period)
     sim = traj.harmonics(1)
     sim_w = np.array([sim["omega"][1][0], sim["omega"][2][0]])
@@ -96,13 +105,15 @@ def test_balance_matrix_matches_printed_39():
     """For K = 1 the linear form C x - d of the balance equations is the printed (39)
     (rows up to sign; the printed third row is (15b) halved)."""
     Ax, Bx, Aw, Bw, uc, A, Om = 0.001779, -0.000932, 0.115531, 0.699560, 0.434879, 12.0, 2 * np.pi
-    printed_C = np.array([
-        [Aw**2 + Bw**2, 0, -2 * uc, 0],
-        [Bw**2 - Aw**2, -4 * Om * Ax, -2 * Bx, 0],
-        [Aw * Bw, 2 * Bx * Om, -Ax, 0],
-        [Ax * Aw + Bx * Bw + 2 * uc * Bw, 0, 0, 2 * Om * Aw],
-        [Bx * Aw - Ax * Bw - 2 * uc * Aw, 0, 0, 2 * Om * Bw],
-    ])
+    printed_C = np.array(
+        [
+            [Aw**2 + Bw**2, 0, -2 * uc, 0],
+            [Bw**2 - Aw**2, -4 * Om * Ax, -2 * Bx, 0],
+            [Aw * Bw, 2 * Bx * Om, -Ax, 0],
+            [Ax * Aw + Bx * Bw + 2 * uc * Bw, 0, 0, 2 * Om * Aw],
+            [Bx * Aw - Ax * Bw - 2 * uc * Aw, 0, 0, 2 * Om * Bw],
+        ]
+    )
     printed_d = np.array([0, 0, 0, 2 * A, 0])
     # ours: (15a), (15b), (15c), (15d), (15e); printed rows: (15a), (15c), (15b)/2, (15e), (15d)
     C, d = balance_matrix([uc, Ax, Bx, Aw, Bw], K=1, A=A, Omega=Om)

@@ -38,13 +38,16 @@ def test_unreachable_target_reports_reachable_range():
     assert f"{peak.speed:.6g}"[:5] in str(err.value)
 
 
-@pytest.mark.parametrize(("kwargs", "name"), [
-    ({"v_ref": 0.0, "Omega": 1.0}, "v_ref"),
-    ({"v_ref": -0.1, "Omega": 1.0}, "v_ref"),
-    ({"v_ref": np.nan, "Omega": 1.0}, "v_ref"),
-    ({"v_ref": 0.2, "Omega": 0.0}, "Omega"),
-    ({"v_ref": 0.2, "Omega": np.inf}, "Omega"),
-])
+@pytest.mark.parametrize(
+    ("kwargs", "name"),
+    [
+        ({"v_ref": 0.0, "Omega": 1.0}, "v_ref"),
+        ({"v_ref": -0.1, "Omega": 1.0}, "v_ref"),
+        ({"v_ref": np.nan, "Omega": 1.0}, "v_ref"),
+        ({"v_ref": 0.2, "Omega": 0.0}, "Omega"),
+        ({"v_ref": 0.2, "Omega": np.inf}, "Omega"),
+    ],
+)
 def test_tracking_rejects_bad_input(kwargs, name):
     with pytest.raises(InvalidParameterError, match=name):
         amplitude_for_speed(P, kwargs["v_ref"], kwargs["Omega"])

@@ -18,11 +18,17 @@ PARAMETER_SETS = [
     (FIG2, CosineTorque(A=2.0, Omega=1.5), Slip(A_y=0.1, B_y=-0.05)),
     (FIG2, CosineTorque(A=0.5, Omega=0.5), None),
     (SleighParams(m=2.0, b=0.5, c=1.0, I=0.5), CosineTorque(A=1.5, Omega=1.2), None),
-    (SleighParams(m=0.7, b=1.3, c=0.3, I=2.0), CosineTorque(A=0.8, Omega=0.8),
-     Slip(A_y=-0.05, B_y=0.02)),
+    (
+        SleighParams(m=0.7, b=1.3, c=0.3, I=2.0),
+        CosineTorque(A=0.8, Omega=0.8),
+        Slip(A_y=-0.05, B_y=0.02),
+    ),
     (SleighParams(m=1.0, b=0.2, c=0.1, I=0.3), CosineTorque(A=0.4, Omega=3.0), None),
-    (SleighParams(m=1.5, b=1.0, c=2.0, alpha=4.0), CosineTorque(A=3.0, Omega=2.5),
-     Slip(A_y=0.2, B_y=0.1)),
+    (
+        SleighParams(m=1.5, b=1.0, c=2.0, alpha=4.0),
+        CosineTorque(A=3.0, Omega=2.5),
+        Slip(A_y=0.2, B_y=0.1),
+    ),
     (FIG2, CosineTorque(A=-1.2, Omega=0.7), Slip(A_y=0.0, B_y=0.08)),
 ]
 
@@ -55,5 +61,3 @@ def scipy_monodromy(params, torque, slip, x0, *, heading=False):
     assert sol.success
     yT = sol.y[:, -1]
     return yT[:n], yT[n:].reshape(n, n)
-
-

@@ -65,9 +65,10 @@ def test_heading_system_trivial_multiplier_and_drift(fig2, slip):
     assert abs(xT[2] - orbit.mesh_states[0, 2]) < 1e-8
 
 
-@pytest.mark.parametrize(("scheme", "degree", "order"),
-                         [("legendre", 2, 4), ("legendre", 3, 6), ("radau", 2, 3),
-                          ("radau", 3, 5)])
+@pytest.mark.parametrize(
+    ("scheme", "degree", "order"),
+    [("legendre", 2, 4), ("legendre", 3, 6), ("radau", 2, 3), ("radau", 3, 5)],
+)
 def test_mesh_refinement_rate(fig2, scheme, degree, order):
     """Error at the mesh points against 12-harmonic balance (exponentially accurate here)
     and multiplier error against scipy: log-log slope = the method's order."""
@@ -91,10 +92,16 @@ def test_mesh_refinement_rate(fig2, scheme, degree, order):
     assert sslope > order - 0.5, (speed_err, sslope)
 
 
-@pytest.mark.parametrize(("A", "Omega", "slip", "K"), [
-    (1.0, 1.0, None, 5), (1.0, 1.0, Slip(A_y=0.03, B_y=0.03), 5), (0.5, 2.0, None, 5),
-    (2.0, 1.5, Slip(A_y=0.1, B_y=-0.05), 6), (3.0, 0.5, None, 12),
-])
+@pytest.mark.parametrize(
+    ("A", "Omega", "slip", "K"),
+    [
+        (1.0, 1.0, None, 5),
+        (1.0, 1.0, Slip(A_y=0.03, B_y=0.03), 5),
+        (0.5, 2.0, None, 5),
+        (2.0, 1.5, Slip(A_y=0.1, B_y=-0.05), 6),
+        (3.0, 0.5, None, 12),
+    ],
+)
 def test_many_harmonic_balance_agrees_with_collocation(fig2, A, Omega, slip, K):
     torque = CosineTorque(A=A, Omega=Omega)
     orbit = periodic_orbit(fig2, torque, slip=slip, intervals=64, degree=5)
@@ -108,10 +115,10 @@ def test_many_harmonic_balance_agrees_with_collocation(fig2, A, Omega, slip, K):
 
 def test_guess_continuation_and_heading_conversion(fig2):
     a = periodic_orbit(fig2, CosineTorque(A=1.0, Omega=1.0))
-    b = periodic_orbit(fig2, CosineTorque(A=1.1, Omega=1.05), guess=a, intervals=50,
-                       heading=True)
-    c = periodic_orbit(fig2, CosineTorque(A=1.1, Omega=1.05), guess=b.unknowns,
-                       intervals=50, heading=True)
+    b = periodic_orbit(fig2, CosineTorque(A=1.1, Omega=1.05), guess=a, intervals=50, heading=True)
+    c = periodic_orbit(
+        fig2, CosineTorque(A=1.1, Omega=1.05), guess=b.unknowns, intervals=50, heading=True
+    )
     assert b.stats["iterations"] <= 6
     assert c.stats["iterations"] <= 1
     assert np.allclose(b.mesh_states, c.mesh_states, atol=1e-10)
@@ -135,13 +142,23 @@ def test_state_interpolation_and_outputs(fig2, tmp_path):
         periodic_orbit(fig2, CosineTorque(A=1.0, Omega=1.0)).heading_drift  # noqa: B018
 
 
-@pytest.mark.parametrize(("kwargs", "name"), [
-    ({"intervals": 2}, "intervals"), ({"intervals": 4.5}, "intervals"),
-    ({"degree": 0}, "degree"), ({"degree": 12}, "degree"), ({"scheme": "lobatto"}, "scheme"),
-    ({"heading": 1}, "heading"), ({"tol": 0.0}, "tol"), ({"tol": 1.0}, "tol"),
-    ({"robust": "yes"}, "robust"), ({"guess": np.zeros(7)}, "guess"),
-    ({"guess": "hb"}, "guess"), ({"slip": (0.1, 0.1)}, "slip"),
-])
+@pytest.mark.parametrize(
+    ("kwargs", "name"),
+    [
+        ({"intervals": 2}, "intervals"),
+        ({"intervals": 4.5}, "intervals"),
+        ({"degree": 0}, "degree"),
+        ({"degree": 12}, "degree"),
+        ({"scheme": "lobatto"}, "scheme"),
+        ({"heading": 1}, "heading"),
+        ({"tol": 0.0}, "tol"),
+        ({"tol": 1.0}, "tol"),
+        ({"robust": "yes"}, "robust"),
+        ({"guess": np.zeros(7)}, "guess"),
+        ({"guess": "hb"}, "guess"),
+        ({"slip": (0.1, 0.1)}, "slip"),
+    ],
+)
 def test_bad_input_names_the_parameter(fig2, kwargs, name):
     with pytest.raises(InvalidParameterError) as err:
         periodic_orbit(fig2, CosineTorque(A=1.0, Omega=1.0), **kwargs)
@@ -163,8 +180,9 @@ def test_failed_solve_raises_convergence_error(fig2):
         periodic_orbit(fig2, CosineTorque(A=1.0, Omega=1.0), intervals=8, degree=2, tol=1e-30)
     assert "ipopt" in err.value.status
     with pytest.raises(ConvergenceError) as err:
-        periodic_orbit(fig2, CosineTorque(A=1.0, Omega=1.0), intervals=8, degree=2,
-                       tol=1e-30, robust=False)
+        periodic_orbit(
+            fig2, CosineTorque(A=1.0, Omega=1.0), intervals=8, degree=2, tol=1e-30, robust=False
+        )
     assert err.value.status.startswith("newton")
 
 
@@ -179,8 +197,7 @@ def test_result_is_frozen(fig2):
 def test_ipopt_path_gives_the_same_orbit(fig2, heading):
     torque, slip = CosineTorque(A=1.0, Omega=1.0), Slip(A_y=0.03, B_y=0.03)
     newton = periodic_orbit(fig2, torque, slip=slip, heading=heading, intervals=20)
-    ipopt = periodic_orbit(fig2, torque, slip=slip, heading=heading, intervals=20,
-                           solver="ipopt")
+    ipopt = periodic_orbit(fig2, torque, slip=slip, heading=heading, intervals=20, solver="ipopt")
     assert ipopt.stats["solver"] == "ipopt" and newton.stats["solver"] == "newton"
     assert np.max(np.abs(ipopt.mesh_states - newton.mesh_states)) < 1e-10
     assert multiplier_distance(ipopt.multipliers, newton.multipliers) < 1e-10

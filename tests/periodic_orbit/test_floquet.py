@@ -39,8 +39,9 @@ def test_cvodes_crosscheck_agrees_with_collocation_and_scipy(case):
 
 
 def test_heading_analysis(fig2):
-    orbit = periodic_orbit(fig2, CosineTorque(A=1.0, Omega=1.0), slip=Slip(A_y=0.03, B_y=0.03),
-                           heading=True)
+    orbit = periodic_orbit(
+        fig2, CosineTorque(A=1.0, Omega=1.0), slip=Slip(A_y=0.03, B_y=0.03), heading=True
+    )
     fa = floquet_analysis(orbit, refine_factor=3)
     assert fa.trivial_multiplier_error < 1e-9
     assert len(fa.nontrivial) == 2

@@ -21,19 +21,25 @@ def cli_report(tmp_path_factory):
     from swimopt.cli import main
 
     out = tmp_path_factory.mktemp("floquet_report")
-    assert main(["report", "floquet", str(PROBLEM), "--out", str(out), "--quick",
-                 "--no-progress"]) == 0
+    assert (
+        main(["report", "floquet", str(PROBLEM), "--out", str(out), "--quick", "--no-progress"])
+        == 0
+    )
     return out
 
 
 def test_report_from_cli_is_complete(cli_report):
     text = (cli_report / "report.md").read_text()
-    for section in ("## The periodic orbit", "## Floquet multipliers", "## Stability map",
-                    "## Mesh refinement", "## Cross-check of the multipliers"):
+    for section in (
+        "## The periodic orbit",
+        "## Floquet multipliers",
+        "## Stability map",
+        "## Mesh refinement",
+        "## Cross-check of the multipliers",
+    ):
         assert section in text
     images = re.findall(r"!\[[^\]]*\]\(([^)]+)\)", text)
-    assert set(images) == {"orbit.png", "multipliers.png", "stability_map.png",
-                           "refinement.png"}
+    assert set(images) == {"orbit.png", "multipliers.png", "stability_map.png", "refinement.png"}
     for name in images:
         assert (cli_report / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert (cli_report / "stability_map.nc").exists()
@@ -65,14 +71,21 @@ def test_runner_and_comparisons(tmp_path):
     assert "Stability map" in out.markdown and out.summary["is_stable"]
 
 
-@pytest.mark.parametrize(("table", "key"), [
-    ({"grid": 1}, "floquet.grid"), ({"colour": "red"}, "floquet.colour"),
-    ({"A_range": [1.0]}, "floquet.A_range"), ({"Omega_range": [0.0, 1.0]}, "floquet.Omega_range"),
-    ({"A_range": [2.0, 1.0]}, "floquet.A_range"), ({"scheme": "gauss"}, "floquet.scheme"),
-    ({"refinement_intervals": [16, 8]}, "floquet.refinement_intervals"),
-    ({"hb_harmonics": []}, "floquet.hb_harmonics"), ({"map_slip": 1}, "floquet.map_slip"),
-    ({"crosscheck_sets": 1}, "floquet.crosscheck_sets"),
-])
+@pytest.mark.parametrize(
+    ("table", "key"),
+    [
+        ({"grid": 1}, "floquet.grid"),
+        ({"colour": "red"}, "floquet.colour"),
+        ({"A_range": [1.0]}, "floquet.A_range"),
+        ({"Omega_range": [0.0, 1.0]}, "floquet.Omega_range"),
+        ({"A_range": [2.0, 1.0]}, "floquet.A_range"),
+        ({"scheme": "gauss"}, "floquet.scheme"),
+        ({"refinement_intervals": [16, 8]}, "floquet.refinement_intervals"),
+        ({"hb_harmonics": []}, "floquet.hb_harmonics"),
+        ({"map_slip": 1}, "floquet.map_slip"),
+        ({"crosscheck_sets": 1}, "floquet.crosscheck_sets"),
+    ],
+)
 def test_settings_errors_name_the_key(table, key):
     with pytest.raises(ProblemFileError) as err:
         runner.settings_from_table(table, "x.toml")

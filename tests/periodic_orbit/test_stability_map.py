@@ -47,8 +47,9 @@ def test_map_against_closed_form_and_scipy(fig2, small_map):
 
 
 def test_slip_axis(fig2):
-    m = stability_map(fig2, [1.0], [1.0], slip=Slip(A_y=0.03, B_y=0.03),
-                      slip_scales=[0.0, 1.0], progress=False)
+    m = stability_map(
+        fig2, [1.0], [1.0], slip=Slip(A_y=0.03, B_y=0.03), slip_scales=[0.0, 1.0], progress=False
+    )
     u_c = m.dataset.u_c.values[:, 0, 0]
     assert abs(u_c[0] - 0.2532158) < 1e-7 and abs(u_c[1] - 0.2543917) < 1e-7
 
@@ -99,22 +100,28 @@ def test_resume_after_interruption(fig2, small_map, tmp_path, monkeypatch):
     resumed = stability_map(fig2, A_VALUES, OMEGA_VALUES, progress=False, checkpoint=ckpt)
     assert calls["n"] == -1000 + A_VALUES.size  # only the unfinished row
     assert isinstance(resumed, StabilityMap)
-    assert np.allclose(resumed.dataset.spectral_radius.values,
-                       small_map.dataset.spectral_radius.values, rtol=1e-9)
+    assert np.allclose(
+        resumed.dataset.spectral_radius.values, small_map.dataset.spectral_radius.values, rtol=1e-9
+    )
     with pytest.raises(InvalidParameterError) as err:
         stability_map(fig2, A_VALUES, OMEGA_VALUES[:2], progress=False, checkpoint=ckpt)
     assert err.value.name == "checkpoint"
 
 
-@pytest.mark.parametrize(("args", "kwargs", "name"), [
-    (([1.0], [0.0]), {}, "Omega_values"), (([], [1.0]), {}, "A_values"),
-    (([1.0], [[1.0]]), {}, "Omega_values"), (([np.nan], [1.0]), {}, "A_values"),
-    (([1.0], [1.0]), {"slip_scales": [1.0]}, "slip_scales"),
-    (([1.0], [1.0]), {"scheme": "gauss"}, "scheme"),
-    (([1.0], [1.0]), {"hb_harmonics": 0}, "hb_harmonics"),
-    (([1.0], [1.0]), {"intervals": 1}, "intervals"),
-    (([1.0], [1.0]), {"progress": 1}, "progress"),
-])
+@pytest.mark.parametrize(
+    ("args", "kwargs", "name"),
+    [
+        (([1.0], [0.0]), {}, "Omega_values"),
+        (([], [1.0]), {}, "A_values"),
+        (([1.0], [[1.0]]), {}, "Omega_values"),
+        (([np.nan], [1.0]), {}, "A_values"),
+        (([1.0], [1.0]), {"slip_scales": [1.0]}, "slip_scales"),
+        (([1.0], [1.0]), {"scheme": "gauss"}, "scheme"),
+        (([1.0], [1.0]), {"hb_harmonics": 0}, "hb_harmonics"),
+        (([1.0], [1.0]), {"intervals": 1}, "intervals"),
+        (([1.0], [1.0]), {"progress": 1}, "progress"),
+    ],
+)
 def test_bad_input(fig2, args, kwargs, name):
     with pytest.raises(InvalidParameterError) as err:
         stability_map(fig2, *args, **kwargs)

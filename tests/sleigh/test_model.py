@@ -42,9 +42,16 @@ def test_rhs_matches_newton_euler_equations(slip):
 def test_simulation_matches_scipy_on_newton_euler_equations():
     slip = Slip(A_y=0.03, B_y=0.03)
     traj = simulate(P, CosineTorque(A=1.0, Omega=1.0), 30.0, slip=slip)
-    ref = solve_ivp(newton_euler_rhs, (0, traj.t[-1]), np.zeros(5), t_eval=traj.t,
-                    args=(1.0, 1.0, 0.5, 1.0, 1.0, 1.0, 0.03, 0.03), rtol=1e-11, atol=1e-12,
-                    method="DOP853")
+    ref = solve_ivp(
+        newton_euler_rhs,
+        (0, traj.t[-1]),
+        np.zeros(5),
+        t_eval=traj.t,
+        args=(1.0, 1.0, 0.5, 1.0, 1.0, 1.0, 0.03, 0.03),
+        rtol=1e-11,
+        atol=1e-12,
+        method="DOP853",
+    )
     assert np.max(np.abs(traj.state() - ref.y.T)) < 1e-7
 
 
@@ -73,8 +80,9 @@ def test_iosystem_response_matches_simulation():
     sys = to_iosystem(P)
     # python-control interpolates the input linearly: a fine grid keeps that error small
     traj = simulate(P, CosineTorque(A=1.0, Omega=1.0), 10.0, points_per_period=4000)
-    resp = control.input_output_response(sys, traj.t, traj.tau, X0=np.zeros(5),
-                                         solve_ivp_kwargs={"rtol": 1e-10, "atol": 1e-12})
+    resp = control.input_output_response(
+        sys, traj.t, traj.tau, X0=np.zeros(5), solve_ivp_kwargs={"rtol": 1e-10, "atol": 1e-12}
+    )
     assert np.max(np.abs(resp.states.T - traj.state())) < 1e-5
 
 
