@@ -1,0 +1,425 @@
+"""Monte Carlo robustness of a turn: controllers designed on a nominal surrogate, run on
+many sleighs whose parameters are drawn around it.
+
+The maneuver is Fig. 3's: swim at the mean speed ``v_ref`` (18) at heading 0, then turn
+to a new heading. Both controllers are designed once, on the nominal sleigh
+(:func:`~swimopt.controllers.design.design_turn`): the integral heading law (19)-(20)
+with its speed-tracking amplitude ``A`` and gain ``K_I``, and the MPC with the nominal
+model. They then drive ``n`` sleighs whose ``m, b, c, I`` are each drawn uniformly within
+``+-spread`` of the nominal (seeded): the model error a surrogate identified from data
+may have.
+
+* The integral law runs on all sleighs at once in the batch simulator
+  (:func:`~swimopt.sleigh.simulate_batch`, the same discrete law vectorized).
+* The MPC solves a nonlinear program at every sample (milliseconds each), so it runs
+  per sleigh in :func:`~swimopt.sleigh.simulate`, on the first ``n_mpc`` sleighs of the
+  same draw (so the two controllers are also compared on the same sleighs). With
+  ``checkpoint`` each finished sleigh is appended to a file and a rerun skips it.
+
+Metrics, from the per-period averages (windows ``[kT, (k+1)T]``), per sleigh:
+
+* final heading error: the mean heading (its average over the last ``tail_periods``
+  periods) minus the target [deg];
+* speed error: the mean speed (18) over the same periods relative to ``v_ref``;
+* settling time: from the switch of the reference to the end of the last window whose
+  mean heading is outside ``band_deg`` of the target (0 if none; ``inf`` if the last
+  window is still outside) [time].
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from tqdm.auto import tqdm
+
+from .._validation import check_int, check_positive, check_real
+from ..errors import InvalidParameterError
+from ..sleigh import CosineTorque, IntegralFeedback, SleighParams, Slip, simulate, simulate_batch
+from ..sleigh.params import require, resolve_slip
+from .design import design_turn
+from .heading import HeadingSchedule
+
+__all__ = ["RobustnessResult", "draw_sleighs", "turn_metrics_batch", "turn_robustness"]
+
+METRICS = ("heading_error_deg", "speed_error", "settling_time")
+PARAM_NAMES = ("m", "b", "c", "I")
+
+
+def draw_sleighs(
+    nominal: SleighParams, n: int, *, spread: float = 0.2, seed: int = 0
+) -> list[SleighParams]:
+    """``n`` sleighs with ``m, b, c, I`` each uniform in ``nominal * [1 - spread, 1 + spread]``.
+
+    Parameters
+    ----------
+    nominal
+        The surrogate the draw is centred on.
+    n
+        How many, >= 1.
+    spread
+        Relative half-width, in [0, 0.9].
+    seed
+        Seed of numpy's default generator.
+    """
+    require("nominal", nominal, SleighParams)
+    n = check_int("n", n, low=1)
+    spread = check_real("spread", spread, low=0.0, high=0.9)
+    seed = check_int("seed", seed, low=0)
+    rng = np.random.default_rng(seed)
+    f = 1.0 + spread * rng.uniform(-1.0, 1.0, size=(n, 4))
+    base = np.array([nominal.m, nominal.b, nominal.c, nominal.I])
+    out = []
+    for row in f * base:
+        m, b, c, inertia = (float(v) for v in row)
+        if inertia + m * b * b <= 0:  # only for a nominal with I < 0: keep alpha > 0
+            inertia = 0.5 * abs(inertia) - m * b * b
+        out.append(SleighParams(m=m, b=b, c=c, I=inertia))
+    return out
+
+
+def turn_metrics_batch(
+    t_end: np.ndarray,
+    mean_heading: np.ndarray,
+    mean_speed: np.ndarray,
+    *,
+    target_deg: float,
+    t_switch: float,
+    v_ref: float,
+    band_deg: float = 2.0,
+    tail_periods: int = 5,
+) -> dict[str, np.ndarray]:
+    """The metrics of the module docstring for ``n`` runs at once.
+
+    Parameters
+    ----------
+    t_end
+        ``(n, k)`` or ``(k,)``: the end of each averaging window [time].
+    mean_heading, mean_speed
+        ``(n, k)``: per-window mean heading [rad] and mean speed (18).
+    target_deg, t_switch
+        The reference after the last switch [deg] and the switch time [time].
+    v_ref
+        The reference mean speed.
+    band_deg, tail_periods
+        The settling band [deg] and the periods averaged for the final values.
+    """
+    h = np.degrees(np.atleast_2d(mean_heading))
+    v = np.atleast_2d(mean_speed)
+    t_end = np.broadcast_to(t_end, h.shape)
+    tail = slice(-tail_periods, None)
+    heading_error = h[:, tail].mean(axis=1) - target_deg
+    speed_error = v[:, tail].mean(axis=1) / v_ref - 1.0
+    outside = (np.abs(h - target_deg) > band_deg) & (t_end > t_switch)
+    any_out = outside.any(axis=1)
+    last = h.shape[1] - 1 - np.argmax(outside[:, ::-1], axis=1)
+    settle = np.where(any_out, t_end[np.arange(h.shape[0]), last] - t_switch, 0.0)
+    settle = np.where(outside[:, -1], np.inf, settle)
+    return {
+        "heading_error_deg": heading_error,
+        "speed_error": speed_error,
+        "settling_time": settle,
+    }
+
+
+@dataclass(frozen=True)
+class RobustnessResult:
+    """Distributions of the turn metrics over sleighs drawn around a nominal surrogate.
+
+    Attributes
+    ----------
+    nominal
+        The surrogate both controllers were designed on.
+    samples
+        ``(n, 4)``: the drawn ``(m, b, c, I)``.
+    metrics
+        Controller name (``"integral"``, ``"mpc"``) -> metric name -> ``(n_c,)`` array for
+        the first ``n_c`` samples (all ``n`` for the integral law, ``n_mpc`` for MPC).
+    settings
+        The maneuver and the draw (``v_ref``, ``Omega``, headings, ``spread``, ``seed``,
+        ``band_deg``, ``A``, ``K_I``, ...).
+    stats
+        Wall times and sample sizes.
+    """
+
+    nominal: SleighParams
+    samples: np.ndarray
+    metrics: dict[str, dict[str, np.ndarray]]
+    settings: dict
+    stats: dict = field(default_factory=dict)
+
+    def summary(self) -> dict:
+        """Per controller and metric: n, mean, std, percentiles 5/50/95, min, max
+        (``settling_time`` over the settled runs; ``unsettled`` counts the others)."""
+        out: dict = {}
+        for ctrl, mets in self.metrics.items():
+            out[ctrl] = {}
+            for name, values in mets.items():
+                finite = values[np.isfinite(values)]
+                row = {"n": int(values.size), "unsettled": int(values.size - finite.size)}
+                if finite.size:
+                    p5, p50, p95 = np.percentile(finite, [5, 50, 95])
+                    row |= {
+                        "mean": float(finite.mean()),
+                        "std": float(finite.std()),
+                        "p5": float(p5),
+                        "p50": float(p50),
+                        "p95": float(p95),
+                        "min": float(finite.min()),
+                        "max": float(finite.max()),
+                    }
+                out[ctrl][name] = row
+        return out
+
+    def plot(self, ax=None):
+        """Histograms of the three metrics, one panel each, the controllers overlaid.
+
+        ``ax``: ``None`` (a new figure) or a sequence of three axes.
+        """
+        import matplotlib.pyplot as plt
+
+        if ax is None:
+            fig, axes = plt.subplots(1, 3, figsize=(13, 3.8))
+        else:
+            axes = list(ax)
+            if len(axes) != 3:
+                raise InvalidParameterError("ax", ax, "None or three matplotlib axes")
+            fig = axes[0].figure
+        labels = {
+            "heading_error_deg": "final heading error [deg]",
+            "speed_error": "final speed error (relative)",
+            "settling_time": f"settling time into {self.settings['band_deg']:g} deg",
+        }
+        for a, name in zip(axes, METRICS, strict=True):
+            for ctrl, mets in self.metrics.items():
+                v = mets[name][np.isfinite(mets[name])]
+                if v.size:
+                    a.hist(v, bins=40, alpha=0.55, density=True, label=f"{ctrl} (n={v.size})")
+            a.set_xlabel(labels[name])
+            a.set_ylabel("density")
+            a.legend(fontsize=8)
+        fig.suptitle(
+            f"Turn to {self.settings['target_deg']:g} deg on sleighs within "
+            f"+-{100 * self.settings['spread']:g}% of the nominal surrogate",
+            fontsize=10,
+        )
+        return fig
+
+    def to_dict(self) -> dict:
+        return {
+            "nominal": self.nominal.to_dict(),
+            "settings": self.settings,
+            "summary": self.summary(),
+            "stats": self.stats,
+        }
+
+    def save(self, directory: str | Path, name: str = "monte_carlo") -> Path:
+        """Write ``<name>.json`` (summary), ``<name>.nc`` (per-sleigh metrics) and
+        ``<name>.png`` (the histograms) into ``directory``."""
+        import matplotlib.pyplot as plt
+        import xarray as xr
+
+        d = Path(directory)
+        d.mkdir(parents=True, exist_ok=True)
+        (d / f"{name}.json").write_text(json.dumps(self.to_dict(), indent=2))
+        data = {}
+        for ctrl, mets in self.metrics.items():
+            for metric, values in mets.items():
+                full = np.full(self.samples.shape[0], np.nan)
+                full[: values.size] = values
+                data[f"{ctrl}_{metric}"] = ("sleigh", full)
+        coords = {p: ("sleigh", self.samples[:, i]) for i, p in enumerate(PARAM_NAMES)}
+        xr.Dataset(data, coords=coords).to_netcdf(d / f"{name}.nc")
+        fig = self.plot()
+        fig.savefig(d / f"{name}.png", dpi=120, bbox_inches="tight")
+        plt.close(fig)
+        return d
+
+
+def _turn(schedule: HeadingSchedule) -> tuple[float, float]:
+    if len(schedule.times) < 2:
+        raise InvalidParameterError("headings", schedule.to_dict(), "a schedule with a turn")
+    return math.degrees(schedule.final), schedule.times[-1]
+
+
+def _integral_runs(sleighs, law, slip, t_final, metric_args, steps_per_period, progress):
+    T = 2.0 * math.pi / law.Omega
+    n_periods = round(t_final / T)
+    res = simulate_batch(
+        sleighs,
+        CosineTorque(A=law.A, Omega=law.Omega),
+        n_periods,
+        slip=slip,
+        feedback=IntegralFeedback.from_law(law),
+        steps_per_period=steps_per_period,
+        progress=progress,
+    )
+    t_end = T * np.arange(1, n_periods + 1)
+    return turn_metrics_batch(t_end, res.mean_heading, res.mean_speed, **metric_args), res
+
+
+def _mpc_runs(sleighs, mpc, slip, t_final, metric_args, checkpoint, progress):
+    done: dict[int, dict] = {}
+    if checkpoint is not None:
+        checkpoint = Path(checkpoint)
+        if checkpoint.exists():
+            for line in checkpoint.read_text().splitlines():
+                row = json.loads(line)
+                done[row["index"]] = row
+    for i, p in enumerate(tqdm(sleighs, desc="MPC runs", disable=not progress, unit="sleigh")):
+        if i in done:
+            if not np.allclose(done[i]["params"], [p.m, p.b, p.c, p.I], rtol=1e-12):
+                raise InvalidParameterError(
+                    "checkpoint", str(checkpoint), "a checkpoint of the same draw (seed, spread)"
+                )
+            continue
+        pa = simulate(p, mpc, t_final, slip=slip).period_averages()
+        m = turn_metrics_batch(pa.t_end, pa.mean_heading, pa.mean_speed, **metric_args)
+        row = {"index": i, "params": [p.m, p.b, p.c, p.I]}
+        row |= {k: float(v[0]) for k, v in m.items()}
+        done[i] = row
+        if checkpoint is not None:
+            with checkpoint.open("a") as fh:
+                fh.write(json.dumps(row) + "\n")
+    return {k: np.array([done[i][k] for i in range(len(sleighs))]) for k in METRICS}
+
+
+def turn_robustness(
+    nominal: SleighParams,
+    v_ref: float,
+    *,
+    Omega: float,
+    headings: HeadingSchedule,
+    t_final: float,
+    slip: Slip | None = None,
+    n: int = 1000,
+    spread: float = 0.2,
+    seed: int = 0,
+    controllers: tuple[str, ...] = ("integral", "mpc"),
+    n_mpc: int | None = None,
+    band_deg: float = 2.0,
+    tail_periods: int = 5,
+    mpc_options: dict | None = None,
+    steps_per_period: int | None = None,
+    checkpoint: str | Path | None = None,
+    progress: bool = False,
+) -> RobustnessResult:
+    """Design the turn on ``nominal``; run it on ``n`` sleighs drawn around it.
+
+    Parameters
+    ----------
+    nominal
+        The surrogate the controllers are designed on.
+    v_ref
+        Reference mean speed (18) [length/time], > 0, reachable at ``Omega``.
+    Omega
+        Forcing frequency [rad/time], > 0.
+    headings
+        The reference heading schedule, with at least one switch: the last is the turn.
+    t_final
+        Duration of each run [time], > the last switch time plus ``tail_periods`` periods;
+        rounded up to whole forcing periods.
+    slip
+        The prescribed slip (12) of the model and of the drawn sleighs, or ``None``.
+    n
+        Sleighs drawn (:func:`draw_sleighs`), >= 1.
+    spread, seed
+        Relative half-width of the draw in [0, 0.9], and its seed.
+    controllers
+        A non-empty subset of ``("integral", "mpc")``.
+    n_mpc
+        MPC runs, on the first ``n_mpc`` drawn sleighs, in [1, n]; default ``min(20, n)``.
+    band_deg
+        Settling band [deg], > 0.
+    tail_periods
+        Periods averaged for the final heading and speed, >= 1.
+    mpc_options
+        Keywords of :class:`~swimopt.controllers.MPCController` (``horizon_periods``,
+        ``samples_per_period``, ``weights``, ...).
+    steps_per_period
+        Steps of the batch simulator (default: one per sample of the integral law).
+    checkpoint
+        A file collecting finished MPC runs; a rerun with the same draw skips them.
+    progress
+        Show progress bars.
+
+    Returns
+    -------
+    RobustnessResult
+
+    Raises
+    ------
+    InvalidParameterError
+        For a bad argument (named).
+    InfeasibleTargetError
+        When ``v_ref`` is out of the nominal sleigh's reach at ``Omega``.
+    """
+    require("nominal", nominal, SleighParams)
+    v_ref = check_positive("v_ref", v_ref)
+    Omega = check_positive("Omega", Omega)
+    require("headings", headings, HeadingSchedule)
+    target_deg, t_switch = _turn(headings)
+    t_final = check_positive("t_final", t_final)
+    tail_periods = check_int("tail_periods", tail_periods, low=1)
+    if t_final < t_switch + (tail_periods + 1) * 2 * math.pi / Omega:
+        raise InvalidParameterError(
+            "t_final", t_final, f"> the turn at {t_switch:g} plus {tail_periods + 1} periods"
+        )
+    slip = resolve_slip(slip)
+    n = check_int("n", n, low=1)
+    if isinstance(controllers, str) or not controllers or set(controllers) - {"integral", "mpc"}:
+        raise InvalidParameterError("controllers", controllers, "a subset of (integral, mpc)")
+    n_mpc = min(20, n) if n_mpc is None else check_int("n_mpc", n_mpc, low=1, high=n)
+    band_deg = check_positive("band_deg", band_deg)
+    if mpc_options is not None and not isinstance(mpc_options, dict):
+        raise InvalidParameterError("mpc_options", mpc_options, "a dict or None")
+    sleighs = draw_sleighs(nominal, n, spread=spread, seed=seed)
+    # every run covers the same whole periods, so the final windows are the same
+    period = 2.0 * math.pi / Omega
+    t_final = period * math.ceil(t_final / period - 1e-9)
+    metric_args = {
+        "target_deg": target_deg,
+        "t_switch": t_switch,
+        "v_ref": v_ref,
+        "band_deg": band_deg,
+        "tail_periods": tail_periods,
+    }
+    metrics, stats = {}, {"n": n}
+    settings = metric_args | {
+        "Omega": Omega,
+        "headings": headings.to_dict(),
+        "t_final": t_final,
+        "slip": slip.to_dict(),
+        "spread": spread,
+        "seed": seed,
+    }
+    if "integral" in controllers:
+        law = design_turn(nominal, v_ref, Omega, headings, method="integral", slip=slip)
+        settings |= {"A": law.A, "K_I": law.K_I, "samples_per_period": law.samples_per_period}
+        wall = time.perf_counter()
+        metrics["integral"], batch = _integral_runs(
+            sleighs, law, slip, t_final, metric_args, steps_per_period, progress
+        )
+        stats |= {
+            "integral_n": n,
+            "integral_wall_s": time.perf_counter() - wall,
+            "integral_steps_per_period": batch.stats["steps_per_period"],
+        }
+    if "mpc" in controllers:
+        mpc = design_turn(
+            nominal, v_ref, Omega, headings, method="mpc", slip=slip, **(mpc_options or {})
+        )
+        settings["mpc"] = mpc.settings()
+        wall = time.perf_counter()
+        metrics["mpc"] = _mpc_runs(
+            sleighs[:n_mpc], mpc, slip, t_final, metric_args, checkpoint, progress
+        )
+        stats |= {"mpc_n": n_mpc, "mpc_wall_s": time.perf_counter() - wall}
+    samples = np.array([[p.m, p.b, p.c, p.I] for p in sleighs])
+    return RobustnessResult(
+        nominal=nominal, samples=samples, metrics=metrics, settings=settings, stats=stats
+    )
