@@ -366,6 +366,130 @@ def _system(z, K, torque, slip, w):
     return w[:, None] * C, w * d, C, d
 
 
+@dataclass(frozen=True)
+class RowSolution:
+    """The solution of ``min 1/2 ||G y - h||^2, y >= 0`` on column-scaled rows (39)."""
+
+    x: np.ndarray
+    scale: np.ndarray
+    free: np.ndarray
+    singular_values: np.ndarray
+    condition_number: float
+    stats: dict
+
+
+def solve_rows(WC: np.ndarray, Wd: np.ndarray, *, verify: bool = True) -> RowSolution:
+    """Problem (39) for any stack of weighted rows ``W C``, ``W d`` (one limit cycle or
+    many): column scaling, Clarabel with the active-set polish, optionally scipy's BVLS
+    as the second solver, and the identifiability measures."""
+    norms = np.linalg.norm(WC, axis=0)
+    s = np.where(norms > 0, 1.0 / np.where(norms > 0, norms, 1.0), 1.0)
+    G = WC * s
+    y, info = _solve_scaled(G, Wd)
+    x = s * y
+    free = y > ACTIVE_TOL * max(1.0, float(np.max(y)))
+    stats = dict(info)
+    stats["active_bounds"] = [X_NAMES[j] for j in range(4) if not free[j]]
+    if verify:
+        x_ref = s * _solve_reference(G, Wd)
+        stats["second_solver"] = "scipy.optimize.lsq_linear (bvls)"
+        stats["second_solver_difference"] = float(
+            np.max(np.abs(x - x_ref)) / max(np.max(np.abs(x_ref)), 1e-300)
+        )
+    sv = np.linalg.svd(G, compute_uv=False)
+    cond = float(sv[0] / sv[-1]) if sv[-1] > 1e-14 * sv[0] and np.all(norms > 0) else math.inf
+    return RowSolution(
+        x=x, scale=s, free=free, singular_values=sv, condition_number=cond, stats=stats
+    )
+
+
+def fit_status(x: np.ndarray, condition_number: float, active_bounds) -> str:
+    """``"optimal"``, ``"degenerate"`` or ``"unidentifiable"`` (see :class:`SurrogateFit`)."""
+    m, _, c, alpha = _params_of(x)
+    if not np.isfinite(condition_number):
+        # an unknown does not enter the equations (e.g. no 2 Omega harmonics, so no m):
+        # the minimizer is not unique and whatever value the solver returns means nothing
+        return "unidentifiable"
+    if not (m > 0 and c > 0 and alpha > 0) or set(active_bounds) & {"m", "c", "alpha"}:
+        return "degenerate"
+    return "optimal"
+
+
+def params_of_solution(x: np.ndarray) -> SleighParams:
+    """The sleigh of ``x = (m b, m, c, alpha)``."""
+    m, b, c, alpha = _params_of(x)
+    return SleighParams(m=m, b=b, c=c, alpha=alpha)
+
+
+@dataclass(frozen=True)
+class BalanceRows:
+    """The weighted balance equations (39) of one limit cycle: ``W C x - W d``.
+
+    Built by :func:`balance_rows`, shared by :func:`identify_surrogate` and the
+    multi-gait identification (:mod:`swimopt.identify.multi_gait`).
+    """
+
+    WC: np.ndarray
+    Wd: np.ndarray
+    C: np.ndarray
+    d: np.ndarray
+    z: np.ndarray
+    harmonics: int
+    weights: np.ndarray
+    torque: CosineTorque
+    slip: Slip
+
+
+def balance_rows(
+    limit_cycle: LimitCycle,
+    torque: CosineTorque | None = None,
+    *,
+    harmonics: int | None = None,
+    weights="paper",
+    use_slip: bool = True,
+) -> BalanceRows:
+    """Validate the arguments of (39) for one limit cycle and build its rows.
+
+    The parameters are those of :func:`identify_surrogate`; raises
+    :class:`~swimopt.errors.InvalidParameterError` naming a bad one.
+    """
+    if not isinstance(limit_cycle, LimitCycle):
+        raise InvalidParameterError("limit_cycle", limit_cycle, "a swimopt LimitCycle")
+    if torque is None:
+        known = limit_cycle.params is not None or limit_cycle.stats.get("torque_known", True)
+        if not known:
+            raise InvalidParameterError(
+                "torque",
+                None,
+                "a CosineTorque: the limit cycle was fitted without the torque amplitude A",
+            )
+        torque = limit_cycle.torque
+    elif not isinstance(torque, CosineTorque):
+        raise InvalidParameterError("torque", torque, "a swimopt CosineTorque or None")
+    if abs(torque.Omega - limit_cycle.Omega) > 1e-9 * limit_cycle.Omega:
+        raise InvalidParameterError(
+            "torque.Omega", torque.Omega, f"the limit cycle's Omega={limit_cycle.Omega:g}"
+        )
+    if torque.A == 0.0:
+        raise InvalidParameterError("torque.A", 0.0, "nonzero (A fixes the scale of x)")
+    K_lc = limit_cycle.harmonics
+    K = K_lc if harmonics is None else check_int("harmonics", harmonics, low=1, high=K_lc)
+    if not isinstance(use_slip, bool):
+        raise InvalidParameterError("use_slip", use_slip, "True or False")
+    w = row_weights(weights, K)
+    slip = limit_cycle.slip if use_slip else Slip()
+    z = HarmonicLayout(K_lc).resize(limit_cycle.coefficients, K)
+    if not np.all(np.isfinite(z)) or not np.any(z[2 * K + 1 :]):
+        raise InvalidParameterError(
+            "limit_cycle.coefficients", z, "finite, with a nonzero omega harmonic"
+        )
+
+    WC, Wd, C, d = _system(z, K, torque, slip, w)
+    return BalanceRows(
+        WC=WC, Wd=Wd, C=C, d=d, z=z, harmonics=K, weights=w, torque=torque, slip=slip
+    )
+
+
 def identify_surrogate(
     limit_cycle: LimitCycle,
     torque: CosineTorque | None = None,
@@ -414,55 +538,14 @@ def identify_surrogate(
         If Clarabel fails.
     """
     wall = time.perf_counter()
-    if not isinstance(limit_cycle, LimitCycle):
-        raise InvalidParameterError("limit_cycle", limit_cycle, "a swimopt LimitCycle")
-    if torque is None:
-        known = limit_cycle.params is not None or limit_cycle.stats.get("torque_known", True)
-        if not known:
-            raise InvalidParameterError(
-                "torque",
-                None,
-                "a CosineTorque: the limit cycle was fitted without the torque amplitude A",
-            )
-        torque = limit_cycle.torque
-    elif not isinstance(torque, CosineTorque):
-        raise InvalidParameterError("torque", torque, "a swimopt CosineTorque or None")
-    if abs(torque.Omega - limit_cycle.Omega) > 1e-9 * limit_cycle.Omega:
-        raise InvalidParameterError(
-            "torque.Omega", torque.Omega, f"the limit cycle's Omega={limit_cycle.Omega:g}"
-        )
-    if torque.A == 0.0:
-        raise InvalidParameterError("torque.A", 0.0, "nonzero (A fixes the scale of x)")
-    K_lc = limit_cycle.harmonics
-    K = K_lc if harmonics is None else check_int("harmonics", harmonics, low=1, high=K_lc)
-    if not isinstance(use_slip, bool):
-        raise InvalidParameterError("use_slip", use_slip, "True or False")
-    w = row_weights(weights, K)
-    slip = limit_cycle.slip if use_slip else Slip()
-    z = HarmonicLayout(K_lc).resize(limit_cycle.coefficients, K)
-    if not np.all(np.isfinite(z)) or not np.any(z[2 * K + 1 :]):
-        raise InvalidParameterError(
-            "limit_cycle.coefficients", z, "finite, with a nonzero omega harmonic"
-        )
-
-    WC, Wd, C, d = _system(z, K, torque, slip, w)
-    norms = np.linalg.norm(WC, axis=0)
-    s = np.where(norms > 0, 1.0 / np.where(norms > 0, norms, 1.0), 1.0)
-    G = WC * s
-    y, info = _solve_scaled(G, Wd)
-    x = s * y
-    free = y > ACTIVE_TOL * max(1.0, float(np.max(y)))
-
-    stats = dict(info)
-    stats["active_bounds"] = [X_NAMES[j] for j in range(4) if not free[j]]
-    if verify:
-        x_ref = s * _solve_reference(G, Wd)
-        stats["second_solver"] = "scipy.optimize.lsq_linear (bvls)"
-        stats["second_solver_difference"] = float(
-            np.max(np.abs(x - x_ref)) / max(np.max(np.abs(x_ref)), 1e-300)
-        )
-    sv = np.linalg.svd(G, compute_uv=False)
-    cond = float(sv[0] / sv[-1]) if sv[-1] > 1e-14 * sv[0] and np.all(norms > 0) else math.inf
+    rows = balance_rows(
+        limit_cycle, torque, harmonics=harmonics, weights=weights, use_slip=use_slip
+    )
+    WC, Wd, C, d = rows.WC, rows.Wd, rows.C, rows.d
+    z, K, w, slip, torque = rows.z, rows.harmonics, rows.weights, rows.slip, rows.torque
+    sol = solve_rows(WC, Wd, verify=verify)
+    x, s, free, stats = sol.x, sol.scale, sol.free, dict(sol.stats)
+    sv, cond = sol.singular_values, sol.condition_number
 
     # sensitivity d log p / d log z by central differences on the active set
     sens = np.full((4, z.size), np.nan)
@@ -480,16 +563,8 @@ def identify_surrogate(
                 xs.append(_params_of(s * _active_set_solve(Gj * s, hj, free)))
             sens[:, j] = (xs[0] - xs[1]) / (2 * h) * z[j] / p0
 
-    m, b, c, alpha = _params_of(x)
-    if not np.isfinite(cond):
-        # an unknown does not enter the equations (e.g. no 2 Omega harmonics, so no m):
-        # the minimizer is not unique and whatever value the solver returns means nothing
-        status = "unidentifiable"
-    elif not (m > 0 and c > 0 and alpha > 0) or set(stats["active_bounds"]) & {"m", "c", "alpha"}:
-        status = "degenerate"
-    else:
-        status = "optimal"
-    params = SleighParams(m=m, b=b, c=c, alpha=alpha) if status == "optimal" else None
+    status = fit_status(x, cond, stats["active_bounds"])
+    params = params_of_solution(x) if status == "optimal" else None
     stats["wall_time_s"] = time.perf_counter() - wall
     return SurrogateFit(
         x=x,
