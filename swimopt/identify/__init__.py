@@ -11,20 +11,25 @@ from .markers import (
     load_marker_csv,
     synthetic_marker_track,
 )
+from .multi_gait import LeaveOneOut, MultiGaitFit, identify_multi_gait, leave_one_out
 from .roundtrip import RoundTrip, round_trip, settling_periods, simulate_to_limit_cycle
 from .surrogate import SurrogateFit, equation_names, identify_surrogate
 
 __all__ = [
     "BodyVelocities",
     "InsufficientDataError",
+    "LeaveOneOut",
     "MarkerDataError",
     "MarkerTrack",
+    "MultiGaitFit",
     "RoundTrip",
     "SurrogateFit",
     "body_velocities_from_markers",
     "equation_names",
     "fit_limit_cycle",
+    "identify_multi_gait",
     "identify_surrogate",
+    "leave_one_out",
     "load_marker_csv",
     "round_trip",
     "settling_periods",
