@@ -6,8 +6,10 @@ A plant (the sleigh simulator, the free-swimming foil) asks its controller for a
 ``A cos(Omega t) + offset``: the oscillating part stays exact between samples, and
 the feedback part (the integral heading term, an MPC move) is held (zero-order hold).
 
-This module is at the ground of the package (it imports nothing of swimopt), so
-the foil can be driven by a sleigh-designed controller without knowing of sleighs.
+The periodic forcing :class:`CosineTorque` and the open-loop law :class:`OpenLoop`
+live here too. This module is at the ground of the package (it imports only the
+ground-level validation helpers), so the foil can be driven by a sleigh-designed
+controller, and take a ``CosineTorque``, without knowing of sleighs.
 """
 
 from __future__ import annotations
@@ -18,7 +20,40 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-__all__ = ["Controller", "PlantState", "TorqueCommand"]
+from ._validation import check_positive, check_real
+
+__all__ = ["Controller", "CosineTorque", "OpenLoop", "PlantState", "TorqueCommand"]
+
+
+@dataclass(frozen=True, kw_only=True)
+class CosineTorque:
+    """The periodic torque of the reaction wheel, ``tau(t) = A cos(Omega t)``.
+
+    Parameters
+    ----------
+    A
+        Amplitude [torque]; any finite value (``A -> -A`` mirrors the motion).
+    Omega
+        Angular frequency, > 0 [rad/time].
+    """
+
+    A: float
+    Omega: float
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "A", check_real("A", self.A))
+        object.__setattr__(self, "Omega", check_positive("Omega", self.Omega))
+
+    @property
+    def period(self) -> float:
+        """The forcing period ``T = 2 pi / Omega``."""
+        return 2.0 * math.pi / self.Omega
+
+    def __call__(self, t: float | np.ndarray) -> float | np.ndarray:
+        return self.A * np.cos(self.Omega * np.asarray(t))
+
+    def to_dict(self) -> dict[str, float]:
+        return {"A": self.A, "Omega": self.Omega}
 
 
 @dataclass(frozen=True, slots=True)
@@ -97,9 +132,36 @@ class Controller(Protocol):
         """The torque to hold from ``state.t`` until the next sample."""
 
 
-def torque_of(controller: Controller, state: PlantState) -> float:
-    """The instantaneous torque a controller asks for (a convenience for plants)."""
-    return float(controller.command(state)(state.t))
+@dataclass(frozen=True, kw_only=True)
+class OpenLoop:
+    """The periodic torque ``tau(t) = A cos(Omega t)`` with no feedback.
+
+    Parameters
+    ----------
+    A
+        Amplitude [torque], finite.
+    Omega
+        Angular frequency [rad/time], > 0.
+    """
+
+    A: float
+    Omega: float
+    sample_time: None = None
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "A", check_real("A", self.A))
+        object.__setattr__(self, "Omega", check_positive("Omega", self.Omega))
+
+    @classmethod
+    def from_torque(cls, torque: CosineTorque) -> OpenLoop:
+        """From a :class:`CosineTorque`."""
+        return cls(A=torque.A, Omega=torque.Omega)
+
+    def reset(self) -> None:
+        """Nothing to forget."""
+
+    def command(self, state: PlantState) -> TorqueCommand:
+        return TorqueCommand(self.A, self.Omega, 0.0)
 
 
 def period(Omega: float) -> float:

@@ -8,9 +8,8 @@ from __future__ import annotations
 
 import importlib
 
-from ..torque import Controller, PlantState, TorqueCommand
+from ..torque import Controller, OpenLoop, PlantState, TorqueCommand
 from .heading import HeadingSchedule, IntegralHeading
-from .open_loop import OpenLoop
 
 _LAZY = {
     "MPCController": "mpc",

@@ -14,7 +14,7 @@ import math
 
 from .._validation import check_int, check_positive
 from ..errors import InvalidParameterError
-from ..torque import PlantState, TorqueCommand
+from ..torque import Controller, PlantState, TorqueCommand
 
 __all__ = ["TorqueLimit"]
 
@@ -44,11 +44,10 @@ class TorqueLimit:
     """
 
     def __init__(self, controller, tau_max: float, *, subdivisions: int = 4) -> None:
-        for attr in ("Omega", "sample_time", "command", "reset"):
-            if not hasattr(controller, attr):
-                raise InvalidParameterError(
-                    "controller", controller, "an object with the Controller interface"
-                )
+        if not isinstance(controller, Controller):  # the runtime-checkable protocol
+            raise InvalidParameterError(
+                "controller", controller, "an object with the Controller interface"
+            )
         if controller.sample_time is None:
             raise InvalidParameterError(
                 "controller.sample_time", None, "a feedback controller (not open loop)"

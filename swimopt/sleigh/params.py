@@ -1,4 +1,5 @@
-"""Parameter objects of the dissipative Chaplygin sleigh, its torque and its slip.
+"""Parameter objects of the dissipative Chaplygin sleigh and its slip (the torque,
+:class:`~swimopt.torque.CosineTorque`, is re-exported from the ground module).
 
 All are frozen, keyword-only dataclasses that validate themselves on creation and
 raise :class:`~swimopt.errors.InvalidParameterError` naming the field, the value and
@@ -7,13 +8,13 @@ the allowed range. The sleigh is unit-agnostic: use any consistent set of units.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from .._validation import check_positive, check_real
 from ..errors import InvalidParameterError
+from ..torque import CosineTorque
 
 __all__ = ["CosineTorque", "SleighParams", "Slip"]
 
@@ -82,37 +83,6 @@ class SleighParams:
 
     def to_dict(self) -> dict[str, float]:
         return {"m": self.m, "b": self.b, "c": self.c, "I": self.I, "alpha": self.alpha}
-
-
-@dataclass(frozen=True, kw_only=True)
-class CosineTorque:
-    """The periodic torque of the reaction wheel, ``tau(t) = A cos(Omega t)``.
-
-    Parameters
-    ----------
-    A
-        Amplitude [torque]; any finite value (``A -> -A`` mirrors the motion).
-    Omega
-        Angular frequency, > 0 [rad/time].
-    """
-
-    A: float
-    Omega: float
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "A", check_real("A", self.A))
-        object.__setattr__(self, "Omega", check_positive("Omega", self.Omega))
-
-    @property
-    def period(self) -> float:
-        """The forcing period ``T = 2 pi / Omega``."""
-        return 2.0 * math.pi / self.Omega
-
-    def __call__(self, t: float | np.ndarray) -> float | np.ndarray:
-        return self.A * np.cos(self.Omega * np.asarray(t))
-
-    def to_dict(self) -> dict[str, float]:
-        return {"A": self.A, "Omega": self.Omega}
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -18,9 +18,9 @@ from tqdm.auto import tqdm
 
 from .._validation import check_array, check_int, check_positive
 from ..errors import InvalidParameterError, SimulationError
-from ..torque import Controller, PlantState, TorqueCommand
+from ..torque import Controller, CosineTorque, OpenLoop, PlantState, TorqueCommand
 from .model import sleigh_functions
-from .params import CosineTorque, SleighParams, Slip, require, resolve_slip
+from .params import SleighParams, Slip, require, resolve_slip
 from .trajectory import Trajectory
 
 __all__ = ["simulate"]
@@ -49,16 +49,13 @@ def _step_integrator(step: float, n_out: int, rtol: float, atol: float) -> ca.Fu
 
 def _as_controller(controller) -> Controller:
     if isinstance(controller, CosineTorque):
-        from ..controllers.open_loop import OpenLoop
-
         return OpenLoop.from_torque(controller)
-    for attr in ("Omega", "sample_time", "command", "reset"):
-        if not hasattr(controller, attr):
-            raise InvalidParameterError(
-                "controller",
-                controller,
-                "a CosineTorque or an object with the Controller interface (swimopt.torque)",
-            )
+    if not isinstance(controller, Controller):  # the runtime-checkable protocol
+        raise InvalidParameterError(
+            "controller",
+            controller,
+            "a CosineTorque or an object with the Controller interface (swimopt.torque)",
+        )
     return controller
 
 
