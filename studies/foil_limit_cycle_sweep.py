@@ -22,8 +22,8 @@ import math
 from pathlib import Path
 
 from swimopt.controllers import OpenLoop
+from swimopt.foil.analysis import figure_eight_checks
 from swimopt.foil.free_swimming import default_swimmer, simulate_free
-from swimopt.runners.foil import figure_eight_checks
 
 OUT = Path("runs/foil_limit_cycle_sweep")
 

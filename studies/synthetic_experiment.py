@@ -36,8 +36,8 @@ from pathlib import Path
 import numpy as np
 from tqdm.auto import tqdm
 
-from swimopt.identify import fit_limit_cycle, synthetic_marker_track
-from swimopt.identify.report import identify_from_markers, write_identify_report
+from swimopt.app.reports.identify import write_identify_report
+from swimopt.identify import fit_limit_cycle, identify_from_markers, synthetic_marker_track
 from swimopt.identify.roundtrip import simulate_to_limit_cycle
 from swimopt.sleigh import CosineTorque, SleighParams, simulate
 

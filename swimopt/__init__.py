@@ -6,8 +6,12 @@ The public API, flat::
     sleigh = so.SleighParams(m=1, b=1, c=0.5, I=1)
     lc = so.harmonic_balance(sleigh, so.CosineTorque(A=1, Omega=1))
 
-Names from the heavier subpackages (identification with cvxpy, MPC, the panel
-method) are imported on first use.
+Every name is imported explicitly below, except those of the identification
+(:mod:`swimopt.identify`, which imports cvxpy) and the foil pipeline built on it: cvxpy
+alone costs more than the rest of ``import swimopt`` together (measured with
+``python -X importtime``), so those names load on first use. The problem files, runners,
+reports and the command line are the app layer, :mod:`swimopt.app`, which
+``import swimopt`` does not load.
 """
 
 from __future__ import annotations
@@ -15,6 +19,10 @@ from __future__ import annotations
 import importlib
 
 from .controllers import HeadingSchedule, IntegralHeading, OpenLoop
+from .controllers.comparison import turn_metrics, waypoint_schedule
+from .controllers.design import IntegralGainDesign, design_turn, integral_gain
+from .controllers.mpc import MPCController, MPCStats, MPCWeights
+from .controllers.saturation import TorqueLimit
 from .errors import (
     ConvergenceError,
     InfeasibleTargetError,
@@ -23,10 +31,38 @@ from .errors import (
     SimulationError,
     SwimoptError,
 )
-from .periodic import HarmonicLayout, LimitCycle, balance_matrix, harmonic_balance
-from .periodic.grid import harmonic_balance_grid
-from .periodic.tracking import SpeedPeak, amplitude_for_speed, peak_speed
-from .problems import Problem, load_problem
+from .foil import (
+    Foil,
+    FoilRun,
+    PanelSolver,
+    joukowski_foil,
+    karman_trefftz_foil,
+    load_foil,
+    naca4,
+    simulate_prescribed,
+    solve_steady,
+)
+from .foil.free_swimming import FreeSwimmer, FreeSwimRun, default_swimmer, simulate_free
+from .periodic import (
+    FloquetAnalysis,
+    HarmonicLayout,
+    LimitCycle,
+    PeriodicOrbit,
+    SpeedPeak,
+    amplitude_for_speed,
+    balance_matrix,
+    floquet_analysis,
+    floquet_multipliers,
+    harmonic_balance,
+    harmonic_balance_grid,
+    hb_accuracy,
+    orbit_distance,
+    peak_speed,
+    periodic_orbit,
+    scipy_variational_monodromy,
+    variational_monodromy,
+)
+from .periodic.stability_map import StabilityMap, bifurcation_flags, stability_map
 from .sleigh import (
     CosineTorque,
     PeriodAverages,
@@ -41,102 +77,105 @@ from .torque import Controller, PlantState, TorqueCommand
 
 __version__ = "0.1.0"
 
-# name -> module, imported lazily by __getattr__
-_LAZY = {
-    "periodic_orbit": "swimopt.periodic.collocation",
-    "PeriodicOrbit": "swimopt.periodic.collocation",
-    "floquet_analysis": "swimopt.periodic.floquet",
-    "FloquetAnalysis": "swimopt.periodic.floquet",
-    "variational_monodromy": "swimopt.periodic.floquet",
-    "scipy_variational_monodromy": "swimopt.periodic.floquet",
-    "floquet_multipliers": "swimopt.periodic.floquet",
-    "stability_map": "swimopt.periodic.stability_map",
-    "StabilityMap": "swimopt.periodic.stability_map",
-    "bifurcation_flags": "swimopt.periodic.stability_map",
-    "hb_accuracy": "swimopt.periodic.hb_accuracy",
-    "orbit_distance": "swimopt.periodic.hb_accuracy",
-    "write_floquet_report": "swimopt.reports.floquet",
-    "Foil": "swimopt.foil",
-    "FoilRun": "swimopt.foil",
-    "PanelSolver": "swimopt.foil",
-    "joukowski_foil": "swimopt.foil",
-    "karman_trefftz_foil": "swimopt.foil",
-    "naca4": "swimopt.foil",
-    "load_foil": "swimopt.foil",
-    "simulate_prescribed": "swimopt.foil",
-    "solve_steady": "swimopt.foil",
-    "FreeSwimmer": "swimopt.foil.free_swimming",
-    "FreeSwimRun": "swimopt.foil.free_swimming",
-    "default_swimmer": "swimopt.foil.free_swimming",
-    "simulate_free": "swimopt.foil.free_swimming",
-    "identify_foil": "swimopt.pipeline",
-    "turn_foil": "swimopt.pipeline",
-    "FoilIdentification": "swimopt.pipeline",
-    "FoilTurn": "swimopt.pipeline",
-    "fit_limit_cycle": "swimopt.identify",
-    "identify_surrogate": "swimopt.identify",
-    "SurrogateFit": "swimopt.identify",
-    "load_marker_csv": "swimopt.identify",
-    "body_velocities_from_markers": "swimopt.identify",
-    "MarkerTrack": "swimopt.identify",
-    "BodyVelocities": "swimopt.identify",
-    "synthetic_marker_track": "swimopt.identify",
-    "MarkerDataError": "swimopt.identify",
-    "InsufficientDataError": "swimopt.identify",
-    "round_trip": "swimopt.identify",
-    "RoundTrip": "swimopt.identify",
-    "identify_from_markers": "swimopt.identify",
-    "write_identify_report": "swimopt.identify",
-    "MPCController": "swimopt.controllers.mpc",
-    "MPCWeights": "swimopt.controllers.mpc",
-    "MPCStats": "swimopt.controllers.mpc",
-    "design_turn": "swimopt.controllers.design",
-    "integral_gain": "swimopt.controllers.design",
-    "IntegralGainDesign": "swimopt.controllers.design",
-    "TorqueLimit": "swimopt.controllers.saturation",
-    "waypoint_schedule": "swimopt.controllers.comparison",
-    "turn_metrics": "swimopt.controllers.comparison",
+# name -> module: the names behind cvxpy (about 2-4 s to import, more than the rest of
+# swimopt), loaded on first use by __getattr__
+_CVXPY_NAMES = {
+    **dict.fromkeys(
+        (
+            "BodyVelocities",
+            "InsufficientDataError",
+            "MarkerDataError",
+            "MarkerTrack",
+            "RoundTrip",
+            "SurrogateFit",
+            "body_velocities_from_markers",
+            "fit_limit_cycle",
+            "identify_surrogate",
+            "load_marker_csv",
+            "round_trip",
+            "synthetic_marker_track",
+            "MarkerIdentification",
+            "identify_from_markers",
+        ),
+        "swimopt.identify",
+    ),
+    **dict.fromkeys(
+        ("FoilIdentification", "FoilTurn", "identify_foil", "turn_foil"), "swimopt.pipeline"
+    ),
 }
 
 
 def __getattr__(name: str):
-    if name in _LAZY:
-        value = getattr(importlib.import_module(_LAZY[name]), name)
-        globals()[name] = value
-        return value
-    raise AttributeError(f"module 'swimopt' has no attribute '{name}'")
+    module = _CVXPY_NAMES.get(name)
+    if module is None:
+        raise AttributeError(f"module 'swimopt' has no attribute '{name}'")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
 
 
 __all__ = [
     "Controller",
     "ConvergenceError",
     "CosineTorque",
+    "FloquetAnalysis",
+    "Foil",
+    "FoilRun",
+    "FreeSwimRun",
+    "FreeSwimmer",
     "HarmonicLayout",
     "HeadingSchedule",
     "InfeasibleTargetError",
+    "IntegralGainDesign",
     "IntegralHeading",
     "InvalidParameterError",
     "LimitCycle",
+    "MPCController",
+    "MPCStats",
+    "MPCWeights",
     "OpenLoop",
+    "PanelSolver",
     "PeriodAverages",
+    "PeriodicOrbit",
     "PlantState",
-    "Problem",
     "ProblemFileError",
     "SimulationError",
     "SleighModel",
     "SleighParams",
     "Slip",
     "SpeedPeak",
+    "StabilityMap",
     "SwimoptError",
     "TorqueCommand",
+    "TorqueLimit",
     "Trajectory",
     "amplitude_for_speed",
     "balance_matrix",
+    "bifurcation_flags",
+    "default_swimmer",
+    "design_turn",
+    "floquet_analysis",
+    "floquet_multipliers",
     "harmonic_balance",
     "harmonic_balance_grid",
-    "load_problem",
+    "hb_accuracy",
+    "integral_gain",
+    "joukowski_foil",
+    "karman_trefftz_foil",
+    "load_foil",
+    "naca4",
+    "orbit_distance",
     "peak_speed",
+    "periodic_orbit",
+    "scipy_variational_monodromy",
     "simulate",
+    "simulate_free",
+    "simulate_prescribed",
+    "solve_steady",
+    "stability_map",
     "to_iosystem",
-    *_LAZY,
+    "turn_metrics",
+    "variational_monodromy",
+    "waypoint_schedule",
+    *_CVXPY_NAMES,
 ]

@@ -1,39 +1,16 @@
 """Torque laws: open loop, the integral heading law (19)-(20), MPC, and design helpers.
 
-The MPC, the design helpers (python-control) and the comparison tools are imported
-on first use.
+The package exports the light laws; the MPC (:mod:`.mpc`), the design helpers
+(:mod:`.design`, python-control imported inside the functions that use it), the torque
+limit (:mod:`.saturation`) and the comparison tools (:mod:`.comparison`) are imported from
+their modules.
 """
 
 from __future__ import annotations
 
-import importlib
-
 from ..torque import Controller, PlantState, TorqueCommand
 from .heading import HeadingSchedule, IntegralHeading
 from .open_loop import OpenLoop
-
-_LAZY = {
-    "MPCController": "mpc",
-    "MPCStats": "mpc",
-    "MPCWeights": "mpc",
-    "design_turn": "design",
-    "integral_gain": "design",
-    "IntegralGainDesign": "design",
-    "TorqueLimit": "saturation",
-    "waypoint_schedule": "comparison",
-    "turn_metrics": "comparison",
-    "run_controllers": "comparison",
-    "TurnRun": "comparison",
-}
-
-
-def __getattr__(name: str):
-    if name in _LAZY:
-        value = getattr(importlib.import_module(f"{__name__}.{_LAZY[name]}"), name)
-        globals()[name] = value
-        return value
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
 
 __all__ = [
     "Controller",
@@ -42,5 +19,4 @@ __all__ = [
     "OpenLoop",
     "PlantState",
     "TorqueCommand",
-    *_LAZY,
 ]

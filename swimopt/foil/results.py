@@ -17,10 +17,7 @@ __all__ = ["FoilRun", "SteadySolution"]
 
 
 def _axes(ax, ncols: int = 1, figsize=(7, 4)):
-    import matplotlib
-
     if ax is None:
-        matplotlib.use("Agg", force=False)
         import matplotlib.pyplot as plt
 
         fig, axs = plt.subplots(1, ncols, figsize=figsize, squeeze=False)

@@ -1,8 +1,9 @@
 """Surrogate identification (Sects. 3 and 5 of the paper): fit the limit cycle of a record,
 then find the sleigh whose balance equations it satisfies, problem (39); tracked markers
-to body velocities, eq. (21); the round trip and the ``swimopt identify`` report."""
+to body velocities, eq. (21); the round trip, and markers to a surrogate in one call."""
 
 from .fit import InsufficientDataError, fit_limit_cycle
+from .from_markers import MarkerIdentification, identify_from_markers
 from .markers import (
     BodyVelocities,
     MarkerDataError,
@@ -18,12 +19,14 @@ __all__ = [
     "BodyVelocities",
     "InsufficientDataError",
     "MarkerDataError",
+    "MarkerIdentification",
     "MarkerTrack",
     "RoundTrip",
     "SurrogateFit",
     "body_velocities_from_markers",
     "equation_names",
     "fit_limit_cycle",
+    "identify_from_markers",
     "identify_surrogate",
     "load_marker_csv",
     "round_trip",

@@ -69,7 +69,7 @@ def test_waypoint_schedule():
 
 
 def test_runner_settings_errors():
-    from swimopt.runners.turn_comparison import settings_from_table
+    from swimopt.app.runners.turn_comparison import settings_from_table
 
     s = settings_from_table({"v_ref": 0.2, "limits": [0, 1.1]}, "x.toml")
     assert s.limits == (0.0, 1.1)
@@ -89,7 +89,7 @@ def test_runner_settings_errors():
 def test_problem_file_loads():
     from pathlib import Path
 
-    from swimopt.problems import load_problem
+    from swimopt.app.problems import load_problem
 
     p = load_problem(Path(__file__).parents[2] / "problems" / "turn_comparison.toml")
     assert p.kind == "turn_comparison"
@@ -101,8 +101,8 @@ def test_problem_file_loads():
 def test_runner_quick(tmp_path):
     from pathlib import Path
 
-    from swimopt.problems import load_problem
-    from swimopt.runners.turn_comparison import run
+    from swimopt.app.problems import load_problem
+    from swimopt.app.runners.turn_comparison import run
 
     p = load_problem(Path(__file__).parents[2] / "problems" / "turn_comparison.toml")
     out = run(p, tmp_path, quick=True, progress=False)

@@ -13,12 +13,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from swimopt.app.runners import foil as foil_runner
+from swimopt.app.runners import foil_pipeline as pipe_runner
 from swimopt.controllers import OpenLoop
 from swimopt.errors import InvalidParameterError, ProblemFileError
+from swimopt.foil.analysis import figure_eight_checks
 from swimopt.foil.free_swimming import default_swimmer, simulate_free
-from swimopt.runners import foil as foil_runner
-from swimopt.runners import foil_pipeline as pipe_runner
-from swimopt.runners.foil import figure_eight_checks
 
 OMEGA = 2 * math.pi
 A = 8.1
@@ -112,7 +112,7 @@ def test_runner_settings_validation():
 
 
 def test_problem_files_load():
-    from swimopt.problems import load_problem
+    from swimopt.app.problems import load_problem
 
     root = Path(__file__).resolve().parents[2] / "problems"
     p = load_problem(root / "foil_swimmer.toml")
@@ -127,7 +127,7 @@ def test_foil_runner_quick_with_resume(tmp_path):
     """The kind's run on a small swimmer; then --resume continues from its checkpoint."""
     from dataclasses import replace
 
-    from swimopt.problems import load_problem
+    from swimopt.app.problems import load_problem
 
     root = Path(__file__).resolve().parents[2] / "problems"
     p = load_problem(root / "foil_swimmer.toml")

@@ -8,8 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from swimopt.identify import fit_limit_cycle, synthetic_marker_track
-from swimopt.identify.report import identify_from_markers, write_identify_report
+from swimopt.app.reports.identify import write_identify_report
+from swimopt.identify import fit_limit_cycle, identify_from_markers, synthetic_marker_track
 from swimopt.sleigh import CosineTorque, SleighParams, simulate
 
 ROBOT = SleighParams(m=2.0, b=0.08, c=8.0, I=0.03)

@@ -4,9 +4,9 @@ from pathlib import Path
 
 import pytest
 
+from swimopt.app.problems import load_problem
+from swimopt.app.runners import identify as runner
 from swimopt.errors import ProblemFileError
-from swimopt.problems import load_problem
-from swimopt.runners import identify as runner
 
 PROBLEM = Path(__file__).resolve().parents[2] / "problems" / "identify_paper_example.toml"
 

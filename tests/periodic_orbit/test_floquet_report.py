@@ -9,16 +9,16 @@ from pathlib import Path
 
 import pytest
 
+from swimopt.app.problems import load_problem
+from swimopt.app.runners import floquet as runner
 from swimopt.errors import InvalidParameterError, ProblemFileError
-from swimopt.problems import load_problem
-from swimopt.runners import floquet as runner
 
 PROBLEM = Path(__file__).resolve().parents[2] / "problems" / "floquet_fig2.toml"
 
 
 @pytest.fixture(scope="module")
 def cli_report(tmp_path_factory):
-    from swimopt.cli import main
+    from swimopt.app.cli import main
 
     out = tmp_path_factory.mktemp("floquet_report")
     assert (
@@ -95,7 +95,7 @@ def test_settings_errors_name_the_key(table, key):
 def test_defaults_and_bad_problem(tmp_path):
     s = runner.settings_from_table({}, "x.toml")
     assert s.A_range == (0.1, 5.0) and s.grid == 50
-    from swimopt.reports.floquet import write_floquet_report
+    from swimopt.app.reports.floquet import write_floquet_report
 
     problem = load_problem(PROBLEM)
 

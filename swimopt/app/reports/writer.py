@@ -9,8 +9,8 @@ import os
 import time
 from pathlib import Path
 
-from .problems import Problem
-from .runners import Comparison, RunOutput, runner_for
+from ..problems import Problem
+from ..runners import Comparison, RunOutput, runner_for
 
 __all__ = ["RESULT_FILE", "run_problem", "write_reproduce_report"]
 

@@ -16,14 +16,14 @@ from .base import Comparison, RunOutput
 __all__ = ["KINDS", "Comparison", "RunOutput", "runner_for"]
 
 KINDS: dict[str, str] = {
-    "limit_cycle": "swimopt.runners.limit_cycle",
-    "maneuver": "swimopt.runners.maneuver",
-    "hb_map": "swimopt.runners.hb_map",
-    "floquet": "swimopt.runners.floquet",
-    "identify": "swimopt.runners.identify",
-    "turn_comparison": "swimopt.runners.turn_comparison",
-    "foil": "swimopt.runners.foil",
-    "foil_pipeline": "swimopt.runners.foil_pipeline",
+    "limit_cycle": "swimopt.app.runners.limit_cycle",
+    "maneuver": "swimopt.app.runners.maneuver",
+    "hb_map": "swimopt.app.runners.hb_map",
+    "floquet": "swimopt.app.runners.floquet",
+    "identify": "swimopt.app.runners.identify",
+    "turn_comparison": "swimopt.app.runners.turn_comparison",
+    "foil": "swimopt.app.runners.foil",
+    "foil_pipeline": "swimopt.app.runners.foil_pipeline",
 }
 
 

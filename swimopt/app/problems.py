@@ -17,9 +17,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from .errors import ProblemFileError
+from ..errors import ProblemFileError
+from ..sleigh.params import CosineTorque, SleighParams, Slip
 from .runners.base import build_from_table
-from .sleigh.params import CosineTorque, SleighParams, Slip
 
 __all__ = ["PROBLEMS_DIR", "Problem", "load_problem", "problem_paths"]
 

@@ -9,9 +9,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .._validation import check_int, check_positive, check_real
-from ..errors import InvalidParameterError
-from ..periodic.grid import harmonic_balance_grid
+from ..._validation import check_int, check_positive, check_real
+from ...errors import InvalidParameterError
+from ...periodic.grid import harmonic_balance_grid
 from .base import RunOutput, pyplot, save_figure
 from .base import settings_from_table as _from_table
 

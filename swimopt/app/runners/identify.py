@@ -18,11 +18,11 @@ from pathlib import Path
 
 import numpy as np
 
-from .._validation import check_int
-from ..errors import InvalidParameterError
-from ..periodic import HarmonicLayout, LimitCycle
-from ..sleigh import Slip, simulate
-from .base import Comparison, RunOutput
+from ..._validation import check_int
+from ...errors import InvalidParameterError
+from ...periodic import HarmonicLayout, LimitCycle
+from ...sleigh import Slip, simulate
+from .base import Comparison, RunOutput, pyplot
 from .base import settings_from_table as _from_table
 
 KIND = "identify"
@@ -60,12 +60,9 @@ def settings_from_table(table: dict, path: str) -> Settings:
 
 
 def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) -> RunOutput:
-    import matplotlib
+    plt = pyplot()
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from ..identify import identify_surrogate
+    from ...identify import identify_surrogate
 
     s: Settings = problem.settings
     if problem.forcing is None:

@@ -10,11 +10,11 @@ from pathlib import Path
 
 import numpy as np
 
-from .._validation import check_int, check_positive, check_real
-from ..controllers import HeadingSchedule, IntegralHeading
-from ..controllers.design import integral_gain
-from ..periodic.tracking import amplitude_for_speed
-from ..sleigh import simulate
+from ..._validation import check_int, check_positive, check_real
+from ...controllers import HeadingSchedule, IntegralHeading
+from ...controllers.design import integral_gain
+from ...periodic.tracking import amplitude_for_speed
+from ...sleigh import simulate
 from .base import Comparison, RunOutput, pyplot, run_folder, save_figure
 from .base import settings_from_table as _from_table
 

@@ -7,7 +7,8 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
-from ..errors import InvalidParameterError, ProblemFileError
+from ...errors import InvalidParameterError, ProblemFileError
+from ..plotting import pyplot, save_figure
 
 __all__ = [
     "Comparison",
@@ -105,20 +106,3 @@ def run_folder(problem, out_dir, *, needs: tuple[str, ...] = ("sleigh", "forcing
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     return out_dir
-
-
-def pyplot():
-    """matplotlib.pyplot on the Agg backend (runners write files, never show windows)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
-def save_figure(fig, path: Path) -> Path:
-    """Write a figure as PNG and release it."""
-    fig.savefig(path, dpi=120, bbox_inches="tight")
-    pyplot().close(fig)
-    return path

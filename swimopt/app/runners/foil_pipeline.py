@@ -17,8 +17,8 @@ import json
 from dataclasses import dataclass
 from pathlib import Path
 
-from .._validation import check_int, check_positive, check_real
-from ..errors import InvalidParameterError
+from ..._validation import check_int, check_positive, check_real
+from ...errors import InvalidParameterError
 from .base import Comparison, RunOutput, pyplot, run_folder
 from .base import settings_from_table as _from_table
 from .foil import Settings as FoilSettings
@@ -122,7 +122,7 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True,
         resume: bool = False) -> RunOutput:  # fmt: skip
     plt = pyplot()
 
-    from ..pipeline import identify_foil, turn_foil
+    from ...pipeline import identify_foil, turn_foil
 
     s: Settings = problem.settings
     out_dir = run_folder(problem, out_dir, needs=("forcing",))

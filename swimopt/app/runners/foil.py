@@ -18,8 +18,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .._validation import check_int, check_nonnegative, check_positive, check_real
-from ..errors import InvalidParameterError
+from ..._validation import check_int, check_nonnegative, check_positive, check_real
+from ...errors import InvalidParameterError
+from ...foil.analysis import figure_eight_checks
 from .base import Comparison, RunOutput, pyplot, run_folder
 from .base import settings_from_table as _from_table
 
@@ -112,8 +113,8 @@ def settings_from_table(table: dict, path: str) -> Settings:
 
 def swimmer_from_settings(s):
     """The :class:`~swimopt.foil.free_swimming.FreeSwimmer` of a settings object."""
-    from ..foil import joukowski_foil
-    from ..foil.free_swimming import FreeSwimmer
+    from ...foil import joukowski_foil
+    from ...foil.free_swimming import FreeSwimmer
 
     foil = joukowski_foil(epsilon=s.epsilon, n_panels=s.n_panels, chord=s.chord)
     mass = s.buoyancy * s.density * foil.area
@@ -122,50 +123,13 @@ def swimmer_from_settings(s):
                        core_radius=s.core_fraction * s.chord)  # fmt: skip
 
 
-def spectrum(run, periods: int = 1) -> dict[str, np.ndarray]:
-    """Amplitudes of the harmonics ``k Omega`` (k = 0..6) of ``u_x`` and ``omega`` over the
-    last ``periods`` whole periods (trapezoidal = exact for periodic samples)."""
-    N = run.steps_per_period
-    n = run.n_periods * N
-    sl = slice(n - periods * N, n)
-    ph = run.Omega * run.t[sl]
-    out = {}
-    for name in ("u_x", "omega"):
-        v = getattr(run, name)[sl]
-        amps = [abs(float(np.mean(v)))]
-        for k in range(1, 7):
-            amps.append(
-                float(np.hypot(2 * np.mean(v * np.sin(k * ph)), 2 * np.mean(v * np.cos(k * ph))))
-            )
-        out[name] = np.array(amps)
-    return out
-
-
-def figure_eight_checks(run, periods: int = 1) -> dict:
-    """The acceptance features of the limit cycle: omega at Omega with zero mean, u_x at
-    2 Omega about a nonzero mean, period-to-period repeatability."""
-    sp = spectrum(run, periods)
-    ax, aw = sp["u_x"], sp["omega"]
-    return {
-        "omega_dominant_harmonic": int(np.argmax(aw[1:]) + 1),
-        "u_x_dominant_harmonic": int(np.argmax(ax[1:]) + 1),
-        "omega_mean_over_amplitude": float(aw[0] / aw[1]),
-        "u_x_mean_m_s": float(ax[0]),
-        "u_x_mean_bl_per_s": float(ax[0] / run.chord),
-        "u_x_2Omega_amplitude_bl_per_s": float(ax[2] / run.chord),
-        "omega_Omega_amplitude_deg_s": math.degrees(float(aw[1])),
-        "orbit_repeatability": run.orbit_repeatability(),
-        "orbit_repeatability_range": run.orbit_repeatability(relative_to="range"),
-    }
-
-
 def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True,
         resume: bool = False) -> RunOutput:  # fmt: skip
     plt = pyplot()
 
-    from ..controllers import OpenLoop
-    from ..foil.free_swimming import simulate_free
-    from ..identify import fit_limit_cycle
+    from ...controllers import OpenLoop
+    from ...foil.free_swimming import simulate_free
+    from ...identify import fit_limit_cycle
 
     s: Settings = problem.settings
     out_dir = run_folder(problem, out_dir, needs=("forcing",))

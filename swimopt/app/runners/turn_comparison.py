@@ -11,12 +11,12 @@ from pathlib import Path
 
 import numpy as np
 
-from .._validation import check_int, check_positive, check_real
-from ..controllers.comparison import plot_comparison, run_controllers
-from ..controllers.heading import HeadingSchedule
-from ..errors import InvalidParameterError
-from ..periodic.tracking import amplitude_for_speed
-from .base import Comparison, RunOutput
+from ..._validation import check_int, check_positive, check_real
+from ...controllers.comparison import plot_comparison, run_controllers
+from ...controllers.heading import HeadingSchedule
+from ...errors import InvalidParameterError
+from ...periodic.tracking import amplitude_for_speed
+from .base import Comparison, RunOutput, pyplot
 from .base import settings_from_table as _from_table
 
 KIND = "turn_comparison"
@@ -102,10 +102,7 @@ def settings_from_table(table: dict, path: str) -> Settings:
 
 
 def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) -> RunOutput:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     s: Settings = problem.settings
     if problem.sleigh is None or problem.forcing is None:

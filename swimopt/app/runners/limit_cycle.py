@@ -7,10 +7,10 @@ import json
 from dataclasses import dataclass
 from pathlib import Path
 
-from .._validation import check_int
-from ..errors import InvalidParameterError
-from ..periodic import harmonic_balance
-from ..sleigh import simulate
+from ..._validation import check_int
+from ...errors import InvalidParameterError
+from ...periodic import harmonic_balance
+from ...sleigh import simulate
 from .base import Comparison, RunOutput, run_folder, save_figure
 from .base import settings_from_table as _from_table
 

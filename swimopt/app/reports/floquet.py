@@ -27,10 +27,11 @@ from pathlib import Path
 
 import numpy as np
 
-from .._validation import check_int, check_positive, check_real
-from ..errors import InvalidParameterError
-from ..periodic.stability_map import CROSSING_LABELS
-from ..sleigh.params import CosineTorque, Slip
+from ..._validation import check_int, check_positive, check_real
+from ...errors import InvalidParameterError
+from ...periodic.stability_map import CROSSING_LABELS
+from ...sleigh.params import CosineTorque, Slip
+from ..plotting import pyplot
 
 __all__ = ["FloquetSettings", "write_floquet_report"]
 
@@ -140,8 +141,8 @@ def _crosscheck_sets(torque: CosineTorque, slip: Slip | None, s: FloquetSettings
 
 def _refinement(params, torque, s: FloquetSettings, Ns):
     """Errors at the mesh points and of the multipliers under refinement, both schemes."""
-    from ..periodic.collocation import periodic_orbit
-    from ..periodic.floquet import multiplier_distance, variational_monodromy
+    from ...periodic.collocation import periodic_orbit
+    from ...periodic.floquet import multiplier_distance, variational_monodromy
 
     # reference: a much higher-order collocation (d = 6, order 12) on a mesh containing
     # every refinement mesh, so that it is compared at its own superconvergent mesh points
@@ -204,13 +205,13 @@ def _refinement(params, torque, s: FloquetSettings, Ns):
 
 
 def _crosscheck(params, sets, s: FloquetSettings):
-    from ..periodic.collocation import periodic_orbit
-    from ..periodic.floquet import (
+    from ...periodic.collocation import periodic_orbit
+    from ...periodic.floquet import (
         floquet_analysis,
         multiplier_distance,
         scipy_variational_monodromy,
     )
-    from ..periodic.hb_accuracy import hb_accuracy
+    from ...periodic.hb_accuracy import hb_accuracy
 
     rows = []
     for torque, slip in sets:
@@ -268,16 +269,13 @@ def write_floquet_report(problem, out_dir, *, quick: bool = False, progress: boo
 def build_floquet_report(problem, out_dir, *, quick: bool = False, progress: bool = True) -> dict:
     """As :func:`write_floquet_report`; returns ``report``, ``summary``, ``figures``
     and the nominal orbits (for the runner)."""
-    import matplotlib
+    plt = pyplot()
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from ..periodic import harmonic_balance
-    from ..periodic.collocation import periodic_orbit
-    from ..periodic.floquet import floquet_analysis
-    from ..periodic.hb_accuracy import hb_accuracy
-    from ..periodic.stability_map import stability_map
+    from ...periodic import harmonic_balance
+    from ...periodic.collocation import periodic_orbit
+    from ...periodic.floquet import floquet_analysis
+    from ...periodic.hb_accuracy import hb_accuracy
+    from ...periodic.stability_map import stability_map
 
     for name, v in (("quick", quick), ("progress", progress)):
         if not isinstance(v, bool):

@@ -7,7 +7,7 @@ import sys
 import time
 from pathlib import Path
 
-from .errors import SwimoptError
+from ..errors import SwimoptError
 
 DEFAULT_RUNS = Path("runs")
 
@@ -27,7 +27,7 @@ def _cmd_list(args) -> int:
 
 def _cmd_run(args) -> int:
     from .problems import load_problem
-    from .report import run_problem
+    from .reports.writer import run_problem
 
     problem = load_problem(args.file)
     out = Path(args.out) if args.out else DEFAULT_RUNS / problem.name
@@ -47,7 +47,7 @@ def _cmd_reproduce(args) -> int:
     from tqdm.auto import tqdm
 
     from .problems import load_problem, problem_paths
-    from .report import run_problem, write_reproduce_report
+    from .reports.writer import run_problem, write_reproduce_report
 
     out = Path(args.out)
     problems = [p for p in (load_problem(path) for path in problem_paths()) if p.reproduce]
@@ -85,7 +85,7 @@ def _cmd_report(args) -> int:
 
 
 def _cmd_identify(args) -> int:
-    from .identify.report import write_identify_report
+    from .reports.identify import write_identify_report
 
     out = Path(args.out) if args.out else DEFAULT_RUNS / f"identify_{Path(args.data).stem}"
     options = {

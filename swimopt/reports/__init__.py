@@ -1,1 +1,0 @@
-"""Analysis reports: Markdown pages with PNG figures written from problem files."""
