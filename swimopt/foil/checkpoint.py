@@ -20,6 +20,7 @@ import numpy as np
 
 from ..errors import InvalidParameterError
 from .motion import BodyKinematics
+from .record import FreeSwimRecord
 from .solver import FlowState
 
 __all__ = ["FILE_NAME", "load", "save"]
@@ -67,8 +68,6 @@ def load(path: Path, settings: dict):
     InvalidParameterError
         If the file is not a checkpoint, or belongs to a run with other settings.
     """
-    from .free_swimming import _Record
-
     path = Path(path)
     try:
         d = np.load(path, allow_pickle=False)
@@ -97,7 +96,7 @@ def load(path: Path, settings: dict):
         )  # fmt: skip
         k = int(d["k"])
         J = d["J"].copy() if d["J"].size else None
-        rec = _Record(k)
+        rec = FreeSwimRecord(k)
         for name in rec.a:
             rec.a[name] = d[f"rec_{name}"].copy()
         rec.meta = json.loads(str(d["meta"]))

@@ -64,14 +64,17 @@ from pathlib import Path
 
 import numpy as np
 
+from .._periods import period_means
 from .._validation import check_int, check_nonnegative, check_positive, check_real
 from ..errors import ConvergenceError, InvalidParameterError, SimulationError
 from ..torque import PlantState, TorqueCommand
-from ._blas import single_threaded_blas
+from . import checkpoint as ckpt
 from .geometry import Foil, joukowski_foil
 from .influence import panel_velocity
 from .motion import BodyKinematics
+from .record import FreeSwimRecord
 from .solver import FlowState, PanelSolver, StepLoads
+from .stepping import PanelExtrapolation, run_steps
 from .wake import direct_velocity
 
 __all__ = [
@@ -367,20 +370,11 @@ class FreeSwimRun:
         (the mean velocity projected on the mean heading, m/s; also ``mean_speed_bl`` in BL/s)
         and ``mean_u_x`` (m/s).
         """
-        n, N, T = self.n_periods, self.steps_per_period, self.period
-        idx = np.arange(n + 1) * N
-        disp = np.column_stack([np.diff(self.x[idx]), np.diff(self.y[idx])]) / T
-
-        def mean_over(v):
-            body = v[: n * N + 1]
-            ends = 0.5 * (body[idx[1:]] - body[idx[:-1]])
-            return (body[:-1].reshape(n, N).sum(axis=1) + ends) / N
-
-        heading = mean_over(self.theta)
-        along = disp[:, 0] * np.cos(heading) + disp[:, 1] * np.sin(heading)
-        return {"t_start": self.t[idx[:-1]], "t_end": self.t[idx[1:]], "mean_velocity": disp,
-                "mean_heading": heading, "mean_speed": along, "mean_speed_bl": along / self.chord,
-                "mean_u_x": mean_over(self.u_x)}  # fmt: skip
+        m = period_means(self.t, self.x, self.y, self.theta, self.u_x,
+                         samples_per_period=self.steps_per_period, period=self.period)  # fmt: skip
+        return {"t_start": m.t_start, "t_end": m.t_end, "mean_velocity": m.mean_velocity,
+                "mean_heading": m.mean_heading, "mean_speed": m.mean_speed,
+                "mean_speed_bl": m.mean_speed / self.chord, "mean_u_x": m.mean_u_x}  # fmt: skip
 
     def mean_speed(self, periods: int = 1) -> float:
         """Eq. (18) averaged over the last ``periods`` whole periods (m/s)."""
@@ -775,10 +769,77 @@ def simulate_free(
     SimulationError
         When the flow solver detects a vortex inside the body or a non-finite value.
     """
-    from tqdm.auto import tqdm
+    cfg = _free_settings(swimmer, controller, t_final, steps_per_period, coupling, tolerance,
+                         max_iterations, checkpoint_dir, checkpoint_every, resume,
+                         stop_after)  # fmt: skip
+    dt, n_steps = cfg.dt, cfg.n_steps
+    solver = swimmer.solver()
+    stepper = _Stepper(swimmer, solver, dt, tolerance=cfg.tolerance,
+                       max_iterations=cfg.max_iterations,
+                       Omega=cfg.Omega, coupling=coupling)  # fmt: skip
+    controller.reset()
+    wall = _time.perf_counter()
+    if resume and cfg.ck_path.exists():
+        loop = _resumed_loop(cfg, controller, stepper)
+    else:
+        loop = _fresh_loop(cfg, controller, solver)
+    if not isinstance(loop.cmd, TorqueCommand):
+        raise InvalidParameterError(
+            "controller.command", loop.cmd, "a swimopt.torque.TorqueCommand"
+        )
+    k0 = loop.k
+    rec = loop.rec
 
-    from . import checkpoint as ckpt
+    def step(k: int) -> bool:
+        t = (k + 1) * dt
+        tau = float(loop.cmd(t))
+        guess = _predict_velocities(loop, k, dt, tau, swimmer.inertia, cfg.Omega)
+        wp_guess = loop.panel.next(loop.flow.wake_panel, k)
+        V, flow_new, loads, pose_new, it, corr = stepper.step(
+            loop.flow, t, loop.pose, loop.V_prev, guess, tau, loop.loads_prev, wp_guess
+        )
+        if not np.all(np.isfinite(V)) or np.max(np.abs(V) / stepper.scale[:3]) > 1e3:
+            raise SimulationError(
+                f"the body velocity diverged (u, v, omega) = {tuple(V)} (coupling={coupling})",
+                time=t, step=k + 1,
+            )  # fmt: skip
+        rec.store(k + 1, t, V, pose_new, tau, loop.cmd.offset, loads, swimmer.drag(V[0]),
+                  solver.bound_circulation(flow_new), it, corr, flow_new.n_vortices,
+                  stepper.last_pushed, stepper.panel_limited, stepper.inexact)  # fmt: skip
+        loop.V_prev2, loop.V_prev, loop.pose = loop.V_prev, V, pose_new
+        loop.flow, loop.loads_prev = flow_new, loads
+        return _after_step(loop, cfg, controller, stepper, k + 1, V, t, k0)
 
+    k = run_steps(step, n_steps, start=k0, progress=progress, desc="free swimmer")
+    wall = _time.perf_counter() - wall
+    stats = _free_stats(cfg, stepper, rec, k, wall, loop.resumed_from, swimmer, controller)
+    return FreeSwimRun(
+        **rec.arrays(k + 1), wake_z=loop.flow.wake_z.copy(), wake_gamma=loop.flow.wake_gamma.copy(),
+        Omega=cfg.Omega, steps_per_period=steps_per_period, chord=swimmer.chord,
+        swimmer=swimmer.to_dict(), stats=stats,
+    )  # fmt: skip
+
+
+@dataclass(frozen=True)
+class _FreeSettings:
+    """The validated settings of a free-swimming run."""
+
+    dt: float
+    n_steps: int
+    Omega: float
+    tolerance: float
+    max_iterations: int
+    sample_every: int | None
+    every_steps: int
+    stop_after: int | None
+    ck_path: Path | None
+    settings: dict  # what a checkpoint must match
+
+
+def _free_settings(swimmer, controller, t_final, steps_per_period, coupling, tolerance,
+                   max_iterations, checkpoint_dir, checkpoint_every, resume,
+                   stop_after) -> _FreeSettings:  # fmt: skip
+    """Validate the arguments of :func:`simulate_free` (named errors) and derive the step."""
     if not isinstance(swimmer, FreeSwimmer):
         raise InvalidParameterError("swimmer", swimmer, "a FreeSwimmer")
     _check_controller(controller)
@@ -789,9 +850,7 @@ def simulate_free(
     tolerance = check_real("tolerance", tolerance, low=0.0, high=1e-2, low_open=True)
     max_iterations = check_int("max_iterations", max_iterations, low=2)
     Omega = check_positive("controller.Omega", controller.Omega)
-    T = 2.0 * math.pi / Omega
-    dt = T / steps_per_period
-    n_steps = math.ceil(t_final / dt - 1e-9)
+    dt = 2.0 * math.pi / Omega / steps_per_period
     if controller.sample_time is None:
         sample_every = None
     else:
@@ -812,160 +871,111 @@ def simulate_free(
     ck_path = None if checkpoint_dir is None else Path(checkpoint_dir) / ckpt.FILE_NAME
     if resume and ck_path is None:
         raise InvalidParameterError("checkpoint_dir", None, "a folder when resume=True")
-
     settings = {"dt": dt, "steps_per_period": steps_per_period, "coupling": coupling,
                 "tolerance": tolerance, "Omega": Omega, "swimmer": swimmer.to_dict(),
                 "controller": repr(controller)}  # fmt: skip
-    solver = swimmer.solver()
-    stepper = _Stepper(swimmer, solver, dt, tolerance=tolerance, max_iterations=max_iterations,
-                       Omega=Omega, coupling=coupling)  # fmt: skip
-    rec = _Record(n_steps)
-    controller.reset()
-    wall = _time.perf_counter()
-    resumed_from = None
-    if resume and ck_path.exists():
-        loaded = ckpt.load(ck_path, settings)
-        flow, V_prev, V_prev2, pose, k0, stepper.J, rec, samples = loaded
-        rec.grow(n_steps)
-        cmd = None
-        for st_k in samples:  # replay the controller's history to rebuild its internal state
-            cmd = controller.command(PlantState(*st_k))
-        if cmd is None:
-            raise InvalidParameterError("checkpoint", str(ck_path), "a checkpoint with samples")
-        stepper.jacobian_evaluations = int(rec.meta.get("jacobian_evaluations", 0))
-        stepper.solver_calls = int(rec.meta.get("solver_calls", 0))
-        resumed_from = k0
-        loads_prev = None
-        wp_prev = complex(*rec.meta.get("wp_prev", (0.0, 0.0)))
-    else:
-        flow = solver.initial_state(BodyKinematics(t=0.0))
-        V_prev = np.zeros(3)
-        V_prev2 = np.zeros(3)
-        pose = (0.0, 0.0, 0.0)
-        k0 = 0
-        samples = []
-        st0 = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-        samples.append(st0)
-        cmd = controller.command(PlantState(*st0))
+    return _FreeSettings(dt=dt, n_steps=math.ceil(t_final / dt - 1e-9), Omega=Omega,
+                         tolerance=tolerance, max_iterations=max_iterations,
+                         sample_every=sample_every, every_steps=every_steps,
+                         stop_after=stop_after, ck_path=ck_path, settings=settings)  # fmt: skip
+
+
+@dataclass
+class _Loop:
+    """The mutable state of the free swimmer's loop between steps."""
+
+    flow: FlowState
+    V_prev: np.ndarray
+    V_prev2: np.ndarray
+    pose: tuple
+    k: int
+    rec: FreeSwimRecord
+    samples: list
+    cmd: TorqueCommand
+    panel: PanelExtrapolation
+    loads_prev: StepLoads | None = None
+    resumed_from: int | None = None
+    done_here: int = 0
+
+
+def _fresh_loop(cfg: _FreeSettings, controller, solver: PanelSolver) -> _Loop:
+    """From rest at ``t = 0``: the controller's first command, the record's first entry."""
+    rec = FreeSwimRecord(cfg.n_steps)
+    st0 = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    cmd = controller.command(PlantState(*st0))
+    if isinstance(cmd, TorqueCommand):
         rec.set_initial(cmd)
-        loads_prev = None
-        wp_prev = 0j
-    if not isinstance(cmd, TorqueCommand):
-        raise InvalidParameterError("controller.command", cmd, "a swimopt.torque.TorqueCommand")
+    return _Loop(flow=solver.initial_state(BodyKinematics(t=0.0)), V_prev=np.zeros(3),
+                 V_prev2=np.zeros(3), pose=(0.0, 0.0, 0.0), k=0, rec=rec, samples=[st0],
+                 cmd=cmd, panel=PanelExtrapolation())  # fmt: skip
 
-    bar = tqdm(total=n_steps, initial=k0, desc="free swimmer", unit="step", disable=not progress)
-    done_here = 0
-    k = k0
-    blas = single_threaded_blas()  # small products: threads only cost here (see _blas)
-    blas.__enter__()
-    try:
-        while k < n_steps:
-            t = (k + 1) * dt
-            tau = float(cmd(t))
-            if k >= 3:  # quadratic extrapolation of the last three steps (from the record)
-                a = rec.a
-                hist = np.array(
-                    [[a["u_x"][i], a["v"][i], a["omega"][i]] for i in (k, k - 1, k - 2)]
-                )
-                guess = 3.0 * hist[0] - 3.0 * hist[1] + hist[2]
-            elif k >= 1:
-                guess = 2.0 * V_prev - V_prev2
-            else:
-                # from rest: the torque's impulse on twice the body's inertia (a nonzero start,
-                # since the solver's first wake panel is degenerate for a body exactly at rest)
-                w0 = dt * tau / (2.0 * swimmer.inertia)
-                guess = np.array([0.0, 0.0, w0 if w0 != 0.0 else 1e-6 * Omega])
-            wp_guess = 2 * flow.wake_panel - wp_prev if (k >= 2 and wp_prev != 0) else None
-            V, flow_new, loads, pose_new, it, corr = stepper.step(
-                flow, t, pose, V_prev, guess, tau, loads_prev, wp_guess
-            )
-            wp_prev = flow.wake_panel
-            if not np.all(np.isfinite(V)) or np.max(np.abs(V) / stepper.scale[:3]) > 1e3:
-                raise SimulationError(
-                    f"the body velocity diverged (u, v, omega) = {tuple(V)} (coupling={coupling})",
-                    time=t, step=k + 1,
-                )  # fmt: skip
-            rec.store(k + 1, t, V, pose_new, tau, cmd.offset, loads, swimmer.drag(V[0]),
-                      solver.bound_circulation(flow_new), it, corr, flow_new.n_vortices,
-                      stepper.last_pushed, stepper.panel_limited, stepper.inexact)  # fmt: skip
-            V_prev2, V_prev, pose, flow, loads_prev = V_prev, V, pose_new, flow_new, loads
-            k += 1
-            done_here += 1
-            bar.update(1)
-            if sample_every is not None and k % sample_every == 0 and k < n_steps:
-                st_k = (t, V[0], V[2], pose[0], pose[1], pose[2])
-                samples.append(st_k)
-                cmd = controller.command(PlantState(*st_k))
-            at_checkpoint = ck_path is not None and (k % every_steps == 0)
-            stopping = stop_after is not None and done_here >= stop_after and k < n_steps
-            if ck_path is not None and (at_checkpoint or stopping):
-                rec.meta.update(jacobian_evaluations=stepper.jacobian_evaluations,
-                                solver_calls=stepper.solver_calls,
-                                wp_prev=(wp_prev.real, wp_prev.imag))  # fmt: skip
-                ckpt.save(ck_path, settings, flow, V_prev, V_prev2, pose, k, stepper.J, rec,
-                          samples)  # fmt: skip
-            if stopping:
-                break
-    finally:
-        blas.__exit__(None, None, None)
-        bar.close()
-    wall = _time.perf_counter() - wall
+
+def _resumed_loop(cfg: _FreeSettings, controller, stepper: _Stepper) -> _Loop:
+    """From the checkpoint: the controller rebuilt by replaying its recorded samples."""
+    flow, V_prev, V_prev2, pose, k0, stepper.J, rec, samples = ckpt.load(cfg.ck_path,
+                                                                         cfg.settings)  # fmt: skip
+    rec.grow(cfg.n_steps + 1)
+    cmd = None
+    for st_k in samples:  # replay the controller's history to rebuild its internal state
+        cmd = controller.command(PlantState(*st_k))
+    if cmd is None:
+        raise InvalidParameterError("checkpoint", str(cfg.ck_path), "a checkpoint with samples")
+    stepper.jacobian_evaluations = int(rec.meta.get("jacobian_evaluations", 0))
+    stepper.solver_calls = int(rec.meta.get("solver_calls", 0))
+    panel = PanelExtrapolation(complex(*rec.meta.get("wp_prev", (0.0, 0.0))))
+    return _Loop(flow=flow, V_prev=V_prev, V_prev2=V_prev2, pose=pose, k=k0, rec=rec,
+                 samples=samples, cmd=cmd, panel=panel, resumed_from=k0)  # fmt: skip
+
+
+def _predict_velocities(loop: _Loop, k: int, dt: float, tau: float, inertia: float,
+                        Omega: float) -> np.ndarray:  # fmt: skip
+    """First guess of the body velocities at step ``k + 1``: quadratic extrapolation of the
+    last three steps, linear after the first, and from rest the torque's impulse."""
+    if k >= 3:
+        h0, h1, h2 = (loop.rec.velocities(i) for i in (k, k - 1, k - 2))
+        return 3.0 * h0 - 3.0 * h1 + h2
+    if k >= 1:
+        return 2.0 * loop.V_prev - loop.V_prev2
+    # from rest: the torque's impulse on twice the body's inertia (a nonzero start, since the
+    # solver's first wake panel is degenerate for a body exactly at rest)
+    w0 = dt * tau / (2.0 * inertia)
+    return np.array([0.0, 0.0, w0 if w0 != 0.0 else 1e-6 * Omega])
+
+
+def _after_step(loop: _Loop, cfg: _FreeSettings, controller, stepper: _Stepper, k: int, V,
+                t: float, k0: int) -> bool:  # fmt: skip
+    """After step ``k`` (now at ``t_k``): sample the controller, write a checkpoint when due;
+    True to stop (``stop_after`` reached)."""
+    loop.done_here += 1
+    if cfg.sample_every is not None and k % cfg.sample_every == 0 and k < cfg.n_steps:
+        st_k = (t, V[0], V[2], loop.pose[0], loop.pose[1], loop.pose[2])
+        loop.samples.append(st_k)
+        loop.cmd = controller.command(PlantState(*st_k))
+    at_checkpoint = cfg.ck_path is not None and (k % cfg.every_steps == 0)
+    stopping = (cfg.stop_after is not None and loop.done_here >= cfg.stop_after
+                and k < cfg.n_steps)  # fmt: skip
+    if cfg.ck_path is not None and (at_checkpoint or stopping):
+        wp_prev = loop.panel.previous
+        loop.rec.meta.update(jacobian_evaluations=stepper.jacobian_evaluations,
+                             solver_calls=stepper.solver_calls,
+                             wp_prev=(wp_prev.real, wp_prev.imag))  # fmt: skip
+        ckpt.save(cfg.ck_path, cfg.settings, loop.flow, loop.V_prev, loop.V_prev2, loop.pose, k,
+                  stepper.J, loop.rec, loop.samples)  # fmt: skip
+    return stopping
+
+
+def _free_stats(cfg, stepper, rec, k, wall, resumed_from, swimmer, controller) -> dict:
+    """The run's statistics (:attr:`FreeSwimRun.stats`)."""
     m = k + 1
-    stats = {"wall_time_s": wall, "solver_calls": stepper.solver_calls,
-             "vortices_pushed_out": int(rec.a["pushed"][:k + 1].sum()),
-             "steps_panel_limited": int(rec.a["panel_limited"][:k + 1].sum()),
-             "steps_inexact": int(rec.a["inexact"][:k + 1].sum()),
-             "jacobian_evaluations": stepper.jacobian_evaluations, "coupling": coupling,
-             "tolerance": tolerance, "dt_s": dt, "steps": k, "complete": k >= n_steps,
-             "resumed_from_step": resumed_from,
-             "mean_iterations": float(np.mean(rec.a["iterations"][1:m])) if k else 0.0,
-             "max_iterations": int(np.max(rec.a["iterations"][1:m])) if k else 0,
-             "body_nodes": [swimmer.body.nodes[:, 0].tolist(), swimmer.body.nodes[:, 1].tolist()],
-             "controller": repr(controller)}  # fmt: skip
-    a = {name: arr[:m].copy() for name, arr in rec.a.items()}
-    return FreeSwimRun(
-        **a, wake_z=flow.wake_z.copy(), wake_gamma=flow.wake_gamma.copy(), Omega=Omega,
-        steps_per_period=steps_per_period, chord=swimmer.chord, swimmer=swimmer.to_dict(),
-        stats=stats,
-    )  # fmt: skip
-
-
-class _Record:
-    """Preallocated time series of a run (index 0 is the initial state)."""
-
-    FLOATS = ("t", "u_x", "v", "omega", "x", "y", "theta", "tau", "tau_feedback", "force_x",
-              "force_y", "moment", "drag", "te_body_vy", "te_fluid_vy", "circulation",
-              "correction")  # fmt: skip
-    INTS = ("iterations", "n_vortices", "pushed", "panel_limited", "inexact")
-
-    def __init__(self, n_steps: int) -> None:
-        self.a = {k: np.zeros(n_steps + 1) for k in self.FLOATS}
-        self.a.update({k: np.zeros(n_steps + 1, dtype=np.int64) for k in self.INTS})
-        self.meta: dict = {}
-
-    def grow(self, n_steps: int) -> None:
-        for k, arr in self.a.items():
-            if arr.size < n_steps + 1:
-                new = np.zeros(n_steps + 1, dtype=arr.dtype)
-                new[: arr.size] = arr
-                self.a[k] = new
-
-    def set_initial(self, cmd: TorqueCommand) -> None:
-        self.a["tau"][0] = float(cmd(0.0))
-        self.a["tau_feedback"][0] = cmd.offset
-
-    def store(self, i, t, V, pose, tau, tau_fb, loads: StepLoads, drag, circulation, it, corr,
-              n_vort, pushed, limited, inexact) -> None:  # fmt: skip
-        a = self.a
-        a["t"][i] = t
-        a["u_x"][i], a["v"][i], a["omega"][i] = V
-        a["x"][i], a["y"][i], a["theta"][i] = pose
-        a["tau"][i], a["tau_feedback"][i] = tau, tau_fb
-        a["force_x"][i], a["force_y"][i] = loads.force_body.real, loads.force_body.imag
-        a["moment"][i], a["drag"][i] = loads.moment, drag
-        a["te_body_vy"][i], a["te_fluid_vy"][i] = loads.te_body_vy, loads.te_wake_vy
-        a["circulation"][i] = circulation
-        a["iterations"][i], a["correction"][i], a["n_vortices"][i] = it, corr, n_vort
-        a["pushed"][i] = pushed
-        a["panel_limited"][i] = int(limited)
-        a["inexact"][i] = int(inexact)
+    a = rec.a
+    return {"wall_time_s": wall, "solver_calls": stepper.solver_calls,
+            "vortices_pushed_out": int(a["pushed"][:k + 1].sum()),
+            "steps_panel_limited": int(a["panel_limited"][:k + 1].sum()),
+            "steps_inexact": int(a["inexact"][:k + 1].sum()),
+            "jacobian_evaluations": stepper.jacobian_evaluations,
+            "coupling": cfg.settings["coupling"], "tolerance": cfg.tolerance, "dt_s": cfg.dt,
+            "steps": k, "complete": k >= cfg.n_steps, "resumed_from_step": resumed_from,
+            "mean_iterations": float(np.mean(a["iterations"][1:m])) if k else 0.0,
+            "max_iterations": int(np.max(a["iterations"][1:m])) if k else 0,
+            "body_nodes": [swimmer.body.nodes[:, 0].tolist(), swimmer.body.nodes[:, 1].tolist()],
+            "controller": repr(controller)}  # fmt: skip

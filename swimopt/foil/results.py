@@ -13,14 +13,15 @@ from pathlib import Path
 
 import numpy as np
 
+from ..errors import InvalidParameterError
+
 __all__ = ["FoilRun", "SteadySolution"]
 
 
 def _axes(ax, ncols: int = 1, figsize=(7, 4)):
-    import matplotlib
-
+    # pyplot is imported on first use (it is slow to import); the backend is the caller's
+    # choice (matplotlib's default, or what the application or the tests select)
     if ax is None:
-        matplotlib.use("Agg", force=False)
         import matplotlib.pyplot as plt
 
         fig, axs = plt.subplots(1, ncols, figsize=figsize, squeeze=False)
@@ -254,8 +255,6 @@ class FoilRun:
             ax.set_ylabel("m/s")
             ax.legend()
         else:
-            from ..errors import InvalidParameterError
-
             raise InvalidParameterError(
                 "kind", kind, "'coefficients', 'wake', 'pressure' or 'trailing_edge'"
             )

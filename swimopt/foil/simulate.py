@@ -17,12 +17,13 @@ import numpy as np
 
 from .._validation import check_int, check_positive, check_real
 from ..errors import InvalidParameterError
-from ._blas import single_threaded_blas
 from .geometry import Foil
 from .influence import BodyInfluence
 from .motion import BodyKinematics, check_motion
+from .record import SeriesRecord
 from .results import FoilRun, SteadySolution
 from .solver import PanelSolver
+from .stepping import PanelExtrapolation, run_steps
 
 __all__ = ["simulate_prescribed", "solve_steady"]
 
@@ -177,6 +178,63 @@ def simulate_prescribed(
         A prebuilt :class:`PanelSolver` for ``foil`` (reuses its factorization); overrides
         ``density``, ``core_radius``, ``shedding``, ``wake_method`` and ``time_derivative``.
     """
+    t_final, dt, n_steps, U, u_ref = _check_prescribed(
+        foil, motion, t_final, dt, freestream, reference_speed, max_vortices, shedding
+    )
+    if wake_every is not None:
+        wake_every = check_int("wake_every", wake_every, low=1)
+    if solver is None:
+        solver = PanelSolver(foil, density=density, core_radius=core_radius, shedding=shedding,
+                             wake_method=wake_method, time_derivative=time_derivative)  # fmt: skip
+    elif solver.foil is not foil:
+        raise InvalidParameterError("solver", solver, "a PanelSolver built for this foil")
+    x_ref = (
+        getattr(motion, "pivot", 0.0)
+        if moment_reference is None
+        else check_real("moment_reference", moment_reference)
+    )
+    kin_at = _kinematics_of(motion, U)
+    state = solver.initial_state(kin_at(0.0), circulation=initial_circulation)
+    rec = SeriesRecord(n_steps, _prescribed_fields(foil.n_panels))
+    impulse = _ImpulseForce(solver, initial_circulation, dt)
+    panel = PanelExtrapolation()
+    q_ref = 0.5 * solver.density * u_ref**2
+    chord = foil.chord
+    snapshots: list[tuple] = []
+
+    def step(k: int) -> bool:
+        nonlocal state
+        kin = kin_at((k + 1) * dt)
+        guess = panel.next(state.wake_panel, k)
+        state, loads = solver.advance(
+            state if guess is None else replace(state, wake_panel=guess), kin, dt
+        )
+        # moment about the body point (x_ref, 0): M_ref = M_o - r_ref x F (body frame)
+        m_ref = loads.moment - x_ref * loads.force_body.imag
+        rec.put(k, t=kin.t, force=loads.force, moment=loads.moment,
+                cm=-m_ref / (q_ref * chord**2), bound_circulation=solver.bound_circulation(state),
+                shed_circulation=float(np.sum(state.wake_gamma)), te_body_vy=loads.te_body_vy,
+                te_wake_vy=loads.te_wake_vy, x=kin.x, y=kin.y, theta=kin.theta,
+                cp=loads.pressure / q_ref, iterations=loads.iterations,
+                force_impulse=impulse.force(kin, state, loads),
+                kutta_fallback=loads.kutta_fallback)  # fmt: skip
+        if wake_every is not None and (k + 1) % wake_every == 0:
+            snapshots.append((kin.t, kin.x, kin.y, kin.theta, state.wake_z, state.wake_gamma))
+        return False
+
+    t_start = _time.perf_counter()
+    run_steps(step, n_steps, progress=progress, desc="foil")
+    wall = _time.perf_counter() - t_start
+    settings = {"foil": foil.name, "n_panels": foil.n_panels, "chord": chord,
+                "t_final": t_final, "dt": dt, "freestream": U, "reference_speed": u_ref,
+                "moment_reference_x": x_ref, "initial_circulation": initial_circulation,
+                "motion": repr(motion)}  # fmt: skip
+    return _prescribed_run(foil, solver, rec.a, state, tuple(snapshots), q_ref, wall, settings)
+
+
+def _check_prescribed(foil, motion, t_final, dt, freestream, reference_speed, max_vortices,
+                      shedding) -> tuple[float, float, int, float, float]:  # fmt: skip
+    """Validated ``(t_final, dt, n_steps, freestream, reference_speed)`` of a prescribed run."""
     check_motion(motion)
     t_final = check_positive("t_final", t_final)
     dt = check_positive("dt", dt)
@@ -187,9 +245,6 @@ def simulate_prescribed(
         )
     U = check_real("freestream", freestream, low=0.0)
     max_vortices = check_int("max_vortices", max_vortices, low=1)
-    if wake_every is not None:
-        wake_every = check_int("wake_every", wake_every, low=1)
-    snapshots: list[tuple] = []
     if shedding and n_steps > max_vortices:
         raise InvalidParameterError(
             "t_final", t_final, f"at most max_vortices={max_vortices} steps of dt (one vortex each)"
@@ -199,31 +254,17 @@ def simulate_prescribed(
             "dt", dt, f"<= chord/freestream = {foil.chord / max(U, 1e-12):.4g} s"
         )
     u_ref = U if reference_speed is None else check_positive("reference_speed", reference_speed)
-    if u_ref == 0:
-        u_ref = 1.0
-    if solver is None:
-        solver = PanelSolver(
-            foil,
-            density=density,
-            core_radius=core_radius,
-            shedding=shedding,
-            wake_method=wake_method,
-            time_derivative=time_derivative,
-        )
-    elif solver.foil is not foil:
-        raise InvalidParameterError("solver", solver, "a PanelSolver built for this foil")
-    x_ref = (
-        getattr(motion, "pivot", 0.0)
-        if moment_reference is None
-        else check_real("moment_reference", moment_reference)
-    )
+    return t_final, dt, n_steps, U, (1.0 if u_ref == 0 else u_ref)
 
-    try:  # a user motion may take kinematics(t) only
+
+def _kinematics_of(motion, U: float):
+    """``t -> BodyKinematics`` of a prescribed motion (which may take ``kinematics(t)`` only)."""
+    try:
         takes_freestream = "freestream" in inspect.signature(motion.kinematics).parameters
     except (TypeError, ValueError):  # pragma: no cover
         takes_freestream = False
 
-    def kin_at(t):
+    def kin_at(t: float) -> BodyKinematics:
         kin = motion.kinematics(t, freestream=U) if takes_freestream else motion.kinematics(t)
         if not isinstance(kin, BodyKinematics):
             raise InvalidParameterError(
@@ -231,140 +272,102 @@ def simulate_prescribed(
             )
         return kin
 
-    k0 = kin_at(0.0)
-    state = solver.initial_state(k0, circulation=initial_circulation)
-    N = foil.n_panels
-    K = n_steps
-    t = np.empty(K)
-    force = np.empty(K, complex)
-    moment = np.empty(K)
-    cm = np.empty(K)
-    gam = np.empty(K)
-    shed = np.empty(K)
-    te_b = np.empty(K)
-    te_w = np.empty(K)
-    xs, ys, ths = np.empty(K), np.empty(K), np.empty(K)
-    cp = np.empty((K, N))
-    its = np.empty(K, dtype=np.int32)
-    f_imp = np.empty(K, complex)
-    # the fluid impulse P = rho sum Gamma (y, -x) of all vorticity (free vortices, the surface
-    # sheet q_t l that separates the flow from a rigidly moving interior, and that interior's
-    # 2 omega over the area); the force is F = -dP/dt + rho A dV_c/dt (the interior's momentum)
-    area = foil.area
-    zc_body = complex(*foil.centroid)
-    p_prev = 0j
-    vc_prev = 0j
-    wp_prev = 0j
-    fallbacks = 0
-    q_ref = 0.5 * solver.density * u_ref**2
-    chord = foil.chord
-    bar = None
-    if progress:
-        from tqdm import tqdm
+    return kin_at
 
-        bar = tqdm(total=K, desc="foil", unit="step")
-    t_start = _time.perf_counter()
-    blas = single_threaded_blas()  # many small products per step: BLAS threads only cost
-    blas.__enter__()
-    try:
-        for k in range(K):
-            kin = kin_at((k + 1) * dt)
-            guess = state
-            if k >= 2 and wp_prev != 0:
-                # start the wake-panel iteration from the linear extrapolation of the last two
-                # panels (about one iteration fewer per step than from the last panel)
-                guess = replace(state, wake_panel=2 * state.wake_panel - wp_prev)
-            wp_prev = state.wake_panel
-            state, loads = solver.advance(guess, kin, dt)
-            t[k] = kin.t
-            force[k] = loads.force
-            moment[k] = loads.moment
-            # moment about the body point (x_ref, 0): M_ref = M_o - r_ref x F (body frame)
-            m_ref = loads.moment - x_ref * loads.force_body.imag
-            cm[k] = -m_ref / (q_ref * chord**2)
-            gam[k] = solver.bound_circulation(state)
-            shed[k] = float(np.sum(state.wake_gamma))
-            te_b[k], te_w[k] = loads.te_body_vy, loads.te_wake_vy
-            xs[k], ys[k], ths[k] = kin.x, kin.y, kin.theta
-            cp[k] = loads.pressure / q_ref
-            its[k] = loads.iterations
-            z_s = kin.to_inertial(solver.zc)
-            g_s = loads.q_tangential * solver.lengths
-            # the discrete sheet's circulation differs from L gamma by the midpoint rule's error;
-            # spread that difference over the surface so that the total is zero (Kelvin) and the
-            # impulse does not depend on the origin (else it drifts as the body travels)
-            excess = np.sum(g_s) + 2 * kin.omega * area + np.sum(state.wake_gamma)
-            excess -= initial_circulation
-            g_s = g_s - excess * solver.lengths / solver.perimeter
-            p_now = (
-                -1j
-                * solver.density
-                * (
-                    np.sum(g_s * z_s)
-                    + np.sum(state.wake_gamma * state.wake_z)
-                    + 2 * kin.omega * area * complex(kin.to_inertial(zc_body))
-                )
+
+def _prescribed_fields(n_panels: int) -> dict:
+    return {"t": float, "force": complex, "moment": float, "cm": float,
+            "bound_circulation": float, "shed_circulation": float, "te_body_vy": float,
+            "te_wake_vy": float, "x": float, "y": float, "theta": float,
+            "cp": (float, (n_panels,)), "iterations": np.int32, "force_impulse": complex,
+            "kutta_fallback": bool}  # fmt: skip
+
+
+class _ImpulseForce:
+    """The force from the rate of change of the fluid impulse (the cross-check of
+    :attr:`FoilRun.force_impulse`).
+
+    The fluid impulse ``P = rho sum Gamma (y, -x)`` of all vorticity (free vortices, the surface
+    sheet ``q_t l`` that separates the flow from a rigidly moving interior, and that interior's
+    ``2 omega`` over the area); the force is ``F = -dP/dt + rho A dV_c/dt`` (the interior's
+    momentum), by a first-order backward difference.
+    """
+
+    def __init__(self, solver: PanelSolver, initial_circulation: float, dt: float) -> None:
+        self.solver = solver
+        self.area = solver.foil.area
+        self.zc_body = complex(*solver.foil.centroid)
+        self.initial_circulation = initial_circulation
+        self.dt = dt
+        self.p_prev = 0j
+        self.vc_prev = 0j
+
+    def force(self, kin: BodyKinematics, state, loads) -> complex:
+        """The impulse force at this step (complex, inertial components, N/m)."""
+        solver, area, dt = self.solver, self.area, self.dt
+        z_s = kin.to_inertial(solver.zc)
+        g_s = loads.q_tangential * solver.lengths
+        # the discrete sheet's circulation differs from L gamma by the midpoint rule's error;
+        # spread that difference over the surface so that the total is zero (Kelvin) and the
+        # impulse does not depend on the origin (else it drifts as the body travels)
+        excess = np.sum(g_s) + 2 * kin.omega * area + np.sum(state.wake_gamma)
+        excess -= self.initial_circulation
+        g_s = g_s - excess * solver.lengths / solver.perimeter
+        p_now = (
+            -1j
+            * solver.density
+            * (
+                np.sum(g_s * z_s)
+                + np.sum(state.wake_gamma * state.wake_z)
+                + 2 * kin.omega * area * complex(kin.to_inertial(self.zc_body))
             )
-            vc = complex(kin.rotate_to_inertial(kin.point_velocity(zc_body)))
-            f_imp[k] = -(p_now - p_prev) / dt + solver.density * area * (vc - vc_prev) / dt
-            p_prev, vc_prev = p_now, vc
-            fallbacks += int(loads.kutta_fallback)
-            if wake_every is not None and (k + 1) % wake_every == 0:
-                snapshots.append((kin.t, kin.x, kin.y, kin.theta, state.wake_z, state.wake_gamma))
-            if bar is not None:
-                bar.update()
-    finally:
-        blas.__exit__(None, None, None)
-        if bar is not None:
-            bar.close()
-    wall = _time.perf_counter() - t_start
+        )
+        vc = complex(kin.rotate_to_inertial(kin.point_velocity(self.zc_body)))
+        f = -(p_now - self.p_prev) / dt + solver.density * area * (vc - self.vc_prev) / dt
+        self.p_prev, self.vc_prev = p_now, vc
+        return complex(f)
+
+
+def _prescribed_run(foil, solver, a, state, snapshots, q_ref, wall, settings) -> FoilRun:
+    """The :class:`FoilRun` of the recorded series ``a``."""
+    chord, K, its = foil.chord, a["t"].size, a["iterations"]
     zc = foil.midpoints
+    parameters = {**settings, "density": solver.density, "core_radius": solver.core_radius,
+                  "shedding": solver.shedding, "wake_method": solver.wake_method,
+                  "time_derivative": solver.time_derivative}  # fmt: skip
+    order = ("foil", "n_panels", "chord", "t_final", "dt", "freestream", "reference_speed",
+             "density", "core_radius", "shedding", "wake_method", "time_derivative",
+             "moment_reference_x", "initial_circulation", "motion")  # fmt: skip
     return FoilRun(
-        t=t,
-        cl=force.imag / (q_ref * chord),
-        cd=force.real / (q_ref * chord),
-        cm=cm,
-        force=force,
-        force_impulse=f_imp,
-        moment=moment,
-        bound_circulation=gam,
-        shed_circulation=shed,
-        te_body_vy=te_b,
-        te_wake_vy=te_w,
-        x=xs,
-        y=ys,
-        theta=ths,
-        cp=cp,
+        t=a["t"],
+        cl=a["force"].imag / (q_ref * chord),
+        cd=a["force"].real / (q_ref * chord),
+        cm=a["cm"],
+        force=a["force"],
+        force_impulse=a["force_impulse"],
+        moment=a["moment"],
+        bound_circulation=a["bound_circulation"],
+        shed_circulation=a["shed_circulation"],
+        te_body_vy=a["te_body_vy"],
+        te_wake_vy=a["te_wake_vy"],
+        x=a["x"],
+        y=a["y"],
+        theta=a["theta"],
+        cp=a["cp"],
         x_control=zc.real.copy(),
         y_control=zc.imag.copy(),
         body_nodes=foil.nodes.copy(),
         wake_z=state.wake_z,
-        wake_snapshots=tuple(snapshots),
+        wake_snapshots=snapshots,
         wake_gamma=state.wake_gamma,
         iterations=its,
         stats={
             "wall_time_s": wall,
             "n_steps": K,
             "ms_per_step": 1e3 * wall / K,
-            "kutta_fallbacks": fallbacks,
+            "kutta_fallbacks": int(np.sum(a["kutta_fallback"])),
             "max_iterations": int(its.max()),
             "mean_iterations": float(its.mean()),
         },
-        parameters={
-            "foil": foil.name,
-            "n_panels": N,
-            "chord": chord,
-            "t_final": t_final,
-            "dt": dt,
-            "freestream": U,
-            "reference_speed": u_ref,
-            "density": solver.density,
-            "core_radius": solver.core_radius,
-            "shedding": solver.shedding,
-            "wake_method": solver.wake_method,
-            "time_derivative": solver.time_derivative,
-            "moment_reference_x": x_ref,
-            "initial_circulation": initial_circulation,
-            "motion": repr(motion),
-        },
+        parameters={k: parameters[k] for k in order},
     )

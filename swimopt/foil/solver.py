@@ -71,7 +71,8 @@ Units: SI; ``density`` in kg/m^3 (per unit span), forces in N/m, moments in N.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from typing import NamedTuple
 
 import numpy as np
 from scipy.linalg.lapack import dgetrs
@@ -81,7 +82,7 @@ from ..errors import ConvergenceError, InvalidParameterError, SimulationError
 from .geometry import Foil
 from .influence import BodyInfluence, panel_log, panel_velocity
 from .motion import BodyKinematics
-from .wake import FMM_THRESHOLD, point_velocity, wake_velocity
+from .wake import FMM_THRESHOLD, direct_velocity, point_velocity, wake_velocity
 
 __all__ = ["FlowState", "PanelSolver", "StepLoads"]
 
@@ -309,6 +310,8 @@ class PanelSolver:
         self.n_panels = n
         self._xn, self._yn = self.znodes.real.copy(), self.znodes.imag.copy()
         self._lu, self._piv = self.infl.lu
+        # the fixed targets of the wake summation: control points, the ray, the TE point
+        self._targets = np.concatenate([self.zc, self.ray_z, [self.z_te]])
 
     # ------------------------------------------------------------------------------------------
     def added_mass(self) -> np.ndarray:
@@ -405,12 +408,74 @@ class PanelSolver:
         return best, len(ok) == 0
 
     # ------------------------------------------------------------------------------------------
+    def convection_velocity(
+        self,
+        z_body: np.ndarray,
+        wake_gamma: np.ndarray,
+        sigma: np.ndarray,
+        gamma: float,
+        *,
+        wake_induced: np.ndarray | None = None,
+    ) -> np.ndarray:
+        """The velocity that convects free vortices at body-frame points ``z_body`` (step 7).
+
+        The sum of the body's panels (source densities ``sigma``, uniform vortex density
+        ``gamma``, m/s) and the vortices' mutual induction with the Gaussian core of
+        :mod:`~swimopt.foil.wake` (circulations ``wake_gamma``, m^2/s; a vortex induces
+        nothing on itself). Body-frame components (complex, m/s): the body is at rest in its
+        frame, so no frame velocity is subtracted; :meth:`advance` rotates the result to the
+        inertial frame and stores it as :attr:`FlowState.wake_velocity`.
+
+        Parameters
+        ----------
+        wake_induced
+            The mutual induction at ``z_body`` if already summed (:meth:`advance` passes the
+            sum it made for the targets, plus the newly shed vortex); ``None``: summed here
+            (direct or FMM by the solver's ``wake_method``).
+        """
+        z_body = np.atleast_1d(np.asarray(z_body, dtype=complex))
+        if wake_induced is None:
+            _, wake_induced = wake_velocity(
+                np.zeros(0, complex),
+                z_body,
+                np.asarray(wake_gamma, dtype=float),
+                self.core_radius,
+                method=self.wake_method,
+                fmm_threshold=self.fmm_threshold,
+            )
+        return wake_induced + self._panels_at(z_body, sigma, gamma)
+
+    def with_convection(self, state: FlowState) -> FlowState:
+        """Complete a state from ``advance(..., convect=False)`` with its convection velocities.
+
+        Equal to the state ``advance(..., convect=True)`` returns, up to round-off (the mutual
+        induction is summed afresh at the shed positions rather than reused from the step).
+        """
+        kin = state.kinematics
+        if not self.shedding or state.wake_z.size == 0 or kin is None:
+            return replace(state, wake_velocity=np.zeros(state.wake_z.size, complex))
+        v = self.convection_velocity(kin.to_body(state.wake_z), state.wake_gamma, state.sigma,
+                                     state.gamma)  # fmt: skip
+        vel = kin.rotate_to_inertial(v)
+        if not np.all(np.isfinite(vel)):
+            raise SimulationError("non-finite free-vortex velocity", time=kin.t, step=state.step)
+        return replace(state, wake_velocity=vel)
+
     def advance(
-        self, state: FlowState, kinematics: BodyKinematics, dt: float
+        self, state: FlowState, kinematics: BodyKinematics, dt: float, *, convect: bool = True
     ) -> tuple[FlowState, StepLoads]:
         """Advance the flow from ``state`` (at ``t_{k-1}``) to ``kinematics.t = t_{k-1} + dt``.
 
         Pure: ``state`` is not modified, so the step may be re-evaluated with trial kinematics.
+
+        Parameters
+        ----------
+        convect
+            False: skip step 7's convection velocities of the free vortices at the new time
+            (the vortices' mutual induction, O(K^2) or an FMM, and the body's panels at every
+            vortex), which the loads do not depend on. The returned state's ``wake_velocity``
+            is NaN and must be completed by :meth:`with_convection` before it is advanced (a
+            coupled solver's trial steps need only the loads and the final one needs them).
 
         Raises
         ------
@@ -426,183 +491,38 @@ class PanelSolver:
             raise InvalidParameterError(
                 "kinematics.t", kin.t, f"state.t + dt = {state.t + dt:.12g}"
             )
-        # 1. convect the free vortices (velocities from the previous step), to the body frame
-        zw = state.wake_z + dt * state.wake_velocity
+        zw, zwb = self._convect(state, kin, dt, k)
         gw = state.wake_gamma
-        zwb = kin.to_body(zw)
-        if not np.all(np.isfinite(zwb)):
-            raise SimulationError("non-finite free-vortex position", time=kin.t, step=k)
-        if self.check_body and zwb.size:
-            inside = self.foil.contains(zwb)
-            if np.any(inside):
-                i = int(np.flatnonzero(inside)[0])
-                raise SimulationError(
-                    f"free vortex {i} (of {zwb.size}) entered the body at {zwb[i]:.6g} (body "
-                    "frame); reduce dt or increase core_radius",
-                    time=kin.t,
-                    step=k,
-                )
-        delta = self.core_radius
-        method = self.wake_method
-        targets = np.concatenate([self.zc, self.ray_z, [self.z_te]])
-        # one summation per step: the free vortices at the fixed targets and at themselves (the
-        # latter for the convection at the end of the step; the new vortex is added directly)
-        v_tg, v_src = wake_velocity(
-            targets, zwb, gw, delta, method=method, fmm_threshold=self.fmm_threshold
-        )
+        v_tg, v_src = self._wake_at_targets(zwb, gw, convect)
         n = self.n_panels
         cw, cw_ray, cw_te = v_tg[:n], v_tg[n:-1], v_tg[-1]
-        nrm, tan = self.nrm, self.tan
         vb = kin.point_velocity(self.zc)
-        vbn = (vb * np.conj(nrm)).real
-        vbt = (vb * np.conj(tan)).real
-        cn = (cw * np.conj(nrm)).real
-        ct = (cw * np.conj(tan)).real
-        At, Bt = self.infl.At, self.infl.Bt
-        L = self.perimeter
-        g_prev = state.gamma
-        # backward difference d/dt X = (c0 X_k - X_hist)/dt: first order, or second order
-        # (BDF2, 3/2 X_k - 2 X_{k-1} + 1/2 X_{k-2}) once two past steps of equal dt exist
-        bdf2 = (
-            self.time_derivative == "bdf2"
-            and state.step >= 1
-            and state.phi_previous is not None
-            and abs(state.dt_previous - dt) <= 1e-12 * dt
-        )
-        if bdf2:
-            c0 = 1.5
-            D_hist = 2.0 * state.kutta_jump - 0.5 * state.kutta_jump_previous
-            phi_hist = 2.0 * state.phi - 0.5 * state.phi_previous
-        else:
-            c0 = 1.0
-            D_hist = state.kutta_jump
-            phi_hist = state.phi
-        vb2_jump = 0.5 * (abs(vb[-1]) ** 2 - abs(vb[0]) ** 2)
-
-        iterations = 0
-        fallback = False
-        wp = 0j
-        if not self.shedding:
-            gamma = g_prev
-            sigma = self.infl.solve(vbn - cn - gamma * self.infl.Bn)
-            u_vort = gamma * Bt + ct
-            u = At @ sigma + u_vort
-            gamma_w = 0.0
-        else:
-            wp = state.wake_panel
-            if wp == 0:
-                q_te = cw_te - kin.point_velocity(self.z_te)
-                q_par = (q_te * np.conj(self.foil.te_bisector)).real
-                wp = self.foil.te_bisector * max(abs(q_par), 1e-3 * abs(q_te) + 1e-12) * dt
-            min_len = 1e-9 * self.foil.chord
-            # sigma = a - gamma b + f (gamma - gamma_prev) w with a = An^-1 (V.n - Cn),
-            # b = An^-1 Bn (per foil), w = An^-1 Wn and f = L/Delta (eq. 24-25); the tangential
-            # velocities at the two TE panels and phi_N - phi_1 follow as affine in gamma
-            a_vec = self._solve(vbn - cn)
-            kws, kw = self.kutta_weights_src, self.kutta_weights
-            Ata_ct_e = self._At_e @ a_vec + ct[self._ends]
-            kws_a = float(kws @ a_vec)
-            kw_ct = float(kw @ ct)
-            vbt_e = vbt[self._ends]
-            for iterations in range(1, self.max_iterations + 1):  # noqa: B007
-                Wc = self._wake_panel_unit(wp)
-                Wn = (Wc * np.conj(nrm)).real
-                Wt = (Wc * np.conj(tan)).real
-                w_vec = self._solve(Wn)
-                f = L / abs(wp)
-                fg = f * g_prev
-                dW_e = Wt[self._ends] - self._At_e @ w_vec
-                u0_e = Ata_ct_e + fg * dW_e
-                u1_e = self._Bt_Atb_e - f * dW_e
-                kws_w = float(kws @ w_vec)
-                kw_Wt = float(kw @ Wt)
-                D0 = kws_a - fg * kws_w + fg * kw_Wt + kw_ct
-                D1 = -self._kws_b + f * kws_w + self._kw_Bt - f * kw_Wt
-                q1 = (u0_e[0] - vbt_e[0], u1_e[0])
-                qN = (u0_e[1] - vbt_e[1], u1_e[1])
-                qa = 0.5 * (qN[1] ** 2 - q1[1] ** 2)
-                qb = qN[0] * qN[1] - q1[0] * q1[1] + c0 * D1 / dt
-                qc = 0.5 * (qN[0] ** 2 - q1[0] ** 2) - vb2_jump + (c0 * D0 - D_hist) / dt
-                gamma, fallback = self._kutta_root(qa, qb, qc, q1, qN, g_prev)
-                gamma_w = -f * (gamma - g_prev)
-                sigma = a_vec - gamma * self._b - gamma_w * w_vec
-                zm = self.z_te + 0.5 * wp
-                vm = self._panels_at_point(zm, sigma, gamma)
-                if zwb.size:
-                    vm += point_velocity(zm, zwb, gw, delta)
-                qm = vm - kin.point_velocity(zm)
-                wp_new = qm * dt
-                if abs(wp_new) < min_len:
-                    wp_new = wp_new / max(abs(wp_new), 1e-300) * min_len
-                if not math.isfinite(abs(wp_new)):
-                    raise SimulationError("non-finite wake panel", time=kin.t, step=k)
-                moved = abs(wp_new - wp)
-                if moved <= self.tolerance * abs(wp_new):
-                    break
-                wp = wp_new
-            else:
-                raise ConvergenceError(
-                    f"wake-panel iteration at step {k} (t={kin.t:.6g})",
-                    status=f"not converged after {self.max_iterations} iterations, "
-                    f"last change {moved:.3g} m",
-                    hint="reduce dt or increase max_iterations",
-                )
-            u_vort = ct + gamma * Bt + gamma_w * Wt
-            u = At @ sigma + u_vort
-        if not (math.isfinite(gamma) and np.all(np.isfinite(sigma))):
-            raise SimulationError("non-finite singularity strengths", time=kin.t, step=k)
-
-        # 5. pressures by the unsteady Bernoulli equation in the body frame
-        q = u - vbt
-        # the vortical part of phi: along the ray to infinity (bound vortex, wake panel, free
-        # vortices), then along the surface; the source part is evaluated directly
-        v_ray = self.ray_log @ (self._panel_weights_conj * (-1j * gamma))
-        v_ray = np.conj(v_ray) / _TWO_PI + cw_ray
+        history = self._history(state, dt)
         if self.shedding:
-            lg = panel_log(self.ray_z, np.array([self.z_te]), np.array([self.z_te + wp]))[:, 0]
-            v_ray += gamma_w * 1j * np.conj(np.conj(wp / abs(wp)) * lg) / _TWO_PI
-        phi_ref = -float(np.sum(self.ray_w * (v_ray * np.conj(self.ray_n)).real))
-        phi = self.Phi @ sigma + self.P @ u_vort + phi_ref
-        dphi = (c0 * phi - phi_hist) / dt  # backward difference at the body-fixed points
-        pressure = -self.density * (dphi + 0.5 * q**2 - 0.5 * np.abs(vb) ** 2)
-        f_pan = -pressure * self.lengths * nrm
-        force_b = complex(np.sum(f_pan))
-        moment = float(np.sum((np.conj(self.zc) * f_pan).imag))
+            sol = self._solve_shedding(state, kin, dt, k, zwb, gw, cw, cw_te, vb, history)
+        else:
+            sol = self._solve_fixed_circulation(state, cw, vb)
+        if not (math.isfinite(sol.gamma) and np.all(np.isfinite(sol.sigma))):
+            raise SimulationError("non-finite singularity strengths", time=kin.t, step=k)
+        phi, pressure, q, force_b, moment = self._loads(sol, cw_ray, vb, history, dt)
         force = complex(kin.rotate_to_inertial(force_b))
         if not (math.isfinite(force.real) and math.isfinite(force.imag) and math.isfinite(moment)):
             raise SimulationError("non-finite force", time=kin.t, step=k)
-
-        # 7. shed the wake panel as a point vortex at its midpoint, velocities for convection
         if self.shedding:
-            z_new = kin.to_inertial(self.z_te + 0.5 * wp)
-            zw_all = np.concatenate([zw, [z_new]])
-            gw_all = np.concatenate([gw, [gamma_w * abs(wp)]])
-            zb_new = self.z_te + 0.5 * wp
-            zb_all = np.concatenate([zwb, [zb_new]])
-            g_new = np.array([gamma_w * abs(wp)])
-            # the new vortex's velocity at the others (Gaussian core) and theirs at it
-            dz = zwb - zb_new
-            r2 = np.maximum(dz.real**2 + dz.imag**2, 1e-300)
-            k_new = 1j * dz * (-np.expm1(-r2 / delta**2) / r2) / _TWO_PI
-            v_self = np.concatenate([v_src + k_new * g_new[0], [-(k_new @ gw)]])
-            v_all = v_self + self._panels_at(zb_all, sigma, gamma)
-            vel_inertial = kin.rotate_to_inertial(v_all)
-            if not np.all(np.isfinite(vel_inertial)):
-                raise SimulationError("non-finite free-vortex velocity", time=kin.t, step=k)
+            zw_all, gw_all, vel_inertial = self._shed(kin, k, zw, zwb, gw, v_src, sol, convect)
         else:
             zw_all, gw_all, vel_inertial = zw, gw, np.zeros(zw.size, complex)
-
         new_state = FlowState(
             t=kin.t,
             step=k,
             wake_z=zw_all,
             wake_gamma=gw_all,
             wake_velocity=vel_inertial,
-            gamma=float(gamma),
-            sigma=sigma,
+            gamma=float(sol.gamma),
+            sigma=sol.sigma,
             phi=phi,
-            kutta_jump=float(self.kutta_weights_src @ sigma + self.kutta_weights @ u_vort),
-            wake_panel=complex(wp),
+            kutta_jump=float(self.kutta_weights_src @ sol.sigma + self.kutta_weights @ sol.u_vort),
+            wake_panel=complex(sol.wp),
             kinematics=kin,
             phi_previous=state.phi,
             kutta_jump_previous=state.kutta_jump,
@@ -616,7 +536,226 @@ class PanelSolver:
             q_tangential=q,
             te_body_vy=float(kin.point_velocity(self.z_te).imag),
             te_wake_vy=float(cw_te.imag),
-            iterations=iterations,
-            kutta_fallback=fallback,
+            iterations=sol.iterations,
+            kutta_fallback=sol.fallback,
         )
         return new_state, loads
+
+    # --- the named steps of advance -----------------------------------------------------------
+    def _convect(
+        self, state: FlowState, kin: BodyKinematics, dt: float, k: int
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Step 1: the free vortices moved over ``dt`` with the stored velocities (explicit
+        Euler); returns their inertial and body-frame positions."""
+        zw = state.wake_z + dt * state.wake_velocity
+        zwb = kin.to_body(zw)
+        if not np.all(np.isfinite(zwb)):
+            raise SimulationError("non-finite free-vortex position", time=kin.t, step=k)
+        if self.check_body and zwb.size:
+            inside = self.foil.contains(zwb)
+            if np.any(inside):
+                i = int(np.flatnonzero(inside)[0])
+                raise SimulationError(
+                    f"free vortex {i} (of {zwb.size}) entered the body at {zwb[i]:.6g} (body "
+                    "frame); reduce dt or increase core_radius",
+                    time=kin.t,
+                    step=k,
+                )
+        return zw, zwb
+
+    def _wake_at_targets(
+        self, zwb: np.ndarray, gw: np.ndarray, convect: bool
+    ) -> tuple[np.ndarray, np.ndarray | None]:
+        """Velocities of the free vortices at the fixed targets (control points, the ray, the
+        TE) and, with ``convect``, at the vortices themselves: one summation per step (the new
+        vortex is added directly in :meth:`_shed`). Without ``convect`` the targets alone,
+        O(targets x K) by direct summation (cheaper than an FMM for a hundred targets)."""
+        if convect:
+            return wake_velocity(
+                self._targets,
+                zwb,
+                gw,
+                self.core_radius,
+                method=self.wake_method,
+                fmm_threshold=self.fmm_threshold,
+            )
+        return direct_velocity(self._targets, zwb, gw, self.core_radius), None
+
+    def _history(self, state: FlowState, dt: float) -> tuple[float, float, np.ndarray]:
+        """Backward difference ``d/dt X = (c0 X_k - X_hist)/dt``: first order, or second order
+        (BDF2, ``3/2 X_k - 2 X_{k-1} + 1/2 X_{k-2}``) once two past steps of equal ``dt`` exist.
+        Returns ``(c0, kutta_jump history, phi history)``."""
+        bdf2 = (
+            self.time_derivative == "bdf2"
+            and state.step >= 1
+            and state.phi_previous is not None
+            and abs(state.dt_previous - dt) <= 1e-12 * dt
+        )
+        if bdf2:
+            return (
+                1.5,
+                2.0 * state.kutta_jump - 0.5 * state.kutta_jump_previous,
+                2.0 * state.phi - 0.5 * state.phi_previous,
+            )
+        return 1.0, state.kutta_jump, state.phi
+
+    def _solve_fixed_circulation(
+        self, state: FlowState, cw: np.ndarray, vb: np.ndarray
+    ) -> _Strengths:
+        """Step 2 without shedding: the bound circulation stays, the sources follow."""
+        nrm, tan = self.nrm, self.tan
+        vbn = (vb * np.conj(nrm)).real
+        vbt = (vb * np.conj(tan)).real
+        cn = (cw * np.conj(nrm)).real
+        ct = (cw * np.conj(tan)).real
+        gamma = state.gamma
+        sigma = self.infl.solve(vbn - cn - gamma * self.infl.Bn)
+        u_vort = gamma * self.infl.Bt + ct
+        u = self.infl.At @ sigma + u_vort
+        return _Strengths(sigma, gamma, 0.0, 0j, u_vort, u, vbt, 0, False)
+
+    def _first_wake_panel(self, kin: BodyKinematics, cw_te: complex, dt: float) -> complex:
+        """A first wake panel along the TE bisector with the relative speed there."""
+        q_te = cw_te - kin.point_velocity(self.z_te)
+        q_par = (q_te * np.conj(self.foil.te_bisector)).real
+        return self.foil.te_bisector * max(abs(q_par), 1e-3 * abs(q_te) + 1e-12) * dt
+
+    def _solve_shedding(self, state, kin, dt, k, zwb, gw, cw, cw_te, vb, history) -> _Strengths:
+        """Steps 2-4: sources, the Kutta quadratic and the wake panel iterated to a fixed point.
+
+        ``sigma = a - gamma b + f (gamma - gamma_prev) w`` with ``a = An^-1 (V.n - Cn)``,
+        ``b = An^-1 Bn`` (per foil), ``w = An^-1 Wn`` and ``f = L/Delta`` (eq. 24-25); the
+        tangential velocities at the two TE panels and ``phi_N - phi_1`` follow as affine in
+        ``gamma``, so the Kutta condition is the quadratic of :meth:`_kutta_root`.
+        """
+        nrm, tan = self.nrm, self.tan
+        vbn = (vb * np.conj(nrm)).real
+        vbt = (vb * np.conj(tan)).real
+        cn = (cw * np.conj(nrm)).real
+        ct = (cw * np.conj(tan)).real
+        c0, D_hist, _ = history
+        L = self.perimeter
+        g_prev = state.gamma
+        vb2_jump = 0.5 * (abs(vb[-1]) ** 2 - abs(vb[0]) ** 2)
+        wp = state.wake_panel
+        if wp == 0:
+            wp = self._first_wake_panel(kin, cw_te, dt)
+        min_len = 1e-9 * self.foil.chord
+        a_vec = self._solve(vbn - cn)
+        kws, kw = self.kutta_weights_src, self.kutta_weights
+        Ata_ct_e = self._At_e @ a_vec + ct[self._ends]
+        kws_a = float(kws @ a_vec)
+        kw_ct = float(kw @ ct)
+        vbt_e = vbt[self._ends]
+        for iterations in range(1, self.max_iterations + 1):  # noqa: B007
+            Wc = self._wake_panel_unit(wp)
+            Wn = (Wc * np.conj(nrm)).real
+            Wt = (Wc * np.conj(tan)).real
+            w_vec = self._solve(Wn)
+            f = L / abs(wp)
+            fg = f * g_prev
+            dW_e = Wt[self._ends] - self._At_e @ w_vec
+            u0_e = Ata_ct_e + fg * dW_e
+            u1_e = self._Bt_Atb_e - f * dW_e
+            kws_w = float(kws @ w_vec)
+            kw_Wt = float(kw @ Wt)
+            D0 = kws_a - fg * kws_w + fg * kw_Wt + kw_ct
+            D1 = -self._kws_b + f * kws_w + self._kw_Bt - f * kw_Wt
+            q1 = (u0_e[0] - vbt_e[0], u1_e[0])
+            qN = (u0_e[1] - vbt_e[1], u1_e[1])
+            qa = 0.5 * (qN[1] ** 2 - q1[1] ** 2)
+            qb = qN[0] * qN[1] - q1[0] * q1[1] + c0 * D1 / dt
+            qc = 0.5 * (qN[0] ** 2 - q1[0] ** 2) - vb2_jump + (c0 * D0 - D_hist) / dt
+            gamma, fallback = self._kutta_root(qa, qb, qc, q1, qN, g_prev)
+            gamma_w = -f * (gamma - g_prev)
+            sigma = a_vec - gamma * self._b - gamma_w * w_vec
+            wp_new = self._aligned_panel(kin, dt, k, wp, sigma, gamma, zwb, gw, min_len)
+            moved = abs(wp_new - wp)
+            if moved <= self.tolerance * abs(wp_new):
+                break
+            wp = wp_new
+        else:
+            raise ConvergenceError(
+                f"wake-panel iteration at step {k} (t={kin.t:.6g})",
+                status=f"not converged after {self.max_iterations} iterations, "
+                f"last change {moved:.3g} m",
+                hint="reduce dt or increase max_iterations",
+            )
+        u_vort = ct + gamma * self.infl.Bt + gamma_w * Wt
+        u = self.infl.At @ sigma + u_vort
+        return _Strengths(sigma, gamma, gamma_w, wp, u_vort, u, vbt, iterations, fallback)
+
+    def _aligned_panel(self, kin, dt, k, wp, sigma, gamma, zwb, gw, min_len) -> complex:
+        """Eq. 33: the panel ``q_mid dt`` along the relative velocity at its midpoint."""
+        zm = self.z_te + 0.5 * wp
+        vm = self._panels_at_point(zm, sigma, gamma)
+        if zwb.size:
+            vm += point_velocity(zm, zwb, gw, self.core_radius)
+        qm = vm - kin.point_velocity(zm)
+        wp_new = qm * dt
+        if abs(wp_new) < min_len:
+            wp_new = wp_new / max(abs(wp_new), 1e-300) * min_len
+        if not math.isfinite(abs(wp_new)):
+            raise SimulationError("non-finite wake panel", time=kin.t, step=k)
+        return wp_new
+
+    def _loads(self, sol: _Strengths, cw_ray, vb, history, dt):
+        """Steps 5-6: surface potential, pressures (unsteady Bernoulli in the body frame) and
+        their force and moment. Returns ``(phi, pressure, q, force_body, moment)``."""
+        c0, _, phi_hist = history
+        gamma, gamma_w, wp = sol.gamma, sol.gamma_w, sol.wp
+        q = sol.u - sol.vbt
+        # the vortical part of phi: along the ray to infinity (bound vortex, wake panel, free
+        # vortices), then along the surface; the source part is evaluated directly
+        v_ray = self.ray_log @ (self._panel_weights_conj * (-1j * gamma))
+        v_ray = np.conj(v_ray) / _TWO_PI + cw_ray
+        if self.shedding:
+            lg = panel_log(self.ray_z, np.array([self.z_te]), np.array([self.z_te + wp]))[:, 0]
+            v_ray += gamma_w * 1j * np.conj(np.conj(wp / abs(wp)) * lg) / _TWO_PI
+        phi_ref = -float(np.sum(self.ray_w * (v_ray * np.conj(self.ray_n)).real))
+        phi = self.Phi @ sol.sigma + self.P @ sol.u_vort + phi_ref
+        dphi = (c0 * phi - phi_hist) / dt  # backward difference at the body-fixed points
+        pressure = -self.density * (dphi + 0.5 * q**2 - 0.5 * np.abs(vb) ** 2)
+        f_pan = -pressure * self.lengths * self.nrm
+        force_b = complex(np.sum(f_pan))
+        moment = float(np.sum((np.conj(self.zc) * f_pan).imag))
+        return phi, pressure, q, force_b, moment
+
+    def _shed(self, kin, k, zw, zwb, gw, v_src, sol: _Strengths, convect: bool):
+        """Step 7: the wake panel becomes a point vortex at its midpoint; the velocities of all
+        free vortices for the next convection (NaN without ``convect``)."""
+        wp, gamma_w = sol.wp, sol.gamma_w
+        z_new = kin.to_inertial(self.z_te + 0.5 * wp)
+        zw_all = np.concatenate([zw, [z_new]])
+        gw_all = np.concatenate([gw, [gamma_w * abs(wp)]])
+        if not convect:
+            return zw_all, gw_all, np.full(zw_all.size, complex(math.nan, math.nan))
+        zb_new = self.z_te + 0.5 * wp
+        zb_all = np.concatenate([zwb, [zb_new]])
+        g_new = np.array([gamma_w * abs(wp)])
+        # the new vortex's velocity at the others (Gaussian core) and theirs at it
+        delta = self.core_radius
+        dz = zwb - zb_new
+        r2 = np.maximum(dz.real**2 + dz.imag**2, 1e-300)
+        k_new = 1j * dz * (-np.expm1(-r2 / delta**2) / r2) / _TWO_PI
+        v_self = np.concatenate([v_src + k_new * g_new[0], [-(k_new @ gw)]])
+        v_all = self.convection_velocity(zb_all, gw_all, sol.sigma, sol.gamma,
+                                         wake_induced=v_self)  # fmt: skip
+        vel_inertial = kin.rotate_to_inertial(v_all)
+        if not np.all(np.isfinite(vel_inertial)):
+            raise SimulationError("non-finite free-vortex velocity", time=kin.t, step=k)
+        return zw_all, gw_all, vel_inertial
+
+
+class _Strengths(NamedTuple):
+    """The singularity strengths of a step and what the loads need of them."""
+
+    sigma: np.ndarray
+    gamma: float
+    gamma_w: float
+    wp: complex
+    u_vort: np.ndarray
+    u: np.ndarray
+    vbt: np.ndarray
+    iterations: int
+    fallback: bool

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._periods import period_means
 from .._validation import check_int
 from ..errors import InvalidParameterError
 from .params import SleighParams, Slip
@@ -104,25 +105,15 @@ class Trajectory:
 
     def period_averages(self) -> PeriodAverages:
         """Averages over each whole forcing period (eqs. (17)-(18))."""
-        n, N, T = self.n_periods, self.points_per_period, self.period
-        idx = np.arange(n + 1) * N
-        disp = np.column_stack([np.diff(self.x[idx]), np.diff(self.y[idx])]) / T
-
-        def mean_over_periods(v: np.ndarray) -> np.ndarray:
-            # trapezoidal rule over each period: exact to spectral accuracy on periodic data
-            body = v[: n * N + 1]
-            blocks = body[:-1].reshape(n, N).sum(axis=1) + 0.5 * (body[idx[1:]] - body[idx[:-1]])
-            return blocks / N
-
-        heading = mean_over_periods(self.theta)
-        along = disp[:, 0] * np.cos(heading) + disp[:, 1] * np.sin(heading)
+        m = period_means(self.t, self.x, self.y, self.theta, self.u_x,
+                         samples_per_period=self.points_per_period, period=self.period)  # fmt: skip
         return PeriodAverages(
-            t_start=self.t[idx[:-1]],
-            t_end=self.t[idx[1:]],
-            mean_velocity=disp,
-            mean_speed=along,
-            mean_heading=heading,
-            mean_u_x=mean_over_periods(self.u_x),
+            t_start=m.t_start,
+            t_end=m.t_end,
+            mean_velocity=m.mean_velocity,
+            mean_speed=m.mean_speed,
+            mean_heading=m.mean_heading,
+            mean_u_x=m.mean_u_x,
         )
 
     def mean_speed(self, periods: int = 1) -> float:
