@@ -1,8 +1,8 @@
 """Kind ``monte_carlo_turn``: the Fig. 3 turn designed on a nominal surrogate and run on
 many sleighs drawn around it (:func:`~swimopt.controllers.robustness.turn_robustness`).
 
-Not yet in :data:`swimopt.runners.KINDS`: register it as
-``"monte_carlo_turn": "swimopt.runners.monte_carlo_turn"`` (or in the app layer's registry).
+Not yet in :data:`swimopt.app.runners.KINDS`: register it as
+``"monte_carlo_turn": "swimopt.app.runners.monte_carlo_turn"``.
 """
 
 from __future__ import annotations
@@ -12,10 +12,10 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
-from .._validation import check_int, check_positive, check_real
-from ..controllers.heading import HeadingSchedule
-from ..controllers.robustness import turn_robustness
-from ..errors import InvalidParameterError
+from ..._validation import check_int, check_positive, check_real
+from ...controllers.heading import HeadingSchedule
+from ...controllers.robustness import turn_robustness
+from ...errors import InvalidParameterError
 from .base import RunOutput, run_folder
 from .base import settings_from_table as _from_table
 
