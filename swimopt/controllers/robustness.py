@@ -288,6 +288,61 @@ def _mpc_runs(sleighs, mpc, slip, t_final, metric_args, checkpoint, progress):
     return {k: np.array([done[i][k] for i in range(len(sleighs))]) for k in METRICS}
 
 
+def _run_controllers(
+    nominal,
+    v_ref,
+    Omega,
+    headings,
+    slip,
+    sleighs,
+    controllers,
+    n_mpc,
+    settings,
+    metric_args,
+    t_final,
+    mpc_options,
+    steps_per_period,
+    checkpoint,
+    progress,
+):
+    """Design each controller on ``nominal`` and run it; records the design in
+    ``settings`` (a dict owned by the caller, before the result is frozen)."""
+    n = len(sleighs)
+    metrics, stats = {}, {"n": n}
+    if "integral" in controllers:
+        law = design_turn(nominal, v_ref, Omega, headings, method="integral", slip=slip)
+        settings |= {"A": law.A, "K_I": law.K_I, "samples_per_period": law.samples_per_period}
+        wall = time.perf_counter()
+        metrics["integral"], batch = _integral_runs(
+            sleighs, law, slip, t_final, metric_args, steps_per_period, progress
+        )
+        stats |= {
+            "integral_n": n,
+            "integral_wall_s": time.perf_counter() - wall,
+            "integral_steps_per_period": batch.stats["steps_per_period"],
+        }
+    if "mpc" in controllers:
+        mpc = design_turn(
+            nominal, v_ref, Omega, headings, method="mpc", slip=slip, **(mpc_options or {})
+        )
+        settings["mpc"] = mpc.settings()
+        wall = time.perf_counter()
+        metrics["mpc"] = _mpc_runs(
+            sleighs[:n_mpc], mpc, slip, t_final, metric_args, checkpoint, progress
+        )
+        stats |= {"mpc_n": n_mpc, "mpc_wall_s": time.perf_counter() - wall}
+    return metrics, stats
+
+
+def _check_controllers(controllers, n_mpc, n: int, mpc_options) -> int:
+    """Validate the controller choice; the number of MPC runs."""
+    if isinstance(controllers, str) or not controllers or set(controllers) - {"integral", "mpc"}:
+        raise InvalidParameterError("controllers", controllers, "a subset of (integral, mpc)")
+    if mpc_options is not None and not isinstance(mpc_options, dict):
+        raise InvalidParameterError("mpc_options", mpc_options, "a dict or None")
+    return min(20, n) if n_mpc is None else check_int("n_mpc", n_mpc, low=1, high=n)
+
+
 def turn_robustness(
     nominal: SleighParams,
     v_ref: float,
@@ -333,10 +388,8 @@ def turn_robustness(
         A non-empty subset of ``("integral", "mpc")``.
     n_mpc
         MPC runs, on the first ``n_mpc`` drawn sleighs, in [1, n]; default ``min(20, n)``.
-    band_deg
-        Settling band [deg], > 0.
-    tail_periods
-        Periods averaged for the final heading and speed, >= 1.
+    band_deg, tail_periods
+        Settling band [deg], > 0; periods averaged for the final heading and speed, >= 1.
     mpc_options
         Keywords of :class:`~swimopt.controllers.MPCController` (``horizon_periods``,
         ``samples_per_period``, ``weights``, ...).
@@ -366,21 +419,14 @@ def turn_robustness(
     t_final = check_positive("t_final", t_final)
     tail_periods = check_int("tail_periods", tail_periods, low=1)
     if t_final < t_switch + (tail_periods + 1) * 2 * math.pi / Omega:
-        raise InvalidParameterError(
-            "t_final", t_final, f"> the turn at {t_switch:g} plus {tail_periods + 1} periods"
-        )
+        raise InvalidParameterError("t_final", t_final, f"> {t_switch:g} + {tail_periods + 1} T")
     slip = resolve_slip(slip)
     n = check_int("n", n, low=1)
-    if isinstance(controllers, str) or not controllers or set(controllers) - {"integral", "mpc"}:
-        raise InvalidParameterError("controllers", controllers, "a subset of (integral, mpc)")
-    n_mpc = min(20, n) if n_mpc is None else check_int("n_mpc", n_mpc, low=1, high=n)
+    n_mpc = _check_controllers(controllers, n_mpc, n, mpc_options)
     band_deg = check_positive("band_deg", band_deg)
-    if mpc_options is not None and not isinstance(mpc_options, dict):
-        raise InvalidParameterError("mpc_options", mpc_options, "a dict or None")
     sleighs = draw_sleighs(nominal, n, spread=spread, seed=seed)
     # every run covers the same whole periods, so the final windows are the same
-    period = 2.0 * math.pi / Omega
-    t_final = period * math.ceil(t_final / period - 1e-9)
+    t_final = (2.0 * math.pi / Omega) * math.ceil(t_final * Omega / (2.0 * math.pi) - 1e-9)
     metric_args = {
         "target_deg": target_deg,
         "t_switch": t_switch,
@@ -388,7 +434,6 @@ def turn_robustness(
         "band_deg": band_deg,
         "tail_periods": tail_periods,
     }
-    metrics, stats = {}, {"n": n}
     settings = metric_args | {
         "Omega": Omega,
         "headings": headings.to_dict(),
@@ -397,28 +442,23 @@ def turn_robustness(
         "spread": spread,
         "seed": seed,
     }
-    if "integral" in controllers:
-        law = design_turn(nominal, v_ref, Omega, headings, method="integral", slip=slip)
-        settings |= {"A": law.A, "K_I": law.K_I, "samples_per_period": law.samples_per_period}
-        wall = time.perf_counter()
-        metrics["integral"], batch = _integral_runs(
-            sleighs, law, slip, t_final, metric_args, steps_per_period, progress
-        )
-        stats |= {
-            "integral_n": n,
-            "integral_wall_s": time.perf_counter() - wall,
-            "integral_steps_per_period": batch.stats["steps_per_period"],
-        }
-    if "mpc" in controllers:
-        mpc = design_turn(
-            nominal, v_ref, Omega, headings, method="mpc", slip=slip, **(mpc_options or {})
-        )
-        settings["mpc"] = mpc.settings()
-        wall = time.perf_counter()
-        metrics["mpc"] = _mpc_runs(
-            sleighs[:n_mpc], mpc, slip, t_final, metric_args, checkpoint, progress
-        )
-        stats |= {"mpc_n": n_mpc, "mpc_wall_s": time.perf_counter() - wall}
+    metrics, stats = _run_controllers(
+        nominal,
+        v_ref,
+        Omega,
+        headings,
+        slip,
+        sleighs,
+        controllers,
+        n_mpc,
+        settings,
+        metric_args,
+        t_final,
+        mpc_options,
+        steps_per_period,
+        checkpoint,
+        progress,
+    )
     samples = np.array([[p.m, p.b, p.c, p.I] for p in sleighs])
     return RobustnessResult(
         nominal=nominal, samples=samples, metrics=metrics, settings=settings, stats=stats

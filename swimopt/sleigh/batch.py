@@ -367,6 +367,8 @@ def simulate_batch(
             raise InvalidParameterError("feedback.K_I", feedback.K_I, f"1 or {n} gains")
         gains = np.broadcast_to(np.asarray(feedback.K_I, dtype=float), (n,))
     S0 = _initial_states(x0_rows, n)
+    if feedback is None:
+        gains = None
 
     p = {k: _column(plist, n, k) for k in ("m", "b", "c", "alpha")}
     A, Omega = _column(tlist, n, "A"), _column(tlist, n, "Omega")
@@ -389,9 +391,19 @@ def simulate_batch(
         dx, dy, dtheta = pose_rhs(u_x, omega, theta, u_y, p["b"])
         return np.array([du_x, domega, dx, dy, dtheta, theta, u_x])
 
-    tableau = TABLEAUS[method]
-    K = np.empty((tableau.A.shape[0], 7, n))
     wall = _time.perf_counter()
+    boundary, max_tau_I = _march(
+        rhs, TABLEAUS[method], S0, n_periods, spp, h, feedback, gains, progress
+    )
+    wall = _time.perf_counter() - wall
+    return _result(plist, slist, n, A, Omega, boundary, max_tau_I, spp, wall, feedback, method)
+
+
+def _march(rhs, tableau, S0, n_periods, spp, h, feedback, gains, progress):
+    """Step all sets through ``n_periods``; the states at the period boundaries and the
+    largest held feedback torque of each set."""
+    n = S0.shape[1]
+    K = np.empty((tableau.A.shape[0], 7, n))
     S = np.vstack([S0, np.zeros((2, n))])  # + quadratures of theta and u_x
     boundary = np.empty((n_periods + 1, 7, n))
     boundary[0] = S
@@ -403,8 +415,7 @@ def simulate_batch(
         n_samples = 0
     for k in tqdm(range(n_periods), desc="batch", disable=not progress, unit="period"):
         for j in range(spp):
-            step = k * spp + j
-            t = step * h
+            t = (k * spp + j) * h
             if feedback is not None and j % per_sample == 0:
                 # eq. (19): trapezoidal integral over the last period of sampled errors
                 window[:-1] = window[1:]
@@ -420,8 +431,7 @@ def simulate_batch(
         if not np.all(np.isfinite(S)):
             bad = np.nonzero(~np.all(np.isfinite(S), axis=0))[0]
             raise SimulationError(f"non-finite state in sets {bad[:10].tolist()}", step=k * spp)
-    wall = _time.perf_counter() - wall
-    return _result(plist, slist, n, A, Omega, boundary, max_tau_I, spp, wall, feedback, method)
+    return boundary, max_tau_I
 
 
 def _rk_step(rhs, tableau: Tableau, t, S, h, offset, K) -> np.ndarray:
