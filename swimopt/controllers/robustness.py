@@ -195,10 +195,14 @@ class RobustnessResult:
             "settling_time": f"settling time into {self.settings['band_deg']:g} deg",
         }
         for a, name in zip(axes, METRICS, strict=True):
+            every = np.concatenate([m[name] for m in self.metrics.values()])
+            every = every[np.isfinite(every)]
+            # shared bins, so the controllers' histograms compare bar for bar
+            edges = np.histogram_bin_edges(every, bins=40) if every.size else 40
             for ctrl, mets in self.metrics.items():
                 v = mets[name][np.isfinite(mets[name])]
                 if v.size:
-                    a.hist(v, bins=40, alpha=0.55, density=True, label=f"{ctrl} (n={v.size})")
+                    a.hist(v, bins=edges, alpha=0.55, density=True, label=f"{ctrl} (n={v.size})")
             a.set_xlabel(labels[name])
             a.set_ylabel("density")
             a.legend(fontsize=8)
