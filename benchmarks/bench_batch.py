@@ -16,7 +16,11 @@ it is timed on ``--loop 100`` of them and scaled to 1,000 (``--loop 1000`` runs 
 ``--casadi`` adds the measurement behind the choice of numpy: the same RK4 step as a
 CasADi SX Function mapped over the 1,000 sets (VM and JIT), against the numpy RK4.
 
-Run: python benchmarks/bench_batch.py [--loop N] [--casadi]
+Measured (2 shared cores, load ~20, default settings): batch RK8 x 8 steps/period 4.75 s
+CPU, mean-speed error 1.1e-7; DOP853 needs rtol 1e-7 (error 5.7e-8), 14,863 evaluations
+and 0.51 s CPU per trajectory (100 timed); ratio 108x CPU, 155x wall.
+
+Run: PYTHONPATH=. python benchmarks/bench_batch.py [--loop N] [--casadi]
 """
 
 from __future__ import annotations
