@@ -47,6 +47,17 @@ def grid(quick: bool) -> tuple[np.ndarray, np.ndarray]:
     return np.linspace(0.4, 2.4, 6), np.linspace(0.5, 1.5, 6)
 
 
+def _finite(obj):
+    """JSON has no NaN (a failed prediction): write null."""
+    if isinstance(obj, float):
+        return obj if np.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: _finite(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [_finite(v) for v in obj]
+    return obj
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="a 3 x 3 grid of gaits")
@@ -86,7 +97,7 @@ def main() -> None:
             "Omega": loo.Omega.tolist(),
         }
     out.mkdir(parents=True, exist_ok=True)
-    text = json.dumps(summary, indent=2, default=lambda v: None)
+    text = json.dumps(_finite(summary), indent=2, allow_nan=False)
     (out / "summary.json").write_text(text)
     print(text)
 
