@@ -47,11 +47,12 @@ import math
 import time
 from collections import deque
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cached_property, lru_cache
 
 import casadi as ca
 import numpy as np
 
+from .._symbolic import SLEIGH, ParameterLayout, nlp_solver
 from .._validation import check_int, check_positive, check_real
 from ..errors import ConvergenceError, InvalidParameterError
 from ..sleigh.model import parameter_vector, sleigh_functions
@@ -65,7 +66,9 @@ __all__ = ["MPCController", "MPCStats", "MPCWeights", "feedforward_torque", "mpc
 # stages of the cost, which its structure detection cannot represent (no convergence)
 SOLVERS = ("ipopt", "sqpmethod")
 SAFETY_BOUND = 5.0  # |tau| <= SAFETY_BOUND * A when no tau_max is given
-_SUCCESS = ("Solve_Succeeded", "Solved_To_Acceptable_Level", "SOLVER_RET_SUCCESS", "success")
+#: constraint tolerance per solver: IPOPT keeps its own default (1e-4, with tol=1e-6 the
+#: MPC's accuracy), the SQP is asked for 1e-8
+_CONSTR_TOL = {"ipopt": None, "sqpmethod": 1e-8}
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -178,8 +181,8 @@ def _rk4(n_per: int, substeps: int, rotor: bool) -> ca.Function:
     t = ca.SX.sym("t")
     s = ca.SX.sym("s", nx)
     u = ca.SX.sym("u")
-    p = ca.SX.sym("p", 7)
-    h = 2 * ca.pi / p[6] / n_per / substeps
+    p = SLEIGH.symbol()
+    h = 2 * ca.pi / SLEIGH.unpack(p).Omega / n_per / substeps
 
     def f(tt, ss):
         ds = full(tt, ss[:5], u, p)
@@ -249,32 +252,30 @@ class _Layout:
             w[self.isl] = 0.0 if S is None else S
         return w
 
-    @property
-    def n_p(self) -> int:
-        # t0, model p(7), s0(nx), hist theta/x/y (3 n_per), theta_ref(n), u_ff(n), v_ref,
-        # 1/heading^2, 1/speed^2, 1/torque^2, [I_r, rotor_max, slack weight]
-        return 1 + 7 + self.nx + 3 * self.n_per + 2 * self.n + 4 + (3 if self.rotor else 0)
-
-
-def _split_p(P, L: _Layout) -> dict:
-    out, i = {}, 0
-    for name, size in [
-        ("t0", 1),
-        ("p", 7),
-        ("s0", L.nx),
-        ("hth", L.n_per),
-        ("hx", L.n_per),
-        ("hy", L.n_per),
-        ("ref", L.n),
-        ("uff", L.n),
-        ("v_ref", 1),
-        ("wth", 1),
-        ("wv", 1),
-        ("wu", 1),
-    ] + ([("Ir", 1), ("rmax", 1), ("ws", 1)] if L.rotor else []):
-        out[name] = P[i : i + size]
-        i += size
-    return out
+    @cached_property
+    def parameters(self) -> ParameterLayout:
+        """The NLP's parameters: the sample time ``t0``, the sleigh (:data:`SLEIGH`), the
+        measured state, the history of ``theta, x, y`` over the last period, the
+        reference headings and the feedforward moves over the horizon, the target speed,
+        the inverse squared weight scales and, with a rotor, its inertia, speed limit and
+        slack penalty."""
+        fields = [
+            ("t0", 1),
+            ("model", SLEIGH.size),
+            ("s0", self.nx),
+            ("hth", self.n_per),
+            ("hx", self.n_per),
+            ("hy", self.n_per),
+            ("ref", self.n),
+            ("uff", self.n),
+            ("v_ref", 1),
+            ("wth", 1),
+            ("wv", 1),
+            ("wu", 1),
+        ]
+        if self.rotor:
+            fields += [("Ir", 1), ("rmax", 1), ("ws", 1)]
+        return ParameterLayout(tuple(fields))
 
 
 def _objective_terms(theta, x, y, U, q, L: _Layout):
@@ -283,7 +284,7 @@ def _objective_terms(theta, x, y, U, q, L: _Layout):
     ``theta, x, y``: the ``n_per`` history samples followed by the ``n + 1`` nodes.
     """
     N, n = L.n_per, L.n
-    T = 2 * math.pi / q["p"][6]
+    T = 2 * math.pi / SLEIGH.unpack(q.model).Omega
     J = 0
     for k in range(1, n + 1):
         j = k + N  # index of node k in the history-prefixed arrays
@@ -291,10 +292,10 @@ def _objective_terms(theta, x, y, U, q, L: _Layout):
         th_bar = (sum(window[1:-1]) + 0.5 * (window[0] + window[-1])) / N
         dx, dy = x[j] - x[j - N], y[j] - y[j - N]
         v_bar = (dx**2 + dy**2 + 1e-12) ** 0.5 / T
-        J = J + q["wth"][0] * (th_bar - q["ref"][k - 1]) ** 2
-        J = J + q["wv"][0] * (v_bar - q["v_ref"][0]) ** 2
+        J = J + q.wth * (th_bar - q.ref[k - 1]) ** 2
+        J = J + q.wv * (v_bar - q.v_ref) ** 2
     for k in range(n):
-        J = J + q["wu"][0] * (U[k] - q["uff"][k]) ** 2
+        J = J + q.wu * (U[k] - q.uff[k]) ** 2
     return J / N  # per period: independent of the sampling
 
 
@@ -312,10 +313,10 @@ def _build(
     L = _Layout(n_per, n, 6 if rotor else 5, rotor)
     F = _rk4(n_per, substeps, rotor)
     w = ca.SX.sym("w", L.n_w)
-    P = ca.SX.sym("P", L.n_p)
-    q = _split_p(P, L)
+    P = L.parameters.symbol("P")
+    q = L.parameters.unpack(P)
     X, U = L.X(w), L.U(w)
-    h = 2 * ca.pi / q["p"][6] / n_per
+    h = 2 * ca.pi / SLEIGH.unpack(q.model).Omega / n_per
     # constraints stage by stage: [initial state], [rotor limits of node k], gap k
     g, lbg, ubg = [], [], []
 
@@ -324,18 +325,18 @@ def _build(
         lbg.extend([lo] * expr.shape[0])
         ubg.extend([hi] * expr.shape[0])
 
-    add(X[:, 0] - q["s0"], 0.0, 0.0)
+    add(X[:, 0] - q.s0, 0.0, 0.0)
     if rotor:
         Sl = L.S(w)
     for k in range(n):
         if rotor:
-            r = X[5, k] / q["Ir"] - X[1, k]  # rotor speed relative to the body
-            add(r - Sl[k] - q["rmax"], -np.inf, 0.0)
-            add(r + Sl[k] + q["rmax"], 0.0, np.inf)
-        add(X[:, k + 1] - F(q["t0"] + k * h, X[:, k], U[k], q["p"]), 0.0, 0.0)
-    theta = ca.vertcat(q["hth"], X[4, :].T)
-    x = ca.vertcat(q["hx"], X[2, :].T)
-    y = ca.vertcat(q["hy"], X[3, :].T)
+            r = X[5, k] / q.Ir - X[1, k]  # rotor speed relative to the body
+            add(r - Sl[k] - q.rmax, -np.inf, 0.0)
+            add(r + Sl[k] + q.rmax, 0.0, np.inf)
+        add(X[:, k + 1] - F(q.t0 + k * h, X[:, k], U[k], q.model), 0.0, 0.0)
+    theta = ca.vertcat(q.hth, X[4, :].T)
+    x = ca.vertcat(q.hx, X[2, :].T)
+    y = ca.vertcat(q.hy, X[3, :].T)
     J = _objective_terms(
         [theta[i] for i in range(theta.shape[0])],
         [x[i] for i in range(x.shape[0])],
@@ -345,51 +346,20 @@ def _build(
         L,
     )
     if rotor:
-        J = J + q["ws"] * ca.sum1(Sl + Sl**2) / n_per
+        J = J + q.ws * ca.sum1(Sl + Sl**2) / n_per
     nlp = {"x": w, "p": P, "f": J, "g": ca.vertcat(*g)}
-    if solver == "ipopt":
-        opts = {
-            "ipopt.print_level": 0,
-            "ipopt.sb": "yes",
-            "print_time": False,
-            "ipopt.tol": 1e-6,
-            "ipopt.max_iter": max_iter,
-            "ipopt.warm_start_init_point": "yes",
-            "ipopt.mu_init": 1e-3,
-            "ipopt.warm_start_bound_push": 1e-6,
-            "ipopt.warm_start_mult_bound_push": 1e-6,
-        }
-    else:
-        opts = {
-            "qpsol": "qrqp",
-            "print_time": False,
-            "print_header": False,
-            "print_iteration": False,
-            "print_status": False,
-            "max_iter": max_iter,
-            "qpsol_options": {
-                "print_iter": False,
-                "print_header": False,
-                "print_info": False,
-                "error_on_fail": False,
-            },
-            "error_on_fail": False,
-            "tol_pr": 1e-8,
-            "tol_du": 1e-6,
-        }
-    opts.update(dict(extra_options))
-    if jit:
-        # compile the NLP's functions (derivatives included) to C once per process
-        opts.update(
-            {
-                "jit": True,
-                "compiler": "shell",
-                "jit_cleanup": True,
-                "jit_options": {"flags": ["-O2"], "verbose": False},
-            }
-        )
-    nlp_solver = ca.nlpsol(f"mpc_{solver}_{n_per}_{n}_{int(rotor)}", solver, nlp, opts)
-    return L, nlp_solver, np.array(lbg, dtype=float), np.array(ubg, dtype=float)
+    nlp_solver_ = nlp_solver(
+        f"mpc_{solver}_{n_per}_{n}_{int(rotor)}",
+        nlp,
+        plugin=solver,
+        tol=1e-6,
+        constr_viol_tol=_CONSTR_TOL[solver],
+        max_iter=max_iter,
+        warm_start=solver == "ipopt",
+        jit=jit,
+        options=dict(extra_options),
+    )
+    return L, nlp_solver_, np.array(lbg, dtype=float), np.array(ubg, dtype=float)
 
 
 # --------------------------------------------------------------------------- controller
@@ -601,27 +571,25 @@ class MPCController:
         if self._lam_g is not None and self.solver_name == "ipopt":
             args["lam_g0"], args["lam_x0"] = self._lam_g, self._lam_x
         wall = time.perf_counter()
-        sol = self._solver(**args)
+        sol = self._solver.solve(**args)
         solve_time = time.perf_counter() - wall
-        st = self._solver.stats()
-        status = str(st.get("return_status", "")) if st.get("return_status") else ""
-        ok = bool(st.get("success", False)) or status in _SUCCESS
-        w = np.asarray(sol["x"]).ravel()
-        if ok and np.all(np.isfinite(w)):
+        ok = sol.ok
+        if ok:
             self._failures = 0
-            self._w0 = w
-            self._lam_g = np.asarray(sol["lam_g"]).ravel()
-            self._lam_x = np.asarray(sol["lam_x"]).ravel()
-            u = float(w[L.iu[0]])
-            objective = float(sol["f"])
+            self._w0 = sol.x
+            self._lam_g = sol.lam_g
+            self._lam_x = sol.lam_x
+            u = float(sol.x[L.iu[0]])
+            objective = sol.f
         else:
             self._failures += 1
             if self._failures > self.max_failures:
                 raise ConvergenceError(
-                    f"MPC solve failed {self._failures} times in a row at t={t0:.6g}",
-                    status=status or "failure",
+                    f"MPC solve failed {self._failures} times in a row at t={t0:.6g}: "
+                    f"{sol.status.message}",
+                    status=sol.return_status,
                     hint="lengthen the horizon, relax tau_max or the weights, or raise max_iter",
-                    stats={"iter_count": st.get("iter_count")},
+                    stats={"iter_count": sol.iterations},
                 )
             self._w0 = w0  # apply the shifted previous plan
             self._lam_g = self._lam_x = None
@@ -630,7 +598,7 @@ class MPCController:
         if self.tau_max is not None:
             # IPOPT may sit within its bound_relax_factor outside a bound: the limit is hard
             u = min(max(u, -self.tau_max), self.tau_max)
-        self._record(t0, s, u, solve_time, st, ok, objective)
+        self._record(t0, s, u, solve_time, sol.iterations, ok, objective)
         for key, val in (("theta", state.theta), ("x", state.x), ("y", state.y)):
             self._hist[key].append(val)
         self._last_t, self._last_u = t0, u
@@ -652,22 +620,25 @@ class MPCController:
     def _parameters(self, t0: float, s: np.ndarray, hist: dict | None = None) -> np.ndarray:
         hist = self._hist if hist is None else hist
         uff = feedforward_torque(self._A_ff, self.Omega, self.sample_time, t0, self._n)
-        parts = [
-            [t0],
-            self._p_model,
-            s,
-            list(hist["theta"]),
-            list(hist["x"]),
-            list(hist["y"]),
-            self._references(t0),
-            uff,
-            [self.v_ref],
-            self._w,
-        ]
+        w_heading, w_speed, w_torque = self._w
+        named = {
+            "t0": t0,
+            "model": self._p_model,
+            "s0": s,
+            "hth": list(hist["theta"]),
+            "hx": list(hist["x"]),
+            "hy": list(hist["y"]),
+            "ref": self._references(t0),
+            "uff": uff,
+            "v_ref": self.v_ref,
+            "wth": w_heading,
+            "wv": w_speed,
+            "wu": w_torque,
+        }
         if self._rotor:
             rmax = self.rotor_speed_max if self.rotor_speed_max is not None else 1e9
-            parts.append([self.rotor_inertia, rmax, self.weights.rotor_slack])
-        return np.concatenate([np.asarray(p, dtype=float).ravel() for p in parts])
+            named |= {"Ir": self.rotor_inertia, "rmax": rmax, "ws": self.weights.rotor_slack}
+        return self._L.parameters.pack(**named)
 
     def _bounds(self):
         L = self._L
@@ -713,12 +684,12 @@ class MPCController:
             ).ravel()
         return X
 
-    def _record(self, t0, s, u, solve_time, st, ok, objective) -> None:
+    def _record(self, t0, s, u, solve_time, iterations, ok, objective) -> None:
         log = self._log
         log["t"].append(t0)
         log["tau"].append(u)
         log["solve_time"].append(solve_time)
-        log["iterations"].append(int(st.get("iter_count", -1)))
+        log["iterations"].append(iterations)
         log["success"].append(ok)
         log["objective"].append(objective)
         if self._rotor:
@@ -795,7 +766,7 @@ def mpc_objective(controller: MPCController, state: PlantState, U) -> float:
         for k, v in (("theta", state.theta), ("x", state.x), ("y", state.y))
     }
     X = c._rollout(state.t, s, U)
-    q = _split_p(c._parameters(state.t, s, hist), c._L)
+    q = c._L.parameters.unpack(c._parameters(state.t, s, hist))
     return float(
         _objective_terms(
             np.concatenate([hist["theta"], X[4]]),

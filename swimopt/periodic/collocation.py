@@ -48,6 +48,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
+from .._symbolic import SLEIGH, NLPSolver, nlp_solver, sleigh_parameters, torque_expression
 from .._validation import check_int, check_real
 from ..errors import ConvergenceError, InvalidParameterError
 from ..sleigh.model import sleigh_functions
@@ -60,9 +61,9 @@ SCHEMES = ("legendre", "radau")
 SOLVERS = ("newton", "ipopt")
 MAX_DEGREE = 9
 MAX_INTERVALS = 2000
-#: parameter vector of the collocation system: the model's p = (m, b, c, alpha, A_y,
-#: B_y, Omega) followed by the torque amplitude A
-PARAM_NAMES = ("m", "b", "c", "alpha", "A_y", "B_y", "Omega", "A")
+#: the collocation system's parameters: the sleigh's named layout (the torque
+#: ``A cos(Omega t) + offset``, the orbit's period ``2 pi / Omega``)
+PARAMETERS = SLEIGH
 
 
 # --------------------------------------------------------------------------- the mesh
@@ -172,19 +173,18 @@ class _System:
     residual: ca.Function  # (w, p) -> g
     newton: ca.Function  # (w, p) -> (g, J)
     blocks: ca.Function  # (w, p) -> (Gx, Gz, Ex, Ez) stacked over intervals
-    ipopt: ca.Function | None
+    ipopt: NLPSolver | None
 
 
 def _rhs(t, x, p, heading: bool):
-    """The right-hand side in the collocation's parameter layout ``(p[7], A)``."""
+    """The right-hand side with ``p`` in the :data:`PARAMETERS` layout."""
     fns = sleigh_functions()
-    p_model, A = p[:7], p[7]
-    tau = A * ca.cos(p[6] * t)  # the torque A cos(Omega t)
+    tau = torque_expression(t, PARAMETERS.unpack(p))
     if not heading:
-        return fns.velocity(t, x, tau, p_model)
+        return fns.velocity(t, x, tau, p)
     # eq. (11) from the full model: pose (x, y) do not feed back, pass zeros
     s = ca.vertcat(x[0], x[1], 0, 0, x[2])
-    ds = fns.full(t, s, tau, p_model)
+    ds = fns.full(t, s, tau, p)
     return ca.vertcat(ds[0], ds[1], ds[4])
 
 
@@ -208,8 +208,9 @@ def _system(N: int, d: int, heading: bool, scheme: str, with_ipopt: bool = False
     mesh = collocation_mesh(scheme, d)
     Xi, Zi, size = unknown_index(N, d, n, heading)
     w = ca.SX.sym("w", size)
-    p = ca.SX.sym("p", len(PARAM_NAMES))
-    h = 2.0 * ca.pi / p[6] / N  # interval length [time]
+    p = PARAMETERS.symbol()
+    Omega = PARAMETERS.unpack(p).Omega
+    h = 2.0 * ca.pi / Omega / N  # interval length [time]
 
     # one interval as its own function: used to build the residual and the blocks
     Xk = ca.SX.sym("Xk", n)
@@ -253,7 +254,7 @@ def _system(N: int, d: int, heading: bool, scheme: str, with_ipopt: bool = False
     Zall = ca.SX.sym("Zall", n * d, N)
     t_all = ca.DM(np.arange(N)).T
     mapped = jac.map(N)
-    hh = 2.0 * ca.pi / p[6] / N
+    hh = 2.0 * ca.pi / Omega / N
     outs = mapped(Xall, Zall, t_all * hh, ca.repmat(p, 1, N))
     wX = ca.horzcat(*[w[Xi[k].tolist()] for k in range(N)])
     wZ = ca.horzcat(*[w[Zi[k].reshape(-1).tolist()] for k in range(N)])
@@ -262,19 +263,10 @@ def _system(N: int, d: int, heading: bool, scheme: str, with_ipopt: bool = False
 
     ipopt = None
     if with_ipopt:
-        opts = {
-            "ipopt.print_level": 0,
-            "ipopt.sb": "yes",
-            "print_time": False,
-            "ipopt.tol": 1e-12,
-            "ipopt.constr_viol_tol": 1e-12,
-            "ipopt.max_iter": 300,
-        }
-        ipopt = ca.nlpsol(
+        ipopt = nlp_solver(
             f"colloc_ipopt_{N}_{d}_{n}_{scheme}",
-            "ipopt",
             {"x": w, "p": p, "f": 0, "g": g_all},
-            opts,
+            max_iter=300,
         )
     return _System(N, d, n, scheme, size, residual, newton, blocks, ipopt)
 
@@ -615,10 +607,8 @@ def periodic_orbit(
         w, status, iters, res = _newton(system, w0, p, tol)
     if solver == "ipopt" or (status != "converged" and robust):
         system = _system(N, d, heading, scheme, True)
-        sol = system.ipopt(x0=w0, p=p, lbg=0, ubg=0)
-        status = system.ipopt.stats().get("return_status", "unknown")
-        iters = int(system.ipopt.stats().get("iter_count", -1))
-        w = np.asarray(sol["x"]).ravel()
+        sol = system.ipopt.solve(x0=w0, p=p, lbg=0, ubg=0)
+        status, iters, w = sol.return_status, sol.iterations, sol.x
         if np.all(np.isfinite(w)):
             w, _, more, res = _newton(system, w, p, tol, max_iter=5)
             iters += more
@@ -660,10 +650,8 @@ def periodic_orbit(
 
 
 def parameter_values(params: SleighParams, torque: CosineTorque, slip: Slip) -> np.ndarray:
-    """The collocation system's parameter vector, :data:`PARAM_NAMES`."""
-    return np.array(
-        [params.m, params.b, params.c, params.alpha, slip.A_y, slip.B_y, torque.Omega, torque.A]
-    )
+    """The collocation system's parameter vector, in the :data:`PARAMETERS` layout."""
+    return sleigh_parameters(params, slip, A=torque.A, Omega=torque.Omega)
 
 
 def _newton(system: _System, w0, p, tol, *, max_iter: int = 30):
@@ -752,19 +740,19 @@ def _defect_basis(scheme: str, degree: int, points: int):
 def _mapped_rhs(heading: bool, n: int) -> ca.Function:
     f = _rhs_function(heading)
     t, x = ca.MX.sym("t", 1, n), ca.MX.sym("x", f.size1_in(1), n)
-    p = ca.MX.sym("p", len(PARAM_NAMES))
+    p = PARAMETERS.symbol("p", ca.MX)
     return ca.Function("colloc_rhs_mapped", [t, x, p], [f.map(n)(t, x, ca.repmat(p, 1, n))])
 
 
 @lru_cache(maxsize=2)
 def _rhs_function(heading: bool) -> ca.Function:
     n = 3 if heading else 2
-    t, x, p = ca.SX.sym("t"), ca.SX.sym("x", n), ca.SX.sym("p", len(PARAM_NAMES))
+    t, x, p = ca.SX.sym("t"), ca.SX.sym("x", n), PARAMETERS.symbol()
     return ca.Function("colloc_rhs", [t, x, p], [_rhs(t, x, p, heading)])
 
 
 def rhs_function(heading: bool = False) -> ca.Function:
-    """``(t, x, p) -> dx``: the collocated right-hand side, ``p`` in :data:`PARAM_NAMES`."""
+    """``(t, x, p) -> dx``: the collocated right-hand side, ``p`` in :data:`PARAMETERS`."""
     return _rhs_function(bool(heading))
 
 

@@ -76,18 +76,18 @@ def _variational_integrator(heading: bool, rtol: float, atol: float) -> ca.Funct
 
     The period enters through ``Omega`` in ``p``, so one integrator serves all parameters.
     """
-    from .collocation import PARAM_NAMES, rhs_function
+    from .collocation import PARAMETERS, rhs_function
 
     n = 3 if heading else 2
     f = rhs_function(heading)
     s = ca.MX.sym("s")
     x = ca.MX.sym("x", n)
     Phi = ca.MX.sym("Phi", n, n)
-    p = ca.MX.sym("p", len(PARAM_NAMES))
-    T = 2.0 * ca.pi / p[6]
+    p = PARAMETERS.symbol("p", ca.MX)
+    T = 2.0 * ca.pi / PARAMETERS.unpack(p).Omega
     xs = ca.SX.sym("x", n)
     ts = ca.SX.sym("t")
-    ps = ca.SX.sym("p", len(PARAM_NAMES))
+    ps = PARAMETERS.symbol()
     jac = ca.Function("rhs_jac", [ts, xs, ps], [ca.jacobian(f(ts, xs, ps), xs)])
     t = s * T
     ode = ca.vertcat(T * f(t, x, p), ca.vec(T * ca.mtimes(jac(t, x, p), Phi)))
@@ -146,11 +146,11 @@ def variational_monodromy(orbit, *, rtol: float = 1e-12, atol: float = 1e-13) ->
 
 @lru_cache(maxsize=2)
 def _rhs_and_jacobian(heading: bool) -> ca.Function:
-    from .collocation import PARAM_NAMES, rhs_function
+    from .collocation import PARAMETERS, rhs_function
 
     n = 3 if heading else 2
     f = rhs_function(heading)
-    t, x, p = ca.SX.sym("t"), ca.SX.sym("x", n), ca.SX.sym("p", len(PARAM_NAMES))
+    t, x, p = ca.SX.sym("t"), ca.SX.sym("x", n), PARAMETERS.symbol()
     fx = f(t, x, p)
     return ca.Function("rhs_and_jacobian", [t, x, p], [fx, ca.jacobian(fx, x)])
 

@@ -16,6 +16,7 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
+from .._symbolic import SLEIGH, NLPSolver, balance_inputs, nlp_solver, sleigh_parameters
 from .._validation import check_int
 from ..errors import ConvergenceError, InvalidParameterError
 from ..sleigh.params import CosineTorque, SleighParams, Slip, require, resolve_slip
@@ -24,25 +25,16 @@ from .limit_cycle import LimitCycle
 
 __all__ = ["harmonic_balance", "initial_guess"]
 
-IPOPT_OPTIONS = {
-    "ipopt.print_level": 0,
-    "ipopt.sb": "yes",
-    "print_time": False,
-    "ipopt.tol": 1e-12,
-    "ipopt.constr_viol_tol": 1e-12,
-    "ipopt.max_iter": 200,
-}
 MAX_HARMONICS = 40
-SUCCESS = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 
 
 @lru_cache(maxsize=16)
-def _hb_solver(K: int) -> ca.Function:
+def _hb_solver(K: int) -> NLPSolver:
     L = HarmonicLayout(K)
     z = ca.MX.sym("z", L.size)
-    p = ca.MX.sym("p", 8)  # (mb, m, c, alpha, A, Omega, A_y, B_y)
-    e = balance_function(K)(z, p[:4], p[4:])
-    return ca.nlpsol(f"hb_K{K}", "ipopt", {"x": z, "p": p, "f": 0, "g": e}, IPOPT_OPTIONS)
+    p = SLEIGH.symbol("p", ca.MX)
+    e = balance_function(K)(z, *balance_inputs(SLEIGH.unpack(p)))
+    return nlp_solver(f"hb_K{K}", {"x": z, "p": p, "f": 0, "g": e})
 
 
 @lru_cache(maxsize=16)
@@ -176,19 +168,14 @@ def _start(guess, params, torque, slip, K) -> np.ndarray:
 def _solve(params, torque, slip, K, z0, tol) -> LimitCycle:
     x = params.as_vector()
     f = np.array([torque.A, torque.Omega, slip.A_y, slip.B_y])
-    solver = _hb_solver(K)
+    p = sleigh_parameters(params, slip, A=torque.A, Omega=torque.Omega)
     wall = time.perf_counter()
-    sol = solver(x0=z0, p=np.concatenate([x, f]), lbg=0, ubg=0)
-    st = solver.stats()
-    status = st.get("return_status", "unknown")
-    z = np.asarray(sol["x"]).ravel()
-    if status not in SUCCESS or not np.all(np.isfinite(z)):
-        raise ConvergenceError(
-            f"harmonic balance (K={K}) failed for A={torque.A:g}, Omega={torque.Omega:g}",
-            status=status,
-            hint="pass a guess from a nearby solved point (continuation), or fewer harmonics",
-            stats={"iterations": st.get("iter_count")},
-        )
+    sol = _hb_solver(K).solve(x0=z0, p=p, lbg=0, ubg=0)
+    sol.require(
+        f"harmonic balance (K={K}) failed for A={torque.A:g}, Omega={torque.Omega:g}",
+        hint="pass a guess from a nearby solved point (continuation), or fewer harmonics",
+    )
+    status, z = sol.return_status, sol.x
     z, res = newton_polish(z, K, x, f)
     wall = time.perf_counter() - wall
     if not (np.all(np.isfinite(z)) and res <= tol):
@@ -206,7 +193,7 @@ def _solve(params, torque, slip, K, z0, tol) -> LimitCycle:
         stats={
             "solver": "ipopt",
             "status": status,
-            "iterations": int(st.get("iter_count", -1)),
+            "iterations": sol.iterations,
             "wall_time_s": wall,
             "balance_residual": res,
         },

@@ -18,11 +18,12 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
+from .._symbolic import SLEIGH, NLPSolver, balance_inputs, nlp_solver
 from .._validation import check_int, check_positive
 from ..errors import ConvergenceError, InfeasibleTargetError
 from ..sleigh.params import CosineTorque, SleighParams, Slip, require, resolve_slip
 from .balance import HarmonicLayout, balance_function, mean_speed_function
-from .harmonic_balance import IPOPT_OPTIONS, SUCCESS, harmonic_balance, newton_polish
+from .harmonic_balance import harmonic_balance, newton_polish
 from .limit_cycle import LimitCycle
 
 __all__ = ["SpeedPeak", "amplitude_for_speed", "peak_speed"]
@@ -47,26 +48,37 @@ class SpeedPeak:
     limit_cycle: LimitCycle
 
 
+#: the sleigh's parameters without the amplitude (a decision variable here), then the
+#: target mean speed
+TRACKING = SLEIGH.without("A", "offset").extend(("v_ref", 1))
+
+
 @lru_cache(maxsize=16)
-def _tracking_solver(K: int, maximize: bool) -> ca.Function:
+def _tracking_solver(K: int, maximize: bool) -> NLPSolver:
     L = HarmonicLayout(K)
     w = ca.MX.sym("w", L.size + 1)  # (z, A)
     z, A = w[: L.size], w[L.size]
-    p = ca.MX.sym("p", 8)  # (mb, m, c, alpha, b, Omega, A_y, B_y), then v_ref
-    v_ref = ca.MX.sym("v_ref")
-    Omega, A_y, B_y = p[5], p[6], p[7]
-    e = balance_function(K)(z, p[:4], ca.vertcat(A, Omega, A_y, B_y))
-    v = mean_speed_function(K)(z, p[4], ca.vertcat(Omega, A_y, B_y))
+    p = TRACKING.symbol("p", ca.MX)
+    q = TRACKING.unpack(p)
+    e = balance_function(K)(z, *balance_inputs(q, A=A))
+    v = mean_speed_function(K)(z, q.b, ca.vertcat(q.Omega, q.A_y, q.B_y))
     if maximize:
-        nlp = {"x": w, "p": ca.vertcat(p, v_ref), "f": -v, "g": e}
+        nlp = {"x": w, "p": p, "f": -v, "g": e}
     else:
-        nlp = {"x": w, "p": ca.vertcat(p, v_ref), "f": 0, "g": ca.vertcat(e, v - v_ref)}
-    return ca.nlpsol(f"track_K{K}_{'max' if maximize else 'eq'}", "ipopt", nlp, IPOPT_OPTIONS)
+        nlp = {"x": w, "p": p, "f": 0, "g": ca.vertcat(e, v - q.v_ref)}
+    return nlp_solver(f"track_K{K}_{'max' if maximize else 'eq'}", nlp)
 
 
-def _pvec(params: SleighParams, Omega: float, slip: Slip) -> np.ndarray:
-    return np.array(
-        [params.mb, params.m, params.c, params.alpha, params.b, Omega, slip.A_y, slip.B_y]
+def _pvec(params: SleighParams, Omega: float, slip: Slip, v_ref: float) -> np.ndarray:
+    return TRACKING.pack(
+        m=params.m,
+        b=params.b,
+        c=params.c,
+        alpha=params.alpha,
+        A_y=slip.A_y,
+        B_y=slip.B_y,
+        Omega=Omega,
+        v_ref=v_ref,
     )
 
 
@@ -128,19 +140,17 @@ def _peak_cached(params, Omega, slip, K, A_max) -> SpeedPeak:
     lo, hi, (A_best, v_best, lc_best) = _bracket_peak(params, Omega, slip, K, A_start, A_max)
     if A_best >= A_max:
         return SpeedPeak(speed=v_best, A=A_best, limit_cycle=lc_best)
-    solver = _tracking_solver(K, True)
     w0 = np.concatenate([lc_best.coefficients, [A_best]])
     lbx = np.full(w0.size, -np.inf)
     ubx = np.full(w0.size, np.inf)
     lbx[-1], ubx[-1] = lo, hi
-    sol = solver(
-        x0=w0, p=np.concatenate([_pvec(params, Omega, slip), [0.0]]), lbx=lbx, ubx=ubx, lbg=0, ubg=0
+    sol = _tracking_solver(K, True).solve(
+        x0=w0, p=_pvec(params, Omega, slip, 0.0), lbx=lbx, ubx=ubx, lbg=0, ubg=0
     )
-    status = solver.stats()["return_status"]
-    w = np.asarray(sol["x"]).ravel()
-    if status not in SUCCESS or not np.all(np.isfinite(w)):
+    if not sol.ok:
         # the bracketing answer is still a valid lower bound of the peak
         return SpeedPeak(speed=v_best, A=A_best, limit_cycle=lc_best)
+    w = sol.x
     lc = harmonic_balance(
         params, CosineTorque(A=float(w[-1]), Omega=Omega), slip=slip, harmonics=K, guess=w[:-1]
     )
@@ -200,28 +210,18 @@ def amplitude_for_speed(
     # start on the small-amplitude law v ~ A^2, from the limit cycle at that amplitude
     A0 = peak.A * math.sqrt(v_ref / peak.speed)
     lc0 = harmonic_balance(params, CosineTorque(A=A0, Omega=Omega), slip=slip, harmonics=K)
-    solver = _tracking_solver(K, False)
     w0 = np.concatenate([lc0.coefficients, [A0]])
     lbx = np.full(w0.size, -np.inf)
     ubx = np.full(w0.size, np.inf)
     lbx[-1], ubx[-1] = 0.0, peak.A
-    sol = solver(
-        x0=w0,
-        p=np.concatenate([_pvec(params, Omega, slip), [v_ref]]),
-        lbx=lbx,
-        ubx=ubx,
-        lbg=0,
-        ubg=0,
+    sol = _tracking_solver(K, False).solve(
+        x0=w0, p=_pvec(params, Omega, slip, v_ref), lbx=lbx, ubx=ubx, lbg=0, ubg=0
     )
-    st = solver.stats()
-    status = st["return_status"]
-    w = np.asarray(sol["x"]).ravel()
-    if status not in SUCCESS or not np.all(np.isfinite(w)):
-        raise ConvergenceError(
-            f"speed tracking for v_ref={v_ref:g} at Omega={Omega:g} failed",
-            status=status,
-            hint="try harmonics=1, or a v_ref further below the peak speed",
-        )
+    sol.require(
+        f"speed tracking for v_ref={v_ref:g} at Omega={Omega:g} failed",
+        hint="try harmonics=1, or a v_ref further below the peak speed",
+    )
+    status, w = sol.return_status, sol.x
     A = float(w[-1])
     torque = CosineTorque(A=A, Omega=Omega)
     z, res = newton_polish(w[:-1], K, params.as_vector(), [A, Omega, slip.A_y, slip.B_y])
@@ -234,7 +234,7 @@ def amplitude_for_speed(
         stats={
             "solver": "ipopt",
             "status": status,
-            "iterations": int(st["iter_count"]),
+            "iterations": sol.iterations,
             "wall_time_s": time.perf_counter() - wall,
             "balance_residual": res,
             "v_ref": v_ref,

@@ -1,8 +1,10 @@
 """The symbolic CasADi model of the sleigh, eqs. (7)-(11) of the paper.
 
-The equations are written once, here, with every physical quantity a symbolic input,
-so each CasADi Function is built once per process and reused for any parameter
-values (grids, sweeps, identification) without rebuilding.
+The equations are written once, in :mod:`swimopt._symbolic` (the CasADi boundary),
+with every physical quantity a symbolic input in the named layout
+:data:`~swimopt._symbolic.SLEIGH`, so each CasADi Function is built once per process
+and reused for any parameter values (grids, sweeps, identification) without
+rebuilding. This module binds them to a sleigh.
 
 State ``s = (u_x, omega, x, y, theta)``:
 
@@ -19,18 +21,26 @@ force ``F_y`` between (5) and (6) gives exactly (8).
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
-from functools import lru_cache
 
-import casadi as ca
 import numpy as np
 
+from .._symbolic import (
+    SLEIGH,
+    SleighFunctions,
+    pose_rhs,
+    sleigh_functions,
+    sleigh_parameters,
+    velocity_rhs,
+)
 from .._validation import check_positive
 from .params import CosineTorque, SleighParams, Slip, require, resolve_slip
 
 __all__ = [
+    "SLEIGH",
     "STATE_NAMES",
+    "SleighFunctions",
     "SleighModel",
+    "parameter_vector",
     "pose_rhs",
     "sleigh_functions",
     "to_iosystem",
@@ -40,94 +50,16 @@ __all__ = [
 STATE_NAMES = ("u_x", "omega", "x", "y", "theta")
 
 
-def velocity_rhs(u_x, omega, tau, u_y, du_y, m, b, c, alpha):
-    """Eqs. (7)-(8): the velocity dynamics. Works on CasADi symbols and on numbers."""
-    du_x = b * omega**2 + omega * u_y - (c / m) * u_x
-    domega = (tau - m * b * omega * u_x - m * b * du_y) / alpha
-    return du_x, domega
-
-
-def pose_rhs(u_x, omega, theta, u_y, b, cos=np.cos, sin=np.sin):
-    """Eqs. (9)-(11): the motion of the centre of mass in the plane."""
-    transverse = u_y + b * omega
-    return (
-        u_x * cos(theta) - transverse * sin(theta),
-        u_x * sin(theta) + transverse * cos(theta),
-        omega,
-    )
-
-
-@dataclass(frozen=True)
-class SleighFunctions:
-    """The CasADi Functions of the sleigh model (built once, see :func:`sleigh_functions`).
-
-    Attributes
-    ----------
-    velocity
-        ``(t, v[2], tau, p[7]) -> dv[2]``: eqs. (7)-(8) with the harmonic slip (12).
-    full
-        ``(t, s[5], tau, p[7]) -> ds[5]``: eqs. (7)-(11).
-    forced
-        ``(t, s[5], q[9]) -> ds[5]`` with the torque ``A cos(Omega t) + offset``;
-        ``q = (m, b, c, alpha, A_y, B_y, A, Omega, offset)``. This is what the
-        simulator integrates.
-    param_names
-        The names of ``p``: ``(m, b, c, alpha, A_y, B_y, Omega)``.
-    """
-
-    velocity: ca.Function
-    full: ca.Function
-    forced: ca.Function
-    param_names: tuple[str, ...] = ("m", "b", "c", "alpha", "A_y", "B_y", "Omega")
-    forced_param_names: tuple[str, ...] = (
-        "m",
-        "b",
-        "c",
-        "alpha",
-        "A_y",
-        "B_y",
-        "A",
-        "Omega",
-        "offset",
-    )
-
-
-@lru_cache(maxsize=1)
-def sleigh_functions() -> SleighFunctions:
-    """Build (once per process) the CasADi Functions of eqs. (7)-(11)."""
-    t = ca.SX.sym("t")
-    s = ca.SX.sym("s", 5)
-    tau = ca.SX.sym("tau")
-    m, b, c, alpha, A_y, B_y, Omega = (ca.SX.sym(n) for n in SleighFunctions.param_names)
-    p = ca.vertcat(m, b, c, alpha, A_y, B_y, Omega)
-    u_y = A_y * ca.sin(Omega * t) + B_y * ca.cos(Omega * t)  # eq. (12)
-    du_y = Omega * (A_y * ca.cos(Omega * t) - B_y * ca.sin(Omega * t))
-    du_x, domega = velocity_rhs(s[0], s[1], tau, u_y, du_y, m, b, c, alpha)
-    dx, dy, dtheta = pose_rhs(s[0], s[1], s[4], u_y, b, cos=ca.cos, sin=ca.sin)
-    ds = ca.vertcat(du_x, domega, dx, dy, dtheta)
-    # velocity depends only on s[0:2]; build it on its own symbols for clean inputs
-    v = ca.SX.sym("v", 2)
-    velocity = ca.Function(
-        "sleigh_velocity",
-        [t, v, tau, p],
-        [ca.substitute(ca.vertcat(du_x, domega), s[:2], v)],
-        ["t", "v", "tau", "p"],
-        ["dv"],
-    )
-    full = ca.Function("sleigh_full", [t, s, tau, p], [ds], ["t", "s", "tau", "p"], ["ds"])
-    A, offset = ca.SX.sym("A"), ca.SX.sym("offset")
-    q = ca.vertcat(m, b, c, alpha, A_y, B_y, A, Omega, offset)
-    forced_tau = A * ca.cos(Omega * t) + offset
-    forced = ca.Function(
-        "sleigh_forced", [t, s, q], [ca.substitute(ds, tau, forced_tau)], ["t", "s", "q"], ["ds"]
-    )
-    return SleighFunctions(velocity=velocity, full=full, forced=forced)
-
-
-def parameter_vector(params: SleighParams, slip: Slip | None, Omega: float) -> np.ndarray:
-    """The parameter vector ``p`` of :class:`SleighFunctions`."""
-    slip = resolve_slip(slip)
-    return np.array([params.m, params.b, params.c, params.alpha, slip.A_y, slip.B_y, float(Omega)])
+def parameter_vector(
+    params: SleighParams,
+    slip: Slip | None,
+    Omega: float,
+    *,
+    A: float = 0.0,
+    offset: float = 0.0,
+) -> np.ndarray:
+    """The :data:`~swimopt._symbolic.SLEIGH` vector ``p`` of :class:`SleighFunctions`."""
+    return sleigh_parameters(params, resolve_slip(slip), A=A, Omega=float(Omega), offset=offset)
 
 
 class SleighModel:

@@ -16,10 +16,11 @@ import casadi as ca
 import numpy as np
 from tqdm.auto import tqdm
 
+from .._symbolic import SLEIGH, ParameterLayout
 from .._validation import check_array, check_int, check_positive
 from ..errors import InvalidParameterError, SimulationError
 from ..torque import Controller, CosineTorque, OpenLoop, PlantState, TorqueCommand
-from .model import sleigh_functions
+from .model import parameter_vector, sleigh_functions
 from .params import SleighParams, Slip, require, resolve_slip
 from .trajectory import Trajectory
 
@@ -30,18 +31,22 @@ __all__ = ["simulate"]
 CVODES_OPTIONS = {"linear_multistep_method": "adams"}
 
 
+#: the parameters of one feedback step: its start time and the model's SLEIGH vector
+STEP = ParameterLayout((("t_start", 1), ("model", SLEIGH.size)))
+
+
 @lru_cache(maxsize=32)
 def _step_integrator(step: float, n_out: int, rtol: float, atol: float) -> ca.Function:
     """CVODES from ``t_start`` to ``t_start + step`` with ``n_out`` equal output intervals.
 
-    Parameters are ``(t_start, q)`` with ``q`` the forced-model parameters.
+    Parameters are in the :data:`STEP` layout.
     """
     f = sleigh_functions().forced
     t = ca.SX.sym("t")
     s = ca.SX.sym("s", 5)
-    q = ca.SX.sym("q", 9)
-    t_start = ca.SX.sym("t_start")
-    dae = {"x": s, "p": ca.vertcat(t_start, q), "t": t, "ode": f(t_start + t, s, q)}
+    p = STEP.symbol()
+    q = STEP.unpack(p)
+    dae = {"x": s, "p": p, "t": t, "ode": f(q.t_start + t, s, q.model)}
     grid = [step * (k + 1) / n_out for k in range(n_out)]
     opts = {"abstol": atol, "reltol": rtol, "max_num_steps": 100000, **CVODES_OPTIONS}
     return ca.integrator("sleigh_step", "cvodes", dae, 0.0, grid, opts)
@@ -127,7 +132,10 @@ def simulate(
             raise InvalidParameterError("x0", x0, "5 numbers (u_x, omega, x, y, theta)")
     Omega = check_positive("controller.Omega", ctrl.Omega)
     period = 2.0 * math.pi / Omega
-    base_q = [params.m, params.b, params.c, params.alpha, slip.A_y, slip.B_y]
+
+    def model_parameters(cmd: TorqueCommand) -> np.ndarray:
+        # the slip oscillates at the command's frequency, like the torque
+        return parameter_vector(params, slip, cmd.Omega, A=cmd.amplitude, offset=cmd.offset)
 
     ctrl.reset()
     wall = _time.perf_counter()
@@ -137,7 +145,9 @@ def simulate(
         sub = points_per_period
         n_steps = max(1, math.ceil(t_final / period - 1e-9))
         first = ctrl.command(PlantState.from_vector(0.0, s0))
-        t, S = _open_loop(first, base_q, s0, t_final, period, points_per_period, rtol, atol)
+        t, S = _open_loop(
+            model_parameters(first), s0, t_final, period, points_per_period, rtol, atol
+        )
         commands = [first]
         cmd_index = np.zeros(t.size, dtype=int)
     else:
@@ -159,9 +169,9 @@ def simulate(
             t_k = k * step
             cmd = ctrl.command(PlantState.from_vector(t_k, s))
             commands.append(cmd)
-            q = [t_k, *base_q, cmd.amplitude, cmd.Omega, cmd.offset]
+            p = STEP.pack(t_start=t_k, model=model_parameters(cmd))
             try:
-                out = np.asarray(F(x0=s, p=q)["xf"]).T
+                out = np.asarray(F(x0=s, p=p)["xf"]).T
             except RuntimeError as exc:
                 raise SimulationError(f"CVODES failed: {exc}", time=t_k, step=k) from None
             if not np.all(np.isfinite(out)):
@@ -200,19 +210,19 @@ def simulate(
     )
 
 
-def _open_loop(cmd, base_q, s0, t_final, period, n_per, rtol, atol):
+def _open_loop(p, s0, t_final, period, n_per, rtol, atol):
     dt = period / n_per
     n = math.ceil(t_final / dt - 1e-9)
     grid = dt * np.arange(1, n + 1)
     f = sleigh_functions().forced
     t = ca.SX.sym("t")
     s = ca.SX.sym("s", 5)
-    q = ca.SX.sym("q", 9)
+    q = SLEIGH.symbol()
     dae = {"x": s, "p": q, "t": t, "ode": f(t, s, q)}
     opts = {"abstol": atol, "reltol": rtol, "max_num_steps": 10**7, **CVODES_OPTIONS}
     F = ca.integrator("sleigh_open_loop", "cvodes", dae, 0.0, list(grid), opts)
     try:
-        out = np.asarray(F(x0=s0, p=[*base_q, cmd.amplitude, cmd.Omega, cmd.offset])["xf"]).T
+        out = np.asarray(F(x0=s0, p=p)["xf"]).T
     except RuntimeError as exc:
         raise SimulationError(f"CVODES failed: {exc}") from None
     S = np.vstack([s0, out])
