@@ -28,6 +28,7 @@ from swimopt.controllers import HeadingSchedule, IntegralHeading
 from swimopt.foil._blas import single_threaded_blas
 from swimopt.foil.free_swimming import default_swimmer, simulate_free
 from swimopt.foil.motion import BodyKinematics
+from swimopt.torque import CosineTorque
 
 
 def one_pass_replay(swimmer, run) -> float:
@@ -60,8 +61,7 @@ def main() -> dict:
     sw = default_swimmer(n_panels=args.panels)
     Om = 2 * math.pi
     ctrl = IntegralHeading(
-        A=args.A,
-        Omega=Om,
+        CosineTorque(A=args.A, Omega=Om),
         K_I=0.25,
         samples_per_period=16,
         schedule=HeadingSchedule.from_degrees([(0.0, 0.0), (args.t_turn, 90.0)]),

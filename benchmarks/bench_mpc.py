@@ -42,7 +42,7 @@ def _setup():
 
     params = SleighParams(m=1.0, b=1.0, c=0.5, I=1.0)
     slip = Slip(A_y=0.03, B_y=0.03)
-    lc = amplitude_for_speed(params, 0.2, 1.0, slip=slip)
+    lc = amplitude_for_speed(params, 0.2, slip=slip, Omega=1.0)
     schedule = HeadingSchedule.from_degrees([(0.0, 0.0), (60.0, 90.0)])
     return params, slip, lc.torque.A, schedule
 
@@ -94,7 +94,7 @@ def main(snapshots: int = 3) -> dict:
     import control.optimal as opt
 
     from swimopt.controllers.mpc import MPCController, mpc_objective
-    from swimopt.sleigh import simulate
+    from swimopt.sleigh import CosineTorque, simulate
 
     params, slip, A, schedule = _setup()
     tau_max = 1.1 * A
@@ -103,8 +103,7 @@ def main(snapshots: int = 3) -> dict:
     for solver in ("ipopt", "sqpmethod"):
         mpc = MPCController(
             params,
-            A=A,
-            Omega=1.0,
+            CosineTorque(A=A, Omega=1.0),
             v_ref=0.2,
             schedule=schedule,
             slip=slip,
@@ -145,7 +144,12 @@ def main(snapshots: int = 3) -> dict:
     ours, theirs, mpc_iosys, costs = [], [], [], []
     for state, hist, w_prev, lam_g, lam_x in snapshots_ipopt:
         mine = MPCController(
-            params, A=A, Omega=1.0, v_ref=0.2, schedule=schedule, slip=slip, tau_max=tau_max
+            params,
+            CosineTorque(A=A, Omega=1.0),
+            v_ref=0.2,
+            schedule=schedule,
+            slip=slip,
+            tau_max=tau_max,
         )
         mine._hist = copy.deepcopy(hist)
         mine._w0 = w_prev
@@ -185,7 +189,12 @@ def main(snapshots: int = 3) -> dict:
             mpc_iosys.append(time.perf_counter() - t0)
         U_pc = np.asarray(res.inputs).ravel()[: U_ours.size]
         fresh = MPCController(
-            params, A=A, Omega=1.0, v_ref=0.2, schedule=schedule, slip=slip, tau_max=tau_max
+            params,
+            CosineTorque(A=A, Omega=1.0),
+            v_ref=0.2,
+            schedule=schedule,
+            slip=slip,
+            tau_max=tau_max,
         )
         fresh._hist = copy.deepcopy(hist)
         costs.append(

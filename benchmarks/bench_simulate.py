@@ -35,7 +35,7 @@ def mean_speed_last_period(t, X, Y, theta):
 
 
 def scipy_run(rtol):
-    rhs = SleighModel(P, SLIP, TORQUE.Omega).numpy_rhs(TORQUE)
+    rhs = SleighModel(P, slip=SLIP, Omega=TORQUE.Omega).numpy_rhs(TORQUE)
     t_end = PERIODS * T
     t_eval = np.linspace(t_end - T, t_end, 257)
     start = time.perf_counter()
@@ -57,7 +57,7 @@ def main() -> dict:
     simulate(P, TORQUE, 2 * T, slip=SLIP)  # load CasADi's plugins once
     _, reference = swimopt_run(1e-12)
     dop = solve_ivp(
-        SleighModel(P, SLIP, 1.0).numpy_rhs(TORQUE),
+        SleighModel(P, slip=SLIP, Omega=1.0).numpy_rhs(TORQUE),
         (0, PERIODS * T),
         np.zeros(5),
         method="DOP853",

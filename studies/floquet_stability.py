@@ -173,7 +173,7 @@ def main(quick: bool = False) -> dict:
     mu, V = np.linalg.eig(orbit.monodromy)
     k = int(np.argmax(np.abs(mu)))
     v = V[:, k].real / np.max(np.abs(V[:, k].real))
-    f = SleighModel(SLEIGH, slip, torque.Omega).numpy_rhs(torque)
+    f = SleighModel(SLEIGH, slip=slip, Omega=torque.Omega).numpy_rhs(torque)
     T = torque.period
     periods = 150 if quick else 400
     x0 = np.concatenate([orbit.mesh_states[0] + 1e-8 * v, [0.0, 0.0, 0.0]])

@@ -80,7 +80,7 @@ def main(quick: bool = False, out_dir: Path | str = OUT) -> dict:
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    lc = amplitude_for_speed(PARAMS, V_REF, OMEGA, slip=SLIP)
+    lc = amplitude_for_speed(PARAMS, V_REF, slip=SLIP, Omega=OMEGA)
     A = lc.torque.A
     tau_limit = 1.1 * A
     fig3 = HeadingSchedule.from_degrees([(0.0, 0.0), (T_TURN, 90.0)])

@@ -34,10 +34,10 @@ def main(quick: bool = False) -> dict:
     omegas = np.geomspace(0.3, 5.0, 5 if quick else 16)
     rows = []
     for Omega in omegas:
-        peak = so.peak_speed(SLEIGH, float(Omega))
+        peak = so.peak_speed(SLEIGH, Omega=float(Omega))
         row = {"Omega": float(Omega), "peak_speed": peak.speed, "A_peak": peak.A}
         if V_REF < peak.speed:
-            lc = so.amplitude_for_speed(SLEIGH, V_REF, float(Omega))
+            lc = so.amplitude_for_speed(SLEIGH, V_REF, Omega=float(Omega))
             traj = so.simulate(SLEIGH, lc.torque, 150 * lc.period)
             row |= {
                 "A_for_v_ref": lc.torque.A,

@@ -463,21 +463,22 @@ def turn_foil(
         A_k = A_ref
         for slip_iterations in range(1, 51):  # noqa: B007
             sk = Slip(A_y=base.A_y * A_k / A_ref, B_y=base.B_y * A_k / A_ref)
-            A_new = float(amplitude_for_speed(surrogate, v_ref, Omega, slip=sk).torque.A)
+            A_new = float(amplitude_for_speed(surrogate, v_ref, slip=sk, Omega=Omega).torque.A)
             if abs(A_new - A_k) <= 1e-10 * A_k:
                 break
             A_k = A_new
         slip = Slip(A_y=base.A_y * A_new / A_ref, B_y=base.B_y * A_new / A_ref)
-    ctrl = design_turn(surrogate, v_ref, Omega, schedule, method=method, slip=slip,
+    turn = design_turn(surrogate, v_ref, schedule, Omega=Omega, method=method, slip=slip,
                        samples_per_period=samples_per_period, **design_options)  # fmt: skip
+    ctrl = turn.controller
     tr = simulate(
         surrogate, ctrl, t_final, slip=slip, points_per_period=max(64, samples_per_period)
     )
     run = simulate_free(swimmer, ctrl, t_final, steps_per_period=steps_per_period,
                         checkpoint_dir=checkpoint_dir, checkpoint_every=checkpoint_every,
                         resume=resume, progress=progress)  # fmt: skip
-    design = getattr(ctrl, "design", None)
-    stats = {"A": float(ctrl.limit_cycle.torque.A), "samples_per_period": samples_per_period,
+    design = turn.gain
+    stats = {"A": turn.A, "samples_per_period": samples_per_period,
              "slip_A_y": None if slip is None else slip.A_y,
              "slip_B_y": None if slip is None else slip.B_y, "slip_iterations": slip_iterations,
              "K_I": None if design is None else design.K_I,

@@ -35,7 +35,8 @@ import numpy as np
 
 from .._validation import check_positive
 from ..errors import InvalidParameterError
-from ..sleigh import simulate
+from ..sleigh import Trajectory, simulate
+from ..torque import Controller
 from .heading import HeadingSchedule
 
 __all__ = ["TurnRun", "plot_comparison", "run_controllers", "turn_metrics", "waypoint_schedule"]
@@ -178,8 +179,8 @@ class TurnRun:
     """
 
     label: str
-    controller: object
-    trajectory: object
+    controller: Controller
+    trajectory: Trajectory
     metrics: dict
 
 
@@ -207,9 +208,17 @@ def run_controllers(
     runs = []
     for label, options in setups:
         method = label.split()[0]
-        ctrl = design_turn(
-            params, v_ref, Omega, schedule, method=method, tau_max=tau_max, slip=slip, **options
+        turn = design_turn(
+            params,
+            v_ref,
+            schedule,
+            Omega=Omega,
+            method=method,
+            tau_max=tau_max,
+            slip=slip,
+            **options,
         )
+        ctrl = turn.controller
         timed = _Timed(ctrl)
         traj = simulate(params, timed, t_final, slip=slip, progress=progress)
         steps = ctrl.stats.solve_time if hasattr(ctrl, "stats") else timed.times
@@ -231,10 +240,8 @@ def run_controllers(
                     "failed_solves": 0,
                 }
             )
-        if hasattr(ctrl, "design"):
-            metrics["K_I"] = ctrl.design.K_I
-        elif hasattr(ctrl, "inner") and hasattr(ctrl.inner, "design"):
-            metrics["K_I"] = ctrl.inner.design.K_I
+        if turn.gain is not None:
+            metrics["K_I"] = turn.gain.K_I
         runs.append(TurnRun(label=label, controller=ctrl, trajectory=traj, metrics=metrics))
     return runs
 

@@ -36,6 +36,8 @@ import numpy as np
 
 from .._validation import check_int, check_positive, check_real
 from ..errors import InvalidParameterError
+from ..periodic.limit_cycle import LimitCycle
+from ..periodic.tracking import amplitude_for_speed
 from ..sleigh.params import SleighParams, Slip, require
 from .heading import HeadingSchedule, IntegralHeading
 from .mpc import MPCController
@@ -43,6 +45,7 @@ from .saturation import TorqueLimit
 
 __all__ = [
     "IntegralGainDesign",
+    "TurnDesign",
     "averaged_heading_damping",
     "averaged_heading_loop",
     "design_turn",
@@ -51,6 +54,20 @@ __all__ = [
 
 CRITERIA = ("phase_margin", "settling")
 METHODS = ("integral", "mpc")
+#: the keywords of MPCController that design_turn passes through (the rest it sets itself)
+MPC_OPTIONS = (
+    "horizon_periods",
+    "substeps",
+    "rotor_inertia",
+    "rotor_speed_max",
+    "weights",
+    "preview",
+    "solver",
+    "max_iter",
+    "max_failures",
+    "solver_options",
+    "jit",
+)
 
 
 def averaged_heading_damping(limit_cycle) -> float:
@@ -334,12 +351,54 @@ def integral_gain(
     )
 
 
+@dataclass(frozen=True)
+class TurnDesign:
+    """A ready turning controller with what it was designed from (:func:`design_turn`).
+
+    Attributes
+    ----------
+    controller
+        The torque law: :class:`IntegralHeading`, :class:`TorqueLimit` around it (a
+        ``tau_max`` was given), or :class:`MPCController`.
+    method
+        ``"integral"`` or ``"mpc"``.
+    limit_cycle
+        The speed-tracking limit cycle: its amplitude is the feedforward ``A``.
+    gain
+        The :class:`IntegralGainDesign` of ``K_I`` (integral law), else ``None``.
+    """
+
+    controller: IntegralHeading | TorqueLimit | MPCController
+    method: str
+    limit_cycle: LimitCycle
+    gain: IntegralGainDesign | None = None
+
+    @property
+    def A(self) -> float:
+        """The feedforward (speed-tracking) amplitude [torque]."""
+        return float(self.limit_cycle.torque.A)
+
+    @property
+    def K_I(self) -> float | None:
+        """The integral gain, or ``None`` for MPC."""
+        return None if self.gain is None else self.gain.K_I
+
+    def to_dict(self) -> dict:
+        return {
+            "method": self.method,
+            "A": self.A,
+            "K_I": self.K_I,
+            "limit_cycle": self.limit_cycle.to_dict(),
+            "gain": None if self.gain is None else self.gain.to_dict(),
+        }
+
+
 def design_turn(
     params: SleighParams,
     v_ref: float,
-    Omega: float,
     heading_schedule: HeadingSchedule | float,
     *,
+    Omega: float,
     method: str = "integral",
     tau_max: float | None = None,
     slip: Slip | None = None,
@@ -348,7 +407,7 @@ def design_turn(
     phase_margin: float = 60.0,
     samples_per_period: int | None = None,
     **mpc_options,
-):
+) -> TurnDesign:
     """A ready controller that swims at mean speed ``v_ref`` along a heading schedule.
 
     Parameters
@@ -382,9 +441,9 @@ def design_turn(
 
     Returns
     -------
-    IntegralHeading | TorqueLimit | MPCController
-        With attributes ``limit_cycle`` (the speed-tracking orbit) and, for the
-        integral law, ``design`` (the :class:`IntegralGainDesign`).
+    TurnDesign
+        The controller (``.controller``), the speed-tracking orbit (``.limit_cycle``)
+        and, for the integral law, the gain design (``.gain``).
 
     Raises
     ------
@@ -394,8 +453,6 @@ def design_turn(
     InfeasibleTargetError
         When ``v_ref`` is out of reach at ``Omega``.
     """
-    from ..periodic.tracking import amplitude_for_speed
-
     require("params", params, SleighParams)
     if method not in METHODS:
         raise InvalidParameterError("method", method, f"one of {METHODS}")
@@ -403,6 +460,9 @@ def design_turn(
         raise InvalidParameterError(
             "mpc_options", sorted(mpc_options), "empty for method='integral'"
         )
+    unknown = sorted(set(mpc_options) - set(MPC_OPTIONS))
+    if unknown:
+        raise InvalidParameterError("mpc_options", unknown, f"keywords among {MPC_OPTIONS}")
     v_ref = check_positive("v_ref", v_ref)
     Omega = check_positive("Omega", Omega)
     if not isinstance(heading_schedule, HeadingSchedule):
@@ -411,7 +471,7 @@ def design_turn(
         )
     if tau_max is not None:
         tau_max = check_positive("tau_max", tau_max)
-    lc = amplitude_for_speed(params, v_ref, Omega, slip=slip, harmonics=harmonics)
+    lc = amplitude_for_speed(params, v_ref, Omega=Omega, slip=slip, harmonics=harmonics)
     A = float(lc.torque.A)
     if method == "integral":
         N = 32 if samples_per_period is None else samples_per_period
@@ -425,18 +485,15 @@ def design_turn(
             lc, criterion=criterion, phase_margin=phase_margin, samples_per_period=N
         )
         ctrl = IntegralHeading(
-            A=A, Omega=Omega, K_I=design.K_I, schedule=heading_schedule, samples_per_period=N
+            lc.torque, K_I=design.K_I, schedule=heading_schedule, samples_per_period=N
         )
-        ctrl.design = design
-        ctrl.limit_cycle = lc
         if tau_max is not None:
             ctrl = TorqueLimit(ctrl, tau_max)
-        return ctrl
+        return TurnDesign(controller=ctrl, method=method, limit_cycle=lc, gain=design)
     N = 8 if samples_per_period is None else samples_per_period
     ctrl = MPCController(
         params,
-        A=A,
-        Omega=Omega,
+        lc.torque,
         v_ref=v_ref,
         schedule=heading_schedule,
         slip=slip,
@@ -444,5 +501,4 @@ def design_turn(
         samples_per_period=N,
         **mpc_options,
     )
-    ctrl.limit_cycle = lc
-    return ctrl
+    return TurnDesign(controller=ctrl, method=method, limit_cycle=lc)

@@ -10,9 +10,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._validation import check_int, check_positive, check_real
+from .._validation import check_int, check_real
 from ..errors import InvalidParameterError
-from ..torque import PlantState, TorqueCommand
+from ..torque import CosineTorque, PlantState, TorqueCommand
 
 __all__ = ["HeadingSchedule", "IntegralHeading"]
 
@@ -104,10 +104,9 @@ class IntegralHeading:
 
     Parameters
     ----------
-    A
-        Amplitude of the oscillating torque [torque] (from speed tracking).
-    Omega
-        Forcing frequency [rad/time], > 0.
+    torque
+        The feedforward ``A cos(Omega t)`` (``A`` from speed tracking); its frequency
+        sets the window ``T``.
     K_I
         Integral gain [torque/(rad time)], >= 0.
     schedule
@@ -118,15 +117,17 @@ class IntegralHeading:
 
     def __init__(
         self,
+        torque: CosineTorque,
         *,
-        A: float,
-        Omega: float,
         K_I: float,
         schedule: HeadingSchedule | float = 0.0,
         samples_per_period: int = 32,
     ) -> None:
-        self.A = check_real("A", A)
-        self.Omega = check_positive("Omega", Omega)
+        if not isinstance(torque, CosineTorque):
+            raise InvalidParameterError("torque", torque, "a swimopt CosineTorque")
+        self.torque = torque
+        self.A = torque.A
+        self.Omega = torque.Omega
         self.K_I = check_real("K_I", K_I, low=0.0)
         if not isinstance(schedule, HeadingSchedule):
             schedule = HeadingSchedule.constant(check_real("schedule", schedule))

@@ -56,7 +56,7 @@ from .._symbolic import SLEIGH, ParameterLayout, nlp_solver
 from .._validation import check_int, check_positive, check_real
 from ..errors import ConvergenceError, InvalidParameterError
 from ..sleigh.model import parameter_vector, sleigh_functions
-from ..sleigh.params import SleighParams, Slip, require, resolve_slip
+from ..sleigh.params import CosineTorque, SleighParams, Slip, require, resolve_slip
 from ..torque import PlantState, TorqueCommand
 from .heading import HeadingSchedule
 
@@ -374,11 +374,10 @@ class MPCController:
     ----------
     params
         The sleigh model the controller predicts with.
-    A
-        Feedforward amplitude [torque] (from speed tracking,
-        :func:`~swimopt.periodic.tracking.amplitude_for_speed`), > 0.
-    Omega
-        Forcing frequency [rad/time], > 0.
+    torque
+        The feedforward ``A cos(Omega t)``, ``A > 0`` (from speed tracking,
+        :func:`~swimopt.periodic.tracking.amplitude_for_speed`); ``Omega`` is the
+        forcing frequency of the periodic horizon.
     v_ref
         Reference mean speed [length/time], > 0.
     schedule
@@ -421,8 +420,8 @@ class MPCController:
 
     Examples
     --------
-    >>> lc = amplitude_for_speed(params, 0.2, 1.0)                       # doctest: +SKIP
-    >>> mpc = MPCController(params, A=lc.torque.A, Omega=1.0, v_ref=0.2,  # doctest: +SKIP
+    >>> lc = amplitude_for_speed(params, 0.2, Omega=1.0)                  # doctest: +SKIP
+    >>> mpc = MPCController(params, lc.torque, v_ref=0.2,                 # doctest: +SKIP
     ...                     schedule=HeadingSchedule.from_degrees([(0, 0), (60, 90)]))
     >>> traj = simulate(params, mpc, 150.0)                               # doctest: +SKIP
     """
@@ -430,9 +429,8 @@ class MPCController:
     def __init__(
         self,
         params: SleighParams,
+        torque: CosineTorque,
         *,
-        A: float,
-        Omega: float,
         v_ref: float,
         schedule: HeadingSchedule | float = 0.0,
         slip: Slip | None = None,
@@ -451,9 +449,11 @@ class MPCController:
         jit: bool = False,
     ) -> None:
         require("params", params, SleighParams)
+        require("torque", torque, CosineTorque)
         self.params = params
-        self.A = check_positive("A", A)
-        self.Omega = check_positive("Omega", Omega)
+        self.torque = torque
+        self.A = check_positive("torque.A", torque.A)
+        self.Omega = torque.Omega
         self.v_ref = check_positive("v_ref", v_ref)
         if not isinstance(schedule, HeadingSchedule):
             schedule = HeadingSchedule.constant(check_real("schedule", schedule))

@@ -164,7 +164,7 @@ def fit_limit_cycle(
     A
         The torque amplitude, if known; stored in the result's ``torque`` so that the
         result can be handed to :func:`~swimopt.identify.identify_surrogate` without a
-        torque. ``None`` stores ``A = 0`` and ``stats["torque_known"] = False``.
+        torque. ``None``: the result's ``torque`` is ``None`` (only ``Omega`` is known).
     u_y
         Optional measured slip (transverse velocity of the contact point) [length/time];
         its ``Omega`` harmonics (12) become the result's ``slip``.
@@ -204,8 +204,7 @@ def fit_limit_cycle(
     K = check_int("harmonics", harmonics, low=1, high=40)
     if drift_tol is not None:
         drift_tol = check_real("drift_tol", drift_tol, low=0.0, high=1.0, low_open=True)
-    torque_known = A is not None
-    A_val = 0.0 if A is None else check_real("A", A)
+    A_val = None if A is None else check_real("A", A)
     layout = HarmonicLayout(K)
     T = 2.0 * math.pi / Omega
     min_per_period = MIN_SAMPLES_PER_PERIOD_FACTOR * layout.size + 1
@@ -296,7 +295,6 @@ def fit_limit_cycle(
         "drift_consecutive": drift_consecutive,
         "drift_tol": drift_tol,
         "per_period": per_period.tolist(),
-        "torque_known": torque_known,
         "wall_time_s": time.perf_counter() - wall,
     }
     if drift_tol is not None and periods >= 2 and drift > drift_tol and significant:
@@ -312,8 +310,9 @@ def fit_limit_cycle(
     return LimitCycle(
         coefficients=z,
         harmonics=K,
-        torque=CosineTorque(A=A_val, Omega=Omega),
+        torque=None if A_val is None else CosineTorque(A=A_val, Omega=Omega),
         slip=slip,
         params=None,
         stats=stats,
+        Omega=Omega,
     )

@@ -417,8 +417,7 @@ def identify_surrogate(
     if not isinstance(limit_cycle, LimitCycle):
         raise InvalidParameterError("limit_cycle", limit_cycle, "a swimopt LimitCycle")
     if torque is None:
-        known = limit_cycle.params is not None or limit_cycle.stats.get("torque_known", True)
-        if not known:
+        if limit_cycle.torque is None:
             raise InvalidParameterError(
                 "torque",
                 None,

@@ -36,6 +36,7 @@ path, used when Newton fails, is IPOPT on the same equations (a feasibility NLP)
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import time
@@ -53,7 +54,9 @@ from .._validation import check_int, check_real
 from ..errors import ConvergenceError, InvalidParameterError
 from ..sleigh.model import sleigh_functions
 from ..sleigh.params import CosineTorque, SleighParams, Slip, require, resolve_slip
+from .harmonic_balance import harmonic_balance
 from .limit_cycle import LimitCycle
+from .multipliers import floquet_multipliers, split_trivial
 
 __all__ = ["SCHEMES", "CollocationMesh", "PeriodicOrbit", "periodic_orbit"]
 
@@ -316,6 +319,10 @@ class PeriodicOrbit:
     monodromy: np.ndarray
     stats: dict = field(default_factory=dict)
 
+    def with_stats(self, **extra) -> PeriodicOrbit:
+        """A copy whose ``stats`` also hold ``extra`` (the orbit itself is never changed)."""
+        return dataclasses.replace(self, stats=self.stats | extra)
+
     # ------------------------------------------------------------ basic quantities
     @property
     def Omega(self) -> float:
@@ -419,22 +426,16 @@ class PeriodicOrbit:
     @property
     def multipliers(self) -> np.ndarray:
         """The Floquet multipliers: eigenvalues of the monodromy, by decreasing modulus."""
-        from .floquet import floquet_multipliers
-
         return floquet_multipliers(self.monodromy)
 
     @property
     def nontrivial_multipliers(self) -> np.ndarray:
         """The multipliers without the trivial one of the heading's rotation symmetry."""
-        from .floquet import split_trivial
-
         return split_trivial(self.multipliers, self.heading)[0]
 
     @property
     def trivial_multiplier_error(self) -> float:
         """``|mu_trivial - 1|`` for the heading system: an accuracy indicator."""
-        from .floquet import split_trivial
-
         if not self.heading:
             raise AttributeError("the trivial multiplier exists only with heading=True")
         return float(abs(split_trivial(self.multipliers, True)[1] - 1.0))
@@ -601,20 +602,9 @@ def periodic_orbit(
     p = parameter_values(params, torque, slip)
     wall = time.perf_counter()
     w0 = _start(guess, params, torque, slip, N, d, heading, scheme)
-    system = _system(N, d, heading, scheme)
-    status, iters, res, w = "not run", 0, math.inf, w0
-    if solver == "newton":
-        w, status, iters, res = _newton(system, w0, p, tol)
-    if solver == "ipopt" or (status != "converged" and robust):
-        system = _system(N, d, heading, scheme, True)
-        sol = system.ipopt.solve(x0=w0, p=p, lbg=0, ubg=0)
-        status, iters, w = sol.return_status, sol.iterations, sol.x
-        if np.all(np.isfinite(w)):
-            w, _, more, res = _newton(system, w, p, tol, max_iter=5)
-            iters += more
-        solver = "ipopt"
-        if res <= tol:
-            status = "converged"
+    system, w, solver, status, iters, res = _solve_system(
+        (N, d, heading, scheme), w0, p, tol, solver=solver, robust=robust
+    )
     if status != "converged" or not np.isfinite(res):
         raise ConvergenceError(
             f"collocation of the periodic orbit (N={N}, d={d}, {scheme}) failed for "
@@ -645,8 +635,31 @@ def periodic_orbit(
             "residual": res,
         },
     )
-    object.__setattr__(orbit, "stats", orbit.stats | {"defect": defect(orbit)})
-    return orbit
+    # the defect is a property of the finished orbit: a new (frozen) result carries it
+    return orbit.with_stats(defect=defect(orbit))
+
+
+def _solve_system(discretization, w0, p, tol, *, solver: str, robust: bool):
+    """Newton on the square collocation system, and (``solver="ipopt"``, or ``robust`` after
+    a Newton failure) IPOPT on the same equations polished by Newton steps.
+
+    Returns ``(system, w, solver used, status, iterations, residual)``.
+    """
+    system = _system(*discretization)
+    status, iters, res, w = "not run", 0, math.inf, w0
+    if solver == "newton":
+        w, status, iters, res = _newton(system, w0, p, tol)
+    if solver == "ipopt" or (status != "converged" and robust):
+        system = _system(*discretization, True)
+        sol = system.ipopt.solve(x0=w0, p=p, lbg=0, ubg=0)
+        status, iters, w = sol.return_status, sol.iterations, sol.x
+        if np.all(np.isfinite(w)):
+            w, _, more, res = _newton(system, w, p, tol, max_iter=5)
+            iters += more
+        solver = "ipopt"
+        if res <= tol:
+            status = "converged"
+    return system, w, solver, status, iters, res
 
 
 def parameter_values(params: SleighParams, torque: CosineTorque, slip: Slip) -> np.ndarray:
@@ -769,8 +782,6 @@ def _start(guess, params, torque, slip, N, d, heading, scheme) -> np.ndarray:
             )
         return g
     if guess is None:
-        from .harmonic_balance import harmonic_balance
-
         guess = harmonic_balance(params, torque, slip=slip, harmonics=1)
     if not isinstance(guess, PeriodicOrbit | LimitCycle):
         raise InvalidParameterError(

@@ -33,9 +33,12 @@ import numpy as np
 from .._validation import check_int, check_real
 from ..errors import ConvergenceError, InvalidParameterError
 from ..sleigh.params import require
+from .collocation import PARAMETERS, PeriodicOrbit, parameter_values, periodic_orbit, rhs_function
+from .multipliers import floquet_multipliers, multiplier_distance, split_trivial
 
 __all__ = [
     "FloquetAnalysis",
+    "VariationalMonodromy",
     "floquet_analysis",
     "floquet_multipliers",
     "liouville_determinant",
@@ -46,38 +49,45 @@ __all__ = [
 ]
 
 
-def floquet_multipliers(monodromy: np.ndarray) -> np.ndarray:
-    """Eigenvalues of the monodromy matrix, sorted by decreasing modulus (complex)."""
-    M = np.asarray(monodromy, dtype=float)
-    mu = np.linalg.eigvals(M).astype(complex)
-    return mu[np.argsort(-np.abs(mu), kind="stable")]
-
-
-def split_trivial(multipliers: np.ndarray, heading: bool) -> tuple[np.ndarray, complex | None]:
-    """``(nontrivial, trivial)``: the trivial multiplier is the one closest to 1 when the
-    state includes the heading (rotation symmetry), ``None`` otherwise."""
-    mu = np.asarray(multipliers, dtype=complex)
-    if not heading:
-        return mu, None
-    i = int(np.argmin(np.abs(mu - 1.0)))
-    return np.delete(mu, i), complex(mu[i])
-
-
-def liouville_determinant(orbit) -> float:
+def liouville_determinant(orbit: PeriodicOrbit) -> float:
     """``det M = exp(-T (c/m + m b u_c / alpha))`` (Liouville's formula on (7)-(8))."""
     P = orbit.params
     return float(math.exp(-orbit.period * (P.c / P.m + P.mb * orbit.u_c / P.alpha)))
 
 
 # --------------------------------------------------------------------------- variational eqs
+@dataclass(frozen=True)
+class VariationalMonodromy:
+    """The monodromy of an orbit by integrating the variational equations.
+
+    Attributes
+    ----------
+    monodromy
+        ``(n, n)``.
+    multipliers
+        Its eigenvalues, by decreasing modulus (complex).
+    return_gap
+        ``max |x(T) - x(0)|`` of the velocities: how periodic the orbit's initial
+        state is for this integrator.
+    wall_time_s
+        Integration time [s].
+    integrator
+        ``"cvodes"`` or the ``solve_ivp`` method.
+    """
+
+    monodromy: np.ndarray
+    multipliers: np.ndarray
+    return_gap: float
+    wall_time_s: float
+    integrator: str
+
+
 @lru_cache(maxsize=8)
 def _variational_integrator(heading: bool, rtol: float, atol: float) -> ca.Function:
     """CVODES over one period of ``(x, Phi)`` with ``t`` scaled to ``s = t / T`` in [0, 1].
 
     The period enters through ``Omega`` in ``p``, so one integrator serves all parameters.
     """
-    from .collocation import PARAMETERS, rhs_function
-
     n = 3 if heading else 2
     f = rhs_function(heading)
     s = ca.MX.sym("s")
@@ -96,7 +106,9 @@ def _variational_integrator(heading: bool, rtol: float, atol: float) -> ca.Funct
     return ca.integrator(f"variational_{n}", "cvodes", dae, 0.0, 1.0, opts)
 
 
-def variational_monodromy(orbit, *, rtol: float = 1e-12, atol: float = 1e-13) -> dict:
+def variational_monodromy(
+    orbit: PeriodicOrbit, *, rtol: float = 1e-12, atol: float = 1e-13
+) -> VariationalMonodromy:
     """The monodromy by CVODES on the variational equations from the orbit's ``x(0)``.
 
     Parameters
@@ -108,13 +120,8 @@ def variational_monodromy(orbit, *, rtol: float = 1e-12, atol: float = 1e-13) ->
 
     Returns
     -------
-    dict
-        ``monodromy`` (n x n), ``multipliers``, ``return_gap`` (``|x(T) - x(0)|`` of
-        the velocities: how periodic the collocation's initial state is for CVODES),
-        ``wall_time_s``.
+    VariationalMonodromy
     """
-    from .collocation import PeriodicOrbit, parameter_values
-
     require("orbit", orbit, PeriodicOrbit)
     rtol = check_real("rtol", rtol, low=0.0, high=1e-4, low_open=True)
     atol = check_real("atol", atol, low=0.0, high=1e-4, low_open=True)
@@ -136,18 +143,17 @@ def variational_monodromy(orbit, *, rtol: float = 1e-12, atol: float = 1e-13) ->
     xf = np.asarray(out["xf"]).ravel()
     wall = time.perf_counter() - wall
     M = xf[n:].reshape(n, n, order="F")
-    return {
-        "monodromy": M,
-        "multipliers": floquet_multipliers(M),
-        "return_gap": float(np.max(np.abs(xf[:2] - x0[:2]))),
-        "wall_time_s": wall,
-    }
+    return VariationalMonodromy(
+        monodromy=M,
+        multipliers=floquet_multipliers(M),
+        return_gap=float(np.max(np.abs(xf[:2] - x0[:2]))),
+        wall_time_s=wall,
+        integrator="cvodes",
+    )
 
 
 @lru_cache(maxsize=2)
 def _rhs_and_jacobian(heading: bool) -> ca.Function:
-    from .collocation import PARAMETERS, rhs_function
-
     n = 3 if heading else 2
     f = rhs_function(heading)
     t, x, p = ca.SX.sym("t"), ca.SX.sym("x", n), PARAMETERS.symbol()
@@ -156,8 +162,8 @@ def _rhs_and_jacobian(heading: bool) -> ca.Function:
 
 
 def scipy_variational_monodromy(
-    orbit, *, method: str = "DOP853", rtol: float = 1e-12, atol: float = 1e-13
-) -> dict:
+    orbit: PeriodicOrbit, *, method: str = "DOP853", rtol: float = 1e-12, atol: float = 1e-13
+) -> VariationalMonodromy:
     """The monodromy by scipy's ``solve_ivp`` on the variational equations.
 
     A second integrator family (explicit Runge-Kutta by default) for cross-checks
@@ -175,12 +181,9 @@ def scipy_variational_monodromy(
 
     Returns
     -------
-    dict
-        As :func:`variational_monodromy`.
+    VariationalMonodromy
     """
     from scipy.integrate import solve_ivp
-
-    from .collocation import PeriodicOrbit, parameter_values
 
     require("orbit", orbit, PeriodicOrbit)
     methods = ("DOP853", "RK45", "Radau", "BDF", "LSODA")
@@ -216,24 +219,13 @@ def scipy_variational_monodromy(
         )
     yT = sol.y[:, -1]
     M = yT[n:].reshape(n, n)
-    return {
-        "monodromy": M,
-        "multipliers": floquet_multipliers(M),
-        "return_gap": float(np.max(np.abs(yT[:2] - x0[:2]))),
-        "wall_time_s": wall,
-    }
-
-
-def multiplier_distance(a: np.ndarray, b: np.ndarray) -> float:
-    """Max distance between two multiplier sets matched greedily (nearest pairs)."""
-    a, b = list(np.asarray(a, complex)), list(np.asarray(b, complex))
-    if len(a) != len(b):
-        raise InvalidParameterError("multipliers", (len(a), len(b)), "sets of equal size")
-    worst = 0.0
-    for x in a:
-        j = int(np.argmin([abs(x - y) for y in b]))
-        worst = max(worst, abs(x - b.pop(j)))
-    return float(worst)
+    return VariationalMonodromy(
+        monodromy=M,
+        multipliers=floquet_multipliers(M),
+        return_gap=float(np.max(np.abs(yT[:2] - x0[:2]))),
+        wall_time_s=wall,
+        integrator=method,
+    )
 
 
 # --------------------------------------------------------------------------- the analysis
@@ -267,7 +259,7 @@ class FloquetAnalysis:
         Wall times of the pieces.
     """
 
-    orbit: object
+    orbit: PeriodicOrbit
     multipliers: np.ndarray
     nontrivial: np.ndarray
     refined_multipliers: np.ndarray | None
@@ -343,7 +335,7 @@ class FloquetAnalysis:
 
 
 def floquet_analysis(
-    orbit, *, refine: bool = True, refine_factor: int = 2, crosscheck: bool = True
+    orbit: PeriodicOrbit, *, refine: bool = True, refine_factor: int = 2, crosscheck: bool = True
 ) -> FloquetAnalysis:
     """The multipliers of ``orbit`` with their accuracy indicators.
 
@@ -359,8 +351,6 @@ def floquet_analysis(
     crosscheck
         Also integrate the variational equations with CVODES and report the difference.
     """
-    from .collocation import PeriodicOrbit, periodic_orbit
-
     require("orbit", orbit, PeriodicOrbit)
     for name, v in (("refine", refine), ("crosscheck", crosscheck)):
         if not isinstance(v, bool):
@@ -388,11 +378,11 @@ def floquet_analysis(
     var_mu = diff = mdiff = None
     if crosscheck:
         var = variational_monodromy(orbit)
-        var_mu = var["multipliers"]
+        var_mu = var.multipliers
         diff = multiplier_distance(mu, var_mu)
-        mdiff = float(np.max(np.abs(var["monodromy"] - orbit.monodromy)))
-        stats["variational_wall_time_s"] = var["wall_time_s"]
-        stats["variational_return_gap"] = var["return_gap"]
+        mdiff = float(np.max(np.abs(var.monodromy - orbit.monodromy)))
+        stats["variational_wall_time_s"] = var.wall_time_s
+        stats["variational_return_gap"] = var.return_gap
     det_velocity = float(np.linalg.det(orbit.monodromy[:2, :2]))
     return FloquetAnalysis(
         orbit=orbit,

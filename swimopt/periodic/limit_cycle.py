@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._validation import check_positive
 from ..errors import InvalidParameterError
 from ..sleigh.params import CosineTorque, SleighParams, Slip
 from .balance import HarmonicLayout, balance_function, mean_speed_function
@@ -27,7 +28,8 @@ class LimitCycle:
     harmonics
         ``K``, the number of harmonics of each velocity.
     torque
-        The forcing ``A cos(Omega t)``.
+        The forcing ``A cos(Omega t)``, or ``None`` when it is unknown (a limit cycle
+        fitted from a record without the torque amplitude).
     slip
         The prescribed slip (12).
     params
@@ -35,14 +37,35 @@ class LimitCycle:
     stats
         Solver statistics: ``status``, ``iterations``, ``wall_time_s``, ``solver``,
         and ``balance_residual`` (max-norm of the balance equations at the solution).
+    Omega
+        The forcing frequency [rad/time]: ``torque.Omega``, and required when
+        ``torque`` is ``None``.
     """
 
     coefficients: np.ndarray
     harmonics: int
-    torque: CosineTorque
+    torque: CosineTorque | None
     slip: Slip
     params: SleighParams | None = None
     stats: dict = field(default_factory=dict)
+    Omega: float | None = None
+
+    def __post_init__(self) -> None:
+        if self.torque is not None:
+            if self.Omega is not None and self.Omega != self.torque.Omega:
+                raise InvalidParameterError(
+                    "Omega", self.Omega, f"torque.Omega={self.torque.Omega}"
+                )
+            object.__setattr__(self, "Omega", self.torque.Omega)
+        elif self.Omega is None:
+            raise InvalidParameterError("Omega", None, "the forcing frequency when torque is None")
+        else:
+            object.__setattr__(self, "Omega", check_positive("Omega", self.Omega))
+
+    @property
+    def A(self) -> float | None:
+        """The torque amplitude [torque], or ``None`` when unknown."""
+        return None if self.torque is None else self.torque.A
 
     # ------------------------------------------------------------ coefficients
     @property
@@ -50,12 +73,8 @@ class LimitCycle:
         return HarmonicLayout(self.harmonics)
 
     @property
-    def Omega(self) -> float:
-        return self.torque.Omega
-
-    @property
     def period(self) -> float:
-        return 2.0 * math.pi / self.torque.Omega
+        return 2.0 * math.pi / self.Omega
 
     @property
     def u_c(self) -> float:
@@ -116,6 +135,8 @@ class LimitCycle:
         P = params or self.params
         if P is None:
             raise InvalidParameterError("params", None, "a SleighParams (the cycle has none)")
+        if self.torque is None:
+            raise AttributeError("balance_residual needs the torque: this cycle's is unknown")
         e = balance_function(self.harmonics)(
             self.coefficients,
             P.as_vector(),
@@ -171,7 +192,8 @@ class LimitCycle:
             "B_x": self.B_x,
             "A_w": self.A_w,
             "B_w": self.B_w,
-            "torque": self.torque.to_dict(),
+            "torque": None if self.torque is None else self.torque.to_dict(),
+            "Omega": self.Omega,
             "slip": self.slip.to_dict(),
             "stats": {k: v for k, v in self.stats.items() if _jsonable(v)},
         }

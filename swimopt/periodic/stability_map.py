@@ -31,14 +31,20 @@ import os
 import time
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 from tqdm.auto import tqdm
 
+if TYPE_CHECKING:  # xarray is imported on first use (import cost)
+    import xarray as xr
+
 from .._validation import check_array, check_int
 from ..errors import ConvergenceError, InvalidParameterError
 from ..sleigh.params import CosineTorque, SleighParams, Slip, require, resolve_slip
+from .balance import HarmonicLayout
 from .collocation import SCHEMES, PeriodicOrbit, periodic_orbit, unknown_index
+from .grid import harmonic_balance_grid
 
 __all__ = ["StabilityMap", "bifurcation_flags", "stability_map"]
 
@@ -71,7 +77,7 @@ class StabilityMap:
         hold the sleigh, the slip direction, the discretization and the wall time.
     """
 
-    dataset: object
+    dataset: xr.Dataset
 
     @property
     def wall_time_s(self) -> float:
@@ -287,8 +293,6 @@ def stability_map(
     InvalidParameterError
         For bad arguments (also when a checkpoint belongs to a different map).
     """
-    import xarray as xr
-
     require("params", params, SleighParams)
     slip = resolve_slip(slip)
     A_arr = check_array("A_values", A_values, ndim=1, min_length=1)
@@ -311,9 +315,30 @@ def stability_map(
     if not isinstance(progress, bool):
         raise InvalidParameterError("progress", progress, "True or False")
 
-    nS, nW, nA = S_arr.size, W_arr.size, A_arr.size
-    shape = (nS, nW, nA)
-    arrays = {
+    arrays = _empty_arrays((S_arr.size, W_arr.size, A_arr.size), N)
+    signature = _signature(params, slip, A_arr, W_arr, S_arr, N, d, scheme, K)
+    ckpt = None if checkpoint is None else Path(checkpoint)
+    if ckpt is not None and ckpt.exists():
+        arrays = _load_checkpoint(ckpt, signature, arrays)
+
+    wall = _sweep(
+        params, slip, S_arr, A_arr, W_arr, (N, d, scheme), arrays, ckpt, signature, progress
+    )
+    _hb_errors(params, slip, S_arr, A_arr, W_arr, K, N, arrays)
+    elapsed = float(arrays["elapsed"][0] + time.perf_counter() - wall)
+
+    attrs = {"intervals": N, "degree": d, "scheme": scheme, "hb_harmonics": K}
+    return StabilityMap(
+        dataset=_dataset(
+            params, slip, S_arr, A_arr, W_arr, arrays, attrs | {"wall_time_s": elapsed}
+        )
+    )
+
+
+def _empty_arrays(shape: tuple[int, int, int], N: int) -> dict[str, np.ndarray]:
+    """The map's result arrays over ``(slip_scale, Omega, A)``, unfilled."""
+    nS, nW, _ = shape
+    return {
         "converged": np.zeros(shape, bool),
         "u_c": np.full(shape, np.nan),
         "mean_speed": np.full(shape, np.nan),
@@ -329,11 +354,13 @@ def stability_map(
         "row_done": np.zeros((nS, nW), bool),
         "elapsed": np.zeros(1),
     }
-    signature = _signature(params, slip, A_arr, W_arr, S_arr, N, d, scheme, K)
-    ckpt = None if checkpoint is None else Path(checkpoint)
-    if ckpt is not None and ckpt.exists():
-        arrays = _load_checkpoint(ckpt, signature, arrays)
 
+
+def _sweep(params, slip, S_arr, A_arr, W_arr, mesh, arrays, ckpt, signature, progress) -> float:
+    """Solve the rows not yet done (continuation along increasing ``|A|``), checkpointing
+    each finished row; returns the wall clock at the last checkpoint."""
+    N, d, scheme = mesh
+    nS, nW = S_arr.size, W_arr.size
     order = np.argsort(np.abs(A_arr), kind="stable")
     rows = [(s, j) for s in range(nS) for j in range(nW)]
     wall = time.perf_counter()
@@ -368,9 +395,14 @@ def stability_map(
             bar.update(1)
     finally:
         bar.close()
-    _hb_errors(params, slip, S_arr, A_arr, W_arr, K, N, arrays)
-    elapsed = float(arrays["elapsed"][0] + time.perf_counter() - wall)
+    return wall
 
+
+def _dataset(params, slip, S_arr, A_arr, W_arr, arrays, attrs) -> xr.Dataset:
+    """The filled arrays, the bifurcation flags and the stability as an xarray Dataset."""
+    import xarray as xr
+
+    N = attrs["intervals"]
     mu = arrays["mu_real"] + 1j * arrays["mu_imag"]
     ok = arrays["converged"]
     flags = bifurcation_flags(mu, ok)
@@ -416,14 +448,10 @@ def stability_map(
             "alpha": params.alpha,
             "A_y": slip.A_y,
             "B_y": slip.B_y,
-            "intervals": N,
-            "degree": d,
-            "scheme": scheme,
-            "hb_harmonics": K,
-            "wall_time_s": elapsed,
+            **attrs,
         },
     )
-    return StabilityMap(dataset=ds)
+    return ds
 
 
 def _solve_point(params, torque, slip, N, d, scheme, prev) -> PeriodicOrbit | None:
@@ -477,9 +505,6 @@ def _record(arrays, idx, orbit: PeriodicOrbit) -> None:
 def _hb_errors(params, slip, S_arr, A_arr, W_arr, K, N, arrays) -> None:
     """HB over the whole grid at once (vectorized Newton, :mod:`.grid`), compared with the
     collocation orbits at their mesh points, the phases ``2 pi k / N`` for every ``Omega``."""
-    from .balance import HarmonicLayout
-    from .grid import harmonic_balance_grid
-
     L = HarmonicLayout(K)
     Ux, _, Wb, _ = L.basis(2.0 * np.pi * np.arange(N) / N)
     for s, scale in enumerate(S_arr):

@@ -105,8 +105,8 @@ def _bracket_peak(params, Omega, slip, K, A_start: float, A_max: float):
 
 def peak_speed(
     params: SleighParams,
-    Omega: float,
     *,
+    Omega: float,
     slip: Slip | None = None,
     harmonics: int = 1,
     A_max: float | None = None,
@@ -160,8 +160,8 @@ def _peak_cached(params, Omega, slip, K, A_max) -> SpeedPeak:
 def amplitude_for_speed(
     params: SleighParams,
     v_ref: float,
-    Omega: float,
     *,
+    Omega: float,
     slip: Slip | None = None,
     harmonics: int = 1,
     A_max: float | None = None,

@@ -169,7 +169,7 @@ def _refinement(params, torque, s: FloquetSettings, Ns):
                     "intervals": N,
                     "order": orbit.order,
                     "state_error": err,
-                    "multiplier_error": multiplier_distance(orbit.multipliers, var["multipliers"]),
+                    "multiplier_error": multiplier_distance(orbit.multipliers, var.multipliers),
                     "defect": orbit.stats["defect"],
                 }
             )
@@ -229,7 +229,7 @@ def _crosscheck(params, sets, s: FloquetSettings):
                 "multipliers": [[float(z.real), float(z.imag)] for z in fa.multipliers],
                 "spectral_radius": fa.spectral_radius,
                 "cvodes_difference": fa.crosscheck_difference,
-                "scipy_difference": multiplier_distance(fa.multipliers, sc["multipliers"]),
+                "scipy_difference": multiplier_distance(fa.multipliers, sc.multipliers),
                 "refinement_change": fa.refinement_change,
                 "liouville_error": fa.liouville_error,
                 "hb5_error": hb["orbit_error"],
@@ -314,9 +314,7 @@ def build_floquet_report(problem, out_dir, *, quick: bool = False, progress: boo
     # time of one orbit with its multipliers once the solver exists (the first call above
     # built the CasADi functions)
     timing = periodic_orbit(P, torque, intervals=s.intervals, degree=s.degree, scheme=s.scheme)
-    object.__setattr__(
-        orbit, "stats", orbit.stats | {"warm_wall_time_s": timing.stats["wall_time_s"]}
-    )
+    orbit = orbit.with_stats(warm_wall_time_s=timing.stats["wall_time_s"])
     hb = hb_accuracy(orbit, harmonics=tuple(s.hb_harmonics))
     hb1 = harmonic_balance(P, torque, harmonics=1)
 

@@ -15,6 +15,7 @@ from ..controllers import HeadingSchedule, IntegralHeading
 from ..controllers.design import integral_gain
 from ..periodic.tracking import amplitude_for_speed
 from ..sleigh import simulate
+from ..torque import CosineTorque
 from .base import Comparison, RunOutput, pyplot, run_folder, save_figure
 from .base import settings_from_table as _from_table
 
@@ -88,15 +89,14 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) -
     s: Settings = problem.settings
     out_dir = run_folder(problem, out_dir)
     P, slip, Omega = problem.sleigh, problem.slip, problem.forcing.Omega
-    lc = amplitude_for_speed(P, s.v_ref, Omega, slip=slip, harmonics=s.harmonics)
+    lc = amplitude_for_speed(P, s.v_ref, slip=slip, harmonics=s.harmonics, Omega=Omega)
     if s.K_I is None:
         turn = abs(s.headings[-1][1] - s.headings[-2][1]) if len(s.headings) > 1 else 90.0
         K_I = integral_gain(lc, samples_per_period=s.samples_per_period, step_deg=turn).K_I
     else:
         K_I = s.K_I
     ctrl = IntegralHeading(
-        A=lc.torque.A,
-        Omega=Omega,
+        CosineTorque(A=lc.torque.A, Omega=Omega),
         K_I=K_I,
         schedule=s.schedule,
         samples_per_period=s.samples_per_period,

@@ -81,7 +81,7 @@ class SleighModel:
     >>> model.rhs(0.0, [0.2, 0.1, 0, 0, 0], tau=1.0)  # doctest: +SKIP
     """
 
-    def __init__(self, params: SleighParams, slip: Slip | None = None, Omega: float = 1.0):
+    def __init__(self, params: SleighParams, *, slip: Slip | None = None, Omega: float = 1.0):
         require("params", params, SleighParams)
         self.params = params
         self.slip = resolve_slip(slip)
@@ -130,7 +130,7 @@ def to_iosystem(
     """
     import control
 
-    model = SleighModel(params, slip, Omega)
+    model = SleighModel(params, slip=slip, Omega=Omega)
 
     def updfcn(t, x, u, _params=None):
         return model.rhs(t, x, float(np.atleast_1d(u)[0]))

@@ -118,18 +118,8 @@ def simulate(
     slip = resolve_slip(slip)
     t_final = check_positive("t_final", t_final)
     points_per_period = check_int("points_per_period", points_per_period, low=8)
-    rtol = float(check_positive("rtol", rtol))
-    atol = float(check_positive("atol", atol))
-    if rtol > 1e-2:
-        raise InvalidParameterError("rtol", rtol, "in (0, 1e-2]")
-    if atol > 1e-2:
-        raise InvalidParameterError("atol", atol, "in (0, 1e-2]")
-    if x0 is None:
-        s0 = np.zeros(5)
-    else:
-        s0 = check_array("x0", x0, ndim=1)
-        if s0.shape != (5,):
-            raise InvalidParameterError("x0", x0, "5 numbers (u_x, omega, x, y, theta)")
+    rtol, atol = _check_tolerance("rtol", rtol), _check_tolerance("atol", atol)
+    s0 = _initial_state(x0)
     Omega = check_positive("controller.Omega", ctrl.Omega)
     period = 2.0 * math.pi / Omega
 
@@ -141,7 +131,6 @@ def simulate(
     wall = _time.perf_counter()
     if ctrl.sample_time is None:
         n_samples = 1
-        step = period
         sub = points_per_period
         n_steps = max(1, math.ceil(t_final / period - 1e-9))
         first = ctrl.command(PlantState.from_vector(0.0, s0))
@@ -151,35 +140,9 @@ def simulate(
         commands = [first]
         cmd_index = np.zeros(t.size, dtype=int)
     else:
-        step = check_positive("controller.sample_time", ctrl.sample_time)
-        n_samples = max(1, round(period / step))
-        if abs(n_samples * step - period) > 1e-9 * period:
-            raise InvalidParameterError(
-                "controller.sample_time", step, f"a whole fraction of the period T={period:.6g}"
-            )
-        sub = max(1, math.ceil(points_per_period / n_samples))
-        n_steps = math.ceil(t_final / step - 1e-9)
-        F = _step_integrator(step, sub, rtol, atol)
-        S = np.empty((n_steps * sub + 1, 5))
-        S[0] = s0
-        cmd_index = np.zeros(n_steps * sub + 1, dtype=int)
-        commands: list[TorqueCommand] = []
-        s = s0
-        for k in tqdm(range(n_steps), desc="simulate", disable=not progress, unit="step"):
-            t_k = k * step
-            cmd = ctrl.command(PlantState.from_vector(t_k, s))
-            commands.append(cmd)
-            p = STEP.pack(t_start=t_k, model=model_parameters(cmd))
-            try:
-                out = np.asarray(F(x0=s, p=p)["xf"]).T
-            except RuntimeError as exc:
-                raise SimulationError(f"CVODES failed: {exc}", time=t_k, step=k) from None
-            if not np.all(np.isfinite(out)):
-                raise SimulationError("non-finite state", time=t_k, step=k)
-            S[k * sub + 1 : (k + 1) * sub + 1] = out
-            cmd_index[k * sub + 1 : (k + 1) * sub + 1] = k
-            s = out[-1]
-        t = step * np.arange(n_steps * sub + 1) / sub
+        t, S, commands, cmd_index, n_samples, sub, n_steps = _feedback_run(
+            ctrl, model_parameters, s0, t_final, period, points_per_period, rtol, atol, progress
+        )
     wall = _time.perf_counter() - wall
 
     amp = np.array([c.amplitude for c in commands])[cmd_index]
@@ -208,6 +171,60 @@ def simulate(
             "feedback_steps": 0 if ctrl.sample_time is None else n_steps,
         },
     )
+
+
+def _check_tolerance(name: str, value: float) -> float:
+    value = float(check_positive(name, value))
+    if value > 1e-2:
+        raise InvalidParameterError(name, value, "in (0, 1e-2]")
+    return value
+
+
+def _initial_state(x0) -> np.ndarray:
+    """``(u_x, omega, x, y, theta)`` at ``t = 0``; at rest at the origin by default."""
+    if x0 is None:
+        return np.zeros(5)
+    s0 = check_array("x0", x0, ndim=1)
+    if s0.shape != (5,):
+        raise InvalidParameterError("x0", x0, "5 numbers (u_x, omega, x, y, theta)")
+    return s0
+
+
+def _feedback_run(
+    ctrl, model_parameters, s0, t_final, period, points_per_period, rtol, atol, progress
+):
+    """Step from one sampling instant to the next with the held command; returns the grid,
+    the states, the commands, which command holds at each output, and the step counts."""
+    step = check_positive("controller.sample_time", ctrl.sample_time)
+    n_samples = max(1, round(period / step))
+    if abs(n_samples * step - period) > 1e-9 * period:
+        raise InvalidParameterError(
+            "controller.sample_time", step, f"a whole fraction of the period T={period:.6g}"
+        )
+    sub = max(1, math.ceil(points_per_period / n_samples))
+    n_steps = math.ceil(t_final / step - 1e-9)
+    F = _step_integrator(step, sub, rtol, atol)
+    S = np.empty((n_steps * sub + 1, 5))
+    S[0] = s0
+    cmd_index = np.zeros(n_steps * sub + 1, dtype=int)
+    commands: list[TorqueCommand] = []
+    s = s0
+    for k in tqdm(range(n_steps), desc="simulate", disable=not progress, unit="step"):
+        t_k = k * step
+        cmd = ctrl.command(PlantState.from_vector(t_k, s))
+        commands.append(cmd)
+        p = STEP.pack(t_start=t_k, model=model_parameters(cmd))
+        try:
+            out = np.asarray(F(x0=s, p=p)["xf"]).T
+        except RuntimeError as exc:
+            raise SimulationError(f"CVODES failed: {exc}", time=t_k, step=k) from None
+        if not np.all(np.isfinite(out)):
+            raise SimulationError("non-finite state", time=t_k, step=k)
+        S[k * sub + 1 : (k + 1) * sub + 1] = out
+        cmd_index[k * sub + 1 : (k + 1) * sub + 1] = k
+        s = out[-1]
+    t = step * np.arange(n_steps * sub + 1) / sub
+    return t, S, commands, cmd_index, n_samples, sub, n_steps
 
 
 def _open_loop(p, s0, t_final, period, n_per, rtol, atol):

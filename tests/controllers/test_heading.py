@@ -8,16 +8,16 @@ import pytest
 from swimopt import InvalidParameterError
 from swimopt.controllers import HeadingSchedule, IntegralHeading, OpenLoop, PlantState
 from swimopt.periodic.tracking import amplitude_for_speed
-from swimopt.sleigh import SleighParams, Slip, simulate
+from swimopt.sleigh import CosineTorque, SleighParams, Slip, simulate
 
 P = SleighParams(m=1.0, b=1.0, c=0.5, I=1.0)
 SLIP = Slip(A_y=0.03, B_y=0.03)
 
 
 def test_fig3_maneuver_settles_on_target():
-    lc = amplitude_for_speed(P, 0.2, 1.0, slip=SLIP)
+    lc = amplitude_for_speed(P, 0.2, slip=SLIP, Omega=1.0)
     schedule = HeadingSchedule.from_degrees([(0.0, 0.0), (150.0, 90.0)])
-    ctrl = IntegralHeading(A=lc.torque.A, Omega=1.0, K_I=0.0016, schedule=schedule)
+    ctrl = IntegralHeading(CosineTorque(A=lc.torque.A, Omega=1.0), K_I=0.0016, schedule=schedule)
     traj = simulate(P, ctrl, 450.0, slip=SLIP)
     pa = traj.period_averages()
     tail = pa.t_end > 450.0 - 5 * traj.period
@@ -31,7 +31,7 @@ def test_fig3_maneuver_settles_on_target():
 
 
 def test_window_integral_is_exact_for_a_periodic_signal():
-    ctrl = IntegralHeading(A=0.0, Omega=2.0, K_I=1.0, samples_per_period=16)
+    ctrl = IntegralHeading(CosineTorque(A=0.0, Omega=2.0), K_I=1.0, samples_per_period=16)
     ctrl.reset()
     for k in range(40):
         t = k * ctrl.sample_time
@@ -46,11 +46,11 @@ def test_schedule_lookup_and_validation():
     with pytest.raises(InvalidParameterError, match="times"):
         HeadingSchedule(times=(0.0, 5.0, 5.0), headings=(0.0, 1.0, 2.0))
     with pytest.raises(InvalidParameterError, match=r"times\[0\]"):
-        HeadingSchedule(times=(1.0,), headings=(0.0,))
+        HeadingSchedule(times=(1.0), headings=(0.0))
     with pytest.raises(InvalidParameterError, match="headings"):
-        HeadingSchedule(times=(0.0, 1.0), headings=(0.0,))
+        HeadingSchedule(times=(0.0, 1.0), headings=(0.0))
     with pytest.raises(InvalidParameterError, match=r"headings\[0\]"):
-        HeadingSchedule(times=(0.0,), headings=(math.nan,))
+        HeadingSchedule(times=(0.0), headings=(math.nan))
 
 
 @pytest.mark.parametrize(
@@ -58,16 +58,22 @@ def test_schedule_lookup_and_validation():
     [
         ({"K_I": -1.0}, "K_I"),
         ({"K_I": math.nan}, "K_I"),
-        ({"Omega": 0.0}, "Omega"),
+        ({"torque": 1.0}, "torque"),
         ({"samples_per_period": 2}, "samples_per_period"),
         ({"samples_per_period": 8.5}, "samples_per_period"),
-        ({"A": math.inf}, "A"),
     ],
 )
 def test_integral_heading_rejects_bad_settings(kwargs, name):
-    base = {"A": 1.0, "Omega": 1.0, "K_I": 0.01}
+    base = {"torque": CosineTorque(A=1.0, Omega=1.0), "K_I": 0.01}
     with pytest.raises(InvalidParameterError, match=name):
         IntegralHeading(**(base | kwargs))
+
+
+def test_integral_heading_takes_the_forcing_as_a_cosine_torque():
+    law = IntegralHeading(CosineTorque(A=0.7, Omega=2.0), K_I=0.01)
+    assert (law.A, law.Omega, law.torque) == (0.7, 2.0, CosineTorque(A=0.7, Omega=2.0))
+    with pytest.raises(TypeError):  # separate floats are no longer accepted
+        IntegralHeading(A=1.0, Omega=1.0, K_I=0.01)
 
 
 def test_open_loop_validation():

@@ -14,7 +14,7 @@ def fig3():
     """The Fig. 3 maneuver: m=b=1, c=0.5, I=1, Omega=1, slip 0.03/0.03, v=0.2, 0 -> 90 deg."""
     params = SleighParams(m=1.0, b=1.0, c=0.5, I=1.0)
     slip = Slip(A_y=0.03, B_y=0.03)
-    lc = amplitude_for_speed(params, 0.2, 1.0, slip=slip)
+    lc = amplitude_for_speed(params, 0.2, slip=slip, Omega=1.0)
     schedule = HeadingSchedule.from_degrees([(0.0, 0.0), (T_TURN, 90.0)])
     return {
         "params": params,

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from swimopt.controllers.design import (
+    TurnDesign,
     averaged_heading_damping,
     averaged_heading_loop,
     design_turn,
@@ -20,7 +21,7 @@ from swimopt.controllers.mpc import MPCController
 from swimopt.controllers.saturation import TorqueLimit
 from swimopt.errors import InfeasibleTargetError, InvalidParameterError
 from swimopt.sleigh import simulate
-from swimopt.torque import TorqueCommand
+from swimopt.torque import CosineTorque, TorqueCommand
 
 
 def _heading_metrics(traj, target_deg, t_turn, band_deg=2.0):
@@ -62,7 +63,9 @@ def test_designed_gain_predicts_the_closed_loop(fig3, criterion, pm):
     if criterion == "phase_margin":
         assert design.phase_margin_deg == pytest.approx(pm, abs=0.05)
     assert design.spectral_radius < 1
-    ctrl = IntegralHeading(A=fig3["A"], Omega=1.0, K_I=design.K_I, schedule=fig3["schedule"])
+    ctrl = IntegralHeading(
+        CosineTorque(A=fig3["A"], Omega=1.0), K_I=design.K_I, schedule=fig3["schedule"]
+    )
     traj = simulate(fig3["params"], ctrl, 200.0, slip=fig3["slip"], points_per_period=32)
     overshoot, settle = _heading_metrics(traj, 90.0, fig3["t_turn"])
     # the averaged linear model against the nonlinear closed loop: overshoot within 2
@@ -85,14 +88,24 @@ def test_loop_is_python_control_discrete(fig3):
 
 def test_design_turn_returns_ready_controllers(fig3):
     p, sl, sch, A = fig3["params"], fig3["slip"], fig3["schedule"], fig3["A"]
-    c = design_turn(p, 0.2, 1.0, sch, slip=sl)
+    turn = design_turn(p, 0.2, sch, Omega=1.0, slip=sl)
+    assert isinstance(turn, TurnDesign) and turn.method == "integral"
+    c = turn.controller
     assert isinstance(c, IntegralHeading)
-    assert c.A == pytest.approx(A, rel=1e-9)
-    assert c.K_I == c.design.K_I
-    c = design_turn(p, 0.2, 1.0, sch, slip=sl, tau_max=1.1 * A)
+    assert c.A == pytest.approx(A, rel=1e-9) and turn.A == c.A
+    assert c.K_I == turn.gain.K_I == turn.K_I
+    assert not hasattr(c, "design") and not hasattr(c, "limit_cycle")  # nothing attached
+    with pytest.raises(AttributeError):
+        turn.controller = None  # frozen
+    c = design_turn(p, 0.2, sch, Omega=1.0, slip=sl, tau_max=1.1 * A).controller
     assert isinstance(c, TorqueLimit)
     assert c.tau_max == pytest.approx(1.1 * A)
-    m = design_turn(p, 0.2, 1.0, sch, slip=sl, method="mpc", tau_max=1.1 * A, horizon_periods=3)
+    turn = design_turn(
+        p, 0.2, sch, Omega=1.0, slip=sl, method="mpc", tau_max=1.1 * A, horizon_periods=3
+    )
+    assert turn.gain is None and turn.K_I is None
+    assert turn.A == pytest.approx(A, rel=1e-9)
+    m = turn.controller
     assert isinstance(m, MPCController)
     assert m.horizon_periods == 3
     assert m.sample_time * 8 == pytest.approx(2 * math.pi)
@@ -101,18 +114,18 @@ def test_design_turn_returns_ready_controllers(fig3):
 def test_design_turn_errors(fig3):
     p, sl, sch, A = fig3["params"], fig3["slip"], fig3["schedule"], fig3["A"]
     with pytest.raises(InvalidParameterError) as info:
-        design_turn(p, 0.2, 1.0, sch, method="pid")
+        design_turn(p, 0.2, sch, Omega=1.0, method="pid")
     assert info.value.name == "method"
     with pytest.raises(InvalidParameterError) as info:
-        design_turn(p, 0.2, 1.0, sch, slip=sl, tau_max=0.9 * A)
+        design_turn(p, 0.2, sch, Omega=1.0, slip=sl, tau_max=0.9 * A)
     assert info.value.name == "tau_max"
     with pytest.raises(InvalidParameterError) as info:
-        design_turn(p, 0.2, 1.0, sch, horizon_periods=3)
+        design_turn(p, 0.2, sch, Omega=1.0, horizon_periods=3)
     assert info.value.name == "mpc_options"
     with pytest.raises(InfeasibleTargetError):
-        design_turn(p, 5.0, 1.0, sch)
+        design_turn(p, 5.0, sch, Omega=1.0)
     with pytest.raises(InvalidParameterError) as info:
-        design_turn(p, -0.2, 1.0, sch)
+        design_turn(p, -0.2, sch, Omega=1.0)
     assert info.value.name == "v_ref"
     with pytest.raises(InvalidParameterError) as info:
         integral_gain(fig3["lc"], criterion="fast")
@@ -127,10 +140,10 @@ def test_design_turn_errors(fig3):
 
 def test_torque_limit_clips_and_is_transparent_below_the_limit(fig3):
     A = fig3["A"]
-    law = IntegralHeading(A=A, Omega=1.0, K_I=0.01, schedule=fig3["schedule"])
+    law = IntegralHeading(CosineTorque(A=A, Omega=1.0), K_I=0.01, schedule=fig3["schedule"])
     free = simulate(fig3["params"], law, 90.0, slip=fig3["slip"], points_per_period=128)
     loose = TorqueLimit(
-        IntegralHeading(A=A, Omega=1.0, K_I=0.01, schedule=fig3["schedule"]), 10 * A
+        IntegralHeading(CosineTorque(A=A, Omega=1.0), K_I=0.01, schedule=fig3["schedule"]), 10 * A
     )
     same = simulate(fig3["params"], loose, 90.0, slip=fig3["slip"], points_per_period=128)
     n = min(same.t.size, free.t.size)  # same grid; the runs may end one sample apart
@@ -139,7 +152,7 @@ def test_torque_limit_clips_and_is_transparent_below_the_limit(fig3):
     assert np.max(np.abs(same.theta[:n] - free.theta[:n])) < 1e-6
     tau_max = 1.02 * A
     tight = TorqueLimit(
-        IntegralHeading(A=A, Omega=1.0, K_I=0.01, schedule=fig3["schedule"]), tau_max
+        IntegralHeading(CosineTorque(A=A, Omega=1.0), K_I=0.01, schedule=fig3["schedule"]), tau_max
     )
     clipped = simulate(fig3["params"], tight, 90.0, slip=fig3["slip"], points_per_period=128)
     assert np.max(np.abs(free.tau)) > tau_max
@@ -155,7 +168,7 @@ def test_torque_limit_errors(fig3):
         TorqueLimit(OpenLoop(A=1.0, Omega=1.0), 2.0)
     assert info.value.name == "controller.sample_time"
     with pytest.raises(InvalidParameterError) as info:
-        TorqueLimit(IntegralHeading(A=1.0, Omega=1.0, K_I=0.0), 0.0)
+        TorqueLimit(IntegralHeading(CosineTorque(A=1.0, Omega=1.0), K_I=0.0), 0.0)
     assert info.value.name == "tau_max"
     with pytest.raises(InvalidParameterError) as info:
         TorqueLimit("law", 1.0)

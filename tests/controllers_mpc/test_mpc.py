@@ -13,7 +13,7 @@ import pytest
 from swimopt.controllers.mpc import MPCController, MPCWeights, feedforward_torque, mpc_objective
 from swimopt.errors import ConvergenceError, InvalidParameterError
 from swimopt.sleigh import simulate
-from swimopt.torque import PlantState, TorqueCommand
+from swimopt.torque import CosineTorque, PlantState, TorqueCommand
 
 
 def _settling_time(traj, target_deg, t_turn, band_deg=2.0):
@@ -31,8 +31,7 @@ def limited_run(fig3):
     tau_max = 1.1 * fig3["A"]
     mpc = MPCController(
         fig3["params"],
-        A=fig3["A"],
-        Omega=1.0,
+        CosineTorque(A=fig3["A"], Omega=1.0),
         v_ref=0.2,
         schedule=fig3["schedule"],
         slip=fig3["slip"],
@@ -63,7 +62,11 @@ def test_fig3_turn_with_binding_torque_limit(fig3, limited_run):
 
 def test_unlimited_mpc_swims_at_the_reference_speed_straight(fig3):
     mpc = MPCController(
-        fig3["params"], A=fig3["A"], Omega=1.0, v_ref=0.2, schedule=0.0, slip=fig3["slip"]
+        fig3["params"],
+        CosineTorque(A=fig3["A"], Omega=1.0),
+        v_ref=0.2,
+        schedule=0.0,
+        slip=fig3["slip"],
     )
     traj = simulate(fig3["params"], mpc, 60.0, slip=fig3["slip"])
     pa = traj.period_averages()
@@ -90,8 +93,7 @@ def test_feedforward_fundamental_is_A():
 def test_nlp_cost_matches_an_independent_rollout(fig3):
     mpc = MPCController(
         fig3["params"],
-        A=fig3["A"],
-        Omega=1.0,
+        CosineTorque(A=fig3["A"], Omega=1.0),
         v_ref=0.2,
         schedule=fig3["schedule"],
         slip=fig3["slip"],
@@ -103,8 +105,7 @@ def test_nlp_cost_matches_an_independent_rollout(fig3):
     # the optimum, evaluated by single shooting in numpy, has the NLP's cost...
     mpc2 = MPCController(
         fig3["params"],
-        A=fig3["A"],
-        Omega=1.0,
+        CosineTorque(A=fig3["A"], Omega=1.0),
         v_ref=0.2,
         schedule=fig3["schedule"],
         slip=fig3["slip"],
@@ -129,8 +130,7 @@ def test_prediction_matches_the_plant(fig3):
     # the RK4 model of the NLP against CVODES (rtol 1e-10) on the same held torques
     mpc = MPCController(
         fig3["params"],
-        A=fig3["A"],
-        Omega=1.0,
+        CosineTorque(A=fig3["A"], Omega=1.0),
         v_ref=0.2,
         schedule=0.0,
         slip=fig3["slip"],
@@ -163,8 +163,7 @@ def test_rotor_speed_limit_is_respected_and_reported(fig3):
     I_r = 0.5
     mpc = MPCController(
         fig3["params"],
-        A=fig3["A"],
-        Omega=1.0,
+        CosineTorque(A=fig3["A"], Omega=1.0),
         v_ref=0.2,
         schedule=fig3["schedule"],
         slip=fig3["slip"],
@@ -186,8 +185,7 @@ def test_rotor_speed_limit_is_respected_and_reported(fig3):
     # is met by giving up speed: the constraint wins over the speed cost
     tight = MPCController(
         fig3["params"],
-        A=fig3["A"],
-        Omega=1.0,
+        CosineTorque(A=fig3["A"], Omega=1.0),
         v_ref=0.2,
         schedule=0.0,
         slip=fig3["slip"],
@@ -202,8 +200,7 @@ def test_rotor_speed_limit_is_respected_and_reported(fig3):
 def test_failed_solves_raise_convergence_error(fig3):
     mpc = MPCController(
         fig3["params"],
-        A=fig3["A"],
-        Omega=1.0,
+        CosineTorque(A=fig3["A"], Omega=1.0),
         v_ref=0.2,
         slip=fig3["slip"],
         max_iter=1,
@@ -228,14 +225,14 @@ def test_failed_solves_raise_convergence_error(fig3):
         ({"weights": {"heading": 1.0}}, "weights"),
         ({"preview": "yes"}, "preview"),
         ({"jit": 1}, "jit"),
-        ({"A": -1.0}, "A"),
+        ({"torque": CosineTorque(A=-1.0, Omega=1.0)}, "torque.A"),
+        ({"torque": (1.0, 1.0)}, "torque"),
         ({"v_ref": 0.0}, "v_ref"),
-        ({"Omega": math.nan}, "Omega"),
         ({"max_iter": 0}, "max_iter"),
     ],
 )
 def test_bad_settings_raise(fig3, kwargs, name):
-    base = {"A": fig3["A"], "Omega": 1.0, "v_ref": 0.2}
+    base = {"torque": CosineTorque(A=fig3["A"], Omega=1.0), "v_ref": 0.2}
     base.update(kwargs)
     with pytest.raises(InvalidParameterError) as info:
         MPCController(fig3["params"], **base)
@@ -252,7 +249,7 @@ def test_bad_weights_raise():
 
 def test_bad_params_raise():
     with pytest.raises(InvalidParameterError) as info:
-        MPCController("sleigh", A=1.0, Omega=1.0, v_ref=0.2)
+        MPCController("sleigh", CosineTorque(A=1.0, Omega=1.0), v_ref=0.2)
     assert info.value.name == "params"
 
 

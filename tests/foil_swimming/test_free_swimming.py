@@ -24,6 +24,7 @@ from swimopt.foil.free_swimming import (
     default_swimmer,
     simulate_free,
 )
+from swimopt.torque import CosineTorque
 
 OMEGA = 2 * math.pi
 
@@ -122,7 +123,7 @@ def test_converges_in_the_time_step(swimmer):
 
 def test_resume_equals_uninterrupted(tmp_path, swimmer):
     ctrl = IntegralHeading(
-        A=DEFAULT_TORQUE, Omega=OMEGA, K_I=0.5, schedule=0.2, samples_per_period=8
+        CosineTorque(A=DEFAULT_TORQUE, Omega=OMEGA), K_I=0.5, schedule=0.2, samples_per_period=8
     )
     full = simulate_free(swimmer, ctrl, 1.5, steps_per_period=16)
     d = tmp_path / "ck"
@@ -199,7 +200,7 @@ def test_bad_swimmer_and_controller(swimmer):
     with pytest.raises(InvalidParameterError) as exc:  # 10 samples/period on 16 steps/period
         simulate_free(
             swimmer,
-            IntegralHeading(A=1.0, Omega=OMEGA, K_I=0.1, samples_per_period=10),
+            IntegralHeading(CosineTorque(A=1.0, Omega=OMEGA), K_I=0.1, samples_per_period=10),
             1.0,
             steps_per_period=16,
         )

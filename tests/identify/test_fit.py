@@ -64,7 +64,7 @@ def test_long_simulation_matches_its_own_period_averages():
     assert lc.A_x == pytest.approx(h["u_x"][1][1], abs=1e-9)
     assert lc.B_x == pytest.approx(h["u_x"][2][1], abs=1e-9)
     assert lc.stats["drift"] < 1e-7
-    assert lc.torque.A == 1.0 and lc.stats["torque_known"]
+    assert lc.torque.A == 1.0 and lc.A == 1.0
 
 
 def test_slip_is_fitted():

@@ -13,14 +13,14 @@ P = SleighParams(m=1.0, b=1.0, c=0.5, I=1.0)
 @pytest.mark.parametrize("slip", [None, Slip(A_y=0.03, B_y=0.03)])
 @pytest.mark.parametrize("v_ref", [0.1, 0.2, 0.3])
 def test_simulated_mean_speed_meets_target(v_ref, slip):
-    lc = amplitude_for_speed(P, v_ref, 1.0, slip=slip)
+    lc = amplitude_for_speed(P, v_ref, slip=slip, Omega=1.0)
     assert lc.mean_speed == pytest.approx(v_ref, rel=1e-10)
     traj = simulate(P, lc.torque, 150 * lc.period, slip=slip)
     assert abs(traj.mean_speed() - v_ref) / v_ref < 5e-3
 
 
 def test_peak_speed_is_a_maximum_of_the_simulated_speed():
-    peak = peak_speed(P, 1.0)
+    peak = peak_speed(P, Omega=1.0)
     speeds = []
     for factor in (0.8, 1.0, 1.2):
         lc_torque = peak.limit_cycle.torque.__class__(A=peak.A * factor, Omega=1.0)
@@ -30,9 +30,9 @@ def test_peak_speed_is_a_maximum_of_the_simulated_speed():
 
 
 def test_unreachable_target_reports_reachable_range():
-    peak = peak_speed(P, 1.0)
+    peak = peak_speed(P, Omega=1.0)
     with pytest.raises(InfeasibleTargetError) as err:
-        amplitude_for_speed(P, 2 * peak.speed, 1.0)
+        amplitude_for_speed(P, 2 * peak.speed, Omega=1.0)
     low, high = err.value.reachable
     assert low == 0.0 and high == pytest.approx(peak.speed)
     assert f"{peak.speed:.6g}"[:5] in str(err.value)
@@ -50,13 +50,13 @@ def test_unreachable_target_reports_reachable_range():
 )
 def test_tracking_rejects_bad_input(kwargs, name):
     with pytest.raises(InvalidParameterError, match=name):
-        amplitude_for_speed(P, kwargs["v_ref"], kwargs["Omega"])
+        amplitude_for_speed(P, kwargs["v_ref"], Omega=kwargs["Omega"])
 
 
 def test_peak_speed_rejects_bad_input():
     with pytest.raises(InvalidParameterError, match="Omega"):
-        peak_speed(P, -1.0)
+        peak_speed(P, Omega=-1.0)
     with pytest.raises(InvalidParameterError, match="harmonics"):
-        peak_speed(P, 1.0, harmonics=0)
+        peak_speed(P, harmonics=0, Omega=1.0)
     with pytest.raises(InvalidParameterError, match="params"):
-        peak_speed("sleigh", 1.0)
+        peak_speed("sleigh", Omega=1.0)

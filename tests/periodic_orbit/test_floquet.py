@@ -35,7 +35,7 @@ def test_cvodes_crosscheck_agrees_with_collocation_and_scipy(case):
     # the library's CVODES check against the test's own scipy integration
     _, M_ref = scipy_monodromy(params, torque, slip, orbit.mesh_states[0])
     var = variational_monodromy(orbit)
-    assert np.max(np.abs(var["monodromy"] - M_ref)) < 1e-8
+    assert np.max(np.abs(var.monodromy - M_ref)) < 1e-8
 
 
 def test_heading_analysis(fig2):
@@ -107,8 +107,8 @@ def test_scipy_variational_helper(fig2, method):
     orbit = periodic_orbit(fig2, CosineTorque(A=1.0, Omega=1.0), slip=Slip(A_y=0.03, B_y=0.03))
     out = scipy_variational_monodromy(orbit, method=method, rtol=1e-11, atol=1e-12)
     _, M_ref = scipy_monodromy(fig2, orbit.torque, orbit.slip, orbit.mesh_states[0])
-    assert np.max(np.abs(out["monodromy"] - M_ref)) < 1e-7
-    assert multiplier_distance(out["multipliers"], orbit.multipliers) < 1e-7
+    assert np.max(np.abs(out.monodromy - M_ref)) < 1e-7
+    assert multiplier_distance(out.multipliers, orbit.multipliers) < 1e-7
     with pytest.raises(InvalidParameterError) as err:
         scipy_variational_monodromy(orbit, method="Euler")
     assert err.value.name == "method"

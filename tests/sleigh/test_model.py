@@ -31,7 +31,7 @@ def newton_euler_rhs(t, s, m, b, c, inertia, A, Om, Ay, By):
 def test_rhs_matches_newton_euler_equations(slip):
     rng = np.random.default_rng(0)
     s = slip or Slip()
-    model = SleighModel(P, slip, Omega=1.3)
+    model = SleighModel(P, slip=slip, Omega=1.3)
     for _ in range(20):
         t, state, A = rng.uniform(0, 10), rng.normal(size=5), rng.normal()
         tau = A * np.cos(1.3 * t)

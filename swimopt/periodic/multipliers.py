@@ -1,0 +1,42 @@
+"""Floquet multipliers from a monodromy matrix, and how to compare two sets of them.
+
+A leaf module (numpy only): both the collocation's :class:`PeriodicOrbit` and the
+Floquet analysis use it, so neither imports the other to read its multipliers.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import InvalidParameterError
+
+__all__ = ["floquet_multipliers", "multiplier_distance", "split_trivial"]
+
+
+def floquet_multipliers(monodromy: np.ndarray) -> np.ndarray:
+    """Eigenvalues of the monodromy matrix, sorted by decreasing modulus (complex)."""
+    M = np.asarray(monodromy, dtype=float)
+    mu = np.linalg.eigvals(M).astype(complex)
+    return mu[np.argsort(-np.abs(mu), kind="stable")]
+
+
+def split_trivial(multipliers: np.ndarray, heading: bool) -> tuple[np.ndarray, complex | None]:
+    """``(nontrivial, trivial)``: the trivial multiplier is the one closest to 1 when the
+    state includes the heading (rotation symmetry), ``None`` otherwise."""
+    mu = np.asarray(multipliers, dtype=complex)
+    if not heading:
+        return mu, None
+    i = int(np.argmin(np.abs(mu - 1.0)))
+    return np.delete(mu, i), complex(mu[i])
+
+
+def multiplier_distance(a: np.ndarray, b: np.ndarray) -> float:
+    """Max distance between two multiplier sets matched greedily (nearest pairs)."""
+    a, b = list(np.asarray(a, complex)), list(np.asarray(b, complex))
+    if len(a) != len(b):
+        raise InvalidParameterError("multipliers", (len(a), len(b)), "sets of equal size")
+    worst = 0.0
+    for x in a:
+        j = int(np.argmin([abs(x - y) for y in b]))
+        worst = max(worst, abs(x - b.pop(j)))
+    return float(worst)
