@@ -46,11 +46,11 @@ def test_schedule_lookup_and_validation():
     with pytest.raises(InvalidParameterError, match="times"):
         HeadingSchedule(times=(0.0, 5.0, 5.0), headings=(0.0, 1.0, 2.0))
     with pytest.raises(InvalidParameterError, match=r"times\[0\]"):
-        HeadingSchedule(times=(1.0), headings=(0.0))
+        HeadingSchedule(times=(1.0,), headings=(0.0,))
     with pytest.raises(InvalidParameterError, match="headings"):
-        HeadingSchedule(times=(0.0, 1.0), headings=(0.0))
+        HeadingSchedule(times=(0.0, 1.0), headings=(0.0,))
     with pytest.raises(InvalidParameterError, match=r"headings\[0\]"):
-        HeadingSchedule(times=(0.0), headings=(math.nan))
+        HeadingSchedule(times=(0.0,), headings=(math.nan,))
 
 
 @pytest.mark.parametrize(
