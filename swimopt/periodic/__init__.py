@@ -9,8 +9,8 @@ from .balance import HarmonicLayout, balance_function, balance_matrix, mean_spee
 from .collocation import PeriodicOrbit, periodic_orbit
 from .floquet import (
     FloquetAnalysis,
+    VariationalMonodromy,
     floquet_analysis,
-    floquet_multipliers,
     scipy_variational_monodromy,
     variational_monodromy,
 )
@@ -18,6 +18,7 @@ from .grid import harmonic_balance_grid
 from .harmonic_balance import harmonic_balance
 from .hb_accuracy import hb_accuracy, orbit_distance
 from .limit_cycle import LimitCycle
+from .multipliers import floquet_multipliers, multiplier_distance
 from .tracking import SpeedPeak, amplitude_for_speed, peak_speed
 
 __all__ = [
@@ -26,6 +27,7 @@ __all__ = [
     "LimitCycle",
     "PeriodicOrbit",
     "SpeedPeak",
+    "VariationalMonodromy",
     "amplitude_for_speed",
     "balance_function",
     "balance_matrix",
@@ -35,6 +37,7 @@ __all__ = [
     "harmonic_balance_grid",
     "hb_accuracy",
     "mean_speed_function",
+    "multiplier_distance",
     "orbit_distance",
     "peak_speed",
     "periodic_orbit",
