@@ -456,8 +456,7 @@ def balance_rows(
     if not isinstance(limit_cycle, LimitCycle):
         raise InvalidParameterError("limit_cycle", limit_cycle, "a swimopt LimitCycle")
     if torque is None:
-        known = limit_cycle.params is not None or limit_cycle.stats.get("torque_known", True)
-        if not known:
+        if limit_cycle.torque is None:
             raise InvalidParameterError(
                 "torque",
                 None,
