@@ -1,0 +1,140 @@
+"""The two CasADi seams of :mod:`swimopt.optimal`: the sleigh's right-hand side and the solve.
+
+Everything symbolic in this package goes through two functions, so that moving to the
+project's single CasADi boundary (``swimopt/_symbolic.py``) is a local change:
+
+* :func:`_sleigh_rhs` -- eqs. (7)-(11) plus the rotor, on CasADi symbols, from the
+  equations written once in :mod:`swimopt.sleigh.model`;
+* :func:`_solve` -- one IPOPT call with the package's defaults and its failure policy
+  (a failed solve raises :class:`~swimopt.errors.ConvergenceError`, never returns NaN).
+
+The rotor model (documented once, here). The motor sits between the body and a
+reaction wheel of spin inertia ``I_r`` mounted on its own centre (so its mass is part
+of the sleigh's ``m`` and ``alpha``, and only its spin is extra). The torque ``tau`` of
+the sleigh equations is the torque the motor applies to the body; by reaction it applies
+``-tau`` to the rotor, whose absolute angular velocity ``Omega_r`` therefore obeys
+
+    I_r dOmega_r/dt = -tau,    i.e.  I_r d(phi_dot_rel)/dt = -tau - I_r domega/dt,
+
+with ``phi_dot_rel = Omega_r - omega`` the rotor's speed relative to the body (what a
+motor's speed limit bounds). In a gait the rotor oscillates about rest relative to the
+body, ``mean(phi_dot_rel) = 0`` (this fixes the otherwise free level of its speed).
+The mechanical power the motor delivers is the torque it applies to the rotor times the
+relative speed,
+
+    P = (-tau) (Omega_r - omega) = tau (omega - Omega_r)               [torque rad/time]
+
+(i.e. "torque times (rotor speed - body speed)" with the torque taken on the rotor).
+Without a rotor model the rotor is taken as infinitely heavy and at rest, ``P = tau
+omega``: the power delivered to the body. In a periodic gait ``mean(tau) = 0`` (the
+rotor speed must be periodic too), so ``mean(tau Omega_r) = mean(I_r Omega_r
+dOmega_r/dt) = 0`` and both models give the same mean power; they differ when
+negative power is counted as lost.
+"""
+
+from __future__ import annotations
+
+import time
+
+import casadi as ca
+import numpy as np
+
+from ..errors import ConvergenceError
+from ..sleigh.model import pose_rhs, velocity_rhs
+
+__all__ = ["IPOPT_DEFAULTS", "SUCCESS", "_sleigh_rhs", "_solve"]
+
+#: The physical parameter layout of every NLP in this package.
+PHYSICAL = ("m", "b", "c", "alpha", "A_y", "B_y")
+
+IPOPT_DEFAULTS = {
+    "ipopt.print_level": 0,
+    "ipopt.sb": "yes",
+    "print_time": False,
+    "ipopt.tol": 1e-10,
+    "ipopt.constr_viol_tol": 1e-10,
+    "ipopt.max_iter": 400,
+    "ipopt.mu_strategy": "adaptive",
+}
+SUCCESS = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+
+
+def _sleigh_rhs(x, tau, u_y, du_y, phys, *, rotor_inertia=None):
+    """``dx/dt`` of the state ``(u_x, omega, theta, [Omega_r])``, eqs. (7)-(8), (11) + rotor.
+
+    Parameters
+    ----------
+    x
+        ``(u_x, omega, theta)`` or, with a rotor, ``(u_x, omega, theta, Omega_r)``.
+    tau
+        The motor torque on the body [torque].
+    u_y, du_y
+        The prescribed slip (12) and its time derivative at this instant.
+    phys
+        ``(m, b, c, alpha, ...)`` (:data:`PHYSICAL`), symbols or numbers.
+    rotor_inertia
+        ``I_r`` (symbol or number) when the rotor's absolute speed is a state.
+
+    Returns
+    -------
+    list
+        The derivatives, in the state's order.
+    """
+    m, b, c, alpha = phys[0], phys[1], phys[2], phys[3]
+    du_x, domega = velocity_rhs(x[0], x[1], tau, u_y, du_y, m, b, c, alpha)
+    out = [du_x, domega, x[1]]  # eq. (11): theta' = omega
+    if rotor_inertia is not None:
+        out.append(-tau / rotor_inertia)  # I_r dOmega_r/dt = -tau (reaction on the rotor)
+    return out
+
+
+def _pose_rate(x, u_y, phys):
+    """``(dx/dt, dy/dt)`` of the centre of mass, eqs. (9)-(10)."""
+    dx, dy, _ = pose_rhs(x[0], x[1], x[2], u_y, phys[1], cos=ca.cos, sin=ca.sin)
+    return dx, dy
+
+
+def _nlpsol(name: str, nlp: dict, options: dict | None = None) -> ca.Function:
+    """The package's one IPOPT constructor (defaults overridable per problem)."""
+    return ca.nlpsol(name, "ipopt", nlp, IPOPT_DEFAULTS | (options or {}))
+
+
+def _solve(solver: ca.Function, *, what: str, hint: str, **args) -> tuple[np.ndarray, dict]:
+    """Run ``solver`` and apply the failure policy.
+
+    Parameters
+    ----------
+    solver
+        A CasADi ``nlpsol``.
+    what
+        What is being solved (for the error message).
+    hint
+        What the user can try when it fails.
+    **args
+        ``x0, p, lbx, ubx, lbg, ubg`` of the CasADi call (internal use only).
+
+    Returns
+    -------
+    (x, stats)
+        The solution and ``{"status", "iterations", "wall_time_s", "objective"}``.
+
+    Raises
+    ------
+    ConvergenceError
+        When IPOPT does not report success or the solution is not finite.
+    """
+    wall = time.perf_counter()
+    sol = solver(**args)
+    wall = time.perf_counter() - wall
+    st = solver.stats()
+    status = str(st.get("return_status", "unknown"))
+    x = np.asarray(sol["x"]).ravel()
+    stats = {
+        "status": status,
+        "iterations": int(st.get("iter_count", -1)),
+        "wall_time_s": wall,
+        "objective": float(sol["f"]),
+    }
+    if status not in SUCCESS or not np.all(np.isfinite(x)):
+        raise ConvergenceError(what, status=f"ipopt: {status}", hint=hint, stats=stats)
+    return x, stats

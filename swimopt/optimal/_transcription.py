@@ -1,0 +1,277 @@
+"""Direct collocation of the periodic gait problem (the NLP behind :func:`optimize_gait`).
+
+Time is scaled to ``s = t / T`` in ``[0, 1]`` (so a free period is one more unknown).
+The period is cut into ``N`` equal intervals with ``d`` Gauss-Legendre or Radau points
+each: the mesh, ``C`` and ``D`` of :func:`swimopt.periodic.collocation.collocation_mesh`
+(the same scheme as the periodic-orbit collocation). On interval ``k``
+
+* collocation: ``sum_r C[r, j] P_r = (T / N) f(t_kj, Z_kj, tau_kj)``,
+* continuity:  ``X_{k+1} = sum_r D[r] P_r``; periodicity ``X_N = X_0`` except the
+  heading, ``theta_N = theta_0 + r T`` (``r`` the prescribed mean turning rate).
+
+Period means (displacement, power, torque squared) use the collocation's own quadrature
+(the weights ``b`` of its Runge-Kutta tableau at the collocation points), i.e. they are
+the collocation solution of the integral states: superconvergent like the mesh values.
+
+The mean speed is the distance covered over a period divided by the period (the
+rigorous form of (18)): the initial heading ``theta_0`` is an unknown and the
+displacement is constrained to the ``x`` axis, ``Y(T) = 0``, so ``v = X(T) / T``. For a
+circling gait (``r != 0``) the chord is converted to the arc of the mean path,
+``v = X(T) / T * (r T / 2) / sin(r T / 2)``.
+
+The torque is one of
+
+* ``"piecewise"``: constant on each mesh interval (``N`` values). The bound
+  ``|tau| <= tau_max`` is a simple bound, exact everywhere, and the waveform is
+  exactly reproducible by a zero-order-hold controller sampled at ``T / N``;
+* ``"fourier"``: ``sum_{i=1..K} a_i cos(2 pi i s) + b_i sin(2 pi i s)``, bounded at
+  every mesh and collocation point; for the homogeneous constraint the time shift is
+  fixed by ``b_1 = 0``;
+* ``"cosine"``: ``A cos(2 pi s)``, the paper's torque (the baseline's local solve).
+
+The mean torque is zero (the reaction wheel's speed must be periodic: with a rotor
+model that is the rotor's periodicity, without it an explicit constraint).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import lru_cache
+
+import casadi as ca
+import numpy as np
+
+from ..periodic.collocation import collocation_mesh
+from ._nlp import _nlpsol, _pose_rate, _sleigh_rhs
+
+CONTROLS = ("piecewise", "fourier", "cosine")
+OBJECTIVES = ("max_speed", "min_cost_of_transport", "min_torque_rms")
+#: the NLP parameter vector: physical layout, then the problem's numbers
+PARAMS = (
+    "m",
+    "b",
+    "c",
+    "alpha",
+    "A_y",
+    "B_y",
+    "T",
+    "tau_max",
+    "v_target",
+    "turn_rate",
+    "I_r",
+    "rotor_speed_max",
+    "eps_lost",
+)
+
+
+@dataclass(frozen=True)
+class Structure:
+    """What decides the NLP's shape (the cache key of its CasADi solver)."""
+
+    N: int
+    d: int
+    scheme: str
+    control: str
+    K: int
+    objective: str
+    free_period: bool
+    rotor: bool
+    rotor_bound: bool
+    lost: bool
+    homogeneous: bool
+
+    @property
+    def n(self) -> int:
+        return 4 if self.rotor else 3
+
+    @property
+    def n_control(self) -> int:
+        return {"piecewise": self.N, "fourier": 2 * self.K, "cosine": 1}[self.control]
+
+
+@dataclass(frozen=True)
+class Transcription:
+    """The built NLP and how to read its unknown vector."""
+
+    S: Structure
+    solver: ca.Function
+    metrics: ca.Function  # (w, p) -> (v, mean P, mean P+, mean tau^2, X_T, Y_T)
+    lbg: np.ndarray
+    ubg: np.ndarray
+    size: int
+    i_T: int | None
+    i_u: np.ndarray
+    Xi: np.ndarray  # (N, n)
+    Zi: np.ndarray  # (N, d, n)
+
+
+def layout(S: Structure):
+    """Index arrays of the unknowns ``(T?, controls, X_0, Z_0, ..., X_{N-1}, Z_{N-1})``."""
+    off = 1 if S.free_period else 0
+    i_u = off + np.arange(S.n_control)
+    base = off + S.n_control + np.arange(S.N)[:, None] * (S.d + 1) * S.n
+    Xi = base + np.arange(S.n)[None, :]
+    Zi = (
+        base[:, :, None] + S.n + np.arange(S.d)[None, :, None] * S.n + np.arange(S.n)[None, None, :]
+    )
+    size = off + S.n_control + S.N * (S.d + 1) * S.n
+    return (0 if S.free_period else None), i_u, Xi, Zi, size
+
+
+def torque_expr(S: Structure, U, k: int, s):
+    """The torque at scaled time ``s`` in interval ``k`` (symbols or numbers)."""
+    if S.control == "piecewise":
+        return U[k]
+    if S.control == "cosine":
+        return U[0] * ca.cos(2 * ca.pi * s)
+    return sum(
+        U[i] * ca.cos(2 * ca.pi * (i + 1) * s) + U[S.K + i] * ca.sin(2 * ca.pi * (i + 1) * s)
+        for i in range(S.K)
+    )
+
+
+def slip_at(s, T, A_y, B_y):
+    """The slip (12) at the gait's own frequency ``2 pi / T``, and its time derivative."""
+    wt = 2 * ca.pi * s
+    return A_y * ca.sin(wt) + B_y * ca.cos(wt), (2 * ca.pi / T) * (
+        A_y * ca.cos(wt) - B_y * ca.sin(wt)
+    )
+
+
+def _arc_factor(x):
+    """``x / sin(x)`` (chord to arc), 1 at ``x = 0``."""
+    return ca.if_else(ca.fabs(x) < 1e-6, 1 + x**2 / 6, x / ca.sin(x))
+
+
+@lru_cache(maxsize=64)
+def transcribe(S: Structure) -> Transcription:
+    """Build (once per :class:`Structure`) the NLP of the periodic gait problem."""
+    mesh = collocation_mesh(S.scheme, S.d)
+    _, bq = mesh.runge_kutta()
+    i_T, i_u, Xi, Zi, size = layout(S)
+    w = ca.SX.sym("w", size)
+    p = ca.SX.sym("p", len(PARAMS))
+    P_ = dict(zip(PARAMS, ca.vertsplit(p), strict=True))
+    phys = [P_[k] for k in ("m", "b", "c", "alpha")]
+    T = w[i_T] if S.free_period else P_["T"]
+    U = w[i_u.tolist()]
+    I_r = P_["I_r"] if S.rotor else None
+    g, lo, hi = [], [], []
+
+    def add(expr, low, high):
+        g.append(expr)
+        lo.extend([low] * expr.numel())
+        hi.extend([high] * expr.numel())
+
+    DX = DY = meanP = meanPp = meanT2 = mean_rel = 0
+    for k in range(S.N):
+        Xk = w[Xi[k].tolist()]
+        Pts = [Xk] + [w[Zi[k, j].tolist()] for j in range(S.d)]
+        for j in range(S.d):
+            s = (k + mesh.tau[j + 1]) / S.N
+            tau = torque_expr(S, U, k, s)
+            u_y, du_y = slip_at(s, T, P_["A_y"], P_["B_y"])
+            Z = Pts[j + 1]
+            f = ca.vertcat(*_sleigh_rhs(Z, tau, u_y, du_y, phys, rotor_inertia=I_r))
+            dP = sum(mesh.C[r, j] * Pts[r] for r in range(S.d + 1))
+            add(dP - (T / S.N) * f, 0.0, 0.0)
+            wq = bq[j] / S.N  # the quadrature weight as a fraction of the period
+            xdot, ydot = _pose_rate(Z, u_y, phys)
+            DX, DY = DX + T * wq * xdot, DY + T * wq * ydot
+            power = tau * (Z[1] - Z[3]) if S.rotor else tau * Z[1]
+            meanP += wq * power
+            meanPp += wq * 0.5 * (power + ca.sqrt(power**2 + P_["eps_lost"] ** 2))
+            meanT2 += wq * tau**2
+            if S.rotor:
+                mean_rel += wq * (Z[3] - Z[1])
+            if S.control == "fourier":
+                add(tau / P_["tau_max"], -1.0, 1.0)
+            if S.rotor_bound:
+                add((Z[3] - Z[1]) / P_["rotor_speed_max"], -1.0, 1.0)
+        end = sum(mesh.D[r] * Pts[r] for r in range(S.d + 1))
+        if k < S.N - 1:
+            add(w[Xi[k + 1].tolist()] - end, 0.0, 0.0)
+        else:
+            X0 = w[Xi[0].tolist()]
+            if S.control == "cosine":
+                # the cosine's orbit is half-wave symmetric, so its heading drift is zero
+                # by itself: imposing it too would be a redundant (rank-deficient) equation
+                add(ca.vertcat(X0[:2], X0[3:]) - ca.vertcat(end[:2], end[3:]), 0.0, 0.0)
+            else:
+                shift = ca.DM.zeros(S.n)
+                shift[2] = 1.0
+                add(X0 + shift * P_["turn_rate"] * T - end, 0.0, 0.0)
+        if S.control == "fourier":
+            add(torque_expr(S, U, k, k / S.N) / P_["tau_max"], -1.0, 1.0)
+        if S.rotor_bound:
+            add((Xk[3] - Xk[1]) / P_["rotor_speed_max"], -1.0, 1.0)
+    if S.control == "piecewise" and not S.rotor:
+        add(ca.sum1(U) / S.N, 0.0, 0.0)  # zero mean torque (a periodic rotor speed)
+    if S.rotor:  # the rotor oscillates about rest relative to the body (fixes its level)
+        add(mean_rel, 0.0, 0.0)
+    add(DY / T, 0.0, 0.0)  # the displacement along x fixes the rotation symmetry
+    v = DX / T * _arc_factor(P_["turn_rate"] * T / 2)
+    if S.objective != "max_speed":
+        add(v - P_["v_target"], 0.0, 0.0)
+    if S.objective == "max_speed":
+        f_obj = -v
+    elif S.objective == "min_cost_of_transport":
+        # divided by the target, not by v (equal at the solution): keeps the Hessian sparse
+        f_obj = (meanPp if S.lost else meanP) / P_["v_target"]
+    else:
+        f_obj = meanT2
+    nlp = {"x": w, "p": p, "f": f_obj, "g": ca.vertcat(*g)}
+    solver = _nlpsol(f"gait_{S.control}_{S.objective}_{S.N}_{S.d}", nlp)
+    metrics = ca.Function("gait_metrics", [w, p], [v, meanP, meanPp, meanT2, DX, DY])
+    return Transcription(S, solver, metrics, np.array(lo), np.array(hi), size, i_T, i_u, Xi, Zi)
+
+
+@lru_cache(maxsize=16)
+def velocity_interval_jacobians(scheme: str, d: int) -> ca.Function:
+    """``(X[2], Z[2d], s0, h, T, tau[d], p) -> (Gx, Gz, Ex, Ez)`` of one interval of the
+    velocity system (7)-(8): the blocks of its discrete transition matrix."""
+    mesh = collocation_mesh(scheme, d)
+    X, Zv = ca.SX.sym("X", 2), ca.SX.sym("Z", 2 * d)
+    s0, h, T = ca.SX.sym("s0"), ca.SX.sym("h"), ca.SX.sym("T")
+    tau, p = ca.SX.sym("tau", d), ca.SX.sym("p", len(PARAMS))
+    pts = [X] + [Zv[2 * j : 2 * j + 2] for j in range(d)]
+    G = []
+    for j in range(d):
+        s = s0 + mesh.tau[j + 1] * h
+        u_y, du_y = slip_at(s, T, p[4], p[5])
+        x3 = ca.vertcat(pts[j + 1], 0)
+        f = ca.vertcat(*_sleigh_rhs(x3, tau[j], u_y, du_y, ca.vertsplit(p))[:2])
+        G.append(sum(mesh.C[r, j] * pts[r] for r in range(d + 1)) - h * T * f)
+    G = ca.vertcat(*G)
+    E = sum(mesh.D[r] * pts[r] for r in range(d + 1))
+    return ca.Function(
+        "velocity_interval_jac",
+        [X, Zv, s0, h, T, tau, p],
+        [ca.jacobian(G, X), ca.jacobian(G, Zv), ca.jacobian(E, X), ca.jacobian(E, Zv)],
+    )
+
+
+def monodromy(
+    scheme: str, d: int, X: np.ndarray, Z: np.ndarray, taus: np.ndarray, T: float, p
+) -> np.ndarray:
+    """The derivative of the discrete period map of ``(u_x, omega)`` at the orbit.
+
+    ``Phi_k = Ex + Ez dZ/dX`` with ``dZ/dX = -Gz^{-1} Gx`` (implicit function theorem on
+    the collocation equations), ``M = Phi_{N-1} ... Phi_0``. ``theta`` (and the rotor)
+    do not feed back on the velocities, so their multipliers are exactly 1 and left out.
+    """
+    F = velocity_interval_jacobians(scheme, d)
+    N = X.shape[0]
+    M = np.eye(2)
+    for k in range(N):
+        Gx, Gz, Ex, Ez = (
+            np.asarray(v) for v in F(X[k, :2], Z[k, :, :2].ravel(), k / N, 1.0 / N, T, taus[k], p)
+        )
+        M = (Ex - Ez @ np.linalg.solve(Gz, Gx)) @ M
+    return M
+
+
+def arc_factor(x: float) -> float:
+    """Numeric ``x / sin(x)``."""
+    return 1.0 + x * x / 6 if abs(x) < 1e-6 else x / math.sin(x)

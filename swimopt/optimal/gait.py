@@ -1,0 +1,353 @@
+"""Optimal periodic gaits of the sleigh: which torque waveform swims best under a motor's limits.
+
+:func:`optimize_gait` solves the periodic optimal-control problem by direct collocation
+(see :mod:`swimopt.optimal._transcription` for the discretization and
+:mod:`swimopt.optimal._nlp` for the rotor and power model) with IPOPT;
+:func:`cosine_baseline` finds the best pure cosine ``A cos(Omega t)`` for the same
+objective and limits (a harmonic-balance grid refined by the same collocation with the
+cosine as the only control), and every optimized :class:`Gait` reports its gain
+against it. :func:`simulate_gait` replays a gait's waveform by direct integration
+(scipy, interval by interval): the independent check of an optimum.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .._validation import check_int
+from ..periodic.collocation import collocation_mesh
+from ..sleigh.params import SleighParams, Slip
+from ..torque import PlantState, TorqueCommand
+
+__all__ = ["Gait", "PlayedWaveform"]
+
+NEGATIVE_POWER = ("counts", "lost")
+
+
+# --------------------------------------------------------------------------- controller
+@dataclass(frozen=True)
+class PlayedWaveform:
+    """An open-loop controller that plays a periodic torque sampled and held (zero-order hold).
+
+    It speaks the :class:`swimopt.torque.Controller` protocol, so the sleigh simulator
+    and the panel-method foil can both play it. A piecewise-constant gait played at its
+    own mesh (``sample_time = T / N``) is reproduced exactly.
+
+    Attributes
+    ----------
+    values
+        The torque held over each of the ``n`` samples of one period [torque].
+    Omega
+        The gait's frequency ``2 pi / T`` [rad/time].
+    """
+
+    values: tuple[float, ...]
+    Omega: float
+
+    @property
+    def sample_time(self) -> float:
+        """``T / n`` [time]."""
+        return 2.0 * math.pi / self.Omega / len(self.values)
+
+    def reset(self) -> None:
+        """Nothing to forget: the waveform is a function of time only."""
+
+    def command(self, state: PlantState) -> TorqueCommand:
+        k = round(state.t / self.sample_time) % len(self.values)
+        return TorqueCommand(0.0, self.Omega, float(self.values[k]))
+
+    def __call__(self, t):
+        k = np.floor(np.asarray(t) / self.sample_time + 1e-9).astype(int) % len(self.values)
+        return np.asarray(self.values)[k]
+
+
+# --------------------------------------------------------------------------- result
+@dataclass(frozen=True)
+class Gait:
+    """An optimized (or the best cosine) periodic gait of the sleigh.
+
+    Attributes
+    ----------
+    params, slip
+        The sleigh and its slip (12), at the gait's frequency.
+    objective, control, harmonics
+        What was optimized and how the torque was parameterized.
+    scheme, intervals, degree
+        The collocation mesh.
+    period
+        ``T`` [time].
+    controls
+        Piecewise: the ``N`` interval torques; Fourier: ``(a_1..a_K, b_1..b_K)``;
+        cosine: ``(A,)`` [torque].
+    mesh_states, collocation_states
+        ``(N + 1, n)`` and ``(N, d, n)``: ``(u_x, omega, theta[, Omega_r])``.
+    tau_max, turn_rate, v_target, rotor_inertia, rotor_speed_max, negative_power
+        The limits and targets of the problem.
+    mean_speed
+        Distance per period over ``T`` (arc of the mean path when circling) [length/time].
+    mean_power, mean_positive_power
+        Mean motor power, and its mean when negative power is lost [torque rad/time].
+    torque_rms, peak_torque
+        [torque].
+    objective_value
+        ``mean_speed``, the cost of transport, or ``torque_rms``.
+    monodromy
+        ``(2, 2)`` derivative of the period map of ``(u_x, omega)``.
+    stability_margin
+        The requested margin ``1 - spectral_radius >= margin`` (or ``None``).
+    baseline
+        The best cosine for the same problem (``None`` for a cosine gait or if none).
+    stats
+        Solver statistics (``status``, ``iterations``, ``wall_time_s``...).
+    """
+
+    params: SleighParams
+    slip: Slip
+    objective: str
+    control: str
+    harmonics: int
+    scheme: str
+    intervals: int
+    degree: int
+    period: float
+    controls: np.ndarray
+    mesh_states: np.ndarray
+    collocation_states: np.ndarray
+    tau_max: float
+    turn_rate: float
+    v_target: float | None
+    rotor_inertia: float | None
+    rotor_speed_max: float | None
+    negative_power: str
+    mean_speed: float
+    mean_power: float
+    mean_positive_power: float
+    torque_rms: float
+    peak_torque: float
+    monodromy: np.ndarray
+    stability_margin: float | None = None
+    baseline: Gait | None = None
+    stats: dict = field(default_factory=dict)
+
+    # ------------------------------------------------------------ derived
+    @property
+    def Omega(self) -> float:
+        """``2 pi / T`` [rad/time]."""
+        return 2.0 * math.pi / self.period
+
+    @property
+    def cost_of_transport(self) -> float:
+        """Mean motor power over mean speed (negative power per ``negative_power``)."""
+        P = self.mean_positive_power if self.negative_power == "lost" else self.mean_power
+        return P / self.mean_speed
+
+    @property
+    def objective_value(self) -> float:
+        return {
+            "max_speed": self.mean_speed,
+            "min_cost_of_transport": self.cost_of_transport,
+            "min_torque_rms": self.torque_rms,
+        }[self.objective]
+
+    @property
+    def gain(self) -> float | None:
+        """Relative improvement over :attr:`baseline`: speed ratio - 1 (max speed) or the
+        fraction of cost / RMS saved (minimizations); ``None`` without a baseline."""
+        if self.baseline is None:
+            return None
+        J, Jb = self.objective_value, self.baseline.objective_value
+        return J / Jb - 1.0 if self.objective == "max_speed" else 1.0 - J / Jb
+
+    @property
+    def multipliers(self) -> np.ndarray:
+        """The Floquet multipliers of ``(u_x, omega)``, by decreasing modulus."""
+        mu = np.linalg.eigvals(self.monodromy).astype(complex)
+        return mu[np.argsort(-np.abs(mu), kind="stable")]
+
+    @property
+    def spectral_radius(self) -> float:
+        return float(np.max(np.abs(self.multipliers)))
+
+    @property
+    def is_stable(self) -> bool:
+        """An asymptotically stable limit cycle (all nontrivial ``|mu| < 1``)."""
+        return self.spectral_radius < 1.0
+
+    @property
+    def status(self) -> str:
+        """``"stable"``, ``"unstable"`` (not a limit cycle the swimmer settles on), or
+        ``"below margin"`` (stable, but ``1 - |mu|max`` under :attr:`stability_margin`)."""
+        if not self.is_stable:
+            return "unstable"
+        if self.stability_margin is not None and 1 - self.spectral_radius < self.stability_margin:
+            return "below margin"
+        return "stable"
+
+    # ------------------------------------------------------------ evaluation
+    def torque(self, t) -> np.ndarray:
+        """The waveform ``tau(t)`` [torque], periodic."""
+        s = np.mod(np.atleast_1d(np.asarray(t, float)) / self.period, 1.0)
+        U = self.controls
+        if self.control == "piecewise":
+            return U[np.minimum((s * self.intervals).astype(int), self.intervals - 1)]
+        if self.control == "cosine":
+            return U[0] * np.cos(2 * np.pi * s)
+        i = np.arange(1, self.harmonics + 1)[None, :]
+        ph = 2 * np.pi * i * s[:, None]
+        K = self.harmonics
+        return np.cos(ph) @ U[:K] + np.sin(ph) @ U[K:]
+
+    def state(self, t) -> np.ndarray:
+        """The collocation polynomial at times ``t`` in ``[0, T]``: ``(len(t), n)``."""
+        mesh = collocation_mesh(self.scheme, self.degree)
+        t = np.atleast_1d(np.asarray(t, float))
+        s = np.clip(t / self.period, 0.0, 1.0) * self.intervals
+        k = np.minimum(np.floor(s).astype(int), self.intervals - 1)
+        P = np.concatenate([self.mesh_states[k][:, None, :], self.collocation_states[k]], axis=1)
+        return np.einsum("mr,mrn->mn", mesh.basis(s - k), P)
+
+    def rotor_relative_speed(self, t) -> np.ndarray:
+        """``Omega_r - omega`` [rad/time] (rotor model only)."""
+        if self.rotor_inertia is None:
+            raise AttributeError("no rotor model: pass rotor_inertia to optimize_gait")
+        st = self.state(t)
+        return st[:, 3] - st[:, 1]
+
+    def controller(self, samples_per_period: int | None = None) -> PlayedWaveform:
+        """An open-loop controller playing the waveform (zero-order hold).
+
+        Parameters
+        ----------
+        samples_per_period
+            Samples per period; default the mesh's ``N`` for a piecewise gait (exact)
+            and ``8 N`` otherwise (each sample holds the waveform's mean over it). For the
+            foil it must divide its time steps per period.
+        """
+        n = samples_per_period or (
+            self.intervals if self.control == "piecewise" else 8 * self.intervals
+        )
+        n = check_int("samples_per_period", n, low=2)
+        if self.control == "piecewise" and n % self.intervals == 0:
+            vals = np.repeat(self.controls, n // self.intervals)
+        else:  # the mean of the waveform over each sample (Simpson on 8 sub-points)
+            sub = (np.arange(n)[:, None] + (np.arange(8)[None, :] + 0.5) / 8) / n * self.period
+            vals = self.torque(sub.ravel()).reshape(n, 8).mean(axis=1)
+        return PlayedWaveform(tuple(float(v) for v in vals), self.Omega)
+
+    def initial_state(self) -> np.ndarray:
+        """``(u_x, omega, x, y, theta)`` at ``t = 0`` on the orbit (for a simulation)."""
+        X0 = self.mesh_states[0]
+        return np.array([X0[0], X0[1], 0.0, 0.0, X0[2]])
+
+    # ------------------------------------------------------------ output
+    def to_dict(self) -> dict:
+        mu = self.multipliers
+        out = {
+            "objective": self.objective,
+            "control": self.control,
+            "harmonics": self.harmonics,
+            "mesh": {"scheme": self.scheme, "intervals": self.intervals, "degree": self.degree},
+            "params": self.params.to_dict(),
+            "slip": self.slip.to_dict(),
+            "period": self.period,
+            "Omega": self.Omega,
+            "tau_max": self.tau_max,
+            "turn_rate": self.turn_rate,
+            "v_target": self.v_target,
+            "rotor_inertia": self.rotor_inertia,
+            "rotor_speed_max": self.rotor_speed_max,
+            "negative_power": self.negative_power,
+            "mean_speed": self.mean_speed,
+            "mean_power": self.mean_power,
+            "mean_positive_power": self.mean_positive_power,
+            "cost_of_transport": self.cost_of_transport,
+            "torque_rms": self.torque_rms,
+            "peak_torque": self.peak_torque,
+            "objective_value": self.objective_value,
+            "multipliers_real": mu.real.tolist(),
+            "multipliers_imag": mu.imag.tolist(),
+            "spectral_radius": self.spectral_radius,
+            "status": self.status,
+            "controls": self.controls.tolist(),
+            "stats": {k: v for k, v in self.stats.items() if _jsonable(v)},
+            "gain": self.gain,
+        }
+        if self.baseline is not None:
+            out["baseline"] = self.baseline.to_dict()
+        return out
+
+    def plot(self, ax=None):
+        """Waveform (with the baseline cosine), orbit in ``(u_x, omega)`` and path; the figure.
+
+        ``ax``: three axes to draw on, or ``None`` for a new figure.
+        """
+        import matplotlib.pyplot as plt
+
+        if ax is None:
+            fig, ax = plt.subplots(1, 3, figsize=(13, 3.8))
+        fig = ax[0].figure
+        t = np.linspace(0.0, self.period, 24 * self.intervals + 1)
+        for g, style in ((self, {"color": "C0"}), (self.baseline, {"color": "C1", "ls": "--"})):
+            if g is None:
+                continue
+            tg = t / self.period * g.period
+            label = f"{g.control} ({g.objective_value:.4g})"
+            ax[0].plot(tg, g.torque(tg), label=label, **style)
+            st = g.state(tg)
+            ax[1].plot(st[:, 0], st[:, 1], **style)
+            xy = _path(g, periods=4)
+            ax[2].plot(xy[:, 0], xy[:, 1], **style)
+        ax[0].axhline(self.tau_max, color="0.6", lw=0.8)
+        ax[0].axhline(-self.tau_max, color="0.6", lw=0.8)
+        ax[0].set(xlabel="t", ylabel=r"$\tau$", title=f"{self.objective}: waveform")
+        ax[0].legend(fontsize=8)
+        ax[1].set(xlabel=r"$u_x$", ylabel=r"$\omega$", title=f"orbit ({self.status})")
+        ax[2].set(xlabel="x", ylabel="y", title="path (4 periods)", aspect="equal")
+        fig.tight_layout()
+        return fig
+
+    def save(self, directory: str | Path, name: str = "gait") -> Path:
+        """``<name>.json`` (scalars, controls) and ``<name>.csv`` (the mesh states)."""
+        d = Path(directory)
+        d.mkdir(parents=True, exist_ok=True)
+        (d / f"{name}.json").write_text(json.dumps(self.to_dict(), indent=2))
+        t = np.linspace(0.0, self.period, self.intervals + 1)
+        names = ["t", "u_x", "omega", "theta"] + (["Omega_r"] if self.rotor_inertia else [])
+        data = np.column_stack([t, self.mesh_states, self.torque(np.minimum(t, self.period))])
+        np.savetxt(
+            d / f"{name}.csv", data, delimiter=",", header=",".join([*names, "tau"]), comments=""
+        )
+        return d
+
+
+def _jsonable(v) -> bool:
+    try:
+        json.dumps(v)
+        return True
+    except TypeError:
+        return False
+
+
+def _path(g: Gait, periods: int) -> np.ndarray:
+    """The path of the centre of mass over ``periods`` periods (trapezoid on the orbit)."""
+    n = 24 * g.intervals
+    t = np.linspace(0.0, g.period, n + 1)
+    st = g.state(t)
+    u_y = g.slip.u_y(t, g.Omega)
+    xy, out = np.zeros(2), [np.zeros(2)]
+    for p in range(periods):
+        th = st[:, 2] + p * g.turn_rate * g.period
+        v = u_y + g.params.b * st[:, 1]
+        vel = np.column_stack(
+            [st[:, 0] * np.cos(th) - v * np.sin(th), st[:, 0] * np.sin(th) + v * np.cos(th)]
+        )
+        steps = 0.5 * (vel[1:] + vel[:-1]) * np.diff(t)[:, None]
+        pts = xy + np.cumsum(steps, axis=0)
+        out.append(pts)
+        xy = pts[-1]
+    return np.vstack([out[0][None, :], *out[1:]])

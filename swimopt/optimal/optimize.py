@@ -1,0 +1,601 @@
+"""The entry points of gait optimization: :func:`optimize_gait`, :func:`cosine_baseline`,
+and the independent replay :func:`simulate_gait`."""
+
+from __future__ import annotations
+
+import itertools
+import math
+import time
+from dataclasses import dataclass, replace
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from .._validation import check_int, check_positive, check_real
+from ..errors import ConvergenceError, InvalidParameterError
+from ..periodic.collocation import SCHEMES, collocation_mesh, periodic_orbit
+from ..periodic.grid import harmonic_balance_grid
+from ..sleigh.model import SleighModel
+from ..sleigh.params import CosineTorque, SleighParams, Slip, require, resolve_slip
+from ._nlp import _solve
+from ._transcription import CONTROLS, OBJECTIVES, PARAMS, Structure, monodromy, transcribe
+from .gait import NEGATIVE_POWER, Gait
+
+__all__ = ["GaitProblem", "cosine_baseline", "optimize_gait", "simulate_gait"]
+
+#: a free period ranges over [T / 4, 4 T] around the one of ``Omega``
+PERIOD_RANGE = 4.0
+
+
+@dataclass(frozen=True, kw_only=True)
+class GaitProblem:
+    """A validated gait problem (what :func:`optimize_gait` was asked)."""
+
+    params: SleighParams
+    slip: Slip
+    Omega: float
+    tau_max: float
+    objective: str
+    control: str
+    harmonics: int
+    v_target: float | None
+    turn_rate: float
+    free_period: bool
+    rotor_inertia: float | None
+    rotor_speed_max: float | None
+    stability_margin: float | None
+    negative_power: str
+    intervals: int
+    degree: int
+    scheme: str
+
+    def structure(self, control: str | None = None) -> Structure:
+        control = control or self.control
+        return Structure(
+            N=self.intervals,
+            d=self.degree,
+            scheme=self.scheme,
+            control=control,
+            K=self.harmonics if control == "fourier" else 0,
+            objective=self.objective,
+            free_period=self.free_period,
+            rotor=self.rotor_inertia is not None,
+            rotor_bound=self.rotor_speed_max is not None,
+            lost=self.negative_power == "lost",
+            homogeneous=self.slip.is_homogeneous,
+        )
+
+    def p(self, T: float | None = None) -> np.ndarray:
+        P, s = self.params, self.slip
+        vals = {
+            "m": P.m,
+            "b": P.b,
+            "c": P.c,
+            "alpha": P.alpha,
+            "A_y": s.A_y,
+            "B_y": s.B_y,
+            "T": T if T is not None else 2 * math.pi / self.Omega,
+            "tau_max": self.tau_max,
+            "v_target": self.v_target or 0.0,
+            "turn_rate": self.turn_rate,
+            "I_r": self.rotor_inertia or 1.0,
+            "rotor_speed_max": self.rotor_speed_max or 1.0,
+            # smoothing of max(P, 0): 1e-3 of the power scale tau_max * Omega
+            "eps_lost": 1e-3 * self.tau_max * self.Omega,
+        }
+        return np.array([vals[k] for k in PARAMS])
+
+
+def _problem(params, Omega, tau_max, objective, control, harmonics, **kw) -> GaitProblem:
+    """Validate every argument of the entry points (raises InvalidParameterError)."""
+    require("params", params, SleighParams)
+    slip = resolve_slip(kw["slip"])
+    Omega = check_positive("Omega", Omega)
+    tau_max = check_positive("tau_max", tau_max)
+    if objective not in OBJECTIVES:
+        raise InvalidParameterError("objective", objective, f"one of {OBJECTIVES}")
+    if control not in CONTROLS:
+        raise InvalidParameterError("control", control, f"one of {CONTROLS}")
+    K = check_int("harmonics", harmonics, low=1, high=30)
+    v_target = kw["v_target"]
+    if objective != "max_speed":
+        if v_target is None:
+            raise InvalidParameterError("v_target", None, f"a speed > 0 for {objective!r}")
+        v_target = check_positive("v_target", v_target)
+    elif v_target is not None:
+        raise InvalidParameterError("v_target", v_target, "None for 'max_speed'")
+    turn_rate = check_real("turn_rate", kw["turn_rate"], low=-Omega / 2, high=Omega / 2)
+    for name in ("free_period",):
+        if not isinstance(kw[name], bool):
+            raise InvalidParameterError(name, kw[name], "True or False")
+    I_r = kw["rotor_inertia"]
+    I_r = None if I_r is None else check_positive("rotor_inertia", I_r)
+    w_max = kw["rotor_speed_max"]
+    if w_max is not None:
+        if I_r is None:
+            raise InvalidParameterError(
+                "rotor_speed_max", w_max, "None unless rotor_inertia is given"
+            )
+        w_max = check_positive("rotor_speed_max", w_max)
+    margin = kw["stability_margin"]
+    margin = None if margin is None else check_real("stability_margin", margin, low=0, high=1)
+    if kw["negative_power"] not in NEGATIVE_POWER:
+        raise InvalidParameterError("negative_power", kw["negative_power"], str(NEGATIVE_POWER))
+    if kw["scheme"] not in SCHEMES:
+        raise InvalidParameterError("scheme", kw["scheme"], f"one of {SCHEMES}")
+    return GaitProblem(
+        params=params,
+        slip=slip,
+        Omega=Omega,
+        tau_max=tau_max,
+        objective=objective,
+        control=control,
+        harmonics=K,
+        v_target=v_target,
+        turn_rate=turn_rate,
+        free_period=kw["free_period"],
+        rotor_inertia=I_r,
+        rotor_speed_max=w_max,
+        stability_margin=margin,
+        negative_power=kw["negative_power"],
+        intervals=check_int("intervals", kw["intervals"], low=8, high=400),
+        degree=check_int("degree", kw["degree"], low=1, high=7),
+        scheme=kw["scheme"],
+    )
+
+
+def optimize_gait(
+    params: SleighParams,
+    *,
+    Omega: float,
+    tau_max: float,
+    objective: str = "max_speed",
+    control: str = "piecewise",
+    harmonics: int = 5,
+    slip: Slip | None = None,
+    v_target: float | None = None,
+    turn_rate: float = 0.0,
+    free_period: bool = False,
+    rotor_inertia: float | None = None,
+    rotor_speed_max: float | None = None,
+    stability_margin: float | None = None,
+    negative_power: str = "counts",
+    intervals: int = 32,
+    degree: int = 4,
+    scheme: str = "legendre",
+    compare: bool = True,
+    guess: Gait | None = None,
+) -> Gait:
+    """The periodic torque waveform that is best for ``objective`` under ``|tau| <= tau_max``.
+
+    Parameters
+    ----------
+    params
+        The sleigh.
+    Omega
+        The gait frequency [rad/time] (the start of the search with ``free_period``).
+    tau_max
+        The motor's torque limit, > 0 [torque], enforced at every mesh point (everywhere
+        for piecewise-constant controls).
+    objective
+        ``"max_speed"`` (mean speed (18)), ``"min_cost_of_transport"`` (mean motor power
+        over mean speed at ``v_target``) or ``"min_torque_rms"`` (at ``v_target``).
+    control
+        ``"piecewise"`` (constant on each of the ``intervals``), ``"fourier"``
+        (``harmonics`` harmonics) or ``"cosine"`` (``A cos(Omega t)``).
+    harmonics
+        ``K`` in [1, 30] for ``control="fourier"``.
+    slip
+        The slip (12) at the gait frequency, or ``None`` (homogeneous).
+    v_target
+        The mean speed to reach [length/time] (required for the minimizations).
+    turn_rate
+        The prescribed mean turning rate [rad/time], ``|r| <= Omega / 2``; 0 swims straight.
+    free_period
+        Optimize the period too, within ``[T/4, 4T]`` of ``T = 2 pi / Omega``.
+    rotor_inertia
+        ``I_r`` > 0 of the reaction wheel (see :mod:`swimopt.optimal._nlp`); ``None``: no
+        rotor model (power ``tau omega``).
+    rotor_speed_max
+        Bound on ``|Omega_r - omega|`` [rad/time] (needs ``rotor_inertia``).
+    stability_margin
+        Required ``1 - |mu|_max`` in [0, 1], checked on the optimum (status ``"below
+        margin"`` when missed); the Floquet multipliers are always computed.
+    negative_power
+        ``"counts"`` (regenerated) or ``"lost"`` (smoothly, ``max(P, 0)``).
+    intervals, degree, scheme
+        The collocation mesh: ``N`` in [8, 400], ``d`` in [1, 7], Legendre or Radau.
+    compare
+        Also compute the best cosine (:func:`cosine_baseline`) and report the gain.
+    guess
+        A gait to start from (else the baseline cosine, else a cosine at ``tau_max``).
+
+    Returns
+    -------
+    Gait
+
+    Raises
+    ------
+    InvalidParameterError
+        For a bad argument (named, with its allowed range).
+    ConvergenceError
+        When IPOPT fails.
+    """
+    pb = _problem(
+        params,
+        Omega,
+        tau_max,
+        objective,
+        control,
+        harmonics,
+        slip=slip,
+        v_target=v_target,
+        turn_rate=turn_rate,
+        free_period=free_period,
+        rotor_inertia=rotor_inertia,
+        rotor_speed_max=rotor_speed_max,
+        stability_margin=stability_margin,
+        negative_power=negative_power,
+        intervals=intervals,
+        degree=degree,
+        scheme=scheme,
+    )
+    if guess is not None:
+        require("guess", guess, Gait)
+    baseline = None
+    if compare and control != "cosine" and turn_rate == 0.0:
+        try:
+            baseline = _cosine(pb)
+        except ConvergenceError:
+            baseline = None  # e.g. a target the cosine cannot reach: no baseline
+    start = guess or baseline
+    gait = _solve_gait(pb, start)
+    return replace(gait, baseline=baseline)
+
+
+def cosine_baseline(
+    params: SleighParams,
+    *,
+    Omega: float,
+    tau_max: float,
+    objective: str = "max_speed",
+    slip: Slip | None = None,
+    v_target: float | None = None,
+    free_period: bool = False,
+    rotor_inertia: float | None = None,
+    rotor_speed_max: float | None = None,
+    negative_power: str = "counts",
+    intervals: int = 32,
+    degree: int = 4,
+    scheme: str = "legendre",
+) -> Gait:
+    """The best pure cosine ``A cos(Omega t)``, ``0 < A <= tau_max``, for ``objective``.
+
+    A harmonic-balance grid (``harmonic_balance_grid``, 6 harmonics, 41 amplitudes, and
+    13 frequencies over ``[Omega/4, 4 Omega]`` when ``free_period``) finds the best
+    candidate; a local solve of the same collocation as :func:`optimize_gait`, with the
+    cosine's amplitude (and period) as the only controls, refines it, so the cosine and
+    the optimized gait are measured identically. Arguments as :func:`optimize_gait`.
+    """
+    pb = _problem(
+        params,
+        Omega,
+        tau_max,
+        objective,
+        "cosine",
+        1,
+        slip=slip,
+        v_target=v_target,
+        turn_rate=0.0,
+        free_period=free_period,
+        rotor_inertia=rotor_inertia,
+        rotor_speed_max=rotor_speed_max,
+        stability_margin=None,
+        negative_power=negative_power,
+        intervals=intervals,
+        degree=degree,
+        scheme=scheme,
+    )
+    return _cosine(pb)
+
+
+def _cosine(pb: GaitProblem) -> Gait:
+    """Grid (harmonic balance) then the cosine-only collocation solve."""
+    A, Om = _cosine_grid_best(pb)
+    pb = replace(pb, control="cosine", harmonics=1, Omega=Om)
+    orbit = periodic_orbit(
+        pb.params,
+        CosineTorque(A=A, Omega=Om),
+        slip=pb.slip,
+        intervals=pb.intervals,
+        degree=pb.degree,
+        scheme=pb.scheme,
+        heading=True,
+    )
+    return _solve_gait(pb, _guess_from_orbit(orbit, A))
+
+
+def _cosine_grid_best(pb: GaitProblem) -> tuple[float, float]:
+    n_A = 41
+    A = np.linspace(pb.tau_max / n_A, pb.tau_max, n_A)
+    W = (
+        pb.Omega * np.geomspace(1 / PERIOD_RANGE, PERIOD_RANGE, 13)
+        if pb.free_period
+        else np.array([pb.Omega])
+    )
+    ds = harmonic_balance_grid(pb.params, A, W, slip=pb.slip, harmonics=6)
+    v = ds["mean_speed"].values  # (A, Omega)
+    if pb.objective == "max_speed":
+        score = np.where(np.isfinite(v), v, -np.inf)
+        i, j = np.unravel_index(np.argmax(score), score.shape)
+        return float(A[i]), float(W[j])
+    # a target: on each frequency the smallest amplitude that reaches it (first branch)
+    best, arg = math.inf, None
+    for j in range(W.size):
+        ok = np.nonzero(np.isfinite(v[:, j]) & (v[:, j] >= pb.v_target))[0]
+        if ok.size == 0:
+            continue
+        i = int(ok[0])
+        if pb.objective == "min_torque_rms":
+            J = A[i]
+        else:  # mean(tau omega) = A B_w / 2 (B_w: cos amplitude of omega)
+            J = A[i] * ds["B_w"].values[i, j] / 2 / pb.v_target
+        if J < best:
+            best, arg = J, (float(A[i]), float(W[j]))
+    if arg is None:
+        raise ConvergenceError(
+            f"no cosine with A <= tau_max={pb.tau_max:g} reaches v_target={pb.v_target:g}",
+            status="infeasible",
+            hint="raise tau_max, lower v_target or allow free_period",
+        )
+    return arg
+
+
+@dataclass(frozen=True)
+class _Guess:
+    """A start: time -> state ``(u_x, omega, theta)`` on ``[0, T]``, torque, period."""
+
+    T: float
+    state: object
+    torque: object
+    controls: np.ndarray | None = None
+
+
+def _guess_from_orbit(orbit, A: float) -> _Guess:
+    T = orbit.period
+    # rotate theta so that the displacement of the orbit is along +x
+    t = np.linspace(0.0, T, 16 * orbit.intervals + 1)
+    st = orbit.state(t)
+    v = orbit.slip.u_y(t, orbit.Omega) + orbit.params.b * st[:, 1]
+    dx = np.trapezoid(st[:, 0] * np.cos(st[:, 2]) - v * np.sin(st[:, 2]), t)
+    dy = np.trapezoid(st[:, 0] * np.sin(st[:, 2]) + v * np.cos(st[:, 2]), t)
+    rot = -math.atan2(dy, dx)
+
+    def state(tt):
+        s = orbit.state(tt)
+        s[:, 2] += rot
+        return s
+
+    return _Guess(T, state, lambda tt: A * np.cos(2 * np.pi * np.asarray(tt) / T))
+
+
+def _guess_from_gait(g: Gait) -> _Guess:
+    return _Guess(g.period, lambda tt: g.state(tt)[:, :3], g.torque, g.controls)
+
+
+def _initial(pb: GaitProblem, tr, start: _Guess) -> np.ndarray:
+    S = tr.S
+    T = start.T
+    mesh = collocation_mesh(S.scheme, S.d)
+    phase = (np.arange(S.N)[:, None] + mesh.tau[None, :]) / S.N  # (N, d+1)
+    st = start.state(phase.ravel() * T).reshape(S.N, S.d + 1, 3)
+    w = np.zeros(tr.size)
+    if S.rotor:  # Omega_r = -(1/I_r) int tau, its mean that of omega
+        fine = np.linspace(0.0, T, 64 * S.N + 1)
+        tq = start.torque(fine)
+        cum = np.concatenate([[0.0], np.cumsum(0.5 * (tq[1:] + tq[:-1]) * np.diff(fine))])
+        rot = -cum / pb.rotor_inertia
+        rot_pts = np.interp(phase.ravel() * T, fine, rot).reshape(S.N, S.d + 1, 1)
+        rot_pts += np.mean(st[:, :, 1]) - np.mean(rot)
+        st = np.concatenate([st, rot_pts], axis=2)
+    w[tr.Xi] = st[:, 0, :]
+    w[tr.Zi] = st[:, 1:, :]
+    if S.free_period:
+        w[tr.i_T] = T
+    w[tr.i_u] = _initial_controls(S, start, T, pb.tau_max)
+    return w
+
+
+def _initial_controls(S: Structure, start: _Guess, T: float, tau_max: float) -> np.ndarray:
+    fine = (np.arange(S.N)[:, None] + (np.arange(16)[None, :] + 0.5) / 16) / S.N
+    tq = np.clip(start.torque(fine.ravel() * T), -tau_max, tau_max).reshape(S.N, 16)
+    if S.control == "piecewise":
+        u = tq.mean(axis=1)
+        return np.clip(u - u.mean(), -tau_max, tau_max)
+    if S.control == "cosine":
+        s = fine.ravel()
+        return np.array([max(1e-3 * tau_max, 2 * np.mean(tq.ravel() * np.cos(2 * np.pi * s)))])
+    s = fine.ravel()
+    i = np.arange(1, S.K + 1)[None, :]
+    a = 2 * np.mean(tq.ravel()[:, None] * np.cos(2 * np.pi * i * s[:, None]), axis=0)
+    b = 2 * np.mean(tq.ravel()[:, None] * np.sin(2 * np.pi * i * s[:, None]), axis=0)
+    return np.concatenate([a, b])
+
+
+def _bounds(pb: GaitProblem, tr):
+    S = tr.S
+    lbx, ubx = np.full(tr.size, -np.inf), np.full(tr.size, np.inf)
+    T0 = 2 * math.pi / pb.Omega
+    if S.free_period:
+        lbx[tr.i_T], ubx[tr.i_T] = T0 / PERIOD_RANGE, T0 * PERIOD_RANGE
+    if S.control == "piecewise":
+        lbx[tr.i_u], ubx[tr.i_u] = -pb.tau_max, pb.tau_max
+    elif S.control == "cosine":
+        lbx[tr.i_u], ubx[tr.i_u] = 0.0, pb.tau_max
+    elif S.homogeneous:  # fix the time shift of the autonomous problem: b_1 = 0
+        lbx[tr.i_u[S.K]] = ubx[tr.i_u[S.K]] = 0.0
+    return lbx, ubx
+
+
+def _solve_gait(pb: GaitProblem, start) -> Gait:
+    """Transcribe, start, solve, evaluate: one gait."""
+    tr = transcribe(pb.structure())
+    if start is None:
+        orbit = periodic_orbit(
+            pb.params,
+            CosineTorque(A=0.7 * pb.tau_max, Omega=pb.Omega),
+            slip=pb.slip,
+            intervals=pb.intervals,
+            degree=pb.degree,
+            scheme=pb.scheme,
+            heading=True,
+        )
+        start = _guess_from_orbit(orbit, 0.7 * pb.tau_max)
+    elif isinstance(start, Gait):
+        start = _guess_from_gait(start)
+    w0 = _initial(pb, tr, start)
+    lbx, ubx = _bounds(pb, tr)
+    p = pb.p()
+    wall = time.perf_counter()
+    what = f"gait optimization ({pb.objective}, {pb.control}, tau_max={pb.tau_max:g})"
+    hint = "try another control parameterization, more intervals, or a guess gait"
+    bounds = {"lbx": lbx, "ubx": ubx, "lbg": tr.lbg, "ubg": tr.ubg}
+    if pb.negative_power == "lost" and pb.objective == "min_cost_of_transport":
+        # continuation in the smoothing of max(P, 0): a blunt corner first, then the sharp one
+        p_blunt = p.copy()
+        p_blunt[PARAMS.index("eps_lost")] *= 100
+        w0, _ = _solve(tr.solver, what=what, hint=hint, x0=w0, p=p_blunt, **bounds)
+    w, stats = _solve(tr.solver, what=what, hint=hint, x0=w0, p=p, **bounds)
+    return _gait(pb, tr, w, p, stats | {"total_wall_time_s": time.perf_counter() - wall})
+
+
+def _gait(pb: GaitProblem, tr, w: np.ndarray, p: np.ndarray, stats: dict) -> Gait:
+    S = tr.S
+    T = float(w[tr.i_T]) if S.free_period else float(p[PARAMS.index("T")])
+    p = p.copy()
+    p[PARAMS.index("T")] = T
+    v, P, Pp, T2, _, _ = (float(x) for x in tr.metrics(w, p))
+    X, Z = w[tr.Xi], w[tr.Zi]
+    last = X[0].copy()
+    last[2] += pb.turn_rate * T
+    U = w[tr.i_u]
+    g = Gait(
+        params=pb.params,
+        slip=pb.slip,
+        objective=pb.objective,
+        control=pb.control,
+        harmonics=S.K,
+        scheme=S.scheme,
+        intervals=S.N,
+        degree=S.d,
+        period=T,
+        controls=U,
+        mesh_states=np.vstack([X, last]),
+        collocation_states=Z,
+        tau_max=pb.tau_max,
+        turn_rate=pb.turn_rate,
+        v_target=pb.v_target,
+        rotor_inertia=pb.rotor_inertia,
+        rotor_speed_max=pb.rotor_speed_max,
+        negative_power=pb.negative_power,
+        mean_speed=v,
+        mean_power=P,
+        mean_positive_power=Pp,
+        torque_rms=math.sqrt(max(T2, 0.0)),
+        peak_torque=0.0,
+        monodromy=np.eye(2),
+        stability_margin=pb.stability_margin,
+        stats=stats,
+    )
+    mesh = collocation_mesh(S.scheme, S.d)
+    pts = np.vstack([X[-1][None, :], Z[-1]])
+    drift = float(mesh.D @ pts[:, 2] - X[0, 2] - pb.turn_rate * T)
+    g = replace(g, stats=g.stats | {"heading_drift_error": drift})
+    t_col = ((np.arange(S.N)[:, None] + mesh.tau[None, 1:]) / S.N) * T
+    taus = g.torque(t_col.ravel()).reshape(S.N, S.d)
+    M = monodromy(S.scheme, S.d, X, Z, taus, T, p)
+    fine = np.linspace(0.0, T, 64 * S.N, endpoint=False)
+    return replace(g, monodromy=M, peak_torque=float(np.max(np.abs(g.torque(fine)))))
+
+
+# --------------------------------------------------------------------------- replay
+def simulate_gait(
+    gait: Gait,
+    *,
+    periods: int = 1,
+    x0=None,
+    rtol: float = 1e-12,
+    atol: float = 1e-13,
+) -> dict:
+    """Replay the gait's waveform by direct integration (scipy DOP853, interval by interval).
+
+    Independent of the collocation: the exact waveform drives eqs. (7)-(11) and the
+    rotor, integrated piece by piece (the torque is smooth within a mesh interval).
+
+    Parameters
+    ----------
+    gait
+        The gait.
+    periods
+        Periods to simulate, >= 1.
+    x0
+        ``(u_x, omega, x, y, theta)`` at ``t = 0``; default the orbit's own initial state.
+    rtol, atol
+        Integrator tolerances.
+
+    Returns
+    -------
+    dict
+        ``mean_speed`` (distance over the last period / T, arc-corrected when circling),
+        ``mean_power``, ``mean_positive_power``, ``torque_rms`` (last period),
+        ``periodicity_error`` (max-norm of the velocity change over the last period),
+        ``final_state``, ``max_rotor_relative_speed`` (rotor model), ``t``, ``states``.
+    """
+    require("gait", gait, Gait)
+    periods = check_int("periods", periods, low=1)
+    model = SleighModel(gait.params, gait.slip, gait.Omega)
+    f = model.numpy_rhs(lambda t: float(gait.torque(t)[0]))
+    I_r = gait.rotor_inertia
+
+    def rhs(t, y):
+        tau = float(gait.torque(t)[0])
+        ds = f(t, y[:5])
+        om_r = y[5]
+        P = tau * (y[1] - om_r) if I_r else tau * y[1]
+        return [*ds, -tau / I_r if I_r else 0.0, P, max(P, 0.0), tau * tau]
+
+    s0 = gait.initial_state() if x0 is None else np.asarray(x0, float)
+    om_r0 = gait.mesh_states[0, 3] if I_r else 0.0
+    y = np.concatenate([s0, [om_r0, 0.0, 0.0, 0.0]])
+    T, N = gait.period, gait.intervals
+    edges = np.linspace(0.0, T * periods, N * periods + 1)
+    ys, rel = [y], 0.0
+    for a, b in itertools.pairwise(edges):
+        sol = solve_ivp(
+            rhs, (a, b), ys[-1], method="DOP853", rtol=rtol, atol=atol, dense_output=I_r is not None
+        )
+        if not sol.success:
+            raise ConvergenceError("replay of the gait", status=sol.message)
+        if I_r:
+            tt = np.linspace(a, b, 9)
+            yy = sol.sol(tt)
+            rel = max(rel, float(np.max(np.abs(yy[5] - yy[1]))))
+        ys.append(sol.y[:, -1])
+    Y = np.array(ys)
+    first, end = Y[-N - 1], Y[-1]
+    chord = math.hypot(end[2] - first[2], end[3] - first[3]) / T
+    from ._transcription import arc_factor
+
+    out = {
+        "mean_speed": chord * arc_factor(gait.turn_rate * T / 2),
+        "mean_power": (end[6] - first[6]) / T,
+        "mean_positive_power": (end[7] - first[7]) / T,
+        "torque_rms": math.sqrt((end[8] - first[8]) / T),
+        "periodicity_error": float(np.max(np.abs(end[:2] - first[:2]))),
+        "final_state": end[:5],
+        "t": edges,
+        "states": Y[:, :5],
+    }
+    if I_r:
+        out["max_rotor_relative_speed"] = rel
+    return out

@@ -1,0 +1,216 @@
+"""The optimal turn beside the integral law (19)-(20) and the MPC, on the same sleigh and limits.
+
+All three start on the cruise limit cycle (mean heading 0, mean speed ``v_mean``); the
+reference switches to ``angle`` at ``t_switch`` (a whole number of periods). Each run
+is a direct simulation (:func:`swimopt.sleigh.simulate`).
+
+* ``settling_time``: from the switch until the mean heading over the last period (a
+  sliding one-period window, at every output sample) stays within ``band_deg`` of the
+  target. The period-window figure of
+  :func:`swimopt.controllers.comparison.turn_metrics` (windows ``[kT, (k+1)T]``, a
+  period's resolution) is reported too, as ``settling_time_windows``.
+* ``lead_time``: how long before the switch the sliding mean left the old band (a
+  controller with preview of the schedule turns early; the MPC is run without preview
+  by default, so all three learn of the turn at the switch).
+* ``energy``: the motor energy ``int tau omega dt`` from the switch to the end of the run
+  (trapezoid on the output grid); ``peak_torque``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .._validation import check_int, check_positive
+from ..controllers.comparison import turn_metrics
+from ..controllers.design import design_turn
+from ..controllers.heading import HeadingSchedule
+from ..errors import InvalidParameterError
+from ..sleigh.params import require
+from ..sleigh.simulate import simulate
+from .turn import OptimalTurn
+
+__all__ = ["TurnComparison", "compare_turn"]
+
+COMPARED = ("integral", "mpc", "mpc_preview")
+
+
+@dataclass(frozen=True)
+class TurnComparison:
+    """Simulated turns of the optimal torque, the integral law and the MPC.
+
+    Attributes
+    ----------
+    turn
+        The :class:`OptimalTurn` replayed.
+    t_switch
+        The switch time of the reference [time].
+    metrics
+        Label -> metrics (``settling_time``, ``energy``, ``peak_torque``, ...).
+    trajectories
+        Label -> :class:`~swimopt.sleigh.Trajectory`.
+    """
+
+    turn: OptimalTurn
+    t_switch: float
+    band_deg: float
+    metrics: dict
+    trajectories: dict = field(repr=False)
+
+    def to_dict(self) -> dict:
+        return {
+            "turn": self.turn.to_dict(),
+            "t_switch": self.t_switch,
+            "band_deg": self.band_deg,
+            "metrics": self.metrics,
+        }
+
+    def plot(self, ax=None):
+        """Period-mean heading and torque of each run; returns the figure."""
+        import matplotlib.pyplot as plt
+
+        if ax is None:
+            fig, ax = plt.subplots(1, 2, figsize=(11, 3.8))
+        fig = ax[0].figure
+        for i, (label, traj) in enumerate(self.trajectories.items()):
+            pa = traj.period_averages()
+            st = self.metrics[label]["settling_time"]
+            ax[0].plot(
+                pa.t_end,
+                np.degrees(pa.mean_heading),
+                ".-",
+                color=f"C{i}",
+                label=f"{label} (settles {st:.1f})",
+            )
+            ax[1].plot(traj.t, traj.tau, color=f"C{i}", lw=0.8, label=label)
+        target = math.degrees(self.turn.angle)
+        ax[0].axhspan(target - self.band_deg, target + self.band_deg, color="0.9")
+        ax[0].axvline(self.t_switch, color="0.6", lw=0.8)
+        ax[0].set(xlabel="t", ylabel="mean heading [deg]", title="turn: period-mean heading")
+        ax[0].legend(fontsize=8)
+        for s in (1, -1):
+            ax[1].axhline(s * self.turn.tau_max, color="0.6", lw=0.8)
+        ax[1].set(xlabel="t", ylabel=r"$\tau$", title="torque")
+        fig.tight_layout()
+        return fig
+
+    def save(self, directory: str | Path, name: str = "turn_comparison") -> Path:
+        """``<name>.json`` (metrics) in ``directory``."""
+        d = Path(directory)
+        d.mkdir(parents=True, exist_ok=True)
+        (d / f"{name}.json").write_text(json.dumps(self.to_dict(), indent=2, default=float))
+        return d
+
+
+def _energy(traj, t0: float) -> float:
+    """``int_{t0}^{end} tau omega dt`` on the output grid (trapezoid)."""
+    keep = traj.t >= t0 - 1e-12
+    p = np.asarray(traj.tau)[keep] * np.asarray(traj.omega)[keep]
+    return float(np.trapezoid(p, np.asarray(traj.t)[keep]))
+
+
+def _sliding_settling(traj, t_switch: float, target: float, band_deg: float):
+    """Settling and lead times of the one-period sliding mean of the heading."""
+    n = traj.points_per_period
+    t, th = np.asarray(traj.t), np.asarray(traj.theta)
+    C = np.concatenate([[0.0], np.cumsum(0.5 * (th[1:] + th[:-1]) * np.diff(t))])
+    mean = (C[n:] - C[:-n]) / traj.period
+    tm = t[n:]
+    err = np.degrees(np.abs(mean - target))
+    after = tm >= t_switch - 1e-12
+    bad = np.nonzero(after & (err > band_deg))[0]
+    if bad.size and bad[-1] == tm.size - 1:
+        settle = math.inf
+    else:
+        settle = float(tm[bad[-1] + 1] - t_switch) if bad.size else 0.0
+    left = np.nonzero(~after & (np.degrees(np.abs(mean)) > band_deg))[0]
+    lead = float(t_switch - tm[left[0]]) if left.size else 0.0
+    return settle, lead
+
+
+def compare_turn(
+    turn: OptimalTurn,
+    *,
+    switch_periods: int = 3,
+    after_periods: int = 40,
+    band_deg: float = 2.0,
+    controllers: tuple[str, ...] = ("integral", "mpc"),
+    points_per_period: int = 64,
+    progress: bool = False,
+) -> TurnComparison:
+    """Simulate the optimal turn, the integral law and the MPC on the same maneuver.
+
+    Parameters
+    ----------
+    turn
+        The optimal turn (its sleigh, slip, speed, frequency and torque limit are used for all).
+    switch_periods
+        Periods of cruise before the switch, >= 2 (the integral law's window fills).
+    after_periods
+        Periods simulated after the switch, >= 4.
+    band_deg
+        Settling band of the period-mean heading [deg].
+    controllers
+        Which of ``("integral", "mpc", "mpc_preview")`` to compare with (``"mpc"``: no
+        preview of the schedule; ``"mpc_preview"``: the MPC sees the switch coming).
+    points_per_period
+        Output samples per period of the simulations (a multiple of 16).
+    progress
+        Progress bars of the feedback simulations.
+
+    Returns
+    -------
+    TurnComparison
+    """
+    require("turn", turn, OptimalTurn)
+    k0 = check_int("switch_periods", switch_periods, low=2)
+    k1 = check_int("after_periods", after_periods, low=4)
+    band_deg = check_positive("band_deg", band_deg)
+    T = turn.period
+    t_switch, t_final = k0 * T, (k0 + k1) * T
+    schedule = HeadingSchedule(times=(0.0, t_switch), headings=(0.0, turn.angle))
+    runs = {"optimal": turn.controller(t_switch)}
+    for name in controllers:
+        if name not in COMPARED:
+            raise InvalidParameterError("controllers", controllers, f"names from {COMPARED}")
+        opts = {"preview": name == "mpc_preview"} if name != "integral" else {}
+        runs[name] = design_turn(
+            turn.params,
+            turn.v_mean,
+            turn.Omega,
+            schedule,
+            method=name.split("_")[0],
+            tau_max=turn.tau_max,
+            slip=turn.slip,
+            **opts,
+        )
+    metrics, trajs = {}, {}
+    for label, ctrl in runs.items():
+        traj = simulate(
+            turn.params,
+            ctrl,
+            t_final,
+            slip=turn.slip,
+            x0=turn.cruise_state,
+            points_per_period=points_per_period,
+            progress=progress,
+        )
+        m = turn_metrics(traj, schedule, v_ref=turn.v_mean, tau_max=turn.tau_max, band_deg=band_deg)
+        settle, lead = _sliding_settling(traj, t_switch, turn.angle, band_deg)
+        metrics[label] = {
+            "settling_time": settle,
+            "lead_time": lead,
+            "settling_time_windows": m["turns"][0]["settling_time"],
+            "overshoot": m["turns"][0]["overshoot"],
+            "energy": _energy(traj, t_switch),
+            "peak_torque": m["peak_abs_tau"],
+            "torque_violation": m["torque_violation"],
+            "final_mean_heading_deg": m["final_mean_heading_deg"],
+            "final_mean_speed": m["final_mean_speed"],
+        }
+        trajs[label] = traj
+    return TurnComparison(turn, t_switch, band_deg, metrics, trajs)
