@@ -1,0 +1,193 @@
+"""Trade-off curves: cost of transport against mean speed, optimized gaits and cosines.
+
+For each torque limit ``tau_max`` and each target speed ``v``, the minimum cost-of-
+transport gait (:func:`optimize_gait`, ``objective="min_cost_of_transport"``) and the
+cosine that swims at ``v`` (at fixed ``Omega`` the cosine is fixed by its speed; with
+``free_period`` the best over the frequency) are solved, each point warm-started from
+its neighbour at the next lower speed, and every point is replayed by
+:func:`simulate_gait` (the independent check). The optimized curve is the Pareto front
+of (speed up, cost down) within the torque limit.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from tqdm.auto import tqdm
+
+from .._validation import check_array
+from ..errors import ConvergenceError, InvalidParameterError
+from ..sleigh.params import SleighParams, Slip, require
+from .optimize import optimize_gait, simulate_gait
+
+__all__ = ["TradeOff", "tradeoff_curves"]
+
+GAITS = ("optimized", "cosine")
+FIELDS = ("mean_speed", "cost_of_transport", "mean_power", "torque_rms", "peak_torque")
+
+
+@dataclass(frozen=True)
+class TradeOff:
+    """Cost of transport against speed (an ``xarray.Dataset`` with dims ``(gait, tau_max, v)``).
+
+    Variables: ``mean_speed``, ``cost_of_transport``, ``mean_power``, ``torque_rms``,
+    ``peak_torque`` (the optimizer's), ``sim_mean_speed`` and ``sim_cost_of_transport``
+    (the replay's), ``spectral_radius``, ``converged``.
+    """
+
+    dataset: object
+
+    def plot(self, ax=None):
+        """Cost of transport against mean speed; optimized solid, cosine dashed."""
+        import matplotlib.pyplot as plt
+
+        if ax is None:
+            fig, ax = plt.subplots(figsize=(6, 4.2))
+        fig = ax.figure
+        ds = self.dataset
+        for i, tm in enumerate(ds["tau_max"].values):
+            for g, ls, mk in (("optimized", "-", "o"), ("cosine", "--", "s")):
+                sel = ds.sel(gait=g, tau_max=tm)
+                ok = sel["converged"].values
+                ax.plot(
+                    sel["sim_mean_speed"].values[ok],
+                    sel["sim_cost_of_transport"].values[ok],
+                    ls,
+                    marker=mk,
+                    ms=4,
+                    color=f"C{i}",
+                    label=f"{g}, tau_max={tm:g}",
+                )
+        ax.set(xlabel="mean speed", ylabel="cost of transport (mean power / speed)")
+        ax.set_title("trade-off: cost of transport vs speed (replayed)")
+        ax.legend(fontsize=8)
+        fig.tight_layout()
+        return fig
+
+    def save(self, directory: str | Path, name: str = "tradeoff") -> Path:
+        """``<name>.nc`` (the dataset) and ``<name>.json`` (its attributes) in ``directory``."""
+        d = Path(directory)
+        d.mkdir(parents=True, exist_ok=True)
+        self.dataset.to_netcdf(d / f"{name}.nc")
+        (d / f"{name}.json").write_text(json.dumps(dict(self.dataset.attrs), indent=2))
+        return d
+
+    def is_monotone(self, gait: str = "optimized") -> bool:
+        """Cost of transport rising with speed along each converged curve (the replay's)."""
+        ds = self.dataset.sel(gait=gait)
+        for tm in ds["tau_max"].values:
+            sel = ds.sel(tau_max=tm)
+            ok = sel["converged"].values
+            c = sel["sim_cost_of_transport"].values[ok]
+            if np.any(np.diff(c) <= 0):
+                return False
+        return True
+
+
+def tradeoff_curves(
+    params: SleighParams,
+    *,
+    Omega: float,
+    tau_max_values,
+    v_targets,
+    slip: Slip | None = None,
+    control: str = "piecewise",
+    free_period: bool = False,
+    negative_power: str = "counts",
+    intervals: int = 32,
+    progress: bool = False,
+) -> TradeOff:
+    """Minimum cost of transport against mean speed, optimized and cosine gaits.
+
+    Parameters
+    ----------
+    params
+        The sleigh.
+    Omega
+        The gait frequency [rad/time] (the start with ``free_period``).
+    tau_max_values
+        Torque limits [torque], each > 0.
+    v_targets
+        Target mean speeds [length/time], increasing, each > 0.
+    slip, control, free_period, negative_power, intervals
+        As :func:`optimize_gait`.
+    progress
+        Show a progress bar.
+
+    Returns
+    -------
+    TradeOff
+        Points a solver could not reach (beyond the limit) are NaN with ``converged``
+        False.
+    """
+    import xarray as xr
+
+    require("params", params, SleighParams)
+    taus = check_array("tau_max_values", tau_max_values, ndim=1, min_length=1)
+    vs = check_array("v_targets", v_targets, ndim=1, min_length=1)
+    if np.any(taus <= 0):
+        raise InvalidParameterError("tau_max_values", taus.tolist(), "each > 0")
+    if np.any(vs <= 0) or np.any(np.diff(vs) <= 0):
+        raise InvalidParameterError("v_targets", vs.tolist(), "increasing and > 0")
+    shape = (len(GAITS), taus.size, vs.size)
+    data = {
+        k: np.full(shape, np.nan)
+        for k in (*FIELDS, "sim_mean_speed", "sim_cost_of_transport", "spectral_radius")
+    }
+    conv = np.zeros(shape, dtype=bool)
+    bar = tqdm(total=taus.size * vs.size, desc="trade-off", disable=not progress)
+    for i, tm in enumerate(taus):
+        guess = None
+        for j, v in enumerate(vs):
+            bar.update()
+            try:
+                g = optimize_gait(
+                    params,
+                    Omega=Omega,
+                    tau_max=float(tm),
+                    objective="min_cost_of_transport",
+                    v_target=float(v),
+                    slip=slip,
+                    control=control,
+                    free_period=free_period,
+                    negative_power=negative_power,
+                    intervals=intervals,
+                    guess=guess,
+                )
+            except ConvergenceError:
+                continue
+            guess = g
+            for k, gait in enumerate((g, g.baseline)):
+                if gait is None:
+                    continue
+                rep = simulate_gait(gait)
+                for name in FIELDS:
+                    data[name][k, i, j] = getattr(gait, name)
+                power = (
+                    rep["mean_positive_power"] if negative_power == "lost" else rep["mean_power"]
+                )
+                data["sim_mean_speed"][k, i, j] = rep["mean_speed"]
+                data["sim_cost_of_transport"][k, i, j] = power / rep["mean_speed"]
+                data["spectral_radius"][k, i, j] = gait.spectral_radius
+                conv[k, i, j] = True
+    bar.close()
+    dims = ("gait", "tau_max", "v")
+    ds = xr.Dataset(
+        {name: (dims, arr) for name, arr in data.items()} | {"converged": (dims, conv)},
+        coords={"gait": list(GAITS), "tau_max": taus, "v": vs},
+        attrs={
+            **{f"sleigh_{k}": float(x) for k, x in params.to_dict().items()},
+            "A_y": 0.0 if slip is None else slip.A_y,
+            "B_y": 0.0 if slip is None else slip.B_y,
+            "Omega": float(Omega),
+            "control": control,
+            "free_period": int(free_period),
+            "negative_power": negative_power,
+            "intervals": intervals,
+            "cost_of_transport": "mean motor power / mean speed (swimopt.optimal._nlp)",
+        },
+    )
+    return TradeOff(ds)

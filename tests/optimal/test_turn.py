@@ -1,0 +1,93 @@
+"""Optimal turns on the Fig. 3 sleigh (affine slip, v = 0.2, 90 degrees), checked by direct
+simulation (swimopt.simulate, CVODES) and against the integral law and the MPC."""
+
+import math
+
+import numpy as np
+import pytest
+
+from swimopt.errors import InvalidParameterError
+from swimopt.optimal.turn import optimal_turn
+from swimopt.optimal.turn_comparison import compare_turn
+from swimopt.sleigh import SleighParams, Slip, simulate
+
+FIG2 = SleighParams(m=1, b=1, c=0.5, I=1)
+AFFINE = Slip(A_y=0.03, B_y=0.03)
+
+
+@pytest.fixture(scope="module")
+def fastest_turn():
+    return optimal_turn(FIG2, angle=math.pi / 2, v_mean=0.2, Omega=1.0, tau_max=1.0, slip=AFFINE)
+
+
+def test_turn_confirmed_by_simulation(fastest_turn):
+    turn = fastest_turn
+    T = turn.period
+    traj = simulate(FIG2, turn.controller(2 * T), 12 * T, slip=AFFINE, x0=turn.cruise_state)
+    pa = traj.period_averages()
+    # before: straight at heading 0; after: straight at 90 degrees, at the cruise speed
+    assert abs(pa.mean_heading[1]) < 1e-6
+    assert pa.mean_heading[-1] == pytest.approx(math.pi / 2, abs=1e-6)
+    assert pa.mean_speed[-1] == pytest.approx(0.2, rel=1e-4)
+    assert np.max(np.abs(traj.tau)) <= 1.0 + 1e-9
+    # the collocated heading at the end of the maneuver is the simulated one
+    k = round((2 * T + turn.duration) / traj.t[1])
+    assert traj.theta[k] == pytest.approx(turn.mesh_states[-1, 2], abs=1e-6)
+    # the bisection found M feasible and M - 1 not
+    trials = dict(turn.stats["trials"])
+    assert trials[turn.intervals] and not trials[turn.intervals - 1]
+
+
+@pytest.mark.slow
+def test_min_time_turn_settles_faster_than_integral_law_and_mpc(fastest_turn):
+    cmp = compare_turn(fastest_turn, after_periods=20)
+    m = cmp.metrics
+    for other in ("integral", "mpc"):
+        assert m["optimal"]["settling_time"] < m[other]["settling_time"]
+        assert m[other]["torque_violation"] == 0.0
+    assert m["optimal"]["final_mean_heading_deg"] == pytest.approx(90.0, abs=1e-4)
+    assert m["optimal"]["peak_torque"] <= 1.0 + 1e-9
+
+
+def test_min_energy_turn_uses_less_energy():
+    fast = optimal_turn(
+        FIG2, angle=math.pi / 4, v_mean=0.2, Omega=1.0, tau_max=1.0, samples_per_period=8
+    )
+    cheap = optimal_turn(
+        FIG2,
+        angle=math.pi / 4,
+        v_mean=0.2,
+        Omega=1.0,
+        tau_max=1.0,
+        samples_per_period=8,
+        objective="min_energy",
+    )
+    assert cheap.duration >= fast.duration
+    T = fast.period
+    energies = []
+    for turn in (fast, cheap):
+        t_end = 2 * T + cheap.duration
+        traj = simulate(
+            FIG2, turn.controller(2 * T), t_end, x0=turn.cruise_state, points_per_period=512
+        )
+        keep = traj.t >= 2 * T - 1e-9
+        energies.append(np.trapezoid((traj.tau * traj.omega)[keep], traj.t[keep]))
+    # over the same window (the cheap maneuver's length), the cheap one spends no more
+    assert energies[1] <= energies[0] + 1e-3 * abs(energies[0])
+
+
+@pytest.mark.parametrize(
+    ("kw", "name"),
+    [
+        ({"angle": 0.0}, "angle"),
+        ({"angle": 4.0}, "angle"),
+        ({"tau_max": 0.1}, "tau_max"),
+        ({"objective": "fast"}, "objective"),
+        ({"samples_per_period": 7}, "samples_per_period"),
+        ({"rotor_speed_max": 1.0}, "rotor_speed_max"),
+    ],
+)
+def test_invalid_turn_arguments(kw, name):
+    args = {"angle": 1.0, "v_mean": 0.2, "Omega": 1.0, "tau_max": 1.0} | kw
+    with pytest.raises(InvalidParameterError, match=name):
+        optimal_turn(FIG2, **args)
