@@ -31,14 +31,14 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
-from swimopt.optimal import optimize_gait, simulate_gait  # noqa: E402
-from swimopt.optimal.pareto import tradeoff_curves  # noqa: E402
-from swimopt.optimal.turn import optimal_turn  # noqa: E402
-from swimopt.optimal.turn_comparison import compare_turn  # noqa: E402
-from swimopt.sleigh import SleighParams, Slip  # noqa: E402
+from swimopt.optimal import optimize_gait, simulate_gait
+from swimopt.optimal.pareto import tradeoff_curves
+from swimopt.optimal.turn import optimal_turn
+from swimopt.optimal.turn_comparison import compare_turn
+from swimopt.sleigh import SleighParams, Slip
 
 OUT = Path("runs/optimal_gaits")
 FIG2 = SleighParams(m=1.0, b=1.0, c=0.5, I=1.0)
@@ -157,7 +157,7 @@ def foil(out: Path, quick: bool) -> dict:
     v_mean = 0.8 * ident.sleigh_mean_speed
     try:
         turn = optimal_turn(P, angle=math.pi / 2, v_mean=v_mean, Omega=Omega, tau_max=A, slip=slip)
-    except Exception as exc:  # noqa: BLE001 (reported, the study goes on)
+    except Exception as exc:
         res["turn_error"] = str(exc)
         return res
     k0 = 10
