@@ -24,6 +24,8 @@ KINDS: dict[str, str] = {
     "turn_comparison": "swimopt.app.runners.turn_comparison",
     "foil": "swimopt.app.runners.foil",
     "foil_pipeline": "swimopt.app.runners.foil_pipeline",
+    "gait": "swimopt.app.runners.gait",
+    "turn_optimal": "swimopt.app.runners.turn_optimal",
 }
 
 

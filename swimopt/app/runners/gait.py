@@ -1,0 +1,158 @@
+"""Kind ``gait``: an optimal periodic gait of the sleigh against the best cosine
+(:func:`swimopt.optimal.optimize_gait`), replayed by direct simulation, and optionally the
+cost-of-transport trade-off curves (:func:`swimopt.optimal.pareto.tradeoff_curves`)."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+from ..._validation import check_int, check_positive, check_real
+from ...errors import InvalidParameterError
+from ...optimal import optimize_gait, simulate_gait
+from ...optimal.pareto import tradeoff_curves
+from .base import RunOutput, run_folder, save_figure
+from .base import settings_from_table as _from_table
+
+KIND = "gait"
+OBJECTIVES = ("max_speed", "min_cost_of_transport", "min_torque_rms")
+CONTROLS = ("piecewise", "fourier")
+
+
+@dataclass(frozen=True, kw_only=True)
+class Settings:
+    """Settings of a ``gait`` problem (``[forcing] Omega`` is the gait frequency).
+
+    Parameters
+    ----------
+    objective
+        One of ``max_speed``, ``min_cost_of_transport``, ``min_torque_rms``.
+    tau_max
+        Torque limit, > 0.
+    v_target
+        Target mean speed (the minimizations), > 0, or 0 for none.
+    control, harmonics, intervals
+        Torque parameterization (``piecewise`` or ``fourier``), Fourier harmonics, mesh.
+    turn_rate
+        Prescribed mean turning rate (0: straight).
+    free_period
+        Optimize the period too.
+    rotor_inertia, rotor_speed_max
+        Rotor model (0: none) and its relative speed bound (0: none).
+    negative_power
+        ``counts`` or ``lost``.
+    tradeoff_tau_max, tradeoff_v
+        Torque limits and target speeds of the trade-off curves (empty: no curves).
+    quick_tradeoff_points
+        Target speeds of the quick run's curves (the first ones of ``tradeoff_v``), >= 2.
+    """
+
+    objective: str = "max_speed"
+    tau_max: float = 1.0
+    v_target: float = 0.0
+    control: str = "piecewise"
+    harmonics: int = 5
+    intervals: int = 32
+    turn_rate: float = 0.0
+    free_period: bool = False
+    rotor_inertia: float = 0.0
+    rotor_speed_max: float = 0.0
+    negative_power: str = "counts"
+    tradeoff_tau_max: tuple[float, ...] = ()
+    tradeoff_v: tuple[float, ...] = ()
+    quick_tradeoff_points: int = 3
+
+    def __post_init__(self) -> None:
+        set_ = object.__setattr__
+        if self.objective not in OBJECTIVES:
+            raise InvalidParameterError("objective", self.objective, f"one of {OBJECTIVES}")
+        if self.control not in CONTROLS:
+            raise InvalidParameterError("control", self.control, f"one of {CONTROLS}")
+        set_(self, "tau_max", check_positive("tau_max", self.tau_max))
+        set_(self, "v_target", check_real("v_target", self.v_target, low=0.0))
+        set_(self, "harmonics", check_int("harmonics", self.harmonics, low=1, high=30))
+        set_(self, "intervals", check_int("intervals", self.intervals, low=8, high=400))
+        set_(self, "turn_rate", check_real("turn_rate", self.turn_rate))
+        set_(self, "rotor_inertia", check_real("rotor_inertia", self.rotor_inertia, low=0.0))
+        set_(self, "rotor_speed_max", check_real("rotor_speed_max", self.rotor_speed_max, low=0.0))
+        if not isinstance(self.free_period, bool):
+            raise InvalidParameterError("free_period", self.free_period, "true or false")
+        for name in ("tradeoff_tau_max", "tradeoff_v"):
+            vals = tuple(
+                check_positive(f"{name}[{i}]", x) for i, x in enumerate(getattr(self, name))
+            )
+            set_(self, name, vals)
+        set_(
+            self,
+            "quick_tradeoff_points",
+            check_int("quick_tradeoff_points", self.quick_tradeoff_points, low=2),
+        )
+
+
+def settings_from_table(table: dict, path: str) -> Settings:
+    return _from_table(Settings, table, path, KIND)
+
+
+def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) -> RunOutput:
+    s: Settings = problem.settings
+    out_dir = run_folder(problem, out_dir, needs=("sleigh", "forcing"))
+    P, slip, Omega = problem.sleigh, problem.slip, problem.forcing.Omega
+    g = optimize_gait(
+        P,
+        Omega=Omega,
+        tau_max=s.tau_max,
+        objective=s.objective,
+        control=s.control,
+        harmonics=s.harmonics,
+        slip=slip,
+        v_target=s.v_target or None,
+        turn_rate=s.turn_rate,
+        free_period=s.free_period,
+        rotor_inertia=s.rotor_inertia or None,
+        rotor_speed_max=s.rotor_speed_max or None,
+        negative_power=s.negative_power,
+        intervals=s.intervals,
+    )
+    rep = simulate_gait(g, periods=2)
+    g.save(out_dir)
+    figures = {"gait": save_figure(g.plot(), out_dir / "gait.png")}
+    summary = {
+        "objective": s.objective,
+        "objective_value": g.objective_value,
+        "baseline_objective_value": None if g.baseline is None else g.baseline.objective_value,
+        "gain": g.gain,
+        "mean_speed": g.mean_speed,
+        "replayed_mean_speed": rep["mean_speed"],
+        "cost_of_transport": g.cost_of_transport,
+        "spectral_radius": g.spectral_radius,
+        "status": g.status,
+        "solver": {k: g.stats[k] for k in ("status", "iterations", "wall_time_s")},
+        "quick": quick,
+    }
+    comparisons: list = []  # no printed values: the paper optimizes nothing
+    if s.tradeoff_tau_max and s.tradeoff_v:
+        vs = s.tradeoff_v[: s.quick_tradeoff_points] if quick else s.tradeoff_v
+        taus = s.tradeoff_tau_max[:1] if quick else s.tradeoff_tau_max
+        tr = tradeoff_curves(
+            P,
+            Omega=Omega,
+            tau_max_values=taus,
+            v_targets=vs,
+            slip=slip,
+            control=s.control,
+            intervals=s.intervals,
+            progress=progress,
+        )
+        tr.save(out_dir)
+        figures["tradeoff"] = save_figure(tr.plot(), out_dir / "tradeoff.png")
+        summary["tradeoff_monotone"] = tr.is_monotone()
+    (out_dir / "summary.json").write_text(json.dumps(summary, indent=2, default=float))
+    base = "-" if g.baseline is None else f"{g.baseline.objective_value:.6g}"
+    gain = "-" if g.gain is None else f"{g.gain:+.1%}"
+    md = (
+        f"{s.objective} gait ({s.control}, tau_max = {s.tau_max:g}): {g.objective_value:.6g} "
+        f"against the best cosine's {base} (gain {gain}); replayed mean speed "
+        f"{rep['mean_speed']:.6g}; Floquet |mu|max = {g.spectral_radius:.3f} ({g.status}).\n"
+    )
+    return RunOutput(summary=summary, figures=figures, comparisons=comparisons, markdown=md)

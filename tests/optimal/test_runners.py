@@ -1,0 +1,45 @@
+"""The problem kinds ``gait`` and ``turn_optimal``: files load, runners run (quick)."""
+
+import json
+
+import pytest
+
+from swimopt.app.problems import load_problem
+from swimopt.app.runners import runner_for
+from swimopt.errors import ProblemFileError
+
+NAMES = ("gait_max_speed", "gait_cost_of_transport", "turn_optimal")
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_problem_files_load(name):
+    p = load_problem(f"problems/{name}.toml")
+    assert p.name == name and runner_for(p.kind).KIND == p.kind
+
+
+def test_bad_gait_setting_names_the_key(tmp_path):
+    text = open("problems/gait_max_speed.toml").read().replace("tau_max = 1.0", "tau_max = -1.0")
+    bad = tmp_path / "bad.toml"
+    bad.write_text(text)
+    with pytest.raises(ProblemFileError) as err:
+        load_problem(bad)
+    assert err.value.key == "gait.tau_max"
+
+
+def test_gait_runner_quick(tmp_path):
+    p = load_problem("problems/gait_max_speed.toml")
+    out = runner_for(p.kind).run(p, tmp_path, quick=True, progress=False)
+    s = json.loads((tmp_path / "summary.json").read_text())
+    assert s["gain"] > 0.5 and s["status"] == "stable"
+    assert s["replayed_mean_speed"] == pytest.approx(s["mean_speed"], rel=1e-6)
+    assert out.figures["gait"].stat().st_size > 1000
+
+
+@pytest.mark.slow
+def test_turn_runner_quick(tmp_path):
+    p = load_problem("problems/turn_optimal.toml")
+    out = runner_for(p.kind).run(p, tmp_path, quick=True, progress=False)
+    m = out.summary["metrics"]
+    assert m["optimal"]["settling_time"] < min(
+        m["integral"]["settling_time"], m["mpc"]["settling_time"]
+    )
