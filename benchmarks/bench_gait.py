@@ -5,11 +5,13 @@ sleigh, Omega = 1, tau_max = 1, homogeneous and affine slip).
 
 * Baseline (what a careful user would do without swimopt.optimal): a grid search over
   pure cosines ``A cos(Omega t)``, ``0 < A <= tau_max``, by the batched harmonic-balance
-  grid (``harmonic_balance_grid``, 6 harmonics, 41 amplitudes x 13 frequencies over
-  [Omega/4, 4 Omega]), taking the fastest converged point.
+  grid (``harmonic_balance_grid``, 6 harmonics, 41 amplitudes), taking the fastest
+  converged point: at the fixed frequency Omega = 1 ("fixed"), and over 13 frequencies
+  in [1/4, 4] too ("free period").
 * swimopt: ``optimize_gait(..., compare=False)`` (collocation with a piecewise-constant
   torque on 32 intervals, degree 4, IPOPT), warm (the NLP is built once per process; its
-  start is a collocated cosine orbit), at the fixed frequency.
+  start is a collocated cosine orbit), with the same freedom (``free_period=True`` for
+  the second row).
 
 Printed: medians over repetitions, the ratio baseline / swimopt (> 1: the optimization
 is faster than the grid), and both objective values (mean speed): the optimization
@@ -31,11 +33,12 @@ from swimopt.periodic.grid import harmonic_balance_grid
 from swimopt.sleigh import SleighParams, Slip
 
 P = SleighParams(m=1, b=1, c=0.5, I=1)
+AFFINE = Slip(A_y=0.03, B_y=0.03)
 
 
-def grid_search(slip):
+def grid_search(slip, free):
     A = np.linspace(1 / 41, 1.0, 41)
-    W = np.geomspace(0.25, 4.0, 13)
+    W = np.geomspace(0.25, 4.0, 13) if free else np.array([1.0])
     ds = harmonic_balance_grid(P, A, W, slip=slip, harmonics=6)
     v = np.nan_to_num(ds["mean_speed"].values, nan=-np.inf)
     i, j = np.unravel_index(np.argmax(v), v.shape)
@@ -54,23 +57,29 @@ def timed(f, repeats):
 def main(quick: bool = False) -> dict:
     repeats = 2 if quick else 5
     results = {}
-    for name, slip in (("homogeneous", None), ("affine", Slip(A_y=0.03, B_y=0.03))):
+    cases = [(n, s, f) for n, s in (("homogeneous", None), ("affine", AFFINE)) for f in (0, 1)]
+    for name, slip, free in cases:
+        label = f"{name}, {'free period' if free else 'fixed Omega'}"
 
-        def opt(slip=slip):
-            return optimize_gait(P, Omega=1.0, tau_max=1.0, slip=slip, compare=False)
+        def opt(slip=slip, free=free):
+            return optimize_gait(
+                P, Omega=1.0, tau_max=1.0, slip=slip, free_period=bool(free), compare=False
+            )
 
         opt()  # warm-up: builds the NLP once per process
-        grid_search(slip)
+        grid_search(slip, free)
         gait, t_opt = timed(opt, repeats)
-        (v_grid, A, W), t_grid = timed(lambda slip=slip: grid_search(slip), repeats)
+        (v_grid, A, W), t_grid = timed(
+            lambda slip=slip, free=free: grid_search(slip, free), repeats
+        )
         v_sim = simulate_gait(gait)["mean_speed"]
-        results[name] = {"t_opt": t_opt, "t_grid": t_grid, "v_opt": gait.mean_speed}
+        results[label] = {"t_opt": t_opt, "t_grid": t_grid, "v_opt": gait.mean_speed}
         print(
-            f"{name:12s} optimize_gait {t_opt * 1e3:8.1f} ms  cosine grid {t_grid * 1e3:8.1f} ms  "
-            f"ratio grid/opt {t_grid / t_opt:6.2f}\n"
-            f"{'':12s} speed: optimized {gait.mean_speed:.6f} (replayed {v_sim:.6f}), "
-            f"best cosine on the grid {v_grid:.6f} (A={A:.3f}, Omega={W:.3f}), "
-            f"gain {gait.mean_speed / v_grid - 1:+.1%}"
+            f"{label:28s} optimize_gait {t_opt * 1e3:8.1f} ms  cosine grid {t_grid * 1e3:8.1f} ms"
+            f"  ratio grid/opt {t_grid / t_opt:6.2f}\n"
+            f"{'':28s} speed: optimized {gait.mean_speed:.6f} at Omega={gait.Omega:.3f} "
+            f"(replayed {v_sim:.6f}); best cosine on the grid {v_grid:.6f} "
+            f"(A={A:.3f}, Omega={W:.3f}); gain {gait.mean_speed / v_grid - 1:+.1%}"
         )
     return results
 

@@ -4,9 +4,28 @@
   fastest, cheapest or with the least RMS torque under a motor's limits (direct
   collocation, IPOPT), reported against :func:`cosine_baseline`, the best pure cosine.
 * :func:`simulate_gait`: the independent replay of a gait's waveform.
+* :func:`tradeoff_curves` -> :class:`TradeOff`: cost of transport against speed.
+* :func:`optimal_turn` -> :class:`OptimalTurn`: the fastest or cheapest change of mean
+  heading; :func:`compare_turn` simulates it beside the integral law and the MPC.
 """
 
 from .gait import Gait, PlayedWaveform
 from .optimize import cosine_baseline, optimize_gait, simulate_gait
+from .pareto import TradeOff, tradeoff_curves
+from .turn import OptimalTurn, TurnPlayer, optimal_turn
+from .turn_comparison import TurnComparison, compare_turn
 
-__all__ = ["Gait", "PlayedWaveform", "cosine_baseline", "optimize_gait", "simulate_gait"]
+__all__ = [
+    "Gait",
+    "OptimalTurn",
+    "PlayedWaveform",
+    "TradeOff",
+    "TurnComparison",
+    "TurnPlayer",
+    "compare_turn",
+    "cosine_baseline",
+    "optimal_turn",
+    "optimize_gait",
+    "simulate_gait",
+    "tradeoff_curves",
+]

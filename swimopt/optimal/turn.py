@@ -346,6 +346,29 @@ def _turn_guess(S: _TurnStructure, cruise: _Cruise, angle: float, size: int) -> 
     return w
 
 
+def _validate(params, slip, angle, v_mean, Omega, tau_max, objective, I_r, w_max, n_s, d):
+    """The checked arguments of :func:`optimal_turn` (raises InvalidParameterError)."""
+    require("params", params, SleighParams)
+    slip = resolve_slip(slip)
+    angle = check_real("angle", angle, low=-math.pi, high=math.pi)
+    if angle == 0.0:
+        raise InvalidParameterError("angle", angle, "nonzero, |angle| <= pi")
+    v_mean = check_positive("v_mean", v_mean)
+    Omega = check_positive("Omega", Omega)
+    tau_max = check_positive("tau_max", tau_max)
+    if objective not in TURN_OBJECTIVES:
+        raise InvalidParameterError("objective", objective, f"one of {TURN_OBJECTIVES}")
+    I_r = None if I_r is None else check_positive("rotor_inertia", I_r)
+    w_max = None if w_max is None else check_positive("rotor_speed_max", w_max)
+    if w_max is not None and I_r is None:
+        raise InvalidParameterError("rotor_speed_max", w_max, "None unless rotor_inertia given")
+    n_s = check_int("samples_per_period", n_s, low=4, high=64)
+    if n_s % 2:
+        raise InvalidParameterError("samples_per_period", n_s, "even")
+    d = check_int("degree", d, low=2, high=7)
+    return slip, angle, v_mean, Omega, tau_max, I_r, w_max, n_s, d
+
+
 def optimal_turn(
     params: SleighParams,
     *,
@@ -398,24 +421,10 @@ def optimal_turn(
     ConvergenceError
         When no maneuver of up to 64 periods is found, or the final solve fails.
     """
-    require("params", params, SleighParams)
-    slip = resolve_slip(slip)
-    angle = check_real("angle", angle, low=-math.pi, high=math.pi)
-    if angle == 0.0:
-        raise InvalidParameterError("angle", angle, "nonzero, |angle| <= pi")
-    v_mean = check_positive("v_mean", v_mean)
-    Omega = check_positive("Omega", Omega)
-    tau_max = check_positive("tau_max", tau_max)
-    if objective not in TURN_OBJECTIVES:
-        raise InvalidParameterError("objective", objective, f"one of {TURN_OBJECTIVES}")
-    I_r = None if rotor_inertia is None else check_positive("rotor_inertia", rotor_inertia)
-    w_max = None if rotor_speed_max is None else check_positive("rotor_speed_max", rotor_speed_max)
-    if w_max is not None and I_r is None:
-        raise InvalidParameterError("rotor_speed_max", w_max, "None unless rotor_inertia given")
-    n_s = check_int("samples_per_period", samples_per_period, low=4, high=64)
-    if n_s % 2:
-        raise InvalidParameterError("samples_per_period", n_s, "even")
-    d = check_int("degree", degree, low=2, high=7)
+    slip, angle, v_mean, Omega, tau_max, I_r, w_max, n_s, d = _validate(
+        params, slip, angle, v_mean, Omega, tau_max, objective, rotor_inertia,
+        rotor_speed_max, samples_per_period, degree,
+    )  # fmt: skip
     cruise = _cruise(params, slip, v_mean, Omega, n_s, d, I_r)
     if cruise.A_c >= tau_max:
         raise InvalidParameterError("tau_max", tau_max, f"> the cruise amplitude {cruise.A_c:.6g}")
