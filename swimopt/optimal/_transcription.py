@@ -261,15 +261,33 @@ def monodromy(
     the collocation equations), ``M = Phi_{N-1} ... Phi_0``. ``theta`` (and the rotor)
     do not feed back on the velocities, so their multipliers are exactly 1 and left out.
     """
-    F = velocity_interval_jacobians(scheme, d)
     N = X.shape[0]
+    F = _mapped_jacobians(scheme, d, N)
+    s0 = np.arange(N)[None, :] / N
+    Gx, Gz, Ex, Ez = (
+        np.asarray(v) for v in F(X[:N, :2].T, Z[:, :, :2].reshape(N, -1).T, s0, T, taus.T, p)
+    )
+    n, dn = 2, 2 * d
+    Gx = Gx.reshape(dn, N, n).transpose(1, 0, 2)  # mapped outputs are horzcat'ed
+    Gz = Gz.reshape(dn, N, dn).transpose(1, 0, 2)
+    Ex = Ex.reshape(n, N, n).transpose(1, 0, 2)
+    Ez = Ez.reshape(n, N, dn).transpose(1, 0, 2)
+    Phi = Ex - Ez @ np.linalg.solve(Gz, Gx)
     M = np.eye(2)
     for k in range(N):
-        Gx, Gz, Ex, Ez = (
-            np.asarray(v) for v in F(X[k, :2], Z[k, :, :2].ravel(), k / N, 1.0 / N, T, taus[k], p)
-        )
-        M = (Ex - Ez @ np.linalg.solve(Gz, Gx)) @ M
+        M = Phi[k] @ M
     return M
+
+
+@lru_cache(maxsize=32)
+def _mapped_jacobians(scheme: str, d: int, N: int) -> ca.Function:
+    """:func:`velocity_interval_jacobians` over all ``N`` intervals in one call."""
+    F = velocity_interval_jacobians(scheme, d)
+    X, Z = ca.MX.sym("X", 2, N), ca.MX.sym("Z", 2 * d, N)
+    s0, T = ca.MX.sym("s0", 1, N), ca.MX.sym("T")
+    tau, p = ca.MX.sym("tau", d, N), ca.MX.sym("p", len(PARAMS))
+    out = F.map(N)(X, Z, s0, ca.DM.ones(1, N) / N, ca.repmat(T, 1, N), tau, ca.repmat(p, 1, N))
+    return ca.Function("velocity_jacobians_mapped", [X, Z, s0, T, tau, p], out)
 
 
 def arc_factor(x: float) -> float:
