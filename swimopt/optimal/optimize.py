@@ -15,7 +15,7 @@ from .._validation import check_int, check_positive, check_real
 from ..errors import ConvergenceError, InvalidParameterError
 from ..periodic.collocation import SCHEMES, collocation_mesh, periodic_orbit
 from ..periodic.grid import harmonic_balance_grid
-from ..sleigh.model import SleighModel
+from ..sleigh.model import pose_rhs, velocity_rhs
 from ..sleigh.params import CosineTorque, SleighParams, Slip, require, resolve_slip
 from ._nlp import _solve
 from ._transcription import CONTROLS, OBJECTIVES, PARAMS, Structure, monodromy, transcribe
@@ -519,6 +519,36 @@ def _gait(pb: GaitProblem, tr, w: np.ndarray, p: np.ndarray, stats: dict) -> Gai
 
 
 # --------------------------------------------------------------------------- replay
+def _replay_rhs(gait: Gait):
+    """Scalar right-hand side of eqs. (7)-(11), the rotor and the energy integrals."""
+    P, slip, W = gait.params, gait.slip, gait.Omega
+    m, b, c, alpha, I_r = P.m, P.b, P.c, P.alpha, gait.rotor_inertia
+    Ay, By = slip.A_y, slip.B_y
+    K = gait.harmonics
+    coef = gait.controls
+
+    def torque(t):
+        if gait.control == "cosine":
+            return coef[0] * math.cos(W * t)
+        return sum(
+            coef[i] * math.cos((i + 1) * W * t) + coef[K + i] * math.sin((i + 1) * W * t)
+            for i in range(K)
+        )
+
+    def rhs(t, y, U):
+        tau = U if U is not None else torque(t)
+        wt = W * t
+        u_y = Ay * math.sin(wt) + By * math.cos(wt)
+        du_y = W * (Ay * math.cos(wt) - By * math.sin(wt))
+        du_x, dom = velocity_rhs(y[0], y[1], tau, u_y, du_y, m, b, c, alpha)
+        dx, dy, dth = pose_rhs(y[0], y[1], y[4], u_y, b, cos=math.cos, sin=math.sin)
+        power = tau * (y[1] - y[5]) if I_r else tau * y[1]
+        d_rot = -tau / I_r if I_r else 0.0
+        return [du_x, dom, dx, dy, dth, d_rot, power, max(power, 0.0), tau * tau]
+
+    return rhs
+
+
 def simulate_gait(
     gait: Gait,
     *,
@@ -553,27 +583,20 @@ def simulate_gait(
     """
     require("gait", gait, Gait)
     periods = check_int("periods", periods, low=1)
-    model = SleighModel(gait.params, gait.slip, gait.Omega)
-    f = model.numpy_rhs(lambda t: float(gait.torque(t)[0]))
+    rhs = _replay_rhs(gait)
     I_r = gait.rotor_inertia
-
-    def rhs(t, y):
-        tau = float(gait.torque(t)[0])
-        ds = f(t, y[:5])
-        om_r = y[5]
-        P = tau * (y[1] - om_r) if I_r else tau * y[1]
-        return [*ds, -tau / I_r if I_r else 0.0, P, max(P, 0.0), tau * tau]
-
     s0 = gait.initial_state() if x0 is None else np.asarray(x0, float)
     om_r0 = gait.mesh_states[0, 3] if I_r else 0.0
     y = np.concatenate([s0, [om_r0, 0.0, 0.0, 0.0]])
     T, N = gait.period, gait.intervals
     edges = np.linspace(0.0, T * periods, N * periods + 1)
     ys, rel = [y], 0.0
-    for a, b in itertools.pairwise(edges):
+    for k, (a, b) in enumerate(itertools.pairwise(edges)):
+        U = float(gait.controls[k % N]) if gait.control == "piecewise" else None
         sol = solve_ivp(
-            rhs, (a, b), ys[-1], method="DOP853", rtol=rtol, atol=atol, dense_output=I_r is not None
-        )
+            rhs, (a, b), ys[-1], method="DOP853", rtol=rtol, atol=atol, args=(U,),
+            dense_output=I_r is not None,
+        )  # fmt: skip
         if not sol.success:
             raise ConvergenceError("replay of the gait", status=sol.message)
         if I_r:
