@@ -153,6 +153,14 @@ def foil(out: Path, quick: bool) -> dict:
         "foil_orbit_repeatability": run.orbit_repeatability(),
     }
     res["fraction_of_prediction"] = res["foil_gain"] / res["predicted_gain"]
+    (out / "foil_gait.json").write_text(json.dumps(res, indent=2, default=float))
+    fig, ax = plt.subplots(figsize=(6, 3.6))
+    for r, label in ((ident.run, "cosine A cos(Omega t)"), (run, "surrogate's max-speed waveform")):
+        pa = r.period_averages()
+        ax.plot(pa["t_end"], pa["mean_speed"], ".-", label=label)
+    ax.set(xlabel="t [s]", ylabel="foil mean speed (18) [m/s]", title="foil, open loop")
+    ax.legend(fontsize=8)
+    fig.savefig(out / "foil_gait.png", dpi=110)
     # the optimal turn of the surrogate, replayed on the foil after a cruise
     v_mean = 0.8 * ident.sleigh_mean_speed
     try:
@@ -165,7 +173,7 @@ def foil(out: Path, quick: bool) -> dict:
     n_after = 10
     run_t = simulate_free(swimmer, turn.controller(k0 * T), (k0 + n_after) * T, progress=True)
     pa = run_t.period_averages()
-    h = np.degrees(pa.mean_heading)
+    h = np.degrees(pa["mean_heading"])
     res["turn"] = {
         "v_mean": v_mean,
         "surrogate_duration_s": turn.duration,
@@ -234,18 +242,31 @@ def report(results: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
-def main(quick: bool = False, with_foil: bool = True) -> dict:
+PARTS = ("max_speed", "cost_of_transport", "tradeoff", "turns", "foil")
+
+
+def main(quick: bool = False, with_foil: bool = True, parts: tuple[str, ...] = PARTS) -> dict:
+    """Run the study's parts (results.json is updated after each, so a rerun of one part
+    keeps the others)."""
     OUT.mkdir(parents=True, exist_ok=True)
-    results = {"quick": quick}
-    results["max_speed"] = max_speed(OUT)
-    results["cost_of_transport"] = cost_of_transport(OUT)
-    results["tradeoff"] = tradeoff(OUT, quick)
-    results["turns"] = turns(OUT, quick)
-    if with_foil:
-        results["foil"] = foil(OUT, quick)
-    (OUT / "results.json").write_text(json.dumps(results, indent=2, default=float))
-    (OUT / "report.md").write_text(report(results))
-    plt.close("all")
+    path = OUT / "results.json"
+    results = json.loads(path.read_text()) if path.exists() else {}
+    results["quick"] = quick
+    run = {
+        "max_speed": lambda: max_speed(OUT),
+        "cost_of_transport": lambda: cost_of_transport(OUT),
+        "tradeoff": lambda: tradeoff(OUT, quick),
+        "turns": lambda: turns(OUT, quick),
+        "foil": lambda: foil(OUT, quick),
+    }
+    for part in parts:
+        if part == "foil" and not with_foil:
+            continue
+        results[part] = run[part]()
+        path.write_text(json.dumps(results, indent=2, default=float))
+        plt.close("all")
+    if all(k in results for k in PARTS[:4]):
+        (OUT / "report.md").write_text(report(results))
     return results
 
 
@@ -253,5 +274,6 @@ if __name__ == "__main__":
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--no-foil", action="store_true")
+    ap.add_argument("--parts", nargs="+", choices=PARTS, default=list(PARTS))
     a = ap.parse_args()
-    main(quick=a.quick, with_foil=not a.no_foil)
+    main(quick=a.quick, with_foil=not a.no_foil, parts=tuple(a.parts))

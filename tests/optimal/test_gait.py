@@ -180,3 +180,12 @@ def test_result_is_frozen_and_saves(tmp_path, fastest):
     assert (tmp_path / "gait.json").exists() and (tmp_path / "gait.csv").exists()
     fig = g.plot()
     assert len(fig.axes) == 3
+
+
+def test_stability_margin_post_check(fastest):
+    from dataclasses import replace
+
+    _, g = fastest
+    assert replace(g, stability_margin=0.5).status == "stable"  # |mu| ~ 0.19
+    assert replace(g, stability_margin=0.9).status == "below margin"
+    assert replace(g, monodromy=np.diag([1.2, 0.1])).status == "unstable"
