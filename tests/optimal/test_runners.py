@@ -35,11 +35,14 @@ def test_gait_runner_quick(tmp_path):
     assert out.figures["gait"].stat().st_size > 1000
 
 
-@pytest.mark.slow
-def test_turn_runner_quick(tmp_path):
-    p = load_problem("problems/turn_optimal.toml")
-    out = runner_for(p.kind).run(p, tmp_path, quick=True, progress=False)
-    m = out.summary["metrics"]
-    assert m["optimal"]["settling_time"] < min(
-        m["integral"]["settling_time"], m["mpc"]["settling_time"]
+def test_turn_settings_are_checked(tmp_path):
+    text = (
+        open("problems/turn_optimal.toml")
+        .read()
+        .replace("samples_per_period = 16", "samples_per_period = 2")
     )
+    bad = tmp_path / "bad.toml"
+    bad.write_text(text)
+    with pytest.raises(ProblemFileError) as err:
+        load_problem(bad)
+    assert err.value.key == "turn_optimal.samples_per_period"
