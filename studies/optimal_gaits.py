@@ -153,6 +153,17 @@ def foil(out: Path, quick: bool) -> dict:
         "foil_orbit_repeatability": run.orbit_repeatability(),
     }
     res["fraction_of_prediction"] = res["foil_gain"] / res["predicted_gain"]
+    # the paper's homogeneous surrogate (Sect. 5) from the same foil run: its optimum is the
+    # same +-A square wave up to a time shift, to which the converged foil is indifferent
+    hom = identify_foil(swimmer, A, Omega, periods=periods, slip="none", run=ident.run)
+    g_h = optimize_gait(hom.params, Omega=Omega, tau_max=A, intervals=32)
+    square = bool(np.all(np.abs(np.abs(g_h.controls) / A - 1) < 1e-3))
+    res["homogeneous_surrogate"] = {
+        "params": hom.params.to_dict(),
+        "predicted_gain": g_h.gain,
+        "optimum_is_square_wave": square,
+        "fraction_of_prediction": res["foil_gain"] / g_h.gain if square else None,
+    }
     (out / "foil_gait.json").write_text(json.dumps(res, indent=2, default=float))
     fig, ax = plt.subplots(figsize=(6, 3.6))
     for r, label in ((ident.run, "cosine A cos(Omega t)"), (run, "surrogate's max-speed waveform")):
