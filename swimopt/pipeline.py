@@ -22,19 +22,33 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 
 from ._validation import check_int, check_positive, check_real
-from .errors import InvalidParameterError
+from .errors import ConvergenceError, InvalidParameterError
 from .foil.free_swimming import FreeSwimmer, FreeSwimRun, simulate_free
+from .sleigh import CosineTorque, SleighParams, Slip, Trajectory
+from .steering import SteeringResponse, steering_integral_gain
+
+if TYPE_CHECKING:  # annotations only: importing identify loads cvxpy, controllers python-control
+    from .controllers import HeadingSchedule, IntegralHeading, MPCController, TorqueLimit
+    from .identify import SurrogateFit
+    from .periodic.limit_cycle import LimitCycle
 
 __all__ = [
+    "GAINS",
+    "SLIP_MODELS",
     "FoilIdentification",
     "FoilTurn",
     "identify_foil",
+    "tracking_limit_cycle",
     "turn_foil",
 ]
+
+SLIP_MODELS = ("trailing_edge", "none")
+GAINS = ("surrogate", "steering")
 
 
 def _orbit_mismatch(t_a, ua, wa, t_b, ub, wb, Omega) -> float:
@@ -73,13 +87,13 @@ class FoilIdentification:
     orbit_mismatch
         RMS difference of the two limit cycles (last period of each) relative to the foil's.
     A, Omega
-        The torque.
+        The torque ``A cos(Omega t)`` (see :attr:`torque`).
     """
 
     run: FreeSwimRun
-    limit_cycle: object
-    fit: object
-    sleigh: object
+    limit_cycle: LimitCycle
+    fit: SurrogateFit
+    sleigh: Trajectory
     foil_mean_speed: float
     sleigh_mean_speed: float
     orbit_mismatch: float
@@ -93,9 +107,15 @@ class FoilIdentification:
         return self.sleigh_mean_speed / self.foil_mean_speed - 1.0
 
     @property
-    def params(self):
-        """The surrogate's :class:`~swimopt.sleigh.SleighParams` (``None`` if degenerate)."""
+    def params(self) -> SleighParams:
+        """The surrogate's :class:`~swimopt.sleigh.SleighParams`."""
+        assert self.fit.params is not None  # identify_foil raises otherwise
         return self.fit.params
+
+    @property
+    def torque(self) -> CosineTorque:
+        """The identification's forcing."""
+        return CosineTorque(A=self.A, Omega=self.Omega)
 
     def to_dict(self) -> dict:
         L = self.run.chord
@@ -171,14 +191,13 @@ class FoilIdentification:
 
 def identify_foil(
     swimmer: FreeSwimmer,
-    A: float,
-    Omega: float,
+    torque: CosineTorque,
     *,
     periods: int = 30,
     fit_periods: int = 4,
     harmonics: int = 1,
-    slip: str = "te",
-    weights: str = "speed",
+    slip_model: Literal["trailing_edge", "none"] = "trailing_edge",
+    weights: Literal["speed", "paper", "unit"] = "speed",
     steps_per_period: int = 32,
     sleigh_periods: int | None = None,
     run: FreeSwimRun | None = None,
@@ -193,20 +212,20 @@ def identify_foil(
     ----------
     swimmer
         The free swimmer.
-    A, Omega
-        The torque ``A cos(Omega t)`` (N m per metre of span, rad/s).
+    torque
+        The forcing ``A cos(Omega t)`` (N m per metre of span, rad/s).
     periods
         Forcing periods of the foil's run, >= fit_periods + 2.
     fit_periods
         Whole periods at the end of the run that are fitted (and checked for drift).
     harmonics
         ``K`` of the fit and of the balance equations (1: the paper's five equations).
-    slip
-        The constraint of the surrogate: ``"te"`` (default: the affine constraint (12) with the
-        fitted ``Omega`` harmonics of the trailing edge's transverse velocity, the sleigh of
-        Sect. 2 with periodic slip; the foil's knife edge is its trailing edge, which moves
-        sideways with the fluid there, Sect. 4) or ``"none"`` (the homogeneous sleigh the
-        paper uses for the foil, Sect. 5).
+    slip_model
+        The constraint of the surrogate: ``"trailing_edge"`` (default: the affine constraint
+        (12) with the fitted ``Omega`` harmonics of the trailing edge's transverse velocity,
+        the sleigh of Sect. 2 with periodic slip; the foil's knife edge is its trailing edge,
+        which moves sideways with the fluid there, Sect. 4) or ``"none"`` (the homogeneous sleigh
+        the paper uses for the foil, Sect. 5).
     weights
         Row weights of (39): ``"speed"`` (default: the ``2 Omega`` rows (15b)-(15c) weighted
         1e-3, so that the mean (15a) and the rotational rows (15d)-(15e) are fitted first and
@@ -222,13 +241,26 @@ def identify_foil(
         A finished foil run to reuse (then the foil is not simulated).
     checkpoint_dir, checkpoint_every, resume, progress
         As in :func:`~swimopt.foil.free_swimming.simulate_free`.
+
+    Raises
+    ------
+    InvalidParameterError
+        For a bad argument (named).
+    ConvergenceError
+        When (39) finds no identifiable surrogate (``status`` is the fit's: ``"degenerate"``,
+        ``"unidentifiable"``).
     """
     from .controllers import OpenLoop
     from .identify import fit_limit_cycle, identify_surrogate
-    from .sleigh import CosineTorque, simulate
+    from .sleigh import simulate
 
-    A = check_real("A", A)
-    Omega = check_positive("Omega", Omega)
+    if not isinstance(torque, CosineTorque):
+        raise InvalidParameterError("torque", torque, "a swimopt CosineTorque")
+    A, Omega = torque.A, torque.Omega
+    if slip_model not in SLIP_MODELS:
+        raise InvalidParameterError("slip_model", slip_model, f"one of {SLIP_MODELS}")
+    if weights not in ("speed", "paper", "unit"):
+        raise InvalidParameterError("weights", weights, "'speed', 'paper' or 'unit'")
     fit_periods = check_int("fit_periods", fit_periods, low=2)
     periods = check_int("periods", periods, low=fit_periods + 2)
     harmonics = check_int("harmonics", harmonics, low=1, high=10)
@@ -239,10 +271,6 @@ def identify_foil(
                             progress=progress)  # fmt: skip
     elif not isinstance(run, FreeSwimRun):
         raise InvalidParameterError("run", run, "None or a FreeSwimRun")
-    if slip not in ("te", "none"):
-        raise InvalidParameterError("slip", slip, "'te' or 'none'")
-    if weights not in ("speed", "paper", "unit"):
-        raise InvalidParameterError("weights", weights, "'speed', 'paper' or 'unit'")
     lc = fit_limit_cycle(run.t, run.u_x, run.omega, Omega, harmonics=harmonics,
                          periods=fit_periods, A=A, u_y=run.te_body_vy,
                          drift_tol=0.05)  # fmt: skip
@@ -251,15 +279,19 @@ def identify_foil(
         w[1 : 2 * harmonics + 1] = 1e-3
     else:
         w = weights
-    fit = identify_surrogate(lc, weights=w, use_slip=slip == "te")
+    fit = identify_surrogate(lc, weights=w, use_slip=slip_model == "trailing_edge")
     if fit.params is None:
-        raise InvalidParameterError("fit", fit.status, "an identifiable surrogate")
+        raise ConvergenceError(
+            "the QP (39) found no surrogate sleigh for the foil's limit cycle",
+            status=fit.status,
+            hint="run the foil longer (periods) so that its limit cycle settles, fit more "
+            "periods, or try slip_model='none' or other weights",
+        )
     n_s = (
         max(periods, 200)
         if sleigh_periods is None
         else check_int("sleigh_periods", sleigh_periods, low=2)
     )
-    torque = CosineTorque(A=A, Omega=Omega)
     tr = simulate(fit.params, torque, n_s * torque.period, slip=fit.slip, points_per_period=64)
     v_f = run.mean_speed(1)
     v_s = tr.mean_speed(1)
@@ -271,7 +303,7 @@ def identify_foil(
         run=run, limit_cycle=lc, fit=fit, sleigh=tr, foil_mean_speed=v_f, sleigh_mean_speed=v_s,
         orbit_mismatch=mis, A=A, Omega=Omega,
         stats={"foil_periods": run.n_periods, "sleigh_periods": n_s, "harmonics": harmonics,
-               "fit_periods": fit_periods, "slip": slip, "weights": weights,
+               "fit_periods": fit_periods, "slip_model": slip_model, "weights": weights,
                "foil_wall_time_s": run.stats.get("wall_time_s")},
     )  # fmt: skip
 
@@ -284,22 +316,34 @@ class FoilTurn:
     Attributes
     ----------
     controller
-        The torque law designed on the surrogate (applied to both).
+        The torque law (applied to both).
     schedule
         The reference heading.
     v_ref
         Target mean speed (m/s).
     foil, sleigh
         The foil's run and the surrogate's trajectory under the same law.
+    method
+        ``"integral"`` or ``"mpc"``.
+    gain
+        Where ``K_I`` of the integral law came from: ``"surrogate"`` (the paper's method, the
+        averaged heading model of the surrogate) or ``"steering"`` (the foil's identified
+        steering response, :mod:`swimopt.steering`); ``None`` for MPC.
     """
 
-    controller: object
-    schedule: object
+    controller: IntegralHeading | TorqueLimit | MPCController
+    schedule: HeadingSchedule
     v_ref: float
     foil: FreeSwimRun
-    sleigh: object
+    sleigh: Trajectory
     method: str
+    gain: str | None = None
     stats: dict = field(default_factory=dict)
+
+    @property
+    def label(self) -> str:
+        """``"mpc"``, ``"integral_surrogate"`` or ``"integral_steering"`` (file names)."""
+        return self.method if self.gain is None else f"{self.method}_{self.gain}"
 
     def averages(self) -> dict[str, dict[str, np.ndarray]]:
         """Per-period mean heading (rad) and mean speed (m/s) of foil and sleigh."""
@@ -333,6 +377,7 @@ class FoilTurn:
     def to_dict(self) -> dict:
         return {
             "method": self.method,
+            "gain": self.gain,
             "schedule": self.schedule.to_dict(),
             "controller": repr(self.controller),
             **self.metrics(),
@@ -369,7 +414,8 @@ class FoilTurn:
         axs[2].set_xlabel("u_x [BL/s]")
         axs[2].set_ylabel("omega [deg/s]")
         axs[2].legend(fontsize=8)
-        fig.suptitle(f"90 degree turn designed on the surrogate ({self.method})")
+        how = {"surrogate": "K_I from the surrogate", "steering": "K_I from the foil's steering"}
+        fig.suptitle(f"90 degree turn ({self.method}, {how.get(self.gain or '', 'MPC')})")
         fig.tight_layout()
         return fig
 
@@ -378,26 +424,75 @@ class FoilTurn:
 
         d = Path(directory)
         d.mkdir(parents=True, exist_ok=True)
-        self.foil.save(d, f"turn_foil_{self.method}")
-        self.sleigh.save(d, f"turn_sleigh_{self.method}")
-        (d / f"turn_{self.method}.json").write_text(
+        self.foil.save(d, f"turn_foil_{self.label}")
+        self.sleigh.save(d, f"turn_sleigh_{self.label}")
+        (d / f"turn_{self.label}.json").write_text(
             json.dumps(self.to_dict(), indent=2, default=float)
         )
         return d
 
 
-def turn_foil(
-    swimmer: FreeSwimmer,
-    surrogate,
+def tracking_limit_cycle(
+    surrogate: SleighParams,
     v_ref: float,
     Omega: float,
     *,
-    slip=None,
+    slip: Slip | None = None,
+    slip_reference_A: float | None = None,
+) -> tuple[LimitCycle, Slip | None, int]:
+    """The surrogate's speed-tracking limit cycle of a turn, and the slip it was solved with.
+
+    With ``slip_reference_A`` the slip is taken as proportional to the torque amplitude (the
+    trailing edge's transverse velocity is proportional to omega, which is to the torque), and
+    :func:`~swimopt.periodic.tracking.amplitude_for_speed` is iterated on ``A`` with the slip
+    scaled accordingly: a surrogate whose slip is fixed at its identified value under-predicts
+    how the foil's speed grows with ``A``.
+
+    Returns
+    -------
+    (limit_cycle, slip, iterations)
+        ``limit_cycle.torque.A`` is the amplitude of the maneuver.
+    """
+    from .periodic.tracking import amplitude_for_speed
+
+    if not isinstance(surrogate, SleighParams):
+        raise InvalidParameterError("surrogate", surrogate, "a swimopt SleighParams")
+    v_ref = check_positive("v_ref", v_ref)
+    Omega = check_positive("Omega", Omega)
+    if slip is not None and not isinstance(slip, Slip):
+        raise InvalidParameterError("slip", slip, "None or a swimopt Slip")
+    if slip is None or slip_reference_A is None:
+        return amplitude_for_speed(surrogate, v_ref, Omega, slip=slip), slip, 0
+    A_ref = check_positive("slip_reference_A", slip_reference_A)
+    A_k = A_ref
+    for it in range(1, 51):
+        sk = Slip(A_y=slip.A_y * A_k / A_ref, B_y=slip.B_y * A_k / A_ref)
+        lc = amplitude_for_speed(surrogate, v_ref, Omega, slip=sk)
+        A_new = float(lc.torque.A)
+        if abs(A_new - A_k) <= 1e-10 * A_k:
+            return lc, sk, it
+        A_k = A_new
+    raise ConvergenceError(
+        "speed tracking with the slip scaled by the amplitude",
+        status=f"no fixed point of A after 50 iterations (last A = {A_k:.6g})",
+        hint="use slip_reference_A=None (a slip fixed at its identified value)",
+    )
+
+
+def turn_foil(
+    swimmer: FreeSwimmer,
+    surrogate: SleighParams,
+    v_ref: float,
+    *,
+    Omega: float,
+    slip: Slip | None = None,
     slip_reference_A: float | None = None,
     t_turn: float,
     t_final: float,
     turn_deg: float = 90.0,
-    method: str = "integral",
+    method: Literal["integral", "mpc"] = "integral",
+    gain: Literal["surrogate", "steering"] = "surrogate",
+    steering: SteeringResponse | None = None,
     samples_per_period: int | None = None,
     steps_per_period: int = 32,
     checkpoint_dir: str | Path | None = None,
@@ -406,7 +501,7 @@ def turn_foil(
     progress: bool = False,
     **design_options,
 ) -> FoilTurn:
-    """Design a turn on the surrogate and apply the same torque law to sleigh and foil (Fig. 13).
+    """Design a turn and apply the same torque law to the surrogate sleigh and the foil (Fig. 13).
 
     Parameters
     ----------
@@ -418,31 +513,34 @@ def turn_foil(
         Target mean speed (m/s).
     Omega
         Forcing frequency (rad/s).
-    slip
-        The surrogate's slip (:class:`~swimopt.sleigh.Slip`, e.g. ``identify_foil(...).fit.slip``)
-        or ``None``.
-    slip_reference_A
-        The torque amplitude at which ``slip`` was identified. If given, the slip is taken as
-        proportional to the torque amplitude (the trailing edge's transverse velocity is
-        proportional to omega, which is to the torque), and speed tracking solves for ``A``
-        with the slip scaled accordingly (a fixed-point iteration on ``A``): a surrogate with a
-        slip fixed at its identified value under-predicts how the foil's speed grows with ``A``.
+    slip, slip_reference_A
+        The surrogate's slip (e.g. ``identify_foil(...).fit.slip``) or ``None``, and the torque
+        amplitude at which it was identified (see :func:`tracking_limit_cycle`).
     t_turn, t_final
         Time of the heading step (s) and end of the maneuver (s).
     turn_deg
         The heading step (deg).
     method
-        ``"integral"`` (speed tracking + the integral law (19)-(20), ``K_I`` from
-        :func:`~swimopt.controllers.design.integral_gain`) or ``"mpc"``.
+        ``"integral"`` (speed tracking + the integral law (19)-(20)) or ``"mpc"``.
+    gain
+        The integral law's ``K_I``: ``"surrogate"`` (the paper's method as printed:
+        :func:`~swimopt.controllers.design.integral_gain` on the surrogate's averaged heading
+        model) or ``"steering"`` (the same design on the foil's identified steering response
+        ``steering``, :func:`swimopt.steering.steering_integral_gain`).
+    steering
+        The foil's :class:`~swimopt.steering.SteeringResponse` (required for
+        ``gain="steering"``), best identified at the maneuver's amplitude
+        (``tracking_limit_cycle(...)[0].torque.A``).
     samples_per_period
         Feedback samples per period (default 16 for the integral law, 8 for MPC); must divide
         ``steps_per_period``.
     design_options
-        Further keywords of :func:`~swimopt.controllers.design.design_turn`.
+        Further keywords of :func:`~swimopt.controllers.design.design_turn` (``criterion``,
+        ``phase_margin`` also choose the steering design).
     """
-    from .controllers import HeadingSchedule
+    from .controllers import HeadingSchedule, IntegralHeading
     from .controllers.design import design_turn
-    from .sleigh import SleighParams, simulate
+    from .sleigh import simulate
 
     if not isinstance(surrogate, SleighParams):
         raise InvalidParameterError("surrogate", surrogate, "a swimopt SleighParams")
@@ -450,37 +548,48 @@ def turn_foil(
     t_final = check_positive("t_final", t_final)
     t_turn = check_real("t_turn", t_turn, low=0.0, high=t_final, low_open=True, high_open=True)
     turn_deg = check_real("turn_deg", turn_deg, low=-180.0, high=180.0)
+    if gain not in GAINS:
+        raise InvalidParameterError("gain", gain, f"one of {GAINS}")
+    if gain == "steering":
+        if method != "integral":
+            raise InvalidParameterError("gain", gain, "'surrogate' for method='mpc'")
+        if not isinstance(steering, SteeringResponse):
+            raise InvalidParameterError("steering", steering, "a SteeringResponse")
+    elif steering is not None:
+        raise InvalidParameterError("steering", steering, "None unless gain='steering'")
     if samples_per_period is None:
         samples_per_period = 16 if method == "integral" else 8
     schedule = HeadingSchedule.from_degrees([(0.0, 0.0), (t_turn, turn_deg)])
-    slip_iterations = 0
-    if slip is not None and slip_reference_A is not None:
-        from .periodic.tracking import amplitude_for_speed
-        from .sleigh import Slip
-
-        A_ref = check_positive("slip_reference_A", slip_reference_A)
-        base = slip
-        A_k = A_ref
-        for slip_iterations in range(1, 51):  # noqa: B007
-            sk = Slip(A_y=base.A_y * A_k / A_ref, B_y=base.B_y * A_k / A_ref)
-            A_new = float(amplitude_for_speed(surrogate, v_ref, Omega, slip=sk).torque.A)
-            if abs(A_new - A_k) <= 1e-10 * A_k:
-                break
-            A_k = A_new
-        slip = Slip(A_y=base.A_y * A_new / A_ref, B_y=base.B_y * A_new / A_ref)
+    lc, slip, slip_iterations = tracking_limit_cycle(
+        surrogate, v_ref, Omega, slip=slip, slip_reference_A=slip_reference_A
+    )
     ctrl = design_turn(surrogate, v_ref, Omega, schedule, method=method, slip=slip,
                        samples_per_period=samples_per_period, **design_options)  # fmt: skip
+    design = getattr(ctrl, "design", None)
+    K_surrogate = None if design is None else design.K_I
+    if gain == "steering":
+        assert steering is not None
+        design = steering_integral_gain(
+            steering, lc, samples_per_period=samples_per_period,
+            **{k: design_options[k] for k in ("criterion", "phase_margin") if k in design_options},
+        )  # fmt: skip
+        ctrl = IntegralHeading(
+            A=float(lc.torque.A), Omega=Omega, K_I=design.K_I, schedule=schedule,
+            samples_per_period=samples_per_period,
+        )  # fmt: skip
     tr = simulate(
         surrogate, ctrl, t_final, slip=slip, points_per_period=max(64, samples_per_period)
     )
     run = simulate_free(swimmer, ctrl, t_final, steps_per_period=steps_per_period,
                         checkpoint_dir=checkpoint_dir, checkpoint_every=checkpoint_every,
                         resume=resume, progress=progress)  # fmt: skip
-    design = getattr(ctrl, "design", None)
-    stats = {"A": float(ctrl.limit_cycle.torque.A), "samples_per_period": samples_per_period,
+    stats = {"A": float(lc.torque.A), "samples_per_period": samples_per_period,
              "slip_A_y": None if slip is None else slip.A_y,
              "slip_B_y": None if slip is None else slip.B_y, "slip_iterations": slip_iterations,
-             "K_I": None if design is None else design.K_I,
+             "K_I": None if design is None else design.K_I, "K_I_surrogate": K_surrogate,
+             "design": None if design is None else design.to_dict(),
+             "steering": None if steering is None else steering.to_dict(),
              "foil_wall_time_s": run.stats.get("wall_time_s")}  # fmt: skip
     return FoilTurn(controller=ctrl, schedule=schedule, v_ref=v_ref, foil=run, sleigh=tr,
-                    method=method, stats=stats)  # fmt: skip
+                    method=method, gain=gain if method == "integral" else None,
+                    stats=stats)  # fmt: skip

@@ -62,18 +62,31 @@ def averaged_heading_damping(limit_cycle) -> float:
     return P.m * P.b * limit_cycle.u_c + P.m * P.b**2 * cm * W2 / (Om**2 + cm**2)
 
 
-def averaged_heading_loop(limit_cycle, K_I: float, *, samples_per_period: int = 32):
+def averaged_heading_loop(
+    limit_cycle,
+    K_I: float,
+    *,
+    samples_per_period: int = 32,
+    damping: float | None = None,
+    inertia: float | None = None,
+):
     """The discrete open loop ``L(z) = C(z) G(z)`` of the law (19) on the averaged model.
 
     Returns ``(L, G)``: python-control transfer functions with ``dt = T/N``; ``G`` maps
     the held bias torque to the mean heading, ``C`` is the trapezoidal window of (19).
+    ``damping`` and ``inertia`` replace the model's ``D`` and ``alpha`` (e.g. identified
+    on the plant, :mod:`swimopt.steering`); default: the sleigh's.
     """
     import control
 
     N = check_int("samples_per_period", samples_per_period, low=4, high=512)
     K_I = check_real("K_I", K_I, low=0.0)
-    alpha = limit_cycle.params.alpha
-    D = averaged_heading_damping(limit_cycle)
+    alpha = limit_cycle.params.alpha if inertia is None else check_positive("inertia", inertia)
+    D = (
+        averaged_heading_damping(limit_cycle)
+        if damping is None
+        else check_positive("damping", damping)
+    )
     h = 2 * math.pi / limit_cycle.Omega / N
     G = control.c2d(control.tf([1.0], [alpha, D, 0.0]), h, method="zoh")
     fir = np.ones(N + 1)
@@ -82,10 +95,13 @@ def averaged_heading_loop(limit_cycle, K_I: float, *, samples_per_period: int = 
     return C * G, G
 
 
-def _analyse(limit_cycle, K_I, N, step_deg, band_deg, t_end, *, margins=True, response=True):
+def _analyse(limit_cycle, K_I, N, step_deg, band_deg, t_end, *, margins=True, response=True,
+             damping=None, inertia=None):  # fmt: skip
     import control
 
-    L, _ = averaged_heading_loop(limit_cycle, K_I, samples_per_period=N)
+    L, _ = averaged_heading_loop(
+        limit_cycle, K_I, samples_per_period=N, damping=damping, inertia=inertia
+    )
     gm = pm = wcp = float("nan")
     if margins:
         with warnings.catch_warnings():
@@ -228,6 +244,8 @@ def integral_gain(
     samples_per_period: int = 32,
     step_deg: float = 90.0,
     band_deg: float = 2.0,
+    damping: float | None = None,
+    inertia: float | None = None,
 ) -> IntegralGainDesign:
     """Choose ``K_I`` of eq. (19) on the averaged heading model (python-control).
 
@@ -247,6 +265,10 @@ def integral_gain(
         Samples per period of the law (as in :class:`IntegralHeading`), in [4, 512].
     step_deg, band_deg
         The step and the band of the settling time [deg], > 0.
+    damping, inertia
+        ``D`` [torque time] and ``alpha`` [torque time^2] of the averaged model, in place
+        of the sleigh's (``None``): e.g. identified on the plant by a steering experiment
+        (:func:`swimopt.steering.steering_integral_gain`).
 
     Returns
     -------
@@ -265,15 +287,20 @@ def integral_gain(
         raise InvalidParameterError(
             "limit_cycle.u_c", limit_cycle.u_c, "> 0 (a sleigh swimming forward)"
         )
-    D = averaged_heading_damping(limit_cycle)
+    D = (
+        averaged_heading_damping(limit_cycle)
+        if damping is None
+        else check_positive("damping", damping)
+    )
     T = 2 * math.pi / limit_cycle.Omega
-    alpha = limit_cycle.params.alpha
+    alpha = limit_cycle.params.alpha if inertia is None else check_positive("inertia", inertia)
     t_end = 40 * T + 40 * alpha / D
+    model = {"damping": D, "inertia": alpha}
     # natural gain unit: the crossover of the window-free, lag-free loop at 1/T
     K_unit = D / T**2
 
     def pm_of(K):
-        return _analyse(limit_cycle, K, N, step_deg, band_deg, t_end, response=False)[
+        return _analyse(limit_cycle, K, N, step_deg, band_deg, t_end, response=False, **model)[
             "phase_margin_deg"
         ]
 
@@ -295,7 +322,9 @@ def integral_gain(
     else:
         grid = K_unit * np.logspace(-2, 1, 31)
         times = [
-            _analyse(limit_cycle, k, N, step_deg, band_deg, t_end, margins=False)["settling_time"]
+            _analyse(limit_cycle, k, N, step_deg, band_deg, t_end, margins=False, **model)[
+                "settling_time"
+            ]
             for k in grid
         ]
         i = int(np.argmin(times))
@@ -306,11 +335,13 @@ def integral_gain(
         lo, hi = grid[max(i - 1, 0)], grid[min(i + 1, grid.size - 1)]
         fine = np.geomspace(lo, hi, 21)
         times = [
-            _analyse(limit_cycle, k, N, step_deg, band_deg, t_end, margins=False)["settling_time"]
+            _analyse(limit_cycle, k, N, step_deg, band_deg, t_end, margins=False, **model)[
+                "settling_time"
+            ]
             for k in fine
         ]
         K = float(fine[int(np.argmin(times))])
-    a = _analyse(limit_cycle, K, N, step_deg, band_deg, t_end)
+    a = _analyse(limit_cycle, K, N, step_deg, band_deg, t_end, **model)
     h = T / N
     return IntegralGainDesign(
         K_I=float(K),

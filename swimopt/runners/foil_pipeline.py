@@ -123,6 +123,7 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True,
     plt = pyplot()
 
     from ..pipeline import identify_foil, turn_foil
+    from ..sleigh import CosineTorque
 
     s: Settings = problem.settings
     out_dir = run_folder(problem, out_dir, needs=("forcing",))
@@ -130,8 +131,10 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True,
     sw = swimmer_from_settings(s)
     resume = resume or s.resume
     tag = "_quick" if quick else ""
-    ident = identify_foil(sw, A, Omega, periods=s.quick_periods if quick else s.periods,
-                          fit_periods=s.fit_periods, harmonics=s.harmonics, slip=s.slip,
+    ident = identify_foil(sw, CosineTorque(A=A, Omega=Omega),
+                          periods=s.quick_periods if quick else s.periods,
+                          fit_periods=s.fit_periods, harmonics=s.harmonics,
+                          slip_model="trailing_edge" if s.slip == "te" else "none",
                           weights=s.weights, steps_per_period=s.steps_per_period,
                           checkpoint_dir=out_dir / f"checkpoints_identify{tag}",
                           checkpoint_every=s.checkpoint_every, resume=resume,
@@ -153,7 +156,7 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True,
             if method == "integral"
             else {"tau_max": s.mpc_tau_max_factor * A}
         )
-        turn = turn_foil(sw, ident.params, s.v_ref_bl * L, Omega, slip=ident.fit.slip,
+        turn = turn_foil(sw, ident.params, s.v_ref_bl * L, Omega=Omega, slip=ident.fit.slip,
                          slip_reference_A=A if s.slip == "te" else None, t_turn=t_turn,
                          t_final=t_final, turn_deg=s.turn_deg, method=method,
                          samples_per_period=s.samples_per_period if method == "integral"

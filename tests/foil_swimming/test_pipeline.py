@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -19,9 +20,11 @@ from swimopt.foil.free_swimming import default_swimmer, simulate_free
 from swimopt.runners import foil as foil_runner
 from swimopt.runners import foil_pipeline as pipe_runner
 from swimopt.runners.foil import figure_eight_checks
+from swimopt.sleigh import CosineTorque
 
 OMEGA = 2 * math.pi
 A = 8.1
+TORQUE = CosineTorque(A=A, Omega=OMEGA)
 
 
 @pytest.fixture(scope="module")
@@ -49,7 +52,7 @@ def test_identified_surrogate_swims_at_the_foils_mean_speed(lc_run):
     from swimopt.pipeline import identify_foil
 
     ident = identify_foil(
-        default_swimmer(n_panels=48), A, OMEGA, periods=16, run=lc_run, sleigh_periods=300
+        default_swimmer(n_panels=48), TORQUE, periods=16, run=lc_run, sleigh_periods=300
     )
     assert ident.fit.status == "optimal"
     assert abs(ident.speed_error) < 5e-3
@@ -66,17 +69,39 @@ def test_identify_foil_bad_arguments():
     sw = default_swimmer(n_panels=24)
     lc_run = simulate_free(sw, OpenLoop(A=A, Omega=OMEGA), 0.5, steps_per_period=16)
     with pytest.raises(InvalidParameterError) as exc:
-        identify_foil(sw, A, OMEGA, run=lc_run, slip="affine")
-    assert exc.value.name == "slip"
+        identify_foil(sw, TORQUE, run=lc_run, slip_model="te")
+    assert exc.value.name == "slip_model"
     with pytest.raises(InvalidParameterError) as exc:
-        identify_foil(sw, A, OMEGA, run=lc_run, weights="ones")
+        identify_foil(sw, TORQUE, run=lc_run, weights="ones")
     assert exc.value.name == "weights"
     with pytest.raises(InvalidParameterError) as exc:
-        identify_foil(sw, A, OMEGA, run="a run")
+        identify_foil(sw, TORQUE, run="a run")
     assert exc.value.name == "run"
     with pytest.raises(InvalidParameterError) as exc:
-        identify_foil(sw, A, OMEGA, periods=3, fit_periods=4)
+        identify_foil(sw, TORQUE, periods=3, fit_periods=4)
     assert exc.value.name == "periods"
+    with pytest.raises(InvalidParameterError) as exc:
+        identify_foil(sw, A, run=lc_run)  # the forcing is a CosineTorque
+    assert exc.value.name == "torque"
+
+
+def test_failed_identification_raises_convergence_error(monkeypatch):
+    """(39) without an identifiable surrogate is a failed solve, not a bad argument."""
+    import swimopt.identify as identify
+    from swimopt.errors import ConvergenceError
+    from swimopt.pipeline import identify_foil
+
+    sw = default_swimmer(n_panels=24)
+    lc_run = simulate_free(sw, OpenLoop(A=A, Omega=OMEGA), 0.5, steps_per_period=16)
+    monkeypatch.setattr(identify, "fit_limit_cycle", lambda *a, **k: SimpleNamespace())
+    monkeypatch.setattr(
+        identify,
+        "identify_surrogate",
+        lambda *a, **k: SimpleNamespace(params=None, status="degenerate"),
+    )
+    with pytest.raises(ConvergenceError) as exc:
+        identify_foil(sw, TORQUE, run=lc_run)
+    assert exc.value.status == "degenerate"
 
 
 def test_turn_foil_bad_arguments():
@@ -84,14 +109,27 @@ def test_turn_foil_bad_arguments():
 
     sw = default_swimmer(n_panels=48)
     with pytest.raises(InvalidParameterError) as exc:
-        turn_foil(sw, "sleigh", 0.1, OMEGA, t_turn=1.0, t_final=2.0)
+        turn_foil(sw, "sleigh", 0.1, Omega=OMEGA, t_turn=1.0, t_final=2.0)
     assert exc.value.name == "surrogate"
     from swimopt.sleigh import SleighParams
 
     p = SleighParams(m=30.0, b=0.25, c=20.0, I=0.1)
     with pytest.raises(InvalidParameterError) as exc:
-        turn_foil(sw, p, 0.1, OMEGA, t_turn=3.0, t_final=2.0)
+        turn_foil(sw, p, 0.1, Omega=OMEGA, t_turn=3.0, t_final=2.0)
     assert exc.value.name == "t_turn"
+    with pytest.raises(InvalidParameterError) as exc:
+        turn_foil(sw, p, 0.1, Omega=OMEGA, t_turn=1.0, t_final=2.0, gain="foil")
+    assert exc.value.name == "gain"
+    with pytest.raises(InvalidParameterError) as exc:  # the steering gain needs a response
+        turn_foil(sw, p, 0.1, Omega=OMEGA, t_turn=1.0, t_final=2.0, gain="steering")
+    assert exc.value.name == "steering"
+    with pytest.raises(InvalidParameterError) as exc:
+        turn_foil(sw, p, 0.1, Omega=OMEGA, t_turn=1.0, t_final=2.0, gain="steering",
+                  method="mpc")  # fmt: skip
+    assert exc.value.name == "gain"
+    with pytest.raises(InvalidParameterError) as exc:
+        turn_foil(sw, p, 0.1, Omega=OMEGA, t_turn=1.0, t_final=2.0, steering="r")
+    assert exc.value.name == "steering"
 
 
 def test_runner_settings_validation():
@@ -168,13 +206,13 @@ def test_turn_designed_on_the_surrogate_steers_the_foil(lc_run):
     from swimopt.pipeline import identify_foil, turn_foil
 
     sw = default_swimmer(n_panels=48)
-    ident = identify_foil(sw, A, OMEGA, periods=16, run=lc_run, sleigh_periods=200)
+    ident = identify_foil(sw, TORQUE, periods=16, run=lc_run, sleigh_periods=200)
     v_ref = 0.38 * sw.chord
     turn = turn_foil(
         sw,
         ident.params,
         v_ref,
-        OMEGA,
+        Omega=OMEGA,
         slip=ident.fit.slip,
         slip_reference_A=A,
         t_turn=10.0,

@@ -1,0 +1,499 @@
+"""The steering response of a swimmer: its mean turning rate per unit torque offset.
+
+Why a separate identification
+-----------------------------
+The surrogate sleigh of :func:`swimopt.pipeline.identify_foil` is fitted to the *straight*
+limit cycle: the harmonics of ``u_x`` and ``omega`` at ``Omega`` and ``2 Omega`` through the
+balance equations (39). On that orbit ``omega`` has zero mean, so nothing in the data measures
+how the mean heading responds to a torque *bias*: a zero-frequency property of the yaw
+dynamics. The integral heading law (19)-(20) acts through exactly that response (the averaged
+heading model of :mod:`swimopt.controllers.design`),
+
+    alpha d(omega_bar)/dt = tau_0 - D omega_bar,      d(theta_bar)/dt = omega_bar,
+
+and the surrogate predicts ``D`` from parameters fitted at ``Omega``. The free foil of the
+paper's Sect. 5 turns about half as fast per unit bias as its surrogate predicts (measured at the
+operating point of the Fig. 13 turn: foil ``g = 1/D`` about 0.5 of the surrogate's; the number
+of a run is in :attr:`SteeringResponse.gain` against :func:`averaged_steering_gain` and in the
+``foil_pipeline`` report): the foil's yaw damping is not only the knife edge's ``m b u_c`` but
+also the moment of the circulation a turning foil sheds into its wake, which a sleigh with four
+constant parameters fitted at ``Omega`` cannot carry to zero frequency. So the surrogate
+*overestimates* the foil's steering response, and ``K_I`` designed on it gives the foil a loop
+with about half the designed crossover: the "twice as sluggish" turn of Fig. 13 as printed.
+
+The experiment
+--------------
+:func:`identify_steering` runs the plant (the free foil, or a sleigh as an independent check)
+under ``A cos(Omega t)``, adds a constant torque ``offset`` from ``t_on`` (a whole number of
+periods) to ``t_final`` (:class:`SteeringStep`), and fits the period means of the heading with
+the step response of the averaged model,
+
+    theta_bar(t) = theta_0 + w_0 lag (1 - exp(-(t - t_0)/lag)) + g offset S(t - t_on),
+    S(s) = s - lag (1 - exp(-s / lag))   (s >= 0; 0 before),
+
+averaged over each period (``t_0`` the start of the fitted window): the turning-rate gain
+``g = 1/D`` [rad/(s N m)], the lag ``alpha/D`` [s], and the free response ``w_0`` of the same
+model (the heading still settling after the start from rest).
+:func:`steering_integral_gain` then chooses ``K_I`` with
+:func:`swimopt.controllers.design.integral_gain` on that identified model instead of the
+surrogate's.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Literal
+
+import numpy as np
+
+from ._validation import check_int, check_positive, check_real
+from .controllers.design import IntegralGainDesign, averaged_heading_damping, integral_gain
+from .errors import ConvergenceError, InvalidParameterError
+from .foil.free_swimming import FreeSwimmer, FreeSwimRun, simulate_free
+from .periodic.limit_cycle import LimitCycle
+from .sleigh import CosineTorque, SleighParams, Slip, Trajectory, simulate
+from .torque import PlantState, TorqueCommand
+
+__all__ = [
+    "SteeringResponse",
+    "SteeringStep",
+    "averaged_steering_gain",
+    "fit_steering",
+    "identify_steering",
+    "steering_integral_gain",
+]
+
+
+@dataclass(frozen=True)
+class SteeringStep:
+    """The experiment's torque law: ``A cos(Omega t)``, plus ``offset`` from ``t_on`` on.
+
+    Speaks the :class:`swimopt.torque.Controller` protocol (sampled once per period, so the
+    offset switches on exactly at the period boundary ``t_on``).
+
+    Parameters
+    ----------
+    A, Omega
+        The oscillating torque [torque], [rad/time].
+    offset
+        The torque bias [torque], finite and nonzero.
+    t_on
+        When the bias starts [time]: a whole number (>= 0) of periods ``2 pi / Omega``.
+    """
+
+    A: float
+    Omega: float
+    offset: float
+    t_on: float
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "A", check_real("A", self.A))
+        object.__setattr__(self, "Omega", check_positive("Omega", self.Omega))
+        off = check_real("offset", self.offset)
+        if off == 0.0:
+            raise InvalidParameterError("offset", off, "nonzero (the bias to respond to)")
+        object.__setattr__(self, "offset", off)
+        t_on = check_real("t_on", self.t_on, low=0.0)
+        n = t_on / self.period
+        if abs(n - round(n)) > 1e-9 * max(1.0, n):
+            raise InvalidParameterError(
+                "t_on", t_on, f"a whole number of periods T = {self.period:.6g}"
+            )
+        object.__setattr__(self, "t_on", t_on)
+
+    @property
+    def period(self) -> float:
+        return 2.0 * math.pi / self.Omega
+
+    @property
+    def sample_time(self) -> float:
+        return self.period
+
+    def reset(self) -> None:
+        """Nothing to forget."""
+
+    def command(self, state: PlantState) -> TorqueCommand:
+        on = state.t >= self.t_on - 1e-9 * self.period
+        return TorqueCommand(self.A, self.Omega, self.offset if on else 0.0)
+
+
+def _step_average(a: np.ndarray, b: np.ndarray, lag: float) -> np.ndarray:
+    """Mean of ``S(s) = s - lag (1 - exp(-s/lag))`` (0 for s < 0) over ``[a, b]``."""
+
+    def F(s):  # antiderivative of S with F(0) = 0
+        s = np.maximum(s, 0.0)
+        return 0.5 * s**2 - lag * s - lag**2 * (np.exp(-s / lag) - 1.0)
+
+    return (F(b) - F(a)) / (b - a)
+
+
+@dataclass(frozen=True)
+class SteeringResponse:
+    """The identified steering response (result of :func:`identify_steering`).
+
+    Attributes
+    ----------
+    gain
+        Mean turning rate per unit torque offset ``g = 1/D`` [rad/(time torque)].
+    gain_stderr
+        Its standard error from the least-squares fit (at the fitted lag).
+    lag
+        The rotational lag ``alpha/D`` of the averaged model [time]; at its lower bound
+        ``T/50`` (``stats["lag_at_lower_bound"]``) when the response is faster than the
+        period means resolve (the foil's).
+    baseline_rate
+        The mean turning rate of the fitted free response (the start's transient) at the start
+        of the fitted window [rad/time].
+    relative_residual
+        RMS residual of the fit over the RMS of the offset's effect on the mean heading.
+    offset, torque, t_on
+        The experiment (:class:`SteeringStep`).
+    t_start, t_end, mean_heading, model
+        The fitted period means of the heading [rad] and the fitted model on them.
+    mean_speed_before, mean_speed_after
+        Mean speed (18) in the last straight period and the last period [length/time].
+    record
+        The plant's run (a foil :class:`~swimopt.foil.free_swimming.FreeSwimRun` or a sleigh
+        :class:`~swimopt.sleigh.Trajectory`).
+    stats
+        Fit window, wall time.
+    """
+
+    gain: float
+    gain_stderr: float
+    lag: float
+    baseline_rate: float
+    relative_residual: float
+    offset: float
+    torque: CosineTorque
+    t_on: float
+    t_start: np.ndarray = field(repr=False)
+    t_end: np.ndarray = field(repr=False)
+    mean_heading: np.ndarray = field(repr=False)
+    model: np.ndarray = field(repr=False)
+    mean_speed_before: float
+    mean_speed_after: float
+    record: FreeSwimRun | Trajectory = field(repr=False)
+    stats: dict = field(default_factory=dict)
+
+    @property
+    def damping(self) -> float:
+        """``D = 1/g`` of the averaged heading model [torque time]."""
+        return 1.0 / self.gain
+
+    @property
+    def inertia(self) -> float:
+        """``alpha = lag D`` of the averaged heading model [torque time^2]."""
+        return self.lag / self.gain
+
+    @property
+    def turning_rate(self) -> float:
+        """The steady mean turning rate the offset causes, ``g offset`` [rad/time]."""
+        return self.gain * self.offset
+
+    def to_dict(self) -> dict:
+        return {
+            "gain_rad_per_s_per_Nm": self.gain,
+            "gain_stderr": self.gain_stderr,
+            "lag_s": self.lag,
+            "damping": self.damping,
+            "inertia": self.inertia,
+            "turning_rate_deg_s": math.degrees(self.turning_rate),
+            "baseline_rate_deg_s": math.degrees(self.baseline_rate),
+            "relative_residual": self.relative_residual,
+            "offset": self.offset,
+            "A": self.torque.A,
+            "Omega": self.torque.Omega,
+            "t_on": self.t_on,
+            "mean_speed_before": self.mean_speed_before,
+            "mean_speed_after": self.mean_speed_after,
+            "stats": self.stats,
+        }
+
+    def plot(self, ax=None):
+        """The period means of the heading and the fitted step response; returns the figure."""
+        import matplotlib.pyplot as plt
+
+        if ax is None:
+            fig, ax = plt.subplots(figsize=(6, 4))
+        else:
+            fig = ax.figure
+        tm = 0.5 * (self.t_start + self.t_end)
+        ax.plot(tm, np.degrees(self.mean_heading), "bo", ms=3, label="period means")
+        ax.plot(tm, np.degrees(self.model), "k-", lw=1, label="averaged model fit")
+        ax.axvline(self.t_on, color="0.6", ls=":", lw=0.8)
+        ax.set_xlabel("t")
+        ax.set_ylabel("mean heading [deg]")
+        ax.set_title(f"g = {self.gain:.4g} rad/(s torque), lag {self.lag:.3g}")
+        ax.legend(fontsize=8)
+        return fig
+
+    def save(self, directory: str | Path, name: str = "steering") -> Path:
+        """Write ``<name>.json`` and ``<name>.csv`` (the fitted period means)."""
+        import json
+
+        d = Path(directory)
+        d.mkdir(parents=True, exist_ok=True)
+        (d / f"{name}.json").write_text(json.dumps(self.to_dict(), indent=2, default=float))
+        np.savetxt(
+            d / f"{name}.csv",
+            np.column_stack([self.t_start, self.t_end, self.mean_heading, self.model]),
+            delimiter=",",
+            header="t_start,t_end,mean_heading_rad,model_rad",
+            comments="",
+        )
+        return d
+
+
+def _period_means(record) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    pa = record.period_averages()
+    if isinstance(pa, dict):  # the foil's record
+        return pa["t_start"], pa["t_end"], pa["mean_heading"], pa["mean_speed"]
+    return pa.t_start, pa.t_end, pa.mean_heading, pa.mean_speed
+
+
+def _free_average(a: np.ndarray, b: np.ndarray, lag: float) -> np.ndarray:
+    """Mean of ``E(s) = lag (1 - exp(-s/lag))`` over ``[a, b]``, ``0 <= a < b`` (the heading
+    of the free response ``omega_bar = exp(-s/lag)`` of the averaged model)."""
+    return lag - lag**2 * (np.exp(-a / lag) - np.exp(-b / lag)) / (b - a)
+
+
+def _linear_fit(ts, te, y, t_on, lag):
+    # columns: theta_0, the free response (the start's transient, referred to the window's
+    # start so that it stays bounded), the bias's step response
+    t0 = ts[0]
+    X = np.column_stack(
+        [
+            np.ones_like(ts),
+            _free_average(ts - t0, te - t0, lag),
+            _step_average(ts - t_on, te - t_on, lag),
+        ]
+    )
+    coef, *_ = np.linalg.lstsq(X, y, rcond=None)
+    r = y - X @ coef
+    return coef, r, X
+
+
+def fit_steering(
+    record: FreeSwimRun | Trajectory,
+    torque: CosineTorque,
+    *,
+    offset: float,
+    t_on: float,
+    fit_from: float = 0.0,
+) -> SteeringResponse:
+    """Fit the averaged model's step response to a record of a :class:`SteeringStep`.
+
+    Parameters
+    ----------
+    record
+        The run (foil or sleigh) under ``SteeringStep(torque.A, torque.Omega, offset, t_on)``.
+    torque
+        Its oscillating part.
+    offset, t_on
+        The bias [torque] and when it started [time].
+    fit_from
+        Periods starting before this time [time] are left out (the start from rest).
+
+    Raises
+    ------
+    InvalidParameterError
+        Too few periods before or after ``t_on`` in the fitted window (>= 2 before, >= 4 after).
+    ConvergenceError
+        When the fit does not explain the record (relative residual above 0.2, or a lag at
+        the edge of its search range): the response is not that of the averaged model.
+    """
+    from scipy.optimize import minimize_scalar
+
+    if not isinstance(record, (FreeSwimRun, Trajectory)):
+        raise InvalidParameterError("record", record, "a FreeSwimRun or a sleigh Trajectory")
+    if not isinstance(torque, CosineTorque):
+        raise InvalidParameterError("torque", torque, "a swimopt CosineTorque")
+    offset = check_real("offset", offset)
+    if offset == 0.0:
+        raise InvalidParameterError("offset", offset, "nonzero")
+    t_on = check_real("t_on", t_on, low=0.0)
+    fit_from = check_real("fit_from", fit_from, low=0.0, high=t_on)
+    ts_all, te_all, th_all, v_all = _period_means(record)
+    T = torque.period
+    keep = ts_all >= fit_from - 1e-9 * T
+    ts, te, th = ts_all[keep], te_all[keep], th_all[keep]
+    n_before = int(np.sum(te <= t_on + 1e-9 * T))
+    n_after = ts.size - n_before
+    if n_before < 2 or n_after < 4:
+        raise InvalidParameterError(
+            "record", f"{n_before} periods before t_on, {n_after} after",
+            ">= 2 whole periods before t_on (from fit_from) and >= 4 after",
+        )  # fmt: skip
+    span = float(te[-1] - t_on)
+    lo, hi = math.log(T / 50.0), math.log(5.0 * span)
+
+    def rss(log_lag):
+        return float(np.sum(_linear_fit(ts, te, th, t_on, math.exp(log_lag))[1] ** 2))
+
+    opt = minimize_scalar(rss, bounds=(lo, hi), method="bounded", options={"xatol": 1e-6})
+    lag = math.exp(float(opt.x))
+    coef, r, X = _linear_fit(ts, te, th, t_on, lag)
+    effect = X[:, 2] * coef[2]
+    rel = float(np.sqrt(np.mean(r**2)) / max(np.sqrt(np.mean(effect**2)), 1e-300))
+    dof = max(1, ts.size - 4)
+    cov = float(np.sum(r**2)) / dof * np.linalg.pinv(X.T @ X)
+    g = float(coef[2]) / offset
+    g_err = float(math.sqrt(max(cov[2, 2], 0.0))) / abs(offset)
+    # a lag below the period's resolution (the foil's) is a valid answer: the model is then an
+    # integrator within the data's resolution; a lag at the upper end is not (g and lag trade)
+    at_lower = float(opt.x) - lo < 1e-3
+    at_upper = hi - float(opt.x) < 1e-3
+    if not (math.isfinite(g) and g > 0 and rel <= 0.2 and not at_upper):
+        raise ConvergenceError(
+            "the averaged heading model does not fit the steering experiment",
+            status=f"gain={g:.4g}, lag={lag:.4g}, relative_residual={rel:.3g}",
+            hint="run longer after t_on, start the bias later (after the transient), or use a "
+            "smaller offset (the linear averaged model)",
+        )  # fmt: skip
+    before = np.nonzero(te_all <= t_on + 1e-9 * T)[0]
+    return SteeringResponse(
+        gain=g, gain_stderr=g_err, lag=lag, baseline_rate=float(coef[1]),
+        relative_residual=rel, offset=offset, torque=torque, t_on=t_on, t_start=ts, t_end=te,
+        mean_heading=th, model=X @ coef,
+        mean_speed_before=float(v_all[before[-1]]) if before.size else math.nan,
+        mean_speed_after=float(v_all[-1]), record=record,
+        stats={"fit_from": fit_from, "periods_before": n_before, "periods_after": n_after,
+               "lag_at_lower_bound": at_lower, "lag_bounds": (math.exp(lo), math.exp(hi)),
+               "wall_time_s": record.stats.get("wall_time_s")},
+    )  # fmt: skip
+
+
+def identify_steering(
+    plant: FreeSwimmer | SleighParams,
+    torque: CosineTorque,
+    *,
+    offset: float,
+    t_on: float,
+    t_final: float,
+    fit_from: float | None = None,
+    slip: Slip | None = None,
+    x0=None,
+    steps_per_period: int = 32,
+    record: FreeSwimRun | Trajectory | None = None,
+    checkpoint_dir: str | Path | None = None,
+    checkpoint_every: float | None = None,
+    resume: bool = False,
+    progress: bool = False,
+) -> SteeringResponse:
+    """Run a steering experiment on a plant and identify its steering response.
+
+    The plant swims under ``torque`` and, from ``t_on`` to ``t_final``, an added constant
+    ``offset`` (:class:`SteeringStep`); :func:`fit_steering` fits the averaged heading model to
+    the period means of its heading.
+
+    Parameters
+    ----------
+    plant
+        The free foil (:class:`~swimopt.foil.free_swimming.FreeSwimmer`, simulated from rest by
+        :func:`~swimopt.foil.free_swimming.simulate_free`) or a sleigh
+        (:class:`~swimopt.sleigh.SleighParams`, by :func:`~swimopt.sleigh.simulate`).
+    torque
+        The oscillating torque ``A cos(Omega t)`` (the operating point: use the amplitude of
+        the maneuver the gain is for).
+    offset
+        The torque bias [torque], nonzero; small enough for a linear response (a mean turning
+        rate of a few degrees per period at most).
+    t_on
+        Start of the bias [time], a whole number of periods; the plant should be on its limit
+        cycle by then (the foil from rest: about 10 periods).
+    t_final
+        End [time], at least 4 periods after ``t_on`` (a few lags ``alpha/D``).
+    fit_from
+        Start of the fitted window [time]; default ``max(0, t_on - 4 T)``.
+    slip, x0
+        Sleigh only: its prescribed slip and initial state (e.g. on its limit cycle).
+    steps_per_period
+        Foil only: time steps per period.
+    record
+        A finished record of the same experiment to reuse (then nothing is simulated).
+    checkpoint_dir, checkpoint_every, resume, progress
+        Foil only, as in :func:`~swimopt.foil.free_swimming.simulate_free`.
+
+    Returns
+    -------
+    SteeringResponse
+    """
+    if not isinstance(torque, CosineTorque):
+        raise InvalidParameterError("torque", torque, "a swimopt CosineTorque")
+    t_final = check_positive("t_final", t_final)
+    step = SteeringStep(A=torque.A, Omega=torque.Omega, offset=offset, t_on=t_on)
+    T = torque.period
+    if t_final < step.t_on + 4 * T - 1e-9 * T:
+        raise InvalidParameterError("t_final", t_final, f">= t_on + 4 periods = {t_on + 4 * T:.6g}")
+    if fit_from is None:
+        fit_from = max(0.0, step.t_on - 4 * T)
+    if isinstance(plant, FreeSwimmer):
+        if slip is not None or x0 is not None:
+            raise InvalidParameterError("slip/x0", (slip, x0), "None for the foil (from rest)")
+        if record is None:
+            record = simulate_free(plant, step, t_final, steps_per_period=steps_per_period,
+                                   checkpoint_dir=checkpoint_dir,
+                                   checkpoint_every=checkpoint_every, resume=resume,
+                                   progress=progress)  # fmt: skip
+        elif not isinstance(record, FreeSwimRun):
+            raise InvalidParameterError("record", record, "None or a FreeSwimRun for the foil")
+    elif isinstance(plant, SleighParams):
+        if record is None:
+            record = simulate(plant, step, t_final, slip=slip, x0=x0, points_per_period=64)
+        elif not isinstance(record, Trajectory):
+            raise InvalidParameterError("record", record, "None or a Trajectory for a sleigh")
+    else:
+        raise InvalidParameterError("plant", plant, "a FreeSwimmer or a SleighParams")
+    return fit_steering(record, torque, offset=step.offset, t_on=step.t_on, fit_from=fit_from)
+
+
+def averaged_steering_gain(limit_cycle: LimitCycle) -> float:
+    """The turning-rate gain ``1/D`` a sleigh's averaged heading model predicts
+    [rad/(time torque)] on its straight limit cycle (``D`` of
+    :func:`~swimopt.controllers.design.averaged_heading_damping`)."""
+    if not isinstance(limit_cycle, LimitCycle) or limit_cycle.params is None:
+        raise InvalidParameterError("limit_cycle", limit_cycle, "a sleigh's LimitCycle")
+    return 1.0 / averaged_heading_damping(limit_cycle)
+
+
+def steering_integral_gain(
+    response: SteeringResponse,
+    limit_cycle: LimitCycle,
+    *,
+    criterion: Literal["phase_margin", "settling"] = "phase_margin",
+    phase_margin: float = 45.0,
+    samples_per_period: int = 16,
+    step_deg: float = 90.0,
+    band_deg: float = 2.0,
+) -> IntegralGainDesign:
+    """``K_I`` of the law (19) designed on the *identified* steering response.
+
+    The design of :func:`swimopt.controllers.design.integral_gain` (the discrete loop of the
+    window (19) around the averaged heading model), with the model's ``D = 1/g`` and
+    ``alpha = lag/g`` from the experiment instead of the surrogate's.
+
+    Parameters
+    ----------
+    response
+        From :func:`identify_steering` on the plant to be steered, at the maneuver's amplitude.
+    limit_cycle
+        The speed-tracking limit cycle of the maneuver (its frequency and forward speed).
+    criterion, phase_margin, samples_per_period, step_deg, band_deg
+        As in :func:`~swimopt.controllers.design.integral_gain`.
+    """
+    if not isinstance(response, SteeringResponse):
+        raise InvalidParameterError("response", response, "a SteeringResponse")
+    if abs(response.torque.Omega - limit_cycle.Omega) > 1e-9 * limit_cycle.Omega:
+        raise InvalidParameterError(
+            "response.torque.Omega", response.torque.Omega,
+            f"the limit cycle's Omega = {limit_cycle.Omega:.6g}",
+        )  # fmt: skip
+    N = check_int("samples_per_period", samples_per_period, low=4, high=512)
+    return integral_gain(
+        limit_cycle, criterion=criterion, phase_margin=phase_margin, samples_per_period=N,
+        step_deg=step_deg, band_deg=band_deg, damping=response.damping,
+        inertia=response.inertia,
+    )  # fmt: skip
