@@ -212,7 +212,7 @@ class SteeringResponse:
             "stats": self.stats,
         }
 
-    def plot(self, ax=None):
+    def plot(self, ax=None, *, label: str = ""):
         """The period means of the heading and the fitted step response; returns the figure."""
         import matplotlib.pyplot as plt
 
@@ -221,12 +221,13 @@ class SteeringResponse:
         else:
             fig = ax.figure
         tm = 0.5 * (self.t_start + self.t_end)
-        ax.plot(tm, np.degrees(self.mean_heading), "bo", ms=3, label="period means")
-        ax.plot(tm, np.degrees(self.model), "k-", lw=1, label="averaged model fit")
+        pts = ax.plot(tm, np.degrees(self.mean_heading), "o", ms=3, label=f"{label} period means")
+        ax.plot(tm, np.degrees(self.model), "-", lw=1, color=pts[0].get_color(),
+                label=f"{label} averaged model, g = {self.gain:.3g}")  # fmt: skip
         ax.axvline(self.t_on, color="0.6", ls=":", lw=0.8)
         ax.set_xlabel("t")
         ax.set_ylabel("mean heading [deg]")
-        ax.set_title(f"g = {self.gain:.4g} rad/(s torque), lag {self.lag:.3g}")
+        ax.set_title("steering response: mean heading under a torque offset")
         ax.legend(fontsize=8)
         return fig
 

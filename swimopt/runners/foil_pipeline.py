@@ -4,9 +4,19 @@ Figs. 12-13).
 1. The free foil (``[foil_pipeline]`` swimmer keys, as in kind ``foil``) from rest under
    ``[forcing]``; its limit cycle is fitted and the surrogate sleigh identified by (39); the
    sleigh is simulated under the same torque and compared (Fig. 12a-c).
-2. A turn designed on the surrogate: swim at ``v_ref_bl`` body lengths per second at heading 0,
-   then turn by ``turn_deg`` at ``t_turn``; the integral heading law (and, with
-   ``mpc = true``, the MPC as the alternative) is applied to sleigh and foil (Fig. 13).
+2. The foil's steering response (:mod:`swimopt.steering`): a short foil run at the turn's
+   amplitude with a torque offset ``steering_offset`` from ``steering_t_on`` to
+   ``steering_t_final``; its mean turning rate per unit offset against the surrogate's (the
+   same experiment on the surrogate, and the averaged model's closed form).
+3. The turn: swim at ``v_ref_bl`` body lengths per second at heading 0, then turn by
+   ``turn_deg`` at ``t_turn`` (the paper: 50 s of 70 s). The integral heading law with
+   ``K_I`` designed on the surrogate (the paper's method as printed) and with ``K_I`` designed
+   on the foil's identified steering response, both applied to sleigh and foil (Fig. 13);
+   with ``mpc = true`` (full runs) also the MPC alternative.
+
+Quick run: the identification over ``quick_periods``, the steering experiment from
+``quick_steering_t_on`` to ``quick_steering_t_final``, the turn at ``quick_t_turn`` of
+``quick_t_final`` (20 s after the turn, as in the paper, but 40 s earlier).
 
 Checkpoints of both foil runs go to ``out_dir/checkpoints*``; ``resume`` continues them.
 """
@@ -58,6 +68,15 @@ class Settings(FoilSettings):
     mpc_tau_max_factor
         The MPC's torque limit as a multiple of the forcing amplitude ``A`` (unbounded, the
         MPC's plan for the surrogate drives the foil to bang-bang torques far beyond ``A``).
+    steering_offset
+        The steering experiment's torque offset (N m per metre of span).
+    steering_t_on, steering_t_final
+        Full run: when the offset starts (whole periods, after the foil's start from rest)
+        and the experiment's end (s); ``quick_steering_t_on``, ``quick_steering_t_final``
+        the same for the quick run.
+    steering_criterion, steering_phase_margin
+        The choice of ``K_I`` on the identified steering response (as ``criterion``,
+        ``phase_margin``).
     """
 
     periods: int = 30
@@ -66,8 +85,8 @@ class Settings(FoilSettings):
     turn_deg: float = 90.0
     t_turn: float = 50.0
     t_final: float = 70.0
-    quick_t_turn: float = 8.0
-    quick_t_final: float = 20.0
+    quick_t_turn: float = 10.0
+    quick_t_final: float = 30.0
     samples_per_period: int = 16
     mpc: bool = False
     slip: str = "te"
@@ -75,6 +94,13 @@ class Settings(FoilSettings):
     criterion: str = "phase_margin"
     phase_margin: float = 45.0
     mpc_tau_max_factor: float = 1.25
+    steering_offset: float = 0.5
+    steering_t_on: float = 12.0
+    steering_t_final: float = 24.0
+    quick_steering_t_on: float = 8.0
+    quick_steering_t_final: float = 14.0
+    steering_criterion: str = "settling"
+    steering_phase_margin: float = 60.0
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -112,18 +138,59 @@ class Settings(FoilSettings):
         )
         if self.weights not in ("speed", "paper", "unit"):
             raise InvalidParameterError("weights", self.weights, "'speed', 'paper' or 'unit'")
+        self._check_steering()
+
+    def _check_steering(self) -> None:
+        off = check_real("steering_offset", self.steering_offset)
+        if off == 0.0:
+            raise InvalidParameterError("steering_offset", off, "nonzero")
+        object.__setattr__(self, "steering_offset", off)
+        for a, b in (("steering_t_on", "steering_t_final"),
+                     ("quick_steering_t_on", "quick_steering_t_final")):  # fmt: skip
+            # whole periods and 4 periods of response are checked by swimopt.steering
+            t_on = check_positive(a, getattr(self, a))
+            object.__setattr__(self, a, t_on)
+            object.__setattr__(self, b, check_real(b, getattr(self, b), low=t_on, low_open=True))
+        if self.steering_criterion not in ("settling", "phase_margin"):
+            raise InvalidParameterError(
+                "steering_criterion", self.steering_criterion, "'settling' or 'phase_margin'"
+            )
+        pm = check_real("steering_phase_margin", self.steering_phase_margin, low=20.0, high=85.0)
+        object.__setattr__(self, "steering_phase_margin", pm)
 
 
 def settings_from_table(table: dict, path: str) -> Settings:
     return _from_table(Settings, table, path, KIND)
 
 
+def _steering(sw, ident, s: Settings, A_turn: float, slip, out_dir: Path, tag: str, *,
+              quick: bool, resume: bool, progress: bool) -> dict:  # fmt: skip
+    """The foil's steering response at the turn's amplitude, and the surrogate's."""
+    from ..sleigh import CosineTorque
+    from ..steering import identify_steering
+
+    t_on, t_end = ((s.quick_steering_t_on, s.quick_steering_t_final) if quick
+                   else (s.steering_t_on, s.steering_t_final))  # fmt: skip
+    torque = CosineTorque(A=A_turn, Omega=ident.Omega)
+    foil = identify_steering(sw, torque, offset=s.steering_offset, t_on=t_on, t_final=t_end,
+                             steps_per_period=s.steps_per_period,
+                             checkpoint_dir=out_dir / f"checkpoints_steering{tag}",
+                             checkpoint_every=s.checkpoint_every, resume=resume,
+                             progress=progress)  # fmt: skip
+    sleigh = identify_steering(ident.params, torque, offset=s.steering_offset, t_on=t_on,
+                               t_final=t_end, slip=slip)  # fmt: skip
+    foil.save(out_dir / "steering", "steering_foil")
+    sleigh.save(out_dir / "steering", "steering_surrogate")
+    return {"foil": foil, "surrogate": sleigh}
+
+
 def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True,
         resume: bool = False) -> RunOutput:  # fmt: skip
     plt = pyplot()
 
-    from ..pipeline import identify_foil, turn_foil
+    from ..pipeline import identify_foil, tracking_limit_cycle, turn_foil
     from ..sleigh import CosineTorque
+    from ..steering import averaged_steering_gain
 
     s: Settings = problem.settings
     out_dir = run_folder(problem, out_dir, needs=("forcing",))
@@ -147,93 +214,129 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True,
     plt.close(fig)
 
     L = sw.chord
+    v_ref = s.v_ref_bl * L
+    slip_ref = A if s.slip == "te" else None
+    lc, slip_turn, _ = tracking_limit_cycle(ident.params, v_ref, Omega, slip=ident.fit.slip,
+                                            slip_reference_A=slip_ref)  # fmt: skip
+    steer = _steering(sw, ident, s, float(lc.torque.A), slip_turn, out_dir, tag, quick=quick,
+                      resume=resume, progress=progress)  # fmt: skip
+    fig = steer["foil"].plot(label="foil")
+    steer["surrogate"].plot(ax=fig.axes[0], label="surrogate")
+    figures["steering_response"] = out_dir / "steering_response.png"
+    fig.savefig(figures["steering_response"], dpi=120)
+    plt.close(fig)
+    g_closed = averaged_steering_gain(lc)
+
     t_turn, t_final = (s.quick_t_turn, s.quick_t_final) if quick else (s.t_turn, s.t_final)
-    methods = ["integral"] + (["mpc"] if (s.mpc and not quick) else [])
+    cases = [("integral", "surrogate"), ("integral", "steering")]
+    cases += [("mpc", "surrogate")] if (s.mpc and not quick) else []
     turns = {}
-    for method in methods:
-        design = (
-            {"criterion": s.criterion, "phase_margin": s.phase_margin}
-            if method == "integral"
-            else {"tau_max": s.mpc_tau_max_factor * A}
-        )
-        turn = turn_foil(sw, ident.params, s.v_ref_bl * L, Omega=Omega, slip=ident.fit.slip,
-                         slip_reference_A=A if s.slip == "te" else None, t_turn=t_turn,
-                         t_final=t_final, turn_deg=s.turn_deg, method=method,
-                         samples_per_period=s.samples_per_period if method == "integral"
-                         else None, steps_per_period=s.steps_per_period,
-                         checkpoint_dir=out_dir / f"checkpoints_turn_{method}{tag}",
+    for method, gain in cases:
+        if method == "integral":
+            crit = ((s.criterion, s.phase_margin) if gain == "surrogate"
+                    else (s.steering_criterion, s.steering_phase_margin))  # fmt: skip
+            design = {"criterion": crit[0], "phase_margin": crit[1],
+                      "samples_per_period": s.samples_per_period}  # fmt: skip
+            if gain == "steering":
+                design["steering"] = steer["foil"]
+        else:
+            design = {"tau_max": s.mpc_tau_max_factor * A}
+        key = method if method == "mpc" else f"integral_{gain}"
+        turn = turn_foil(sw, ident.params, v_ref, Omega=Omega, slip=ident.fit.slip,
+                         slip_reference_A=slip_ref, t_turn=t_turn, t_final=t_final,
+                         turn_deg=s.turn_deg, method=method, gain=gain,
+                         steps_per_period=s.steps_per_period,
+                         checkpoint_dir=out_dir / f"checkpoints_turn_{key}{tag}",
                          checkpoint_every=s.checkpoint_every, resume=resume,
                          progress=progress, **design)  # fmt: skip
         turn.save(out_dir / "turn")
         fig = turn.plot()
-        key = f"fig13_turn_{method}"
-        figures[key] = out_dir / f"{key}.png"
-        fig.savefig(figures[key], dpi=120)
+        figures[f"fig13_turn_{key}"] = out_dir / f"fig13_turn_{key}.png"
+        fig.savefig(figures[f"fig13_turn_{key}"], dpi=120)
         plt.close(fig)
-        turns[method] = turn
+        turns[key] = turn
 
-    idd = ident.to_dict()
-    summary = {
-        "quick": quick,
-        "identification": idd,
-        "turns": {m: t.to_dict() for m, t in turns.items()},
-    }
+    steering_summary = {
+        "foil": steer["foil"].to_dict(), "surrogate_same_experiment": steer["surrogate"].to_dict(),
+        "surrogate_averaged_model_gain": g_closed,
+        "ratio_foil_to_surrogate_experiment": steer["foil"].gain / steer["surrogate"].gain,
+        "ratio_foil_to_surrogate_averaged_model": steer["foil"].gain / g_closed,
+    }  # fmt: skip
+    summary = {"quick": quick, "identification": ident.to_dict(), "steering": steering_summary,
+               "turns": {m: t.to_dict() for m, t in turns.items()}}  # fmt: skip
     (out_dir / "summary_pipeline.json").write_text(json.dumps(summary, indent=2, default=float))
-    m = turns["integral"].metrics()
-    comparisons = [
+    return RunOutput(summary=summary, figures=figures,
+                     comparisons=_comparisons(ident, turns, L, s.v_ref_bl, t_final),
+                     markdown=_markdown(ident, steering_summary, turns, s, L, quick, t_turn,
+                                        t_final))  # fmt: skip
+
+
+_LABELS = {
+    "integral_surrogate": "integral law, K_I on the surrogate (as printed)",
+    "integral_steering": "integral law, K_I on the foil's steering response",
+    "mpc": "MPC",
+}
+
+
+def _comparisons(ident, turns, L, v_ref_bl, t_final) -> list[Comparison]:
+    rows = [
         Comparison(
             "Fig. 12c: surrogate vs foil mean speed difference [%]",
             0.18,
             100 * abs(ident.speed_error),
             "simulations from rest, last period",
-        ),
-        Comparison(
-            "Fig. 13a: final mean heading, foil minus sleigh [deg]",
-            1.0,
-            abs(m["foil_minus_sleigh_heading_deg"]),
-            f"integral law, t = {t_final:g} s",
-        ),
-        Comparison(
-            "Fig. 13b: final mean speed of the foil [BL/s]",
-            0.385,
-            m["foil_speed_m_s"] / L,
-            f"integral law, target {s.v_ref_bl:g} BL/s",
-        ),
+        )
     ]
-    if "mpc" in turns:
-        mm = turns["mpc"].metrics()
-        comparisons += [
+    for key, turn in turns.items():
+        m = turn.metrics()
+        name = {"integral_surrogate": "", "integral_steering": " (steering K_I)",
+                "mpc": " (MPC)"}[key]  # fmt: skip
+        rows += [
             Comparison(
-                "Fig. 13a (MPC): final mean heading, foil minus sleigh [deg]",
+                f"Fig. 13a{name}: final mean heading, foil minus sleigh [deg]",
                 1.0,
-                abs(mm["foil_minus_sleigh_heading_deg"]),
-                f"MPC, t = {t_final:g} s",
+                abs(m["foil_minus_sleigh_heading_deg"]),
+                f"{_LABELS[key]}, t = {t_final:g} s",
             ),
             Comparison(
-                "Fig. 13b (MPC): final mean speed of the foil [BL/s]",
+                f"Fig. 13b{name}: final mean speed of the foil [BL/s]",
                 0.385,
-                mm["foil_speed_m_s"] / L,
-                f"MPC, target {s.v_ref_bl:g} BL/s",
+                m["foil_speed_m_s"] / L,
+                f"{_LABELS[key]}, target {v_ref_bl:g} BL/s",
             ),
         ]
+    return rows
+
+
+def _markdown(ident, st, turns, s, L, quick, t_turn, t_final) -> str:
     f = ident.fit
+    sf = st["foil"]
     md = (
         f"### Foil -> surrogate -> controller -> foil ({'quick' if quick else 'full'})\n\n"
         f"Foil mean speed {ident.foil_mean_speed / L:.4f} BL/s, surrogate sleigh "
         f"{ident.sleigh_mean_speed / L:.4f} BL/s ({100 * ident.speed_error:+.3f}%; paper 0.18%);"
         f" surrogate (per metre of span, SI) m = {f.m:.4g}, b = {f.b:.4g}, c = {f.c:.4g}, "
         f"alpha = {f.alpha:.4g}; limit-cycle mismatch {100 * ident.orbit_mismatch:.2f}%.\n\n"
-        f"Turn by {s.turn_deg:g} deg at t = {t_turn:g} s (integral law, K_I = "
-        f"{turns['integral'].stats['K_I']:.4g}): at t = {t_final:g} s the foil's mean heading "
-        f"is {m['foil_heading_deg']:.2f} deg (sleigh {m['sleigh_heading_deg']:.2f}, target "
-        f"{m['target_heading_deg']:.0f}), its mean speed {m['foil_speed_m_s'] / L:.4f} BL/s "
-        f"({100 * m['foil_speed_error']:+.2f}% of the target).\n"
+        f"Steering response (torque offset {sf['offset']:g} N m from t = {sf['t_on']:g} s at "
+        f"A = {sf['A']:.4g}): the foil turns {sf['gain_rad_per_s_per_Nm']:.4g} rad/s per N m "
+        f"(fit residual {100 * sf['relative_residual']:.1f}%), the surrogate "
+        f"{st['surrogate_same_experiment']['gain_rad_per_s_per_Nm']:.4g} in the same experiment "
+        f"and {st['surrogate_averaged_model_gain']:.4g} by its averaged model: ratio foil / "
+        f"surrogate {st['ratio_foil_to_surrogate_experiment']:.3f} (experiment), "
+        f"{st['ratio_foil_to_surrogate_averaged_model']:.3f} (averaged model).\n\n"
+        f"Turn by {s.turn_deg:g} deg at t = {t_turn:g} s, state at t = {t_final:g} s:\n\n"
+        "| torque law | K_I | foil heading [deg] | sleigh [deg] | foil - target [deg] | "
+        "foil - sleigh [deg] | foil speed [BL/s] | speed error |\n"
+        "|---|---|---|---|---|---|---|---|\n"
     )
-    if "mpc" in turns:
-        mm = turns["mpc"].metrics()
+    for key, turn in turns.items():
+        m = turn.metrics()
+        k = turn.stats.get("K_I")
         md += (
-            f"\nMPC alternative (|tau| <= {s.mpc_tau_max_factor:g} A): foil heading "
-            f"{mm['foil_heading_deg']:.2f} deg (sleigh {mm['sleigh_heading_deg']:.2f}), foil "
-            f"speed {mm['foil_speed_m_s'] / L:.4f} BL/s.\n"
+            f"| {_LABELS[key]} | {'-' if k is None else f'{k:.4g}'} | "
+            f"{m['foil_heading_deg']:.2f} | {m['sleigh_heading_deg']:.2f} | "
+            f"{m['foil_minus_target_heading_deg']:+.2f} | "
+            f"{m['foil_minus_sleigh_heading_deg']:+.2f} | {m['foil_speed_m_s'] / L:.4f} | "
+            f"{100 * m['foil_speed_error']:+.2f}% |\n"
         )
-    return RunOutput(summary=summary, figures=figures, comparisons=comparisons, markdown=md)
+    return md

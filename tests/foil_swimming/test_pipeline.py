@@ -185,6 +185,41 @@ def test_foil_runner_quick_with_resume(tmp_path):
 
 
 @pytest.mark.slow
+def test_foil_pipeline_runner_reports_both_gains(tmp_path):
+    """The kind's quick run on a small swimmer and a short timeline: the steering response,
+    both designs of K_I, their rows in the report (the acceptance figures are the full run's,
+    test_steering_timeline.py)."""
+    from dataclasses import replace
+
+    from swimopt.problems import load_problem
+
+    root = Path(__file__).resolve().parents[2] / "problems"
+    p = load_problem(root / "foil_pipeline.toml")
+    p = replace(p, settings=replace(
+        p.settings, n_panels=24, quick_periods=8, steps_per_period=16, samples_per_period=8,
+        quick_steering_t_on=5.0, quick_steering_t_final=9.0, quick_t_turn=4.0,
+        quick_t_final=7.0, checkpoint_every=2.0))  # fmt: skip
+    out = pipe_runner.run(p, tmp_path, quick=True, progress=False)
+    st = out.summary["steering"]
+    assert st["foil"]["gain_rad_per_s_per_Nm"] > 0
+    assert st["ratio_foil_to_surrogate_experiment"] == pytest.approx(
+        st["foil"]["gain_rad_per_s_per_Nm"]
+        / st["surrogate_same_experiment"]["gain_rad_per_s_per_Nm"]
+    )
+    t = out.summary["turns"]
+    assert set(t) == {"integral_surrogate", "integral_steering"}
+    assert t["integral_steering"]["gain"] == "steering"
+    assert t["integral_steering"]["stats"]["K_I_surrogate"] == pytest.approx(
+        t["integral_surrogate"]["stats"]["K_I"]
+    )
+    assert "K_I on the foil's steering response" in out.markdown
+    rows = {c.quantity for c in out.comparisons}
+    assert "Fig. 13a (steering K_I): final mean heading, foil minus sleigh [deg]" in rows
+    for f in out.figures.values():
+        assert Path(f).is_file()
+
+
+@pytest.mark.slow
 def test_limit_cycle_sweep_study_quick(monkeypatch, tmp_path):
     import importlib.util
 

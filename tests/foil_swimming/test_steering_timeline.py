@@ -1,0 +1,59 @@
+"""Fig. 13 on the paper's own timeline: turn at t = 50 s of the 70 s maneuver.
+
+The integral law (19)-(20) with ``K_I`` designed on the foil's identified steering response
+(swimopt.steering) must bring the foil within 2 degrees of the target heading and of the
+surrogate sleigh (the paper: about 1 degree) at t = 70 s, at the target mean speed within 2%.
+The references are the target itself and the surrogate sleigh's independent simulation (CVODES)
+under the same law. Minutes of foil simulation: marked slow, but in the default suite.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import pytest
+
+from swimopt.pipeline import identify_foil, tracking_limit_cycle, turn_foil
+from swimopt.problems import load_problem
+from swimopt.runners.foil import swimmer_from_settings
+from swimopt.sleigh import CosineTorque
+from swimopt.steering import averaged_steering_gain, identify_steering
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+@pytest.mark.slow
+def test_paper_timeline_with_the_steering_gain():
+    p = load_problem(ROOT / "problems" / "foil_pipeline.toml")
+    s = p.settings
+    assert (s.t_turn, s.t_final) == (50.0, 70.0)  # the paper's timeline is the default
+    sw = swimmer_from_settings(s)
+    A, Omega = p.forcing.A, p.forcing.Omega
+    ident = identify_foil(
+        sw, CosineTorque(A=A, Omega=Omega), periods=s.periods, fit_periods=s.fit_periods,
+        steps_per_period=s.steps_per_period,
+    )  # fmt: skip
+    v_ref = s.v_ref_bl * sw.chord
+    lc, _, _ = tracking_limit_cycle(
+        ident.params, v_ref, Omega, slip=ident.fit.slip, slip_reference_A=A
+    )
+    steer = identify_steering(
+        sw, CosineTorque(A=float(lc.torque.A), Omega=Omega), offset=s.steering_offset,
+        t_on=s.steering_t_on, t_final=s.steering_t_final, steps_per_period=s.steps_per_period,
+    )  # fmt: skip
+    # the finding: the foil turns markedly slower per unit bias than its surrogate predicts
+    assert steer.gain < 0.8 * averaged_steering_gain(lc)
+    turn = turn_foil(sw, ident.params, v_ref, Omega=Omega, slip=ident.fit.slip,
+                     slip_reference_A=A, t_turn=s.t_turn, t_final=s.t_final,
+                     turn_deg=s.turn_deg, gain="steering", steering=steer,
+                     samples_per_period=s.samples_per_period, criterion=s.steering_criterion,
+                     phase_margin=s.steering_phase_margin,
+                     steps_per_period=s.steps_per_period)  # fmt: skip
+    m = turn.metrics()
+    assert m["target_heading_deg"] == pytest.approx(90.0)
+    assert abs(m["foil_minus_target_heading_deg"]) < 2.0
+    assert abs(m["foil_minus_sleigh_heading_deg"]) < 2.0
+    assert abs(m["foil_speed_error"]) < 0.02
+    assert turn.stats["K_I"] > turn.stats["K_I_surrogate"]
+    assert math.isfinite(turn.stats["K_I"])
