@@ -29,8 +29,9 @@ import numpy as np
 from ._validation import check_int, check_positive, check_real
 from .errors import ConvergenceError, InvalidParameterError
 from .foil.free_swimming import FreeSwimmer, FreeSwimRun, simulate_free
-from .sleigh import CosineTorque, SleighParams, Slip, Trajectory
+from .sleigh import SleighParams, Slip, Trajectory
 from .steering import SteeringResponse, steering_integral_gain
+from .torque import CosineTorque, OpenLoop
 
 if TYPE_CHECKING:  # annotations only: importing identify loads cvxpy, controllers python-control
     from .controllers import HeadingSchedule, IntegralHeading, MPCController, TorqueLimit
@@ -250,7 +251,7 @@ def identify_foil(
         When (39) finds no identifiable surrogate (``status`` is the fit's: ``"degenerate"``,
         ``"unidentifiable"``).
     """
-    from .controllers import OpenLoop
+
     from .identify import fit_limit_cycle, identify_surrogate
     from .sleigh import simulate
 

@@ -53,8 +53,8 @@ from .controllers.design import IntegralGainDesign, averaged_heading_damping, in
 from .errors import ConvergenceError, InvalidParameterError
 from .foil.free_swimming import FreeSwimmer, FreeSwimRun, simulate_free
 from .periodic.limit_cycle import LimitCycle
-from .sleigh import CosineTorque, SleighParams, Slip, Trajectory, simulate
-from .torque import PlantState, TorqueCommand
+from .sleigh import SleighParams, Slip, Trajectory, simulate
+from .torque import CosineTorque, PlantState, TorqueCommand
 
 __all__ = [
     "SteeringResponse",

@@ -18,7 +18,7 @@ import pytest
 from swimopt.controllers.design import averaged_heading_loop, integral_gain
 from swimopt.errors import ConvergenceError, InvalidParameterError
 from swimopt.periodic import harmonic_balance
-from swimopt.sleigh import CosineTorque, SleighParams, simulate
+from swimopt.sleigh import SleighParams, simulate
 from swimopt.steering import (
     SteeringResponse,
     SteeringStep,
@@ -27,6 +27,7 @@ from swimopt.steering import (
     identify_steering,
     steering_integral_gain,
 )
+from swimopt.torque import CosineTorque
 
 P = SleighParams(m=1.0, b=1.0, c=0.5, I=1.0)  # the sleigh of Figs. 2-3
 TORQUE = CosineTorque(A=1.0, Omega=1.0)

@@ -14,11 +14,11 @@ from pathlib import Path
 
 import pytest
 
+from swimopt.app.problems import load_problem
+from swimopt.app.runners.foil import swimmer_from_settings
 from swimopt.pipeline import identify_foil, tracking_limit_cycle, turn_foil
-from swimopt.problems import load_problem
-from swimopt.runners.foil import swimmer_from_settings
-from swimopt.sleigh import CosineTorque
 from swimopt.steering import averaged_steering_gain, identify_steering
+from swimopt.torque import CosineTorque
 
 ROOT = Path(__file__).resolve().parents[2]
 

@@ -27,8 +27,8 @@ import json
 from dataclasses import dataclass
 from pathlib import Path
 
-from .._validation import check_int, check_positive, check_real
-from ..errors import InvalidParameterError
+from ..._validation import check_int, check_positive, check_real
+from ...errors import InvalidParameterError
 from .base import Comparison, RunOutput, pyplot, run_folder
 from .base import settings_from_table as _from_table
 from .foil import Settings as FoilSettings
@@ -166,8 +166,8 @@ def settings_from_table(table: dict, path: str) -> Settings:
 def _steering(sw, ident, s: Settings, A_turn: float, slip, out_dir: Path, tag: str, *,
               quick: bool, resume: bool, progress: bool) -> dict:  # fmt: skip
     """The foil's steering response at the turn's amplitude, and the surrogate's."""
-    from ..sleigh import CosineTorque
-    from ..steering import identify_steering
+    from ...steering import identify_steering
+    from ...torque import CosineTorque
 
     t_on, t_end = ((s.quick_steering_t_on, s.quick_steering_t_final) if quick
                    else (s.steering_t_on, s.steering_t_final))  # fmt: skip
@@ -188,9 +188,9 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True,
         resume: bool = False) -> RunOutput:  # fmt: skip
     plt = pyplot()
 
-    from ..pipeline import identify_foil, tracking_limit_cycle, turn_foil
-    from ..sleigh import CosineTorque
-    from ..steering import averaged_steering_gain
+    from ...pipeline import identify_foil, tracking_limit_cycle, turn_foil
+    from ...steering import averaged_steering_gain
+    from ...torque import CosineTorque
 
     s: Settings = problem.settings
     out_dir = run_folder(problem, out_dir, needs=("forcing",))
