@@ -11,15 +11,26 @@ heading model of :mod:`swimopt.controllers.design`),
 
     alpha d(omega_bar)/dt = tau_0 - D omega_bar,      d(theta_bar)/dt = omega_bar,
 
-and the surrogate predicts ``D`` from parameters fitted at ``Omega``. The free foil of the
-paper's Sect. 5 turns about half as fast per unit bias as its surrogate predicts (measured at the
-operating point of the Fig. 13 turn: foil ``g = 1/D`` about 0.5 of the surrogate's; the number
-of a run is in :attr:`SteeringResponse.gain` against :func:`averaged_steering_gain` and in the
-``foil_pipeline`` report): the foil's yaw damping is not only the knife edge's ``m b u_c`` but
-also the moment of the circulation a turning foil sheds into its wake, which a sleigh with four
-constant parameters fitted at ``Omega`` cannot carry to zero frequency. So the surrogate
-*overestimates* the foil's steering response, and ``K_I`` designed on it gives the foil a loop
-with about half the designed crossover: the "twice as sluggish" turn of Fig. 13 as printed.
+and the surrogate predicts ``D`` and ``alpha`` from parameters fitted at ``Omega``.
+
+Measured on the paper's foil (``problems/foil_pipeline.toml``, at the amplitude of the Fig. 13
+turn, ``A = 8.18``, a bias of 0.5 N m per metre of span from t = 12 s to 24 s): the foil turns
+``g = 0.435 +- 0.005`` rad/s per N m; its surrogate, in the same experiment, ``0.683`` (ratio
+0.64), and by its averaged model (the small-signal ``1/D``) ``0.778`` (ratio 0.56). The foil's
+lag is below what period means resolve (its turning rate is set within the first period of
+the bias), the surrogate's is ``alpha/D = 1.2-1.6`` s. So the straight-swimming surrogate
+*overestimates* the foil's steering gain by a factor of about 1.6-1.8 and its rotational lag
+many times: a ``K_I`` designed on it gives the foil's heading loop about half the designed
+crossover (the sluggish Fig. 13 turn as printed, 3.8 degrees short at t = 70 s), and a gain
+designed on the identified response is about three times larger (1.83 against 0.62). Why
+(a reading, not a measurement): the surrogate's yaw damping is the knife edge's ``m b u_c``
+(plus its correlation term), with ``b`` and ``m`` fixed by the oscillation at ``Omega`` and
+``2 Omega``; the foil's mean yaw is set by the flow, the circulation it sheds while it turns,
+which four constant sleigh parameters fitted at ``Omega`` need not reproduce at zero
+frequency. The
+response is not linear either: under the 0.5 N m bias the foil swims 27% faster (0.48 against
+0.38 BL/s), which raises its damping as the turn goes on, so the gain is identified at a bias
+like the one the integral law holds late in the turn.
 
 The experiment
 --------------

@@ -209,9 +209,10 @@ def test_foil_pipeline_runner_reports_both_gains(tmp_path):
     t = out.summary["turns"]
     assert set(t) == {"integral_surrogate", "integral_steering"}
     assert t["integral_steering"]["gain"] == "steering"
-    assert t["integral_steering"]["stats"]["K_I_surrogate"] == pytest.approx(
-        t["integral_surrogate"]["stats"]["K_I"]
-    )
+    # the steering turn's K_I is designed on the identified response, not the surrogate's
+    ks = t["integral_steering"]["stats"]
+    assert ks["K_I"] > 0 and ks["K_I_surrogate"] > 0 and ks["K_I"] != ks["K_I_surrogate"]
+    assert ks["design"]["damping"] == pytest.approx(1 / st["foil"]["gain_rad_per_s_per_Nm"])
     assert "K_I on the foil's steering response" in out.markdown
     rows = {c.quantity for c in out.comparisons}
     assert "Fig. 13a (steering K_I): final mean heading, foil minus sleigh [deg]" in rows
