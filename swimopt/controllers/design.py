@@ -62,6 +62,13 @@ def averaged_heading_damping(limit_cycle) -> float:
     return P.m * P.b * limit_cycle.u_c + P.m * P.b**2 * cm * W2 / (Om**2 + cm**2)
 
 
+def _model(limit_cycle, damping, inertia) -> tuple[float, float]:
+    """``(D, alpha)`` of the averaged model: the sleigh's, or the given (identified) ones."""
+    D = averaged_heading_damping(limit_cycle) if damping is None else damping
+    alpha = limit_cycle.params.alpha if inertia is None else inertia
+    return check_positive("damping", D), check_positive("inertia", alpha)
+
+
 def averaged_heading_loop(
     limit_cycle,
     K_I: float,
@@ -81,12 +88,7 @@ def averaged_heading_loop(
 
     N = check_int("samples_per_period", samples_per_period, low=4, high=512)
     K_I = check_real("K_I", K_I, low=0.0)
-    alpha = limit_cycle.params.alpha if inertia is None else check_positive("inertia", inertia)
-    D = (
-        averaged_heading_damping(limit_cycle)
-        if damping is None
-        else check_positive("damping", damping)
-    )
+    D, alpha = _model(limit_cycle, damping, inertia)
     h = 2 * math.pi / limit_cycle.Omega / N
     G = control.c2d(control.tf([1.0], [alpha, D, 0.0]), h, method="zoh")
     fir = np.ones(N + 1)
@@ -266,8 +268,7 @@ def integral_gain(
     step_deg, band_deg
         The step and the band of the settling time [deg], > 0.
     damping, inertia
-        ``D`` [torque time] and ``alpha`` [torque time^2] of the averaged model, in place
-        of the sleigh's (``None``): e.g. identified on the plant by a steering experiment
+        ``D``, ``alpha`` of the model in place of the sleigh's, e.g. identified on the plant
         (:func:`swimopt.steering.steering_integral_gain`).
 
     Returns
@@ -287,15 +288,9 @@ def integral_gain(
         raise InvalidParameterError(
             "limit_cycle.u_c", limit_cycle.u_c, "> 0 (a sleigh swimming forward)"
         )
-    D = (
-        averaged_heading_damping(limit_cycle)
-        if damping is None
-        else check_positive("damping", damping)
-    )
+    D, alpha = _model(limit_cycle, damping, inertia)
     T = 2 * math.pi / limit_cycle.Omega
-    alpha = limit_cycle.params.alpha if inertia is None else check_positive("inertia", inertia)
-    t_end = 40 * T + 40 * alpha / D
-    model = {"damping": D, "inertia": alpha}
+    t_end, model = 40 * T + 40 * alpha / D, {"damping": D, "inertia": alpha}
     # natural gain unit: the crossover of the window-free, lag-free loop at 1/T
     K_unit = D / T**2
 
