@@ -556,6 +556,9 @@ def turn_foil(
             raise InvalidParameterError("gain", gain, "'surrogate' for method='mpc'")
         if not isinstance(steering, SteeringResponse):
             raise InvalidParameterError("steering", steering, "a SteeringResponse")
+        extra = sorted(set(design_options) - {"criterion", "phase_margin"})
+        if extra:
+            raise InvalidParameterError("design_options", extra, "criterion, phase_margin")
     elif steering is not None:
         raise InvalidParameterError("steering", steering, "None unless gain='steering'")
     if samples_per_period is None:
@@ -564,11 +567,7 @@ def turn_foil(
     lc, slip, slip_iterations = tracking_limit_cycle(
         surrogate, v_ref, Omega, slip=slip, slip_reference_A=slip_reference_A
     )
-    ctrl = design_turn(surrogate, v_ref, Omega, schedule, method=method, slip=slip,
-                       samples_per_period=samples_per_period, **design_options)  # fmt: skip
-    design = getattr(ctrl, "design", None)
-    K_surrogate = None if design is None else design.K_I
-    if gain == "steering":
+    if gain == "steering":  # the tracking orbit above, K_I on the foil's identified response
         assert steering is not None
         design = steering_integral_gain(
             steering, lc, samples_per_period=samples_per_period,
@@ -578,6 +577,10 @@ def turn_foil(
             A=float(lc.torque.A), Omega=Omega, K_I=design.K_I, schedule=schedule,
             samples_per_period=samples_per_period,
         )  # fmt: skip
+    else:
+        ctrl = design_turn(surrogate, v_ref, Omega, schedule, method=method, slip=slip,
+                           samples_per_period=samples_per_period, **design_options)  # fmt: skip
+        design = getattr(ctrl, "design", None)
     tr = simulate(
         surrogate, ctrl, t_final, slip=slip, points_per_period=max(64, samples_per_period)
     )
@@ -587,7 +590,7 @@ def turn_foil(
     stats = {"A": float(lc.torque.A), "samples_per_period": samples_per_period,
              "slip_A_y": None if slip is None else slip.A_y,
              "slip_B_y": None if slip is None else slip.B_y, "slip_iterations": slip_iterations,
-             "K_I": None if design is None else design.K_I, "K_I_surrogate": K_surrogate,
+             "K_I": None if design is None else design.K_I,
              "design": None if design is None else design.to_dict(),
              "steering": None if steering is None else steering.to_dict(),
              "foil_wall_time_s": run.stats.get("wall_time_s")}  # fmt: skip

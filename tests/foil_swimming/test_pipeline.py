@@ -130,6 +130,11 @@ def test_turn_foil_bad_arguments():
     with pytest.raises(InvalidParameterError) as exc:
         turn_foil(sw, p, 0.1, Omega=OMEGA, t_turn=1.0, t_final=2.0, steering="r")
     assert exc.value.name == "steering"
+    fake = SimpleNamespace()  # not a SteeringResponse
+    with pytest.raises(InvalidParameterError) as exc:
+        turn_foil(sw, p, 0.1, Omega=OMEGA, t_turn=1.0, t_final=2.0, gain="steering",
+                  steering=fake)  # fmt: skip
+    assert exc.value.name == "steering"
 
 
 def test_runner_settings_validation():
@@ -211,7 +216,7 @@ def test_foil_pipeline_runner_reports_both_gains(tmp_path):
     assert t["integral_steering"]["gain"] == "steering"
     # the steering turn's K_I is designed on the identified response, not the surrogate's
     ks = t["integral_steering"]["stats"]
-    assert ks["K_I"] > 0 and ks["K_I_surrogate"] > 0 and ks["K_I"] != ks["K_I_surrogate"]
+    assert ks["K_I"] > 0 and ks["K_I"] != t["integral_surrogate"]["stats"]["K_I"]
     assert ks["design"]["damping"] == pytest.approx(1 / st["foil"]["gain_rad_per_s_per_Nm"])
     assert "K_I on the foil's steering response" in out.markdown
     rows = {c.quantity for c in out.comparisons}

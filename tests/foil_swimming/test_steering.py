@@ -176,3 +176,14 @@ def test_integral_gain_model_overrides_validated():
     with pytest.raises(InvalidParameterError) as exc:
         integral_gain(lc, criterion="phase_margin", inertia=0.0)
     assert exc.value.name == "inertia"
+
+
+def test_turn_foil_steering_gain_rejects_other_design_options(response):
+    from swimopt.foil.free_swimming import default_swimmer
+    from swimopt.pipeline import turn_foil
+
+    sw = default_swimmer(n_panels=24)
+    with pytest.raises(InvalidParameterError) as exc:
+        turn_foil(sw, P, 0.1, Omega=1.0, t_turn=1.0, t_final=2.0, gain="steering",
+                  steering=response, tau_max=2.0)  # fmt: skip
+    assert exc.value.name == "design_options"

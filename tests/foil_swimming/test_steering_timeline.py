@@ -55,5 +55,6 @@ def test_paper_timeline_with_the_steering_gain():
     assert abs(m["foil_minus_target_heading_deg"]) < 2.0
     assert abs(m["foil_minus_sleigh_heading_deg"]) < 2.0
     assert abs(m["foil_speed_error"]) < 0.02
-    assert turn.stats["K_I"] > turn.stats["K_I_surrogate"]
-    assert math.isfinite(turn.stats["K_I"])
+    assert math.isfinite(turn.stats["K_I"]) and turn.stats["design"]["damping"] == pytest.approx(
+        steer.damping
+    )
