@@ -463,12 +463,12 @@ def tracking_limit_cycle(
     if slip is not None and not isinstance(slip, Slip):
         raise InvalidParameterError("slip", slip, "None or a swimopt Slip")
     if slip is None or slip_reference_A is None:
-        return amplitude_for_speed(surrogate, v_ref, Omega, slip=slip), slip, 0
+        return amplitude_for_speed(surrogate, v_ref, Omega=Omega, slip=slip), slip, 0
     A_ref = check_positive("slip_reference_A", slip_reference_A)
     A_k = A_ref
     for it in range(1, 51):
         sk = Slip(A_y=slip.A_y * A_k / A_ref, B_y=slip.B_y * A_k / A_ref)
-        lc = amplitude_for_speed(surrogate, v_ref, Omega, slip=sk)
+        lc = amplitude_for_speed(surrogate, v_ref, Omega=Omega, slip=sk)
         A_new = float(lc.torque.A)
         if abs(A_new - A_k) <= 1e-10 * A_k:
             return lc, sk, it
@@ -578,9 +578,9 @@ def turn_foil(
             samples_per_period=samples_per_period,
         )  # fmt: skip
     else:
-        ctrl = design_turn(surrogate, v_ref, Omega, schedule, method=method, slip=slip,
+        turn = design_turn(surrogate, v_ref, schedule, Omega=Omega, method=method, slip=slip,
                            samples_per_period=samples_per_period, **design_options)  # fmt: skip
-        design = getattr(ctrl, "design", None)
+        ctrl, design = turn.controller, turn.gain
     tr = simulate(
         surrogate, ctrl, t_final, slip=slip, points_per_period=max(64, samples_per_period)
     )
