@@ -314,7 +314,9 @@ def _run_controllers(
     n = len(sleighs)
     metrics, stats = {}, {"n": n}
     if "integral" in controllers:
-        law = design_turn(nominal, v_ref, Omega, headings, method="integral", slip=slip)
+        law = design_turn(
+            nominal, v_ref, headings, Omega=Omega, method="integral", slip=slip
+        ).controller
         settings |= {"A": law.A, "K_I": law.K_I, "samples_per_period": law.samples_per_period}
         wall = time.perf_counter()
         metrics["integral"], batch = _integral_runs(
@@ -327,8 +329,8 @@ def _run_controllers(
         }
     if "mpc" in controllers:
         mpc = design_turn(
-            nominal, v_ref, Omega, headings, method="mpc", slip=slip, **(mpc_options or {})
-        )
+            nominal, v_ref, headings, Omega=Omega, method="mpc", slip=slip, **(mpc_options or {})
+        ).controller
         settings["mpc"] = mpc.settings()
         wall = time.perf_counter()
         metrics["mpc"] = _mpc_runs(

@@ -291,7 +291,7 @@ class _Cruise:
 
 
 def _cruise(params, slip, v_mean, Omega, n_s, d, I_r) -> _Cruise:
-    lc = amplitude_for_speed(params, v_mean, Omega, slip=slip, harmonics=6)
+    lc = amplitude_for_speed(params, v_mean, Omega=Omega, slip=slip, harmonics=6)
     A = float(lc.torque.A)
     orbit = periodic_orbit(
         params,

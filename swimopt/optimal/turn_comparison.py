@@ -181,13 +181,13 @@ def compare_turn(
         runs[name] = design_turn(
             turn.params,
             turn.v_mean,
-            turn.Omega,
             schedule,
+            Omega=turn.Omega,
             method=name.split("_")[0],
             tau_max=turn.tau_max,
             slip=turn.slip,
             **opts,
-        )
+        ).controller
     metrics, trajs = {}, {}
     for label, ctrl in runs.items():
         traj = simulate(

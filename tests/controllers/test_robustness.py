@@ -70,7 +70,7 @@ def test_integral_law_batch_matches_the_cvodes_maneuver_on_drawn_sleighs():
         seed=1,
         controllers=("integral",),
     )
-    law = design_turn(NOMINAL, 0.2, 1.0, SCHEDULE, method="integral", slip=SLIP)
+    law = design_turn(NOMINAL, 0.2, SCHEDULE, Omega=1.0, method="integral", slip=SLIP).controller
     assert res.settings["K_I"] == pytest.approx(law.K_I)
     for i, row in enumerate(res.samples):
         p = SleighParams(m=row[0], b=row[1], c=row[2], I=row[3])

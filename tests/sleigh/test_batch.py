@@ -36,7 +36,7 @@ def _random_sets(n, seed):
 
 def _dop853_mean_speed(p, torque, slip, x0, n_periods):
     """Eq. (18) per period by scipy's adaptive DOP853 at rtol 1e-12 (the reference)."""
-    f = SleighModel(p, slip, torque.Omega).numpy_rhs(torque)
+    f = SleighModel(p, slip=slip, Omega=torque.Omega).numpy_rhs(torque)
     T = torque.period
 
     def g(t, s):
