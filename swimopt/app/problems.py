@@ -11,6 +11,8 @@ names the file and the key.
 
 from __future__ import annotations
 
+import importlib.resources
+import importlib.util
 import math
 import tomllib
 from dataclasses import dataclass, field
@@ -24,11 +26,21 @@ from .runners.base import build_from_table
 __all__ = ["PROBLEMS_DIR", "Problem", "load_problem", "problem_paths"]
 
 TOP_KEYS = {"name", "kind", "description", "reproduce", "sleigh", "forcing", "slip", "paper"}
-PROBLEMS_DIR = Path(__file__).resolve().parent.parent / "problems"
+
+
+def _shipped_problems_dir() -> Path:
+    """The paper's problem files: the package ``swimopt.problems`` of an installed swimopt
+    (the top-level ``problems/`` mapped by setup.py), else the checkout's ``problems/``."""
+    if importlib.util.find_spec("swimopt.problems") is not None:
+        return Path(str(importlib.resources.files("swimopt.problems")))
+    return Path(__file__).resolve().parents[2] / "problems"
+
+
+PROBLEMS_DIR = _shipped_problems_dir()
 
 
 def default_problems_dir() -> Path:
-    """``./problems`` when run from a checkout, else the one beside the package."""
+    """``./problems`` when run from a checkout, else the problems shipped with swimopt."""
     here = Path.cwd() / "problems"
     return here if here.is_dir() else PROBLEMS_DIR
 
