@@ -60,6 +60,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def validation_dir() -> Path | None:
     for c in (
+        ROOT / "tests" / "data" / "validation",
         ROOT.parent / "shared" / "validation",
         Path(os.environ.get("SWIMOPT_VALIDATION_DIR", "/nonexistent")),
     ):

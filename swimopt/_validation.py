@@ -9,13 +9,21 @@ the allowed range. ``bool`` is rejected where a number is expected: ``True`` is 
 from __future__ import annotations
 
 import math
+import re
 from numbers import Integral, Real
 
 import numpy as np
 
 from .errors import InvalidParameterError
 
-__all__ = ["check_array", "check_int", "check_nonnegative", "check_positive", "check_real"]
+__all__ = [
+    "check_array",
+    "check_file_name",
+    "check_int",
+    "check_nonnegative",
+    "check_positive",
+    "check_real",
+]
 
 
 def check_real(
@@ -87,3 +95,18 @@ def _range_text(low, high, low_open, high_open) -> str:
     if high is not None:
         return f"{'<' if high_open else '<='} {high}"
     return "valid"
+
+
+_FILE_NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.+-]{0,99}")
+
+
+def check_file_name(name: str, value: object) -> str:
+    """Return ``value`` if it is a plain file name, one path component that stays in its
+    folder: letters, digits, ``_ . + -``, at most 100 characters, not starting with a dot
+    (so no ``..``, no separators, no absolute path); else raise."""
+    if not isinstance(value, str) or not _FILE_NAME.fullmatch(value):
+        shown = value if not isinstance(value, str) or len(value) <= 60 else value[:60] + "..."
+        raise InvalidParameterError(
+            name, shown, "a plain file name: letters, digits, _ . + -, no path, <= 100 chars"
+        )
+    return value

@@ -92,7 +92,7 @@ def test_hb_map_problem_writes_grid(tmp_path):
     import xarray as xr
 
     from swimopt import CosineTorque, harmonic_balance
-    from swimopt.app.reports.writer import run_problem
+    from swimopt.app.run import run_problem
 
     problem = load_problem("hb_map_fig2")
     out = run_problem(problem, tmp_path, quick=True, progress=False)

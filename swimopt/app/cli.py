@@ -1,15 +1,33 @@
-"""The ``swimopt`` command line: list, run, reproduce, report, identify."""
+"""The ``swimopt`` command line: list, run, reproduce, report, identify.
+
+Exit codes: 0 success; 2 a user error (bad input: one line under 300 characters that names
+the file and key, or the parameter); 1 an internal error (a bug: one line with a pointer to
+report it, the traceback in a log file); 130 interrupted.
+"""
 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
+import tempfile
 import time
+import traceback
 from pathlib import Path
 
-from ..errors import SwimoptError
+from ..errors import InvalidParameterError, SwimoptError
 
 DEFAULT_RUNS = Path("runs")
+#: the longest error line the command prints
+MAX_ERROR_LINE = 299
+
+
+def _out_dir(path: str | Path) -> Path:
+    """An output folder: it may exist as a folder, never as a file."""
+    out = Path(path)
+    if out.exists() and not out.is_dir():
+        raise InvalidParameterError("--out", str(out), "a folder (this is an existing file)")
+    return out
 
 
 def _cmd_list(args) -> int:
@@ -27,14 +45,14 @@ def _cmd_list(args) -> int:
 
 def _cmd_run(args) -> int:
     from .problems import load_problem
-    from .reports.writer import run_problem
+    from .run import run_problem
 
     problem = load_problem(args.file)
-    out = Path(args.out) if args.out else DEFAULT_RUNS / problem.name
+    out = _out_dir(args.out if args.out else DEFAULT_RUNS / problem.name)
     output = run_problem(
         problem, out, quick=args.quick, progress=not args.no_progress, resume=args.resume
     )
-    print(f"{problem.name}: written to {out}/ (report.md, summary.json, figures)")
+    print(f"{problem.name}: {out}/ holds {', '.join([*output.files, 'result.json'])}")
     for c in output.comparisons:
         print(
             f"  {c.quantity}: paper {c.paper:.6g}, swimopt {c.swimopt:.6g} "
@@ -47,9 +65,10 @@ def _cmd_reproduce(args) -> int:
     from tqdm.auto import tqdm
 
     from .problems import load_problem, problem_paths
-    from .reports.writer import run_problem, write_reproduce_report
+    from .reports.writer import write_reproduce_report
+    from .run import run_problem
 
-    out = Path(args.out)
+    out = _out_dir(args.out)
     problems = [p for p in (load_problem(path) for path in problem_paths()) if p.reproduce]
     start = time.perf_counter()
     results = []
@@ -77,7 +96,7 @@ def _cmd_report(args) -> int:
         from .reports.floquet import write_floquet_report
 
         problem = load_problem(args.file)
-        out = Path(args.out) if args.out else DEFAULT_RUNS / f"{problem.name}_floquet"
+        out = _out_dir(args.out if args.out else DEFAULT_RUNS / f"{problem.name}_floquet")
         path = write_floquet_report(problem, out, quick=args.quick, progress=not args.no_progress)
         print(f"report: {path}")
         return 0
@@ -87,7 +106,7 @@ def _cmd_report(args) -> int:
 def _cmd_identify(args) -> int:
     from .reports.identify import write_identify_report
 
-    out = Path(args.out) if args.out else DEFAULT_RUNS / f"identify_{Path(args.data).stem}"
+    out = _out_dir(args.out if args.out else DEFAULT_RUNS / f"identify_{Path(args.data).stem}")
     options = {
         k: v
         for k, v in (
@@ -159,7 +178,30 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _one_line(text: str) -> str:
+    """``text`` on one line of at most :data:`MAX_ERROR_LINE` characters."""
+    line = " ".join(str(text).split())
+    return line if len(line) <= MAX_ERROR_LINE else line[: MAX_ERROR_LINE - 3] + "..."
+
+
+def _internal_error(exc: BaseException) -> int:
+    """Exit code 1: one line with a pointer to report the bug; the traceback in a log."""
+    fd, log = tempfile.mkstemp(prefix="swimopt-crash-", suffix=".log")
+    with os.fdopen(fd, "w") as fh:
+        fh.write(f"swimopt {' '.join(sys.argv[1:])}\n\n")
+        traceback.print_exception(exc, file=fh)
+    head = _one_line(f"swimopt: internal error ({type(exc).__name__}: {exc})")
+    print(head, file=sys.stderr)
+    print(
+        f"this is a bug in swimopt: please report it to its maintainers (issue tracker of the "
+        f"swimopt repository) with the command line and the traceback in {log}",
+        file=sys.stderr,
+    )
+    return 1
+
+
 def main(argv: list[str] | None = None) -> int:
+    """Run the command line; returns the exit code (0, 1, 2 or 130, see the module)."""
     from threadpoolctl import threadpool_limits
 
     args = build_parser().parse_args(argv)
@@ -169,11 +211,18 @@ def main(argv: list[str] | None = None) -> int:
         with threadpool_limits(limits=1, user_api="blas"):
             return args.func(args)
     except SwimoptError as exc:
-        print(f"swimopt: error: {exc}", file=sys.stderr)
+        print(_one_line(f"swimopt: error: {exc}"), file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("swimopt: interrupted; finished work is kept (use --resume)", file=sys.stderr)
         return 130
+    except BrokenPipeError:
+        # the reader of our output went away (`swimopt list | head`): not an error; point
+        # stdout at /dev/null so that the interpreter's final flush does not fail again
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
+    except Exception as exc:
+        return _internal_error(exc)
 
 
 if __name__ == "__main__":

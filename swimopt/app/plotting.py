@@ -7,7 +7,10 @@ and never opens a window.
 
 from __future__ import annotations
 
+import io
 from pathlib import Path
+
+from .io import write_bytes
 
 __all__ = ["DPI", "pyplot", "save_figure"]
 
@@ -26,7 +29,9 @@ def pyplot():
 
 
 def save_figure(fig, path: Path, *, dpi: int = DPI, tight: bool = True) -> Path:
-    """Write a figure as PNG (``bbox_inches="tight"`` unless ``tight=False``) and release it."""
-    fig.savefig(path, dpi=dpi, **({"bbox_inches": "tight"} if tight else {}))
+    """Write a figure as PNG (``bbox_inches="tight"`` unless ``tight=False``), atomically,
+    and release it."""
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=dpi, **({"bbox_inches": "tight"} if tight else {}))
     pyplot().close(fig)
-    return path
+    return write_bytes(path, buf.getvalue())

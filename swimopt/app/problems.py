@@ -19,7 +19,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ..errors import ProblemFileError
+from .._validation import check_file_name
+from ..errors import InvalidParameterError, ProblemFileError
 from ..sleigh.params import CosineTorque, SleighParams, Slip
 from .runners.base import build_from_table
 
@@ -82,8 +83,34 @@ def _table(doc: dict, key: str, path: Path) -> dict | None:
         return None
     value = doc[key]
     if not isinstance(value, dict):
-        raise ProblemFileError(path, key, "must be a table")
+        raise ProblemFileError(str(path), key, "must be a table")
     return value
+
+
+#: problem files larger than this are rejected unread (the paper's are about 2 KB)
+MAX_FILE_BYTES = 1_000_000
+
+
+def _read_toml(path: Path) -> dict:
+    """The TOML document of ``path``; a clear ProblemFileError for an oversized file,
+    undecodable bytes or invalid TOML."""
+    try:
+        size = path.stat().st_size
+        if size > MAX_FILE_BYTES:
+            raise ProblemFileError(
+                str(path), "", f"{size} bytes, more than a problem file's {MAX_FILE_BYTES}"
+            )
+        text = path.read_bytes().decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ProblemFileError(
+            str(path), "", f"not UTF-8 text (byte {exc.start}: {exc.object[exc.start]:#04x})"
+        ) from None
+    except OSError as exc:
+        raise ProblemFileError(str(path), "", f"cannot be read ({exc.strerror})") from None
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ProblemFileError(str(path), "", f"invalid TOML: {exc}") from None
 
 
 def load_problem(path: str | Path) -> Problem:
@@ -105,27 +132,29 @@ def load_problem(path: str | Path) -> Problem:
     if not path.suffix and not path.exists():
         path = default_problems_dir() / f"{path}.toml"
     if not path.is_file():
-        raise ProblemFileError(path, "", "no such file")
-    try:
-        doc = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as exc:
-        raise ProblemFileError(path, "", f"invalid TOML: {exc}") from None
+        raise ProblemFileError(str(path), "", "no such file")
+    doc = _read_toml(path)
     for key in ("name", "kind"):
         if not isinstance(doc.get(key), str) or not doc[key]:
-            raise ProblemFileError(path, key, "required, a non-empty string")
+            raise ProblemFileError(str(path), key, "required, a non-empty string")
+    try:
+        # the name becomes the run's folder: one plain component, never a path out of runs/
+        check_file_name("name", doc["name"])
+    except InvalidParameterError as exc:
+        raise ProblemFileError(str(path), "name", str(exc)) from None
     kind = doc["kind"]
     try:
         runner = runner_for(kind)
     except KeyError as exc:
-        raise ProblemFileError(path, "kind", str(exc.args[0])) from None
+        raise ProblemFileError(str(path), "kind", str(exc.args[0])) from None
     unknown = set(doc) - TOP_KEYS - {kind}
     if unknown:
-        raise ProblemFileError(path, sorted(unknown)[0], "unknown key")
+        raise ProblemFileError(str(path), sorted(unknown)[0], "unknown key")
     if not isinstance(doc.get("description", ""), str):
-        raise ProblemFileError(path, "description", "must be a string")
+        raise ProblemFileError(str(path), "description", "must be a string")
     reproduce = doc.get("reproduce", False)
     if not isinstance(reproduce, bool):
-        raise ProblemFileError(path, "reproduce", "must be true or false")
+        raise ProblemFileError(str(path), "reproduce", "must be true or false")
     sleigh = forcing = slip = None
     if (t := _table(doc, "sleigh", path)) is not None:
         sleigh = build_from_table(SleighParams, t, path, "sleigh")
@@ -136,7 +165,7 @@ def load_problem(path: str | Path) -> Problem:
     paper = _table(doc, "paper", path) or {}
     for k, v in paper.items():
         if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
-            raise ProblemFileError(path, f"paper.{k}", "must be a finite number")
+            raise ProblemFileError(str(path), f"paper.{k}", "must be a finite number")
     settings = runner.settings_from_table(_table(doc, kind, path) or {}, str(path))
     return Problem(
         name=doc["name"],

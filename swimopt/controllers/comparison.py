@@ -35,7 +35,8 @@ import numpy as np
 
 from .._validation import check_positive
 from ..errors import InvalidParameterError
-from ..sleigh import simulate
+from ..sleigh import Trajectory, simulate
+from ..torque import Controller
 from .heading import HeadingSchedule
 
 __all__ = ["TurnRun", "plot_comparison", "run_controllers", "turn_metrics", "waypoint_schedule"]
@@ -178,8 +179,8 @@ class TurnRun:
     """
 
     label: str
-    controller: object
-    trajectory: object
+    controller: Controller
+    trajectory: Trajectory
     metrics: dict
 
 

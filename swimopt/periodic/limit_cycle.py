@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._validation import check_file_name
 from ..errors import InvalidParameterError
 from ..sleigh.params import CosineTorque, SleighParams, Slip
 from .balance import HarmonicLayout, balance_function, mean_speed_function
@@ -181,6 +182,7 @@ class LimitCycle:
         return out
 
     def save(self, directory: str | Path, name: str = "limit_cycle") -> Path:
+        name = check_file_name("name", name)  # stays inside directory
         d = Path(directory)
         d.mkdir(parents=True, exist_ok=True)
         (d / f"{name}.json").write_text(json.dumps(self.to_dict(), indent=2))

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .._validation import check_int
+from .._validation import check_file_name, check_int
 from ..errors import InvalidParameterError
 from .params import SleighParams, Slip
 
@@ -258,6 +258,7 @@ class Trajectory:
 
     def save(self, directory: str | Path, name: str = "trajectory") -> Path:
         """Write ``name.csv`` (the series) and ``name.json`` (the scalars) to ``directory``."""
+        name = check_file_name("name", name)  # stays inside directory
         d = Path(directory)
         d.mkdir(parents=True, exist_ok=True)
         cols = ["t", "u_x", "omega", "x", "y", "theta", "tau", "u_y"]

@@ -21,25 +21,19 @@ import pytest  # noqa: E402
 matplotlib.use("Agg")
 
 
-def validation_dir() -> Path | None:
-    """``../shared/validation`` next to the repository, else ``$SWIMOPT_VALIDATION_DIR``."""
-    candidates = [Path(__file__).resolve().parents[2].parent / "shared" / "validation"]
+#: the digitized validation data, shipped with the tests (see tests/data/README.md)
+VALIDATION_DIR = Path(__file__).resolve().parents[1] / "data" / "validation"
+
+
+def validation_dir() -> Path:
+    """The validation data: ``$SWIMOPT_VALIDATION_DIR`` if set, else ``tests/data/validation``."""
     env = os.environ.get("SWIMOPT_VALIDATION_DIR")
-    if env:
-        candidates.append(Path(env))
-    for c in candidates:
-        if c.is_dir():
-            return c
-    return None
+    return Path(env) if env else VALIDATION_DIR
 
 
 @pytest.fixture(scope="session")
 def validation() -> Path:
-    """The validation data folder, or skip."""
+    """The validation data folder (in the repository: a missing folder is an error, not a skip)."""
     d = validation_dir()
-    if d is None:
-        pytest.skip(
-            "validation data not found: expected ../shared/validation next to the repository "
-            "or SWIMOPT_VALIDATION_DIR"
-        )
+    assert d.is_dir(), f"validation data not found at {d}"
     return d

@@ -19,19 +19,30 @@ From a problem file with a ``[sleigh]`` and a ``[forcing]`` table (and optionall
 from __future__ import annotations
 
 import itertools
-import json
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from ..._validation import check_int, check_positive, check_real
 from ...errors import InvalidParameterError
-from ...periodic.stability_map import CROSSING_LABELS
+from ...periodic import harmonic_balance
+from ...periodic.collocation import periodic_orbit
+from ...periodic.floquet import (
+    floquet_analysis,
+    multiplier_distance,
+    scipy_variational_monodromy,
+    variational_monodromy,
+)
+from ...periodic.hb_accuracy import hb_accuracy
+from ...periodic.stability_map import CROSSING_LABELS, stability_map
 from ...sleigh.params import CosineTorque, Slip
-from ..plotting import pyplot
+from ..io import write_json
+from ..plotting import pyplot, save_figure
+from .writer import write_report
 
 __all__ = ["FloquetSettings", "write_floquet_report"]
 
@@ -141,9 +152,6 @@ def _crosscheck_sets(torque: CosineTorque, slip: Slip | None, s: FloquetSettings
 
 def _refinement(params, torque, s: FloquetSettings, Ns):
     """Errors at the mesh points and of the multipliers under refinement, both schemes."""
-    from ...periodic.collocation import periodic_orbit
-    from ...periodic.floquet import multiplier_distance, variational_monodromy
-
     # reference: a much higher-order collocation (d = 6, order 12) on a mesh containing
     # every refinement mesh, so that it is compared at its own superconvergent mesh points
     # (many-harmonic balance would also do where it converges, but its solver takes tens
@@ -205,14 +213,6 @@ def _refinement(params, torque, s: FloquetSettings, Ns):
 
 
 def _crosscheck(params, sets, s: FloquetSettings):
-    from ...periodic.collocation import periodic_orbit
-    from ...periodic.floquet import (
-        floquet_analysis,
-        multiplier_distance,
-        scipy_variational_monodromy,
-    )
-    from ...periodic.hb_accuracy import hb_accuracy
-
     rows = []
     for torque, slip in sets:
         orbit = periodic_orbit(
@@ -242,13 +242,58 @@ def _crosscheck(params, sets, s: FloquetSettings):
 
 
 # --------------------------------------------------------------------------- the report
+@dataclass(frozen=True)
+class NominalOrbits:
+    """The orbits at the problem's forcing and their analyses.
+
+    Attributes
+    ----------
+    orbit, fa
+        The collocation orbit with ``u_y = 0`` (its stats carry ``warm_wall_time_s``, the
+        time of one solve once the solver is built) and its Floquet analysis.
+    heading
+        The analysis of the heading-extended orbit (the trivial multiplier).
+    orbit_slip, fa_slip
+        The same with the problem's slip (None without one).
+    hb, hb1
+        ``K``-harmonic balance against the orbit, and the one-term balance.
+    """
+
+    orbit: Any
+    fa: Any
+    heading: Any
+    orbit_slip: Any
+    fa_slip: Any
+    hb: dict
+    hb1: Any
+
+
+@dataclass(frozen=True)
+class FloquetResults:
+    """Everything the Floquet report shows, computed by :func:`compute_floquet`."""
+
+    problem: Any
+    settings: FloquetSettings
+    torque: CosineTorque
+    slip: Slip | None
+    nominal: NominalOrbits
+    smap: Any
+    msum: dict
+    ref_rows: list[dict]
+    slopes: dict
+    ref_name: str
+    cc_rows: list[dict]
+    quick: bool
+    grid: int
+
+
 def write_floquet_report(problem, out_dir, *, quick: bool = False, progress: bool = True) -> Path:
     """Write the Floquet analysis of ``problem`` to ``out_dir/report.md`` (with PNGs).
 
     Parameters
     ----------
     problem
-        A :class:`~swimopt.problems.Problem` with ``[sleigh]`` and ``[forcing]``; its
+        A :class:`~swimopt.app.problems.Problem` with ``[sleigh]`` and ``[forcing]``; its
         settings are used if it is of kind ``floquet``, else the defaults of
         :class:`FloquetSettings`.
     out_dir
@@ -266,17 +311,11 @@ def write_floquet_report(problem, out_dir, *, quick: bool = False, progress: boo
     return build_floquet_report(problem, out_dir, quick=quick, progress=progress)["report"]
 
 
-def build_floquet_report(problem, out_dir, *, quick: bool = False, progress: bool = True) -> dict:
-    """As :func:`write_floquet_report`; returns ``report``, ``summary``, ``figures``
-    and the nominal orbits (for the runner)."""
-    plt = pyplot()
-
-    from ...periodic import harmonic_balance
-    from ...periodic.collocation import periodic_orbit
-    from ...periodic.floquet import floquet_analysis
-    from ...periodic.hb_accuracy import hb_accuracy
-    from ...periodic.stability_map import stability_map
-
+def build_floquet_report(
+    problem, out_dir, *, quick: bool = False, progress: bool = True, name: str = "report.md"
+) -> dict:
+    """As :func:`write_floquet_report` (the Markdown in ``out_dir/name``); returns
+    ``report``, ``summary``, ``figures`` and the nominal orbits (for the runner)."""
     for name, v in (("quick", quick), ("progress", progress)):
         if not isinstance(v, bool):
             raise InvalidParameterError(name, v, "True or False")
@@ -286,93 +325,139 @@ def build_floquet_report(problem, out_dir, *, quick: bool = False, progress: boo
             getattr(problem, "name", problem),
             "a problem with a [sleigh] and a [forcing] table",
         )
-    s = problem.settings if isinstance(problem.settings, FloquetSettings) else FloquetSettings()
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    P, torque = problem.sleigh, problem.forcing
-    slip = problem.slip if problem.slip is not None and not problem.slip.is_homogeneous else None
     wall = time.perf_counter()
-    figures: dict[str, Path] = {}
+    res = compute_floquet(problem, out, quick=quick, progress=progress)
+    figures = _figures(res, out)
+    wall = time.perf_counter() - wall
+    summary = _summary(res, wall)
+    nom = res.nominal
+    write_json(out / "refinement.json", res.ref_rows)
+    write_json(out / "crosscheck.json", res.cc_rows)
+    nom.orbit.save(out, "orbit")
+    nom.fa.save(out, "floquet")
+    report = write_report(out, _markdown(res, wall), summary=summary, name=name)
+    return {
+        "report": report,
+        "summary": summary,
+        "figures": figures,
+        "orbit": nom.orbit,
+        "orbit_slip": nom.orbit_slip,
+        "stability_map": res.smap,
+    }
 
-    # ---- the nominal orbits and their analysis
-    orbit = periodic_orbit(P, torque, intervals=s.intervals, degree=s.degree, scheme=s.scheme)
+
+def _nominal(P, torque, slip, s: FloquetSettings) -> NominalOrbits:
+    """The orbits at the nominal forcing, with and without slip, and their analyses."""
+    mesh: dict[str, Any] = {"intervals": s.intervals, "degree": s.degree, "scheme": s.scheme}
+    orbit = periodic_orbit(P, torque, **mesh)
     fa = floquet_analysis(orbit)
-    heading = floquet_analysis(
-        periodic_orbit(
-            P, torque, intervals=s.intervals, degree=s.degree, scheme=s.scheme, heading=True
-        ),
-        refine=False,
-    )
+    heading = floquet_analysis(periodic_orbit(P, torque, **mesh, heading=True), refine=False)
     orbit_slip = fa_slip = None
     if slip is not None:
-        orbit_slip = periodic_orbit(
-            P, torque, slip=slip, intervals=s.intervals, degree=s.degree, scheme=s.scheme
-        )
+        orbit_slip = periodic_orbit(P, torque, slip=slip, **mesh)
         fa_slip = floquet_analysis(orbit_slip)
     # time of one orbit with its multipliers once the solver exists (the first call above
     # built the CasADi functions)
-    timing = periodic_orbit(P, torque, intervals=s.intervals, degree=s.degree, scheme=s.scheme)
-    object.__setattr__(
-        orbit, "stats", orbit.stats | {"warm_wall_time_s": timing.stats["wall_time_s"]}
-    )
+    timing = periodic_orbit(P, torque, **mesh)
+    orbit = replace(orbit, stats=orbit.stats | {"warm_wall_time_s": timing.stats["wall_time_s"]})
     hb = hb_accuracy(orbit, harmonics=tuple(s.hb_harmonics))
     hb1 = harmonic_balance(P, torque, harmonics=1)
+    return NominalOrbits(
+        orbit=orbit, fa=fa, heading=heading, orbit_slip=orbit_slip, fa_slip=fa_slip, hb=hb, hb1=hb1
+    )
 
-    # ---- the stability map
-    n = s.quick_grid if quick else s.grid
+
+def _stability_map(P, slip, s: FloquetSettings, n: int, out: Path, progress: bool):
+    """The stability map over the settings' ranges (``n x n``), saved into ``out``; its
+    partial checkpoint lives in ``out`` while it runs."""
     A_values = np.linspace(*s.A_range, n)
     Omega_values = np.linspace(*s.Omega_range, n)
-    if slip is not None and s.map_slip:
-        smap = stability_map(
-            P,
-            A_values,
-            Omega_values,
-            slip=slip,
-            slip_scales=[0.0, 1.0],
-            intervals=s.intervals,
-            degree=s.degree,
-            scheme=s.scheme,
-            progress=progress,
-            checkpoint=out / "stability_map.partial.npz",
-        )
-    else:
-        smap = stability_map(
-            P,
-            A_values,
-            Omega_values,
-            intervals=s.intervals,
-            degree=s.degree,
-            scheme=s.scheme,
-            progress=progress,
-            checkpoint=out / "stability_map.partial.npz",
-        )
+    checkpoint = out / "stability_map.partial.npz"
+    with_slip = {"slip": slip, "slip_scales": [0.0, 1.0]} if slip is not None and s.map_slip else {}
+    smap = stability_map(
+        P,
+        A_values,
+        Omega_values,
+        **with_slip,
+        intervals=s.intervals,
+        degree=s.degree,
+        scheme=s.scheme,
+        progress=progress,
+        checkpoint=checkpoint,
+    )
     smap.save(out)
-    (out / "stability_map.partial.npz").unlink(missing_ok=True)
-    msum = smap.summary()
+    checkpoint.unlink(missing_ok=True)
+    return smap
 
-    # ---- refinement and cross-checks
+
+def compute_floquet(problem, out: Path, *, quick: bool, progress: bool) -> FloquetResults:
+    """The nominal orbits, the stability map (saved into ``out``), the mesh refinement and
+    the cross-checks of ``problem``."""
+    s = problem.settings if isinstance(problem.settings, FloquetSettings) else FloquetSettings()
+    P, torque = problem.sleigh, problem.forcing
+    slip = problem.slip if problem.slip is not None and not problem.slip.is_homogeneous else None
+    nominal = _nominal(P, torque, slip, s)
+    n = s.quick_grid if quick else s.grid
+    smap = _stability_map(P, slip, s, n, out, progress)
     Ns = s.refinement_intervals[:4] if quick else s.refinement_intervals
     ref_rows, slopes, ref_name = _refinement(P, torque, s, Ns)
     sets = _crosscheck_sets(torque, slip, s, 4 if quick else s.crosscheck_sets)
     cc_rows = _crosscheck(P, sets, s)
+    return FloquetResults(
+        problem=problem,
+        settings=s,
+        torque=torque,
+        slip=slip,
+        nominal=nominal,
+        smap=smap,
+        msum=smap.summary(),
+        ref_rows=ref_rows,
+        slopes=slopes,
+        ref_name=ref_name,
+        cc_rows=cc_rows,
+        quick=quick,
+        grid=n,
+    )
 
-    # ---- figures
+
+# --------------------------------------------------------------------------- the figures
+def _figures(res: FloquetResults, out: Path) -> dict[str, Path]:
+    return {
+        "orbit": save_figure(_plot_orbit(res), out / "orbit.png", dpi=110),
+        "multipliers": save_figure(_plot_multipliers(res), out / "multipliers.png", dpi=110),
+        "stability_map": save_figure(_plot_map(res), out / "stability_map.png", dpi=110),
+        "refinement": save_figure(_plot_refinement(res), out / "refinement.png", dpi=110),
+    }
+
+
+def _plot_orbit(res: FloquetResults):
+    """The collocation orbit(s) in the velocity plane beside the one-term balance."""
+    plt = pyplot()
+    nom, torque, slip = res.nominal, res.torque, res.slip
     fig, ax = plt.subplots(figsize=(5.5, 4.2))
-    orbit.plot(ax=ax, label="collocation, $u_y = 0$")
-    t = np.linspace(0, orbit.period, 400)
-    ax.plot(hb1.u_x(t), hb1.omega(t), "--", color="C0", lw=1.2, label="one-term HB (13)-(14)")
-    if orbit_slip is not None:
-        orbit_slip.plot(
+    nom.orbit.plot(ax=ax, label="collocation, $u_y = 0$")
+    t = np.linspace(0, nom.orbit.period, 400)
+    ax.plot(
+        nom.hb1.u_x(t), nom.hb1.omega(t), "--", color="C0", lw=1.2, label="one-term HB (13)-(14)"
+    )
+    if nom.orbit_slip is not None and slip is not None:
+        nom.orbit_slip.plot(
             ax=ax, color="C3", lw=1.2, label=f"collocation, $A_y$={slip.A_y:g}, $B_y$={slip.B_y:g}"
         )
     ax.set_title(f"Periodic orbit, A = {torque.A:g}, $\\Omega$ = {torque.Omega:g}")
     ax.legend(fontsize=8)
-    figures["orbit"] = _save(fig, out / "orbit.png", plt)
+    return fig
 
+
+def _plot_multipliers(res: FloquetResults):
+    """The multipliers in the complex plane: nominal, with slip, every map point."""
+    plt = pyplot()
+    fa, fa_slip, ds = res.nominal.fa, res.nominal.fa_slip, res.smap.dataset
     fig, ax = plt.subplots(figsize=(5, 5))
-    mu_map = (smap.dataset.mu_real + 1j * smap.dataset.mu_imag).values
-    ok = smap.dataset.converged.values
-    pts = mu_map[ok].ravel()
+    mu_map = (ds.mu_real + 1j * ds.mu_imag).values
+    pts = mu_map[ds.converged.values].ravel()
     ax.plot(pts.real, pts.imag, ".", color="0.7", ms=2, label="all map points")
     fa.plot(ax=ax)
     if fa_slip is not None:
@@ -388,8 +473,13 @@ def build_floquet_report(problem, out_dir, *, quick: bool = False, progress: boo
     ax.set_ylim(-1.15, 1.15)
     ax.legend(loc="upper left", fontsize=7)
     ax.set_title("Floquet multipliers")
-    figures["multipliers"] = _save(fig, out / "multipliers.png", plt)
+    return fig
 
+
+def _plot_map(res: FloquetResults):
+    """Spectral radius, HB error and mean speed over the map, one row per slip scale."""
+    plt = pyplot()
+    smap, torque = res.smap, res.torque
     n_slip = smap.dataset.sizes["slip_scale"]
     fig, axes = plt.subplots(n_slip, 3, figsize=(16, 4.3 * n_slip), squeeze=False)
     for k in range(n_slip):
@@ -403,11 +493,15 @@ def build_floquet_report(problem, out_dir, *, quick: bool = False, progress: boo
         for ax in axes[k]:
             ax.plot([torque.A], [torque.Omega], "*", color="r", ms=10)
     fig.tight_layout()
-    figures["stability_map"] = _save(fig, out / "stability_map.png", plt)
+    return fig
 
+
+def _plot_refinement(res: FloquetResults):
+    """Orbit and multiplier errors against the mesh, with the predicted slopes."""
+    plt = pyplot()
     fig, axes = plt.subplots(1, 2, figsize=(10, 4))
     for scheme, colour in (("legendre", "C0"), ("radau", "C1")):
-        sub = [r for r in ref_rows if r["scheme"] == scheme]
+        sub = [r for r in res.ref_rows if r["scheme"] == scheme]
         N = np.array([r["intervals"] for r in sub])
         for ax, key in zip(axes, ("state_error", "multiplier_error"), strict=True):
             e = np.array([r[key] for r in sub])
@@ -416,8 +510,8 @@ def build_floquet_report(problem, out_dir, *, quick: bool = False, progress: boo
                 e,
                 "o-",
                 color=colour,
-                label=f"{scheme} d={s.refinement_degree} "
-                f"(slope {slopes[scheme][key.split('_')[0] + '_slope']:.2f})",
+                label=f"{scheme} d={res.settings.refinement_degree} "
+                f"(slope {res.slopes[scheme][key.split('_')[0] + '_slope']:.2f})",
             )
             order = sub[0]["order"]
             ax.loglog(
@@ -429,14 +523,16 @@ def build_floquet_report(problem, out_dir, *, quick: bool = False, progress: boo
         ax.set_xlabel("intervals N")
         ax.legend(fontsize=8)
     fig.tight_layout()
-    figures["refinement"] = _save(fig, out / "refinement.png", plt)
+    return fig
 
-    wall = time.perf_counter() - wall
 
-    # ---- summary and Markdown
+# --------------------------------------------------------------------------- summary, text
+def _summary(res: FloquetResults, wall: float) -> dict:
+    nom = res.nominal
+    orbit, fa, heading = nom.orbit, nom.fa, nom.heading
     summary = {
-        "problem": problem.name,
-        "quick": quick,
+        "problem": res.problem.name,
+        "quick": res.quick,
         "u_c": orbit.u_c,
         "mean_speed": orbit.mean_speed,
         "multipliers": [[float(z.real), float(z.imag)] for z in fa.multipliers],
@@ -448,62 +544,20 @@ def build_floquet_report(problem, out_dir, *, quick: bool = False, progress: boo
         "trivial_multiplier_error": heading.trivial_multiplier_error,
         "heading_drift": heading.orbit.heading_drift,
         "orbit_wall_time_s": orbit.stats["warm_wall_time_s"],
-        "hb_errors": {str(K): v["orbit_error"] for K, v in hb.items()},
-        "refinement_slopes": slopes,
-        "crosscheck_max_cvodes": max(r["cvodes_difference"] for r in cc_rows),
-        "crosscheck_max_scipy": max(r["scipy_difference"] for r in cc_rows),
-        "map": msum,
+        "hb_errors": {str(K): v["orbit_error"] for K, v in nom.hb.items()},
+        "refinement_slopes": res.slopes,
+        "crosscheck_max_cvodes": max(r["cvodes_difference"] for r in res.cc_rows),
+        "crosscheck_max_scipy": max(r["scipy_difference"] for r in res.cc_rows),
+        "map": res.msum,
         "wall_time_s": wall,
     }
-    if orbit_slip is not None:
+    if nom.orbit_slip is not None:
         summary |= {
-            "u_c_slip": orbit_slip.u_c,
-            "spectral_radius_slip": fa_slip.spectral_radius,
-            "crosscheck_difference_slip": fa_slip.crosscheck_difference,
+            "u_c_slip": nom.orbit_slip.u_c,
+            "spectral_radius_slip": nom.fa_slip.spectral_radius,
+            "crosscheck_difference_slip": nom.fa_slip.crosscheck_difference,
         }
-    (out / "summary.json").write_text(json.dumps(summary, indent=2, default=float))
-    (out / "refinement.json").write_text(json.dumps(ref_rows, indent=2))
-    (out / "crosscheck.json").write_text(json.dumps(cc_rows, indent=2))
-    orbit.save(out, "orbit")
-    fa.save(out, "floquet")
-
-    md = _markdown(
-        problem,
-        s,
-        torque,
-        slip,
-        orbit,
-        fa,
-        heading,
-        orbit_slip,
-        fa_slip,
-        hb,
-        smap,
-        msum,
-        ref_rows,
-        slopes,
-        ref_name,
-        cc_rows,
-        quick,
-        wall,
-        n,
-    )
-    report = out / "report.md"
-    report.write_text(md)
-    return {
-        "report": report,
-        "summary": summary,
-        "figures": figures,
-        "orbit": orbit,
-        "orbit_slip": orbit_slip,
-        "stability_map": smap,
-    }
-
-
-def _save(fig, path: Path, plt) -> Path:
-    fig.savefig(path, dpi=110, bbox_inches="tight")
-    plt.close(fig)
-    return path
+    return summary
 
 
 def _cx(z: complex) -> str:
@@ -566,29 +620,25 @@ def stability_answer(msum: dict, ds) -> str:
     return text + "\n"
 
 
-def _markdown(
-    problem,
-    s,
-    torque,
-    slip,
-    orbit,
-    fa,
-    heading,
-    orbit_slip,
-    fa_slip,
-    hb,
-    smap,
-    msum,
-    ref_rows,
-    slopes,
-    ref_name,
-    cc_rows,
-    quick,
-    wall,
-    n,
-) -> str:
+def _markdown(res: FloquetResults, wall: float) -> str:
+    """The report's Markdown, section by section."""
+    L: list[str] = []
+    for section in (
+        _md_header, _md_orbit, _md_hb, _md_multipliers, _md_map, _md_refinement, _md_crosscheck
+    ):  # fmt: skip
+        section(res, wall, L)
+    return "\n".join(L)
+
+
+def _md_header(res: FloquetResults, wall: float, L: list[str]) -> None:
+    """The title, the set-up and the discretization."""
+    s = res.settings
+    torque = res.torque
+    slip = res.slip
+    quick = res.quick
+    orbit = res.nominal.orbit
+    problem = res.problem
     P = orbit.params
-    L = []
     L.append(f"# Floquet analysis: {problem.name}\n")
     if getattr(problem, "description", ""):
         L.append(f"{problem.description}\n")
@@ -606,6 +656,14 @@ def _markdown(
         f"Written in {wall:.1f} s.\n"
     )
 
+
+def _md_orbit(res: FloquetResults, wall: float, L: list[str]) -> None:
+    """The periodic orbit's table and the heading-extended system."""
+    orbit = res.nominal.orbit
+    fa = res.nominal.fa
+    heading = res.nominal.heading
+    orbit_slip = res.nominal.orbit_slip
+    fa_slip = res.nominal.fa_slip
     L.append("## The periodic orbit\n")
     L.append("![orbit in the velocity plane](orbit.png)\n")
     L.append("| quantity | u_y = 0 |" + (" with slip |" if orbit_slip is not None else ""))
@@ -669,6 +727,10 @@ def _markdown(
         f"drift over one period is {heading.orbit.heading_drift:.1e} rad.\n"
     )
 
+
+def _md_hb(res: FloquetResults, wall: float, L: list[str]) -> None:
+    """Harmonic balance against the collocation orbit."""
+    hb = res.nominal.hb
     L.append("### Harmonic balance against the collocation orbit\n")
     L.append("| K | max orbit error (mesh points) | error of u_c | error of mean speed (18) |")
     L.append("|---|---|---|---|")
@@ -678,6 +740,9 @@ def _markdown(
         )
     L.append("")
 
+
+def _md_multipliers(res: FloquetResults, wall: float, L: list[str]) -> None:
+    """The multipliers figure."""
     L.append("## Floquet multipliers\n")
     L.append("![multipliers in the complex plane](multipliers.png)\n")
     L.append(
@@ -685,6 +750,13 @@ def _markdown(
         "point of the stability map.\n"
     )
 
+
+def _md_map(res: FloquetResults, wall: float, L: list[str]) -> None:
+    """The stability map."""
+    s = res.settings
+    n = res.grid
+    smap = res.smap
+    msum = res.msum
     L.append("## Stability map\n")
     ds = smap.dataset
     L.append(
@@ -701,6 +773,13 @@ def _markdown(
         f"collocation defect: {msum['max_defect']:.2e}.\n"
     )
 
+
+def _md_refinement(res: FloquetResults, wall: float, L: list[str]) -> None:
+    """The mesh-refinement table and slopes."""
+    s = res.settings
+    ref_rows = res.ref_rows
+    slopes = res.slopes
+    ref_name = res.ref_name
     L.append("## Mesh refinement\n")
     L.append(
         f"At the nominal forcing, u_y = 0, degree d = {s.refinement_degree}; the orbit "
@@ -726,6 +805,10 @@ def _markdown(
         )
     L.append("")
 
+
+def _md_crosscheck(res: FloquetResults, wall: float, L: list[str]) -> None:
+    """The cross-check table of the multipliers."""
+    cc_rows = res.cc_rows
     L.append("## Cross-check of the multipliers\n")
     L.append(
         "Collocation multipliers against two other integrators of the variational "
@@ -750,4 +833,3 @@ def _markdown(
         f"Largest difference: {max(r['cvodes_difference'] for r in cc_rows):.1e} (CVODES), "
         f"{max(r['scipy_difference'] for r in cc_rows):.1e} (scipy).\n"
     )
-    return "\n".join(L)

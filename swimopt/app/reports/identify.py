@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import math
 from pathlib import Path
 
@@ -10,7 +9,8 @@ from ...identify.fit import DEFAULT_DRIFT_TOL
 from ...identify.from_markers import identify_from_markers
 from ...identify.markers import load_marker_csv
 from ...identify.surrogate import PARAMETER_NAMES
-from ..plotting import pyplot
+from ..plotting import pyplot, save_figure
+from .writer import write_report
 
 __all__ = ["write_identify_report"]
 
@@ -75,8 +75,7 @@ def write_identify_report(
 
     fig = vel.plot(limit_cycle=lc)
     fig.axes[0].set_title("velocity portrait and fitted limit cycle (cf. Fig. 7)")
-    fig.savefig(out / "fig7_velocity.png", dpi=120, bbox_inches="tight")
-    plt.close(fig)
+    save_figure(fig, out / "fig7_velocity.png", dpi=120)
 
     t0, t1 = lc.stats["t_start"], lc.stats["t_end"]
     sel = (vel.t >= t0) & (vel.t <= t1)
@@ -88,12 +87,10 @@ def write_identify_report(
     axes[0].legend(fontsize=8)
     axes[1].set_xlabel("t")
     fig.tight_layout()
-    fig.savefig(out / "fit_time.png", dpi=120)
-    plt.close(fig)
+    save_figure(fig, out / "fit_time.png", dpi=120, tight=False)
 
     fig = fit.plot()
-    fig.savefig(out / "surrogate_cycle.png", dpi=120, bbox_inches="tight")
-    plt.close(fig)
+    save_figure(fig, out / "surrogate_cycle.png", dpi=120)
 
     summary = {
         "data": str(csv_path),
@@ -116,7 +113,6 @@ def write_identify_report(
         "measured_mean_speed": res.measured_mean_speed,
         "surrogate_mean_speed": res.surrogate_mean_speed,
     }
-    (out / "summary.json").write_text(json.dumps(summary, indent=2, default=float))
 
     h = lc.to_dict()
     lines = [
@@ -175,6 +171,4 @@ def write_identify_report(
             "The implied I is negative: only alpha enters the dynamics, so the "
             "surrogate is valid, but it is not a physical rigid body.\n",
         )
-    report = out / "report.md"
-    report.write_text("\n".join(lines))
-    return report
+    return write_report(out, lines, summary=summary)

@@ -1,83 +1,62 @@
-"""Running problems into folders, and the reproduction report."""
+"""The one report writer: ``report.md`` (and its ``summary.json``) of ``swimopt run``,
+``swimopt reproduce``, the Floquet report and the identification report.
+
+Every report goes through :func:`write_report`, which writes the Markdown and the summary
+atomically and strictly (:mod:`swimopt.app.io`); the problem sections and the reproduction
+table are built here too, so ``run`` and ``reproduce`` show a problem the same way.
+"""
 
 from __future__ import annotations
 
-import hashlib
-import inspect
-import json
 import os
-import time
+from collections.abc import Sequence
 from pathlib import Path
 
+from ..io import write_json, write_text
 from ..problems import Problem
-from ..runners import Comparison, RunOutput, runner_for
+from ..results import RunOutput
 
-__all__ = ["RESULT_FILE", "run_problem", "write_reproduce_report"]
+__all__ = [
+    "REPORT_FILE",
+    "SUMMARY_FILE",
+    "problem_section",
+    "write_report",
+    "write_reproduce_report",
+]
 
-RESULT_FILE = "result.json"
+REPORT_FILE = "report.md"
+SUMMARY_FILE = "summary.json"
 
 
-def _file_hash(path: Path) -> str:
-    return hashlib.sha256(Path(path).read_bytes()).hexdigest()[:16]
-
-
-def run_problem(
-    problem: Problem,
-    out_dir: Path,
+def write_report(
+    out_dir: str | Path,
+    markdown: str | Sequence[str],
     *,
-    quick: bool = False,
-    progress: bool = True,
-    resume: bool = False,
-) -> RunOutput:
-    """Run a problem into ``out_dir`` and record its result in ``result.json``.
+    summary: dict | None = None,
+    name: str = REPORT_FILE,
+    summary_name: str = SUMMARY_FILE,
+) -> Path:
+    """Write a report: ``out_dir/name`` (Markdown; a sequence of lines is joined with
+    newlines) and, if given, ``summary`` as strict JSON in ``out_dir/summary_name``.
 
-    With ``resume``, a folder whose ``result.json`` was written for the same problem
-    file content and the same ``quick`` setting is reused instead of run again, so an
-    interrupted ``reproduce`` loses at most the problem it was running; a runner whose
-    ``run`` accepts ``resume`` is also asked to continue from its own checkpoints.
+    Returns
+    -------
+    Path
+        The Markdown file.
     """
-    out_dir = Path(out_dir)
-    record = out_dir / RESULT_FILE
-    key = {"problem_sha": _file_hash(problem.path), "quick": quick}
-    if resume and record.is_file():
-        try:
-            saved = json.loads(record.read_text())
-        except json.JSONDecodeError:
-            saved = {}
-        if saved.get("key") == key:
-            return RunOutput(
-                summary=saved["summary"],
-                figures={k: Path(v) for k, v in saved["figures"].items()},
-                comparisons=[Comparison(**c) for c in saved["comparisons"]],
-                markdown=saved.get("markdown", ""),
-            )
-    wall = time.perf_counter()
-    run = runner_for(problem.kind).run
-    extra = {"resume": resume} if "resume" in inspect.signature(run).parameters else {}
-    # a runner that takes ``resume`` continues its own checkpoints inside out_dir
-    output = run(problem, out_dir, quick=quick, progress=progress, **extra)
-    wall = time.perf_counter() - wall
-    output.summary.setdefault("run_wall_time_s", wall)
-    payload = {
-        "key": key,
-        "name": problem.name,
-        "summary": output.summary,
-        "figures": {k: str(v) for k, v in output.figures.items()},
-        "comparisons": [c.__dict__ for c in output.comparisons],
-        "markdown": output.markdown,
-    }
-    tmp = record.with_suffix(".tmp")
-    tmp.write_text(json.dumps(payload, indent=2, default=float))
-    os.replace(tmp, record)  # atomic: a killed run never leaves half a record
-    (out_dir / "report.md").write_text(_problem_section(problem, output, out_dir, level=1))
-    return output
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    text = markdown if isinstance(markdown, str) else "\n".join(markdown)
+    if summary is not None:
+        write_json(out / summary_name, summary)
+    return write_text(out / name, text)
 
 
 def _fmt(v: float) -> str:
     return f"{v:.6g}"
 
 
-def _problem_section(problem: Problem, output: RunOutput, base: Path, *, level: int) -> str:
+def problem_section(problem: Problem, output: RunOutput, base: Path, *, level: int) -> str:
     h = "#" * level
     lines = [f"{h} {problem.name}", "", problem.description, ""]
     if output.comparisons:
@@ -119,7 +98,5 @@ def write_reproduce_report(
             )
     lines.append("")
     for problem, out in results:
-        lines.append(_problem_section(problem, out, out_dir, level=2))
-    path = out_dir / "report.md"
-    path.write_text("\n".join(lines))
-    return path
+        lines.append(problem_section(problem, out, out_dir, level=2))
+    return write_report(out_dir, lines)

@@ -12,6 +12,8 @@ from .base import settings_from_table as _from_table
 __all__ = ["KIND", "Settings", "run", "settings_from_table"]
 
 KIND = "floquet"
+#: the file of the full Floquet report in a run's folder
+FULL_REPORT = "floquet_report.md"
 
 #: the settings of the ``[floquet]`` table (documented on :class:`FloquetSettings`)
 Settings = FloquetSettings
@@ -28,7 +30,9 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) -
     ``[paper]`` keys used: ``u0`` (mean ``u_x`` with ``u_y = 0``) and ``u0_slip``
     (with the problem's slip), compared with the collocation orbit's mean ``u_x``.
     """
-    out = build_floquet_report(problem, out_dir, quick=quick, progress=progress)
+    # report.md of the folder is the run's section (swimopt.app.run): the full Floquet
+    # report goes beside it
+    out = build_floquet_report(problem, out_dir, quick=quick, progress=progress, name=FULL_REPORT)
     summary = out["summary"]
     comparisons = []
     if "u0" in problem.paper:
@@ -63,7 +67,7 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) -
         f"Stability map: {m['converged']}/{m['points']} points converged, "
         f"{m['unstable_points']} unstable, max spectral radius {m['max_spectral_radius']:.6f}; "
         f"fold/period-doubling/torus flags {m['fold_points']}/{m['period_doubling_points']}/"
-        f"{m['torus_points']}. Full report: `report.md` in this folder."
+        f"{m['torus_points']}. Full report: `{FULL_REPORT}` in this folder."
     )
     figures = {f"floquet_{k}": v for k, v in out["figures"].items()}
     return RunOutput(summary=summary, figures=figures, comparisons=comparisons, markdown=md)

@@ -11,7 +11,6 @@ with ``resume`` (the setting, or ``swimopt run FILE --resume``), continues from 
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -21,6 +20,8 @@ import numpy as np
 from ..._validation import check_int, check_nonnegative, check_positive, check_real
 from ...errors import InvalidParameterError
 from ...foil.analysis import figure_eight_checks
+from ..io import write_json
+from ..plotting import save_figure
 from .base import Comparison, RunOutput, pyplot, run_folder
 from .base import settings_from_table as _from_table
 
@@ -153,13 +154,11 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True,
     fig = fr.plot_wake()
     fig.suptitle("Fig. 10: the foil and its point-vortex wake")
     figures["fig10_wake"] = out_dir / "fig10_wake.png"
-    fig.savefig(figures["fig10_wake"], dpi=120)
-    plt.close(fig)
+    save_figure(fig, figures["fig10_wake"], dpi=120, tight=False)
     fig = fr.plot_slip()
     fig.suptitle("Fig. 11: transverse velocity at the trailing edge")
     figures["fig11_slip"] = out_dir / "fig11_slip.png"
-    fig.savefig(figures["fig11_slip"], dpi=120)
-    plt.close(fig)
+    save_figure(fig, figures["fig11_slip"], dpi=120, tight=False)
     fig, ax = plt.subplots(figsize=(5, 4))
     fr.plot(ax)
     tt = np.linspace(0, T, 200)
@@ -173,8 +172,7 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True,
     ax.legend(fontsize=8)
     ax.set_title("Fig. 12b: the foil's figure-8 limit cycle")
     figures["fig12b_limit_cycle"] = out_dir / "fig12b_limit_cycle.png"
-    fig.savefig(figures["fig12b_limit_cycle"], dpi=120)
-    plt.close(fig)
+    save_figure(fig, figures["fig12b_limit_cycle"], dpi=120, tight=False)
 
     slip = fr.slip[-s.steps_per_period :]
     te = fr.te_body_vy[-s.steps_per_period :]
@@ -194,7 +192,7 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True,
                                               "steps_inexact")},
         "swimmer": sw.to_dict(),
     }  # fmt: skip
-    (out_dir / "summary_foil.json").write_text(json.dumps(summary, indent=2, default=float))
+    write_json(out_dir / "summary_foil.json", summary)
     comparisons = [
         Comparison(
             "Fig. 12b: dominant harmonic of omega / Omega",

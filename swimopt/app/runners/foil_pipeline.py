@@ -13,12 +13,13 @@ Checkpoints of both foil runs go to ``out_dir/checkpoints*``; ``resume`` continu
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from pathlib import Path
 
 from ..._validation import check_int, check_positive, check_real
 from ...errors import InvalidParameterError
+from ..io import write_json
+from ..plotting import save_figure
 from .base import Comparison, RunOutput, pyplot, run_folder
 from .base import settings_from_table as _from_table
 from .foil import Settings as FoilSettings
@@ -120,7 +121,7 @@ def settings_from_table(table: dict, path: str) -> Settings:
 
 def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True,
         resume: bool = False) -> RunOutput:  # fmt: skip
-    plt = pyplot()
+    pyplot()  # the Agg backend before the library's plots import pyplot
 
     from ...pipeline import identify_foil, turn_foil
 
@@ -140,8 +141,7 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True,
     figures = {}
     fig = ident.plot()
     figures["fig12_identification"] = out_dir / "fig12_identification.png"
-    fig.savefig(figures["fig12_identification"], dpi=120)
-    plt.close(fig)
+    save_figure(fig, figures["fig12_identification"], dpi=120, tight=False)
 
     L = sw.chord
     t_turn, t_final = (s.quick_t_turn, s.quick_t_final) if quick else (s.t_turn, s.t_final)
@@ -165,8 +165,7 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True,
         fig = turn.plot()
         key = f"fig13_turn_{method}"
         figures[key] = out_dir / f"{key}.png"
-        fig.savefig(figures[key], dpi=120)
-        plt.close(fig)
+        save_figure(fig, figures[key], dpi=120, tight=False)
         turns[method] = turn
 
     idd = ident.to_dict()
@@ -175,7 +174,7 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True,
         "identification": idd,
         "turns": {m: t.to_dict() for m, t in turns.items()},
     }
-    (out_dir / "summary_pipeline.json").write_text(json.dumps(summary, indent=2, default=float))
+    write_json(out_dir / "summary_pipeline.json", summary)
     m = turns["integral"].metrics()
     comparisons = [
         Comparison(

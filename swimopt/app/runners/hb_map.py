@@ -3,7 +3,6 @@ saved as netCDF, with maps of the mean speed (18) and of the ansatz's accuracy."
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -12,6 +11,7 @@ import numpy as np
 from ..._validation import check_int, check_positive, check_real
 from ...errors import InvalidParameterError
 from ...periodic.grid import harmonic_balance_grid
+from ..io import write_json
 from .base import RunOutput, pyplot, save_figure
 from .base import settings_from_table as _from_table
 
@@ -83,7 +83,7 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) -
         "wall_time_s": float(ds.attrs["wall_time_s"]),
         "max_mean_speed": float(ds.mean_speed.max()),
     }
-    (out_dir / "summary.json").write_text(json.dumps(summary, indent=2))
+    write_json(out_dir / "summary.json", summary)
     md = (
         f"{summary['converged']} of {summary['points']} grid points solved in "
         f"{summary['wall_time_s']:.2f} s (max residual of (15): {summary['max_residual']:.1e}); "

@@ -11,7 +11,6 @@ with the printed harmonics (as in Fig. 12b).
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -22,6 +21,8 @@ from ..._validation import check_int
 from ...errors import InvalidParameterError
 from ...periodic import HarmonicLayout, LimitCycle
 from ...sleigh import Slip, simulate
+from ..io import write_json
+from ..plotting import save_figure
 from .base import Comparison, RunOutput, pyplot
 from .base import settings_from_table as _from_table
 
@@ -164,9 +165,8 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) -
             a.legend(fontsize=8)
         fig.tight_layout()
         figures["fig12b_surrogate"] = out_dir / "fig12b_surrogate.png"
-        fig.savefig(figures["fig12b_surrogate"], dpi=120, bbox_inches="tight")
-        plt.close(fig)
-    (out_dir / "summary.json").write_text(json.dumps(summary, indent=2, default=_num))
+        save_figure(fig, figures["fig12b_surrogate"], dpi=120)
+    write_json(out_dir / "summary.json", summary)
 
     diffs = {k: abs(getattr(fit, k) / h[k] - 1) for k in PARAMETER_KEYS if k in h}
     rows = "\n".join(

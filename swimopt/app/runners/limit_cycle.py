@@ -3,14 +3,14 @@ over it (Fig. 2 of the paper), with the mean ``u_x`` against the printed value."
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..._validation import check_int
+from ..._validation import check_file_name, check_int
 from ...errors import InvalidParameterError
 from ...periodic import harmonic_balance
 from ...sleigh import simulate
+from ..io import write_json
 from .base import Comparison, RunOutput, run_folder, save_figure
 from .base import settings_from_table as _from_table
 
@@ -41,10 +41,12 @@ class Settings:
     def __post_init__(self) -> None:
         object.__setattr__(self, "periods", check_int("periods", self.periods, low=10))
         object.__setattr__(self, "harmonics", check_int("harmonics", self.harmonics, low=1))
-        panels = tuple(self.panels)
-        if len(panels) != 2 or not all(isinstance(p, str) for p in panels):
+        if not isinstance(self.panels, list | tuple) or len(self.panels) != 2:
             raise InvalidParameterError("panels", self.panels, "two labels, e.g. ['a', 'b']")
+        # both go into file names: plain names only, nothing that leaves the run's folder
+        panels = tuple(check_file_name("panels", p) for p in self.panels)
         object.__setattr__(self, "panels", panels)
+        check_file_name("figure", self.figure)
 
 
 def settings_from_table(table: dict, path: str) -> Settings:
@@ -99,7 +101,7 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) -
         "periods": periods,
         "simulation_wall_time_s": traj.stats["wall_time_s"],
     }
-    (out_dir / "summary.json").write_text(json.dumps(summary, indent=2))
+    write_json(out_dir / "summary.json", summary)
     md = (
         f"One-term HB: u_c = {hb1.u_c:.6f}, A_x = {hb1.A_x:.6f}, B_x = {hb1.B_x:.6f}, "
         f"A_w = {hb1.A_w:.6f}, B_w = {hb1.B_w:.6f}; mean speed (18) = {hb1.mean_speed:.6f}. "

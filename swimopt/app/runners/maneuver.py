@@ -3,7 +3,6 @@ schedule (Fig. 3 of the paper: mean speed 0.2, a 90 degree turn)."""
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -15,6 +14,7 @@ from ...controllers import HeadingSchedule, IntegralHeading
 from ...controllers.design import integral_gain
 from ...periodic.tracking import amplitude_for_speed
 from ...sleigh import simulate
+from ..io import write_json
 from .base import Comparison, RunOutput, pyplot, run_folder, save_figure
 from .base import settings_from_table as _from_table
 
@@ -164,7 +164,7 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) -
         "peak_abs_tau_I": float(np.max(np.abs(traj.tau_feedback))),
         "wall_time_s": traj.stats["wall_time_s"],
     }
-    (out_dir / "summary.json").write_text(json.dumps(summary, indent=2))
+    write_json(out_dir / "summary.json", summary)
     designed = " (designed on the averaged heading model)" if s.K_I is None else ""
     md = (
         f"Speed tracking gives A = {lc.torque.A:.6f} for v_ref = {s.v_ref:g} at "

@@ -4,7 +4,6 @@ binding torque limit, through :func:`~swimopt.controllers.design.design_turn`.""
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -16,6 +15,8 @@ from ...controllers.comparison import plot_comparison, run_controllers
 from ...controllers.heading import HeadingSchedule
 from ...errors import InvalidParameterError
 from ...periodic.tracking import amplitude_for_speed
+from ..io import write_json
+from ..plotting import save_figure
 from .base import Comparison, RunOutput, pyplot
 from .base import settings_from_table as _from_table
 
@@ -102,7 +103,7 @@ def settings_from_table(table: dict, path: str) -> Settings:
 
 
 def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) -> RunOutput:
-    plt = pyplot()
+    pyplot()  # the Agg backend before the library's plots import pyplot
 
     s: Settings = problem.settings
     if problem.sleigh is None or problem.forcing is None:
@@ -165,10 +166,9 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) -
         )
         key = f"comparison_{'free' if tau_max is None else 'limit'}"
         figures[key] = out_dir / f"{key}.png"
-        fig.savefig(figures[key], dpi=110)
-        plt.close(fig)
+        save_figure(fig, figures[key], dpi=110, tight=False)
     summary = {"A": A, "u_c": lc.u_c, "t_final": t_final, "quick": quick, "rows": rows}
-    (out_dir / "summary.json").write_text(json.dumps(summary, indent=2, default=float))
+    write_json(out_dir / "summary.json", summary)
     md = _markdown(rows, A, s)
     return RunOutput(summary=summary, figures=figures, comparisons=comparisons, markdown=md)
 

@@ -1,0 +1,2 @@
+"""Reports: the one writer (:mod:`.writer`), the Floquet report (:mod:`.floquet`) and the
+identification report (:mod:`.identify`)."""
