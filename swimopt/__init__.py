@@ -6,10 +6,12 @@ The public API, flat::
     sleigh = so.SleighParams(m=1, b=1, c=0.5, I=1)
     lc = so.harmonic_balance(sleigh, so.CosineTorque(A=1, Omega=1))
 
-Every name is imported explicitly below, except those of the identification
-(:mod:`swimopt.identify`, which imports cvxpy) and the foil pipeline built on it: cvxpy
-alone costs more than the rest of ``import swimopt`` together (measured with
-``python -X importtime``), so those names load on first use. The problem files, runners,
+Every name is imported explicitly below, except two groups that load on first use because
+their import cost was measured to matter (``python -X importtime``): the identification
+(:mod:`swimopt.identify`, which imports cvxpy; cvxpy alone costs more than the rest of
+``import swimopt``) with the foil pipeline built on it, and the panel method
+(:mod:`swimopt.foil`, whose scipy.interpolate is about half of ``import swimopt``). python-
+control is imported only inside the design functions that use it. The problem files, runners,
 reports and the command line are the app layer, :mod:`swimopt.app`, which
 ``import swimopt`` does not load.
 """
@@ -31,18 +33,6 @@ from .errors import (
     SimulationError,
     SwimoptError,
 )
-from .foil import (
-    Foil,
-    FoilRun,
-    PanelSolver,
-    joukowski_foil,
-    karman_trefftz_foil,
-    load_foil,
-    naca4,
-    simulate_prescribed,
-    solve_steady,
-)
-from .foil.free_swimming import FreeSwimmer, FreeSwimRun, default_swimmer, simulate_free
 from .periodic import (
     FloquetAnalysis,
     HarmonicLayout,
@@ -77,9 +67,9 @@ from .torque import Controller, PlantState, TorqueCommand
 
 __version__ = "0.1.0"
 
-# name -> module: the names behind cvxpy (about 2-4 s to import, more than the rest of
-# swimopt), loaded on first use by __getattr__
-_CVXPY_NAMES = {
+# name -> module, loaded on first use by __getattr__: the names behind cvxpy (more than the
+# rest of swimopt to import) and the panel method (scipy.interpolate: about half of it)
+_LAZY = {
     **dict.fromkeys(
         (
             "BodyVelocities",
@@ -102,11 +92,29 @@ _CVXPY_NAMES = {
     **dict.fromkeys(
         ("FoilIdentification", "FoilTurn", "identify_foil", "turn_foil"), "swimopt.pipeline"
     ),
+    **dict.fromkeys(
+        (
+            "Foil",
+            "FoilRun",
+            "PanelSolver",
+            "joukowski_foil",
+            "karman_trefftz_foil",
+            "load_foil",
+            "naca4",
+            "simulate_prescribed",
+            "solve_steady",
+        ),
+        "swimopt.foil",
+    ),
+    **dict.fromkeys(
+        ("FreeSwimmer", "FreeSwimRun", "default_swimmer", "simulate_free"),
+        "swimopt.foil.free_swimming",
+    ),
 }
 
 
 def __getattr__(name: str):
-    module = _CVXPY_NAMES.get(name)
+    module = _LAZY.get(name)
     if module is None:
         raise AttributeError(f"module 'swimopt' has no attribute '{name}'")
     value = getattr(importlib.import_module(module), name)
@@ -119,10 +127,6 @@ __all__ = [
     "ConvergenceError",
     "CosineTorque",
     "FloquetAnalysis",
-    "Foil",
-    "FoilRun",
-    "FreeSwimRun",
-    "FreeSwimmer",
     "HarmonicLayout",
     "HeadingSchedule",
     "InfeasibleTargetError",
@@ -134,7 +138,6 @@ __all__ = [
     "MPCStats",
     "MPCWeights",
     "OpenLoop",
-    "PanelSolver",
     "PeriodAverages",
     "PeriodicOrbit",
     "PlantState",
@@ -152,7 +155,6 @@ __all__ = [
     "amplitude_for_speed",
     "balance_matrix",
     "bifurcation_flags",
-    "default_swimmer",
     "design_turn",
     "floquet_analysis",
     "floquet_multipliers",
@@ -160,22 +162,15 @@ __all__ = [
     "harmonic_balance_grid",
     "hb_accuracy",
     "integral_gain",
-    "joukowski_foil",
-    "karman_trefftz_foil",
-    "load_foil",
-    "naca4",
     "orbit_distance",
     "peak_speed",
     "periodic_orbit",
     "scipy_variational_monodromy",
     "simulate",
-    "simulate_free",
-    "simulate_prescribed",
-    "solve_steady",
     "stability_map",
     "to_iosystem",
     "turn_metrics",
     "variational_monodromy",
     "waypoint_schedule",
-    *_CVXPY_NAMES,
+    *_LAZY,
 ]

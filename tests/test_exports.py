@@ -1,5 +1,6 @@
 """The flat public API: every name of ``swimopt.__all__`` resolves, ``from swimopt import *``
-works, and ``import swimopt`` loads neither the app layer nor the heavy optional imports."""
+works, and ``import swimopt`` loads neither the app layer nor the groups whose import cost was
+measured to matter (cvxpy, python-control, the panel method)."""
 
 from __future__ import annotations
 
@@ -30,10 +31,11 @@ def test_unknown_name_is_an_attribute_error():
         raise AssertionError("no AttributeError")
 
 
-def test_import_swimopt_leaves_the_app_and_cvxpy_unloaded():
+def test_import_swimopt_leaves_the_app_and_the_lazy_groups_unloaded():
     code = (
         "import sys, swimopt; "
-        "print(sorted(m for m in sys.modules if m.startswith('swimopt.app') or m == 'cvxpy'))"
+        "print(sorted(m for m in sys.modules if m.startswith(('swimopt.app', 'swimopt.foil')) "
+        "or m in ('cvxpy', 'control', 'dask')))"
     )
     out = subprocess.run(
         [sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=120
