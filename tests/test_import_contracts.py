@@ -3,11 +3,9 @@ layers, the foil independent of the sleigh, no cycles, cvxpy / casadi / dask beh
 boundaries. import-linter (grimp) reads every import statement, function-level ones
 included.
 
-Two contracts are broken until other branches land (marked ``xfail(strict=True)``, so
-they turn into failures, and the marker must go, the moment they are kept):
-``layers`` and ``no-cycles`` by ``sleigh/simulate.py -> controllers/open_loop.py`` (h1
-moves ``OpenLoop`` to the ground), ``no-cycles`` also by ``periodic/collocation.py <->
-periodic/floquet.py`` (h1) and ``foil/checkpoint.py <-> foil/free_swimming.py`` (h3).
+A contract broken until another branch lands is marked ``xfail(strict=True)`` (so it turns
+into a failure, and the marker must go, the moment it is kept): ``no-cycles``, by
+``periodic/collocation.py <-> periodic/floquet.py`` (h1-symbolic).
 """
 
 from __future__ import annotations
@@ -27,11 +25,7 @@ CONTRACTS = [
         "contracts"
     ]
 ]
-PENDING = {
-    "layers": "sleigh.simulate -> controllers.open_loop (h1-symbolic moves OpenLoop down)",
-    "no-cycles": "sleigh <-> controllers, periodic.collocation <-> floquet (h1-symbolic), "
-    "foil.checkpoint <-> free_swimming (h3-foil)",
-}
+PENDING = {"no-cycles": "periodic.collocation <-> periodic.floquet (h1-symbolic)"}
 
 
 def _lint_imports() -> str:

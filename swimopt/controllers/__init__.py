@@ -8,9 +8,8 @@ their modules.
 
 from __future__ import annotations
 
-from ..torque import Controller, PlantState, TorqueCommand
+from ..torque import Controller, OpenLoop, PlantState, TorqueCommand
 from .heading import HeadingSchedule, IntegralHeading
-from .open_loop import OpenLoop
 
 __all__ = [
     "Controller",

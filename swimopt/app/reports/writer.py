@@ -11,9 +11,9 @@ from __future__ import annotations
 import os
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Protocol
 
 from ..io import write_json, write_text
-from ..problems import Problem
 from ..results import RunOutput
 
 __all__ = [
@@ -23,6 +23,14 @@ __all__ = [
     "write_report",
     "write_reproduce_report",
 ]
+
+
+class _Problem(Protocol):
+    """What a report needs of a problem (:class:`~swimopt.app.problems.Problem`)."""
+
+    name: str
+    description: str
+
 
 REPORT_FILE = "report.md"
 SUMMARY_FILE = "summary.json"
@@ -56,7 +64,7 @@ def _fmt(v: float) -> str:
     return f"{v:.6g}"
 
 
-def problem_section(problem: Problem, output: RunOutput, base: Path, *, level: int) -> str:
+def problem_section(problem: _Problem, output: RunOutput, base: Path, *, level: int) -> str:
     h = "#" * level
     lines = [f"{h} {problem.name}", "", problem.description, ""]
     if output.comparisons:
@@ -76,7 +84,7 @@ def problem_section(problem: Problem, output: RunOutput, base: Path, *, level: i
 
 
 def write_reproduce_report(
-    results: list[tuple[Problem, RunOutput]], out_dir: Path, *, wall_time_s: float
+    results: list[tuple[_Problem, RunOutput]], out_dir: Path, *, wall_time_s: float
 ) -> Path:
     """``report.md``: one table of paper value, swimopt value and relative error, then
     a section with the figures of each problem."""
