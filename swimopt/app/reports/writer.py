@@ -28,8 +28,11 @@ __all__ = [
 class _Problem(Protocol):
     """What a report needs of a problem (:class:`~swimopt.app.problems.Problem`)."""
 
-    name: str
-    description: str
+    @property
+    def name(self) -> str: ...
+
+    @property
+    def description(self) -> str: ...
 
 
 REPORT_FILE = "report.md"
