@@ -312,9 +312,14 @@ def write_floquet_report(problem, out_dir, *, quick: bool = False, progress: boo
 
 
 def build_floquet_report(
-    problem, out_dir, *, quick: bool = False, progress: bool = True, name: str = "report.md"
+    problem,
+    out_dir,
+    *,
+    quick: bool = False,
+    progress: bool = True,
+    report_name: str = "report.md",
 ) -> dict:
-    """As :func:`write_floquet_report` (the Markdown in ``out_dir/name``); returns
+    """As :func:`write_floquet_report` (the Markdown in ``out_dir/report_name``); returns
     ``report``, ``summary``, ``figures`` and the nominal orbits (for the runner)."""
     for name, v in (("quick", quick), ("progress", progress)):
         if not isinstance(v, bool):
@@ -337,7 +342,7 @@ def build_floquet_report(
     write_json(out / "crosscheck.json", res.cc_rows)
     nom.orbit.save(out, "orbit")
     nom.fa.save(out, "floquet")
-    report = write_report(out, _markdown(res, wall), summary=summary, name=name)
+    report = write_report(out, _markdown(res, wall), summary=summary, name=report_name)
     return {
         "report": report,
         "summary": summary,

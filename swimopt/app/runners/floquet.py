@@ -32,7 +32,9 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) -
     """
     # report.md of the folder is the run's section (swimopt.app.run): the full Floquet
     # report goes beside it
-    out = build_floquet_report(problem, out_dir, quick=quick, progress=progress, name=FULL_REPORT)
+    out = build_floquet_report(
+        problem, out_dir, quick=quick, progress=progress, report_name=FULL_REPORT
+    )
     summary = out["summary"]
     comparisons = []
     if "u0" in problem.paper:
