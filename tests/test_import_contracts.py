@@ -3,9 +3,8 @@ layers, the foil independent of the sleigh, no cycles, cvxpy / casadi / dask beh
 boundaries. import-linter (grimp) reads every import statement, function-level ones
 included.
 
-A contract broken until another branch lands is marked ``xfail(strict=True)`` (so it turns
-into a failure, and the marker must go, the moment it is kept): ``no-cycles``, by
-``periodic/collocation.py <-> periodic/floquet.py`` (h1-symbolic).
+A contract broken until another branch lands goes into ``PENDING`` (``xfail(strict=True)``,
+so it turns into a failure, and the entry must go, the moment it is kept); none is.
 """
 
 from __future__ import annotations
@@ -25,7 +24,7 @@ CONTRACTS = [
         "contracts"
     ]
 ]
-PENDING = {"no-cycles": "periodic.collocation <-> periodic.floquet (h1-symbolic)"}
+PENDING: dict[str, str] = {}  # every contract holds since h1-symbolic and h3-foil landed
 
 
 def _lint_imports() -> str:
