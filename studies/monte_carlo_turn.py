@@ -23,12 +23,9 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
 from swimopt.app.problems import load_problem  # noqa: E402
-from swimopt.app.runners import KINDS  # noqa: E402
 from swimopt.app.runners import monte_carlo_turn as runner  # noqa: E402
 
 PROBLEM = Path(__file__).resolve().parent.parent / "problems" / "monte_carlo_turn.toml"
-# until the lead registers the kind in the runner registry
-KINDS.setdefault(runner.KIND, runner.__name__)
 
 
 def main() -> None:

@@ -8,8 +8,10 @@ from swimopt.app.runners import KINDS
 from swimopt.app.runners import monte_carlo_turn as runner
 from swimopt.errors import InvalidParameterError, ProblemFileError
 
-# until the kind is registered by the app layer
-KINDS.setdefault(runner.KIND, runner.__name__)
+
+def test_kind_is_registered():
+    assert KINDS[runner.KIND] == runner.__name__
+
 
 PROBLEM = """
 name = "mc_small"

@@ -26,6 +26,7 @@ KINDS: dict[str, str] = {
     "foil_pipeline": "swimopt.app.runners.foil_pipeline",
     "gait": "swimopt.app.runners.gait",
     "turn_optimal": "swimopt.app.runners.turn_optimal",
+    "monte_carlo_turn": "swimopt.app.runners.monte_carlo_turn",
 }
 
 
