@@ -1,4 +1,4 @@
-"""The ``swimopt`` command line: list, run, reproduce, report, identify."""
+"""The ``swimopt`` command line: list, run, reproduce, report, sweep, identify."""
 
 from __future__ import annotations
 
@@ -104,6 +104,23 @@ def _cmd_identify(args) -> int:
     return 0
 
 
+def _cmd_sweep(args) -> int:
+    from .app.sweeps import load_sweep, run_sweep, sweep_output
+
+    spec = load_sweep(args.file, quick=args.quick)
+    out = Path(args.out) if args.out else DEFAULT_RUNS / spec.name
+    result = run_sweep(spec, out, scheduler=args.scheduler, n_workers=args.workers,
+                       resume=args.resume, retry_failed=args.retry_failed,
+                       progress=not args.no_progress)  # fmt: skip
+    output = sweep_output(result, out)
+    (out / "report.md").write_text(output.markdown)
+    s = result.stats
+    print(f"{spec.name}: {s['n_ok']} ok, {s['n_failed']} failed, {s['n_missing']} missing of "
+          f"{s['n_points']} points ({s['computed']} computed, {s['reused']} reused) in "
+          f"{s['wall_time_s']:.1f} s; store {out}/ (sweep.nc, report.md)")  # fmt: skip
+    return 0 if s["n_missing"] == 0 else 1
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="swimopt",
@@ -137,6 +154,21 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quick", action="store_true")
     p.add_argument("--no-progress", action="store_true")
     p.set_defaults(func=_cmd_report)
+
+    p = sub.add_parser("sweep", help="run a sweep problem file on Dask")
+    p.add_argument("file", help="a problem file of kind sweep")
+    p.add_argument(
+        "--scheduler", help="address of a running Dask scheduler (default: a local cluster)"
+    )
+    p.add_argument(
+        "--workers", type=int, help="worker processes of the local cluster (default: CPUs)"
+    )
+    p.add_argument("--resume", action="store_true", help="keep the finished points in --out")
+    p.add_argument("--retry-failed", action="store_true", help="with --resume: rerun failed points")
+    p.add_argument("--out", help="the store (default runs/<name>)")
+    p.add_argument("--quick", action="store_true", help="the quick grid, quick points")
+    p.add_argument("--no-progress", action="store_true")
+    p.set_defaults(func=_cmd_sweep)
 
     p = sub.add_parser("identify", help="identify a surrogate sleigh from a marker CSV")
     p.add_argument("data", help="CSV: time, front x, front y, rear x, rear y")
