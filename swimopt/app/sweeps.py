@@ -63,6 +63,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import dask
+import netCDF4  # noqa: F401  (the store's backend: imported before the first commit)
 import numpy as np
 import xarray as xr
 from distributed import Client, LocalCluster, as_completed
@@ -398,6 +400,13 @@ def _execute(point: PointFunction, problem: Problem, quick: bool, index: int) ->
 
 # ---------------------------------------------------------------------------------------------
 # The store
+def _local_io():
+    """xarray's file locks in this process only: with a distributed client open, xarray would
+    take a distributed lock through the scheduler for every file (seconds on a loaded machine);
+    the store has a single writer, so a local lock is enough."""
+    return dask.config.set(scheduler="synchronous")
+
+
 def _point_file(out_dir: Path, index: int) -> Path:
     return out_dir / "points" / f"p{index:06d}.nc"
 
@@ -414,7 +423,8 @@ def _commit(out_dir: Path, record: dict) -> bool:
     fd, tmp = tempfile.mkstemp(prefix=f".p{index:06d}.", suffix=".tmp", dir=final.parent)
     os.close(fd)
     try:
-        xr.Dataset(data, attrs=attrs).to_netcdf(tmp)
+        with _local_io():
+            xr.Dataset(data, attrs=attrs).to_netcdf(tmp)
         try:
             os.link(tmp, final)  # atomic and refuses to replace: the first commit wins
         except FileExistsError:
@@ -473,7 +483,7 @@ def _prepare_store(out_dir: Path, manifest: dict, *, resume: bool, retry_failed:
     for f in points.glob("p*.nc"):
         index = int(f.stem[1:])
         if retry_failed:
-            with xr.open_dataset(f) as ds:
+            with _local_io(), xr.open_dataset(f) as ds:
                 failed = ds.attrs.get("status") != "ok"
             if failed:
                 f.unlink()
@@ -502,7 +512,7 @@ def open_sweep(out_dir: str | Path) -> xr.Dataset:
     wall = np.full(shape, np.nan)
     variables: dict[str, tuple[tuple[str, ...], np.ndarray]] = {}
     for f in sorted((out_dir / "points").glob("p*.nc")):
-        with xr.open_dataset(f) as p:
+        with _local_io(), xr.open_dataset(f) as p:
             p.load()
         ijk = np.unravel_index(int(p.attrs["index"]), shape)
         for k in meta:
@@ -580,7 +590,8 @@ class SweepResult:
         d = Path(directory)
         d.mkdir(parents=True, exist_ok=True)
         tmp = d / ".sweep.nc.tmp"
-        self.dataset.to_netcdf(tmp)
+        with _local_io():
+            self.dataset.to_netcdf(tmp)
         os.replace(tmp, d / "sweep.nc")
         (d / "sweep_stats.json").write_text(json.dumps(self.stats, indent=2, default=repr))
         return d

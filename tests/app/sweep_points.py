@@ -81,7 +81,7 @@ def read_log(log):
     with open(log) as f:
         for line in f:
             parts = line.split()
-            if len(parts) >= 5:
+            if line.endswith("\n") and len(parts) >= 5:
                 tag = parts[5] if len(parts) > 5 else ""
                 rows.append(
                     (parts[0], parts[1], int(parts[2]), float(parts[3]), float(parts[4]), tag)

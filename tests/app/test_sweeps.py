@@ -126,7 +126,9 @@ def _reference(spec) -> dict[str, np.ndarray]:
 
 def _commits(out: Path) -> list[tuple[int, str, str, str]]:
     lines = (out / "commits.log").read_text().split("\n")
-    return [(int(a), s, att, w) for a, s, att, w, _ in (ln.split() for ln in lines if ln)]
+    # a line being written may be incomplete: only whole lines count
+    rows = [ln.split() for ln in lines[:-1]]
+    return [(int(r[0]), r[1], r[2], r[3]) for r in rows if len(r) == 5]
 
 
 def _check_against_reference(ds: xr.Dataset, spec) -> None:
@@ -138,6 +140,7 @@ def _check_against_reference(ds: xr.Dataset, spec) -> None:
     assert (ds["status"].values == "ok").all()
 
 
+@pytest.mark.slow
 def test_killed_worker_every_point_computed_exactly_once_in_the_store(own_cluster, tmp_path):
     """A worker killed while it computes a point: the scheduler reruns that point on the other
     worker, the store holds every point exactly once, with the serial run's numbers."""
@@ -148,26 +151,35 @@ def test_killed_worker_every_point_computed_exactly_once_in_the_store(own_cluste
     killed = {}
 
     def killer():
-        # kill the victim once two points are committed and it is inside a computation
+        # kill the victim once a point is committed and it is inside a computation
         deadline = time.monotonic() + 120
         while time.monotonic() < deadline:
-            rows = read_log(log)
+            time.sleep(0.02)
+            try:
+                rows = read_log(log)
+            except (ValueError, IndexError):  # a line being written
+                continue
             starts = {r[1]: r for r in rows if r[0] == "start" and r[2] == victim.pid}
             ends = {r[1] for r in rows if r[0] == "end"}
             busy = [r for k, r in starts.items() if k not in ends]
             n_commits = len(_commits(out)) if (out / "commits.log").exists() else 0
-            if busy and n_commits >= 2:
+            if busy and n_commits >= 1:
                 victim.send_signal(signal.SIGKILL)
                 killed["point"] = (busy[0][3], busy[0][4])
                 return
-            time.sleep(0.02)
 
-    t = threading.Thread(target=killer, daemon=True)
+    def guarded():
+        try:
+            killer()
+        except Exception as exc:
+            killed["error"] = repr(exc)
+
+    t = threading.Thread(target=guarded, daemon=True)
     t.start()
-    point = partial(hb_point, delay=0.8, log=str(log))
+    point = partial(hb_point, delay=2.5, log=str(log))
     result = run_sweep(spec, out, client=own_cluster["client"], point=point, progress=False)
     t.join(timeout=5)
-    assert "point" in killed, "the worker was not killed mid-sweep"
+    assert "point" in killed, f"the worker was not killed mid-sweep: {killed}"
     victim.wait(timeout=10)
 
     # the store: every point once, each commit a distinct point, all ok
