@@ -24,6 +24,7 @@ KINDS: dict[str, str] = {
     "turn_comparison": "swimopt.runners.turn_comparison",
     "foil": "swimopt.runners.foil",
     "foil_pipeline": "swimopt.runners.foil_pipeline",
+    "foil_identify": "swimopt.app.foil_identify",
     "sweep": "swimopt.app.sweeps",
 }
 

@@ -1,0 +1,220 @@
+"""Kind ``foil_identify``: one free-swimming foil identified by a surrogate sleigh (paper, Sect. 5,
+eq. (39), Fig. 12), the base problem of the foil sweep (``problems/foil_sweep.toml``).
+
+The foil (the ``[foil_identify]`` swimmer keys, as in kind ``foil``) swims from rest under
+``[forcing]``; :func:`swimopt.pipeline.identify_foil` fits its limit cycle, identifies the
+surrogate by the QP (39) and simulates the surrogate under the same torque. ``run`` writes the
+identification and Fig. 12; ``sweep_point`` returns the numbers of one point of a sweep (no
+files); ``sweep_report`` draws the maps of a sweep over ``forcing.A`` x ``forcing.Omega``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .._validation import check_int
+from ..errors import InvalidParameterError
+from ..runners.base import RunOutput, pyplot, run_folder, save_figure
+from ..runners.base import settings_from_table as _from_table
+from ..runners.foil import Settings as FoilSettings
+from ..runners.foil import spectrum, swimmer_from_settings
+
+KIND = "foil_identify"
+#: The limit-cycle harmonics reported per point: amplitudes of k Omega, k = 0..6.
+HARMONICS = 7
+
+
+@dataclass(frozen=True, kw_only=True)
+class Settings(FoilSettings):
+    """Settings of a ``foil_identify`` problem: the swimmer keys of kind ``foil`` and
+
+    Parameters
+    ----------
+    slip, weights
+        The surrogate's constraint and the row weights of (39), as in
+        :func:`swimopt.pipeline.identify_foil`.
+    quick_n_panels, quick_fit_periods
+        Panels and fitted periods of the quick run (with ``quick_periods`` periods): a coarse,
+        short run for quick sweeps.
+    """
+
+    slip: str = "te"
+    weights: str = "speed"
+    quick_n_panels: int = 32
+    quick_fit_periods: int = 2
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if self.slip not in ("te", "none"):
+            raise InvalidParameterError("slip", self.slip, "'te' or 'none'")
+        if self.weights not in ("speed", "paper", "unit"):
+            raise InvalidParameterError("weights", self.weights, "'speed', 'paper' or 'unit'")
+        object.__setattr__(
+            self, "quick_n_panels", check_int("quick_n_panels", self.quick_n_panels, low=16)
+        )
+        object.__setattr__(
+            self,
+            "quick_fit_periods",
+            check_int("quick_fit_periods", self.quick_fit_periods, low=2,
+                      high=self.quick_periods - 2),
+        )  # fmt: skip
+
+
+def settings_from_table(table: dict, path: str) -> Settings:
+    return _from_table(Settings, table, path, KIND)
+
+
+def _identify(problem, *, quick: bool, out_dir: Path | None = None, resume: bool = False,
+              progress: bool = False):  # fmt: skip
+    from ..pipeline import identify_foil
+
+    s: Settings = problem.settings
+    if problem.forcing is None:
+        raise InvalidParameterError("problem", problem.name, "a problem with a [forcing] table")
+    sw = swimmer_from_settings(dataclasses.replace(s, n_panels=s.quick_n_panels) if quick else s)
+    tag = "_quick" if quick else ""
+    return identify_foil(sw, problem.forcing.A, problem.forcing.Omega,
+                         periods=s.quick_periods if quick else s.periods,
+                         fit_periods=s.quick_fit_periods if quick else s.fit_periods,
+                         harmonics=s.harmonics, slip=s.slip, weights=s.weights,
+                         steps_per_period=s.steps_per_period,
+                         checkpoint_dir=out_dir / f"checkpoints{tag}" if out_dir else None,
+                         checkpoint_every=s.checkpoint_every if out_dir else None,
+                         resume=resume, progress=progress)  # fmt: skip
+
+
+def point_values(ident) -> dict:
+    """The numbers of one identification: speeds, limit-cycle harmonics, surrogate, errors."""
+    L = ident.run.chord
+    f, lc = ident.fit, ident.limit_cycle
+    sp = spectrum(ident.run, periods=1)
+    slip_a, slip_b = (float(np.atleast_1d(v)[0]) for v in (f.slip.A_y, f.slip.B_y))
+    return {
+        "foil_mean_speed_bl_per_s": ident.foil_mean_speed / L,
+        "sleigh_mean_speed_bl_per_s": ident.sleigh_mean_speed / L,
+        "speed_error": ident.speed_error,
+        "orbit_mismatch": ident.orbit_mismatch,
+        "u_c": lc.u_c, "A_x": lc.A_x, "B_x": lc.B_x, "A_w": lc.A_w, "B_w": lc.B_w,
+        "u_x_harmonics_bl_per_s": (("harmonic",), sp["u_x"][:HARMONICS] / L),
+        "omega_harmonics": (("harmonic",), sp["omega"][:HARMONICS]),
+        "m": f.m, "b": f.b, "c": f.c, "alpha": f.alpha, "I": f.I,
+        "slip_A_y": slip_a, "slip_B_y": slip_b, "slip_amplitude": math.hypot(slip_a, slip_b),
+        "fit_relative_residual": f.relative_residual,
+        "fit_drift": float(lc.stats.get("drift", np.nan)),
+        "foil_orbit_repeatability": ident.run.orbit_repeatability(),
+        "foil_wall_time_s": float(ident.run.stats.get("wall_time_s", np.nan)),
+    }  # fmt: skip
+
+
+def sweep_point(problem, *, quick: bool = False) -> dict:
+    """One point of a sweep: the identification's numbers (no files, no progress)."""
+    return point_values(_identify(problem, quick=quick))
+
+
+def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True,
+        resume: bool = False) -> RunOutput:  # fmt: skip
+    out_dir = run_folder(problem, out_dir, needs=("forcing",))
+    ident = _identify(problem, quick=quick, out_dir=out_dir, resume=resume or
+                      problem.settings.resume, progress=progress)  # fmt: skip
+    ident.save(out_dir / "identification")
+    figures = {"fig12_identification": save_figure(ident.plot(), out_dir / "fig12.png")}
+    values = point_values(ident)
+    summary = {k: (v[1].tolist() if isinstance(v, tuple) else v) for k, v in values.items()}
+    (out_dir / "summary_foil_identify.json").write_text(json.dumps(summary, indent=2))
+    md = (
+        f"### Foil identification ({'quick' if quick else 'full'})\n\n"
+        f"A = {problem.forcing.A:g} N, f = {problem.forcing.Omega / 2 / math.pi:g} Hz: foil "
+        f"{values['foil_mean_speed_bl_per_s']:.4f} BL/s, surrogate "
+        f"{values['sleigh_mean_speed_bl_per_s']:.4f} BL/s ({100 * values['speed_error']:+.3f}%);"
+        f" m = {values['m']:.4g}, b = {values['b']:.4g}, c = {values['c']:.4g}, alpha = "
+        f"{values['alpha']:.4g}, slip amplitude {values['slip_amplitude']:.3g} m/s.\n"
+    )
+    return RunOutput(summary=summary, figures=figures, markdown=md)
+
+
+MAP_PANELS = (
+    ("foil_mean_speed_bl_per_s", "foil mean speed [BL/s]"),
+    ("speed_error", "surrogate speed error [%]"),
+    ("orbit_mismatch", "limit-cycle mismatch [%]"),
+    ("m", "m [kg/m]"),
+    ("b", "b [m]"),
+    ("c", "c [N s/m^2]"),
+    ("alpha", "alpha [kg m]"),
+    ("slip_amplitude", "slip amplitude [m/s]"),
+    ("u_x_2Omega", "u_x at 2 Omega [BL/s]"),
+    ("omega_Omega", "omega at Omega [deg/s]"),
+)
+
+
+def _map_data(ds, name: str) -> np.ndarray:
+    if name == "u_x_2Omega":
+        return ds["u_x_harmonics_bl_per_s"].isel(harmonic=2).values
+    if name == "omega_Omega":
+        return np.degrees(ds["omega_harmonics"].isel(harmonic=1).values)
+    v = ds[name].values
+    return 100 * v if name in ("speed_error", "orbit_mismatch") else v
+
+
+def plot_maps(ds):
+    """Maps over (A, f) of the quantities of :data:`MAP_PANELS`; returns the figure."""
+    plt = pyplot()
+    A = ds["forcing_A"].values
+    f = ds["forcing_Omega"].values / (2 * math.pi)
+    fig, axs = plt.subplots(2, 5, figsize=(19, 7), constrained_layout=True)
+    for ax, (name, label) in zip(axs.flat, MAP_PANELS, strict=True):
+        z = _map_data(ds, name)
+        mesh = ax.pcolormesh(f, A, z, shading="nearest", cmap="viridis")
+        fig.colorbar(mesh, ax=ax)
+        for i in range(len(A)):
+            for j in range(len(f)):
+                if np.isfinite(z[i, j]):
+                    ax.text(f[j], A[i], f"{z[i, j]:.3g}", ha="center", va="center", fontsize=7,
+                            color="w")  # fmt: skip
+        ax.set_title(label, fontsize=10)
+        ax.set_xlabel("f [Hz]")
+        ax.set_ylabel("A [N]")
+    fig.suptitle("Free-swimming foil over (A, f): limit cycle and surrogate sleigh (39)")
+    return fig
+
+
+def sweep_report(ds, out_dir: Path) -> tuple[dict[str, Path], str]:
+    """The report section of a foil sweep over ``forcing.A`` x ``forcing.Omega``: the map
+    figure (written into ``out_dir``) and a markdown snippet with the ranges."""
+    if tuple(ds["status"].dims) != ("forcing_A", "forcing_Omega"):
+        raise InvalidParameterError("sweep", tuple(ds["status"].dims),
+                                    "a grid over forcing.A x forcing.Omega")  # fmt: skip
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    ok = ds["status"].values == "ok"
+    n, nf = int(ok.sum()), int((ds["status"].values == "failed").sum())
+    figures = {}
+    if n:
+        figures["foil_sweep_maps"] = save_figure(plot_maps(ds), out_dir / "foil_sweep_maps.png")
+
+    def rng(name, scale=1.0):
+        if not n:
+            return "n/a"
+        v = scale * _map_data(ds, name)[ok]
+        return f"{v.min():.4g} to {v.max():.4g}"
+
+    A = ds["forcing_A"].values
+    f = ds["forcing_Omega"].values / (2 * math.pi)
+    md = (
+        f"#### Foil sweep: {len(A)} x {len(f)} grid, A = {A.min():g}-{A.max():g} N, "
+        f"f = {f.min():.3g}-{f.max():.3g} Hz\n\n"
+        f"{n} points identified, {nf} failed. Foil mean speed {rng('foil_mean_speed_bl_per_s')}"
+        f" BL/s; surrogate speed error {rng('speed_error')} %; limit-cycle mismatch "
+        f"{rng('orbit_mismatch')} %; surrogate m {rng('m')} kg/m, b {rng('b')} m, c {rng('c')} "
+        f"N s/m^2, alpha {rng('alpha')} kg m, slip amplitude {rng('slip_amplitude')} m/s.\n\n"
+        + (f"![foil sweep maps]({figures['foil_sweep_maps'].name})\n" if figures else "")
+    )
+    errors = sorted({e for e in ds["error"].values.ravel() if e})
+    if errors:
+        md += "\nFailed points: " + "; ".join(errors[:5]) + "\n"
+    return figures, md
