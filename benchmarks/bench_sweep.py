@@ -25,7 +25,7 @@ PROBLEM = Path(__file__).resolve().parent.parent / "problems" / "foil_sweep.toml
 
 
 def _warm() -> int:
-    import swimopt.app.foil_identify
+    import swimopt.app.runners.foil_identify
     import swimopt.pipeline  # noqa: F401
 
     return os.getpid()

@@ -72,10 +72,10 @@ from tqdm.auto import tqdm
 
 from .._validation import check_int
 from ..errors import InvalidParameterError, ProblemFileError, SwimoptError
-from ..problems import Problem, default_problems_dir, load_problem
-from ..runners import runner_for
-from ..runners.base import RunOutput
 from ..sleigh.params import SleighParams
+from .problems import Problem, default_problems_dir, load_problem
+from .runners import runner_for
+from .runners.base import RunOutput
 
 __all__ = [
     "KIND",

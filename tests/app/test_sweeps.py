@@ -339,7 +339,7 @@ def _bad_base(tmp_path) -> Path:
 def test_cli_sweep_against_a_scheduler(cluster, tmp_path):
     """``swimopt sweep FILE --scheduler ADDRESS --out DIR`` (kind limit_cycle points through
     the default point function: the kind's run, summary flattened) and ``--resume``."""
-    from swimopt.cli import main
+    from swimopt.app.cli import main
 
     path = _sweep_file(tmp_path, '"forcing.A" = [0.5, 1.0]')
     out = tmp_path / "cli"

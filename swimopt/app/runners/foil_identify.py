@@ -18,12 +18,13 @@ from pathlib import Path
 
 import numpy as np
 
-from .._validation import check_int
-from ..errors import InvalidParameterError
-from ..runners.base import RunOutput, pyplot, run_folder, save_figure
-from ..runners.base import settings_from_table as _from_table
-from ..runners.foil import Settings as FoilSettings
-from ..runners.foil import spectrum, swimmer_from_settings
+from ..._validation import check_int
+from ...errors import InvalidParameterError
+from ...foil.analysis import spectrum
+from .base import RunOutput, pyplot, run_folder, save_figure
+from .base import settings_from_table as _from_table
+from .foil import Settings as FoilSettings
+from .foil import swimmer_from_settings
 
 KIND = "foil_identify"
 #: The limit-cycle harmonics reported per point: amplitudes of k Omega, k = 0..6.
@@ -72,7 +73,7 @@ def settings_from_table(table: dict, path: str) -> Settings:
 
 def _identify(problem, *, quick: bool, out_dir: Path | None = None, resume: bool = False,
               progress: bool = False):  # fmt: skip
-    from ..pipeline import identify_foil
+    from ...pipeline import identify_foil
 
     s: Settings = problem.settings
     if problem.forcing is None:
