@@ -3,18 +3,20 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
 import xarray as xr
 
-from swimopt.app.problems import PROBLEMS_DIR
 from swimopt.app.runners.foil_identify import sweep_report
 from swimopt.app.sweeps import load_sweep, run_sweep, sweep_spec
 from swimopt.errors import ProblemFileError
 from swimopt.foil import joukowski_foil
 from swimopt.foil.free_swimming import FreeSwimmer
 from swimopt.pipeline import identify_foil
+
+PROBLEMS_DIR = Path(__file__).resolve().parents[2] / "problems"
 
 
 def test_foil_sweep_problem_files():

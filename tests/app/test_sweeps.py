@@ -267,6 +267,8 @@ def test_failed_point_is_recorded_and_the_sweep_goes_on(cluster, tmp_path):
                        progress=False)  # fmt: skip
     ds = result.dataset
     assert result.stats["n_failed"] == 2 and result.stats["n_ok"] == 6
+    fig = result.plot("u_c")
+    assert fig.axes[0].get_title() == "failing: u_c"
     bad = ds.sel(forcing_A=1.5)
     assert (bad["status"].values == "failed").all()
     assert all("ConvergenceError" in e and "test failure" in e for e in bad["error"].values)
