@@ -151,7 +151,7 @@ def test_killed_worker_every_point_computed_exactly_once_in_the_store(own_cluste
     killed = {}
 
     def killer():
-        # kill the victim once a point is committed and it is inside a computation
+        # kill the victim once a point is finished and the victim is inside a computation
         deadline = time.monotonic() + 120
         while time.monotonic() < deadline:
             time.sleep(0.02)
@@ -162,8 +162,8 @@ def test_killed_worker_every_point_computed_exactly_once_in_the_store(own_cluste
             starts = {r[1]: r for r in rows if r[0] == "start" and r[2] == victim.pid}
             ends = {r[1] for r in rows if r[0] == "end"}
             busy = [r for k, r in starts.items() if k not in ends]
-            n_commits = len(_commits(out)) if (out / "commits.log").exists() else 0
-            if busy and n_commits >= 1:
+            # mid-sweep: some point finished (its commit may lag on a loaded machine)
+            if busy and any(r[0] == "end" for r in rows):
                 victim.send_signal(signal.SIGKILL)
                 killed["point"] = (busy[0][3], busy[0][4])
                 return
@@ -176,7 +176,7 @@ def test_killed_worker_every_point_computed_exactly_once_in_the_store(own_cluste
 
     t = threading.Thread(target=guarded, daemon=True)
     t.start()
-    point = partial(hb_point, delay=2.5, log=str(log))
+    point = partial(hb_point, delay=3.0, log=str(log))
     result = run_sweep(spec, out, client=own_cluster["client"], point=point, progress=False)
     t.join(timeout=5)
     assert "point" in killed, f"the worker was not killed mid-sweep: {killed}"
