@@ -46,11 +46,11 @@ def timed_sweep(spec, n_workers: int) -> float:
 def main() -> None:
     argparse.ArgumentParser(description=__doc__.split("\n")[0]).parse_args()
     spec = load_sweep(PROBLEM, quick=True)
-    t2 = timed_sweep(spec, 2)
-    t1 = timed_sweep(spec, 1)
     print(f"quick foil sweep, {spec.n_points} points ({' x '.join(map(str, spec.shape))})")
+    t2 = timed_sweep(spec, 2)
+    print(f"  2 workers: {t2:8.1f} s", flush=True)
+    t1 = timed_sweep(spec, 1)
     print(f"  1 worker : {t1:8.1f} s (baseline)")
-    print(f"  2 workers: {t2:8.1f} s")
     print(f"  ratio 2/1: {t2 / t1:8.3f} (acceptance <= 0.6; ideal for 9 equal points 5/9 = 0.556)")
     print(f"  load average at the end: {os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs")
 
