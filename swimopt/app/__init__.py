@@ -7,7 +7,8 @@ Everything that runs problems and writes folders lives here; the library below
 * :mod:`.runners`: one runner per problem kind, and the registry of kinds;
 * :mod:`.reports`: the one report writer (``run``, ``reproduce``, Floquet, identification);
 * :mod:`.plotting`: the matplotlib backend and figure files;
-* :mod:`.cli`: the ``swimopt`` command.
+* :mod:`.cli`: the ``swimopt`` command;
+* :mod:`.sweeps`: grids of problems on Dask (the only module that imports Dask).
 """
 
 from __future__ import annotations
