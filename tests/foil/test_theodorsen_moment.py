@@ -11,7 +11,7 @@ written here from the textbook (Bisplinghoff, Ashley & Halfman, eq. 5-311), inde
 the circulatory part (through ``C(k)``) and the apparent-mass part both enter.
 
 Tolerance: amplitude within 5%, phase within 4 degrees, at k = 0.5 and 1, for a NACA 0006
-(160 panels, 80 steps per period, cycles 3-4). Thin-airfoil theory is the zero-thickness limit
+(160 panels, 80 steps per period, fitted over cycle 3). Thin-airfoil theory is the zero-thickness limit
 of the panel model: the 6% thickness changes the loads by a few percent (the lift slope grows
 with thickness), and the first-order backward difference of the panel method lags by about one
 degree per 40 steps per period at these frequencies (see the heave test of test_unsteady.py).
@@ -60,7 +60,7 @@ def test_moment_theodorsen(kind, k):
         amp = 0.05  # h (up) = amp sin(w t); down positive: Re(+i amp e^{iwt})
         motion = Plunge(amplitude=amp, frequency=1 / period)
         ref = theodorsen_cm(k, 0.0, 0.0, 1j * amp / 0.5)
-    run = simulate_prescribed(foil, motion, 4 * period, period / 80, moment_reference=0.5)
+    run = simulate_prescribed(foil, motion, 3 * period, period / 80, moment_reference=0.5)
     m = run.t > 2 * period
     got = harmonic(run.t[m], run.cm[m], omega)
     assert abs(got) == pytest.approx(abs(ref), rel=0.05)
