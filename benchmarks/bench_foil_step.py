@@ -1,13 +1,20 @@
 """Benchmark: one unsteady panel-method step with 100 panels and 300 wake vortices.
 
-Baseline (named, run in the same process): ``loop_step``, a straightforward Python-loop
-implementation of the same Basu-Hancock step (the same equations, the same precomputed LU
-factors, loops over panels and vortices with ``cmath``), which is what a peer Python code does.
-The two must agree to round-off, which is checked before timing.
+Two baselines, run in the same process on the same state (same panels, same vortices):
 
-Prints the time per step of both, their ratio, and the peak memory (tracemalloc) of the
-vectorized step. The step is timed as ``simulate_prescribed`` calls it: the wake-panel
-iteration starts from the extrapolation of the last two panels.
+* ``numpy_step`` (the fair one): the textbook direct method as a careful user writes it with
+  numpy, as in the published Python implementations of the scheme (e.g. ubem2d): body
+  influence matrices and their LU factors built once, every velocity evaluation vectorized over
+  panels and targets with numpy's complex arithmetic (``np.log`` of the complex ratio), the
+  wake summed directly in O(K^2), two LU solves per wake-panel iteration;
+* ``loop_step``: a per-element Python loop (``cmath``, loops over panels and vortices) written
+  for this benchmark, with the same equations and LU factors. It is not any peer code; it
+  shows what vectorization alone buys.
+
+All three must give the same loads (force, moment, bound vortex density, vortex velocities), to
+round-off, which is checked before timing. Prints the time per step of each, both ratios, and
+the peak memory (tracemalloc) of the swimopt step. The step is timed as ``simulate_prescribed``
+calls it: the wake-panel iteration starts from the extrapolation of the last two panels.
 Run: ``python benchmarks/bench_foil_step.py [--repeats R]``.
 """
 
@@ -171,6 +178,102 @@ def loop_step(solver: PanelSolver, state: FlowState, kin, dt: float):
     return force_b * cmath.exp(1j * kin.theta), moment, gamma, v_all, cw_te
 
 
+def _np_panel_vel(z, nodes, sigma, gamma):
+    """Velocity at points ``z`` (M,) of all panels, vectorized: an (M, N) complex log matrix."""
+    z = np.atleast_1d(z)[:, None]
+    a, b = nodes[None, :-1], nodes[None, 1:]
+    e = (b - a) / np.abs(b - a)
+    lg = np.log((z - a) / (z - b))
+    return np.sum(e * (sigma + 1j * gamma) * np.conj(lg), axis=1) / TWO_PI
+
+
+def _np_vort_vel(z, zs, gs, delta):
+    """Gaussian-core vortex velocity at ``z`` (M,) of vortices ``zs`` (K,): (M, K) at once."""
+    d = np.atleast_1d(z)[:, None] - zs[None, :]
+    r2 = np.abs(d) ** 2
+    with np.errstate(divide="ignore", invalid="ignore"):
+        k = np.where(r2 > 0, 1j * d * (1 - np.exp(-r2 / delta**2)) / (TWO_PI * r2), 0)
+    return k @ gs
+
+
+def _np_wake_panel(z, zte, wp):
+    """Velocity at ``z`` of a unit-density vortex panel from ``zte`` to ``zte + wp``."""
+    e = wp / abs(wp)
+    return 1j * np.conj(np.conj(e) * np.log((z - zte) / (z - zte - wp))) / TWO_PI
+
+
+def numpy_step(solver: PanelSolver, state: FlowState, kin, dt: float):
+    """The same step as :meth:`PanelSolver.advance`, vectorized with numpy (the fair baseline)."""
+    from scipy.linalg import lu_solve
+
+    zc, tan, nrm, lengths = solver.zc, solver.tan, solver.nrm, solver.lengths
+    nodes, delta, zte = solver.znodes, solver.core_radius, solver.z_te
+    At, Bt, Bn = solver.infl.At, solver.infl.Bt, solver.infl.Bn
+    kw, kws = solver.kutta_weights, solver.kutta_weights_src
+    zwb = kin.to_body(state.wake_z + dt * state.wake_velocity)
+    gw = state.wake_gamma
+    if np.any(solver.foil.contains(zwb)):
+        raise RuntimeError("vortex in body")
+    cw = _np_vort_vel(zc, zwb, gw, delta)
+    cw_ray = _np_vort_vel(solver.ray_z, zwb, gw, delta)
+    vb = kin.point_velocity(zc)
+    vbn, vbt = (vb * np.conj(nrm)).real, (vb * np.conj(tan)).real
+    cn, ct = (cw * np.conj(nrm)).real, (cw * np.conj(tan)).real
+    L, g_prev = solver.perimeter, state.gamma
+    vb2_jump = 0.5 * (abs(vb[-1]) ** 2 - abs(vb[0]) ** 2)
+    b_vec = lu_solve(solver.infl.lu, Bn)
+    a_vec = lu_solve(solver.infl.lu, vbn - cn)
+    wp = state.wake_panel
+    for _ in range(solver.max_iterations):
+        Wc = _np_wake_panel(zc, zte, wp)
+        Wn, Wt = (Wc * np.conj(nrm)).real, (Wc * np.conj(tan)).real
+        w_vec = lu_solve(solver.infl.lu, Wn)
+        f = L / abs(wp)
+        fg = f * g_prev
+        s0, s1 = a_vec - fg * w_vec, -b_vec + f * w_vec
+        v0, v1 = fg * Wt + ct, Bt - f * Wt
+        u0, u1 = At @ s0 + v0, At @ s1 + v1
+        D0, D1 = kws @ s0 + kw @ v0, kws @ s1 + kw @ v1
+        q1 = (u0[0] - vbt[0], u1[0])
+        qN = (u0[-1] - vbt[-1], u1[-1])
+        qa = 0.5 * (qN[1] ** 2 - q1[1] ** 2)
+        qb = qN[0] * qN[1] - q1[0] * q1[1] + D1 / dt
+        qc = 0.5 * (qN[0] ** 2 - q1[0] ** 2) - vb2_jump + (D0 - state.kutta_jump) / dt
+        gamma, _ = solver._kutta_root(qa, qb, qc, q1, qN, g_prev)
+        gamma_w = -f * (gamma - g_prev)
+        sigma = s0 + gamma * s1
+        zm = zte + 0.5 * wp
+        vm = _np_panel_vel(zm, nodes, sigma, gamma)[0] + _np_vort_vel(zm, zwb, gw, delta)[0]
+        wp_new = (vm - kin.point_velocity(zm)) * dt
+        if abs(wp_new - wp) <= solver.tolerance * abs(wp_new):
+            break
+        wp = wp_new
+    u_vort = ct + gamma * Bt + gamma_w * Wt
+    q = At @ sigma + u_vort - vbt
+    v_ray = _np_panel_vel(solver.ray_z, nodes, np.zeros(nodes.size - 1), gamma) + cw_ray
+    v_ray += gamma_w * _np_wake_panel(solver.ray_z, zte, wp)
+    phi_ref = -np.sum(solver.ray_w * (v_ray * np.conj(solver.ray_n)).real)
+    phi = solver.Phi @ sigma + solver.P @ u_vort + phi_ref
+    p = -solver.density * ((phi - state.phi) / dt + 0.5 * q**2 - 0.5 * np.abs(vb) ** 2)
+    f_pan = -p * lengths * nrm
+    force_b, moment = np.sum(f_pan), np.sum((np.conj(zc) * f_pan).imag)
+    z_new = zte + 0.5 * wp
+    zb_all = np.append(zwb, z_new)
+    gw_all = np.append(gw, gamma_w * abs(wp))
+    v_all = _np_vort_vel(zb_all, zb_all, gw_all, delta) + _np_panel_vel(zb_all, nodes, sigma, gamma)
+    return force_b * np.exp(1j * kin.theta), moment, gamma, v_all
+
+
+def _agreement(ref_loads, ref_state, kin, force, moment, gamma, v_all) -> float:
+    v_ref = ref_state.wake_velocity * np.exp(-1j * kin.theta)
+    return max(
+        abs(force - ref_loads.force) / abs(ref_loads.force),
+        abs(moment - ref_loads.moment) / abs(ref_loads.moment),
+        abs(gamma - ref_state.gamma) / abs(ref_state.gamma),
+        float(np.max(np.abs(np.asarray(v_all) - v_ref)) / np.max(np.abs(v_ref))),
+    )
+
+
 def _best_of(fn, repeats: int, number: int) -> float:
     best = math.inf
     for _ in range(repeats):
@@ -199,18 +302,13 @@ def main(repeats: int = 5) -> dict:
     state = replace(state, wake_panel=2 * state.wake_panel - wp_prev)
 
     new_state, loads = solver.advance(state, kin, dt)
-    f_loop, m_loop, g_loop, v_loop, _ = loop_step(solver, state, kin, dt)
-    agree = max(
-        abs(f_loop - loads.force) / abs(loads.force),
-        abs(m_loop - loads.moment) / abs(loads.moment),
-        abs(g_loop - new_state.gamma) / abs(new_state.gamma),
-        float(
-            np.max(np.abs(np.asarray(v_loop) - new_state.wake_velocity * np.exp(-1j * kin.theta)))
-            / np.max(np.abs(new_state.wake_velocity))
-        ),
-    )
+    agree = _agreement(loads, new_state, kin, *loop_step(solver, state, kin, dt)[:4])
+    agree_np = _agreement(loads, new_state, kin, *numpy_step(solver, state, kin, dt))
+    if max(agree, agree_np) > 1e-8:
+        raise RuntimeError(f"the baselines disagree with the solver: {agree:.2e}, {agree_np:.2e}")
     t_vec = _best_of(lambda: solver.advance(state, kin, dt), repeats, 20)
-    t_loop = _best_of(lambda: loop_step(solver, state, kin, dt), max(1, repeats // 2), 1)
+    t_np = _best_of(lambda: numpy_step(solver, state, kin, dt), repeats, 5)
+    t_loop = _best_of(lambda: loop_step(solver, state, kin, dt), repeats, 1)
     tracemalloc.start()
     solver.advance(state, kin, dt)
     _, peak = tracemalloc.get_traced_memory()
@@ -219,17 +317,27 @@ def main(repeats: int = 5) -> dict:
         "n_panels": foil.n_panels,
         "n_vortices": state.n_vortices,
         "vectorized_ms_per_step": 1e3 * t_vec,
+        "numpy_direct_baseline_ms_per_step": 1e3 * t_np,
         "python_loop_baseline_ms_per_step": 1e3 * t_loop,
+        "speedup_vs_numpy_direct_baseline": t_np / t_vec,
         "speedup_vs_loop_baseline": t_loop / t_vec,
-        "agreement_loop_vs_vectorized": agree,
+        "agreement_numpy_vs_swimopt": agree_np,
+        "agreement_loop_vs_swimopt": agree,
         "wake_iterations": loads.iterations,
         "peak_memory_MiB_vectorized_step": peak / 2**20,
     }
-    print("foil step: 100 panels, 300 wake vortices (best of repeats)")
-    print(f"  vectorized step      {out['vectorized_ms_per_step']:8.3f} ms")
-    print(f"  Python-loop baseline {out['python_loop_baseline_ms_per_step']:8.1f} ms")
-    print(f"  ratio loop/vectorized {out['speedup_vs_loop_baseline']:7.1f}x")
-    print(f"  agreement (relative)  {agree:.2e}; wake-panel iterations {loads.iterations}")
+    print(f"foil step: 100 panels, 300 wake vortices (best of {repeats} for each)")
+    print(f"  swimopt step (PanelSolver.advance)       {out['vectorized_ms_per_step']:8.3f} ms")
+    print(f"  baseline: numpy textbook direct method   {1e3 * t_np:8.3f} ms")
+    print(f"  baseline: per-element Python loop (here) {1e3 * t_loop:8.1f} ms")
+    print(f"  RATIO numpy direct / swimopt  {t_np / t_vec:7.1f}x  (the fair baseline)")
+    print(
+        f"  RATIO Python loop / swimopt   {t_loop / t_vec:7.1f}x  (a loop written for this bench)"
+    )
+    print(
+        f"  agreement with swimopt (relative): numpy {agree_np:.2e}, loop {agree:.2e}; "
+        f"wake-panel iterations {loads.iterations}"
+    )
     print(f"  peak memory of a step {out['peak_memory_MiB_vectorized_step']:.2f} MiB")
     return out
 
