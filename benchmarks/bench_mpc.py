@@ -11,6 +11,11 @@ previous plan). Both are timed in this process on the same snapshots of a closed
 run; both solutions are scored by one independent numpy rollout of the cost
 (``mpc_objective``).
 
+python-control runs twice on each snapshot: with SLSQP tightened (``ftol = 1e-12``, so that it
+reaches the optimum: with its default absolute ``ftol = 1e-6`` it can stop at the warm start
+when the cost is small) and with its DEFAULTS (what a user gets out of the box; faster, at the
+cost it reaches, printed beside it). Both ratios are printed.
+
 Run: ``python benchmarks/bench_mpc.py [--snapshots 3]``.
 """
 
@@ -142,7 +147,7 @@ def main(snapshots: int = 3) -> dict:
         if solver == "ipopt":
             snapshots_ipopt = snaps
     # --- 2. the same problems, python-control vs ours, same warm start
-    ours, theirs, mpc_iosys, costs = [], [], [], []
+    ours, theirs, theirs_default, mpc_iosys, costs = [], [], [], [], []
     for state, hist, w_prev, lam_g, lam_x in snapshots_ipopt:
         mine = MPCController(
             params, A=A, Omega=1.0, v_ref=0.2, schedule=schedule, slip=slip, tau_max=tau_max
@@ -175,6 +180,18 @@ def main(snapshots: int = 3) -> dict:
                 minimize_options=SLSQP_OPTIONS,
             )
             theirs.append(time.perf_counter() - t0)
+            t0 = time.perf_counter()
+            res_def = opt.solve_ocp(
+                sys,
+                timepts,
+                z0,
+                cost,
+                cons,
+                terminal_cost=terminal,
+                initial_guess=guess_pc[None, :],
+                print_summary=False,
+            )
+            theirs_default.append(time.perf_counter() - t0)
             ctrl = opt.create_mpc_iosystem(
                 sys, timepts, cost, cons, terminal_cost=terminal, minimize_options=SLSQP_OPTIONS
             )
@@ -184,6 +201,7 @@ def main(snapshots: int = 3) -> dict:
             ctrl.updfcn(0.0, np.append(prev, prev[-1]), z0, {})
             mpc_iosys.append(time.perf_counter() - t0)
         U_pc = np.asarray(res.inputs).ravel()[: U_ours.size]
+        U_def = np.asarray(res_def.inputs).ravel()[: U_ours.size]
         fresh = MPCController(
             params, A=A, Omega=1.0, v_ref=0.2, schedule=schedule, slip=slip, tau_max=tau_max
         )
@@ -195,6 +213,8 @@ def main(snapshots: int = 3) -> dict:
                 bool(res.success),
                 float(U_ours[0]),
                 float(U_pc[0]),
+                mpc_objective(fresh, state, U_def),
+                bool(res_def.success),
             )
         )
     med_ours_cl = results["ipopt"]["median_ms"]
@@ -202,6 +222,9 @@ def main(snapshots: int = 3) -> dict:
     results["snapshots"] = {
         "ours_same_warm_start_ms": [1e3 * x for x in ours],
         "solve_ocp_ms": [1e3 * x for x in theirs],
+        "solve_ocp_default_ms": [1e3 * x for x in theirs_default],
+        "cost_solve_ocp_default": [c[5] for c in costs],
+        "solve_ocp_default_success": [c[6] for c in costs],
         "create_mpc_iosystem_step_ms": [1e3 * x for x in mpc_iosys],
         "cost_ours_vs_solve_ocp": [(c[0], c[1]) for c in costs],
         "solve_ocp_success": [c[2] for c in costs],
@@ -211,6 +234,9 @@ def main(snapshots: int = 3) -> dict:
     per = np.asarray(theirs) / np.asarray(ours)
     results["ratio_solve_ocp_vs_ours_same_snapshot"] = float(np.median(per))
     results["ratio_solve_ocp_vs_ours_same_snapshot_min"] = float(np.min(per))
+    per_def = np.asarray(theirs_default) / np.asarray(ours)
+    results["ratio_solve_ocp_default_vs_ours_same_snapshot"] = float(np.median(per_def))
+    results["ratio_solve_ocp_default_vs_ours_same_snapshot_min"] = float(np.min(per_def))
     results["ratio_create_mpc_iosystem_vs_closed_loop_median"] = (
         float(np.median(mpc_iosys) * 1e3) / med_ours_cl
     )
@@ -243,18 +269,25 @@ if __name__ == "__main__":
     ):
         co, cp = sn["cost_ours_vs_solve_ocp"][i]
         print(
-            f"snapshot {i}: ours {a:.2f} ms, solve_ocp {b:.0f} ms, create_mpc_iosystem step "
-            f"{c:.0f} ms; cost ours {co:.6g} vs python-control {cp:.6g} "
-            f"(success {sn['solve_ocp_success'][i]})"
+            f"snapshot {i}: ours {a:.2f} ms, solve_ocp {b:.0f} ms (ftol 1e-12), "
+            f"{sn['solve_ocp_default_ms'][i]:.0f} ms (defaults), create_mpc_iosystem step "
+            f"{c:.0f} ms; cost ours {co:.6g} vs python-control {cp:.6g} (ftol 1e-12), "
+            f"{sn['cost_solve_ocp_default'][i]:.6g} (defaults) "
+            f"(success {sn['solve_ocp_success'][i]}, {sn['solve_ocp_default_success'][i]})"
         )
     print(
         f"ratio solve_ocp / MPC closed-loop median step: "
         f"{r['ratio_solve_ocp_vs_closed_loop_median']:.0f}x"
     )
     print(
-        f"ratio solve_ocp / MPC on the same snapshots, each warm-started: median "
+        f"ratio solve_ocp (ftol 1e-12) / MPC on the same snapshots, each warm-started: median "
         f"{r['ratio_solve_ocp_vs_ours_same_snapshot']:.0f}x, min "
         f"{r['ratio_solve_ocp_vs_ours_same_snapshot_min']:.0f}x"
+    )
+    print(
+        f"ratio solve_ocp with its DEFAULTS / MPC on the same snapshots: median "
+        f"{r['ratio_solve_ocp_default_vs_ours_same_snapshot']:.0f}x, min "
+        f"{r['ratio_solve_ocp_default_vs_ours_same_snapshot_min']:.0f}x"
     )
     print(
         f"ratio create_mpc_iosystem step / MPC closed-loop median step: "
