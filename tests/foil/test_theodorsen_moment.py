@@ -13,9 +13,10 @@ the circulatory part (through ``C(k)``) and the apparent-mass part both enter.
 Tolerance: amplitude within 5%, phase within 4 degrees, at k = 0.5 and 1, for a NACA 0006 (160
 panels, 80 steps per period, fitted over cycle 3). Thin-airfoil theory is the zero-thickness
 limit of the panel model: the 6% thickness changes the loads by a few percent (the lift slope
-grows with thickness), and the first-order backward difference of the panel method lags by about
-one degree per 40 steps per period at these frequencies (see the heave test of
-test_unsteady.py).
+grows with thickness), and the first-order backward difference of d(phi)/dt adds a phase lag of
+a few degrees at 80 steps per period (in heave 3.5 degrees on the lift, see the PanelSolver
+docstring); the heave test of test_unsteady.py allows 5% and 5 degrees on the lift for the same
+reasons.
 Measured: pitch -1.0% / +1.0 deg (k = 0.5), -3.4% / +1.7 deg (k = 1); plunge -0.1% / +1.0 deg,
 0.0% / +2.8 deg.
 """
