@@ -41,7 +41,7 @@ def mean_speed_last_period(t, X, Y, theta):
 
 def scipy_run(method: str, rtol: float, periods: int) -> tuple[float, float]:
     """``(wall time s, mean speed)`` of solve_ivp with a Python right-hand side."""
-    rhs = SleighModel(P, SLIP, TORQUE.Omega).numpy_rhs(TORQUE)
+    rhs = SleighModel(P, slip=SLIP, Omega=TORQUE.Omega).numpy_rhs(TORQUE)
     t_end = periods * T
     t_eval = np.linspace(t_end - T, t_end, 257)
     start = time.perf_counter()

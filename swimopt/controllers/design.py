@@ -36,6 +36,8 @@ import numpy as np
 
 from .._validation import check_int, check_positive, check_real
 from ..errors import InvalidParameterError
+from ..periodic.limit_cycle import LimitCycle
+from ..periodic.tracking import amplitude_for_speed
 from ..sleigh.params import SleighParams, Slip, require
 from .heading import HeadingSchedule, IntegralHeading
 from .mpc import MPCController
@@ -43,6 +45,7 @@ from .saturation import TorqueLimit
 
 __all__ = [
     "IntegralGainDesign",
+    "TurnDesign",
     "averaged_heading_damping",
     "averaged_heading_loop",
     "design_turn",
@@ -51,6 +54,20 @@ __all__ = [
 
 CRITERIA = ("phase_margin", "settling")
 METHODS = ("integral", "mpc")
+#: the keywords of MPCController that design_turn passes through (the rest it sets itself)
+MPC_OPTIONS = (
+    "horizon_periods",
+    "substeps",
+    "rotor_inertia",
+    "rotor_speed_max",
+    "weights",
+    "preview",
+    "solver",
+    "max_iter",
+    "max_failures",
+    "solver_options",
+    "jit",
+)
 
 
 def averaged_heading_damping(limit_cycle) -> float:
@@ -62,18 +79,33 @@ def averaged_heading_damping(limit_cycle) -> float:
     return P.m * P.b * limit_cycle.u_c + P.m * P.b**2 * cm * W2 / (Om**2 + cm**2)
 
 
-def averaged_heading_loop(limit_cycle, K_I: float, *, samples_per_period: int = 32):
+def _model(limit_cycle, damping, inertia) -> tuple[float, float]:
+    """``(D, alpha)`` of the averaged model: the sleigh's, or the given (identified) ones."""
+    D = averaged_heading_damping(limit_cycle) if damping is None else damping
+    alpha = limit_cycle.params.alpha if inertia is None else inertia
+    return check_positive("damping", D), check_positive("inertia", alpha)
+
+
+def averaged_heading_loop(
+    limit_cycle,
+    K_I: float,
+    *,
+    samples_per_period: int = 32,
+    damping: float | None = None,
+    inertia: float | None = None,
+):
     """The discrete open loop ``L(z) = C(z) G(z)`` of the law (19) on the averaged model.
 
     Returns ``(L, G)``: python-control transfer functions with ``dt = T/N``; ``G`` maps
     the held bias torque to the mean heading, ``C`` is the trapezoidal window of (19).
+    ``damping`` and ``inertia`` replace the model's ``D`` and ``alpha`` (e.g. identified
+    on the plant, :mod:`swimopt.steering`); default: the sleigh's.
     """
     import control
 
     N = check_int("samples_per_period", samples_per_period, low=4, high=512)
     K_I = check_real("K_I", K_I, low=0.0)
-    alpha = limit_cycle.params.alpha
-    D = averaged_heading_damping(limit_cycle)
+    D, alpha = _model(limit_cycle, damping, inertia)
     h = 2 * math.pi / limit_cycle.Omega / N
     G = control.c2d(control.tf([1.0], [alpha, D, 0.0]), h, method="zoh")
     fir = np.ones(N + 1)
@@ -82,10 +114,13 @@ def averaged_heading_loop(limit_cycle, K_I: float, *, samples_per_period: int = 
     return C * G, G
 
 
-def _analyse(limit_cycle, K_I, N, step_deg, band_deg, t_end, *, margins=True, response=True):
+def _analyse(limit_cycle, K_I, N, step_deg, band_deg, t_end, *, margins=True, response=True,
+             damping=None, inertia=None):  # fmt: skip
     import control
 
-    L, _ = averaged_heading_loop(limit_cycle, K_I, samples_per_period=N)
+    L, _ = averaged_heading_loop(
+        limit_cycle, K_I, samples_per_period=N, damping=damping, inertia=inertia
+    )
     gm = pm = wcp = float("nan")
     if margins:
         with warnings.catch_warnings():
@@ -228,6 +263,8 @@ def integral_gain(
     samples_per_period: int = 32,
     step_deg: float = 90.0,
     band_deg: float = 2.0,
+    damping: float | None = None,
+    inertia: float | None = None,
 ) -> IntegralGainDesign:
     """Choose ``K_I`` of eq. (19) on the averaged heading model (python-control).
 
@@ -247,6 +284,9 @@ def integral_gain(
         Samples per period of the law (as in :class:`IntegralHeading`), in [4, 512].
     step_deg, band_deg
         The step and the band of the settling time [deg], > 0.
+    damping, inertia
+        ``D``, ``alpha`` of the model in place of the sleigh's, e.g. identified on the plant
+        (:func:`swimopt.steering.steering_integral_gain`).
 
     Returns
     -------
@@ -265,15 +305,14 @@ def integral_gain(
         raise InvalidParameterError(
             "limit_cycle.u_c", limit_cycle.u_c, "> 0 (a sleigh swimming forward)"
         )
-    D = averaged_heading_damping(limit_cycle)
+    D, alpha = _model(limit_cycle, damping, inertia)
     T = 2 * math.pi / limit_cycle.Omega
-    alpha = limit_cycle.params.alpha
-    t_end = 40 * T + 40 * alpha / D
+    t_end, model = 40 * T + 40 * alpha / D, {"damping": D, "inertia": alpha}
     # natural gain unit: the crossover of the window-free, lag-free loop at 1/T
     K_unit = D / T**2
 
     def pm_of(K):
-        return _analyse(limit_cycle, K, N, step_deg, band_deg, t_end, response=False)[
+        return _analyse(limit_cycle, K, N, step_deg, band_deg, t_end, response=False, **model)[
             "phase_margin_deg"
         ]
 
@@ -295,7 +334,9 @@ def integral_gain(
     else:
         grid = K_unit * np.logspace(-2, 1, 31)
         times = [
-            _analyse(limit_cycle, k, N, step_deg, band_deg, t_end, margins=False)["settling_time"]
+            _analyse(limit_cycle, k, N, step_deg, band_deg, t_end, margins=False, **model)[
+                "settling_time"
+            ]
             for k in grid
         ]
         i = int(np.argmin(times))
@@ -306,11 +347,13 @@ def integral_gain(
         lo, hi = grid[max(i - 1, 0)], grid[min(i + 1, grid.size - 1)]
         fine = np.geomspace(lo, hi, 21)
         times = [
-            _analyse(limit_cycle, k, N, step_deg, band_deg, t_end, margins=False)["settling_time"]
+            _analyse(limit_cycle, k, N, step_deg, band_deg, t_end, margins=False, **model)[
+                "settling_time"
+            ]
             for k in fine
         ]
         K = float(fine[int(np.argmin(times))])
-    a = _analyse(limit_cycle, K, N, step_deg, band_deg, t_end)
+    a = _analyse(limit_cycle, K, N, step_deg, band_deg, t_end, **model)
     h = T / N
     return IntegralGainDesign(
         K_I=float(K),
@@ -334,12 +377,54 @@ def integral_gain(
     )
 
 
+@dataclass(frozen=True)
+class TurnDesign:
+    """A ready turning controller with what it was designed from (:func:`design_turn`).
+
+    Attributes
+    ----------
+    controller
+        The torque law: :class:`IntegralHeading`, :class:`TorqueLimit` around it (a
+        ``tau_max`` was given), or :class:`MPCController`.
+    method
+        ``"integral"`` or ``"mpc"``.
+    limit_cycle
+        The speed-tracking limit cycle: its amplitude is the feedforward ``A``.
+    gain
+        The :class:`IntegralGainDesign` of ``K_I`` (integral law), else ``None``.
+    """
+
+    controller: IntegralHeading | TorqueLimit | MPCController
+    method: str
+    limit_cycle: LimitCycle
+    gain: IntegralGainDesign | None = None
+
+    @property
+    def A(self) -> float:
+        """The feedforward (speed-tracking) amplitude [torque]."""
+        return float(self.limit_cycle.torque.A)
+
+    @property
+    def K_I(self) -> float | None:
+        """The integral gain, or ``None`` for MPC."""
+        return None if self.gain is None else self.gain.K_I
+
+    def to_dict(self) -> dict:
+        return {
+            "method": self.method,
+            "A": self.A,
+            "K_I": self.K_I,
+            "limit_cycle": self.limit_cycle.to_dict(),
+            "gain": None if self.gain is None else self.gain.to_dict(),
+        }
+
+
 def design_turn(
     params: SleighParams,
     v_ref: float,
-    Omega: float,
     heading_schedule: HeadingSchedule | float,
     *,
+    Omega: float,
     method: str = "integral",
     tau_max: float | None = None,
     slip: Slip | None = None,
@@ -348,7 +433,7 @@ def design_turn(
     phase_margin: float = 60.0,
     samples_per_period: int | None = None,
     **mpc_options,
-):
+) -> TurnDesign:
     """A ready controller that swims at mean speed ``v_ref`` along a heading schedule.
 
     Parameters
@@ -382,9 +467,9 @@ def design_turn(
 
     Returns
     -------
-    IntegralHeading | TorqueLimit | MPCController
-        With attributes ``limit_cycle`` (the speed-tracking orbit) and, for the
-        integral law, ``design`` (the :class:`IntegralGainDesign`).
+    TurnDesign
+        The controller (``.controller``), the speed-tracking orbit (``.limit_cycle``)
+        and, for the integral law, the gain design (``.gain``).
 
     Raises
     ------
@@ -394,8 +479,6 @@ def design_turn(
     InfeasibleTargetError
         When ``v_ref`` is out of reach at ``Omega``.
     """
-    from ..periodic.tracking import amplitude_for_speed
-
     require("params", params, SleighParams)
     if method not in METHODS:
         raise InvalidParameterError("method", method, f"one of {METHODS}")
@@ -403,6 +486,9 @@ def design_turn(
         raise InvalidParameterError(
             "mpc_options", sorted(mpc_options), "empty for method='integral'"
         )
+    unknown = sorted(set(mpc_options) - set(MPC_OPTIONS))
+    if unknown:
+        raise InvalidParameterError("mpc_options", unknown, f"keywords among {MPC_OPTIONS}")
     v_ref = check_positive("v_ref", v_ref)
     Omega = check_positive("Omega", Omega)
     if not isinstance(heading_schedule, HeadingSchedule):
@@ -411,7 +497,7 @@ def design_turn(
         )
     if tau_max is not None:
         tau_max = check_positive("tau_max", tau_max)
-    lc = amplitude_for_speed(params, v_ref, Omega, slip=slip, harmonics=harmonics)
+    lc = amplitude_for_speed(params, v_ref, Omega=Omega, slip=slip, harmonics=harmonics)
     A = float(lc.torque.A)
     if method == "integral":
         N = 32 if samples_per_period is None else samples_per_period
@@ -425,18 +511,15 @@ def design_turn(
             lc, criterion=criterion, phase_margin=phase_margin, samples_per_period=N
         )
         ctrl = IntegralHeading(
-            A=A, Omega=Omega, K_I=design.K_I, schedule=heading_schedule, samples_per_period=N
+            lc.torque, K_I=design.K_I, schedule=heading_schedule, samples_per_period=N
         )
-        ctrl.design = design
-        ctrl.limit_cycle = lc
         if tau_max is not None:
             ctrl = TorqueLimit(ctrl, tau_max)
-        return ctrl
+        return TurnDesign(controller=ctrl, method=method, limit_cycle=lc, gain=design)
     N = 8 if samples_per_period is None else samples_per_period
     ctrl = MPCController(
         params,
-        A=A,
-        Omega=Omega,
+        lc.torque,
         v_ref=v_ref,
         schedule=heading_schedule,
         slip=slip,
@@ -444,5 +527,4 @@ def design_turn(
         samples_per_period=N,
         **mpc_options,
     )
-    ctrl.limit_cycle = lc
-    return ctrl
+    return TurnDesign(controller=ctrl, method=method, limit_cycle=lc)

@@ -3,7 +3,6 @@ schedule (Fig. 3 of the paper: mean speed 0.2, a 90 degree turn)."""
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -15,6 +14,8 @@ from ...controllers import HeadingSchedule, IntegralHeading
 from ...controllers.design import integral_gain
 from ...periodic.tracking import amplitude_for_speed
 from ...sleigh import simulate
+from ...torque import CosineTorque
+from ..io import write_json
 from .base import Comparison, RunOutput, pyplot, run_folder, save_figure
 from .base import settings_from_table as _from_table
 
@@ -88,15 +89,14 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) -
     s: Settings = problem.settings
     out_dir = run_folder(problem, out_dir)
     P, slip, Omega = problem.sleigh, problem.slip, problem.forcing.Omega
-    lc = amplitude_for_speed(P, s.v_ref, Omega, slip=slip, harmonics=s.harmonics)
+    lc = amplitude_for_speed(P, s.v_ref, slip=slip, harmonics=s.harmonics, Omega=Omega)
     if s.K_I is None:
         turn = abs(s.headings[-1][1] - s.headings[-2][1]) if len(s.headings) > 1 else 90.0
         K_I = integral_gain(lc, samples_per_period=s.samples_per_period, step_deg=turn).K_I
     else:
         K_I = s.K_I
     ctrl = IntegralHeading(
-        A=lc.torque.A,
-        Omega=Omega,
+        CosineTorque(A=lc.torque.A, Omega=Omega),
         K_I=K_I,
         schedule=s.schedule,
         samples_per_period=s.samples_per_period,
@@ -164,7 +164,7 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) -
         "peak_abs_tau_I": float(np.max(np.abs(traj.tau_feedback))),
         "wall_time_s": traj.stats["wall_time_s"],
     }
-    (out_dir / "summary.json").write_text(json.dumps(summary, indent=2))
+    write_json(out_dir / "summary.json", summary)
     designed = " (designed on the averaged heading model)" if s.K_I is None else ""
     md = (
         f"Speed tracking gives A = {lc.torque.A:.6f} for v_ref = {s.v_ref:g} at "
