@@ -176,7 +176,7 @@ class ParameterLayout:
             out[name] = vector[a] if b == a + 1 else vector[a:b]
         return ParameterFields(out)
 
-    def symbol(self, name: str = "p", kind: type = ca.SX) -> Any:
+    def symbol(self, name: str = "p", kind: type[ca.SX] | type[ca.MX] = ca.SX) -> Any:
         """A symbolic column of this layout's size (``ca.SX`` or ``ca.MX``)."""
         return kind.sym(name, self.size)
 

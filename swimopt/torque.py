@@ -122,8 +122,12 @@ class Controller(Protocol):
         never changes (open loop).
     """
 
-    Omega: float
-    sample_time: float | None
+    # read-only protocol members, so frozen dataclasses (OpenLoop) conform too
+    @property
+    def Omega(self) -> float: ...
+
+    @property
+    def sample_time(self) -> float | None: ...
 
     def reset(self) -> None:
         """Forget all history, ready for a new run from ``t = 0``."""

@@ -261,7 +261,8 @@ def _system(N: int, d: int, heading: bool, scheme: str, with_ipopt: bool = False
     outs = mapped(Xall, Zall, t_all * hh, ca.repmat(p, 1, N))
     wX = ca.horzcat(*[w[Xi[k].tolist()] for k in range(N)])
     wZ = ca.horzcat(*[w[Zi[k].reshape(-1).tolist()] for k in range(N)])
-    blocks_sx = ca.Function("blocks_inner", [Xall, Zall, p], outs)
+    # the stubs type a multi-output call as one SX; it returns the list of outputs
+    blocks_sx = ca.Function("blocks_inner", [Xall, Zall, p], outs)  # type: ignore[call-overload]
     blocks = ca.Function("colloc_blocks", [w, p], blocks_sx(wX, wZ, p))
 
     ipopt = None
@@ -438,7 +439,9 @@ class PeriodicOrbit:
         """``|mu_trivial - 1|`` for the heading system: an accuracy indicator."""
         if not self.heading:
             raise AttributeError("the trivial multiplier exists only with heading=True")
-        return float(abs(split_trivial(self.multipliers, True)[1] - 1.0))
+        trivial = split_trivial(self.multipliers, True)[1]
+        assert trivial is not None  # heading=True always splits off the trivial multiplier
+        return float(abs(trivial - 1.0))
 
     @property
     def spectral_radius(self) -> float:
@@ -651,6 +654,7 @@ def _solve_system(discretization, w0, p, tol, *, solver: str, robust: bool):
         w, status, iters, res = _newton(system, w0, p, tol)
     if solver == "ipopt" or (status != "converged" and robust):
         system = _system(*discretization, True)
+        assert system.ipopt is not None  # built with with_ipopt=True
         sol = system.ipopt.solve(x0=w0, p=p, lbg=0, ubg=0)
         status, iters, w = sol.return_status, sol.iterations, sol.x
         if np.all(np.isfinite(w)):
@@ -805,7 +809,7 @@ def _start(guess, params, torque, slip, N, d, heading, scheme) -> np.ndarray:
         else:  # integrate omega of the guess (trapezoid on the mesh: a start only)
             theta = _integrate_omega(guess, t_g)
     n = 3 if heading else 2
-    vals = st if not heading else np.column_stack([st, theta])
+    vals = st if not heading else np.column_stack([st, theta])  # type: ignore[list-item]  # theta is set above whenever heading
     vals = vals.reshape(N, d + 1, n)
     w = np.zeros(size)
     w[Xi] = vals[:, 0, :]

@@ -32,11 +32,11 @@ def split_trivial(multipliers: np.ndarray, heading: bool) -> tuple[np.ndarray, c
 
 def multiplier_distance(a: np.ndarray, b: np.ndarray) -> float:
     """Max distance between two multiplier sets matched greedily (nearest pairs)."""
-    a, b = list(np.asarray(a, complex)), list(np.asarray(b, complex))
-    if len(a) != len(b):
-        raise InvalidParameterError("multipliers", (len(a), len(b)), "sets of equal size")
+    xs, ys = list(np.asarray(a, complex)), list(np.asarray(b, complex))
+    if len(xs) != len(ys):
+        raise InvalidParameterError("multipliers", (len(xs), len(ys)), "sets of equal size")
     worst = 0.0
-    for x in a:
-        j = int(np.argmin([abs(x - y) for y in b]))
-        worst = max(worst, abs(x - b.pop(j)))
+    for x in xs:
+        j = int(np.argmin([abs(x - y) for y in ys]))
+        worst = max(worst, abs(x - ys.pop(j)))
     return float(worst)

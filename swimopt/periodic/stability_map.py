@@ -31,7 +31,7 @@ import os
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from tqdm.auto import tqdm
@@ -96,7 +96,7 @@ class StabilityMap:
         ds = self.dataset
         ok = ds["converged"].values
         rho = ds["spectral_radius"].values[ok]
-        out = {
+        out: dict[str, Any] = {
             "points": self.n_points,
             "converged": self.n_converged,
             "wall_time_s": self.wall_time_s,
@@ -219,10 +219,10 @@ def bifurcation_flags(mu: np.ndarray, ok: np.ndarray) -> dict[str, np.ndarray]:
         n = ok.shape[axis]
         if n < 2:
             continue
-        a = [slice(None)] * ok.ndim
-        b = [slice(None)] * ok.ndim
-        a[axis], b[axis] = slice(0, n - 1), slice(1, n)
-        a, b = tuple(a), tuple(b)
+        a_list = [slice(None)] * ok.ndim
+        b_list = [slice(None)] * ok.ndim
+        a_list[axis], b_list[axis] = slice(0, n - 1), slice(1, n)
+        a, b = tuple(a_list), tuple(b_list)
         both = ok[a] & ok[b]
         crossings = {
             "fold": (np.sign(r_plus[a]) != np.sign(r_plus[b]))
@@ -410,7 +410,7 @@ def _dataset(params, slip, S_arr, A_arr, W_arr, arrays, attrs) -> xr.Dataset:
     # the slowest decay rate [1/time]: log(rho) / T, comparable across frequencies
     exponent = np.log(arrays["spectral_radius"]) * W_arr[None, :, None] / (2.0 * np.pi)
     dims = ("slip_scale", "Omega", "A")
-    data = {
+    data: dict[str, tuple[tuple[str, ...], Any]] = {
         name: (dims, arrays[name])
         for name in (
             "converged",

@@ -365,7 +365,7 @@ def simulate_batch(
             )
         if np.ndim(feedback.K_I) == 1 and np.size(feedback.K_I) != n:
             raise InvalidParameterError("feedback.K_I", feedback.K_I, f"1 or {n} gains")
-        gains = np.broadcast_to(np.asarray(feedback.K_I, dtype=float), (n,))
+        gains: np.ndarray | None = np.broadcast_to(np.asarray(feedback.K_I, dtype=float), (n,))
     S0 = _initial_states(x0_rows, n)
     if feedback is None:
         gains = None

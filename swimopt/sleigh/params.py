@@ -48,8 +48,10 @@ class SleighParams:
     m: float
     b: float
     c: float
-    I: float | None = None
-    alpha: float | None = None
+    # None means "derive me from the other one"; __post_init__ always sets both to floats,
+    # so readers see ``float`` (typing both as Optional would force a None check at every use)
+    I: float = None  # type: ignore[assignment]
+    alpha: float = None  # type: ignore[assignment]
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__

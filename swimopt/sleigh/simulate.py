@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 import time as _time
 from functools import lru_cache
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -48,7 +49,12 @@ def _step_integrator(step: float, n_out: int, rtol: float, atol: float) -> ca.Fu
     q = STEP.unpack(p)
     dae = {"x": s, "p": p, "t": t, "ode": f(q.t_start + t, s, q.model)}
     grid = [step * (k + 1) / n_out for k in range(n_out)]
-    opts = {"abstol": atol, "reltol": rtol, "max_num_steps": 100000, **CVODES_OPTIONS}
+    opts: dict[str, Any] = {
+        "abstol": atol,
+        "reltol": rtol,
+        "max_num_steps": 100000,
+        **CVODES_OPTIONS,
+    }
     return ca.integrator("sleigh_step", "cvodes", dae, 0.0, grid, opts)
 
 

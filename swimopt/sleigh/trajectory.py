@@ -135,7 +135,7 @@ class Trajectory:
             "theta": self.theta[sl],
         }
 
-    def harmonics(self, max_harmonic: int = 2) -> dict[str, np.ndarray]:
+    def harmonics(self, max_harmonic: int = 2) -> dict[str, tuple[float, np.ndarray, np.ndarray]]:
         """Fourier coefficients of ``u_x`` and ``omega`` over the last whole period.
 
         Returns ``{"u_x": (a_0, [a_k], [b_k]), "omega": ...}`` with
