@@ -402,7 +402,7 @@ class TurnDesign:
     @property
     def A(self) -> float:
         """The feedforward (speed-tracking) amplitude [torque]."""
-        return float(self.limit_cycle.torque.A)
+        return float(self.limit_cycle.torque.A)  # type: ignore[union-attr]  # a design's cycle has its torque
 
     @property
     def K_I(self) -> float | None:
@@ -498,6 +498,7 @@ def design_turn(
     if tau_max is not None:
         tau_max = check_positive("tau_max", tau_max)
     lc = amplitude_for_speed(params, v_ref, Omega=Omega, slip=slip, harmonics=harmonics)
+    assert lc.torque is not None  # amplitude_for_speed returns the cycle of its torque
     A = float(lc.torque.A)
     if method == "integral":
         N = 32 if samples_per_period is None else samples_per_period
@@ -510,14 +511,14 @@ def design_turn(
         design = integral_gain(
             lc, criterion=criterion, phase_margin=phase_margin, samples_per_period=N
         )
-        ctrl = IntegralHeading(
+        ctrl: IntegralHeading | TorqueLimit = IntegralHeading(
             lc.torque, K_I=design.K_I, schedule=heading_schedule, samples_per_period=N
         )
         if tau_max is not None:
             ctrl = TorqueLimit(ctrl, tau_max)
         return TurnDesign(controller=ctrl, method=method, limit_cycle=lc, gain=design)
     N = 8 if samples_per_period is None else samples_per_period
-    ctrl = MPCController(
+    mpc_ctrl = MPCController(
         params,
         lc.torque,
         v_ref=v_ref,
@@ -527,4 +528,4 @@ def design_turn(
         samples_per_period=N,
         **mpc_options,
     )
-    return TurnDesign(controller=ctrl, method=method, limit_cycle=lc)
+    return TurnDesign(controller=mpc_ctrl, method=method, limit_cycle=lc)

@@ -554,7 +554,7 @@ class MPCController:
         if self._rotor:
             if self._h_rotor is None:
                 # the rotor starts at rest relative to the body
-                self._h_rotor = self.rotor_inertia * state.omega
+                self._h_rotor = self.rotor_inertia * state.omega  # type: ignore[operator]  # _rotor => set
             elif self._last_t is not None:
                 # dh/dt = -tau with the held torque: exact dead reckoning
                 self._h_rotor -= self._last_u * (t0 - self._last_t)
@@ -759,7 +759,10 @@ def mpc_objective(controller: MPCController, state: PlantState, U) -> float:
         raise InvalidParameterError("U", U.size, f"{c._n} moves (the horizon)")
     s = np.array([state.u_x, state.omega, state.x, state.y, state.theta])
     if c._rotor:
-        s = np.append(s, c._h_rotor if c._h_rotor is not None else c.rotor_inertia * state.omega)
+        s = np.append(
+            s,
+            c._h_rotor if c._h_rotor is not None else c.rotor_inertia * state.omega,  # type: ignore[operator]  # _rotor => set
+        )
     N = c.samples_per_period
     hist = {
         k: (list(c._hist[k]) if c._hist[k] else [v] * N)

@@ -160,7 +160,10 @@ class RobustnessResult:
             out[ctrl] = {}
             for name, values in mets.items():
                 finite = values[np.isfinite(values)]
-                row = {"n": int(values.size), "unsettled": int(values.size - finite.size)}
+                row: dict[str, float] = {
+                    "n": int(values.size),
+                    "unsettled": int(values.size - finite.size),
+                }
                 if finite.size:
                     p5, p50, p95 = np.percentile(finite, [5, 50, 95])
                     row |= {

@@ -70,6 +70,7 @@ class TorqueLimit:
             self._cmd = self.inner.command(state)
         self._k += 1
         cmd = self._cmd
+        assert cmd is not None  # set above on the first call after reset (_k == 0)
         t0, t1 = state.t, state.t + self.sample_time
         if _interval_peak(cmd, t0, t1) <= self.tau_max:
             return cmd
