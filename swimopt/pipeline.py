@@ -34,7 +34,9 @@ from .steering import SteeringResponse, steering_integral_gain
 from .torque import CosineTorque, OpenLoop
 
 if TYPE_CHECKING:  # annotations only: importing identify loads cvxpy, controllers python-control
-    from .controllers import HeadingSchedule, IntegralHeading, MPCController, TorqueLimit
+    from .controllers import HeadingSchedule, IntegralHeading
+    from .controllers.mpc import MPCController
+    from .controllers.saturation import TorqueLimit
     from .identify import SurrogateFit
     from .periodic.limit_cycle import LimitCycle
 

@@ -41,7 +41,7 @@ class InsufficientDataError(InvalidParameterError):
     """
 
 
-def _check_series(t, u_x, omega, u_y=None) -> tuple[np.ndarray, ...]:
+def _check_series(t, u_x, omega, u_y=None) -> tuple[np.ndarray | None, ...]:
     """Validate the record: 1-D, finite, same length, strictly increasing time."""
     arrays = {}
     for name, v in (("t", t), ("u_x", u_x), ("omega", omega), ("u_y", u_y)):
@@ -254,7 +254,7 @@ def fit_limit_cycle(
         )
 
     # per-period fits for the drift check
-    per_period = []
+    rows: list[np.ndarray] = []
     for p in range(periods):
         lo, hi = t_start + p * T, t_start + (p + 1) * T
         sel = (t[inside] > lo + eps) & (t[inside] <= hi + eps)
@@ -267,8 +267,8 @@ def fit_limit_cycle(
                 "sampling too sparse for the harmonics)",
             )
         zp, _, _, _ = _fit_window(layout, ph[sel], ux_w[sel], w_w[sel])
-        per_period.append(zp)
-    per_period = np.array(per_period)
+        rows.append(zp)
+    per_period = np.array(rows)
 
     z, slip_coef, ux_fit, w_fit = _fit_window(layout, ph, ux_w, w_w, uy_w)
     rms = lambda v: float(np.sqrt(np.mean(v**2)))  # noqa: E731

@@ -218,8 +218,8 @@ def load_marker_csv(path: str | Path) -> MarkerTrack:
             raise MarkerDataError(
                 "path", f"line {line}: {r}", f"at least {max(order) + 1} columns", problem="format"
             )
-        for j, col in enumerate(order):
-            cell = r[col].strip()
+        for j, icol in enumerate(order):
+            cell = r[icol].strip()
             if cell == "" or cell.lower() in ("nan", "na", "null"):
                 raise MarkerDataError(
                     COLUMNS[j],

@@ -26,6 +26,7 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -436,7 +437,7 @@ def leave_one_out(
     )
     if not isinstance(use_slip, bool):
         raise InvalidParameterError("use_slip", use_slip, "True or False")
-    kw = {"harmonics": harmonics, "use_slip": use_slip}
+    kw: dict[str, Any] = {"harmonics": harmonics, "use_slip": use_slip}
     slips = [lc.slip if use_slip else None for lc in limit_cycles]
     torques = [lc.torque for lc in limit_cycles]
     all_fit = identify_multi_gait(limit_cycles, **kw)
@@ -452,8 +453,9 @@ def leave_one_out(
         errors["reference_error"][g] = _predict(ref_fit.params, *args)
         errors["all_error"][g] = _predict(all_fit.params, *args)
     return LeaveOneOut(
-        A=np.array([t.A for t in torques]),
-        Omega=np.array([t.Omega for t in torques]),
+        # identify_surrogate above raised for any cycle without its torque
+        A=np.array([t.A for t in torques]),  # type: ignore[union-attr]
+        Omega=np.array([t.Omega for t in torques]),  # type: ignore[union-attr]
         true_speed=truth,
         reference=reference,
         all_fit=all_fit,
