@@ -151,8 +151,10 @@ class FreeSwimmer:
 
     foil: Foil
     density: float = WATER_DENSITY
-    mass: float | None = None
-    inertia: float | None = None
+    # None means "derive from density and the foil's area"; __post_init__ always sets a
+    # float, so readers see ``float``
+    mass: float = None  # type: ignore[assignment]
+    inertia: float = None  # type: ignore[assignment]
     drag_coefficient: float = 0.0
     drag_linear: float = 0.0
     core_radius: float | None = None
@@ -779,7 +781,7 @@ def simulate_free(
                        Omega=cfg.Omega, coupling=coupling)  # fmt: skip
     controller.reset()
     wall = _time.perf_counter()
-    if resume and cfg.ck_path.exists():
+    if resume and cfg.ck_path.exists():  # type: ignore[union-attr]  # resume => ck_path (checked)
         loop = _resumed_loop(cfg, controller, stepper)
     else:
         loop = _fresh_loop(cfg, controller, solver)
@@ -912,7 +914,7 @@ def _fresh_loop(cfg: _FreeSettings, controller, solver: PanelSolver) -> _Loop:
 
 def _resumed_loop(cfg: _FreeSettings, controller, stepper: _Stepper) -> _Loop:
     """From the checkpoint: the controller rebuilt by replaying its recorded samples."""
-    flow, V_prev, V_prev2, pose, k0, stepper.J, rec, samples = ckpt.load(cfg.ck_path,
+    flow, V_prev, V_prev2, pose, k0, stepper.J, rec, samples = ckpt.load(cfg.ck_path,  # type: ignore[arg-type]  # resume => ck_path
                                                                          cfg.settings)  # fmt: skip
     rec.grow(cfg.n_steps + 1)
     cmd = None

@@ -77,7 +77,7 @@ class BodyKinematics:
         for name in ("t", "x", "y", "theta", "u", "v", "omega", "du", "dv", "domega"):
             object.__setattr__(self, name, check_real(name, getattr(self, name)))
 
-    def point_velocity(self, z_body: np.ndarray) -> np.ndarray:
+    def point_velocity(self, z_body: np.ndarray | complex) -> np.ndarray:
         """Velocity (complex, body components) of body points ``z_body`` (complex, body frame)."""
         return (self.u + 1j * self.v) + 1j * self.omega * np.asarray(z_body)
 
@@ -85,7 +85,7 @@ class BodyKinematics:
         """Inertial points (complex) to body-frame coordinates."""
         return (np.asarray(z_inertial) - (self.x + 1j * self.y)) * np.exp(-1j * self.theta)
 
-    def to_inertial(self, z_body: np.ndarray) -> np.ndarray:
+    def to_inertial(self, z_body: np.ndarray | complex) -> np.ndarray:
         """Body-frame points (complex) to inertial coordinates."""
         return np.asarray(z_body) * np.exp(1j * self.theta) + (self.x + 1j * self.y)
 

@@ -595,7 +595,7 @@ class PanelSolver:
             return (
                 1.5,
                 2.0 * state.kutta_jump - 0.5 * state.kutta_jump_previous,
-                2.0 * state.phi - 0.5 * state.phi_previous,
+                2.0 * state.phi - 0.5 * state.phi_previous,  # type: ignore[operator]  # bdf2 => set
             )
         return 1.0, state.kutta_jump, state.phi
 

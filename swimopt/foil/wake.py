@@ -200,7 +200,8 @@ def wake_velocity(
     if m == 0:
         return np.zeros(np.size(targets), complex), np.zeros(0, complex)
     if use_fmm:
-        return fmm_velocity(targets, sources, gamma, delta)
+        # include_sources=True (the default): the source velocities are not None
+        return fmm_velocity(targets, sources, gamma, delta)  # type: ignore[return-value]
     targets = np.atleast_1d(np.asarray(targets, dtype=complex))
     both = direct_velocity(np.concatenate([targets, sources]), sources, gamma, delta)
     return both[: targets.size], both[targets.size :]
