@@ -35,6 +35,7 @@ negative power is counted as lost.
 from __future__ import annotations
 
 import time
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -47,7 +48,7 @@ __all__ = ["IPOPT_DEFAULTS", "SUCCESS", "_sleigh_rhs", "_solve"]
 #: The physical parameter layout of every NLP in this package.
 PHYSICAL = ("m", "b", "c", "alpha", "A_y", "B_y")
 
-IPOPT_DEFAULTS = {
+IPOPT_DEFAULTS: dict[str, Any] = {
     "ipopt.print_level": 0,
     "ipopt.sb": "yes",
     "print_time": False,

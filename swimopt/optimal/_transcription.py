@@ -287,7 +287,8 @@ def _mapped_jacobians(scheme: str, d: int, N: int) -> ca.Function:
     s0, T = ca.MX.sym("s0", 1, N), ca.MX.sym("T")
     tau, p = ca.MX.sym("tau", d, N), ca.MX.sym("p", len(PARAMS))
     out = F.map(N)(X, Z, s0, ca.DM.ones(1, N) / N, ca.repmat(T, 1, N), tau, ca.repmat(p, 1, N))
-    return ca.Function("velocity_jacobians_mapped", [X, Z, s0, T, tau, p], out)
+    # the stubs type a multi-output call as one MX; it returns the list of outputs
+    return ca.Function("velocity_jacobians_mapped", [X, Z, s0, T, tau, p], out)  # type: ignore[call-overload]
 
 
 def arc_factor(x: float) -> float:

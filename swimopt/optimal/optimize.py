@@ -6,6 +6,7 @@ from __future__ import annotations
 import itertools
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -327,7 +328,7 @@ def _cosine_grid_best(pb: GaitProblem) -> tuple[float, float]:
     v = ds["mean_speed"].values  # (A, Omega)
     if pb.objective == "max_speed":
         score = np.where(np.isfinite(v), v, -np.inf)
-        i, j = np.unravel_index(np.argmax(score), score.shape)
+        i, j = map(int, np.unravel_index(np.argmax(score), score.shape))
         return float(A[i]), float(W[j])
     # a target: on each frequency the smallest amplitude that reaches it (first branch)
     best, arg = math.inf, None
@@ -356,8 +357,8 @@ class _Guess:
     """A start: time -> state ``(u_x, omega, theta)`` on ``[0, T]``, torque, period."""
 
     T: float
-    state: object
-    torque: object
+    state: Callable[[np.ndarray], np.ndarray]
+    torque: Callable[[np.ndarray], np.ndarray]
     controls: np.ndarray | None = None
 
 

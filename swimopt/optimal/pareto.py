@@ -14,6 +14,7 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 from tqdm.auto import tqdm
@@ -22,6 +23,9 @@ from .._validation import check_array
 from ..errors import ConvergenceError, InvalidParameterError
 from ..sleigh.params import SleighParams, Slip, require
 from .optimize import optimize_gait, simulate_gait
+
+if TYPE_CHECKING:  # annotations only: xarray is imported where the dataset is built
+    import xarray as xr
 
 __all__ = ["TradeOff", "tradeoff_curves"]
 
@@ -38,7 +42,7 @@ class TradeOff:
     (the replay's), ``spectral_radius``, ``converged``.
     """
 
-    dataset: object
+    dataset: xr.Dataset
 
     def plot(self, ax=None):
         """Cost of transport against mean speed; optimized solid, cosine dashed."""

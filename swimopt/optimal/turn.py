@@ -29,6 +29,7 @@ import math
 from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -85,6 +86,8 @@ def _turn_nlp(S: _TurnStructure):
         base = off + k * (d + 1) * n + n + j * n
         return w[base : base + n]
 
+    energy: Any  # 0, then a CasADi expression
+    reg: Any
     g, lo, hi, energy, reg = [], [], [], 0, 0
     for k in range(M):
         pts = [X(k)] + [Z(k, j) for j in range(d)]
@@ -292,6 +295,7 @@ class _Cruise:
 
 def _cruise(params, slip, v_mean, Omega, n_s, d, I_r) -> _Cruise:
     lc = amplitude_for_speed(params, v_mean, Omega=Omega, slip=slip, harmonics=6)
+    assert lc.torque is not None  # amplitude_for_speed returns the cycle of its torque
     A = float(lc.torque.A)
     orbit = periodic_orbit(
         params,

@@ -22,6 +22,7 @@ import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -32,6 +33,7 @@ from ..controllers.heading import HeadingSchedule
 from ..errors import InvalidParameterError
 from ..sleigh.params import require
 from ..sleigh.simulate import simulate
+from ..torque import Controller
 from .turn import OptimalTurn
 
 __all__ = ["TurnComparison", "compare_turn"]
@@ -173,11 +175,11 @@ def compare_turn(
     T = turn.period
     t_switch, t_final = k0 * T, (k0 + k1) * T
     schedule = HeadingSchedule(times=(0.0, t_switch), headings=(0.0, turn.angle))
-    runs = {"optimal": turn.controller(t_switch)}
+    runs: dict[str, Controller] = {"optimal": turn.controller(t_switch)}
     for name in controllers:
         if name not in COMPARED:
             raise InvalidParameterError("controllers", controllers, f"names from {COMPARED}")
-        opts = {"preview": name == "mpc_preview"} if name != "integral" else {}
+        opts: dict[str, Any] = {"preview": name == "mpc_preview"} if name != "integral" else {}
         runs[name] = design_turn(
             turn.params,
             turn.v_mean,
