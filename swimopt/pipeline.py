@@ -36,6 +36,7 @@ from .torque import CosineTorque, OpenLoop
 if TYPE_CHECKING:  # annotations only: importing identify loads cvxpy, controllers python-control
     from .controllers import HeadingSchedule, IntegralHeading
     from .controllers.mpc import MPCController
+    from .controllers.design import IntegralGainDesign
     from .controllers.saturation import TorqueLimit
     from .identify import SurrogateFit
     from .periodic.limit_cycle import LimitCycle
@@ -277,6 +278,7 @@ def identify_foil(
     lc = fit_limit_cycle(run.t, run.u_x, run.omega, Omega, harmonics=harmonics,
                          periods=fit_periods, A=A, u_y=run.te_body_vy,
                          drift_tol=0.05)  # fmt: skip
+    w: np.ndarray | str  # the row weights of (39), or the name of a scaling
     if weights == "speed":
         w = np.ones(4 * harmonics + 1)
         w[1 : 2 * harmonics + 1] = 1e-3
@@ -471,6 +473,7 @@ def tracking_limit_cycle(
     for it in range(1, 51):
         sk = Slip(A_y=slip.A_y * A_k / A_ref, B_y=slip.B_y * A_k / A_ref)
         lc = amplitude_for_speed(surrogate, v_ref, Omega=Omega, slip=sk)
+        assert lc.torque is not None  # amplitude_for_speed returns the cycle of its torque
         A_new = float(lc.torque.A)
         if abs(A_new - A_k) <= 1e-10 * A_k:
             return lc, sk, it
@@ -569,6 +572,9 @@ def turn_foil(
     lc, slip, slip_iterations = tracking_limit_cycle(
         surrogate, v_ref, Omega, slip=slip, slip_reference_A=slip_reference_A
     )
+    assert lc.torque is not None  # amplitude_for_speed's cycle, with its torque
+    ctrl: IntegralHeading | TorqueLimit | MPCController
+    design: IntegralGainDesign | None
     if gain == "steering":  # the tracking orbit above, K_I on the foil's identified response
         assert steering is not None
         design = steering_integral_gain(
