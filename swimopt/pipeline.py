@@ -35,8 +35,8 @@ from .torque import CosineTorque, OpenLoop
 
 if TYPE_CHECKING:  # annotations only: importing identify loads cvxpy, controllers python-control
     from .controllers import HeadingSchedule, IntegralHeading
-    from .controllers.mpc import MPCController
     from .controllers.design import IntegralGainDesign
+    from .controllers.mpc import MPCController
     from .controllers.saturation import TorqueLimit
     from .identify import SurrogateFit
     from .periodic.limit_cycle import LimitCycle
@@ -582,7 +582,7 @@ def turn_foil(
             **{k: design_options[k] for k in ("criterion", "phase_margin") if k in design_options},
         )  # fmt: skip
         ctrl = IntegralHeading(
-            A=float(lc.torque.A), Omega=Omega, K_I=design.K_I, schedule=schedule,
+            CosineTorque(A=float(lc.torque.A), Omega=Omega), K_I=design.K_I, schedule=schedule,
             samples_per_period=samples_per_period,
         )  # fmt: skip
     else:
