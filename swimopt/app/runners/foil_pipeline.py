@@ -25,6 +25,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any, Literal
 
 from ..._validation import check_int, check_positive, check_real
 from ...errors import InvalidParameterError
@@ -203,7 +204,8 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True,
                           periods=s.quick_periods if quick else s.periods,
                           fit_periods=s.fit_periods, harmonics=s.harmonics,
                           slip_model="trailing_edge" if s.slip == "te" else "none",
-                          weights=s.weights, steps_per_period=s.steps_per_period,
+                          weights=s.weights,  # type: ignore[arg-type]  # checked in Settings
+                          steps_per_period=s.steps_per_period,
                           checkpoint_dir=out_dir / f"checkpoints_identify{tag}",
                           checkpoint_every=s.checkpoint_every, resume=resume,
                           progress=progress)  # fmt: skip
@@ -218,6 +220,7 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True,
     slip_ref = A if s.slip == "te" else None
     lc, slip_turn, _ = tracking_limit_cycle(ident.params, v_ref, Omega, slip=ident.fit.slip,
                                             slip_reference_A=slip_ref)  # fmt: skip
+    assert lc.torque is not None  # amplitude_for_speed's cycle, with its torque
     steer = _steering(sw, ident, s, float(lc.torque.A), slip_turn, out_dir, tag, quick=quick,
                       resume=resume, progress=progress)  # fmt: skip
     fig = steer["foil"].plot(label="foil")
@@ -227,6 +230,7 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True,
     g_closed = averaged_steering_gain(lc)
 
     t_turn, t_final = (s.quick_t_turn, s.quick_t_final) if quick else (s.t_turn, s.t_final)
+    cases: list[tuple[Literal["integral", "mpc"], Literal["surrogate", "steering"]]]
     cases = [("integral", "surrogate"), ("integral", "steering")]
     cases += [("mpc", "surrogate")] if (s.mpc and not quick) else []
     turns = {}
@@ -234,7 +238,7 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True,
         if method == "integral":
             crit = ((s.criterion, s.phase_margin) if gain == "surrogate"
                     else (s.steering_criterion, s.steering_phase_margin))  # fmt: skip
-            design = {"criterion": crit[0], "phase_margin": crit[1],
+            design: dict[str, Any] = {"criterion": crit[0], "phase_margin": crit[1],
                       "samples_per_period": s.samples_per_period}  # fmt: skip
             if gain == "steering":
                 design["steering"] = steer["foil"]

@@ -90,6 +90,7 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) -
     out_dir = run_folder(problem, out_dir)
     P, slip, Omega = problem.sleigh, problem.slip, problem.forcing.Omega
     lc = amplitude_for_speed(P, s.v_ref, slip=slip, harmonics=s.harmonics, Omega=Omega)
+    assert lc.torque is not None  # amplitude_for_speed returns the cycle of its torque
     if s.K_I is None:
         turn = abs(s.headings[-1][1] - s.headings[-2][1]) if len(s.headings) > 1 else 90.0
         K_I = integral_gain(lc, samples_per_period=s.samples_per_period, step_deg=turn).K_I

@@ -112,6 +112,7 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) -
     out_dir.mkdir(parents=True, exist_ok=True)
     P, slip, Omega = problem.sleigh, problem.slip, problem.forcing.Omega
     lc = amplitude_for_speed(P, s.v_ref, slip=slip, Omega=Omega)
+    assert lc.torque is not None  # amplitude_for_speed returns the cycle of its torque
     A = lc.torque.A
     t_final = min(s.quick_t_final, s.t_final) if quick else s.t_final
     schedule = s.schedule
