@@ -7,6 +7,7 @@ the matching built-in (``ValueError``, ``RuntimeError``) so generic handlers wor
 
 from __future__ import annotations
 
+import os
 from typing import Any
 
 __all__ = [
@@ -101,7 +102,7 @@ class ProblemFileError(SwimoptError, ValueError):
         What is wrong.
     """
 
-    def __init__(self, path: str, key: str, message: str) -> None:
+    def __init__(self, path: str | os.PathLike[str], key: str, message: str) -> None:
         self.path = str(path)
         self.key = key
         where = f"{self.path}: key '{key}'" if key else self.path

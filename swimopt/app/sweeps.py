@@ -58,7 +58,7 @@ import tempfile
 import time
 import tomllib
 import uuid
-from collections.abc import Callable, Iterator, Mapping, Sequence
+from collections.abc import Callable, Hashable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -234,7 +234,8 @@ def _replace_path(obj: Any, parts: list[str], value: Any, given: str) -> Any:
         else:
             drop = "alpha" if given == "I" else "I"
         return dataclasses.replace(obj, **{name: new, drop: None})
-    return dataclasses.replace(obj, **{name: new})
+    # is_dataclass narrows obj to instance-or-class; here it is an instance
+    return dataclasses.replace(obj, **{name: new})  # type: ignore[type-var]
 
 
 def _point_problem(base: Problem, values: Mapping[str, Any], where, label: str) -> Problem:
@@ -510,7 +511,8 @@ def open_sweep(out_dir: str | Path) -> xr.Dataset:
     meta = {k: np.full(shape, "" if k != "status" else "missing", dtype=object)
             for k in ("status", "error", "attempt", "worker")}  # fmt: skip
     wall = np.full(shape, np.nan)
-    variables: dict[str, tuple[tuple[str, ...], np.ndarray]] = {}
+    # keyed like xarray's data_vars (Hashable; the names are str in our netCDF files)
+    variables: dict[Hashable, tuple[tuple[Hashable, ...], np.ndarray]] = {}
     for f in sorted((out_dir / "points").glob("p*.nc")):
         with _local_io(), xr.open_dataset(f) as p:
             p.load()
@@ -530,6 +532,7 @@ def open_sweep(out_dir: str | Path) -> xr.Dataset:
                     f"variable {name}", da.shape, f"the same shape at every point {want}"
                 )
             arr[ijk] = da.values
+    data: dict[Hashable, tuple[tuple[Hashable, ...], np.ndarray]]
     data = {k: (dims, v) for k, v in meta.items()}
     data["wall_time_s"] = (dims, wall)
     data.update(variables)
@@ -569,19 +572,22 @@ class SweepResult:
         import matplotlib.pyplot as plt
 
         ds = self.dataset
-        names = [k for k, v in ds.data_vars.items() if v.dims == tuple(a.name for a in
+        # str(): xarray types the names Hashable; ours are str already
+        names = [str(k) for k, v in ds.data_vars.items() if v.dims == tuple(a.name for a in
                  self.spec.axes) and v.dtype.kind == "f" and k != "wall_time_s"]  # fmt: skip
         variable = variable or (names[0] if names else "wall_time_s")
         if variable not in ds:
-            raise InvalidParameterError("variable", variable, f"one of {sorted(ds.data_vars)}")
+            raise InvalidParameterError(
+                "variable", variable, f"one of {sorted(map(str, ds.data_vars))}"
+            )
         if len(self.spec.axes) > 2:
             raise InvalidParameterError("grid", self.spec.shape, "1 or 2 axes to plot")
         fig, ax = (ax.figure, ax) if ax is not None else plt.subplots(figsize=(5, 4))
         da = ds[variable]
         if da.ndim == 2:
-            da.plot(ax=ax)
+            da.plot(ax=ax)  # type: ignore[call-arg]  # xarray's typing of the plot accessor
         else:
-            da.plot(ax=ax, marker="o")
+            da.plot(ax=ax, marker="o")  # type: ignore[call-arg]  # (as above)
         ax.set_title(f"{self.spec.name}: {variable}")
         return fig
 
