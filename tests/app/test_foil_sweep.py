@@ -15,6 +15,7 @@ from swimopt.errors import ProblemFileError
 from swimopt.foil import joukowski_foil
 from swimopt.foil.free_swimming import FreeSwimmer
 from swimopt.pipeline import identify_foil
+from swimopt.torque import CosineTorque
 
 PROBLEMS_DIR = Path(__file__).resolve().parents[2] / "problems"
 
@@ -44,7 +45,9 @@ def test_foil_sweep_point_is_the_direct_identification(tmp_path):
     sw = FreeSwimmer(foil=foil, density=1000.0, mass=1000.0 * foil.area, drag_linear=20.0,
                      core_radius=0.05 * 0.36)  # fmt: skip
     for A in grid["forcing.A"]:
-        ref = identify_foil(sw, A, 2 * math.pi, periods=6, fit_periods=2, steps_per_period=32)
+        ref = identify_foil(
+            sw, CosineTorque(A=A, Omega=2 * math.pi), periods=6, fit_periods=2, steps_per_period=32
+        )
         got = ds.sel(forcing_A=A)
         assert got["status"].item() == "ok"
         np.testing.assert_allclose(got["foil_mean_speed_bl_per_s"].item(),

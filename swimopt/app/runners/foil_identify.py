@@ -80,10 +80,12 @@ def _identify(problem, *, quick: bool, out_dir: Path | None = None, resume: bool
         raise InvalidParameterError("problem", problem.name, "a problem with a [forcing] table")
     sw = swimmer_from_settings(dataclasses.replace(s, n_panels=s.quick_n_panels) if quick else s)
     tag = "_quick" if quick else ""
-    return identify_foil(sw, problem.forcing.A, problem.forcing.Omega,
+    return identify_foil(sw, problem.forcing,
                          periods=s.quick_periods if quick else s.periods,
                          fit_periods=s.quick_fit_periods if quick else s.fit_periods,
-                         harmonics=s.harmonics, slip=s.slip, weights=s.weights,
+                         harmonics=s.harmonics,
+                         slip_model="trailing_edge" if s.slip == "te" else "none",
+                         weights=s.weights,  # type: ignore[arg-type]  # checked in Settings
                          steps_per_period=s.steps_per_period,
                          checkpoint_dir=out_dir / f"checkpoints{tag}" if out_dir else None,
                          checkpoint_every=s.checkpoint_every if out_dir else None,
