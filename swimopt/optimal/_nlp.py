@@ -39,24 +39,19 @@ import time
 import casadi as ca
 import numpy as np
 
+from .._symbolic import NLPSolver, nlp_solver
 from ..errors import ConvergenceError
 from ..sleigh.model import pose_rhs, velocity_rhs
 
-__all__ = ["IPOPT_DEFAULTS", "SUCCESS", "_sleigh_rhs", "_solve"]
+__all__ = ["IPOPT_OPTIONS", "_nlpsol", "_sleigh_rhs", "_solve"]
 
 #: The physical parameter layout of every NLP in this package.
 PHYSICAL = ("m", "b", "c", "alpha", "A_y", "B_y")
 
-IPOPT_DEFAULTS = {
-    "ipopt.print_level": 0,
-    "ipopt.sb": "yes",
-    "print_time": False,
-    "ipopt.tol": 1e-10,
-    "ipopt.constr_viol_tol": 1e-10,
-    "ipopt.max_iter": 400,
-    "ipopt.mu_strategy": "adaptive",
-}
-SUCCESS = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+#: This package's IPOPT settings on top of the defaults of :func:`swimopt._symbolic.nlp_solver`
+#: (collocation NLPs of a few thousand unknowns: the adaptive barrier update converges in
+#: fewer iterations than the monotone default).
+IPOPT_OPTIONS = {"ipopt.mu_strategy": "adaptive"}
 
 
 def _sleigh_rhs(x, tau, u_y, du_y, phys, *, rotor_inertia=None):
@@ -94,18 +89,26 @@ def _pose_rate(x, u_y, phys):
     return dx, dy
 
 
-def _nlpsol(name: str, nlp: dict, options: dict | None = None) -> ca.Function:
-    """The package's one IPOPT constructor (defaults overridable per problem)."""
-    return ca.nlpsol(name, "ipopt", nlp, IPOPT_DEFAULTS | (options or {}))
+def _nlpsol(name: str, nlp: dict, options: dict | None = None) -> NLPSolver:
+    """This package's NLP solver: the project's one constructor, with IPOPT at tolerance
+    1e-10 and 400 iterations unless ``options`` override them."""
+    return nlp_solver(
+        name,
+        nlp,
+        tol=1e-10,
+        constr_viol_tol=1e-10,
+        max_iter=400,
+        options=IPOPT_OPTIONS | (options or {}),
+    )
 
 
-def _solve(solver: ca.Function, *, what: str, hint: str, **args) -> tuple[np.ndarray, dict]:
+def _solve(solver: NLPSolver, *, what: str, hint: str, **args) -> tuple[np.ndarray, dict]:
     """Run ``solver`` and apply the failure policy.
 
     Parameters
     ----------
     solver
-        A CasADi ``nlpsol``.
+        From :func:`_nlpsol`.
     what
         What is being solved (for the error message).
     hint
@@ -124,17 +127,19 @@ def _solve(solver: ca.Function, *, what: str, hint: str, **args) -> tuple[np.nda
         When IPOPT does not report success or the solution is not finite.
     """
     wall = time.perf_counter()
-    sol = solver(**args)
+    sol = solver.solve(**args)
     wall = time.perf_counter() - wall
-    st = solver.stats()
-    status = str(st.get("return_status", "unknown"))
-    x = np.asarray(sol["x"]).ravel()
     stats = {
-        "status": status,
-        "iterations": int(st.get("iter_count", -1)),
+        "status": sol.return_status,
+        "iterations": sol.iterations,
         "wall_time_s": wall,
-        "objective": float(sol["f"]),
+        "objective": sol.f,
     }
-    if status not in SUCCESS or not np.all(np.isfinite(x)):
-        raise ConvergenceError(what, status=f"ipopt: {status}", hint=hint, stats=stats)
-    return x, stats
+    if not sol.ok:
+        raise ConvergenceError(
+            f"{what}: {sol.status.message}",
+            status=f"ipopt: {sol.return_status}",
+            hint=hint,
+            stats=stats,
+        )
+    return sol.x, stats
