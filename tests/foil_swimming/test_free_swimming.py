@@ -16,7 +16,7 @@ import pytest
 
 from swimopt.controllers import IntegralHeading, OpenLoop
 from swimopt.errors import InvalidParameterError, SimulationError
-from swimopt.foil import joukowski_foil
+from swimopt.foil import BodyInfluence, joukowski_foil
 from swimopt.foil.free_swimming import (
     DEFAULT_TORQUE,
     FreeSwimmer,
@@ -24,6 +24,8 @@ from swimopt.foil.free_swimming import (
     default_swimmer,
     simulate_free,
 )
+from swimopt.foil.influence import panel_velocity
+from swimopt.foil.wake import direct_velocity
 
 OMEGA = 2 * math.pi
 
@@ -92,10 +94,79 @@ def test_explicit_coupling_is_unstable_for_a_neutrally_buoyant_body(swimmer, spp
 
 
 def test_kelvin_theorem_every_step(short_run):
-    # bound circulation + all shed vortices = 0 (start from rest), final state
+    """Bound circulation + the vortices shed so far = 0 (start from rest) after every step.
+
+    The vortices are shed one a step in order and keep their circulation (pushing one out of
+    the body moves it only), so the first ``n_vortices[k]`` of the final wake are those of
+    step ``k``."""
     run = short_run
-    total = run.circulation[-1] + run.wake_gamma.sum()
-    assert abs(total) < 1e-12 * max(1.0, np.abs(run.wake_gamma).sum())
+    shed = np.concatenate([[0.0], np.cumsum(run.wake_gamma)])[run.n_vortices]
+    total = run.circulation + shed
+    scale = max(1.0, np.abs(run.wake_gamma).sum())
+    assert run.n_vortices[0] == 0 and np.all(np.diff(run.n_vortices) == 1)
+    assert np.max(np.abs(total)) < 1e-12 * scale
+    assert np.max(np.abs(run.circulation)) > 1e-3  # a real test: the body sheds
+
+
+def _fluid_impulse(swimmer, run) -> complex:
+    """The vortical impulse ``P = rho sum Gamma (y, -x)`` at the end of ``run`` (inertial
+    components), from the vorticity alone: the free vortices, the body's surface sheet and the
+    rigidly rotating interior (``2 omega`` over the area).
+
+    The sheet is rebuilt here from the boundary condition, not taken from the solver: with the
+    last vortex still the wake panel it was during the step (the panel from the TE through the
+    vortex, of the vortex's circulation), the bound circulation of the record and the final body
+    velocities, the source densities solve the normal condition; the sheet's strength is the
+    jump of the tangential velocity from the rigid interior to the flow outside. The midpoint
+    rule's error in its total circulation is spread over the surface (Kelvin).
+    """
+    body = swimmer.body
+    infl = BodyInfluence.build(body)
+    e = np.exp(1j * run.theta[-1])
+    zc = complex(run.x[-1], run.y[-1])
+    zwb = (run.wake_z - zc) / e
+    mid, n, t, lengths = body.midpoints, body.normals, body.tangents, body.panel_lengths
+    z_te = body.trailing_edge
+    wp = 2 * (zwb[-1] - z_te)
+    panel = panel_velocity(mid, np.array([z_te, z_te + wp]), np.zeros(1),
+                           run.wake_gamma[-1] / abs(wp))  # fmt: skip
+    cw = direct_velocity(mid, zwb[:-1], run.wake_gamma[:-1], swimmer.core_radius) + panel
+    omega = run.omega[-1]
+    vb = complex(run.u_x[-1], run.v[-1]) + 1j * omega * mid
+    gamma = run.circulation[-1] / body.perimeter
+    rhs = (vb * np.conj(n)).real - (cw * np.conj(n)).real - gamma * infl.Bn
+    sigma = np.linalg.solve(infl.An, rhs)
+    q = infl.At @ sigma + gamma * infl.Bt + (cw * np.conj(t)).real - (vb * np.conj(t)).real
+    g = q * lengths
+    area = body.area
+    g = g - (g.sum() + 2 * omega * area + run.wake_gamma.sum()) * lengths / body.perimeter
+    vorticity_moment = np.sum(g * (mid * e + zc)) + np.sum(run.wake_gamma * run.wake_z)
+    return -1j * swimmer.density * (vorticity_moment + 2 * omega * area * zc)
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="measured: the vortical impulse of the fluid and the body momentum do not balance "
+    "the drag impulse (residual 0.6-0.9 of |int D dt| at 3 s, not decreasing with dt; the "
+    "prescribed-motion impulse cross-check of this thick foil differs by about 11% too); "
+    "open, see the h3-foil report",
+)
+def test_momentum_balance_body_plus_fluid_impulse():
+    """Linear momentum: the torque is internal, so body momentum plus fluid impulse change only
+    by the external drag, ``(m - rho A) V_c(t) + P(t) = int_0^t D dt`` from rest (Wu's
+    ``F = -dP/dt + rho A dV_c/dt`` for the fluid force with the interior counted as fluid).
+    A body 1.5 times as dense as water, so that its momentum is not cancelled by the interior's.
+    Independent of the solver's force: ``P`` from the vorticity (:func:`_fluid_impulse`), ``D``
+    from the recorded chordwise velocity."""
+    foil = joukowski_foil(epsilon=0.445, n_panels=48, chord=0.36)
+    area = FreeSwimmer(foil=foil).body.area
+    sw = FreeSwimmer(foil=foil, mass=1.5 * 1000.0 * area, drag_linear=20.0)
+    run = simulate_free(sw, OpenLoop(A=DEFAULT_TORQUE, Omega=OMEGA), 3.0, steps_per_period=32)
+    dt = run.t[1] - run.t[0]
+    drag_impulse = np.sum(sw.drag(run.u_x[1:]) * np.exp(1j * run.theta[1:])) * dt
+    v_c = complex(run.u_x[-1], run.v[-1]) * np.exp(1j * run.theta[-1])
+    balance = (sw.mass - sw.density * area) * v_c + _fluid_impulse(sw, run)
+    assert abs(balance - drag_impulse) < 0.05 * abs(drag_impulse)
 
 
 @pytest.mark.slow
