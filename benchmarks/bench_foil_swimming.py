@@ -4,14 +4,22 @@ The default swimmer (36 cm x 14 cm neutrally buoyant Joukowski foil, 64 panels, 
 period) swims from rest under the integral heading law: heading 0, a 90 degree turn at
 t = 50 s, end at t = 70 s (the paper's maneuver, Fig. 13), strongly coupled.
 
-Baseline (named, run in the same process): ``one_pass_replay``, the same 2240 steps with one
-flow solve each, replaying the body kinematics and wake panels of the coupled run (the cost of
-a prescribed-motion run of the same trajectory and wake). The ratio is the price of the strong
-coupling (flow solves per step plus the occasional finite-difference Jacobian).
+Two baselines, run in the same process on the same maneuver:
 
-Prints the wall (and CPU) time of both, their ratio, the mean flow solves per step and the
-peak resident memory (``ru_maxrss``) of the process. Acceptance: under 10 minutes, below 2 GiB.
-Run: ``python benchmarks/bench_foil_swimming.py [--t-final 70] [--panels 64]``.
+* ``coupling="legacy"`` (BEFORE): the strong coupling as it was before issue 14, every trial pass
+  of the coupling iteration a full flow step (the free vortices' mutual induction, O(K^2) or an
+  FMM, and the body's panels at every vortex, recomputed in each of the ~6 passes a step).
+  ``coupling="strong"`` (AFTER, the default) computes those convection velocities once, for
+  the accepted pass, and sums the far wake at the body through a local expansion built once a
+  step. Printed: wall and CPU time (``time.process_time``) of both, their ratios, and the result
+  differences (mean speed over the last period, final mean heading). Acceptance (issue 14):
+  AFTER at most 60 s on the 70 s maneuver, speed within 0.1%, heading within 0.1 degree.
+* ``one_pass_replay``: the same steps with one flow solve each, replaying the body kinematics
+  of the coupled run (the cost of a prescribed-motion run of the same trajectory and wake). The
+  ratio is the price of the strong coupling (``--replay``; off by default).
+
+Also the mean flow solves per step and the peak resident memory (``ru_maxrss``).
+Run: ``python benchmarks/bench_foil_swimming.py [--t-final 70] [--t-turn 50] [--panels 64]``.
 """
 
 from __future__ import annotations
@@ -50,52 +58,71 @@ def one_pass_replay(swimmer, run) -> float:
     return time.perf_counter() - wall
 
 
-def main() -> dict:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--t-final", type=float, default=70.0)
-    ap.add_argument("--t-turn", type=float, default=50.0)
-    ap.add_argument("--panels", type=int, default=64)
-    ap.add_argument("--A", type=float, default=8.0)
-    args = ap.parse_args()
-    sw = default_swimmer(n_panels=args.panels)
-    Om = 2 * math.pi
+def timed_run(sw, args, coupling: str):
+    """One maneuver: ``(run, wall s, CPU s)``."""
     ctrl = IntegralHeading(
         A=args.A,
-        Omega=Om,
+        Omega=2 * math.pi,
         K_I=0.25,
         samples_per_period=16,
         schedule=HeadingSchedule.from_degrees([(0.0, 0.0), (args.t_turn, 90.0)]),
     )
     wall = time.perf_counter()
     cpu = time.process_time()
-    run = simulate_free(sw, ctrl, args.t_final, steps_per_period=32, progress=True)
-    wall = time.perf_counter() - wall
-    cpu = time.process_time() - cpu
-    peak_mib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-    base = one_pass_replay(sw, run)
+    run = simulate_free(sw, ctrl, args.t_final, steps_per_period=32, coupling=coupling,
+                        progress=args.progress)  # fmt: skip
+    return run, time.perf_counter() - wall, time.process_time() - cpu
+
+
+def _summary(run) -> tuple[float, float]:
     pa = run.period_averages()
+    return float(pa["mean_speed"][-1]), math.degrees(float(pa["mean_heading"][-1]))
+
+
+def main() -> dict:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--t-final", type=float, default=70.0)
+    ap.add_argument("--t-turn", type=float, default=50.0)
+    ap.add_argument("--panels", type=int, default=64)
+    ap.add_argument("--A", type=float, default=8.0)
+    ap.add_argument("--replay", action="store_true", help="also time the one-pass replay")
+    ap.add_argument("--progress", action="store_true")
+    args = ap.parse_args()
+    sw = default_swimmer(n_panels=args.panels)
+    before, wall_b, cpu_b = timed_run(sw, args, "legacy")
+    run, wall, cpu = timed_run(sw, args, "strong")
+    peak_mib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    (v_b, h_b), (v_a, h_a) = _summary(before), _summary(run)
     out = {
-        "t_final_s": args.t_final, "steps": run.t.size - 1, "panels": args.panels,
-        "final_vortices": int(run.n_vortices[-1]), "wall_time_s": wall, "cpu_time_s": cpu,
-        "baseline_one_pass_replay_s": base, "ratio_coupled_over_one_pass": wall / base,
-        "flow_solves_per_step": run.stats["solver_calls"] / (run.t.size - 1),
-        "jacobian_evaluations": run.stats["jacobian_evaluations"],
+        "t_final_s": args.t_final, "t_turn_s": args.t_turn, "steps": run.t.size - 1,
+        "panels": args.panels, "final_vortices": int(run.n_vortices[-1]),
+        "before_wall_s": wall_b, "before_cpu_s": cpu_b, "after_wall_s": wall, "after_cpu_s": cpu,
+        "ratio_wall": wall_b / wall, "ratio_cpu": cpu_b / cpu,
+        "before_solves_per_step": before.stats["solver_calls"] / (before.t.size - 1),
+        "after_solves_per_step": run.stats["solver_calls"] / (run.t.size - 1),
+        "mean_speed_before_m_s": v_b, "mean_speed_after_m_s": v_a,
+        "speed_difference_percent": 100 * (v_a - v_b) / v_b,
+        "heading_before_deg": h_b, "heading_after_deg": h_a, "heading_difference_deg": h_a - h_b,
         "peak_rss_MiB": peak_mib,
-        "final_mean_heading_deg": math.degrees(float(pa["mean_heading"][-1])),
     }  # fmt: skip
-    print(
-        f"free swimmer, {out['steps']} steps, {args.panels} panels, "
-        f"{out['final_vortices']} vortices at the end"
-    )
-    print(
-        f"  coupled run:         {wall:8.1f} s wall, {cpu:.1f} s CPU  "
-        f"({out['flow_solves_per_step']:.2f} flow solves per step, "
-        f"{out['jacobian_evaluations']} Jacobians)"
-    )
-    print(f"  baseline one-pass:   {base:8.1f} s")
-    print(f"  ratio:               {wall / base:8.2f}")
+    print(f"free swimmer, {out['steps']} steps, {args.panels} panels, "
+          f"{out['final_vortices']} vortices at the end, turn at {args.t_turn:g} s")  # fmt: skip
+    rows = (("BEFORE legacy", wall_b, cpu_b, before), ("AFTER strong ", wall, cpu, run))
+    for tag, w, c, r in rows:
+        print(f"  {tag}: {w:8.1f} s wall, {c:8.1f} s CPU  "
+              f"({r.stats['solver_calls'] / (r.t.size - 1):.2f} flow solves per step, "
+              f"{r.stats['jacobian_evaluations']} Jacobians)")  # fmt: skip
+    print(f"  ratio before/after:  {wall_b / wall:6.2f} wall, {cpu_b / cpu:6.2f} CPU")
+    print(f"  mean speed (last period): {v_b:.7f} -> {v_a:.7f} m/s "
+          f"({out['speed_difference_percent']:+.2e} %, limit 0.1 %)")  # fmt: skip
+    print(f"  final mean heading:       {h_b:.6f} -> {h_a:.6f} deg "
+          f"({h_a - h_b:+.2e} deg, limit 0.1 deg)")  # fmt: skip
+    print(f"  AFTER within 60 s:   {wall <= 60.0} (wall), {cpu <= 60.0} (CPU)")
+    if args.replay:
+        base = one_pass_replay(sw, run)
+        out["baseline_one_pass_replay_s"] = base
+        print(f"  one-pass replay:     {base:8.1f} s   (coupled/replay {wall / base:.2f})")
     print(f"  peak memory (RSS):   {peak_mib:8.0f} MiB   (limit 2048)")
-    print(f"  within 10 minutes:   {wall < 600}")
     return out
 
 

@@ -87,7 +87,7 @@ __all__ = [
     "simulate_free",
 ]
 
-COUPLINGS = ("strong", "explicit")
+COUPLINGS = ("strong", "explicit", "legacy")
 
 WATER_DENSITY = 1000.0
 """Density of water (kg/m^3)."""
@@ -520,6 +520,11 @@ class _Stepper:
         self.last_pushed = 0
         self.jacobian_evaluations = 0
         self.solver_calls = 0
+        # the trial passes of the strong coupling need only the loads: the free vortices'
+        # convection velocities (their mutual induction and the body's panels at each of them,
+        # the cost that grows with the wake) are computed once, for the accepted pass
+        self.convect_trials = coupling != "strong"
+        self._chord = swimmer.chord  # a Foil property recomputed on each access
 
     def pose(self, pose_prev, V_prev, V):
         """Trapezoidal pose update: ``(x, y, theta)`` at the new time."""
@@ -574,7 +579,9 @@ class _Stepper:
                              dv=dV[1], domega=dV[2])  # fmt: skip
         flow, pushed = self.push_out(flow, kin)
         self.last_pushed = pushed
-        new_flow, loads = self.solver.advance(replace(flow, wake_panel=wp), kin, dt)
+        new_flow, loads = self.solver.advance(
+            replace(flow, wake_panel=wp), kin, dt, convect=self.convect_trials
+        )
         self.solver_calls += 1
         R = np.empty(5)
         R[:3] = self.residual(V, V_prev, loads, tau)
@@ -603,11 +610,21 @@ class _Stepper:
         wp_new = max(abs(q) * self.dt, self.min_len) * b * complex(math.cos(ang), math.sin(ang))
         return complex(wp_new - wp)
 
+    def accepted(self, new_flow: FlowState) -> FlowState:
+        """The accepted pass's flow, with the convection velocities the trial passes skip."""
+        return new_flow if self.convect_trials else self.solver.with_convection(new_flow)
+
+    def drag(self, u: float) -> float:
+        """:meth:`FreeSwimmer.drag` with the chord looked up once."""
+        sw = self.sw
+        return -(sw.drag_linear + 0.5 * sw.density * sw.drag_coefficient * self._chord
+                 * abs(u)) * u  # fmt: skip
+
     def residual(self, V, V_prev, loads: StepLoads, tau: float) -> np.ndarray:
         m, I, dt = self.sw.mass, self.sw.inertia, self.dt
         F = loads.force_body
         return np.array([
-            m * ((V[0] - V_prev[0]) / dt - V[1] * V[2]) - F.real - self.sw.drag(V[0]),
+            m * ((V[0] - V_prev[0]) / dt - V[1] * V[2]) - F.real - self.drag(V[0]),
             m * ((V[1] - V_prev[1]) / dt + V[0] * V[2]) - F.imag,
             I * (V[2] - V_prev[2]) / dt - loads.moment - tau,
         ])  # fmt: skip
@@ -671,7 +688,7 @@ class _Stepper:
             dX = -np.linalg.solve(self.J, R)
             corr = float(np.max(np.abs(dX) / self.scale))
             if corr <= self.tol:
-                return X[:3].copy(), new_flow, loads, pose, it, corr
+                return X[:3].copy(), self.accepted(new_flow), loads, pose, it, corr
             if corr < best[0]:
                 best = (corr, X.copy())
             if it % 6 == 0 and not (refreshed and it < 12):  # slow: a fresh Jacobian
@@ -687,7 +704,7 @@ class _Stepper:
             self.inexact = True
             X = best[1]
             R, new_flow, loads, pose = self.evaluate(flow, t, pose_prev, V_prev, X, tau)
-            return X[:3].copy(), new_flow, loads, pose, self.max_iter + 1, best[0]
+            return X[:3].copy(), self.accepted(new_flow), loads, pose, self.max_iter + 1, best[0]
         raise ConvergenceError(
             f"fluid-body coupling at t={t:.6g} s (step {flow.step + 1})",
             status=f"not converged after {self.max_iter} iterations, last correction {corr:.3g}",

@@ -82,7 +82,13 @@ from ..errors import ConvergenceError, InvalidParameterError, SimulationError
 from .geometry import Foil
 from .influence import BodyInfluence, panel_log, panel_velocity
 from .motion import BodyKinematics
-from .wake import FMM_THRESHOLD, direct_velocity, point_velocity, wake_velocity
+from .wake import (
+    FMM_THRESHOLD,
+    FarWakeExpansion,
+    direct_velocity,
+    point_velocity,
+    wake_velocity,
+)
 
 __all__ = ["FlowState", "PanelSolver", "StepLoads"]
 
@@ -312,6 +318,12 @@ class PanelSolver:
         self._lu, self._piv = self.infl.lu
         # the fixed targets of the wake summation: control points, the ray, the TE point
         self._targets = np.concatenate([self.zc, self.ray_z, [self.z_te]])
+        # trial steps (advance(convect=False)): vortices beyond _far_radius of the body origin
+        # enter the targets nearer than half of it through a local expansion built once a step
+        r_body = float(np.max(np.abs(np.concatenate([self.zc, [self.z_te]]))))
+        self._far_radius = max(4.0 * r_body, 12.0 * self.core_radius)
+        self._expanded = np.abs(self._targets) <= 0.5 * self._far_radius
+        self._far_cache: tuple | None = None
 
     # ------------------------------------------------------------------------------------------
     def added_mass(self) -> np.ndarray:
@@ -493,7 +505,10 @@ class PanelSolver:
             )
         zw, zwb = self._convect(state, kin, dt, k)
         gw = state.wake_gamma
-        v_tg, v_src = self._wake_at_targets(zwb, gw, convect)
+        if convect:
+            v_tg, v_src = self._wake_at_targets(zwb, gw)
+        else:
+            v_tg, v_src = self._trial_wake_at_targets(state, zw, zwb, gw, kin), None
         n = self.n_panels
         cw, cw_ray, cw_te = v_tg[:n], v_tg[n:-1], v_tg[-1]
         vb = kin.point_velocity(self.zc)
@@ -563,23 +578,44 @@ class PanelSolver:
                 )
         return zw, zwb
 
-    def _wake_at_targets(
-        self, zwb: np.ndarray, gw: np.ndarray, convect: bool
-    ) -> tuple[np.ndarray, np.ndarray | None]:
+    def _wake_at_targets(self, zwb: np.ndarray, gw: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Velocities of the free vortices at the fixed targets (control points, the ray, the
-        TE) and, with ``convect``, at the vortices themselves: one summation per step (the new
-        vortex is added directly in :meth:`_shed`). Without ``convect`` the targets alone,
-        O(targets x K) by direct summation (cheaper than an FMM for a hundred targets)."""
-        if convect:
-            return wake_velocity(
-                self._targets,
-                zwb,
-                gw,
-                self.core_radius,
-                method=self.wake_method,
-                fmm_threshold=self.fmm_threshold,
-            )
-        return direct_velocity(self._targets, zwb, gw, self.core_radius), None
+        TE) and at the vortices themselves: one summation per step (the new vortex is added
+        directly in :meth:`_shed`)."""
+        return wake_velocity(
+            self._targets,
+            zwb,
+            gw,
+            self.core_radius,
+            method=self.wake_method,
+            fmm_threshold=self.fmm_threshold,
+        )
+
+    def _trial_wake_at_targets(self, state, zw, zwb, gw, kin: BodyKinematics) -> np.ndarray:
+        """The free vortices' velocity at the targets alone (body components), for a trial
+        step: the vortices near the body by direct summation, the far ones (beyond
+        ``_far_radius`` of the body origin) through a :class:`~swimopt.foil.wake.FarWakeExpansion`
+        about the origin's inertial position, built at the step's first trial and reused by the
+        others (the far vortices' positions do not depend on the trial kinematics; they are
+        compared to make sure). Equal to the direct sum to about 1e-15 relative."""
+        cache = self._far_cache
+        key = (state.step, id(state.wake_z))
+        if cache is None or cache[0] != key or not np.array_equal(zw[cache[1]], cache[2]):
+            z0 = complex(kin.x, kin.y)
+            far = np.abs(zw - z0) >= self._far_radius
+            expansion = FarWakeExpansion(z0, zw[far], gw[far]) if far.any() else None
+            cache = self._far_cache = (key, far, zw[far].copy(), expansion)
+        _, far, _, expansion = cache
+        near = ~far
+        v = direct_velocity(self._targets, zwb[near], gw[near], self.core_radius)
+        if expansion is not None:
+            inner = self._expanded
+            z_in = kin.to_inertial(self._targets[inner])
+            v[inner] += expansion.velocity(z_in) * np.exp(-1j * kin.theta)
+            if not inner.all():  # the far end of the ray: direct
+                v[~inner] += direct_velocity(self._targets[~inner], zwb[far], gw[far],
+                                             self.core_radius)  # fmt: skip
+        return v
 
     def _history(self, state: FlowState, dt: float) -> tuple[float, float, np.ndarray]:
         """Backward difference ``d/dt X = (c0 X_k - X_hist)/dt``: first order, or second order

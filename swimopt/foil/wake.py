@@ -216,3 +216,43 @@ def point_velocity(z: complex, sources: np.ndarray, gamma: np.ndarray, delta: fl
     f = -np.expm1(-r2 / delta**2) / r2
     f *= gamma
     return complex(-(dy @ f), dx @ f) / _TWO_PI
+
+
+class FarWakeExpansion:
+    """The velocity of distant free vortices near a centre ``z0`` as a Taylor (local) expansion.
+
+    For vortices at ``|z_k - z0| >= R`` (beyond the Gaussian cores' reach of the targets, so
+    point vortices) the conjugate velocity ``u - i v = sum Gamma_k / (2 pi i (z - z_k))`` is
+    analytic in ``|z - z0| < R`` and equals ``sum_p c_p (z - z0)^p`` with
+    ``c_p = -sum_k Gamma_k / (2 pi i (z_k - z0)^(p+1))``. At ``|z - z0| <= rho R`` the truncation
+    after ``order`` terms errs by a relative ``rho^(order+1)/(1 - rho)``: 1e-15 for ``rho = 1/2``
+    and ``order = 50``. Built once (O(order K)), evaluated at any point near ``z0`` in O(order):
+    a coupled step that re-evaluates the flow with trial poses pays the far wake once.
+
+    Parameters
+    ----------
+    z0
+        Centre (complex, m).
+    sources, gamma
+        The distant vortices (complex positions, m) and circulations (m^2/s).
+    order
+        Highest power kept.
+    """
+
+    def __init__(self, z0: complex, sources: np.ndarray, gamma: np.ndarray, *, order: int = 50):
+        self.z0 = complex(z0)
+        inv = 1.0 / (np.asarray(sources) - self.z0)
+        w = np.asarray(gamma) / (-2j * np.pi) * inv
+        coeffs = np.empty(order + 1, complex)
+        for p in range(order + 1):  # c_p = sum w_k inv_k^p, w_k = -Gamma_k / (2 pi i (z_k - z0))
+            coeffs[p] = w.sum()
+            w = w * inv
+        self.coeffs = coeffs
+
+    def velocity(self, z: np.ndarray) -> np.ndarray:
+        """Velocity ``u + i v`` (complex, m/s) at points ``z`` near the centre (Horner)."""
+        d = np.asarray(z) - self.z0
+        out = np.full(d.shape, self.coeffs[-1])
+        for c in self.coeffs[-2::-1]:
+            out = out * d + c
+        return np.conj(out)
