@@ -40,7 +40,12 @@ with the trial kinematics and wake panel (:meth:`PanelSolver.advance` is a pure 
 ``(state, kinematics, dt)``, run here as a single pass with the given panel). The step is
 accepted when the Newton correction is below ``tolerance`` relative to the scales ``l Omega``
 (velocities), ``Omega`` (rotation) and ``l Omega dt`` (the panel), and the accepted flow is the
-one computed with the accepted unknowns, so body and fluid agree to that tolerance. This
+one computed with the accepted unknowns, so body and fluid agree to that tolerance. The trial passes
+need only the loads: the free vortices' convection velocities (their mutual induction and the
+body's panels at each of them, the part of the flow step that grows with the wake) are
+computed once, for the accepted pass (:meth:`PanelSolver.advance` with ``convect=False``, then
+:meth:`PanelSolver.with_convection`), and the far wake enters the body's targets through a
+local expansion built at the step's first pass. This
 *strong* coupling is what a neutrally buoyant body needs: its added mass exceeds its own mass
 (transversely about three times for the default swimmer), and the *explicit* (loosely coupled)
 scheme, ``coupling="explicit"``, which uses the fluid force of the previous step, diverges at
@@ -753,8 +758,13 @@ def simulate_free(
     steps_per_period
         Time steps per forcing period ``2 pi / controller.Omega``, >= 8.
     coupling
-        ``"strong"`` (default: iterated to convergence within each step) or ``"explicit"``
-        (loosely coupled; unstable for a neutrally buoyant body, kept for demonstration).
+        ``"strong"`` (default: iterated to convergence within each step; the trial passes
+        compute the loads only, the far wake at the body through an expansion built once a
+        step, and the accepted pass gets the free vortices' convection velocities), ``"legacy"``
+        (the same strong coupling with every trial pass a full flow step, as before issue 14:
+        the same results to round-off, about 3 times slower on a 70 s maneuver; the
+        benchmark's baseline) or ``"explicit"`` (loosely coupled; unstable for a neutrally
+        buoyant body, kept for demonstration).
     tolerance
         Convergence tolerance of the coupling iteration on the Newton correction, relative to
         the velocity scales ``chord * Omega`` and ``Omega``.

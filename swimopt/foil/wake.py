@@ -24,7 +24,14 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
-__all__ = ["FMM_THRESHOLD", "direct_velocity", "fmm_velocity", "point_velocity", "wake_velocity"]
+__all__ = [
+    "FMM_THRESHOLD",
+    "FarWakeExpansion",
+    "direct_velocity",
+    "fmm_velocity",
+    "point_velocity",
+    "wake_velocity",
+]
 
 _TWO_PI = 2.0 * np.pi
 #: Beyond this many core radii the Gaussian core differs from the point vortex by < 2.4e-16.
