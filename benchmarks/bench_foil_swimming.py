@@ -25,16 +25,18 @@ Run: ``python benchmarks/bench_foil_swimming.py [--t-final 70] [--t-turn 50] [--
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import resource
 import time
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 
 from swimopt.controllers import HeadingSchedule, IntegralHeading
 from swimopt.foil._blas import single_threaded_blas
-from swimopt.foil.free_swimming import default_swimmer, simulate_free
+from swimopt.foil.free_swimming import COUPLINGS, default_swimmer, simulate_free
 from swimopt.foil.motion import BodyKinematics
 
 
@@ -87,8 +89,25 @@ def main() -> dict:
     ap.add_argument("--A", type=float, default=8.0)
     ap.add_argument("--replay", action="store_true", help="also time the one-pass replay")
     ap.add_argument("--progress", action="store_true")
+    ap.add_argument("--only", choices=COUPLINGS, help="time one coupling only (and write --json)")
+    ap.add_argument("--json", help="with --only: write the run's timing and summary here")
     args = ap.parse_args()
     sw = default_swimmer(n_panels=args.panels)
+    if args.only:  # for a busy machine: the two halves in parallel processes
+        run, wall, cpu = timed_run(sw, args, args.only)
+        v, h = _summary(run)
+        res = {
+            "coupling": args.only,
+            "wall_s": wall,
+            "cpu_s": cpu,
+            "mean_speed_m_s": v,
+            "heading_deg": h,
+            "solves_per_step": run.stats["solver_calls"] / (run.t.size - 1),
+        }
+        print(json.dumps(res))
+        if args.json:
+            Path(args.json).write_text(json.dumps(res))
+        return res
     before, wall_b, cpu_b = timed_run(sw, args, "legacy")
     run, wall, cpu = timed_run(sw, args, "strong")
     peak_mib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
