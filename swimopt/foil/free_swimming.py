@@ -762,9 +762,9 @@ def simulate_free(
         compute the loads only, the far wake at the body through an expansion built once a
         step, and the accepted pass gets the free vortices' convection velocities), ``"legacy"``
         (the same strong coupling with every trial pass a full flow step, as before issue 14:
-        the same results to round-off, about 3 times slower on a 70 s maneuver; the
-        benchmark's baseline) or ``"explicit"`` (loosely coupled; unstable for a neutrally
-        buoyant body, kept for demonstration).
+        the same results to about 1e-7, slower by a factor growing with the wake: 1.8 in CPU
+        time on a 10 s maneuver, measured; the benchmark's baseline) or ``"explicit"``
+        (loosely coupled; unstable for a neutrally buoyant body, kept for demonstration).
     tolerance
         Convergence tolerance of the coupling iteration on the Newton correction, relative to
         the velocity scales ``chord * Omega`` and ``Omega``.
