@@ -38,6 +38,7 @@ from swimopt.controllers import HeadingSchedule, IntegralHeading
 from swimopt.foil._blas import single_threaded_blas
 from swimopt.foil.free_swimming import COUPLINGS, default_swimmer, simulate_free
 from swimopt.foil.motion import BodyKinematics
+from swimopt.torque import CosineTorque
 
 
 def one_pass_replay(swimmer, run) -> float:
@@ -63,8 +64,7 @@ def one_pass_replay(swimmer, run) -> float:
 def timed_run(sw, args, coupling: str):
     """One maneuver: ``(run, wall s, CPU s)``."""
     ctrl = IntegralHeading(
-        A=args.A,
-        Omega=2 * math.pi,
+        CosineTorque(A=args.A, Omega=2 * math.pi),
         K_I=0.25,
         samples_per_period=16,
         schedule=HeadingSchedule.from_degrees([(0.0, 0.0), (args.t_turn, 90.0)]),

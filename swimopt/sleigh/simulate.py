@@ -16,10 +16,11 @@ import casadi as ca
 import numpy as np
 from tqdm.auto import tqdm
 
+from .._symbolic import SLEIGH, ParameterLayout
 from .._validation import check_array, check_int, check_positive
 from ..errors import InvalidParameterError, SimulationError
 from ..torque import Controller, CosineTorque, OpenLoop, PlantState, TorqueCommand
-from .model import sleigh_functions
+from .model import parameter_vector, sleigh_functions
 from .params import SleighParams, Slip, require, resolve_slip
 from .trajectory import Trajectory
 
@@ -30,18 +31,22 @@ __all__ = ["simulate"]
 CVODES_OPTIONS = {"linear_multistep_method": "adams"}
 
 
+#: the parameters of one feedback step: its start time and the model's SLEIGH vector
+STEP = ParameterLayout((("t_start", 1), ("model", SLEIGH.size)))
+
+
 @lru_cache(maxsize=32)
 def _step_integrator(step: float, n_out: int, rtol: float, atol: float) -> ca.Function:
     """CVODES from ``t_start`` to ``t_start + step`` with ``n_out`` equal output intervals.
 
-    Parameters are ``(t_start, q)`` with ``q`` the forced-model parameters.
+    Parameters are in the :data:`STEP` layout.
     """
     f = sleigh_functions().forced
     t = ca.SX.sym("t")
     s = ca.SX.sym("s", 5)
-    q = ca.SX.sym("q", 9)
-    t_start = ca.SX.sym("t_start")
-    dae = {"x": s, "p": ca.vertcat(t_start, q), "t": t, "ode": f(t_start + t, s, q)}
+    p = STEP.symbol()
+    q = STEP.unpack(p)
+    dae = {"x": s, "p": p, "t": t, "ode": f(q.t_start + t, s, q.model)}
     grid = [step * (k + 1) / n_out for k in range(n_out)]
     opts = {"abstol": atol, "reltol": rtol, "max_num_steps": 100000, **CVODES_OPTIONS}
     return ca.integrator("sleigh_step", "cvodes", dae, 0.0, grid, opts)
@@ -113,63 +118,31 @@ def simulate(
     slip = resolve_slip(slip)
     t_final = check_positive("t_final", t_final)
     points_per_period = check_int("points_per_period", points_per_period, low=8)
-    rtol = float(check_positive("rtol", rtol))
-    atol = float(check_positive("atol", atol))
-    if rtol > 1e-2:
-        raise InvalidParameterError("rtol", rtol, "in (0, 1e-2]")
-    if atol > 1e-2:
-        raise InvalidParameterError("atol", atol, "in (0, 1e-2]")
-    if x0 is None:
-        s0 = np.zeros(5)
-    else:
-        s0 = check_array("x0", x0, ndim=1)
-        if s0.shape != (5,):
-            raise InvalidParameterError("x0", x0, "5 numbers (u_x, omega, x, y, theta)")
+    rtol, atol = _check_tolerance("rtol", rtol), _check_tolerance("atol", atol)
+    s0 = _initial_state(x0)
     Omega = check_positive("controller.Omega", ctrl.Omega)
     period = 2.0 * math.pi / Omega
-    base_q = [params.m, params.b, params.c, params.alpha, slip.A_y, slip.B_y]
+
+    def model_parameters(cmd: TorqueCommand) -> np.ndarray:
+        # the slip oscillates at the command's frequency, like the torque
+        return parameter_vector(params, slip, cmd.Omega, A=cmd.amplitude, offset=cmd.offset)
 
     ctrl.reset()
     wall = _time.perf_counter()
     if ctrl.sample_time is None:
         n_samples = 1
-        step = period
         sub = points_per_period
         n_steps = max(1, math.ceil(t_final / period - 1e-9))
         first = ctrl.command(PlantState.from_vector(0.0, s0))
-        t, S = _open_loop(first, base_q, s0, t_final, period, points_per_period, rtol, atol)
+        t, S = _open_loop(
+            model_parameters(first), s0, t_final, period, points_per_period, rtol, atol
+        )
         commands = [first]
         cmd_index = np.zeros(t.size, dtype=int)
     else:
-        step = check_positive("controller.sample_time", ctrl.sample_time)
-        n_samples = max(1, round(period / step))
-        if abs(n_samples * step - period) > 1e-9 * period:
-            raise InvalidParameterError(
-                "controller.sample_time", step, f"a whole fraction of the period T={period:.6g}"
-            )
-        sub = max(1, math.ceil(points_per_period / n_samples))
-        n_steps = math.ceil(t_final / step - 1e-9)
-        F = _step_integrator(step, sub, rtol, atol)
-        S = np.empty((n_steps * sub + 1, 5))
-        S[0] = s0
-        cmd_index = np.zeros(n_steps * sub + 1, dtype=int)
-        commands: list[TorqueCommand] = []
-        s = s0
-        for k in tqdm(range(n_steps), desc="simulate", disable=not progress, unit="step"):
-            t_k = k * step
-            cmd = ctrl.command(PlantState.from_vector(t_k, s))
-            commands.append(cmd)
-            q = [t_k, *base_q, cmd.amplitude, cmd.Omega, cmd.offset]
-            try:
-                out = np.asarray(F(x0=s, p=q)["xf"]).T
-            except RuntimeError as exc:
-                raise SimulationError(f"CVODES failed: {exc}", time=t_k, step=k) from None
-            if not np.all(np.isfinite(out)):
-                raise SimulationError("non-finite state", time=t_k, step=k)
-            S[k * sub + 1 : (k + 1) * sub + 1] = out
-            cmd_index[k * sub + 1 : (k + 1) * sub + 1] = k
-            s = out[-1]
-        t = step * np.arange(n_steps * sub + 1) / sub
+        t, S, commands, cmd_index, n_samples, sub, n_steps = _feedback_run(
+            ctrl, model_parameters, s0, t_final, period, points_per_period, rtol, atol, progress
+        )
     wall = _time.perf_counter() - wall
 
     amp = np.array([c.amplitude for c in commands])[cmd_index]
@@ -200,19 +173,73 @@ def simulate(
     )
 
 
-def _open_loop(cmd, base_q, s0, t_final, period, n_per, rtol, atol):
+def _check_tolerance(name: str, value: float) -> float:
+    value = float(check_positive(name, value))
+    if value > 1e-2:
+        raise InvalidParameterError(name, value, "in (0, 1e-2]")
+    return value
+
+
+def _initial_state(x0) -> np.ndarray:
+    """``(u_x, omega, x, y, theta)`` at ``t = 0``; at rest at the origin by default."""
+    if x0 is None:
+        return np.zeros(5)
+    s0 = check_array("x0", x0, ndim=1)
+    if s0.shape != (5,):
+        raise InvalidParameterError("x0", x0, "5 numbers (u_x, omega, x, y, theta)")
+    return s0
+
+
+def _feedback_run(
+    ctrl, model_parameters, s0, t_final, period, points_per_period, rtol, atol, progress
+):
+    """Step from one sampling instant to the next with the held command; returns the grid,
+    the states, the commands, which command holds at each output, and the step counts."""
+    step = check_positive("controller.sample_time", ctrl.sample_time)
+    n_samples = max(1, round(period / step))
+    if abs(n_samples * step - period) > 1e-9 * period:
+        raise InvalidParameterError(
+            "controller.sample_time", step, f"a whole fraction of the period T={period:.6g}"
+        )
+    sub = max(1, math.ceil(points_per_period / n_samples))
+    n_steps = math.ceil(t_final / step - 1e-9)
+    F = _step_integrator(step, sub, rtol, atol)
+    S = np.empty((n_steps * sub + 1, 5))
+    S[0] = s0
+    cmd_index = np.zeros(n_steps * sub + 1, dtype=int)
+    commands: list[TorqueCommand] = []
+    s = s0
+    for k in tqdm(range(n_steps), desc="simulate", disable=not progress, unit="step"):
+        t_k = k * step
+        cmd = ctrl.command(PlantState.from_vector(t_k, s))
+        commands.append(cmd)
+        p = STEP.pack(t_start=t_k, model=model_parameters(cmd))
+        try:
+            out = np.asarray(F(x0=s, p=p)["xf"]).T
+        except RuntimeError as exc:
+            raise SimulationError(f"CVODES failed: {exc}", time=t_k, step=k) from None
+        if not np.all(np.isfinite(out)):
+            raise SimulationError("non-finite state", time=t_k, step=k)
+        S[k * sub + 1 : (k + 1) * sub + 1] = out
+        cmd_index[k * sub + 1 : (k + 1) * sub + 1] = k
+        s = out[-1]
+    t = step * np.arange(n_steps * sub + 1) / sub
+    return t, S, commands, cmd_index, n_samples, sub, n_steps
+
+
+def _open_loop(p, s0, t_final, period, n_per, rtol, atol):
     dt = period / n_per
     n = math.ceil(t_final / dt - 1e-9)
     grid = dt * np.arange(1, n + 1)
     f = sleigh_functions().forced
     t = ca.SX.sym("t")
     s = ca.SX.sym("s", 5)
-    q = ca.SX.sym("q", 9)
+    q = SLEIGH.symbol()
     dae = {"x": s, "p": q, "t": t, "ode": f(t, s, q)}
     opts = {"abstol": atol, "reltol": rtol, "max_num_steps": 10**7, **CVODES_OPTIONS}
     F = ca.integrator("sleigh_open_loop", "cvodes", dae, 0.0, list(grid), opts)
     try:
-        out = np.asarray(F(x0=s0, p=[*base_q, cmd.amplitude, cmd.Omega, cmd.offset])["xf"]).T
+        out = np.asarray(F(x0=s0, p=p)["xf"]).T
     except RuntimeError as exc:
         raise SimulationError(f"CVODES failed: {exc}") from None
     S = np.vstack([s0, out])

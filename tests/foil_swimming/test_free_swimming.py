@@ -26,6 +26,7 @@ from swimopt.foil.free_swimming import (
 )
 from swimopt.foil.influence import panel_velocity
 from swimopt.foil.wake import direct_velocity
+from swimopt.torque import CosineTorque
 
 OMEGA = 2 * math.pi
 
@@ -193,7 +194,7 @@ def test_converges_in_the_time_step(swimmer):
 
 def test_resume_equals_uninterrupted(tmp_path, swimmer):
     ctrl = IntegralHeading(
-        A=DEFAULT_TORQUE, Omega=OMEGA, K_I=0.5, schedule=0.2, samples_per_period=8
+        CosineTorque(A=DEFAULT_TORQUE, Omega=OMEGA), K_I=0.5, schedule=0.2, samples_per_period=8
     )
     full = simulate_free(swimmer, ctrl, 1.5, steps_per_period=16)
     d = tmp_path / "ck"
@@ -270,7 +271,7 @@ def test_bad_swimmer_and_controller(swimmer):
     with pytest.raises(InvalidParameterError) as exc:  # 10 samples/period on 16 steps/period
         simulate_free(
             swimmer,
-            IntegralHeading(A=1.0, Omega=OMEGA, K_I=0.1, samples_per_period=10),
+            IntegralHeading(CosineTorque(A=1.0, Omega=OMEGA), K_I=0.1, samples_per_period=10),
             1.0,
             steps_per_period=16,
         )
