@@ -40,7 +40,12 @@ with the trial kinematics and wake panel (:meth:`PanelSolver.advance` is a pure 
 ``(state, kinematics, dt)``, run here as a single pass with the given panel). The step is
 accepted when the Newton correction is below ``tolerance`` relative to the scales ``l Omega``
 (velocities), ``Omega`` (rotation) and ``l Omega dt`` (the panel), and the accepted flow is the
-one computed with the accepted unknowns, so body and fluid agree to that tolerance. This
+one computed with the accepted unknowns, so body and fluid agree to that tolerance. The trial passes
+need only the loads: the free vortices' convection velocities (their mutual induction and the
+body's panels at each of them, the part of the flow step that grows with the wake) are
+computed once, for the accepted pass (:meth:`PanelSolver.advance` with ``convect=False``, then
+:meth:`PanelSolver.with_convection`), and the far wake enters the body's targets through a
+local expansion built at the step's first pass. This
 *strong* coupling is what a neutrally buoyant body needs: its added mass exceeds its own mass
 (transversely about three times for the default swimmer), and the *explicit* (loosely coupled)
 scheme, ``coupling="explicit"``, which uses the fluid force of the previous step, diverges at
@@ -87,7 +92,7 @@ __all__ = [
     "simulate_free",
 ]
 
-COUPLINGS = ("strong", "explicit")
+COUPLINGS = ("strong", "explicit", "legacy")
 
 WATER_DENSITY = 1000.0
 """Density of water (kg/m^3)."""
@@ -520,6 +525,11 @@ class _Stepper:
         self.last_pushed = 0
         self.jacobian_evaluations = 0
         self.solver_calls = 0
+        # the trial passes of the strong coupling need only the loads: the free vortices'
+        # convection velocities (their mutual induction and the body's panels at each of them,
+        # the cost that grows with the wake) are computed once, for the accepted pass
+        self.convect_trials = coupling != "strong"
+        self._chord = swimmer.chord  # a Foil property recomputed on each access
 
     def pose(self, pose_prev, V_prev, V):
         """Trapezoidal pose update: ``(x, y, theta)`` at the new time."""
@@ -574,7 +584,9 @@ class _Stepper:
                              dv=dV[1], domega=dV[2])  # fmt: skip
         flow, pushed = self.push_out(flow, kin)
         self.last_pushed = pushed
-        new_flow, loads = self.solver.advance(replace(flow, wake_panel=wp), kin, dt)
+        new_flow, loads = self.solver.advance(
+            replace(flow, wake_panel=wp), kin, dt, convect=self.convect_trials
+        )
         self.solver_calls += 1
         R = np.empty(5)
         R[:3] = self.residual(V, V_prev, loads, tau)
@@ -603,11 +615,21 @@ class _Stepper:
         wp_new = max(abs(q) * self.dt, self.min_len) * b * complex(math.cos(ang), math.sin(ang))
         return complex(wp_new - wp)
 
+    def accepted(self, new_flow: FlowState) -> FlowState:
+        """The accepted pass's flow, with the convection velocities the trial passes skip."""
+        return new_flow if self.convect_trials else self.solver.with_convection(new_flow)
+
+    def drag(self, u: float) -> float:
+        """:meth:`FreeSwimmer.drag` with the chord looked up once."""
+        sw = self.sw
+        return -(sw.drag_linear + 0.5 * sw.density * sw.drag_coefficient * self._chord
+                 * abs(u)) * u  # fmt: skip
+
     def residual(self, V, V_prev, loads: StepLoads, tau: float) -> np.ndarray:
         m, I, dt = self.sw.mass, self.sw.inertia, self.dt
         F = loads.force_body
         return np.array([
-            m * ((V[0] - V_prev[0]) / dt - V[1] * V[2]) - F.real - self.sw.drag(V[0]),
+            m * ((V[0] - V_prev[0]) / dt - V[1] * V[2]) - F.real - self.drag(V[0]),
             m * ((V[1] - V_prev[1]) / dt + V[0] * V[2]) - F.imag,
             I * (V[2] - V_prev[2]) / dt - loads.moment - tau,
         ])  # fmt: skip
@@ -671,7 +693,7 @@ class _Stepper:
             dX = -np.linalg.solve(self.J, R)
             corr = float(np.max(np.abs(dX) / self.scale))
             if corr <= self.tol:
-                return X[:3].copy(), new_flow, loads, pose, it, corr
+                return X[:3].copy(), self.accepted(new_flow), loads, pose, it, corr
             if corr < best[0]:
                 best = (corr, X.copy())
             if it % 6 == 0 and not (refreshed and it < 12):  # slow: a fresh Jacobian
@@ -687,7 +709,7 @@ class _Stepper:
             self.inexact = True
             X = best[1]
             R, new_flow, loads, pose = self.evaluate(flow, t, pose_prev, V_prev, X, tau)
-            return X[:3].copy(), new_flow, loads, pose, self.max_iter + 1, best[0]
+            return X[:3].copy(), self.accepted(new_flow), loads, pose, self.max_iter + 1, best[0]
         raise ConvergenceError(
             f"fluid-body coupling at t={t:.6g} s (step {flow.step + 1})",
             status=f"not converged after {self.max_iter} iterations, last correction {corr:.3g}",
@@ -736,7 +758,12 @@ def simulate_free(
     steps_per_period
         Time steps per forcing period ``2 pi / controller.Omega``, >= 8.
     coupling
-        ``"strong"`` (default: iterated to convergence within each step) or ``"explicit"``
+        ``"strong"`` (default: iterated to convergence within each step; the trial passes
+        compute the loads only, the far wake at the body through an expansion built once a
+        step, and the accepted pass gets the free vortices' convection velocities), ``"legacy"``
+        (the same strong coupling with every trial pass a full flow step, as before issue 14:
+        the same results to about 1e-7, slower by a factor growing with the wake: 1.8 in CPU
+        time on a 10 s maneuver, measured; the benchmark's baseline) or ``"explicit"``
         (loosely coupled; unstable for a neutrally buoyant body, kept for demonstration).
     tolerance
         Convergence tolerance of the coupling iteration on the Newton correction, relative to
