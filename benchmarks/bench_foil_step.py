@@ -137,7 +137,7 @@ def loop_step(solver: PanelSolver, state: FlowState, kin, dt: float):
         vm = _panel_vel(zm, nodes, sigma, gamma) + _vort_vel(zm, zwb, gw, delta)
         qm = vm - (complex(kin.u, kin.v) + 1j * kin.omega * zm)
         wp_new = qm * dt
-        if abs(wp_new - wp) <= solver.tolerance * abs(wp_new):
+        if abs(wp_new - wp) <= solver.tol * abs(wp_new):
             break
         wp = wp_new
     u_vort = [ct[i] + gamma * Bt[i] + gamma_w * Wt[i] for i in range(n)]
@@ -245,7 +245,7 @@ def numpy_step(solver: PanelSolver, state: FlowState, kin, dt: float):
         zm = zte + 0.5 * wp
         vm = _np_panel_vel(zm, nodes, sigma, gamma)[0] + _np_vort_vel(zm, zwb, gw, delta)[0]
         wp_new = (vm - kin.point_velocity(zm)) * dt
-        if abs(wp_new - wp) <= solver.tolerance * abs(wp_new):
+        if abs(wp_new - wp) <= solver.tol * abs(wp_new):
             break
         wp = wp_new
     u_vort = ct + gamma * Bt + gamma_w * Wt

@@ -19,7 +19,7 @@ from swimopt.controllers import HeadingSchedule
 
 #: names still carrying ``tolerance`` in other owners' areas (the foil's stepping loop is
 #: being rewritten on its own branch): strict xfail, so the entry fails once renamed
-PENDING_TOLERANCE = {"PanelSolver", "simulate_free"}
+PENDING_TOLERANCE: set[str] = set()
 
 
 def _public_callables():

@@ -38,7 +38,7 @@ the finite-difference Jacobian (five extra flow solves, at the first step and wh
 iteration slows), updated by Broyden's rule in between; each iterate re-runs the flow step
 with the trial kinematics and wake panel (:meth:`PanelSolver.advance` is a pure function of
 ``(state, kinematics, dt)``, run here as a single pass with the given panel). The step is
-accepted when the Newton correction is below ``tolerance`` relative to the scales ``l Omega``
+accepted when the Newton correction is below ``tol`` relative to the scales ``l Omega``
 (velocities), ``Omega`` (rotation) and ``l Omega dt`` (the panel), and the accepted flow is the
 one computed with the accepted unknowns, so body and fluid agree to that tolerance. The trial passes
 need only the loads: the free vortices' convection velocities (their mutual induction and the
@@ -216,7 +216,7 @@ class FreeSwimmer:
             density=self.density,
             core_radius=self.core_radius,
             wake_method=self.wake_method,
-            tolerance=1e100,
+            tol=1e100,
             max_iterations=1,
         )
 
@@ -503,13 +503,13 @@ class _Stepper:
     slows and updated by Broyden's rule in between.
     """
 
-    def __init__(self, swimmer: FreeSwimmer, solver: PanelSolver, dt: float, *, tolerance: float,
+    def __init__(self, swimmer: FreeSwimmer, solver: PanelSolver, dt: float, *, tol: float,
                  max_iterations: int, Omega: float, coupling: str,
                  max_panel_angle_deg: float = 60.0) -> None:  # fmt: skip
         self.sw = swimmer
         self.solver = solver
         self.dt = dt
-        self.tol = tolerance
+        self.tol = tol
         self.max_iter = max_iterations
         self.coupling = coupling
         U = swimmer.chord * Omega
@@ -734,7 +734,7 @@ def simulate_free(
     *,
     steps_per_period: int = 32,
     coupling: str = "strong",
-    tolerance: float = 1e-8,
+    tol: float = 1e-8,
     max_iterations: int = 30,
     checkpoint_dir: str | Path | None = None,
     checkpoint_every: float | None = None,
@@ -765,7 +765,7 @@ def simulate_free(
         the same results to about 1e-7, slower by a factor growing with the wake: 1.8 in CPU
         time on a 10 s maneuver, measured; the benchmark's baseline) or ``"explicit"``
         (loosely coupled; unstable for a neutrally buoyant body, kept for demonstration).
-    tolerance
+    tol
         Convergence tolerance of the coupling iteration on the Newton correction, relative to
         the velocity scales ``chord * Omega`` and ``Omega``.
     max_iterations
@@ -796,12 +796,12 @@ def simulate_free(
     SimulationError
         When the flow solver detects a vortex inside the body or a non-finite value.
     """
-    cfg = _free_settings(swimmer, controller, t_final, steps_per_period, coupling, tolerance,
+    cfg = _free_settings(swimmer, controller, t_final, steps_per_period, coupling, tol,
                          max_iterations, checkpoint_dir, checkpoint_every, resume,
                          stop_after)  # fmt: skip
     dt, n_steps = cfg.dt, cfg.n_steps
     solver = swimmer.solver()
-    stepper = _Stepper(swimmer, solver, dt, tolerance=cfg.tolerance,
+    stepper = _Stepper(swimmer, solver, dt, tol=cfg.tol,
                        max_iterations=cfg.max_iterations,
                        Omega=cfg.Omega, coupling=coupling)  # fmt: skip
     controller.reset()
@@ -854,7 +854,7 @@ class _FreeSettings:
     dt: float
     n_steps: int
     Omega: float
-    tolerance: float
+    tol: float
     max_iterations: int
     sample_every: int | None
     every_steps: int
@@ -863,7 +863,7 @@ class _FreeSettings:
     settings: dict  # what a checkpoint must match
 
 
-def _free_settings(swimmer, controller, t_final, steps_per_period, coupling, tolerance,
+def _free_settings(swimmer, controller, t_final, steps_per_period, coupling, tol,
                    max_iterations, checkpoint_dir, checkpoint_every, resume,
                    stop_after) -> _FreeSettings:  # fmt: skip
     """Validate the arguments of :func:`simulate_free` (named errors) and derive the step."""
@@ -874,7 +874,7 @@ def _free_settings(swimmer, controller, t_final, steps_per_period, coupling, tol
     steps_per_period = check_int("steps_per_period", steps_per_period, low=8)
     if coupling not in COUPLINGS:
         raise InvalidParameterError("coupling", coupling, f"one of {COUPLINGS}")
-    tolerance = check_real("tolerance", tolerance, low=0.0, high=1e-2, low_open=True)
+    tol = check_real("tol", tol, low=0.0, high=1e-2, low_open=True)
     max_iterations = check_int("max_iterations", max_iterations, low=2)
     Omega = check_positive("controller.Omega", controller.Omega)
     dt = 2.0 * math.pi / Omega / steps_per_period
@@ -899,10 +899,10 @@ def _free_settings(swimmer, controller, t_final, steps_per_period, coupling, tol
     if resume and ck_path is None:
         raise InvalidParameterError("checkpoint_dir", None, "a folder when resume=True")
     settings = {"dt": dt, "steps_per_period": steps_per_period, "coupling": coupling,
-                "tolerance": tolerance, "Omega": Omega, "swimmer": swimmer.to_dict(),
+                "tol": tol, "Omega": Omega, "swimmer": swimmer.to_dict(),
                 "controller": repr(controller)}  # fmt: skip
     return _FreeSettings(dt=dt, n_steps=math.ceil(t_final / dt - 1e-9), Omega=Omega,
-                         tolerance=tolerance, max_iterations=max_iterations,
+                         tol=tol, max_iterations=max_iterations,
                          sample_every=sample_every, every_steps=every_steps,
                          stop_after=stop_after, ck_path=ck_path, settings=settings)  # fmt: skip
 
@@ -1000,7 +1000,7 @@ def _free_stats(cfg, stepper, rec, k, wall, resumed_from, swimmer, controller) -
             "steps_panel_limited": int(a["panel_limited"][:k + 1].sum()),
             "steps_inexact": int(a["inexact"][:k + 1].sum()),
             "jacobian_evaluations": stepper.jacobian_evaluations,
-            "coupling": cfg.settings["coupling"], "tolerance": cfg.tolerance, "dt_s": cfg.dt,
+            "coupling": cfg.settings["coupling"], "tol": cfg.tol, "dt_s": cfg.dt,
             "steps": k, "complete": k >= cfg.n_steps, "resumed_from_step": resumed_from,
             "mean_iterations": float(np.mean(a["iterations"][1:m])) if k else 0.0,
             "max_iterations": int(np.max(a["iterations"][1:m])) if k else 0,

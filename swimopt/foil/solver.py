@@ -31,7 +31,7 @@ Step, given the body kinematics at ``t_k`` and the flow state at ``t_{k-1}``:
    which minimizes the pressure jump, and is counted in the statistics.
 4. The wake panel is aligned with the relative velocity at its midpoint, ``Delta e^{i alpha_w} =
    q_mid dt`` (eq. 33), and steps 2-4 are iterated to a fixed point (relative change of the
-   panel below ``tolerance``). A flow reversal at the TE that points the panel into the body is
+   panel below ``tol``). A flow reversal at the TE that points the panel into the body is
    not modelled: the shed vortex then lies inside the body and the next step raises
    :class:`~swimopt.errors.SimulationError`.
 5. Pressures: unsteady Bernoulli in the body frame,
@@ -205,9 +205,9 @@ class PanelSolver:
         ``"direct"``, ``"fmm"`` or ``"auto"`` (FMM above ``fmm_threshold`` vortices).
     fmm_threshold
         Number of vortices above which ``"auto"`` uses the FMM.
-    max_iterations, tolerance
+    max_iterations, tol
         Wake-panel fixed-point iteration: stop when the panel end moves less than
-        ``tolerance * Delta``.
+        ``tol * Delta``.
     check_body
         Raise :class:`SimulationError` if a free vortex enters the body.
     surface_potential
@@ -236,7 +236,7 @@ class PanelSolver:
         wake_method: str = "auto",
         fmm_threshold: int = FMM_THRESHOLD,
         max_iterations: int = 50,
-        tolerance: float = 1e-7,
+        tol: float = 1e-7,
         check_body: bool = True,
         surface_potential: str = "auto",
         time_derivative: str = "bdf1",
@@ -255,7 +255,7 @@ class PanelSolver:
         self.fmm_threshold = check_int("fmm_threshold", fmm_threshold, low=0)
         self.shedding = bool(shedding)
         self.max_iterations = check_int("max_iterations", max_iterations, low=1)
-        self.tolerance = check_real("tolerance", tolerance, low=0.0, low_open=True)
+        self.tol = check_real("tol", tol, low=0.0, low_open=True)
         self.check_body = bool(check_body)
 
         self.infl = BodyInfluence.build(foil)
@@ -707,7 +707,7 @@ class PanelSolver:
             sigma = a_vec - gamma * self._b - gamma_w * w_vec
             wp_new = self._aligned_panel(kin, dt, k, wp, sigma, gamma, zwb, gw, min_len)
             moved = abs(wp_new - wp)
-            if moved <= self.tolerance * abs(wp_new):
+            if moved <= self.tol * abs(wp_new):
                 break
             wp = wp_new
         else:

@@ -67,7 +67,7 @@ def test_neutrally_buoyant_from_rest_is_stable_and_converged(short_run, swimmer)
     # every step converged (the last Newton correction below the tolerance), except at most a
     # few start-up steps at a kink of the flow step (flagged, correction still below 1e-2)
     exact = run.inexact[1:] == 0
-    assert np.all(run.correction[1:][exact] <= run.stats["tolerance"])
+    assert np.all(run.correction[1:][exact] <= run.stats["tol"])
     assert np.all(run.correction[1:] <= 1e-2)
     assert run.inexact.sum() <= 3 and not run.inexact[-64:].any()
     assert run.stats["mean_iterations"] < 10
@@ -251,7 +251,7 @@ def test_resume_rejects_a_foreign_checkpoint(tmp_path, swimmer):
     [
         ({"steps_per_period": 4}, "steps_per_period"),
         ({"coupling": "loose"}, "coupling"),
-        ({"tolerance": 0.0}, "tolerance"),
+        ({"tol": 0.0}, "tol"),
         ({"resume": True}, "checkpoint_dir"),
         ({"stop_after": 0}, "stop_after"),
     ],
