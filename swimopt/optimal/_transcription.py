@@ -42,6 +42,7 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
+from .._symbolic import NLPSolver
 from ..periodic.collocation import collocation_mesh
 from ._nlp import _nlpsol, _pose_rate, _sleigh_rhs
 
@@ -95,7 +96,7 @@ class Transcription:
     """The built NLP and how to read its unknown vector."""
 
     S: Structure
-    solver: ca.Function
+    solver: NLPSolver
     metrics: ca.Function  # (w, p) -> (v, mean P, mean P+, mean tau^2, X_T, Y_T)
     lbg: np.ndarray
     ubg: np.ndarray
