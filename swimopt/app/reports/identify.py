@@ -52,8 +52,6 @@ def write_identify_report(
     Path
         The report file.
     """
-    plt = pyplot()
-
     track = load_marker_csv(csv_path)
     res = identify_from_markers(
         track,
@@ -68,11 +66,18 @@ def write_identify_report(
     )
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    vel, lc, fit = res.velocities, res.limit_cycle, res.fit
-    vel.save(out)
-    lc.save(out)
-    fit.save(out)
+    res.velocities.save(out)
+    res.limit_cycle.save(out)
+    res.fit.save(out)
+    _write_figures(res, out)
+    summary = _summary(csv_path, A, Omega, track, res)
+    return write_report(out, _markdown(csv_path, A, Omega, track, res), summary=summary)
 
+
+def _write_figures(res, out: Path) -> None:
+    """``fig7_velocity.png``, ``fit_time.png`` and ``surrogate_cycle.png``."""
+    plt = pyplot()
+    vel, lc, fit = res.velocities, res.limit_cycle, res.fit
     fig = vel.plot(limit_cycle=lc)
     fig.axes[0].set_title("velocity portrait and fitted limit cycle (cf. Fig. 7)")
     save_figure(fig, out / "fig7_velocity.png", dpi=120)
@@ -92,6 +97,10 @@ def write_identify_report(
     fig = fit.plot()
     save_figure(fig, out / "surrogate_cycle.png", dpi=120)
 
+
+def _summary(csv_path, A: float, Omega: float, track, res) -> dict:
+    """The run's ``summary.json``."""
+    vel, lc, fit = res.velocities, res.limit_cycle, res.fit
     summary = {
         "data": str(csv_path),
         "A": A,
@@ -113,7 +122,13 @@ def write_identify_report(
         "measured_mean_speed": res.measured_mean_speed,
         "surrogate_mean_speed": res.surrogate_mean_speed,
     }
+    return summary
 
+
+def _markdown(csv_path, A: float, Omega: float, track, res) -> list[str]:
+    """The report's lines."""
+    vel, lc, fit = res.velocities, res.limit_cycle, res.fit
+    t0, t1 = lc.stats["t_start"], lc.stats["t_end"]
     h = lc.to_dict()
     lines = [
         f"# Surrogate identification: {Path(csv_path).name}",
@@ -171,4 +186,4 @@ def write_identify_report(
             "The implied I is negative: only alpha enters the dynamics, so the "
             "surrogate is valid, but it is not a physical rigid body.\n",
         )
-    return write_report(out, lines, summary=summary)
+    return lines

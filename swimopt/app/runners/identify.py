@@ -61,8 +61,6 @@ def settings_from_table(table: dict, path: str) -> Settings:
 
 
 def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) -> RunOutput:
-    plt = pyplot()
-
     from ...identify import identify_surrogate
 
     s: Settings = problem.settings
@@ -142,32 +140,42 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) -
                 f"simulation of the identified sleigh, {periods} periods from rest",
             )
         )
-        fig, (ax0, ax) = plt.subplots(1, 2, figsize=(10, 4.2))
-        n_last = 2 * traj.points_per_period
-        tt = np.linspace(0.0, printed.period, 400)
-        ax0.plot(traj.u_x, traj.omega, color="0.6", lw=0.6, label="surrogate, from rest")
-        ax0.plot(
-            printed.u_x(tt), printed.omega(tt), "k--", lw=1.4, label="printed harmonics (foil)"
-        )
-        ax0.set_title("Fig. 12a-like: surrogate from rest")
-        ax.plot(
-            traj.u_x[-n_last:],
-            traj.omega[-n_last:],
-            "r-",
-            lw=1.4,
-            label="surrogate, converged (simulation)",
-        )
-        ax.plot(printed.u_x(tt), printed.omega(tt), "k--", lw=1.6, label="printed harmonics (foil)")
-        ax.set_title("Fig. 12b-like: limit cycles")
-        for a in (ax0, ax):
-            a.set_xlabel(r"$u_x$")
-            a.set_ylabel(r"$\omega$")
-            a.legend(fontsize=8)
-        fig.tight_layout()
-        figures["fig12b_surrogate"] = out_dir / "fig12b_surrogate.png"
-        save_figure(fig, figures["fig12b_surrogate"], dpi=120)
+        figures["fig12b_surrogate"] = _fig12b(traj, printed, out_dir / "fig12b_surrogate.png")
     write_json(out_dir / "summary.json", summary)
 
+    md = _markdown(fit, h, torque, s.weights, rounding)
+    return RunOutput(summary=summary, figures=figures, comparisons=comparisons, markdown=md)
+
+
+def _fig12b(traj, printed, path: Path) -> Path:
+    """Fig. 12a/b-like: the surrogate from rest and its converged cycle against the printed."""
+    plt = pyplot()
+    fig, (ax0, ax) = plt.subplots(1, 2, figsize=(10, 4.2))
+    n_last = 2 * traj.points_per_period
+    tt = np.linspace(0.0, printed.period, 400)
+    ax0.plot(traj.u_x, traj.omega, color="0.6", lw=0.6, label="surrogate, from rest")
+    ax0.plot(printed.u_x(tt), printed.omega(tt), "k--", lw=1.4, label="printed harmonics (foil)")
+    ax0.set_title("Fig. 12a-like: surrogate from rest")
+    ax.plot(
+        traj.u_x[-n_last:],
+        traj.omega[-n_last:],
+        "r-",
+        lw=1.4,
+        label="surrogate, converged (simulation)",
+    )
+    ax.plot(printed.u_x(tt), printed.omega(tt), "k--", lw=1.6, label="printed harmonics (foil)")
+    ax.set_title("Fig. 12b-like: limit cycles")
+    for a in (ax0, ax):
+        a.set_xlabel(r"$u_x$")
+        a.set_ylabel(r"$\omega$")
+        a.legend(fontsize=8)
+    fig.tight_layout()
+    save_figure(fig, path, dpi=120)
+    return path
+
+
+def _markdown(fit, h: dict, torque, weights: str, rounding: np.ndarray) -> str:
+    """The report section: the identified parameters against the printed ones."""
     diffs = {k: abs(getattr(fit, k) / h[k] - 1) for k in PARAMETER_KEYS if k in h}
     rows = "\n".join(
         f"| {k} | {h.get(k, math.nan):.6g} | {getattr(fit, k):.6g} | "
@@ -176,7 +184,7 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) -
     )
     md = (
         "Problem (39) on the printed harmonics with the forcing A = "
-        f"{torque.A:g}, Omega = {torque.Omega:.6g} (weights '{s.weights}': the printed "
+        f"{torque.A:g}, Omega = {torque.Omega:.6g} (weights '{weights}': the printed "
         "matrix, whose (15b) row is halved), solved with Clarabel; scipy's BVLS agrees to "
         f"{fit.stats['second_solver_difference']:.1e}.\n\n"
         "| parameter | paper | swimopt | difference |\n|---|---|---|---|\n" + rows + "\n\n"
@@ -201,7 +209,7 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) -
             else "."
         )
     )
-    return RunOutput(summary=summary, figures=figures, comparisons=comparisons, markdown=md)
+    return md
 
 
 def _num(v):
