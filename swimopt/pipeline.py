@@ -574,9 +574,8 @@ def turn_foil(
             **{k: design_options[k] for k in ("criterion", "phase_margin") if k in design_options},
         )  # fmt: skip
         ctrl = IntegralHeading(
-            A=float(lc.torque.A), Omega=Omega, K_I=design.K_I, schedule=schedule,
-            samples_per_period=samples_per_period,
-        )  # fmt: skip
+            lc.torque, K_I=design.K_I, schedule=schedule, samples_per_period=samples_per_period
+        )
     else:
         turn = design_turn(surrogate, v_ref, schedule, Omega=Omega, method=method, slip=slip,
                            samples_per_period=samples_per_period, **design_options)  # fmt: skip
