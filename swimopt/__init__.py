@@ -22,8 +22,9 @@ import importlib
 
 from .controllers import HeadingSchedule, IntegralHeading, OpenLoop
 from .controllers.comparison import turn_metrics, waypoint_schedule
-from .controllers.design import IntegralGainDesign, design_turn, integral_gain
+from .controllers.design import IntegralGainDesign, TurnDesign, design_turn, integral_gain
 from .controllers.mpc import MPCController, MPCStats, MPCWeights
+from .controllers.robustness import RobustnessResult, draw_sleighs, turn_robustness
 from .controllers.saturation import TorqueLimit
 from .errors import (
     ConvergenceError,
@@ -39,6 +40,7 @@ from .periodic import (
     LimitCycle,
     PeriodicOrbit,
     SpeedPeak,
+    VariationalMonodromy,
     amplitude_for_speed,
     balance_matrix,
     floquet_analysis,
@@ -54,13 +56,16 @@ from .periodic import (
 )
 from .periodic.stability_map import StabilityMap, bifurcation_flags, stability_map
 from .sleigh import (
+    BatchResult,
     CosineTorque,
+    IntegralFeedback,
     PeriodAverages,
     SleighModel,
     SleighParams,
     Slip,
     Trajectory,
     simulate,
+    simulate_batch,
     to_iosystem,
 )
 from .torque import Controller, PlantState, TorqueCommand
@@ -86,6 +91,10 @@ _LAZY = {
             "synthetic_marker_track",
             "MarkerIdentification",
             "identify_from_markers",
+            "LeaveOneOut",
+            "MultiGaitFit",
+            "identify_multi_gait",
+            "leave_one_out",
         ),
         "swimopt.identify",
     ),
@@ -110,6 +119,9 @@ _LAZY = {
         ("FreeSwimmer", "FreeSwimRun", "default_swimmer", "simulate_free"),
         "swimopt.foil.free_swimming",
     ),
+    **dict.fromkeys(
+        ("SteeringResponse", "identify_steering", "steering_integral_gain"), "swimopt.steering"
+    ),
 }
 
 
@@ -123,6 +135,7 @@ def __getattr__(name: str):
 
 
 __all__ = [
+    "BatchResult",
     "Controller",
     "ConvergenceError",
     "CosineTorque",
@@ -130,6 +143,7 @@ __all__ = [
     "HarmonicLayout",
     "HeadingSchedule",
     "InfeasibleTargetError",
+    "IntegralFeedback",
     "IntegralGainDesign",
     "IntegralHeading",
     "InvalidParameterError",
@@ -142,6 +156,7 @@ __all__ = [
     "PeriodicOrbit",
     "PlantState",
     "ProblemFileError",
+    "RobustnessResult",
     "SimulationError",
     "SleighModel",
     "SleighParams",
@@ -152,10 +167,13 @@ __all__ = [
     "TorqueCommand",
     "TorqueLimit",
     "Trajectory",
+    "TurnDesign",
+    "VariationalMonodromy",
     "amplitude_for_speed",
     "balance_matrix",
     "bifurcation_flags",
     "design_turn",
+    "draw_sleighs",
     "floquet_analysis",
     "floquet_multipliers",
     "harmonic_balance",
@@ -167,9 +185,11 @@ __all__ = [
     "periodic_orbit",
     "scipy_variational_monodromy",
     "simulate",
+    "simulate_batch",
     "stability_map",
     "to_iosystem",
     "turn_metrics",
+    "turn_robustness",
     "variational_monodromy",
     "waypoint_schedule",
     *_LAZY,

@@ -4,6 +4,7 @@ import re
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 README = Path(__file__).resolve().parents[1] / "README.md"
 
@@ -26,3 +27,18 @@ def test_readme_opens_with_the_two_setup_commands():
     assert "pytest" in blocks[1]
     # .ci/run reads and runs exactly these two blocks
     assert "README.md" in (README.parent / ".ci" / "run").read_text()
+
+
+@pytest.mark.slow
+def test_readme_beyond_the_paper_tour_runs():
+    """The second tour block runs as written after the first, and its claims hold."""
+    text = README.read_text()
+    first = re.search(r"## A tour of the API\s+```python\n(.*?)```", text, re.S).group(1)
+    second = re.search(r"Beyond the paper:.*?```python\n(.*?)```", text, re.S).group(1)
+    namespace = {"A_values": np.linspace(0.1, 5, 5), "Omega_values": np.linspace(0.2, 5, 5)}
+    exec(compile(first, "README.md", "exec"), namespace)
+    exec(compile(second, "README.md", "exec"), namespace)
+    gait = namespace["gait"]
+    assert gait.gain > 0.5  # the square wave beats the cosine of the same peak torque
+    assert namespace["front"].is_monotone()
+    assert namespace["batch"].mean_speed.shape[0] == 100

@@ -110,7 +110,9 @@ def test_integral_feedback_matches_the_cvodes_simulator_with_integral_heading():
     P = [SleighParams(m=1.0, b=1.0, c=0.5, I=1.0), SleighParams(m=1.15, b=0.9, c=0.55, I=0.85)]
     slip = Slip(A_y=0.03, B_y=0.03)
     schedule = HeadingSchedule.from_degrees([(0.0, 0.0), (20.0, 90.0)])
-    law = IntegralHeading(A=1.2, Omega=1.0, K_I=0.05, schedule=schedule, samples_per_period=16)
+    law = IntegralHeading(
+        CosineTorque(A=1.2, Omega=1.0), K_I=0.05, schedule=schedule, samples_per_period=16
+    )
     res = simulate_batch(
         P, CosineTorque(A=1.2, Omega=1.0), 15, slip=slip, feedback=IntegralFeedback.from_law(law)
     )
