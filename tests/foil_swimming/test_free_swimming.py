@@ -210,6 +210,18 @@ def test_pressure_force_and_impulse_force_converge_together(pose, velocity, rati
     assert gaps[2] < 0.025, gaps
 
 
+def test_pressure_force_matches_impulse_force_in_combined_sway_and_yaw():
+    """Sway and yaw together (the free swimmer's motion): the rigid-motion term ``|V|^2/2`` of
+    the body-frame Bernoulli equation now loads the body (it integrates to zero for pure sway
+    or pure yaw about the centroid). Measured gaps 1.3%, 2.1% at 48, 192 panels (2.0% at 768
+    panels, then 0.76%, 0.29% as dt is halved twice: the remainder is first order in dt); with
+    that term dropped from the pressure 10.9% and 11.6%."""
+    pose = lambda t: (0.0, 0.25 * t * t, t * t)  # noqa: E731
+    velocity = lambda t: (0.0, 0.5 * t, 2 * t)  # noqa: E731
+    gaps = [_force_gap(n, pose, velocity) for n in (48, 192)]
+    assert max(gaps) < 0.035, gaps
+
+
 @pytest.mark.slow
 def test_converges_in_the_time_step(swimmer):
     """Halving dt: the mean u_x over the 8th period and omega's amplitude change by less each
