@@ -173,8 +173,8 @@ def test_momentum_balance_body_plus_fluid_impulse_converges_with_panels():
     the pressure force has the first-order error of its integrated surface potential (see
     :func:`test_pressure_force_and_impulse_force_converge_together`). Measured residual over
     ``|int D dt|`` (3 s, 32 steps per period): 1.03, 0.71, 0.53, 0.43 at 48, 96, 192, 384 panels,
-    hardly changed by the time step (0.96 at 128 steps per period on 48 panels). A flipped drag
-    sign adds ``2 |int D dt|`` to both and fails the ratio."""
+    hardly changed by the time step (0.96 at 128 steps per period on 48 panels). With the drag's
+    sign flipped in the coupling residual they are 1.52 and 1.75 (measured): both asserts fail."""
     coarse, fine = _momentum_residual(48), _momentum_residual(192)
     assert fine < 0.65 * coarse, (coarse, fine)
     assert fine < 0.7, (coarse, fine)
