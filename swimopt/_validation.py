@@ -9,13 +9,29 @@ the allowed range. ``bool`` is rejected where a number is expected: ``True`` is 
 from __future__ import annotations
 
 import math
+import warnings
 from numbers import Integral, Real
 
 import numpy as np
 
-from .errors import InvalidParameterError
+from .errors import AccuracyError, AccuracyWarning, InvalidParameterError
 
-__all__ = ["check_array", "check_int", "check_nonnegative", "check_positive", "check_real"]
+__all__ = [
+    "ACCURACY_MODES",
+    "check_accuracy",
+    "check_array",
+    "check_bool",
+    "check_choice",
+    "check_int",
+    "check_nonnegative",
+    "check_positive",
+    "check_real",
+    "enforce_accuracy",
+]
+
+#: the values of every ``accuracy=`` keyword: what to do with a result whose own
+#: accuracy estimate exceeds its tolerance
+ACCURACY_MODES = ("raise", "warn", "ignore")
 
 
 def check_real(
@@ -77,6 +93,44 @@ def check_array(
     if not np.all(np.isfinite(arr)):
         raise InvalidParameterError(name, "array with NaN or inf", "finite everywhere")
     return arr
+
+
+def check_bool(name: str, value: object) -> bool:
+    """Return ``value`` if it is a ``bool`` (or ``numpy.bool_``), else raise.
+
+    Strings (``"false"`` is truthy), ``None`` and numbers are rejected: an option
+    that silently reads ``"no"`` as ``True`` is a wrong answer waiting to happen.
+    """
+    if not isinstance(value, bool | np.bool_):
+        raise InvalidParameterError(name, value, "True or False")
+    return bool(value)
+
+
+def check_choice(name: str, value: object, choices: tuple[str, ...]) -> str:
+    """Return ``value`` if it is one of the strings ``choices``, else raise."""
+    if not isinstance(value, str) or value not in choices:
+        raise InvalidParameterError(name, value, "one of " + ", ".join(repr(c) for c in choices))
+    return value
+
+
+def check_accuracy(accuracy: object, max_residual: object) -> tuple[str, float]:
+    """Validate an ``accuracy=`` mode and its ``max_residual`` tolerance (> 0)."""
+    mode = check_choice("accuracy", accuracy, ACCURACY_MODES)
+    return mode, check_positive("max_residual", max_residual)
+
+
+def enforce_accuracy(
+    what: str, estimate: float, tolerance: float, mode: str, *, hint: str = ""
+) -> None:
+    """Apply an accuracy contract: raise :class:`AccuracyError`, warn
+    :class:`AccuracyWarning`, or do nothing, when ``estimate`` exceeds ``tolerance``
+    (a non-finite estimate always counts as exceeding it)."""
+    if mode == "ignore" or (math.isfinite(estimate) and estimate <= tolerance):
+        return
+    if mode == "raise":
+        raise AccuracyError(what, estimate=estimate, tolerance=tolerance, hint=hint)
+    text = f"{what}: accuracy estimate {estimate:.3g} above tolerance {tolerance:.3g}"
+    warnings.warn(text + (f". Hint: {hint}" if hint else ""), AccuracyWarning, stacklevel=3)
 
 
 def _range_text(low, high, low_open, high_open) -> str:

@@ -10,7 +10,10 @@ from __future__ import annotations
 from typing import Any
 
 __all__ = [
+    "AccuracyError",
+    "AccuracyWarning",
     "ConvergenceError",
+    "IdentificationError",
     "InfeasibleTargetError",
     "InvalidParameterError",
     "ProblemFileError",
@@ -130,3 +133,53 @@ class SimulationError(SwimoptError, RuntimeError):
         if time is not None:
             where.append(f"t={time:.6g}")
         super().__init__(message + (f" (at {', '.join(where)})" if where else ""))
+
+
+class AccuracyError(SwimoptError, ArithmeticError):
+    """A result's own accuracy estimate is worse than its stated tolerance.
+
+    Raised (with ``accuracy="raise"``) instead of returning an answer that looks
+    converged but is not a good approximation, e.g. a harmonic balance whose ansatz
+    is far from solving the equations of motion (the solver converged, the ansatz
+    is wrong).
+
+    Parameters
+    ----------
+    message
+        What was computed.
+    estimate
+        The accuracy estimate (what was measured).
+    tolerance
+        The tolerance it exceeds.
+    hint
+        What the user can try.
+    """
+
+    def __init__(self, message: str, *, estimate: float, tolerance: float, hint: str = "") -> None:
+        self.estimate = estimate
+        self.tolerance = tolerance
+        self.hint = hint
+        text = f"{message}: accuracy estimate {estimate:.3g} above tolerance {tolerance:.3g}"
+        if hint:
+            text += f". Hint: {hint}"
+        super().__init__(text)
+
+
+class AccuracyWarning(UserWarning):
+    """A result's accuracy estimate is worse than its stated tolerance (``accuracy="warn"``)."""
+
+
+class IdentificationError(SwimoptError, RuntimeError):
+    """An identification produced a degenerate or non-finite model.
+
+    Parameters
+    ----------
+    message
+        What went wrong.
+    hint
+        What the user can check.
+    """
+
+    def __init__(self, message: str, *, hint: str = "") -> None:
+        self.hint = hint
+        super().__init__(message + (f". Hint: {hint}" if hint else ""))

@@ -182,7 +182,9 @@ def _continue_failed(params, slip, K, A_arr, W_arr, Z, R, OK) -> None:
                 continue
             torque = CosineTorque(A=float(A_arr[i]), Omega=float(W_arr[j]))
             try:
-                lc = harmonic_balance(params, torque, slip=slip, harmonics=K, guess=last)
+                lc = harmonic_balance(
+                    params, torque, slip=slip, harmonics=K, guess=last, accuracy="ignore"
+                )
             except ConvergenceError:
                 continue
             Z[i, j], R[i, j], OK[i, j] = lc.coefficients, lc.stats["balance_residual"], True

@@ -11,21 +11,30 @@ number of harmonics and reused: all parameters enter as NLP parameters.
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 from functools import lru_cache
 
 import casadi as ca
 import numpy as np
 
 from .._symbolic import SLEIGH, NLPSolver, balance_inputs, nlp_solver, sleigh_parameters
-from .._validation import check_int
+from .._validation import check_accuracy, check_int, enforce_accuracy
 from ..errors import ConvergenceError, InvalidParameterError
 from ..sleigh.params import CosineTorque, SleighParams, Slip, require, resolve_slip
 from .balance import HarmonicLayout, balance_function
 from .limit_cycle import LimitCycle
 
-__all__ = ["harmonic_balance", "initial_guess"]
+__all__ = ["HB_MAX_RESIDUAL", "harmonic_balance", "initial_guess"]
 
 MAX_HARMONICS = 40
+
+#: default tolerance of the accuracy contract: the largest accepted
+#: :meth:`LimitCycle.ode_residual` (RMS of the equations of motion on the ansatz,
+#: relative to the RMS of its time derivative). 1 means the ansatz misses the
+#: dynamics by as much as the dynamics itself; the paper's Fig. 2 map (K = 1,
+#: A in [0.1, 5], Omega in [0.2, 5]) stays below 0.91, while at Omega = 1e-3 the
+#: one-term balance has 95 and a mean speed 15% off.
+HB_MAX_RESIDUAL = 1.5
 
 
 @lru_cache(maxsize=16)
@@ -106,6 +115,8 @@ def harmonic_balance(
     harmonics: int = 1,
     guess: LimitCycle | np.ndarray | None = None,
     tol: float = 1e-10,
+    accuracy: str = "warn",
+    max_residual: float = HB_MAX_RESIDUAL,
 ) -> LimitCycle:
     """The limit cycle of the forced sleigh by harmonic balance, eqs. (13)-(15).
 
@@ -125,12 +136,20 @@ def harmonic_balance(
         By default a one-term fixed-point estimate, continued through ``K``.
     tol
         Accepted max-norm of the balance equations after the solve, in (0, 1e-3].
+    accuracy
+        The accuracy contract: what to do when the converged ansatz is far from the
+        true orbit (its :meth:`~LimitCycle.ode_residual` above ``max_residual``, which
+        the solver's status cannot tell): ``"raise"`` an
+        :class:`~swimopt.errors.AccuracyError`, ``"warn"`` an
+        :class:`~swimopt.errors.AccuracyWarning` (default), or ``"ignore"``.
+    max_residual
+        The tolerance of that contract, > 0; default :data:`HB_MAX_RESIDUAL` (1.5).
 
     Returns
     -------
     LimitCycle
         With ``stats``: IPOPT's ``status`` and ``iterations``, ``wall_time_s``,
-        ``balance_residual``.
+        ``balance_residual``, and ``ode_residual`` (the accuracy estimate).
 
     Raises
     ------
@@ -138,6 +157,8 @@ def harmonic_balance(
         For bad arguments.
     ConvergenceError
         When IPOPT fails or the residual stays above ``tol`` (with IPOPT's status).
+    AccuracyError
+        With ``accuracy="raise"``, when the ODE residual exceeds ``max_residual``.
     """
     require("params", params, SleighParams)
     require("torque", torque, CosineTorque)
@@ -145,8 +166,17 @@ def harmonic_balance(
     K = check_int("harmonics", harmonics, low=1, high=MAX_HARMONICS)
     if not (isinstance(tol, float | int) and 0 < tol <= 1e-3):
         raise InvalidParameterError("tol", tol, "in (0, 1e-3]")
+    mode, max_residual = check_accuracy(accuracy, max_residual)
     z0 = _start(guess, params, torque, slip, K)
-    return _solve(params, torque, slip, K, z0, tol)
+    lc = _solve(params, torque, slip, K, z0, tol)
+    enforce_accuracy(
+        f"harmonic balance (K={K}) at A={torque.A:g}, Omega={torque.Omega:g}",
+        lc.stats["ode_residual"],
+        max_residual,
+        mode,
+        hint="more harmonics (K) approximate the orbit better; or simulate it directly",
+    )
+    return lc
 
 
 def _start(guess, params, torque, slip, K) -> np.ndarray:
@@ -184,7 +214,7 @@ def _solve(params, torque, slip, K, z0, tol) -> LimitCycle:
             status=status,
             hint="the balance equations may be ill-conditioned here; try another guess",
         )
-    return LimitCycle(
+    lc = LimitCycle(
         coefficients=z,
         harmonics=K,
         torque=torque,
@@ -198,3 +228,5 @@ def _solve(params, torque, slip, K, z0, tol) -> LimitCycle:
             "balance_residual": res,
         },
     )
+    # the accuracy estimate travels with the result (a new frozen instance, not a mutation)
+    return replace(lc, stats={**lc.stats, "ode_residual": lc.ode_residual()})

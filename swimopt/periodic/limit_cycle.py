@@ -164,7 +164,25 @@ class LimitCycle:
         f_u = P.b * w**2 + w * u_y - P.c / P.m * u
         f_w = (self.torque(t) - P.mb * w * u - P.mb * du_y) / P.alpha
         num = np.sqrt(np.mean((du - f_u) ** 2 + (dw - f_w) ** 2))
-        return float(num / np.sqrt(np.mean(du**2 + dw**2)))
+        den = np.sqrt(np.mean(du**2 + dw**2))
+        if den == 0.0:  # a constant orbit (e.g. the unforced sleigh): exact iff num is 0
+            return 0.0 if num == 0.0 else float("inf")
+        return float(num / den)
+
+    @property
+    def accuracy(self) -> float:
+        """The cycle's own accuracy estimate (smaller is better; NaN when unknown).
+
+        For a harmonic balance, :meth:`ode_residual` (stored in ``stats`` when
+        solved); for a cycle fitted to data, ``stats["fit_residual"]`` (the RMS misfit
+        relative to the RMS of the data's oscillation).
+        """
+        for key in ("ode_residual", "fit_residual"):
+            if key in self.stats:
+                return float(self.stats[key])
+        if self.params is not None and self.torque is not None:
+            return self.ode_residual()
+        return float("nan")
 
     # ------------------------------------------------------------ output
     def plot(self, ax=None, **style):

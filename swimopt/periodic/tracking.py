@@ -12,18 +12,18 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import lru_cache
 
 import casadi as ca
 import numpy as np
 
 from .._symbolic import SLEIGH, NLPSolver, balance_inputs, nlp_solver
-from .._validation import check_int, check_positive
-from ..errors import ConvergenceError, InfeasibleTargetError
+from .._validation import check_accuracy, check_int, check_positive, enforce_accuracy
+from ..errors import ConvergenceError, InfeasibleTargetError, InvalidParameterError
 from ..sleigh.params import CosineTorque, SleighParams, Slip, require, resolve_slip
 from .balance import HarmonicLayout, balance_function, mean_speed_function
-from .harmonic_balance import harmonic_balance, newton_polish
+from .harmonic_balance import HB_MAX_RESIDUAL, harmonic_balance, newton_polish
 from .limit_cycle import LimitCycle
 
 __all__ = ["SpeedPeak", "amplitude_for_speed", "peak_speed"]
@@ -85,14 +85,21 @@ def _pvec(params: SleighParams, Omega: float, slip: Slip, v_ref: float) -> np.nd
 def _bracket_peak(params, Omega, slip, K, A_start: float, A_max: float):
     """March ``A`` up geometrically with continuation until ``v`` stops rising."""
     A = A_start
-    prev = harmonic_balance(params, CosineTorque(A=A, Omega=Omega), slip=slip, harmonics=K)
+    prev = harmonic_balance(
+        params, CosineTorque(A=A, Omega=Omega), slip=slip, harmonics=K, accuracy="ignore"
+    )
     prev_A, prev_v = A, prev.mean_speed
     best = (prev_A, prev_v, prev)
     lo = prev_A
     while A < A_max:
         A = min(A * 1.25, A_max)
         lc = harmonic_balance(
-            params, CosineTorque(A=A, Omega=Omega), slip=slip, harmonics=K, guess=prev
+            params,
+            CosineTorque(A=A, Omega=Omega),
+            slip=slip,
+            harmonics=K,
+            guess=prev,
+            accuracy="ignore",
         )
         v = lc.mean_speed
         if v < best[1]:
@@ -110,6 +117,8 @@ def peak_speed(
     slip: Slip | None = None,
     harmonics: int = 1,
     A_max: float | None = None,
+    accuracy: str = "warn",
+    max_residual: float = HB_MAX_RESIDUAL,
 ) -> SpeedPeak:
     """The largest mean speed (18) on the first branch of limit cycles at ``Omega``.
 
@@ -124,19 +133,44 @@ def peak_speed(
     harmonics
         ``K`` of the balance.
     A_max
-        Largest amplitude searched [torque]; default ``100 alpha Omega^2``.
+        Largest amplitude searched [torque]; default ``100 alpha Omega^2``. The
+        returned ``A`` never exceeds it.
+    accuracy, max_residual
+        The accuracy contract of the peak's limit cycle, as in
+        :func:`~swimopt.periodic.harmonic_balance`.
     """
     require("params", params, SleighParams)
     Omega = check_positive("Omega", Omega)
     slip = resolve_slip(slip)
     K = check_int("harmonics", harmonics, low=1, high=40)
-    return _peak_cached(params, Omega, slip, K, A_max)
+    mode, max_residual = check_accuracy(accuracy, max_residual)
+    if A_max is not None:
+        A_max = check_positive("A_max", A_max)
+    peak = _peak_cached(params, Omega, slip, K, A_max)
+    _enforce(peak.limit_cycle, max_residual, mode, "peak speed")
+    return peak
+
+
+def _enforce(lc: LimitCycle, max_residual: float, mode: str, what: str) -> None:
+    enforce_accuracy(
+        f"{what} (K={lc.harmonics}) at A={lc.torque.A:g}, Omega={lc.Omega:g}",
+        lc.accuracy,
+        max_residual,
+        mode,
+        hint="more harmonics (K) approximate the orbit better",
+    )
+
+
+#: the smallest target mean speed accepted, as a fraction of the peak speed: below
+#: it the target sits under the resolution of the tracking solve
+MIN_SPEED_FRACTION = 1e-6
 
 
 @lru_cache(maxsize=256)
 def _peak_cached(params, Omega, slip, K, A_max) -> SpeedPeak:
     A_max = check_positive("A_max", A_max) if A_max is not None else 100 * params.alpha * Omega**2
-    A_start = 1e-3 * params.alpha * Omega**2
+    # never start above the user's A_max (the answer must respect it)
+    A_start = min(1e-3 * params.alpha * Omega**2, A_max)
     lo, hi, (A_best, v_best, lc_best) = _bracket_peak(params, Omega, slip, K, A_start, A_max)
     if A_best >= A_max:
         return SpeedPeak(speed=v_best, A=A_best, limit_cycle=lc_best)
@@ -152,7 +186,12 @@ def _peak_cached(params, Omega, slip, K, A_max) -> SpeedPeak:
         return SpeedPeak(speed=v_best, A=A_best, limit_cycle=lc_best)
     w = sol.x
     lc = harmonic_balance(
-        params, CosineTorque(A=float(w[-1]), Omega=Omega), slip=slip, harmonics=K, guess=w[:-1]
+        params,
+        CosineTorque(A=float(w[-1]), Omega=Omega),
+        slip=slip,
+        harmonics=K,
+        guess=w[:-1],
+        accuracy="ignore",
     )
     return SpeedPeak(speed=lc.mean_speed, A=float(w[-1]), limit_cycle=lc)
 
@@ -165,6 +204,8 @@ def amplitude_for_speed(
     slip: Slip | None = None,
     harmonics: int = 1,
     A_max: float | None = None,
+    accuracy: str = "warn",
+    max_residual: float = HB_MAX_RESIDUAL,
 ) -> LimitCycle:
     """The torque amplitude ``A`` whose limit cycle has mean speed (18) ``v_ref``.
 
@@ -182,6 +223,9 @@ def amplitude_for_speed(
         ``K`` of the balance (1 is the paper's).
     A_max
         Largest amplitude considered [torque]; default ``100 alpha Omega^2``.
+    accuracy, max_residual
+        The accuracy contract of the returned limit cycle, as in
+        :func:`~swimopt.periodic.harmonic_balance`.
 
     Returns
     -------
@@ -191,7 +235,10 @@ def amplitude_for_speed(
     Raises
     ------
     InfeasibleTargetError
-        When ``v_ref`` exceeds the peak speed at ``Omega``; gives the reachable range.
+        When ``v_ref`` is outside the speeds of the first branch at ``Omega`` (from the
+        speed at the smallest amplitude to the peak); gives that range.
+    InvalidParameterError
+        Also when ``v_ref`` is below ``MIN_SPEED_FRACTION`` (1e-6) of the peak speed.
     ConvergenceError
         When IPOPT fails (with its status).
     """
@@ -200,16 +247,29 @@ def amplitude_for_speed(
     Omega = check_positive("Omega", Omega)
     slip = resolve_slip(slip)
     K = check_int("harmonics", harmonics, low=1, high=40)
+    mode, max_residual = check_accuracy(accuracy, max_residual)
+    if A_max is not None:
+        A_max = check_positive("A_max", A_max)
     peak = _peak_cached(params, Omega, slip, K, A_max)
     if v_ref > peak.speed:
         raise InfeasibleTargetError(
             f"mean speed v_ref={v_ref:g} is out of reach at Omega={Omega:g}",
-            reachable=(0.0, peak.speed),
+            reachable=_reachable(params, Omega, slip, K, peak),
+        )
+    if v_ref < MIN_SPEED_FRACTION * peak.speed:
+        raise InvalidParameterError(
+            "v_ref",
+            v_ref,
+            f">= {MIN_SPEED_FRACTION * peak.speed:.3g} (MIN_SPEED_FRACTION={MIN_SPEED_FRACTION:g}"
+            " of the peak speed at this Omega; below it the tracking is under the solver's"
+            " resolution)",
         )
     wall = time.perf_counter()
     # start on the small-amplitude law v ~ A^2, from the limit cycle at that amplitude
     A0 = peak.A * math.sqrt(v_ref / peak.speed)
-    lc0 = harmonic_balance(params, CosineTorque(A=A0, Omega=Omega), slip=slip, harmonics=K)
+    lc0 = harmonic_balance(
+        params, CosineTorque(A=A0, Omega=Omega), slip=slip, harmonics=K, accuracy="ignore"
+    )
     w0 = np.concatenate([lc0.coefficients, [A0]])
     lbx = np.full(w0.size, -np.inf)
     ubx = np.full(w0.size, np.inf)
@@ -241,10 +301,26 @@ def amplitude_for_speed(
             "peak_speed": peak.speed,
         },
     )
-    if abs(lc.mean_speed - v_ref) > 1e-8 * max(1.0, v_ref):
+    # absolute (the solver's tolerance) and relative (a tiny v_ref must not pass on the
+    # absolute check alone) agreement with the target
+    miss = abs(lc.mean_speed - v_ref)
+    if miss > 1e-8 * max(1.0, v_ref) or miss > 1e-6 * v_ref:
         raise ConvergenceError(
             f"speed tracking: mean speed {lc.mean_speed:.9g} != v_ref {v_ref:.9g}",
             status=status,
             hint="the target may sit on the peak; lower v_ref slightly",
         )
-    return lc
+    _enforce(lc, max_residual, mode, "speed tracking")
+    return replace(lc, stats={**lc.stats, "ode_residual": lc.ode_residual()})
+
+
+def _reachable(params, Omega, slip, K, peak: SpeedPeak) -> tuple[float, float]:
+    """The mean speeds of the first branch: from that of the unforced sleigh (``A = 0``,
+    nonzero under slip, may be negative) to the peak, ordered low to high."""
+    try:
+        v0 = harmonic_balance(
+            params, CosineTorque(A=0.0, Omega=Omega), slip=slip, harmonics=K, accuracy="ignore"
+        ).mean_speed
+    except ConvergenceError:
+        v0 = 0.0
+    return (min(v0, peak.speed), max(v0, peak.speed))

@@ -1,0 +1,82 @@
+"""Issue 11, silently wrong answers: each case raises a named error or warns a named
+warning instead of returning a converged-looking but wrong result."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+
+from swimopt.errors import (
+    AccuracyError,
+    AccuracyWarning,
+    InfeasibleTargetError,
+    InvalidParameterError,
+)
+from swimopt.periodic import amplitude_for_speed, harmonic_balance, peak_speed
+from swimopt.sleigh import CosineTorque, SleighParams, Slip, simulate
+
+P = SleighParams(m=1.0, b=1.0, c=0.5, I=1.0)
+
+
+def test_hb_at_very_low_frequency_raises_or_warns():
+    # the one-term balance converges (Solve_Succeeded) but its u_c is 15% off the
+    # orbit's true mean; the accuracy estimate (ode residual) tells
+    torque = CosineTorque(A=1.0, Omega=1e-3)
+    with pytest.raises(AccuracyError) as info:
+        harmonic_balance(P, torque, accuracy="raise")
+    assert info.value.estimate > 10 and info.value.tolerance == 1.5
+    with pytest.warns(AccuracyWarning):
+        lc = harmonic_balance(P, torque)  # default: warn
+    assert lc.accuracy > 10
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        harmonic_balance(P, torque, accuracy="ignore")
+
+
+def test_accuracy_estimate_tracks_the_true_error():
+    # independent reference: the mean of u_x over one period of a long direct simulation
+    torque = CosineTorque(A=1.0, Omega=1.0)
+    lc = harmonic_balance(P, torque, accuracy="raise")  # the paper's regime passes
+    assert lc.accuracy < 0.05
+    T = 2 * np.pi
+    tr = simulate(P, torque, 60 * T, rtol=1e-10, atol=1e-12)
+    t = np.linspace(59 * T, 60 * T, 2001)[:-1]
+    u_mean = float(np.mean(np.interp(t, tr.t, tr.u_x)))
+    assert abs(lc.u_c - u_mean) / u_mean < 0.05
+
+
+def test_paper_map_corner_is_within_the_default_tolerance():
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        lc = harmonic_balance(P, CosineTorque(A=5.0, Omega=0.2), accuracy="raise")
+    assert lc.accuracy < 1.0
+
+
+@pytest.mark.parametrize("bad", [("accuracy", "loud"), ("accuracy", None), ("max_residual", 0.0)])
+def test_accuracy_keywords_are_validated(bad):
+    with pytest.raises(InvalidParameterError, match=bad[0]):
+        harmonic_balance(P, CosineTorque(A=1.0, Omega=1.0), **{bad[0]: bad[1]})
+
+
+def test_peak_speed_respects_A_max():
+    pk = peak_speed(P, Omega=1.0, A_max=1e-6)
+    assert pk.A <= 1e-6
+
+
+def test_reachable_range_with_slip_is_ordered_and_contains_the_unforced_speed():
+    slip = Slip(A_y=-1.0)
+    with pytest.raises(InfeasibleTargetError) as info:
+        amplitude_for_speed(P, 5.0, Omega=1.0, slip=slip)
+    lo, hi = info.value.reachable
+    assert lo <= hi
+    v0 = harmonic_balance(P, CosineTorque(A=0.0, Omega=1.0), slip=slip).mean_speed
+    assert lo - 1e-9 <= v0 <= hi + 1e-9
+
+
+def test_tiny_speed_target_is_rejected_with_its_bound():
+    with pytest.raises(InvalidParameterError, match=r"v_ref.*MIN_SPEED_FRACTION"):
+        amplitude_for_speed(P, 1e-300, Omega=1.0)
+    lc = amplitude_for_speed(P, 1e-4, Omega=1.0)
+    assert abs(lc.mean_speed - 1e-4) <= 1e-6 * 1e-4
