@@ -229,6 +229,14 @@ def fit_limit_cycle(
                 periods,
                 f"<= {n_whole}, the whole periods of T={T:.6g} in the record",
             )
+    if drift_tol is not None and periods < 2:
+        # one period cannot show a trend: the drift check would silently be NaN
+        raise InsufficientDataError(
+            "periods",
+            f"{periods} (of {n_whole} whole periods of T={T:.6g} in the record)",
+            ">= 2 for the convergence check drift_tol; use a longer record, or pass "
+            "drift_tol=None to fit one period unchecked",
+        )
     t_end = t[-1]
     t_start = t_end - periods * T
     # a sample sitting on the window start (to round-off) is one period after another

@@ -15,7 +15,12 @@ from pathlib import Path
 import numpy as np
 
 from .._validation import check_int, check_positive, check_real
-from ..errors import ConvergenceError, SimulationError
+from ..errors import (
+    ConvergenceError,
+    IdentificationError,
+    InvalidParameterError,
+    SimulationError,
+)
 from ..periodic import LimitCycle
 from ..sleigh import CosineTorque
 from .fit import DEFAULT_DRIFT_TOL, fit_limit_cycle
@@ -138,11 +143,29 @@ def identify_from_markers(
         Row weights of (39).
     simulate_surrogate
         Simulate the surrogate to its limit cycle for its mean speed.
+
+    Raises
+    ------
+    IdentificationError
+        When (39) finds no sleigh surrogate (``"degenerate"`` or ``"unidentifiable"``):
+        usually ``A`` or ``Omega`` is not the record's forcing.
     """
     A = check_real("A", A)
     Omega = check_positive("Omega", Omega)
     K = check_int("harmonics", harmonics, low=1, high=40)
     T = 2.0 * math.pi / Omega
+    if window_time is None and track.t.size >= 2:
+        dt = float(np.median(np.diff(track.t)))
+        if (round(T / 4.0 / dt) | 1) < polyorder + 1:
+            # the default window T/4 would be under polyorder + 2 samples: say which of
+            # the user's inputs does not fit the record's sampling
+            raise InvalidParameterError(
+                "Omega",
+                Omega,
+                f"<= {2.0 * math.pi / (4.0 * (polyorder + 0.5) * dt):.6g} for this record's "
+                f"sampling dt={dt:.6g} (a quarter period must span polyorder + 1 samples); "
+                "is Omega the record's forcing?",
+            )
     vel = body_velocities_from_markers(
         track, window_time=window_time or T / 4.0, polyorder=polyorder
     )
@@ -154,6 +177,14 @@ def identify_from_markers(
         vel.t, vel.u_x, vel.omega, Omega, harmonics=K, periods=periods, A=A, drift_tol=drift_tol
     )
     fit = identify_surrogate(lc, CosineTorque(A=A, Omega=Omega), weights=weights)
+    if fit.status != "optimal":
+        # a record with no sleigh surrogate is a wrong input, not a result (the CLI used
+        # to exit 0 with b = 1e17, I = -1e27 and a NaN speed)
+        raise IdentificationError(
+            f"the record's limit cycle has no sleigh surrogate (status {fit.status!r}, "
+            f"active bounds {list(fit.stats.get('active_bounds', []))})",
+            hint=f"is A={A:g}, Omega={Omega:g} the record's forcing (sign and frequency)?",
+        )
     v_meas = measured_mean_speed(vel, Omega, lc.stats["t_start"])
     v_sur = math.nan
     if simulate_surrogate and fit.params is not None:

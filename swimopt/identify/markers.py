@@ -391,6 +391,14 @@ def body_velocities_from_markers(
         raise InvalidParameterError("window", window, "not given together with window_time")
     if window_time is not None:
         window = round(check_positive("window_time", window_time) / dt) | 1
+        if window < polyorder + 1:
+            # name the parameter the user set, not the derived sample count
+            raise InvalidParameterError(
+                "window_time",
+                window_time,
+                f">= {(polyorder + 0.5) * dt:.6g} (it must round to polyorder + 1 = "
+                f"{polyorder + 1} samples of dt={dt:.6g} or more)",
+            )
     elif window is None:
         window = 11
     window = check_int("window", window, low=polyorder + 1)

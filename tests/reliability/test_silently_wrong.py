@@ -80,3 +80,39 @@ def test_tiny_speed_target_is_rejected_with_its_bound():
         amplitude_for_speed(P, 1e-300, Omega=1.0)
     lc = amplitude_for_speed(P, 1e-4, Omega=1.0)
     assert abs(lc.mean_speed - 1e-4) <= 1e-6 * 1e-4
+
+
+# ---------------------------------------------------------------- identification
+from swimopt.errors import IdentificationError  # noqa: E402
+from swimopt.identify import identify_from_markers, synthetic_marker_track  # noqa: E402
+from swimopt.identify.fit import InsufficientDataError  # noqa: E402
+
+ROBOT = SleighParams(m=2.0, b=0.08, c=8.0, I=0.03)
+TORQUE = CosineTorque(A=0.67, Omega=2 * np.pi)
+
+
+def _film(t_final):
+    traj = simulate(ROBOT, TORQUE, t_final, points_per_period=60)  # 60 fps
+    return synthetic_marker_track(traj.t, traj.x, traj.y, traj.theta, separation=0.2)
+
+
+@pytest.fixture(scope="module")
+def track():
+    return _film(30.0)
+
+
+@pytest.mark.parametrize("A, Omega", [(0.67, 2 * np.pi * 2), (-0.67, 2 * np.pi)])
+def test_wrong_forcing_raises_identification_error(track, A, Omega):
+    with pytest.raises(IdentificationError, match="record's forcing"):
+        identify_from_markers(track, A, Omega, simulate_surrogate=False)
+
+
+def test_huge_Omega_names_Omega_not_the_window(track):
+    with pytest.raises(InvalidParameterError, match="invalid Omega"):
+        identify_from_markers(track, 0.67, 1e6)
+
+
+def test_one_period_fit_with_drift_check_raises(track):
+    short = _film(2.0)  # two periods: the default fits the second half, one period
+    with pytest.raises(InsufficientDataError, match="periods"):
+        identify_from_markers(short, 0.67, 2 * np.pi, simulate_surrogate=False)
