@@ -15,7 +15,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from .._validation import check_int, check_positive, check_real
+from .._validation import check_bool, check_int, check_positive, check_real
 from ..errors import InvalidParameterError
 from .geometry import Foil
 from .influence import BodyInfluence
@@ -58,6 +58,7 @@ def solve_steady(
         raise InvalidParameterError("foil", foil, "a swimopt.foil.Foil")
     alpha = check_real("alpha", alpha, low=-math.pi, high=math.pi)
     U = check_positive("freestream", freestream)
+    kutta = check_bool("kutta", kutta)
     infl = influence if influence is not None else BodyInfluence.build(foil)
     t, n = foil.tangents, foil.normals
     qinf = U * np.exp(1j * alpha)

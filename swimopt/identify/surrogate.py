@@ -41,7 +41,7 @@ import cvxpy as cp
 import numpy as np
 from scipy.optimize import lsq_linear
 
-from .._validation import check_int
+from .._validation import check_bool, check_int
 from ..errors import ConvergenceError, InvalidParameterError
 from ..periodic import HarmonicLayout, LimitCycle, balance_matrix, harmonic_balance
 from ..sleigh import CosineTorque, SleighParams, Slip
@@ -382,6 +382,7 @@ def solve_rows(WC: np.ndarray, Wd: np.ndarray, *, verify: bool = True) -> RowSol
     """Problem (39) for any stack of weighted rows ``W C``, ``W d`` (one limit cycle or
     many): column scaling, Clarabel with the active-set polish, optionally scipy's BVLS
     as the second solver, and the identifiability measures."""
+    verify = check_bool("verify", verify)
     norms = np.linalg.norm(WC, axis=0)
     s = np.where(norms > 0, 1.0 / np.where(norms > 0, norms, 1.0), 1.0)
     G = WC * s
@@ -473,8 +474,7 @@ def balance_rows(
         raise InvalidParameterError("torque.A", 0.0, "nonzero (A fixes the scale of x)")
     K_lc = limit_cycle.harmonics
     K = K_lc if harmonics is None else check_int("harmonics", harmonics, low=1, high=K_lc)
-    if not isinstance(use_slip, bool):
-        raise InvalidParameterError("use_slip", use_slip, "True or False")
+    use_slip = check_bool("use_slip", use_slip)
     w = row_weights(weights, K)
     slip = limit_cycle.slip if use_slip else Slip()
     z = HarmonicLayout(K_lc).resize(limit_cycle.coefficients, K)

@@ -17,7 +17,7 @@ import time
 
 import numpy as np
 
-from .._validation import check_array, check_int
+from .._validation import check_array, check_bool, check_int
 from ..errors import ConvergenceError, InvalidParameterError
 from ..sleigh.params import CosineTorque, SleighParams, Slip, require, resolve_slip
 from .balance import (
@@ -122,6 +122,7 @@ def harmonic_balance_grid(
     require("params", params, SleighParams)
     slip = resolve_slip(slip)
     K = check_int("harmonics", harmonics, low=1, high=40)
+    mean_speed = check_bool("mean_speed", mean_speed)
     A_arr = check_array("A_values", A_values, ndim=1, min_length=1)
     W_arr = check_array("Omega_values", Omega_values, ndim=1, min_length=1)
     if np.any(W_arr <= 0):

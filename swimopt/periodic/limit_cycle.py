@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .._validation import check_positive
+from .._validation import check_array, check_int, check_positive
 from ..errors import InvalidParameterError
 from ..sleigh.params import CosineTorque, SleighParams, Slip
 from .balance import HarmonicLayout, balance_function, mean_speed_function
@@ -51,6 +51,22 @@ class LimitCycle:
     Omega: float | None = None
 
     def __post_init__(self) -> None:
+        K = check_int("harmonics", self.harmonics, low=1, high=40)
+        object.__setattr__(self, "harmonics", K)
+        z = check_array("coefficients", self.coefficients, ndim=1)
+        if z.size != 4 * K + 1:
+            raise InvalidParameterError(
+                "coefficients", f"{z.size} numbers", f"4 harmonics + 1 = {4 * K + 1} numbers"
+            )
+        object.__setattr__(self, "coefficients", z)
+        if self.torque is not None and not isinstance(self.torque, CosineTorque):
+            raise InvalidParameterError("torque", self.torque, "a CosineTorque or None")
+        if not isinstance(self.slip, Slip):
+            raise InvalidParameterError("slip", self.slip, "a Slip")
+        if self.params is not None and not isinstance(self.params, SleighParams):
+            raise InvalidParameterError("params", self.params, "a SleighParams or None")
+        if not isinstance(self.stats, dict):
+            raise InvalidParameterError("stats", self.stats, "a dict")
         if self.torque is not None:
             if self.Omega is not None and self.Omega != self.torque.Omega:
                 raise InvalidParameterError(

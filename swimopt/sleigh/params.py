@@ -12,11 +12,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._validation import check_positive, check_real
+from .._validation import check_real
 from ..errors import InvalidParameterError
 from ..torque import CosineTorque
 
-__all__ = ["CosineTorque", "SleighParams", "Slip"]
+__all__ = ["PARAM_RANGE", "CosineTorque", "SleighParams", "Slip"]
+
+#: the accepted magnitudes of the sleigh's parameters (m, c, alpha in this range; b and
+#: |I| at most its upper end): beyond it ``I + m b^2`` and the ratios ``c/m``, ``m b /
+#: alpha`` of (7)-(8) overflow or lose all precision in double arithmetic
+PARAM_RANGE = (1e-12, 1e12)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -43,6 +48,9 @@ class SleighParams:
         with ``I + m b^2 > 0``.
     alpha
         Moment of inertia about the contact point, ``I + m b^2``, > 0.
+
+    ``m``, ``c`` and a given ``alpha`` lie in :data:`PARAM_RANGE` ``[1e-12, 1e12]``,
+    ``b`` and ``|I|`` at most ``1e12`` (rescale the units beyond it).
     """
 
     m: float
@@ -53,22 +61,23 @@ class SleighParams:
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
-        set_(self, "m", check_positive("m", self.m))
-        set_(self, "b", check_real("b", self.b, low=0.0))
-        set_(self, "c", check_positive("c", self.c))
+        lo, hi = PARAM_RANGE
+        set_(self, "m", check_real("m", self.m, low=lo, high=hi))
+        set_(self, "b", check_real("b", self.b, low=0.0, high=hi))
+        set_(self, "c", check_real("c", self.c, low=lo, high=hi))
         if (self.I is None) == (self.alpha is None):
             raise InvalidParameterError(
                 "I/alpha", (self.I, self.alpha), "exactly one of I and alpha given"
             )
         mb2 = self.m * self.b**2
         if self.alpha is None:
-            inertia = check_real("I", self.I)
+            inertia = check_real("I", self.I, low=-hi, high=hi)
             if inertia + mb2 <= 0:
                 raise InvalidParameterError("I", inertia, f"> -m b^2 = {-mb2:.6g} (alpha > 0)")
             set_(self, "I", inertia)
             set_(self, "alpha", inertia + mb2)
         else:
-            alpha = check_positive("alpha", self.alpha)
+            alpha = check_real("alpha", self.alpha, low=lo, high=hi)
             set_(self, "alpha", alpha)
             set_(self, "I", alpha - mb2)
 
