@@ -27,6 +27,7 @@ __all__ = [
     "check_positive",
     "check_real",
     "enforce_accuracy",
+    "read_text",
 ]
 
 #: the values of every ``accuracy=`` keyword: what to do with a result whose own
@@ -131,6 +132,26 @@ def enforce_accuracy(
         raise AccuracyError(what, estimate=estimate, tolerance=tolerance, hint=hint)
     text = f"{what}: accuracy estimate {estimate:.3g} above tolerance {tolerance:.3g}"
     warnings.warn(text + (f". Hint: {hint}" if hint else ""), AccuracyWarning, stacklevel=3)
+
+
+def read_text(name: str, path) -> str:
+    """The UTF-8 text of the file ``path``, or :class:`InvalidParameterError` naming
+    ``name``, the file and the line of the first undecodable byte (never a
+    ``UnicodeDecodeError`` traceback)."""
+    data = path.read_bytes()
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = data[: exc.start].count(b"\n") + 1
+        raise InvalidParameterError(
+            name,
+            str(path),
+            f"a UTF-8 text file (byte 0x{data[exc.start]:02x} on line {line} is not UTF-8)",
+        ) from None
+    if "\x00" in text:
+        line = text[: text.index("\x00")].count("\n") + 1
+        raise InvalidParameterError(name, str(path), f"a text file (NUL byte on line {line})")
+    return text
 
 
 def _range_text(low, high, low_open, high_open) -> str:

@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 from scipy.interpolate import CubicSpline
 
-from .._validation import check_int, check_positive, check_real
+from .._validation import check_int, check_positive, check_real, read_text
 from ..errors import InvalidParameterError
 
 __all__ = [
@@ -597,7 +597,9 @@ def load_foil(
     path = Path(path)
     if not path.is_file():
         raise InvalidParameterError("path", str(path), "an existing coordinate file")
-    rows = [ln.split() for ln in path.read_text().splitlines() if ln.strip()]
+    rows = [ln.split() for ln in read_text("path", path).splitlines() if ln.strip()]
+    if not rows:
+        raise InvalidParameterError("path", str(path), "a file of 'x y' lines (it is empty)")
     try:
         data = np.array([[float(v) for v in r[:2]] for r in rows])
     except (ValueError, IndexError):

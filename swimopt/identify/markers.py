@@ -19,6 +19,7 @@ of mass is their midpoint (Fig. 5). From their tracked positions:
 from __future__ import annotations
 
 import csv
+import io
 import json
 import math
 from dataclasses import dataclass, field
@@ -28,7 +29,7 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 from scipy.signal import savgol_filter
 
-from .._validation import check_int, check_positive
+from .._validation import check_int, check_positive, read_text
 from ..errors import InvalidParameterError
 
 __all__ = [
@@ -188,12 +189,15 @@ def load_marker_csv(path: str | Path) -> MarkerTrack:
     path = Path(path)
     if not path.is_file():
         raise MarkerDataError("path", str(path), "an existing CSV file", problem="format")
-    with path.open(newline="") as fh:
+    text = read_text("path", path)
+    try:
         rows = [
             (i + 1, r)
-            for i, r in enumerate(csv.reader(fh))
+            for i, r in enumerate(csv.reader(io.StringIO(text, newline="")))
             if r and not r[0].lstrip().startswith("#")
         ]
+    except csv.Error as exc:
+        raise MarkerDataError("path", str(path), f"a CSV file ({exc})", problem="format") from None
     if not rows:
         raise MarkerDataError("path", str(path), "a CSV with data rows", problem="too_few_samples")
     order = list(range(5))

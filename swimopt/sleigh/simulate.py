@@ -122,6 +122,7 @@ def simulate(
     s0 = _initial_state(x0)
     Omega = check_positive("controller.Omega", ctrl.Omega)
     period = 2.0 * math.pi / Omega
+    _check_samples(t_final, period, points_per_period)
 
     def model_parameters(cmd: TorqueCommand) -> np.ndarray:
         # the slip oscillates at the command's frequency, like the torque
@@ -173,11 +174,35 @@ def simulate(
     )
 
 
+#: the tightest integrator tolerance accepted: below it CVODES cannot meet the
+#: tolerance in double precision and steps without end (atol=1e-300 never returned)
+MIN_TOLERANCE = 1e-16
+
+#: the most output samples of one simulation (t_final / (period / points_per_period));
+#: beyond it the arrays alone take gigabytes. Raise it (``swimopt.sleigh.simulate.
+#: MAX_SAMPLES = ...``) for a legitimately longer run.
+MAX_SAMPLES = 10**7
+
+
 def _check_tolerance(name: str, value: float) -> float:
     value = float(check_positive(name, value))
-    if value > 1e-2:
-        raise InvalidParameterError(name, value, "in (0, 1e-2]")
+    if not MIN_TOLERANCE <= value <= 1e-2:
+        raise InvalidParameterError(
+            name, value, f"in [{MIN_TOLERANCE:g}, 1e-2] (MIN_TOLERANCE: double precision)"
+        )
     return value
+
+
+def _check_samples(t_final: float, period: float, points_per_period: int) -> None:
+    n = t_final / period * points_per_period
+    if n > MAX_SAMPLES:
+        raise InvalidParameterError(
+            "t_final",
+            t_final,
+            f"<= {MAX_SAMPLES * period / points_per_period:.6g} ({MAX_SAMPLES:g} output samples "
+            f"at {points_per_period} per period; raise swimopt.sleigh.simulate.MAX_SAMPLES "
+            "for a longer run)",
+        )
 
 
 def _initial_state(x0) -> np.ndarray:

@@ -66,3 +66,19 @@ def test_boolean_options_of_identification_and_foil():
             identify_surrogate(lc, **{name: "no"})
     with pytest.raises(InvalidParameterError, match="kutta"):
         solve_steady(naca4("0012", n_panels=40), alpha=0.05, kutta="no")
+
+
+# ---------------------------------------------------------------- unbounded work
+def test_simulate_bounds_tolerance_and_horizon():
+    import time
+
+    from swimopt.sleigh import simulate
+
+    t0 = time.perf_counter()
+    with pytest.raises(InvalidParameterError, match=r"atol.*MIN_TOLERANCE"):
+        simulate(P, T, 1.0, atol=1e-300)
+    with pytest.raises(InvalidParameterError, match=r"t_final.*MAX_SAMPLES"):
+        simulate(P, T, 1e300)
+    with pytest.raises(InvalidParameterError, match=r"t_final.*MAX_SAMPLES"):
+        simulate(P, T, 2 * np.pi * 10**12)
+    assert time.perf_counter() - t0 < 5.0
