@@ -38,9 +38,14 @@ the finite-difference Jacobian (five extra flow solves, at the first step and wh
 iteration slows), updated by Broyden's rule in between; each iterate re-runs the flow step
 with the trial kinematics and wake panel (:meth:`PanelSolver.advance` is a pure function of
 ``(state, kinematics, dt)``, run here as a single pass with the given panel). The step is
-accepted when the Newton correction is below ``tolerance`` relative to the scales ``l Omega``
+accepted when the Newton correction is below ``tol`` relative to the scales ``l Omega``
 (velocities), ``Omega`` (rotation) and ``l Omega dt`` (the panel), and the accepted flow is the
-one computed with the accepted unknowns, so body and fluid agree to that tolerance. This
+one computed with the accepted unknowns, so body and fluid agree to that tolerance. The trial passes
+need only the loads: the free vortices' convection velocities (their mutual induction and the
+body's panels at each of them, the part of the flow step that grows with the wake) are
+computed once, for the accepted pass (:meth:`PanelSolver.advance` with ``convect=False``, then
+:meth:`PanelSolver.with_convection`), and the far wake enters the body's targets through a
+local expansion built at the step's first pass. This
 *strong* coupling is what a neutrally buoyant body needs: its added mass exceeds its own mass
 (transversely about three times for the default swimmer), and the *explicit* (loosely coupled)
 scheme, ``coupling="explicit"``, which uses the fluid force of the previous step, diverges at
@@ -87,7 +92,7 @@ __all__ = [
     "simulate_free",
 ]
 
-COUPLINGS = ("strong", "explicit")
+COUPLINGS = ("strong", "explicit", "legacy")
 
 WATER_DENSITY = 1000.0
 """Density of water (kg/m^3)."""
@@ -211,7 +216,7 @@ class FreeSwimmer:
             density=self.density,
             core_radius=self.core_radius,
             wake_method=self.wake_method,
-            tolerance=1e100,
+            tol=1e100,
             max_iterations=1,
         )
 
@@ -498,13 +503,13 @@ class _Stepper:
     slows and updated by Broyden's rule in between.
     """
 
-    def __init__(self, swimmer: FreeSwimmer, solver: PanelSolver, dt: float, *, tolerance: float,
+    def __init__(self, swimmer: FreeSwimmer, solver: PanelSolver, dt: float, *, tol: float,
                  max_iterations: int, Omega: float, coupling: str,
                  max_panel_angle_deg: float = 60.0) -> None:  # fmt: skip
         self.sw = swimmer
         self.solver = solver
         self.dt = dt
-        self.tol = tolerance
+        self.tol = tol
         self.max_iter = max_iterations
         self.coupling = coupling
         U = swimmer.chord * Omega
@@ -520,6 +525,11 @@ class _Stepper:
         self.last_pushed = 0
         self.jacobian_evaluations = 0
         self.solver_calls = 0
+        # the trial passes of the strong coupling need only the loads: the free vortices'
+        # convection velocities (their mutual induction and the body's panels at each of them,
+        # the cost that grows with the wake) are computed once, for the accepted pass
+        self.convect_trials = coupling != "strong"
+        self._chord = swimmer.chord  # a Foil property recomputed on each access
 
     def pose(self, pose_prev, V_prev, V):
         """Trapezoidal pose update: ``(x, y, theta)`` at the new time."""
@@ -574,7 +584,9 @@ class _Stepper:
                              dv=dV[1], domega=dV[2])  # fmt: skip
         flow, pushed = self.push_out(flow, kin)
         self.last_pushed = pushed
-        new_flow, loads = self.solver.advance(replace(flow, wake_panel=wp), kin, dt)
+        new_flow, loads = self.solver.advance(
+            replace(flow, wake_panel=wp), kin, dt, convect=self.convect_trials
+        )
         self.solver_calls += 1
         R = np.empty(5)
         R[:3] = self.residual(V, V_prev, loads, tau)
@@ -603,11 +615,21 @@ class _Stepper:
         wp_new = max(abs(q) * self.dt, self.min_len) * b * complex(math.cos(ang), math.sin(ang))
         return complex(wp_new - wp)
 
+    def accepted(self, new_flow: FlowState) -> FlowState:
+        """The accepted pass's flow, with the convection velocities the trial passes skip."""
+        return new_flow if self.convect_trials else self.solver.with_convection(new_flow)
+
+    def drag(self, u: float) -> float:
+        """:meth:`FreeSwimmer.drag` with the chord looked up once."""
+        sw = self.sw
+        return -(sw.drag_linear + 0.5 * sw.density * sw.drag_coefficient * self._chord
+                 * abs(u)) * u  # fmt: skip
+
     def residual(self, V, V_prev, loads: StepLoads, tau: float) -> np.ndarray:
         m, I, dt = self.sw.mass, self.sw.inertia, self.dt
         F = loads.force_body
         return np.array([
-            m * ((V[0] - V_prev[0]) / dt - V[1] * V[2]) - F.real - self.sw.drag(V[0]),
+            m * ((V[0] - V_prev[0]) / dt - V[1] * V[2]) - F.real - self.drag(V[0]),
             m * ((V[1] - V_prev[1]) / dt + V[0] * V[2]) - F.imag,
             I * (V[2] - V_prev[2]) / dt - loads.moment - tau,
         ])  # fmt: skip
@@ -671,7 +693,7 @@ class _Stepper:
             dX = -np.linalg.solve(self.J, R)
             corr = float(np.max(np.abs(dX) / self.scale))
             if corr <= self.tol:
-                return X[:3].copy(), new_flow, loads, pose, it, corr
+                return X[:3].copy(), self.accepted(new_flow), loads, pose, it, corr
             if corr < best[0]:
                 best = (corr, X.copy())
             if it % 6 == 0 and not (refreshed and it < 12):  # slow: a fresh Jacobian
@@ -687,7 +709,7 @@ class _Stepper:
             self.inexact = True
             X = best[1]
             R, new_flow, loads, pose = self.evaluate(flow, t, pose_prev, V_prev, X, tau)
-            return X[:3].copy(), new_flow, loads, pose, self.max_iter + 1, best[0]
+            return X[:3].copy(), self.accepted(new_flow), loads, pose, self.max_iter + 1, best[0]
         raise ConvergenceError(
             f"fluid-body coupling at t={t:.6g} s (step {flow.step + 1})",
             status=f"not converged after {self.max_iter} iterations, last correction {corr:.3g}",
@@ -712,7 +734,7 @@ def simulate_free(
     *,
     steps_per_period: int = 32,
     coupling: str = "strong",
-    tolerance: float = 1e-8,
+    tol: float = 1e-8,
     max_iterations: int = 30,
     checkpoint_dir: str | Path | None = None,
     checkpoint_every: float | None = None,
@@ -736,9 +758,14 @@ def simulate_free(
     steps_per_period
         Time steps per forcing period ``2 pi / controller.Omega``, >= 8.
     coupling
-        ``"strong"`` (default: iterated to convergence within each step) or ``"explicit"``
+        ``"strong"`` (default: iterated to convergence within each step; the trial passes
+        compute the loads only, the far wake at the body through an expansion built once a
+        step, and the accepted pass gets the free vortices' convection velocities), ``"legacy"``
+        (the same strong coupling with every trial pass a full flow step, as before issue 14:
+        the same results to about 1e-7, slower by a factor growing with the wake: 1.8 in CPU
+        time on a 10 s maneuver, measured; the benchmark's baseline) or ``"explicit"``
         (loosely coupled; unstable for a neutrally buoyant body, kept for demonstration).
-    tolerance
+    tol
         Convergence tolerance of the coupling iteration on the Newton correction, relative to
         the velocity scales ``chord * Omega`` and ``Omega``.
     max_iterations
@@ -769,12 +796,12 @@ def simulate_free(
     SimulationError
         When the flow solver detects a vortex inside the body or a non-finite value.
     """
-    cfg = _free_settings(swimmer, controller, t_final, steps_per_period, coupling, tolerance,
+    cfg = _free_settings(swimmer, controller, t_final, steps_per_period, coupling, tol,
                          max_iterations, checkpoint_dir, checkpoint_every, resume,
                          stop_after)  # fmt: skip
     dt, n_steps = cfg.dt, cfg.n_steps
     solver = swimmer.solver()
-    stepper = _Stepper(swimmer, solver, dt, tolerance=cfg.tolerance,
+    stepper = _Stepper(swimmer, solver, dt, tol=cfg.tol,
                        max_iterations=cfg.max_iterations,
                        Omega=cfg.Omega, coupling=coupling)  # fmt: skip
     controller.reset()
@@ -827,7 +854,7 @@ class _FreeSettings:
     dt: float
     n_steps: int
     Omega: float
-    tolerance: float
+    tol: float
     max_iterations: int
     sample_every: int | None
     every_steps: int
@@ -836,7 +863,7 @@ class _FreeSettings:
     settings: dict  # what a checkpoint must match
 
 
-def _free_settings(swimmer, controller, t_final, steps_per_period, coupling, tolerance,
+def _free_settings(swimmer, controller, t_final, steps_per_period, coupling, tol,
                    max_iterations, checkpoint_dir, checkpoint_every, resume,
                    stop_after) -> _FreeSettings:  # fmt: skip
     """Validate the arguments of :func:`simulate_free` (named errors) and derive the step."""
@@ -847,7 +874,7 @@ def _free_settings(swimmer, controller, t_final, steps_per_period, coupling, tol
     steps_per_period = check_int("steps_per_period", steps_per_period, low=8)
     if coupling not in COUPLINGS:
         raise InvalidParameterError("coupling", coupling, f"one of {COUPLINGS}")
-    tolerance = check_real("tolerance", tolerance, low=0.0, high=1e-2, low_open=True)
+    tol = check_real("tol", tol, low=0.0, high=1e-2, low_open=True)
     max_iterations = check_int("max_iterations", max_iterations, low=2)
     Omega = check_positive("controller.Omega", controller.Omega)
     dt = 2.0 * math.pi / Omega / steps_per_period
@@ -872,10 +899,10 @@ def _free_settings(swimmer, controller, t_final, steps_per_period, coupling, tol
     if resume and ck_path is None:
         raise InvalidParameterError("checkpoint_dir", None, "a folder when resume=True")
     settings = {"dt": dt, "steps_per_period": steps_per_period, "coupling": coupling,
-                "tolerance": tolerance, "Omega": Omega, "swimmer": swimmer.to_dict(),
+                "tol": tol, "Omega": Omega, "swimmer": swimmer.to_dict(),
                 "controller": repr(controller)}  # fmt: skip
     return _FreeSettings(dt=dt, n_steps=math.ceil(t_final / dt - 1e-9), Omega=Omega,
-                         tolerance=tolerance, max_iterations=max_iterations,
+                         tol=tol, max_iterations=max_iterations,
                          sample_every=sample_every, every_steps=every_steps,
                          stop_after=stop_after, ck_path=ck_path, settings=settings)  # fmt: skip
 
@@ -973,7 +1000,7 @@ def _free_stats(cfg, stepper, rec, k, wall, resumed_from, swimmer, controller) -
             "steps_panel_limited": int(a["panel_limited"][:k + 1].sum()),
             "steps_inexact": int(a["inexact"][:k + 1].sum()),
             "jacobian_evaluations": stepper.jacobian_evaluations,
-            "coupling": cfg.settings["coupling"], "tolerance": cfg.tolerance, "dt_s": cfg.dt,
+            "coupling": cfg.settings["coupling"], "tol": cfg.tol, "dt_s": cfg.dt,
             "steps": k, "complete": k >= cfg.n_steps, "resumed_from_step": resumed_from,
             "mean_iterations": float(np.mean(a["iterations"][1:m])) if k else 0.0,
             "max_iterations": int(np.max(a["iterations"][1:m])) if k else 0,

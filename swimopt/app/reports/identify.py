@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import math
 from pathlib import Path
 
@@ -10,7 +9,8 @@ from ...identify.fit import DEFAULT_DRIFT_TOL
 from ...identify.from_markers import identify_from_markers
 from ...identify.markers import load_marker_csv
 from ...identify.surrogate import PARAMETER_NAMES
-from ..plotting import pyplot
+from ..plotting import pyplot, save_figure
+from .writer import write_report
 
 __all__ = ["write_identify_report"]
 
@@ -52,8 +52,6 @@ def write_identify_report(
     Path
         The report file.
     """
-    plt = pyplot()
-
     track = load_marker_csv(csv_path)
     res = identify_from_markers(
         track,
@@ -68,15 +66,21 @@ def write_identify_report(
     )
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    vel, lc, fit = res.velocities, res.limit_cycle, res.fit
-    vel.save(out)
-    lc.save(out)
-    fit.save(out)
+    res.velocities.save(out)
+    res.limit_cycle.save(out)
+    res.fit.save(out)
+    _write_figures(res, out)
+    summary = _summary(csv_path, A, Omega, track, res)
+    return write_report(out, _markdown(csv_path, A, Omega, track, res), summary=summary)
 
+
+def _write_figures(res, out: Path) -> None:
+    """``fig7_velocity.png``, ``fit_time.png`` and ``surrogate_cycle.png``."""
+    plt = pyplot()
+    vel, lc, fit = res.velocities, res.limit_cycle, res.fit
     fig = vel.plot(limit_cycle=lc)
     fig.axes[0].set_title("velocity portrait and fitted limit cycle (cf. Fig. 7)")
-    fig.savefig(out / "fig7_velocity.png", dpi=120, bbox_inches="tight")
-    plt.close(fig)
+    save_figure(fig, out / "fig7_velocity.png", dpi=120)
 
     t0, t1 = lc.stats["t_start"], lc.stats["t_end"]
     sel = (vel.t >= t0) & (vel.t <= t1)
@@ -88,13 +92,15 @@ def write_identify_report(
     axes[0].legend(fontsize=8)
     axes[1].set_xlabel("t")
     fig.tight_layout()
-    fig.savefig(out / "fit_time.png", dpi=120)
-    plt.close(fig)
+    save_figure(fig, out / "fit_time.png", dpi=120, tight=False)
 
     fig = fit.plot()
-    fig.savefig(out / "surrogate_cycle.png", dpi=120, bbox_inches="tight")
-    plt.close(fig)
+    save_figure(fig, out / "surrogate_cycle.png", dpi=120)
 
+
+def _summary(csv_path, A: float, Omega: float, track, res) -> dict:
+    """The run's ``summary.json``."""
+    vel, lc, fit = res.velocities, res.limit_cycle, res.fit
     summary = {
         "data": str(csv_path),
         "A": A,
@@ -116,8 +122,13 @@ def write_identify_report(
         "measured_mean_speed": res.measured_mean_speed,
         "surrogate_mean_speed": res.surrogate_mean_speed,
     }
-    (out / "summary.json").write_text(json.dumps(summary, indent=2, default=float))
+    return summary
 
+
+def _markdown(csv_path, A: float, Omega: float, track, res) -> list[str]:
+    """The report's lines."""
+    vel, lc, fit = res.velocities, res.limit_cycle, res.fit
+    t0, t1 = lc.stats["t_start"], lc.stats["t_end"]
     h = lc.to_dict()
     lines = [
         f"# Surrogate identification: {Path(csv_path).name}",
@@ -175,6 +186,4 @@ def write_identify_report(
             "The implied I is negative: only alpha enters the dynamics, so the "
             "surrogate is valid, but it is not a physical rigid body.\n",
         )
-    report = out / "report.md"
-    report.write_text("\n".join(lines))
-    return report
+    return lines

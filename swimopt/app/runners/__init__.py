@@ -26,6 +26,9 @@ KINDS: dict[str, str] = {
     "foil_pipeline": "swimopt.app.runners.foil_pipeline",
     "gait": "swimopt.app.runners.gait",
     "turn_optimal": "swimopt.app.runners.turn_optimal",
+    "monte_carlo_turn": "swimopt.app.runners.monte_carlo_turn",
+    "foil_identify": "swimopt.app.runners.foil_identify",
+    "sweep": "swimopt.app.sweeps",
 }
 
 

@@ -23,12 +23,13 @@ Checkpoints of both foil runs go to ``out_dir/checkpoints*``; ``resume`` continu
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from pathlib import Path
 
 from ..._validation import check_int, check_positive, check_real
 from ...errors import InvalidParameterError
+from ..io import write_json
+from ..plotting import save_figure
 from .base import Comparison, RunOutput, pyplot, run_folder
 from .base import settings_from_table as _from_table
 from .foil import Settings as FoilSettings
@@ -186,7 +187,7 @@ def _steering(sw, ident, s: Settings, A_turn: float, slip, out_dir: Path, tag: s
 
 def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True,
         resume: bool = False) -> RunOutput:  # fmt: skip
-    plt = pyplot()
+    pyplot()  # the Agg backend before the library's plots import pyplot
 
     from ...pipeline import identify_foil, tracking_limit_cycle, turn_foil
     from ...steering import averaged_steering_gain
@@ -210,8 +211,7 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True,
     figures = {}
     fig = ident.plot()
     figures["fig12_identification"] = out_dir / "fig12_identification.png"
-    fig.savefig(figures["fig12_identification"], dpi=120)
-    plt.close(fig)
+    save_figure(fig, figures["fig12_identification"], dpi=120, tight=False)
 
     L = sw.chord
     v_ref = s.v_ref_bl * L
@@ -223,8 +223,7 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True,
     fig = steer["foil"].plot(label="foil")
     steer["surrogate"].plot(ax=fig.axes[0], label="surrogate")
     figures["steering_response"] = out_dir / "steering_response.png"
-    fig.savefig(figures["steering_response"], dpi=120)
-    plt.close(fig)
+    save_figure(fig, figures["steering_response"], dpi=120, tight=False)
     g_closed = averaged_steering_gain(lc)
 
     t_turn, t_final = (s.quick_t_turn, s.quick_t_final) if quick else (s.t_turn, s.t_final)
@@ -252,8 +251,7 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True,
         turn.save(out_dir / "turn")
         fig = turn.plot()
         figures[f"fig13_turn_{key}"] = out_dir / f"fig13_turn_{key}.png"
-        fig.savefig(figures[f"fig13_turn_{key}"], dpi=120)
-        plt.close(fig)
+        save_figure(fig, figures[f"fig13_turn_{key}"], dpi=120, tight=False)
         turns[key] = turn
 
     steering_summary = {
@@ -264,7 +262,7 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True,
     }  # fmt: skip
     summary = {"quick": quick, "identification": ident.to_dict(), "steering": steering_summary,
                "turns": {m: t.to_dict() for m, t in turns.items()}}  # fmt: skip
-    (out_dir / "summary_pipeline.json").write_text(json.dumps(summary, indent=2, default=float))
+    write_json(out_dir / "summary_pipeline.json", summary)
     return RunOutput(summary=summary, figures=figures,
                      comparisons=_comparisons(ident, turns, L, s.v_ref_bl, t_final),
                      markdown=_markdown(ident, steering_summary, turns, s, L, quick, t_turn,
