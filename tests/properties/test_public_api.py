@@ -98,7 +98,7 @@ def test_simulate_short(A, t_final, atol):
 
     def call():
         tq = torque or CosineTorque(A=A, Omega=1.0)
-        if isinstance(t_final, float) and t_final > 5:
+        if isinstance(t_final, int | float) and not isinstance(t_final, bool) and t_final > 5:
             return None  # long horizons are not "short": out of this test's time bound
         return simulate(P, tq, t_final, atol=atol)
 
