@@ -19,6 +19,7 @@ of mass is their midpoint (Fig. 5). From their tracked positions:
 from __future__ import annotations
 
 import csv
+import io
 import json
 import math
 from dataclasses import dataclass, field
@@ -28,7 +29,7 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 from scipy.signal import savgol_filter
 
-from .._validation import check_int, check_positive
+from .._validation import check_int, check_positive, read_text
 from ..errors import InvalidParameterError
 
 __all__ = [
@@ -188,12 +189,15 @@ def load_marker_csv(path: str | Path) -> MarkerTrack:
     path = Path(path)
     if not path.is_file():
         raise MarkerDataError("path", str(path), "an existing CSV file", problem="format")
-    with path.open(newline="") as fh:
+    text = read_text("path", path)
+    try:
         rows = [
             (i + 1, r)
-            for i, r in enumerate(csv.reader(fh))
+            for i, r in enumerate(csv.reader(io.StringIO(text, newline="")))
             if r and not r[0].lstrip().startswith("#")
         ]
+    except csv.Error as exc:
+        raise MarkerDataError("path", str(path), f"a CSV file ({exc})", problem="format") from None
     if not rows:
         raise MarkerDataError("path", str(path), "a CSV with data rows", problem="too_few_samples")
     order = list(range(5))
@@ -391,6 +395,14 @@ def body_velocities_from_markers(
         raise InvalidParameterError("window", window, "not given together with window_time")
     if window_time is not None:
         window = round(check_positive("window_time", window_time) / dt) | 1
+        if window < polyorder + 1:
+            # name the parameter the user set, not the derived sample count
+            raise InvalidParameterError(
+                "window_time",
+                window_time,
+                f">= {(polyorder + 0.5) * dt:.6g} (it must round to polyorder + 1 = "
+                f"{polyorder + 1} samples of dt={dt:.6g} or more)",
+            )
     elif window is None:
         window = 11
     window = check_int("window", window, low=polyorder + 1)

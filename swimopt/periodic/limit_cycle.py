@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .._validation import check_file_name, check_positive
+from .._validation import check_array, check_file_name, check_int, check_positive
 from ..errors import InvalidParameterError
 from ..sleigh.params import CosineTorque, SleighParams, Slip
 from .balance import HarmonicLayout, balance_function, mean_speed_function
@@ -52,6 +52,22 @@ class LimitCycle:
     Omega: float = None  # type: ignore[assignment]
 
     def __post_init__(self) -> None:
+        K = check_int("harmonics", self.harmonics, low=1, high=40)
+        object.__setattr__(self, "harmonics", K)
+        z = check_array("coefficients", self.coefficients, ndim=1)
+        if z.size != 4 * K + 1:
+            raise InvalidParameterError(
+                "coefficients", f"{z.size} numbers", f"4 harmonics + 1 = {4 * K + 1} numbers"
+            )
+        object.__setattr__(self, "coefficients", z)
+        if self.torque is not None and not isinstance(self.torque, CosineTorque):
+            raise InvalidParameterError("torque", self.torque, "a CosineTorque or None")
+        if not isinstance(self.slip, Slip):
+            raise InvalidParameterError("slip", self.slip, "a Slip")
+        if self.params is not None and not isinstance(self.params, SleighParams):
+            raise InvalidParameterError("params", self.params, "a SleighParams or None")
+        if not isinstance(self.stats, dict):
+            raise InvalidParameterError("stats", self.stats, "a dict")
         if self.torque is not None:
             if self.Omega is not None and self.Omega != self.torque.Omega:
                 raise InvalidParameterError(
@@ -166,7 +182,25 @@ class LimitCycle:
         # a fitted cycle without torque fails here with TypeError, as it always has
         f_w = (self.torque(t) - P.mb * w * u - P.mb * du_y) / P.alpha  # type: ignore[misc]
         num = np.sqrt(np.mean((du - f_u) ** 2 + (dw - f_w) ** 2))
-        return float(num / np.sqrt(np.mean(du**2 + dw**2)))
+        den = np.sqrt(np.mean(du**2 + dw**2))
+        if den == 0.0:  # a constant orbit (e.g. the unforced sleigh): exact iff num is 0
+            return 0.0 if num == 0.0 else float("inf")
+        return float(num / den)
+
+    @property
+    def accuracy(self) -> float:
+        """The cycle's own accuracy estimate (smaller is better; NaN when unknown).
+
+        For a harmonic balance, :meth:`ode_residual` (stored in ``stats`` when
+        solved); for a cycle fitted to data, ``stats["fit_residual"]`` (the RMS misfit
+        relative to the RMS of the data's oscillation).
+        """
+        for key in ("ode_residual", "fit_residual"):
+            if key in self.stats:
+                return float(self.stats[key])
+        if self.params is not None and self.torque is not None:
+            return self.ode_residual()
+        return float("nan")
 
     # ------------------------------------------------------------ output
     def plot(self, ax=None, **style):
