@@ -210,6 +210,52 @@ def fit_limit_cycle(
     min_per_period = MIN_SAMPLES_PER_PERIOD_FACTOR * layout.size + 1
     if t.size < min_per_period:
         raise InsufficientDataError("t", f"{t.size} samples", f"at least {min_per_period}")
+    periods = _window_periods(t, T, periods, drift_tol)
+    t_end = t[-1]
+    t_start = t_end - periods * T
+    # a sample sitting on the window start (to round-off) is one period after another
+    # sample on the window end: keep only one of the two so no phase is counted twice
+    eps = 1e-9 * T
+    inside = t > t_start + eps
+    ph = Omega * t[inside]
+    ux_w, w_w = u_x[inside], omega[inside]
+    uy_w = None if u_y is None else u_y[inside]
+
+    _check_gaps(t, t_start, eps, T, K)
+
+    per_period = _per_period_fits(layout, t[inside], ph, ux_w, w_w, t_start, T, periods, eps)
+
+    z, slip_coef, ux_fit, w_fit = _fit_window(layout, ph, ux_w, w_w, uy_w)
+    stats, drift, significant = _fit_stats(
+        ux_w, w_w, ux_fit, w_fit, per_period, K, periods, t_start, t_end, drift_tol
+    )
+    stats["wall_time_s"] = time.perf_counter() - wall
+    if drift_tol is not None and periods >= 2 and drift > drift_tol and significant:
+        _raise_not_converged(drift, drift_tol, stats)
+    slip = Slip() if slip_coef is None else Slip(A_y=slip_coef[0], B_y=slip_coef[1])
+    return LimitCycle(
+        coefficients=z,
+        harmonics=K,
+        torque=None if A_val is None else CosineTorque(A=A_val, Omega=Omega),
+        slip=slip,
+        params=None,
+        stats=stats,
+        Omega=Omega,
+    )
+
+
+def _raise_not_converged(drift: float, drift_tol: float, stats: dict) -> None:
+    raise ConvergenceError(
+        f"the record has not converged to a limit cycle: the fitted harmonics drift by "
+        f"{drift:.3g} (relative) per period, above drift_tol={drift_tol:g}",
+        status="not_converged",
+        hint="use a longer record, fit fewer periods at its end, or raise drift_tol for noisy data",
+        stats=stats,
+    )
+
+
+def _window_periods(t: np.ndarray, T: float, periods: int | None, drift_tol) -> int:
+    """The whole periods to fit at the end of the record (default: half of them, 2 to 10)."""
     span = t[-1] - t[0]
     # whole periods available, tolerant to the round-off of a grid aligned with T
     n_whole = math.floor(span / T + 1e-9)
@@ -237,16 +283,11 @@ def fit_limit_cycle(
             ">= 2 for the convergence check drift_tol; use a longer record, or pass "
             "drift_tol=None to fit one period unchecked",
         )
-    t_end = t[-1]
-    t_start = t_end - periods * T
-    # a sample sitting on the window start (to round-off) is one period after another
-    # sample on the window end: keep only one of the two so no phase is counted twice
-    eps = 1e-9 * T
-    inside = t > t_start + eps
-    ph = Omega * t[inside]
-    ux_w, w_w = u_x[inside], omega[inside]
-    uy_w = None if u_y is None else u_y[inside]
+    return periods
 
+
+def _check_gaps(t: np.ndarray, t_start: float, eps: float, T: float, K: int) -> None:
+    """Reject a fitted window with a gap that leaves the highest harmonic undetermined."""
     # a gap longer than the Nyquist interval of the highest harmonic (2K Omega) leaves
     # that harmonic undetermined there, however many samples the rest of the period has
     t_win = t[t >= t_start - eps]
@@ -261,11 +302,15 @@ def fit_limit_cycle(
             "(interpolate short gaps, or fit periods after the gap)",
         )
 
-    # per-period fits for the drift check
+
+def _per_period_fits(layout, t_in, ph, ux_w, w_w, t_start, T, periods, eps) -> np.ndarray:
+    """The single-period fits of the window (rows), for the drift check."""
+    K = layout.K
+    min_per_period = MIN_SAMPLES_PER_PERIOD_FACTOR * layout.size + 1
     rows: list[np.ndarray] = []
     for p in range(periods):
         lo, hi = t_start + p * T, t_start + (p + 1) * T
-        sel = (t[inside] > lo + eps) & (t[inside] <= hi + eps)
+        sel = (t_in > lo + eps) & (t_in <= hi + eps)
         n_sel = int(sel.sum())
         if n_sel < min_per_period:
             raise InsufficientDataError(
@@ -277,8 +322,11 @@ def fit_limit_cycle(
         zp, _, _, _ = _fit_window(layout, ph[sel], ux_w[sel], w_w[sel])
         rows.append(zp)
     per_period = np.array(rows)
+    return per_period
 
-    z, slip_coef, ux_fit, w_fit = _fit_window(layout, ph, ux_w, w_w, uy_w)
+
+def _fit_stats(ux_w, w_w, ux_fit, w_fit, per_period, K, periods, t_start, t_end, drift_tol):
+    """The fit's statistics (see :func:`fit_limit_cycle`), the drift and its significance."""
     rms = lambda v: float(np.sqrt(np.mean(v**2)))  # noqa: E731
     scale_x, scale_w = max(rms(ux_w), 1e-300), max(rms(w_w), 1e-300)
     res_x = rms(ux_w - ux_fit) / scale_x
@@ -289,7 +337,7 @@ def fit_limit_cycle(
         "solver": "lstsq",
         "status": "converged",
         "periods": periods,
-        "samples": int(ph.size),
+        "samples": int(ux_w.size),
         "t_start": float(t_start),
         "t_end": float(t_end),
         "fit_residual": max(res_x, res_w),
@@ -303,24 +351,5 @@ def fit_limit_cycle(
         "drift_consecutive": drift_consecutive,
         "drift_tol": drift_tol,
         "per_period": per_period.tolist(),
-        "wall_time_s": time.perf_counter() - wall,
     }
-    if drift_tol is not None and periods >= 2 and drift > drift_tol and significant:
-        raise ConvergenceError(
-            f"the record has not converged to a limit cycle: the fitted harmonics drift by "
-            f"{drift:.3g} (relative) per period, above drift_tol={drift_tol:g}",
-            status="not_converged",
-            hint="use a longer record, fit fewer periods at its end, or raise drift_tol for "
-            "noisy data",
-            stats=stats,
-        )
-    slip = Slip() if slip_coef is None else Slip(A_y=slip_coef[0], B_y=slip_coef[1])
-    return LimitCycle(
-        coefficients=z,
-        harmonics=K,
-        torque=None if A_val is None else CosineTorque(A=A_val, Omega=Omega),
-        slip=slip,
-        params=None,
-        stats=stats,
-        Omega=Omega,
-    )
+    return stats, drift, significant

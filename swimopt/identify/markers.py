@@ -416,14 +416,7 @@ def body_velocities_from_markers(
     centre, theta = track.centre, track.heading
     resampled = bool(np.max(np.abs(steps - dt)) > JITTER_TOL * dt)
     if resampled:
-        # Savitzky-Golay assumes uniform samples: interpolate the positions (not the
-        # derivatives) onto a uniform grid over the same span
-        n = round((t[-1] - t[0]) / dt) + 1
-        tu = t[0] + dt * np.arange(n)
-        tu = tu[tu <= t[-1] + 1e-9 * dt]
-        centre = CubicSpline(t, centre, axis=0)(tu)
-        theta = CubicSpline(t, theta)(tu)
-        t = tu
+        t, centre, theta = _resample_uniform(t, centre, theta, dt)
 
     def sg(v, deriv):
         return savgol_filter(v, window, polyorder, deriv=deriv, delta=dt, axis=0, mode="interp")
@@ -455,6 +448,15 @@ def body_velocities_from_markers(
             "source": track.source,
         },
     )
+
+
+def _resample_uniform(t, centre, theta, dt: float):
+    """Savitzky-Golay assumes uniform samples: interpolate the positions (not the
+    derivatives) onto a uniform grid of step ``dt`` over the same span."""
+    n = round((t[-1] - t[0]) / dt) + 1
+    tu = t[0] + dt * np.arange(n)
+    tu = tu[tu <= t[-1] + 1e-9 * dt]
+    return tu, CubicSpline(t, centre, axis=0)(tu), CubicSpline(t, theta)(tu)
 
 
 def synthetic_marker_track(

@@ -152,8 +152,10 @@ def peak_speed(
 
 
 def _enforce(lc: LimitCycle, max_residual: float, mode: str, what: str) -> None:
+    # the cycles of speed tracking are harmonic-balance solutions: their forcing is known
+    A = lc.torque.A if lc.torque is not None else float("nan")
     enforce_accuracy(
-        f"{what} (K={lc.harmonics}) at A={lc.torque.A:g}, Omega={lc.Omega:g}",
+        f"{what} (K={lc.harmonics}) at A={A:g}, Omega={lc.Omega:g}",
         lc.accuracy,
         max_residual,
         mode,
