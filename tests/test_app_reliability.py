@@ -187,3 +187,11 @@ def test_readme_names_the_summary_files_the_runners_write():
     assert {"summary.json", "summary_foil.json", "summary_pipeline.json"} <= names
     for name in names:
         assert name in readme
+
+
+def test_atomic_writes_get_the_permissions_of_an_ordinary_write(tmp_path):
+    """The temporary file of an atomic write is private (mkstemp); the written file is not."""
+    ordinary = tmp_path / "ordinary.txt"
+    ordinary.write_text("x")
+    atomic = app_io.write_text(tmp_path / "atomic.txt", "x")
+    assert (atomic.stat().st_mode & 0o777) == (ordinary.stat().st_mode & 0o777)

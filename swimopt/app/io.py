@@ -23,6 +23,12 @@ import numpy as np
 
 __all__ = ["NON_FINITE_KEY", "strict_json", "write_bytes", "write_json", "write_text"]
 
+#: the process's umask (read once: os.umask can only be read by setting it)
+_UMASK = os.umask(0)
+os.umask(_UMASK)
+#: the mode an ordinary ``open(path, "w")`` gives a new file
+FILE_MODE = 0o666 & ~_UMASK
+
 #: the key under which :func:`write_json` lists the non-finite numbers it wrote as null
 NON_FINITE_KEY = "_non_finite"
 
@@ -36,6 +42,9 @@ def write_bytes(path: str | Path, data: bytes) -> Path:
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)
             fh.flush()
+            # mkstemp makes the file private (0600): give it the permissions an ordinary
+            # open() would, so reports are as readable as any other file the user writes
+            os.fchmod(fh.fileno(), FILE_MODE)
             os.fsync(fh.fileno())
         os.replace(tmp, path)
     except BaseException:

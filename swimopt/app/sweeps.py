@@ -73,6 +73,7 @@ from tqdm.auto import tqdm
 from .._validation import check_int
 from ..errors import InvalidParameterError, ProblemFileError, SwimoptError
 from ..sleigh.params import SleighParams
+from .io import FILE_MODE
 from .problems import Problem, default_problems_dir, load_problem
 from .runners import runner_for
 from .runners.base import RunOutput
@@ -426,6 +427,7 @@ def _commit(out_dir: Path, record: dict) -> bool:
     try:
         with _local_io():
             xr.Dataset(data, attrs=attrs).to_netcdf(tmp)
+        os.chmod(tmp, FILE_MODE)  # mkstemp's file is private; the store is not
         try:
             os.link(tmp, final)  # atomic and refuses to replace: the first commit wins
         except FileExistsError:
