@@ -122,6 +122,7 @@ _LAZY = {
     **dict.fromkeys(
         ("SteeringResponse", "identify_steering", "steering_integral_gain"), "swimopt.steering"
     ),
+    **dict.fromkeys(("RobustGainDesign", "robust_integral_gain"), "swimopt.robust_gain"),
 }
 
 

@@ -29,6 +29,7 @@ import numpy as np
 from ._validation import check_int, check_positive, check_real
 from .errors import ConvergenceError, InvalidParameterError
 from .foil.free_swimming import FreeSwimmer, FreeSwimRun, simulate_free
+from .robust_gain import RobustGainDesign, robust_integral_gain
 from .sleigh import SleighParams, Slip, Trajectory
 from .steering import SteeringResponse, steering_integral_gain
 from .torque import CosineTorque, OpenLoop
@@ -52,7 +53,7 @@ __all__ = [
 ]
 
 SLIP_MODELS = ("trailing_edge", "none")
-GAINS = ("surrogate", "steering")
+GAINS = ("surrogate", "steering", "robust")
 
 
 def _orbit_mismatch(t_a, ua, wa, t_b, ub, wb, Omega) -> float:
@@ -485,6 +486,40 @@ def tracking_limit_cycle(
     )
 
 
+def _check_turn_gain(gain, method, steering, design_options) -> None:
+    """``turn_foil``'s choice of ``K_I`` and what it needs."""
+    if gain not in GAINS:
+        raise InvalidParameterError("gain", gain, f"one of {GAINS}")
+    if gain in ("steering", "robust"):
+        if method != "integral":
+            raise InvalidParameterError("gain", gain, "'surrogate' for method='mpc'")
+        if not isinstance(steering, SteeringResponse):
+            raise InvalidParameterError("steering", steering, "a SteeringResponse")
+        allowed = {"criterion", "phase_margin"} if gain == "steering" else set()
+        extra = sorted(set(design_options) - allowed)
+        if extra:
+            raise InvalidParameterError(
+                "design_options", extra, ", ".join(sorted(allowed)) or "none"
+            )
+    elif steering is not None:
+        raise InvalidParameterError("steering", steering, "None unless gain='steering'/'robust'")
+
+
+def _identified_gain(gain, steering, lc, surrogate, slip, samples_per_period, step_deg, horizon,
+                     design_options) -> IntegralGainDesign | RobustGainDesign:  # fmt: skip
+    """``K_I`` on the foil's identified steering response: alone (``"steering"``) or with the
+    surrogate simulated directly, the shortest worst-case settling (``"robust"``)."""
+    if gain == "robust":
+        return robust_integral_gain(
+            lc, [steering], surrogate=surrogate, slip=slip, names=("foil", "surrogate"),
+            samples_per_period=samples_per_period, step_deg=step_deg, horizon=horizon,
+        )  # fmt: skip
+    return steering_integral_gain(
+        steering, lc, samples_per_period=samples_per_period,
+        **{k: design_options[k] for k in ("criterion", "phase_margin") if k in design_options},
+    )  # fmt: skip
+
+
 def turn_foil(
     swimmer: FreeSwimmer,
     surrogate: SleighParams,
@@ -497,7 +532,7 @@ def turn_foil(
     t_final: float,
     turn_deg: float = 90.0,
     method: Literal["integral", "mpc"] = "integral",
-    gain: Literal["surrogate", "steering"] = "surrogate",
+    gain: Literal["surrogate", "steering", "robust"] = "surrogate",
     steering: SteeringResponse | None = None,
     samples_per_period: int | None = None,
     steps_per_period: int = 32,
@@ -535,7 +570,7 @@ def turn_foil(
         ``steering``, :func:`swimopt.steering.steering_integral_gain`).
     steering
         The foil's :class:`~swimopt.steering.SteeringResponse` (required for
-        ``gain="steering"``), best identified at the maneuver's amplitude
+        ``gain="steering"`` and ``"robust"``), best identified at the maneuver's amplitude
         (``tracking_limit_cycle(...)[0].torque.A``).
     samples_per_period
         Feedback samples per period (default 16 for the integral law, 8 for MPC); must divide
@@ -554,18 +589,7 @@ def turn_foil(
     t_final = check_positive("t_final", t_final)
     t_turn = check_real("t_turn", t_turn, low=0.0, high=t_final, low_open=True, high_open=True)
     turn_deg = check_real("turn_deg", turn_deg, low=-180.0, high=180.0)
-    if gain not in GAINS:
-        raise InvalidParameterError("gain", gain, f"one of {GAINS}")
-    if gain == "steering":
-        if method != "integral":
-            raise InvalidParameterError("gain", gain, "'surrogate' for method='mpc'")
-        if not isinstance(steering, SteeringResponse):
-            raise InvalidParameterError("steering", steering, "a SteeringResponse")
-        extra = sorted(set(design_options) - {"criterion", "phase_margin"})
-        if extra:
-            raise InvalidParameterError("design_options", extra, "criterion, phase_margin")
-    elif steering is not None:
-        raise InvalidParameterError("steering", steering, "None unless gain='steering'")
+    _check_turn_gain(gain, method, steering, design_options)
     if samples_per_period is None:
         samples_per_period = 16 if method == "integral" else 8
     schedule = HeadingSchedule.from_degrees([(0.0, 0.0), (t_turn, turn_deg)])
@@ -574,20 +598,18 @@ def turn_foil(
     )
     assert lc.torque is not None  # amplitude_for_speed's cycle, with its torque
     ctrl: IntegralHeading | TorqueLimit | MPCController
-    design: IntegralGainDesign | None
-    if gain == "steering":  # the tracking orbit above, K_I on the foil's identified response
-        assert steering is not None
-        design = steering_integral_gain(
-            steering, lc, samples_per_period=samples_per_period,
-            **{k: design_options[k] for k in ("criterion", "phase_margin") if k in design_options},
-        )  # fmt: skip
-        ctrl = IntegralHeading(
-            lc.torque, K_I=design.K_I, schedule=schedule, samples_per_period=samples_per_period
-        )
-    else:
+    design: IntegralGainDesign | RobustGainDesign | None
+    if gain == "surrogate":
         turn = design_turn(surrogate, v_ref, schedule, Omega=Omega, method=method, slip=slip,
                            samples_per_period=samples_per_period, **design_options)  # fmt: skip
         ctrl, design = turn.controller, turn.gain
+    else:  # K_I from the foil's identified response (and, robust, the surrogate's simulation)
+        assert steering is not None
+        design = _identified_gain(gain, steering, lc, surrogate, slip, samples_per_period,
+                                  abs(turn_deg), t_final - t_turn, design_options)  # fmt: skip
+        ctrl = IntegralHeading(
+            lc.torque, K_I=design.K_I, schedule=schedule, samples_per_period=samples_per_period
+        )
     tr = simulate(
         surrogate, ctrl, t_final, slip=slip, points_per_period=max(64, samples_per_period)
     )

@@ -59,7 +59,7 @@ from typing import Literal
 
 import numpy as np
 
-from ._validation import check_int, check_positive, check_real
+from ._validation import check_bool, check_int, check_positive, check_real
 from .controllers.design import IntegralGainDesign, averaged_heading_damping, integral_gain
 from .errors import ConvergenceError, InvalidParameterError
 from .foil.free_swimming import FreeSwimmer, FreeSwimRun, simulate_free
@@ -154,6 +154,10 @@ class SteeringResponse:
         The rotational lag ``alpha/D`` of the averaged model [time]; at its lower bound
         ``T/50`` (``stats["lag_at_lower_bound"]``) when the response is faster than the
         period means resolve (the foil's).
+    gain_initial, slow_time
+        With a slow mode (``fit_steering(..., slow_mode=True)``): the early turning-rate gain
+        [rad/(time torque)], which relaxes to the steady ``gain`` on ``slow_time`` [time].
+        Without one: ``gain`` and ``None``.
     baseline_rate
         The mean turning rate of the fitted free response (the start's transient) at the start
         of the fitted window [rad/time].
@@ -175,6 +179,8 @@ class SteeringResponse:
     gain: float
     gain_stderr: float
     lag: float
+    gain_initial: float
+    slow_time: float | None
     baseline_rate: float
     relative_residual: float
     offset: float
@@ -200,6 +206,14 @@ class SteeringResponse:
         return self.lag / self.gain
 
     @property
+    def slow_mode(self) -> tuple[float, float] | None:
+        """``(gain_initial / gain, slow_time)`` of the slow mode, or ``None`` (see
+        :func:`swimopt.controllers.design.averaged_heading_loop`)."""
+        if self.slow_time is None:
+            return None
+        return self.gain_initial / self.gain, self.slow_time
+
+    @property
     def turning_rate(self) -> float:
         """The steady mean turning rate the offset causes, ``g offset`` [rad/time]."""
         return self.gain * self.offset
@@ -209,6 +223,8 @@ class SteeringResponse:
             "gain_rad_per_s_per_Nm": self.gain,
             "gain_stderr": self.gain_stderr,
             "lag_s": self.lag,
+            "gain_initial_rad_per_s_per_Nm": self.gain_initial,
+            "slow_time_s": self.slow_time,
             "damping": self.damping,
             "inertia": self.inertia,
             "turning_rate_deg_s": math.degrees(self.turning_rate),
@@ -259,6 +275,17 @@ class SteeringResponse:
         return d
 
 
+def _slow_average(a: np.ndarray, b: np.ndarray, tau: float) -> np.ndarray:
+    """Mean of ``E(s) = tau (1 - exp(-s/tau))`` (0 for s < 0) over ``[a, b]``: the heading of
+    a turning rate ``exp(-s/tau)`` that starts at ``s = 0`` (the slow mode of the response)."""
+
+    def G(s):  # antiderivative of E with G(0) = 0
+        s = np.maximum(s, 0.0)
+        return tau * s + tau**2 * (np.exp(-s / tau) - 1.0)
+
+    return (G(b) - G(a)) / (b - a)
+
+
 def _period_means(record) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     pa = record.period_averages()
     if isinstance(pa, dict):  # the foil's record
@@ -272,20 +299,49 @@ def _free_average(a: np.ndarray, b: np.ndarray, lag: float) -> np.ndarray:
     return lag - lag**2 * (np.exp(-a / lag) - np.exp(-b / lag)) / (b - a)
 
 
-def _linear_fit(ts, te, y, t_on, lag):
+def _linear_fit(ts, te, y, t_on, lag, slow=None):
     # columns: theta_0, the free response (the start's transient, referred to the window's
-    # start so that it stays bounded), the bias's step response
+    # start so that it stays bounded; it relaxes on the slow time when there is one), the
+    # bias's step response, and with ``slow`` the bias's slow mode (a turning rate that
+    # relaxes from the early gain to the steady one on the time ``slow``)
     t0 = ts[0]
-    X = np.column_stack(
-        [
-            np.ones_like(ts),
-            _free_average(ts - t0, te - t0, lag),
-            _step_average(ts - t_on, te - t_on, lag),
-        ]
-    )
+    free_time = lag if slow is None else slow
+    cols = [
+        np.ones_like(ts),
+        _free_average(ts - t0, te - t0, free_time),
+        _step_average(ts - t_on, te - t_on, lag),
+    ]
+    if slow is not None:
+        cols.append(_slow_average(ts - t_on, te - t_on, slow))
+    X = np.column_stack(cols)
     coef, *_ = np.linalg.lstsq(X, y, rcond=None)
     r = y - X @ coef
     return coef, r, X
+
+
+def _fit_times(ts, te, th, t_on, lo, hi, slow_mode):
+    """The nonlinear times of the fit: the lag (and the slow time) minimizing the residual."""
+    from scipy.optimize import minimize, minimize_scalar
+
+    if not slow_mode:
+
+        def rss(log_lag):
+            return float(np.sum(_linear_fit(ts, te, th, t_on, math.exp(log_lag))[1] ** 2))
+
+        opt = minimize_scalar(rss, bounds=(lo, hi), method="bounded", options={"xatol": 1e-6})
+        return float(opt.x), None
+
+    def rss2(z):
+        lag, slow = math.exp(z[0]), math.exp(z[1])
+        return float(np.sum(_linear_fit(ts, te, th, t_on, lag, slow)[1] ** 2))
+
+    # the slow time is at least a period (faster is the lag's), at most the window's scale
+    lo_s = math.log(te[1] - ts[0]) if ts.size > 1 else lo
+    starts = [(a, b) for a in np.linspace(lo, hi, 6) for b in np.linspace(lo_s, hi, 6)]
+    best = min(starts, key=rss2)
+    opt = minimize(rss2, np.array(best), method="Nelder-Mead", bounds=[(lo, hi), (lo_s, hi)],
+                   options={"xatol": 1e-6, "fatol": 1e-14, "maxiter": 2000})  # fmt: skip
+    return float(opt.x[0]), math.exp(float(opt.x[1]))
 
 
 def fit_steering(
@@ -295,6 +351,7 @@ def fit_steering(
     offset: float,
     t_on: float,
     fit_from: float = 0.0,
+    slow_mode: bool = False,
 ) -> SteeringResponse:
     """Fit the averaged model's step response to a record of a :class:`SteeringStep`.
 
@@ -308,6 +365,11 @@ def fit_steering(
         The bias [torque] and when it started [time].
     fit_from
         Periods starting before this time [time] are left out (the start from rest).
+    slow_mode
+        Also fit a slow mode: a turning rate per unit bias that starts at ``gain_initial`` and
+        relaxes to the steady ``gain`` on the time ``slow_time`` (the foil's: its early
+        response to a bias is faster than its steady one). Its free response (the start's
+        transient) then relaxes on ``slow_time`` too.
 
     Raises
     ------
@@ -317,8 +379,6 @@ def fit_steering(
         When the fit does not explain the record (relative residual above 0.2, or a lag at
         the edge of its search range): the response is not that of the averaged model.
     """
-    from scipy.optimize import minimize_scalar
-
     if not isinstance(record, (FreeSwimRun, Trajectory)):
         raise InvalidParameterError("record", record, "a FreeSwimRun or a sleigh Trajectory")
     if not isinstance(torque, CosineTorque):
@@ -341,24 +401,21 @@ def fit_steering(
         )  # fmt: skip
     span = float(te[-1] - t_on)
     lo, hi = math.log(T / 50.0), math.log(5.0 * span)
-
-    def rss(log_lag):
-        return float(np.sum(_linear_fit(ts, te, th, t_on, math.exp(log_lag))[1] ** 2))
-
-    opt = minimize_scalar(rss, bounds=(lo, hi), method="bounded", options={"xatol": 1e-6})
-    lag = math.exp(float(opt.x))
-    coef, r, X = _linear_fit(ts, te, th, t_on, lag)
-    effect = X[:, 2] * coef[2]
+    log_lag, slow = _fit_times(ts, te, th, t_on, lo, hi, check_bool("slow_mode", slow_mode))
+    lag = math.exp(log_lag)
+    coef, r, X = _linear_fit(ts, te, th, t_on, lag, slow)
+    effect = X[:, 2:] @ coef[2:]
     rel = float(np.sqrt(np.mean(r**2)) / max(np.sqrt(np.mean(effect**2)), 1e-300))
-    dof = max(1, ts.size - 4)
+    dof = max(1, ts.size - X.shape[1] - 1 - (slow is not None))
     cov = float(np.sum(r**2)) / dof * np.linalg.pinv(X.T @ X)
     g = float(coef[2]) / offset
     g_err = float(math.sqrt(max(cov[2, 2], 0.0))) / abs(offset)
+    g0 = g if slow is None else g + float(coef[3]) / offset
     # a lag below the period's resolution (the foil's) is a valid answer: the model is then an
     # integrator within the data's resolution; a lag at the upper end is not (g and lag trade)
-    at_lower = float(opt.x) - lo < 1e-3
-    at_upper = hi - float(opt.x) < 1e-3
-    if not (math.isfinite(g) and g > 0 and rel <= 0.2 and not at_upper):
+    at_lower = log_lag - lo < 1e-3
+    at_upper = hi - log_lag < 1e-3
+    if not (math.isfinite(g) and g > 0 and g0 > 0 and rel <= 0.2 and not at_upper):
         raise ConvergenceError(
             "the averaged heading model does not fit the steering experiment",
             status=f"gain={g:.4g}, lag={lag:.4g}, relative_residual={rel:.3g}",
@@ -367,13 +424,15 @@ def fit_steering(
         )  # fmt: skip
     before = np.nonzero(te_all <= t_on + 1e-9 * T)[0]
     return SteeringResponse(
-        gain=g, gain_stderr=g_err, lag=lag, baseline_rate=float(coef[1]),
+        gain=g, gain_stderr=g_err, lag=lag, gain_initial=g0, slow_time=slow,
+        baseline_rate=float(coef[1]),
         relative_residual=rel, offset=offset, torque=torque, t_on=t_on, t_start=ts, t_end=te,
         mean_heading=th, model=X @ coef,
         mean_speed_before=float(v_all[before[-1]]) if before.size else math.nan,
         mean_speed_after=float(v_all[-1]), record=record,
         stats={"fit_from": fit_from, "periods_before": n_before, "periods_after": n_after,
                "lag_at_lower_bound": at_lower, "lag_bounds": (math.exp(lo), math.exp(hi)),
+               "slow_mode": slow is not None,
                "wall_time_s": record.stats.get("wall_time_s")},
     )  # fmt: skip
 
@@ -390,6 +449,7 @@ def identify_steering(
     x0=None,
     steps_per_period: int = 32,
     record: FreeSwimRun | Trajectory | None = None,
+    slow_mode: bool = False,
     checkpoint_dir: str | Path | None = None,
     checkpoint_every: float | None = None,
     resume: bool = False,
@@ -426,6 +486,8 @@ def identify_steering(
         Foil only: time steps per period.
     record
         A finished record of the same experiment to reuse (then nothing is simulated).
+    slow_mode
+        Fit the slow mode too (:func:`fit_steering`).
     checkpoint_dir, checkpoint_every, resume, progress
         Foil only, as in :func:`~swimopt.foil.free_swimming.simulate_free`.
 
@@ -459,7 +521,8 @@ def identify_steering(
             raise InvalidParameterError("record", record, "None or a Trajectory for a sleigh")
     else:
         raise InvalidParameterError("plant", plant, "a FreeSwimmer or a SleighParams")
-    return fit_steering(record, torque, offset=step.offset, t_on=step.t_on, fit_from=fit_from)
+    return fit_steering(record, torque, offset=step.offset, t_on=step.t_on, fit_from=fit_from,
+                        slow_mode=slow_mode)  # fmt: skip
 
 
 def averaged_steering_gain(limit_cycle: LimitCycle) -> float:
@@ -507,5 +570,5 @@ def steering_integral_gain(
     return integral_gain(
         limit_cycle, criterion=criterion, phase_margin=phase_margin, samples_per_period=N,
         step_deg=step_deg, band_deg=band_deg, damping=response.damping,
-        inertia=response.inertia,
+        inertia=response.inertia, slow_mode=response.slow_mode,
     )  # fmt: skip

@@ -50,6 +50,7 @@ __all__ = [
     "averaged_heading_loop",
     "design_turn",
     "integral_gain",
+    "predicted_step_response",
 ]
 
 CRITERIA = ("phase_margin", "settling")
@@ -93,13 +94,17 @@ def averaged_heading_loop(
     samples_per_period: int = 32,
     damping: float | None = None,
     inertia: float | None = None,
+    slow_mode: tuple[float, float] | None = None,
 ):
     """The discrete open loop ``L(z) = C(z) G(z)`` of the law (19) on the averaged model.
 
     Returns ``(L, G)``: python-control transfer functions with ``dt = T/N``; ``G`` maps
     the held bias torque to the mean heading, ``C`` is the trapezoidal window of (19).
     ``damping`` and ``inertia`` replace the model's ``D`` and ``alpha`` (e.g. identified
-    on the plant, :mod:`swimopt.steering`); default: the sleigh's.
+    on the plant, :mod:`swimopt.steering`); default: the sleigh's. ``slow_mode = (r,
+    tau_s)`` multiplies the plant by the lead ``(1 + r tau_s s) / (1 + tau_s s)``: an
+    early turning-rate gain ``r`` times the steady ``1/D`` that relaxes to it on ``tau_s``
+    (:attr:`swimopt.steering.SteeringResponse.slow_mode`).
     """
     import control
 
@@ -107,7 +112,12 @@ def averaged_heading_loop(
     K_I = check_real("K_I", K_I, low=0.0)
     D, alpha = _model(limit_cycle, damping, inertia)
     h = 2 * math.pi / limit_cycle.Omega / N
-    G = control.c2d(control.tf([1.0], [alpha, D, 0.0]), h, method="zoh")
+    Gc = control.tf([1.0], [alpha, D, 0.0])
+    if slow_mode is not None:
+        r = check_positive("slow_mode ratio", slow_mode[0])
+        tau_s = check_positive("slow_mode time", slow_mode[1])
+        Gc = Gc * control.tf([r * tau_s, 1.0], [tau_s, 1.0])
+    G = control.c2d(Gc, h, method="zoh")
     fir = np.ones(N + 1)
     fir[0] = fir[-1] = 0.5
     C = control.tf(K_I * h * fir, np.r_[1.0, np.zeros(N)], h)
@@ -115,12 +125,11 @@ def averaged_heading_loop(
 
 
 def _analyse(limit_cycle, K_I, N, step_deg, band_deg, t_end, *, margins=True, response=True,
-             damping=None, inertia=None):  # fmt: skip
+             damping=None, inertia=None, slow_mode=None):  # fmt: skip
     import control
 
-    L, _ = averaged_heading_loop(
-        limit_cycle, K_I, samples_per_period=N, damping=damping, inertia=inertia
-    )
+    L, _ = averaged_heading_loop(limit_cycle, K_I, samples_per_period=N, damping=damping,
+                                 inertia=inertia, slow_mode=slow_mode)  # fmt: skip
     gm = pm = wcp = float("nan")
     if margins:
         with warnings.catch_warnings():
@@ -152,6 +161,48 @@ def _analyse(limit_cycle, K_I, N, step_deg, band_deg, t_end, *, margins=True, re
         "t": t,
         "y": y,
     }
+
+
+def predicted_step_response(
+    limit_cycle,
+    K_I: float,
+    *,
+    samples_per_period: int = 32,
+    step_deg: float = 90.0,
+    band_deg: float = 2.0,
+    t_end: float | None = None,
+    damping: float | None = None,
+    inertia: float | None = None,
+    slow_mode: tuple[float, float] | None = None,
+) -> dict:
+    """The closed loop of the law (19) on the averaged heading model after a heading step.
+
+    Parameters
+    ----------
+    limit_cycle, K_I, samples_per_period, damping, inertia, slow_mode
+        As in :func:`averaged_heading_loop`.
+    step_deg, band_deg
+        The step and the settling band [deg], > 0.
+    t_end
+        Horizon of the response [time]; default ``40 T + 40 alpha/D``.
+
+    Returns
+    -------
+    dict
+        ``settling_time`` [time] (``inf`` when the loop is unstable or still outside the band
+        at ``t_end``), ``overshoot`` (fraction of the step), ``spectral_radius``, and the
+        normalized response ``t``, ``y``.
+    """
+    N = check_int("samples_per_period", samples_per_period, low=4, high=512)
+    step_deg = check_positive("step_deg", step_deg)
+    band_deg = check_positive("band_deg", band_deg)
+    D, alpha = _model(limit_cycle, damping, inertia)
+    if t_end is None:
+        t_end = 40 * 2 * math.pi / limit_cycle.Omega + 40 * alpha / D
+    t_end = check_positive("t_end", t_end)
+    a = _analyse(limit_cycle, K_I, N, step_deg, band_deg, t_end, margins=False,
+                 damping=D, inertia=alpha, slow_mode=slow_mode)  # fmt: skip
+    return {k: a[k] for k in ("settling_time", "overshoot", "spectral_radius", "t", "y")}
 
 
 @dataclass(frozen=True)
@@ -255,6 +306,24 @@ class IntegralGainDesign:
         return d
 
 
+def _fastest_settling(limit_cycle, K_unit, N, step_deg, band_deg, t_end, model) -> float:
+    """The gain of the shortest predicted settling time: a scan, then a finer one."""
+
+    def settling(grid):
+        return [_analyse(limit_cycle, k, N, step_deg, band_deg, t_end, margins=False,
+                         **model)["settling_time"] for k in grid]  # fmt: skip
+
+    grid = K_unit * np.logspace(-2, 1, 31)
+    times = settling(grid)
+    i = int(np.argmin(times))
+    if not math.isfinite(times[i]):
+        raise InvalidParameterError(
+            "criterion", "settling", "'phase_margin' (no gain settles on this model)"
+        )
+    fine = np.geomspace(grid[max(i - 1, 0)], grid[min(i + 1, grid.size - 1)], 21)
+    return float(fine[int(np.argmin(settling(fine)))])
+
+
 def integral_gain(
     limit_cycle,
     *,
@@ -265,6 +334,7 @@ def integral_gain(
     band_deg: float = 2.0,
     damping: float | None = None,
     inertia: float | None = None,
+    slow_mode: tuple[float, float] | None = None,
 ) -> IntegralGainDesign:
     """Choose ``K_I`` of eq. (19) on the averaged heading model (python-control).
 
@@ -284,9 +354,10 @@ def integral_gain(
         Samples per period of the law (as in :class:`IntegralHeading`), in [4, 512].
     step_deg, band_deg
         The step and the band of the settling time [deg], > 0.
-    damping, inertia
+    damping, inertia, slow_mode
         ``D``, ``alpha`` of the model in place of the sleigh's, e.g. identified on the plant
-        (:func:`swimopt.steering.steering_integral_gain`).
+        (:func:`swimopt.steering.steering_integral_gain`), and its slow mode
+        (:func:`averaged_heading_loop`).
 
     Returns
     -------
@@ -307,7 +378,8 @@ def integral_gain(
         )
     D, alpha = _model(limit_cycle, damping, inertia)
     T = 2 * math.pi / limit_cycle.Omega
-    t_end, model = 40 * T + 40 * alpha / D, {"damping": D, "inertia": alpha}
+    t_end = 40 * T + 40 * alpha / D + (0.0 if slow_mode is None else 10 * slow_mode[1])
+    model = {"damping": D, "inertia": alpha, "slow_mode": slow_mode}
     # natural gain unit: the crossover of the window-free, lag-free loop at 1/T
     K_unit = D / T**2
 
@@ -332,27 +404,7 @@ def integral_gain(
                 break
         K = math.sqrt(lo * hi)
     else:
-        grid = K_unit * np.logspace(-2, 1, 31)
-        times = [
-            _analyse(limit_cycle, k, N, step_deg, band_deg, t_end, margins=False, **model)[
-                "settling_time"
-            ]
-            for k in grid
-        ]
-        i = int(np.argmin(times))
-        if not math.isfinite(times[i]):
-            raise InvalidParameterError(
-                "criterion", criterion, "'phase_margin' (no gain settles on this model)"
-            )
-        lo, hi = grid[max(i - 1, 0)], grid[min(i + 1, grid.size - 1)]
-        fine = np.geomspace(lo, hi, 21)
-        times = [
-            _analyse(limit_cycle, k, N, step_deg, band_deg, t_end, margins=False, **model)[
-                "settling_time"
-            ]
-            for k in fine
-        ]
-        K = float(fine[int(np.argmin(times))])
+        K = _fastest_settling(limit_cycle, K_unit, N, step_deg, band_deg, t_end, model)
     a = _analyse(limit_cycle, K, N, step_deg, band_deg, t_end, **model)
     h = T / N
     return IntegralGainDesign(

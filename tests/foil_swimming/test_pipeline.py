@@ -203,7 +203,10 @@ def test_foil_pipeline_runner_reports_both_gains(tmp_path):
     p = replace(p, settings=replace(
         p.settings, n_panels=24, quick_periods=8, steps_per_period=16, samples_per_period=8,
         quick_steering_t_on=5.0, quick_steering_t_final=9.0, quick_t_turn=4.0,
-        quick_t_final=7.0, checkpoint_every=2.0))  # fmt: skip
+        quick_t_final=7.0, checkpoint_every=2.0, steering_gain="steering",
+        steering_slow_mode=False))  # fmt: skip
+    # (the default steering_gain = "robust" needs a horizon the plants can settle in:
+    # test_steering_timeline.py runs it on the paper's timeline)
     out = pipe_runner.run(p, tmp_path, quick=True, progress=False)
     st = out.summary["steering"]
     assert st["foil"]["gain_rad_per_s_per_Nm"] > 0

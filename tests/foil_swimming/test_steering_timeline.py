@@ -1,8 +1,9 @@
 """Fig. 13 on the paper's own timeline: turn at t = 50 s of the 70 s maneuver.
 
-The integral law (19)-(20) with ``K_I`` designed on the foil's identified steering response
-(swimopt.steering) must bring the foil within 2 degrees of the target heading and of the
-surrogate sleigh (the paper: about 1 degree) at t = 70 s, at the target mean speed within 2%.
+The integral law (19)-(20) with one ``K_I`` for both plants (swimopt.robust_gain: the shortest
+worst-case settling over the foil's identified steering response, slow mode included, and the
+surrogate simulated directly) must bring the foil within 2 degrees of the target heading and of
+the surrogate sleigh (the paper: about 1 degree) at t = 70 s, at the target mean speed within 2%.
 The references are the target itself and the surrogate sleigh's independent simulation (CVODES)
 under the same law. Minutes of foil simulation: marked slow, but in the default suite.
 """
@@ -24,7 +25,7 @@ ROOT = Path(__file__).resolve().parents[2]
 
 
 @pytest.mark.slow
-def test_paper_timeline_with_the_steering_gain():
+def test_paper_timeline_with_the_robust_gain():
     p = load_problem(ROOT / "problems" / "foil_pipeline.toml")
     s = p.settings
     assert (s.t_turn, s.t_final) == (50.0, 70.0)  # the paper's timeline is the default
@@ -41,20 +42,21 @@ def test_paper_timeline_with_the_steering_gain():
     steer = identify_steering(
         sw, CosineTorque(A=float(lc.torque.A), Omega=Omega), offset=s.steering_offset,
         t_on=s.steering_t_on, t_final=s.steering_t_final, steps_per_period=s.steps_per_period,
+        slow_mode=True,
     )  # fmt: skip
     # the finding: the foil turns markedly slower per unit bias than its surrogate predicts
     assert steer.gain < 0.8 * averaged_steering_gain(lc)
     turn = turn_foil(sw, ident.params, v_ref, Omega=Omega, slip=ident.fit.slip,
                      slip_reference_A=A, t_turn=s.t_turn, t_final=s.t_final,
-                     turn_deg=s.turn_deg, gain="steering", steering=steer,
-                     samples_per_period=s.samples_per_period, criterion=s.steering_criterion,
-                     phase_margin=s.steering_phase_margin,
+                     turn_deg=s.turn_deg, gain="robust", steering=steer,
+                     samples_per_period=s.samples_per_period,
                      steps_per_period=s.steps_per_period)  # fmt: skip
     m = turn.metrics()
     assert m["target_heading_deg"] == pytest.approx(90.0)
     assert abs(m["foil_minus_target_heading_deg"]) < 2.0
     assert abs(m["foil_minus_sleigh_heading_deg"]) < 2.0
     assert abs(m["foil_speed_error"]) < 0.02
-    assert math.isfinite(turn.stats["K_I"]) and turn.stats["design"]["damping"] == pytest.approx(
-        steer.damping
-    )
+    # the foil's early gain is its surrogate's, its steady one markedly lower (the slow mode)
+    assert steer.gain_initial > 1.4 * steer.gain
+    assert math.isfinite(turn.stats["K_I"])
+    assert turn.stats["design"]["worst_settling_time"] <= s.t_final - s.t_turn

@@ -76,9 +76,17 @@ class Settings(FoilSettings):
         Full run: when the offset starts (whole periods, after the foil's start from rest)
         and the experiment's end (s); ``quick_steering_t_on``, ``quick_steering_t_final``
         the same for the quick run.
+    steering_slow_mode
+        Fit the foil's steering response with its slow mode (an early turning-rate gain that
+        relaxes to a lower steady one, :func:`swimopt.steering.fit_steering`).
+    steering_gain
+        The second integral-law case: ``"robust"`` (default: one ``K_I`` with the shortest
+        worst-case settling time over the foil's identified response and the surrogate,
+        :func:`swimopt.robust_gain.robust_integral_gain`) or ``"steering"`` (``K_I`` on the
+        foil's response alone, chosen by ``steering_criterion``, ``steering_phase_margin``).
     steering_criterion, steering_phase_margin
-        The choice of ``K_I`` on the identified steering response (as ``criterion``,
-        ``phase_margin``).
+        The choice of ``K_I`` on the identified steering response for
+        ``steering_gain = "steering"`` (as ``criterion``, ``phase_margin``).
     """
 
     periods: int = 30
@@ -101,6 +109,8 @@ class Settings(FoilSettings):
     steering_t_final: float = 24.0
     quick_steering_t_on: float = 8.0
     quick_steering_t_final: float = 14.0
+    steering_slow_mode: bool = True
+    steering_gain: str = "robust"
     steering_criterion: str = "settling"
     steering_phase_margin: float = 60.0
 
@@ -157,6 +167,13 @@ class Settings(FoilSettings):
             raise InvalidParameterError(
                 "steering_criterion", self.steering_criterion, "'settling' or 'phase_margin'"
             )
+        if self.steering_gain not in ("robust", "steering"):
+            raise InvalidParameterError(
+                "steering_gain", self.steering_gain, "'robust' or 'steering'"
+            )
+        if not isinstance(self.steering_slow_mode, bool):
+            raise InvalidParameterError("steering_slow_mode", self.steering_slow_mode,
+                                        "true or false")  # fmt: skip
         pm = check_real("steering_phase_margin", self.steering_phase_margin, low=20.0, high=85.0)
         object.__setattr__(self, "steering_phase_margin", pm)
 
@@ -176,6 +193,7 @@ def _steering(sw, ident, s: Settings, A_turn: float, slip, out_dir: Path, tag: s
     torque = CosineTorque(A=A_turn, Omega=ident.Omega)
     foil = identify_steering(sw, torque, offset=s.steering_offset, t_on=t_on, t_final=t_end,
                              steps_per_period=s.steps_per_period,
+                             slow_mode=s.steering_slow_mode,
                              checkpoint_dir=out_dir / f"checkpoints_steering{tag}",
                              checkpoint_every=s.checkpoint_every, resume=resume,
                              progress=progress)  # fmt: skip
@@ -230,8 +248,8 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True,
     g_closed = averaged_steering_gain(lc)
 
     t_turn, t_final = (s.quick_t_turn, s.quick_t_final) if quick else (s.t_turn, s.t_final)
-    cases: list[tuple[Literal["integral", "mpc"], Literal["surrogate", "steering"]]]
-    cases = [("integral", "surrogate"), ("integral", "steering")]
+    cases: list[tuple[Literal["integral", "mpc"], Literal["surrogate", "steering", "robust"]]]
+    cases = [("integral", "surrogate"), ("integral", s.steering_gain)]  # type: ignore[list-item]
     cases += [("mpc", "surrogate")] if (s.mpc and not quick) else []
     turns = {}
     for method, gain in cases:
@@ -240,8 +258,10 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True,
                     else (s.steering_criterion, s.steering_phase_margin))  # fmt: skip
             design: dict[str, Any] = {"criterion": crit[0], "phase_margin": crit[1],
                       "samples_per_period": s.samples_per_period}  # fmt: skip
-            if gain == "steering":
+            if gain != "surrogate":
                 design["steering"] = steer["foil"]
+            if gain == "robust":  # chosen by its own minimax criterion
+                del design["criterion"], design["phase_margin"]
         else:
             design = {"tau_max": s.mpc_tau_max_factor * A}
         key = method if method == "mpc" else f"integral_{gain}"
@@ -276,6 +296,7 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True,
 _LABELS = {
     "integral_surrogate": "integral law, K_I on the surrogate (as printed)",
     "integral_steering": "integral law, K_I on the foil's steering response",
+    "integral_robust": "integral law, one K_I for foil and sleigh (minimax settling)",
     "mpc": "MPC",
 }
 
@@ -292,6 +313,7 @@ def _comparisons(ident, turns, L, v_ref_bl, t_final) -> list[Comparison]:
     for key, turn in turns.items():
         m = turn.metrics()
         name = {"integral_surrogate": "", "integral_steering": " (steering K_I)",
+                "integral_robust": " (robust K_I)",
                 "mpc": " (MPC)"}[key]  # fmt: skip
         rows += [
             Comparison(
@@ -310,6 +332,20 @@ def _comparisons(ident, turns, L, v_ref_bl, t_final) -> list[Comparison]:
     return rows
 
 
+def _robust_line(turns) -> str:
+    """The robust design's choice and its predicted settling times, or nothing."""
+    robust = turns.get("integral_robust")
+    if robust is None:
+        return ""
+    dz = robust.stats["design"]
+    times = ", ".join(f"{n} {'not within' if v is None else f'{v:.1f} s'}"
+                      for n, v in dz["settling_times"].items())  # fmt: skip
+    return (
+        f"Robust K_I = {dz['K_I']:.4g}: the shortest worst-case predicted settling into "
+        f"{dz['band_deg']:g} deg within {dz['horizon']:g} s after the turn ({times}).\n\n"
+    )
+
+
 def _markdown(ident, st, turns, s, L, quick, t_turn, t_final) -> str:
     f = ident.fit
     sf = st["foil"]
@@ -325,8 +361,19 @@ def _markdown(ident, st, turns, s, L, quick, t_turn, t_final) -> str:
         f"{st['surrogate_same_experiment']['gain_rad_per_s_per_Nm']:.4g} in the same experiment "
         f"and {st['surrogate_averaged_model_gain']:.4g} by its averaged model: ratio foil / "
         f"surrogate {st['ratio_foil_to_surrogate_experiment']:.3f} (experiment), "
-        f"{st['ratio_foil_to_surrogate_averaged_model']:.3f} (averaged model).\n\n"
-        f"Turn by {s.turn_deg:g} deg at t = {t_turn:g} s, state at t = {t_final:g} s:\n\n"
+        f"{st['ratio_foil_to_surrogate_averaged_model']:.3f} (averaged model)."
+        + (
+            f" With its slow mode, the foil's early gain is "
+            f"{sf['gain_initial_rad_per_s_per_Nm']:.4g}"
+            f" rad/s per N m (the surrogate's, nearly), relaxing to the steady "
+            f"{sf['gain_rad_per_s_per_Nm']:.4g} in {sf['slow_time_s']:.3g} s: the slow creep of "
+            "the foil's heading into the band after a turn."
+            if sf.get("slow_time_s")
+            else ""
+        )
+        + "\n\n"
+        + _robust_line(turns)
+        + f"Turn by {s.turn_deg:g} deg at t = {t_turn:g} s, state at t = {t_final:g} s:\n\n"
         "| torque law | K_I | foil heading [deg] | sleigh [deg] | foil - target [deg] | "
         "foil - sleigh [deg] | foil speed [BL/s] | speed error |\n"
         "|---|---|---|---|---|---|---|---|\n"
