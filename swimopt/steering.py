@@ -28,6 +28,14 @@ designed on the identified response is about three times larger (1.83 against 0.
 ``2 Omega``; the foil's mean yaw is set by the flow, the circulation it sheds while it turns,
 which four constant sleigh parameters fitted at ``Omega`` need not reproduce at zero
 frequency. The
+slow mode: fitted with one time (above) the foil's lag sits at its lower bound, but its turning
+rate under the bias rises within two periods to about its surrogate's (16 deg/s at 0.5 N m) and
+then relaxes to a lower steady rate (10.9 deg/s). ``fit_steering(..., slow_mode=True)`` fits
+that: early gain 0.66, steady 0.35 rad/s per N m, relaxation time 3.9 s, lag 0.62 s, with a
+fifth of the one-time model's residual (0.7% against 3.3%); at 0.1 N m, 0.67 / 0.44 / 4.8 s.
+In closed loop this is the slow creep of the foil's heading into the band after a turn, which
+a gain designed on the early (surrogate-like) response leaves 2-4 degrees short at 20 s.
+:mod:`swimopt.robust_gain` designs one gain for the foil and the surrogate from it. The
 response is not linear either: under the 0.5 N m bias the foil swims 27% faster (0.48 against
 0.38 BL/s), which raises its damping as the turn goes on, so the gain is identified at a bias
 like the one the integral law holds late in the turn.
