@@ -37,6 +37,7 @@ import numpy as np
 from ._validation import check_int, check_positive
 from .controllers import HeadingSchedule, IntegralHeading
 from .controllers.design import predicted_step_response
+from .controllers.robustness import turn_metrics_batch
 from .errors import InvalidParameterError
 from .periodic.limit_cycle import LimitCycle
 from .sleigh import SleighParams, Slip, simulate
@@ -143,14 +144,10 @@ def sleigh_step_settling(
     tr = simulate(params, ctrl, t_step + n_periods * T, slip=slip, x0=x0,
                   points_per_period=max(64, samples_per_period))  # fmt: skip
     pa = tr.period_averages()
-    after = pa.t_start >= t_step - 1e-9 * T
-    err = np.abs(np.degrees(pa.mean_heading[after]) - step_deg)
-    outside = np.nonzero(err > band_deg)[0]
-    if not outside.size:
-        return 0.0
-    if outside[-1] == err.size - 1:
-        return math.inf
-    return float(pa.t_end[after][outside[-1]] - t_step)
+    metrics = turn_metrics_batch(pa.t_end, pa.mean_heading, pa.mean_speed, target_deg=step_deg,
+                                 t_switch=t_step, v_ref=limit_cycle.mean_speed,
+                                 band_deg=band_deg)  # fmt: skip
+    return float(metrics["settling_time"][0])
 
 
 def robust_integral_gain(
