@@ -116,10 +116,12 @@ def check_choice(name: str, value: object, choices: tuple[str, ...]) -> str:
     return value
 
 
-def check_accuracy(accuracy: object, max_residual: object) -> tuple[str, float]:
-    """Validate an ``accuracy=`` mode and its ``max_residual`` tolerance (> 0)."""
+def check_accuracy(
+    accuracy: object, max_residual: object, *, name: str = "max_residual"
+) -> tuple[str, float]:
+    """Validate an ``accuracy=`` mode and its tolerance (> 0), the keyword ``name``."""
     mode = check_choice("accuracy", accuracy, ACCURACY_MODES)
-    return mode, check_positive("max_residual", max_residual)
+    return mode, check_positive(name, max_residual)
 
 
 def enforce_accuracy(

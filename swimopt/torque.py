@@ -20,9 +20,58 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from ._validation import check_positive, check_real
+from ._validation import check_real
+from .errors import InvalidParameterError
 
-__all__ = ["Controller", "CosineTorque", "OpenLoop", "PlantState", "TorqueCommand"]
+__all__ = [
+    "MAX_AMPLITUDE",
+    "MAX_OMEGA",
+    "Controller",
+    "CosineTorque",
+    "OpenLoop",
+    "PlantState",
+    "TorqueCommand",
+    "check_amplitude",
+    "check_frequency",
+]
+
+#: the largest accepted forcing frequency [rad/time]. The paper's maps stop at
+#: Omega = 5 and a robot swims at a few Hz; at 1e4 one simulated second is already
+#: ~1,600 periods (seconds of CVODES per second of motion), and beyond ~1e150 the
+#: balance equations overflow. Raise it (``swimopt.torque.MAX_OMEGA = ...``) for a
+#: legitimately faster forcing.
+MAX_OMEGA = 1e4
+
+#: the largest accepted torque amplitude |A| [torque]. The time CVODES needs grows with
+#: |A| (0.6 s for 5 s of motion at |A| = 1e7 on the reference sleigh, minutes at 1e70)
+#: and the balance overflows near 1e150. Raise it (``swimopt.torque.MAX_AMPLITUDE =
+#: ...``) for a legitimately stronger forcing.
+MAX_AMPLITUDE = 1e8
+
+
+def check_frequency(name: str, value: object) -> float:
+    """``value`` as a forcing frequency in ``(0, MAX_OMEGA]``, or
+    :class:`~swimopt.errors.InvalidParameterError` stating the bound."""
+    Omega = check_real(name, value, low=0.0, low_open=True)
+    if Omega > MAX_OMEGA:
+        raise InvalidParameterError(
+            name, value, f"in (0, {MAX_OMEGA:g}] (raise swimopt.torque.MAX_OMEGA for more)"
+        )
+    return Omega
+
+
+def check_amplitude(name: str, value: object) -> float:
+    """``value`` as a torque amplitude in ``[-MAX_AMPLITUDE, MAX_AMPLITUDE]``, or
+    :class:`~swimopt.errors.InvalidParameterError` stating the bound."""
+    A = check_real(name, value)
+    if abs(A) > MAX_AMPLITUDE:
+        raise InvalidParameterError(
+            name,
+            value,
+            f"in [-{MAX_AMPLITUDE:g}, {MAX_AMPLITUDE:g}] "
+            "(raise swimopt.torque.MAX_AMPLITUDE for more)",
+        )
+    return A
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -32,17 +81,17 @@ class CosineTorque:
     Parameters
     ----------
     A
-        Amplitude [torque]; any finite value (``A -> -A`` mirrors the motion).
+        Amplitude [torque]; finite, ``|A| <= MAX_AMPLITUDE`` (``A -> -A`` mirrors the motion).
     Omega
-        Angular frequency, > 0 [rad/time].
+        Angular frequency [rad/time], in ``(0, MAX_OMEGA]``.
     """
 
     A: float
     Omega: float
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "A", check_real("A", self.A))
-        object.__setattr__(self, "Omega", check_positive("Omega", self.Omega))
+        object.__setattr__(self, "A", check_amplitude("A", self.A))
+        object.__setattr__(self, "Omega", check_frequency("Omega", self.Omega))
 
     @property
     def period(self) -> float:
@@ -81,6 +130,11 @@ class PlantState:
     y: float
     theta: float
 
+    def __post_init__(self) -> None:
+        # a NaN state handed to a controller would come back as a NaN torque
+        for name in ("t", "u_x", "omega", "x", "y", "theta"):
+            object.__setattr__(self, name, check_real(name, getattr(self, name)))
+
     @classmethod
     def from_vector(cls, t: float, s) -> PlantState:
         """From ``(u_x, omega, x, y, theta)``."""
@@ -104,6 +158,12 @@ class TorqueCommand:
     amplitude: float
     Omega: float
     offset: float = 0.0
+
+    def __post_init__(self) -> None:
+        # a controller's NaN (a failed solve) stops here, not in the integrator
+        object.__setattr__(self, "amplitude", check_real("amplitude", self.amplitude))
+        object.__setattr__(self, "Omega", check_real("Omega", self.Omega, low=0.0))
+        object.__setattr__(self, "offset", check_real("offset", self.offset))
 
     def __call__(self, t):
         return self.amplitude * np.cos(self.Omega * np.asarray(t)) + self.offset
@@ -143,9 +203,11 @@ class OpenLoop:
     Parameters
     ----------
     A
-        Amplitude [torque], finite.
+        Amplitude [torque], finite, ``|A| <= MAX_AMPLITUDE``.
     Omega
-        Angular frequency [rad/time], > 0.
+        Angular frequency [rad/time], in ``(0, MAX_OMEGA]``.
+    sample_time
+        Always ``None``: an open loop never samples.
     """
 
     A: float
@@ -153,8 +215,12 @@ class OpenLoop:
     sample_time: None = None
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "A", check_real("A", self.A))
-        object.__setattr__(self, "Omega", check_positive("Omega", self.Omega))
+        if self.sample_time is not None:
+            raise InvalidParameterError(
+                "sample_time", self.sample_time, "None (an open loop never samples)"
+            )
+        object.__setattr__(self, "A", check_amplitude("A", self.A))
+        object.__setattr__(self, "Omega", check_frequency("Omega", self.Omega))
 
     @classmethod
     def from_torque(cls, torque: CosineTorque) -> OpenLoop:

@@ -2,12 +2,15 @@
 
 Exit codes: 0 success; 2 a user error (bad input: one line under 300 characters that names
 the file and key, or the parameter); 1 an internal error (a bug: one line with a pointer to
-report it, the traceback in a log file); 130 interrupted.
+report it, the traceback in a log file); 3 finished, but a result is worse than its stated
+tolerance (an accuracy warning: one line each on stderr, listed in the run's summary under
+``accuracy_warnings``; see docs/reliability.md); 130 interrupted.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import sys
 import tempfile
@@ -16,10 +19,22 @@ import traceback
 from pathlib import Path
 
 from ..errors import InvalidParameterError, SwimoptError
+from .accuracy import ACCURACY_KEY, capture_accuracy_warnings
 
 DEFAULT_RUNS = Path("runs")
 #: the longest error line the command prints
 MAX_ERROR_LINE = 299
+#: the exit code of a run that finished with accuracy warnings
+EXIT_ACCURACY = 3
+
+
+def _accuracy_exit(summaries) -> int:
+    """Print each accuracy warning of the runs' summaries on stderr (one line each);
+    :data:`EXIT_ACCURACY` if there was any, else 0."""
+    found = [(name, text) for name, s in summaries for text in s.get(ACCURACY_KEY, [])]
+    for name, text in found:
+        print(_one_line(f"swimopt: accuracy warning: {name}: {text}"), file=sys.stderr)
+    return EXIT_ACCURACY if found else 0
 
 
 def _out_dir(path: str | Path) -> Path:
@@ -58,7 +73,7 @@ def _cmd_run(args) -> int:
             f"  {c.quantity}: paper {c.paper:.6g}, swimopt {c.swimopt:.6g} "
             f"(rel. error {c.rel_error:.2e})"
         )
-    return 0
+    return _accuracy_exit([(problem.name, output.summary)])
 
 
 def _cmd_reproduce(args) -> int:
@@ -87,7 +102,7 @@ def _cmd_reproduce(args) -> int:
                 f"  {problem.name:22s} {c.quantity:40s} paper {c.paper:<10.6g} "
                 f"swimopt {c.swimopt:<12.6g} rel. error {c.rel_error:.2e}"
             )
-    return 0
+    return _accuracy_exit([(problem.name, output.summary) for problem, output in results])
 
 
 def _cmd_report(args) -> int:
@@ -97,14 +112,18 @@ def _cmd_report(args) -> int:
 
         problem = load_problem(args.file)
         out = _out_dir(args.out if args.out else DEFAULT_RUNS / f"{problem.name}_floquet")
-        path = write_floquet_report(problem, out, quick=args.quick, progress=not args.no_progress)
+        with capture_accuracy_warnings() as accuracy:
+            path = write_floquet_report(
+                problem, out, quick=args.quick, progress=not args.no_progress
+            )
         print(f"report: {path}")
-        return 0
+        return _accuracy_exit([(problem.name, {ACCURACY_KEY: accuracy})])
     raise SystemExit(f"unknown report '{args.what}'")
 
 
 def _cmd_identify(args) -> int:
     from .reports.identify import write_identify_report
+    from .reports.writer import SUMMARY_FILE
 
     out = _out_dir(args.out if args.out else DEFAULT_RUNS / f"identify_{Path(args.data).stem}")
     options = {
@@ -120,7 +139,8 @@ def _cmd_identify(args) -> int:
         args.data, args.A, args.Omega, out, harmonics=args.harmonics, **options
     )
     print(f"report: {path}")
-    return 0
+    summary = json.loads((out / SUMMARY_FILE).read_text(encoding="utf-8"))
+    return _accuracy_exit([(Path(args.data).name, summary)])
 
 
 def _cmd_sweep(args) -> int:
@@ -233,7 +253,7 @@ def _internal_error(exc: BaseException) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Run the command line; returns the exit code (0, 1, 2 or 130, see the module)."""
+    """Run the command line; returns the exit code (0, 1, 2, 3 or 130, see the module)."""
     from threadpoolctl import threadpool_limits
 
     args = build_parser().parse_args(argv)

@@ -10,6 +10,7 @@ import math
 import time
 from pathlib import Path
 
+from .accuracy import ACCURACY_KEY, capture_accuracy_warnings
 from .io import write_json
 from .problems import Problem
 from .reports.writer import REPORT_FILE, problem_section, write_report
@@ -94,6 +95,8 @@ def run_problem(
     also asked to continue from its own checkpoints.
 
     The returned output's ``files`` lists the files written (relative to ``out_dir``).
+    Every :class:`~swimopt.errors.AccuracyWarning` of the run is listed in its summary
+    under ``"accuracy_warnings"`` (see :mod:`swimopt.app.accuracy`).
     """
     out_dir = Path(out_dir)
     key = {"problem_sha": _file_hash(problem.path), "quick": quick}
@@ -102,9 +105,15 @@ def run_problem(
     wall = time.perf_counter()
     run = runner_for(problem.kind).run
     extra = {"resume": resume} if "resume" in inspect.signature(run).parameters else {}
-    # a runner that takes ``resume`` continues its own checkpoints inside out_dir
-    output = run(problem, out_dir, quick=quick, progress=progress, **extra)
+    # a runner that takes ``resume`` continues its own checkpoints inside out_dir;
+    # a result worse than its tolerance is recorded in the summary, never only printed
+    with capture_accuracy_warnings() as accuracy:
+        output = run(problem, out_dir, quick=quick, progress=progress, **extra)
     wall = time.perf_counter() - wall
+    if accuracy:
+        output.summary[ACCURACY_KEY] = accuracy
+        output.markdown += "\n\n**Accuracy warnings** (results worse than their tolerance):\n\n"
+        output.markdown += "\n".join(f"- {a}" for a in accuracy) + "\n"
     output.summary.setdefault("run_wall_time_s", wall)
     write_report(out_dir, problem_section(problem, output, out_dir, level=1))
     output.files = _artifacts(out_dir)

@@ -33,7 +33,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._validation import check_positive
+from .._validation import check_array, check_int, check_nonnegative, check_positive, check_real
 from ..errors import InvalidParameterError
 from ..sleigh import Trajectory, simulate
 from ..torque import Controller
@@ -103,8 +103,34 @@ def turn_metrics(
     step_times: Sequence[float] | None = None,
     preview_margin: float = 3.0,
 ) -> dict:
-    """The comparison metrics of a closed-loop trajectory (see the module docstring)."""
-    pa = traj.period_averages()
+    """The comparison metrics of a closed-loop trajectory (see the module docstring).
+
+    Parameters
+    ----------
+    traj
+        A :class:`~swimopt.sleigh.Trajectory` (or anything with ``period`` > 0, a
+        nonempty finite ``tau`` and ``period_averages()``), covering more than
+        ``skip_periods`` periods.
+    schedule
+        The heading reference that was tracked.
+    v_ref
+        The mean-speed reference [length/time], finite.
+    tau_max
+        The torque limit [torque], > 0, or ``None``.
+    band_deg, skip_periods, preview_margin
+        The settling band [deg] (> 0), the start-up periods left out of the speed error
+        (integer >= 0) and the preview margin [periods] (>= 0), see the module docstring.
+    step_times
+        Controller times per step [s], finite and >= 0, or ``None``.
+
+    Raises
+    ------
+    InvalidParameterError
+        For any input outside the above.
+    """
+    pa = _check_metric_inputs(traj, schedule, v_ref, tau_max, band_deg, skip_periods,
+                              step_times, preview_margin)  # fmt: skip
+    v_ref = float(v_ref)
     h = np.degrees(pa.mean_heading)
     switches = list(schedule.times[1:])
     refs = np.degrees(schedule.headings)
@@ -160,6 +186,34 @@ def turn_metrics(
         out["step_time_median_ms"] = float(np.median(st))
         out["step_time_p95_ms"] = float(np.percentile(st, 95))
     return out
+
+
+def _check_metric_inputs(traj, schedule, v_ref, tau_max, band_deg, skip_periods, step_times,
+                         preview_margin):  # fmt: skip
+    """Validate :func:`turn_metrics`' inputs; returns the trajectory's period averages."""
+    if not isinstance(schedule, HeadingSchedule):
+        raise InvalidParameterError("schedule", schedule, "a HeadingSchedule")
+    if not callable(getattr(traj, "period_averages", None)) or not hasattr(traj, "tau"):
+        raise InvalidParameterError("traj", type(traj).__name__, "a Trajectory")
+    check_positive("traj.period", getattr(traj, "period", None))
+    check_array("traj.tau", traj.tau, min_length=1)
+    check_real("v_ref", v_ref)
+    if tau_max is not None:
+        check_positive("tau_max", tau_max)
+    check_positive("band_deg", band_deg)
+    skip = check_int("skip_periods", skip_periods, low=0)
+    check_nonnegative("preview_margin", preview_margin)
+    if step_times is not None:
+        times = check_array("step_times", step_times, ndim=1)
+        if np.any(times < 0):
+            raise InvalidParameterError("step_times", "negative times", ">= 0 [s]")
+    pa = traj.period_averages()
+    n = len(pa.mean_speed)
+    if skip >= n:
+        raise InvalidParameterError(
+            "skip_periods", skip_periods, f"< {n}, the periods of the trajectory"
+        )
+    return pa
 
 
 @dataclass

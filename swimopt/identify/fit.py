@@ -16,12 +16,19 @@ import time
 
 import numpy as np
 
-from .._validation import check_int, check_positive, check_real
+from .._validation import check_accuracy, check_int, check_real, enforce_accuracy
 from ..errors import ConvergenceError, InvalidParameterError
 from ..periodic import HarmonicLayout, LimitCycle
 from ..sleigh import CosineTorque, Slip
+from ..torque import check_amplitude, check_frequency
 
-__all__ = ["DEFAULT_DRIFT_TOL", "InsufficientDataError", "fit_limit_cycle"]
+__all__ = ["DEFAULT_DRIFT_TOL", "FIT_MAX_RESIDUAL", "InsufficientDataError", "fit_limit_cycle"]
+
+FIT_MAX_RESIDUAL = 0.5
+"""Default tolerance of the fit's accuracy contract: the largest accepted ``fit_residual``
+(RMS misfit over the RMS of the data). At 0.5 the ansatz explains less than three quarters
+of the record's variance: the wrong Omega, far too few harmonics, or mostly noise (a
+one-term fit of the paper's orbits leaves 1e-3 to 1e-2)."""
 
 DEFAULT_DRIFT_TOL = 0.01
 """Default bound on the trend of the single-period fits: the coefficients, relative to the
@@ -134,6 +141,8 @@ def fit_limit_cycle(
     A: float | None = None,
     u_y=None,
     drift_tol: float | None = DEFAULT_DRIFT_TOL,
+    accuracy: str = "warn",
+    max_residual: float = FIT_MAX_RESIDUAL,
 ) -> LimitCycle:
     """The harmonics of the converged orbit in a record, by linear least squares.
 
@@ -171,6 +180,12 @@ def fit_limit_cycle(
     drift_tol
         Largest accepted drift per period (see Returns), in (0, 1]; ``None`` skips the
         check.
+    accuracy, max_residual
+        The accuracy contract: when ``fit_residual`` (the fit's accuracy estimate,
+        :attr:`LimitCycle.accuracy <swimopt.periodic.LimitCycle.accuracy>`) exceeds
+        ``max_residual`` (> 0, default :data:`FIT_MAX_RESIDUAL`), ``"raise"``
+        (:class:`~swimopt.errors.AccuracyError`), ``"warn"`` (default,
+        :class:`~swimopt.errors.AccuracyWarning`) or ``"ignore"``.
 
     Returns
     -------
@@ -197,14 +212,13 @@ def fit_limit_cycle(
     ConvergenceError
         ``status = "not_converged"`` when the drift exceeds ``drift_tol`` and three
         standard errors (a trend, not noise).
+    AccuracyError
+        With ``accuracy="raise"``, when ``fit_residual`` exceeds ``max_residual``.
     """
     wall = time.perf_counter()
     t, u_x, omega, u_y = _check_series(t, u_x, omega, u_y)
-    Omega = check_positive("Omega", Omega)
-    K = check_int("harmonics", harmonics, low=1, high=40)
-    if drift_tol is not None:
-        drift_tol = check_real("drift_tol", drift_tol, low=0.0, high=1.0, low_open=True)
-    A_val = None if A is None else check_real("A", A)
+    Omega, K, drift_tol, A_val = _check_options(Omega, harmonics, drift_tol, A)
+    mode, max_residual = check_accuracy(accuracy, max_residual)
     layout = HarmonicLayout(K)
     T = 2.0 * math.pi / Omega
     min_per_period = MIN_SAMPLES_PER_PERIOD_FACTOR * layout.size + 1
@@ -232,6 +246,13 @@ def fit_limit_cycle(
     stats["wall_time_s"] = time.perf_counter() - wall
     if drift_tol is not None and periods >= 2 and drift > drift_tol and significant:
         _raise_not_converged(drift, drift_tol, stats)
+    enforce_accuracy(
+        f"limit-cycle fit (K={K}, {periods} periods)",
+        stats["fit_residual"],
+        max_residual,
+        mode,
+        hint="more harmonics, the right Omega (the record's forcing), or less noisy data",
+    )
     slip = Slip() if slip_coef is None else Slip(A_y=slip_coef[0], B_y=slip_coef[1])
     return LimitCycle(
         coefficients=z,
@@ -242,6 +263,16 @@ def fit_limit_cycle(
         stats=stats,
         Omega=Omega,
     )
+
+
+def _check_options(Omega, harmonics, drift_tol, A):
+    """Validate the scalar options of :func:`fit_limit_cycle`."""
+    Omega = check_frequency("Omega", Omega)
+    K = check_int("harmonics", harmonics, low=1, high=40)
+    if drift_tol is not None:
+        drift_tol = check_real("drift_tol", drift_tol, low=0.0, high=1.0, low_open=True)
+    A_val = None if A is None else check_amplitude("A", A)
+    return Omega, K, drift_tol, A_val
 
 
 def _raise_not_converged(drift: float, drift_tol: float, stats: dict) -> None:

@@ -41,12 +41,24 @@ import cvxpy as cp
 import numpy as np
 from scipy.optimize import lsq_linear
 
-from .._validation import check_bool, check_int
+from .._validation import check_accuracy, check_bool, check_int, enforce_accuracy
 from ..errors import ConvergenceError, InvalidParameterError
 from ..periodic import HarmonicLayout, LimitCycle, balance_matrix, harmonic_balance
 from ..sleigh import CosineTorque, SleighParams, Slip
 
-__all__ = ["PARAMETER_NAMES", "SurrogateFit", "equation_names", "identify_surrogate"]
+__all__ = [
+    "PARAMETER_NAMES",
+    "SURROGATE_MAX_RESIDUAL",
+    "SurrogateFit",
+    "equation_names",
+    "identify_surrogate",
+]
+
+#: default tolerance of the surrogate's accuracy contract: the largest accepted relative
+#: residual of (39). The paper's example (the foil's printed harmonics) leaves 0.07; a
+#: limit cycle from a sleigh leaves ~0 for K = 1 balance harmonics; 0.5 means the best
+#: sleigh explains only half of the equations (the wrong forcing, or no sleigh-like orbit)
+SURROGATE_MAX_RESIDUAL = 0.5
 
 PARAMETER_NAMES = ("m", "b", "c", "alpha")
 X_NAMES = ("mb", "m", "c", "alpha")
@@ -279,6 +291,11 @@ class SurrogateFit:
         d_norm = float(np.linalg.norm(self.weights * self.d))
         return self.residual_norm / d_norm if d_norm > 0 else math.inf
 
+    @property
+    def accuracy(self) -> float:
+        """The fit's accuracy estimate, :attr:`relative_residual` (smaller is better)."""
+        return self.relative_residual
+
     def surrogate_limit_cycle(self, harmonics: int | None = None) -> LimitCycle:
         """The surrogate's own limit cycle by harmonic balance (default ``K`` of the fit)."""
         if self.params is None:
@@ -497,6 +514,8 @@ def identify_surrogate(
     weights="paper",
     use_slip: bool = True,
     verify: bool = True,
+    accuracy: str = "warn",
+    max_residual: float = SURROGATE_MAX_RESIDUAL,
 ) -> SurrogateFit:
     """The sleigh whose balance equations a limit cycle satisfies best: problem (39).
 
@@ -524,6 +543,12 @@ def identify_surrogate(
         ``False`` identifies a no-slip surrogate, as the paper does for the foil.
     verify
         Also solve with scipy's bounded least squares and record the difference.
+    accuracy, max_residual
+        The accuracy contract: when the fit's :attr:`SurrogateFit.relative_residual` (its
+        accuracy estimate: how much of the balance equations the identified sleigh leaves
+        unexplained) exceeds ``max_residual`` (> 0, default
+        :data:`SURROGATE_MAX_RESIDUAL`), ``"raise"`` (:class:`~swimopt.errors.AccuracyError`),
+        ``"warn"`` (default, :class:`~swimopt.errors.AccuracyWarning`) or ``"ignore"``.
 
     Returns
     -------
@@ -535,7 +560,10 @@ def identify_surrogate(
         Bad arguments (named).
     ConvergenceError
         If Clarabel fails.
+    AccuracyError
+        With ``accuracy="raise"``, when the relative residual exceeds ``max_residual``.
     """
+    mode, max_residual = check_accuracy(accuracy, max_residual)
     wall = time.perf_counter()
     rows = balance_rows(
         limit_cycle, torque, harmonics=harmonics, weights=weights, use_slip=use_slip
@@ -565,7 +593,7 @@ def identify_surrogate(
     status = fit_status(x, cond, stats["active_bounds"])
     params = params_of_solution(x) if status == "optimal" else None
     stats["wall_time_s"] = time.perf_counter() - wall
-    return SurrogateFit(
+    fit = SurrogateFit(
         x=x,
         params=params,
         status=status,
@@ -583,3 +611,12 @@ def identify_surrogate(
         sensitivity=sens,
         stats=stats,
     )
+    enforce_accuracy(
+        f"surrogate identification (K={K}, status {status})",
+        fit.accuracy,
+        max_residual,
+        mode,
+        hint="the limit cycle is not close to any sleigh's: check A and Omega, try more "
+        "harmonics or use_slip",
+    )
+    return fit

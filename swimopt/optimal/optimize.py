@@ -324,7 +324,8 @@ def _cosine_grid_best(pb: GaitProblem) -> tuple[float, float]:
         if pb.free_period
         else np.array([pb.Omega])
     )
-    ds = harmonic_balance_grid(pb.params, A, W, slip=pb.slip, harmonics=6)
+    # only a starting point for the optimizer, whose own result is checked
+    ds = harmonic_balance_grid(pb.params, A, W, slip=pb.slip, harmonics=6, accuracy="ignore")
     v = ds["mean_speed"].values  # (A, Omega)
     if pb.objective == "max_speed":
         score = np.where(np.isfinite(v), v, -np.inf)

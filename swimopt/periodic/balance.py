@@ -65,11 +65,25 @@ __all__ = [
 ]
 
 
+#: the most harmonics a coefficient layout holds (solvers bound K lower, at 40)
+MAX_LAYOUT_HARMONICS = 1000
+
+
 @dataclass(frozen=True)
 class HarmonicLayout:
-    """Where each coefficient sits in ``z`` for ``K`` harmonics."""
+    """Where each coefficient sits in ``z`` for ``K`` harmonics.
+
+    Parameters
+    ----------
+    K
+        The number of harmonics, an integer in ``[1, MAX_LAYOUT_HARMONICS]``.
+    """
 
     K: int
+
+    def __post_init__(self) -> None:
+        # a float K would slice silently wrong, a huge one allocate without end
+        object.__setattr__(self, "K", check_int("K", self.K, low=1, high=MAX_LAYOUT_HARMONICS))
 
     @property
     def size(self) -> int:
@@ -136,7 +150,8 @@ class HarmonicLayout:
 
 
 def layout(K: int) -> HarmonicLayout:
-    return HarmonicLayout(int(K))
+    """The :class:`HarmonicLayout` of ``K`` harmonics."""
+    return HarmonicLayout(K)
 
 
 def _nodes(n: int) -> np.ndarray:

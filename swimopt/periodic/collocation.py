@@ -50,7 +50,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from .._symbolic import SLEIGH, NLPSolver, nlp_solver, sleigh_parameters, torque_expression
-from .._validation import check_int, check_real
+from .._validation import check_accuracy, check_bool, check_int, check_real, enforce_accuracy
 from ..errors import ConvergenceError, InvalidParameterError
 from ..sleigh.model import sleigh_functions
 from ..sleigh.params import CosineTorque, SleighParams, Slip, require, resolve_slip
@@ -64,6 +64,11 @@ SCHEMES = ("legendre", "radau")
 SOLVERS = ("newton", "ipopt")
 MAX_DEGREE = 9
 MAX_INTERVALS = 2000
+#: default tolerance of the accuracy contract of :func:`periodic_orbit`: the largest
+#: accepted relative defect, ``max |x' - f(t, x)|`` between the collocation points over
+#: ``max |f(t, x)|`` (1e-4 to 1e-7 on the paper's orbits with the default mesh; 0.6 on a
+#: 10-interval Euler-like mesh at Omega = 0.01, whose orbit is visibly wrong)
+COLLOCATION_MAX_DEFECT = 1e-2
 #: the collocation system's parameters: the sleigh's named layout (the torque
 #: ``A cos(Omega t) + offset``, the orbit's period ``2 pi / Omega``)
 PARAMETERS = SLEIGH
@@ -324,6 +329,14 @@ class PeriodicOrbit:
         """A copy whose ``stats`` also hold ``extra`` (the orbit itself is never changed)."""
         return dataclasses.replace(self, stats=self.stats | extra)
 
+    @property
+    def accuracy(self) -> float:
+        """The orbit's own accuracy estimate: ``stats["relative_defect"]`` (see
+        :func:`relative_defect`; computed when absent). Smaller is better."""
+        if "relative_defect" in self.stats:
+            return float(self.stats["relative_defect"])
+        return relative_defect(self)
+
     # ------------------------------------------------------------ basic quantities
     @property
     def Omega(self) -> float:
@@ -543,6 +556,8 @@ def periodic_orbit(
     tol: float = 1e-10,
     robust: bool = True,
     solver: str = "newton",
+    accuracy: str = "warn",
+    max_defect: float = COLLOCATION_MAX_DEFECT,
 ) -> PeriodicOrbit:
     """The ``T``-periodic orbit of the forced sleigh (7)-(8) by direct collocation.
 
@@ -575,11 +590,20 @@ def periodic_orbit(
         ``"newton"`` (the fast path: Newton on the square system, milliseconds) or
         ``"ipopt"`` (IPOPT on the same equations as a feasibility NLP, then polished by
         Newton steps: slower, more forgiving of a poor start).
+    accuracy
+        The accuracy contract: what to do when the converged orbit's relative defect
+        (:func:`relative_defect`, its accuracy estimate) exceeds ``max_defect`` (the
+        mesh is too coarse for the orbit): ``"raise"``
+        (:class:`~swimopt.errors.AccuracyError`), ``"warn"`` (default,
+        :class:`~swimopt.errors.AccuracyWarning`) or ``"ignore"``.
+    max_defect
+        The tolerance of the contract, > 0 (default :data:`COLLOCATION_MAX_DEFECT`).
 
     Returns
     -------
     PeriodicOrbit
-        The orbit with its monodromy matrix, multipliers and solver statistics.
+        The orbit with its monodromy matrix, multipliers and solver statistics
+        (``stats["relative_defect"]`` is :attr:`PeriodicOrbit.accuracy`).
 
     Raises
     ------
@@ -587,21 +611,14 @@ def periodic_orbit(
         For bad arguments.
     ConvergenceError
         When neither Newton nor IPOPT reach ``tol`` (the status names the solver's).
+    AccuracyError
+        With ``accuracy="raise"``, when the relative defect exceeds ``max_defect``.
     """
     require("params", params, SleighParams)
     require("torque", torque, CosineTorque)
     slip = resolve_slip(slip)
-    N = check_int("intervals", intervals, low=4, high=MAX_INTERVALS)
-    d = check_int("degree", degree, low=1, high=MAX_DEGREE)
-    if scheme not in SCHEMES:
-        raise InvalidParameterError("scheme", scheme, f"one of {SCHEMES}")
-    if not isinstance(heading, bool):
-        raise InvalidParameterError("heading", heading, "True or False")
-    tol = check_real("tol", tol, low=0.0, high=1e-4, low_open=True)
-    if not isinstance(robust, bool):
-        raise InvalidParameterError("robust", robust, "True or False")
-    if solver not in SOLVERS:
-        raise InvalidParameterError("solver", solver, f"one of {SOLVERS}")
+    N, d, tol = _check_options(intervals, degree, scheme, heading, tol, robust, solver)
+    mode, max_defect = check_accuracy(accuracy, max_defect, name="max_defect")
     p = parameter_values(params, torque, slip)
     wall = time.perf_counter()
     w0 = _start(guess, params, torque, slip, N, d, heading, scheme)
@@ -639,7 +656,30 @@ def periodic_orbit(
         },
     )
     # the defect is a property of the finished orbit: a new (frozen) result carries it
-    return orbit.with_stats(defect=defect(orbit))
+    err, scale = _defect_and_scale(orbit, 4)
+    rel = (0.0 if err == 0.0 else math.inf) if scale == 0.0 else err / scale
+    enforce_accuracy(
+        f"collocation orbit (N={N}, d={d}, {scheme}) at A={torque.A:g}, Omega={torque.Omega:g}",
+        rel,
+        max_defect,
+        mode,
+        hint="more intervals or a higher degree resolve the orbit better",
+    )
+    return orbit.with_stats(defect=err, relative_defect=rel)
+
+
+def _check_options(intervals, degree, scheme, heading, tol, robust, solver):
+    """Validate the discretization and solver options of :func:`periodic_orbit`."""
+    N = check_int("intervals", intervals, low=4, high=MAX_INTERVALS)
+    d = check_int("degree", degree, low=1, high=MAX_DEGREE)
+    if scheme not in SCHEMES:
+        raise InvalidParameterError("scheme", scheme, f"one of {SCHEMES}")
+    check_bool("heading", heading)
+    tol = check_real("tol", tol, low=0.0, high=1e-4, low_open=True)
+    check_bool("robust", robust)
+    if solver not in SOLVERS:
+        raise InvalidParameterError("solver", solver, f"one of {SOLVERS}")
+    return N, d, tol
 
 
 def _solve_system(discretization, w0, p, tol, *, solver: str, robust: bool):
@@ -734,6 +774,20 @@ def _unpack(system: _System, w, heading: bool):
 def defect(orbit: PeriodicOrbit, points_per_interval: int = 4) -> float:
     """Max-norm of ``x'(t) - f(t, x(t))`` of the collocation polynomial between its
     collocation points (zero at them): an a-posteriori error indicator [state/time]."""
+    return _defect_and_scale(orbit, points_per_interval)[0]
+
+
+def relative_defect(orbit: PeriodicOrbit, points_per_interval: int = 4) -> float:
+    """:func:`defect` over ``max |f(t, x(t))|`` at the same points: the orbit's accuracy
+    estimate, independent of the collocation equations (which vanish at the collocation
+    points by construction). Dimensionless; 0 for an exact orbit."""
+    err, scale = _defect_and_scale(orbit, points_per_interval)
+    if scale == 0.0:  # a constant orbit: exact iff the defect vanishes
+        return 0.0 if err == 0.0 else math.inf
+    return err / scale
+
+
+def _defect_and_scale(orbit: PeriodicOrbit, points_per_interval: int) -> tuple[float, float]:
     N, h = orbit.intervals, orbit.period / orbit.intervals
     s, L, dL = _defect_basis(orbit.scheme, orbit.degree, points_per_interval)
     P = np.concatenate([orbit.mesh_states[:-1, None, :], orbit.collocation_states], axis=1)
@@ -743,7 +797,7 @@ def defect(orbit: PeriodicOrbit, points_per_interval: int = 4) -> float:
     pv = parameter_values(orbit.params, orbit.torque, orbit.slip)
     f = _mapped_rhs(orbit.heading, t.size)
     fx = np.asarray(f(t[None, :], x.T, pv)).T
-    return float(np.max(np.abs(dx - fx)))
+    return float(np.max(np.abs(dx - fx))), float(np.max(np.abs(fx)))
 
 
 @lru_cache(maxsize=64)
@@ -786,7 +840,8 @@ def _start(guess, params, torque, slip, N, d, heading, scheme) -> np.ndarray:
             )
         return g
     if guess is None:
-        guess = harmonic_balance(params, torque, slip=slip, harmonics=1)
+        # only a start: its own accuracy does not matter (the orbit's is checked)
+        guess = harmonic_balance(params, torque, slip=slip, harmonics=1, accuracy="ignore")
     if not isinstance(guess, PeriodicOrbit | LimitCycle):
         raise InvalidParameterError(
             "guess", guess, "a PeriodicOrbit, a LimitCycle, an array or None"

@@ -17,7 +17,7 @@ import time
 
 import numpy as np
 
-from .._validation import check_array, check_bool, check_int
+from .._validation import check_accuracy, check_array, check_bool, check_int, enforce_accuracy
 from ..errors import ConvergenceError, InvalidParameterError
 from ..sleigh.params import CosineTorque, SleighParams, Slip, require, resolve_slip
 from .balance import (
@@ -26,9 +26,39 @@ from .balance import (
     balance_residual_batch,
     mean_speed_equation,
 )
-from .harmonic_balance import harmonic_balance, initial_guess_batch
+from .harmonic_balance import HB_MAX_RESIDUAL, harmonic_balance, initial_guess_batch
 
-__all__ = ["harmonic_balance_grid", "newton_batch"]
+__all__ = ["harmonic_balance_grid", "newton_batch", "ode_residual_batch"]
+
+
+def ode_residual_batch(params: SleighParams, slip: Slip, K: int, z, A, Omega, n: int = 512):
+    """:meth:`LimitCycle.ode_residual <swimopt.periodic.LimitCycle.ode_residual>` of many
+    limit cycles at once: the RMS over one period of ``d(u_x, omega)/dt - f``, relative to
+    the RMS of ``d/dt`` (the accuracy estimate of each ``K``-term ansatz).
+
+    ``z`` is ``(n_points, 4K+1)``, ``A`` and ``Omega`` ``(n_points,)``; returns
+    ``(n_points,)`` (NaN where ``z`` is not finite, ``inf`` for a constant cycle that is
+    not an equilibrium)."""
+    L = HarmonicLayout(K)
+    z = np.asarray(z, dtype=float)
+    A, W = np.asarray(A, dtype=float)[:, None], np.asarray(Omega, dtype=float)[:, None]
+    ph = 2 * np.pi * np.arange(n) / n
+    Ux, dUx, Wb, dWb = L.basis(ph)
+    zx, zw = z[:, : 2 * K + 1], z[:, 2 * K + 1 :]
+    u, w = zx @ Ux.T, zw @ Wb.T
+    du, dw = W * (zx @ dUx.T), W * (zw @ dWb.T)
+    # in phase: u_y = A_y sin(ph) + B_y cos(ph), tau = A cos(ph) (eq. (12), the forcing)
+    u_y = slip.A_y * np.sin(ph) + slip.B_y * np.cos(ph)
+    du_y = W * (slip.A_y * np.cos(ph) - slip.B_y * np.sin(ph))
+    P = params
+    f_u = P.b * w**2 + w * u_y - P.c / P.m * u
+    f_w = (A * np.cos(ph) - P.mb * w * u - P.mb * du_y) / P.alpha
+    with np.errstate(invalid="ignore", divide="ignore"):
+        num = np.sqrt(np.mean((du - f_u) ** 2 + (dw - f_w) ** 2, axis=1))
+        den = np.sqrt(np.mean(du**2 + dw**2, axis=1))
+        out = num / den
+    out[den == 0.0] = np.where(num[den == 0.0] == 0.0, 0.0, np.inf)
+    return out
 
 
 def newton_batch(z, x, f, K: int, *, tol: float = 1e-13, max_iter: int = 25):
@@ -91,6 +121,8 @@ def harmonic_balance_grid(
     slip: Slip | None = None,
     harmonics: int = 1,
     mean_speed: bool = True,
+    accuracy: str = "warn",
+    max_residual: float = HB_MAX_RESIDUAL,
 ):
     """Limit cycles by harmonic balance over the grid ``A_values x Omega_values``.
 
@@ -108,14 +140,27 @@ def harmonic_balance_grid(
         ``K`` of the balance, in [1, 40].
     mean_speed
         Also evaluate the mean speed (18) of every limit cycle (else NaN).
+    accuracy, max_residual
+        The accuracy contract of :func:`~swimopt.periodic.harmonic_balance`, applied once
+        to the whole grid: when a converged point's ``ode_residual`` exceeds
+        ``max_residual``, ``"raise"`` (:class:`~swimopt.errors.AccuracyError`), ``"warn"``
+        (default, one :class:`~swimopt.errors.AccuracyWarning` with the count) or
+        ``"ignore"``. The points themselves are always returned and flagged.
 
     Returns
     -------
     xarray.Dataset
         Dimensions ``(A, Omega, coefficient)``; variables ``coefficients``, ``u_c``,
         ``A_x``, ``B_x``, ``A_w``, ``B_w`` (first harmonics), ``mean_speed`` (18),
-        ``residual`` (max-norm of (15)) and ``converged``; ``attrs`` hold the sleigh,
-        the slip and the wall time. ``.to_netcdf(path)`` saves it.
+        ``residual`` (max-norm of (15)), ``converged``, ``ode_residual`` (each point's
+        accuracy estimate, :func:`ode_residual_batch`) and ``accurate`` (converged and
+        ``ode_residual <= max_residual``); ``attrs`` hold the sleigh, the slip, the
+        tolerance ``max_residual`` and the wall time. ``.to_netcdf(path)`` saves it.
+
+    Raises
+    ------
+    AccuracyError
+        With ``accuracy="raise"``, when a converged point exceeds ``max_residual``.
     """
     import xarray as xr
 
@@ -123,6 +168,7 @@ def harmonic_balance_grid(
     slip = resolve_slip(slip)
     K = check_int("harmonics", harmonics, low=1, high=40)
     mean_speed = check_bool("mean_speed", mean_speed)
+    mode, max_residual = check_accuracy(accuracy, max_residual)
     A_arr = check_array("A_values", A_values, ndim=1, min_length=1)
     W_arr = check_array("Omega_values", Omega_values, ndim=1, min_length=1)
     if np.any(W_arr <= 0):
@@ -147,7 +193,19 @@ def harmonic_balance_grid(
         speed = mean_speed_equation(zs, params.b, f[:, 1:].T, K).reshape(nA, nW)
     speed[~OK] = np.nan
     Z[~OK] = np.nan
+    ode = ode_residual_batch(params, slip, K, Z.reshape(-1, L.size), f[:, 0], f[:, 1])
+    ode = np.where(OK.ravel(), ode, np.nan).reshape(nA, nW)
+    accurate = OK & (ode <= max_residual)
     wall = time.perf_counter() - wall
+    if OK.any():
+        n_bad = int(OK.sum() - accurate.sum())
+        enforce_accuracy(
+            f"harmonic balance grid (K={K}: {n_bad} of {int(OK.sum())} converged points)",
+            float(np.nanmax(np.where(OK, ode, -np.inf))),
+            max_residual,
+            mode,
+            hint="more harmonics (K) approximate the orbits better; see the 'accurate' flag",
+        )
     dims = ("A", "Omega")
     first = {"u_c": 0, "A_x": 1, "B_x": 2, "A_w": 2 * K + 1, "B_w": 2 * K + 2}
     return xr.Dataset(
@@ -157,6 +215,8 @@ def harmonic_balance_grid(
             "mean_speed": (dims, speed),
             "residual": (dims, R),
             "converged": (dims, OK),
+            "ode_residual": (dims, ode),
+            "accurate": (dims, accurate),
         },
         coords={"A": A_arr, "Omega": W_arr, "coefficient": np.arange(L.size)},
         attrs={
@@ -167,6 +227,7 @@ def harmonic_balance_grid(
             "alpha": params.alpha,
             "A_y": slip.A_y,
             "B_y": slip.B_y,
+            "max_residual": max_residual,
             "wall_time_s": wall,
         },
     )

@@ -29,6 +29,7 @@ import hashlib
 import json
 import os
 import time
+import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -39,11 +40,17 @@ from tqdm.auto import tqdm
 if TYPE_CHECKING:  # xarray is imported on first use (import cost)
     import xarray as xr
 
-from .._validation import check_array, check_int
+from .._validation import check_accuracy, check_array, check_int, enforce_accuracy
 from ..errors import ConvergenceError, InvalidParameterError
 from ..sleigh.params import CosineTorque, SleighParams, Slip, require, resolve_slip
 from .balance import HarmonicLayout
-from .collocation import SCHEMES, PeriodicOrbit, periodic_orbit, unknown_index
+from .collocation import (
+    COLLOCATION_MAX_DEFECT,
+    SCHEMES,
+    PeriodicOrbit,
+    periodic_orbit,
+    unknown_index,
+)
 from .grid import harmonic_balance_grid
 
 __all__ = ["StabilityMap", "bifurcation_flags", "stability_map"]
@@ -59,6 +66,13 @@ CROSSING_LABELS = {
     "period_doubling": "-1 crossing (period doubling)",
     "torus": "complex pair (torus)",
 }
+
+
+#: the variables every map's dataset holds (what summary() and plot() read)
+_MAP_VARIABLES = (
+    "converged", "u_c", "mean_speed", "spectral_radius", "mu_real", "mu_imag", "hb_error",
+    "defect", "fold", "period_doubling", "torus", "stable",
+)  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -78,6 +92,30 @@ class StabilityMap:
     """
 
     dataset: xr.Dataset
+
+    def __post_init__(self) -> None:
+        import xarray as xr
+
+        if not isinstance(self.dataset, xr.Dataset):
+            raise InvalidParameterError("dataset", type(self.dataset).__name__, "an xarray.Dataset")
+        missing = [v for v in _MAP_VARIABLES if v not in self.dataset]
+        if missing or "wall_time_s" not in self.dataset.attrs:
+            raise InvalidParameterError(
+                "dataset",
+                f"a Dataset without {', '.join(missing) or 'attrs wall_time_s'}",
+                "the dataset of stability_map (its variables and attrs)",
+            )
+
+    @property
+    def accuracy(self) -> float:
+        """The map's accuracy estimate: the largest relative defect of its converged
+        orbits (:func:`~swimopt.periodic.collocation.relative_defect`); NaN if none."""
+        ds = self.dataset
+        if "relative_defect" not in ds or not ds["converged"].values.any():
+            return float("nan")
+        return float(
+            np.nanmax(np.where(ds["converged"].values, ds["relative_defect"].values, np.nan))
+        )
 
     @property
     def wall_time_s(self) -> float:
@@ -108,6 +146,7 @@ class StabilityMap:
             "torus_points": int(ds["torus"].values.sum()),
             "max_hb_error": float(np.nanmax(ds["hb_error"].values)) if ok.any() else None,
             "max_defect": float(np.nanmax(ds["defect"].values)) if ok.any() else None,
+            "max_relative_defect": self.accuracy if ok.any() else None,
         }
         if ok.any():
             idx = np.unravel_index(
@@ -256,6 +295,8 @@ def stability_map(
     hb_harmonics: int = 1,
     progress: bool = True,
     checkpoint: str | Path | None = None,
+    accuracy: str = "warn",
+    max_defect: float = COLLOCATION_MAX_DEFECT,
 ) -> StabilityMap:
     """Mean speed, Floquet multipliers and HB error over a grid of forcings.
 
@@ -282,6 +323,11 @@ def stability_map(
     checkpoint
         A file (``.npz``) in which finished rows are saved; a map interrupted and
         called again with the same arguments resumes from it.
+    accuracy, max_defect
+        The accuracy contract of the map (as in
+        :func:`~swimopt.periodic.collocation.periodic_orbit`), applied once to the
+        largest relative defect of its converged points (:attr:`StabilityMap.accuracy`;
+        every point's is the variable ``relative_defect``).
 
     Returns
     -------
@@ -292,6 +338,8 @@ def stability_map(
     ------
     InvalidParameterError
         For bad arguments (also when a checkpoint belongs to a different map).
+    AccuracyError
+        With ``accuracy="raise"``, when a converged point's defect exceeds ``max_defect``.
     """
     require("params", params, SleighParams)
     slip = resolve_slip(slip)
@@ -314,6 +362,7 @@ def stability_map(
     K = check_int("hb_harmonics", hb_harmonics, low=1, high=40)
     if not isinstance(progress, bool):
         raise InvalidParameterError("progress", progress, "True or False")
+    mode, max_defect = check_accuracy(accuracy, max_defect, name="max_defect")
 
     arrays = _empty_arrays((S_arr.size, W_arr.size, A_arr.size), N)
     signature = _signature(params, slip, A_arr, W_arr, S_arr, N, d, scheme, K)
@@ -328,11 +377,21 @@ def stability_map(
     elapsed = float(arrays["elapsed"][0] + time.perf_counter() - wall)
 
     attrs = {"intervals": N, "degree": d, "scheme": scheme, "hb_harmonics": K}
-    return StabilityMap(
+    result = StabilityMap(
         dataset=_dataset(
             params, slip, S_arr, A_arr, W_arr, arrays, attrs | {"wall_time_s": elapsed}
         )
     )
+    if result.n_converged:
+        above = int(np.sum(arrays["relative_defect"] > max_defect))
+        enforce_accuracy(
+            f"stability map ({above} of {result.n_converged} converged points)",
+            result.accuracy,
+            max_defect,
+            mode,
+            hint="more intervals or a higher degree resolve the orbits better",
+        )
+    return result
 
 
 def _empty_arrays(shape: tuple[int, int, int], N: int) -> dict[str, np.ndarray]:
@@ -348,6 +407,7 @@ def _empty_arrays(shape: tuple[int, int, int], N: int) -> dict[str, np.ndarray]:
         "hb_error": np.full(shape, np.nan),
         "hb_mean_speed": np.full(shape, np.nan),
         "defect": np.full(shape, np.nan),
+        "relative_defect": np.full(shape, np.nan),
         "iterations": np.full(shape, -1, np.int32),
         "mesh_u_x": np.full((*shape, N), np.nan),
         "mesh_omega": np.full((*shape, N), np.nan),
@@ -420,6 +480,7 @@ def _dataset(params, slip, S_arr, A_arr, W_arr, arrays, attrs) -> xr.Dataset:
             "hb_error",
             "hb_mean_speed",
             "defect",
+            "relative_defect",
             "iterations",
         )
     }
@@ -470,11 +531,14 @@ def _solve_point(params, torque, slip, N, d, scheme, prev) -> PeriodicOrbit | No
                 scheme=scheme,
                 guess=guess,
                 robust=False,
+                accuracy="ignore",  # the map applies its contract to all points at once
             )
         except ConvergenceError:
             pass
     try:
-        return periodic_orbit(params, torque, slip=slip, intervals=N, degree=d, scheme=scheme)
+        return periodic_orbit(
+            params, torque, slip=slip, intervals=N, degree=d, scheme=scheme, accuracy="ignore"
+        )
     except ConvergenceError:
         return None
 
@@ -497,6 +561,7 @@ def _record(arrays, idx, orbit: PeriodicOrbit) -> None:
     arrays["mu_real"][idx] = mu.real
     arrays["mu_imag"][idx] = mu.imag
     arrays["defect"][idx] = orbit.stats["defect"]
+    arrays["relative_defect"][idx] = orbit.stats["relative_defect"]
     arrays["iterations"][idx] = orbit.stats["iterations"]
     arrays["mesh_u_x"][idx] = orbit.mesh_states[:-1, 0]
     arrays["mesh_omega"][idx] = orbit.mesh_states[:-1, 1]
@@ -509,7 +574,10 @@ def _hb_errors(params, slip, S_arr, A_arr, W_arr, K, N, arrays) -> None:
     Ux, _, Wb, _ = L.basis(2.0 * np.pi * np.arange(N) / N)
     for s, scale in enumerate(S_arr):
         slip_s = Slip(A_y=scale * slip.A_y, B_y=scale * slip.B_y)
-        grid = harmonic_balance_grid(params, A_arr, W_arr, slip=slip_s, harmonics=K)
+        # the HB error is what is mapped here (hb_error): no contract on the HB itself
+        grid = harmonic_balance_grid(
+            params, A_arr, W_arr, slip=slip_s, harmonics=K, accuracy="ignore"
+        )
         Z = grid["coefficients"].values.transpose(1, 0, 2)  # (Omega, A, coefficient)
         ok = grid["converged"].values.T
         hb_u = np.einsum("mc,jic->jim", Ux, Z[..., : 2 * K + 1])
@@ -538,9 +606,23 @@ def _save_checkpoint(path: Path, signature: str, arrays: dict) -> None:
 
 
 def _load_checkpoint(path: Path, signature: str, arrays: dict) -> dict:
-    with np.load(path) as data:
-        if str(data["signature"]) != signature:
-            raise InvalidParameterError(
-                "checkpoint", str(path), "a checkpoint of the same map (same grid and settings)"
-            )
-        return {k: data[k].copy() for k in arrays}
+    try:
+        with np.load(path) as data:
+            same = str(data["signature"]) == signature
+            loaded = {k: data[k].copy() for k in arrays} if same else None
+    except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile):
+        # truncated (killed while copied), foreign or corrupted: say how to recover
+        raise InvalidParameterError(
+            "checkpoint", str(path), "a readable stability-map checkpoint (delete it to start over)"
+        ) from None
+    if loaded is None:
+        raise InvalidParameterError(
+            "checkpoint",
+            str(path),
+            "a checkpoint of the same map (same grid and settings; delete it to start over)",
+        )
+    if any(loaded[k].shape != arrays[k].shape for k in arrays):
+        raise InvalidParameterError(
+            "checkpoint", str(path), "a checkpoint of this map's shape (delete it to start over)"
+        )
+    return loaded

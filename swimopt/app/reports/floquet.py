@@ -164,7 +164,11 @@ def _refinement(params, torque, s: FloquetSettings, Ns):
     for scheme in ("legendre", "radau"):
         d = s.refinement_degree
         for N in Ns:
-            orbit = periodic_orbit(params, torque, intervals=N, degree=d, scheme=scheme)
+            # a convergence study: its coarse meshes are inaccurate on purpose (measured
+            # against the reference below), so their accuracy contract is not applied
+            orbit = periodic_orbit(
+                params, torque, intervals=N, degree=d, scheme=scheme, accuracy="ignore"
+            )
             if N_ref % N == 0:
                 ref_states = fine.mesh_states[: -1 : N_ref // N, :2]
             else:

@@ -9,6 +9,7 @@ from ...identify.fit import DEFAULT_DRIFT_TOL
 from ...identify.from_markers import identify_from_markers
 from ...identify.markers import load_marker_csv
 from ...identify.surrogate import PARAMETER_NAMES
+from ..accuracy import ACCURACY_KEY, capture_accuracy_warnings
 from ..plotting import pyplot, save_figure
 from .writer import write_report
 
@@ -53,17 +54,18 @@ def write_identify_report(
         The report file.
     """
     track = load_marker_csv(csv_path)
-    res = identify_from_markers(
-        track,
-        A,
-        Omega,
-        harmonics=harmonics,
-        periods=periods,
-        window_time=window_time,
-        polyorder=polyorder,
-        drift_tol=drift_tol,
-        weights=weights,
-    )
+    with capture_accuracy_warnings() as accuracy:
+        res = identify_from_markers(
+            track,
+            A,
+            Omega,
+            harmonics=harmonics,
+            periods=periods,
+            window_time=window_time,
+            polyorder=polyorder,
+            drift_tol=drift_tol,
+            weights=weights,
+        )
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     res.velocities.save(out)
@@ -71,6 +73,8 @@ def write_identify_report(
     res.fit.save(out)
     _write_figures(res, out)
     summary = _summary(csv_path, A, Omega, track, res)
+    if accuracy:
+        summary[ACCURACY_KEY] = accuracy
     return write_report(out, _markdown(csv_path, A, Omega, track, res), summary=summary)
 
 
