@@ -432,7 +432,17 @@ class NLPSolver:
 
 PLUGINS = ("ipopt", "sqpmethod")
 #: IPOPT's options in every swimopt solve: quiet, and the square-system accuracy
-IPOPT_DEFAULTS = {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False}
+#: (``show_eval_warnings``: CasADi's "NaN detected" lines on stderr say nothing the
+#: solver's status, raised as a ConvergenceError, does not; issue 11's "noise")
+IPOPT_DEFAULTS = {
+    "ipopt.print_level": 0,
+    "ipopt.sb": "yes",
+    "print_time": False,
+    "show_eval_warnings": False,
+    # nothing reads lam_p; computing it printed "Failed to calculate multipliers" after a
+    # failed (NaN) solve
+    "calc_lam_p": False,
+}
 #: the warm start of a receding-horizon solve from the previous plan and multipliers
 IPOPT_WARM_START = {
     "ipopt.warm_start_init_point": "yes",
@@ -442,6 +452,7 @@ IPOPT_WARM_START = {
 }
 SQP_DEFAULTS = {
     "qpsol": "qrqp",
+    "show_eval_warnings": False,
     "print_time": False,
     "print_header": False,
     "print_iteration": False,

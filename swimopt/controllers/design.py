@@ -39,6 +39,7 @@ from ..errors import InvalidParameterError
 from ..periodic.limit_cycle import LimitCycle
 from ..periodic.tracking import amplitude_for_speed
 from ..sleigh.params import SleighParams, Slip, require
+from ..torque import check_frequency
 from .heading import HeadingSchedule, IntegralHeading
 from .mpc import MPCController
 from .saturation import TorqueLimit
@@ -490,7 +491,7 @@ def design_turn(
     if unknown:
         raise InvalidParameterError("mpc_options", unknown, f"keywords among {MPC_OPTIONS}")
     v_ref = check_positive("v_ref", v_ref)
-    Omega = check_positive("Omega", Omega)
+    Omega = check_frequency("Omega", Omega)
     if not isinstance(heading_schedule, HeadingSchedule):
         heading_schedule = HeadingSchedule.constant(
             check_real("heading_schedule", heading_schedule)

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .._validation import check_int, check_positive, check_real
+from .._validation import check_int, check_real
 from ..errors import (
     ConvergenceError,
     IdentificationError,
@@ -23,6 +23,7 @@ from ..errors import (
 )
 from ..periodic import LimitCycle
 from ..sleigh import CosineTorque
+from ..torque import check_frequency
 from .fit import DEFAULT_DRIFT_TOL, fit_limit_cycle
 from .markers import BodyVelocities, MarkerTrack, body_velocities_from_markers
 from .roundtrip import simulate_to_limit_cycle
@@ -151,7 +152,7 @@ def identify_from_markers(
         usually ``A`` or ``Omega`` is not the record's forcing.
     """
     A = check_real("A", A)
-    Omega = check_positive("Omega", Omega)
+    Omega = check_frequency("Omega", Omega)
     K = check_int("harmonics", harmonics, low=1, high=40)
     T = 2.0 * math.pi / Omega
     if window_time is None and track.t.size >= 2:

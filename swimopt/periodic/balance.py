@@ -49,8 +49,9 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
-from .._validation import check_array, check_int, check_positive, check_real
+from .._validation import check_array, check_int, check_real
 from ..errors import InvalidParameterError
+from ..torque import check_frequency
 
 __all__ = [
     "HarmonicLayout",
@@ -387,7 +388,7 @@ def balance_matrix(
     if z.size != 4 * K + 1:
         raise InvalidParameterError("z", f"{z.size} coefficients", f"{4 * K + 1} for K={K}")
     A = check_real("A", A)
-    Omega = check_positive("Omega", Omega)
+    Omega = check_frequency("Omega", Omega)
     A_y, B_y = check_real("A_y", A_y), check_real("B_y", B_y)
     C, d = _balance_linear_parts(K)(z, [A, Omega, A_y, B_y])
     return np.asarray(C), np.asarray(d).ravel()

@@ -66,8 +66,9 @@ MAX_DEGREE = 9
 MAX_INTERVALS = 2000
 #: default tolerance of the accuracy contract of :func:`periodic_orbit`: the largest
 #: accepted relative defect, ``max |x' - f(t, x)|`` between the collocation points over
-#: ``max |f(t, x)|`` (1e-4 to 1e-7 on the paper's orbits with the default mesh; 0.6 on a
-#: 10-interval Euler-like mesh at Omega = 0.01, whose orbit is visibly wrong)
+#: ``max |f(t, x)|`` (with the default mesh 6e-4 at the Fig. 2 map corner A = 5,
+#: Omega = 0.2, 1e-7 at A = Omega = 1; 0.97 on a 6-interval degree-1 mesh at the
+#: corner, whose orbit is off by 100 %)
 COLLOCATION_MAX_DEFECT = 1e-2
 #: the collocation system's parameters: the sleigh's named layout (the torque
 #: ``A cos(Omega t) + offset``, the orbit's period ``2 pi / Omega``)

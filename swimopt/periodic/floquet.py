@@ -102,7 +102,12 @@ def _variational_integrator(heading: bool, rtol: float, atol: float) -> ca.Funct
     t = s * T
     ode = ca.vertcat(T * f(t, x, p), ca.vec(T * ca.mtimes(jac(t, x, p), Phi)))
     dae = {"x": ca.vertcat(x, ca.vec(Phi)), "p": p, "t": s, "ode": ode}
-    opts = {"abstol": atol, "reltol": rtol, "max_num_steps": 200000}
+    opts = {
+        "abstol": atol,
+        "reltol": rtol,
+        "max_num_steps": 200000,
+        "disable_internal_warnings": True,  # failures raise; SUNDIALS' lines are noise
+    }
     return ca.integrator(f"variational_{n}", "cvodes", dae, 0.0, 1.0, opts)
 
 

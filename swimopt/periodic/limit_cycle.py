@@ -9,9 +9,10 @@ from pathlib import Path
 
 import numpy as np
 
-from .._validation import check_array, check_file_name, check_int, check_positive
+from .._validation import check_array, check_file_name, check_int
 from ..errors import InvalidParameterError
 from ..sleigh.params import CosineTorque, SleighParams, Slip
+from ..torque import check_frequency
 from .balance import HarmonicLayout, balance_function, mean_speed_function
 
 __all__ = ["LimitCycle"]
@@ -77,7 +78,7 @@ class LimitCycle:
         elif self.Omega is None:
             raise InvalidParameterError("Omega", None, "the forcing frequency when torque is None")
         else:
-            object.__setattr__(self, "Omega", check_positive("Omega", self.Omega))
+            object.__setattr__(self, "Omega", check_frequency("Omega", self.Omega))
 
     @property
     def A(self) -> float | None:

@@ -18,10 +18,12 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
+from .. import torque as torque_module
 from .._symbolic import SLEIGH, NLPSolver, balance_inputs, nlp_solver
 from .._validation import check_accuracy, check_int, check_positive, enforce_accuracy
 from ..errors import ConvergenceError, InfeasibleTargetError, InvalidParameterError
 from ..sleigh.params import CosineTorque, SleighParams, Slip, require, resolve_slip
+from ..torque import check_amplitude, check_frequency
 from .balance import HarmonicLayout, balance_function, mean_speed_function
 from .harmonic_balance import HB_MAX_RESIDUAL, harmonic_balance, newton_polish
 from .limit_cycle import LimitCycle
@@ -140,12 +142,12 @@ def peak_speed(
         :func:`~swimopt.periodic.harmonic_balance`.
     """
     require("params", params, SleighParams)
-    Omega = check_positive("Omega", Omega)
+    Omega = check_frequency("Omega", Omega)
     slip = resolve_slip(slip)
     K = check_int("harmonics", harmonics, low=1, high=40)
     mode, max_residual = check_accuracy(accuracy, max_residual)
     if A_max is not None:
-        A_max = check_positive("A_max", A_max)
+        A_max = check_positive("A_max", check_amplitude("A_max", A_max))
     peak = _peak_cached(params, Omega, slip, K, A_max)
     _enforce(peak.limit_cycle, max_residual, mode, "peak speed")
     return peak
@@ -170,7 +172,8 @@ MIN_SPEED_FRACTION = 1e-6
 
 @lru_cache(maxsize=256)
 def _peak_cached(params, Omega, slip, K, A_max) -> SpeedPeak:
-    A_max = check_positive("A_max", A_max) if A_max is not None else 100 * params.alpha * Omega**2
+    if A_max is None:  # the default bracket, within the amplitudes a torque may have
+        A_max = min(100 * params.alpha * Omega**2, torque_module.MAX_AMPLITUDE)
     # never start above the user's A_max (the answer must respect it)
     A_start = min(1e-3 * params.alpha * Omega**2, A_max)
     lo, hi, (A_best, v_best, lc_best) = _bracket_peak(params, Omega, slip, K, A_start, A_max)
@@ -246,12 +249,12 @@ def amplitude_for_speed(
     """
     require("params", params, SleighParams)
     v_ref = check_positive("v_ref", v_ref)
-    Omega = check_positive("Omega", Omega)
+    Omega = check_frequency("Omega", Omega)
     slip = resolve_slip(slip)
     K = check_int("harmonics", harmonics, low=1, high=40)
     mode, max_residual = check_accuracy(accuracy, max_residual)
     if A_max is not None:
-        A_max = check_positive("A_max", A_max)
+        A_max = check_positive("A_max", check_amplitude("A_max", A_max))
     peak = _peak_cached(params, Omega, slip, K, A_max)
     if v_ref > peak.speed:
         raise InfeasibleTargetError(

@@ -32,7 +32,7 @@ from .._symbolic import (
     sleigh_parameters,
     velocity_rhs,
 )
-from .._validation import check_positive
+from ..torque import check_frequency
 from .params import CosineTorque, SleighParams, Slip, require, resolve_slip
 
 __all__ = [
@@ -85,7 +85,7 @@ class SleighModel:
         require("params", params, SleighParams)
         self.params = params
         self.slip = resolve_slip(slip)
-        self.Omega = check_positive("Omega", Omega)
+        self.Omega = check_frequency("Omega", Omega)
         self.functions = sleigh_functions()
         self.p = parameter_vector(params, self.slip, self.Omega)
 

@@ -20,7 +20,7 @@ from tqdm.auto import tqdm
 from .._symbolic import SLEIGH, ParameterLayout
 from .._validation import check_array, check_int, check_positive
 from ..errors import InvalidParameterError, SimulationError
-from ..torque import Controller, CosineTorque, OpenLoop, PlantState, TorqueCommand
+from ..torque import Controller, CosineTorque, OpenLoop, PlantState, TorqueCommand, check_frequency
 from .model import parameter_vector, sleigh_functions
 from .params import SleighParams, Slip, require, resolve_slip
 from .trajectory import Trajectory
@@ -29,7 +29,9 @@ __all__ = ["simulate"]
 
 # The sleigh is not stiff (its time scales m/c, alpha/(m b u_c) and 1/Omega are of one
 # order), so CVODES's variable-order Adams method takes about half the steps of BDF.
-CVODES_OPTIONS = {"linear_multistep_method": "adams"}
+#: (``disable_internal_warnings``: SUNDIALS' "t + h = t" lines flood stderr before the
+#: step limit fails, which is raised as a SimulationError anyway; issue 11's "noise")
+CVODES_OPTIONS = {"linear_multistep_method": "adams", "disable_internal_warnings": True}
 
 
 #: the parameters of one feedback step: its start time and the model's SLEIGH vector
@@ -126,7 +128,7 @@ def simulate(
     points_per_period = check_int("points_per_period", points_per_period, low=8)
     rtol, atol = _check_tolerance("rtol", rtol), _check_tolerance("atol", atol)
     s0 = _initial_state(x0)
-    Omega = check_positive("controller.Omega", ctrl.Omega)
+    Omega = check_frequency("controller.Omega", ctrl.Omega)
     period = 2.0 * math.pi / Omega
     _check_samples(t_final, period, points_per_period)
 
