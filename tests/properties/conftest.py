@@ -5,11 +5,13 @@ with ``HYPOTHESIS_PROFILE=ci``): 200 examples per test, over 2,000 generated cas
 total. Every generated case ends as one outcome, tallied and printed at the end of
 the session: ``named_error`` (a SwimoptError, or TypeError for a wrong arity),
 ``named_warning`` (an AccuracyWarning turned into an error), ``valid`` (a result that
-passed its own accuracy check). Anything else fails the test.
+passed its own accuracy check). Anything else fails the test. With
+``HYPOTHESIS_TALLY=path`` the tally is also written there as JSON (``.ci/run`` does).
 """
 
 from __future__ import annotations
 
+import json
 import os
 from collections import Counter
 
@@ -36,7 +38,16 @@ def pytest_terminal_summary(terminalreporter):
         c = TALLY[name]
         total.update(c)
         terminalreporter.write_line(f"{name}: {dict(sorted(c.items()))}")
+    profile = os.environ.get("HYPOTHESIS_PROFILE", "default")
     terminalreporter.write_line(
-        f"TOTAL {sum(total.values())} cases: {dict(sorted(total.items()))} "
-        f"(profile {os.environ.get('HYPOTHESIS_PROFILE', 'default')})"
+        f"TOTAL {sum(total.values())} cases: {dict(sorted(total.items()))} (profile {profile})"
     )
+    if path := os.environ.get("HYPOTHESIS_TALLY"):
+        record = {
+            "profile": profile,
+            "total": sum(total.values()),
+            "by_outcome": dict(sorted(total.items())),
+            "by_test": {name: dict(sorted(TALLY[name].items())) for name in sorted(TALLY)},
+        }
+        with open(path, "w", encoding="utf-8") as fh:
+            json.dump(record, fh, indent=2)

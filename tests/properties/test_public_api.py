@@ -37,7 +37,15 @@ def _finite(*xs) -> bool:
     return all(np.all(np.isfinite(np.asarray(x, dtype=float))) for x in xs)
 
 
-@given(m=anything, b=anything, c=anything, I=anything)
+plausible = st.floats(1e-3, 1e3)
+
+
+@given(
+    m=st.one_of(plausible, anything),
+    b=st.one_of(plausible, anything),
+    c=st.one_of(plausible, anything),
+    I=st.one_of(plausible, anything),
+)
 def test_sleigh_params(m, b, c, I):
     classify(
         "SleighParams",
@@ -86,10 +94,10 @@ def test_harmonic_balance(A, Omega, K):
     )
 
 
-# NOT DONE (found by this test): a huge finite amplitude (|A| = 1.5e70) makes CVODES
-# step for minutes before it fails; amplitudes here are moderate or not numbers at all
+# a huge finite amplitude (|A| = 1.5e70) made CVODES step for minutes before it failed; it
+# is now refused at once (swimopt.torque.MAX_AMPLITUDE), so any number is generated
 @given(
-    A=st.one_of(moderate, junk, st.sampled_from([math.nan, math.inf, -math.inf])),
+    A=st.one_of(moderate, anything, st.sampled_from([math.nan, math.inf, 1.5e70, -1e9])),
     t_final=st.one_of(st.floats(-1, 5), anything),
     atol=st.one_of(st.sampled_from([1e-12, 1e-8, 1e-6]), anything),
 )
