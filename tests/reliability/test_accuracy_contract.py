@@ -137,3 +137,23 @@ def test_surrogate_accuracy_recovers_the_sleigh_and_flags_a_wrong_torque():
     with pytest.warns(AccuracyWarning):
         fit = identify_surrogate(lc, wrong)
     assert fit.accuracy > 0.5
+
+
+def test_hb_map_run_reports_its_accuracy(tmp_path):
+    import xarray as xr
+
+    from swimopt.app.problems import load_problem
+    from swimopt.app.run import run_problem
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", AccuracyWarning)  # the Fig. 2 map is within 1.5
+        out = run_problem(load_problem("hb_map_fig2"), tmp_path, quick=True, progress=False)
+    s = out.summary
+    assert s["inaccurate_points"] == 0 and "accuracy_warnings" not in s
+    with xr.open_dataset(tmp_path / "hb_map.nc") as ds:
+        # the map's largest estimate is that of its worst point's own balance
+        i, j = np.unravel_index(int(np.nanargmax(ds.ode_residual.values)), ds.ode_residual.shape)
+        torque = CosineTorque(A=float(ds.A[i]), Omega=float(ds.Omega[j]))
+    lc = harmonic_balance(P, torque, accuracy="ignore")
+    assert s["max_ode_residual"] == pytest.approx(lc.accuracy, rel=1e-6)
+    assert 0.5 < s["max_ode_residual"] < s["ode_residual_tolerance"] == 1.5
