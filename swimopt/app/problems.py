@@ -91,6 +91,28 @@ def _table(doc: dict, key: str, path: Path) -> dict | None:
 MAX_FILE_BYTES = 1_000_000
 
 
+#: the longest list a problem file may hold (a mesh-size or harmonics list has a handful;
+#: a 100,000-item list ran without end); raise it for a legitimately longer one
+MAX_LIST_ITEMS = 1000
+
+
+def _check_list_sizes(value, path: Path, key: str = "") -> None:
+    """A ProblemFileError naming the first list longer than :data:`MAX_LIST_ITEMS`."""
+    if isinstance(value, dict):
+        for k, v in value.items():
+            _check_list_sizes(v, path, f"{key}.{k}" if key else str(k))
+    elif isinstance(value, list):
+        if len(value) > MAX_LIST_ITEMS:
+            raise ProblemFileError(
+                str(path),
+                key,
+                f"a list of {len(value)} items, more than {MAX_LIST_ITEMS} "
+                "(raise swimopt.app.problems.MAX_LIST_ITEMS for a longer one)",
+            )
+        for i, v in enumerate(value):
+            _check_list_sizes(v, path, f"{key}[{i}]")
+
+
 def _read_toml(path: Path) -> dict:
     """The TOML document of ``path``; a clear ProblemFileError for an oversized file,
     undecodable bytes or invalid TOML."""
@@ -108,9 +130,11 @@ def _read_toml(path: Path) -> dict:
     except OSError as exc:
         raise ProblemFileError(str(path), "", f"cannot be read ({exc.strerror})") from None
     try:
-        return tomllib.loads(text)
+        doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ProblemFileError(str(path), "", f"invalid TOML: {exc}") from None
+    _check_list_sizes(doc, path)
+    return doc
 
 
 def load_problem(path: str | Path) -> Problem:

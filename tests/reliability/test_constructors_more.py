@@ -170,3 +170,22 @@ def test_the_bounds_can_be_raised(monkeypatch):
     monkeypatch.setattr(torque_module, "MAX_AMPLITUDE", 1e9)
     tq = CosineTorque(A=5e8, Omega=2e4)
     assert (tq.A, tq.Omega) == (5e8, 2e4)
+
+
+def test_a_huge_list_in_a_problem_file_is_refused_naming_its_key(tmp_path):
+    from swimopt.app.problems import MAX_LIST_ITEMS, load_problem
+    from swimopt.errors import ProblemFileError
+
+    root = __import__("pathlib").Path(__file__).resolve().parents[2]
+    text = (root / "problems" / "floquet_fig2.toml").read_text()
+    huge = "[" + ", ".join(["1"] * 100_000) + "]"
+    path = tmp_path / "huge.toml"
+    path.write_text(text.replace("hb_harmonics = [1, 5, 10]", f"hb_harmonics = {huge}"))
+    t0 = time.perf_counter()
+    with pytest.raises(ProblemFileError, match=r"floquet\.hb_harmonics.*MAX_LIST_ITEMS") as info:
+        load_problem(path)
+    assert info.value.key == "floquet.hb_harmonics" and len(str(info.value)) < 300
+    assert time.perf_counter() - t0 < 5.0
+    ok = text.replace("hb_harmonics = [1, 5, 10]", f"hb_harmonics = [{', '.join(['1'] * 50)}]")
+    path.write_text(ok)
+    assert MAX_LIST_ITEMS >= 50 and load_problem(path).settings.hb_harmonics[0] == 1
