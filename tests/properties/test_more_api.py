@@ -46,12 +46,20 @@ def test_harmonic_layout(K):
 
 
 @given(
-    A=st.one_of(st.floats(-5, 5), anything),
-    Omega=st.one_of(st.floats(0.2, 5.0), anything),
-    intervals=st.one_of(st.integers(0, 60), junk),
-    degree=st.one_of(st.integers(0, 10), junk),
+    case=st.one_of(
+        # all four in range (else a valid case is rare: each argument is often junk)
+        st.tuples(st.floats(-5, 5), st.floats(0.2, 5.0), st.integers(4, 60), st.integers(1, 9)),
+        st.tuples(
+            st.one_of(st.floats(-5, 5), anything),
+            st.one_of(st.floats(0.2, 5.0), anything),
+            st.one_of(st.integers(0, 60), junk),
+            st.one_of(st.integers(0, 10), junk),
+        ),
+    )
 )
-def test_periodic_orbit(A, Omega, intervals, degree):
+def test_periodic_orbit(case):
+    A, Omega, intervals, degree = case
+
     def ok(orbit) -> bool:
         return (
             _finite(orbit.mesh_states, orbit.multipliers.real)

@@ -41,12 +41,13 @@ plausible = st.floats(1e-3, 1e3)
 
 
 @given(
-    m=st.one_of(plausible, anything),
-    b=st.one_of(plausible, anything),
-    c=st.one_of(plausible, anything),
-    I=st.one_of(plausible, anything),
+    case=st.one_of(
+        st.tuples(plausible, plausible, plausible, plausible),
+        st.tuples(*[st.one_of(plausible, anything)] * 4),
+    )
 )
-def test_sleigh_params(m, b, c, I):
+def test_sleigh_params(case):
+    m, b, c, I = case
     classify(
         "SleighParams",
         lambda: SleighParams(m=m, b=b, c=c, I=I),
