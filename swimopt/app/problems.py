@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from .._validation import check_file_name
+from .._validation import check_bool, check_file_name, check_real
 from ..errors import InvalidParameterError, ProblemFileError
 from ..sleigh.params import CosineTorque, SleighParams, Slip
 from .runners.base import build_from_table
@@ -76,6 +76,27 @@ class Problem:
     slip: Slip | None = None
     paper: dict[str, float] = field(default_factory=dict)
     settings: Any = None
+
+    def __post_init__(self) -> None:
+        # the name becomes a folder under runs/: a plain file name, never a path out of it
+        check_file_name("name", self.name)
+        for key in ("kind", "description"):
+            if not isinstance(getattr(self, key), str):
+                raise InvalidParameterError(key, getattr(self, key), "a string")
+        if not self.kind:
+            raise InvalidParameterError("kind", self.kind, "a non-empty string")
+        if not isinstance(self.path, str | Path):
+            raise InvalidParameterError("path", self.path, "a file path")
+        object.__setattr__(self, "path", Path(self.path))
+        check_bool("reproduce", self.reproduce)
+        for key, cls in (("sleigh", SleighParams), ("forcing", CosineTorque), ("slip", Slip)):
+            value = getattr(self, key)
+            if value is not None and not isinstance(value, cls):
+                raise InvalidParameterError(key, value, f"a {cls.__name__} or None")
+        if not isinstance(self.paper, dict):
+            raise InvalidParameterError("paper", self.paper, "a dict of printed values")
+        for k, v in self.paper.items():
+            check_real(f"paper.{k}", v)
 
 
 def _table(doc: dict, key: str, path: Path) -> dict | None:

@@ -189,3 +189,27 @@ def test_a_huge_list_in_a_problem_file_is_refused_naming_its_key(tmp_path):
     ok = text.replace("hb_harmonics = [1, 5, 10]", f"hb_harmonics = [{', '.join(['1'] * 50)}]")
     path.write_text(ok)
     assert MAX_LIST_ITEMS >= 50 and load_problem(path).settings.hb_harmonics[0] == 1
+
+
+@pytest.mark.parametrize(
+    "kw, name",
+    [
+        ({"name": "../../x"}, "name"),
+        ({"kind": ""}, "kind"),
+        ({"description": None}, "description"),
+        ({"path": 3}, "path"),
+        ({"reproduce": "yes"}, "reproduce"),
+        ({"sleigh": {"m": 1.0}}, "sleigh"),
+        ({"forcing": 1.0}, "forcing"),
+        ({"paper": {"u0": float("nan")}}, "paper.u0"),
+    ],
+)
+def test_problem_checks_its_fields(kw, name):
+    from swimopt.app.problems import Problem
+
+    args = {"name": "p", "kind": "limit_cycle", "description": "", "path": "p.toml"} | kw
+    with pytest.raises(InvalidParameterError, match=f"invalid {name}="):
+        Problem(**args)
+    # and a good one keeps its values, the path as a Path
+    good = Problem(name="p", kind="limit_cycle", description="", path="p.toml")
+    assert good.path.name == "p.toml"
