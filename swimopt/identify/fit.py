@@ -221,22 +221,13 @@ def fit_limit_cycle(
     mode, max_residual = check_accuracy(accuracy, max_residual)
     layout = HarmonicLayout(K)
     T = 2.0 * math.pi / Omega
-    min_per_period = MIN_SAMPLES_PER_PERIOD_FACTOR * layout.size + 1
-    if t.size < min_per_period:
-        raise InsufficientDataError("t", f"{t.size} samples", f"at least {min_per_period}")
+    _check_samples(t, layout)
     periods = _window_periods(t, T, periods, drift_tol)
-    t_end = t[-1]
-    t_start = t_end - periods * T
-    # a sample sitting on the window start (to round-off) is one period after another
-    # sample on the window end: keep only one of the two so no phase is counted twice
-    eps = 1e-9 * T
-    inside = t > t_start + eps
+    t_start, t_end, eps, inside = _window(t, T, periods)
     ph = Omega * t[inside]
     ux_w, w_w = u_x[inside], omega[inside]
     uy_w = None if u_y is None else u_y[inside]
-
     _check_gaps(t, t_start, eps, T, K)
-
     per_period = _per_period_fits(layout, t[inside], ph, ux_w, w_w, t_start, T, periods, eps)
 
     z, slip_coef, ux_fit, w_fit = _fit_window(layout, ph, ux_w, w_w, uy_w)
@@ -246,13 +237,7 @@ def fit_limit_cycle(
     stats["wall_time_s"] = time.perf_counter() - wall
     if drift_tol is not None and periods >= 2 and drift > drift_tol and significant:
         _raise_not_converged(drift, drift_tol, stats)
-    enforce_accuracy(
-        f"limit-cycle fit (K={K}, {periods} periods)",
-        stats["fit_residual"],
-        max_residual,
-        mode,
-        hint="more harmonics, the right Omega (the record's forcing), or less noisy data",
-    )
+    _enforce_fit_accuracy(stats, K, periods, max_residual, mode)
     slip = Slip() if slip_coef is None else Slip(A_y=slip_coef[0], B_y=slip_coef[1])
     return LimitCycle(
         coefficients=z,
@@ -262,6 +247,33 @@ def fit_limit_cycle(
         params=None,
         stats=stats,
         Omega=Omega,
+    )
+
+
+def _window(t: np.ndarray, T: float, periods: int):
+    """``(t_start, t_end, eps, inside)`` of the last ``periods`` periods of ``t``."""
+    t_end = t[-1]
+    t_start = t_end - periods * T
+    # a sample sitting on the window start (to round-off) is one period after another
+    # sample on the window end: keep only one of the two so no phase is counted twice
+    eps = 1e-9 * T
+    return t_start, t_end, eps, t > t_start + eps
+
+
+def _check_samples(t: np.ndarray, layout: HarmonicLayout) -> None:
+    min_per_period = MIN_SAMPLES_PER_PERIOD_FACTOR * layout.size + 1
+    if t.size < min_per_period:
+        raise InsufficientDataError("t", f"{t.size} samples", f"at least {min_per_period}")
+
+
+def _enforce_fit_accuracy(stats: dict, K: int, periods: int, max_residual: float, mode: str):
+    """The fit's accuracy contract on ``stats["fit_residual"]``."""
+    enforce_accuracy(
+        f"limit-cycle fit (K={K}, {periods} periods)",
+        stats["fit_residual"],
+        max_residual,
+        mode,
+        hint="more harmonics, the right Omega (the record's forcing), or less noisy data",
     )
 
 

@@ -656,11 +656,18 @@ def periodic_orbit(
             "residual": res,
         },
     )
-    # the defect is a property of the finished orbit: a new (frozen) result carries it
+    return _with_accuracy(orbit, max_defect, mode)
+
+
+def _with_accuracy(orbit: PeriodicOrbit, max_defect: float, mode: str) -> PeriodicOrbit:
+    """The orbit with its defects in ``stats`` (a new frozen result: the defect is a
+    property of the finished orbit), after its accuracy contract."""
     err, scale = _defect_and_scale(orbit, 4)
     rel = (0.0 if err == 0.0 else math.inf) if scale == 0.0 else err / scale
+    tq = orbit.torque
     enforce_accuracy(
-        f"collocation orbit (N={N}, d={d}, {scheme}) at A={torque.A:g}, Omega={torque.Omega:g}",
+        f"collocation orbit (N={orbit.intervals}, d={orbit.degree}, {orbit.scheme}) at "
+        f"A={tq.A:g}, Omega={tq.Omega:g}",
         rel,
         max_defect,
         mode,
