@@ -370,7 +370,13 @@ def _per_period_fits(layout, t_in, ph, ux_w, w_w, t_start, T, periods, eps) -> n
 
 def _fit_stats(ux_w, w_w, ux_fit, w_fit, per_period, K, periods, t_start, t_end, drift_tol):
     """The fit's statistics (see :func:`fit_limit_cycle`), the drift and its significance."""
-    rms = lambda v: float(np.sqrt(np.mean(v**2)))  # noqa: E731
+
+    def rms(v) -> float:
+        # data near the float limit overflow here: an infinite residual fails the
+        # accuracy contract, which says so; numpy's RuntimeWarning would only be noise
+        with np.errstate(over="ignore", invalid="ignore"):
+            return float(np.sqrt(np.mean(v**2)))
+
     scale_x, scale_w = max(rms(ux_w), 1e-300), max(rms(w_w), 1e-300)
     res_x = rms(ux_w - ux_fit) / scale_x
     res_w = rms(w_w - w_fit) / scale_w

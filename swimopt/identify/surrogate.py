@@ -33,6 +33,7 @@ from __future__ import annotations
 import json
 import math
 import time
+import warnings
 from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
@@ -134,7 +135,12 @@ def _solve_scaled(G: np.ndarray, h: np.ndarray) -> tuple[np.ndarray, dict]:
     status, attempts, last_error = None, [], ""
     for options in (CLARABEL_OPTIONS, {}):
         try:
-            problem.solve(solver=cp.CLARABEL, **options)
+            with warnings.catch_warnings():
+                # cvxpy's "Solution may be inaccurate" is the status optimal_inaccurate,
+                # which is recorded (stats["solver_status"]); the fit is then checked by
+                # the active-set polish, the second solver and the accuracy contract
+                warnings.filterwarnings("ignore", "Solution may be inaccurate", UserWarning)
+                problem.solve(solver=cp.CLARABEL, **options)
             status = problem.status
         except cp.error.SolverError as exc:
             status, last_error = "solver_error", str(exc)

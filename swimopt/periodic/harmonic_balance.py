@@ -86,25 +86,28 @@ def initial_guess_batch(
     linearly from (15a)-(15c); repeated with the new ``u_c``. Vectorized over the
     forcings ``A``, ``Omega`` (arrays of equal shape).
     """
-    m, mb, c, al = params.m, params.mb, params.c, params.alpha
-    A, W = np.asarray(A, dtype=float), np.asarray(Omega, dtype=float)
-    Ay, By = slip.A_y, slip.B_y
-    u_c = np.zeros_like(A)
-    for _ in range(40):
-        # cos: al W A_w + mb u_c B_w = A - mb W A_y ; sin: mb u_c A_w - al W B_w = mb W B_y
-        r1, r2 = A - mb * W * Ay, mb * W * By
-        det = -((al * W) ** 2) - (mb * u_c) ** 2
-        A_w = (-al * W * r1 - mb * u_c * r2) / det
-        B_w = (al * W * r2 - mb * u_c * r1) / det
-        u_new = (mb * (A_w**2 + B_w**2) + m * (A_w * Ay + B_w * By)) / (2 * c)
-        u_c = 0.5 * u_c + 0.5 * u_new
-    # (15b), (15c) for (A_x, B_x): [-2c, 4mW; -4mW, -2c] (A_x, B_x) = (q1, q2)
-    q1 = -(2 * A_w * B_w * mb + m * (A_w * By + Ay * B_w))
-    q2 = -(-(A_w**2) * mb + B_w**2 * mb - m * A_w * Ay + m * B_w * By)
-    det2 = 4 * c**2 + 16 * (m * W) ** 2
-    A_x = (-2 * c * q1 - 4 * m * W * q2) / det2
-    B_x = (4 * m * W * q1 - 2 * c * q2) / det2
-    return np.stack([u_c, A_x, B_x, A_w, B_w], axis=-1)
+    # only a start: where it overflows (extreme but valid inputs) the solver reports
+    # the failure by its status; numpy's RuntimeWarnings would only be noise
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        m, mb, c, al = params.m, params.mb, params.c, params.alpha
+        A, W = np.asarray(A, dtype=float), np.asarray(Omega, dtype=float)
+        Ay, By = slip.A_y, slip.B_y
+        u_c = np.zeros_like(A)
+        for _ in range(40):
+            # cos: al W A_w + mb u_c B_w = A - mb W A_y ; sin: mb u_c A_w - al W B_w = mb W B_y
+            r1, r2 = A - mb * W * Ay, mb * W * By
+            det = -((al * W) ** 2) - (mb * u_c) ** 2
+            A_w = (-al * W * r1 - mb * u_c * r2) / det
+            B_w = (al * W * r2 - mb * u_c * r1) / det
+            u_new = (mb * (A_w**2 + B_w**2) + m * (A_w * Ay + B_w * By)) / (2 * c)
+            u_c = 0.5 * u_c + 0.5 * u_new
+        # (15b), (15c) for (A_x, B_x): [-2c, 4mW; -4mW, -2c] (A_x, B_x) = (q1, q2)
+        q1 = -(2 * A_w * B_w * mb + m * (A_w * By + Ay * B_w))
+        q2 = -(-(A_w**2) * mb + B_w**2 * mb - m * A_w * Ay + m * B_w * By)
+        det2 = 4 * c**2 + 16 * (m * W) ** 2
+        A_x = (-2 * c * q1 - 4 * m * W * q2) / det2
+        B_x = (4 * m * W * q1 - 2 * c * q2) / det2
+        return np.stack([u_c, A_x, B_x, A_w, B_w], axis=-1)
 
 
 def harmonic_balance(
