@@ -78,3 +78,12 @@ def test_identify_paper_example_with_a_huge_Omega_is_one_line_exit_2(tmp_path, c
     assert len(err) == 1 and len(err[0]) <= MAX_ERROR_LINE, err
     assert "Omega" in err[0] and "MAX_OMEGA" in err[0]
     assert not (out / "result.json").exists()  # no JSON with NaN or Infinity in it
+
+
+def test_a_huge_periods_names_the_files_key(tmp_path, capsys):
+    text = SLOW_FORCING.replace("OMEGA", "1.0").replace("periods = 10", "periods = 1000000000000")
+    path = tmp_path / "p.toml"
+    path.write_text(text)
+    assert main(["run", str(path), "--out", str(tmp_path / "out"), "--no-progress"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "key 'limit_cycle.periods'" in err and "150000" in err and "\n" not in err

@@ -15,6 +15,8 @@ from .base import Comparison, RunOutput, run_folder, save_figure
 from .base import settings_from_table as _from_table
 
 KIND = "limit_cycle"
+#: the most periods a limit_cycle run simulates (1e7 samples at 64 per period)
+MAX_PERIODS = 150_000
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -24,7 +26,7 @@ class Settings:
     Parameters
     ----------
     periods
-        Forcing periods simulated from rest, >= 10.
+        Forcing periods simulated from rest, in ``[10, MAX_PERIODS]``.
     harmonics
         ``K`` of the accurate balance compared beside the one-term balance, >= 1.
     panels
@@ -39,7 +41,10 @@ class Settings:
     figure: str = "2"
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "periods", check_int("periods", self.periods, low=10))
+        # bounded here, so that the error names this key (simulate's own bound, on the
+        # samples, would name its t_final, a parameter the file does not have)
+        periods = check_int("periods", self.periods, low=10, high=MAX_PERIODS)
+        object.__setattr__(self, "periods", periods)
         object.__setattr__(self, "harmonics", check_int("harmonics", self.harmonics, low=1))
         if not isinstance(self.panels, list | tuple) or len(self.panels) != 2:
             raise InvalidParameterError("panels", self.panels, "two labels, e.g. ['a', 'b']")
