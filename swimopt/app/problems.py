@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from .._validation import check_file_name
+from .._validation import check_bool, check_file_name, check_real
 from ..errors import InvalidParameterError, ProblemFileError
 from ..sleigh.params import CosineTorque, SleighParams, Slip
 from .runners.base import build_from_table
@@ -77,6 +77,27 @@ class Problem:
     paper: dict[str, float] = field(default_factory=dict)
     settings: Any = None
 
+    def __post_init__(self) -> None:
+        # the name becomes a folder under runs/: a plain file name, never a path out of it
+        check_file_name("name", self.name)
+        for key in ("kind", "description"):
+            if not isinstance(getattr(self, key), str):
+                raise InvalidParameterError(key, getattr(self, key), "a string")
+        if not self.kind:
+            raise InvalidParameterError("kind", self.kind, "a non-empty string")
+        if not isinstance(self.path, str | Path):
+            raise InvalidParameterError("path", self.path, "a file path")
+        object.__setattr__(self, "path", Path(self.path))
+        check_bool("reproduce", self.reproduce)
+        for key, cls in (("sleigh", SleighParams), ("forcing", CosineTorque), ("slip", Slip)):
+            value = getattr(self, key)
+            if value is not None and not isinstance(value, cls):
+                raise InvalidParameterError(key, value, f"a {cls.__name__} or None")
+        if not isinstance(self.paper, dict):
+            raise InvalidParameterError("paper", self.paper, "a dict of printed values")
+        for k, v in self.paper.items():
+            check_real(f"paper.{k}", v)
+
 
 def _table(doc: dict, key: str, path: Path) -> dict | None:
     if key not in doc:
@@ -89,6 +110,28 @@ def _table(doc: dict, key: str, path: Path) -> dict | None:
 
 #: problem files larger than this are rejected unread (the paper's are about 2 KB)
 MAX_FILE_BYTES = 1_000_000
+
+
+#: the longest list a problem file may hold (a mesh-size or harmonics list has a handful;
+#: a 100,000-item list ran without end); raise it for a legitimately longer one
+MAX_LIST_ITEMS = 1000
+
+
+def _check_list_sizes(value, path: Path, key: str = "") -> None:
+    """A ProblemFileError naming the first list longer than :data:`MAX_LIST_ITEMS`."""
+    if isinstance(value, dict):
+        for k, v in value.items():
+            _check_list_sizes(v, path, f"{key}.{k}" if key else str(k))
+    elif isinstance(value, list):
+        if len(value) > MAX_LIST_ITEMS:
+            raise ProblemFileError(
+                str(path),
+                key,
+                f"a list of {len(value)} items, more than {MAX_LIST_ITEMS} "
+                "(raise swimopt.app.problems.MAX_LIST_ITEMS for a longer one)",
+            )
+        for i, v in enumerate(value):
+            _check_list_sizes(v, path, f"{key}[{i}]")
 
 
 def _read_toml(path: Path) -> dict:
@@ -108,9 +151,11 @@ def _read_toml(path: Path) -> dict:
     except OSError as exc:
         raise ProblemFileError(str(path), "", f"cannot be read ({exc.strerror})") from None
     try:
-        return tomllib.loads(text)
+        doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ProblemFileError(str(path), "", f"invalid TOML: {exc}") from None
+    _check_list_sizes(doc, path)
+    return doc
 
 
 def load_problem(path: str | Path) -> Problem:

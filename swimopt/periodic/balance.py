@@ -49,8 +49,9 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
-from .._validation import check_array, check_int, check_positive, check_real
+from .._validation import check_array, check_int, check_real
 from ..errors import InvalidParameterError
+from ..torque import check_frequency
 
 __all__ = [
     "HarmonicLayout",
@@ -65,11 +66,25 @@ __all__ = [
 ]
 
 
+#: the most harmonics a coefficient layout holds (solvers bound K lower, at 40)
+MAX_LAYOUT_HARMONICS = 1000
+
+
 @dataclass(frozen=True)
 class HarmonicLayout:
-    """Where each coefficient sits in ``z`` for ``K`` harmonics."""
+    """Where each coefficient sits in ``z`` for ``K`` harmonics.
+
+    Parameters
+    ----------
+    K
+        The number of harmonics, an integer in ``[1, MAX_LAYOUT_HARMONICS]``.
+    """
 
     K: int
+
+    def __post_init__(self) -> None:
+        # a float K would slice silently wrong, a huge one allocate without end
+        object.__setattr__(self, "K", check_int("K", self.K, low=1, high=MAX_LAYOUT_HARMONICS))
 
     @property
     def size(self) -> int:
@@ -136,7 +151,8 @@ class HarmonicLayout:
 
 
 def layout(K: int) -> HarmonicLayout:
-    return HarmonicLayout(int(K))
+    """The :class:`HarmonicLayout` of ``K`` harmonics."""
+    return HarmonicLayout(K)
 
 
 def _nodes(n: int) -> np.ndarray:
@@ -372,7 +388,7 @@ def balance_matrix(
     if z.size != 4 * K + 1:
         raise InvalidParameterError("z", f"{z.size} coefficients", f"{4 * K + 1} for K={K}")
     A = check_real("A", A)
-    Omega = check_positive("Omega", Omega)
+    Omega = check_frequency("Omega", Omega)
     A_y, B_y = check_real("A_y", A_y), check_real("B_y", B_y)
     C, d = _balance_linear_parts(K)(z, [A, Omega, A_y, B_y])
     return np.asarray(C), np.asarray(d).ravel()
