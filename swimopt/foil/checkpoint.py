@@ -34,13 +34,18 @@ def _settings_json(settings: dict) -> str:
 
 
 def save(path: Path, settings: dict, flow: FlowState, V_prev, V_prev2, pose, k: int, J, rec,
-         samples) -> Path:  # fmt: skip
-    """Write the checkpoint atomically; returns its path."""
+         samples, extra: dict[str, np.ndarray] | None = None) -> Path:  # fmt: skip
+    """Write the checkpoint atomically; returns its path.
+
+    ``extra``: further named arrays (e.g. the held wake induction's state), stored with an
+    ``extra_`` prefix and returned by :func:`load`.
+    """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     kin = flow.kinematics
     kin_vec = np.array([getattr(kin, n) for n in _KIN]) if kin is not None else np.zeros(0)
     arrays = {f"rec_{name}": arr[: k + 1] for name, arr in rec.a.items()}
+    arrays.update({f"extra_{name}": np.asarray(a) for name, a in (extra or {}).items()})
     tmp = path.with_name(path.name + ".tmp.npz")
     np.savez(
         tmp,
@@ -61,7 +66,7 @@ def save(path: Path, settings: dict, flow: FlowState, V_prev, V_prev2, pose, k: 
 def load(path: Path, settings: dict):
     """Read a checkpoint written by :func:`save` for a run with the same ``settings``.
 
-    Returns ``(flow, V_prev, V_prev2, pose, k, J, record, samples)``.
+    Returns ``(flow, V_prev, V_prev2, pose, k, J, record, samples, extra)``.
 
     Raises
     ------
@@ -101,5 +106,6 @@ def load(path: Path, settings: dict):
             rec.a[name] = d[f"rec_{name}"].copy()
         rec.meta = json.loads(str(d["meta"]))
         samples = [tuple(map(float, row)) for row in d["samples"]]
+        extra = {name[6:]: d[name].copy() for name in d.files if name.startswith("extra_")}
         return (flow, d["V_prev"].copy(), d["V_prev2"].copy(), tuple(map(float, d["pose"])), k,
-                J, rec, samples)  # fmt: skip
+                J, rec, samples, extra)  # fmt: skip

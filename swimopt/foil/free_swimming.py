@@ -45,7 +45,17 @@ need only the loads: the free vortices' convection velocities (their mutual indu
 body's panels at each of them, the part of the flow step that grows with the wake) are
 computed once, for the accepted pass (:meth:`PanelSolver.advance` with ``convect=False``, then
 :meth:`PanelSolver.with_convection`), and the far wake enters the body's targets through a
-local expansion built at the step's first pass. This
+local expansion built at the step's first pass. Three more savings of the strong coupling
+(issue 14): the iteration starts from a quartic extrapolation of the last five steps
+(:data:`PREDICTOR_ORDER`) and from the Jacobian that the same phase of the forcing ended with
+one period earlier (the quasi-Newton matrix of each of the ``steps_per_period`` phases is kept
+and Broyden-refined at every visit: on a limit cycle the Jacobian is periodic, so it improves
+from period to period instead of lagging one step behind); the body's panels act on the distant
+vortices through their far-field series (exact to round-off); and the old wake's
+self-induction, the ``O(K^2)`` part of the convection, is summed in full only every
+``far_wake_every`` steps and held in between, while the vortices shed in the last
+:data:`FAR_WAKE_ACTIVE` steps (the wake near the body) are summed exactly at every step
+(:class:`~swimopt.foil.wake.HeldMutualInduction`). This
 *strong* coupling is what a neutrally buoyant body needs: its added mass exceeds its own mass
 (transversely about three times for the default swimmer), and the *explicit* (loosely coupled)
 scheme, ``coupling="explicit"``, which uses the fluid force of the previous step, diverges at
@@ -75,12 +85,11 @@ from ..errors import ConvergenceError, InvalidParameterError, SimulationError
 from ..torque import PlantState, TorqueCommand
 from . import checkpoint as ckpt
 from .geometry import Foil, joukowski_foil
-from .influence import panel_velocity
 from .motion import BodyKinematics
 from .record import FreeSwimRecord
 from .solver import FlowState, PanelSolver, StepLoads
-from .stepping import PanelExtrapolation, run_steps
-from .wake import direct_velocity
+from .stepping import PanelExtrapolation, extrapolation_weights, run_steps
+from .wake import HeldMutualInduction, point_velocity
 
 __all__ = [
     "CORE_FRACTION",
@@ -93,6 +102,18 @@ __all__ = [
 ]
 
 COUPLINGS = ("strong", "explicit", "legacy")
+
+PREDICTOR_ORDER = 4
+"""Degree of the polynomial extrapolation of the last steps' body velocities and wake panels
+that starts the strong coupling's iteration (the legacy coupling: 2 and 1, as before)."""
+
+FAR_WAKE_ACTIVE = 256
+"""Sheddings (steps, 8 periods at 32 steps per period) during which a free vortex's
+convection velocity is summed exactly at every step in the strong coupling; only the older
+wake's self-induction is held between refreshes (:class:`~swimopt.foil.wake.HeldMutualInduction`).
+With 96 the 20 s maneuver's final heading moved by 0.03 degree against the exact summation
+(``far_wake_every=1``), with 256 by 0.003 (measured), below the coupling tolerance's own
+effect (0.03 degree between ``tol`` 1e-8 and 1e-10)."""
 
 WATER_DENSITY = 1000.0
 """Density of water (kg/m^3)."""
@@ -507,7 +528,8 @@ class _Stepper:
 
     def __init__(self, swimmer: FreeSwimmer, solver: PanelSolver, dt: float, *, tol: float,
                  max_iterations: int, Omega: float, coupling: str,
-                 max_panel_angle_deg: float = 60.0) -> None:  # fmt: skip
+                 max_panel_angle_deg: float = 60.0, far_wake_every: int = 1,
+                 steps_per_period: int | None = None) -> None:  # fmt: skip
         self.sw = swimmer
         self.solver = solver
         self.dt = dt
@@ -517,6 +539,13 @@ class _Stepper:
         U = swimmer.chord * Omega
         self.scale = np.array([U, U, Omega, U * dt, U * dt])
         self.J: np.ndarray | None = None
+        # the Jacobian of each phase of the forcing, kept from one period to the next (None:
+        # only the last step's); Broyden-refined at every visit, see step()
+        self.J_phase = (
+            np.full((steps_per_period, 5, 5), np.nan)
+            if steps_per_period is not None and coupling == "strong"
+            else None
+        )
         self.body = solver.foil
         self.push_offset = 0.25 * solver.core_radius
         self.min_len = 1e-9 * swimmer.chord
@@ -531,7 +560,30 @@ class _Stepper:
         # convection velocities (their mutual induction and the body's panels at each of them,
         # the cost that grows with the wake) are computed once, for the accepted pass
         self.convect_trials = coupling != "strong"
+        # the strong coupling's accepted pass: the old wake's self-induction held between
+        # refreshes every far_wake_every steps (HeldMutualInduction), the rest exact
+        self.mutual = (
+            HeldMutualInduction(solver.core_radius, every=far_wake_every, active=FAR_WAKE_ACTIVE,
+                                method=solver.wake_method, fmm_threshold=solver.fmm_threshold)
+            if coupling == "strong" else None
+        )  # fmt: skip
         self._chord = swimmer.chord  # a Foil property recomputed on each access
+        self.te_bisector = solver.foil.te_bisector  # likewise
+
+    def state(self) -> dict[str, np.ndarray]:
+        """What a checkpoint must hold beyond the last Jacobian to continue bit for bit: the
+        Jacobians of the phases and the held wake induction."""
+        out = {} if self.mutual is None else self.mutual.state()
+        if self.J_phase is not None:
+            out["J_phase"] = self.J_phase.copy()
+        return out
+
+    def restore(self, state: dict[str, np.ndarray]) -> None:
+        """Continue from :meth:`state` (as read from a checkpoint)."""
+        if self.mutual is not None and "held_velocity" in state:
+            self.mutual.restore(state)
+        if self.J_phase is not None and "J_phase" in state:
+            self.J_phase = np.array(state["J_phase"], dtype=float)
 
     def pose(self, pose_prev, V_prev, V):
         """Trapezoidal pose update: ``(x, y, theta)`` at the new time."""
@@ -599,17 +651,17 @@ class _Stepper:
     def panel_defect(self, new_flow: FlowState, kin: BodyKinematics, wp: complex) -> complex:
         """``q_mid dt - wp``: eq. (33) at the wake panel's midpoint (the solver's own update)."""
         s = self.solver
-        zm = np.array([s.z_te + 0.5 * wp])
-        vm = panel_velocity(zm, s.znodes, new_flow.sigma, new_flow.gamma)[0]
+        zm = s.z_te + 0.5 * wp
+        vm = s._panels_at_point(zm, new_flow.sigma, new_flow.gamma)
         if new_flow.wake_z.size > 1:  # the free vortices before this step's shedding
             zwb = kin.to_body(new_flow.wake_z[:-1])
-            vm += direct_velocity(zm, zwb, new_flow.wake_gamma[:-1], s.core_radius)[0]
-        q = complex(vm - kin.point_velocity(zm[0])[()])
+            vm += point_velocity(zm, zwb, new_flow.wake_gamma[:-1], s.core_radius)
+        q = complex(vm - kin.point_velocity(zm))
         # eq. (33) with the panel's angle to the TE bisector limited to +-max_panel_angle: when
         # the relative flow at the TE is transverse (a body turning from rest) the plain
         # eq. (33) has no fixed point (the panel swings round the cusp); on a swimming limit
         # cycle the limit is not reached (the statistics count the steps where it is)
-        b = s.foil.te_bisector
+        b = self.te_bisector
         ang = math.atan2((q * np.conj(b)).imag, (q * np.conj(b)).real)
         lim = self.max_panel_angle
         self.panel_limited = abs(ang) > lim
@@ -619,7 +671,9 @@ class _Stepper:
 
     def accepted(self, new_flow: FlowState) -> FlowState:
         """The accepted pass's flow, with the convection velocities the trial passes skip."""
-        return new_flow if self.convect_trials else self.solver.with_convection(new_flow)
+        if self.convect_trials:
+            return new_flow
+        return self.solver.with_convection(new_flow, mutual=self.mutual)
 
     def drag(self, u: float) -> float:
         """:meth:`FreeSwimmer.drag` with the chord looked up once."""
@@ -674,6 +728,11 @@ class _Stepper:
                 X[3:] += 0.5 * R[3:]
             return V, new_flow, loads, pose, 1, 0.0
         X = np.array([*V_guess, wp0.real, wp0.imag], dtype=float)
+        phase = None
+        if self.J_phase is not None:
+            phase = (flow.step + 1) % self.J_phase.shape[0]
+            if not np.isnan(self.J_phase[phase, 0, 0]):
+                self.J = self.J_phase[phase].copy()
         corr = math.inf
         best = (math.inf, X)
         R_old = X_old = None
@@ -695,6 +754,8 @@ class _Stepper:
             dX = -np.linalg.solve(self.J, R)
             corr = float(np.max(np.abs(dX) / self.scale))
             if corr <= self.tol:
+                if phase is not None:
+                    self.J_phase[phase] = self.J
                 return X[:3].copy(), self.accepted(new_flow), loads, pose, it, corr
             if corr < best[0]:
                 best = (corr, X.copy())
@@ -743,6 +804,7 @@ def simulate_free(
     resume: bool = False,
     stop_after: int | None = None,
     progress: bool = False,
+    far_wake_every: int = 8,
 ) -> FreeSwimRun:
     """Simulate the free swimmer from rest under a torque law.
 
@@ -762,11 +824,17 @@ def simulate_free(
     coupling
         ``"strong"`` (default: iterated to convergence within each step; the trial passes
         compute the loads only, the far wake at the body through an expansion built once a
-        step, and the accepted pass gets the free vortices' convection velocities), ``"legacy"``
-        (the same strong coupling with every trial pass a full flow step, as before issue 14:
-        the same results to about 1e-7, slower by a factor growing with the wake: 1.8 in CPU
-        time on a 10 s maneuver, measured; the benchmark's baseline) or ``"explicit"``
-        (loosely coupled; unstable for a neutrally buoyant body, kept for demonstration).
+        step, and the accepted pass gets the free vortices' convection velocities; the
+        iteration starts from a quartic predictor and the Jacobian of the same phase one
+        period earlier, see the module docstring), ``"legacy"`` (the strong coupling as before
+        issue 14: every trial pass a full flow step, a quadratic predictor, the last step's
+        Jacobian, the full convection sum at every step; the benchmark's baseline) or
+        ``"explicit"`` (loosely coupled; unstable for a neutrally buoyant body, kept for
+        demonstration). Strong and legacy solve the same equations to ``tol``; their results
+        differ by what ``tol`` itself allows after the wake has amplified it: on a 20 s
+        maneuver with a 90 degree turn, mean speed 6e-4 relative and final heading 0.04 degree
+        apart, where the legacy coupling at ``tol=1e-8`` and at ``1e-10`` differ by 1e-4 and
+        0.03 degree (measured).
     tol
         Convergence tolerance of the coupling iteration on the Newton correction, relative to
         the velocity scales ``chord * Omega`` and ``Omega``.
@@ -784,6 +852,11 @@ def simulate_free(
         for tests of the resume path.
     progress
         Show a tqdm progress bar.
+    far_wake_every
+        Strong coupling: steps between full summations of the old wake's self-induction
+        (:class:`~swimopt.foil.wake.HeldMutualInduction`; 1: the full sum at every step);
+        >= 1. With 8 (default) the 20 s maneuver's mean speed moved by 8e-5 relative and its
+        final heading by 0.003 degree against 1 (measured).
 
     Returns
     -------
@@ -800,22 +873,10 @@ def simulate_free(
     """
     cfg = _free_settings(swimmer, controller, t_final, steps_per_period, coupling, tol,
                          max_iterations, checkpoint_dir, checkpoint_every, resume,
-                         stop_after)  # fmt: skip
+                         stop_after, far_wake_every)  # fmt: skip
     dt, n_steps = cfg.dt, cfg.n_steps
-    solver = swimmer.solver()
-    stepper = _Stepper(swimmer, solver, dt, tol=cfg.tol,
-                       max_iterations=cfg.max_iterations,
-                       Omega=cfg.Omega, coupling=coupling)  # fmt: skip
-    controller.reset()
     wall = _time.perf_counter()
-    if resume and cfg.ck_path.exists():  # type: ignore[union-attr]  # resume => ck_path (checked)
-        loop = _resumed_loop(cfg, controller, stepper)
-    else:
-        loop = _fresh_loop(cfg, controller, solver)
-    if not isinstance(loop.cmd, TorqueCommand):
-        raise InvalidParameterError(
-            "controller.command", loop.cmd, "a swimopt.torque.TorqueCommand"
-        )
+    solver, stepper, loop = _start(cfg, swimmer, controller, coupling, resume, steps_per_period)
     k0 = loop.k
     rec = loop.rec
 
@@ -849,6 +910,25 @@ def simulate_free(
     )  # fmt: skip
 
 
+def _start(cfg: _FreeSettings, swimmer: FreeSwimmer, controller, coupling: str, resume: bool,
+           steps_per_period: int) -> tuple[PanelSolver, _Stepper, _Loop]:  # fmt: skip
+    """The solver, the coupled stepper and the loop state: fresh, or from the checkpoint."""
+    solver = swimmer.solver()
+    stepper = _Stepper(swimmer, solver, cfg.dt, tol=cfg.tol, max_iterations=cfg.max_iterations,
+                       Omega=cfg.Omega, coupling=coupling, far_wake_every=cfg.far_wake_every,
+                       steps_per_period=steps_per_period)  # fmt: skip
+    controller.reset()
+    if resume and cfg.ck_path.exists():  # type: ignore[union-attr]  # resume => ck_path (checked)
+        loop = _resumed_loop(cfg, controller, stepper)
+    else:
+        loop = _fresh_loop(cfg, controller, solver)
+    if not isinstance(loop.cmd, TorqueCommand):
+        raise InvalidParameterError(
+            "controller.command", loop.cmd, "a swimopt.torque.TorqueCommand"
+        )
+    return solver, stepper, loop
+
+
 @dataclass(frozen=True)
 class _FreeSettings:
     """The validated settings of a free-swimming run."""
@@ -863,11 +943,12 @@ class _FreeSettings:
     stop_after: int | None
     ck_path: Path | None
     settings: dict  # what a checkpoint must match
+    far_wake_every: int = 1
 
 
 def _free_settings(swimmer, controller, t_final, steps_per_period, coupling, tol,
                    max_iterations, checkpoint_dir, checkpoint_every, resume,
-                   stop_after) -> _FreeSettings:  # fmt: skip
+                   stop_after, far_wake_every=1) -> _FreeSettings:  # fmt: skip
     """Validate the arguments of :func:`simulate_free` (named errors) and derive the step."""
     if not isinstance(swimmer, FreeSwimmer):
         raise InvalidParameterError("swimmer", swimmer, "a FreeSwimmer")
@@ -878,6 +959,7 @@ def _free_settings(swimmer, controller, t_final, steps_per_period, coupling, tol
         raise InvalidParameterError("coupling", coupling, f"one of {COUPLINGS}")
     tol = check_real("tol", tol, low=0.0, high=1e-2, low_open=True)
     max_iterations = check_int("max_iterations", max_iterations, low=2)
+    far_wake_every = check_int("far_wake_every", far_wake_every, low=1)
     Omega = check_positive("controller.Omega", controller.Omega)
     dt = 2.0 * math.pi / Omega / steps_per_period
     if controller.sample_time is None:
@@ -902,11 +984,12 @@ def _free_settings(swimmer, controller, t_final, steps_per_period, coupling, tol
         raise InvalidParameterError("checkpoint_dir", None, "a folder when resume=True")
     settings = {"dt": dt, "steps_per_period": steps_per_period, "coupling": coupling,
                 "tol": tol, "Omega": Omega, "swimmer": swimmer.to_dict(),
-                "controller": repr(controller)}  # fmt: skip
+                "controller": repr(controller), "far_wake_every": far_wake_every}  # fmt: skip
     return _FreeSettings(dt=dt, n_steps=math.ceil(t_final / dt - 1e-9), Omega=Omega,
                          tol=tol, max_iterations=max_iterations,
                          sample_every=sample_every, every_steps=every_steps,
-                         stop_after=stop_after, ck_path=ck_path, settings=settings)  # fmt: skip
+                         stop_after=stop_after, ck_path=ck_path, settings=settings,
+                         far_wake_every=far_wake_every)  # fmt: skip
 
 
 @dataclass
@@ -925,6 +1008,15 @@ class _Loop:
     loads_prev: StepLoads | None = None
     resumed_from: int | None = None
     done_here: int = 0
+    order: int = 2  # of the velocity predictor
+
+
+def _orders(cfg: _FreeSettings) -> tuple[int, int]:
+    """Degrees of the velocity and wake-panel predictors: :data:`PREDICTOR_ORDER` for the
+    strong coupling, the quadratic and linear ones of before for the legacy coupling."""
+    if cfg.settings["coupling"] == "strong":
+        return PREDICTOR_ORDER, PREDICTOR_ORDER
+    return 2, 1
 
 
 def _fresh_loop(cfg: _FreeSettings, controller, solver: PanelSolver) -> _Loop:
@@ -936,13 +1028,15 @@ def _fresh_loop(cfg: _FreeSettings, controller, solver: PanelSolver) -> _Loop:
         rec.set_initial(cmd)
     return _Loop(flow=solver.initial_state(BodyKinematics(t=0.0)), V_prev=np.zeros(3),
                  V_prev2=np.zeros(3), pose=(0.0, 0.0, 0.0), k=0, rec=rec, samples=[st0],
-                 cmd=cmd, panel=PanelExtrapolation())  # fmt: skip
+                 cmd=cmd, panel=PanelExtrapolation(order=_orders(cfg)[1]),
+                 order=_orders(cfg)[0])  # fmt: skip
 
 
 def _resumed_loop(cfg: _FreeSettings, controller, stepper: _Stepper) -> _Loop:
     """From the checkpoint: the controller rebuilt by replaying its recorded samples."""
-    flow, V_prev, V_prev2, pose, k0, stepper.J, rec, samples = ckpt.load(cfg.ck_path,  # type: ignore[arg-type]  # resume => ck_path
-                                                                         cfg.settings)  # fmt: skip
+    flow, V_prev, V_prev2, pose, k0, stepper.J, rec, samples, extra = ckpt.load(
+        cfg.ck_path, cfg.settings)  # type: ignore[arg-type]  # fmt: skip  # resume => ck_path
+    stepper.restore(extra)
     rec.grow(cfg.n_steps + 1)
     cmd = None
     for st_k in samples:  # replay the controller's history to rebuild its internal state
@@ -951,18 +1045,23 @@ def _resumed_loop(cfg: _FreeSettings, controller, stepper: _Stepper) -> _Loop:
         raise InvalidParameterError("checkpoint", str(cfg.ck_path), "a checkpoint with samples")
     stepper.jacobian_evaluations = int(rec.meta.get("jacobian_evaluations", 0))
     stepper.solver_calls = int(rec.meta.get("solver_calls", 0))
-    panel = PanelExtrapolation(complex(*rec.meta.get("wp_prev", (0.0, 0.0))))
+    history = tuple(complex(*h) for h in rec.meta.get("wp_history", ()))
+    panel = PanelExtrapolation(complex(*rec.meta.get("wp_prev", (0.0, 0.0))),
+                               order=_orders(cfg)[1], history=history)  # fmt: skip
     return _Loop(flow=flow, V_prev=V_prev, V_prev2=V_prev2, pose=pose, k=k0, rec=rec,
-                 samples=samples, cmd=cmd, panel=panel, resumed_from=k0)  # fmt: skip
+                 samples=samples, cmd=cmd, panel=panel, resumed_from=k0,
+                 order=_orders(cfg)[0])  # fmt: skip
 
 
 def _predict_velocities(loop: _Loop, k: int, dt: float, tau: float, inertia: float,
                         Omega: float) -> np.ndarray:  # fmt: skip
-    """First guess of the body velocities at step ``k + 1``: quadratic extrapolation of the
-    last three steps, linear after the first, and from rest the torque's impulse."""
-    if k >= 3:
-        h0, h1, h2 = (loop.rec.velocities(i) for i in (k, k - 1, k - 2))
-        return 3.0 * h0 - 3.0 * h1 + h2
+    """First guess of the body velocities at step ``k + 1``: polynomial extrapolation of degree
+    ``loop.order`` (fewer after the first steps) of the last steps, and from rest the torque's
+    impulse."""
+    if k >= 2:
+        n = min(loop.order, k - 1)
+        w = extrapolation_weights(n)
+        return np.sum([w[j] * loop.rec.velocities(k - j) for j in range(n + 1)], axis=0)
     if k >= 1:
         return 2.0 * loop.V_prev - loop.V_prev2
     # from rest: the torque's impulse on twice the body's inertia (a nonzero start, since the
@@ -987,9 +1086,10 @@ def _after_step(loop: _Loop, cfg: _FreeSettings, controller, stepper: _Stepper, 
         wp_prev = loop.panel.previous
         loop.rec.meta.update(jacobian_evaluations=stepper.jacobian_evaluations,
                              solver_calls=stepper.solver_calls,
-                             wp_prev=(wp_prev.real, wp_prev.imag))  # fmt: skip
+                             wp_prev=(wp_prev.real, wp_prev.imag),
+                             wp_history=[(h.real, h.imag) for h in loop.panel.history])  # fmt: skip
         ckpt.save(cfg.ck_path, cfg.settings, loop.flow, loop.V_prev, loop.V_prev2, loop.pose, k,
-                  stepper.J, loop.rec, loop.samples)  # fmt: skip
+                  stepper.J, loop.rec, loop.samples, stepper.state())  # fmt: skip
     return stopping
 
 
@@ -1002,6 +1102,8 @@ def _free_stats(cfg, stepper, rec, k, wall, resumed_from, swimmer, controller) -
             "steps_panel_limited": int(a["panel_limited"][:k + 1].sum()),
             "steps_inexact": int(a["inexact"][:k + 1].sum()),
             "jacobian_evaluations": stepper.jacobian_evaluations,
+            "far_wake_every": cfg.far_wake_every,
+            "full_wake_sums": None if stepper.mutual is None else stepper.mutual.full_sums,
             "coupling": cfg.settings["coupling"], "tol": cfg.tol, "dt_s": cfg.dt,
             "steps": k, "complete": k >= cfg.n_steps, "resumed_from_step": resumed_from,
             "mean_iterations": float(np.mean(a["iterations"][1:m])) if k else 0.0,

@@ -85,6 +85,7 @@ from .motion import BodyKinematics
 from .wake import (
     FMM_THRESHOLD,
     FarWakeExpansion,
+    HeldMutualInduction,
     direct_velocity,
     point_velocity,
     wake_velocity,
@@ -314,6 +315,7 @@ class PanelSolver:
         self._panel_weights_conj = np.conj(dz / np.abs(dz))
         self.ray_log = panel_log(self.ray_z, self.znodes[:-1], self.znodes[1:])
         self.n_panels = n
+        self._min_panel_length = 1e-9 * chord
         self._xn, self._yn = self.znodes.real.copy(), self.znodes.imag.copy()
         self._lu, self._piv = self.infl.lu
         # the fixed targets of the wake summation: control points, the ray, the TE point
@@ -324,6 +326,15 @@ class PanelSolver:
         self._far_radius = max(4.0 * r_body, 12.0 * self.core_radius)
         self._expanded = np.abs(self._targets) <= 0.5 * self._far_radius
         self._far_cache: tuple | None = None
+        # the body's panels seen from afar (the convection of the distant free vortices): the
+        # conjugate velocity of the chain of panels as a series in 1/z, exact to round-off
+        # beyond _mp_radius (|z_nodes| / |z| <= 1/3, 34 terms: (1/3)^34 < 1e-16)
+        self._mp_scale = float(np.max(np.abs(self.znodes)))
+        self._mp_radius = 3.0 * self._mp_scale
+        n_mp = np.arange(1, 35)[:, None]
+        za, zb = self.znodes[:-1] / self._mp_scale, self.znodes[1:] / self._mp_scale
+        # log((z - a)/(z - b)) = sum_n (b^n - a^n) / (n z^n) for |z| > |a|, |b|
+        self._mp_powers = (zb[None, :] ** n_mp - za[None, :] ** n_mp) / n_mp
 
     # ------------------------------------------------------------------------------------------
     def added_mass(self) -> np.ndarray:
@@ -376,6 +387,24 @@ class PanelSolver:
     # ------------------------------------------------------------------------------------------
     def _panels_at(self, z: np.ndarray, sigma: np.ndarray, gamma: float) -> np.ndarray:
         return panel_velocity(z, self.znodes, sigma, gamma)
+
+    def _panels_at_expanded(self, z: np.ndarray, sigma: np.ndarray, gamma: float) -> np.ndarray:
+        """:meth:`_panels_at` with the points beyond ``_mp_radius`` by the body's far-field
+        series (:func:`~swimopt.foil.influence.panel_velocity` summed over the panels as
+        ``sum_n C_n z^-n``, equal to the direct sum to about 1e-15 relative)."""
+        out = np.empty(z.shape, dtype=complex)
+        far = np.abs(z) >= self._mp_radius
+        near = ~far
+        if near.any():
+            out[near] = panel_velocity(z[near], self.znodes, sigma, gamma)
+        if far.any():
+            coeffs = self._mp_powers @ (self._panel_weights_conj * (sigma - 1j * gamma))
+            u = self._mp_scale / z[far]
+            acc = np.full(u.shape, coeffs[-1])
+            for c in coeffs[-2::-1]:  # Horner in u = scale / z
+                acc = acc * u + c
+            out[far] = np.conj(acc * u) / _TWO_PI
+        return out
 
     def _panels_at_point(self, z: complex, sigma: np.ndarray, gamma: float) -> complex:
         """Velocity of the body panels at one point (the iteration's inner call, lean)."""
@@ -457,18 +486,33 @@ class PanelSolver:
             )
         return wake_induced + self._panels_at(z_body, sigma, gamma)
 
-    def with_convection(self, state: FlowState) -> FlowState:
+    def with_convection(
+        self, state: FlowState, *, mutual: HeldMutualInduction | None = None
+    ) -> FlowState:
         """Complete a state from ``advance(..., convect=False)`` with its convection velocities.
 
         Equal to the state ``advance(..., convect=True)`` returns, up to round-off (the mutual
         induction is summed afresh at the shed positions rather than reused from the step).
+
+        Parameters
+        ----------
+        mutual
+            ``None``: the vortices' mutual induction summed in full (:meth:`convection_velocity`).
+            A :class:`~swimopt.foil.wake.HeldMutualInduction`: summed by it (the old wake's
+            self-induction held between its refreshes), and the body's panels at the distant
+            vortices by their far-field series (exact to round-off).
         """
         kin = state.kinematics
         if not self.shedding or state.wake_z.size == 0 or kin is None:
             return replace(state, wake_velocity=np.zeros(state.wake_z.size, complex))
-        v = self.convection_velocity(kin.to_body(state.wake_z), state.wake_gamma, state.sigma,
-                                     state.gamma)  # fmt: skip
-        vel = kin.rotate_to_inertial(v)
+        if mutual is None:
+            v = self.convection_velocity(kin.to_body(state.wake_z), state.wake_gamma,
+                                         state.sigma, state.gamma)  # fmt: skip
+            vel = kin.rotate_to_inertial(v)
+        else:
+            zb = kin.to_body(state.wake_z)
+            vel = kin.rotate_to_inertial(self._panels_at_expanded(zb, state.sigma, state.gamma))
+            vel += mutual.velocity(state.wake_z, state.wake_gamma)
         if not np.all(np.isfinite(vel)):
             raise SimulationError("non-finite free-vortex velocity", time=kin.t, step=state.step)
         return replace(state, wake_velocity=vel)
@@ -676,7 +720,7 @@ class PanelSolver:
         wp = state.wake_panel
         if wp == 0:
             wp = self._first_wake_panel(kin, cw_te, dt)
-        min_len = 1e-9 * self.foil.chord
+        min_len = self._min_panel_length
         a_vec = self._solve(vbn - cn)
         kws, kw = self.kutta_weights_src, self.kutta_weights
         Ata_ct_e = self._At_e @ a_vec + ct[self._ends]

@@ -27,6 +27,9 @@ from scipy.spatial import cKDTree
 __all__ = [
     "FMM_THRESHOLD",
     "FarWakeExpansion",
+    "HeldMutualInduction",
+    "at_cluster_velocity",
+    "cluster_velocity",
     "direct_velocity",
     "fmm_velocity",
     "point_velocity",
@@ -264,3 +267,150 @@ class FarWakeExpansion:
         for c in self.coeffs[-2::-1]:
             out = out * d + c
         return np.conj(out)
+
+
+class HeldMutualInduction:
+    """The free vortices' mutual induction with the bulk of the old wake held between refreshes.
+
+    Every ``every`` steps (and whenever there are fewer than ``min_vortices``) the mutual
+    induction of all ``K`` vortices is summed in full (:func:`wake_velocity`: direct or FMM) and
+    the part the *bulk* exerts on itself is kept: the bulk are the vortices more than ``active``
+    sheddings old at that refresh. In the steps in between, a vortex's velocity is
+
+    * for a bulk vortex: the held bulk-on-bulk velocity plus the exact induction of the
+      *active* vortices (the rest: those shed near the body since ``active`` steps before the
+      refresh), summed directly;
+    * for an active vortex: the exact induction of all vortices, summed directly.
+
+    So everything near the body (the young wake, rolling up fast) is exact at every step, and the
+    only approximation is the slowly changing interaction of the far, old wake with itself, held
+    for at most ``every - 1`` steps. Its effect on the swimmer, measured on the 70 s maneuver
+    against the exact summation, is stated in :func:`~swimopt.foil.free_swimming.simulate_free`.
+    Cost between refreshes: ``2 K (active + every)`` kernel evaluations instead of the full
+    ``K^2`` (or an FMM). Vortices are identified by their index: the wake only grows by
+    appending (the solver never removes a vortex).
+
+    Inertial frame: positions (complex, m), circulations (m^2/s), velocities (complex, m/s).
+
+    Parameters
+    ----------
+    delta
+        Gaussian core radius (m).
+    every
+        Steps between full summations (1: exact at every step).
+    active
+        Sheddings (steps) during which a vortex is summed exactly at every step.
+    min_vortices
+        Below this many vortices every step is summed in full.
+    method, fmm_threshold
+        Of the full summation (:func:`wake_velocity`).
+    """
+
+    def __init__(self, delta: float, *, every: int = 8, active: int = 96,
+                 min_vortices: int = 400, method: str = "auto",
+                 fmm_threshold: int = FMM_THRESHOLD) -> None:  # fmt: skip
+        self.delta = float(delta)
+        self.every = int(every)
+        self.active = int(active)
+        self.min_vortices = int(min_vortices)
+        self.method = method
+        self.fmm_threshold = fmm_threshold
+        self.n_bulk = 0  # bulk vortices of the held velocities (0: nothing held)
+        self.held = np.zeros(0, complex)
+        self.age = 0  # steps since the refresh
+        self.full_sums = 0
+
+    def state(self) -> dict[str, np.ndarray]:
+        """What a checkpoint must store to continue bit for bit (see :meth:`restore`)."""
+        return {"held_velocity": self.held.copy(),
+                "held_scalars": np.array([self.n_bulk, self.age, self.full_sums])}  # fmt: skip
+
+    def restore(self, state: dict[str, np.ndarray]) -> None:
+        """Continue from :meth:`state`."""
+        self.held = np.asarray(state["held_velocity"], dtype=complex).copy()
+        self.n_bulk, self.age, self.full_sums = (int(x) for x in state["held_scalars"])
+
+    def velocity(self, z: np.ndarray, gamma: np.ndarray) -> np.ndarray:
+        """Mutual-induction velocity (complex, m/s) of each vortex at positions ``z`` (m)."""
+        K = z.size
+        if K < self.min_vortices or self.n_bulk == 0 or self.age + 1 >= self.every:
+            _, v = wake_velocity(np.zeros(0, complex), z, gamma, self.delta, method=self.method,
+                                 fmm_threshold=self.fmm_threshold)  # fmt: skip
+            self.full_sums += 1
+            nb = K - self.active
+            if K < self.min_vortices or nb <= 0 or self.every <= 1:
+                self.n_bulk, self.held, self.age = 0, np.zeros(0, complex), 0
+                return v
+            # the bulk's velocity on itself: the full sum less the active vortices' share
+            self.held = v[:nb] - direct_velocity(z[:nb], z[nb:], gamma[nb:], self.delta)
+            self.n_bulk, self.age = nb, 0
+            return v
+        self.age += 1
+        nb = self.n_bulk
+        v = np.empty(K, complex)
+        d = self.delta
+        v[:nb] = self.held + cluster_velocity(z[:nb], z[nb:], gamma[nb:], d)
+        v[nb:] = at_cluster_velocity(z[nb:], z[:nb], gamma[:nb], d)
+        v[nb:] += direct_velocity(z[nb:], z[nb:], gamma[nb:], d)
+        return v
+
+
+def _cluster(points: np.ndarray, delta: float) -> tuple[complex, float, float]:
+    """Centre and radius of a cluster of points, and the distance from the centre beyond which
+    the cluster's expansions hold to round-off: twice the radius (series ratio 1/2, 50 terms)
+    and beyond the Gaussian cores' reach (``6 delta`` clear of the cluster)."""
+    c = complex(np.mean(points))
+    r = float(np.max(np.abs(points - c)))
+    return c, r, max(2.0 * r, r + _CUTOFF * delta) * (1 + 1e-12) + 1e-300
+
+
+def cluster_velocity(
+    targets: np.ndarray, sources: np.ndarray, gamma: np.ndarray, delta: float, *, order: int = 50
+) -> np.ndarray:
+    """Velocity at ``targets`` of a compact cluster of vortices ``sources``: the targets
+    beyond twice the cluster's radius through its multipole expansion about its centre
+    (``u - i v = sum_p a_p / (2 pi i (z - c)^(p+1))``, ``a_p = sum_k Gamma_k (z_k - c)^p``,
+    relative truncation error ``2^-(order+1)``), the others by :func:`direct_velocity`.
+    Equal to :func:`direct_velocity` to about 1e-15 relative; faster when most targets are
+    far from the cluster."""
+    out = np.zeros(targets.shape, complex)
+    if sources.size == 0 or targets.size == 0:
+        return out
+    c, r, r_far = _cluster(sources, delta)
+    far = np.abs(targets - c) >= r_far
+    near = ~far
+    if near.any():
+        out[near] = direct_velocity(targets[near], sources, gamma, delta)
+    if far.any():
+        scale = max(r, 1e-300)
+        zeta = (sources - c) / scale
+        a = np.empty(order + 1, complex)
+        w = gamma.astype(complex)
+        for p in range(order + 1):  # a_p / scale^p
+            a[p] = w.sum()
+            w = w * zeta
+        u = scale / (targets[far] - c)
+        acc = np.full(u.shape, a[-1])
+        for coef in a[-2::-1]:  # Horner in u = scale / (z - c)
+            acc = acc * u + coef
+        out[far] = np.conj(acc * u / (scale * 2j * np.pi))
+    return out
+
+
+def at_cluster_velocity(
+    targets: np.ndarray, sources: np.ndarray, gamma: np.ndarray, delta: float
+) -> np.ndarray:
+    """Velocity at a compact cluster of ``targets`` of vortices ``sources``: those beyond
+    twice the cluster's radius through a :class:`FarWakeExpansion` about its centre, the others
+    by :func:`direct_velocity`. Equal to :func:`direct_velocity` to about 1e-15 relative."""
+    out = np.zeros(targets.shape, complex)
+    if sources.size == 0 or targets.size == 0:
+        return out
+    c, _, r_far = _cluster(targets, delta)
+    far = np.abs(sources - c) >= r_far
+    near = ~far
+    if near.any():
+        out += direct_velocity(targets, sources[near], gamma[near], delta)
+    if far.any():
+        out += FarWakeExpansion(c, sources[far], gamma[far]).velocity(targets)
+    return out

@@ -71,11 +71,13 @@ def test_trial_step_plus_convection_equals_the_full_step():
 
 
 def test_strong_and_legacy_coupling_agree():
-    """The faster strong coupling against the legacy path (every trial a full flow step)."""
+    """The faster strong coupling against the legacy path (every trial a full flow step). They
+    iterate differently (predictor, Jacobian), so each is converged tightly: at the default
+    ``tol`` (1e-8 of ``chord Omega``, 2e-8 m/s here) they may differ by twice that."""
     sw = default_swimmer(n_panels=32)
     ctrl = OpenLoop(A=DEFAULT_TORQUE, Omega=2 * math.pi)
-    a = simulate_free(sw, ctrl, 1.0, steps_per_period=16)
-    b = simulate_free(sw, ctrl, 1.0, steps_per_period=16, coupling="legacy")
+    a = simulate_free(sw, ctrl, 1.0, steps_per_period=16, tol=1e-11)
+    b = simulate_free(sw, ctrl, 1.0, steps_per_period=16, coupling="legacy", tol=1e-11)
     for name in ("u_x", "v", "omega", "x", "y", "theta"):
         np.testing.assert_allclose(getattr(a, name), getattr(b, name), rtol=0, atol=1e-8)
     assert a.stats["coupling"] == "strong" and b.stats["coupling"] == "legacy"
