@@ -634,8 +634,11 @@ class _Stepper:
         wp = complex(X[3], X[4])
         x, y, th = self.pose(pose_prev, V_prev, V)
         dV = (V - V_prev) / dt
-        kin = BodyKinematics(t=t, x=x, y=y, theta=th, u=V[0], v=V[1], omega=V[2], du=dV[0],
-                             dv=dV[1], domega=dV[2])  # fmt: skip
+        # finite trial values skip the per-field checks (a tenth of a flow solve); others get
+        # them, and their named error
+        make = BodyKinematics.trusted if np.all(np.isfinite(X)) else BodyKinematics
+        kin = make(t=t, x=x, y=y, theta=th, u=V[0], v=V[1], omega=V[2], du=dV[0], dv=dV[1],
+                   domega=dV[2])  # fmt: skip
         flow, pushed = self.push_out(flow, kin)
         self.last_pushed = pushed
         new_flow, loads = self.solver.advance(

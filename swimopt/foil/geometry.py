@@ -19,6 +19,7 @@ validation suite.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
@@ -266,6 +267,12 @@ class Foil:
         d = t_up + t_lo
         return complex(d / abs(d))
 
+    @cached_property
+    def _box(self) -> tuple[float, float, float, float]:
+        """Bounding box ``(x_min, x_max, y_min, y_max)`` of the nodes (m), computed once."""
+        x, y = self.nodes[:, 0], self.nodes[:, 1]
+        return float(x.min()), float(x.max()), float(y.min()), float(y.max())
+
     def contains(self, points: np.ndarray) -> np.ndarray:
         """Whether complex ``points`` lie strictly inside the polygon (even-odd rule), vectorized.
 
@@ -276,12 +283,9 @@ class Foil:
         if points.size == 0:
             return inside
         x, y = self.nodes[:, 0], self.nodes[:, 1]
-        box = (
-            (points.real >= x.min())
-            & (points.real <= x.max())
-            & (points.imag >= y.min())
-            & (points.imag <= y.max())
-        )
+        x_min, x_max, y_min, y_max = self._box
+        px_all, py_all = points.real, points.imag
+        box = (px_all >= x_min) & (px_all <= x_max) & (py_all >= y_min) & (py_all <= y_max)
         idx = np.flatnonzero(box)
         if idx.size == 0:
             return inside

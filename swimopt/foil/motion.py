@@ -77,6 +77,19 @@ class BodyKinematics:
         for name in ("t", "x", "y", "theta", "u", "v", "omega", "du", "dv", "domega"):
             object.__setattr__(self, name, check_real(name, getattr(self, name)))
 
+    @classmethod
+    def trusted(cls, t: float, x: float, y: float, theta: float, u: float, v: float,
+                omega: float, du: float, dv: float, domega: float) -> BodyKinematics:  # fmt: skip
+        """The same without the validation of each field: for values a solver computed itself
+        (Python floats, finite: the free swimmer's trial kinematics, checked by its residual),
+        several times per time step, where the ten checks cost a tenth of a flow solve."""
+        kin = object.__new__(cls)
+        values = {"t": t, "x": x, "y": y, "theta": theta, "u": u, "v": v, "omega": omega,
+                  "du": du, "dv": dv, "domega": domega}  # fmt: skip
+        for name, value in values.items():
+            object.__setattr__(kin, name, float(value))
+        return kin
+
     def point_velocity(self, z_body: np.ndarray | complex) -> np.ndarray:
         """Velocity (complex, body components) of body points ``z_body`` (complex, body frame)."""
         return (self.u + 1j * self.v) + 1j * self.omega * np.asarray(z_body)

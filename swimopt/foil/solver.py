@@ -640,24 +640,29 @@ class PanelSolver:
         step: the vortices near the body by direct summation, the far ones (beyond
         ``_far_radius`` of the body origin) through a :class:`~swimopt.foil.wake.FarWakeExpansion`
         about the origin's inertial position, built at the step's first trial and reused by the
-        others (the far vortices' positions do not depend on the trial kinematics; they are
-        compared to make sure). Equal to the direct sum to about 1e-15 relative."""
+        others (the far vortices' positions do not depend on the trial kinematics). Equal to
+        the direct sum to about 1e-15 relative."""
         cache = self._far_cache
-        key = (state.step, id(state.wake_z))
-        if cache is None or cache[0] != key or not np.array_equal(zw[cache[1]], cache[2]):
+        key = (state.step, id(state.wake_z), state.wake_z.size)
+        # within a step only the vortices about to enter the body (push_out, near it) change
+        # their convection velocity, so the far ones' positions are those of the first trial;
+        # the first of them is compared as a cheap guard
+        if cache is None or cache[0] != key or (cache[2].size and zw[cache[2][0]] != cache[5]):
             z0 = complex(kin.x, kin.y)
             far = np.abs(zw - z0) >= self._far_radius
-            expansion = FarWakeExpansion(z0, zw[far], gw[far]) if far.any() else None
-            cache = self._far_cache = (key, far, zw[far].copy(), expansion)
-        _, far, _, expansion = cache
-        near = ~far
-        v = direct_velocity(self._targets, zwb[near], gw[near], self.core_radius)
+            i_near, i_far = np.flatnonzero(~far), np.flatnonzero(far)
+            expansion = FarWakeExpansion(z0, zw[i_far], gw[i_far]) if i_far.size else None
+            first = zw[i_far[0]] if i_far.size else 0j
+            cache = (key, i_near, i_far, gw[i_near], gw[i_far], first, expansion)
+            self._far_cache = cache
+        _, i_near, i_far, g_near, g_far, _, expansion = cache
+        v = direct_velocity(self._targets, zwb[i_near], g_near, self.core_radius)
         if expansion is not None:
             inner = self._expanded
             z_in = kin.to_inertial(self._targets[inner])
             v[inner] += expansion.velocity(z_in) * np.exp(-1j * kin.theta)
             if not inner.all():  # the far end of the ray: direct
-                v[~inner] += direct_velocity(self._targets[~inner], zwb[far], gw[far],
+                v[~inner] += direct_velocity(self._targets[~inner], zwb[i_far], g_far,
                                              self.core_radius)  # fmt: skip
         return v
 

@@ -261,12 +261,15 @@ class FarWakeExpansion:
         self.coeffs = coeffs
 
     def velocity(self, z: np.ndarray) -> np.ndarray:
-        """Velocity ``u + i v`` (complex, m/s) at points ``z`` near the centre (Horner)."""
+        """Velocity ``u + i v`` (complex, m/s) at points ``z`` near the centre: the powers of
+        ``z - z0`` by one cumulative product, then one matrix-vector product (two numpy calls
+        instead of a Horner loop over the terms; the same to round-off)."""
         d = np.asarray(z) - self.z0
-        out = np.full(d.shape, self.coeffs[-1])
-        for c in self.coeffs[-2::-1]:
-            out = out * d + c
-        return np.conj(out)
+        flat = d.ravel()
+        order = self.coeffs.size - 1
+        powers = np.cumprod(np.broadcast_to(flat[:, None], (flat.size, order)), axis=1)
+        out = self.coeffs[0] + powers @ self.coeffs[1:]
+        return np.conj(out).reshape(d.shape)
 
 
 class HeldMutualInduction:

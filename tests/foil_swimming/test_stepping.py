@@ -55,7 +55,7 @@ def test_trial_step_plus_convection_equals_the_full_step():
     full, loads = solver.advance(state, kin, 0.01)
     trial, tloads = solver.advance(state, kin, 0.01, convect=False)
     assert np.all(np.isnan(trial.wake_velocity))
-    assert (solver._far_cache[1]).sum() > 30  # the far expansion is really used
+    assert solver._far_cache[2].size > 30  # the far expansion is really used
     assert tloads.force == pytest.approx(loads.force, rel=1e-12, abs=1e-12)
     assert tloads.moment == pytest.approx(loads.moment, rel=1e-12, abs=1e-12)
     np.testing.assert_allclose(trial.sigma, full.sigma, rtol=1e-11, atol=1e-13)
