@@ -63,9 +63,12 @@ class PanelExtrapolation:
 
     ``order=1`` (linear, the last two panels) starts the wake-panel iteration of prescribed
     motion about one iteration closer than the last panel does (measured). The free swimmer's
-    coupled iteration uses ``order=4`` (the last five panels): at 32 steps per period the
-    extrapolation error falls like ``(Omega dt)^(order + 1)``, and the first Newton correction
-    of the panel on the limit cycle drops from about 5e-3 of ``U dt`` (linear) to 1e-4.
+    strong coupling uses ``order=4`` (the last five panels; the extrapolation error of a smooth
+    history falls like ``(Omega dt)^(order + 1)``). Measured on a 10 s maneuver, the linear
+    panel guess leaves a first Newton correction of about 5e-3 of ``U dt`` on the limit cycle,
+    the quadratic one 1e-3 to 3e-3; the flow solves per step move little with the order alone (5.74,
+    5.61, 5.67, 5.84 for orders 2 to 5, velocities and panel alike): the coupling's rate is set
+    by its Jacobian (see ``free_swimming._Stepper``).
     """
 
     def __init__(self, previous: complex = 0j, *, order: int = 1,

@@ -287,8 +287,9 @@ class HeldMutualInduction:
 
     So everything near the body (the young wake, rolling up fast) is exact at every step, and the
     only approximation is the slowly changing interaction of the far, old wake with itself, held
-    for at most ``every - 1`` steps. Its effect on the swimmer, measured on the 70 s maneuver
-    against the exact summation, is stated in :func:`~swimopt.foil.free_swimming.simulate_free`.
+    for at most ``every - 1`` steps. Its effect on the swimmer, measured against the exact
+    summation, is stated at :func:`~swimopt.foil.free_swimming.simulate_free`
+    (``far_wake_every``).
     Cost between refreshes: ``2 K (active + every)`` kernel evaluations instead of the full
     ``K^2`` (or an FMM). Vortices are identified by their index: the wake only grows by
     appending (the solver never removes a vortex).
