@@ -53,15 +53,14 @@ forcing ended with one period earlier (the quasi-Newton matrix of each of the
 Jacobian is periodic, so it improves from period to period instead of lagging one step behind;
 4.0 instead of 5.7 flow solves per step on the 70 s maneuver, measured); the body's panels
 act on the distant vortices through their far-field series (exact to round-off); and the old
-wake's
-self-induction, the ``O(K^2)`` part of the convection, is summed in full only every
+wake's self-induction, the ``O(K^2)`` part of the convection, is summed in full only every
 ``far_wake_every`` steps and held in between, while the vortices shed in the last
 :data:`FAR_WAKE_ACTIVE` steps (the wake near the body) are summed exactly at every step
-(:class:`~swimopt.foil.wake.HeldMutualInduction`). This
-*strong* coupling is what a neutrally buoyant body needs: its added mass exceeds its own mass
-(transversely about three times for the default swimmer), and the *explicit* (loosely coupled)
-scheme, ``coupling="explicit"``, which uses the fluid force of the previous step, diverges at
-any time step (kept to show it in the tests).
+(:class:`~swimopt.foil.wake.HeldMutualInduction`). This *strong* coupling is what a
+neutrally buoyant body needs: its added mass exceeds its own mass (transversely about three
+times for the default swimmer), and the *explicit* (loosely coupled) scheme,
+``coupling="explicit"``, which uses the fluid force of the previous step, diverges at any time
+step (kept to show it in the tests).
 
 Two safeguards of the inviscid model, both counted in the results: the wake panel's angle to the
 trailing-edge bisector is limited to 60 degrees (from rest the relative flow at the cusp is
