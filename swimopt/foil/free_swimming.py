@@ -838,9 +838,10 @@ def simulate_free(
         ``"explicit"`` (loosely coupled; unstable for a neutrally buoyant body, kept for
         demonstration). Strong and legacy solve the same equations to ``tol``; their results
         differ by what ``tol`` itself allows after the wake has amplified it: on a 20 s
-        maneuver with a 90 degree turn, mean speed 6e-4 relative and final heading 0.04 degree
-        apart, where the legacy coupling at ``tol=1e-8`` and at ``1e-10`` differ by 1e-4 and
-        0.03 degree (measured).
+        maneuver with a 90 degree turn, mean speed (last period) 6e-4 to 7e-4 relative and
+        final heading 0.04 degree apart at the default ``tol``, but 9e-5 and 0.003 degree at
+        ``tol=1e-10``; the legacy coupling alone at ``1e-8`` and ``1e-10`` differs by 1e-4
+        and 0.03 degree (measured).
     tol
         Convergence tolerance of the coupling iteration on the Newton correction, relative to
         the velocity scales ``chord * Omega`` and ``Omega``.
