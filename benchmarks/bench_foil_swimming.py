@@ -25,7 +25,12 @@ ratios, the flow solves per step, and the result differences: mean speed over th
 70 s maneuver, speed within 0.1%, heading within 0.1 degree. Note that the coupling tolerance
 itself (``tol=1e-8``) moves these results: on the 20 s maneuver the legacy coupling at 1e-8 and
 1e-10 differs by 1e-4 in speed and 0.03 degree in heading (measured), which is the scale of any
-AFTER/BEFORE difference.
+AFTER/BEFORE difference there. Over 70 s the wake amplifies such differences to about the
+issue's tolerances: against one legacy run, five strong runs that differ only in round-off or
+in the held far wake's settings (``far_wake_every`` 1, 4, 8; 256 or 512 exact sheddings) gave
+last-period mean speeds -0.14% to +0.03% and final headings -0.04 to +0.11 degree apart, the
+five-period mean speeds -0.09% to +0.00% (measured), so a single run's difference is a sample
+of that scatter, not a bias of the method.
 
 * ``one_pass_replay``: the same steps with one flow solve each, replaying the body kinematics
   of the coupled run (the cost of a prescribed-motion run of the same trajectory and wake). The
