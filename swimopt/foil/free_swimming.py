@@ -841,9 +841,8 @@ def simulate_free(
         maneuver with a 90 degree turn, mean speed (last period) 6e-4 to 7e-4 relative and
         final heading 0.04 degree apart at the default ``tol``, but 9e-5 and 0.003 degree at
         ``tol=1e-10``; the legacy coupling alone at ``1e-8`` and ``1e-10`` differs by 1e-4
-        and 0.03 degree (measured). Over the 70 s maneuver (turn at 50 s) runs that differ
-        only in round-off scatter by about 0.1% in the last period's speed and 0.1 degree in
-        the final heading (see ``benchmarks/bench_foil_swimming.py``).
+        and 0.03 degree (measured). Over the 70 s maneuver runs that differ only in round-off
+        scatter by about 0.1% in speed and 0.1 degree in heading (bench_foil_swimming).
     tol
         Convergence tolerance of the coupling iteration on the Newton correction, relative to
         the velocity scales ``chord * Omega`` and ``Omega``.
