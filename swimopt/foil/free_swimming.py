@@ -379,6 +379,17 @@ class FreeSwimRun:
         return 2.0 * math.pi / self.Omega
 
     @property
+    def accuracy(self) -> float:
+        """The coupling's worst accepted correction over the run (dimensionless, relative to
+        the velocity scales): at most ``tol`` when every step converged, at most the loose
+        tolerance 1e-2 where a step was accepted at a kink (``inexact``, counted in
+        ``stats["steps_inexact"]``); a step worse than that raises ``ConvergenceError``
+        instead. ``nan`` for a run without steps."""
+        if self.correction.size < 2:
+            return math.nan
+        return float(np.max(self.correction[1:]))
+
+    @property
     def n_periods(self) -> int:
         """Whole forcing periods in the record."""
         return (self.t.size - 1) // self.steps_per_period

@@ -21,7 +21,7 @@ from swimopt.foil.wake import (
     direct_velocity,
     wake_velocity,
 )
-from swimopt.torque import CosineTorque
+from swimopt.torque import CosineTorque, OpenLoop
 
 DELTA = 0.018  # the default swimmer's core radius (m)
 
@@ -126,3 +126,12 @@ def test_strong_coupling_matches_legacy_on_a_turning_maneuver():
     steps = fast.t.size - 1
     assert fast.stats["full_wake_sums"] < steps - 20  # the held far wake was used
     assert fast.stats["solver_calls"] < 0.95 * legacy.stats["solver_calls"]
+
+
+def test_run_accuracy_is_the_worst_accepted_correction():
+    """FreeSwimRun.accuracy: within tol when no step was flagged, the recorded maximum."""
+    sw = default_swimmer()
+    run = simulate_free(sw, OpenLoop(A=8.1, Omega=2 * math.pi), 0.5, steps_per_period=16)
+    assert run.stats["steps_inexact"] == 0
+    assert 0 < run.accuracy <= run.stats["tol"]
+    assert run.accuracy == float(np.max(run.correction[1:]))
