@@ -31,6 +31,13 @@ The torque is one of
 
 The mean torque is zero (the reaction wheel's speed must be periodic: with a rotor
 model that is the rotor's periodicity, without it an explicit constraint).
+
+With the phase *anchored* the waveform's fundamental is ``a_1 cos(2 pi s)`` with
+``a_1 >= 0`` (its ``sin`` coefficient ``b_1 = 2 int_0^1 tau sin(2 pi s) ds`` is zero): the
+phase of the cosine at which a prescribed slip (12) was identified. A prescribed slip is a
+fixed function of time while the slip of a real swimmer follows its own motion, so without
+the anchor the optimizer can shift the waveform against the slip, a gain the swimmer
+(whose converged gait does not depend on a time shift) cannot have.
 """
 
 from __future__ import annotations
@@ -81,6 +88,7 @@ class Structure:
     rotor_bound: bool
     lost: bool
     homogeneous: bool
+    anchored: bool = False
 
     @property
     def n(self) -> int:
@@ -130,6 +138,14 @@ def torque_expr(S: Structure, U, k: int, s):
         U[i] * ca.cos(2 * ca.pi * (i + 1) * s) + U[S.K + i] * ca.sin(2 * ca.pi * (i + 1) * s)
         for i in range(S.K)
     )
+
+
+def fundamental_rows(N: int) -> tuple[np.ndarray, np.ndarray]:
+    """Rows ``(r_a, r_b)`` with ``a_1 = r_a @ U``, ``b_1 = r_b @ U``: the fundamental's
+    coefficients ``2 int_0^1 tau (cos, sin)(2 pi s) ds`` of a piecewise-constant torque ``U``
+    on ``N`` equal intervals (exact integrals)."""
+    e = 2 * np.pi * np.arange(N + 1) / N
+    return np.diff(np.sin(e)) / np.pi, -np.diff(np.cos(e)) / np.pi
 
 
 def slip_at(s, T, A_y, B_y):
@@ -209,6 +225,10 @@ def transcribe(S: Structure) -> Transcription:
             add((Xk[3] - Xk[1]) / P_["rotor_speed_max"], -1.0, 1.0)
     if S.control == "piecewise" and not S.rotor:
         add(ca.sum1(U) / S.N, 0.0, 0.0)  # zero mean torque (a periodic rotor speed)
+    if S.anchored and S.control == "piecewise":
+        a1, b1 = fundamental_rows(S.N)
+        add(ca.mtimes(ca.DM(b1).T, U) / P_["tau_max"], 0.0, 0.0)
+        add(ca.mtimes(ca.DM(a1).T, U) / P_["tau_max"], 0.0, ca.inf)
     if S.rotor:  # the rotor oscillates about rest relative to the body (fixes its level)
         add(mean_rel, 0.0, 0.0)
     add(DY / T, 0.0, 0.0)  # the displacement along x fixes the rotation symmetry

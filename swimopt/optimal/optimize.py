@@ -42,6 +42,7 @@ class GaitProblem:
     v_target: float | None
     turn_rate: float
     free_period: bool
+    anchor_phase: bool
     rotor_inertia: float | None
     rotor_speed_max: float | None
     stability_margin: float | None
@@ -64,6 +65,7 @@ class GaitProblem:
             rotor_bound=self.rotor_speed_max is not None,
             lost=self.negative_power == "lost",
             homogeneous=self.slip.is_homogeneous,
+            anchored=self.anchor_phase and control != "cosine",
         )
 
     def p(self, T: float | None = None) -> np.ndarray:
@@ -106,7 +108,7 @@ def _problem(params, Omega, tau_max, objective, control, harmonics, **kw) -> Gai
     elif v_target is not None:
         raise InvalidParameterError("v_target", v_target, "None for 'max_speed'")
     turn_rate = check_real("turn_rate", kw["turn_rate"], low=-Omega / 2, high=Omega / 2)
-    for name in ("free_period",):
+    for name in ("free_period", "anchor_phase"):
         if not isinstance(kw[name], bool):
             raise InvalidParameterError(name, kw[name], "True or False")
     I_r = kw["rotor_inertia"]
@@ -135,6 +137,7 @@ def _problem(params, Omega, tau_max, objective, control, harmonics, **kw) -> Gai
         v_target=v_target,
         turn_rate=turn_rate,
         free_period=kw["free_period"],
+        anchor_phase=kw["anchor_phase"],
         rotor_inertia=I_r,
         rotor_speed_max=w_max,
         stability_margin=margin,
@@ -157,6 +160,7 @@ def optimize_gait(
     v_target: float | None = None,
     turn_rate: float = 0.0,
     free_period: bool = False,
+    anchor_phase: bool = False,
     rotor_inertia: float | None = None,
     rotor_speed_max: float | None = None,
     stability_margin: float | None = None,
@@ -194,6 +198,12 @@ def optimize_gait(
         The prescribed mean turning rate [rad/time], ``|r| <= Omega / 2``; 0 swims straight.
     free_period
         Optimize the period too, within ``[T/4, 4T]`` of ``T = 2 pi / Omega``.
+    anchor_phase
+        Pin the phase of the waveform's fundamental to ``cos(Omega t)`` (its ``sin``
+        coefficient zero, its ``cos`` coefficient >= 0): the phase at which a prescribed
+        slip was identified (a surrogate of a swimmer, :func:`swimopt.pipeline.identify_foil`).
+        Without it the optimizer may shift the waveform against the prescribed slip, which
+        the swimmer's own slip would follow (see :mod:`swimopt.optimal._transcription`).
     rotor_inertia
         ``I_r`` > 0 of the reaction wheel (see :mod:`swimopt.optimal._nlp`); ``None``: no
         rotor model (power ``tau omega``).
@@ -233,6 +243,7 @@ def optimize_gait(
         v_target=v_target,
         turn_rate=turn_rate,
         free_period=free_period,
+        anchor_phase=anchor_phase,
         rotor_inertia=rotor_inertia,
         rotor_speed_max=rotor_speed_max,
         stability_margin=stability_margin,
@@ -289,6 +300,7 @@ def cosine_baseline(
         v_target=v_target,
         turn_rate=0.0,
         free_period=free_period,
+        anchor_phase=False,
         rotor_inertia=rotor_inertia,
         rotor_speed_max=rotor_speed_max,
         stability_margin=None,
@@ -433,8 +445,10 @@ def _bounds(pb: GaitProblem, tr):
         lbx[tr.i_u], ubx[tr.i_u] = -pb.tau_max, pb.tau_max
     elif S.control == "cosine":
         lbx[tr.i_u], ubx[tr.i_u] = 0.0, pb.tau_max
-    elif S.homogeneous:  # fix the time shift of the autonomous problem: b_1 = 0
-        lbx[tr.i_u[S.K]] = ubx[tr.i_u[S.K]] = 0.0
+    elif S.homogeneous or S.anchored:  # b_1 = 0: the time shift of the autonomous
+        lbx[tr.i_u[S.K]] = ubx[tr.i_u[S.K]] = 0.0  # problem, or the anchored phase
+        if S.anchored:
+            lbx[tr.i_u[0]] = 0.0  # a_1 >= 0
     return lbx, ubx
 
 
@@ -467,7 +481,11 @@ def _solve_gait(pb: GaitProblem, start) -> Gait:
         p_blunt[PARAMS.index("eps_lost")] *= 100
         w0, _ = _solve(tr.solver, what=what, hint=hint, x0=w0, p=p_blunt, **bounds)
     w, stats = _solve(tr.solver, what=what, hint=hint, x0=w0, p=p, **bounds)
-    return _gait(pb, tr, w, p, stats | {"total_wall_time_s": time.perf_counter() - wall})
+    stats = stats | {
+        "total_wall_time_s": time.perf_counter() - wall,
+        "anchor_phase": pb.anchor_phase,
+    }
+    return _gait(pb, tr, w, p, stats)
 
 
 def _gait(pb: GaitProblem, tr, w: np.ndarray, p: np.ndarray, stats: dict) -> Gait:
