@@ -9,15 +9,21 @@
    torque limits (saved as a netCDF dataset).
 4. The minimum-time and minimum-energy 90 degree turn at mean speed 0.2 (affine slip)
    against the integral law (19)-(20) and the MPC under the same limit, all simulated.
-5. On the foil (panel-method free swimmer, its own surrogate from ``identify_foil``): the
-   surrogate's maximum-speed waveform of peak torque A played open loop on the foil next to
-   the cosine A cos(Omega t) (the identification run itself), and the surrogate's optimal
-   turn replayed on the foil. Reported: the gain the surrogate predicts and the one the
-   foil shows.
+5. On the foil (panel-method free swimmer, its own surrogate from ``identify_foil``, the
+   settings in problems/gait_max_speed.toml and problems/turn_optimal.toml): the
+   surrogate's maximum-speed waveforms of peak torque A (free phase, phase anchored to the
+   identification's cosine, band-limited to 3 harmonics, a one-harmonic waveform of free
+   phase) played open loop on the foil next to the cosine A cos(Omega t) (the
+   identification run itself), each gain predicted and measured; the cosine of the
+   anchored optimum's fundamental amplitude (the amplitude effect alone); and the
+   surrogate's optimal turn on the foil open loop and closed loop (its torque as
+   feedforward plus the integral law about its planned heading) beside the integral law
+   (19)-(20) alone, K_I of both designed on the foil's identified steering response.
 
 Writes runs/optimal_gaits/ (results.json, tradeoff.nc, figures, report.md). Run:
-``python studies/optimal_gaits.py [--quick] [--no-foil]``. The foil part costs minutes
-(quick: 14 + 14 + 20 periods of the foil).
+``python studies/optimal_gaits.py [--quick] [--no-foil] [--parts foil]``. The foil part
+costs about 10 minutes on a quiet machine (6 gait runs of 14-16 periods, a steering
+experiment of 14 and 3 turns of 30 periods).
 """
 
 from __future__ import annotations
@@ -130,77 +136,171 @@ def turns(out: Path, quick: bool) -> dict:
     return res
 
 
-def foil(out: Path, quick: bool) -> dict:
-    from swimopt.foil.free_swimming import default_swimmer, simulate_free
-    from swimopt.pipeline import identify_foil
+GAIT_VARIANTS = {
+    # label: optimize_gait options on the foil's surrogate (its prescribed slip)
+    "free phase": {},
+    "anchored phase": {"anchor_phase": True},
+    "anchored, 3 harmonics": {"anchor_phase": True, "control": "fourier", "harmonics": 3},
+    "free phase, 1 harmonic": {"control": "fourier", "harmonics": 1},
+}
 
-    A, Omega = 8.1, 2 * math.pi
-    periods = 14 if quick else 30
+
+def _foil_setup(quick: bool):
+    from swimopt.app.problems import load_problem
+    from swimopt.foil.free_swimming import default_swimmer
+    from swimopt.pipeline import identify_foil
+    from swimopt.torque import CosineTorque
+
+    s = load_problem(Path(__file__).parents[1] / "problems" / "gait_max_speed.toml").settings
+    A, Omega = s.foil_A, 2 * math.pi
+    periods = s.quick_foil_periods if quick else s.foil_periods
     swimmer = default_swimmer()
-    ident = identify_foil(swimmer, A, Omega, periods=periods, progress=True)
+    ident = identify_foil(swimmer, CosineTorque(A=A, Omega=Omega), periods=periods,
+                          progress=True)  # fmt: skip
+    return swimmer, ident, periods
+
+
+def foil_gait(out: Path, quick: bool, setup) -> dict:
+    """Each variant's waveform (peak A) on the surrogate and on the foil, open loop."""
+    from swimopt.foil.free_swimming import simulate_free
+    from swimopt.optimal._transcription import fundamental_rows
+    from swimopt.pipeline import identify_foil
+    from swimopt.sleigh import simulate
+    from swimopt.torque import CosineTorque
+
+    swimmer, ident, periods = setup
+    A, Omega = ident.A, ident.Omega
+    T = 2 * math.pi / Omega
     P, slip = ident.params, ident.fit.slip
-    g = optimize_gait(P, Omega=Omega, tau_max=A, slip=slip, intervals=32)
-    run = simulate_free(swimmer, g.controller(32), periods * 2 * math.pi / Omega, progress=True)
-    v_cos_foil, v_opt_foil = ident.foil_mean_speed, run.mean_speed(1)
-    res = {
+    v_cos = ident.foil_mean_speed
+    res: dict = {
+        "A": A,
+        "periods": periods,
+        "foil_v_cos": v_cos,
         "surrogate": P.to_dict() | {"A_y": slip.A_y, "B_y": slip.B_y},
-        "predicted_gain": g.gain,
-        "surrogate_v_opt": g.mean_speed,
-        "surrogate_v_cos": g.baseline.mean_speed,
-        "foil_v_cos": v_cos_foil,
-        "foil_v_opt": v_opt_foil,
-        "foil_gain": v_opt_foil / v_cos_foil - 1,
-        "foil_orbit_repeatability": run.orbit_repeatability(),
+        "variants": {},
     }
-    res["fraction_of_prediction"] = res["foil_gain"] / res["predicted_gain"]
-    # the paper's homogeneous surrogate (Sect. 5) from the same foil run: its optimum is the
-    # same +-A square wave up to a time shift, to which the converged foil is indifferent
-    hom = identify_foil(swimmer, A, Omega, periods=periods, slip="none", run=ident.run)
-    g_h = optimize_gait(hom.params, Omega=Omega, tau_max=A, intervals=32)
-    square = bool(np.all(np.abs(np.abs(g_h.controls) / A - 1) < 1e-3))
-    res["homogeneous_surrogate"] = {
-        "params": hom.params.to_dict(),
-        "predicted_gain": g_h.gain,
-        "optimum_is_square_wave": square,
-        "fraction_of_prediction": res["foil_gain"] / g_h.gain if square else None,
-    }
-    (out / "foil_gait.json").write_text(json.dumps(res, indent=2, default=float))
     fig, ax = plt.subplots(figsize=(6, 3.6))
-    for r, label in ((ident.run, "cosine A cos(Omega t)"), (run, "surrogate's max-speed waveform")):
-        pa = r.period_averages()
+    pa = ident.run.period_averages()
+    ax.plot(pa["t_end"], pa["mean_speed"], ".-", label="cosine A cos(Omega t)")
+    for label, opts in GAIT_VARIANTS.items():
+        g = optimize_gait(P, Omega=Omega, tau_max=A, slip=slip, intervals=32, **opts)
+        run = simulate_free(swimmer, g.controller(32), periods * T, progress=True)
+        vals = np.asarray(g.controller(32).values)
+        ra, rb = fundamental_rows(32)
+        gain = run.mean_speed(1) / v_cos - 1
+        res["variants"][label] = {
+            "options": opts, "predicted_gain": g.gain, "surrogate_v": g.mean_speed,
+            "foil_v": run.mean_speed(1), "foil_gain": gain,
+            "fraction_of_prediction": gain / g.gain if g.gain else None,
+            "fundamental_a1": float(ra @ vals), "fundamental_b1": float(rb @ vals),
+            "peak_torque": g.peak_torque, "foil_orbit_repeatability": run.orbit_repeatability(),
+        }  # fmt: skip
+        pa = run.period_averages()
         ax.plot(pa["t_end"], pa["mean_speed"], ".-", label=label)
     ax.set(xlabel="t [s]", ylabel="foil mean speed (18) [m/s]", title="foil, open loop")
     ax.legend(fontsize=8)
     fig.savefig(out / "foil_gait.png", dpi=110)
-    # the optimal turn of the surrogate, replayed on the foil after a cruise
-    v_mean = 0.8 * ident.sleigh_mean_speed
-    try:
-        turn = optimal_turn(P, angle=math.pi / 2, v_mean=v_mean, Omega=Omega, tau_max=A, slip=slip)
-    except Exception as exc:
-        res["turn_error"] = str(exc)
-        return res
-    k0 = 10
-    T = 2 * math.pi / Omega
-    n_after = 10
-    run_t = simulate_free(swimmer, turn.controller(k0 * T), (k0 + n_after) * T, progress=True)
-    pa = run_t.period_averages()
-    h = np.degrees(pa["mean_heading"])
-    res["turn"] = {
-        "v_mean": v_mean,
-        "surrogate_duration_s": turn.duration,
-        "foil_heading_before_deg": float(h[k0 - 1]),
-        "foil_heading_after_deg": float(h[-1]),
-        "foil_heading_change_deg": float(h[-1] - h[k0 - 1]),
-        "target_deg": 90.0,
-        "foil_mean_headings_deg": h.tolist(),
-    }
-    fig, ax = plt.subplots(figsize=(6, 3.6))
-    ax.plot(pa["t_end"], h, ".-", label="foil, optimal turn of the surrogate (open loop)")
-    ax.axvline(k0 * T, color="0.6", lw=0.8)
-    ax.set(xlabel="t [s]", ylabel="mean heading [deg]")
-    ax.legend(fontsize=8)
-    fig.savefig(out / "foil_turn.png", dpi=110)
+    # the amplitude effect alone: the cosine of the anchored optimum's fundamental amplitude
+    a1 = res["variants"]["anchored phase"]["fundamental_a1"]
+    run = simulate_free(swimmer, CosineTorque(A=a1, Omega=Omega), periods * T, progress=True)
+    tr = simulate(P, CosineTorque(A=a1, Omega=Omega), 200 * T, slip=slip, points_per_period=64)
+    res["cosine_at_fundamental"] = {
+        "A": a1, "predicted_gain": tr.mean_speed(1) / ident.sleigh_mean_speed - 1,
+        "foil_gain": run.mean_speed(1) / v_cos - 1,
+    }  # fmt: skip
+    # the paper's homogeneous surrogate (Sect. 5) from the same foil run
+    hom = identify_foil(swimmer, ident.torque, periods=periods, slip_model="none", run=ident.run)
+    g_h = optimize_gait(hom.params, Omega=Omega, tau_max=A, intervals=32)
+    res["homogeneous_surrogate"] = {
+        "params": hom.params.to_dict(), "predicted_gain": g_h.gain,
+        "optimum_is_square_wave": bool(np.all(np.abs(np.abs(g_h.controls) / A - 1) < 1e-3)),
+    }  # fmt: skip
+    (out / "foil_gait.json").write_text(json.dumps(res, indent=2, default=float))
     return res
+
+
+def _foil_turn_laws(turn, P, slip, steering, t0, tf):
+    """The compared laws (all saturated at turn.tau_max) and the integral law's K_I."""
+    from swimopt.controllers import HeadingSchedule, IntegralHeading
+    from swimopt.controllers.design import design_turn
+    from swimopt.controllers.saturation import TorqueLimit
+    from swimopt.optimal.turn_tracking import tracked_turn
+    from swimopt.steering import steering_integral_gain
+
+    sched = HeadingSchedule(times=(0.0, t0), headings=(0.0, turn.angle))
+    lc = design_turn(P, turn.v_mean, sched, Omega=turn.Omega, method="integral", slip=slip,
+                     samples_per_period=turn.samples_per_period).limit_cycle  # fmt: skip
+    K = steering_integral_gain(
+        steering, lc, samples_per_period=turn.samples_per_period, criterion="settling"
+    ).K_I
+    integral = IntegralHeading(lc.torque, K_I=K, schedule=sched,
+                               samples_per_period=turn.samples_per_period)  # fmt: skip
+    laws = {
+        "optimal turn, open loop": turn.controller(t0),
+        "integral law (19)-(20)": TorqueLimit(integral, turn.tau_max, subdivisions=2),
+        "optimal turn + integral law about its plan": tracked_turn(
+            turn, t_start=t0, t_final=tf, K_I=K
+        ),
+    }
+    return laws, K
+
+
+def foil_turn(out: Path, quick: bool, setup) -> dict:
+    """The surrogate's optimal turn on the foil, open and closed loop, beside the integral law."""
+    from swimopt.app.problems import load_problem
+    from swimopt.foil.free_swimming import simulate_free
+    from swimopt.optimal.turn_tracking import settling_time
+    from swimopt.sleigh import simulate
+    from swimopt.steering import identify_steering
+    from swimopt.torque import CosineTorque
+
+    swimmer, ident, _ = setup
+    s = load_problem(Path(__file__).parents[1] / "problems" / "turn_optimal.toml").settings
+    A, Omega = ident.A, ident.Omega
+    T = 2 * math.pi / Omega
+    P, slip = ident.params, ident.fit.slip
+    v_mean = 0.8 * ident.sleigh_mean_speed
+    turn = optimal_turn(P, angle=math.radians(s.angle_deg), v_mean=v_mean, Omega=Omega,
+                        tau_max=A, slip=slip, samples_per_period=s.samples_per_period)  # fmt: skip
+    steering = identify_steering(swimmer, CosineTorque(A=turn.A_c, Omega=Omega),
+                                 offset=s.foil_steering_offset, t_on=8 * T, t_final=14 * T,
+                                 progress=True)  # fmt: skip
+    k0, k1 = s.foil_cruise_periods, s.foil_after_periods
+    t0, tf = k0 * T, (k0 + k1) * T
+    laws, K = _foil_turn_laws(turn, P, slip, steering, t0, tf)
+    res: dict = {
+        "v_mean": v_mean, "tau_max": A, "A_cruise": turn.A_c, "surrogate_duration_s": turn.duration,
+        "K_I": K, "steering": steering.to_dict(), "band_deg": s.band_deg,
+        "t_switch": t0, "t_final": tf, "laws": {},
+    }  # fmt: skip
+    fig, ax = plt.subplots(figsize=(6, 3.6))
+    for label, law in laws.items():
+        run = simulate_free(swimmer, law, tf, progress=True)
+        tr = simulate(P, law, tf, slip=slip, x0=turn.cruise_state, points_per_period=64)
+        kw = {"t_switch": t0, "target": turn.angle, "band_deg": s.band_deg}
+        pa = run.period_averages()
+        res["laws"][label] = {
+            "foil_settling_s": settling_time(run.t, run.theta,
+                                             samples_per_period=run.steps_per_period, **kw),
+            "surrogate_settling_s": settling_time(tr.t, tr.theta,
+                                                  samples_per_period=tr.points_per_period, **kw),
+            "foil_final_mean_heading_deg": float(np.degrees(pa["mean_heading"][-1])),
+            "foil_peak_torque": float(np.max(np.abs(run.tau))),
+        }  # fmt: skip
+        ax.plot(pa["t_end"], np.degrees(pa["mean_heading"]), ".-", label=label)
+    ax.axvline(t0, color="0.6", lw=0.8)
+    ax.axhline(s.angle_deg, color="0.6", lw=0.8)
+    ax.set(xlabel="t [s]", ylabel="foil mean heading [deg]")
+    ax.legend(fontsize=7)
+    fig.savefig(out / "foil_turn.png", dpi=110)
+    (out / "foil_turn.json").write_text(json.dumps(res, indent=2, default=float))
+    return res
+
+
+def foil(out: Path, quick: bool) -> dict:
+    setup = _foil_setup(quick)
+    return {"gait": foil_gait(out, quick, setup), "turn": foil_turn(out, quick, setup)}
 
 
 def report(results: dict) -> str:
@@ -236,21 +336,41 @@ def report(results: dict) -> str:
                 f"{mm['energy']:.3f} | {mm['peak_torque']:.3f} |"
             )
         lines += ["", f"![turn](turn_{obj}.png)", ""]
-    if "foil" in results:
-        f = results["foil"]
-        lines += [
-            f"Foil: max-speed waveform (peak {8.1} N/m) vs the cosine of the same peak: "
-            f"surrogate predicts {f['predicted_gain']:+.1%}, the foil shows {f['foil_gain']:+.1%} "
-            f"({f['fraction_of_prediction']:.0%} of the prediction).",
-            "",
-        ]
-        if "turn" in f:
-            t = f["turn"]
-            lines.append(
-                f"Foil replay of the surrogate's optimal turn: mean heading changed by "
-                f"{t['foil_heading_change_deg']:.1f} deg (target 90).\n"
-            )
+    if "foil" in results and "gait" in results["foil"]:
+        lines += foil_report(results["foil"])
     return "\n".join(lines) + "\n"
+
+
+def foil_report(f: dict) -> list[str]:
+    g, t = f["gait"], f["turn"]
+    lines = [
+        f"### On the foil (its own surrogate, peak torque {g['A']:g} N m/m, "
+        f"{g['periods']} periods from rest)",
+        "",
+        "| waveform on the surrogate | predicted gain | foil gain | foil / predicted |",
+        "|---|---|---|---|",
+    ]
+    for label, r in g["variants"].items():
+        frac = r["fraction_of_prediction"]
+        lines.append(f"| {label} | {r['predicted_gain']:+.1%} | {r['foil_gain']:+.1%} | "
+                     f"{'n/a' if frac is None else f'{frac:.0%}'} |")  # fmt: skip
+    c = g["cosine_at_fundamental"]
+    lines += [
+        "",
+        f"Cosine at the anchored optimum's fundamental amplitude {c['A']:.3f}: surrogate "
+        f"{c['predicted_gain']:+.1%}, foil {c['foil_gain']:+.1%}. Homogeneous surrogate "
+        f"(Sect. 5) predicts {g['homogeneous_surrogate']['predicted_gain']:+.1%}.",
+        "",
+        f"Turn ({t['v_mean']:.4f} m/s, |tau| <= {t['tau_max']:g}, K_I = {t['K_I']:.3f} from the "
+        f"foil's steering response, gain {t['steering']['gain_rad_per_s_per_Nm']:.3f} rad/s/N m):",
+        "",
+        "| law | surrogate settling [s] | foil settling [s] | foil final heading [deg] |",
+        "|---|---|---|---|",
+    ]
+    for label, r in t["laws"].items():
+        lines.append(f"| {label} | {r['surrogate_settling_s']:.2f} | {r['foil_settling_s']:.2f} "
+                     f"| {r['foil_final_mean_heading_deg']:.1f} |")  # fmt: skip
+    return [*lines, "", "![foil gait](foil_gait.png) ![foil turn](foil_turn.png)", ""]
 
 
 PARTS = ("max_speed", "cost_of_transport", "tradeoff", "turns", "foil")

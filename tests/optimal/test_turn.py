@@ -16,8 +16,8 @@ AFFINE = Slip(A_y=0.03, B_y=0.03)
 
 
 @pytest.fixture(scope="module")
-def fastest_turn():
-    return optimal_turn(FIG2, angle=math.pi / 2, v_mean=0.2, Omega=1.0, tau_max=1.0, slip=AFFINE)
+def fastest_turn(fig2_fastest_turn):
+    return fig2_fastest_turn
 
 
 def test_turn_confirmed_by_simulation(fastest_turn):

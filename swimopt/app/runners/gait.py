@@ -38,6 +38,12 @@ class Settings:
         Prescribed mean turning rate (0: straight).
     free_period
         Optimize the period too.
+    anchor_phase
+        Pin the waveform's fundamental to ``cos(Omega t)`` (see :func:`optimize_gait`).
+    foil_A, foil_periods, quick_foil_periods
+        The foil check of ``studies/optimal_gaits.py``: the peak torque (and the cosine's
+        amplitude) on the panel-method foil [N m per metre of span], 0 for none, and the
+        periods of each foil run from rest (full, quick), >= 6.
     rotor_inertia, rotor_speed_max
         Rotor model (0: none) and its relative speed bound (0: none).
     negative_power
@@ -56,6 +62,10 @@ class Settings:
     intervals: int = 32
     turn_rate: float = 0.0
     free_period: bool = False
+    anchor_phase: bool = False
+    foil_A: float = 0.0
+    foil_periods: int = 16
+    quick_foil_periods: int = 14
     rotor_inertia: float = 0.0
     rotor_speed_max: float = 0.0
     negative_power: str = "counts"
@@ -76,8 +86,12 @@ class Settings:
         set_(self, "turn_rate", check_real("turn_rate", self.turn_rate))
         set_(self, "rotor_inertia", check_real("rotor_inertia", self.rotor_inertia, low=0.0))
         set_(self, "rotor_speed_max", check_real("rotor_speed_max", self.rotor_speed_max, low=0.0))
-        if not isinstance(self.free_period, bool):
-            raise InvalidParameterError("free_period", self.free_period, "true or false")
+        for flag in ("free_period", "anchor_phase"):
+            if not isinstance(getattr(self, flag), bool):
+                raise InvalidParameterError(flag, getattr(self, flag), "true or false")
+        set_(self, "foil_A", check_real("foil_A", self.foil_A, low=0.0))
+        for name in ("foil_periods", "quick_foil_periods"):
+            set_(self, name, check_int(name, getattr(self, name), low=6))
         for name in ("tradeoff_tau_max", "tradeoff_v"):
             vals = tuple(
                 check_positive(f"{name}[{i}]", x) for i, x in enumerate(getattr(self, name))
@@ -109,6 +123,7 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) -
         v_target=s.v_target or None,
         turn_rate=s.turn_rate,
         free_period=s.free_period,
+        anchor_phase=s.anchor_phase,
         rotor_inertia=s.rotor_inertia or None,
         rotor_speed_max=s.rotor_speed_max or None,
         negative_power=s.negative_power,

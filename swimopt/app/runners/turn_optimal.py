@@ -42,6 +42,12 @@ class Settings:
         Periods simulated after the switch (full and quick runs), >= 4.
     band_deg
         Settling band [deg], > 0.
+    foil_cruise_periods, foil_after_periods
+        The foil check of ``studies/optimal_gaits.py``: periods of cruise from rest before
+        the turn and periods after it (>= 4 each).
+    foil_steering_offset
+        Torque offset of the foil's steering experiment (:mod:`swimopt.steering`), whose
+        identified response gives ``K_I`` of both foil laws [N m per metre of span], > 0.
     """
 
     angle_deg: float = 90.0
@@ -53,6 +59,9 @@ class Settings:
     after_periods: int = 40
     quick_after_periods: int = 20
     band_deg: float = 2.0
+    foil_cruise_periods: int = 10
+    foil_after_periods: int = 20
+    foil_steering_offset: float = 0.5
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -77,6 +86,13 @@ class Settings:
             check_int("quick_after_periods", self.quick_after_periods, low=4),
         )
         set_(self, "band_deg", check_positive("band_deg", self.band_deg))
+        for name in ("foil_cruise_periods", "foil_after_periods"):
+            set_(self, name, check_int(name, getattr(self, name), low=4))
+        set_(
+            self,
+            "foil_steering_offset",
+            check_positive("foil_steering_offset", self.foil_steering_offset),
+        )
 
 
 def settings_from_table(table: dict, path: str) -> Settings:
