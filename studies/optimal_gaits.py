@@ -166,7 +166,7 @@ def foil_gait(out: Path, quick: bool, setup) -> dict:
     from swimopt.optimal._transcription import fundamental_rows
     from swimopt.pipeline import identify_foil
     from swimopt.sleigh import simulate
-    from swimopt.torque import CosineTorque
+    from swimopt.torque import CosineTorque, OpenLoop
 
     swimmer, ident, periods = setup
     A, Omega = ident.A, ident.Omega
@@ -198,17 +198,19 @@ def foil_gait(out: Path, quick: bool, setup) -> dict:
         }  # fmt: skip
         pa = run.period_averages()
         ax.plot(pa["t_end"], pa["mean_speed"], ".-", label=label)
+        (out / "foil_gait.json").write_text(json.dumps(res, indent=2, default=float))
     ax.set(xlabel="t [s]", ylabel="foil mean speed (18) [m/s]", title="foil, open loop")
     ax.legend(fontsize=8)
     fig.savefig(out / "foil_gait.png", dpi=110)
     # the amplitude effect alone: the cosine of the anchored optimum's fundamental amplitude
     a1 = res["variants"]["anchored phase"]["fundamental_a1"]
-    run = simulate_free(swimmer, CosineTorque(A=a1, Omega=Omega), periods * T, progress=True)
+    run = simulate_free(swimmer, OpenLoop(A=a1, Omega=Omega), periods * T, progress=True)
     tr = simulate(P, CosineTorque(A=a1, Omega=Omega), 200 * T, slip=slip, points_per_period=64)
     res["cosine_at_fundamental"] = {
         "A": a1, "predicted_gain": tr.mean_speed(1) / ident.sleigh_mean_speed - 1,
         "foil_gain": run.mean_speed(1) / v_cos - 1,
     }  # fmt: skip
+    res["reidentified"] = _reidentified(swimmer, ident, run, a1, periods)
     # the paper's homogeneous surrogate (Sect. 5) from the same foil run
     hom = identify_foil(swimmer, ident.torque, periods=periods, slip_model="none", run=ident.run)
     g_h = optimize_gait(hom.params, Omega=Omega, tau_max=A, intervals=32)
@@ -218,6 +220,41 @@ def foil_gait(out: Path, quick: bool, setup) -> dict:
     }  # fmt: skip
     (out / "foil_gait.json").write_text(json.dumps(res, indent=2, default=float))
     return res
+
+
+def _reidentified(swimmer, ident, run_a1, a1: float, periods: int) -> dict:
+    """One step of surrogate-based optimization: refit the surrogate on the foil's records at
+    the cosine and at the cosine of the optimum's fundamental amplitude ``a1`` (one sleigh,
+    (39) stacked over both gaits, each with its own trailing-edge slip), optimize again
+    (anchored, the slip of the ``a1`` record), run the new optimum on the foil."""
+    from swimopt.foil.free_swimming import simulate_free
+    from swimopt.identify import identify_multi_gait
+    from swimopt.pipeline import identify_foil
+    from swimopt.sleigh import simulate
+    from swimopt.torque import CosineTorque
+
+    A, Omega = ident.A, ident.Omega
+    T = 2 * math.pi / Omega
+    second = identify_foil(swimmer, CosineTorque(A=a1, Omega=Omega), periods=periods, run=run_a1)
+    # the paper's row weights: with identify_foil's "speed" weights (2 Omega rows at 1e-3)
+    # the two gaits drive c to its bound (a degenerate fit, measured)
+    mg = identify_multi_gait([ident.limit_cycle, second.limit_cycle], weights="paper")
+    if mg.params is None:
+        return {"status": mg.status}
+    tr = simulate(mg.params, ident.torque, 200 * T, slip=mg.slips[0], points_per_period=64)
+    tr2 = simulate(mg.params, second.torque, 200 * T, slip=mg.slips[1], points_per_period=64)
+    g = optimize_gait(mg.params, Omega=Omega, tau_max=A, slip=mg.slips[1], anchor_phase=True)
+    run = simulate_free(swimmer, g.controller(32), periods * T, progress=True)
+    pred = g.mean_speed / tr.mean_speed(1) - 1
+    gain = run.mean_speed(1) / ident.foil_mean_speed - 1
+    return {
+        "params": mg.params.to_dict(), "gait_residuals": mg.gait_residuals.tolist(),
+        "slips": [sl.to_dict() for sl in mg.slips], "predicted_gain": pred,
+        "surrogate_v_cos": tr.mean_speed(1), "surrogate_v_opt": g.mean_speed,
+        "surrogate_speed_errors": [tr.mean_speed(1) / ident.foil_mean_speed - 1,
+                                   tr2.mean_speed(1) / second.foil_mean_speed - 1],
+        "foil_gain": gain, "fraction_of_prediction": gain / pred,
+    }  # fmt: skip
 
 
 def _foil_turn_laws(turn, P, slip, steering, t0, tf):
@@ -236,14 +273,22 @@ def _foil_turn_laws(turn, P, slip, steering, t0, tf):
     ).K_I
     integral = IntegralHeading(lc.torque, K_I=K, schedule=sched,
                                samples_per_period=turn.samples_per_period)  # fmt: skip
+    n_s = turn.samples_per_period
+    surrogate_K = design_turn(P, turn.v_mean, sched, Omega=turn.Omega, method="integral",
+                              slip=slip, samples_per_period=n_s).gain.K_I  # fmt: skip
+    integral_s = IntegralHeading(lc.torque, K_I=surrogate_K, schedule=sched,
+                                 samples_per_period=turn.samples_per_period)  # fmt: skip
     laws = {
         "optimal turn, open loop": turn.controller(t0),
+        "integral law (19)-(20), K_I of the surrogate": TorqueLimit(
+            integral_s, turn.tau_max, subdivisions=2
+        ),
         "integral law (19)-(20)": TorqueLimit(integral, turn.tau_max, subdivisions=2),
         "optimal turn + integral law about its plan": tracked_turn(
             turn, t_start=t0, t_final=tf, K_I=K
         ),
     }
-    return laws, K
+    return laws, K, surrogate_K
 
 
 def foil_turn(out: Path, quick: bool, setup) -> dict:
@@ -268,10 +313,10 @@ def foil_turn(out: Path, quick: bool, setup) -> dict:
                                  progress=True)  # fmt: skip
     k0, k1 = s.foil_cruise_periods, s.foil_after_periods
     t0, tf = k0 * T, (k0 + k1) * T
-    laws, K = _foil_turn_laws(turn, P, slip, steering, t0, tf)
+    laws, K, K_s = _foil_turn_laws(turn, P, slip, steering, t0, tf)
     res: dict = {
         "v_mean": v_mean, "tau_max": A, "A_cruise": turn.A_c, "surrogate_duration_s": turn.duration,
-        "K_I": K, "steering": steering.to_dict(), "band_deg": s.band_deg,
+        "K_I": K, "K_I_surrogate": K_s, "steering": steering.to_dict(), "band_deg": s.band_deg,
         "t_switch": t0, "t_final": tf, "laws": {},
     }  # fmt: skip
     fig, ax = plt.subplots(figsize=(6, 3.6))
@@ -361,8 +406,19 @@ def foil_report(f: dict) -> list[str]:
         f"{c['predicted_gain']:+.1%}, foil {c['foil_gain']:+.1%}. Homogeneous surrogate "
         f"(Sect. 5) predicts {g['homogeneous_surrogate']['predicted_gain']:+.1%}.",
         "",
+    ]
+    r = g.get("reidentified", {})
+    if "predicted_gain" in r:
+        lines += [
+            f"Re-identified on both foil records (cosine at {g['A']:g} and at {c['A']:.3f}, one "
+            f"sleigh): the anchored optimum predicted {r['predicted_gain']:+.1%}, foil "
+            f"{r['foil_gain']:+.1%} ({r['fraction_of_prediction']:.0%}).",
+            "",
+        ]
+    lines += [
         f"Turn ({t['v_mean']:.4f} m/s, |tau| <= {t['tau_max']:g}, K_I = {t['K_I']:.3f} from the "
-        f"foil's steering response, gain {t['steering']['gain_rad_per_s_per_Nm']:.3f} rad/s/N m):",
+        f"foil's steering response, gain {t['steering']['gain_rad_per_s_per_Nm']:.3f} rad/s/N m, "
+        f"where not marked; the surrogate's own design {t['K_I_surrogate']:.3f}):",
         "",
         "| law | surrogate settling [s] | foil settling [s] | foil final heading [deg] |",
         "|---|---|---|---|",
