@@ -13,7 +13,7 @@ from swimopt.optimal import optimize_gait, simulate_gait
 from swimopt.sleigh import SleighParams, Slip, simulate
 
 FIG2 = SleighParams(m=1, b=1, c=0.5, I=1)
-# a large slip (the free phase gains 4.7 % with one harmonic)
+# a large slip (a free phase gains 2.5 % with one harmonic on 16 intervals)
 SLIP = Slip(A_y=0.1, B_y=0.1)
 T = 2 * math.pi
 
@@ -37,7 +37,7 @@ def _sim_speed(g, slip, periods: int = 2) -> float:
 def test_anchored_waveform_has_the_cosine_phase(control):
     g = optimize_gait(
         FIG2, Omega=1.0, tau_max=1.0, slip=SLIP, anchor_phase=True, control=control,
-        harmonics=3, intervals=16,
+        harmonics=3, intervals=16, compare=False,
     )  # fmt: skip
     a1, b1 = _fundamental(g)
     assert abs(b1) < 1e-6 * abs(a1)
@@ -51,28 +51,41 @@ def test_anchored_waveform_has_the_cosine_phase(control):
 def test_free_phase_exploits_the_prescribed_slip():
     """One harmonic is a cosine of any phase: free, it beats the cosine on the slip model by
     shifting against the slip; anchored it is the cosine (speeds by simulation)."""
-    free = optimize_gait(FIG2, Omega=1.0, tau_max=1.0, slip=SLIP, control="fourier", harmonics=1)
-    anchored = optimize_gait(
-        FIG2, Omega=1.0, tau_max=1.0, slip=SLIP, control="fourier", harmonics=1, anchor_phase=True
+    free = optimize_gait(
+        FIG2,
+        Omega=1.0,
+        tau_max=1.0,
+        slip=SLIP,
+        control="fourier",
+        harmonics=1,
+        compare=False,
+        intervals=16,
     )
-    # the cosine at the limit, replayed by scipy from its orbit
-    assert free.baseline.controls[0] == pytest.approx(1.0)
-    v_cos = simulate_gait(free.baseline, periods=2)["mean_speed"]
+    anchored = optimize_gait(
+        FIG2, Omega=1.0, tau_max=1.0, slip=SLIP, control="fourier", harmonics=1,
+        anchor_phase=True, compare=False, intervals=16,
+    )  # fmt: skip
+    # the best cosine (at the limit), replayed by scipy from its orbit
+    cosine = optimize_gait(FIG2, Omega=1.0, tau_max=1.0, slip=SLIP, control="cosine", intervals=16,
+                           compare=False)  # fmt: skip
+    assert cosine.controls[0] == pytest.approx(1.0)
+    v_cos = simulate_gait(cosine, periods=2)["mean_speed"]
     a1, b1 = _fundamental(free)
-    # a cosine at the limit (bounded at the collocation points: within 1e-3)
-    assert math.hypot(a1, b1) == pytest.approx(1.0, rel=1e-3)
+    # a cosine at the limit (bounded at the mesh and collocation points only: 0.2 % above
+    # between them on 16 intervals)
+    assert math.hypot(a1, b1) == pytest.approx(1.0, rel=5e-3)
     assert abs(b1) > 0.1  # ... shifted in phase
-    assert simulate_gait(free, periods=2)["mean_speed"] > 1.03 * v_cos
+    assert simulate_gait(free, periods=2)["mean_speed"] > 1.02 * v_cos  # measured +2.5 %
     assert simulate_gait(anchored, periods=2)["mean_speed"] == pytest.approx(v_cos, rel=1e-6)
 
 
 def test_anchor_is_a_gauge_on_the_homogeneous_sleigh():
     """Without slip the sleigh is autonomous: the anchor only fixes the time shift."""
-    free = optimize_gait(FIG2, Omega=1.0, tau_max=1.0)
-    anchored = optimize_gait(FIG2, Omega=1.0, tau_max=1.0, anchor_phase=True)
+    free = optimize_gait(FIG2, Omega=1.0, tau_max=1.0, compare=False)
+    anchored = optimize_gait(FIG2, Omega=1.0, tau_max=1.0, anchor_phase=True, compare=False)
     assert _sim_speed(anchored, None) == pytest.approx(_sim_speed(free, None), rel=1e-6)
 
 
 def test_anchor_phase_is_validated():
     with pytest.raises(InvalidParameterError, match="anchor_phase"):
-        optimize_gait(FIG2, Omega=1.0, tau_max=1.0, anchor_phase="yes")
+        optimize_gait(FIG2, Omega=1.0, tau_max=1.0, anchor_phase="yes", compare=False)
