@@ -449,7 +449,10 @@ def main(quick: bool = False, with_foil: bool = True, parts: tuple[str, ...] = P
     for part in parts:
         if part == "foil" and not with_foil:
             continue
-        results[part] = run[part]()
+        value = run[part]()
+        # re-read before writing: another run of other parts may have written meanwhile
+        results = (json.loads(path.read_text()) if path.exists() else {}) | {"quick": quick}
+        results[part] = value
         path.write_text(json.dumps(results, indent=2, default=float))
         plt.close("all")
     if all(k in results for k in PARTS[:4]):
