@@ -7,6 +7,9 @@
 * :func:`tradeoff_curves` -> :class:`TradeOff`: cost of transport against speed.
 * :func:`optimal_turn` -> :class:`OptimalTurn`: the fastest or cheapest change of mean
   heading; :func:`compare_turn` simulates it beside the integral law and the MPC.
+* :func:`tracked_turn`: the optimal turn closed loop on another plant (the foil): its
+  torque as feedforward plus the integral law (19) on the error about its planned heading;
+  :func:`settling_time` of any record.
 """
 
 from .gait import Gait, PlayedWaveform
@@ -14,10 +17,12 @@ from .optimize import cosine_baseline, optimize_gait, simulate_gait
 from .pareto import TradeOff, tradeoff_curves
 from .turn import OptimalTurn, TurnPlayer, optimal_turn
 from .turn_comparison import TurnComparison, compare_turn
+from .turn_tracking import PlanFeedback, settling_time, tracked_turn
 
 __all__ = [
     "Gait",
     "OptimalTurn",
+    "PlanFeedback",
     "PlayedWaveform",
     "TradeOff",
     "TurnComparison",
@@ -26,6 +31,8 @@ __all__ = [
     "cosine_baseline",
     "optimal_turn",
     "optimize_gait",
+    "settling_time",
     "simulate_gait",
+    "tracked_turn",
     "tradeoff_curves",
 ]
