@@ -20,6 +20,17 @@
    feedforward plus the integral law about its planned heading) beside the integral law
    (19)-(20) alone, K_I of both designed on the foil's identified steering response.
 
+Measured on the foil (``--quick``, 14 periods, cosine 8.1 N m/m: 0.13604 m/s). Max speed,
+predicted / foil gain: free phase +109.1% / +41.1% (38%): the optimizer shifts the square
+wave against the prescribed slip, which the foil's slip (caused by its own motion) would
+follow; a one-harmonic waveform of free phase (a shifted cosine) +37.8% / +0.3%; anchored
+phase +45.1% / +42.0% (93%); anchored, 3 harmonics +24.6% / +20.8% (85%); re-identified on
+the cosine and on the cosine of the optimum's fundamental (10.313) +43.8% / +42.0% (96%);
+that cosine alone +44.0% / +37.1%. Turn (90 deg at 0.109 m/s, |tau| <= 8.1), settling to
+2 deg on the foil: the optimal turn open loop never (27.5 deg); the integral law with the
+surrogate's K_I = 0.175 never (68.7 deg at 20 s); with K_I = 1.203 from the foil's steering
+response 13.19 s; the optimal turn plus the same integral law about its plan 10.84 s.
+
 Writes runs/optimal_gaits/ (results.json, tradeoff.nc, figures, report.md). Run:
 ``python studies/optimal_gaits.py [--quick] [--no-foil] [--parts foil]``. The foil part
 costs about 10 minutes on a quiet machine (6 gait runs of 14-16 periods, a steering
