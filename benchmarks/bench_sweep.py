@@ -2,56 +2,111 @@
 processes against the same sweep on 1 worker process.
 
 Baseline: the 1-worker LocalCluster, the same tasks, the same store, in the same process (what
-a user has without a second worker). Each cluster is started and warmed (swimopt imported on
-every worker) before the clock starts; each sweep writes a fresh store. Acceptance (issue 13):
-2 workers in at most 0.6 of the 1-worker time on a 2-core machine. Nine equal points on two
-workers take at least 5 of 9 point-times (0.56), so the acceptance leaves ~7% for overheads
-and an unquiet machine. Run: ``python benchmarks/bench_sweep.py``
+a user has without a second worker). Timed the same way in both runs: the cluster is started
+(:func:`swimopt.app.sweeps.local_cluster`) and its workers warmed
+(:func:`swimopt.app.sweeps.warm_workers`: the imports a point needs) BEFORE the clock starts;
+the clock covers :func:`~swimopt.app.sweeps.run_sweep` on a fresh store: submitting, computing,
+committing every point and the final merge. Both excluded costs are printed.
+
+Acceptance (issue 13): 2 workers in at most 0.6 of the 1-worker time on a 2-core machine. Nine
+points on two workers take at least the longest-processing-time schedule of the measured point
+times (about 5/9 = 0.556 of their sum for equal points); the benchmark prints that bound and
+where the rest goes: the delay until the first point starts, the idle time of each worker
+between points, and the tail after the last point (commits and the merge). Run:
+``python benchmarks/bench_sweep.py [--repeats N]``
 """
 
 from __future__ import annotations
 
 import argparse
+import heapq
 import os
 import tempfile
 import time
 from pathlib import Path
 
-from distributed import Client, LocalCluster
+import numpy as np
 
-from swimopt.app.sweeps import load_sweep, run_sweep
+from swimopt.app.sweeps import load_sweep, local_cluster, run_sweep, warm_workers
 
 PROBLEM = Path(__file__).resolve().parent.parent / "problems" / "foil_sweep.toml"
 
 
-def _warm() -> int:
-    import swimopt.app.runners.foil_identify
-    import swimopt.pipeline  # noqa: F401
+def lpt_makespan(times, n_workers: int) -> float:
+    """The makespan of the longest-processing-time-first schedule of ``times``."""
+    loads = [0.0] * n_workers
+    for t in sorted(times, reverse=True):
+        heapq.heappush(loads, heapq.heappop(loads) + t)
+    return max(loads)
 
-    return os.getpid()
 
-
-def timed_sweep(spec, n_workers: int) -> float:
-    with LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
-                      dashboard_address=None) as cluster, Client(cluster) as client:  # fmt: skip
-        client.run(_warm)
+def timed_sweep(spec, n_workers: int) -> dict:
+    """One sweep on a fresh, warmed LocalCluster: its wall time and overhead breakdown."""
+    t0 = time.perf_counter()
+    with local_cluster(n_workers) as client:
+        t_cluster = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        warm = warm_workers(client, spec)
+        t_warm = time.perf_counter() - t0
         with tempfile.TemporaryDirectory() as d:
+            clock0 = time.time()
             start = time.perf_counter()
             result = run_sweep(spec, Path(d) / "store", client=client, progress=False)
             wall = time.perf_counter() - start
         assert result.stats["n_ok"] == spec.n_points, result.stats
-    return wall
+    ds = result.dataset
+    began = ds["started"].values.ravel() - clock0
+    compute = ds["wall_time_s"].values.ravel()
+    ended = began + compute
+    workers = ds["worker"].values.ravel()
+    idle = {}
+    for w in sorted(set(workers)):
+        mine = workers == w
+        # from the clock's start to the last point's end, minus computing
+        idle[w] = float(ended[mine].max() - compute[mine].sum())
+    return {
+        "wall": wall,
+        "cluster_start": t_cluster,
+        "warm": t_warm,
+        "warm_per_worker": sorted(warm.values()),
+        "compute": compute,
+        "first_start": float(began.min()),
+        "idle": idle,
+        "last_end": float(ended.max()),
+        "tail": wall - float(ended.max()),
+        "lpt": lpt_makespan(compute, n_workers),
+    }
+
+
+def report(label: str, r: dict) -> None:
+    c = r["compute"]
+    print(f"  {label}: {r['wall']:7.1f} s  (excluded: cluster start {r['cluster_start']:.1f} s,"
+          f" warm-up {r['warm']:.1f} s)")  # fmt: skip
+    print(f"    point compute: sum {c.sum():.1f} s, min {c.min():.2f}, median {np.median(c):.2f},"
+          f" max {c.max():.2f} s; per point {np.array2string(c, precision=2)}")  # fmt: skip
+    idle = ", ".join(f"{v:.2f}" for v in r["idle"].values())
+    print(f"    first point starts at {r['first_start']:.2f} s; worker idle (s) {idle}; last "
+          f"point ends at {r['last_end']:.1f} s; tail (commits, merge) {r['tail']:.2f} s; LPT "
+          f"bound of these point times {r['lpt']:.1f} s")  # fmt: skip
 
 
 def main() -> None:
-    argparse.ArgumentParser(description=__doc__.split("\n")[0]).parse_args()
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--repeats", type=int, default=1, help="pairs of runs (the best is kept)")
+    args = ap.parse_args()
     spec = load_sweep(PROBLEM, quick=True)
     print(f"quick foil sweep, {spec.n_points} points ({' x '.join(map(str, spec.shape))})")
-    t2 = timed_sweep(spec, 2)
-    print(f"  2 workers: {t2:8.1f} s", flush=True)
-    t1 = timed_sweep(spec, 1)
-    print(f"  1 worker : {t1:8.1f} s (baseline)")
-    print(f"  ratio 2/1: {t2 / t1:8.3f} (acceptance <= 0.6; ideal for 9 equal points 5/9 = 0.556)")
+    ratios = []
+    for _ in range(args.repeats):
+        r2 = timed_sweep(spec, 2)
+        report("2 workers", r2)
+        r1 = timed_sweep(spec, 1)
+        report("1 worker (baseline)", r1)
+        ratios.append(r2["wall"] / r1["wall"])
+        bound = lpt_makespan(r1["compute"], 2) / r1["wall"]
+        print(f"  ratio 2/1: {ratios[-1]:.3f} (acceptance <= 0.6; the LPT bound of the 1-worker "
+              f"point times on 2 workers: {bound:.3f})", flush=True)  # fmt: skip
+    print(f"  best ratio of {args.repeats}: {min(ratios):.3f}")
     print(f"  load average at the end: {os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs")
 
 

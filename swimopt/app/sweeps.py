@@ -85,10 +85,12 @@ __all__ = [
     "SweepResult",
     "SweepSpec",
     "load_sweep",
+    "local_cluster",
     "open_sweep",
     "run_point",
     "run_sweep",
     "sweep_spec",
+    "warm_workers",
 ]
 
 KIND = "sweep"
@@ -387,6 +389,7 @@ def _execute(point: PointFunction, problem: Problem, quick: bool, index: int) ->
         worker = get_worker().address
     except ValueError:  # not on a Dask worker (called directly)
         worker = "local"
+    started = time.time()  # wall clock: comparable between processes on one machine
     start = time.perf_counter()
     with threadpool_limits(limits=1, user_api="blas"):
         values = point(problem, quick=quick)
@@ -396,6 +399,7 @@ def _execute(point: PointFunction, problem: Problem, quick: bool, index: int) ->
         "attempt": uuid.uuid4().hex,
         "worker": worker,
         "pid": os.getpid(),
+        "started": started,
         "wall_time_s": time.perf_counter() - start,
     }
 
@@ -421,7 +425,7 @@ def _commit(out_dir: Path, record: dict) -> bool:
         return False
     data = {k: (dims, arr) for k, (dims, arr) in record.get("values", {}).items()}
     attrs = {k: record[k] for k in ("index", "status", "error", "attempt", "worker", "pid",
-                                     "wall_time_s")}  # fmt: skip
+                                     "started", "wall_time_s")}  # fmt: skip
     fd, tmp = tempfile.mkstemp(prefix=f".p{index:06d}.", suffix=".tmp", dir=final.parent)
     os.close(fd)
     try:
@@ -500,7 +504,8 @@ def open_sweep(out_dir: str | Path) -> xr.Dataset:
 
     Works on a finished or a partial sweep: missing points are NaN with ``status =
     "missing"``. Variables ``status`` ("ok", "failed", "missing"), ``error`` (the failed
-    point's message), ``attempt``, ``worker`` and ``wall_time_s`` are per point.
+    point's message), ``attempt``, ``worker``, ``started`` (the Unix time its computation
+    started on the worker) and ``wall_time_s`` (its computation's duration) are per point.
     """
     out_dir = Path(out_dir)
     mf = out_dir / "sweep.json"
@@ -513,6 +518,7 @@ def open_sweep(out_dir: str | Path) -> xr.Dataset:
     meta = {k: np.full(shape, "" if k != "status" else "missing", dtype=object)
             for k in ("status", "error", "attempt", "worker")}  # fmt: skip
     wall = np.full(shape, np.nan)
+    started = np.full(shape, np.nan)
     # keyed like xarray's data_vars (Hashable; the names are str in our netCDF files)
     variables: dict[Hashable, tuple[tuple[Hashable, ...], np.ndarray]] = {}
     for f in sorted((out_dir / "points").glob("p*.nc")):
@@ -522,6 +528,7 @@ def open_sweep(out_dir: str | Path) -> xr.Dataset:
         for k in meta:
             meta[k][ijk] = str(p.attrs.get(k, ""))
         wall[ijk] = float(p.attrs.get("wall_time_s", np.nan))
+        started[ijk] = float(p.attrs.get("started", np.nan))
         for name, da in p.data_vars.items():
             if name not in variables:
                 fill = "" if da.dtype.kind in "OUS" else np.nan
@@ -537,6 +544,7 @@ def open_sweep(out_dir: str | Path) -> xr.Dataset:
     data: dict[Hashable, tuple[tuple[Hashable, ...], np.ndarray]]
     data = {k: (dims, v) for k, v in meta.items()}
     data["wall_time_s"] = (dims, wall)
+    data["started"] = (dims, started)
     data.update(variables)
     coords = {a["name"]: (a["name"], np.asarray(a["values"]), {"key": a["key"]}) for a in axes}
     attrs = {k: manifest[k] for k in ("name", "fingerprint", "base", "point_function")}
@@ -575,8 +583,9 @@ class SweepResult:
 
         ds = self.dataset
         # str(): xarray types the names Hashable; ours are str already
-        names = [str(k) for k, v in ds.data_vars.items() if v.dims == tuple(a.name for a in
-                 self.spec.axes) and v.dtype.kind == "f" and k != "wall_time_s"]  # fmt: skip
+        grid_dims = tuple(a.name for a in self.spec.axes)
+        names = [str(k) for k, v in ds.data_vars.items() if v.dims == grid_dims
+                 and v.dtype.kind == "f" and k not in ("wall_time_s", "started")]  # fmt: skip
         variable = variable or (names[0] if names else "wall_time_s")
         if variable not in ds:
             raise InvalidParameterError(
@@ -620,8 +629,18 @@ def _connect(client, scheduler: str | None, n_workers: int | None) -> Iterator[C
         with Client(scheduler) as c:
             yield c
         return
+    with local_cluster(n_workers) as c:
+        yield c
+
+
+@contextlib.contextmanager
+def local_cluster(n_workers: int | None = None) -> Iterator[Client]:
+    """A client of a :class:`distributed.LocalCluster` made for sweeps, closed on exit.
+
+    ``n_workers`` processes (default: the number of CPUs) of one thread each: the points hold
+    the GIL (numpy on small arrays, CasADi).
+    """
     n = check_int("n_workers", n_workers or os.cpu_count() or 1, low=1, high=512)
-    # processes of one thread: the points hold the GIL (numpy on small arrays, CasADi)
     with LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
                       dashboard_address=None) as cluster, Client(cluster) as c:  # fmt: skip
         yield c
@@ -630,7 +649,8 @@ def _connect(client, scheduler: str | None, n_workers: int | None) -> Iterator[C
 def _failure(index: int, exc: BaseException | None) -> dict:
     text = f"{type(exc).__name__}: {exc}" if exc is not None else "unknown error"
     return {"index": index, "status": "failed", "error": text, "attempt": "", "worker": "",
-            "pid": -1, "wall_time_s": float("nan"), "values": {}}  # fmt: skip
+            "pid": -1, "started": float("nan"), "wall_time_s": float("nan"),
+            "values": {}}  # fmt: skip
 
 
 def run_sweep(
@@ -708,25 +728,74 @@ def run_sweep(
     return result
 
 
+def _warm_worker(kind: str) -> float:
+    """On a worker: import the kind's runner and run its ``sweep_warm()``; the seconds taken."""
+    start = time.perf_counter()
+    runner = runner_for(kind)
+    if hasattr(runner, "sweep_warm"):
+        runner.sweep_warm()
+    return time.perf_counter() - start
+
+
+def warm_workers(client: Client, spec: SweepSpec) -> dict[str, float]:
+    """Prepare every worker of ``client`` for the points of ``spec``: import the base kind's
+    runner and what its points load lazily (its ``sweep_warm()``), on all workers at once.
+
+    :func:`run_sweep` calls it before submitting the points, so that no point's time includes
+    the imports. Returns the seconds each worker took (by address); a worker that failed is
+    left out (its first point then pays the imports).
+    """
+    if not isinstance(spec, SweepSpec):
+        raise InvalidParameterError("spec", spec, "a SweepSpec (load_sweep, sweep_spec)")
+    times = client.run(_warm_worker, spec.base.kind, on_error="return")
+    return {str(k): float(v) for k, v in times.items() if isinstance(v, float)}
+
+
+def _order(spec: SweepSpec, todo: Sequence[int]) -> list[int]:
+    """The order of submission: by the base kind's cost estimate ``sweep_cost(problem,
+    quick)``, longest first, if it has one (the last points to start are then short ones and
+    the workers finish together), else the grid's order."""
+    runner = runner_for(spec.base.kind)
+    if not hasattr(runner, "sweep_cost"):
+        return list(todo)
+    cost = {i: float(runner.sweep_cost(spec.problems[i], quick=spec.quick)) for i in todo}
+    return sorted(todo, key=lambda i: (-cost[i], i))
+
+
+def _slots(c: Client) -> int:
+    """Points to keep in flight: one per worker thread (at least one)."""
+    return max(1, sum(c.nthreads().values()))
+
+
 def _drive(c: Client, spec, point, todo, out_dir: Path, token: str, counts: dict, bar) -> None:
-    """Submit the points, commit them as they complete (as_completed), cancel leftovers."""
-    futures = [
-        c.submit(
-            _execute,
-            point,
-            spec.problems[i],
-            spec.quick,
-            i,
-            key=f"swimopt-sweep-{token}-{i}",
-            retries=spec.retries,
-        )
-        for i in todo
-    ]
-    index_of = {f.key: i for f, i in zip(futures, todo, strict=True)}
+    """Hand out the points, commit them as they complete (as_completed), cancel leftovers.
+
+    A point is submitted only when a worker thread is free (one in flight per thread of the
+    cluster, counted again at every completion: workers may come and go): a scheduler given
+    all points at once may queue a second point on a busy worker (Dask's default
+    ``worker-saturation`` 1.1 does on one-thread workers) while another worker idles.
+    """
+    warm_workers(c, spec)
+    queue = _order(spec, todo)[::-1]  # pop() from the end
+    index_of: dict = {}
+    submitted: list = []
+    ac = as_completed(loop=c.loop)
+
+    def submit_more() -> None:
+        while queue and len(index_of) < _slots(c):
+            i = queue.pop()
+            fut = c.submit(_execute, point, spec.problems[i], spec.quick, i,
+                           key=f"swimopt-sweep-{token}-{i}", retries=spec.retries)  # fmt: skip
+            index_of[fut.key] = i
+            submitted.append(fut)
+            ac.add(fut)
+
     failed = 0
     try:
-        for fut in as_completed(futures):
-            i = index_of[fut.key]
+        submit_more()
+        for fut in ac:
+            i = index_of.pop(fut.key)
+            submit_more()  # before the commit: the freed worker starts at once
             if fut.status == "cancelled":  # the cluster went away: leave it for a resume
                 continue
             if fut.status == "error":
@@ -746,7 +815,8 @@ def _drive(c: Client, spec, point, todo, out_dir: Path, token: str, counts: dict
             bar.update(1)
             bar.set_postfix(failed=failed, refresh=False)
     finally:
-        c.cancel([f for f in futures if not f.done()])
+        queue.clear()
+        c.cancel([f for f in submitted if not f.done()])
 
 
 # ---------------------------------------------------------------------------------------------
@@ -842,7 +912,7 @@ def sweep_output(result: SweepResult, out_dir: Path) -> RunOutput:
     runner = runner_for(result.spec.base.kind)
     figures, md = {}, ""
     if hasattr(runner, "sweep_report"):
-        figures, md = runner.sweep_report(result.dataset, out_dir)
+        figures, md = runner.sweep_report(result.dataset, out_dir, spec=result.spec)
     s = result.stats
     head = (
         f"### Sweep {result.spec.name} ({'quick' if result.spec.quick else 'full'})\n\n"

@@ -28,9 +28,11 @@ Metrics, from the per-period averages (windows ``[kT, (k+1)T]``), per sleigh:
 
 from __future__ import annotations
 
+import itertools
 import json
 import math
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -216,6 +218,36 @@ class RobustnessResult:
         )
         return fig
 
+    @classmethod
+    def merge(cls, parts: Sequence[RobustnessResult]) -> RobustnessResult:
+        """One result of the chunks of one draw (:func:`turn_robustness` with
+        ``sleigh_range``), in any order: their ranges must tile ``0 .. stop`` exactly once and
+        the draw, the maneuver and the designs must be the same."""
+        if not parts or not all(isinstance(p, RobustnessResult) for p in parts):
+            raise InvalidParameterError("parts", parts, "a non-empty list of RobustnessResult")
+        parts = sorted(parts, key=lambda p: p.settings["sleigh_range"][0])
+        ranges = [tuple(p.settings["sleigh_range"]) for p in parts]
+        if ranges[0][0] != 0 or any(a[1] != b[0] for a, b in itertools.pairwise(ranges)):
+            raise InvalidParameterError("parts", ranges, "chunks tiling 0 .. stop once each")
+        head = {k: v for k, v in parts[0].settings.items() if k != "sleigh_range"}
+        for p in parts[1:]:
+            same = {k: v for k, v in p.settings.items() if k != "sleigh_range"}
+            if p.nominal != parts[0].nominal or json.dumps(same, sort_keys=True) != json.dumps(
+                head, sort_keys=True
+            ):
+                raise InvalidParameterError("parts", p.settings, f"the settings of {head}")
+        metrics = {
+            ctrl: {m: np.concatenate([p.metrics[ctrl][m] for p in parts]) for m in METRICS}
+            for ctrl in parts[0].metrics
+        }
+        stats: dict = {"n": ranges[-1][1], "chunks": len(parts)}
+        for key in ("integral_wall_s", "mpc_wall_s", "integral_n", "mpc_n"):
+            if key in parts[0].stats:
+                stats[key] = sum(p.stats.get(key, 0) for p in parts)
+        settings = head | {"sleigh_range": [0, ranges[-1][1]]}
+        samples = np.concatenate([p.samples for p in parts])
+        return cls(parts[0].nominal, samples, metrics, settings, stats)
+
     def to_dict(self) -> dict:
         return {
             "nominal": self.nominal.to_dict(),
@@ -269,7 +301,8 @@ def _integral_runs(sleighs, law, slip, t_final, metric_args, steps_per_period, p
     return turn_metrics_batch(t_end, res.mean_heading, res.mean_speed, **metric_args), res
 
 
-def _mpc_runs(sleighs, mpc, slip, t_final, metric_args, checkpoint, progress):
+def _mpc_runs(sleighs, mpc, slip, t_final, metric_args, checkpoint, progress, first=0):
+    """MPC on each sleigh (``first`` is the index of ``sleighs[0]`` in the draw)."""
     done: dict[int, dict] = {}
     if checkpoint is not None:
         checkpoint = Path(checkpoint)
@@ -277,7 +310,8 @@ def _mpc_runs(sleighs, mpc, slip, t_final, metric_args, checkpoint, progress):
             for line in checkpoint.read_text().splitlines():
                 row = json.loads(line)
                 done[row["index"]] = row
-    for i, p in enumerate(tqdm(sleighs, desc="MPC runs", disable=not progress, unit="sleigh")):
+    bar = tqdm(sleighs, desc="MPC runs", disable=not progress, unit="sleigh")
+    for i, p in enumerate(bar, start=first):
         if i in done:
             if not np.allclose(done[i]["params"], [p.m, p.b, p.c, p.I], rtol=1e-12):
                 raise InvalidParameterError(
@@ -292,7 +326,8 @@ def _mpc_runs(sleighs, mpc, slip, t_final, metric_args, checkpoint, progress):
         if checkpoint is not None:
             with checkpoint.open("a") as fh:
                 fh.write(json.dumps(row) + "\n")
-    return {k: np.array([done[i][k] for i in range(len(sleighs))]) for k in METRICS}
+    index = range(first, first + len(sleighs))
+    return {k: np.array([done[i][k] for i in index], dtype=float) for k in METRICS}
 
 
 def _run_controllers(
@@ -312,9 +347,13 @@ def _run_controllers(
     checkpoint,
     progress,
 ):
-    """Design each controller on ``nominal`` and run it; records the design in
-    ``settings`` (a dict owned by the caller, before the result is frozen)."""
-    n = len(sleighs)
+    """Design each controller on ``nominal`` and run it on ``sleighs[start:stop]`` (MPC on
+    those below ``n_mpc``); records the design in ``settings`` (a dict owned by the caller,
+    before the result is frozen)."""
+    start, stop = settings["sleigh_range"]
+    n = stop - start
+    mine = sleighs[start:stop]
+    mpc_stop = max(start, min(stop, n_mpc))
     metrics, stats = {}, {"n": n}
     if "integral" in controllers:
         law = design_turn(
@@ -323,7 +362,7 @@ def _run_controllers(
         settings |= {"A": law.A, "K_I": law.K_I, "samples_per_period": law.samples_per_period}
         wall = time.perf_counter()
         metrics["integral"], batch = _integral_runs(
-            sleighs, law, slip, t_final, metric_args, steps_per_period, progress
+            mine, law, slip, t_final, metric_args, steps_per_period, progress
         )
         stats |= {
             "integral_n": n,
@@ -337,10 +376,21 @@ def _run_controllers(
         settings["mpc"] = mpc.settings()
         wall = time.perf_counter()
         metrics["mpc"] = _mpc_runs(
-            sleighs[:n_mpc], mpc, slip, t_final, metric_args, checkpoint, progress
-        )
-        stats |= {"mpc_n": n_mpc, "mpc_wall_s": time.perf_counter() - wall}
+            sleighs[start:mpc_stop], mpc, slip, t_final, metric_args, checkpoint, progress,
+            first=start,
+        )  # fmt: skip
+        stats |= {"mpc_n": mpc_stop - start, "mpc_wall_s": time.perf_counter() - wall}
     return metrics, stats
+
+
+def _check_range(sleigh_range, n: int) -> tuple[int, int]:
+    if sleigh_range is None:
+        return 0, n
+    if isinstance(sleigh_range, str) or len(sleigh_range) != 2:
+        raise InvalidParameterError("sleigh_range", sleigh_range, "None or (start, stop)")
+    start = check_int("sleigh_range[0]", sleigh_range[0], low=0, high=n - 1)
+    stop = check_int("sleigh_range[1]", sleigh_range[1], low=start + 1, high=n)
+    return start, stop
 
 
 def _check_controllers(controllers, n_mpc, n: int, mpc_options) -> int:
@@ -370,6 +420,7 @@ def turn_robustness(
     mpc_options: dict | None = None,
     steps_per_period: int | None = None,
     checkpoint: str | Path | None = None,
+    sleigh_range: tuple[int, int] | None = None,
     progress: bool = False,
 ) -> RobustnessResult:
     """Design the turn on ``nominal``; run it on ``n`` sleighs drawn around it.
@@ -406,6 +457,11 @@ def turn_robustness(
         Steps of the batch simulator (default: one per sample of the integral law).
     checkpoint
         A file collecting finished MPC runs; a rerun with the same draw skips them.
+    sleigh_range
+        ``(start, stop)``, ``0 <= start < stop <= n``: run only the sleighs ``start`` to
+        ``stop - 1`` of the draw of ``n`` (MPC on those below ``n_mpc``), a chunk of a Monte
+        Carlo spread over tasks (:meth:`RobustnessResult.merge` joins the chunks). Default:
+        all ``n``.
     progress
         Show progress bars.
 
@@ -433,6 +489,7 @@ def turn_robustness(
     n = check_int("n", n, low=1)
     n_mpc = _check_controllers(controllers, n_mpc, n, mpc_options)
     band_deg = check_positive("band_deg", band_deg)
+    start, stop = _check_range(sleigh_range, n)
     sleighs = draw_sleighs(nominal, n, spread=spread, seed=seed)
     # every run covers the same whole periods, so the final windows are the same
     t_final = (2.0 * math.pi / Omega) * math.ceil(t_final * Omega / (2.0 * math.pi) - 1e-9)
@@ -450,25 +507,15 @@ def turn_robustness(
         "slip": slip.to_dict(),
         "spread": spread,
         "seed": seed,
+        "n": n,
+        "n_mpc": n_mpc if "mpc" in controllers else 0,
+        "sleigh_range": [start, stop],
     }
-    metrics, stats = _run_controllers(
-        nominal,
-        v_ref,
-        Omega,
-        headings,
-        slip,
-        sleighs,
-        controllers,
-        n_mpc,
-        settings,
-        metric_args,
-        t_final,
-        mpc_options,
-        steps_per_period,
-        checkpoint,
-        progress,
-    )
-    samples = np.array([[p.m, p.b, p.c, p.I] for p in sleighs])
+    metrics, stats = _run_controllers(nominal, v_ref, Omega, headings, slip, sleighs,
+                                      controllers, n_mpc, settings, metric_args, t_final,
+                                      mpc_options, steps_per_period, checkpoint,
+                                      progress)  # fmt: skip
+    samples = np.array([[p.m, p.b, p.c, p.I] for p in sleighs[start:stop]])
     return RobustnessResult(
         nominal=nominal, samples=samples, metrics=metrics, settings=settings, stats=stats
     )

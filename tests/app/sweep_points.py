@@ -87,3 +87,10 @@ def read_log(log):
                     (parts[0], parts[1], int(parts[2]), float(parts[3]), float(parts[4]), tag)
                 )
     return rows
+
+
+def uneven_point(problem, *, quick=False, at=(0.5, 0.8), slow=4.0, fast=0.3):
+    """A point that sleeps ``slow`` seconds at ``(A, Omega) == at`` and ``fast`` elsewhere."""
+    here = (problem.forcing.A, problem.forcing.Omega) == tuple(at)
+    time.sleep(slow if here else fast)
+    return {"A": problem.forcing.A, "pid": float(os.getpid())}

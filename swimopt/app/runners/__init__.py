@@ -28,6 +28,7 @@ KINDS: dict[str, str] = {
     "turn_optimal": "swimopt.app.runners.turn_optimal",
     "monte_carlo_turn": "swimopt.app.runners.monte_carlo_turn",
     "foil_identify": "swimopt.app.runners.foil_identify",
+    "multi_gait": "swimopt.app.runners.multi_gait",
     "sweep": "swimopt.app.sweeps",
 }
 

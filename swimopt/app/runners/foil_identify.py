@@ -115,6 +115,14 @@ def point_values(ident) -> dict:
     }  # fmt: skip
 
 
+def sweep_warm() -> None:
+    """Import what a point loads lazily (the pipeline, the identification with scipy.signal,
+    scipy.stats and cvxpy: ~1-3 s), once per worker before the first point."""
+    import swimopt.identify
+    import swimopt.pipeline
+    import swimopt.sleigh  # noqa: F401
+
+
 def sweep_point(problem, *, quick: bool = False) -> dict:
     """One point of a sweep: the identification's numbers (no files, no progress)."""
     return point_values(_identify(problem, quick=quick))
@@ -186,9 +194,10 @@ def plot_maps(ds):
     return fig
 
 
-def sweep_report(ds, out_dir: Path) -> tuple[dict[str, Path], str]:
+def sweep_report(ds, out_dir: Path, *, spec=None) -> tuple[dict[str, Path], str]:
     """The report section of a foil sweep over ``forcing.A`` x ``forcing.Omega``: the map
-    figure (written into ``out_dir``) and a markdown snippet with the ranges."""
+    figure (written into ``out_dir``) and a markdown snippet with the ranges (``spec``, the
+    sweep, is not needed)."""
     if tuple(ds["status"].dims) != ("forcing_A", "forcing_Omega"):
         raise InvalidParameterError("sweep", tuple(ds["status"].dims),
                                     "a grid over forcing.A x forcing.Omega")  # fmt: skip

@@ -1,8 +1,12 @@
 """Kind ``monte_carlo_turn``: the Fig. 3 turn designed on a nominal surrogate and run on
 many sleighs drawn around it (:func:`~swimopt.controllers.robustness.turn_robustness`).
 
-Not yet in :data:`swimopt.app.runners.KINDS`: register it as
-``"monte_carlo_turn": "swimopt.app.runners.monte_carlo_turn"``.
+``run`` computes the whole draw in one process (the MPC sleigh by sleigh, with a checkpoint
+file). A large Monte Carlo runs on the sweep machinery instead
+(``problems/monte_carlo_turn_sweep.toml``): a sweep over ``monte_carlo_turn.chunk`` makes
+each chunk of ``chunk_size`` sleighs one Dask task (``sweep_point``: both controllers on the
+chunk's sleighs, MPC on those below ``n_mpc``), stored as it finishes and resumable
+(``swimopt sweep FILE --resume``); ``sweep_report`` joins the chunks into one distribution.
 """
 
 from __future__ import annotations
@@ -12,10 +16,13 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from ..._validation import check_int, check_positive, check_real
 from ...controllers.heading import HeadingSchedule
-from ...controllers.robustness import turn_robustness
+from ...controllers.robustness import METRICS, PARAM_NAMES, RobustnessResult, turn_robustness
 from ...errors import InvalidParameterError
+from ...sleigh import SleighParams
 from .base import RunOutput, run_folder
 from .base import settings_from_table as _from_table
 
@@ -47,6 +54,9 @@ class Settings:
         Settling band [deg] > 0; periods averaged for the final values, >= 1.
     quick_n, quick_n_mpc
         ``n`` and ``n_mpc`` of the quick run.
+    chunk, chunk_size
+        Run only the sleighs ``chunk * chunk_size`` to ``(chunk + 1) * chunk_size - 1`` of the
+        draw (a task of a sweep over ``monte_carlo_turn.chunk``); ``chunk = -1`` (default): all.
     """
 
     v_ref: float = 0.2
@@ -63,6 +73,8 @@ class Settings:
     tail_periods: int = 5
     quick_n: int = 50
     quick_n_mpc: int = 2
+    chunk: int = -1
+    chunk_size: int = 20
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -92,16 +104,30 @@ class Settings:
             "quick_n_mpc",
             check_int("quick_n_mpc", self.quick_n_mpc, low=1, high=self.quick_n),
         )
+        set_(self, "chunk_size", check_int("chunk_size", self.chunk_size, low=1))
+        n_chunks = math.ceil(self.n / self.chunk_size)
+        set_(self, "chunk", check_int("chunk", self.chunk, low=-1, high=n_chunks - 1))
+
+    def sleigh_range(self, quick: bool = False) -> tuple[int, int] | None:
+        """The chunk's ``(start, stop)`` in the draw of ``n`` (``quick_n``), ``None`` for all."""
+        if self.chunk < 0:
+            return None
+        n = self.quick_n if quick else self.n
+        start = self.chunk * self.chunk_size
+        if start >= n:
+            raise InvalidParameterError(
+                "chunk", self.chunk, f"< {math.ceil(n / self.chunk_size)} (n = {n} sleighs)"
+            )
+        return start, min(n, start + self.chunk_size)
 
 
 def settings_from_table(table: dict, path: str) -> Settings:
     return _from_table(Settings, table, path, KIND)
 
 
-def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) -> RunOutput:
+def _robustness(problem, *, quick: bool, checkpoint: Path | None, progress: bool):
     s: Settings = problem.settings
-    out_dir = run_folder(problem, out_dir)
-    result = turn_robustness(
+    return turn_robustness(
         problem.sleigh,
         s.v_ref,
         Omega=problem.forcing.Omega,
@@ -119,9 +145,16 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) -
             "samples_per_period": s.mpc_samples_per_period,
             "horizon_periods": s.mpc_horizon_periods,
         },
-        checkpoint=out_dir / "mpc_runs.jsonl",
+        checkpoint=checkpoint,
+        sleigh_range=s.sleigh_range(quick),
         progress=progress,
     )
+
+
+def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) -> RunOutput:
+    out_dir = run_folder(problem, out_dir)
+    result = _robustness(problem, quick=quick, checkpoint=out_dir / "mpc_runs.jsonl",
+                         progress=progress)  # fmt: skip
     result.save(out_dir)
     summary = result.summary()
     (out_dir / "summary.json").write_text(json.dumps(summary, indent=2))
@@ -150,3 +183,100 @@ def markdown(result) -> str:
             cells = " | ".join(f"{v:.4g}" for v in vals)
             lines.append(f"| {ctrl} | {row['n']} | {name} | {cells} | {row['unsettled']} |")
     return "\n".join(lines)
+
+
+# ---------------------------------------------------------------------------------------------
+# On the sweep machinery: one chunk of sleighs per task
+def sweep_warm() -> None:
+    """Import what a chunk loads (the MPC's CasADi/IPOPT, python-control), once per worker."""
+    import swimopt.controllers.mpc  # noqa: F401
+
+
+def sweep_cost(problem, *, quick: bool = False) -> float:
+    """Relative cost of a chunk: its MPC runs dominate (one NLP per sample)."""
+    s: Settings = problem.settings
+    start, stop = s.sleigh_range(quick) or (0, s.quick_n if quick else s.n)
+    n_mpc = (s.quick_n_mpc if quick else s.n_mpc) if "mpc" in s.controllers else 0
+    return float(max(0, min(stop, n_mpc) - start)) + 1e-3 * (stop - start)
+
+
+def sweep_point(problem, *, quick: bool = False) -> dict:
+    """One chunk: per sleigh (padded to ``chunk_size`` with index -1 and NaN) its index in the
+    draw, its ``m, b, c, I`` and each controller's metrics; the design as JSON."""
+    s: Settings = problem.settings
+    r = _robustness(problem, quick=quick, checkpoint=None, progress=False)
+    start, stop = r.settings["sleigh_range"]
+    size = max(s.chunk_size, stop - start)
+
+    def pad(values, fill=np.nan) -> tuple[tuple[str], np.ndarray]:
+        out = np.full(size, fill, dtype=float)
+        out[: len(values)] = values
+        return ("sleigh",), out
+
+    values: dict = {"index": pad(np.arange(start, stop), -1.0)}
+    values |= {p: pad(r.samples[:, k]) for k, p in enumerate(PARAM_NAMES)}
+    for ctrl in CONTROLLERS:
+        for metric in METRICS:
+            values[f"{ctrl}_{metric}"] = pad(r.metrics.get(ctrl, {}).get(metric, []))
+    settings = {k: v for k, v in r.settings.items() if k != "sleigh_range"}
+    values["settings_json"] = json.dumps(settings, sort_keys=True)
+    values |= {k: float(r.stats.get(k, 0.0)) for k in ("integral_wall_s", "mpc_wall_s")}
+    return values
+
+
+def result_from_sweep(ds, nominal: SleighParams) -> tuple[RobustnessResult, dict]:
+    """The chunks of a sweep store joined into one result (of the sleighs it holds), and the
+    coverage: sleighs found, expected, chunks ok/failed/missing."""
+    status = ds["status"].values.ravel()
+    ok = status == "ok"
+    settings = json.loads(str(ds["settings_json"].values.ravel()[ok][0])) if ok.any() else {}
+    names = ["index", *PARAM_NAMES, *(f"{c}_{m}" for c in CONTROLLERS for m in METRICS)]
+    flat = {k: ds[k].values.reshape(status.size, -1)[ok].ravel() for k in names}
+    keep = flat["index"] >= 0
+    order = np.argsort(flat["index"][keep], kind="stable")
+    col = {k: v[keep][order] for k, v in flat.items()}
+    index = col["index"].astype(int)
+    if len(set(index)) != index.size:
+        raise InvalidParameterError("sweep", "chunks", "chunks that do not overlap")
+    metrics = {}
+    n_mpc = settings.get("n_mpc", 0)
+    for ctrl in CONTROLLERS:
+        mine = index < n_mpc if ctrl == "mpc" else np.ones(index.size, dtype=bool)
+        if ctrl in settings.get("controllers", CONTROLLERS) and mine.any():
+            metrics[ctrl] = {m: col[f"{ctrl}_{m}"][mine] for m in METRICS}
+    samples = np.column_stack([col[p] for p in PARAM_NAMES])
+    coverage = {
+        "sleighs": int(index.size),
+        "expected": int(settings.get("n", 0)),
+        "chunks_ok": int(ok.sum()),
+        "chunks_failed": int((status == "failed").sum()),
+        "chunks_missing": int((status == "missing").sum()),
+        "contiguous": bool(index.size and (index == np.arange(index.size)).all()),
+    }
+    stats = {"n": int(index.size), "coverage": coverage}
+    for k in ("integral_wall_s", "mpc_wall_s"):
+        stats[k] = float(np.nansum(ds[k].values)) if k in ds else 0.0
+    result = RobustnessResult(nominal=nominal, samples=samples, metrics=metrics,
+                              settings=settings | {"sleigh_range": [0, int(index.size)]},
+                              stats=stats)  # fmt: skip
+    return result, coverage
+
+
+def sweep_report(ds, out_dir: Path, *, spec=None) -> tuple[dict[str, Path], str]:
+    """The report section of a Monte Carlo swept over ``monte_carlo_turn.chunk``: the joined
+    distributions (``monte_carlo.{json,nc,png}`` in ``out_dir``) and the table."""
+    if spec is None or spec.base.sleigh is None:
+        raise InvalidParameterError("spec", spec, "the sweep (its base problem's nominal sleigh)")
+    if "index" not in ds or not (ds["status"].values == "ok").any():
+        return {}, "No chunk of the Monte Carlo finished.\n"
+    result, cov = result_from_sweep(ds, spec.base.sleigh)
+    out_dir = Path(out_dir)
+    result.save(out_dir)
+    note = (
+        f"#### Monte Carlo on the sweep machinery\n\n{cov['sleighs']} of {cov['expected']} "
+        f"sleighs in {cov['chunks_ok']} chunks ({cov['chunks_failed']} failed, "
+        f"{cov['chunks_missing']} missing); CPU time integral law "
+        f"{result.stats['integral_wall_s']:.1f} s, MPC {result.stats['mpc_wall_s']:.1f} s.\n\n"
+    )
+    body = markdown(result) + "\n\n![Monte Carlo distributions](monte_carlo.png)\n"
+    return {"monte_carlo": out_dir / "monte_carlo.png"}, note + body

@@ -1,0 +1,61 @@
+"""The LocalCluster of a sweep: greedy hand-out of points, warmed workers, point timings.
+
+Points are :func:`sweep_points.uneven_point`: one slow point (4 s) and seven fast ones
+(0.3 s) on two workers. Handed out one at a time to a free worker, the other worker runs
+all seven fast points while the slow one runs, and the sweep ends with the slow point
+(about 4 s). Given all points at once, Dask's scheduler (its default ``worker-saturation``
+1.1) gives each one-thread worker two points: a fast point queued behind the slow one then
+waits ~4 s while the other worker idles (this test failed so before the sweep handed out
+points one per free thread).
+"""
+
+from __future__ import annotations
+
+import sys
+from functools import partial
+
+import numpy as np
+import pytest
+from sweep_points import GRID, uneven_point, write_base
+
+from swimopt.app.sweeps import load_sweep, local_cluster, run_sweep, sweep_spec, warm_workers
+
+
+def test_local_cluster_hands_out_one_point_per_free_worker(tmp_path):
+    spec = sweep_spec(write_base(tmp_path), GRID, name="uneven")
+    with local_cluster(2) as client:
+        result = run_sweep(spec, tmp_path / "store", client=client, point=uneven_point,
+                           progress=False)  # fmt: skip
+    ds = result.dataset
+    assert (ds["status"].values == "ok").all()
+    started = ds["started"].values
+    wall = ds["wall_time_s"].values
+    slow = np.zeros(spec.shape, dtype=bool)
+    slow[0, 0] = True  # (A, Omega) = (0.5, 0.8), the first point of the grid
+    t0 = np.nanmin(started)
+    # every fast point starts while the slow one is still running (not queued behind it)
+    fast_start = started[~slow] - t0
+    assert fast_start.max() < 3.5, fast_start
+    # the recorded durations are the sleeps (the point's own clock, independent of the store)
+    np.testing.assert_allclose(wall[slow], 4.0, atol=0.5)
+    np.testing.assert_allclose(wall[~slow], 0.3, atol=0.3)
+    # the slow point ran on a worker alone; the seven fast ones on the other
+    pids = ds["pid"].values
+    assert len(set(pids[~slow].ravel())) == 1
+    assert set(pids[slow].ravel()).isdisjoint(pids[~slow].ravel())
+
+
+def _loaded(name: str) -> bool:
+    return name in sys.modules
+
+
+@pytest.mark.slow  # two workers import the identification stack (scipy.signal, cvxpy)
+def test_warm_workers_imports_what_the_points_load_lazily():
+    spec = load_sweep("problems/foil_sweep.toml", quick=True)
+    with local_cluster(2) as client:
+        before = client.run(partial(_loaded, "swimopt.identify"))
+        times = warm_workers(client, spec)
+        after = client.run(partial(_loaded, "swimopt.identify"))
+    assert not any(before.values())  # a fresh worker has not imported the identification
+    assert all(after.values()) and len(after) == 2
+    assert set(times) == set(after) and all(t > 0 for t in times.values())
