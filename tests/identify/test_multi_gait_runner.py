@@ -5,6 +5,7 @@ the sleigh fitted without that gait (a second method for both mean speeds)."""
 import json
 import math
 
+import numpy as np
 import pytest
 
 from swimopt.app.problems import load_problem
@@ -81,3 +82,21 @@ def test_settings_validation(change, name):
     assert info.value.name == name
     with pytest.raises(ProblemFileError, match=f"multi_gait.{name}"):
         runner.settings_from_table(change, "x.toml")
+
+
+def test_good_rectangle_of_a_hand_made_error_map():
+    from types import SimpleNamespace
+
+    A, W = np.meshgrid([1.0, 2.0, 3.0, 4.0], [0.5, 1.0, 1.5])  # rows Omega, columns A
+    err = np.array([[0.2, 0.0, 0.0, 0.0],
+                    [0.0, 0.0, 0.0, 0.3],
+                    [0.0, 0.0, 0.0, 0.0]])  # fmt: skip
+    loo = SimpleNamespace(A=A.ravel(), Omega=W.ravel(), loo_error=-err.ravel())
+    # two blocks of 6 good gaits (A 2-3 x Omega 0.5-1.5, A 1-3 x Omega 1-1.5), more than the
+    # row Omega = 1.5 (4): the first found (the lowest Omega) is kept
+    assert runner.good_rectangle(loo, "loo_error", 0.01) == {
+        "A": [2.0, 3.0], "Omega": [0.5, 1.5], "n": 6}  # fmt: skip
+    assert runner.good_rectangle(loo, "loo_error", 0.25)["n"] == 9
+    assert runner.good_rectangle(loo, "loo_error", 0.5)["n"] == 12
+    none = SimpleNamespace(A=A.ravel(), Omega=W.ravel(), loo_error=np.ones(12))
+    assert runner.good_rectangle(none, "loo_error", 0.01)["n"] == 0

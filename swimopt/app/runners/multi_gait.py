@@ -14,8 +14,9 @@ computed by harmonic balance with ``truth_harmonics`` harmonics over the grid of
 For each setting: the leave-one-out map (a sleigh fitted on all the other gaits predicts the
 left-out gait's mean speed (18) by its own harmonic balance), against the per-gait surrogates
 (each fitted on its own gait) and the surrogate of one reference gait predicting all others.
-The report states over which range of gaits one sleigh predicts the mean speed within 1% and
-5%. ``python studies/multi_gait_surrogate.py`` runs the same from the command line.
+The report states the largest block of gaits (a range of A times a range of Omega) over which
+each surrogate predicts every gait's mean speed within 1% and 5% (:func:`good_rectangle`).
+``python studies/multi_gait_surrogate.py`` runs the same from the command line.
 """
 
 from __future__ import annotations
@@ -143,10 +144,37 @@ def leave_one_out_maps(problem, *, quick: bool = False, progress: bool = False) 
     }
 
 
+def good_rectangle(loo, name: str = "loo_error", tol: float = 0.01) -> dict:
+    """The largest block of the grid of gaits (a range of ``A`` times a range of ``Omega``)
+    over which every ``|error| <= tol``: ``{"A": [lo, hi], "Omega": [lo, hi], "n": gaits}``
+    (``n = 0`` if none). Unlike the span of the good gaits, every gait inside is good."""
+    amps, freqs = np.unique(loo.A), np.unique(loo.Omega)
+    good = np.zeros((freqs.size, amps.size), dtype=bool)
+    e = np.abs(getattr(loo, name))
+    for A, W, v in zip(loo.A, loo.Omega, e, strict=True):
+        good[np.searchsorted(freqs, W), np.searchsorted(amps, A)] = bool(v <= tol)
+    best = (0, None)
+    for i0 in range(freqs.size):
+        for i1 in range(i0, freqs.size):
+            rows = good[i0 : i1 + 1].all(axis=0)
+            j0 = 0
+            for j in range(amps.size + 1):  # the longest runs of good columns
+                if j == amps.size or not rows[j]:
+                    area = (i1 - i0 + 1) * (j - j0)
+                    if area > best[0]:
+                        best = (area, (i0, i1, j0, j - 1))
+                    j0 = j + 1
+    if best[1] is None:
+        return {"A": None, "Omega": None, "n": 0}
+    i0, i1, j0, j1 = best[1]
+    return {"A": [float(amps[j0]), float(amps[j1])],
+            "Omega": [float(freqs[i0]), float(freqs[i1])], "n": best[0]}  # fmt: skip
+
+
 def _range_text(r: dict) -> str:
     if not r["n"]:
-        return "no gait"
-    return (f"A {r['A'][0]:g}-{r['A'][1]:g}, Omega {r['Omega'][0]:g}-{r['Omega'][1]:g} "
+        return "no block of gaits"
+    return (f"A {r['A'][0]:g}-{r['A'][1]:g} x Omega {r['Omega'][0]:g}-{r['Omega'][1]:g} "
             f"({r['n']} gaits)")  # fmt: skip
 
 
@@ -172,17 +200,21 @@ def markdown(maps: dict, n_gaits: int) -> str:
                 f"{row['failed']} |"
             )
     lines.append("")
+    lines.append("Largest blocks of gaits (a range of A times a range of Omega) over which "
+                 "every gait's mean speed is predicted within the tolerance:")  # fmt: skip
+    lines.append("")
     for name, loo in maps.items():
         ref = f"A = {loo.A[loo.reference]:g}, Omega = {loo.Omega[loo.reference]:g}"
+        keys = ("loo_error", "own_error", "reference_error")
+        block = {(k, t): _range_text(good_rectangle(loo, k, t / 100))
+                 for k in keys for t in (1, 5)}  # fmt: skip
         lines.append(
-            f"- **{name}**: one sleigh predicts the left-out gait within 1% over "
-            f"{_range_text(loo.gait_ranges('loo_error', 0.01))}, within 5% over "
-            f"{_range_text(loo.gait_ranges('loo_error', 0.05))}; the sleigh of the one gait "
-            f"{ref} within 1% over {_range_text(loo.gait_ranges('reference_error', 0.01))}, "
-            f"within 5% over {_range_text(loo.gait_ranges('reference_error', 0.05))}."
+            f"- **{name}**: one sleigh (leave-one-out) within 1% over {block['loo_error', 1]},"
+            f" within 5% over {block['loo_error', 5]}; per-gait surrogates within 1% over "
+            f"{block['own_error', 1]}, within 5% over {block['own_error', 5]}; the sleigh of "
+            f"the one gait {ref} within 1% over {block['reference_error', 1]}, within 5% over"
+            f" {block['reference_error', 5]}."
         )
-    lines.append("")
-    lines += [f"![leave-one-out, {name}]({name}/leave_one_out.png)" for name in maps]
     return "\n".join(lines) + "\n"
 
 
@@ -196,8 +228,8 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) -
         figures[f"leave_one_out_{name}"] = out_dir / name / "leave_one_out.png"
         summary[name] = {
             "summary": loo.summary(),
-            **{f"{k}_within_{p}pct": loo.gait_ranges(k, p / 100)
-               for k in ("loo_error", "reference_error") for p in (1, 5)},
+            **{f"{k}_block_{p}pct": good_rectangle(loo, k, p / 100)
+               for k in ("loo_error", "own_error", "reference_error") for p in (1, 5)},
             "all_gaits_sleigh": loo.all_fit.to_dict()["params"],
         }  # fmt: skip
     text = json.dumps(_finite(summary), indent=2, allow_nan=False)
