@@ -12,7 +12,9 @@ Acceptance (issue 13): 2 workers in at most 0.6 of the 1-worker time on a 2-core
 points on two workers take at least the longest-processing-time schedule of the measured point
 times (about 5/9 = 0.556 of their sum for equal points); the benchmark prints that bound and
 where the rest goes: the delay until the first point starts, the idle time of each worker
-between points, and the tail after the last point (commits and the merge). Run:
+between points, the tail after the last point (commits and the merge), and how much longer a
+point takes when two run at once (the sum of the point times of the 2-worker run over that of
+the 1-worker run: shared caches, memory bandwidth, other load). Run:
 ``python benchmarks/bench_sweep.py [--repeats N]``
 """
 
@@ -104,8 +106,10 @@ def main() -> None:
         report("1 worker (baseline)", r1)
         ratios.append(r2["wall"] / r1["wall"])
         bound = lpt_makespan(r1["compute"], 2) / r1["wall"]
+        slowdown = r2["compute"].sum() / r1["compute"].sum()
         print(f"  ratio 2/1: {ratios[-1]:.3f} (acceptance <= 0.6; the LPT bound of the 1-worker "
-              f"point times on 2 workers: {bound:.3f})", flush=True)  # fmt: skip
+              f"point times on 2 workers: {bound:.3f}; a point is {slowdown:.3f} x as long "
+              f"when two run at once)", flush=True)  # fmt: skip
     print(f"  best ratio of {args.repeats}: {min(ratios):.3f}")
     print(f"  load average at the end: {os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs")
 
