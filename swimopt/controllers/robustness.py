@@ -35,6 +35,7 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from tqdm.auto import tqdm
@@ -330,6 +331,26 @@ def _mpc_runs(sleighs, mpc, slip, t_final, metric_args, checkpoint, progress, fi
     return {k: np.array([done[i][k] for i in index], dtype=float) for k in METRICS}
 
 
+#: Designs kept per process: the chunks of one Monte Carlo that a worker runs one after the
+#: other share their design (an integral-law design and an MPC build take seconds).
+_DESIGNS: dict[str, Any] = {}
+_MAX_DESIGNS = 8
+
+
+def _design(nominal, v_ref, headings, Omega, method, slip, options):
+    """``design_turn(...).controller``, remembered by its arguments. The serial Monte Carlo
+    runs every sleigh with one controller object too: the controllers keep no state between
+    simulations that changes a run."""
+    key = json.dumps([nominal.to_dict(), v_ref, headings.to_dict(), Omega, method,
+                      slip.to_dict(), options], sort_keys=True, default=repr)  # fmt: skip
+    if key not in _DESIGNS:
+        if len(_DESIGNS) >= _MAX_DESIGNS:
+            _DESIGNS.pop(next(iter(_DESIGNS)))
+        _DESIGNS[key] = design_turn(nominal, v_ref, headings, Omega=Omega, method=method,
+                                    slip=slip, **options).controller  # fmt: skip
+    return _DESIGNS[key]
+
+
 def _run_controllers(
     nominal,
     v_ref,
@@ -356,9 +377,7 @@ def _run_controllers(
     mpc_stop = max(start, min(stop, n_mpc))
     metrics, stats = {}, {"n": n}
     if "integral" in controllers:
-        law = design_turn(
-            nominal, v_ref, headings, Omega=Omega, method="integral", slip=slip
-        ).controller
+        law = _design(nominal, v_ref, headings, Omega, "integral", slip, {})
         settings |= {"A": law.A, "K_I": law.K_I, "samples_per_period": law.samples_per_period}
         wall = time.perf_counter()
         metrics["integral"], batch = _integral_runs(
@@ -370,9 +389,7 @@ def _run_controllers(
             "integral_steps_per_period": batch.stats["steps_per_period"],
         }
     if "mpc" in controllers:
-        mpc = design_turn(
-            nominal, v_ref, headings, Omega=Omega, method="mpc", slip=slip, **(mpc_options or {})
-        ).controller
+        mpc = _design(nominal, v_ref, headings, Omega, "mpc", slip, mpc_options or {})
         settings["mpc"] = mpc.settings()
         wall = time.perf_counter()
         metrics["mpc"] = _mpc_runs(
