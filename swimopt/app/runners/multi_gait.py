@@ -153,10 +153,10 @@ def good_rectangle(loo, name: str = "loo_error", tol: float = 0.01) -> dict:
     e = np.abs(getattr(loo, name))
     for A, W, v in zip(loo.A, loo.Omega, e, strict=True):
         good[np.searchsorted(freqs, W), np.searchsorted(amps, A)] = bool(v <= tol)
-    best = (0, None)
+    best: tuple[int, tuple[int, int, int, int] | None] = (0, None)
     for i0 in range(freqs.size):
         for i1 in range(i0, freqs.size):
-            rows = good[i0 : i1 + 1].all(axis=0)
+            rows = np.all(good[i0 : i1 + 1], axis=0).tolist()
             j0 = 0
             for j in range(amps.size + 1):  # the longest runs of good columns
                 if j == amps.size or not rows[j]:
