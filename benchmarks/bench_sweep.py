@@ -14,7 +14,9 @@ times (about 5/9 = 0.556 of their sum for equal points); the benchmark prints th
 where the rest goes: the delay until the first point starts, the idle time of each worker
 between points, the tail after the last point (commits and the merge), and how much longer a
 point takes when two run at once (the sum of the point times of the 2-worker run over that of
-the 1-worker run: shared caches, memory bandwidth, other load). Run:
+the 1-worker run: shared caches, memory bandwidth, other load). The CPU time of each point is
+printed too: on a loaded machine it stays near the quiet machine's point time while the wall
+times do not. Run:
 ``python benchmarks/bench_sweep.py [--repeats N]``
 """
 
@@ -59,6 +61,7 @@ def timed_sweep(spec, n_workers: int) -> dict:
     ds = result.dataset
     began = ds["started"].values.ravel() - clock0
     compute = ds["wall_time_s"].values.ravel()
+    cpu = ds["cpu_time_s"].values.ravel()
     ended = began + compute
     workers = ds["worker"].values.ravel()
     idle = {}
@@ -72,6 +75,7 @@ def timed_sweep(spec, n_workers: int) -> dict:
         "warm": t_warm,
         "warm_per_worker": sorted(warm.values()),
         "compute": compute,
+        "cpu": cpu,
         "first_start": float(began.min()),
         "idle": idle,
         "last_end": float(ended.max()),
@@ -86,6 +90,8 @@ def report(label: str, r: dict) -> None:
           f" warm-up {r['warm']:.1f} s)")  # fmt: skip
     print(f"    point compute: sum {c.sum():.1f} s, min {c.min():.2f}, median {np.median(c):.2f},"
           f" max {c.max():.2f} s; per point {np.array2string(c, precision=2)}")  # fmt: skip
+    print(f"    point CPU time: sum {r['cpu'].sum():.1f} s; per point "
+          f"{np.array2string(r['cpu'], precision=2)}")  # fmt: skip
     idle = ", ".join(f"{v:.2f}" for v in r["idle"].values())
     print(f"    first point starts at {r['first_start']:.2f} s; worker idle (s) {idle}; last "
           f"point ends at {r['last_end']:.1f} s; tail (commits, merge) {r['tail']:.2f} s; LPT "

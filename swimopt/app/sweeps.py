@@ -55,6 +55,7 @@ import json
 import math
 import os
 import tempfile
+import threading
 import time
 import tomllib
 import uuid
@@ -390,7 +391,7 @@ def _execute(point: PointFunction, problem: Problem, quick: bool, index: int) ->
     except ValueError:  # not on a Dask worker (called directly)
         worker = "local"
     started = time.time()  # wall clock: comparable between processes on one machine
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     with threadpool_limits(limits=1, user_api="blas"):
         values = point(problem, quick=quick)
     return {
@@ -401,6 +402,7 @@ def _execute(point: PointFunction, problem: Problem, quick: bool, index: int) ->
         "pid": os.getpid(),
         "started": started,
         "wall_time_s": time.perf_counter() - start,
+        "cpu_time_s": time.process_time() - cpu,  # the worker process's (its own threads)
     }
 
 
@@ -425,7 +427,7 @@ def _commit(out_dir: Path, record: dict) -> bool:
         return False
     data = {k: (dims, arr) for k, (dims, arr) in record.get("values", {}).items()}
     attrs = {k: record[k] for k in ("index", "status", "error", "attempt", "worker", "pid",
-                                     "started", "wall_time_s")}  # fmt: skip
+                                     "started", "wall_time_s", "cpu_time_s")}  # fmt: skip
     fd, tmp = tempfile.mkstemp(prefix=f".p{index:06d}.", suffix=".tmp", dir=final.parent)
     os.close(fd)
     try:
@@ -505,7 +507,8 @@ def open_sweep(out_dir: str | Path) -> xr.Dataset:
     Works on a finished or a partial sweep: missing points are NaN with ``status =
     "missing"``. Variables ``status`` ("ok", "failed", "missing"), ``error`` (the failed
     point's message), ``attempt``, ``worker``, ``started`` (the Unix time its computation
-    started on the worker) and ``wall_time_s`` (its computation's duration) are per point.
+    started on the worker), ``wall_time_s`` (its computation's duration) and ``cpu_time_s``
+    (the CPU time of the worker process meanwhile) are per point.
     """
     out_dir = Path(out_dir)
     mf = out_dir / "sweep.json"
@@ -519,6 +522,7 @@ def open_sweep(out_dir: str | Path) -> xr.Dataset:
             for k in ("status", "error", "attempt", "worker")}  # fmt: skip
     wall = np.full(shape, np.nan)
     started = np.full(shape, np.nan)
+    cpu = np.full(shape, np.nan)
     # keyed like xarray's data_vars (Hashable; the names are str in our netCDF files)
     variables: dict[Hashable, tuple[tuple[Hashable, ...], np.ndarray]] = {}
     for f in sorted((out_dir / "points").glob("p*.nc")):
@@ -529,6 +533,7 @@ def open_sweep(out_dir: str | Path) -> xr.Dataset:
             meta[k][ijk] = str(p.attrs.get(k, ""))
         wall[ijk] = float(p.attrs.get("wall_time_s", np.nan))
         started[ijk] = float(p.attrs.get("started", np.nan))
+        cpu[ijk] = float(p.attrs.get("cpu_time_s", np.nan))
         for name, da in p.data_vars.items():
             if name not in variables:
                 fill = "" if da.dtype.kind in "OUS" else np.nan
@@ -545,6 +550,7 @@ def open_sweep(out_dir: str | Path) -> xr.Dataset:
     data = {k: (dims, v) for k, v in meta.items()}
     data["wall_time_s"] = (dims, wall)
     data["started"] = (dims, started)
+    data["cpu_time_s"] = (dims, cpu)
     data.update(variables)
     coords = {a["name"]: (a["name"], np.asarray(a["values"]), {"key": a["key"]}) for a in axes}
     attrs = {k: manifest[k] for k in ("name", "fingerprint", "base", "point_function")}
@@ -584,8 +590,9 @@ class SweepResult:
         ds = self.dataset
         # str(): xarray types the names Hashable; ours are str already
         grid_dims = tuple(a.name for a in self.spec.axes)
+        timing = ("wall_time_s", "started", "cpu_time_s")
         names = [str(k) for k, v in ds.data_vars.items() if v.dims == grid_dims
-                 and v.dtype.kind == "f" and k not in ("wall_time_s", "started")]  # fmt: skip
+                 and v.dtype.kind == "f" and k not in timing]  # fmt: skip
         variable = variable or (names[0] if names else "wall_time_s")
         if variable not in ds:
             raise InvalidParameterError(
@@ -650,6 +657,7 @@ def _failure(index: int, exc: BaseException | None) -> dict:
     text = f"{type(exc).__name__}: {exc}" if exc is not None else "unknown error"
     return {"index": index, "status": "failed", "error": text, "attempt": "", "worker": "",
             "pid": -1, "started": float("nan"), "wall_time_s": float("nan"),
+            "cpu_time_s": float("nan"),
             "values": {}}  # fmt: skip
 
 
@@ -767,6 +775,58 @@ def _slots(c: Client) -> int:
     return max(1, sum(c.nthreads().values()))
 
 
+class _Dispatcher:
+    """Hands out points one per free worker thread: the next point is submitted from the
+    done-callback of the previous one (Dask runs those in a thread of their own), so a worker
+    gets its next point while the driver's main thread is still committing results."""
+
+    def __init__(self, c: Client, spec: SweepSpec, point, order: list[int], token: str):
+        self.c, self.spec, self.point, self.token = c, spec, point, token
+        self.queue = order[::-1]  # pop() from the end
+        self.index_of: dict = {}
+        self.submitted: list = []
+        self.in_flight = 0
+        self.stopped = False
+        self.lock = threading.Lock()
+        self.ac = as_completed(loop=c.loop)
+
+    def fill(self) -> None:
+        while True:
+            with self.lock:
+                if self.stopped or not self.queue or self.in_flight >= _slots(self.c):
+                    return
+                i = self.queue.pop()
+                self.in_flight += 1
+            try:
+                fut = self.c.submit(_execute, self.point, self.spec.problems[i], self.spec.quick,
+                                    i, key=f"swimopt-sweep-{self.token}-{i}",
+                                    retries=self.spec.retries)  # fmt: skip
+            except Exception:  # the client is closing: leave the point for a resume
+                with self.lock:
+                    self.in_flight -= 1
+                    self.stopped = True
+                return
+            self.index_of[fut.key] = i
+            self.submitted.append(fut)
+            self.ac.add(fut)
+            fut.add_done_callback(self._done)
+
+    def _done(self, fut) -> None:
+        with self.lock:
+            self.in_flight -= 1
+        self.fill()
+
+    def finished(self) -> bool:
+        with self.lock:
+            return self.in_flight == 0 and (self.stopped or not self.queue)
+
+    def stop(self) -> None:
+        with self.lock:
+            self.stopped = True
+            self.queue.clear()
+        self.c.cancel([f for f in self.submitted if not f.done()])
+
+
 def _drive(c: Client, spec, point, todo, out_dir: Path, token: str, counts: dict, bar) -> None:
     """Hand out the points, commit them as they complete (as_completed), cancel leftovers.
 
@@ -776,47 +836,39 @@ def _drive(c: Client, spec, point, todo, out_dir: Path, token: str, counts: dict
     ``worker-saturation`` 1.1 does on one-thread workers) while another worker idles.
     """
     warm_workers(c, spec)
-    queue = _order(spec, todo)[::-1]  # pop() from the end
-    index_of: dict = {}
-    submitted: list = []
-    ac = as_completed(loop=c.loop)
-
-    def submit_more() -> None:
-        while queue and len(index_of) < _slots(c):
-            i = queue.pop()
-            fut = c.submit(_execute, point, spec.problems[i], spec.quick, i,
-                           key=f"swimopt-sweep-{token}-{i}", retries=spec.retries)  # fmt: skip
-            index_of[fut.key] = i
-            submitted.append(fut)
-            ac.add(fut)
-
+    d = _Dispatcher(c, spec, point, _order(spec, todo), token)
     failed = 0
     try:
-        submit_more()
-        for fut in ac:
-            i = index_of.pop(fut.key)
-            submit_more()  # before the commit: the freed worker starts at once
-            if fut.status == "cancelled":  # the cluster went away: leave it for a resume
-                continue
-            if fut.status == "error":
-                record = _failure(i, fut.exception())
-            else:
-                try:
-                    record = {**fut.result(), "status": "ok", "error": ""}
-                except Exception as exc:  # the result could not be fetched or decoded
-                    record = _failure(i, exc)
-            fut.release()
-            if _commit(out_dir, record):
-                counts["computed"] += 1
-                failed += record["status"] != "ok"
-            else:
-                counts["duplicates_ignored"] += 1
-            counts["failed_now"] = failed
-            bar.update(1)
-            bar.set_postfix(failed=failed, refresh=False)
+        d.fill()
+        while True:
+            for fut in d.ac:
+                i = d.index_of.pop(fut.key)
+                if fut.status == "cancelled":  # the cluster went away: leave it for a resume
+                    continue
+                record = _record(i, fut)
+                fut.release()
+                if _commit(out_dir, record):
+                    counts["computed"] += 1
+                    failed += record["status"] != "ok"
+                else:
+                    counts["duplicates_ignored"] += 1
+                counts["failed_now"] = failed
+                bar.update(1)
+                bar.set_postfix(failed=failed, refresh=False)
+            if d.finished() and d.ac.is_empty():
+                break
+            time.sleep(0.02)  # a successor is being submitted by a done-callback
     finally:
-        queue.clear()
-        c.cancel([f for f in submitted if not f.done()])
+        d.stop()
+
+
+def _record(i: int, fut) -> dict:
+    if fut.status == "error":
+        return _failure(i, fut.exception())
+    try:
+        return {**fut.result(), "status": "ok", "error": ""}
+    except Exception as exc:  # the result could not be fetched or decoded
+        return _failure(i, exc)
 
 
 # ---------------------------------------------------------------------------------------------

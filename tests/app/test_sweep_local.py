@@ -39,6 +39,8 @@ def test_local_cluster_hands_out_one_point_per_free_worker(tmp_path):
     # the recorded durations are the sleeps (the point's own clock, independent of the store)
     np.testing.assert_allclose(wall[slow], 4.0, atol=0.5)
     np.testing.assert_allclose(wall[~slow], 0.3, atol=0.3)
+    # a sleeping point takes no CPU time: the CPU clock is not the wall clock
+    assert np.all(ds["cpu_time_s"].values < 0.5), ds["cpu_time_s"].values
     # the slow point ran on a worker alone; the seven fast ones on the other
     pids = ds["pid"].values
     assert len(set(pids[~slow].ravel())) == 1
