@@ -26,6 +26,7 @@ from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 
+from ._io import write_json
 from ._validation import check_int, check_positive, check_real
 from .errors import ConvergenceError, InvalidParameterError
 from .foil.free_swimming import FreeSwimmer, FreeSwimRun, simulate_free
@@ -184,13 +185,12 @@ class FoilIdentification:
         return fig
 
     def save(self, directory: str | Path) -> Path:
-        import json
 
         d = Path(directory)
         d.mkdir(parents=True, exist_ok=True)
         self.run.save(d, "foil_run")
         self.sleigh.save(d, "surrogate_sleigh")
-        (d / "identification.json").write_text(json.dumps(self.to_dict(), indent=2, default=float))
+        write_json(d / "identification.json", self.to_dict(), default=float)
         return d
 
 
@@ -426,15 +426,12 @@ class FoilTurn:
         return fig
 
     def save(self, directory: str | Path) -> Path:
-        import json
 
         d = Path(directory)
         d.mkdir(parents=True, exist_ok=True)
         self.foil.save(d, f"turn_foil_{self.label}")
         self.sleigh.save(d, f"turn_sleigh_{self.label}")
-        (d / f"turn_{self.label}.json").write_text(
-            json.dumps(self.to_dict(), indent=2, default=float)
-        )
+        write_json(d / f"turn_{self.label}.json", self.to_dict(), default=float)
         return d
 
 

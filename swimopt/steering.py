@@ -67,6 +67,7 @@ from typing import Literal
 
 import numpy as np
 
+from ._io import write_json
 from ._validation import check_bool, check_int, check_positive, check_real
 from .controllers.design import IntegralGainDesign, averaged_heading_damping, integral_gain
 from .errors import ConvergenceError, InvalidParameterError
@@ -268,11 +269,10 @@ class SteeringResponse:
 
     def save(self, directory: str | Path, name: str = "steering") -> Path:
         """Write ``<name>.json`` and ``<name>.csv`` (the fitted period means)."""
-        import json
 
         d = Path(directory)
         d.mkdir(parents=True, exist_ok=True)
-        (d / f"{name}.json").write_text(json.dumps(self.to_dict(), indent=2, default=float))
+        write_json(d / f"{name}.json", self.to_dict(), default=float)
         np.savetxt(
             d / f"{name}.csv",
             np.column_stack([self.t_start, self.t_end, self.mean_heading, self.model]),

@@ -15,7 +15,7 @@ import pytest
 
 import swimopt as so
 from swimopt import InvalidParameterError, ProblemFileError
-from swimopt.app import io as app_io
+from swimopt import _io as app_io
 from swimopt.app.cli import MAX_ERROR_LINE, main
 from swimopt.app.problems import load_problem
 
@@ -195,3 +195,24 @@ def test_atomic_writes_get_the_permissions_of_an_ordinary_write(tmp_path):
     ordinary.write_text("x")
     atomic = app_io.write_text(tmp_path / "atomic.txt", "x")
     assert (atomic.stat().st_mode & 0o777) == (ordinary.stat().st_mode & 0o777)
+
+
+def test_library_saves_write_strict_json(tmp_path):
+    """A result's own .save writes strict JSON too: an infinite margin becomes null, noted."""
+    import math
+    from dataclasses import replace
+
+    from swimopt.controllers.design import integral_gain
+    from swimopt.periodic.tracking import amplitude_for_speed
+    from swimopt.sleigh import SleighParams
+
+    lc = amplitude_for_speed(SleighParams(m=1.0, b=1.0, c=0.5, I=1.0), 0.2, Omega=1.0)
+    design = replace(integral_gain(lc, samples_per_period=8), gain_margin=math.inf)
+    design.save(tmp_path)
+
+    def reject(name):
+        raise ValueError(f"non-strict JSON constant {name}")
+
+    data = json.loads((tmp_path / "integral_gain.json").read_text(), parse_constant=reject)
+    assert data["gain_margin"] is None
+    assert data[app_io.NON_FINITE_KEY] == {"gain_margin": "inf"}

@@ -26,7 +26,6 @@ in python-control, whose margins, poles and step response choose ``K_I``.
 
 from __future__ import annotations
 
-import json
 import math
 import warnings
 from dataclasses import dataclass, field
@@ -34,6 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._io import write_json
 from .._validation import check_int, check_positive, check_real
 from ..errors import InvalidParameterError
 from ..periodic.limit_cycle import LimitCycle
@@ -296,7 +296,7 @@ class IntegralGainDesign:
     def save(self, directory) -> Path:
         d = Path(directory)
         d.mkdir(parents=True, exist_ok=True)
-        (d / "integral_gain.json").write_text(json.dumps(self.to_dict(), indent=2))
+        write_json(d / "integral_gain.json", self.to_dict())
         np.savetxt(
             d / "integral_gain_step.csv",
             np.column_stack([self.t, self.response]),

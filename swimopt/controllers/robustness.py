@@ -40,6 +40,7 @@ from typing import Any
 import numpy as np
 from tqdm.auto import tqdm
 
+from .._io import write_json
 from .._validation import check_int, check_positive, check_real
 from ..errors import InvalidParameterError
 from ..sleigh import CosineTorque, IntegralFeedback, SleighParams, Slip, simulate, simulate_batch
@@ -265,7 +266,7 @@ class RobustnessResult:
 
         d = Path(directory)
         d.mkdir(parents=True, exist_ok=True)
-        (d / f"{name}.json").write_text(json.dumps(self.to_dict(), indent=2))
+        write_json(d / f"{name}.json", self.to_dict())
         data = {}
         for ctrl, mets in self.metrics.items():
             for metric, values in mets.items():

@@ -80,6 +80,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._io import write_json
 from .._periods import period_means
 from .._validation import check_int, check_nonnegative, check_positive, check_real
 from ..errors import ConvergenceError, InvalidParameterError, SimulationError
@@ -462,13 +463,12 @@ class FreeSwimRun:
 
     def save(self, directory: str | Path, name: str = "free_swim") -> Path:
         """Write ``<name>.npz`` (series and final wake) and ``<name>.json`` (summary)."""
-        import json
 
         d = Path(directory)
         d.mkdir(parents=True, exist_ok=True)
         arrays = {k: getattr(self, k) for k in self.SERIES}
         np.savez(d / f"{name}.npz", wake_z=self.wake_z, wake_gamma=self.wake_gamma, **arrays)
-        (d / f"{name}.json").write_text(json.dumps(self.to_dict(), indent=2, default=float))
+        write_json(d / f"{name}.json", self.to_dict(), default=float)
         return d / f"{name}.npz"
 
     # ------------------------------------------------------------------ plots

@@ -7,12 +7,12 @@ showing it), ``.to_dict()`` (JSON-serializable scalars and short lists) and ``.s
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from .._io import write_json
 from ..errors import InvalidParameterError
 
 __all__ = ["FoilRun", "SteadySolution"]
@@ -111,7 +111,7 @@ class SteadySolution:
         """Write ``summary.json`` and ``surface.csv`` into ``directory`` (created)."""
         d = Path(directory)
         d.mkdir(parents=True, exist_ok=True)
-        (d / "summary.json").write_text(json.dumps(self.to_dict(), indent=2))
+        write_json(d / "summary.json", self.to_dict())
         np.savetxt(
             d / "surface.csv",
             np.column_stack(
@@ -265,7 +265,7 @@ class FoilRun:
         """Write ``summary.json``, ``series.npz`` (all arrays) and ``coefficients.csv``."""
         d = Path(directory)
         d.mkdir(parents=True, exist_ok=True)
-        (d / "summary.json").write_text(json.dumps(self.to_dict(), indent=2, default=str))
+        write_json(d / "summary.json", self.to_dict(), default=str)
         arrays = {
             k: getattr(self, k)
             for k in (

@@ -7,13 +7,13 @@ harmonics (a linear fit over whole periods at the end of the record) -> the surr
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from .._io import write_json
 from .._validation import check_int, check_real
 from ..errors import (
     ConvergenceError,
@@ -83,7 +83,7 @@ class MarkerIdentification:
         self.velocities.save(d)
         self.limit_cycle.save(d)
         self.fit.save(d)
-        (d / "identification.json").write_text(json.dumps(self.to_dict(), indent=2, default=float))
+        write_json(d / "identification.json", self.to_dict(), default=float)
         return d
 
 

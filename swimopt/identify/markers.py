@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import csv
 import io
-import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -29,6 +28,7 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 from scipy.signal import savgol_filter
 
+from .._io import write_json
 from .._validation import check_int, check_positive, read_text
 from ..errors import InvalidParameterError
 
@@ -330,7 +330,7 @@ class BodyVelocities:
             header=",".join(cols),
             comments="",
         )
-        (d / f"{name}.json").write_text(json.dumps(self.to_dict(), indent=2))
+        write_json(d / f"{name}.json", self.to_dict())
         return d
 
 

@@ -30,6 +30,7 @@ from typing import Any
 
 import numpy as np
 
+from .._io import write_json
 from .._validation import check_array, check_int
 from ..errors import ConvergenceError, InvalidParameterError
 from ..periodic import LimitCycle, harmonic_balance
@@ -353,7 +354,7 @@ class LeaveOneOut:
 
         d = Path(directory)
         d.mkdir(parents=True, exist_ok=True)
-        (d / f"{name}.json").write_text(json.dumps(_finite(self.to_dict()), indent=2))
+        write_json(d / f"{name}.json", _finite(self.to_dict()))
         fig = self.plot()
         fig.savefig(d / f"{name}.png", dpi=120, bbox_inches="tight")
         plt.close(fig)

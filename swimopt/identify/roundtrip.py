@@ -6,13 +6,13 @@ own simulated data"): the identified sleigh must swim at the original's mean spe
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from .._io import write_json
 from .._validation import check_int, check_positive
 from ..errors import InvalidParameterError
 from ..periodic import harmonic_balance
@@ -128,7 +128,7 @@ class RoundTrip:
     def save(self, directory: str | Path, name: str = "round_trip") -> Path:
         d = Path(directory)
         d.mkdir(parents=True, exist_ok=True)
-        (d / f"{name}.json").write_text(json.dumps(self.to_dict(), indent=2, default=float))
+        write_json(d / f"{name}.json", self.to_dict(), default=float)
         return d
 
     def to_dict(self) -> dict:

@@ -42,6 +42,7 @@ import cvxpy as cp
 import numpy as np
 from scipy.optimize import lsq_linear
 
+from .._io import write_json
 from .._validation import check_accuracy, check_bool, check_int, enforce_accuracy
 from ..errors import ConvergenceError, InvalidParameterError
 from ..periodic import HarmonicLayout, LimitCycle, balance_matrix, harmonic_balance
@@ -344,7 +345,7 @@ class SurrogateFit:
     def save(self, directory: str | Path, name: str = "surrogate") -> Path:
         d = Path(directory)
         d.mkdir(parents=True, exist_ok=True)
-        (d / f"{name}.json").write_text(json.dumps(self.to_dict(), indent=2))
+        write_json(d / f"{name}.json", self.to_dict())
         return d
 
     def plot(self, ax=None):

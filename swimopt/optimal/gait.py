@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._io import write_json
 from .._validation import check_int
 from ..periodic.collocation import collocation_mesh
 from ..sleigh.params import SleighParams, Slip
@@ -315,7 +316,7 @@ class Gait:
         """``<name>.json`` (scalars, controls) and ``<name>.csv`` (the mesh states)."""
         d = Path(directory)
         d.mkdir(parents=True, exist_ok=True)
-        (d / f"{name}.json").write_text(json.dumps(self.to_dict(), indent=2))
+        write_json(d / f"{name}.json", self.to_dict())
         t = np.linspace(0.0, self.period, self.intervals + 1)
         names = ["t", "u_x", "omega", "theta"] + (["Omega_r"] if self.rotor_inertia else [])
         data = np.column_stack([t, self.mesh_states, self.torque(np.minimum(t, self.period))])

@@ -11,7 +11,6 @@ of (speed up, cost down) within the torque limit.
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -19,6 +18,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from tqdm.auto import tqdm
 
+from .._io import write_json
 from .._validation import check_array
 from ..errors import ConvergenceError, InvalidParameterError
 from ..sleigh.params import SleighParams, Slip, require
@@ -76,7 +76,7 @@ class TradeOff:
         d = Path(directory)
         d.mkdir(parents=True, exist_ok=True)
         self.dataset.to_netcdf(d / f"{name}.nc")
-        (d / f"{name}.json").write_text(json.dumps(dict(self.dataset.attrs), indent=2))
+        write_json(d / f"{name}.json", dict(self.dataset.attrs))
         return d
 
     def is_monotone(self, gait: str = "optimized") -> bool:

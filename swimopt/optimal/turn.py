@@ -24,7 +24,6 @@ interval per sample, ``d`` Legendre points).
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass, field
 from functools import lru_cache
@@ -34,6 +33,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from .._io import write_json
 from .._validation import check_int, check_positive, check_real
 from ..errors import ConvergenceError, InvalidParameterError
 from ..periodic.collocation import collocation_mesh, periodic_orbit
@@ -282,7 +282,7 @@ class OptimalTurn:
         """``<name>.json`` in ``directory``."""
         d = Path(directory)
         d.mkdir(parents=True, exist_ok=True)
-        (d / f"{name}.json").write_text(json.dumps(self.to_dict(), indent=2))
+        write_json(d / f"{name}.json", self.to_dict())
         return d
 
 

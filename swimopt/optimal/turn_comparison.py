@@ -18,7 +18,6 @@ is a direct simulation (:func:`swimopt.sleigh.simulate`).
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -26,6 +25,7 @@ from typing import Any
 
 import numpy as np
 
+from .._io import write_json
 from .._validation import check_int, check_positive
 from ..controllers.comparison import turn_metrics
 from ..controllers.design import design_turn
@@ -104,7 +104,7 @@ class TurnComparison:
         """``<name>.json`` (metrics) in ``directory``."""
         d = Path(directory)
         d.mkdir(parents=True, exist_ok=True)
-        (d / f"{name}.json").write_text(json.dumps(self.to_dict(), indent=2, default=float))
+        write_json(d / f"{name}.json", self.to_dict(), default=float)
         return d
 
 

@@ -49,6 +49,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
+from .._io import write_json
 from .._symbolic import SLEIGH, NLPSolver, nlp_solver, sleigh_parameters, torque_expression
 from .._validation import check_accuracy, check_bool, check_int, check_real, enforce_accuracy
 from ..errors import ConvergenceError, InvalidParameterError
@@ -523,7 +524,7 @@ class PeriodicOrbit:
         """``<name>.json`` (scalars) and ``<name>.csv`` (mesh states) in ``directory``."""
         d = Path(directory)
         d.mkdir(parents=True, exist_ok=True)
-        (d / f"{name}.json").write_text(json.dumps(self.to_dict(), indent=2))
+        write_json(d / f"{name}.json", self.to_dict())
         data = np.column_stack([self.mesh_times, self.mesh_states])
         np.savetxt(
             d / f"{name}.csv",

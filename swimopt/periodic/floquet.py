@@ -20,7 +20,6 @@ speed ``u_c`` (both constraints: the slip enters ``J`` off the diagonal only).
 
 from __future__ import annotations
 
-import json
 import math
 import time
 from dataclasses import dataclass, field
@@ -30,6 +29,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
+from .._io import write_json
 from .._validation import check_int, check_real
 from ..errors import ConvergenceError, InvalidParameterError
 from ..sleigh.params import require
@@ -335,7 +335,7 @@ class FloquetAnalysis:
     def save(self, directory: str | Path, name: str = "floquet") -> Path:
         d = Path(directory)
         d.mkdir(parents=True, exist_ok=True)
-        (d / f"{name}.json").write_text(json.dumps(self.to_dict(), indent=2))
+        write_json(d / f"{name}.json", self.to_dict())
         return d
 
 

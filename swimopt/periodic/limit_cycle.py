@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._io import write_json
 from .._validation import check_array, check_file_name, check_int
 from ..errors import InvalidParameterError
 from ..sleigh.params import CosineTorque, SleighParams, Slip
@@ -243,7 +244,7 @@ class LimitCycle:
         name = check_file_name("name", name)  # stays inside directory
         d = Path(directory)
         d.mkdir(parents=True, exist_ok=True)
-        (d / f"{name}.json").write_text(json.dumps(self.to_dict(), indent=2))
+        write_json(d / f"{name}.json", self.to_dict())
         return d
 
 

@@ -40,6 +40,7 @@ from tqdm.auto import tqdm
 if TYPE_CHECKING:  # xarray is imported on first use (import cost)
     import xarray as xr
 
+from .._io import write_json
 from .._validation import check_accuracy, check_array, check_int, enforce_accuracy
 from ..errors import ConvergenceError, InvalidParameterError
 from ..sleigh.params import CosineTorque, SleighParams, Slip, require, resolve_slip
@@ -217,7 +218,7 @@ class StabilityMap:
         for flag in ("converged", "fold", "period_doubling", "torus", "stable"):
             ds[flag] = ds[flag].astype("i1")  # netCDF has no bool
         ds.to_netcdf(d / f"{name}.nc")
-        (d / f"{name}.json").write_text(json.dumps(self.to_dict(), indent=2))
+        write_json(d / f"{name}.json", self.to_dict())
         return d
 
 

@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from .._io import write_json
 from .._periods import period_means
 from .._validation import check_file_name, check_int
 from ..errors import InvalidParameterError
@@ -255,7 +255,7 @@ class Trajectory:
         cols = ["t", "u_x", "omega", "x", "y", "theta", "tau", "u_y"]
         data = np.column_stack([getattr(self, c) for c in cols])
         np.savetxt(d / f"{name}.csv", data, delimiter=",", header=",".join(cols), comments="")
-        (d / f"{name}.json").write_text(json.dumps(self.to_dict(), indent=2))
+        write_json(d / f"{name}.json", self.to_dict())
         return d
 
 
