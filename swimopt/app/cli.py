@@ -4,7 +4,8 @@ Exit codes: 0 success; 2 a user error (bad input: one line under 300 characters 
 the file and key, or the parameter); 1 an internal error (a bug: one line with a pointer to
 report it, the traceback in a log file); 3 finished, but a result is worse than its stated
 tolerance (an accuracy warning: one line each on stderr, listed in the run's summary under
-``accuracy_warnings``; see docs/reliability.md); 130 interrupted.
+``accuracy_warnings``; see docs/reliability.md); 4 a sweep finished with failed or missing
+points (the store records each point's error); 130 interrupted.
 """
 
 from __future__ import annotations
@@ -26,6 +27,8 @@ DEFAULT_RUNS = Path("runs")
 MAX_ERROR_LINE = 299
 #: the exit code of a run that finished with accuracy warnings
 EXIT_ACCURACY = 3
+#: the exit code of a sweep that finished with failed or missing points
+EXIT_INCOMPLETE = 4
 
 
 def _accuracy_exit(summaries) -> int:
@@ -157,7 +160,12 @@ def _cmd_sweep(args) -> int:
     print(f"{spec.name}: {s['n_ok']} ok, {s['n_failed']} failed, {s['n_missing']} missing of "
           f"{s['n_points']} points ({s['computed']} computed, {s['reused']} reused) in "
           f"{s['wall_time_s']:.1f} s; store {out}/ (sweep.nc, report.md)")  # fmt: skip
-    return 0 if s["n_missing"] == 0 else 1
+    if s["n_missing"]:  # not an internal error: the store says which points and why
+        print(f"swimopt: {s['n_missing']} of {s['n_points']} points failed or are missing; "
+              f"see {out}/report.md, rerun with --resume --retry-failed",
+              file=sys.stderr)  # fmt: skip
+        return EXIT_INCOMPLETE
+    return _accuracy_exit([(spec.name, output.summary)])
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -110,8 +110,8 @@ def run_problem(
     with capture_accuracy_warnings() as accuracy:
         output = run(problem, out_dir, quick=quick, progress=progress, **extra)
     wall = time.perf_counter() - wall
-    if accuracy:
-        output.summary[ACCURACY_KEY] = accuracy
+    if accuracy:  # (a sweep's points report their own, from the workers: kept too)
+        output.summary[ACCURACY_KEY] = list(output.summary.get(ACCURACY_KEY, [])) + accuracy
         output.markdown += "\n\n**Accuracy warnings** (results worse than their tolerance):\n\n"
         output.markdown += "\n".join(f"- {a}" for a in accuracy) + "\n"
     output.summary.setdefault("run_wall_time_s", wall)

@@ -74,6 +74,7 @@ from tqdm.auto import tqdm
 from .._validation import check_int
 from ..errors import InvalidParameterError, ProblemFileError, SwimoptError
 from ..sleigh.params import SleighParams
+from .accuracy import ACCURACY_KEY, capture_accuracy_warnings
 from .io import FILE_MODE
 from .problems import Problem, default_problems_dir, load_problem
 from .runners import runner_for
@@ -392,9 +393,11 @@ def _execute(point: PointFunction, problem: Problem, quick: bool, index: int) ->
         worker = "local"
     started = time.time()  # wall clock: comparable between processes on one machine
     start, cpu = time.perf_counter(), time.process_time()
-    with threadpool_limits(limits=1, user_api="blas"):
+    with threadpool_limits(limits=1, user_api="blas"), capture_accuracy_warnings() as accuracy:
         values = point(problem, quick=quick)
     return {
+        # a point worse than its tolerance is kept and says so (the store, the summary)
+        "accuracy_warnings": " | ".join(accuracy),
         "index": index,
         "values": {k: _as_variable(k, v) for k, v in values.items()},
         "attempt": uuid.uuid4().hex,
@@ -428,6 +431,7 @@ def _commit(out_dir: Path, record: dict) -> bool:
     data = {k: (dims, arr) for k, (dims, arr) in record.get("values", {}).items()}
     attrs = {k: record[k] for k in ("index", "status", "error", "attempt", "worker", "pid",
                                      "started", "wall_time_s", "cpu_time_s")}  # fmt: skip
+    attrs["accuracy_warnings"] = record.get("accuracy_warnings", "")
     fd, tmp = tempfile.mkstemp(prefix=f".p{index:06d}.", suffix=".tmp", dir=final.parent)
     os.close(fd)
     try:
@@ -519,7 +523,7 @@ def open_sweep(out_dir: str | Path) -> xr.Dataset:
     shape = tuple(len(a["values"]) for a in axes)
     dims = tuple(a["name"] for a in axes)
     meta = {k: np.full(shape, "" if k != "status" else "missing", dtype=object)
-            for k in ("status", "error", "attempt", "worker")}  # fmt: skip
+            for k in ("status", "error", "attempt", "worker", "accuracy_warnings")}  # fmt: skip
     wall = np.full(shape, np.nan)
     started = np.full(shape, np.nan)
     cpu = np.full(shape, np.nan)
@@ -966,6 +970,10 @@ def sweep_output(result: SweepResult, out_dir: Path) -> RunOutput:
     if hasattr(runner, "sweep_report"):
         figures, md = runner.sweep_report(result.dataset, out_dir, spec=result.spec)
     s = result.stats
+    warned = _accuracy_warnings(result.dataset)
+    if warned:
+        md += "\n\n**Accuracy warnings** (points worse than their tolerance):\n\n"
+        md += "\n".join(f"- {w}" for w in warned) + "\n"
     head = (
         f"### Sweep {result.spec.name} ({'quick' if result.spec.quick else 'full'})\n\n"
         f"{s['n_points']} points over {', '.join(a.key for a in result.spec.axes)}: "
@@ -973,4 +981,21 @@ def sweep_output(result: SweepResult, out_dir: Path) -> RunOutput:
         f"computed now, {s['reused']} reused from the store, {s['wall_time_s']:.1f} s on "
         f"{s['n_workers']} workers. Store: `{result.out_dir}`.\n\n"
     )
-    return RunOutput(summary={"sweep": s}, figures=figures, markdown=head + md)
+    summary: dict[str, Any] = {"sweep": s}
+    if warned:
+        summary[ACCURACY_KEY] = warned
+    return RunOutput(summary=summary, figures=figures, markdown=head + md)
+
+
+def _accuracy_warnings(ds: xr.Dataset) -> list[str]:
+    """``"point <index> (<coordinates>): <warning>"`` for each point that warned."""
+    if "accuracy_warnings" not in ds:
+        return []
+    out = []
+    flat = ds["accuracy_warnings"].values.ravel()
+    for i in np.nonzero([bool(w) for w in flat])[0]:
+        ijk = np.unravel_index(int(i), ds["accuracy_warnings"].shape)
+        dims = ds["accuracy_warnings"].dims
+        where = ", ".join(f"{d}={ds[d].values[j]}" for d, j in zip(dims, ijk, strict=True))
+        out.append(f"point {int(i)} ({where}): {flat[i]}")
+    return out

@@ -94,3 +94,9 @@ def uneven_point(problem, *, quick=False, at=(0.5, 0.8), slow=4.0, fast=0.3):
     here = (problem.forcing.A, problem.forcing.Omega) == tuple(at)
     time.sleep(slow if here else fast)
     return {"A": problem.forcing.A, "pid": float(os.getpid())}
+
+
+def one_term_point(problem, *, quick=False):
+    """The one-term harmonic balance (its accuracy contract warns where it is poor)."""
+    lc = harmonic_balance(problem.sleigh, problem.forcing, slip=problem.slip, harmonics=1)
+    return {"u_c": lc.u_c, "ode_residual": lc.accuracy}
