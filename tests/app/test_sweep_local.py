@@ -33,9 +33,11 @@ def test_local_cluster_hands_out_one_point_per_free_worker(tmp_path):
     slow = np.zeros(spec.shape, dtype=bool)
     slow[0, 0] = True  # (A, Omega) = (0.5, 0.8), the first point of the grid
     t0 = np.nanmin(started)
-    # every fast point starts while the slow one is still running (not queued behind it)
+    # every fast point starts while the slow one is still running (not queued behind it):
+    # measured against the slow point's own end, so a loaded machine does not fail it
     fast_start = started[~slow] - t0
-    assert fast_start.max() < 3.5, fast_start
+    slow_end = float(started[slow][0] - t0 + wall[slow][0])
+    assert fast_start.max() < slow_end, (fast_start, slow_end)
     # the recorded durations are the sleeps (the point's own clock, independent of the store)
     np.testing.assert_allclose(wall[slow], 4.0, atol=0.5)
     np.testing.assert_allclose(wall[~slow], 0.3, atol=0.3)
