@@ -70,6 +70,7 @@ PARAMS = (
     "I_r",
     "rotor_speed_max",
     "eps_lost",
+    "rho",
 )
 
 
@@ -89,6 +90,7 @@ class Structure:
     lost: bool
     homogeneous: bool
     anchored: bool = False
+    stability: bool = False  # the Jury conditions on the collocated monodromy
 
     @property
     def n(self) -> int:
@@ -113,6 +115,9 @@ class Transcription:
     i_u: np.ndarray
     Xi: np.ndarray  # (N, n)
     Zi: np.ndarray  # (N, d, n)
+    PXi: np.ndarray | None = None  # (N - 1, 4): vec(Phi) at mesh points 1..N-1 (Phi_0 = I)
+    PZi: np.ndarray | None = None  # (N, d, 4): vec(Phi) at the collocation points
+    monodromy: ca.Function | None = None  # (w, p) -> vec(M) (column-major), the NLP's own M
 
 
 def layout(S: Structure):
@@ -126,6 +131,15 @@ def layout(S: Structure):
     )
     size = off + S.n_control + S.N * (S.d + 1) * S.n
     return (0 if S.free_period else None), i_u, Xi, Zi, size
+
+
+def variational_layout(S: Structure, start: int):
+    """Index arrays of the variational unknowns ``vec(Phi)`` (4 each, column-major) after
+    the ``start`` unknowns of :func:`layout`: ``(PXi (N-1, 4), PZi (N, d, 4), size)``."""
+    PXi = start + np.arange((S.N - 1) * 4).reshape(S.N - 1, 4)
+    start += (S.N - 1) * 4
+    PZi = start + np.arange(S.N * S.d * 4).reshape(S.N, S.d, 4)
+    return PXi, PZi, start + S.N * S.d * 4
 
 
 def torque_expr(S: Structure, U, k: int, s):
@@ -167,6 +181,9 @@ def transcribe(S: Structure) -> Transcription:
     mesh = collocation_mesh(S.scheme, S.d)
     _, bq = mesh.runge_kutta()
     i_T, i_u, Xi, Zi, size = layout(S)
+    PXi = PZi = None
+    if S.stability:
+        PXi, PZi, size = variational_layout(S, size)
     w = ca.SX.sym("w", size)
     p = ca.SX.sym("p", len(PARAMS))
     P_ = dict(zip(PARAMS, ca.vertsplit(p), strict=True))
@@ -242,10 +259,72 @@ def transcribe(S: Structure) -> Transcription:
         f_obj = (meanPp if S.lost else meanP) / P_["v_target"]
     else:
         f_obj = meanT2
+    M = None
+    if S.stability:
+        M = _stability_constraints(S, w, P_, T, (Zi, PXi, PZi), add)
     nlp = {"x": w, "p": p, "f": f_obj, "g": ca.vertcat(*g)}
-    solver = _nlpsol(f"gait_{S.control}_{S.objective}_{S.N}_{S.d}", nlp)
+    tag = "_stable" if S.stability else ""
+    solver = _nlpsol(f"gait_{S.control}_{S.objective}_{S.N}_{S.d}{tag}", nlp)
     metrics = ca.Function("gait_metrics", [w, p], [v, meanP, meanPp, meanT2, DX, DY])
-    return Transcription(S, solver, metrics, np.array(lo), np.array(hi), size, i_T, i_u, Xi, Zi)
+    mono = None if M is None else ca.Function("gait_monodromy", [w, p], [ca.vec(M)])
+    return Transcription(
+        S, solver, metrics, np.array(lo), np.array(hi), size, i_T, i_u, Xi, Zi, PXi, PZi, mono
+    )
+
+
+@lru_cache(maxsize=1)
+def _velocity_jacobian() -> ca.Function:
+    """``(v, tau, u_y, du_y, phys) -> J``: the Jacobian of (7)-(8) in ``v = (u_x, omega)``.
+
+    ``theta`` and the rotor's speed do not enter (7)-(8), so this 2 x 2 block decides the
+    stability of the gait; their own multipliers are exactly 1 (a rotation and a level).
+    """
+    v, phys = ca.SX.sym("v", 2), ca.SX.sym("phys", 4)
+    tau, u_y, du_y = ca.SX.sym("tau"), ca.SX.sym("u_y"), ca.SX.sym("du_y")
+    f = ca.vertcat(*_sleigh_rhs(ca.vertcat(v, 0), tau, u_y, du_y, ca.vertsplit(phys))[:2])
+    return ca.Function("velocity_jacobian", [v, tau, u_y, du_y, phys], [ca.jacobian(f, v)])
+
+
+def _stability_constraints(S: Structure, w, P_: dict, T, idx, add):
+    """Collocate the variational equations and bound the monodromy's eigenvalues.
+
+    ``dPhi/dt = J(t) Phi``, ``Phi(0) = I`` (``J`` from :func:`_velocity_jacobian` at the
+    collocation points) on the gait's own mesh and scheme, so ``M = Phi(T)`` is exactly
+    the derivative of the discrete period map of the velocities (collocation commutes
+    with linearization). Both eigenvalues of ``M`` lie in ``|z| <= rho`` iff those of
+    ``M / rho`` lie in the unit disc, i.e. (Jury / Schur-Cohn for ``w^2 - (t/rho) w +
+    D/rho^2``, ``t = tr M``, ``D = det M``)
+
+        ``|D| <= rho^2``  and  ``|t| <= rho + D / rho``,
+
+    written as the smooth ``-1 <= D / rho^2 <= 1`` and ``1 + D / rho^2 -+ t / rho >= 0``
+    (the lower bound on ``D`` is implied by the other two; kept as a bound of the same
+    row). Returns ``M`` (2 x 2).
+    """
+    Zi, PXi, PZi = idx
+    mesh = collocation_mesh(S.scheme, S.d)
+    jac = _velocity_jacobian()
+    phys = ca.vertcat(*(P_[k] for k in ("m", "b", "c", "alpha")))
+    U = w[layout(S)[1].tolist()]
+    Phi0 = ca.SX.eye(2)
+    for k in range(S.N):
+        pts = [Phi0] + [ca.reshape(w[PZi[k, j].tolist()], 2, 2) for j in range(S.d)]
+        for j in range(S.d):
+            s = (k + mesh.tau[j + 1]) / S.N
+            u_y, du_y = slip_at(s, T, P_["A_y"], P_["B_y"])
+            Z = w[Zi[k, j, :2].tolist()]
+            J = jac(Z, torque_expr(S, U, k, s), u_y, du_y, phys)
+            dPhi = sum(mesh.C[r, j] * pts[r] for r in range(S.d + 1))
+            add(ca.vec(dPhi - (T / S.N) * ca.mtimes(J, pts[j + 1])), 0.0, 0.0)
+        end = sum(mesh.D[r] * pts[r] for r in range(S.d + 1))
+        if k < S.N - 1:
+            Phi0 = ca.reshape(w[PXi[k].tolist()], 2, 2)
+            add(ca.vec(Phi0 - end), 0.0, 0.0)
+    M, rho = end, P_["rho"]
+    D, t = ca.det(M), ca.trace(M)
+    add(D / rho**2, -1.0, 1.0)
+    add(ca.vertcat(1 + D / rho**2 - t / rho, 1 + D / rho**2 + t / rho), 0.0, ca.inf)
+    return M
 
 
 @lru_cache(maxsize=16)
@@ -282,6 +361,15 @@ def monodromy(
     the collocation equations), ``M = Phi_{N-1} ... Phi_0``. ``theta`` (and the rotor)
     do not feed back on the velocities, so their multipliers are exactly 1 and left out.
     """
+    return variational_points(scheme, d, X, Z, taus, T, p)[0][-1]
+
+
+def variational_points(
+    scheme: str, d: int, X: np.ndarray, Z: np.ndarray, taus: np.ndarray, T: float, p
+) -> tuple[np.ndarray, np.ndarray]:
+    """The sensitivities ``Phi`` of the discrete period map (see :func:`monodromy`) at every
+    mesh point ``(N + 1, 2, 2)`` (``Phi_0 = I``, ``Phi_N = M``) and collocation point
+    ``(N, d, 2, 2)`` (the start of the NLP's variational unknowns)."""
     N = X.shape[0]
     F = _mapped_jacobians(scheme, d, N)
     s0 = np.arange(N)[None, :] / N
@@ -293,11 +381,13 @@ def monodromy(
     Gz = Gz.reshape(dn, N, dn).transpose(1, 0, 2)
     Ex = Ex.reshape(n, N, n).transpose(1, 0, 2)
     Ez = Ez.reshape(n, N, dn).transpose(1, 0, 2)
-    Phi = Ex - Ez @ np.linalg.solve(Gz, Gx)
-    M = np.eye(2)
+    dZ = -np.linalg.solve(Gz, Gx)  # (N, 2d, 2): the collocation points' dZ/dX_k
+    Phi = Ex + Ez @ dZ
+    PX, PZ = [np.eye(2)], []
     for k in range(N):
-        M = Phi[k] @ M
-    return M
+        PZ.append((dZ[k] @ PX[-1]).reshape(d, 2, 2))
+        PX.append(Phi[k] @ PX[-1])
+    return np.array(PX), np.array(PZ)
 
 
 @lru_cache(maxsize=32)

@@ -27,6 +27,9 @@ from ..torque import PlantState, TorqueCommand
 __all__ = ["Gait", "PlayedWaveform"]
 
 NEGATIVE_POWER = ("counts", "lost")
+#: slack of the "below margin" check: a margin met as an active NLP constraint (to IPOPT's
+#: constraint tolerance 1e-10 on the Jury conditions) is met, not missed by rounding
+MARGIN_SLACK = 1e-8
 
 
 # --------------------------------------------------------------------------- controller
@@ -99,7 +102,9 @@ class Gait:
     monodromy
         ``(2, 2)`` derivative of the period map of ``(u_x, omega)``.
     stability_margin
-        The requested margin ``1 - spectral_radius >= margin`` (or ``None``).
+        The requested margin ``1 - spectral_radius >= margin`` (or ``None``), a constraint
+        of the optimization (:func:`~swimopt.optimal.optimize_gait`), checked again on the
+        independently computed :attr:`monodromy` by :attr:`status`.
     baseline
         The best cosine for the same problem (``None`` for a cosine gait or if none).
     stats
@@ -184,7 +189,8 @@ class Gait:
         ``"below margin"`` (stable, but ``1 - |mu|max`` under :attr:`stability_margin`)."""
         if not self.is_stable:
             return "unstable"
-        if self.stability_margin is not None and 1 - self.spectral_radius < self.stability_margin:
+        margin = self.stability_margin
+        if margin is not None and 1 - self.spectral_radius < margin - MARGIN_SLACK:
             return "below margin"
         return "stable"
 

@@ -19,7 +19,15 @@ from ..periodic.grid import harmonic_balance_grid
 from ..sleigh.model import pose_rhs, velocity_rhs
 from ..sleigh.params import CosineTorque, SleighParams, Slip, require, resolve_slip
 from ._nlp import _solve
-from ._transcription import CONTROLS, OBJECTIVES, PARAMS, Structure, monodromy, transcribe
+from ._transcription import (
+    CONTROLS,
+    OBJECTIVES,
+    PARAMS,
+    Structure,
+    monodromy,
+    transcribe,
+    variational_points,
+)
 from .gait import NEGATIVE_POWER, Gait
 
 __all__ = ["GaitProblem", "cosine_baseline", "optimize_gait", "simulate_gait"]
@@ -66,6 +74,7 @@ class GaitProblem:
             lost=self.negative_power == "lost",
             homogeneous=self.slip.is_homogeneous,
             anchored=self.anchor_phase and control != "cosine",
+            stability=self.stability_margin is not None,
         )
 
     def p(self, T: float | None = None) -> np.ndarray:
@@ -85,6 +94,8 @@ class GaitProblem:
             "rotor_speed_max": self.rotor_speed_max or 1.0,
             # smoothing of max(P, 0): 1e-3 of the power scale tau_max * Omega
             "eps_lost": 1e-3 * self.tau_max * self.Omega,
+            # the radius the multipliers must stay within (used with a stability margin)
+            "rho": 1.0 - (self.stability_margin or 0.0),
         }
         return np.array([vals[k] for k in PARAMS])
 
@@ -121,7 +132,8 @@ def _problem(params, Omega, tau_max, objective, control, harmonics, **kw) -> Gai
             )
         w_max = check_positive("rotor_speed_max", w_max)
     margin = kw["stability_margin"]
-    margin = None if margin is None else check_real("stability_margin", margin, low=0, high=1)
+    if margin is not None:  # |mu| <= 1 - margin with 1 - margin > 0 (a radius)
+        margin = check_real("stability_margin", margin, low=0, high=1, high_open=True)
     if kw["negative_power"] not in NEGATIVE_POWER:
         raise InvalidParameterError("negative_power", kw["negative_power"], str(NEGATIVE_POWER))
     if kw["scheme"] not in SCHEMES:
@@ -210,8 +222,18 @@ def optimize_gait(
     rotor_speed_max
         Bound on ``|Omega_r - omega|`` [rad/time] (needs ``rotor_inertia``).
     stability_margin
-        Required ``1 - |mu|_max`` in [0, 1], checked on the optimum (status ``"below
-        margin"`` when missed); the Floquet multipliers are always computed.
+        Required ``1 - |mu|_max`` in [0, 1), a constraint of the NLP: the variational
+        equations of ``(u_x, omega)`` are collocated with the gait (4 more states), and the
+        eigenvalues of their monodromy ``M = Phi(T)`` are kept in ``|mu| <= rho = 1 -
+        margin`` by the Jury conditions ``|det M| <= rho^2``, ``|tr M| <= rho + det M /
+        rho`` (see :mod:`swimopt.optimal._transcription`). ``theta`` and the rotor's speed
+        (with ``rotor_inertia``) do not feed back on the velocities: their multipliers are
+        exactly 1 and not constrained. The multipliers of the optimum are still computed
+        independently of the NLP's ``M`` (status ``"below margin"`` if missed; the NLP's
+        own ``M`` is in ``stats["nlp_monodromy"]``). By Liouville's formula ``det M =
+        exp(-T (c/m + m b u_c/alpha))``, so a radius with ``rho^2`` under the ``det M``
+        of every reachable mean speed ``u_c`` is infeasible (:class:`ConvergenceError`);
+        ``free_period`` relaxes it. The cosine baseline is not constrained.
     negative_power
         ``"counts"`` (regenerated) or ``"lost"`` (smoothly, ``max(P, 0)``).
     intervals, degree, scheme
@@ -315,7 +337,7 @@ def cosine_baseline(
 def _cosine(pb: GaitProblem) -> Gait:
     """Grid (harmonic balance) then the cosine-only collocation solve."""
     A, Om = _cosine_grid_best(pb)
-    pb = replace(pb, control="cosine", harmonics=1, Omega=Om)
+    pb = replace(pb, control="cosine", harmonics=1, Omega=Om, stability_margin=None)
     orbit = periodic_orbit(
         pb.params,
         CosineTorque(A=A, Omega=Om),
@@ -417,6 +439,12 @@ def _initial(pb: GaitProblem, tr, start: _Guess) -> np.ndarray:
     if S.free_period:
         w[tr.i_T] = T
     w[tr.i_u] = _initial_controls(S, start, T, pb.tau_max)
+    if S.stability:  # the guess orbit's own sensitivities: the variational rows hold at w0
+        t_col = (phase[:, 1:] * T).ravel()
+        taus = np.clip(start.torque(t_col), -pb.tau_max, pb.tau_max).reshape(S.N, S.d)
+        PX, PZ = variational_points(S.scheme, S.d, st[:, 0, :], st[:, 1:, :], taus, T, pb.p(T))
+        w[tr.PXi] = PX[1:-1].transpose(0, 2, 1).reshape(S.N - 1, 4)  # vec: column-major
+        w[tr.PZi] = PZ.transpose(0, 1, 3, 2).reshape(S.N, S.d, 4)
     return w
 
 
@@ -534,6 +562,9 @@ def _gait(pb: GaitProblem, tr, w: np.ndarray, p: np.ndarray, stats: dict) -> Gai
     t_col = ((np.arange(S.N)[:, None] + mesh.tau[None, 1:]) / S.N) * T
     taus = g.torque(t_col.ravel()).reshape(S.N, S.d)
     M = monodromy(S.scheme, S.d, X, Z, taus, T, p)
+    if tr.monodromy is not None:
+        M_nlp = np.asarray(tr.monodromy(w, p)).reshape(2, 2, order="F")
+        g = replace(g, stats=g.stats | {"nlp_monodromy": M_nlp.tolist()})
     fine = np.linspace(0.0, T, 64 * S.N, endpoint=False)
     return replace(g, monodromy=M, peak_torque=float(np.max(np.abs(g.torque(fine)))))
 
