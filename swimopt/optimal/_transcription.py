@@ -38,6 +38,19 @@ phase of the cosine at which a prescribed slip (12) was identified. A prescribed
 fixed function of time while the slip of a real swimmer follows its own motion, so without
 the anchor the optimizer can shift the waveform against the slip, a gain the swimmer
 (whose converged gait does not depend on a time shift) cannot have.
+With a stability margin (``Structure.stability``) the variational equations of the
+velocities, ``dPhi/dt = J Phi``, ``Phi(0) = I`` (4 more unknowns per point, the same mesh
+and scheme), make the monodromy ``M = Phi(T)`` an expression of the NLP, and the Jury
+conditions keep its eigenvalues in ``|mu| <= rho = 1 - margin`` (see
+:func:`_stability_constraints`). ``theta`` and the rotor's speed do not feed back on
+(7)-(8): their multipliers are exactly 1 and not constrained, so a rotor model is
+allowed. By Liouville's formula ``|mu_1 mu_2| = det M = exp(-T (c/m + m b u_c/alpha))``:
+at a fixed period a radius with ``rho^2`` under ``det M`` of every reachable mean speed
+``u_c`` is infeasible (a :class:`~swimopt.errors.ConvergenceError`). On the Fig. 2
+sleigh at ``T = 2 pi`` IPOPT found no gait with a radius below the optimum's (max speed,
+0.1955, infeasible at 0.193; min torque rms at ``v_target = 0.2``, 0.413, at 0.41): there
+the fastest gait is also the most stable one, and a free period is what lets the margin
+trade against speed. The NLP's own ``M`` is reported as ``stats["nlp_monodromy"]``.
 """
 
 from __future__ import annotations

@@ -222,18 +222,11 @@ def optimize_gait(
     rotor_speed_max
         Bound on ``|Omega_r - omega|`` [rad/time] (needs ``rotor_inertia``).
     stability_margin
-        Required ``1 - |mu|_max`` in [0, 1), a constraint of the NLP: the variational
-        equations of ``(u_x, omega)`` are collocated with the gait (4 more states), and the
-        eigenvalues of their monodromy ``M = Phi(T)`` are kept in ``|mu| <= rho = 1 -
-        margin`` by the Jury conditions ``|det M| <= rho^2``, ``|tr M| <= rho + det M /
-        rho`` (see :mod:`swimopt.optimal._transcription`). ``theta`` and the rotor's speed
-        (with ``rotor_inertia``) do not feed back on the velocities: their multipliers are
-        exactly 1 and not constrained. The multipliers of the optimum are still computed
-        independently of the NLP's ``M`` (status ``"below margin"`` if missed; the NLP's
-        own ``M`` is in ``stats["nlp_monodromy"]``). By Liouville's formula ``det M =
-        exp(-T (c/m + m b u_c/alpha))``, so a radius with ``rho^2`` under the ``det M``
-        of every reachable mean speed ``u_c`` is infeasible (:class:`ConvergenceError`);
-        ``free_period`` relaxes it. The cosine baseline is not constrained.
+        Required ``1 - |mu|_max`` in [0, 1): a constraint of the NLP (the Jury conditions
+        on the collocated monodromy, ``|mu| <= 1 - margin``, see
+        :mod:`swimopt.optimal._transcription`; infeasible below Liouville's ``det M``),
+        and checked again on the independently computed multipliers (``"below margin"``).
+        The cosine baseline is not constrained.
     negative_power
         ``"counts"`` (regenerated) or ``"lost"`` (smoothly, ``max(P, 0)``).
     intervals, degree, scheme

@@ -105,3 +105,13 @@ def test_margin_validated():
     for bad in (-0.1, 1.0, 1.5, math.nan):
         with pytest.raises(InvalidParameterError, match="stability_margin"):
             optimize_gait(FIG2, stability_margin=bad, **KW)
+
+
+def test_rotor_model_keeps_the_constraint(free):
+    """The rotor's speed does not enter (7)-(8) (its multiplier is exactly 1): with
+    ``rotor_inertia`` the same constraint on the velocities, and for max speed (where the
+    power does not matter) the same constrained optimum."""
+    _, g = free
+    gr = optimize_gait(FIG2, free_period=True, stability_margin=0.98, rotor_inertia=0.5, **KW)
+    assert gr.spectral_radius <= 0.02 + 1e-8 and gr.status == "stable"
+    assert gr.mean_speed == pytest.approx(g.mean_speed, rel=1e-7)
