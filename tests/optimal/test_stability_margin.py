@@ -48,8 +48,8 @@ def test_active_margin_is_met_at_a_cost(free):
 
 def test_nlp_monodromy_agrees_with_variational_integration(free):
     """The NLP's M against DOP853 on Phi' = J Phi (J by central differences of (7)-(8)),
-    torque held on each interval exactly as the piecewise gait; agreement 1e-6 relative
-    (the collocation's error at N = 32, d = 4; measured ~1e-9)."""
+    torque held on each interval exactly as the piecewise gait; agreement 1e-8 relative
+    (the collocation's error at N = 32, d = 4; measured 7.3e-10)."""
     _, g = free
     P, T, N = FIG2, g.period, g.intervals
     M_nlp = np.array(g.stats["nlp_monodromy"])
@@ -79,7 +79,7 @@ def test_nlp_monodromy_agrees_with_variational_integration(free):
         )  # fmt: skip
         y = sol.y[:, -1]
     M_ref = y[2:].reshape(2, 2)
-    assert np.max(np.abs(M_nlp - M_ref)) <= 1e-6 * np.max(np.abs(M_ref))
+    assert np.max(np.abs(M_nlp - M_ref)) <= 1e-8 * np.max(np.abs(M_ref))
     assert np.max(np.abs(M_nlp - g.monodromy)) <= 1e-9 * np.max(np.abs(M_ref))
 
 
