@@ -26,6 +26,20 @@ def test_bad_gait_setting_names_the_key(tmp_path):
     assert err.value.key == "gait.tau_max"
 
 
+def test_bad_stability_margin_names_the_key(tmp_path):
+    text = (
+        open("problems/gait_max_speed.toml")
+        .read()
+        .replace("intervals = 32", "intervals = 32\nstability_margin = 1.0")
+    )
+    bad = tmp_path / "bad.toml"
+    bad.write_text(text)
+    with pytest.raises(ProblemFileError) as err:
+        load_problem(bad)
+    assert err.value.key == "gait.stability_margin"
+    assert "[0.0, 1.0)" in str(err.value)  # the range, not an unknown key
+
+
 def test_gait_runner_quick(tmp_path):
     p = load_problem("problems/gait_max_speed.toml")
     out = runner_for(p.kind).run(p, tmp_path, quick=True, progress=False)

@@ -48,6 +48,8 @@ class Settings:
         Rotor model (0: none) and its relative speed bound (0: none).
     negative_power
         ``counts`` or ``lost``.
+    stability_margin
+        Required ``1 - |mu|max`` in [0, 1), a constraint of the optimization (0: none).
     tradeoff_tau_max, tradeoff_v
         Torque limits and target speeds of the trade-off curves (empty: no curves).
     quick_tradeoff_points
@@ -69,6 +71,7 @@ class Settings:
     rotor_inertia: float = 0.0
     rotor_speed_max: float = 0.0
     negative_power: str = "counts"
+    stability_margin: float = 0.0
     tradeoff_tau_max: tuple[float, ...] = ()
     tradeoff_v: tuple[float, ...] = ()
     quick_tradeoff_points: int = 3
@@ -86,6 +89,10 @@ class Settings:
         set_(self, "turn_rate", check_real("turn_rate", self.turn_rate))
         set_(self, "rotor_inertia", check_real("rotor_inertia", self.rotor_inertia, low=0.0))
         set_(self, "rotor_speed_max", check_real("rotor_speed_max", self.rotor_speed_max, low=0.0))
+        margin = check_real(
+            "stability_margin", self.stability_margin, low=0.0, high=1.0, high_open=True
+        )
+        set_(self, "stability_margin", margin)
         for flag in ("free_period", "anchor_phase"):
             if not isinstance(getattr(self, flag), bool):
                 raise InvalidParameterError(flag, getattr(self, flag), "true or false")
@@ -127,6 +134,7 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) -
         rotor_inertia=s.rotor_inertia or None,
         rotor_speed_max=s.rotor_speed_max or None,
         negative_power=s.negative_power,
+        stability_margin=s.stability_margin or None,
         intervals=s.intervals,
     )
     rep = simulate_gait(g, periods=2)
@@ -141,6 +149,7 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) -
         "replayed_mean_speed": rep["mean_speed"],
         "cost_of_transport": g.cost_of_transport,
         "spectral_radius": g.spectral_radius,
+        "stability_margin": s.stability_margin or None,
         "status": g.status,
         "solver": {k: g.stats[k] for k in ("status", "iterations", "wall_time_s")},
         "quick": quick,
