@@ -85,6 +85,10 @@ PARAMS = (
     "eps_lost",
     "rho",
 )
+#: relative back-off of the radius in the NLP: at a double eigenvalue on the circle the
+#: eigenvalues move as the square root of the Jury rows' residual (IPOPT's 1e-10 gives
+#: 1e-5 relative), so the NLP aims at ``rho (1 - 1e-4)`` to meet ``rho`` itself
+RHO_BACKOFF = 1e-4
 
 
 @dataclass(frozen=True)
@@ -312,7 +316,7 @@ def _stability_constraints(S: Structure, w, P_: dict, T, idx, add):
 
     written as the smooth ``-1 <= D / rho^2 <= 1`` and ``1 + D / rho^2 -+ t / rho >= 0``
     (the lower bound on ``D`` is implied by the other two; kept as a bound of the same
-    row). Returns ``M`` (2 x 2).
+    row), with ``rho`` backed off by :data:`RHO_BACKOFF`. Returns ``M`` (2 x 2).
     """
     Zi, PXi, PZi = idx
     mesh = collocation_mesh(S.scheme, S.d)
@@ -333,7 +337,7 @@ def _stability_constraints(S: Structure, w, P_: dict, T, idx, add):
         if k < S.N - 1:
             Phi0 = ca.reshape(w[PXi[k].tolist()], 2, 2)
             add(ca.vec(Phi0 - end), 0.0, 0.0)
-    M, rho = end, P_["rho"]
+    M, rho = end, P_["rho"] * (1 - RHO_BACKOFF)
     D, t = ca.det(M), ca.trace(M)
     add(D / rho**2, -1.0, 1.0)
     add(ca.vertcat(1 + D / rho**2 - t / rho, 1 + D / rho**2 + t / rho), 0.0, ca.inf)

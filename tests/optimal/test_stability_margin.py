@@ -38,12 +38,23 @@ def test_active_margin_is_met_at_a_cost(free):
     g0, g = free
     rho = 1 - 0.98
     assert g0.spectral_radius > rho * 1.2  # the unconstrained optimum violates it (0.0254)
-    assert g.spectral_radius <= rho + 1e-8  # independent post-check of the optimum
-    assert g.spectral_radius == pytest.approx(rho, rel=1e-6)  # active
+    assert g.spectral_radius <= rho  # independent post-check of the optimum
+    assert g.spectral_radius == pytest.approx(rho, rel=2e-4)  # active (NLP: rho (1 - 1e-4))
     assert g.status == "stable"
     assert g.mean_speed <= g0.mean_speed  # a constraint can only cost
     assert g.mean_speed > 0.95 * g0.mean_speed  # measured 0.49248 vs 0.49584
     assert np.max(np.abs(g.controls)) <= 1.0 + 1e-9
+
+
+def test_active_margin_with_a_double_multiplier():
+    """A Fourier waveform (5 harmonics) ends with a double real multiplier on the circle,
+    where the eigenvalues move as the square root of the constraint residual: the
+    back-off still meets the margin (measured |mu| = 0.0200002 / 0.0199998 without it)."""
+    g0 = optimize_gait(FIG2, free_period=True, control="fourier", **KW)
+    g = optimize_gait(FIG2, free_period=True, control="fourier", stability_margin=0.98, **KW)
+    assert g0.spectral_radius > 0.02 * 1.1  # measured 0.0238
+    assert g.spectral_radius <= 0.02 and g.status == "stable"
+    assert g.mean_speed <= g0.mean_speed
 
 
 def test_nlp_monodromy_agrees_with_variational_integration(free):
@@ -113,5 +124,5 @@ def test_rotor_model_keeps_the_constraint(free):
     power does not matter) the same constrained optimum."""
     _, g = free
     gr = optimize_gait(FIG2, free_period=True, stability_margin=0.98, rotor_inertia=0.5, **KW)
-    assert gr.spectral_radius <= 0.02 + 1e-8 and gr.status == "stable"
+    assert gr.spectral_radius <= 0.02 and gr.status == "stable"
     assert gr.mean_speed == pytest.approx(g.mean_speed, rel=1e-7)
