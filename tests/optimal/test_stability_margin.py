@@ -7,7 +7,9 @@ finite-difference Jacobian, and Liouville's formula (which makes a too-small rad
 provably infeasible at a fixed period).
 
 Measured (this mesh, N = 32, d = 4): unconstrained free-period max-speed gait |mu|max =
-0.02544 at v = 0.49584; with margin 0.98 (rho = 0.02) |mu|max = 0.02000 at v = 0.49248.
+0.02544 at v = 0.49584, T = 8.637; with margin 0.98 (rho = 0.02) |mu|max = 0.019998 at
+v = 0.49248, T = 9.025. The constrained NLP is not convex: other starts can end in other
+local optima (the speed bound below holds for every one).
 """
 
 import math
