@@ -15,13 +15,22 @@ import json
 import math
 import os
 import tempfile
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-__all__ = ["FILE_MODE", "NON_FINITE_KEY", "strict_json", "write_bytes", "write_json", "write_text"]
+__all__ = [
+    "FILE_MODE",
+    "NON_FINITE_KEY",
+    "atomic_path",
+    "strict_json",
+    "write_bytes",
+    "write_json",
+    "write_text",
+]
 
 #: the process's umask (read once: os.umask can only be read by setting it)
 _UMASK = os.umask(0)
@@ -51,6 +60,27 @@ def write_bytes(path: str | Path, data: bytes) -> Path:
         Path(tmp).unlink(missing_ok=True)
         raise
     return path
+
+
+@contextmanager
+def atomic_path(path: str | Path) -> Iterator[Path]:
+    """A temporary path in ``path``'s folder (same suffix) for a writer that takes a file name
+    (``np.savetxt``, ``np.savez``, ``to_netcdf``, ``savefig``); when the block ends without an
+    exception the file is fsynced, given an ordinary file's mode and moved onto ``path`` with
+    :func:`os.replace`; otherwise it is removed and ``path`` is untouched."""
+    path = Path(path)
+    fd, name = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=path.suffix)
+    os.close(fd)
+    tmp = Path(name)
+    try:
+        yield tmp
+        with open(tmp, "rb+") as fh:
+            os.fsync(fh.fileno())
+        os.chmod(tmp, FILE_MODE)
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
 
 
 def write_text(path: str | Path, text: str) -> Path:

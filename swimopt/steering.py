@@ -67,7 +67,7 @@ from typing import Literal
 
 import numpy as np
 
-from ._io import write_json
+from ._io import atomic_path, write_json
 from ._validation import check_bool, check_int, check_positive, check_real
 from .controllers.design import IntegralGainDesign, averaged_heading_damping, integral_gain
 from .errors import ConvergenceError, InvalidParameterError
@@ -273,13 +273,14 @@ class SteeringResponse:
         d = Path(directory)
         d.mkdir(parents=True, exist_ok=True)
         write_json(d / f"{name}.json", self.to_dict(), default=float)
-        np.savetxt(
-            d / f"{name}.csv",
-            np.column_stack([self.t_start, self.t_end, self.mean_heading, self.model]),
-            delimiter=",",
-            header="t_start,t_end,mean_heading_rad,model_rad",
-            comments="",
-        )
+        with atomic_path(d / f"{name}.csv") as tmp:
+            np.savetxt(
+                tmp,
+                np.column_stack([self.t_start, self.t_end, self.mean_heading, self.model]),
+                delimiter=",",
+                header="t_start,t_end,mean_heading_rad,model_rad",
+                comments="",
+            )
         return d
 
 

@@ -216,3 +216,24 @@ def test_library_saves_write_strict_json(tmp_path):
     data = json.loads((tmp_path / "integral_gain.json").read_text(), parse_constant=reject)
     assert data["gain_margin"] is None
     assert data[app_io.NON_FINITE_KEY] == {"gain_margin": "inf"}
+
+
+def test_atomic_path_replaces_only_on_success(tmp_path):
+    """A writer that takes a file name (np.savetxt here) writes through a temporary file: an
+    exception leaves the old file and no temporary behind; success replaces it whole."""
+    import numpy as np
+    import pytest
+
+    target = tmp_path / "data.csv"
+    target.write_text("old")
+    with pytest.raises(RuntimeError), app_io.atomic_path(target) as tmp:
+        np.savetxt(tmp, np.ones((2, 2)), delimiter=",")
+        raise RuntimeError("killed mid-run")
+    assert target.read_text() == "old"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["data.csv"]
+    with app_io.atomic_path(target) as tmp:
+        assert tmp.parent == tmp_path and tmp.suffix == ".csv"
+        np.savetxt(tmp, np.ones((2, 2)), delimiter=",")
+    np.testing.assert_array_equal(np.loadtxt(target, delimiter=","), np.ones((2, 2)))
+    assert (target.stat().st_mode & 0o777) == app_io.FILE_MODE
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["data.csv"]

@@ -21,6 +21,7 @@ from pathlib import Path
 
 from ..errors import InvalidParameterError, SwimoptError
 from .accuracy import ACCURACY_KEY, capture_accuracy_warnings
+from .io import write_text
 
 DEFAULT_RUNS = Path("runs")
 #: the longest error line the command prints
@@ -155,7 +156,7 @@ def _cmd_sweep(args) -> int:
                        resume=args.resume, retry_failed=args.retry_failed,
                        progress=not args.no_progress)  # fmt: skip
     output = sweep_output(result, out)
-    (out / "report.md").write_text(output.markdown)
+    write_text(out / "report.md", output.markdown)
     s = result.stats
     print(f"{spec.name}: {s['n_ok']} ok, {s['n_failed']} failed, {s['n_missing']} missing of "
           f"{s['n_points']} points ({s['computed']} computed, {s['reused']} reused) in "

@@ -75,7 +75,7 @@ from .._validation import check_int
 from ..errors import InvalidParameterError, ProblemFileError, SwimoptError
 from ..sleigh.params import SleighParams
 from .accuracy import ACCURACY_KEY, capture_accuracy_warnings
-from .io import FILE_MODE
+from .io import FILE_MODE, write_json
 from .problems import Problem, default_problems_dir, load_problem
 from .runners import runner_for
 from .runners.base import RunOutput
@@ -621,7 +621,7 @@ class SweepResult:
         with _local_io():
             self.dataset.to_netcdf(tmp)
         os.replace(tmp, d / "sweep.nc")
-        (d / "sweep_stats.json").write_text(json.dumps(self.stats, indent=2, default=repr))
+        write_json(d / "sweep_stats.json", self.stats, default=repr)
         return d
 
 

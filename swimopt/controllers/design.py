@@ -33,7 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .._io import write_json
+from .._io import atomic_path, write_json
 from .._validation import check_int, check_positive, check_real
 from ..errors import InvalidParameterError
 from ..periodic.limit_cycle import LimitCycle
@@ -297,13 +297,14 @@ class IntegralGainDesign:
         d = Path(directory)
         d.mkdir(parents=True, exist_ok=True)
         write_json(d / "integral_gain.json", self.to_dict())
-        np.savetxt(
-            d / "integral_gain_step.csv",
-            np.column_stack([self.t, self.response]),
-            delimiter=",",
-            header="t,normalized_mean_heading",
-            comments="",
-        )
+        with atomic_path(d / "integral_gain_step.csv") as tmp:
+            np.savetxt(
+                tmp,
+                np.column_stack([self.t, self.response]),
+                delimiter=",",
+                header="t,normalized_mean_heading",
+                comments="",
+            )
         return d
 
 

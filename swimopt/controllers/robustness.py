@@ -40,7 +40,7 @@ from typing import Any
 import numpy as np
 from tqdm.auto import tqdm
 
-from .._io import write_json
+from .._io import atomic_path, write_json
 from .._validation import check_int, check_positive, check_real
 from ..errors import InvalidParameterError
 from ..sleigh import CosineTorque, IntegralFeedback, SleighParams, Slip, simulate, simulate_batch
@@ -274,9 +274,11 @@ class RobustnessResult:
                 full[: values.size] = values
                 data[f"{ctrl}_{metric}"] = ("sleigh", full)
         coords = {p: ("sleigh", self.samples[:, i]) for i, p in enumerate(PARAM_NAMES)}
-        xr.Dataset(data, coords=coords).to_netcdf(d / f"{name}.nc")
+        with atomic_path(d / f"{name}.nc") as tmp:
+            xr.Dataset(data, coords=coords).to_netcdf(tmp)
         fig = self.plot()
-        fig.savefig(d / f"{name}.png", dpi=120, bbox_inches="tight")
+        with atomic_path(d / f"{name}.png") as tmp:
+            fig.savefig(tmp, dpi=120, bbox_inches="tight")
         plt.close(fig)
         return d
 

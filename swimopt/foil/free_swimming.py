@@ -80,7 +80,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .._io import write_json
+from .._io import atomic_path, write_json
 from .._periods import period_means
 from .._validation import check_int, check_nonnegative, check_positive, check_real
 from ..errors import ConvergenceError, InvalidParameterError, SimulationError
@@ -467,7 +467,8 @@ class FreeSwimRun:
         d = Path(directory)
         d.mkdir(parents=True, exist_ok=True)
         arrays = {k: getattr(self, k) for k in self.SERIES}
-        np.savez(d / f"{name}.npz", wake_z=self.wake_z, wake_gamma=self.wake_gamma, **arrays)
+        with atomic_path(d / f"{name}.npz") as tmp:
+            np.savez(tmp, wake_z=self.wake_z, wake_gamma=self.wake_gamma, **arrays)
         write_json(d / f"{name}.json", self.to_dict(), default=float)
         return d / f"{name}.npz"
 

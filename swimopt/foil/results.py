@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .._io import write_json
+from .._io import atomic_path, write_json
 from ..errors import InvalidParameterError
 
 __all__ = ["FoilRun", "SteadySolution"]
@@ -112,15 +112,16 @@ class SteadySolution:
         d = Path(directory)
         d.mkdir(parents=True, exist_ok=True)
         write_json(d / "summary.json", self.to_dict())
-        np.savetxt(
-            d / "surface.csv",
-            np.column_stack(
-                [self.x_control, self.y_control, self.cp, self.q_tangential, self.sigma]
-            ),
-            delimiter=",",
-            header="x,y,cp,q_tangential,sigma",
-            comments="",
-        )
+        with atomic_path(d / "surface.csv") as tmp:
+            np.savetxt(
+                tmp,
+                np.column_stack(
+                    [self.x_control, self.y_control, self.cp, self.q_tangential, self.sigma]
+                ),
+                delimiter=",",
+                header="x,y,cp,q_tangential,sigma",
+                comments="",
+            )
         return d
 
 
@@ -298,12 +299,14 @@ class FoilRun:
             arrays["snapshot_offsets"] = np.cumsum([0] + [s[4].size for s in snaps])
             arrays["snapshot_wake_z"] = np.concatenate([s[4] for s in snaps])
             arrays["snapshot_wake_gamma"] = np.concatenate([s[5] for s in snaps])
-        np.savez_compressed(d / "series.npz", **arrays)
-        np.savetxt(
-            d / "coefficients.csv",
-            np.column_stack([self.t, self.cl, self.cd, self.cm, self.bound_circulation]),
-            delimiter=",",
-            header="t,cl,cd,cm,bound_circulation",
-            comments="",
-        )
+        with atomic_path(d / "series.npz") as tmp:
+            np.savez_compressed(tmp, **arrays)
+        with atomic_path(d / "coefficients.csv") as tmp:
+            np.savetxt(
+                tmp,
+                np.column_stack([self.t, self.cl, self.cd, self.cm, self.bound_circulation]),
+                delimiter=",",
+                header="t,cl,cd,cm,bound_circulation",
+                comments="",
+            )
         return d

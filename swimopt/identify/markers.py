@@ -28,7 +28,7 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 from scipy.signal import savgol_filter
 
-from .._io import write_json
+from .._io import atomic_path, write_json
 from .._validation import check_int, check_positive, read_text
 from ..errors import InvalidParameterError
 
@@ -148,7 +148,8 @@ class MarkerTrack:
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         data = np.column_stack([self.t, self.front, self.rear])
-        np.savetxt(path, data, delimiter=",", header=",".join(COLUMNS), comments="", fmt="%.12g")
+        with atomic_path(path) as tmp:
+            np.savetxt(tmp, data, delimiter=",", header=",".join(COLUMNS), comments="", fmt="%.12g")
         return path
 
 
@@ -323,13 +324,14 @@ class BodyVelocities:
         d = Path(directory)
         d.mkdir(parents=True, exist_ok=True)
         cols = ["t", "x", "y", "theta", "u_x", "v_y", "omega"]
-        np.savetxt(
-            d / f"{name}.csv",
-            np.column_stack([getattr(self, c) for c in cols]),
-            delimiter=",",
-            header=",".join(cols),
-            comments="",
-        )
+        with atomic_path(d / f"{name}.csv") as tmp:
+            np.savetxt(
+                tmp,
+                np.column_stack([getattr(self, c) for c in cols]),
+                delimiter=",",
+                header=",".join(cols),
+                comments="",
+            )
         write_json(d / f"{name}.json", self.to_dict())
         return d
 

@@ -30,7 +30,7 @@ from typing import Any
 
 import numpy as np
 
-from .._io import write_json
+from .._io import atomic_path, write_json
 from .._validation import check_array, check_int
 from ..errors import ConvergenceError, InvalidParameterError
 from ..periodic import LimitCycle, harmonic_balance
@@ -356,7 +356,8 @@ class LeaveOneOut:
         d.mkdir(parents=True, exist_ok=True)
         write_json(d / f"{name}.json", _finite(self.to_dict()))
         fig = self.plot()
-        fig.savefig(d / f"{name}.png", dpi=120, bbox_inches="tight")
+        with atomic_path(d / f"{name}.png") as tmp:
+            fig.savefig(tmp, dpi=120, bbox_inches="tight")
         plt.close(fig)
         return d
 

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .._io import write_json
+from .._io import atomic_path, write_json
 from .._validation import check_int
 from ..periodic.collocation import collocation_mesh
 from ..sleigh.params import SleighParams, Slip
@@ -326,9 +326,8 @@ class Gait:
         t = np.linspace(0.0, self.period, self.intervals + 1)
         names = ["t", "u_x", "omega", "theta"] + (["Omega_r"] if self.rotor_inertia else [])
         data = np.column_stack([t, self.mesh_states, self.torque(np.minimum(t, self.period))])
-        np.savetxt(
-            d / f"{name}.csv", data, delimiter=",", header=",".join([*names, "tau"]), comments=""
-        )
+        with atomic_path(d / f"{name}.csv") as tmp:
+            np.savetxt(tmp, data, delimiter=",", header=",".join([*names, "tau"]), comments="")
         return d
 
 

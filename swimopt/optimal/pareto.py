@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from tqdm.auto import tqdm
 
-from .._io import write_json
+from .._io import atomic_path, write_json
 from .._validation import check_array
 from ..errors import ConvergenceError, InvalidParameterError
 from ..sleigh.params import SleighParams, Slip, require
@@ -75,7 +75,8 @@ class TradeOff:
         """``<name>.nc`` (the dataset) and ``<name>.json`` (its attributes) in ``directory``."""
         d = Path(directory)
         d.mkdir(parents=True, exist_ok=True)
-        self.dataset.to_netcdf(d / f"{name}.nc")
+        with atomic_path(d / f"{name}.nc") as tmp:
+            self.dataset.to_netcdf(tmp)
         write_json(d / f"{name}.json", dict(self.dataset.attrs))
         return d
 

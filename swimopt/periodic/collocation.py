@@ -49,7 +49,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from .._io import write_json
+from .._io import atomic_path, write_json
 from .._symbolic import SLEIGH, NLPSolver, nlp_solver, sleigh_parameters, torque_expression
 from .._validation import check_accuracy, check_bool, check_int, check_real, enforce_accuracy
 from ..errors import ConvergenceError, InvalidParameterError
@@ -526,13 +526,14 @@ class PeriodicOrbit:
         d.mkdir(parents=True, exist_ok=True)
         write_json(d / f"{name}.json", self.to_dict())
         data = np.column_stack([self.mesh_times, self.mesh_states])
-        np.savetxt(
-            d / f"{name}.csv",
-            data,
-            delimiter=",",
-            header=",".join(("t", *self.state_names)),
-            comments="",
-        )
+        with atomic_path(d / f"{name}.csv") as tmp:
+            np.savetxt(
+                tmp,
+                data,
+                delimiter=",",
+                header=",".join(("t", *self.state_names)),
+                comments="",
+            )
         return d
 
 

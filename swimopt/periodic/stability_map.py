@@ -40,7 +40,7 @@ from tqdm.auto import tqdm
 if TYPE_CHECKING:  # xarray is imported on first use (import cost)
     import xarray as xr
 
-from .._io import write_json
+from .._io import atomic_path, write_json
 from .._validation import check_accuracy, check_array, check_int, enforce_accuracy
 from ..errors import ConvergenceError, InvalidParameterError
 from ..sleigh.params import CosineTorque, SleighParams, Slip, require, resolve_slip
@@ -217,7 +217,8 @@ class StabilityMap:
         ds = self.dataset.copy()
         for flag in ("converged", "fold", "period_doubling", "torus", "stable"):
             ds[flag] = ds[flag].astype("i1")  # netCDF has no bool
-        ds.to_netcdf(d / f"{name}.nc")
+        with atomic_path(d / f"{name}.nc") as tmp:
+            ds.to_netcdf(tmp)
         write_json(d / f"{name}.json", self.to_dict())
         return d
 

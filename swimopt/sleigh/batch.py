@@ -34,6 +34,7 @@ import numpy as np
 from scipy.integrate import DOP853 as _DOP853
 from tqdm.auto import tqdm
 
+from .._io import atomic_path
 from .._validation import check_array, check_int, check_real
 from ..errors import InvalidParameterError, SimulationError
 from .model import STATE_NAMES, pose_rhs, velocity_rhs
@@ -228,7 +229,8 @@ class BatchResult:
         """Write ``<name>.nc`` (netCDF) into ``directory``; returns the directory."""
         d = Path(directory)
         d.mkdir(parents=True, exist_ok=True)
-        self.to_dataset().to_netcdf(d / f"{name}.nc")
+        with atomic_path(d / f"{name}.nc") as tmp:
+            self.to_dataset().to_netcdf(tmp)
         return d
 
     def plot(self, ax=None, *, max_lines: int = 200):

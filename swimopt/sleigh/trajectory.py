@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .._io import write_json
+from .._io import atomic_path, write_json
 from .._periods import period_means
 from .._validation import check_file_name, check_int
 from ..errors import InvalidParameterError
@@ -254,7 +254,8 @@ class Trajectory:
         d.mkdir(parents=True, exist_ok=True)
         cols = ["t", "u_x", "omega", "x", "y", "theta", "tau", "u_y"]
         data = np.column_stack([getattr(self, c) for c in cols])
-        np.savetxt(d / f"{name}.csv", data, delimiter=",", header=",".join(cols), comments="")
+        with atomic_path(d / f"{name}.csv") as tmp:
+            np.savetxt(tmp, data, delimiter=",", header=",".join(cols), comments="")
         write_json(d / f"{name}.json", self.to_dict())
         return d
 

@@ -11,7 +11,6 @@ files); ``sweep_report`` draws the maps of a sweep over ``forcing.A`` x ``forcin
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -21,6 +20,7 @@ import numpy as np
 from ..._validation import check_int
 from ...errors import InvalidParameterError
 from ...foil.analysis import spectrum
+from ..io import write_json
 from .base import RunOutput, pyplot, run_folder, save_figure
 from .base import settings_from_table as _from_table
 from .foil import Settings as FoilSettings
@@ -137,7 +137,7 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True,
     figures = {"fig12_identification": save_figure(ident.plot(), out_dir / "fig12.png")}
     values = point_values(ident)
     summary = {k: (v[1].tolist() if isinstance(v, tuple) else v) for k, v in values.items()}
-    (out_dir / "summary_foil_identify.json").write_text(json.dumps(summary, indent=2))
+    write_json(out_dir / "summary_foil_identify.json", summary)
     md = (
         f"### Foil identification ({'quick' if quick else 'full'})\n\n"
         f"A = {problem.forcing.A:g} N, f = {problem.forcing.Omega / 2 / math.pi:g} Hz: foil "

@@ -4,7 +4,6 @@ cost-of-transport trade-off curves (:func:`swimopt.optimal.pareto.tradeoff_curve
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -12,6 +11,7 @@ from ..._validation import check_int, check_positive, check_real
 from ...errors import InvalidParameterError
 from ...optimal import optimize_gait, simulate_gait
 from ...optimal.pareto import tradeoff_curves
+from ..io import write_json
 from .base import RunOutput, run_folder, save_figure
 from .base import settings_from_table as _from_table
 
@@ -171,7 +171,7 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) -
         tr.save(out_dir)
         figures["tradeoff"] = save_figure(tr.plot(), out_dir / "tradeoff.png")
         summary["tradeoff_monotone"] = tr.is_monotone()
-    (out_dir / "summary.json").write_text(json.dumps(summary, indent=2, default=float))
+    write_json(out_dir / "summary.json", summary, default=float)
     base = "-" if g.baseline is None else f"{g.baseline.objective_value:.6g}"
     gain = "-" if g.gain is None else f"{g.gain:+.1%}"
     md = (

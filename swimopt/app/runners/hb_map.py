@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..._io import atomic_path
 from ..._validation import check_int, check_positive, check_real
 from ...errors import InvalidParameterError
 from ...periodic.grid import harmonic_balance_grid
@@ -67,7 +68,8 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) -
     A = np.linspace(*s.A_range, n)
     W = np.linspace(*s.Omega_range, n)
     ds = harmonic_balance_grid(problem.sleigh, A, W, slip=problem.slip, harmonics=s.harmonics)
-    ds.to_netcdf(out_dir / "hb_map.nc")
+    with atomic_path(out_dir / "hb_map.nc") as tmp:
+        ds.to_netcdf(tmp)
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(6, 4.5))
     mesh = ax.pcolormesh(W, A, ds.mean_speed.values, shading="auto", cmap="viridis")

@@ -23,6 +23,7 @@ from ...controllers.heading import HeadingSchedule
 from ...controllers.robustness import METRICS, PARAM_NAMES, RobustnessResult, turn_robustness
 from ...errors import InvalidParameterError
 from ...sleigh import SleighParams
+from ..io import write_json
 from .base import RunOutput, run_folder
 from .base import settings_from_table as _from_table
 
@@ -157,7 +158,7 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) -
                          progress=progress)  # fmt: skip
     result.save(out_dir)
     summary = result.summary()
-    (out_dir / "summary.json").write_text(json.dumps(summary, indent=2))
+    write_json(out_dir / "summary.json", summary)
     return RunOutput(
         summary=summary,
         figures={"monte_carlo": out_dir / "monte_carlo.png"},

@@ -21,7 +21,6 @@ each surrogate predicts every gait's mean speed within 1% and 5% (:func:`good_re
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -33,6 +32,7 @@ from ..._validation import check_array, check_int
 from ...errors import InvalidParameterError
 from ...periodic import harmonic_balance
 from ...sleigh import CosineTorque
+from ..io import write_json
 from .base import RunOutput, run_folder
 from .base import settings_from_table as _from_table
 
@@ -232,8 +232,7 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) -
                for k in ("loo_error", "own_error", "reference_error") for p in (1, 5)},
             "all_gaits_sleigh": loo.all_fit.to_dict()["params"],
         }  # fmt: skip
-    text = json.dumps(_finite(summary), indent=2, allow_nan=False)
-    (out_dir / "summary_multi_gait.json").write_text(text)
+    write_json(out_dir / "summary_multi_gait.json", _finite(summary))
     return RunOutput(summary=_finite(summary), figures=figures,
                      markdown=markdown(maps, summary["gaits"]))  # fmt: skip
 

@@ -5,7 +5,6 @@ the sleigh (:func:`swimopt.optimal.turn.optimal_turn`), simulated beside the int
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -14,6 +13,7 @@ from ..._validation import check_int, check_positive, check_real
 from ...errors import InvalidParameterError
 from ...optimal.turn import TURN_OBJECTIVES, optimal_turn
 from ...optimal.turn_comparison import COMPARED, compare_turn
+from ..io import write_json
 from .base import RunOutput, run_folder, save_figure
 from .base import settings_from_table as _from_table
 
@@ -116,7 +116,7 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) -
     }
     summary = {"duration": turn.duration, "energy": turn.energy, "A_c": turn.A_c,
                "metrics": cmp.metrics, "quick": quick}  # fmt: skip
-    (out_dir / "summary.json").write_text(json.dumps(summary, indent=2, default=float))
+    write_json(out_dir / "summary.json", summary, default=float)
     lines = [
         f"{s.objective} turn by {s.angle_deg:g} deg at v = {s.v_mean:g}, |tau| <= {s.tau_max:g}: "
         f"maneuver {turn.duration:.2f} long. Settling: one-period mean heading within "
