@@ -354,23 +354,12 @@ class LeaveOneOut:
 
         d = Path(directory)
         d.mkdir(parents=True, exist_ok=True)
-        write_json(d / f"{name}.json", _finite(self.to_dict()))
+        write_json(d / f"{name}.json", self.to_dict())  # NaN: null, noted
         fig = self.plot()
         with atomic_path(d / f"{name}.png") as tmp:
             fig.savefig(tmp, dpi=120, bbox_inches="tight")
         plt.close(fig)
         return d
-
-
-def _finite(obj):
-    """JSON has no NaN: write ``null``."""
-    if isinstance(obj, float):
-        return obj if math.isfinite(obj) else None
-    if isinstance(obj, dict):
-        return {k: _finite(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_finite(v) for v in obj]
-    return obj
 
 
 def _predict(params, torque, slip, harmonics, true_speed) -> float:

@@ -21,7 +21,6 @@ each surrogate predicts every gait's mean speed within 1% and 5% (:func:`good_re
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -232,17 +231,6 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) -
                for k in ("loo_error", "own_error", "reference_error") for p in (1, 5)},
             "all_gaits_sleigh": loo.all_fit.to_dict()["params"],
         }  # fmt: skip
-    write_json(out_dir / "summary_multi_gait.json", _finite(summary))
-    return RunOutput(summary=_finite(summary), figures=figures,
+    write_json(out_dir / "summary_multi_gait.json", summary)  # NaN: null, noted
+    return RunOutput(summary=summary, figures=figures,
                      markdown=markdown(maps, summary["gaits"]))  # fmt: skip
-
-
-def _finite(obj):
-    """JSON has no NaN (a failed prediction): ``None``."""
-    if isinstance(obj, float):
-        return obj if math.isfinite(obj) else None
-    if isinstance(obj, dict):
-        return {k: _finite(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_finite(v) for v in obj]
-    return obj
