@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from problem_texts import GOOD
 
 import swimopt as so
 from swimopt import InvalidParameterError, ProblemFileError
@@ -20,22 +21,6 @@ from swimopt.app.cli import MAX_ERROR_LINE, main
 from swimopt.app.problems import load_problem
 
 ROOT = Path(__file__).resolve().parents[1]
-
-GOOD = """
-name = "t"
-kind = "limit_cycle"
-description = "test"
-[sleigh]
-m = 1.0
-b = 1.0
-c = 0.5
-I = 1.0
-[forcing]
-A = 1.0
-Omega = 1.0
-[limit_cycle]
-periods = 20
-"""
 
 
 def _write(tmp_path: Path, text: str, name: str = "p.toml") -> Path:

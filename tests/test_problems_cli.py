@@ -3,26 +3,11 @@
 import json
 
 import pytest
+from problem_texts import GOOD
 
 from swimopt import ProblemFileError
 from swimopt.app.cli import main
 from swimopt.app.problems import load_problem, problem_paths
-
-GOOD = """
-name = "t"
-kind = "limit_cycle"
-description = "test"
-[sleigh]
-m = 1.0
-b = 1.0
-c = 0.5
-I = 1.0
-[forcing]
-A = 1.0
-Omega = 1.0
-[limit_cycle]
-periods = 20
-"""
 
 
 def test_every_shipped_problem_loads():

@@ -469,23 +469,11 @@ def optimal_turn(
     if objective == "min_energy":
         best, M_best = _least_energy(solve, M_best, best, trials)
     S, w, st = best
-    return _turn_result(
-        params,
-        slip,
-        Omega,
-        tau_max,
-        v_mean,
-        angle,
-        objective,
-        n_s,
-        cruise,
-        S,
-        w,
-        st,
-        trials,
-        I_r,
-        w_max,
-    )
+    # the result's fields the problem already fixes (the solve adds the rest)
+    given = {"params": params, "slip": slip, "Omega": Omega, "tau_max": tau_max,
+             "v_mean": v_mean, "angle": angle, "objective": objective,
+             "samples_per_period": n_s, "rotor_inertia": I_r, "rotor_speed_max": w_max}  # fmt: skip
+    return _turn_result(given, cruise, S, w, st, trials)
 
 
 def _min_intervals(solve, n_s: int):
@@ -539,42 +527,19 @@ def _least_energy(solve, M_min: int, best, trials):
     return out, M
 
 
-def _turn_result(
-    params,
-    slip,
-    Omega,
-    tau_max,
-    v_mean,
-    angle,
-    objective,
-    n_s,
-    cruise,
-    S,
-    w,
-    st,
-    trials,
-    I_r,
-    w_max,
-) -> OptimalTurn:
+def _turn_result(given: dict, cruise, S, w, st, trials) -> OptimalTurn:
+    """The :class:`OptimalTurn` of a solve: ``given`` (the problem's fields) and the
+    solution's waveform, mesh states and energy."""
     M, n, d = S.M, S.n, S.d
     idx = 2 * M + np.arange(M + 1)[:, None] * (d + 1) * n + np.arange(n)[None, :]
     x0 = cruise.X[0]
     return OptimalTurn(
-        params=params,
-        slip=slip,
-        Omega=Omega,
-        tau_max=tau_max,
-        v_mean=v_mean,
-        angle=angle,
-        objective=objective,
-        samples_per_period=n_s,
+        **given,
         A_c=cruise.A_c,
         amplitudes=w[:M].copy(),
         offsets=w[M : 2 * M].copy(),
         mesh_states=w[idx],
         cruise_state=np.array([x0[0], x0[1], 0.0, 0.0, x0[2]]),
         energy=st["energy"],
-        rotor_inertia=I_r,
-        rotor_speed_max=w_max,
         stats=st | {"trials": trials},
     )
