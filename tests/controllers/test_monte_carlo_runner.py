@@ -63,6 +63,7 @@ def test_small_run_writes_the_report(tmp_path):
         ({"n": 5, "n_mpc": 6}, "n_mpc"),
         ({"spread": 2.0}, "spread"),
         ({"mpc_horizon_periods": 1}, "mpc_horizon_periods"),
+        ({"mpc_jit": "yes"}, "mpc_jit"),
     ],
 )
 def test_settings_validation(change, name):

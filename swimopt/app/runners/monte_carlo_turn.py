@@ -51,6 +51,10 @@ class Settings:
         MPC runs (the first ``n_mpc`` sleighs of the draw), in [1, n].
     mpc_samples_per_period, mpc_horizon_periods
         MPC sampling ([4, 64]) and horizon ([2, 10] periods).
+    mpc_jit
+        Compile the MPC's NLP to C (CasADi jit, the system's C compiler): about a minute
+        once per process, then each MPC run ~1.6x faster (measured 5.5 s -> 3.5 s per
+        sleigh); worth it only for hundreds of MPC runs, as in the sweep.
     band_deg, tail_periods
         Settling band [deg] > 0; periods averaged for the final values, >= 1.
     quick_n, quick_n_mpc
@@ -70,6 +74,7 @@ class Settings:
     n_mpc: int = 20
     mpc_samples_per_period: int = 8
     mpc_horizon_periods: int = 2
+    mpc_jit: bool = False
     band_deg: float = 2.0
     tail_periods: int = 5
     quick_n: int = 50
@@ -97,6 +102,8 @@ class Settings:
         set_(self, "n_mpc", check_int("n_mpc", self.n_mpc, low=1, high=self.n))
         for name, low, high in (("mpc_samples_per_period", 4, 64), ("mpc_horizon_periods", 2, 10)):
             set_(self, name, check_int(name, getattr(self, name), low=low, high=high))
+        if not isinstance(self.mpc_jit, bool):
+            raise InvalidParameterError("mpc_jit", self.mpc_jit, "true or false")
         set_(self, "band_deg", check_positive("band_deg", self.band_deg))
         set_(self, "tail_periods", check_int("tail_periods", self.tail_periods, low=1))
         set_(self, "quick_n", check_int("quick_n", self.quick_n, low=1))
@@ -145,6 +152,7 @@ def _robustness(problem, *, quick: bool, checkpoint: Path | None, progress: bool
         mpc_options={
             "samples_per_period": s.mpc_samples_per_period,
             "horizon_periods": s.mpc_horizon_periods,
+            "jit": s.mpc_jit,
         },
         checkpoint=checkpoint,
         sleigh_range=s.sleigh_range(quick),
