@@ -644,6 +644,13 @@ def _connect(client, scheduler: str | None, n_workers: int | None) -> Iterator[C
         yield c
 
 
+#: Settings of the LocalCluster's workers (handed to them by their nannies). The statistical
+#: profiler samples the computing thread's stack every 10 ms from a thread of its own, which
+#: takes the GIL and a share of a core that, with every core computing a point, a point would
+#: have had; there is no dashboard to show its profiles (``dashboard_address=None``).
+LOCAL_WORKER_CONFIG = {"distributed.worker.profile.enabled": False}
+
+
 @contextlib.contextmanager
 def local_cluster(n_workers: int | None = None) -> Iterator[Client]:
     """A client of a :class:`distributed.LocalCluster` made for sweeps, closed on exit.
@@ -652,8 +659,13 @@ def local_cluster(n_workers: int | None = None) -> Iterator[Client]:
     the GIL (numpy on small arrays, CasADi).
     """
     n = check_int("n_workers", n_workers or os.cpu_count() or 1, low=1, high=512)
-    with LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                      dashboard_address=None) as cluster, Client(cluster) as c:  # fmt: skip
+    with (
+        dask.config.set(LOCAL_WORKER_CONFIG),
+        LocalCluster(
+            n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None
+        ) as cluster,
+        Client(cluster) as c,
+    ):
         yield c
 
 

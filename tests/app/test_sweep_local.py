@@ -14,6 +14,7 @@ from __future__ import annotations
 import sys
 from functools import partial
 
+import dask
 import numpy as np
 import pytest
 from sweep_points import GRID, uneven_point, write_base
@@ -24,8 +25,12 @@ from swimopt.app.sweeps import load_sweep, local_cluster, run_sweep, sweep_spec,
 def test_local_cluster_hands_out_one_point_per_free_worker(tmp_path):
     spec = sweep_spec(write_base(tmp_path), GRID, name="uneven")
     with local_cluster(2) as client:
+        # the workers got the sweep's settings from their nannies (no profiler thread)
+        profiling = client.run(partial(dask.config.get, "distributed.worker.profile.enabled"))
         result = run_sweep(spec, tmp_path / "store", client=client, point=uneven_point,
                            progress=False)  # fmt: skip
+    assert list(profiling.values()) == [False, False]
+    assert dask.config.get("distributed.worker.profile.enabled")  # this process's is untouched
     ds = result.dataset
     assert (ds["status"].values == "ok").all()
     started = ds["started"].values
