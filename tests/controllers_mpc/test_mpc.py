@@ -16,6 +16,13 @@ from swimopt.sleigh import simulate
 from swimopt.torque import CosineTorque, PlantState, TorqueCommand
 
 
+def _fig3_mpc(fig3, **changes) -> MPCController:
+    """The MPC of the Fig. 3 turn (mean speed 0.2, the turn schedule, the slip) with
+    ``changes`` to its keywords."""
+    keywords = {"v_ref": 0.2, "schedule": fig3["schedule"], "slip": fig3["slip"]} | changes
+    return MPCController(fig3["params"], CosineTorque(A=fig3["A"], Omega=1.0), **keywords)
+
+
 def _settling_time(traj, target_deg, t_turn, band_deg=2.0):
     pa = traj.period_averages()
     err = np.abs(np.degrees(pa.mean_heading) - target_deg)
@@ -29,14 +36,7 @@ def _settling_time(traj, target_deg, t_turn, band_deg=2.0):
 @pytest.fixture(scope="module")
 def limited_run(fig3):
     tau_max = 1.1 * fig3["A"]
-    mpc = MPCController(
-        fig3["params"],
-        CosineTorque(A=fig3["A"], Omega=1.0),
-        v_ref=0.2,
-        schedule=fig3["schedule"],
-        slip=fig3["slip"],
-        tau_max=tau_max,
-    )
+    mpc = _fig3_mpc(fig3, tau_max=tau_max)
     traj = simulate(fig3["params"], mpc, 150.0, slip=fig3["slip"])
     return mpc, traj, tau_max
 
@@ -61,13 +61,7 @@ def test_fig3_turn_with_binding_torque_limit(fig3, limited_run):
 
 
 def test_unlimited_mpc_swims_at_the_reference_speed_straight(fig3):
-    mpc = MPCController(
-        fig3["params"],
-        CosineTorque(A=fig3["A"], Omega=1.0),
-        v_ref=0.2,
-        schedule=0.0,
-        slip=fig3["slip"],
-    )
+    mpc = _fig3_mpc(fig3, schedule=0.0)
     traj = simulate(fig3["params"], mpc, 60.0, slip=fig3["slip"])
     pa = traj.period_averages()
     assert abs(pa.mean_speed[-1] - 0.2) < 0.002
@@ -91,26 +85,12 @@ def test_feedforward_fundamental_is_A():
 
 
 def test_nlp_cost_matches_an_independent_rollout(fig3):
-    mpc = MPCController(
-        fig3["params"],
-        CosineTorque(A=fig3["A"], Omega=1.0),
-        v_ref=0.2,
-        schedule=fig3["schedule"],
-        slip=fig3["slip"],
-        tau_max=1.1 * fig3["A"],
-    )
+    mpc = _fig3_mpc(fig3, tau_max=1.1 * fig3["A"])
     state = PlantState(t=50.0, u_x=0.15, omega=0.1, x=3.0, y=0.2, theta=0.05)
     mpc.command(state)
     f_nlp = mpc.stats.objective[-1]
     # the optimum, evaluated by single shooting in numpy, has the NLP's cost...
-    mpc2 = MPCController(
-        fig3["params"],
-        CosineTorque(A=fig3["A"], Omega=1.0),
-        v_ref=0.2,
-        schedule=fig3["schedule"],
-        slip=fig3["slip"],
-        tau_max=1.1 * fig3["A"],
-    )
+    mpc2 = _fig3_mpc(fig3, tau_max=1.1 * fig3["A"])
     U = mpc.last_plan["u"]
     assert mpc_objective(mpc2, state, U) == pytest.approx(f_nlp, rel=1e-5)
     # ... and beats the clipped feedforward and random feasible sequences
@@ -128,14 +108,7 @@ def test_nlp_cost_matches_an_independent_rollout(fig3):
 
 def test_prediction_matches_the_plant(fig3):
     # the RK4 model of the NLP against CVODES (rtol 1e-10) on the same held torques
-    mpc = MPCController(
-        fig3["params"],
-        CosineTorque(A=fig3["A"], Omega=1.0),
-        v_ref=0.2,
-        schedule=0.0,
-        slip=fig3["slip"],
-        substeps=2,
-    )
+    mpc = _fig3_mpc(fig3, schedule=0.0, substeps=2)
     traj = simulate(fig3["params"], mpc, 40.0, slip=fig3["slip"])
     s = np.array([traj.u_x[-1], traj.omega[-1], traj.x[-1], traj.y[-1], traj.theta[-1]])
     U = mpc.last_plan["u"]
@@ -161,16 +134,7 @@ def test_prediction_matches_the_plant(fig3):
 
 def test_rotor_speed_limit_is_respected_and_reported(fig3):
     I_r = 0.5
-    mpc = MPCController(
-        fig3["params"],
-        CosineTorque(A=fig3["A"], Omega=1.0),
-        v_ref=0.2,
-        schedule=fig3["schedule"],
-        slip=fig3["slip"],
-        tau_max=1.1 * fig3["A"],
-        rotor_inertia=I_r,
-        rotor_speed_max=3.0,
-    )
+    mpc = _fig3_mpc(fig3, tau_max=1.1 * fig3["A"], rotor_inertia=I_r, rotor_speed_max=3.0)
     traj = simulate(fig3["params"], mpc, 90.0, slip=fig3["slip"])
     st = mpc.stats
     # independent: the rotor's momentum is -int tau dt from rest relative to the body; the
@@ -183,29 +147,14 @@ def test_rotor_speed_limit_is_respected_and_reported(fig3):
     assert np.max(np.abs(rotor)) < 3.1
     # a limit below the speed-tracking cycle's own rotor swing (about A/(Omega I_r) = 1.8)
     # is met by giving up speed: the constraint wins over the speed cost
-    tight = MPCController(
-        fig3["params"],
-        CosineTorque(A=fig3["A"], Omega=1.0),
-        v_ref=0.2,
-        schedule=0.0,
-        slip=fig3["slip"],
-        rotor_inertia=I_r,
-        rotor_speed_max=0.5,
-    )
+    tight = _fig3_mpc(fig3, schedule=0.0, rotor_inertia=I_r, rotor_speed_max=0.5)
     tr = simulate(fig3["params"], tight, 40.0, slip=fig3["slip"])
     assert tight.stats.summary()["max_rotor_violation"] < 0.05
     assert tr.period_averages().mean_speed[-1] < 0.15
 
 
 def test_failed_solves_raise_convergence_error(fig3):
-    mpc = MPCController(
-        fig3["params"],
-        CosineTorque(A=fig3["A"], Omega=1.0),
-        v_ref=0.2,
-        slip=fig3["slip"],
-        max_iter=1,
-        max_failures=0,
-    )
+    mpc = _fig3_mpc(fig3, schedule=0.0, max_iter=1, max_failures=0)
     with pytest.raises(ConvergenceError) as info:
         simulate(fig3["params"], mpc, 5.0, slip=fig3["slip"])
     assert "Maximum_Iterations" in info.value.status
@@ -264,3 +213,17 @@ def test_stats_and_settings_outputs(limited_run):
     json.dumps(summary)
     json.dumps(mpc.settings())
     assert "MPCController" in repr(mpc)
+
+
+@pytest.mark.slow
+def test_jit_compiled_nlp_gives_the_interpreted_closed_loop(fig3):
+    """``jit=True`` (the NLP compiled to C, as the 1,000-sleigh Monte Carlo sweep runs it) must
+    change the speed only: the same plans, so the same closed loop to round-off."""
+    runs = {}
+    for jit in (False, True):
+        mpc = _fig3_mpc(fig3, jit=jit)
+        runs[jit] = (simulate(fig3["params"], mpc, 20 * fig3["T"], slip=fig3["slip"]), mpc)
+    (plain, mpc_plain), (compiled, mpc_jit) = runs[False], runs[True]
+    assert mpc_jit.stats.success.all()
+    np.testing.assert_allclose(mpc_jit.stats.tau, mpc_plain.stats.tau, rtol=1e-7, atol=1e-9)
+    np.testing.assert_allclose(compiled.theta, plain.theta, rtol=0, atol=1e-7)
