@@ -6,7 +6,9 @@ degrees) and run on sleighs whose m, b, c, I are drawn within +-20% of it
 (``problems/monte_carlo_turn.toml``): 1,000 sleighs for the integral law (batch
 simulator), the first 20 of them for MPC (one NLP per sample, per sleigh; finished runs
 are checkpointed, so an interrupted study resumes). Distributions of the final heading
-error, the speed error and the settling time into 2 degrees.
+error, the speed error and the settling time into 2 degrees. The MPC on all 1,000 sleighs
+runs on the sweep machinery instead: ``swimopt sweep problems/monte_carlo_turn_sweep.toml
+--resume`` (56 minutes on two cores; its report is ``docs/results/monte_carlo_turn_1000/``).
 
 Writes ``runs/monte_carlo_turn[_quick]/``: ``monte_carlo.{json,nc,png}``, ``report.md``.
 Run: ``python studies/monte_carlo_turn.py [--quick]`` (quick: 50 sleighs, 2 MPC runs).
