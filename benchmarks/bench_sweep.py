@@ -16,7 +16,14 @@ between points, the tail after the last point (commits and the merge), and how m
 point takes when two run at once (the sum of the point times of the 2-worker run over that of
 the 1-worker run: shared caches, memory bandwidth, other load). The CPU time of each point is
 printed too: on a loaded machine it stays near the quiet machine's point time while the wall
-times do not. Run:
+times do not.
+
+The runs alternate (2, 1, 1, 2, 2, 1, ...) so that a drift of the machine's speed falls on both
+sides alike. Printed: every pair's ratio, the ratio of the best times (the ``timeit``
+convention: the best of repeats is the least disturbed measurement of a deterministic job) and
+the ratio of the median times. On this shared virtual machine the CPU time of the same nine
+points varies from run to run by up to 1.7x (measured 22.5-38.2 s): the machine's own speed
+drifts, so single pairs scatter and only repeats say something. Run:
 ``python benchmarks/bench_sweep.py [--repeats N]``
 """
 
@@ -100,23 +107,28 @@ def report(label: str, r: dict) -> None:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--repeats", type=int, default=1, help="pairs of runs (the best is kept)")
+    ap.add_argument("--repeats", type=int, default=1, help="pairs of runs")
     args = ap.parse_args()
     spec = load_sweep(PROBLEM, quick=True)
     print(f"quick foil sweep, {spec.n_points} points ({' x '.join(map(str, spec.shape))})")
-    ratios = []
-    for _ in range(args.repeats):
-        r2 = timed_sweep(spec, 2)
-        report("2 workers", r2)
-        r1 = timed_sweep(spec, 1)
-        report("1 worker (baseline)", r1)
-        ratios.append(r2["wall"] / r1["wall"])
-        bound = lpt_makespan(r1["compute"], 2) / r1["wall"]
-        slowdown = r2["compute"].sum() / r1["compute"].sum()
-        print(f"  ratio 2/1: {ratios[-1]:.3f} (acceptance <= 0.6; the LPT bound of the 1-worker "
-              f"point times on 2 workers: {bound:.3f}; a point is {slowdown:.3f} x as long "
-              f"when two run at once)", flush=True)  # fmt: skip
-    print(f"  best ratio of {args.repeats}: {min(ratios):.3f}")
+    walls: dict[int, list[float]] = {1: [], 2: []}
+    for k in range(args.repeats):
+        pair = {}
+        for n_workers in (2, 1) if k % 2 == 0 else (1, 2):
+            pair[n_workers] = r = timed_sweep(spec, n_workers)
+            report("2 workers" if n_workers == 2 else "1 worker (baseline)", r)
+            walls[n_workers].append(r["wall"])
+        bound = lpt_makespan(pair[1]["compute"], 2) / pair[1]["wall"]
+        slowdown = pair[2]["compute"].sum() / pair[1]["compute"].sum()
+        print(f"  ratio 2/1: {pair[2]['wall'] / pair[1]['wall']:.3f} (acceptance <= 0.6; the LPT "
+              f"bound of the 1-worker point times on 2 workers: {bound:.3f}; a point is "
+              f"{slowdown:.3f} x as long when two run at once)", flush=True)  # fmt: skip
+    best = {n: min(w) for n, w in walls.items()}
+    median = {n: float(np.median(w)) for n, w in walls.items()}
+    print(f"  2 workers: best {best[2]:.1f} s, median {median[2]:.1f} s; 1 worker: best "
+          f"{best[1]:.1f} s, median {median[1]:.1f} s ({args.repeats} runs each)")  # fmt: skip
+    print(f"  RATIO (best 2 / best 1): {best[2] / best[1]:.3f}; ratio of medians: "
+          f"{median[2] / median[1]:.3f} (acceptance <= 0.6)")  # fmt: skip
     print(f"  load average at the end: {os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs")
 
 
