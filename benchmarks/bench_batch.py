@@ -16,9 +16,10 @@ it is timed on ``--loop 100`` of them and scaled to 1,000 (``--loop 1000`` runs 
 ``--casadi`` adds the measurement behind the choice of numpy: the same RK4 step as a
 CasADi SX Function mapped over the 1,000 sets (VM and JIT), against the numpy RK4.
 
-Measured (2 shared cores, load ~20, default settings): batch RK8 x 8 steps/period 4.75 s
-CPU, mean-speed error 1.1e-7; DOP853 needs rtol 1e-7 (error 5.7e-8), 14,863 evaluations
-and 0.51 s CPU per trajectory (100 timed); ratio 108x CPU, 155x wall.
+Measured (2 shared cores, default settings): quiet (load ~1, 2026-12-15): batch RK8 x 8
+steps/period 4.00 s CPU, mean-speed error 1.1e-7; DOP853 needs rtol 1e-7 (error 5.7e-8),
+14,863 evaluations and 0.295 s CPU per trajectory (100 timed); ratio 73.9x CPU. Under load
+(~20): 4.75 s against 0.51 s per trajectory, 108x CPU (the scalar loop suffers more).
 
 Run: PYTHONPATH=. python benchmarks/bench_batch.py [--loop N] [--casadi]
 """
