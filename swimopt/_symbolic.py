@@ -22,7 +22,14 @@ the sleigh, the periodic solvers and the controllers all build on it.
 
 from __future__ import annotations
 
+import atexit
+import contextlib
 import enum
+import os
+import shutil
+import tempfile
+import threading
+from collections.abc import Iterator
 from dataclasses import dataclass
 from functools import lru_cache
 from typing import Any
@@ -467,6 +474,38 @@ SQP_DEFAULTS = {
 }
 
 
+@lru_cache(maxsize=1)
+def _jit_directory() -> str:
+    """This process's folder for CasADi's jit files (the C source, the object, the shared
+    library), removed at exit."""
+    path = tempfile.mkdtemp(prefix="swimopt-jit-")
+    atexit.register(shutil.rmtree, path, ignore_errors=True)
+    return path
+
+
+_CHDIR_LOCK = threading.Lock()
+
+
+@contextlib.contextmanager
+def _in_jit_directory() -> Iterator[None]:
+    """Make :func:`_jit_directory` the working directory while CasADi compiles.
+
+    nlpsol's jit writes its C source and objects into the working directory whatever its
+    options say (``jit_name`` must be a bare name; the shell compiler's ``directory`` moves
+    only a copy), and keeps them for the solver's lifetime: a process that ends without
+    running the destructors (a Dask worker stopped by its nanny, the interpreter's exit with
+    the solver cached) left them in the user's folder. The working directory is the
+    process's, so other threads see the change for the duration of the compile.
+    """
+    with _CHDIR_LOCK:
+        previous = os.getcwd()
+        os.chdir(_jit_directory())
+        try:
+            yield
+        finally:
+            os.chdir(previous)
+
+
 def nlp_solver(
     name: str,
     nlp: dict,
@@ -499,7 +538,9 @@ def nlp_solver(
     warm_start
         IPOPT: start from the given point and multipliers (:data:`IPOPT_WARM_START`).
     jit
-        Compile the NLP's functions (derivatives included) to C once per process.
+        Compile the NLP's functions (derivatives included) to C once per process (with the
+        system's C compiler; its files in a temporary folder of this process, removed at exit,
+        not in the working directory).
     options
         Further solver options, applied last.
     """
@@ -521,7 +562,11 @@ def nlp_solver(
         opts |= {
             "jit": True,
             "compiler": "shell",
-            "jit_cleanup": True,
-            "jit_options": {"flags": ["-O2"], "verbose": False},
+            # the files stay in _jit_directory, removed at exit: CasADi removing them too
+            # would only warn that they are gone
+            "jit_cleanup": False,
+            "jit_options": {"flags": ["-O2"], "verbose": False, "cleanup": False},
         }
+        with _in_jit_directory():
+            return NLPSolver(ca.nlpsol(name, plugin, nlp, opts), plugin)
     return NLPSolver(ca.nlpsol(name, plugin, nlp, opts), plugin)

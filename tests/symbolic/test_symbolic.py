@@ -94,3 +94,18 @@ def test_solver_solves_and_reports():
     assert np.allclose(sqp.solve(x0=[0, 0], lbg=-10, ubg=10).x, [1, 2], atol=1e-8)
     with pytest.raises(InvalidParameterError, match="plugin"):
         nlp_solver("bad", {"x": x, "f": 0}, plugin="snopt")
+
+
+def test_jit_solver_solves_and_keeps_its_files_out_of_the_working_directory(tmp_path, monkeypatch):
+    # CasADi's shell compiler writes its C source and objects into the working directory by
+    # default; a process killed before their destructors ran left them in the user's folder
+    monkeypatch.chdir(tmp_path)
+    x = ca.SX.sym("x", 2)
+    nlp = {"x": x, "f": ca.sumsqr(x - ca.DM([1, 2])), "g": x[0] * x[1]}
+    solver = nlp_solver("quad_jit_test", nlp, jit=True)
+    sol = solver.solve(x0=[0.5, 0.5], lbg=-10, ubg=1.0).require("quadratic", hint="-")
+    # closed form: the constrained minimum of |x - (1, 2)|^2 on x0 x1 = 1 (x1 = 1/x0 with
+    # x0^4 - x0^3 + 2 x0 - 1 = 0), not the unconstrained (1, 2) where x0 x1 = 2
+    root = next(r.real for r in np.roots([1, -1, 0, 2, -1]) if abs(r.imag) < 1e-12 and r > 0)
+    assert np.allclose(sol.x, [root, 1 / root], atol=1e-7)
+    assert list(tmp_path.iterdir()) == []
