@@ -68,6 +68,7 @@ def test_monte_carlo_chunks_on_dask_equal_the_serial_run(tmp_path):
                                        atol=1e-10, err_msg=f"{ctrl} {name}")  # fmt: skip
     assert "5 of 5 sleighs in 3 chunks" in out.markdown
     assert "| mpc | 3 | heading_error_deg |" in out.markdown
+    assert "The MPC ran on the first 3 of the 5 sleighs" in out.markdown
     assert (tmp_path / "store" / "monte_carlo.png").is_file()
     assert math.isfinite(joined.summary()["mpc"]["heading_error_deg"]["p50"])
 

@@ -51,6 +51,7 @@ def test_small_run_writes_the_report(tmp_path):
     out = runner.run(problem, tmp_path / "out", quick=True, progress=False)
     assert out.summary["integral"]["heading_error_deg"]["n"] == 3
     assert "| integral | 3 | settling_time |" in out.markdown
+    assert "The MPC ran on" not in out.markdown  # no MPC in this run, so no note on its count
     for name in ("monte_carlo.json", "monte_carlo.nc", "monte_carlo.png", "summary.json"):
         assert (tmp_path / "out" / name).exists()
 

@@ -191,6 +191,14 @@ def markdown(result) -> str:
             vals = [row.get(k, math.nan) for k in ("mean", "p5", "p50", "p95", "max")]
             cells = " | ".join(f"{v:.4g}" for v in vals)
             lines.append(f"| {ctrl} | {row['n']} | {name} | {cells} | {row['unsettled']} |")
+    counts = {ctrl: len(next(iter(m.values()))) for ctrl, m in result.metrics.items() if m}
+    if "mpc" in counts and counts["mpc"] < counts.get("integral", 0):
+        lines += [
+            "",
+            f"The MPC ran on the first {counts['mpc']} of the {counts['integral']} sleighs "
+            "(`n_mpc`: an NLP per sample). `problems/monte_carlo_turn_sweep.toml` runs it on "
+            "all 1,000 as a sweep (its measured report: docs/results/monte_carlo_turn_1000/).",
+        ]
     return "\n".join(lines)
 
 
