@@ -8,6 +8,7 @@ import math
 
 import numpy as np
 import pytest
+from problem_texts import sleigh_tables
 
 from swimopt.app.problems import load_problem
 from swimopt.app.sweeps import run_sweep, sweep_output, sweep_spec
@@ -15,21 +16,11 @@ from swimopt.controllers import HeadingSchedule
 from swimopt.controllers.robustness import turn_robustness
 from swimopt.sleigh import SleighParams, Slip
 
-BASE = """
+BASE = f"""
 name = "mc_chunks"
 kind = "monte_carlo_turn"
 description = "a small Monte Carlo in chunks"
-[sleigh]
-m = 1.0
-b = 1.0
-c = 0.5
-I = 1.0
-[forcing]
-A = 1.0
-Omega = 1.0
-[slip]
-A_y = 0.03
-B_y = 0.03
+{sleigh_tables(slip=True)}
 [monte_carlo_turn]
 headings = [[0.0, 0.0], [40.0, 90.0]]
 t_final = 100.0

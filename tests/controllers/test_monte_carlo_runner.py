@@ -2,6 +2,7 @@
 small run writes its report section and files."""
 
 import pytest
+from problem_texts import sleigh_tables
 
 from swimopt.app.problems import load_problem
 from swimopt.app.runners import KINDS
@@ -13,21 +14,11 @@ def test_kind_is_registered():
     assert KINDS[runner.KIND] == runner.__name__
 
 
-PROBLEM = """
+PROBLEM = f"""
 name = "mc_small"
 kind = "monte_carlo_turn"
 description = "small"
-[sleigh]
-m = 1.0
-b = 1.0
-c = 0.5
-I = 1.0
-[forcing]
-A = 1.0
-Omega = 1.0
-[slip]
-A_y = 0.03
-B_y = 0.03
+{sleigh_tables(slip=True)}
 [monte_carlo_turn]
 headings = [[0.0, 0.0], [40.0, 90.0]]
 t_final = 120.0

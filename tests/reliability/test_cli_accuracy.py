@@ -8,6 +8,7 @@ import warnings
 from pathlib import Path
 
 import pytest
+from problem_texts import sleigh_tables
 
 from swimopt.app.accuracy import capture_accuracy_warnings
 from swimopt.app.cli import EXIT_ACCURACY, MAX_ERROR_LINE, main
@@ -15,18 +16,11 @@ from swimopt.errors import AccuracyWarning
 
 ROOT = Path(__file__).resolve().parents[2]
 
-SLOW_FORCING = """
+SLOW_FORCING = f"""
 name = "slow"
 kind = "limit_cycle"
 description = "the one-term balance at Omega = 0.01 (accuracy estimate 9.5 > 1.5)"
-[sleigh]
-m = 1.0
-b = 1.0
-c = 0.5
-I = 1.0
-[forcing]
-A = 1.0
-Omega = OMEGA
+{sleigh_tables(omega="OMEGA")}
 [limit_cycle]
 periods = 10
 harmonics = 1
