@@ -17,27 +17,27 @@ def test_problem_files_load(name):
     assert p.name == name and runner_for(p.kind).KIND == p.kind
 
 
-def test_bad_gait_setting_names_the_key(tmp_path):
-    text = open("problems/gait_max_speed.toml").read().replace("tau_max = 1.0", "tau_max = -1.0")
+def _load_error(tmp_path, name: str, old: str, new: str) -> ProblemFileError:
+    """The error of loading the shipped problem ``name`` with ``old`` replaced by ``new``."""
+    text = open(f"problems/{name}.toml").read()
+    assert old in text
     bad = tmp_path / "bad.toml"
-    bad.write_text(text)
+    bad.write_text(text.replace(old, new))
     with pytest.raises(ProblemFileError) as err:
         load_problem(bad)
-    assert err.value.key == "gait.tau_max"
+    return err.value
+
+
+def test_bad_gait_setting_names_the_key(tmp_path):
+    err = _load_error(tmp_path, "gait_max_speed", "tau_max = 1.0", "tau_max = -1.0")
+    assert err.key == "gait.tau_max"
 
 
 def test_bad_stability_margin_names_the_key(tmp_path):
-    text = (
-        open("problems/gait_max_speed.toml")
-        .read()
-        .replace("intervals = 32", "intervals = 32\nstability_margin = 1.0")
-    )
-    bad = tmp_path / "bad.toml"
-    bad.write_text(text)
-    with pytest.raises(ProblemFileError) as err:
-        load_problem(bad)
-    assert err.value.key == "gait.stability_margin"
-    assert "[0.0, 1.0)" in str(err.value)  # the range, not an unknown key
+    err = _load_error(tmp_path, "gait_max_speed", "intervals = 32",
+                      "intervals = 32\nstability_margin = 1.0")  # fmt: skip
+    assert err.key == "gait.stability_margin"
+    assert "[0.0, 1.0)" in str(err)  # the range, not an unknown key
 
 
 def test_gait_runner_quick(tmp_path):
@@ -50,13 +50,6 @@ def test_gait_runner_quick(tmp_path):
 
 
 def test_turn_settings_are_checked(tmp_path):
-    text = (
-        open("problems/turn_optimal.toml")
-        .read()
-        .replace("samples_per_period = 16", "samples_per_period = 2")
-    )
-    bad = tmp_path / "bad.toml"
-    bad.write_text(text)
-    with pytest.raises(ProblemFileError) as err:
-        load_problem(bad)
-    assert err.value.key == "turn_optimal.samples_per_period"
+    err = _load_error(tmp_path, "turn_optimal", "samples_per_period = 16",
+                      "samples_per_period = 2")  # fmt: skip
+    assert err.key == "turn_optimal.samples_per_period"
