@@ -282,6 +282,21 @@ def _system(N: int, d: int, heading: bool, scheme: str, with_ipopt: bool = False
     return _System(N, d, n, scheme, size, residual, newton, blocks, ipopt)
 
 
+@lru_cache(maxsize=16)
+def continuation_function(N: int, d: int, scheme: str) -> ca.Function:
+    """``(w, p) -> (g, dg/dw, dg/dp)`` of the velocity system's collocation equations.
+
+    The residual ``g`` and its exact sparse Jacobians in the unknowns ``w`` and in the
+    whole :data:`PARAMETERS` vector ``p``: the pseudo-arclength corrector of
+    :mod:`swimopt.periodic.continuation` borders ``dg/dw`` by ``dg/dp dp/dlambda``.
+    """
+    system = _system(N, d, False, scheme)
+    w = ca.SX.sym("w", system.size)
+    p = PARAMETERS.symbol()
+    g = system.residual(w, p)
+    return ca.Function("colloc_continuation", [w, p], [g, ca.jacobian(g, w), ca.jacobian(g, p)])
+
+
 # --------------------------------------------------------------------------- result
 @dataclass(frozen=True)
 class PeriodicOrbit:
@@ -756,8 +771,9 @@ def _newton(system: _System, w0, p, tol, *, max_iter: int = 30):
     return w, ("converged" if res <= tol else "max iterations"), max_iter, res
 
 
-def _monodromy(system: _System, w, p) -> np.ndarray:
-    """``Phi_{N-1} ... Phi_0`` from the implicit-function Jacobians of each interval."""
+def transition_matrices(system: _System, w, p) -> tuple[np.ndarray, np.ndarray]:
+    """The interval transition matrices ``Phi_k`` (``(N, n, n)``) and the collocation
+    values' sensitivities ``dZ_k/dX_k`` (``(N, d n, n)``) at the unknowns ``w``."""
     Gx, Gz, Ex, Ez = (np.asarray(v) for v in system.blocks(w, p))
     N, n, dn = system.N, system.n, system.n * system.d
     Gx = Gx.reshape(dn, N, n).transpose(1, 0, 2)  # mapped outputs are horzcat'ed
@@ -765,7 +781,13 @@ def _monodromy(system: _System, w, p) -> np.ndarray:
     Ex = Ex.reshape(n, N, n).transpose(1, 0, 2)
     Ez = Ez.reshape(n, N, dn).transpose(1, 0, 2)
     dZ = -np.linalg.solve(Gz, Gx)  # (N, dn, n)
-    Phi = Ex + Ez @ dZ
+    return Ex + Ez @ dZ, dZ
+
+
+def _monodromy(system: _System, w, p) -> np.ndarray:
+    """``Phi_{N-1} ... Phi_0`` from the implicit-function Jacobians of each interval."""
+    Phi, _ = transition_matrices(system, w, p)
+    N, n = system.N, system.n
     M = np.eye(n)
     for k in range(N):
         M = Phi[k] @ M

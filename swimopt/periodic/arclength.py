@@ -1,0 +1,545 @@
+"""The numerics of pseudo-arclength continuation of the forced sleigh's periodic orbits.
+
+A branch is a curve ``y(s) = (w(s), lambda(s))`` of solutions of the collocation
+equations ``g(w, p(lambda)) = 0`` of :mod:`swimopt.periodic.collocation` (the velocity
+system (7)-(8), period ``T = 2 pi / Omega``), ``lambda`` any scalar of the sleigh, the
+forcing or the slip (:data:`CONTINUATION_PARAMETERS`). Each step is
+
+* **predictor** along the unit tangent ``t``: ``y_pred = y + h t``, where ``t`` solves the
+  bordered system ``[g_w g_lambda; t_prev^T W] t = [0; 1]`` (normalised in ``W``);
+* **corrector**: Newton on the bordered system ``g(y) = 0``,
+  ``t^T W (y - y_pred) = 0`` (the hyperplane through the prediction), with CasADi's exact
+  sparse Jacobians and a sparse LU per iteration.
+
+``W`` weighs each collocation unknown by ``1 / (N (d + 1))`` and ``lambda`` by 1, so
+``||y||_W`` is the RMS of the orbit plus the parameter (a mesh-independent metric, as
+in AUTO). Because the parameter is an unknown, the bordered matrix stays regular at a
+fold, where ``g_w`` is singular: the branch passes through folds in the parameter.
+
+**Error control** (per step): a step is accepted when Newton reaches ``tol`` within
+``max_newton`` iterations with every step contracting (``||dy_{k+1}|| <= 0.5
+||dy_k||``), and the angle between the old and the new tangent is below
+``max_angle``; otherwise it is halved (down to ``min_step``: the branch then ends with
+that status). After an accepted step ``h`` grows by 1.5 when Newton needed at most 3
+iterations and the angle was below half the bound, and shrinks by 0.7 when it needed
+more than 5.
+
+Along the branch the test functions of :mod:`swimopt.periodic.bifurcation` are
+evaluated at every point; a sign change is located and reported as a special point.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+from tqdm.auto import tqdm
+
+from .._validation import check_int, check_real
+from ..errors import ConvergenceError, InvalidParameterError
+from ..sleigh.params import CosineTorque, SleighParams, Slip, require, resolve_slip
+from .collocation import (
+    SCHEMES,
+    PeriodicOrbit,
+    _monodromy,
+    _system,
+    _tableau,
+    continuation_function,
+    parameter_values,
+    periodic_orbit,
+    unknown_index,
+)
+from .multipliers import floquet_multipliers
+
+__all__ = [
+    "CONTINUATION_PARAMETERS",
+    "ContinuationProblem",
+    "ContinuationSettings",
+]
+
+#: the scalars a branch can be continued in. ``m`` and ``b`` keep the moment of inertia
+#: about the centre of mass ``I`` fixed (``alpha = I + m b^2`` changes with them);
+#: ``I`` and ``alpha`` move the other one by the same amount
+CONTINUATION_PARAMETERS = ("A", "Omega", "c", "b", "m", "I", "alpha", "A_y", "B_y")
+_SLEIGH_FIELDS = ("m", "b", "c", "I", "alpha")
+
+
+# --------------------------------------------------------------------------- the problem
+@dataclass(frozen=True)
+class ContinuationProblem:
+    """A forced sleigh with one (or two) of its scalars free, on one collocation mesh.
+
+    Attributes
+    ----------
+    params, torque, slip
+        The base problem; the free parameters' values replace its own.
+    parameter
+        The continuation parameter, one of :data:`CONTINUATION_PARAMETERS`.
+    intervals, degree, scheme
+        The collocation mesh (``N`` even: the half-period shift of the symmetry).
+    """
+
+    params: SleighParams
+    torque: CosineTorque
+    slip: Slip
+    parameter: str
+    intervals: int = 40
+    degree: int = 4
+    scheme: str = "legendre"
+
+    def __post_init__(self) -> None:
+        require("params", self.params, SleighParams)
+        require("torque", self.torque, CosineTorque)
+        object.__setattr__(self, "slip", resolve_slip(self.slip))
+        check_parameter_name("parameter", self.parameter)
+        N = check_int("intervals", self.intervals, low=4, high=2000)
+        if N % 2:
+            raise InvalidParameterError("intervals", N, "an even integer (half-period symmetry)")
+        check_int("degree", self.degree, low=1, high=9)
+        if self.scheme not in SCHEMES:
+            raise InvalidParameterError("scheme", self.scheme, f"one of {SCHEMES}")
+
+    @property
+    def value(self) -> float:
+        """The continuation parameter's value in the base problem."""
+        return base_value(self.params, self.torque, self.slip, self.parameter)
+
+    def at(self, **values: float) -> tuple[SleighParams, CosineTorque, Slip]:
+        """The problem with some parameters set (raises InvalidParameterError if invalid)."""
+        sleigh = self.params.to_dict()
+        keep = "alpha" if ("alpha" in values and "I" not in values) else "I"
+        forcing = self.torque.to_dict()
+        slip = self.slip.to_dict()
+        for name, v in values.items():
+            if name == "alpha":
+                sleigh["alpha"] = v
+            elif name == "I":
+                sleigh["I"] = v
+            elif name in sleigh:
+                sleigh[name] = v
+            elif name in forcing:
+                forcing[name] = v
+            else:
+                slip[name] = v
+        inertia = {keep: sleigh[keep]}
+        params = SleighParams(m=sleigh["m"], b=sleigh["b"], c=sleigh["c"], **inertia)
+        return params, CosineTorque(**forcing), Slip(**slip)
+
+    def p(self, **values: float) -> np.ndarray:
+        """The collocation parameter vector with ``values`` set."""
+        return parameter_values(*self.at(**values))
+
+    def dp(self, name: str, value: float, **others: float) -> np.ndarray:
+        """``dp/d(name)`` at ``value``: a central difference, exact here since ``p`` is at
+        most quadratic in any one scalar (``alpha = I + m b^2``)."""
+        delta = 1e-4 * (1.0 + abs(value))
+        hi = self.p(**others, **{name: value + delta})
+        lo = self.p(**others, **{name: value - delta})
+        return (hi - lo) / (2.0 * delta)
+
+    @property
+    def size(self) -> int:
+        return unknown_index(self.intervals, self.degree, 2, False)[2]
+
+
+def check_parameter_name(name: str, value: object) -> str:
+    if value not in CONTINUATION_PARAMETERS:
+        raise InvalidParameterError(name, value, f"one of {CONTINUATION_PARAMETERS}")
+    return str(value)
+
+
+def base_value(params: SleighParams, torque: CosineTorque, slip: Slip, name: str) -> float:
+    """The value of a continuation parameter in a problem."""
+    if name in _SLEIGH_FIELDS:
+        return float(getattr(params, name))
+    if name in ("A", "Omega"):
+        return float(getattr(torque, name))
+    return float(getattr(slip, name))
+
+
+@dataclass(frozen=True)
+class ContinuationSettings:
+    """Step control and stopping of a branch (all checked on creation).
+
+    Attributes
+    ----------
+    step
+        First step ``h`` in the ``W`` metric (parameter units where the parameter
+        dominates), > 0.
+    min_step, max_step
+        Bounds of ``h``; the branch ends when a step fails at ``min_step``.
+    max_points
+        Most points on the branch, >= 2.
+    tol
+        Max-norm of the collocation residual accepted by the corrector, in (0, 1e-6].
+    max_newton
+        Most corrector iterations per step, in [2, 20].
+    max_angle
+        Largest angle between successive tangents [rad], in (0, pi/2).
+    locate_tol
+        The accuracy of a located special point in the parameter (absolute, relative
+        to ``1 + |lambda|``), in (0, 1e-6].
+    """
+
+    step: float = 0.02
+    min_step: float = 1e-7
+    max_step: float = 0.2
+    max_points: int = 300
+    tol: float = 1e-11
+    max_newton: int = 8
+    max_angle: float = 0.2
+    locate_tol: float = 1e-11
+
+    def __post_init__(self) -> None:
+        check_real("step", self.step, low=0.0, low_open=True)
+        check_real("min_step", self.min_step, low=0.0, high=self.step, low_open=True)
+        check_real("max_step", self.max_step, low=self.step)
+        check_int("max_points", self.max_points, low=2, high=1_000_000)
+        check_real("tol", self.tol, low=0.0, high=1e-6, low_open=True)
+        check_int("max_newton", self.max_newton, low=2, high=20)
+        check_real("max_angle", self.max_angle, low=0.0, high=math.pi / 2, low_open=True)
+        check_real("locate_tol", self.locate_tol, low=0.0, high=1e-6, low_open=True)
+
+
+# --------------------------------------------------------------------------- symmetry
+def symmetry_permutation(N: int, d: int) -> tuple[np.ndarray, np.ndarray]:
+    """``(index, sign)`` with ``(R w) = sign * w[index]`` the half-period symmetry
+    ``(u_x, omega)(t) -> (u_x, -omega)(t + T/2)`` of the unknowns.
+
+    The torque and the slip both change sign over half a period, and (7)-(8) are
+    invariant under ``(omega, u_y, tau) -> -(omega, u_y, tau)``: ``R`` maps solutions to
+    solutions. A symmetric orbit (``R w = w``) has zero mean turning rate.
+    """
+    n, block = 2, (d + 1) * 2
+    i = np.arange(N * block)
+    k, offset = i // block, i % block
+    index = ((k + N // 2) % N) * block + offset
+    sign = np.where(offset % n == 1, -1.0, 1.0)
+    return index, sign
+
+
+def symmetry_defect(w: np.ndarray, N: int, d: int) -> float:
+    """``max |w - R w|``: zero on a symmetric orbit."""
+    index, sign = symmetry_permutation(N, d)
+    return float(np.max(np.abs(w - sign * w[index])))
+
+
+# --------------------------------------------------------------------------- numerics
+@dataclass
+class _Point:
+    """One solution on a branch: unknowns, parameter, tangent, and its diagnostics."""
+
+    w: np.ndarray
+    lam: float
+    t: np.ndarray
+    mu: np.ndarray = field(default_factory=lambda: np.zeros(2, complex))
+    iterations: int = 0
+    step: float = 0.0
+
+    @property
+    def y(self) -> np.ndarray:
+        return np.append(self.w, self.lam)
+
+
+class _Solver:
+    """The bordered Newton machinery of one :class:`ContinuationProblem`."""
+
+    def __init__(
+        self,
+        problem: ContinuationProblem,
+        settings: ContinuationSettings,
+        symmetric: bool = False,
+        fixed: dict | None = None,
+    ) -> None:
+        self.problem, self.settings = problem, settings
+        self.fixed = dict(fixed or {})
+        N, d = problem.intervals, problem.degree
+        self.F = continuation_function(N, d, problem.scheme)
+        self.system = _system(N, d, False, problem.scheme)
+        sparsity = self.F.sparsity_out(1)
+        self._ccs = tuple(np.asarray(v) for v in sparsity.get_ccs())
+        self.n = problem.size
+        self.weights = np.append(np.full(self.n, 1.0 / (N * (d + 1))), 1.0)
+        self.symmetric = symmetric
+        self._sym = symmetry_permutation(N, d)
+
+    def project(self, w: np.ndarray) -> np.ndarray:
+        """The symmetric part of ``w`` on a symmetric branch (no-op otherwise): keeps
+        Newton on the symmetric branch through a symmetry-breaking branch point."""
+        if not self.symmetric:
+            return w
+        index, sign = self._sym
+        return 0.5 * (w + sign * w[index])
+
+    def evaluate(self, w: np.ndarray, lam: float):
+        """``(g, g_w, g_lambda)`` at a point."""
+        name = self.problem.parameter
+        p = self.problem.p(**self.fixed, **{name: lam})
+        g, Jw, Jp = self.F(w, p)
+        colind, row = self._ccs
+        Js = sp.csc_matrix((np.asarray(Jw.nonzeros()), row, colind), shape=(self.n, self.n))
+        gl = np.asarray(Jp) @ self.problem.dp(name, lam, **self.fixed)
+        return np.asarray(g).ravel(), Js, gl
+
+    def bordered(self, Jw, gl, t: np.ndarray):
+        """The LU of ``[g_w g_lambda; (W t)^T]``."""
+        top = sp.hstack([Jw, sp.csc_matrix(gl[:, None])])
+        bottom = sp.csr_matrix((self.weights * t)[None, :])
+        return spla.splu(sp.vstack([top, bottom]).tocsc())
+
+    def tangent(self, w: np.ndarray, lam: float, t_prev: np.ndarray) -> np.ndarray:
+        _, Jw, gl = self.evaluate(w, lam)
+        rhs = np.zeros(self.n + 1)
+        rhs[-1] = 1.0
+        t = self.bordered(Jw, gl, t_prev).solve(rhs)
+        t = np.append(self.project(t[:-1]), t[-1])
+        return t / self.norm(t)
+
+    def norm(self, v: np.ndarray) -> float:
+        return float(np.sqrt(np.sum(self.weights * v * v)))
+
+    def correct(self, y_pred: np.ndarray, t: np.ndarray) -> tuple[np.ndarray, int, str]:
+        """Newton on ``g = 0``, ``(W t)^T (y - y_pred) = 0``; ``(y, iterations, status)``."""
+        s = self.settings
+        y = y_pred.copy()
+        y[:-1] = self.project(y[:-1])
+        previous = math.inf
+        for it in range(1, s.max_newton + 1):
+            try:
+                g, Jw, gl = self.evaluate(y[:-1], float(y[-1]))
+            except InvalidParameterError:
+                return y, it, "parameter left its valid range"
+            res = float(np.max(np.abs(g)))
+            if not np.isfinite(res):
+                return y, it, "diverged"
+            if res <= s.tol and it > 1:
+                return y, it - 1, "converged"
+            rhs = np.append(g, float(np.sum(self.weights * t * (y - y_pred))))
+            try:
+                dy = self.bordered(Jw, gl, t).solve(rhs)
+            except RuntimeError:
+                return y, it, "singular bordered Jacobian"
+            size = self.norm(dy)
+            if size > 0.5 * previous and previous > 1e-9:
+                return y, it, "Newton not contracting"
+            previous = size
+            y = y - dy
+            y[:-1] = self.project(y[:-1])
+        g, _, _ = self.evaluate(y[:-1], float(y[-1]))
+        if float(np.max(np.abs(g))) <= s.tol:
+            return y, s.max_newton, "converged"
+        return y, s.max_newton, "max Newton iterations"
+
+    def multipliers(self, w: np.ndarray, lam: float) -> np.ndarray:
+        p = self.problem.p(**self.fixed, **{self.problem.parameter: lam})
+        return floquet_multipliers(_monodromy(self.system, w, p))
+
+    def point(self, y: np.ndarray, t: np.ndarray, iterations: int = 0, step: float = 0.0):
+        w, lam = y[:-1].copy(), float(y[-1])
+        return _Point(w, lam, t, self.multipliers(w, lam), iterations, step)
+
+
+def start_orbit(problem: ContinuationProblem, start: PeriodicOrbit | None, tol: float):
+    """The first orbit of a branch: ``start`` re-solved on the branch's mesh (or from
+    harmonic balance). Raises ConvergenceError when it cannot be solved."""
+    params, torque, slip = problem.at()
+    guess = start
+    if start is not None:
+        require("start", start, PeriodicOrbit)
+        if start.heading:
+            raise InvalidParameterError("start", "heading=True orbit", "a velocity-system orbit")
+    return periodic_orbit(
+        params,
+        torque,
+        slip=slip,
+        intervals=problem.intervals,
+        degree=problem.degree,
+        scheme=problem.scheme,
+        guess=guess,
+        tol=max(tol, 1e-12),
+        accuracy="warn",
+    )
+
+
+# --------------------------------------------------------------------------- gait
+def gait_motion(w: np.ndarray, problem: ContinuationProblem, lam: float) -> dict[str, float]:
+    """The rigid motion per period of the orbit with unknowns ``w`` at parameter ``lam``.
+
+    Over one period the body turns by ``dtheta = mean(omega) T`` and its contact point
+    moves by the chord ``z = int e^{i theta} (u_x + i (u_y + b omega)) dt`` (``theta(0) =
+    0``; the collocation's own quadrature): repeated, this is a circle of radius
+    ``R = |z| / (2 |sin(dtheta / 2)|)`` swept at ``mean_speed = R dtheta / T`` (sign:
+    forward along the mean heading), or a straight line (``R = inf``) when
+    ``dtheta = 0``.
+
+    Returns ``u_c`` [length/time], ``turning_rate`` ``dtheta / T`` [rad/time],
+    ``mean_speed`` [length/time], ``radius`` [length], ``period`` [time], ``norm`` (RMS
+    of ``(u_x, omega)`` over a period).
+    """
+    params, torque, slip = problem.at(**{problem.parameter: lam})
+    N, d = problem.intervals, problem.degree
+    _, Zi, _ = unknown_index(N, d, 2, False)
+    Z = w[Zi]  # (N, d, 2)
+    a, b = _tableau(problem.scheme, d)
+    T = torque.period
+    h = T / N
+    u, om = Z[:, :, 0], Z[:, :, 1]
+    theta_mesh = np.concatenate([[0.0], np.cumsum(h * (om @ b))])
+    theta = theta_mesh[:-1, None] + h * (om @ a.T)
+    tau = np.asarray(_tableau_points(problem.scheme, d))
+    t = (np.arange(N)[:, None] + tau[None, :]) * h
+    v = slip.u_y(t, torque.Omega) + params.b * om
+    z = complex(np.sum((np.exp(1j * theta) * (u + 1j * v)) @ b) * h)
+    dtheta = float(theta_mesh[-1])
+    theta_bar = float(np.sum(theta @ b) / N)
+    forward = 1.0 if (z * np.exp(-1j * theta_bar)).real >= 0 else -1.0
+    if abs(dtheta) < 1e-13:
+        radius, speed = math.inf, abs(z) / T
+    else:
+        radius = abs(z) / (2.0 * abs(math.sin(dtheta / 2.0)))
+        speed = radius * abs(dtheta) / T
+    return {
+        "period": T,
+        "u_c": float(np.sum(u @ b) / N),
+        "turning_rate": dtheta / T,
+        "mean_speed": forward * speed,
+        "radius": radius,
+        "norm": float(np.sqrt(np.sum((u**2 + om**2) @ b) / N)),
+    }
+
+
+def _tableau_points(scheme: str, d: int) -> np.ndarray:
+    from .collocation import collocation_mesh
+
+    return collocation_mesh(scheme, d).tau[1:]
+
+
+# --------------------------------------------------------------------------- stepping
+def step_along(solver: _Solver, current: _Point, h: float):
+    """One predictor-corrector step of size ``h`` from ``current``, with the error
+    control of the module docstring. Returns ``(point or None, status)``."""
+    s = solver.settings
+    y_pred = current.y + h * current.t
+    y, iters, status = solver.correct(y_pred, current.t)
+    if status != "converged":
+        return None, status
+    try:
+        t = solver.tangent(y[:-1], float(y[-1]), current.t)
+    except (RuntimeError, InvalidParameterError):
+        return None, "singular bordered Jacobian"
+    cos = float(np.sum(solver.weights * t * current.t))
+    if cos < 0:  # the bordered solve keeps the orientation; guard anyway
+        t = -t
+        cos = -cos
+    angle = math.acos(min(1.0, cos))
+    if angle > s.max_angle:
+        return None, f"tangent angle {angle:.3g} rad above {s.max_angle:g}"
+    return solver.point(y, t, iters, h), "accepted"
+
+
+def next_step(h: float, point: _Point, angle_ok: bool, settings: ContinuationSettings) -> float:
+    """The adaptation of the module docstring: grow on easy steps, shrink on hard ones."""
+    if point.iterations <= 3 and angle_ok:
+        h *= 1.5
+    elif point.iterations > 5:
+        h *= 0.7
+    return float(min(settings.max_step, max(settings.min_step, h)))
+
+
+def run_branch(
+    solver: _Solver,
+    first: _Point,
+    h: float,
+    bounds: tuple[float, float],
+    *,
+    on_point,
+    progress: bool = False,
+    max_points: int | None = None,
+) -> str:
+    """Step from ``first`` until a bound, ``max_points`` or a failed minimum step;
+    ``on_point(previous, point)`` is called for every accepted point (detection,
+    recording, checkpoints). Returns the branch's end status."""
+    s = solver.settings
+    total = max_points or s.max_points
+    current, count = first, 1
+    bar = tqdm(
+        total=total, disable=not progress, desc=f"branch in {solver.problem.parameter}", leave=False
+    )
+    bar.update(1)
+    try:
+        while count < total:
+            point, status = step_along(solver, current, h)
+            if point is None:
+                h *= 0.5
+                if h < s.min_step:
+                    return f"step below min_step after: {status}"
+                continue
+            if not bounds[0] <= point.lam <= bounds[1]:
+                # shorten the step to end (just inside) on the bound, then stop there
+                edge = bounds[0] if point.lam < bounds[0] else bounds[1]
+                gap = edge - current.lam
+                if abs(gap) <= 1e-9 * (1.0 + abs(edge)):
+                    return f"reached the bound of {solver.problem.parameter} in {list(bounds)}"
+                h *= (1.0 - 1e-10) * gap / (point.lam - current.lam)
+                continue
+            cos = float(np.sum(solver.weights * point.t * current.t))
+            h = next_step(h, point, math.acos(min(1.0, cos)) < 0.5 * s.max_angle, s)
+            on_point(current, point)
+            current, count = point, count + 1
+            bar.update(1)
+        return "max_points reached"
+    finally:
+        bar.close()
+
+
+def initial_point(solver: _Solver, orbit: PeriodicOrbit, direction: int) -> _Point:
+    """The branch's first point with the tangent pointing to ``direction`` in lambda."""
+    lam = solver.problem.value
+    guess = np.zeros(solver.n + 1)
+    guess[-1] = float(direction)
+    _, Jw, gl = solver.evaluate(orbit.unknowns, lam)
+    rhs = np.zeros(solver.n + 1)
+    rhs[-1] = 1.0
+    try:
+        t = solver.bordered(Jw, gl, guess).solve(rhs)
+    except RuntimeError as exc:
+        raise ConvergenceError(
+            "the start of the branch is singular in the parameter direction",
+            status="singular bordered Jacobian",
+            hint="start at a regular point (not exactly at a fold)",
+        ) from exc
+    t = t / solver.norm(t)
+    if t[-1] * direction < 0:
+        t = -t
+    return solver.point(np.append(orbit.unknowns, lam), t)
+
+
+def wall_clock() -> float:
+    return time.perf_counter()
+
+
+def checkpoint_path(directory: str | Path | None) -> Path | None:
+    return None if directory is None else Path(directory)
+
+
+def check_bounds(bounds, value: float, name: str = "bounds") -> tuple[float, float]:
+    try:
+        lo, hi = (float(v) for v in bounds)
+    except (TypeError, ValueError):
+        raise InvalidParameterError(name, bounds, "a pair (low, high) of numbers") from None
+    if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+        raise InvalidParameterError(name, bounds, "finite low < high")
+    if not lo <= value <= hi:
+        raise InvalidParameterError(name, bounds, f"an interval containing the start {value:g}")
+    return lo, hi
+
+
+def check_direction(direction: object) -> int:
+    if direction not in (1, -1) or isinstance(direction, bool):
+        raise InvalidParameterError("direction", direction, "+1 or -1")
+    return 1 if direction == 1 else -1

@@ -1,0 +1,312 @@
+"""Pseudo-arclength continuation of the forced sleigh's periodic orbits, with special points
+and branch switching.
+
+:func:`continuation` follows the periodic orbit of the forced velocity system (7)-(8)
+in any scalar of :data:`~swimopt.periodic.arclength.CONTINUATION_PARAMETERS` (the
+sleigh's ``m, b, c, I, alpha``, the forcing's ``A, Omega``, the slip's ``A_y, B_y``):
+tangent predictor, Newton corrector on the bordered collocation system with CasADi's
+Jacobians, adaptive steps under the error control of :mod:`swimopt.periodic.arclength`,
+through folds. Along the way the test functions of :mod:`swimopt.periodic.bifurcation`
+locate folds (LP), branch points (BP, the sleigh's symmetry-breaking pitchfork among
+them), period doublings (PD) and Neimark-Sacker points (NS).
+:func:`switch_branch` leaves a symmetric branch at a BP onto the asymmetric (turning)
+branch, in either direction, and continues it; :func:`~swimopt.periodic.bifurcation.
+bifurcation_curve` follows a BP or PD in two parameters.
+
+Long branches write a checkpoint (the :class:`~swimopt.periodic.branch.Branch` so far)
+every ``checkpoint_every`` points when given a ``checkpoint`` folder, and
+``resume=True`` continues from its last point.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .._validation import check_bool, check_int
+from ..errors import ConvergenceError, InvalidParameterError
+from ..sleigh.params import CosineTorque, SleighParams, Slip, require, resolve_slip
+from .arclength import (
+    ContinuationProblem,
+    ContinuationSettings,
+    _Point,
+    _Solver,
+    check_bounds,
+    check_direction,
+    gait_motion,
+    initial_point,
+    run_branch,
+    start_orbit,
+    symmetry_defect,
+    wall_clock,
+)
+from .bifurcation import detect, locate, null_vector
+from .branch import Branch, SpecialPoint, branch_dataset
+from .collocation import PeriodicOrbit
+
+__all__ = ["continuation", "switch_branch"]
+
+
+class _Recorder:
+    """Collects a branch's points and special points (and writes checkpoints)."""
+
+    def __init__(
+        self,
+        solver: _Solver,
+        detect_points: bool,
+        checkpoint: Path | None,
+        every: int,
+        skip_first: bool = False,
+    ) -> None:
+        self.solver, self.detect = solver, detect_points
+        self.rows: list[dict] = []
+        self.unknowns: list[np.ndarray] = []
+        self.tangents: list[np.ndarray] = []
+        self.special: list[SpecialPoint] = []
+        self.checkpoint, self.every, self.skip = checkpoint, every, skip_first
+        self.wall0 = wall_clock()
+        self.status = "running"
+
+    def add(self, point: _Point) -> None:
+        row: dict[str, Any] = dict(gait_motion(point.w, self.solver.problem, point.lam))
+        row |= {
+            "parameter": point.lam,
+            "step": point.step,
+            "newton_iterations": point.iterations,
+            "mu": point.mu,
+        }
+        self.rows.append(row)
+        self.unknowns.append(point.w.copy())
+        self.tangents.append(point.t.copy())
+
+    def __call__(self, previous: _Point, point: _Point) -> None:
+        if self.detect and not self.skip:
+            for kind in detect(previous, point):
+                sp = locate(self.solver, previous, point, kind, len(self.rows) - 1)
+                if sp is not None:
+                    self.special.append(sp)
+        self.skip = False
+        self.add(point)
+        if self.checkpoint is not None and len(self.rows) % self.every == 0:
+            self.branch("checkpoint").save(self.checkpoint)
+
+    def branch(self, status: str) -> Branch:
+        ds = branch_dataset(self.solver.problem, self.rows, self.unknowns, self.tangents)
+        return Branch(
+            self.solver.problem, ds, tuple(self.special), status, wall_clock() - self.wall0
+        )
+
+    def last_point(self) -> _Point:
+        w, t = self.unknowns[-1], self.tangents[-1]
+        r = self.rows[-1]
+        return _Point(w, float(r["parameter"]), t, np.asarray(r["mu"]), 0, float(r["step"]))
+
+
+def _resumed(recorder: _Recorder, directory: Path) -> bool:
+    """Load a checkpoint of the same problem into ``recorder``; ``True`` when loaded."""
+    if not (directory / "branch.nc").exists():
+        return False
+    old = Branch.load(directory)
+    if old.problem != recorder.solver.problem:
+        raise InvalidParameterError(
+            "checkpoint", str(directory), "a folder of a branch of the same problem (or empty)"
+        )
+    ds = old.dataset
+    skip = {"mu_real", "mu_imag", "spectral_radius", "stable", "unknowns", "tangent"}
+    names = [k for k in ds.data_vars if k not in skip]
+    for i in range(int(ds.sizes["point"])):
+        row = {k: ds[k].values[i].item() for k in names}
+        row["mu"] = ds.mu_real.values[i] + 1j * ds.mu_imag.values[i]
+        recorder.rows.append(row)
+        recorder.unknowns.append(np.asarray(ds.unknowns.values[i]))
+        recorder.tangents.append(np.asarray(ds.tangent.values[i]))
+    recorder.special = list(old.special_points)
+    return True
+
+
+def continuation(
+    params: SleighParams,
+    torque: CosineTorque,
+    parameter: str,
+    bounds,
+    *,
+    slip: Slip | None = None,
+    start: PeriodicOrbit | None = None,
+    direction: int = 1,
+    settings: ContinuationSettings | None = None,
+    intervals: int = 40,
+    degree: int = 4,
+    scheme: str = "legendre",
+    detect_points: bool = True,
+    progress: bool = False,
+    checkpoint: str | Path | None = None,
+    checkpoint_every: int = 25,
+    resume: bool = False,
+) -> Branch:
+    """The branch of periodic orbits through the problem's orbit, in one parameter.
+
+    Parameters
+    ----------
+    params, torque
+        The sleigh and its forcing ``A cos(Omega t)`` at the start.
+    parameter
+        The continuation parameter, one of
+        :data:`~swimopt.periodic.arclength.CONTINUATION_PARAMETERS`.
+    bounds
+        ``(low, high)`` of the parameter, containing its start value: the branch ends
+        on leaving it.
+    slip
+        The prescribed slip (12), or ``None`` for ``u_y = 0``.
+    start
+        The first orbit (velocity system), re-solved on the branch's mesh; by default
+        from harmonic balance.
+    direction
+        +1 or -1: the sense of the parameter at the start.
+    settings
+        Step control and stopping (:class:`~swimopt.periodic.arclength.ContinuationSettings`).
+    intervals, degree, scheme
+        The collocation mesh (``intervals`` even).
+    detect_points
+        Locate LP, BP, PD and NS points along the branch.
+    progress
+        A tqdm bar over the points.
+    checkpoint, checkpoint_every
+        A folder for the branch so far (written every ``checkpoint_every`` points) and
+        the interval.
+    resume
+        Continue from the checkpoint's last point (the same problem) instead of
+        starting over.
+
+    Returns
+    -------
+    Branch
+        Its ``status`` says why it ended: a bound, ``max_points``, or the step control
+        failing at ``min_step``.
+
+    Raises
+    ------
+    InvalidParameterError
+        For bad arguments (naming the argument, its value and the accepted range).
+    ConvergenceError
+        When the start orbit cannot be solved.
+    """
+    require("params", params, SleighParams)
+    require("torque", torque, CosineTorque)
+    problem = ContinuationProblem(
+        params, torque, resolve_slip(slip), parameter, intervals, degree, scheme
+    )
+    bounds = check_bounds(bounds, problem.value)
+    direction = check_direction(direction)
+    settings = ContinuationSettings() if settings is None else settings
+    require("settings", settings, ContinuationSettings)
+    check_bool("detect_points", detect_points)
+    check_bool("progress", progress)
+    check_bool("resume", resume)
+    every = check_int("checkpoint_every", checkpoint_every, low=1)
+    folder = None if checkpoint is None else Path(checkpoint)
+    if resume and folder is None:
+        raise InvalidParameterError("resume", resume, "False unless a checkpoint is given")
+    orbit = start_orbit(problem, start, settings.tol)
+    w = orbit.unknowns
+    symmetric = symmetry_defect(w, intervals, degree) < 1e-7 * (1.0 + np.max(np.abs(w)))
+    solver = _Solver(problem, settings, bool(symmetric))
+    recorder = _Recorder(solver, detect_points, folder, every)
+    if resume and folder is not None and _resumed(recorder, folder):
+        first = recorder.last_point()
+    else:
+        first = initial_point(solver, orbit, direction)
+        recorder.add(first)
+    remaining = settings.max_points - len(recorder.rows) + 1
+    status = "max_points reached"
+    if remaining > 1:
+        status = run_branch(
+            solver,
+            first,
+            settings.step,
+            bounds,
+            on_point=recorder,
+            progress=progress,
+            max_points=remaining,
+        )
+    branch = recorder.branch(status)
+    if folder is not None:
+        branch.save(folder)
+    return branch
+
+
+def switch_branch(
+    branch: Branch,
+    point: SpecialPoint,
+    *,
+    direction: int = 1,
+    bounds=None,
+    step: float | None = None,
+    settings: ContinuationSettings | None = None,
+    progress: bool = False,
+) -> Branch:
+    """Leave ``branch`` at a branch point onto the other branch through it and continue it.
+
+    At a BP the kernel of ``g_w`` is the critical Floquet eigenvector propagated over the
+    period (:func:`~swimopt.periodic.bifurcation.null_vector`); made orthogonal (in the
+    branch metric) to the old tangent, it is the new branch's tangent at a symmetric
+    pitchfork (the bifurcating branch leaves with ``d lambda = 0``). The new branch
+    starts at the BP along ``direction`` times that vector (the two halves of a
+    pitchfork are mirror images, ``omega -> -omega``: they turn in opposite senses),
+    with detection of further special points from its second step.
+
+    Parameters
+    ----------
+    branch, point
+        The branch and one of its ``BP`` points.
+    direction
+        +1 or -1: which side of the BP.
+    bounds
+        ``(low, high)`` of the parameter; by default the range of ``branch`` widened by
+        its own width on both sides.
+    step
+        The first step (default: the branch settings' step).
+    settings
+        Step control; default :class:`~swimopt.periodic.arclength.ContinuationSettings`.
+    progress
+        A tqdm bar.
+
+    Returns
+    -------
+    Branch
+        The new branch; its first point is the BP and its special points start with it.
+    """
+    require("branch", branch, Branch)
+    if not isinstance(point, SpecialPoint) or point.kind != "BP":
+        raise InvalidParameterError("point", point, "a BP SpecialPoint of the branch")
+    direction = check_direction(direction)
+    settings = ContinuationSettings() if settings is None else settings
+    require("settings", settings, ContinuationSettings)
+    if bounds is None:
+        v = branch.values
+        width = float(v.max() - v.min()) or 1.0
+        bounds = (float(v.min()) - width, float(v.max()) + width)
+    bounds = check_bounds(bounds, point.value)
+    h = settings.step if step is None else float(step)
+    if not (math.isfinite(h) and h > 0):
+        raise InvalidParameterError("step", step, "> 0")
+    solver = _Solver(branch.problem, settings, symmetric=False)
+    phi = np.append(null_vector(solver, point.unknowns, point.value), 0.0)
+    t_old = point.tangent
+    phi -= float(np.sum(solver.weights * phi * t_old)) * t_old
+    norm = solver.norm(phi)
+    if not norm > 0:
+        raise ConvergenceError(
+            "the second direction at the branch point",
+            status="zero",
+            hint="the point is not a simple branch point",
+        )
+    phi *= direction / norm
+    first = solver.point(np.append(point.unknowns, point.value), phi)
+    recorder = _Recorder(solver, True, None, 1, skip_first=True)
+    recorder.add(first)
+    recorder.special.append(point)
+    status = run_branch(solver, first, h, bounds, on_point=recorder, progress=progress)
+    return recorder.branch(status)
