@@ -40,6 +40,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from tqdm.auto import tqdm
 
+from .._symbolic import sleigh_parameters
 from .._validation import check_int, check_real
 from ..errors import ConvergenceError, InvalidParameterError
 from ..sleigh.params import CosineTorque, SleighParams, Slip, require, resolve_slip
@@ -50,7 +51,6 @@ from .collocation import (
     _system,
     _tableau,
     continuation_function,
-    parameter_values,
     periodic_orbit,
     unknown_index,
 )
@@ -62,10 +62,13 @@ __all__ = [
     "ContinuationSettings",
 ]
 
-#: the scalars a branch can be continued in. ``m`` and ``b`` keep the moment of inertia
+#: ``m`` and ``b`` keep the moment of inertia
 #: about the centre of mass ``I`` fixed (``alpha = I + m b^2`` changes with them);
 #: ``I`` and ``alpha`` move the other one by the same amount
-CONTINUATION_PARAMETERS = ("A", "Omega", "c", "b", "m", "I", "alpha", "A_y", "B_y")
+#: the scalars a branch can be continued in. ``offset`` is a constant bias torque
+#: [torque] (``tau = A cos(Omega t) + offset``): the imperfection that breaks the
+#: half-period symmetry and unfolds the pitchfork into a fold
+CONTINUATION_PARAMETERS = ("A", "Omega", "c", "b", "m", "I", "alpha", "A_y", "B_y", "offset")
 _SLEIGH_FIELDS = ("m", "b", "c", "I", "alpha")
 
 
@@ -82,6 +85,9 @@ class ContinuationProblem:
         The continuation parameter, one of :data:`CONTINUATION_PARAMETERS`.
     intervals, degree, scheme
         The collocation mesh (``N`` even: the half-period shift of the symmetry).
+    offset
+        A constant bias torque [torque] added to ``A cos(Omega t)``; 0 keeps the
+        half-period symmetry.
     """
 
     params: SleighParams
@@ -91,8 +97,10 @@ class ContinuationProblem:
     intervals: int = 40
     degree: int = 4
     scheme: str = "legendre"
+    offset: float = 0.0
 
     def __post_init__(self) -> None:
+        object.__setattr__(self, "offset", check_real("offset", self.offset))
         require("params", self.params, SleighParams)
         require("torque", self.torque, CosineTorque)
         object.__setattr__(self, "slip", resolve_slip(self.slip))
@@ -107,7 +115,13 @@ class ContinuationProblem:
     @property
     def value(self) -> float:
         """The continuation parameter's value in the base problem."""
-        return base_value(self.params, self.torque, self.slip, self.parameter)
+        return self.value_of(self.parameter)
+
+    def value_of(self, name: str) -> float:
+        """Any continuation parameter's value in the base problem."""
+        if name == "offset":
+            return self.offset
+        return base_value(self.params, self.torque, self.slip, name)
 
     def at(self, **values: float) -> tuple[SleighParams, CosineTorque, Slip]:
         """The problem with some parameters set (raises InvalidParameterError if invalid)."""
@@ -116,6 +130,8 @@ class ContinuationProblem:
         forcing = self.torque.to_dict()
         slip = self.slip.to_dict()
         for name, v in values.items():
+            if name == "offset":
+                continue  # not part of the objects: see p()
             if name == "alpha":
                 sleigh["alpha"] = v
             elif name == "I":
@@ -132,7 +148,9 @@ class ContinuationProblem:
 
     def p(self, **values: float) -> np.ndarray:
         """The collocation parameter vector with ``values`` set."""
-        return parameter_values(*self.at(**values))
+        params, torque, slip = self.at(**values)
+        offset = float(values.get("offset", self.offset))
+        return sleigh_parameters(params, slip, A=torque.A, Omega=torque.Omega, offset=offset)
 
     def dp(self, name: str, value: float, **others: float) -> np.ndarray:
         """``dp/d(name)`` at ``value``: a central difference, exact here since ``p`` is at
@@ -188,7 +206,7 @@ class ContinuationSettings:
 
     step: float = 0.02
     min_step: float = 1e-7
-    max_step: float = 0.2
+    max_step: float = 0.05
     max_points: int = 300
     tol: float = 1e-11
     max_newton: int = 8
@@ -240,6 +258,8 @@ class _Point:
     mu: np.ndarray = field(default_factory=lambda: np.zeros(2, complex))
     iterations: int = 0
     step: float = 0.0
+    #: ``(sign, log|det|)`` of the bordered matrix ``[g_w g_lambda; (W t)^T]``
+    det: tuple[float, float] = (1.0, 0.0)
 
     @property
     def y(self) -> np.ndarray:
@@ -300,16 +320,32 @@ class _Solver:
         t = np.append(self.project(t[:-1]), t[-1])
         return t / self.norm(t)
 
+    def bordered_det(self, w: np.ndarray, lam: float, t: np.ndarray) -> tuple[float, float]:
+        """``(sign, log|det|)`` of the bordered matrix: its sign changes at a branch point
+        (two branches cross, the matrix is singular) and not at a fold (it is regular)."""
+        _, Jw, gl = self.evaluate(w, lam)
+        lu = self.bordered(Jw, gl, t)
+        diag = lu.U.diagonal()
+        sign = _parity(lu.perm_r) * _parity(lu.perm_c) * float(np.prod(np.sign(diag)))
+        return sign, float(np.sum(np.log(np.abs(diag))))
+
     def norm(self, v: np.ndarray) -> float:
         return float(np.sqrt(np.sum(self.weights * v * v)))
 
-    def correct(self, y_pred: np.ndarray, t: np.ndarray) -> tuple[np.ndarray, int, str]:
-        """Newton on ``g = 0``, ``(W t)^T (y - y_pred) = 0``; ``(y, iterations, status)``."""
+    def correct(
+        self, y_pred: np.ndarray, t: np.ndarray, strict: bool = True
+    ) -> tuple[np.ndarray, int, str]:
+        """Newton on ``g = 0``, ``(W t)^T (y - y_pred) = 0``; ``(y, iterations, status)``.
+
+        ``strict=False`` (locating a special point inside a bracket, where the bordered
+        matrix may be nearly singular) drops the contraction test and allows twice the
+        iterations."""
         s = self.settings
         y = y_pred.copy()
         y[:-1] = self.project(y[:-1])
         previous = math.inf
-        for it in range(1, s.max_newton + 1):
+        max_newton = s.max_newton if strict else 2 * s.max_newton
+        for it in range(1, max_newton + 1):
             try:
                 g, Jw, gl = self.evaluate(y[:-1], float(y[-1]))
             except InvalidParameterError:
@@ -325,15 +361,15 @@ class _Solver:
             except RuntimeError:
                 return y, it, "singular bordered Jacobian"
             size = self.norm(dy)
-            if size > 0.5 * previous and previous > 1e-9:
+            if strict and size > 0.5 * previous and previous > 1e-9:
                 return y, it, "Newton not contracting"
             previous = size
             y = y - dy
             y[:-1] = self.project(y[:-1])
         g, _, _ = self.evaluate(y[:-1], float(y[-1]))
         if float(np.max(np.abs(g))) <= s.tol:
-            return y, s.max_newton, "converged"
-        return y, s.max_newton, "max Newton iterations"
+            return y, max_newton, "converged"
+        return y, max_newton, "max Newton iterations"
 
     def multipliers(self, w: np.ndarray, lam: float) -> np.ndarray:
         p = self.problem.p(**self.fixed, **{self.problem.parameter: lam})
@@ -341,12 +377,32 @@ class _Solver:
 
     def point(self, y: np.ndarray, t: np.ndarray, iterations: int = 0, step: float = 0.0):
         w, lam = y[:-1].copy(), float(y[-1])
-        return _Point(w, lam, t, self.multipliers(w, lam), iterations, step)
+        try:
+            det = self.bordered_det(w, lam, t)
+        except RuntimeError:  # exactly singular: a branch point itself
+            det = (0.0, 0.0)
+        return _Point(w, lam, t, self.multipliers(w, lam), iterations, step, det)
+
+
+def _parity(perm: np.ndarray) -> float:
+    """The sign of a permutation (+1 even, -1 odd), by its cycles."""
+    perm = np.asarray(perm)
+    seen = np.zeros(perm.size, bool)
+    transpositions = 0
+    for i in range(perm.size):
+        length = 0
+        j = i
+        while not seen[j]:
+            seen[j] = True
+            j = perm[j]
+            length += 1
+        transpositions += max(length - 1, 0)
+    return -1.0 if transpositions % 2 else 1.0
 
 
 def start_orbit(problem: ContinuationProblem, start: PeriodicOrbit | None, tol: float):
-    """The first orbit of a branch: ``start`` re-solved on the branch's mesh (or from
-    harmonic balance). Raises ConvergenceError when it cannot be solved."""
+    """The first orbit of a branch (``offset = 0``): ``start`` re-solved on the branch's
+    mesh (or from harmonic balance). Raises ConvergenceError when it cannot be solved."""
     params, torque, slip = problem.at()
     guess = start
     if start is not None:
@@ -497,12 +553,52 @@ def run_branch(
         bar.close()
 
 
-def initial_point(solver: _Solver, orbit: PeriodicOrbit, direction: int) -> _Point:
+def biased_start(solver: _Solver, w: np.ndarray) -> np.ndarray:
+    """The unknowns at the problem's ``offset`` from those at ``offset = 0``: Newton in
+    the unknowns, the offset raised in steps halved on failure."""
+    problem, target = solver.problem, solver.problem.offset
+    own = problem.parameter == "offset"  # then the offset is the solver's lambda itself
+    done, step = 0.0, target
+    while done != target:
+        if not own:
+            solver.fixed["offset"] = done + step
+        trial = _newton_fixed(solver, w, done + step if own else problem.value)
+        if trial is None:
+            step *= 0.5
+            if abs(step) < 1e-6 * abs(target):
+                raise ConvergenceError(
+                    f"the start orbit at offset {target:g}",
+                    status="Newton failed",
+                    hint="a smaller offset, or start the branch in the offset itself",
+                )
+            continue
+        w, done = trial, done + step
+        step = target - done
+    solver.fixed.pop("offset", None)
+    return w
+
+
+def _newton_fixed(solver: _Solver, w: np.ndarray, lam: float) -> np.ndarray | None:
+    for _ in range(15):
+        g, Jw, _ = solver.evaluate(w, lam)
+        res = float(np.max(np.abs(g)))
+        if not np.isfinite(res):
+            return None
+        if res <= solver.settings.tol:
+            return w
+        try:
+            w = w - spla.splu(Jw.tocsc()).solve(g)
+        except RuntimeError:
+            return None
+    return None
+
+
+def initial_point(solver: _Solver, w: np.ndarray, direction: int) -> _Point:
     """The branch's first point with the tangent pointing to ``direction`` in lambda."""
     lam = solver.problem.value
     guess = np.zeros(solver.n + 1)
     guess[-1] = float(direction)
-    _, Jw, gl = solver.evaluate(orbit.unknowns, lam)
+    _, Jw, gl = solver.evaluate(w, lam)
     rhs = np.zeros(solver.n + 1)
     rhs[-1] = 1.0
     try:
@@ -516,7 +612,7 @@ def initial_point(solver: _Solver, orbit: PeriodicOrbit, direction: int) -> _Poi
     t = t / solver.norm(t)
     if t[-1] * direction < 0:
         t = -t
-    return solver.point(np.append(orbit.unknowns, lam), t)
+    return solver.point(np.append(w, lam), t)
 
 
 def wall_clock() -> float:

@@ -4,12 +4,16 @@ and curves of special points in two parameters.
 **Test functions** (on the collocation's Floquet multipliers ``mu_i`` and the tangent):
 
 * ``LP``: the parameter component of the unit tangent, ``t_lambda``;
+* ``BP``: the determinant of the bordered matrix ``[g_w g_lambda; (W t)^T]`` (its sign
+  from the sparse LU, scaled by its size at the bracket's start to locate): it changes
+  sign where two branches cross and not at a fold, where the bordered matrix is regular;
 * ``P1 = Re prod (mu_i - 1)``: zero when a real multiplier is at +1. For a forced system
-  there is no trivial multiplier, so a zero of ``P1`` is a fold (``LP``, where
-  ``t_lambda`` changes sign too) or a branch point (``BP``, where it does not: the
-  branch goes on through it). On the sleigh's symmetric orbits (``omega -> -omega`` with
-  a half-period shift) the BP is the symmetry-breaking pitchfork: the critical
-  eigenvector is reversed by the half-period map (``half_map_eigenvalue = -1``);
+  there is no trivial multiplier, so a zero of ``P1`` is a fold (``LP``: ``t_lambda``
+  changes sign, the bordered determinant does not) or a branch point (``BP``: the
+  bordered determinant changes sign). On the sleigh's symmetric orbits (``omega ->
+  -omega`` with a half-period shift) the BP is the symmetry-breaking pitchfork: the
+  critical eigenvector is reversed by the half-period map (``half_map_eigenvalue =
+  -1``). ``P1`` is the test function of BP curves in two parameters;
 * ``PD = Re prod (mu_i + 1)``: a multiplier at -1;
 * ``NS = Re prod_{i<j} (mu_i mu_j - 1)``: a pair with ``mu_i mu_j = 1``; a zero is
   reported only when that pair is complex (on the unit circle), a real pair being a
@@ -66,20 +70,21 @@ def test_functions(mu: np.ndarray, tangent: np.ndarray) -> dict[str, float]:
 
 
 def detect(previous: _Point, current: _Point) -> list[str]:
-    """The kinds whose test function changes sign between two neighbouring points."""
+    """The kinds whose test function changes sign between two neighbouring points: BP
+    when the bordered determinant does, else LP when ``t_lambda`` does."""
     a = test_functions(previous.mu, previous.t)
     b = test_functions(current.mu, current.t)
     changed = {k: a[k] * b[k] < 0 or (b[k] == 0.0 and a[k] != 0.0) for k in a}
     out = []
-    if changed["LP"]:
-        out.append("LP")
-    elif changed["P1"]:
+    if previous.det[0] * current.det[0] < 0:
         out.append("BP")
+    elif changed["LP"]:
+        out.append("LP")
     out += [k for k in ("PD", "NS") if changed[k]]
     return out
 
 
-def _test_value(solver: _Solver, kind: str, y: np.ndarray, t_ref: np.ndarray):
+def _test_value(solver: _Solver, kind: str, y: np.ndarray, t_ref: np.ndarray, log_ref: float = 0.0):
     """The test function of ``kind`` at a corrected point (and the point)."""
     if kind == "LP":
         t = solver.tangent(y[:-1], float(y[-1]), t_ref)
@@ -88,8 +93,13 @@ def _test_value(solver: _Solver, kind: str, y: np.ndarray, t_ref: np.ndarray):
         point = solver.point(y, t)
         return float(t[-1]), point
     point = solver.point(y, t_ref)
-    key = "P1" if kind == "BP" else kind
-    return test_functions(point.mu, t_ref)[key], point
+    if kind == "BP":  # the bordered determinant, scaled by its size at the bracket's start
+        try:
+            sign, log_abs = solver.bordered_det(y[:-1], float(y[-1]), t_ref)
+        except RuntimeError:  # an exactly zero pivot: on the branch point itself
+            return 0.0, point
+        return sign * math.exp(min(log_abs - log_ref, 700.0)), point
+    return test_functions(point.mu, t_ref)[kind], point
 
 
 def locate(
@@ -103,22 +113,23 @@ def locate(
     w8 = solver.weights
     s_b = float(np.sum(w8 * (current.y - previous.y) * previous.t))
     a, b = 0.0, s_b
-    fa, pa = _test_value(solver, kind, previous.y, previous.t)
-    fb, pb = _test_value(solver, kind, current.y, previous.t)
+    log_ref = solver.bordered_det(previous.w, previous.lam, previous.t)[1]
+    fa, pa = _test_value(solver, kind, previous.y, previous.t, log_ref)
+    fb, pb = _test_value(solver, kind, current.y, previous.t, log_ref)
     best = pb if abs(fb) < abs(fa) else pa
     side = 0
     for _ in range(100):
         if abs(b - a) < tol * (1.0 + abs(best.lam)) or fa == fb:
             break
         s = (a * fb - b * fa) / (fb - fa)
-        y, _, status = solver.correct(previous.y + s * previous.t, previous.t)
+        y, _, status = solver.correct(previous.y + s * previous.t, previous.t, strict=False)
         if status != "converged":
             raise ConvergenceError(
                 f"locating the {kind} point of the branch in {solver.problem.parameter}",
                 status=status,
                 hint="a smaller max_step brackets the point more closely",
             )
-        fs, ps = _test_value(solver, kind, y, previous.t)
+        fs, ps = _test_value(solver, kind, y, previous.t, log_ref)
         best = ps
         if fs == 0.0:
             break
@@ -264,7 +275,7 @@ def bifurcation_curve(
     first_bounds=None,
     step: float = 0.05,
     max_points: int = 200,
-    direction: int = 1,
+    direction: int | None = None,
     tol: float = 1e-10,
 ) -> BifurcationCurve:
     """Continue a special point of ``branch`` in ``(branch.parameter, second)``: the curve
@@ -294,7 +305,8 @@ def bifurcation_curve(
     max_points
         Most points, >= 2.
     direction
-        +1 or -1: the sense of the second parameter at the start.
+        +1 or -1: trace only the sense of the second parameter at the start; ``None``
+        (default) traces both and joins them (``max_points`` each).
     tol
         Collocation residual of each orbit, in (0, 1e-6].
 
@@ -313,9 +325,7 @@ def bifurcation_curve(
             "second", second, f"one of {CONTINUATION_PARAMETERS} other than {branch.parameter}"
         )
     problem = branch.problem
-    from .arclength import base_value
-
-    second0 = base_value(problem.params, problem.torque, problem.slip, second)
+    second0 = problem.value_of(second)
     lo, hi = check_bounds(bounds, second0)
     flo, fhi = (
         (-math.inf, math.inf)
@@ -324,7 +334,7 @@ def bifurcation_curve(
     )
     step = check_real("step", step, low=0.0, low_open=True)
     max_points = check_int("max_points", max_points, low=2, high=100_000)
-    direction = check_direction(direction)
+    senses = (-1, 1) if direction is None else (check_direction(direction),)
     tol = check_real("tol", tol, low=0.0, high=1e-6, low_open=True)
     symmetric = point.symmetry == "symmetry-breaking"
     solver = _Solver(problem, ContinuationSettings(tol=tol), symmetric, fixed={second: second0})
@@ -332,15 +342,22 @@ def bifurcation_curve(
     def ev(c, w0):
         return _psi(solver, second, point.kind, float(c[0]), float(c[1]), w0)
 
-    return _trace_curve(
-        ev,
-        point,
-        (second0, (lo, hi), (flo, fhi)),
-        step,
-        max_points,
-        direction,
-        second,
-        branch.parameter,
+    ranges = (second0, (lo, hi), (flo, fhi))
+    parts = [
+        _trace_curve(ev, point, ranges, step, max_points, s, second, branch.parameter)
+        for s in senses
+    ]
+    if len(parts) == 1:
+        return parts[0]
+    down, up = parts  # join: the downward part reversed, then the upward one
+    return BifurcationCurve(
+        point.kind,
+        up.parameters,
+        np.concatenate([down.first[::-1], up.first[1:]]),
+        np.concatenate([down.second[::-1], up.second[1:]]),
+        np.concatenate([down.multipliers[::-1], up.multipliers[1:]]),
+        f"{down.status}; {up.status}",
+        down.wall_time_s + up.wall_time_s,
     )
 
 
@@ -385,7 +402,7 @@ def _trace_curve(ev, point: SpecialPoint, ranges, step, max_points, direction, s
         pts.append(c_new)
         mus.append(mu)
         c, tau = c_new, new_tau
-        h = min(h * 1.3, 4 * step) if its <= 4 else h
+        h = min(h * 1.3, 4 * step) if its <= 6 else h
     arr = np.array(pts)
     return BifurcationCurve(
         point.kind,

@@ -100,6 +100,7 @@ def _problem_attrs(problem: ContinuationProblem) -> dict[str, Any]:
         "intervals": problem.intervals,
         "degree": problem.degree,
         "scheme": problem.scheme,
+        "offset": problem.offset,
     }
 
 
@@ -115,6 +116,7 @@ def problem_from_attrs(attrs: dict[str, Any]) -> ContinuationProblem:
         int(attrs["intervals"]),
         int(attrs["degree"]),
         str(attrs["scheme"]),
+        float(attrs.get("offset", 0.0)),
     )
 
 
@@ -176,6 +178,10 @@ class Branch:
         from its stored unknowns: a few milliseconds)."""
         from .collocation import periodic_orbit
 
+        if self.problem.offset != 0.0:
+            raise InvalidParameterError(
+                "offset", self.problem.offset, "0 (PeriodicOrbit has no torque offset)"
+            )
         n = len(self)
         if not isinstance(i, int | np.integer) or not -n <= int(i) < n:
             raise InvalidParameterError("i", i, f"an integer in [-{n}, {n})")

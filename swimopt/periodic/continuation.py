@@ -20,6 +20,7 @@ every ``checkpoint_every`` points when given a ``checkpoint`` folder, and
 
 from __future__ import annotations
 
+import json
 import math
 from pathlib import Path
 from typing import Any
@@ -34,6 +35,7 @@ from .arclength import (
     ContinuationSettings,
     _Point,
     _Solver,
+    biased_start,
     check_bounds,
     check_direction,
     gait_motion,
@@ -69,6 +71,7 @@ class _Recorder:
         self.checkpoint, self.every, self.skip = checkpoint, every, skip_first
         self.wall0 = wall_clock()
         self.status = "running"
+        self.notes: list[str] = []
 
     def add(self, point: _Point) -> None:
         row: dict[str, Any] = dict(gait_motion(point.w, self.solver.problem, point.lam))
@@ -85,7 +88,14 @@ class _Recorder:
     def __call__(self, previous: _Point, point: _Point) -> None:
         if self.detect and not self.skip:
             for kind in detect(previous, point):
-                sp = locate(self.solver, previous, point, kind, len(self.rows) - 1)
+                try:
+                    sp = locate(self.solver, previous, point, kind, len(self.rows) - 1)
+                except ConvergenceError as exc:  # keep the branch; say what was not located
+                    self.notes.append(
+                        f"{kind} between points {len(self.rows) - 1} and "
+                        f"{len(self.rows)} not located: {exc}"
+                    )
+                    continue
                 if sp is not None:
                     self.special.append(sp)
         self.skip = False
@@ -95,6 +105,7 @@ class _Recorder:
 
     def branch(self, status: str) -> Branch:
         ds = branch_dataset(self.solver.problem, self.rows, self.unknowns, self.tangents)
+        ds.attrs["notes"] = json.dumps(self.notes)
         return Branch(
             self.solver.problem, ds, tuple(self.special), status, wall_clock() - self.wall0
         )
@@ -145,6 +156,7 @@ def continuation(
     checkpoint: str | Path | None = None,
     checkpoint_every: int = 25,
     resume: bool = False,
+    offset: float = 0.0,
 ) -> Branch:
     """The branch of periodic orbits through the problem's orbit, in one parameter.
 
@@ -179,6 +191,9 @@ def continuation(
     resume
         Continue from the checkpoint's last point (the same problem) instead of
         starting over.
+    offset
+        A constant bias torque [torque] added to the forcing: breaks the half-period
+        symmetry (an imperfect pitchfork unfolds into a fold and a smooth branch).
 
     Returns
     -------
@@ -196,7 +211,7 @@ def continuation(
     require("params", params, SleighParams)
     require("torque", torque, CosineTorque)
     problem = ContinuationProblem(
-        params, torque, resolve_slip(slip), parameter, intervals, degree, scheme
+        params, torque, resolve_slip(slip), parameter, intervals, degree, scheme, offset
     )
     bounds = check_bounds(bounds, problem.value)
     direction = check_direction(direction)
@@ -209,15 +224,21 @@ def continuation(
     folder = None if checkpoint is None else Path(checkpoint)
     if resume and folder is None:
         raise InvalidParameterError("resume", resume, "False unless a checkpoint is given")
-    orbit = start_orbit(problem, start, settings.tol)
-    w = orbit.unknowns
-    symmetric = symmetry_defect(w, intervals, degree) < 1e-7 * (1.0 + np.max(np.abs(w)))
-    solver = _Solver(problem, settings, bool(symmetric))
+    solver = _Solver(problem, settings, False)
+    w = start_orbit(problem, start, settings.tol).unknowns
+    if problem.offset != 0.0:
+        w = biased_start(solver, w)
+    # a symmetric start stays on the symmetric branch (projected corrector), so the
+    # corrector does not wander onto a bifurcating branch near a pitchfork
+    scale = 1.0 + float(np.max(np.abs(w)))
+    solver.symmetric = (
+        problem.offset == 0.0 and symmetry_defect(w, intervals, degree) < 1e-7 * scale
+    )
     recorder = _Recorder(solver, detect_points, folder, every)
     if resume and folder is not None and _resumed(recorder, folder):
         first = recorder.last_point()
     else:
-        first = initial_point(solver, orbit, direction)
+        first = initial_point(solver, w, direction)
         recorder.add(first)
     remaining = settings.max_points - len(recorder.rows) + 1
     status = "max_points reached"

@@ -1,0 +1,214 @@
+"""Continuation of the sleigh's periodic orbits against independent references.
+
+The references are scipy integrations of eqs. (7)-(11) written out again in numpy
+(``sleigh_reference.py``): symmetric shooting on the half-period map for the
+pitchfork, variational equations for the multipliers, direct simulation of the pose for
+the turning gait. No expected number here comes from swimopt's own output.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import sleigh_reference as ref
+
+from swimopt import CosineTorque, InvalidParameterError, SleighParams, Slip
+from swimopt.periodic.arclength import ContinuationSettings
+from swimopt.periodic.bifurcation import bifurcation_curve
+from swimopt.periodic.branch import Branch
+from swimopt.periodic.continuation import continuation, switch_branch
+
+SLEIGH = SleighParams(m=1.0, b=1.0, c=0.5, I=1.0)
+P = (SLEIGH.m, SLEIGH.b, SLEIGH.c, SLEIGH.alpha)
+FIG2C = Slip(A_y=0.03, B_y=0.03)
+
+
+@pytest.fixture(scope="module")
+def slip_branch() -> Branch:
+    """The symmetric Fig. 2c-slip branch in A at Omega = 1, from A = 0.3 down to 0.01."""
+    return continuation(
+        SLEIGH, CosineTorque(A=0.3, Omega=1.0), "A", (0.01, 0.5), slip=FIG2C, direction=-1
+    )
+
+
+def test_pitchfork_matches_symmetric_shooting(slip_branch):
+    (bp,) = slip_branch.points_of("BP")
+    assert bp.symmetry == "symmetry-breaking"
+    assert bp.half_map_eigenvalue == pytest.approx(-1.0, abs=1e-8)
+    x0 = bp.unknowns[:2]
+    A_c, _, M = ref.pitchfork(x0, P, (0.02, 0.05), 1.0, FIG2C.A_y, FIG2C.B_y)
+    assert abs(bp.value - A_c) < 1e-8 * A_c
+    mu_ref = np.sort(np.linalg.eigvals(M).real)[::-1]
+    np.testing.assert_allclose(bp.multipliers.real, mu_ref, atol=1e-8)
+    assert abs(bp.turning_rate) < 1e-12  # the symmetric orbit does not turn
+
+
+def test_multipliers_along_the_branch_match_variational_integration(slip_branch):
+    ds = slip_branch.dataset
+    for i in np.linspace(0, len(slip_branch) - 1, 5).astype(int):
+        A = float(ds.parameter.values[i])
+        x0 = ds.unknowns.values[i][:2]
+        M = ref.monodromy(x0, P, A, 1.0, FIG2C.A_y, FIG2C.B_y)
+        mu_ref = np.linalg.eigvals(M)
+        mu_ref = mu_ref[np.argsort(-np.abs(mu_ref))]
+        mu = ds.mu_real.values[i] + 1j * ds.mu_imag.values[i]
+        np.testing.assert_allclose(mu, mu_ref, atol=1e-8)
+    # the stability flag follows the multipliers: unstable below the pitchfork only
+    (bp,) = slip_branch.points_of("BP")
+    stable = ds.stable.values
+    assert np.all(stable[ds.parameter.values > bp.value + 1e-9])
+    assert not np.any(stable[ds.parameter.values < bp.value - 1e-9])
+
+
+def test_branch_switching_lands_on_turning_gaits_confirmed_by_simulation(slip_branch):
+    (bp,) = slip_branch.points_of("BP")
+    rates = []
+    for direction in (1, -1):
+        new = switch_branch(slip_branch, bp, direction=direction, bounds=(0.02, 0.1))
+        assert new.values[-1] == pytest.approx(0.02, abs=1e-8)  # ended on the bound
+        ds = new.dataset.isel(point=-1)
+        rate, R, speed = float(ds.turning_rate), float(ds.radius), float(ds.mean_speed)
+        assert abs(rate) > 1e-3
+        rates.append(rate)
+        # direct simulation of the pose from the orbit's initial state
+        x0, T, k = np.asarray(ds.unknowns.values[:2]), 2 * math.pi, 30
+        sol = ref.simulate(
+            x0, k * T, P, 0.02, 1.0, FIG2C.A_y, FIG2C.B_y, t_eval=np.arange(k + 1) * T
+        )
+        assert sol.y[4, -1] / (k * T) == pytest.approx(rate, rel=1e-7)
+        np.testing.assert_allclose(sol.y[:2, -1], x0, atol=1e-7)  # it is periodic
+        # the contact point at t = kT lies on a circle of radius R
+        z = sol.y[2] + 1j * sol.y[3]
+        centre = _circle_centre(z[0], z[k // 3], z[2 * k // 3])
+        np.testing.assert_allclose(np.abs(z - centre), R, rtol=1e-7)
+        arc = R * abs(sol.y[4, -1]) / (k * T)
+        assert abs(speed) == pytest.approx(arc, rel=1e-7)
+    assert rates[0] == pytest.approx(-rates[1], rel=1e-8)  # mirror images
+
+
+def _circle_centre(a: complex, b: complex, c: complex) -> complex:
+    w = (c - a) / (b - a)
+    return (b - a) * (w - abs(w) ** 2) / (2j * w.imag) + a
+
+
+def test_fold_of_the_imperfect_pitchfork_is_traversed(slip_branch):
+    (bp,) = slip_branch.points_of("BP")
+    turning = switch_branch(slip_branch, bp, direction=1, bounds=(0.02, 0.1))
+    start = turning.orbit(len(turning) - 1)
+    # a bias torque 1e-7 breaks the symmetry: the turning branch folds back near A_c
+    folded = continuation(
+        SLEIGH, start.torque, "A", (0.0, 0.2), slip=FIG2C, start=start, offset=1e-7, direction=1
+    )
+    (lp,) = folded.points_of("LP")
+    values = folded.values
+    i = int(np.argmax(values))
+    assert 0 < i < len(values) - 1 and values[-1] < values[i] - 0.01  # it turned back
+    assert values[i] <= lp.value + 1e-12 and lp.value < bp.value
+    # an independent monodromy at the fold's orbit has the multiplier +1
+    M = ref.monodromy(lp.unknowns[:2], P, lp.value, 1.0, FIG2C.A_y, FIG2C.B_y, offset=1e-7)
+    assert np.min(np.abs(np.linalg.eigvals(M) - 1.0)) < 1e-7
+    assert lp.multipliers[0].real == pytest.approx(1.0, abs=1e-8)
+
+
+def test_two_parameter_curve_meets_shooting_and_the_grid_flags(slip_branch):
+    from swimopt import stability_map
+
+    (bp,) = slip_branch.points_of("BP")
+    curve = bifurcation_curve(slip_branch, bp, "Omega", (0.5, 2.0), step=0.1, max_points=60)
+    assert curve.status.count("reached the bounds") == 2
+    # a point of the curve against symmetric shooting at its Omega
+    j = len(curve) // 2
+    W, A = float(curve.second[j]), float(curve.first[j])
+    x0 = ref.symmetric_orbit([0.0, 0.0], P, A, W, FIG2C.A_y, FIG2C.B_y)[0]
+    A_c, _, _ = ref.pitchfork(x0, P, (0.9 * A, 1.1 * A), W, FIG2C.A_y, FIG2C.B_y)
+    assert abs(A - A_c) < 1e-7 * A_c
+    # the grid's crossing flags lie within one cell of the curve
+    A_grid, W_grid = np.linspace(0.01, 0.1, 10), np.array([0.6, 1.0, 1.4, 1.8])
+    grid = stability_map(SLEIGH, A_grid, W_grid, slip=FIG2C, progress=False)
+    flags = grid.dataset.isel(slip_scale=0).fold.values
+    assert flags.any()
+    # (a flag marks the point beyond the crossing of a neighbouring pair along either
+    # axis: within one cell means a grid-metric distance <= 1 to the curve)
+    dA, dW = A_grid[1] - A_grid[0], W_grid[1] - W_grid[0]
+    s = np.linspace(0.0, 1.0, 2001)
+    knots = np.linspace(0.0, 1.0, len(curve))
+    cA, cW = np.interp(s, knots, curve.first), np.interp(s, knots, curve.second)
+    for jj, ii in zip(*np.nonzero(flags), strict=True):
+        dist = np.maximum(np.abs(cA - A_grid[ii]) / dA, np.abs(cW - W_grid[jj]) / dW)
+        assert dist.min() <= 1.0
+    # and every grid pair straddling the curve along A is flagged
+    for jj, W in enumerate(W_grid):
+        A_c = np.interp(W, curve.second, curve.first)
+        assert flags[jj, np.searchsorted(A_grid, A_c) - 1]
+
+
+def test_save_load_plot_and_resume(slip_branch, tmp_path):
+    slip_branch.save(tmp_path)
+    back = Branch.load(tmp_path)
+    np.testing.assert_array_equal(back.values, slip_branch.values)
+    assert [sp.value for sp in back.special_points] == [
+        sp.value for sp in slip_branch.special_points
+    ]
+    fig = slip_branch.plot()
+    styles = {line.get_linestyle() for line in fig.axes[0].lines}
+    assert {"-", "--"} <= styles
+    # resume: a short checkpointed branch, then the same call with more points
+    settings = ContinuationSettings(max_points=4)
+    first = continuation(
+        SLEIGH,
+        CosineTorque(A=0.3, Omega=1.0),
+        "A",
+        (0.01, 0.5),
+        slip=FIG2C,
+        direction=-1,
+        settings=settings,
+        checkpoint=tmp_path / "ck",
+    )
+    more = continuation(
+        SLEIGH,
+        CosineTorque(A=0.3, Omega=1.0),
+        "A",
+        (0.01, 0.5),
+        slip=FIG2C,
+        direction=-1,
+        settings=ContinuationSettings(max_points=8),
+        checkpoint=tmp_path / "ck",
+        resume=True,
+    )
+    assert len(first) == 4 and len(more) == 8
+    np.testing.assert_array_equal(more.values[:4], first.values)
+
+
+@pytest.mark.parametrize(
+    "kwargs,name",
+    [
+        ({"parameter": "Q"}, "parameter"),
+        ({"bounds": (0.5, 2.0)}, "bounds"),
+        ({"bounds": (2.0, 0.5)}, "bounds"),
+        ({"direction": 0}, "direction"),
+        ({"intervals": 41}, "intervals"),
+        ({"resume": True}, "resume"),
+        ({"checkpoint_every": 0}, "checkpoint_every"),
+    ],
+)
+def test_invalid_arguments_are_named(kwargs, name):
+    args = {"parameter": "A", "bounds": (0.1, 2.0)} | kwargs
+    parameter, bounds = args.pop("parameter"), args.pop("bounds")
+    with pytest.raises(InvalidParameterError, match=name):
+        continuation(SLEIGH, CosineTorque(A=0.3, Omega=1.0), parameter, bounds, **args)
+
+
+def test_invalid_settings_and_points_are_named(slip_branch):
+    with pytest.raises(InvalidParameterError, match="max_angle"):
+        ContinuationSettings(max_angle=2.0)
+    with pytest.raises(InvalidParameterError, match="min_step"):
+        ContinuationSettings(min_step=1.0)
+    with pytest.raises(InvalidParameterError, match="point"):
+        switch_branch(slip_branch, None)  # type: ignore[arg-type]
+    (bp,) = slip_branch.points_of("BP")
+    with pytest.raises(InvalidParameterError, match="second"):
+        bifurcation_curve(slip_branch, bp, "A", (0.0, 1.0))
+    with pytest.raises(InvalidParameterError, match="kind"):
+        slip_branch.points_of("XX")
