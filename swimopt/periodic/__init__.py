@@ -1,12 +1,16 @@
 """Periodic orbits of the forced sleigh: harmonic balance, mean speed, speed tracking,
-collocation and Floquet stability.
+collocation and Floquet stability, continuation and bifurcation of periodic orbits.
 
 Stability maps live in :mod:`swimopt.periodic.stability_map` (its function of the same
 name is exported at the top, ``swimopt.stability_map``, so the module stays reachable).
 """
 
+from .arclength import CONTINUATION_PARAMETERS, ContinuationSettings
 from .balance import HarmonicLayout, balance_function, balance_matrix, mean_speed_function
+from .bifurcation import bifurcation_curve
+from .branch import BifurcationCurve, Branch, SpecialPoint
 from .collocation import PeriodicOrbit, periodic_orbit
+from .continuation import continuation, switch_branch
 from .floquet import (
     FloquetAnalysis,
     VariationalMonodromy,
@@ -22,15 +26,22 @@ from .multipliers import floquet_multipliers, multiplier_distance
 from .tracking import SpeedPeak, amplitude_for_speed, peak_speed
 
 __all__ = [
+    "CONTINUATION_PARAMETERS",
+    "BifurcationCurve",
+    "Branch",
+    "ContinuationSettings",
     "FloquetAnalysis",
     "HarmonicLayout",
     "LimitCycle",
     "PeriodicOrbit",
+    "SpecialPoint",
     "SpeedPeak",
     "VariationalMonodromy",
     "amplitude_for_speed",
     "balance_function",
     "balance_matrix",
+    "bifurcation_curve",
+    "continuation",
     "floquet_analysis",
     "floquet_multipliers",
     "harmonic_balance",
@@ -42,5 +53,6 @@ __all__ = [
     "peak_speed",
     "periodic_orbit",
     "scipy_variational_monodromy",
+    "switch_branch",
     "variational_monodromy",
 ]

@@ -433,9 +433,14 @@ def gait_motion(w: np.ndarray, problem: ContinuationProblem, lam: float) -> dict
     forward along the mean heading), or a straight line (``R = inf``) when
     ``dtheta = 0``.
 
+    The pose is that of the contact point P (eqs. (9)-(10)); every body point moves on
+    a circle about the same centre. ``alignment = cos`` of the angle between the chord
+    and the mean heading: about 1 for a gait swimming forward, about 0 for one whose
+    contact point moves sideways (then the sign of ``mean_speed`` carries no meaning).
+
     Returns ``u_c`` [length/time], ``turning_rate`` ``dtheta / T`` [rad/time],
-    ``mean_speed`` [length/time], ``radius`` [length], ``period`` [time], ``norm`` (RMS
-    of ``(u_x, omega)`` over a period).
+    ``mean_speed`` [length/time], ``radius`` [length], ``alignment``, ``period``
+    [time], ``norm`` (RMS of ``(u_x, omega)`` over a period).
     """
     params, torque, slip = problem.at(**{problem.parameter: lam})
     N, d = problem.intervals, problem.degree
@@ -453,7 +458,9 @@ def gait_motion(w: np.ndarray, problem: ContinuationProblem, lam: float) -> dict
     z = complex(np.sum((np.exp(1j * theta) * (u + 1j * v)) @ b) * h)
     dtheta = float(theta_mesh[-1])
     theta_bar = float(np.sum(theta @ b) / N)
-    forward = 1.0 if (z * np.exp(-1j * theta_bar)).real >= 0 else -1.0
+    along = (z * np.exp(-1j * (theta_bar))).real
+    alignment = along / abs(z) if abs(z) > 0 else 1.0
+    forward = 1.0 if along >= 0 else -1.0
     if abs(dtheta) < 1e-13:
         radius, speed = math.inf, abs(z) / T
     else:
@@ -465,6 +472,7 @@ def gait_motion(w: np.ndarray, problem: ContinuationProblem, lam: float) -> dict
         "turning_rate": dtheta / T,
         "mean_speed": forward * speed,
         "radius": radius,
+        "alignment": float(alignment),
         "norm": float(np.sqrt(np.sum((u**2 + om**2) @ b) / N)),
     }
 

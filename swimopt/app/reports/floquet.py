@@ -13,7 +13,9 @@ From a problem file with a ``[sleigh]`` and a ``[forcing]`` table (and optionall
 * a cross-check table: collocation multipliers against CVODES and scipy (DOP853)
   integrations of the variational equations and Liouville's formula, on a set of
   homogeneous and affine parameter sets;
-* the accuracy of ``K``-harmonic balance against the collocation orbit.
+* the accuracy of ``K``-harmonic balance against the collocation orbit;
+* (``continuation = true``) the branch in ``A`` with its special points and the turning
+  branch born at the first branch point (:mod:`swimopt.app.reports.bifurcations`).
 """
 
 from __future__ import annotations
@@ -42,6 +44,9 @@ from ...periodic.stability_map import CROSSING_LABELS, stability_map
 from ...sleigh.params import CosineTorque, Slip
 from ..io import write_json
 from ..plotting import pyplot, save_figure
+from .bifurcations import compute_bifurcations
+from .bifurcations import figures as bifurcation_figures
+from .bifurcations import section as bifurcation_section
 from .writer import write_report
 
 __all__ = ["FloquetSettings", "write_floquet_report"]
@@ -74,6 +79,9 @@ class FloquetSettings:
         The ``K`` of the harmonic-balance accuracy table, each in [1, 40].
     map_slip
         Also map with the problem's ``[slip]`` (if it has one).
+    continuation
+        Add the continuation section: the branch in ``A`` with its special points and
+        the turning branch (:mod:`swimopt.app.reports.bifurcations`).
     """
 
     A_range: tuple[float, float] = (0.1, 5.0)
@@ -88,6 +96,7 @@ class FloquetSettings:
     crosscheck_sets: int = 10
     hb_harmonics: tuple[int, ...] = (1, 5, 10)
     map_slip: bool = True
+    continuation: bool = True
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -122,6 +131,8 @@ class FloquetSettings:
         set_(self, "hb_harmonics", tuple(check_int("hb_harmonics", k, low=1, high=40) for k in Ks))
         if not isinstance(self.map_slip, bool):
             raise InvalidParameterError("map_slip", self.map_slip, "true or false")
+        if not isinstance(self.continuation, bool):
+            raise InvalidParameterError("continuation", self.continuation, "true or false")
 
 
 def _range(name, value, *, positive: bool) -> tuple[float, float]:
@@ -289,6 +300,7 @@ class FloquetResults:
     cc_rows: list[dict]
     quick: bool
     grid: int
+    bifurcations: dict | None = None
 
 
 def write_floquet_report(problem, out_dir, *, quick: bool = False, progress: bool = True) -> Path:
@@ -414,6 +426,9 @@ def compute_floquet(problem, out: Path, *, quick: bool, progress: bool) -> Floqu
     ref_rows, slopes, ref_name = _refinement(P, torque, s, Ns)
     sets = _crosscheck_sets(torque, slip, s, 4 if quick else s.crosscheck_sets)
     cc_rows = _crosscheck(P, sets, s)
+    bif = None
+    if s.continuation:
+        bif = compute_bifurcations(P, torque, slip, s.A_range[0] / 20.0, quick)
     return FloquetResults(
         problem=problem,
         settings=s,
@@ -428,12 +443,14 @@ def compute_floquet(problem, out: Path, *, quick: bool, progress: bool) -> Floqu
         cc_rows=cc_rows,
         quick=quick,
         grid=n,
+        bifurcations=bif,
     )
 
 
 # --------------------------------------------------------------------------- the figures
 def _figures(res: FloquetResults, out: Path) -> dict[str, Path]:
-    return {
+    extra = {} if res.bifurcations is None else bifurcation_figures(res.bifurcations, out)
+    return extra | {
         "orbit": save_figure(_plot_orbit(res), out / "orbit.png", dpi=110),
         "multipliers": save_figure(_plot_multipliers(res), out / "multipliers.png", dpi=110),
         "stability_map": save_figure(_plot_map(res), out / "stability_map.png", dpi=110),
@@ -636,6 +653,8 @@ def _markdown(res: FloquetResults, wall: float) -> str:
         _md_header, _md_orbit, _md_hb, _md_multipliers, _md_map, _md_refinement, _md_crosscheck
     ):  # fmt: skip
         section(res, wall, L)
+    if res.bifurcations is not None:
+        bifurcation_section(res.bifurcations, L)
     return "\n".join(L)
 
 

@@ -20,6 +20,7 @@ KINDS: dict[str, str] = {
     "maneuver": "swimopt.app.runners.maneuver",
     "hb_map": "swimopt.app.runners.hb_map",
     "floquet": "swimopt.app.runners.floquet",
+    "continuation": "swimopt.app.runners.continuation",
     "identify": "swimopt.app.runners.identify",
     "turn_comparison": "swimopt.app.runners.turn_comparison",
     "foil": "swimopt.app.runners.foil",

@@ -1,0 +1,96 @@
+"""The continuation section of the Floquet report: where along the forcing amplitude the
+limit cycle loses stability, of which kind, and what it becomes.
+
+At the problem's ``Omega`` the orbit is continued in ``A`` (pseudo-arclength,
+:func:`swimopt.continuation`) from the problem's amplitude down to a twentieth of the
+report's lowest ``A`` (below the map's first grid line, where the slip's pitchfork
+lies), with ``u_y = 0`` and with the problem's slip; at the first branch point the
+turning branch is followed (:func:`swimopt.switch_branch`) and its circle reported.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from ...periodic.arclength import ContinuationSettings
+from ...periodic.continuation import continuation, switch_branch
+from ..plotting import pyplot, save_figure
+
+__all__ = ["compute_bifurcations", "plot_bifurcations", "section"]
+
+
+def compute_bifurcations(P, torque, slip, A_low: float, quick: bool) -> dict[str, Any]:
+    """The branches in ``A`` (``u_y = 0`` and with ``slip``) and the turning branch."""
+    settings = ContinuationSettings(max_points=80 if quick else 300)
+    bounds = (A_low, max(torque.A, A_low) * 3.0)
+    out: dict[str, Any] = {"branches": {}, "turning": None, "bounds": bounds}
+    for name, sl in (("u_y = 0", None), ("with slip", slip)):
+        if name == "with slip" and sl is None:
+            continue
+        out["branches"][name] = continuation(
+            P, torque, "A", bounds, slip=sl, direction=-1, settings=settings
+        )
+    for branch in out["branches"].values():
+        bps = branch.points_of("BP")
+        if bps and out["turning"] is None:
+            out["turning"] = switch_branch(
+                branch, bps[0], direction=1, bounds=(0.5 * A_low, bps[0].value * 2)
+            )
+    return out
+
+
+def plot_bifurcations(res: dict[str, Any]):
+    """Mean speed and turning rate against ``A`` for every branch."""
+    plt = pyplot()
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
+    for (name, branch), color in zip(res["branches"].items(), ("k", "C0"), strict=False):
+        branch.plot(axes[0], y="mean_speed", color=color, label=name)
+        branch.plot(axes[1], y="turning_rate", color=color)
+    if res["turning"] is not None:
+        res["turning"].plot(axes[0], y="mean_speed", color="C2")
+        res["turning"].plot(axes[1], y="turning_rate", color="C2")
+    axes[0].set_xscale("log")
+    axes[1].set_xscale("log")
+    axes[0].set_title("mean speed (solid stable, dashed unstable)")
+    axes[1].set_title("mean turning rate")
+    return fig
+
+
+def figures(res: dict[str, Any], out: Path) -> dict[str, Path]:
+    return {"bifurcations": save_figure(plot_bifurcations(res), out / "bifurcations.png", dpi=110)}
+
+
+def section(res: dict[str, Any], L: list[str]) -> None:
+    """The report's Markdown section."""
+    lo, hi = res["bounds"]
+    L.append("## Continuation and bifurcations\n")
+    L.append(
+        f"Pseudo-arclength continuation in A over [{lo:.4g}, {hi:.4g}] at the problem's "
+        "Omega (collocation with CasADi Jacobians; special points located to 1e-11 in A "
+        "by test functions on the multipliers and the bordered determinant).\n"
+    )
+    L.append("![bifurcation diagram](bifurcations.png)\n")
+    L.append("| branch | points | wall time [s] | special points |")
+    L.append("|---|---|---|---|")
+    for name, b in res["branches"].items():
+        sps = "; ".join(
+            f"{sp.kind} at A = {sp.value:.10g} ({sp.symmetry}, multipliers "
+            + ", ".join(f"{m.real:.8g}" for m in sp.multipliers)
+            + ")"
+            for sp in b.special_points
+        )
+        L.append(f"| {name} | {len(b)} | {b.wall_time_s:.2f} | {sps or 'none'} |")
+    t = res["turning"]
+    if t is not None:
+        last = t.dataset.isel(point=-1)
+        L.append(
+            f"\nAt the branch point the symmetric gait becomes unstable and two mirror-image "
+            f"turning gaits are born. At A = {float(last.parameter):.4g} the turning gait "
+            f"turns at {float(last.turning_rate):.5g} rad/time, its contact point sweeping "
+            f"a circle of radius {float(last.radius):.5g} at {abs(float(last.mean_speed)):.5g} "
+            f"({'stable' if bool(last.stable) else 'unstable'}, spectral radius "
+            f"{float(last.spectral_radius):.6f}).\n"
+        )
+    else:
+        L.append("\nNo branch point on these branches: the gait keeps its symmetry.\n")
