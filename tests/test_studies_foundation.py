@@ -31,3 +31,16 @@ def test_speed_tracking_range_study(tmp_path, monkeypatch):
     out = load("speed_tracking_range").main(quick=True)
     tracked = [r for r in out["rows"] if "tracking_error" in r]
     assert tracked and all(r["tracking_error"] < 5e-3 for r in tracked)
+
+
+@pytest.mark.slow
+def test_bifurcations_study(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    out = load("bifurcations").main(quick=True)
+    kinds = [(r["branch"], r["kind"]) for r in out["special_points"]]
+    assert ("slip_W1", "BP") in kinds and ("slip_W2", "BP") in kinds
+    for t in out["turning"]:  # the continuation's turning gait is the simulated one
+        assert abs(t["turning_rate_simulated"] - t["turning_rate_continuation"]) < 1e-8
+        assert abs(t["radius_simulated"] / t["radius_continuation"] - 1) < 1e-6
+    assert [sp["kind"] for sp in out["imperfect"]["special_points"]] == ["LP"]
+    assert (tmp_path / "runs/bifurcations/report.md").is_file()
