@@ -40,7 +40,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from tqdm.auto import tqdm
 
-from .._symbolic import sleigh_parameters
+from .._symbolic import SLEIGH
 from .._validation import check_int, check_real
 from ..errors import ConvergenceError, InvalidParameterError
 from ..sleigh.params import CosineTorque, SleighParams, Slip, require, resolve_slip
@@ -147,22 +147,71 @@ class ContinuationProblem:
         return params, CosineTorque(**forcing), Slip(**slip)
 
     def p(self, **values: float) -> np.ndarray:
-        """The collocation parameter vector with ``values`` set."""
-        params, torque, slip = self.at(**values)
-        offset = float(values.get("offset", self.offset))
-        return sleigh_parameters(params, slip, A=torque.A, Omega=torque.Omega, offset=offset)
+        """The collocation parameter vector with ``values`` set (checked: ``m, c, alpha,
+        Omega > 0``, else InvalidParameterError naming the parameter)."""
+        return self._vector(values)[0]
 
     def dp(self, name: str, value: float, **others: float) -> np.ndarray:
-        """``dp/d(name)`` at ``value``: a central difference, exact here since ``p`` is at
-        most quadratic in any one scalar (``alpha = I + m b^2``)."""
-        delta = 1e-4 * (1.0 + abs(value))
-        hi = self.p(**others, **{name: value + delta})
-        lo = self.p(**others, **{name: value - delta})
-        return (hi - lo) / (2.0 * delta)
+        """``dp/d(name)`` at ``value`` (exact: ``alpha = I + m b^2`` with ``I`` fixed
+        for ``m`` and ``b``)."""
+        return self._vector(others | {name: value}, name)[1]
+
+    def _vector(self, values: dict, name: str | None = None):
+        """``(p, dp/d(name))`` without building the parameter objects (the corrector
+        calls this every iteration)."""
+        q = self._base | values
+        given_alpha = "alpha" in values and "I" not in values
+        if given_alpha:
+            alpha = q["alpha"]
+        elif {"m", "b", "I"} & set(values):
+            alpha = q["I"] + q["m"] * q["b"] ** 2
+        else:
+            alpha = self.params.alpha
+        for field_name, v in (
+            ("m", q["m"]),
+            ("c", q["c"]),
+            ("alpha", alpha),
+            ("Omega", q["Omega"]),
+        ):
+            if not (math.isfinite(v) and 0.0 < v <= 1e12):
+                culprit = next((k for k in values if k in (field_name, "I", "b")), field_name)
+                raise InvalidParameterError(
+                    culprit, values.get(culprit, v), f"a value keeping {field_name} in (0, 1e12]"
+                )
+        p = _pack(q, alpha)
+        if name is None:
+            return p, None
+        unit = dict.fromkeys(_LAYOUT_FIELDS, 0.0)
+        if name in ("I", "alpha"):
+            unit["alpha"] = 1.0
+        else:
+            unit[name] = 1.0
+            if name == "m" and not given_alpha:
+                unit["alpha"] = q["b"] ** 2
+            if name == "b" and not given_alpha:
+                unit["alpha"] = 2.0 * q["m"] * q["b"]
+        return p, np.array([unit[k] for k in _LAYOUT_FIELDS])
+
+    @property
+    def _base(self) -> dict:
+        return {
+            **self.params.to_dict(),
+            **self.torque.to_dict(),
+            **self.slip.to_dict(),
+            "offset": self.offset,
+        }
 
     @property
     def size(self) -> int:
         return unknown_index(self.intervals, self.degree, 2, False)[2]
+
+
+#: the collocation parameter vector's fields, in order (the sleigh's named layout)
+_LAYOUT_FIELDS = tuple(SLEIGH.names)
+
+
+def _pack(q: dict, alpha: float) -> np.ndarray:
+    return np.array([q[k] if k != "alpha" else alpha for k in _LAYOUT_FIELDS], float)
 
 
 def check_parameter_name(name: str, value: object) -> str:
@@ -284,6 +333,7 @@ class _Solver:
         sparsity = self.F.sparsity_out(1)
         self._ccs = tuple(np.asarray(v) for v in sparsity.get_ccs())
         self.n = problem.size
+        self._border = _bordered_pattern(*self._ccs, self.n)
         self.weights = np.append(np.full(self.n, 1.0 / (N * (d + 1))), 1.0)
         self.symmetric = symmetric
         self._sym = symmetry_permutation(N, d)
@@ -297,37 +347,48 @@ class _Solver:
         return 0.5 * (w + sign * w[index])
 
     def evaluate(self, w: np.ndarray, lam: float):
-        """``(g, g_w, g_lambda)`` at a point."""
+        """``(g, nonzeros of g_w, g_lambda)`` at a point."""
         name = self.problem.parameter
-        p = self.problem.p(**self.fixed, **{name: lam})
-        g, Jw, Jp = self.F(w, p)
+        p, dp = self.problem._vector(self.fixed | {name: lam}, name)
+        g, Jw, gl = self.F(w, p, dp)
+        return np.array(g.nonzeros()), np.array(Jw.nonzeros()), np.array(gl.nonzeros())
+
+    def jacobian(self, jw: np.ndarray) -> sp.csc_matrix:
+        """``g_w`` as a sparse matrix from its nonzeros."""
         colind, row = self._ccs
-        Js = sp.csc_matrix((np.asarray(Jw.nonzeros()), row, colind), shape=(self.n, self.n))
-        gl = np.asarray(Jp) @ self.problem.dp(name, lam, **self.fixed)
-        return np.asarray(g).ravel(), Js, gl
+        return sp.csc_matrix((jw, row, colind), shape=(self.n, self.n))
 
-    def bordered(self, Jw, gl, t: np.ndarray):
-        """The LU of ``[g_w g_lambda; (W t)^T]``."""
-        top = sp.hstack([Jw, sp.csc_matrix(gl[:, None])])
-        bottom = sp.csr_matrix((self.weights * t)[None, :])
-        return spla.splu(sp.vstack([top, bottom]).tocsc())
+    def bordered(self, jw: np.ndarray, gl: np.ndarray, t: np.ndarray):
+        """The LU of ``[g_w g_lambda; (W t)^T]``, assembled on its fixed pattern."""
+        jw_pos, bottom_pos, rows, indptr = self._border
+        n = self.n
+        data = np.empty(rows.size)
+        data[jw_pos] = jw
+        wt = self.weights * t
+        data[bottom_pos] = wt[:n]
+        data[-(n + 1) : -1] = gl
+        data[-1] = wt[n]
+        return spla.splu(sp.csc_matrix((data, rows, indptr), shape=(n + 1, n + 1)))
 
-    def tangent(self, w: np.ndarray, lam: float, t_prev: np.ndarray) -> np.ndarray:
-        _, Jw, gl = self.evaluate(w, lam)
+    def tangent_and_det(self, w: np.ndarray, lam: float, t_prev: np.ndarray):
+        """The unit tangent at a point (oriented by ``t_prev``) and ``(sign, log|det|)`` of
+        the bordered matrix (bordered by ``t_prev``): its sign changes at a branch point
+        (two branches cross, the matrix is singular) and not at a fold (it is regular)."""
+        _, jw, gl = self.evaluate(w, lam)
+        lu = self.bordered(jw, gl, t_prev)
         rhs = np.zeros(self.n + 1)
         rhs[-1] = 1.0
-        t = self.bordered(Jw, gl, t_prev).solve(rhs)
+        t = lu.solve(rhs)
         t = np.append(self.project(t[:-1]), t[-1])
-        return t / self.norm(t)
+        return t / self.norm(t), _lu_det(lu)
+
+    def tangent(self, w: np.ndarray, lam: float, t_prev: np.ndarray) -> np.ndarray:
+        return self.tangent_and_det(w, lam, t_prev)[0]
 
     def bordered_det(self, w: np.ndarray, lam: float, t: np.ndarray) -> tuple[float, float]:
-        """``(sign, log|det|)`` of the bordered matrix: its sign changes at a branch point
-        (two branches cross, the matrix is singular) and not at a fold (it is regular)."""
-        _, Jw, gl = self.evaluate(w, lam)
-        lu = self.bordered(Jw, gl, t)
-        diag = lu.U.diagonal()
-        sign = _parity(lu.perm_r) * _parity(lu.perm_c) * float(np.prod(np.sign(diag)))
-        return sign, float(np.sum(np.log(np.abs(diag))))
+        """``(sign, log|det|)`` of the bordered matrix (see :meth:`tangent_and_det`)."""
+        _, jw, gl = self.evaluate(w, lam)
+        return _lu_det(self.bordered(jw, gl, t))
 
     def norm(self, v: np.ndarray) -> float:
         return float(np.sqrt(np.sum(self.weights * v * v)))
@@ -347,7 +408,7 @@ class _Solver:
         max_newton = s.max_newton if strict else 2 * s.max_newton
         for it in range(1, max_newton + 1):
             try:
-                g, Jw, gl = self.evaluate(y[:-1], float(y[-1]))
+                g, jw, gl = self.evaluate(y[:-1], float(y[-1]))
             except InvalidParameterError:
                 return y, it, "parameter left its valid range"
             res = float(np.max(np.abs(g)))
@@ -357,7 +418,7 @@ class _Solver:
                 return y, it - 1, "converged"
             rhs = np.append(g, float(np.sum(self.weights * t * (y - y_pred))))
             try:
-                dy = self.bordered(Jw, gl, t).solve(rhs)
+                dy = self.bordered(jw, gl, t).solve(rhs)
             except RuntimeError:
                 return y, it, "singular bordered Jacobian"
             size = self.norm(dy)
@@ -372,16 +433,46 @@ class _Solver:
         return y, max_newton, "max Newton iterations"
 
     def multipliers(self, w: np.ndarray, lam: float) -> np.ndarray:
-        p = self.problem.p(**self.fixed, **{self.problem.parameter: lam})
+        p = self.problem.p(**(self.fixed | {self.problem.parameter: lam}))
         return floquet_multipliers(_monodromy(self.system, w, p))
 
-    def point(self, y: np.ndarray, t: np.ndarray, iterations: int = 0, step: float = 0.0):
+    def point(
+        self,
+        y: np.ndarray,
+        t: np.ndarray,
+        iterations: int = 0,
+        step: float = 0.0,
+        det: tuple[float, float] | None = None,
+    ):
         w, lam = y[:-1].copy(), float(y[-1])
-        try:
-            det = self.bordered_det(w, lam, t)
-        except RuntimeError:  # exactly singular: a branch point itself
-            det = (0.0, 0.0)
+        if det is None:
+            try:
+                det = self.bordered_det(w, lam, t)
+            except RuntimeError:  # exactly singular: a branch point itself
+                det = (0.0, 0.0)
         return _Point(w, lam, t, self.multipliers(w, lam), iterations, step, det)
+
+
+def _bordered_pattern(colind: np.ndarray, row: np.ndarray, n: int):
+    """Where ``g_w``'s nonzeros, the bottom row and the last column sit in the CSC arrays
+    of the bordered matrix: ``(jw_pos, bottom_pos, rows, indptr)``."""
+    counts = np.diff(colind)
+    indptr = np.concatenate([[0], np.cumsum(counts + 1), [0]])
+    indptr[-1] = indptr[-2] + n + 1
+    col_of = np.repeat(np.arange(n), counts)
+    jw_pos = np.arange(row.size) + col_of  # each earlier column gained one bottom entry
+    bottom_pos = indptr[1 : n + 1] - 1
+    rows = np.empty(indptr[-1], dtype=row.dtype)
+    rows[jw_pos] = row
+    rows[bottom_pos] = n
+    rows[indptr[n] :] = np.arange(n + 1)
+    return jw_pos, bottom_pos, rows, indptr
+
+
+def _lu_det(lu) -> tuple[float, float]:
+    diag = lu.U.diagonal()
+    sign = _parity(lu.perm_r) * _parity(lu.perm_c) * float(np.prod(np.sign(diag)))
+    return sign, float(np.sum(np.log(np.abs(diag))))
 
 
 def _parity(perm: np.ndarray) -> float:
@@ -493,7 +584,7 @@ def step_along(solver: _Solver, current: _Point, h: float):
     if status != "converged":
         return None, status
     try:
-        t = solver.tangent(y[:-1], float(y[-1]), current.t)
+        t, det = solver.tangent_and_det(y[:-1], float(y[-1]), current.t)
     except (RuntimeError, InvalidParameterError):
         return None, "singular bordered Jacobian"
     cos = float(np.sum(solver.weights * t * current.t))
@@ -503,7 +594,7 @@ def step_along(solver: _Solver, current: _Point, h: float):
     angle = math.acos(min(1.0, cos))
     if angle > s.max_angle:
         return None, f"tangent angle {angle:.3g} rad above {s.max_angle:g}"
-    return solver.point(y, t, iters, h), "accepted"
+    return solver.point(y, t, iters, h, det), "accepted"
 
 
 def next_step(h: float, point: _Point, angle_ok: bool, settings: ContinuationSettings) -> float:
@@ -588,14 +679,14 @@ def biased_start(solver: _Solver, w: np.ndarray) -> np.ndarray:
 
 def _newton_fixed(solver: _Solver, w: np.ndarray, lam: float) -> np.ndarray | None:
     for _ in range(15):
-        g, Jw, _ = solver.evaluate(w, lam)
+        g, jw, _ = solver.evaluate(w, lam)
         res = float(np.max(np.abs(g)))
         if not np.isfinite(res):
             return None
         if res <= solver.settings.tol:
             return w
         try:
-            w = w - spla.splu(Jw.tocsc()).solve(g)
+            w = w - spla.splu(solver.jacobian(jw)).solve(g)
         except RuntimeError:
             return None
     return None
@@ -606,11 +697,11 @@ def initial_point(solver: _Solver, w: np.ndarray, direction: int) -> _Point:
     lam = solver.problem.value
     guess = np.zeros(solver.n + 1)
     guess[-1] = float(direction)
-    _, Jw, gl = solver.evaluate(w, lam)
+    _, jw, gl = solver.evaluate(w, lam)
     rhs = np.zeros(solver.n + 1)
     rhs[-1] = 1.0
     try:
-        t = solver.bordered(Jw, gl, guess).solve(rhs)
+        t = solver.bordered(jw, gl, guess).solve(rhs)
     except RuntimeError as exc:
         raise ConvergenceError(
             "the start of the branch is singular in the parameter direction",

@@ -171,7 +171,7 @@ def _special_point(solver: _Solver, point: _Point, kind: str, index: int):
 def critical_direction(solver: _Solver, w: np.ndarray, lam: float, target: float):
     """The real eigenvector ``v`` of the monodromy for the multiplier nearest ``target``,
     the transition matrices, the ``dZ/dX`` blocks and the parameter vector."""
-    p = solver.problem.p(**solver.fixed, **{solver.problem.parameter: lam})
+    p = solver.problem.p(**(solver.fixed | {solver.problem.parameter: lam}))
     Phi, dZ = transition_matrices(solver.system, w, p)
     M = np.eye(2)
     for P in Phi:
@@ -219,7 +219,7 @@ def _natural_solve(solver: _Solver, w0: np.ndarray, lam: float, tol: float):
     w = solver.project(w0.copy())
     for _ in range(12):
         try:
-            g, Jw, _ = solver.evaluate(w, lam)
+            g, jw, _ = solver.evaluate(w, lam)
         except InvalidParameterError:
             return None
         res = float(np.max(np.abs(g)))
@@ -228,7 +228,7 @@ def _natural_solve(solver: _Solver, w0: np.ndarray, lam: float, tol: float):
         if res <= tol:
             return w
         try:
-            w = solver.project(w - spla.splu(Jw.tocsc()).solve(g))
+            w = solver.project(w - spla.splu(solver.jacobian(jw)).solve(g))
         except RuntimeError:
             return None
     return None
@@ -237,7 +237,8 @@ def _natural_solve(solver: _Solver, w0: np.ndarray, lam: float, tol: float):
 def _psi(solver: _Solver, second: str, kind: str, first: float, value: float, w0: np.ndarray):
     """The test function of ``kind`` at ``(first, second = value)`` and ``(w, mu)``."""
     solver.fixed[second] = value
-    w = _natural_solve(solver, w0, first, solver.settings.tol)
+    # a tight orbit: the test function's noise sets how closely the curve is located
+    w = _natural_solve(solver, w0, first, min(solver.settings.tol, 1e-12))
     if w is None:
         return None, None
     mu = solver.multipliers(w, first)
@@ -261,7 +262,8 @@ def _curve_corrector(ev, c_pred: np.ndarray, normal: np.ndarray, w0, h: float, t
         if f2 is None:
             return None
         s0, f0, s1, f1, sol1 = s1, f1, s2, f2, sol2
-        if abs(s1 - s0) < tol:
+        # converged, or the test function is at the level of its own rounding noise
+        if abs(s1 - s0) < tol or abs(f1) < 1e-15:
             return c_pred + s1 * normal, sol1, it
     return None
 
@@ -286,8 +288,10 @@ def bifurcation_curve(
     method along the normal through the prediction, each ``psi`` an orbit solved with
     both parameters fixed (on the symmetric subspace for a symmetry-breaking BP) and its
     multipliers; the curve may turn in either parameter. Each corrected point lies on
-    ``psi = 0`` to 1e-11 in the normal coordinate. Steps halve on a failed corrector or
-    a secant turning by more than 0.3 rad, and grow by 1.3 after an easy one.
+    ``psi = 0`` to 1e-11 in the normal coordinate (or where ``|psi| < 1e-15``, its
+    rounding noise, each orbit solved to a residual 1e-12). Steps halve on a failed
+    corrector or a secant turning by more than 0.3 rad, and grow by 1.3 (up to twice
+    ``step``) after one of at most 6 secant iterations.
 
     Parameters
     ----------
@@ -402,7 +406,7 @@ def _trace_curve(ev, point: SpecialPoint, ranges, step, max_points, direction, s
         pts.append(c_new)
         mus.append(mu)
         c, tau = c_new, new_tau
-        h = min(h * 1.3, 4 * step) if its <= 6 else h
+        h = min(h * 1.3, 2 * step) if its <= 6 else h
     arr = np.array(pts)
     return BifurcationCurve(
         point.kind,

@@ -284,17 +284,23 @@ def _system(N: int, d: int, heading: bool, scheme: str, with_ipopt: bool = False
 
 @lru_cache(maxsize=16)
 def continuation_function(N: int, d: int, scheme: str) -> ca.Function:
-    """``(w, p) -> (g, dg/dw, dg/dp)`` of the velocity system's collocation equations.
+    """``(w, p, dp) -> (g, dg/dw, dg/dp dp)`` of the velocity system's collocation equations.
 
-    The residual ``g`` and its exact sparse Jacobians in the unknowns ``w`` and in the
-    whole :data:`PARAMETERS` vector ``p``: the pseudo-arclength corrector of
-    :mod:`swimopt.periodic.continuation` borders ``dg/dw`` by ``dg/dp dp/dlambda``.
+    The residual ``g``, its exact sparse Jacobian in the unknowns ``w`` and its
+    derivative along the direction ``dp`` of the :data:`PARAMETERS` vector: the
+    pseudo-arclength corrector of :mod:`swimopt.periodic.continuation` borders ``dg/dw``
+    by ``dg/dp dp/dlambda``.
     """
     system = _system(N, d, False, scheme)
     w = ca.SX.sym("w", system.size)
     p = PARAMETERS.symbol()
+    dp = PARAMETERS.symbol("dp")
     g = system.residual(w, p)
-    return ca.Function("colloc_continuation", [w, p], [g, ca.jacobian(g, w), ca.jacobian(g, p)])
+    return ca.Function(
+        "colloc_continuation",
+        [w, p, dp],
+        [g, ca.jacobian(g, w), ca.jtimes(g, p, dp)],
+    )
 
 
 # --------------------------------------------------------------------------- result
