@@ -333,7 +333,29 @@ class _Solver:
         sparsity = self.F.sparsity_out(1)
         self._ccs = tuple(np.asarray(v) for v in sparsity.get_ccs())
         self.n = problem.size
-        self._border = _bordered_pattern(*self._ccs, self.n)
+        colind, row = self._ccs
+        self._border = _bordered_pattern(colind, row, self.n)
+        _, _, rows, indptr = self._border
+        self._bordered_matrix = sp.csc_matrix(
+            (np.ones(rows.size), rows, indptr), shape=(self.n + 1, self.n + 1)
+        )
+        # CasADi's buffer interface evaluates straight into these numpy arrays (the
+        # list conversion of DM outputs cost more than the evaluation itself)
+        self._io = [
+            np.zeros(self.n),
+            np.zeros(len(_LAYOUT_FIELDS)),
+            np.zeros(len(_LAYOUT_FIELDS)),
+            np.zeros(self.n),
+            np.zeros(sparsity.nnz()),
+            np.zeros(self.n),
+        ]
+        self._buffer, self._trigger = self.F.buffer()
+        # (the stubs list a size argument the Python binding does not take: it reads the
+        # buffer's own size)
+        for i, arr in enumerate(self._io[:3]):
+            self._buffer.set_arg(i, memoryview(arr))  # type: ignore[call-arg, arg-type]
+        for i, arr in enumerate(self._io[3:]):
+            self._buffer.set_res(i, memoryview(arr))  # type: ignore[call-arg, arg-type]
         self.weights = np.append(np.full(self.n, 1.0 / (N * (d + 1))), 1.0)
         self.symmetric = symmetric
         self._sym = symmetry_permutation(N, d)
@@ -350,8 +372,10 @@ class _Solver:
         """``(g, nonzeros of g_w, g_lambda)`` at a point."""
         name = self.problem.parameter
         p, dp = self.problem._vector(self.fixed | {name: lam}, name)
-        g, Jw, gl = self.F(w, p, dp)
-        return np.array(g.nonzeros()), np.array(Jw.nonzeros()), np.array(gl.nonzeros())
+        w_in, p_in, dp_in, g, jw, gl = self._io
+        w_in[:], p_in[:], dp_in[:] = w, p, dp
+        self._trigger()
+        return g.copy(), jw.copy(), gl.copy()
 
     def jacobian(self, jw: np.ndarray) -> sp.csc_matrix:
         """``g_w`` as a sparse matrix from its nonzeros."""
@@ -360,15 +384,15 @@ class _Solver:
 
     def bordered(self, jw: np.ndarray, gl: np.ndarray, t: np.ndarray):
         """The LU of ``[g_w g_lambda; (W t)^T]``, assembled on its fixed pattern."""
-        jw_pos, bottom_pos, rows, indptr = self._border
+        jw_pos, bottom_pos, _, _ = self._border
         n = self.n
-        data = np.empty(rows.size)
+        data = self._bordered_matrix.data  # the pattern is fixed: refill the values only
         data[jw_pos] = jw
         wt = self.weights * t
         data[bottom_pos] = wt[:n]
         data[-(n + 1) : -1] = gl
         data[-1] = wt[n]
-        return spla.splu(sp.csc_matrix((data, rows, indptr), shape=(n + 1, n + 1)))
+        return spla.splu(self._bordered_matrix)
 
     def tangent_and_det(self, w: np.ndarray, lam: float, t_prev: np.ndarray):
         """The unit tangent at a point (oriented by ``t_prev``) and ``(sign, log|det|)`` of
@@ -476,19 +500,17 @@ def _lu_det(lu) -> tuple[float, float]:
 
 
 def _parity(perm: np.ndarray) -> float:
-    """The sign of a permutation (+1 even, -1 odd), by its cycles."""
-    perm = np.asarray(perm)
-    seen = np.zeros(perm.size, bool)
-    transpositions = 0
-    for i in range(perm.size):
-        length = 0
-        j = i
-        while not seen[j]:
-            seen[j] = True
-            j = perm[j]
-            length += 1
-        transpositions += max(length - 1, 0)
-    return -1.0 if transpositions % 2 else 1.0
+    """The sign of a permutation (+1 even, -1 odd): ``(-1)^(n - cycles)``. Each index is
+    labelled by the smallest index of its cycle by pointer doubling (``log2 n`` vector
+    steps); the cycles are the indices that are their own label."""
+    q = np.asarray(perm)
+    n = q.size
+    label = np.arange(n)
+    for _ in range(max(1, int(n).bit_length())):
+        label = np.minimum(label, label[q])
+        q = q[q]
+    cycles = int(np.count_nonzero(label == np.arange(n)))
+    return -1.0 if (n - cycles) % 2 else 1.0
 
 
 def start_orbit(problem: ContinuationProblem, start: PeriodicOrbit | None, tol: float):
