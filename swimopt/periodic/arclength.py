@@ -640,7 +640,8 @@ def run_branch(
 ) -> str:
     """Step from ``first`` until a bound, ``max_points`` or a failed minimum step;
     ``on_point(previous, point)`` is called for every accepted point (detection,
-    recording, checkpoints). Returns the branch's end status."""
+    recording, checkpoints) and ends the branch by returning a status. Returns the
+    branch's end status."""
     s = solver.settings
     total = max_points or s.max_points
     current, count = first, 1
@@ -666,9 +667,11 @@ def run_branch(
                 continue
             cos = float(np.sum(solver.weights * point.t * current.t))
             h = next_step(h, point, math.acos(min(1.0, cos)) < 0.5 * s.max_angle, s)
-            on_point(current, point)
+            stop = on_point(current, point)
             current, count = point, count + 1
             bar.update(1)
+            if stop:
+                return str(stop)
         return "max_points reached"
     finally:
         bar.close()

@@ -213,6 +213,53 @@ def null_vector(solver: _Solver, w: np.ndarray, lam: float) -> np.ndarray:
     return out
 
 
+def refine_on_symmetric(solver: _Solver, point: SpecialPoint) -> SpecialPoint | None:
+    """A BP found on an asymmetric branch, where it meets the symmetric branch, located
+    again on that symmetric branch: the orbit is symmetrized and solved at
+    ``lambda -+ delta`` on the symmetric subspace (``delta = 1e-5 (1 + |lambda|)``, widened
+    tenfold up to twice until the bordered determinant brackets a sign change), then
+    :func:`locate` between the two. ``None`` when that fails (the caller keeps the
+    asymmetric-side point). On the asymmetric branch the pitchfork is a singular turning
+    point of the parameter, so the direct location there is good to about 1e-7 only."""
+    from .arclength import initial_point
+
+    sym = _Solver(solver.problem, solver.settings, True, dict(solver.fixed))
+    w0 = sym.project(point.unknowns)
+    delta = 1e-5 * (1.0 + abs(point.value))
+    for _ in range(3):
+        ends = []
+        for lam in (point.value - delta, point.value + delta):
+            w = _natural_solve(sym, w0, lam, sym.settings.tol)
+            if w is None:
+                return None
+            ends.append(initial_point(_at(sym, lam), w, 1))
+        if ends[0].det[0] * ends[1].det[0] < 0:
+            try:
+                return locate(sym, ends[0], ends[1], "BP", point.index)
+            except ConvergenceError:
+                return None
+        delta *= 10.0
+    return None
+
+
+def _at(solver: _Solver, lam: float) -> _Solver:
+    """The solver with its problem's parameter value moved to ``lam`` (the start of
+    :func:`~swimopt.periodic.arclength.initial_point`)."""
+    import dataclasses
+
+    problem = solver.problem
+    moved = dataclasses.replace(problem, **_moved(problem, lam))
+    out = _Solver(moved, solver.settings, solver.symmetric, dict(solver.fixed))
+    return out
+
+
+def _moved(problem, lam: float) -> dict:
+    params, torque, slip = problem.at(**{problem.parameter: lam})
+    if problem.parameter == "offset":
+        return {"offset": lam}
+    return {"params": params, "torque": torque, "slip": slip}
+
+
 # --------------------------------------------------------------------------- curves
 def _natural_solve(solver: _Solver, w0: np.ndarray, lam: float, tol: float):
     """Newton in the unknowns only, both parameters fixed; ``w`` or ``None``."""

@@ -45,7 +45,7 @@ from .arclength import (
     symmetry_defect,
     wall_clock,
 )
-from .bifurcation import detect, locate, null_vector
+from .bifurcation import detect, locate, null_vector, refine_on_symmetric
 from .branch import Branch, SpecialPoint, branch_dataset
 from .collocation import PeriodicOrbit
 
@@ -71,6 +71,7 @@ class _Recorder:
         self.checkpoint, self.every, self.skip = checkpoint, every, skip_first
         self.wall0 = wall_clock()
         self.status = "running"
+        self.rejoin = False
         self.notes: list[str] = []
 
     def add(self, point: _Point) -> None:
@@ -85,7 +86,8 @@ class _Recorder:
         self.unknowns.append(point.w.copy())
         self.tangents.append(point.t.copy())
 
-    def __call__(self, previous: _Point, point: _Point) -> None:
+    def __call__(self, previous: _Point, point: _Point) -> str | None:
+        stop = None
         if self.detect and not self.skip:
             for kind in detect(previous, point):
                 try:
@@ -96,12 +98,21 @@ class _Recorder:
                         f"{len(self.rows)} not located: {exc}"
                     )
                     continue
+                if sp is not None and kind == "BP" and self.rejoin:
+                    # an asymmetric branch meeting the symmetric one: locate the point on
+                    # the symmetric branch (regular there) and end this branch
+                    refined = refine_on_symmetric(self.solver, sp)
+                    sp = refined if refined is not None else sp
+                    stop = (
+                        f"rejoined the symmetric branch at the BP {sp.parameter} = {sp.value:.12g}"
+                    )
                 if sp is not None:
                     self.special.append(sp)
         self.skip = False
         self.add(point)
         if self.checkpoint is not None and len(self.rows) % self.every == 0:
             self.branch("checkpoint").save(self.checkpoint)
+        return stop
 
     def branch(self, status: str) -> Branch:
         ds = branch_dataset(self.solver.problem, self.rows, self.unknowns, self.tangents)
@@ -267,6 +278,7 @@ def switch_branch(
     step: float | None = None,
     settings: ContinuationSettings | None = None,
     progress: bool = False,
+    rejoin: bool = True,
 ) -> Branch:
     """Leave ``branch`` at a branch point onto the other branch through it and continue it.
 
@@ -293,6 +305,11 @@ def switch_branch(
         Step control; default :class:`~swimopt.periodic.arclength.ContinuationSettings`.
     progress
         A tqdm bar.
+    rejoin
+        End the new branch at the next BP, where it meets a symmetric branch again (the
+        sleigh's turning branch joins its two pitchforks); that BP is located on the
+        symmetric branch through the meeting point, where the problem is regular
+        (:func:`~swimopt.periodic.bifurcation.refine_on_symmetric`).
 
     Returns
     -------
@@ -303,6 +320,7 @@ def switch_branch(
     if not isinstance(point, SpecialPoint) or point.kind != "BP":
         raise InvalidParameterError("point", point, "a BP SpecialPoint of the branch")
     direction = check_direction(direction)
+    check_bool("rejoin", rejoin)
     settings = ContinuationSettings() if settings is None else settings
     require("settings", settings, ContinuationSettings)
     if bounds is None:
@@ -327,6 +345,7 @@ def switch_branch(
     phi *= direction / norm
     first = solver.point(np.append(point.unknowns, point.value), phi)
     recorder = _Recorder(solver, True, None, 1, skip_first=True)
+    recorder.rejoin = rejoin
     recorder.add(first)
     recorder.special.append(point)
     status = run_branch(solver, first, h, bounds, on_point=recorder, progress=progress)
