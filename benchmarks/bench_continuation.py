@@ -8,9 +8,11 @@ branch with the same largest step (its own branch metric), once on the default m
 (N = 100, d = 4), with special-point detection on; the CasADi functions are built by a
 warm-up branch first (a one-off per mesh and process), so the times are of the stepping.
 
-AUTO's wall time is read from the auto-ref data (``tests/data/auto07p/raw/times.txt``,
-written by its ``run.sh``): this script does not run AUTO (it needs the Debian package,
-gfortran and the system python; see that folder's README), it says which time it used.
+AUTO's times are read from the auto-ref data (``tests/data/auto07p/bench_result.json``,
+written by its ``bench.py``: 5 repeats on this machine, wall and user CPU): this script
+does not run AUTO (it needs the Debian package, gfortran and the system python; see that
+folder's README), it says which time it used. Both sides are printed as the minimum over
+repeats (the machine is shared: the median moves with its load) and as CPU time.
 
 Usage: ``python benchmarks/bench_continuation.py [--quick]``
 """
@@ -18,7 +20,8 @@ Usage: ``python benchmarks/bench_continuation.py [--quick]``
 from __future__ import annotations
 
 import argparse
-import re
+import json
+import os
 import statistics
 import time
 from pathlib import Path
@@ -27,19 +30,16 @@ import swimopt as so
 
 P = so.SleighParams(m=1.0, b=1.0, c=0.5, I=1.0)
 SLIP = so.Slip(A_y=0.03, B_y=0.03)
-TIMES = Path(__file__).resolve().parents[1] / "tests/data/auto07p/raw/times.txt"
+BENCH = Path(__file__).resolve().parents[1] / "tests/data/auto07p/bench_result.json"
 AUTO_RUN = "slip_W1_up"
 
 
-def auto_time() -> tuple[float, int] | None:
-    """AUTO's recorded ``(wall_s, points)`` of the benchmark run, or None."""
-    if not TIMES.exists():
+def auto_time() -> dict | None:
+    """AUTO's recorded timing of the benchmark run (its ``bench.py``: 5 repeats, wall and
+    user CPU seconds, min and median), or None."""
+    if not BENCH.exists():
         return None
-    for line in TIMES.read_text().splitlines():
-        m = re.match(rf"{AUTO_RUN} wall_s=([0-9.eE+-]+) points=(\d+)", line)
-        if m:
-            return float(m.group(1)), int(m.group(2))
-    return None
+    return json.loads(BENCH.read_text()).get(AUTO_RUN)
 
 
 def branch(intervals: int):
@@ -57,30 +57,41 @@ def branch(intervals: int):
 
 def main(quick: bool = False) -> dict:
     out = {}
+    repeats = 3 if quick else 5
     for N in (40, 100):
         branch(N)  # warm-up: builds the CasADi functions of this mesh
-        times, points = [], 0
-        for _ in range(1 if quick else 3):
-            t = time.perf_counter()
+        wall, cpu, points = [], [], 0
+        for _ in range(repeats):
+            t, c = time.perf_counter(), time.process_time()
             b = branch(N)
-            times.append(time.perf_counter() - t)
+            wall.append(time.perf_counter() - t)
+            cpu.append(time.process_time() - c)
             points = len(b)
-        out[N] = (statistics.median(times), points)
+        out[N] = {
+            "points": points,
+            "wall_min_s": min(wall),
+            "wall_median_s": statistics.median(wall),
+            "cpu_min_s": min(cpu),
+        }
         print(
-            f"swimopt N={N:3d} d=4: {points} points in {out[N][0]:.3f} s "
-            f"({1e3 * out[N][0] / points:.2f} ms/point), status: {b.status}"
+            f"swimopt N={N:3d} d=4: {points} points, wall {min(wall):.3f} s min "
+            f"({statistics.median(wall):.3f} median), CPU {min(cpu):.3f} s min; "
+            f"status: {b.status}"
         )
     ref = auto_time()
     if ref is None:
-        print("AUTO-07p: no recorded time (tests/data/auto07p/raw/times.txt is missing)")
+        print("AUTO-07p: no recorded time (tests/data/auto07p/bench_result.json is missing)")
     else:
-        t, n = ref
         print(
-            f"AUTO-07p NTST=100 NCOL=4 (recorded by tests/data/auto07p/run.sh, not run "
-            f"here): {n} points in {t:.3f} s ({1e3 * t / n:.2f} ms/point)"
+            f"AUTO-07p NTST=100 NCOL=4 (recorded by tests/data/auto07p/bench.py, not run "
+            f"here): {ref['points']} points, wall {ref['wall_min_s']:.3f} s min "
+            f"({ref['wall_median_s']:.3f} median), user CPU {ref['user_min_s']:.3f} s min"
         )
-        for N, (ts, pts) in out.items():
-            print(f"  swimopt N={N} / AUTO, per point: {(ts / pts) / (t / n):.2f}x")
+        for N, r in out.items():
+            per = (r["wall_min_s"] / r["points"]) / (ref["wall_min_s"] / ref["points"])
+            cpu = (r["cpu_min_s"] / r["points"]) / (ref["user_min_s"] / ref["points"])
+            print(f"  swimopt N={N} / AUTO per point: wall {per:.2f}x, CPU {cpu:.2f}x")
+    print(f"(load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores)")
     return {"swimopt": out, "auto": ref}
 
 

@@ -47,11 +47,11 @@ from ..sleigh.params import CosineTorque, SleighParams, Slip, require, resolve_s
 from .collocation import (
     SCHEMES,
     PeriodicOrbit,
-    _monodromy,
     _system,
     _tableau,
     continuation_function,
     periodic_orbit,
+    transitions_from_blocks,
     unknown_index,
 )
 from .multipliers import floquet_multipliers
@@ -307,7 +307,8 @@ class _Point:
     mu: np.ndarray = field(default_factory=lambda: np.zeros(2, complex))
     iterations: int = 0
     step: float = 0.0
-    #: ``(sign, log|det|)`` of the bordered matrix ``[g_w g_lambda; (W t)^T]``
+    #: ``(sign, log|det|)`` of the bordered matrix ``[g_w g_lambda; (W t)^T]`` (only where
+    #: computed: see :meth:`_Solver.point`)
     det: tuple[float, float] = (1.0, 0.0)
 
     @property
@@ -350,6 +351,17 @@ class _Solver:
             np.zeros(self.n),
         ]
         self._buffer, self._trigger = self.F.buffer()
+        blocks = self.system.blocks
+        self._blocks_in = [np.zeros(self.n), np.zeros(len(_LAYOUT_FIELDS))]
+        # the outputs' nonzeros, scattered into dense blocks by their (row, column)
+        self._blocks_nz = [np.zeros(blocks.sparsity_out(i).nnz()) for i in range(4)]
+        self._blocks_at = [blocks.sparsity_out(i).get_triplet() for i in range(4)]
+        self._blocks_shape = [(blocks.size1_out(i), blocks.size2_out(i)) for i in range(4)]
+        self._blocks_buffer, self._blocks_trigger = blocks.buffer()
+        for i, arr in enumerate(self._blocks_in):
+            self._blocks_buffer.set_arg(i, memoryview(arr))  # type: ignore[call-arg, arg-type]
+        for i, arr in enumerate(self._blocks_nz):
+            self._blocks_buffer.set_res(i, memoryview(arr))  # type: ignore[call-arg, arg-type]
         # (the stubs list a size argument the Python binding does not take: it reads the
         # buffer's own size)
         for i, arr in enumerate(self._io[:3]):
@@ -394,23 +406,20 @@ class _Solver:
         data[-1] = wt[n]
         return spla.splu(self._bordered_matrix)
 
-    def tangent_and_det(self, w: np.ndarray, lam: float, t_prev: np.ndarray):
-        """The unit tangent at a point (oriented by ``t_prev``) and ``(sign, log|det|)`` of
-        the bordered matrix (bordered by ``t_prev``): its sign changes at a branch point
-        (two branches cross, the matrix is singular) and not at a fold (it is regular)."""
+    def tangent(self, w: np.ndarray, lam: float, t_prev: np.ndarray) -> np.ndarray:
+        """The unit tangent at a point, oriented by ``t_prev``."""
         _, jw, gl = self.evaluate(w, lam)
         lu = self.bordered(jw, gl, t_prev)
         rhs = np.zeros(self.n + 1)
         rhs[-1] = 1.0
         t = lu.solve(rhs)
         t = np.append(self.project(t[:-1]), t[-1])
-        return t / self.norm(t), _lu_det(lu)
-
-    def tangent(self, w: np.ndarray, lam: float, t_prev: np.ndarray) -> np.ndarray:
-        return self.tangent_and_det(w, lam, t_prev)[0]
+        return t / self.norm(t)
 
     def bordered_det(self, w: np.ndarray, lam: float, t: np.ndarray) -> tuple[float, float]:
-        """``(sign, log|det|)`` of the bordered matrix (see :meth:`tangent_and_det`)."""
+        """``(sign, log|det|)`` of the bordered matrix ``[g_w g_lambda; (W t)^T]``: its sign
+        changes at a branch point (two branches cross, the matrix is singular) and not at
+        a fold (it is regular)."""
         _, jw, gl = self.evaluate(w, lam)
         return _lu_det(self.bordered(jw, gl, t))
 
@@ -458,7 +467,21 @@ class _Solver:
 
     def multipliers(self, w: np.ndarray, lam: float) -> np.ndarray:
         p = self.problem.p(**(self.fixed | {self.problem.parameter: lam}))
-        return floquet_multipliers(_monodromy(self.system, w, p))
+        w_in, p_in = self._blocks_in
+        w_in[:], p_in[:] = w, p
+        self._blocks_trigger()
+        dense = []
+        for nz, (r, c), shape in zip(
+            self._blocks_nz, self._blocks_at, self._blocks_shape, strict=True
+        ):
+            out = np.zeros(shape)
+            out[r, c] = nz
+            dense.append(out)
+        Phi, _ = transitions_from_blocks(self.system, *dense)
+        M = np.eye(2)
+        for P in Phi:
+            M = P @ M
+        return floquet_multipliers(M)
 
     def point(
         self,
@@ -466,10 +489,14 @@ class _Solver:
         t: np.ndarray,
         iterations: int = 0,
         step: float = 0.0,
-        det: tuple[float, float] | None = None,
+        with_det: bool = False,
     ):
+        """The point with its multipliers (and, ``with_det``, its bordered determinant;
+        otherwise computed only where :func:`~swimopt.periodic.bifurcation.detect` needs
+        it)."""
         w, lam = y[:-1].copy(), float(y[-1])
-        if det is None:
+        det = (1.0, 0.0)
+        if with_det:
             try:
                 det = self.bordered_det(w, lam, t)
             except RuntimeError:  # exactly singular: a branch point itself
@@ -606,7 +633,7 @@ def step_along(solver: _Solver, current: _Point, h: float):
     if status != "converged":
         return None, status
     try:
-        t, det = solver.tangent_and_det(y[:-1], float(y[-1]), current.t)
+        t = solver.tangent(y[:-1], float(y[-1]), current.t)
     except (RuntimeError, InvalidParameterError):
         return None, "singular bordered Jacobian"
     cos = float(np.sum(solver.weights * t * current.t))
@@ -616,7 +643,7 @@ def step_along(solver: _Solver, current: _Point, h: float):
     angle = math.acos(min(1.0, cos))
     if angle > s.max_angle:
         return None, f"tangent angle {angle:.3g} rad above {s.max_angle:g}"
-    return solver.point(y, t, iters, h, det), "accepted"
+    return solver.point(y, t, iters, h), "accepted"
 
 
 def next_step(h: float, point: _Point, angle_ok: bool, settings: ContinuationSettings) -> float:
@@ -736,7 +763,7 @@ def initial_point(solver: _Solver, w: np.ndarray, direction: int) -> _Point:
     t = t / solver.norm(t)
     if t[-1] * direction < 0:
         t = -t
-    return solver.point(np.append(w, lam), t)
+    return solver.point(np.append(w, lam), t, with_det=True)
 
 
 def wall_clock() -> float:

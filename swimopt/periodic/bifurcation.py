@@ -69,19 +69,33 @@ def test_functions(mu: np.ndarray, tangent: np.ndarray) -> dict[str, float]:
     }
 
 
-def detect(previous: _Point, current: _Point) -> list[str]:
-    """The kinds whose test function changes sign between two neighbouring points: BP
-    when the bordered determinant does, else LP when ``t_lambda`` does."""
+def detect(previous: _Point, current: _Point, solver: _Solver | None = None) -> list[str]:
+    """The kinds whose test function changes sign between two neighbouring points.
+
+    Where ``P1`` or ``t_lambda`` changes sign (a multiplier +1 in between), the bordered
+    determinant decides: BP when its sign changes (both points bordered by the first
+    one's tangent, two extra LUs only in such an interval), else LP. Without a
+    ``solver`` the points' own determinants (``_Point.det``) are compared."""
     a = test_functions(previous.mu, previous.t)
     b = test_functions(current.mu, current.t)
     changed = {k: a[k] * b[k] < 0 or (b[k] == 0.0 and a[k] != 0.0) for k in a}
     out = []
-    if previous.det[0] * current.det[0] < 0:
-        out.append("BP")
-    elif changed["LP"]:
-        out.append("LP")
+    if changed["P1"] or changed["LP"]:
+        if solver is None:
+            da, db = previous.det, current.det
+        else:
+            da = _det_or_zero(solver, previous.w, previous.lam, previous.t)
+            db = _det_or_zero(solver, current.w, current.lam, previous.t)
+        out.append("BP" if da[0] * db[0] <= 0 else "LP")
     out += [k for k in ("PD", "NS") if changed[k]]
     return out
+
+
+def _det_or_zero(solver: _Solver, w, lam, t) -> tuple[float, float]:
+    try:
+        return solver.bordered_det(w, lam, t)
+    except RuntimeError:  # exactly singular: on the branch point
+        return (0.0, 0.0)
 
 
 def _test_value(solver: _Solver, kind: str, y: np.ndarray, t_ref: np.ndarray, log_ref: float = 0.0):

@@ -780,7 +780,11 @@ def _newton(system: _System, w0, p, tol, *, max_iter: int = 30):
 def transition_matrices(system: _System, w, p) -> tuple[np.ndarray, np.ndarray]:
     """The interval transition matrices ``Phi_k`` (``(N, n, n)``) and the collocation
     values' sensitivities ``dZ_k/dX_k`` (``(N, d n, n)``) at the unknowns ``w``."""
-    Gx, Gz, Ex, Ez = (np.asarray(v) for v in system.blocks(w, p))
+    return transitions_from_blocks(system, *(np.asarray(v) for v in system.blocks(w, p)))
+
+
+def transitions_from_blocks(system: _System, Gx, Gz, Ex, Ez) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`transition_matrices` from the four outputs of ``system.blocks``."""
     N, n, dn = system.N, system.n, system.n * system.d
     Gx = Gx.reshape(dn, N, n).transpose(1, 0, 2)  # mapped outputs are horzcat'ed
     Gz = Gz.reshape(dn, N, dn).transpose(1, 0, 2)

@@ -89,7 +89,7 @@ class _Recorder:
     def __call__(self, previous: _Point, point: _Point) -> str | None:
         stop = None
         if self.detect and not self.skip:
-            for kind in detect(previous, point):
+            for kind in detect(previous, point, self.solver):
                 try:
                     sp = locate(self.solver, previous, point, kind, len(self.rows) - 1)
                 except ConvergenceError as exc:  # keep the branch; say what was not located
