@@ -51,7 +51,6 @@ from .collocation import (
     _tableau,
     continuation_function,
     periodic_orbit,
-    transitions_from_blocks,
     unknown_index,
 )
 from .multipliers import floquet_multipliers
@@ -351,17 +350,8 @@ class _Solver:
             np.zeros(self.n),
         ]
         self._buffer, self._trigger = self.F.buffer()
-        blocks = self.system.blocks
-        self._blocks_in = [np.zeros(self.n), np.zeros(len(_LAYOUT_FIELDS))]
-        # the outputs' nonzeros, scattered into dense blocks by their (row, column)
-        self._blocks_nz = [np.zeros(blocks.sparsity_out(i).nnz()) for i in range(4)]
-        self._blocks_at = [blocks.sparsity_out(i).get_triplet() for i in range(4)]
-        self._blocks_shape = [(blocks.size1_out(i), blocks.size2_out(i)) for i in range(4)]
-        self._blocks_buffer, self._blocks_trigger = blocks.buffer()
-        for i, arr in enumerate(self._blocks_in):
-            self._blocks_buffer.set_arg(i, memoryview(arr))  # type: ignore[call-arg, arg-type]
-        for i, arr in enumerate(self._blocks_nz):
-            self._blocks_buffer.set_res(i, memoryview(arr))  # type: ignore[call-arg, arg-type]
+        self._gather = _interval_gather(colind, row, N, d)
+        self.last_jw: np.ndarray | None = None  # g_w's nonzeros at the corrector's end
         # (the stubs list a size argument the Python binding does not take: it reads the
         # buffer's own size)
         for i, arr in enumerate(self._io[:3]):
@@ -370,6 +360,7 @@ class _Solver:
             self._buffer.set_res(i, memoryview(arr))  # type: ignore[call-arg, arg-type]
         self.weights = np.append(np.full(self.n, 1.0 / (N * (d + 1))), 1.0)
         self.symmetric = symmetric
+        self.last_lu = None  # the corrector's last factorization (for the tangent)
         self._sym = symmetry_permutation(N, d)
 
     def project(self, w: np.ndarray) -> np.ndarray:
@@ -406,10 +397,13 @@ class _Solver:
         data[-1] = wt[n]
         return spla.splu(self._bordered_matrix)
 
-    def tangent(self, w: np.ndarray, lam: float, t_prev: np.ndarray) -> np.ndarray:
-        """The unit tangent at a point, oriented by ``t_prev``."""
-        _, jw, gl = self.evaluate(w, lam)
-        lu = self.bordered(jw, gl, t_prev)
+    def tangent(self, w: np.ndarray, lam: float, t_prev: np.ndarray, lu=None) -> np.ndarray:
+        """The unit tangent at a point, oriented by ``t_prev``; ``lu`` (the corrector's last
+        factorization, bordered by ``t_prev`` at the last iterate, an O(last Newton step)
+        away) saves a Jacobian and a factorization."""
+        if lu is None:
+            _, jw, gl = self.evaluate(w, lam)
+            lu = self.bordered(jw, gl, t_prev)
         rhs = np.zeros(self.n + 1)
         rhs[-1] = 1.0
         t = lu.solve(rhs)
@@ -448,12 +442,15 @@ class _Solver:
             if not np.isfinite(res):
                 return y, it, "diverged"
             if res <= s.tol and it > 1:
+                self.last_jw = jw
                 return y, it - 1, "converged"
             rhs = np.append(g, float(np.sum(self.weights * t * (y - y_pred))))
             try:
-                dy = self.bordered(jw, gl, t).solve(rhs)
+                lu = self.bordered(jw, gl, t)
+                dy = lu.solve(rhs)
             except RuntimeError:
                 return y, it, "singular bordered Jacobian"
+            self.last_lu = lu
             size = self.norm(dy)
             if strict and size > 0.5 * previous and previous > 1e-9:
                 return y, it, "Newton not contracting"
@@ -465,19 +462,19 @@ class _Solver:
             return y, max_newton, "converged"
         return y, max_newton, "max Newton iterations"
 
-    def multipliers(self, w: np.ndarray, lam: float) -> np.ndarray:
-        p = self.problem.p(**(self.fixed | {self.problem.parameter: lam}))
-        w_in, p_in = self._blocks_in
-        w_in[:], p_in[:] = w, p
-        self._blocks_trigger()
-        dense = []
-        for nz, (r, c), shape in zip(
-            self._blocks_nz, self._blocks_at, self._blocks_shape, strict=True
-        ):
-            out = np.zeros(shape)
-            out[r, c] = nz
-            dense.append(out)
-        Phi, _ = transitions_from_blocks(self.system, *dense)
+    def multipliers(self, w: np.ndarray, lam: float, jw: np.ndarray | None = None):
+        """The Floquet multipliers at a point, from ``g_w`` (its nonzeros ``jw`` if known):
+        its interval blocks are the collocation's ``G_X, G_Z`` and (negated) ``E_X, E_Z``,
+        whose transition matrices multiply to the monodromy (as in
+        :func:`~swimopt.periodic.collocation.transition_matrices`)."""
+        if jw is None:
+            jw = self.evaluate(w, lam)[1]
+        index, present = self._gather
+        blocks = np.where(present, jw[index], 0.0)  # (N, d n + n, n + d n)
+        n, dn = 2, 2 * self.problem.degree
+        Gx, Gz = blocks[:, :dn, :n], blocks[:, :dn, n:]
+        Ex, Ez = -blocks[:, dn:, :n], -blocks[:, dn:, n:]
+        Phi = Ex + Ez @ -np.linalg.solve(Gz, Gx)
         M = np.eye(2)
         for P in Phi:
             M = P @ M
@@ -490,6 +487,7 @@ class _Solver:
         iterations: int = 0,
         step: float = 0.0,
         with_det: bool = False,
+        jw: np.ndarray | None = None,
     ):
         """The point with its multipliers (and, ``with_det``, its bordered determinant;
         otherwise computed only where :func:`~swimopt.periodic.bifurcation.detect` needs
@@ -501,7 +499,25 @@ class _Solver:
                 det = self.bordered_det(w, lam, t)
             except RuntimeError:  # exactly singular: a branch point itself
                 det = (0.0, 0.0)
-        return _Point(w, lam, t, self.multipliers(w, lam), iterations, step, det)
+        return _Point(w, lam, t, self.multipliers(w, lam, jw), iterations, step, det)
+
+
+def _interval_gather(colind: np.ndarray, row: np.ndarray, N: int, d: int):
+    """``(index, present)``: where each entry of interval ``k``'s Jacobian block (rows: its
+    ``d n`` collocation and ``n`` continuity equations; columns: ``X_k, Z_k``) sits among
+    ``g_w``'s nonzeros, and whether it is a structural nonzero at all."""
+    n = 2
+    size = (d + 1) * n
+    col = np.repeat(np.arange(colind.size - 1), np.diff(colind))
+    k_row, r_local = row // size, row % size
+    k_col, c_local = col // size, col % size
+    mine = k_row == k_col  # the interval's own block (not the periodic corner)
+    index = np.zeros((N, size, size), dtype=int)
+    present = np.zeros((N, size, size), dtype=bool)
+    nz = np.nonzero(mine)[0]
+    index[k_row[nz], r_local[nz], c_local[nz]] = nz
+    present[k_row[nz], r_local[nz], c_local[nz]] = True
+    return index, present
 
 
 def _bordered_pattern(colind: np.ndarray, row: np.ndarray, n: int):
@@ -629,11 +645,12 @@ def step_along(solver: _Solver, current: _Point, h: float):
     control of the module docstring. Returns ``(point or None, status)``."""
     s = solver.settings
     y_pred = current.y + h * current.t
+    solver.last_lu = solver.last_jw = None
     y, iters, status = solver.correct(y_pred, current.t)
     if status != "converged":
         return None, status
     try:
-        t = solver.tangent(y[:-1], float(y[-1]), current.t)
+        t = solver.tangent(y[:-1], float(y[-1]), current.t, solver.last_lu)
     except (RuntimeError, InvalidParameterError):
         return None, "singular bordered Jacobian"
     cos = float(np.sum(solver.weights * t * current.t))
@@ -643,7 +660,7 @@ def step_along(solver: _Solver, current: _Point, h: float):
     angle = math.acos(min(1.0, cos))
     if angle > s.max_angle:
         return None, f"tangent angle {angle:.3g} rad above {s.max_angle:g}"
-    return solver.point(y, t, iters, h), "accepted"
+    return solver.point(y, t, iters, h, jw=solver.last_jw), "accepted"
 
 
 def next_step(h: float, point: _Point, angle_ok: bool, settings: ContinuationSettings) -> float:
