@@ -5,8 +5,8 @@ continued in the torque amplitude A (pseudo-arclength on the collocation, swimop
 :func:`~swimopt.continuation`):
 
 1. at Omega = 1 and Omega = 2, with u_y = 0 and with the Fig. 2c slip: the special
-   points (type, A, multipliers), against AUTO-07p's where its parsed output is in
-   ``tests/data/auto07p/parsed/special_points.json``;
+   points (type, A, multipliers) with A from 1 down to -1 (slip) or 0.01 (u_y = 0),
+   against AUTO-07p's refined ones (``tests/data/auto07p/parsed/reference_points.json``);
 2. at the slip's symmetry-breaking pitchfork (BP): both turning branches
    (:func:`~swimopt.switch_branch`), their turning rate and circle, one checked by a
    direct scipy simulation of the pose;
@@ -33,15 +33,16 @@ import swimopt as so
 from swimopt.sleigh.model import SleighModel
 
 OUT = Path("runs/bifurcations")
-AUTO = Path(__file__).resolve().parents[1] / "tests/data/auto07p/parsed/special_points.json"
+AUTO = Path(__file__).resolve().parents[1] / "tests/data/auto07p/parsed/reference_points.json"
 SLEIGH = so.SleighParams(m=1.0, b=1.0, c=0.5, I=1.0)
 FIG2C_SLIP = so.Slip(A_y=0.03, B_y=0.03)
 
 
 def _auto_points() -> list[dict]:
+    """AUTO-07p's refined special points (the four pitchforks), if the data is there."""
     if not AUTO.exists():
         return []
-    return [p for p in json.loads(AUTO.read_text()) if p.get("special")]
+    return json.loads(AUTO.read_text())
 
 
 def _branches(quick: bool) -> dict:
@@ -53,7 +54,7 @@ def _branches(quick: bool) -> dict:
                 SLEIGH,
                 so.CosineTorque(A=1.0, Omega=W),
                 "A",
-                (0.01, 5.0),
+                (0.01 if slip is None else -1.0, 5.0),
                 slip=slip,
                 direction=-1,
                 settings=settings,
@@ -88,15 +89,14 @@ def _compare(branches: dict, auto: list[dict]) -> list[dict]:
     for name, br in branches.items():
         for sp in br.special_points:
             row = {"branch": name, **sp.to_dict()}
+            W = br.problem.torque.Omega
             near = [
                 p
                 for p in auto
-                if p["TY"] == sp.kind
-                and p["values"].get("A") is not None
-                and abs(p["values"]["A"] - sp.value) < 1e-3
+                if p["type"] == sp.kind and p["Omega"] == W and abs(p["A"] - sp.value) < 1e-3
             ]
             if near:
-                row["auto_A"] = near[0]["values"]["A"]
+                row["auto_A"] = near[0]["A"]
                 row["relative_difference"] = abs(sp.value - row["auto_A"]) / abs(row["auto_A"])
             rows.append(row)
     return rows
@@ -115,8 +115,11 @@ def main(quick: bool = False) -> dict:
     results["special_points"] = _compare(branches, _auto_points())
 
     slip_branch = branches["slip_W1"]
-    bp = slip_branch.points_of("BP")[0]
-    turning = [so.switch_branch(slip_branch, bp, direction=d, bounds=(0.01, 0.1)) for d in (1, -1)]
+    bp = max(slip_branch.points_of("BP"), key=lambda p: p.value)
+    turning = [
+        so.switch_branch(slip_branch, bp, direction=d, bounds=(0.01, 0.1), rejoin=False)
+        for d in (1, -1)
+    ]
     results["turning"] = [_simulated_circle(t) for t in turning]
 
     # 3. the imperfect pitchfork: a bias torque makes the turning branch fold

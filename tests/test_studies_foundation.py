@@ -38,7 +38,8 @@ def test_bifurcations_study(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     out = load("bifurcations").main(quick=True)
     kinds = [(r["branch"], r["kind"]) for r in out["special_points"]]
-    assert ("slip_W1", "BP") in kinds and ("slip_W2", "BP") in kinds
+    assert kinds.count(("slip_W1", "BP")) == 2 and kinds.count(("slip_W2", "BP")) == 2
+    assert all(r["relative_difference"] < 1e-6 for r in out["special_points"])  # AUTO-07p
     for t in out["turning"]:  # the continuation's turning gait is the simulated one
         assert abs(t["turning_rate_simulated"] - t["turning_rate_continuation"]) < 1e-8
         assert abs(t["radius_simulated"] / t["radius_continuation"] - 1) < 1e-6

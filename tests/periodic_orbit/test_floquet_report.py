@@ -36,10 +36,20 @@ def test_report_from_cli_is_complete(cli_report):
         "## Stability map",
         "## Mesh refinement",
         "## Cross-check of the multipliers",
+        "## Continuation and bifurcations",
     ):
         assert section in text
     images = re.findall(r"!\[[^\]]*\]\(([^)]+)\)", text)
-    assert set(images) == {"orbit.png", "multipliers.png", "stability_map.png", "refinement.png"}
+    assert set(images) == {
+        "orbit.png",
+        "multipliers.png",
+        "stability_map.png",
+        "refinement.png",
+        "bifurcations.png",
+    }
+    # the slip's pitchfork, against AUTO-07p's refined A = 0.031828404045 (tests/data/auto07p)
+    (bp,) = re.findall(r"BP at A = ([0-9.]+) \(symmetry-breaking", text)
+    assert abs(float(bp) - 0.031828404045) < 1e-9
     for name in images:
         assert (cli_report / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert (cli_report / "stability_map.nc").exists()
