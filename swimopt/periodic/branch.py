@@ -17,6 +17,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from .._io import atomic_path, write_json
+from .._validation import check_file_name
 from ..errors import InvalidParameterError
 from ..sleigh.params import CosineTorque, SleighParams, Slip
 from .arclength import ContinuationProblem
@@ -242,6 +243,7 @@ class Branch:
     def save(self, directory: str | Path, name: str = "branch") -> Path:
         """``<name>.nc`` (the dataset) and ``<name>.json`` (summary and special points)
         in ``directory``, each written atomically."""
+        name = check_file_name("name", name)
         d = Path(directory)
         d.mkdir(parents=True, exist_ok=True)
         ds = self.dataset.assign_attrs(status=self.status, wall_time_s=self.wall_time_s)
@@ -257,7 +259,10 @@ class Branch:
         """A branch written by :meth:`save`."""
         import xarray as xr
 
+        name = check_file_name("name", name)
         d = Path(directory)
+        if not (d / f"{name}.nc").is_file():
+            raise InvalidParameterError("directory", str(d), f"a folder holding {name}.nc")
         with xr.open_dataset(d / f"{name}.nc") as ds:
             ds = ds.load()
         summary = json.loads((d / f"{name}.json").read_text())
@@ -404,6 +409,8 @@ class BifurcationCurve:
         return fig
 
     def save(self, directory: str | Path, name: str = "bifurcation_curve") -> Path:
+        """``<name>.json`` (the curve and its multipliers) in ``directory``, atomically."""
+        name = check_file_name("name", name)
         d = Path(directory)
         d.mkdir(parents=True, exist_ok=True)
         write_json(d / f"{name}.json", self.to_dict())

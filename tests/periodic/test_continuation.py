@@ -212,3 +212,70 @@ def test_invalid_settings_and_points_are_named(slip_branch):
         bifurcation_curve(slip_branch, bp, "A", (0.0, 1.0))
     with pytest.raises(InvalidParameterError, match="kind"):
         slip_branch.points_of("XX")
+
+
+@pytest.mark.parametrize(
+    "name,end",
+    [("b", 1.3), ("m", 1.2), ("I", 1.4), ("alpha", 2.5), ("c", 0.7), ("Omega", 1.3), ("B_y", 0.1)],
+)
+def test_any_parameter_lands_on_the_orbit_of_that_problem(name, end):
+    """Continued in any scalar, the branch's last orbit is the orbit of the problem built
+    with that value (the sleigh objects: I fixed for m and b), multipliers included."""
+    branch = continuation(
+        SLEIGH,
+        CosineTorque(A=0.8, Omega=1.0),
+        name,
+        (-10.0, end),
+        slip=FIG2C,
+        settings=ContinuationSettings(max_points=60),
+    )
+    assert branch.values[-1] == pytest.approx(end, abs=1e-8)
+    sleigh = {"m": 1.0, "b": 1.0, "c": 0.5, "I": 1.0}
+    torque = {"A": 0.8, "Omega": 1.0}
+    slip = {"A_y": 0.03, "B_y": 0.03}
+    value = float(branch.values[-1])
+    for table in (sleigh, torque, slip):
+        if name in table:
+            table[name] = value
+    if name == "alpha":
+        params = SleighParams(m=1.0, b=1.0, c=0.5, alpha=value)
+    else:
+        params = SleighParams(**sleigh)
+    from swimopt import periodic_orbit
+
+    orbit = periodic_orbit(params, CosineTorque(**torque), slip=Slip(**slip))
+    np.testing.assert_allclose(branch.multipliers[-1], orbit.multipliers, atol=1e-9)
+    np.testing.assert_allclose(branch.dataset.unknowns.values[-1], orbit.unknowns, atol=1e-8)
+
+
+def test_detection_classifies_synthetic_crossings():
+    """The test functions on closed-form multipliers: which kind each crossing is."""
+    from swimopt.periodic.arclength import _Point
+    from swimopt.periodic.bifurcation import detect
+
+    t_up, t_down = np.array([0.0, 1.0]), np.array([0.0, -1.0])
+    w = np.zeros(1)
+
+    def point(mu, t, det=1.0):
+        return _Point(w, 0.0, t, np.asarray(mu, complex), det=(det, 0.0))
+
+    # a real multiplier through +1 with the parameter turning back: a fold
+    assert detect(point([0.9, 0.1], t_up), point([1.1, 0.1], t_down)) == ["LP"]
+    # through +1 with the bordered determinant changing sign: a branch point
+    assert detect(point([0.9, 0.1], t_up), point([1.1, 0.1], t_up, -1.0)) == ["BP"]
+    # through -1: period doubling; a complex pair through the unit circle: Neimark-Sacker
+    assert detect(point([-0.9, 0.1], t_up), point([-1.1, 0.1], t_up)) == ["PD"]
+    z = np.exp(0.7j)
+    assert detect(point([0.95 * z, 0.95 / z], t_up), point([1.05 * z, 1.05 / z], t_up)) == ["NS"]
+    assert detect(point([0.5, 0.1], t_up), point([0.6, 0.1], t_up)) == []
+
+
+def test_save_and_load_validate_their_arguments(slip_branch, tmp_path):
+    with pytest.raises(InvalidParameterError, match="name"):
+        slip_branch.save(tmp_path, "../escape")
+    with pytest.raises(InvalidParameterError, match="directory"):
+        Branch.load(tmp_path / "empty")
+    with pytest.raises(InvalidParameterError, match="y"):
+        slip_branch.plot(y="no_such_variable")
+    with pytest.raises(InvalidParameterError, match="i"):
+        slip_branch.orbit(10_000)
