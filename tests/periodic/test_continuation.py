@@ -279,3 +279,23 @@ def test_save_and_load_validate_their_arguments(slip_branch, tmp_path):
         slip_branch.plot(y="no_such_variable")
     with pytest.raises(InvalidParameterError, match="i"):
         slip_branch.orbit(10_000)
+
+
+def test_imperfect_pitchfork_folds_follow_the_cusp_law(slip_branch):
+    """Closed form: unfolding a pitchfork by a bias eps (normal form x^3 - mu x + eps = 0)
+    puts the fold at mu = 3 (eps / 2)^(2/3): A_BP - A_LP scales as eps^(2/3), the local
+    exponent tending to 2/3 with corrections O(mu) (measured: 0.6768, 0.6688, 0.6671 for
+    eps = 1e-7 .. 1e-10)."""
+    (bp,) = slip_branch.points_of("BP")
+    turning = switch_branch(slip_branch, bp, direction=1, bounds=(0.02, 0.1))
+    start = turning.orbit(len(turning) - 1)
+    gaps = []
+    for eps in (1e-8, 1e-9, 1e-10):
+        folded = continuation(
+            SLEIGH, start.torque, "A", (0.0, 0.2), slip=FIG2C, start=start, offset=eps, direction=1
+        )
+        (lp,) = folded.points_of("LP")
+        gaps.append(bp.value - lp.value)
+    exponents = np.log10(np.array(gaps[:-1]) / np.array(gaps[1:]))
+    errors = np.abs(exponents - 2.0 / 3.0)
+    assert errors[-1] < 1e-3 and errors[-1] < 0.4 * errors[0]
