@@ -342,7 +342,9 @@ def bifurcation_curve(
     tol: float = 1e-10,
 ) -> BifurcationCurve:
     """Continue a special point of ``branch`` in ``(branch.parameter, second)``: the curve
-    ``psi(first, second) = 0`` of its test function (``P1`` for BP, ``PD`` for PD).
+    ``psi(first, second) = 0`` of its test function (``P1`` for BP, ``PD`` for PD), or
+    for an LP the fold curve of the extended system (:mod:`swimopt.periodic.folds`,
+    stepped in the second parameter).
 
     Pseudo-arclength in the parameter plane: predictor along the secant (the first
     tangent from a central-difference gradient of ``psi``), corrector by the secant
@@ -357,8 +359,7 @@ def bifurcation_curve(
     Parameters
     ----------
     branch, point
-        The branch and one of its ``BP`` or ``PD`` points (``LP`` curves are not
-        supported: they need the extended system).
+        The branch and one of its ``BP``, ``PD`` or ``LP`` points.
     second
         The second parameter (of :data:`CONTINUATION_PARAMETERS`, not the branch's).
     bounds
@@ -383,8 +384,8 @@ def bifurcation_curve(
 
     if not isinstance(branch, Branch):
         raise InvalidParameterError("branch", branch, "a Branch")
-    if not isinstance(point, SpecialPoint) or point.kind not in ("BP", "PD"):
-        raise InvalidParameterError("point", point, "a BP or PD SpecialPoint of the branch")
+    if not isinstance(point, SpecialPoint) or point.kind not in ("BP", "PD", "LP"):
+        raise InvalidParameterError("point", point, "a BP, PD or LP SpecialPoint of the branch")
     if second not in CONTINUATION_PARAMETERS or second == branch.parameter:
         raise InvalidParameterError(
             "second", second, f"one of {CONTINUATION_PARAMETERS} other than {branch.parameter}"
@@ -408,10 +409,26 @@ def bifurcation_curve(
         return _psi(solver, second, point.kind, float(c[0]), float(c[1]), w0)
 
     ranges = (second0, (lo, hi), (flo, fhi))
-    parts = [
-        _trace_curve(ev, point, ranges, step, max_points, s, second, branch.parameter)
-        for s in senses
-    ]
+    if point.kind == "LP":
+        from .folds import trace_fold
+
+        parts = [
+            trace_fold(
+                _Solver(problem, ContinuationSettings(tol=tol), False, {second: second0}),
+                point,
+                second,
+                (second0, (lo, hi)),
+                step,
+                max_points,
+                s,
+            )
+            for s in senses
+        ]
+    else:
+        parts = [
+            _trace_curve(ev, point, ranges, step, max_points, s, second, branch.parameter)
+            for s in senses
+        ]
     if len(parts) == 1:
         return parts[0]
     down, up = parts  # join: the downward part reversed, then the upward one

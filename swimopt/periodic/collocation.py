@@ -303,6 +303,20 @@ def continuation_function(N: int, d: int, scheme: str) -> ca.Function:
     )
 
 
+@lru_cache(maxsize=8)
+def fold_function(N: int, d: int, scheme: str) -> ca.Function:
+    """``(w, v, p, dp) -> (g_w v, d(g_w v)/dw, d(g_w v)/dp dp)``: the fold condition
+    ``g_w v = 0`` of the velocity system's collocation equations and its exact sparse
+    Jacobians (second derivatives of ``g``), for continuing folds in two parameters."""
+    system = _system(N, d, False, scheme)
+    w = ca.SX.sym("w", system.size)
+    v = ca.SX.sym("v", system.size)
+    p = PARAMETERS.symbol()
+    dp = PARAMETERS.symbol("dp")
+    jv = ca.jtimes(system.residual(w, p), w, v)
+    return ca.Function("colloc_fold", [w, v, p, dp], [jv, ca.jacobian(jv, w), ca.jtimes(jv, p, dp)])
+
+
 # --------------------------------------------------------------------------- result
 @dataclass(frozen=True)
 class PeriodicOrbit:

@@ -299,3 +299,27 @@ def test_imperfect_pitchfork_folds_follow_the_cusp_law(slip_branch):
     exponents = np.log10(np.array(gaps[:-1]) / np.array(gaps[1:]))
     errors = np.abs(exponents - 2.0 / 3.0)
     assert errors[-1] < 1e-3 and errors[-1] < 0.4 * errors[0]
+
+
+def test_fold_curve_in_the_bias_meets_the_one_parameter_folds(slip_branch):
+    """The LP continued in (A, offset) on the extended fold system, against folds located
+    by one-parameter continuation at the curve's two ends (measured: 6e-9 and 4e-8
+    relative; the latter next to the cusp, where both systems grow singular)."""
+    (bp,) = slip_branch.points_of("BP")
+    turning = switch_branch(slip_branch, bp, direction=1, bounds=(0.02, 0.1))
+    start = turning.orbit(len(turning) - 1)
+
+    def fold_at(eps):
+        branch = continuation(
+            SLEIGH, start.torque, "A", (0.0, 0.2), slip=FIG2C, start=start, offset=eps, direction=1
+        )
+        return branch, branch.points_of("LP")[0]
+
+    branch, lp = fold_at(1e-8)
+    curve = bifurcation_curve(branch, lp, "offset", (1e-10, 1e-7), step=2e-9)
+    assert curve.kind == "LP" and curve.status.count("reached the bounds") == 2
+    assert curve.second[0] == 1e-10 and curve.second[-1] == 1e-7
+    for eps, A in ((1e-7, curve.first[-1]), (1e-10, curve.first[0])):
+        assert A == pytest.approx(fold_at(eps)[1].value, rel=1e-7)
+    np.testing.assert_allclose(curve.multipliers[:, 0], 1.0, atol=1e-8)  # on the fold
+    assert np.all(np.diff(curve.first) < 0)  # the fold recedes from the pitchfork
