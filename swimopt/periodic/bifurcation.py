@@ -412,6 +412,7 @@ def bifurcation_curve(
     if point.kind == "LP":
         from .folds import trace_fold
 
+        null = null_vector(solver, point.unknowns, point.value)
         parts = [
             trace_fold(
                 _Solver(problem, ContinuationSettings(tol=tol), False, {second: second0}),
@@ -421,6 +422,7 @@ def bifurcation_curve(
                 step,
                 max_points,
                 s,
+                null,
             )
             for s in senses
         ]

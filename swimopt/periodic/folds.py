@@ -78,20 +78,19 @@ def trace_fold(
     step: float,
     max_points: int,
     direction: int,
+    null: np.ndarray,
 ) -> BifurcationCurve:
     """One sense of the fold curve of ``point`` in ``(solver's parameter, second)``;
     ``solver.fixed[second]`` holds the second parameter's value. ``ranges`` is the
-    second parameter's start value and bounds."""
-    from .bifurcation import null_vector
-
+    second parameter's start value and bounds, ``null`` the kernel of ``g_w`` at the
+    point (:func:`~swimopt.periodic.bifurcation.null_vector`)."""
     wall = time.perf_counter()
     s0, (lo, hi) = ranges
     F = fold_function(solver.problem.intervals, solver.problem.degree, solver.problem.scheme)
     solver.fixed[second] = s0
-    v0 = null_vector(solver, point.unknowns, point.value)
-    v0 /= float(v0 @ v0)  # then v0 . v0 = 1
+    v0 = null / float(null @ null)  # then v0 . null = 1: the normalization
     z, _ = _fold_newton(
-        solver, F, np.concatenate([point.unknowns, v0, [point.value]]), v0, solver.settings.tol
+        solver, F, np.concatenate([point.unknowns, null, [point.value]]), v0, solver.settings.tol
     )
     if z is None:
         raise ConvergenceError(
