@@ -87,6 +87,8 @@ class ContinuationProblem:
     offset
         A constant bias torque [torque] added to ``A cos(Omega t)``; 0 keeps the
         half-period symmetry.
+    periods
+        1, or 2 for the period-doubled orbits born at a PD: the mesh spans ``periods T``.
     """
 
     params: SleighParams
@@ -97,9 +99,11 @@ class ContinuationProblem:
     degree: int = 4
     scheme: str = "legendre"
     offset: float = 0.0
+    periods: int = 1
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "offset", check_real("offset", self.offset))
+        check_int("periods", self.periods, low=1, high=2)
         require("params", self.params, SleighParams)
         require("torque", self.torque, CosineTorque)
         object.__setattr__(self, "slip", resolve_slip(self.slip))
@@ -328,8 +332,8 @@ class _Solver:
         self.problem, self.settings = problem, settings
         self.fixed = dict(fixed or {})
         N, d = problem.intervals, problem.degree
-        self.F = continuation_function(N, d, problem.scheme)
-        self.system = _system(N, d, False, problem.scheme)
+        self.F = continuation_function(N, d, problem.scheme, problem.periods)
+        self.system = _system(N, d, False, problem.scheme, False, problem.periods)
         sparsity = self.F.sparsity_out(1)
         self._ccs = tuple(np.asarray(v) for v in sparsity.get_ccs())
         self.n = problem.size
@@ -603,7 +607,7 @@ def gait_motion(w: np.ndarray, problem: ContinuationProblem, lam: float) -> dict
     _, Zi, _ = unknown_index(N, d, 2, False)
     Z = w[Zi]  # (N, d, 2)
     a, b = _tableau(problem.scheme, d)
-    T = torque.period
+    T = torque.period * problem.periods  # the orbit's period
     h = T / N
     u, om = Z[:, :, 0], Z[:, :, 1]
     theta_mesh = np.concatenate([[0.0], np.cumsum(h * (om @ b))])

@@ -102,6 +102,7 @@ def _problem_attrs(problem: ContinuationProblem) -> dict[str, Any]:
         "degree": problem.degree,
         "scheme": problem.scheme,
         "offset": problem.offset,
+        "periods": problem.periods,
     }
 
 
@@ -118,6 +119,7 @@ def problem_from_attrs(attrs: dict[str, Any]) -> ContinuationProblem:
         int(attrs["degree"]),
         str(attrs["scheme"]),
         float(attrs.get("offset", 0.0)),
+        int(attrs.get("periods", 1)),
     )
 
 
@@ -179,9 +181,12 @@ class Branch:
         from its stored unknowns: a few milliseconds)."""
         from .collocation import periodic_orbit
 
-        if self.problem.offset != 0.0:
+        if self.problem.offset != 0.0 or self.problem.periods != 1:
             raise InvalidParameterError(
-                "offset", self.problem.offset, "0 (PeriodicOrbit has no torque offset)"
+                "branch",
+                f"offset {self.problem.offset:g}, periods {self.problem.periods}",
+                "offset 0 and periods 1 (PeriodicOrbit has neither a torque offset nor "
+                "a doubled period)",
             )
         n = len(self)
         if not isinstance(i, int | np.integer) or not -n <= int(i) < n:

@@ -213,14 +213,18 @@ def unknown_index(N: int, d: int, n: int, heading: bool):
 
 
 @lru_cache(maxsize=48)
-def _system(N: int, d: int, heading: bool, scheme: str, with_ipopt: bool = False) -> _System:
+def _system(
+    N: int, d: int, heading: bool, scheme: str, with_ipopt: bool = False, periods: int = 1
+) -> _System:
+    # ``periods`` > 1: the orbit closes after that many forcing periods (a period-doubled
+    # orbit has 2); the mesh spans ``periods T``
     n = 3 if heading else 2
     mesh = collocation_mesh(scheme, d)
     Xi, Zi, size = unknown_index(N, d, n, heading)
     w = ca.SX.sym("w", size)
     p = PARAMETERS.symbol()
     Omega = PARAMETERS.unpack(p).Omega
-    h = 2.0 * ca.pi / Omega / N  # interval length [time]
+    h = periods * 2.0 * ca.pi / Omega / N  # interval length [time]
 
     # one interval as its own function: used to build the residual and the blocks
     Xk = ca.SX.sym("Xk", n)
@@ -264,7 +268,7 @@ def _system(N: int, d: int, heading: bool, scheme: str, with_ipopt: bool = False
     Zall = ca.SX.sym("Zall", n * d, N)
     t_all = ca.DM(np.arange(N)).T
     mapped = jac.map(N)
-    hh = 2.0 * ca.pi / Omega / N
+    hh = periods * 2.0 * ca.pi / Omega / N
     outs = mapped(Xall, Zall, t_all * hh, ca.repmat(p, 1, N))
     wX = ca.horzcat(*[w[Xi[k].tolist()] for k in range(N)])
     wZ = ca.horzcat(*[w[Zi[k].reshape(-1).tolist()] for k in range(N)])
@@ -283,7 +287,7 @@ def _system(N: int, d: int, heading: bool, scheme: str, with_ipopt: bool = False
 
 
 @lru_cache(maxsize=16)
-def continuation_function(N: int, d: int, scheme: str) -> ca.Function:
+def continuation_function(N: int, d: int, scheme: str, periods: int = 1) -> ca.Function:
     """``(w, p, dp) -> (g, dg/dw, dg/dp dp)`` of the velocity system's collocation equations.
 
     The residual ``g``, its exact sparse Jacobian in the unknowns ``w`` and its
@@ -291,7 +295,7 @@ def continuation_function(N: int, d: int, scheme: str) -> ca.Function:
     pseudo-arclength corrector of :mod:`swimopt.periodic.continuation` borders ``dg/dw``
     by ``dg/dp dp/dlambda``.
     """
-    system = _system(N, d, False, scheme)
+    system = _system(N, d, False, scheme, False, periods)
     w = ca.SX.sym("w", system.size)
     p = PARAMETERS.symbol()
     dp = PARAMETERS.symbol("dp")
@@ -304,11 +308,11 @@ def continuation_function(N: int, d: int, scheme: str) -> ca.Function:
 
 
 @lru_cache(maxsize=8)
-def fold_function(N: int, d: int, scheme: str) -> ca.Function:
+def fold_function(N: int, d: int, scheme: str, periods: int = 1) -> ca.Function:
     """``(w, v, p, dp) -> (g_w v, d(g_w v)/dw, d(g_w v)/dp dp)``: the fold condition
     ``g_w v = 0`` of the velocity system's collocation equations and its exact sparse
     Jacobians (second derivatives of ``g``), for continuing folds in two parameters."""
-    system = _system(N, d, False, scheme)
+    system = _system(N, d, False, scheme, False, periods)
     w = ca.SX.sym("w", system.size)
     v = ca.SX.sym("v", system.size)
     p = PARAMETERS.symbol()

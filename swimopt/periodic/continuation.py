@@ -269,6 +269,27 @@ def continuation(
     return branch
 
 
+def _doubled(branch: Branch, point: SpecialPoint, settings: ContinuationSettings):
+    """The period-doubled problem at a PD (``2 N`` intervals over ``2 T``), the orbit
+    repeated twice on it and the old tangent likewise: there the PD is a branch point
+    (the multiplier -1 of ``M`` is +1 of ``M^2``)."""
+    import dataclasses
+
+    problem = branch.problem
+    if problem.periods != 1 or 2 * problem.intervals > 2000:
+        raise InvalidParameterError(
+            "point",
+            f"PD on a branch of {problem.periods} periods, {problem.intervals} intervals",
+            "a PD of a one-period branch of at most 1000 intervals",
+        )
+    doubled = dataclasses.replace(problem, intervals=2 * problem.intervals, periods=2)
+    solver = _Solver(doubled, settings, False)
+    w2 = np.concatenate([point.unknowns, point.unknowns])
+    t = point.tangent
+    t2 = np.concatenate([t[:-1], t[:-1], t[-1:]])
+    return solver, w2, t2 / solver.norm(t2)
+
+
 def switch_branch(
     branch: Branch,
     point: SpecialPoint,
@@ -280,7 +301,13 @@ def switch_branch(
     progress: bool = False,
     rejoin: bool = True,
 ) -> Branch:
-    """Leave ``branch`` at a branch point onto the other branch through it and continue it.
+    """Leave ``branch`` at a branch point (or a period doubling) onto the other branch
+    through it and continue it.
+
+    At a PD the orbit is repeated on a mesh of twice the intervals over two periods
+    (:class:`~swimopt.periodic.arclength.ContinuationProblem` ``periods=2``), where the
+    multiplier -1 is +1 of the doubled monodromy and the PD a branch point: the same
+    switch then starts the period-doubled branch (its ``period`` is ``2 T``).
 
     At a BP the kernel of ``g_w`` is the critical Floquet eigenvector propagated over the
     period (:func:`~swimopt.periodic.bifurcation.null_vector`); made orthogonal (in the
@@ -293,7 +320,7 @@ def switch_branch(
     Parameters
     ----------
     branch, point
-        The branch and one of its ``BP`` points.
+        The branch and one of its ``BP`` or ``PD`` points.
     direction
         +1 or -1: which side of the BP.
     bounds
@@ -317,8 +344,8 @@ def switch_branch(
         The new branch; its first point is the BP and its special points start with it.
     """
     require("branch", branch, Branch)
-    if not isinstance(point, SpecialPoint) or point.kind != "BP":
-        raise InvalidParameterError("point", point, "a BP SpecialPoint of the branch")
+    if not isinstance(point, SpecialPoint) or point.kind not in ("BP", "PD"):
+        raise InvalidParameterError("point", point, "a BP or PD SpecialPoint of the branch")
     direction = check_direction(direction)
     check_bool("rejoin", rejoin)
     settings = ContinuationSettings() if settings is None else settings
@@ -331,9 +358,12 @@ def switch_branch(
     h = settings.step if step is None else float(step)
     if not (math.isfinite(h) and h > 0):
         raise InvalidParameterError("step", step, "> 0")
-    solver = _Solver(branch.problem, settings, symmetric=False)
-    phi = np.append(null_vector(solver, point.unknowns, point.value), 0.0)
-    t_old = point.tangent
+    if point.kind == "PD":
+        solver, w0, t_old = _doubled(branch, point, settings)
+        rejoin = False  # the doubled branch's own BPs are other PDs: keep going
+    else:
+        solver, w0, t_old = _Solver(branch.problem, settings, False), point.unknowns, point.tangent
+    phi = np.append(null_vector(solver, w0, point.value), 0.0)
     phi -= float(np.sum(solver.weights * phi * t_old)) * t_old
     norm = solver.norm(phi)
     if not norm > 0:
@@ -343,7 +373,7 @@ def switch_branch(
             hint="the point is not a simple branch point",
         )
     phi *= direction / norm
-    first = solver.point(np.append(point.unknowns, point.value), phi)
+    first = solver.point(np.append(w0, point.value), phi)
     recorder = _Recorder(solver, True, None, 1, skip_first=True)
     recorder.rejoin = rejoin
     recorder.add(first)

@@ -86,7 +86,8 @@ def trace_fold(
     point (:func:`~swimopt.periodic.bifurcation.null_vector`)."""
     wall = time.perf_counter()
     s0, (lo, hi) = ranges
-    F = fold_function(solver.problem.intervals, solver.problem.degree, solver.problem.scheme)
+    problem = solver.problem
+    F = fold_function(problem.intervals, problem.degree, problem.scheme, problem.periods)
     solver.fixed[second] = s0
     v0 = null / float(null @ null)  # then v0 . null = 1: the normalization
     z, _ = _fold_newton(

@@ -8,6 +8,7 @@ the turning gait. No expected number here comes from swimopt's own output.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -323,3 +324,20 @@ def test_fold_curve_in_the_bias_meets_the_one_parameter_folds(slip_branch):
         assert A == pytest.approx(fold_at(eps)[1].value, rel=1e-7)
     np.testing.assert_allclose(curve.multipliers[:, 0], 1.0, atol=1e-8)  # on the fold
     assert np.all(np.diff(curve.first) < 0)  # the fold recedes from the pitchfork
+
+
+def test_the_doubled_period_problem_holds_the_orbit_twice(slip_branch):
+    """The machinery of PD switching (the sleigh has no PD to switch at: its multipliers
+    stay real and positive over the Fig. 2 ranges): the T-periodic orbit repeated on the
+    2T mesh solves the doubled collocation exactly, with the squared multipliers."""
+    from swimopt.periodic.arclength import ContinuationSettings, _Solver
+
+    doubled = dataclasses.replace(slip_branch.problem, intervals=80, periods=2)
+    solver = _Solver(doubled, ContinuationSettings(), False)
+    i = len(slip_branch) // 2
+    w = np.asarray(slip_branch.dataset.unknowns.values[i])
+    lam = float(slip_branch.values[i])
+    g, _, _ = solver.evaluate(np.concatenate([w, w]), lam)
+    assert np.max(np.abs(g)) < 1e-10
+    mu2 = solver.multipliers(np.concatenate([w, w]), lam)
+    np.testing.assert_allclose(mu2, slip_branch.multipliers[i] ** 2, atol=1e-10)
