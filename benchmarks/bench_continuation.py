@@ -14,6 +14,11 @@ does not run AUTO (it needs the Debian package, gfortran and the system python; 
 folder's README), it says which time it used. Both sides are printed as the minimum over
 repeats (the machine is shared: the median moves with its load) and as CPU time.
 
+Measured here (2 shared cores, load average 6.4; 5 repeats): swimopt N = 40: 243 points,
+wall 0.895 s min (1.031 median), CPU 0.446 s; N = 100: wall 1.660 s (1.872), CPU 0.823 s;
+AUTO-07p: 241 points, wall 0.711 s (0.760), user CPU 0.301 s. Per point, swimopt / AUTO:
+1.25x wall, 1.47x CPU on swimopt's default mesh; 2.32x wall, 2.71x CPU on AUTO's.
+
 Usage: ``python benchmarks/bench_continuation.py [--quick]``
 """
 
