@@ -341,3 +341,31 @@ def test_the_doubled_period_problem_holds_the_orbit_twice(slip_branch):
     assert np.max(np.abs(g)) < 1e-10
     mu2 = solver.multipliers(np.concatenate([w, w]), lam)
     np.testing.assert_allclose(mu2, slip_branch.multipliers[i] ** 2, atol=1e-10)
+
+
+def test_curve_meets_the_flags_of_the_shipped_map_grid(slip_branch):
+    """On the shipped Floquet map's own grid (problems/floquet_fig2.toml: 50 x 50 over A in
+    [0.1, 5], Omega in [0.2, 5]) the BP curve enters at Omega ~ 2.6: every flag of that
+    corner lies within one cell of the curve, and the curve crosses no cell unflagged."""
+    from swimopt import stability_map
+
+    (bp,) = slip_branch.points_of("BP")
+    curve = bifurcation_curve(slip_branch, bp, "Omega", (0.5, 5.0), step=0.2, direction=1)
+    A_all, W_all = np.linspace(0.1, 5.0, 50), np.linspace(0.2, 5.0, 50)
+    A_grid, W_grid = A_all[:3], W_all[W_all > 2.4]
+    flags = stability_map(SLEIGH, A_grid, W_grid, slip=FIG2C, progress=False)
+    fold = flags.dataset.isel(slip_scale=0).fold.values
+    assert fold.any()
+    dA, dW = A_all[1] - A_all[0], W_all[1] - W_all[0]
+    s = np.linspace(0.0, 1.0, 4001)
+    knots = np.linspace(0.0, 1.0, len(curve))
+    cA, cW = np.interp(s, knots, curve.first), np.interp(s, knots, curve.second)
+    for jj, ii in zip(*np.nonzero(fold), strict=True):
+        dist = np.maximum(np.abs(cA - A_grid[ii]) / dA, np.abs(cW - W_grid[jj]) / dW)
+        assert dist.min() <= 1.0
+    for jj, W in enumerate(W_grid):  # each row the curve crosses inside the corner
+        A_c = np.interp(W, curve.second, curve.first)
+        if A_grid[0] < A_c < A_grid[-1]:
+            assert fold[
+                jj, np.searchsorted(A_grid, A_c) - 1 : np.searchsorted(A_grid, A_c) + 1
+            ].any()
