@@ -33,7 +33,6 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 import scipy.sparse as sp
@@ -49,6 +48,7 @@ from .collocation import (
     PeriodicOrbit,
     _system,
     _tableau,
+    collocation_mesh,
     continuation_function,
     periodic_orbit,
     unknown_index,
@@ -612,7 +612,7 @@ def gait_motion(w: np.ndarray, problem: ContinuationProblem, lam: float) -> dict
     u, om = Z[:, :, 0], Z[:, :, 1]
     theta_mesh = np.concatenate([[0.0], np.cumsum(h * (om @ b))])
     theta = theta_mesh[:-1, None] + h * (om @ a.T)
-    tau = np.asarray(_tableau_points(problem.scheme, d))
+    tau = collocation_mesh(problem.scheme, d).tau[1:]
     t = (np.arange(N)[:, None] + tau[None, :]) * h
     v = slip.u_y(t, torque.Omega) + params.b * om
     z = complex(np.sum((np.exp(1j * theta) * (u + 1j * v)) @ b) * h)
@@ -635,12 +635,6 @@ def gait_motion(w: np.ndarray, problem: ContinuationProblem, lam: float) -> dict
         "alignment": float(alignment),
         "norm": float(np.sqrt(np.sum((u**2 + om**2) @ b) / N)),
     }
-
-
-def _tableau_points(scheme: str, d: int) -> np.ndarray:
-    from .collocation import collocation_mesh
-
-    return collocation_mesh(scheme, d).tau[1:]
 
 
 # --------------------------------------------------------------------------- stepping
@@ -789,10 +783,6 @@ def initial_point(solver: _Solver, w: np.ndarray, direction: int) -> _Point:
 
 def wall_clock() -> float:
     return time.perf_counter()
-
-
-def checkpoint_path(directory: str | Path | None) -> Path | None:
-    return None if directory is None else Path(directory)
 
 
 def check_bounds(bounds, value: float, name: str = "bounds") -> tuple[float, float]:

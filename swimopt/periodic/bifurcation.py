@@ -49,7 +49,6 @@ from .arclength import (
 )
 from .branch import KINDS, BifurcationCurve, Branch, SpecialPoint
 from .collocation import transition_matrices
-from .multipliers import floquet_multipliers
 
 __all__ = ["bifurcation_curve", "detect", "locate", "test_functions"]
 
@@ -497,7 +496,3 @@ def _trace_curve(ev, point: SpecialPoint, ranges, step, max_points, direction, s
         status,
         time.perf_counter() - wall,
     )
-
-
-def multipliers_of(M: np.ndarray) -> np.ndarray:
-    return floquet_multipliers(M)

@@ -9,7 +9,6 @@ points and the status saying why it ended.
 from __future__ import annotations
 
 import json
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -420,7 +419,3 @@ class BifurcationCurve:
         d.mkdir(parents=True, exist_ok=True)
         write_json(d / f"{name}.json", self.to_dict())
         return d
-
-
-def finite_or_none(v: float) -> float | None:
-    return v if math.isfinite(v) else None

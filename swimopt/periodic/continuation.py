@@ -127,12 +127,21 @@ class _Recorder:
         return _Point(w, float(r["parameter"]), t, np.asarray(r["mu"]), 0, float(r["step"]))
 
 
+def _same_problem(a: ContinuationProblem, b: ContinuationProblem) -> bool:
+    """The same problem up to the last bit of ``alpha = I + m b^2`` (a saved problem is
+    rebuilt from ``I``, which may move ``alpha`` by one rounding)."""
+    keys = ("parameter", "intervals", "degree", "scheme", "offset", "periods")
+    if any(getattr(a, k) != getattr(b, k) for k in keys):
+        return False
+    return bool(np.allclose(a.p(), b.p(), rtol=1e-14, atol=0.0))
+
+
 def _resumed(recorder: _Recorder, directory: Path) -> bool:
     """Load a checkpoint of the same problem into ``recorder``; ``True`` when loaded."""
     if not (directory / "branch.nc").exists():
         return False
     old = Branch.load(directory)
-    if old.problem != recorder.solver.problem:
+    if not _same_problem(old.problem, recorder.solver.problem):
         raise InvalidParameterError(
             "checkpoint", str(directory), "a folder of a branch of the same problem (or empty)"
         )
