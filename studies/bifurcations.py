@@ -153,6 +153,8 @@ def main(quick: bool = False) -> dict:
     for t, color in zip(turning, ("C0", "C2"), strict=True):
         t.plot(axes[0], y="turning_rate", color=color)
     folded.plot(axes[1], y="turning_rate", color="C3")
+    axes[0].set_xlim(-0.08, 0.08)
+    axes[0].set_title("Omega = 1, Fig. 2c slip: pitchforks and the turning branches")
     axes[1].set_title("bias torque 1e-7: the turning branch folds (LP)")
     fig.savefig(OUT / "bifurcation_diagram.png", dpi=110, bbox_inches="tight")
     curve.plot(flags=grid).savefig(OUT / "bp_curve.png", dpi=110, bbox_inches="tight")
