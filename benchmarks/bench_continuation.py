@@ -2,7 +2,7 @@
 
 The branch is AUTO's benchmark run ``slip_W1_up`` (tests/data/auto07p): the Fig. 2
 sleigh with the Fig. 2c slip at Omega = 1, the symmetric orbit continued in A from 1 up
-to 5 (AUTO: NTST = 100, NCOL = 4, DSMAX = 0.02, 241 points). swimopt continues the same
+to 5 (AUTO: NTST = 100, NCOL = 4, DSMAX = 0.02, 242 points). swimopt continues the same
 branch with the same largest step (its own branch metric), once on the default mesh
 (N = 40 Legendre intervals of degree 4, order 8 at mesh points) and once on AUTO's
 (N = 100, d = 4), with special-point detection on; the CasADi functions are built by a
@@ -14,10 +14,13 @@ does not run AUTO (it needs the Debian package, gfortran and the system python; 
 folder's README), it says which time it used. Both sides are printed as the minimum over
 repeats (the machine is shared: the median moves with its load) and as CPU time.
 
-Measured here (2 shared cores, load average 6.4; 5 repeats): swimopt N = 40: 243 points,
-wall 0.895 s min (1.031 median), CPU 0.446 s; N = 100: wall 1.660 s (1.872), CPU 0.823 s;
-AUTO-07p: 241 points, wall 0.711 s (0.760), user CPU 0.301 s. Per point, swimopt / AUTO:
-1.25x wall, 1.47x CPU on swimopt's default mesh; 2.32x wall, 2.71x CPU on AUTO's.
+Measured here (2 shared cores, load average 6.9; 5 repeats), against AUTO's record of
+the auto-ref commit d2cf339 (EPSL = EPSU = 1e-10): swimopt N = 40: 243 points, wall
+1.410 s min (1.503 median), CPU 0.488 s; N = 100: wall 2.024 s (2.424), CPU 0.812 s;
+AUTO-07p: 242 points, wall 1.225 s (1.595), user CPU 0.428 s. Per point, swimopt / AUTO:
+1.15x wall, 1.14x CPU on swimopt's default mesh; 1.65x wall, 1.89x CPU on AUTO's. (Against
+AUTO's earlier EPSL = 1e-8 record, 0.711 s wall and 0.301 s CPU: 1.25x / 1.47x on the
+default mesh, 2.32x / 2.71x on AUTO's.)
 
 Usage: ``python benchmarks/bench_continuation.py [--quick]``
 """

@@ -97,11 +97,18 @@ def test_no_special_point_auto_does_not_find(slip_branches):
         assert hom.special_points == ()
 
 
-@pytest.mark.parametrize("run,W,slip", [("slip_W1_up", 1.0, FIG2C), ("hom_W2_up", 2.0, None)])
+@pytest.mark.parametrize(
+    "run,W,slip",
+    [("slip_W1_up", 1.0, FIG2C), ("slip_W1_sym", 1.0, FIG2C), ("hom_W2_up", 2.0, None)],
+)
 def test_multipliers_along_auto_branches(run, W, slip):
     rows = _rows(run)
+    # every eighth of the branch, and every third point of its unstable stretch (the
+    # symmetric orbit between the pitchforks, with a multiplier above 1)
+    unstable = [i for i, r in enumerate(rows) if r["stable"] == "False"]
+    picks = sorted(set(range(0, len(rows), len(rows) // 8)) | set(unstable[::3]))
     guess = None
-    for row in rows[:: len(rows) // 8]:
+    for row in (rows[i] for i in picks):
         orbit = periodic_orbit(
             SLEIGH, CosineTorque(A=float(row["A"]), Omega=W), slip=slip, guess=guess
         )
