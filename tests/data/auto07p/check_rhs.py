@@ -74,7 +74,7 @@ def numeric_jacobians(row: np.ndarray) -> np.ndarray:
     names = ["A", "Omega", "A_y", "B_y", "m", "b", "c", "I"]
 
     def f(z):
-        return sleigh_ode.auto_rhs(z[:4], **dict(zip(names, z[4:])))
+        return sleigh_ode.auto_rhs(z[:4], **dict(zip(names, z[4:], strict=True)))
 
     cols = []
     for k in range(12):
@@ -97,12 +97,12 @@ def main() -> int:
         t = rng.uniform(-20, 20)
         v = rng.normal(size=2) * 2
         P = dict(m=m, b=b, c=c, I=I, A=A, Omega=Omega, A_y=A_y, B_y=B_y)
-        p = parameter_vector(
-            SleighParams(m=m, b=b, c=c, I=I), Slip(A_y=A_y, B_y=B_y), Omega, A=A
-        )
+        p = parameter_vector(SleighParams(m=m, b=b, c=c, I=I), Slip(A_y=A_y, B_y=B_y), Omega, A=A)
         ref = np.asarray(forced(t, [v[0], v[1], 0.3, -0.2, 0.7], p)).ravel()[:2]
         scale = max(1.0, np.max(np.abs(ref)))
-        worst["numpy"] = max(worst["numpy"], np.max(np.abs(sleigh_ode.rhs(t, v, **P) - ref)) / scale)
+        worst["numpy"] = max(
+            worst["numpy"], np.max(np.abs(sleigh_ode.rhs(t, v, **P) - ref)) / scale
+        )
         U = [v[0], v[1], np.sin(Omega * t), np.cos(Omega * t)]
         fa = sleigh_ode.auto_rhs(U, **P)
         worst["auto_rhs"] = max(worst["auto_rhs"], np.max(np.abs(fa[:2] - ref)) / scale)

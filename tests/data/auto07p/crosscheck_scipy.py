@@ -1,14 +1,17 @@
-"""Independent scipy cross-check of AUTO's first special point: the symmetry-breaking
-pitchfork (BP) of the symmetric orbit at Omega = 1 with the Fig. 2c slip.
+"""Independent scipy cross-check of AUTO's special points: the symmetry-breaking
+pitchforks (BP) of the symmetric orbit with the Fig. 2c slip (A_y = B_y = 0.03).
 
 Shooting with the variational equations over half a period on the symmetric orbit
-(shooting.symmetric_orbit: DOP853, rtol 1e-12, atol 1e-13; regular through the
-pitchfork, where full-period shooting's Newton is singular) gives the orbit and its
-two multipliers (the forced system's; AUTO's
-trivial +1 and the oscillator's exp(-4 pi / Omega) are not in this 2-dim problem);
-brentq finds where the leading real multiplier crosses +1 as A varies.
+(shooting.symmetric_orbit: DOP853, rtol 1e-12, atol 1e-13) gives the orbit and its two
+Floquet multipliers (the forced 2-dim system's: AUTO's trivial +1 and its oscillator
+multiplier exp(-4 pi / Omega) are not in this problem). Half-period shooting stays
+regular through the pitchfork, where full-period shooting's Newton matrix M - I is
+singular. brentq finds where the leading real multiplier crosses +1 as A varies, and
+the multipliers there are recomputed from a full-period shooting monodromy.
 
-    python crosscheck_scipy.py [--auto-value A_BP]   (prints JSON)
+    python crosscheck_scipy.py [--all]   (prints JSON; --all: all four pitchforks;
+                                          default: the first, Omega = 1, A > 0)
+Compares with parsed/reference_points.json when it exists.
 """
 
 from __future__ import annotations
@@ -22,56 +25,85 @@ from pathlib import Path
 import numpy as np
 from scipy.optimize import brentq
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
 import shooting  # noqa: E402
 import sleigh_ode  # noqa: E402
 
+#: key (as in reference_points.json): Omega, A bracket, a stable A for the first guess
+POINTS = {
+    "slip_W1_BP_plus": (1.0, (0.02, 0.045), 0.1),
+    "slip_W1_BP_minus": (1.0, (-0.06, -0.03), -0.1),
+    "slip_W2_BP_plus": (2.0, (0.05, 0.1), 0.3),
+    "slip_W2_BP_minus": (2.0, (-0.12, -0.07), -0.3),
+}
 
-def crossing(Omega=1.0, A_y=0.03, B_y=0.03, bracket=(0.02, 0.045), A_start=0.1):
-    P = dict(sleigh_ode.FIG2, Omega=Omega, A_y=A_y, B_y=B_y, A=A_start)
+
+def crossing(Omega, bracket, A_guess, A_y=0.03, B_y=0.03):
+    P = dict(sleigh_ode.FIG2, Omega=Omega, A_y=A_y, B_y=B_y, A=A_guess)
     v, _, _ = shooting.periodic_orbit(P, (0.0, 0.0), transient_periods=60)
     state = {"v": v}
 
     def excess(A):
-        # the symmetric orbit by half-period shooting (regular through the pitchfork);
-        # the crossing of +1 by a full-period multiplier mu = lambda^2 is lambda = -1
-        v, M, mu, lam = shooting.symmetric_orbit(dict(P, A=A), state["v"])
+        v, _, mu, _ = shooting.symmetric_orbit(dict(P, A=A), state["v"])
         state["v"] = v
-        lead = mu[np.argmax(mu.real)]
-        return float(lead.real) - 1.0
+        return float(mu[np.argmax(mu.real)].real) - 1.0
 
+    # walk the symmetric orbit from the guess into the bracket
+    for a in np.linspace(A_guess, bracket[0], 8):
+        excess(a)
     A_c = brentq(excess, *bracket, xtol=1e-14, rtol=1e-14)
-    v, M, mu, lam = shooting.symmetric_orbit(dict(P, A=A_c), state["v"])
-    # the same multipliers from full-period shooting's monodromy at that orbit
+    v, _, mu, lam = shooting.symmetric_orbit(dict(P, A=A_c), state["v"])
     _, M_full, _ = shooting.flow(v, dict(P, A=A_c))
-    mu_full = np.linalg.eigvals(M_full)
-    return A_c, mu, v, np.sort(mu_full.real)[::-1], lam
+    mu_full = np.sort(np.linalg.eigvals(M_full).real)[::-1]
+    return A_c, mu, mu_full, lam, v
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--auto-value", type=float, default=None)
-    ap.add_argument("--Omega", type=float, default=1.0)
-    ap.add_argument("--bracket", type=float, nargs=2, default=(0.02, 0.045))
+    ap.add_argument("--all", action="store_true")
     a = ap.parse_args()
-    t0 = time.perf_counter()
-    A_c, mu, v, mu_full, lam = crossing(Omega=a.Omega, bracket=tuple(a.bracket))
-    out = {
-        "Omega": a.Omega,
-        "A_y": 0.03,
-        "B_y": 0.03,
-        "A_crossing_scipy": A_c,
-        "multipliers_at_crossing": [[float(z.real), float(z.imag)] for z in mu],
-        "multipliers_full_period_shooting": mu_full.tolist(),
-        "half_period_map_eigenvalues": [[float(z.real), float(z.imag)] for z in lam],
-        "orbit_state_at_t0": v.tolist(),
-        "integrator": "DOP853 rtol=1e-12 atol=1e-13, half-period symmetric shooting + variational eqs, brentq",
-        "seconds": round(time.perf_counter() - t0, 2),
-    }
-    if a.auto_value is not None:
-        out["A_auto"] = a.auto_value
-        out["abs_difference"] = abs(A_c - a.auto_value)
-    print(json.dumps(out, indent=2))
+    ref_file = HERE / "parsed" / "reference_points.json"
+    ref = {p["key"]: p for p in json.loads(ref_file.read_text())} if ref_file.exists() else {}
+    keys = list(POINTS) if a.all else ["slip_W1_BP_plus"]
+    out = []
+    for key in keys:
+        t0 = time.perf_counter()
+        Omega, bracket, A_guess = POINTS[key]
+        A_c, mu, mu_full, lam, v = crossing(Omega, bracket, A_guess)
+        rec = {
+            "key": key,
+            "Omega": Omega,
+            "A_y": 0.03,
+            "B_y": 0.03,
+            "A_crossing_scipy": A_c,
+            "multipliers": [[float(z.real), float(z.imag)] for z in mu],
+            "multipliers_full_period_shooting": mu_full.tolist(),
+            "half_period_map_eigenvalues": [[float(z.real), float(z.imag)] for z in lam],
+            "orbit_state_at_t0": v.tolist(),
+            "seconds": round(time.perf_counter() - t0, 2),
+        }
+        if key in ref:
+            rec["A_auto_refined"] = ref[key]["A"]
+            rec["abs_difference_refined"] = abs(A_c - ref[key]["A"])
+            rec["A_auto_detected"] = [d["A"] for d in ref[key]["detections"]]
+            rec["max_abs_difference_detected"] = max(
+                abs(A_c - d["A"]) for d in ref[key]["detections"]
+            )
+            auto_mu = ref[key]["multipliers"][2][0]
+            rec["auto_multiplier_3"] = auto_mu
+            rec["abs_difference_multiplier"] = abs(auto_mu - float(mu[-1].real))
+        out.append(rec)
+    print(
+        json.dumps(
+            {
+                "integrator": "DOP853 rtol=1e-12 atol=1e-13; half-period symmetric shooting with "
+                "variational equations; brentq xtol=1e-14",
+                "points": out,
+            },
+            indent=1,
+        )
+    )
 
 
 if __name__ == "__main__":

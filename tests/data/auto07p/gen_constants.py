@@ -16,7 +16,9 @@ NTST = 100
 
 #: the torque amplitude of each starting orbit <name>.dat (make_start.py)
 START_A = {"A1": 1.0, "A0": 0.0, "Am1": -1.0}
-START_A = {f"{g}_{k}": v for g in ("slip_W1", "slip_W2", "hom_W1", "hom_W2") for k, v in START_A.items()}
+START_A = {
+    f"{g}_{k}": v for g in ("slip_W1", "slip_W2", "hom_W1", "hom_W2") for k, v in START_A.items()
+}
 NTST_FINE = 200
 
 UNAMES = "{1: 'u_x', 2: 'omega', 3: 'X', 4: 'Y'}"
@@ -94,34 +96,231 @@ def runs():
     for g, Omega, slip in (("slip_W1", 1.0, True), ("slip_W2", 2.0, True)):
         kw = dict(Omega=Omega, slip=slip)
         out += [
-            (f"{g}_up", constants(f"{g}_up", start=f"{g}_A1", DS=0.01, comment="symmetric orbit, A from 1 up to 5 (the benchmark branch)", **kw)),
-            (f"{g}_down", constants(f"{g}_down", start=f"{g}_A1", DS=-0.01, stop="['BP1']", comment="symmetric orbit, A from 1 down to the first BP (pitchfork)", **kw)),
-            (f"{g}_mid_up", constants(f"{g}_mid_up", start=f"{g}_A0", DS=0.01, stop="['BP1']", comment="symmetric (unstable) orbit, A from 0 up to the BP", **kw)),
-            (f"{g}_mid_down", constants(f"{g}_mid_down", start=f"{g}_A0", DS=-0.01, stop="['BP1']", comment="symmetric (unstable) orbit, A from 0 down to the BP at A < 0", **kw)),
-            (f"{g}_neg", constants(f"{g}_neg", start=f"{g}_Am1", DS=0.01, stop="['BP1']", comment="symmetric orbit, A from -1 up to the BP at A < 0", **kw)),
-            (f"{g}_asym_a", constants(f"{g}_asym_a", start=f"{g}_down", irs="BP1", isw=-1, DS=0.001, dsmax=0.002, nmx=400, rl0=-0.5, rl1=0.5, uzr="{1: [0.0]}", stop="['BP1']", comment=f"asymmetric branch: switch at the BP of {g}_down, one direction", **kw)),
-            (f"{g}_asym_b", constants(f"{g}_asym_b", start=f"{g}_down", irs="BP1", isw=-1, DS=-0.001, dsmax=0.002, nmx=400, rl0=-0.5, rl1=0.5, uzr="{1: [0.0]}", stop="['BP1']", comment=f"asymmetric branch: switch at the BP of {g}_down, other direction (mirror image)", **kw)),
-            (f"{g}_bp_start", constants(f"{g}_bp_start", start=f"{g}_down", irs="BP1", isw=2, icp=ICP_2PAR, DS=0.01, nmx=5, eps="1e-10", comment=f"BP-locus starting data at the BP of {g}_down (AUTO corrects the BP on its regular extended system: the refined BP)", **kw)),
-            (f"{g}_bpneg_start", constants(f"{g}_bpneg_start", start=f"{g}_neg", irs="BP1", isw=2, icp=ICP_2PAR, DS=0.01, nmx=5, eps="1e-10", comment=f"BP-locus starting data at the BP (A < 0) of {g}_neg: the refined BP", **kw)),
-            (f"{g}_down_n200", constants(f"{g}_down_n200", start=f"{g}_A1", DS=-0.01, stop="['BP1']", ntst=NTST_FINE, comment="as _down with NTST=200 (mesh convergence)", **kw)),
-            (f"{g}_neg_n200", constants(f"{g}_neg_n200", start=f"{g}_Am1", DS=0.01, stop="['BP1']", ntst=NTST_FINE, comment="as _neg with NTST=200 (mesh convergence)", **kw)),
-            (f"{g}_bpneg_start_n200", constants(f"{g}_bpneg_start_n200", start=f"{g}_neg_n200", irs="BP1", isw=2, icp=ICP_2PAR, DS=0.01, nmx=5, ntst=NTST_FINE, eps="1e-10", comment="as _bpneg_start with NTST=200", **kw)),
-            (f"{g}_bp_start_n200", constants(f"{g}_bp_start_n200", start=f"{g}_down_n200", irs="BP1", isw=2, icp=ICP_2PAR, DS=0.01, nmx=5, ntst=NTST_FINE, eps="1e-10", comment="as _bp_start with NTST=200", **kw)),
+            (
+                f"{g}_up",
+                constants(
+                    f"{g}_up",
+                    start=f"{g}_A1",
+                    DS=0.01,
+                    comment="symmetric orbit, A from 1 up to 5 (the benchmark branch)",
+                    **kw,
+                ),
+            ),
+            (
+                f"{g}_down",
+                constants(
+                    f"{g}_down",
+                    start=f"{g}_A1",
+                    DS=-0.01,
+                    stop="['BP1']",
+                    comment="symmetric orbit, A from 1 down to the first BP (pitchfork)",
+                    **kw,
+                ),
+            ),
+            (
+                f"{g}_mid_up",
+                constants(
+                    f"{g}_mid_up",
+                    start=f"{g}_A0",
+                    DS=0.01,
+                    stop="['BP1']",
+                    comment="symmetric (unstable) orbit, A from 0 up to the BP",
+                    **kw,
+                ),
+            ),
+            (
+                f"{g}_mid_down",
+                constants(
+                    f"{g}_mid_down",
+                    start=f"{g}_A0",
+                    DS=-0.01,
+                    stop="['BP1']",
+                    comment="symmetric (unstable) orbit, A from 0 down to the BP at A < 0",
+                    **kw,
+                ),
+            ),
+            (
+                f"{g}_neg",
+                constants(
+                    f"{g}_neg",
+                    start=f"{g}_Am1",
+                    DS=0.01,
+                    stop="['BP1']",
+                    comment="symmetric orbit, A from -1 up to the BP at A < 0",
+                    **kw,
+                ),
+            ),
+            (
+                f"{g}_asym_a",
+                constants(
+                    f"{g}_asym_a",
+                    start=f"{g}_down",
+                    irs="BP1",
+                    isw=-1,
+                    DS=0.001,
+                    dsmax=0.002,
+                    nmx=400,
+                    rl0=-0.5,
+                    rl1=0.5,
+                    uzr="{1: [0.0]}",
+                    stop="['BP1']",
+                    comment=f"asymmetric branch: switch at the BP of {g}_down, one direction",
+                    **kw,
+                ),
+            ),
+            (
+                f"{g}_asym_b",
+                constants(
+                    f"{g}_asym_b",
+                    start=f"{g}_down",
+                    irs="BP1",
+                    isw=-1,
+                    DS=-0.001,
+                    dsmax=0.002,
+                    nmx=400,
+                    rl0=-0.5,
+                    rl1=0.5,
+                    uzr="{1: [0.0]}",
+                    stop="['BP1']",
+                    comment=f"asymmetric branch: switch at the BP of {g}_down, other direction "
+                    "(mirror image)",
+                    **kw,
+                ),
+            ),
+            (
+                f"{g}_bp_start",
+                constants(
+                    f"{g}_bp_start",
+                    start=f"{g}_down",
+                    irs="BP1",
+                    isw=2,
+                    icp=ICP_2PAR,
+                    DS=0.01,
+                    nmx=5,
+                    eps="1e-10",
+                    comment=f"BP-locus starting data at the BP of {g}_down (AUTO corrects the BP "
+                    "on its regular extended system: the refined BP)",
+                    **kw,
+                ),
+            ),
+            (
+                f"{g}_bpneg_start",
+                constants(
+                    f"{g}_bpneg_start",
+                    start=f"{g}_neg",
+                    irs="BP1",
+                    isw=2,
+                    icp=ICP_2PAR,
+                    DS=0.01,
+                    nmx=5,
+                    eps="1e-10",
+                    comment=f"BP-locus starting data at the BP (A < 0) of {g}_neg: the refined BP",
+                    **kw,
+                ),
+            ),
+            (
+                f"{g}_down_n200",
+                constants(
+                    f"{g}_down_n200",
+                    start=f"{g}_A1",
+                    DS=-0.01,
+                    stop="['BP1']",
+                    ntst=NTST_FINE,
+                    comment="as _down with NTST=200 (mesh convergence)",
+                    **kw,
+                ),
+            ),
+            (
+                f"{g}_neg_n200",
+                constants(
+                    f"{g}_neg_n200",
+                    start=f"{g}_Am1",
+                    DS=0.01,
+                    stop="['BP1']",
+                    ntst=NTST_FINE,
+                    comment="as _neg with NTST=200 (mesh convergence)",
+                    **kw,
+                ),
+            ),
+            (
+                f"{g}_bpneg_start_n200",
+                constants(
+                    f"{g}_bpneg_start_n200",
+                    start=f"{g}_neg_n200",
+                    irs="BP1",
+                    isw=2,
+                    icp=ICP_2PAR,
+                    DS=0.01,
+                    nmx=5,
+                    ntst=NTST_FINE,
+                    eps="1e-10",
+                    comment="as _bpneg_start with NTST=200",
+                    **kw,
+                ),
+            ),
+            (
+                f"{g}_bp_start_n200",
+                constants(
+                    f"{g}_bp_start_n200",
+                    start=f"{g}_down_n200",
+                    irs="BP1",
+                    isw=2,
+                    icp=ICP_2PAR,
+                    DS=0.01,
+                    nmx=5,
+                    ntst=NTST_FINE,
+                    eps="1e-10",
+                    comment="as _bp_start with NTST=200",
+                    **kw,
+                ),
+            ),
         ]
     # two-parameter continuation of the pitchfork (BP) of slip_W1 in (A, Omega)
     kw = dict(Omega=1.0, slip=True)
     for sfx, ds in (("a", 0.01), ("b", -0.01)):
         out.append(
-            (f"slip_bp_locus_{sfx}", constants(
-                f"slip_bp_locus_{sfx}", start="slip_W1_bp_start", irs="EP1", isw=2, icp=ICP_2PAR,
-                DS=ds, rl0=-1.5, rl1=5.0, uzr="{2: [0.25, 0.5, 1.0, 1.5, 2.0, 3.0, 4.0]}",
-                uzstop="{2: [0.2, 5.0]}", dsmax=0.05, eps="1e-10",
-                comment="two-parameter continuation (A, Omega) of the pitchfork BP of slip_W1, Omega in [0.2, 5]", **kw)))
+            (
+                f"slip_bp_locus_{sfx}",
+                constants(
+                    f"slip_bp_locus_{sfx}",
+                    start="slip_W1_bp_start",
+                    irs="EP1",
+                    isw=2,
+                    icp=ICP_2PAR,
+                    DS=ds,
+                    rl0=-1.5,
+                    rl1=5.0,
+                    uzr="{2: [0.25, 0.5, 1.0, 1.5, 2.0, 3.0, 4.0]}",
+                    uzstop="{2: [0.2, 5.0]}",
+                    dsmax=0.05,
+                    eps="1e-10",
+                    comment="two-parameter continuation (A, Omega) of the pitchfork BP of "
+                    "slip_W1, Omega in [0.2, 5]",
+                    **kw,
+                ),
+            )
+        )
     for g, Omega in (("hom_W1", 1.0), ("hom_W2", 2.0)):
         kw = dict(Omega=Omega, slip=False)
         out += [
-            (f"{g}_up", constants(f"{g}_up", start=f"{g}_A1", DS=0.01, comment="no slip, A from 1 up to 5", **kw)),
-            (f"{g}_down", constants(f"{g}_down", start=f"{g}_A1", DS=-0.01, rl0=0.01, comment="no slip, A from 1 down to 0.01 (A = 0 is degenerate: u = 0 with a multiplier exactly 1)", **kw)),
+            (
+                f"{g}_up",
+                constants(
+                    f"{g}_up", start=f"{g}_A1", DS=0.01, comment="no slip, A from 1 up to 5", **kw
+                ),
+            ),
+            (
+                f"{g}_down",
+                constants(
+                    f"{g}_down",
+                    start=f"{g}_A1",
+                    DS=-0.01,
+                    rl0=0.01,
+                    comment="no slip, A from 1 down to 0.01 (A = 0 is degenerate: u = 0 with "
+                    "a multiplier exactly 1)",
+                    **kw,
+                ),
+            ),
         ]
     return out
 

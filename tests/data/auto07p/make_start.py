@@ -43,7 +43,7 @@ def write(name, A, Omega, A_y, B_y, A_guess, out=HERE):
     v, _, _ = shooting.periodic_orbit(P, (0.0, 0.0), transient_periods=60)
     # homotopy in A from the guess to the target, on the symmetric orbit
     for a in np.linspace(A_guess, A, 1 + int(np.ceil(abs(A - A_guess) / 0.05))):
-        v, M, mu, _ = shooting.symmetric_orbit(dict(P, A=a), v)
+        v, _, mu, _ = shooting.symmetric_orbit(dict(P, A=a), v)
     P["A"] = A
     _, _, sol = shooting.flow(v, P, dense=True)
     T = 2 * np.pi / Omega

@@ -27,7 +27,20 @@ RAW = HERE / "raw"
 OUT = HERE / "parsed"
 
 #: AUTO's numeric solution types in the b-file (periodic solutions and algebraic)
-TYPES = {0: "", 1: "BP", 2: "LP", 3: "HB", 4: "", -4: "UZ", 5: "LP", 6: "BP", 7: "PD", 8: "TR", 9: "EP", -9: "MX"}
+TYPES = {
+    0: "",
+    1: "BP",
+    2: "LP",
+    3: "HB",
+    4: "",
+    -4: "UZ",
+    5: "LP",
+    6: "BP",
+    7: "PD",
+    8: "TR",
+    9: "EP",
+    -9: "MX",
+}
 SPECIAL = {"BP", "LP", "PD", "TR", "HB"}
 
 
@@ -65,11 +78,13 @@ def read_b(run: str):
                     "BR": abs(br),
                     "PT": abs(pt),
                     # types of an extended system (ISW=2) carry a tens digit (69: EP)
-                    "TY": TYPES.get(ty, TYPES.get(int(str(ty)[-1]) if ty > 9 else ty, str(ty))),
+                    "TY": TYPES.get(
+                        ty if abs(ty) < 10 else (abs(ty) % 10) * (1 if ty > 0 else -1), str(ty)
+                    ),
                     "TY_code": ty,
                     "LAB": lab,
                     "stable": pt < 0,
-                    **dict(zip(names, vals)),
+                    **dict(zip(names, vals, strict=True)),
                 }
             )
     return names, rows
@@ -125,18 +140,30 @@ def main():
 #: the pitchforks: (key, Omega, the runs that detect it on a one-parameter branch,
 #: the ISW=2 runs whose corrected starting point is the refined BP (NTST 100, 200))
 PITCHFORKS = [
-    ("slip_W1_BP_plus", 1.0,
-     ["slip_W1_down", "slip_W1_mid_up", "slip_W1_down_n200"],
-     ["slip_W1_bp_start", "slip_W1_bp_start_n200"]),
-    ("slip_W1_BP_minus", 1.0,
-     ["slip_W1_neg", "slip_W1_mid_down", "slip_W1_asym_a", "slip_W1_asym_b", "slip_W1_neg_n200"],
-     ["slip_W1_bpneg_start", "slip_W1_bpneg_start_n200"]),
-    ("slip_W2_BP_plus", 2.0,
-     ["slip_W2_down", "slip_W2_mid_up", "slip_W2_down_n200"],
-     ["slip_W2_bp_start", "slip_W2_bp_start_n200"]),
-    ("slip_W2_BP_minus", 2.0,
-     ["slip_W2_neg", "slip_W2_mid_down", "slip_W2_asym_a", "slip_W2_asym_b", "slip_W2_neg_n200"],
-     ["slip_W2_bpneg_start", "slip_W2_bpneg_start_n200"]),
+    (
+        "slip_W1_BP_plus",
+        1.0,
+        ["slip_W1_down", "slip_W1_mid_up", "slip_W1_down_n200"],
+        ["slip_W1_bp_start", "slip_W1_bp_start_n200"],
+    ),
+    (
+        "slip_W1_BP_minus",
+        1.0,
+        ["slip_W1_neg", "slip_W1_mid_down", "slip_W1_asym_a", "slip_W1_asym_b", "slip_W1_neg_n200"],
+        ["slip_W1_bpneg_start", "slip_W1_bpneg_start_n200"],
+    ),
+    (
+        "slip_W2_BP_plus",
+        2.0,
+        ["slip_W2_down", "slip_W2_mid_up", "slip_W2_down_n200"],
+        ["slip_W2_bp_start", "slip_W2_bp_start_n200"],
+    ),
+    (
+        "slip_W2_BP_minus",
+        2.0,
+        ["slip_W2_neg", "slip_W2_mid_down", "slip_W2_asym_a", "slip_W2_asym_b", "slip_W2_neg_n200"],
+        ["slip_W2_bpneg_start", "slip_W2_bpneg_start_n200"],
+    ),
 ]
 
 
@@ -152,37 +179,52 @@ def reference(special):
         for r in detect_runs:
             for rec in by_run.get(r, []):
                 if rec["TY"] in ("BP", "LP"):
-                    det.append({
-                        "run": r, "TY": rec["TY"], "A": rec["values"]["A"],
-                        "mean_u_x": rec["values"]["mean_u_x"],
-                        "mean_omega": rec["values"]["mean_omega"],
-                        "multipliers": rec.get("multipliers_b"),
-                    })
+                    det.append(
+                        {
+                            "run": r,
+                            "TY": rec["TY"],
+                            "A": rec["values"]["A"],
+                            "mean_u_x": rec["values"]["mean_u_x"],
+                            "mean_omega": rec["values"]["mean_omega"],
+                            "multipliers": rec.get("multipliers_b"),
+                        }
+                    )
         ref = {}
         for r in refine_runs:
             _, rows = read_b(r)
             last = rows[-1]
-            ref[r] = {"A": last["A"], "Omega": last["Omega"], "T": last["T"],
-                      "mean_u_x": last["mean_u_x"], "mean_omega": last["mean_omega"]}
+            ref[r] = {
+                "A": last["A"],
+                "Omega": last["Omega"],
+                "T": last["T"],
+                "mean_u_x": last["mean_u_x"],
+                "mean_omega": last["mean_omega"],
+            }
         first_bp = next(d for d in det if d["TY"] == "BP" and d["run"] == detect_runs[0])
-        out.append({
-            "key": key,
-            "type": "BP",
-            "kind": "symmetry-breaking pitchfork of the symmetric orbit (a real multiplier "
-                    "through +1 besides the trivial one)",
-            "Omega": Omega, "A_y": 0.03, "B_y": 0.03,
-            "A": ref[refine_runs[0]]["A"],
-            "A_source": f"{refine_runs[0]}: AUTO's BP-locus extended system (ISW=2) corrected at fixed Omega, "
-                        "EPSL=EPSU=1e-10, regular there (the one-parameter detections below are "
-                        "limited by Newton's linear convergence at the singular point)",
-            "A_fine_mesh": ref[refine_runs[1]]["A"],
-            "mean_u_x": ref[refine_runs[0]]["mean_u_x"],
-            "multipliers": first_bp["multipliers"],
-            "multipliers_source": f"{detect_runs[0]} (PVLS, AUTO's order: 1 = trivial +1 of the "
-                                  "appended oscillator, 4 = the oscillator's exp(-4 pi / Omega))",
-            "detections": det,
-            "refinements": ref,
-        })
+        out.append(
+            {
+                "key": key,
+                "type": "BP",
+                "kind": "symmetry-breaking pitchfork of the symmetric orbit (a real multiplier "
+                "through +1 besides the trivial one)",
+                "Omega": Omega,
+                "A_y": 0.03,
+                "B_y": 0.03,
+                "A": ref[refine_runs[0]]["A"],
+                "A_source": f"{refine_runs[0]}: AUTO's BP-locus extended system (ISW=2) "
+                "corrected at fixed Omega, "
+                "EPSL=EPSU=1e-10, regular there (the one-parameter detections below are "
+                "limited by Newton's linear convergence at the singular point)",
+                "A_fine_mesh": ref[refine_runs[1]]["A"],
+                "mean_u_x": ref[refine_runs[0]]["mean_u_x"],
+                "multipliers": first_bp["multipliers"],
+                "multipliers_source": f"{detect_runs[0]} (PVLS, AUTO's order: 1 = trivial +1 "
+                "of the "
+                "appended oscillator, 4 = the oscillator's exp(-4 pi / Omega))",
+                "detections": det,
+                "refinements": ref,
+            }
+        )
     (OUT / "reference_points.json").write_text(json.dumps(out, indent=1) + "\n")
 
 

@@ -5,9 +5,8 @@ starting orbit) and crosscheck_scipy.py."""
 from __future__ import annotations
 
 import numpy as np
-from scipy.integrate import solve_ivp
-
 import sleigh_ode
+from scipy.integrate import solve_ivp
 
 RTOL, ATOL = 1e-12, 1e-13
 
@@ -19,7 +18,9 @@ def flow(v0, P, *, t0=0.0, dense=False):
     def f(t, z):
         v = z[:2]
         Phi = z[2:].reshape(2, 2)
-        return np.concatenate([sleigh_ode.rhs(t, v, **P), (sleigh_ode.jac(t, v, **P) @ Phi).ravel()])
+        return np.concatenate(
+            [sleigh_ode.rhs(t, v, **P), (sleigh_ode.jac(t, v, **P) @ Phi).ravel()]
+        )
 
     z0 = np.concatenate([v0, np.eye(2).ravel()])
     sol = solve_ivp(f, (t0, t0 + T), z0, method="DOP853", rtol=RTOL, atol=ATOL, dense_output=dense)
@@ -54,7 +55,9 @@ def flow_span(v0, P, t0, t1):
     def f(t, z):
         v = z[:2]
         Phi = z[2:].reshape(2, 2)
-        return np.concatenate([sleigh_ode.rhs(t, v, **P), (sleigh_ode.jac(t, v, **P) @ Phi).ravel()])
+        return np.concatenate(
+            [sleigh_ode.rhs(t, v, **P), (sleigh_ode.jac(t, v, **P) @ Phi).ravel()]
+        )
 
     z0 = np.concatenate([v0, np.eye(2).ravel()])
     sol = solve_ivp(f, (t0, t1), z0, method="DOP853", rtol=RTOL, atol=ATOL)
