@@ -277,29 +277,33 @@ def runs():
         ]
     # two-parameter continuation of the pitchfork (BP) of slip_W1 in (A, Omega)
     kw = dict(Omega=1.0, slip=True)
-    for sfx, ds in (("a", 0.01), ("b", -0.01)):
-        out.append(
-            (
-                f"slip_bp_locus_{sfx}",
-                constants(
-                    f"slip_bp_locus_{sfx}",
-                    start="slip_W1_bp_start",
-                    irs="EP1",
-                    isw=2,
-                    icp=ICP_2PAR,
-                    DS=ds,
-                    rl0=-1.5,
-                    rl1=5.0,
-                    uzr="{2: [0.25, 0.5, 1.0, 1.5, 2.0, 3.0, 4.0]}",
-                    uzstop="{2: [0.2, 5.0]}",
-                    dsmax=0.05,
-                    eps="1e-10",
-                    comment="two-parameter continuation (A, Omega) of the pitchfork BP of "
-                    "slip_W1, Omega in [0.2, 5]",
-                    **kw,
-                ),
+    for which, start, label in (
+        ("bp", "slip_W1_bp_start", "A > 0"),
+        ("bpneg", "slip_W1_bpneg_start", "A < 0"),
+    ):
+        for sfx, ds in (("a", 0.01), ("b", -0.01)):
+            out.append(
+                (
+                    f"slip_{which}_locus_{sfx}",
+                    constants(
+                        f"slip_{which}_locus_{sfx}",
+                        start=start,
+                        irs="EP1",
+                        isw=2,
+                        icp=ICP_2PAR,
+                        DS=ds,
+                        rl0=-1.5,
+                        rl1=5.0,
+                        uzr="{2: [0.25, 0.5, 1.0, 1.5, 2.0, 3.0, 4.0]}",
+                        uzstop="{2: [0.2, 5.0]}",
+                        dsmax=0.05,
+                        eps="1e-10",
+                        comment="two-parameter continuation (A, Omega) of the pitchfork BP "
+                        f"({label}) of slip_W1, Omega in [0.2, 5]",
+                        **kw,
+                    ),
+                )
             )
-        )
     for g, Omega in (("hom_W1", 1.0), ("hom_W2", 2.0)):
         kw = dict(Omega=Omega, slip=False)
         out += [

@@ -2,11 +2,13 @@
 Python test reads without AUTO (standard library only):
 
 * parsed/<run>.csv: one row per computed point of the run's b-file: run, BR, PT,
-  TY (type name), LAB, stable (AUTO's sign of PT: all multipliers but the trivial
-  one inside the unit circle), then the b-file's columns by AUTO's names (A, L2-NORM,
-  T, mean_u_x, mean_omega, max_u_x, min_u_x, mu1_re, mu1_im, ..., mu4_re, mu4_im for
-  the one-parameter runs; A, L2-NORM, MAX u_x, MAX omega, Omega, T, mean_u_x,
-  mean_omega for the two-parameter runs). Values as AUTO printed them (11 digits).
+  TY (type name), TY_code (AUTO's number), LAB, stable (AUTO's sign of PT: all
+  multipliers but the trivial one inside the unit circle), uncorrected_start (the
+  first point of a run started from a data file: AUTO's uncorrected input), then
+  the b-file's columns by AUTO's names: A, L2-NORM, T, mean_u_x, mean_omega,
+  max_u_x, min_u_x, mu1_re, mu1_im, ..., mu4_re, mu4_im for the one-parameter runs;
+  A, L2-NORM, MAX u_x, MAX omega, Omega, T, mean_u_x, mean_omega for the
+  two-parameter runs. Values as AUTO printed them (11 digits).
 * parsed/special_points.json: every BP/LP/PD/TR (and the UZ/EP labels) of every run
   with the values of its b-file row and its multipliers, both from the b-file (PVLS,
   11 digits) and from the d-file (AUTO's diagnostic print, 6 digits).
@@ -59,6 +61,7 @@ def _float(s: str) -> float:
 
 def read_b(run: str):
     names, rows = None, []
+    from_data = "dat=" in (HERE / f"c.{run}").read_text()
     with _open(RAW / f"b.{run}") as f:
         for line in f:
             tok = line.split()
@@ -84,6 +87,9 @@ def read_b(run: str):
                     "TY_code": ty,
                     "LAB": lab,
                     "stable": pt < 0,
+                    # a run started from a data file (IRS=0) writes the data as its
+                    # first point, not corrected by AUTO: skip it in comparisons
+                    "uncorrected_start": abs(pt) == 1 and from_data,
                     **dict(zip(names, vals, strict=True)),
                 }
             )
@@ -115,7 +121,7 @@ def main():
             continue
         names, rows = read_b(run)
         dmult = read_d_multipliers(run)
-        cols = ["run", "BR", "PT", "TY", "TY_code", "LAB", "stable", *names]
+        cols = ["run", "BR", "PT", "TY", "TY_code", "LAB", "stable", "uncorrected_start", *names]
         with open(OUT / f"{run}.csv", "w", newline="") as f:
             w = csv.DictWriter(f, fieldnames=cols)
             w.writeheader()
