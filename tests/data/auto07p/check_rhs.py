@@ -126,7 +126,12 @@ def main() -> int:
     else:
         worst["fortran"] = float("nan")
     for k, e in worst.items():
-        print(f"{k:33s} max relative difference to swimopt's forced model: {e:.2e}")
+        what = (
+            "max relative difference to central differences"
+            if k.endswith("differences")
+            else "max relative difference to swimopt's forced model"
+        )
+        print(f"{k:33s} {what}: {e:.2e}")
     tol = {"fortran_jacobians_vs_differences": 1e-7}  # central differences, h = 1e-6
     ok = all(e <= tol.get(k, 1e-12) for k, e in worst.items() if e == e)
     print("OK" if ok else "MISMATCH")

@@ -9,8 +9,9 @@ regular through the pitchfork, where full-period shooting's Newton matrix M - I 
 singular. brentq finds where the leading real multiplier crosses +1 as A varies, and
 the multipliers there are recomputed from a full-period shooting monodromy.
 
-    python crosscheck_scipy.py [--all]   (prints JSON; --all: all four pitchforks;
-                                          default: the first, Omega = 1, A > 0)
+    python crosscheck_scipy.py [--all] [--branch]   (prints JSON; --all: all four
+        pitchforks, default: the first, Omega = 1, A > 0; --branch: also the multipliers
+        and mean u_x at the UZ points of the Omega = 1 and 2 branches, full-period shooting)
 Compares with parsed/reference_points.json when it exists.
 """
 
@@ -59,9 +60,76 @@ def crossing(Omega, bracket, A_guess, A_y=0.03, B_y=0.03):
     return A_c, mu, mu_full, lam, v
 
 
+#: the branches whose UZ points --branch compares: run, Omega, A_y (= B_y)
+BRANCHES = [
+    ("slip_W1_sym", 1.0, 0.03),
+    ("slip_W2_sym", 2.0, 0.03),
+    ("slip_W1_up", 1.0, 0.03),
+    ("slip_W1_down", 1.0, 0.03),
+    ("slip_W2_up", 2.0, 0.03),
+    ("slip_W2_down", 2.0, 0.03),
+    ("hom_W1_up", 1.0, 0.0),
+    ("hom_W1_down", 1.0, 0.0),
+]
+
+
+def branch_check():
+    """AUTO's multipliers and mean u_x at the UZ labels against half-period shooting
+    on the symmetric orbit."""
+    import csv
+
+    out = []
+    for run, Omega, a in BRANCHES:
+        path = HERE / "parsed" / f"{run}.csv"
+        if not path.exists():
+            continue
+        for row in csv.DictReader(open(path)):
+            if row["TY"] != "UZ":
+                continue
+            A = float(row["A"])
+            P = dict(sleigh_ode.FIG2, A=A, Omega=Omega, A_y=a, B_y=a)
+            # the symmetric orbit (every branch listed is one), also where it is unstable
+            v, _, _ = shooting.periodic_orbit(P, (0.0, 0.0), transient_periods=60)
+            v, _, mu, _ = shooting.symmetric_orbit(P, v)
+            _, _, sol = shooting.flow(v, P, dense=True)
+            T = 2 * np.pi / Omega
+            t = np.linspace(0.0, T, 2001)
+            mean_u_x = float(np.trapezoid(sol.sol(t)[0], t) / T)
+            mean_omega = float(np.trapezoid(sol.sol(t)[1], t) / T)
+            auto_mu = sorted(
+                (complex(float(row[f"mu{i}_re"]), float(row[f"mu{i}_im"])) for i in (2, 3, 4)),
+                key=abs,
+                reverse=True,
+            )
+            osc = np.exp(-4 * np.pi / Omega)
+            sleigh_auto = [z for z in auto_mu if abs(z - osc) > 1e-9 * max(1.0, osc)]
+            if len(sleigh_auto) != 2:  # the oscillator's is the smallest otherwise
+                sleigh_auto = auto_mu[:2]
+            diff = max(
+                abs(x - y)
+                for x, y in zip(sorted(sleigh_auto, key=abs), sorted(mu, key=abs), strict=True)
+            )
+            out.append(
+                {
+                    "run": run,
+                    "A": A,
+                    "Omega": Omega,
+                    "A_y": a,
+                    "auto_sleigh_multipliers": [[z.real, z.imag] for z in sleigh_auto],
+                    "scipy_multipliers": [[float(z.real), float(z.imag)] for z in mu],
+                    "max_abs_multiplier_difference": float(diff),
+                    "auto_mean_u_x": float(row["mean_u_x"]),
+                    "scipy_mean_u_x": mean_u_x,
+                    "scipy_mean_omega": mean_omega,
+                }
+            )
+    return out
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--all", action="store_true")
+    ap.add_argument("--branch", action="store_true")
     a = ap.parse_args()
     ref_file = HERE / "parsed" / "reference_points.json"
     ref = {p["key"]: p for p in json.loads(ref_file.read_text())} if ref_file.exists() else {}
@@ -100,6 +168,7 @@ def main():
                 "integrator": "DOP853 rtol=1e-12 atol=1e-13; half-period symmetric shooting with "
                 "variational equations; brentq xtol=1e-14",
                 "points": out,
+                **({"branch_points": branch_check()} if a.branch else {}),
             },
             indent=1,
         )

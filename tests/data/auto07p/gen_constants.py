@@ -59,6 +59,7 @@ def constants(
     nmx=2000,
     dsmax=0.02,
     eps="1e-8",
+    isp=2,
     comment="",
 ):
     lines = [f"# {name}: {comment}"]
@@ -76,7 +77,7 @@ def constants(
     lines += [
         f"NDIM=4, IPS=2, IRS={irs_s}, ILP=1",
         f"ICP={icp}",
-        f"NTST={ntst}, NCOL=4, IAD=3, ISP=2, ISW={isw}, IPLT=0, NBC=0, NINT=0",
+        f"NTST={ntst}, NCOL=4, IAD=3, ISP={isp}, ISW={isw}, IPLT=0, NBC=0, NINT=0",
         f"NMX={nmx}, NPR=0, MXBF=10, IID=2, ITMX=20, ITNW=100, NWTN=100, JAC=1",
         f"EPSL={eps}, EPSU={eps}, EPSS=1e-8",
         f"DS={DS}, DSMIN=1e-12, DSMAX={dsmax}, IADS=1",
@@ -102,7 +103,25 @@ def runs():
                     f"{g}_up",
                     start=f"{g}_A1",
                     DS=0.01,
+                    eps="1e-10",
                     comment="symmetric orbit, A from 1 up to 5 (the benchmark branch)",
+                    **kw,
+                ),
+            ),
+            (
+                f"{g}_sym",
+                constants(
+                    f"{g}_sym",
+                    start=f"{g}_A1",
+                    DS=-0.01,
+                    eps="1e-10",
+                    isp=1,
+                    rl0=-1.0,
+                    dsmax=0.005,
+                    uzr="{1: [0.5, 0.1, 0.05, 0.02, 0.0, -0.02, -0.05, -0.1, -0.5]}",
+                    comment="symmetric orbit, A from 1 down to -1 through both pitchforks, "
+                    "multipliers without detection (ISP=1) at EPSL=EPSU=1e-10: the branch "
+                    "data for comparing multipliers",
                     **kw,
                 ),
             ),
@@ -310,7 +329,12 @@ def runs():
             (
                 f"{g}_up",
                 constants(
-                    f"{g}_up", start=f"{g}_A1", DS=0.01, comment="no slip, A from 1 up to 5", **kw
+                    f"{g}_up",
+                    start=f"{g}_A1",
+                    DS=0.01,
+                    eps="1e-10",
+                    comment="no slip, A from 1 up to 5",
+                    **kw,
                 ),
             ),
             (
@@ -320,6 +344,7 @@ def runs():
                     start=f"{g}_A1",
                     DS=-0.01,
                     rl0=0.01,
+                    eps="1e-10",
                     comment="no slip, A from 1 down to 0.01 (A = 0 is degenerate: u = 0 with "
                     "a multiplier exactly 1)",
                     **kw,
