@@ -238,7 +238,8 @@ def _replace_path(obj: Any, parts: list[str], value: Any, given: str) -> Any:
             drop = "alpha" if name == "I" else "I"
         else:
             drop = "alpha" if given == "I" else "I"
-        return dataclasses.replace(obj, **{name: new, drop: None})
+        changes: dict[str, Any] = {name: new, drop: None}
+        return dataclasses.replace(obj, **changes)
     # is_dataclass narrows obj to instance-or-class; here it is an instance
     return dataclasses.replace(obj, **{name: new})  # type: ignore[type-var]
 
@@ -607,9 +608,9 @@ class SweepResult:
         fig, ax = (ax.figure, ax) if ax is not None else plt.subplots(figsize=(5, 4))
         da = ds[variable]
         if da.ndim == 2:
-            da.plot(ax=ax)  # type: ignore[call-arg]  # xarray's typing of the plot accessor
+            da.plot(ax=ax)
         else:
-            da.plot(ax=ax, marker="o")  # type: ignore[call-arg]  # (as above)
+            da.plot(ax=ax, marker="o")
         ax.set_title(f"{self.spec.name}: {variable}")
         return fig
 

@@ -240,7 +240,9 @@ def transcribe(S: Structure) -> Transcription:
                 add(tau / P_["tau_max"], -1.0, 1.0)
             if S.rotor_bound:
                 add((Z[3] - Z[1]) / P_["rotor_speed_max"], -1.0, 1.0)
-        end = sum(mesh.D[r] * Pts[r] for r in range(S.d + 1))
+        end = mesh.D[0] * Pts[0]
+        for r in range(1, S.d + 1):
+            end = end + mesh.D[r] * Pts[r]
         if k < S.N - 1:
             add(w[Xi[k + 1].tolist()] - end, 0.0, 0.0)
         else:
