@@ -24,6 +24,7 @@ from .controllers import HeadingSchedule, IntegralHeading, OpenLoop
 from .controllers.comparison import turn_metrics, waypoint_schedule
 from .controllers.design import IntegralGainDesign, TurnDesign, design_turn, integral_gain
 from .controllers.mpc import MPCController, MPCStats, MPCWeights
+from .controllers.realtime import RealTimeMPC, RTIStats
 from .controllers.robustness import RobustnessResult, draw_sleighs, turn_robustness
 from .controllers.saturation import TorqueLimit
 from .errors import (
@@ -157,6 +158,8 @@ __all__ = [
     "PeriodicOrbit",
     "PlantState",
     "ProblemFileError",
+    "RTIStats",
+    "RealTimeMPC",
     "RobustnessResult",
     "SimulationError",
     "SleighModel",

@@ -1,0 +1,612 @@
+"""Real-time iteration (RTI) MPC: one Gauss-Newton SQP iteration per sample.
+
+The same optimal control problem as :class:`~swimopt.controllers.mpc.MPCController`
+(the period-averaged heading and mean-speed errors, the torque's deviation from the
+feedforward, the hard torque bound, the soft rotor-speed limit, the same weights and
+horizon), solved the way acados does on an embedded target (Diehl's real-time iteration):
+
+* **Preparation** (before the measurement arrives): the previous plan is shifted by one
+  sample (the new last move repeats the one a period earlier), the next state is
+  predicted from the last measurement and the applied torque, and the cost residuals are
+  linearized around the rollout of the shifted plan from the predicted state. The
+  dynamics are eliminated (condensing): the QP is posed in the ``n`` torque moves only
+  (plus ``n`` rotor slacks with a rotor), its Hessian ``2 J_U' J_U`` (Gauss-Newton),
+  gradient and the sensitivity ``2 J_U' J_s`` of the gradient to the initial state are
+  formed here.
+* **Feedback** (once the state ``s`` is measured): the gradient is corrected by
+  ``2 J_U' J_s (s - s_pred)`` and one small dense box-constrained QP is solved; the first
+  move is applied at once. That is the latency the robot sees.
+
+Why condensing, and why ``qrqp``
+--------------------------------
+The period-window averages of the cost couple the nodes ``k-N .. k``; written stage-wise
+(the window's ``N`` past headings and positions carried as delay/filter states) the
+uncondensed QP is block-banded with ``5 + 3N`` states per stage (29 for N = 8), ~470
+variables over the Fig. 3 horizon of 16 moves. The condensed QP has 16. Measured on this
+machine (Fig. 3 turn, 191 feedback steps; see ``benchmarks/bench_realtime_mpc.py``): the
+dense 16-variable QP solves in well under 0.1 ms with ``qrqp`` or ``daqp``, and the
+banded uncondensed one costs several times that with the sparse solvers of the wheel
+(``osqp`` is also only approximate, ``hpipm`` is not bundled, ``fatrop`` is an NLP
+method, not a QP); the condensing itself happens in the preparation phase, off the
+critical path. ``qrqp`` is the default because it is exact (active set), reports failure,
+and code-generates to self-contained C (:func:`swimopt.controllers.export.export_controller`);
+``daqp`` is selectable and about as fast in Python.
+
+With the Gauss-Newton Hessian and no active bounds the feedback law is the
+time-varying LQR of the linearization (tested against a Riccati recursion on the
+stage-wise delay-state system).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from functools import lru_cache
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from .._symbolic import SLEIGH, ParameterLayout
+from .._validation import check_int, check_positive, check_real
+from ..errors import ConvergenceError, InvalidParameterError
+from ..sleigh.model import parameter_vector
+from ..sleigh.params import CosineTorque, SleighParams, Slip, require, resolve_slip
+from ..torque import PlantState, TorqueCommand
+from .heading import HeadingSchedule
+from .mpc import SAFETY_BOUND, MPCWeights, _rk4
+
+__all__ = ["QP_SOLVERS", "RTIStats", "RealTimeMPC"]
+
+#: QP solvers of the CasADi wheel accepted for the condensed QP (exact active-set ones
+#: first; osqp and proxqp are iterative and only approximate)
+QP_SOLVERS = ("qrqp", "daqp", "osqp", "proxqp")
+_QP_OPTIONS: dict[str, dict[str, Any]] = {
+    "qrqp": {"print_iter": False, "print_header": False, "print_info": False},
+    "daqp": {},
+    "osqp": {"osqp": {"verbose": False, "eps_abs": 1e-9, "eps_rel": 1e-9, "polish": True}},
+    "proxqp": {"proxqp": {"eps_abs": 1e-9}},
+}
+
+#: the constant inputs of the preparation: the sleigh (:data:`SLEIGH`), the target speed,
+#: the inverse squared weight scales, the feedforward amplitude, the torque bound and the
+#: rotor's inertia, speed limit and slack penalty (unused without a rotor)
+_SCALARS = ("v_ref", "wth", "wv", "wu", "A_ff", "tau_bound", "Ir", "rmax", "ws")
+CONSTANTS = ParameterLayout((("model", SLEIGH.size), *((name, 1) for name in _SCALARS)))
+
+
+@dataclass(frozen=True)
+class _RTIFunctions:
+    """The CasADi Functions of one structure (shared by all controllers of it).
+
+    ``prepare(t0, s, U, hist, ref, cst) -> (qp, J)``: the flat QP data and the cost at the
+    linearization point; ``feedback(qp, ds) -> z``: the QP's solution (raises / returns
+    nonzero in C when the QP fails); ``guess(t0, cst) -> U``: the clipped feedforward.
+    """
+
+    prepare: ca.Function
+    feedback: ca.Function
+    guess: ca.Function
+    n_z: int
+
+
+def _feedforward_sx(t0, q, n: int, h):
+    """:func:`~swimopt.controllers.mpc.feedforward_torque` on CasADi symbols."""
+    half = 0.5 * SLEIGH.unpack(q.model).Omega * h
+    Om = SLEIGH.unpack(q.model).Omega
+    k = np.arange(n) + 0.5
+    return q.A_ff * half / ca.sin(half) * ca.cos(Om * (t0 + ca.DM(k) * h))
+
+
+def _residuals(t0, s, U, hist, ref, q, n_per: int, n: int, F: ca.Function):
+    """The cost residuals ``r`` (``J = r'r``, the cost of :func:`mpc_objective`) and the
+    rotor speeds of nodes ``0 .. n-1`` (empty without a rotor) of the rollout of ``U``."""
+    N = n_per
+    Om = SLEIGH.unpack(q.model).Omega
+    h = 2 * ca.pi / Om / N
+    X = [s]
+    for k in range(n):
+        X.append(F(t0 + k * h, X[-1], U[k], q.model))
+    theta = [hist[i] for i in range(N)] + [x[4] for x in X]
+    px = [hist[N + i] for i in range(N)] + [x[2] for x in X]
+    py = [hist[2 * N + i] for i in range(N)] + [x[3] for x in X]
+    T = N * h
+    res = []
+    for k in range(1, n + 1):
+        j = k + N
+        window = theta[j - N : j + 1]
+        th_bar = (sum(window[1:-1]) + 0.5 * (window[0] + window[-1])) / N
+        v_bar = ((px[j] - px[j - N]) ** 2 + (py[j] - py[j - N]) ** 2 + 1e-12) ** 0.5 / T
+        res.append(ca.sqrt(q.wth / N) * (th_bar - ref[k - 1]))
+        res.append(ca.sqrt(q.wv / N) * (v_bar - q.v_ref))
+    r = ca.vertcat(*res, ca.sqrt(q.wu / N) * (U - _feedforward_sx(t0, q, n, h)))
+    # nodes 1 .. n-1: node 0 is the measurement, its slack is decoupled from the moves
+    # (and its constraint rows, with no move in them, are degenerate for the QP)
+    rotor = ca.vertcat(*(x[5] / q.Ir - x[1] for x in X[1:n])) if s.shape[0] == 6 else None
+    return r, rotor
+
+
+@lru_cache(maxsize=8)
+def _build(n_per: int, n: int, substeps: int, rotor: bool, qp_solver: str) -> _RTIFunctions:
+    nx = 6 if rotor else 5
+    F = _rk4(n_per, substeps, rotor)
+    t0, s, U = ca.SX.sym("t0"), ca.SX.sym("s", nx), ca.SX.sym("U", n)
+    hist, ref = ca.SX.sym("hist", 3 * n_per), ca.SX.sym("ref", n)
+    cst = CONSTANTS.symbol("cst")
+    q = CONSTANTS.unpack(cst)
+    r, rr = _residuals(t0, s, U, hist, ref, q, n_per, n, F)
+    Ju, Js = ca.jacobian(r, U), ca.jacobian(r, s)
+    # Gauss-Newton: H = 2 J_U'J_U, g = 2 J_U' r, and the gradient's sensitivity to s
+    H, g, Fm = 2 * Ju.T @ Ju, 2 * Ju.T @ r, 2 * Ju.T @ Js
+    lbz, ubz = -q.tau_bound - U, q.tau_bound - U
+    if rotor:
+        # slacks sigma >= 0 with the penalty ws (sigma + sigma^2) / N, as in the NLP:
+        # |r0 + Jr_U du + Jr_s ds| - sigma <= rmax at nodes 1 .. n-1
+        m = n - 1
+        eye = ca.DM.eye(m)
+        H = ca.diagcat(H, 2 * q.ws / n_per * eye)
+        g = ca.vertcat(g, q.ws / n_per * ca.DM.ones(m))
+        Fm = ca.vertcat(Fm, ca.DM.zeros(m, nx))
+        lbz = ca.vertcat(lbz, ca.DM.zeros(m))
+        ubz = ca.vertcat(ubz, ca.inf * ca.DM.ones(m))
+        Jru, Jrs = ca.jacobian(rr, U), ca.jacobian(rr, s)
+        A = ca.vertcat(ca.horzcat(Jru, -eye), ca.horzcat(-Jru, -eye))
+        ubA0 = ca.vertcat(q.rmax - rr, q.rmax + rr)
+        GA = ca.vertcat(-Jrs, Jrs)
+    else:
+        A, ubA0, GA = ca.SX(0, n), ca.SX(0, 1), ca.SX(0, nx)
+    n_z, n_a = H.shape[0], A.shape[0]
+    pieces = [ca.densify(ca.vec(x)) for x in (H, g, Fm, lbz, ubz, A, ubA0, GA)]
+    prepare = ca.Function(
+        "rti_prepare",
+        [t0, s, U, hist, ref, cst],
+        [ca.vertcat(*pieces), ca.sumsqr(r)],
+        ["t0", "s", "U", "hist", "ref", "cst"],
+        ["qp", "J"],
+    )
+    sizes = [n_z * n_z, n_z, n_z * nx, n_z, n_z, n_a * n_z, n_a, n_a * nx]
+    qp_in, ds = ca.MX.sym("qp", sum(sizes)), ca.MX.sym("ds", nx)
+    parts, i = [], 0
+    for size in sizes:
+        parts.append(qp_in[i : i + size])
+        i += size
+    Hm = ca.reshape(parts[0], n_z, n_z)
+    gm = parts[1] + ca.reshape(parts[2], n_z, nx) @ ds
+    Am = ca.reshape(parts[5], n_a, n_z)
+    ubA = parts[6] + ca.reshape(parts[7], n_a, nx) @ ds
+    qp = ca.conic(
+        "rti_qp",
+        qp_solver,
+        {"h": ca.Sparsity.dense(n_z, n_z), "a": ca.Sparsity.dense(n_a, n_z)},
+        {"error_on_fail": True, **_QP_OPTIONS[qp_solver]},
+    )
+    sol = qp(h=Hm, g=gm, a=Am, lba=-ca.inf, uba=ubA, lbx=parts[3], ubx=parts[4])
+    feedback = ca.Function("rti_feedback", [qp_in, ds], [sol["x"]], ["qp", "ds"], ["z"])
+    h = 2 * ca.pi / SLEIGH.unpack(q.model).Omega / n_per
+    uff = _feedforward_sx(t0, q, n, h)
+    guess = ca.Function(
+        "rti_guess",
+        [t0, cst],
+        [ca.fmin(ca.fmax(uff, -q.tau_bound), q.tau_bound)],
+        ["t0", "cst"],
+        ["U"],
+    )
+    return _RTIFunctions(prepare=prepare, feedback=feedback, guess=guess, n_z=n_z)
+
+
+@dataclass(frozen=True)
+class RTIStats:
+    """Per-step statistics of a closed-loop run of a :class:`RealTimeMPC`.
+
+    Attributes
+    ----------
+    t
+        Sample times [time].
+    tau
+        The torque applied from each sample [torque].
+    feedback_time
+        Wall time from the measurement to the torque (the QP solve) [s].
+    preparation_time
+        Wall time of the preparation for the next sample (shift, prediction,
+        linearization, condensing) [s].
+    success
+        Whether each QP was solved (on failure the shifted plan is applied).
+    objective
+        The cost at each step's linearization point.
+    rotor_speed
+        Rotor speed relative to the body at each sample (``nan`` without a rotor)
+        [rad/time].
+    rotor_violation
+        ``max(0, |rotor_speed| - rotor_speed_max)`` at each sample.
+    """
+
+    t: np.ndarray
+    tau: np.ndarray
+    feedback_time: np.ndarray
+    preparation_time: np.ndarray
+    success: np.ndarray
+    objective: np.ndarray
+    rotor_speed: np.ndarray
+    rotor_violation: np.ndarray
+
+    def summary(self) -> dict:
+        fb, pr = self.feedback_time, self.preparation_time
+        if not fb.size:
+            return {"steps": 0}
+        return {
+            "steps": int(fb.size),
+            "feedback_time_median_ms": float(np.median(fb) * 1e3),
+            "feedback_time_p95_ms": float(np.percentile(fb, 95) * 1e3),
+            "feedback_time_max_ms": float(np.max(fb) * 1e3),
+            "preparation_time_median_ms": float(np.median(pr) * 1e3),
+            "failed_qps": int(np.sum(~self.success)),
+            "peak_abs_tau": float(np.max(np.abs(self.tau))),
+            "max_rotor_violation": float(np.max(self.rotor_violation)),
+        }
+
+
+def _check_settings(c: RealTimeMPC, kw: dict) -> None:
+    """Validate and store the settings shared with :class:`MPCController` (same ranges)."""
+    c.A = check_positive("torque.A", c.torque.A)
+    c.Omega = c.torque.Omega
+    c.v_ref = check_positive("v_ref", kw["v_ref"])
+    schedule = kw["schedule"]
+    if not isinstance(schedule, HeadingSchedule):
+        schedule = HeadingSchedule.constant(check_real("schedule", schedule))
+    c.schedule = schedule
+    c.slip = resolve_slip(kw["slip"])
+    c.samples_per_period = check_int("samples_per_period", kw["samples_per_period"], low=4, high=64)
+    c.horizon_periods = check_int("horizon_periods", kw["horizon_periods"], low=2, high=10)
+    c.substeps = check_int("substeps", kw["substeps"], low=1, high=8)
+    tau_max = kw["tau_max"]
+    c.tau_max = None if tau_max is None else check_positive("tau_max", tau_max)
+    if c.tau_max is not None and c.tau_max <= 0.25 * math.pi * c.A:
+        raise InvalidParameterError(
+            "tau_max", tau_max, f"> (pi/4) A = {0.25 * math.pi * c.A:.6g} (see MPCController)"
+        )
+    I_r, r_max = kw["rotor_inertia"], kw["rotor_speed_max"]
+    c.rotor_inertia = None if I_r is None else check_positive("rotor_inertia", I_r)
+    if r_max is not None and c.rotor_inertia is None:
+        raise InvalidParameterError("rotor_speed_max", r_max, "None unless rotor_inertia is given")
+    c.rotor_speed_max = None if r_max is None else check_positive("rotor_speed_max", r_max)
+    weights = MPCWeights() if kw["weights"] is None else kw["weights"]
+    require("weights", weights, MPCWeights)
+    c.weights = weights
+    if not isinstance(kw["preview"], bool):
+        raise InvalidParameterError("preview", kw["preview"], "True or False")
+    c.preview = kw["preview"]
+    qp_solver = kw["qp_solver"]
+    if qp_solver is None:
+        qp_solver = "daqp" if c.rotor_inertia is not None else "qrqp"
+    if qp_solver not in QP_SOLVERS:
+        raise InvalidParameterError("qp_solver", qp_solver, f"one of {QP_SOLVERS} or None")
+    if qp_solver == "qrqp" and c.rotor_inertia is not None:
+        # measured: qrqp stops with qp_failed on the slack rows of the rotor QP at once
+        raise InvalidParameterError("qp_solver", qp_solver, "not 'qrqp' with a rotor (use daqp)")
+    c.qp_solver = qp_solver
+    c.max_failures = check_int("max_failures", kw["max_failures"], low=0)
+    c.initial_iterations = check_int(
+        "initial_iterations", kw["initial_iterations"], low=1, high=200
+    )
+    c.preparation_iterations = check_int(
+        "preparation_iterations", kw["preparation_iterations"], low=1, high=50
+    )
+
+
+class RealTimeMPC:
+    """Real-time iteration MPC of the mean heading and mean speed (see the module docstring).
+
+    Implements the controller interface of :mod:`swimopt.torque`; the keywords shared
+    with :class:`~swimopt.controllers.mpc.MPCController` mean the same (same defaults,
+    ranges, weights, torque and rotor limits), so the two solve the same problem.
+
+    Parameters
+    ----------
+    params, torque, v_ref, schedule, slip, tau_max, samples_per_period, horizon_periods,
+    substeps, rotor_inertia, rotor_speed_max, weights, preview, max_failures
+        As for :class:`~swimopt.controllers.mpc.MPCController`.
+    qp_solver
+        The QP solver of the condensed QP, one of :data:`QP_SOLVERS`; ``None``: ``"qrqp"``
+        (exact, code-generates to self-contained C), or ``"daqp"`` with a rotor (qrqp
+        fails on the rotor QP's slack rows; daqp's generated C needs the daqp library,
+        so :func:`~swimopt.controllers.export.export_controller` takes no rotor).
+    initial_iterations
+        SQP iterations (with a line search) at the first sample: there is no previous
+        plan to warm-start from (a robot does these before it starts); in [1, 200], they
+        stop early once the step is below 1e-10.
+    preparation_iterations
+        SQP iterations of the preparation phase at the predicted state, in [1, 50]: 1 is
+        the pure real-time iteration (one linearization per sample); more (with a line
+        search) converge the plan for the predicted state before the measurement arrives
+        (an advanced-step controller), so the feedback is the tangential predictor of the
+        converged NMPC. The feedback phase is one QP either way.
+
+    Examples
+    --------
+    >>> lc = amplitude_for_speed(params, 0.2, Omega=1.0)                  # doctest: +SKIP
+    >>> rti = RealTimeMPC(params, lc.torque, v_ref=0.2, tau_max=1.1 * lc.torque.A)  # doctest: +SKIP
+    >>> traj = simulate(params, rti, 150.0)                               # doctest: +SKIP
+    >>> rti.stats.summary()["feedback_time_median_ms"]                    # doctest: +SKIP
+    """
+
+    # the settings, validated and set by _check_settings
+    A: float
+    Omega: float
+    v_ref: float
+    schedule: HeadingSchedule
+    slip: Slip
+    samples_per_period: int
+    horizon_periods: int
+    substeps: int
+    tau_max: float | None
+    rotor_inertia: float | None
+    rotor_speed_max: float | None
+    weights: MPCWeights
+    preview: bool
+    qp_solver: str
+    max_failures: int
+    initial_iterations: int
+    preparation_iterations: int
+
+    def __init__(
+        self,
+        params: SleighParams,
+        torque: CosineTorque,
+        *,
+        v_ref: float,
+        schedule: HeadingSchedule | float = 0.0,
+        slip: Slip | None = None,
+        tau_max: float | None = None,
+        samples_per_period: int = 8,
+        horizon_periods: int = 2,
+        substeps: int = 2,
+        rotor_inertia: float | None = None,
+        rotor_speed_max: float | None = None,
+        weights: MPCWeights | None = None,
+        preview: bool = True,
+        qp_solver: str | None = None,
+        max_failures: int = 8,
+        initial_iterations: int = 30,
+        preparation_iterations: int = 1,
+    ) -> None:
+        require("params", params, SleighParams)
+        require("torque", torque, CosineTorque)
+        self.params, self.torque = params, torque
+        _check_settings(self, dict(locals()))
+        self.period = 2 * math.pi / self.Omega
+        self.sample_time = self.period / self.samples_per_period
+        self._n = self.horizon_periods * self.samples_per_period
+        self._rotor = self.rotor_inertia is not None
+        self._fn = _build(
+            self.samples_per_period, self._n, self.substeps, self._rotor, self.qp_solver
+        )
+        self._F = _rk4(self.samples_per_period, self.substeps, self._rotor)
+        self._tau_bound = self.tau_max if self.tau_max is not None else SAFETY_BOUND * self.A
+        self.set_model(params)
+        self.reset()
+
+    def set_model(self, params: SleighParams) -> None:
+        """Predict with the sleigh ``params`` from the next preparation on (e.g. an
+        estimator's update); the slip, forcing frequency, weights and limits stay."""
+        require("params", params, SleighParams)
+        self.model_params = params
+        w = self.weights
+        w_speed = w.speed if w.speed is not None else 0.05 * self.v_ref
+        w_torque = w.torque if w.torque is not None else 0.3 * self.A
+        rmax = self.rotor_speed_max if self.rotor_speed_max is not None else 1e9
+        self._cst = CONSTANTS.pack(
+            model=parameter_vector(params, self.slip, self.Omega),
+            v_ref=self.v_ref,
+            wth=w.heading**-2,
+            wv=w_speed**-2,
+            wu=w_torque**-2,
+            A_ff=self.A,
+            tau_bound=self._tau_bound,
+            Ir=self.rotor_inertia if self._rotor else 1.0,
+            rmax=rmax,
+            ws=w.rotor_slack,
+        )
+
+    # ------------------------------------------------------------------ interface
+    def reset(self) -> None:
+        # None until the first sample; Any: CasADi's stubs take no Optional
+        self._hist: Any = None  # theta, x, y of the last N samples
+        self._U: Any = None  # the plan the prepared QP linearizes around
+        self._s_pred: Any = None
+        self._qp: Any = None  # the flat QP data (a DM)
+        self._J = math.nan
+        self._t_prep = math.nan
+        self._h_rotor: float | None = None
+        self._last_t: float | None = None
+        self._last_u = 0.0
+        self._failures = 0
+        self._log: dict[str, list] = {k: [] for k in RTIStats.__dataclass_fields__}
+        self.last_plan: dict[str, np.ndarray] | None = None
+
+    def command(self, state: PlantState) -> TorqueCommand:
+        t0 = float(state.t)
+        s = self._measured(state)
+        if self._hist is None:
+            N = self.samples_per_period
+            self._hist = np.repeat([state.theta, state.x, state.y], N)  # at rest before t=0
+        if self._U is None:
+            U0 = np.asarray(self._fn.guess(t0, self._cst)).ravel()
+            self._sqp(t0, s, U0, self.initial_iterations)
+        elif not abs(t0 - self._t_prep) <= 1e-9 * max(1.0, abs(t0)):
+            # off the predicted sampling instant: prepare now from the measurement
+            self._prepare(t0, s, self._U)
+        u, ok, feedback_time, U_new = self._feedback(t0, s)
+        self._record(t0, s, u, feedback_time, ok)
+        self._last_t, self._last_u = t0, u
+        self.last_plan = {"t": t0 + self.sample_time * np.arange(self._n), "u": U_new}
+        # preparation for the next sample, before its measurement arrives
+        wall = time.perf_counter()
+        N, n = self.samples_per_period, self._n
+        hist = self._hist.reshape(3, N)
+        self._hist = np.column_stack([hist[:, 1:], [state.theta, state.x, state.y]]).ravel()
+        # shift; the new last move repeats the one a period before (near-periodic plan)
+        U_next = np.append(U_new[1:], U_new[n - N])
+        s_pred = np.asarray(self._F(t0, s, u, self._cst[: SLEIGH.size])).ravel()
+        if self.preparation_iterations > 1:
+            self._sqp(t0 + self.sample_time, s_pred, U_next, self.preparation_iterations)
+        else:
+            self._prepare(t0 + self.sample_time, s_pred, U_next)
+        self._log["preparation_time"].append(time.perf_counter() - wall)
+        return TorqueCommand(0.0, self.Omega, u)
+
+    def feedback_gain(self) -> np.ndarray:
+        """The gain ``d tau / d s`` of the prepared feedback when no bound is active:
+        the first row of ``-H^-1 F`` of the condensed QP, ``(nx,)`` [torque per state
+        unit]. Before the first :meth:`command` there is no prepared QP."""
+        if self._qp is None:
+            raise InvalidParameterError("state", "unprepared", "a controller that has run")
+        H, _, Fm = self._qp_matrices()
+        n_u = self._n
+        K = -np.linalg.solve(H, Fm)
+        return K[0] if n_u else K
+
+    # ------------------------------------------------------------------ parts
+    def _measured(self, state: PlantState) -> np.ndarray:
+        s = np.array([state.u_x, state.omega, state.x, state.y, state.theta])
+        if not self._rotor:
+            return s
+        if self._h_rotor is None:
+            self._h_rotor = self.rotor_inertia * state.omega  # type: ignore[operator]  # _rotor => set
+        elif self._last_t is not None:
+            # dh/dt = -tau with the held torque: exact dead reckoning
+            self._h_rotor -= self._last_u * (float(state.t) - self._last_t)
+        return np.append(s, self._h_rotor)
+
+    def _sqp(self, t0: float, s: np.ndarray, U: np.ndarray, iterations: int) -> None:
+        """Gauss-Newton SQP iterations at ``(t0, s)`` from the plan ``U``, with a
+        backtracking line search on the cost (full steps can cycle on the large residuals
+        of a far reference), leaving the QP prepared at the last iterate."""
+        zero = np.zeros(s.size)
+        self._prepare(t0, s, U)
+        for _ in range(iterations):
+            try:
+                du = np.asarray(self._fn.feedback(self._qp, zero)).ravel()[: self._n]
+            except RuntimeError as err:
+                raise ConvergenceError(
+                    f"RTI: the QP failed in the SQP iterations at t={t0:.6g}: {err}",
+                    status="qp_failed",
+                    hint="relax tau_max or the weights",
+                ) from None
+            J0, alpha = self._J, 1.0
+            while alpha > 1e-3:
+                self._prepare(t0, s, U + alpha * du)  # the bounds are convex: feasible
+                if self._J < J0:
+                    break
+                alpha *= 0.5
+            if alpha <= 1e-3:
+                self._prepare(t0, s, U)  # no descent: U is (numerically) stationary
+                break
+            U = self._U
+            if alpha * np.max(np.abs(du)) < 1e-10:
+                break
+
+    def _prepare(self, t0: float, s_pred: np.ndarray, U: np.ndarray) -> None:
+        qp, J = self._fn.prepare(t0, s_pred, U, self._hist, self._references(t0), self._cst)
+        self._qp, self._J = qp, float(J)
+        self._t_prep, self._s_pred, self._U = t0, s_pred, U
+
+    def _feedback(self, t0: float, s: np.ndarray):
+        """Solve the prepared QP at the measurement ``s``: ``(u, ok, wall time, plan)``."""
+        assert self._U is not None and self._s_pred is not None
+        ds = s - self._s_pred
+        wall = time.perf_counter()
+        try:
+            z = self._fn.feedback(self._qp, ds)
+            ok = True
+        except RuntimeError:
+            ok = False
+        feedback_time = time.perf_counter() - wall
+        if ok:
+            self._failures = 0
+            U_new = self._U + np.asarray(z).ravel()[: self._n]
+        else:
+            self._failures += 1
+            if self._failures > self.max_failures:
+                raise ConvergenceError(
+                    f"RTI QP failed {self._failures} times in a row at t={t0:.6g}",
+                    status="qp_failed",
+                    hint="relax tau_max or the weights, or lengthen the horizon",
+                )
+            U_new = self._U.copy()  # apply the shifted previous plan
+        # the QP's bound is exact up to rounding; the limit is hard
+        u = min(max(float(U_new[0]), -self._tau_bound), self._tau_bound)
+        return u, ok, feedback_time, U_new
+
+    def _qp_matrices(self):
+        n_z, nx = self._fn.n_z, 6 if self._rotor else 5
+        v = np.asarray(self._qp).ravel()
+        H = v[: n_z * n_z].reshape(n_z, n_z, order="F")
+        g = v[n_z * n_z : n_z * n_z + n_z]
+        Fm = v[n_z * n_z + n_z : n_z * n_z + n_z + n_z * nx].reshape(n_z, nx, order="F")
+        return H, g, Fm
+
+    def _references(self, t0: float) -> np.ndarray:
+        tk = t0 + self.sample_time * np.arange(1, self._n + 1)
+        if self.preview:
+            return np.asarray(self.schedule(tk), dtype=float)
+        return np.full(self._n, float(self.schedule(t0)))
+
+    def _record(self, t0: float, s: np.ndarray, u: float, feedback_time: float, ok: bool):
+        log = self._log
+        log["t"].append(t0)
+        log["tau"].append(u)
+        log["feedback_time"].append(feedback_time)
+        log["success"].append(ok)
+        log["objective"].append(self._J)
+        if self._rotor:
+            r = s[5] / self.rotor_inertia - s[1]
+            lim = self.rotor_speed_max
+            log["rotor_speed"].append(r)
+            log["rotor_violation"].append(0.0 if lim is None else max(0.0, abs(r) - lim))
+        else:
+            log["rotor_speed"].append(math.nan)
+            log["rotor_violation"].append(0.0)
+
+    # ------------------------------------------------------------------ results
+    @property
+    def stats(self) -> RTIStats:
+        """Statistics of the steps since the last :meth:`reset` (``preparation_time``
+        has one entry per step: the preparation that followed it)."""
+        log = self._log
+        return RTIStats(
+            t=np.asarray(log["t"], dtype=float),
+            tau=np.asarray(log["tau"], dtype=float),
+            feedback_time=np.asarray(log["feedback_time"], dtype=float),
+            preparation_time=np.asarray(log["preparation_time"], dtype=float),
+            success=np.asarray(log["success"], dtype=bool),
+            objective=np.asarray(log["objective"], dtype=float),
+            rotor_speed=np.asarray(log["rotor_speed"], dtype=float),
+            rotor_violation=np.asarray(log["rotor_violation"], dtype=float),
+        )
+
+    def settings(self) -> dict:
+        """The controller's settings (JSON-ready)."""
+        return {
+            "method": "rti",
+            "A": self.A,
+            "Omega": self.Omega,
+            "v_ref": self.v_ref,
+            "tau_max": self.tau_max,
+            "samples_per_period": self.samples_per_period,
+            "horizon_periods": self.horizon_periods,
+            "substeps": self.substeps,
+            "rotor_inertia": self.rotor_inertia,
+            "rotor_speed_max": self.rotor_speed_max,
+            "weights": self.weights.to_dict(),
+            "preview": self.preview,
+            "qp_solver": self.qp_solver,
+            "schedule": self.schedule.to_dict(),
+        }
+
+    def __repr__(self) -> str:
+        return (
+            f"RealTimeMPC(A={self.A:.6g}, Omega={self.Omega:.6g}, v_ref={self.v_ref:.6g}, "
+            f"tau_max={self.tau_max}, samples_per_period={self.samples_per_period}, "
+            f"horizon_periods={self.horizon_periods}, qp_solver={self.qp_solver!r})"
+        )

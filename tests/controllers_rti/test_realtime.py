@@ -1,0 +1,225 @@
+"""RealTimeMPC against independent references: the full NMPC solved tightly by IPOPT,
+a numpy evaluation of the cost, a finite-horizon Riccati recursion (the LQR limit) on
+finite-difference linearizations of a numpy sleigh, and the Fig. 3 closed loop of the
+full NMPC."""
+
+import math
+
+import numpy as np
+import pytest
+
+from swimopt._symbolic import pose_rhs, velocity_rhs
+from swimopt.controllers.mpc import MPCController, mpc_objective
+from swimopt.controllers.realtime import RealTimeMPC
+from swimopt.errors import ConvergenceError, InvalidParameterError
+from swimopt.sleigh import simulate
+from swimopt.torque import CosineTorque, PlantState
+
+
+def _kw(fig3, **changes):
+    return {"v_ref": 0.2, "schedule": fig3["schedule"], "slip": fig3["slip"]} | changes
+
+
+def _torque(fig3):
+    return CosineTorque(A=fig3["A"], Omega=1.0)
+
+
+STATE = PlantState(t=55.0, u_x=0.15, omega=0.1, x=3.0, y=0.2, theta=0.05)
+
+
+def test_converged_first_plan_is_the_tightly_solved_nmpc(fig3):
+    # at the first sample the RTI iterates its SQP to convergence: the plan must be the
+    # NMPC's optimum (IPOPT at tol 1e-12), here 5 s before a previewed 90 degree turn
+    kw = _kw(fig3, tau_max=1.1 * fig3["A"])
+    nmpc = MPCController(fig3["params"], _torque(fig3), **kw, solver_options={"ipopt.tol": 1e-12})
+    nmpc.command(STATE)
+    rti = RealTimeMPC(fig3["params"], _torque(fig3), **kw, initial_iterations=100)
+    rti.command(STATE)
+    assert np.max(np.abs(rti.last_plan["u"] - nmpc.last_plan["u"])) < 1e-5
+    ref = MPCController(fig3["params"], _torque(fig3), **kw)
+    assert mpc_objective(ref, STATE, rti.last_plan["u"]) == pytest.approx(
+        nmpc.stats.objective[-1], rel=1e-8
+    )
+
+
+def test_linearization_cost_is_the_numpy_cost(fig3):
+    # the cost the RTI linearizes (J = r'r) against the single-shooting numpy cost
+    kw = _kw(fig3, tau_max=1.1 * fig3["A"])
+    rti = RealTimeMPC(fig3["params"], _torque(fig3), **kw)
+    ref = MPCController(fig3["params"], _torque(fig3), **kw)
+    s = np.array([STATE.u_x, STATE.omega, STATE.x, STATE.y, STATE.theta])
+    rti._hist = np.repeat([STATE.theta, STATE.x, STATE.y], 8)
+    rng = np.random.default_rng(1)
+    for _ in range(3):
+        U = rng.uniform(-1.0, 1.0, 16)
+        rti._prepare(STATE.t, s, U)
+        assert rti._J == pytest.approx(mpc_objective(ref, STATE, U), rel=1e-10)
+
+
+@pytest.fixture(scope="module")
+def fig3_loops(fig3):
+    kw = _kw(fig3, tau_max=1.1 * fig3["A"])
+    rti = RealTimeMPC(fig3["params"], _torque(fig3), **kw)
+    tr = simulate(fig3["params"], rti, 150.0, slip=fig3["slip"])
+    nmpc = MPCController(fig3["params"], _torque(fig3), **kw)
+    tm = simulate(fig3["params"], nmpc, 150.0, slip=fig3["slip"])
+    return rti, tr, tm
+
+
+def test_fig3_closed_loop_equals_the_full_nmpc_off_the_turn(fig3, fig3_loops):
+    rti, tr, tm = fig3_loops
+    pa, pm = tr.period_averages(), tm.period_averages()
+    T, t_turn = fig3["T"], fig3["t_turn"]
+    # off the turn transient (the periods within 2 T before to 3 T after the switch)
+    off = (pa.t_end < t_turn - 2 * T) | (pa.t_start > t_turn + 3 * T)
+    dh = np.degrees(np.abs(pa.mean_heading - pm.mean_heading))[off]
+    dv = np.abs(pa.mean_speed - pm.mean_speed)[off] / 0.2
+    assert np.max(dh) < 0.2
+    assert np.max(dv) < 0.005
+    # both reach the targets: 90 degrees and 0.2 over the last five periods
+    assert np.all(np.abs(np.degrees(pa.mean_heading[-5:]) - 90.0) < 0.05)
+    assert np.all(np.abs(pa.mean_speed[-5:] - 0.2) < 0.001)
+    # the hard torque limit holds and binds
+    tau_max = 1.1 * fig3["A"]
+    assert np.max(np.abs(tr.tau)) <= tau_max
+    assert np.max(np.abs(tr.tau)) > 0.999 * tau_max
+    st = rti.stats
+    assert st.success.all() and st.t.size == 191
+    assert st.summary()["feedback_time_median_ms"] < 2.0  # loose: the benchmark measures
+
+
+def _numpy_step(fig3, t, s, u, h, substeps=2):
+    """RK4 of eqs. (7)-(12) in numpy (the sleigh's own equations, no CasADi)."""
+    p, sl = fig3["params"], fig3["slip"]
+
+    def f(tt, x):
+        u_y = sl.A_y * math.sin(tt) + sl.B_y * math.cos(tt)
+        du_y = sl.A_y * math.cos(tt) - sl.B_y * math.sin(tt)
+        dv = velocity_rhs(x[0], x[1], u, u_y, du_y, p.m, p.b, p.c, p.alpha)
+        return np.array([*dv, *pose_rhs(x[0], x[1], x[4], u_y, p.b)])
+
+    dt = h / substeps
+    for i in range(substeps):
+        ti = t + i * dt
+        k1 = f(ti, s)
+        k2 = f(ti + dt / 2, s + dt / 2 * k1)
+        k3 = f(ti + dt / 2, s + dt / 2 * k2)
+        k4 = f(ti + dt, s + dt * k3)
+        s = s + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    return s
+
+
+def _riccati_gain(fig3, t0, s0, U, hist, N=8):
+    """Finite-horizon LQR gain of the stage-wise problem: the state augmented by the
+    window's delayed heading and position (N each), the Gauss-Newton stage costs of the
+    period averages, finite-difference Jacobians, and the backward Riccati recursion."""
+    n, h, T = U.size, 2 * math.pi / N, 2 * math.pi
+    wth, wv, wu = math.radians(1.0) ** -2, (0.05 * 0.2) ** -2, (0.3 * fig3["A"]) ** -2
+    nz = 5 + 3 * N
+
+    def step(k, z, u):  # z = (s, theta_{k-1..k-N}, x_{k-1..k-N}, y_{k-1..k-N})
+        s = z[:5]
+        d = z[5:].reshape(3, N)
+        new = np.column_stack([[s[4], s[2], s[3]], d[:, :-1]])
+        return np.concatenate([_numpy_step(fig3, t0 + k * h, s, u, h), new.ravel()])
+
+    def resid(z):
+        s, d = z[:5], z[5:].reshape(3, N)
+        th_bar = (d[0, : N - 1].sum() + 0.5 * (d[0, N - 1] + s[4])) / N
+        v_bar = math.hypot(s[2] - d[1, N - 1], s[3] - d[2, N - 1]) / T
+        return np.array([math.sqrt(wth / N) * th_bar, math.sqrt(wv / N) * v_bar])
+
+    def jac(fun, x, eps=1e-6):
+        cols = [(fun(x + eps * e) - fun(x - eps * e)) / (2 * eps) for e in np.eye(x.size)]
+        return np.column_stack(cols)
+
+    hh = np.asarray(hist).reshape(3, N)[:, ::-1]  # newest first
+    z = [np.concatenate([s0, hh.ravel()])]
+    for k in range(n):
+        z.append(step(k, z[-1], U[k]))
+    A = [jac(lambda zz, k=k: step(k, zz, U[k]), z[k]) for k in range(n)]
+    B = [jac(lambda uu, k=k: step(k, z[k], uu[0]), np.array([U[k]])) for k in range(n)]
+    Q = [np.zeros((nz, nz))] + [2 * jac(resid, z[k]).T @ jac(resid, z[k]) for k in range(1, n + 1)]
+    R = 2 * wu / N
+    P = Q[n]
+    for k in range(n - 1, -1, -1):
+        K = -np.linalg.solve(R + B[k].T @ P @ B[k], B[k].T @ P @ A[k])
+        P = Q[k] + A[k].T @ P @ (A[k] + B[k] @ K)
+    return K[0, :5]
+
+
+def test_feedback_gain_is_the_riccati_lqr_gain(fig3):
+    # unlimited torque on a straight: no bound is active, so the feedback is the LQR
+    # law of the linearization (Gauss-Newton Hessian = the LQ stage costs)
+    rti = RealTimeMPC(fig3["params"], _torque(fig3), **_kw(fig3, schedule=0.0))
+    simulate(fig3["params"], rti, 30.0, slip=fig3["slip"])
+    H, g, _ = rti._qp_matrices()
+    du = -np.linalg.solve(H, g)
+    bound = 5 * fig3["A"]
+    assert np.max(np.abs(rti._U + du)) < 0.9 * bound  # the bounds are inactive
+    K_ref = _riccati_gain(fig3, rti._t_prep, rti._s_pred, rti._U, rti._hist)
+    K = rti.feedback_gain()
+    assert np.max(np.abs(K - K_ref)) < 1e-5 * np.max(np.abs(K_ref))
+
+
+def test_rotor_speed_limit_is_respected_and_reported(fig3):
+    I_r = 0.5
+    rti = RealTimeMPC(
+        fig3["params"], _torque(fig3), **_kw(fig3, tau_max=1.1 * fig3["A"]),
+        rotor_inertia=I_r, rotor_speed_max=3.0,
+    )  # fmt: skip
+    traj = simulate(fig3["params"], rti, 90.0, slip=fig3["slip"])
+    st = rti.stats
+    # independent: the rotor's momentum from -int tau dt, from rest relative to the body
+    h = I_r * traj.omega[0] - np.concatenate([[0.0], np.cumsum(traj.tau[:-1] * np.diff(traj.t))])
+    r = h / I_r - traj.omega
+    assert np.max(np.abs(r)) < 3.0 * 1.05
+    assert np.max(st.rotor_violation) < 0.15
+    assert np.all(np.isfinite(st.rotor_speed))
+
+
+def test_failed_qps_apply_the_shifted_plan_then_raise(fig3, monkeypatch):
+    rti = RealTimeMPC(fig3["params"], _torque(fig3), **_kw(fig3), max_failures=2)
+    rti.command(STATE)
+    fn = rti._fn
+
+    class Failing:
+        def __getattr__(self, name):
+            return getattr(fn, name)
+
+        def feedback(self, *args):
+            raise RuntimeError("rti_qp: failed")
+
+    rti._fn = Failing()  # type: ignore[assignment]
+    t = STATE.t
+    for _ in range(2):
+        t += rti.sample_time
+        rti.command(PlantState(t=t, u_x=0.15, omega=0.1, x=3.0, y=0.2, theta=0.05))
+    assert list(rti.stats.success) == [True, False, False]
+    with pytest.raises(ConvergenceError):
+        rti.command(PlantState(t=t + rti.sample_time, u_x=0.15, omega=0.1, x=3, y=0.2, theta=0))
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "name"),
+    [
+        ({"qp_solver": "hpipm"}, "qp_solver"),
+        ({"qp_solver": "qrqp", "rotor_inertia": 0.5}, "qp_solver"),
+        ({"samples_per_period": 3}, "samples_per_period"),
+        ({"horizon_periods": 1}, "horizon_periods"),
+        ({"tau_max": 0.5}, "tau_max"),
+        ({"rotor_speed_max": 1.0}, "rotor_speed_max"),
+        ({"preparation_iterations": 0}, "preparation_iterations"),
+        ({"initial_iterations": 0}, "initial_iterations"),
+        ({"v_ref": -1.0}, "v_ref"),
+    ],
+)
+def test_bad_settings_raise(fig3, kwargs, name):
+    with pytest.raises(InvalidParameterError) as err:
+        RealTimeMPC(fig3["params"], _torque(fig3), **(_kw(fig3) | kwargs))
+    assert err.value.name == name
+
+
+def test_feedback_gain_needs_a_prepared_qp(fig3):
+    with pytest.raises(InvalidParameterError):
+        RealTimeMPC(fig3["params"], _torque(fig3), **_kw(fig3)).feedback_gain()
