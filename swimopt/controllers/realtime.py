@@ -99,15 +99,13 @@ def _feedforward_sx(t0, q, n: int, h):
     return q.A_ff * half / ca.sin(half) * ca.cos(Om * (t0 + ca.DM(k) * h))
 
 
-def _residuals(t0, s, U, hist, ref, q, n_per: int, n: int, F: ca.Function):
+def _node_residuals(t0, X, U, hist, ref, q, n_per: int, n: int):
     """The cost residuals ``r`` (``J = r'r``, the cost of :func:`mpc_objective`) and the
-    rotor speeds of nodes ``0 .. n-1`` (empty without a rotor) of the rollout of ``U``."""
+    rotor speeds of nodes ``1 .. n-1`` (``None`` without a rotor) from the nodes ``X``
+    (a list of ``n + 1`` state columns) and the moves ``U``."""
     N = n_per
     Om = SLEIGH.unpack(q.model).Omega
     h = 2 * ca.pi / Om / N
-    X = [s]
-    for k in range(n):
-        X.append(F(t0 + k * h, X[-1], U[k], q.model))
     theta = [hist[i] for i in range(N)] + [x[4] for x in X]
     px = [hist[N + i] for i in range(N)] + [x[2] for x in X]
     py = [hist[2 * N + i] for i in range(N)] + [x[3] for x in X]
@@ -123,48 +121,40 @@ def _residuals(t0, s, U, hist, ref, q, n_per: int, n: int, F: ca.Function):
     r = ca.vertcat(*res, ca.sqrt(q.wu / N) * (U - _feedforward_sx(t0, q, n, h)))
     # nodes 1 .. n-1: node 0 is the measurement, its slack is decoupled from the moves
     # (and its constraint rows, with no move in them, are degenerate for the QP)
-    rotor = ca.vertcat(*(x[5] / q.Ir - x[1] for x in X[1:n])) if s.shape[0] == 6 else None
+    rotor = ca.vertcat(*(x[5] / q.Ir - x[1] for x in X[1:n])) if X[0].shape[0] == 6 else None
     return r, rotor
 
 
 @lru_cache(maxsize=8)
-def _build(n_per: int, n: int, substeps: int, rotor: bool, qp_solver: str) -> _RTIFunctions:
+def _pieces(n_per: int, n: int, substeps: int, rotor: bool) -> tuple[ca.Function, ca.Function]:
+    """Two small SX Functions the condensing chains (kept apart so that the generated C
+    stays small: the expanded rollout's Jacobians are ~80,000 lines of C, 3 min of cc):
+    ``lin(t, s, u, p) -> (s_next, A, B)`` of one interval, and ``res(t0, Xf, U, hist,
+    ref, cst) -> (r, dr/dXf, dr/dU, rr, drr/dXf)`` of the cost on the stacked nodes."""
     nx = 6 if rotor else 5
     F = _rk4(n_per, substeps, rotor)
-    t0, s, U = ca.SX.sym("t0"), ca.SX.sym("s", nx), ca.SX.sym("U", n)
+    t, s, u, p = ca.SX.sym("t"), ca.SX.sym("s", nx), ca.SX.sym("u"), SLEIGH.symbol()
+    s_next = F(t, s, u, p)
+    lin = ca.Function(
+        "rti_lin", [t, s, u, p], [s_next, ca.jacobian(s_next, s), ca.jacobian(s_next, u)]
+    )
+    t0, Xf, U = ca.SX.sym("t0"), ca.SX.sym("Xf", (n + 1) * nx), ca.SX.sym("U", n)
     hist, ref = ca.SX.sym("hist", 3 * n_per), ca.SX.sym("ref", n)
     cst = CONSTANTS.symbol("cst")
-    q = CONSTANTS.unpack(cst)
-    r, rr = _residuals(t0, s, U, hist, ref, q, n_per, n, F)
-    Ju, Js = ca.jacobian(r, U), ca.jacobian(r, s)
-    # Gauss-Newton: H = 2 J_U'J_U, g = 2 J_U' r, and the gradient's sensitivity to s
-    H, g, Fm = 2 * Ju.T @ Ju, 2 * Ju.T @ r, 2 * Ju.T @ Js
-    lbz, ubz = -q.tau_bound - U, q.tau_bound - U
-    if rotor:
-        # slacks sigma >= 0 with the penalty ws (sigma + sigma^2) / N, as in the NLP:
-        # |r0 + Jr_U du + Jr_s ds| - sigma <= rmax at nodes 1 .. n-1
-        m = n - 1
-        eye = ca.DM.eye(m)
-        H = ca.diagcat(H, 2 * q.ws / n_per * eye)
-        g = ca.vertcat(g, q.ws / n_per * ca.DM.ones(m))
-        Fm = ca.vertcat(Fm, ca.DM.zeros(m, nx))
-        lbz = ca.vertcat(lbz, ca.DM.zeros(m))
-        ubz = ca.vertcat(ubz, ca.inf * ca.DM.ones(m))
-        Jru, Jrs = ca.jacobian(rr, U), ca.jacobian(rr, s)
-        A = ca.vertcat(ca.horzcat(Jru, -eye), ca.horzcat(-Jru, -eye))
-        ubA0 = ca.vertcat(q.rmax - rr, q.rmax + rr)
-        GA = ca.vertcat(-Jrs, Jrs)
-    else:
-        A, ubA0, GA = ca.SX(0, n), ca.SX(0, 1), ca.SX(0, nx)
-    n_z, n_a = H.shape[0], A.shape[0]
-    pieces = [ca.densify(ca.vec(x)) for x in (H, g, Fm, lbz, ubz, A, ubA0, GA)]
-    prepare = ca.Function(
-        "rti_prepare",
-        [t0, s, U, hist, ref, cst],
-        [ca.vertcat(*pieces), ca.sumsqr(r)],
-        ["t0", "s", "U", "hist", "ref", "cst"],
-        ["qp", "J"],
+    X = [Xf[k * nx : (k + 1) * nx] for k in range(n + 1)]
+    r, rr = _node_residuals(t0, X, U, hist, ref, CONSTANTS.unpack(cst), n_per, n)
+    rr = ca.SX(0, 1) if rr is None else rr
+    res = ca.Function(
+        "rti_res",
+        [t0, Xf, U, hist, ref, cst],
+        [r, ca.jacobian(r, Xf), ca.jacobian(r, U), rr, ca.jacobian(rr, Xf)],
     )
+    return lin, res
+
+
+def _feedback_function(n_z: int, n_a: int, nx: int, qp_solver: str) -> ca.Function:
+    """``feedback(qp, ds) -> z``: the prepared QP, its gradient and constraint bounds
+    corrected by the measurement's deviation ``ds``, solved by ``qp_solver``."""
     sizes = [n_z * n_z, n_z, n_z * nx, n_z, n_z, n_a * n_z, n_a, n_a * nx]
     qp_in, ds = ca.MX.sym("qp", sum(sizes)), ca.MX.sym("ds", nx)
     parts, i = [], 0
@@ -182,8 +172,59 @@ def _build(n_per: int, n: int, substeps: int, rotor: bool, qp_solver: str) -> _R
         {"error_on_fail": True, **_QP_OPTIONS[qp_solver]},
     )
     sol = qp(h=Hm, g=gm, a=Am, lba=-ca.inf, uba=ubA, lbx=parts[3], ubx=parts[4])
-    feedback = ca.Function("rti_feedback", [qp_in, ds], [sol["x"]], ["qp", "ds"], ["z"])
+    return ca.Function("rti_feedback", [qp_in, ds], [sol["x"]], ["qp", "ds"], ["z"])
+
+
+@lru_cache(maxsize=8)
+def _build(n_per: int, n: int, substeps: int, rotor: bool, qp_solver: str) -> _RTIFunctions:
+    nx = 6 if rotor else 5
+    lin, resfn = _pieces(n_per, n, substeps, rotor)
+    t0, s, U = ca.MX.sym("t0"), ca.MX.sym("s", nx), ca.MX.sym("U", n)
+    hist, ref = ca.MX.sym("hist", 3 * n_per), ca.MX.sym("ref", n)
+    cst = ca.MX.sym("cst", CONSTANTS.size)
+    q = CONSTANTS.unpack(cst)
     h = 2 * ca.pi / SLEIGH.unpack(q.model).Omega / n_per
+    # condensing: the rollout and its sensitivities to s and U, interval by interval
+    X, Sx, Su = [s], [ca.MX.eye(nx)], [ca.MX(nx, n)]
+    for k in range(n):
+        s_next, Ak, Bk = lin(t0 + k * h, X[k], U[k], q.model)
+        ek = ca.DM.zeros(1, n)
+        ek[k] = 1.0
+        X.append(s_next)
+        Sx.append(Ak @ Sx[k])
+        Su.append(Ak @ Su[k] + Bk @ ek)
+    r, drX, drU, rr, drrX = resfn(t0, ca.vertcat(*X), U, hist, ref, cst)
+    SX_all, SU_all = ca.vertcat(*Sx), ca.vertcat(*Su)
+    Ju, Js = drX @ SU_all + drU, drX @ SX_all
+    # Gauss-Newton: H = 2 J_U'J_U, g = 2 J_U' r, and the gradient's sensitivity to s
+    H, g, Fm = 2 * Ju.T @ Ju, 2 * Ju.T @ r, 2 * Ju.T @ Js
+    lbz, ubz = -q.tau_bound - U, q.tau_bound - U
+    if rotor:
+        # slacks sigma >= 0 with the penalty ws (sigma + sigma^2) / N, as in the NLP:
+        # |r0 + Jr_U du + Jr_s ds| - sigma <= rmax at nodes 1 .. n-1
+        m = n - 1
+        eye = ca.DM.eye(m)
+        H = ca.diagcat(H, 2 * q.ws / n_per * eye)
+        g = ca.vertcat(g, q.ws / n_per * ca.DM.ones(m))
+        Fm = ca.vertcat(Fm, ca.DM.zeros(m, nx))
+        lbz = ca.vertcat(lbz, ca.DM.zeros(m))
+        ubz = ca.vertcat(ubz, ca.inf * ca.DM.ones(m))
+        Jru, Jrs = drrX @ SU_all, drrX @ SX_all
+        A = ca.vertcat(ca.horzcat(Jru, -eye), ca.horzcat(-Jru, -eye))
+        ubA0 = ca.vertcat(q.rmax - rr, q.rmax + rr)
+        GA = ca.vertcat(-Jrs, Jrs)
+    else:
+        A, ubA0, GA = ca.MX(0, n), ca.MX(0, 1), ca.MX(0, nx)
+    n_z, n_a = H.shape[0], A.shape[0]
+    pieces = [ca.densify(ca.vec(x)) for x in (H, g, Fm, lbz, ubz, A, ubA0, GA)]
+    prepare = ca.Function(
+        "rti_prepare",
+        [t0, s, U, hist, ref, cst],
+        [ca.vertcat(*pieces), ca.sumsqr(r)],
+        ["t0", "s", "U", "hist", "ref", "cst"],
+        ["qp", "J"],
+    )
+    feedback = _feedback_function(n_z, n_a, nx, qp_solver)
     uff = _feedforward_sx(t0, q, n, h)
     guess = ca.Function(
         "rti_guess",
