@@ -23,6 +23,7 @@ import importlib
 from .controllers import HeadingSchedule, IntegralHeading, OpenLoop
 from .controllers.comparison import turn_metrics, waypoint_schedule
 from .controllers.design import IntegralGainDesign, TurnDesign, design_turn, integral_gain
+from .controllers.export import ExportedController, build_shared, export_controller
 from .controllers.mpc import MPCController, MPCStats, MPCWeights
 from .controllers.realtime import RealTimeMPC, RTIStats
 from .controllers.robustness import RobustnessResult, draw_sleighs, turn_robustness
@@ -141,6 +142,7 @@ __all__ = [
     "Controller",
     "ConvergenceError",
     "CosineTorque",
+    "ExportedController",
     "FloquetAnalysis",
     "HarmonicLayout",
     "HeadingSchedule",
@@ -176,8 +178,10 @@ __all__ = [
     "amplitude_for_speed",
     "balance_matrix",
     "bifurcation_flags",
+    "build_shared",
     "design_turn",
     "draw_sleighs",
+    "export_controller",
     "floquet_analysis",
     "floquet_multipliers",
     "harmonic_balance",
