@@ -23,6 +23,7 @@ import importlib
 from .controllers import HeadingSchedule, IntegralHeading, OpenLoop
 from .controllers.comparison import turn_metrics, waypoint_schedule
 from .controllers.design import IntegralGainDesign, TurnDesign, design_turn, integral_gain
+from .controllers.estimator import EstimatedMPC, SleighEKF
 from .controllers.export import ExportedController, build_shared, export_controller
 from .controllers.mpc import MPCController, MPCStats, MPCWeights
 from .controllers.realtime import RealTimeMPC, RTIStats
@@ -142,6 +143,7 @@ __all__ = [
     "Controller",
     "ConvergenceError",
     "CosineTorque",
+    "EstimatedMPC",
     "ExportedController",
     "FloquetAnalysis",
     "HarmonicLayout",
@@ -164,6 +166,7 @@ __all__ = [
     "RealTimeMPC",
     "RobustnessResult",
     "SimulationError",
+    "SleighEKF",
     "SleighModel",
     "SleighParams",
     "Slip",

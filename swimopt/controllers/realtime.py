@@ -389,6 +389,7 @@ class RealTimeMPC:
     max_failures: int
     initial_iterations: int
     preparation_iterations: int
+    A_ff: float
 
     def __init__(
         self,
@@ -427,11 +428,19 @@ class RealTimeMPC:
         self.set_model(params)
         self.reset()
 
-    def set_model(self, params: SleighParams) -> None:
+    def set_model(self, params: SleighParams, *, feedforward: float | None = None) -> None:
         """Predict with the sleigh ``params`` from the next preparation on (e.g. an
-        estimator's update); the slip, forcing frequency, weights and limits stay."""
+        estimator's update); the slip, forcing frequency, weights and limits stay.
+
+        ``feedforward``: a new amplitude [torque] > 0 of the feedforward the torque cost
+        is measured from (the speed-tracking amplitude of the new sleigh); ``None``
+        keeps the current one (at first ``torque.A``)."""
         require("params", params, SleighParams)
         self.model_params = params
+        if feedforward is not None:
+            self.A_ff = check_positive("feedforward", feedforward)
+        elif not hasattr(self, "A_ff"):
+            self.A_ff = self.A
         w = self.weights
         w_speed = w.speed if w.speed is not None else 0.05 * self.v_ref
         w_torque = w.torque if w.torque is not None else 0.3 * self.A
@@ -442,7 +451,7 @@ class RealTimeMPC:
             wth=w.heading**-2,
             wv=w_speed**-2,
             wu=w_torque**-2,
-            A_ff=self.A,
+            A_ff=self.A_ff,
             tau_bound=self._tau_bound,
             Ir=self.rotor_inertia if self._rotor else 1.0,
             rmax=rmax,
