@@ -20,6 +20,7 @@ under the user cache folder, keyed by a hash of the sources and the command.
 from __future__ import annotations
 
 import hashlib
+import math
 import os
 import shutil
 import subprocess
@@ -32,7 +33,7 @@ import casadi as ca
 
 from .._symbolic import SLEIGH
 from ..errors import InvalidParameterError, SwimoptError
-from .realtime import RealTimeMPC
+from .realtime import VIOLATION_TOL, RealTimeMPC
 
 __all__ = ["CFLAGS", "ExportedController", "build_shared", "export_controller"]
 
@@ -63,7 +64,12 @@ class ExportedController:
 
 def _literal(x: float) -> str:
     """A C double literal that round-trips exactly."""
-    return repr(float(x)) if x == x and abs(x) != float("inf") else "(1.0/0.0)"
+    x = float(x)
+    if math.isinf(x):
+        return "HUGE_VAL" if x > 0 else "(-HUGE_VAL)"  # <math.h>: a constant expression
+    if math.isnan(x):
+        raise InvalidParameterError("constant", x, "finite or infinite, not nan")
+    return repr(x)
 
 
 def _array(values) -> str:
@@ -115,6 +121,8 @@ def export_controller(mpc: RealTimeMPC, folder: str | os.PathLike) -> ExportedCo
         "NCST": mpc._cst.size,
         "NMODEL": SLEIGH.size,
         "CST": _array(mpc._cst),
+        "CST_FREE": _array(mpc._cst_free),
+        "VIOLATION_TOL": _literal(VIOLATION_TOL),
         "H": _literal(mpc.sample_time),
         "TAU_BOUND": _literal(mpc._tau_bound),
         "INITIAL_ITERATIONS": mpc.initial_iterations,

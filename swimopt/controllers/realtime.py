@@ -17,20 +17,24 @@ horizon), solved the way acados does on an embedded target (Diehl's real-time it
   ``2 J_U' J_s (s - s_pred)`` and one small dense box-constrained QP is solved; the first
   move is applied at once. That is the latency the robot sees.
 
-Why condensing, and why ``qrqp``
---------------------------------
+Why condensing, and why ``daqp`` (``qrqp`` for the C export)
+------------------------------------------------------------
 The period-window averages of the cost couple the nodes ``k-N .. k``; written stage-wise
-(the window's ``N`` past headings and positions carried as delay/filter states) the
-uncondensed QP is block-banded with ``5 + 3N`` states per stage (29 for N = 8), ~470
-variables over the Fig. 3 horizon of 16 moves. The condensed QP has 16. Measured on this
-machine (Fig. 3 turn, 191 feedback steps; see ``benchmarks/bench_realtime_mpc.py``): the
-dense 16-variable QP solves in well under 0.1 ms with ``qrqp`` or ``daqp``, and the
-banded uncondensed one costs several times that with the sparse solvers of the wheel
-(``osqp`` is also only approximate, ``hpipm`` is not bundled, ``fatrop`` is an NLP
-method, not a QP); the condensing itself happens in the preparation phase, off the
-critical path. ``qrqp`` is the default because it is exact (active set), reports failure,
-and code-generates to self-contained C (:func:`swimopt.controllers.export.export_controller`);
-``daqp`` is selectable and about as fast in Python.
+(the window's ``N`` past headings and positions carried as delay/filter states, the
+reference formulation of the Riccati test) the uncondensed QP is block-banded with
+``5 + 3N`` states per stage (29 for N = 8), ~470 variables over the Fig. 3 horizon of
+16 moves, for a Riccati-based solver (hpipm: not in the wheel; fatrop is an NLP method).
+Condensed, it has 16 variables and box bounds only, and the condensing runs in the
+preparation phase, off the critical path. That banded QP was not timed here; the dense
+one was, on a 16-variable box QP through CasADi's ``conic`` from Python (median / p95,
+2 shared cores): daqp 64 / 82 us, qrqp 104 / 143 us, osqp 127 / 154 us (iterative,
+approximate), proxqp 130 / 155 us (2.5e-6 off the optimum), highs 206 us / 4.3 ms.
+``daqp`` (dual active set, exact) is the default. ``qrqp`` is the one whose generated C
+is self-contained (daqp's includes the daqp library), so the C export takes it; but it
+was measured to declare convergence with a primal infeasibility of 0.24 on a QP of the
+trust region below (a bound exactly at its start point), and to stop with ``qp_failed``
+on the rotor QP: the feedback therefore checks every solution against its bounds and
+counts a violation as a failed QP (the shifted plan is applied).
 
 With the Gauss-Newton Hessian and no active bounds the feedback law is the
 time-varying LQR of the linearization (tested against a Riccati recursion on the
@@ -69,10 +73,13 @@ _QP_OPTIONS: dict[str, dict[str, Any]] = {
     "proxqp": {"proxqp": {"eps_abs": 1e-9}},
 }
 
+#: a QP solution off its bounds by more than this counts as a failed QP [torque]
+VIOLATION_TOL = 1e-8
+
 #: the constant inputs of the preparation: the sleigh (:data:`SLEIGH`), the target speed,
 #: the inverse squared weight scales, the feedforward amplitude, the torque bound and the
 #: rotor's inertia, speed limit and slack penalty (unused without a rotor)
-_SCALARS = ("v_ref", "wth", "wv", "wu", "A_ff", "tau_bound", "Ir", "rmax", "ws")
+_SCALARS = ("v_ref", "wth", "wv", "wu", "A_ff", "tau_bound", "du_max", "Ir", "rmax", "ws")
 CONSTANTS = ParameterLayout((("model", SLEIGH.size), *((name, 1) for name in _SCALARS)))
 
 
@@ -172,7 +179,10 @@ def _feedback_function(n_z: int, n_a: int, nx: int, qp_solver: str) -> ca.Functi
         {"error_on_fail": True, **_QP_OPTIONS[qp_solver]},
     )
     sol = qp(h=Hm, g=gm, a=Am, lba=-ca.inf, uba=ubA, lbx=parts[3], ubx=parts[4])
-    return ca.Function("rti_feedback", [qp_in, ds], [sol["x"]], ["qp", "ds"], ["z"])
+    z = sol["x"]
+    # the solution's bound violation: qrqp was measured to report success at 0.24
+    viol = ca.mmax(ca.vertcat(0, parts[3] - z, z - parts[4], Am @ z - ubA))
+    return ca.Function("rti_feedback", [qp_in, ds], [z, viol], ["qp", "ds"], ["z", "viol"])
 
 
 @lru_cache(maxsize=8)
@@ -198,7 +208,9 @@ def _build(n_per: int, n: int, substeps: int, rotor: bool, qp_solver: str) -> _R
     Ju, Js = drX @ SU_all + drU, drX @ SX_all
     # Gauss-Newton: H = 2 J_U'J_U, g = 2 J_U' r, and the gradient's sensitivity to s
     H, g, Fm = 2 * Ju.T @ Ju, 2 * Ju.T @ r, 2 * Ju.T @ Js
-    lbz, ubz = -q.tau_bound - U, q.tau_bound - U
+    # the torque bound, and the trust region |du| <= du_max of the Gauss-Newton step
+    lbz = ca.fmax(-q.tau_bound - U, -q.du_max)
+    ubz = ca.fmin(q.tau_bound - U, q.du_max)
     if rotor:
         # slacks sigma >= 0 with the penalty ws (sigma + sigma^2) / N, as in the NLP:
         # |r0 + Jr_U du + Jr_s ds| - sigma <= rmax at nodes 1 .. n-1
@@ -319,7 +331,7 @@ def _check_settings(c: RealTimeMPC, kw: dict) -> None:
     c.preview = kw["preview"]
     qp_solver = kw["qp_solver"]
     if qp_solver is None:
-        qp_solver = "daqp" if c.rotor_inertia is not None else "qrqp"
+        qp_solver = "daqp"
     if qp_solver not in QP_SOLVERS:
         raise InvalidParameterError("qp_solver", qp_solver, f"one of {QP_SOLVERS} or None")
     if qp_solver == "qrqp" and c.rotor_inertia is not None:
@@ -330,6 +342,8 @@ def _check_settings(c: RealTimeMPC, kw: dict) -> None:
     c.initial_iterations = check_int(
         "initial_iterations", kw["initial_iterations"], low=1, high=200
     )
+    step = kw["step_limit"]
+    c.step_limit = None if step is None else check_positive("step_limit", step)
     c.preparation_iterations = check_int(
         "preparation_iterations", kw["preparation_iterations"], low=1, high=50
     )
@@ -348,14 +362,21 @@ class RealTimeMPC:
     substeps, rotor_inertia, rotor_speed_max, weights, preview, max_failures
         As for :class:`~swimopt.controllers.mpc.MPCController`.
     qp_solver
-        The QP solver of the condensed QP, one of :data:`QP_SOLVERS`; ``None``: ``"qrqp"``
-        (exact, code-generates to self-contained C), or ``"daqp"`` with a rotor (qrqp
-        fails on the rotor QP's slack rows; daqp's generated C needs the daqp library,
-        so :func:`~swimopt.controllers.export.export_controller` takes no rotor).
+        The QP solver of the condensed QP, one of :data:`QP_SOLVERS`; ``None``:
+        ``"daqp"`` (exact, the fastest measured); ``"qrqp"`` for
+        :func:`~swimopt.controllers.export.export_controller` (self-contained C; no
+        rotor: it fails on the rotor QP's slack rows). See the module docstring.
     initial_iterations
         SQP iterations (with a line search) at the first sample: there is no previous
         plan to warm-start from (a robot does these before it starts); in [1, 200], they
         stop early once the step is below 1e-10.
+    step_limit
+        Trust region of each Gauss-Newton step, ``|du_k| <= step_limit * A`` (relative to
+        the feedforward amplitude), > 0, or ``None`` (only the torque bound). Measured:
+        without it (and without ``tau_max``, so only the safety bound ``5 A``) the full
+        steps diverge on 5 of 14 sleighs of the Monte Carlo draw (the heading off by up
+        to 58 deg); 0.5 keeps all on target, and on the Fig. 3 turn it halves the
+        transient gap to the full NMPC (2.7 -> 1.4 deg); 0.25 and 0.1 were worse.
     preparation_iterations
         SQP iterations of the preparation phase at the predicted state, in [1, 50]: 1 is
         the pure real-time iteration (one linearization per sample); more (with a line
@@ -389,6 +410,7 @@ class RealTimeMPC:
     max_failures: int
     initial_iterations: int
     preparation_iterations: int
+    step_limit: float | None
     A_ff: float
 
     def __init__(
@@ -411,6 +433,7 @@ class RealTimeMPC:
         max_failures: int = 8,
         initial_iterations: int = 30,
         preparation_iterations: int = 1,
+        step_limit: float | None = 0.5,
     ) -> None:
         require("params", params, SleighParams)
         require("torque", torque, CosineTorque)
@@ -453,10 +476,15 @@ class RealTimeMPC:
             wu=w_torque**-2,
             A_ff=self.A_ff,
             tau_bound=self._tau_bound,
+            du_max=math.inf if self.step_limit is None else self.step_limit * self.A,
             Ir=self.rotor_inertia if self._rotor else 1.0,
             rmax=rmax,
             ws=w.rotor_slack,
         )
+        # the line-searched SQP iterations (first sample, preparation_iterations > 1)
+        # take no trust region: the line search is their globalization
+        self._cst_free = self._cst.copy()
+        self._cst_free[CONSTANTS.offsets()["du_max"][0]] = math.inf
 
     # ------------------------------------------------------------------ interface
     def reset(self) -> None:
@@ -533,10 +561,14 @@ class RealTimeMPC:
         backtracking line search on the cost (full steps can cycle on the large residuals
         of a far reference), leaving the QP prepared at the last iterate."""
         zero = np.zeros(s.size)
-        self._prepare(t0, s, U)
+        free = self._cst_free
+        self._prepare(t0, s, U, free)
         for _ in range(iterations):
             try:
-                du = np.asarray(self._fn.feedback(self._qp, zero)).ravel()[: self._n]
+                z, viol = self._fn.feedback(self._qp, zero)
+                if float(viol) > VIOLATION_TOL:
+                    raise RuntimeError(f"the solution violates its bounds by {float(viol):.3g}")
+                du = np.asarray(z).ravel()[: self._n]
             except RuntimeError as err:
                 raise ConvergenceError(
                     f"RTI: the QP failed in the SQP iterations at t={t0:.6g}: {err}",
@@ -545,19 +577,20 @@ class RealTimeMPC:
                 ) from None
             J0, alpha = self._J, 1.0
             while alpha > 1e-3:
-                self._prepare(t0, s, U + alpha * du)  # the bounds are convex: feasible
+                self._prepare(t0, s, U + alpha * du, free)  # the bounds are convex
                 if self._J < J0:
                     break
                 alpha *= 0.5
             if alpha <= 1e-3:
-                self._prepare(t0, s, U)  # no descent: U is (numerically) stationary
-                break
+                break  # no descent: U is (numerically) stationary
             U = self._U
             if alpha * np.max(np.abs(du)) < 1e-10:
                 break
+        self._prepare(t0, s, U)  # the online QP (with the trust region) at the last iterate
 
-    def _prepare(self, t0: float, s_pred: np.ndarray, U: np.ndarray) -> None:
-        qp, J = self._fn.prepare(t0, s_pred, U, self._hist, self._references(t0), self._cst)
+    def _prepare(self, t0: float, s_pred: np.ndarray, U: np.ndarray, cst=None) -> None:
+        cst = self._cst if cst is None else cst
+        qp, J = self._fn.prepare(t0, s_pred, U, self._hist, self._references(t0), cst)
         self._qp, self._J = qp, float(J)
         self._t_prep, self._s_pred, self._U = t0, s_pred, U
 
@@ -567,8 +600,8 @@ class RealTimeMPC:
         ds = s - self._s_pred
         wall = time.perf_counter()
         try:
-            z = self._fn.feedback(self._qp, ds)
-            ok = True
+            z, viol = self._fn.feedback(self._qp, ds)
+            ok = float(viol) <= VIOLATION_TOL
         except RuntimeError:
             ok = False
         feedback_time = time.perf_counter() - wall

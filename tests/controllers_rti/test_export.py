@@ -40,8 +40,9 @@ class Recorder:
 def python_loop(fig3):
     kw = {"v_ref": 0.2, "schedule": fig3["schedule"], "slip": fig3["slip"]}
     rti = RealTimeMPC(
-        fig3["params"], CosineTorque(A=fig3["A"], Omega=1.0), tau_max=1.1 * fig3["A"], **kw
-    )
+        fig3["params"], CosineTorque(A=fig3["A"], Omega=1.0), tau_max=1.1 * fig3["A"],
+        qp_solver="qrqp", **kw,
+    )  # fmt: skip
     rec = Recorder(rti)
     simulate(fig3["params"], rec, 150.0, slip=fig3["slip"])
     return rti, np.array(rec.rows), rti.stats.tau
@@ -61,12 +62,14 @@ def test_ctypes_library_gives_the_python_torques(python_loop, tmp_path):
     mem = ctypes.create_string_buffer(lib.swimopt_rti_size())
     lib.swimopt_rti_reset(mem)
     tau = ctypes.c_double()
-    out = []
+    out, status = [], []
     for row in rows:
         s = (ctypes.c_double * 5)(*row[1:])
-        assert lib.swimopt_rti_step(mem, ctypes.c_double(row[0]), s, ctypes.byref(tau)) == 0
+        status.append(lib.swimopt_rti_step(mem, ctypes.c_double(row[0]), s, ctypes.byref(tau)))
         out.append(tau.value)
     assert len(out) == 191
+    # the same QP outcomes (1: a failed QP, the shifted plan applied) as in Python
+    assert status == [0 if ok else 1 for ok in rti.stats.success]
     assert np.max(np.abs(np.array(out) - tau_py)) < 1e-9
 
 
@@ -81,7 +84,8 @@ def test_harness_builds_with_the_readme_command_and_runs(python_loop, tmp_path):
         [str(exported.folder / "harness")], input=text, capture_output=True, text=True, check=True
     )
     lines = [line.split() for line in proc.stdout.strip().splitlines()]
-    assert len(lines) == 40 and all(line[1] == "0" for line in lines)
+    assert len(lines) == 40
+    assert [line[1] for line in lines] == ["0" if ok else "1" for ok in rti.stats.success[:40]]
     tau_c = np.array([float(line[0]) for line in lines])
     assert np.max(np.abs(tau_c - tau_py[:40])) < 1e-9
     # the generated C includes only the C standard library
