@@ -68,7 +68,7 @@ class DoMPCController:
 
     def __init__(self, mpc_like):
         import casadi as ca
-        import do_mpc
+        import do_mpc  # type: ignore[import-untyped]
 
         N, n, h = mpc_like.samples_per_period, mpc_like._n, mpc_like.sample_time
         F, p = mpc_like._F, ca.DM(mpc_like._p_model)
@@ -142,11 +142,20 @@ def _pct(x) -> str:
     return f"median {np.median(x):8.3f} ms, p95 {np.percentile(x, 95):8.3f} ms"
 
 
-def _c_step(rti, rows) -> dict:
-    """The exported C on the measured states: compile (or take from the disk cache),
+def _c_step(params, slip, kw) -> dict:
+    """The exported C (qrqp: the QP solver whose C is self-contained) on the measured
+    states of the Python qrqp RTI's closed loop: compile (or take from the disk cache),
     run the harness, return its feedback and step times and the torque difference."""
     from swimopt.controllers.export import build_shared, export_controller
+    from swimopt.controllers.realtime import RealTimeMPC
+    from swimopt.sleigh import simulate
+    from swimopt.torque import CosineTorque
 
+    A = kw.pop("A")
+    rti = RealTimeMPC(params, CosineTorque(A=A, Omega=1.0), qp_solver="qrqp", **kw)
+    rec = _Recorder(rti)
+    simulate(params, rec, 150.0, slip=slip)
+    rows = rec.rows
     folder = Path(tempfile.mkdtemp(prefix="swimopt_rti_c_"))
     exported = export_controller(rti, folder)
     _, shared_s = build_shared(folder)
@@ -173,6 +182,8 @@ def _c_step(rti, rows) -> dict:
         "shared_build_s": shared_s,
         "harness_build_s": harness_s,
         "size": size.stdout.strip(),
+        "python_qrqp_feedback_s": rti.stats.feedback_time,
+        "python_qrqp_failed": int(np.sum(~rti.stats.success)),
     }
 
 
@@ -213,7 +224,6 @@ def main(rounds: int = 2, snapshots: int = 2) -> dict:
     rti = RealTimeMPC(params, CosineTorque(A=A, Omega=1.0), **kw)
     nmpc = MPCController(params, CosineTorque(A=A, Omega=1.0), **kw)
     dompc = DoMPCController(nmpc)
-    rows: list = []
     finals: dict[str, tuple[float, float]] = {}
 
     def final(name, traj):
@@ -221,9 +231,7 @@ def main(rounds: int = 2, snapshots: int = 2) -> dict:
         finals[name] = (math.degrees(pa.mean_heading[-1]), float(pa.mean_speed[-1]))
 
     for _ in range(rounds):
-        rec = _Recorder(rti)
-        final("rti", simulate(params, rec, 150.0, slip=slip))
-        rows = rec.rows
+        final("rti", simulate(params, rti, 150.0, slip=slip))
         times["rti"] += list(rti.stats.feedback_time)
         times["rti_prep"] += list(rti.stats.preparation_time)
         snaps: list = []
@@ -246,7 +254,7 @@ def main(rounds: int = 2, snapshots: int = 2) -> dict:
             times["solve_ocp"].append(
                 _solve_ocp_default(bm, snap, A, params, slip, schedule, tau_max)
             )
-    c = _c_step(rti, rows)
+    c = _c_step(params, slip, kw | {"A": A})
     return {"times": times, "c": c, "load": os.getloadavg(), "finals": finals}
 
 
@@ -260,7 +268,11 @@ if __name__ == "__main__":
     t, c = r["times"], r["c"]
     med = {k: float(np.median(v)) for k, v in t.items()}
     print(f"load average before {load0[0]:.2f} / after {r['load'][0]:.2f} (2 cores, shared)")
-    print(f"RTI feedback (Python, qrqp)   {_pct(t['rti'])}  over {len(t['rti'])} steps")
+    print(f"RTI feedback (Python, daqp)   {_pct(t['rti'])}  over {len(t['rti'])} steps")
+    print(
+        f"RTI feedback (Python, qrqp)   {_pct(c['python_qrqp_feedback_s'])}  "
+        f"({c['python_qrqp_failed']} QPs failed the bound check)"
+    )
     print(f"RTI preparation (Python)      {_pct(t['rti_prep'])}")
     print(f"RTI feedback (exported C)     {_pct(c['feedback_s'])}")
     print(f"RTI whole step (exported C)   {_pct(c['step_s'])}")

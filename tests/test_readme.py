@@ -18,6 +18,11 @@ def test_readme_tour_runs():
     assert namespace["orbit"].is_stable
     assert bool(namespace["grid"].converged.all())
     assert namespace["surrogate"].status == "optimal"
+    # the real-time MPC's turn ends at 90 degrees and 0.2; its C was written
+    pa = namespace["rti_turn"].period_averages()
+    assert abs(np.degrees(pa.mean_heading[-1]) - 90.0) < 0.05
+    assert abs(pa.mean_speed[-1] - 0.2) < 0.002
+    assert (namespace["c_code"].folder / "swimopt_rti.c").is_file()
 
 
 def test_readme_opens_with_the_two_setup_commands():

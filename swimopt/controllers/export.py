@@ -33,7 +33,7 @@ import casadi as ca
 
 from .._symbolic import SLEIGH
 from ..errors import InvalidParameterError, SwimoptError
-from .realtime import VIOLATION_TOL, RealTimeMPC
+from .realtime import VIOLATION_TOL, RealTimeMPC, _build
 
 __all__ = ["CFLAGS", "ExportedController", "build_shared", "export_controller"]
 
@@ -82,9 +82,10 @@ def export_controller(mpc: RealTimeMPC, folder: str | os.PathLike) -> ExportedCo
     Parameters
     ----------
     mpc
-        A :class:`RealTimeMPC` without a rotor (its QP solver must be ``"qrqp"``, the one
-        whose generated C needs no library); its current model (:meth:`set_model`) is
-        written in.
+        A :class:`RealTimeMPC` without a rotor; its current model (:meth:`set_model`) is
+        written in. The C solves the QPs with ``qrqp`` (the solver whose generated C needs
+        no library) whatever ``mpc.qp_solver`` is: it gives the torques of the same
+        controller with ``qp_solver="qrqp"`` to rounding.
     folder
         Created if missing; existing files of the same names are replaced.
 
@@ -94,13 +95,13 @@ def export_controller(mpc: RealTimeMPC, folder: str | os.PathLike) -> ExportedCo
     """
     if not isinstance(mpc, RealTimeMPC):
         raise InvalidParameterError("mpc", type(mpc).__name__, "a RealTimeMPC")
-    if mpc.qp_solver != "qrqp" or mpc.rotor_inertia is not None:
-        raise InvalidParameterError(
-            "mpc", repr(mpc), "qp_solver='qrqp' and no rotor (daqp's C needs its library)"
-        )
+    if mpc.rotor_inertia is not None:
+        raise InvalidParameterError("mpc", repr(mpc), "a RealTimeMPC without a rotor")
     out = Path(folder)
     out.mkdir(parents=True, exist_ok=True)
-    fn = mpc._fn
+    # the C solves its QPs with qrqp whatever mpc uses (daqp's C needs the daqp library):
+    # both are exact, so the torques agree while qrqp passes its bound check
+    fn = _build(mpc.samples_per_period, mpc._n, mpc.substeps, False, "qrqp")
     functions = (fn.prepare, fn.feedback, fn.guess, mpc._F)
     cg = ca.CodeGenerator("rti_functions.c", {"with_header": True})
     for f in functions:

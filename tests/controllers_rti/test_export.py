@@ -103,7 +103,7 @@ def test_export_refuses_what_it_cannot_generate(fig3, tmp_path):
     with pytest.raises(InvalidParameterError):
         export_controller("not a controller", tmp_path)  # type: ignore[arg-type]
     rti = RealTimeMPC(fig3["params"], CosineTorque(A=fig3["A"], Omega=1.0), v_ref=0.2,
-                      qp_solver="daqp")  # fmt: skip
+                      rotor_inertia=0.5)  # fmt: skip
     with pytest.raises(InvalidParameterError):
         export_controller(rti, tmp_path)
     with pytest.raises(InvalidParameterError):
