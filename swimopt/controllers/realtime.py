@@ -540,9 +540,7 @@ class RealTimeMPC:
         if self._qp is None:
             raise InvalidParameterError("state", "unprepared", "a controller that has run")
         H, _, Fm = self._qp_matrices()
-        n_u = self._n
-        K = -np.linalg.solve(H, Fm)
-        return K[0] if n_u else K
+        return -np.linalg.solve(H, Fm)[0]
 
     # ------------------------------------------------------------------ parts
     def _measured(self, state: PlantState) -> np.ndarray:

@@ -9,8 +9,10 @@ import numpy as np
 import pytest
 
 from swimopt._symbolic import pose_rhs, velocity_rhs
+from swimopt.controllers.heading import HeadingSchedule
 from swimopt.controllers.mpc import MPCController, mpc_objective
 from swimopt.controllers.realtime import RealTimeMPC
+from swimopt.controllers.robustness import draw_sleighs
 from swimopt.errors import ConvergenceError, InvalidParameterError
 from swimopt.sleigh import simulate
 from swimopt.torque import CosineTorque, PlantState
@@ -160,6 +162,20 @@ def test_feedback_gain_is_the_riccati_lqr_gain(fig3):
     K_ref = _riccati_gain(fig3, rti._t_prep, rti._s_pred, rti._U, rti._hist)
     K = rti.feedback_gain()
     assert np.max(np.abs(K - K_ref)) < 1e-5 * np.max(np.abs(K_ref))
+
+
+def test_unlimited_torque_on_a_wrong_sleigh_stays_on_target(fig3):
+    # sleigh 1 of the Monte Carlo draw (m, b, c, I = 1.125, 1.165, 0.521, 1.092), no
+    # torque limit (the safety bound 5 A): the trust region keeps the Gauss-Newton steps
+    # from diverging (without it the heading ended 37 deg off); targets: 90 deg, 0.2
+    plant = draw_sleighs(fig3["params"], 2, spread=0.2, seed=0)[1]
+    schedule = HeadingSchedule.from_degrees([(0.0, 0.0), (100.0, 90.0)])
+    rti = RealTimeMPC(fig3["params"], _torque(fig3), **_kw(fig3, schedule=schedule))
+    traj = simulate(plant, rti, 352.0, slip=fig3["slip"])
+    pa = traj.period_averages()
+    assert abs(math.degrees(pa.mean_heading[-1]) - 90.0) < 0.01
+    assert abs(pa.mean_speed[-1] / 0.2 - 1.0) < 0.15  # the nominal model: an offset
+    assert rti.stats.success.all()
 
 
 def test_rotor_speed_limit_is_respected_and_reported(fig3):
