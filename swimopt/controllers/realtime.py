@@ -382,7 +382,10 @@ class RealTimeMPC:
         the pure real-time iteration (one linearization per sample); more (with a line
         search) converge the plan for the predicted state before the measurement arrives
         (an advanced-step controller), so the feedback is the tangential predictor of the
-        converged NMPC. The feedback phase is one QP either way.
+        converged NMPC. The feedback phase is one QP either way. Measured on the Fig. 3
+        turn against the tightly solved NMPC (largest gap of the period-averaged heading
+        / mean speed): 1 iteration 1.45 deg / 6.8% in the turn's periods (within 0.2 deg
+        / 0.5% off them), 3: 0.95 deg / 1.4%, 10: 0.19 deg / 2.0% (preparation ~12 ms).
 
     Examples
     --------

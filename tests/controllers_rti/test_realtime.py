@@ -90,6 +90,19 @@ def test_fig3_closed_loop_equals_the_full_nmpc_off_the_turn(fig3, fig3_loops):
     assert st.summary()["feedback_time_median_ms"] < 2.0  # loose: the benchmark measures
 
 
+def test_advanced_step_mode_follows_the_tight_nmpc_through_the_turn(fig3):
+    # 10 line-searched SQP iterations in the preparation (the feedback still one QP):
+    # the whole Fig. 3 closed loop within 0.2 deg of the tightly solved NMPC's, the turn
+    # included (the pure RTI: 1.45 deg in the turn's periods, see the report)
+    kw = _kw(fig3, tau_max=1.1 * fig3["A"])
+    rti = RealTimeMPC(fig3["params"], _torque(fig3), **kw, preparation_iterations=10)
+    tr = simulate(fig3["params"], rti, 150.0, slip=fig3["slip"])
+    nmpc = MPCController(fig3["params"], _torque(fig3), **kw, solver_options={"ipopt.tol": 1e-10})
+    tm = simulate(fig3["params"], nmpc, 150.0, slip=fig3["slip"])
+    pa, pm = tr.period_averages(), tm.period_averages()
+    assert np.max(np.degrees(np.abs(pa.mean_heading - pm.mean_heading))) < 0.2
+
+
 def _numpy_step(fig3, t, s, u, h, substeps=2):
     """RK4 of eqs. (7)-(12) in numpy (the sleigh's own equations, no CasADi)."""
     p, sl = fig3["params"], fig3["slip"]
