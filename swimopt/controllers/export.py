@@ -33,12 +33,11 @@ import casadi as ca
 
 from .._symbolic import SLEIGH
 from ..errors import InvalidParameterError, SwimoptError
+from ._ccache import CFLAGS, cache_root
 from .realtime import VIOLATION_TOL, RealTimeMPC, _build
 
 __all__ = ["CFLAGS", "ExportedController", "build_shared", "export_controller"]
 
-#: no FMA contraction: the C must do the same floating-point operations as Python
-CFLAGS = ("-O2", "-ffp-contract=off")
 SOURCES = ("swimopt_rti.c", "rti_functions.c")
 _HERE = Path(__file__).with_name("export_templates")
 
@@ -144,11 +143,6 @@ def export_controller(mpc: RealTimeMPC, folder: str | os.PathLike) -> ExportedCo
     return ExportedController(folder=out, files=files, build_command=command)
 
 
-def _cache_root() -> Path:
-    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-    return Path(base) / "swimopt" / "rti"
-
-
 def build_shared(folder: str | os.PathLike, *, cc: str = "cc") -> tuple[Path, float]:
     """Compile an export folder to a shared library for ctypes, cached across processes.
 
@@ -172,7 +166,7 @@ def build_shared(folder: str | os.PathLike, *, cc: str = "cc") -> tuple[Path, fl
     digest = hashlib.sha256(" ".join([cc, *args]).encode())
     for name in (*SOURCES, "rti_functions.h", "swimopt_rti.h"):
         digest.update((src / name).read_bytes())
-    target = _cache_root() / digest.hexdigest()[:32] / "libswimopt_rti.so"
+    target = cache_root() / digest.hexdigest()[:32] / "libswimopt_rti.so"
     if target.is_file():
         return target, 0.0
     target.parent.mkdir(parents=True, exist_ok=True)

@@ -58,6 +58,7 @@ from ..errors import ConvergenceError, InvalidParameterError
 from ..sleigh.model import parameter_vector
 from ..sleigh.params import CosineTorque, SleighParams, Slip, require, resolve_slip
 from ..torque import PlantState, TorqueCommand
+from ._ccache import compile_functions
 from .heading import HeadingSchedule
 from .mpc import SAFETY_BOUND, MPCWeights, _rk4
 
@@ -377,6 +378,10 @@ class RealTimeMPC:
         steps diverge on 5 of 14 sleighs of the Monte Carlo draw (the heading off by up
         to 58 deg); 0.5 keeps all on target, and on the Fig. 3 turn it halves the
         transient gap to the full NMPC (2.7 -> 1.4 deg); 0.25 and 0.1 were worse.
+    compiled
+        Evaluate the preparation from C compiled with ``cc`` (CasADi's code generation,
+        cached on disk across processes by the hash of the C: ~2-5 s once per structure),
+        not CasADi's virtual machine; the feedback is unchanged.
     preparation_iterations
         SQP iterations of the preparation phase at the predicted state, in [1, 50]: 1 is
         the pure real-time iteration (one linearization per sample); more (with a line
@@ -437,6 +442,7 @@ class RealTimeMPC:
         initial_iterations: int = 30,
         preparation_iterations: int = 1,
         step_limit: float | None = 0.5,
+        compiled: bool = False,
     ) -> None:
         require("params", params, SleighParams)
         require("torque", torque, CosineTorque)
@@ -449,6 +455,18 @@ class RealTimeMPC:
         self._fn = _build(
             self.samples_per_period, self._n, self.substeps, self._rotor, self.qp_solver
         )
+        if not isinstance(compiled, bool):
+            raise InvalidParameterError("compiled", compiled, "True or False")
+        self.compiled = compiled
+        self._prepare_fn = self._fn.prepare
+        self.compile_seconds = 0.0
+        if compiled:
+            # the preparation (the expensive phase) from C, cached on disk by its hash
+            (self._prepare_fn,), self.compile_seconds = compile_functions(
+                [self._fn.prepare],
+                f"rti_prepare_{self.samples_per_period}_{self._n}"
+                f"_{self.substeps}_{int(self._rotor)}",
+            )
         self._F = _rk4(self.samples_per_period, self.substeps, self._rotor)
         self._tau_bound = self.tau_max if self.tau_max is not None else SAFETY_BOUND * self.A
         self.set_model(params)
@@ -591,7 +609,7 @@ class RealTimeMPC:
 
     def _prepare(self, t0: float, s_pred: np.ndarray, U: np.ndarray, cst=None) -> None:
         cst = self._cst if cst is None else cst
-        qp, J = self._fn.prepare(t0, s_pred, U, self._hist, self._references(t0), cst)
+        qp, J = self._prepare_fn(t0, s_pred, U, self._hist, self._references(t0), cst)
         self._qp, self._J = qp, float(J)
         self._t_prep, self._s_pred, self._U = t0, s_pred, U
 
@@ -685,6 +703,9 @@ class RealTimeMPC:
             "weights": self.weights.to_dict(),
             "preview": self.preview,
             "qp_solver": self.qp_solver,
+            "step_limit": self.step_limit,
+            "preparation_iterations": self.preparation_iterations,
+            "compiled": self.compiled,
             "schedule": self.schedule.to_dict(),
         }
 

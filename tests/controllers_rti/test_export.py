@@ -108,3 +108,16 @@ def test_export_refuses_what_it_cannot_generate(fig3, tmp_path):
         export_controller(rti, tmp_path)
     with pytest.raises(InvalidParameterError):
         build_shared(tmp_path / "empty")
+
+
+def test_compiled_preparation_gives_the_interpreted_torques(fig3, python_loop):
+    # the preparation from cc-compiled C (cached on disk) against CasADi's VM: same torques
+    _, _, tau_qrqp = python_loop
+    kw = {"v_ref": 0.2, "schedule": fig3["schedule"], "slip": fig3["slip"]}
+    rti = RealTimeMPC(
+        fig3["params"], CosineTorque(A=fig3["A"], Omega=1.0), tau_max=1.1 * fig3["A"],
+        qp_solver="qrqp", compiled=True, **kw,
+    )  # fmt: skip
+    simulate(fig3["params"], rti, 150.0, slip=fig3["slip"])
+    assert np.max(np.abs(rti.stats.tau - tau_qrqp)) < 1e-9
+    assert rti.compile_seconds < 10.0  # or 0: taken from the disk cache
