@@ -2,7 +2,8 @@
 
 The turn of ``problems/monte_carlo_turn.toml`` (designed on the nominal Fig. 3 sleigh,
 mean speed 0.2, 0 -> 90 degrees at t = 100, 350 s, the MPC's settings: 8 samples per
-period, 2 periods of horizon, no torque limit beyond the MPC's safety bound) run by
+period, 2 periods of horizon, no torque limit beyond the MPC's safety bound; the
+preparation compiled, cached on disk) run by
 :class:`~swimopt.controllers.realtime.RealTimeMPC` wrapped in
 :class:`~swimopt.controllers.estimator.EstimatedMPC` on sleighs of the same draw
 (``draw_sleighs(nominal, 1000, spread=0.2, seed=0)``): the first ``n`` of it and the
@@ -57,7 +58,7 @@ def run(n: int, n_corner: int) -> dict:
     rti = so.RealTimeMPC(
         nominal, lc.torque, v_ref=v_ref, schedule=schedule, slip=slip,
         samples_per_period=mc["mpc_samples_per_period"],
-        horizon_periods=mc["mpc_horizon_periods"],
+        horizon_periods=mc["mpc_horizon_periods"], compiled=True,
     )  # fmt: skip
     ctrl = so.EstimatedMPC(rti, so.SleighEKF(nominal, slip=slip, Omega=Omega))
     T = 2 * math.pi / Omega
