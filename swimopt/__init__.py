@@ -23,7 +23,10 @@ import importlib
 from .controllers import HeadingSchedule, IntegralHeading, OpenLoop
 from .controllers.comparison import turn_metrics, waypoint_schedule
 from .controllers.design import IntegralGainDesign, TurnDesign, design_turn, integral_gain
+from .controllers.estimator import EstimatedMPC, SleighEKF
+from .controllers.export import ExportedController, build_shared, export_controller
 from .controllers.mpc import MPCController, MPCStats, MPCWeights
+from .controllers.realtime import RealTimeMPC, RTIStats
 from .controllers.robustness import RobustnessResult, draw_sleighs, turn_robustness
 from .controllers.saturation import TorqueLimit
 from .errors import (
@@ -147,6 +150,8 @@ __all__ = [
     "Controller",
     "ConvergenceError",
     "CosineTorque",
+    "EstimatedMPC",
+    "ExportedController",
     "FloquetAnalysis",
     "HarmonicLayout",
     "HeadingSchedule",
@@ -171,8 +176,11 @@ __all__ = [
     "switch_branch",
     "PlantState",
     "ProblemFileError",
+    "RTIStats",
+    "RealTimeMPC",
     "RobustnessResult",
     "SimulationError",
+    "SleighEKF",
     "SleighModel",
     "SleighParams",
     "Slip",
@@ -187,8 +195,10 @@ __all__ = [
     "amplitude_for_speed",
     "balance_matrix",
     "bifurcation_flags",
+    "build_shared",
     "design_turn",
     "draw_sleighs",
+    "export_controller",
     "floquet_analysis",
     "floquet_multipliers",
     "harmonic_balance",
