@@ -1,13 +1,14 @@
 """Study: over which range of gaits is one sleigh a good surrogate?
 
-Runs ``problems/identify_multi_gait.toml`` (kind ``multi_gait``, :mod:`swimopt.app.runners.
-multi_gait`): the Fig. 3 sleigh (m = b = 1, c = 0.5, I = 1) with the periodic slip
-A_y = B_y = 0.03 is the truth, its limit cycles by harmonic balance (3 harmonics) over a grid
-of gaits (A, Omega); surrogates identified with the paper's five balance equations (K = 1,
-problem (39)) with the slip known (``slip``) or a no-slip sleigh (``no_slip``, the paper's
-choice for the foil). For each, the leave-one-out map (one sleigh fitted on all other gaits
-predicts the left-out gait's mean speed (18)), against per-gait surrogates and the surrogate
-of the gait nearest (1, 1) alone, and the largest blocks of gaits predicted within 1% and 5%.
+Runs ``problems/identify_multi_gait.toml`` (kind ``multi_gait``,
+:mod:`swimopt.app.runners.multi_gait`): the Fig. 3 sleigh (m = b = 1, c = 0.5, I = 1) with the
+periodic slip A_y = B_y = 0.03 is the truth, its limit cycles by harmonic balance (3
+harmonics) over a grid of gaits (A, Omega); surrogates identified with the paper's five
+balance equations (K = 1, problem (39)) with the slip known (``slip``) or a no-slip sleigh
+(``no_slip``, the paper's choice for the foil). For each, the leave-one-out map (one sleigh
+fitted on all other gaits predicts the left-out gait's mean speed (18)), against per-gait
+surrogates and the surrogate of the gait nearest (1, 1) alone, and the largest blocks of gaits
+predicted within 1% and 5%.
 
 Writes ``runs/multi_gait_surrogate[_quick]/``: ``<setting>/leave_one_out.{json,png}``,
 ``summary_multi_gait.json`` and ``report.md``. Run:

@@ -42,8 +42,8 @@ __all__ = [
 #: legitimately faster forcing.
 MAX_OMEGA = 1e4
 
-#: the largest accepted torque amplitude |A| [torque]. The time CVODES needs grows with
-#: |A| (0.6 s for 5 s of motion at |A| = 1e7 on the reference sleigh, minutes at 1e70)
+#: the largest accepted torque amplitude ``|A|`` [torque]. The time CVODES needs grows with
+#: ``|A|`` (0.6 s for 5 s of motion at ``|A| = 1e7`` on the reference sleigh, minutes at 1e70)
 #: and the balance overflows near 1e150. Raise it (``swimopt.torque.MAX_AMPLITUDE =
 #: ...``) for a legitimately stronger forcing.
 MAX_AMPLITUDE = 1e8

@@ -4,7 +4,7 @@ A problem file has the top-level keys ``name``, ``kind``, ``description`` and
 ``reproduce`` (part of ``swimopt reproduce``), the optional tables ``[sleigh]``
 (``m``, ``b``, ``c`` and ``I`` or ``alpha``), ``[forcing]`` (``A``, ``Omega``),
 ``[slip]`` (``A_y``, ``B_y``), ``[paper]`` (printed reference values), and one table
-named after the kind with the kind's own settings (see :mod:`swimopt.runners`).
+named after the kind with the kind's own settings (see :mod:`swimopt.app.runners`).
 An unknown key or a bad value is a :class:`~swimopt.errors.ProblemFileError` that
 names the file and the key.
 """

@@ -471,7 +471,7 @@ def turn_robustness(
     band_deg, tail_periods
         Settling band [deg], > 0; periods averaged for the final heading and speed, >= 1.
     mpc_options
-        Keywords of :class:`~swimopt.controllers.MPCController` (``horizon_periods``,
+        Keywords of :class:`~swimopt.controllers.mpc.MPCController` (``horizon_periods``,
         ``samples_per_period``, ``weights``, ...).
     steps_per_period
         Steps of the batch simulator (default: one per sample of the integral law).

@@ -9,7 +9,7 @@ controller interface (:mod:`swimopt.torque`), and loaded by
   (:meth:`swimopt.foil.PanelSolver.advance`), which contain the added-mass reaction, the
   lift of the bound circulation and the effect of the shed wake;
 * a drag force along the chord (the allowed direction of the sleigh analogy, the viscous
-  effect the inviscid panel method lacks), acting at the centroid:
+  effect the inviscid panel method lacks), acting at the centroid::
 
       D = -(c_lin + 1/2 rho C_D l |u|) u,
 

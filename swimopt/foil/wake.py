@@ -1,7 +1,7 @@
 """Velocities induced by the shed point vortices: direct and fast (FMM) summation.
 
 The kernel is desingularized with a Gaussian (Lamb-Oseen) core of radius ``delta``: a vortex of
-circulation ``Gamma`` (counter-clockwise positive, m^2/s) at ``z0`` induces
+circulation ``Gamma`` (counter-clockwise positive, m^2/s) at ``z0`` induces::
 
     u + i v = i Gamma (z - z0) (1 - exp(-|z - z0|^2 / delta^2)) / (2 pi |z - z0|^2),
 

@@ -12,7 +12,7 @@ the plan's amplitude ``a_k`` and offset ``u_k`` on sample interval ``k`` (the of
 optionally scaled by ``s``, e.g. by the ratio of the model's steering gain to the plant's),
 plus the integral law (19) acting on the heading error about the *planned* heading
 ``theta_p`` (the model's heading under the plan, which ends at the turned cruise), all
-saturated at the plan's ``|tau| <= tau_max`` (:class:`~swimopt.controllers.TorqueLimit`).
+saturated at the plan's ``|tau| <= tau_max`` (:class:`~swimopt.controllers.saturation.TorqueLimit`).
 Before and after the maneuver the plan is the cruise cosine, so the law is then the
 integral law (19)-(20) itself, holding the old and the new heading.
 """
@@ -152,7 +152,7 @@ def tracked_turn(
     offset_scale
         Factor on the plan's offsets (e.g. the model's steering gain over the plant's).
     subdivisions
-        Of the saturation (:class:`~swimopt.controllers.TorqueLimit`): its sample time is
+        Of the saturation (:class:`~swimopt.controllers.saturation.TorqueLimit`): its sample time is
         ``T / (n_s subdivisions)``, which a foil must resolve with whole time steps.
 
     Returns

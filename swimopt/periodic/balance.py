@@ -27,7 +27,7 @@ is scaled by ``-2`` (constant) or ``-4`` (harmonics) times its mean so that for
 * (15d) and (15e) as printed put the forcing ``+2A`` into (15d), the ``sin(Omega t)``
   balance. For the torque ``A cos(Omega t)`` of the paper it belongs to the
   ``cos(Omega t)`` balance (15e): projecting ``-tau`` gives ``-A`` on ``cos`` only.
-  The corrected pair is
+  The corrected pair is::
 
       (15d)  -A_x B_w bm + A_w B_x bm - 2 A_w bm u_c + 2 alpha Omega B_w + 2 B_y Omega bm = 0
       (15e)  -A_x A_w bm - B_x B_w bm - 2 B_w bm u_c - 2 alpha Omega A_w

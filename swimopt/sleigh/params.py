@@ -19,7 +19,7 @@ from ..torque import CosineTorque
 __all__ = ["PARAM_RANGE", "CosineTorque", "SleighParams", "Slip"]
 
 #: the accepted magnitudes of the sleigh's parameters (m, c, alpha in this range; b and
-#: |I| at most its upper end): beyond it ``I + m b^2`` and the ratios ``c/m``, ``m b /
+#: ``|I|`` at most its upper end): beyond it ``I + m b^2`` and the ratios ``c/m``, ``m b /
 #: alpha`` of (7)-(8) overflow or lose all precision in double arithmetic
 PARAM_RANGE = (1e-12, 1e12)
 

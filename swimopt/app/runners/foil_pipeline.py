@@ -74,8 +74,9 @@ class Settings(FoilSettings):
         The steering experiment's torque offset (N m per metre of span).
     steering_t_on, steering_t_final
         Full run: when the offset starts (whole periods, after the foil's start from rest)
-        and the experiment's end (s); ``quick_steering_t_on``, ``quick_steering_t_final``
-        the same for the quick run.
+        and the experiment's end (s).
+    quick_steering_t_on, quick_steering_t_final
+        The same for the quick run.
     steering_slow_mode
         Fit the foil's steering response with its slow mode (an early turning-rate gain that
         relaxes to a lower steady one, :func:`swimopt.steering.fit_steering`).
