@@ -1,44 +1,74 @@
-"""The README's API tour runs as written, and its numbers hold."""
+"""The README's code runs as written (nothing injected), and its numbers hold."""
 
 import re
 from pathlib import Path
 
-import numpy as np
 import pytest
+from doc_blocks import blocks, run_python
 
 README = Path(__file__).resolve().parents[1] / "README.md"
 
 
+def _python_blocks():
+    return [b for b in blocks(README) if b.language == "python"]
+
+
 def test_readme_tour_runs():
-    text = README.read_text()
-    block = re.search(r"## A tour of the API\s+```python\n(.*?)```", text, re.S).group(1)
-    namespace = {"A_values": np.linspace(0.1, 5, 20), "Omega_values": np.linspace(0.2, 5, 20)}
-    exec(compile(block, "README.md", "exec"), namespace)
+    namespace = run_python(README, limit=1)
     assert abs(namespace["traj"].period_averages().mean_u_x[-1] - 0.2545) / 0.2545 < 1e-3
     assert namespace["orbit"].is_stable
-    assert bool(namespace["grid"].converged.all())
+    grid = namespace["grid"]
+    assert bool(grid.converged.all()) and grid.sizes["A"] * grid.sizes["Omega"] == 10_000
     assert namespace["surrogate"].status == "optimal"
 
 
-def test_readme_opens_with_the_two_setup_commands():
+def test_readme_grid_timing_is_what_the_tour_says():
+    """The tour's figure for the 10^4-point grid is measured, within a loaded machine's 4x."""
+    import time
+
+    import numpy as np
+
+    import swimopt as so
+
+    line = next(line for line in _python_blocks()[0].code.splitlines() if "points in" in line)
+    claimed = float(re.search(r"10\^4 points in ~?([\d.]+) s", line).group(1))
+    sleigh = so.SleighParams(m=1.0, b=1.0, c=0.5, I=1.0)
+    A, W = np.linspace(0.1, 5, 100), np.linspace(0.2, 5, 100)
+    so.harmonic_balance_grid(sleigh, A[:3], W[:3])  # the solver's one-time build
+    start = time.perf_counter()
+    so.harmonic_balance_grid(sleigh, A, W)
+    elapsed = time.perf_counter() - start
+    assert claimed / 4 < elapsed < 4 * claimed, (elapsed, claimed)
+
+
+def test_readme_python_blocks_are_all_run_but_the_marked_one():
+    python = _python_blocks()
+    assert len(python) == 4
+    not_run = [b for b in python if b.not_run]
+    assert len(not_run) == 1 and "scheduler" in not_run[0].not_run
+    assert 'Client("tcp://' in not_run[0].code  # the one that needs a scheduler
+
+
+def test_readme_opens_with_the_two_setup_commands_then_the_docs_command():
     text = README.read_text()
-    blocks = re.findall(r"```bash\n(.*?)```", text, re.S)
-    assert "swimopt reproduce" in blocks[0]
-    assert "pytest" in blocks[1]
-    # .ci/run reads and runs exactly these two blocks
+    bash = re.findall(r"```bash\n(.*?)```", text, re.S)
+    assert "swimopt reproduce" in bash[0]
+    assert "pytest" in bash[1]
+    assert "pip install -e '.[docs]'" in bash[2] and "sphinx-build -W -n" in bash[2]
+    # .ci/run reads and runs exactly these three blocks
     assert "README.md" in (README.parent / ".ci" / "run").read_text()
 
 
 @pytest.mark.slow
-def test_readme_beyond_the_paper_tour_runs():
-    """The second tour block runs as written after the first, and its claims hold."""
-    text = README.read_text()
-    first = re.search(r"## A tour of the API\s+```python\n(.*?)```", text, re.S).group(1)
-    second = re.search(r"Beyond the paper:.*?```python\n(.*?)```", text, re.S).group(1)
-    namespace = {"A_values": np.linspace(0.1, 5, 5), "Omega_values": np.linspace(0.2, 5, 5)}
-    exec(compile(first, "README.md", "exec"), namespace)
-    exec(compile(second, "README.md", "exec"), namespace)
+def test_readme_beyond_the_paper_and_sweep_blocks_run(tmp_path, monkeypatch):
+    """The second and third blocks run as written after the first, and their claims hold
+    (the third in a fresh folder holding the checkout's problems/)."""
+    (tmp_path / "problems").symlink_to(README.parent / "problems")
+    monkeypatch.chdir(tmp_path)
+    namespace = run_python(README, limit=3)
     gait = namespace["gait"]
     assert gait.gain > 0.5  # the square wave beats the cosine of the same peak torque
     assert namespace["front"].is_monotone()
     assert namespace["batch"].mean_speed.shape[0] == 100
+    assert namespace["result"].stats["n_ok"] == 9
+    assert (tmp_path / "runs" / "fs" / "sweep.nc").exists()
