@@ -72,5 +72,6 @@ sphinx_gallery_conf = swimopt_gallery.gallery_conf(ROOT, HERE)
 
 html_theme = "furo"
 html_title = f"swimopt {release}"
-html_static_path: list[str] = []
+html_static_path = ["_static"]
+html_css_files = ["swimopt.css"]
 html_show_sourcelink = False

@@ -140,8 +140,7 @@ def test_gallery_has_every_study(tmp_path):
     studies = sorted(p.stem for p in (ROOT / "studies").glob("*.py"))
     assert names == studies
     for name in studies:
-        prefix = "cached_" if name in swimopt_gallery.CACHED else "run_"
-        text = (tmp_path / f"{prefix}{name}.py").read_text()
+        text = (tmp_path / f"{name}.py").read_text()
         compile(text, name, "exec")
         assert f"studies/{name}.py" in text
     for name in swimopt_gallery.CACHED:  # the recorded figures are there
@@ -150,7 +149,7 @@ def test_gallery_has_every_study(tmp_path):
     import re
 
     run = re.compile(conf["filename_pattern"])
-    assert [n for n in studies if run.search(f"/run_{n}.py")] == [
+    assert [n for n in studies if run.search(f"/{n}.py")] == [
         n for n in studies if n not in swimopt_gallery.CACHED
     ]
 
@@ -211,10 +210,17 @@ def test_internal_links_of_the_built_site_resolve():
     assert len(pages) > 50
 
 
+#: the study that writes a table and no figure (its page shows the printed table)
+TABLE_ONLY = {"fig11_wake_velocity"}
+
+
 def test_built_gallery_shows_figures_of_every_study():
     html = _built()
     for name in sorted(p.stem for p in (ROOT / "studies").glob("*.py")):
-        prefix = "cached_" if name in swimopt_gallery.CACHED else "run_"
-        page = html / "auto_gallery" / f"{prefix}{name}.html"
+        page = html / "auto_gallery" / f"{name}.html"
         imgs = [s for s in _parse(page).links if s.endswith(".png")]
-        assert imgs, f"no figure on {page.name}"
+        if name in TABLE_ONLY:
+            assert "savefig" not in (ROOT / "studies" / f"{name}.py").read_text()
+            assert "sphx-glr-script-out" in page.read_text(encoding="utf-8"), name
+        else:
+            assert imgs, f"no figure on {page.name}"

@@ -41,8 +41,8 @@ _SEEN: set[tuple[str, float]] = set()
 
 
 def _title_and_body(doc: str) -> tuple[str, str]:
-    first, _, rest = doc.strip().partition("\n")
-    title = re.sub(r"^Study:\s*", "", first.strip()).rstrip(".")
+    first, _, rest = doc.strip().partition("\n\n")  # the title: the first paragraph
+    title = re.sub(r"^Study:\s*", "", " ".join(first.split())).rstrip(".")
     title = title[:1].upper() + title[1:]
     return title, rest.strip()
 
@@ -58,8 +58,9 @@ def write_examples(root: Path, gallery: Path) -> list[str]:
     )
     if CACHED:
         header += (
-            "The studies marked *recorded run* take too long in quick mode for every build:\n"
-            "their pages show the code and the figures of a recorded quick run.\n"
+            "\nThe studies marked *recorded run* take too long in quick mode for every build\n"
+            "(over 50 s each on two cores): their pages show the code and the figures of a\n"
+            "recorded quick run.\n"
         )
     _write_if_changed(gallery / "GALLERY_HEADER.rst", header)
     names = []
@@ -68,9 +69,11 @@ def write_examples(root: Path, gallery: Path) -> list[str]:
         doc = ast.get_docstring(ast.parse(study.read_text(encoding="utf-8"))) or name
         title, body = _title_and_body(doc)
         text = _example(name, title, body)
-        prefix = "cached_" if name in CACHED else "run_"
-        _write_if_changed(gallery / f"{prefix}{name}.py", text)
+        _write_if_changed(gallery / f"{name}.py", text)
         names.append(name)
+    for stale in gallery.glob("*.py"):  # a study removed or renamed
+        if stale.stem not in names:
+            stale.unlink()
     return names
 
 
@@ -101,9 +104,11 @@ def _example(name: str, title: str, body: str) -> str:
             "# (its figures are the PNG files it writes into ``runs/``).",
             "import runpy",
             "import sys",
+            "from pathlib import Path",
             "",
-            f'sys.argv = ["studies/{name}.py", "--quick"]',
-            f'_ = runpy.run_path("../../studies/{name}.py", run_name="__main__")',
+            f'study = Path("../../studies/{name}.py").resolve()  # from docs/gallery/',
+            'sys.argv = [str(study), "--quick"]',
+            '_ = runpy.run_path(str(study), run_name="__main__")',
             "",
         ]
     lines += [
@@ -135,16 +140,18 @@ def scrape_study_figures(block, block_vars, gallery_conf, **kwargs) -> str:
         if key[1] >= _CLOCK["start"] and key not in _SEEN:
             _SEEN.add(key)
             found.append(png)
-    images = []
+    rst = []
     for png, dest in zip(found, block_vars["image_path_iterator"], strict=False):
         shutil.copyfile(png, dest)
-        images.append(dest)
-    return figure_rst(images, gallery_conf["src_dir"])
+        # one figure per row at the page's width (figure_rst would put several side by side
+        # as thumbnails)
+        rst.append(figure_rst([dest], gallery_conf["src_dir"]))
+    return "".join(rst)
 
 
 def gallery_conf(root: Path, docs: Path) -> dict:
     """The ``sphinx_gallery_conf`` of conf.py."""
-    run = "|".join(re.escape(f"run_{n}") for n in _study_names(root) if n not in CACHED)
+    run = "|".join(re.escape(n) for n in _study_names(root) if n not in CACHED)
     return {
         "examples_dirs": str(docs / "gallery"),
         "gallery_dirs": "auto_gallery",
