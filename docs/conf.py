@@ -45,6 +45,9 @@ extensions = [
 source_suffix = {".rst": "restructuredtext", ".md": "markdown"}
 exclude_patterns = ["_build", "gallery", "**/_generated/*.md", "results/**"]
 root_doc = "index"
+# no typographic quotes and dashes: commands such as ``--quick`` in the studies' docstrings
+# must read as typed
+smartquotes = False
 nitpicky = True
 # third-party and standard-library names the docstrings mention, which no inventory resolves
 # offline (the build has no network, so no intersphinx); swimopt's own references are all

@@ -14,6 +14,7 @@ import dataclasses
 import importlib
 import inspect
 import pkgutil
+import re
 from pathlib import Path
 
 __all__ = [
@@ -110,13 +111,16 @@ def write_api(out_dir: Path) -> list[str]:
                 "Also exported here (documented where they are defined):",
                 "",
                 ".. list-table::",
-                "   :widths: 30 70",
+                "   :widths: 40 60",
                 "",
             ]
             for n in sorted(elsewhere, key=str.lower):
                 target = canon[(module, n)]
-                role = _role(getattr(mod, n))
-                lines += [f"   * - ``{n}``", f"     - :py:{role}:`{target}`"]
+                obj = getattr(mod, n)
+                lines += [
+                    f"   * - :py:{_role(obj)}:`{n} <{target}>`",
+                    f"     - {_summary(obj) or ' '}",
+                ]
             lines += [""]
         for n in sorted(here, key=str.lower):
             obj = getattr(mod, n)
@@ -145,6 +149,27 @@ def write_api(out_dir: Path) -> list[str]:
     index += [f"   {p}" for p in pages]
     _write_if_changed(out_dir / "index.rst", "\n".join(index) + "\n")
     return pages
+
+
+def _summary(obj: object) -> str:
+    """The first sentence of a class's or function's docstring (as autosummary shows it)."""
+    if not _documentable(obj):
+        return ""
+    first = (inspect.getdoc(obj) or "").split("\n\n")[0]
+    text = " ".join(first.split())
+    end = re.search(r"\.\s+(?=[A-Z])", text)  # not at "eq. (21)", "Sect. 3"
+    text = text[: end.start() + 1] if end else text
+    # a reference relative to the object's module keeps pointing there from another page
+    module = getattr(obj, "__module__", "swimopt")
+    home = importlib.import_module(module)
+
+    def qualify(m: re.Match) -> str:
+        head = getattr(home, m[2].split(".")[0], None)
+        if head is None or (inspect.ismodule(head) and not head.__name__.startswith("swimopt")):
+            return m[0]  # not a name of that module (a third-party one such as control.X)
+        return f"{m[1]}`~{module}.{m[2]}`"
+
+    return re.sub(r"(:[a-z:]+:)`~?(?!swimopt\.)([\w.]+)`", qualify, text)
 
 
 def _long_value(obj: object) -> bool:
