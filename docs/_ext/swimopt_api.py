@@ -373,11 +373,28 @@ def _missing_reference(app, env, node, contnode):
             if found is not None:
                 return found
     if any(s.startswith("swimopt") and _private(s) for s in scopes) or _internal(scopes):
+        UNLINKED.add(target)
         return contnode
     return None
+
+
+#: the references to swimopt names outside the reference seen in this build (shown as text)
+UNLINKED: set[str] = set()
+
+
+def _report_unlinked(app, exception) -> None:
+    from sphinx.util import logging
+
+    if exception is None and UNLINKED:
+        logging.getLogger(__name__).info(
+            "swimopt_api: %d names outside every __all__ referenced as text: %s",
+            len(UNLINKED),
+            ", ".join(sorted(UNLINKED)),
+        )
 
 
 def setup(app):
     """The Sphinx extension: the alias resolution of cross-references."""
     app.connect("missing-reference", _missing_reference)
+    app.connect("build-finished", _report_unlinked)
     return {"parallel_read_safe": True, "parallel_write_safe": True}
