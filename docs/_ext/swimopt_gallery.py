@@ -94,9 +94,12 @@ def _example(name: str, title: str, body: str) -> str:
             "# and the figures of a recorded quick run:",
             "#",
         ]
-        for png in sorted((Path(__file__).parents[1] / "gallery_figures" / name).glob("*.png")):
+        pngs = sorted((Path(__file__).parents[1] / "gallery_figures" / name).glob("*.png"))
+        for png in pngs:
             lines += [f"# .. image:: /gallery_figures/{name}/{png.name}", "#    :width: 90%", "#"]
-        lines += ["", "# sphinx_gallery_dummy_images = 0", ""]
+        # the gallery's thumbnail: the recorded run's first figure (relative to docs/)
+        lines += ["", f"# sphinx_gallery_thumbnail_path = 'gallery_figures/{name}/{pngs[0].name}'"]
+        lines += [""]
     else:
         lines += [
             "# %%",
