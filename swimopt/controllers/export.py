@@ -81,9 +81,10 @@ def export_controller(mpc: RealTimeMPC, folder: str | os.PathLike) -> ExportedCo
     Parameters
     ----------
     mpc
-        A :class:`RealTimeMPC` without a rotor; its current model (:meth:`set_model`) is
-        written in. The C solves the QPs with ``qrqp`` (the solver whose generated C needs
-        no library) whatever ``mpc.qp_solver`` is: it gives the torques of the same
+        A :class:`RealTimeMPC` without a rotor; its current model
+        (:meth:`~swimopt.controllers.realtime.RealTimeMPC.set_model`) is written in. The
+        C solves the QPs with ``qrqp`` (the solver whose generated C needs no library)
+        whatever ``mpc.qp_solver`` is: it gives the torques of the same
         controller with ``qp_solver="qrqp"`` to rounding.
     folder
         Created if missing; existing files of the same names are replaced.

@@ -10,8 +10,8 @@ through folds. Along the way the test functions of :mod:`swimopt.periodic.bifurc
 locate folds (LP), branch points (BP, the sleigh's symmetry-breaking pitchfork among
 them), period doublings (PD) and Neimark-Sacker points (NS).
 :func:`switch_branch` leaves a symmetric branch at a BP onto the asymmetric (turning)
-branch, in either direction, and continues it; :func:`~swimopt.periodic.bifurcation.
-bifurcation_curve` follows a BP or PD in two parameters.
+branch, in either direction, and continues it;
+:func:`~swimopt.periodic.bifurcation.bifurcation_curve` follows a BP or PD in two parameters.
 
 Long branches write a checkpoint (the :class:`~swimopt.periodic.branch.Branch` so far)
 every ``checkpoint_every`` points when given a ``checkpoint`` folder, and

@@ -8,11 +8,11 @@ second parameter ``mu``,
 
 for ``(w, v, lambda)`` (``v0`` the null vector at the starting fold): ``2 n + 1``
 equations and unknowns, regular at a simple fold. Newton uses the exact sparse second
-derivatives of the collocation residual (CasADi, :func:`~swimopt.periodic.collocation.
-fold_function`); the second parameter is stepped (predictor: linear extrapolation from
-the last two points; the step halves on a failed Newton and grows by 1.5 after one of at
-most 4 iterations, up to 4 times the first), so the curve must be single-valued in
-``mu`` (it ends with a status if it turns).
+derivatives of the collocation residual (CasADi,
+:func:`~swimopt.periodic.collocation.fold_function`); the second parameter is stepped
+(predictor: linear extrapolation from the last two points; the step halves on a failed
+Newton and grows by 1.5 after one of at most 4 iterations, up to 4 times the first), so the
+curve must be single-valued in ``mu`` (it ends with a status if it turns).
 """
 
 from __future__ import annotations
