@@ -300,16 +300,16 @@ def balance_jacobian_batch(z: np.ndarray, x, f: np.ndarray, K: int) -> np.ndarra
     return J
 
 
-@lru_cache(maxsize=16)
-def _speed_quadrature(K: int):
+@lru_cache(maxsize=32)
+def _speed_quadrature(K: int, nodes: int | None = None):
     L = layout(K)
-    N = 64 + 32 * K
+    N = 64 + 32 * K if nodes is None else nodes
     ph = _nodes(N)
     Ux, _, W, _ = L.basis(ph)
     return Ux, W, L.heading_basis(ph), np.sin(ph)[:, None], np.cos(ph)[:, None]
 
 
-def mean_speed_equation(z, b, g, K: int, *, cos=np.cos, sin=np.sin):
+def mean_speed_equation(z, b, g, K: int, *, cos=np.cos, sin=np.sin, nodes: int | None = None):
     """Eq. (18) on the ansatz: the single place it is written for limit cycles.
 
     With the heading ``theta = theta_mean + phi(t)``, ``phi`` the zero-mean integral
@@ -329,8 +329,12 @@ def mean_speed_equation(z, b, g, K: int, *, cos=np.cos, sin=np.sin):
         ``(Omega, A_y, B_y)``.
     K
         Number of harmonics.
+    nodes
+        Quadrature nodes, by default ``64 + 32K``; a large heading oscillation
+        ``|phi|`` needs about ``2 max|omega| / Omega`` more (the accuracy estimate
+        passes that many).
     """
-    Ux, W, H, s1, c1 = _speed_quadrature(K)
+    Ux, W, H, s1, c1 = _speed_quadrature(K, nodes)
     Omega, A_y, B_y = g[0], g[1], g[2]
     zx, zw = z[: 2 * K + 1], z[2 * K + 1 :]
     u_x, w = _mm(Ux, zx), _mm(W, zw)
@@ -392,3 +396,55 @@ def balance_matrix(
     A_y, B_y = check_real("A_y", A_y), check_real("B_y", B_y)
     C, d = _balance_linear_parts(K)(z, [A, Omega, A_y, B_y])
     return np.asarray(C), np.asarray(d).ravel()
+
+
+def newton_batch(z, x, f, K: int, *, tol: float = 1e-13, max_iter: int = 25):
+    """Newton's method on ``n`` independent balance systems at once.
+
+    Parameters
+    ----------
+    z
+        Starting coefficients, ``(n, 4K+1)``.
+    x
+        ``(m b, m, c, alpha)``.
+    f
+        ``(n, 4)``: ``(A, Omega, A_y, B_y)`` per point.
+    K
+        Number of harmonics.
+    tol
+        Max-norm of the equations accepted as converged.
+    max_iter
+        Newton iterations at most.
+
+    Returns
+    -------
+    z, residual, converged
+        ``(n, 4K+1)``, ``(n,)``, ``(n,)`` boolean.
+    """
+    z = np.array(z, dtype=float)
+    f = np.asarray(f, dtype=float)
+    res = np.full(z.shape[0], np.inf)
+    active = np.arange(z.shape[0])
+    for _ in range(max_iter + 1):
+        za, fa = z[active], f[active]
+        e = balance_residual_batch(za, x, fa, K)
+        r = np.max(np.abs(e), axis=1)
+        res[active] = r
+        keep = np.isfinite(r) & (r >= tol)
+        active, za, fa, e = active[keep], za[keep], fa[keep], e[keep]
+        if active.size == 0 or _ == max_iter:
+            break
+        J = balance_jacobian_batch(za, x, fa, K)
+        try:
+            step = np.linalg.solve(J, e[..., None])[..., 0]
+        except np.linalg.LinAlgError:
+            # a singular point: leave it to the fallback, keep the others going
+            step = np.full_like(za, np.nan)
+            for k in range(active.size):
+                try:
+                    step[k] = np.linalg.solve(J[k], e[k])
+                except np.linalg.LinAlgError:
+                    pass
+        z[active] = za - step
+    converged = np.isfinite(res) & (res < tol) & np.all(np.isfinite(z), axis=1)
+    return z, res, converged

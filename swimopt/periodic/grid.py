@@ -20,13 +20,9 @@ import numpy as np
 from .._validation import check_accuracy, check_array, check_bool, check_int, enforce_accuracy
 from ..errors import ConvergenceError, InvalidParameterError
 from ..sleigh.params import CosineTorque, SleighParams, Slip, require, resolve_slip
-from .balance import (
-    HarmonicLayout,
-    balance_jacobian_batch,
-    balance_residual_batch,
-    mean_speed_equation,
-)
-from .harmonic_balance import HB_MAX_RESIDUAL, harmonic_balance, initial_guess_batch
+from .balance import HarmonicLayout, mean_speed_equation, newton_batch
+from .harmonic_balance import HB_MAX_ERROR, harmonic_balance, initial_guess_batch
+from .hb_error import hb_error_batch, ode_residual_exact
 
 __all__ = ["harmonic_balance_grid", "newton_batch", "ode_residual_batch"]
 
@@ -34,83 +30,16 @@ __all__ = ["harmonic_balance_grid", "newton_batch", "ode_residual_batch"]
 def ode_residual_batch(params: SleighParams, slip: Slip, K: int, z, A, Omega, n: int = 512):
     """:meth:`LimitCycle.ode_residual <swimopt.periodic.LimitCycle.ode_residual>` of many
     limit cycles at once: the RMS over one period of ``d(u_x, omega)/dt - f``, relative to
-    the RMS of ``d/dt`` (the accuracy estimate of each ``K``-term ansatz).
+    the RMS of ``d/dt`` (the truncation residual of each ``K``-term ansatz, a diagnostic).
 
     ``z`` is ``(n_points, 4K+1)``, ``A`` and ``Omega`` ``(n_points,)``; returns
     ``(n_points,)`` (NaN where ``z`` is not finite, ``inf`` for a constant cycle that is
-    not an equilibrium)."""
-    L = HarmonicLayout(K)
-    z = np.asarray(z, dtype=float)
-    A, W = np.asarray(A, dtype=float)[:, None], np.asarray(Omega, dtype=float)[:, None]
-    ph = 2 * np.pi * np.arange(n) / n
-    Ux, dUx, Wb, dWb = L.basis(ph)
-    zx, zw = z[:, : 2 * K + 1], z[:, 2 * K + 1 :]
-    u, w = zx @ Ux.T, zw @ Wb.T
-    du, dw = W * (zx @ dUx.T), W * (zw @ dWb.T)
-    # in phase: u_y = A_y sin(ph) + B_y cos(ph), tau = A cos(ph) (eq. (12), the forcing)
-    u_y = slip.A_y * np.sin(ph) + slip.B_y * np.cos(ph)
-    du_y = W * (slip.A_y * np.cos(ph) - slip.B_y * np.sin(ph))
-    P = params
-    f_u = P.b * w**2 + w * u_y - P.c / P.m * u
-    f_w = (A * np.cos(ph) - P.mb * w * u - P.mb * du_y) / P.alpha
-    with np.errstate(invalid="ignore", divide="ignore"):
-        num = np.sqrt(np.mean((du - f_u) ** 2 + (dw - f_w) ** 2, axis=1))
-        den = np.sqrt(np.mean(du**2 + dw**2, axis=1))
-        out = num / den
-    out[den == 0.0] = np.where(num[den == 0.0] == 0.0, 0.0, np.inf)
-    return out
-
-
-def newton_batch(z, x, f, K: int, *, tol: float = 1e-13, max_iter: int = 25):
-    """Newton's method on ``n`` independent balance systems at once.
-
-    Parameters
-    ----------
-    z
-        Starting coefficients, ``(n, 4K+1)``.
-    x
-        ``(m b, m, c, alpha)``.
-    f
-        ``(n, 4)``: ``(A, Omega, A_y, B_y)`` per point.
-    K
-        Number of harmonics.
-    tol
-        Max-norm of the equations accepted as converged.
-    max_iter
-        Newton iterations at most.
-
-    Returns
-    -------
-    z, residual, converged
-        ``(n, 4K+1)``, ``(n,)``, ``(n,)`` boolean.
+    not an equilibrium). ``n`` is kept for compatibility: the mean is computed with the
+    exact quadrature of :func:`~swimopt.periodic.hb_error.ode_residual_exact` (``8K + 4``
+    samples; any ``n`` above that gives the same number to round-off).
     """
-    z = np.array(z, dtype=float)
-    f = np.asarray(f, dtype=float)
-    res = np.full(z.shape[0], np.inf)
-    active = np.arange(z.shape[0])
-    for _ in range(max_iter + 1):
-        za, fa = z[active], f[active]
-        e = balance_residual_batch(za, x, fa, K)
-        r = np.max(np.abs(e), axis=1)
-        res[active] = r
-        keep = np.isfinite(r) & (r >= tol)
-        active, za, fa, e = active[keep], za[keep], fa[keep], e[keep]
-        if active.size == 0 or _ == max_iter:
-            break
-        J = balance_jacobian_batch(za, x, fa, K)
-        try:
-            step = np.linalg.solve(J, e[..., None])[..., 0]
-        except np.linalg.LinAlgError:
-            # a singular point: leave it to the fallback, keep the others going
-            step = np.full_like(za, np.nan)
-            for k in range(active.size):
-                try:
-                    step[k] = np.linalg.solve(J[k], e[k])
-                except np.linalg.LinAlgError:
-                    pass
-        z[active] = za - step
-    converged = np.isfinite(res) & (res < tol) & np.all(np.isfinite(z), axis=1)
-    return z, res, converged
+    n = check_int("n", n, low=1, high=10**6)
+    return ode_residual_exact(params, slip, K, z, A, Omega)
 
 
 def harmonic_balance_grid(
@@ -122,7 +51,7 @@ def harmonic_balance_grid(
     harmonics: int = 1,
     mean_speed: bool = True,
     accuracy: str = "warn",
-    max_residual: float = HB_MAX_RESIDUAL,
+    max_residual: float = HB_MAX_ERROR,
 ):
     """Limit cycles by harmonic balance over the grid ``A_values x Omega_values``.
 
@@ -142,7 +71,7 @@ def harmonic_balance_grid(
         Also evaluate the mean speed (18) of every limit cycle (else NaN).
     accuracy, max_residual
         The accuracy contract of :func:`~swimopt.periodic.harmonic_balance`, applied once
-        to the whole grid: when a converged point's ``ode_residual`` exceeds
+        to the whole grid: when a converged point's ``error_estimate`` exceeds
         ``max_residual``, ``"raise"`` (:class:`~swimopt.errors.AccuracyError`), ``"warn"``
         (default, one :class:`~swimopt.errors.AccuracyWarning` with the count) or
         ``"ignore"``. The points themselves are always returned and flagged.
@@ -152,9 +81,11 @@ def harmonic_balance_grid(
     xarray.Dataset
         Dimensions ``(A, Omega, coefficient)``; variables ``coefficients``, ``u_c``,
         ``A_x``, ``B_x``, ``A_w``, ``B_w`` (first harmonics), ``mean_speed`` (18),
-        ``residual`` (max-norm of (15)), ``converged``, ``ode_residual`` (each point's
-        accuracy estimate, :func:`ode_residual_batch`) and ``accurate`` (converged and
-        ``ode_residual <= max_residual``); ``attrs`` hold the sleigh, the slip, the
+        ``residual`` (max-norm of (15)), ``converged``, ``ode_residual`` (the residual of
+        the ansatz in (7)-(8), :func:`ode_residual_batch`, a diagnostic),
+        ``error_estimate`` (the accuracy estimate, a bound of the relative error of the
+        point's mean speed, ``u_c`` and harmonics: :mod:`~swimopt.periodic.hb_error`) and
+        ``accurate`` (``error_estimate <= max_residual``); ``attrs`` hold the sleigh, the
         tolerance ``max_residual`` and the wall time. ``.to_netcdf(path)`` saves it.
 
     Raises
@@ -193,15 +124,14 @@ def harmonic_balance_grid(
         speed = mean_speed_equation(zs, params.b, f[:, 1:].T, K).reshape(nA, nW)
     speed[~OK] = np.nan
     Z[~OK] = np.nan
-    ode = ode_residual_batch(params, slip, K, Z.reshape(-1, L.size), f[:, 0], f[:, 1])
-    ode = np.where(OK.ravel(), ode, np.nan).reshape(nA, nW)
-    accurate = OK & (ode <= max_residual)
+    ode, err = _estimates(params, slip, K, Z, f, OK, speed if mean_speed else None)
+    accurate = OK & (err <= max_residual)
     wall = time.perf_counter() - wall
     if OK.any():
         n_bad = int(OK.sum() - accurate.sum())
         enforce_accuracy(
             f"harmonic balance grid (K={K}: {n_bad} of {int(OK.sum())} converged points)",
-            float(np.nanmax(np.where(OK, ode, -np.inf))),
+            float(np.max(np.where(OK, np.where(np.isnan(err), np.inf, err), -np.inf))),
             max_residual,
             mode,
             hint="more harmonics (K) approximate the orbits better; see the 'accurate' flag",
@@ -216,6 +146,7 @@ def harmonic_balance_grid(
             "residual": (dims, R),
             "converged": (dims, OK),
             "ode_residual": (dims, ode),
+            "error_estimate": (dims, err),
             "accurate": (dims, accurate),
         },
         coords={"A": A_arr, "Omega": W_arr, "coefficient": np.arange(L.size)},
@@ -231,6 +162,18 @@ def harmonic_balance_grid(
             "wall_time_s": wall,
         },
     )
+
+
+def _estimates(params, slip, K, Z, f, OK, speed):
+    """Per point: the ODE residual (a diagnostic) and the accuracy estimate (NaN where
+    not converged), each ``(nA, nW)``."""
+    shape = OK.shape
+    zf = Z.reshape(-1, Z.shape[-1])
+    ode = ode_residual_exact(params, slip, K, zf, f[:, 0], f[:, 1])
+    v = None if speed is None else speed.ravel()
+    err = hb_error_batch(params, slip, K, zf, f[:, 0], f[:, 1], mean_speed=v)
+    ok = OK.ravel()
+    return np.where(ok, ode, np.nan).reshape(shape), np.where(ok, err, np.nan).reshape(shape)
 
 
 def _continue_failed(params, slip, K, A_arr, W_arr, Z, R, OK) -> None:

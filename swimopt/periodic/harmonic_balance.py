@@ -24,17 +24,18 @@ from ..sleigh.params import CosineTorque, SleighParams, Slip, require, resolve_s
 from .balance import HarmonicLayout, balance_function
 from .limit_cycle import LimitCycle
 
-__all__ = ["HB_MAX_RESIDUAL", "harmonic_balance", "initial_guess"]
+__all__ = ["HB_MAX_ERROR", "HB_MAX_RESIDUAL", "harmonic_balance", "initial_guess"]
 
 MAX_HARMONICS = 40
 
-#: default tolerance of the accuracy contract: the largest accepted
-#: :meth:`LimitCycle.ode_residual` (RMS of the equations of motion on the ansatz,
-#: relative to the RMS of its time derivative). 1 means the ansatz misses the
-#: dynamics by as much as the dynamics itself; the paper's Fig. 2 map (K = 1,
-#: A in [0.1, 5], Omega in [0.2, 5]) stays below 0.91, while at Omega = 1e-3 the
-#: one-term balance has 95 and a mean speed 15% off.
-HB_MAX_RESIDUAL = 1.5
+#: default tolerance of the accuracy contract: the largest accepted accuracy estimate,
+#: ``stats["error_estimate"]``, a calibrated upper bound of the relative error of the
+#: reported mean speed (18), ``u_c`` and first harmonics (:mod:`~swimopt.periodic.hb_error`).
+#: (Until issue 19 the estimate was the ODE residual, with tolerance 1.5: the one-term
+#: balance at A = 20, Omega = 1 passed it with a mean speed 52 % off.)
+HB_MAX_ERROR = 0.05
+#: the same tolerance under its former name (the keyword is still ``max_residual``)
+HB_MAX_RESIDUAL = HB_MAX_ERROR
 
 
 @lru_cache(maxsize=16)
@@ -141,18 +142,21 @@ def harmonic_balance(
         Accepted max-norm of the balance equations after the solve, in (0, 1e-3].
     accuracy
         The accuracy contract: what to do when the converged ansatz is far from the
-        true orbit (its :meth:`~LimitCycle.ode_residual` above ``max_residual``, which
-        the solver's status cannot tell): ``"raise"`` an
+        true orbit (its ``stats["error_estimate"]``, a calibrated bound of the relative
+        error of the mean speed (18), ``u_c`` and the first harmonics, above
+        ``max_residual``; the solver's status cannot tell): ``"raise"`` an
         :class:`~swimopt.errors.AccuracyError`, ``"warn"`` an
         :class:`~swimopt.errors.AccuracyWarning` (default), or ``"ignore"``.
     max_residual
-        The tolerance of that contract, > 0; default :data:`HB_MAX_RESIDUAL` (1.5).
+        The tolerance of that contract (a relative error), > 0; default
+        :data:`HB_MAX_ERROR` (0.05).
 
     Returns
     -------
     LimitCycle
         With ``stats``: IPOPT's ``status`` and ``iterations``, ``wall_time_s``,
-        ``balance_residual``, and ``ode_residual`` (the accuracy estimate).
+        ``balance_residual``, ``ode_residual`` (the ansatz's residual in (7)-(8), a
+        diagnostic) and ``error_estimate`` (the accuracy estimate, ``lc.accuracy``).
 
     Raises
     ------
@@ -161,7 +165,7 @@ def harmonic_balance(
     ConvergenceError
         When IPOPT fails or the residual stays above ``tol`` (with IPOPT's status).
     AccuracyError
-        With ``accuracy="raise"``, when the ODE residual exceeds ``max_residual``.
+        With ``accuracy="raise"``, when the error estimate exceeds ``max_residual``.
     """
     require("params", params, SleighParams)
     require("torque", torque, CosineTorque)
@@ -171,10 +175,10 @@ def harmonic_balance(
         raise InvalidParameterError("tol", tol, "in (0, 1e-3]")
     mode, max_residual = check_accuracy(accuracy, max_residual)
     z0 = _start(guess, params, torque, slip, K)
-    lc = _solve(params, torque, slip, K, z0, tol)
+    lc = with_error_estimate(_solve(params, torque, slip, K, z0, tol))
     enforce_accuracy(
         f"harmonic balance (K={K}) at A={torque.A:g}, Omega={torque.Omega:g}",
-        lc.stats["ode_residual"],
+        lc.stats["error_estimate"],
         max_residual,
         mode,
         hint="more harmonics (K) approximate the orbit better; or simulate it directly",
@@ -196,6 +200,12 @@ def _start(guess, params, torque, slip, K) -> np.ndarray:
     if g.shape != (4 * K + 1,) or not np.all(np.isfinite(g)):
         raise InvalidParameterError("guess", guess, f"a LimitCycle or {4 * K + 1} finite numbers")
     return g
+
+
+def with_error_estimate(lc: LimitCycle) -> LimitCycle:
+    """``lc`` with ``stats["error_estimate"]``: the calibrated bound of the relative
+    error of its mean speed (18), ``u_c`` and first harmonics (a new frozen instance)."""
+    return replace(lc, stats={**lc.stats, "error_estimate": lc.error_estimate()})
 
 
 def _solve(params, torque, slip, K, z0, tol) -> LimitCycle:

@@ -15,6 +15,7 @@ from ..errors import InvalidParameterError
 from ..sleigh.params import CosineTorque, SleighParams, Slip
 from ..torque import check_frequency
 from .balance import HarmonicLayout, balance_function, mean_speed_function
+from .hb_error import hb_error_batch
 
 __all__ = ["LimitCycle"]
 
@@ -193,16 +194,36 @@ class LimitCycle:
     def accuracy(self) -> float:
         """The cycle's own accuracy estimate (smaller is better; NaN when unknown).
 
-        For a harmonic balance, :meth:`ode_residual` (stored in ``stats`` when
-        solved); for a cycle fitted to data, ``stats["fit_residual"]`` (the RMS misfit
-        relative to the RMS of the data's oscillation).
+        For a harmonic balance, ``stats["error_estimate"]``: a calibrated upper bound
+        of the relative error of its mean speed (18), ``u_c`` and first harmonics
+        against the true orbit (:mod:`~swimopt.periodic.hb_error`; computed here when
+        the stats lack it); for a cycle fitted to data, ``stats["fit_residual"]`` (the
+        RMS misfit relative to the RMS of the data's oscillation).
         """
-        for key in ("ode_residual", "fit_residual"):
+        for key in ("error_estimate", "fit_residual"):
             if key in self.stats:
                 return float(self.stats[key])
         if self.params is not None and self.torque is not None:
-            return self.ode_residual()
+            return self.error_estimate()
         return float("nan")
+
+    def error_estimate(self) -> float:
+        """The calibrated accuracy estimate of a balanced cycle: an upper bound of the
+        relative error of its mean speed (18), ``u_c`` and first harmonics against the
+        true periodic steady state (:func:`~swimopt.periodic.hb_error.hb_error_batch`;
+        ``inf`` when no reference balance is found or the cycle is unstable)."""
+        if self.params is None or self.torque is None:
+            raise AttributeError("error_estimate needs params and the torque")
+        est = hb_error_batch(
+            self.params,
+            self.slip,
+            self.harmonics,
+            self.coefficients[None, :],
+            [self.torque.A],
+            [self.Omega],
+            mean_speed=[self.mean_speed],
+        )
+        return float(est[0])
 
     # ------------------------------------------------------------ output
     def plot(self, ax=None, **style):

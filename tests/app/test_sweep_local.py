@@ -85,8 +85,9 @@ def test_points_are_submitted_longest_first_by_the_kinds_cost_estimate(monkeypat
 
 
 def test_points_that_warn_are_recorded_and_reported(tmp_path):
-    """A point worse than its tolerance (one-term HB at Omega = 1e-3: ODE residual ~95 against
-    the bound 1.5) is kept, its AccuracyWarning stored with it and listed in the summary."""
+    """A point worse than its tolerance (one-term HB at Omega = 1e-3, 15 % off the true mean
+    of u_x: its error estimate is infinite, no reference balance reaches it, against the
+    tolerance 0.05) is kept, its AccuracyWarning stored with it and listed in the summary."""
     from sweep_points import one_term_point
 
     from swimopt.app.accuracy import ACCURACY_KEY
@@ -99,9 +100,9 @@ def test_points_that_warn_are_recorded_and_reported(tmp_path):
     ds = result.dataset
     assert (ds["status"].values == "ok").all()
     warned = ds["accuracy_warnings"].values
-    assert "Omega=0.001: accuracy estimate 94.8 above tolerance 1.5" in warned[0], warned[0]
+    assert "Omega=0.001: accuracy estimate inf above tolerance 0.05" in warned[0], warned[0]
     assert warned[1] == ""
-    assert ds["ode_residual"].values[0] > 1.5 > ds["ode_residual"].values[1]
+    assert ds["ode_residual"].values[0] > 0.05 > ds["ode_residual"].values[1]
     out = sweep_output(result, tmp_path / "store")
     assert len(out.summary[ACCURACY_KEY]) == 1
     assert out.summary[ACCURACY_KEY][0].startswith("point 0 (forcing_Omega=0.001): ")

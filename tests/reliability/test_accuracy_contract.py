@@ -81,17 +81,25 @@ def test_stability_map_applies_the_contract_once_over_its_points():
 
 
 # ------------------------------------------------------------------ HB grid
-def test_hb_grid_carries_each_points_ode_residual():
-    A, W = np.array([1.0, 3.0]), np.array([1e-3, 1.0])
+def test_hb_grid_carries_each_points_error_estimate():
+    A, W = np.array([1.0, 3.0]), np.array([1e-3, 2.0])
     with pytest.warns(AccuracyWarning, match=r"grid \(K=1: 2 of 4 converged"):
         ds = harmonic_balance_grid(P, A, W)
     for i, a in enumerate(A):
         for j, w in enumerate(W):
-            # a second implementation: the single balance's own estimate
+            # the single balance's own estimate (the same estimator, not batched)
             lc = harmonic_balance(P, CosineTorque(A=a, Omega=w), accuracy="ignore")
-            assert ds["ode_residual"].values[i, j] == pytest.approx(lc.accuracy, rel=1e-6)
-    # Omega = 1e-3 is where the one-term balance is 15% off the true mean speed
+            assert ds["error_estimate"].values[i, j] == pytest.approx(lc.accuracy, rel=1e-6)
+            assert ds["ode_residual"].values[i, j] == pytest.approx(lc.ode_residual(), rel=1e-9)
+    # Omega = 1e-3 is where the one-term balance is 15% off the true mean of u_x; at
+    # Omega = 2 a long direct simulation agrees with it to better than 1%
     assert ds["accurate"].values.tolist() == [[False, True], [False, True]]
+    T = 2 * np.pi / 2.0
+    tr = simulate(P, CosineTorque(A=3.0, Omega=2.0), 60 * T, rtol=1e-10, atol=1e-12)
+    t = np.linspace(59 * T, 60 * T, 2001)[:-1]
+    u_mean = float(np.mean(np.interp(t, tr.t, tr.u_x)))
+    true = abs(float(ds.u_c.values[1, 1]) - u_mean) / u_mean
+    assert true <= float(ds.error_estimate.values[1, 1]) <= 0.05
     with pytest.raises(AccuracyError):
         harmonic_balance_grid(P, A, W, accuracy="raise")
     with warnings.catch_warnings():
@@ -145,15 +153,19 @@ def test_hb_map_run_reports_its_accuracy(tmp_path):
     from swimopt.app.problems import load_problem
     from swimopt.app.run import run_problem
 
-    with warnings.catch_warnings():
-        warnings.simplefilter("error", AccuracyWarning)  # the Fig. 2 map is within 1.5
-        out = run_problem(load_problem("hb_map_fig2"), tmp_path, quick=True, progress=False)
+    # the one-term Fig. 2 map is not within 5 % everywhere: at its corner A = 5,
+    # Omega = 0.2 the true mean of u_x is far from it (tests/reliability/
+    # test_silently_wrong.py); the run says so (in its summary), and flags the points
+    out = run_problem(load_problem("hb_map_fig2"), tmp_path, quick=True, progress=False)
     s = out.summary
-    assert s["inaccurate_points"] == 0 and "accuracy_warnings" not in s
+    assert 0 < s["inaccurate_points"] < s["points"]
+    assert any("harmonic balance grid" in w for w in s["accuracy_warnings"])
     with xr.open_dataset(tmp_path / "hb_map.nc") as ds:
-        # the map's largest estimate is that of its worst point's own balance
-        i, j = np.unravel_index(int(np.nanargmax(ds.ode_residual.values)), ds.ode_residual.shape)
+        # a flagged point's estimate is that of its own balance
+        est = ds.error_estimate.values
+        i, j = np.unravel_index(int(np.argmax(np.where(np.isfinite(est), est, -1))), est.shape)
         torque = CosineTorque(A=float(ds.A[i]), Omega=float(ds.Omega[j]))
+        assert not bool(ds.accurate[i, j])
     lc = harmonic_balance(P, torque, accuracy="ignore")
-    assert s["max_ode_residual"] == pytest.approx(lc.accuracy, rel=1e-6)
-    assert 0.5 < s["max_ode_residual"] < s["ode_residual_tolerance"] == 1.5
+    assert float(est[i, j]) == pytest.approx(lc.accuracy, rel=1e-6)
+    assert s["error_tolerance"] == 0.05 and s["max_error_estimate"] >= lc.accuracy

@@ -19,7 +19,7 @@ ROOT = Path(__file__).resolve().parents[2]
 SLOW_FORCING = f"""
 name = "slow"
 kind = "limit_cycle"
-description = "the one-term balance at Omega = 0.01 (accuracy estimate 9.5 > 1.5)"
+description = "the one-term balance at Omega = 0.01 (its accuracy estimate is above 0.05)"
 {sleigh_tables(omega="OMEGA")}
 [limit_cycle]
 periods = 10
@@ -40,7 +40,7 @@ def test_an_accuracy_warning_is_in_the_summary_and_the_exit_code(tmp_path, capsy
     assert all(len(line) <= MAX_ERROR_LINE for line in err)
     record = json.loads((tmp_path / "out" / "result.json").read_text())
     warned = record["summary"]["accuracy_warnings"]
-    assert any("harmonic balance (K=1)" in w and "above tolerance 1.5" in w for w in warned)
+    assert any("harmonic balance (K=1)" in w and "above tolerance 0.05" in w for w in warned)
     assert "Accuracy warnings" in (tmp_path / "out" / "report.md").read_text()
     # a resumed run reports it again (it is in the record, not only on the first screen)
     assert _run(tmp_path, "0.01", "--resume") == EXIT_ACCURACY

@@ -15,6 +15,7 @@ from swimopt.errors import (
     InvalidParameterError,
 )
 from swimopt.periodic import amplitude_for_speed, harmonic_balance, peak_speed
+from swimopt.periodic.harmonic_balance import HB_MAX_ERROR
 from swimopt.sleigh import CosineTorque, SleighParams, Slip, simulate
 
 P = SleighParams(m=1.0, b=1.0, c=0.5, I=1.0)
@@ -22,11 +23,11 @@ P = SleighParams(m=1.0, b=1.0, c=0.5, I=1.0)
 
 def test_hb_at_very_low_frequency_raises_or_warns():
     # the one-term balance converges (Solve_Succeeded) but its u_c is 15% off the
-    # orbit's true mean; the accuracy estimate (ode residual) tells
+    # orbit's true mean; the accuracy estimate (a bound of the relative error) tells
     torque = CosineTorque(A=1.0, Omega=1e-3)
     with pytest.raises(AccuracyError) as info:
         harmonic_balance(P, torque, accuracy="raise")
-    assert info.value.estimate > 10 and info.value.tolerance == 1.5
+    assert info.value.estimate > 10 and info.value.tolerance == HB_MAX_ERROR == 0.05
     with pytest.warns(AccuracyWarning):
         lc = harmonic_balance(P, torque)  # default: warn
     assert lc.accuracy > 10
@@ -47,11 +48,18 @@ def test_accuracy_estimate_tracks_the_true_error():
     assert abs(lc.u_c - u_mean) / u_mean < 0.05
 
 
-def test_paper_map_corner_is_within_the_default_tolerance():
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
-        lc = harmonic_balance(P, CosineTorque(A=5.0, Omega=0.2), accuracy="raise")
-    assert lc.accuracy < 1.0
+def test_paper_map_corner_is_flagged_and_its_estimate_bounds_the_error():
+    # the one-term balance at the Fig. 2 map's corner passed the old estimate (ODE
+    # residual < 1.5); the truth, a long direct simulation, is far from it
+    torque = CosineTorque(A=5.0, Omega=0.2)
+    with pytest.warns(AccuracyWarning):
+        lc = harmonic_balance(P, torque)
+    T = torque.period
+    tr = simulate(P, torque, 40 * T, rtol=1e-10, atol=1e-12)
+    t = np.linspace(39 * T, 40 * T, 4001)[:-1]
+    u_mean = float(np.mean(np.interp(t, tr.t, tr.u_x)))
+    true = abs(lc.u_c - u_mean) / abs(u_mean)
+    assert true > 0.05 and lc.accuracy >= true
 
 
 @pytest.mark.parametrize("bad", [("accuracy", "loud"), ("accuracy", None), ("max_residual", 0.0)])

@@ -84,9 +84,11 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) -
         "max_residual": float(ds.residual.where(ds.converged).max()),
         "wall_time_s": float(ds.attrs["wall_time_s"]),
         "max_mean_speed": float(ds.mean_speed.max()),
-        # the accuracy contract per point (the grid also warns once if any is above it)
+        # the accuracy contract per point (the grid also warns once if any is above it):
+        # the estimate bounds the relative error of each point's mean speed, u_c, harmonics
+        "max_error_estimate": float(ds.error_estimate.where(ds.converged).max()),
+        "error_tolerance": float(ds.attrs["max_residual"]),
         "max_ode_residual": float(ds.ode_residual.where(ds.converged).max()),
-        "ode_residual_tolerance": float(ds.attrs["max_residual"]),
         "inaccurate_points": int((ds.converged & ~ds.accurate).sum()),
     }
     write_json(out_dir / "summary.json", summary)
@@ -96,9 +98,9 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) -
         "the grid is in `hb_map.nc` (netCDF, dimensions A and Omega). Where the forcing is "
         "slow and strong the heading swings by more than 90 degrees and (18), the velocity "
         "projected on the mean heading, turns negative; the one-term ansatz is inaccurate "
-        "there (studies/hb_error_vs_amplitude.py). Its accuracy estimate (ODE residual, "
-        f"variable `ode_residual`) is at most {summary['max_ode_residual']:.2f}; "
-        f"{summary['inaccurate_points']} points are above the tolerance "
-        f"{summary['ode_residual_tolerance']:g} (variable `accurate`)."
+        "there (studies/hb_error_vs_amplitude.py). Its accuracy estimate (a bound of the "
+        "relative error of each point's mean speed, u_c and harmonics, variable "
+        f"`error_estimate`) is above the tolerance {summary['error_tolerance']:g} at "
+        f"{summary['inaccurate_points']} points (variable `accurate`)."
     )
     return RunOutput(summary=summary, figures=figures, markdown=md)

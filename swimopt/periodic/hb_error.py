@@ -1,0 +1,233 @@
+"""The calibrated accuracy estimate of a harmonic balance: a bound on the relative error
+of what a :class:`~swimopt.periodic.LimitCycle` reports (issue 19).
+
+The ODE residual of a ``K``-term ansatz (:func:`ode_residual_exact`) measures how far
+the ansatz is from solving (7)-(8), but not how wrong the numbers a user reads are:
+the mean speed (18) is a small difference of large terms (a one-term balance at
+``A = 20, Omega = 1`` has residual 0.27 and a mean speed 52 % off). So the estimate
+compares the reported quantities with a *reference* balance of more harmonics,
+continued from the ``K``-term answer by Newton's method (vectorized over points), on a
+ladder ``R = K + 3, 2K + 6, 4K + 12, ...`` (at most 40) until the reference's own ODE
+residual is below :data:`REFERENCE_RESIDUAL`. The reference's mean speed is evaluated
+with enough quadrature nodes for the heading's oscillation (the instantaneous
+frequency of ``cos(phi)`` is ``|omega| / Omega`` per radian of phase), so the
+quadrature error of the reported mean speed is part of what is measured.
+
+For each reported quantity ``q`` (the mean speed (18), ``u_c``, and the complex first
+harmonics ``A_x + i B_x`` of ``u_x`` and ``A_w + i B_w`` of ``omega``) the estimate is
+``(|q_K - q_R| + e_R) / (|q_R| - e_R)`` with ``e_R = MARGIN * rho_R * |q_R|`` a margin
+for the reference's own error (``rho_R`` its ODE residual); the point's estimate is the
+largest over the quantities. A point whose reference does not converge or does not
+reach the residual gets ``inf`` (flagged), and so does a cycle that is unstable
+(:func:`_turning_exponent` >= 0: the true steady state is a turning orbit outside
+the ansatz, as with slip at small forcing). Calibration: ``tests/periodic/
+test_hb_calibration.py`` against the independent scipy reference in
+``tests/data/hb_reference``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..sleigh.params import SleighParams, Slip
+from .balance import HarmonicLayout, mean_speed_equation, newton_batch
+
+__all__ = ["MARGIN", "REFERENCE_RESIDUAL", "hb_error_batch", "ode_residual_exact"]
+
+#: the ODE residual below which a reference balance is trusted (its relative errors are
+#: then below ~1e-4 on the calibration grid, far below any sensible tolerance)
+REFERENCE_RESIDUAL = 1e-3
+#: the reference's own relative error, as a multiple of its ODE residual
+MARGIN = 10.0
+#: the largest number of harmonics of a reference
+MAX_REFERENCE = 40
+#: points per Newton chunk x (4R+1)^2: bounds the memory of the batched Jacobians
+_CHUNK = 4_000_000
+
+
+def ode_residual_exact(params: SleighParams, slip: Slip, K: int, z, A, Omega) -> np.ndarray:
+    """The ODE residual of :meth:`LimitCycle.ode_residual
+    <swimopt.periodic.LimitCycle.ode_residual>` for many cycles, with the exact
+    quadrature: the squared residual is a trigonometric polynomial of degree ``8K - 2``
+    in the phase, so ``8K + 4`` equispaced samples give its mean to round-off (512
+    samples did no better, at 30 times the cost).
+
+    ``z`` is ``(n, 4K+1)``, ``A`` and ``Omega`` ``(n,)``; returns ``(n,)`` (NaN where
+    ``z`` is not finite; ``inf`` for a constant cycle that is not an equilibrium).
+    """
+    n = 8 * K + 4
+    L = HarmonicLayout(K)
+    z = np.asarray(z, dtype=float)
+    A, W = np.asarray(A, dtype=float)[:, None], np.asarray(Omega, dtype=float)[:, None]
+    ph = 2 * np.pi * np.arange(n) / n
+    Ux, dUx, Wb, dWb = L.basis(ph)
+    zx, zw = z[:, : 2 * K + 1], z[:, 2 * K + 1 :]
+    u, w = zx @ Ux.T, zw @ Wb.T
+    du, dw = W * (zx @ dUx.T), W * (zw @ dWb.T)
+    # in phase: u_y = A_y sin(ph) + B_y cos(ph), tau = A cos(ph) (eq. (12), the forcing)
+    u_y = slip.A_y * np.sin(ph) + slip.B_y * np.cos(ph)
+    du_y = W * (slip.A_y * np.cos(ph) - slip.B_y * np.sin(ph))
+    P = params
+    f_u = P.b * w**2 + w * u_y - P.c / P.m * u
+    f_w = (A * np.cos(ph) - P.mb * w * u - P.mb * du_y) / P.alpha
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        num = np.sqrt(np.mean((du - f_u) ** 2 + (dw - f_w) ** 2, axis=1))
+        den = np.sqrt(np.mean(du**2 + dw**2, axis=1))
+        out = num / den
+    zero = den == 0.0
+    out[zero] = np.where(num[zero] == 0.0, 0.0, np.inf)
+    return out
+
+
+def _ladder(K: int) -> list[int]:
+    steps = [K + 2, 2 * K + 6, 4 * K + 12, 8 * K + 24, MAX_REFERENCE]
+    return sorted({min(R, MAX_REFERENCE) for R in steps if min(R, MAX_REFERENCE) > K})
+
+
+def _resize_batch(z: np.ndarray, K: int, R: int) -> np.ndarray:
+    """:meth:`HarmonicLayout.resize` of ``(n, 4K+1)`` rows to ``R >= K`` harmonics."""
+    out = np.zeros((z.shape[0], 4 * R + 1))
+    out[:, : 2 * K + 1] = z[:, : 2 * K + 1]
+    out[:, 2 * R + 1 : 2 * R + 1 + 2 * K] = z[:, 2 * K + 1 :]
+    return out
+
+
+def _newton_reference(params, slip, R, z0, A, Omega) -> np.ndarray:
+    """``R``-term balances continued from ``z0`` ``(n, 4R+1)`` (NaN rows: not converged)."""
+    n = z0.shape[0]
+    x = params.as_vector()
+    f = np.column_stack([A, Omega, np.full(n, slip.A_y), np.full(n, slip.B_y)])
+    zR = np.full_like(z0, np.nan)
+    chunk = max(1, _CHUNK // (4 * R + 1) ** 2)
+    for lo in range(0, n, chunk):
+        sl = slice(lo, lo + chunk)
+        # 1e-8 of the (quadratic) terms of (15): far below any tolerance of the
+        # estimate, and a Newton step cheaper than round-off
+        scale = 1.0 + np.max(np.abs(z0[sl]), axis=1)
+        zi, res, _ = newton_batch(z0[sl], x, f[sl], R, tol=1e-8, max_iter=30)
+        ok = np.all(np.isfinite(zi), axis=1) & (res <= 1e-8 * scale**2)
+        zR[sl][ok] = zi[ok]
+    return zR
+
+
+def _quantities(z: np.ndarray, K: int) -> np.ndarray:
+    """``(u_c, A_x + i B_x, A_w + i B_w)`` (first harmonics) of ``(n, 4K+1)``."""
+    n1 = 2 * K + 1
+    return np.stack([z[:, 0] + 0j, z[:, 1] + 1j * z[:, 2], z[:, n1] + 1j * z[:, n1 + 1]], axis=1)
+
+
+def _reference_speed(params, slip, R: int, zR: np.ndarray, Omega: np.ndarray) -> np.ndarray:
+    """The mean speed (18) of ``R``-term cycles with enough quadrature nodes."""
+    n1 = 2 * R + 1
+    w_max = np.sum(np.abs(zR[:, n1:]), axis=1)
+    # the integrand of (18) is band-limited to about max|omega| / Omega (the heading's
+    # instantaneous frequency per radian of phase) plus the 2R of u_x: twice that, with
+    # a margin, in buckets of 64 nodes (each bucket one batch)
+    need = 1.5 * (w_max / Omega + 4 * R) + 48.0
+    nodes = (64 * np.ceil(need / 64)).astype(int)
+    out = np.full(zR.shape[0], np.nan)
+    for N in np.unique(nodes):
+        sel = nodes == N
+        g = np.stack([Omega[sel], np.full(sel.sum(), slip.A_y), np.full(sel.sum(), slip.B_y)])
+        out[sel] = mean_speed_equation(zR[sel].T, params.b, g, R, nodes=int(N))
+    return out
+
+
+def _turning_exponent(params, slip, R: int, zR: np.ndarray, Omega: np.ndarray) -> np.ndarray:
+    """The averaged Floquet exponent [1/time] of the mean turning rate about ``R``-term
+    cycles: a constant ``d omega`` drives ``d u_x = L^-1 (2 b omega + u_y) d omega`` by
+    (7) (``L = d/dt + c/m``), which (8) feeds back, so on average
+    ``d omega' = -(m b / alpha) (u_c + <omega L^-1 (2 b omega + u_y)>) d omega``.
+
+    Where it is positive the symmetric cycle is unstable and the sleigh settles on a
+    turning orbit (mean ``omega`` nonzero) that the ansatz (13)-(14) cannot hold: with
+    slip and a small forcing, ``u_c < 0``. It matches the true multiplier of the
+    calibration grid's orbits to 3 digits where the mode is slow.
+    """
+    P = params
+    n1 = 2 * R + 1
+    k = (2 * np.arange(1, R + 1) - 1)[None, :]
+    w_hat = zR[:, n1 + 1 :: 2] - 1j * zR[:, n1::2]  # omega = Re(sum w_hat e^{i k Omega t})
+    g_hat = 2 * P.b * w_hat
+    g_hat[:, 0] += slip.B_y - 1j * slip.A_y  # u_y (12): the first harmonic
+    resp = g_hat / (1j * k * Omega[:, None] + P.c / P.m)
+    mean = 0.5 * np.sum(np.real(np.conj(w_hat) * resp), axis=1)
+    return -(P.mb / P.alpha) * (zR[:, 0] + mean)
+
+
+def _relative(q, qR, rho) -> np.ndarray:
+    e_R = MARGIN * rho * np.abs(qR)
+    num, den = np.abs(q - qR) + e_R, np.abs(qR) - e_R
+    with np.errstate(invalid="ignore", divide="ignore"):
+        out = np.where(den > 0, num / np.where(den > 0, den, 1.0), np.inf)
+    return np.where((num == 0.0) & (qR == 0.0), 0.0, out)  # an exactly zero quantity
+
+
+def hb_error_batch(
+    params: SleighParams,
+    slip: Slip,
+    K: int,
+    z,
+    A,
+    Omega,
+    *,
+    mean_speed=None,
+) -> np.ndarray:
+    """The calibrated accuracy estimate of many ``K``-term balances (see the module).
+
+    Parameters
+    ----------
+    params, slip
+        The sleigh and its slip (12).
+    K
+        Harmonics of the balances.
+    z
+        Their coefficients, ``(n, 4K+1)`` (rows with a NaN get NaN).
+    A, Omega
+        Their forcings ``(n,)``: torque amplitude [torque], frequency [rad/time].
+    mean_speed
+        The mean speeds (18) the balances report ``(n,)`` [length/time], or ``None``
+        when none is reported (the estimate then bounds ``u_c`` and the amplitudes).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(n,)``: an upper bound of the relative error of each balance's reported
+        quantities (dimensionless; ``inf`` where no reference could be found).
+    """
+    from threadpoolctl import threadpool_limits
+
+    z = np.atleast_2d(np.asarray(z, dtype=float))
+    A, Omega = np.asarray(A, dtype=float).ravel(), np.asarray(Omega, dtype=float).ravel()
+    v = None if mean_speed is None else np.asarray(mean_speed, dtype=float).ravel()
+    est = np.full(z.shape[0], np.inf)
+    est[~np.all(np.isfinite(z), axis=1)] = np.nan
+    todo = np.flatnonzero(np.all(np.isfinite(z), axis=1))
+    start, K_start = z[todo], K
+    # one BLAS thread: the products here are thin, and threads only contend for them
+    with threadpool_limits(limits=1, user_api="blas"):
+        for R in _ladder(K):
+            if todo.size == 0:
+                break
+            zR = _newton_reference(
+                params, slip, R, _resize_batch(start, K_start, R), A[todo], Omega[todo]
+            )
+            conv = np.flatnonzero(np.all(np.isfinite(zR), axis=1))  # else: inf (no reference)
+            rho = ode_residual_exact(params, slip, R, zR[conv], A[todo[conv]], Omega[todo[conv]])
+            qK, qR = _quantities(z[todo[conv]], K), _quantities(zR[conv], R)
+            if v is not None:
+                vR = _reference_speed(params, slip, R, zR[conv], Omega[todo[conv]])
+                qK = np.column_stack([qK, v[todo[conv]]])
+                qR = np.column_stack([qR, vR])
+            bound = np.max(_relative(qK, qR, rho[:, None]), axis=1)
+            seen = np.max(_relative(qK, qR, np.zeros((rho.size, 1))), axis=1)
+            # a reference is good enough when it is accurate, or when its own margin is
+            # a small part of the difference it shows (the bound is then already tight)
+            accept = (rho <= REFERENCE_RESIDUAL) | (MARGIN * rho <= np.minimum(0.25 * seen, 0.5))
+            # an unstable cycle is not the steady state the user reads it as
+            lam = _turning_exponent(params, slip, R, zR[conv], Omega[todo[conv]])
+            bound = np.where(lam >= 0.0, np.inf, bound)
+            est[todo[conv[accept]]] = bound[accept]
+            more = conv[~accept]
+            todo, start, K_start = todo[more], zR[more], R
+    return est
