@@ -229,8 +229,11 @@ def amplitude_for_speed(
     A_max
         Largest amplitude considered [torque]; default ``100 alpha Omega^2``.
     accuracy, max_residual
-        The accuracy contract of the returned limit cycle, as in
-        :func:`~swimopt.periodic.harmonic_balance`.
+        The accuracy contract, as in :func:`~swimopt.periodic.harmonic_balance`, on
+        ``stats["error_estimate"]``: the larger of the bounds of the relative error of
+        the amplitude (``amplitude_error``) and of the true mean speed it reaches
+        (``speed_error``); ``inf`` when the target is within the balance's error of the
+        peak speed (the true target may be out of reach).
 
     Returns
     -------
@@ -270,6 +273,40 @@ def amplitude_for_speed(
             " resolution)",
         )
     wall = time.perf_counter()
+    status, iterations, A, z, res = _track(params, Omega, slip, K, peak, v_ref)
+    lc = LimitCycle(
+        coefficients=z,
+        harmonics=K,
+        torque=CosineTorque(A=A, Omega=Omega),
+        slip=slip,
+        params=params,
+        stats={
+            "solver": "ipopt",
+            "status": status,
+            "iterations": iterations,
+            "wall_time_s": time.perf_counter() - wall,
+            "balance_residual": res,
+            "v_ref": v_ref,
+            "peak_speed": peak.speed,
+        },
+    )
+    # absolute (the solver's tolerance) and relative (a tiny v_ref must not pass on the
+    # absolute check alone) agreement with the target
+    miss = abs(lc.mean_speed - v_ref)
+    if miss > 1e-8 * max(1.0, v_ref) or miss > 1e-6 * v_ref:
+        raise ConvergenceError(
+            f"speed tracking: mean speed {lc.mean_speed:.9g} != v_ref {v_ref:.9g}",
+            status=status,
+            hint="the target may sit on the peak; lower v_ref slightly",
+        )
+    lc = replace(lc, stats={**lc.stats, **_tracking_errors(lc, peak, v_ref)})
+    _enforce(lc, max_residual, mode, "speed tracking")
+    return replace(lc, stats={**lc.stats, "ode_residual": lc.ode_residual()})
+
+
+def _track(params, Omega, slip, K, peak: SpeedPeak, v_ref: float):
+    """Solve (15) with (18) = ``v_ref`` for ``(z, A)`` on the first branch; returns
+    ``(status, iterations, A, z, max|e|)`` with ``z`` Newton-polished."""
     # start on the small-amplitude law v ~ A^2, from the limit cycle at that amplitude
     A0 = peak.A * math.sqrt(v_ref / peak.speed)
     lc0 = harmonic_balance(
@@ -286,37 +323,53 @@ def amplitude_for_speed(
         f"speed tracking for v_ref={v_ref:g} at Omega={Omega:g} failed",
         hint="try harmonics=1, or a v_ref further below the peak speed",
     )
-    status, w = sol.return_status, sol.x
+    w = sol.x
     A = float(w[-1])
-    torque = CosineTorque(A=A, Omega=Omega)
     z, res = newton_polish(w[:-1], K, params.as_vector(), [A, Omega, slip.A_y, slip.B_y])
-    lc = LimitCycle(
-        coefficients=z,
-        harmonics=K,
-        torque=torque,
-        slip=slip,
-        params=params,
-        stats={
-            "solver": "ipopt",
-            "status": status,
-            "iterations": sol.iterations,
-            "wall_time_s": time.perf_counter() - wall,
-            "balance_residual": res,
-            "v_ref": v_ref,
-            "peak_speed": peak.speed,
-        },
-    )
-    # absolute (the solver's tolerance) and relative (a tiny v_ref must not pass on the
-    # absolute check alone) agreement with the target
-    miss = abs(lc.mean_speed - v_ref)
-    if miss > 1e-8 * max(1.0, v_ref) or miss > 1e-6 * v_ref:
-        raise ConvergenceError(
-            f"speed tracking: mean speed {lc.mean_speed:.9g} != v_ref {v_ref:.9g}",
-            status=status,
-            hint="the target may sit on the peak; lower v_ref slightly",
-        )
-    _enforce(lc, max_residual, mode, "speed tracking")
-    return replace(lc, stats={**lc.stats, "ode_residual": lc.ode_residual()})
+    return sol.return_status, sol.iterations, A, z, res
+
+
+def _tracking_errors(lc: LimitCycle, peak: SpeedPeak, v_ref: float) -> dict:
+    """The accuracy estimate of speed tracking: bounds of the relative error of the mean
+    speed the returned amplitude reaches (``speed_error``: the balance's own estimate at
+    it) and of the amplitude (``amplitude_error``).
+
+    The true mean speed at amplitude ``A`` lies within ``eps v`` of the balance's (``eps``
+    the cycle's estimate), so the true amplitude for ``v_ref`` lies between the balance's
+    amplitudes for ``v_ref (1 - eps)`` and ``v_ref (1 + eps)`` (the branch rises
+    monotonically to the peak); ``eps`` is the larger of the estimates at ``A`` and at the
+    upper end. When ``v_ref (1 + eps)`` reaches the peak speed the true target may lie at
+    the peak or beyond reach: ``inf``.
+    """
+    P, slip, K, Omega = lc.params, lc.slip, lc.harmonics, lc.Omega
+    A = lc.A
+    assert P is not None and A is not None  # a tracked cycle has both
+    eps = lc.error_estimate()
+    out = {"speed_error": eps, "amplitude_error": math.inf}
+    for _ in range(2):  # the estimate at the upper end may be the larger
+        if not (math.isfinite(eps) and v_ref * (1 + eps) < peak.speed):
+            return {**out, "error_estimate": math.inf}
+        try:
+            _, _, A_hi, z_hi, _ = _track(P, Omega, slip, K, peak, v_ref * (1 + eps))
+        except ConvergenceError:
+            return {**out, "error_estimate": math.inf}
+        hi = LimitCycle(z_hi, K, CosineTorque(A=A_hi, Omega=Omega), slip, P)
+        eps_hi = hi.error_estimate()
+        if not eps_hi > eps:
+            break
+        eps = eps_hi
+    A_lo = 0.0
+    if v_ref * (1 - eps) > MIN_SPEED_FRACTION * peak.speed:
+        try:
+            A_lo = _track(P, Omega, slip, K, peak, v_ref * (1 - eps))[2]
+        except ConvergenceError:
+            A_lo = 0.0
+    amp = max(A_hi - A, A - A_lo) / A
+    return {
+        "speed_error": out["speed_error"],
+        "amplitude_error": amp,
+        "error_estimate": max(out["speed_error"], amp),
+    }
 
 
 def _reachable(params, Omega, slip, K, peak: SpeedPeak) -> tuple[float, float]:
