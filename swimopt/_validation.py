@@ -125,17 +125,24 @@ def check_accuracy(
 
 
 def enforce_accuracy(
-    what: str, estimate: float, tolerance: float, mode: str, *, hint: str = ""
+    what: str,
+    estimate: float,
+    tolerance: float,
+    mode: str,
+    *,
+    hint: str = "",
+    warning: type[AccuracyWarning] = AccuracyWarning,
 ) -> None:
-    """Apply an accuracy contract: raise :class:`AccuracyError`, warn
-    :class:`AccuracyWarning`, or do nothing, when ``estimate`` exceeds ``tolerance``
-    (a non-finite estimate always counts as exceeding it)."""
+    """Apply an accuracy contract: raise :class:`AccuracyError`, warn ``warning`` (an
+    :class:`AccuracyWarning` or a subclass naming the event), or do nothing, when
+    ``estimate`` exceeds ``tolerance`` (a non-finite estimate always counts as exceeding
+    it)."""
     if mode == "ignore" or (math.isfinite(estimate) and estimate <= tolerance):
         return
     if mode == "raise":
         raise AccuracyError(what, estimate=estimate, tolerance=tolerance, hint=hint)
     text = f"{what}: accuracy estimate {estimate:.3g} above tolerance {tolerance:.3g}"
-    warnings.warn(text + (f". Hint: {hint}" if hint else ""), AccuracyWarning, stacklevel=3)
+    warnings.warn(text + (f". Hint: {hint}" if hint else ""), warning, stacklevel=3)
 
 
 def read_text(name: str, path) -> str:

@@ -17,9 +17,11 @@ __all__ = [
     "IdentificationError",
     "InfeasibleTargetError",
     "InvalidParameterError",
+    "NotPeriodicWarning",
     "ProblemFileError",
     "SimulationError",
     "SwimoptError",
+    "TargetShortfallWarning",
 ]
 
 
@@ -168,6 +170,19 @@ class AccuracyError(SwimoptError, ArithmeticError):
 
 class AccuracyWarning(UserWarning):
     """A result's accuracy estimate is worse than its stated tolerance (``accuracy="warn"``)."""
+
+
+class NotPeriodicWarning(AccuracyWarning):
+    """A record fitted as a limit cycle has not reached it yet: the single-period fits
+    still move (a transient), so the fitted harmonics are off the periodic state's by more
+    than the tolerance (``stats["transient_error"]`` of
+    :func:`~swimopt.identify.fit_limit_cycle`)."""
+
+
+class TargetShortfallWarning(AccuracyWarning):
+    """A closed loop settled away from its target (e.g. an MPC whose torque bound cannot
+    reach the reference speed): the reached and target values are in the message and in
+    the result's ``stats``."""
 
 
 class IdentificationError(SwimoptError, RuntimeError):

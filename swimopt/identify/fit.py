@@ -17,12 +17,18 @@ import time
 import numpy as np
 
 from .._validation import check_accuracy, check_int, check_real, enforce_accuracy
-from ..errors import ConvergenceError, InvalidParameterError
+from ..errors import ConvergenceError, InvalidParameterError, NotPeriodicWarning
 from ..periodic import HarmonicLayout, LimitCycle
 from ..sleigh import CosineTorque, Slip
 from ..torque import check_amplitude, check_frequency
 
-__all__ = ["DEFAULT_DRIFT_TOL", "FIT_MAX_RESIDUAL", "InsufficientDataError", "fit_limit_cycle"]
+__all__ = [
+    "DEFAULT_DRIFT_TOL",
+    "FIT_MAX_RESIDUAL",
+    "FIT_MAX_TRANSIENT",
+    "InsufficientDataError",
+    "fit_limit_cycle",
+]
 
 FIT_MAX_RESIDUAL = 0.5
 """Default tolerance of the fit's accuracy contract: the largest accepted ``fit_residual``
@@ -34,6 +40,11 @@ DEFAULT_DRIFT_TOL = 0.01
 """Default bound on the trend of the single-period fits: the coefficients, relative to the
 RMS of each velocity over the window, may change by at most 1 % per period (and a larger
 trend counts only if it stands out of the period-to-period scatter, see ``_drift``)."""
+
+FIT_MAX_TRANSIENT = 0.01
+"""Default tolerance of the fit's periodicity contract: the largest accepted
+``transient_error``, the estimated relative distance of the fitted ``u_c`` and first
+harmonics from those of the periodic state the record is still converging to."""
 
 MIN_SAMPLES_PER_PERIOD_FACTOR = 2
 """Each fitted period needs more than ``2 (4K + 1)`` samples, twice the unknowns, so the
@@ -112,6 +123,44 @@ def _drift(per_period: np.ndarray, nx: int, scale_x: float, scale_w: float):
     return float(abs(slope[j])), float(stderr[j]), consecutive, significant
 
 
+def _transient_error(per_period: np.ndarray, z: np.ndarray, K: int) -> tuple[float, float]:
+    """How far the window's fit ``z`` may be from the periodic state the record converges
+    to: ``(transient_error, ratio)``.
+
+    A transient decays geometrically from period to period (the slowest Floquet mode):
+    the single-period fits ``Z_k = Z_inf + c mu^k``. ``mu`` is the least-squares ratio
+    of consecutive differences of the fits, and Aitken's extrapolation gives
+    ``Z_inf = Z_n + d_n mu / (1 - mu)``. ``transient_error`` is the largest relative
+    difference of ``z`` from ``Z_inf`` in the reported ``u_c``, ``A_x + i B_x`` and
+    ``A_w + i B_w``, with a margin of 50 % for the extrapolation (on transient records of
+    the Fig. 2 sleigh and the robot it matched the true error to 2 %); ``inf`` when the
+    fits move without decaying (``mu >= 0.98``). Noise has differences of alternating
+    sign (``mu <= 0``): 0. Needs three periods (NaN).
+    """
+    if per_period.shape[0] < 3:
+        return math.nan, math.nan
+    d = np.diff(per_period, axis=0)
+    den = float(np.sum(d[:-1] ** 2))
+    if den == 0.0:
+        return 0.0, 0.0
+    mu = float(np.sum(d[:-1] * d[1:]) / den)
+    if mu <= 0.0:
+        return 0.0, mu
+    if mu >= 0.98:
+        return math.inf, mu
+    z_inf = per_period[-1] + d[-1] * mu / (1.0 - mu)
+    n1 = 2 * K + 1
+
+    def reported(v):
+        return np.array([v[0], complex(v[1], v[2]), complex(v[n1], v[n1 + 1])])
+
+    q, q_inf = reported(z), reported(z_inf)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        rel = np.abs(q - q_inf) / np.abs(q_inf)
+    rel = np.where(np.abs(q - q_inf) == 0.0, 0.0, rel)
+    return 1.5 * float(np.max(rel)), mu
+
+
 def _design(layout: HarmonicLayout, phase: np.ndarray):
     Ux, _, W, _ = layout.basis(phase)
     return Ux, W
@@ -143,6 +192,7 @@ def fit_limit_cycle(
     drift_tol: float | None = DEFAULT_DRIFT_TOL,
     accuracy: str = "warn",
     max_residual: float = FIT_MAX_RESIDUAL,
+    max_transient: float = FIT_MAX_TRANSIENT,
 ) -> LimitCycle:
     """The harmonics of the converged orbit in a record, by linear least squares.
 
@@ -178,14 +228,14 @@ def fit_limit_cycle(
         Optional measured slip (transverse velocity of the contact point) [length/time];
         its ``Omega`` harmonics (12) become the result's ``slip``.
     drift_tol
-        Largest accepted drift per period (see Returns), in (0, 1]; ``None`` skips the
-        check.
-    accuracy, max_residual
-        The accuracy contract: when ``fit_residual`` (the fit's accuracy estimate,
-        :attr:`LimitCycle.accuracy <swimopt.periodic.LimitCycle.accuracy>`) exceeds
-        ``max_residual`` (> 0, default :data:`FIT_MAX_RESIDUAL`), ``"raise"``
-        (:class:`~swimopt.errors.AccuracyError`), ``"warn"`` (default,
-        :class:`~swimopt.errors.AccuracyWarning`) or ``"ignore"``.
+        Largest accepted drift per period (see Returns), in (0, 1]; ``None``: unchecked.
+    accuracy, max_residual, max_transient
+        The accuracy contract: when ``fit_residual`` (:attr:`LimitCycle.accuracy
+        <swimopt.periodic.LimitCycle.accuracy>`) exceeds ``max_residual`` (> 0, default
+        :data:`FIT_MAX_RESIDUAL`), ``"raise"`` (:class:`~swimopt.errors.AccuracyError`),
+        ``"warn"`` (default, :class:`~swimopt.errors.AccuracyWarning`) or ``"ignore"``;
+        ``transient_error`` above ``max_transient`` (default :data:`FIT_MAX_TRANSIENT`,
+        1 %), a record not yet periodic, warns :class:`~swimopt.errors.NotPeriodicWarning`.
 
     Returns
     -------
@@ -200,6 +250,8 @@ def fit_limit_cycle(
         coefficients relative to that velocity's RMS; ``nan`` for one period),
         ``drift_stderr`` (its standard error from the scatter of the single-period fits),
         ``drift_consecutive`` (the largest change between consecutive periods),
+        ``transient_error`` (bounds the relative error of ``u_c`` and the harmonics
+        against the periodic state, see :func:`_transient_error`), ``transient_ratio``,
         ``per_period`` (the single-period coefficient vectors) and ``wall_time_s``.
 
     Raises
@@ -219,25 +271,24 @@ def fit_limit_cycle(
     t, u_x, omega, u_y = _check_series(t, u_x, omega, u_y)
     Omega, K, drift_tol, A_val = _check_options(Omega, harmonics, drift_tol, A)
     mode, max_residual = check_accuracy(accuracy, max_residual)
+    max_transient = check_accuracy(accuracy, max_transient, name="max_transient")[1]
     layout = HarmonicLayout(K)
     T = 2.0 * math.pi / Omega
     _check_samples(t, layout)
     periods = _window_periods(t, T, periods, drift_tol)
-    t_start, t_end, eps, inside = _window(t, T, periods)
-    ph = Omega * t[inside]
-    ux_w, w_w = u_x[inside], omega[inside]
-    uy_w = None if u_y is None else u_y[inside]
-    _check_gaps(t, t_start, eps, T, K)
-    per_period = _per_period_fits(layout, t[inside], ph, ux_w, w_w, t_start, T, periods, eps)
-
+    t_start, t_end, ph, ux_w, w_w, uy_w, per_period = _windowed(
+        layout, t, u_x, omega, u_y, Omega, periods
+    )
     z, slip_coef, ux_fit, w_fit = _fit_window(layout, ph, ux_w, w_w, uy_w)
     stats, drift, significant = _fit_stats(
         ux_w, w_w, ux_fit, w_fit, per_period, K, periods, t_start, t_end, drift_tol
     )
+    stats["transient_error"], stats["transient_ratio"] = _transient_error(per_period, z, K)
     stats["wall_time_s"] = time.perf_counter() - wall
     if drift_tol is not None and periods >= 2 and drift > drift_tol and significant:
         _raise_not_converged(drift, drift_tol, stats)
     _enforce_fit_accuracy(stats, K, periods, max_residual, mode)
+    _enforce_periodic(stats, K, periods, max_transient, mode)
     slip = Slip() if slip_coef is None else Slip(A_y=slip_coef[0], B_y=slip_coef[1])
     return LimitCycle(
         coefficients=z,
@@ -248,6 +299,19 @@ def fit_limit_cycle(
         stats=stats,
         Omega=Omega,
     )
+
+
+def _windowed(layout, t, u_x, omega, u_y, Omega: float, periods: int):
+    """The fitted window of the record: ``(t_start, t_end, phase, u_x, omega, u_y,
+    per-period fits)``, its gaps checked."""
+    T = 2.0 * math.pi / Omega
+    t_start, t_end, eps, inside = _window(t, T, periods)
+    ph = Omega * t[inside]
+    ux_w, w_w = u_x[inside], omega[inside]
+    uy_w = None if u_y is None else u_y[inside]
+    _check_gaps(t, t_start, eps, T, layout.K)
+    per_period = _per_period_fits(layout, t[inside], ph, ux_w, w_w, t_start, T, periods, eps)
+    return t_start, t_end, ph, ux_w, w_w, uy_w, per_period
 
 
 def _window(t: np.ndarray, T: float, periods: int):
@@ -274,6 +338,23 @@ def _enforce_fit_accuracy(stats: dict, K: int, periods: int, max_residual: float
         max_residual,
         mode,
         hint="more harmonics, the right Omega (the record's forcing), or less noisy data",
+    )
+
+
+def _enforce_periodic(stats: dict, K: int, periods: int, max_transient: float, mode: str):
+    """The fit's periodicity contract on ``stats["transient_error"]`` (NaN: unchecked)."""
+    if math.isnan(stats["transient_error"]):
+        return
+    enforce_accuracy(
+        f"limit-cycle fit (K={K}, {periods} periods): the record is not yet periodic "
+        f"(single-period fits still converging, ratio {stats['transient_ratio']:.3g} per "
+        "period)",
+        stats["transient_error"],
+        max_transient,
+        mode,
+        hint="fit the periods at the end of a longer record (the default periods= fits "
+        "the last half)",
+        warning=NotPeriodicWarning,
     )
 
 
