@@ -45,8 +45,9 @@ from __future__ import annotations
 
 import math
 import time
+import warnings
 from collections import deque
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import cached_property, lru_cache
 
 import casadi as ca
@@ -54,7 +55,7 @@ import numpy as np
 
 from .._symbolic import SLEIGH, ParameterLayout, nlp_solver
 from .._validation import check_int, check_positive, check_real
-from ..errors import ConvergenceError, InvalidParameterError
+from ..errors import ConvergenceError, InvalidParameterError, TargetShortfallWarning
 from ..sleigh.model import parameter_vector, sleigh_functions
 from ..sleigh.params import CosineTorque, SleighParams, Slip, require, resolve_slip
 from ..torque import PlantState, TorqueCommand
@@ -66,6 +67,12 @@ __all__ = ["MPCController", "MPCStats", "MPCWeights", "feedforward_torque", "mpc
 # stages of the cost, which its structure detection cannot represent (no convergence)
 SOLVERS = ("ipopt", "sqpmethod")
 SAFETY_BOUND = 5.0  # |tau| <= SAFETY_BOUND * A when no tau_max is given
+#: default relative shortfall of the settled mean speed that is reported: the MPC tracks a
+#: reachable v_ref to 0.1 % (the Fig. 3 turn with a binding tau_max = 1.1 A: 0.2 +- 1e-4)
+SPEED_TOL = 0.005
+#: periods over which the measured mean speed must agree (to SPEED_TOL / 10 of v_ref)
+#: before the loop counts as settled
+SETTLED_PERIODS = 3
 #: constraint tolerance per solver: IPOPT keeps its own default (1e-4, with tol=1e-6 the
 #: MPC's accuracy), the SQP is asked for 1e-8
 _CONSTR_TOL = {"ipopt": None, "sqpmethod": 1e-8}
@@ -135,6 +142,13 @@ class MPCStats:
         ``max(0, |rotor_speed| - rotor_speed_max)`` at each sample (0 without a limit).
     objective
         The optimal cost of each step.
+    period_t
+        End times of the whole periods measured so far [time].
+    period_speed
+        The mean speed (18) measured over each of them from the plant's sampled pose:
+        the displacement along the period's mean heading over ``T`` [length/time].
+    v_ref
+        The reference mean speed [length/time].
     """
 
     t: np.ndarray
@@ -145,6 +159,14 @@ class MPCStats:
     rotor_speed: np.ndarray
     rotor_violation: np.ndarray
     objective: np.ndarray
+    period_t: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    period_speed: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    v_ref: float = math.nan
+
+    @property
+    def reached_speed(self) -> float:
+        """The mean speed of the last whole period [length/time] (NaN before one)."""
+        return float(self.period_speed[-1]) if self.period_speed.size else math.nan
 
     def summary(self) -> dict:
         st = self.solve_time
@@ -157,6 +179,10 @@ class MPCStats:
             "failed_solves": int(np.sum(~self.success)),
             "peak_abs_tau": float(np.max(np.abs(self.tau))) if st.size else None,
             "max_rotor_violation": float(np.max(self.rotor_violation)) if st.size else 0.0,
+            # the target against what the plant reached (last whole period)
+            "v_ref": self.v_ref,
+            "reached_speed": self.reached_speed,
+            "speed_shortfall": (self.v_ref - self.reached_speed) / self.v_ref,
         }
 
 
@@ -417,6 +443,13 @@ class MPCController:
     jit
         Compile the NLP's functions to C with the system compiler (once per process and
         structure; needs a C compiler).
+    speed_tol
+        Relative shortfall reported: once the mean speed measured over whole periods has
+        settled (``SETTLED_PERIODS`` periods agreeing to ``speed_tol / 10``) more than
+        ``speed_tol * v_ref`` away from ``v_ref`` (e.g. a ``tau_max`` too small for the
+        target), a :class:`~swimopt.errors.TargetShortfallWarning` names the reached and
+        the target speed (once per :meth:`reset`); the measured speeds are in
+        :attr:`stats` (``period_speed``, ``summary()["reached_speed"]``). In (0, 1).
 
     Examples
     --------
@@ -447,6 +480,7 @@ class MPCController:
         max_failures: int = 8,
         solver_options: dict | None = None,
         jit: bool = False,
+        speed_tol: float = SPEED_TOL,
     ) -> None:
         require("params", params, SleighParams)
         require("torque", torque, CosineTorque)
@@ -497,6 +531,9 @@ class MPCController:
         self.solver_name = solver
         self.max_iter = check_int("max_iter", max_iter, low=1)
         self.max_failures = check_int("max_failures", max_failures, low=0)
+        self.speed_tol = check_real(
+            "speed_tol", speed_tol, low=0.0, high=1.0, low_open=True, high_open=True
+        )
 
         self.period = 2 * math.pi / self.Omega
         self.sample_time = self.period / self.samples_per_period
@@ -533,6 +570,10 @@ class MPCController:
         self._last_t: float | None = None
         self._last_u = 0.0
         self._failures = 0
+        # the pose at the last N + 1 samples: the displacement of each whole period
+        self._pose: deque = deque(maxlen=N + 1)
+        self._periods: dict[str, list[float]] = {"t": [], "speed": []}
+        self._shortfall_warned = False
         self._log: dict[str, list] = {
             k: []
             for k in (
@@ -601,6 +642,7 @@ class MPCController:
         self._record(t0, s, u, solve_time, sol.iterations, ok, objective)
         for key, val in (("theta", state.theta), ("x", state.x), ("y", state.y)):
             self._hist[key].append(val)
+        self._measure_period(state)
         self._last_t, self._last_u = t0, u
         X = L.X(self._w0)
         self.last_plan = {
@@ -684,6 +726,34 @@ class MPCController:
             ).ravel()
         return X
 
+    def _measure_period(self, state: PlantState) -> None:
+        """At each whole period of samples: its mean speed (18), measured from the pose,
+        and the shortfall check (see ``speed_tol``)."""
+        N = self.samples_per_period
+        self._pose.append((state.x, state.y, state.theta))
+        if len(self._log["t"]) % N or len(self._pose) < N + 1:
+            return
+        (x0, y0, _), (x1, y1, _) = self._pose[0], self._pose[-1]
+        heading = float(np.mean([p[2] for p in list(self._pose)[1:]]))
+        v = ((x1 - x0) * math.cos(heading) + (y1 - y0) * math.sin(heading)) / self.period
+        self._periods["t"].append(float(state.t))
+        self._periods["speed"].append(v)
+        last = np.array(self._periods["speed"][-SETTLED_PERIODS:])
+        if self._shortfall_warned or last.size < SETTLED_PERIODS:
+            return
+        settled = np.ptp(last) <= 0.1 * self.speed_tol * self.v_ref
+        off = abs(float(last.mean()) - self.v_ref) > self.speed_tol * self.v_ref
+        if settled and off:
+            self._shortfall_warned = True
+            limit = f" with |tau| <= tau_max={self.tau_max:g}" if self.tau_max else ""
+            warnings.warn(
+                f"MPC settled at mean speed {last.mean():.6g}, target v_ref={self.v_ref:.6g} "
+                f"({(last.mean() - self.v_ref) / self.v_ref:+.2%}) by t={state.t:.6g}{limit}; "
+                "raise tau_max, or lower v_ref",
+                TargetShortfallWarning,
+                stacklevel=3,
+            )
+
     def _record(self, t0, s, u, solve_time, iterations, ok, objective) -> None:
         log = self._log
         log["t"].append(t0)
@@ -715,6 +785,9 @@ class MPCController:
             rotor_speed=np.asarray(log["rotor_speed"], dtype=float),
             rotor_violation=np.asarray(log["rotor_violation"], dtype=float),
             objective=np.asarray(log["objective"], dtype=float),
+            period_t=np.asarray(self._periods["t"], dtype=float),
+            period_speed=np.asarray(self._periods["speed"], dtype=float),
+            v_ref=self.v_ref,
         )
 
     def settings(self) -> dict:
@@ -734,6 +807,7 @@ class MPCController:
             "preview": self.preview,
             "solver": self.solver_name,
             "schedule": self.schedule.to_dict(),
+            "speed_tol": self.speed_tol,
         }
 
     def __repr__(self) -> str:
