@@ -121,10 +121,11 @@ def _reference_speed(params, slip, R: int, zR: np.ndarray, Omega: np.ndarray) ->
     n1 = 2 * R + 1
     w_max = np.sum(np.abs(zR[:, n1:]), axis=1)
     # the integrand of (18) is band-limited to about max|omega| / Omega (the heading's
-    # instantaneous frequency per radian of phase) plus the 2R of u_x: twice that, with
-    # a margin, in buckets of 64 nodes (each bucket one batch)
-    need = 1.5 * (w_max / Omega + 4 * R) + 48.0
-    nodes = (64 * np.ceil(need / 64)).astype(int)
+    # instantaneous frequency per radian of phase; beyond it the spectrum of cos(phi)
+    # decays like the Bessel J_n(n) tail) plus the 4R - 1 of u_x and omega: twice that,
+    # with a margin, in buckets of 32 nodes (each bucket one batch)
+    need = 2.0 * w_max / Omega + 4 * R + 16.0
+    nodes = (32 * np.ceil(need / 32)).astype(int)
     out = np.full(zR.shape[0], np.nan)
     for N in np.unique(nodes):
         sel = nodes == N
