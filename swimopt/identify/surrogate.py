@@ -50,11 +50,16 @@ from ..sleigh import CosineTorque, SleighParams, Slip
 
 __all__ = [
     "PARAMETER_NAMES",
+    "SURROGATE_MAX_PREDICTION",
     "SURROGATE_MAX_RESIDUAL",
     "SurrogateFit",
     "equation_names",
     "identify_surrogate",
 ]
+
+#: default tolerance of the surrogate's prediction contract: the largest accepted
+#: ``stats["prediction_error"]`` (a bound of the relative error of its predicted u_c)
+SURROGATE_MAX_PREDICTION = 0.05
 
 #: default tolerance of the surrogate's accuracy contract: the largest accepted relative
 #: residual of (39). The paper's example (the foil's printed harmonics) leaves 0.07; a
@@ -599,6 +604,7 @@ def identify_surrogate(
 
     status = fit_status(x, cond, stats["active_bounds"])
     params = params_of_solution(x) if status == "optimal" else None
+    stats.update(_prediction(params, torque, slip, K, limit_cycle))
     stats["wall_time_s"] = time.perf_counter() - wall
     fit = SurrogateFit(
         x=x,
@@ -626,4 +632,38 @@ def identify_surrogate(
         hint="the limit cycle is not close to any sleigh's: check A and Omega, try more "
         "harmonics or use_slip",
     )
+    _enforce_prediction(fit, mode)
     return fit
+
+
+def _enforce_prediction(fit: SurrogateFit, mode: str) -> None:
+    """The prediction contract: ``stats["prediction_error"]`` against
+    :data:`SURROGATE_MAX_PREDICTION` (an optimal surrogate only)."""
+    if fit.params is None:
+        return
+    enforce_accuracy(
+        f"surrogate prediction of u_c (K={fit.harmonics}): predicted "
+        f"{fit.stats['predicted_u_c']:.6g}, data {fit.limit_cycle.u_c:.6g}",
+        fit.stats["prediction_error"],
+        SURROGATE_MAX_PREDICTION,
+        mode,
+        hint="the surrogate's own motion differs from the data's: more harmonics (K)",
+    )
+
+
+def _prediction(params, torque, slip, K: int, data: LimitCycle) -> dict:
+    """The surrogate's predicted ``u_c`` (its own ``K``-term balance) and
+    ``prediction_error``: a bound of the relative difference between the data's ``u_c``
+    and the mean ``u_x`` the surrogate sleigh truly settles to, by the triangle inequality
+    ``(|u_pred - u_data| + eps |u_pred| / (1 - eps)) / |u_data|``, ``eps`` the balance's
+    calibrated estimate (:mod:`~swimopt.periodic.hb_error`); ``inf`` when that fails."""
+    if params is None:
+        return {"predicted_u_c": math.nan, "prediction_error": math.nan}
+    try:
+        lc = harmonic_balance(params, torque, slip=slip, harmonics=K, guess=data, accuracy="ignore")
+    except ConvergenceError:
+        return {"predicted_u_c": math.nan, "prediction_error": math.inf}
+    u, u0, eps = lc.u_c, data.u_c, lc.accuracy
+    with np.errstate(divide="ignore", invalid="ignore"):
+        bound = (abs(u - u0) + eps * abs(u) / (1.0 - eps)) / abs(u0) if eps < 1 else math.inf
+    return {"predicted_u_c": u, "prediction_error": float(bound)}
