@@ -204,6 +204,13 @@ def hb_error_batch(
     est = np.full(z.shape[0], np.inf)
     est[~np.all(np.isfinite(z), axis=1)] = np.nan
     todo = np.flatnonzero(np.all(np.isfinite(z), axis=1))
+    if not _ladder(K):  # K = 40: no larger reference; the margin of a trusted reference
+        rho = ode_residual_exact(params, slip, K, z[todo], A[todo], Omega[todo])
+        lam = _turning_exponent(params, slip, K, z[todo], Omega[todo])
+        e = MARGIN * rho
+        ok = (rho <= REFERENCE_RESIDUAL) & (lam < 0.0)
+        est[todo] = np.where(ok, e / np.where(ok, 1.0 - e, 1.0), np.inf)
+        return est
     start, K_start = z[todo], K
     # one BLAS thread: the products here are thin, and threads only contend for them
     with threadpool_limits(limits=1, user_api="blas"):

@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from swimopt.errors import AccuracyError, AccuracyWarning
+from swimopt.errors import AccuracyError, AccuracyWarning, ConvergenceError
 from swimopt.periodic import harmonic_balance, harmonic_balance_grid
 from swimopt.periodic.harmonic_balance import HB_MAX_ERROR
 from swimopt.sleigh import CosineTorque, SleighParams, Slip
@@ -135,3 +135,39 @@ def test_a_turning_steady_state_is_flagged():
         harmonic_balance(
             P, CosineTorque(A=0.01, Omega=1.0), slip=Slip(A_y=0.03, B_y=0.03), accuracy="raise"
         )
+
+
+@pytest.mark.slow
+def test_random_points_off_the_calibration_grid():
+    """24 seeded log-uniform points in A in [0.01, 50] x Omega in [0.01, 100], half with
+    slip, off the cached grid, against live scipy shooting: no inaccurate one-term point
+    goes unflagged, and every finite estimate bounds the true error."""
+    ref = _reference_module()
+    rng = np.random.default_rng(19)
+    A = 10 ** rng.uniform(-2, np.log10(50), 24)
+    W = 10 ** rng.uniform(-2, 2, 24)
+    for k, (a, w) in enumerate(zip(A, W, strict=True)):
+        slip = (0.03, 0.03) if k % 2 else (0.0, 0.0)
+        try:
+            lc = harmonic_balance(
+                P, CosineTorque(A=a, Omega=w), slip=Slip(A_y=slip[0], B_y=slip[1]),
+                accuracy="ignore",
+            )  # fmt: skip
+        except ConvergenceError:  # a named failure: no answer to check
+            continue
+        r = ref.steady_state(float(a), float(w), *slip)
+        q = np.array([lc.u_c, lc.A_x + 1j * lc.B_x, lc.A_w + 1j * lc.B_w, lc.mean_speed])
+        true = _true_error(q, r)
+        assert not (true > HB_MAX_ERROR and lc.accuracy <= HB_MAX_ERROR), (a, w, slip, true)
+        assert not np.isfinite(lc.accuracy) or lc.accuracy >= true - REF_PRECISION, (a, w)
+
+
+@pytest.mark.slow
+def test_the_largest_balance_has_a_finite_estimate():
+    # K = 40 has no larger reference: the margin of its own residual stands in for one
+    # (slow: building the K = 40 IPOPT solver takes about two minutes)
+    ref = _reference_module()
+    r = ref.steady_state(1.0, 1.0, 0.0, 0.0)
+    lc = harmonic_balance(P, CosineTorque(A=1.0, Omega=1.0), harmonics=40, accuracy="raise")
+    q = np.array([lc.u_c, lc.A_x + 1j * lc.B_x, lc.A_w + 1j * lc.B_w, lc.mean_speed])
+    assert _true_error(q, r) <= 1e-8 and lc.accuracy < 1e-6
