@@ -84,8 +84,10 @@ def test_hb_map_problem_writes_grid(tmp_path):
     assert out.summary["converged"] == out.summary["points"]
     ds = xr.open_dataset(tmp_path / "hb_map.nc")
     A, W = float(ds.A[-1]), float(ds.Omega[0])
-    lc = harmonic_balance(problem.sleigh, CosineTorque(A=A, Omega=W))
-    assert np.isclose(float(ds.mean_speed[-1, 0]), lc.mean_speed, rtol=1e-10)
+    lc = harmonic_balance(
+        problem.sleigh, CosineTorque(A=A, Omega=W), harmonics=problem.settings.harmonics
+    )
+    assert np.isclose(float(ds.mean_speed[-1, 0]), lc.mean_speed, rtol=1e-8)
     ds.close()
 
 

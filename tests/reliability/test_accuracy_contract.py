@@ -6,6 +6,7 @@ than its tolerance raises, warns or passes as the ``accuracy`` keyword says."""
 
 from __future__ import annotations
 
+import dataclasses
 import warnings
 
 import numpy as np
@@ -153,10 +154,14 @@ def test_hb_map_run_reports_its_accuracy(tmp_path):
     from swimopt.app.problems import load_problem
     from swimopt.app.run import run_problem
 
-    # the one-term Fig. 2 map is not within 5 % everywhere: at its corner A = 5,
-    # Omega = 0.2 the true mean of u_x is far from it (tests/reliability/
-    # test_silently_wrong.py); the run says so (in its summary), and flags the points
-    out = run_problem(load_problem("hb_map_fig2"), tmp_path, quick=True, progress=False)
+    # the one-term Fig. 2 map is not within 5 % everywhere (the shipped file uses 7 terms
+    # for that): at its corner A = 5, Omega = 0.2 the true mean of u_x is far from it
+    # (tests/reliability/test_silently_wrong.py); the run says so (in its summary), and
+    # flags the points
+    problem = load_problem("hb_map_fig2")
+    one_term = dataclasses.replace(problem.settings, harmonics=1)
+    problem = dataclasses.replace(problem, settings=one_term)
+    out = run_problem(problem, tmp_path, quick=True, progress=False)
     s = out.summary
     assert 0 < s["inaccurate_points"] < s["points"]
     assert any("harmonic balance grid" in w for w in s["accuracy_warnings"])
