@@ -41,8 +41,11 @@ the anchor the optimizer can shift the waveform against the slip, a gain the swi
 With a stability margin (``Structure.stability``) the variational equations of the
 velocities, ``dPhi/dt = J Phi``, ``Phi(0) = I`` (4 more unknowns per point, the same mesh
 and scheme), make the monodromy ``M = Phi(T)`` an expression of the NLP, and the Jury
-conditions keep its eigenvalues in ``|mu| <= rho = 1 - margin`` (see
-:func:`_stability_constraints`). ``theta`` and the rotor's speed do not feed back on
+conditions keep its eigenvalues in ``|mu| <= rho^(T / T0)``, ``rho = 1 - margin`` and
+``T0 = 2 pi / Omega`` (see :func:`_stability_constraints`): a bound on the Floquet exponent
+per unit time, ``log|mu| / T <= log(rho) / T0``, the same as ``|mu| <= rho`` at a fixed
+period ``T = T0``; with a free period a gait played twice per period (``|mu|^2`` at ``2 T``)
+meets it only if the gait itself does. ``theta`` and the rotor's speed do not feed back on
 (7)-(8): their multipliers are exactly 1 and not constrained, so a rotor model is
 allowed. By Liouville's formula ``|mu_1 mu_2| = det M = exp(-T (c/m + m b u_c/alpha))``:
 at a fixed period a radius with ``rho^2`` under ``det M`` of every reachable mean speed
@@ -58,6 +61,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from functools import lru_cache
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -240,7 +244,7 @@ def transcribe(S: Structure) -> Transcription:
                 add(tau / P_["tau_max"], -1.0, 1.0)
             if S.rotor_bound:
                 add((Z[3] - Z[1]) / P_["rotor_speed_max"], -1.0, 1.0)
-        end = sum(mesh.D[r] * Pts[r] for r in range(S.d + 1))
+        end: Any = sum(mesh.D[r] * Pts[r] for r in range(S.d + 1))  # a CasADi vector
         if k < S.N - 1:
             add(w[Xi[k + 1].tolist()] - end, 0.0, 0.0)
         else:
@@ -337,7 +341,10 @@ def _stability_constraints(S: Structure, w, P_: dict, T, idx, add):
         if k < S.N - 1:
             Phi0 = ca.reshape(w[PXi[k].tolist()], 2, 2)
             add(ca.vec(Phi0 - end), 0.0, 0.0)
-    M, rho = end, P_["rho"] * (1 - RHO_BACKOFF)
+    # the margin bounds the Floquet exponent per unit time, log|mu| / T <= log(rho) / T0
+    # (T0 = P_["T"], the period of Omega): the radius at the gait's own period T is
+    # rho^(T / T0), so playing a gait k times per period (|mu|^k) gains nothing
+    M, rho = end, P_["rho"] ** (T / P_["T"]) * (1 - RHO_BACKOFF)
     D, t = ca.det(M), ca.trace(M)
     add(D / rho**2, -1.0, 1.0)
     add(ca.vertcat(1 + D / rho**2 - t / rho, 1 + D / rho**2 + t / rho), 0.0, ca.inf)

@@ -103,9 +103,15 @@ class Gait:
     monodromy
         ``(2, 2)`` derivative of the period map of ``(u_x, omega)``.
     stability_margin
-        The requested margin ``1 - spectral_radius >= margin`` (or ``None``), a constraint
-        of the optimization (:func:`~swimopt.optimal.optimize_gait`), checked again on the
-        independently computed :attr:`monodromy` by :attr:`status`.
+        The requested margin (or ``None``): ``1 - |mu|max >= margin`` at the reference period
+        :attr:`margin_period`, i.e. a bound on the Floquet exponent per unit time,
+        ``log|mu|max / T <= log(1 - margin) / margin_period`` (:attr:`margin_radius` at the
+        gait's own period), so that a gait played twice per period does not meet it for
+        free. A constraint of the optimization (:func:`~swimopt.optimal.optimize_gait`),
+        checked again on the independently computed :attr:`monodromy` by :attr:`status`.
+    margin_period
+        ``T0 = 2 pi / Omega`` of the problem (the period at which the margin is stated)
+        [time]; ``None``: the gait's own period.
     baseline
         The best cosine for the same problem (``None`` for a cosine gait or if none).
     stats
@@ -137,6 +143,7 @@ class Gait:
     peak_torque: float
     monodromy: np.ndarray
     stability_margin: float | None = None
+    margin_period: float | None = None
     baseline: Gait | None = None
     stats: dict = field(default_factory=dict)
 
@@ -180,6 +187,28 @@ class Gait:
         return float(np.max(np.abs(self.multipliers)))
 
     @property
+    def accuracy(self) -> float:
+        """The accuracy estimate of :attr:`mean_speed` (smaller is better): its relative
+        difference to the replay by :func:`~swimopt.optimal.simulate_gait`
+        (``stats["accuracy"]``; NaN if none was made, e.g. a baseline cosine)."""
+        return float(self.stats.get("accuracy", math.nan))
+
+    @property
+    def floquet_exponent(self) -> float:
+        """``log(|mu|max) / T`` [1/time]: the decay rate per unit time of the slowest
+        perturbation (independent of playing the gait several times per period)."""
+        return math.log(max(self.spectral_radius, 1e-300)) / self.period
+
+    @property
+    def margin_radius(self) -> float | None:
+        """The largest ``|mu|`` the margin allows at this gait's period,
+        ``(1 - margin)^(T / margin_period)`` (``None`` without a margin)."""
+        if self.stability_margin is None:
+            return None
+        T0 = self.margin_period or self.period
+        return (1.0 - self.stability_margin) ** (self.period / T0)
+
+    @property
     def is_stable(self) -> bool:
         """An asymptotically stable limit cycle (all nontrivial ``|mu| < 1``)."""
         return self.spectral_radius < 1.0
@@ -187,11 +216,11 @@ class Gait:
     @property
     def status(self) -> str:
         """``"stable"``, ``"unstable"`` (not a limit cycle the swimmer settles on), or
-        ``"below margin"`` (stable, but ``1 - |mu|max`` under :attr:`stability_margin`)."""
+        ``"below margin"`` (stable, but ``|mu|max`` above :attr:`margin_radius`)."""
         if not self.is_stable:
             return "unstable"
-        margin = self.stability_margin
-        if margin is not None and 1 - self.spectral_radius < margin - MARGIN_SLACK:
+        radius = self.margin_radius
+        if radius is not None and self.spectral_radius > radius + MARGIN_SLACK:
             return "below margin"
         return "stable"
 
@@ -279,6 +308,10 @@ class Gait:
             "multipliers_real": mu.real.tolist(),
             "multipliers_imag": mu.imag.tolist(),
             "spectral_radius": self.spectral_radius,
+            "accuracy": self.accuracy,
+            "floquet_exponent": self.floquet_exponent,
+            "stability_margin": self.stability_margin,
+            "margin_radius": self.margin_radius,
             "status": self.status,
             "controls": self.controls.tolist(),
             "stats": {k: v for k, v in self.stats.items() if _jsonable(v)},

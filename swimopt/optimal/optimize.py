@@ -1,5 +1,24 @@
 """The entry points of gait optimization: :func:`optimize_gait`, :func:`cosine_baseline`,
-and the independent replay :func:`simulate_gait`."""
+and the independent replay :func:`simulate_gait`.
+
+Globalization (``optimize_gait(starts=...)``). The gait NLP is not convex and IPOPT's path
+depends on the last bits of its start (they differ between BLAS kernels, issue 19), so
+every solve runs from several deterministic starts, each to IPOPT's tolerance, and keeps
+the best optimum that passes the post-checks (the earliest start among optima within
+:data:`SAME_OPTIMUM`). ``"auto"``: the first start (the guess, else the best cosine, else
+a cosine at ``0.7 tau_max``) and the square wave (the bang-bang shape of the max-speed
+optimum); with a stability margin instead the first start, continuation from the
+unconstrained optimum and a homotopy in the margin (:data:`HOMOTOPY_STEP`). An int ``n``:
+the first ``n`` of those and then cosines at ``1, 0.5, 0.25, 0.75 tau_max`` and a
+quarter-period-shifted square wave.
+
+Accuracy. A converged collocation can still be a poor approximation (at Omega = 0.02 the
+intervals are 10 time units long against the sleigh's ``m / c = 2``: 9.6 % off). The
+gait's estimate is ``(|v - v_2| + |v_2 - v_1|) / v_2``, ``v_k`` the mean speed of the
+``k``-th period of the replay (:func:`simulate_gait`) from the orbit's state: the
+collocation's error against the exact waveform plus what is left of a start off the true
+limit cycle.
+"""
 
 from __future__ import annotations
 
@@ -8,11 +27,12 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from .._validation import check_int, check_positive, check_real
+from .._validation import check_accuracy, check_int, check_positive, check_real, enforce_accuracy
 from ..errors import ConvergenceError, InvalidParameterError
 from ..periodic.collocation import SCHEMES, collocation_mesh, periodic_orbit
 from ..periodic.grid import harmonic_balance_grid
@@ -34,6 +54,15 @@ __all__ = ["GaitProblem", "cosine_baseline", "optimize_gait", "simulate_gait"]
 
 #: a free period ranges over [T / 4, 4 T] around the one of ``Omega``
 PERIOD_RANGE = 4.0
+#: default tolerance of the gait's accuracy contract: relative error of its mean speed
+#: against the replay (the collocation at N = 32, d = 4 and Omega ~ 1 agrees to ~1e-9)
+GAIT_MAX_ERROR = 1e-4
+#: the most starts ``optimize_gait(starts=n)`` takes
+MAX_STARTS = 8
+#: the homotopy in the margin shrinks the radius by at most this factor per step
+HOMOTOPY_STEP = 0.98
+#: objective values within this relative distance are one local optimum
+SAME_OPTIMUM = 1e-7
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -182,8 +211,14 @@ def optimize_gait(
     scheme: str = "legendre",
     compare: bool = True,
     guess: Gait | None = None,
+    starts: str | int = "auto",
+    accuracy: str = "warn",
+    max_error: float = GAIT_MAX_ERROR,
 ) -> Gait:
     """The periodic torque waveform that is best for ``objective`` under ``|tau| <= tau_max``.
+
+    The solve is globalized (several deterministic starts, the best feasible optimum kept;
+    see the module's docstring).
 
     Parameters
     ----------
@@ -222,8 +257,11 @@ def optimize_gait(
     rotor_speed_max
         Bound on ``|Omega_r - omega|`` [rad/time] (needs ``rotor_inertia``).
     stability_margin
-        Required ``1 - |mu|_max`` in [0, 1): a constraint of the NLP (the Jury conditions
-        on the collocated monodromy, ``|mu| <= 1 - margin``, see
+        Required ``1 - |mu|_max`` in [0, 1) at the period ``T0 = 2 pi / Omega``: a bound on
+        the Floquet exponent per unit time, ``log|mu|max / T <= log(1 - margin) / T0``, so
+        ``|mu|max <= (1 - margin)^(T / T0)`` at the gait's period ``T`` (with a free period,
+        a gait played twice per period does not meet it for free). A constraint of the NLP
+        (the Jury conditions on the collocated monodromy, see
         :mod:`swimopt.optimal._transcription`; infeasible below Liouville's ``det M``),
         and checked again on the independently computed multipliers (``"below margin"``).
         The cosine baseline is not constrained.
@@ -234,11 +272,21 @@ def optimize_gait(
     compare
         Also compute the best cosine (:func:`cosine_baseline`) and report the gain.
     guess
-        A gait to start from (else the baseline cosine, else a cosine at ``tau_max``).
+        A gait to start from (else the baseline cosine, else a cosine at ``0.7 tau_max``):
+        the first start.
+    starts
+        The effort of the globalized solve: ``"auto"`` (default) or an int in [1, 8]
+        (see the module's docstring). A start that fails is recorded and skipped.
+    accuracy, max_error
+        The accuracy contract (``"raise"``, ``"warn"``, ``"ignore"``; docs/reliability.md):
+        the estimate :attr:`Gait.accuracy` bounds the relative error of the mean speed
+        (the replay's difference, see the module's docstring); ``max_error`` > 0.
 
     Returns
     -------
     Gait
+        ``stats``: ``starts`` (per start: name, IPOPT status, objective, iterations,
+        post-check), ``local_optima``, ``optima_spread`` (relative), ``start`` (the best).
 
     Raises
     ------
@@ -248,36 +296,39 @@ def optimize_gait(
         When IPOPT fails.
     """
     pb = _problem(
-        params,
-        Omega,
-        tau_max,
-        objective,
-        control,
-        harmonics,
-        slip=slip,
-        v_target=v_target,
-        turn_rate=turn_rate,
-        free_period=free_period,
-        anchor_phase=anchor_phase,
-        rotor_inertia=rotor_inertia,
-        rotor_speed_max=rotor_speed_max,
-        stability_margin=stability_margin,
-        negative_power=negative_power,
-        intervals=intervals,
-        degree=degree,
-        scheme=scheme,
-    )
+        params, Omega, tau_max, objective, control, harmonics, slip=slip, v_target=v_target,
+        turn_rate=turn_rate, free_period=free_period, anchor_phase=anchor_phase,
+        rotor_inertia=rotor_inertia, rotor_speed_max=rotor_speed_max,
+        stability_margin=stability_margin, negative_power=negative_power,
+        intervals=intervals, degree=degree, scheme=scheme,
+    )  # fmt: skip
     if guess is not None:
         require("guess", guess, Gait)
+    if not isinstance(compare, bool):
+        raise InvalidParameterError("compare", compare, "True or False")
+    n_starts = _check_starts(starts, pb)
+    mode, max_error = check_accuracy(accuracy, max_error, name="max_error")
+    return _optimize(pb, guess, compare, n_starts, mode, max_error)
+
+
+def _optimize(pb: GaitProblem, guess, compare: bool, n_starts, mode: str, max_error: float):
+    """The baseline, the globalized solve and the accuracy contract of :func:`optimize_gait`."""
     baseline = None
-    if compare and control != "cosine" and turn_rate == 0.0:
+    if compare and pb.control != "cosine" and pb.turn_rate == 0.0:
         try:
             baseline = _cosine(pb)
         except ConvergenceError:
             baseline = None  # e.g. a target the cosine cannot reach: no baseline
-    start = guess or baseline
-    gait = _solve_gait(pb, start)
-    return replace(gait, baseline=baseline)
+    gait = _global_gait(pb, guess or baseline, n_starts)
+    gait = _with_accuracy(replace(gait, baseline=baseline), max_error)
+    enforce_accuracy(
+        f"optimize_gait (Omega={pb.Omega:g}, {pb.intervals} intervals): mean speed vs replay",
+        gait.accuracy,
+        max_error,
+        mode,
+        hint="more intervals (each should be short against the sleigh's time scale m/c)",
+    )
+    return gait
 
 
 def cosine_baseline(
@@ -474,21 +525,163 @@ def _bounds(pb: GaitProblem, tr):
     return lbx, ubx
 
 
-def _solve_gait(pb: GaitProblem, start) -> Gait:
-    """Transcribe, start, solve, evaluate: one gait."""
-    tr = transcribe(pb.structure())
+# --------------------------------------------------------------------------- globalization
+def _check_starts(starts, pb: GaitProblem) -> int | None:
+    """``None`` for ``"auto"``, else the number of starts (raises InvalidParameterError)."""
+    if isinstance(starts, str) and starts == "auto":
+        return None
+    if isinstance(starts, str):
+        raise InvalidParameterError("starts", starts, f"'auto' or an int in [1, {MAX_STARTS}]")
+    return check_int("starts", starts, low=1, high=MAX_STARTS)
+
+
+def _cosine_guess(pb: GaitProblem, A: float) -> _Guess:
+    orbit = periodic_orbit(
+        pb.params,
+        CosineTorque(A=A, Omega=pb.Omega),
+        slip=pb.slip,
+        intervals=pb.intervals,
+        degree=pb.degree,
+        scheme=pb.scheme,
+        heading=True,
+        accuracy="ignore",  # only a start: the optimum's own accuracy is checked
+    )
+    return _guess_from_orbit(orbit, A)
+
+
+def _square(start: _Guess, A: float, shift: float = 0.0) -> _Guess:
+    """The start's states with the square wave ``A sign(cos(2 pi (t / T - shift)))``
+    (the bang-bang shape of the max-speed optimum)."""
+    T = start.T
+
+    def torque(tt):
+        return A * np.sign(np.cos(2 * np.pi * (np.asarray(tt) / T - shift)))
+
+    return _Guess(T, start.state, torque)
+
+
+def _start_plan(pb: GaitProblem, first: _Guess, n: int | None) -> list[tuple[str, Callable]]:
+    """The starts of the globalized solve, cheap ones first: (name, () -> Gait)."""
+    plan: list[tuple[str, Callable]] = [("first", lambda: _solve_gait(pb, first))]
+    if pb.stability_margin is not None:
+        free: dict[str, Gait] = {}
+
+        def unconstrained() -> Gait:
+            if "g" not in free:
+                free["g"] = _global_gait(replace(pb, stability_margin=None), first, None)
+            return free["g"]
+
+        plan += [
+            ("continuation", lambda: _solve_gait(pb, _guess_from_gait(unconstrained()))),
+            ("homotopy", lambda: _homotopy(pb, unconstrained())),
+        ]
+    A = max(float(np.max(np.abs(first.torque(np.linspace(0, first.T, 257))))), 1e-3)
+    A = pb.tau_max if pb.objective == "max_speed" else min(A, pb.tau_max)
+    if n is None and pb.stability_margin is not None:
+        return plan  # the square wave is far from a margin's optimum (measured: infeasible)
+    plan.append(("square", lambda: _solve_gait(pb, _square(first, A))))
+    if n is None:
+        return plan
+    for frac in (1.0, 0.5, 0.25, 0.75):
+        name = f"cosine {frac:g} tau_max"
+        plan.append((name, lambda f=frac: _solve_gait(pb, _cosine_guess(pb, f * pb.tau_max))))
+    plan.append(("square shifted", lambda: _solve_gait(pb, _square(first, A, 0.25))))
+    return plan[:n]
+
+
+def _homotopy(pb: GaitProblem, free: Gait) -> Gait:
+    """From the unconstrained optimum, the margin raised in geometric steps of the radius
+    at ``T0`` (``exp(exponent T0)`` of the free optimum to ``1 - margin``), each at most
+    :data:`HOMOTOPY_STEP` smaller (larger steps from the free optimum can end in IPOPT's
+    local infeasibility near the edge of the feasible margins)."""
+    assert pb.stability_margin is not None
+    T0 = 2 * math.pi / pb.Omega
+    rho_free, rho = math.exp(free.floquet_exponent * T0), 1.0 - pb.stability_margin
+    if rho_free <= rho:  # the margin is inactive at the free optimum
+        return _solve_gait(pb, _guess_from_gait(free))
+    g = free
+    n = min(16, max(2, math.ceil(math.log(rho_free / rho) / -math.log(HOMOTOPY_STEP))))
+    for s in np.arange(1, n + 1) / n:
+        r = rho_free ** (1 - s) * rho**s
+        g = _solve_gait(replace(pb, stability_margin=1.0 - r), _guess_from_gait(g))
+    return g
+
+
+def _global_gait(pb: GaitProblem, start, n: int | None) -> Gait:
+    """Solve from every start of :func:`_start_plan`, keep the best feasible optimum."""
     if start is None:
-        orbit = periodic_orbit(
-            pb.params,
-            CosineTorque(A=0.7 * pb.tau_max, Omega=pb.Omega),
-            slip=pb.slip,
-            intervals=pb.intervals,
-            degree=pb.degree,
-            scheme=pb.scheme,
-            heading=True,
-        )
-        start = _guess_from_orbit(orbit, 0.7 * pb.tau_max)
+        first = _cosine_guess(pb, 0.7 * pb.tau_max)
     elif isinstance(start, Gait):
+        first = _guess_from_gait(start)
+    else:
+        first = start
+    outcomes: list[dict[str, Any]] = []
+    found: list[tuple[str, Gait]] = []
+    for name, run in _start_plan(pb, first, n):
+        wall = time.perf_counter()
+        row: dict[str, Any] = {"start": name}
+        try:
+            g = run()
+        except ConvergenceError as exc:
+            row |= {"status": str(exc.status), "objective": None,
+                    "iterations": exc.stats.get("iterations")}  # fmt: skip
+        else:
+            row |= {"status": g.stats["status"], "objective": g.objective_value,
+                    "iterations": g.stats["iterations"], "post_check": g.status}  # fmt: skip
+            found.append((name, g))
+        outcomes.append(row | {"wall_time_s": time.perf_counter() - wall})
+    if not found:
+        raise ConvergenceError(
+            f"gait optimization ({pb.objective}, {pb.control}, tau_max={pb.tau_max:g}): "
+            f"no start converged ({', '.join(o['start'] + ': ' + o['status'] for o in outcomes)})",
+            status=outcomes[-1]["status"],
+            hint="try another control parameterization, more intervals, more starts or a guess",
+            stats={"starts": outcomes},
+        )
+    name, best = _best(pb, found)
+    values = sorted(g.objective_value for _, g in found)
+    optima = [v for i, v in enumerate(values)
+              if i == 0 or abs(v - values[i - 1]) > SAME_OPTIMUM * max(abs(v), 1e-300)]  # fmt: skip
+    spread = (values[-1] - values[0]) / max(abs(best.objective_value), 1e-300)
+    return replace(best, stats=best.stats | {
+        "start": name, "starts": outcomes, "local_optima": optima, "optima_spread": spread,
+        "effort": "auto" if n is None else n})  # fmt: skip
+
+
+def _best(pb: GaitProblem, found: list[tuple[str, Gait]]) -> tuple[str, Gait]:
+    """The best optimum: those that pass the margin post-check first, then by objective;
+    within :data:`SAME_OPTIMUM` the earliest start (a deterministic choice)."""
+    ok = [(n, g) for n, g in found if g.status != "below margin"] or found
+    sign = -1.0 if pb.objective == "max_speed" else 1.0
+    top = min(sign * g.objective_value for _, g in ok)
+    for n, g in ok:
+        if sign * g.objective_value <= top + SAME_OPTIMUM * max(abs(top), 1e-300):
+            return n, g
+    raise AssertionError("unreachable")  # pragma: no cover
+
+
+def _with_accuracy(g: Gait, max_error: float) -> Gait:
+    """The accuracy estimate of the gait's mean speed: its relative difference to the
+    replay's (:func:`simulate_gait`, the second of two periods from the orbit's state),
+    plus the replay's own change from the first period to the second (what is left of a
+    start off the true limit cycle: a bound, not an estimate, for a stable gait)."""
+    try:
+        one = simulate_gait(g, periods=1, rtol=1e-10, atol=1e-12)
+        two = simulate_gait(g, periods=1, x0=one["final_state"], rtol=1e-10, atol=1e-12)
+        v_rep = two["mean_speed"]
+        err = (abs(g.mean_speed - v_rep) + abs(v_rep - one["mean_speed"])) / max(
+            abs(v_rep), 1e-12 * g.tau_max
+        )
+    except ConvergenceError:
+        v_rep, err = math.nan, math.inf
+    return replace(g, stats=g.stats | {"replay_mean_speed": v_rep, "accuracy": err,
+                                       "max_error": max_error})  # fmt: skip
+
+
+def _solve_gait(pb: GaitProblem, start) -> Gait:
+    """Transcribe, start, solve, evaluate: one gait (one local solve)."""
+    tr = transcribe(pb.structure())
+    if isinstance(start, Gait):
         start = _guess_from_gait(start)
     w0 = _initial(pb, tr, start)
     lbx, ubx = _bounds(pb, tr)
@@ -546,6 +739,7 @@ def _gait(pb: GaitProblem, tr, w: np.ndarray, p: np.ndarray, stats: dict) -> Gai
         peak_torque=0.0,
         monodromy=np.eye(2),
         stability_margin=pb.stability_margin,
+        margin_period=2 * math.pi / pb.Omega,
         stats=stats,
     )
     mesh = collocation_mesh(S.scheme, S.d)

@@ -39,7 +39,8 @@ class TradeOff:
 
     Variables: ``mean_speed``, ``cost_of_transport``, ``mean_power``, ``torque_rms``,
     ``peak_torque`` (the optimizer's), ``sim_mean_speed`` and ``sim_cost_of_transport``
-    (the replay's), ``spectral_radius``, ``converged``.
+    (the replay's), ``spectral_radius``, ``optima_spread`` (of the globalized solve),
+    ``converged``.
     """
 
     dataset: xr.Dataset
@@ -104,6 +105,7 @@ def tradeoff_curves(
     negative_power: str = "counts",
     intervals: int = 32,
     progress: bool = False,
+    starts: str | int = "auto",
 ) -> TradeOff:
     """Minimum cost of transport against mean speed, optimized and cosine gaits.
 
@@ -121,6 +123,10 @@ def tradeoff_curves(
         As :func:`optimize_gait`.
     progress
         Show a progress bar.
+    starts
+        The effort of each point's globalized solve (:func:`optimize_gait`); the point's
+        first start is its neighbour at the next lower speed. The spread of the local
+        optima each point found is the variable ``optima_spread``.
 
     Returns
     -------
@@ -140,7 +146,13 @@ def tradeoff_curves(
     shape = (len(GAITS), taus.size, vs.size)
     data = {
         k: np.full(shape, np.nan)
-        for k in (*FIELDS, "sim_mean_speed", "sim_cost_of_transport", "spectral_radius")
+        for k in (
+            *FIELDS,
+            "sim_mean_speed",
+            "sim_cost_of_transport",
+            "spectral_radius",
+            "optima_spread",
+        )
     }
     conv = np.zeros(shape, dtype=bool)
     bar = tqdm(total=taus.size * vs.size, desc="trade-off", disable=not progress)
@@ -161,6 +173,7 @@ def tradeoff_curves(
                     negative_power=negative_power,
                     intervals=intervals,
                     guess=guess,
+                    starts=starts,
                 )
             except ConvergenceError:
                 continue
@@ -177,6 +190,7 @@ def tradeoff_curves(
                 data["sim_mean_speed"][k, i, j] = rep["mean_speed"]
                 data["sim_cost_of_transport"][k, i, j] = power / rep["mean_speed"]
                 data["spectral_radius"][k, i, j] = gait.spectral_radius
+                data["optima_spread"][k, i, j] = gait.stats.get("optima_spread", 0.0)
                 conv[k, i, j] = True
     bar.close()
     dims = ("gait", "tau_max", "v")
@@ -192,6 +206,7 @@ def tradeoff_curves(
             "free_period": int(free_period),
             "negative_power": negative_power,
             "intervals": intervals,
+            "starts": str(starts),
             "cost_of_transport": "mean motor power / mean speed (swimopt.optimal._nlp)",
         },
     )

@@ -331,11 +331,21 @@ def _turn_bounds(S: _TurnStructure, cruise: _Cruise, angle: float, tau_max: floa
     return lbx, ubx
 
 
-def _turn_guess(S: _TurnStructure, cruise: _Cruise, angle: float, size: int) -> np.ndarray:
+#: the starts of a turn NLP, cheap first: the cruise torque, then a constant offset toward
+#: the turn of half the torque left above the cruise, then the cruise at full amplitude
+TURN_STARTS = ("cruise", "offset", "full amplitude")
+
+
+def _turn_guess(
+    S: _TurnStructure, cruise: _Cruise, angle: float, size: int, start: str = "cruise",
+    tau_max: float = 0.0,
+) -> np.ndarray:  # fmt: skip
     mesh = collocation_mesh("legendre", S.d)
     M, n, d, n_s = S.M, S.n, S.d, S.n_s
     w = np.zeros(size)
-    w[:M] = cruise.A_c
+    w[:M] = tau_max if start == "full amplitude" else cruise.A_c
+    if start == "offset":
+        w[M : 2 * M] = math.copysign(0.5 * (tau_max - cruise.A_c), angle)
     # cruise states at the collocation phases: linear between the sample states (a start)
     Xc = np.vstack([cruise.X, cruise.X[:1]])
     Xc[-1, 2] = cruise.X[0, 2]
@@ -386,6 +396,7 @@ def optimal_turn(
     rotor_speed_max: float | None = None,
     samples_per_period: int = 16,
     degree: int = 4,
+    starts: str | int = "auto",
 ) -> OptimalTurn:
     """The fastest (or cheapest) change of mean heading by ``angle`` at mean speed ``v_mean``.
 
@@ -413,10 +424,18 @@ def optimal_turn(
         of the final time).
     degree
         Collocation points per interval, in [2, 7].
+    starts
+        The effort of the globalized solve: each NLP (a number of intervals ``M``) is
+        tried from the starts of :data:`TURN_STARTS` in turn until one converges (a
+        feasibility question must not be answered "no" by one unlucky IPOPT path), and at
+        the final ``M`` every start is solved and the best optimum kept. ``"auto"``
+        (default): the first two; an int in [1, 3]: the first ``n``.
 
     Returns
     -------
     OptimalTurn
+        ``stats["trials"]``: ``(M, feasible)`` per NLP tried; ``stats["starts"]``: per
+        start at the final ``M`` its status and objective; ``stats["optima_spread"]``.
 
     Raises
     ------
@@ -429,26 +448,15 @@ def optimal_turn(
         params, slip, angle, v_mean, Omega, tau_max, objective, rotor_inertia,
         rotor_speed_max, samples_per_period, degree,
     )  # fmt: skip
+    n_starts = _turn_starts(starts)
     cruise = _cruise(params, slip, v_mean, Omega, n_s, d, I_r)
     if cruise.A_c >= tau_max:
         raise InvalidParameterError("tau_max", tau_max, f"> the cruise amplitude {cruise.A_c:.6g}")
-    p = np.array(
-        [
-            params.m,
-            params.b,
-            params.c,
-            params.alpha,
-            slip.A_y,
-            slip.B_y,
-            Omega,
-            cruise.A_c,
-            tau_max,
-            I_r or 1.0,
-            w_max or 1.0,
-        ]
-    )
+    # the NLP's parameters, in the order of TURN_PARAMS
+    p = np.array([params.m, params.b, params.c, params.alpha, slip.A_y, slip.B_y, Omega,
+                  cruise.A_c, tau_max, I_r or 1.0, w_max or 1.0])  # fmt: skip
 
-    def solve(M: int, obj: str):
+    def solve_from(M: int, obj: str, start: str):
         S = _TurnStructure(M, d, n_s, I_r is not None, w_max is not None, obj)
         solver, energy_fn, lbg, ubg, size = _turn_nlp(S)
         lbx, ubx = _turn_bounds(S, cruise, angle, tau_max, size)
@@ -456,24 +464,45 @@ def optimal_turn(
             solver,
             what=f"optimal turn ({obj}, {M} intervals)",
             hint="more periods, a larger tau_max or a smaller angle",
-            x0=_turn_guess(S, cruise, angle, size),
+            x0=_turn_guess(S, cruise, angle, size, start, tau_max),
             p=p,
             lbx=lbx,
             ubx=ubx,
             lbg=lbg,
             ubg=ubg,
         )
-        return S, w, st | {"energy": float(energy_fn(w, p))}
+        return S, w, st | {"energy": float(energy_fn(w, p)), "start": start}
+
+    def solve(M: int, obj: str):
+        """The first start that converges (a feasibility answer), else the last error."""
+        for i, start in enumerate(TURN_STARTS[:n_starts]):
+            try:
+                return solve_from(M, obj, start)
+            except ConvergenceError:
+                if i == n_starts - 1:
+                    raise
+        raise AssertionError("unreachable")  # pragma: no cover
 
     M_best, best, trials = _min_intervals(solve, n_s)
     if objective == "min_energy":
         best, M_best = _least_energy(solve, M_best, best, trials)
+    best = _best_start(solve_from, best, TURN_STARTS[:n_starts])
     S, w, st = best
     # the result's fields the problem already fixes (the solve adds the rest)
     given = {"params": params, "slip": slip, "Omega": Omega, "tau_max": tau_max,
              "v_mean": v_mean, "angle": angle, "objective": objective,
              "samples_per_period": n_s, "rotor_inertia": I_r, "rotor_speed_max": w_max}  # fmt: skip
     return _turn_result(given, cruise, S, w, st, trials)
+
+
+def _turn_starts(starts) -> int:
+    """The number of starts of ``optimal_turn(starts=...)`` (raises InvalidParameterError)."""
+    if isinstance(starts, str) and starts == "auto":
+        return 2
+    if isinstance(starts, str):
+        allowed = f"'auto' or an int in [1, {len(TURN_STARTS)}]"
+        raise InvalidParameterError("starts", starts, allowed)
+    return check_int("starts", starts, low=1, high=len(TURN_STARTS))
 
 
 def _min_intervals(solve, n_s: int):
@@ -510,6 +539,31 @@ def _min_intervals(solve, n_s: int):
         else:
             hi, best = mid, out
     return hi, best, trials
+
+
+def _best_start(solve_from, best, starts):
+    """At the final ``M``, every start solved: the lowest objective kept (within 1e-9
+    relative, the earliest start), with the outcomes and their spread in the stats."""
+    S, _, st = best
+    found, outcomes = {st["start"]: best}, []
+    for start in starts:
+        if start not in found:
+            try:
+                found[start] = solve_from(S.M, S.objective, start)
+            except ConvergenceError as exc:
+                outcomes.append({"start": start, "status": str(exc.status), "objective": None})
+                continue
+        r = found[start][2]
+        outcomes.append({"start": start, "status": r["status"], "objective": r["objective"],
+                         "iterations": r["iterations"]})  # fmt: skip
+    values = [r[2]["objective"] for r in found.values()]
+    top = min(values)
+    key = next(
+        k for k in starts if k in found and found[k][2]["objective"] <= top + 1e-9 * abs(top)
+    )
+    S, w, st = found[key]
+    spread = (max(values) - top) / max(abs(top), 1e-300)
+    return S, w, st | {"starts": outcomes, "optima_spread": spread}
 
 
 def _least_energy(solve, M_min: int, best, trials):

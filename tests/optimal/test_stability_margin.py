@@ -6,13 +6,17 @@ map), a scipy DOP853 integration of the variational equations of (7)-(8) with a
 finite-difference Jacobian, and Liouville's formula (which makes a too-small radius
 provably infeasible at a fixed period).
 
-Measured (this mesh, N = 32, d = 4): unconstrained free-period max-speed gait |mu|max =
-0.02544 at v = 0.49584, T = 8.637; with margin 0.98 (rho = 0.02) |mu|max = 0.019998 at
-v = 0.49248, T = 9.025. The constrained NLP is not convex: other starts can end in other
-local optima (the speed bound below holds for every one).
+The margin bounds the Floquet exponent per unit time: ``|mu|max <= (1 - margin)^(T / T0)``,
+``T0 = 2 pi / Omega`` (so a gait played twice per period gains nothing). Measured (this mesh,
+N = 32, d = 4): unconstrained free-period max-speed gait |mu|max = 0.02544 at v = 0.495843,
+T = 8.637, i.e. the radius exp(T0 log|mu| / T) = 0.06919 at T0 = 2 pi; with margin 0.933
+(radius 0.067 at T0) |mu|max = 0.023193 at v = 0.495557, T = 8.749. Margins above about
+0.934 leave this branch (Liouville: a near-double multiplier can only shrink through a larger
+mean u_x); 0.98, the margin this file used when it bounded |mu| per period, is infeasible.
 """
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -20,43 +24,84 @@ from scipy.integrate import solve_ivp
 
 from swimopt._symbolic import velocity_rhs
 from swimopt.errors import ConvergenceError, InvalidParameterError
-from swimopt.optimal import optimize_gait
+from swimopt.optimal import optimize_gait, simulate_gait
 from swimopt.sleigh import SleighParams
 
 FIG2 = SleighParams(m=1, b=1, c=0.5, I=1)
 KW = {"Omega": 1.0, "tau_max": 1.0, "compare": False}
+MARGIN = 0.933  # radius 0.067 at T0 = 2 pi: active (the free optimum's is 0.0692)
+T0 = 2 * math.pi
+
+
+def _fd_radius(g, h=1e-6):
+    """|mu|max of the replayed period map (scipy DOP853, central differences)."""
+    s0 = g.initial_state()
+
+    def period_map(v):
+        x0 = s0.copy()
+        x0[:2] = v
+        return simulate_gait(g, x0=x0)["final_state"][:2]
+
+    M = np.column_stack(
+        [(period_map(s0[:2] + h * e) - period_map(s0[:2] - h * e)) / (2 * h) for e in np.eye(2)]
+    )
+    return float(np.max(np.abs(np.linalg.eigvals(M))))
 
 
 @pytest.fixture(scope="module")
 def free():
-    """Max-speed gaits with a free period: without the constraint and with rho = 0.02."""
+    """Max-speed gaits with a free period: without the constraint and with margin 0.933."""
     return (
         optimize_gait(FIG2, free_period=True, **KW),
-        optimize_gait(FIG2, free_period=True, stability_margin=0.98, **KW),
+        optimize_gait(FIG2, free_period=True, stability_margin=MARGIN, **KW),
     )
 
 
 def test_active_margin_is_met_at_a_cost(free):
     g0, g = free
-    rho = 1 - 0.98
-    assert g0.spectral_radius > rho * 1.2  # the unconstrained optimum violates it (0.0254)
-    assert g.spectral_radius <= rho  # independent post-check of the optimum
-    assert g.spectral_radius == pytest.approx(rho, rel=2e-4)  # active (NLP: rho (1 - 1e-4))
+    rho = 1 - MARGIN
+    # the unconstrained optimum violates the margin per unit time (radius 0.0692 at T0)
+    assert math.exp(g0.floquet_exponent * T0) > rho * 1.02
+    radius = rho ** (g.period / T0)
+    assert g.margin_radius == pytest.approx(radius, rel=1e-12)
+    # independent post-checks: the implicit-function monodromy and the replay's
+    assert g.spectral_radius <= radius
+    assert _fd_radius(g) <= radius * (1 + 1e-5)
+    assert g.spectral_radius == pytest.approx(radius, rel=2e-4)  # active (NLP: back-off 1e-4)
+    assert g.floquet_exponent <= math.log(rho) / T0 + 1e-12
     assert g.status == "stable"
     assert g.mean_speed <= g0.mean_speed  # a constraint can only cost
-    assert g.mean_speed > 0.95 * g0.mean_speed  # measured 0.49248 vs 0.49584
+    assert g.mean_speed > 0.99 * g0.mean_speed  # measured 0.495557 vs 0.495843
+    assert simulate_gait(g)["mean_speed"] == pytest.approx(g.mean_speed, rel=1e-6)
     assert np.max(np.abs(g.controls)) <= 1.0 + 1e-9
 
 
-def test_active_margin_with_a_double_multiplier():
-    """A Fourier waveform (5 harmonics) ends with a double real multiplier on the circle,
-    where the eigenvalues move as the square root of the constraint residual: the
-    back-off still meets the margin (measured |mu| = 0.0200002 / 0.0199998 without it)."""
-    g0 = optimize_gait(FIG2, free_period=True, control="fourier", **KW)
-    g = optimize_gait(FIG2, free_period=True, control="fourier", stability_margin=0.98, **KW)
-    assert g0.spectral_radius > 0.02 * 1.1  # measured 0.0238
-    assert g.spectral_radius <= 0.02 and g.status == "stable"
-    assert g.mean_speed <= g0.mean_speed
+def test_doubled_period_does_not_meet_a_margin_for_free(free):
+    """The issue's example: the unconstrained gait played twice per period (T = 17.2732,
+    |mu| = 0.0254^2 = 0.000647, the same speed 0.495843) met a per-period bound |mu| <=
+    0.02 (margin 0.98) for free; per unit time it is exactly as stable as the gait itself."""
+    g0, _ = free
+    X, Z = g0.mesh_states, g0.collocation_states
+    twice = replace(
+        g0,
+        period=2 * g0.period,
+        intervals=2 * g0.intervals,
+        controls=np.tile(g0.controls, 2),
+        mesh_states=np.vstack([X[:-1], X]),
+        collocation_states=np.concatenate([Z, Z]),
+        monodromy=g0.monodromy @ g0.monodromy,
+        stability_margin=0.98,
+        margin_period=T0,
+    )
+    # independent: the replay swims at the same speed and its period map has |mu|^2
+    assert simulate_gait(twice)["mean_speed"] == pytest.approx(0.495843, abs=1e-6)
+    assert _fd_radius(twice) == pytest.approx(g0.spectral_radius**2, rel=1e-4)
+    assert twice.period == pytest.approx(17.2732, abs=1e-4)
+    assert twice.spectral_radius == pytest.approx(0.000647, abs=1e-6)
+    assert twice.spectral_radius < 0.02  # the per-period bound would be met ...
+    assert twice.status == "below margin"  # ... the per-unit-time one is not
+    assert twice.floquet_exponent == pytest.approx(g0.floquet_exponent, rel=1e-9)
+    assert replace(g0, stability_margin=0.98, margin_period=T0).status == "below margin"
 
 
 def test_nlp_monodromy_agrees_with_variational_integration(free):
@@ -125,6 +170,6 @@ def test_rotor_model_keeps_the_constraint(free):
     ``rotor_inertia`` the same constraint on the velocities, and for max speed (where the
     power does not matter) the same constrained optimum."""
     _, g = free
-    gr = optimize_gait(FIG2, free_period=True, stability_margin=0.98, rotor_inertia=0.5, **KW)
-    assert gr.spectral_radius <= 0.02 and gr.status == "stable"
+    gr = optimize_gait(FIG2, free_period=True, stability_margin=MARGIN, rotor_inertia=0.5, **KW)
+    assert gr.spectral_radius <= gr.margin_radius and gr.status == "stable"
     assert gr.mean_speed == pytest.approx(g.mean_speed, rel=1e-7)
