@@ -59,6 +59,10 @@ PERIOD_RANGE = 4.0
 GAIT_MAX_ERROR = 1e-4
 #: the most starts ``optimize_gait(starts=n)`` takes
 MAX_STARTS = 8
+#: the smoothing factors of the continuation in ``max(P, 0)`` (negative power lost)
+LOST_CONTINUATION = (100.0, 10.0, 3.0)
+#: the branches the sharpening of the lost-power continuation is started on (intervals)
+LOST_BRANCH_SHIFTS = (0.0, 0.5, -0.5)
 #: the homotopy in the margin shrinks the radius by at most this factor per step
 HOMOTOPY_STEP = 0.98
 #: objective values within this relative distance are one local optimum
@@ -678,6 +682,56 @@ def _with_accuracy(g: Gait, max_error: float) -> Gait:
                                        "max_error": max_error})  # fmt: skip
 
 
+def _shifted_controls(tr, w: np.ndarray, shift: float) -> np.ndarray:
+    """``w`` with the waveform delayed by ``shift`` mesh intervals (piecewise: blended with
+    the neighbouring interval; Fourier: its phases rotated); the states are unchanged."""
+    S, w = tr.S, w.copy()
+    U = w[tr.i_u]
+    if S.control == "piecewise":
+        w[tr.i_u] = (1 - abs(shift)) * U + abs(shift) * np.roll(U, 1 if shift > 0 else -1)
+    elif S.control == "fourier":
+        ph = 2 * np.pi * np.arange(1, S.K + 1) * shift / S.N
+        a, b = U[: S.K], U[S.K :]
+        w[tr.i_u] = np.concatenate(
+            [a * np.cos(ph) - b * np.sin(ph), a * np.sin(ph) + b * np.cos(ph)]
+        )
+    return w
+
+
+def _lost_continuation(pb: GaitProblem, tr, w0, p, *, what: str, hint: str, **bounds):
+    """Negative power lost: continuation in the smoothing of ``max(P, 0)``.
+
+    Blunt corners first (:data:`LOST_CONTINUATION`; those optima are unique: measured the
+    same from every perturbed start). Sharpening breaks a symmetry: the partial interval of
+    each pulse goes to its leading or its trailing edge, two local optima (0.809426 and
+    0.809530 on the Fig. 2 sleigh, issue 19) that the last bits of the start chose between.
+    So the rest of the continuation runs from the blunt optimum and from it delayed and
+    advanced by a quarter interval (the two branches, chosen on purpose), the best kept.
+    """
+    eps = PARAMS.index("eps_lost")
+    for factor in LOST_CONTINUATION[:-1]:
+        p_blunt = p.copy()
+        p_blunt[eps] *= factor
+        w0, _ = _solve(tr.solver, what=what, hint=hint, x0=w0, p=p_blunt, **bounds)
+    best, error = None, None
+    for shift in LOST_BRANCH_SHIFTS if tr.S.control != "cosine" else (0.0,):
+        try:
+            w = _shifted_controls(tr, w0, shift)
+            p_last = p.copy()
+            p_last[eps] *= LOST_CONTINUATION[-1]
+            w, _ = _solve(tr.solver, what=what, hint=hint, x0=w, p=p_last, **bounds)
+            w, st = _solve(tr.solver, what=what, hint=hint, x0=w, p=p, **bounds)
+        except ConvergenceError as exc:
+            error = exc
+            continue
+        if best is None or st["objective"] < best[1]["objective"] - 1e-12:
+            best = (w, st | {"lost_branch_shift": shift})
+    if best is None:
+        assert error is not None
+        raise error
+    return best
+
+
 def _solve_gait(pb: GaitProblem, start) -> Gait:
     """Transcribe, start, solve, evaluate: one gait (one local solve)."""
     tr = transcribe(pb.structure())
@@ -691,11 +745,9 @@ def _solve_gait(pb: GaitProblem, start) -> Gait:
     hint = "try another control parameterization, more intervals, or a guess gait"
     bounds = {"lbx": lbx, "ubx": ubx, "lbg": tr.lbg, "ubg": tr.ubg}
     if pb.negative_power == "lost" and pb.objective == "min_cost_of_transport":
-        # continuation in the smoothing of max(P, 0): a blunt corner first, then the sharp one
-        p_blunt = p.copy()
-        p_blunt[PARAMS.index("eps_lost")] *= 100
-        w0, _ = _solve(tr.solver, what=what, hint=hint, x0=w0, p=p_blunt, **bounds)
-    w, stats = _solve(tr.solver, what=what, hint=hint, x0=w0, p=p, **bounds)
+        w, stats = _lost_continuation(pb, tr, w0, p, what=what, hint=hint, **bounds)
+    else:
+        w, stats = _solve(tr.solver, what=what, hint=hint, x0=w0, p=p, **bounds)
     stats = stats | {
         "total_wall_time_s": time.perf_counter() - wall,
         "anchor_phase": pb.anchor_phase,

@@ -5,8 +5,8 @@ BLAS kernel that computes the cosine-orbit guess): 1e-14 apart, the margin gait 
 on 0.4615 or 0.4925 and the lost-power gait on three optima or the iteration cap. Here every
 start vector IPOPT receives is perturbed by seeded relative noise of 1e-12 (the machine
 difference, magnified), for each shipped optimization problem and the margin case, and the
-optimum's level must agree with the unperturbed one to 1e-6. The default run perturbs with
-one seed per problem; the slow run with ten.
+optimum's level must agree with the unperturbed one to 1e-6 (also for the lost-power gait of
+issue 19). The default run perturbs with one seed per problem; the slow run with ten.
 
 Independent levels: the square wave (the max-speed gait of the homogeneous sleigh) on a
 fine mesh by direct simulation, and the replay of every optimum.
@@ -55,11 +55,22 @@ def _margin_problem():
     )
 
 
+def _lost_power_problem():
+    """The issue's worst case (min cost of transport, negative power lost, rotor): 2/11
+    perturbed starts hit the iteration cap and the rest landed on 0.809426, 0.809530 or
+    0.817774 (mirror and symmetric variants of one pulse shape on the mesh)."""
+    return lambda: optimize_gait(
+        FIG2, Omega=1.0, tau_max=1.0, objective="min_cost_of_transport", v_target=0.2,
+        negative_power="lost", rotor_inertia=1.0, compare=False,
+    )  # fmt: skip
+
+
 PROBLEMS = {
     "gait_max_speed": lambda: _gait_problem("gait_max_speed"),
     "gait_cost_of_transport": lambda: _gait_problem("gait_cost_of_transport"),
     "turn_optimal": _turn_problem,
     "margin": _margin_problem,
+    "lost_power": _lost_power_problem,
 }
 
 
@@ -110,23 +121,6 @@ def test_a_perturbed_start_gives_the_same_optimum(name, monkeypatch):
 @pytest.mark.parametrize("name", list(PROBLEMS))
 def test_ten_perturbed_starts_give_the_same_optimum(name, monkeypatch):
     _check(name, range(10), monkeypatch)
-
-
-def test_lost_power_gait_is_start_independent(monkeypatch):
-    """The issue's worst case (min cost of transport, negative power lost, rotor): 2/11
-    perturbed starts hit the iteration cap and the rest landed on 0.809426, 0.809530 or
-    0.817774; the globalized solve keeps the best, from every start."""
-    kw = dict(Omega=1.0, tau_max=1.0, objective="min_cost_of_transport", v_target=0.2,
-              negative_power="lost", rotor_inertia=1.0, compare=False)  # fmt: skip
-    ref = optimize_gait(FIG2, **kw)
-    with monkeypatch.context() as m:
-        _perturbed(m, 7)
-        got = optimize_gait(FIG2, **kw)
-    assert got.cost_of_transport == pytest.approx(ref.cost_of_transport, rel=REL)
-    rep = simulate_gait(got)  # the level confirmed by the replay
-    assert rep["mean_positive_power"] / rep["mean_speed"] == pytest.approx(
-        got.cost_of_transport, rel=2e-2
-    )
 
 
 def _square_wave_speed(N: int, periods: int = 60) -> float:
