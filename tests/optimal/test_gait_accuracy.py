@@ -1,8 +1,11 @@
 """The gait's accuracy contract: its estimate bounds the relative error of its mean speed.
 
-The truth is independent of both the collocation and the estimate's replay (scipy DOP853
-from the orbit's own state): swimopt's CVODES simulation of the gait's zero-order-hold
-controller from rest, long enough to settle on the limit cycle. Issue 19's probe: at
+The truth is independent of both the collocation and the estimate's replay (scipy DOP853,
+two periods): swimopt's CVODES simulation of the gait's zero-order-hold controller from the
+orbit's state over at least 4 periods and 50 time units, the last period measured. (From
+rest is no truth for every gait: with affine slip at Omega = 8.4 a multiplier is 0.998, so
+the swimmer needs thousands of time units to settle, and at Omega = 20 the gait is unstable,
+which its ``status`` says; the accuracy estimate is about the orbit reported.) Issue 19's probe: at
 Omega = 0.02 (T = 314, intervals 10 time units long against the sleigh's time scale
 m / c = 2) the collocation reported a mean speed 9.7 % off with "Solve_Succeeded".
 """
@@ -23,9 +26,9 @@ SLIPS = {"homogeneous": None, "affine": Slip(A_y=0.03, B_y=0.03)}
 
 
 def _true_relative_error(g, slip) -> float:
-    """|v_gait - v| / v, v from CVODES from rest over >= 200 time units (>= 4 periods)."""
-    periods = max(4, math.ceil(200 / g.period))
-    traj = simulate(FIG2, g.controller(), periods * g.period, slip=slip)
+    """|v_gait - v| / v, v from CVODES from the orbit's state (>= 4 periods, >= 50 time)."""
+    periods = max(4, math.ceil(50 / g.period))
+    traj = simulate(FIG2, g.controller(), periods * g.period, slip=slip, x0=g.initial_state())
     n = traj.points_per_period
     v = math.hypot(traj.x[-1] - traj.x[-1 - n], traj.y[-1] - traj.y[-1 - n]) / g.period
     return abs(g.mean_speed - v) / v
@@ -68,8 +71,9 @@ def test_contract_validated(kw, name):
 @pytest.mark.parametrize("slip", list(SLIPS))
 def test_no_inaccurate_gait_goes_unflagged(slip):
     """Max-speed gaits at 9 frequencies in [0.02, 20]: every gait whose true error exceeds
-    the tolerance is flagged. Measured (both slips): flagged at Omega = 0.02 and 0.047
-    (true errors 9.6 % and 3e-4 homogeneous), no false alarm (0 of 7 accurate gaits)."""
+    the tolerance is flagged. Measured: flagged at Omega = 0.02 and 0.047 (true errors 9.6 %
+    and 8.7e-4 homogeneous, 16.6 % and 3.8e-4 affine; estimates 10.0 %, 8.8e-4, 17.0 %,
+    3.9e-4), none missed, no false alarm (0 of the 14 accurate gaits: true errors <= 1e-5)."""
     flagged_wrongly, missed = [], []
     for Omega in np.geomspace(0.02, 20, 9):
         g = _gait(float(Omega), SLIPS[slip])
