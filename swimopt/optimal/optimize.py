@@ -7,10 +7,12 @@ every solve runs from several deterministic starts, each to IPOPT's tolerance, a
 the best optimum that passes the post-checks (the earliest start among optima within
 :data:`SAME_OPTIMUM`). ``"auto"``: the first start (the guess, else the best cosine, else
 a cosine at ``0.7 tau_max``) and the square wave (the bang-bang shape of the max-speed
-optimum); with a stability margin instead the first start, continuation from the
-unconstrained optimum and a homotopy in the margin (:data:`HOMOTOPY_STEP`). An int ``n``:
-the first ``n`` of those and then cosines at ``1, 0.5, 0.25, 0.75 tau_max`` and a
-quarter-period-shifted square wave.
+optimum), and for the maximum speed under a prescribed slip (not autonomous: the phase
+matters) square waves at ``min(N, 32)`` phases; with a stability margin instead the first
+start, continuation from the unconstrained optimum and a homotopy in the margin
+(:data:`HOMOTOPY_STEP`). An int ``n``: the first ``n`` of (the first start, [margin:
+continuation, homotopy], the square wave, cosines at ``1, 0.5, 0.25, 0.75 tau_max``, the
+phase scan or a quarter-period-shifted square wave).
 
 Accuracy. A converged collocation can still be a poor approximation (at Omega = 0.02 the
 intervals are 10 time units long against the sleigh's ``m / c = 2``: 9.6 % off). The
@@ -58,7 +60,9 @@ PERIOD_RANGE = 4.0
 #: against the replay (the collocation at N = 32, d = 4 and Omega ~ 1 agrees to ~1e-9)
 GAIT_MAX_ERROR = 1e-4
 #: the most starts ``optimize_gait(starts=n)`` takes
-MAX_STARTS = 8
+MAX_STARTS = 64
+#: the most square-wave phases scanned (max speed under a prescribed slip)
+PHASE_SCAN = 32
 #: the smoothing factors of the continuation in ``max(P, 0)`` (negative power lost)
 LOST_CONTINUATION = (100.0, 10.0, 3.0)
 #: the branches the sharpening of the lost-power continuation is started on (intervals)
@@ -279,7 +283,7 @@ def optimize_gait(
         A gait to start from (else the baseline cosine, else a cosine at ``0.7 tau_max``):
         the first start.
     starts
-        The effort of the globalized solve: ``"auto"`` (default) or an int in [1, 8]
+        The effort of the globalized solve: ``"auto"`` (default) or an int in [1, 64]
         (see the module's docstring). A start that fails is recorded and skipped.
     accuracy, max_error
         The accuracy contract (``"raise"``, ``"warn"``, ``"ignore"``; docs/reliability.md):
@@ -584,12 +588,22 @@ def _start_plan(pb: GaitProblem, first: _Guess, n: int | None) -> list[tuple[str
     if n is None and pb.stability_margin is not None:
         return plan  # the square wave is far from a margin's optimum (measured: infeasible)
     plan.append(("square", lambda: _solve_gait(pb, _square(first, A))))
+    # a prescribed slip makes the phase of the waveform matter, and on the mesh each phase
+    # of a bang-bang gait is its own local optimum (Fig. 2 sleigh, affine slip: 0.3566 to
+    # 0.3919 over the phases): a scan of square-wave phases at the mesh's resolution
+    m = min(pb.intervals, PHASE_SCAN)
+    scan: list[tuple[str, Callable]] = [
+        (f"square shifted {k}/{m}", lambda k=k: _solve_gait(pb, _square(first, A, k / m)))
+        for k in range(1, m)
+    ]
+    if pb.objective != "max_speed" or pb.slip.is_homogeneous or pb.anchor_phase:
+        scan = []  # autonomous (a shift is a symmetry), or the phase is pinned
     if n is None:
-        return plan
+        return plan + scan
     for frac in (1.0, 0.5, 0.25, 0.75):
         name = f"cosine {frac:g} tau_max"
         plan.append((name, lambda f=frac: _solve_gait(pb, _cosine_guess(pb, f * pb.tau_max))))
-    plan.append(("square shifted", lambda: _solve_gait(pb, _square(first, A, 0.25))))
+    plan += scan or [("square shifted 1/4", lambda: _solve_gait(pb, _square(first, A, 0.25)))]
     return plan[:n]
 
 

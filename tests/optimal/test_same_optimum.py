@@ -123,11 +123,12 @@ def test_ten_perturbed_starts_give_the_same_optimum(name, monkeypatch):
     _check(name, range(10), monkeypatch)
 
 
-def _square_wave_speed(N: int, periods: int = 60) -> float:
-    """The square wave sign(cos) sampled on N intervals, simulated from rest (CVODES)."""
+def _square_wave_speed(N: int, periods: int = 60, shift: float = 0.0, slip=None) -> float:
+    """The square wave sign(cos(2 pi (s - shift))) sampled on N intervals, simulated from
+    rest (CVODES)."""
     T = 2 * math.pi
-    values = tuple(float(np.sign(np.cos(2 * math.pi * (k + 0.5) / N))) for k in range(N))
-    traj = simulate(FIG2, PlayedWaveform(values, 1.0), periods * T)
+    values = tuple(float(np.sign(np.cos(2 * math.pi * ((k + 0.5) / N - shift)))) for k in range(N))
+    traj = simulate(FIG2, PlayedWaveform(values, 1.0), periods * T, slip=slip)
     n = traj.points_per_period
     return math.hypot(traj.x[-1] - traj.x[-1 - n], traj.y[-1] - traj.y[-1 - n]) / T
 
@@ -139,6 +140,19 @@ def test_max_speed_level_is_the_square_wave():
     g = optimize_gait(FIG2, Omega=1.0, tau_max=1.0, compare=False)
     assert g.mean_speed >= _square_wave_speed(32) * (1 - 1e-7)
     assert g.mean_speed == pytest.approx(_square_wave_speed(256), rel=1e-3)
+    assert simulate_gait(g)["mean_speed"] == pytest.approx(g.mean_speed, rel=1e-6)
+
+
+def test_max_speed_under_slip_beats_every_square_phase():
+    """With the shipped problem's affine slip the phase matters, and each phase of the
+    bang-bang gait is a local optimum on the mesh (the baseline-cosine start alone ended at
+    0.388415, below the square wave delayed by T / 8: 0.391864). The optimum must be at
+    least as fast as the square wave at every phase k / 8, each simulated independently."""
+    p = load_problem("problems/gait_max_speed.toml")
+    g = optimize_gait(p.sleigh, Omega=1.0, tau_max=1.0, slip=p.slip, compare=False)
+    best = max(_square_wave_speed(32, 30, k / 8, p.slip) for k in range(8))
+    assert g.mean_speed >= best * (1 - 1e-7)
+    assert g.mean_speed == pytest.approx(best, rel=1e-2)  # bang-bang: near a square wave
     assert simulate_gait(g)["mean_speed"] == pytest.approx(g.mean_speed, rel=1e-6)
 
 
@@ -156,7 +170,7 @@ def test_result_records_its_starts():
     assert g.stats["local_optima"][-1] == pytest.approx(max(ok), rel=1e-7)
 
 
-@pytest.mark.parametrize("bad", ["many", 0, 9, True, 2.0])
+@pytest.mark.parametrize("bad", ["many", 0, 65, True, 2.0])
 def test_starts_validated(bad):
     with pytest.raises(InvalidParameterError, match="starts"):
         optimize_gait(FIG2, Omega=1.0, tau_max=1.0, compare=False, starts=bad)
