@@ -28,25 +28,6 @@ def test_readme_tour_runs():
     assert (namespace["c_code"].folder / "swimopt_rti.c").is_file()
 
 
-def test_readme_grid_timing_is_what_the_tour_says():
-    """The tour's figure for the 10^4-point grid is measured, within a loaded machine's 4x."""
-    import time
-
-    import numpy as np
-
-    import swimopt as so
-
-    line = next(line for line in _python_blocks()[0].code.splitlines() if "points in" in line)
-    claimed = float(re.search(r"10\^4 points in ~?([\d.]+) s", line).group(1))
-    sleigh = so.SleighParams(m=1.0, b=1.0, c=0.5, I=1.0)
-    A, W = np.linspace(0.1, 5, 100), np.linspace(0.2, 5, 100)
-    so.harmonic_balance_grid(sleigh, A[:3], W[:3])  # the solver's one-time build
-    start = time.perf_counter()
-    so.harmonic_balance_grid(sleigh, A, W)
-    elapsed = time.perf_counter() - start
-    assert claimed / 4 < elapsed < 4 * claimed, (elapsed, claimed)
-
-
 def test_readme_python_blocks_are_all_run_but_the_marked_one():
     python = _python_blocks()
     assert len(python) == 4

@@ -432,12 +432,15 @@ def leave_one_out(
     slips = [lc.slip if use_slip else None for lc in limit_cycles]
     torques = [lc.torque for lc in limit_cycles]
     all_fit = identify_multi_gait(limit_cycles, **kw)
-    ref_fit = identify_surrogate(limit_cycles[reference], **kw)
+    # the single-gait fits are judged below by their predictions against the truth
+    # (_predict, with predict_harmonics), which supersedes their own K-term bound of it
+    single = {**kw, "accuracy": "ignore"}
+    ref_fit = identify_surrogate(limit_cycles[reference], **single)
     errors = {k: np.full(n, math.nan) for k in LeaveOneOut.ERRORS}
     for g in range(n):
         rest = [lc for i, lc in enumerate(limit_cycles) if i != g]
         loo = identify_multi_gait(rest, **kw)
-        own = identify_surrogate(limit_cycles[g], **kw)
+        own = identify_surrogate(limit_cycles[g], **single)
         args = (torques[g], slips[g], predict_harmonics, truth[g])
         errors["loo_error"][g] = _predict(loo.params, *args)
         errors["own_error"][g] = _predict(own.params, *args)
