@@ -34,11 +34,27 @@ EXIT_INCOMPLETE = 4
 
 def _accuracy_exit(summaries) -> int:
     """Print each accuracy warning of the runs' summaries on stderr (one line each);
-    :data:`EXIT_ACCURACY` if there was any, else 0."""
+    :data:`EXIT_INCOMPLETE` if a summary is a sweep's with failed or missing points
+    (``swimopt run`` of a sweep file as well as ``swimopt sweep``), else
+    :data:`EXIT_ACCURACY` if there was any warning, else 0."""
     found = [(name, text) for name, s in summaries for text in s.get(ACCURACY_KEY, [])]
     for name, text in found:
         print(_one_line(f"swimopt: accuracy warning: {name}: {text}"), file=sys.stderr)
+    incomplete = [(name, s["sweep"]) for name, s in summaries if _incomplete(s)]
+    for name, st in incomplete:
+        print(_one_line(f"swimopt: sweep {name}: {st['n_failed']} failed and "
+                        f"{st['n_missing']} missing of {st['n_points']} points; see its "
+                        "report.md, rerun with --resume --retry-failed"),
+              file=sys.stderr)  # fmt: skip
+    if incomplete:
+        return EXIT_INCOMPLETE
     return EXIT_ACCURACY if found else 0
+
+
+def _incomplete(summary) -> bool:
+    """Whether ``summary`` is a sweep's with failed or missing points."""
+    st = summary.get("sweep")
+    return isinstance(st, dict) and bool(st.get("n_failed") or st.get("n_missing"))
 
 
 def _out_dir(path: str | Path) -> Path:
@@ -161,11 +177,8 @@ def _cmd_sweep(args) -> int:
     print(f"{spec.name}: {s['n_ok']} ok, {s['n_failed']} failed, {s['n_missing']} missing of "
           f"{s['n_points']} points ({s['computed']} computed, {s['reused']} reused) in "
           f"{s['wall_time_s']:.1f} s; store {out}/ (sweep.nc, report.md)")  # fmt: skip
-    if s["n_missing"]:  # not an internal error: the store says which points and why
-        print(f"swimopt: {s['n_missing']} of {s['n_points']} points failed or are missing; "
-              f"see {out}/report.md, rerun with --resume --retry-failed",
-              file=sys.stderr)  # fmt: skip
-        return EXIT_INCOMPLETE
+    # failed or missing points are not an internal error (exit 4): the store says which
+    # points and why
     return _accuracy_exit([(spec.name, output.summary)])
 
 
@@ -262,7 +275,7 @@ def _internal_error(exc: BaseException) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Run the command line; returns the exit code (0, 1, 2, 3 or 130, see the module)."""
+    """Run the command line; returns the exit code (0, 1, 2, 3, 4 or 130, see the module)."""
     from threadpoolctl import threadpool_limits
 
     args = build_parser().parse_args(argv)

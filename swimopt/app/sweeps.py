@@ -549,7 +549,9 @@ def open_sweep(out_dir: str | Path) -> xr.Dataset:
                 raise InvalidParameterError(
                     f"variable {name}", da.shape, f"the same shape at every point {want}"
                 )
-            arr[ijk] = da.values
+            # a 0-d text value goes in as its str (as an array it would be one object in
+            # a text column that also holds the failed points' "", which xarray rejects)
+            arr[ijk] = da.values.item() if da.ndim == 0 and arr.dtype == object else da.values
     data: dict[Hashable, tuple[tuple[Hashable, ...], np.ndarray]]
     data = {k: (dims, v) for k, v in meta.items()}
     data["wall_time_s"] = (dims, wall)

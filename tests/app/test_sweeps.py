@@ -358,3 +358,43 @@ def test_cli_sweep_against_a_scheduler(cluster, tmp_path):
     assert main([*argv, "--resume"]) == 0
     assert len(_commits(out)) == 2
     assert (out / "report.md").is_file()
+
+
+def test_cli_sweep_with_failed_points_exits_4(cluster, tmp_path, capsys):
+    """A sweep whose only point fails, and one with a failed point beside a finished one,
+    exit 4 (the README's code for a sweep with failed or missing points); the second merges
+    its store although the failed point has no value for the text fields of the finished
+    one (``hb1_stats_solver``), which crashed the merge (exit 1) before."""
+    from swimopt.app.cli import EXIT_INCOMPLETE, main
+
+    # A = 1e6: the one-term balance of the limit_cycle runner fails (ConvergenceError)
+    for grid, n_ok in (('"forcing.A" = [1e6]', 0), ('"forcing.A" = [1.0, 1e6]', 1)):
+        path = _sweep_file(tmp_path, grid)
+        out = tmp_path / f"cli{n_ok}"
+        argv = ["sweep", str(path), "--scheduler", cluster["address"], "--out", str(out),
+                "--no-progress"]  # fmt: skip
+        assert main(argv) == EXIT_INCOMPLETE == 4
+        err = capsys.readouterr().err
+        assert f"1 failed and 0 missing of {n_ok + 1} points" in err
+        ds = open_sweep(out)
+        failed = ds.sel(forcing_A=1e6)
+        assert failed["status"].item() == "failed"
+        assert "ConvergenceError" in failed["error"].item()
+        if n_ok:
+            ok = ds.sel(forcing_A=1.0)
+            assert ok["status"].item() == "ok"
+            assert ok["hb1_stats_solver"].item() == "ipopt"  # a text field of the summary
+            assert failed["hb1_stats_solver"].item() == ""
+            lc = harmonic_balance(SleighParams(m=1.0, b=1.0, c=0.5, I=1.0),
+                                  CosineTorque(A=1.0, Omega=1.0), harmonics=1)  # fmt: skip
+            np.testing.assert_allclose(ok["mean_u_x_hb1"].item(), lc.u_c, rtol=1e-9)
+
+
+@pytest.mark.slow  # a LocalCluster of its own (~15 s)
+def test_cli_run_of_a_sweep_with_a_failed_point_exits_4(tmp_path, capsys):
+    """``swimopt run`` of a sweep file exits 4 like ``swimopt sweep``."""
+    from swimopt.app.cli import main
+
+    path = _sweep_file(tmp_path, '"forcing.A" = [1.0, 1e6]')
+    assert main(["run", str(path), "--out", str(tmp_path / "run"), "--no-progress"]) == 4
+    assert "1 failed and 0 missing of 2 points" in capsys.readouterr().err
