@@ -12,6 +12,7 @@ import math
 import re
 import warnings
 from numbers import Integral, Real
+from pathlib import Path
 
 import numpy as np
 
@@ -19,16 +20,25 @@ from .errors import AccuracyError, AccuracyWarning, InvalidParameterError
 
 __all__ = [
     "ACCURACY_MODES",
+    "MAX_EVALUATION_POINTS",
+    "MIN_TOLERANCE",
     "check_accuracy",
     "check_array",
     "check_bool",
     "check_choice",
+    "check_complex_array",
     "check_file_name",
     "check_int",
+    "check_magnitude",
     "check_nonnegative",
     "check_positive",
     "check_real",
+    "check_sequence",
+    "check_size",
+    "check_times",
+    "check_tolerance",
     "enforce_accuracy",
+    "make_folder",
     "read_text",
 ]
 
@@ -79,14 +89,53 @@ def check_int(name: str, value: object, *, low: int | None = None, high: int | N
     return n
 
 
+#: the smallest integrator tolerance (rtol or atol) accepted: below it the steps a
+#: tolerance asks for are under the rounding of the state (1e-300 made CVODES step for a
+#: minute before it failed, NaN made DOP853 loop without end)
+MIN_TOLERANCE = 1e-16
+
+#: the most time points an evaluation (``u_x(t)``, ``state(t)``, ``ode_residual(n)``)
+#: takes at once: 1e7 points are 80 MB a column; raise it
+#: (``swimopt._validation.MAX_EVALUATION_POINTS = ...``) for more
+MAX_EVALUATION_POINTS = 10_000_000
+
+
 def check_array(
-    name: str, value: object, *, ndim: int | None = None, min_length: int = 0
+    name: str,
+    value: object,
+    *,
+    ndim: int | None = None,
+    min_length: int = 0,
+    max_size: int | None = None,
 ) -> np.ndarray:
-    """Return ``value`` as a finite float array, or raise."""
+    """Return ``value`` as a finite real float array, or raise.
+
+    Complex values are refused (``np.asarray(z, float)`` would drop the imaginary part
+    with only a warning), as are text, ``None`` and ragged nestings; ``max_size`` bounds
+    the number of entries.
+    """
+    if value is None or isinstance(value, str | bytes):
+        raise InvalidParameterError(name, value, "an array of real numbers")
     try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise InvalidParameterError(name, value, "an array of real numbers") from None
+        raw = np.asarray(value)
+    except (TypeError, ValueError, OverflowError):
+        raise InvalidParameterError(name, _shown(value), "an array of real numbers") from None
+    if np.iscomplexobj(raw):
+        raise InvalidParameterError(
+            name, "a complex array", "real numbers (the imaginary part would be lost)"
+        )
+    if raw.dtype.kind == "O":  # e.g. a list of Python ints beyond int64, or of objects
+        try:
+            raw = raw.astype(float)
+        except (TypeError, ValueError, OverflowError):
+            raise InvalidParameterError(name, _shown(value), "an array of real numbers") from None
+    if raw.dtype.kind not in "biuf":
+        raise InvalidParameterError(name, _shown(value), "an array of real numbers")
+    arr = raw.astype(float)
+    if max_size is not None and arr.size > max_size:
+        raise InvalidParameterError(
+            name, f"array of {arr.size} entries", f"at most {max_size} entries"
+        )
     if ndim is not None and arr.ndim != ndim:
         raise InvalidParameterError(name, f"array of shape {arr.shape}", f"{ndim}-dimensional")
     if arr.size < min_length or (arr.ndim >= 1 and arr.shape[0] < min_length):
@@ -96,6 +145,87 @@ def check_array(
     if not np.all(np.isfinite(arr)):
         raise InvalidParameterError(name, "array with NaN or inf", "finite everywhere")
     return arr
+
+
+def check_complex_array(name: str, value: object) -> np.ndarray:
+    """Return ``value`` as a complex array (real numbers accepted) with finite or NaN
+    entries (NaN marks a missing value), or raise; text, ``None`` and objects are refused."""
+    if value is None or isinstance(value, str | bytes):
+        raise InvalidParameterError(name, value, "an array of (complex) numbers")
+    try:
+        raw = np.asarray(value)
+    except (TypeError, ValueError):
+        raise InvalidParameterError(name, _shown(value), "an array of numbers") from None
+    if raw.dtype.kind not in "biufc":
+        raise InvalidParameterError(name, _shown(value), "an array of (complex) numbers")
+    arr = raw.astype(complex)
+    if np.any(np.isinf(arr)):
+        raise InvalidParameterError(name, "array with inf", "finite or NaN entries")
+    return arr
+
+
+def check_sequence(name: str, value: object, *, max_length: int | None = None) -> list:
+    """Return ``value`` as a list if it is a list, tuple or other non-text sequence (at
+    most ``max_length`` long), else raise (``None`` gave a TypeError, a string was read
+    as a sequence of characters)."""
+    if isinstance(value, str | bytes | dict) or not hasattr(value, "__len__"):
+        raise InvalidParameterError(name, _shown(value), "a list or tuple")
+    try:
+        items = list(value)  # type: ignore[call-overload]
+    except TypeError:
+        raise InvalidParameterError(name, _shown(value), "a list or tuple") from None
+    if max_length is not None and len(items) > max_length:
+        raise InvalidParameterError(
+            name, f"{len(items)} items", f"a list of at most {max_length} items"
+        )
+    return items
+
+
+def _shown(value: object) -> object:
+    """``value`` for an error message: long texts and containers cut short."""
+    text = repr(value)
+    return value if len(text) <= 60 else text[:60] + "..."
+
+
+def check_times(name: str, value: object) -> np.ndarray:
+    """Times (or phases) to evaluate at: a finite real number or 1-d array, as a 1-d float
+    array of at most :data:`MAX_EVALUATION_POINTS` entries, or raise (``t = nan`` gave a
+    NaN or an IndexError before)."""
+    arr = np.atleast_1d(check_array(name, value, max_size=MAX_EVALUATION_POINTS))
+    if arr.ndim != 1:
+        raise InvalidParameterError(name, f"array of shape {arr.shape}", "a number or 1-d array")
+    return arr
+
+
+def check_tolerance(name: str, value: object, *, high: float = 1e-3) -> float:
+    """An integrator tolerance in ``[MIN_TOLERANCE, high]``, or raise (NaN and
+    negative values included: ``rtol = nan`` made DOP853 loop without end)."""
+    x = check_real(name, value)
+    if not MIN_TOLERANCE <= x <= high:
+        raise InvalidParameterError(
+            name, value, f"in [{MIN_TOLERANCE:g}, {high:g}] (MIN_TOLERANCE: double precision)"
+        )
+    return x
+
+
+def check_size(name: str, value: object, *, low: int, high: int, setting: str) -> int:
+    """An int in ``[low, high]`` where ``high`` is the current value of the module
+    constant ``setting`` (named in the error, so that a user can raise it), or raise."""
+    n = check_int(name, value)
+    if not low <= n <= high:
+        raise InvalidParameterError(name, value, f"in [{low}, {high}] (raise {setting} for more)")
+    return n
+
+
+def check_magnitude(name: str, value: object, *, limit: float, setting: str) -> float:
+    """A finite float with ``|value| <= limit``, ``limit`` the current value of the
+    module constant ``setting`` (named in the error), or raise."""
+    x = check_real(name, value)
+    if abs(x) > limit:
+        raise InvalidParameterError(
+            name, value, f"in [-{limit:g}, {limit:g}] (raise {setting} for more)"
+        )
+    return x
 
 
 def check_bool(name: str, value: object) -> bool:
@@ -181,3 +311,21 @@ def check_file_name(name: str, value: object) -> str:
             name, shown, "a plain file name: letters, digits, _ . + -, no path, <= 100 chars"
         )
     return value
+
+
+def make_folder(name: str, directory: object) -> Path:
+    """The folder ``directory`` (made with its parents if missing), or
+    :class:`InvalidParameterError` naming ``name``: not a path, a file in the way
+    (``/dev/null`` gave a FileExistsError) or a folder that cannot be made."""
+    if not isinstance(directory, str | Path) or not str(directory):
+        raise InvalidParameterError(name, directory, "a folder path (str or pathlib.Path)")
+    d = Path(directory)
+    try:
+        d.mkdir(parents=True, exist_ok=True)
+    except (FileExistsError, NotADirectoryError):
+        raise InvalidParameterError(name, str(d), "a folder (a file is in the way)") from None
+    except OSError as exc:
+        raise InvalidParameterError(
+            name, str(d), f"a folder that can be made ({exc.strerror})"
+        ) from None
+    return d

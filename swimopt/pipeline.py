@@ -27,7 +27,7 @@ from typing import TYPE_CHECKING, Literal
 import numpy as np
 
 from ._io import write_json
-from ._validation import check_int, check_positive, check_real
+from ._validation import check_int, check_positive, check_real, make_folder
 from .errors import ConvergenceError, InvalidParameterError
 from .foil.free_swimming import FreeSwimmer, FreeSwimRun, simulate_free
 from .robust_gain import RobustGainDesign, robust_integral_gain
@@ -187,7 +187,7 @@ class FoilIdentification:
     def save(self, directory: str | Path) -> Path:
 
         d = Path(directory)
-        d.mkdir(parents=True, exist_ok=True)
+        make_folder("directory", directory)
         self.run.save(d, "foil_run")
         self.sleigh.save(d, "surrogate_sleigh")
         write_json(d / "identification.json", self.to_dict(), default=float)
@@ -428,7 +428,7 @@ class FoilTurn:
     def save(self, directory: str | Path) -> Path:
 
         d = Path(directory)
-        d.mkdir(parents=True, exist_ok=True)
+        make_folder("directory", directory)
         self.foil.save(d, f"turn_foil_{self.label}")
         self.sleigh.save(d, f"turn_sleigh_{self.label}")
         write_json(d / f"turn_{self.label}.json", self.to_dict(), default=float)

@@ -34,7 +34,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ._validation import check_int, check_positive
+from ._validation import check_int, check_positive, check_sequence
 from .controllers import HeadingSchedule, IntegralHeading
 from .controllers.design import predicted_step_response
 from .controllers.robustness import turn_metrics_batch
@@ -192,7 +192,9 @@ def robust_integral_gain(
     """
     if not isinstance(limit_cycle, LimitCycle) or limit_cycle.torque is None:
         raise InvalidParameterError("limit_cycle", limit_cycle, "a speed-tracking LimitCycle")
-    responses = list(responses)
+    responses = check_sequence("responses", responses)  # None gave a TypeError
+    if slip is not None and not isinstance(slip, Slip):  # "x" was accepted
+        raise InvalidParameterError("slip", slip, "None or a swimopt Slip")
     for k, r in enumerate(responses):
         if not isinstance(r, SteeringResponse):
             raise InvalidParameterError(f"responses[{k}]", r, "a SteeringResponse")

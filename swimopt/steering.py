@@ -68,7 +68,7 @@ from typing import Literal
 import numpy as np
 
 from ._io import atomic_path, write_json
-from ._validation import check_bool, check_int, check_positive, check_real
+from ._validation import check_bool, check_int, check_positive, check_real, make_folder
 from .controllers.design import IntegralGainDesign, averaged_heading_damping, integral_gain
 from .errors import ConvergenceError, InvalidParameterError
 from .foil.free_swimming import FreeSwimmer, FreeSwimRun, simulate_free
@@ -271,7 +271,7 @@ class SteeringResponse:
         """Write ``<name>.json`` and ``<name>.csv`` (the fitted period means)."""
 
         d = Path(directory)
-        d.mkdir(parents=True, exist_ok=True)
+        make_folder("directory", directory)
         write_json(d / f"{name}.json", self.to_dict(), default=float)
         with atomic_path(d / f"{name}.csv") as tmp:
             np.savetxt(
@@ -506,6 +506,15 @@ def identify_steering(
     """
     if not isinstance(torque, CosineTorque):
         raise InvalidParameterError("torque", torque, "a swimopt CosineTorque")
+    resume, progress = check_bool("resume", resume), check_bool("progress", progress)
+    slow_mode = check_bool("slow_mode", slow_mode)
+    if isinstance(plant, SleighParams):  # the foil's options would be silently ignored
+        foil_only = {"steps_per_period": (steps_per_period, 32), "resume": (resume, False),
+                     "checkpoint_dir": (checkpoint_dir, None),
+                     "checkpoint_every": (checkpoint_every, None)}  # fmt: skip
+        for key, (value, default) in foil_only.items():
+            if value is not default and value != default:
+                raise InvalidParameterError(key, value, f"{default!r} for a sleigh (foil only)")
     t_final = check_positive("t_final", t_final)
     step = SteeringStep(A=torque.A, Omega=torque.Omega, offset=offset, t_on=t_on)
     T = torque.period

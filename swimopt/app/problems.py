@@ -28,6 +28,27 @@ __all__ = ["PROBLEMS_DIR", "Problem", "load_problem", "problem_paths"]
 
 TOP_KEYS = {"name", "kind", "description", "reproduce", "sleigh", "forcing", "slip", "paper"}
 
+_TURN_PAPER = {"mean_speed": "finite", "heading_deg": "finite"}
+#: the printed values each kind knows under ``[paper]`` (another key is a typo, not a
+#: silently ignored value) and what each must be: ``"finite"``, ``"positive"`` (a
+#: printed sleigh parameter: ``alpha = 0`` gave ZeroDivisionError) or ``"nonnegative"``
+PAPER_KEYS: dict[str, dict[str, str]] = {
+    "limit_cycle": {"u0": "finite"},
+    "floquet": {"u0": "finite", "u0_slip": "finite"},
+    "identify": {
+        **dict.fromkeys(("u_c", "A_x", "B_x", "A_w", "B_w"), "finite"),
+        **dict.fromkeys(("m", "c", "alpha"), "positive"),
+        "b": "nonnegative",
+    },
+    "maneuver": _TURN_PAPER,
+    "turn_comparison": _TURN_PAPER,
+    "foil": {"omega_harmonic": "finite", "u_x_harmonic": "finite"},
+    "foil_pipeline": dict.fromkeys(
+        ("speed_difference_percent", "heading_difference_deg", "v_ref_bl"), "finite"
+    ),
+}
+_PAPER_LOW = {"finite": None, "positive": 0.0, "nonnegative": 0.0}
+
 
 def _shipped_problems_dir() -> Path:
     """The paper's problem files: the package ``swimopt.problems`` of an installed swimopt
@@ -83,8 +104,10 @@ class Problem:
         for key in ("kind", "description"):
             if not isinstance(getattr(self, key), str):
                 raise InvalidParameterError(key, getattr(self, key), "a string")
-        if not self.kind:
-            raise InvalidParameterError("kind", self.kind, "a non-empty string")
+        from .runners import KINDS
+
+        if self.kind not in KINDS:  # it selects a module: never a path ("../../x")
+            raise InvalidParameterError("kind", self.kind, f"one of {', '.join(sorted(KINDS))}")
         if not isinstance(self.path, str | Path):
             raise InvalidParameterError("path", self.path, "a file path")
         object.__setattr__(self, "path", Path(self.path))
@@ -95,8 +118,15 @@ class Problem:
                 raise InvalidParameterError(key, value, f"a {cls.__name__} or None")
         if not isinstance(self.paper, dict):
             raise InvalidParameterError("paper", self.paper, "a dict of printed values")
+        known = PAPER_KEYS.get(self.kind, {})
         for k, v in self.paper.items():
-            check_real(f"paper.{k}", v)
+            if k not in known:
+                allowed = ", ".join(sorted(known)) or "none"
+                raise InvalidParameterError(
+                    f"paper.{k}", v, f"a printed value of kind {self.kind} ({allowed})"
+                )
+            low = _PAPER_LOW[known[k]]
+            check_real(f"paper.{k}", v, low=low, low_open=known[k] == "positive")
 
 
 def _table(doc: dict, key: str, path: Path) -> dict | None:
@@ -117,11 +147,19 @@ MAX_FILE_BYTES = 1_000_000
 MAX_LIST_ITEMS = 1000
 
 
-def _check_list_sizes(value, path: Path, key: str = "") -> None:
-    """A ProblemFileError naming the first list longer than :data:`MAX_LIST_ITEMS`."""
+#: the deepest nesting of tables and lists a problem file may hold (the paper's have 2;
+#: a 5,000-deep one gave RecursionError, an internal error)
+MAX_NESTING = 20
+
+
+def _check_list_sizes(value, path: Path, key: str = "", depth: int = 0) -> None:
+    """A ProblemFileError naming the first list longer than :data:`MAX_LIST_ITEMS` or
+    the first value nested deeper than :data:`MAX_NESTING`."""
+    if depth > MAX_NESTING:
+        raise ProblemFileError(str(path), key, f"nested deeper than {MAX_NESTING} levels")
     if isinstance(value, dict):
         for k, v in value.items():
-            _check_list_sizes(v, path, f"{key}.{k}" if key else str(k))
+            _check_list_sizes(v, path, f"{key}.{k}" if key else str(k), depth + 1)
     elif isinstance(value, list):
         if len(value) > MAX_LIST_ITEMS:
             raise ProblemFileError(
@@ -131,7 +169,7 @@ def _check_list_sizes(value, path: Path, key: str = "") -> None:
                 "(raise swimopt.app.problems.MAX_LIST_ITEMS for a longer one)",
             )
         for i, v in enumerate(value):
-            _check_list_sizes(v, path, f"{key}[{i}]")
+            _check_list_sizes(v, path, f"{key}[{i}]", depth + 1)
 
 
 def _read_toml(path: Path) -> dict:
@@ -154,6 +192,10 @@ def _read_toml(path: Path) -> dict:
         doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ProblemFileError(str(path), "", f"invalid TOML: {exc}") from None
+    except RecursionError:  # tomllib parses nested arrays and inline tables recursively
+        raise ProblemFileError(
+            str(path), "", f"nested deeper than {MAX_NESTING} levels (too deep to parse)"
+        ) from None
     _check_list_sizes(doc, path)
     return doc
 
@@ -212,18 +254,21 @@ def load_problem(path: str | Path) -> Problem:
         if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
             raise ProblemFileError(str(path), f"paper.{k}", "must be a finite number")
     settings = runner.settings_from_table(_table(doc, kind, path) or {}, str(path))
-    return Problem(
-        name=doc["name"],
-        kind=kind,
-        description=doc.get("description", ""),
-        path=path,
-        reproduce=reproduce,
-        sleigh=sleigh,
-        forcing=forcing,
-        slip=slip,
-        paper={k: float(v) for k, v in paper.items()},
-        settings=settings,
-    )
+    try:
+        return Problem(
+            name=doc["name"],
+            kind=kind,
+            description=doc.get("description", ""),
+            path=path,
+            reproduce=reproduce,
+            sleigh=sleigh,
+            forcing=forcing,
+            slip=slip,
+            paper={k: float(v) for k, v in paper.items()},
+            settings=settings,
+        )
+    except InvalidParameterError as exc:  # the [paper] values: name the file and key
+        raise ProblemFileError(str(path), exc.name, str(exc)) from None
 
 
 def problem_paths(directory: str | Path | None = None) -> list[Path]:

@@ -71,7 +71,7 @@ import xarray as xr
 from distributed import Client, LocalCluster, as_completed
 from tqdm.auto import tqdm
 
-from .._validation import check_int
+from .._validation import check_file_name, check_int
 from ..errors import InvalidParameterError, ProblemFileError, SwimoptError
 from ..sleigh.params import SleighParams
 from .accuracy import ACCURACY_KEY, capture_accuracy_warnings
@@ -934,11 +934,22 @@ def settings_from_table(table: dict, path: str) -> Settings:
     base = table.get("base")
     if not isinstance(base, str) or not base:
         raise ProblemFileError(path, "sweep.base", "required: a problem file or name")
+    # reads are confined like writes: a file of the sweep's own folder or a shipped
+    # problem, never a path out of them (``../x.toml``, ``/etc/...``, a symlink out)
+    try:
+        check_file_name("sweep.base", base)
+    except InvalidParameterError as exc:
+        raise ProblemFileError(path, "sweep.base", str(exc)) from None
     here = Path(path).parent
-    candidates = [here / base, here / f"{base}.toml", default_problems_dir() / f"{base}.toml"]
+    shipped = default_problems_dir()
+    candidates = [here / base, here / f"{base}.toml", shipped / f"{base}.toml"]
     base_path = next((p for p in candidates if p.is_file()), None)
     if base_path is None:
         raise ProblemFileError(path, "sweep.base", f"no such problem file '{base}'")
+    if base_path.resolve().parent not in (here.resolve(), shipped.resolve()):
+        raise ProblemFileError(
+            path, "sweep.base", f"'{base}' leads out of the sweep's folder (a link)"
+        )
     if base_path.resolve() == Path(path).resolve():
         raise ProblemFileError(path, "sweep.base", "a sweep cannot be its own base")
     try:

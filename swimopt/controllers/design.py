@@ -34,7 +34,7 @@ from pathlib import Path
 import numpy as np
 
 from .._io import atomic_path, write_json
-from .._validation import check_int, check_positive, check_real
+from .._validation import check_int, check_positive, check_real, make_folder
 from ..errors import InvalidParameterError
 from ..periodic.limit_cycle import LimitCycle
 from ..periodic.tracking import amplitude_for_speed
@@ -295,7 +295,7 @@ class IntegralGainDesign:
 
     def save(self, directory) -> Path:
         d = Path(directory)
-        d.mkdir(parents=True, exist_ok=True)
+        make_folder("directory", directory)
         write_json(d / "integral_gain.json", self.to_dict())
         with atomic_path(d / "integral_gain_step.csv") as tmp:
             np.savetxt(

@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._validation import check_int, check_real
+from .._validation import check_int, check_real, check_sequence
 from ..errors import InvalidParameterError
 from ..torque import CosineTorque, PlantState, TorqueCommand
 
@@ -39,8 +39,10 @@ class HeadingSchedule:
     headings: tuple[float, ...]
 
     def __post_init__(self) -> None:
-        times = tuple(check_real(f"times[{i}]", t, low=0.0) for i, t in enumerate(self.times))
-        headings = tuple(check_real(f"headings[{i}]", h) for i, h in enumerate(self.headings))
+        raw_t = check_sequence("times", self.times)
+        raw_h = check_sequence("headings", self.headings)
+        times = tuple(check_real(f"times[{i}]", t, low=0.0) for i, t in enumerate(raw_t))
+        headings = tuple(check_real(f"headings[{i}]", h) for i, h in enumerate(raw_h))
         if not times:
             raise InvalidParameterError("times", self.times, "at least one switching time")
         if len(times) != len(headings):

@@ -379,7 +379,7 @@ class MPCController:
         :func:`~swimopt.periodic.tracking.amplitude_for_speed`); ``Omega`` is the
         forcing frequency of the periodic horizon.
     v_ref
-        Reference mean speed [length/time], > 0.
+        Reference mean speed [length/time], >= 1e-8.
     schedule
         The reference mean heading; a number is a constant heading [rad].
     slip
@@ -454,7 +454,8 @@ class MPCController:
         self.torque = torque
         self.A = check_positive("torque.A", torque.A)
         self.Omega = torque.Omega
-        self.v_ref = check_positive("v_ref", v_ref)
+        # >= 1e-8: the speed weight 1/(0.05 v_ref)^2 overflowed at 1e-300 (OverflowError)
+        self.v_ref = check_real("v_ref", v_ref, low=1e-8)
         if not isinstance(schedule, HeadingSchedule):
             schedule = HeadingSchedule.constant(check_real("schedule", schedule))
         self.schedule = schedule

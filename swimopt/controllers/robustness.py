@@ -41,17 +41,39 @@ import numpy as np
 from tqdm.auto import tqdm
 
 from .._io import atomic_path, write_json
-from .._validation import check_int, check_positive, check_real
+from .._validation import check_int, check_positive, check_real, check_size, make_folder
 from ..errors import InvalidParameterError
 from ..sleigh import CosineTorque, IntegralFeedback, SleighParams, Slip, simulate, simulate_batch
+from ..sleigh import batch as _batch
 from ..sleigh.params import require, resolve_slip
 from .design import design_turn
 from .heading import HeadingSchedule
 
-__all__ = ["RobustnessResult", "draw_sleighs", "turn_metrics_batch", "turn_robustness"]
+__all__ = [
+    "MAX_SLEIGHS",
+    "RobustnessResult",
+    "draw_sleighs",
+    "turn_metrics_batch",
+    "turn_robustness",
+]
+
+#: the most sleighs one draw holds (the paper's Monte Carlo has 1,000; 1e12 ran out of
+#: memory). Raise it (``swimopt.controllers.robustness.MAX_SLEIGHS = ...``) for more.
+MAX_SLEIGHS = 1_000_000
 
 METRICS = ("heading_error_deg", "speed_error", "settling_time")
 PARAM_NAMES = ("m", "b", "c", "I")
+
+
+def _check_sizes(n, steps_per_period) -> int:
+    """``n`` in ``[1, MAX_SLEIGHS]`` and ``steps_per_period`` (``None`` or in ``[4,
+    MAX_STEPS_PER_PERIOD]``), checked before the design, not after it (a hang)."""
+    if steps_per_period is not None:
+        check_size("steps_per_period", steps_per_period, low=4,
+                   high=_batch.MAX_STEPS_PER_PERIOD,
+                   setting="swimopt.sleigh.batch.MAX_STEPS_PER_PERIOD")  # fmt: skip
+    return check_size("n", n, low=1, high=MAX_SLEIGHS,
+                      setting="swimopt.controllers.robustness.MAX_SLEIGHS")  # fmt: skip
 
 
 def draw_sleighs(
@@ -71,7 +93,8 @@ def draw_sleighs(
         Seed of numpy's default generator.
     """
     require("nominal", nominal, SleighParams)
-    n = check_int("n", n, low=1)
+    n = check_size("n", n, low=1, high=MAX_SLEIGHS,
+                   setting="swimopt.controllers.robustness.MAX_SLEIGHS")  # fmt: skip
     spread = check_real("spread", spread, low=0.0, high=0.9)
     seed = check_int("seed", seed, low=0)
     rng = np.random.default_rng(seed)
@@ -265,7 +288,7 @@ class RobustnessResult:
         import xarray as xr
 
         d = Path(directory)
-        d.mkdir(parents=True, exist_ok=True)
+        make_folder("directory", directory)
         write_json(d / f"{name}.json", self.to_dict())
         data = {}
         for ctrl, mets in self.metrics.items():
@@ -461,7 +484,7 @@ def turn_robustness(
     slip
         The prescribed slip (12) of the model and of the drawn sleighs, or ``None``.
     n
-        Sleighs drawn (:func:`draw_sleighs`), >= 1.
+        Sleighs drawn (:func:`draw_sleighs`), in ``[1, MAX_SLEIGHS]``.
     spread, seed
         Relative half-width of the draw in [0, 0.9], and its seed.
     controllers
@@ -474,7 +497,8 @@ def turn_robustness(
         Keywords of :class:`~swimopt.controllers.MPCController` (``horizon_periods``,
         ``samples_per_period``, ``weights``, ...).
     steps_per_period
-        Steps of the batch simulator (default: one per sample of the integral law).
+        Steps of the batch simulator (default: one per sample of the integral law), in
+        ``[4, swimopt.sleigh.batch.MAX_STEPS_PER_PERIOD]``.
     checkpoint
         A file collecting finished MPC runs; a rerun with the same draw skips them.
     sleigh_range
@@ -506,7 +530,7 @@ def turn_robustness(
     if t_final < t_switch + (tail_periods + 1) * 2 * math.pi / Omega:
         raise InvalidParameterError("t_final", t_final, f"> {t_switch:g} + {tail_periods + 1} T")
     slip = resolve_slip(slip)
-    n = check_int("n", n, low=1)
+    n = _check_sizes(n, steps_per_period)
     n_mpc = _check_controllers(controllers, n_mpc, n, mpc_options)
     band_deg = check_positive("band_deg", band_deg)
     start, stop = _check_range(sleigh_range, n)

@@ -82,7 +82,7 @@ import numpy as np
 
 from .._io import atomic_path, write_json
 from .._periods import period_means
-from .._validation import check_int, check_nonnegative, check_positive, check_real
+from .._validation import check_int, check_nonnegative, check_positive, check_real, make_folder
 from ..errors import ConvergenceError, InvalidParameterError, SimulationError
 from ..torque import PlantState, TorqueCommand
 from . import checkpoint as ckpt
@@ -465,7 +465,7 @@ class FreeSwimRun:
         """Write ``<name>.npz`` (series and final wake) and ``<name>.json`` (summary)."""
 
         d = Path(directory)
-        d.mkdir(parents=True, exist_ok=True)
+        make_folder("directory", directory)
         arrays = {k: getattr(self, k) for k in self.SERIES}
         with atomic_path(d / f"{name}.npz") as tmp:
             np.savez(tmp, wake_z=self.wake_z, wake_gamma=self.wake_gamma, **arrays)

@@ -25,10 +25,11 @@ from pathlib import Path
 import numpy as np
 from scipy.interpolate import CubicSpline
 
-from .._validation import check_int, check_positive, check_real, read_text
+from .._validation import check_array, check_positive, check_real, check_size, read_text
 from ..errors import InvalidParameterError
 
 __all__ = [
+    "MAX_PANELS",
     "ConformalMap",
     "Foil",
     "circle_foil",
@@ -39,6 +40,17 @@ __all__ = [
     "load_foil",
     "naca4",
 ]
+
+#: the most panels of a foil: the panel method's influence matrices are N x N (128 MB
+#: each at 4,000; 1e6 panels ran out of memory). Raise it
+#: (``swimopt.foil.geometry.MAX_PANELS = ...``) for a finer body.
+MAX_PANELS = 4000
+
+
+def _check_panels(value: object) -> int:
+    return check_size(
+        "n_panels", value, low=8, high=MAX_PANELS, setting="swimopt.foil.geometry.MAX_PANELS"
+    )
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -149,16 +161,13 @@ class Foil:
     node_parameter: np.ndarray | None = field(default=None, repr=False)
 
     def __post_init__(self) -> None:
-        try:
-            nodes = np.array(self.nodes, dtype=float)
-        except (TypeError, ValueError):
-            raise InvalidParameterError("nodes", self.nodes, "an (N+1, 2) array of reals") from None
+        # real (a complex array lost its imaginary part), finite, at most MAX_PANELS panels
+        nodes = check_array("nodes", self.nodes).copy()
         if nodes.ndim != 2 or nodes.shape[1] != 2 or nodes.shape[0] < 9:
             raise InvalidParameterError(
                 "nodes", f"array of shape {nodes.shape}", "an (N+1, 2) array with N >= 8 panels"
             )
-        if not np.all(np.isfinite(nodes)):
-            raise InvalidParameterError("nodes", "array with NaN or inf", "finite everywhere")
+        _check_panels(nodes.shape[0] - 1)
         if np.hypot(*(nodes[0] - nodes[-1])) > 1e-12 * np.ptp(nodes[:, 0]):
             raise InvalidParameterError(
                 "nodes", "open polygon", "closed: the last node equal to the first (the TE)"
@@ -434,7 +443,7 @@ def karman_trefftz_foil(
     epsilon = check_real("epsilon", epsilon, low=0.0, high=1.0, low_open=True, high_open=True)
     kappa = check_real("kappa", kappa, low=-1.0, high=1.0)
     tau = check_real("te_angle_deg", te_angle_deg, low=0.0, high=90.0, high_open=True)
-    n_panels = check_int("n_panels", n_panels, low=8)
+    n_panels = _check_panels(n_panels)
     chord = check_positive("chord", chord)
     spacing = _check_spacing(spacing, _SPACINGS)
     return _conformal_foil(
@@ -455,7 +464,7 @@ def circle_foil(*, radius: float = 1.0, n_panels: int = 64) -> Foil:
     and is only meant for non-shedding runs and the steady solver without Kutta condition.
     """
     radius = check_positive("radius", radius)
-    n_panels = check_int("n_panels", n_panels, low=8)
+    n_panels = _check_panels(n_panels)
     th = np.linspace(0.0, 2 * np.pi, n_panels + 1) + np.pi / n_panels
     z = radius * np.exp(1j * th)
     z[-1] = z[0]
@@ -469,7 +478,7 @@ def ellipse_foil(*, semi_major: float = 1.0, semi_minor: float = 0.5, n_panels: 
     """
     a = check_positive("semi_major", semi_major)
     b = check_positive("semi_minor", semi_minor)
-    n_panels = check_int("n_panels", n_panels, low=8)
+    n_panels = _check_panels(n_panels)
     th = np.linspace(0.0, 2 * np.pi, n_panels + 1)
     nodes = np.column_stack([a * np.cos(th), b * np.sin(th)])
     nodes[-1] = nodes[0]
@@ -495,7 +504,7 @@ def naca4(code: str, *, n_panels: int = 160, chord: float = 1.0, spacing: str = 
     """
     if not (isinstance(code, str) and len(code) == 4 and code.isdigit()):
         raise InvalidParameterError("code", code, "a string of four digits, e.g. '0012'")
-    n_panels = check_int("n_panels", n_panels, low=8)
+    n_panels = _check_panels(n_panels)
     if n_panels % 2:
         raise InvalidParameterError("n_panels", n_panels, "even")
     chord = check_positive("chord", chord)
@@ -567,18 +576,16 @@ def foil_from_coordinates(
         If given, re-panel through a cubic spline with ``spacing`` (``"cosine"`` or ``"uniform"``
         in arc length on each surface); else use the points as nodes.
     """
-    pts = np.array(xy, dtype=float)
+    pts = check_array("xy", xy).copy()  # real and finite (complex points are refused)
     if pts.ndim != 2 or pts.shape[1] != 2 or pts.shape[0] < 8:
         raise InvalidParameterError("xy", f"array of shape {pts.shape}", "an (M, 2) array, M >= 8")
-    if not np.all(np.isfinite(pts)):
-        raise InvalidParameterError("xy", "array with NaN or inf", "finite everywhere")
     if np.hypot(*(pts[0] - pts[-1])) > 1e-9 * np.ptp(pts[:, 0]):
         pts = np.vstack([pts, pts[:1]])
     area = 0.5 * np.sum(pts[:-1, 0] * pts[1:, 1] - pts[1:, 0] * pts[:-1, 1])
     if area < 0:
         pts = pts[::-1].copy()
     if n_panels is not None:
-        n_panels = check_int("n_panels", n_panels, low=8)
+        n_panels = _check_panels(n_panels)
         spacing = _check_spacing(spacing, ("cosine", "uniform"))
         pts, _, _ = _resample(pts, n_panels, spacing)
     return Foil(nodes=pts, name=name)

@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from .._io import atomic_path, write_json
+from .._validation import make_folder
 from ..errors import InvalidParameterError
 
 __all__ = ["FoilRun", "SteadySolution"]
@@ -110,7 +111,7 @@ class SteadySolution:
     def save(self, directory: str | Path) -> Path:
         """Write ``summary.json`` and ``surface.csv`` into ``directory`` (created)."""
         d = Path(directory)
-        d.mkdir(parents=True, exist_ok=True)
+        make_folder("directory", directory)
         write_json(d / "summary.json", self.to_dict())
         with atomic_path(d / "surface.csv") as tmp:
             np.savetxt(
@@ -265,7 +266,7 @@ class FoilRun:
     def save(self, directory: str | Path) -> Path:
         """Write ``summary.json``, ``series.npz`` (all arrays) and ``coefficients.csv``."""
         d = Path(directory)
-        d.mkdir(parents=True, exist_ok=True)
+        make_folder("directory", directory)
         write_json(d / "summary.json", self.to_dict(), default=str)
         arrays = {
             k: getattr(self, k)

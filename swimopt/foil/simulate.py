@@ -233,9 +233,17 @@ def simulate_prescribed(
     return _prescribed_run(foil, solver, rec.a, state, tuple(snapshots), q_ref, wall, settings)
 
 
+#: the speeds (m/s) a prescribed run accepts as ``freestream`` (besides 0) and
+#: ``reference_speed``: below MIN_SPEED the dynamic pressure of the coefficients underflows
+MIN_SPEED, MAX_SPEED = 1e-9, 1e6
+
+
 def _check_prescribed(foil, motion, t_final, dt, freestream, reference_speed, max_vortices,
                       shedding) -> tuple[float, float, int, float, float]:  # fmt: skip
     """Validated ``(t_final, dt, n_steps, freestream, reference_speed)`` of a prescribed run."""
+    if not isinstance(foil, Foil):  # None gave an AttributeError
+        raise InvalidParameterError("foil", foil, "a swimopt.foil.Foil")
+    check_bool("shedding", shedding)
     check_motion(motion)
     t_final = check_positive("t_final", t_final)
     dt = check_positive("dt", dt)
@@ -244,7 +252,11 @@ def _check_prescribed(foil, motion, t_final, dt, freestream, reference_speed, ma
         raise InvalidParameterError(
             "dt", dt, f"a divisor of t_final={t_final} (t_final/dt integer)"
         )
-    U = check_real("freestream", freestream, low=0.0)
+    U = check_real("freestream", freestream, low=0.0, high=MAX_SPEED)
+    if 0.0 < U < MIN_SPEED:  # 1e-300 underflowed the dynamic pressure to 0: ZeroDivisionError
+        raise InvalidParameterError(
+            "freestream", freestream, f"0 or in [{MIN_SPEED:g}, {MAX_SPEED:g}]"
+        )
     max_vortices = check_int("max_vortices", max_vortices, low=1)
     if shedding and n_steps > max_vortices:
         raise InvalidParameterError(
@@ -254,7 +266,9 @@ def _check_prescribed(foil, motion, t_final, dt, freestream, reference_speed, ma
         raise InvalidParameterError(
             "dt", dt, f"<= chord/freestream = {foil.chord / max(U, 1e-12):.4g} s"
         )
-    u_ref = U if reference_speed is None else check_positive("reference_speed", reference_speed)
+    u_ref = U
+    if reference_speed is not None:
+        u_ref = check_real("reference_speed", reference_speed, low=MIN_SPEED, high=MAX_SPEED)
     return t_final, dt, n_steps, U, (1.0 if u_ref == 0 else u_ref)
 
 

@@ -77,7 +77,7 @@ from typing import NamedTuple
 import numpy as np
 from scipy.linalg.lapack import dgetrs
 
-from .._validation import check_int, check_positive, check_real
+from .._validation import check_bool, check_int, check_positive, check_real
 from ..errors import ConvergenceError, InvalidParameterError, SimulationError
 from .geometry import Foil
 from .influence import BodyInfluence, panel_log, panel_velocity
@@ -254,10 +254,10 @@ class PanelSolver:
             raise InvalidParameterError("wake_method", wake_method, "'auto', 'direct' or 'fmm'")
         self.wake_method = wake_method
         self.fmm_threshold = check_int("fmm_threshold", fmm_threshold, low=0)
-        self.shedding = bool(shedding)
+        self.shedding = check_bool("shedding", shedding)  # "yes" was read as True
         self.max_iterations = check_int("max_iterations", max_iterations, low=1)
         self.tol = check_real("tol", tol, low=0.0, low_open=True)
-        self.check_body = bool(check_body)
+        self.check_body = check_bool("check_body", check_body)
 
         self.infl = BodyInfluence.build(foil)
         self.zc = foil.midpoints

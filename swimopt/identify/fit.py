@@ -52,8 +52,10 @@ def _check_series(t, u_x, omega, u_y=None) -> tuple[np.ndarray | None, ...]:
     """Validate the record: 1-D, finite, same length, strictly increasing time."""
     arrays = {}
     for name, v in (("t", t), ("u_x", u_x), ("omega", omega), ("u_y", u_y)):
-        if v is None:
+        if v is None and name == "u_y":  # optional; t, u_x, omega are not (KeyError)
             continue
+        if v is None or isinstance(v, str) or np.iscomplexobj(v):  # complex lost its .imag
+            raise InvalidParameterError(name, v, "an array of real numbers")
         try:
             a = np.asarray(v, dtype=float)
         except (TypeError, ValueError):

@@ -29,7 +29,7 @@ from scipy.interpolate import CubicSpline
 from scipy.signal import savgol_filter
 
 from .._io import atomic_path, write_json
-from .._validation import check_int, check_positive, read_text
+from .._validation import check_int, check_positive, make_folder, read_text
 from ..errors import InvalidParameterError
 
 __all__ = [
@@ -322,7 +322,7 @@ class BodyVelocities:
 
     def save(self, directory: str | Path, name: str = "body_velocities") -> Path:
         d = Path(directory)
-        d.mkdir(parents=True, exist_ok=True)
+        make_folder("directory", directory)
         cols = ["t", "x", "y", "theta", "u_x", "v_y", "omega"]
         with atomic_path(d / f"{name}.csv") as tmp:
             np.savetxt(

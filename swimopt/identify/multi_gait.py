@@ -31,7 +31,7 @@ from typing import Any
 import numpy as np
 
 from .._io import atomic_path, write_json
-from .._validation import check_array, check_int
+from .._validation import check_array, check_int, make_folder
 from ..errors import ConvergenceError, InvalidParameterError
 from ..periodic import LimitCycle, harmonic_balance
 from ..sleigh import CosineTorque, SleighParams, Slip
@@ -353,7 +353,7 @@ class LeaveOneOut:
         import matplotlib.pyplot as plt
 
         d = Path(directory)
-        d.mkdir(parents=True, exist_ok=True)
+        make_folder("directory", directory)
         write_json(d / f"{name}.json", self.to_dict())  # NaN: null, noted
         fig = self.plot()
         with atomic_path(d / f"{name}.png") as tmp:

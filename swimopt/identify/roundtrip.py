@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from .._io import write_json
-from .._validation import check_int, check_positive
+from .._validation import check_int, check_positive, make_folder
 from ..errors import InvalidParameterError
 from ..periodic import harmonic_balance
 from ..sleigh import CosineTorque, SleighParams, Slip, Trajectory, simulate
@@ -127,7 +127,7 @@ class RoundTrip:
 
     def save(self, directory: str | Path, name: str = "round_trip") -> Path:
         d = Path(directory)
-        d.mkdir(parents=True, exist_ok=True)
+        make_folder("directory", directory)
         write_json(d / f"{name}.json", self.to_dict(), default=float)
         return d
 

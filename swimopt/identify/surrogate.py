@@ -43,7 +43,7 @@ import numpy as np
 from scipy.optimize import lsq_linear
 
 from .._io import write_json
-from .._validation import check_accuracy, check_bool, check_int, enforce_accuracy
+from .._validation import check_accuracy, check_bool, check_int, enforce_accuracy, make_folder
 from ..errors import ConvergenceError, InvalidParameterError
 from ..periodic import HarmonicLayout, LimitCycle, balance_matrix, harmonic_balance
 from ..sleigh import CosineTorque, SleighParams, Slip
@@ -344,7 +344,7 @@ class SurrogateFit:
 
     def save(self, directory: str | Path, name: str = "surrogate") -> Path:
         d = Path(directory)
-        d.mkdir(parents=True, exist_ok=True)
+        make_folder("directory", directory)
         write_json(d / f"{name}.json", self.to_dict())
         return d
 

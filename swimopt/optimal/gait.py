@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from .._io import atomic_path, write_json
-from .._validation import check_int
+from .._validation import check_int, check_times
 from ..periodic.collocation import collocation_mesh
 from ..sleigh.params import SleighParams, Slip
 from ..torque import PlantState, TorqueCommand
@@ -198,7 +198,7 @@ class Gait:
     # ------------------------------------------------------------ evaluation
     def torque(self, t) -> np.ndarray:
         """The waveform ``tau(t)`` [torque], periodic."""
-        s = np.mod(np.atleast_1d(np.asarray(t, float)) / self.period, 1.0)
+        s = np.mod(check_times("t", t) / self.period, 1.0)
         U = self.controls
         if self.control == "piecewise":
             return U[np.minimum((s * self.intervals).astype(int), self.intervals - 1)]
@@ -212,7 +212,7 @@ class Gait:
     def state(self, t) -> np.ndarray:
         """The collocation polynomial at times ``t`` in ``[0, T]``: ``(len(t), n)``."""
         mesh = collocation_mesh(self.scheme, self.degree)
-        t = np.atleast_1d(np.asarray(t, float))
+        t = check_times("t", t)
         s = np.clip(t / self.period, 0.0, 1.0) * self.intervals
         k = np.minimum(np.floor(s).astype(int), self.intervals - 1)
         P = np.concatenate([self.mesh_states[k][:, None, :], self.collocation_states[k]], axis=1)

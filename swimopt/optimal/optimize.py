@@ -12,7 +12,15 @@ from dataclasses import dataclass, replace
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from .._validation import check_int, check_positive, check_real
+from .._validation import (
+    check_array,
+    check_bool,
+    check_int,
+    check_positive,
+    check_real,
+    check_size,
+    check_tolerance,
+)
 from ..errors import ConvergenceError, InvalidParameterError
 from ..periodic.collocation import SCHEMES, collocation_mesh, periodic_orbit
 from ..periodic.grid import harmonic_balance_grid
@@ -269,6 +277,7 @@ def optimize_gait(
     )
     if guess is not None:
         require("guess", guess, Gait)
+    compare = check_bool("compare", compare)
     baseline = None
     if compare and control != "cosine" and turn_rate == 0.0:
         try:
@@ -593,6 +602,12 @@ def _replay_rhs(gait: Gait):
     return rhs
 
 
+#: the most periods :func:`simulate_gait` replays (each is ``intervals`` DOP853 solves; a
+#: million periods ran for hours, ten million ran out of memory). Raise it
+#: (``swimopt.optimal.optimize.MAX_REPLAY_PERIODS = ...``) for a longer replay.
+MAX_REPLAY_PERIODS = 10_000
+
+
 def simulate_gait(
     gait: Gait,
     *,
@@ -611,11 +626,12 @@ def simulate_gait(
     gait
         The gait.
     periods
-        Periods to simulate, >= 1.
+        Periods to simulate, in ``[1, MAX_REPLAY_PERIODS]``.
     x0
         ``(u_x, omega, x, y, theta)`` at ``t = 0``; default the orbit's own initial state.
     rtol, atol
-        Integrator tolerances.
+        Integrator tolerances, in ``[MIN_TOLERANCE, 1e-3]`` (``MIN_TOLERANCE`` = 1e-16,
+        :mod:`swimopt._validation`).
 
     Returns
     -------
@@ -626,10 +642,16 @@ def simulate_gait(
         ``final_state``, ``max_rotor_relative_speed`` (rotor model), ``t``, ``states``.
     """
     require("gait", gait, Gait)
-    periods = check_int("periods", periods, low=1)
+    periods = check_size("periods", periods, low=1, high=MAX_REPLAY_PERIODS,
+                         setting="swimopt.optimal.optimize.MAX_REPLAY_PERIODS")  # fmt: skip
+    rtol, atol = check_tolerance("rtol", rtol), check_tolerance("atol", atol)
+    if x0 is not None:
+        x0 = check_array("x0", x0, ndim=1)
+        if x0.shape != (5,):
+            raise InvalidParameterError("x0", x0.tolist(), "5 numbers (u_x, omega, x, y, theta)")
     rhs = _replay_rhs(gait)
     I_r = gait.rotor_inertia
-    s0 = gait.initial_state() if x0 is None else np.asarray(x0, float)
+    s0 = gait.initial_state() if x0 is None else x0
     om_r0 = gait.mesh_states[0, 3] if I_r else 0.0
     y = np.concatenate([s0, [om_r0, 0.0, 0.0, 0.0]])
     T, N = gait.period, gait.intervals

@@ -51,7 +51,15 @@ import scipy.sparse.linalg as spla
 
 from .._io import atomic_path, write_json
 from .._symbolic import SLEIGH, NLPSolver, nlp_solver, sleigh_parameters, torque_expression
-from .._validation import check_accuracy, check_bool, check_int, check_real, enforce_accuracy
+from .._validation import (
+    check_accuracy,
+    check_bool,
+    check_int,
+    check_real,
+    check_times,
+    enforce_accuracy,
+    make_folder,
+)
 from ..errors import ConvergenceError, InvalidParameterError
 from ..sleigh.model import sleigh_functions
 from ..sleigh.params import CosineTorque, SleighParams, Slip, require, resolve_slip
@@ -373,7 +381,7 @@ class PeriodicOrbit:
         drift ``heading_drift``).
         """
         mesh = collocation_mesh(self.scheme, self.degree)
-        t = np.atleast_1d(np.asarray(t, float))
+        t = check_times("t", t)  # finite (t = nan gave an IndexError), real
         s = np.mod(t, self.period) / self.period * self.intervals
         k = np.minimum(np.floor(s).astype(int), self.intervals - 1)
         local = s - k
@@ -523,7 +531,7 @@ class PeriodicOrbit:
     def save(self, directory: str | Path, name: str = "periodic_orbit") -> Path:
         """``<name>.json`` (scalars) and ``<name>.csv`` (mesh states) in ``directory``."""
         d = Path(directory)
-        d.mkdir(parents=True, exist_ok=True)
+        make_folder("directory", directory)
         write_json(d / f"{name}.json", self.to_dict())
         data = np.column_stack([self.mesh_times, self.mesh_states])
         with atomic_path(d / f"{name}.csv") as tmp:

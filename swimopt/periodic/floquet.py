@@ -30,7 +30,7 @@ import casadi as ca
 import numpy as np
 
 from .._io import write_json
-from .._validation import check_int, check_real
+from .._validation import check_int, check_tolerance, make_folder
 from ..errors import ConvergenceError, InvalidParameterError
 from ..sleigh.params import require
 from .collocation import PARAMETERS, PeriodicOrbit, parameter_values, periodic_orbit, rhs_function
@@ -121,15 +121,15 @@ def variational_monodromy(
     orbit
         A :class:`~swimopt.periodic.collocation.PeriodicOrbit`.
     rtol, atol
-        CVODES tolerances, in (0, 1e-4].
+        CVODES tolerances, in [1e-16, 1e-4] (``swimopt._validation.MIN_TOLERANCE``).
 
     Returns
     -------
     VariationalMonodromy
     """
     require("orbit", orbit, PeriodicOrbit)
-    rtol = check_real("rtol", rtol, low=0.0, high=1e-4, low_open=True)
-    atol = check_real("atol", atol, low=0.0, high=1e-4, low_open=True)
+    rtol = check_tolerance("rtol", rtol, high=1e-4)
+    atol = check_tolerance("atol", atol, high=1e-4)
     n = orbit.dimension
     F = _variational_integrator(orbit.heading, rtol, atol)
     x0 = orbit.mesh_states[0]
@@ -194,8 +194,8 @@ def scipy_variational_monodromy(
     methods = ("DOP853", "RK45", "Radau", "BDF", "LSODA")
     if method not in methods:
         raise InvalidParameterError("method", method, f"one of {methods}")
-    rtol = check_real("rtol", rtol, low=0.0, high=1e-4, low_open=True)
-    atol = check_real("atol", atol, low=0.0, high=1e-4, low_open=True)
+    rtol = check_tolerance("rtol", rtol, high=1e-4)
+    atol = check_tolerance("atol", atol, high=1e-4)
     n = orbit.dimension
     F = _rhs_and_jacobian(orbit.heading)
     p = parameter_values(orbit.params, orbit.torque, orbit.slip)
@@ -334,7 +334,7 @@ class FloquetAnalysis:
 
     def save(self, directory: str | Path, name: str = "floquet") -> Path:
         d = Path(directory)
-        d.mkdir(parents=True, exist_ok=True)
+        make_folder("directory", directory)
         write_json(d / f"{name}.json", self.to_dict())
         return d
 

@@ -10,7 +10,15 @@ from pathlib import Path
 import numpy as np
 
 from .._io import write_json
-from .._validation import check_array, check_file_name, check_int
+from .._validation import (
+    MAX_EVALUATION_POINTS,
+    check_array,
+    check_file_name,
+    check_int,
+    check_size,
+    check_times,
+    make_folder,
+)
 from ..errors import InvalidParameterError
 from ..sleigh.params import CosineTorque, SleighParams, Slip
 from ..torque import check_frequency
@@ -126,17 +134,17 @@ class LimitCycle:
     # ------------------------------------------------------------ evaluation
     def u_x(self, t) -> np.ndarray:
         """``u_x(t)``, eq. (13) [length/time]."""
-        Ux, _, _, _ = self.layout.basis(self.Omega * np.atleast_1d(np.asarray(t, float)))
+        Ux, _, _, _ = self.layout.basis(self.Omega * check_times("t", t))
         return Ux @ self.coefficients[: 2 * self.harmonics + 1]
 
     def omega(self, t) -> np.ndarray:
         """``omega(t)``, eq. (14) [rad/time]."""
-        _, _, W, _ = self.layout.basis(self.Omega * np.atleast_1d(np.asarray(t, float)))
+        _, _, W, _ = self.layout.basis(self.Omega * check_times("t", t))
         return W @ self.coefficients[2 * self.harmonics + 1 :]
 
     def heading_oscillation(self, t) -> np.ndarray:
         """``theta(t) - mean(theta)``: the zero-mean integral of ``omega`` [rad]."""
-        H = self.layout.heading_basis(self.Omega * np.atleast_1d(np.asarray(t, float)))
+        H = self.layout.heading_basis(self.Omega * check_times("t", t))
         return H @ self.coefficients[2 * self.harmonics + 1 :] / self.Omega
 
     @property
@@ -172,6 +180,8 @@ class LimitCycle:
         """
         if self.params is None:
             raise AttributeError("ode_residual needs params")
+        n = check_size("n", n, low=8, high=MAX_EVALUATION_POINTS,
+                       setting="swimopt._validation.MAX_EVALUATION_POINTS")  # fmt: skip
         P, K = self.params, self.harmonics
         ph = 2 * np.pi * np.arange(n) / n
         Ux, dUx, W, dW = self.layout.basis(ph)
@@ -243,7 +253,7 @@ class LimitCycle:
     def save(self, directory: str | Path, name: str = "limit_cycle") -> Path:
         name = check_file_name("name", name)  # stays inside directory
         d = Path(directory)
-        d.mkdir(parents=True, exist_ok=True)
+        make_folder("directory", directory)
         write_json(d / f"{name}.json", self.to_dict())
         return d
 

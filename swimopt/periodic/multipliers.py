@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._validation import check_array
 from ..errors import InvalidParameterError
 
 __all__ = ["floquet_multipliers", "multiplier_distance", "split_trivial"]
@@ -15,7 +16,11 @@ __all__ = ["floquet_multipliers", "multiplier_distance", "split_trivial"]
 
 def floquet_multipliers(monodromy: np.ndarray) -> np.ndarray:
     """Eigenvalues of the monodromy matrix, sorted by decreasing modulus (complex)."""
-    M = np.asarray(monodromy, dtype=float)
+    M = check_array("monodromy", monodromy, ndim=2)  # real, finite ([] gave a LinAlgError)
+    if M.shape[0] != M.shape[1] or M.shape[0] == 0:
+        raise InvalidParameterError(
+            "monodromy", f"array of shape {M.shape}", "a square matrix, at least 1 x 1"
+        )
     mu = np.linalg.eigvals(M).astype(complex)
     return mu[np.argsort(-np.abs(mu), kind="stable")]
 

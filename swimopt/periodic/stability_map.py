@@ -41,7 +41,14 @@ if TYPE_CHECKING:  # xarray is imported on first use (import cost)
     import xarray as xr
 
 from .._io import atomic_path, write_json
-from .._validation import check_accuracy, check_array, check_int, enforce_accuracy
+from .._validation import (
+    check_accuracy,
+    check_array,
+    check_complex_array,
+    check_int,
+    enforce_accuracy,
+    make_folder,
+)
 from ..errors import ConvergenceError, InvalidParameterError
 from ..sleigh.params import CosineTorque, SleighParams, Slip, require, resolve_slip
 from .balance import HarmonicLayout
@@ -213,7 +220,7 @@ class StabilityMap:
     def save(self, directory: str | Path, name: str = "stability_map") -> Path:
         """``<name>.nc`` (netCDF, the whole dataset) and ``<name>.json`` (summary)."""
         d = Path(directory)
-        d.mkdir(parents=True, exist_ok=True)
+        make_folder("directory", directory)
         ds = self.dataset.copy()
         for flag in ("converged", "fold", "period_doubling", "torus", "stable"):
             ds[flag] = ds[flag].astype("i1")  # netCDF has no bool
@@ -248,6 +255,15 @@ def bifurcation_flags(mu: np.ndarray, ok: np.ndarray) -> dict[str, np.ndarray]:
         of each neighbouring pair with a crossing, the point beyond the critical value
         (outside the unit circle) is flagged.
     """
+    mu = check_complex_array("mu", mu)  # "abc" gave an AttributeError
+    ok = np.asarray(ok)
+    if mu.ndim < 1 or mu.shape[-1] == 0:
+        raise InvalidParameterError("mu", f"array of shape {mu.shape}", "at least 1 multiplier")
+    if ok.dtype != bool or ok.shape != mu.shape[:-1]:
+        raise InvalidParameterError(
+            "ok", f"array of shape {ok.shape}, dtype {ok.dtype}",
+            f"a boolean array of the grid's shape {mu.shape[:-1]} (mu less its last axis)",
+        )  # fmt: skip
     is_real = np.abs(mu.imag) < REAL_TOL
     with np.errstate(invalid="ignore"):
         # signed distances from the critical points; NaN where no such multiplier

@@ -35,12 +35,32 @@ from scipy.integrate import DOP853 as _DOP853
 from tqdm.auto import tqdm
 
 from .._io import atomic_path
-from .._validation import check_array, check_int, check_real
+from .._validation import check_array, check_int, check_real, check_size, make_folder
 from ..errors import InvalidParameterError, SimulationError
 from .model import STATE_NAMES, pose_rhs, velocity_rhs
 from .params import CosineTorque, SleighParams, Slip, resolve_slip
 
-__all__ = ["BatchResult", "IntegralFeedback", "simulate_batch"]
+__all__ = [
+    "MAX_BATCH_STATES",
+    "MAX_BATCH_STEPS",
+    "MAX_STEPS_PER_PERIOD",
+    "BatchResult",
+    "IntegralFeedback",
+    "simulate_batch",
+]
+
+#: the most fixed steps per forcing period (and feedback samples per period): the rk8
+#: error is 3e-10 at 16 already; 1e9 ran without end. Raise it
+#: (``swimopt.sleigh.batch.MAX_STEPS_PER_PERIOD = ...``) if ever needed.
+MAX_STEPS_PER_PERIOD = 1024
+#: the most time steps of one batch (``n_periods * steps_per_period``; every step is one
+#: vectorized Runge-Kutta step over all sets, about 1 ms): raise it
+#: (``swimopt.sleigh.batch.MAX_BATCH_STEPS = ...``) for a longer run
+MAX_BATCH_STEPS = 10_000_000
+#: the most stored period-boundary states ``n * (n_periods + 1)`` (7 floats each: 10**7
+#: are 560 MB); a larger batch ran out of memory. Raise it
+#: (``swimopt.sleigh.batch.MAX_BATCH_STATES = ...``) or split the batch.
+MAX_BATCH_STATES = 10_000_000
 
 
 @dataclass(frozen=True)
@@ -109,7 +129,13 @@ class IntegralFeedback:
         set_(
             self,
             "samples_per_period",
-            check_int("samples_per_period", self.samples_per_period, low=4),
+            check_size(
+                "samples_per_period",
+                self.samples_per_period,
+                low=4,
+                high=MAX_STEPS_PER_PERIOD,
+                setting="swimopt.sleigh.batch.MAX_STEPS_PER_PERIOD",
+            ),
         )
 
     @classmethod
@@ -228,7 +254,7 @@ class BatchResult:
     def save(self, directory: str | Path, name: str = "batch") -> Path:
         """Write ``<name>.nc`` (netCDF) into ``directory``; returns the directory."""
         d = Path(directory)
-        d.mkdir(parents=True, exist_ok=True)
+        make_folder("directory", directory)
         with atomic_path(d / f"{name}.nc") as tmp:
             self.to_dataset().to_netcdf(tmp)
         return d
@@ -258,6 +284,15 @@ def _broadcast(name: str, value, kind: type) -> list:
         if not isinstance(item, kind):
             raise InvalidParameterError(f"{name}[{i}]", item, f"a {kind.__name__}")
     return list(items)
+
+
+def _check_work(n_periods: int, spp: int, n: int) -> None:
+    """Bound the steps (time) and the stored states (memory) of a batch."""
+    check_size("n_periods", n_periods, low=1, high=max(1, MAX_BATCH_STEPS // spp),
+               setting=f"swimopt.sleigh.batch.MAX_BATCH_STEPS (= {MAX_BATCH_STEPS})")  # fmt: skip
+    check_size("n_periods", n_periods, low=1, high=max(1, MAX_BATCH_STATES // n - 1),
+               setting=f"swimopt.sleigh.batch.MAX_BATCH_STATES (= {MAX_BATCH_STATES} for "
+               f"{n} sets)")  # fmt: skip
 
 
 def _sizes(**lists) -> int:
@@ -311,7 +346,8 @@ def simulate_batch(
         The forcing ``A cos(Omega t)``: one, or one per set (each set may have its own
         ``Omega``).
     n_periods
-        Whole forcing periods to simulate, >= 1.
+        Whole forcing periods to simulate, >= 1, at most ``MAX_BATCH_STEPS /
+        steps_per_period`` and ``MAX_BATCH_STATES / n - 1``.
     slip
         The prescribed slip (12), one or one per set; ``None`` is ``u_y = 0``.
     x0
@@ -321,9 +357,10 @@ def simulate_batch(
         The integral heading law (19)-(20) added to the torque, or ``None`` (open loop).
         ``K_I`` may be one gain or one per set.
     steps_per_period
-        Fixed steps per forcing period, >= 4, a multiple of the feedback's samples per
-        period (one step per sample at least, so the held torque is constant within a
-        step). Default 8 in open loop, ``feedback.samples_per_period`` with feedback.
+        Fixed steps per forcing period, in ``[4, MAX_STEPS_PER_PERIOD]``, a multiple of
+        the feedback's samples per period (one step per sample at least, so the held
+        torque is constant within a step). Default 8 in open loop,
+        ``feedback.samples_per_period`` with feedback.
         Measured relative error of the per-period mean speed (18) over 100 periods of
         sleighs within +-20% of Fig. 3's (``benchmarks/bench_batch.py``): ``"rk8"`` 5e-7
         at 6 steps, 6e-8 at 8, 3e-9 at 12, 3e-10 at 16; ``"rk4"`` 2e-5 at 32, 1.3e-6 at 64.
@@ -355,7 +392,9 @@ def simulate_batch(
         raise InvalidParameterError("feedback", feedback, "an IntegralFeedback or None")
     if steps_per_period is None:
         steps_per_period = 8 if feedback is None else feedback.samples_per_period
-    spp = check_int("steps_per_period", steps_per_period, low=4)
+    spp = check_size("steps_per_period", steps_per_period, low=4, high=MAX_STEPS_PER_PERIOD,
+                     setting="swimopt.sleigh.batch.MAX_STEPS_PER_PERIOD")  # fmt: skip
+    _check_work(n_periods, spp, n)
     if method not in TABLEAUS:
         raise InvalidParameterError("method", method, f"one of {sorted(TABLEAUS)}")
     if feedback is not None:

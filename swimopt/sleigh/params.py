@@ -12,11 +12,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._validation import check_real
+from .._validation import check_magnitude, check_real
 from ..errors import InvalidParameterError
 from ..torque import CosineTorque
 
-__all__ = ["PARAM_RANGE", "CosineTorque", "SleighParams", "Slip"]
+__all__ = ["MAX_SLIP", "PARAM_RANGE", "CosineTorque", "SleighParams", "Slip"]
+
+#: the largest accepted slip amplitude |A_y|, |B_y| [length/time]. The paper's slip is
+#: 0.03 (a few percent of the swimming speed); the time CVODES needs grows in proportion
+#: (0.1 s a period at 300 on the Fig. 2 sleigh, so B_y = 30000 ran for hours). Raise it
+#: (``swimopt.sleigh.params.MAX_SLIP = ...``) for a legitimately larger slip.
+MAX_SLIP = 10.0
 
 #: the accepted magnitudes of the sleigh's parameters (m, c, alpha in this range; b and
 #: |I| at most its upper end): beyond it ``I + m b^2`` and the ratios ``c/m``, ``m b /
@@ -114,8 +120,11 @@ class Slip:
     B_y: float = 0.0
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "A_y", check_real("A_y", self.A_y))
-        object.__setattr__(self, "B_y", check_real("B_y", self.B_y))
+        for key in ("A_y", "B_y"):
+            value = check_magnitude(
+                key, getattr(self, key), limit=MAX_SLIP, setting="swimopt.sleigh.params.MAX_SLIP"
+            )
+            object.__setattr__(self, key, value)
 
     @property
     def is_homogeneous(self) -> bool:

@@ -18,7 +18,8 @@ import numpy as np
 from tqdm.auto import tqdm
 
 from .._symbolic import SLEIGH, ParameterLayout
-from .._validation import check_array, check_int, check_positive
+from .._validation import MIN_TOLERANCE as _MIN_TOLERANCE
+from .._validation import check_array, check_int, check_positive, check_tolerance
 from ..errors import InvalidParameterError, SimulationError
 from ..torque import Controller, CosineTorque, OpenLoop, PlantState, TorqueCommand, check_frequency
 from .model import parameter_vector, sleigh_functions
@@ -182,9 +183,10 @@ def simulate(
     )
 
 
-#: the tightest integrator tolerance accepted: below it CVODES cannot meet the
-#: tolerance in double precision and steps without end (atol=1e-300 never returned)
-MIN_TOLERANCE = 1e-16
+# the tightest integrator tolerance accepted (shared by every integrator's rtol/atol):
+# below it CVODES cannot meet the tolerance in double precision and steps without end
+# (atol=1e-300 never returned)
+MIN_TOLERANCE = _MIN_TOLERANCE
 
 #: the most output samples of one simulation (t_final / (period / points_per_period));
 #: beyond it the arrays alone take gigabytes. Raise it (``swimopt.sleigh.simulate.
@@ -193,12 +195,7 @@ MAX_SAMPLES = 10**7
 
 
 def _check_tolerance(name: str, value: float) -> float:
-    value = float(check_positive(name, value))
-    if not MIN_TOLERANCE <= value <= 1e-2:
-        raise InvalidParameterError(
-            name, value, f"in [{MIN_TOLERANCE:g}, 1e-2] (MIN_TOLERANCE: double precision)"
-        )
-    return value
+    return check_tolerance(name, value, high=1e-2)
 
 
 def _check_samples(t_final: float, period: float, points_per_period: int) -> None:

@@ -10,7 +10,7 @@ import numpy as np
 
 from .._io import atomic_path, write_json
 from .._periods import period_means
-from .._validation import check_file_name, check_int
+from .._validation import check_file_name, check_int, make_folder
 from ..errors import InvalidParameterError
 from .params import SleighParams, Slip
 
@@ -251,7 +251,7 @@ class Trajectory:
         """Write ``name.csv`` (the series) and ``name.json`` (the scalars) to ``directory``."""
         name = check_file_name("name", name)  # stays inside directory
         d = Path(directory)
-        d.mkdir(parents=True, exist_ok=True)
+        make_folder("directory", directory)
         cols = ["t", "u_x", "omega", "x", "y", "theta", "tau", "u_y"]
         data = np.column_stack([getattr(self, c) for c in cols])
         with atomic_path(d / f"{name}.csv") as tmp:

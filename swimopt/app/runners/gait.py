@@ -100,6 +100,8 @@ class Settings:
         for name in ("foil_periods", "quick_foil_periods"):
             set_(self, name, check_int(name, getattr(self, name), low=6))
         for name in ("tradeoff_tau_max", "tradeoff_v"):
+            if not isinstance(getattr(self, name), list | tuple):  # "" iterated as no value
+                raise InvalidParameterError(name, getattr(self, name), "a list of numbers > 0")
             vals = tuple(
                 check_positive(f"{name}[{i}]", x) for i, x in enumerate(getattr(self, name))
             )
