@@ -34,7 +34,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ._validation import check_int, check_positive, check_sequence
+from ._validation import check_array, check_int, check_positive, check_sequence
 from .controllers import HeadingSchedule, IntegralHeading
 from .controllers.design import predicted_step_response
 from .controllers.robustness import turn_metrics_batch
@@ -217,7 +217,7 @@ def robust_integral_gain(
         D = max([r.damping for r in responses] or [1.0])
         grid = np.geomspace(0.02, 2.0, 41) * D / T**2
     else:
-        grid = np.asarray(gains, dtype=float)
+        grid = check_array("gains", gains)
         if grid.ndim != 1 or grid.size == 0 or not np.all(np.isfinite(grid) & (grid > 0)):
             raise InvalidParameterError("gains", gains, "a nonempty list of positive numbers")
     times = np.empty((n_plants, grid.size))

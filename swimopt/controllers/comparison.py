@@ -57,7 +57,7 @@ def waypoint_schedule(
     """
     v_ref = check_positive("v_ref", v_ref)
     t_first = check_positive("t_first", t_first)
-    W = np.asarray(waypoints, dtype=float)
+    W = check_array("waypoints", waypoints)
     if W.ndim != 2 or W.shape[1] != 2 or W.shape[0] < 3:
         raise InvalidParameterError("waypoints", waypoints, "at least 3 (x, y) points")
     legs = np.diff(W, axis=0)

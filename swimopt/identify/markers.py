@@ -155,6 +155,8 @@ class MarkerTrack:
 
 def _finite(name, value, *, ndim) -> np.ndarray:
     try:
+        if value is None or isinstance(value, str) or np.iscomplexobj(value):
+            raise TypeError  # complex values lost their imaginary part
         a = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
         raise MarkerDataError(name, value, "an array of real numbers", problem="format") from None

@@ -43,7 +43,14 @@ import numpy as np
 from scipy.optimize import lsq_linear
 
 from .._io import write_json
-from .._validation import check_accuracy, check_bool, check_int, enforce_accuracy, make_folder
+from .._validation import (
+    check_accuracy,
+    check_array,
+    check_bool,
+    check_int,
+    enforce_accuracy,
+    make_folder,
+)
 from ..errors import ConvergenceError, InvalidParameterError
 from ..periodic import HarmonicLayout, LimitCycle, balance_matrix, harmonic_balance
 from ..sleigh import CosineTorque, SleighParams, Slip
@@ -98,10 +105,7 @@ def row_weights(kind, K: int) -> np.ndarray:
             w[1] = 0.5
             return w
         raise InvalidParameterError("weights", kind, "'paper', 'unit' or an array of weights")
-    try:
-        w = np.asarray(kind, dtype=float)
-    except (TypeError, ValueError):
-        raise InvalidParameterError("weights", kind, "'paper', 'unit' or an array") from None
+    w = check_array("weights", kind)  # real (complex weights lost their .imag)
     if w.shape != (n,) or not np.all(np.isfinite(w)) or np.any(w <= 0):
         raise InvalidParameterError("weights", kind, f"{n} finite positive numbers")
     return w

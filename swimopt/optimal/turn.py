@@ -34,7 +34,7 @@ import casadi as ca
 import numpy as np
 
 from .._io import write_json
-from .._validation import check_int, check_positive, check_real
+from .._validation import check_int, check_positive, check_real, check_times
 from ..errors import ConvergenceError, InvalidParameterError
 from ..periodic.collocation import collocation_mesh, periodic_orbit
 from ..periodic.tracking import amplitude_for_speed
@@ -214,7 +214,7 @@ class OptimalTurn:
 
     def torque(self, t) -> np.ndarray:
         """The maneuver torque at ``t`` in ``[0, duration)`` (cruise outside) [torque]."""
-        t = np.atleast_1d(np.asarray(t, float))
+        t = check_times("t", t)
         k = np.floor(t / (self.period / self.samples_per_period) + 1e-12).astype(int)
         inside = (k >= 0) & (k < self.intervals)
         kk = np.clip(k, 0, self.intervals - 1)

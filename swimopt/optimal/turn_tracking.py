@@ -23,7 +23,7 @@ import math
 
 import numpy as np
 
-from .._validation import check_int, check_positive, check_real
+from .._validation import check_array, check_int, check_positive, check_real
 from ..controllers.heading import HeadingSchedule, IntegralHeading
 from ..controllers.saturation import TorqueLimit
 from ..errors import InvalidParameterError
@@ -201,7 +201,7 @@ def settling_time(
     float
         Time from the switch [time]; ``inf`` if the mean is outside the band at the end.
     """
-    t, th = np.asarray(t, float), np.asarray(theta, float)
+    t, th = check_array("t", t), check_array("theta", theta)
     n = check_int("samples_per_period", samples_per_period, low=2)
     band_deg = check_positive("band_deg", band_deg)
     if t.shape != th.shape or t.size <= n:

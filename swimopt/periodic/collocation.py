@@ -53,6 +53,7 @@ from .._io import atomic_path, write_json
 from .._symbolic import SLEIGH, NLPSolver, nlp_solver, sleigh_parameters, torque_expression
 from .._validation import (
     check_accuracy,
+    check_array,
     check_bool,
     check_int,
     check_real,
@@ -849,8 +850,8 @@ def rhs_function(heading: bool = False) -> ca.Function:
 def _start(guess, params, torque, slip, N, d, heading, scheme) -> np.ndarray:
     Xi, Zi, size = unknown_index(N, d, 3 if heading else 2, heading)
     if isinstance(guess, np.ndarray | list | tuple) and not isinstance(guess, PeriodicOrbit):
-        g = np.asarray(guess, dtype=float)
-        if g.shape != (size,) or not np.all(np.isfinite(g)):
+        g = check_array("guess", guess)  # real and finite
+        if g.shape != (size,):
             raise InvalidParameterError(
                 "guess",
                 f"array of shape {g.shape}",

@@ -18,7 +18,7 @@ import casadi as ca
 import numpy as np
 
 from .._symbolic import SLEIGH, NLPSolver, balance_inputs, nlp_solver, sleigh_parameters
-from .._validation import check_accuracy, check_int, enforce_accuracy
+from .._validation import check_accuracy, check_array, check_int, enforce_accuracy
 from ..errors import ConvergenceError, InvalidParameterError
 from ..sleigh.params import CosineTorque, SleighParams, Slip, require, resolve_slip
 from .balance import HarmonicLayout, balance_function
@@ -192,8 +192,8 @@ def _start(guess, params, torque, slip, K) -> np.ndarray:
         return HarmonicLayout(1).resize(lc1.coefficients, K)
     if isinstance(guess, LimitCycle):
         return guess.layout.resize(guess.coefficients, K)
-    g = np.asarray(guess, dtype=float)
-    if g.shape != (4 * K + 1,) or not np.all(np.isfinite(g)):
+    g = check_array("guess", guess)  # real and finite
+    if g.shape != (4 * K + 1,):
         raise InvalidParameterError("guess", guess, f"a LimitCycle or {4 * K + 1} finite numbers")
     return g
 

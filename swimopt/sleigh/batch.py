@@ -57,8 +57,9 @@ MAX_STEPS_PER_PERIOD = 1024
 #: vectorized Runge-Kutta step over all sets, about 1 ms): raise it
 #: (``swimopt.sleigh.batch.MAX_BATCH_STEPS = ...``) for a longer run
 MAX_BATCH_STEPS = 10_000_000
-#: the most stored period-boundary states ``n * (n_periods + 1)`` (7 floats each: 10**7
-#: are 560 MB); a larger batch ran out of memory. Raise it
+#: the most states a batch holds, ``n * (n_periods + 16)`` (the period boundaries, the
+#: state and its 13 Runge-Kutta stages; 7 floats each: 10**7 are 560 MB); a larger batch
+#: ran out of memory. Raise it
 #: (``swimopt.sleigh.batch.MAX_BATCH_STATES = ...``) or split the batch.
 MAX_BATCH_STATES = 10_000_000
 
@@ -202,9 +203,16 @@ class BatchResult:
     stats: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        for name in ("A", "Omega", "period_state", "mean_speed", "mean_heading", "mean_u_x"):
-            getattr(self, name).setflags(write=False)
-        self.max_abs_tau_feedback.setflags(write=False)
+        for name in ("A", "Omega", "period_state", "mean_speed", "mean_heading", "mean_u_x",
+                     "max_abs_tau_feedback"):  # fmt: skip
+            value = getattr(self, name)
+            if not isinstance(value, np.ndarray) or value.dtype.kind != "f":
+                raise InvalidParameterError(name, type(value).__name__, "a float numpy array")
+            value.setflags(write=False)
+        if not isinstance(self.params, tuple) or not isinstance(self.slip, tuple):
+            raise InvalidParameterError("params/slip", (self.params, self.slip), "tuples")
+        if not isinstance(self.stats, dict):
+            raise InvalidParameterError("stats", self.stats, "a dict")
 
     @property
     def n_sets(self) -> int:
@@ -290,7 +298,13 @@ def _check_work(n_periods: int, spp: int, n: int) -> None:
     """Bound the steps (time) and the stored states (memory) of a batch."""
     check_size("n_periods", n_periods, low=1, high=max(1, MAX_BATCH_STEPS // spp),
                setting=f"swimopt.sleigh.batch.MAX_BATCH_STEPS (= {MAX_BATCH_STEPS})")  # fmt: skip
-    check_size("n_periods", n_periods, low=1, high=max(1, MAX_BATCH_STATES // n - 1),
+    per_set = MAX_BATCH_STATES // n - 15  # the state and the Runge-Kutta stages besides
+    if per_set < 1:
+        raise InvalidParameterError(
+            "params", f"{n} parameter sets",
+            f"at most {MAX_BATCH_STATES // 16} (raise swimopt.sleigh.batch.MAX_BATCH_STATES)",
+        )  # fmt: skip
+    check_size("n_periods", n_periods, low=1, high=per_set,
                setting=f"swimopt.sleigh.batch.MAX_BATCH_STATES (= {MAX_BATCH_STATES} for "
                f"{n} sets)")  # fmt: skip
 
@@ -347,7 +361,7 @@ def simulate_batch(
         ``Omega``).
     n_periods
         Whole forcing periods to simulate, >= 1, at most ``MAX_BATCH_STEPS /
-        steps_per_period`` and ``MAX_BATCH_STATES / n - 1``.
+        steps_per_period`` and ``MAX_BATCH_STATES / n - 15``.
     slip
         The prescribed slip (12), one or one per set; ``None`` is ``u_y = 0``.
     x0
