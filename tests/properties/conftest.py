@@ -1,7 +1,7 @@
 """Hypothesis profiles and the outcome tally of the property-based tests (issue 11).
 
 ``default``: few examples per test (a fast run in the normal suite); ``ci`` (select
-with ``HYPOTHESIS_PROFILE=ci``): 200 examples per test, over 2,000 generated cases in
+with ``HYPOTHESIS_PROFILE=ci``): 200 examples per test, over 5,000 generated cases in
 total. Every generated case ends as one outcome, tallied and printed at the end of
 the session: ``named_error`` (a SwimoptError, or TypeError for a wrong arity),
 ``named_warning`` (an AccuracyWarning turned into an error), ``valid`` (a result that
