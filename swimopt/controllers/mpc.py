@@ -407,7 +407,7 @@ class MPCController:
     solver
         ``"ipopt"`` (interior point) or ``"sqpmethod"`` (SQP with CasADi's ``qrqp``).
     max_iter
-        Iteration limit per solve, >= 1.
+        Iteration limit per solve, in [1, 1e6].
     max_failures
         Consecutive failed solves tolerated (the shifted plan is applied meanwhile)
         before :class:`~swimopt.errors.ConvergenceError` is raised, >= 0.
@@ -496,7 +496,10 @@ class MPCController:
         if solver not in SOLVERS:
             raise InvalidParameterError("solver", solver, f"one of {SOLVERS}")
         self.solver_name = solver
-        self.max_iter = check_int("max_iter", max_iter, low=1)
+        # IPOPT's option is a C int (10**12 failed inside CasADi)
+        self.max_iter = check_int("max_iter", max_iter, low=1, high=1_000_000)
+        if solver_options is not None and not isinstance(solver_options, dict):
+            raise InvalidParameterError("solver_options", solver_options, "None or a dict")
         self.max_failures = check_int("max_failures", max_failures, low=0)
 
         self.period = 2 * math.pi / self.Omega

@@ -151,6 +151,8 @@ def identify_from_markers(
         When (39) finds no sleigh surrogate (``"degenerate"`` or ``"unidentifiable"``):
         usually ``A`` or ``Omega`` is not the record's forcing.
     """
+    if not isinstance(track, MarkerTrack):  # None gave an AttributeError
+        raise InvalidParameterError("track", track, "a MarkerTrack (load_marker_csv)")
     A = check_real("A", A)
     Omega = check_frequency("Omega", Omega)
     K = check_int("harmonics", harmonics, low=1, high=40)

@@ -198,6 +198,8 @@ def round_trip(
     check_positive("fit_periods", fit_periods)
     if not isinstance(torque, CosineTorque):
         raise InvalidParameterError("torque", torque, "a CosineTorque")
+    if trajectory is not None and not isinstance(trajectory, Trajectory):
+        raise InvalidParameterError("trajectory", trajectory, "None or a swimopt Trajectory")
     tr = trajectory or simulate_to_limit_cycle(params, torque, max_periods=max_periods)
     v = tr.mean_speed(1)
     hb1 = harmonic_balance(params, torque)

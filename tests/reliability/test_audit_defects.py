@@ -256,3 +256,20 @@ def test_sweep_base_reads_stay_in_the_sweep_folder(tmp_path):
         path.write_text(f'name = "sw"\nkind = "sweep"\n[sweep]\nbase = "{base}"\n'
                         '[sweep.grid]\n"forcing.A" = [1.0, 2.0]\n')  # fmt: skip
         assert load_problem(path).settings.spec().n_points == 2
+
+
+def test_objects_where_objects_are_expected():
+    """Found by a fuzz of every public callable with one junk argument: AttributeErrors
+    and a CasADi RuntimeError before."""
+    import dataclasses
+
+    _refused(lambda: so.identify_from_markers(None, 1.0, 1.0), "track", "MarkerTrack")
+    _refused(lambda: so.round_trip(P, TORQUE, trajectory=1.0), "trajectory", "Trajectory")
+    _refused(lambda: so.MPCController(P, TORQUE, v_ref=0.2, max_iter=10**12), "max_iter",
+             "1000000")  # fmt: skip
+    _refused(lambda: so.MPCController(P, TORQUE, v_ref=0.2, solver_options=1.0),
+             "solver_options", "dict")  # fmt: skip
+    batch = so.simulate_batch(P, TORQUE, 2)
+    _refused(lambda: dataclasses.replace(batch, A=None), "A", "float numpy array")
+    _refused(lambda: dataclasses.replace(batch, stats=[]), "stats", "dict")
+    assert dataclasses.replace(batch).mean_speed.shape == (1, 2)
