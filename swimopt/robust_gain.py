@@ -131,8 +131,10 @@ def sleigh_step_settling(
     of the heading: from the step until they stay within ``band_deg`` of the target (``inf``
     when the last period is outside).
     """
-    if limit_cycle.torque is None:
-        raise InvalidParameterError("limit_cycle", limit_cycle, "a cycle with its torque")
+    if not isinstance(limit_cycle, LimitCycle) or limit_cycle.torque is None:  # None: an
+        raise InvalidParameterError(  # AttributeError before
+            "limit_cycle", limit_cycle, "a speed-tracking LimitCycle (with its torque)"
+        )
     T = limit_cycle.period
     t_step = 2 * T
     schedule = HeadingSchedule.from_degrees([(0.0, 0.0), (t_step, step_deg)])

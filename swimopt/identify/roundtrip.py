@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from .._io import write_json
-from .._validation import check_int, check_positive, make_folder
+from .._validation import check_int, check_positive, check_real, make_folder
 from ..errors import InvalidParameterError
 from ..periodic import harmonic_balance
 from ..sleigh import CosineTorque, SleighParams, Slip, Trajectory, simulate
@@ -39,6 +39,8 @@ def settling_periods(
     with ``u_c`` from the one-term balance), so ``decades ln(10) / rate`` plus
     ``margin`` periods.
     """
+    decades = check_real("decades", decades, low=0.0, high=300.0)  # nan: a ValueError
+    margin = check_int("margin", margin, low=0)
     u_c = harmonic_balance(params, torque).u_c
     rate = min(params.c / params.m, params.mb * max(abs(u_c), 1e-6) / params.alpha)
     return math.ceil(decades * math.log(10.0) / rate / torque.period) + int(margin)

@@ -78,6 +78,7 @@ ACTIVE_THRESHOLDS = (1e-9, 1e-7, 1e-5, 1e-3)  # candidates tried by the polish
 
 def equation_names(K: int) -> tuple[str, ...]:
     """Names of the ``4K + 1`` balance equations, in the order of ``balance_matrix``."""
+    K = check_int("K", K, low=1, high=1000)  # the layouts' bound (10**12 never returned)
     names = ["u_x: mean (15a)"]
     for k in range(1, K + 1):
         tag = (" (15b)", " (15c)") if k == 1 else ("", "")

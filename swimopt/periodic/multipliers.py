@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._validation import check_array
+from .._validation import check_array, check_complex_array
 from ..errors import InvalidParameterError
 
 __all__ = ["floquet_multipliers", "multiplier_distance", "split_trivial"]
@@ -37,7 +37,7 @@ def split_trivial(multipliers: np.ndarray, heading: bool) -> tuple[np.ndarray, c
 
 def multiplier_distance(a: np.ndarray, b: np.ndarray) -> float:
     """Max distance between two multiplier sets matched greedily (nearest pairs)."""
-    xs, ys = list(np.asarray(a, complex)), list(np.asarray(b, complex))
+    xs, ys = list(check_complex_array("a", a).ravel()), list(check_complex_array("b", b).ravel())
     if len(xs) != len(ys):
         raise InvalidParameterError("multipliers", (len(xs), len(ys)), "sets of equal size")
     worst = 0.0

@@ -269,6 +269,16 @@ def test_objects_where_objects_are_expected():
              "1000000")  # fmt: skip
     _refused(lambda: so.MPCController(P, TORQUE, v_ref=0.2, solver_options=1.0),
              "solver_options", "dict")  # fmt: skip
+    from swimopt.identify.roundtrip import settling_periods
+    from swimopt.identify.surrogate import equation_names
+    from swimopt.periodic.multipliers import multiplier_distance
+    from swimopt.robust_gain import sleigh_step_settling
+
+    _refused(lambda: sleigh_step_settling(P, None, 0.1), "limit_cycle", "LimitCycle")
+    _refused(lambda: settling_periods(P, TORQUE, decades=math.nan), "decades", "finite")
+    _refused(lambda: equation_names(10**12), "K", "in [1, 1000]")  # it never returned
+    _refused(lambda: multiplier_distance("x", [1.0]), "a", "numbers")  # a ValueError
+    assert len(equation_names(2)) == 9 and multiplier_distance([1j, 2], [2, 1j]) == 0.0
     batch = so.simulate_batch(P, TORQUE, 2)
     _refused(lambda: dataclasses.replace(batch, A=None), "A", "float numpy array")
     _refused(lambda: dataclasses.replace(batch, stats=[]), "stats", "dict")
