@@ -57,7 +57,8 @@ def solve_steady(
     if not isinstance(foil, Foil):
         raise InvalidParameterError("foil", foil, "a swimopt.foil.Foil")
     alpha = check_real("alpha", alpha, low=-math.pi, high=math.pi)
-    U = check_positive("freestream", freestream)
+    # the dynamic pressure of the coefficients overflows above MAX_SPEED (3e307: cl = nan)
+    U = check_real("freestream", freestream, low=MIN_SPEED, high=MAX_SPEED)
     kutta = check_bool("kutta", kutta)
     infl = influence if influence is not None else BodyInfluence.build(foil)
     t, n = foil.tangents, foil.normals
