@@ -5,7 +5,8 @@ with ``HYPOTHESIS_PROFILE=ci``): 200 examples per test, over 5,000 generated cas
 total. Every generated case ends as one outcome, tallied and printed at the end of
 the session: ``named_error`` (a SwimoptError, or TypeError for a wrong arity),
 ``named_warning`` (an AccuracyWarning turned into an error), ``valid`` (a result that
-passed its own accuracy check). Anything else fails the test. With
+passed its own accuracy check), ``out_of_budget`` (a valid call too costly for the
+test's time budget, not run). Anything else fails the test. With
 ``HYPOTHESIS_TALLY=path`` the tally is also written there as JSON (``.ci/run`` does).
 """
 

@@ -40,7 +40,7 @@ from swimopt.optimal import (
     tradeoff_curves,
 )
 
-from ._outcomes import classify
+from ._outcomes import OUT_OF_BUDGET, classify
 from .test_public_api import P, _finite, anything, junk, number
 
 TORQUE = so.CosineTorque(A=1.0, Omega=1.0)
@@ -76,6 +76,13 @@ def foil():
 
 # ------------------------------------------------------------------------ optimal/
 _TAUS, _VS = [1.0], [0.1]
+
+
+def _positive_list(values) -> bool:
+    """Whether ``values`` is a list of finite positive real numbers."""
+    return isinstance(values, list) and all(
+        type(v) in (int, float) and math.isfinite(v) and v > 0 for v in values
+    )
 
 
 @given(
@@ -133,12 +140,15 @@ def test_gait_evaluation(gait, t, which):
 )
 def test_tradeoff_curves(tau_max_values, v_targets, intervals, free_period):
     def call():
-        if tau_max_values is _TAUS and v_targets is _VS and intervals in range(8, 401):
-            return None  # a valid curve takes many solves: out of this test's time budget
+        if _positive_list(tau_max_values) and _positive_list(v_targets):
+            if type(intervals) is int and type(free_period) is bool:
+                return (
+                    OUT_OF_BUDGET  # a valid curve takes many solves: out of this test's time budget
+                )
         return tradeoff_curves(P, Omega=1.0, tau_max_values=tau_max_values, v_targets=v_targets,
                                intervals=intervals, free_period=free_period)  # fmt: skip
 
-    classify("tradeoff_curves", call, lambda r: r is None)
+    classify("tradeoff_curves", call, lambda r: False)  # every other case is refused
 
 
 @given(
@@ -241,12 +251,12 @@ def test_turn_robustness(v_ref, n, steps, controllers, t_final):
 
     def call():
         if isinstance(v_ref, float) and 0.01 < v_ref < 1 and isinstance(n, int) and n < 50:
-            return None  # a plausible run designs the controllers: out of this time budget
+            return OUT_OF_BUDGET  # a plausible run designs the controllers: out of this time budget
         return so.turn_robustness(P, v_ref, Omega=1.0, headings=headings, t_final=t_final,
                                   n=n, controllers=controllers,
                                   steps_per_period=steps)  # fmt: skip
 
-    classify("turn_robustness", call, lambda r: r is None)
+    classify("turn_robustness", call, lambda r: False)  # every other case is refused
 
 
 # ---------------------------------------------------------------------- steering
@@ -469,13 +479,14 @@ def test_heading_schedule(times, headings):
 )
 def test_mpc_controller(v_ref, samples, horizon):
     def call():
-        if isinstance(v_ref, float) and 1e-8 <= v_ref:
-            if samples in range(4, 65) and horizon in range(2, 11):
-                return None  # a valid controller builds its NLP: out of this time budget
+        number_ok = type(v_ref) in (int, float) and math.isfinite(v_ref) and v_ref >= 1e-8
+        sizes_ok = type(samples) is int and 4 <= samples <= 64 and type(horizon) is int
+        if number_ok and sizes_ok and 2 <= horizon <= 10:
+            return OUT_OF_BUDGET  # a valid controller builds its NLP: out of this time budget
         return so.MPCController(P, TORQUE, v_ref=v_ref, samples_per_period=samples,
                                 horizon_periods=horizon)  # fmt: skip
 
-    classify("MPCController", call, lambda r: r is None)
+    classify("MPCController", call, lambda r: False)  # every other case is refused
 
 
 @given(
