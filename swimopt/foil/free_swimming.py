@@ -82,7 +82,14 @@ import numpy as np
 
 from .._io import atomic_path, write_json
 from .._periods import period_means
-from .._validation import check_int, check_nonnegative, check_positive, check_real, make_folder
+from .._validation import (
+    check_bool,
+    check_int,
+    check_nonnegative,
+    check_positive,
+    check_real,
+    make_folder,
+)
 from ..errors import ConvergenceError, InvalidParameterError, SimulationError
 from ..torque import PlantState, TorqueCommand
 from . import checkpoint as ckpt
@@ -90,7 +97,7 @@ from .geometry import Foil, joukowski_foil
 from .motion import BodyKinematics
 from .record import FreeSwimRecord
 from .solver import FlowState, PanelSolver, StepLoads
-from .stepping import PanelExtrapolation, extrapolation_weights, run_steps
+from .stepping import PanelExtrapolation, check_steps, extrapolation_weights, run_steps
 from .wake import HeldMutualInduction, point_velocity
 
 __all__ = [
@@ -1000,12 +1007,15 @@ def _free_settings(swimmer, controller, t_final, steps_per_period, coupling, tol
     else:
         every_steps = max(1, round(check_positive("checkpoint_every", checkpoint_every) / dt))
     ck_path = None if checkpoint_dir is None else Path(checkpoint_dir) / ckpt.FILE_NAME
+    check_bool("resume", resume)  # "no" was read as True
     if resume and ck_path is None:
         raise InvalidParameterError("checkpoint_dir", None, "a folder when resume=True")
     settings = {"dt": dt, "steps_per_period": steps_per_period, "coupling": coupling,
                 "tol": tol, "Omega": Omega, "swimmer": swimmer.to_dict(),
                 "controller": repr(controller), "far_wake_every": far_wake_every}  # fmt: skip
-    return _FreeSettings(dt=dt, n_steps=math.ceil(t_final / dt - 1e-9), Omega=Omega,
+    n_steps = math.ceil(t_final / dt - 1e-9)
+    check_steps(n_steps, t_final, dt)
+    return _FreeSettings(dt=dt, n_steps=n_steps, Omega=Omega,
                          tol=tol, max_iterations=max_iterations,
                          sample_every=sample_every, every_steps=every_steps,
                          stop_after=stop_after, ck_path=ck_path, settings=settings,

@@ -23,7 +23,7 @@ from .motion import BodyKinematics, check_motion
 from .record import SeriesRecord
 from .results import FoilRun, SteadySolution
 from .solver import PanelSolver
-from .stepping import PanelExtrapolation, run_steps
+from .stepping import PanelExtrapolation, check_steps, run_steps
 
 __all__ = ["simulate_prescribed", "solve_steady"]
 
@@ -249,6 +249,7 @@ def _check_prescribed(foil, motion, t_final, dt, freestream, reference_speed, ma
     t_final = check_positive("t_final", t_final)
     dt = check_positive("dt", dt)
     n_steps = round(t_final / dt)
+    check_steps(n_steps, t_final, dt)  # 1e12 steps were a MemoryError
     if n_steps < 1 or abs(n_steps * dt - t_final) > 1e-6 * t_final:
         raise InvalidParameterError(
             "dt", dt, f"a divisor of t_final={t_final} (t_final/dt integer)"

@@ -19,9 +19,25 @@ from collections.abc import Callable
 
 from tqdm.auto import tqdm
 
+from ..errors import InvalidParameterError
 from ._blas import single_threaded_blas
 
-__all__ = ["PanelExtrapolation", "extrapolation_weights", "run_steps"]
+__all__ = ["MAX_STEPS", "PanelExtrapolation", "check_steps", "extrapolation_weights", "run_steps"]
+
+#: the most time steps of one foil run (prescribed or free swimming): its record holds
+#: about 30 floats a step, and one step costs milliseconds (1e12 steps asked for 7 TiB:
+#: MemoryError). Raise it (``swimopt.foil.stepping.MAX_STEPS = ...``) for a longer run.
+MAX_STEPS = 10_000_000
+
+
+def check_steps(n_steps: int, t_final: float, dt: float) -> None:
+    """Raise :class:`InvalidParameterError` naming ``t_final`` if its ``n_steps`` steps of
+    ``dt`` are more than :data:`MAX_STEPS`."""
+    if n_steps > MAX_STEPS:
+        raise InvalidParameterError(
+            "t_final", t_final, f"<= {MAX_STEPS * dt:.6g} ({MAX_STEPS} steps of dt = {dt:.3g}; "
+            "raise swimopt.foil.stepping.MAX_STEPS for more)",
+        )  # fmt: skip
 
 
 def run_steps(

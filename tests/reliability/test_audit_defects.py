@@ -283,3 +283,20 @@ def test_objects_where_objects_are_expected():
     _refused(lambda: dataclasses.replace(batch, A=None), "A", "float numpy array")
     _refused(lambda: dataclasses.replace(batch, stats=[]), "stats", "dict")
     assert dataclasses.replace(batch).mean_speed.shape == (1, 2)
+
+
+def test_foil_runs_are_bounded_in_steps():
+    """A prescribed run without shedding (no max_vortices guard) and a free-swimming run of
+    1e12 steps asked for terabytes (MemoryError); resume="no" was read as True."""
+    from swimopt.foil import Steady, naca4, simulate_prescribed
+    from swimopt.foil.free_swimming import default_swimmer, simulate_free
+
+    foil = naca4("0012", n_panels=40)
+    _refused(lambda: simulate_prescribed(foil, Steady(), 1e9, 1e-3, shedding=False),
+             "t_final", "raise swimopt.foil.stepping.MAX_STEPS")  # fmt: skip
+    swimmer = default_swimmer(n_panels=32)
+    ctrl = so.OpenLoop(A=1.0, Omega=2 * math.pi)
+    _refused(lambda: simulate_free(swimmer, ctrl, 1e12), "t_final", "MAX_STEPS")
+    _refused(lambda: simulate_free(swimmer, ctrl, 1.0, resume="no"), "resume", "True or False")
+    # within the bound a run is made: 4 steps of dt
+    assert simulate_prescribed(foil, Steady(), 0.2, 0.05, shedding=False).t.size >= 4
