@@ -21,6 +21,7 @@ from .errors import AccuracyError, AccuracyWarning, InvalidParameterError
 __all__ = [
     "ACCURACY_MODES",
     "MAX_EVALUATION_POINTS",
+    "MAX_TIME",
     "MIN_TOLERANCE",
     "check_accuracy",
     "check_array",
@@ -93,6 +94,11 @@ def check_int(name: str, value: object, *, low: int | None = None, high: int | N
 #: tolerance asks for are under the rounding of the state (1e-300 made CVODES step for a
 #: minute before it failed, NaN made DOP853 loop without end)
 MIN_TOLERANCE = 1e-16
+
+#: the largest time (or phase) ``|t|`` an evaluation takes: beyond it the phase
+#: ``Omega t`` has lost its digits (its ulp at 1e12 is 1.2e-4 rad) and near 1e308 the
+#: harmonics' phases overflowed to NaN. Raise it (``swimopt._validation.MAX_TIME = ...``).
+MAX_TIME = 1e12
 
 #: the most time points an evaluation (``u_x(t)``, ``state(t)``, ``ode_residual(n)``)
 #: takes at once: 1e7 points are 80 MB a column; raise it
@@ -188,12 +194,17 @@ def _shown(value: object) -> object:
 
 
 def check_times(name: str, value: object) -> np.ndarray:
-    """Times (or phases) to evaluate at: a finite real number or 1-d array, as a 1-d float
-    array of at most :data:`MAX_EVALUATION_POINTS` entries, or raise (``t = nan`` gave a
-    NaN or an IndexError before)."""
+    """Times (or phases) to evaluate at: a finite real number or 1-d array with ``|t| <=
+    MAX_TIME``, as a 1-d float array of at most :data:`MAX_EVALUATION_POINTS` entries, or
+    raise (``t = nan`` gave a NaN or an IndexError before, ``t = 9e307`` a NaN)."""
     arr = np.atleast_1d(check_array(name, value, max_size=MAX_EVALUATION_POINTS))
     if arr.ndim != 1:
         raise InvalidParameterError(name, f"array of shape {arr.shape}", "a number or 1-d array")
+    if arr.size and np.max(np.abs(arr)) > MAX_TIME:
+        raise InvalidParameterError(
+            name, float(np.max(np.abs(arr))),
+            f"|t| <= {MAX_TIME:g} (raise swimopt._validation.MAX_TIME for more)",
+        )  # fmt: skip
     return arr
 
 

@@ -513,3 +513,48 @@ def test_saves_into_a_folder(directory):
 
 
 _TRAJ = so.simulate(P, TORQUE, 1.0)
+
+
+# ------------------------------------------------------- free swimming, round trips
+_SWIMMER = None
+
+
+def _swimmer():
+    global _SWIMMER
+    if _SWIMMER is None:
+        from swimopt.foil.free_swimming import default_swimmer
+
+        _SWIMMER = default_swimmer(n_panels=32)
+    return _SWIMMER
+
+
+@given(
+    t_final=anything,
+    steps=st.one_of(st.just(32), small_int),
+    resume=flag,
+    coupling=st.one_of(st.sampled_from(["strong", "x"]), junk),
+    tol=anything,
+)
+def test_simulate_free(t_final, steps, resume, coupling, tol):
+    from swimopt.foil.free_swimming import simulate_free
+
+    def call():
+        short = type(t_final) in (int, float) and 0 < t_final <= 1e6
+        if short and type(steps) is int and steps >= 8 and resume is False and coupling == "strong":
+            return OUT_OF_BUDGET  # a valid run: seconds per period
+        return simulate_free(_swimmer(), so.OpenLoop(A=1.0, Omega=2 * math.pi), t_final,
+                             steps_per_period=steps, resume=resume, coupling=coupling,
+                             tol=tol)  # fmt: skip
+
+    classify("simulate_free", call, lambda r: False)  # every other case is refused
+
+
+@given(track=st.one_of(junk, number), A=anything, Omega=anything,
+       trajectory=st.one_of(number, junk).filter(lambda v: v is not None))  # fmt: skip
+def test_marker_identification_and_round_trip(track, A, Omega, trajectory):
+    classify(
+        "identify_from_markers", lambda: so.identify_from_markers(track, A, Omega), lambda r: False
+    )  # fmt: skip  (track is never a MarkerTrack)
+    classify(
+        "round_trip", lambda: so.round_trip(P, TORQUE, trajectory=trajectory), lambda r: False
+    )  # fmt: skip  (trajectory is never a Trajectory)

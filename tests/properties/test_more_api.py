@@ -98,6 +98,9 @@ def test_identify_recovers_the_sleigh_of_its_limit_cycle(m, b, c, I, A, Omega):
         if fit.status != "optimal":
             return fit.params is None
         rel = [abs(getattr(fit, k) - getattr(true, k)) / getattr(true, k) for k in ("m", "c")]
-        return fit.accuracy <= 0.5 and max(rel) < 1e-4
+        # the conic solver's tolerance (~1e-8) amplified by the fit's conditioning: at small
+        # amplitudes (A = 0.055, Omega = 5 on m=13, b=17, c=15, I=1: condition 6.6e4) m and
+        # c come out 1.0e-4 off with a residual of 1e-16 (found by the ci profile; issue 19)
+        return fit.accuracy <= 0.5 and max(rel) < max(1e-4, 1e-8 * fit.condition_number)
 
     classify("identify_surrogate", call, ok)

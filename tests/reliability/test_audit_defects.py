@@ -150,6 +150,7 @@ def test_arrays_and_times(lc, orbit, gait):
     _refused(lambda: lc.ode_residual(n=0), "n", "in [8")  # NaN
     _refused(lambda: orbit.state(math.nan), "t", "finite")  # IndexError
     _refused(lambda: lc.u_x(math.nan), "t", "finite")  # NaN
+    _refused(lambda: lc.u_x(9e307), "t", "MAX_TIME")  # NaN (found by the property suite)
     _refused(lambda: gait.state([0.0, math.inf]), "t", "finite")
     _refused(lambda: so.bifurcation_flags("abc", np.ones(1, bool)), "mu", "numbers")
     _refused(lambda: so.floquet_multipliers([]), "monodromy", "")  # LinAlgError
