@@ -1013,8 +1013,8 @@ def _free_settings(swimmer, controller, t_final, steps_per_period, coupling, tol
     settings = {"dt": dt, "steps_per_period": steps_per_period, "coupling": coupling,
                 "tol": tol, "Omega": Omega, "swimmer": swimmer.to_dict(),
                 "controller": repr(controller), "far_wake_every": far_wake_every}  # fmt: skip
+    check_steps(t_final / dt, t_final, dt)
     n_steps = math.ceil(t_final / dt - 1e-9)
-    check_steps(n_steps, t_final, dt)
     return _FreeSettings(dt=dt, n_steps=n_steps, Omega=Omega,
                          tol=tol, max_iterations=max_iterations,
                          sample_every=sample_every, every_steps=every_steps,

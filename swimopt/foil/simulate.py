@@ -248,8 +248,8 @@ def _check_prescribed(foil, motion, t_final, dt, freestream, reference_speed, ma
     check_motion(motion)
     t_final = check_positive("t_final", t_final)
     dt = check_positive("dt", dt)
+    check_steps(t_final / dt, t_final, dt)  # 1e12 steps were a MemoryError, inf an OverflowError
     n_steps = round(t_final / dt)
-    check_steps(n_steps, t_final, dt)  # 1e12 steps were a MemoryError
     if n_steps < 1 or abs(n_steps * dt - t_final) > 1e-6 * t_final:
         raise InvalidParameterError(
             "dt", dt, f"a divisor of t_final={t_final} (t_final/dt integer)"

@@ -30,7 +30,7 @@ __all__ = ["MAX_STEPS", "PanelExtrapolation", "check_steps", "extrapolation_weig
 MAX_STEPS = 10_000_000
 
 
-def check_steps(n_steps: int, t_final: float, dt: float) -> None:
+def check_steps(n_steps: float, t_final: float, dt: float) -> None:
     """Raise :class:`InvalidParameterError` naming ``t_final`` if its ``n_steps`` steps of
     ``dt`` are more than :data:`MAX_STEPS`."""
     if n_steps > MAX_STEPS:

@@ -295,6 +295,11 @@ def test_foil_runs_are_bounded_in_steps():
     foil = naca4("0012", n_panels=40)
     _refused(lambda: simulate_prescribed(foil, Steady(), 1e9, 1e-3, shedding=False),
              "t_final", "raise swimopt.foil.stepping.MAX_STEPS")  # fmt: skip
+    _refused(
+        lambda: simulate_prescribed(foil, Steady(), 1.8e8, 1e-300, shedding=False),
+        "t_final",
+        "MAX_STEPS",
+    )  # fmt: skip  (t_final/dt = inf: an OverflowError)
     swimmer = default_swimmer(n_panels=32)
     ctrl = so.OpenLoop(A=1.0, Omega=2 * math.pi)
     _refused(lambda: simulate_free(swimmer, ctrl, 1e12), "t_final", "MAX_STEPS")
