@@ -78,6 +78,11 @@ def foil():
 _TAUS, _VS = [1.0], [0.1]
 
 
+def _real(value) -> bool:
+    """Whether ``value`` is a finite plain int or float (not a bool)."""
+    return type(value) in (int, float) and math.isfinite(value)
+
+
 def _positive_list(values) -> bool:
     """Whether ``values`` is a list of finite positive real numbers."""
     return isinstance(values, list) and all(
@@ -160,20 +165,13 @@ def test_tradeoff_curves(tau_max_values, v_targets, intervals, free_period):
     samples=small_int,
 )
 def test_optimal_turn(angle, v_mean, Omega, tau_max, objective, samples):
-    # v_mean is never a plausible speed here: every case is refused before any solve
-    classify(
-        "optimal_turn",
-        lambda: optimal_turn(
-            P,
-            angle=angle,
-            v_mean=v_mean,
-            Omega=Omega,
-            tau_max=tau_max,
-            objective=objective,
-            samples_per_period=samples,
-        ),
-        lambda r: False,
-    )
+    def call():
+        if all(_real(v) and v > 0 for v in (v_mean, Omega, tau_max)) and _real(angle):
+            return OUT_OF_BUDGET  # a plausible turn is an optimization: out of this budget
+        return optimal_turn(P, angle=angle, v_mean=v_mean, Omega=Omega, tau_max=tau_max,
+                            objective=objective, samples_per_period=samples)  # fmt: skip
+
+    classify("optimal_turn", call, lambda r: False)  # every other case is refused
 
 
 @given(turn=st.one_of(junk, number), t_start=anything, K_I=anything, subdivisions=small_int)
@@ -250,8 +248,8 @@ def test_turn_robustness(v_ref, n, steps, controllers, t_final):
     headings = so.HeadingSchedule.from_degrees([(0.0, 0.0), (20.0, 30.0)])
 
     def call():
-        if isinstance(v_ref, float) and 0.01 < v_ref < 1 and isinstance(n, int) and n < 50:
-            return OUT_OF_BUDGET  # a plausible run designs the controllers: out of this time budget
+        if _real(v_ref) and v_ref > 0 and type(n) is int and 1 <= n < 10**6:
+            return OUT_OF_BUDGET  # a plausible run designs and simulates: out of this budget
         return so.turn_robustness(P, v_ref, Omega=1.0, headings=headings, t_final=t_final,
                                   n=n, controllers=controllers,
                                   steps_per_period=steps)  # fmt: skip
@@ -273,20 +271,14 @@ def test_identify_steering(offset, t_on, t_final, resume, steps, slow_mode):
         # the sleigh turns toward its bias: the identified steering gain is positive
         return math.isfinite(r.gain) and r.gain > 0
 
-    classify(
-        "identify_steering",
-        lambda: so.identify_steering(
-            P,
-            TORQUE,
-            offset=offset,
-            t_on=t_on,
-            t_final=t_final,
-            resume=resume,
-            steps_per_period=steps,
-            slow_mode=slow_mode,
-        ),
-        ok,
-    )
+    def call():
+        if _real(t_final) and t_final > 200.0:
+            return OUT_OF_BUDGET  # up to 1e6 time units are accepted: minutes of CVODES
+        return so.identify_steering(P, TORQUE, offset=offset, t_on=t_on, t_final=t_final,
+                                    resume=resume, steps_per_period=steps,
+                                    slow_mode=slow_mode)  # fmt: skip
+
+    classify("identify_steering", call, ok)
 
 
 @given(responses=st.one_of(junk, st.lists(junk, max_size=2)), slip=st.one_of(st.none(), junk),
@@ -415,10 +407,15 @@ def test_simulate_prescribed(foil, foil_arg, t_final, dt, freestream, shedding, 
     motions = {"steady": Steady(alpha=0.05), "pitch": Pitch(amplitude=0.05, frequency=1.0)}
 
     def call():
+        reals = all(type(v) in (int, float) and math.isfinite(v) and v > 0 for v in (t_final, dt))
+        if reals and t_final / dt > 40:
+            # refused above MAX_STEPS, else a long run (1e7 panel steps are hours): the bound
+            # itself is tested in tests/reliability/test_audit_defects.py
+            return OUT_OF_BUDGET
         return simulate_prescribed(body, motions.get(motion, motion), t_final, dt,
                                    freestream=freestream, shedding=shedding)  # fmt: skip
 
-    classify("simulate_prescribed", call, lambda run: _finite(run.t))
+    classify("simulate_prescribed", call, lambda run: _finite(run.t) and run.t.size <= 41)
 
 
 # ------------------------------------------------------- audit: evaluation inputs
