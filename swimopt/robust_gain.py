@@ -34,7 +34,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ._validation import check_int, check_positive
+from ._validation import check_array, check_int, check_positive, check_sequence
 from .controllers import HeadingSchedule, IntegralHeading
 from .controllers.design import predicted_step_response
 from .controllers.robustness import turn_metrics_batch
@@ -131,8 +131,10 @@ def sleigh_step_settling(
     of the heading: from the step until they stay within ``band_deg`` of the target (``inf``
     when the last period is outside).
     """
-    if limit_cycle.torque is None:
-        raise InvalidParameterError("limit_cycle", limit_cycle, "a cycle with its torque")
+    if not isinstance(limit_cycle, LimitCycle) or limit_cycle.torque is None:  # None: an
+        raise InvalidParameterError(  # AttributeError before
+            "limit_cycle", limit_cycle, "a speed-tracking LimitCycle (with its torque)"
+        )
     T = limit_cycle.period
     t_step = 2 * T
     schedule = HeadingSchedule.from_degrees([(0.0, 0.0), (t_step, step_deg)])
@@ -192,7 +194,9 @@ def robust_integral_gain(
     """
     if not isinstance(limit_cycle, LimitCycle) or limit_cycle.torque is None:
         raise InvalidParameterError("limit_cycle", limit_cycle, "a speed-tracking LimitCycle")
-    responses = list(responses)
+    responses = check_sequence("responses", responses)  # None gave a TypeError
+    if slip is not None and not isinstance(slip, Slip):  # "x" was accepted
+        raise InvalidParameterError("slip", slip, "None or a swimopt Slip")
     for k, r in enumerate(responses):
         if not isinstance(r, SteeringResponse):
             raise InvalidParameterError(f"responses[{k}]", r, "a SteeringResponse")
@@ -215,7 +219,7 @@ def robust_integral_gain(
         D = max([r.damping for r in responses] or [1.0])
         grid = np.geomspace(0.02, 2.0, 41) * D / T**2
     else:
-        grid = np.asarray(gains, dtype=float)
+        grid = check_array("gains", gains)
         if grid.ndim != 1 or grid.size == 0 or not np.all(np.isfinite(grid) & (grid > 0)):
             raise InvalidParameterError("gains", gains, "a nonempty list of positive numbers")
     times = np.empty((n_plants, grid.size))

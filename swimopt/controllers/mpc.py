@@ -405,7 +405,7 @@ class MPCController:
         :func:`~swimopt.periodic.tracking.amplitude_for_speed`); ``Omega`` is the
         forcing frequency of the periodic horizon.
     v_ref
-        Reference mean speed [length/time], > 0.
+        Reference mean speed [length/time], >= 1e-8.
     schedule
         The reference mean heading; a number is a constant heading [rad].
     slip
@@ -433,7 +433,7 @@ class MPCController:
     solver
         ``"ipopt"`` (interior point) or ``"sqpmethod"`` (SQP with CasADi's ``qrqp``).
     max_iter
-        Iteration limit per solve, >= 1.
+        Iteration limit per solve, in [1, 1e6].
     max_failures
         Consecutive failed solves tolerated (the shifted plan is applied meanwhile)
         before :class:`~swimopt.errors.ConvergenceError` is raised, >= 0.
@@ -488,7 +488,8 @@ class MPCController:
         self.torque = torque
         self.A = check_positive("torque.A", torque.A)
         self.Omega = torque.Omega
-        self.v_ref = check_positive("v_ref", v_ref)
+        # >= 1e-8: the speed weight 1/(0.05 v_ref)^2 overflowed at 1e-300 (OverflowError)
+        self.v_ref = check_real("v_ref", v_ref, low=1e-8)
         if not isinstance(schedule, HeadingSchedule):
             schedule = HeadingSchedule.constant(check_real("schedule", schedule))
         self.schedule = schedule
@@ -529,7 +530,10 @@ class MPCController:
         if solver not in SOLVERS:
             raise InvalidParameterError("solver", solver, f"one of {SOLVERS}")
         self.solver_name = solver
-        self.max_iter = check_int("max_iter", max_iter, low=1)
+        # IPOPT's option is a C int (10**12 failed inside CasADi)
+        self.max_iter = check_int("max_iter", max_iter, low=1, high=1_000_000)
+        if solver_options is not None and not isinstance(solver_options, dict):
+            raise InvalidParameterError("solver_options", solver_options, "None or a dict")
         self.max_failures = check_int("max_failures", max_failures, low=0)
         self.speed_tol = check_real(
             "speed_tol", speed_tol, low=0.0, high=1.0, low_open=True, high_open=True

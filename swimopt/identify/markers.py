@@ -29,7 +29,7 @@ from scipy.interpolate import CubicSpline
 from scipy.signal import savgol_filter
 
 from .._io import atomic_path, write_json
-from .._validation import check_int, check_positive, read_text
+from .._validation import check_int, check_positive, make_folder, read_text
 from ..errors import InvalidParameterError
 
 __all__ = [
@@ -155,6 +155,8 @@ class MarkerTrack:
 
 def _finite(name, value, *, ndim) -> np.ndarray:
     try:
+        if value is None or isinstance(value, str) or np.iscomplexobj(value):
+            raise TypeError  # complex values lost their imaginary part
         a = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
         raise MarkerDataError(name, value, "an array of real numbers", problem="format") from None
@@ -322,7 +324,7 @@ class BodyVelocities:
 
     def save(self, directory: str | Path, name: str = "body_velocities") -> Path:
         d = Path(directory)
-        d.mkdir(parents=True, exist_ok=True)
+        make_folder("directory", directory)
         cols = ["t", "x", "y", "theta", "u_x", "v_y", "omega"]
         with atomic_path(d / f"{name}.csv") as tmp:
             np.savetxt(

@@ -43,7 +43,14 @@ import numpy as np
 from scipy.optimize import lsq_linear
 
 from .._io import write_json
-from .._validation import check_accuracy, check_bool, check_int, enforce_accuracy
+from .._validation import (
+    check_accuracy,
+    check_array,
+    check_bool,
+    check_int,
+    enforce_accuracy,
+    make_folder,
+)
 from ..errors import ConvergenceError, InvalidParameterError
 from ..periodic import HarmonicLayout, LimitCycle, balance_matrix, harmonic_balance
 from ..sleigh import CosineTorque, SleighParams, Slip
@@ -76,6 +83,7 @@ ACTIVE_THRESHOLDS = (1e-9, 1e-7, 1e-5, 1e-3)  # candidates tried by the polish
 
 def equation_names(K: int) -> tuple[str, ...]:
     """Names of the ``4K + 1`` balance equations, in the order of ``balance_matrix``."""
+    K = check_int("K", K, low=1, high=1000)  # the layouts' bound (10**12 never returned)
     names = ["u_x: mean (15a)"]
     for k in range(1, K + 1):
         tag = (" (15b)", " (15c)") if k == 1 else ("", "")
@@ -103,10 +111,7 @@ def row_weights(kind, K: int) -> np.ndarray:
             w[1] = 0.5
             return w
         raise InvalidParameterError("weights", kind, "'paper', 'unit' or an array of weights")
-    try:
-        w = np.asarray(kind, dtype=float)
-    except (TypeError, ValueError):
-        raise InvalidParameterError("weights", kind, "'paper', 'unit' or an array") from None
+    w = check_array("weights", kind)  # real (complex weights lost their .imag)
     if w.shape != (n,) or not np.all(np.isfinite(w)) or np.any(w <= 0):
         raise InvalidParameterError("weights", kind, f"{n} finite positive numbers")
     return w
@@ -349,7 +354,7 @@ class SurrogateFit:
 
     def save(self, directory: str | Path, name: str = "surrogate") -> Path:
         d = Path(directory)
-        d.mkdir(parents=True, exist_ok=True)
+        make_folder("directory", directory)
         write_json(d / f"{name}.json", self.to_dict())
         return d
 

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._validation import check_array, check_complex_array
 from ..errors import InvalidParameterError
 
 __all__ = ["floquet_multipliers", "multiplier_distance", "split_trivial"]
@@ -15,7 +16,11 @@ __all__ = ["floquet_multipliers", "multiplier_distance", "split_trivial"]
 
 def floquet_multipliers(monodromy: np.ndarray) -> np.ndarray:
     """Eigenvalues of the monodromy matrix, sorted by decreasing modulus (complex)."""
-    M = np.asarray(monodromy, dtype=float)
+    M = check_array("monodromy", monodromy, ndim=2)  # real, finite ([] gave a LinAlgError)
+    if M.shape[0] != M.shape[1] or M.shape[0] == 0:
+        raise InvalidParameterError(
+            "monodromy", f"array of shape {M.shape}", "a square matrix, at least 1 x 1"
+        )
     mu = np.linalg.eigvals(M).astype(complex)
     return mu[np.argsort(-np.abs(mu), kind="stable")]
 
@@ -32,7 +37,7 @@ def split_trivial(multipliers: np.ndarray, heading: bool) -> tuple[np.ndarray, c
 
 def multiplier_distance(a: np.ndarray, b: np.ndarray) -> float:
     """Max distance between two multiplier sets matched greedily (nearest pairs)."""
-    xs, ys = list(np.asarray(a, complex)), list(np.asarray(b, complex))
+    xs, ys = list(check_complex_array("a", a).ravel()), list(check_complex_array("b", b).ravel())
     if len(xs) != len(ys):
         raise InvalidParameterError("multipliers", (len(xs), len(ys)), "sets of equal size")
     worst = 0.0
