@@ -210,8 +210,8 @@ def test_internal_links_of_the_built_site_resolve():
     assert len(pages) > 50
 
 
-#: the study that writes a table and no figure (its page shows the printed table)
-TABLE_ONLY = {"fig11_wake_velocity"}
+#: the studies that write a table and no figure (their pages show the printed table)
+TABLE_ONLY = {"fig11_wake_velocity", "realtime_mpc"}
 
 
 def test_built_gallery_shows_figures_of_every_study():

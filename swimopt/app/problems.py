@@ -31,7 +31,9 @@ TOP_KEYS = {"name", "kind", "description", "reproduce", "sleigh", "forcing", "sl
 _TURN_PAPER = {"mean_speed": "finite", "heading_deg": "finite"}
 #: the printed values each kind knows under ``[paper]`` (another key is a typo, not a
 #: silently ignored value) and what each must be: ``"finite"``, ``"positive"`` (a
-#: printed sleigh parameter: ``alpha = 0`` gave ZeroDivisionError) or ``"nonnegative"``
+#: printed sleigh parameter: ``alpha = 0`` gave ZeroDivisionError) or ``"nonnegative"``;
+#: a kind not listed here declares them as ``PAPER_KEYS`` in its runner module (none if
+#: it has no such attribute)
 PAPER_KEYS: dict[str, dict[str, str]] = {
     "limit_cycle": {"u0": "finite"},
     "floquet": {"u0": "finite", "u0_slip": "finite"},
@@ -118,7 +120,11 @@ class Problem:
                 raise InvalidParameterError(key, value, f"a {cls.__name__} or None")
         if not isinstance(self.paper, dict):
             raise InvalidParameterError("paper", self.paper, "a dict of printed values")
-        known = PAPER_KEYS.get(self.kind, {})
+        known = PAPER_KEYS.get(self.kind)
+        if known is None:  # a kind added outside this table declares its own
+            from .runners import runner_for
+
+            known = getattr(runner_for(self.kind), "PAPER_KEYS", {})
         for k, v in self.paper.items():
             if k not in known:
                 allowed = ", ".join(sorted(known)) or "none"

@@ -18,7 +18,7 @@ from ..torque import CosineTorque
 
 __all__ = ["MAX_SLIP", "PARAM_RANGE", "CosineTorque", "SleighParams", "Slip"]
 
-#: the largest accepted slip amplitude |A_y|, |B_y| [length/time]. The paper's slip is
+#: the largest accepted slip amplitude ``|A_y|``, ``|B_y|`` [length/time]. The paper's slip is
 #: 0.03 (a few percent of the swimming speed); the time CVODES needs grows in proportion
 #: (0.1 s a period at 300 on the Fig. 2 sleigh, so B_y = 30000 ran for hours). Raise it
 #: (``swimopt.sleigh.params.MAX_SLIP = ...``) for a legitimately larger slip.
