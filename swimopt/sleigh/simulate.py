@@ -1,9 +1,12 @@
-"""Direct simulation of the sleigh on CasADi's CVODES integrator.
+"""Direct simulation of the sleigh: compiled fixed-step RK8 by default, or CasADi's CVODES.
 
-Open-loop runs are one integrator call over the whole output grid. Feedback runs
-step from one sampling instant of the controller to the next with an integrator
-built once for that step length (the start time is a parameter), the controller's
-command held in between (see :mod:`swimopt.torque`).
+The default ``method="rk8"`` marches DOP853's 8th-order formula with a fixed step per
+output interval in compiled C, each step checked by DOP853's own error estimate at the
+caller's ``rtol, atol`` (:mod:`swimopt.sleigh.compiled`); ``method="cvodes"`` is the
+adaptive CVODES integrator (and the fallback when the fixed steps cannot meet tolerances).
+Open-loop runs are one march over the whole output grid. Feedback runs step from one
+sampling instant of the controller to the next, the controller's command held in between
+(see :mod:`swimopt.torque`).
 """
 
 from __future__ import annotations
@@ -21,6 +24,7 @@ from .._symbolic import SLEIGH, ParameterLayout
 from .._validation import check_array, check_int, check_positive
 from ..errors import InvalidParameterError, SimulationError
 from ..torque import Controller, CosineTorque, OpenLoop, PlantState, TorqueCommand, check_frequency
+from . import compiled
 from .model import parameter_vector, sleigh_functions
 from .params import SleighParams, Slip, require, resolve_slip
 from .trajectory import Trajectory
@@ -83,6 +87,7 @@ def simulate(
     rtol: float = 1e-10,
     atol: float = 1e-12,
     progress: bool = False,
+    method: str = "rk8",
 ) -> Trajectory:
     """Simulate the sleigh, eqs. (7)-(11), under a torque law.
 
@@ -105,9 +110,15 @@ def simulate(
         Output samples per forcing period, >= 8 (rounded up to a multiple of the
         controller's samples per period).
     rtol, atol
-        CVODES tolerances, in (0, 1e-2].
+        Tolerances, in [1e-16, 1e-2]: CVODES's, or, for ``"rk8"``, DOP853's error test
+        that every fixed step must pass (else the steps are halved, up to 16 per output
+        interval, then CVODES takes over in open loop).
     progress
         Show a progress bar (feedback runs).
+    method
+        ``"rk8"`` (default): compiled fixed-step 8th-order Dormand-Prince, one step per
+        output interval (mean-speed error ~1e-14 at 64 points per period on Fig. 3's
+        sleigh); ``"cvodes"``: CasADi's CVODES (Adams).
 
     Returns
     -------
@@ -128,6 +139,8 @@ def simulate(
     points_per_period = check_int("points_per_period", points_per_period, low=8)
     rtol, atol = _check_tolerance("rtol", rtol), _check_tolerance("atol", atol)
     s0 = _initial_state(x0)
+    if method not in METHODS:
+        raise InvalidParameterError("method", method, f"one of {METHODS}")
     Omega = check_frequency("controller.Omega", ctrl.Omega)
     period = 2.0 * math.pi / Omega
     _check_samples(t_final, period, points_per_period)
@@ -143,15 +156,16 @@ def simulate(
         sub = points_per_period
         n_steps = max(1, math.ceil(t_final / period - 1e-9))
         first = ctrl.command(PlantState.from_vector(0.0, s0))
-        t, S = _open_loop(
-            model_parameters(first), s0, t_final, period, points_per_period, rtol, atol
+        t, S, used = _open_loop(
+            model_parameters(first), s0, t_final, period, points_per_period, rtol, atol, method
         )
         commands = [first]
         cmd_index = np.zeros(t.size, dtype=int)
     else:
-        t, S, commands, cmd_index, n_samples, sub, n_steps = _feedback_run(
-            ctrl, model_parameters, s0, t_final, period, points_per_period, rtol, atol, progress
-        )
+        t, S, commands, cmd_index, n_samples, sub, n_steps, used = _feedback_run(
+            ctrl, model_parameters, s0, t_final, period, points_per_period, rtol, atol, progress,
+            method,
+        )  # fmt: skip
     wall = _time.perf_counter() - wall
 
     amp = np.array([c.amplitude for c in commands])[cmd_index]
@@ -174,13 +188,15 @@ def simulate(
         points_per_period=n_samples * sub,
         stats={
             "wall_time_s": wall,
-            "integrator": "cvodes",
+            "integrator": used,
             "rtol": rtol,
             "atol": atol,
             "feedback_steps": 0 if ctrl.sample_time is None else n_steps,
         },
     )
 
+
+METHODS = ("rk8", "cvodes")
 
 #: the tightest integrator tolerance accepted: below it CVODES cannot meet the
 #: tolerance in double precision and steps without end (atol=1e-300 never returned)
@@ -224,10 +240,11 @@ def _initial_state(x0) -> np.ndarray:
 
 
 def _feedback_run(
-    ctrl, model_parameters, s0, t_final, period, points_per_period, rtol, atol, progress
+    ctrl, model_parameters, s0, t_final, period, points_per_period, rtol, atol, progress, method
 ):
     """Step from one sampling instant to the next with the held command; returns the grid,
-    the states, the commands, which command holds at each output, and the step counts."""
+    the states, the commands, which command holds at each output, the step counts and the
+    integrator used."""
     step = check_positive("controller.sample_time", ctrl.sample_time)
     n_samples = max(1, round(period / step))
     if abs(n_samples * step - period) > 1e-9 * period:
@@ -236,7 +253,7 @@ def _feedback_run(
         )
     sub = max(1, math.ceil(points_per_period / n_samples))
     n_steps = math.ceil(t_final / step - 1e-9)
-    F = _step_integrator(step, sub, rtol, atol)
+    stepper = _sample_stepper(step, sub, rtol, atol, method)
     S = np.empty((n_steps * sub + 1, 5))
     S[0] = s0
     cmd_index = np.zeros(n_steps * sub + 1, dtype=int)
@@ -246,24 +263,43 @@ def _feedback_run(
         t_k = k * step
         cmd = ctrl.command(PlantState.from_vector(t_k, s))
         commands.append(cmd)
-        p = STEP.pack(t_start=t_k, model=model_parameters(cmd))
-        try:
-            out = np.asarray(F(x0=s, p=p)["xf"]).T
-        except RuntimeError as exc:
-            raise SimulationError(f"CVODES failed: {exc}", time=t_k, step=k) from None
+        out = stepper(s, k, model_parameters(cmd))
         if not np.all(np.isfinite(out)):
             raise SimulationError("non-finite state", time=t_k, step=k)
         S[k * sub + 1 : (k + 1) * sub + 1] = out
         cmd_index[k * sub + 1 : (k + 1) * sub + 1] = k
         s = out[-1]
     t = step * np.arange(n_steps * sub + 1) / sub
-    return t, S, commands, cmd_index, n_samples, sub, n_steps
+    used = method if method == "cvodes" or stepper.tolerance_met else "rk8 (tolerance not met)"
+    return t, S, commands, cmd_index, n_samples, sub, n_steps, used
 
 
-def _open_loop(p, s0, t_final, period, n_per, rtol, atol):
+def _sample_stepper(step, sub, rtol, atol, method):
+    """``(s, k, p) -> (sub, 5)`` states over sample ``k`` (from ``t = k step``)."""
+    if method == "rk8":
+        return compiled.FeedbackStepper(step, sub, rtol, atol)
+    F = _step_integrator(step, sub, rtol, atol)
+
+    def cvodes(s, k, p):
+        try:
+            return np.asarray(F(x0=s, p=STEP.pack(t_start=k * step, model=p))["xf"]).T
+        except RuntimeError as exc:
+            raise SimulationError(f"CVODES failed: {exc}", time=k * step, step=k) from None
+
+    cvodes.tolerance_met = True
+    return cvodes
+
+
+def _open_loop(p, s0, t_final, period, n_per, rtol, atol, method):
     dt = period / n_per
     n = math.ceil(t_final / dt - 1e-9)
     grid = dt * np.arange(1, n + 1)
+    if method == "rk8":
+        fixed = compiled.open_loop(p, s0, n, dt, rtol, atol)
+        if fixed is not None:
+            S, per_interval = fixed
+            _check_finite(S, dt)
+            return np.concatenate([[0.0], grid]), S, f"rk8 ({per_interval} steps per output)"
     f = sleigh_functions().forced
     t = ca.SX.sym("t")
     s = ca.SX.sym("s", 5)
@@ -276,7 +312,11 @@ def _open_loop(p, s0, t_final, period, n_per, rtol, atol):
     except RuntimeError as exc:
         raise SimulationError(f"CVODES failed: {exc}") from None
     S = np.vstack([s0, out])
+    _check_finite(S, dt)
+    return np.concatenate([[0.0], grid]), S, "cvodes"
+
+
+def _check_finite(S: np.ndarray, dt: float) -> None:
     bad = ~np.all(np.isfinite(S), axis=1)
     if bad.any():
         raise SimulationError("non-finite state", time=float(dt * np.argmax(bad)))
-    return np.concatenate([[0.0], grid]), S

@@ -1,0 +1,324 @@
+"""Compiled fixed-step integration of the sleigh: one C function marches many output samples.
+
+The scheme is the 12-stage, 8th-order Dormand-Prince formula of scipy's DOP853 with a fixed
+step, one step (or ``2^j`` steps) per output interval, written once as a CasADi SX Function,
+accumulated over blocks of ``2^i`` steps (``mapaccum``) and code-generated to C. The C is
+compiled once per machine with the system's ``cc`` and cached under the user cache directory
+(``$XDG_CACHE_HOME/swimopt`` or ``~/.cache/swimopt``), keyed by a hash of the generated
+source; without a compiler the same Functions run in CasADi's virtual machine, with a warning.
+
+Why fixed steps: the sleigh is smooth and not stiff (its time scales ``m/c``, ``alpha/(m b
+u)`` and ``1/Omega`` are of one order), and the output grid of :func:`~swimopt.sleigh.
+simulate` (64 samples per period) is already finer than the step DOP853 needs at rtol 1e-12,
+so a step per output interval costs no more than an adaptive step and needs no dense output.
+Why the error estimate: every step also evaluates DOP853's embedded 5th/3rd-order error
+estimate with scipy's norm (``atol + rtol |y|``); if any step would have been rejected by
+DOP853 at the caller's tolerances, the run is repeated with the steps halved (up to
+:data:`MAX_REFINEMENTS` times), so the fixed step is never coarser than the adaptive one.
+
+Why the augmented state ``(u_x, omega, x, y, theta, cos theta, sin theta)``: the pose
+equations (9)-(10) need ``cos theta`` and ``sin theta`` at every stage; integrating them
+(``d cos theta/dt = -omega sin theta``, ...) makes the right-hand side polynomial, and the
+forcing phase ``Omega t`` at the 13 stage times comes from the step's start by the angle
+addition with constants passed in: two transcendental calls per step instead of 52. The
+exact solution is unchanged; the discretization differs at 8th order (tested against a
+tight DOP853 reference in tests/sleigh/test_compiled.py).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import shutil
+import subprocess
+import tempfile
+import warnings
+from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path
+from typing import Any
+
+import casadi as ca
+import numpy as np
+from scipy.integrate import DOP853 as _DOP853
+
+from .._symbolic import SLEIGH, velocity_rhs
+
+__all__ = ["MAX_REFINEMENTS", "CompiledSleigh", "cache_directory", "compiled_sleigh"]
+
+#: the largest block of steps one compiled call marches (``2^BLOCK_BITS``); a run of ``n``
+#: steps is the binary decomposition of ``n`` into blocks, at most ``BLOCK_BITS + 1`` calls
+#: plus one per ``2^BLOCK_BITS`` steps
+BLOCK_BITS = 12
+#: how many times a run is repeated with halved steps when DOP853's error estimate rejects
+#: a step
+MAX_REFINEMENTS = 4
+
+_A = np.asarray(_DOP853.A)[:12, :12]
+_B = np.asarray(_DOP853.B)
+_C = np.asarray(_DOP853.C)[:12]
+_E3 = np.asarray(_DOP853.E3)
+_E5 = np.asarray(_DOP853.E5)
+#: the state marched: the sleigh's five and the integrated cosine and sine of the heading
+N_STATE = 7
+#: the step's inputs besides the state: the SLEIGH vector, h, the tolerances, and the
+#: cosines and sines of Omega c_i h for the 12 stages and the step's end
+AUX = SLEIGH.extend(("h", 1), ("rtol", 1), ("atol", 1), ("cos_c", 13), ("sin_c", 13))
+
+
+def _rhs(z: Any, cw: Any, sw: Any, q: Any) -> Any:
+    """Eqs. (7)-(11) on the augmented state at the forcing phase ``(cos, sin)(Omega t)``."""
+    u_y = q.A_y * sw + q.B_y * cw  # eq. (12)
+    du_y = q.Omega * (q.A_y * cw - q.B_y * sw)
+    tau = q.A * cw + q.offset
+    du_x, domega = velocity_rhs(z[0], z[1], tau, u_y, du_y, q.m, q.b, q.c, q.alpha)
+    transverse = u_y + q.b * z[1]
+    c, s = z[5], z[6]
+    return ca.vertcat(
+        du_x,
+        domega,
+        z[0] * c - transverse * s,
+        z[0] * s + transverse * c,
+        z[1],
+        -z[1] * s,
+        z[1] * c,
+    )
+
+
+@lru_cache(maxsize=1)
+def _step() -> ca.Function:
+    """``(z[7], k, aux) -> (z_next[7], k + 1, err)``: one RK8 step from ``t = k h``, with
+    DOP853's scaled error norm ``err`` of the step (accepted by DOP853 when <= 1)."""
+    z, k, aux = ca.SX.sym("z", N_STATE), ca.SX.sym("k"), AUX.symbol("aux")
+    a = AUX.unpack(aux)
+    q = SLEIGH.unpack(aux[: SLEIGH.size])
+    wt = q.Omega * k * a.h
+    cw0, sw0 = ca.cos(wt), ca.sin(wt)
+
+    def phase(i: int) -> tuple[Any, Any]:  # (cos, sin) of Omega (t + c_i h) by the angle addition
+        return cw0 * a.cos_c[i] - sw0 * a.sin_c[i], sw0 * a.cos_c[i] + cw0 * a.sin_c[i]
+
+    K = [_rhs(z, cw0, sw0, q)]
+    for i in range(1, 12):
+        zi = z + a.h * sum((_A[i, j] * K[j] for j in range(i) if _A[i, j] != 0), ca.SX.zeros(7))
+        K.append(_rhs(zi, *phase(i), q))
+    z_next = z + a.h * sum((_B[i] * K[i] for i in range(12)), ca.SX.zeros(7))
+    K.append(_rhs(z_next, *phase(12), q))
+    # scipy's DOP853 error norm over the five physical states
+    scale = a.atol + a.rtol * ca.fmax(ca.fabs(z[:5]), ca.fabs(z_next[:5]))
+    e5 = sum((_E5[i] * K[i][:5] for i in range(13) if _E5[i] != 0), ca.SX.zeros(5)) / scale
+    e3 = sum((_E3[i] * K[i][:5] for i in range(13) if _E3[i] != 0), ca.SX.zeros(5)) / scale
+    n5, n3 = ca.sumsqr(e5), ca.sumsqr(e3)
+    err = ca.fabs(a.h) * n5 / ca.sqrt(5.0 * (n5 + 0.01 * n3) + 1e-300)
+    return ca.Function("sleigh_rk8_step", [z, k, aux], [z_next, k + 1, err])
+
+
+def _blocks() -> list[ca.Function]:
+    """``block_i(z0[7], k0, aux) -> (Z[7, 2^i], K[1, 2^i], err[1, 2^i])``: ``2^i`` steps."""
+    step = _step()
+    out = []
+    for i in range(BLOCK_BITS + 1):
+        n = 2**i
+        acc = step.mapaccum(f"sleigh_rk8_acc{i}", n, 2)
+        z0, k0, aux = ca.MX.sym("z0", N_STATE), ca.MX.sym("k0"), ca.MX.sym("aux", AUX.size)
+        Z, K, E = acc(z0, k0, ca.repmat(aux, 1, n))
+        out.append(ca.Function(f"sleigh_rk8_block{i}", [z0, k0, aux], [Z, K, E]))
+    return out
+
+
+def cache_directory() -> Path:
+    """Where compiled libraries are kept: ``$XDG_CACHE_HOME/swimopt`` or ``~/.cache/swimopt``."""
+    root = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    return Path(root) / "swimopt"
+
+
+def _compile(source: str, compiler: str) -> Path:
+    """The shared library of ``source``, compiled once and cached by the source's hash."""
+    digest = hashlib.sha256(source.encode()).hexdigest()[:16]
+    target = cache_directory() / f"sleigh_rk8_{digest}.so"
+    if target.exists():
+        return target
+    target.parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(dir=target.parent) as tmp:
+        c_file = Path(tmp) / "sleigh_rk8.c"
+        c_file.write_text(source)
+        so = Path(tmp) / "lib.so"
+        subprocess.run(
+            [compiler, "-O2", "-fPIC", "-shared", "-o", str(so), str(c_file), "-lm"],
+            check=True,
+            capture_output=True,
+            timeout=600,
+        )
+        os.replace(so, target)  # atomic: a concurrent process sees the whole library or none
+    return target
+
+
+@dataclass(frozen=True)
+class CompiledSleigh:
+    """The block Functions (compiled C, or CasADi's VM) and how they were obtained."""
+
+    blocks: tuple[ca.Function, ...]
+    backend: str
+    library: str | None
+
+    def marcher(self) -> Marcher:
+        """A :class:`Marcher` with its own buffers (one per thread or per run)."""
+        return Marcher(self.blocks)
+
+
+class Marcher:
+    """Calls the block Functions through CasADi's zero-copy buffers.
+
+    A plain call converts every numpy argument to a CasADi matrix (60-200 us a call,
+    measured); the buffers bind numpy memory once, so a call costs about 1 us and the
+    feedback runs, one call per controller sample, are not dominated by it.
+    """
+
+    def __init__(self, blocks: tuple[ca.Function, ...]) -> None:
+        self._z = np.zeros(N_STATE)
+        self._k = np.zeros(1)
+        self._aux = np.zeros(AUX.size)
+        self._err = np.zeros(2**BLOCK_BITS)
+        self._k_out = np.zeros(2**BLOCK_BITS)
+        self._calls = []
+        for i, f in enumerate(blocks):
+            buf, trigger = f.buffer()
+            for j, a in enumerate((self._z, self._k, self._aux)):
+                _bind(buf.set_arg, j, a)
+            _bind(buf.set_res, 1, self._k_out[: 2**i])
+            _bind(buf.set_res, 2, self._err[: 2**i])
+            self._calls.append((buf, trigger))
+
+    def march(self, z0: np.ndarray, k0: int, n: int, aux: np.ndarray) -> tuple[np.ndarray, float]:
+        """``n`` steps from ``z0`` at step index ``k0`` (time ``k0 h``): the states
+        ``(n, 7)`` after each step and the largest DOP853 error norm of the steps."""
+        Z = np.empty((n, N_STATE))
+        self._z[:] = z0
+        self._aux[:] = aux
+        done, worst = 0, 0.0
+        for i in range(BLOCK_BITS, -1, -1):
+            size = 2**i
+            buf, trigger = self._calls[i]
+            while n - done >= size:
+                self._k[0] = k0 + done
+                out = Z[done : done + size]  # C order: each step's 7 states contiguous
+                _bind(buf.set_res, 0, out)
+                trigger()
+                worst = max(worst, float(self._err[:size].max()))
+                self._z[:] = out[-1]
+                done += size
+                if i < BLOCK_BITS:  # the binary digits below the largest block: once each
+                    break
+        return Z, worst
+
+
+def _bind(setter: Any, i: int, array: Any) -> None:
+    """Bind a contiguous float64 array to argument or result ``i`` of a FunctionBuffer (the
+    wrapper takes the size from the buffer; its stub's ``size`` argument is not passed)."""
+    setter(i, memoryview(array))
+
+
+@lru_cache(maxsize=1)
+def compiled_sleigh() -> CompiledSleigh:
+    """Build (once per process) the block Functions; compile them (once per machine)."""
+    blocks = _blocks()
+    compiler = shutil.which(os.environ.get("CC", "cc"))
+    if compiler is None:
+        warnings.warn(
+            "no C compiler (cc) found: swimopt's sleigh integrator runs in CasADi's virtual "
+            "machine, about 20x slower",
+            RuntimeWarning,
+            stacklevel=3,
+        )
+        return CompiledSleigh(tuple(blocks), "casadi-vm", None)
+    gen = ca.CodeGenerator("sleigh_rk8.c", {"with_header": False})
+    for f in blocks:
+        gen.add(f)
+    try:
+        library = _compile(gen.dump(), compiler)
+    except (OSError, subprocess.SubprocessError) as exc:
+        warnings.warn(
+            f"compiling swimopt's sleigh integrator failed ({exc}); running in CasADi's "
+            "virtual machine",
+            RuntimeWarning,
+            stacklevel=3,
+        )
+        return CompiledSleigh(tuple(blocks), "casadi-vm", None)
+    external = tuple(ca.external(f.name(), str(library)) for f in blocks)
+    return CompiledSleigh(external, "compiled-c", str(library))
+
+
+def aux_vector(p: np.ndarray, h: float, rtol: float, atol: float) -> np.ndarray:
+    """The :data:`AUX` vector of a :data:`~swimopt._symbolic.SLEIGH` vector ``p`` and a step
+    ``h`` [time] (concatenated in :data:`AUX`'s order: this runs once per controller sample)."""
+    cos_c, sin_c = _phases(float(p[_OMEGA]) * h)
+    return np.concatenate([p, [h, rtol, atol], cos_c, sin_c])
+
+
+_OMEGA = SLEIGH.names.index("Omega")
+
+
+@lru_cache(maxsize=64)
+def _phases(omega_h: float) -> tuple[np.ndarray, np.ndarray]:
+    """``cos, sin`` of ``Omega c_i h`` for the 12 stages and the step's end."""
+    c = np.append(_C, 1.0) * omega_h
+    return np.cos(c), np.sin(c)
+
+
+def _augment(s0: np.ndarray) -> np.ndarray:
+    """``(u_x, omega, x, y, theta)`` -> the marched state with ``cos theta, sin theta``."""
+    return np.concatenate([s0, [np.cos(s0[4]), np.sin(s0[4])]])
+
+
+def open_loop(
+    p: np.ndarray, s0: np.ndarray, n_out: int, dt: float, rtol: float, atol: float
+) -> tuple[np.ndarray, int] | None:
+    """``n_out`` output intervals of length ``dt`` [time] from ``s0`` at ``t = 0``.
+
+    Returns the states ``(n_out + 1, 5)`` at ``t = k dt`` and the steps per output
+    interval, or ``None`` when even ``2^MAX_REFINEMENTS`` steps per interval leave a step
+    that DOP853 at ``rtol, atol`` would reject (the caller then uses CVODES).
+    """
+    marcher = compiled_sleigh().marcher()
+    z0 = _augment(s0)
+    for j in range(MAX_REFINEMENTS + 1):
+        sub = 2**j
+        Z, worst = marcher.march(z0, 0, n_out * sub, aux_vector(p, dt / sub, rtol, atol))
+        if worst <= 1.0 or not np.isfinite(worst):
+            # a non-finite state is the caller's SimulationError, not a reason to refine
+            return np.vstack([s0, Z[sub - 1 :: sub, :5]]), sub
+    return None
+
+
+class FeedbackStepper:
+    """One controller sample after another: ``sub`` output intervals of ``step / sub``.
+
+    Parameters
+    ----------
+    step
+        The controller's sample time [time].
+    sub
+        Output intervals per sample, >= 1.
+    rtol, atol
+        DOP853's tolerances for the error estimate of each step (the steps per interval
+        double, for the rest of the run, when a sample's estimate exceeds them).
+    """
+
+    def __init__(self, step: float, sub: int, rtol: float, atol: float) -> None:
+        self.step, self.sub, self.rtol, self.atol = step, sub, rtol, atol
+        self.refinement = 0
+        self._marcher = compiled_sleigh().marcher()
+        self.tolerance_met = True
+
+    def __call__(self, s: np.ndarray, k: int, p: np.ndarray) -> np.ndarray:
+        """The states ``(sub, 5)`` at the output instants of sample ``k`` (from ``k step``)."""
+        while True:
+            per = 2**self.refinement
+            n = self.sub * per
+            Z, worst = self._marcher.march(
+                _augment(s), k * n, n, aux_vector(p, self.step / n, self.rtol, self.atol)
+            )
+            if worst <= 1.0 or not np.isfinite(worst) or self.refinement >= MAX_REFINEMENTS:
+                self.tolerance_met &= bool(worst <= 1.0)
+                return Z[per - 1 :: per, :5]
+            self.refinement += 1
