@@ -37,6 +37,7 @@ from tqdm.auto import tqdm
 from .._io import atomic_path
 from .._validation import check_array, check_int, check_real
 from ..errors import InvalidParameterError, SimulationError
+from . import compiled
 from .model import STATE_NAMES, pose_rhs, velocity_rhs
 from .params import CosineTorque, SleighParams, Slip, resolve_slip
 
@@ -296,6 +297,7 @@ def simulate_batch(
     steps_per_period: int | None = None,
     method: str = "rk8",
     progress: bool = False,
+    compiled_path: bool = True,
 ) -> BatchResult:
     """Simulate many sleighs at once, eqs. (7)-(11), by a vectorized fixed-step Runge-Kutta.
 
@@ -331,7 +333,12 @@ def simulate_batch(
         ``"rk8"`` (default): the 8th-order Dormand-Prince formula of scipy's DOP853 with
         a fixed step; ``"rk4"``: the classical 4th-order Runge-Kutta.
     progress
-        Show a progress bar over the periods.
+        Show a progress bar over the periods (the numpy march).
+    compiled_path
+        Open-loop ``"rk8"`` runs use the compiled march of :mod:`swimopt.sleigh.compiled`
+        (the same formula and step; it integrates ``cos theta, sin theta`` as states, so
+        results differ from the numpy march at the discretization error). ``False``:
+        the numpy march.
 
     Returns
     -------
@@ -394,11 +401,19 @@ def simulate_batch(
         return np.array([du_x, domega, dx, dy, dtheta, theta, u_x])
 
     wall = _time.perf_counter()
-    boundary, max_tau_I = _march(
-        rhs, TABLEAUS[method], S0, n_periods, spp, h, feedback, gains, progress
-    )
+    if feedback is None and method == "rk8" and compiled_path:
+        # open loop: the compiled march of swimopt.sleigh.compiled, set after set
+        P = np.column_stack([p["m"], p["b"], p["c"], p["alpha"], A_y, B_y, A, Omega, 0 * A])
+        boundary, _ = compiled.batch_open_loop(P, S0, n_periods, spp)
+        max_tau_I, label = np.zeros(n), "rk8 (compiled C, fixed step, set after set)"
+        _check_finite(boundary[-1], n_periods * spp)
+    else:
+        boundary, max_tau_I = _march(
+            rhs, TABLEAUS[method], S0, n_periods, spp, h, feedback, gains, progress
+        )
+        label = f"{method} (numpy, fixed step, vectorized over sets)"
     wall = _time.perf_counter() - wall
-    return _result(plist, slist, n, A, Omega, boundary, max_tau_I, spp, wall, feedback, method)
+    return _result(plist, slist, n, A, Omega, boundary, max_tau_I, spp, wall, feedback, label)
 
 
 def _march(rhs, tableau, S0, n_periods, spp, h, feedback, gains, progress):
@@ -430,10 +445,14 @@ def _march(rhs, tableau, S0, n_periods, spp, h, feedback, gains, progress):
                     np.maximum(max_tau_I, np.abs(offset), out=max_tau_I)
             S = _rk_step(rhs, tableau, t, S, h, offset, K)
         boundary[k + 1] = S
-        if not np.all(np.isfinite(S)):
-            bad = np.nonzero(~np.all(np.isfinite(S), axis=0))[0]
-            raise SimulationError(f"non-finite state in sets {bad[:10].tolist()}", step=k * spp)
+        _check_finite(S, k * spp)
     return boundary, max_tau_I
+
+
+def _check_finite(S: np.ndarray, step: int) -> None:
+    if not np.all(np.isfinite(S)):
+        bad = np.nonzero(~np.all(np.isfinite(S), axis=0))[0]
+        raise SimulationError(f"non-finite state in sets {bad[:10].tolist()}", step=step)
 
 
 def _rk_step(rhs, tableau: Tableau, t, S, h, offset, K) -> np.ndarray:
@@ -470,7 +489,7 @@ def _result(
         mean_u_x=mean_u_x,
         max_abs_tau_feedback=max_tau_I,
         stats={
-            "method": f"{method} (numpy, fixed step, vectorized over sets)",
+            "method": method,
             "steps_per_period": spp,
             "wall_time_s": wall,
             "feedback": "integral heading (19)-(20)" if feedback is not None else "none",

@@ -59,8 +59,9 @@ _B = np.asarray(_DOP853.B)
 _C = np.asarray(_DOP853.C)[:12]
 _E3 = np.asarray(_DOP853.E3)
 _E5 = np.asarray(_DOP853.E5)
-#: the state marched: the sleigh's five and the integrated cosine and sine of the heading
-N_STATE = 7
+#: the state marched: the sleigh's five, the integrated cosine and sine of the heading, and
+#: the quadratures ``int theta dt``, ``int u_x dt`` (the batch's per-period means)
+N_STATE = 9
 #: the step's inputs besides the state: the SLEIGH vector, h, the tolerances, and the
 #: cosines and sines of Omega c_i h for the 12 stages and the step's end
 AUX = SLEIGH.extend(("h", 1), ("rtol", 1), ("atol", 1), ("cos_c", 13), ("sin_c", 13))
@@ -74,20 +75,14 @@ def _rhs(z: Any, cw: Any, sw: Any, q: Any) -> Any:
     du_x, domega = velocity_rhs(z[0], z[1], tau, u_y, du_y, q.m, q.b, q.c, q.alpha)
     transverse = u_y + q.b * z[1]
     c, s = z[5], z[6]
-    return ca.vertcat(
-        du_x,
-        domega,
-        z[0] * c - transverse * s,
-        z[0] * s + transverse * c,
-        z[1],
-        -z[1] * s,
-        z[1] * c,
-    )
+    dx, dy = z[0] * c - transverse * s, z[0] * s + transverse * c  # eqs. (9)-(10)
+    # the last two: the quadratures int theta dt and int u_x dt of the per-period means
+    return ca.vertcat(du_x, domega, dx, dy, z[1], -z[1] * s, z[1] * c, z[4], z[0])
 
 
 @lru_cache(maxsize=1)
 def _step() -> ca.Function:
-    """``(z[7], k, aux) -> (z_next[7], k + 1, err)``: one RK8 step from ``t = k h``, with
+    """``(z[9], k, aux) -> (z_next[9], k + 1, err)``: one RK8 step from ``t = k h``, with
     DOP853's scaled error norm ``err`` of the step (accepted by DOP853 when <= 1)."""
     z, k, aux = ca.SX.sym("z", N_STATE), ca.SX.sym("k"), AUX.symbol("aux")
     a = AUX.unpack(aux)
@@ -98,11 +93,18 @@ def _step() -> ca.Function:
     def phase(i: int) -> tuple[Any, Any]:  # (cos, sin) of Omega (t + c_i h) by the angle addition
         return cw0 * a.cos_c[i] - sw0 * a.sin_c[i], sw0 * a.cos_c[i] + cw0 * a.sin_c[i]
 
+    # restart cos, sin theta from theta at every step: carried across steps they drift from
+    # theta by the local errors (linearly in time: 1.1e-6 of the mean speed after 20 periods
+    # at 8 steps per period, against 6e-8 for the plain formula); two calls per step
+    z_in = z
+    z = ca.vertcat(z[:5], ca.cos(z[4]), ca.sin(z[4]), z[7:])
     K = [_rhs(z, cw0, sw0, q)]
     for i in range(1, 12):
-        zi = z + a.h * sum((_A[i, j] * K[j] for j in range(i) if _A[i, j] != 0), ca.SX.zeros(7))
+        zi = z + a.h * sum(
+            (_A[i, j] * K[j] for j in range(i) if _A[i, j] != 0), ca.SX.zeros(N_STATE)
+        )
         K.append(_rhs(zi, *phase(i), q))
-    z_next = z + a.h * sum((_B[i] * K[i] for i in range(12)), ca.SX.zeros(7))
+    z_next = z + a.h * sum((_B[i] * K[i] for i in range(12)), ca.SX.zeros(N_STATE))
     K.append(_rhs(z_next, *phase(12), q))
     # scipy's DOP853 error norm over the five physical states
     scale = a.atol + a.rtol * ca.fmax(ca.fabs(z[:5]), ca.fabs(z_next[:5]))
@@ -110,11 +112,11 @@ def _step() -> ca.Function:
     e3 = sum((_E3[i] * K[i][:5] for i in range(13) if _E3[i] != 0), ca.SX.zeros(5)) / scale
     n5, n3 = ca.sumsqr(e5), ca.sumsqr(e3)
     err = ca.fabs(a.h) * n5 / ca.sqrt(5.0 * (n5 + 0.01 * n3) + 1e-300)
-    return ca.Function("sleigh_rk8_step", [z, k, aux], [z_next, k + 1, err])
+    return ca.Function("sleigh_rk8_step", [z_in, k, aux], [z_next, k + 1, err])
 
 
 def _blocks() -> list[ca.Function]:
-    """``block_i(z0[7], k0, aux) -> (Z[7, 2^i], K[1, 2^i], err[1, 2^i])``: ``2^i`` steps."""
+    """``block_i(z0[9], k0, aux) -> (Z[9, 2^i], K[1, 2^i], err[1, 2^i])``: ``2^i`` steps."""
     step = _step()
     out = []
     for i in range(BLOCK_BITS + 1):
@@ -191,7 +193,7 @@ class Marcher:
 
     def march(self, z0: np.ndarray, k0: int, n: int, aux: np.ndarray) -> tuple[np.ndarray, float]:
         """``n`` steps from ``z0`` at step index ``k0`` (time ``k0 h``): the states
-        ``(n, 7)`` after each step and the largest DOP853 error norm of the steps."""
+        ``(n, 9)`` after each step and the largest DOP853 error norm of the steps."""
         Z = np.empty((n, N_STATE))
         self._z[:] = z0
         self._aux[:] = aux
@@ -201,7 +203,7 @@ class Marcher:
             buf, trigger = self._calls[i]
             while n - done >= size:
                 self._k[0] = k0 + done
-                out = Z[done : done + size]  # C order: each step's 7 states contiguous
+                out = Z[done : done + size]  # C order: each step's states contiguous
                 _bind(buf.set_res, 0, out)
                 trigger()
                 worst = max(worst, float(self._err[:size].max()))
@@ -267,7 +269,7 @@ def _phases(omega_h: float) -> tuple[np.ndarray, np.ndarray]:
 
 def _augment(s0: np.ndarray) -> np.ndarray:
     """``(u_x, omega, x, y, theta)`` -> the marched state with ``cos theta, sin theta``."""
-    return np.concatenate([s0, [np.cos(s0[4]), np.sin(s0[4])]])
+    return np.concatenate([s0, [np.cos(s0[4]), np.sin(s0[4]), 0.0, 0.0]])
 
 
 def open_loop(
@@ -322,3 +324,41 @@ class FeedbackStepper:
                 self.tolerance_met &= bool(worst <= 1.0)
                 return Z[per - 1 :: per, :5]
             self.refinement += 1
+
+
+def batch_open_loop(
+    P: np.ndarray, S0: np.ndarray, n_periods: int, spp: int
+) -> tuple[np.ndarray, float]:
+    """Open-loop sleighs one after another in compiled code, ``spp`` steps per own period.
+
+    Parameters
+    ----------
+    P
+        ``(n, 9)``: each set's :data:`~swimopt._symbolic.SLEIGH` vector.
+    S0
+        ``(5, n)``: the initial states.
+    n_periods, spp
+        Periods and fixed steps per period.
+
+    Returns
+    -------
+    boundary
+        ``(n_periods + 1, 7, n)``: the state and the quadratures of ``theta`` and ``u_x`` at
+        each period boundary (the layout of the numpy march).
+    worst
+        The largest DOP853 error norm of any step at rtol 1e-8, atol 1e-10 (reported, not
+        enforced: the batch's step is the caller's).
+    """
+    marcher = compiled_sleigh().marcher()
+    n = P.shape[0]
+    boundary = np.empty((n_periods + 1, 7, n))
+    keep = [0, 1, 2, 3, 4, 7, 8]
+    worst = 0.0
+    for i in range(n):
+        h = 2.0 * np.pi / float(P[i, _OMEGA]) / spp
+        z0 = _augment(S0[:, i])
+        Z, w = marcher.march(z0, 0, n_periods * spp, aux_vector(P[i], h, 1e-8, 1e-10))
+        worst = max(worst, w)
+        boundary[0, :, i] = z0[keep]
+        boundary[1:, :, i] = Z[spp - 1 :: spp][:, keep]
+    return boundary, worst
