@@ -335,10 +335,7 @@ def simulate_batch(
     progress
         Show a progress bar over the periods (the numpy march).
     compiled_path
-        Open-loop ``"rk8"`` runs use the compiled march of :mod:`swimopt.sleigh.compiled`
-        (the same formula and step; it integrates ``cos theta, sin theta`` as states, so
-        results differ from the numpy march at the discretization error). ``False``:
-        the numpy march.
+        Open-loop ``"rk8"`` in compiled C (:mod:`swimopt.sleigh.compiled`); ``False``: numpy.
 
     Returns
     -------
@@ -374,10 +371,8 @@ def simulate_batch(
             )
         if np.ndim(feedback.K_I) == 1 and np.size(feedback.K_I) != n:
             raise InvalidParameterError("feedback.K_I", feedback.K_I, f"1 or {n} gains")
-        gains: np.ndarray | None = np.broadcast_to(np.asarray(feedback.K_I, dtype=float), (n,))
+    gains = None if feedback is None else np.broadcast_to(np.asarray(feedback.K_I, float), (n,))
     S0 = _initial_states(x0_rows, n)
-    if feedback is None:
-        gains = None
 
     p = {k: _column(plist, n, k) for k in ("m", "b", "c", "alpha")}
     A, Omega = _column(tlist, n, "A"), _column(tlist, n, "Omega")
@@ -400,13 +395,9 @@ def simulate_batch(
         dx, dy, dtheta = pose_rhs(u_x, omega, theta, u_y, p["b"])
         return np.array([du_x, domega, dx, dy, dtheta, theta, u_x])
 
-    wall = _time.perf_counter()
+    wall, max_tau_I = _time.perf_counter(), np.zeros(n)
     if feedback is None and method == "rk8" and compiled_path:
-        # open loop: the compiled march of swimopt.sleigh.compiled, set after set
-        P = np.column_stack([p["m"], p["b"], p["c"], p["alpha"], A_y, B_y, A, Omega, 0 * A])
-        boundary, _ = compiled.batch_open_loop(P, S0, n_periods, spp)
-        max_tau_I, label = np.zeros(n), "rk8 (compiled C, fixed step, set after set)"
-        _check_finite(boundary[-1], n_periods * spp)
+        boundary, label = _compiled(p, A, Omega, A_y, B_y, S0, n_periods, spp), "rk8 (compiled C)"
     else:
         boundary, max_tau_I = _march(
             rhs, TABLEAUS[method], S0, n_periods, spp, h, feedback, gains, progress
@@ -414,6 +405,16 @@ def simulate_batch(
         label = f"{method} (numpy, fixed step, vectorized over sets)"
     wall = _time.perf_counter() - wall
     return _result(plist, slist, n, A, Omega, boundary, max_tau_I, spp, wall, feedback, label)
+
+
+def _compiled(p, A, Omega, A_y, B_y, S0, n_periods, spp) -> np.ndarray:
+    """Open loop: the compiled march of :mod:`swimopt.sleigh.compiled`, set after set (the
+    same formula and step as the numpy march, one C call per set instead of one numpy
+    expression per stage over all sets)."""
+    P = np.column_stack([p["m"], p["b"], p["c"], p["alpha"], A_y, B_y, A, Omega, 0 * A])
+    boundary, _ = compiled.batch_open_loop(P, S0, n_periods, spp)
+    _check_finite(boundary[-1], n_periods * spp)
+    return boundary
 
 
 def _march(rhs, tableau, S0, n_periods, spp, h, feedback, gains, progress):
