@@ -134,15 +134,15 @@ def cache_directory() -> Path:
     return Path(root) / "swimopt"
 
 
-def _compile(source: str, compiler: str) -> Path:
+def _compile(source: str, compiler: str, tag: str) -> Path:
     """The shared library of ``source``, compiled once and cached by the source's hash."""
     digest = hashlib.sha256(source.encode()).hexdigest()[:16]
-    target = cache_directory() / f"sleigh_rk8_{digest}.so"
+    target = cache_directory() / f"{tag}_{digest}.so"
     if target.exists():
         return target
     target.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(dir=target.parent) as tmp:
-        c_file = Path(tmp) / "sleigh_rk8.c"
+        c_file = Path(tmp) / f"{tag}.c"
         c_file.write_text(source)
         so = Path(tmp) / "lib.so"
         subprocess.run(
@@ -222,8 +222,13 @@ def _bind(setter: Any, i: int, array: Any) -> None:
 
 @lru_cache(maxsize=1)
 def compiled_sleigh() -> CompiledSleigh:
-    """Build (once per process) the block Functions; compile them (once per machine)."""
-    blocks = _blocks()
+    """Build (once per process) the open-loop block Functions; compile them (once per
+    machine)."""
+    return _build(_blocks(), "sleigh_rk8")
+
+
+def _build(blocks: list[ca.Function], tag: str) -> CompiledSleigh:
+    """``blocks`` as one compiled library (cached by source hash), or in the VM."""
     compiler = shutil.which(os.environ.get("CC", "cc"))
     if compiler is None:
         warnings.warn(
@@ -233,11 +238,11 @@ def compiled_sleigh() -> CompiledSleigh:
             stacklevel=3,
         )
         return CompiledSleigh(tuple(blocks), "casadi-vm", None)
-    gen = ca.CodeGenerator("sleigh_rk8.c", {"with_header": False})
+    gen = ca.CodeGenerator(f"{tag}.c", {"with_header": False})
     for f in blocks:
         gen.add(f)
     try:
-        library = _compile(gen.dump(), compiler)
+        library = _compile(gen.dump(), compiler, tag)
     except (OSError, subprocess.SubprocessError) as exc:
         warnings.warn(
             f"compiling swimopt's sleigh integrator failed ({exc}); running in CasADi's "
@@ -362,3 +367,135 @@ def batch_open_loop(
         boundary[0, :, i] = z0[keep]
         boundary[1:, :, i] = Z[spp - 1 :: spp][:, keep]
     return boundary, worst
+
+
+# --------------------------------------------------------------------------- integral law
+#: samples per compiled block of the integral-law march: 2^0 ... 2^SAMPLE_BITS
+SAMPLE_BITS = 10
+_OFFSET = SLEIGH.names.index("offset")
+
+
+@lru_cache(maxsize=8)
+def _integral_sample(window: int, steps: int) -> ca.Function:
+    """One sample of the integral heading law (19)-(20) and ``steps`` RK8 steps under it.
+
+    ``(z[9], e[window + 1], count, k, aux, gain, theta_r) -> (z, e, count, k, Z[9, steps],
+    offset, err)``: the error ``theta - theta_r`` joins the window ``e`` of the last
+    ``window + 1`` samples (``count`` of them filled), ``offset = -gain * (sum(e) - (e_first +
+    e_last) / 2)`` (trapezoidal over the filled part, ``gain = K_I * sample_time``: the law of
+    :class:`~swimopt.controllers.IntegralHeading`), held over the steps.
+    """
+    step = _step()
+    z, e = ca.SX.sym("z", N_STATE), ca.SX.sym("e", window + 1)
+    count, k, gain, ref = ca.SX.sym("count"), ca.SX.sym("k"), ca.SX.sym("gain"), ca.SX.sym("r")
+    aux = AUX.symbol("aux")
+    new = ca.vertcat(e[1:], z[4] - ref)
+    n = ca.fmin(count + 1, window + 1)
+    first = window + 1 - n  # index of the oldest filled entry
+    total = sum(ca.if_else(j >= first, new[j], 0) for j in range(window + 1))
+    oldest = sum(ca.if_else(j == first, new[j], 0) for j in range(window + 1))
+    offset = -gain * (total - 0.5 * (oldest + new[window]))  # eq. (19); 0 with one sample
+    held = ca.vertcat(aux[:_OFFSET], offset, aux[_OFFSET + 1 :])
+    zz, kk, worst, Z = z, k, ca.SX(0), []
+    for _ in range(steps):
+        zz, kk, err = step(zz, kk, held)
+        Z.append(zz)
+        worst = ca.fmax(worst, err)
+    return ca.Function(
+        "sleigh_integral_sample",
+        [z, e, count, k, aux, gain, ref],
+        [zz, new, n, kk, ca.horzcat(*Z), offset, worst],
+    )
+
+
+@lru_cache(maxsize=8)
+def integral_blocks(window: int, steps: int) -> CompiledSleigh:
+    """The integral-law march over ``2^i`` samples, compiled (cached like the open loop)."""
+    sample = _integral_sample(window, steps)
+    fns = []
+    for i in range(SAMPLE_BITS + 1):
+        m = 2**i
+        acc = sample.mapaccum(f"sleigh_integral_acc{i}", m, 4)
+        ins = [ca.MX.sym(sample.name_in(j), sample.sparsity_in(j)) for j in range(6)]
+        refs = ca.MX.sym("refs", 1, m)
+        outs = acc(*ins[:4], ca.repmat(ins[4], 1, m), ca.repmat(ins[5], 1, m), refs)
+        fns.append(ca.Function(f"sleigh_integral_{window}_{steps}_b{i}", [*ins, refs], outs))
+    return _build(fns, f"sleigh_integral_{window}_{steps}")
+
+
+def _march_integral(
+    fns: tuple[ca.Function, ...], z0: np.ndarray, window: int, steps: int, refs: np.ndarray,
+    aux: np.ndarray, gain: float,
+) -> tuple[np.ndarray, np.ndarray, float]:  # fmt: skip
+    """All samples through the binary blocks; the states after every step, the offsets."""
+    n = refs.size
+    big = 2**SAMPLE_BITS
+    args = [z0.copy(), np.zeros(window + 1), np.zeros(1), np.zeros(1), aux, np.array([gain])]
+    scratch = [np.zeros(N_STATE * big), np.zeros((window + 1) * big), np.zeros(big), np.zeros(big)]
+    err = np.zeros(big)
+    Z, offsets = np.empty((n * steps, N_STATE)), np.empty(n)
+    done, worst = 0, 0.0
+    for i in range(SAMPLE_BITS, -1, -1):
+        m = 2**i
+        buf, trigger = fns[i].buffer()
+        for j, a in enumerate(args):
+            _bind(buf.set_arg, j, a)
+        for j, a in enumerate(scratch):
+            _bind(buf.set_res, j, a[: a.size // big * m])
+        _bind(buf.set_res, 6, err[:m])
+        while n - done >= m:
+            args[3][0] = done * steps
+            _bind(buf.set_arg, 6, refs[done : done + m])
+            _bind(buf.set_res, 4, Z[done * steps : (done + m) * steps])
+            _bind(buf.set_res, 5, offsets[done : done + m])
+            trigger()
+            worst = max(worst, float(err[:m].max()))
+            for a, out in zip(args[:3], scratch[:3], strict=True):
+                a[:] = out[(m - 1) * a.size : m * a.size]
+            done += m
+            if i < SAMPLE_BITS:
+                break
+    return Z, offsets, worst
+
+
+def integral_heading(
+    p: np.ndarray, s0: np.ndarray, refs: np.ndarray, sample_time: float, sub: int,
+    gain: float, rtol: float, atol: float,
+) -> tuple[np.ndarray, np.ndarray] | None:  # fmt: skip
+    """The integral heading law (19)-(20) and the sleigh, all samples in compiled code.
+
+    Parameters
+    ----------
+    p
+        The :data:`~swimopt._symbolic.SLEIGH` vector (its ``offset`` is the law's).
+    s0
+        The initial state ``(u_x, omega, x, y, theta)``.
+    refs
+        The reference heading at each sampling instant [rad]; ``refs.size`` samples.
+    sample_time
+        The controller's sample time [time]; the window is ``round(T / sample_time)``.
+    sub
+        Output intervals per sample.
+    gain
+        ``K_I * sample_time`` [torque/rad].
+    rtol, atol
+        DOP853's error test of every step (steps halved up to MAX_REFINEMENTS times).
+
+    Returns
+    -------
+    The states ``(refs.size * sub + 1, 5)`` at the outputs and the held offsets
+    ``(refs.size,)``, or ``None`` when the steps cannot meet the tolerances.
+    """
+    Omega = float(p[_OMEGA])
+    window = round(2.0 * np.pi / Omega / sample_time)
+    for j in range(MAX_REFINEMENTS + 1):
+        per = 2**j
+        steps = sub * per
+        built = integral_blocks(window, steps)
+        aux = aux_vector(p, sample_time / steps, rtol, atol)
+        Z, offsets, worst = _march_integral(
+            built.blocks, _augment(s0), window, steps, refs, aux, gain
+        )
+        if worst <= 1.0 or not np.isfinite(worst):
+            return np.vstack([s0, Z[per - 1 :: per, :5]]), offsets
+    return None

@@ -14,7 +14,7 @@ from __future__ import annotations
 import math
 import time as _time
 from functools import lru_cache
-from typing import Any
+from typing import Any, NamedTuple
 
 import casadi as ca
 import numpy as np
@@ -245,14 +245,11 @@ def _feedback_run(
     """Step from one sampling instant to the next with the held command; returns the grid,
     the states, the commands, which command holds at each output, the step counts and the
     integrator used."""
-    step = check_positive("controller.sample_time", ctrl.sample_time)
-    n_samples = max(1, round(period / step))
-    if abs(n_samples * step - period) > 1e-9 * period:
-        raise InvalidParameterError(
-            "controller.sample_time", step, f"a whole fraction of the period T={period:.6g}"
-        )
-    sub = max(1, math.ceil(points_per_period / n_samples))
-    n_steps = math.ceil(t_final / step - 1e-9)
+    step, n_samples, sub, n_steps = _sample_grid(ctrl, period, points_per_period, t_final)
+    if method == "rk8" and _is_integral_heading(ctrl):
+        run = _integral_run(ctrl, model_parameters, s0, step, sub, n_steps, rtol, atol)
+        if run is not None:
+            return *run, n_samples, sub, n_steps, "rk8 (integral law compiled)"
     stepper = _sample_stepper(step, sub, rtol, atol, method)
     S = np.empty((n_steps * sub + 1, 5))
     S[0] = s0
@@ -272,6 +269,50 @@ def _feedback_run(
     t = step * np.arange(n_steps * sub + 1) / sub
     used = method if method == "cvodes" or stepper.tolerance_met else "rk8 (tolerance not met)"
     return t, S, commands, cmd_index, n_samples, sub, n_steps, used
+
+
+def _sample_grid(ctrl, period, points_per_period, t_final):
+    """The sample time, samples per period, outputs per sample and samples of a run."""
+    step = check_positive("controller.sample_time", ctrl.sample_time)
+    n_samples = max(1, round(period / step))
+    if abs(n_samples * step - period) > 1e-9 * period:
+        raise InvalidParameterError(
+            "controller.sample_time", step, f"a whole fraction of the period T={period:.6g}"
+        )
+    sub = max(1, math.ceil(points_per_period / n_samples))
+    return step, n_samples, sub, math.ceil(t_final / step - 1e-9)
+
+
+class _Held(NamedTuple):
+    """A held command of the compiled integral law (the fields simulate reads)."""
+
+    amplitude: float
+    Omega: float
+    offset: float
+
+
+def _is_integral_heading(ctrl) -> bool:
+    # the exact class (read by name: the sleigh does not import the controllers): a subclass
+    # may change the law, which the compiled march would silently ignore
+    cls = type(ctrl)
+    return (cls.__module__, cls.__qualname__) == ("swimopt.controllers.heading", "IntegralHeading")
+
+
+def _integral_run(ctrl, model_parameters, s0, step, sub, n_steps, rtol, atol):
+    """The integral heading law in compiled code (:func:`compiled.integral_heading`): the
+    grid, states, commands and command index of :func:`_feedback_run`, or ``None``."""
+    refs = np.asarray(ctrl.schedule(step * np.arange(n_steps)), dtype=float).reshape(-1)
+    p = model_parameters(TorqueCommand(ctrl.A, ctrl.Omega, 0.0))
+    run = compiled.integral_heading(p, s0, refs, step, sub, ctrl.K_I * step, rtol, atol)
+    if run is None:
+        return None
+    S, offsets = run
+    _check_finite(S, step / sub)
+    # the commands as the loop would have made them, without TorqueCommand's validation
+    # per sample (30 us each: a second over 1,000 periods)
+    commands = [_Held(ctrl.A, ctrl.Omega, o) for o in offsets.tolist()]
+    cmd_index = np.concatenate([[0], np.repeat(np.arange(n_steps), sub)])
+    return step * np.arange(n_steps * sub + 1) / sub, S, commands, cmd_index
 
 
 def _sample_stepper(step, sub, rtol, atol, method):
