@@ -1,33 +1,31 @@
 """Benchmark: 1,000 sleighs x 100 forcing periods, :func:`swimopt.sleigh.simulate_batch`
-(vectorized fixed-step RK8, numpy) against a loop of scipy ``solve_ivp`` (DOP853, the fastest
-scipy method at this accuracy) at the same accuracy of the mean speed (18).
+(compiled fixed-step RK8, open loop) against ONE scipy ``solve_ivp`` (DOP853) of all 1,000
+sleighs stacked into one 6,000-state system with a numpy-vectorized right-hand side, at the
+same accuracy of the mean speed (18). A Python loop of 1,000 DOP853 solves (one per sleigh)
+is timed too, labelled as a loop (it measures vectorization, not the method).
 
 The sleighs are drawn within +-20% of Fig. 3's (m=1, b=1, c=0.5, I=1; seeded), forced by
 ``cos t`` with Fig. 3's slip, from rest. Accuracy is the largest error of the per-period
 mean speed (18), over all 100 periods of a sample of sets, relative to the set's final
-mean speed, against a tight reference (DOP853 at rtol 1e-13). The baseline gets the
-loosest rtol (from a ladder) whose error on the sample is at most the batch's error,
-and a fast right-hand side (the same :func:`velocity_rhs`/:func:`pose_rhs` on Python
-floats with ``math.cos``). Each side is run once (same repeats). Times are CPU times of
-this process (BLAS pinned to one thread; the machine is shared, so wall times are noisy
-and are printed too). The loop's cost is linear in the number of trajectories; by default
-it is timed on ``--loop 100`` of them and scaled to 1,000 (``--loop 1000`` runs all).
+mean speed, against a tight reference (DOP853 at rtol 1e-13, one solve per sampled set).
+Each baseline gets the loosest rtol (atol = rtol/1000) of a ladder whose error on the sample
+is at most the batch's. Timing: ``--repeats`` rounds, each round running every contender
+once in turn (interleaved), medians of CPU and wall time; BLAS is not involved. The machine
+is shared: the load average is printed with the figures; ratios are of the medians.
 
-``--casadi`` adds the measurement behind the choice of numpy: the same RK4 step as a
-CasADi SX Function mapped over the 1,000 sets (VM and JIT), against the numpy RK4.
+``--casadi`` adds the older measurement behind the numpy march (RK4 as a CasADi map, VM/JIT).
 
-Measured (2 shared cores, default settings): quiet (load ~1, 2026-12-15): batch RK8 x 8
-steps/period 4.00 s CPU, mean-speed error 1.1e-7; DOP853 needs rtol 1e-7 (error 5.7e-8),
-14,863 evaluations and 0.295 s CPU per trajectory (100 timed); ratio 73.9x CPU. Under load
-(~20): 4.75 s against 0.51 s per trajectory, 108x CPU (the scalar loop suffers more).
+Measured 2026-12-23 (2 shared cores, load ~6.5): see benchmarks/README.md.
 
-Run: PYTHONPATH=. python benchmarks/bench_batch.py [--loop N] [--casadi]
+Run: python benchmarks/bench_batch.py [--repeats R] [--loop N] [--casadi]
 """
 
 from __future__ import annotations
 
 import argparse
 import math
+import os
+import statistics
 import time
 
 import numpy as np
@@ -42,7 +40,7 @@ N_CHECK = 10
 TORQUE = CosineTorque(A=1.0, Omega=1.0)
 SLIP = Slip(A_y=0.03, B_y=0.03)
 T = TORQUE.period
-RTOL_LADDER = (1e-4, 3e-5, 1e-5, 3e-6, 1e-6, 3e-7, 1e-7, 3e-8, 1e-8, 3e-9, 1e-9)
+RTOL_LADDER = (1e-4, 3e-5, 1e-5, 3e-6, 1e-6, 3e-7, 1e-7, 3e-8, 1e-8, 3e-9, 1e-9, 3e-10, 1e-10)
 
 
 def draw_sets(n: int, seed: int = 0) -> list[SleighParams]:
@@ -51,31 +49,43 @@ def draw_sets(n: int, seed: int = 0) -> list[SleighParams]:
     return [SleighParams(m=a, b=b, c=0.5 * c, I=i) for a, b, c, i in u]
 
 
-def dop853_mean_speed(p: SleighParams, rtol: float) -> tuple[np.ndarray, int]:
-    """Eq. (18) per period from one solve_ivp run (with the quadrature of theta)."""
-    m, b, c, alpha = p.m, p.b, p.c, p.alpha
-    A, Om, Ay, By = TORQUE.A, TORQUE.Omega, SLIP.A_y, SLIP.B_y
-    cos, sin = math.cos, math.sin
+def speeds_from(X: np.ndarray) -> np.ndarray:
+    """Eq. (18) per period from states (6, n_sets, PERIODS + 1) with the theta quadrature."""
+    heading = np.diff(X[5], axis=-1) / T
+    return (np.diff(X[2], axis=-1) * np.cos(heading) + np.diff(X[3], axis=-1) * np.sin(heading)) / T
 
-    def rhs(t, s):
+
+def stacked_dop853(sets: list[SleighParams], rtol: float) -> tuple[np.ndarray, int]:
+    """ONE solve_ivp(DOP853) of all sets stacked; numpy RHS over the set axis.
+    Returns the mean speeds (n, PERIODS) and the number of evaluations."""
+    n = len(sets)
+    m, b, c, alpha = (np.array([getattr(p, k) for p in sets]) for k in ("m", "b", "c", "alpha"))
+    A, Om, Ay, By = TORQUE.A, TORQUE.Omega, SLIP.A_y, SLIP.B_y
+
+    def rhs(t, y):
+        s = y.reshape(6, n)
         wt = Om * t
-        u_y = Ay * sin(wt) + By * cos(wt)
-        du_y = Om * (Ay * cos(wt) - By * sin(wt))
-        du_x, domega = velocity_rhs(s[0], s[1], A * cos(wt), u_y, du_y, m, b, c, alpha)
-        return [du_x, domega, *pose_rhs(s[0], s[1], s[4], u_y, b, cos=cos, sin=sin), s[4]]
+        u_y = Ay * math.sin(wt) + By * math.cos(wt)
+        du_y = Om * (Ay * math.cos(wt) - By * math.sin(wt))
+        du_x, domega = velocity_rhs(s[0], s[1], A * math.cos(wt), u_y, du_y, m, b, c, alpha)
+        dx, dy, dth = pose_rhs(s[0], s[1], s[4], u_y, b)
+        return np.concatenate([du_x, domega, dx, dy, dth, s[4]])
 
     sol = solve_ivp(
         rhs,
         (0.0, PERIODS * T),
-        np.zeros(6),
+        np.zeros(6 * n),
         method="DOP853",
         rtol=rtol,
         atol=rtol * 1e-3,
         t_eval=T * np.arange(PERIODS + 1),
     )
-    X = sol.y
-    heading = np.diff(X[5]) / T
-    return (np.diff(X[2]) * np.cos(heading) + np.diff(X[3]) * np.sin(heading)) / T, sol.nfev
+    return speeds_from(sol.y.reshape(6, n, -1)), sol.nfev
+
+
+def loop_dop853(sets: list[SleighParams], rtol: float) -> np.ndarray:
+    """A Python loop of one solve_ivp(DOP853) per set (scalar math RHS)."""
+    return np.vstack([stacked_dop853([p], rtol)[0] for p in sets])
 
 
 def error(speeds: np.ndarray, ref: np.ndarray) -> float:
@@ -86,6 +96,15 @@ def timed(fn):
     cpu, wall = time.process_time(), time.perf_counter()
     out = fn()
     return out, time.process_time() - cpu, time.perf_counter() - wall
+
+
+def loosest(run, ref, target):
+    """The loosest ladder rtol whose error on the sample is <= target, and that error."""
+    for rtol in RTOL_LADDER:
+        err = error(run(rtol), ref)
+        if err <= target:
+            return rtol, err
+    return RTOL_LADDER[-1], err
 
 
 def casadi_comparison(sets: list[SleighParams], spp: int = 64) -> None:
@@ -133,45 +152,51 @@ def casadi_comparison(sets: list[SleighParams], spp: int = 64) -> None:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--loop", type=int, default=100, help="trajectories timed in the loop")
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--loop", type=int, default=100, help="sets timed in the loop (scaled)")
     ap.add_argument("--steps", type=int, default=8, help="RK8 steps per period of the batch")
     ap.add_argument("--casadi", action="store_true", help="also time CasADi map variants")
     args = ap.parse_args()
     sets = draw_sets(N_SETS)
     check = sets[:N_CHECK]
     print(f"{N_SETS} sleighs within +-20% of Fig. 3's, {PERIODS} periods, slip (0.03, 0.03)")
-    ref = np.array([dop853_mean_speed(p, 1e-13)[0] for p in check])
+    ref = np.vstack([stacked_dop853([p], 1e-13)[0] for p in check])
 
-    batch, cpu_b, wall_b = timed(
-        lambda: simulate_batch(sets, TORQUE, PERIODS, slip=SLIP, steps_per_period=args.steps)
-    )
-    err_b = error(batch.mean_speed[:N_CHECK], ref)
-    print(
-        f"batch  RK8 x {args.steps}/period: cpu {cpu_b:.2f} s, wall {wall_b:.2f} s, "
-        f"mean-speed error {err_b:.2e}"
-    )
+    def batch():
+        return simulate_batch(sets, TORQUE, PERIODS, slip=SLIP, steps_per_period=args.steps)
 
-    for rtol in RTOL_LADDER:
-        err_d = error(np.array([dop853_mean_speed(p, rtol)[0] for p in check]), ref)
-        if err_d <= err_b:
-            break
-    print(f"DOP853 loosest rtol reaching it: {rtol:g} (error {err_d:.2e} on the sample)")
-
+    res = batch()  # builds / loads the compiled code once
+    err_b = error(res.mean_speed[:N_CHECK], ref)
+    print(f"batch {res.stats['method']} x {args.steps}/period: mean-speed error {err_b:.2e}")
+    rtol_s, err_s = loosest(lambda r: stacked_dop853(check, r)[0], ref, err_b)
+    rtol_l, err_l = loosest(lambda r: loop_dop853(check, r), ref, err_b)
+    print(f"stacked DOP853 loosest rtol: {rtol_s:g} (error {err_s:.2e} on the sample)")
+    print(f"loop    DOP853 loosest rtol: {rtol_l:g} (error {err_l:.2e} on the sample)")
     n_loop = min(args.loop, N_SETS)
-    out, cpu_l, wall_l = timed(lambda: [dop853_mean_speed(p, rtol) for p in sets[:n_loop]])
-    nfev = np.mean([o[1] for o in out])
-    scale = N_SETS / n_loop
-    print(
-        f"loop   DOP853 rtol {rtol:g}: {n_loop} trajectories cpu {cpu_l:.2f} s, wall "
-        f"{wall_l:.2f} s ({nfev:.0f} evaluations each)"
-        + (f"; x{scale:g} for {N_SETS}" if scale != 1 else "")
-    )
-    print(
-        f"RATIO (loop / batch, {N_SETS} trajectories): cpu {scale * cpu_l / cpu_b:.1f}x, "
-        f"wall {scale * wall_l / wall_b:.1f}x  (accuracy: batch {err_b:.2e}, loop {err_d:.2e})"
-    )
+    contenders = {
+        "batch (compiled RK8)": batch,
+        "ONE stacked DOP853": lambda: stacked_dop853(sets, rtol_s),
+        f"loop of DOP853 ({n_loop} sets, x{N_SETS / n_loop:g})": lambda: loop_dop853(
+            sets[:n_loop], rtol_l
+        ),
+    }
+    times: dict[str, list[tuple[float, float]]] = {k: [] for k in contenders}
+    for _ in range(args.repeats):  # interleaved rounds
+        for name, fn in contenders.items():
+            _, cpu, wall = timed(fn)
+            scale = N_SETS / n_loop if name.startswith("loop") else 1.0
+            times[name].append((scale * cpu, scale * wall))
+    load = os.getloadavg()
+    med = {k: tuple(statistics.median(x[i] for x in v) for i in (0, 1)) for k, v in times.items()}
+    for name, (cpu, wall) in med.items():
+        print(f"  {name:<34s} cpu {cpu:8.3f} s  wall {wall:8.3f} s (median of {args.repeats})")
+    b_cpu, b_wall = med["batch (compiled RK8)"]
+    for name, (cpu, wall) in med.items():
+        if not name.startswith("batch"):
+            print(f"RATIO {name} / batch: cpu {cpu / b_cpu:.1f}x, wall {wall / b_wall:.1f}x")
+    print(f"load average {load[0]:.1f} {load[1]:.1f} {load[2]:.1f} (2 cores)")
     if args.casadi:
-        print("CasADi map against numpy, same RK4 step:")
+        print("CasADi map against numpy, same RK4 step (the older measurement):")
         casadi_comparison(sets)
 
 

@@ -1,142 +1,208 @@
-"""Benchmark: 1000 forcing periods of the sleigh, swimopt.simulate (CVODES via CasADi) against
-scipy's solve_ivp (Python right-hand side) at matched accuracy of the mean speed (18).
+"""Benchmark: single trajectories, swimopt.simulate (compiled fixed-step RK8, the default)
+against scipy's solve_ivp(DOP853) with an inline right-hand side, at matched accuracy of the
+mean speed (18) over the last period.
 
-Two accuracies: swimopt at rtol 1e-8 and at its default 1e-10 (mean-speed errors of about 1e-9
-and 1e-11 against the reference). The reference is CVODES at rtol 1e-12, confirmed by DOP853 at
-rtol 1e-13. For each accuracy and each of scipy's explicit methods RK45 and DOP853, the rtol
-(atol = rtol/100) is the loosest that reaches swimopt's error, found by bisection in log10(rtol)
-on the achieved error (so neither side is over-tightened); the faster of the two methods is the
-baseline at that accuracy. A method whose single run takes more than ``--cap`` times swimopt's
-is not bisected further (its ratio is then a lower bound, and says so). Both sides are timed the
-same way: the median of ``--repeats`` runs. Prints, per accuracy, both errors, both times and
-the ratios against each scipy method.
+Open loop: 1,000 forcing periods of Fig. 3's sleigh with slip (0.03, 0.03). Two accuracy
+targets, mean-speed errors of 1e-9 and 1e-11 against a reference (DOP853 at rtol 1e-13,
+confirmed by CVODES at rtol 1e-12). For each target DOP853 gets the loosest rtol (atol =
+rtol/100) reaching it, by bisection in log10(rtol) on the achieved error, and only the last
+period as output (257 points: the cheapest output a user could ask for); swimopt runs its
+default call (64 outputs per period, rtol 1e-10), whose error is printed. CVODES
+(``method="cvodes"``, the former default) is timed alongside.
 
-Run: ``python benchmarks/bench_simulate.py [--periods P] [--repeats R]``
+Feedback: ``--fb-periods`` periods under the integral heading law (19)-(20), 32 samples per
+period, against a scipy loop over the samples (one DOP853 solve per sample, the same discrete
+law written here), at the loosest ladder rtol whose final state matches swimopt's error
+against a tight loop (rtol 1e-13).
+
+Timing: ``--repeats`` interleaved rounds (each contender once per round), medians of wall
+time; the load average (2 shared cores) is printed with the ratios.
+
+Run: python benchmarks/bench_simulate.py [--periods P] [--repeats R] [--fb-periods F]
 """
 
 from __future__ import annotations
 
 import argparse
 import math
+import os
 import statistics
 import time
+from collections import deque
 
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from swimopt.sleigh import CosineTorque, SleighModel, SleighParams, Slip, simulate
+from swimopt.controllers import IntegralHeading
+from swimopt.sleigh import CosineTorque, SleighParams, Slip, simulate
 
 P = SleighParams(m=1.0, b=1.0, c=0.5, I=1.0)
 TORQUE = CosineTorque(A=1.0, Omega=1.0)
 SLIP = Slip(A_y=0.03, B_y=0.03)
 T = TORQUE.period
+K_I, HEADING, SPP = 0.5, 0.3, 32
+
+
+def inline_rhs(offset: float = 0.0):
+    """Eqs. (7)-(12) on Python floats, written here (what a scipy user would write)."""
+    m, b, c, alpha = P.m, P.b, P.c, P.alpha
+    Ay, By, A, Om = SLIP.A_y, SLIP.B_y, TORQUE.A, TORQUE.Omega
+    cos, sin = math.cos, math.sin
+
+    def f(t, s):
+        u, w, th = s[0], s[1], s[4]
+        st, ct = sin(Om * t), cos(Om * t)
+        u_y, du_y = Ay * st + By * ct, Om * (Ay * ct - By * st)
+        tr = u_y + b * w
+        return [
+            b * w * w + w * u_y - c / m * u,
+            (A * ct + offset - m * b * w * u - m * b * du_y) / alpha,
+            u * cos(th) - tr * sin(th),
+            u * sin(th) + tr * cos(th),
+            w,
+        ]
+
+    return f
 
 
 def mean_speed_last_period(t, X, Y, theta):
     """(18) over the last period from samples on [t_end - T, t_end]."""
-    disp = np.array([X[-1] - X[0], Y[-1] - Y[0]]) / T
     heading = np.trapezoid(theta, t) / T
-    return disp @ [math.cos(heading), math.sin(heading)]
+    return (X[-1] - X[0]) / T * math.cos(heading) + (Y[-1] - Y[0]) / T * math.sin(heading)
 
 
-def scipy_run(method: str, rtol: float, periods: int) -> tuple[float, float]:
-    """``(wall time s, mean speed)`` of solve_ivp with a Python right-hand side."""
-    rhs = SleighModel(P, slip=SLIP, Omega=TORQUE.Omega).numpy_rhs(TORQUE)
+def scipy_open(rtol: float, periods: int) -> float:
     t_end = periods * T
-    t_eval = np.linspace(t_end - T, t_end, 257)
-    start = time.perf_counter()
     sol = solve_ivp(
-        rhs, (0, t_end), np.zeros(5), method=method, rtol=rtol, atol=rtol * 1e-2, t_eval=t_eval
+        inline_rhs(),
+        (0, t_end),
+        np.zeros(5),
+        method="DOP853",
+        rtol=rtol,
+        atol=rtol * 1e-2,
+        t_eval=np.linspace(t_end - T, t_end, 257),
     )
-    wall = time.perf_counter() - start
-    return wall, mean_speed_last_period(sol.t, sol.y[2], sol.y[3], sol.y[4])
+    return mean_speed_last_period(sol.t, sol.y[2], sol.y[3], sol.y[4])
 
 
-def swimopt_run(rtol: float, periods: int) -> tuple[float, float]:
+def swimopt_open(periods: int, method: str = "rk8", rtol: float = 1e-10) -> float:
+    return simulate(P, TORQUE, periods * T, slip=SLIP, method=method, rtol=rtol).mean_speed()
+
+
+def scipy_feedback(rtol: float, periods: int) -> np.ndarray:
+    """A loop over the controller's samples: the discrete law (19), one DOP853 per sample."""
+    step = T / SPP
+    errors: deque = deque(maxlen=SPP + 1)
+    s = np.zeros(5)
+    for k in range(periods * SPP):
+        errors.append(s[4] - HEADING)
+        integral = step * (sum(errors) - 0.5 * (errors[0] + errors[-1])) if len(errors) > 1 else 0
+        sol = solve_ivp(
+            inline_rhs(-K_I * integral),
+            (k * step, (k + 1) * step),
+            s,
+            method="DOP853",
+            rtol=rtol,
+            atol=rtol * 1e-2,
+        )
+        s = sol.y[:, -1]
+    return s
+
+
+def swimopt_feedback(periods: int) -> np.ndarray:
+    law = IntegralHeading(TORQUE, K_I=K_I, schedule=HEADING, samples_per_period=SPP)
+    tr = simulate(P, law, periods * T, slip=SLIP)
+    return np.array([tr.u_x[-1], tr.omega[-1], tr.x[-1], tr.y[-1], tr.theta[-1]])
+
+
+def wall(fn) -> float:
     start = time.perf_counter()
-    traj = simulate(P, TORQUE, periods * T, slip=SLIP, rtol=rtol, atol=rtol * 1e-2)
-    wall = time.perf_counter() - start
-    return wall, traj.mean_speed()
+    fn()
+    return time.perf_counter() - start
 
 
-def median_time(fn, repeats: int) -> tuple[float, float]:
-    """Median wall time of ``repeats`` calls of ``fn() -> (wall, value)``, and the value."""
-    runs = [fn() for _ in range(repeats)]
-    return statistics.median(r[0] for r in runs), runs[-1][1]
-
-
-def loosest_rtol(method, target, reference, periods, *, cap_s, iters=6):
-    """Largest rtol whose mean-speed error is <= ``target``: bisection in log10(rtol) on
-    ``[target/1000, 1000 target]``, starting at ``rtol = target``. Returns
-    ``(rtol, error, wall of one run, capped)``; ``capped`` if a run took longer than ``cap_s``."""
-    lo, hi = math.log10(target * 1e-3), math.log10(target * 1e3)
-    best = None
+def loosest_rtol(error_of, target: float, lo: float, hi: float, iters: int = 7) -> float:
+    """Largest rtol in [10^lo, 10^hi] with ``error_of(rtol) <= target`` (bisection in log10)."""
+    best = 10**lo
     for _ in range(iters):
         mid = 0.5 * (lo + hi)
-        wall, speed = scipy_run(method, 10**mid, periods)
-        err = abs(speed - reference)
-        if err <= target:
-            lo, best = mid, (10**mid, err, wall)
+        if error_of(10**mid) <= target:
+            lo, best = mid, 10**mid
         else:
             hi = mid
-        if wall > cap_s:
-            return 10**mid, err, wall, True
-    if best is None:  # pragma: no cover - only if even target/1000 misses
-        wall, speed = scipy_run(method, 10**lo, periods)
-        best = (10**lo, abs(speed - reference), wall)
-    return (*best, False)
+    return best
 
 
-def compare(sw_rtol, reference, periods, repeats, cap) -> dict:
-    sw_wall, sw_speed = median_time(lambda: swimopt_run(sw_rtol, periods), repeats)
-    sw_err = abs(sw_speed - reference)
-    print(
-        f"swimopt CVODES rtol={sw_rtol:.0e}: {sw_wall * 1e3:9.1f} ms (median of {repeats}), "
-        f"mean-speed error {sw_err:.2e}"
+def interleaved(contenders: dict, repeats: int) -> dict:
+    times: dict[str, list[float]] = {k: [] for k in contenders}
+    for _ in range(repeats):
+        for name, fn in contenders.items():
+            times[name].append(wall(fn))
+    return {k: statistics.median(v) for k, v in times.items()}
+
+
+def report(med: dict, ours: str, label: str) -> None:
+    load = os.getloadavg()
+    for name, s in med.items():
+        print(f"  {name:<40s} {s * 1e3:10.1f} ms (median)")
+    for name, s in med.items():
+        if name != ours:
+            print(f"RATIO {label}: {name} / {ours} = {s / med[ours]:.1f}x")
+    print(f"  load average {load[0]:.1f} {load[1]:.1f} {load[2]:.1f} (2 cores)\n")
+
+
+def open_loop(periods: int, repeats: int) -> None:
+    swimopt_open(2)  # compile or load the compiled code once
+    reference = scipy_open(1e-13, periods)
+    check = swimopt_open(periods, "cvodes", 1e-12)
+    ours = swimopt_open(periods)
+    print(f"reference mean speed {reference:.14f} (CVODES rtol 1e-12: {check:.14f})")
+    print(f"swimopt rk8 default: error {abs(ours - reference):.1e}")
+    for target in (1e-9, 1e-11):
+        rtol = loosest_rtol(lambda r: abs(scipy_open(r, periods) - reference), target, -13, -6)
+        err = abs(scipy_open(rtol, periods) - reference)
+        print(f"target {target:.0e}: DOP853 loosest rtol {rtol:.1e} (error {err:.1e})")
+        cv_rtol = 1e-8 if target >= 1e-9 else 1e-10
+        med = interleaved(
+            {
+                "swimopt.simulate (rk8, default)": lambda: swimopt_open(periods),
+                f"scipy DOP853 inline RHS rtol {rtol:.1e}": lambda r=rtol: scipy_open(r, periods),
+                f"swimopt CVODES rtol {cv_rtol:g}": lambda r=cv_rtol: swimopt_open(
+                    periods, "cvodes", r
+                ),
+            },
+            repeats,
+        )
+        report(med, "swimopt.simulate (rk8, default)", f"open loop, error <= {target:.0e}")
+
+
+def feedback(periods: int, repeats: int) -> None:
+    reference = scipy_feedback(1e-13, periods)
+    ours = swimopt_feedback(periods)
+    scale = np.maximum(np.abs(reference), 1.0)
+    err = float(np.max(np.abs(ours - reference) / scale))
+    print(f"feedback, {periods} periods x {SPP} samples: swimopt final-state error {err:.1e}")
+    rtol = 1e-4
+    for rtol in (1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10, 1e-11, 1e-12):
+        e = float(np.max(np.abs(scipy_feedback(rtol, periods) - reference) / scale))
+        if e <= max(err, 1e-12):
+            break
+    print(f"scipy loop loosest rtol {rtol:g} (error {e:.1e})")
+    med = interleaved(
+        {
+            "swimopt.simulate (rk8, IntegralHeading)": lambda: swimopt_feedback(periods),
+            f"scipy loop over samples, DOP853 rtol {rtol:g}": lambda: scipy_feedback(rtol, periods),
+        },
+        repeats,
     )
-    out = {"swimopt_rtol": sw_rtol, "swimopt_s": sw_wall, "swimopt_error": sw_err}
-    for method in ("RK45", "DOP853"):
-        rtol, err, wall1, capped = loosest_rtol(
-            method, max(sw_err, 1e-13), reference, periods, cap_s=cap * sw_wall
-        )
-        if capped:
-            print(
-                f"scipy   {method:6s} rtol={rtol:.1e}: one run {wall1:8.1f} s > {cap}x swimopt, "
-                f"not bisected; ratio > {wall1 / sw_wall:.0f}x"
-            )
-            out[method] = {"ratio_lower_bound": wall1 / sw_wall, "rtol": rtol}
-            continue
-        wall, speed = median_time(lambda m=method, r=rtol: scipy_run(m, r, periods), repeats)
-        err = abs(speed - reference)
-        print(
-            f"scipy   {method:6s} rtol={rtol:.1e}: {wall * 1e3:9.1f} ms (median of {repeats}), "
-            f"mean-speed error {err:.2e}; ratio {method}/swimopt = {wall / sw_wall:.1f}x"
-        )
-        out[method] = {"ratio": wall / sw_wall, "rtol": rtol, "s": wall, "error": err}
-    timed = {m: out[m]["ratio"] for m in ("RK45", "DOP853") if "ratio" in out[m]}
-    if timed:
-        fastest = min(timed, key=timed.get)
-        print(
-            f"RATIO fastest scipy ({fastest}) / swimopt.simulate = {timed[fastest]:.1f}x at "
-            f"mean-speed error <= {sw_err:.1e} ({periods} periods)\n"
-        )
-        out["fastest_scipy"] = fastest
-    return out
-
-
-def main(periods: int = 1000, repeats: int = 5, cap: float = 100.0) -> dict:
-    simulate(P, TORQUE, 2 * T, slip=SLIP)  # load CasADi's plugins once
-    _, reference = swimopt_run(1e-12, periods)
-    _, check = scipy_run("DOP853", 1e-13, periods)
-    print(f"reference mean speed {reference:.13f} (DOP853 rtol 1e-13: {check:.13f})")
-    return {rt: compare(rt, reference, periods, repeats, cap) for rt in (1e-8, 1e-10)}
+    report(med, "swimopt.simulate (rk8, IntegralHeading)", "feedback")
 
 
 if __name__ == "__main__":
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--periods", type=int, default=1000)
-    ap.add_argument("--repeats", type=int, default=5)
-    ap.add_argument("--cap", type=float, default=100.0, help="stop bisecting a method slower "
-                    "than this many times swimopt")  # fmt: skip
+    ap.add_argument("--fb-periods", type=int, default=50)
+    ap.add_argument("--repeats", type=int, default=3)
     a = ap.parse_args()
-    main(a.periods, a.repeats, a.cap)
+    open_loop(a.periods, a.repeats)
+    feedback(a.fb_periods, a.repeats)

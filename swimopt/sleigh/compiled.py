@@ -418,7 +418,7 @@ def integral_blocks(window: int, steps: int) -> CompiledSleigh:
         acc = sample.mapaccum(f"sleigh_integral_acc{i}", m, 4)
         ins = [ca.MX.sym(sample.name_in(j), sample.sparsity_in(j)) for j in range(6)]
         refs = ca.MX.sym("refs", 1, m)
-        outs = acc(*ins[:4], ca.repmat(ins[4], 1, m), ca.repmat(ins[5], 1, m), refs)
+        outs = acc.call([*ins[:4], ca.repmat(ins[4], 1, m), ca.repmat(ins[5], 1, m), refs])
         fns.append(ca.Function(f"sleigh_integral_{window}_{steps}_b{i}", [*ins, refs], outs))
     return _build(fns, f"sleigh_integral_{window}_{steps}")
 
