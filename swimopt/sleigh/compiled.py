@@ -80,8 +80,8 @@ def _rhs(z: Any, cw: Any, sw: Any, q: Any) -> Any:
     return ca.vertcat(du_x, domega, dx, dy, z[1], -z[1] * s, z[1] * c, z[4], z[0])
 
 
-@lru_cache(maxsize=1)
-def _step() -> ca.Function:
+@lru_cache(maxsize=2)
+def _step(with_error: bool = True) -> ca.Function:
     """``(z[9], k, aux) -> (z_next[9], k + 1, err)``: one RK8 step from ``t = k h``, with
     DOP853's scaled error norm ``err`` of the step (accepted by DOP853 when <= 1)."""
     z, k, aux = ca.SX.sym("z", N_STATE), ca.SX.sym("k"), AUX.symbol("aux")
@@ -105,6 +105,8 @@ def _step() -> ca.Function:
         )
         K.append(_rhs(zi, *phase(i), q))
     z_next = z + a.h * sum((_B[i] * K[i] for i in range(12)), ca.SX.zeros(N_STATE))
+    if not with_error:  # the batch's fixed step: no 13th stage, no norms (12% of the step)
+        return ca.Function("sleigh_rk8_step_fixed", [z_in, k, aux], [z_next, k + 1, ca.SX(0)])
     K.append(_rhs(z_next, *phase(12), q))
     # scipy's DOP853 error norm over the five physical states
     scale = a.atol + a.rtol * ca.fmax(ca.fabs(z[:5]), ca.fabs(z_next[:5]))
@@ -365,8 +367,8 @@ def batch_open_loop(
         ``(n_periods + 1, 7, n)``: the state and the quadratures of ``theta`` and ``u_x`` at
         each period boundary (the layout of the numpy march).
     worst
-        The largest DOP853 error norm of any step at rtol 1e-8, atol 1e-10 (reported, not
-        enforced: the batch's step is the caller's).
+        The largest DOP853 error norm of any step at rtol 1e-8, atol 1e-10 (not enforced:
+        the batch's step is the caller's), NaN from the lane kernel, which skips it.
     """
     kernel = _lane_kernel()
     if kernel is not None:
@@ -585,7 +587,7 @@ def _lane_source() -> str:
     """C of the batch kernel: the RK8 step of :func:`_step` over LANES sets, and a driver
     marching groups of LANES sets through all periods (generated from the SX instructions,
     so the equations stay those of :mod:`swimopt._symbolic`)."""
-    F = _step()
+    F = _step(with_error=False)
     head = (
         f"#include <math.h>\n#define L {LANES}\n#define NS {N_STATE}\n#define NA {AUX.size}\n"
         "static void step(double z[NS][L], double kk, double aux[NA][L], double zn[NS][L], "
@@ -626,6 +628,6 @@ def _batch_lanes(kernel: Any, P: np.ndarray, S0: np.ndarray, n_periods: int, spp
     )
     out = np.empty((padded, n_periods + 1, N_STATE))
     worst = np.zeros(1)
-    kernel(padded, n_periods, spp, Z0, AUXS, out, worst)
+    kernel(padded, n_periods, spp, Z0, AUXS, out, worst)  # worst stays 0: no estimate
     keep = [0, 1, 2, 3, 4, 7, 8]
-    return np.ascontiguousarray(out[:n][:, :, keep].transpose(1, 2, 0)), float(worst[0])
+    return np.ascontiguousarray(out[:n][:, :, keep].transpose(1, 2, 0)), float("nan")
