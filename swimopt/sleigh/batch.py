@@ -5,6 +5,12 @@ component a numpy array over the parameter-set axis, so the Python overhead of a
 paid once for all sets. The right-hand side is the single definition of eqs. (7)-(11) in
 :mod:`swimopt.sleigh.model` (:func:`velocity_rhs`, :func:`pose_rhs`), here on numpy arrays.
 
+Open-loop ``"rk8"`` runs (the default) go to compiled code instead
+(:func:`swimopt.sleigh.compiled.batch_open_loop`: the SX step's instructions emitted as C
+loops over 4 sets, SIMD): 0.125 s CPU for 1,000 sleighs x 100 periods against 1.4 s for ONE
+scipy DOP853 solve of all of them stacked at the same accuracy (``benchmarks/bench_batch.py``,
+2026-12-23). Feedback and ``"rk4"`` runs, and ``compiled_path=False``, march in numpy.
+
 Why numpy and not CasADi ``map`` (measured, 1,000 sleighs x 100 periods, the same RK4
 step, 64 steps per period; ``python benchmarks/bench_batch.py --casadi`` repeats it): the
 numpy march took 4.6 s; the RK4 step as a CasADi SX Function mapped over the 1,000 sets

@@ -127,3 +127,23 @@ def test_compiles_into_the_cache_and_falls_back_to_the_vm_without_a_compiler(tmp
         assert traj.mean_speed() == pytest.approx(reference.mean_speed(), rel=1e-13)
     finally:
         compiled.compiled_sleigh.cache_clear()
+
+
+def test_batch_lane_kernel_matches_the_casadi_march_and_falls_back(monkeypatch):
+    from swimopt.sleigh import simulate_batch
+
+    sets = [SleighParams(m=1.0 + 0.1 * i, b=1.0, c=0.5, I=1.0) for i in range(6)]  # 6: padded
+    fast = simulate_batch(sets, TORQUE, 20, slip=SLIP)
+    assert compiled._lane_kernel() is not None
+    monkeypatch.setenv("CC", "no-such-compiler-swimopt")
+    compiled._lane_kernel.cache_clear()
+    compiled.compiled_sleigh.cache_clear()
+    try:
+        with pytest.warns(RuntimeWarning, match="virtual"):
+            slow = simulate_batch(sets, TORQUE, 20, slip=SLIP)  # CasADi VM, set after set
+    finally:
+        compiled._lane_kernel.cache_clear()
+        compiled.compiled_sleigh.cache_clear()
+    # the same formula; FMA contraction (-march=native) moves only the last digits
+    assert np.allclose(fast.period_state, slow.period_state, rtol=1e-12, atol=1e-12)
+    assert np.allclose(fast.mean_speed, slow.mean_speed, rtol=1e-11, atol=1e-13)
