@@ -15,7 +15,9 @@ is shared: the load average is printed with the figures; ratios are of the media
 
 ``--casadi`` adds the older measurement behind the numpy march (RK4 as a CasADi map, VM/JIT).
 
-Measured 2026-12-23 (2 shared cores, load ~6.5): see benchmarks/README.md.
+Measured 2026-12-23 (2 shared cores, load 4.2, ``--repeats 5 --loop 20``): batch 0.129 s CPU
+(0.159 s wall), mean-speed error 2.1e-7; ONE stacked DOP853 at rtol 3e-7 (error 1.3e-7) 1.44 s
+CPU (2.15 s wall): 11.2x CPU, 13.5x wall; the loop of scalar solves 0.18 s CPU per set.
 
 Run: python benchmarks/bench_batch.py [--repeats R] [--loop N] [--casadi]
 """
@@ -50,7 +52,7 @@ def draw_sets(n: int, seed: int = 0) -> list[SleighParams]:
 
 
 def speeds_from(X: np.ndarray) -> np.ndarray:
-    """Eq. (18) per period from states (6, n_sets, PERIODS + 1) with the theta quadrature."""
+    """Eq. (18) per period from states (6, ..., PERIODS + 1) with the theta quadrature."""
     heading = np.diff(X[5], axis=-1) / T
     return (np.diff(X[2], axis=-1) * np.cos(heading) + np.diff(X[3], axis=-1) * np.sin(heading)) / T
 
@@ -84,8 +86,33 @@ def stacked_dop853(sets: list[SleighParams], rtol: float) -> tuple[np.ndarray, i
 
 
 def loop_dop853(sets: list[SleighParams], rtol: float) -> np.ndarray:
-    """A Python loop of one solve_ivp(DOP853) per set (scalar math RHS)."""
-    return np.vstack([stacked_dop853([p], rtol)[0] for p in sets])
+    """A Python loop of one solve_ivp(DOP853) per set, with a scalar ``math`` RHS (the fast
+    way to write one sleigh; numpy on 1-element arrays is slower)."""
+    return np.vstack([scalar_dop853(p, rtol) for p in sets])
+
+
+def scalar_dop853(p: SleighParams, rtol: float) -> np.ndarray:
+    m, b, c, alpha = p.m, p.b, p.c, p.alpha
+    A, Om, Ay, By = TORQUE.A, TORQUE.Omega, SLIP.A_y, SLIP.B_y
+    cos, sin = math.cos, math.sin
+
+    def rhs(t, s):
+        wt = Om * t
+        u_y = Ay * sin(wt) + By * cos(wt)
+        du_y = Om * (Ay * cos(wt) - By * sin(wt))
+        du_x, domega = velocity_rhs(s[0], s[1], A * cos(wt), u_y, du_y, m, b, c, alpha)
+        return [du_x, domega, *pose_rhs(s[0], s[1], s[4], u_y, b, cos=cos, sin=sin), s[4]]
+
+    sol = solve_ivp(
+        rhs,
+        (0.0, PERIODS * T),
+        np.zeros(6),
+        method="DOP853",
+        rtol=rtol,
+        atol=rtol * 1e-3,
+        t_eval=T * np.arange(PERIODS + 1),
+    )
+    return speeds_from(sol.y)
 
 
 def error(speeds: np.ndarray, ref: np.ndarray) -> float:
@@ -160,7 +187,7 @@ def main() -> None:
     sets = draw_sets(N_SETS)
     check = sets[:N_CHECK]
     print(f"{N_SETS} sleighs within +-20% of Fig. 3's, {PERIODS} periods, slip (0.03, 0.03)")
-    ref = np.vstack([stacked_dop853([p], 1e-13)[0] for p in check])
+    ref = loop_dop853(check, 1e-13)
 
     def batch():
         return simulate_batch(sets, TORQUE, PERIODS, slip=SLIP, steps_per_period=args.steps)
