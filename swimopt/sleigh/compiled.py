@@ -32,8 +32,9 @@ import os
 import shutil
 import subprocess
 import tempfile
+import threading
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
 from typing import Any
@@ -178,10 +179,15 @@ class CompiledSleigh:
     blocks: tuple[ca.Function, ...]
     backend: str
     library: str | None
+    _local: threading.local = field(default_factory=threading.local, compare=False, repr=False)
 
     def marcher(self) -> Marcher:
-        """A :class:`Marcher` with its own buffers (one per thread or per run)."""
-        return Marcher(self.blocks)
+        """This thread's :class:`Marcher` (its buffers bind numpy memory: one per thread;
+        made once, as binding the 13 buffers takes 10 ms)."""
+        m = getattr(self._local, "marcher", None)
+        if m is None:
+            m = self._local.marcher = Marcher(self.blocks)
+        return m
 
 
 class Marcher:
