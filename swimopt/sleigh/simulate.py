@@ -340,7 +340,8 @@ def _open_loop(p, s0, t_final, period, n_per, rtol, atol, method):
         if fixed is not None:
             S, per_interval = fixed
             _check_finite(S, dt)
-            return np.concatenate([[0.0], grid]), S, f"rk8 ({per_interval} steps per output)"
+            used = f"rk8 (fixed step, {per_interval} per output interval)"
+            return np.concatenate([[0.0], grid]), S, used
     f = sleigh_functions().forced
     t = ca.SX.sym("t")
     s = ca.SX.sym("s", 5)

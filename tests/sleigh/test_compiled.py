@@ -100,7 +100,9 @@ def test_cvodes_method_and_the_rk8_default_agree():
 def test_a_tight_tolerance_refines_the_steps_then_falls_back_to_cvodes(monkeypatch):
     tight = {"points_per_period": 8, "rtol": 1e-16, "atol": 1e-16}
     traj = simulate(P, TORQUE, 2 * TORQUE.period, **tight)
-    assert traj.stats["integrator"] not in ("cvodes", "rk8 (1 steps per output)")  # refined
+    # refined: more than one step per output interval, still the compiled path
+    assert traj.stats["integrator"].startswith("rk8 (fixed step, ")
+    assert traj.stats["integrator"] != "rk8 (fixed step, 1 per output interval)"
     monkeypatch.setattr(compiled, "MAX_REFINEMENTS", 0)
     assert simulate(P, TORQUE, 2 * TORQUE.period, **tight).stats["integrator"] == "cvodes"
 
