@@ -145,9 +145,7 @@ def simulate(
     period = 2.0 * math.pi / Omega
     _check_samples(t_final, period, points_per_period)
 
-    def model_parameters(cmd: TorqueCommand) -> np.ndarray:
-        # the slip oscillates at the command's frequency, like the torque
-        return parameter_vector(params, slip, cmd.Omega, A=cmd.amplitude, offset=cmd.offset)
+    model_parameters = _model_parameters(params, slip, Omega)
 
     ctrl.reset()
     wall = _time.perf_counter()
@@ -206,6 +204,22 @@ MIN_TOLERANCE = 1e-16
 #: beyond it the arrays alone take gigabytes. Raise it (``swimopt.sleigh.simulate.
 #: MAX_SAMPLES = ...``) for a legitimately longer run.
 MAX_SAMPLES = 10**7
+
+
+def _model_parameters(params: SleighParams, slip: Slip, Omega: float):
+    """``command -> SLEIGH vector``: the sleigh, the slip and the command's forcing."""
+    base = parameter_vector(params, slip, Omega)
+    forcing = [SLEIGH.names.index(n) for n in ("A", "Omega", "offset")]
+
+    def model_parameters(cmd: TorqueCommand) -> np.ndarray:
+        # the slip oscillates at the command's frequency, like the torque. The vector is
+        # the base with the command's three fields set: SLEIGH.pack's checks took 16% of a
+        # feedback run's time, once per sample (profiled)
+        p = base.copy()
+        p[forcing] = (cmd.amplitude, cmd.Omega, cmd.offset)
+        return p
+
+    return model_parameters
 
 
 def _check_tolerance(name: str, value: float) -> float:
