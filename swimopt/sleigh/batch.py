@@ -333,8 +333,8 @@ def simulate_batch(
         period (one step per sample at least, so the held torque is constant within a
         step). Default 8 in open loop, ``feedback.samples_per_period`` with feedback.
         Measured relative error of the per-period mean speed (18) over 100 periods of
-        sleighs within +-20% of Fig. 3's (``benchmarks/bench_batch.py``): ``"rk8"`` 5e-7
-        at 6 steps, 6e-8 at 8, 3e-9 at 12, 3e-10 at 16; ``"rk4"`` 2e-5 at 32, 1.3e-6 at 64.
+        sleighs within +-20% of Fig. 3's (``benchmarks/bench_batch.py``): ``"rk8"`` 5e-7 at 6
+        steps, 6e-8 at 8 (compiled: 2.1e-7), 3e-9 at 12, 3e-10 at 16; ``"rk4"`` 1.3e-6 at 64.
     method
         ``"rk8"`` (default): the 8th-order Dormand-Prince formula of scipy's DOP853 with
         a fixed step; ``"rk4"``: the classical 4th-order Runge-Kutta.
