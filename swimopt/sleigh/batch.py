@@ -5,6 +5,12 @@ component a numpy array over the parameter-set axis, so the Python overhead of a
 paid once for all sets. The right-hand side is the single definition of eqs. (7)-(11) in
 :mod:`swimopt.sleigh.model` (:func:`velocity_rhs`, :func:`pose_rhs`), here on numpy arrays.
 
+Open-loop ``"rk8"`` runs (the default) go to compiled code instead
+(:func:`swimopt.sleigh.compiled.batch_open_loop`: the SX step's instructions emitted as C
+loops over 4 sets, SIMD): 0.125 s CPU for 1,000 sleighs x 100 periods against 1.4 s for ONE
+scipy DOP853 solve of all of them stacked at the same accuracy (``benchmarks/bench_batch.py``,
+2026-12-23). Feedback and ``"rk4"`` runs, and ``compiled_path=False``, march in numpy.
+
 Why numpy and not CasADi ``map`` (measured, 1,000 sleighs x 100 periods, the same RK4
 step, 64 steps per period; ``python benchmarks/bench_batch.py --casadi`` repeats it): the
 numpy march took 4.6 s; the RK4 step as a CasADi SX Function mapped over the 1,000 sets
@@ -37,6 +43,7 @@ from tqdm.auto import tqdm
 from .._io import atomic_path
 from .._validation import check_array, check_int, check_real, check_size, make_folder
 from ..errors import InvalidParameterError, SimulationError
+from . import compiled
 from .model import STATE_NAMES, pose_rhs, velocity_rhs
 from .params import CosineTorque, SleighParams, Slip, resolve_slip
 
@@ -345,6 +352,7 @@ def simulate_batch(
     steps_per_period: int | None = None,
     method: str = "rk8",
     progress: bool = False,
+    compiled_path: bool = True,
 ) -> BatchResult:
     """Simulate many sleighs at once, eqs. (7)-(11), by a vectorized fixed-step Runge-Kutta.
 
@@ -376,13 +384,15 @@ def simulate_batch(
         torque is constant within a step). Default 8 in open loop,
         ``feedback.samples_per_period`` with feedback.
         Measured relative error of the per-period mean speed (18) over 100 periods of
-        sleighs within +-20% of Fig. 3's (``benchmarks/bench_batch.py``): ``"rk8"`` 5e-7
-        at 6 steps, 6e-8 at 8, 3e-9 at 12, 3e-10 at 16; ``"rk4"`` 2e-5 at 32, 1.3e-6 at 64.
+        sleighs within +-20% of Fig. 3's (``benchmarks/bench_batch.py``): ``"rk8"`` 5e-7 at 6
+        steps, 6e-8 at 8 (compiled: 2.1e-7), 3e-9 at 12, 3e-10 at 16; ``"rk4"`` 1.3e-6 at 64.
     method
         ``"rk8"`` (default): the 8th-order Dormand-Prince formula of scipy's DOP853 with
         a fixed step; ``"rk4"``: the classical 4th-order Runge-Kutta.
     progress
-        Show a progress bar over the periods.
+        Show a progress bar over the periods (the numpy march).
+    compiled_path
+        Open-loop ``"rk8"`` in compiled C (:mod:`swimopt.sleigh.compiled`); ``False``: numpy.
 
     Returns
     -------
@@ -420,10 +430,8 @@ def simulate_batch(
             )
         if np.ndim(feedback.K_I) == 1 and np.size(feedback.K_I) != n:
             raise InvalidParameterError("feedback.K_I", feedback.K_I, f"1 or {n} gains")
-        gains: np.ndarray | None = np.broadcast_to(np.asarray(feedback.K_I, dtype=float), (n,))
+    gains = None if feedback is None else np.broadcast_to(np.asarray(feedback.K_I, float), (n,))
     S0 = _initial_states(x0_rows, n)
-    if feedback is None:
-        gains = None
 
     p = {k: _column(plist, n, k) for k in ("m", "b", "c", "alpha")}
     A, Omega = _column(tlist, n, "A"), _column(tlist, n, "Omega")
@@ -446,12 +454,26 @@ def simulate_batch(
         dx, dy, dtheta = pose_rhs(u_x, omega, theta, u_y, p["b"])
         return np.array([du_x, domega, dx, dy, dtheta, theta, u_x])
 
-    wall = _time.perf_counter()
-    boundary, max_tau_I = _march(
-        rhs, TABLEAUS[method], S0, n_periods, spp, h, feedback, gains, progress
-    )
+    wall, max_tau_I = _time.perf_counter(), np.zeros(n)
+    if feedback is None and method == "rk8" and compiled_path:
+        boundary, label = _compiled(p, A, Omega, A_y, B_y, S0, n_periods, spp), "rk8 (compiled C)"
+    else:
+        boundary, max_tau_I = _march(
+            rhs, TABLEAUS[method], S0, n_periods, spp, h, feedback, gains, progress
+        )
+        label = f"{method} (numpy, fixed step, vectorized over sets)"
     wall = _time.perf_counter() - wall
-    return _result(plist, slist, n, A, Omega, boundary, max_tau_I, spp, wall, feedback, method)
+    return _result(plist, slist, n, A, Omega, boundary, max_tau_I, spp, wall, feedback, label)
+
+
+def _compiled(p, A, Omega, A_y, B_y, S0, n_periods, spp) -> np.ndarray:
+    """Open loop: the compiled march of :mod:`swimopt.sleigh.compiled`, set after set (the
+    same formula and step as the numpy march, one C call per set instead of one numpy
+    expression per stage over all sets)."""
+    P = np.column_stack([p["m"], p["b"], p["c"], p["alpha"], A_y, B_y, A, Omega, 0 * A])
+    boundary, _ = compiled.batch_open_loop(P, S0, n_periods, spp)
+    _check_finite(boundary[-1], n_periods * spp)
+    return boundary
 
 
 def _march(rhs, tableau, S0, n_periods, spp, h, feedback, gains, progress):
@@ -483,10 +505,14 @@ def _march(rhs, tableau, S0, n_periods, spp, h, feedback, gains, progress):
                     np.maximum(max_tau_I, np.abs(offset), out=max_tau_I)
             S = _rk_step(rhs, tableau, t, S, h, offset, K)
         boundary[k + 1] = S
-        if not np.all(np.isfinite(S)):
-            bad = np.nonzero(~np.all(np.isfinite(S), axis=0))[0]
-            raise SimulationError(f"non-finite state in sets {bad[:10].tolist()}", step=k * spp)
+        _check_finite(S, k * spp)
     return boundary, max_tau_I
+
+
+def _check_finite(S: np.ndarray, step: int) -> None:
+    if not np.all(np.isfinite(S)):
+        bad = np.nonzero(~np.all(np.isfinite(S), axis=0))[0]
+        raise SimulationError(f"non-finite state in sets {bad[:10].tolist()}", step=step)
 
 
 def _rk_step(rhs, tableau: Tableau, t, S, h, offset, K) -> np.ndarray:
@@ -523,7 +549,7 @@ def _result(
         mean_u_x=mean_u_x,
         max_abs_tau_feedback=max_tau_I,
         stats={
-            "method": f"{method} (numpy, fixed step, vectorized over sets)",
+            "method": method,
             "steps_per_period": spp,
             "wall_time_s": wall,
             "feedback": "integral heading (19)-(20)" if feedback is not None else "none",

@@ -1,9 +1,12 @@
-"""Direct simulation of the sleigh on CasADi's CVODES integrator.
+"""Direct simulation of the sleigh: compiled fixed-step RK8 by default, or CasADi's CVODES.
 
-Open-loop runs are one integrator call over the whole output grid. Feedback runs
-step from one sampling instant of the controller to the next with an integrator
-built once for that step length (the start time is a parameter), the controller's
-command held in between (see :mod:`swimopt.torque`).
+The default ``method="rk8"`` marches DOP853's 8th-order formula with a fixed step per
+output interval in compiled C, each step checked by DOP853's own error estimate at the
+caller's ``rtol, atol`` (:mod:`swimopt.sleigh.compiled`); ``method="cvodes"`` is the
+adaptive CVODES integrator (and the fallback when the fixed steps cannot meet tolerances).
+Open-loop runs are one march over the whole output grid. Feedback runs step from one
+sampling instant of the controller to the next, the controller's command held in between
+(see :mod:`swimopt.torque`).
 """
 
 from __future__ import annotations
@@ -11,7 +14,7 @@ from __future__ import annotations
 import math
 import time as _time
 from functools import lru_cache
-from typing import Any
+from typing import Any, NamedTuple
 
 import casadi as ca
 import numpy as np
@@ -22,6 +25,7 @@ from .._validation import MIN_TOLERANCE as _MIN_TOLERANCE
 from .._validation import check_array, check_int, check_positive, check_tolerance
 from ..errors import InvalidParameterError, SimulationError
 from ..torque import Controller, CosineTorque, OpenLoop, PlantState, TorqueCommand, check_frequency
+from . import compiled
 from .model import parameter_vector, sleigh_functions
 from .params import SleighParams, Slip, require, resolve_slip
 from .trajectory import Trajectory
@@ -84,6 +88,7 @@ def simulate(
     rtol: float = 1e-10,
     atol: float = 1e-12,
     progress: bool = False,
+    method: str = "rk8",
 ) -> Trajectory:
     """Simulate the sleigh, eqs. (7)-(11), under a torque law.
 
@@ -106,9 +111,15 @@ def simulate(
         Output samples per forcing period, >= 8 (rounded up to a multiple of the
         controller's samples per period).
     rtol, atol
-        CVODES tolerances, in (0, 1e-2].
+        Tolerances, in [1e-16, 1e-2]: CVODES's, or, for ``"rk8"``, DOP853's error test
+        that every fixed step must pass (else the steps are halved, up to 16 per output
+        interval, then CVODES takes over in open loop).
     progress
         Show a progress bar (feedback runs).
+    method
+        ``"rk8"`` (default): compiled fixed-step 8th-order Dormand-Prince, one step per
+        output interval (mean-speed error ~1e-14 at 64 points per period on Fig. 3's
+        sleigh); ``"cvodes"``: CasADi's CVODES (Adams).
 
     Returns
     -------
@@ -129,13 +140,13 @@ def simulate(
     points_per_period = check_int("points_per_period", points_per_period, low=8)
     rtol, atol = _check_tolerance("rtol", rtol), _check_tolerance("atol", atol)
     s0 = _initial_state(x0)
+    if method not in METHODS:
+        raise InvalidParameterError("method", method, f"one of {METHODS}")
     Omega = check_frequency("controller.Omega", ctrl.Omega)
     period = 2.0 * math.pi / Omega
     _check_samples(t_final, period, points_per_period)
 
-    def model_parameters(cmd: TorqueCommand) -> np.ndarray:
-        # the slip oscillates at the command's frequency, like the torque
-        return parameter_vector(params, slip, cmd.Omega, A=cmd.amplitude, offset=cmd.offset)
+    model_parameters = _model_parameters(params, slip, Omega)
 
     ctrl.reset()
     wall = _time.perf_counter()
@@ -144,15 +155,16 @@ def simulate(
         sub = points_per_period
         n_steps = max(1, math.ceil(t_final / period - 1e-9))
         first = ctrl.command(PlantState.from_vector(0.0, s0))
-        t, S = _open_loop(
-            model_parameters(first), s0, t_final, period, points_per_period, rtol, atol
+        t, S, used = _open_loop(
+            model_parameters(first), s0, t_final, period, points_per_period, rtol, atol, method
         )
         commands = [first]
         cmd_index = np.zeros(t.size, dtype=int)
     else:
-        t, S, commands, cmd_index, n_samples, sub, n_steps = _feedback_run(
-            ctrl, model_parameters, s0, t_final, period, points_per_period, rtol, atol, progress
-        )
+        t, S, commands, cmd_index, n_samples, sub, n_steps, used = _feedback_run(
+            ctrl, model_parameters, s0, t_final, period, points_per_period, rtol, atol, progress,
+            method,
+        )  # fmt: skip
     wall = _time.perf_counter() - wall
 
     amp = np.array([c.amplitude for c in commands])[cmd_index]
@@ -175,13 +187,15 @@ def simulate(
         points_per_period=n_samples * sub,
         stats={
             "wall_time_s": wall,
-            "integrator": "cvodes",
+            "integrator": used,
             "rtol": rtol,
             "atol": atol,
             "feedback_steps": 0 if ctrl.sample_time is None else n_steps,
         },
     )
 
+
+METHODS = ("rk8", "cvodes")
 
 # the tightest integrator tolerance accepted (shared by every integrator's rtol/atol):
 # below it CVODES cannot meet the tolerance in double precision and steps without end
@@ -192,6 +206,22 @@ MIN_TOLERANCE = _MIN_TOLERANCE
 #: beyond it the arrays alone take gigabytes. Raise it (``swimopt.sleigh.simulate.
 #: MAX_SAMPLES = ...``) for a legitimately longer run.
 MAX_SAMPLES = 10**7
+
+
+def _model_parameters(params: SleighParams, slip: Slip, Omega: float):
+    """``command -> SLEIGH vector``: the sleigh, the slip and the command's forcing."""
+    base = parameter_vector(params, slip, Omega)
+    forcing = [SLEIGH.names.index(n) for n in ("A", "Omega", "offset")]
+
+    def model_parameters(cmd: TorqueCommand) -> np.ndarray:
+        # the slip oscillates at the command's frequency, like the torque. The vector is
+        # the base with the command's three fields set: SLEIGH.pack's checks took 16% of a
+        # feedback run's time, once per sample (profiled)
+        p = base.copy()
+        p[forcing] = (cmd.amplitude, cmd.Omega, cmd.offset)
+        return p
+
+    return model_parameters
 
 
 def _check_tolerance(name: str, value: float) -> float:
@@ -221,19 +251,17 @@ def _initial_state(x0) -> np.ndarray:
 
 
 def _feedback_run(
-    ctrl, model_parameters, s0, t_final, period, points_per_period, rtol, atol, progress
+    ctrl, model_parameters, s0, t_final, period, points_per_period, rtol, atol, progress, method
 ):
     """Step from one sampling instant to the next with the held command; returns the grid,
-    the states, the commands, which command holds at each output, and the step counts."""
-    step = check_positive("controller.sample_time", ctrl.sample_time)
-    n_samples = max(1, round(period / step))
-    if abs(n_samples * step - period) > 1e-9 * period:
-        raise InvalidParameterError(
-            "controller.sample_time", step, f"a whole fraction of the period T={period:.6g}"
-        )
-    sub = max(1, math.ceil(points_per_period / n_samples))
-    n_steps = math.ceil(t_final / step - 1e-9)
-    F = _step_integrator(step, sub, rtol, atol)
+    the states, the commands, which command holds at each output, the step counts and the
+    integrator used."""
+    step, n_samples, sub, n_steps = _sample_grid(ctrl, period, points_per_period, t_final)
+    if method == "rk8" and _is_integral_heading(ctrl):
+        run = _integral_run(ctrl, model_parameters, s0, step, sub, n_steps, rtol, atol)
+        if run is not None:
+            return *run, n_samples, sub, n_steps, "rk8 (integral law compiled)"
+    stepper = _sample_stepper(step, sub, rtol, atol, method)
     S = np.empty((n_steps * sub + 1, 5))
     S[0] = s0
     cmd_index = np.zeros(n_steps * sub + 1, dtype=int)
@@ -243,24 +271,88 @@ def _feedback_run(
         t_k = k * step
         cmd = ctrl.command(PlantState.from_vector(t_k, s))
         commands.append(cmd)
-        p = STEP.pack(t_start=t_k, model=model_parameters(cmd))
-        try:
-            out = np.asarray(F(x0=s, p=p)["xf"]).T
-        except RuntimeError as exc:
-            raise SimulationError(f"CVODES failed: {exc}", time=t_k, step=k) from None
+        out = stepper(s, k, model_parameters(cmd))
         if not np.all(np.isfinite(out)):
             raise SimulationError("non-finite state", time=t_k, step=k)
         S[k * sub + 1 : (k + 1) * sub + 1] = out
         cmd_index[k * sub + 1 : (k + 1) * sub + 1] = k
         s = out[-1]
     t = step * np.arange(n_steps * sub + 1) / sub
-    return t, S, commands, cmd_index, n_samples, sub, n_steps
+    used = method if method == "cvodes" or stepper.tolerance_met else "rk8 (tolerance not met)"
+    return t, S, commands, cmd_index, n_samples, sub, n_steps, used
 
 
-def _open_loop(p, s0, t_final, period, n_per, rtol, atol):
+def _sample_grid(ctrl, period, points_per_period, t_final):
+    """The sample time, samples per period, outputs per sample and samples of a run."""
+    step = check_positive("controller.sample_time", ctrl.sample_time)
+    n_samples = max(1, round(period / step))
+    if abs(n_samples * step - period) > 1e-9 * period:
+        raise InvalidParameterError(
+            "controller.sample_time", step, f"a whole fraction of the period T={period:.6g}"
+        )
+    sub = max(1, math.ceil(points_per_period / n_samples))
+    return step, n_samples, sub, math.ceil(t_final / step - 1e-9)
+
+
+class _Held(NamedTuple):
+    """A held command of the compiled integral law (the fields simulate reads)."""
+
+    amplitude: float
+    Omega: float
+    offset: float
+
+
+def _is_integral_heading(ctrl) -> bool:
+    # the exact class (read by name: the sleigh does not import the controllers): a subclass
+    # may change the law, which the compiled march would silently ignore
+    cls = type(ctrl)
+    return (cls.__module__, cls.__qualname__) == ("swimopt.controllers.heading", "IntegralHeading")
+
+
+def _integral_run(ctrl, model_parameters, s0, step, sub, n_steps, rtol, atol):
+    """The integral heading law in compiled code (:func:`compiled.integral_heading`): the
+    grid, states, commands and command index of :func:`_feedback_run`, or ``None``."""
+    refs = np.asarray(ctrl.schedule(step * np.arange(n_steps)), dtype=float).reshape(-1)
+    p = model_parameters(TorqueCommand(ctrl.A, ctrl.Omega, 0.0))
+    run = compiled.integral_heading(p, s0, refs, step, sub, ctrl.K_I * step, rtol, atol)
+    if run is None:
+        return None
+    S, offsets = run
+    _check_finite(S, step / sub)
+    # the commands as the loop would have made them, without TorqueCommand's validation
+    # per sample (30 us each: a second over 1,000 periods)
+    commands = [_Held(ctrl.A, ctrl.Omega, o) for o in offsets.tolist()]
+    cmd_index = np.concatenate([[0], np.repeat(np.arange(n_steps), sub)])
+    return step * np.arange(n_steps * sub + 1) / sub, S, commands, cmd_index
+
+
+def _sample_stepper(step, sub, rtol, atol, method):
+    """``(s, k, p) -> (sub, 5)`` states over sample ``k`` (from ``t = k step``)."""
+    if method == "rk8":
+        return compiled.FeedbackStepper(step, sub, rtol, atol)
+    F = _step_integrator(step, sub, rtol, atol)
+
+    def cvodes(s, k, p):
+        try:
+            return np.asarray(F(x0=s, p=STEP.pack(t_start=k * step, model=p))["xf"]).T
+        except RuntimeError as exc:
+            raise SimulationError(f"CVODES failed: {exc}", time=k * step, step=k) from None
+
+    cvodes.tolerance_met = True
+    return cvodes
+
+
+def _open_loop(p, s0, t_final, period, n_per, rtol, atol, method):
     dt = period / n_per
     n = math.ceil(t_final / dt - 1e-9)
     grid = dt * np.arange(1, n + 1)
+    if method == "rk8":
+        fixed = compiled.open_loop(p, s0, n, dt, rtol, atol)
+        if fixed is not None:
+            S, per_interval = fixed
+            _check_finite(S, dt)
+            used = f"rk8 (fixed step, {per_interval} per output interval)"
+            return np.concatenate([[0.0], grid]), S, used
     f = sleigh_functions().forced
     t = ca.SX.sym("t")
     s = ca.SX.sym("s", 5)
@@ -273,7 +365,11 @@ def _open_loop(p, s0, t_final, period, n_per, rtol, atol):
     except RuntimeError as exc:
         raise SimulationError(f"CVODES failed: {exc}") from None
     S = np.vstack([s0, out])
+    _check_finite(S, dt)
+    return np.concatenate([[0.0], grid]), S, "cvodes"
+
+
+def _check_finite(S: np.ndarray, dt: float) -> None:
     bad = ~np.all(np.isfinite(S), axis=1)
     if bad.any():
         raise SimulationError("non-finite state", time=float(dt * np.argmax(bad)))
-    return np.concatenate([[0.0], grid]), S
