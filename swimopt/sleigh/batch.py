@@ -421,15 +421,7 @@ def simulate_batch(
     _check_work(n_periods, spp, n)
     if method not in TABLEAUS:
         raise InvalidParameterError("method", method, f"one of {sorted(TABLEAUS)}")
-    if feedback is not None:
-        if spp % feedback.samples_per_period:
-            raise InvalidParameterError(
-                "steps_per_period",
-                spp,
-                f"a multiple of feedback.samples_per_period={feedback.samples_per_period}",
-            )
-        if np.ndim(feedback.K_I) == 1 and np.size(feedback.K_I) != n:
-            raise InvalidParameterError("feedback.K_I", feedback.K_I, f"1 or {n} gains")
+    _check_feedback(feedback, spp, n)
     gains = None if feedback is None else np.broadcast_to(np.asarray(feedback.K_I, float), (n,))
     S0 = _initial_states(x0_rows, n)
 
@@ -464,6 +456,20 @@ def simulate_batch(
         label = f"{method} (numpy, fixed step, vectorized over sets)"
     wall = _time.perf_counter() - wall
     return _result(plist, slist, n, A, Omega, boundary, max_tau_I, spp, wall, feedback, label)
+
+
+def _check_feedback(feedback: IntegralFeedback | None, spp: int, n: int) -> None:
+    """The feedback's sampling fits the steps, and its gains the ``n`` sets."""
+    if feedback is None:
+        return
+    if spp % feedback.samples_per_period:
+        raise InvalidParameterError(
+            "steps_per_period",
+            spp,
+            f"a multiple of feedback.samples_per_period={feedback.samples_per_period}",
+        )
+    if np.ndim(feedback.K_I) == 1 and np.size(feedback.K_I) != n:
+        raise InvalidParameterError("feedback.K_I", feedback.K_I, f"1 or {n} gains")
 
 
 def _compiled(p, A, Omega, A_y, B_y, S0, n_periods, spp) -> np.ndarray:

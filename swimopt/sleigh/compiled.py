@@ -8,9 +8,10 @@ compiled once per machine with the system's ``cc`` and cached under the user cac
 source; without a compiler the same Functions run in CasADi's virtual machine, with a warning.
 
 Why fixed steps: the sleigh is smooth and not stiff (its time scales ``m/c``, ``alpha/(m b
-u)`` and ``1/Omega`` are of one order), and the output grid of :func:`~swimopt.sleigh.
-simulate` (64 samples per period) is already finer than the step DOP853 needs at rtol 1e-12,
-so a step per output interval costs no more than an adaptive step and needs no dense output.
+u)`` and ``1/Omega`` are of one order), and the output grid of
+:func:`~swimopt.sleigh.simulate` (64 samples per period) is already finer than the step
+DOP853 needs at rtol 1e-12, so a step per output interval costs no more than an adaptive
+step and needs no dense output.
 Why the error estimate: every step also evaluates DOP853's embedded 5th/3rd-order error
 estimate with scipy's norm (``atol + rtol |y|``); if any step would have been rejected by
 DOP853 at the caller's tolerances, the run is repeated with the steps halved (up to
@@ -318,8 +319,11 @@ def open_loop(
     for j in range(MAX_REFINEMENTS + 1):
         sub = 2**j
         Z, worst = marcher.march(z0, 0, n_out * sub, aux_vector(p, dt / sub, rtol, atol))
-        if worst <= 1.0 or not np.isfinite(worst):
-            # a non-finite state is the caller's SimulationError, not a reason to refine
+        # a non-finite state is refined too: an explicit step too long for the dynamics
+        # (slow forcing: output intervals of several time units) overflows while the
+        # sleigh itself does not; CVODES then tells a true divergence (SimulationError)
+        # (the compiled maximum of the error ratios skips NaN: test the states themselves)
+        if worst <= 1.0 and np.isfinite(Z).all():
             return np.vstack([s0, Z[sub - 1 :: sub, :5]]), sub
     return None
 
@@ -352,8 +356,9 @@ class FeedbackStepper:
             Z, worst = self._marcher.march(
                 _augment(s), k * n, n, aux_vector(p, self.step / n, self.rtol, self.atol)
             )
-            if worst <= 1.0 or not np.isfinite(worst) or self.refinement >= MAX_REFINEMENTS:
-                self.tolerance_met &= bool(worst <= 1.0)
+            finite = bool(np.isfinite(Z).all())  # the compiled maximum skips NaN
+            if (worst <= 1.0 and finite) or self.refinement >= MAX_REFINEMENTS:
+                self.tolerance_met &= bool(worst <= 1.0 and finite)
                 return Z[per - 1 :: per, :5]
             self.refinement += 1
 

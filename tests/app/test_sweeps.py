@@ -379,7 +379,8 @@ def test_cli_sweep_with_failed_points_exits_4(cluster, tmp_path, capsys):
         ds = open_sweep(out)
         failed = ds.sel(forcing_A=1e6)
         assert failed["status"].item() == "failed"
-        assert "ConvergenceError" in failed["error"].item()
+        # a named error of the run (which one depends on where the point's run fails)
+        assert failed["error"].item().split(":")[0] in ("ConvergenceError", "SimulationError")
         if n_ok:
             ok = ds.sel(forcing_A=1.0)
             assert ok["status"].item() == "ok"
