@@ -32,6 +32,7 @@ import itertools
 import json
 import math
 import time
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -42,7 +43,7 @@ from tqdm.auto import tqdm
 
 from .._io import atomic_path, write_json
 from .._validation import check_int, check_positive, check_real, check_size, make_folder
-from ..errors import InvalidParameterError
+from ..errors import InvalidParameterError, TargetShortfallWarning
 from ..sleigh import CosineTorque, IntegralFeedback, SleighParams, Slip, simulate, simulate_batch
 from ..sleigh import batch as _batch
 from ..sleigh.params import require, resolve_slip
@@ -345,7 +346,11 @@ def _mpc_runs(sleighs, mpc, slip, t_final, metric_args, checkpoint, progress, fi
                     "checkpoint", str(checkpoint), "a checkpoint of the same draw (seed, spread)"
                 )
             continue
-        pa = simulate(p, mpc, t_final, slip=slip).period_averages()
+        with warnings.catch_warnings():
+            # a perturbed sleigh settling off the nominal target is what this Monte Carlo
+            # measures (its speed_error distribution), not a failed result
+            warnings.simplefilter("ignore", TargetShortfallWarning)
+            pa = simulate(p, mpc, t_final, slip=slip).period_averages()
         m = turn_metrics_batch(pa.t_end, pa.mean_heading, pa.mean_speed, **metric_args)
         row = {"index": i, "params": [p.m, p.b, p.c, p.I]}
         row |= {k: float(v[0]) for k, v in m.items()}
