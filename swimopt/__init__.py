@@ -6,85 +6,191 @@ The public API, flat::
     sleigh = so.SleighParams(m=1, b=1, c=0.5, I=1)
     lc = so.harmonic_balance(sleigh, so.CosineTorque(A=1, Omega=1))
 
-Every name is imported explicitly below, except two groups that load on first use because
-their import cost was measured to matter (``python -X importtime``): the identification
-(:mod:`swimopt.identify`, which imports cvxpy; cvxpy alone costs more than the rest of
-``import swimopt``) with the foil pipeline built on it, and the panel method
-(:mod:`swimopt.foil`, whose scipy.interpolate is about half of ``import swimopt``). python-
-control is imported only inside the design functions that use it. The problem files, runners,
+Every name loads on first use (PEP 562, :mod:`swimopt._lazy`): ``import swimopt`` imports
+no subpackage, so a script pays only for the modules behind the names it calls (measured
+with ``python -X importtime`` and ``benchmarks/bench_cold_start.py``: scipy.integrate,
+scipy.optimize and scipy.sparse alone cost about 0.5 s here, cvxpy more than the rest of
+swimopt). ``__all__`` and ``dir(swimopt)`` list every name. The problem files, runners,
 reports and the command line are the app layer, :mod:`swimopt.app`, which
 ``import swimopt`` does not load.
 """
 
 from __future__ import annotations
 
-import importlib
+from typing import TYPE_CHECKING
 
-from .controllers import HeadingSchedule, IntegralHeading, OpenLoop
-from .controllers.comparison import turn_metrics, waypoint_schedule
-from .controllers.design import IntegralGainDesign, TurnDesign, design_turn, integral_gain
-from .controllers.estimator import EstimatedMPC, SleighEKF
-from .controllers.export import ExportedController, build_shared, export_controller
-from .controllers.mpc import MPCController, MPCStats, MPCWeights
-from .controllers.realtime import RealTimeMPC, RTIStats
-from .controllers.robustness import RobustnessResult, draw_sleighs, turn_robustness
-from .controllers.saturation import TorqueLimit
-from .errors import (
-    ConvergenceError,
-    InfeasibleTargetError,
-    InvalidParameterError,
-    ProblemFileError,
-    SimulationError,
-    SwimoptError,
-)
-from .periodic import (
-    BifurcationCurve,
-    Branch,
-    ContinuationSettings,
-    FloquetAnalysis,
-    HarmonicLayout,
-    LimitCycle,
-    PeriodicOrbit,
-    SpecialPoint,
-    SpeedPeak,
-    VariationalMonodromy,
-    amplitude_for_speed,
-    balance_matrix,
-    bifurcation_curve,
-    continuation,
-    floquet_analysis,
-    floquet_multipliers,
-    harmonic_balance,
-    harmonic_balance_grid,
-    hb_accuracy,
-    orbit_distance,
-    peak_speed,
-    periodic_orbit,
-    scipy_variational_monodromy,
-    switch_branch,
-    variational_monodromy,
-)
-from .periodic.stability_map import StabilityMap, bifurcation_flags, stability_map
-from .sleigh import (
-    BatchResult,
-    CosineTorque,
-    IntegralFeedback,
-    PeriodAverages,
-    SleighModel,
-    SleighParams,
-    Slip,
-    Trajectory,
-    simulate,
-    simulate_batch,
-    to_iosystem,
-)
-from .torque import Controller, PlantState, TorqueCommand
+from ._lazy import attach, names_from
+
+if TYPE_CHECKING:  # the names for type checkers; at run time each loads on first use
+    from .controllers import HeadingSchedule, IntegralHeading, OpenLoop
+    from .controllers.comparison import turn_metrics, waypoint_schedule
+    from .controllers.design import IntegralGainDesign, TurnDesign, design_turn, integral_gain
+    from .controllers.estimator import EstimatedMPC, SleighEKF
+    from .controllers.export import ExportedController, build_shared, export_controller
+    from .controllers.mpc import MPCController, MPCStats, MPCWeights
+    from .controllers.realtime import RealTimeMPC, RTIStats
+    from .controllers.robustness import RobustnessResult, draw_sleighs, turn_robustness
+    from .controllers.saturation import TorqueLimit
+    from .errors import (
+        ConvergenceError,
+        InfeasibleTargetError,
+        InvalidParameterError,
+        ProblemFileError,
+        SimulationError,
+        SwimoptError,
+    )
+    from .periodic import (
+        BifurcationCurve,
+        Branch,
+        ContinuationSettings,
+        FloquetAnalysis,
+        HarmonicLayout,
+        LimitCycle,
+        PeriodicOrbit,
+        SpecialPoint,
+        SpeedPeak,
+        VariationalMonodromy,
+        amplitude_for_speed,
+        balance_matrix,
+        bifurcation_curve,
+        continuation,
+        floquet_analysis,
+        floquet_multipliers,
+        harmonic_balance,
+        harmonic_balance_grid,
+        hb_accuracy,
+        orbit_distance,
+        peak_speed,
+        periodic_orbit,
+        scipy_variational_monodromy,
+        switch_branch,
+        variational_monodromy,
+    )
+    from .periodic.stability_map import StabilityMap, bifurcation_flags, stability_map
+    from .sleigh import (
+        BatchResult,
+        CosineTorque,
+        IntegralFeedback,
+        PeriodAverages,
+        SleighModel,
+        SleighParams,
+        Slip,
+        Trajectory,
+        simulate,
+        simulate_batch,
+        to_iosystem,
+    )
+    from .torque import Controller, PlantState, TorqueCommand
 
 __version__ = "0.1.0"
 
-# name -> module, loaded on first use by __getattr__: the names behind cvxpy (more than the
-# rest of swimopt to import) and the panel method (scipy.interpolate: about half of it)
+# name -> module, every name loaded on first use (PEP 562, swimopt._lazy): ``import swimopt``
+# alone imports no subpackage, so a script pays only for what it calls
 _LAZY = {
+    **names_from(
+        "swimopt.controllers",
+        ("HeadingSchedule", "IntegralHeading", "OpenLoop"),
+    ),
+    **names_from(
+        "swimopt.controllers.comparison",
+        ("turn_metrics", "waypoint_schedule"),
+    ),
+    **names_from(
+        "swimopt.controllers.design",
+        ("IntegralGainDesign", "TurnDesign", "design_turn", "integral_gain"),
+    ),
+    **names_from(
+        "swimopt.controllers.estimator",
+        ("EstimatedMPC", "SleighEKF"),
+    ),
+    **names_from(
+        "swimopt.controllers.export",
+        ("ExportedController", "build_shared", "export_controller"),
+    ),
+    **names_from(
+        "swimopt.controllers.mpc",
+        ("MPCController", "MPCStats", "MPCWeights"),
+    ),
+    **names_from(
+        "swimopt.controllers.realtime",
+        ("RealTimeMPC", "RTIStats"),
+    ),
+    **names_from(
+        "swimopt.controllers.robustness",
+        ("RobustnessResult", "draw_sleighs", "turn_robustness"),
+    ),
+    **names_from(
+        "swimopt.controllers.saturation",
+        ("TorqueLimit",),
+    ),
+    **names_from(
+        "swimopt.errors",
+        (
+            "ConvergenceError",
+            "InfeasibleTargetError",
+            "InvalidParameterError",
+            "ProblemFileError",
+            "SimulationError",
+            "SwimoptError",
+        ),
+    ),
+    **names_from(
+        "swimopt.periodic",
+        (
+            "BifurcationCurve",
+            "Branch",
+            "ContinuationSettings",
+            "FloquetAnalysis",
+            "HarmonicLayout",
+            "LimitCycle",
+            "PeriodicOrbit",
+            "SpecialPoint",
+            "SpeedPeak",
+            "VariationalMonodromy",
+            "amplitude_for_speed",
+            "balance_matrix",
+            "bifurcation_curve",
+            "continuation",
+            "floquet_analysis",
+            "floquet_multipliers",
+            "harmonic_balance",
+            "harmonic_balance_grid",
+            "hb_accuracy",
+            "orbit_distance",
+            "peak_speed",
+            "periodic_orbit",
+            "scipy_variational_monodromy",
+            "switch_branch",
+            "variational_monodromy",
+        ),
+    ),
+    **names_from(
+        "swimopt.periodic.stability_map",
+        ("StabilityMap", "bifurcation_flags", "stability_map"),
+    ),
+    **names_from(
+        "swimopt.sleigh",
+        (
+            "BatchResult",
+            "CosineTorque",
+            "IntegralFeedback",
+            "PeriodAverages",
+            "SleighModel",
+            "SleighParams",
+            "Slip",
+            "Trajectory",
+            "simulate",
+            "simulate_batch",
+            "to_iosystem",
+        ),
+    ),
+    **names_from(
+        "swimopt.torque",
+        ("Controller", "PlantState", "TorqueCommand"),
+    ),
+}
+# the identification (cvxpy), the foil pipeline built on it, the panel method, the steering
+_HEAVY = {
     **dict.fromkeys(
         (
             "BodyVelocities",
@@ -134,15 +240,8 @@ _LAZY = {
     ),
     **dict.fromkeys(("RobustGainDesign", "robust_integral_gain"), "swimopt.robust_gain"),
 }
-
-
-def __getattr__(name: str):
-    module = _LAZY.get(name)
-    if module is None:
-        raise AttributeError(f"module 'swimopt' has no attribute '{name}'")
-    value = getattr(importlib.import_module(module), name)
-    globals()[name] = value
-    return value
+_LAZY = {**_LAZY, **_HEAVY}
+__getattr__, __dir__ = attach(__name__, globals(), _LAZY)
 
 
 __all__ = [
@@ -217,5 +316,5 @@ __all__ = [
     "turn_robustness",
     "variational_monodromy",
     "waypoint_schedule",
-    *_LAZY,
+    *_HEAVY,
 ]

@@ -12,12 +12,47 @@
   :func:`settling_time` of any record.
 """
 
-from .gait import Gait, PlayedWaveform
-from .optimize import cosine_baseline, optimize_gait, simulate_gait
-from .pareto import TradeOff, tradeoff_curves
-from .turn import OptimalTurn, TurnPlayer, optimal_turn
-from .turn_comparison import TurnComparison, compare_turn
-from .turn_tracking import PlanFeedback, settling_time, tracked_turn
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+from .._lazy import attach, names_from
+
+if TYPE_CHECKING:  # the names for type checkers; at run time each loads on first use
+    from .gait import Gait, PlayedWaveform
+    from .optimize import cosine_baseline, optimize_gait, simulate_gait
+    from .pareto import TradeOff, tradeoff_curves
+    from .turn import OptimalTurn, TurnPlayer, optimal_turn
+    from .turn_comparison import TurnComparison, compare_turn
+    from .turn_tracking import PlanFeedback, settling_time, tracked_turn
+
+_LAZY = {
+    **names_from(
+        "swimopt.optimal.gait",
+        ("Gait", "PlayedWaveform"),
+    ),
+    **names_from(
+        "swimopt.optimal.optimize",
+        ("cosine_baseline", "optimize_gait", "simulate_gait"),
+    ),
+    **names_from(
+        "swimopt.optimal.pareto",
+        ("TradeOff", "tradeoff_curves"),
+    ),
+    **names_from(
+        "swimopt.optimal.turn",
+        ("OptimalTurn", "TurnPlayer", "optimal_turn"),
+    ),
+    **names_from(
+        "swimopt.optimal.turn_comparison",
+        ("TurnComparison", "compare_turn"),
+    ),
+    **names_from(
+        "swimopt.optimal.turn_tracking",
+        ("PlanFeedback", "settling_time", "tracked_turn"),
+    ),
+}
+__getattr__, __dir__ = attach(__name__, globals(), _LAZY)
 
 __all__ = [
     "Gait",

@@ -5,25 +5,94 @@ Stability maps live in :mod:`swimopt.periodic.stability_map` (its function of th
 name is exported at the top, ``swimopt.stability_map``, so the module stays reachable).
 """
 
-from .arclength import CONTINUATION_PARAMETERS, ContinuationSettings
-from .balance import HarmonicLayout, balance_function, balance_matrix, mean_speed_function
-from .bifurcation import bifurcation_curve
-from .branch import BifurcationCurve, Branch, SpecialPoint
-from .collocation import PeriodicOrbit, periodic_orbit
-from .continuation import continuation, switch_branch
-from .floquet import (
-    FloquetAnalysis,
-    VariationalMonodromy,
-    floquet_analysis,
-    scipy_variational_monodromy,
-    variational_monodromy,
-)
-from .grid import harmonic_balance_grid
-from .harmonic_balance import harmonic_balance
-from .hb_accuracy import hb_accuracy, orbit_distance
-from .limit_cycle import LimitCycle
-from .multipliers import floquet_multipliers, multiplier_distance
-from .tracking import SpeedPeak, amplitude_for_speed, peak_speed
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+from .._lazy import attach, names_from
+
+if TYPE_CHECKING:  # the names for type checkers; at run time each loads on first use
+    from .arclength import CONTINUATION_PARAMETERS, ContinuationSettings
+    from .balance import HarmonicLayout, balance_function, balance_matrix, mean_speed_function
+    from .bifurcation import bifurcation_curve
+    from .branch import BifurcationCurve, Branch, SpecialPoint
+    from .collocation import PeriodicOrbit, periodic_orbit
+    from .continuation import continuation, switch_branch
+    from .floquet import (
+        FloquetAnalysis,
+        VariationalMonodromy,
+        floquet_analysis,
+        scipy_variational_monodromy,
+        variational_monodromy,
+    )
+    from .grid import harmonic_balance_grid
+    from .harmonic_balance import harmonic_balance
+    from .hb_accuracy import hb_accuracy, orbit_distance
+    from .limit_cycle import LimitCycle
+    from .multipliers import floquet_multipliers, multiplier_distance
+    from .tracking import SpeedPeak, amplitude_for_speed, peak_speed
+
+_LAZY = {
+    **names_from(
+        "swimopt.periodic.arclength",
+        ("CONTINUATION_PARAMETERS", "ContinuationSettings"),
+    ),
+    **names_from(
+        "swimopt.periodic.balance",
+        ("HarmonicLayout", "balance_function", "balance_matrix", "mean_speed_function"),
+    ),
+    **names_from(
+        "swimopt.periodic.bifurcation",
+        ("bifurcation_curve",),
+    ),
+    **names_from(
+        "swimopt.periodic.branch",
+        ("BifurcationCurve", "Branch", "SpecialPoint"),
+    ),
+    **names_from(
+        "swimopt.periodic.collocation",
+        ("PeriodicOrbit", "periodic_orbit"),
+    ),
+    **names_from(
+        "swimopt.periodic.continuation",
+        ("continuation", "switch_branch"),
+    ),
+    **names_from(
+        "swimopt.periodic.floquet",
+        (
+            "FloquetAnalysis",
+            "VariationalMonodromy",
+            "floquet_analysis",
+            "scipy_variational_monodromy",
+            "variational_monodromy",
+        ),
+    ),
+    **names_from(
+        "swimopt.periodic.grid",
+        ("harmonic_balance_grid",),
+    ),
+    **names_from(
+        "swimopt.periodic.harmonic_balance",
+        ("harmonic_balance",),
+    ),
+    **names_from(
+        "swimopt.periodic.hb_accuracy",
+        ("hb_accuracy", "orbit_distance"),
+    ),
+    **names_from(
+        "swimopt.periodic.limit_cycle",
+        ("LimitCycle",),
+    ),
+    **names_from(
+        "swimopt.periodic.multipliers",
+        ("floquet_multipliers", "multiplier_distance"),
+    ),
+    **names_from(
+        "swimopt.periodic.tracking",
+        ("SpeedPeak", "amplitude_for_speed", "peak_speed"),
+    ),
+}
+__getattr__, __dir__ = attach(__name__, globals(), _LAZY)
 
 __all__ = [
     "CONTINUATION_PARAMETERS",

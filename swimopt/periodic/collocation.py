@@ -46,8 +46,6 @@ from pathlib import Path
 
 import casadi as ca
 import numpy as np
-import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 
 from .._io import atomic_path, write_json
 from .._symbolic import SLEIGH, NLPSolver, nlp_solver, sleigh_parameters, torque_expression
@@ -64,7 +62,7 @@ from .._validation import (
 from ..errors import ConvergenceError, InvalidParameterError
 from ..sleigh.model import sleigh_functions
 from ..sleigh.params import CosineTorque, SleighParams, Slip, require, resolve_slip
-from .harmonic_balance import harmonic_balance
+from .harmonic_balance import start_cycle
 from .limit_cycle import LimitCycle
 from .multipliers import floquet_multipliers, split_trivial
 
@@ -191,6 +189,7 @@ class _System:
     size: int
     residual: ca.Function  # (w, p) -> g
     newton: ca.Function  # (w, p) -> (g, J)
+    step: ca.Function  # (w, p) -> (g, J^-1 g): one Newton step, the sparse LU in CasADi
     blocks: ca.Function  # (w, p) -> (Gx, Gz, Ex, Ez) stacked over intervals
     ipopt: NLPSolver | None
 
@@ -271,6 +270,7 @@ def _system(
     g_all = ca.vertcat(*eqs)
     residual = ca.Function("colloc_residual", [w, p], [g_all])
     newton = ca.Function("colloc_newton", [w, p], [g_all, ca.jacobian(g_all, w)])
+    step = _step_function(newton, size)
 
     # transition-matrix blocks for all intervals at once (map over intervals)
     Xall = ca.SX.sym("Xall", n, N)
@@ -292,7 +292,17 @@ def _system(
             {"x": w, "p": p, "f": 0, "g": g_all},
             max_iter=300,
         )
-    return _System(N, d, n, scheme, size, residual, newton, blocks, ipopt)
+    return _System(N, d, n, scheme, size, residual, newton, step, blocks, ipopt)
+
+
+def _step_function(newton: ca.Function, size: int) -> ca.Function:
+    """``(w, p) -> (g, J^-1 g)`` with CasADi's sparse LU (CSparse): one call per Newton
+    iterate, where assembling a scipy CSC matrix and its SuperLU cost three times as long
+    (and importing scipy.sparse about 0.3 s of a cold start)."""
+    w = ca.MX.sym("w", size)
+    p = PARAMETERS.symbol("p", ca.MX)
+    g, J = newton(w, p)
+    return ca.Function("colloc_step", [w, p], [g, ca.solve(J, g, "csparse")])
 
 
 @lru_cache(maxsize=16)
@@ -771,37 +781,39 @@ def parameter_values(params: SleighParams, torque: CosineTorque, slip: Slip) -> 
 
 def _newton(system: _System, w0, p, tol, *, max_iter: int = 30):
     """Damped Newton on the square collocation system with a sparse LU each step."""
-    F = system.newton
     w = np.asarray(w0, float).copy()
-    sparsity = F.sparsity_out(1)
-    colind, row = (np.asarray(v) for v in sparsity.get_ccs())
-    shape = (sparsity.size1(), sparsity.size2())
-    g, J = F(w, p)
-    g = np.asarray(g).ravel()
+    g, step = _residual_and_step(system, w, p)
     res = float(np.max(np.abs(g)))
     for it in range(1, max_iter + 1):
         if not np.isfinite(res):
             return w, "diverged", it, res
         if res <= tol:
             return w, "converged", it - 1, res
-        Js = sp.csc_matrix((np.asarray(J.nonzeros()), row, colind), shape=shape)
-        try:
-            step = spla.splu(Js).solve(g)
-        except RuntimeError:  # singular Jacobian: a multiplier at +1 (fold)
+        if not np.all(np.isfinite(step)):  # singular Jacobian: a multiplier at +1 (fold)
             return w, "singular Jacobian", it, res
         lam = 1.0
         while True:  # backtracking on the max-norm: keeps a poor start from diverging
             w_try = w - lam * step
-            g_try, J_try = F(w_try, p)
-            g_try = np.asarray(g_try).ravel()
+            g_try, step_try = _residual_and_step(system, w_try, p)
             res_try = float(np.max(np.abs(g_try)))
             if np.isfinite(res_try) and (res_try < res or lam < 1e-3):
                 break
             lam *= 0.5
         if lam < 1e-3 and not res_try < res:
             return w, "line search failed", it, res
-        w, g, J, res = w_try, g_try, J_try, res_try
+        w, g, step, res = w_try, g_try, step_try, res_try
     return w, ("converged" if res <= tol else "max iterations"), max_iter, res
+
+
+def _residual_and_step(system: _System, w: np.ndarray, p) -> tuple[np.ndarray, np.ndarray]:
+    """The residual ``g`` at ``w`` and the Newton step ``J^-1 g`` (NaN where the LU fails:
+    a singular Jacobian, which the iteration reports as such when it reaches it)."""
+    try:
+        g, step = system.step(w, p)
+    except RuntimeError:  # CSparse: "factorization failed, check if Jacobian is singular"
+        g = system.residual(w, p)
+        return np.asarray(g).ravel(), np.full(system.size, np.nan)
+    return np.asarray(g).ravel(), np.asarray(step).ravel()
 
 
 def transition_matrices(system: _System, w, p) -> tuple[np.ndarray, np.ndarray]:
@@ -910,7 +922,7 @@ def _start(guess, params, torque, slip, N, d, heading, scheme) -> np.ndarray:
         return g
     if guess is None:
         # only a start: its own accuracy does not matter (the orbit's is checked)
-        guess = harmonic_balance(params, torque, slip=slip, harmonics=1, accuracy="ignore")
+        guess = start_cycle(params, torque, slip)
     if not isinstance(guess, PeriodicOrbit | LimitCycle):
         raise InvalidParameterError(
             "guess", guess, "a PeriodicOrbit, a LimitCycle, an array or None"

@@ -24,7 +24,7 @@ from ..sleigh.params import CosineTorque, SleighParams, Slip, require, resolve_s
 from .balance import HarmonicLayout, balance_function
 from .limit_cycle import LimitCycle
 
-__all__ = ["HB_MAX_ERROR", "HB_MAX_RESIDUAL", "harmonic_balance", "initial_guess"]
+__all__ = ["HB_MAX_ERROR", "HB_MAX_RESIDUAL", "harmonic_balance", "initial_guess", "start_cycle"]
 
 MAX_HARMONICS = 40
 
@@ -73,8 +73,31 @@ def newton_polish(z, K: int, x, f, *, iterations: int = 3) -> tuple[np.ndarray, 
 
 
 def initial_guess(params: SleighParams, torque: CosineTorque, slip: Slip) -> np.ndarray:
-    """A one-term starting point (see :func:`initial_guess_batch`)."""
-    return initial_guess_batch(params, np.array([torque.A]), np.array([torque.Omega]), slip)[0]
+    """A one-term starting point: :func:`initial_guess_batch` for one forcing.
+
+    The same operations on Python floats (numpy's per-operation overhead on 1-element
+    arrays made this 40-step iteration a fifth of a warm periodic orbit); where a float
+    operation would raise (overflow, division by zero) the batch form answers instead.
+    """
+    m, mb, c, al = params.m, params.mb, params.c, params.alpha
+    A, W, Ay, By = float(torque.A), float(torque.Omega), slip.A_y, slip.B_y
+    try:
+        u_c = 0.0
+        for _ in range(40):
+            r1, r2 = A - mb * W * Ay, mb * W * By
+            det = -((al * W) * (al * W)) - (mb * u_c) * (mb * u_c)
+            A_w = (-al * W * r1 - mb * u_c * r2) / det
+            B_w = (al * W * r2 - mb * u_c * r1) / det
+            u_new = (mb * (A_w * A_w + B_w * B_w) + m * (A_w * Ay + B_w * By)) / (2 * c)
+            u_c = 0.5 * u_c + 0.5 * u_new
+        q1 = -(2 * A_w * B_w * mb + m * (A_w * By + Ay * B_w))
+        q2 = -(-(A_w * A_w) * mb + B_w * B_w * mb - m * A_w * Ay + m * B_w * By)
+        det2 = 4 * c * c + 16 * (m * W) * (m * W)
+        A_x = (-2 * c * q1 - 4 * m * W * q2) / det2
+        B_x = (4 * m * W * q1 - 2 * c * q2) / det2
+    except (OverflowError, ZeroDivisionError):
+        return initial_guess_batch(params, np.array([A]), np.array([W]), slip)[0]
+    return np.array([u_c, A_x, B_x, A_w, B_w])
 
 
 def initial_guess_batch(
@@ -186,6 +209,51 @@ def harmonic_balance(
     return lc
 
 
+def start_cycle(params: SleighParams, torque: CosineTorque, slip: Slip) -> LimitCycle:
+    """The one-term limit cycle (15) as a starting point of another solver, unchecked.
+
+    The coefficients of ``harmonic_balance(params, torque, slip=slip, harmonics=1,
+    accuracy="ignore")`` (to round-off: on 1,000 forcings with A in [0.05, 10], Omega in
+    [0.1, 6], with and without slip, Newton from :func:`initial_guess` reached IPOPT's
+    root, within 9e-16) by Newton's method alone, IPOPT only where Newton does not
+    converge; without the accuracy estimate and ODE residual. A start's own accuracy
+    does not matter (the solver started from it checks its answer), and the estimate
+    and IPOPT were two thirds of a warm
+    :func:`~swimopt.periodic.collocation.periodic_orbit`.
+    """
+    z0 = initial_guess(params, torque, slip)
+    x = params.as_vector()
+    f = np.array([torque.A, torque.Omega, slip.A_y, slip.B_y])
+    z, res = _newton_start(z0, x, f)
+    if not res <= 1e-12:
+        return _solve(params, torque, slip, 1, z0, 1e-10, False)
+    stats = {"solver": "newton", "status": "converged", "balance_residual": res}
+    return LimitCycle(
+        coefficients=z, harmonics=1, torque=torque, slip=slip, params=params, stats=stats
+    )
+
+
+def _newton_start(z, x, f, max_iter: int = 12) -> tuple[np.ndarray, float]:
+    """Undamped Newton on the one-term balance equations until the residual stops
+    falling (round-off); ``(z, max|e|)``, ``inf`` on a singular or non-finite step."""
+    F = _residual_and_jacobian(1)
+    best, best_res = z, np.inf
+    for _ in range(max_iter):
+        e, J = F(z, x, f)
+        e = np.asarray(e).ravel()
+        res = float(np.max(np.abs(e)))
+        if not res < best_res:  # no longer decreasing: round-off reached (or diverging)
+            break
+        best, best_res = z, res
+        if res <= 1e-15:
+            break
+        try:
+            z = z - np.linalg.solve(np.asarray(J), e)
+        except np.linalg.LinAlgError:
+            break
+    return best, best_res if np.all(np.isfinite(best)) else np.inf
+
+
 def _start(guess, params, torque, slip, K) -> np.ndarray:
     if guess is None:
         z1 = initial_guess(params, torque, slip)
@@ -208,7 +276,7 @@ def with_error_estimate(lc: LimitCycle) -> LimitCycle:
     return replace(lc, stats={**lc.stats, "error_estimate": lc.error_estimate()})
 
 
-def _solve(params, torque, slip, K, z0, tol) -> LimitCycle:
+def _solve(params, torque, slip, K, z0, tol, diagnostics: bool = True) -> LimitCycle:
     x = params.as_vector()
     f = np.array([torque.A, torque.Omega, slip.A_y, slip.B_y])
     p = sleigh_parameters(params, slip, A=torque.A, Omega=torque.Omega)
@@ -241,5 +309,7 @@ def _solve(params, torque, slip, K, z0, tol) -> LimitCycle:
             "balance_residual": res,
         },
     )
+    if not diagnostics:
+        return lc
     # the accuracy estimate travels with the result (a new frozen instance, not a mutation)
     return replace(lc, stats={**lc.stats, "ode_residual": lc.ode_residual()})
