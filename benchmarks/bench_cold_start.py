@@ -1,0 +1,102 @@
+"""Benchmark: cold starts, each a fresh ``python -c`` subprocess (wall time, import included).
+
+Workloads (the issue-22 budget in brackets, on this machine):
+
+* ``import swimopt``;
+* ``periodic_orbit``: ``import swimopt`` and one orbit with its multipliers, the Fig. 2
+  sleigh with the affine slip (the README's call) [<= 0.6 s];
+* ``gait``: the README's ``optimize_gait`` call (problems/gait_max_speed.toml's setup,
+  32 piecewise intervals) [<= 1 s].
+
+Baselines, in the same loop: ``import numpy, scipy.integrate`` (what a scipy user pays
+before any work: the floor of a script that integrates anything with scipy), ``import
+casadi`` (the floor of anything built on CasADi), ``python -c pass``; and, with
+``--compare-tree DIR``, the same swimopt workloads run from another source tree (e.g. a
+``git archive`` of the commit before, put first on ``PYTHONPATH``). The runs are
+interleaved (one of each per round, the order rotated), ``--repeats`` rounds; printed:
+the median wall time of each and the ratios, with the load average before and after.
+
+Usage: ``python benchmarks/bench_cold_start.py [--repeats 7] [--compare-tree DIR] [--quick]``
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import subprocess
+import sys
+import time
+
+SLEIGH = "so.SleighParams(m=1.0, b=1.0, c=0.5, I=1.0)"
+SLIP = "so.Slip(A_y=0.03, B_y=0.03)"
+WORKLOADS = {
+    "python -c pass": "pass",
+    "import numpy, scipy.integrate": "import numpy, scipy.integrate",
+    "import casadi": "import casadi",
+    "import swimopt": "import swimopt",
+    "periodic_orbit": (
+        "import swimopt as so; "
+        f"o = so.periodic_orbit({SLEIGH}, so.CosineTorque(A=1.0, Omega=1.0), slip={SLIP}); "
+        "assert o.is_stable"
+    ),
+    "gait": (
+        "import swimopt as so; from swimopt.optimal import optimize_gait; "
+        f"g = optimize_gait({SLEIGH}, Omega=1.0, tau_max=1.0, slip={SLIP}); "
+        "assert g.gain > 0.5"
+    ),
+}
+SWIMOPT = ("import swimopt", "periodic_orbit", "gait")
+
+
+def run_once(code: str, tree: str | None = None) -> float:
+    """Wall time [s] of one fresh interpreter running ``code`` (raises if it fails)."""
+    env = dict(os.environ, OPENBLAS_NUM_THREADS=os.environ.get("OPENBLAS_NUM_THREADS", "1"))
+    if tree is not None:
+        env["PYTHONPATH"] = tree + os.pathsep + env.get("PYTHONPATH", "")
+    wall = time.perf_counter()
+    # cwd "/": ``python -c`` puts the working directory first on sys.path, ahead of PYTHONPATH
+    subprocess.run(
+        [sys.executable, "-c", code], check=True, env=env, capture_output=True, cwd=os.sep
+    )
+    return time.perf_counter() - wall
+
+
+def main(repeats: int = 7, compare_tree: str | None = None, quick: bool = False) -> dict:
+    jobs: list[tuple[str, str, str | None]] = [
+        (name, code, None) for name, code in WORKLOADS.items() if not (quick and name == "gait")
+    ]
+    if compare_tree:
+        jobs += [(f"{name} [compare tree]", WORKLOADS[name], compare_tree)
+                 for name in SWIMOPT if not (quick and name == "gait")]  # fmt: skip
+    for _, code, tree in jobs:  # warm the OS file cache and the on-disk caches: not timed
+        run_once(code, tree)
+    load_before = os.getloadavg()
+    times: dict[str, list[float]] = {name: [] for name, _, _ in jobs}
+    for r in range(repeats):
+        k = r % len(jobs)
+        for name, code, tree in jobs[k:] + jobs[:k]:  # rotated: no job always runs first
+            times[name].append(run_once(code, tree))
+    load_after = os.getloadavg()
+    med = {name: statistics.median(t) for name, t in times.items()}
+    print(f"cold starts, median of {repeats} interleaved runs each (wall, s)")
+    print(f"load average before {load_before[0]:.2f}, after {load_after[0]:.2f} (2 cores)")
+    floor = med["import numpy, scipy.integrate"]
+    for name, t in med.items():
+        spread = f"[{min(times[name]):.3f}, {max(times[name]):.3f}]"
+        print(f"  {name:42s} {t:7.3f} {spread:18s} / scipy floor {t / floor:5.2f}")
+    if compare_tree:
+        for name in SWIMOPT:
+            other = f"{name} [compare tree]"
+            if other in med:
+                print(f"  {name}: compare tree / this tree = {med[other] / med[name]:.2f}")
+    return {"median_s": med, "load": (load_before[0], load_after[0]), "repeats": repeats}
+
+
+if __name__ == "__main__":
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=7)
+    parser.add_argument("--compare-tree", default=None)
+    parser.add_argument("--quick", action="store_true", help="3 rounds, no gait")
+    args = parser.parse_args()
+    main(3 if args.quick else args.repeats, args.compare_tree, args.quick)
