@@ -48,6 +48,7 @@ __all__ = [
     "SleighFunctions",
     "SolveStatus",
     "balance_inputs",
+    "evaluate",
     "nlp_solver",
     "pose_rhs",
     "sleigh_functions",
@@ -570,3 +571,32 @@ def nlp_solver(
         with _in_jit_directory():
             return NLPSolver(ca.nlpsol(name, plugin, nlp, opts), plugin)
     return NLPSolver(ca.nlpsol(name, plugin, nlp, opts), plugin)
+
+
+def evaluate(f: ca.Function, *args) -> list[np.ndarray]:
+    """``f(*args)`` as dense numpy arrays of the outputs' shapes, through CasADi's buffer
+    interface (inputs: arrays of the inputs' sizes, read column-major).
+
+    Why: ``np.asarray`` of a DM output goes through a Python list of its elements, 1.4 ms
+    of a 2 ms monodromy (the blocks are 8 x 320 per output); the buffer writes into numpy
+    memory. A buffer per call (10 us): safe when threads share ``f``.
+    """
+    buf, run = f.buffer()
+    inputs = [np.ascontiguousarray(a, dtype=float).reshape(-1, order="F") for a in args]
+    for i, a in enumerate(inputs):
+        buf.set_arg(i, memoryview(a))
+    outputs = [np.empty(f.sparsity_out(i).nnz()) for i in range(f.n_out())]
+    for i, out in enumerate(outputs):
+        buf.set_res(i, memoryview(out))
+    run()
+    return [_dense(f.sparsity_out(i), out) for i, out in enumerate(outputs)]
+
+
+def _dense(sparsity: ca.Sparsity, nonzeros: np.ndarray) -> np.ndarray:
+    """The matrix of ``sparsity`` with these ``nonzeros`` (column-major order)."""
+    if sparsity.is_dense():
+        return nonzeros.reshape((sparsity.size1(), sparsity.size2()), order="F")
+    out = np.zeros((sparsity.size1(), sparsity.size2()))
+    rows, cols = sparsity.get_triplet()
+    out[rows, cols] = nonzeros
+    return out

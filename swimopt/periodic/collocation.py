@@ -48,7 +48,14 @@ import casadi as ca
 import numpy as np
 
 from .._io import atomic_path, write_json
-from .._symbolic import SLEIGH, NLPSolver, nlp_solver, sleigh_parameters, torque_expression
+from .._symbolic import (
+    SLEIGH,
+    NLPSolver,
+    evaluate,
+    nlp_solver,
+    sleigh_parameters,
+    torque_expression,
+)
 from .._validation import (
     check_accuracy,
     check_array,
@@ -283,7 +290,8 @@ def _system(
     wZ = ca.horzcat(*[w[Zi[k].reshape(-1).tolist()] for k in range(N)])
     # the stubs type a multi-output call as one SX; it returns the list of outputs
     blocks_sx = ca.Function("blocks_inner", [Xall, Zall, p], outs)  # type: ignore[call-overload]
-    blocks = ca.Function("colloc_blocks", [w, p], blocks_sx(wX, wZ, p))
+    # dense outputs: read straight into numpy arrays through evaluate()
+    blocks = ca.Function("colloc_blocks", [w, p], [ca.densify(b) for b in blocks_sx(wX, wZ, p)])
 
     ipopt = None
     if with_ipopt:
@@ -716,13 +724,16 @@ def periodic_orbit(
             "residual": res,
         },
     )
-    return _with_accuracy(orbit, max_defect, mode)
+    return _with_accuracy(orbit, max_defect, mode, p)
 
 
-def _with_accuracy(orbit: PeriodicOrbit, max_defect: float, mode: str) -> PeriodicOrbit:
+def _with_accuracy(
+    orbit: PeriodicOrbit, max_defect: float, mode: str, p: np.ndarray | None = None
+) -> PeriodicOrbit:
     """The orbit with its defects in ``stats`` (a new frozen result: the defect is a
-    property of the finished orbit), after its accuracy contract."""
-    err, scale = _defect_and_scale(orbit, 4)
+    property of the finished orbit), after its accuracy contract; ``p`` its parameter
+    vector if known."""
+    err, scale = _defect_and_scale(orbit, 4, p)
     rel = (0.0 if err == 0.0 else math.inf) if scale == 0.0 else err / scale
     tq = orbit.torque
     enforce_accuracy(
@@ -780,46 +791,53 @@ def parameter_values(params: SleighParams, torque: CosineTorque, slip: Slip) -> 
 
 
 def _newton(system: _System, w0, p, tol, *, max_iter: int = 30):
-    """Damped Newton on the square collocation system with a sparse LU each step."""
+    """Damped Newton on the square collocation system with a sparse LU each step.
+
+    A trial point is judged by its residual alone; the Jacobian and its LU are computed
+    only where a step is taken (the last iterate, below ``tol``, needs none).
+    """
     w = np.asarray(w0, float).copy()
-    g, step = _residual_and_step(system, w, p)
-    res = float(np.max(np.abs(g)))
+    res = _max_residual(system, w, p)
     for it in range(1, max_iter + 1):
         if not np.isfinite(res):
             return w, "diverged", it, res
         if res <= tol:
             return w, "converged", it - 1, res
+        step = _newton_step(system, w, p)
         if not np.all(np.isfinite(step)):  # singular Jacobian: a multiplier at +1 (fold)
             return w, "singular Jacobian", it, res
         lam = 1.0
         while True:  # backtracking on the max-norm: keeps a poor start from diverging
             w_try = w - lam * step
-            g_try, step_try = _residual_and_step(system, w_try, p)
-            res_try = float(np.max(np.abs(g_try)))
+            res_try = _max_residual(system, w_try, p)
             if np.isfinite(res_try) and (res_try < res or lam < 1e-3):
                 break
             lam *= 0.5
         if lam < 1e-3 and not res_try < res:
             return w, "line search failed", it, res
-        w, g, step, res = w_try, g_try, step_try, res_try
+        w, res = w_try, res_try
     return w, ("converged" if res <= tol else "max iterations"), max_iter, res
 
 
-def _residual_and_step(system: _System, w: np.ndarray, p) -> tuple[np.ndarray, np.ndarray]:
-    """The residual ``g`` at ``w`` and the Newton step ``J^-1 g`` (NaN where the LU fails:
-    a singular Jacobian, which the iteration reports as such when it reaches it)."""
+def _max_residual(system: _System, w: np.ndarray, p) -> float:
+    """``max |g(w)|`` of the collocation equations."""
+    (g,) = evaluate(system.residual, w, p)
+    return float(np.max(np.abs(g)))
+
+
+def _newton_step(system: _System, w: np.ndarray, p) -> np.ndarray:
+    """``J(w)^-1 g(w)``, NaN where the LU fails (a singular Jacobian)."""
     try:
-        g, step = system.step(w, p)
+        _, step = evaluate(system.step, w, p)
     except RuntimeError:  # CSparse: "factorization failed, check if Jacobian is singular"
-        g = system.residual(w, p)
-        return np.asarray(g).ravel(), np.full(system.size, np.nan)
-    return np.asarray(g).ravel(), np.asarray(step).ravel()
+        return np.full(system.size, np.nan)
+    return step.ravel()
 
 
 def transition_matrices(system: _System, w, p) -> tuple[np.ndarray, np.ndarray]:
     """The interval transition matrices ``Phi_k`` (``(N, n, n)``) and the collocation
     values' sensitivities ``dZ_k/dX_k`` (``(N, d n, n)``) at the unknowns ``w``."""
-    return transitions_from_blocks(system, *(np.asarray(v) for v in system.blocks(w, p)))
+    return transitions_from_blocks(system, *evaluate(system.blocks, w, p))
 
 
 def transitions_from_blocks(system: _System, Gx, Gz, Ex, Ez) -> tuple[np.ndarray, np.ndarray]:
@@ -868,16 +886,20 @@ def relative_defect(orbit: PeriodicOrbit, points_per_interval: int = 4) -> float
     return err / scale
 
 
-def _defect_and_scale(orbit: PeriodicOrbit, points_per_interval: int) -> tuple[float, float]:
+def _defect_and_scale(
+    orbit: PeriodicOrbit, points_per_interval: int, pv: np.ndarray | None = None
+) -> tuple[float, float]:
     N, h = orbit.intervals, orbit.period / orbit.intervals
     s, L, dL = _defect_basis(orbit.scheme, orbit.degree, points_per_interval)
     P = np.concatenate([orbit.mesh_states[:-1, None, :], orbit.collocation_states], axis=1)
     x = np.einsum("qr,krn->kqn", L, P).reshape(-1, orbit.dimension)
     dx = np.einsum("qr,krn->kqn", dL, P).reshape(-1, orbit.dimension) / h
     t = ((np.arange(N)[:, None] + s[None, :]) * h).ravel()
-    pv = parameter_values(orbit.params, orbit.torque, orbit.slip)
+    if pv is None:
+        pv = parameter_values(orbit.params, orbit.torque, orbit.slip)
     f = _mapped_rhs(orbit.heading, t.size)
-    fx = np.asarray(f(t[None, :], x.T, pv)).T
+    (fx,) = evaluate(f, t[None, :], x.T, pv)
+    fx = fx.T
     return float(np.max(np.abs(dx - fx))), float(np.max(np.abs(fx)))
 
 
@@ -936,8 +958,10 @@ def _start(guess, params, torque, slip, N, d, heading, scheme) -> np.ndarray:
     if isinstance(guess, PeriodicOrbit):
         st = guess.state(t_g)[:, :2]
         theta = guess.state(t_g)[:, 2] if guess.heading else None
-    else:
-        st = np.column_stack([guess.u_x(t_g), guess.omega(t_g)])
+    else:  # u_x(t_g), omega(t_g) from one basis evaluation (the two methods make two)
+        Ux, _, W, _ = guess.layout.basis(guess.Omega * t_g)
+        c, n_x = guess.coefficients, 2 * guess.harmonics + 1
+        st = np.column_stack([Ux @ c[:n_x], W @ c[n_x:]])
         theta = None
     if heading and theta is None:
         if isinstance(guess, LimitCycle):

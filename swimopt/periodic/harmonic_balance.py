@@ -17,7 +17,14 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
-from .._symbolic import SLEIGH, NLPSolver, balance_inputs, nlp_solver, sleigh_parameters
+from .._symbolic import (
+    SLEIGH,
+    NLPSolver,
+    balance_inputs,
+    evaluate,
+    nlp_solver,
+    sleigh_parameters,
+)
 from .._validation import check_accuracy, check_array, check_int, enforce_accuracy
 from ..errors import ConvergenceError, InvalidParameterError
 from ..sleigh.params import CosineTorque, SleighParams, Slip, require, resolve_slip
@@ -239,8 +246,8 @@ def _newton_start(z, x, f, max_iter: int = 12) -> tuple[np.ndarray, float]:
     F = _residual_and_jacobian(1)
     best, best_res = z, np.inf
     for _ in range(max_iter):
-        e, J = F(z, x, f)
-        e = np.asarray(e).ravel()
+        e, J = evaluate(F, z, x, f)
+        e = e.ravel()
         res = float(np.max(np.abs(e)))
         if not res < best_res:  # no longer decreasing: round-off reached (or diverging)
             break
@@ -248,7 +255,7 @@ def _newton_start(z, x, f, max_iter: int = 12) -> tuple[np.ndarray, float]:
         if res <= 1e-15:
             break
         try:
-            z = z - np.linalg.solve(np.asarray(J), e)
+            z = z - np.linalg.solve(J, e)
         except np.linalg.LinAlgError:
             break
     return best, best_res if np.all(np.isfinite(best)) else np.inf
