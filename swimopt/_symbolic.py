@@ -581,15 +581,36 @@ def evaluate(f: ca.Function, *args) -> list[np.ndarray]:
     of a 2 ms monodromy (the blocks are 8 x 320 per output); the buffer writes into numpy
     memory. A buffer per call (10 us): safe when threads share ``f``.
     """
+    n_in, sparsities = _layout(f)
+    if len(args) != len(n_in):
+        raise InvalidParameterError("args", f"{len(args)} inputs", f"{len(n_in)} for {f.name()}")
     buf, run = f.buffer()
     inputs = [np.ascontiguousarray(a, dtype=float).reshape(-1, order="F") for a in args]
     for i, a in enumerate(inputs):
+        if a.size != n_in[i]:  # the buffer would read past the array
+            raise InvalidParameterError(f"input {i}", f"{a.size} values", f"{n_in[i]}")
         buf.set_arg(i, memoryview(a))
-    outputs = [np.empty(f.sparsity_out(i).nnz()) for i in range(f.n_out())]
+    outputs = [np.empty(sp.nnz()) for sp in sparsities]
     for i, out in enumerate(outputs):
         buf.set_res(i, memoryview(out))
     run()
-    return [_dense(f.sparsity_out(i), out) for i, out in enumerate(outputs)]
+    return [_dense(sp, out) for sp, out in zip(sparsities, outputs, strict=True)]
+
+
+_LAYOUTS: dict[int, tuple[ca.Function, tuple[int, ...], tuple[ca.Sparsity, ...]]] = {}
+
+
+def _layout(f: ca.Function) -> tuple[tuple[int, ...], tuple[ca.Sparsity, ...]]:
+    """The input sizes and output sparsities of ``f``, kept per Function (each query is a
+    SWIG call; ``f`` is held so its id is not reused)."""
+    entry = _LAYOUTS.get(id(f))
+    if entry is None or entry[0] is not f:
+        if len(_LAYOUTS) > 512:  # the Functions evaluated here are few and cached
+            _LAYOUTS.clear()
+        n_in = tuple(f.nnz_in(i) for i in range(f.n_in()))
+        entry = (f, n_in, tuple(f.sparsity_out(i) for i in range(f.n_out())))
+        _LAYOUTS[id(f)] = entry
+    return entry[1], entry[2]
 
 
 def _dense(sparsity: ca.Sparsity, nonzeros: np.ndarray) -> np.ndarray:

@@ -46,8 +46,10 @@ from .._validation import (
     enforce_accuracy,
 )
 from ..errors import ConvergenceError, InvalidParameterError
+from ..periodic.balance import HarmonicLayout, mean_speed_equation, newton_batch
 from ..periodic.collocation import SCHEMES, collocation_mesh, periodic_orbit
-from ..periodic.grid import harmonic_balance_grid
+from ..periodic.grid import _continue_failed
+from ..periodic.harmonic_balance import initial_guess_batch
 from ..sleigh.model import pose_rhs, velocity_rhs
 from ..sleigh.params import CosineTorque, SleighParams, Slip, require, resolve_slip
 from ._nlp import _solve
@@ -420,8 +422,7 @@ def _cosine_grid_best(pb: GaitProblem) -> tuple[float, float]:
         else np.array([pb.Omega])
     )
     # only a starting point for the optimizer, whose own result is checked
-    ds = harmonic_balance_grid(pb.params, A, W, slip=pb.slip, harmonics=6, accuracy="ignore")
-    v = ds["mean_speed"].values  # (A, Omega)
+    v, B_w = _balance_grid(pb, A, W, 6)  # (A, Omega)
     if pb.objective == "max_speed":
         score = np.where(np.isfinite(v), v, -np.inf)
         i, j = map(int, np.unravel_index(np.argmax(score), score.shape))
@@ -436,7 +437,7 @@ def _cosine_grid_best(pb: GaitProblem) -> tuple[float, float]:
         if pb.objective == "min_torque_rms":
             J = A[i]
         else:  # mean(tau omega) = A B_w / 2 (B_w: cos amplitude of omega)
-            J = A[i] * ds["B_w"].values[i, j] / 2 / pb.v_target
+            J = A[i] * B_w[i, j] / 2 / pb.v_target
         if J < best:
             best, arg = J, (float(A[i]), float(W[j]))
     if arg is None:
@@ -446,6 +447,32 @@ def _cosine_grid_best(pb: GaitProblem) -> tuple[float, float]:
             hint="raise tau_max, lower v_target or allow free_period",
         )
     return arg
+
+
+def _balance_grid(pb: GaitProblem, A: np.ndarray, W: np.ndarray, K: int):
+    """Mean speeds (18) and ``B_w`` of the ``K``-term balance on the grid ``A x W``, NaN
+    where unconverged: the numbers of ``harmonic_balance_grid(..., accuracy="ignore")``
+    (the same batch Newton and continuation) without its accuracy estimates and its
+    xarray Dataset, whose import (with the array libraries xarray probes, dask among
+    them) was a third of a cold :func:`optimize_gait`."""
+    L, x, slip = HarmonicLayout(K), pb.params.as_vector(), pb.slip
+    AA, WW = np.meshgrid(A, W, indexing="ij")
+    f = np.column_stack(
+        [AA.ravel(), WW.ravel(), np.full(AA.size, slip.A_y), np.full(AA.size, slip.B_y)]
+    )
+    z0 = initial_guess_batch(pb.params, f[:, 0], f[:, 1], slip)
+    z0 = np.array([HarmonicLayout(1).resize(g, K) for g in z0])
+    z, res, ok = newton_batch(z0, x, f, K)
+    Z, R, OK = (
+        z.reshape(A.size, W.size, L.size),
+        res.reshape(A.size, W.size),
+        ok.reshape(A.size, W.size),
+    )
+    _continue_failed(pb.params, slip, K, A, W, Z, R, OK)
+    zs = np.nan_to_num(Z.reshape(-1, L.size)).T
+    speed = mean_speed_equation(zs, pb.params.b, f[:, 1:].T, K).reshape(A.size, W.size)
+    speed[~OK] = np.nan
+    return speed, np.where(OK, Z[..., 2 * K + 2], np.nan)
 
 
 @dataclass(frozen=True)

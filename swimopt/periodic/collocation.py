@@ -797,13 +797,14 @@ def _newton(system: _System, w0, p, tol, *, max_iter: int = 30):
     only where a step is taken (the last iterate, below ``tol``, needs none).
     """
     w = np.asarray(w0, float).copy()
-    res = _max_residual(system, w, p)
+    res, step = _residual_and_step(system, w, p)  # a start is rarely converged already
     for it in range(1, max_iter + 1):
         if not np.isfinite(res):
             return w, "diverged", it, res
         if res <= tol:
             return w, "converged", it - 1, res
-        step = _newton_step(system, w, p)
+        if step is None:
+            step = _newton_step(system, w, p)
         if not np.all(np.isfinite(step)):  # singular Jacobian: a multiplier at +1 (fold)
             return w, "singular Jacobian", it, res
         lam = 1.0
@@ -815,7 +816,7 @@ def _newton(system: _System, w0, p, tol, *, max_iter: int = 30):
             lam *= 0.5
         if lam < 1e-3 and not res_try < res:
             return w, "line search failed", it, res
-        w, res = w_try, res_try
+        w, res, step = w_try, res_try, None
     return w, ("converged" if res <= tol else "max iterations"), max_iter, res
 
 
@@ -823,6 +824,16 @@ def _max_residual(system: _System, w: np.ndarray, p) -> float:
     """``max |g(w)|`` of the collocation equations."""
     (g,) = evaluate(system.residual, w, p)
     return float(np.max(np.abs(g)))
+
+
+def _residual_and_step(system: _System, w: np.ndarray, p) -> tuple[float, np.ndarray]:
+    """``max |g(w)|`` and the Newton step ``J(w)^-1 g(w)`` in one call (the step NaN where
+    the LU fails)."""
+    try:
+        g, step = evaluate(system.step, w, p)
+    except RuntimeError:  # CSparse: "factorization failed, check if Jacobian is singular"
+        return _max_residual(system, w, p), np.full(system.size, np.nan)
+    return float(np.max(np.abs(g))), step.ravel()
 
 
 def _newton_step(system: _System, w: np.ndarray, p) -> np.ndarray:

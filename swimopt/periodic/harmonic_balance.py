@@ -252,7 +252,7 @@ def _newton_start(z, x, f, max_iter: int = 12) -> tuple[np.ndarray, float]:
         if not res < best_res:  # no longer decreasing: round-off reached (or diverging)
             break
         best, best_res = z, res
-        if res <= 1e-15:
+        if res <= 1e-14:  # round-off of the balance equations (their terms are O(1))
             break
         try:
             z = z - np.linalg.solve(J, e)
