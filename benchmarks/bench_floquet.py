@@ -169,8 +169,10 @@ def main(quick: bool = False) -> dict:
     print(f"solver build + first orbit:                    {1e3 * t_build:8.1f} ms")
     print(
         f"baseline rtol matched to swimopt's multiplier error: {rtol:g} "
-        f"(swimopt {err_so:.1e}, scipy {err_scipy:.1e} vs DOP853 rtol 1e-13)"
-    )
+        f"(swimopt {err_so:.1e}, scipy {err_scipy:.1e} vs DOP853 rtol 1e-13"
+        + (": no rtol down to 1e-12 matches, the baseline is the less accurate)"
+           if err_scipy > err_so else ")")
+    )  # fmt: skip
     print(f"orbit + multipliers (HB start), median of {reps}: {1e3 * t_orbit:8.2f} ms")
     print(f"orbit + multipliers (warm start from neighbour): {1e3 * t_warm:6.2f} ms")
     print(f"baseline scipy shooting (orbit + multipliers):   {1e3 * t_shoot:6.2f} ms")
