@@ -589,10 +589,11 @@ def evaluate(f: ca.Function, *args) -> list[np.ndarray]:
     for i, a in enumerate(inputs):
         if a.size != n_in[i]:  # the buffer would read past the array
             raise InvalidParameterError(f"input {i}", f"{a.size} values", f"{n_in[i]}")
-        buf.set_arg(i, memoryview(a))
+        # the SWIG typemap takes the buffer and its size as one argument (the stub lists two)
+        buf.set_arg(i, memoryview(a))  # type: ignore[call-arg, arg-type]
     outputs = [np.empty(sp.nnz()) for sp in sparsities]
     for i, out in enumerate(outputs):
-        buf.set_res(i, memoryview(out))
+        buf.set_res(i, memoryview(out))  # type: ignore[call-arg, arg-type]
     run()
     return [_dense(sp, out) for sp, out in zip(sparsities, outputs, strict=True)]
 

@@ -797,6 +797,7 @@ def _newton(system: _System, w0, p, tol, *, max_iter: int = 30):
     only where a step is taken (the last iterate, below ``tol``, needs none).
     """
     w = np.asarray(w0, float).copy()
+    step: np.ndarray | None
     res, step = _residual_and_step(system, w, p)  # a start is rarely converged already
     for it in range(1, max_iter + 1):
         if not np.isfinite(res):
