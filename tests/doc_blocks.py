@@ -42,5 +42,7 @@ def run_python(path: Path, *, limit: int | None = None) -> dict:
     namespace: dict = {"__name__": "__doc_blocks__"}
     python = [b for b in blocks(path) if b.language == "python" and b.not_run is None]
     for b in python[:limit]:
-        exec(compile("\n" * (b.line) + b.code, str(path), "exec"), namespace)
+        # dont_inherit: not this module's __future__ annotations (a block's dataclass
+        # would get string annotations that name no importable module)
+        exec(compile("\n" * (b.line) + b.code, str(path), "exec", dont_inherit=True), namespace)
     return namespace

@@ -116,7 +116,7 @@ def test_the_built_reference_documents_every_public_name():
 # ---------------------------------------------------------------------------------------------
 # the problem-file reference
 def test_problem_reference_has_every_kind_and_key(tmp_path):
-    from swimopt.app.runners import KINDS, runner_for
+    from swimopt.app.kinds import KINDS, runner_for
 
     out = tmp_path / "kinds.rst"
     keys = swimopt_api.write_problem_reference(out)

@@ -30,7 +30,7 @@ def test_readme_tour_runs():
 
 def test_readme_python_blocks_are_all_run_but_the_marked_one():
     python = _python_blocks()
-    assert len(python) == 4
+    assert len(python) == 5  # the tour, beyond the paper, sweeps (2), adding a kind
     not_run = [b for b in python if b.not_run]
     assert len(not_run) == 1 and "scheduler" in not_run[0].not_run
     assert 'Client("tcp://' in not_run[0].code  # the one that needs a scheduler

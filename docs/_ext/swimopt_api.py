@@ -15,6 +15,7 @@ import importlib
 import inspect
 import pkgutil
 import re
+import sys
 from pathlib import Path
 
 __all__ = [
@@ -246,8 +247,8 @@ def _table(rows: list[tuple[str, str, str]]) -> list[str]:
 
 def write_problem_reference(path: Path) -> dict[str, list[str]]:
     """Write the problem-file reference (every kind, every key); return kind -> keys."""
+    from swimopt.app.kinds import KINDS, runner_for
     from swimopt.app.problems import TOP_KEYS
-    from swimopt.app.runners import KINDS, runner_for
     from swimopt.sleigh.params import CosineTorque, SleighParams, Slip
 
     lines = [
@@ -272,8 +273,8 @@ def write_problem_reference(path: Path) -> dict[str, list[str]]:
         lines += [f"``[{table}]``", "", *_table(rows)]
     lines += ["Kinds", "-----", ""]
     for kind in sorted(KINDS):
-        module = runner_for(kind)
-        cls = module.Settings
+        module = sys.modules[type(runner_for(kind)).__module__]
+        cls = runner_for(kind).Settings
         skip = ("path", "name", "base") if kind == "sweep" else ()
         rows = settings_rows(cls, skip=skip)
         if kind == "sweep":

@@ -20,35 +20,15 @@ from pathlib import Path
 from typing import Any
 
 from .._validation import check_bool, check_file_name, check_real
-from ..errors import InvalidParameterError, ProblemFileError
+from ..errors import InvalidParameterError, ProblemFileError, SwimoptError
 from ..sleigh.params import CosineTorque, SleighParams, Slip
-from .runners.base import build_from_table
+from .kinds import KINDS, runner_for
+from .runners.base import Runner, build_from_table
 
 __all__ = ["PROBLEMS_DIR", "Problem", "load_problem", "problem_paths"]
 
 TOP_KEYS = {"name", "kind", "description", "reproduce", "sleigh", "forcing", "slip", "paper"}
 
-_TURN_PAPER = {"mean_speed": "finite", "heading_deg": "finite"}
-#: the printed values each kind knows under ``[paper]`` (another key is a typo, not a
-#: silently ignored value) and what each must be: ``"finite"``, ``"positive"`` (a
-#: printed sleigh parameter: ``alpha = 0`` gave ZeroDivisionError) or ``"nonnegative"``;
-#: a kind not listed here declares them as ``PAPER_KEYS`` in its runner module (none if
-#: it has no such attribute)
-PAPER_KEYS: dict[str, dict[str, str]] = {
-    "limit_cycle": {"u0": "finite"},
-    "floquet": {"u0": "finite", "u0_slip": "finite"},
-    "identify": {
-        **dict.fromkeys(("u_c", "A_x", "B_x", "A_w", "B_w"), "finite"),
-        **dict.fromkeys(("m", "c", "alpha"), "positive"),
-        "b": "nonnegative",
-    },
-    "maneuver": _TURN_PAPER,
-    "turn_comparison": _TURN_PAPER,
-    "foil": {"omega_harmonic": "finite", "u_x_harmonic": "finite"},
-    "foil_pipeline": dict.fromkeys(
-        ("speed_difference_percent", "heading_difference_deg", "v_ref_bl"), "finite"
-    ),
-}
 _PAPER_LOW = {"finite": None, "positive": 0.0, "nonnegative": 0.0}
 
 
@@ -86,7 +66,7 @@ class Problem:
     paper
         Printed reference values, by name.
     settings
-        The kind's own validated settings.
+        The kind's own validated settings (an instance of its runner's ``Settings``).
     """
 
     name: str
@@ -98,7 +78,7 @@ class Problem:
     forcing: CosineTorque | None = None
     slip: Slip | None = None
     paper: dict[str, float] = field(default_factory=dict)
-    settings: Any = None
+    settings: Any = None  # the type of KINDS[kind].Settings: it depends on the kind
 
     def __post_init__(self) -> None:
         # the name becomes a folder under runs/: a plain file name, never a path out of it
@@ -106,8 +86,6 @@ class Problem:
         for key in ("kind", "description"):
             if not isinstance(getattr(self, key), str):
                 raise InvalidParameterError(key, getattr(self, key), "a string")
-        from .runners import KINDS
-
         if self.kind not in KINDS:  # it selects a module: never a path ("../../x")
             raise InvalidParameterError("kind", self.kind, f"one of {', '.join(sorted(KINDS))}")
         if not isinstance(self.path, str | Path):
@@ -120,11 +98,7 @@ class Problem:
                 raise InvalidParameterError(key, value, f"a {cls.__name__} or None")
         if not isinstance(self.paper, dict):
             raise InvalidParameterError("paper", self.paper, "a dict of printed values")
-        known = PAPER_KEYS.get(self.kind)
-        if known is None:  # a kind added outside this table declares its own
-            from .runners import runner_for
-
-            known = getattr(runner_for(self.kind), "PAPER_KEYS", {})
+        known = KINDS[self.kind].PAPER_KEYS
         for k, v in self.paper.items():
             if k not in known:
                 allowed = ", ".join(sorted(known)) or "none"
@@ -133,6 +107,11 @@ class Problem:
                 )
             low = _PAPER_LOW[known[k]]
             check_real(f"paper.{k}", v, low=low, low_open=known[k] == "positive")
+
+    @property
+    def runner(self) -> Runner:
+        """The runner of the problem's kind (:data:`swimopt.app.kinds.KINDS`)."""
+        return runner_for(self.kind)
 
 
 def _table(doc: dict, key: str, path: Path) -> dict | None:
@@ -219,8 +198,6 @@ def load_problem(path: str | Path) -> Problem:
     ProblemFileError
         For a missing file, invalid TOML, an unknown key or a bad value.
     """
-    from .runners import runner_for
-
     path = Path(path)
     if not path.suffix and not path.exists():
         path = default_problems_dir() / f"{path}.toml"
@@ -259,7 +236,8 @@ def load_problem(path: str | Path) -> Problem:
     for k, v in paper.items():
         if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
             raise ProblemFileError(str(path), f"paper.{k}", "must be a finite number")
-    settings = runner.settings_from_table(_table(doc, kind, path) or {}, str(path))
+    table = _nested_problems(runner, _table(doc, kind, path) or {}, path)
+    settings = runner.settings_from_table(table, str(path))
     try:
         return Problem(
             name=doc["name"],
@@ -275,6 +253,42 @@ def load_problem(path: str | Path) -> Problem:
         )
     except InvalidParameterError as exc:  # the [paper] values: name the file and key
         raise ProblemFileError(str(path), exc.name, str(exc)) from None
+
+
+def _nested_problem(path: Path, key: str, name: Any) -> Problem:
+    """The problem file named by ``key`` (``kind.base``) of the file ``path``: a file of its
+    own folder (with or without ``.toml``) or a shipped problem's name, loaded."""
+    if not isinstance(name, str) or not name:
+        raise ProblemFileError(str(path), key, "required: a problem file or name")
+    # reads are confined like writes: a file of the file's own folder or a shipped
+    # problem, never a path out of them (``../x.toml``, ``/etc/...``, a symlink out)
+    try:
+        check_file_name(key, name)
+    except InvalidParameterError as exc:
+        raise ProblemFileError(str(path), key, str(exc)) from None
+    here, shipped = path.parent, default_problems_dir()
+    candidates = [here / name, here / f"{name}.toml", shipped / f"{name}.toml"]
+    found = next((p for p in candidates if p.is_file()), None)
+    if found is None:
+        raise ProblemFileError(str(path), key, f"no such problem file '{name}'")
+    if found.resolve().parent not in (here.resolve(), shipped.resolve()):
+        raise ProblemFileError(str(path), key, f"'{name}' leads out of the sweep's folder (a link)")
+    if found.resolve() == path.resolve():
+        raise ProblemFileError(str(path), key, "a sweep cannot be its own base")
+    try:
+        return load_problem(found)
+    except SwimoptError as exc:
+        raise ProblemFileError(str(path), key, f"the base problem is invalid: {exc}") from None
+
+
+def _nested_problems(runner: Runner, table: dict, path: Path) -> dict:
+    """The kind's table with each key of its runner's ``PROBLEM_KEYS`` (a sweep's ``base``)
+    loaded into a :class:`Problem`: the runner then needs no problem loader of its own."""
+    if not runner.PROBLEM_KEYS:
+        return table
+    loaded = {k: _nested_problem(path, f"{runner.KIND}.{k}", table.get(k))
+              for k in runner.PROBLEM_KEYS}  # fmt: skip
+    return {**table, **loaded}
 
 
 def problem_paths(directory: str | Path | None = None) -> list[Path]:

@@ -38,9 +38,10 @@ class Comparison:
         return abs(self.swimopt - self.paper) / abs(self.paper)
 
 
-@dataclass
+@dataclass(frozen=True)
 class RunOutput:
-    """The result of running a problem.
+    """The result of running a problem (immutable: :func:`~swimopt.app.run.run_problem`
+    returns a new one with the run's record added).
 
     Attributes
     ----------
@@ -61,4 +62,4 @@ class RunOutput:
     figures: dict[str, Path] = field(default_factory=dict)
     comparisons: list[Comparison] = field(default_factory=list)
     markdown: str = ""
-    files: list[str] = field(default_factory=list)
+    files: tuple[str, ...] = ()

@@ -3,8 +3,8 @@
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
-import inspect
 import json
 import math
 import time
@@ -12,10 +12,10 @@ from pathlib import Path
 
 from .accuracy import ACCURACY_KEY, capture_accuracy_warnings
 from .io import write_json
+from .kinds import runner_for
 from .problems import Problem
 from .reports.writer import REPORT_FILE, problem_section, write_report
 from .results import Comparison, RunOutput
-from .runners import runner_for
 
 __all__ = ["RESULT_FILE", "run_problem"]
 
@@ -52,7 +52,7 @@ def _saved_output(saved: dict) -> RunOutput:
         figures={k: Path(v) for k, v in saved["figures"].items()},
         comparisons=[_comparison(c) for c in saved["comparisons"]],
         markdown=saved.get("markdown", ""),
-        files=list(saved.get("artifacts", [])),
+        files=tuple(saved.get("artifacts", [])),
     )
 
 
@@ -77,6 +77,19 @@ def _reuse(problem: Problem, out_dir: Path, key: dict) -> RunOutput | None:
     return output
 
 
+def _with_run_record(output: RunOutput, accuracy: list[str], wall: float) -> RunOutput:
+    """The runner's output with the run's accuracy warnings (summary and report) and its wall
+    time added: a new output, the runner's is left as it was."""
+    summary = {**output.summary}
+    markdown = output.markdown
+    if accuracy:  # (a sweep's points report their own, from the workers: kept too)
+        summary[ACCURACY_KEY] = list(summary.get(ACCURACY_KEY, [])) + accuracy
+        markdown += "\n\n**Accuracy warnings** (results worse than their tolerance):\n\n"
+        markdown += "\n".join(f"- {a}" for a in accuracy) + "\n"
+    summary.setdefault("run_wall_time_s", wall)
+    return dataclasses.replace(output, summary=summary, markdown=markdown)
+
+
 def run_problem(
     problem: Problem,
     out_dir: Path,
@@ -91,8 +104,8 @@ def run_problem(
     file content and the same ``quick`` setting, and which still has every file the record
     lists, is reused instead of run again (so an interrupted ``reproduce`` loses at most the
     problem it was running); a missing ``report.md`` is rewritten from the record, any other
-    missing file makes the problem run again. A runner whose ``run`` accepts ``resume`` is
-    also asked to continue from its own checkpoints.
+    missing file makes the problem run again. The runner is also asked to continue from its
+    own checkpoints (runners without checkpoints ignore ``resume``).
 
     The returned output's ``files`` lists the files written (relative to ``out_dir``).
     Every :class:`~swimopt.errors.AccuracyWarning` of the run is listed in its summary
@@ -103,20 +116,15 @@ def run_problem(
     if resume and (reused := _reuse(problem, out_dir, key)) is not None:
         return reused
     wall = time.perf_counter()
-    run = runner_for(problem.kind).run
-    extra = {"resume": resume} if "resume" in inspect.signature(run).parameters else {}
-    # a runner that takes ``resume`` continues its own checkpoints inside out_dir;
-    # a result worse than its tolerance is recorded in the summary, never only printed
+    runner = runner_for(problem.kind)
+    # a runner with checkpoints continues them inside out_dir (``resume``); a result worse
+    # than its tolerance is recorded in the summary, never only printed
     with capture_accuracy_warnings() as accuracy:
-        output = run(problem, out_dir, quick=quick, progress=progress, **extra)
+        output = runner.run(problem, out_dir, quick=quick, progress=progress, resume=resume)
     wall = time.perf_counter() - wall
-    if accuracy:  # (a sweep's points report their own, from the workers: kept too)
-        output.summary[ACCURACY_KEY] = list(output.summary.get(ACCURACY_KEY, [])) + accuracy
-        output.markdown += "\n\n**Accuracy warnings** (results worse than their tolerance):\n\n"
-        output.markdown += "\n".join(f"- {a}" for a in accuracy) + "\n"
-    output.summary.setdefault("run_wall_time_s", wall)
+    output = _with_run_record(output, accuracy, wall)
     write_report(out_dir, problem_section(problem, output, out_dir, level=1))
-    output.files = _artifacts(out_dir)
+    output = dataclasses.replace(output, files=tuple(_artifacts(out_dir)))
     payload = {
         "key": key,
         "name": problem.name,
@@ -124,7 +132,7 @@ def run_problem(
         "figures": {k: str(v) for k, v in output.figures.items()},
         "comparisons": [c.__dict__ for c in output.comparisons],
         "markdown": output.markdown,
-        "artifacts": output.files,
+        "artifacts": list(output.files),
     }
     # written last and atomically: its presence means the run finished
     write_json(out_dir / RESULT_FILE, payload)

@@ -71,17 +71,17 @@ def test_warm_workers_imports_what_the_points_load_lazily():
 
 
 def test_points_are_submitted_longest_first_by_the_kinds_cost_estimate(monkeypatch):
-    from swimopt.app import sweeps
     from swimopt.app.runners import monte_carlo_turn
+    from swimopt.app.sweeping import driver
 
     spec = load_sweep("problems/monte_carlo_turn_sweep.toml", quick=True)
     # quick: 50 sleighs in chunks of 20, MPC on the first 2: chunk 0 holds both MPC runs
     costs = [monte_carlo_turn.sweep_cost(p, quick=True) for p in spec.problems]
     assert costs[0] > costs[1] > costs[2] > 0  # 2 MPC + 20 integral, 20 integral, 10 integral
-    assert sweeps._order(spec, [2, 1, 0]) == [0, 1, 2]
+    assert driver._order(spec, [2, 1, 0]) == [0, 1, 2]
     monkeypatch.setattr(monte_carlo_turn, "sweep_cost",
                         lambda problem, quick: problem.settings.chunk)  # fmt: skip
-    assert sweeps._order(spec, [0, 1, 2]) == [2, 1, 0]
+    assert driver._order(spec, [0, 1, 2]) == [2, 1, 0]
 
 
 def test_points_that_warn_are_recorded_and_reported(tmp_path):

@@ -4,14 +4,14 @@ small run writes its report section and files."""
 import pytest
 from problem_texts import sleigh_tables
 
+from swimopt.app.kinds import KINDS
 from swimopt.app.problems import load_problem
-from swimopt.app.runners import KINDS
 from swimopt.app.runners import monte_carlo_turn as runner
 from swimopt.errors import InvalidParameterError, ProblemFileError
 
 
 def test_kind_is_registered():
-    assert KINDS[runner.KIND] == runner.__name__
+    assert KINDS[runner.KIND] is runner.MonteCarloTurnRunner
 
 
 PROBLEM = f"""

@@ -8,8 +8,8 @@ import math
 import numpy as np
 import pytest
 
+from swimopt.app.kinds import KINDS
 from swimopt.app.problems import load_problem
-from swimopt.app.runners import KINDS
 from swimopt.app.runners import multi_gait as runner
 from swimopt.errors import InvalidParameterError, ProblemFileError
 from swimopt.identify import identify_multi_gait
@@ -20,7 +20,7 @@ PROBLEM = "problems/identify_multi_gait.toml"
 
 
 def test_kind_is_registered_and_the_file_loads():
-    assert KINDS[runner.KIND] == runner.__name__
+    assert KINDS[runner.KIND] is runner.MultiGaitRunner
     p = load_problem(PROBLEM)
     assert len(p.settings.gaits()) == 36 and len(p.settings.gaits(quick=True)) == 9
 

@@ -4,8 +4,8 @@ import json
 
 import pytest
 
+from swimopt.app.kinds import runner_for
 from swimopt.app.problems import load_problem
-from swimopt.app.runners import runner_for
 from swimopt.errors import ProblemFileError
 
 NAMES = ("gait_max_speed", "gait_cost_of_transport", "turn_optimal")

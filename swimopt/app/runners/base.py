@@ -1,24 +1,154 @@
-"""What a runner returns, and the helpers runners share for their settings tables."""
+"""The runner contract of a problem kind (:class:`Runner`), what a runner returns, and the
+helpers runners share for their settings tables."""
 
 from __future__ import annotations
 
+import dataclasses
+from abc import ABC, abstractmethod
+from collections.abc import Mapping
 from dataclasses import fields
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any, ClassVar, Protocol
 
 from ...errors import InvalidParameterError, ProblemFileError
 from ..plotting import pyplot, save_figure
 from ..results import Comparison, RunOutput
 
+if TYPE_CHECKING:  # the physical inputs a problem carries (types only)
+    from ...sleigh.params import CosineTorque, SleighParams, Slip
+
 __all__ = [
     "Comparison",
+    "ProblemLike",
     "RunOutput",
+    "Runner",
     "build_from_table",
     "pyplot",
     "run_folder",
     "save_figure",
     "settings_from_table",
 ]
+
+
+class ProblemLike(Protocol):
+    """What a runner receives: a :class:`swimopt.app.problems.Problem` (declared here, below
+    the problems module, which needs the registry of runners)."""
+
+    @property
+    def name(self) -> str: ...
+    @property
+    def kind(self) -> str: ...
+    @property
+    def description(self) -> str: ...
+    @property
+    def path(self) -> Path: ...
+    @property
+    def sleigh(self) -> SleighParams | None: ...
+    @property
+    def forcing(self) -> CosineTorque | None: ...
+    @property
+    def slip(self) -> Slip | None: ...
+    @property
+    def paper(self) -> dict[str, float]: ...
+    @property
+    def settings(self) -> Any: ...
+    @property
+    def runner(self) -> Runner: ...
+
+
+class Runner(ABC):
+    """The contract of a problem kind: what ``swimopt run``, ``reproduce`` and ``sweep`` call.
+
+    A kind is a subclass registered by name in :data:`swimopt.app.kinds.KINDS`. It declares
+    its name (``KIND``, also the name of its settings table), its settings dataclass
+    (``Settings``: frozen, validated in its constructor, documented in a numpydoc
+    ``Parameters`` section, which the problem-file reference shows), the printed values its
+    files may give under ``[paper]`` and the physical tables it needs, and implements
+    :meth:`execute`. Everything else has a default.
+
+    Attributes
+    ----------
+    KIND
+        The kind's name.
+    Settings
+        The settings dataclass of the kind's table.
+    PAPER_KEYS
+        Printed value name -> ``"finite"``, ``"positive"`` or ``"nonnegative"`` (another key
+        under ``[paper]`` is refused as a typo).
+    NEEDS
+        The tables a run needs (``run_folder`` checks them; ``load_problem`` names the first
+        one missing): ``sleigh``, ``forcing``, ``slip``.
+    PROBLEM_KEYS
+        Keys of the kind's table that name another problem file (a sweep's ``base``):
+        :func:`~swimopt.app.problems.load_problem` loads each into a problem before
+        :meth:`settings_from_table` sees the table.
+    """
+
+    KIND: ClassVar[str]
+    Settings: ClassVar[type[Any]]
+    PAPER_KEYS: ClassVar[Mapping[str, str]] = {}
+    NEEDS: ClassVar[tuple[str, ...]] = ("sleigh", "forcing")
+    PROBLEM_KEYS: ClassVar[tuple[str, ...]] = ()
+
+    @classmethod
+    def settings_from_table(cls, table: dict[str, Any], path: str) -> Any:
+        """The validated ``Settings`` of the problem file's ``[KIND]`` table; unknown keys and
+        bad values raise :class:`~swimopt.errors.ProblemFileError` naming ``KIND.key``."""
+        return build_from_table(cls.Settings, table, path, cls.KIND)
+
+    def quick(self, settings: Any) -> Any:
+        """The settings of the ``--quick`` run (default: the same settings).
+
+        A kind whose quick run is smaller says so here, as a transform of its settings,
+        rather than with ``if quick`` branches in :meth:`execute`.
+        """
+        return settings
+
+    def run(
+        self,
+        problem: ProblemLike,
+        out_dir: str | Path,
+        *,
+        quick: bool = False,
+        progress: bool = True,
+        resume: bool = False,
+    ) -> RunOutput:
+        """Run ``problem`` (its :meth:`quick` variant with ``quick``) into ``out_dir``.
+
+        ``resume`` asks a kind with checkpoints to continue them (others ignore it).
+        """
+        if quick:
+            settings = self.quick(problem.settings)
+            if settings is not problem.settings:
+                problem = dataclasses.replace(problem, settings=settings)  # type: ignore[type-var]
+        return self.execute(problem, Path(out_dir), quick=quick, progress=progress, resume=resume)
+
+    @abstractmethod
+    def execute(
+        self, problem: ProblemLike, out_dir: Path, *, quick: bool, progress: bool, resume: bool
+    ) -> RunOutput:
+        """The run itself, on settings already transformed by :meth:`quick` (``quick`` only
+        labels the output and names checkpoints)."""
+
+    # -- the sweep hooks (swimopt.app.sweeping): each has a default -------------------------
+    def sweep_warm(self) -> None:
+        """On each worker before the first point: import what the points load lazily."""
+        return None
+
+    def sweep_cost(self, problem: ProblemLike, *, quick: bool) -> float | None:
+        """A relative cost estimate of one point (points start longest first), or None."""
+        return None
+
+    def sweep_point(self, problem: ProblemLike, *, quick: bool) -> Mapping[str, Any] | None:
+        """The numbers of one point without files, or None: the sweep then runs :meth:`run`
+        into a temporary folder and keeps its summary's numbers."""
+        return None
+
+    def sweep_report(
+        self, ds: Any, out_dir: Path, *, spec: Any = None
+    ) -> tuple[dict[str, Path], str]:
+        """Figures and a markdown section of a finished sweep's dataset ``ds`` (default: none)."""
+        return {}, ""
 
 
 def build_from_table(cls: type, table: dict[str, Any], path, key: str):

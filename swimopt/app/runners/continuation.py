@@ -8,6 +8,7 @@ with ``resume`` (the setting, or ``swimopt run FILE --resume``) it continues fro
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -19,8 +20,7 @@ from ...periodic.arclength import CONTINUATION_PARAMETERS, ContinuationSettings
 from ...periodic.bifurcation import bifurcation_curve
 from ...periodic.continuation import continuation, switch_branch
 from ..io import write_json
-from .base import RunOutput, pyplot, run_folder, save_figure
-from .base import settings_from_table as _from_table
+from .base import Runner, RunOutput, pyplot, run_folder, save_figure
 
 __all__ = ["KIND", "Settings", "run", "settings_from_table"]
 
@@ -121,21 +121,13 @@ class Settings:
         check_bool("resume", self.resume)
 
 
-def settings_from_table(table: dict, path: str) -> Settings:
-    """Validate the ``[continuation]`` table; unknown keys and bad values raise
-    ProblemFileError."""
-    return _from_table(Settings, table, path, KIND)
-
-
-def run(
+def _run(
     problem, out_dir: Path, *, quick: bool = False, progress: bool = True, resume: bool = False
 ) -> RunOutput:
     """Continue the problem's orbit, switch at its first BP, trace that BP's curve."""
     s: Settings = problem.settings
     out_dir = run_folder(problem, out_dir)
-    steps = ContinuationSettings(
-        step=s.step, max_step=s.max_step, max_points=s.quick_max_points if quick else s.max_points
-    )
+    steps = ContinuationSettings(step=s.step, max_step=s.max_step, max_points=s.max_points)
     branch = continuation(
         problem.sleigh,
         problem.forcing,
@@ -255,3 +247,27 @@ def _markdown(summary: dict) -> str:
             f"{c['first_range'][1]:.6g}] ({c['status']})"
         )
     return "\n".join(lines)
+
+
+_Settings = Settings  # (the class attribute below shadows the name)
+
+
+class ContinuationRunner(Runner):
+    """Kind ``continuation``: its runner (the contract: :class:`~.base.Runner`)."""
+
+    KIND = KIND
+    Settings = Settings
+
+    def quick(self, settings: _Settings) -> _Settings:
+        """The ``--quick`` run's settings."""
+        return dataclasses.replace(settings, max_points=settings.quick_max_points)
+
+    def execute(
+        self, problem, out_dir: Path, *, quick: bool, progress: bool, resume: bool
+    ) -> RunOutput:
+        return _run(problem, out_dir, quick=quick, progress=progress, resume=resume)
+
+
+#: ``run(problem, out_dir, *, quick=False, progress=True)``: the quick variant applied
+run = ContinuationRunner().run
+settings_from_table = ContinuationRunner.settings_from_table

@@ -4,10 +4,10 @@ multipliers and their cross-checks, the stability map over ``(A, Omega)``)."""
 from __future__ import annotations
 
 from pathlib import Path
+from typing import ClassVar
 
 from ..reports.floquet import FloquetSettings, build_floquet_report
-from .base import Comparison, RunOutput
-from .base import settings_from_table as _from_table
+from .base import Comparison, Runner, RunOutput
 
 __all__ = ["KIND", "Settings", "run", "settings_from_table"]
 
@@ -17,11 +17,6 @@ FULL_REPORT = "floquet_report.md"
 
 #: the settings of the ``[floquet]`` table (documented on :class:`FloquetSettings`)
 Settings = FloquetSettings
-
-
-def settings_from_table(table: dict, path: str) -> Settings:
-    """Validate the ``[floquet]`` table; unknown keys and bad values raise ProblemFileError."""
-    return _from_table(Settings, table, path, KIND)
 
 
 def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) -> RunOutput:
@@ -73,3 +68,19 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) -
     )
     figures = {f"floquet_{k}": v for k, v in out["figures"].items()}
     return RunOutput(summary=summary, figures=figures, comparisons=comparisons, markdown=md)
+
+
+class FloquetRunner(Runner):
+    """Kind ``floquet``: its runner (the contract: :class:`~.base.Runner`)."""
+
+    KIND = KIND
+    Settings = Settings
+    PAPER_KEYS: ClassVar[dict[str, str]] = {"u0": "finite", "u0_slip": "finite"}
+
+    def execute(
+        self, problem, out_dir: Path, *, quick: bool, progress: bool, resume: bool
+    ) -> RunOutput:
+        return run(problem, out_dir, quick=quick, progress=progress)
+
+
+settings_from_table = FloquetRunner.settings_from_table

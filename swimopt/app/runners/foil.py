@@ -11,9 +11,11 @@ with ``resume`` (the setting, or ``swimopt run FILE --resume``), continues from 
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from pathlib import Path
+from typing import ClassVar
 
 import numpy as np
 
@@ -22,8 +24,7 @@ from ...errors import InvalidParameterError
 from ...foil.analysis import figure_eight_checks
 from ..io import write_json
 from ..plotting import save_figure
-from .base import Comparison, RunOutput, pyplot, run_folder
-from .base import settings_from_table as _from_table
+from .base import Comparison, Runner, RunOutput, pyplot, run_folder
 
 KIND = "foil"
 
@@ -108,10 +109,6 @@ class Settings:
             raise InvalidParameterError("resume", self.resume, "true or false")
 
 
-def settings_from_table(table: dict, path: str) -> Settings:
-    return _from_table(Settings, table, path, KIND)
-
-
 def swimmer_from_settings(s):
     """The :class:`~swimopt.foil.free_swimming.FreeSwimmer` of a settings object."""
     from ...foil import joukowski_foil
@@ -124,7 +121,7 @@ def swimmer_from_settings(s):
                        core_radius=s.core_fraction * s.chord)  # fmt: skip
 
 
-def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True,
+def _run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True,
         resume: bool = False) -> RunOutput:  # fmt: skip
     plt = pyplot()
 
@@ -136,7 +133,7 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True,
     out_dir = run_folder(problem, out_dir, needs=("forcing",))
     A, Omega = problem.forcing.A, problem.forcing.Omega
     sw = swimmer_from_settings(s)
-    periods = s.quick_periods if quick else s.periods
+    periods = s.periods
     T = 2 * math.pi / Omega
     ck = out_dir / ("checkpoints_quick" if quick else "checkpoints")
     fr = simulate_free(sw, OpenLoop(A=A, Omega=Omega), periods * T,
@@ -219,3 +216,28 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True,
         f"(max {fr.stats['max_iterations']}).\n"
     )
     return RunOutput(summary=summary, figures=figures, comparisons=comparisons, markdown=md)
+
+
+_Settings = Settings  # (the class attribute below shadows the name)
+
+
+class FoilRunner(Runner):
+    """Kind ``foil``: its runner (the contract: :class:`~.base.Runner`)."""
+
+    KIND = KIND
+    Settings = Settings
+    PAPER_KEYS: ClassVar[dict[str, str]] = {"omega_harmonic": "finite", "u_x_harmonic": "finite"}
+
+    def quick(self, settings: _Settings) -> _Settings:
+        """The ``--quick`` run's settings."""
+        return dataclasses.replace(settings, periods=settings.quick_periods)
+
+    def execute(
+        self, problem, out_dir: Path, *, quick: bool, progress: bool, resume: bool
+    ) -> RunOutput:
+        return _run(problem, out_dir, quick=quick, progress=progress, resume=resume)
+
+
+#: ``run(problem, out_dir, *, quick=False, progress=True)``: the quick variant applied
+run = FoilRunner().run
+settings_from_table = FoilRunner.settings_from_table

@@ -21,8 +21,7 @@ from ..._validation import check_int
 from ...errors import InvalidParameterError
 from ...foil.analysis import spectrum
 from ..io import write_json
-from .base import RunOutput, pyplot, run_folder, save_figure
-from .base import settings_from_table as _from_table
+from .base import Runner, RunOutput, pyplot, run_folder, save_figure
 from .foil import Settings as FoilSettings
 from .foil import swimmer_from_settings
 
@@ -65,10 +64,6 @@ class Settings(FoilSettings):
             check_int("quick_fit_periods", self.quick_fit_periods, low=2,
                       high=self.quick_periods - 2),
         )  # fmt: skip
-
-
-def settings_from_table(table: dict, path: str) -> Settings:
-    return _from_table(Settings, table, path, KIND)
 
 
 def _identify(problem, *, quick: bool, out_dir: Path | None = None, resume: bool = False,
@@ -230,3 +225,27 @@ def sweep_report(ds, out_dir: Path, *, spec=None) -> tuple[dict[str, Path], str]
     if errors:
         md += "\nFailed points: " + "; ".join(errors[:5]) + "\n"
     return figures, md
+
+
+class FoilIdentifyRunner(Runner):
+    """Kind ``foil_identify``: its runner (the contract: :class:`~.base.Runner`)."""
+
+    KIND = KIND
+    Settings = Settings
+
+    def execute(
+        self, problem, out_dir: Path, *, quick: bool, progress: bool, resume: bool
+    ) -> RunOutput:
+        return run(problem, out_dir, quick=quick, progress=progress, resume=resume)
+
+    def sweep_warm(self) -> None:
+        return sweep_warm()
+
+    def sweep_point(self, problem, *, quick: bool) -> dict:
+        return sweep_point(problem, quick=quick)
+
+    def sweep_report(self, ds, out_dir: Path, *, spec=None) -> tuple[dict[str, Path], str]:
+        return sweep_report(ds, out_dir, spec=spec)
+
+
+settings_from_table = FoilIdentifyRunner.settings_from_table

@@ -25,13 +25,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any, ClassVar, Literal
 
 from ..._validation import check_int, check_positive, check_real
 from ...errors import InvalidParameterError
 from ..io import write_json
 from ..plotting import save_figure
-from .base import Comparison, RunOutput, pyplot, run_folder
+from .base import Comparison, Runner, RunOutput, pyplot, run_folder
 from .base import settings_from_table as _from_table
 from .foil import Settings as FoilSettings
 from .foil import swimmer_from_settings
@@ -390,3 +390,18 @@ def _markdown(ident, st, turns, s, L, quick, t_turn, t_final) -> str:
             f"{100 * m['foil_speed_error']:+.2f}% |\n"
         )
     return md
+
+
+class FoilPipelineRunner(Runner):
+    """Kind ``foil_pipeline``: its runner (the contract: :class:`~.base.Runner`)."""
+
+    KIND = KIND
+    Settings = Settings
+    PAPER_KEYS: ClassVar[dict[str, str]] = dict.fromkeys(
+        ("speed_difference_percent", "heading_difference_deg", "v_ref_bl"), "finite"
+    )
+
+    def execute(
+        self, problem, out_dir: Path, *, quick: bool, progress: bool, resume: bool
+    ) -> RunOutput:
+        return run(problem, out_dir, quick=quick, progress=progress, resume=resume)

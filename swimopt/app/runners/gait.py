@@ -4,6 +4,7 @@ cost-of-transport trade-off curves (:func:`swimopt.optimal.pareto.tradeoff_curve
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -12,8 +13,7 @@ from ...errors import InvalidParameterError
 from ...optimal import optimize_gait, simulate_gait
 from ...optimal.pareto import tradeoff_curves
 from ..io import write_json
-from .base import RunOutput, run_folder, save_figure
-from .base import settings_from_table as _from_table
+from .base import Runner, RunOutput, run_folder, save_figure
 
 KIND = "gait"
 OBJECTIVES = ("max_speed", "min_cost_of_transport", "min_torque_rms")
@@ -113,11 +113,7 @@ class Settings:
         )
 
 
-def settings_from_table(table: dict, path: str) -> Settings:
-    return _from_table(Settings, table, path, KIND)
-
-
-def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) -> RunOutput:
+def _run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) -> RunOutput:
     s: Settings = problem.settings
     out_dir = run_folder(problem, out_dir, needs=("sleigh", "forcing"))
     P, slip, Omega = problem.sleigh, problem.slip, problem.forcing.Omega
@@ -158,8 +154,7 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) -
     }
     comparisons: list = []  # no printed values: the paper optimizes nothing
     if s.tradeoff_tau_max and s.tradeoff_v:
-        vs = s.tradeoff_v[: s.quick_tradeoff_points] if quick else s.tradeoff_v
-        taus = s.tradeoff_tau_max[:1] if quick else s.tradeoff_tau_max
+        vs, taus = s.tradeoff_v, s.tradeoff_tau_max
         tr = tradeoff_curves(
             P,
             Omega=Omega,
@@ -182,3 +177,31 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) -
         f"{rep['mean_speed']:.6g}; Floquet |mu|max = {g.spectral_radius:.3f} ({g.status}).\n"
     )
     return RunOutput(summary=summary, figures=figures, comparisons=comparisons, markdown=md)
+
+
+_Settings = Settings  # (the class attribute below shadows the name)
+
+
+class GaitRunner(Runner):
+    """Kind ``gait``: its runner (the contract: :class:`~.base.Runner`)."""
+
+    KIND = KIND
+    Settings = Settings
+
+    def quick(self, settings: _Settings) -> _Settings:
+        """The ``--quick`` run's settings."""
+        return dataclasses.replace(
+            settings,
+            tradeoff_v=settings.tradeoff_v[: settings.quick_tradeoff_points],
+            tradeoff_tau_max=settings.tradeoff_tau_max[:1],
+        )
+
+    def execute(
+        self, problem, out_dir: Path, *, quick: bool, progress: bool, resume: bool
+    ) -> RunOutput:
+        return _run(problem, out_dir, quick=quick, progress=progress)
+
+
+#: ``run(problem, out_dir, *, quick=False, progress=True)``: the quick variant applied
+run = GaitRunner().run
+settings_from_table = GaitRunner.settings_from_table

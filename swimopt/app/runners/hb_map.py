@@ -3,6 +3,7 @@ saved as netCDF, with maps of the mean speed (18) and of the ansatz's accuracy."
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -13,8 +14,7 @@ from ..._validation import check_int, check_positive, check_real
 from ...errors import InvalidParameterError
 from ...periodic.grid import harmonic_balance_grid
 from ..io import write_json
-from .base import RunOutput, pyplot, save_figure
-from .base import settings_from_table as _from_table
+from .base import Runner, RunOutput, pyplot, save_figure
 
 KIND = "hb_map"
 
@@ -54,17 +54,13 @@ class Settings:
         object.__setattr__(self, "harmonics", check_int("harmonics", self.harmonics, low=1))
 
 
-def settings_from_table(table: dict, path: str) -> Settings:
-    return _from_table(Settings, table, path, KIND)
-
-
-def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) -> RunOutput:
+def _run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) -> RunOutput:
     s: Settings = problem.settings
     if problem.sleigh is None:
         raise InvalidParameterError("problem", problem.name, "a [sleigh] table")
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    n = min(s.points, 40) if quick else s.points
+    n = s.points
     A = np.linspace(*s.A_range, n)
     W = np.linspace(*s.Omega_range, n)
     ds = harmonic_balance_grid(problem.sleigh, A, W, slip=problem.slip, harmonics=s.harmonics)
@@ -104,3 +100,27 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) -
         f"{summary['inaccurate_points']} points (variable `accurate`)."
     )
     return RunOutput(summary=summary, figures=figures, markdown=md)
+
+
+_Settings = Settings  # (the class attribute below shadows the name)
+
+
+class HBMapRunner(Runner):
+    """Kind ``hb_map``: its runner (the contract: :class:`~.base.Runner`)."""
+
+    KIND = KIND
+    Settings = Settings
+
+    def quick(self, settings: _Settings) -> _Settings:
+        """The ``--quick`` run's settings."""
+        return dataclasses.replace(settings, points=min(settings.points, 40))
+
+    def execute(
+        self, problem, out_dir: Path, *, quick: bool, progress: bool, resume: bool
+    ) -> RunOutput:
+        return _run(problem, out_dir, quick=quick, progress=progress)
+
+
+#: ``run(problem, out_dir, *, quick=False, progress=True)``: the quick variant applied
+run = HBMapRunner().run
+settings_from_table = HBMapRunner.settings_from_table

@@ -11,9 +11,11 @@ with the printed harmonics (as in Fig. 12b).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from pathlib import Path
+from typing import ClassVar
 
 import numpy as np
 
@@ -23,8 +25,7 @@ from ...periodic import HarmonicLayout, LimitCycle
 from ...sleigh import Slip, simulate
 from ..io import write_json
 from ..plotting import save_figure
-from .base import Comparison, RunOutput, pyplot
-from .base import settings_from_table as _from_table
+from .base import Comparison, Runner, RunOutput, pyplot
 
 KIND = "identify"
 HARMONIC_KEYS = ("u_c", "A_x", "B_x", "A_w", "B_w")
@@ -56,11 +57,7 @@ class Settings:
         object.__setattr__(self, "periods", p)
 
 
-def settings_from_table(table: dict, path: str) -> Settings:
-    return _from_table(Settings, table, path, KIND)
-
-
-def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) -> RunOutput:
+def _run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) -> RunOutput:
     from ...identify import identify_surrogate
 
     s: Settings = problem.settings
@@ -117,7 +114,7 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) -
     rounding = np.abs(fit.sensitivity) @ (ROUNDING / np.abs(z))
     summary["rounding_effect_relative"] = dict(zip(PARAMETER_KEYS, rounding.tolist(), strict=True))
     figures = {}
-    periods = min(s.periods, 250) if quick else s.periods
+    periods = s.periods
     if periods and fit.params is not None:
         traj = simulate(
             fit.params, torque, periods * torque.period, slip=printed.slip, points_per_period=128
@@ -217,3 +214,33 @@ def _num(v):
     if isinstance(v, np.floating | np.integer):
         return v.item()
     raise TypeError(type(v))
+
+
+_Settings = Settings  # (the class attribute below shadows the name)
+
+
+class IdentifyRunner(Runner):
+    """Kind ``identify``: its runner (the contract: :class:`~.base.Runner`)."""
+
+    KIND = KIND
+    Settings = Settings
+    #: the printed surrogate (a printed sleigh parameter must be > 0: alpha = 0 divided by 0)
+    PAPER_KEYS: ClassVar[dict[str, str]] = {
+        **dict.fromkeys(HARMONIC_KEYS, "finite"),
+        **dict.fromkeys(("m", "c", "alpha"), "positive"),
+        "b": "nonnegative",
+    }
+
+    def quick(self, settings: _Settings) -> _Settings:
+        """The ``--quick`` run's settings."""
+        return dataclasses.replace(settings, periods=min(settings.periods, 250))
+
+    def execute(
+        self, problem, out_dir: Path, *, quick: bool, progress: bool, resume: bool
+    ) -> RunOutput:
+        return _run(problem, out_dir, quick=quick, progress=progress)
+
+
+#: ``run(problem, out_dir, *, quick=False, progress=True)``: the quick variant applied
+run = IdentifyRunner().run
+settings_from_table = IdentifyRunner.settings_from_table

@@ -3,16 +3,17 @@ over it (Fig. 2 of the paper), with the mean ``u_x`` against the printed value."
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from pathlib import Path
+from typing import ClassVar
 
 from ..._validation import check_file_name, check_int
 from ...errors import InvalidParameterError
 from ...periodic import harmonic_balance
 from ...sleigh import simulate
 from ..io import write_json
-from .base import Comparison, RunOutput, run_folder, save_figure
-from .base import settings_from_table as _from_table
+from .base import Comparison, Runner, RunOutput, run_folder, save_figure
 
 KIND = "limit_cycle"
 #: the most periods a limit_cycle run simulates (1e7 samples at 64 per period)
@@ -54,15 +55,11 @@ class Settings:
         check_file_name("figure", self.figure)
 
 
-def settings_from_table(table: dict, path: str) -> Settings:
-    return _from_table(Settings, table, path, KIND)
-
-
-def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) -> RunOutput:
+def _run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) -> RunOutput:
     s: Settings = problem.settings
     out_dir = run_folder(problem, out_dir)
     P, torque, slip = problem.sleigh, problem.forcing, problem.slip
-    periods = min(s.periods, 120) if quick else s.periods
+    periods = s.periods
     traj = simulate(P, torque, periods * torque.period, slip=slip, progress=progress)
     hb1 = harmonic_balance(P, torque, slip=slip, harmonics=1)
     hbK = harmonic_balance(P, torque, slip=slip, harmonics=s.harmonics, guess=hb1)
@@ -114,3 +111,28 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) -
         f"mean speed (18) = {pa.mean_speed[-1]:.6f}."
     )
     return RunOutput(summary=summary, figures=figures, comparisons=comparisons, markdown=md)
+
+
+_Settings = Settings  # (the class attribute below shadows the name)
+
+
+class LimitCycleRunner(Runner):
+    """Kind ``limit_cycle``: its runner (the contract: :class:`~.base.Runner`)."""
+
+    KIND = KIND
+    Settings = Settings
+    PAPER_KEYS: ClassVar[dict[str, str]] = {"u0": "finite"}
+
+    def quick(self, settings: _Settings) -> _Settings:
+        """The ``--quick`` run's settings."""
+        return dataclasses.replace(settings, periods=min(settings.periods, 120))
+
+    def execute(
+        self, problem, out_dir: Path, *, quick: bool, progress: bool, resume: bool
+    ) -> RunOutput:
+        return _run(problem, out_dir, quick=quick, progress=progress)
+
+
+#: ``run(problem, out_dir, *, quick=False, progress=True)``: the quick variant applied
+run = LimitCycleRunner().run
+settings_from_table = LimitCycleRunner.settings_from_table

@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from pathlib import Path
+from typing import ClassVar
 
 import numpy as np
 
@@ -16,8 +17,7 @@ from ...periodic.tracking import amplitude_for_speed
 from ...sleigh import simulate
 from ...torque import CosineTorque
 from ..io import write_json
-from .base import Comparison, RunOutput, pyplot, run_folder, save_figure
-from .base import settings_from_table as _from_table
+from .base import Comparison, Runner, RunOutput, pyplot, run_folder, save_figure
 
 KIND = "maneuver"
 
@@ -68,10 +68,6 @@ class Settings:
     @property
     def schedule(self) -> HeadingSchedule:
         return HeadingSchedule.from_degrees(self.headings)
-
-
-def settings_from_table(table: dict, path: str) -> Settings:
-    return _from_table(Settings, table, path, KIND)
 
 
 def settle_time(t_end, mean_heading_deg, target_deg, since, band_deg):
@@ -176,3 +172,19 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) -
         "as the paper notes)."
     )
     return RunOutput(summary=summary, figures=figures, comparisons=comparisons, markdown=md)
+
+
+class ManeuverRunner(Runner):
+    """Kind ``maneuver``: its runner (the contract: :class:`~.base.Runner`)."""
+
+    KIND = KIND
+    Settings = Settings
+    PAPER_KEYS: ClassVar[dict[str, str]] = {"mean_speed": "finite", "heading_deg": "finite"}
+
+    def execute(
+        self, problem, out_dir: Path, *, quick: bool, progress: bool, resume: bool
+    ) -> RunOutput:
+        return run(problem, out_dir, quick=quick, progress=progress)
+
+
+settings_from_table = ManeuverRunner.settings_from_table

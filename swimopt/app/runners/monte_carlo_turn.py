@@ -24,7 +24,7 @@ from ...controllers.robustness import METRICS, PARAM_NAMES, RobustnessResult, tu
 from ...errors import InvalidParameterError
 from ...sleigh import SleighParams
 from ..io import write_json
-from .base import RunOutput, run_folder
+from .base import Runner, RunOutput, run_folder
 from .base import settings_from_table as _from_table
 
 KIND = "monte_carlo_turn"
@@ -297,3 +297,27 @@ def sweep_report(ds, out_dir: Path, *, spec=None) -> tuple[dict[str, Path], str]
     )
     body = markdown(result) + "\n\n![Monte Carlo distributions](monte_carlo.png)\n"
     return {"monte_carlo": out_dir / "monte_carlo.png"}, note + body
+
+
+class MonteCarloTurnRunner(Runner):
+    """Kind ``monte_carlo_turn``: its runner (the contract: :class:`~.base.Runner`)."""
+
+    KIND = KIND
+    Settings = Settings
+
+    def execute(
+        self, problem, out_dir: Path, *, quick: bool, progress: bool, resume: bool
+    ) -> RunOutput:
+        return run(problem, out_dir, quick=quick, progress=progress)
+
+    def sweep_warm(self) -> None:
+        return sweep_warm()
+
+    def sweep_cost(self, problem, *, quick: bool) -> float:
+        return sweep_cost(problem, quick=quick)
+
+    def sweep_point(self, problem, *, quick: bool) -> dict:
+        return sweep_point(problem, quick=quick)
+
+    def sweep_report(self, ds, out_dir: Path, *, spec=None) -> tuple[dict[str, Path], str]:
+        return sweep_report(ds, out_dir, spec=spec)

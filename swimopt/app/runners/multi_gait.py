@@ -32,8 +32,7 @@ from ...errors import InvalidParameterError
 from ...periodic import harmonic_balance
 from ...sleigh import CosineTorque
 from ..io import write_json
-from .base import RunOutput, run_folder
-from .base import settings_from_table as _from_table
+from .base import Runner, RunOutput, run_folder
 
 KIND = "multi_gait"
 SETTINGS = ("slip", "no_slip")
@@ -105,10 +104,6 @@ class Settings:
         amps = self.quick_amplitudes if quick else self.amplitudes
         freqs = self.quick_frequencies if quick else self.frequencies
         return [(A, W) for W in freqs for A in amps]
-
-
-def settings_from_table(table: dict, path: str) -> Settings:
-    return _from_table(Settings, table, path, KIND)
 
 
 def _reference_index(gaits, ref) -> int:
@@ -234,3 +229,18 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) -
     write_json(out_dir / "summary_multi_gait.json", summary)  # NaN: null, noted
     return RunOutput(summary=summary, figures=figures,
                      markdown=markdown(maps, summary["gaits"]))  # fmt: skip
+
+
+class MultiGaitRunner(Runner):
+    """Kind ``multi_gait``: its runner (the contract: :class:`~.base.Runner`)."""
+
+    KIND = KIND
+    Settings = Settings
+
+    def execute(
+        self, problem, out_dir: Path, *, quick: bool, progress: bool, resume: bool
+    ) -> RunOutput:
+        return run(problem, out_dir, quick=quick, progress=progress)
+
+
+settings_from_table = MultiGaitRunner.settings_from_table

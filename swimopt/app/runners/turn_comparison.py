@@ -4,9 +4,11 @@ binding torque limit, through :func:`~swimopt.controllers.design.design_turn`.""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from pathlib import Path
+from typing import ClassVar
 
 import numpy as np
 
@@ -17,8 +19,7 @@ from ...errors import InvalidParameterError
 from ...periodic.tracking import amplitude_for_speed
 from ..io import write_json
 from ..plotting import save_figure
-from .base import Comparison, RunOutput, pyplot
-from .base import settings_from_table as _from_table
+from .base import Comparison, Runner, RunOutput, pyplot
 
 KIND = "turn_comparison"
 CONTROLLERS = ("integral", "mpc")
@@ -98,11 +99,7 @@ class Settings:
         return HeadingSchedule.from_degrees(self.headings)
 
 
-def settings_from_table(table: dict, path: str) -> Settings:
-    return _from_table(Settings, table, path, KIND)
-
-
-def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) -> RunOutput:
+def _run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) -> RunOutput:
     pyplot()  # the Agg backend before the library's plots import pyplot
 
     s: Settings = problem.settings
@@ -114,7 +111,7 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) -
     lc = amplitude_for_speed(P, s.v_ref, slip=slip, Omega=Omega)
     assert lc.torque is not None  # amplitude_for_speed returns the cycle of its torque
     A = lc.torque.A
-    t_final = min(s.quick_t_final, s.t_final) if quick else s.t_final
+    t_final = s.t_final
     schedule = s.schedule
     mpc_opts = {
         "samples_per_period": s.mpc_samples_per_period,
@@ -202,3 +199,28 @@ def _markdown(rows, A, s) -> str:
             f"{_fmt(r['solve_time_p95_ms'], '{:.2f}')} |"
         )
     return "\n".join(lines) + "\n"
+
+
+_Settings = Settings  # (the class attribute below shadows the name)
+
+
+class TurnComparisonRunner(Runner):
+    """Kind ``turn_comparison``: its runner (the contract: :class:`~.base.Runner`)."""
+
+    KIND = KIND
+    Settings = Settings
+    PAPER_KEYS: ClassVar[dict[str, str]] = {"mean_speed": "finite", "heading_deg": "finite"}
+
+    def quick(self, settings: _Settings) -> _Settings:
+        """The ``--quick`` run's settings."""
+        return dataclasses.replace(settings, t_final=min(settings.quick_t_final, settings.t_final))
+
+    def execute(
+        self, problem, out_dir: Path, *, quick: bool, progress: bool, resume: bool
+    ) -> RunOutput:
+        return _run(problem, out_dir, quick=quick, progress=progress)
+
+
+#: ``run(problem, out_dir, *, quick=False, progress=True)``: the quick variant applied
+run = TurnComparisonRunner().run
+settings_from_table = TurnComparisonRunner.settings_from_table

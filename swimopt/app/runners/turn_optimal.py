@@ -5,6 +5,7 @@ the sleigh (:func:`swimopt.optimal.turn.optimal_turn`), simulated beside the int
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -14,8 +15,7 @@ from ...errors import InvalidParameterError
 from ...optimal.turn import TURN_OBJECTIVES, optimal_turn
 from ...optimal.turn_comparison import COMPARED, compare_turn
 from ..io import write_json
-from .base import RunOutput, run_folder, save_figure
-from .base import settings_from_table as _from_table
+from .base import Runner, RunOutput, run_folder, save_figure
 
 KIND = "turn_optimal"
 
@@ -95,18 +95,14 @@ class Settings:
         )
 
 
-def settings_from_table(table: dict, path: str) -> Settings:
-    return _from_table(Settings, table, path, KIND)
-
-
-def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) -> RunOutput:
+def _run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) -> RunOutput:
     s: Settings = problem.settings
     out_dir = run_folder(problem, out_dir, needs=("sleigh", "forcing"))
     P, slip, Omega = problem.sleigh, problem.slip, problem.forcing.Omega
     turn = optimal_turn(P, angle=math.radians(s.angle_deg), v_mean=s.v_mean, Omega=Omega,
                         tau_max=s.tau_max, objective=s.objective, slip=slip,
                         samples_per_period=s.samples_per_period)  # fmt: skip
-    after = s.quick_after_periods if quick else s.after_periods
+    after = s.after_periods
     cmp = compare_turn(turn, after_periods=after, band_deg=s.band_deg,
                        controllers=s.controllers, progress=progress)  # fmt: skip
     cmp.save(out_dir)
@@ -129,3 +125,27 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) -
         lines.append(f"| {label} | {m['settling_time']:.2f} | {m['lead_time']:.2f} | "
                      f"{m['energy']:.4f} | {m['peak_torque']:.4f} |")  # fmt: skip
     return RunOutput(summary=summary, figures=figures, markdown="\n".join(lines) + "\n")
+
+
+_Settings = Settings  # (the class attribute below shadows the name)
+
+
+class TurnOptimalRunner(Runner):
+    """Kind ``turn_optimal``: its runner (the contract: :class:`~.base.Runner`)."""
+
+    KIND = KIND
+    Settings = Settings
+
+    def quick(self, settings: _Settings) -> _Settings:
+        """The ``--quick`` run's settings."""
+        return dataclasses.replace(settings, after_periods=settings.quick_after_periods)
+
+    def execute(
+        self, problem, out_dir: Path, *, quick: bool, progress: bool, resume: bool
+    ) -> RunOutput:
+        return _run(problem, out_dir, quick=quick, progress=progress)
+
+
+#: ``run(problem, out_dir, *, quick=False, progress=True)``: the quick variant applied
+run = TurnOptimalRunner().run
+settings_from_table = TurnOptimalRunner.settings_from_table

@@ -1,0 +1,68 @@
+"""The runner contract and the registry of kinds: every kind is a Runner subclass registered by
+name, and the README's worked example of adding a kind (its runner, one registry line, its
+problem file) runs and reproduces the paper's printed Fig. 2 mean speed."""
+
+from __future__ import annotations
+
+import dataclasses
+import re
+from pathlib import Path
+
+import pytest
+from doc_blocks import blocks
+
+from swimopt.app.kinds import KINDS, runner_for
+from swimopt.app.results import RunOutput
+from swimopt.app.runners.base import Runner
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def test_every_kind_is_a_runner_registered_under_its_name():
+    assert len(KINDS) == 15
+    for name, cls in KINDS.items():
+        assert issubclass(cls, Runner) and cls.KIND == name
+        assert dataclasses.is_dataclass(cls.Settings), name
+        assert cls.Settings.__dataclass_params__.frozen, name  # type: ignore[attr-defined]
+        assert isinstance(runner_for(name), cls)  # no abstract hook left undefined
+        assert set(cls.PAPER_KEYS.values()) <= {"finite", "positive", "nonnegative"}
+    with pytest.raises(KeyError, match="unknown kind 'nope'"):
+        runner_for("nope")
+
+
+def test_hooks_are_declared_not_discovered():
+    """No kind's hook is found by hasattr or inspect.signature, and no module by importlib."""
+    app = ROOT / "swimopt" / "app"
+    for path in app.rglob("*.py"):
+        text = path.read_text()
+        assert not re.search(r"hasattr\(runner|inspect\.signature|import_module", text), path
+
+
+def test_run_output_is_immutable():
+    out = RunOutput(summary={"x": 1.0})
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        out.markdown = "changed"  # type: ignore[misc]
+
+
+def _readme_kind_block() -> str:
+    text = (ROOT / "README.md").read_text()
+    start = text.index("## Adding a problem kind")
+    (block,) = [
+        b
+        for b in blocks(ROOT / "README.md")
+        if b.language == "python" and start < text.index(b.code) < text.index("\n## ", start + 1)
+    ]
+    assert block.not_run is None
+    return block.code
+
+
+def test_readme_adding_a_kind_runs_and_reproduces_fig2():
+    namespace: dict = {"__name__": "__doc_blocks__"}
+    exec(compile(_readme_kind_block(), "README.md", "exec", dont_inherit=True), namespace)
+    full, quick = namespace["full"], namespace["quick"]
+    # the paper's printed mean u_x of Fig. 2 (u_y = 0), 0.2533 to four digits
+    assert full.comparisons[0].paper == 0.2533
+    assert full.comparisons[0].rel_error < 5e-4
+    assert full.summary["harmonics"] == 7 and quick.summary["harmonics"] == 3  # quick(settings)
+    assert abs(quick.summary["u_c"] - 0.2533) / 0.2533 < 5e-4
+    assert "cycle_speed" not in KINDS  # the example leaves the registry as it found it
