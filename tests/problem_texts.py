@@ -1,9 +1,10 @@
 """Problem-file texts shared by the app-layer tests (imported by the test modules in tests/)."""
 
 
-def sleigh_tables(*, omega: str = "1.0", slip: bool = False) -> str:
+def sleigh_tables(*, omega: str = "1.0", slip: bool = False, amplitude: bool = True) -> str:
     """The ``[sleigh]`` and ``[forcing]`` tables of the Fig. 2 sleigh (m = b = I = 1, c = 0.5,
-    A = 1, the given Omega), with Fig. 3's periodic slip (A_y = B_y = 0.03) if ``slip``."""
+    A = 1 unless not ``amplitude``: a kind that chooses the torque, the given Omega), with
+    Fig. 3's periodic slip (A_y = B_y = 0.03) if ``slip``."""
     text = f"""
 [sleigh]
 m = 1.0
@@ -11,7 +12,7 @@ b = 1.0
 c = 0.5
 I = 1.0
 [forcing]
-A = 1.0
+{"A = 1.0" if amplitude else ""}
 Omega = {omega}
 """
     return text + ("[slip]\nA_y = 0.03\nB_y = 0.03\n" if slip else "")

@@ -2,7 +2,8 @@
 
 A problem file has the top-level keys ``name``, ``kind``, ``description`` and
 ``reproduce`` (part of ``swimopt reproduce``), the optional tables ``[sleigh]``
-(``m``, ``b``, ``c`` and ``I`` or ``alpha``), ``[forcing]`` (``A``, ``Omega``),
+(``m``, ``b``, ``c`` and ``I`` or ``alpha``), ``[forcing]`` (``A``, ``Omega``; ``Omega``
+alone for a kind whose method chooses the torque, as its runner's ``NEEDS`` says),
 ``[slip]`` (``A_y``, ``B_y``), ``[paper]`` (printed reference values), and one table
 named after the kind with the kind's own settings (see :mod:`swimopt.app.runners`).
 An unknown key or a bad value is a :class:`~swimopt.errors.ProblemFileError` that
@@ -23,7 +24,7 @@ from .._validation import check_bool, check_file_name, check_real
 from ..errors import InvalidParameterError, ProblemFileError, SwimoptError
 from ..sleigh.params import CosineTorque, SleighParams, Slip
 from .kinds import KINDS, runner_for
-from .runners.base import Runner, build_from_table
+from .runners.base import ForcingFrequency, Runner, build_from_table
 
 __all__ = ["PROBLEMS_DIR", "Problem", "load_problem", "problem_paths"]
 
@@ -62,7 +63,9 @@ class Problem:
     reproduce
         Whether ``swimopt reproduce`` runs it.
     sleigh, forcing, slip
-        The physical set-up, where the kind has one.
+        The physical set-up, where the kind has one (``forcing`` a
+        :class:`~swimopt.app.runners.base.ForcingFrequency`, without ``A``, for a kind whose
+        method chooses the torque).
     paper
         Printed reference values, by name.
     settings
@@ -75,7 +78,7 @@ class Problem:
     path: Path
     reproduce: bool = False
     sleigh: SleighParams | None = None
-    forcing: CosineTorque | None = None
+    forcing: CosineTorque | ForcingFrequency | None = None
     slip: Slip | None = None
     paper: dict[str, float] = field(default_factory=dict)
     settings: Any = None  # the type of KINDS[kind].Settings: it depends on the kind
@@ -92,10 +95,13 @@ class Problem:
             raise InvalidParameterError("path", self.path, "a file path")
         object.__setattr__(self, "path", Path(self.path))
         check_bool("reproduce", self.reproduce)
-        for key, cls in (("sleigh", SleighParams), ("forcing", CosineTorque), ("slip", Slip)):
+        kinds = (("sleigh", (SleighParams,)), ("forcing", (CosineTorque, ForcingFrequency)),
+                 ("slip", (Slip,)))  # fmt: skip
+        for key, classes in kinds:
             value = getattr(self, key)
-            if value is not None and not isinstance(value, cls):
-                raise InvalidParameterError(key, value, f"a {cls.__name__} or None")
+            if value is not None and not isinstance(value, classes):
+                names = " or a ".join(c.__name__ for c in classes)
+                raise InvalidParameterError(key, value, f"a {names} or None")
         if not isinstance(self.paper, dict):
             raise InvalidParameterError("paper", self.paper, "a dict of printed values")
         known = KINDS[self.kind].PAPER_KEYS
@@ -229,7 +235,7 @@ def load_problem(path: str | Path) -> Problem:
     if (t := _table(doc, "sleigh", path)) is not None:
         sleigh = build_from_table(SleighParams, t, path, "sleigh")
     if (t := _table(doc, "forcing", path)) is not None:
-        forcing = build_from_table(CosineTorque, t, path, "forcing")
+        forcing = _forcing(runner, t, path)
     if (t := _table(doc, "slip", path)) is not None:
         slip = build_from_table(Slip, t, path, "slip")
     paper = _table(doc, "paper", path) or {}
@@ -253,6 +259,25 @@ def load_problem(path: str | Path) -> Problem:
         )
     except InvalidParameterError as exc:  # the [paper] values: name the file and key
         raise ProblemFileError(str(path), exc.name, str(exc)) from None
+
+
+def _forcing(runner: Runner, table: dict, path: Path) -> CosineTorque | ForcingFrequency:
+    """The ``[forcing]`` table: a :class:`CosineTorque` for a kind that runs the given torque
+    (``NEEDS`` ``forcing``), the frequency alone for one whose method chooses the torque
+    (``NEEDS`` ``Omega``): there ``A`` would be a dummy, so it is refused, as its absence is
+    where the kind needs it."""
+    if "Omega" in runner.NEEDS:
+        if "A" in table:
+            raise ProblemFileError(
+                str(path), "forcing.A", f"not used by kind {runner.KIND}: its method chooses "
+                "the torque (give [forcing] Omega only)"
+            )  # fmt: skip
+        return build_from_table(ForcingFrequency, table, path, "forcing")
+    if "forcing" in runner.NEEDS and "A" not in table:
+        raise ProblemFileError(
+            str(path), "forcing.A", f"required by kind {runner.KIND} (the torque amplitude)"
+        )
+    return build_from_table(CosineTorque, table, path, "forcing")
 
 
 def _nested_problem(path: Path, key: str, name: Any) -> Problem:

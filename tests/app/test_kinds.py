@@ -66,3 +66,61 @@ def test_readme_adding_a_kind_runs_and_reproduces_fig2():
     assert full.summary["harmonics"] == 7 and quick.summary["harmonics"] == 3  # quick(settings)
     assert abs(quick.summary["u_c"] - 0.2533) / 0.2533 < 5e-4
     assert "cycle_speed" not in KINDS  # the example leaves the registry as it found it
+
+
+# ---------------------------------------------------------------------------------------------
+# the schema: [forcing] A where the kind runs the given torque, Omega alone where it chooses it
+def _shipped_with(tmp_path, name: str, old: str, new: str) -> Path:
+    """The shipped problem ``name`` with ``old`` (once in its [forcing] table) made ``new``."""
+    text = (ROOT / "problems" / f"{name}.toml").read_text()
+    forcing = text.index("[forcing]\n")
+    i = text.index(old, forcing)
+    path = tmp_path / f"{name}.toml"
+    path.write_text(text[:i] + new + text[i + len(old) :])
+    return path
+
+
+@pytest.mark.parametrize(
+    "name", ["gait_max_speed", "turn_optimal", "fig3_turn", "turn_comparison", "monte_carlo_turn"]
+)
+def test_a_kind_that_chooses_the_torque_takes_omega_alone_and_refuses_a(tmp_path, name):
+    from swimopt.app.problems import load_problem
+    from swimopt.app.runners.base import ForcingFrequency
+    from swimopt.errors import ProblemFileError
+
+    problem = load_problem(_shipped_with(tmp_path, name, "Omega = 1.0", "Omega = 1.5"))
+    assert problem.forcing == ForcingFrequency(Omega=1.5)
+    assert problem.forcing.period == pytest.approx(2 * 3.141592653589793 / 1.5)
+    with pytest.raises(ProblemFileError, match=r"forcing\.A.*not used by kind"):
+        load_problem(_shipped_with(tmp_path, name, "Omega = 1.0", "A = 1.0\nOmega = 1.0"))
+    with pytest.raises(ProblemFileError, match=r"forcing\.Omega"):
+        load_problem(_shipped_with(tmp_path, name, "Omega = 1.0", "Omega = -1.0"))
+
+
+@pytest.mark.parametrize(
+    "name", ["fig2_homogeneous", "floquet_fig2", "continuation_fig2", "identify_paper_example"]
+)
+def test_a_kind_that_runs_the_given_torque_requires_a(tmp_path, name):
+    from swimopt.app.problems import load_problem
+    from swimopt.errors import ProblemFileError
+    from swimopt.torque import CosineTorque
+
+    text = (ROOT / "problems" / f"{name}.toml").read_text()
+    line = next(x for x in text[text.index("[forcing]") :].splitlines() if x.startswith("A "))
+    kind = load_problem(ROOT / "problems" / f"{name}.toml").kind
+    with pytest.raises(ProblemFileError, match=rf"forcing\.A.*required by kind {kind}"):
+        load_problem(_shipped_with(tmp_path, name, line + "\n", ""))
+    problem = load_problem(_shipped_with(tmp_path, name, line, "A = 0.5"))
+    assert isinstance(problem.forcing, CosineTorque) and problem.forcing.A == 0.5
+
+
+def test_the_shipped_problems_give_no_dummy_amplitude():
+    from swimopt.app.problems import load_problem, problem_paths
+    from swimopt.app.runners.base import ForcingFrequency
+
+    omega_only = {p.stem for p in problem_paths() if "Omega" in load_problem(p).runner.NEEDS}
+    assert omega_only == {"gait_max_speed", "gait_cost_of_transport", "turn_optimal",
+                          "fig3_turn", "turn_comparison", "monte_carlo_turn"}  # fmt: skip
+    for name in omega_only:
+        assert isinstance(load_problem(ROOT / "problems" / f"{name}.toml").forcing,
+                          ForcingFrequency)  # fmt: skip

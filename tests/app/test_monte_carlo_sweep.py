@@ -20,7 +20,7 @@ BASE = f"""
 name = "mc_chunks"
 kind = "monte_carlo_turn"
 description = "a small Monte Carlo in chunks"
-{sleigh_tables(slip=True)}
+{sleigh_tables(slip=True, amplitude=False)}
 [monte_carlo_turn]
 headings = [[0.0, 0.0], [40.0, 90.0]]
 t_final = 100.0

@@ -18,7 +18,7 @@ PROBLEM = f"""
 name = "mc_small"
 kind = "monte_carlo_turn"
 description = "small"
-{sleigh_tables(slip=True)}
+{sleigh_tables(slip=True, amplitude=False)}
 [monte_carlo_turn]
 headings = [[0.0, 0.0], [40.0, 90.0]]
 t_final = 120.0

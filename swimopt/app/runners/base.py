@@ -4,6 +4,7 @@ helpers runners share for their settings tables."""
 from __future__ import annotations
 
 import dataclasses
+import math
 from abc import ABC, abstractmethod
 from collections.abc import Mapping
 from dataclasses import fields
@@ -11,6 +12,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, ClassVar, Protocol
 
 from ...errors import InvalidParameterError, ProblemFileError
+from ...torque import check_frequency
 from ..plotting import pyplot, save_figure
 from ..results import Comparison, RunOutput
 
@@ -19,6 +21,7 @@ if TYPE_CHECKING:  # the physical inputs a problem carries (types only)
 
 __all__ = [
     "Comparison",
+    "ForcingFrequency",
     "ProblemLike",
     "RunOutput",
     "Runner",
@@ -28,6 +31,29 @@ __all__ = [
     "save_figure",
     "settings_from_table",
 ]
+
+
+@dataclasses.dataclass(frozen=True)
+class ForcingFrequency:
+    """A ``[forcing]`` table without ``A``: the frequency of a method that chooses the torque
+    (an optimal gait's waveform, the speed-tracking amplitude (18) of a turn).
+
+    Parameters
+    ----------
+    Omega
+        Angular frequency [rad/time], in ``(0, MAX_OMEGA]`` (as
+        :class:`~swimopt.torque.CosineTorque`'s).
+    """
+
+    Omega: float
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "Omega", check_frequency("Omega", self.Omega))
+
+    @property
+    def period(self) -> float:
+        """The forcing period ``T = 2 pi / Omega``."""
+        return 2.0 * math.pi / self.Omega
 
 
 class ProblemLike(Protocol):
@@ -45,7 +71,7 @@ class ProblemLike(Protocol):
     @property
     def sleigh(self) -> SleighParams | None: ...
     @property
-    def forcing(self) -> CosineTorque | None: ...
+    def forcing(self) -> CosineTorque | ForcingFrequency | None: ...
     @property
     def slip(self) -> Slip | None: ...
     @property
@@ -76,8 +102,10 @@ class Runner(ABC):
         Printed value name -> ``"finite"``, ``"positive"`` or ``"nonnegative"`` (another key
         under ``[paper]`` is refused as a typo).
     NEEDS
-        The tables a run needs (``run_folder`` checks them; ``load_problem`` names the first
-        one missing): ``sleigh``, ``forcing``, ``slip``.
+        What a run needs of the physical tables: ``sleigh``, ``forcing`` (``A`` and ``Omega``),
+        ``Omega`` (``[forcing]`` with ``Omega`` only: the method chooses the torque, so ``A``
+        would be a dummy and is refused), ``slip``. :func:`~swimopt.app.problems.load_problem`
+        checks the ``[forcing]`` table against it, naming ``forcing.A``.
     PROBLEM_KEYS
         Keys of the kind's table that name another problem file (a sweep's ``base``):
         :func:`~swimopt.app.problems.load_problem` loads each into a problem before

@@ -226,6 +226,7 @@ class FoilRunner(Runner):
 
     KIND = KIND
     Settings = Settings
+    NEEDS = ("forcing",)
     PAPER_KEYS: ClassVar[dict[str, str]] = {"omega_harmonic": "finite", "u_x_harmonic": "finite"}
 
     def quick(self, settings: _Settings) -> _Settings:

@@ -232,6 +232,7 @@ class FoilIdentifyRunner(Runner):
 
     KIND = KIND
     Settings = Settings
+    NEEDS = ("forcing",)
 
     def execute(
         self, problem, out_dir: Path, *, quick: bool, progress: bool, resume: bool

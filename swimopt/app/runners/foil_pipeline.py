@@ -397,6 +397,7 @@ class FoilPipelineRunner(Runner):
 
     KIND = KIND
     Settings = Settings
+    NEEDS = ("forcing",)
     PAPER_KEYS: ClassVar[dict[str, str]] = dict.fromkeys(
         ("speed_difference_percent", "heading_difference_deg", "v_ref_bl"), "finite"
     )

@@ -187,6 +187,7 @@ class GaitRunner(Runner):
 
     KIND = KIND
     Settings = Settings
+    NEEDS = ("sleigh", "Omega")
 
     def quick(self, settings: _Settings) -> _Settings:
         """The ``--quick`` run's settings."""

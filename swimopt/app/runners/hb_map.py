@@ -110,6 +110,7 @@ class HBMapRunner(Runner):
 
     KIND = KIND
     Settings = Settings
+    NEEDS = ("sleigh",)
 
     def quick(self, settings: _Settings) -> _Settings:
         """The ``--quick`` run's settings."""

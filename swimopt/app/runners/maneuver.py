@@ -179,6 +179,7 @@ class ManeuverRunner(Runner):
 
     KIND = KIND
     Settings = Settings
+    NEEDS = ("sleigh", "Omega")
     PAPER_KEYS: ClassVar[dict[str, str]] = {"mean_speed": "finite", "heading_deg": "finite"}
 
     def execute(

@@ -304,6 +304,7 @@ class MonteCarloTurnRunner(Runner):
 
     KIND = KIND
     Settings = Settings
+    NEEDS = ("sleigh", "Omega")
 
     def execute(
         self, problem, out_dir: Path, *, quick: bool, progress: bool, resume: bool

@@ -236,6 +236,7 @@ class MultiGaitRunner(Runner):
 
     KIND = KIND
     Settings = Settings
+    NEEDS = ("sleigh",)
 
     def execute(
         self, problem, out_dir: Path, *, quick: bool, progress: bool, resume: bool

@@ -209,6 +209,7 @@ class TurnComparisonRunner(Runner):
 
     KIND = KIND
     Settings = Settings
+    NEEDS = ("sleigh", "Omega")
     PAPER_KEYS: ClassVar[dict[str, str]] = {"mean_speed": "finite", "heading_deg": "finite"}
 
     def quick(self, settings: _Settings) -> _Settings:

@@ -135,6 +135,7 @@ class TurnOptimalRunner(Runner):
 
     KIND = KIND
     Settings = Settings
+    NEEDS = ("sleigh", "Omega")
 
     def quick(self, settings: _Settings) -> _Settings:
         """The ``--quick`` run's settings."""
