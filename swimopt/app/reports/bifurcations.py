@@ -13,31 +13,10 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from ...periodic.arclength import ContinuationSettings
-from ...periodic.continuation import continuation, switch_branch
+from ...periodic.floquet_study import compute_bifurcations
 from ..plotting import pyplot, save_figure
 
 __all__ = ["compute_bifurcations", "plot_bifurcations", "section"]
-
-
-def compute_bifurcations(P, torque, slip, A_low: float, quick: bool) -> dict[str, Any]:
-    """The branches in ``A`` (``u_y = 0`` and with ``slip``) and the turning branch."""
-    settings = ContinuationSettings(max_points=80 if quick else 300)
-    bounds = (A_low, max(torque.A, A_low) * 3.0)
-    out: dict[str, Any] = {"branches": {}, "turning": None, "bounds": bounds}
-    for name, sl in (("u_y = 0", None), ("with slip", slip)):
-        if name == "with slip" and sl is None:
-            continue
-        out["branches"][name] = continuation(
-            P, torque, "A", bounds, slip=sl, direction=-1, settings=settings
-        )
-    for branch in out["branches"].values():
-        bps = branch.points_of("BP")
-        if bps and out["turning"] is None:
-            out["turning"] = switch_branch(
-                branch, bps[0], direction=1, bounds=(0.5 * A_low, bps[0].value * 2)
-            )
-    return out
 
 
 def plot_bifurcations(res: dict[str, Any]):
