@@ -24,7 +24,7 @@ from .._validation import check_bool, check_file_name, check_real
 from ..errors import InvalidParameterError, ProblemFileError, SwimoptError
 from ..sleigh.params import CosineTorque, SleighParams, Slip
 from .kinds import KINDS, runner_for
-from .runners.base import ForcingFrequency, Runner, build_from_table
+from .runners.base import ForcingFrequency, KindSettings, Runner, build_from_table
 
 __all__ = ["PROBLEMS_DIR", "Problem", "load_problem", "problem_paths"]
 
@@ -81,7 +81,7 @@ class Problem:
     forcing: CosineTorque | ForcingFrequency | None = None
     slip: Slip | None = None
     paper: dict[str, float] = field(default_factory=dict)
-    settings: Any = None  # the type of KINDS[kind].Settings: it depends on the kind
+    settings: KindSettings | None = None  # a KINDS[kind].Settings (checked)
 
     def __post_init__(self) -> None:
         # the name becomes a folder under runs/: a plain file name, never a path out of it
@@ -104,6 +104,11 @@ class Problem:
                 raise InvalidParameterError(key, value, f"a {names} or None")
         if not isinstance(self.paper, dict):
             raise InvalidParameterError("paper", self.paper, "a dict of printed values")
+        expected = KINDS[self.kind].Settings
+        if self.settings is not None and not isinstance(self.settings, expected):
+            raise InvalidParameterError(
+                "settings", self.settings, f"a {expected.__qualname__} of kind {self.kind}"
+            )
         known = KINDS[self.kind].PAPER_KEYS
         for k, v in self.paper.items():
             if k not in known:

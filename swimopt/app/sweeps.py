@@ -54,6 +54,7 @@ from ..errors import ProblemFileError
 from .problems import Problem, load_problem
 from .sweeping import spec as _spec
 from .sweeping.driver import local_cluster, run_sweep, warm_workers
+from .sweeping.kind import Settings as SweepSettings
 from .sweeping.kind import sweep_output
 from .sweeping.point import run_point
 from .sweeping.spec import KIND, MAX_POINTS, GridAxis, SweepSpec
@@ -122,6 +123,6 @@ def sweep_spec(
 def load_sweep(path: str | Path, *, quick: bool = False) -> SweepSpec:
     """The sweep of a problem file of kind ``sweep`` (its quick grid with ``quick``)."""
     problem = load_problem(path)
-    if problem.kind != KIND:
+    if not isinstance(problem.settings, SweepSettings):  # the kind sweep (its settings)
         raise ProblemFileError(problem.path, "kind", f"'{KIND}' (got '{problem.kind}')")
     return problem.settings.spec(quick)

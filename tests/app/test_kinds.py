@@ -124,3 +124,14 @@ def test_the_shipped_problems_give_no_dummy_amplitude():
     for name in omega_only:
         assert isinstance(load_problem(ROOT / "problems" / f"{name}.toml").forcing,
                           ForcingFrequency)  # fmt: skip
+
+
+def test_problem_settings_are_its_kinds():
+    from swimopt.app.problems import Problem, load_problem
+    from swimopt.errors import InvalidParameterError
+
+    gait = load_problem(ROOT / "problems" / "gait_max_speed.toml")
+    assert isinstance(gait.settings, KINDS["gait"].Settings)
+    with pytest.raises(InvalidParameterError, match=r"invalid settings=.*of kind limit_cycle"):
+        Problem(name="p", kind="limit_cycle", description="", path="p.toml",
+                settings=gait.settings)  # fmt: skip

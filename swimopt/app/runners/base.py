@@ -22,6 +22,7 @@ if TYPE_CHECKING:  # the physical inputs a problem carries (types only)
 __all__ = [
     "Comparison",
     "ForcingFrequency",
+    "KindSettings",
     "ProblemLike",
     "RunOutput",
     "Runner",
@@ -54,6 +55,13 @@ class ForcingFrequency:
     def period(self) -> float:
         """The forcing period ``T = 2 pi / Omega``."""
         return 2.0 * math.pi / self.Omega
+
+
+class KindSettings(Protocol):
+    """A kind's settings: an instance of its runner's ``Settings`` dataclass (what
+    :attr:`swimopt.app.problems.Problem.settings` holds)."""
+
+    __dataclass_fields__: ClassVar[dict[str, Any]]
 
 
 class ProblemLike(Protocol):
