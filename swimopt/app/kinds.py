@@ -1,9 +1,10 @@
 """The registry of problem kinds: kind name -> its runner class (:class:`~.runners.base.Runner`).
 
 Adding a kind is its runner module, one line here and its problem file. The mapping is
-plain (no discovery): every runner module is imported with it, so the library modules a
-kind needs only at run time it imports inside its functions (the foil, the identification
-stack, do-mpc).
+plain (no discovery): every runner module is imported with it, so what a kind needs only
+when it runs it imports inside its functions (the foil, the identification stack, the
+sweep's store and Dask driver): loading a problem then costs about 0.6 s more than
+with the modules found on demand (measured under load, 3.8 s -> 4.4 s).
 """
 
 from __future__ import annotations

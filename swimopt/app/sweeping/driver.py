@@ -11,7 +11,6 @@ from collections.abc import Iterator, Sequence
 from pathlib import Path
 
 import dask
-import netCDF4  # noqa: F401  (the store's backend: imported before the first commit)
 import numpy as np
 from distributed import Client, LocalCluster, as_completed
 from tqdm.auto import tqdm

@@ -5,18 +5,19 @@ from __future__ import annotations
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import netCDF4  # noqa: F401  (the store's backend: imported before the first commit)
 import numpy as np
-import xarray as xr
 
 from ...errors import InvalidParameterError, ProblemFileError
 from ..accuracy import ACCURACY_KEY
 from ..runners.base import ProblemLike, Runner, RunOutput
-from .driver import run_sweep
 from .spec import KIND, MAX_POINTS, SweepSpec, make_spec
-from .store import SweepResult
+
+if TYPE_CHECKING:  # the store and Dask load when a sweep runs, not with the registry of kinds
+    import xarray as xr
+
+    from .store import SweepResult
 
 __all__ = ["Settings", "SweepRunner", "run", "settings_from_table", "sweep_output"]
 
@@ -83,6 +84,8 @@ def settings_from_table(table: dict, path: str) -> Settings:
 def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True,
         resume: bool = False) -> RunOutput:  # fmt: skip
     """``swimopt run`` of a sweep: a LocalCluster; the base kind's ``sweep_report`` if any."""
+    from .driver import run_sweep
+
     spec = problem.settings.spec(quick)
     result = run_sweep(spec, Path(out_dir), resume=resume, progress=progress)
     return sweep_output(result, Path(out_dir))

@@ -11,7 +11,6 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-import netCDF4  # noqa: F401  (the store's backend: imported before the first commit)
 import numpy as np
 
 from ...errors import InvalidParameterError

@@ -13,7 +13,6 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import netCDF4  # noqa: F401  (the store's backend: imported before the first commit)
 import numpy as np
 
 from ..._validation import check_int
