@@ -2,7 +2,8 @@
 
 A problem file has the top-level keys ``name``, ``kind``, ``description`` and
 ``reproduce`` (part of ``swimopt reproduce``), the optional tables ``[sleigh]``
-(``m``, ``b``, ``c`` and ``I`` or ``alpha``), ``[forcing]`` (``A``, ``Omega``),
+(``m``, ``b``, ``c`` and ``I`` or ``alpha``), ``[forcing]`` (``A``, ``Omega``; ``Omega``
+alone for a kind whose method chooses the torque, as its runner's ``NEEDS`` says),
 ``[slip]`` (``A_y``, ``B_y``), ``[paper]`` (printed reference values), and one table
 named after the kind with the kind's own settings (see :mod:`swimopt.app.runners`).
 An unknown key or a bad value is a :class:`~swimopt.errors.ProblemFileError` that
@@ -20,35 +21,15 @@ from pathlib import Path
 from typing import Any
 
 from .._validation import check_bool, check_file_name, check_real
-from ..errors import InvalidParameterError, ProblemFileError
+from ..errors import InvalidParameterError, ProblemFileError, SwimoptError
 from ..sleigh.params import CosineTorque, SleighParams, Slip
-from .runners.base import build_from_table
+from .kinds import KINDS, runner_for
+from .runners.base import ForcingFrequency, KindSettings, Runner, build_from_table
 
 __all__ = ["PROBLEMS_DIR", "Problem", "load_problem", "problem_paths"]
 
 TOP_KEYS = {"name", "kind", "description", "reproduce", "sleigh", "forcing", "slip", "paper"}
 
-_TURN_PAPER = {"mean_speed": "finite", "heading_deg": "finite"}
-#: the printed values each kind knows under ``[paper]`` (another key is a typo, not a
-#: silently ignored value) and what each must be: ``"finite"``, ``"positive"`` (a
-#: printed sleigh parameter: ``alpha = 0`` gave ZeroDivisionError) or ``"nonnegative"``;
-#: a kind not listed here declares them as ``PAPER_KEYS`` in its runner module (none if
-#: it has no such attribute)
-PAPER_KEYS: dict[str, dict[str, str]] = {
-    "limit_cycle": {"u0": "finite"},
-    "floquet": {"u0": "finite", "u0_slip": "finite"},
-    "identify": {
-        **dict.fromkeys(("u_c", "A_x", "B_x", "A_w", "B_w"), "finite"),
-        **dict.fromkeys(("m", "c", "alpha"), "positive"),
-        "b": "nonnegative",
-    },
-    "maneuver": _TURN_PAPER,
-    "turn_comparison": _TURN_PAPER,
-    "foil": {"omega_harmonic": "finite", "u_x_harmonic": "finite"},
-    "foil_pipeline": dict.fromkeys(
-        ("speed_difference_percent", "heading_difference_deg", "v_ref_bl"), "finite"
-    ),
-}
 _PAPER_LOW = {"finite": None, "positive": 0.0, "nonnegative": 0.0}
 
 
@@ -82,11 +63,13 @@ class Problem:
     reproduce
         Whether ``swimopt reproduce`` runs it.
     sleigh, forcing, slip
-        The physical set-up, where the kind has one.
+        The physical set-up, where the kind has one (``forcing`` a
+        :class:`~swimopt.app.runners.base.ForcingFrequency`, without ``A``, for a kind whose
+        method chooses the torque).
     paper
         Printed reference values, by name.
     settings
-        The kind's own validated settings.
+        The kind's own validated settings (an instance of its runner's ``Settings``).
     """
 
     name: str
@@ -95,10 +78,10 @@ class Problem:
     path: Path
     reproduce: bool = False
     sleigh: SleighParams | None = None
-    forcing: CosineTorque | None = None
+    forcing: CosineTorque | ForcingFrequency | None = None
     slip: Slip | None = None
     paper: dict[str, float] = field(default_factory=dict)
-    settings: Any = None
+    settings: KindSettings | None = None  # a KINDS[kind].Settings (checked)
 
     def __post_init__(self) -> None:
         # the name becomes a folder under runs/: a plain file name, never a path out of it
@@ -106,25 +89,27 @@ class Problem:
         for key in ("kind", "description"):
             if not isinstance(getattr(self, key), str):
                 raise InvalidParameterError(key, getattr(self, key), "a string")
-        from .runners import KINDS
-
         if self.kind not in KINDS:  # it selects a module: never a path ("../../x")
             raise InvalidParameterError("kind", self.kind, f"one of {', '.join(sorted(KINDS))}")
         if not isinstance(self.path, str | Path):
             raise InvalidParameterError("path", self.path, "a file path")
         object.__setattr__(self, "path", Path(self.path))
         check_bool("reproduce", self.reproduce)
-        for key, cls in (("sleigh", SleighParams), ("forcing", CosineTorque), ("slip", Slip)):
+        kinds = (("sleigh", (SleighParams,)), ("forcing", (CosineTorque, ForcingFrequency)),
+                 ("slip", (Slip,)))  # fmt: skip
+        for key, classes in kinds:
             value = getattr(self, key)
-            if value is not None and not isinstance(value, cls):
-                raise InvalidParameterError(key, value, f"a {cls.__name__} or None")
+            if value is not None and not isinstance(value, classes):
+                names = " or a ".join(c.__name__ for c in classes)
+                raise InvalidParameterError(key, value, f"a {names} or None")
         if not isinstance(self.paper, dict):
             raise InvalidParameterError("paper", self.paper, "a dict of printed values")
-        known = PAPER_KEYS.get(self.kind)
-        if known is None:  # a kind added outside this table declares its own
-            from .runners import runner_for
-
-            known = getattr(runner_for(self.kind), "PAPER_KEYS", {})
+        expected = KINDS[self.kind].Settings
+        if self.settings is not None and not isinstance(self.settings, expected):
+            raise InvalidParameterError(
+                "settings", self.settings, f"a {expected.__qualname__} of kind {self.kind}"
+            )
+        known = KINDS[self.kind].PAPER_KEYS
         for k, v in self.paper.items():
             if k not in known:
                 allowed = ", ".join(sorted(known)) or "none"
@@ -133,6 +118,11 @@ class Problem:
                 )
             low = _PAPER_LOW[known[k]]
             check_real(f"paper.{k}", v, low=low, low_open=known[k] == "positive")
+
+    @property
+    def runner(self) -> Runner:
+        """The runner of the problem's kind (:data:`swimopt.app.kinds.KINDS`)."""
+        return runner_for(self.kind)
 
 
 def _table(doc: dict, key: str, path: Path) -> dict | None:
@@ -219,8 +209,6 @@ def load_problem(path: str | Path) -> Problem:
     ProblemFileError
         For a missing file, invalid TOML, an unknown key or a bad value.
     """
-    from .runners import runner_for
-
     path = Path(path)
     if not path.suffix and not path.exists():
         path = default_problems_dir() / f"{path}.toml"
@@ -252,14 +240,15 @@ def load_problem(path: str | Path) -> Problem:
     if (t := _table(doc, "sleigh", path)) is not None:
         sleigh = build_from_table(SleighParams, t, path, "sleigh")
     if (t := _table(doc, "forcing", path)) is not None:
-        forcing = build_from_table(CosineTorque, t, path, "forcing")
+        forcing = _forcing(runner, t, path)
     if (t := _table(doc, "slip", path)) is not None:
         slip = build_from_table(Slip, t, path, "slip")
     paper = _table(doc, "paper", path) or {}
     for k, v in paper.items():
         if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
             raise ProblemFileError(str(path), f"paper.{k}", "must be a finite number")
-    settings = runner.settings_from_table(_table(doc, kind, path) or {}, str(path))
+    table = _nested_problems(runner, _table(doc, kind, path) or {}, path)
+    settings = runner.settings_from_table(table, str(path))
     try:
         return Problem(
             name=doc["name"],
@@ -275,6 +264,61 @@ def load_problem(path: str | Path) -> Problem:
         )
     except InvalidParameterError as exc:  # the [paper] values: name the file and key
         raise ProblemFileError(str(path), exc.name, str(exc)) from None
+
+
+def _forcing(runner: Runner, table: dict, path: Path) -> CosineTorque | ForcingFrequency:
+    """The ``[forcing]`` table: a :class:`CosineTorque` for a kind that runs the given torque
+    (``NEEDS`` ``forcing``), the frequency alone for one whose method chooses the torque
+    (``NEEDS`` ``Omega``): there ``A`` would be a dummy, so it is refused, as its absence is
+    where the kind needs it."""
+    if "Omega" in runner.NEEDS:
+        if "A" in table:
+            raise ProblemFileError(
+                str(path), "forcing.A", f"not used by kind {runner.KIND}: its method chooses "
+                "the torque (give [forcing] Omega only)"
+            )  # fmt: skip
+        return build_from_table(ForcingFrequency, table, path, "forcing")
+    if "forcing" in runner.NEEDS and "A" not in table:
+        raise ProblemFileError(
+            str(path), "forcing.A", f"required by kind {runner.KIND} (the torque amplitude)"
+        )
+    return build_from_table(CosineTorque, table, path, "forcing")
+
+
+def _nested_problem(path: Path, key: str, name: Any) -> Problem:
+    """The problem file named by ``key`` (``kind.base``) of the file ``path``: a file of its
+    own folder (with or without ``.toml``) or a shipped problem's name, loaded."""
+    if not isinstance(name, str) or not name:
+        raise ProblemFileError(str(path), key, "required: a problem file or name")
+    # reads are confined like writes: a file of the file's own folder or a shipped
+    # problem, never a path out of them (``../x.toml``, ``/etc/...``, a symlink out)
+    try:
+        check_file_name(key, name)
+    except InvalidParameterError as exc:
+        raise ProblemFileError(str(path), key, str(exc)) from None
+    here, shipped = path.parent, default_problems_dir()
+    candidates = [here / name, here / f"{name}.toml", shipped / f"{name}.toml"]
+    found = next((p for p in candidates if p.is_file()), None)
+    if found is None:
+        raise ProblemFileError(str(path), key, f"no such problem file '{name}'")
+    if found.resolve().parent not in (here.resolve(), shipped.resolve()):
+        raise ProblemFileError(str(path), key, f"'{name}' leads out of the sweep's folder (a link)")
+    if found.resolve() == path.resolve():
+        raise ProblemFileError(str(path), key, "a sweep cannot be its own base")
+    try:
+        return load_problem(found)
+    except SwimoptError as exc:
+        raise ProblemFileError(str(path), key, f"the base problem is invalid: {exc}") from None
+
+
+def _nested_problems(runner: Runner, table: dict, path: Path) -> dict:
+    """The kind's table with each key of its runner's ``PROBLEM_KEYS`` (a sweep's ``base``)
+    loaded into a :class:`Problem`: the runner then needs no problem loader of its own."""
+    if not runner.PROBLEM_KEYS:
+        return table
+    loaded = {k: _nested_problem(path, f"{runner.KIND}.{k}", table.get(k))
+              for k in runner.PROBLEM_KEYS}  # fmt: skip
+    return {**table, **loaded}
 
 
 def problem_paths(directory: str | Path | None = None) -> list[Path]:
