@@ -8,10 +8,11 @@ the metrics, so both report the same numbers.
 Metrics (per turn, on the per-period averages of the trajectory, windows
 ``[jT, (j+1)T]``):
 
-* settling time: from the switch of the reference until the end of the last window
-  whose mean heading is outside ``band_deg`` of the new reference (0 if none is),
-  among the windows ending before ``preview_margin`` periods ahead of the next switch
-  (``inf`` if the last of them is still outside);
+* settling time (:func:`swimopt.metrics.settling_time`): from the switch of the reference
+  until the end of the first window from which on every mean heading is within
+  ``band_deg`` of the new reference (0 if none is outside), among the windows ending before
+  ``preview_margin`` periods ahead of the next switch (``inf`` if the last of them is still
+  outside);
 * overshoot: how far the mean heading goes past the new reference in the direction of
   the turn, as a fraction of the turn;
 * lead: how long before the switch a period mean heading (its window end, within
@@ -35,6 +36,7 @@ import numpy as np
 
 from .._validation import check_array, check_int, check_nonnegative, check_positive, check_real
 from ..errors import InvalidParameterError
+from ..metrics import lead_time, settling_time
 from ..sleigh import Trajectory, simulate
 from ..torque import Controller
 from .heading import HeadingSchedule
@@ -142,17 +144,14 @@ def turn_metrics(
         # controller with preview may already be turning for the next one
         t_next = switches[i + 1] - preview_margin * T if i + 1 < len(switches) else math.inf
         window = (pa.t_end > ts) & (pa.t_end <= t_next)
-        err = np.abs(h - new)
-        bad = np.nonzero(window & (err > band_deg))[0]
-        settle = float(pa.t_end[bad[-1]] - ts) if bad.size else 0.0
-        if bad.size and bad[-1] == np.nonzero(window)[0][-1]:
-            settle = math.inf  # still outside when the next turn (or the run) begins
+        # inf: still outside when the next turn (or the run) begins; an empty window: 0
+        settle = (float(settling_time(pa.t_end[window], h[window], target=new, band=band_deg,
+                                      t_start=ts)) if window.any() else 0.0)  # fmt: skip
         sign = 1.0 if new >= old else -1.0
         past = sign * (h[window] - new)
         overshoot = float(max(0.0, past.max()) / abs(new - old)) if past.size else math.nan
-        before = (pa.t_end <= ts) & (pa.t_end > ts - preview_margin * T)
-        left = np.nonzero(before & (np.abs(h - old) > band_deg))[0]
-        lead = float(ts - pa.t_end[left[0]]) if left.size else 0.0
+        lead = lead_time(pa.t_end, h, reference=old, band=band_deg, t_start=ts,
+                         since=ts - preview_margin * T)  # fmt: skip
         turns.append(
             {
                 "t_switch": float(ts),

@@ -36,6 +36,7 @@ import numpy as np
 from .._io import atomic_path, write_json
 from .._validation import check_int, check_positive, check_real, make_folder
 from ..errors import InvalidParameterError
+from ..metrics import settling_time
 from ..periodic.limit_cycle import LimitCycle
 from ..periodic.tracking import amplitude_for_speed
 from ..sleigh.params import SleighParams, Slip, require
@@ -146,12 +147,9 @@ def _analyse(limit_cycle, K_I, N, step_deg, band_deg, t_end, *, margins=True, re
         y = np.full(t.size, np.nan)
     else:
         y = np.asarray(control.step_response(cl, t).outputs).ravel()
-    band = band_deg / step_deg
-    outside = np.nonzero(np.abs(y - 1.0) > band)[0]
-    if rho >= 1 or not np.all(np.isfinite(y)) or (outside.size and outside[-1] == y.size - 1):
-        settle = float("inf")
-    else:
-        settle = float(t[outside[-1] + 1]) if outside.size else 0.0
+    # the normalized response from the step at t = 0 (its sample there is the value before
+    # the step); an unstable loop's NaN response counts as outside: inf
+    settle = float(settling_time(t, y, target=1.0, band=band_deg / step_deg, t_start=0.0))
     return {
         "gain_margin": float(gm),
         "phase_margin_deg": float(pm),

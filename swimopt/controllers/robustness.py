@@ -21,9 +21,9 @@ Metrics, from the per-period averages (windows ``[kT, (k+1)T]``), per sleigh:
 * final heading error: the mean heading (its average over the last ``tail_periods``
   periods) minus the target [deg];
 * speed error: the mean speed (18) over the same periods relative to ``v_ref``;
-* settling time: from the switch of the reference to the end of the last window whose
-  mean heading is outside ``band_deg`` of the target (0 if none; ``inf`` if the last
-  window is still outside) [time].
+* settling time (:func:`swimopt.metrics.settling_time`): from the switch of the reference
+  to the end of the first window from which on every mean heading is within ``band_deg`` of
+  the target (0 if none is outside; ``inf`` if the last window is still outside) [time].
 """
 
 from __future__ import annotations
@@ -44,6 +44,7 @@ from tqdm.auto import tqdm
 from .._io import atomic_path, write_json
 from .._validation import check_int, check_positive, check_real, check_size, make_folder
 from ..errors import InvalidParameterError, TargetShortfallWarning
+from ..metrics import settling_time
 from ..sleigh import CosineTorque, IntegralFeedback, SleighParams, Slip, simulate, simulate_batch
 from ..sleigh import batch as _batch
 from ..sleigh.params import require, resolve_slip
@@ -142,11 +143,7 @@ def turn_metrics_batch(
     tail = slice(-tail_periods, None)
     heading_error = h[:, tail].mean(axis=1) - target_deg
     speed_error = v[:, tail].mean(axis=1) / v_ref - 1.0
-    outside = (np.abs(h - target_deg) > band_deg) & (t_end > t_switch)
-    any_out = outside.any(axis=1)
-    last = h.shape[1] - 1 - np.argmax(outside[:, ::-1], axis=1)
-    settle = np.where(any_out, t_end[np.arange(h.shape[0]), last] - t_switch, 0.0)
-    settle = np.where(outside[:, -1], np.inf, settle)
+    settle = settling_time(t_end, h, target=target_deg, band=band_deg, t_start=t_switch)
     return {
         "heading_error_deg": heading_error,
         "speed_error": speed_error,

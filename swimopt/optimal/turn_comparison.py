@@ -31,6 +31,7 @@ from ..controllers.comparison import turn_metrics
 from ..controllers.design import design_turn
 from ..controllers.heading import HeadingSchedule
 from ..errors import InvalidParameterError
+from ..metrics import lead_time, settling_time, sliding_period_mean
 from ..sleigh.params import require
 from ..sleigh.simulate import simulate
 from ..torque import Controller
@@ -116,21 +117,13 @@ def _energy(traj, t0: float) -> float:
 
 
 def _sliding_settling(traj, t_switch: float, target: float, band_deg: float):
-    """Settling and lead times of the one-period sliding mean of the heading."""
-    n = traj.points_per_period
-    t, th = np.asarray(traj.t), np.asarray(traj.theta)
-    C = np.concatenate([[0.0], np.cumsum(0.5 * (th[1:] + th[:-1]) * np.diff(t))])
-    mean = (C[n:] - C[:-n]) / traj.period
-    tm = t[n:]
-    err = np.degrees(np.abs(mean - target))
-    after = tm >= t_switch - 1e-12
-    bad = np.nonzero(after & (err > band_deg))[0]
-    if bad.size and bad[-1] == tm.size - 1:
-        settle = math.inf
-    else:
-        settle = float(tm[bad[-1] + 1] - t_switch) if bad.size else 0.0
-    left = np.nonzero(~after & (np.degrees(np.abs(mean)) > band_deg))[0]
-    lead = float(t_switch - tm[left[0]]) if left.size else 0.0
+    """Settling (:func:`swimopt.metrics.settling_time`) and lead times of the one-period
+    sliding mean of the heading."""
+    tm, mean = sliding_period_mean(traj.t, traj.theta, traj.points_per_period)
+    mean_deg = np.degrees(mean)
+    settle = float(settling_time(tm, mean_deg, target=math.degrees(target), band=band_deg,
+                                 t_start=t_switch))  # fmt: skip
+    lead = lead_time(tm, mean_deg, reference=0.0, band=band_deg, t_start=t_switch)
     return settle, lead
 
 

@@ -27,6 +27,8 @@ from .._validation import check_array, check_int, check_positive, check_real
 from ..controllers.heading import HeadingSchedule, IntegralHeading
 from ..controllers.saturation import TorqueLimit
 from ..errors import InvalidParameterError
+from ..metrics import settling_time as _settling_time
+from ..metrics import sliding_period_mean
 from ..sleigh.params import CosineTorque, require
 from ..sleigh.simulate import simulate
 from ..torque import PlantState, TorqueCommand
@@ -179,8 +181,10 @@ def settling_time(
 ) -> float:
     """When the one-period sliding mean of the heading enters the band for good.
 
-    The definition of :func:`~swimopt.optimal.turn_comparison.compare_turn`, for any
-    record sampled uniformly with ``samples_per_period`` samples per period (a sleigh's
+    :func:`swimopt.metrics.settling_time` of the sliding mean
+    (:func:`swimopt.metrics.sliding_period_mean`), as in
+    :func:`~swimopt.optimal.turn_comparison.compare_turn`, for any record sampled uniformly
+    with ``samples_per_period`` samples per period (a sleigh's
     :class:`~swimopt.sleigh.Trajectory` or a foil's run).
 
     Parameters
@@ -204,13 +208,11 @@ def settling_time(
     t, th = check_array("t", t), check_array("theta", theta)
     n = check_int("samples_per_period", samples_per_period, low=2)
     band_deg = check_positive("band_deg", band_deg)
+    t_switch = check_real("t_switch", t_switch)
     if t.shape != th.shape or t.size <= n:
         raise InvalidParameterError("t/theta", (t.shape, th.shape), f"equal, > {n} samples")
-    C = np.concatenate([[0.0], np.cumsum(0.5 * (th[1:] + th[:-1]) * np.diff(t))])
-    mean = (C[n:] - C[:-n]) / (t[n:] - t[:-n])
-    tm = t[n:]
-    err = np.degrees(np.abs(mean - target))
-    bad = np.nonzero((tm >= t_switch - 1e-12) & (err > band_deg))[0]
-    if bad.size and bad[-1] == tm.size - 1:
-        return math.inf
-    return float(tm[bad[-1] + 1] - t_switch) if bad.size else 0.0
+    tm, mean = sliding_period_mean(t, th, n)
+    # the one definition (swimopt.metrics), on the sliding mean in degrees; the sample at
+    # the switch itself is the mean of the period before it, not looked at
+    return float(_settling_time(tm, np.degrees(mean), target=math.degrees(target), band=band_deg,
+                                t_start=t_switch))  # fmt: skip

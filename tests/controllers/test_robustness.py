@@ -48,7 +48,8 @@ def test_metrics_of_a_hand_made_heading_record():
         band_deg=2.0,
         tail_periods=3,
     )
-    assert m["settling_time"][0] == pytest.approx(16.0 - 5.0)
+    # inside for good from the window ending at t = 17 (swimopt.metrics.settling_time)
+    assert m["settling_time"][0] == pytest.approx(17.0 - 5.0)
     assert m["heading_error_deg"][0] == pytest.approx(0.0)
     assert m["speed_error"][0] == pytest.approx(0.05)
     heading[-1] = 95.0  # still outside at the end: not settled

@@ -41,8 +41,9 @@ def test_turn_metrics_on_a_known_response():
     traj = _FakeTraj(h, v, tau=[0.5, -1.2, 0.8])
     sch = HeadingSchedule.from_degrees([(0.0, 0.0), (10.0, 90.0)])
     m = turn_metrics(traj, sch, v_ref=0.2, tau_max=1.0, skip_periods=0)
-    # the last window outside 2 deg ends at t = 12 (95 deg): settled 2 after the switch
-    assert m["settling_time_max"] == pytest.approx(2.0)
+    # the last window outside 2 deg ends at t = 12 (95 deg), the first one inside for good
+    # at t = 13 (91 deg): settled 3 after the switch (swimopt.metrics.settling_time)
+    assert m["settling_time_max"] == pytest.approx(3.0)
     assert m["overshoot_max"] == pytest.approx(5.0 / 90.0)
     assert m["speed_error_max"] == pytest.approx(0.1)
     assert m["speed_error_rms"] == pytest.approx(math.sqrt(0.01 / 23))

@@ -3,7 +3,6 @@ schedule (Fig. 3 of the paper: mean speed 0.2, a 90 degree turn)."""
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -12,6 +11,7 @@ import numpy as np
 from ..._validation import check_int, check_positive, check_real
 from ...controllers import HeadingSchedule, IntegralHeading
 from ...controllers.design import integral_gain
+from ...metrics import settling_time
 from ...periodic.tracking import amplitude_for_speed
 from ...sleigh import simulate
 from ...torque import CosineTorque
@@ -74,16 +74,6 @@ def settings_from_table(table: dict, path: str) -> Settings:
     return _from_table(Settings, table, path, KIND)
 
 
-def settle_time(t_end, mean_heading_deg, target_deg, since, band_deg):
-    """First period end after ``since`` from which the mean heading stays in the band."""
-    idx = np.nonzero(t_end > since)[0]
-    inside = np.abs(mean_heading_deg - target_deg) <= band_deg
-    for i in idx:
-        if np.all(inside[i:]):
-            return float(t_end[i] - since)
-    return math.inf
-
-
 def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) -> RunOutput:
     plt = pyplot()
     s: Settings = problem.settings
@@ -110,7 +100,9 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) -
     tail = pa.t_end > s.t_final - 5 * traj.period
     final_heading = float(np.mean(heading_deg[tail]))
     final_speed = float(np.mean(pa.mean_speed[tail]))
-    settle = settle_time(pa.t_end, heading_deg, target, last_switch, 1.0)
+    settle = float(
+        settling_time(pa.t_end, heading_deg, target=target, band=1.0, t_start=last_switch)
+    )
 
     figures = {}
     panels = [
