@@ -20,7 +20,7 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from ._validation import check_real
+from ._validation import check_array, check_int, check_real
 from .errors import InvalidParameterError
 
 __all__ = [
@@ -28,11 +28,13 @@ __all__ = [
     "MAX_OMEGA",
     "Controller",
     "CosineTorque",
+    "HeadingErrorWindow",
     "OpenLoop",
     "PlantState",
     "TorqueCommand",
     "check_amplitude",
     "check_frequency",
+    "reference_heading",
 ]
 
 #: the largest accepted forcing frequency [rad/time]. The paper's maps stop at
@@ -237,3 +239,81 @@ class OpenLoop:
 def period(Omega: float) -> float:
     """``2 pi / Omega``."""
     return 2.0 * math.pi / Omega
+
+
+def reference_heading(
+    times: tuple[float, ...], headings: tuple[float, ...], t: float | np.ndarray
+) -> np.ndarray:
+    """The piecewise-constant reference heading ``theta_r(t)`` [rad] of a schedule.
+
+    ``headings[i]`` from ``times[i]`` on (``times`` increasing, the first 0 [time]); before
+    ``times[0]`` the first heading. The one lookup of
+    :class:`~swimopt.controllers.heading.HeadingSchedule` and of the batch simulator's
+    :class:`~swimopt.sleigh.IntegralFeedback`.
+    """
+    idx = np.searchsorted(times, np.asarray(t), side="right") - 1
+    return np.asarray(headings)[np.clip(idx, 0, None)]
+
+
+class HeadingErrorWindow:
+    """The integral heading law (19), ``tau_I = -K_I int_{t-T}^{t} (theta - theta_r) ds``,
+    on sampled errors: the one definition of the scalar controller
+    (:class:`~swimopt.controllers.IntegralHeading`) and of the batch simulator
+    (:func:`~swimopt.sleigh.simulate_batch`).
+
+    It keeps the last ``samples_per_period + 1`` heading errors (one whole period, both
+    ends) of ``n`` independent loops and integrates them with the trapezoidal rule, which
+    is spectrally accurate here because the window is one whole period of a periodic
+    signal; with fewer than two samples the integral is 0 (the window is filling).
+
+    Parameters
+    ----------
+    samples_per_period
+        Samples per forcing period ``N``, >= 1.
+    sample_time
+        ``T / N`` [time], > 0: one number, or one per loop, shape ``(n,)``.
+    n
+        Independent loops (one column each), >= 1.
+    """
+
+    def __init__(
+        self, samples_per_period: int, sample_time: float | np.ndarray, n: int = 1
+    ) -> None:
+        self.samples_per_period = check_int("samples_per_period", samples_per_period, low=1)
+        n = check_int("n", n, low=1)
+        self.sample_time: float | np.ndarray
+        if np.ndim(sample_time) == 0:
+            self.sample_time = check_real("sample_time", sample_time, low=0.0, low_open=True)
+        else:  # one per loop (the batch's sets each have their own period)
+            h = check_array("sample_time", sample_time, ndim=1)
+            if h.size != n or np.any(h <= 0):
+                raise InvalidParameterError("sample_time", sample_time, f"{n} numbers > 0")
+            self.sample_time = h
+        self._errors = np.zeros((self.samples_per_period + 1, n))
+        self._count = 0
+
+    def reset(self) -> None:
+        """Forget every sample."""
+        self._errors[:] = 0.0
+        self._count = 0
+
+    def push(self, error: float | np.ndarray) -> None:
+        """Add the heading errors ``theta - theta_r`` [rad] of the ``n`` loops at one sample."""
+        e = self._errors
+        e[:-1] = e[1:]  # oldest first; numpy copies overlapping slices safely
+        e[-1] = error
+        self._count = min(self._count + 1, e.shape[0])
+
+    def integral(self) -> np.ndarray:
+        """``(n,)``: the trapezoidal integral of the errors over the last period [rad time]."""
+        if self._count < 2:
+            return np.zeros(self._errors.shape[1])
+        e = self._errors[-self._count :]
+        # cumsum: the sum in sample order for every n (e.sum is pairwise for n = 1), so the
+        # scalar and the batch loops add in the same order, as the two copies of (19) did
+        total = np.cumsum(e, axis=0)[-1]
+        return (total - 0.5 * (e[0] + e[-1])) * self.sample_time
+
+    def torque(self, K_I: float | np.ndarray) -> np.ndarray:
+        """``(n,)``: the held feedback torque ``tau_I = -K_I * integral`` of eq. (19) [torque]."""
+        return -np.asarray(K_I, dtype=float) * self.integral()

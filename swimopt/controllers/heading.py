@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import itertools
 import math
-from collections import deque
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -12,7 +11,13 @@ import numpy as np
 
 from .._validation import check_int, check_real, check_sequence
 from ..errors import InvalidParameterError
-from ..torque import CosineTorque, PlantState, TorqueCommand
+from ..torque import (
+    CosineTorque,
+    HeadingErrorWindow,
+    PlantState,
+    TorqueCommand,
+    reference_heading,
+)
 
 __all__ = ["HeadingSchedule", "IntegralHeading"]
 
@@ -82,8 +87,7 @@ class HeadingSchedule:
 
     def __call__(self, t: float | np.ndarray) -> float | np.ndarray:
         """The reference heading at time(s) ``t`` [rad]."""
-        idx = np.searchsorted(self.times, np.asarray(t), side="right") - 1
-        return np.asarray(self.headings)[np.clip(idx, 0, None)]
+        return reference_heading(self.times, self.headings, t)
 
     @property
     def final(self) -> float:
@@ -137,21 +141,19 @@ class IntegralHeading:
         self.samples_per_period = check_int("samples_per_period", samples_per_period, low=4)
         self.period = 2.0 * math.pi / self.Omega
         self.sample_time = self.period / self.samples_per_period
-        self._errors: deque[float] = deque(maxlen=self.samples_per_period + 1)
+        # eq. (19) itself: the window the batch simulator shares (swimopt.torque)
+        self._window = HeadingErrorWindow(self.samples_per_period, self.sample_time)
 
     def reset(self) -> None:
-        self._errors.clear()
+        self._window.reset()
 
     def window_integral(self) -> float:
         """The trapezoidal integral of the heading error over the last period [rad time]."""
-        e = self._errors
-        if len(e) < 2:
-            return 0.0
-        return self.sample_time * (sum(e) - 0.5 * (e[0] + e[-1]))
+        return float(self._window.integral()[0])
 
     def command(self, state: PlantState) -> TorqueCommand:
-        self._errors.append(state.theta - float(self.schedule(state.t)))
-        tau_I = -self.K_I * self.window_integral()  # eq. (19)
+        self._window.push(state.theta - float(self.schedule(state.t)))
+        tau_I = float(self._window.torque(self.K_I)[0])  # eq. (19)
         return TorqueCommand(self.A, self.Omega, tau_I)  # eq. (20)
 
     def __repr__(self) -> str:

@@ -43,6 +43,7 @@ from tqdm.auto import tqdm
 from .._io import atomic_path
 from .._validation import check_array, check_int, check_real, check_size, make_folder
 from ..errors import InvalidParameterError, SimulationError
+from ..torque import HeadingErrorWindow, reference_heading
 from . import compiled
 from .model import STATE_NAMES, pose_rhs, velocity_rhs
 from .params import CosineTorque, SleighParams, Slip, resolve_slip
@@ -162,10 +163,23 @@ class IntegralFeedback:
                 "law", law, "an IntegralHeading (K_I, schedule, samples_per_period)"
             ) from None
 
-    def reference(self, t: np.ndarray) -> np.ndarray:
+    def reference(self, t: float | np.ndarray) -> np.ndarray:
         """The reference heading at times ``t`` [rad]."""
-        idx = np.searchsorted(self.times, t, side="right") - 1
-        return np.asarray(self.headings)[np.clip(idx, 0, None)]
+        return reference_heading(self.times, self.headings, t)
+
+    def window(self, n: int, sample_time: float | np.ndarray) -> HeadingErrorWindow:
+        """An empty window of the law (19) for ``n`` sets sampled every ``sample_time``
+        [time] (one number, or one per set)."""
+        return HeadingErrorWindow(self.samples_per_period, sample_time, n)
+
+    def held_torque(
+        self, window: HeadingErrorWindow, t: float, theta: np.ndarray, gains: np.ndarray
+    ) -> np.ndarray:
+        """One sample of the law (19) for every set: the headings ``theta`` [rad] at ``t``
+        [time] into ``window``; returns the held ``tau_I`` [torque], shape ``(n,)``, the
+        torque :class:`~swimopt.controllers.IntegralHeading` commands for the same samples."""
+        window.push(theta - self.reference(t))
+        return window.torque(gains)
 
 
 @dataclass(frozen=True)
@@ -494,21 +508,14 @@ def _march(rhs, tableau, S0, n_periods, spp, h, feedback, gains, progress):
     max_tau_I = np.zeros(n)
     if feedback is not None:
         per_sample = spp // feedback.samples_per_period
-        window = np.zeros((feedback.samples_per_period + 1, n))
-        n_samples = 0
+        # eq. (19): the window of IntegralHeading, one column per set (swimopt.torque)
+        window = feedback.window(n, h * per_sample)
     for k in tqdm(range(n_periods), desc="batch", disable=not progress, unit="period"):
         for j in range(spp):
             t = (k * spp + j) * h
             if feedback is not None and j % per_sample == 0:
-                # eq. (19): trapezoidal integral over the last period of sampled errors
-                window[:-1] = window[1:]
-                window[-1] = S[4] - feedback.reference(t)
-                n_samples = min(n_samples + 1, window.shape[0])
-                if n_samples >= 2:
-                    e = window[-n_samples:]
-                    integral = (e.sum(axis=0) - 0.5 * (e[0] + e[-1])) * (h * per_sample)
-                    offset = -gains * integral
-                    np.maximum(max_tau_I, np.abs(offset), out=max_tau_I)
+                offset = feedback.held_torque(window, t, S[4], gains)
+                np.maximum(max_tau_I, np.abs(offset), out=max_tau_I)
             S = _rk_step(rhs, tableau, t, S, h, offset, K)
         boundary[k + 1] = S
         _check_finite(S, k * spp)

@@ -79,3 +79,43 @@ def test_integral_heading_takes_the_forcing_as_a_cosine_torque():
 def test_open_loop_validation():
     with pytest.raises(InvalidParameterError, match="Omega"):
         OpenLoop(A=1.0, Omega=-1.0)
+
+
+def test_batch_and_scalar_paths_command_the_same_torques():
+    """One law (19): the batch simulator's vectorized step (IntegralFeedback.held_torque,
+    the call of simulate_batch's march) and IntegralHeading.command give the same held
+    torques to 1e-12 on the same samples, through a heading switch and for several gains;
+    and on a heading ramp both match the closed form of the window integral (the
+    trapezoid is exact on a linear integrand)."""
+    from swimopt.sleigh import IntegralFeedback
+
+    N, Omega = 16, 1.3
+    T = 2 * math.pi / Omega
+    gains = np.array([0.0, 0.3, 1.7, 4.0])
+    schedule = HeadingSchedule.from_degrees([(0.0, 0.0), (3.3 * T, 60.0), (7.0 * T, -20.0)])
+    law = IntegralFeedback(K_I=gains, times=schedule.times, headings=schedule.headings,
+                           samples_per_period=N)  # fmt: skip
+    scalars = [IntegralHeading(CosineTorque(A=0.5, Omega=Omega), K_I=k, schedule=schedule,
+                               samples_per_period=N) for k in gains]  # fmt: skip
+    window = law.window(gains.size, T / N)
+    rng = np.random.default_rng(7)
+    theta = np.cumsum(rng.normal(scale=0.05, size=(12 * N, gains.size)), axis=0)
+    worst = 0.0
+    for j, th in enumerate(theta):
+        t = j * T / N
+        batch = law.held_torque(window, t, th, gains)
+        scalar = [c.command(PlantState(t, 0.0, 0.0, 0.0, 0.0, float(x))).offset
+                  for c, x in zip(scalars, th, strict=True)]  # fmt: skip
+        worst = max(worst, float(np.max(np.abs(batch - scalar))))
+    assert worst <= 1e-12
+    # the ramp theta = r t against 0: int_{t-T}^{t} r s ds = r T (t - T / 2)
+    r, k = 0.02, 0.9
+    ramp = IntegralFeedback(K_I=k, samples_per_period=N)
+    w = ramp.window(1, T / N)
+    ctrl = IntegralHeading(CosineTorque(A=0.0, Omega=Omega), K_I=k, samples_per_period=N)
+    for j in range(3 * N):
+        t = j * T / N
+        b = ramp.held_torque(w, t, np.array([r * t]), np.array([k]))[0]
+        c = ctrl.command(PlantState(t, 0.0, 0.0, 0.0, 0.0, r * t)).offset
+    exact = -k * r * T * (t - T / 2)
+    assert b == pytest.approx(exact, rel=1e-12) and c == pytest.approx(exact, rel=1e-12)
