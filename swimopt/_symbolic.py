@@ -52,6 +52,7 @@ __all__ = [
     "pose_rhs",
     "sleigh_functions",
     "sleigh_parameters",
+    "slip_velocity",
     "torque_expression",
     "velocity_rhs",
 ]
@@ -238,6 +239,17 @@ def velocity_rhs(u_x, omega, tau, u_y, du_y, m, b, c, alpha):
     return du_x, domega
 
 
+def slip_velocity(A_y, B_y, sin_wt, cos_wt, rate):
+    """Eq. (12): the slip ``u_y = A_y sin(wt) + B_y cos(wt)`` and its time derivative
+    ``du_y/dt = rate (A_y cos(wt) - B_y sin(wt))``, ``rate = d(wt)/dt`` (the frequency).
+
+    The one place of the formula: the callers pass ``sin(wt)`` and ``cos(wt)`` of their own
+    backend (numpy, math, CasADi), so it works on numbers, arrays and symbols alike and a
+    caller that also needs ``cos(wt)`` for the torque computes it once.
+    """
+    return A_y * sin_wt + B_y * cos_wt, rate * (A_y * cos_wt - B_y * sin_wt)
+
+
 def pose_rhs(u_x, omega, theta, u_y, b, cos=np.cos, sin=np.sin):
     """Eqs. (9)-(11): the motion of the centre of mass in the plane."""
     transverse = u_y + b * omega
@@ -280,8 +292,8 @@ def sleigh_functions() -> SleighFunctions:
     tau = ca.SX.sym("tau")
     p = ca.vertcat(*(ca.SX.sym(n) for n in SLEIGH.names))
     q = SLEIGH.unpack(p)
-    u_y = q.A_y * ca.sin(q.Omega * t) + q.B_y * ca.cos(q.Omega * t)  # eq. (12)
-    du_y = q.Omega * (q.A_y * ca.cos(q.Omega * t) - q.B_y * ca.sin(q.Omega * t))
+    wt = q.Omega * t
+    u_y, du_y = slip_velocity(q.A_y, q.B_y, ca.sin(wt), ca.cos(wt), q.Omega)  # eq. (12)
     du_x, domega = velocity_rhs(s[0], s[1], tau, u_y, du_y, q.m, q.b, q.c, q.alpha)
     dx, dy, dtheta = pose_rhs(s[0], s[1], s[4], u_y, q.b, cos=ca.cos, sin=ca.sin)
     ds = ca.vertcat(du_x, domega, dx, dy, dtheta)

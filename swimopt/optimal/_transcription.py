@@ -65,7 +65,7 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
-from .._symbolic import NLPSolver
+from .._symbolic import NLPSolver, slip_velocity
 from ..periodic.collocation import collocation_mesh
 from ._nlp import _nlpsol, _pose_rate, _sleigh_rhs
 
@@ -185,9 +185,7 @@ def fundamental_rows(N: int) -> tuple[np.ndarray, np.ndarray]:
 def slip_at(s, T, A_y, B_y):
     """The slip (12) at the gait's own frequency ``2 pi / T``, and its time derivative."""
     wt = 2 * ca.pi * s
-    return A_y * ca.sin(wt) + B_y * ca.cos(wt), (2 * ca.pi / T) * (
-        A_y * ca.cos(wt) - B_y * ca.sin(wt)
-    )
+    return slip_velocity(A_y, B_y, ca.sin(wt), ca.cos(wt), 2 * ca.pi / T)
 
 
 def _arc_factor(x):

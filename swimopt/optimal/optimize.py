@@ -34,6 +34,7 @@ from typing import Any
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from .._symbolic import slip_velocity
 from .._validation import (
     check_accuracy,
     check_array,
@@ -851,8 +852,7 @@ def _replay_rhs(gait: Gait):
     def rhs(t, y, U):
         tau = U if U is not None else torque(t)
         wt = W * t
-        u_y = Ay * math.sin(wt) + By * math.cos(wt)
-        du_y = W * (Ay * math.cos(wt) - By * math.sin(wt))
+        u_y, du_y = slip_velocity(Ay, By, math.sin(wt), math.cos(wt), W)
         du_x, dom = velocity_rhs(y[0], y[1], tau, u_y, du_y, m, b, c, alpha)
         dx, dy, dth = pose_rhs(y[0], y[1], y[4], u_y, b, cos=math.cos, sin=math.sin)
         power = tau * (y[1] - y[5]) if I_r else tau * y[1]

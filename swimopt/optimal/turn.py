@@ -34,6 +34,7 @@ import casadi as ca
 import numpy as np
 
 from .._io import write_json
+from .._symbolic import slip_velocity
 from .._validation import check_int, check_positive, check_real, check_times
 from ..errors import ConvergenceError, InvalidParameterError
 from ..periodic.collocation import collocation_mesh, periodic_orbit
@@ -95,8 +96,7 @@ def _turn_nlp(S: _TurnStructure):
             t = (k + mesh.tau[j + 1]) * h
             tau = a[k] * ca.cos(Om * t) + u[k]
             wt = Om * t
-            u_y = P_["A_y"] * ca.sin(wt) + P_["B_y"] * ca.cos(wt)
-            du_y = Om * (P_["A_y"] * ca.cos(wt) - P_["B_y"] * ca.sin(wt))
+            u_y, du_y = slip_velocity(P_["A_y"], P_["B_y"], ca.sin(wt), ca.cos(wt), Om)
             I_r = P_["I_r"] if S.rotor else None
             f = ca.vertcat(*_sleigh_rhs(pts[j + 1], tau, u_y, du_y, phys, rotor_inertia=I_r))
             g.append(sum(mesh.C[r, j] * pts[r] for r in range(d + 1)) - h * f)

@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._symbolic import slip_velocity
 from ..sleigh.params import SleighParams, Slip
 from .balance import HarmonicLayout, mean_speed_equation, newton_batch
 
@@ -65,8 +66,7 @@ def ode_residual_exact(params: SleighParams, slip: Slip, K: int, z, A, Omega) ->
     u, w = zx @ Ux.T, zw @ Wb.T
     du, dw = W * (zx @ dUx.T), W * (zw @ dWb.T)
     # in phase: u_y = A_y sin(ph) + B_y cos(ph), tau = A cos(ph) (eq. (12), the forcing)
-    u_y = slip.A_y * np.sin(ph) + slip.B_y * np.cos(ph)
-    du_y = W * (slip.A_y * np.cos(ph) - slip.B_y * np.sin(ph))
+    u_y, du_y = slip_velocity(slip.A_y, slip.B_y, np.sin(ph), np.cos(ph), W)
     P = params
     f_u = P.b * w**2 + w * u_y - P.c / P.m * u
     f_w = (A * np.cos(ph) - P.mb * w * u - P.mb * du_y) / P.alpha

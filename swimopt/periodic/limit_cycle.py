@@ -190,7 +190,7 @@ class LimitCycle:
         u, w = Ux @ zx, W @ zw
         du, dw = self.Omega * (dUx @ zx), self.Omega * (dW @ zw)
         t = ph / self.Omega
-        u_y, du_y = self.slip.u_y(t, self.Omega), self.slip.du_y(t, self.Omega)
+        u_y, du_y = self.slip.velocity(t, self.Omega)
         f_u = P.b * w**2 + w * u_y - P.c / P.m * u
         # a fitted cycle without torque fails here with TypeError, as it always has
         f_w = (self.torque(t) - P.mb * w * u - P.mb * du_y) / P.alpha  # type: ignore[misc]

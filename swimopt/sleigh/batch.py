@@ -41,6 +41,7 @@ from scipy.integrate import DOP853 as _DOP853
 from tqdm.auto import tqdm
 
 from .._io import atomic_path
+from .._symbolic import slip_velocity
 from .._validation import check_array, check_int, check_real, check_size, make_folder
 from ..errors import InvalidParameterError, SimulationError
 from ..torque import HeadingErrorWindow, reference_heading
@@ -449,8 +450,7 @@ def simulate_batch(
         wt = Omega * t
         if with_slip:
             sin_wt, cos_wt = np.sin(wt), np.cos(wt)
-            u_y = A_y * sin_wt + B_y * cos_wt  # eq. (12)
-            du_y = Omega * (A_y * cos_wt - B_y * sin_wt)
+            u_y, du_y = slip_velocity(A_y, B_y, sin_wt, cos_wt, Omega)  # eq. (12)
         else:
             cos_wt, u_y, du_y = np.cos(wt), 0.0, 0.0
         u_x, omega, theta = S[0], S[1], S[4]

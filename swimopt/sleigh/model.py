@@ -102,7 +102,7 @@ class SleighModel:
         P, slip, Omega = self.params, self.slip, self.Omega
 
         def f(t: float, s: np.ndarray) -> list[float]:
-            u_y, du_y = slip.u_y(t, Omega), slip.du_y(t, Omega)
+            u_y, du_y = slip.velocity(t, Omega)
             du_x, domega = velocity_rhs(s[0], s[1], torque(t), u_y, du_y, P.m, P.b, P.c, P.alpha)
             return [du_x, domega, *pose_rhs(s[0], s[1], s[4], u_y, P.b)]
 

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._symbolic import slip_velocity
 from .._validation import check_magnitude, check_real
 from ..errors import InvalidParameterError
 from ..torque import CosineTorque
@@ -130,15 +131,21 @@ class Slip:
     def is_homogeneous(self) -> bool:
         return self.A_y == 0.0 and self.B_y == 0.0
 
+    def velocity(
+        self, t: float | np.ndarray, Omega: float
+    ) -> tuple[float | np.ndarray, float | np.ndarray]:
+        """The slip velocity (12) at time ``t`` [length/time] and its time derivative
+        [length/time^2], at the forcing frequency ``Omega`` [rad/time]."""
+        wt = Omega * np.asarray(t)
+        return slip_velocity(self.A_y, self.B_y, np.sin(wt), np.cos(wt), Omega)
+
     def u_y(self, t: float | np.ndarray, Omega: float) -> float | np.ndarray:
         """The slip velocity at time ``t`` [length/time]."""
-        wt = Omega * np.asarray(t)
-        return self.A_y * np.sin(wt) + self.B_y * np.cos(wt)
+        return self.velocity(t, Omega)[0]
 
     def du_y(self, t: float | np.ndarray, Omega: float) -> float | np.ndarray:
         """The time derivative of the slip velocity [length/time^2]."""
-        wt = Omega * np.asarray(t)
-        return Omega * (self.A_y * np.cos(wt) - self.B_y * np.sin(wt))
+        return self.velocity(t, Omega)[1]
 
     def to_dict(self) -> dict[str, float]:
         return {"A_y": self.A_y, "B_y": self.B_y}
