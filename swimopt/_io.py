@@ -26,6 +26,7 @@ __all__ = [
     "FILE_MODE",
     "NON_FINITE_KEY",
     "atomic_path",
+    "jsonable_items",
     "strict_json",
     "write_bytes",
     "write_json",
@@ -138,3 +139,21 @@ def strict_json(data: Any, *, default=None) -> str:
 def write_json(path: str | Path, data: Any, *, default=None) -> Path:
     """Write ``data`` as strict JSON (:func:`strict_json`) to ``path``, atomically."""
     return write_text(path, strict_json(data, default=default))
+
+
+def jsonable_items(mapping: Mapping[str, Any]) -> dict[str, Any]:
+    """The entries of ``mapping`` that :func:`json.dumps` can write, in order.
+
+    A result's ``stats`` mixes numbers and text with solver objects (a CasADi Function, a
+    scipy result); its ``to_dict`` keeps what JSON can hold and drops the rest. A value that
+    is not serializable (``TypeError``) or holds a circular reference (``ValueError``) is left
+    out; NaN and inf are kept (:func:`write_json` writes them as null and lists them).
+    """
+    out = {}
+    for key, value in mapping.items():
+        try:
+            json.dumps(value)
+        except (TypeError, ValueError):
+            continue
+        out[key] = value
+    return out

@@ -20,7 +20,6 @@ forcing, by harmonic balance), and the error is compared with the per-gait surro
 
 from __future__ import annotations
 
-import json
 import math
 import time
 from collections.abc import Sequence
@@ -30,7 +29,7 @@ from typing import Any
 
 import numpy as np
 
-from .._io import atomic_path, write_json
+from .._io import atomic_path, jsonable_items, write_json
 from .._validation import check_array, check_int, make_folder
 from ..errors import ConvergenceError, InvalidParameterError
 from ..periodic import LimitCycle, harmonic_balance
@@ -107,16 +106,8 @@ class MultiGaitFit:
             "harmonics": self.harmonics,
             "gait_residuals": [float(r) for r in self.gait_residuals],
             "condition_number": float(self.condition_number),
-            "stats": {k: v for k, v in self.stats.items() if _jsonable(v)},
+            "stats": jsonable_items(self.stats),
         }
-
-
-def _jsonable(v) -> bool:
-    try:
-        json.dumps(v)
-        return True
-    except (TypeError, ValueError):
-        return False
 
 
 def identify_multi_gait(

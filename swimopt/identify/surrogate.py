@@ -30,7 +30,6 @@ column-scaled, weighted ``C`` and the sensitivity of each parameter to each harm
 
 from __future__ import annotations
 
-import json
 import math
 import time
 import warnings
@@ -42,7 +41,7 @@ import cvxpy as cp
 import numpy as np
 from scipy.optimize import lsq_linear
 
-from .._io import write_json
+from .._io import jsonable_items, write_json
 from .._validation import (
     check_accuracy,
     check_array,
@@ -348,7 +347,7 @@ class SurrogateFit:
                 for p, row in zip(PARAMETER_NAMES, self.sensitivity, strict=True)
             },
             "limit_cycle": self.limit_cycle.to_dict(),
-            "stats": {k: v for k, v in self.stats.items() if _jsonable(v)},
+            "stats": jsonable_items(self.stats),
         }
         return out
 
@@ -385,14 +384,6 @@ class SurrogateFit:
         ax.set_ylabel(r"$\omega$")
         ax.legend(loc="best", fontsize=8)
         return fig
-
-
-def _jsonable(v) -> bool:
-    try:
-        json.dumps(v)
-        return True
-    except (TypeError, ValueError):
-        return False
 
 
 def _system(z, K, torque, slip, w):

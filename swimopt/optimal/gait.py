@@ -12,14 +12,13 @@ against it. :func:`simulate_gait` replays a gait's waveform by direct integratio
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from .._io import atomic_path, write_json
+from .._io import atomic_path, jsonable_items, write_json
 from .._validation import check_int, check_times
 from ..periodic.collocation import collocation_mesh
 from ..sleigh.params import SleighParams, Slip
@@ -314,7 +313,7 @@ class Gait:
             "margin_radius": self.margin_radius,
             "status": self.status,
             "controls": self.controls.tolist(),
-            "stats": {k: v for k, v in self.stats.items() if _jsonable(v)},
+            "stats": jsonable_items(self.stats),
             "gain": self.gain,
         }
         if self.baseline is not None:
@@ -362,14 +361,6 @@ class Gait:
         with atomic_path(d / f"{name}.csv") as tmp:
             np.savetxt(tmp, data, delimiter=",", header=",".join([*names, "tau"]), comments="")
         return d
-
-
-def _jsonable(v) -> bool:
-    try:
-        json.dumps(v)
-        return True
-    except TypeError:
-        return False
 
 
 def _path(g: Gait, periods: int) -> np.ndarray:

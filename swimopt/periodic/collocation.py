@@ -37,7 +37,6 @@ path, used when Newton fails, is IPOPT on the same equations (a feasibility NLP)
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
 import time
 from dataclasses import dataclass, field
@@ -49,7 +48,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from .._io import atomic_path, write_json
+from .._io import atomic_path, jsonable_items, write_json
 from .._symbolic import SLEIGH, NLPSolver, nlp_solver, sleigh_parameters, torque_expression
 from .._validation import (
     check_accuracy,
@@ -561,7 +560,7 @@ class PeriodicOrbit:
             "multipliers_imag": [float(v) for v in mu.imag],
             "spectral_radius": self.spectral_radius,
             "is_stable": self.is_stable,
-            "stats": {k: v for k, v in self.stats.items() if _jsonable(v)},
+            "stats": jsonable_items(self.stats),
         }
         if self.heading:
             out["heading_drift"] = self.heading_drift
@@ -583,14 +582,6 @@ class PeriodicOrbit:
                 comments="",
             )
         return d
-
-
-def _jsonable(v) -> bool:
-    try:
-        json.dumps(v)
-        return True
-    except TypeError:
-        return False
 
 
 # --------------------------------------------------------------------------- solving

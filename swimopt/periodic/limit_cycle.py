@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from .._io import write_json
+from .._io import jsonable_items, write_json
 from .._validation import (
     MAX_EVALUATION_POINTS,
     check_array,
@@ -264,7 +263,7 @@ class LimitCycle:
             "torque": None if self.torque is None else self.torque.to_dict(),
             "Omega": self.Omega,
             "slip": self.slip.to_dict(),
-            "stats": {k: v for k, v in self.stats.items() if _jsonable(v)},
+            "stats": jsonable_items(self.stats),
         }
         if self.params is not None:
             out["params"] = self.params.to_dict()
@@ -277,11 +276,3 @@ class LimitCycle:
         make_folder("directory", directory)
         write_json(d / f"{name}.json", self.to_dict())
         return d
-
-
-def _jsonable(v) -> bool:
-    try:
-        json.dumps(v)
-        return True
-    except TypeError:
-        return False
