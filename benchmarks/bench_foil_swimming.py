@@ -102,8 +102,8 @@ VARIANTS = {"legacy": ("legacy", {}), "strong": ("strong", {}),
 def _summary(run) -> tuple[float, float, float]:
     """Mean speed of the last period and of the last five (m/s), final mean heading (deg)."""
     pa = run.period_averages()
-    return (float(pa["mean_speed"][-1]), float(np.mean(pa["mean_speed"][-5:])),
-            math.degrees(float(pa["mean_heading"][-1])))  # fmt: skip
+    return (float(pa.mean_speed[-1]), float(np.mean(pa.mean_speed[-5:])),
+            math.degrees(float(pa.mean_heading[-1])))  # fmt: skip
 
 
 def _row(tag: str, run, wall: float, cpu: float) -> dict:

@@ -127,7 +127,7 @@ def one_case(label: str, periods: int, *, n_panels: int, steps: int, **overrides
         "ratio_fluid_over_body": abs(cw) / abs(cb),
         "phase_fluid_minus_body_deg": math.degrees(np.angle(cw / cb)),
         "slip_ptp_over_te_ptp": float(np.ptp(run.slip[last]) / np.ptp(run.te_body_vy[last])),
-        "mean_speed_bl_s": float(run.period_averages()["mean_speed_bl"][-1]),
+        "mean_speed_bl_s": float(run.period_averages().mean_speed[-1] / run.chord),
         "replay_gauss_ratio": amp["gauss"],
         "replay_point_ratio": amp["point"],
         "replay_point_with_new_ratio": amp["point_with_new"],

@@ -60,7 +60,7 @@ def main(quick: bool = False) -> dict:
                     "periods": periods,
                     "limit_cycle": classify(ch),
                     **ch,
-                    "mean_speed_bl_per_s": float(pa["mean_speed_bl"][-1]),
+                    "mean_speed_bl_per_s": float(pa.mean_speed[-1] / run.chord),
                     "wall_time_s": run.stats["wall_time_s"],
                     "mean_iterations": run.stats["mean_iterations"],
                 }

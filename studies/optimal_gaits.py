@@ -193,7 +193,7 @@ def foil_gait(out: Path, quick: bool, setup) -> dict:
     }
     fig, ax = plt.subplots(figsize=(6, 3.6))
     pa = ident.run.period_averages()
-    ax.plot(pa["t_end"], pa["mean_speed"], ".-", label="cosine A cos(Omega t)")
+    ax.plot(pa.t_end, pa.mean_speed, ".-", label="cosine A cos(Omega t)")
     for label, opts in GAIT_VARIANTS.items():
         g = optimize_gait(P, Omega=Omega, tau_max=A, slip=slip, intervals=32, **opts)
         run = simulate_free(swimmer, g.controller(32), periods * T, progress=True)
@@ -208,7 +208,7 @@ def foil_gait(out: Path, quick: bool, setup) -> dict:
             "peak_torque": g.peak_torque, "foil_orbit_repeatability": run.orbit_repeatability(),
         }  # fmt: skip
         pa = run.period_averages()
-        ax.plot(pa["t_end"], pa["mean_speed"], ".-", label=label)
+        ax.plot(pa.t_end, pa.mean_speed, ".-", label=label)
         (out / "foil_gait.json").write_text(json.dumps(res, indent=2, default=float))
     ax.set(xlabel="t [s]", ylabel="foil mean speed (18) [m/s]", title="foil, open loop")
     ax.legend(fontsize=8)
@@ -341,10 +341,10 @@ def foil_turn(out: Path, quick: bool, setup) -> dict:
                                              samples_per_period=run.steps_per_period, **kw),
             "surrogate_settling_s": settling_time(tr.t, tr.theta,
                                                   samples_per_period=tr.points_per_period, **kw),
-            "foil_final_mean_heading_deg": float(np.degrees(pa["mean_heading"][-1])),
+            "foil_final_mean_heading_deg": float(np.degrees(pa.mean_heading[-1])),
             "foil_peak_torque": float(np.max(np.abs(run.tau))),
         }  # fmt: skip
-        ax.plot(pa["t_end"], np.degrees(pa["mean_heading"]), ".-", label=label)
+        ax.plot(pa.t_end, np.degrees(pa.mean_heading), ".-", label=label)
     ax.axvline(t0, color="0.6", lw=0.8)
     ax.axhline(s.angle_deg, color="0.6", lw=0.8)
     ax.set(xlabel="t [s]", ylabel="foil mean heading [deg]")

@@ -10,11 +10,12 @@ which is spectrally accurate on periodic data.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import warnings
+from dataclasses import dataclass, fields
 
 import numpy as np
 
-__all__ = ["PeriodMeans", "period_means", "trapezoid_period_means"]
+__all__ = ["PeriodAverages", "period_means", "trapezoid_period_means"]
 
 
 def trapezoid_period_means(
@@ -44,30 +45,56 @@ def trapezoid_period_means(
 
 
 @dataclass(frozen=True)
-class PeriodMeans:
-    """Means over whole periods ``[t_start, t_end]`` of a planar swimmer's record.
+class PeriodAverages:
+    """Averages over whole forcing periods ``[t_start, t_start + T]`` of a planar swimmer's
+    record: the one type of the sleigh's
+    :meth:`~swimopt.sleigh.Trajectory.period_averages` and the free foil's
+    :meth:`~swimopt.foil.free_swimming.FreeSwimRun.period_averages`.
 
     Attributes
     ----------
     t_start, t_end
-        Bounds of each period (s).
+        The bounds of each period [time].
     mean_velocity
-        ``(n, 2)``: eq. (17), displacement of the reference point over the period divided by
-        the period (m/s, or the record's length per time).
-    mean_heading
-        Trapezoidal mean of the heading over the period (rad).
+        ``(n, 2)``: eq. (17), the mean velocity vector of the reference point (the sleigh's
+        centre of mass, the foil's centroid): displacement over the period divided by ``T``
+        [length/time].
     mean_speed
-        Eq. (18): ``mean_velocity`` projected on ``mean_heading``.
+        Eq. (18): the mean velocity projected on the period's mean heading [length/time]. On
+        a converged orbit with the half-period symmetry of the sleigh it equals
+        ``|mean_velocity|``, as (18) assumes.
+    mean_heading
+        The heading averaged over the period (trapezoidal rule) [rad].
     mean_u_x
-        Trapezoidal mean of the forward body velocity ``u_x``.
+        ``u_x`` averaged over the period (the paper's ``u_0``) [length/time].
     """
 
     t_start: np.ndarray
     t_end: np.ndarray
     mean_velocity: np.ndarray
-    mean_heading: np.ndarray
     mean_speed: np.ndarray
+    mean_heading: np.ndarray
     mean_u_x: np.ndarray
+
+    @property
+    def speed_norm(self) -> np.ndarray:
+        """``|mean_velocity|`` [length/time]."""
+        return np.hypot(self.mean_velocity[:, 0], self.mean_velocity[:, 1])
+
+    def __getitem__(self, key: str) -> np.ndarray:
+        """Deprecated: ``pa["mean_speed"]``, the foil's former dict; read ``pa.mean_speed``."""
+        if key not in _FIELDS:
+            raise KeyError(key)
+        warnings.warn(
+            f'period_averages()["{key}"] is deprecated (one round): read the attribute '
+            f".{key} (the foil's period averages are a PeriodAverages, as the sleigh's)",
+            DeprecationWarning,
+            stacklevel=2,
+        )
+        return getattr(self, key)
+
+
+_FIELDS = frozenset(f.name for f in fields(PeriodAverages))
 
 
 def period_means(
@@ -79,7 +106,7 @@ def period_means(
     *,
     samples_per_period: int,
     period: float,
-) -> PeriodMeans:
+) -> PeriodAverages:
     """Eqs. (17)-(18) over each whole period of a record sampled ``samples_per_period`` times a
     period from ``t[0]`` (times in s, positions in m, heading in rad, ``u_x`` in m/s)."""
     N = samples_per_period
@@ -88,7 +115,7 @@ def period_means(
     disp = np.column_stack([np.diff(x[idx]), np.diff(y[idx])]) / period
     heading = trapezoid_period_means(theta, N, n)
     along = disp[:, 0] * np.cos(heading) + disp[:, 1] * np.sin(heading)
-    return PeriodMeans(
+    return PeriodAverages(
         t_start=t[idx[:-1]],
         t_end=t[idx[1:]],
         mean_velocity=disp,

@@ -174,7 +174,7 @@ class FoilIdentification:
             a.legend(fontsize=8)
         pa = r.period_averages()
         ps = s.period_averages()
-        axs[2].plot(pa["t_end"], pa["mean_speed_bl"], "b--o", ms=3, label="foil")
+        axs[2].plot(pa.t_end, pa.mean_speed / r.chord, "b--o", ms=3, label="foil")
         keep = ps.t_end <= r.t[-1] + 1e-9
         axs[2].plot(ps.t_end[keep], ps.mean_speed[keep] / L, "r-", label="sleigh")
         axs[2].set_xlabel("t [s]")
@@ -356,7 +356,7 @@ class FoilTurn:
         pf = self.foil.period_averages()
         ps = self.sleigh.period_averages()
         return {
-            "foil": {"t": pf["t_end"], "heading": pf["mean_heading"], "speed": pf["mean_speed"]},
+            "foil": {"t": pf.t_end, "heading": pf.mean_heading, "speed": pf.mean_speed},
             "sleigh": {"t": ps.t_end, "heading": ps.mean_heading, "speed": ps.mean_speed},
         }
 

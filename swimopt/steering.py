@@ -296,9 +296,7 @@ def _slow_average(a: np.ndarray, b: np.ndarray, tau: float) -> np.ndarray:
 
 
 def _period_means(record) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    pa = record.period_averages()
-    if isinstance(pa, dict):  # the foil's record
-        return pa["t_start"], pa["t_end"], pa["mean_heading"], pa["mean_speed"]
+    pa = record.period_averages()  # a PeriodAverages, of the foil's record or the sleigh's
     return pa.t_start, pa.t_end, pa.mean_heading, pa.mean_speed
 
 

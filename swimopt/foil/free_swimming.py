@@ -81,7 +81,7 @@ from pathlib import Path
 import numpy as np
 
 from .._io import atomic_path, write_json
-from .._periods import period_means
+from .._periods import PeriodAverages, period_means
 from .._validation import (
     check_bool,
     check_int,
@@ -412,23 +412,21 @@ class FreeSwimRun:
         """Chordwise velocity in body lengths per second."""
         return self.u_x / self.chord
 
-    def period_averages(self) -> dict[str, np.ndarray]:
-        """Averages over each whole period (eqs. (17)-(18)), as for the sleigh.
+    def period_averages(self) -> PeriodAverages:
+        """Averages over each whole period (eqs. (17)-(18)), the sleigh's type.
 
-        Returns ``t_start``, ``t_end``, ``mean_velocity`` (``(n, 2)``: centroid displacement over
+        ``t_start``, ``t_end`` (s), ``mean_velocity`` (``(n, 2)``: centroid displacement over
         the period / T, m/s), ``mean_heading`` (rad, trapezoidal mean of theta), ``mean_speed``
-        (the mean velocity projected on the mean heading, m/s; also ``mean_speed_bl`` in BL/s)
-        and ``mean_u_x`` (m/s).
+        (the mean velocity projected on the mean heading, m/s; divide by :attr:`chord` for
+        BL/s) and ``mean_u_x`` (m/s).
         """
-        m = period_means(self.t, self.x, self.y, self.theta, self.u_x,
-                         samples_per_period=self.steps_per_period, period=self.period)  # fmt: skip
-        return {"t_start": m.t_start, "t_end": m.t_end, "mean_velocity": m.mean_velocity,
-                "mean_heading": m.mean_heading, "mean_speed": m.mean_speed,
-                "mean_speed_bl": m.mean_speed / self.chord, "mean_u_x": m.mean_u_x}  # fmt: skip
+        return period_means(self.t, self.x, self.y, self.theta, self.u_x,
+                            samples_per_period=self.steps_per_period,
+                            period=self.period)  # fmt: skip
 
     def mean_speed(self, periods: int = 1) -> float:
         """Eq. (18) averaged over the last ``periods`` whole periods (m/s)."""
-        return float(np.mean(self.period_averages()["mean_speed"][-periods:]))
+        return float(np.mean(self.period_averages().mean_speed[-periods:]))
 
     def orbit_repeatability(self, *, relative_to: str = "magnitude") -> float:
         """Largest difference of ``(u_x, omega)`` between the last two periods, sample by sample.
@@ -461,9 +459,9 @@ class FreeSwimRun:
                "n_vortices": int(self.n_vortices[-1]) if self.n_vortices.size else 0,
                "swimmer": self.swimmer, "stats": self.stats}  # fmt: skip
         if pa is not None:
-            out["mean_speed_m_s"] = float(pa["mean_speed"][-1])
-            out["mean_speed_bl_per_s"] = float(pa["mean_speed_bl"][-1])
-            out["mean_heading_deg"] = math.degrees(float(pa["mean_heading"][-1]))
+            out["mean_speed_m_s"] = float(pa.mean_speed[-1])
+            out["mean_speed_bl_per_s"] = float(pa.mean_speed[-1] / self.chord)
+            out["mean_heading_deg"] = math.degrees(float(pa.mean_heading[-1]))
             out["orbit_repeatability"] = self.orbit_repeatability()
             out["orbit_repeatability_range"] = self.orbit_repeatability(relative_to="range")
         return out

@@ -9,46 +9,12 @@ from pathlib import Path
 import numpy as np
 
 from .._io import atomic_path, write_json
-from .._periods import period_means
+from .._periods import PeriodAverages, period_means
 from .._validation import check_file_name, check_int, make_folder
 from ..errors import InvalidParameterError
 from .params import SleighParams, Slip
 
 __all__ = ["PeriodAverages", "Trajectory"]
-
-
-@dataclass(frozen=True)
-class PeriodAverages:
-    """Averages over whole forcing periods ``[t_start, t_start + T]``.
-
-    Attributes
-    ----------
-    t_start, t_end
-        The bounds of each period [time].
-    mean_velocity
-        ``(n, 2)``: eq. (17), the mean velocity vector of the centre of mass
-        (displacement over the period divided by ``T``) [length/time].
-    mean_speed
-        Eq. (18): the mean velocity projected on the period's mean heading
-        [length/time]. On a converged orbit with the half-period symmetry of the
-        sleigh it equals ``|mean_velocity|``, as (18) assumes.
-    mean_heading
-        The heading averaged over the period [rad].
-    mean_u_x
-        ``u_x`` averaged over the period (the paper's ``u_0``) [length/time].
-    """
-
-    t_start: np.ndarray
-    t_end: np.ndarray
-    mean_velocity: np.ndarray
-    mean_speed: np.ndarray
-    mean_heading: np.ndarray
-    mean_u_x: np.ndarray
-
-    @property
-    def speed_norm(self) -> np.ndarray:
-        """``|mean_velocity|`` [length/time]."""
-        return np.hypot(self.mean_velocity[:, 0], self.mean_velocity[:, 1])
 
 
 @dataclass(frozen=True)
@@ -105,16 +71,9 @@ class Trajectory:
 
     def period_averages(self) -> PeriodAverages:
         """Averages over each whole forcing period (eqs. (17)-(18))."""
-        m = period_means(self.t, self.x, self.y, self.theta, self.u_x,
-                         samples_per_period=self.points_per_period, period=self.period)  # fmt: skip
-        return PeriodAverages(
-            t_start=m.t_start,
-            t_end=m.t_end,
-            mean_velocity=m.mean_velocity,
-            mean_speed=m.mean_speed,
-            mean_heading=m.mean_heading,
-            mean_u_x=m.mean_u_x,
-        )
+        return period_means(self.t, self.x, self.y, self.theta, self.u_x,
+                            samples_per_period=self.points_per_period,
+                            period=self.period)  # fmt: skip
 
     def mean_speed(self, periods: int = 1) -> float:
         """Eq. (18) averaged over the last ``periods`` whole periods [length/time]."""

@@ -120,9 +120,9 @@ def test_strong_coupling_matches_legacy_on_a_turning_maneuver():
 
     fast, legacy = run("strong"), run("legacy")
     pf, pl = fast.period_averages(), legacy.period_averages()
-    assert pf["mean_speed"][-1] == pytest.approx(pl["mean_speed"][-1], rel=1e-3)
-    assert math.degrees(abs(pf["mean_heading"][-1] - pl["mean_heading"][-1])) < 0.1
-    assert math.degrees(pl["mean_heading"][-1]) > 45.0  # the turn is well under way
+    assert pf.mean_speed[-1] == pytest.approx(pl.mean_speed[-1], rel=1e-3)
+    assert math.degrees(abs(pf.mean_heading[-1] - pl.mean_heading[-1])) < 0.1
+    assert math.degrees(pl.mean_heading[-1]) > 45.0  # the turn is well under way
     steps = fast.t.size - 1
     assert fast.stats["full_wake_sums"] < steps - 20  # the held far wake was used
     assert fast.stats["solver_calls"] < 0.95 * legacy.stats["solver_calls"]

@@ -77,7 +77,7 @@ def test_neutrally_buoyant_from_rest_is_stable_and_converged(short_run, swimmer)
     amp = 0.5 * np.ptp(run.omega[-32:])
     assert DEFAULT_TORQUE / (4 * I * OMEGA) < amp < DEFAULT_TORQUE / (I * OMEGA)
     # it swims forward (towards the leading edge) after a few periods
-    assert run.period_averages()["mean_u_x"][-1] > 0.01
+    assert run.period_averages().mean_u_x[-1] > 0.01
 
 
 @pytest.mark.parametrize("spp", [32, 128])
@@ -337,3 +337,21 @@ def test_bad_swimmer_and_controller(swimmer):
     with pytest.raises(InvalidParameterError) as exc:
         FreeSwimmer(foil=swimmer.foil, drag_linear=-1)
     assert exc.value.name == "drag_linear"
+
+
+def test_period_averages_are_the_sleighs_type(short_run):
+    """One period-averages type: the foil's record returns the sleigh's PeriodAverages (its
+    former dict keys still read, with a DeprecationWarning, for one round), and its mean
+    heading is the trapezoid mean of theta over each whole period."""
+    from swimopt.sleigh import PeriodAverages
+
+    pa = short_run.period_averages()
+    assert type(pa) is PeriodAverages
+    N = short_run.steps_per_period
+    th = short_run.theta[: N + 1]
+    assert pa.mean_heading[0] == pytest.approx((th.sum() - 0.5 * (th[0] + th[-1])) / N, rel=1e-12)
+    assert pa.t_end[0] == pytest.approx(short_run.period)
+    with pytest.warns(DeprecationWarning, match="mean_speed"):
+        np.testing.assert_array_equal(pa["mean_speed"], pa.mean_speed)
+    with pytest.raises(KeyError):
+        pa["mean_speed_bl"]  # now pa.mean_speed / run.chord

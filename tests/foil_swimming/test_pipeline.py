@@ -43,7 +43,7 @@ def test_from_rest_to_a_figure_eight_limit_cycle(lc_run):
     assert ch["u_x_mean_m_s"] > 0.05
     assert ch["orbit_repeatability"] < 0.01
     # the mean speed has settled: last two periods within 0.5%
-    v = lc_run.period_averages()["mean_speed"]
+    v = lc_run.period_averages().mean_speed
     assert abs(v[-1] / v[-2] - 1) < 5e-3
 
 

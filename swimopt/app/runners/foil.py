@@ -178,9 +178,9 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True,
     te = fr.te_body_vy[-s.steps_per_period :]
     summary = {
         "quick": quick, "A_N": A, "Omega_rad_s": Omega, "periods": periods,
-        "mean_speed_m_s": float(pa["mean_speed"][-1]),
-        "mean_speed_bl_per_s": float(pa["mean_speed_bl"][-1]),
-        "mean_heading_deg": math.degrees(float(pa["mean_heading"][-1])),
+        "mean_speed_m_s": float(pa.mean_speed[-1]),
+        "mean_speed_bl_per_s": float(pa.mean_speed[-1] / fr.chord),
+        "mean_heading_deg": math.degrees(float(pa.mean_heading[-1])),
         **checks,
         "slip_amplitude_over_te_velocity": float(np.ptp(slip) / max(np.ptp(te), 1e-300)),
         "fit": {"u_c": lc.u_c, "A_x": lc.A_x, "B_x": lc.B_x, "A_w": lc.A_w, "B_w": lc.B_w,
