@@ -72,7 +72,7 @@ def main(quick: bool = False) -> dict:
         (v_grid, A, W), t_grid = timed(
             lambda slip=slip, free=free: grid_search(slip, free), repeats
         )
-        v_sim = simulate_gait(gait)["mean_speed"]
+        v_sim = simulate_gait(gait).mean_speed
         results[label] = {"t_opt": t_opt, "t_grid": t_grid, "v_opt": gait.mean_speed}
         print(
             f"{label:28s} optimize_gait {t_opt * 1e3:8.1f} ms  cosine grid {t_grid * 1e3:8.1f} ms"

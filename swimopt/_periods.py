@@ -10,10 +10,11 @@ which is spectrally accurate on periodic data.
 
 from __future__ import annotations
 
-import warnings
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 
 import numpy as np
+
+from ._compat import DictReads
 
 __all__ = ["PeriodAverages", "period_means", "trapezoid_period_means"]
 
@@ -45,11 +46,12 @@ def trapezoid_period_means(
 
 
 @dataclass(frozen=True)
-class PeriodAverages:
+class PeriodAverages(DictReads):
     """Averages over whole forcing periods ``[t_start, t_start + T]`` of a planar swimmer's
     record: the one type of the sleigh's
     :meth:`~swimopt.sleigh.Trajectory.period_averages` and the free foil's
-    :meth:`~swimopt.foil.free_swimming.FreeSwimRun.period_averages`.
+    :meth:`~swimopt.foil.free_swimming.FreeSwimRun.period_averages` (whose former dict keys
+    still read, deprecated, for one round).
 
     Attributes
     ----------
@@ -80,21 +82,6 @@ class PeriodAverages:
     def speed_norm(self) -> np.ndarray:
         """``|mean_velocity|`` [length/time]."""
         return np.hypot(self.mean_velocity[:, 0], self.mean_velocity[:, 1])
-
-    def __getitem__(self, key: str) -> np.ndarray:
-        """Deprecated: ``pa["mean_speed"]``, the foil's former dict; read ``pa.mean_speed``."""
-        if key not in _FIELDS:
-            raise KeyError(key)
-        warnings.warn(
-            f'period_averages()["{key}"] is deprecated (one round): read the attribute '
-            f".{key} (the foil's period averages are a PeriodAverages, as the sleigh's)",
-            DeprecationWarning,
-            stacklevel=2,
-        )
-        return getattr(self, key)
-
-
-_FIELDS = frozenset(f.name for f in fields(PeriodAverages))
 
 
 def period_means(

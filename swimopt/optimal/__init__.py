@@ -13,7 +13,7 @@
 """
 
 from .gait import Gait, PlayedWaveform
-from .optimize import cosine_baseline, optimize_gait, simulate_gait
+from .optimize import GaitReplay, cosine_baseline, optimize_gait, simulate_gait
 from .pareto import TradeOff, tradeoff_curves
 from .turn import OptimalTurn, TurnPlayer, optimal_turn
 from .turn_comparison import TurnComparison, compare_turn
@@ -21,6 +21,7 @@ from .turn_tracking import PlanFeedback, settling_time, tracked_turn
 
 __all__ = [
     "Gait",
+    "GaitReplay",
     "OptimalTurn",
     "PlanFeedback",
     "PlayedWaveform",

@@ -28,12 +28,13 @@ import itertools
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, fields, replace
 from typing import Any
 
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from .._compat import DictReads
 from .._symbolic import slip_velocity
 from .._validation import (
     check_accuracy,
@@ -63,7 +64,7 @@ from ._transcription import (
 )
 from .gait import NEGATIVE_POWER, Gait
 
-__all__ = ["GaitProblem", "cosine_baseline", "optimize_gait", "simulate_gait"]
+__all__ = ["GaitProblem", "GaitReplay", "cosine_baseline", "optimize_gait", "simulate_gait"]
 
 #: a free period ranges over [T / 4, 4 T] around the one of ``Omega``
 PERIOD_RANGE = 4.0
@@ -695,9 +696,9 @@ def _with_accuracy(g: Gait, max_error: float) -> Gait:
     start off the true limit cycle: a bound, not an estimate, for a stable gait)."""
     try:
         one = simulate_gait(g, periods=1, rtol=1e-10, atol=1e-12)
-        two = simulate_gait(g, periods=1, x0=one["final_state"], rtol=1e-10, atol=1e-12)
-        v_rep = two["mean_speed"]
-        err = (abs(g.mean_speed - v_rep) + abs(v_rep - one["mean_speed"])) / max(
+        two = simulate_gait(g, periods=1, x0=one.final_state, rtol=1e-10, atol=1e-12)
+        v_rep = two.mean_speed
+        err = (abs(g.mean_speed - v_rep) + abs(v_rep - one.mean_speed)) / max(
             abs(v_rep), 1e-12 * g.tau_max
         )
     except ConvergenceError:
@@ -868,6 +869,47 @@ def _replay_rhs(gait: Gait):
 MAX_REPLAY_PERIODS = 10_000
 
 
+@dataclass(frozen=True)
+class GaitReplay(DictReads):
+    """The direct replay of a gait's waveform (:func:`simulate_gait`).
+
+    Attributes
+    ----------
+    mean_speed
+        Distance over the last period / ``T``, arc-corrected when circling [length/time].
+    mean_power, mean_positive_power
+        Mean of ``tau omega`` and of ``max(tau omega, 0)`` over the last period [power].
+    torque_rms
+        Of the last period [torque].
+    periodicity_error
+        Max-norm of the change of ``(u_x, omega)`` over the last period.
+    final_state
+        ``(u_x, omega, x, y, theta)`` at the end.
+    t, states
+        The mesh-interval ends [time] and the states there, ``(len(t), 5)``.
+    max_rotor_relative_speed
+        The largest ``|omega_r - omega|`` (rotor model), ``None`` without a rotor.
+
+    ``replay["mean_speed"]`` (the former dict) still reads, deprecated, for one round.
+    """
+
+    mean_speed: float
+    mean_power: float
+    mean_positive_power: float
+    torque_rms: float
+    periodicity_error: float
+    final_state: np.ndarray = field(repr=False)
+    t: np.ndarray = field(repr=False)
+    states: np.ndarray = field(repr=False)
+    max_rotor_relative_speed: float | None = None
+
+    def to_dict(self) -> dict:
+        """The numbers (JSON-ready, without the arrays ``t`` and ``states``)."""
+        out = {f.name: getattr(self, f.name) for f in fields(self) if f.name not in ("t", "states")}
+        out["final_state"] = [float(v) for v in self.final_state]
+        return out
+
+
 def simulate_gait(
     gait: Gait,
     *,
@@ -875,7 +917,7 @@ def simulate_gait(
     x0=None,
     rtol: float = 1e-12,
     atol: float = 1e-13,
-) -> dict:
+) -> GaitReplay:
     """Replay the gait's waveform by direct integration (scipy DOP853, interval by interval).
 
     Independent of the collocation: the exact waveform drives eqs. (7)-(11) and the
@@ -895,11 +937,7 @@ def simulate_gait(
 
     Returns
     -------
-    dict
-        ``mean_speed`` (distance over the last period / T, arc-corrected when circling),
-        ``mean_power``, ``mean_positive_power``, ``torque_rms`` (last period),
-        ``periodicity_error`` (max-norm of the velocity change over the last period),
-        ``final_state``, ``max_rotor_relative_speed`` (rotor model), ``t``, ``states``.
+    GaitReplay
     """
     require("gait", gait, Gait)
     periods = check_size("periods", periods, low=1, high=MAX_REPLAY_PERIODS,
@@ -935,16 +973,14 @@ def simulate_gait(
     chord = math.hypot(end[2] - first[2], end[3] - first[3]) / T
     from ._transcription import arc_factor
 
-    out = {
-        "mean_speed": chord * arc_factor(gait.turn_rate * T / 2),
-        "mean_power": (end[6] - first[6]) / T,
-        "mean_positive_power": (end[7] - first[7]) / T,
-        "torque_rms": math.sqrt((end[8] - first[8]) / T),
-        "periodicity_error": float(np.max(np.abs(end[:2] - first[:2]))),
-        "final_state": end[:5],
-        "t": edges,
-        "states": Y[:, :5],
-    }
-    if I_r:
-        out["max_rotor_relative_speed"] = rel
-    return out
+    return GaitReplay(
+        mean_speed=chord * arc_factor(gait.turn_rate * T / 2),
+        mean_power=(end[6] - first[6]) / T,
+        mean_positive_power=(end[7] - first[7]) / T,
+        torque_rms=math.sqrt((end[8] - first[8]) / T),
+        periodicity_error=float(np.max(np.abs(end[:2] - first[:2]))),
+        final_state=end[:5],
+        t=edges,
+        states=Y[:, :5],
+        max_rotor_relative_speed=rel if I_r else None,
+    )

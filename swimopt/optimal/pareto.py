@@ -184,11 +184,9 @@ def tradeoff_curves(
                 rep = simulate_gait(gait)
                 for name in FIELDS:
                     data[name][k, i, j] = getattr(gait, name)
-                power = (
-                    rep["mean_positive_power"] if negative_power == "lost" else rep["mean_power"]
-                )
-                data["sim_mean_speed"][k, i, j] = rep["mean_speed"]
-                data["sim_cost_of_transport"][k, i, j] = power / rep["mean_speed"]
+                power = rep.mean_positive_power if negative_power == "lost" else rep.mean_power
+                data["sim_mean_speed"][k, i, j] = rep.mean_speed
+                data["sim_cost_of_transport"][k, i, j] = power / rep.mean_speed
                 data["spectral_radius"][k, i, j] = gait.spectral_radius
                 data["optima_spread"][k, i, j] = gait.stats.get("optima_spread", 0.0)
                 conv[k, i, j] = True

@@ -43,7 +43,7 @@ def test_anchored_waveform_has_the_cosine_phase(control):
     assert abs(b1) < 1e-6 * abs(a1)
     assert a1 > 0
     # its speed is that of the exact waveform replayed by scipy (DOP853)
-    assert simulate_gait(g, periods=2)["mean_speed"] == pytest.approx(g.mean_speed, rel=1e-6)
+    assert simulate_gait(g, periods=2).mean_speed == pytest.approx(g.mean_speed, rel=1e-6)
     if control == "piecewise":  # and played by swimopt.simulate from rest (exact hold)
         assert _sim_speed(g, SLIP) == pytest.approx(g.mean_speed, rel=1e-6)
 
@@ -69,14 +69,14 @@ def test_free_phase_exploits_the_prescribed_slip():
     cosine = optimize_gait(FIG2, Omega=1.0, tau_max=1.0, slip=SLIP, control="cosine", intervals=16,
                            compare=False)  # fmt: skip
     assert cosine.controls[0] == pytest.approx(1.0)
-    v_cos = simulate_gait(cosine, periods=2)["mean_speed"]
+    v_cos = simulate_gait(cosine, periods=2).mean_speed
     a1, b1 = _fundamental(free)
     # a cosine at the limit (bounded at the mesh and collocation points only: 0.2 % above
     # between them on 16 intervals)
     assert math.hypot(a1, b1) == pytest.approx(1.0, rel=5e-3)
     assert abs(b1) > 0.1  # ... shifted in phase
-    assert simulate_gait(free, periods=2)["mean_speed"] > 1.02 * v_cos  # measured +2.5 %
-    assert simulate_gait(anchored, periods=2)["mean_speed"] == pytest.approx(v_cos, rel=1e-6)
+    assert simulate_gait(free, periods=2).mean_speed > 1.02 * v_cos  # measured +2.5 %
+    assert simulate_gait(anchored, periods=2).mean_speed == pytest.approx(v_cos, rel=1e-6)
 
 
 def test_anchor_is_a_gauge_on_the_homogeneous_sleigh():

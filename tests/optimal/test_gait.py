@@ -52,8 +52,8 @@ def test_optimized_orbit_confirmed_by_simulation(fastest):
     traj = simulate(FIG2, g.controller(), 60 * g.period, slip=slip)
     assert _displacement_speed(traj, g.period) == pytest.approx(g.mean_speed, rel=1e-6)
     rep = simulate_gait(g)  # scipy DOP853, interval by interval
-    assert rep["mean_speed"] == pytest.approx(g.mean_speed, rel=1e-6)
-    assert rep["periodicity_error"] < 1e-7
+    assert rep.mean_speed == pytest.approx(g.mean_speed, rel=1e-6)
+    assert rep.periodicity_error < 1e-7
 
 
 def test_floquet_multipliers_against_finite_differences(fastest):
@@ -63,7 +63,7 @@ def test_floquet_multipliers_against_finite_differences(fastest):
     def period_map(v):
         x0 = s0.copy()
         x0[:2] = v
-        return simulate_gait(g, x0=x0, rtol=1e-12)["final_state"][:2]
+        return simulate_gait(g, x0=x0, rtol=1e-12).final_state[:2]
 
     h = 1e-6
     M = np.column_stack(
@@ -88,7 +88,7 @@ def test_finer_mesh_and_second_start_agree(fastest):
     )
     # a smooth Fourier waveform approaches the square wave from below
     assert g.baseline.mean_speed < four.mean_speed <= fine.mean_speed * (1 + 1e-6)
-    assert simulate_gait(four)["mean_speed"] == pytest.approx(four.mean_speed, rel=1e-6)
+    assert simulate_gait(four).mean_speed == pytest.approx(four.mean_speed, rel=1e-6)
 
 
 def test_mean_power_is_the_dissipation():
@@ -98,10 +98,10 @@ def test_mean_power_is_the_dissipation():
     rep = simulate_gait(g, periods=1)
     u = g.state(t)[:, 0]
     dissipation = FIG2.c * np.trapezoid(u**2, t) / g.period
-    assert rep["mean_power"] == pytest.approx(dissipation, rel=1e-6)
-    assert g.mean_power == pytest.approx(rep["mean_power"], rel=1e-6)
+    assert rep.mean_power == pytest.approx(dissipation, rel=1e-6)
+    assert g.mean_power == pytest.approx(rep.mean_power, rel=1e-6)
     assert g.mean_speed == pytest.approx(0.2, rel=1e-9)
-    assert rep["mean_speed"] == pytest.approx(0.2, rel=1e-6)
+    assert rep.mean_speed == pytest.approx(0.2, rel=1e-6)
 
 
 def test_min_cost_of_transport_at_turn_speed_beats_cosine():
@@ -115,8 +115,8 @@ def test_min_cost_of_transport_at_turn_speed_beats_cosine():
             v_target=0.2,
         )
         rep, rep_cos = simulate_gait(g), simulate_gait(g.baseline)
-        cot, cot_cos = rep["mean_power"] / rep["mean_speed"], rep_cos["mean_power"] / 0.2
-        assert rep_cos["mean_speed"] == pytest.approx(0.2, rel=1e-6)
+        cot, cot_cos = rep.mean_power / rep.mean_speed, rep_cos.mean_power / 0.2
+        assert rep_cos.mean_speed == pytest.approx(0.2, rel=1e-6)
         assert cot <= cot_cos * (1 + 1e-9)
 
 
@@ -126,11 +126,11 @@ def test_rotor_speed_bound_and_model():
     )
     rep = simulate_gait(g)
     # the bound holds at the mesh and collocation points; in between to 1e-4
-    assert rep["max_rotor_relative_speed"] <= 2.0 * (1 + 1e-4)
-    assert rep["mean_speed"] == pytest.approx(g.mean_speed, rel=1e-6)
+    assert rep.max_rotor_relative_speed <= 2.0 * (1 + 1e-4)
+    assert rep.mean_speed == pytest.approx(g.mean_speed, rel=1e-6)
     free = optimize_gait(FIG2, Omega=1.0, tau_max=1.0, compare=False)
     # the bound is active (the free optimum spins the rotor faster) and costs speed
-    assert simulate_gait(free)["mean_speed"] > g.mean_speed
+    assert simulate_gait(free).mean_speed > g.mean_speed
     Om_r = g.state(np.linspace(0, g.period, 400))[:, 3]
     assert np.ptp(Om_r) > 0  # the rotor does spin
 
@@ -140,9 +140,9 @@ def test_lost_negative_power_costs_more():
     counts = optimize_gait(FIG2, **kw, compare=False)
     lost = optimize_gait(FIG2, **kw, negative_power="lost", rotor_inertia=1.0, compare=False)
     rep = simulate_gait(lost)
-    assert rep["mean_positive_power"] >= rep["mean_power"] - 1e-12
+    assert rep.mean_positive_power >= rep.mean_power - 1e-12
     assert lost.cost_of_transport >= counts.cost_of_transport - 1e-6
-    assert rep["mean_positive_power"] == pytest.approx(lost.mean_positive_power, rel=2e-2)
+    assert rep.mean_positive_power == pytest.approx(lost.mean_positive_power, rel=2e-2)
 
 
 @pytest.mark.parametrize(
@@ -189,3 +189,19 @@ def test_stability_margin_post_check(fastest):
     assert replace(g, stability_margin=0.5).status == "stable"  # |mu| ~ 0.19
     assert replace(g, stability_margin=0.9).status == "below margin"
     assert replace(g, monodromy=np.diag([1.2, 0.1])).status == "unstable"
+
+
+def test_the_replay_is_a_dataclass_with_deprecated_dict_reads(fastest):
+    """simulate_gait returns a GaitReplay; replay["mean_speed"] reads, warned, one round."""
+    from swimopt.optimal import GaitReplay
+
+    _, g = fastest
+    rep = simulate_gait(g)
+    assert isinstance(rep, GaitReplay) and rep.max_rotor_relative_speed is None
+    assert rep.mean_speed == pytest.approx(g.mean_speed, rel=1e-6)
+    with pytest.warns(DeprecationWarning, match=r"\.mean_speed"):
+        assert rep["mean_speed"] == rep.mean_speed
+    with pytest.raises(KeyError):
+        rep["speed"]
+    d = rep.to_dict()
+    assert "states" not in d and len(d["final_state"]) == 5

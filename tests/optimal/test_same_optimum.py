@@ -140,7 +140,7 @@ def test_max_speed_level_is_the_square_wave():
     g = optimize_gait(FIG2, Omega=1.0, tau_max=1.0, compare=False)
     assert g.mean_speed >= _square_wave_speed(32) * (1 - 1e-7)
     assert g.mean_speed == pytest.approx(_square_wave_speed(256), rel=1e-3)
-    assert simulate_gait(g)["mean_speed"] == pytest.approx(g.mean_speed, rel=1e-6)
+    assert simulate_gait(g).mean_speed == pytest.approx(g.mean_speed, rel=1e-6)
 
 
 def test_max_speed_under_slip_beats_every_square_phase():
@@ -153,7 +153,7 @@ def test_max_speed_under_slip_beats_every_square_phase():
     best = max(_square_wave_speed(32, 30, k / 8, p.slip) for k in range(8))
     assert g.mean_speed >= best * (1 - 1e-7)
     assert g.mean_speed == pytest.approx(best, rel=1e-2)  # bang-bang: near a square wave
-    assert simulate_gait(g)["mean_speed"] == pytest.approx(g.mean_speed, rel=1e-6)
+    assert simulate_gait(g).mean_speed == pytest.approx(g.mean_speed, rel=1e-6)
 
 
 def test_result_records_its_starts():

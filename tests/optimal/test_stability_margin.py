@@ -40,7 +40,7 @@ def _fd_radius(g, h=1e-6):
     def period_map(v):
         x0 = s0.copy()
         x0[:2] = v
-        return simulate_gait(g, x0=x0)["final_state"][:2]
+        return simulate_gait(g, x0=x0).final_state[:2]
 
     M = np.column_stack(
         [(period_map(s0[:2] + h * e) - period_map(s0[:2] - h * e)) / (2 * h) for e in np.eye(2)]
@@ -72,7 +72,7 @@ def test_active_margin_is_met_at_a_cost(free):
     assert g.status == "stable"
     assert g.mean_speed <= g0.mean_speed  # a constraint can only cost
     assert g.mean_speed > 0.99 * g0.mean_speed  # measured 0.495557 vs 0.495843
-    assert simulate_gait(g)["mean_speed"] == pytest.approx(g.mean_speed, rel=1e-6)
+    assert simulate_gait(g).mean_speed == pytest.approx(g.mean_speed, rel=1e-6)
     assert np.max(np.abs(g.controls)) <= 1.0 + 1e-9
 
 
@@ -94,7 +94,7 @@ def test_doubled_period_does_not_meet_a_margin_for_free(free):
         margin_period=T0,
     )
     # independent: the replay swims at the same speed and its period map has |mu|^2
-    assert simulate_gait(twice)["mean_speed"] == pytest.approx(0.495843, abs=1e-6)
+    assert simulate_gait(twice).mean_speed == pytest.approx(0.495843, abs=1e-6)
     assert _fd_radius(twice) == pytest.approx(g0.spectral_radius**2, rel=1e-4)
     assert twice.period == pytest.approx(17.2732, abs=1e-4)
     assert twice.spectral_radius == pytest.approx(0.000647, abs=1e-6)

@@ -107,7 +107,7 @@ def test_optimize_gait(Omega, tau_max, objective, intervals, compare, free_perio
     def ok(g) -> bool:
         # an independent replay (DOP853) swims at the collocation's mean speed
         replay = simulate_gait(g, periods=1)
-        return abs(replay["mean_speed"] - g.mean_speed) <= 1e-3 * max(abs(g.mean_speed), 1e-3)
+        return abs(replay.mean_speed - g.mean_speed) <= 1e-3 * max(abs(g.mean_speed), 1e-3)
 
     classify("optimize_gait", call, ok)
 

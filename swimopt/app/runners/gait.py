@@ -148,7 +148,7 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) -
         "baseline_objective_value": None if g.baseline is None else g.baseline.objective_value,
         "gain": g.gain,
         "mean_speed": g.mean_speed,
-        "replayed_mean_speed": rep["mean_speed"],
+        "replayed_mean_speed": rep.mean_speed,
         "cost_of_transport": g.cost_of_transport,
         "spectral_radius": g.spectral_radius,
         "stability_margin": s.stability_margin or None,
@@ -179,6 +179,6 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) -
     md = (
         f"{s.objective} gait ({s.control}, tau_max = {s.tau_max:g}): {g.objective_value:.6g} "
         f"against the best cosine's {base} (gain {gain}); replayed mean speed "
-        f"{rep['mean_speed']:.6g}; Floquet |mu|max = {g.spectral_radius:.3f} ({g.status}).\n"
+        f"{rep.mean_speed:.6g}; Floquet |mu|max = {g.spectral_radius:.3f} ({g.status}).\n"
     )
     return RunOutput(summary=summary, figures=figures, comparisons=comparisons, markdown=md)
