@@ -30,10 +30,11 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from .._compat import DictReads
 from .._validation import check_array, check_int, check_nonnegative, check_positive, check_real
 from ..errors import InvalidParameterError
 from ..metrics import lead_time, settling_time
@@ -41,7 +42,95 @@ from ..sleigh import Trajectory, simulate
 from ..torque import Controller
 from .heading import HeadingSchedule
 
-__all__ = ["TurnRun", "plot_comparison", "run_controllers", "turn_metrics", "waypoint_schedule"]
+__all__ = [
+    "SwitchMetrics",
+    "TurnMetrics",
+    "TurnRun",
+    "plot_comparison",
+    "run_controllers",
+    "turn_metrics",
+    "waypoint_schedule",
+]
+
+
+@dataclass(frozen=True)
+class SwitchMetrics(DictReads):
+    """The metrics of one switch of the reference (see the module docstring).
+
+    Attributes
+    ----------
+    t_switch
+        The switch [time].
+    from_deg, to_deg
+        The old and the new reference [deg].
+    settling_time
+        [time] (:func:`swimopt.metrics.settling_time`); ``inf``: not settled.
+    overshoot
+        Past the new reference, as a fraction of the turn; NaN without a window.
+    lead_time
+        [time], >= 0.
+    """
+
+    t_switch: float
+    from_deg: float
+    to_deg: float
+    settling_time: float
+    overshoot: float
+    lead_time: float
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+@dataclass(frozen=True)
+class TurnMetrics(DictReads):
+    """What :func:`turn_metrics` measures on a closed-loop trajectory (module docstring).
+
+    Attributes
+    ----------
+    turns
+        One :class:`SwitchMetrics` per switch of the schedule.
+    settling_time_max, overshoot_max, lead_time_max
+        Their largest values (NaN without a switch).
+    speed_error_rms, speed_error_max
+        Of ``mean_speed - v_ref`` after the start-up [length/time].
+    peak_abs_tau, peak_abs_tau_after_startup
+        ``max |tau|`` over the run and after the start-up [torque].
+    tau_max
+        The torque limit [torque], or ``None``.
+    torque_violation
+        ``max(0, peak_abs_tau - tau_max)`` (0 without a limit) [torque].
+    final_mean_heading_deg, final_mean_speed
+        The last period's mean heading [deg] and mean speed (18) [length/time].
+    step_time_median_ms, step_time_p95_ms
+        The controller's time per step [ms], ``None`` without ``step_times``.
+
+    ``metrics["settling_time_max"]`` (the former dict) still reads, deprecated, for one round.
+    """
+
+    turns: tuple[SwitchMetrics, ...]
+    settling_time_max: float
+    overshoot_max: float
+    lead_time_max: float
+    speed_error_rms: float
+    speed_error_max: float
+    peak_abs_tau: float
+    peak_abs_tau_after_startup: float
+    tau_max: float | None
+    torque_violation: float
+    final_mean_heading_deg: float
+    final_mean_speed: float
+    step_time_median_ms: float | None = None
+    step_time_p95_ms: float | None = None
+
+    def to_dict(self) -> dict:
+        """The former dict: ``turns`` a list of dicts, the step times only when measured."""
+        out = asdict(self)
+        out["turns"] = [t.to_dict() for t in self.turns]
+        for key in ("step_time_median_ms", "step_time_p95_ms"):
+            if out[key] is None:
+                del out[key]
+        return out
 
 
 def waypoint_schedule(
@@ -104,7 +193,7 @@ def turn_metrics(
     skip_periods: int = 5,
     step_times: Sequence[float] | None = None,
     preview_margin: float = 3.0,
-) -> dict:
+) -> TurnMetrics:
     """The comparison metrics of a closed-loop trajectory (see the module docstring).
 
     Parameters
@@ -152,39 +241,31 @@ def turn_metrics(
         overshoot = float(max(0.0, past.max()) / abs(new - old)) if past.size else math.nan
         lead = lead_time(pa.t_end, h, reference=old, band=band_deg, t_start=ts,
                          since=ts - preview_margin * T)  # fmt: skip
-        turns.append(
-            {
-                "t_switch": float(ts),
-                "from_deg": float(old),
-                "to_deg": float(new),
-                "settling_time": settle,
-                "overshoot": overshoot,
-                "lead_time": lead,
-            }
-        )
+        turn = SwitchMetrics(t_switch=float(ts), from_deg=float(old), to_deg=float(new),
+                             settling_time=settle, overshoot=overshoot, lead_time=lead)  # fmt: skip
+        turns.append(turn)
     speed = pa.mean_speed[skip_periods:]
     peak = float(np.max(np.abs(traj.tau)))
     t = getattr(traj, "t", None)
     late = (np.asarray(t) >= skip_periods * T) if t is not None else slice(None)
-    out = {
-        "turns": turns,
-        "settling_time_max": max((t["settling_time"] for t in turns), default=math.nan),
-        "overshoot_max": max((t["overshoot"] for t in turns), default=math.nan),
-        "lead_time_max": max((t["lead_time"] for t in turns), default=math.nan),
-        "speed_error_rms": float(np.sqrt(np.mean((speed - v_ref) ** 2))),
-        "speed_error_max": float(np.max(np.abs(speed - v_ref))),
-        "peak_abs_tau": peak,
-        "peak_abs_tau_after_startup": float(np.max(np.abs(np.asarray(traj.tau)[late]))),
-        "tau_max": tau_max,
-        "torque_violation": 0.0 if tau_max is None else float(max(0.0, peak - tau_max)),
-        "final_mean_heading_deg": float(h[-1]),
-        "final_mean_speed": float(pa.mean_speed[-1]),
-    }
-    if step_times is not None and len(step_times):
-        st = np.asarray(step_times) * 1e3
-        out["step_time_median_ms"] = float(np.median(st))
-        out["step_time_p95_ms"] = float(np.percentile(st, 95))
-    return out
+    timed = step_times is not None and len(step_times) > 0
+    st = np.asarray(step_times) * 1e3 if timed else None
+    return TurnMetrics(
+        turns=tuple(turns),
+        settling_time_max=max((t.settling_time for t in turns), default=math.nan),
+        overshoot_max=max((t.overshoot for t in turns), default=math.nan),
+        lead_time_max=max((t.lead_time for t in turns), default=math.nan),
+        speed_error_rms=float(np.sqrt(np.mean((speed - v_ref) ** 2))),
+        speed_error_max=float(np.max(np.abs(speed - v_ref))),
+        peak_abs_tau=peak,
+        peak_abs_tau_after_startup=float(np.max(np.abs(np.asarray(traj.tau)[late]))),
+        tau_max=tau_max,
+        torque_violation=0.0 if tau_max is None else float(max(0.0, peak - tau_max)),
+        final_mean_heading_deg=float(h[-1]),
+        final_mean_speed=float(pa.mean_speed[-1]),
+        step_time_median_ms=None if st is None else float(np.median(st)),
+        step_time_p95_ms=None if st is None else float(np.percentile(st, 95)),
+    )
 
 
 def _check_metric_inputs(traj, schedule, v_ref, tau_max, band_deg, skip_periods, step_times,
@@ -228,7 +309,8 @@ class TurnRun:
     trajectory
         The simulated :class:`~swimopt.sleigh.Trajectory`.
     metrics
-        :func:`turn_metrics` of the run.
+        :meth:`TurnMetrics.to_dict` of the run's :func:`turn_metrics`, with the controller's
+        ``solve_time_median_ms``, ``solve_time_p95_ms``, ``failed_solves`` (and ``K_I``).
     """
 
     label: str
@@ -275,7 +357,9 @@ def run_controllers(
         timed = _Timed(ctrl)
         traj = simulate(params, timed, t_final, slip=slip, progress=progress)
         steps = ctrl.stats.solve_time if hasattr(ctrl, "stats") else timed.times
-        metrics = turn_metrics(traj, schedule, v_ref=v_ref, tau_max=tau_max, step_times=timed.times)
+        metrics = turn_metrics(
+            traj, schedule, v_ref=v_ref, tau_max=tau_max, step_times=timed.times
+        ).to_dict()  # a run's row: the metrics and the solver's times
         if hasattr(ctrl, "stats"):
             s = ctrl.stats.summary()
             metrics.update(

@@ -199,13 +199,13 @@ def compare_turn(
         metrics[label] = {
             "settling_time": settle,
             "lead_time": lead,
-            "settling_time_windows": m["turns"][0]["settling_time"],
-            "overshoot": m["turns"][0]["overshoot"],
+            "settling_time_windows": m.turns[0].settling_time,
+            "overshoot": m.turns[0].overshoot,
             "energy": _energy(traj, t_switch),
-            "peak_torque": m["peak_abs_tau"],
-            "torque_violation": m["torque_violation"],
-            "final_mean_heading_deg": m["final_mean_heading_deg"],
-            "final_mean_speed": m["final_mean_speed"],
+            "peak_torque": m.peak_abs_tau,
+            "torque_violation": m.torque_violation,
+            "final_mean_heading_deg": m.final_mean_heading_deg,
+            "final_mean_speed": m.final_mean_speed,
         }
         trajs[label] = traj
     return TurnComparison(turn, t_switch, band_deg, metrics, trajs)

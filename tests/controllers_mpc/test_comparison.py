@@ -43,19 +43,19 @@ def test_turn_metrics_on_a_known_response():
     m = turn_metrics(traj, sch, v_ref=0.2, tau_max=1.0, skip_periods=0)
     # the last window outside 2 deg ends at t = 12 (95 deg), the first one inside for good
     # at t = 13 (91 deg): settled 3 after the switch (swimopt.metrics.settling_time)
-    assert m["settling_time_max"] == pytest.approx(3.0)
-    assert m["overshoot_max"] == pytest.approx(5.0 / 90.0)
-    assert m["speed_error_max"] == pytest.approx(0.1)
-    assert m["speed_error_rms"] == pytest.approx(math.sqrt(0.01 / 23))
-    assert m["peak_abs_tau"] == pytest.approx(1.2)
-    assert m["torque_violation"] == pytest.approx(0.2)
-    assert m["lead_time_max"] == 0.0
+    assert m.settling_time_max == pytest.approx(3.0)
+    assert m.overshoot_max == pytest.approx(5.0 / 90.0)
+    assert m.speed_error_max == pytest.approx(0.1)
+    assert m.speed_error_rms == pytest.approx(math.sqrt(0.01 / 23))
+    assert m.peak_abs_tau == pytest.approx(1.2)
+    assert m.torque_violation == pytest.approx(0.2)
+    assert m.lead_time_max == 0.0
 
 
 def test_turn_metrics_never_settling_is_inf():
     traj = _FakeTraj([0.0] * 5 + [30.0] * 5, [0.2] * 10, tau=[0.1])
     sch = HeadingSchedule.from_degrees([(0.0, 0.0), (5.0, 90.0)])
-    assert math.isinf(turn_metrics(traj, sch, v_ref=0.2)["settling_time_max"])
+    assert math.isinf(turn_metrics(traj, sch, v_ref=0.2).settling_time_max)
 
 
 def test_waypoint_schedule():
@@ -143,3 +143,24 @@ def test_study_quick(tmp_path):
     )
     assert (tmp_path / "report.md").exists()
     assert (tmp_path / "metrics.csv").exists()
+
+
+def test_turn_metrics_is_a_dataclass_with_the_former_dict():
+    """turn_metrics returns TurnMetrics (one SwitchMetrics per switch); its to_dict is the
+    former dict, and metrics["key"] still reads, deprecated, for one round."""
+    from swimopt.controllers.comparison import SwitchMetrics, TurnMetrics
+
+    h = [0.0] * 10 + [45.0, 95.0, 91.0] + [90.0] * 10
+    traj = _FakeTraj(h, [0.2] * 23, tau=[0.5, -1.2, 0.8])
+    sch = HeadingSchedule.from_degrees([(0.0, 0.0), (10.0, 90.0)])
+    m = turn_metrics(traj, sch, v_ref=0.2, skip_periods=0, step_times=[1e-3, 3e-3])
+    assert isinstance(m, TurnMetrics) and isinstance(m.turns[0], SwitchMetrics)
+    assert m.turns[0].to_deg == pytest.approx(90.0) and m.step_time_median_ms == pytest.approx(2.0)
+    d = m.to_dict()
+    assert d["turns"][0]["settling_time"] == m.turns[0].settling_time == pytest.approx(3.0)
+    assert (
+        "step_time_p95_ms" in d
+        and "step_time_p95_ms" not in turn_metrics(traj, sch, v_ref=0.2).to_dict()
+    )
+    with pytest.warns(DeprecationWarning, match=r"\.settling_time_max"):
+        assert m["settling_time_max"] == m.settling_time_max

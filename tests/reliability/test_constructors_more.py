@@ -135,8 +135,8 @@ def test_turn_metrics_validates_its_input(traj, kw, name):
 
 def test_turn_metrics_on_valid_input():
     m = turn_metrics(_Traj(), SCHEDULE, v_ref=0.2, skip_periods=9)
-    assert m["speed_error_max"] == pytest.approx(0.0)  # every period averages 0.2
-    assert m["peak_abs_tau"] == pytest.approx(0.2)
+    assert m.speed_error_max == pytest.approx(0.0)  # every period averages 0.2
+    assert m.peak_abs_tau == pytest.approx(0.2)
 
 
 # ------------------------------------------------------------------ bounds
