@@ -120,7 +120,7 @@ def test_optimize_gait(Omega, tau_max, objective, intervals, compare, free_perio
 )
 def test_simulate_gait(gait, periods, rtol, atol, x0):
     def ok(out) -> bool:
-        return _finite(out["mean_speed"], out["final_state"]) and out["mean_speed"] > 0
+        return _finite(out.mean_speed, out.final_state) and out.mean_speed > 0
 
     classify(
         "simulate_gait",
