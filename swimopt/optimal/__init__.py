@@ -20,7 +20,7 @@ from .._lazy import attach, names_from
 
 if TYPE_CHECKING:  # the names for type checkers; at run time each loads on first use
     from .gait import Gait, PlayedWaveform
-    from .optimize import cosine_baseline, optimize_gait, simulate_gait
+    from .optimize import GaitReplay, cosine_baseline, optimize_gait, simulate_gait
     from .pareto import TradeOff, tradeoff_curves
     from .turn import OptimalTurn, TurnPlayer, optimal_turn
     from .turn_comparison import TurnComparison, compare_turn
@@ -33,7 +33,7 @@ _LAZY = {
     ),
     **names_from(
         "swimopt.optimal.optimize",
-        ("cosine_baseline", "optimize_gait", "simulate_gait"),
+        ("GaitReplay", "cosine_baseline", "optimize_gait", "simulate_gait"),
     ),
     **names_from(
         "swimopt.optimal.pareto",
@@ -56,6 +56,7 @@ __getattr__, __dir__ = attach(__name__, globals(), _LAZY)
 
 __all__ = [
     "Gait",
+    "GaitReplay",
     "OptimalTurn",
     "PlanFeedback",
     "PlayedWaveform",

@@ -37,7 +37,6 @@ path, used when Newton fails, is IPOPT on the same equations (a feasibility NLP)
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
 import time
 from dataclasses import dataclass, field
@@ -47,7 +46,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from .._io import atomic_path, write_json
+from .._io import atomic_path, jsonable_items, write_json
 from .._symbolic import (
     SLEIGH,
     NLPSolver,
@@ -579,7 +578,7 @@ class PeriodicOrbit:
             "multipliers_imag": [float(v) for v in mu.imag],
             "spectral_radius": self.spectral_radius,
             "is_stable": self.is_stable,
-            "stats": {k: v for k, v in self.stats.items() if _jsonable(v)},
+            "stats": jsonable_items(self.stats),
         }
         if self.heading:
             out["heading_drift"] = self.heading_drift
@@ -601,14 +600,6 @@ class PeriodicOrbit:
                 comments="",
             )
         return d
-
-
-def _jsonable(v) -> bool:
-    try:
-        json.dumps(v)
-        return True
-    except TypeError:
-        return False
 
 
 # --------------------------------------------------------------------------- solving

@@ -107,7 +107,7 @@ def test_optimize_gait(Omega, tau_max, objective, intervals, compare, free_perio
     def ok(g) -> bool:
         # an independent replay (DOP853) swims at the collocation's mean speed
         replay = simulate_gait(g, periods=1)
-        return abs(replay["mean_speed"] - g.mean_speed) <= 1e-3 * max(abs(g.mean_speed), 1e-3)
+        return abs(replay.mean_speed - g.mean_speed) <= 1e-3 * max(abs(g.mean_speed), 1e-3)
 
     classify("optimize_gait", call, ok)
 
@@ -120,7 +120,7 @@ def test_optimize_gait(Omega, tau_max, objective, intervals, compare, free_perio
 )
 def test_simulate_gait(gait, periods, rtol, atol, x0):
     def ok(out) -> bool:
-        return _finite(out["mean_speed"], out["final_state"]) and out["mean_speed"] > 0
+        return _finite(out.mean_speed, out.final_state) and out.mean_speed > 0
 
     classify(
         "simulate_gait",
