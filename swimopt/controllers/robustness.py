@@ -15,6 +15,12 @@ may have.
   per sleigh in :func:`~swimopt.sleigh.simulate`, on the first ``n_mpc`` sleighs of the
   same draw (so the two controllers are also compared on the same sleighs). With
   ``checkpoint`` each finished sleigh is appended to a file and a rerun skips it.
+* ``mpc="rti"`` replaces the full NMPC by the real-time iteration MPC
+  (:class:`~swimopt.controllers.realtime.RealTimeMPC`, one QP per sample) predicting with
+  the estimate of a :class:`~swimopt.controllers.estimator.SleighEKF`
+  (:class:`~swimopt.controllers.estimator.EstimatedMPC`): the same cost, weights, horizon
+  and torque bound, designed on the same nominal sleigh, but offset-free under the
+  mismatch of the drawn sleigh.
 
 Metrics, from the per-period averages (windows ``[kT, (k+1)T]``), per sleigh:
 
@@ -44,14 +50,18 @@ from tqdm.auto import tqdm
 from .._io import atomic_path, write_json
 from .._validation import check_int, check_positive, check_real, check_size, make_folder
 from ..errors import InvalidParameterError, TargetShortfallWarning
+from ..periodic.tracking import amplitude_for_speed
 from ..sleigh import CosineTorque, IntegralFeedback, SleighParams, Slip, simulate, simulate_batch
 from ..sleigh import batch as _batch
 from ..sleigh.params import require, resolve_slip
 from .design import design_turn
+from .estimator import EstimatedMPC, SleighEKF
 from .heading import HeadingSchedule
+from .realtime import RealTimeMPC
 
 __all__ = [
     "MAX_SLEIGHS",
+    "MPC_METHODS",
     "RobustnessResult",
     "draw_sleighs",
     "turn_metrics_batch",
@@ -63,6 +73,9 @@ __all__ = [
 MAX_SLEIGHS = 1_000_000
 
 METRICS = ("heading_error_deg", "speed_error", "settling_time")
+#: the MPC variants of the ``"mpc"`` controller: the full NMPC (an NLP per sample) or the
+#: real-time iteration MPC with the sleigh EKF (one QP per sample)
+MPC_METHODS = ("nmpc", "rti")
 PARAM_NAMES = ("m", "b", "c", "I")
 
 
@@ -267,9 +280,11 @@ class RobustnessResult:
             for ctrl in parts[0].metrics
         }
         stats: dict = {"n": ranges[-1][1], "chunks": len(parts)}
-        for key in ("integral_wall_s", "mpc_wall_s", "integral_n", "mpc_n"):
+        for key in ("integral_wall_s", "mpc_wall_s", "mpc_cpu_s", "integral_n", "mpc_n"):
             if key in parts[0].stats:
                 stats[key] = sum(p.stats.get(key, 0) for p in parts)
+        if "mpc_peak_abs_tau" in parts[0].stats:
+            stats["mpc_peak_abs_tau"] = max(p.stats["mpc_peak_abs_tau"] for p in parts)
         settings = head | {"sleigh_range": [0, ranges[-1][1]]}
         samples = np.concatenate([p.samples for p in parts])
         return cls(parts[0].nominal, samples, metrics, settings, stats)
@@ -350,16 +365,24 @@ def _mpc_runs(sleighs, mpc, slip, t_final, metric_args, checkpoint, progress, fi
             # a perturbed sleigh settling off the nominal target is what this Monte Carlo
             # measures (its speed_error distribution), not a failed result
             warnings.simplefilter("ignore", TargetShortfallWarning)
-            pa = simulate(p, mpc, t_final, slip=slip).period_averages()
+            traj = simulate(p, mpc, t_final, slip=slip)
+        pa = traj.period_averages()
         m = turn_metrics_batch(pa.t_end, pa.mean_heading, pa.mean_speed, **metric_args)
-        row = {"index": i, "params": [p.m, p.b, p.c, p.I]}
+        row = {"index": i, "params": [p.m, p.b, p.c, p.I], "peak_abs_tau": _peak(traj)}
         row |= {k: float(v[0]) for k, v in m.items()}
         done[i] = row
         if checkpoint is not None:
             with checkpoint.open("a") as fh:
                 fh.write(json.dumps(row) + "\n")
     index = range(first, first + len(sleighs))
-    return {k: np.array([done[i][k] for i in index], dtype=float) for k in METRICS}
+    peak = max((done[i].get("peak_abs_tau", math.nan) for i in index), default=math.nan)
+    out = {k: np.array([done[i][k] for i in index], dtype=float) for k in METRICS}
+    return out, float(peak)
+
+
+def _peak(traj) -> float:
+    """The largest |torque| a closed-loop run applied, on its output grid [torque]."""
+    return float(np.max(np.abs(traj.tau)))
 
 
 #: Designs kept per process: the chunks of one Monte Carlo that a worker runs one after the
@@ -369,17 +392,49 @@ _MAX_DESIGNS = 8
 
 
 def _design(nominal, v_ref, headings, Omega, method, slip, options):
-    """``design_turn(...).controller``, remembered by its arguments. The serial Monte Carlo
-    runs every sleigh with one controller object too: the controllers keep no state between
-    simulations that changes a run."""
+    """``design_turn(...).controller`` (``method="rti"``: :func:`_rti_design`), remembered by
+    its arguments. The serial Monte Carlo runs every sleigh with one controller object too:
+    the controllers keep no state between simulations that changes a run (``simulate``
+    resets them)."""
     key = json.dumps([nominal.to_dict(), v_ref, headings.to_dict(), Omega, method,
                       slip.to_dict(), options], sort_keys=True, default=repr)  # fmt: skip
     if key not in _DESIGNS:
         if len(_DESIGNS) >= _MAX_DESIGNS:
             _DESIGNS.pop(next(iter(_DESIGNS)))
-        _DESIGNS[key] = design_turn(nominal, v_ref, headings, Omega=Omega, method=method,
-                                    slip=slip, **options).controller  # fmt: skip
+        if method == "rti":
+            _DESIGNS[key] = _rti_design(nominal, v_ref, headings, Omega, slip, options)
+        else:
+            _DESIGNS[key] = design_turn(nominal, v_ref, headings, Omega=Omega, method=method,
+                                        slip=slip, **options).controller  # fmt: skip
     return _DESIGNS[key]
+
+
+def _rti_design(nominal, v_ref, headings, Omega, slip, options) -> EstimatedMPC:
+    """The real-time MPC on the nominal sleigh's speed-tracking feedforward (as
+    ``design_turn(method="mpc")`` builds the NMPC), wrapped with the EKF of the same sample
+    time. ``options``: the MPC keywords; ``jit`` means the compiled preparation here (C,
+    cached on disk), the RTI's counterpart of the NMPC's compiled NLP."""
+    opts = dict(options)
+    compiled = bool(opts.pop("jit", False))
+    lc = amplitude_for_speed(nominal, v_ref, Omega=Omega, slip=slip)
+    assert lc.torque is not None  # amplitude_for_speed returns the cycle of its torque
+    rti = RealTimeMPC(nominal, lc.torque, v_ref=v_ref, schedule=headings, slip=slip,
+                      compiled=compiled, **opts)  # fmt: skip
+    ekf = SleighEKF(nominal, slip=slip, Omega=Omega, samples_per_period=rti.samples_per_period,
+                    substeps=rti.substeps)  # fmt: skip
+    return EstimatedMPC(rti, ekf)
+
+
+def _mpc_settings(ctrl) -> dict:
+    """The MPC's settings (JSON-ready); the RTI's with the estimator's."""
+    if isinstance(ctrl, EstimatedMPC):
+        est = ctrl.estimator
+        return ctrl.controller.settings() | {
+            "estimator": {"kind": "SleighEKF", "warmup_periods": ctrl.warmup_periods,
+                          "samples_per_period": est.samples_per_period,
+                          "substeps": est.substeps},
+        }  # fmt: skip
+    return ctrl.settings()
 
 
 def _run_controllers(
@@ -398,6 +453,7 @@ def _run_controllers(
     steps_per_period,
     checkpoint,
     progress,
+    mpc_method="nmpc",
 ):
     """Design each controller on ``nominal`` and run it on ``sleighs[start:stop]`` (MPC on
     those below ``n_mpc``); records the design in ``settings`` (a dict owned by the caller,
@@ -420,14 +476,16 @@ def _run_controllers(
             "integral_steps_per_period": batch.stats["steps_per_period"],
         }
     if "mpc" in controllers:
-        mpc = _design(nominal, v_ref, headings, Omega, "mpc", slip, mpc_options or {})
-        settings["mpc"] = mpc.settings()
-        wall = time.perf_counter()
-        metrics["mpc"] = _mpc_runs(
+        method = "rti" if mpc_method == "rti" else "mpc"
+        mpc = _design(nominal, v_ref, headings, Omega, method, slip, mpc_options or {})
+        settings["mpc"] = _mpc_settings(mpc)
+        wall, cpu = time.perf_counter(), time.process_time()
+        metrics["mpc"], peak = _mpc_runs(
             sleighs[start:mpc_stop], mpc, slip, t_final, metric_args, checkpoint, progress,
             first=start,
         )  # fmt: skip
-        stats |= {"mpc_n": mpc_stop - start, "mpc_wall_s": time.perf_counter() - wall}
+        stats |= {"mpc_n": mpc_stop - start, "mpc_wall_s": time.perf_counter() - wall,
+                  "mpc_cpu_s": time.process_time() - cpu, "mpc_peak_abs_tau": peak}  # fmt: skip
     return metrics, stats
 
 
@@ -441,10 +499,12 @@ def _check_range(sleigh_range, n: int) -> tuple[int, int]:
     return start, stop
 
 
-def _check_controllers(controllers, n_mpc, n: int, mpc_options) -> int:
+def _check_controllers(controllers, n_mpc, n: int, mpc_options, mpc="nmpc") -> int:
     """Validate the controller choice; the number of MPC runs."""
     if isinstance(controllers, str) or not controllers or set(controllers) - {"integral", "mpc"}:
         raise InvalidParameterError("controllers", controllers, "a subset of (integral, mpc)")
+    if mpc not in MPC_METHODS:
+        raise InvalidParameterError("mpc", mpc, f"one of {MPC_METHODS}")
     if mpc_options is not None and not isinstance(mpc_options, dict):
         raise InvalidParameterError("mpc_options", mpc_options, "a dict or None")
     return min(20, n) if n_mpc is None else check_int("n_mpc", n_mpc, low=1, high=n)
@@ -470,6 +530,7 @@ def turn_robustness(
     checkpoint: str | Path | None = None,
     sleigh_range: tuple[int, int] | None = None,
     progress: bool = False,
+    mpc: str = "nmpc",
 ) -> RobustnessResult:
     """Design the turn on ``nominal``; run it on ``n`` sleighs drawn around it.
 
@@ -500,7 +561,9 @@ def turn_robustness(
         Settling band [deg], > 0; periods averaged for the final heading and speed, >= 1.
     mpc_options
         Keywords of :class:`~swimopt.controllers.mpc.MPCController` (``horizon_periods``,
-        ``samples_per_period``, ``weights``, ...).
+        ``samples_per_period``, ``weights``, ``tau_max``, ...), or with ``mpc="rti"`` of
+        :class:`~swimopt.controllers.realtime.RealTimeMPC` (``jit``: its compiled
+        preparation).
     steps_per_period
         Steps of the batch simulator (default: one per sample of the integral law), in
         ``[4, swimopt.sleigh.batch.MAX_STEPS_PER_PERIOD]``.
@@ -513,6 +576,11 @@ def turn_robustness(
         all ``n``.
     progress
         Show progress bars.
+    mpc
+        The ``"mpc"`` controller, one of :data:`MPC_METHODS`: ``"nmpc"`` (the full NMPC,
+        an NLP per sample) or ``"rti"`` (the real-time iteration MPC predicting with the
+        estimate of the sleigh EKF; its settings, ``settings["mpc"]``, say ``"method":
+        "rti"``). The metrics keep the key ``"mpc"`` either way.
 
     Returns
     -------
@@ -536,7 +604,7 @@ def turn_robustness(
         raise InvalidParameterError("t_final", t_final, f"> {t_switch:g} + {tail_periods + 1} T")
     slip = resolve_slip(slip)
     n = _check_sizes(n, steps_per_period)
-    n_mpc = _check_controllers(controllers, n_mpc, n, mpc_options)
+    n_mpc = _check_controllers(controllers, n_mpc, n, mpc_options, mpc)
     band_deg = check_positive("band_deg", band_deg)
     start, stop = _check_range(sleigh_range, n)
     sleighs = draw_sleighs(nominal, n, spread=spread, seed=seed)
@@ -563,7 +631,7 @@ def turn_robustness(
     metrics, stats = _run_controllers(nominal, v_ref, Omega, headings, slip, sleighs,
                                       controllers, n_mpc, settings, metric_args, t_final,
                                       mpc_options, steps_per_period, checkpoint,
-                                      progress)  # fmt: skip
+                                      progress, mpc)  # fmt: skip
     samples = np.array([[p.m, p.b, p.c, p.I] for p in sleighs[start:stop]])
     return RobustnessResult(
         nominal=nominal, samples=samples, metrics=metrics, settings=settings, stats=stats

@@ -20,7 +20,14 @@ import numpy as np
 
 from ..._validation import check_int, check_positive, check_real
 from ...controllers.heading import HeadingSchedule
-from ...controllers.robustness import METRICS, PARAM_NAMES, RobustnessResult, turn_robustness
+from ...controllers.mpc import SAFETY_BOUND
+from ...controllers.robustness import (
+    METRICS,
+    MPC_METHODS,
+    PARAM_NAMES,
+    RobustnessResult,
+    turn_robustness,
+)
 from ...errors import InvalidParameterError
 from ...sleigh import SleighParams
 from ..io import write_json
@@ -49,12 +56,18 @@ class Settings:
         Subset of ``["integral", "mpc"]``.
     n_mpc
         MPC runs (the first ``n_mpc`` sleighs of the draw), in [1, n].
+    mpc
+        Which MPC the ``mpc`` controller is: ``"nmpc"`` (the full NMPC, an NLP per sample)
+        or ``"rti"`` (the real-time iteration MPC, one QP per sample, predicting with the
+        estimate of the sleigh EKF: offset-free under the drawn sleigh's mismatch); the
+        same cost, weights, horizon and torque bound either way.
     mpc_samples_per_period, mpc_horizon_periods
         MPC sampling ([4, 64]) and horizon ([2, 10] periods).
     mpc_jit
-        Compile the MPC's NLP to C (CasADi jit, the system's C compiler): about a minute
-        once per process, then each MPC run ~1.6x faster (measured 5.5 s -> 3.5 s per
-        sleigh); worth it only for hundreds of MPC runs, as in the sweep.
+        Compile the MPC to C (the system's C compiler). The NMPC: its NLP (CasADi jit),
+        about a minute once per process, then each MPC run ~1.6x faster (measured 5.5 s
+        -> 3.5 s per sleigh); worth it only for hundreds of MPC runs, as in the sweep.
+        The RTI: its preparation, a few seconds once, cached on disk across processes.
     band_deg, tail_periods
         Settling band [deg] > 0; periods averaged for the final values, >= 1.
     quick_n, quick_n_mpc
@@ -72,6 +85,7 @@ class Settings:
     seed: int = 0
     controllers: tuple[str, ...] = CONTROLLERS
     n_mpc: int = 20
+    mpc: str = "nmpc"
     mpc_samples_per_period: int = 8
     mpc_horizon_periods: int = 2
     mpc_jit: bool = False
@@ -100,6 +114,8 @@ class Settings:
         if not self.controllers:
             raise InvalidParameterError("controllers", self.controllers, "not empty")
         set_(self, "n_mpc", check_int("n_mpc", self.n_mpc, low=1, high=self.n))
+        if self.mpc not in MPC_METHODS:
+            raise InvalidParameterError("mpc", self.mpc, f"one of {MPC_METHODS}")
         for name, low, high in (("mpc_samples_per_period", 4, 64), ("mpc_horizon_periods", 2, 10)):
             set_(self, name, check_int(name, getattr(self, name), low=low, high=high))
         if not isinstance(self.mpc_jit, bool):
@@ -157,6 +173,7 @@ def _robustness(problem, *, quick: bool, checkpoint: Path | None, progress: bool
         checkpoint=checkpoint,
         sleigh_range=s.sleigh_range(quick),
         progress=progress,
+        mpc=s.mpc,
     )
 
 
@@ -186,26 +203,69 @@ def markdown(result) -> str:
         "| controller | n | metric | mean | p5 | p50 | p95 | max | unsettled |",
         "|---|---|---|---|---|---|---|---|---|",
     ]
+    rti = st.get("mpc", {}).get("method") == "rti"
     for ctrl, mets in result.summary().items():
+        label = "mpc (RTI + EKF)" if rti and ctrl == "mpc" else ctrl
         for name, row in mets.items():
             vals = [row.get(k, math.nan) for k in ("mean", "p5", "p50", "p95", "max")]
             cells = " | ".join(f"{v:.4g}" for v in vals)
-            lines.append(f"| {ctrl} | {row['n']} | {name} | {cells} | {row['unsettled']} |")
+            lines.append(f"| {label} | {row['n']} | {name} | {cells} | {row['unsettled']} |")
     counts = {ctrl: len(next(iter(m.values()))) for ctrl, m in result.metrics.items() if m}
+    if rti and "mpc" in result.metrics:
+        lines += ["", *_rti_lines(result)]
     if "mpc" in counts and counts["mpc"] < counts.get("integral", 0):
+        what, sweep, folder = (
+            ("a QP per sample", "monte_carlo_turn_rti_sweep", "realtime_mpc")
+            if rti
+            else ("an NLP per sample", "monte_carlo_turn_sweep", "monte_carlo_turn_1000")
+        )
         lines += [
             "",
             f"The MPC ran on the first {counts['mpc']} of the {counts['integral']} sleighs "
-            "(`n_mpc`: an NLP per sample). `problems/monte_carlo_turn_sweep.toml` runs it on "
-            "all 1,000 as a sweep (its measured report: docs/results/monte_carlo_turn_1000/).",
+            f"(`n_mpc`: {what}). `problems/{sweep}.toml` runs it on "
+            f"all 1,000 as a sweep (its measured report: docs/results/{folder}/).",
         ]
     return "\n".join(lines)
+
+
+#: the targets of issue 21 for the real-time MPC with the estimator on this Monte Carlo
+RTI_TARGETS = {"heading_deg": 0.05, "speed_abs_p95": 0.01, "settling": 30.0}
+
+
+def _rti_lines(result) -> list[str]:
+    """The real-time MPC's worst cases against :data:`RTI_TARGETS`, its torque bound and
+    its CPU time per sleigh."""
+    m = result.metrics["mpc"]
+    h = float(np.max(np.abs(m["heading_error_deg"])))
+    v = float(np.percentile(np.abs(m["speed_error"]), 95))
+    st = m["settling_time"]
+    worst = float(np.max(st)) if st.size else math.nan
+    n = st.size
+    cpu = result.stats.get("mpc_cpu_s", math.nan) / max(n, 1)
+    cfg = result.settings["mpc"]
+    bound = cfg["tau_max"] if cfg.get("tau_max") is not None else SAFETY_BOUND * cfg["A"]
+    peak = result.stats.get("mpc_peak_abs_tau", math.nan)
+    t = RTI_TARGETS
+    return [
+        "| real-time MPC + EKF | value | target | met |",
+        "|---|---|---|---|",
+        f"| worst abs final heading error | {h:.3g} deg | {t['heading_deg']:g} deg | "
+        f"{h <= t['heading_deg']} |",
+        f"| abs speed error p95 | {100 * v:.3g}% | {100 * t['speed_abs_p95']:g}% | "
+        f"{v <= t['speed_abs_p95']} |",
+        f"| worst settling (2 deg) | {worst:.3g} | {t['settling']:g} | {worst <= t['settling']} |",
+        f"| peak abs torque / bound | {peak:.4g} / {bound:.4g} | <= bound | "
+        f"{peak <= bound * (1 + 1e-12)} |",
+        f"| MPC CPU time per sleigh | {cpu:.3g} s | | |",
+    ]
 
 
 # ---------------------------------------------------------------------------------------------
 # On the sweep machinery: one chunk of sleighs per task
 def sweep_warm() -> None:
-    """Import what a chunk loads (the MPC's CasADi/IPOPT, python-control), once per worker."""
+    """Import what a chunk loads (the MPC's CasADi/IPOPT, python-control, the RTI and its
+    EKF), once per worker."""
+    import swimopt.controllers.estimator
     import swimopt.controllers.mpc  # noqa: F401
 
 
@@ -237,7 +297,9 @@ def sweep_point(problem, *, quick: bool = False) -> dict:
             values[f"{ctrl}_{metric}"] = pad(r.metrics.get(ctrl, {}).get(metric, []))
     settings = {k: v for k, v in r.settings.items() if k != "sleigh_range"}
     values["settings_json"] = json.dumps(settings, sort_keys=True)
-    values |= {k: float(r.stats.get(k, 0.0)) for k in ("integral_wall_s", "mpc_wall_s")}
+    keys = ("integral_wall_s", "mpc_wall_s", "mpc_cpu_s")
+    values |= {k: float(r.stats.get(k, 0.0)) for k in keys}
+    values["mpc_peak_abs_tau"] = float(r.stats.get("mpc_peak_abs_tau", np.nan))
     return values
 
 
@@ -271,8 +333,10 @@ def result_from_sweep(ds, nominal: SleighParams) -> tuple[RobustnessResult, dict
         "contiguous": bool(index.size and (index == np.arange(index.size)).all()),
     }
     stats = {"n": int(index.size), "coverage": coverage}
-    for k in ("integral_wall_s", "mpc_wall_s"):
+    for k in ("integral_wall_s", "mpc_wall_s", "mpc_cpu_s"):
         stats[k] = float(np.nansum(ds[k].values)) if k in ds else 0.0
+    if "mpc_peak_abs_tau" in ds and np.isfinite(ds["mpc_peak_abs_tau"].values).any():
+        stats["mpc_peak_abs_tau"] = float(np.nanmax(ds["mpc_peak_abs_tau"].values))
     result = RobustnessResult(nominal=nominal, samples=samples, metrics=metrics,
                               settings=settings | {"sleigh_range": [0, int(index.size)]},
                               stats=stats)  # fmt: skip
