@@ -182,6 +182,13 @@ class EstimatedMPC:
         amplitude (measured for b and c 20% high on the Fig. 3 turn with the binding
         limit: -0.46%, -0.29% with the adapted one; the limit clips the feedforward, so
         the trade stays).
+    filter_state
+        Hand the controller the filter's state estimate instead of the measurement (for
+        noisy measurements). Measured on the Fig. 3 turn (``tau_max = 1.1 A``, 20 periods
+        after the turn) with the marker pipeline's 1 mm noise at 60 fps
+        (tests/controllers/test_rti_marker_noise.py, 6 seeds): the real-time MPC on the
+        raw measurement ends -1.91 .. +0.93 deg off the target, on the filtered state
+        -0.074 .. +0.041 deg.
     """
 
     def __init__(
@@ -191,6 +198,7 @@ class EstimatedMPC:
         *,
         warmup_periods: int = 2,
         adapt_feedforward: bool = False,
+        filter_state: bool = False,
     ) -> None:
         if not isinstance(controller, MPCController | RealTimeMPC):
             raise InvalidParameterError(
@@ -208,6 +216,9 @@ class EstimatedMPC:
         if not isinstance(adapt_feedforward, bool):
             raise InvalidParameterError("adapt_feedforward", adapt_feedforward, "True or False")
         self.adapt_feedforward = adapt_feedforward
+        if not isinstance(filter_state, bool):
+            raise InvalidParameterError("filter_state", filter_state, "True or False")
+        self.filter_state = filter_state
         self.reset()
 
     @property
@@ -255,6 +266,8 @@ class EstimatedMPC:
             params = est.params
             adapt = self.adapt_feedforward and (est.updates - self.warmup_periods * N) % N == 0
             self._set_model(params, self._feedforward(params) if adapt else None)
+        if self.filter_state and est.x is not None:
+            state = PlantState.from_vector(float(state.t), est.x[:5])
         cmd = self.controller.command(state)
         if cmd.amplitude != 0.0:
             raise InvalidParameterError("command.amplitude", cmd.amplitude, "0 (held torque)")
