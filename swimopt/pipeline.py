@@ -39,6 +39,7 @@ if TYPE_CHECKING:  # annotations only: importing identify loads cvxpy, controlle
     from .controllers import HeadingSchedule, IntegralHeading
     from .controllers.design import IntegralGainDesign
     from .controllers.mpc import MPCController
+    from .controllers.realtime import RealTimeMPC
     from .controllers.saturation import TorqueLimit
     from .identify import SurrogateFit
     from .periodic.limit_cycle import LimitCycle
@@ -330,14 +331,14 @@ class FoilTurn:
     foil, sleigh
         The foil's run and the surrogate's trajectory under the same law.
     method
-        ``"integral"`` or ``"mpc"``.
+        ``"integral"``, ``"mpc"`` or ``"rti"`` (the real-time iteration MPC).
     gain
         Where ``K_I`` of the integral law came from: ``"surrogate"`` (the paper's method, the
         averaged heading model of the surrogate) or ``"steering"`` (the foil's identified
         steering response, :mod:`swimopt.steering`); ``None`` for MPC.
     """
 
-    controller: IntegralHeading | TorqueLimit | MPCController
+    controller: IntegralHeading | TorqueLimit | MPCController | RealTimeMPC
     schedule: HeadingSchedule
     v_ref: float
     foil: FreeSwimRun
@@ -348,7 +349,8 @@ class FoilTurn:
 
     @property
     def label(self) -> str:
-        """``"mpc"``, ``"integral_surrogate"`` or ``"integral_steering"`` (file names)."""
+        """``"mpc"``, ``"rti"``, ``"integral_surrogate"`` or ``"integral_steering"`` (file
+        names)."""
         return self.method if self.gain is None else f"{self.method}_{self.gain}"
 
     def averages(self) -> dict[str, dict[str, np.ndarray]]:
@@ -421,7 +423,8 @@ class FoilTurn:
         axs[2].set_ylabel("omega [deg/s]")
         axs[2].legend(fontsize=8)
         how = {"surrogate": "K_I from the surrogate", "steering": "K_I from the foil's steering"}
-        fig.suptitle(f"90 degree turn ({self.method}, {how.get(self.gain or '', 'MPC')})")
+        what = how.get(self.gain or "", "real-time MPC" if self.method == "rti" else "MPC")
+        fig.suptitle(f"90 degree turn ({self.method}, {what})")
         fig.tight_layout()
         return fig
 
@@ -484,12 +487,14 @@ def tracking_limit_cycle(
 
 
 def _check_turn_gain(gain, method, steering, design_options) -> None:
-    """``turn_foil``'s choice of ``K_I`` and what it needs."""
+    """``turn_foil``'s method, its choice of ``K_I`` and what it needs."""
+    if method not in ("integral", "mpc", "rti"):
+        raise InvalidParameterError("method", method, "'integral', 'mpc' or 'rti'")
     if gain not in GAINS:
         raise InvalidParameterError("gain", gain, f"one of {GAINS}")
     if gain in ("steering", "robust"):
         if method != "integral":
-            raise InvalidParameterError("gain", gain, "'surrogate' for method='mpc'")
+            raise InvalidParameterError("gain", gain, f"'surrogate' for method={method!r}")
         if not isinstance(steering, SteeringResponse):
             raise InvalidParameterError("steering", steering, "a SteeringResponse")
         allowed = {"criterion", "phase_margin"} if gain == "steering" else set()
@@ -517,6 +522,15 @@ def _identified_gain(gain, steering, lc, surrogate, slip, samples_per_period, st
     )  # fmt: skip
 
 
+def _rti_controller(surrogate, torque, v_ref, schedule, slip, samples_per_period, options):
+    """The real-time MPC of :func:`turn_foil` on the surrogate (qrqp: its C export's QP)."""
+    from .controllers.realtime import RealTimeMPC
+
+    return RealTimeMPC(surrogate, torque, v_ref=v_ref, schedule=schedule, slip=slip,
+                       samples_per_period=samples_per_period,
+                       **({"qp_solver": "qrqp"} | dict(options)))  # fmt: skip
+
+
 def turn_foil(
     swimmer: FreeSwimmer,
     surrogate: SleighParams,
@@ -528,7 +542,7 @@ def turn_foil(
     t_turn: float,
     t_final: float,
     turn_deg: float = 90.0,
-    method: Literal["integral", "mpc"] = "integral",
+    method: Literal["integral", "mpc", "rti"] = "integral",
     gain: Literal["surrogate", "steering", "robust"] = "surrogate",
     steering: SteeringResponse | None = None,
     samples_per_period: int | None = None,
@@ -559,7 +573,9 @@ def turn_foil(
     turn_deg
         The heading step (deg).
     method
-        ``"integral"`` (speed tracking + the integral law (19)-(20)) or ``"mpc"``.
+        ``"integral"`` (speed tracking + the integral law (19)-(20)), ``"mpc"`` (the full
+        NMPC) or ``"rti"``: :class:`~swimopt.controllers.realtime.RealTimeMPC` on the
+        surrogate, by default with ``qp_solver="qrqp"``, the QP solver of its C export.
     gain
         The integral law's ``K_I``: ``"surrogate"`` (the paper's method as printed:
         :func:`~swimopt.controllers.design.integral_gain` on the surrogate's averaged heading
@@ -570,11 +586,13 @@ def turn_foil(
         ``gain="steering"`` and ``"robust"``), best identified at the maneuver's amplitude
         (``tracking_limit_cycle(...)[0].torque.A``).
     samples_per_period
-        Feedback samples per period (default 16 for the integral law, 8 for MPC); must divide
+        Feedback samples per period (default 16 for the integral law and the real-time MPC,
+        8 for the NMPC); must divide
         ``steps_per_period``.
     design_options
         Further keywords of :func:`~swimopt.controllers.design.design_turn` (``criterion``,
-        ``phase_margin`` also choose the steering design).
+        ``phase_margin`` also choose the steering design), or for ``"rti"`` of
+        :class:`~swimopt.controllers.realtime.RealTimeMPC` (``tau_max``, ``compiled``, ...).
     """
     from .controllers import HeadingSchedule, IntegralHeading
     from .controllers.design import design_turn
@@ -588,15 +606,21 @@ def turn_foil(
     turn_deg = check_real("turn_deg", turn_deg, low=-180.0, high=180.0)
     _check_turn_gain(gain, method, steering, design_options)
     if samples_per_period is None:
-        samples_per_period = 16 if method == "integral" else 8
+        # the MPCs hold their torque over a sample: at 8 per period that staircase drove the
+        # foil (not the surrogate) 25% fast and +-5 deg off the heading under the RTI (Fig. 13
+        # quick timeline, 48 panels); at 16 within 0.5% and 0.2 deg
+        samples_per_period = 8 if method == "mpc" else 16
     schedule = HeadingSchedule.from_degrees([(0.0, 0.0), (t_turn, turn_deg)])
     lc, slip, slip_iterations = tracking_limit_cycle(
         surrogate, v_ref, Omega, slip=slip, slip_reference_A=slip_reference_A
     )
     assert lc.torque is not None  # amplitude_for_speed's cycle, with its torque
-    ctrl: IntegralHeading | TorqueLimit | MPCController
+    ctrl: IntegralHeading | TorqueLimit | MPCController | RealTimeMPC
     design: IntegralGainDesign | RobustGainDesign | None
-    if gain == "surrogate":
+    if method == "rti":
+        ctrl, design = _rti_controller(surrogate, lc.torque, v_ref, schedule, slip,
+                                       samples_per_period, design_options), None  # fmt: skip
+    elif gain == "surrogate":
         turn = design_turn(surrogate, v_ref, schedule, Omega=Omega, method=method, slip=slip,
                            samples_per_period=samples_per_period, **design_options)  # fmt: skip
         ctrl, design = turn.controller, turn.gain
@@ -620,6 +644,8 @@ def turn_foil(
              "design": None if design is None else design.to_dict(),
              "steering": None if steering is None else steering.to_dict(),
              "foil_wall_time_s": run.stats.get("wall_time_s")}  # fmt: skip
+    if method == "rti":  # the foil run's QP timings, failures and peak torque
+        stats["rti"] = ctrl.stats.summary()  # type: ignore[union-attr]  # rti => RealTimeMPC
     return FoilTurn(controller=ctrl, schedule=schedule, v_ref=v_ref, foil=run, sleigh=tr,
                     method=method, gain=gain if method == "integral" else None,
                     stats=stats)  # fmt: skip

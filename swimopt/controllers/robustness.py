@@ -562,8 +562,7 @@ def turn_robustness(
     mpc_options
         Keywords of :class:`~swimopt.controllers.mpc.MPCController` (``horizon_periods``,
         ``samples_per_period``, ``weights``, ``tau_max``, ...), or with ``mpc="rti"`` of
-        :class:`~swimopt.controllers.realtime.RealTimeMPC` (``jit``: its compiled
-        preparation).
+        :class:`~swimopt.controllers.realtime.RealTimeMPC` (``jit``: compiled).
     steps_per_period
         Steps of the batch simulator (default: one per sample of the integral law), in
         ``[4, swimopt.sleigh.batch.MAX_STEPS_PER_PERIOD]``.
@@ -577,10 +576,8 @@ def turn_robustness(
     progress
         Show progress bars.
     mpc
-        The ``"mpc"`` controller, one of :data:`MPC_METHODS`: ``"nmpc"`` (the full NMPC,
-        an NLP per sample) or ``"rti"`` (the real-time iteration MPC predicting with the
-        estimate of the sleigh EKF; its settings, ``settings["mpc"]``, say ``"method":
-        "rti"``). The metrics keep the key ``"mpc"`` either way.
+        One of :data:`MPC_METHODS`: ``"nmpc"`` (the full NMPC) or ``"rti"`` (the real-time
+        MPC with the sleigh EKF); the metrics keep the key ``"mpc"`` either way.
 
     Returns
     -------
@@ -610,24 +607,13 @@ def turn_robustness(
     sleighs = draw_sleighs(nominal, n, spread=spread, seed=seed)
     # every run covers the same whole periods, so the final windows are the same
     t_final = (2.0 * math.pi / Omega) * math.ceil(t_final * Omega / (2.0 * math.pi) - 1e-9)
-    metric_args = {
-        "target_deg": target_deg,
-        "t_switch": t_switch,
-        "v_ref": v_ref,
-        "band_deg": band_deg,
-        "tail_periods": tail_periods,
-    }
+    metric_args = {"target_deg": target_deg, "t_switch": t_switch, "v_ref": v_ref,
+                   "band_deg": band_deg, "tail_periods": tail_periods}  # fmt: skip
     settings = metric_args | {
-        "Omega": Omega,
-        "headings": headings.to_dict(),
-        "t_final": t_final,
-        "slip": slip.to_dict(),
-        "spread": spread,
-        "seed": seed,
-        "n": n,
-        "n_mpc": n_mpc if "mpc" in controllers else 0,
-        "sleigh_range": [start, stop],
-    }
+        "Omega": Omega, "headings": headings.to_dict(), "t_final": t_final,
+        "slip": slip.to_dict(), "spread": spread, "seed": seed, "n": n,
+        "n_mpc": n_mpc if "mpc" in controllers else 0, "sleigh_range": [start, stop],
+    }  # fmt: skip
     metrics, stats = _run_controllers(nominal, v_ref, Omega, headings, slip, sleighs,
                                       controllers, n_mpc, settings, metric_args, t_final,
                                       mpc_options, steps_per_period, checkpoint,

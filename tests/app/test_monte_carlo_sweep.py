@@ -66,3 +66,28 @@ def test_monte_carlo_chunks_on_dask_equal_the_serial_run(tmp_path):
     # resumed: nothing recomputed
     again = run_sweep(spec, tmp_path / "store", n_workers=1, resume=True, progress=False)
     assert again.stats["computed"] == 0 and again.stats["reused"] == 3
+
+
+@pytest.mark.slow  # a LocalCluster, 50 sleighs of the integral law, 2 RTI runs (146 s at load 11)
+def test_the_shipped_rti_sweep_quick_writes_its_report(tmp_path):
+    """problems/monte_carlo_turn_rti_sweep.toml --quick on Dask: the kind's report hook
+    joins the chunks into the RTI's distributions and its table against issue 21's targets
+    (the lead's full run fills docs/results/realtime_mpc/ the same way)."""
+    from swimopt.app.sweeps import load_sweep
+
+    spec = load_sweep("problems/monte_carlo_turn_rti_sweep.toml", quick=True)
+    result = run_sweep(spec, tmp_path / "store", n_workers=1, progress=False)
+    assert result.stats["n_ok"] == 3, result.dataset["error"].values
+    out = sweep_output(result, tmp_path / "store")
+    assert "50 of 50 sleighs in 3 chunks" in out.markdown
+    assert "| mpc (RTI + EKF) | 2 | heading_error_deg |" in out.markdown
+    assert "| worst abs final heading error |" in out.markdown
+    assert (tmp_path / "store" / "monte_carlo.png").is_file()
+    from swimopt.app.runners.monte_carlo_turn import result_from_sweep
+
+    joined, _ = result_from_sweep(result.dataset, spec.base.sleigh)
+    assert joined.settings["mpc"]["method"] == "rti"
+    # the issue's targets on the two sleighs (the turn's own references: 90 deg, v_ref)
+    assert np.max(np.abs(joined.metrics["mpc"]["heading_error_deg"])) <= 0.05
+    assert np.max(np.abs(joined.metrics["mpc"]["speed_error"])) <= 0.01
+    assert joined.stats["mpc_peak_abs_tau"] <= 5.0 * joined.settings["mpc"]["A"]

@@ -12,7 +12,10 @@ Figs. 12-13).
    ``turn_deg`` at ``t_turn`` (the paper: 50 s of 70 s). The integral heading law with
    ``K_I`` designed on the surrogate (the paper's method as printed) and with ``K_I`` designed
    on the foil's identified steering response, both applied to sleigh and foil (Fig. 13);
-   with ``mpc = true`` (full runs) also the MPC alternative.
+   with ``mpc = true`` (full runs) also the MPC alternative, with ``rti = true`` (quick and
+   full runs) the real-time iteration MPC under the same torque limit, and with ``rti_c =
+   true`` its C export (``export_controller``, built with ``cc``) driven through ctypes with
+   the foil run's measured states: the torques of the same run from the C controller.
 
 Quick run: the identification over ``quick_periods``, the steering experiment from
 ``quick_steering_t_on`` to ``quick_steering_t_final``, the turn at ``quick_t_turn`` of
@@ -26,6 +29,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
+
+import numpy as np
 
 from ..._validation import check_int, check_positive, check_real
 from ...errors import InvalidParameterError
@@ -57,6 +62,17 @@ class Settings(FoilSettings):
         Feedback samples per period of the integral law (divides ``steps_per_period``).
     mpc
         Also run the MPC alternative (full runs only: it is slow).
+    rti
+        Also run the real-time iteration MPC
+        (:class:`~swimopt.controllers.realtime.RealTimeMPC`, one QP per sample, the QP solver
+        of its C export) on the surrogate, under the MPC's torque limit
+        (``mpc_tau_max_factor``), in quick and full runs (its QPs cost milliseconds of the
+        foil run's minute).
+    rti_c
+        With ``rti``: export it to C (:func:`~swimopt.controllers.export.export_controller`
+        into ``out_dir/rti_c``), build a shared library with ``cc`` and drive it through
+        ctypes with the measured states of the foil run: the report gives the largest
+        difference of its torques from the Python controller's.
     slip, weights
         The surrogate's constraint (``"te"``: affine, the trailing edge's transverse velocity;
         ``"none"``: homogeneous) and the row weights of (39) (``"speed"``, ``"paper"``,
@@ -100,6 +116,8 @@ class Settings(FoilSettings):
     quick_t_final: float = 30.0
     samples_per_period: int = 16
     mpc: bool = False
+    rti: bool = False
+    rti_c: bool = False
     slip: str = "te"
     weights: str = "speed"
     criterion: str = "phase_margin"
@@ -135,8 +153,11 @@ class Settings(FoilSettings):
                 "samples_per_period", n, f"a divisor of steps_per_period={self.steps_per_period}"
             )
         object.__setattr__(self, "samples_per_period", n)
-        if not isinstance(self.mpc, bool):
-            raise InvalidParameterError("mpc", self.mpc, "true or false")
+        for name in ("mpc", "rti", "rti_c"):
+            if not isinstance(getattr(self, name), bool):
+                raise InvalidParameterError(name, getattr(self, name), "true or false")
+        if self.rti_c and not self.rti:
+            raise InvalidParameterError("rti_c", self.rti_c, "false unless rti = true")
         if self.slip not in ("te", "none"):
             raise InvalidParameterError("slip", self.slip, "'te' or 'none'")
         if self.criterion not in ("settling", "phase_margin"):
@@ -249,9 +270,12 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True,
     g_closed = averaged_steering_gain(lc)
 
     t_turn, t_final = (s.quick_t_turn, s.quick_t_final) if quick else (s.t_turn, s.t_final)
-    cases: list[tuple[Literal["integral", "mpc"], Literal["surrogate", "steering", "robust"]]]
+    cases: list[
+        tuple[Literal["integral", "mpc", "rti"], Literal["surrogate", "steering", "robust"]]
+    ]
     cases = [("integral", "surrogate"), ("integral", s.steering_gain)]  # type: ignore[list-item]
     cases += [("mpc", "surrogate")] if (s.mpc and not quick) else []
+    cases += [("rti", "surrogate")] if s.rti else []
     turns = {}
     for method, gain in cases:
         if method == "integral":
@@ -265,7 +289,9 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True,
                 del design["criterion"], design["phase_margin"]
         else:
             design = {"tau_max": s.mpc_tau_max_factor * A}
-        key = method if method == "mpc" else f"integral_{gain}"
+            if method == "rti":  # the integral law's sampling (see turn_foil)
+                design["samples_per_period"] = s.samples_per_period
+        key = method if method != "integral" else f"integral_{gain}"
         turn = turn_foil(sw, ident.params, v_ref, Omega=Omega, slip=ident.fit.slip,
                          slip_reference_A=slip_ref, t_turn=t_turn, t_final=t_final,
                          turn_deg=s.turn_deg, method=method, gain=gain,
@@ -278,6 +304,8 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True,
         figures[f"fig13_turn_{key}"] = out_dir / f"fig13_turn_{key}.png"
         save_figure(fig, figures[f"fig13_turn_{key}"], dpi=120, tight=False)
         turns[key] = turn
+    if s.rti_c:
+        turns["rti"].stats["c_export"] = c_export_check(turns["rti"], out_dir / "rti_c")
 
     steering_summary = {
         "foil": steer["foil"].to_dict(), "surrogate_same_experiment": steer["surrogate"].to_dict(),
@@ -299,6 +327,7 @@ _LABELS = {
     "integral_steering": "integral law, K_I on the foil's steering response",
     "integral_robust": "integral law, one K_I for foil and sleigh (minimax settling)",
     "mpc": "MPC",
+    "rti": "real-time MPC (RTI)",
 }
 
 
@@ -315,7 +344,7 @@ def _comparisons(ident, turns, L, v_ref_bl, t_final) -> list[Comparison]:
         m = turn.metrics()
         name = {"integral_surrogate": "", "integral_steering": " (steering K_I)",
                 "integral_robust": " (robust K_I)",
-                "mpc": " (MPC)"}[key]  # fmt: skip
+                "mpc": " (MPC)", "rti": " (RTI)"}[key]  # fmt: skip
         rows += [
             Comparison(
                 f"Fig. 13a{name}: final mean heading, foil minus sleigh [deg]",
@@ -389,4 +418,85 @@ def _markdown(ident, st, turns, s, L, quick, t_turn, t_final) -> str:
             f"{m['foil_minus_sleigh_heading_deg']:+.2f} | {m['foil_speed_m_s'] / L:.4f} | "
             f"{100 * m['foil_speed_error']:+.2f}% |\n"
         )
+    if "rti" in turns:
+        md += "\n" + _rti_line(turns["rti"])
     return md
+
+
+def straight_headings(turn, *, settle: float = 0.5) -> dict[str, float]:
+    """The period-averaged foil heading on the two straights of a turn, against their
+    references [deg]: before the turn (from half the time to it, when the start from rest
+    is over, to the MPC's preview of the turn, its horizon before it) and after it (its
+    last ``settle`` fraction, the heading held). ``*_max_abs_deg`` is the largest
+    ``|mean heading - reference|``: chatter of the torque law would show in it."""
+    av = turn.averages()["foil"]
+    t, h = av["t"], np.degrees(av["heading"])
+    t_turn, t_end = turn.schedule.times[-1], float(t[-1])
+    c = turn.controller
+    preview = getattr(c, "horizon_periods", 0) * 2 * np.pi / c.Omega
+    before = (t > 0.5 * t_turn) & (t <= t_turn - preview + 1e-9)
+    after = t > t_turn + (1.0 - settle) * (t_end - t_turn)
+    target = float(np.degrees(turn.schedule.final))
+    return {
+        "before_mean_deg": float(h[before].mean()),
+        "before_max_abs_deg": float(np.max(np.abs(h[before]))),
+        "after_mean_minus_target_deg": float(h[after].mean() - target),
+        "after_max_abs_deg": float(np.max(np.abs(h[after] - target))),
+    }
+
+
+def c_export_check(turn, folder: Path) -> dict:
+    """The RTI of ``turn`` exported to C, built, and driven through ctypes with the
+    measured states of its foil run (at the sample instants): the largest torque
+    difference from the Python controller's, and the QP outcomes' agreement."""
+    import ctypes
+
+    from ...controllers.export import build_shared, export_controller
+
+    rti = turn.controller
+    exported = export_controller(rti, folder)
+    lib_path, build_s = build_shared(exported.folder)
+    lib = ctypes.CDLL(str(lib_path))
+    lib.swimopt_rti_size.restype = ctypes.c_ulong
+    lib.swimopt_rti_step.argtypes = [ctypes.c_void_p, ctypes.c_double,
+                                     ctypes.POINTER(ctypes.c_double),
+                                     ctypes.POINTER(ctypes.c_double)]  # fmt: skip
+    mem = ctypes.create_string_buffer(lib.swimopt_rti_size())
+    lib.swimopt_rti_reset(mem)
+    st, run = rti.stats, turn.foil  # the last run of the controller: the foil's
+    index = np.searchsorted(run.t, st.t - 1e-9 * max(1.0, float(run.t[-1])))
+    tau, out, status = ctypes.c_double(), [], []
+    for k, i in enumerate(index):
+        s = (ctypes.c_double * 5)(run.u_x[i], run.omega[i], run.x[i], run.y[i], run.theta[i])
+        status.append(lib.swimopt_rti_step(mem, ctypes.c_double(st.t[k]), s, ctypes.byref(tau)))
+        out.append(tau.value)
+    diff = np.abs(np.array(out) - st.tau)
+    return {"steps": int(diff.size), "max_abs_torque_difference": float(diff.max()),
+            "same_qp_outcomes": status == [0 if ok else 1 for ok in st.success],
+            "build_seconds": build_s, "folder": str(exported.folder)}  # fmt: skip
+
+
+def _rti_line(turn) -> str:
+    """The real-time MPC's figures against issue 21's: the final heading, the straights,
+    the torque limit, the C export."""
+    m, sh = turn.metrics(), straight_headings(turn)
+    st = turn.stats["rti"]
+    bound = turn.controller._tau_bound  # tau_max (mpc_tau_max_factor A) or the safety bound
+    line = (
+        f"Real-time MPC (one QP per sample, {st['steps']} samples on the foil, feedback median "
+        f"{st['feedback_time_median_ms']:.3g} ms, {st['failed_qps']} failed QPs): foil "
+        f"{m['foil_minus_target_heading_deg']:+.3f} deg from the target at the end; mean "
+        f"heading on the straights {sh['before_mean_deg']:+.3f} deg before the turn (largest "
+        f"period mean {sh['before_max_abs_deg']:.3f} deg), "
+        f"{sh['after_mean_minus_target_deg']:+.3f} deg from the target after it (largest "
+        f"{sh['after_max_abs_deg']:.3f} deg); peak torque {st['peak_abs_tau']:.4g} of the "
+        f"limit {bound:.4g} N m."
+    )
+    c = turn.stats.get("c_export")
+    if c:
+        line += (
+            f" The exported C controller through ctypes, on the foil run's measured states: "
+            f"largest torque difference {c['max_abs_torque_difference']:.3g} N m over "
+            f"{c['steps']} samples (same QP outcomes: {c['same_qp_outcomes']})."
+        )
+    return line + "\n"
