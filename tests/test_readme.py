@@ -57,5 +57,7 @@ def test_readme_beyond_the_paper_and_sweep_blocks_run(tmp_path, monkeypatch):
     assert gait.gain > 0.5  # the square wave beats the cosine of the same peak torque
     assert namespace["front"].is_monotone()
     assert namespace["batch"].mean_speed.shape[0] == 100
+    # the real-time MPC + EKF on the slow-corner sleigh: "within 0.1%" of the target speed
+    assert abs(namespace["rti_mc"].metrics["mpc"]["speed_error"][0]) < 1e-3
     assert namespace["result"].stats["n_ok"] == 9
     assert (tmp_path / "runs" / "fs" / "sweep.nc").exists()
