@@ -34,7 +34,7 @@ import casadi as ca
 from .._symbolic import SLEIGH
 from ..errors import InvalidParameterError, SwimoptError
 from ._ccache import CFLAGS, cache_root
-from .realtime import VIOLATION_TOL, RealTimeMPC, _build
+from .realtime import SQP_STEP_TOL, VIOLATION_TOL, RealTimeMPC, _build
 
 __all__ = ["CFLAGS", "ExportedController", "build_shared", "export_controller"]
 
@@ -124,6 +124,7 @@ def export_controller(mpc: RealTimeMPC, folder: str | os.PathLike) -> ExportedCo
         "CST": _array(mpc._cst),
         "CST_FREE": _array(mpc._cst_free),
         "VIOLATION_TOL": _literal(VIOLATION_TOL),
+        "SQP_STEP_TOL": _literal(SQP_STEP_TOL),
         "H": _literal(mpc.sample_time),
         "TAU_BOUND": _literal(mpc._tau_bound),
         "INITIAL_ITERATIONS": mpc.initial_iterations,

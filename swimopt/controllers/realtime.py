@@ -62,7 +62,7 @@ from ._ccache import compile_functions
 from .heading import HeadingSchedule
 from .mpc import SAFETY_BOUND, MPCWeights, _rk4
 
-__all__ = ["QP_SOLVERS", "RTIStats", "RealTimeMPC"]
+__all__ = ["QP_SOLVERS", "SQP_STEP_TOL", "RTIStats", "RealTimeMPC"]
 
 #: QP solvers of the CasADi wheel accepted for the condensed QP (exact active-set ones
 #: first; osqp and proxqp are iterative and only approximate)
@@ -73,6 +73,9 @@ _QP_OPTIONS: dict[str, dict[str, Any]] = {
     "osqp": {"osqp": {"verbose": False, "eps_abs": 1e-9, "eps_rel": 1e-9, "polish": True}},
     "proxqp": {"proxqp": {"eps_abs": 1e-9}},
 }
+
+#: the SQP iterations stop once the Gauss-Newton step is below this in every move [torque]
+SQP_STEP_TOL = 1e-8
 
 #: a QP solution off its bounds by more than this counts as a failed QP [torque]
 VIOLATION_TOL = 1e-8
@@ -346,7 +349,7 @@ def _check_settings(c: RealTimeMPC, kw: dict) -> None:
     step = kw["step_limit"]
     c.step_limit = None if step is None else check_positive("step_limit", step)
     c.preparation_iterations = check_int(
-        "preparation_iterations", kw["preparation_iterations"], low=1, high=50
+        "preparation_iterations", kw["preparation_iterations"], low=1, high=200
     )
 
 
@@ -383,14 +386,22 @@ class RealTimeMPC:
         cached on disk across processes by the hash of the C: ~2-5 s once per structure),
         not CasADi's virtual machine; the feedback is unchanged.
     preparation_iterations
-        SQP iterations of the preparation phase at the predicted state, in [1, 50]: 1 is
-        the pure real-time iteration (one linearization per sample); more (with a line
-        search) converge the plan for the predicted state before the measurement arrives
-        (an advanced-step controller), so the feedback is the tangential predictor of the
-        converged NMPC. The feedback phase is one QP either way. Measured on the Fig. 3
-        turn against the tightly solved NMPC (largest gap of the period-averaged heading
-        / mean speed): 1 iteration 1.45 deg / 6.8% in the turn's periods (within 0.2 deg
-        / 0.5% off them), 3: 0.95 deg / 1.4%, 10: 0.19 deg / 2.0% (preparation ~12 ms).
+        Most SQP iterations of the preparation phase at the predicted state, in [1, 200]
+        (they stop once every move's step is below :data:`SQP_STEP_TOL`): they converge
+        the plan for the predicted state before the measurement arrives (an
+        advanced-step controller), so the feedback is the tangential predictor of the
+        converged NMPC; the feedback phase is one QP either way, and a QP that fails in
+        the preparation ends its iterations at the last accepted plan. 1 is the pure
+        real-time iteration (one linearization per sample). Why the default 100: on the
+        Fig. 3 turn against the NMPC solved tightly (IPOPT tol 1e-10), the largest gap of
+        the period-averaged heading / mean speed over the whole loop was, by the cap,
+        1: 1.45 deg / 6.8% (all of it in the turn's periods: the Gauss-Newton iterations
+        converge linearly on the large residuals of the previewed 90 deg step, ~50-160
+        cost evaluations per sample there), 10: 0.19 / 2.0%, 30: 0.024 / 0.33%,
+        100: 0.0014 / 0.015%, 200: < 1e-4 / < 1e-5; the preparation's wall time (Python,
+        CasADi VM) median 2.8 ms, p95 59 ms, max 160 ms at 100 (0.5 ms at 1). The prediction
+        model, the trust region, the rotor limit, the shift and the preview were
+        identical in both: the gap was only the unconverged preparation.
 
     Examples
     --------
@@ -440,7 +451,7 @@ class RealTimeMPC:
         qp_solver: str | None = None,
         max_failures: int = 8,
         initial_iterations: int = 30,
-        preparation_iterations: int = 1,
+        preparation_iterations: int = 100,
         step_limit: float | None = 0.5,
         compiled: bool = False,
     ) -> None:
@@ -548,7 +559,7 @@ class RealTimeMPC:
         U_next = np.append(U_new[1:], U_new[n - N])
         s_pred = np.asarray(self._F(t0, s, u, self._cst[: SLEIGH.size])).ravel()
         if self.preparation_iterations > 1:
-            self._sqp(t0 + self.sample_time, s_pred, U_next, self.preparation_iterations)
+            self._sqp(t0 + self.sample_time, s_pred, U_next, self.preparation_iterations, False)
         else:
             self._prepare(t0 + self.sample_time, s_pred, U_next)
         self._log["preparation_time"].append(time.perf_counter() - wall)
@@ -575,10 +586,14 @@ class RealTimeMPC:
             self._h_rotor -= self._last_u * (float(state.t) - self._last_t)
         return np.append(s, self._h_rotor)
 
-    def _sqp(self, t0: float, s: np.ndarray, U: np.ndarray, iterations: int) -> None:
+    def _sqp(
+        self, t0: float, s: np.ndarray, U: np.ndarray, iterations: int, strict: bool = True
+    ) -> None:
         """Gauss-Newton SQP iterations at ``(t0, s)`` from the plan ``U``, with a
         backtracking line search on the cost (full steps can cycle on the large residuals
-        of a far reference), leaving the QP prepared at the last iterate."""
+        of a far reference), leaving the QP prepared at the last iterate. A failed QP
+        raises if ``strict`` (the first sample: there is no plan to fall back on), else
+        ends the iterations at the last accepted iterate (the preparation)."""
         zero = np.zeros(s.size)
         free = self._cst_free
         self._prepare(t0, s, U, free)
@@ -589,11 +604,15 @@ class RealTimeMPC:
                     raise RuntimeError(f"the solution violates its bounds by {float(viol):.3g}")
                 du = np.asarray(z).ravel()[: self._n]
             except RuntimeError as err:
+                if not strict:
+                    break
                 raise ConvergenceError(
                     f"RTI: the QP failed in the SQP iterations at t={t0:.6g}: {err}",
                     status="qp_failed",
                     hint="relax tau_max or the weights",
                 ) from None
+            if np.max(np.abs(du)) < SQP_STEP_TOL:
+                break  # converged: no line search (its trials would not lower J)
             J0, alpha = self._J, 1.0
             while alpha > 1e-3:
                 self._prepare(t0, s, U + alpha * du, free)  # the bounds are convex

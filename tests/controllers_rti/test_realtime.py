@@ -60,25 +60,33 @@ def test_linearization_cost_is_the_numpy_cost(fig3):
 
 @pytest.fixture(scope="module")
 def fig3_loops(fig3):
+    # the default RealTimeMPC and the full NMPC solved tightly (IPOPT at tol 1e-10)
     kw = _kw(fig3, tau_max=1.1 * fig3["A"])
     rti = RealTimeMPC(fig3["params"], _torque(fig3), **kw)
     tr = simulate(fig3["params"], rti, 150.0, slip=fig3["slip"])
-    nmpc = MPCController(fig3["params"], _torque(fig3), **kw)
+    nmpc = MPCController(fig3["params"], _torque(fig3), **kw, solver_options={"ipopt.tol": 1e-10})
     tm = simulate(fig3["params"], nmpc, 150.0, slip=fig3["slip"])
     return rti, tr, tm
 
 
-def test_fig3_closed_loop_equals_the_full_nmpc_off_the_turn(fig3, fig3_loops):
-    rti, tr, tm = fig3_loops
+def _period_gaps(tr, tm):
+    """Per forcing period: |mean heading gap| [deg] and |mean speed gap| / v_ref."""
     pa, pm = tr.period_averages(), tm.period_averages()
-    T, t_turn = fig3["T"], fig3["t_turn"]
-    # off the turn transient (the periods within 2 T before to 3 T after the switch)
-    off = (pa.t_end < t_turn - 2 * T) | (pa.t_start > t_turn + 3 * T)
-    dh = np.degrees(np.abs(pa.mean_heading - pm.mean_heading))[off]
-    dv = np.abs(pa.mean_speed - pm.mean_speed)[off] / 0.2
+    assert pa.t_end.size == pm.t_end.size == 23
+    dh = np.degrees(np.abs(pa.mean_heading - pm.mean_heading))
+    return dh, np.abs(pa.mean_speed - pm.mean_speed) / 0.2
+
+
+def test_fig3_closed_loop_equals_the_tight_nmpc(fig3, fig3_loops):
+    # the acceptance: the whole Fig. 3 loop, the turn included, period by period within
+    # 0.2 deg of heading and 0.5% of speed of the tightly solved NMPC (measured with the
+    # default: 0.0014 deg, 0.015%; the pure RTI: 1.45 deg, 6.8%)
+    rti, tr, tm = fig3_loops
+    dh, dv = _period_gaps(tr, tm)
     assert np.max(dh) < 0.2
     assert np.max(dv) < 0.005
     # both reach the targets: 90 degrees and 0.2 over the last five periods
+    pa = tr.period_averages()
     assert np.all(np.abs(np.degrees(pa.mean_heading[-5:]) - 90.0) < 0.05)
     assert np.all(np.abs(pa.mean_speed[-5:] - 0.2) < 0.001)
     # the hard torque limit holds and binds
@@ -90,17 +98,20 @@ def test_fig3_closed_loop_equals_the_full_nmpc_off_the_turn(fig3, fig3_loops):
     assert st.summary()["feedback_time_median_ms"] < 2.0  # loose: the benchmark measures
 
 
-def test_advanced_step_mode_follows_the_tight_nmpc_through_the_turn(fig3):
-    # 10 line-searched SQP iterations in the preparation (the feedback still one QP):
-    # the whole Fig. 3 closed loop within 0.2 deg of the tightly solved NMPC's, the turn
-    # included (the pure RTI: 1.45 deg in the turn's periods, see the report)
+def test_pure_rti_equals_the_tight_nmpc_off_the_turn(fig3, fig3_loops):
+    # one linearization per sample (preparation_iterations=1): within 0.2 deg / 0.5% off
+    # the turn transient (2 T before to 3 T after the switch), not in it
+    _, _, tm = fig3_loops
     kw = _kw(fig3, tau_max=1.1 * fig3["A"])
-    rti = RealTimeMPC(fig3["params"], _torque(fig3), **kw, preparation_iterations=10)
+    rti = RealTimeMPC(fig3["params"], _torque(fig3), **kw, preparation_iterations=1)
     tr = simulate(fig3["params"], rti, 150.0, slip=fig3["slip"])
-    nmpc = MPCController(fig3["params"], _torque(fig3), **kw, solver_options={"ipopt.tol": 1e-10})
-    tm = simulate(fig3["params"], nmpc, 150.0, slip=fig3["slip"])
-    pa, pm = tr.period_averages(), tm.period_averages()
-    assert np.max(np.degrees(np.abs(pa.mean_heading - pm.mean_heading))) < 0.2
+    dh, dv = _period_gaps(tr, tm)
+    pa = tr.period_averages()
+    T, t_turn = fig3["T"], fig3["t_turn"]
+    off = (pa.t_end < t_turn - 2 * T) | (pa.t_start > t_turn + 3 * T)
+    assert np.max(dh[off]) < 0.2
+    assert np.max(dv[off]) < 0.005
+    assert np.max(dh[~off]) > 0.5  # the unconverged preparation in the turn (1.45 deg)
 
 
 def _numpy_step(fig3, t, s, u, h, substeps=2):
