@@ -80,7 +80,8 @@ def marker_loop(ctrl, fig3, t_final, seed):
 
 def _rti_ekf(fig3, *, filter_state=True):
     rti = RealTimeMPC(fig3["params"], fig3["lc"].torque, v_ref=0.2, schedule=fig3["schedule"],
-                      slip=fig3["slip"], tau_max=1.1 * fig3["A"], compiled=True)  # fmt: skip
+                      slip=fig3["slip"], tau_max=1.1 * fig3["A"], compiled=True,
+                      preparation_iterations=1)  # fmt: skip  # the pure RTI, as measured
     ekf = SleighEKF(fig3["params"], slip=fig3["slip"], measurement_std=0.02)
     return EstimatedMPC(rti, ekf, filter_state=filter_state)
 

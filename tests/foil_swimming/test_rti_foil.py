@@ -54,8 +54,8 @@ def test_short_rti_turn_on_the_foil_and_its_c_export(tmp_path):
     sw = default_swimmer(n_panels=16)
     tau_max = 1.25 * A
     turn = turn_foil(sw, SURROGATE, 0.385 * sw.chord, Omega=OMEGA, slip=SLIP,
-                     t_turn=2.5, t_final=4.0, method="rti",
-                     tau_max=tau_max)  # fmt: skip
+                     t_turn=2.5, t_final=4.0, method="rti", tau_max=tau_max,
+                     preparation_iterations=1)  # fmt: skip  # the pure RTI: seconds
     st = turn.stats["rti"]
     assert st["steps"] == 64 and turn.method == "rti" and turn.label == "rti"  # 16 a period
     assert np.max(np.abs(turn.foil.tau)) <= tau_max * (1 + 1e-12)
