@@ -15,8 +15,12 @@ python-control's ``solve_ocp`` at its defaults on ``--snapshots`` states of the 
 loop (a closed loop of it would take hours). Then the exported C (compiled or taken
 from the disk cache) on the RTI loop's measured states: its feedback and whole step.
 
-Run: ``python benchmarks/bench_realtime_mpc.py [--rounds 2] [--snapshots 2]``; needs the
-``[bench]`` extra (do-mpc). The machine's load average is printed with the figures.
+Run: ``python benchmarks/bench_realtime_mpc.py [--rounds 2] [--snapshots 2] [--histogram
+[DIR]] [--qp-table]``; needs the ``[bench]`` extra (do-mpc). ``--histogram`` writes the
+per-sample timing histogram (PNG) and the raw timings (.npz) into
+``docs/results/realtime_mpc/`` (or DIR); ``--qp-table`` times the feedback QP in each
+formulation (condensed, banded) and solver at the same prepared points. The machine's
+load average is printed with the figures.
 """
 
 from __future__ import annotations
@@ -187,6 +191,95 @@ def _c_step(params, slip, kw) -> dict:
     }
 
 
+#: the QP formulations and solvers the feedback can take (qp_form, qp_solver)
+QP_CANDIDATES = (
+    ("condensed", "daqp"),
+    ("condensed", "qrqp"),
+    ("banded", "hpipm"),
+    ("banded", "qrqp"),
+    ("banded", "proxqp"),
+)
+
+
+def qp_table(params, slip, kw, A, repeats: int = 3) -> dict:
+    """The feedback QP of each (form, solver) at the same prepared points: the default
+    controller's samples over the Fig. 3 turn (40 <= t <= 100), each QP prepared (not
+    timed) and solved from its measurement, the candidates in a random order at every
+    sample, ``repeats`` passes. Returns per candidate the times [s], the largest step gap
+    to the condensed daqp's and the failed QPs."""
+    from swimopt.controllers.realtime import RealTimeMPC, _build, _build_banded
+    from swimopt.sleigh import simulate
+    from swimopt.torque import CosineTorque
+
+    rti = RealTimeMPC(params, CosineTorque(A=A, Omega=1.0), **kw)
+    points, feedback = [], rti._feedback
+
+    def record(t0, s):
+        points.append((rti._t_prep, rti._s_pred, rti._U, rti._hist, s - rti._s_pred))
+        return feedback(t0, s)
+
+    rti._feedback = record  # type: ignore[method-assign]
+    simulate(params, rti, 150.0, slip=slip)
+    points = [p for p in points if 40.0 <= p[0] <= 100.0]
+    N, n, m = rti.samples_per_period, rti._n, rti.substeps
+    fns = {
+        k: _build(N, n, m, False, k[1]) if k[0] == "condensed" else _build_banded(N, n, m, k[1])
+        for k in QP_CANDIDATES
+    }
+    out = {k: {"times": [], "steps": [], "failed": 0} for k in QP_CANDIDATES}
+    rng = np.random.default_rng(0)
+    for rep in range(repeats):
+        for t0, s, U, hist, ds in points:
+            ref = rti._references(t0)
+            qps = {k: fns[k].prepare(t0, s, U, hist, ref, rti._cst)[0] for k in QP_CANDIDATES}
+            for i in rng.permutation(len(QP_CANDIDATES)):
+                k = QP_CANDIDATES[i]
+                wall = time.perf_counter()
+                try:
+                    z, viol = fns[k].feedback(qps[k], ds)
+                    ok = float(viol) <= 1e-8
+                except RuntimeError:
+                    ok = False
+                out[k]["times"].append(time.perf_counter() - wall)
+                if rep == 0:
+                    out[k]["failed"] += not ok
+                    step = np.asarray(z).ravel()[:n] if ok else np.full(n, np.nan)
+                    out[k]["steps"].append(step)
+    base = np.array(out[QP_CANDIDATES[0]]["steps"])
+    for k in QP_CANDIDATES:
+        out[k]["gap"] = float(np.nanmax(np.abs(np.array(out[k].pop("steps")) - base)))
+    return out
+
+
+def write_histogram(times: dict, folder: Path, load) -> list[Path]:
+    """The per-sample timing histogram of the RTI's feedback and preparation phases and
+    of the full NMPC (PNG, matplotlib Agg) and the raw timings [s] (.npz) in ``folder``."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    folder.mkdir(parents=True, exist_ok=True)
+    raw = folder / "timings.npz"
+    np.savez(raw, load=np.asarray(load), **{k: np.asarray(v) for k, v in times.items()})
+    fig, ax = plt.subplots(figsize=(7, 4))
+    bins = np.logspace(-5, 0, 60)
+    labels = {"rti": "RTI feedback (one QP)", "rti_prep": "RTI preparation",
+              "nmpc": "full NMPC (IPOPT)", "dompc": "do-mpc make_step"}  # fmt: skip
+    for key, label in labels.items():
+        if times.get(key):
+            ax.hist(np.asarray(times[key]), bins=bins, histtype="step", label=label)
+    ax.set_xscale("log")
+    ax.set_xlabel("wall time per sample [s]")
+    ax.set_ylabel("samples")
+    ax.set_title(f"Fig. 3 turn, 2 shared cores, load {load[0]:.1f}")
+    ax.legend()
+    png = folder / "timing_histogram.png"
+    fig.savefig(png, dpi=120, bbox_inches="tight")
+    plt.close(fig)
+    return [png, raw]
+
+
 def _solve_ocp_default(bm, snapshot, A, params, slip, schedule, tau_max) -> float:
     import control.optimal as opt
 
@@ -262,10 +355,35 @@ if __name__ == "__main__":
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--rounds", type=int, default=2)
     ap.add_argument("--snapshots", type=int, default=2)
+    ap.add_argument(
+        "--histogram",
+        nargs="?",
+        const=str(HERE.parent / "docs" / "results" / "realtime_mpc"),
+        default=None,
+        help="write the timing histogram (PNG) and the raw timings (.npz) into this "
+        "folder (default with the flag: docs/results/realtime_mpc/)",
+    )
+    ap.add_argument("--qp-table", action="store_true", help="also time each QP form and solver")
     args = ap.parse_args()
     load0 = os.getloadavg()
     r = main(args.rounds, args.snapshots)
     t, c = r["times"], r["c"]
+    if args.histogram:
+        for path in write_histogram(t, Path(args.histogram), r["load"]):
+            print(f"wrote {path}")
+    if args.qp_table:
+        bm = _bench_mpc()
+        params, slip, A, schedule = bm._setup()
+        kw = {"v_ref": 0.2, "schedule": schedule, "slip": slip, "tau_max": 1.1 * A}
+        table = qp_table(params, slip, kw, A)
+        base = np.median(table[QP_CANDIDATES[0]]["times"])
+        print(f"feedback QP at the same points (load {os.getloadavg()[0]:.2f}):")
+        for (form, solver), row in table.items():
+            x = np.asarray(row["times"])
+            print(
+                f"  {form:9s} {solver:7s} {_pct(x)}  ratio {np.median(x) / base:7.1f}  "
+                f"max |step - condensed daqp| {row['gap']:.1e}  failed {row['failed']}"
+            )
     med = {k: float(np.median(v)) for k, v in t.items()}
     print(f"load average before {load0[0]:.2f} / after {r['load'][0]:.2f} (2 cores, shared)")
     print(f"RTI feedback (Python, daqp)   {_pct(t['rti'])}  over {len(t['rti'])} steps")

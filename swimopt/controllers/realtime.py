@@ -19,17 +19,38 @@ horizon), solved the way acados does on an embedded target (Diehl's real-time it
 
 Why condensing, and why ``daqp`` (``qrqp`` for the C export)
 ------------------------------------------------------------
-The period-window averages of the cost couple the nodes ``k-N .. k``; written stage-wise
-(the window's ``N`` past headings and positions carried as delay/filter states, the
-reference formulation of the Riccati test) the uncondensed QP is block-banded with
-``5 + 3N`` states per stage (29 for N = 8), ~470 variables over the Fig. 3 horizon of
-16 moves, for a Riccati-based solver (hpipm: not in the wheel; fatrop is an NLP method).
-Condensed, it has 16 variables and box bounds only, and the condensing runs in the
-preparation phase, off the critical path. That banded QP was not timed here; the dense
-one was, on a 16-variable box QP through CasADi's ``conic`` from Python (median / p95,
-2 shared cores): daqp 64 / 82 us, qrqp 104 / 143 us, osqp 127 / 154 us (iterative,
-approximate), proxqp 130 / 155 us (2.5e-6 off the optimum), highs 206 us / 4.3 ms.
-``daqp`` (dual active set, exact) is the default. ``qrqp`` is the one whose generated C
+The period-window averages of the cost couple the nodes ``k-N .. k``. Written
+stage-wise (``qp_form="banded"``: the window's ``N`` past headings and positions carried
+as delay states, the reference formulation of the Riccati test) the QP is block-banded:
+``5 + 3N`` states per stage (29 for N = 8), the stage Hessians ``2 J_k' J_k`` of the
+node residuals, the gap rows ``[A_k B_k -I]``; 480 variables and 464 equality rows over
+the Fig. 3 horizon of 16 moves, solved by hpipm (the wheel's Riccati-based interior
+point, called with the stage dimensions) or by a sparse solver on the same matrices.
+Condensed (the default, ``qp_form="condensed"``) the dynamics are eliminated in the
+preparation phase, off the critical path, leaving 16 variables and box bounds only.
+Both give the same step (tested on the Fig. 3 loop: qrqp banded vs daqp condensed
+< 1e-8; hpipm 3.6e-7, its interior point stalls there because CasADi passes the
+unbounded states as boxes at +-1e8). Measured feedback QP at the same 77 prepared points
+of the Fig. 3 turn, 5 passes, the candidates in random order at each point
+(``benchmarks/bench_realtime_mpc.py --qp-table``; Python, CasADi ``conic``; 2 cores
+shared, load 12, so absolute times are inflated, the ratios are the point):
+
+==========  ========  ==============  =========  ================================
+form        solver    median / p95    ratio      note
+==========  ========  ==============  =========  ================================
+condensed   daqp      0.19 / 23 ms    1          exact (dual active set): default
+condensed   qrqp      0.19 / 0.32 ms  0.97       exact; self-contained C (export)
+banded      hpipm     22 / 53 ms      113        interior point, step 3.6e-7 off
+banded      qrqp      29 / 67 ms      151        sparse QR active set, exact
+banded      proxqp    91 / 190 ms     476        step 1.6e-8 off
+banded      osqp      322 / 714 ms    1677       failed 53 of 77 (ADMM, 1e-9 tol)
+==========  ========  ==============  =========  ================================
+
+So the condensed daqp QP is the default: with one control per stage the condensed
+Hessian is 16 x 16, while the Riccati recursion runs on 29 x 29 stage blocks and
+CasADi's hpipm interface rebuilds its stage matrices from the sparse ones at every
+call; the banded form stays as a setting (a longer horizon or more controls per stage
+shift the balance). ``qrqp`` is the one whose generated C
 is self-contained (daqp's includes the daqp library), so the C export takes it; but it
 was measured to declare convergence with a primal infeasibility of 0.24 on a QP of the
 trust region below (a bound exactly at its start point), and to stop with ``qp_failed``
@@ -62,7 +83,14 @@ from ._ccache import compile_functions
 from .heading import HeadingSchedule
 from .mpc import SAFETY_BOUND, MPCWeights, _rk4
 
-__all__ = ["QP_SOLVERS", "SQP_STEP_TOL", "RTIStats", "RealTimeMPC"]
+__all__ = [
+    "BANDED_QP_SOLVERS",
+    "QP_FORMS",
+    "QP_SOLVERS",
+    "SQP_STEP_TOL",
+    "RTIStats",
+    "RealTimeMPC",
+]
 
 #: QP solvers of the CasADi wheel accepted for the condensed QP (exact active-set ones
 #: first; osqp and proxqp are iterative and only approximate)
@@ -76,6 +104,9 @@ _QP_OPTIONS: dict[str, dict[str, Any]] = {
 
 #: the SQP iterations stop once the Gauss-Newton step is below this in every move [torque]
 SQP_STEP_TOL = 1e-8
+
+#: the two formulations of the same QP (see the module docstring)
+QP_FORMS = ("condensed", "banded")
 
 #: a QP solution off its bounds by more than this counts as a failed QP [torque]
 VIOLATION_TOL = 1e-8
@@ -97,7 +128,7 @@ class _RTIFunctions:
     """
 
     prepare: ca.Function
-    feedback: ca.Function
+    feedback: Any  # a ca.Function, or a _BandedFeedback
     guess: ca.Function
     n_z: int
 
@@ -252,6 +283,144 @@ def _build(n_per: int, n: int, substeps: int, rotor: bool, qp_solver: str) -> _R
     return _RTIFunctions(prepare=prepare, feedback=feedback, guess=guess, n_z=n_z)
 
 
+# --------------------------------------------------------------------------- banded QP
+#: QP solvers accepted for the banded (stage-wise) QP: hpipm (Riccati-based interior
+#: point of the OCP structure), and sparse general-purpose ones on the same matrices
+BANDED_QP_SOLVERS = ("hpipm", "qrqp", "osqp", "proxqp")
+_BANDED_OPTIONS: dict[str, dict[str, Any]] = {
+    "hpipm": {"hpipm": {"mode": "balance", "iter_max": 100}},
+    "qrqp": _QP_OPTIONS["qrqp"],
+    "osqp": _QP_OPTIONS["osqp"],
+    "proxqp": _QP_OPTIONS["proxqp"],
+}  # fmt: skip
+
+
+def _stage_residual(n_per: int) -> ca.Function:
+    """``res_k(z, ref, cst) -> (r, dr/dz)``: the heading and speed residuals of one node
+    from its augmented state ``z = (s, theta_{k-1..k-N}, x_{k-1..k-N}, y_{k-1..k-N})``
+    (the same terms as :func:`_node_residuals`)."""
+    N = n_per
+    z, ref, cst = ca.SX.sym("z", 5 + 3 * N), ca.SX.sym("ref"), CONSTANTS.symbol("cst")
+    q = CONSTANTS.unpack(cst)
+    T = 2 * ca.pi / SLEIGH.unpack(q.model).Omega
+    th, px, py = z[5 : 5 + N], z[5 + N : 5 + 2 * N], z[5 + 2 * N :]
+    th_bar = (ca.sum1(th[: N - 1]) + 0.5 * (th[N - 1] + z[4])) / N
+    v_bar = ((z[2] - px[N - 1]) ** 2 + (z[3] - py[N - 1]) ** 2 + 1e-12) ** 0.5 / T
+    r = ca.vertcat(ca.sqrt(q.wth / N) * (th_bar - ref), ca.sqrt(q.wv / N) * (v_bar - q.v_ref))
+    return ca.Function("rti_stage_res", [z, ref, cst], [r, ca.jacobian(r, z)])
+
+
+def _delay_shift(n_per: int) -> np.ndarray:
+    """The constant part of the augmented dynamics: each delay line takes the node's
+    heading / position and drops its oldest entry, ``(3N, 5 + 3N)``."""
+    N = n_per
+    D = np.zeros((3 * N, 5 + 3 * N))
+    for line, state in enumerate((4, 2, 3)):
+        D[line * N, state] = 1.0
+        for i in range(1, N):
+            D[line * N + i, 5 + line * N + i - 1] = 1.0
+    return D
+
+
+def _nonzeros(x: ca.MX) -> ca.MX:
+    """The structural nonzeros of ``x`` as a column (in its sparsity's order)."""
+    return ca.vertcat(*x.nonzeros())
+
+
+@lru_cache(maxsize=8)
+def _build_banded(n_per: int, n: int, substeps: int, qp_solver: str) -> _RTIFunctions:
+    """The stage-wise formulation (no rotor): variables ``[u_0, z_1, u_1, .., z_n]``
+    (``z_0 = (s, history)`` is the measurement, eliminated), the gap rows
+    ``B_k du_k - dz_{k+1} = -A_k dz_k`` (``dz_0 = (ds, 0)`` enters the right-hand side
+    of gap 0 only), Gauss-Newton stage Hessians ``2 J_k' J_k`` of the node residuals and
+    the torque term. The same QP as the condensed one, in ``n (6 + 3N)`` variables."""
+    nx, nz = 5, 5 + 3 * n_per
+    lin, _ = _pieces(n_per, n, substeps, False)
+    stage = _stage_residual(n_per)
+    D = ca.sparsify(ca.DM(_delay_shift(n_per)))  # structural zeros out
+    t0, s, U = ca.MX.sym("t0"), ca.MX.sym("s", nx), ca.MX.sym("U", n)
+    hist, ref = ca.MX.sym("hist", 3 * n_per), ca.MX.sym("ref", n)
+    cst = ca.MX.sym("cst", CONSTANTS.size)
+    q = CONSTANTS.unpack(cst)
+    h = 2 * ca.pi / SLEIGH.unpack(q.model).Omega / n_per
+    N = n_per
+    # the oldest entry last in each delay line (z's order), from the history (oldest first)
+    z = ca.vertcat(s, *(hist[(line + 1) * N - 1 - i] for line in range(3) for i in range(N)))
+    wu = q.wu / N
+    uff = _feedforward_sx(t0, q, n, h)
+    Hb, gb, Ab, r_all = [], [], [], []
+    for k in range(n):
+        s_next, Ak, Bk = lin(t0 + k * h, z[:nx], U[k], q.model)
+        Aaug = ca.vertcat(ca.horzcat(Ak, ca.MX(nx, nz - nx)), D)
+        Baug = ca.vertcat(Bk, ca.MX(nz - nx, 1))
+        z = ca.vertcat(s_next, D @ z)
+        rk, Jk = stage(z, ref[k], cst)
+        ru = ca.sqrt(wu) * (U[k] - uff[k])
+        r_all += [rk, ru]
+        Hb += [2 * wu * ca.DM.ones(1, 1), 2 * Jk.T @ Jk]
+        gb += [2 * ca.sqrt(wu) * ru, 2 * Jk.T @ rk]
+        Ab.append((Aaug, Baug))
+    H = ca.diagcat(*Hb)
+    # the gap rows: [B_0 -I], then [A_k B_k -I] (hpipm's layout)
+    rows = [ca.horzcat(Ab[0][1], -ca.MX.eye(nz), ca.MX(nz, (n - 1) * (nz + 1)))]
+    for k in range(1, n):
+        left = 1 + (k - 1) * (nz + 1)
+        blocks = [ca.MX(nz, left), Ab[k][0], Ab[k][1], -ca.MX.eye(nz)]
+        blocks.append(ca.MX(nz, (n - 1 - k) * (nz + 1)))
+        rows.append(ca.horzcat(*blocks))
+    Am = ca.vertcat(*rows)
+    iu = [k * (nz + 1) for k in range(n)]
+    lbu = ca.fmax(-q.tau_bound - U, -q.du_max)
+    ubu = ca.fmin(q.tau_bound - U, q.du_max)
+    n_w = Am.shape[1]
+    lbw, ubw = -ca.inf * ca.MX.ones(n_w), ca.inf * ca.MX.ones(n_w)
+    lbw[iu], ubw[iu] = lbu, ubu
+    # the gap-0 right-hand side's sensitivity to ds: -A_0 on the measured states
+    pieces = [_nonzeros(H), ca.vertcat(*gb), _nonzeros(Am), lbw, ubw, ca.vec(-Ab[0][0][:, :nx])]
+    prepare = ca.Function(
+        "rti_prepare_banded",
+        [t0, s, U, hist, ref, cst],
+        [ca.densify(ca.vertcat(*pieces)), ca.sumsqr(ca.vertcat(*r_all))],
+        ["t0", "s", "U", "hist", "ref", "cst"],
+        ["qp", "J"],
+    )
+    feedback = _BandedFeedback(H.sparsity(), Am.sparsity(), n, nz, iu, qp_solver)
+    _, _, guess, _ = _build(n_per, n, substeps, False, "qrqp").__dict__.values()
+    return _RTIFunctions(prepare=prepare, feedback=feedback, guess=guess, n_z=n)
+
+
+class _BandedFeedback:
+    """``feedback(qp, ds) -> (du, viol)`` of the banded QP: ``ds`` enters the right-hand
+    side of gap 0; ``du`` are the ``n`` moves of the solution, ``viol`` their bound
+    violation. The conic is called from Python: wrapped in an MX Function (as the
+    condensed feedback is), the hpipm plugin of CasADi 3.8.2 was measured to segfault."""
+
+    def __init__(
+        self, Hs: ca.Sparsity, As: ca.Sparsity, n: int, nz: int, iu: list[int], qp_solver: str
+    ) -> None:
+        opts: dict[str, Any] = {"error_on_fail": True, **_BANDED_OPTIONS[qp_solver]}
+        if qp_solver == "hpipm":
+            # the stages: no state variable at node 0 (it is the measurement)
+            opts |= {"N": n, "nx": [0] + [nz] * n, "nu": [1] * n + [0], "ng": [0] * (n + 1)}
+        self.solver = ca.conic("rti_qp_banded", qp_solver, {"h": Hs, "a": As}, opts)
+        self.Hs, self.As, self.nz, self.iu = Hs, As, nz, np.asarray(iu)
+        n_w = As.size2()
+        self.cuts = np.cumsum([Hs.nnz(), n_w, As.nnz(), n_w, n_w])
+        self.n_g = As.size1()
+
+    def __call__(self, qp, ds) -> tuple[np.ndarray, float]:
+        v = np.asarray(qp, dtype=float).ravel()
+        h, g, a, lbx, ubx, G0 = np.split(v, self.cuts)
+        b = np.zeros(self.n_g)
+        b[: self.nz] = G0.reshape(self.nz, -1, order="F") @ np.asarray(ds, dtype=float).ravel()
+        sol = self.solver(
+            h=ca.DM(self.Hs, h), g=g, a=ca.DM(self.As, a), lba=b, uba=b, lbx=lbx, ubx=ubx
+        )
+        du = np.asarray(sol["x"]).ravel()[self.iu]
+        lo, hi = lbx[self.iu], ubx[self.iu]
+        return du, float(max(0.0, np.max(lo - du), np.max(du - hi)))
+
+
 @dataclass(frozen=True)
 class RTIStats:
     """Per-step statistics of a closed-loop run of a :class:`RealTimeMPC`.
@@ -333,11 +502,20 @@ def _check_settings(c: RealTimeMPC, kw: dict) -> None:
     if not isinstance(kw["preview"], bool):
         raise InvalidParameterError("preview", kw["preview"], "True or False")
     c.preview = kw["preview"]
+    qp_form = kw["qp_form"]
+    if qp_form not in QP_FORMS:
+        raise InvalidParameterError("qp_form", qp_form, f"one of {QP_FORMS}")
+    if qp_form == "banded" and c.rotor_inertia is not None:
+        raise InvalidParameterError("qp_form", qp_form, "'condensed' with a rotor")
+    c.qp_form = qp_form
     qp_solver = kw["qp_solver"]
+    allowed = QP_SOLVERS if qp_form == "condensed" else BANDED_QP_SOLVERS
     if qp_solver is None:
-        qp_solver = "daqp"
-    if qp_solver not in QP_SOLVERS:
-        raise InvalidParameterError("qp_solver", qp_solver, f"one of {QP_SOLVERS} or None")
+        qp_solver = allowed[1] if qp_form == "condensed" else allowed[0]
+    if qp_solver not in allowed:
+        raise InvalidParameterError(
+            "qp_solver", qp_solver, f"one of {allowed} or None (qp_form={qp_form!r})"
+        )
     if qp_solver == "qrqp" and c.rotor_inertia is not None:
         # measured: qrqp stops with qp_failed on the slack rows of the rotor QP at once
         raise InvalidParameterError("qp_solver", qp_solver, "not 'qrqp' with a rotor (use daqp)")
@@ -366,10 +544,17 @@ class RealTimeMPC:
     substeps, rotor_inertia, rotor_speed_max, weights, preview, max_failures
         As for :class:`~swimopt.controllers.mpc.MPCController`.
     qp_solver
-        The QP solver of the condensed QP, one of :data:`QP_SOLVERS`; ``None``:
+        The QP solver: of the condensed QP one of :data:`QP_SOLVERS`, ``None``:
         ``"daqp"`` (exact, the fastest measured); ``"qrqp"`` for
         :func:`~swimopt.controllers.export.export_controller` (self-contained C; no
-        rotor: it fails on the rotor QP's slack rows). See the module docstring.
+        rotor: it fails on the rotor QP's slack rows). Of the banded QP one of
+        :data:`BANDED_QP_SOLVERS`, ``None``: ``"hpipm"``. See the module docstring.
+    qp_form
+        ``"condensed"`` (default: the dynamics eliminated in the preparation, a
+        16-variable box QP in the feedback) or ``"banded"`` (the stage-wise QP with the
+        window as delay states, no rotor), one of :data:`QP_FORMS`; the same QP, the
+        same step. The measured table is in the module docstring (condensed daqp ~100x
+        faster than banded hpipm).
     initial_iterations
         SQP iterations (with a line search) at the first sample: there is no previous
         plan to warm-start from (a robot does these before it starts); in [1, 200], they
@@ -426,6 +611,7 @@ class RealTimeMPC:
     weights: MPCWeights
     preview: bool
     qp_solver: str
+    qp_form: str
     max_failures: int
     initial_iterations: int
     preparation_iterations: int
@@ -449,6 +635,7 @@ class RealTimeMPC:
         weights: MPCWeights | None = None,
         preview: bool = True,
         qp_solver: str | None = None,
+        qp_form: str = "condensed",
         max_failures: int = 8,
         initial_iterations: int = 30,
         preparation_iterations: int = 100,
@@ -463,9 +650,14 @@ class RealTimeMPC:
         self.sample_time = self.period / self.samples_per_period
         self._n = self.horizon_periods * self.samples_per_period
         self._rotor = self.rotor_inertia is not None
-        self._fn = _build(
-            self.samples_per_period, self._n, self.substeps, self._rotor, self.qp_solver
-        )
+        if self.qp_form == "banded":
+            self._fn = _build_banded(
+                self.samples_per_period, self._n, self.substeps, self.qp_solver
+            )
+        else:
+            self._fn = _build(
+                self.samples_per_period, self._n, self.substeps, self._rotor, self.qp_solver
+            )
         if not isinstance(compiled, bool):
             raise InvalidParameterError("compiled", compiled, "True or False")
         self.compiled = compiled
@@ -476,7 +668,8 @@ class RealTimeMPC:
             (self._prepare_fn,), self.compile_seconds = compile_functions(
                 [self._fn.prepare],
                 f"rti_prepare_{self.samples_per_period}_{self._n}"
-                f"_{self.substeps}_{int(self._rotor)}",
+                f"_{self.substeps}_{int(self._rotor)}"
+                + ("_banded" if self.qp_form == "banded" else ""),
             )
         self._F = _rk4(self.samples_per_period, self.substeps, self._rotor)
         self._tau_bound = self.tau_max if self.tau_max is not None else SAFETY_BOUND * self.A
@@ -660,8 +853,15 @@ class RealTimeMPC:
         return u, ok, feedback_time, U_new
 
     def _qp_matrices(self):
+        """``(H, g, F)`` of the condensed QP prepared at the current point (for the banded
+        form: the condensed QP evaluated at the same point, the same QP)."""
         n_z, nx = self._fn.n_z, 6 if self._rotor else 5
-        v = np.asarray(self._qp).ravel()
+        qp = self._qp
+        if self.qp_form == "banded":
+            fn = _build(self.samples_per_period, self._n, self.substeps, False, "daqp")
+            args = (self._t_prep, self._s_pred, self._U, self._hist)
+            qp, _ = fn.prepare(*args, self._references(self._t_prep), self._cst)
+        v = np.asarray(qp).ravel()
         H = v[: n_z * n_z].reshape(n_z, n_z, order="F")
         g = v[n_z * n_z : n_z * n_z + n_z]
         Fm = v[n_z * n_z + n_z : n_z * n_z + n_z + n_z * nx].reshape(n_z, nx, order="F")
@@ -722,6 +922,7 @@ class RealTimeMPC:
             "weights": self.weights.to_dict(),
             "preview": self.preview,
             "qp_solver": self.qp_solver,
+            "qp_form": self.qp_form,
             "step_limit": self.step_limit,
             "preparation_iterations": self.preparation_iterations,
             "compiled": self.compiled,
@@ -732,5 +933,6 @@ class RealTimeMPC:
         return (
             f"RealTimeMPC(A={self.A:.6g}, Omega={self.Omega:.6g}, v_ref={self.v_ref:.6g}, "
             f"tau_max={self.tau_max}, samples_per_period={self.samples_per_period}, "
-            f"horizon_periods={self.horizon_periods}, qp_solver={self.qp_solver!r})"
+            f"horizon_periods={self.horizon_periods}, qp_solver={self.qp_solver!r}, "
+            f"qp_form={self.qp_form!r})"
         )

@@ -186,6 +186,67 @@ def test_feedback_gain_is_the_riccati_lqr_gain(fig3):
     K_ref = _riccati_gain(fig3, rti._t_prep, rti._s_pred, rti._U, rti._hist)
     K = rti.feedback_gain()
     assert np.max(np.abs(K - K_ref)) < 1e-5 * np.max(np.abs(K_ref))
+    # the banded (stage-wise) QP at the same point: its first move's sensitivity to the
+    # measurement, by central differences of its (exact, qrqp) solution, is the same gain
+    banded = RealTimeMPC(
+        fig3["params"], _torque(fig3), **_kw(fig3, schedule=0.0), qp_form="banded", qp_solver="qrqp"
+    )
+    banded._hist = rti._hist
+    banded._prepare(rti._t_prep, rti._s_pred, rti._U)
+    eps = 1e-6
+
+    def move(ds):
+        return banded._fn.feedback(banded._qp, ds)[0][0]
+
+    K_b = [(move(eps * e) - move(-eps * e)) / (2 * eps) for e in np.eye(5)]  # fmt: skip
+    assert np.max(np.abs(np.array(K_b) - K_ref)) < 1e-5 * np.max(np.abs(K_ref))
+
+
+def test_banded_qp_step_equals_the_condensed_on_the_fig3_loop(fig3):
+    # two independent formulations of the same QP: the condensed one (dynamics
+    # eliminated, daqp) and the stage-wise banded one (delay states; qrqp, exact, and
+    # hpipm, an interior point), at every sample of the default Fig. 3 loop
+    kw = _kw(fig3, tau_max=1.1 * fig3["A"])
+    rti = RealTimeMPC(fig3["params"], _torque(fig3), **kw)
+    banded = {
+        name: RealTimeMPC(fig3["params"], _torque(fig3), **kw, qp_form="banded", qp_solver=name)
+        for name in ("qrqp", "hpipm")
+    }
+    assert RealTimeMPC(fig3["params"], _torque(fig3), **kw, qp_form="banded").qp_solver == "hpipm"
+    gaps: dict[str, list[float]] = {name: [] for name in banded}
+    active, costs, rejected = 0, [], []
+    condensed_feedback = rti._feedback
+
+    def feedback(t0, s):
+        out = condensed_feedback(t0, s)
+        assert out[1]
+        du_c = out[3] - rti._U
+        for name, b in banded.items():
+            b._hist = rti._hist
+            b._prepare(rti._t_prep, rti._s_pred, rti._U)
+            costs.append((b._J, rti._J))
+            du_b, viol = b._fn.feedback(b._qp, s - rti._s_pred)
+            if viol > 1e-8:
+                # qrqp's known flaw (module docstring): "converged" off its bounds when
+                # a bound sits at its start point; the controller counts a failed QP
+                assert name == "qrqp"
+                rejected.append(t0)
+                continue
+            gaps[name].append(np.max(np.abs(du_b - du_c)))
+        nonlocal active
+        active += bool(np.any(np.abs(np.abs(out[3]) - rti._tau_bound) < 1e-9))
+        return out
+
+    rti._feedback = feedback  # type: ignore[method-assign]
+    simulate(fig3["params"], rti, 150.0, slip=fig3["slip"])
+    assert len(gaps["hpipm"]) == 191
+    assert rejected == [0.0]  # measured: the first sample only (5 bounds at U)
+    assert max(gaps["qrqp"]) < 1e-8
+    # hpipm's accuracy: CasADi passes the unbounded states as boxes at +-1e8, so its
+    # complementarity stalls near 1e-8 (3.6e-7 measured on active torque bounds)
+    assert max(gaps["hpipm"]) < 2e-6
+    assert active > 10  # the torque bound is active in the turn's QPs
+    assert all(cb == pytest.approx(cc, rel=1e-12, abs=1e-15) for cb, cc in costs)
 
 
 def test_unlimited_torque_on_a_wrong_sleigh_stays_on_target(fig3):
@@ -244,6 +305,9 @@ def test_failed_qps_apply_the_shifted_plan_then_raise(fig3, monkeypatch):
     ("kwargs", "name"),
     [
         ({"qp_solver": "hpipm"}, "qp_solver"),
+        ({"qp_form": "sparse"}, "qp_form"),
+        ({"qp_form": "banded", "qp_solver": "daqp"}, "qp_solver"),
+        ({"qp_form": "banded", "rotor_inertia": 0.5}, "qp_form"),
         ({"qp_solver": "qrqp", "rotor_inertia": 0.5}, "qp_solver"),
         ({"samples_per_period": 3}, "samples_per_period"),
         ({"horizon_periods": 1}, "horizon_periods"),
