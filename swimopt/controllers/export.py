@@ -84,8 +84,10 @@ def export_controller(mpc: RealTimeMPC, folder: str | os.PathLike) -> ExportedCo
         A :class:`RealTimeMPC` without a rotor; its current model
         (:meth:`~swimopt.controllers.realtime.RealTimeMPC.set_model`) is written in. The
         C solves the QPs with ``qrqp`` (the solver whose generated C needs no library)
-        whatever ``mpc.qp_solver`` is: it gives the torques of the same
-        controller with ``qp_solver="qrqp"`` to rounding.
+        whatever ``mpc.qp_solver`` is, and the condensed form whatever ``mpc.qp_form`` is
+        (the same QP): it gives the torques of the same controller with
+        ``qp_solver="qrqp"`` (condensed) to rounding. The preparation's SQP iterations
+        (``preparation_iterations``, the default 100) and their stop are the same in C.
     folder
         Created if missing; existing files of the same names are replaced.
 

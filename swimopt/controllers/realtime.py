@@ -1,4 +1,4 @@
-"""Real-time iteration (RTI) MPC: one Gauss-Newton SQP iteration per sample.
+"""Real-time MPC: one QP per sample from the measurement, the SQP done in preparation.
 
 The same optimal control problem as :class:`~swimopt.controllers.mpc.MPCController`
 (the period-averaged heading and mean-speed errors, the torque's deviation from the
@@ -7,8 +7,10 @@ horizon), solved the way acados does on an embedded target (Diehl's real-time it
 
 * **Preparation** (before the measurement arrives): the previous plan is shifted by one
   sample (the new last move repeats the one a period earlier), the next state is
-  predicted from the last measurement and the applied torque, and the cost residuals are
-  linearized around the rollout of the shifted plan from the predicted state. The
+  predicted from the last measurement and the applied torque, the plan is iterated to
+  convergence for the predicted state (Gauss-Newton SQP with a line search, at most
+  ``preparation_iterations``; 1 is the pure real-time iteration), and the cost residuals
+  are linearized around the rollout of that plan from the predicted state. The
   dynamics are eliminated (condensing): the QP is posed in the ``n`` torque moves only
   (plus ``n`` rotor slacks with a rotor), its Hessian ``2 J_U' J_U`` (Gauss-Newton),
   gradient and the sensitivity ``2 J_U' J_s`` of the gradient to the initial state are
