@@ -34,7 +34,7 @@ import casadi as ca
 from .._symbolic import SLEIGH
 from ..errors import InvalidParameterError, SwimoptError
 from ._ccache import CFLAGS, cache_root
-from .realtime import VIOLATION_TOL, RealTimeMPC, _build
+from .realtime import SQP_STEP_TOL, VIOLATION_TOL, RealTimeMPC, _build
 
 __all__ = ["CFLAGS", "ExportedController", "build_shared", "export_controller"]
 
@@ -84,8 +84,10 @@ def export_controller(mpc: RealTimeMPC, folder: str | os.PathLike) -> ExportedCo
         A :class:`RealTimeMPC` without a rotor; its current model
         (:meth:`~swimopt.controllers.realtime.RealTimeMPC.set_model`) is written in. The
         C solves the QPs with ``qrqp`` (the solver whose generated C needs no library)
-        whatever ``mpc.qp_solver`` is: it gives the torques of the same
-        controller with ``qp_solver="qrqp"`` to rounding.
+        whatever ``mpc.qp_solver`` is, and the condensed form whatever ``mpc.qp_form`` is
+        (the same QP): it gives the torques of the same controller with
+        ``qp_solver="qrqp"`` (condensed) to rounding. The preparation's SQP iterations
+        (``preparation_iterations``, the default 100) and their stop are the same in C.
     folder
         Created if missing; existing files of the same names are replaced.
 
@@ -124,6 +126,7 @@ def export_controller(mpc: RealTimeMPC, folder: str | os.PathLike) -> ExportedCo
         "CST": _array(mpc._cst),
         "CST_FREE": _array(mpc._cst_free),
         "VIOLATION_TOL": _literal(VIOLATION_TOL),
+        "SQP_STEP_TOL": _literal(SQP_STEP_TOL),
         "H": _literal(mpc.sample_time),
         "TAU_BOUND": _literal(mpc._tau_bound),
         "INITIAL_ITERATIONS": mpc.initial_iterations,

@@ -60,25 +60,33 @@ def test_linearization_cost_is_the_numpy_cost(fig3):
 
 @pytest.fixture(scope="module")
 def fig3_loops(fig3):
+    # the default RealTimeMPC and the full NMPC solved tightly (IPOPT at tol 1e-10)
     kw = _kw(fig3, tau_max=1.1 * fig3["A"])
     rti = RealTimeMPC(fig3["params"], _torque(fig3), **kw)
     tr = simulate(fig3["params"], rti, 150.0, slip=fig3["slip"])
-    nmpc = MPCController(fig3["params"], _torque(fig3), **kw)
+    nmpc = MPCController(fig3["params"], _torque(fig3), **kw, solver_options={"ipopt.tol": 1e-10})
     tm = simulate(fig3["params"], nmpc, 150.0, slip=fig3["slip"])
     return rti, tr, tm
 
 
-def test_fig3_closed_loop_equals_the_full_nmpc_off_the_turn(fig3, fig3_loops):
-    rti, tr, tm = fig3_loops
+def _period_gaps(tr, tm):
+    """Per forcing period: |mean heading gap| [deg] and |mean speed gap| / v_ref."""
     pa, pm = tr.period_averages(), tm.period_averages()
-    T, t_turn = fig3["T"], fig3["t_turn"]
-    # off the turn transient (the periods within 2 T before to 3 T after the switch)
-    off = (pa.t_end < t_turn - 2 * T) | (pa.t_start > t_turn + 3 * T)
-    dh = np.degrees(np.abs(pa.mean_heading - pm.mean_heading))[off]
-    dv = np.abs(pa.mean_speed - pm.mean_speed)[off] / 0.2
+    assert pa.t_end.size == pm.t_end.size == 23
+    dh = np.degrees(np.abs(pa.mean_heading - pm.mean_heading))
+    return dh, np.abs(pa.mean_speed - pm.mean_speed) / 0.2
+
+
+def test_fig3_closed_loop_equals_the_tight_nmpc(fig3, fig3_loops):
+    # the acceptance: the whole Fig. 3 loop, the turn included, period by period within
+    # 0.2 deg of heading and 0.5% of speed of the tightly solved NMPC (measured with the
+    # default: 0.0014 deg, 0.015%; the pure RTI: 1.45 deg, 6.8%)
+    rti, tr, tm = fig3_loops
+    dh, dv = _period_gaps(tr, tm)
     assert np.max(dh) < 0.2
     assert np.max(dv) < 0.005
     # both reach the targets: 90 degrees and 0.2 over the last five periods
+    pa = tr.period_averages()
     assert np.all(np.abs(np.degrees(pa.mean_heading[-5:]) - 90.0) < 0.05)
     assert np.all(np.abs(pa.mean_speed[-5:] - 0.2) < 0.001)
     # the hard torque limit holds and binds
@@ -90,17 +98,20 @@ def test_fig3_closed_loop_equals_the_full_nmpc_off_the_turn(fig3, fig3_loops):
     assert st.summary()["feedback_time_median_ms"] < 2.0  # loose: the benchmark measures
 
 
-def test_advanced_step_mode_follows_the_tight_nmpc_through_the_turn(fig3):
-    # 10 line-searched SQP iterations in the preparation (the feedback still one QP):
-    # the whole Fig. 3 closed loop within 0.2 deg of the tightly solved NMPC's, the turn
-    # included (the pure RTI: 1.45 deg in the turn's periods, see the report)
+def test_pure_rti_equals_the_tight_nmpc_off_the_turn(fig3, fig3_loops):
+    # one linearization per sample (preparation_iterations=1): within 0.2 deg / 0.5% off
+    # the turn transient (2 T before to 3 T after the switch), not in it
+    _, _, tm = fig3_loops
     kw = _kw(fig3, tau_max=1.1 * fig3["A"])
-    rti = RealTimeMPC(fig3["params"], _torque(fig3), **kw, preparation_iterations=10)
+    rti = RealTimeMPC(fig3["params"], _torque(fig3), **kw, preparation_iterations=1)
     tr = simulate(fig3["params"], rti, 150.0, slip=fig3["slip"])
-    nmpc = MPCController(fig3["params"], _torque(fig3), **kw, solver_options={"ipopt.tol": 1e-10})
-    tm = simulate(fig3["params"], nmpc, 150.0, slip=fig3["slip"])
-    pa, pm = tr.period_averages(), tm.period_averages()
-    assert np.max(np.degrees(np.abs(pa.mean_heading - pm.mean_heading))) < 0.2
+    dh, dv = _period_gaps(tr, tm)
+    pa = tr.period_averages()
+    T, t_turn = fig3["T"], fig3["t_turn"]
+    off = (pa.t_end < t_turn - 2 * T) | (pa.t_start > t_turn + 3 * T)
+    assert np.max(dh[off]) < 0.2
+    assert np.max(dv[off]) < 0.005
+    assert np.max(dh[~off]) > 0.5  # the unconverged preparation in the turn (1.45 deg)
 
 
 def _numpy_step(fig3, t, s, u, h, substeps=2):
@@ -175,6 +186,67 @@ def test_feedback_gain_is_the_riccati_lqr_gain(fig3):
     K_ref = _riccati_gain(fig3, rti._t_prep, rti._s_pred, rti._U, rti._hist)
     K = rti.feedback_gain()
     assert np.max(np.abs(K - K_ref)) < 1e-5 * np.max(np.abs(K_ref))
+    # the banded (stage-wise) QP at the same point: its first move's sensitivity to the
+    # measurement, by central differences of its (exact, qrqp) solution, is the same gain
+    banded = RealTimeMPC(
+        fig3["params"], _torque(fig3), **_kw(fig3, schedule=0.0), qp_form="banded", qp_solver="qrqp"
+    )
+    banded._hist = rti._hist
+    banded._prepare(rti._t_prep, rti._s_pred, rti._U)
+    eps = 1e-6
+
+    def move(ds):
+        return banded._fn.feedback(banded._qp, ds)[0][0]
+
+    K_b = [(move(eps * e) - move(-eps * e)) / (2 * eps) for e in np.eye(5)]  # fmt: skip
+    assert np.max(np.abs(np.array(K_b) - K_ref)) < 1e-5 * np.max(np.abs(K_ref))
+
+
+def test_banded_qp_step_equals_the_condensed_on_the_fig3_loop(fig3):
+    # two independent formulations of the same QP: the condensed one (dynamics
+    # eliminated, daqp) and the stage-wise banded one (delay states; qrqp, exact, and
+    # hpipm, an interior point), at every sample of the default Fig. 3 loop
+    kw = _kw(fig3, tau_max=1.1 * fig3["A"])
+    rti = RealTimeMPC(fig3["params"], _torque(fig3), **kw)
+    banded = {
+        name: RealTimeMPC(fig3["params"], _torque(fig3), **kw, qp_form="banded", qp_solver=name)
+        for name in ("qrqp", "hpipm")
+    }
+    assert RealTimeMPC(fig3["params"], _torque(fig3), **kw, qp_form="banded").qp_solver == "hpipm"
+    gaps: dict[str, list[float]] = {name: [] for name in banded}
+    active, costs, rejected = 0, [], []
+    condensed_feedback = rti._feedback
+
+    def feedback(t0, s):
+        out = condensed_feedback(t0, s)
+        assert out[1]
+        du_c = out[3] - rti._U
+        for name, b in banded.items():
+            b._hist = rti._hist
+            b._prepare(rti._t_prep, rti._s_pred, rti._U)
+            costs.append((b._J, rti._J))
+            du_b, viol = b._fn.feedback(b._qp, s - rti._s_pred)
+            if viol > 1e-8:
+                # qrqp's known flaw (module docstring): "converged" off its bounds when
+                # a bound sits at its start point; the controller counts a failed QP
+                assert name == "qrqp"
+                rejected.append(t0)
+                continue
+            gaps[name].append(np.max(np.abs(du_b - du_c)))
+        nonlocal active
+        active += bool(np.any(np.abs(np.abs(out[3]) - rti._tau_bound) < 1e-9))
+        return out
+
+    rti._feedback = feedback  # type: ignore[method-assign]
+    simulate(fig3["params"], rti, 150.0, slip=fig3["slip"])
+    assert len(gaps["hpipm"]) == 191
+    assert rejected == [0.0]  # measured: the first sample only (5 bounds at U)
+    assert max(gaps["qrqp"]) < 1e-8
+    # hpipm's accuracy: CasADi passes the unbounded states as boxes at +-1e8, so its
+    # complementarity stalls near 1e-8 (3.6e-7 measured on active torque bounds)
+    assert max(gaps["hpipm"]) < 2e-6
+    assert active > 10  # the torque bound is active in the turn's QPs
+    assert all(cb == pytest.approx(cc, rel=1e-12, abs=1e-15) for cb, cc in costs)
 
 
 def test_unlimited_torque_on_a_wrong_sleigh_stays_on_target(fig3):
@@ -233,6 +305,9 @@ def test_failed_qps_apply_the_shifted_plan_then_raise(fig3, monkeypatch):
     ("kwargs", "name"),
     [
         ({"qp_solver": "hpipm"}, "qp_solver"),
+        ({"qp_form": "sparse"}, "qp_form"),
+        ({"qp_form": "banded", "qp_solver": "daqp"}, "qp_solver"),
+        ({"qp_form": "banded", "rotor_inertia": 0.5}, "qp_form"),
         ({"qp_solver": "qrqp", "rotor_inertia": 0.5}, "qp_solver"),
         ({"samples_per_period": 3}, "samples_per_period"),
         ({"horizon_periods": 1}, "horizon_periods"),
