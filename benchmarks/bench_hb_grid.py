@@ -1,21 +1,32 @@
-"""Benchmark: one-term harmonic balance on a 100 x 100 grid of (A, Omega), swimopt's
-vectorized Newton (harmonic_balance_grid, coefficients only, as fsolve computes)
-against a loop of scipy fsolve calls on
-the same equations (15), both with the same continuation along A (each point starts
-from the solution at the previous amplitude). Checks that the answers agree to 1e-9
-and prints the ratio of wall times.
+"""Benchmark: one-term harmonic balance on a 100 x 100 grid of (A, Omega).
 
-Run: python benchmarks/bench_hb_grid.py
+swimopt's *default* call, ``harmonic_balance_grid(P, A, Omega)``: the vectorized Newton
+solve, the mean speed (18) of every point and its calibrated accuracy estimate (issue 19:
+a balance of more harmonics continued by Newton, :mod:`swimopt.periodic.hb_error`),
+against the baseline a careful user would write: a loop of scipy ``fsolve`` calls on the
+same equations (15) (coefficients only), continued along A (each point starts from the
+solution at the previous amplitude). Checks that the coefficients agree to 1e-9.
+
+Timing: ``--repeats`` interleaved rounds (each contender once per round: the default call,
+the coefficients-only call ``mean_speed=False``, the accuracy estimate alone on the
+default call's answer, the fsolve loop), medians of wall time, the load average printed
+with the ratios. The estimate's share is its median over the default call's median.
+
+Run: python benchmarks/bench_hb_grid.py [--repeats R]
 """
 
 from __future__ import annotations
 
+import argparse
+import os
+import statistics
 import time
+import warnings
 
 import numpy as np
 from scipy.optimize import fsolve
 
-from swimopt.periodic.grid import harmonic_balance_grid
+from swimopt.periodic.grid import _estimates, harmonic_balance_grid
 from swimopt.periodic.harmonic_balance import initial_guess
 from swimopt.sleigh import CosineTorque, SleighParams, Slip
 
@@ -47,36 +58,62 @@ def fsolve_loop():
     return out
 
 
-def main() -> dict:
-    harmonic_balance_grid(P, A_VALUES[:2], OMEGA_VALUES)  # build the mapped functions once
-    t0 = time.perf_counter()
-    ds = harmonic_balance_grid(P, A_VALUES, OMEGA_VALUES, mean_speed=False)
-    t_swimopt = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    harmonic_balance_grid(P, A_VALUES, OMEGA_VALUES)
-    t_with_speed = time.perf_counter() - t0
-    t0 = time.perf_counter()
+def grid(**kw):
+    return harmonic_balance_grid(P, A_VALUES, OMEGA_VALUES, accuracy="ignore", **kw)
+
+
+def estimate_alone(ds) -> None:
+    """The accuracy estimate of the default call, on its own answer (what the call adds
+    to the solve and the mean speed)."""
+    AA, WW = np.meshgrid(A_VALUES, OMEGA_VALUES, indexing="ij")
+    f = np.column_stack([AA.ravel(), WW.ravel(), np.zeros(AA.size), np.zeros(AA.size)])
+    _estimates(P, SLIP, 1, ds.coefficients.values, f, ds.converged.values, ds.mean_speed.values)
+
+
+def main(repeats: int = 5) -> dict:
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # the default call warns: its count is checked below
+        try:
+            harmonic_balance_grid(P, A_VALUES, OMEGA_VALUES)
+        except Warning as w:
+            print(f"default call warns: {w}")
+    ds = grid()  # compiled kernels built / loaded once
     ref = fsolve_loop()
-    t_fsolve = time.perf_counter() - t0
     diff = float(np.max(np.abs(ds.coefficients.values - ref)))
-    print(
-        f"swimopt harmonic_balance_grid : {t_swimopt:7.3f} s "
-        f"({int(ds.converged.sum())}/10000 converged, "
-        f"max residual {float(ds.residual.max()):.1e})"
-    )
-    print(f"  (with the mean speed (18) of every point as well: {t_with_speed:.3f} s)")
-    print(f"scipy fsolve loop             : {t_fsolve:7.3f} s")
-    print(f"max |difference| of the coefficients: {diff:.2e} (required <= 1e-9)")
-    ratio = t_fsolve / t_swimopt
-    print(f"RATIO fsolve loop / swimopt grid = {ratio:.1f}x (100 x 100 one-term HB)")
-    return {
-        "ratio": ratio,
-        "with_speed_s": t_with_speed,
-        "max_difference": diff,
-        "swimopt_s": t_swimopt,
-        "fsolve_s": t_fsolve,
+    contenders = {
+        "default call (solve + mean speed + estimate)": lambda: grid(),
+        "coefficients only (mean_speed=False)": lambda: grid(mean_speed=False),
+        "the accuracy estimate alone": lambda: estimate_alone(ds),
+        "scipy fsolve loop with continuation": fsolve_loop,
     }
+    times: dict[str, list[float]] = {k: [] for k in contenders}
+    for _ in range(repeats):
+        for name, fn in contenders.items():
+            t0 = time.perf_counter()
+            fn()
+            times[name].append(time.perf_counter() - t0)
+    med = {k: statistics.median(v) for k, v in times.items()}
+    load = os.getloadavg()
+    print(
+        f"{int(ds.converged.sum())}/10000 converged, max residual {float(ds.residual.max()):.1e}, "
+        f"{int((~ds.accurate).sum())} flagged; max |coefficients - fsolve| {diff:.2e} "
+        "(required <= 1e-9)"
+    )
+    for name, t in med.items():
+        print(f"  {name:<46s} {t * 1e3:9.1f} ms (median of {repeats})")
+    base = med["scipy fsolve loop with continuation"]
+    call = med["default call (solve + mean speed + estimate)"]
+    share = med["the accuracy estimate alone"] / call
+    print(f"RATIO fsolve loop / default call = {base / call:.1f}x")
+    coefficients = med["coefficients only (mean_speed=False)"]
+    print(f"RATIO fsolve loop / coefficients only = {base / coefficients:.1f}x")
+    print(f"the estimate's share of the default call: {100 * share:.0f} %")
+    print(f"load average {load[0]:.1f} {load[1]:.1f} {load[2]:.1f} (2 cores)")
+    assert diff <= 1e-9
+    return {"ratio": base / call, "estimate_share": share, "max_difference": diff, **med}
 
 
 if __name__ == "__main__":
-    main()
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeats", type=int, default=5)
+    main(ap.parse_args().repeats)

@@ -20,7 +20,8 @@ import numpy as np
 from .._validation import check_accuracy, check_array, check_bool, check_int, enforce_accuracy
 from ..errors import ConvergenceError, InvalidParameterError
 from ..sleigh.params import CosineTorque, SleighParams, Slip, require, resolve_slip
-from .balance import HarmonicLayout, mean_speed_equation, newton_batch
+from ._hb_kernel import mean_speed_rows, newton_batch
+from .balance import HarmonicLayout
 from .harmonic_balance import HB_MAX_ERROR, harmonic_balance, initial_guess_batch
 from .hb_error import hb_error_batch, ode_residual_exact
 
@@ -120,8 +121,8 @@ def harmonic_balance_grid(
     _continue_failed(params, slip, K, A_arr, W_arr, Z, R, OK)
     speed = np.full((nA, nW), np.nan)
     if mean_speed:
-        zs = np.nan_to_num(Z.reshape(-1, L.size)).T
-        speed = mean_speed_equation(zs, params.b, f[:, 1:].T, K).reshape(nA, nW)
+        zs = np.nan_to_num(Z.reshape(-1, L.size))
+        speed = mean_speed_rows(zs, params.b, f[:, 1], slip.A_y, slip.B_y, K).reshape(nA, nW)
     speed[~OK] = np.nan
     Z[~OK] = np.nan
     ode, err = _estimates(params, slip, K, Z, f, OK, speed if mean_speed else None)

@@ -30,7 +30,8 @@ from __future__ import annotations
 import numpy as np
 
 from ..sleigh.params import SleighParams, Slip
-from .balance import HarmonicLayout, mean_speed_equation, newton_batch
+from ._hb_kernel import mean_speed_rows, newton_batch
+from .balance import HarmonicLayout
 
 __all__ = ["MARGIN", "REFERENCE_RESIDUAL", "hb_error_batch", "ode_residual_exact"]
 
@@ -129,8 +130,7 @@ def _reference_speed(params, slip, R: int, zR: np.ndarray, Omega: np.ndarray) ->
     out = np.full(zR.shape[0], np.nan)
     for N in np.unique(nodes):
         sel = nodes == N
-        g = np.stack([Omega[sel], np.full(sel.sum(), slip.A_y), np.full(sel.sum(), slip.B_y)])
-        out[sel] = mean_speed_equation(zR[sel].T, params.b, g, R, nodes=int(N))
+        out[sel] = mean_speed_rows(zR[sel], params.b, Omega[sel], slip.A_y, slip.B_y, R, int(N))
     return out
 
 

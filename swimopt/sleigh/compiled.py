@@ -46,7 +46,13 @@ from scipy.integrate import DOP853 as _DOP853
 
 from .._symbolic import SLEIGH, velocity_rhs
 
-__all__ = ["MAX_REFINEMENTS", "CompiledSleigh", "cache_directory", "compiled_sleigh"]
+__all__ = [
+    "MAX_REFINEMENTS",
+    "CompiledSleigh",
+    "cache_directory",
+    "compile_library",
+    "compiled_sleigh",
+]
 
 #: the largest block of steps one compiled call marches (``2^BLOCK_BITS``); a run of ``n``
 #: steps is the binary decomposition of ``n`` into blocks, at most ``BLOCK_BITS + 1`` calls
@@ -162,6 +168,19 @@ def _compile(source: str, compiler: str, tag: str, flags: tuple[str, ...] = ("-O
         )
         os.replace(so, target)  # atomic: a concurrent process sees the whole library or none
     return target
+
+
+def compile_library(source: str, tag: str) -> Path | None:
+    """A hand-written C ``source`` as a shared library (``-O3 -march=native``), compiled once
+    per machine and cached like the integrators; ``None`` without a working ``cc`` (the
+    caller then runs its numpy path)."""
+    compiler = shutil.which(os.environ.get("CC", "cc"))
+    if compiler is None:
+        return None
+    try:
+        return _compile(source, compiler, tag, NATIVE_FLAGS)
+    except (OSError, subprocess.SubprocessError):
+        return None
 
 
 def _cpu_features() -> str:

@@ -1,0 +1,79 @@
+"""Issue 22: the compiled harmonic-balance kernel (Newton, Jacobian, mean speed) against
+independent references: CasADi's automatic differentiation of the balance equations, the
+numpy Newton iteration, and CasADi's mean speed (18) on all the nodes (the kernel uses
+half of them by the half-period symmetry)."""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from swimopt.periodic import _hb_kernel, balance
+from swimopt.periodic.harmonic_balance import initial_guess_batch
+from swimopt.sleigh import SleighParams, Slip
+
+P = SleighParams(m=1.0, b=1.0, c=0.5, I=1.0)
+RNG = np.random.default_rng(22)
+
+pytestmark = pytest.mark.skipif(_hb_kernel._kernel() is None, reason="no C compiler")
+
+
+@pytest.mark.parametrize("K", [1, 3, 8])
+def test_the_frequency_domain_jacobian_is_casadis(K):
+    z = RNG.normal(size=(6, 4 * K + 1))
+    x = [0.7, 1.3, 0.5, 2.1]
+    f = np.column_stack([RNG.normal(size=6), RNG.uniform(0.1, 5, 6), RNG.normal(size=(6, 2))])
+    zs = ca.SX.sym("z", 4 * K + 1)
+    F = balance.balance_function(K)
+    xs, fs = ca.SX.sym("x", 4), ca.SX.sym("f", 4)
+    jac = ca.Function("j", [zs, xs, fs], [ca.jacobian(F(zs, xs, fs), zs)])
+    J = _hb_kernel.jacobian_compiled(z, x, f, K)
+    for i in range(6):
+        ref = np.asarray(jac(z[i], x, f[i]))
+        assert np.max(np.abs(J[i] - ref)) <= 1e-12 * (1 + np.max(np.abs(ref)))
+
+
+@pytest.mark.parametrize("slip", [Slip(), Slip(A_y=0.03, B_y=0.03)])
+def test_the_compiled_newton_is_the_numpy_iteration(slip):
+    A, W = np.meshgrid(np.linspace(0.1, 5, 20), np.linspace(0.2, 5, 20), indexing="ij")
+    f = np.column_stack(
+        [A.ravel(), W.ravel(), np.full(A.size, slip.A_y), np.full(A.size, slip.B_y)]
+    )
+    z0 = initial_guess_batch(P, f[:, 0], f[:, 1], slip)
+    x = P.as_vector()
+    zc, _, okc = _hb_kernel.newton_batch(z0, x, f, 1)
+    zn, _, okn = balance.newton_batch(z0, x, f, 1)  # numpy
+    assert okc.sum() >= 390 and np.array_equal(okc, okn)
+    assert np.max(np.abs(zc[okc] - zn[okn])) <= 1e-12
+    # a 3-term balance continued from the padded one-term answers, as the estimate does
+    z3 = np.array([balance.HarmonicLayout(1).resize(g, 3) for g in zn])
+    zc3, _, okc3 = _hb_kernel.newton_batch(z3, x, f, 3, tol=1e-8, max_iter=30)
+    zn3, _, okn3 = balance.newton_batch(z3, x, f, 3, tol=1e-8, max_iter=30)
+    assert np.array_equal(okc3, okn3) and np.max(np.abs(zc3[okc3] - zn3[okn3])) <= 1e-10
+
+
+def test_a_singular_point_comes_back_not_converged():
+    # omega = 0 and no forcing at c = 0: the Jacobian's omega block is singular at Omega -> 0
+    z = np.zeros((1, 5))
+    zc, res = _hb_kernel.newton_compiled(
+        z, [1.0, 1.0, 0.0, 1.0], np.array([[0.0, 1.0, 0, 0]]), 1, 1e-13, 5
+    )
+    assert res[0] == 0.0  # already a solution: no step is taken
+    zc, res = _hb_kernel.newton_compiled(
+        z, [0.0, 0.0, 0.0, 0.0], np.array([[1.0, 1.0, 0, 0]]), 1, 1e-13, 5
+    )
+    assert np.isnan(res[0]) and np.all(np.isnan(zc))
+
+
+@pytest.mark.parametrize("K, nodes", [(1, None), (3, 64), (3, 160)])
+def test_the_compiled_mean_speed_is_casadis(K, nodes):
+    slip = Slip(A_y=0.03, B_y=0.03)
+    z = 0.5 * RNG.normal(size=(5, 4 * K + 1))
+    Om = RNG.uniform(0.5, 3, 5)
+    v = _hb_kernel.mean_speed_compiled(z, P.b, Om, slip.A_y, slip.B_y, K, nodes)
+    # CasADi's (18) on its full default nodes (64 + 32K): the integrand is smooth, so both
+    # quadratures agree with the integral to round-off
+    F = balance.mean_speed_function(K)
+    ref = [float(F(z[i], P.b, [Om[i], slip.A_y, slip.B_y])) for i in range(5)]
+    assert v == pytest.approx(ref, abs=1e-13)
