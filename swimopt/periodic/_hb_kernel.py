@@ -22,7 +22,13 @@ import numpy as np
 
 from . import balance
 
-__all__ = ["mean_speed_compiled", "mean_speed_rows", "newton_batch", "newton_compiled"]
+__all__ = [
+    "mean_speed_compiled",
+    "mean_speed_rows",
+    "newton_batch",
+    "newton_compiled",
+    "ode_residual_compiled",
+]
 
 _SOURCE = r"""
 #include <math.h>
@@ -220,6 +226,34 @@ void hb_mean_speed(int n, int K, int M, const double *Ux, const double *W, const
     out[p] = acc / M;
   }
 }
+/* the relative ODE residual of n K-term cycles (hb_error.ode_residual_exact): the RMS of
+   d(u_x, omega)/dt - f over M of the 8K + 4 nodes of its exact quadrature (the squared
+   residual has period pi in the phase, as the integrand of (18)), over the RMS of d/dt.
+   P = (m, b, c, mb, alpha); basis rows Ux, dUx (M, nx), W, dW (M, nw) */
+void hb_ode_residual(int n, int K, int M, const double *Ux, const double *dUx, const double *W,
+                     const double *dW, const double *s1, const double *c1, const double *P,
+                     const double *z, const double *A, const double *Om, double Ay, double By,
+                     double *out) {
+  const int nx = 2 * K + 1, nw = 2 * K, L = nx + nw;
+  const double m = P[0], b = P[1], c = P[2], mb = P[3], alpha = P[4];
+  for (int p = 0; p < n; p++) {
+    const double *zx = z + (size_t)p * L, *zw = zx + nx;
+    double num = 0.0, den = 0.0;
+    for (int q = 0; q < M; q++) {
+      double u = 0.0, du = 0.0, w = 0.0, dw = 0.0;
+      for (int j = 0; j < nx; j++) { u += Ux[q * nx + j] * zx[j]; du += dUx[q * nx + j] * zx[j]; }
+      for (int j = 0; j < nw; j++) { w += W[q * nw + j] * zw[j]; dw += dW[q * nw + j] * zw[j]; }
+      du *= Om[p]; dw *= Om[p];
+      const double uy = Ay * s1[q] + By * c1[q], duy = Om[p] * (Ay * c1[q] - By * s1[q]);
+      const double fu = b * w * w + w * uy - c / m * u;
+      const double fw = (A[p] * c1[q] - mb * w * u - mb * duy) / alpha;
+      num += (du - fu) * (du - fu) + (dw - fw) * (dw - fw);
+      den += du * du + dw * dw;
+    }
+    num = sqrt(num / M); den = sqrt(den / M);
+    out[p] = den == 0.0 ? (num == 0.0 ? 0.0 : INFINITY) : num / den;
+  }
+}
 """
 
 
@@ -240,6 +274,8 @@ def _kernel() -> Any:
     lib.hb_mean_speed.restype = None
     lib.hb_jacobian.argtypes = [ctypes.c_int] * 2 + [arr] * 7
     lib.hb_jacobian.restype = None
+    lib.hb_ode_residual.argtypes = [ctypes.c_int] * 3 + [arr] * 10 + [dbl, dbl, arr]
+    lib.hb_ode_residual.restype = None
     return lib
 
 
@@ -358,3 +394,33 @@ def newton_batch(z, x, f, K: int, *, tol: float = 1e-13, max_iter: int = 25):
         return balance.newton_batch(z, x, f, K, tol=tol, max_iter=max_iter)
     zn, res = fast
     return zn, res, np.isfinite(res) & (res < tol) & np.all(np.isfinite(zn), axis=1)
+
+
+@lru_cache(maxsize=16)
+def _residual_rows(K: int) -> tuple[np.ndarray, ...]:
+    n = 8 * K + 4  # ode_residual_exact's nodes; the first half
+    ph = 2 * np.pi * np.arange(n // 2) / n
+    Ux, dUx, W, dW = balance.HarmonicLayout(K).basis(ph)
+    return tuple(np.ascontiguousarray(a) for a in (Ux, dUx, W, dW, np.sin(ph), np.cos(ph)))
+
+
+def ode_residual_compiled(
+    params, slip, K: int, z: np.ndarray, A: np.ndarray, Omega: np.ndarray
+) -> np.ndarray | None:
+    """:func:`~swimopt.periodic.hb_error.ode_residual_exact` in C on half its nodes (the
+    squared residual repeats every half period): ``(n,)``, or ``None`` without the
+    kernel."""
+    lib = _kernel()
+    if lib is None:
+        return None
+    z = np.ascontiguousarray(z, dtype=float)
+    n = z.shape[0]
+    A = np.ascontiguousarray(np.broadcast_to(np.asarray(A, dtype=float), (n,)))
+    Om = np.ascontiguousarray(np.broadcast_to(np.asarray(Omega, dtype=float), (n,)))
+    P = np.array([params.m, params.b, params.c, params.mb, params.alpha], dtype=float)
+    rows = _residual_rows(K)
+    out = np.empty(n)
+    lib.hb_ode_residual(
+        n, K, rows[0].shape[0], *rows, P, z, A, Om, float(slip.A_y), float(slip.B_y), out
+    )
+    return out

@@ -181,6 +181,8 @@ def _continue_failed(params, slip, K, A_arr, W_arr, Z, R, OK) -> None:
     """Continuation in ``|A|`` with IPOPT for the points Newton left unconverged."""
     order = np.argsort(np.abs(A_arr), kind="stable")
     for j in range(W_arr.size):
+        if OK[:, j].all():  # nothing to continue (10^4 Python steps otherwise)
+            continue
         last = None
         for i in order:
             if OK[i, j]:

@@ -27,10 +27,12 @@ test_hb_calibration.py`` against the independent scipy reference in
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 
 from ..sleigh.params import SleighParams, Slip
-from ._hb_kernel import mean_speed_rows, newton_batch
+from ._hb_kernel import mean_speed_rows, newton_batch, ode_residual_compiled
 from .balance import HarmonicLayout
 
 __all__ = ["MARGIN", "REFERENCE_RESIDUAL", "hb_error_batch", "ode_residual_exact"]
@@ -56,9 +58,13 @@ def ode_residual_exact(params: SleighParams, slip: Slip, K: int, z, A, Omega) ->
     ``z`` is ``(n, 4K+1)``, ``A`` and ``Omega`` ``(n,)``; returns ``(n,)`` (NaN where
     ``z`` is not finite; ``inf`` for a constant cycle that is not an equilibrium).
     """
+    z = np.asarray(z, dtype=float)
+    if z.ndim == 2 and z.shape[1] == 4 * K + 1:  # the same sums in C, on half the nodes
+        fast = ode_residual_compiled(params, slip, K, z, A, Omega)
+        if fast is not None:
+            return fast
     n = 8 * K + 4
     L = HarmonicLayout(K)
-    z = np.asarray(z, dtype=float)
     A, W = np.asarray(A, dtype=float)[:, None], np.asarray(Omega, dtype=float)[:, None]
     ph = 2 * np.pi * np.arange(n) / n
     Ux, dUx, Wb, dWb = L.basis(ph)
@@ -78,6 +84,15 @@ def ode_residual_exact(params: SleighParams, slip: Slip, K: int, z, A, Omega) ->
     zero = den == 0.0
     out[zero] = np.where(num[zero] == 0.0, 0.0, np.inf)
     return out
+
+
+@lru_cache(maxsize=1)
+def _blas_controller():
+    """threadpoolctl's view of the loaded BLAS libraries, found once (a scan of the
+    process's libraries took 2-5 ms per estimate)."""
+    from threadpoolctl import ThreadpoolController
+
+    return ThreadpoolController()
 
 
 def _ladder(K: int) -> list[int]:
@@ -196,8 +211,6 @@ def hb_error_batch(
         ``(n,)``: an upper bound of the relative error of each balance's reported
         quantities (dimensionless; ``inf`` where no reference could be found).
     """
-    from threadpoolctl import threadpool_limits
-
     z = np.atleast_2d(np.asarray(z, dtype=float))
     A, Omega = np.asarray(A, dtype=float).ravel(), np.asarray(Omega, dtype=float).ravel()
     v = None if mean_speed is None else np.asarray(mean_speed, dtype=float).ravel()
@@ -213,7 +226,7 @@ def hb_error_batch(
         return est
     start, K_start = z[todo], K
     # one BLAS thread: the products here are thin, and threads only contend for them
-    with threadpool_limits(limits=1, user_api="blas"):
+    with _blas_controller().limit(limits=1, user_api="blas"):
         for R in _ladder(K):
             if todo.size == 0:
                 break
