@@ -39,7 +39,9 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from swimopt.controllers import IntegralHeading
+from swimopt.controllers.saturation import TorqueLimit
 from swimopt.sleigh import CosineTorque, SleighParams, Slip, simulate
+from swimopt.torque import PlantState, TorqueCommand
 
 P = SleighParams(m=1.0, b=1.0, c=0.5, I=1.0)
 TORQUE = CosineTorque(A=1.0, Omega=1.0)
@@ -112,6 +114,106 @@ def scipy_feedback(rtol: float, periods: int) -> np.ndarray:
         )
         s = sol.y[:, -1]
     return s
+
+
+def inline_rhs_cmd(A: float, Om: float, offset: float):
+    """Eqs. (7)-(12) under a held command ``A cos(Om t) + offset`` (the slip at ``Om``)."""
+    m, b, c, alpha = P.m, P.b, P.c, P.alpha
+    Ay, By = SLIP.A_y, SLIP.B_y
+    cos, sin = math.cos, math.sin
+
+    def f(t, s):
+        u, w, th = s[0], s[1], s[4]
+        st, ct = sin(Om * t), cos(Om * t)
+        u_y, du_y = Ay * st + By * ct, Om * (Ay * ct - By * st)
+        tr = u_y + b * w
+        return [
+            b * w * w + w * u_y - c / m * u,
+            (A * ct + offset - m * b * w * u - m * b * du_y) / alpha,
+            u * cos(th) - tr * sin(th),
+            u * sin(th) + tr * cos(th),
+            w,
+        ]
+
+    return f
+
+
+class UserIntegralLaw:
+    """The discrete law (19)-(20) as a user writes a controller (the Controller protocol of
+    swimopt.torque, plain Python): simulate cannot compile it."""
+
+    def __init__(self) -> None:
+        self.Omega, self.sample_time = TORQUE.Omega, T / SPP
+        self._errors: deque = deque(maxlen=SPP + 1)
+
+    def reset(self) -> None:
+        self._errors.clear()
+
+    def command(self, state: PlantState) -> TorqueCommand:
+        e = self._errors
+        e.append(state.theta - HEADING)
+        integral = self.sample_time * (sum(e) - 0.5 * (e[0] + e[-1])) if len(e) > 1 else 0.0
+        return TorqueCommand(TORQUE.A, TORQUE.Omega, -K_I * integral)
+
+
+def generic_controllers() -> dict:
+    """The generic (not compiled) controllers the feedback benchmark runs."""
+    return {
+        "a user-written integral law (Python class)": UserIntegralLaw,
+        "TorqueLimit(IntegralHeading, tau_max=1.1), 4 subdivisions": lambda: TorqueLimit(
+            IntegralHeading(TORQUE, K_I=K_I, schedule=HEADING, samples_per_period=SPP), 1.1
+        ),
+    }
+
+
+def scipy_loop(ctrl, rtol: float, periods: int) -> np.ndarray:
+    """A careful user's loop over the samples: the controller's command, then one DOP853
+    solve of the inline RHS over the sample."""
+    ctrl.reset()
+    step = ctrl.sample_time
+    s = np.zeros(5)
+    for k in range(round(periods * T / step)):
+        cmd = ctrl.command(PlantState.from_vector(k * step, s))
+        sol = solve_ivp(
+            inline_rhs_cmd(cmd.amplitude, cmd.Omega, cmd.offset),
+            (k * step, (k + 1) * step),
+            s,
+            method="DOP853",
+            rtol=rtol,
+            atol=rtol * 1e-2,
+        )
+        s = sol.y[:, -1]
+    return s
+
+
+def swimopt_loop(ctrl, periods: int) -> np.ndarray:
+    tr = simulate(P, ctrl, periods * T, slip=SLIP)
+    return np.array([tr.u_x[-1], tr.omega[-1], tr.x[-1], tr.y[-1], tr.theta[-1]])
+
+
+def feedback_generic(periods: int, repeats: int) -> None:
+    for name, make in generic_controllers().items():
+        ctrl = make()
+        reference = scipy_loop(ctrl, 1e-13, periods)
+        scale = np.maximum(np.abs(reference), 1.0)
+        err = float(np.max(np.abs(swimopt_loop(ctrl, periods) - reference) / scale))
+        print(f"feedback, {name}, {periods} periods: swimopt final-state error {err:.1e}")
+        for rtol in (1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10, 1e-11, 1e-12):
+            e = float(np.max(np.abs(scipy_loop(ctrl, rtol, periods) - reference) / scale))
+            if e <= max(err, 1e-12):
+                break
+        print(f"scipy loop loosest rtol {rtol:g} (error {e:.1e})")
+        ours = f"swimopt.simulate (rk8), {name}"
+        med = interleaved(
+            {
+                ours: lambda c=ctrl: swimopt_loop(c, periods),
+                f"scipy loop over samples, DOP853 rtol {rtol:g}": lambda c=ctrl, r=rtol: scipy_loop(
+                    c, r, periods
+                ),
+            },
+            repeats,
+        )
+        report(med, ours, f"feedback, {name}")
 
 
 def swimopt_feedback(periods: int) -> np.ndarray:
@@ -208,6 +310,12 @@ if __name__ == "__main__":
     ap.add_argument("--periods", type=int, default=1000)
     ap.add_argument("--fb-periods", type=int, default=50)
     ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--generic-periods", type=int, default=20)
+    ap.add_argument("--only", choices=["open", "feedback", "generic"], default=None)
     a = ap.parse_args()
-    open_loop(a.periods, a.repeats)
-    feedback(a.fb_periods, a.repeats)
+    if a.only in (None, "open"):
+        open_loop(a.periods, a.repeats)
+    if a.only in (None, "feedback"):
+        feedback(a.fb_periods, a.repeats)
+    if a.only in (None, "generic"):
+        feedback_generic(a.generic_periods, a.repeats)

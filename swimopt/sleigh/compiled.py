@@ -29,6 +29,7 @@ tight DOP853 reference in tests/sleigh/test_compiled.py).
 from __future__ import annotations
 
 import hashlib
+import math
 import os
 import shutil
 import subprocess
@@ -235,28 +236,69 @@ class Marcher:
             _bind(buf.set_res, 1, self._k_out[: 2**i])
             _bind(buf.set_res, 2, self._err[: 2**i])
             self._calls.append((buf, trigger))
+        # the outputs of the small blocks, bound once (rebinding took 2-3 us a call) and
+        # copied out; the large blocks of open-loop runs write into their result in place
+        self._small: dict[int, np.ndarray] = {}
+        self._loaded: tuple[float, ...] | None = None
 
     def march(self, z0: np.ndarray, k0: int, n: int, aux: np.ndarray) -> tuple[np.ndarray, float]:
         """``n`` steps from ``z0`` at step index ``k0`` (time ``k0 h``): the states
         ``(n, 9)`` after each step and the largest DOP853 error norm of the steps."""
-        Z = np.empty((n, N_STATE))
         self._z[:] = z0
         self._aux[:] = aux
+        self._loaded = None
+        return self.march_loaded(k0, n)
+
+    def load(self, s: np.ndarray, p: np.ndarray, h: float, rtol: float, atol: float) -> None:
+        """Set the start ``(u_x, omega, x, y, theta)`` (augmented as :func:`_augment`) and the
+        :func:`aux_vector` of ``p`` in the bound buffers, in place (once per controller
+        sample: the two concatenations took a fifth of a feedback sample's time)."""
+        z, a, n = self._z, self._aux, _N_SLEIGH
+        z[:5] = s
+        theta = float(s[4])
+        z[5], z[6], z[7], z[8] = math.cos(theta), math.sin(theta), 0.0, 0.0
+        a[:n] = p
+        key = (h, rtol, atol, float(p[_OMEGA]) * h)
+        if key != self._loaded:  # the step and its phases change rarely (a new Omega)
+            a[n], a[n + 1], a[n + 2] = h, rtol, atol
+            cos_c, sin_c = _phases(key[3])
+            a[n + 3 : n + 16] = cos_c
+            a[n + 16 :] = sin_c
+            self._loaded = key
+
+    def march_loaded(self, k0: int, n: int) -> tuple[np.ndarray, float]:
+        """:meth:`march` from the state and parameters already in the buffers."""
+        Z = np.empty((n, N_STATE))
         done, worst = 0, 0.0
-        for i in range(BLOCK_BITS, -1, -1):
-            size = 2**i
+        for i in _block_plan(n):
+            size = 1 << i
             buf, trigger = self._calls[i]
-            while n - done >= size:
-                self._k[0] = k0 + done
+            self._k[0] = k0 + done
+            if i <= _SMALL_BITS:  # a block of a feedback sample: its own bound output
+                out = self._small.get(i)
+                if out is None:
+                    out = self._small[i] = np.empty((size, N_STATE))
+                    _bind(buf.set_res, 0, out)
+                trigger()
+                Z[done : done + size] = out
+            else:
                 out = Z[done : done + size]  # C order: each step's states contiguous
                 _bind(buf.set_res, 0, out)
                 trigger()
-                worst = max(worst, float(self._err[:size].max()))
-                self._z[:] = out[-1]
-                done += size
-                if i < BLOCK_BITS:  # the binary digits below the largest block: once each
-                    break
+            worst = max(worst, float(self._err[:size].max()))
+            self._z[:] = out[-1]
+            done += size
         return Z, worst
+
+
+@lru_cache(maxsize=256)
+def _block_plan(n: int) -> tuple[int, ...]:
+    """The blocks (``log2`` of their sizes) marching ``n`` steps: as many of the largest as
+    fit, then one per binary digit of the rest (computed once per ``n``, not per call)."""
+    plan = [BLOCK_BITS] * (n >> BLOCK_BITS)
+    rest = n - (len(plan) << BLOCK_BITS)
+    plan += [i for i in range(BLOCK_BITS - 1, -1, -1) if rest & (1 << i)]
+    return tuple(plan)
 
 
 def _bind(setter: Any, i: int, array: Any) -> None:
@@ -310,6 +352,9 @@ def aux_vector(p: np.ndarray, h: float, rtol: float, atol: float) -> np.ndarray:
 
 
 _OMEGA = SLEIGH.names.index("Omega")
+_N_SLEIGH = SLEIGH.size  # a property summing the layout's sizes: read once
+#: blocks of up to 2^_SMALL_BITS steps keep a bound output buffer (:meth:`Marcher.march_loaded`)
+_SMALL_BITS = 6
 
 
 @lru_cache(maxsize=64)
@@ -366,16 +411,18 @@ class FeedbackStepper:
         self.refinement = 0
         self._marcher = compiled_sleigh().marcher()
         self.tolerance_met = True
+        self.finite = True
 
     def __call__(self, s: np.ndarray, k: int, p: np.ndarray) -> np.ndarray:
-        """The states ``(sub, 5)`` at the output instants of sample ``k`` (from ``k step``)."""
+        """The states ``(sub, 5)`` at the output instants of sample ``k`` (from ``k step``);
+        :attr:`finite` tells whether they are all finite."""
+        marcher = self._marcher
         while True:
-            per = 2**self.refinement
+            per = 1 << self.refinement
             n = self.sub * per
-            Z, worst = self._marcher.march(
-                _augment(s), k * n, n, aux_vector(p, self.step / n, self.rtol, self.atol)
-            )
-            finite = bool(np.isfinite(Z).all())  # the compiled maximum skips NaN
+            marcher.load(s, p, self.step / n, self.rtol, self.atol)
+            Z, worst = marcher.march_loaded(k * n, n)
+            self.finite = finite = bool(np.isfinite(Z).all())  # the compiled max skips NaN
             if (worst <= 1.0 and finite) or self.refinement >= MAX_REFINEMENTS:
                 self.tolerance_met &= bool(worst <= 1.0 and finite)
                 return Z[per - 1 :: per, :5]

@@ -264,22 +264,35 @@ def _feedback_run(
     stepper = _sample_stepper(step, sub, rtol, atol, method)
     S = np.empty((n_steps * sub + 1, 5))
     S[0] = s0
-    cmd_index = np.zeros(n_steps * sub + 1, dtype=int)
     commands: list[TorqueCommand] = []
     s = s0
+    command, append = ctrl.command, commands.append
     for k in tqdm(range(n_steps), desc="simulate", disable=not progress, unit="step"):
-        t_k = k * step
-        cmd = ctrl.command(PlantState.from_vector(t_k, s))
-        commands.append(cmd)
+        cmd = command(_plant_state(k * step, s))
+        append(cmd)
         out = stepper(s, k, model_parameters(cmd))
-        if not np.all(np.isfinite(out)):
-            raise SimulationError("non-finite state", time=t_k, step=k)
+        if not stepper.finite:
+            raise SimulationError("non-finite state", time=k * step, step=k)
         S[k * sub + 1 : (k + 1) * sub + 1] = out
-        cmd_index[k * sub + 1 : (k + 1) * sub + 1] = k
         s = out[-1]
+    cmd_index = np.concatenate([[0], np.repeat(np.arange(n_steps), sub)])
     t = step * np.arange(n_steps * sub + 1) / sub
     used = method if method == "cvodes" or stepper.tolerance_met else "rk8 (tolerance not met)"
     return t, S, commands, cmd_index, n_samples, sub, n_steps, used
+
+
+def _plant_state(t: float, s: np.ndarray) -> PlantState:
+    """:meth:`PlantState.from_vector` without its per-field checks: ``t`` and ``s`` are
+    finite here (the initial state is validated, every later one checked after its step),
+    and the six checks took a third of a generic controller's sample (profiled)."""
+    state = object.__new__(PlantState)
+    u_x, omega, x, y, theta = s.tolist()
+    for name, value in zip(_STATE_FIELDS, (float(t), u_x, omega, x, y, theta), strict=True):
+        object.__setattr__(state, name, value)
+    return state
+
+
+_STATE_FIELDS = ("t", "u_x", "omega", "x", "y", "theta")
 
 
 def _sample_grid(ctrl, period, points_per_period, t_final):
@@ -334,11 +347,13 @@ def _sample_stepper(step, sub, rtol, atol, method):
 
     def cvodes(s, k, p):
         try:
-            return np.asarray(F(x0=s, p=STEP.pack(t_start=k * step, model=p))["xf"]).T
+            out = np.asarray(F(x0=s, p=STEP.pack(t_start=k * step, model=p))["xf"]).T
         except RuntimeError as exc:
             raise SimulationError(f"CVODES failed: {exc}", time=k * step, step=k) from None
+        cvodes.finite = bool(np.isfinite(out).all())
+        return out
 
-    cvodes.tolerance_met = True
+    cvodes.tolerance_met, cvodes.finite = True, True
     return cvodes
 
 
