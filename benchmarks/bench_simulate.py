@@ -15,6 +15,14 @@ period, against a scipy loop over the samples (one DOP853 solve per sample, the 
 law written here), at the loosest ladder rtol whose final state matches swimopt's error
 against a tight loop (rtol 1e-13).
 
+Generic feedback (issue 22): controllers ``simulate`` cannot compile, run sample by sample
+(``--generic-periods`` periods): a user-written integral law (a plain Python class) and
+``TorqueLimit`` around ``IntegralHeading`` (4 sub-samples per sample), each against a scipy
+loop calling the same controller and one DOP853 solve of the inline RHS per sample, at the
+loosest ladder rtol matching swimopt's final-state error against the loop at rtol 1e-13.
+The controller's commands alone (no integration) are timed alongside: the ratio against
+the scipy loop cannot exceed the loop's time over theirs.
+
 Timing: ``--repeats`` interleaved rounds (each contender once per round), medians of wall
 time; the load average (2 shared cores) is printed with the ratios.
 
@@ -24,6 +32,7 @@ Measured 2026-12-23 (2 shared cores, ``--repeats 5``): error <= 1e-9: swimopt 33
 against a scipy loop at rtol 1e-12 876 ms, 191.5x (load 2.8).
 
 Run: python benchmarks/bench_simulate.py [--periods P] [--repeats R] [--fb-periods F]
+[--generic-periods G] [--only open|feedback|generic]
 """
 
 from __future__ import annotations
@@ -186,6 +195,16 @@ def scipy_loop(ctrl, rtol: float, periods: int) -> np.ndarray:
     return s
 
 
+def commands_alone(ctrl, periods: int) -> None:
+    """The controller's own cost: its commands along a fixed state, no integration (the
+    floor of any simulation loop that calls it)."""
+    ctrl.reset()
+    step = ctrl.sample_time
+    s = np.array([0.2, 0.1, 0.0, 0.0, 0.05])
+    for k in range(round(periods * T / step)):
+        ctrl.command(PlantState.from_vector(k * step, s))
+
+
 def swimopt_loop(ctrl, periods: int) -> np.ndarray:
     tr = simulate(P, ctrl, periods * T, slip=SLIP)
     return np.array([tr.u_x[-1], tr.omega[-1], tr.x[-1], tr.y[-1], tr.theta[-1]])
@@ -209,6 +228,9 @@ def feedback_generic(periods: int, repeats: int) -> None:
                 ours: lambda c=ctrl: swimopt_loop(c, periods),
                 f"scipy loop over samples, DOP853 rtol {rtol:g}": lambda c=ctrl, r=rtol: scipy_loop(
                     c, r, periods
+                ),
+                "the controller's commands alone (no integration)": lambda c=ctrl: commands_alone(
+                    c, periods
                 ),
             },
             repeats,

@@ -58,9 +58,12 @@ def check_real(
     high_open: bool = False,
 ) -> float:
     """Return ``value`` as a finite float within the given bounds, or raise."""
-    if isinstance(value, bool) or not isinstance(value, Real | np.floating | np.integer):
+    if type(value) is float:  # the common case, without the ABC checks (several per sample)
+        x = value
+    elif isinstance(value, bool) or not isinstance(value, Real | np.floating | np.integer):
         raise InvalidParameterError(name, value, "a real number")
-    x = float(value)
+    else:
+        x = float(value)
     if not math.isfinite(x):
         raise InvalidParameterError(name, value, "finite")
     if low is not None and (x < low or (low_open and x == low)):

@@ -285,10 +285,19 @@ class Marcher:
                 out = Z[done : done + size]  # C order: each step's states contiguous
                 _bind(buf.set_res, 0, out)
                 trigger()
-            worst = max(worst, float(self._err[:size].max()))
+            worst = max(worst, _block_max(self._err, size))
             self._z[:] = out[-1]
             done += size
         return Z, worst
+
+
+def _block_max(err: np.ndarray, size: int) -> float:
+    """``float(err[:size].max())`` (NaN if any is NaN), without numpy's reduction for the
+    few steps of a feedback sample."""
+    if size > 4:
+        return float(err[:size].max())
+    vals = err[:size].tolist()
+    return math.nan if any(v != v for v in vals) else max(vals)
 
 
 @lru_cache(maxsize=256)
