@@ -266,6 +266,18 @@ class Marcher:
             a[n + 16 :] = sin_c
             self._loaded = key
 
+    def march_block(self, k0: int, i: int) -> tuple[np.ndarray, float]:
+        """One block of ``2^i <= 2^_SMALL_BITS`` steps from the loaded buffers: its bound
+        output ``(2^i, 9)`` (valid until the next call) and the largest error norm."""
+        buf, trigger = self._calls[i]
+        self._k[0] = k0
+        out = self._small.get(i)
+        if out is None:
+            out = self._small[i] = np.empty((1 << i, N_STATE))
+            _bind(buf.set_res, 0, out)
+        trigger()
+        return out, _block_max(self._err, 1 << i)
+
     def march_loaded(self, k0: int, n: int) -> tuple[np.ndarray, float]:
         """:meth:`march` from the state and parameters already in the buffers."""
         Z = np.empty((n, N_STATE))
@@ -423,14 +435,19 @@ class FeedbackStepper:
         self.finite = True
 
     def __call__(self, s: np.ndarray, k: int, p: np.ndarray) -> np.ndarray:
-        """The states ``(sub, 5)`` at the output instants of sample ``k`` (from ``k step``);
-        :attr:`finite` tells whether they are all finite."""
+        """The states ``(sub, 5)`` at the output instants of sample ``k`` (from ``k step``;
+        a view valid until the next call); :attr:`finite` tells whether they are all
+        finite."""
         marcher = self._marcher
         while True:
             per = 1 << self.refinement
             n = self.sub * per
             marcher.load(s, p, self.step / n, self.rtol, self.atol)
-            Z, worst = marcher.march_loaded(k * n, n)
+            plan = _block_plan(n)
+            if len(plan) == 1 and plan[0] <= _SMALL_BITS:  # a power of two: no copy
+                Z, worst = marcher.march_block(k * n, plan[0])
+            else:
+                Z, worst = marcher.march_loaded(k * n, n)
             self.finite = finite = bool(np.isfinite(Z).all())  # the compiled max skips NaN
             if (worst <= 1.0 and finite) or self.refinement >= MAX_REFINEMENTS:
                 self.tolerance_met &= bool(worst <= 1.0 and finite)

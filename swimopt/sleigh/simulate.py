@@ -211,14 +211,14 @@ MAX_SAMPLES = 10**7
 def _model_parameters(params: SleighParams, slip: Slip, Omega: float):
     """``command -> SLEIGH vector``: the sleigh, the slip and the command's forcing."""
     base = parameter_vector(params, slip, Omega)
-    forcing = [SLEIGH.names.index(n) for n in ("A", "Omega", "offset")]
+    i_A, i_Omega, i_offset = (SLEIGH.names.index(n) for n in ("A", "Omega", "offset"))
 
     def model_parameters(cmd: TorqueCommand) -> np.ndarray:
         # the slip oscillates at the command's frequency, like the torque. The vector is
         # the base with the command's three fields set: SLEIGH.pack's checks took 16% of a
         # feedback run's time, once per sample (profiled)
         p = base.copy()
-        p[forcing] = (cmd.amplitude, cmd.Omega, cmd.offset)
+        p[i_A], p[i_Omega], p[i_offset] = cmd.amplitude, cmd.Omega, cmd.offset
         return p
 
     return model_parameters
