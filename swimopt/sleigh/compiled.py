@@ -306,6 +306,8 @@ class Marcher:
 def _block_max(err: np.ndarray, size: int) -> float:
     """``float(err[:size].max())`` (NaN if any is NaN), without numpy's reduction for the
     few steps of a feedback sample."""
+    if size == 1:
+        return float(err[0])
     if size > 4:
         return float(err[:size].max())
     vals = err[:size].tolist()
@@ -448,7 +450,8 @@ class FeedbackStepper:
                 Z, worst = marcher.march_block(k * n, plan[0])
             else:
                 Z, worst = marcher.march_loaded(k * n, n)
-            self.finite = finite = bool(np.isfinite(Z).all())  # the compiled max skips NaN
+            # the compiled max skips NaN; a finite sum has no NaN or inf (one reduction)
+            self.finite = finite = math.isfinite(Z.sum()) or bool(np.isfinite(Z).all())
             if (worst <= 1.0 and finite) or self.refinement >= MAX_REFINEMENTS:
                 self.tolerance_met &= bool(worst <= 1.0 and finite)
                 return Z[per - 1 :: per, :5]

@@ -287,12 +287,20 @@ def _plant_state(t: float, s: np.ndarray) -> PlantState:
     and the six checks took a third of a generic controller's sample (profiled)."""
     state = object.__new__(PlantState)
     u_x, omega, x, y, theta = s.tolist()
-    for name, value in zip(_STATE_FIELDS, (float(t), u_x, omega, x, y, theta), strict=True):
-        object.__setattr__(state, name, value)
+    set_t, set_u, set_w, set_x, set_y, set_theta = _STATE_SETTERS
+    set_t(state, float(t))
+    set_u(state, u_x)
+    set_w(state, omega)
+    set_x(state, x)
+    set_y(state, y)
+    set_theta(state, theta)
     return state
 
 
-_STATE_FIELDS = ("t", "u_x", "omega", "x", "y", "theta")
+# the slots' own setters (a frozen dataclass refuses setattr; its slots do not)
+_STATE_SETTERS = tuple(
+    PlantState.__dict__[name].__set__ for name in ("t", "u_x", "omega", "x", "y", "theta")
+)
 
 
 def _sample_grid(ctrl, period, points_per_period, t_final):
