@@ -12,6 +12,10 @@ the coefficients-only call ``mean_speed=False``, the accuracy estimate alone on 
 default call's answer, the fsolve loop), medians of wall time, the load average printed
 with the ratios. The estimate's share is its median over the default call's median.
 
+Measured 2026-12-23 (2 shared cores, ``--repeats 7``, load 10.3): default call 547 ms,
+coefficients only 485 ms, the estimate alone 381 ms (70 % of the call), fsolve loop 6.83 s:
+12.5x the default call (an earlier run, load 10.3: 11.9x, estimate 58 %).
+
 Run: python benchmarks/bench_hb_grid.py [--repeats R]
 """
 
