@@ -173,4 +173,6 @@ def test_hb_map_run_reports_its_accuracy(tmp_path):
         assert not bool(ds.accurate[i, j])
     lc = harmonic_balance(P, torque, accuracy="ignore")
     assert float(est[i, j]) == pytest.approx(lc.accuracy, rel=1e-6)
-    assert s["error_tolerance"] == 0.05 and s["max_error_estimate"] >= lc.accuracy
+    # the summary's maximum is at least the grid's own value there (the single balance's
+    # estimate agrees with it to round-off, above, in either direction)
+    assert s["error_tolerance"] == 0.05 and s["max_error_estimate"] >= float(est[i, j])
