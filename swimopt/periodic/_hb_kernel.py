@@ -365,9 +365,10 @@ def jacobian_compiled(z: np.ndarray, x, f: np.ndarray, K: int) -> np.ndarray | N
 
 
 def newton_batch(z, x, f, K: int, *, tol: float = 1e-13, max_iter: int = 25):
-    """Newton's method on ``n`` independent balance systems at once, compiled
-    (:func:`swimopt.periodic.balance.newton_batch`'s iteration, point by point in C;
-    that numpy function without a compiler).
+    """Newton's method on ``n`` independent balance systems at once, compiled (the
+    iteration of the numpy ``balance.newton_batch`` point by point in C, with the exact
+    Jacobian of :func:`~swimopt.periodic.balance.balance_equations`; that numpy function
+    without a compiler).
 
     Parameters
     ----------
