@@ -77,3 +77,22 @@ def test_the_compiled_mean_speed_is_casadis(K, nodes):
     F = balance.mean_speed_function(K)
     ref = [float(F(z[i], P.b, [Om[i], slip.A_y, slip.B_y])) for i in range(5)]
     assert v == pytest.approx(ref, abs=1e-13)
+
+
+def test_the_grid_without_a_compiler_is_the_same_grid(monkeypatch):
+    """The numpy path (no cc) and the compiled one: the same flags, estimates to round-off."""
+    from swimopt.periodic.grid import harmonic_balance_grid
+
+    A, W = np.linspace(0.1, 5, 12), np.linspace(0.2, 5, 12)
+    slip = Slip(A_y=0.03, B_y=0.03)
+    fast = harmonic_balance_grid(P, A, W, slip=slip, accuracy="ignore")
+    monkeypatch.setattr(_hb_kernel, "_kernel", lambda: None)
+    slow = harmonic_balance_grid(P, A, W, slip=slip, accuracy="ignore")
+    assert np.array_equal(fast.converged.values, slow.converged.values)
+    assert np.array_equal(fast.accurate.values, slow.accurate.values)
+    assert int((~fast.accurate).sum()) > 0  # both sides of the tolerance
+    for name in ("coefficients", "mean_speed", "ode_residual", "error_estimate"):
+        a, b = fast[name].values, slow[name].values
+        assert np.array_equal(np.isfinite(a), np.isfinite(b))
+        ok = np.isfinite(a)
+        assert np.allclose(a[ok], b[ok], rtol=1e-8, atol=1e-13), name
