@@ -12,9 +12,9 @@ the coefficients-only call ``mean_speed=False``, the accuracy estimate alone on 
 default call's answer, the fsolve loop), medians of wall time, the load average printed
 with the ratios. The estimate's share is its median over the default call's median.
 
-Measured 2026-12-23 (2 shared cores, ``--repeats 7``, load 10.3): default call 547 ms,
-coefficients only 485 ms, the estimate alone 381 ms (70 % of the call), fsolve loop 6.83 s:
-12.5x the default call (an earlier run, load 10.3: 11.9x, estimate 58 %).
+Measured 2026-12-23 (2 shared cores, ``--repeats 7``, load 5.8): default call 333 ms,
+coefficients only 315 ms, the estimate alone 249 ms (75 % of the call), fsolve loop 4.30 s:
+12.9x the default call (earlier runs, load 10.3: 12.5x, estimate 70 %; 11.9x, 58 %).
 
 Run: python benchmarks/bench_hb_grid.py [--repeats R]
 """
