@@ -30,9 +30,9 @@ Measured 2026-12-23 (2 shared cores, ``--repeats 5``): error <= 1e-9: swimopt 33
 2.1e-13), DOP853 rtol 1.1e-8 2.14 s, 63.7x (load 2.1); <= 1e-11: 37.2 ms against DOP853 rtol
 1e-10 3.59 s, 96.3x (load 2.6); CVODES 9-10x slower than the compiled RK8; feedback: 4.6 ms
 against a scipy loop at rtol 1e-12 876 ms, 191.5x (load 2.8). Generic feedback
-(``--only generic --repeats 5``, load 13.1-13.5): the user-written law 61 ms against 1.86 s,
-30.3x (its commands alone 30 ms); TorqueLimit 671 ms against 5.42 s, 8.1x (its commands
-alone 386 ms, 58 % of the run: the controller's own Python caps the ratio at 14x).
+(``--only generic --repeats 5``, load 5.9-6.1): the user-written law 21.8 ms against 691 ms,
+31.7x (its commands alone 10.7 ms); TorqueLimit 166 ms against 1.31 s, 7.9x (its commands
+alone 95 ms, 57 % of the run: the controller's own Python caps the ratio at 14x).
 
 Run: python benchmarks/bench_simulate.py [--periods P] [--repeats R] [--fb-periods F]
 [--generic-periods G] [--only open|feedback|generic]
