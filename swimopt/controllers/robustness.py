@@ -50,8 +50,8 @@ from tqdm.auto import tqdm
 from .._io import atomic_path, write_json
 from .._validation import check_int, check_positive, check_real, check_size, make_folder
 from ..errors import InvalidParameterError, TargetShortfallWarning
-from ..periodic.tracking import amplitude_for_speed
 from ..metrics import settling_time
+from ..periodic.tracking import amplitude_for_speed
 from ..sleigh import CosineTorque, IntegralFeedback, SleighParams, Slip, simulate, simulate_batch
 from ..sleigh import batch as _batch
 from ..sleigh.params import require, resolve_slip
