@@ -119,8 +119,10 @@ def test_the_shipped_problems_give_no_dummy_amplitude():
     from swimopt.app.runners.base import ForcingFrequency
 
     omega_only = {p.stem for p in problem_paths() if "Omega" in load_problem(p).runner.NEEDS}
-    assert omega_only == {"gait_max_speed", "gait_cost_of_transport", "turn_optimal",
-                          "fig3_turn", "turn_comparison", "monte_carlo_turn"}  # fmt: skip
+    assert omega_only == {
+        "gait_max_speed", "gait_cost_of_transport", "turn_optimal", "fig3_turn",
+        "turn_comparison", "monte_carlo_turn", "monte_carlo_turn_rti",
+    }  # fmt: skip
     for name in omega_only:
         assert isinstance(load_problem(ROOT / "problems" / f"{name}.toml").forcing,
                           ForcingFrequency)  # fmt: skip
