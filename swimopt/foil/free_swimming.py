@@ -97,7 +97,13 @@ from .geometry import Foil, joukowski_foil
 from .motion import BodyKinematics
 from .record import FreeSwimRecord
 from .solver import FlowState, PanelSolver, StepLoads
-from .stepping import PanelExtrapolation, check_steps, extrapolation_weights, run_steps
+from .stepping import (
+    PanelExtrapolation,
+    check_steps,
+    extrapolation_weights,
+    periodic_extrapolation,
+    run_steps,
+)
 from .wake import HeldMutualInduction, point_velocity
 
 __all__ = [
@@ -116,7 +122,16 @@ PREDICTOR_ORDER = 4
 """Degree of the polynomial extrapolation of the last steps' body velocities and wake panels
 that starts the strong coupling's iteration (the legacy coupling: 2 and 1, as before). The
 saving in flow solves comes from the per-phase Jacobians; the order alone moves the count by a
-few percent (:class:`~swimopt.foil.stepping.PanelExtrapolation`)."""
+few percent (:class:`~swimopt.foil.stepping.PanelExtrapolation`). From the second period on,
+the strong coupling predicts instead by :data:`PERIODIC_PREDICTOR_ORDER`."""
+
+PERIODIC_PREDICTOR_ORDER = 2
+"""Degree of the strong coupling's periodic predictor, used once a period and three steps are
+done: the unknowns of the same phase one period earlier plus the quadratic extrapolation of
+their change over a period (:func:`~swimopt.foil.stepping.periodic_extrapolation`). On a limit
+cycle that change is slow, so the first Newton correction falls from a median 4e-3 (the
+quartic predictor, dominated by the wake panel) to 3e-5 (measured on the 30 s maneuver, issue
+22), and a step needs one flow solve fewer."""
 
 FAR_WAKE_ACTIVE = 256
 """Sheddings (steps, 8 periods at 32 steps per period) during which a free vortex's
@@ -1039,6 +1054,7 @@ class _Loop:
     resumed_from: int | None = None
     done_here: int = 0
     order: int = 2  # of the velocity predictor
+    period: int | None = None  # steps per period of the periodic predictor (None: off)
 
 
 def _orders(cfg: _FreeSettings) -> tuple[int, int]:
@@ -1047,6 +1063,21 @@ def _orders(cfg: _FreeSettings) -> tuple[int, int]:
     if cfg.settings["coupling"] == "strong":
         return PREDICTOR_ORDER, PREDICTOR_ORDER
     return 2, 1
+
+
+def _period(cfg: _FreeSettings) -> int | None:
+    """Steps per period for the strong coupling's periodic predictor; None for the others."""
+    return cfg.settings["steps_per_period"] if cfg.settings["coupling"] == "strong" else None
+
+
+def _panel_predictor(cfg: _FreeSettings, previous: complex = 0j,
+                     history: tuple[complex, ...] = ()) -> PanelExtrapolation:  # fmt: skip
+    """The wake panel's predictor of the coupling (periodic for the strong one)."""
+    period = _period(cfg)
+    if period is None:
+        return PanelExtrapolation(previous, order=_orders(cfg)[1], history=history)
+    return PanelExtrapolation(previous, order=PERIODIC_PREDICTOR_ORDER, history=history,
+                              period=period, fallback_order=_orders(cfg)[1])  # fmt: skip
 
 
 def _fresh_loop(cfg: _FreeSettings, controller, solver: PanelSolver) -> _Loop:
@@ -1058,8 +1089,8 @@ def _fresh_loop(cfg: _FreeSettings, controller, solver: PanelSolver) -> _Loop:
         rec.set_initial(cmd)
     return _Loop(flow=solver.initial_state(BodyKinematics(t=0.0)), V_prev=np.zeros(3),
                  V_prev2=np.zeros(3), pose=(0.0, 0.0, 0.0), k=0, rec=rec, samples=[st0],
-                 cmd=cmd, panel=PanelExtrapolation(order=_orders(cfg)[1]),
-                 order=_orders(cfg)[0])  # fmt: skip
+                 cmd=cmd, panel=_panel_predictor(cfg), order=_orders(cfg)[0],
+                 period=_period(cfg))  # fmt: skip
 
 
 def _resumed_loop(cfg: _FreeSettings, controller, stepper: _Stepper) -> _Loop:
@@ -1076,18 +1107,22 @@ def _resumed_loop(cfg: _FreeSettings, controller, stepper: _Stepper) -> _Loop:
     stepper.jacobian_evaluations = int(rec.meta.get("jacobian_evaluations", 0))
     stepper.solver_calls = int(rec.meta.get("solver_calls", 0))
     history = tuple(complex(*h) for h in rec.meta.get("wp_history", ()))
-    panel = PanelExtrapolation(complex(*rec.meta.get("wp_prev", (0.0, 0.0))),
-                               order=_orders(cfg)[1], history=history)  # fmt: skip
+    panel = _panel_predictor(cfg, complex(*rec.meta.get("wp_prev", (0.0, 0.0))), history)
     return _Loop(flow=flow, V_prev=V_prev, V_prev2=V_prev2, pose=pose, k=k0, rec=rec,
                  samples=samples, cmd=cmd, panel=panel, resumed_from=k0,
-                 order=_orders(cfg)[0])  # fmt: skip
+                 order=_orders(cfg)[0], period=_period(cfg))  # fmt: skip
 
 
 def _predict_velocities(loop: _Loop, k: int, dt: float, tau: float, inertia: float,
                         Omega: float) -> np.ndarray:  # fmt: skip
-    """First guess of the body velocities at step ``k + 1``: polynomial extrapolation of degree
-    ``loop.order`` (fewer after the first steps) of the last steps, and from rest the torque's
-    impulse."""
+    """First guess of the body velocities at step ``k + 1``: the periodic predictor
+    (:data:`PERIODIC_PREDICTOR_ORDER`) once a period and three steps are done, if
+    ``loop.period`` is set; else the polynomial extrapolation of degree ``loop.order`` (fewer
+    after the first steps) of the last steps; from rest the torque's impulse."""
+    N = loop.period
+    if N is not None and k > N + PERIODIC_PREDICTOR_ORDER:
+        past = [loop.rec.velocities(k - j) for j in range(N + PERIODIC_PREDICTOR_ORDER + 1)]
+        return periodic_extrapolation(past, N, PERIODIC_PREDICTOR_ORDER)
     if k >= 2:
         n = min(loop.order, k - 1)
         w = extrapolation_weights(n)

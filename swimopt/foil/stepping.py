@@ -22,7 +22,14 @@ from tqdm.auto import tqdm
 from ..errors import InvalidParameterError
 from ._blas import single_threaded_blas
 
-__all__ = ["MAX_STEPS", "PanelExtrapolation", "check_steps", "extrapolation_weights", "run_steps"]
+__all__ = [
+    "MAX_STEPS",
+    "PanelExtrapolation",
+    "check_steps",
+    "extrapolation_weights",
+    "periodic_extrapolation",
+    "run_steps",
+]
 
 #: the most time steps of one foil run (prescribed or free swimming): its record holds
 #: about 30 floats a step, and one step costs milliseconds (1e12 steps asked for 7 TiB:
@@ -85,11 +92,21 @@ class PanelExtrapolation:
     the quadratic one 1e-3 to 3e-3; the flow solves per step move little with the order alone (5.74,
     5.61, 5.67, 5.84 for orders 2 to 5, velocities and panel alike): the coupling's rate is set
     by its Jacobian (see ``free_swimming._Stepper``).
+
+    With ``period`` (steps per forcing period) the guess is periodic instead, once
+    ``period + order + 1`` panels exist (:func:`periodic_extrapolation`, degree ``order``),
+    and the polynomial extrapolation of degree ``fallback_order`` (default ``order``) before.
     """
 
     def __init__(self, previous: complex = 0j, *, order: int = 1,
-                 history: tuple[complex, ...] = ()) -> None:  # fmt: skip
+                 history: tuple[complex, ...] = (), period: int | None = None,
+                 fallback_order: int | None = None) -> None:  # fmt: skip
         self.order = order
+        # periodic prediction (see next) keeps one period and order + 1 panels more; before
+        # that many exist, the polynomial extrapolation of degree fallback_order
+        self.period = period
+        self.fallback = order if fallback_order is None else fallback_order
+        self.keep = max(order, self.fallback) if period is None else period + order + 1
         # the accepted panels, newest first (``previous`` alone for the linear order)
         self.history = [complex(h) for h in history] or ([complex(previous)] if previous else [])
 
@@ -103,9 +120,29 @@ class PanelExtrapolation:
         two panels exist; remembers ``current`` for the next step."""
         guess = None
         hist = [complex(current), *self.history]
-        if k >= 2 and len(hist) >= 2 and hist[1] != 0:
-            n = min(self.order, len(hist) - 1, k - 1)
+        N = self.period
+        if N is not None and k > N + self.order and len(hist) > N + self.order:
+            guess = periodic_extrapolation(hist, N, self.order)
+        elif k >= 2 and len(hist) >= 2 and hist[1] != 0:
+            n = min(self.fallback, len(hist) - 1, k - 1)
             weights = extrapolation_weights(n)
             guess = complex(sum(w * h for w, h in zip(weights, hist, strict=False)))
-        self.history = hist[: self.order]
+        self.history = hist[: self.keep]
         return guess
+
+
+def periodic_extrapolation(history, period: int, order: int):
+    """One step ahead of a nearly periodic sequence: the value one period earlier plus the
+    polynomial extrapolation (degree ``order``) of the differences over a period,
+    ``x_{k+1} ~ x_{k+1-N} + sum_j w_j (x_{k-j} - x_{k-j-N})``.
+
+    ``history`` holds ``x_k, x_{k-1}, ...`` (newest first, at least ``period + order + 1``
+    entries; numbers or arrays). On a limit cycle the difference over a period varies slowly,
+    so this is far closer than extrapolating ``x`` itself: on the 30 s maneuver the first
+    correction of the free swimmer's coupling fell from a median 4e-3 (quartic extrapolation,
+    relative to the velocity scales) to 3e-5 with ``order=2`` (measured, issue 22).
+    """
+    w = extrapolation_weights(order)
+    return history[period - 1] + sum(
+        wj * (history[j] - history[j + period]) for j, wj in enumerate(w)
+    )

@@ -24,6 +24,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
+from ._ckernel import kernel_velocity, vortex_kernel
+
 __all__ = [
     "FMM_THRESHOLD",
     "FarWakeExpansion",
@@ -55,12 +57,18 @@ def direct_velocity(
     """Velocity (complex ``u + i v``) at ``targets`` by direct O(T M) summation, chunked in memory.
 
     A target coinciding with a source gets no velocity from it (the self term of a vortex is zero).
-    Real arithmetic throughout (complex temporaries are several times slower in numpy).
+    By the compiled loop of :mod:`~swimopt.foil._ckernel` where a C compiler is present (about
+    3x faster, the same sum to round-off), else in numpy: real arithmetic throughout (complex
+    temporaries are several times slower in numpy).
     """
     targets = np.atleast_1d(np.asarray(targets, dtype=complex))
-    out = np.zeros(targets.shape, dtype=complex)
     if sources.size == 0 or targets.size == 0:
-        return out
+        return np.zeros(targets.shape, dtype=complex)
+    kernel = vortex_kernel()
+    if kernel is not None:
+        return kernel_velocity(kernel, targets, np.asarray(sources, dtype=complex), gamma, delta,
+                               _CUTOFF)  # fmt: skip
+    out = np.zeros(targets.shape, dtype=complex)
     sx, sy = sources.real, sources.imag
     g = gamma / _TWO_PI
     inv_d2 = 1.0 / delta**2
@@ -219,7 +227,12 @@ def wake_velocity(
 
 def point_velocity(z: complex, sources: np.ndarray, gamma: np.ndarray, delta: float) -> complex:
     """Velocity at one point ``z`` (the wake-panel midpoint, in the iteration): no chunking and
-    no near-field bookkeeping, the Gaussian factor computed for all sources."""
+    no near-field bookkeeping, the Gaussian factor computed for all sources (the compiled loop
+    of :func:`direct_velocity` where present)."""
+    kernel = vortex_kernel()
+    if kernel is not None and sources.size:
+        return complex(kernel_velocity(kernel, np.array([z], dtype=complex), sources, gamma,
+                                       delta, _CUTOFF)[0])  # fmt: skip
     dx = z.real - sources.real
     dy = z.imag - sources.imag
     r2 = dx * dx + dy * dy

@@ -15,7 +15,7 @@ from swimopt.controllers import OpenLoop
 from swimopt.foil import BodyKinematics, PanelSolver, joukowski_foil
 from swimopt.foil.free_swimming import DEFAULT_TORQUE, default_swimmer, simulate_free
 from swimopt.foil.influence import panel_velocity
-from swimopt.foil.stepping import PanelExtrapolation, run_steps
+from swimopt.foil.stepping import PanelExtrapolation, periodic_extrapolation, run_steps
 from swimopt.foil.wake import FarWakeExpansion, direct_velocity
 
 
@@ -110,6 +110,29 @@ def test_shared_loop_pieces():
     p = PanelExtrapolation()
     assert p.next(1j, 0) is None and p.next(2j, 1) is None
     assert p.next(3j, 2) == 4j and p.previous == 3j
+
+
+def test_periodic_predictor_is_exact_for_a_cycle_with_a_quadratic_drift():
+    """``x_k = sin(2 pi k / N) + c k^2``: the change over a period is linear in k, so the
+    periodic predictor of degree 1 or 2 is exact (closed form), and the quadratic drift defeats
+    a polynomial extrapolation of the cycle itself (error of the order of the cycle's own
+    fifth difference)."""
+    N = 32
+
+    def x(k):
+        return math.sin(2 * math.pi * k / N) + 1e-3 * k**2 + 0.5j * math.cos(2 * math.pi * k / N)
+
+    k = 90
+    hist = [x(k - j) for j in range(N + 3)]
+    for order in (1, 2):
+        assert abs(periodic_extrapolation(hist, N, order) - x(k + 1)) < 1e-12
+    p = PanelExtrapolation(order=2, period=N, fallback_order=4)
+    guesses = [p.next(x(j), j) for j in range(k + 1)]
+    assert len(p.history) == N + 3
+    assert abs(guesses[-1] - x(k + 1)) < 1e-12
+    # before a period and three panels exist: the quartic extrapolation (fallback_order=4)
+    quartic = 5 * x(9) - 10 * x(8) + 10 * x(7) - 5 * x(6) + x(5)
+    assert abs(guesses[9] - quartic) < 1e-12 and abs(guesses[9] - x(10)) > 1e-6
 
 
 def test_convection_velocity_of_a_single_vortex_far_from_the_body():

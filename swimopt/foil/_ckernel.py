@@ -1,0 +1,139 @@
+"""The Gaussian-core vortex sum in C, compiled once with the machine's compiler and cached.
+
+:func:`~swimopt.foil.wake.direct_velocity` is the inner loop of the free swimmer (the wake at
+the body in every trial pass, the young wake's mutual induction in every accepted one). In
+numpy it costs about 7-10 ns per (target, vortex) pair: a dozen temporaries of the pair
+matrix. The same arithmetic in one C loop keeps each pair in registers: about 3x faster on
+this machine (measured, issue 22: 2,240 vortices on themselves 13.7 ms against 40.7 ms of CPU,
+81 targets by 300 vortices 115 us against 205 us; same sum to 4e-15 relative, only the order
+of the additions differs).
+
+The C source is below; it is compiled on first use with ``cc`` (``$CC``) into
+``$XDG_CACHE_HOME/swimopt/`` (default ``~/.cache/swimopt/``), keyed by the hash of the source,
+the flags and the CPU's features (``-march=native``), and loaded with ctypes. Without a
+compiler, or if the build fails, or with ``SWIMOPT_FOIL_KERNEL=numpy`` in the environment,
+:func:`vortex_kernel` returns ``None`` and the numpy path is used: results agree to round-off.
+Nothing is downloaded; the README's install commands need no extra step.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import hashlib
+import os
+import shutil
+import subprocess
+import tempfile
+from functools import lru_cache
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+__all__ = ["KERNEL_SOURCE", "kernel_velocity", "vortex_kernel"]
+
+#: no FMA contraction: the products and sums are those of the numpy path, rounded alike
+FLAGS = ("-O3", "-march=native", "-ffp-contract=off")
+
+KERNEL_SOURCE = r"""
+#include <math.h>
+/* Velocity u + i v at nt targets t of ns vortices s (complex arrays: interleaved re, im)
+   with circulations g and the Gaussian core (1 - exp(-r^2 / delta^2)) / r^2; inv_d2 =
+   1/delta^2; cut2 = (6 delta)^2, beyond which the core factor is 1 to round-off. The result
+   goes to out (complex, interleaved). */
+void vortex_direct(long nt, const double* t, long ns, const double* s, const double* g,
+                   double inv_d2, double cut2, double* out) {
+  const double inv_2pi = 0.15915494309189535;
+  for (long i = 0; i < nt; i++) {
+    double xi = t[2 * i], yi = t[2 * i + 1], u = 0.0, v = 0.0;
+    for (long j = 0; j < ns; j++) {
+      double dx = xi - s[2 * j], dy = yi - s[2 * j + 1];
+      double r2 = dx * dx + dy * dy;
+      double f;
+      if (r2 < cut2) {
+        if (r2 < 1e-300) r2 = 1e-300; /* a coincident pair (the self term): dx = dy = 0 */
+        f = expm1(-r2 * inv_d2) / r2;
+      } else {
+        f = -1.0 / r2;
+      }
+      f *= g[j];
+      u += dy * f;
+      v -= dx * f;
+    }
+    out[2 * i] = u * inv_2pi;
+    out[2 * i + 1] = v * inv_2pi;
+  }
+}
+"""
+
+
+def _cpu_features() -> str:
+    """The CPU's model and flags: a ``-march=native`` library must not load on another CPU."""
+    try:
+        text = Path("/proc/cpuinfo").read_text()
+    except OSError:  # pragma: no cover - not Linux
+        import platform
+
+        return platform.processor() + platform.machine()
+    lines = text.splitlines()
+    return "".join(dict.fromkeys(x for x in lines if x.startswith(("flags", "model name"))))
+
+
+def _cache_directory() -> Path:
+    root = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    return Path(root) / "swimopt"
+
+
+def _build(compiler: str) -> Path:
+    """The shared library, compiled once per source, flags and CPU (atomic rename)."""
+    key = KERNEL_SOURCE + " ".join(FLAGS) + _cpu_features()
+    digest = hashlib.sha256(key.encode()).hexdigest()[:16]
+    target = _cache_directory() / f"foil_vortex_{digest}.so"
+    if target.exists():
+        return target
+    target.parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(dir=target.parent) as tmp:
+        source = Path(tmp) / "foil_vortex.c"
+        source.write_text(KERNEL_SOURCE)
+        so = Path(tmp) / "lib.so"
+        subprocess.run([compiler, *FLAGS, "-fPIC", "-shared", "-o", str(so), str(source), "-lm"],
+                       check=True, capture_output=True, timeout=300)  # fmt: skip
+        os.replace(so, target)  # a concurrent process sees the whole library or none
+    return target
+
+
+@lru_cache(maxsize=1)
+def vortex_kernel() -> Any:
+    """The compiled ``vortex_direct`` (a ctypes function), or ``None`` (numpy path: no
+    compiler, a failed build, or ``SWIMOPT_FOIL_KERNEL=numpy``)."""
+    if os.environ.get("SWIMOPT_FOIL_KERNEL", "").lower() == "numpy":
+        return None
+    compiler = shutil.which(os.environ.get("CC", "cc"))
+    if compiler is None:
+        return None
+    try:
+        library = _build(compiler)
+        fn = ctypes.CDLL(str(library)).vortex_direct
+    except (OSError, subprocess.SubprocessError):
+        return None
+    # raw pointers (ndpointer's per-argument checks cost more than a small sum, measured)
+    fn.argtypes = [ctypes.c_long, ctypes.c_void_p, ctypes.c_long, ctypes.c_void_p,
+                   ctypes.c_void_p, ctypes.c_double, ctypes.c_double, ctypes.c_void_p]  # fmt: skip
+    fn.restype = None
+    return fn
+
+
+def kernel_velocity(kernel: Any, targets: np.ndarray, sources: np.ndarray, gamma: np.ndarray,
+                    delta: float, cutoff: float) -> np.ndarray:  # fmt: skip
+    """Velocity ``u + i v`` (complex, m/s) at ``targets`` (complex, m) of the vortices at
+    ``sources`` (complex, m) with circulations ``gamma`` (m^2/s) and core radius ``delta``
+    (m), by the compiled ``kernel``; ``cutoff``: core radii beyond which the core factor is 1."""
+    t = np.ascontiguousarray(targets, dtype=complex)
+    s = np.ascontiguousarray(sources, dtype=complex)
+    g = np.ascontiguousarray(gamma, dtype=float)
+    if g.size != s.size:
+        raise ValueError(f"{s.size} sources but {g.size} circulations")
+    out = np.empty(t.size, dtype=complex)
+    kernel(t.size, t.ctypes.data, s.size, s.ctypes.data, g.ctypes.data, 1.0 / delta**2,
+           (cutoff * delta) ** 2, out.ctypes.data)  # fmt: skip
+    return out
