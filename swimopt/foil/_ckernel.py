@@ -3,10 +3,11 @@
 :func:`~swimopt.foil.wake.direct_velocity` is the inner loop of the free swimmer (the wake at
 the body in every trial pass, the young wake's mutual induction in every accepted one). In
 numpy it costs about 7-10 ns per (target, vortex) pair: a dozen temporaries of the pair
-matrix. The same arithmetic in one C loop keeps each pair in registers: about 3x faster on
-this machine (measured, issue 22: 2,240 vortices on themselves 13.7 ms against 40.7 ms of CPU,
-81 targets by 300 vortices 115 us against 205 us; same sum to 4e-15 relative, only the order
-of the additions differs).
+matrix. The same arithmetic in one C loop keeps each pair in registers, the pairs beyond the
+cores' reach four at a time: 81 targets by 300 vortices (a trial pass's young wake at the
+body) 47 us against about 200 us in numpy, 2,000 by 256 (the old wake under the young one)
+0.75 ms, 2,240 vortices on themselves 13 ms against 41 ms of CPU (measured, issue 22, loaded
+machine); the same sums to 5e-15 relative, only the order of the additions differs.
 
 The C source is below; it is compiled on first use with ``cc`` (``$CC``) into
 ``$XDG_CACHE_HOME/swimopt/`` (default ``~/.cache/swimopt/``), keyed by the hash of the source,
@@ -40,25 +41,52 @@ KERNEL_SOURCE = r"""
 /* Velocity u + i v at nt targets t of ns vortices s (complex arrays: interleaved re, im)
    with circulations g and the Gaussian core (1 - exp(-r^2 / delta^2)) / r^2; inv_d2 =
    1/delta^2; cut2 = (6 delta)^2, beyond which the core factor is 1 to round-off. The result
-   goes to out (complex, interleaved). */
+   goes to out (complex, interleaved). The pairs beyond the cut in 4 SIMD lanes (GCC vector
+   extensions: no -ffast-math, so the sums are explicit and their order fixed), those within
+   it in a second, scalar pass with expm1, as in the numpy path. */
+typedef double v4 __attribute__((vector_size(32)));
+typedef long v4l __attribute__((vector_size(32)));
 void vortex_direct(long nt, const double* t, long ns, const double* s, const double* g,
                    double inv_d2, double cut2, double* out) {
   const double inv_2pi = 0.15915494309189535;
+  long n4 = ns & ~3L;
   for (long i = 0; i < nt; i++) {
-    double xi = t[2 * i], yi = t[2 * i + 1], u = 0.0, v = 0.0;
-    for (long j = 0; j < ns; j++) {
+    double xi = t[2 * i], yi = t[2 * i + 1];
+    v4 U = {0, 0, 0, 0}, V = {0, 0, 0, 0}, NEAR = {0, 0, 0, 0};
+    v4 X = {xi, xi, xi, xi}, Y = {yi, yi, yi, yi}, C2 = {cut2, cut2, cut2, cut2};
+    v4 ZERO = {0, 0, 0, 0}, ONE = {1, 1, 1, 1};
+    for (long j = 0; j < n4; j += 4) {
+      v4 sx = {s[2 * j], s[2 * j + 2], s[2 * j + 4], s[2 * j + 6]};
+      v4 sy = {s[2 * j + 1], s[2 * j + 3], s[2 * j + 5], s[2 * j + 7]};
+      v4 gg = {g[j], g[j + 1], g[j + 2], g[j + 3]};
+      v4 dx = X - sx, dy = Y - sy;
+      v4 r2 = dx * dx + dy * dy;
+      v4l far = r2 >= C2;  /* all bits set in the lanes beyond the cores' reach */
+      v4 safe = (v4)(((v4l)r2 & far) | ((v4l)ONE & ~far));  /* 1 in the near lanes */
+      v4 f = (v4)((v4l)(-gg / safe) & far);
+      U += dy * f;
+      V -= dx * f;
+      NEAR += (v4)((v4l)ONE & ~far);
+    }
+    double u = (U[0] + U[1]) + (U[2] + U[3]);
+    double v = (V[0] + V[1]) + (V[2] + V[3]);
+    double nnear = (NEAR[0] + NEAR[1]) + (NEAR[2] + NEAR[3]);
+    for (long j = n4; j < ns; j++) {  /* the tail */
       double dx = xi - s[2 * j], dy = yi - s[2 * j + 1];
       double r2 = dx * dx + dy * dy;
-      double f;
-      if (r2 < cut2) {
-        if (r2 < 1e-300) r2 = 1e-300; /* a coincident pair (the self term): dx = dy = 0 */
-        f = expm1(-r2 * inv_d2) / r2;
-      } else {
-        f = -1.0 / r2;
+      if (r2 >= cut2) { double f = -g[j] / r2; u += dy * f; v -= dx * f; } else nnear += 1;
+    }
+    if (nnear > 0) {  /* the pairs inside the cores' reach, exactly */
+      for (long j = 0; j < ns; j++) {
+        double dx = xi - s[2 * j], dy = yi - s[2 * j + 1];
+        double r2 = dx * dx + dy * dy;
+        if (r2 < cut2) {
+          if (r2 < 1e-300) r2 = 1e-300;
+          double f = expm1(-r2 * inv_d2) / r2 * g[j];
+          u += dy * f;
+          v -= dx * f;
+        }
       }
-      f *= g[j];
-      u += dy * f;
-      v -= dx * f;
     }
     out[2 * i] = u * inv_2pi;
     out[2 * i + 1] = v * inv_2pi;

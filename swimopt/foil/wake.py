@@ -27,6 +27,7 @@ from scipy.spatial import cKDTree
 from ._ckernel import kernel_velocity, vortex_kernel
 
 __all__ = [
+    "COMPILED_FMM_THRESHOLD",
     "FMM_THRESHOLD",
     "FarWakeExpansion",
     "HeldMutualInduction",
@@ -43,6 +44,11 @@ _TWO_PI = 2.0 * np.pi
 _CUTOFF = 6.0
 #: Above this many sources (vortices) the FMM is used by default.
 FMM_THRESHOLD = 800
+#: With the compiled direct sum, ``"auto"`` uses the FMM above this many vortices only: 2,240
+#: vortices on themselves (the 70 s maneuver's wake) took 13 ms compiled against 21 ms of
+#: CPU in ``lfmm2dparttarg`` at ``iprec=3`` (measured, issue 22); the direct cost grows as
+#: ``K^2``, the FMM's about as ``K``, so they cross near 3,000.
+COMPILED_FMM_THRESHOLD = 3000
 _CHUNK = 1 << 16  # pairs per block: fits the caches (measured fastest)
 
 try:  # pyfmmlib is a declared dependency, but keep the direct path usable without it
@@ -206,7 +212,9 @@ def wake_velocity(
     delta
         Core radius (m).
     method
-        ``"direct"``, ``"fmm"`` or ``"auto"`` (FMM above ``fmm_threshold`` vortices).
+        ``"direct"``, ``"fmm"`` or ``"auto"`` (FMM above ``fmm_threshold`` vortices, and
+        with the compiled direct sum of :mod:`~swimopt.foil._ckernel` above
+        :data:`COMPILED_FMM_THRESHOLD`).
 
     Returns
     -------
@@ -214,7 +222,11 @@ def wake_velocity(
         Complex velocities ``u + i v`` (m/s).
     """
     m = sources.size
-    use_fmm = method == "fmm" or (method == "auto" and m > fmm_threshold)
+    use_fmm = method == "fmm" or (
+        method == "auto"
+        and m > fmm_threshold
+        and (m > COMPILED_FMM_THRESHOLD or vortex_kernel() is None)
+    )
     if m == 0:
         return np.zeros(np.size(targets), complex), np.zeros(0, complex)
     if use_fmm:

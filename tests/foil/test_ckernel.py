@@ -37,7 +37,7 @@ def _cloud(n, seed):
 
 
 def test_kernel_matches_pairwise_sum_with_cores_and_self_terms():
-    z, g = _cloud(60, 1)
+    z, g = _cloud(61, 1)  # not a multiple of the 4 SIMD lanes: the tail too
     delta = 0.02  # many pairs inside the cores and beyond the 6-delta cutoff alike
     ref = _pairwise(z, z, g, delta)
     got = _ckernel.kernel_velocity(_ckernel.vortex_kernel(), z, z, g, delta, 6.0)

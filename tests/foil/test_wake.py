@@ -63,11 +63,22 @@ def test_fmm_accuracy(m):
     assert np.max(np.abs(vt - dt_)) < 1e-10 * np.max(np.abs(dt_))
 
 
-def test_auto_switch():
+def test_auto_switch(monkeypatch):
+    import swimopt.foil.wake as wake_module
+
     z, g = _wake(100)
+    # above both thresholds "auto" is the FMM (the compiled direct sum's threshold lowered)
+    monkeypatch.setattr(wake_module, "COMPILED_FMM_THRESHOLD", 50)
     a = wake_velocity(np.array([0j]), z, g, 0.02, method="auto", fmm_threshold=50)
     b = wake_velocity(np.array([0j]), z, g, 0.02, method="direct")
+    f = fmm_velocity(np.array([0j]), z, g, 0.02)
+    assert np.array_equal(a[1], f[1])
     assert np.allclose(a[1], b[1], rtol=0, atol=1e-10 * np.max(np.abs(b[1])))
+    # below the compiled threshold it stays direct where the kernel is built
+    monkeypatch.setattr(wake_module, "COMPILED_FMM_THRESHOLD", 3000)
+    c = wake_velocity(np.array([0j]), z, g, 0.02, method="auto", fmm_threshold=50)
+    if wake_module.vortex_kernel() is not None:
+        assert np.array_equal(c[1], b[1])
 
 
 def test_run_with_fmm_equals_direct():
