@@ -684,19 +684,27 @@ class _Stepper:
         self.solver_calls += 1
         R = np.empty(5)
         R[:3] = self.residual(V, V_prev, loads, tau)
-        d = self.panel_defect(new_flow, kin, wp)
+        d = self.panel_defect(new_flow, kin, wp, loads.panel_flow)
         R[3], R[4] = d.real, d.imag
         return R, new_flow, loads, (x, y, th)
 
-    def panel_defect(self, new_flow: FlowState, kin: BodyKinematics, wp: complex) -> complex:
-        """``q_mid dt - wp``: eq. (33) at the wake panel's midpoint (the solver's own update)."""
+    def panel_defect(self, new_flow: FlowState, kin: BodyKinematics, wp: complex,
+                     q_mid: complex = complex(math.nan, math.nan)) -> complex:  # fmt: skip
+        """``q_mid dt - wp``: eq. (33) at the wake panel's midpoint (the solver's own update).
+
+        ``q_mid``: the relative velocity there if the flow pass computed it for this panel
+        (:attr:`StepLoads.panel_flow`, the same sum bit for bit); NaN: evaluated here.
+        """
         s = self.solver
-        zm = s.z_te + 0.5 * wp
-        vm = s._panels_at_point(zm, new_flow.sigma, new_flow.gamma)
-        if new_flow.wake_z.size > 1:  # the free vortices before this step's shedding
-            zwb = kin.to_body(new_flow.wake_z[:-1])
-            vm += point_velocity(zm, zwb, new_flow.wake_gamma[:-1], s.core_radius)
-        q = complex(vm - kin.point_velocity(zm))
+        if math.isfinite(q_mid.real):
+            q = q_mid
+        else:
+            zm = s.z_te + 0.5 * wp
+            vm = s._panels_at_point(zm, new_flow.sigma, new_flow.gamma)
+            if new_flow.wake_z.size > 1:  # the free vortices before this step's shedding
+                zwb = kin.to_body(new_flow.wake_z[:-1])
+                vm += point_velocity(zm, zwb, new_flow.wake_gamma[:-1], s.core_radius)
+            q = complex(vm - kin.point_velocity(zm))
         # eq. (33) with the panel's angle to the TE bisector limited to +-max_panel_angle: when
         # the relative flow at the TE is transverse (a body turning from rest) the plain
         # eq. (33) has no fixed point (the panel swings round the cusp); on a swimming limit

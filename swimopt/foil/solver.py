@@ -175,6 +175,9 @@ class StepLoads:
         Wake-panel iterations.
     kutta_fallback
         Whether the Kutta quadratic had no real root or no root with flow leaving both sides.
+    panel_flow
+        Eq. (33)'s relative velocity ``q_mid`` at the midpoint of the step's wake panel (body
+        components, m/s; NaN without shedding): the free swimmer's panel residual reuses it.
     """
 
     force: complex
@@ -186,6 +189,7 @@ class StepLoads:
     te_wake_vy: float
     iterations: int
     kutta_fallback: bool = False
+    panel_flow: complex = complex(math.nan, math.nan)
 
 
 class PanelSolver:
@@ -597,6 +601,7 @@ class PanelSolver:
             te_wake_vy=float(cw_te.imag),
             iterations=sol.iterations,
             kutta_fallback=sol.fallback,
+            panel_flow=sol.q_mid,
         )
         return new_state, loads
 
@@ -697,7 +702,8 @@ class PanelSolver:
         sigma = self.infl.solve(vbn - cn - gamma * self.infl.Bn)
         u_vort = gamma * self.infl.Bt + ct
         u = self.infl.At @ sigma + u_vort
-        return _Strengths(sigma, gamma, 0.0, 0j, u_vort, u, vbt, 0, False)
+        return _Strengths(sigma, gamma, 0.0, 0j, u_vort, u, vbt, 0, False,
+                          complex(math.nan, math.nan))  # fmt: skip
 
     def _first_wake_panel(self, kin: BodyKinematics, cw_te: complex, dt: float) -> complex:
         """A first wake panel along the TE bisector with the relative speed there."""
@@ -754,7 +760,7 @@ class PanelSolver:
             gamma, fallback = self._kutta_root(qa, qb, qc, q1, qN, g_prev)
             gamma_w = -f * (gamma - g_prev)
             sigma = a_vec - gamma * self._b - gamma_w * w_vec
-            wp_new = self._aligned_panel(kin, dt, k, wp, sigma, gamma, zwb, gw, min_len)
+            wp_new, q_mid = self._aligned_panel(kin, dt, k, wp, sigma, gamma, zwb, gw, min_len)
             moved = abs(wp_new - wp)
             if moved <= self.tol * abs(wp_new):
                 break
@@ -768,10 +774,12 @@ class PanelSolver:
             )
         u_vort = ct + gamma * self.infl.Bt + gamma_w * Wt
         u = self.infl.At @ sigma + u_vort
-        return _Strengths(sigma, gamma, gamma_w, wp, u_vort, u, vbt, iterations, fallback)
+        return _Strengths(sigma, gamma, gamma_w, wp, u_vort, u, vbt, iterations, fallback, q_mid)
 
-    def _aligned_panel(self, kin, dt, k, wp, sigma, gamma, zwb, gw, min_len) -> complex:
-        """Eq. 33: the panel ``q_mid dt`` along the relative velocity at its midpoint."""
+    def _aligned_panel(self, kin, dt, k, wp, sigma, gamma, zwb, gw, min_len
+                       ) -> tuple[complex, complex]:  # fmt: skip
+        """Eq. 33: the panel ``q_mid dt`` along the relative velocity at its midpoint; returns
+        it and ``q_mid``."""
         zm = self.z_te + 0.5 * wp
         vm = self._panels_at_point(zm, sigma, gamma)
         if zwb.size:
@@ -782,7 +790,7 @@ class PanelSolver:
             wp_new = wp_new / max(abs(wp_new), 1e-300) * min_len
         if not math.isfinite(abs(wp_new)):
             raise SimulationError("non-finite wake panel", time=kin.t, step=k)
-        return wp_new
+        return wp_new, complex(qm)
 
     def _loads(self, sol: _Strengths, cw_ray, vb, history, dt):
         """Steps 5-6: surface potential, pressures (unsteady Bernoulli in the body frame) and
@@ -844,3 +852,4 @@ class _Strengths(NamedTuple):
     vbt: np.ndarray
     iterations: int
     fallback: bool
+    q_mid: complex
