@@ -15,7 +15,9 @@ All three must give the same loads (force, moment, bound vortex density, vortex 
 round-off, which is checked before timing. Prints the time per step of each, both ratios, and
 the peak memory (tracemalloc) of the swimopt step. The step is timed as ``simulate_prescribed``
 calls it: the wake-panel iteration starts from the extrapolation of the last two panels.
-Run: ``python benchmarks/bench_foil_step.py [--repeats R]``.
+Times are CPU times (``time.process_time``; the machine may be shared), the three steps taking
+turns within each repeat; printed are the medians, their ratios and the load average.
+Run: ``python benchmarks/bench_foil_step.py [--repeats R]`` (default 7).
 """
 
 from __future__ import annotations
@@ -274,17 +276,20 @@ def _agreement(ref_loads, ref_state, kin, force, moment, gamma, v_all) -> float:
     )
 
 
-def _best_of(fn, repeats: int, number: int) -> float:
-    best = math.inf
+def _interleaved(fns: dict, repeats: int, numbers: dict) -> dict[str, list[float]]:
+    """Per-call CPU times (``time.process_time``, s) of each function, the functions taking
+    turns within every repeat (so that a change of the machine's load hits all alike)."""
+    out: dict[str, list[float]] = {name: [] for name in fns}
     for _ in range(repeats):
-        t0 = time.perf_counter()
-        for _ in range(number):
-            fn()
-        best = min(best, (time.perf_counter() - t0) / number)
-    return best
+        for name, fn in fns.items():
+            t0 = time.process_time()
+            for _ in range(numbers[name]):
+                fn()
+            out[name].append((time.process_time() - t0) / numbers[name])
+    return out
 
 
-def main(repeats: int = 5) -> dict:
+def main(repeats: int = 7) -> dict:
     foil = naca4("0012", n_panels=100)
     solver = PanelSolver(foil, wake_method="direct")
     motion = Pitch(amplitude=0.1, frequency=0.5, pivot=0.25)
@@ -306,9 +311,15 @@ def main(repeats: int = 5) -> dict:
     agree_np = _agreement(loads, new_state, kin, *numpy_step(solver, state, kin, dt))
     if max(agree, agree_np) > 1e-8:
         raise RuntimeError(f"the baselines disagree with the solver: {agree:.2e}, {agree_np:.2e}")
-    t_vec = _best_of(lambda: solver.advance(state, kin, dt), repeats, 20)
-    t_np = _best_of(lambda: numpy_step(solver, state, kin, dt), repeats, 5)
-    t_loop = _best_of(lambda: loop_step(solver, state, kin, dt), repeats, 1)
+    times = _interleaved(
+        {"swimopt": lambda: solver.advance(state, kin, dt),
+         "numpy": lambda: numpy_step(solver, state, kin, dt),
+         "loop": lambda: loop_step(solver, state, kin, dt)},
+        repeats, {"swimopt": 20, "numpy": 5, "loop": 1},
+    )  # fmt: skip
+    t_vec, t_np, t_loop = (float(np.median(times[k])) for k in ("swimopt", "numpy", "loop"))
+    ratio_np = float(np.median(np.divide(times["numpy"], times["swimopt"])))
+    load = os.getloadavg()
     tracemalloc.start()
     solver.advance(state, kin, dt)
     _, peak = tracemalloc.get_traced_memory()
@@ -320,17 +331,21 @@ def main(repeats: int = 5) -> dict:
         "numpy_direct_baseline_ms_per_step": 1e3 * t_np,
         "python_loop_baseline_ms_per_step": 1e3 * t_loop,
         "speedup_vs_numpy_direct_baseline": t_np / t_vec,
+        "speedup_vs_numpy_median_of_repeat_ratios": ratio_np,
+        "load_average": load,
         "speedup_vs_loop_baseline": t_loop / t_vec,
         "agreement_numpy_vs_swimopt": agree_np,
         "agreement_loop_vs_swimopt": agree,
         "wake_iterations": loads.iterations,
         "peak_memory_MiB_vectorized_step": peak / 2**20,
     }
-    print(f"foil step: 100 panels, 300 wake vortices (best of {repeats} for each)")
+    print(f"foil step: 100 panels, 300 wake vortices (CPU time, median of {repeats} interleaved "
+          f"repeats; load average {load[0]:.1f} {load[1]:.1f} {load[2]:.1f})")  # fmt: skip
     print(f"  swimopt step (PanelSolver.advance)       {out['vectorized_ms_per_step']:8.3f} ms")
     print(f"  baseline: numpy textbook direct method   {1e3 * t_np:8.3f} ms")
     print(f"  baseline: per-element Python loop (here) {1e3 * t_loop:8.1f} ms")
-    print(f"  RATIO numpy direct / swimopt  {t_np / t_vec:7.1f}x  (the fair baseline)")
+    print(f"  RATIO numpy direct / swimopt  {t_np / t_vec:7.1f}x  (the fair baseline; median of "
+          f"the per-repeat ratios {ratio_np:.1f}x)")  # fmt: skip
     print(
         f"  RATIO Python loop / swimopt   {t_loop / t_vec:7.1f}x  (a loop written for this bench)"
     )
@@ -344,5 +359,5 @@ def main(repeats: int = 5) -> dict:
 
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--repeats", type=int, default=7)
     main(parser.parse_args().repeats)
