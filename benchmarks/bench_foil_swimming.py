@@ -12,10 +12,13 @@ Timed in the same process on the same maneuver (issue 14 item 5):
   step's quasi-Newton Jacobian; 5.7 flow solves per step).
 * AFTER, ``coupling="strong"`` (the default): the trial passes compute the loads only, the far
   wake at the body through a local expansion built once a step; the iteration starts from a
-  quartic predictor and the Jacobian of the same forcing phase one period earlier (4.0 flow
-  solves per step); the body's panels act on distant vortices through their far-field series;
-  the old wake's self-induction is summed in full every 8 steps and held in between, the last
-  256 sheddings exact at every step.
+  quartic predictor, from the second period on from the periodic one (the same phase one
+  period earlier plus the extrapolated change over a period, issue 22), and the Jacobian of
+  the same forcing phase one period earlier (3.0 flow solves per step; 4.0 with the quartic
+  predictor alone, issue 14); the body's panels act on distant vortices through their
+  far-field series; the old wake's self-induction is summed in full every 8 steps and held in
+  between, the last 256 sheddings exact at every step; the vortex sums in compiled C
+  (``swimopt.foil._ckernel``; both couplings use it).
 * ``--exact-wake`` adds AFTER with ``far_wake_every=1`` (the full convection sum at every step),
   to separate the held far wake's share of the gain and of the result differences.
 

@@ -51,7 +51,11 @@ local expansion built at the step's first pass. Three more savings of the strong
 forcing ended with one period earlier (the quasi-Newton matrix of each of the
 ``steps_per_period`` phases is kept and Broyden-refined at every visit: on a limit cycle the
 Jacobian is periodic, so it improves from period to period instead of lagging one step behind;
-4.0 instead of 5.7 flow solves per step on the 70 s maneuver, measured); the body's panels
+4.0 instead of 5.7 flow solves per step on the 70 s maneuver, measured); from the second
+period on the start is periodic too (:data:`PERIODIC_PREDICTOR_ORDER`: the same phase one
+period earlier plus the extrapolated change over a period; 3.0 flow solves per step, issue
+22); the free vortices' sums run in compiled C where a compiler is present
+(``swimopt.foil._ckernel``); the body's panels
 act on the distant vortices through their far-field series (exact to round-off); and the old
 wake's self-induction, the ``O(K^2)`` part of the convection, is summed in full only every
 ``far_wake_every`` steps and held in between, while the vortices shed in the last
@@ -109,6 +113,7 @@ from .wake import HeldMutualInduction, point_velocity
 __all__ = [
     "CORE_FRACTION",
     "COUPLINGS",
+    "STRONG_TOL",
     "FreeSwimRun",
     "FreeSwimmer",
     "body_frame_foil",
@@ -140,6 +145,15 @@ wake's self-induction is held between refreshes (:class:`~swimopt.foil.wake.Held
 With 96 the 20 s maneuver's final heading moved by 0.03 degree against the exact summation
 (``far_wake_every=1``), with 256 by 0.003 (measured), below the coupling tolerance's own
 effect (0.03 degree between ``tol`` 1e-8 and 1e-10)."""
+
+STRONG_TOL = 1e-10
+"""Default coupling tolerance of the strong coupling (issue 22; 1e-8 before, and still for the
+legacy and explicit couplings). The 70 s maneuver amplifies the coupling's tolerance into the
+result: at 1e-8 its final mean heading came out +0.19 degree from the legacy coupling's with the
+periodic predictor, -0.04 degree before it (issue 14), and +0.06 degree with the numpy vortex
+sums, all three within the tolerance of the same equations; at 1e-10 it is -0.025 degree and
+the mean speed +0.09% (measured). The periodic predictor pays for the two extra digits: 3.7
+flow solves per step at 1e-10 against 4.0 at 1e-8 before it."""
 
 WATER_DENSITY = 1000.0
 """Density of water (kg/m^3)."""
@@ -845,7 +859,7 @@ def simulate_free(
     *,
     steps_per_period: int = 32,
     coupling: str = "strong",
-    tol: float = 1e-8,
+    tol: float | None = None,
     max_iterations: int = 30,
     checkpoint_dir: str | Path | None = None,
     checkpoint_every: float | None = None,
@@ -881,13 +895,16 @@ def simulate_free(
         demonstration). Strong and legacy solve the same equations to ``tol``; their results
         differ by what ``tol`` itself allows after the wake has amplified it: on a 20 s
         maneuver with a 90 degree turn, mean speed (last period) 6e-4 to 7e-4 relative and
-        final heading 0.04 degree apart at the default ``tol``, but 9e-5 and 0.003 degree at
+        final heading 0.04 degree apart at ``tol=1e-8``, but 9e-5 and 0.003 degree at
         ``tol=1e-10``; the legacy coupling alone at ``1e-8`` and ``1e-10`` differs by 1e-4
-        and 0.03 degree (measured). Over the 70 s maneuver runs that differ only in round-off
-        scatter by about 0.1% in speed and 0.1 degree in heading (bench_foil_swimming).
+        and 0.03 degree (measured). Over the 70 s maneuver runs at ``tol=1e-8`` that differ
+        only in round-off or in the path of the iteration scatter by about 0.1% in speed and
+        0.2 degree in heading (bench_foil_swimming; issue 22: +0.19 degree against legacy with
+        the periodic predictor at 1e-8, -0.025 degree at 1e-10).
     tol
         Convergence tolerance of the coupling iteration on the Newton correction, relative to
-        the velocity scales ``chord * Omega`` and ``Omega``.
+        the velocity scales ``chord * Omega`` and ``Omega``, in (0, 1e-2]; ``None``:
+        :data:`STRONG_TOL` for the strong coupling, 1e-8 (as before issue 22) for the others.
     max_iterations
         Coupling iterations allowed per step.
     checkpoint_dir
@@ -1007,6 +1024,8 @@ def _free_settings(swimmer, controller, t_final, steps_per_period, coupling, tol
     steps_per_period = check_int("steps_per_period", steps_per_period, low=8)
     if coupling not in COUPLINGS:
         raise InvalidParameterError("coupling", coupling, f"one of {COUPLINGS}")
+    if tol is None:  # the strong coupling's steps are cheap enough to converge further
+        tol = STRONG_TOL if coupling == "strong" else 1e-8
     tol = check_real("tol", tol, low=0.0, high=1e-2, low_open=True)
     max_iterations = check_int("max_iterations", max_iterations, low=2)
     far_wake_every = check_int("far_wake_every", far_wake_every, low=1)

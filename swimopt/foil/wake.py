@@ -63,7 +63,7 @@ def direct_velocity(
     """Velocity (complex ``u + i v``) at ``targets`` by direct O(T M) summation, chunked in memory.
 
     A target coinciding with a source gets no velocity from it (the self term of a vortex is zero).
-    By the compiled loop of :mod:`~swimopt.foil._ckernel` where a C compiler is present (about
+    By the compiled loop of ``swimopt.foil._ckernel`` where a C compiler is present (about
     3x faster, the same sum to round-off), else in numpy: real arithmetic throughout (complex
     temporaries are several times slower in numpy).
     """
@@ -213,7 +213,7 @@ def wake_velocity(
         Core radius (m).
     method
         ``"direct"``, ``"fmm"`` or ``"auto"`` (FMM above ``fmm_threshold`` vortices, and
-        with the compiled direct sum of :mod:`~swimopt.foil._ckernel` above
+        with the compiled direct sum of ``swimopt.foil._ckernel`` above
         :data:`COMPILED_FMM_THRESHOLD`).
 
     Returns

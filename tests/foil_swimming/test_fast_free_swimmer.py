@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from swimopt.controllers import HeadingSchedule, IntegralHeading
-from swimopt.foil.free_swimming import default_swimmer, simulate_free
+from swimopt.foil.free_swimming import STRONG_TOL, default_swimmer, simulate_free
 from swimopt.foil.influence import panel_velocity
 from swimopt.foil.stepping import PanelExtrapolation, extrapolation_weights
 from swimopt.foil.wake import (
@@ -133,5 +133,6 @@ def test_run_accuracy_is_the_worst_accepted_correction():
     sw = default_swimmer()
     run = simulate_free(sw, OpenLoop(A=8.1, Omega=2 * math.pi), 0.5, steps_per_period=16)
     assert run.stats["steps_inexact"] == 0
+    assert run.stats["tol"] == STRONG_TOL == 1e-10  # the strong coupling's default (issue 22)
     assert 0 < run.accuracy <= run.stats["tol"]
     assert run.accuracy == float(np.max(run.correction[1:]))
