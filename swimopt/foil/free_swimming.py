@@ -897,10 +897,7 @@ def simulate_free(
         maneuver with a 90 degree turn, mean speed (last period) 6e-4 to 7e-4 relative and
         final heading 0.04 degree apart at ``tol=1e-8``, but 9e-5 and 0.003 degree at
         ``tol=1e-10``; the legacy coupling alone at ``1e-8`` and ``1e-10`` differs by 1e-4
-        and 0.03 degree (measured). Over the 70 s maneuver runs at ``tol=1e-8`` that differ
-        only in round-off or in the path of the iteration scatter by about 0.1% in speed and
-        0.2 degree in heading (bench_foil_swimming; issue 22: +0.19 degree against legacy with
-        the periodic predictor at 1e-8, -0.025 degree at 1e-10).
+        and 0.03 degree (measured); over the 70 s maneuver see :data:`STRONG_TOL`.
     tol
         Convergence tolerance of the coupling iteration on the Newton correction, relative to
         the velocity scales ``chord * Omega`` and ``Omega``, in (0, 1e-2]; ``None``:
