@@ -25,15 +25,17 @@ Timed in the same process on the same maneuver (issue 14 item 5):
 Printed: wall and CPU time (``time.process_time``; the machine may be shared) of each, their
 ratios, the flow solves per step, and the result differences: mean speed over the last period
 (and over the last five), final mean heading. Acceptance (issue 14): AFTER at most 60 s on the
-70 s maneuver, speed within 0.1%, heading within 0.1 degree. Note that the coupling tolerance
-itself (``tol=1e-8``) moves these results: on the 20 s maneuver the legacy coupling at 1e-8 and
-1e-10 differs by 1e-4 in speed and 0.03 degree in heading (measured), which is the scale of any
-AFTER/BEFORE difference there. Over 70 s the wake amplifies such differences to about the
-issue's tolerances: against one legacy run, five strong runs that differ only in round-off or
-in the held far wake's settings (``far_wake_every`` 1, 4, 8; 256 or 512 exact sheddings) gave
-last-period mean speeds -0.14% to +0.03% and final headings -0.04 to +0.11 degree apart, the
-five-period mean speeds -0.09% to +0.00% (measured), so a single run's difference is a sample
-of that scatter, not a bias of the method.
+70 s maneuver, speed within 0.1%, heading within 0.1 degree; issue 22: at most 20 s wall (the
+measured figures, with their load, are in benchmarks/README.md). Since issue 22 AFTER runs at
+its default ``tol`` of 1e-10 (``STRONG_TOL``), BEFORE at 1e-8 as before. Note that the coupling
+tolerance itself (``tol=1e-8``) moves these results: on the 20 s maneuver the legacy coupling
+at 1e-8 and 1e-10 differs by 1e-4 in speed and 0.03 degree in heading (measured), which is the
+scale of any AFTER/BEFORE difference there. Over 70 s the wake amplifies such differences to
+about the issue's tolerances: against one legacy run, five strong runs that differ only in
+round-off or in the held far wake's settings (``far_wake_every`` 1, 4, 8; 256 or 512 exact
+sheddings) gave last-period mean speeds -0.14% to +0.03% and final headings -0.04 to +0.11
+degree apart, the five-period mean speeds -0.09% to +0.00% (measured), so a single run's
+difference is a sample of that scatter, not a bias of the method.
 
 * ``one_pass_replay``: the same steps with one flow solve each, replaying the body kinematics
   of the coupled run (the cost of a prescribed-motion run of the same trajectory and wake). The
@@ -140,7 +142,9 @@ def _report(rows: list[dict], args) -> None:
               f"{before['mean_speed_m_s']:.7f} m/s ({dv:+.2e} %, limit 0.1 %; last five "
               f"periods {dv5:+.2e} %), heading {r['heading_deg']:.5f} vs "
               f"{before['heading_deg']:.5f} deg ({dh:+.2e} deg, limit 0.1 deg)")  # fmt: skip
-    print(f"  AFTER within 60 s: {r0['wall_s'] <= 60.0} (wall), {r0['cpu_s'] <= 60.0} (CPU)")
+    print(f"  AFTER within 60 s (issue 14): {r0['wall_s'] <= 60.0} (wall), {r0['cpu_s'] <= 60.0} "
+          f"(CPU); within 20 s (issue 22): {r0['wall_s'] <= 20.0} (wall), {r0['cpu_s'] <= 20.0} "
+          "(CPU)")  # fmt: skip
 
 
 def main() -> dict:
