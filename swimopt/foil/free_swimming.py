@@ -51,7 +51,11 @@ local expansion built at the step's first pass. Three more savings of the strong
 forcing ended with one period earlier (the quasi-Newton matrix of each of the
 ``steps_per_period`` phases is kept and Broyden-refined at every visit: on a limit cycle the
 Jacobian is periodic, so it improves from period to period instead of lagging one step behind;
-4.0 instead of 5.7 flow solves per step on the 70 s maneuver, measured); the body's panels
+4.0 instead of 5.7 flow solves per step on the 70 s maneuver, measured); from the second
+period on the start is periodic too (:data:`PERIODIC_PREDICTOR_ORDER`: the same phase one
+period earlier plus the extrapolated change over a period; 3.0 flow solves per step, issue
+22); the free vortices' sums run in compiled C where a compiler is present
+(``swimopt.foil._ckernel``); the body's panels
 act on the distant vortices through their far-field series (exact to round-off); and the old
 wake's self-induction, the ``O(K^2)`` part of the convection, is summed in full only every
 ``far_wake_every`` steps and held in between, while the vortices shed in the last
@@ -97,12 +101,19 @@ from .geometry import Foil, joukowski_foil
 from .motion import BodyKinematics
 from .record import FreeSwimRecord
 from .solver import FlowState, PanelSolver, StepLoads
-from .stepping import PanelExtrapolation, check_steps, extrapolation_weights, run_steps
+from .stepping import (
+    PanelExtrapolation,
+    check_steps,
+    extrapolation_weights,
+    periodic_extrapolation,
+    run_steps,
+)
 from .wake import HeldMutualInduction, point_velocity
 
 __all__ = [
     "CORE_FRACTION",
     "COUPLINGS",
+    "STRONG_TOL",
     "FreeSwimRun",
     "FreeSwimmer",
     "body_frame_foil",
@@ -116,7 +127,16 @@ PREDICTOR_ORDER = 4
 """Degree of the polynomial extrapolation of the last steps' body velocities and wake panels
 that starts the strong coupling's iteration (the legacy coupling: 2 and 1, as before). The
 saving in flow solves comes from the per-phase Jacobians; the order alone moves the count by a
-few percent (:class:`~swimopt.foil.stepping.PanelExtrapolation`)."""
+few percent (:class:`~swimopt.foil.stepping.PanelExtrapolation`). From the second period on,
+the strong coupling predicts instead by :data:`PERIODIC_PREDICTOR_ORDER`."""
+
+PERIODIC_PREDICTOR_ORDER = 2
+"""Degree of the strong coupling's periodic predictor, used once a period and three steps are
+done: the unknowns of the same phase one period earlier plus the quadratic extrapolation of
+their change over a period (:func:`~swimopt.foil.stepping.periodic_extrapolation`). On a limit
+cycle that change is slow, so the first Newton correction falls from a median 4e-3 (the
+quartic predictor, dominated by the wake panel) to 3e-5 (measured on the 30 s maneuver, issue
+22), and a step needs one flow solve fewer."""
 
 FAR_WAKE_ACTIVE = 256
 """Sheddings (steps, 8 periods at 32 steps per period) during which a free vortex's
@@ -125,6 +145,15 @@ wake's self-induction is held between refreshes (:class:`~swimopt.foil.wake.Held
 With 96 the 20 s maneuver's final heading moved by 0.03 degree against the exact summation
 (``far_wake_every=1``), with 256 by 0.003 (measured), below the coupling tolerance's own
 effect (0.03 degree between ``tol`` 1e-8 and 1e-10)."""
+
+STRONG_TOL = 1e-10
+"""Default coupling tolerance of the strong coupling (issue 22; 1e-8 before, and still for the
+legacy and explicit couplings). The 70 s maneuver amplifies the coupling's tolerance into the
+result: at 1e-8 its final mean heading came out +0.19 degree from the legacy coupling's with the
+periodic predictor, -0.04 degree before it (issue 14), and +0.06 degree with the numpy vortex
+sums, all three within the tolerance of the same equations; at 1e-10 it is -0.025 degree and
+the mean speed +0.09% (measured). The periodic predictor pays for the two extra digits: 3.7
+flow solves per step at 1e-10 against 4.0 at 1e-8 before it."""
 
 WATER_DENSITY = 1000.0
 """Density of water (kg/m^3)."""
@@ -667,19 +696,27 @@ class _Stepper:
         self.solver_calls += 1
         R = np.empty(5)
         R[:3] = self.residual(V, V_prev, loads, tau)
-        d = self.panel_defect(new_flow, kin, wp)
+        d = self.panel_defect(new_flow, kin, wp, loads.panel_flow)
         R[3], R[4] = d.real, d.imag
         return R, new_flow, loads, (x, y, th)
 
-    def panel_defect(self, new_flow: FlowState, kin: BodyKinematics, wp: complex) -> complex:
-        """``q_mid dt - wp``: eq. (33) at the wake panel's midpoint (the solver's own update)."""
+    def panel_defect(self, new_flow: FlowState, kin: BodyKinematics, wp: complex,
+                     q_mid: complex = complex(math.nan, math.nan)) -> complex:  # fmt: skip
+        """``q_mid dt - wp``: eq. (33) at the wake panel's midpoint (the solver's own update).
+
+        ``q_mid``: the relative velocity there if the flow pass computed it for this panel
+        (:attr:`StepLoads.panel_flow`, the same sum bit for bit); NaN: evaluated here.
+        """
         s = self.solver
-        zm = s.z_te + 0.5 * wp
-        vm = s._panels_at_point(zm, new_flow.sigma, new_flow.gamma)
-        if new_flow.wake_z.size > 1:  # the free vortices before this step's shedding
-            zwb = kin.to_body(new_flow.wake_z[:-1])
-            vm += point_velocity(zm, zwb, new_flow.wake_gamma[:-1], s.core_radius)
-        q = complex(vm - kin.point_velocity(zm))
+        if math.isfinite(q_mid.real):
+            q = q_mid
+        else:
+            zm = s.z_te + 0.5 * wp
+            vm = s._panels_at_point(zm, new_flow.sigma, new_flow.gamma)
+            if new_flow.wake_z.size > 1:  # the free vortices before this step's shedding
+                zwb = kin.to_body(new_flow.wake_z[:-1])
+                vm += point_velocity(zm, zwb, new_flow.wake_gamma[:-1], s.core_radius)
+            q = complex(vm - kin.point_velocity(zm))
         # eq. (33) with the panel's angle to the TE bisector limited to +-max_panel_angle: when
         # the relative flow at the TE is transverse (a body turning from rest) the plain
         # eq. (33) has no fixed point (the panel swings round the cusp); on a swimming limit
@@ -820,7 +857,7 @@ def simulate_free(
     *,
     steps_per_period: int = 32,
     coupling: str = "strong",
-    tol: float = 1e-8,
+    tol: float | None = None,
     max_iterations: int = 30,
     checkpoint_dir: str | Path | None = None,
     checkpoint_every: float | None = None,
@@ -856,13 +893,13 @@ def simulate_free(
         demonstration). Strong and legacy solve the same equations to ``tol``; their results
         differ by what ``tol`` itself allows after the wake has amplified it: on a 20 s
         maneuver with a 90 degree turn, mean speed (last period) 6e-4 to 7e-4 relative and
-        final heading 0.04 degree apart at the default ``tol``, but 9e-5 and 0.003 degree at
+        final heading 0.04 degree apart at ``tol=1e-8``, but 9e-5 and 0.003 degree at
         ``tol=1e-10``; the legacy coupling alone at ``1e-8`` and ``1e-10`` differs by 1e-4
-        and 0.03 degree (measured). Over the 70 s maneuver runs that differ only in round-off
-        scatter by about 0.1% in speed and 0.1 degree in heading (bench_foil_swimming).
+        and 0.03 degree (measured); over the 70 s maneuver see :data:`STRONG_TOL`.
     tol
         Convergence tolerance of the coupling iteration on the Newton correction, relative to
-        the velocity scales ``chord * Omega`` and ``Omega``.
+        the velocity scales ``chord * Omega`` and ``Omega``, in (0, 1e-2]; ``None``:
+        :data:`STRONG_TOL` for the strong coupling, 1e-8 (as before issue 22) for the others.
     max_iterations
         Coupling iterations allowed per step.
     checkpoint_dir
@@ -982,6 +1019,8 @@ def _free_settings(swimmer, controller, t_final, steps_per_period, coupling, tol
     steps_per_period = check_int("steps_per_period", steps_per_period, low=8)
     if coupling not in COUPLINGS:
         raise InvalidParameterError("coupling", coupling, f"one of {COUPLINGS}")
+    if tol is None:  # the strong coupling's steps are cheap enough to converge further
+        tol = STRONG_TOL if coupling == "strong" else 1e-8
     tol = check_real("tol", tol, low=0.0, high=1e-2, low_open=True)
     max_iterations = check_int("max_iterations", max_iterations, low=2)
     far_wake_every = check_int("far_wake_every", far_wake_every, low=1)
@@ -1037,6 +1076,7 @@ class _Loop:
     resumed_from: int | None = None
     done_here: int = 0
     order: int = 2  # of the velocity predictor
+    period: int | None = None  # steps per period of the periodic predictor (None: off)
 
 
 def _orders(cfg: _FreeSettings) -> tuple[int, int]:
@@ -1045,6 +1085,21 @@ def _orders(cfg: _FreeSettings) -> tuple[int, int]:
     if cfg.settings["coupling"] == "strong":
         return PREDICTOR_ORDER, PREDICTOR_ORDER
     return 2, 1
+
+
+def _period(cfg: _FreeSettings) -> int | None:
+    """Steps per period for the strong coupling's periodic predictor; None for the others."""
+    return cfg.settings["steps_per_period"] if cfg.settings["coupling"] == "strong" else None
+
+
+def _panel_predictor(cfg: _FreeSettings, previous: complex = 0j,
+                     history: tuple[complex, ...] = ()) -> PanelExtrapolation:  # fmt: skip
+    """The wake panel's predictor of the coupling (periodic for the strong one)."""
+    period = _period(cfg)
+    if period is None:
+        return PanelExtrapolation(previous, order=_orders(cfg)[1], history=history)
+    return PanelExtrapolation(previous, order=PERIODIC_PREDICTOR_ORDER, history=history,
+                              period=period, fallback_order=_orders(cfg)[1])  # fmt: skip
 
 
 def _fresh_loop(cfg: _FreeSettings, controller, solver: PanelSolver) -> _Loop:
@@ -1056,8 +1111,8 @@ def _fresh_loop(cfg: _FreeSettings, controller, solver: PanelSolver) -> _Loop:
         rec.set_initial(cmd)
     return _Loop(flow=solver.initial_state(BodyKinematics(t=0.0)), V_prev=np.zeros(3),
                  V_prev2=np.zeros(3), pose=(0.0, 0.0, 0.0), k=0, rec=rec, samples=[st0],
-                 cmd=cmd, panel=PanelExtrapolation(order=_orders(cfg)[1]),
-                 order=_orders(cfg)[0])  # fmt: skip
+                 cmd=cmd, panel=_panel_predictor(cfg), order=_orders(cfg)[0],
+                 period=_period(cfg))  # fmt: skip
 
 
 def _resumed_loop(cfg: _FreeSettings, controller, stepper: _Stepper) -> _Loop:
@@ -1074,18 +1129,22 @@ def _resumed_loop(cfg: _FreeSettings, controller, stepper: _Stepper) -> _Loop:
     stepper.jacobian_evaluations = int(rec.meta.get("jacobian_evaluations", 0))
     stepper.solver_calls = int(rec.meta.get("solver_calls", 0))
     history = tuple(complex(*h) for h in rec.meta.get("wp_history", ()))
-    panel = PanelExtrapolation(complex(*rec.meta.get("wp_prev", (0.0, 0.0))),
-                               order=_orders(cfg)[1], history=history)  # fmt: skip
+    panel = _panel_predictor(cfg, complex(*rec.meta.get("wp_prev", (0.0, 0.0))), history)
     return _Loop(flow=flow, V_prev=V_prev, V_prev2=V_prev2, pose=pose, k=k0, rec=rec,
                  samples=samples, cmd=cmd, panel=panel, resumed_from=k0,
-                 order=_orders(cfg)[0])  # fmt: skip
+                 order=_orders(cfg)[0], period=_period(cfg))  # fmt: skip
 
 
 def _predict_velocities(loop: _Loop, k: int, dt: float, tau: float, inertia: float,
                         Omega: float) -> np.ndarray:  # fmt: skip
-    """First guess of the body velocities at step ``k + 1``: polynomial extrapolation of degree
-    ``loop.order`` (fewer after the first steps) of the last steps, and from rest the torque's
-    impulse."""
+    """First guess of the body velocities at step ``k + 1``: the periodic predictor
+    (:data:`PERIODIC_PREDICTOR_ORDER`) once a period and three steps are done, if
+    ``loop.period`` is set; else the polynomial extrapolation of degree ``loop.order`` (fewer
+    after the first steps) of the last steps; from rest the torque's impulse."""
+    N = loop.period
+    if N is not None and k > N + PERIODIC_PREDICTOR_ORDER:
+        past = [loop.rec.velocities(k - j) for j in range(N + PERIODIC_PREDICTOR_ORDER + 1)]
+        return periodic_extrapolation(past, N, PERIODIC_PREDICTOR_ORDER)
     if k >= 2:
         n = min(loop.order, k - 1)
         w = extrapolation_weights(n)

@@ -24,7 +24,10 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
+from ._ckernel import kernel_velocity, vortex_kernel
+
 __all__ = [
+    "COMPILED_FMM_THRESHOLD",
     "FMM_THRESHOLD",
     "FarWakeExpansion",
     "HeldMutualInduction",
@@ -41,6 +44,11 @@ _TWO_PI = 2.0 * np.pi
 _CUTOFF = 6.0
 #: Above this many sources (vortices) the FMM is used by default.
 FMM_THRESHOLD = 800
+#: With the compiled direct sum, ``"auto"`` uses the FMM above this many vortices only: 2,240
+#: vortices on themselves (the 70 s maneuver's wake) took 13 ms compiled against 21 ms of
+#: CPU in ``lfmm2dparttarg`` at ``iprec=3`` (measured, issue 22); the direct cost grows as
+#: ``K^2``, the FMM's about as ``K``, so they cross near 3,000.
+COMPILED_FMM_THRESHOLD = 3000
 _CHUNK = 1 << 16  # pairs per block: fits the caches (measured fastest)
 
 try:  # pyfmmlib is a declared dependency, but keep the direct path usable without it
@@ -55,12 +63,18 @@ def direct_velocity(
     """Velocity (complex ``u + i v``) at ``targets`` by direct O(T M) summation, chunked in memory.
 
     A target coinciding with a source gets no velocity from it (the self term of a vortex is zero).
-    Real arithmetic throughout (complex temporaries are several times slower in numpy).
+    By the compiled loop of ``swimopt.foil._ckernel`` where a C compiler is present (about
+    3x faster, the same sum to round-off), else in numpy: real arithmetic throughout (complex
+    temporaries are several times slower in numpy).
     """
     targets = np.atleast_1d(np.asarray(targets, dtype=complex))
-    out = np.zeros(targets.shape, dtype=complex)
     if sources.size == 0 or targets.size == 0:
-        return out
+        return np.zeros(targets.shape, dtype=complex)
+    kernel = vortex_kernel()
+    if kernel is not None:
+        return kernel_velocity(kernel, targets, np.asarray(sources, dtype=complex), gamma, delta,
+                               _CUTOFF)  # fmt: skip
+    out = np.zeros(targets.shape, dtype=complex)
     sx, sy = sources.real, sources.imag
     g = gamma / _TWO_PI
     inv_d2 = 1.0 / delta**2
@@ -198,7 +212,9 @@ def wake_velocity(
     delta
         Core radius (m).
     method
-        ``"direct"``, ``"fmm"`` or ``"auto"`` (FMM above ``fmm_threshold`` vortices).
+        ``"direct"``, ``"fmm"`` or ``"auto"`` (FMM above ``fmm_threshold`` vortices, and
+        with the compiled direct sum of ``swimopt.foil._ckernel`` above
+        :data:`COMPILED_FMM_THRESHOLD`).
 
     Returns
     -------
@@ -206,7 +222,11 @@ def wake_velocity(
         Complex velocities ``u + i v`` (m/s).
     """
     m = sources.size
-    use_fmm = method == "fmm" or (method == "auto" and m > fmm_threshold)
+    use_fmm = method == "fmm" or (
+        method == "auto"
+        and m > fmm_threshold
+        and (m > COMPILED_FMM_THRESHOLD or vortex_kernel() is None)
+    )
     if m == 0:
         return np.zeros(np.size(targets), complex), np.zeros(0, complex)
     if use_fmm:
@@ -219,7 +239,12 @@ def wake_velocity(
 
 def point_velocity(z: complex, sources: np.ndarray, gamma: np.ndarray, delta: float) -> complex:
     """Velocity at one point ``z`` (the wake-panel midpoint, in the iteration): no chunking and
-    no near-field bookkeeping, the Gaussian factor computed for all sources."""
+    no near-field bookkeeping, the Gaussian factor computed for all sources (the compiled loop
+    of :func:`direct_velocity` where present)."""
+    kernel = vortex_kernel()
+    if kernel is not None and sources.size:
+        return complex(kernel_velocity(kernel, np.array([z], dtype=complex), sources, gamma,
+                                       delta, _CUTOFF)[0])  # fmt: skip
     dx = z.real - sources.real
     dy = z.imag - sources.imag
     r2 = dx * dx + dy * dy
