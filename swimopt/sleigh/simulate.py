@@ -326,20 +326,30 @@ def _integral_run(ctrl, model_parameters, s0, step, sub, n_steps, rtol, atol):
     return step * np.arange(n_steps * sub + 1) / sub, S, commands, cmd_index
 
 
-def _sample_stepper(step, sub, rtol, atol, method):
+def _sample_stepper(
+    step: float, sub: int, rtol: float, atol: float, method: str
+) -> compiled.FeedbackStepper | _CvodesStepper:
     """``(s, k, p) -> (sub, 5)`` states over sample ``k`` (from ``t = k step``)."""
     if method == "rk8":
         return compiled.FeedbackStepper(step, sub, rtol, atol)
-    F = _step_integrator(step, sub, rtol, atol)
+    return _CvodesStepper(_step_integrator(step, sub, rtol, atol), step)
 
-    def cvodes(s, k, p):
+
+class _CvodesStepper:
+    """CVODES over one sample, with :class:`compiled.FeedbackStepper`'s interface."""
+
+    #: CVODES meets its tolerances or raises (a class, not a function's attribute, for mypy)
+    tolerance_met = True
+
+    def __init__(self, F: ca.Function, step: float) -> None:
+        self.F, self.step = F, step
+
+    def __call__(self, s: np.ndarray, k: int, p: np.ndarray) -> np.ndarray:
+        step = self.step
         try:
-            return np.asarray(F(x0=s, p=STEP.pack(t_start=k * step, model=p))["xf"]).T
+            return np.asarray(self.F(x0=s, p=STEP.pack(t_start=k * step, model=p))["xf"]).T
         except RuntimeError as exc:
             raise SimulationError(f"CVODES failed: {exc}", time=k * step, step=k) from None
-
-    cvodes.tolerance_met = True
-    return cvodes
 
 
 def _open_loop(p, s0, t_final, period, n_per, rtol, atol, method):
