@@ -779,7 +779,7 @@ class _Stepper:
             dX = -np.linalg.solve(self.J, R)
             corr = float(np.max(np.abs(dX) / self.scale))
             if corr <= self.tol:
-                if phase is not None:
+                if phase is not None and self.J_phase is not None:  # phase set: J_phase kept
                     self.J_phase[phase] = self.J
                 return X[:3].copy(), self.accepted(new_flow), loads, pose, it, corr
             if corr < best[0]:
