@@ -733,6 +733,7 @@ def run_sweep(
     try:
         if todo:
             with _connect(client, scheduler, n_workers) as c:
+                assert c.scheduler is not None  # a connected client has its scheduler's rpc
                 info = {"n_workers": len(c.scheduler_info()["workers"]),
                         "scheduler": c.scheduler.address}  # fmt: skip
                 _drive(c, spec, point, todo, out_dir, manifest["fingerprint"], counts, bar)
