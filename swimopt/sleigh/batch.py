@@ -32,9 +32,10 @@ from __future__ import annotations
 
 import itertools
 import time as _time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 from scipy.integrate import DOP853 as _DOP853
@@ -46,6 +47,9 @@ from ..errors import InvalidParameterError, SimulationError
 from . import compiled
 from .model import STATE_NAMES, pose_rhs, velocity_rhs
 from .params import CosineTorque, SleighParams, Slip, resolve_slip
+
+if TYPE_CHECKING:  # annotations only: xarray is imported on first use (import cost)
+    import xarray as xr
 
 __all__ = [
     "MAX_BATCH_STATES",
@@ -239,7 +243,7 @@ class BatchResult:
         periods = check_int("periods", periods, low=1, high=self.n_periods)
         return self.mean_speed[:, -periods:].mean(axis=1)
 
-    def to_dataset(self):
+    def to_dataset(self) -> xr.Dataset:
         """The result as an :class:`xarray.Dataset` with dimensions ``set``, ``period``,
         ``boundary`` and ``state``; the parameters are coordinates on ``set``."""
         import xarray as xr
@@ -482,7 +486,17 @@ def _compiled(p, A, Omega, A_y, B_y, S0, n_periods, spp) -> np.ndarray:
     return boundary
 
 
-def _march(rhs, tableau, S0, n_periods, spp, h, feedback, gains, progress):
+def _march(
+    rhs: Callable[[np.ndarray, np.ndarray, np.ndarray | float], np.ndarray],
+    tableau: Tableau,
+    S0: np.ndarray,
+    n_periods: int,
+    spp: int,
+    h: np.ndarray,
+    feedback: IntegralFeedback | None,
+    gains: np.ndarray | None,
+    progress: bool,
+) -> tuple[np.ndarray, np.ndarray]:
     """Step all sets through ``n_periods``; the states at the period boundaries and the
     largest held feedback torque of each set."""
     n = S0.shape[1]
@@ -499,7 +513,7 @@ def _march(rhs, tableau, S0, n_periods, spp, h, feedback, gains, progress):
     for k in tqdm(range(n_periods), desc="batch", disable=not progress, unit="period"):
         for j in range(spp):
             t = (k * spp + j) * h
-            if feedback is not None and j % per_sample == 0:
+            if feedback is not None and gains is not None and j % per_sample == 0:  # gains: K_I
                 # eq. (19): trapezoidal integral over the last period of sampled errors
                 window[:-1] = window[1:]
                 window[-1] = S[4] - feedback.reference(t)

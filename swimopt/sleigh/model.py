@@ -132,10 +132,10 @@ def to_iosystem(
 
     model = SleighModel(params, slip=slip, Omega=Omega)
 
-    def updfcn(t, x, u, _params=None):
+    def updfcn(t: float, x: np.ndarray, u: np.ndarray, _params: object = None) -> np.ndarray:
         return model.rhs(t, x, float(np.atleast_1d(u)[0]))
 
-    def outfcn(t, x, u, _params=None):
+    def outfcn(t: float, x: np.ndarray, u: np.ndarray, _params: object = None) -> np.ndarray:
         return np.asarray(x)
 
     return control.NonlinearIOSystem(

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 import time as _time
+from collections.abc import Callable, Sequence
 from functools import lru_cache
 from typing import Any, NamedTuple
 
@@ -158,7 +159,7 @@ def simulate(
         t, S, used = _open_loop(
             model_parameters(first), s0, t_final, period, points_per_period, rtol, atol, method
         )
-        commands = [first]
+        commands: Sequence[TorqueCommand | _Held] = [first]
         cmd_index = np.zeros(t.size, dtype=int)
     else:
         t, S, commands, cmd_index, n_samples, sub, n_steps, used = _feedback_run(
@@ -208,7 +209,9 @@ MIN_TOLERANCE = _MIN_TOLERANCE
 MAX_SAMPLES = 10**7
 
 
-def _model_parameters(params: SleighParams, slip: Slip, Omega: float):
+def _model_parameters(
+    params: SleighParams, slip: Slip, Omega: float
+) -> Callable[[TorqueCommand], np.ndarray]:
     """``command -> SLEIGH vector``: the sleigh, the slip and the command's forcing."""
     base = parameter_vector(params, slip, Omega)
     forcing = [SLEIGH.names.index(n) for n in ("A", "Omega", "offset")]
@@ -251,8 +254,17 @@ def _initial_state(x0) -> np.ndarray:
 
 
 def _feedback_run(
-    ctrl, model_parameters, s0, t_final, period, points_per_period, rtol, atol, progress, method
-):
+    ctrl: Controller,
+    model_parameters: Callable[[TorqueCommand], np.ndarray],
+    s0: np.ndarray,
+    t_final: float,
+    period: float,
+    points_per_period: int,
+    rtol: float,
+    atol: float,
+    progress: bool,
+    method: str,
+) -> tuple[np.ndarray, np.ndarray, Sequence[TorqueCommand | _Held], np.ndarray, int, int, int, str]:
     """Step from one sampling instant to the next with the held command; returns the grid,
     the states, the commands, which command holds at each output, the step counts and the
     integrator used."""
@@ -282,7 +294,9 @@ def _feedback_run(
     return t, S, commands, cmd_index, n_samples, sub, n_steps, used
 
 
-def _sample_grid(ctrl, period, points_per_period, t_final):
+def _sample_grid(
+    ctrl: Controller, period: float, points_per_period: int, t_final: float
+) -> tuple[float, int, int, int]:
     """The sample time, samples per period, outputs per sample and samples of a run."""
     step = check_positive("controller.sample_time", ctrl.sample_time)
     n_samples = max(1, round(period / step))
@@ -309,7 +323,16 @@ def _is_integral_heading(ctrl) -> bool:
     return (cls.__module__, cls.__qualname__) == ("swimopt.controllers.heading", "IntegralHeading")
 
 
-def _integral_run(ctrl, model_parameters, s0, step, sub, n_steps, rtol, atol):
+def _integral_run(  # ctrl: an IntegralHeading (the sleigh does not import the controllers)
+    ctrl: Any,
+    model_parameters: Callable[[TorqueCommand], np.ndarray],
+    s0: np.ndarray,
+    step: float,
+    sub: int,
+    n_steps: int,
+    rtol: float,
+    atol: float,
+) -> tuple[np.ndarray, np.ndarray, list[_Held], np.ndarray] | None:
     """The integral heading law in compiled code (:func:`compiled.integral_heading`): the
     grid, states, commands and command index of :func:`_feedback_run`, or ``None``."""
     refs = np.asarray(ctrl.schedule(step * np.arange(n_steps)), dtype=float).reshape(-1)
@@ -352,7 +375,16 @@ class _CvodesStepper:
             raise SimulationError(f"CVODES failed: {exc}", time=k * step, step=k) from None
 
 
-def _open_loop(p, s0, t_final, period, n_per, rtol, atol, method):
+def _open_loop(
+    p: np.ndarray,
+    s0: np.ndarray,
+    t_final: float,
+    period: float,
+    n_per: int,
+    rtol: float,
+    atol: float,
+    method: str,
+) -> tuple[np.ndarray, np.ndarray, str]:
     dt = period / n_per
     n = math.ceil(t_final / dt - 1e-9)
     grid = dt * np.arange(1, n + 1)
@@ -368,7 +400,12 @@ def _open_loop(p, s0, t_final, period, n_per, rtol, atol, method):
     s = ca.SX.sym("s", 5)
     q = SLEIGH.symbol()
     dae = {"x": s, "p": q, "t": t, "ode": f(t, s, q)}
-    opts = {"abstol": atol, "reltol": rtol, "max_num_steps": 10**7, **CVODES_OPTIONS}
+    opts: dict[str, Any] = {
+        "abstol": atol,
+        "reltol": rtol,
+        "max_num_steps": 10**7,
+        **CVODES_OPTIONS,
+    }
     F = ca.integrator("sleigh_open_loop", "cvodes", dae, 0.0, list(grid), opts)
     try:
         out = np.asarray(F(x0=s0, p=p)["xf"]).T

@@ -3,8 +3,11 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
+from types import ModuleType
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -13,6 +16,10 @@ from .._periods import period_means
 from .._validation import check_file_name, check_int, make_folder
 from ..errors import InvalidParameterError
 from .params import SleighParams, Slip
+
+if TYPE_CHECKING:  # annotations only: matplotlib is imported where a figure is drawn
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure, SubFigure
 
 __all__ = ["PeriodAverages", "Trajectory"]
 
@@ -177,7 +184,7 @@ class Trajectory:
         ax.legend(loc="best", fontsize=8)
         return fig
 
-    def plot_path(self, ax=None):
+    def plot_path(self, ax: Axes | None = None) -> Figure | SubFigure:
         """The path of the centre of mass in the plane."""
         import matplotlib.pyplot as plt
 
@@ -188,7 +195,12 @@ class Trajectory:
         ax.set_aspect("equal", adjustable="datalim")
         return fig
 
-    def plot_heading(self, ax=None, *, reference=None):
+    def plot_heading(
+        self,
+        ax: Axes | None = None,
+        *,
+        reference: Callable[[np.ndarray], float | np.ndarray] | None = None,
+    ) -> Figure | SubFigure:
         """The heading and its per-period mean, in degrees."""
         import matplotlib.pyplot as plt
 
@@ -219,7 +231,7 @@ class Trajectory:
         ax.legend(loc="best", fontsize=8)
         return fig
 
-    def plot(self, *, limit_cycle=None):
+    def plot(self, *, limit_cycle=None) -> Figure:
         """Velocity portrait, path and heading side by side."""
         import matplotlib.pyplot as plt
 
@@ -260,7 +272,7 @@ class Trajectory:
         return d
 
 
-def _fig_ax(ax, plt):
+def _fig_ax(ax: Axes | None, plt: ModuleType) -> tuple[Figure | SubFigure, Axes]:
     if ax is None:
         fig, ax = plt.subplots(figsize=(5, 4))
         return fig, ax
