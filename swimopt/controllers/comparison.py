@@ -35,8 +35,8 @@ import numpy as np
 
 from .._validation import check_array, check_int, check_nonnegative, check_positive, check_real
 from ..errors import InvalidParameterError
-from ..sleigh import Trajectory, simulate
-from ..torque import Controller
+from ..sleigh import PeriodAverages, Trajectory, simulate
+from ..torque import Controller, PlantState, TorqueCommand
 from .heading import HeadingSchedule
 
 __all__ = ["TurnRun", "plot_comparison", "run_controllers", "turn_metrics", "waypoint_schedule"]
@@ -85,7 +85,7 @@ class _Timed:
         self.inner.reset()
         self.times = []
 
-    def command(self, state):
+    def command(self, state: PlantState) -> TorqueCommand:
         t0 = time.perf_counter()
         cmd = self.inner.command(state)
         self.times.append(time.perf_counter() - t0)
@@ -188,8 +188,10 @@ def turn_metrics(
     return out
 
 
-def _check_metric_inputs(traj, schedule, v_ref, tau_max, band_deg, skip_periods, step_times,
-                         preview_margin):  # fmt: skip
+def _check_metric_inputs(
+    traj: Trajectory, schedule: HeadingSchedule, v_ref: float, tau_max: float | None,
+    band_deg: float, skip_periods: int, step_times: Sequence[float] | None, preview_margin: float,
+) -> PeriodAverages:  # fmt: skip
     """Validate :func:`turn_metrics`' inputs; returns the trajectory's period averages."""
     if not isinstance(schedule, HeadingSchedule):
         raise InvalidParameterError("schedule", schedule, "a HeadingSchedule")

@@ -30,6 +30,7 @@ import math
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -125,8 +126,10 @@ def averaged_heading_loop(
     return C * G, G
 
 
-def _analyse(limit_cycle, K_I, N, step_deg, band_deg, t_end, *, margins=True, response=True,
-             damping=None, inertia=None, slow_mode=None):  # fmt: skip
+def _analyse(limit_cycle: LimitCycle, K_I: float, N: int, step_deg: float, band_deg: float,
+             t_end: float, *, margins: bool = True, response: bool = True,
+             damping: float | None = None, inertia: float | None = None,
+             slow_mode: tuple[float, float] | None = None) -> dict[str, Any]:  # fmt: skip
     import control
 
     L, _ = averaged_heading_loop(limit_cycle, K_I, samples_per_period=N, damping=damping,
@@ -311,7 +314,7 @@ class IntegralGainDesign:
 def _fastest_settling(limit_cycle, K_unit, N, step_deg, band_deg, t_end, model) -> float:
     """The gain of the shortest predicted settling time: a scan, then a finer one."""
 
-    def settling(grid):
+    def settling(grid: np.ndarray) -> list[float]:
         return [_analyse(limit_cycle, k, N, step_deg, band_deg, t_end, margins=False,
                          **model)["settling_time"] for k in grid]  # fmt: skip
 
@@ -381,11 +384,11 @@ def integral_gain(
     D, alpha = _model(limit_cycle, damping, inertia)
     T = 2 * math.pi / limit_cycle.Omega
     t_end = 40 * T + 40 * alpha / D + (0.0 if slow_mode is None else 10 * slow_mode[1])
-    model = {"damping": D, "inertia": alpha, "slow_mode": slow_mode}
+    model: dict[str, Any] = {"damping": D, "inertia": alpha, "slow_mode": slow_mode}
     # natural gain unit: the crossover of the window-free, lag-free loop at 1/T
     K_unit = D / T**2
 
-    def pm_of(K):
+    def pm_of(K: float) -> float:
         return _analyse(limit_cycle, K, N, step_deg, band_deg, t_end, response=False, **model)[
             "phase_margin_deg"
         ]

@@ -49,6 +49,7 @@ import warnings
 from collections import deque
 from dataclasses import dataclass, field
 from functools import cached_property, lru_cache
+from typing import TypeVar
 
 import casadi as ca
 import numpy as np
@@ -210,7 +211,7 @@ def _rk4(n_per: int, substeps: int, rotor: bool) -> ca.Function:
     p = SLEIGH.symbol()
     h = 2 * ca.pi / SLEIGH.unpack(p).Omega / n_per / substeps
 
-    def f(tt, ss):
+    def f(tt: ca.SX, ss: ca.SX) -> ca.SX:
         ds = full(tt, ss[:5], u, p)
         return ca.vertcat(ds, -u) if rotor else ds
 
@@ -223,6 +224,10 @@ def _rk4(n_per: int, substeps: int, rotor: bool) -> ca.Function:
         k4 = f(ti + h, x + h * k3)
         x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
     return ca.Function("mpc_rk4", [t, s, u, p], [x], ["t", "s", "u", "p"], ["s_next"])
+
+
+#: a decision vector: numbers, or the NLP's symbols (the layout's views keep its type)
+_Vec = TypeVar("_Vec", np.ndarray, ca.SX, ca.MX)
 
 
 @dataclass(frozen=True)
@@ -258,16 +263,16 @@ class _Layout:
     def isl(self) -> np.ndarray:
         return np.arange(self.n) * self.stride + self.nx + 1
 
-    def X(self, w):
+    def X(self, w: _Vec) -> _Vec:
         """The nodes as columns ``(nx, n + 1)``."""
         if isinstance(w, np.ndarray):
             return w[self.ix]
         return ca.reshape(w[self.ix.ravel(order="F").tolist()], self.nx, self.n + 1)
 
-    def U(self, w):
+    def U(self, w: _Vec) -> _Vec:
         return w[self.iu] if isinstance(w, np.ndarray) else w[self.iu.tolist()]
 
-    def S(self, w):
+    def S(self, w: _Vec) -> _Vec:
         return w[self.isl] if isinstance(w, np.ndarray) else w[self.isl.tolist()]
 
     def pack(self, X, U, S=None) -> np.ndarray:
@@ -346,7 +351,7 @@ def _build(
     # constraints stage by stage: [initial state], [rotor limits of node k], gap k
     g, lbg, ubg = [], [], []
 
-    def add(expr, lo, hi):
+    def add(expr: ca.SX, lo: float, hi: float) -> None:
         g.append(expr)
         lbg.extend([lo] * expr.shape[0])
         ubg.extend([hi] * expr.shape[0])
@@ -686,7 +691,7 @@ class MPCController:
             named |= {"Ir": self.rotor_inertia, "rmax": rmax, "ws": self.weights.rotor_slack}
         return self._L.parameters.pack(**named)
 
-    def _bounds(self):
+    def _bounds(self) -> tuple[np.ndarray, np.ndarray]:
         L = self._L
         lbx = np.full(L.n_w, -np.inf)
         ubx = np.full(L.n_w, np.inf)

@@ -640,7 +640,7 @@ class RealTimeMPC:
         u = min(max(float(U_new[0]), -self._tau_bound), self._tau_bound)
         return u, ok, feedback_time, U_new
 
-    def _qp_matrices(self):
+    def _qp_matrices(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         n_z, nx = self._fn.n_z, 6 if self._rotor else 5
         v = np.asarray(self._qp).ravel()
         H = v[: n_z * n_z].reshape(n_z, n_z, order="F")

@@ -48,7 +48,8 @@ from ..sleigh import CosineTorque, IntegralFeedback, SleighParams, Slip, simulat
 from ..sleigh import batch as _batch
 from ..sleigh.params import require, resolve_slip
 from .design import design_turn
-from .heading import HeadingSchedule
+from .heading import HeadingSchedule, IntegralHeading
+from .mpc import MPCController
 
 __all__ = [
     "MAX_SLEIGHS",
@@ -313,7 +314,15 @@ def _turn(schedule: HeadingSchedule) -> tuple[float, float]:
     return math.degrees(schedule.final), schedule.times[-1]
 
 
-def _integral_runs(sleighs, law, slip, t_final, metric_args, steps_per_period, progress):
+def _integral_runs(
+    sleighs: Sequence[SleighParams],
+    law: IntegralHeading,
+    slip: Slip,
+    t_final: float,
+    metric_args: dict[str, Any],
+    steps_per_period: int | None,
+    progress: bool,
+) -> tuple[dict[str, np.ndarray], _batch.BatchResult]:
     T = 2.0 * math.pi / law.Omega
     n_periods = round(t_final / T)
     res = simulate_batch(
@@ -329,7 +338,16 @@ def _integral_runs(sleighs, law, slip, t_final, metric_args, steps_per_period, p
     return turn_metrics_batch(t_end, res.mean_heading, res.mean_speed, **metric_args), res
 
 
-def _mpc_runs(sleighs, mpc, slip, t_final, metric_args, checkpoint, progress, first=0):
+def _mpc_runs(
+    sleighs: Sequence[SleighParams],
+    mpc: MPCController,
+    slip: Slip,
+    t_final: float,
+    metric_args: dict[str, Any],
+    checkpoint: str | Path | None,
+    progress: bool,
+    first: int = 0,
+) -> dict[str, np.ndarray]:
     """MPC on each sleigh (``first`` is the index of ``sleighs[0]`` in the draw)."""
     done: dict[int, dict] = {}
     if checkpoint is not None:
@@ -368,7 +386,15 @@ _DESIGNS: dict[str, Any] = {}
 _MAX_DESIGNS = 8
 
 
-def _design(nominal, v_ref, headings, Omega, method, slip, options):
+def _design(
+    nominal: SleighParams,
+    v_ref: float,
+    headings: HeadingSchedule,
+    Omega: float,
+    method: str,
+    slip: Slip,
+    options: dict[str, Any],
+) -> Any:
     """``design_turn(...).controller``, remembered by its arguments. The serial Monte Carlo
     runs every sleigh with one controller object too: the controllers keep no state between
     simulations that changes a run."""
@@ -383,22 +409,22 @@ def _design(nominal, v_ref, headings, Omega, method, slip, options):
 
 
 def _run_controllers(
-    nominal,
-    v_ref,
-    Omega,
-    headings,
-    slip,
-    sleighs,
-    controllers,
-    n_mpc,
-    settings,
-    metric_args,
-    t_final,
-    mpc_options,
-    steps_per_period,
-    checkpoint,
-    progress,
-):
+    nominal: SleighParams,
+    v_ref: float,
+    Omega: float,
+    headings: HeadingSchedule,
+    slip: Slip,
+    sleighs: Sequence[SleighParams],
+    controllers: tuple[str, ...],
+    n_mpc: int,
+    settings: dict[str, Any],
+    metric_args: dict[str, Any],
+    t_final: float,
+    mpc_options: dict | None,
+    steps_per_period: int | None,
+    checkpoint: str | Path | None,
+    progress: bool,
+) -> tuple[dict[str, dict[str, np.ndarray]], dict[str, Any]]:
     """Design each controller on ``nominal`` and run it on ``sleighs[start:stop]`` (MPC on
     those below ``n_mpc``); records the design in ``settings`` (a dict owned by the caller,
     before the result is frozen)."""

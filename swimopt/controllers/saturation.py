@@ -11,6 +11,7 @@ sub-interval's midpoint. Either way ``|tau| <= tau_max`` at every instant.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 from .._validation import check_int, check_positive
 from ..errors import InvalidParameterError
@@ -78,7 +79,7 @@ class TorqueLimit:
         mid = float(cmd(0.5 * (t0 + t1)))
         return TorqueCommand(0.0, self.Omega, min(max(mid, -self.tau_max), self.tau_max))
 
-    def __getattr__(self, name):
+    def __getattr__(self, name: str) -> Any:
         # settings of the inner law (A, K_I, schedule) read through
         if name == "inner":
             raise AttributeError(name)
