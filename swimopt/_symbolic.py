@@ -29,7 +29,7 @@ import os
 import shutil
 import tempfile
 import threading
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator, KeysView
 from dataclasses import dataclass
 from functools import lru_cache
 from typing import Any
@@ -89,7 +89,7 @@ class ParameterFields:
             raise InvalidParameterError("fields", sorted(unknown), f"among {list(self._values)}")
         return ParameterFields(self._values | changes)
 
-    def keys(self):
+    def keys(self) -> KeysView[str]:
         return self._values.keys()
 
 
@@ -227,7 +227,22 @@ def balance_inputs(q: ParameterFields, *, A: Any = None) -> tuple[Any, Any]:
 
 
 # --------------------------------------------------------------------------- the sleigh
-def velocity_rhs(u_x, omega, tau, u_y, du_y, m, b, c, alpha):
+#: a number, a numpy array or a CasADi symbol: the model's formulas are written once for
+#: all three (their operators are not typed as one family: Any)
+Expr = Any
+
+
+def velocity_rhs(
+    u_x: Expr,
+    omega: Expr,
+    tau: Expr,
+    u_y: Expr,
+    du_y: Expr,
+    m: Expr,
+    b: Expr,
+    c: Expr,
+    alpha: Expr,
+) -> tuple[Expr, Expr]:
     """Eqs. (7)-(8): the velocity dynamics. Works on CasADi symbols and on numbers.
 
     * (7)  ``du_x/dt   = b omega^2 + omega u_y - (c/m) u_x``
@@ -238,7 +253,15 @@ def velocity_rhs(u_x, omega, tau, u_y, du_y, m, b, c, alpha):
     return du_x, domega
 
 
-def pose_rhs(u_x, omega, theta, u_y, b, cos=np.cos, sin=np.sin):
+def pose_rhs(
+    u_x: Expr,
+    omega: Expr,
+    theta: Expr,
+    u_y: Expr,
+    b: Expr,
+    cos: Callable[[Expr], Expr] = np.cos,
+    sin: Callable[[Expr], Expr] = np.sin,
+) -> tuple[Expr, Expr, Expr]:
     """Eqs. (9)-(11): the motion of the centre of mass in the plane."""
     transverse = u_y + b * omega
     return (
