@@ -35,11 +35,12 @@ negative power is counted as lost.
 from __future__ import annotations
 
 import time
+from collections.abc import Sequence
 
 import casadi as ca
 import numpy as np
 
-from .._symbolic import NLPSolver, nlp_solver
+from .._symbolic import Expr, NLPSolver, nlp_solver
 from ..errors import ConvergenceError
 from ..sleigh.model import pose_rhs, velocity_rhs
 
@@ -54,7 +55,15 @@ PHYSICAL = ("m", "b", "c", "alpha", "A_y", "B_y")
 IPOPT_OPTIONS = {"ipopt.mu_strategy": "adaptive"}
 
 
-def _sleigh_rhs(x, tau, u_y, du_y, phys, *, rotor_inertia=None):
+def _sleigh_rhs(
+    x: ca.SX,
+    tau: Expr,
+    u_y: Expr,
+    du_y: Expr,
+    phys: Sequence[Expr] | ca.SX,
+    *,
+    rotor_inertia: Expr | None = None,
+) -> list[Expr]:
     """``dx/dt`` of the state ``(u_x, omega, theta, [Omega_r])``, eqs. (7)-(8), (11) + rotor.
 
     Parameters
@@ -83,7 +92,7 @@ def _sleigh_rhs(x, tau, u_y, du_y, phys, *, rotor_inertia=None):
     return out
 
 
-def _pose_rate(x, u_y, phys):
+def _pose_rate(x: ca.SX, u_y: Expr, phys: Sequence[Expr] | ca.SX) -> tuple[Expr, Expr]:
     """``(dx/dt, dy/dt)`` of the centre of mass, eqs. (9)-(10)."""
     dx, dy, _ = pose_rhs(x[0], x[1], x[2], u_y, phys[1], cos=ca.cos, sin=ca.sin)
     return dx, dy

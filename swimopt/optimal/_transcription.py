@@ -65,7 +65,7 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
-from .._symbolic import NLPSolver
+from .._symbolic import Expr, NLPSolver
 from ..periodic.collocation import collocation_mesh
 from ._nlp import _nlpsol, _pose_rate, _sleigh_rhs
 
@@ -182,7 +182,7 @@ def fundamental_rows(N: int) -> tuple[np.ndarray, np.ndarray]:
     return np.diff(np.sin(e)) / np.pi, -np.diff(np.cos(e)) / np.pi
 
 
-def slip_at(s, T, A_y, B_y):
+def slip_at(s: Expr, T: Expr, A_y: Expr, B_y: Expr) -> tuple[Expr, Expr]:
     """The slip (12) at the gait's own frequency ``2 pi / T``, and its time derivative."""
     wt = 2 * ca.pi * s
     return A_y * ca.sin(wt) + B_y * ca.cos(wt), (2 * ca.pi / T) * (
@@ -190,7 +190,7 @@ def slip_at(s, T, A_y, B_y):
     )
 
 
-def _arc_factor(x):
+def _arc_factor(x: ca.SX) -> ca.SX:
     """``x / sin(x)`` (chord to arc), 1 at ``x = 0``."""
     return ca.if_else(ca.fabs(x) < 1e-6, 1 + x**2 / 6, x / ca.sin(x))
 
@@ -213,7 +213,7 @@ def transcribe(S: Structure) -> Transcription:
     I_r = P_["I_r"] if S.rotor else None
     g, lo, hi = [], [], []
 
-    def add(expr, low, high):
+    def add(expr: Expr, low: float, high: float) -> None:  # SX (sums started at 0: Expr)
         g.append(expr)
         lo.extend([low] * expr.numel())
         hi.extend([high] * expr.numel())
@@ -275,7 +275,7 @@ def transcribe(S: Structure) -> Transcription:
     if S.objective != "max_speed":
         add(v - P_["v_target"], 0.0, 0.0)
     if S.objective == "max_speed":
-        f_obj = -v
+        f_obj: Expr = -v
     elif S.objective == "min_cost_of_transport":
         # divided by the target, not by v (equal at the solution): keeps the Hessian sparse
         f_obj = (meanPp if S.lost else meanP) / P_["v_target"]
@@ -361,14 +361,14 @@ def velocity_interval_jacobians(scheme: str, d: int) -> ca.Function:
     s0, h, T = ca.SX.sym("s0"), ca.SX.sym("h"), ca.SX.sym("T")
     tau, p = ca.SX.sym("tau", d), ca.SX.sym("p", len(PARAMS))
     pts = [X] + [Zv[2 * j : 2 * j + 2] for j in range(d)]
-    G = []
+    rows = []
     for j in range(d):
         s = s0 + mesh.tau[j + 1] * h
         u_y, du_y = slip_at(s, T, p[4], p[5])
         x3 = ca.vertcat(pts[j + 1], 0)
         f = ca.vertcat(*_sleigh_rhs(x3, tau[j], u_y, du_y, ca.vertsplit(p))[:2])
-        G.append(sum(mesh.C[r, j] * pts[r] for r in range(d + 1)) - h * T * f)
-    G = ca.vertcat(*G)
+        rows.append(sum(mesh.C[r, j] * pts[r] for r in range(d + 1)) - h * T * f)
+    G = ca.vertcat(*rows)
     E = sum(mesh.D[r] * pts[r] for r in range(d + 1))
     return ca.Function(
         "velocity_interval_jac",

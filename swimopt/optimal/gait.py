@@ -65,7 +65,7 @@ class PlayedWaveform:
         k = round(state.t / self.sample_time) % len(self.values)
         return TorqueCommand(0.0, self.Omega, float(self.values[k]))
 
-    def __call__(self, t):
+    def __call__(self, t: float | np.ndarray) -> np.ndarray:
         k = np.floor(np.asarray(t) / self.sample_time + 1e-9).astype(int) % len(self.values)
         return np.asarray(self.values)[k]
 

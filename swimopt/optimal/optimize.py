@@ -468,7 +468,7 @@ def _guess_from_orbit(orbit, A: float) -> _Guess:
     dy = np.trapezoid(st[:, 0] * np.sin(st[:, 2]) + v * np.cos(st[:, 2]), t)
     rot = -math.atan2(dy, dx)
 
-    def state(tt):
+    def state(tt: np.ndarray) -> np.ndarray:
         s = orbit.state(tt)
         s[:, 2] += rot
         return s
@@ -571,7 +571,7 @@ def _square(start: _Guess, A: float, shift: float = 0.0) -> _Guess:
     (the bang-bang shape of the max-speed optimum)."""
     T = start.T
 
-    def torque(tt):
+    def torque(tt: np.ndarray) -> np.ndarray:
         return A * np.sign(np.cos(2 * np.pi * (np.asarray(tt) / T - shift)))
 
     return _Guess(T, start.state, torque)
@@ -840,7 +840,7 @@ def _replay_rhs(gait: Gait):
     K = gait.harmonics
     coef = gait.controls
 
-    def torque(t):
+    def torque(t: float) -> float:
         if gait.control == "cosine":
             return coef[0] * math.cos(W * t)
         return sum(
@@ -848,7 +848,7 @@ def _replay_rhs(gait: Gait):
             for i in range(K)
         )
 
-    def rhs(t, y, U):
+    def rhs(t: float, y: np.ndarray, U: float | None) -> list[float]:
         tau = U if U is not None else torque(t)
         wt = W * t
         u_y = Ay * math.sin(wt) + By * math.cos(wt)

@@ -25,6 +25,7 @@ interval per sample, ``d`` Legendre points).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
@@ -79,10 +80,10 @@ def _turn_nlp(S: _TurnStructure):
     a, u = w[:M], w[M : 2 * M]
     off = 2 * M
 
-    def X(k):
+    def X(k: int) -> ca.SX:
         return w[off + k * (d + 1) * n : off + k * (d + 1) * n + n]
 
-    def Z(k, j):
+    def Z(k: int, j: int) -> ca.SX:
         base = off + k * (d + 1) * n + n + j * n
         return w[base : base + n]
 
@@ -334,6 +335,8 @@ def _turn_bounds(S: _TurnStructure, cruise: _Cruise, angle: float, tau_max: floa
 #: the starts of a turn NLP, cheap first: the cruise torque, then a constant offset toward
 #: the turn of half the torque left above the cruise, then the cruise at full amplitude
 TURN_STARTS = ("cruise", "offset", "full amplitude")
+#: one solve of the turn: its structure, the decision vector and the stats
+_Solved = tuple[_TurnStructure, np.ndarray, dict[str, Any]]
 
 
 def _turn_guess(
@@ -360,7 +363,19 @@ def _turn_guess(
     return w
 
 
-def _validate(params, slip, angle, v_mean, Omega, tau_max, objective, I_r, w_max, n_s, d):
+def _validate(
+    params: SleighParams,
+    slip: Slip | None,
+    angle: float,
+    v_mean: float,
+    Omega: float,
+    tau_max: float,
+    objective: str,
+    I_r: float | None,
+    w_max: float | None,
+    n_s: int,
+    d: int,
+) -> tuple[Slip, float, float, float, float, float | None, float | None, int, int]:
     """The checked arguments of :func:`optimal_turn` (raises InvalidParameterError)."""
     require("params", params, SleighParams)
     slip = resolve_slip(slip)
@@ -509,7 +524,7 @@ def _min_intervals(solve, n_s: int):
     """Smallest feasible ``M`` (doubling from one period, then bisection)."""
     trials: list[tuple[int, bool]] = []
 
-    def attempt(M):
+    def attempt(M: int) -> _Solved | None:
         try:
             out = solve(M, "min_time")
         except ConvergenceError:
@@ -541,7 +556,9 @@ def _min_intervals(solve, n_s: int):
     return hi, best, trials
 
 
-def _best_start(solve_from, best, starts):
+def _best_start(
+    solve_from: Callable[[int, str, str], _Solved], best: _Solved, starts: Sequence[str]
+) -> _Solved:
     """At the final ``M``, every start solved: the lowest objective kept (within 1e-9
     relative, the earliest start), with the outcomes and their spread in the stats."""
     S, _, st = best
