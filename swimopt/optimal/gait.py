@@ -16,6 +16,7 @@ import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -24,6 +25,9 @@ from .._validation import check_int, check_times
 from ..periodic.collocation import collocation_mesh
 from ..sleigh.params import SleighParams, Slip
 from ..torque import PlantState, TorqueCommand
+
+if TYPE_CHECKING:  # annotations only: matplotlib is imported where a figure is drawn
+    from matplotlib.figure import Figure
 
 __all__ = ["Gait", "PlayedWaveform"]
 
@@ -321,7 +325,7 @@ class Gait:
             out["baseline"] = self.baseline.to_dict()
         return out
 
-    def plot(self, ax=None):
+    def plot(self, ax=None) -> Figure:
         """Waveform (with the baseline cosine), orbit in ``(u_x, omega)`` and path; the figure.
 
         ``ax``: three axes to draw on, or ``None`` for a new figure.

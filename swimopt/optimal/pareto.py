@@ -26,6 +26,7 @@ from .optimize import optimize_gait, simulate_gait
 
 if TYPE_CHECKING:  # annotations only: xarray is imported where the dataset is built
     import xarray as xr
+    from matplotlib.figure import Figure
 
 __all__ = ["TradeOff", "tradeoff_curves"]
 
@@ -45,7 +46,7 @@ class TradeOff:
 
     dataset: xr.Dataset
 
-    def plot(self, ax=None):
+    def plot(self, ax=None) -> Figure:
         """Cost of transport against mean speed; optimized solid, cosine dashed."""
         import matplotlib.pyplot as plt
 

@@ -29,7 +29,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import casadi as ca
 import numpy as np
@@ -42,6 +42,9 @@ from ..periodic.tracking import amplitude_for_speed
 from ..sleigh.params import CosineTorque, SleighParams, Slip, require, resolve_slip
 from ..torque import PlantState, TorqueCommand
 from ._nlp import _nlpsol, _sleigh_rhs, _solve
+
+if TYPE_CHECKING:  # annotations only: matplotlib is imported where a figure is drawn
+    from matplotlib.figure import Figure
 
 __all__ = ["OptimalTurn", "TurnPlayer", "optimal_turn"]
 
@@ -260,7 +263,7 @@ class OptimalTurn:
             "stats": {k: v for k, v in self.stats.items() if k != "solver"},
         }
 
-    def plot(self, ax=None):
+    def plot(self, ax=None) -> Figure:
         """Torque and heading over the maneuver (with the cruise before and after)."""
         import matplotlib.pyplot as plt
 

@@ -21,7 +21,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -35,6 +35,9 @@ from ..sleigh.params import require
 from ..sleigh.simulate import simulate
 from ..torque import Controller
 from .turn import OptimalTurn
+
+if TYPE_CHECKING:  # annotations only: matplotlib is imported where a figure is drawn
+    from matplotlib.figure import Figure
 
 __all__ = ["TurnComparison", "compare_turn"]
 
@@ -71,7 +74,7 @@ class TurnComparison:
             "metrics": self.metrics,
         }
 
-    def plot(self, ax=None):
+    def plot(self, ax=None) -> Figure:
         """Period-mean heading and torque of each run; returns the figure."""
         import matplotlib.pyplot as plt
 
