@@ -30,7 +30,7 @@ import math
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -44,6 +44,9 @@ from ..torque import check_frequency
 from .heading import HeadingSchedule, IntegralHeading
 from .mpc import MPCController
 from .saturation import TorqueLimit
+
+if TYPE_CHECKING:  # annotations only: matplotlib is imported where a figure is drawn
+    from matplotlib.figure import Figure
 
 __all__ = [
     "IntegralGainDesign",
@@ -279,7 +282,7 @@ class IntegralGainDesign:
             )
         }
 
-    def plot(self, ax=None):
+    def plot(self, ax=None) -> Figure:
         """The predicted step response of the mean heading (averaged model)."""
         import matplotlib.pyplot as plt
 

@@ -36,7 +36,7 @@ import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from tqdm.auto import tqdm
@@ -50,6 +50,9 @@ from ..sleigh.params import require, resolve_slip
 from .design import design_turn
 from .heading import HeadingSchedule, IntegralHeading
 from .mpc import MPCController
+
+if TYPE_CHECKING:  # annotations only: matplotlib is imported where a figure is drawn
+    from matplotlib.figure import Figure
 
 __all__ = [
     "MAX_SLEIGHS",
@@ -207,7 +210,7 @@ class RobustnessResult:
                 out[ctrl][name] = row
         return out
 
-    def plot(self, ax=None):
+    def plot(self, ax=None) -> Figure:
         """Histograms of the three metrics, one panel each, the controllers overlaid.
 
         ``ax``: ``None`` (a new figure) or a sequence of three axes.
