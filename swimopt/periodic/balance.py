@@ -100,7 +100,7 @@ class HarmonicLayout:
         """Multiples of ``Omega`` in ``omega``: ``1, 3, ..., 2K - 1``."""
         return 2 * np.arange(1, self.K + 1) - 1
 
-    def split(self, z):
+    def split(self, z: np.ndarray) -> tuple[np.ndarray, ...]:
         """``(u_c, A_x[K], B_x[K], A_w[K], B_w[K])`` from ``z``."""
         K = self.K
         n = 2 * K + 1
@@ -260,7 +260,7 @@ def _jacobian_tensors(K: int):
     Ux, dUx, W, dW, PxT, PwT, _, _ = _projection(K)
     N = Ux.shape[0]
 
-    def outer(P, B):
+    def outer(P: np.ndarray, B: np.ndarray) -> np.ndarray:
         return np.einsum("ki,ij->ikj", P, B).reshape(N, -1)
 
     return {

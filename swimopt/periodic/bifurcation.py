@@ -404,7 +404,9 @@ def bifurcation_curve(
     symmetric = point.symmetry == "symmetry-breaking"
     solver = _Solver(problem, ContinuationSettings(tol=tol), symmetric, fixed={second: second0})
 
-    def ev(c, w0):
+    def ev(
+        c: np.ndarray, w0: np.ndarray
+    ) -> tuple[float | None, tuple[np.ndarray, np.ndarray] | None]:
         return _psi(solver, second, point.kind, float(c[0]), float(c[1]), w0)
 
     ranges = (second0, (lo, hi), (flo, fhi))

@@ -23,6 +23,7 @@ from .arclength import ContinuationProblem
 
 if TYPE_CHECKING:
     import xarray as xr
+    from matplotlib.figure import Figure
 
 __all__ = ["BifurcationCurve", "Branch", "SpecialPoint"]
 
@@ -305,7 +306,7 @@ def _special_value(sp: SpecialPoint, y: str, branch: Branch) -> float:
     return float(np.interp(sp.value, *_sorted(branch.values, branch.dataset[y].values)))
 
 
-def _sorted(x, y):
+def _sorted(x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     order = np.argsort(x)
     return np.asarray(x)[order], np.asarray(y, float)[order]
 
@@ -377,7 +378,7 @@ class BifurcationCurve:
             "wall_time_s": self.wall_time_s,
         }
 
-    def plot(self, ax=None, flags=None, **style):
+    def plot(self, ax=None, flags=None, **style) -> Figure:
         """The curve in the ``(first, second)`` plane; ``flags`` (a
         :class:`~swimopt.periodic.stability_map.StabilityMap`) draws its grid's crossing
         flags underneath. Returns the figure."""

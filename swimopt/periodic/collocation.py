@@ -43,6 +43,7 @@ import time
 from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import casadi as ca
 import numpy as np
@@ -67,6 +68,9 @@ from ..sleigh.params import CosineTorque, SleighParams, Slip, require, resolve_s
 from .harmonic_balance import harmonic_balance
 from .limit_cycle import LimitCycle
 from .multipliers import floquet_multipliers, split_trivial
+
+if TYPE_CHECKING:  # annotations only: matplotlib is imported where a figure is drawn
+    from matplotlib.figure import Figure
 
 __all__ = ["SCHEMES", "CollocationMesh", "PeriodicOrbit", "periodic_orbit"]
 
@@ -522,7 +526,7 @@ class PeriodicOrbit:
         return bool(self.spectral_radius < 1.0)
 
     # ------------------------------------------------------------ output
-    def plot(self, ax=None, **style):
+    def plot(self, ax=None, **style) -> Figure:
         """The orbit in the velocity plane ``(u_x, omega)``; returns the figure."""
         import matplotlib.pyplot as plt
 
@@ -726,7 +730,9 @@ def _with_accuracy(orbit: PeriodicOrbit, max_defect: float, mode: str) -> Period
     return orbit.with_stats(defect=err, relative_defect=rel)
 
 
-def _check_options(intervals, degree, scheme, heading, tol, robust, solver):
+def _check_options(
+    intervals: int, degree: int, scheme: str, heading: bool, tol: float, robust: bool, solver: str
+) -> tuple[int, int, float]:
     """Validate the discretization and solver options of :func:`periodic_orbit`."""
     N = check_int("intervals", intervals, low=4, high=MAX_INTERVALS)
     d = check_int("degree", degree, low=1, high=MAX_DEGREE)

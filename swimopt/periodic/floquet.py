@@ -25,6 +25,7 @@ import time
 from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import casadi as ca
 import numpy as np
@@ -35,6 +36,9 @@ from ..errors import ConvergenceError, InvalidParameterError
 from ..sleigh.params import require
 from .collocation import PARAMETERS, PeriodicOrbit, parameter_values, periodic_orbit, rhs_function
 from .multipliers import floquet_multipliers, multiplier_distance, split_trivial
+
+if TYPE_CHECKING:  # annotations only: matplotlib is imported where a figure is drawn
+    from matplotlib.figure import Figure
 
 __all__ = [
     "FloquetAnalysis",
@@ -200,7 +204,7 @@ def scipy_variational_monodromy(
     F = _rhs_and_jacobian(orbit.heading)
     p = parameter_values(orbit.params, orbit.torque, orbit.slip)
 
-    def rhs(t, y):
+    def rhs(t: float, y: np.ndarray) -> np.ndarray:
         f, J = F(t, y[:n], p)
         Phi = y[n:].reshape(n, n)
         return np.concatenate([np.asarray(f).ravel(), (np.asarray(J) @ Phi).ravel()])
@@ -289,7 +293,7 @@ class FloquetAnalysis:
         """``log(mu) / T`` of the nontrivial multipliers [1/time]."""
         return np.log(self.nontrivial.astype(complex)) / self.orbit.period
 
-    def plot(self, ax=None):
+    def plot(self, ax=None) -> Figure:
         """The multipliers in the complex plane with the unit circle; returns the figure."""
         import matplotlib.pyplot as plt
 
@@ -313,7 +317,7 @@ class FloquetAnalysis:
         return fig
 
     def to_dict(self) -> dict:
-        def cx(v):
+        def cx(v: np.ndarray | None) -> list[list[float]] | None:
             return None if v is None else [[float(z.real), float(z.imag)] for z in v]
 
         return {

@@ -6,6 +6,7 @@ import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -24,6 +25,9 @@ from ..sleigh.params import CosineTorque, SleighParams, Slip
 from ..torque import check_frequency
 from .balance import HarmonicLayout, balance_function, mean_speed_function
 from .hb_error import hb_error_batch
+
+if TYPE_CHECKING:  # annotations only: matplotlib is imported where a figure is drawn
+    from matplotlib.figure import Figure
 
 __all__ = ["LimitCycle"]
 
@@ -236,7 +240,7 @@ class LimitCycle:
         return float(est[0])
 
     # ------------------------------------------------------------ output
-    def plot(self, ax=None, **style):
+    def plot(self, ax=None, **style) -> Figure:
         """The orbit in the velocity plane ``(u_x, omega)``."""
         import matplotlib.pyplot as plt
 

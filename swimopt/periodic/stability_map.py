@@ -230,7 +230,7 @@ class StabilityMap:
         return d
 
 
-def _plain(v):
+def _plain(v: Any) -> Any:
     if isinstance(v, np.generic):
         return v.item()
     return v
