@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 import time
+from typing import Any
 
 import numpy as np
 
@@ -153,7 +154,7 @@ def _transient_error(per_period: np.ndarray, z: np.ndarray, K: int) -> tuple[flo
     z_inf = per_period[-1] + d[-1] * mu / (1.0 - mu)
     n1 = 2 * K + 1
 
-    def reported(v):
+    def reported(v: np.ndarray) -> np.ndarray:
         return np.array([v[0], complex(v[1], v[2]), complex(v[n1], v[n1 + 1])])
 
     q, q_inf = reported(z), reported(z_inf)
@@ -168,7 +169,13 @@ def _design(layout: HarmonicLayout, phase: np.ndarray):
     return Ux, W
 
 
-def _fit_window(layout, phase, u_x, omega, u_y=None):
+def _fit_window(
+    layout: HarmonicLayout,
+    phase: np.ndarray,
+    u_x: np.ndarray,
+    omega: np.ndarray,
+    u_y: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray | None, np.ndarray, np.ndarray]:
     """Least-squares coefficients on one window: ``(z, slip, fitted u_x, fitted omega)``."""
     Ux, W = _design(layout, phase)
     cx = np.linalg.lstsq(Ux, u_x, rcond=None)[0]
@@ -360,7 +367,9 @@ def _enforce_periodic(stats: dict, K: int, periods: int, max_transient: float, m
     )
 
 
-def _check_options(Omega, harmonics, drift_tol, A):
+def _check_options(
+    Omega: float, harmonics: int, drift_tol: float | None, A: float | None
+) -> tuple[float, int, float | None, float | None]:
     """Validate the scalar options of :func:`fit_limit_cycle`."""
     Omega = check_frequency("Omega", Omega)
     K = check_int("harmonics", harmonics, low=1, high=40)
@@ -451,7 +460,18 @@ def _per_period_fits(layout, t_in, ph, ux_w, w_w, t_start, T, periods, eps) -> n
     return per_period
 
 
-def _fit_stats(ux_w, w_w, ux_fit, w_fit, per_period, K, periods, t_start, t_end, drift_tol):
+def _fit_stats(
+    ux_w: np.ndarray,
+    w_w: np.ndarray,
+    ux_fit: np.ndarray,
+    w_fit: np.ndarray,
+    per_period: np.ndarray,
+    K: int,
+    periods: int,
+    t_start: float,
+    t_end: float,
+    drift_tol: float | None,
+) -> tuple[dict[str, Any], float, bool]:
     """The fit's statistics (see :func:`fit_limit_cycle`), the drift and its significance."""
 
     def rms(v) -> float:

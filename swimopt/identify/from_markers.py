@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -28,6 +29,9 @@ from .fit import DEFAULT_DRIFT_TOL, fit_limit_cycle
 from .markers import BodyVelocities, MarkerTrack, body_velocities_from_markers
 from .roundtrip import simulate_to_limit_cycle
 from .surrogate import SurrogateFit, identify_surrogate
+
+if TYPE_CHECKING:  # annotations only: matplotlib is imported where a figure is drawn
+    from matplotlib.figure import Figure
 
 __all__ = ["MarkerIdentification", "identify_from_markers", "measured_mean_speed"]
 
@@ -64,7 +68,7 @@ class MarkerIdentification:
         """``surrogate / measured - 1``."""
         return self.surrogate_mean_speed / self.measured_mean_speed - 1.0
 
-    def plot(self, ax=None):
+    def plot(self, ax=None) -> Figure:
         """The velocity portrait from the markers with the fitted limit cycle (Fig. 7)."""
         return self.velocities.plot(ax, limit_cycle=self.limit_cycle)
 

@@ -422,7 +422,7 @@ def body_velocities_from_markers(
     if resampled:
         t, centre, theta = _resample_uniform(t, centre, theta, dt)
 
-    def sg(v, deriv):
+    def sg(v: np.ndarray, deriv: int) -> np.ndarray:
         return savgol_filter(v, window, polyorder, deriv=deriv, delta=dt, axis=0, mode="interp")
 
     pos = sg(centre, 0)

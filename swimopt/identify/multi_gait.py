@@ -26,7 +26,7 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -43,6 +43,9 @@ from .surrogate import (
     params_of_solution,
     solve_rows,
 )
+
+if TYPE_CHECKING:  # annotations only: matplotlib is imported where a figure is drawn
+    from matplotlib.figure import Figure
 
 __all__ = ["LeaveOneOut", "MultiGaitFit", "identify_multi_gait", "leave_one_out"]
 
@@ -278,7 +281,7 @@ class LeaveOneOut:
             "n": int(ok.sum()),
         }
 
-    def plot(self, ax=None):
+    def plot(self, ax=None) -> Figure:
         """Maps of ``|error|`` [%] over the gaits (A, Omega): leave-one-out, per-gait and
         reference-gait surrogates. ``ax``: ``None`` or three axes."""
         import matplotlib.pyplot as plt

@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -19,6 +20,9 @@ from ..periodic import harmonic_balance
 from ..sleigh import CosineTorque, SleighParams, Slip, Trajectory, simulate
 from .fit import fit_limit_cycle
 from .surrogate import SurrogateFit, identify_surrogate
+
+if TYPE_CHECKING:  # annotations only: matplotlib is imported where a figure is drawn
+    from matplotlib.figure import Figure
 
 __all__ = [
     "RoundTrip",
@@ -123,7 +127,7 @@ class RoundTrip:
             "mb": f.x[0] / P.mb - 1,
         }
 
-    def plot(self, ax=None):
+    def plot(self, ax=None) -> Figure:
         """The original's limit cycle (fitted) against the surrogate's (harmonic balance)."""
         return self.fit.plot(ax)
 

@@ -37,6 +37,7 @@ import warnings
 from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import cvxpy as cp
 import numpy as np
@@ -54,6 +55,9 @@ from .._validation import (
 from ..errors import ConvergenceError, InvalidParameterError
 from ..periodic import HarmonicLayout, LimitCycle, balance_matrix, harmonic_balance
 from ..sleigh import CosineTorque, SleighParams, Slip
+
+if TYPE_CHECKING:  # annotations only: matplotlib is imported where a figure is drawn
+    from matplotlib.figure import Figure
 
 __all__ = [
     "PARAMETER_NAMES",
@@ -358,7 +362,7 @@ class SurrogateFit:
         write_json(d / f"{name}.json", self.to_dict())
         return d
 
-    def plot(self, ax=None):
+    def plot(self, ax=None) -> Figure:
         """The fitted limit cycle against the surrogate's own (harmonic balance, same K)."""
         import matplotlib.pyplot as plt
 
@@ -395,7 +399,9 @@ def _jsonable(v) -> bool:
         return False
 
 
-def _system(z, K, torque, slip, w):
+def _system(
+    z: np.ndarray, K: int, torque: CosineTorque, slip: Slip, w: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     C, d = balance_matrix(z, K=K, A=torque.A, Omega=torque.Omega, A_y=slip.A_y, B_y=slip.B_y)
     return w[:, None] * C, w * d, C, d
 
