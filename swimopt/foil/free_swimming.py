@@ -77,6 +77,7 @@ import math
 import time as _time
 from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -99,6 +100,10 @@ from .record import FreeSwimRecord
 from .solver import FlowState, PanelSolver, StepLoads
 from .stepping import PanelExtrapolation, check_steps, extrapolation_weights, run_steps
 from .wake import HeldMutualInduction, point_velocity
+
+if TYPE_CHECKING:  # annotations only: matplotlib is imported where a figure is drawn
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure, SubFigure
 
 __all__ = [
     "CORE_FRACTION",
@@ -526,7 +531,7 @@ class FreeSwimRun:
         return fig
 
 
-def _fig_ax(ax):
+def _fig_ax(ax: Axes | None) -> tuple[Figure | SubFigure, Axes]:
     import matplotlib.pyplot as plt
 
     if ax is None:
@@ -607,7 +612,9 @@ class _Stepper:
         if self.J_phase is not None and "J_phase" in state:
             self.J_phase = np.array(state["J_phase"], dtype=float)
 
-    def pose(self, pose_prev, V_prev, V):
+    def pose(
+        self, pose_prev: tuple[float, float, float], V_prev: np.ndarray, V: np.ndarray
+    ) -> tuple[float, float, float]:
         """Trapezoidal pose update: ``(x, y, theta)`` at the new time."""
         x0, y0, th0 = pose_prev
         th = th0 + 0.5 * self.dt * (V_prev[2] + V[2])
@@ -727,7 +734,17 @@ class _Stepper:
         self.jacobian_evaluations += 1
         return J
 
-    def step(self, flow, t, pose_prev, V_prev, V_guess, tau, loads_prev, wp_guess=None):
+    def step(
+        self,
+        flow: FlowState,
+        t: float,
+        pose_prev: tuple[float, float, float],
+        V_prev: np.ndarray,
+        V_guess: np.ndarray,
+        tau: float,
+        loads_prev: StepLoads | None,
+        wp_guess: complex | None = None,
+    ) -> tuple[np.ndarray, FlowState, StepLoads, tuple[float, float, float], int, float]:
         """Solve the step; returns ``(V, new_flow, loads, pose, iterations, correction)``."""
         wp0 = flow.wake_panel if wp_guess is None else wp_guess
         if wp0 == 0:  # first step: along the TE bisector, the relative speed of the TE

@@ -329,7 +329,7 @@ def _self_intersects(z: np.ndarray) -> bool:
     a, b = z[:-1], z[1:]
     n = a.size
 
-    def orient(p, q, r):
+    def orient(p: np.ndarray, q: np.ndarray, r: np.ndarray) -> np.ndarray:
         return np.sign(((q - p) * np.conj(r - p)).imag)
 
     cols = np.arange(n)

@@ -160,7 +160,7 @@ class Steady(PrescribedMotion):
         object.__setattr__(self, "alpha", check_real("alpha", self.alpha, low=-1.6, high=1.6))
         object.__setattr__(self, "pivot", check_real("pivot", self.pivot))
 
-    def _alpha_h(self, t):
+    def _alpha_h(self, t: float) -> tuple[float, float, float, float, float, float]:
         return self.alpha, 0.0, 0.0, 0.0, 0.0, 0.0
 
 
@@ -194,7 +194,7 @@ class Pitch(PrescribedMotion):
         for name in ("pivot", "mean", "phase"):
             object.__setattr__(self, name, check_real(name, getattr(self, name)))
 
-    def _alpha_h(self, t):
+    def _alpha_h(self, t: float) -> tuple[float, float, float, float, float, float]:
         w = 2 * math.pi * self.frequency
         s, c = math.sin(w * t + self.phase), math.cos(w * t + self.phase)
         A = self.amplitude
@@ -217,7 +217,7 @@ class Plunge(PrescribedMotion):
         for name in ("alpha", "phase", "pivot"):
             object.__setattr__(self, name, check_real(name, getattr(self, name)))
 
-    def _alpha_h(self, t):
+    def _alpha_h(self, t: float) -> tuple[float, float, float, float, float, float]:
         w = 2 * math.pi * self.frequency
         s, c = math.sin(w * t + self.phase), math.cos(w * t + self.phase)
         A = self.amplitude
@@ -250,7 +250,7 @@ class PitchPlunge(PrescribedMotion):
         for name in ("pitch_phase", "pivot"):
             object.__setattr__(self, name, check_real(name, getattr(self, name)))
 
-    def _alpha_h(self, t):
+    def _alpha_h(self, t: float) -> tuple[float, float, float, float, float, float]:
         w = 2 * math.pi * self.frequency
         sp, cp = math.sin(w * t + self.pitch_phase), math.cos(w * t + self.pitch_phase)
         sh, ch = math.sin(w * t), math.cos(w * t)
@@ -275,7 +275,7 @@ class PitchRamp(PrescribedMotion):
         object.__setattr__(self, "ramp_time", check_positive("ramp_time", self.ramp_time))
         object.__setattr__(self, "pivot", check_real("pivot", self.pivot))
 
-    def _alpha_h(self, t):
+    def _alpha_h(self, t: float) -> tuple[float, float, float, float, float, float]:
         T, da = self.ramp_time, self.delta_alpha
         if t >= T:
             return da, 0.0, 0.0, 0.0, 0.0, 0.0

@@ -9,12 +9,16 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .._io import atomic_path, write_json
 from .._validation import make_folder
 from ..errors import InvalidParameterError
+
+if TYPE_CHECKING:  # annotations only: matplotlib is imported where a figure is drawn
+    from matplotlib.figure import Figure
 
 __all__ = ["FoilRun", "SteadySolution"]
 
@@ -95,7 +99,7 @@ class SteadySolution:
             "cp": self.cp.tolist(),
         }
 
-    def plot(self, ax=None):
+    def plot(self, ax=None) -> Figure:
         """Plot ``-Cp`` against x/c (upper and lower surfaces)."""
         fig, (ax,) = _axes(ax)
         x = self.x_control / self.chord

@@ -52,7 +52,7 @@ def wagner(s: float | np.ndarray) -> np.ndarray:
     s_arr = np.atleast_1d(np.asarray(s, dtype=float))
     out = np.empty_like(s_arr)
 
-    def g(k):
+    def g(k: float) -> float:
         return (theodorsen(k).real - 0.5) / k
 
     for i, si in enumerate(s_arr):  # a handful of reference points; not inner work
