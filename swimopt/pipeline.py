@@ -36,6 +36,8 @@ from .steering import SteeringResponse, steering_integral_gain
 from .torque import CosineTorque, OpenLoop
 
 if TYPE_CHECKING:  # annotations only: importing identify loads cvxpy, controllers python-control
+    from matplotlib.figure import Figure
+
     from .controllers import HeadingSchedule, IntegralHeading
     from .controllers.design import IntegralGainDesign
     from .controllers.mpc import MPCController
@@ -62,7 +64,7 @@ def _orbit_mismatch(t_a, ua, wa, t_b, ub, wb, Omega) -> float:
     on the torque's phase, relative to the RMS of the first (larger of u_x and omega)."""
     ph = np.linspace(0.0, 2 * math.pi, 256, endpoint=False)
 
-    def resample(t, v):
+    def resample(t: np.ndarray, v: np.ndarray) -> np.ndarray:
         p = np.mod(Omega * np.asarray(t), 2 * math.pi)
         order = np.argsort(p)
         pp, vv = p[order], np.asarray(v)[order]
@@ -145,7 +147,7 @@ class FoilIdentification:
             "stats": self.stats,
         }  # fmt: skip
 
-    def plot(self, ax=None):
+    def plot(self, ax=None) -> Figure:
         """Fig. 12: (a) transients, (b) limit cycles, (c) mean speeds; returns the figure."""
         import matplotlib.pyplot as plt
 
@@ -390,7 +392,7 @@ class FoilTurn:
             "stats": self.stats,
         }
 
-    def plot(self, ax=None):
+    def plot(self, ax=None) -> Figure:
         """Fig. 13: (a) mean heading, (b) mean speed, (c) velocity portrait; the figure."""
         import matplotlib.pyplot as plt
 

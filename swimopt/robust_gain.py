@@ -31,6 +31,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -42,6 +43,9 @@ from .errors import InvalidParameterError
 from .periodic.limit_cycle import LimitCycle
 from .sleigh import SleighParams, Slip, simulate
 from .steering import SteeringResponse
+
+if TYPE_CHECKING:  # annotations only: matplotlib is imported where a figure is drawn
+    from matplotlib.figure import Figure
 
 __all__ = ["RobustGainDesign", "robust_integral_gain", "sleigh_step_settling"]
 
@@ -92,7 +96,7 @@ class RobustGainDesign:
             "band_deg": self.band_deg, "horizon": self.horizon,
         }  # fmt: skip
 
-    def plot(self, ax=None):
+    def plot(self, ax=None) -> Figure:
         """Predicted settling time against ``K_I``, per plant and worst case; the figure."""
         import matplotlib.pyplot as plt
 

@@ -142,7 +142,7 @@ class SteeringStep:
 def _step_average(a: np.ndarray, b: np.ndarray, lag: float) -> np.ndarray:
     """Mean of ``S(s) = s - lag (1 - exp(-s/lag))`` (0 for s < 0) over ``[a, b]``."""
 
-    def F(s):  # antiderivative of S with F(0) = 0
+    def F(s: np.ndarray) -> np.ndarray:  # antiderivative of S with F(0) = 0
         s = np.maximum(s, 0.0)
         return 0.5 * s**2 - lag * s - lag**2 * (np.exp(-s / lag) - 1.0)
 
@@ -288,7 +288,7 @@ def _slow_average(a: np.ndarray, b: np.ndarray, tau: float) -> np.ndarray:
     """Mean of ``E(s) = tau (1 - exp(-s/tau))`` (0 for s < 0) over ``[a, b]``: the heading of
     a turning rate ``exp(-s/tau)`` that starts at ``s = 0`` (the slow mode of the response)."""
 
-    def G(s):  # antiderivative of E with G(0) = 0
+    def G(s: np.ndarray) -> np.ndarray:  # antiderivative of E with G(0) = 0
         s = np.maximum(s, 0.0)
         return tau * s + tau**2 * (np.exp(-s / tau) - 1.0)
 
@@ -308,7 +308,14 @@ def _free_average(a: np.ndarray, b: np.ndarray, lag: float) -> np.ndarray:
     return lag - lag**2 * (np.exp(-a / lag) - np.exp(-b / lag)) / (b - a)
 
 
-def _linear_fit(ts, te, y, t_on, lag, slow=None):
+def _linear_fit(
+    ts: np.ndarray,
+    te: np.ndarray,
+    y: np.ndarray,
+    t_on: float,
+    lag: float,
+    slow: float | None = None,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     # columns: theta_0, the free response (the start's transient, referred to the window's
     # start so that it stays bounded; it relaxes on the slow time when there is one), the
     # bias's step response, and with ``slow`` the bias's slow mode (a turning rate that
@@ -328,19 +335,27 @@ def _linear_fit(ts, te, y, t_on, lag, slow=None):
     return coef, r, X
 
 
-def _fit_times(ts, te, th, t_on, lo, hi, slow_mode):
+def _fit_times(
+    ts: np.ndarray,
+    te: np.ndarray,
+    th: np.ndarray,
+    t_on: float,
+    lo: float,
+    hi: float,
+    slow_mode: bool,
+) -> tuple[float, float | None]:
     """The nonlinear times of the fit: the lag (and the slow time) minimizing the residual."""
     from scipy.optimize import minimize, minimize_scalar
 
     if not slow_mode:
 
-        def rss(log_lag):
+        def rss(log_lag: float) -> float:
             return float(np.sum(_linear_fit(ts, te, th, t_on, math.exp(log_lag))[1] ** 2))
 
         opt = minimize_scalar(rss, bounds=(lo, hi), method="bounded", options={"xatol": 1e-6})
         return float(opt.x), None
 
-    def rss2(z):
+    def rss2(z: np.ndarray | tuple[float, float]) -> float:
         lag, slow = math.exp(z[0]), math.exp(z[1])
         return float(np.sum(_linear_fit(ts, te, th, t_on, lag, slow)[1] ** 2))
 

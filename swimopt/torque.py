@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Protocol, runtime_checkable
+from typing import Protocol, overload, runtime_checkable
 
 import numpy as np
 
@@ -165,7 +165,12 @@ class TorqueCommand:
         object.__setattr__(self, "Omega", check_real("Omega", self.Omega, low=0.0))
         object.__setattr__(self, "offset", check_real("offset", self.offset))
 
-    def __call__(self, t):
+    @overload
+    def __call__(self, t: float) -> float: ...
+    @overload
+    def __call__(self, t: np.ndarray) -> np.ndarray: ...
+    def __call__(self, t: float | np.ndarray) -> float | np.ndarray:
+        # one instant gives a number (the saturation's peak search), a grid an array
         return self.amplitude * np.cos(self.Omega * np.asarray(t)) + self.offset
 
 
