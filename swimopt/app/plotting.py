@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import io
 from pathlib import Path
+from types import ModuleType
 
 from .io import write_bytes
 
@@ -18,7 +19,7 @@ __all__ = ["DPI", "pyplot", "save_figure"]
 DPI = 120
 
 
-def pyplot():
+def pyplot() -> ModuleType:
     """matplotlib.pyplot on the Agg backend (the app writes files, never shows windows)."""
     import matplotlib
 

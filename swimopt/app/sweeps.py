@@ -412,7 +412,7 @@ def _execute(point: PointFunction, problem: Problem, quick: bool, index: int) ->
 
 # ---------------------------------------------------------------------------------------------
 # The store
-def _local_io():
+def _local_io() -> dask.config.set:
     """xarray's file locks in this process only: with a distributed client open, xarray would
     take a distributed lock through the scheduler for every file (seconds on a loaded machine);
     the store has a single writer, so a local lock is enough."""

@@ -697,7 +697,7 @@ def _md_orbit(res: FloquetResults, wall: float, L: list[str]) -> None:
     L.append("| quantity | u_y = 0 |" + (" with slip |" if orbit_slip is not None else ""))
     L.append("|---|---|" + ("---|" if orbit_slip is not None else ""))
 
-    def row(name, a, b=None):
+    def row(name: str, a: str, b: str | None = None) -> None:
         L.append(f"| {name} | {a} |" + (f" {b} |" if orbit_slip is not None else ""))
 
     row("mean u_x (u_c)", f"{orbit.u_c:.10f}", orbit_slip and f"{orbit_slip.u_c:.10f}")

@@ -14,6 +14,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -24,6 +25,9 @@ from ..io import write_json
 from ..plotting import save_figure
 from .base import Comparison, RunOutput, pyplot, run_folder
 from .base import settings_from_table as _from_table
+
+if TYPE_CHECKING:  # annotations only: the foil's solver is imported where a run starts
+    from ...foil.free_swimming import FreeSwimmer
 
 KIND = "foil"
 
@@ -112,7 +116,7 @@ def settings_from_table(table: dict, path: str) -> Settings:
     return _from_table(Settings, table, path, KIND)
 
 
-def swimmer_from_settings(s):
+def swimmer_from_settings(s: Settings) -> FreeSwimmer:
     """The :class:`~swimopt.foil.free_swimming.FreeSwimmer` of a settings object."""
     from ...foil import joukowski_foil
     from ...foil.free_swimming import FreeSwimmer

@@ -14,6 +14,7 @@ import dataclasses
 import math
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -25,6 +26,10 @@ from .base import RunOutput, pyplot, run_folder, save_figure
 from .base import settings_from_table as _from_table
 from .foil import Settings as FoilSettings
 from .foil import swimmer_from_settings
+
+if TYPE_CHECKING:  # annotations only: xarray and matplotlib are imported on first use
+    import xarray as xr
+    from matplotlib.figure import Figure
 
 KIND = "foil_identify"
 #: The limit-cycle harmonics reported per point: amplitudes of k Omega, k = 0..6.
@@ -172,7 +177,7 @@ def _map_data(ds, name: str) -> np.ndarray:
     return 100 * v if name in ("speed_error", "orbit_mismatch") else v
 
 
-def plot_maps(ds):
+def plot_maps(ds: xr.Dataset) -> Figure:
     """Maps over (A, f) of the quantities of :data:`MAP_PANELS`; returns the figure."""
     plt = pyplot()
     A = ds["forcing_A"].values
@@ -209,7 +214,7 @@ def sweep_report(ds, out_dir: Path, *, spec=None) -> tuple[dict[str, Path], str]
     if n:
         figures["foil_sweep_maps"] = save_figure(plot_maps(ds), out_dir / "foil_sweep_maps.png")
 
-    def rng(name, scale=1.0):
+    def rng(name: str, scale: float = 1.0) -> str:
         if not n:
             return "n/a"
         v = scale * _map_data(ds, name)[ok]

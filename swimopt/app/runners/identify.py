@@ -213,7 +213,7 @@ def _markdown(fit, h: dict, torque, weights: str, rounding: np.ndarray) -> str:
     return md
 
 
-def _num(v):
+def _num(v: object) -> int | float:
     if isinstance(v, np.floating | np.integer):
         return v.item()
     raise TypeError(type(v))

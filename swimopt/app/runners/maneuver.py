@@ -74,7 +74,13 @@ def settings_from_table(table: dict, path: str) -> Settings:
     return _from_table(Settings, table, path, KIND)
 
 
-def settle_time(t_end, mean_heading_deg, target_deg, since, band_deg):
+def settle_time(
+    t_end: np.ndarray,
+    mean_heading_deg: np.ndarray,
+    target_deg: float,
+    since: float,
+    band_deg: float,
+) -> float:
     """First period end after ``since`` from which the mean heading stays in the band."""
     idx = np.nonzero(t_end > since)[0]
     inside = np.abs(mean_heading_deg - target_deg) <= band_deg

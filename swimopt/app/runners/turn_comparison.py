@@ -174,7 +174,7 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) -
     return RunOutput(summary=summary, figures=figures, comparisons=comparisons, markdown=md)
 
 
-def _fmt(v, fmt):
+def _fmt(v: float | None, fmt: str) -> str:
     if v is None:
         return "-"
     if isinstance(v, float) and math.isinf(v):
