@@ -22,7 +22,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 
@@ -36,6 +36,8 @@ from .steering import SteeringResponse, steering_integral_gain
 from .torque import CosineTorque, OpenLoop
 
 if TYPE_CHECKING:  # annotations only: importing identify loads cvxpy, controllers python-control
+    from matplotlib.figure import Figure
+
     from .controllers import HeadingSchedule, IntegralHeading
     from .controllers.design import IntegralGainDesign
     from .controllers.mpc import MPCController
@@ -63,7 +65,7 @@ def _orbit_mismatch(t_a, ua, wa, t_b, ub, wb, Omega) -> float:
     on the torque's phase, relative to the RMS of the first (larger of u_x and omega)."""
     ph = np.linspace(0.0, 2 * math.pi, 256, endpoint=False)
 
-    def resample(t, v):
+    def resample(t: np.ndarray, v: np.ndarray) -> np.ndarray:
         p = np.mod(Omega * np.asarray(t), 2 * math.pi)
         order = np.argsort(p)
         pp, vv = p[order], np.asarray(v)[order]
@@ -146,7 +148,7 @@ class FoilIdentification:
             "stats": self.stats,
         }  # fmt: skip
 
-    def plot(self, ax=None):
+    def plot(self, ax=None) -> Figure:
         """Fig. 12: (a) transients, (b) limit cycles, (c) mean speeds; returns the figure."""
         import matplotlib.pyplot as plt
 
@@ -392,7 +394,7 @@ class FoilTurn:
             "stats": self.stats,
         }
 
-    def plot(self, ax=None):
+    def plot(self, ax=None) -> Figure:
         """Fig. 13: (a) mean heading, (b) mean speed, (c) velocity portrait; the figure."""
         import matplotlib.pyplot as plt
 
@@ -522,13 +524,21 @@ def _identified_gain(gain, steering, lc, surrogate, slip, samples_per_period, st
     )  # fmt: skip
 
 
-def _rti_controller(surrogate, torque, v_ref, schedule, slip, samples_per_period, options):
+def _rti_controller(
+    surrogate: SleighParams,
+    torque: CosineTorque,
+    v_ref: float,
+    schedule: HeadingSchedule,
+    slip: Slip | None,
+    samples_per_period: int,
+    options: dict[str, Any],
+) -> Any:
     """The real-time MPC of :func:`turn_foil` on the surrogate (qrqp: its C export's QP)."""
     from .controllers.realtime import RealTimeMPC
 
+    kw: dict[str, Any] = {"qp_solver": "qrqp", **options}
     return RealTimeMPC(surrogate, torque, v_ref=v_ref, schedule=schedule, slip=slip,
-                       samples_per_period=samples_per_period,
-                       **({"qp_solver": "qrqp"} | dict(options)))  # fmt: skip
+                       samples_per_period=samples_per_period, **kw)  # fmt: skip
 
 
 def turn_foil(

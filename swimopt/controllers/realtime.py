@@ -854,7 +854,7 @@ class RealTimeMPC:
         u = min(max(float(U_new[0]), -self._tau_bound), self._tau_bound)
         return u, ok, feedback_time, U_new
 
-    def _qp_matrices(self):
+    def _qp_matrices(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(H, g, F)`` of the condensed QP prepared at the current point (for the banded
         form: the condensed QP evaluated at the same point, the same QP)."""
         n_z, nx = self._fn.n_z, 6 if self._rotor else 5

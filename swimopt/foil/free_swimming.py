@@ -81,6 +81,7 @@ import math
 import time as _time
 from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -109,6 +110,10 @@ from .stepping import (
     run_steps,
 )
 from .wake import HeldMutualInduction, point_velocity
+
+if TYPE_CHECKING:  # annotations only: matplotlib is imported where a figure is drawn
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure, SubFigure
 
 __all__ = [
     "CORE_FRACTION",
@@ -553,7 +558,7 @@ class FreeSwimRun:
         return fig
 
 
-def _fig_ax(ax):
+def _fig_ax(ax: Axes | None) -> tuple[Figure | SubFigure, Axes]:
     import matplotlib.pyplot as plt
 
     if ax is None:
@@ -634,7 +639,9 @@ class _Stepper:
         if self.J_phase is not None and "J_phase" in state:
             self.J_phase = np.array(state["J_phase"], dtype=float)
 
-    def pose(self, pose_prev, V_prev, V):
+    def pose(
+        self, pose_prev: tuple[float, float, float], V_prev: np.ndarray, V: np.ndarray
+    ) -> tuple[float, float, float]:
         """Trapezoidal pose update: ``(x, y, theta)`` at the new time."""
         x0, y0, th0 = pose_prev
         th = th0 + 0.5 * self.dt * (V_prev[2] + V[2])
@@ -762,7 +769,17 @@ class _Stepper:
         self.jacobian_evaluations += 1
         return J
 
-    def step(self, flow, t, pose_prev, V_prev, V_guess, tau, loads_prev, wp_guess=None):
+    def step(
+        self,
+        flow: FlowState,
+        t: float,
+        pose_prev: tuple[float, float, float],
+        V_prev: np.ndarray,
+        V_guess: np.ndarray,
+        tau: float,
+        loads_prev: StepLoads | None,
+        wp_guess: complex | None = None,
+    ) -> tuple[np.ndarray, FlowState, StepLoads, tuple[float, float, float], int, float]:
         """Solve the step; returns ``(V, new_flow, loads, pose, iterations, correction)``."""
         wp0 = flow.wake_panel if wp_guess is None else wp_guess
         if wp0 == 0:  # first step: along the TE bisector, the relative speed of the TE
@@ -814,7 +831,7 @@ class _Stepper:
             dX = -np.linalg.solve(self.J, R)
             corr = float(np.max(np.abs(dX) / self.scale))
             if corr <= self.tol:
-                if phase is not None:
+                if phase is not None and self.J_phase is not None:  # phase set: J_phase kept
                     self.J_phase[phase] = self.J
                 return X[:3].copy(), self.accepted(new_flow), loads, pose, it, corr
             if corr < best[0]:

@@ -15,6 +15,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -23,6 +24,9 @@ from .._validation import check_int, check_times
 from ..periodic.collocation import collocation_mesh
 from ..sleigh.params import SleighParams, Slip
 from ..torque import PlantState, TorqueCommand
+
+if TYPE_CHECKING:  # annotations only: matplotlib is imported where a figure is drawn
+    from matplotlib.figure import Figure
 
 __all__ = ["Gait", "PlayedWaveform"]
 
@@ -64,7 +68,7 @@ class PlayedWaveform:
         k = round(state.t / self.sample_time) % len(self.values)
         return TorqueCommand(0.0, self.Omega, float(self.values[k]))
 
-    def __call__(self, t):
+    def __call__(self, t: float | np.ndarray) -> np.ndarray:
         k = np.floor(np.asarray(t) / self.sample_time + 1e-9).astype(int) % len(self.values)
         return np.asarray(self.values)[k]
 
@@ -320,7 +324,7 @@ class Gait:
             out["baseline"] = self.baseline.to_dict()
         return out
 
-    def plot(self, ax=None):
+    def plot(self, ax=None) -> Figure:
         """Waveform (with the baseline cosine), orbit in ``(u_x, omega)`` and path; the figure.
 
         ``ax``: three axes to draw on, or ``None`` for a new figure.

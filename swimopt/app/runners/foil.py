@@ -15,7 +15,7 @@ import dataclasses
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import ClassVar
+from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
 
@@ -25,6 +25,9 @@ from ...foil.analysis import figure_eight_checks
 from ..io import write_json
 from ..plotting import save_figure
 from .base import Comparison, Runner, RunOutput, pyplot, run_folder
+
+if TYPE_CHECKING:  # annotations only: the foil's solver is imported where a run starts
+    from ...foil.free_swimming import FreeSwimmer
 
 KIND = "foil"
 
@@ -109,7 +112,7 @@ class Settings:
             raise InvalidParameterError("resume", self.resume, "true or false")
 
 
-def swimmer_from_settings(s):
+def swimmer_from_settings(s: Settings) -> FreeSwimmer:
     """The :class:`~swimopt.foil.free_swimming.FreeSwimmer` of a settings object."""
     from ...foil import joukowski_foil
     from ...foil.free_swimming import FreeSwimmer
