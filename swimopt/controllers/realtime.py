@@ -33,20 +33,22 @@ preparation phase, off the critical path, leaving 16 variables and box bounds on
 Both give the same step (tested on the Fig. 3 loop: qrqp banded vs daqp condensed
 < 1e-8; hpipm 3.6e-7, its interior point stalls there because CasADi passes the
 unbounded states as boxes at +-1e8). Measured feedback QP at the same 77 prepared points
-of the Fig. 3 turn, 5 passes, the candidates in random order at each point
+of the Fig. 3 turn, 3 passes, the candidates in random order at each point
 (``benchmarks/bench_realtime_mpc.py --qp-table``; Python, CasADi ``conic``; 2 cores
 shared, load 12, so absolute times are inflated, the ratios are the point):
 
 ==========  ========  ==============  =========  ================================
 form        solver    median / p95    ratio      note
 ==========  ========  ==============  =========  ================================
-condensed   daqp      0.19 / 23 ms    1          exact (dual active set): default
-condensed   qrqp      0.19 / 0.32 ms  0.97       exact; self-contained C (export)
-banded      hpipm     22 / 53 ms      113        interior point, step 3.6e-7 off
-banded      qrqp      29 / 67 ms      151        sparse QR active set, exact
-banded      proxqp    91 / 190 ms     476        step 1.6e-8 off
-banded      osqp      322 / 714 ms    1677       failed 53 of 77 (ADMM, 1e-9 tol)
+condensed   daqp      0.24 / 0.42 ms  1          exact (dual active set): default
+condensed   qrqp      0.26 / 8.3 ms   1.1        exact; self-contained C (export)
+banded      hpipm     18 / 33 ms      74         interior point, step 3.6e-7 off
+banded      qrqp      26 / 43 ms      107        sparse QR active set, exact
+banded      proxqp    66 / 145 ms     274        step 1.6e-8 off
 ==========  ========  ==============  =========  ================================
+
+(osqp on the banded QP, in a separate run of the same procedure: ~1700x, and it failed
+53 of the 77 QPs at eps 1e-9.)
 
 So the condensed daqp QP is the default: with one control per stage the condensed
 Hessian is 16 x 16, while the Riccati recursion runs on 29 x 29 stage blocks and
@@ -555,7 +557,7 @@ class RealTimeMPC:
         ``"condensed"`` (default: the dynamics eliminated in the preparation, a
         16-variable box QP in the feedback) or ``"banded"`` (the stage-wise QP with the
         window as delay states, no rotor), one of :data:`QP_FORMS`; the same QP, the
-        same step. The measured table is in the module docstring (condensed daqp ~100x
+        same step. The measured table is in the module docstring (condensed daqp 74x
         faster than banded hpipm).
     initial_iterations
         SQP iterations (with a line search) at the first sample: there is no previous
