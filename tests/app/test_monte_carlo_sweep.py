@@ -68,7 +68,7 @@ def test_monte_carlo_chunks_on_dask_equal_the_serial_run(tmp_path):
     assert again.stats["computed"] == 0 and again.stats["reused"] == 3
 
 
-@pytest.mark.slow  # a LocalCluster, 50 sleighs of the integral law, 2 RTI runs (146 s at load 11)
+@pytest.mark.slow  # a LocalCluster and 2 RTI runs (with the integral law on 50: 146 s at load 11)
 def test_the_shipped_rti_sweep_quick_writes_its_report(tmp_path):
     """problems/monte_carlo_turn_rti_sweep.toml --quick on Dask: the kind's report hook
     joins the chunks into the RTI's distributions and its table against issue 21's targets
@@ -77,9 +77,10 @@ def test_the_shipped_rti_sweep_quick_writes_its_report(tmp_path):
 
     spec = load_sweep("problems/monte_carlo_turn_rti_sweep.toml", quick=True)
     result = run_sweep(spec, tmp_path / "store", n_workers=1, progress=False)
-    assert result.stats["n_ok"] == 3, result.dataset["error"].values
+    assert result.stats["n_ok"] == 1, result.dataset["error"].values
     out = sweep_output(result, tmp_path / "store")
-    assert "50 of 50 sleighs in 3 chunks" in out.markdown
+    assert "20 of 20 sleighs in 1 chunks" in out.markdown
+    assert "| integral |" not in out.markdown  # the MPC only
     assert "| mpc (RTI + EKF) | 2 | heading_error_deg |" in out.markdown
     assert "| worst abs final heading error |" in out.markdown
     assert (tmp_path / "store" / "monte_carlo.png").is_file()

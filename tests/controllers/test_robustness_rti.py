@@ -74,10 +74,11 @@ def test_the_shipped_rti_sweep_is_the_nmpc_sweeps_draw():
     for a, b in zip(rti.problems, nmpc.problems, strict=True):
         sa, sb = a.settings, b.settings
         assert sa.mpc == "rti" and sb.mpc == "nmpc"
+        assert sa.controllers == ("mpc",)  # the integral law's runs are the NMPC sweep's
         assert a.sleigh == b.sleigh and a.slip == b.slip and a.forcing == b.forcing
         for key in ("n", "n_mpc", "spread", "seed", "chunk", "chunk_size", "headings", "v_ref",
                     "t_final", "mpc_samples_per_period", "mpc_horizon_periods"):  # fmt: skip
             assert getattr(sa, key) == getattr(sb, key), key
     assert rti.problems[0].settings.n == 1000 and rti.problems[0].settings.n_mpc == 1000
     quick = load_sweep(ROOT / "problems/monte_carlo_turn_rti_sweep.toml", quick=True)
-    assert [p.settings.mpc for p in quick.problems] == ["rti"] * 3
+    assert [p.settings.mpc for p in quick.problems] == ["rti"]

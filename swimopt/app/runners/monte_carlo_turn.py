@@ -321,7 +321,10 @@ def result_from_sweep(ds, nominal: SleighParams) -> tuple[RobustnessResult, dict
     n_mpc = settings.get("n_mpc", 0)
     for ctrl in CONTROLLERS:
         mine = index < n_mpc if ctrl == "mpc" else np.ones(index.size, dtype=bool)
-        if ctrl in settings.get("controllers", CONTROLLERS) and mine.any():
+        # a controller the chunks did not run is NaN padding only (the settings do not list
+        # the controllers)
+        ran = np.isfinite(col[f"{ctrl}_heading_error_deg"][mine]).any()
+        if ctrl in settings.get("controllers", CONTROLLERS) and mine.any() and ran:
             metrics[ctrl] = {m: col[f"{ctrl}_{m}"][mine] for m in METRICS}
     samples = np.column_stack([col[p] for p in PARAM_NAMES])
     coverage = {
