@@ -29,7 +29,7 @@ import casadi as ca
 import numpy as np
 
 from .._validation import check_int, check_positive
-from ..errors import InvalidParameterError, SwimoptError
+from ..errors import ConvergenceError, InvalidParameterError, SwimoptError
 from ..periodic.tracking import amplitude_for_speed
 from ..sleigh.model import parameter_vector
 from ..sleigh.params import SleighParams, Slip, require, resolve_slip
@@ -158,6 +158,15 @@ class SleighEKF:
         IKH = np.eye(9)
         IKH[:, :5] -= K
         self.P = IKH @ P @ IKH.T + K @ self._R @ K.T  # Joseph form: stays symmetric PSD
+        if not (np.all(np.isfinite(self.x)) and np.all(np.isfinite(self.P))):
+            # a diverged filter must not reach the controller as a model of NaN
+            raise ConvergenceError(
+                f"the sleigh EKF diverged at t = {float(state.t):.6g}",
+                status="non-finite estimate",
+                hint="the plant may be far from a sleigh (e.g. a foil) or its measurements "
+                "noisier than measurement_std: raise measurement_std or param_walk, or run "
+                "the MPC without the estimator",
+            )
         self.updates += 1
 
 

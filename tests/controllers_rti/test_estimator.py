@@ -8,7 +8,7 @@ import pytest
 from swimopt.controllers.estimator import EstimatedMPC, SleighEKF
 from swimopt.controllers.mpc import MPCController
 from swimopt.controllers.realtime import RealTimeMPC
-from swimopt.errors import InvalidParameterError
+from swimopt.errors import ConvergenceError, InvalidParameterError
 from swimopt.sleigh import SleighParams, simulate
 from swimopt.torque import CosineTorque, PlantState, TorqueCommand
 
@@ -81,3 +81,15 @@ def test_bad_inputs_raise(fig3):
     ekf.update(0.0, 0.0, PlantState(t=0.0, u_x=0.0, omega=0.0, x=0.0, y=0.0, theta=0.0))
     with pytest.raises(InvalidParameterError):  # not one sample later
         ekf.update(0.0, 0.0, PlantState(t=0.3, u_x=0.0, omega=0.0, x=0.0, y=0.0, theta=0.0))
+
+
+def test_a_diverged_filter_raises_instead_of_handing_on_nan(fig3):
+    # a measurement that is no sleigh's (an overflowing state) must not become a model of
+    # NaN for the controller: the filter names its divergence and a hint
+    ekf = SleighEKF(fig3["params"], slip=fig3["slip"])
+    h = ekf.sample_time
+    ekf.update(0.0, 0.0, PlantState(t=0.0, u_x=0.1, omega=0.0, x=0.0, y=0.0, theta=0.0))
+    huge = PlantState(t=h, u_x=1e300, omega=-1e300, x=1e300, y=0.0, theta=0.0)
+    with pytest.raises(ConvergenceError, match="diverged") as err:
+        ekf.update(0.0, 0.0, huge)
+    assert err.value.hint and "measurement_std" in err.value.hint
