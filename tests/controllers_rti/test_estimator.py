@@ -89,7 +89,8 @@ def test_a_diverged_filter_raises_instead_of_handing_on_nan(fig3):
     ekf = SleighEKF(fig3["params"], slip=fig3["slip"])
     h = ekf.sample_time
     ekf.update(0.0, 0.0, PlantState(t=0.0, u_x=0.1, omega=0.0, x=0.0, y=0.0, theta=0.0))
-    huge = PlantState(t=h, u_x=1e300, omega=-1e300, x=1e300, y=0.0, theta=0.0)
-    with pytest.raises(ConvergenceError, match="diverged") as err:
-        ekf.update(0.0, 0.0, huge)
+    with pytest.raises(ConvergenceError, match="diverged") as err:  # the model's products
+        for k in range(1, 4):  # of 1e300 states overflow at the second prediction
+            huge = PlantState(t=k * h, u_x=1e300, omega=-1e300, x=1e300, y=0.0, theta=0.0)
+            ekf.update((k - 1) * h, 0.0, huge)
     assert err.value.hint and "measurement_std" in err.value.hint
