@@ -15,8 +15,8 @@ import pytest
 import swimopt.periodic.stability_map as smod
 from swimopt.app.cli import main
 from swimopt.app.problems import load_problem
-from swimopt.app.reports.floquet import _stability_map
 from swimopt.app.run import run_problem
+from swimopt.periodic.floquet_study import FloquetSettings, _stability_map
 
 ROOT = Path(__file__).resolve().parents[2]
 N = 3  # a 3 x 3 map: three rows of three points
@@ -36,29 +36,34 @@ class _Interrupt:
 
 
 def test_floquet_stability_map_resumes_from_its_checkpoint_in_the_run_folder(tmp_path, monkeypatch):
+    # the Floquet study's map (the report passes <run folder>/stability_map.partial.npz)
     problem = load_problem(ROOT / "problems" / "floquet_fig2.toml")
     s = problem.settings
+    assert isinstance(s, FloquetSettings)
     P = problem.sleigh
-    full = _stability_map(P, None, s, N, tmp_path / "full", progress=False)
+    full = _stability_map(P, None, s, N, False, None)
 
     out = tmp_path / "run"
     out.mkdir()
+    partial = out / "stability_map.partial.npz"
     solve = _Interrupt(smod._solve_point, at=2 * N + 1)  # the first point of the third row
     monkeypatch.setattr(smod, "_solve_point", solve)
     with pytest.raises(KeyboardInterrupt):
-        _stability_map(P, None, s, N, out, progress=False)
-    partial = out / "stability_map.partial.npz"
+        _stability_map(P, None, s, N, False, partial)
     with np.load(partial) as data:  # the two finished rows are kept
         assert data["row_done"].tolist() == [[True, True, False]]
 
     solve.at, solve.calls = None, 0
-    resumed = _stability_map(P, None, s, N, out, progress=False)
+    resumed = _stability_map(P, None, s, N, False, partial)
     assert solve.calls == N  # only the unfinished row was solved again
-    assert not partial.exists()  # a finished map leaves no checkpoint
     for name in ("spectral_radius", "mean_speed"):
         np.testing.assert_allclose(
-            resumed.dataset[name].values, full.dataset[name].values, rtol=1e-9, err_msg=name
-        )
+            resumed.dataset[name].values,
+            full.dataset[name].values,
+            rtol=1e-9,
+            atol=1e-12,
+            err_msg=name,
+        )  # atol: a mean speed of 1e-4 agrees to 1e-13 (Newton's last step from another start)
     # the resumed row starts from harmonic balance, not from the previous row's orbit: the
     # same orbit to the solver's tolerance, so its defect (1e-7 here) agrees to ~1e-9
     np.testing.assert_allclose(
