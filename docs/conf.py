@@ -54,7 +54,7 @@ nitpicky = True
 # checked (docs/_ext/swimopt_api.py resolves them by any exported name)
 nitpick_ignore_regex = [
     (r"py:.*", r"(numpy|np|scipy|xarray|casadi|cvxpy|distributed|dask|matplotlib|control)\..*"),
-    (r"py:.*", r"(os|json|pathlib)\..*"),
+    (r"py:.*", r"(os|json|pathlib|abc|collections\.abc)\..*"),
 ]
 suppress_warnings: list[str] = []
 

@@ -149,7 +149,7 @@ class Runner(ABC):
         progress: bool = True,
         resume: bool = False,
     ) -> RunOutput:
-        """Run ``problem`` (its :meth:`quick` variant with ``quick``) into ``out_dir``.
+        """Run ``problem`` (its :meth:`Runner.quick` variant with ``quick``) into ``out_dir``.
 
         ``resume`` asks a kind with checkpoints to continue them (others ignore it).
         """
@@ -163,7 +163,7 @@ class Runner(ABC):
     def execute(
         self, problem: ProblemLike, out_dir: Path, *, quick: bool, progress: bool, resume: bool
     ) -> RunOutput:
-        """The run itself, on settings already transformed by :meth:`quick` (``quick`` only
+        """The run itself, on settings already transformed by :meth:`Runner.quick` (``quick`` only
         labels the output and names checkpoints)."""
 
     # -- the sweep hooks (swimopt.app.sweeping): each has a default -------------------------
