@@ -17,6 +17,7 @@ from pathlib import Path
 
 import casadi as ca
 
+from .._ccompile import cache_directory
 from ..errors import InvalidParameterError, SwimoptError
 
 __all__ = ["CFLAGS", "cache_root", "compile_functions"]
@@ -27,8 +28,7 @@ CFLAGS = ("-O2", "-ffp-contract=off")
 
 def cache_root() -> Path:
     """``$XDG_CACHE_HOME/swimopt/rti`` (default ``~/.cache/swimopt/rti``)."""
-    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-    return Path(base) / "swimopt" / "rti"
+    return cache_directory() / "rti"
 
 
 def compile_functions(

@@ -20,16 +20,15 @@ Nothing is downloaded; the README's install commands need no extra step.
 from __future__ import annotations
 
 import ctypes
-import hashlib
 import os
 import shutil
 import subprocess
-import tempfile
 from functools import lru_cache
-from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from .._ccompile import compile_shared
 
 __all__ = ["KERNEL_SOURCE", "kernel_velocity", "vortex_kernel"]
 
@@ -95,41 +94,6 @@ void vortex_direct(long nt, const double* t, long ns, const double* s, const dou
 """
 
 
-def _cpu_features() -> str:
-    """The CPU's model and flags: a ``-march=native`` library must not load on another CPU."""
-    try:
-        text = Path("/proc/cpuinfo").read_text()
-    except OSError:  # pragma: no cover - not Linux
-        import platform
-
-        return platform.processor() + platform.machine()
-    lines = text.splitlines()
-    return "".join(dict.fromkeys(x for x in lines if x.startswith(("flags", "model name"))))
-
-
-def _cache_directory() -> Path:
-    root = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
-    return Path(root) / "swimopt"
-
-
-def _build(compiler: str) -> Path:
-    """The shared library, compiled once per source, flags and CPU (atomic rename)."""
-    key = KERNEL_SOURCE + " ".join(FLAGS) + _cpu_features()
-    digest = hashlib.sha256(key.encode()).hexdigest()[:16]
-    target = _cache_directory() / f"foil_vortex_{digest}.so"
-    if target.exists():
-        return target
-    target.parent.mkdir(parents=True, exist_ok=True)
-    with tempfile.TemporaryDirectory(dir=target.parent) as tmp:
-        source = Path(tmp) / "foil_vortex.c"
-        source.write_text(KERNEL_SOURCE)
-        so = Path(tmp) / "lib.so"
-        subprocess.run([compiler, *FLAGS, "-fPIC", "-shared", "-o", str(so), str(source), "-lm"],
-                       check=True, capture_output=True, timeout=300)  # fmt: skip
-        os.replace(so, target)  # a concurrent process sees the whole library or none
-    return target
-
-
 @lru_cache(maxsize=1)
 def vortex_kernel() -> Any:
     """The compiled ``vortex_direct`` (a ctypes function), or ``None`` (numpy path: no
@@ -140,7 +104,7 @@ def vortex_kernel() -> Any:
     if compiler is None:
         return None
     try:
-        library = _build(compiler)
+        library = compile_shared(KERNEL_SOURCE, compiler, "foil_vortex", FLAGS, timeout=300)
         fn = ctypes.CDLL(str(library)).vortex_direct
     except (OSError, subprocess.SubprocessError):
         return None

@@ -28,12 +28,10 @@ tight DOP853 reference in tests/sleigh/test_compiled.py).
 
 from __future__ import annotations
 
-import hashlib
 import math
 import os
 import shutil
 import subprocess
-import tempfile
 import threading
 import warnings
 from dataclasses import dataclass, field
@@ -45,6 +43,7 @@ import casadi as ca
 import numpy as np
 from scipy.integrate import DOP853 as _DOP853
 
+from .._ccompile import cache_directory, compile_shared
 from .._symbolic import SLEIGH, velocity_rhs
 
 __all__ = [
@@ -142,35 +141,6 @@ def _blocks() -> list[ca.Function]:
     return out
 
 
-def cache_directory() -> Path:
-    """Where compiled libraries are kept: ``$XDG_CACHE_HOME/swimopt`` or ``~/.cache/swimopt``."""
-    root = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
-    return Path(root) / "swimopt"
-
-
-def _compile(source: str, compiler: str, tag: str, flags: tuple[str, ...] = ("-O2",)) -> Path:
-    """The shared library of ``source``, compiled once and cached by the hash of the source
-    and the flags (and of the CPU's features with ``-march=native``)."""
-    key = source + " ".join(flags) + (_cpu_features() if "-march=native" in flags else "")
-    digest = hashlib.sha256(key.encode()).hexdigest()[:16]
-    target = cache_directory() / f"{tag}_{digest}.so"
-    if target.exists():
-        return target
-    target.parent.mkdir(parents=True, exist_ok=True)
-    with tempfile.TemporaryDirectory(dir=target.parent) as tmp:
-        c_file = Path(tmp) / f"{tag}.c"
-        c_file.write_text(source)
-        so = Path(tmp) / "lib.so"
-        subprocess.run(
-            [compiler, *flags, "-fPIC", "-shared", "-o", str(so), str(c_file), "-lm"],
-            check=True,
-            capture_output=True,
-            timeout=600,
-        )
-        os.replace(so, target)  # atomic: a concurrent process sees the whole library or none
-    return target
-
-
 def compile_library(source: str, tag: str) -> Path | None:
     """A hand-written C ``source`` as a shared library (``-O3 -march=native``), compiled once
     per machine and cached like the integrators; ``None`` without a working ``cc`` (the
@@ -179,21 +149,9 @@ def compile_library(source: str, tag: str) -> Path | None:
     if compiler is None:
         return None
     try:
-        return _compile(source, compiler, tag, NATIVE_FLAGS)
+        return compile_shared(source, compiler, tag, NATIVE_FLAGS)
     except (OSError, subprocess.SubprocessError):
         return None
-
-
-def _cpu_features() -> str:
-    """The CPU's model and feature flags (a library built for one CPU, in a cache shared
-    between machines, must not load on another)."""
-    try:
-        text = Path("/proc/cpuinfo").read_text()
-    except OSError:
-        import platform
-
-        return platform.processor() + platform.machine()
-    return "".join(line for line in text.splitlines() if line.startswith(("flags", "model name")))
 
 
 @dataclass(frozen=True)
@@ -354,7 +312,7 @@ def _build(blocks: list[ca.Function], tag: str) -> CompiledSleigh:
     try:
         # -O3 -march=native: 19% less time per step than -O2 (FMA; measured), the cache key
         # carries the CPU's features
-        library = _compile(gen.dump(), compiler, tag, NATIVE_FLAGS)
+        library = compile_shared(gen.dump(), compiler, tag, NATIVE_FLAGS)
     except (OSError, subprocess.SubprocessError) as exc:
         warnings.warn(
             f"compiling swimopt's sleigh integrator failed ({exc}); running in CasADi's "
@@ -718,7 +676,7 @@ def _lane_kernel() -> Any:
     try:
         # -march=native: the FMA and AVX units (3.1x the CasADi march, against 2.0x with
         # SSE2 only; measured); the cache key carries the CPU's features
-        library = _compile(_lane_source(), compiler, "sleigh_batch", NATIVE_FLAGS)
+        library = compile_shared(_lane_source(), compiler, "sleigh_batch", NATIVE_FLAGS)
     except (OSError, subprocess.SubprocessError):
         return None
     fn = ctypes.CDLL(str(library)).sleigh_batch
