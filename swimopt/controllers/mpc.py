@@ -49,7 +49,7 @@ import warnings
 from collections import deque
 from dataclasses import dataclass, field
 from functools import cached_property, lru_cache
-from typing import TypeVar
+from typing import Any, TypeVar
 
 import casadi as ca
 import numpy as np
@@ -394,6 +394,48 @@ def _build(
 
 
 # --------------------------------------------------------------------------- controller
+
+
+def _check_shared_settings(c: Any, kw: dict[str, Any]) -> None:
+    """Validate and store on ``c`` the settings :class:`MPCController` and
+    :class:`~swimopt.controllers.realtime.RealTimeMPC` share (``kw``: their constructor's
+    arguments by name; ``c.torque`` already set): the forcing, ``v_ref``, the schedule, the
+    slip, the sampling and horizon, the torque and rotor limits, the weights and ``preview``.
+    """
+    c.A = check_positive("torque.A", c.torque.A)
+    c.Omega = c.torque.Omega
+    # >= 1e-8: the speed weight 1/(0.05 v_ref)^2 overflowed at 1e-300 (OverflowError)
+    c.v_ref = check_real("v_ref", kw["v_ref"], low=1e-8)
+    schedule = kw["schedule"]
+    if not isinstance(schedule, HeadingSchedule):
+        schedule = HeadingSchedule.constant(check_real("schedule", schedule))
+    c.schedule = schedule
+    c.slip = resolve_slip(kw["slip"])
+    c.samples_per_period = check_int("samples_per_period", kw["samples_per_period"], low=4, high=64)
+    c.horizon_periods = check_int("horizon_periods", kw["horizon_periods"], low=2, high=10)
+    c.substeps = check_int("substeps", kw["substeps"], low=1, high=8)
+    tau_max = kw["tau_max"]
+    c.tau_max = None if tau_max is None else check_positive("tau_max", tau_max)
+    if c.tau_max is not None and c.tau_max <= 0.25 * math.pi * c.A:
+        raise InvalidParameterError(
+            "tau_max",
+            tau_max,
+            f"> (pi/4) A = {0.25 * math.pi * c.A:.6g}: below it no waveform bounded by "
+            "tau_max has the fundamental A that the mean speed needs",
+        )
+    I_r, r_max = kw["rotor_inertia"], kw["rotor_speed_max"]
+    c.rotor_inertia = None if I_r is None else check_positive("rotor_inertia", I_r)
+    if r_max is not None and c.rotor_inertia is None:
+        raise InvalidParameterError("rotor_speed_max", r_max, "None unless rotor_inertia is given")
+    c.rotor_speed_max = None if r_max is None else check_positive("rotor_speed_max", r_max)
+    weights = MPCWeights() if kw["weights"] is None else kw["weights"]
+    require("weights", weights, MPCWeights)
+    c.weights = weights
+    if not isinstance(kw["preview"], bool):
+        raise InvalidParameterError("preview", kw["preview"], "True or False")
+    c.preview = kw["preview"]
+
+
 class MPCController:
     """Nonlinear MPC of the mean heading and mean speed with hard torque limits.
 
@@ -464,6 +506,21 @@ class MPCController:
     >>> traj = simulate(params, mpc, 150.0)                               # doctest: +SKIP
     """
 
+    # the settings shared with RealTimeMPC, validated and set by _check_shared_settings
+    A: float
+    Omega: float
+    v_ref: float
+    schedule: HeadingSchedule
+    slip: Slip
+    samples_per_period: int
+    horizon_periods: int
+    substeps: int
+    tau_max: float | None
+    rotor_inertia: float | None
+    rotor_speed_max: float | None
+    weights: MPCWeights
+    preview: bool
+
     def __init__(
         self,
         params: SleighParams,
@@ -491,47 +548,10 @@ class MPCController:
         require("torque", torque, CosineTorque)
         self.params = params
         self.torque = torque
-        self.A = check_positive("torque.A", torque.A)
-        self.Omega = torque.Omega
-        # >= 1e-8: the speed weight 1/(0.05 v_ref)^2 overflowed at 1e-300 (OverflowError)
-        self.v_ref = check_real("v_ref", v_ref, low=1e-8)
-        if not isinstance(schedule, HeadingSchedule):
-            schedule = HeadingSchedule.constant(check_real("schedule", schedule))
-        self.schedule = schedule
-        self.slip = resolve_slip(slip)
-        self.samples_per_period = check_int(
-            "samples_per_period", samples_per_period, low=4, high=64
-        )
-        self.horizon_periods = check_int("horizon_periods", horizon_periods, low=2, high=10)
-        self.substeps = check_int("substeps", substeps, low=1, high=8)
-        self.tau_max = None if tau_max is None else check_positive("tau_max", tau_max)
-        if self.tau_max is not None and self.tau_max <= 0.25 * math.pi * self.A:
-            raise InvalidParameterError(
-                "tau_max",
-                tau_max,
-                f"> (pi/4) A = {0.25 * math.pi * self.A:.6g}: below it no waveform bounded by "
-                "tau_max has the fundamental A that the mean speed needs",
-            )
-        self.rotor_inertia = (
-            None if rotor_inertia is None else check_positive("rotor_inertia", rotor_inertia)
-        )
-        if rotor_speed_max is not None and self.rotor_inertia is None:
-            raise InvalidParameterError(
-                "rotor_speed_max", rotor_speed_max, "None unless rotor_inertia is given"
-            )
-        self.rotor_speed_max = (
-            None if rotor_speed_max is None else check_positive("rotor_speed_max", rotor_speed_max)
-        )
-        if weights is None:
-            weights = MPCWeights()
-        require("weights", weights, MPCWeights)
-        self.weights = weights
-        if not isinstance(preview, bool):
-            raise InvalidParameterError("preview", preview, "True or False")
+        _check_shared_settings(self, dict(locals()))
         if not isinstance(jit, bool):
             raise InvalidParameterError("jit", jit, "True or False")
         self.jit = jit
-        self.preview = preview
         if solver not in SOLVERS:
             raise InvalidParameterError("solver", solver, f"one of {SOLVERS}")
         self.solver_name = solver
@@ -563,9 +583,10 @@ class MPCController:
         self._A_ff = self.A
         # without a limit, a generous bound still keeps the optimizer's trial points sane
         self._tau_bound = self.tau_max if self.tau_max is not None else SAFETY_BOUND * self.A
-        w_speed = weights.speed if weights.speed is not None else 0.05 * self.v_ref
-        w_torque = weights.torque if weights.torque is not None else 0.3 * self.A
-        self._w = np.array([weights.heading**-2, w_speed**-2, w_torque**-2])
+        w = self.weights
+        w_speed = w.speed if w.speed is not None else 0.05 * self.v_ref
+        w_torque = w.torque if w.torque is not None else 0.3 * self.A
+        self._w = np.array([w.heading**-2, w_speed**-2, w_torque**-2])
         self.reset()
 
     # ------------------------------------------------------------------ interface

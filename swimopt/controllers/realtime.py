@@ -78,14 +78,14 @@ import casadi as ca
 import numpy as np
 
 from .._symbolic import SLEIGH, ParameterLayout
-from .._validation import check_int, check_positive, check_real
+from .._validation import check_int, check_positive
 from ..errors import ConvergenceError, InvalidParameterError
 from ..sleigh.model import parameter_vector
-from ..sleigh.params import CosineTorque, SleighParams, Slip, require, resolve_slip
+from ..sleigh.params import CosineTorque, SleighParams, Slip, require
 from ..torque import PlantState, TorqueCommand
 from ._ccache import compile_functions
 from .heading import HeadingSchedule
-from .mpc import SAFETY_BOUND, MPCWeights, _rk4
+from .mpc import SAFETY_BOUND, MPCWeights, _check_shared_settings, _rk4
 
 __all__ = [
     "BANDED_QP_SOLVERS",
@@ -477,35 +477,9 @@ class RTIStats:
 
 
 def _check_settings(c: RealTimeMPC, kw: dict) -> None:
-    """Validate and store the settings shared with :class:`MPCController` (same ranges)."""
-    c.A = check_positive("torque.A", c.torque.A)
-    c.Omega = c.torque.Omega
-    c.v_ref = check_positive("v_ref", kw["v_ref"])
-    schedule = kw["schedule"]
-    if not isinstance(schedule, HeadingSchedule):
-        schedule = HeadingSchedule.constant(check_real("schedule", schedule))
-    c.schedule = schedule
-    c.slip = resolve_slip(kw["slip"])
-    c.samples_per_period = check_int("samples_per_period", kw["samples_per_period"], low=4, high=64)
-    c.horizon_periods = check_int("horizon_periods", kw["horizon_periods"], low=2, high=10)
-    c.substeps = check_int("substeps", kw["substeps"], low=1, high=8)
-    tau_max = kw["tau_max"]
-    c.tau_max = None if tau_max is None else check_positive("tau_max", tau_max)
-    if c.tau_max is not None and c.tau_max <= 0.25 * math.pi * c.A:
-        raise InvalidParameterError(
-            "tau_max", tau_max, f"> (pi/4) A = {0.25 * math.pi * c.A:.6g} (see MPCController)"
-        )
-    I_r, r_max = kw["rotor_inertia"], kw["rotor_speed_max"]
-    c.rotor_inertia = None if I_r is None else check_positive("rotor_inertia", I_r)
-    if r_max is not None and c.rotor_inertia is None:
-        raise InvalidParameterError("rotor_speed_max", r_max, "None unless rotor_inertia is given")
-    c.rotor_speed_max = None if r_max is None else check_positive("rotor_speed_max", r_max)
-    weights = MPCWeights() if kw["weights"] is None else kw["weights"]
-    require("weights", weights, MPCWeights)
-    c.weights = weights
-    if not isinstance(kw["preview"], bool):
-        raise InvalidParameterError("preview", kw["preview"], "True or False")
-    c.preview = kw["preview"]
+    """Validate and store the settings: those shared with :class:`MPCController` by its
+    ``mpc._check_shared_settings``, then the real-time ones."""
+    _check_shared_settings(c, kw)
     qp_form = kw["qp_form"]
     if qp_form not in QP_FORMS:
         raise InvalidParameterError("qp_form", qp_form, f"one of {QP_FORMS}")
@@ -600,7 +574,7 @@ class RealTimeMPC:
     >>> rti.stats.summary()["feedback_time_median_ms"]                    # doctest: +SKIP
     """
 
-    # the settings, validated and set by _check_settings
+    # the settings, validated and set by _check_settings (the shared ones as MPCController's)
     A: float
     Omega: float
     v_ref: float
