@@ -70,6 +70,10 @@ class Problem:
         Printed reference values, by name.
     settings
         The kind's own validated settings (an instance of its runner's ``Settings``).
+    tables
+        The settings of the further tables the kind declares
+        (:attr:`~swimopt.app.runners.base.Runner.TABLES`): name -> instance, or None where
+        the file has no such table.
     """
 
     name: str
@@ -82,6 +86,7 @@ class Problem:
     slip: Slip | None = None
     paper: dict[str, float] = field(default_factory=dict)
     settings: KindSettings | None = None  # a KINDS[kind].Settings (checked)
+    tables: dict[str, Any] = field(default_factory=dict)  # KINDS[kind].TABLES (checked)
 
     def __post_init__(self) -> None:
         # the name becomes a folder under runs/: a plain file name, never a path out of it
@@ -109,6 +114,19 @@ class Problem:
             raise InvalidParameterError(
                 "settings", self.settings, f"a {expected.__qualname__} of kind {self.kind}"
             )
+        declared = KINDS[self.kind].TABLES
+        if not isinstance(self.tables, dict):
+            raise InvalidParameterError("tables", self.tables, "a dict of settings")
+        for name, value in self.tables.items():
+            if name not in declared:
+                allowed = ", ".join(sorted(declared)) or "none"
+                raise InvalidParameterError(
+                    f"tables.{name}", value, f"a table of kind {self.kind} ({allowed})"
+                )
+            if value is not None and not isinstance(value, declared[name]):
+                raise InvalidParameterError(
+                    f"tables.{name}", value, f"a {declared[name].__qualname__} or None"
+                )
         known = KINDS[self.kind].PAPER_KEYS
         for k, v in self.paper.items():
             if k not in known:
@@ -228,7 +246,7 @@ def load_problem(path: str | Path) -> Problem:
         runner = runner_for(kind)
     except KeyError as exc:
         raise ProblemFileError(str(path), "kind", str(exc.args[0])) from None
-    unknown = set(doc) - TOP_KEYS - {kind}
+    unknown = set(doc) - TOP_KEYS - {kind} - set(runner.TABLES)
     if unknown:
         raise ProblemFileError(str(path), sorted(unknown)[0], "unknown key")
     if not isinstance(doc.get("description", ""), str):
@@ -249,6 +267,10 @@ def load_problem(path: str | Path) -> Problem:
             raise ProblemFileError(str(path), f"paper.{k}", "must be a finite number")
     table = _nested_problems(runner, _table(doc, kind, path) or {}, path)
     settings = runner.settings_from_table(table, str(path))
+    tables: dict[str, Any] = {}
+    for name, cls in runner.TABLES.items():
+        t = _table(doc, name, path)
+        tables[name] = None if t is None else build_from_table(cls, t, path, name)
     try:
         return Problem(
             name=doc["name"],
@@ -261,6 +283,7 @@ def load_problem(path: str | Path) -> Problem:
             slip=slip,
             paper={k: float(v) for k, v in paper.items()},
             settings=settings,
+            tables=tables,
         )
     except InvalidParameterError as exc:  # the [paper] values: name the file and key
         raise ProblemFileError(str(path), exc.name, str(exc)) from None

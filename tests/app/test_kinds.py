@@ -7,6 +7,7 @@ from __future__ import annotations
 import dataclasses
 import re
 from pathlib import Path
+from typing import ClassVar
 
 import pytest
 from doc_blocks import blocks
@@ -137,3 +138,43 @@ def test_problem_settings_are_its_kinds():
     with pytest.raises(InvalidParameterError, match=r"invalid settings=.*of kind limit_cycle"):
         Problem(name="p", kind="limit_cycle", description="", path="p.toml",
                 settings=gait.settings)  # fmt: skip
+
+
+def test_declared_tables_map_onto_their_settings_and_are_checked(tmp_path, monkeypatch):
+    """A kind's further tables (Runner.TABLES) are built by field name; a bad key names
+    ``table.key``; an undeclared table is refused; --quick applies quick_tables."""
+    from swimopt.app import kinds, problems
+    from swimopt.errors import ProblemFileError
+
+    @dataclasses.dataclass(frozen=True, kw_only=True)
+    class Extra:
+        n: int = 3
+
+    base = KINDS["limit_cycle"]
+
+    class WithExtra(base):  # type: ignore[misc, valid-type]
+        TABLES: ClassVar = {"extra": Extra}
+
+        def quick_tables(self, tables):
+            return {**tables, "extra": Extra(n=1)}
+
+        def execute(self, problem, out_dir, *, quick, progress, resume):
+            return RunOutput(summary={"n": float(problem.tables["extra"].n)})
+
+    monkeypatch.setitem(kinds.KINDS, "limit_cycle", WithExtra)
+    text = (ROOT / "problems" / "fig2_homogeneous.toml").read_text()
+    path = tmp_path / "p.toml"
+    path.write_text(text + "\n[extra]\nn = 7\n")
+    problem = problems.load_problem(path)
+    assert problem.tables == {"extra": Extra(n=7)}
+    assert WithExtra().run(problem, tmp_path / "o", quick=True).summary["n"] == 1.0
+    assert WithExtra().run(problem, tmp_path / "o", quick=False).summary["n"] == 7.0
+    path.write_text(text)
+    assert problems.load_problem(path).tables == {"extra": None}
+    path.write_text(text + "\n[extra]\nm = 7\n")
+    with pytest.raises(ProblemFileError, match=r"extra\.m"):
+        problems.load_problem(path)
+    monkeypatch.setitem(kinds.KINDS, "limit_cycle", base)
+    path.write_text(text + "\n[extra]\nn = 7\n")
+    with pytest.raises(ProblemFileError, match="extra"):
+        problems.load_problem(path)

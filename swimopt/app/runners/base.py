@@ -87,6 +87,8 @@ class ProblemLike(Protocol):
     @property
     def settings(self) -> Any: ...
     @property
+    def tables(self) -> Mapping[str, Any]: ...
+    @property
     def runner(self) -> Runner: ...
 
 
@@ -118,6 +120,18 @@ class Runner(ABC):
         Keys of the kind's table that name another problem file (a sweep's ``base``):
         :func:`~swimopt.app.problems.load_problem` loads each into a problem before
         :meth:`settings_from_table` sees the table.
+    TABLES
+        Further optional top-level tables of the kind's files, each the settings of another
+        library method the kind also runs (e.g. ``[mpc]`` -> an MPC's settings dataclass):
+        table name -> settings dataclass, mapped by field name like the kind's own table.
+        :attr:`~swimopt.app.problems.Problem.tables` holds them (None where a file has no
+        such table); :meth:`quick_tables` is their quick transform.
+
+    Notes
+    -----
+    ``Settings`` is the library method's own settings dataclass (e.g.
+    :class:`~swimopt.optimal.GaitSettings`), not a copy: the kind's table maps onto it by
+    field name, and :meth:`execute` hands it to the library call unchanged.
     """
 
     KIND: ClassVar[str]
@@ -125,6 +139,7 @@ class Runner(ABC):
     PAPER_KEYS: ClassVar[Mapping[str, str]] = {}
     NEEDS: ClassVar[tuple[str, ...]] = ("sleigh", "forcing")
     PROBLEM_KEYS: ClassVar[tuple[str, ...]] = ()
+    TABLES: ClassVar[Mapping[str, type[Any]]] = {}
 
     @classmethod
     def settings_from_table(cls, table: dict[str, Any], path: str) -> Any:
@@ -139,6 +154,10 @@ class Runner(ABC):
         rather than with ``if quick`` branches in :meth:`execute`.
         """
         return settings
+
+    def quick_tables(self, tables: Mapping[str, Any]) -> Mapping[str, Any]:
+        """The :attr:`TABLES` settings of the ``--quick`` run (default: the same)."""
+        return tables
 
     def run(
         self,
@@ -155,8 +174,11 @@ class Runner(ABC):
         """
         if quick:
             settings = self.quick(problem.settings)
-            if settings is not problem.settings:
-                problem = dataclasses.replace(problem, settings=settings)  # type: ignore[type-var]
+            tables = dict(self.quick_tables(problem.tables))
+            if settings is not problem.settings or tables != dict(problem.tables):
+                problem = dataclasses.replace(  # type: ignore[type-var]
+                    problem, settings=settings, tables=tables
+                )
         return self.execute(problem, Path(out_dir), quick=quick, progress=progress, resume=resume)
 
     @abstractmethod
