@@ -47,13 +47,15 @@ import math
 import time
 import warnings
 from collections import deque
-from dataclasses import dataclass, field
+from collections.abc import Mapping
+from dataclasses import dataclass, field, fields
 from functools import cached_property, lru_cache
 from typing import Any, TypeVar
 
 import casadi as ca
 import numpy as np
 
+from .._settings import resolve_settings
 from .._symbolic import SLEIGH, ParameterLayout, nlp_solver
 from .._validation import check_int, check_positive, check_real
 from ..errors import ConvergenceError, InvalidParameterError, TargetShortfallWarning
@@ -62,7 +64,16 @@ from ..sleigh.params import CosineTorque, SleighParams, Slip, require, resolve_s
 from ..torque import PlantState, TorqueCommand
 from .heading import HeadingSchedule
 
-__all__ = ["MPCController", "MPCStats", "MPCWeights", "feedforward_torque", "mpc_objective"]
+__all__ = [
+    "MPCController",
+    "MPCSettings",
+    "MPCStats",
+    "MPCWeights",
+    "NMPCSettings",
+    "feedforward_torque",
+    "mpc_objective",
+    "resolve_mpc_settings",
+]
 
 # fatrop (casadi 3.8) was measured and rejected: the period-window averages couple the
 # stages of the cost, which its structure detection cannot represent (no convergence)
@@ -336,11 +347,12 @@ def _build(
     n: int,
     substeps: int,
     rotor: bool,
+    *,
     solver: str,
     max_iter: int,
     extra_options: tuple = (),
     jit: bool = False,
-):
+) -> tuple[_Layout, Any, np.ndarray, np.ndarray]:
     L = _Layout(n_per, n, 6 if rotor else 5, rotor)
     F = _rk4(n_per, substeps, rotor)
     w = ca.SX.sym("w", L.n_w)
@@ -393,47 +405,201 @@ def _build(
     return L, nlp_solver_, np.array(lbg, dtype=float), np.array(ubg, dtype=float)
 
 
-# --------------------------------------------------------------------------- controller
+# --------------------------------------------------------------------------- settings
 
 
-def _check_shared_settings(c: Any, kw: dict[str, Any]) -> None:
-    """Validate and store on ``c`` the settings :class:`MPCController` and
-    :class:`~swimopt.controllers.realtime.RealTimeMPC` share (``kw``: their constructor's
-    arguments by name; ``c.torque`` already set): the forcing, ``v_ref``, the schedule, the
-    slip, the sampling and horizon, the torque and rotor limits, the weights and ``preview``.
+def _weights(value: Any) -> MPCWeights:
+    """``weights`` of a settings object: an :class:`MPCWeights`, or None (the defaults, as
+    the constructors accepted before)."""
+    if value is None:
+        return MPCWeights()
+    require("weights", value, MPCWeights)
+    return value
+
+
+@dataclass(frozen=True, kw_only=True)
+class MPCSettings:
+    """The optimal control problem both MPCs solve (:class:`MPCController` and
+    :class:`~swimopt.controllers.realtime.RealTimeMPC`): one object hands the same problem to
+    either; each controller's own options are in :class:`NMPCSettings` and
+    :class:`~swimopt.controllers.realtime.RealTimeSettings`, which extend it.
+
+    Parameters
+    ----------
+    tau_max
+        Hard torque limit ``|tau| <= tau_max`` [torque], > 0, or ``None`` (then a safety
+        bound of ``5 A`` keeps the optimizer's trial points sane); the controller checks that
+        it exceeds ``(pi/4) A`` (below that even a square wave cannot carry the feedforward's
+        fundamental ``A``).
+    samples_per_period
+        Held-torque intervals per period, in [4, 64].
+    horizon_periods
+        Horizon length in whole periods, in [2, 10].
+    substeps
+        RK4 steps per interval, in [1, 8].
+    rotor_inertia
+        Rotor inertia ``I_r`` [mass length^2] > 0 to model the rotor; ``None``: no rotor.
+    rotor_speed_max
+        Soft limit of the rotor speed relative to the body [rad/time], > 0; needs
+        ``rotor_inertia``; ``None``: no limit.
+    weights
+        Cost scales (:class:`MPCWeights`).
+    preview
+        Whether the horizon sees the future reference (else it is frozen at its current
+        value).
+    max_failures
+        Consecutive failed solves tolerated (the shifted plan is applied meanwhile) before
+        :class:`~swimopt.errors.ConvergenceError` is raised, >= 0.
     """
-    c.A = check_positive("torque.A", c.torque.A)
-    c.Omega = c.torque.Omega
+
+    tau_max: float | None = None
+    samples_per_period: int = 8
+    horizon_periods: int = 2
+    substeps: int = 2
+    rotor_inertia: float | None = None
+    rotor_speed_max: float | None = None
+    weights: MPCWeights = MPCWeights()
+    preview: bool = True
+    max_failures: int = 8
+
+    def __post_init__(self) -> None:
+        set_ = object.__setattr__
+        if self.tau_max is not None:
+            set_(self, "tau_max", check_positive("tau_max", self.tau_max))
+        set_(
+            self,
+            "samples_per_period",
+            check_int("samples_per_period", self.samples_per_period, low=4, high=64),
+        )
+        set_(
+            self,
+            "horizon_periods",
+            check_int("horizon_periods", self.horizon_periods, low=2, high=10),
+        )
+        set_(self, "substeps", check_int("substeps", self.substeps, low=1, high=8))
+        if self.rotor_inertia is not None:
+            set_(self, "rotor_inertia", check_positive("rotor_inertia", self.rotor_inertia))
+        if self.rotor_speed_max is not None:
+            if self.rotor_inertia is None:
+                raise InvalidParameterError(
+                    "rotor_speed_max", self.rotor_speed_max, "None unless rotor_inertia is given"
+                )
+            set_(self, "rotor_speed_max", check_positive("rotor_speed_max", self.rotor_speed_max))
+        set_(self, "weights", _weights(self.weights))
+        if not isinstance(self.preview, bool):
+            raise InvalidParameterError("preview", self.preview, "True or False")
+        set_(self, "max_failures", check_int("max_failures", self.max_failures, low=0))
+
+    def problem(self) -> MPCSettings:
+        """The shared part alone (a plain :class:`MPCSettings`), e.g. to hand this problem to
+        the other controller."""
+        return MPCSettings(**{f.name: getattr(self, f.name) for f in fields(MPCSettings)})
+
+
+@dataclass(frozen=True, kw_only=True)
+class NMPCSettings(MPCSettings):
+    """The settings of an :class:`MPCController`: the problem (:class:`MPCSettings`, whose
+    fields come first) and the NLP solver (a problem file's ``[mpc]`` table).
+
+    Parameters
+    ----------
+    tau_max, samples_per_period, horizon_periods, substeps, rotor_inertia, rotor_speed_max,
+    weights, preview, max_failures
+        As in :class:`MPCSettings`.
+    solver
+        ``"ipopt"`` (interior point) or ``"sqpmethod"`` (SQP with CasADi's ``qrqp``).
+    max_iter
+        Iteration limit per solve, in [1, 1e6] (IPOPT's option is a C int).
+    solver_options
+        Extra CasADi ``nlpsol`` options (flat, e.g. ``{"ipopt.tol": 1e-8}``), hashable
+        values only, or ``None``.
+    jit
+        Compile the NLP's functions to C with the system compiler (once per process and
+        structure; needs a C compiler).
+    speed_tol
+        Relative shortfall reported: once the mean speed measured over whole periods has
+        settled (``SETTLED_PERIODS`` periods agreeing to ``speed_tol / 10``) more than
+        ``speed_tol * v_ref`` away from ``v_ref`` (e.g. a ``tau_max`` too small for the
+        target), a :class:`~swimopt.errors.TargetShortfallWarning` names the reached and
+        the target speed (once per :meth:`MPCController.reset`). In (0, 1).
+    """
+
+    solver: str = "ipopt"
+    max_iter: int = 100
+    solver_options: Mapping[str, Any] | None = None
+    jit: bool = False
+    speed_tol: float = SPEED_TOL
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        set_ = object.__setattr__
+        if self.solver not in SOLVERS:
+            raise InvalidParameterError("solver", self.solver, f"one of {SOLVERS}")
+        # IPOPT's option is a C int (10**12 failed inside CasADi)
+        set_(self, "max_iter", check_int("max_iter", self.max_iter, low=1, high=1_000_000))
+        if self.solver_options is not None:
+            if not isinstance(self.solver_options, Mapping):
+                raise InvalidParameterError("solver_options", self.solver_options, "None or a dict")
+            set_(self, "solver_options", dict(self.solver_options))
+        if not isinstance(self.jit, bool):
+            raise InvalidParameterError("jit", self.jit, "True or False")
+        set_(
+            self,
+            "speed_tol",
+            check_real(
+                "speed_tol", self.speed_tol, low=0.0, high=1.0, low_open=True, high_open=True
+            ),
+        )
+
+
+S = TypeVar("S", bound=MPCSettings)
+
+
+def resolve_mpc_settings(
+    cls: type[S], settings: MPCSettings | None, shorthand: Mapping[str, Any], *, caller: str
+) -> S:
+    """The settings a controller of settings class ``cls`` runs with: ``settings`` (a ``cls``,
+    or a plain :class:`MPCSettings`, whose problem is completed with ``cls``'s defaults for
+    the controller's own fields) with the ``shorthand`` keywords replacing fields
+    (:func:`swimopt._settings.resolve_settings`)."""
+    if type(settings) is MPCSettings and cls is not MPCSettings:
+        settings = cls(**{f.name: getattr(settings, f.name) for f in fields(MPCSettings)})
+    elif settings is not None and not isinstance(settings, cls):
+        raise InvalidParameterError(
+            "settings", type(settings).__name__, f"an MPCSettings, a {cls.__name__} or None"
+        )
+    return resolve_settings(cls, settings, shorthand, caller=caller)
+
+
+def _check_inputs(c: Any, torque: CosineTorque, v_ref: float, schedule: Any, slip: Any) -> None:
+    """Validate and store on ``c`` the inputs :class:`MPCController` and
+    :class:`~swimopt.controllers.realtime.RealTimeMPC` share besides their settings (the
+    feedforward, ``v_ref``, the schedule, the slip), and the settings' fields as attributes
+    (``c.options`` already set); the one cross-check of the two: ``tau_max`` >
+    ``(pi/4) A``."""
+    require("torque", torque, CosineTorque)
+    c.torque = torque
+    c.A = check_positive("torque.A", torque.A)
+    c.Omega = torque.Omega
     # >= 1e-8: the speed weight 1/(0.05 v_ref)^2 overflowed at 1e-300 (OverflowError)
-    c.v_ref = check_real("v_ref", kw["v_ref"], low=1e-8)
-    schedule = kw["schedule"]
+    c.v_ref = check_real("v_ref", v_ref, low=1e-8)
     if not isinstance(schedule, HeadingSchedule):
         schedule = HeadingSchedule.constant(check_real("schedule", schedule))
     c.schedule = schedule
-    c.slip = resolve_slip(kw["slip"])
-    c.samples_per_period = check_int("samples_per_period", kw["samples_per_period"], low=4, high=64)
-    c.horizon_periods = check_int("horizon_periods", kw["horizon_periods"], low=2, high=10)
-    c.substeps = check_int("substeps", kw["substeps"], low=1, high=8)
-    tau_max = kw["tau_max"]
-    c.tau_max = None if tau_max is None else check_positive("tau_max", tau_max)
-    if c.tau_max is not None and c.tau_max <= 0.25 * math.pi * c.A:
+    c.slip = resolve_slip(slip)
+    s = c.options
+    for f in fields(s):
+        setattr(c, f.name, getattr(s, f.name))
+    if s.tau_max is not None and s.tau_max <= 0.25 * math.pi * c.A:
         raise InvalidParameterError(
             "tau_max",
-            tau_max,
+            s.tau_max,
             f"> (pi/4) A = {0.25 * math.pi * c.A:.6g}: below it no waveform bounded by "
             "tau_max has the fundamental A that the mean speed needs",
         )
-    I_r, r_max = kw["rotor_inertia"], kw["rotor_speed_max"]
-    c.rotor_inertia = None if I_r is None else check_positive("rotor_inertia", I_r)
-    if r_max is not None and c.rotor_inertia is None:
-        raise InvalidParameterError("rotor_speed_max", r_max, "None unless rotor_inertia is given")
-    c.rotor_speed_max = None if r_max is None else check_positive("rotor_speed_max", r_max)
-    weights = MPCWeights() if kw["weights"] is None else kw["weights"]
-    require("weights", weights, MPCWeights)
-    c.weights = weights
-    if not isinstance(kw["preview"], bool):
-        raise InvalidParameterError("preview", kw["preview"], "True or False")
-    c.preview = kw["preview"]
+
+
+# --------------------------------------------------------------------------- controller
 
 
 class MPCController:
@@ -451,52 +617,24 @@ class MPCController:
         The feedforward ``A cos(Omega t)``, ``A > 0`` (from speed tracking,
         :func:`~swimopt.periodic.tracking.amplitude_for_speed`); ``Omega`` is the
         forcing frequency of the periodic horizon.
+    settings
+        The problem and the solver (:class:`NMPCSettings`; a plain :class:`MPCSettings`
+        takes the solver's defaults); ``None``: the defaults. Its fields may be given as
+        keywords instead (``**shorthand``, e.g. ``tau_max=1.1``), replacing the object's.
     v_ref
         Reference mean speed [length/time], >= 1e-8.
     schedule
         The reference mean heading; a number is a constant heading [rad].
     slip
         The prescribed slip (12) the model predicts with, or ``None``.
-    tau_max
-        Hard torque limit ``|tau| <= tau_max`` [torque], or ``None`` (then a safety
-        bound of ``5 A`` keeps the optimizer's trial points sane); must exceed
-        ``(pi/4) A`` (below that even a square wave cannot carry the fundamental ``A``).
-    samples_per_period
-        Held-torque intervals per period, in [4, 64].
-    horizon_periods
-        Horizon length in whole periods, in [2, 10].
-    substeps
-        RK4 steps per interval, in [1, 8].
-    rotor_inertia
-        Rotor inertia ``I_r`` [mass length^2] > 0 to model the rotor; ``None``: no rotor.
-    rotor_speed_max
-        Soft limit of the rotor speed relative to the body [rad/time]; needs
-        ``rotor_inertia``.
-    weights
-        Cost scales (:class:`MPCWeights`).
-    preview
-        Whether the horizon sees the future reference (else it is frozen at its current
-        value).
-    solver
-        ``"ipopt"`` (interior point) or ``"sqpmethod"`` (SQP with CasADi's ``qrqp``).
-    max_iter
-        Iteration limit per solve, in [1, 1e6].
-    max_failures
-        Consecutive failed solves tolerated (the shifted plan is applied meanwhile)
-        before :class:`~swimopt.errors.ConvergenceError` is raised, >= 0.
-    solver_options
-        Extra CasADi ``nlpsol`` options (flat, e.g. ``{"ipopt.tol": 1e-8}``), hashable
-        values only.
-    jit
-        Compile the NLP's functions to C with the system compiler (once per process and
-        structure; needs a C compiler).
-    speed_tol
-        Relative shortfall reported: once the mean speed measured over whole periods has
-        settled (``SETTLED_PERIODS`` periods agreeing to ``speed_tol / 10``) more than
-        ``speed_tol * v_ref`` away from ``v_ref`` (e.g. a ``tau_max`` too small for the
-        target), a :class:`~swimopt.errors.TargetShortfallWarning` names the reached and
-        the target speed (once per :meth:`reset`); the measured speeds are in
-        :attr:`stats` (``period_speed``, ``summary()["reached_speed"]``). In (0, 1).
+    **shorthand
+        Fields of :class:`NMPCSettings`.
+
+    Attributes
+    ----------
+    options
+        The :class:`NMPCSettings` it runs with (its fields are also attributes:
+        ``mpc.horizon_periods``, ...).
 
     Examples
     --------
@@ -506,64 +644,47 @@ class MPCController:
     >>> traj = simulate(params, mpc, 150.0)                               # doctest: +SKIP
     """
 
-    # the settings shared with RealTimeMPC, validated and set by _check_shared_settings
+    # the inputs and the settings' fields, set by _check_inputs
+    options: NMPCSettings
+    torque: CosineTorque
     A: float
     Omega: float
     v_ref: float
     schedule: HeadingSchedule
     slip: Slip
+    tau_max: float | None
     samples_per_period: int
     horizon_periods: int
     substeps: int
-    tau_max: float | None
     rotor_inertia: float | None
     rotor_speed_max: float | None
     weights: MPCWeights
     preview: bool
+    max_failures: int
+    solver: str
+    max_iter: int
+    solver_options: dict[str, Any] | None
+    jit: bool
+    speed_tol: float
 
     def __init__(
         self,
         params: SleighParams,
         torque: CosineTorque,
+        settings: MPCSettings | None = None,
         *,
         v_ref: float,
         schedule: HeadingSchedule | float = 0.0,
         slip: Slip | None = None,
-        tau_max: float | None = None,
-        samples_per_period: int = 8,
-        horizon_periods: int = 2,
-        substeps: int = 2,
-        rotor_inertia: float | None = None,
-        rotor_speed_max: float | None = None,
-        weights: MPCWeights | None = None,
-        preview: bool = True,
-        solver: str = "ipopt",
-        max_iter: int = 100,
-        max_failures: int = 8,
-        solver_options: dict | None = None,
-        jit: bool = False,
-        speed_tol: float = SPEED_TOL,
+        **shorthand: Any,
     ) -> None:
         require("params", params, SleighParams)
-        require("torque", torque, CosineTorque)
         self.params = params
-        self.torque = torque
-        _check_shared_settings(self, dict(locals()))
-        if not isinstance(jit, bool):
-            raise InvalidParameterError("jit", jit, "True or False")
-        self.jit = jit
-        if solver not in SOLVERS:
-            raise InvalidParameterError("solver", solver, f"one of {SOLVERS}")
-        self.solver_name = solver
-        # IPOPT's option is a C int (10**12 failed inside CasADi)
-        self.max_iter = check_int("max_iter", max_iter, low=1, high=1_000_000)
-        if solver_options is not None and not isinstance(solver_options, dict):
-            raise InvalidParameterError("solver_options", solver_options, "None or a dict")
-        self.max_failures = check_int("max_failures", max_failures, low=0)
-        self.speed_tol = check_real(
-            "speed_tol", speed_tol, low=0.0, high=1.0, low_open=True, high_open=True
+        self.options = resolve_mpc_settings(
+            NMPCSettings, settings, shorthand, caller="MPCController"
         )
-
+        _check_inputs(self, torque, v_ref, schedule, slip)
+        self.solver_name = self.solver  # (the former attribute's name)
         self.period = 2 * math.pi / self.Omega
         self.sample_time = self.period / self.samples_per_period
         self._n = self.horizon_periods * self.samples_per_period
@@ -573,10 +694,10 @@ class MPCController:
             self._n,
             self.substeps,
             self._rotor,
-            solver,
-            self.max_iter,
-            tuple(sorted((solver_options or {}).items())),
-            jit,
+            solver=self.solver,
+            max_iter=self.max_iter,
+            extra_options=tuple(sorted((self.solver_options or {}).items())),
+            jit=self.jit,
         )
         self._F = _rk4(self.samples_per_period, self.substeps, self._rotor)
         self._p_model = parameter_vector(params, self.slip, self.Omega)
@@ -638,7 +759,8 @@ class MPCController:
         P = self._parameters(t0, s)
         w0 = self._guess(t0, s)
         lbx, ubx = self._bounds()
-        args = {"x0": w0, "p": P, "lbx": lbx, "ubx": ubx, "lbg": self._lbg, "ubg": self._ubg}
+        args: dict[str, Any] = {"x0": w0, "p": P, "lbx": lbx, "ubx": ubx}
+        args |= {"lbg": self._lbg, "ubg": self._ubg}
         if self._lam_g is not None and self.solver_name == "ipopt":
             args["lam_g0"], args["lam_x0"] = self._lam_g, self._lam_x
         wall = time.perf_counter()
@@ -669,7 +791,9 @@ class MPCController:
         if self.tau_max is not None:
             # IPOPT may sit within its bound_relax_factor outside a bound: the limit is hard
             u = min(max(u, -self.tau_max), self.tau_max)
-        self._record(t0, s, u, solve_time, sol.iterations, ok, objective)
+        self._record(
+            t0, s, u, solve_time=solve_time, iterations=sol.iterations, ok=ok, objective=objective
+        )
         for key, val in (("theta", state.theta), ("x", state.x), ("y", state.y)):
             self._hist[key].append(val)
         self._measure_period(state)
@@ -784,7 +908,17 @@ class MPCController:
                 stacklevel=3,
             )
 
-    def _record(self, t0, s, u, solve_time, iterations, ok, objective) -> None:
+    def _record(
+        self,
+        t0: float,
+        s: np.ndarray,
+        u: float,
+        *,
+        solve_time: float,
+        iterations: int,
+        ok: bool,
+        objective: float,
+    ) -> None:
         log = self._log
         log["t"].append(t0)
         log["tau"].append(u)

@@ -85,7 +85,7 @@ from ..sleigh.params import CosineTorque, SleighParams, Slip, require
 from ..torque import PlantState, TorqueCommand
 from ._ccache import compile_functions
 from .heading import HeadingSchedule
-from .mpc import SAFETY_BOUND, MPCWeights, _check_shared_settings, _rk4
+from .mpc import SAFETY_BOUND, MPCSettings, MPCWeights, _check_inputs, _rk4, resolve_mpc_settings
 
 __all__ = [
     "BANDED_QP_SOLVERS",
@@ -94,6 +94,7 @@ __all__ = [
     "SQP_STEP_TOL",
     "RTIStats",
     "RealTimeMPC",
+    "RealTimeSettings",
 ]
 
 #: QP solvers of the CasADi wheel accepted for the condensed QP (exact active-set ones
@@ -145,7 +146,9 @@ def _feedforward_sx(t0, q, n: int, h):
     return q.A_ff * half / ca.sin(half) * ca.cos(Om * (t0 + ca.DM(k) * h))
 
 
-def _node_residuals(t0, X, U, hist, ref, q, n_per: int, n: int):
+def _node_residuals(
+    t0: ca.SX, X: list, U: ca.SX, hist: ca.SX, ref: ca.SX, q: Any, *, n_per: int, n: int
+) -> tuple[ca.SX, ca.SX | None]:
     """The cost residuals ``r`` (``J = r'r``, the cost of :func:`mpc_objective`) and the
     rotor speeds of nodes ``1 .. n-1`` (``None`` without a rotor) from the nodes ``X``
     (a list of ``n + 1`` state columns) and the moves ``U``."""
@@ -188,7 +191,7 @@ def _pieces(n_per: int, n: int, substeps: int, rotor: bool) -> tuple[ca.Function
     hist, ref = ca.SX.sym("hist", 3 * n_per), ca.SX.sym("ref", n)
     cst = CONSTANTS.symbol("cst")
     X = [Xf[k * nx : (k + 1) * nx] for k in range(n + 1)]
-    r, rr = _node_residuals(t0, X, U, hist, ref, CONSTANTS.unpack(cst), n_per, n)
+    r, rr = _node_residuals(t0, X, U, hist, ref, CONSTANTS.unpack(cst), n_per=n_per, n=n)
     rr = ca.SX(0, 1) if rr is None else rr
     res = ca.Function(
         "rti_res",
@@ -296,7 +299,7 @@ _BANDED_OPTIONS: dict[str, dict[str, Any]] = {
     "qrqp": _QP_OPTIONS["qrqp"],
     "osqp": _QP_OPTIONS["osqp"],
     "proxqp": _QP_OPTIONS["proxqp"],
-}  # fmt: skip
+}
 
 
 def _stage_residual(n_per: int) -> ca.Function:
@@ -476,51 +479,18 @@ class RTIStats:
         }
 
 
-def _check_settings(c: RealTimeMPC, kw: dict) -> None:
-    """Validate and store the settings: those shared with :class:`MPCController` by its
-    ``mpc._check_shared_settings``, then the real-time ones."""
-    _check_shared_settings(c, kw)
-    qp_form = kw["qp_form"]
-    if qp_form not in QP_FORMS:
-        raise InvalidParameterError("qp_form", qp_form, f"one of {QP_FORMS}")
-    if qp_form == "banded" and c.rotor_inertia is not None:
-        raise InvalidParameterError("qp_form", qp_form, "'condensed' with a rotor")
-    c.qp_form = qp_form
-    qp_solver = kw["qp_solver"]
-    allowed = QP_SOLVERS if qp_form == "condensed" else BANDED_QP_SOLVERS
-    if qp_solver is None:
-        qp_solver = allowed[1] if qp_form == "condensed" else allowed[0]
-    if qp_solver not in allowed:
-        raise InvalidParameterError(
-            "qp_solver", qp_solver, f"one of {allowed} or None (qp_form={qp_form!r})"
-        )
-    if qp_solver == "qrqp" and c.rotor_inertia is not None:
-        # measured: qrqp stops with qp_failed on the slack rows of the rotor QP at once
-        raise InvalidParameterError("qp_solver", qp_solver, "not 'qrqp' with a rotor (use daqp)")
-    c.qp_solver = qp_solver
-    c.max_failures = check_int("max_failures", kw["max_failures"], low=0)
-    c.initial_iterations = check_int(
-        "initial_iterations", kw["initial_iterations"], low=1, high=200
-    )
-    step = kw["step_limit"]
-    c.step_limit = None if step is None else check_positive("step_limit", step)
-    c.preparation_iterations = check_int(
-        "preparation_iterations", kw["preparation_iterations"], low=1, high=200
-    )
-
-
-class RealTimeMPC:
-    """Real-time iteration MPC of the mean heading and mean speed (see the module docstring).
-
-    Implements the controller interface of :mod:`swimopt.torque`; the keywords shared
-    with :class:`~swimopt.controllers.mpc.MPCController` mean the same (same defaults,
-    ranges, weights, torque and rotor limits), so the two solve the same problem.
+@dataclass(frozen=True, kw_only=True)
+class RealTimeSettings(MPCSettings):
+    """The settings of a :class:`RealTimeMPC`: the problem (:class:`MPCSettings`, the same
+    fields, defaults and ranges as an :class:`~swimopt.controllers.mpc.MPCController`'s, so
+    the two solve the same problem) and the real-time iteration's own options.
 
     Parameters
     ----------
-    params, torque, v_ref, schedule, slip, tau_max, samples_per_period, horizon_periods,
-    substeps, rotor_inertia, rotor_speed_max, weights, preview, max_failures
-        As for :class:`~swimopt.controllers.mpc.MPCController`.
+    tau_max, samples_per_period, horizon_periods, substeps, rotor_inertia, rotor_speed_max,
+    weights, preview, max_failures
+        As in :class:`~swimopt.controllers.mpc.MPCSettings` (``max_failures``: consecutive
+        failed QPs).
     qp_solver
         The QP solver: of the condensed QP one of :data:`QP_SOLVERS`, ``None``:
         ``"daqp"`` (exact, the fastest measured); ``"qrqp"`` for
@@ -537,17 +507,6 @@ class RealTimeMPC:
         SQP iterations (with a line search) at the first sample: there is no previous
         plan to warm-start from (a robot does these before it starts); in [1, 200], they
         stop early once the step is below 1e-10.
-    step_limit
-        Trust region of each Gauss-Newton step, ``|du_k| <= step_limit * A`` (relative to
-        the feedforward amplitude), > 0, or ``None`` (only the torque bound). Measured:
-        without it (and without ``tau_max``, so only the safety bound ``5 A``) the full
-        steps diverge on 5 of 14 sleighs of the Monte Carlo draw (the heading off by up
-        to 58 deg); 0.5 keeps all on target, and on the Fig. 3 turn it halves the
-        transient gap to the full NMPC (2.7 -> 1.4 deg); 0.25 and 0.1 were worse.
-    compiled
-        Evaluate the preparation from C compiled with ``cc`` (CasADi's code generation,
-        cached on disk across processes by the hash of the C: ~2-5 s once per structure),
-        not CasADi's virtual machine; the feedback is unchanged.
     preparation_iterations
         Most SQP iterations of the preparation phase at the predicted state, in [1, 200]
         (they stop once every move's step is below :data:`SQP_STEP_TOL`): they converge
@@ -565,6 +524,92 @@ class RealTimeMPC:
         CasADi VM) median 2.8 ms, p95 59 ms, max 160 ms at 100 (0.5 ms at 1). The prediction
         model, the trust region, the rotor limit, the shift and the preview were
         identical in both: the gap was only the unconverged preparation.
+    step_limit
+        Trust region of each Gauss-Newton step, ``|du_k| <= step_limit * A`` (relative to
+        the feedforward amplitude), > 0, or ``None`` (only the torque bound). Measured:
+        without it (and without ``tau_max``, so only the safety bound ``5 A``) the full
+        steps diverge on 5 of 14 sleighs of the Monte Carlo draw (the heading off by up
+        to 58 deg); 0.5 keeps all on target, and on the Fig. 3 turn it halves the
+        transient gap to the full NMPC (2.7 -> 1.4 deg); 0.25 and 0.1 were worse.
+    compiled
+        Evaluate the preparation from C compiled with ``cc`` (CasADi's code generation,
+        cached on disk across processes by the hash of the C: ~2-5 s once per structure),
+        not CasADi's virtual machine; the feedback is unchanged.
+    """
+
+    qp_solver: str | None = None
+    qp_form: str = "condensed"
+    initial_iterations: int = 30
+    preparation_iterations: int = 100
+    step_limit: float | None = 0.5
+    compiled: bool = False
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        set_ = object.__setattr__
+        if self.qp_form not in QP_FORMS:
+            raise InvalidParameterError("qp_form", self.qp_form, f"one of {QP_FORMS}")
+        if self.qp_form == "banded" and self.rotor_inertia is not None:
+            raise InvalidParameterError("qp_form", self.qp_form, "'condensed' with a rotor")
+        allowed = QP_SOLVERS if self.qp_form == "condensed" else BANDED_QP_SOLVERS
+        if self.qp_solver is not None and self.qp_solver not in allowed:
+            raise InvalidParameterError(
+                "qp_solver", self.qp_solver, f"one of {allowed} or None (qp_form={self.qp_form!r})"
+            )
+        if self.qp_solver == "qrqp" and self.rotor_inertia is not None:
+            # measured: qrqp stops with qp_failed on the slack rows of the rotor QP at once
+            raise InvalidParameterError(
+                "qp_solver", self.qp_solver, "not 'qrqp' with a rotor (use daqp)"
+            )
+        set_(
+            self,
+            "initial_iterations",
+            check_int("initial_iterations", self.initial_iterations, low=1, high=200),
+        )
+        set_(
+            self,
+            "preparation_iterations",
+            check_int("preparation_iterations", self.preparation_iterations, low=1, high=200),
+        )
+        if self.step_limit is not None:
+            set_(self, "step_limit", check_positive("step_limit", self.step_limit))
+        if not isinstance(self.compiled, bool):
+            raise InvalidParameterError("compiled", self.compiled, "True or False")
+
+    @property
+    def solver_of_form(self) -> str:
+        """``qp_solver``, or the form's default for ``None`` (condensed: ``"daqp"``, banded:
+        ``"hpipm"``)."""
+        if self.qp_solver is not None:
+            return self.qp_solver
+        return "daqp" if self.qp_form == "condensed" else "hpipm"
+
+
+class RealTimeMPC:
+    """Real-time iteration MPC of the mean heading and mean speed (see the module docstring).
+
+    Implements the controller interface of :mod:`swimopt.torque`; the problem's settings
+    (:class:`~swimopt.controllers.mpc.MPCSettings`) and the inputs mean the same as for
+    :class:`~swimopt.controllers.mpc.MPCController` (same defaults, ranges, weights, torque
+    and rotor limits), so the two solve the same problem.
+
+    Parameters
+    ----------
+    params, torque, v_ref, schedule, slip
+        As for :class:`~swimopt.controllers.mpc.MPCController`.
+    settings
+        The problem and the real-time iteration's options (:class:`RealTimeSettings`; a
+        plain :class:`~swimopt.controllers.mpc.MPCSettings` takes the real-time defaults);
+        ``None``: the defaults. Its fields may be given as keywords instead
+        (``**shorthand``), replacing the object's.
+    **shorthand
+        Fields of :class:`RealTimeSettings`.
+
+    Attributes
+    ----------
+    options
+        The :class:`RealTimeSettings` it runs with (its fields are also attributes;
+        ``qp_solver`` is the one chosen, :attr:`RealTimeSettings.solver_of_form`).
 
     Examples
     --------
@@ -574,56 +619,49 @@ class RealTimeMPC:
     >>> rti.stats.summary()["feedback_time_median_ms"]                    # doctest: +SKIP
     """
 
-    # the settings, validated and set by _check_settings (the shared ones as MPCController's)
+    # the inputs and the settings' fields, set by mpc._check_inputs (as MPCController's)
+    options: RealTimeSettings
+    torque: CosineTorque
     A: float
     Omega: float
     v_ref: float
     schedule: HeadingSchedule
     slip: Slip
+    tau_max: float | None
     samples_per_period: int
     horizon_periods: int
     substeps: int
-    tau_max: float | None
     rotor_inertia: float | None
     rotor_speed_max: float | None
     weights: MPCWeights
     preview: bool
+    max_failures: int
     qp_solver: str
     qp_form: str
-    max_failures: int
     initial_iterations: int
     preparation_iterations: int
     step_limit: float | None
+    compiled: bool
     A_ff: float
 
     def __init__(
         self,
         params: SleighParams,
         torque: CosineTorque,
+        settings: MPCSettings | None = None,
         *,
         v_ref: float,
         schedule: HeadingSchedule | float = 0.0,
         slip: Slip | None = None,
-        tau_max: float | None = None,
-        samples_per_period: int = 8,
-        horizon_periods: int = 2,
-        substeps: int = 2,
-        rotor_inertia: float | None = None,
-        rotor_speed_max: float | None = None,
-        weights: MPCWeights | None = None,
-        preview: bool = True,
-        qp_solver: str | None = None,
-        qp_form: str = "condensed",
-        max_failures: int = 8,
-        initial_iterations: int = 30,
-        preparation_iterations: int = 100,
-        step_limit: float | None = 0.5,
-        compiled: bool = False,
+        **shorthand: Any,
     ) -> None:
         require("params", params, SleighParams)
-        require("torque", torque, CosineTorque)
-        self.params, self.torque = params, torque
-        _check_settings(self, dict(locals()))
+        self.params = params
+        self.options = resolve_mpc_settings(
+            RealTimeSettings, settings, shorthand, caller="RealTimeMPC"
+        )
+        _check_inputs(self, torque, v_ref, schedule, slip)
+        self.qp_solver = self.options.solver_of_form
         self.period = 2 * math.pi / self.Omega
         self.sample_time = self.period / self.samples_per_period
         self._n = self.horizon_periods * self.samples_per_period
@@ -636,12 +674,9 @@ class RealTimeMPC:
             self._fn = _build(
                 self.samples_per_period, self._n, self.substeps, self._rotor, self.qp_solver
             )
-        if not isinstance(compiled, bool):
-            raise InvalidParameterError("compiled", compiled, "True or False")
-        self.compiled = compiled
         self._prepare_fn = self._fn.prepare
         self.compile_seconds = 0.0
-        if compiled:
+        if self.compiled:
             # the preparation (the expensive phase) from C, cached on disk by its hash
             (self._prepare_fn,), self.compile_seconds = compile_functions(
                 [self._fn.prepare],
