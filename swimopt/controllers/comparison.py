@@ -31,21 +31,36 @@ import math
 import time
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from .._compat import DictReads
+from .._settings import resolve_settings
 from .._validation import check_array, check_int, check_nonnegative, check_positive, check_real
 from ..errors import InvalidParameterError
 from ..metrics import lead_time, settling_time
 from ..sleigh import PeriodAverages, Trajectory, simulate
-from ..torque import Controller, PlantState, TorqueCommand
-from .heading import HeadingSchedule
+from ..sleigh.params import SleighParams, Slip
+from ..torque import Controller, CosineTorque, PlantState, TorqueCommand
+from .heading import HeadingSchedule, IntegralHeading
+
+if TYPE_CHECKING:  # annotations only
+    from ..periodic.limit_cycle import LimitCycle
+    from .mpc import MPCSettings
 
 __all__ = [
+    "COMPARED",
+    "Comparison",
+    "ComparisonSettings",
+    "LimitComparison",
+    "ManeuverRun",
+    "ManeuverSettings",
     "SwitchMetrics",
     "TurnMetrics",
     "TurnRun",
+    "compare_controllers",
+    "integral_maneuver",
     "plot_comparison",
     "run_controllers",
     "turn_metrics",
@@ -219,8 +234,16 @@ def turn_metrics(
     InvalidParameterError
         For any input outside the above.
     """
-    pa = _check_metric_inputs(traj, schedule, v_ref, tau_max, band_deg, skip_periods,
-                              step_times, preview_margin)  # fmt: skip
+    pa = _check_metric_inputs(
+        traj,
+        schedule,
+        v_ref=v_ref,
+        tau_max=tau_max,
+        band_deg=band_deg,
+        skip_periods=skip_periods,
+        step_times=step_times,
+        preview_margin=preview_margin,
+    )
     v_ref = float(v_ref)
     h = np.degrees(pa.mean_heading)
     switches = list(schedule.times[1:])
@@ -234,15 +257,25 @@ def turn_metrics(
         t_next = switches[i + 1] - preview_margin * T if i + 1 < len(switches) else math.inf
         window = (pa.t_end > ts) & (pa.t_end <= t_next)
         # inf: still outside when the next turn (or the run) begins; an empty window: 0
-        settle = (float(settling_time(pa.t_end[window], h[window], target=new, band=band_deg,
-                                      t_start=ts)) if window.any() else 0.0)  # fmt: skip
+        settle = 0.0
+        if window.any():
+            settle = float(
+                settling_time(pa.t_end[window], h[window], target=new, band=band_deg, t_start=ts)
+            )
         sign = 1.0 if new >= old else -1.0
         past = sign * (h[window] - new)
         overshoot = float(max(0.0, past.max()) / abs(new - old)) if past.size else math.nan
-        lead = lead_time(pa.t_end, h, reference=old, band=band_deg, t_start=ts,
-                         since=ts - preview_margin * T)  # fmt: skip
-        turn = SwitchMetrics(t_switch=float(ts), from_deg=float(old), to_deg=float(new),
-                             settling_time=settle, overshoot=overshoot, lead_time=lead)  # fmt: skip
+        lead = lead_time(
+            pa.t_end, h, reference=old, band=band_deg, t_start=ts, since=ts - preview_margin * T
+        )
+        turn = SwitchMetrics(
+            t_switch=float(ts),
+            from_deg=float(old),
+            to_deg=float(new),
+            settling_time=settle,
+            overshoot=overshoot,
+            lead_time=lead,
+        )
         turns.append(turn)
     speed = pa.mean_speed[skip_periods:]
     peak = float(np.max(np.abs(traj.tau)))
@@ -269,9 +302,16 @@ def turn_metrics(
 
 
 def _check_metric_inputs(
-    traj: Trajectory, schedule: HeadingSchedule, v_ref: float, tau_max: float | None,
-    band_deg: float, skip_periods: int, step_times: Sequence[float] | None, preview_margin: float,
-) -> PeriodAverages:  # fmt: skip
+    traj: Trajectory,
+    schedule: HeadingSchedule,
+    *,
+    v_ref: float,
+    tau_max: float | None,
+    band_deg: float,
+    skip_periods: int,
+    step_times: Sequence[float] | None,
+    preview_margin: float,
+) -> PeriodAverages:
     """Validate :func:`turn_metrics`' inputs; returns the trajectory's period averages."""
     if not isinstance(schedule, HeadingSchedule):
         raise InvalidParameterError("schedule", schedule, "a HeadingSchedule")
@@ -322,23 +362,38 @@ class TurnRun:
 
 
 def run_controllers(
-    params,
+    params: SleighParams,
     v_ref: float,
     Omega: float,
     schedule: HeadingSchedule,
     t_final: float,
     *,
-    slip=None,
+    slip: Slip | None = None,
     tau_max: float | None = None,
-    setups: Sequence[tuple[str, dict]] = (("integral", {}), ("mpc", {})),
+    setups: Sequence[tuple[str, dict[str, Any]]] = (("integral", {}), ("mpc", {})),
+    band_deg: float = 2.0,
     progress: bool = False,
 ) -> list[TurnRun]:
     """Simulate each controller set-up on the same maneuver.
 
     Parameters
     ----------
+    params
+        The sleigh (the plant and the controllers' model).
+    v_ref, Omega, schedule
+        The mean-speed target [length/time], the forcing frequency [rad/time] and the
+        heading reference (as in :func:`~swimopt.controllers.design.design_turn`).
+    t_final
+        Duration [time], > 0.
+    slip, tau_max
+        The prescribed slip (12) and the torque limit [torque], or ``None``.
     setups
-        ``(label, design_turn keywords)``; the method is the label's first word.
+        ``(label, design_turn keywords)``; the method is the label's first word (the
+        keywords may hold ``mpc``, an MPC settings object).
+    band_deg
+        The settling band of the metrics [deg] (:func:`turn_metrics`), > 0.
+    progress
+        Show the simulations' progress bars.
     """
     from .design import design_turn
 
@@ -360,7 +415,7 @@ def run_controllers(
         traj = simulate(params, timed, t_final, slip=slip, progress=progress)
         steps = ctrl.stats.solve_time if hasattr(ctrl, "stats") else timed.times
         metrics = turn_metrics(
-            traj, schedule, v_ref=v_ref, tau_max=tau_max, step_times=timed.times
+            traj, schedule, v_ref=v_ref, tau_max=tau_max, band_deg=band_deg, step_times=timed.times
         ).to_dict()  # a run's row: the metrics and the solver's times
         if hasattr(ctrl, "stats"):
             s = ctrl.stats.summary()
@@ -422,3 +477,299 @@ def plot_comparison(
         axes[0].set_title(title)
     fig.tight_layout()
     return fig
+
+
+# --------------------------------------------------------------------------- maneuvers
+@dataclass(frozen=True, kw_only=True)
+class ManeuverSettings:
+    """A turning maneuver flown by the integral heading law (19)-(20) with the amplitude
+    from speed tracking (18) (:func:`integral_maneuver`; the ``[maneuver]`` table of a
+    problem file, Fig. 3).
+
+    Parameters
+    ----------
+    v_ref
+        Target mean speed (18) [length/time], > 0.
+    headings
+        ``[[t, heading_deg], ...]``: the reference heading schedule, from t = 0.
+    t_final
+        Duration [time], > 0.
+    K_I
+        Integral gain of (19) [torque/(rad time)], >= 0; ``None``: designed on the
+        period-averaged heading model for the shortest settling of the last turn into a
+        2 degree band (:func:`~swimopt.controllers.design.integral_gain`).
+    samples_per_period
+        Feedback updates per period, >= 4.
+    harmonics
+        ``K`` of the speed-tracking balance, >= 1.
+    """
+
+    v_ref: float
+    headings: tuple[tuple[float, float], ...] = ((0.0, 0.0), (150.0, 90.0))
+    t_final: float = 450.0
+    K_I: float | None = None
+    samples_per_period: int = 32
+    harmonics: int = 1
+
+    def __post_init__(self) -> None:
+        set_ = object.__setattr__
+        set_(self, "v_ref", check_positive("v_ref", self.v_ref))
+        set_(self, "t_final", check_positive("t_final", self.t_final))
+        if self.K_I is not None:
+            set_(self, "K_I", check_real("K_I", self.K_I, low=0.0))
+        set_(
+            self,
+            "samples_per_period",
+            check_int("samples_per_period", self.samples_per_period, low=4),
+        )
+        set_(self, "harmonics", check_int("harmonics", self.harmonics, low=1))
+        set_(self, "headings", HeadingSchedule.validate_steps(self.headings))
+
+    @property
+    def schedule(self) -> HeadingSchedule:
+        """The heading schedule of ``headings``."""
+        return HeadingSchedule.from_degrees(self.headings)
+
+    @property
+    def turn_deg(self) -> float:
+        """The last turn of the schedule [deg] (90 without a turn): the designed step."""
+        h = self.headings
+        return abs(h[-1][1] - h[-2][1]) if len(h) > 1 else 90.0
+
+
+@dataclass(frozen=True)
+class ManeuverRun:
+    """A closed-loop maneuver of the integral law (:func:`integral_maneuver`).
+
+    Attributes
+    ----------
+    limit_cycle
+        The speed-tracking limit cycle: its amplitude is the feedforward ``A``.
+    K_I
+        The gain used [torque/(rad time)].
+    designed
+        Whether ``K_I`` was designed (else it was given).
+    controller
+        The :class:`~swimopt.controllers.IntegralHeading` law.
+    trajectory
+        The simulated :class:`~swimopt.sleigh.Trajectory`.
+    """
+
+    limit_cycle: LimitCycle
+    K_I: float
+    designed: bool
+    controller: IntegralHeading
+    trajectory: Trajectory
+
+
+def integral_maneuver(
+    params: SleighParams,
+    settings: ManeuverSettings | None = None,
+    *,
+    Omega: float,
+    slip: Slip | None = None,
+    progress: bool = False,
+    **shorthand: Any,
+) -> ManeuverRun:
+    """Speed tracking (18) and the integral heading law (19)-(20) through a heading schedule,
+    simulated (Fig. 3 of the paper).
+
+    Parameters
+    ----------
+    params
+        The sleigh.
+    settings
+        The maneuver and the law (:class:`ManeuverSettings`); its fields may be given as
+        keywords instead (``**shorthand``).
+    Omega
+        Forcing frequency [rad/time], > 0.
+    slip
+        The prescribed slip (12), or ``None``.
+    progress
+        Show the simulation's progress bar.
+
+    Returns
+    -------
+    ManeuverRun
+    """
+    from ..periodic.tracking import amplitude_for_speed
+    from .design import integral_gain
+
+    s = resolve_settings(ManeuverSettings, settings, shorthand, caller="integral_maneuver")
+    lc = amplitude_for_speed(params, s.v_ref, slip=slip, harmonics=s.harmonics, Omega=Omega)
+    assert lc.torque is not None  # amplitude_for_speed returns the cycle of its torque
+    K_I = s.K_I
+    if K_I is None:
+        design = integral_gain(lc, samples_per_period=s.samples_per_period, step_deg=s.turn_deg)
+        K_I = design.K_I
+    ctrl = IntegralHeading(
+        CosineTorque(A=lc.torque.A, Omega=Omega),
+        K_I=K_I,
+        schedule=s.schedule,
+        samples_per_period=s.samples_per_period,
+    )
+    traj = simulate(params, ctrl, s.t_final, slip=slip, progress=progress)
+    return ManeuverRun(
+        limit_cycle=lc, K_I=K_I, designed=s.K_I is None, controller=ctrl, trajectory=traj
+    )
+
+
+#: the controllers :func:`compare_controllers` runs
+COMPARED = ("integral", "mpc")
+
+
+@dataclass(frozen=True, kw_only=True)
+class ComparisonSettings:
+    """The integral law (19)-(20) against MPC on one maneuver, without and with torque
+    limits (:func:`compare_controllers`; the ``[turn_comparison]`` table of a problem file).
+
+    Parameters
+    ----------
+    v_ref
+        Target mean speed (18) [length/time], > 0.
+    headings
+        ``[[t, heading_deg], ...]``: the reference heading schedule, from t = 0.
+    t_final
+        Duration [time], > 0.
+    limits
+        Torque limits as multiples of the speed-tracking amplitude ``A``; ``0`` means no
+        limit. Each > 1 or 0.
+    controllers
+        Distinct names from :data:`COMPARED`.
+    band_deg
+        Settling band of the mean heading [deg], > 0 (:func:`turn_metrics`).
+    """
+
+    v_ref: float = 0.2
+    headings: tuple[tuple[float, float], ...] = ((0.0, 0.0), (100.0, 90.0))
+    t_final: float = 220.0
+    limits: tuple[float, ...] = (0.0, 1.1)
+    controllers: tuple[str, ...] = COMPARED
+    band_deg: float = 2.0
+
+    def __post_init__(self) -> None:
+        set_ = object.__setattr__
+        set_(self, "v_ref", check_positive("v_ref", self.v_ref))
+        set_(self, "t_final", check_positive("t_final", self.t_final))
+        set_(self, "band_deg", check_positive("band_deg", self.band_deg))
+        set_(self, "headings", HeadingSchedule.validate_steps(self.headings))
+        if isinstance(self.limits, str | bytes) or not hasattr(self.limits, "__iter__"):
+            raise InvalidParameterError("limits", self.limits, "a list of numbers")
+        limits = tuple(check_real(f"limits[{i}]", x, low=0.0) for i, x in enumerate(self.limits))
+        if not limits or any(0.0 < x <= 1.0 for x in limits):
+            raise InvalidParameterError(
+                "limits", self.limits, "a non-empty list of 0 (no limit) or factors > 1"
+            )
+        set_(self, "limits", limits)
+        if isinstance(self.controllers, str) or not hasattr(self.controllers, "__iter__"):
+            raise InvalidParameterError("controllers", self.controllers, "a list of names")
+        ctrls = tuple(self.controllers)
+        if not ctrls or any(c not in COMPARED for c in ctrls) or len(set(ctrls)) != len(ctrls):
+            raise InvalidParameterError(
+                "controllers", self.controllers, f"distinct names from {list(COMPARED)}"
+            )
+        set_(self, "controllers", ctrls)
+
+    @property
+    def schedule(self) -> HeadingSchedule:
+        """The heading schedule of ``headings``."""
+        return HeadingSchedule.from_degrees(self.headings)
+
+
+@dataclass(frozen=True)
+class LimitComparison:
+    """The runs of :func:`compare_controllers` at one torque limit.
+
+    Attributes
+    ----------
+    factor
+        The limit as a multiple of ``A`` (0: none).
+    tau_max
+        The limit [torque], or ``None``.
+    runs
+        One :class:`TurnRun` per controller.
+    """
+
+    factor: float
+    tau_max: float | None
+    runs: tuple[TurnRun, ...]
+
+    @property
+    def label(self) -> str:
+        """``"1.1 A"``, or ``"none"`` without a limit."""
+        return f"{self.factor:g} A" if self.tau_max else "none"
+
+
+@dataclass(frozen=True)
+class Comparison:
+    """What :func:`compare_controllers` returns.
+
+    Attributes
+    ----------
+    limit_cycle
+        The speed-tracking limit cycle (its amplitude is ``A``).
+    limits
+        One :class:`LimitComparison` per torque limit, in the settings' order.
+    """
+
+    limit_cycle: LimitCycle
+    limits: tuple[LimitComparison, ...]
+
+
+def compare_controllers(
+    params: SleighParams,
+    settings: ComparisonSettings | None = None,
+    *,
+    Omega: float,
+    slip: Slip | None = None,
+    mpc: MPCSettings | None = None,
+    progress: bool = False,
+    **shorthand: Any,
+) -> Comparison:
+    """The integral law and MPC on one maneuver at each torque limit (:func:`run_controllers`).
+
+    Parameters
+    ----------
+    params
+        The sleigh.
+    settings
+        The maneuver, the limits and the controllers (:class:`ComparisonSettings`); its
+        fields may be given as keywords instead (``**shorthand``).
+    Omega
+        Forcing frequency [rad/time], > 0.
+    slip
+        The prescribed slip (12), or ``None``.
+    mpc
+        The MPC's settings (:class:`~swimopt.controllers.mpc.NMPCSettings`); ``None``: the
+        defaults. Each limit replaces its ``tau_max``.
+    progress
+        Show the simulations' progress bars.
+
+    Returns
+    -------
+    Comparison
+    """
+    from ..periodic.tracking import amplitude_for_speed
+
+    s = resolve_settings(ComparisonSettings, settings, shorthand, caller="compare_controllers")
+    lc = amplitude_for_speed(params, s.v_ref, slip=slip, Omega=Omega)
+    assert lc.torque is not None  # amplitude_for_speed returns the cycle of its torque
+    A = lc.torque.A
+    setups = [(c, {"mpc": mpc} if c == "mpc" else {}) for c in s.controllers]
+    limits = []
+    for factor in s.limits:
+        tau_max = factor * A if factor > 0 else None
+        runs = run_controllers(
+            params,
+            s.v_ref,
+            Omega,
+            s.schedule,
+            s.t_final,
+            slip=slip,
+            tau_max=tau_max,
+            setups=setups,
+            band_deg=s.band_deg,
+            progress=progress,
+        )
+        limits.append(LimitComparison(factor=factor, tau_max=tau_max, runs=tuple(runs)))
+    return Comparison(limit_cycle=lc, limits=tuple(limits))

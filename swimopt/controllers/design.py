@@ -26,6 +26,7 @@ in python-control, whose margins, poles and step response choose ``K_I``.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import warnings
 from dataclasses import dataclass, field
@@ -35,6 +36,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from .._io import atomic_path, write_json
+from .._settings import resolve_settings, settings_fields
 from .._validation import check_int, check_positive, check_real, make_folder
 from ..errors import InvalidParameterError
 from ..metrics import settling_time
@@ -43,7 +45,7 @@ from ..periodic.tracking import amplitude_for_speed
 from ..sleigh.params import SleighParams, Slip, require
 from ..torque import check_frequency
 from .heading import HeadingSchedule, IntegralHeading
-from .mpc import MPCController
+from .mpc import MPCController, MPCSettings, NMPCSettings, resolve_mpc_settings
 from .saturation import TorqueLimit
 
 if TYPE_CHECKING:  # annotations only: matplotlib is imported where a figure is drawn
@@ -51,7 +53,9 @@ if TYPE_CHECKING:  # annotations only: matplotlib is imported where a figure is 
 
 __all__ = [
     "IntegralGainDesign",
+    "IntegralGainSettings",
     "TurnDesign",
+    "TurnSettings",
     "averaged_heading_damping",
     "averaged_heading_loop",
     "design_turn",
@@ -61,19 +65,10 @@ __all__ = [
 
 CRITERIA = ("phase_margin", "settling")
 METHODS = ("integral", "mpc")
-#: the keywords of MPCController that design_turn passes through (the rest it sets itself)
-MPC_OPTIONS = (
-    "horizon_periods",
-    "substeps",
-    "rotor_inertia",
-    "rotor_speed_max",
-    "weights",
-    "preview",
-    "solver",
-    "max_iter",
-    "max_failures",
-    "solver_options",
-    "jit",
+#: the fields of NMPCSettings that design_turn takes as keywords (tau_max and
+#: samples_per_period are its own arguments)
+MPC_OPTIONS = tuple(
+    f for f in settings_fields(NMPCSettings) if f not in ("tau_max", "samples_per_period")
 )
 
 
@@ -130,14 +125,40 @@ def averaged_heading_loop(
     return C * G, G
 
 
-def _analyse(limit_cycle: LimitCycle, K_I: float, N: int, step_deg: float, band_deg: float,
-             t_end: float, *, margins: bool = True, response: bool = True,
-             damping: float | None = None, inertia: float | None = None,
-             slow_mode: tuple[float, float] | None = None) -> dict[str, Any]:  # fmt: skip
+@dataclass(frozen=True)
+class _Step:
+    """The heading step a design is judged on: its size and the settling band [deg], and the
+    horizon of the predicted response [time]."""
+
+    step_deg: float
+    band_deg: float
+    t_end: float
+
+
+def _analyse(
+    limit_cycle: LimitCycle,
+    K_I: float,
+    N: int,
+    step: _Step,
+    *,
+    margins: bool = True,
+    response: bool = True,
+    damping: float | None = None,
+    inertia: float | None = None,
+    slow_mode: tuple[float, float] | None = None,
+) -> dict[str, Any]:
+    """Margins and the predicted step response of the loop of gain ``K_I`` (``N`` samples
+    per period) on the averaged model."""
     import control
 
-    L, _ = averaged_heading_loop(limit_cycle, K_I, samples_per_period=N, damping=damping,
-                                 inertia=inertia, slow_mode=slow_mode)  # fmt: skip
+    L, _ = averaged_heading_loop(
+        limit_cycle,
+        K_I,
+        samples_per_period=N,
+        damping=damping,
+        inertia=inertia,
+        slow_mode=slow_mode,
+    )
     gm = pm = wcp = float("nan")
     if margins:
         with warnings.catch_warnings():
@@ -148,14 +169,14 @@ def _analyse(limit_cycle: LimitCycle, K_I: float, N: int, step_deg: float, band_
     cl = control.feedback(L, 1)
     rho = float(np.max(np.abs(control.poles(cl))))
     h = L.dt
-    t = np.arange(0.0, t_end, h)
+    t = np.arange(0.0, step.t_end, h)
     if rho >= 1:
         y = np.full(t.size, np.nan)
     else:
         y = np.asarray(control.step_response(cl, t).outputs).ravel()
     # the normalized response from the step at t = 0 (its sample there is the value before
     # the step); an unstable loop's NaN response counts as outside: inf
-    settle = float(settling_time(t, y, target=1.0, band=band_deg / step_deg, t_start=0.0))
+    settle = float(settling_time(t, y, target=1.0, band=step.band_deg / step.step_deg, t_start=0.0))
     return {
         "gain_margin": float(gm),
         "phase_margin_deg": float(pm),
@@ -205,8 +226,10 @@ def predicted_step_response(
     if t_end is None:
         t_end = 40 * 2 * math.pi / limit_cycle.Omega + 40 * alpha / D
     t_end = check_positive("t_end", t_end)
-    a = _analyse(limit_cycle, K_I, N, step_deg, band_deg, t_end, margins=False,
-                 damping=D, inertia=alpha, slow_mode=slow_mode)  # fmt: skip
+    step = _Step(step_deg, band_deg, t_end)
+    a = _analyse(
+        limit_cycle, K_I, N, step, margins=False, damping=D, inertia=alpha, slow_mode=slow_mode
+    )
     return {k: a[k] for k in ("settling_time", "overshoot", "spectral_radius", "t", "y")}
 
 
@@ -312,12 +335,15 @@ class IntegralGainDesign:
         return d
 
 
-def _fastest_settling(limit_cycle, K_unit, N, step_deg, band_deg, t_end, model) -> float:
+def _fastest_settling(
+    limit_cycle: LimitCycle, K_unit: float, N: int, step: _Step, model: dict[str, Any]
+) -> float:
     """The gain of the shortest predicted settling time: a scan, then a finer one."""
 
     def settling(grid: np.ndarray) -> list[float]:
-        return [_analyse(limit_cycle, k, N, step_deg, band_deg, t_end, margins=False,
-                         **model)["settling_time"] for k in grid]  # fmt: skip
+        return [
+            _analyse(limit_cycle, k, N, step, margins=False, **model)["settling_time"] for k in grid
+        ]
 
     grid = K_unit * np.logspace(-2, 1, 31)
     times = settling(grid)
@@ -330,17 +356,56 @@ def _fastest_settling(limit_cycle, K_unit, N, step_deg, band_deg, t_end, model) 
     return float(fine[int(np.argmin(settling(fine)))])
 
 
+@dataclass(frozen=True, kw_only=True)
+class IntegralGainSettings:
+    """How :func:`integral_gain` chooses ``K_I`` of eq. (19) on the averaged heading model.
+
+    Parameters
+    ----------
+    criterion
+        ``"settling"`` (default): the gain with the shortest predicted settling time of
+        a ``step_deg`` step into a ``band_deg`` band (a scan of the gain, then a finer
+        one); ``"phase_margin"``: the gain whose loop has ``phase_margin`` degrees.
+    phase_margin
+        Target phase margin [deg], in [20, 85] (used by ``"phase_margin"``).
+    samples_per_period
+        Samples per period of the law (as in :class:`IntegralHeading`), in [4, 512].
+    step_deg, band_deg
+        The step and the band of the settling time [deg], > 0.
+    """
+
+    criterion: str = "settling"
+    phase_margin: float = 60.0
+    samples_per_period: int = 32
+    step_deg: float = 90.0
+    band_deg: float = 2.0
+
+    def __post_init__(self) -> None:
+        set_ = object.__setattr__
+        if self.criterion not in CRITERIA:
+            raise InvalidParameterError("criterion", self.criterion, f"one of {CRITERIA}")
+        set_(
+            self,
+            "phase_margin",
+            check_real("phase_margin", self.phase_margin, low=20.0, high=85.0),
+        )
+        set_(
+            self,
+            "samples_per_period",
+            check_int("samples_per_period", self.samples_per_period, low=4, high=512),
+        )
+        set_(self, "step_deg", check_positive("step_deg", self.step_deg))
+        set_(self, "band_deg", check_positive("band_deg", self.band_deg))
+
+
 def integral_gain(
-    limit_cycle,
+    limit_cycle: LimitCycle,
+    settings: IntegralGainSettings | None = None,
     *,
-    criterion: str = "settling",
-    phase_margin: float = 60.0,
-    samples_per_period: int = 32,
-    step_deg: float = 90.0,
-    band_deg: float = 2.0,
     damping: float | None = None,
     inertia: float | None = None,
     slow_mode: tuple[float, float] | None = None,
+    **shorthand: Any,
 ) -> IntegralGainDesign:
     """Choose ``K_I`` of eq. (19) on the averaged heading model (python-control).
 
@@ -350,34 +415,26 @@ def integral_gain(
         The straight-swimming limit cycle (from speed tracking,
         :func:`~swimopt.periodic.tracking.amplitude_for_speed`): gives ``u_c``, the
         ``omega`` harmonics, the sleigh and ``Omega``.
-    criterion
-        ``"settling"`` (default): the gain with the shortest predicted settling time of
-        a ``step_deg`` step into a ``band_deg`` band (a scan of the gain, then a finer
-        one); ``"phase_margin"``: the gain whose loop has ``phase_margin`` degrees.
-    phase_margin
-        Target phase margin [deg], in [20, 85].
-    samples_per_period
-        Samples per period of the law (as in :class:`IntegralHeading`), in [4, 512].
-    step_deg, band_deg
-        The step and the band of the settling time [deg], > 0.
+    settings
+        The criterion, the sampling and the step (:class:`IntegralGainSettings`); ``None``:
+        the defaults. Its fields may be given as keywords instead (``**shorthand``, e.g.
+        ``criterion="phase_margin", phase_margin=50.0``).
     damping, inertia, slow_mode
         ``D``, ``alpha`` of the model in place of the sleigh's, e.g. identified on the plant
         (:func:`swimopt.steering.steering_integral_gain`), and its slow mode
         (:func:`averaged_heading_loop`).
+    **shorthand
+        Fields of :class:`IntegralGainSettings`.
 
     Returns
     -------
     IntegralGainDesign
     """
-    if criterion not in CRITERIA:
-        raise InvalidParameterError("criterion", criterion, f"one of {CRITERIA}")
+    s = resolve_settings(IntegralGainSettings, settings, shorthand, caller="integral_gain")
+    criterion, pm_target, N = s.criterion, s.phase_margin, s.samples_per_period
     for attr in ("u_c", "A_w", "B_w", "params", "Omega"):
         if not hasattr(limit_cycle, attr):
             raise InvalidParameterError("limit_cycle", limit_cycle, "a swimopt LimitCycle")
-    pm_target = check_real("phase_margin", phase_margin, low=20.0, high=85.0)
-    N = check_int("samples_per_period", samples_per_period, low=4, high=512)
-    step_deg = check_positive("step_deg", step_deg)
-    band_deg = check_positive("band_deg", band_deg)
     if limit_cycle.u_c <= 0:
         raise InvalidParameterError(
             "limit_cycle.u_c", limit_cycle.u_c, "> 0 (a sleigh swimming forward)"
@@ -385,20 +442,19 @@ def integral_gain(
     D, alpha = _model(limit_cycle, damping, inertia)
     T = 2 * math.pi / limit_cycle.Omega
     t_end = 40 * T + 40 * alpha / D + (0.0 if slow_mode is None else 10 * slow_mode[1])
+    step = _Step(s.step_deg, s.band_deg, t_end)
     model: dict[str, Any] = {"damping": D, "inertia": alpha, "slow_mode": slow_mode}
     # natural gain unit: the crossover of the window-free, lag-free loop at 1/T
     K_unit = D / T**2
 
     def pm_of(K: float) -> float:
-        return _analyse(limit_cycle, K, N, step_deg, band_deg, t_end, response=False, **model)[
-            "phase_margin_deg"
-        ]
+        return _analyse(limit_cycle, K, N, step, response=False, **model)["phase_margin_deg"]
 
     if criterion == "phase_margin":
         lo, hi = 1e-4 * K_unit, 1e2 * K_unit
         if pm_of(lo) < pm_target:
             raise InvalidParameterError(
-                "phase_margin", phase_margin, "a margin reachable by this loop (lower it)"
+                "phase_margin", pm_target, "a margin reachable by this loop (lower it)"
             )
         for _ in range(60):  # bisection in log K: the margin falls as the gain rises
             mid = math.sqrt(lo * hi)
@@ -410,8 +466,8 @@ def integral_gain(
                 break
         K = math.sqrt(lo * hi)
     else:
-        K = _fastest_settling(limit_cycle, K_unit, N, step_deg, band_deg, t_end, model)
-    a = _analyse(limit_cycle, K, N, step_deg, band_deg, t_end, **model)
+        K = _fastest_settling(limit_cycle, K_unit, N, step, model)
+    a = _analyse(limit_cycle, K, N, step, **model)
     h = T / N
     return IntegralGainDesign(
         K_I=float(K),
@@ -428,8 +484,8 @@ def integral_gain(
         u_c=float(limit_cycle.u_c),
         Omega=float(limit_cycle.Omega),
         samples_per_period=N,
-        step_deg=step_deg,
-        band_deg=band_deg,
+        step_deg=s.step_deg,
+        band_deg=s.band_deg,
         t=a["t"],
         response=a["y"],
     )
@@ -477,20 +533,95 @@ class TurnDesign:
         }
 
 
+@dataclass(frozen=True, kw_only=True)
+class TurnSettings:
+    """How :func:`design_turn` builds a turning controller.
+
+    Parameters
+    ----------
+    method
+        ``"integral"``: the law (19)-(20) with ``A`` from speed tracking and ``K_I`` from
+        :func:`integral_gain`; ``"mpc"``: :class:`~swimopt.controllers.mpc.MPCController`.
+        One of :data:`METHODS`.
+    harmonics
+        Harmonics of the speed-tracking balance, >= 1.
+    criterion, phase_margin
+        Gain choice of the integral law (:class:`IntegralGainSettings`).
+    samples_per_period
+        Feedback samples per period, in [4, 512] (the MPC's range is [4, 64]); ``None``:
+        32 for the integral law, the MPC settings' own (default 8) for MPC.
+    """
+
+    method: str = "integral"
+    harmonics: int = 1
+    criterion: str = "settling"
+    phase_margin: float = 60.0
+    samples_per_period: int | None = None
+
+    def __post_init__(self) -> None:
+        set_ = object.__setattr__
+        if self.method not in METHODS:
+            raise InvalidParameterError("method", self.method, f"one of {METHODS}")
+        set_(self, "harmonics", check_int("harmonics", self.harmonics, low=1))
+        if self.criterion not in CRITERIA:
+            raise InvalidParameterError("criterion", self.criterion, f"one of {CRITERIA}")
+        set_(
+            self,
+            "phase_margin",
+            check_real("phase_margin", self.phase_margin, low=20.0, high=85.0),
+        )
+        if self.samples_per_period is not None:
+            N = check_int("samples_per_period", self.samples_per_period, low=4, high=512)
+            set_(self, "samples_per_period", N)
+
+
+def _split_shorthand(shorthand: dict[str, Any]) -> tuple[dict[str, Any], dict[str, Any]]:
+    """``design_turn``'s keywords: those of :class:`TurnSettings` and the MPC's
+    (:data:`MPC_OPTIONS`); another keyword is refused, naming both sets."""
+    own = set(settings_fields(TurnSettings))
+    turn = {k: v for k, v in shorthand.items() if k in own}
+    mpc = {k: v for k, v in shorthand.items() if k not in own}
+    unknown = sorted(set(mpc) - set(MPC_OPTIONS))
+    if unknown:
+        raise InvalidParameterError(
+            "mpc_options", unknown, f"keywords among {sorted(own)} and {MPC_OPTIONS}"
+        )
+    return turn, mpc
+
+
+def _schedule_argument(schedule: Any, heading_schedule: Any) -> HeadingSchedule:
+    """``design_turn``'s schedule, also under its former name ``heading_schedule``
+    (deprecated: one round with a :class:`DeprecationWarning`)."""
+    if heading_schedule is not None:
+        warnings.warn(
+            "design_turn(heading_schedule=...) is deprecated: pass schedule=...",
+            DeprecationWarning,
+            stacklevel=3,
+        )
+        if schedule is not None:
+            raise InvalidParameterError(
+                "heading_schedule", heading_schedule, "not given together with schedule"
+            )
+        schedule = heading_schedule
+    if schedule is None:
+        raise InvalidParameterError("schedule", None, "a HeadingSchedule or a heading [rad]")
+    if isinstance(schedule, HeadingSchedule):
+        return schedule
+    return HeadingSchedule.constant(check_real("schedule", schedule))
+
+
 def design_turn(
     params: SleighParams,
     v_ref: float,
-    heading_schedule: HeadingSchedule | float,
+    schedule: HeadingSchedule | float | None = None,
+    settings: TurnSettings | None = None,
     *,
     Omega: float,
-    method: str = "integral",
     tau_max: float | None = None,
     slip: Slip | None = None,
-    harmonics: int = 1,
-    criterion: str = "settling",
-    phase_margin: float = 60.0,
-    samples_per_period: int | None = None,
-    **mpc_options,
+    mpc: MPCSettings | None = None,
+    heading_schedule: HeadingSchedule | float | None = None,
+    **shorthand: Any,
 ) -> TurnDesign:
     """A ready controller that swims at mean speed ``v_ref`` along a heading schedule.
 
@@ -500,28 +631,28 @@ def design_turn(
         The sleigh.
     v_ref
         Target mean speed (18) [length/time], > 0 and reachable at ``Omega``.
+    schedule
+        The reference mean heading (a :class:`HeadingSchedule`, or a constant [rad]).
+    settings
+        The method and its design (:class:`TurnSettings`); ``None``: the defaults.
     Omega
         Forcing frequency [rad/time], > 0.
-    heading_schedule
-        The reference mean heading (a :class:`HeadingSchedule`, or a constant [rad]).
-    method
-        ``"integral"``: the law (19)-(20) with ``A`` from speed tracking and ``K_I`` from
-        :func:`integral_gain`; ``"mpc"``: :class:`MPCController`.
     tau_max
         Torque limit [torque] or ``None``. For the integral law it is an actuator
         saturation (:class:`TorqueLimit`) and must exceed ``A``; for MPC a hard
-        constraint of the NLP.
+        constraint of the NLP (``None``: the MPC settings' own).
     slip
         The prescribed slip (12) of the model, or ``None``.
-    harmonics
-        Harmonics of the speed-tracking balance.
-    criterion, phase_margin
-        Gain choice of the integral law (see :func:`integral_gain`).
-    samples_per_period
-        Feedback samples per period; default 32 (integral) or 8 (MPC).
-    **mpc_options
-        Further keywords of :class:`MPCController` (``horizon_periods``, ``weights``,
-        ``rotor_inertia``, ``rotor_speed_max``, ``preview``, ``solver``, ...).
+    mpc
+        The MPC's settings (:class:`~swimopt.controllers.mpc.NMPCSettings`, or the shared
+        :class:`~swimopt.controllers.mpc.MPCSettings`) for ``method="mpc"``; ``None``: the
+        defaults. ``tau_max`` and ``samples_per_period`` given here replace its own.
+    heading_schedule
+        Deprecated name of ``schedule`` (a :class:`DeprecationWarning`).
+    **shorthand
+        Fields of :class:`TurnSettings` (``method``, ``criterion``, ...) and, for MPC, the
+        fields of :class:`~swimopt.controllers.mpc.NMPCSettings` named in
+        :data:`MPC_OPTIONS` (``horizon_periods``, ``weights``, ``preview``, ...).
 
     Returns
     -------
@@ -533,33 +664,27 @@ def design_turn(
     ------
     InvalidParameterError
         For a bad argument, an unknown method, a ``tau_max`` below what speed tracking
-        needs.
+        needs, MPC keywords with the integral law.
     InfeasibleTargetError
         When ``v_ref`` is out of reach at ``Omega``.
     """
     require("params", params, SleighParams)
-    if method not in METHODS:
-        raise InvalidParameterError("method", method, f"one of {METHODS}")
-    if method == "integral" and mpc_options:
+    turn_kw, mpc_kw = _split_shorthand(shorthand)
+    s = resolve_settings(TurnSettings, settings, turn_kw, caller="design_turn")
+    if s.method == "integral" and (mpc_kw or mpc is not None):
         raise InvalidParameterError(
-            "mpc_options", sorted(mpc_options), "empty for method='integral'"
+            "mpc_options", sorted(mpc_kw) or ["mpc"], "empty for method='integral'"
         )
-    unknown = sorted(set(mpc_options) - set(MPC_OPTIONS))
-    if unknown:
-        raise InvalidParameterError("mpc_options", unknown, f"keywords among {MPC_OPTIONS}")
     v_ref = check_positive("v_ref", v_ref)
     Omega = check_frequency("Omega", Omega)
-    if not isinstance(heading_schedule, HeadingSchedule):
-        heading_schedule = HeadingSchedule.constant(
-            check_real("heading_schedule", heading_schedule)
-        )
+    schedule = _schedule_argument(schedule, heading_schedule)
     if tau_max is not None:
         tau_max = check_positive("tau_max", tau_max)
-    lc = amplitude_for_speed(params, v_ref, Omega=Omega, slip=slip, harmonics=harmonics)
+    lc = amplitude_for_speed(params, v_ref, Omega=Omega, slip=slip, harmonics=s.harmonics)
     assert lc.torque is not None  # amplitude_for_speed returns the cycle of its torque
     A = float(lc.torque.A)
-    if method == "integral":
-        N = 32 if samples_per_period is None else samples_per_period
+    if s.method == "integral":
+        N = 32 if s.samples_per_period is None else s.samples_per_period
         if tau_max is not None and tau_max <= A:
             raise InvalidParameterError(
                 "tau_max",
@@ -567,23 +692,18 @@ def design_turn(
                 f"> A = {A:.6g} (the speed-tracking amplitude of the integral law)",
             )
         design = integral_gain(
-            lc, criterion=criterion, phase_margin=phase_margin, samples_per_period=N
+            lc, criterion=s.criterion, phase_margin=s.phase_margin, samples_per_period=N
         )
         ctrl: IntegralHeading | TorqueLimit = IntegralHeading(
-            lc.torque, K_I=design.K_I, schedule=heading_schedule, samples_per_period=N
+            lc.torque, K_I=design.K_I, schedule=schedule, samples_per_period=N
         )
         if tau_max is not None:
             ctrl = TorqueLimit(ctrl, tau_max)
-        return TurnDesign(controller=ctrl, method=method, limit_cycle=lc, gain=design)
-    N = 8 if samples_per_period is None else samples_per_period
-    mpc_ctrl = MPCController(
-        params,
-        lc.torque,
-        v_ref=v_ref,
-        schedule=heading_schedule,
-        slip=slip,
-        tau_max=tau_max,
-        samples_per_period=N,
-        **mpc_options,
-    )
-    return TurnDesign(controller=mpc_ctrl, method=method, limit_cycle=lc)
+        return TurnDesign(controller=ctrl, method=s.method, limit_cycle=lc, gain=design)
+    # the MPC's settings: its own, with this call's limit, sampling and keywords
+    base = resolve_mpc_settings(NMPCSettings, mpc, mpc_kw, caller="design_turn")
+    N = base.samples_per_period if s.samples_per_period is None else s.samples_per_period
+    limit = base.tau_max if tau_max is None else tau_max
+    options = dataclasses.replace(base, tau_max=limit, samples_per_period=N)
+    mpc_ctrl = MPCController(params, lc.torque, options, v_ref=v_ref, schedule=schedule, slip=slip)
+    return TurnDesign(controller=mpc_ctrl, method=s.method, limit_cycle=lc)

@@ -78,7 +78,8 @@ def test_runner_settings_errors():
         ({"bogus": 1}, "turn_comparison.bogus"),
         ({"limits": [0.5]}, "turn_comparison.limits"),
         ({"controllers": ["pid"]}, "turn_comparison.controllers"),
-        ({"mpc_horizon_periods": 1}, "turn_comparison.mpc_horizon_periods"),
+        ({"band_deg": 0.0}, "turn_comparison.band_deg"),
+        ({"mpc_horizon_periods": 2}, "turn_comparison.mpc_horizon_periods"),  # now [mpc]
         ({"v_ref": -1.0}, "turn_comparison.v_ref"),
         ({"headings": [[5.0, 0.0]]}, "turn_comparison.times[0]"),
     ]:

@@ -3,92 +3,31 @@ schedule (Fig. 3 of the paper: mean speed 0.2, a 90 degree turn)."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from pathlib import Path
 from typing import ClassVar
 
 import numpy as np
 
-from ..._validation import check_int, check_positive, check_real
-from ...controllers import HeadingSchedule, IntegralHeading
-from ...controllers.design import integral_gain
+from ...controllers.comparison import ManeuverSettings, integral_maneuver
 from ...metrics import settling_time
-from ...periodic.tracking import amplitude_for_speed
-from ...sleigh import simulate
-from ...torque import CosineTorque
 from ..io import write_json
-from .base import Comparison, Runner, RunOutput, pyplot, run_folder, save_figure
+from .base import Comparison, ProblemLike, Runner, RunOutput, pyplot, run_folder, save_figure
 
 KIND = "maneuver"
 
 
-@dataclass(frozen=True, kw_only=True)
-class Settings:
-    """Settings of a ``maneuver`` problem.
-
-    Parameters
-    ----------
-    v_ref
-        Target mean speed (18), > 0.
-    headings
-        ``[[t, heading_deg], ...]``: the reference heading schedule, from t = 0.
-    t_final
-        Duration, > 0.
-    K_I
-        Integral gain of (19), >= 0; by default designed on the period-averaged heading
-        model for the shortest settling into a 2 degree band
-        (:func:`~swimopt.controllers.design.integral_gain`).
-    samples_per_period
-        Feedback updates per period, >= 4.
-    harmonics
-        ``K`` of the speed-tracking balance.
-    """
-
-    v_ref: float
-    headings: tuple[tuple[float, float], ...] = ((0.0, 0.0), (150.0, 90.0))
-    t_final: float = 450.0
-    K_I: float | None = None
-    samples_per_period: int = 32
-    harmonics: int = 1
-
-    def __post_init__(self) -> None:
-        set_ = object.__setattr__
-        set_(self, "v_ref", check_positive("v_ref", self.v_ref))
-        set_(self, "t_final", check_positive("t_final", self.t_final))
-        if self.K_I is not None:
-            set_(self, "K_I", check_real("K_I", self.K_I, low=0.0))
-        set_(
-            self,
-            "samples_per_period",
-            check_int("samples_per_period", self.samples_per_period, low=4),
-        )
-        set_(self, "harmonics", check_int("harmonics", self.harmonics, low=1))
-        set_(self, "headings", HeadingSchedule.validate_steps(self.headings))
-
-    @property
-    def schedule(self) -> HeadingSchedule:
-        return HeadingSchedule.from_degrees(self.headings)
-
-
-def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) -> RunOutput:
+def run(
+    problem: ProblemLike, out_dir: Path, *, quick: bool = False, progress: bool = True
+) -> RunOutput:
     plt = pyplot()
-    s: Settings = problem.settings
+    s: ManeuverSettings = problem.settings
     out_dir = run_folder(problem, out_dir)
-    P, slip, Omega = problem.sleigh, problem.slip, problem.forcing.Omega
-    lc = amplitude_for_speed(P, s.v_ref, slip=slip, harmonics=s.harmonics, Omega=Omega)
+    P, slip = problem.sleigh, problem.slip
+    assert P is not None and problem.forcing is not None  # NEEDS: sleigh, Omega
+    Omega = problem.forcing.Omega
+    man = integral_maneuver(P, s, Omega=Omega, slip=slip, progress=progress)
+    lc, K_I, traj = man.limit_cycle, man.K_I, man.trajectory
     assert lc.torque is not None  # amplitude_for_speed returns the cycle of its torque
-    if s.K_I is None:
-        turn = abs(s.headings[-1][1] - s.headings[-2][1]) if len(s.headings) > 1 else 90.0
-        K_I = integral_gain(lc, samples_per_period=s.samples_per_period, step_deg=turn).K_I
-    else:
-        K_I = s.K_I
-    ctrl = IntegralHeading(
-        CosineTorque(A=lc.torque.A, Omega=Omega),
-        K_I=K_I,
-        schedule=s.schedule,
-        samples_per_period=s.samples_per_period,
-    )
-    traj = simulate(P, ctrl, s.t_final, slip=slip, progress=progress)
     pa = traj.period_averages()
     heading_deg = np.degrees(pa.mean_heading)
     target = s.headings[-1][1]
@@ -154,7 +93,7 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) -
         "wall_time_s": traj.stats["wall_time_s"],
     }
     write_json(out_dir / "summary.json", summary)
-    designed = " (designed on the averaged heading model)" if s.K_I is None else ""
+    designed = " (designed on the averaged heading model)" if man.designed else ""
     md = (
         f"Speed tracking gives A = {lc.torque.A:.6f} for v_ref = {s.v_ref:g} at "
         f"Omega = {Omega:g}; integral law with K_I = {K_I:.4g}{designed}. Final mean speed "
@@ -170,12 +109,12 @@ class ManeuverRunner(Runner):
     """Kind ``maneuver``: its runner (the contract: :class:`~.base.Runner`)."""
 
     KIND = KIND
-    Settings = Settings
+    Settings = ManeuverSettings
     NEEDS = ("sleigh", "Omega")
     PAPER_KEYS: ClassVar[dict[str, str]] = {"mean_speed": "finite", "heading_deg": "finite"}
 
     def execute(
-        self, problem, out_dir: Path, *, quick: bool, progress: bool, resume: bool
+        self, problem: ProblemLike, out_dir: Path, *, quick: bool, progress: bool, resume: bool
     ) -> RunOutput:
         return run(problem, out_dir, quick=quick, progress=progress)
 
