@@ -24,11 +24,18 @@ from ._lazy import attach, names_from
 if TYPE_CHECKING:  # the names for type checkers; at run time each loads on first use
     from .controllers import HeadingSchedule, IntegralHeading, OpenLoop
     from .controllers.comparison import turn_metrics, waypoint_schedule
-    from .controllers.design import IntegralGainDesign, TurnDesign, design_turn, integral_gain
+    from .controllers.design import (
+        IntegralGainDesign,
+        IntegralGainSettings,
+        TurnDesign,
+        TurnSettings,
+        design_turn,
+        integral_gain,
+    )
     from .controllers.estimator import EstimatedMPC, SleighEKF
     from .controllers.export import ExportedController, build_shared, export_controller
-    from .controllers.mpc import MPCController, MPCStats, MPCWeights
-    from .controllers.realtime import RealTimeMPC, RTIStats
+    from .controllers.mpc import MPCController, MPCSettings, MPCStats, MPCWeights, NMPCSettings
+    from .controllers.realtime import RealTimeMPC, RealTimeSettings, RTIStats
     from .controllers.robustness import RobustnessResult, draw_sleighs, turn_robustness
     from .controllers.saturation import TorqueLimit
     from .errors import (
@@ -97,7 +104,14 @@ _LAZY = {
     ),
     **names_from(
         "swimopt.controllers.design",
-        ("IntegralGainDesign", "TurnDesign", "design_turn", "integral_gain"),
+        (
+            "IntegralGainDesign",
+            "IntegralGainSettings",
+            "TurnDesign",
+            "TurnSettings",
+            "design_turn",
+            "integral_gain",
+        ),
     ),
     **names_from(
         "swimopt.controllers.estimator",
@@ -109,11 +123,11 @@ _LAZY = {
     ),
     **names_from(
         "swimopt.controllers.mpc",
-        ("MPCController", "MPCStats", "MPCWeights"),
+        ("MPCController", "MPCSettings", "MPCStats", "MPCWeights", "NMPCSettings"),
     ),
     **names_from(
         "swimopt.controllers.realtime",
-        ("RealTimeMPC", "RTIStats"),
+        ("RealTimeMPC", "RealTimeSettings", "RTIStats"),
     ),
     **names_from(
         "swimopt.controllers.robustness",
@@ -257,12 +271,15 @@ __all__ = [
     "InfeasibleTargetError",
     "IntegralFeedback",
     "IntegralGainDesign",
+    "IntegralGainSettings",
     "IntegralHeading",
     "InvalidParameterError",
     "LimitCycle",
     "MPCController",
+    "MPCSettings",
     "MPCStats",
     "MPCWeights",
+    "NMPCSettings",
     "OpenLoop",
     "PeriodAverages",
     "PeriodicOrbit",
@@ -277,6 +294,7 @@ __all__ = [
     "ProblemFileError",
     "RTIStats",
     "RealTimeMPC",
+    "RealTimeSettings",
     "RobustnessResult",
     "SimulationError",
     "SleighEKF",
@@ -290,6 +308,7 @@ __all__ = [
     "TorqueLimit",
     "Trajectory",
     "TurnDesign",
+    "TurnSettings",
     "VariationalMonodromy",
     "amplitude_for_speed",
     "balance_matrix",

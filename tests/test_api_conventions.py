@@ -84,6 +84,9 @@ _REQUIRED = {
         None, _SLEIGH, 0.2, 1.0, t_turn=1.0, t_final=2.0, method="mpc", **kw
     ),
     "default_swimmer": lambda f, **kw: f(**kw),
+    "MPCController": lambda f, **kw: f(_SLEIGH, CosineTorque(A=1.0, Omega=1.0), v_ref=0.2, **kw),
+    "RealTimeMPC": lambda f, **kw: f(_SLEIGH, CosineTorque(A=1.0, Omega=1.0), v_ref=0.2, **kw),
+    "integral_gain": lambda f, **kw: f(swimopt.amplitude_for_speed(_SLEIGH, 0.2, Omega=1.0), **kw),
 }
 
 

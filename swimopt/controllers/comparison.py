@@ -635,7 +635,7 @@ class ComparisonSettings:
         Torque limits as multiples of the speed-tracking amplitude ``A``; ``0`` means no
         limit. Each > 1 or 0.
     controllers
-        Distinct names from :data:`COMPARED`.
+        Distinct names from :data:`~swimopt.controllers.comparison.COMPARED`.
     band_deg
         Settling band of the mean heading [deg], > 0 (:func:`turn_metrics`).
     """

@@ -542,7 +542,7 @@ class TurnSettings:
     method
         ``"integral"``: the law (19)-(20) with ``A`` from speed tracking and ``K_I`` from
         :func:`integral_gain`; ``"mpc"``: :class:`~swimopt.controllers.mpc.MPCController`.
-        One of :data:`METHODS`.
+        One of ``METHODS``.
     harmonics
         Harmonics of the speed-tracking balance, >= 1.
     criterion, phase_margin
@@ -577,7 +577,7 @@ class TurnSettings:
 
 def _split_shorthand(shorthand: dict[str, Any]) -> tuple[dict[str, Any], dict[str, Any]]:
     """``design_turn``'s keywords: those of :class:`TurnSettings` and the MPC's
-    (:data:`MPC_OPTIONS`); another keyword is refused, naming both sets."""
+    (``MPC_OPTIONS``); another keyword is refused, naming both sets."""
     own = set(settings_fields(TurnSettings))
     turn = {k: v for k, v in shorthand.items() if k in own}
     mpc = {k: v for k, v in shorthand.items() if k not in own}
@@ -652,7 +652,7 @@ def design_turn(
     **shorthand
         Fields of :class:`TurnSettings` (``method``, ``criterion``, ...) and, for MPC, the
         fields of :class:`~swimopt.controllers.mpc.NMPCSettings` named in
-        :data:`MPC_OPTIONS` (``horizon_periods``, ``weights``, ``preview``, ...).
+        ``MPC_OPTIONS`` (``horizon_periods``, ``weights``, ``preview``, ...).
 
     Returns
     -------

@@ -109,8 +109,7 @@ class SleighEKF:
         self._fixed = np.array([self.slip.A_y, self.slip.B_y, self.Omega, 0.0])
         theta0 = np.array([params.m, params.b, params.c, params.alpha])
         scale = np.maximum(np.abs(theta0), 1e-3)  # b may be 0
-        rel = [check_positive(n, v) for n, v in (("param_std", param_std),
-                                                  ("param_walk", param_walk))]  # fmt: skip
+        rel = [check_positive("param_std", param_std), check_positive("param_walk", param_walk)]
         self._P0 = np.diag(np.r_[np.full(5, 1e-6), (rel[0] * scale) ** 2])
         self._Q = np.diag(
             np.r_[np.full(5, check_positive("state_std", state_std) ** 2), (rel[1] * scale) ** 2]

@@ -561,7 +561,7 @@ def resolve_mpc_settings(
     """The settings a controller of settings class ``cls`` runs with: ``settings`` (a ``cls``,
     or a plain :class:`MPCSettings`, whose problem is completed with ``cls``'s defaults for
     the controller's own fields) with the ``shorthand`` keywords replacing fields
-    (:func:`swimopt._settings.resolve_settings`)."""
+    (as every method's settings meet their call)."""
     if type(settings) is MPCSettings and cls is not MPCSettings:
         settings = cls(**{f.name: getattr(settings, f.name) for f in fields(MPCSettings)})
     elif settings is not None and not isinstance(settings, cls):

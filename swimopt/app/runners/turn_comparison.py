@@ -137,7 +137,7 @@ class TurnComparisonRunner(Runner):
     PAPER_KEYS: ClassVar[dict[str, str]] = {"mean_speed": "finite", "heading_deg": "finite"}
 
     def quick(self, settings: ComparisonSettings) -> ComparisonSettings:
-        """The ``--quick`` run's settings: at most :data:`QUICK_T_FINAL` long."""
+        """The ``--quick`` run's settings: at most ``QUICK_T_FINAL`` long."""
         return dataclasses.replace(settings, t_final=min(QUICK_T_FINAL, settings.t_final))
 
     def execute(
