@@ -216,3 +216,27 @@ def test_turn_comparison_file_maps_mpc_table_onto_nmpc_settings(tmp_path):
     with pytest.raises(ProblemFileError) as info:
         load_problem(bad)
     assert info.value.key == "mpc.horizon"
+
+
+def test_the_kinds_settings_are_the_library_classes():
+    from swimopt.app.kinds import KINDS
+    from swimopt.app.problems import load_problem
+    from swimopt.controllers.comparison import ComparisonSettings, ManeuverSettings
+
+    assert KINDS["maneuver"].Settings is ManeuverSettings
+    assert KINDS["turn_comparison"].Settings is ComparisonSettings
+    assert KINDS["turn_comparison"].TABLES == {"mpc": NMPCSettings}
+    fig3 = load_problem(ROOT / "problems" / "fig3_turn.toml").settings
+    assert fig3 == ManeuverSettings(
+        v_ref=0.2, headings=((0.0, 0.0), (150.0, 90.0)), t_final=450.0, samples_per_period=32
+    )
+    assert fig3.turn_deg == 90.0 and fig3.schedule.final == pytest.approx(np.pi / 2)
+    for cls, fields, name in [
+        (ManeuverSettings, {"v_ref": 0.2, "t_final": 0.0}, "t_final"),
+        (ManeuverSettings, {"v_ref": 0.2, "K_I": -1.0}, "K_I"),
+        (ComparisonSettings, {"limits": (1.0,)}, "limits"),
+        (ComparisonSettings, {"controllers": ("mpc", "mpc")}, "controllers"),
+    ]:
+        with pytest.raises(InvalidParameterError) as info:
+            cls(**fields)
+        assert info.value.name == name
