@@ -264,8 +264,12 @@ def write_histogram(times: dict, folder: Path, load) -> list[Path]:
     np.savez(raw, load=np.asarray(load), **{k: np.asarray(v) for k, v in times.items()})
     fig, ax = plt.subplots(figsize=(7, 4))
     bins = np.logspace(-5, 0, 60)
-    labels = {"rti": "RTI feedback (one QP)", "rti_prep": "RTI preparation",
-              "nmpc": "full NMPC (IPOPT)", "dompc": "do-mpc make_step"}  # fmt: skip
+    labels = {
+        "rti": "RTI feedback (one QP)",
+        "rti_prep": "RTI preparation",
+        "nmpc": "full NMPC (IPOPT)",
+        "dompc": "do-mpc make_step",
+    }
     for key, label in labels.items():
         if times.get(key):
             ax.hist(np.asarray(times[key]), bins=bins, histtype="step", label=label)
@@ -288,9 +292,13 @@ def _solve_ocp_default(bm, snapshot, A, params, slip, schedule, tau_max) -> floa
 
     state, hist = snapshot
     mine = MPCController(
-        params, CosineTorque(A=A, Omega=1.0), v_ref=0.2, schedule=schedule, slip=slip,
+        params,
+        CosineTorque(A=A, Omega=1.0),
+        v_ref=0.2,
+        schedule=schedule,
+        slip=slip,
         tau_max=tau_max,
-    )  # fmt: skip
+    )
     sys_, timepts, cost, terminal, cons, _ = bm._python_control_problem(mine)
     z0 = np.concatenate([[state.u_x, state.omega, state.x, state.y, state.theta], [state.t], *hist])
     with warnings.catch_warnings():

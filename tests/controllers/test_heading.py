@@ -93,10 +93,15 @@ def test_batch_and_scalar_paths_command_the_same_torques():
     T = 2 * math.pi / Omega
     gains = np.array([0.0, 0.3, 1.7, 4.0])
     schedule = HeadingSchedule.from_degrees([(0.0, 0.0), (3.3 * T, 60.0), (7.0 * T, -20.0)])
-    law = IntegralFeedback(K_I=gains, times=schedule.times, headings=schedule.headings,
-                           samples_per_period=N)  # fmt: skip
-    scalars = [IntegralHeading(CosineTorque(A=0.5, Omega=Omega), K_I=k, schedule=schedule,
-                               samples_per_period=N) for k in gains]  # fmt: skip
+    law = IntegralFeedback(
+        K_I=gains, times=schedule.times, headings=schedule.headings, samples_per_period=N
+    )
+    scalars = [
+        IntegralHeading(
+            CosineTorque(A=0.5, Omega=Omega), K_I=k, schedule=schedule, samples_per_period=N
+        )
+        for k in gains
+    ]
     window = law.window(gains.size, T / N)
     rng = np.random.default_rng(7)
     theta = np.cumsum(rng.normal(scale=0.05, size=(12 * N, gains.size)), axis=0)
@@ -104,8 +109,10 @@ def test_batch_and_scalar_paths_command_the_same_torques():
     for j, th in enumerate(theta):
         t = j * T / N
         batch = law.held_torque(window, t, th, gains)
-        scalar = [c.command(PlantState(t, 0.0, 0.0, 0.0, 0.0, float(x))).offset
-                  for c, x in zip(scalars, th, strict=True)]  # fmt: skip
+        scalar = [
+            c.command(PlantState(t, 0.0, 0.0, 0.0, 0.0, float(x))).offset
+            for c, x in zip(scalars, th, strict=True)
+        ]
         worst = max(worst, float(np.max(np.abs(batch - scalar))))
     assert worst <= 1e-12
     # the ramp theta = r t against 0: int_{t-T}^{t} r s ds = r T (t - T / 2)

@@ -16,8 +16,12 @@ PLANT = SleighParams(m=1.0, b=1.2, c=0.6, I=1.0)  # the model: b = 1, c = 0.5
 
 
 def _kw(fig3):
-    return {"v_ref": 0.2, "schedule": fig3["schedule"], "slip": fig3["slip"],
-            "tau_max": 1.1 * fig3["A"]}  # fmt: skip
+    return {
+        "v_ref": 0.2,
+        "schedule": fig3["schedule"],
+        "slip": fig3["slip"],
+        "tau_max": 1.1 * fig3["A"],
+    }
 
 
 def _final_errors(traj):
@@ -58,8 +62,9 @@ def test_ekf_identifies_the_plant_from_held_random_torques(fig3):
             self.k, self.last = 0, None
 
         def command(self, state):
-            ekf.update(self.last[0] if self.last else state.t, self.last[1] if self.last else 0.0,
-                       state)  # fmt: skip
+            ekf.update(
+                self.last[0] if self.last else state.t, self.last[1] if self.last else 0.0, state
+            )
             u = float(taus[min(self.k, taus.size - 1)])
             self.k, self.last = self.k + 1, (state.t, u)
             return TorqueCommand(0.0, 1.0, u)
@@ -74,8 +79,9 @@ def test_bad_inputs_raise(fig3):
         SleighEKF(fig3["params"], param_std=0.0)
     with pytest.raises(InvalidParameterError):
         EstimatedMPC("mpc", ekf)  # type: ignore[arg-type]
-    rti = RealTimeMPC(fig3["params"], CosineTorque(A=fig3["A"], Omega=1.0), v_ref=0.2,
-                      samples_per_period=16)  # fmt: skip
+    rti = RealTimeMPC(
+        fig3["params"], CosineTorque(A=fig3["A"], Omega=1.0), v_ref=0.2, samples_per_period=16
+    )
     with pytest.raises(InvalidParameterError):
         EstimatedMPC(rti, ekf)  # 8 samples per period against 16
     ekf.update(0.0, 0.0, PlantState(t=0.0, u_x=0.0, omega=0.0, x=0.0, y=0.0, theta=0.0))

@@ -40,9 +40,12 @@ class Recorder:
 def python_loop(fig3):
     kw = {"v_ref": 0.2, "schedule": fig3["schedule"], "slip": fig3["slip"]}
     rti = RealTimeMPC(
-        fig3["params"], CosineTorque(A=fig3["A"], Omega=1.0), tau_max=1.1 * fig3["A"],
-        qp_solver="qrqp", **kw,
-    )  # fmt: skip
+        fig3["params"],
+        CosineTorque(A=fig3["A"], Omega=1.0),
+        tau_max=1.1 * fig3["A"],
+        qp_solver="qrqp",
+        **kw,
+    )
     rec = Recorder(rti)
     simulate(fig3["params"], rec, 150.0, slip=fig3["slip"])
     return rti, np.array(rec.rows), rti.stats.tau
@@ -56,9 +59,11 @@ def test_ctypes_library_gives_the_python_torques(python_loop, tmp_path):
     lib = ctypes.CDLL(str(lib_path))
     lib.swimopt_rti_size.restype = ctypes.c_ulong
     lib.swimopt_rti_step.argtypes = [
-        ctypes.c_void_p, ctypes.c_double, ctypes.POINTER(ctypes.c_double),
+        ctypes.c_void_p,
+        ctypes.c_double,
         ctypes.POINTER(ctypes.c_double),
-    ]  # fmt: skip
+        ctypes.POINTER(ctypes.c_double),
+    ]
     mem = ctypes.create_string_buffer(lib.swimopt_rti_size())
     lib.swimopt_rti_reset(mem)
     tau = ctypes.c_double()
@@ -95,15 +100,23 @@ def test_harness_builds_with_the_readme_command_and_runs(python_loop, tmp_path):
         for line in (exported.folder / name).read_text().splitlines()
         if line.startswith("#include")
     }
-    assert includes <= {"<math.h>", "<string.h>", "<stdio.h>", "<stdarg.h>", "<stdlib.h>",
-                        '"rti_functions.h"', '"swimopt_rti.h"'}  # fmt: skip
+    assert includes <= {
+        "<math.h>",
+        "<string.h>",
+        "<stdio.h>",
+        "<stdarg.h>",
+        "<stdlib.h>",
+        '"rti_functions.h"',
+        '"swimopt_rti.h"',
+    }
 
 
 def test_export_refuses_what_it_cannot_generate(fig3, tmp_path):
     with pytest.raises(InvalidParameterError):
         export_controller("not a controller", tmp_path)  # type: ignore[arg-type]
-    rti = RealTimeMPC(fig3["params"], CosineTorque(A=fig3["A"], Omega=1.0), v_ref=0.2,
-                      rotor_inertia=0.5)  # fmt: skip
+    rti = RealTimeMPC(
+        fig3["params"], CosineTorque(A=fig3["A"], Omega=1.0), v_ref=0.2, rotor_inertia=0.5
+    )
     with pytest.raises(InvalidParameterError):
         export_controller(rti, tmp_path)
     with pytest.raises(InvalidParameterError):
@@ -115,9 +128,13 @@ def test_compiled_preparation_gives_the_interpreted_torques(fig3, python_loop):
     _, _, tau_qrqp = python_loop
     kw = {"v_ref": 0.2, "schedule": fig3["schedule"], "slip": fig3["slip"]}
     rti = RealTimeMPC(
-        fig3["params"], CosineTorque(A=fig3["A"], Omega=1.0), tau_max=1.1 * fig3["A"],
-        qp_solver="qrqp", compiled=True, **kw,
-    )  # fmt: skip
+        fig3["params"],
+        CosineTorque(A=fig3["A"], Omega=1.0),
+        tau_max=1.1 * fig3["A"],
+        qp_solver="qrqp",
+        compiled=True,
+        **kw,
+    )
     simulate(fig3["params"], rti, 150.0, slip=fig3["slip"])
     assert np.max(np.abs(rti.stats.tau - tau_qrqp)) < 1e-9
     assert rti.compile_seconds < 10.0  # or 0: taken from the disk cache

@@ -200,7 +200,7 @@ def test_feedback_gain_is_the_riccati_lqr_gain(fig3):
     def move(ds):
         return banded._fn.feedback(banded._qp, ds)[0][0]
 
-    K_b = [(move(eps * e) - move(-eps * e)) / (2 * eps) for e in np.eye(5)]  # fmt: skip
+    K_b = [(move(eps * e) - move(-eps * e)) / (2 * eps) for e in np.eye(5)]
     assert np.max(np.abs(np.array(K_b) - K_ref)) < 1e-5 * np.max(np.abs(K_ref))
 
 
@@ -268,9 +268,12 @@ def test_unlimited_torque_on_a_wrong_sleigh_stays_on_target(fig3):
 def test_rotor_speed_limit_is_respected_and_reported(fig3):
     I_r = 0.5
     rti = RealTimeMPC(
-        fig3["params"], _torque(fig3), **_kw(fig3, tau_max=1.1 * fig3["A"]),
-        rotor_inertia=I_r, rotor_speed_max=3.0,
-    )  # fmt: skip
+        fig3["params"],
+        _torque(fig3),
+        **_kw(fig3, tau_max=1.1 * fig3["A"]),
+        rotor_inertia=I_r,
+        rotor_speed_max=3.0,
+    )
     traj = simulate(fig3["params"], rti, 90.0, slip=fig3["slip"])
     st = rti.stats
     # independent: the rotor's momentum from -int tau dt, from rest relative to the body
