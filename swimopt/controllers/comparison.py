@@ -740,8 +740,8 @@ def compare_controllers(
     slip
         The prescribed slip (12), or ``None``.
     mpc
-        The MPC's settings (:class:`~swimopt.controllers.mpc.NMPCSettings`); ``None``: the
-        defaults. Each limit replaces its ``tau_max``.
+        The MPC's settings (:class:`~swimopt.controllers.mpc.NMPCSettings`) without a
+        ``tau_max`` (each row's limit is one of ``limits``); ``None``: the defaults.
     progress
         Show the simulations' progress bars.
 
@@ -752,6 +752,9 @@ def compare_controllers(
     from ..periodic.tracking import amplitude_for_speed
 
     s = resolve_settings(ComparisonSettings, settings, shorthand, caller="compare_controllers")
+    if mpc is not None and mpc.tau_max is not None:
+        # each row's limit comes from `limits` (the row without one must have none)
+        raise InvalidParameterError("mpc.tau_max", mpc.tau_max, "None (the limits are `limits`)")
     lc = amplitude_for_speed(params, s.v_ref, slip=slip, Omega=Omega)
     assert lc.torque is not None  # amplitude_for_speed returns the cycle of its torque
     A = lc.torque.A

@@ -212,6 +212,11 @@ def test_turn_comparison_file_maps_mpc_table_onto_nmpc_settings(tmp_path):
     with pytest.raises(ProblemFileError) as info:
         load_problem(bad)
     assert info.value.key == "mpc.horizon_periods"
+    from swimopt.controllers.comparison import compare_controllers
+
+    with pytest.raises(InvalidParameterError) as err:  # the rows' limits are `limits`
+        compare_controllers(problem.sleigh, Omega=1.0, mpc=NMPCSettings(tau_max=2.0))
+    assert err.value.name == "mpc.tau_max"
     bad.write_text(path.read_text().replace("[mpc]", "[mpc]\nhorizon = 3"))
     with pytest.raises(ProblemFileError) as info:
         load_problem(bad)
