@@ -55,7 +55,7 @@ __all__ = [
     "IntegralGainDesign",
     "IntegralGainSettings",
     "TurnDesign",
-    "TurnSettings",
+    "TurnDesignSettings",
     "averaged_heading_damping",
     "averaged_heading_loop",
     "design_turn",
@@ -534,7 +534,7 @@ class TurnDesign:
 
 
 @dataclass(frozen=True, kw_only=True)
-class TurnSettings:
+class TurnDesignSettings:
     """How :func:`design_turn` builds a turning controller.
 
     Parameters
@@ -576,9 +576,9 @@ class TurnSettings:
 
 
 def _split_shorthand(shorthand: dict[str, Any]) -> tuple[dict[str, Any], dict[str, Any]]:
-    """``design_turn``'s keywords: those of :class:`TurnSettings` and the MPC's
+    """``design_turn``'s keywords: those of :class:`TurnDesignSettings` and the MPC's
     (``MPC_OPTIONS``); another keyword is refused, naming both sets."""
-    own = set(settings_fields(TurnSettings))
+    own = set(settings_fields(TurnDesignSettings))
     turn = {k: v for k, v in shorthand.items() if k in own}
     mpc = {k: v for k, v in shorthand.items() if k not in own}
     unknown = sorted(set(mpc) - set(MPC_OPTIONS))
@@ -614,7 +614,7 @@ def design_turn(
     params: SleighParams,
     v_ref: float,
     schedule: HeadingSchedule | float | None = None,
-    settings: TurnSettings | None = None,
+    settings: TurnDesignSettings | None = None,
     *,
     Omega: float,
     tau_max: float | None = None,
@@ -634,7 +634,7 @@ def design_turn(
     schedule
         The reference mean heading (a :class:`HeadingSchedule`, or a constant [rad]).
     settings
-        The method and its design (:class:`TurnSettings`); ``None``: the defaults.
+        The method and its design (:class:`TurnDesignSettings`); ``None``: the defaults.
     Omega
         Forcing frequency [rad/time], > 0.
     tau_max
@@ -650,7 +650,7 @@ def design_turn(
     heading_schedule
         Deprecated name of ``schedule`` (a :class:`DeprecationWarning`).
     **shorthand
-        Fields of :class:`TurnSettings` (``method``, ``criterion``, ...) and, for MPC, the
+        Fields of :class:`TurnDesignSettings` (``method``, ``criterion``, ...) and, for MPC, the
         fields of :class:`~swimopt.controllers.mpc.NMPCSettings` named in
         ``MPC_OPTIONS`` (``horizon_periods``, ``weights``, ``preview``, ...).
 
@@ -670,7 +670,7 @@ def design_turn(
     """
     require("params", params, SleighParams)
     turn_kw, mpc_kw = _split_shorthand(shorthand)
-    s = resolve_settings(TurnSettings, settings, turn_kw, caller="design_turn")
+    s = resolve_settings(TurnDesignSettings, settings, turn_kw, caller="design_turn")
     if s.method == "integral" and (mpc_kw or mpc is not None):
         raise InvalidParameterError(
             "mpc_options", sorted(mpc_kw) or ["mpc"], "empty for method='integral'"

@@ -14,7 +14,7 @@ import pytest
 
 from swimopt.controllers.design import (
     IntegralGainSettings,
-    TurnSettings,
+    TurnDesignSettings,
     design_turn,
     integral_gain,
 )
@@ -53,9 +53,9 @@ ROOT = Path(__file__).parents[2]
         (IntegralGainSettings, {"criterion": "fast"}, "criterion"),
         (IntegralGainSettings, {"phase_margin": 90.0}, "phase_margin"),
         (IntegralGainSettings, {"samples_per_period": 3}, "samples_per_period"),
-        (TurnSettings, {"method": "pid"}, "method"),
-        (TurnSettings, {"harmonics": 0}, "harmonics"),
-        (TurnSettings, {"samples_per_period": 2}, "samples_per_period"),
+        (TurnDesignSettings, {"method": "pid"}, "method"),
+        (TurnDesignSettings, {"harmonics": 0}, "harmonics"),
+        (TurnDesignSettings, {"samples_per_period": 2}, "samples_per_period"),
     ],
 )
 def test_settings_are_validated_once_in_their_constructor(cls, fields, name):
@@ -140,7 +140,7 @@ def test_design_turn_takes_settings_objects(fig3):
         p,
         0.2,
         sch,
-        TurnSettings(method="mpc", samples_per_period=12),
+        TurnDesignSettings(method="mpc", samples_per_period=12),
         Omega=1.0,
         slip=sl,
         tau_max=1.2 * A,
