@@ -34,20 +34,23 @@ Metrics, from the per-period averages (windows ``[kT, (k+1)T]``), per sleigh:
 
 from __future__ import annotations
 
+import enum
 import itertools
 import json
 import math
 import time
 import warnings
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 from tqdm.auto import tqdm
 
+from .._checkpoint import CheckpointStore, DirectoryStore, as_store
 from .._io import atomic_path, write_json
+from .._settings import resolve_settings
 from .._validation import check_int, check_positive, check_real, check_size, make_folder
 from ..errors import InvalidParameterError, TargetShortfallWarning
 from ..metrics import settling_time
@@ -55,6 +58,7 @@ from ..periodic.tracking import amplitude_for_speed
 from ..sleigh import CosineTorque, IntegralFeedback, SleighParams, Slip, simulate, simulate_batch
 from ..sleigh import batch as _batch
 from ..sleigh.params import require, resolve_slip
+from ..sleigh.trajectory import Trajectory
 from .design import design_turn
 from .estimator import EstimatedMPC, SleighEKF
 from .heading import HeadingSchedule, IntegralHeading
@@ -68,6 +72,7 @@ __all__ = [
     "MAX_SLEIGHS",
     "MPC_METHODS",
     "RobustnessResult",
+    "RobustnessSettings",
     "draw_sleighs",
     "turn_metrics_batch",
     "turn_robustness",
@@ -82,17 +87,29 @@ METRICS = ("heading_error_deg", "speed_error", "settling_time")
 #: real-time iteration MPC with the sleigh EKF (one QP per sample)
 MPC_METHODS = ("nmpc", "rti")
 PARAM_NAMES = ("m", "b", "c", "I")
+CONTROLLERS = ("integral", "mpc")
+#: the store key of the finished MPC runs (one JSON line per sleigh)
+CHECKPOINT_KEY = "mpc_runs.jsonl"
 
 
-def _check_sizes(n, steps_per_period) -> int:
+def _check_sizes(n: object, steps_per_period: object) -> int:
     """``n`` in ``[1, MAX_SLEIGHS]`` and ``steps_per_period`` (``None`` or in ``[4,
     MAX_STEPS_PER_PERIOD]``), checked before the design, not after it (a hang)."""
     if steps_per_period is not None:
-        check_size("steps_per_period", steps_per_period, low=4,
-                   high=_batch.MAX_STEPS_PER_PERIOD,
-                   setting="swimopt.sleigh.batch.MAX_STEPS_PER_PERIOD")  # fmt: skip
-    return check_size("n", n, low=1, high=MAX_SLEIGHS,
-                      setting="swimopt.controllers.robustness.MAX_SLEIGHS")  # fmt: skip
+        check_size(
+            "steps_per_period",
+            steps_per_period,
+            low=4,
+            high=_batch.MAX_STEPS_PER_PERIOD,
+            setting="swimopt.sleigh.batch.MAX_STEPS_PER_PERIOD",
+        )
+    return _check_n(n)
+
+
+def _check_n(n: object) -> int:
+    return check_size(
+        "n", n, low=1, high=MAX_SLEIGHS, setting="swimopt.controllers.robustness.MAX_SLEIGHS"
+    )
 
 
 def draw_sleighs(
@@ -112,8 +129,7 @@ def draw_sleighs(
         Seed of numpy's default generator.
     """
     require("nominal", nominal, SleighParams)
-    n = check_size("n", n, low=1, high=MAX_SLEIGHS,
-                   setting="swimopt.controllers.robustness.MAX_SLEIGHS")  # fmt: skip
+    n = _check_n(n)
     spread = check_real("spread", spread, low=0.0, high=0.9)
     seed = check_int("seed", seed, low=0)
     rng = np.random.default_rng(seed)
@@ -323,82 +339,239 @@ class RobustnessResult:
         return d
 
 
-def _turn(schedule: HeadingSchedule) -> tuple[float, float]:
-    if len(schedule.times) < 2:
-        raise InvalidParameterError("headings", schedule.to_dict(), "a schedule with a turn")
-    return math.degrees(schedule.final), schedule.times[-1]
+#: Fig. 3's turn: heading 0, then 90 deg from t = 100 [(time, deg)]
+FIG3_SCHEDULE = ((0.0, 0.0), (100.0, 90.0))
+
+
+def _as_schedule(value: object) -> HeadingSchedule:
+    """A :class:`HeadingSchedule` with a turn, or ``[[t, heading_deg], ...]`` (a problem
+    file's form) as one."""
+    if not isinstance(value, HeadingSchedule):
+        value = HeadingSchedule.from_degrees(HeadingSchedule.validate_steps(value, "schedule"))
+    if len(value.times) < 2:
+        raise InvalidParameterError("schedule", value.to_dict(), "a schedule with a turn")
+    return value
+
+
+def _check_mpc_options(value: object) -> dict[str, Any]:
+    """The MPC's keywords as a plain dict (a TOML table is one; ``None`` is none). Their
+    values are validated by the MPC's constructor, which the design runs before any sleigh."""
+    if value is None:
+        return {}
+    if not isinstance(value, Mapping) or not all(isinstance(k, str) for k in value):
+        raise InvalidParameterError("mpc_options", value, "a mapping of MPC keywords (or None)")
+    return dict(value)
+
+
+@dataclass(frozen=True, kw_only=True)
+class RobustnessSettings:
+    """The settings of :func:`turn_robustness` (the ``[monte_carlo_turn]`` table of a problem
+    file): the maneuver, the draw, the controllers and the metrics.
+
+    Parameters
+    ----------
+    v_ref
+        Target mean speed (18) [length/time], > 0 and reachable at the forcing frequency.
+    schedule
+        The reference heading: a :class:`~swimopt.controllers.heading.HeadingSchedule` or
+        ``[[t, heading_deg], ...]`` (a problem file's form) [time, deg], with at least one
+        switch: the last is the turn. Default: Fig. 3's, 0 then 90 deg from t = 100.
+    t_final
+        Duration of each run [time], > the last switch time plus ``tail_periods + 1``
+        periods (checked with the frequency); rounded up to whole forcing periods.
+    n
+        Sleighs drawn (:func:`draw_sleighs`), in ``[1, MAX_SLEIGHS]``.
+    spread, seed
+        Relative half-width of the draw in [0, 0.9], and its seed (>= 0).
+    controllers
+        A non-empty subset of ``("integral", "mpc")``.
+    n_mpc
+        MPC runs, on the first ``n_mpc`` drawn sleighs, in [1, n]; None: ``min(20, n)``.
+    mpc
+        One of :data:`MPC_METHODS`: ``"nmpc"`` (the full NMPC, an NLP per sample) or
+        ``"rti"`` (the real-time iteration MPC, one QP per sample, predicting with the
+        estimate of the sleigh EKF: offset-free under the drawn sleigh's mismatch); the same
+        cost, weights, horizon and torque bound either way. The metrics keep the key
+        ``"mpc"``.
+    mpc_options
+        Keywords of :class:`~swimopt.controllers.mpc.MPCController` (``samples_per_period``,
+        ``horizon_periods``, ``weights``, ``tau_max``, ``jit``, ...) or, with
+        ``mpc = "rti"``, of :class:`~swimopt.controllers.realtime.RealTimeMPC` (``jit``: its
+        compiled preparation, cached on disk); validated by the MPC's constructor. ``jit``
+        compiles the NMPC's NLP to C: about a minute once per process, then each MPC run
+        ~1.6x faster (measured 5.5 s -> 3.5 s per sleigh), worth it for hundreds of runs.
+    band_deg
+        Settling band [deg], > 0 (:func:`swimopt.metrics.settling_time`).
+    tail_periods
+        Periods averaged for the final heading and speed, >= 1.
+    steps_per_period
+        Steps of the batch simulator (None: one per sample of the integral law), in
+        ``[4, swimopt.sleigh.batch.MAX_STEPS_PER_PERIOD]``.
+    sleigh_range
+        ``(start, stop)``, ``0 <= start < stop <= n``: run only the sleighs ``start`` to
+        ``stop - 1`` of the draw of ``n`` (MPC on those below ``n_mpc``), a chunk of a Monte
+        Carlo spread over tasks (:meth:`RobustnessResult.merge` joins the chunks). None: all
+        ``n`` (or the ``chunk``).
+    chunk, chunk_size
+        The same by index: the sleighs ``chunk * chunk_size`` to ``(chunk + 1) * chunk_size
+        - 1`` of the draw (a task of a sweep over ``monte_carlo_turn.chunk``); ``chunk``
+        None: all. ``chunk_size`` >= 1; not with ``sleigh_range``.
+    """
+
+    v_ref: float = 0.2
+    schedule: HeadingSchedule = field(default_factory=lambda: _as_schedule(FIG3_SCHEDULE))
+    t_final: float = 350.0
+    n: int = 1000
+    spread: float = 0.2
+    seed: int = 0
+    controllers: tuple[str, ...] = CONTROLLERS
+    n_mpc: int | None = None
+    mpc: str = "nmpc"
+    mpc_options: Mapping[str, Any] = field(default_factory=dict)
+    band_deg: float = 2.0
+    tail_periods: int = 5
+    steps_per_period: int | None = None
+    sleigh_range: tuple[int, int] | None = None
+    chunk: int | None = None
+    chunk_size: int = 20
+
+    def __post_init__(self) -> None:
+        set_ = object.__setattr__
+        set_(self, "v_ref", check_positive("v_ref", self.v_ref))
+        set_(self, "schedule", _as_schedule(self.schedule))
+        set_(self, "t_final", check_positive("t_final", self.t_final))
+        set_(self, "n", _check_sizes(self.n, self.steps_per_period))
+        set_(self, "spread", check_real("spread", self.spread, low=0.0, high=0.9))
+        set_(self, "seed", check_int("seed", self.seed, low=0))
+        c = self.controllers
+        if isinstance(c, str) or not c or not set(c) <= set(CONTROLLERS):
+            raise InvalidParameterError("controllers", c, f"a non-empty subset of {CONTROLLERS}")
+        set_(self, "controllers", tuple(c))
+        if self.n_mpc is not None:
+            set_(self, "n_mpc", check_int("n_mpc", self.n_mpc, low=1, high=self.n))
+        if not isinstance(self.mpc, str) or self.mpc not in MPC_METHODS:
+            raise InvalidParameterError("mpc", self.mpc, f"one of {MPC_METHODS}")
+        set_(self, "mpc_options", _check_mpc_options(self.mpc_options))
+        set_(self, "band_deg", check_positive("band_deg", self.band_deg))
+        set_(self, "tail_periods", check_int("tail_periods", self.tail_periods, low=1))
+        set_(self, "chunk_size", check_int("chunk_size", self.chunk_size, low=1))
+        if self.sleigh_range is not None:
+            set_(self, "sleigh_range", _check_range(self.sleigh_range, self.n))
+        if self.chunk is not None:
+            if self.sleigh_range is not None:
+                raise InvalidParameterError("chunk", self.chunk, "None with a sleigh_range")
+            n_chunks = math.ceil(self.n / self.chunk_size)  # of the draw of n
+            set_(self, "chunk", check_int("chunk", self.chunk, low=0, high=n_chunks - 1))
+
+    @property
+    def mpc_runs(self) -> int:
+        """How many sleighs (the first of the draw) the MPC runs on (0 without the MPC)."""
+        if "mpc" not in self.controllers:
+            return 0
+        return min(20, self.n) if self.n_mpc is None else self.n_mpc
+
+    @property
+    def sleighs(self) -> tuple[int, int]:
+        """The ``(start, stop)`` of the draw this run covers (``sleigh_range``, ``chunk``)."""
+        if self.sleigh_range is not None:
+            return self.sleigh_range
+        if self.chunk is not None:
+            start = self.chunk * self.chunk_size
+            return start, min(self.n, start + self.chunk_size)
+        return 0, self.n
+
+
+def _check_range(sleigh_range: object, n: int) -> tuple[int, int]:
+    if isinstance(sleigh_range, str) or not isinstance(sleigh_range, Sequence):
+        raise InvalidParameterError("sleigh_range", sleigh_range, "None or (start, stop)")
+    if len(sleigh_range) != 2:
+        raise InvalidParameterError("sleigh_range", sleigh_range, "None or (start, stop)")
+    start = check_int("sleigh_range[0]", sleigh_range[0], low=0, high=n - 1)
+    stop = check_int("sleigh_range[1]", sleigh_range[1], low=start + 1, high=n)
+    return start, stop
+
+
+@dataclass(frozen=True, kw_only=True)
+class _Plan:
+    """What every run of one Monte Carlo shares: the model, the settings, the metrics'
+    arguments, the whole-period duration and where finished MPC runs are kept."""
+
+    params: SleighParams
+    Omega: float
+    slip: Slip
+    settings: RobustnessSettings
+    t_final: float
+    metric_args: dict[str, Any]
+    store: CheckpointStore | None = None
+    store_key: str = CHECKPOINT_KEY
+    progress: bool = False
 
 
 def _integral_runs(
-    sleighs: Sequence[SleighParams],
-    law: IntegralHeading,
-    slip: Slip,
-    t_final: float,
-    metric_args: dict[str, Any],
-    steps_per_period: int | None,
-    progress: bool,
+    sleighs: Sequence[SleighParams], law: IntegralHeading, plan: _Plan
 ) -> tuple[dict[str, np.ndarray], _batch.BatchResult]:
     T = 2.0 * math.pi / law.Omega
-    n_periods = round(t_final / T)
+    n_periods = round(plan.t_final / T)
     res = simulate_batch(
         sleighs,
         CosineTorque(A=law.A, Omega=law.Omega),
         n_periods,
-        slip=slip,
+        slip=plan.slip,
         feedback=IntegralFeedback.from_law(law),
-        steps_per_period=steps_per_period,
-        progress=progress,
+        steps_per_period=plan.settings.steps_per_period,
+        progress=plan.progress,
     )
     t_end = T * np.arange(1, n_periods + 1)
-    return turn_metrics_batch(t_end, res.mean_heading, res.mean_speed, **metric_args), res
+    metrics = turn_metrics_batch(t_end, res.mean_heading, res.mean_speed, **plan.metric_args)
+    return metrics, res
+
+
+def _finished_runs(plan: _Plan) -> dict[int, dict]:
+    """The MPC runs the store holds (by index in the draw)."""
+    if plan.store is None:
+        return {}
+    rows = (json.loads(line) for line in plan.store.records(plan.store_key))
+    return {row["index"]: row for row in rows}
 
 
 def _mpc_runs(
     sleighs: Sequence[SleighParams],
     mpc: MPCController | EstimatedMPC,
-    slip: Slip,
-    t_final: float,
-    metric_args: dict[str, Any],
-    checkpoint: str | Path | None,
-    progress: bool,
+    plan: _Plan,
     first: int = 0,
 ) -> tuple[dict[str, np.ndarray], float]:
-    """MPC on each sleigh (``first`` is the index of ``sleighs[0]`` in the draw)."""
-    done: dict[int, dict] = {}
-    if checkpoint is not None:
-        checkpoint = Path(checkpoint)
-        if checkpoint.exists():
-            for line in checkpoint.read_text().splitlines():
-                row = json.loads(line)
-                done[row["index"]] = row
-    bar = tqdm(sleighs, desc="MPC runs", disable=not progress, unit="sleigh")
+    """MPC on each sleigh (``first`` is the index of ``sleighs[0]`` in the draw); each finished
+    run is appended to the store and a rerun skips it."""
+    done = _finished_runs(plan)
+    bar = tqdm(sleighs, desc="MPC runs", disable=not plan.progress, unit="sleigh")
     for i, p in enumerate(bar, start=first):
         if i in done:
             if not np.allclose(done[i]["params"], [p.m, p.b, p.c, p.I], rtol=1e-12):
                 raise InvalidParameterError(
-                    "checkpoint", str(checkpoint), "a checkpoint of the same draw (seed, spread)"
+                    "store",
+                    f"{plan.store!r}[{plan.store_key!r}]",
+                    "a checkpoint of the same draw (seed, spread)",
                 )
             continue
         with warnings.catch_warnings():
             # a perturbed sleigh settling off the nominal target is what this Monte Carlo
             # measures (its speed_error distribution), not a failed result
             warnings.simplefilter("ignore", TargetShortfallWarning)
-            traj = simulate(p, mpc, t_final, slip=slip)
+            traj = simulate(p, mpc, plan.t_final, slip=plan.slip)
         pa = traj.period_averages()
-        m = turn_metrics_batch(pa.t_end, pa.mean_heading, pa.mean_speed, **metric_args)
+        m = turn_metrics_batch(pa.t_end, pa.mean_heading, pa.mean_speed, **plan.metric_args)
         row = {"index": i, "params": [p.m, p.b, p.c, p.I], "peak_abs_tau": _peak(traj)}
         row |= {k: float(v[0]) for k, v in m.items()}
         done[i] = row
-        if checkpoint is not None:
-            with checkpoint.open("a") as fh:
-                fh.write(json.dumps(row) + "\n")
+        if plan.store is not None:
+            plan.store.append(plan.store_key, json.dumps(row))
     index = range(first, first + len(sleighs))
     peak = max((done[i].get("peak_abs_tau", math.nan) for i in index), default=math.nan)
     out = {k: np.array([done[i][k] for i in index], dtype=float) for k in METRICS}
     return out, float(peak)
 
 
-def _peak(traj) -> float:
+def _peak(traj: Trajectory) -> float:
     """The largest |torque| a closed-loop run applied, on its output grid [torque]."""
     return float(np.max(np.abs(traj.tau)))
 
@@ -409,33 +582,35 @@ _DESIGNS: dict[str, Any] = {}
 _MAX_DESIGNS = 8
 
 
-def _design(
-    nominal: SleighParams,
-    v_ref: float,
-    headings: HeadingSchedule,
-    Omega: float,
-    method: str,
-    slip: Slip,
-    options: dict[str, Any],
-) -> Any:
-    """``design_turn(...).controller`` (``method="rti"``: :func:`_rti_design`), remembered by
-    its arguments. The serial Monte Carlo runs every sleigh with one controller object too:
-    the controllers keep no state between simulations that changes a run (``simulate``
-    resets them)."""
-    key = json.dumps([nominal.to_dict(), v_ref, headings.to_dict(), Omega, method,
-                      slip.to_dict(), options], sort_keys=True, default=repr)  # fmt: skip
+def _design(plan: _Plan, method: str, options: Mapping[str, Any]) -> Any:
+    """``design_turn(...).controller`` (``method="rti"``: :func:`_rti_design`) on the nominal
+    sleigh, remembered by its arguments. The serial Monte Carlo runs every sleigh with one
+    controller object too: the controllers keep no state between simulations that changes a
+    run (``simulate`` resets them)."""
+    s = plan.settings
+    inputs = [plan.params.to_dict(), s.v_ref, s.schedule.to_dict(), plan.Omega, method]
+    inputs += [plan.slip.to_dict(), dict(options)]
+    key = json.dumps(inputs, sort_keys=True, default=repr)
     if key not in _DESIGNS:
         if len(_DESIGNS) >= _MAX_DESIGNS:
             _DESIGNS.pop(next(iter(_DESIGNS)))
         if method == "rti":
-            _DESIGNS[key] = _rti_design(nominal, v_ref, headings, Omega, slip, options)
+            _DESIGNS[key] = _rti_design(plan, options)
         else:
-            _DESIGNS[key] = design_turn(nominal, v_ref, headings, Omega=Omega, method=method,
-                                        slip=slip, **options).controller  # fmt: skip
+            design = design_turn(
+                plan.params,
+                s.v_ref,
+                s.schedule,
+                Omega=plan.Omega,
+                method=method,
+                slip=plan.slip,
+                **options,
+            )
+            _DESIGNS[key] = design.controller
     return _DESIGNS[key]
 
 
-def _rti_design(nominal, v_ref, headings, Omega, slip, options) -> EstimatedMPC:
+def _rti_design(plan: _Plan, options: Mapping[str, Any]) -> EstimatedMPC:
     """The real-time MPC on the nominal sleigh's speed-tracking feedforward (as
     ``design_turn(method="mpc")`` builds the NMPC), wrapped with the EKF of the same sample
     time. ``options``: the MPC keywords; ``jit`` means the compiled preparation here (C,
@@ -446,168 +621,163 @@ def _rti_design(nominal, v_ref, headings, Omega, slip, options) -> EstimatedMPC:
     # targets (0.0007 deg, 0.16%, 6.8 on the first 40 sleighs) at 0.45 CPU-s a sleigh; the
     # preparation converged to the NMPC (RealTimeMPC's default) costs ~0.1 s a sample
     opts.setdefault("preparation_iterations", 1)
-    lc = amplitude_for_speed(nominal, v_ref, Omega=Omega, slip=slip)
+    s = plan.settings
+    lc = amplitude_for_speed(plan.params, s.v_ref, Omega=plan.Omega, slip=plan.slip)
     assert lc.torque is not None  # amplitude_for_speed returns the cycle of its torque
-    rti = RealTimeMPC(nominal, lc.torque, v_ref=v_ref, schedule=headings, slip=slip,
-                      compiled=compiled, **opts)  # fmt: skip
-    ekf = SleighEKF(nominal, slip=slip, Omega=Omega, samples_per_period=rti.samples_per_period,
-                    substeps=rti.substeps)  # fmt: skip
+    rti = RealTimeMPC(
+        plan.params,
+        lc.torque,
+        v_ref=s.v_ref,
+        schedule=s.schedule,
+        slip=plan.slip,
+        compiled=compiled,
+        **opts,
+    )
+    ekf = SleighEKF(
+        plan.params,
+        slip=plan.slip,
+        Omega=plan.Omega,
+        samples_per_period=rti.samples_per_period,
+        substeps=rti.substeps,
+    )
     return EstimatedMPC(rti, ekf)
 
 
-def _mpc_settings(ctrl) -> dict:
+def _mpc_settings(ctrl: MPCController | EstimatedMPC) -> dict:
     """The MPC's settings (JSON-ready); the RTI's with the estimator's."""
     if isinstance(ctrl, EstimatedMPC):
         est = ctrl.estimator
-        return ctrl.controller.settings() | {
-            "estimator": {"kind": "SleighEKF", "warmup_periods": ctrl.warmup_periods,
-                          "samples_per_period": est.samples_per_period,
-                          "substeps": est.substeps},
-        }  # fmt: skip
+        estimator = {
+            "kind": "SleighEKF",
+            "warmup_periods": ctrl.warmup_periods,
+            "samples_per_period": est.samples_per_period,
+            "substeps": est.substeps,
+        }
+        return ctrl.controller.settings() | {"estimator": estimator}
     return ctrl.settings()
 
 
 def _run_controllers(
-    nominal: SleighParams,
-    v_ref: float,
-    Omega: float,
-    headings: HeadingSchedule,
-    slip: Slip,
-    sleighs: Sequence[SleighParams],
-    controllers: tuple[str, ...],
-    n_mpc: int,
-    settings: dict[str, Any],
-    metric_args: dict[str, Any],
-    t_final: float,
-    mpc_options: dict | None,
-    steps_per_period: int | None,
-    checkpoint: str | Path | None,
-    progress: bool,
-    mpc_method: str = "nmpc",
+    plan: _Plan, sleighs: Sequence[SleighParams], record: dict[str, Any]
 ) -> tuple[dict[str, Any], dict[str, Any]]:
-    """Design each controller on ``nominal`` and run it on ``sleighs[start:stop]`` (MPC on
-    those below ``n_mpc``); records the design in ``settings`` (a dict owned by the caller,
-    before the result is frozen)."""
-    start, stop = settings["sleigh_range"]
+    """Design each controller on the nominal sleigh and run it on the plan's sleighs of the
+    draw ``sleighs`` (MPC on those below ``n_mpc``); records the design in ``record`` (the
+    result's settings, a dict owned by the caller, before the result is frozen)."""
+    s = plan.settings
+    start, stop = s.sleighs
     n = stop - start
-    mine = sleighs[start:stop]
-    mpc_stop = max(start, min(stop, n_mpc))
-    metrics, stats = {}, {"n": n}
-    if "integral" in controllers:
-        law = _design(nominal, v_ref, headings, Omega, "integral", slip, {})
-        settings |= {"A": law.A, "K_I": law.K_I, "samples_per_period": law.samples_per_period}
+    mpc_stop = max(start, min(stop, s.mpc_runs))
+    metrics: dict[str, Any] = {}
+    stats: dict[str, Any] = {"n": n}
+    if "integral" in s.controllers:
+        law = _design(plan, "integral", {})
+        record |= {"A": law.A, "K_I": law.K_I, "samples_per_period": law.samples_per_period}
         wall = time.perf_counter()
-        metrics["integral"], batch = _integral_runs(
-            mine, law, slip, t_final, metric_args, steps_per_period, progress
-        )
+        metrics["integral"], batch = _integral_runs(sleighs[start:stop], law, plan)
         stats |= {
             "integral_n": n,
             "integral_wall_s": time.perf_counter() - wall,
             "integral_steps_per_period": batch.stats["steps_per_period"],
         }
-    if "mpc" in controllers:
-        method = "rti" if mpc_method == "rti" else "mpc"
-        mpc = _design(nominal, v_ref, headings, Omega, method, slip, mpc_options or {})
-        settings["mpc"] = _mpc_settings(mpc)
+    if "mpc" in s.controllers:
+        mpc = _design(plan, "rti" if s.mpc == "rti" else "mpc", s.mpc_options)
+        record["mpc"] = _mpc_settings(mpc)
         wall, cpu = time.perf_counter(), time.process_time()
-        metrics["mpc"], peak = _mpc_runs(
-            sleighs[start:mpc_stop], mpc, slip, t_final, metric_args, checkpoint, progress,
-            first=start,
-        )  # fmt: skip
-        stats |= {"mpc_n": mpc_stop - start, "mpc_wall_s": time.perf_counter() - wall,
-                  "mpc_cpu_s": time.process_time() - cpu, "mpc_peak_abs_tau": peak}  # fmt: skip
+        metrics["mpc"], peak = _mpc_runs(sleighs[start:mpc_stop], mpc, plan, first=start)
+        stats |= {
+            "mpc_n": mpc_stop - start,
+            "mpc_wall_s": time.perf_counter() - wall,
+            "mpc_cpu_s": time.process_time() - cpu,
+            "mpc_peak_abs_tau": peak,
+        }
     return metrics, stats
 
 
-def _check_range(sleigh_range, n: int) -> tuple[int, int]:
-    if sleigh_range is None:
-        return 0, n
-    if isinstance(sleigh_range, str) or len(sleigh_range) != 2:
-        raise InvalidParameterError("sleigh_range", sleigh_range, "None or (start, stop)")
-    start = check_int("sleigh_range[0]", sleigh_range[0], low=0, high=n - 1)
-    stop = check_int("sleigh_range[1]", sleigh_range[1], low=start + 1, high=n)
-    return start, stop
+def _renamed(shorthand: dict[str, Any], old: str, new: str, caller: str) -> Any:
+    """Pop the deprecated keyword ``old`` of ``caller`` (one release), warning; its value."""
+    value = shorthand.pop(old)
+    warnings.warn(
+        f"{caller}({old}=...) is deprecated: pass {new}=... (the same value)",
+        DeprecationWarning,
+        stacklevel=4,  # the caller of turn_robustness (via _legacy_keywords)
+    )
+    return value
 
 
-def _check_controllers(controllers, n_mpc, n: int, mpc_options, mpc="nmpc") -> int:
-    """Validate the controller choice; the number of MPC runs."""
-    if isinstance(controllers, str) or not controllers or set(controllers) - {"integral", "mpc"}:
-        raise InvalidParameterError("controllers", controllers, "a subset of (integral, mpc)")
-    if mpc not in MPC_METHODS:
-        raise InvalidParameterError("mpc", mpc, f"one of {MPC_METHODS}")
-    if mpc_options is not None and not isinstance(mpc_options, dict):
-        raise InvalidParameterError("mpc_options", mpc_options, "a dict or None")
-    return min(20, n) if n_mpc is None else check_int("n_mpc", n_mpc, low=1, high=n)
+def _legacy_keywords(
+    params: SleighParams | None, shorthand: dict[str, Any]
+) -> tuple[SleighParams | None, str, CheckpointStore | None, str]:
+    """The old keywords of :func:`turn_robustness` mapped onto the new ones (in place in
+    ``shorthand``): ``nominal`` -> ``params``, ``headings`` -> ``schedule``, ``checkpoint``
+    (a file) -> a store in its folder with the file's name as key. Returns ``params``, the
+    name it came by (for messages), the store and its key of an old ``checkpoint``."""
+    name = "params"
+    if "nominal" in shorthand:
+        nominal = _renamed(shorthand, "nominal", "params", "turn_robustness")
+        if params is not None:
+            raise InvalidParameterError("nominal", nominal, "not given with params")
+        params, name = nominal, "nominal"
+    if "headings" in shorthand:
+        headings = _renamed(shorthand, "headings", "schedule", "turn_robustness")
+        if "schedule" in shorthand:
+            raise InvalidParameterError("headings", headings, "not given with schedule")
+        shorthand["schedule"] = headings
+    store, key = None, CHECKPOINT_KEY
+    if "checkpoint" in shorthand:
+        path = _renamed(shorthand, "checkpoint", "store", "turn_robustness")
+        if path is not None:
+            if not isinstance(path, str | Path):
+                raise InvalidParameterError("checkpoint", path, "a file path or None")
+            store, key = DirectoryStore(Path(path).parent), Path(path).name
+    return params, name, store, key
+
+
+class _Unset(enum.Enum):
+    """The default of an argument that was not given (``None`` is a value, refused)."""
+
+    UNSET = "unset"
+
+
+_UNSET = _Unset.UNSET
 
 
 def turn_robustness(
-    nominal: SleighParams,
-    v_ref: float,
+    params: SleighParams | None = None,
+    v_ref: float | Literal[_Unset.UNSET] = _UNSET,
+    settings: RobustnessSettings | None = None,
     *,
     Omega: float,
-    headings: HeadingSchedule,
-    t_final: float,
     slip: Slip | None = None,
-    n: int = 1000,
-    spread: float = 0.2,
-    seed: int = 0,
-    controllers: tuple[str, ...] = ("integral", "mpc"),
-    n_mpc: int | None = None,
-    band_deg: float = 2.0,
-    tail_periods: int = 5,
-    mpc_options: dict | None = None,
-    steps_per_period: int | None = None,
-    checkpoint: str | Path | None = None,
-    sleigh_range: tuple[int, int] | None = None,
+    store: CheckpointStore | None = None,
     progress: bool = False,
-    mpc: str = "nmpc",
+    **shorthand: Any,
 ) -> RobustnessResult:
-    """Design the turn on ``nominal``; run it on ``n`` sleighs drawn around it.
+    """Design the turn on ``params``; run it on ``n`` sleighs drawn around it.
 
     Parameters
     ----------
-    nominal
-        The surrogate the controllers are designed on.
+    params
+        The nominal sleigh (the surrogate) the controllers are designed on.
     v_ref
-        Reference mean speed (18) [length/time], > 0, reachable at ``Omega``.
+        Reference mean speed (18) [length/time]: shorthand for ``settings.v_ref`` (given,
+        it replaces it; not given, the settings' value).
+    settings
+        The maneuver, the draw, the controllers and the metrics
+        (:class:`RobustnessSettings`; default its defaults, Fig. 3's turn on 1,000 sleighs).
     Omega
         Forcing frequency [rad/time], > 0.
-    headings
-        The reference heading schedule, with at least one switch: the last is the turn.
-    t_final
-        Duration of each run [time], > the last switch time plus ``tail_periods`` periods;
-        rounded up to whole forcing periods.
     slip
         The prescribed slip (12) of the model and of the drawn sleighs, or ``None``.
-    n
-        Sleighs drawn (:func:`draw_sleighs`), in ``[1, MAX_SLEIGHS]``.
-    spread, seed
-        Relative half-width of the draw in [0, 0.9], and its seed.
-    controllers
-        A non-empty subset of ``("integral", "mpc")``.
-    n_mpc
-        MPC runs, on the first ``n_mpc`` drawn sleighs, in [1, n]; default ``min(20, n)``.
-    band_deg, tail_periods
-        Settling band [deg], > 0; periods averaged for the final heading and speed, >= 1.
-    mpc_options
-        Keywords of :class:`~swimopt.controllers.mpc.MPCController` (``horizon_periods``,
-        ``samples_per_period``, ``weights``, ``tau_max``, ...), or with ``mpc="rti"`` of
-        :class:`~swimopt.controllers.realtime.RealTimeMPC` (``jit``: compiled).
-    steps_per_period
-        Steps of the batch simulator (default: one per sample of the integral law), in
-        ``[4, swimopt.sleigh.batch.MAX_STEPS_PER_PERIOD]``.
-    checkpoint
-        A file collecting finished MPC runs; a rerun with the same draw skips them.
-    sleigh_range
-        ``(start, stop)``, ``0 <= start < stop <= n``: run only the sleighs ``start`` to
-        ``stop - 1`` of the draw of ``n`` (MPC on those below ``n_mpc``), a chunk of a Monte
-        Carlo spread over tasks (:meth:`RobustnessResult.merge` joins the chunks). Default:
-        all ``n``.
+    store
+        Where finished MPC runs are kept (:class:`~swimopt._checkpoint.CheckpointStore`, one
+        JSON line per sleigh under ``"mpc_runs.jsonl"``); a rerun with the same draw skips
+        them. None: no checkpoints.
     progress
         Show progress bars.
-    mpc
-        One of :data:`MPC_METHODS`: ``"nmpc"`` (the full NMPC) or ``"rti"`` (the real-time
-        MPC with the sleigh EKF); the metrics keep the key ``"mpc"`` either way.
+    **shorthand
+        Fields of :class:`RobustnessSettings` (``schedule=..., n=..., mpc_options=...``),
+        replacing those of ``settings``. Deprecated (one release): ``nominal`` (now
+        ``params``), ``headings`` (now ``schedule``), ``checkpoint`` (a file: now ``store``).
 
     Returns
     -------
@@ -620,35 +790,53 @@ def turn_robustness(
     InfeasibleTargetError
         When ``v_ref`` is out of the nominal sleigh's reach at ``Omega``.
     """
-    require("nominal", nominal, SleighParams)
-    v_ref = check_positive("v_ref", v_ref)
+    params, params_name, old_store, key = _legacy_keywords(params, shorthand)
+    require(params_name, params, SleighParams)
+    assert params is not None  # for mypy: require raised otherwise
+    if v_ref is not _UNSET:  # given (None too: refused by the settings, naming v_ref)
+        shorthand["v_ref"] = v_ref
+    s = resolve_settings(RobustnessSettings, settings, shorthand, caller="turn_robustness")
     Omega = check_positive("Omega", Omega)
-    require("headings", headings, HeadingSchedule)
-    target_deg, t_switch = _turn(headings)
-    t_final = check_positive("t_final", t_final)
-    tail_periods = check_int("tail_periods", tail_periods, low=1)
-    if t_final < t_switch + (tail_periods + 1) * 2 * math.pi / Omega:
-        raise InvalidParameterError("t_final", t_final, f"> {t_switch:g} + {tail_periods + 1} T")
-    slip = resolve_slip(slip)
-    n = _check_sizes(n, steps_per_period)
-    n_mpc = _check_controllers(controllers, n_mpc, n, mpc_options, mpc)
-    band_deg = check_positive("band_deg", band_deg)
-    start, stop = _check_range(sleigh_range, n)
-    sleighs = draw_sleighs(nominal, n, spread=spread, seed=seed)
+    target_deg, t_switch = math.degrees(s.schedule.final), s.schedule.times[-1]
+    if s.t_final < t_switch + (s.tail_periods + 1) * 2 * math.pi / Omega:
+        limit = f"> {t_switch:g} + {s.tail_periods + 1} T"
+        raise InvalidParameterError("t_final", s.t_final, limit)
+    store = as_store(store) if old_store is None else old_store
+    sleighs = draw_sleighs(params, s.n, spread=s.spread, seed=s.seed)
     # every run covers the same whole periods, so the final windows are the same
-    t_final = (2.0 * math.pi / Omega) * math.ceil(t_final * Omega / (2.0 * math.pi) - 1e-9)
-    metric_args = {"target_deg": target_deg, "t_switch": t_switch, "v_ref": v_ref,
-                   "band_deg": band_deg, "tail_periods": tail_periods}  # fmt: skip
-    settings = metric_args | {
-        "Omega": Omega, "headings": headings.to_dict(), "t_final": t_final,
-        "slip": slip.to_dict(), "spread": spread, "seed": seed, "n": n,
-        "n_mpc": n_mpc if "mpc" in controllers else 0, "sleigh_range": [start, stop],
-    }  # fmt: skip
-    metrics, stats = _run_controllers(nominal, v_ref, Omega, headings, slip, sleighs,
-                                      controllers, n_mpc, settings, metric_args, t_final,
-                                      mpc_options, steps_per_period, checkpoint,
-                                      progress, mpc)  # fmt: skip
+    t_final = (2.0 * math.pi / Omega) * math.ceil(s.t_final * Omega / (2.0 * math.pi) - 1e-9)
+    metric_args = {
+        "target_deg": target_deg,
+        "t_switch": t_switch,
+        "v_ref": s.v_ref,
+        "band_deg": s.band_deg,
+        "tail_periods": s.tail_periods,
+    }
+    plan = _Plan(
+        params=params,
+        Omega=Omega,
+        slip=resolve_slip(slip),
+        settings=s,
+        t_final=t_final,
+        metric_args=metric_args,
+        store=store,
+        store_key=key,
+        progress=progress,
+    )
+    record = metric_args | {
+        "Omega": Omega,
+        "headings": s.schedule.to_dict(),
+        "t_final": t_final,
+        "slip": plan.slip.to_dict(),
+        "spread": s.spread,
+        "seed": s.seed,
+        "n": s.n,
+        "n_mpc": s.mpc_runs,
+        "sleigh_range": list(s.sleighs),
+    }
+    metrics, stats = _run_controllers(plan, sleighs, record)
+    start, stop = s.sleighs
     samples = np.array([[p.m, p.b, p.c, p.I] for p in sleighs[start:stop]])
     return RobustnessResult(
-        nominal=nominal, samples=samples, metrics=metrics, settings=settings, stats=stats
+        nominal=params, samples=samples, metrics=metrics, settings=record, stats=stats
     )

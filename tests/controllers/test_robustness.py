@@ -8,8 +8,10 @@ import pytest
 
 from swimopt.controllers import HeadingSchedule
 from swimopt.controllers.design import design_turn
+from swimopt._checkpoint import DirectoryStore, MemoryStore
 from swimopt.controllers.robustness import (
     RobustnessResult,
+    RobustnessSettings,
     draw_sleighs,
     turn_metrics_batch,
     turn_robustness,
@@ -64,7 +66,7 @@ def test_integral_law_batch_matches_the_cvodes_maneuver_on_drawn_sleighs():
         NOMINAL,
         0.2,
         Omega=1.0,
-        headings=SCHEDULE,
+        schedule=SCHEDULE,
         t_final=T_FINAL,
         slip=SLIP,
         n=3,
@@ -101,7 +103,7 @@ def test_nominal_draw_reproduces_the_design_speed():
         NOMINAL,
         0.2,
         Omega=1.0,
-        headings=SCHEDULE,
+        schedule=SCHEDULE,
         t_final=T_FINAL,
         slip=SLIP,
         n=2,
@@ -118,7 +120,7 @@ def test_result_summary_plot_save(tmp_path):
         NOMINAL,
         0.2,
         Omega=1.0,
-        headings=SCHEDULE,
+        schedule=SCHEDULE,
         t_final=T_FINAL,
         slip=SLIP,
         n=4,
@@ -136,21 +138,22 @@ def test_result_summary_plot_save(tmp_path):
 
 @pytest.mark.slow
 def test_mpc_subset_and_checkpoint_resume(tmp_path, monkeypatch):
-    ck = tmp_path / "mpc.jsonl"
+    store = DirectoryStore(tmp_path / "checkpoints")
     kwargs = dict(
         Omega=1.0,
-        headings=SCHEDULE,
+        schedule=SCHEDULE,
         t_final=T_FINAL,
         slip=SLIP,
         n=5,
         n_mpc=1,
         controllers=("mpc",),
-        checkpoint=ck,
+        store=store,
     )
     first = turn_robustness(NOMINAL, 0.2, **kwargs)
     assert first.metrics["mpc"]["heading_error_deg"].shape == (1,)
     assert abs(first.metrics["mpc"]["heading_error_deg"][0]) < 2.0
-    assert len(ck.read_text().splitlines()) == 1
+    assert len(store.records("mpc_runs.jsonl")) == 1
+    assert [p.name for p in (tmp_path / "checkpoints").iterdir()] == ["mpc_runs.jsonl"]
 
     import swimopt.controllers.robustness as rob
 
@@ -162,16 +165,84 @@ def test_mpc_subset_and_checkpoint_resume(tmp_path, monkeypatch):
     assert np.array_equal(
         again.metrics["mpc"]["settling_time"], first.metrics["mpc"]["settling_time"]
     )
-    with pytest.raises(InvalidParameterError, match="checkpoint"):
+    with pytest.raises(InvalidParameterError, match="checkpoint") as info:
         turn_robustness(NOMINAL, 0.2, **(kwargs | {"seed": 9}))
+    assert info.value.name == "store"
+    # the old keyword: a file, now a store in its folder keyed by its name (one release)
+    memory = MemoryStore()
+    memory.logs["mpc_runs.jsonl"] = store.records("mpc_runs.jsonl")
+    kwargs.pop("store")
+    with pytest.deprecated_call(match="checkpoint"):
+        old = turn_robustness(NOMINAL, 0.2, **kwargs, checkpoint=store.path("mpc_runs.jsonl"))
+    assert np.array_equal(
+        old.metrics["mpc"]["settling_time"], first.metrics["mpc"]["settling_time"]
+    )
+    from_memory = turn_robustness(NOMINAL, 0.2, **kwargs, store=memory)
+    assert np.array_equal(
+        from_memory.metrics["mpc"]["settling_time"], first.metrics["mpc"]["settling_time"]
+    )
+
+
+def test_deprecated_keywords_nominal_and_headings_are_the_new_ones():
+    base = dict(Omega=1.0, t_final=T_FINAL, slip=SLIP, n=2, seed=3, controllers=("integral",))
+    new = turn_robustness(NOMINAL, 0.2, schedule=SCHEDULE, **base)
+    with pytest.deprecated_call(match=r"nominal=.*pass params="):
+        with pytest.deprecated_call(match=r"headings=.*pass schedule="):
+            old = turn_robustness(nominal=NOMINAL, v_ref=0.2, headings=SCHEDULE, **base)
+    for name, values in new.metrics["integral"].items():
+        np.testing.assert_array_equal(old.metrics["integral"][name], values)
+    assert old.settings == new.settings
+    with pytest.raises(InvalidParameterError) as info, pytest.deprecated_call():
+        turn_robustness(NOMINAL, 0.2, headings=SCHEDULE, schedule=SCHEDULE, **base)
+    assert info.value.name == "headings"
+
+
+def test_settings_object_and_shorthand_are_one_call():
+    """A settings object, its fields as keywords, and a mix: the same (validated) run."""
+    settings = RobustnessSettings(
+        v_ref=0.2,
+        schedule=[(0.0, 0.0), (60.0, 90.0)],
+        t_final=T_FINAL,
+        n=3,
+        controllers=["integral"],
+    )  # the problem file's forms: [t, deg] pairs, a list
+    assert settings.schedule == SCHEDULE and settings.controllers == ("integral",)
+    a = turn_robustness(NOMINAL, settings=settings, Omega=1.0, slip=SLIP)
+    b = turn_robustness(
+        NOMINAL,
+        0.2,
+        Omega=1.0,
+        slip=SLIP,
+        schedule=SCHEDULE,
+        t_final=T_FINAL,
+        n=3,
+        controllers=("integral",),
+    )
+    c = turn_robustness(
+        NOMINAL,
+        settings=RobustnessSettings(n=3),
+        Omega=1.0,
+        slip=SLIP,
+        v_ref=0.2,
+        schedule=SCHEDULE,
+        t_final=T_FINAL,
+        controllers=("integral",),
+    )
+    for other in (b, c):
+        np.testing.assert_array_equal(
+            a.metrics["integral"]["settling_time"], other.metrics["integral"]["settling_time"]
+        )
+    with pytest.raises(TypeError, match="n_sleighs"):
+        turn_robustness(NOMINAL, 0.2, Omega=1.0, n_sleighs=3)
 
 
 @pytest.mark.parametrize(
     ("change", "name"),
     [
         ({"v_ref": -0.1}, "v_ref"),
-        ({"headings": HeadingSchedule.constant(0.0)}, "headings"),
-        ({"headings": [(0, 0), (60, 90)]}, "headings"),
+        ({"v_ref": None}, "v_ref"),
+        ({"schedule": HeadingSchedule.constant(0.0)}, "schedule"),
+        ({"schedule": [(0, 0), (60,)]}, "schedule"),
         ({"t_final": 65.0}, "t_final"),
         ({"n": 0}, "n"),
         ({"spread": 1.5}, "spread"),
@@ -180,20 +251,27 @@ def test_mpc_subset_and_checkpoint_resume(tmp_path, monkeypatch):
         ({"n_mpc": 11}, "n_mpc"),
         ({"band_deg": 0.0}, "band_deg"),
         ({"mpc_options": 3}, "mpc_options"),
-        ({"nominal": "sleigh"}, "nominal"),
+        ({"mpc": "acados"}, "mpc"),
+        ({"sleigh_range": (3, 3)}, "sleigh_range[1]"),
+        ({"chunk": 1, "chunk_size": 10}, "chunk"),
+        ({"chunk": 0, "sleigh_range": (0, 2)}, "chunk"),
+        ({"params": "sleigh"}, "params"),
     ],
 )
 def test_input_validation(change, name):
     args = dict(
-        nominal=NOMINAL,
+        params=NOMINAL,
         v_ref=0.2,
         Omega=1.0,
-        headings=SCHEDULE,
+        schedule=SCHEDULE,
         t_final=T_FINAL,
         n=10,
         controllers=("integral",),
     )
     args |= change
     with pytest.raises(InvalidParameterError) as info:
-        turn_robustness(args.pop("nominal"), args.pop("v_ref"), **args)
+        turn_robustness(args.pop("params"), args.pop("v_ref"), **args)
     assert info.value.name == name
+    with pytest.raises(InvalidParameterError) as info, pytest.deprecated_call():
+        turn_robustness(nominal="sleigh", v_ref=0.2, Omega=1.0)
+    assert info.value.name == "nominal"

@@ -14,7 +14,7 @@ from swimopt.sleigh import SleighParams, Slip
 NOMINAL = SleighParams(m=1.0, b=1.0, c=0.5, I=1.0)
 KW = dict(
     Omega=1.0,
-    headings=HeadingSchedule.from_degrees([(0.0, 0.0), (40.0, 90.0)]),
+    schedule=HeadingSchedule.from_degrees([(0.0, 0.0), (40.0, 90.0)]),
     t_final=20 * 2 * math.pi,
     slip=Slip(A_y=0.03, B_y=0.03),
     n=11,
