@@ -35,7 +35,6 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
 from swimopt.app.io import write_json, write_text  # noqa: E402
 from swimopt.app.problems import load_problem  # noqa: E402
 from swimopt.app.runners.monte_carlo_turn import markdown  # noqa: E402
-from swimopt.controllers import HeadingSchedule  # noqa: E402
 from swimopt.controllers.robustness import turn_robustness  # noqa: E402
 
 PROBLEM = Path(__file__).resolve().parent.parent / "problems" / "monte_carlo_turn.toml"
@@ -46,14 +45,16 @@ def run(n: int, *, compiled: bool = True):
     problem = load_problem(PROBLEM)
     s = problem.settings
     return turn_robustness(
-        problem.sleigh, s.v_ref, Omega=problem.forcing.Omega,
-        headings=HeadingSchedule.from_degrees(s.headings), t_final=s.t_final,
-        slip=problem.slip, n=s.n, spread=s.spread, seed=s.seed, controllers=("mpc",),
-        n_mpc=s.n, band_deg=s.band_deg, tail_periods=s.tail_periods,
-        mpc_options={"samples_per_period": s.mpc_samples_per_period,
-                     "horizon_periods": s.mpc_horizon_periods, "jit": compiled},
-        sleigh_range=(0, n), mpc="rti",
-    )  # fmt: skip
+        problem.sleigh,
+        settings=s,
+        Omega=problem.forcing.Omega,
+        slip=problem.slip,
+        controllers=("mpc",),
+        n_mpc=s.n,
+        mpc_options=dict(s.mpc_options, jit=compiled),
+        sleigh_range=(0, n),
+        mpc="rti",
+    )
 
 
 def main() -> None:

@@ -22,13 +22,12 @@ kind = "monte_carlo_turn"
 description = "a small Monte Carlo in chunks"
 {sleigh_tables(slip=True, amplitude=False)}
 [monte_carlo_turn]
-headings = [[0.0, 0.0], [40.0, 90.0]]
+schedule = [[0.0, 0.0], [40.0, 90.0]]
 t_final = 100.0
 n = 5
 n_mpc = 3
 chunk_size = 2
-mpc_samples_per_period = 8
-mpc_horizon_periods = 2
+mpc_options = {{ samples_per_period = 8, horizon_periods = 2 }}
 """
 
 

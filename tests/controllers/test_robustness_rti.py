@@ -29,7 +29,7 @@ CORNER = 5
 
 def _rti(sleigh_range, **kw):
     return turn_robustness(
-        NOMINAL, 0.2, Omega=1.0, headings=FIG3, t_final=350.0, slip=SLIP, n=1000,
+        NOMINAL, 0.2, Omega=1.0, schedule=FIG3, t_final=350.0, slip=SLIP, n=1000,
         n_mpc=1000, controllers=("mpc",), sleigh_range=sleigh_range, mpc="rti", **kw,
     )  # fmt: skip
 
@@ -59,7 +59,7 @@ def test_rti_with_the_ekf_removes_the_nmpc_offset_on_the_slow_corner_sleigh():
 def test_mpc_method_is_validated():
     assert MPC_METHODS == ("nmpc", "rti")
     with pytest.raises(InvalidParameterError) as info:
-        turn_robustness(NOMINAL, 0.2, Omega=1.0, headings=FIG3, t_final=350.0, n=2, mpc="acados")
+        turn_robustness(NOMINAL, 0.2, Omega=1.0, schedule=FIG3, t_final=350.0, n=2, mpc="acados")
     assert info.value.name == "mpc"
     with pytest.raises(InvalidParameterError) as info:
         runner.Settings(mpc="RTI")
@@ -76,8 +76,8 @@ def test_the_shipped_rti_sweep_is_the_nmpc_sweeps_draw():
         assert sa.mpc == "rti" and sb.mpc == "nmpc"
         assert sa.controllers == ("mpc",)  # the integral law's runs are the NMPC sweep's
         assert a.sleigh == b.sleigh and a.slip == b.slip and a.forcing == b.forcing
-        for key in ("n", "n_mpc", "spread", "seed", "chunk", "chunk_size", "headings", "v_ref",
-                    "t_final", "mpc_samples_per_period", "mpc_horizon_periods"):  # fmt: skip
+        keys = ("n", "n_mpc", "spread", "seed", "chunk", "chunk_size", "schedule", "v_ref")
+        for key in (*keys, "t_final", "mpc_options"):
             assert getattr(sa, key) == getattr(sb, key), key
     assert rti.problems[0].settings.n == 1000 and rti.problems[0].settings.n_mpc == 1000
     quick = load_sweep(ROOT / "problems/monte_carlo_turn_rti_sweep.toml", quick=True)

@@ -1,8 +1,11 @@
 """Kind ``monte_carlo_turn``: the Fig. 3 turn designed on a nominal surrogate and run on
 many sleighs drawn around it (:func:`~swimopt.controllers.robustness.turn_robustness`).
 
-``run`` computes the whole draw in one process (the MPC sleigh by sleigh, with a checkpoint
-file). A large Monte Carlo runs on the sweep machinery instead
+The kind's table is :class:`~swimopt.controllers.robustness.RobustnessSettings`, field by
+field. ``run`` computes the whole draw in one process, the MPC sleigh by sleigh, each finished
+MPC run kept in ``OUT/checkpoints/mpc_runs.jsonl`` (``--resume`` continues them; a run without
+it starts over). The quick run (:func:`quick_settings`) is the first 50 sleighs of the same
+draw, the MPC on its first 2. A large Monte Carlo runs on the sweep machinery instead
 (``problems/monte_carlo_turn_sweep.toml``): a sweep over ``monte_carlo_turn.chunk`` makes
 each chunk of ``chunk_size`` sleighs one Dask task (``sweep_point``: both controllers on the
 chunk's sleighs, MPC on those below ``n_mpc``), stored as it finishes and resumable
@@ -11,176 +14,90 @@ chunk's sleighs, MPC on those below ``n_mpc``), stored as it finishes and resuma
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
-from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
-from ..._validation import check_int, check_positive, check_real
-from ...controllers.heading import HeadingSchedule
+from ..._checkpoint import DirectoryStore
 from ...controllers.mpc import SAFETY_BOUND
 from ...controllers.robustness import (
+    CHECKPOINT_KEY,
+    CONTROLLERS,
     METRICS,
-    MPC_METHODS,
     PARAM_NAMES,
     RobustnessResult,
+    RobustnessSettings,
     turn_robustness,
 )
 from ...errors import InvalidParameterError
 from ...sleigh import SleighParams
 from ..io import write_json
-from .base import Runner, RunOutput, run_folder
+from .base import ProblemLike, Runner, RunOutput, run_folder
 from .base import settings_from_table as _from_table
 
 KIND = "monte_carlo_turn"
-CONTROLLERS = ("integral", "mpc")
+#: the kind's table is the settings of turn_robustness, field by field
+Settings = RobustnessSettings
+#: the quick run: the first QUICK_N sleighs of the same draw, the MPC on its first QUICK_N_MPC
+QUICK_N = 50
+QUICK_N_MPC = 2
 
 
-@dataclass(frozen=True, kw_only=True)
-class Settings:
-    """Settings of a ``monte_carlo_turn`` problem.
-
-    Parameters
-    ----------
-    v_ref
-        Target mean speed (18), > 0.
-    headings
-        ``[[t, heading_deg], ...]`` with at least one switch (the last is the turn).
-    t_final
-        Duration of each run, > 0 (rounded up to whole periods).
-    n, spread, seed
-        Sleighs drawn (>= 1), the relative half-width of the draw ([0, 0.9]), its seed.
-    controllers
-        Subset of ``["integral", "mpc"]``.
-    n_mpc
-        MPC runs (the first ``n_mpc`` sleighs of the draw), in [1, n].
-    mpc
-        Which MPC the ``mpc`` controller is: ``"nmpc"`` (the full NMPC, an NLP per sample)
-        or ``"rti"`` (the real-time iteration MPC, one QP per sample, predicting with the
-        estimate of the sleigh EKF: offset-free under the drawn sleigh's mismatch); the
-        same cost, weights, horizon and torque bound either way.
-    mpc_samples_per_period, mpc_horizon_periods
-        MPC sampling ([4, 64]) and horizon ([2, 10] periods).
-    mpc_jit
-        Compile the MPC to C (the system's C compiler). The NMPC: its NLP (CasADi jit),
-        about a minute once per process, then each MPC run ~1.6x faster (measured 5.5 s
-        -> 3.5 s per sleigh); worth it only for hundreds of MPC runs, as in the sweep.
-        The RTI: its preparation, a few seconds once, cached on disk across processes.
-    band_deg, tail_periods
-        Settling band [deg] > 0; periods averaged for the final values, >= 1.
-    quick_n, quick_n_mpc
-        ``n`` and ``n_mpc`` of the quick run.
-    chunk, chunk_size
-        Run only the sleighs ``chunk * chunk_size`` to ``(chunk + 1) * chunk_size - 1`` of the
-        draw (a task of a sweep over ``monte_carlo_turn.chunk``); ``chunk = -1`` (default): all.
-    """
-
-    v_ref: float = 0.2
-    headings: tuple[tuple[float, float], ...] = ((0.0, 0.0), (100.0, 90.0))
-    t_final: float = 350.0
-    n: int = 1000
-    spread: float = 0.2
-    seed: int = 0
-    controllers: tuple[str, ...] = CONTROLLERS
-    n_mpc: int = 20
-    mpc: str = "nmpc"
-    mpc_samples_per_period: int = 8
-    mpc_horizon_periods: int = 2
-    mpc_jit: bool = False
-    band_deg: float = 2.0
-    tail_periods: int = 5
-    quick_n: int = 50
-    quick_n_mpc: int = 2
-    chunk: int = -1
-    chunk_size: int = 20
-
-    def __post_init__(self) -> None:
-        set_ = object.__setattr__
-        set_(self, "v_ref", check_positive("v_ref", self.v_ref))
-        set_(self, "t_final", check_positive("t_final", self.t_final))
-        set_(self, "headings", HeadingSchedule.validate_steps(self.headings))
-        if len(self.headings) < 2:
-            raise InvalidParameterError("headings", self.headings, "at least one switch")
-        set_(self, "n", check_int("n", self.n, low=1))
-        set_(self, "spread", check_real("spread", self.spread, low=0.0, high=0.9))
-        set_(self, "seed", check_int("seed", self.seed, low=0))
-        if isinstance(self.controllers, str) or not set(self.controllers) <= set(CONTROLLERS):
-            raise InvalidParameterError(
-                "controllers", self.controllers, f"a subset of {CONTROLLERS}"
-            )
-        set_(self, "controllers", tuple(self.controllers))
-        if not self.controllers:
-            raise InvalidParameterError("controllers", self.controllers, "not empty")
-        set_(self, "n_mpc", check_int("n_mpc", self.n_mpc, low=1, high=self.n))
-        if self.mpc not in MPC_METHODS:
-            raise InvalidParameterError("mpc", self.mpc, f"one of {MPC_METHODS}")
-        for name, low, high in (("mpc_samples_per_period", 4, 64), ("mpc_horizon_periods", 2, 10)):
-            set_(self, name, check_int(name, getattr(self, name), low=low, high=high))
-        if not isinstance(self.mpc_jit, bool):
-            raise InvalidParameterError("mpc_jit", self.mpc_jit, "true or false")
-        set_(self, "band_deg", check_positive("band_deg", self.band_deg))
-        set_(self, "tail_periods", check_int("tail_periods", self.tail_periods, low=1))
-        set_(self, "quick_n", check_int("quick_n", self.quick_n, low=1))
-        set_(
-            self,
-            "quick_n_mpc",
-            check_int("quick_n_mpc", self.quick_n_mpc, low=1, high=self.quick_n),
-        )
-        set_(self, "chunk_size", check_int("chunk_size", self.chunk_size, low=1))
-        n_chunks = math.ceil(self.n / self.chunk_size)
-        set_(self, "chunk", check_int("chunk", self.chunk, low=-1, high=n_chunks - 1))
-
-    def sleigh_range(self, quick: bool = False) -> tuple[int, int] | None:
-        """The chunk's ``(start, stop)`` in the draw of ``n`` (``quick_n``), ``None`` for all."""
-        if self.chunk < 0:
-            return None
-        n = self.quick_n if quick else self.n
-        start = self.chunk * self.chunk_size
-        if start >= n:
-            raise InvalidParameterError(
-                "chunk", self.chunk, f"< {math.ceil(n / self.chunk_size)} (n = {n} sleighs)"
-            )
-        return start, min(n, start + self.chunk_size)
+def settings_from_table(table: dict, path: str) -> RobustnessSettings:
+    return _from_table(RobustnessSettings, table, path, KIND)
 
 
-def settings_from_table(table: dict, path: str) -> Settings:
-    return _from_table(Settings, table, path, KIND)
+def quick_settings(s: RobustnessSettings) -> RobustnessSettings:
+    """The quick run's settings: the first :data:`QUICK_N` sleighs of the same seeded draw
+    (a chunk of it keeps its index), the MPC on the first :data:`QUICK_N_MPC` of them."""
+    n = min(s.n, QUICK_N)
+    n_mpc = min(n, QUICK_N_MPC, s.n_mpc if s.n_mpc is not None else min(20, s.n))
+    return dataclasses.replace(s, n=n, n_mpc=n_mpc)
 
 
-def _robustness(problem, *, quick: bool, checkpoint: Path | None, progress: bool):
-    s: Settings = problem.settings
+def _robustness(
+    problem: ProblemLike,
+    settings: RobustnessSettings,
+    *,
+    store: DirectoryStore | None,
+    progress: bool,
+) -> RobustnessResult:
+    assert problem.sleigh is not None and problem.forcing is not None  # NEEDS: sleigh, Omega
     return turn_robustness(
         problem.sleigh,
-        s.v_ref,
+        settings=settings,
         Omega=problem.forcing.Omega,
-        headings=HeadingSchedule.from_degrees(s.headings),
-        t_final=s.t_final,
         slip=problem.slip,
-        n=s.quick_n if quick else s.n,
-        spread=s.spread,
-        seed=s.seed,
-        controllers=s.controllers,
-        n_mpc=s.quick_n_mpc if quick else s.n_mpc,
-        band_deg=s.band_deg,
-        tail_periods=s.tail_periods,
-        mpc_options={
-            "samples_per_period": s.mpc_samples_per_period,
-            "horizon_periods": s.mpc_horizon_periods,
-            "jit": s.mpc_jit,
-        },
-        checkpoint=checkpoint,
-        sleigh_range=s.sleigh_range(quick),
+        store=store,
         progress=progress,
-        mpc=s.mpc,
     )
 
 
-def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) -> RunOutput:
-    out_dir = run_folder(problem, out_dir)
-    result = _robustness(problem, quick=quick, checkpoint=out_dir / "mpc_runs.jsonl",
-                         progress=progress)  # fmt: skip
+def run(
+    problem: ProblemLike,
+    out_dir: Path,
+    *,
+    quick: bool = False,
+    progress: bool = True,
+    resume: bool = False,
+) -> RunOutput:
+    """Run ``problem`` (its quick variant with ``quick``): :meth:`MonteCarloTurnRunner.run`."""
+    return MonteCarloTurnRunner().run(
+        problem, out_dir, quick=quick, progress=progress, resume=resume
+    )
+
+
+def _execute(problem: ProblemLike, out_dir: Path, *, progress: bool, resume: bool) -> RunOutput:
+    out_dir = run_folder(problem, out_dir, needs=("sleigh", "forcing"))
+    # finished MPC runs, one line per sleigh; --resume continues them, a fresh run forgets them
+    store = DirectoryStore(out_dir / "checkpoints")
+    if not resume:
+        store.delete(CHECKPOINT_KEY)
+    result = _robustness(problem, problem.settings, store=store, progress=progress)
     result.save(out_dir)
     summary = result.summary()
     write_json(out_dir / "summary.json", summary)
@@ -269,19 +186,23 @@ def sweep_warm() -> None:
     import swimopt.controllers.mpc  # noqa: F401
 
 
-def sweep_cost(problem, *, quick: bool = False) -> float:
+def _point_settings(problem: ProblemLike, quick: bool) -> RobustnessSettings:
+    """A sweep point's settings: the point's (its :func:`quick_settings` with ``quick``)."""
+    return quick_settings(problem.settings) if quick else problem.settings
+
+
+def sweep_cost(problem: ProblemLike, *, quick: bool = False) -> float:
     """Relative cost of a chunk: its MPC runs dominate (one NLP per sample)."""
-    s: Settings = problem.settings
-    start, stop = s.sleigh_range(quick) or (0, s.quick_n if quick else s.n)
-    n_mpc = (s.quick_n_mpc if quick else s.n_mpc) if "mpc" in s.controllers else 0
-    return float(max(0, min(stop, n_mpc) - start)) + 1e-3 * (stop - start)
+    s = _point_settings(problem, quick)
+    start, stop = s.sleighs
+    return float(max(0, min(stop, s.mpc_runs) - start)) + 1e-3 * (stop - start)
 
 
-def sweep_point(problem, *, quick: bool = False) -> dict:
+def sweep_point(problem: ProblemLike, *, quick: bool = False) -> dict:
     """One chunk: per sleigh (padded to ``chunk_size`` with index -1 and NaN) its index in the
     draw, its ``m, b, c, I`` and each controller's metrics; the design as JSON."""
-    s: Settings = problem.settings
-    r = _robustness(problem, quick=quick, checkpoint=None, progress=False)
+    s = _point_settings(problem, quick)
+    r = _robustness(problem, s, store=None, progress=False)
     start, stop = r.settings["sleigh_range"]
     size = max(s.chunk_size, stop - start)
 
@@ -340,9 +261,13 @@ def result_from_sweep(ds, nominal: SleighParams) -> tuple[RobustnessResult, dict
         stats[k] = float(np.nansum(ds[k].values)) if k in ds else 0.0
     if "mpc_peak_abs_tau" in ds and np.isfinite(ds["mpc_peak_abs_tau"].values).any():
         stats["mpc_peak_abs_tau"] = float(np.nanmax(ds["mpc_peak_abs_tau"].values))
-    result = RobustnessResult(nominal=nominal, samples=samples, metrics=metrics,
-                              settings=settings | {"sleigh_range": [0, int(index.size)]},
-                              stats=stats)  # fmt: skip
+    result = RobustnessResult(
+        nominal=nominal,
+        samples=samples,
+        metrics=metrics,
+        settings=settings | {"sleigh_range": [0, int(index.size)]},
+        stats=stats,
+    )
     return result, coverage
 
 
@@ -367,25 +292,31 @@ def sweep_report(ds, out_dir: Path, *, spec=None) -> tuple[dict[str, Path], str]
 
 
 class MonteCarloTurnRunner(Runner):
-    """Kind ``monte_carlo_turn``: its runner (the contract: :class:`~.base.Runner`)."""
+    """Kind ``monte_carlo_turn``: its runner (the contract: :class:`~.base.Runner`); its table
+    is :class:`~swimopt.controllers.robustness.RobustnessSettings`."""
 
     KIND = KIND
-    Settings = Settings
+    Settings = RobustnessSettings
     NEEDS = ("sleigh", "Omega")
 
+    def quick(self, settings: RobustnessSettings) -> RobustnessSettings:
+        return quick_settings(settings)
+
     def execute(
-        self, problem, out_dir: Path, *, quick: bool, progress: bool, resume: bool
+        self, problem: ProblemLike, out_dir: Path, *, quick: bool, progress: bool, resume: bool
     ) -> RunOutput:
-        return run(problem, out_dir, quick=quick, progress=progress)
+        return _execute(problem, out_dir, progress=progress, resume=resume)
 
     def sweep_warm(self) -> None:
         return sweep_warm()
 
-    def sweep_cost(self, problem, *, quick: bool) -> float:
+    def sweep_cost(self, problem: ProblemLike, *, quick: bool) -> float:
         return sweep_cost(problem, quick=quick)
 
-    def sweep_point(self, problem, *, quick: bool) -> dict:
+    def sweep_point(self, problem: ProblemLike, *, quick: bool) -> dict:
         return sweep_point(problem, quick=quick)
 
-    def sweep_report(self, ds, out_dir: Path, *, spec=None) -> tuple[dict[str, Path], str]:
+    def sweep_report(
+        self, ds: Any, out_dir: Path, *, spec: Any = None
+    ) -> tuple[dict[str, Path], str]:
         return sweep_report(ds, out_dir, spec=spec)
