@@ -29,7 +29,12 @@ if TYPE_CHECKING:  # the names for type checkers; at run time each loads on firs
     from .controllers.export import ExportedController, build_shared, export_controller
     from .controllers.mpc import MPCController, MPCStats, MPCWeights
     from .controllers.realtime import RealTimeMPC, RTIStats
-    from .controllers.robustness import RobustnessResult, draw_sleighs, turn_robustness
+    from .controllers.robustness import (
+        RobustnessResult,
+        RobustnessSettings,
+        draw_sleighs,
+        turn_robustness,
+    )
     from .controllers.saturation import TorqueLimit
     from .errors import (
         ConvergenceError,
@@ -117,7 +122,7 @@ _LAZY = {
     ),
     **names_from(
         "swimopt.controllers.robustness",
-        ("RobustnessResult", "draw_sleighs", "turn_robustness"),
+        ("RobustnessResult", "RobustnessSettings", "draw_sleighs", "turn_robustness"),
     ),
     **names_from(
         "swimopt.controllers.saturation",
@@ -236,9 +241,12 @@ _HEAVY = {
         "swimopt.foil.free_swimming",
     ),
     **dict.fromkeys(
-        ("SteeringResponse", "identify_steering", "steering_integral_gain"), "swimopt.steering"
+        ("SteeringResponse", "SteeringSettings", "identify_steering", "steering_integral_gain"),
+        "swimopt.steering",
     ),
-    **dict.fromkeys(("RobustGainDesign", "robust_integral_gain"), "swimopt.robust_gain"),
+    **dict.fromkeys(
+        ("RobustGainDesign", "RobustGainSettings", "robust_integral_gain"), "swimopt.robust_gain"
+    ),
 }
 _LAZY = {**_LAZY, **_HEAVY}
 __getattr__, __dir__ = attach(__name__, globals(), _LAZY)
@@ -278,6 +286,7 @@ __all__ = [
     "RTIStats",
     "RealTimeMPC",
     "RobustnessResult",
+    "RobustnessSettings",
     "SimulationError",
     "SleighEKF",
     "SleighModel",

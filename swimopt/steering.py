@@ -60,14 +60,19 @@ surrogate's.
 
 from __future__ import annotations
 
+import inspect
 import math
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
+from numpy.typing import ArrayLike
 
+from ._checkpoint import CheckpointStore, DirectoryStore, as_store
 from ._io import atomic_path, write_json
+from ._settings import resolve_settings
 from ._validation import check_bool, check_int, check_positive, check_real, make_folder
 from .controllers.design import IntegralGainDesign, averaged_heading_damping, integral_gain
 from .errors import ConvergenceError, InvalidParameterError
@@ -78,6 +83,7 @@ from .torque import CosineTorque, PlantState, TorqueCommand
 
 __all__ = [
     "SteeringResponse",
+    "SteeringSettings",
     "SteeringStep",
     "averaged_steering_gain",
     "fit_steering",
@@ -258,8 +264,14 @@ class SteeringResponse:
             fig = ax.figure
         tm = 0.5 * (self.t_start + self.t_end)
         pts = ax.plot(tm, np.degrees(self.mean_heading), "o", ms=3, label=f"{label} period means")
-        ax.plot(tm, np.degrees(self.model), "-", lw=1, color=pts[0].get_color(),
-                label=f"{label} averaged model, g = {self.gain:.3g}")  # fmt: skip
+        ax.plot(
+            tm,
+            np.degrees(self.model),
+            "-",
+            lw=1,
+            color=pts[0].get_color(),
+            label=f"{label} averaged model, g = {self.gain:.3g}",
+        )
         ax.axvline(self.t_on, color="0.6", ls=":", lw=0.8)
         ax.set_xlabel("t")
         ax.set_ylabel("mean heading [deg]")
@@ -338,6 +350,7 @@ def _fit_times(
     te: np.ndarray,
     th: np.ndarray,
     t_on: float,
+    *,
     lo: float,
     hi: float,
     slow_mode: bool,
@@ -361,8 +374,13 @@ def _fit_times(
     lo_s = math.log(te[1] - ts[0]) if ts.size > 1 else lo
     starts = [(a, b) for a in np.linspace(lo, hi, 6) for b in np.linspace(lo_s, hi, 6)]
     best = min(starts, key=rss2)
-    opt = minimize(rss2, np.array(best), method="Nelder-Mead", bounds=[(lo, hi), (lo_s, hi)],
-                   options={"xatol": 1e-6, "fatol": 1e-14, "maxiter": 2000})  # fmt: skip
+    opt = minimize(
+        rss2,
+        np.array(best),
+        method="Nelder-Mead",
+        bounds=[(lo, hi), (lo_s, hi)],
+        options={"xatol": 1e-6, "fatol": 1e-14, "maxiter": 2000},
+    )
     return float(opt.x[0]), math.exp(float(opt.x[1]))
 
 
@@ -418,12 +436,14 @@ def fit_steering(
     n_after = ts.size - n_before
     if n_before < 2 or n_after < 4:
         raise InvalidParameterError(
-            "record", f"{n_before} periods before t_on, {n_after} after",
+            "record",
+            f"{n_before} periods before t_on, {n_after} after",
             ">= 2 whole periods before t_on (from fit_from) and >= 4 after",
-        )  # fmt: skip
+        )
     span = float(te[-1] - t_on)
     lo, hi = math.log(T / 50.0), math.log(5.0 * span)
-    log_lag, slow = _fit_times(ts, te, th, t_on, lo, hi, check_bool("slow_mode", slow_mode))
+    slow_mode = check_bool("slow_mode", slow_mode)
+    log_lag, slow = _fit_times(ts, te, th, t_on, lo=lo, hi=hi, slow_mode=slow_mode)
     lag = math.exp(log_lag)
     coef, r, X = _linear_fit(ts, te, th, t_on, lag, slow)
     effect = X[:, 2:] @ coef[2:]
@@ -443,39 +463,167 @@ def fit_steering(
             status=f"gain={g:.4g}, lag={lag:.4g}, relative_residual={rel:.3g}",
             hint="run longer after t_on, start the bias later (after the transient), or use a "
             "smaller offset (the linear averaged model)",
-        )  # fmt: skip
+        )
     before = np.nonzero(te_all <= t_on + 1e-9 * T)[0]
     return SteeringResponse(
-        gain=g, gain_stderr=g_err, lag=lag, gain_initial=g0, slow_time=slow,
+        gain=g,
+        gain_stderr=g_err,
+        lag=lag,
+        gain_initial=g0,
+        slow_time=slow,
         baseline_rate=float(coef[1]),
-        relative_residual=rel, offset=offset, torque=torque, t_on=t_on, t_start=ts, t_end=te,
-        mean_heading=th, model=X @ coef,
+        relative_residual=rel,
+        offset=offset,
+        torque=torque,
+        t_on=t_on,
+        t_start=ts,
+        t_end=te,
+        mean_heading=th,
+        model=X @ coef,
         mean_speed_before=float(v_all[before[-1]]) if before.size else math.nan,
-        mean_speed_after=float(v_all[-1]), record=record,
-        stats={"fit_from": fit_from, "periods_before": n_before, "periods_after": n_after,
-               "lag_at_lower_bound": at_lower, "lag_bounds": (math.exp(lo), math.exp(hi)),
-               "slow_mode": slow is not None,
-               "wall_time_s": record.stats.get("wall_time_s")},
-    )  # fmt: skip
+        mean_speed_after=float(v_all[-1]),
+        record=record,
+        stats={
+            "fit_from": fit_from,
+            "periods_before": n_before,
+            "periods_after": n_after,
+            "lag_at_lower_bound": at_lower,
+            "lag_bounds": (math.exp(lo), math.exp(hi)),
+            "slow_mode": slow is not None,
+            "wall_time_s": record.stats.get("wall_time_s"),
+        },
+    )
+
+
+@dataclass(frozen=True, kw_only=True)
+class SteeringSettings:
+    """The steering experiment of :func:`identify_steering` and its fit.
+
+    Parameters
+    ----------
+    offset
+        The torque bias [torque], finite and nonzero; small enough for a linear response (a
+        mean turning rate of a few degrees per period at most).
+    t_on
+        Start of the bias [time], >= 0, a whole number of forcing periods (checked with the
+        torque); the plant should be on its limit cycle by then (the foil from rest: about
+        10 periods).
+    t_final
+        End [time], > 0 and at least 4 periods after ``t_on`` (a few lags ``alpha/D``).
+    fit_from
+        Start of the fitted window [time], in ``[0, t_on]``; None: ``max(0, t_on - 4 T)``.
+    slow_mode
+        Fit the slow mode too (:func:`fit_steering`).
+    steps_per_period
+        Foil only: time steps per period of :func:`~swimopt.foil.free_swimming.simulate_free`,
+        >= 8.
+    checkpoint_every
+        Foil only: seconds of wall time between checkpoints of the foil's run (into the
+        ``store`` of :func:`identify_steering`), > 0; None: the simulation's default.
+    """
+
+    offset: float
+    t_on: float
+    t_final: float
+    fit_from: float | None = None
+    slow_mode: bool = False
+    steps_per_period: int = 32
+    checkpoint_every: float | None = None
+
+    def __post_init__(self) -> None:
+        set_ = object.__setattr__
+        offset = check_real("offset", self.offset)
+        if offset == 0.0:
+            raise InvalidParameterError("offset", offset, "nonzero (the bias to respond to)")
+        set_(self, "offset", offset)
+        set_(self, "t_on", check_real("t_on", self.t_on, low=0.0))
+        set_(self, "t_final", check_positive("t_final", self.t_final))
+        if self.fit_from is not None:
+            set_(self, "fit_from", check_real("fit_from", self.fit_from, low=0.0, high=self.t_on))
+        set_(self, "slow_mode", check_bool("slow_mode", self.slow_mode))
+        set_(self, "steps_per_period", check_int("steps_per_period", self.steps_per_period, low=8))
+        if self.checkpoint_every is not None:
+            set_(
+                self, "checkpoint_every", check_positive("checkpoint_every", self.checkpoint_every)
+            )
+
+
+#: the foil-only settings and their values for a sleigh (anything else is refused, not ignored)
+_FOIL_ONLY = {"steps_per_period": 32, "checkpoint_every": None}
+
+
+def _foil_only(
+    s: SteeringSettings, store: CheckpointStore | None, resume: bool, store_name: str
+) -> None:
+    """Refuse the foil's options on a sleigh (they would be silently ignored)."""
+    for key, default in _FOIL_ONLY.items():
+        if getattr(s, key) != default:
+            raise InvalidParameterError(
+                key, getattr(s, key), f"{default!r} for a sleigh (foil only)"
+            )
+    if resume:
+        raise InvalidParameterError("resume", resume, "False for a sleigh (foil only)")
+    if store is not None:
+        raise InvalidParameterError(store_name, store, "None for a sleigh (foil only)")
+
+
+def _simulate_foil(
+    plant: FreeSwimmer,
+    step: SteeringStep,
+    s: SteeringSettings,
+    *,
+    store: CheckpointStore | None,
+    resume: bool,
+    progress: bool,
+) -> FreeSwimRun:
+    """The foil's run of the experiment, its checkpoints in ``store``."""
+    options: dict[str, Any] = {
+        "steps_per_period": s.steps_per_period,
+        "checkpoint_every": s.checkpoint_every,
+        "resume": resume,
+        "progress": progress,
+    }
+    # the free-swimming run takes a store once its checkpoints go through one (issue 20,
+    # item 6); until then a DirectoryStore's folder is its checkpoint folder
+    if "store" in inspect.signature(simulate_free).parameters:
+        options["store"] = store
+    elif store is not None:
+        if not isinstance(store, DirectoryStore):
+            raise InvalidParameterError("store", store, "a DirectoryStore (or None) for the foil")
+        options["checkpoint_dir"] = store.root
+    return simulate_free(plant, step, s.t_final, **options)
+
+
+def _legacy_store(
+    store: CheckpointStore | None, shorthand: dict[str, Any]
+) -> tuple[CheckpointStore | None, str]:
+    """``checkpoint_dir`` (deprecated, one release) as the store in that folder; the store and
+    the name it came by (for messages)."""
+    if "checkpoint_dir" not in shorthand:
+        return as_store(store), "store"
+    folder = shorthand.pop("checkpoint_dir")
+    warnings.warn(
+        "identify_steering(checkpoint_dir=...) is deprecated: pass store=DirectoryStore(folder)",
+        DeprecationWarning,
+        stacklevel=3,
+    )
+    if store is not None:
+        raise InvalidParameterError("checkpoint_dir", folder, "not given with store")
+    return as_store(folder, "checkpoint_dir"), "checkpoint_dir"
 
 
 def identify_steering(
     plant: FreeSwimmer | SleighParams,
     torque: CosineTorque,
+    settings: SteeringSettings | None = None,
     *,
-    offset: float,
-    t_on: float,
-    t_final: float,
-    fit_from: float | None = None,
     slip: Slip | None = None,
-    x0=None,
-    steps_per_period: int = 32,
+    x0: ArrayLike | None = None,
     record: FreeSwimRun | Trajectory | None = None,
-    slow_mode: bool = False,
-    checkpoint_dir: str | Path | None = None,
-    checkpoint_every: float | None = None,
+    store: CheckpointStore | None = None,
     resume: bool = False,
     progress: bool = False,
+    **shorthand: Any,
 ) -> SteeringResponse:
     """Run a steering experiment on a plant and identify its steering response.
 
@@ -492,26 +640,24 @@ def identify_steering(
     torque
         The oscillating torque ``A cos(Omega t)`` (the operating point: use the amplitude of
         the maneuver the gain is for).
-    offset
-        The torque bias [torque], nonzero; small enough for a linear response (a mean turning
-        rate of a few degrees per period at most).
-    t_on
-        Start of the bias [time], a whole number of periods; the plant should be on its limit
-        cycle by then (the foil from rest: about 10 periods).
-    t_final
-        End [time], at least 4 periods after ``t_on`` (a few lags ``alpha/D``).
-    fit_from
-        Start of the fitted window [time]; default ``max(0, t_on - 4 T)``.
+    settings
+        The experiment and the fit (:class:`SteeringSettings`: ``offset``, ``t_on`` and
+        ``t_final`` have no default: give them here or as keywords).
     slip, x0
         Sleigh only: its prescribed slip and initial state (e.g. on its limit cycle).
-    steps_per_period
-        Foil only: time steps per period.
     record
         A finished record of the same experiment to reuse (then nothing is simulated).
-    slow_mode
-        Fit the slow mode too (:func:`fit_steering`).
-    checkpoint_dir, checkpoint_every, resume, progress
-        Foil only, as in :func:`~swimopt.foil.free_swimming.simulate_free`.
+    store
+        Foil only: where the foil's run keeps its checkpoints
+        (:class:`~swimopt._checkpoint.CheckpointStore`), or None.
+    resume
+        Foil only: continue the run checkpointed in ``store``.
+    progress
+        Foil only: show a progress bar.
+    **shorthand
+        Fields of :class:`SteeringSettings` (``offset=..., t_on=..., t_final=...``),
+        replacing those of ``settings``. Deprecated (one release): ``checkpoint_dir`` (a
+        folder: now ``store=DirectoryStore(folder)``).
 
     Returns
     -------
@@ -520,40 +666,38 @@ def identify_steering(
     if not isinstance(torque, CosineTorque):
         raise InvalidParameterError("torque", torque, "a swimopt CosineTorque")
     resume, progress = check_bool("resume", resume), check_bool("progress", progress)
-    slow_mode = check_bool("slow_mode", slow_mode)
-    if isinstance(plant, SleighParams):  # the foil's options would be silently ignored
-        foil_only = {"steps_per_period": (steps_per_period, 32), "resume": (resume, False),
-                     "checkpoint_dir": (checkpoint_dir, None),
-                     "checkpoint_every": (checkpoint_every, None)}  # fmt: skip
-        for key, (value, default) in foil_only.items():
-            if value is not default and value != default:
-                raise InvalidParameterError(key, value, f"{default!r} for a sleigh (foil only)")
-    t_final = check_positive("t_final", t_final)
-    step = SteeringStep(A=torque.A, Omega=torque.Omega, offset=offset, t_on=t_on)
+    store, store_name = _legacy_store(store, shorthand)
+    s = resolve_settings(SteeringSettings, settings, shorthand, caller="identify_steering")
+    if isinstance(plant, SleighParams):
+        _foil_only(s, store, resume, store_name)
+    step = SteeringStep(A=torque.A, Omega=torque.Omega, offset=s.offset, t_on=s.t_on)
     T = torque.period
-    if t_final < step.t_on + 4 * T - 1e-9 * T:
-        raise InvalidParameterError("t_final", t_final, f">= t_on + 4 periods = {t_on + 4 * T:.6g}")
-    if fit_from is None:
-        fit_from = max(0.0, step.t_on - 4 * T)
+    if s.t_final < step.t_on + 4 * T - 1e-9 * T:
+        limit = f">= t_on + 4 periods = {step.t_on + 4 * T:.6g}"
+        raise InvalidParameterError("t_final", s.t_final, limit)
+    fit_from = max(0.0, step.t_on - 4 * T) if s.fit_from is None else s.fit_from
     if isinstance(plant, FreeSwimmer):
         if slip is not None or x0 is not None:
             raise InvalidParameterError("slip/x0", (slip, x0), "None for the foil (from rest)")
         if record is None:
-            record = simulate_free(plant, step, t_final, steps_per_period=steps_per_period,
-                                   checkpoint_dir=checkpoint_dir,
-                                   checkpoint_every=checkpoint_every, resume=resume,
-                                   progress=progress)  # fmt: skip
+            record = _simulate_foil(plant, step, s, store=store, resume=resume, progress=progress)
         elif not isinstance(record, FreeSwimRun):
             raise InvalidParameterError("record", record, "None or a FreeSwimRun for the foil")
     elif isinstance(plant, SleighParams):
         if record is None:
-            record = simulate(plant, step, t_final, slip=slip, x0=x0, points_per_period=64)
+            record = simulate(plant, step, s.t_final, slip=slip, x0=x0, points_per_period=64)
         elif not isinstance(record, Trajectory):
             raise InvalidParameterError("record", record, "None or a Trajectory for a sleigh")
     else:
         raise InvalidParameterError("plant", plant, "a FreeSwimmer or a SleighParams")
-    return fit_steering(record, torque, offset=step.offset, t_on=step.t_on, fit_from=fit_from,
-                        slow_mode=slow_mode)  # fmt: skip
+    return fit_steering(
+        record,
+        torque,
+        offset=step.offset,
+        t_on=step.t_on,
+        fit_from=fit_from,
+        slow_mode=s.slow_mode,
+    )
 
 
 def averaged_steering_gain(limit_cycle: LimitCycle) -> float:
@@ -594,12 +738,19 @@ def steering_integral_gain(
         raise InvalidParameterError("response", response, "a SteeringResponse")
     if abs(response.torque.Omega - limit_cycle.Omega) > 1e-9 * limit_cycle.Omega:
         raise InvalidParameterError(
-            "response.torque.Omega", response.torque.Omega,
+            "response.torque.Omega",
+            response.torque.Omega,
             f"the limit cycle's Omega = {limit_cycle.Omega:.6g}",
-        )  # fmt: skip
+        )
     N = check_int("samples_per_period", samples_per_period, low=4, high=512)
     return integral_gain(
-        limit_cycle, criterion=criterion, phase_margin=phase_margin, samples_per_period=N,
-        step_deg=step_deg, band_deg=band_deg, damping=response.damping,
-        inertia=response.inertia, slow_mode=response.slow_mode,
-    )  # fmt: skip
+        limit_cycle,
+        criterion=criterion,
+        phase_margin=phase_margin,
+        samples_per_period=N,
+        step_deg=step_deg,
+        band_deg=band_deg,
+        damping=response.damping,
+        inertia=response.inertia,
+        slow_mode=response.slow_mode,
+    )

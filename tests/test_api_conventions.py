@@ -84,6 +84,11 @@ _REQUIRED = {
         None, _SLEIGH, 0.2, 1.0, t_turn=1.0, t_final=2.0, method="mpc", **kw
     ),
     "default_swimmer": lambda f, **kw: f(**kw),
+    "turn_robustness": lambda f, **kw: f(_SLEIGH, 0.2, Omega=1.0, **kw),
+    "identify_steering": lambda f, **kw: f(
+        _SLEIGH, swimopt.CosineTorque(A=1.0, Omega=1.0), offset=0.1, t_on=0.0, t_final=30.0, **kw
+    ),
+    "robust_integral_gain": lambda f, **kw: f(None, [], **kw),
 }
 
 

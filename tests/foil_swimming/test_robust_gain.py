@@ -76,8 +76,9 @@ def test_slow_mode_fit_recovers_the_closed_form(synthetic):
 def test_loop_with_slow_mode_matches_the_continuous_step(slow_mode):
     D, alpha = 2.8, 1.2
     lc = SimpleNamespace(Omega=2 * math.pi)
-    _, G = averaged_heading_loop(lc, 1.0, samples_per_period=16, damping=D, inertia=alpha,
-                                 slow_mode=slow_mode)  # fmt: skip
+    _, G = averaged_heading_loop(
+        lc, 1.0, samples_per_period=16, damping=D, inertia=alpha, slow_mode=slow_mode
+    )
     num, den = [1.0], [alpha, D, 0.0]
     if slow_mode is not None:
         r, tau = slow_mode
@@ -89,8 +90,7 @@ def test_loop_with_slow_mode_matches_the_continuous_step(slow_mode):
 
 
 def _response_like(base, *, gain, lag, gain_initial=None, slow_time=None):
-    return replace(base, gain=gain, lag=lag, gain_initial=gain_initial or gain,
-                   slow_time=slow_time)  # fmt: skip
+    return replace(base, gain=gain, lag=lag, gain_initial=gain_initial or gain, slow_time=slow_time)
 
 
 @pytest.fixture(scope="module")
@@ -102,30 +102,48 @@ def tracking_cycle():
 def base_response():
     x0 = simulate(P, CosineTorque(A=1.0, Omega=1.0), 60 * 2 * math.pi).state()[-1].copy()
     x0[2:] = 0.0
-    return identify_steering(P, CosineTorque(A=1.0, Omega=1.0), offset=0.005, t_on=4 * 2 * math.pi,
-                             t_final=16 * 2 * math.pi, x0=x0)  # fmt: skip
+    return identify_steering(
+        P,
+        CosineTorque(A=1.0, Omega=1.0),
+        offset=0.005,
+        t_on=4 * 2 * math.pi,
+        t_final=16 * 2 * math.pi,
+        x0=x0,
+    )
 
 
 def test_robust_gain_is_no_worse_than_either_single_plant_design(tracking_cycle, base_response):
     lc = tracking_cycle
     fast = _response_like(base_response, gain=base_response.gain, lag=base_response.lag)
-    slow = _response_like(base_response, gain=0.5 * base_response.gain, lag=0.2,
-                          gain_initial=base_response.gain, slow_time=6.0)  # fmt: skip
+    slow = _response_like(
+        base_response,
+        gain=0.5 * base_response.gain,
+        lag=0.2,
+        gain_initial=base_response.gain,
+        slow_time=6.0,
+    )
     horizon = 120.0
     d = robust_integral_gain(lc, [fast, slow], names=("fast", "slow"), horizon=horizon)
 
     def worst(K):
         return max(
-            predicted_step_response(lc, K, samples_per_period=16, t_end=horizon,
-                                    damping=r.damping, inertia=r.inertia,
-                                    slow_mode=r.slow_mode)["settling_time"]
+            predicted_step_response(
+                lc,
+                K,
+                samples_per_period=16,
+                t_end=horizon,
+                damping=r.damping,
+                inertia=r.inertia,
+                slow_mode=r.slow_mode,
+            )["settling_time"]
             for r in (fast, slow)
-        )  # fmt: skip
+        )
 
     assert d.worst_settling_time == pytest.approx(worst(d.K_I), rel=1e-9)
     for r in (fast, slow):
-        alone = integral_gain(lc, samples_per_period=16, damping=r.damping, inertia=r.inertia,
-                              slow_mode=r.slow_mode)  # fmt: skip
+        alone = integral_gain(
+            lc, samples_per_period=16, damping=r.damping, inertia=r.inertia, slow_mode=r.slow_mode
+        )
         # the grid's resolution (12% in K) costs at most a few samples against a free optimum
         assert d.worst_settling_time <= worst(alone.K_I) + 2 * lc.period / 16
     assert math.isfinite(d.worst_settling_time) and set(d.settling_times) == {"fast", "slow"}
@@ -153,3 +171,27 @@ def test_robust_gain_validation(tracking_cycle, base_response):
         robust_integral_gain(tracking_cycle, [base_response], gains=[1.0, -1.0])
     with pytest.raises(InvalidParameterError, match="horizon"):  # nothing settles in a period
         robust_integral_gain(tracking_cycle, [base_response], horizon=1.0)
+
+
+def test_settings_object_and_shorthand_are_one_design(tracking_cycle, base_response):
+    """RobustGainSettings, its fields as keywords, and a mix: the same minimax design."""
+    from swimopt.robust_gain import RobustGainSettings
+
+    a = robust_integral_gain(tracking_cycle, [base_response], horizon=120.0)
+    gains = [float(k) for k in a.gains[::4]]  # a list, as a problem file gives it
+    b = robust_integral_gain(
+        tracking_cycle, [base_response], RobustGainSettings(gains=tuple(gains), horizon=120.0)
+    )
+    c = robust_integral_gain(
+        tracking_cycle, [base_response], RobustGainSettings(horizon=120.0), gains=gains
+    )
+    assert b.K_I == c.K_I and np.array_equal(b.grid_settling, c.grid_settling)
+    np.testing.assert_array_equal(b.grid_settling, a.grid_settling[:, ::4])  # the same gains
+    with pytest.raises(InvalidParameterError) as info:
+        RobustGainSettings(samples_per_period=2)
+    assert info.value.name == "samples_per_period"
+    with pytest.raises(InvalidParameterError) as info:
+        RobustGainSettings(gains=())
+    assert info.value.name == "gains"
+    with pytest.raises(TypeError, match="step"):
+        robust_integral_gain(tracking_cycle, [base_response], step=45.0)

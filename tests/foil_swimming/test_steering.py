@@ -184,6 +184,72 @@ def test_turn_foil_steering_gain_rejects_other_design_options(response):
 
     sw = default_swimmer(n_panels=24)
     with pytest.raises(InvalidParameterError) as exc:
-        turn_foil(sw, P, 0.1, Omega=1.0, t_turn=1.0, t_final=2.0, gain="steering",
-                  steering=response, tau_max=2.0)  # fmt: skip
+        turn_foil(
+            sw,
+            P,
+            0.1,
+            Omega=1.0,
+            t_turn=1.0,
+            t_final=2.0,
+            gain="steering",
+            steering=response,
+            tau_max=2.0,
+        )
     assert exc.value.name == "design_options"
+
+
+def test_settings_object_and_shorthand_are_one_experiment(response, on_cycle):
+    """SteeringSettings and its fields as keywords: the same identified response."""
+    from swimopt.steering import SteeringSettings
+
+    s = SteeringSettings(offset=OFFSET, t_on=4 * T, t_final=16 * T)
+    again = identify_steering(P, TORQUE, s, x0=on_cycle)
+    assert again.gain == response.gain and again.lag == response.lag
+    with pytest.raises(InvalidParameterError) as exc:
+        SteeringSettings(offset=0.0, t_on=0.0, t_final=1.0)
+    assert exc.value.name == "offset"
+    with pytest.raises(InvalidParameterError) as exc:
+        SteeringSettings(offset=0.1, t_on=2.0, t_final=9.0, fit_from=3.0)
+    assert exc.value.name == "fit_from"
+    with pytest.raises(TypeError, match="offset"):  # no default: the experiment must be given
+        identify_steering(P, TORQUE, t_on=4 * T, t_final=16 * T)
+
+
+def test_the_foil_run_checkpoints_through_the_store(monkeypatch):
+    """identify_steering hands its store (and the interval) to the foil's run and opens no
+    file itself; checkpoint_dir is the deprecated spelling of a DirectoryStore there."""
+    import swimopt.steering as steering
+    from swimopt._checkpoint import DirectoryStore, MemoryStore
+    from swimopt.foil.free_swimming import FreeSwimmer
+
+    seen = {}
+
+    class Stop(Exception):
+        pass
+
+    def fake_simulate_free(plant, step, t_final, **options):
+        seen.update(options, t_final=t_final, offset=step.offset)
+        raise Stop
+
+    monkeypatch.setattr(steering, "simulate_free", fake_simulate_free)
+    foil = object.__new__(FreeSwimmer)  # never simulated: the run is the fake's
+    store = DirectoryStore("/nonexistent/steering")
+    args = dict(offset=0.5, t_on=4 * T, t_final=10 * T, checkpoint_every=30.0)
+    with pytest.raises(Stop):
+        identify_steering(foil, TORQUE, **args, store=store, resume=True)
+    assert seen["checkpoint_every"] == 30.0 and seen["resume"] is True
+    assert seen["t_final"] == 10 * T and seen["offset"] == 0.5
+    # the run's own keyword (a store once simulate_free takes one; its folder until then)
+    assert seen.get("store") is store or seen.get("checkpoint_dir") == store.root
+    seen.clear()
+    with pytest.raises(Stop), pytest.deprecated_call(match="checkpoint_dir"):
+        identify_steering(foil, TORQUE, **args, checkpoint_dir="/nonexistent/old")
+    where = seen["store"].root if "store" in seen else seen["checkpoint_dir"]
+    assert str(where) == "/nonexistent/old"
+    if "checkpoint_dir" in seen:  # until the foil's run takes a store: only a folder will do
+        with pytest.raises(InvalidParameterError) as exc:
+            identify_steering(foil, TORQUE, **args, store=MemoryStore())
+        assert exc.value.name == "store"
+    with pytest.raises(InvalidParameterError) as exc:  # a sleigh has no run to checkpoint
+        identify_steering(P, TORQUE, offset=0.1, t_on=4 * T, t_final=10 * T, store=store)
+    assert exc.value.name == "store"
