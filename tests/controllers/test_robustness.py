@@ -6,9 +6,9 @@ import math
 import numpy as np
 import pytest
 
+from swimopt._checkpoint import DirectoryStore, MemoryStore
 from swimopt.controllers import HeadingSchedule
 from swimopt.controllers.design import design_turn
-from swimopt._checkpoint import DirectoryStore, MemoryStore
 from swimopt.controllers.robustness import (
     RobustnessResult,
     RobustnessSettings,
