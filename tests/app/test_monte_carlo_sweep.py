@@ -78,7 +78,7 @@ def test_the_shipped_rti_sweep_quick_writes_its_report(tmp_path):
     result = run_sweep(spec, tmp_path / "store", n_workers=1, progress=False)
     assert result.stats["n_ok"] == 1, result.dataset["error"].values
     out = sweep_output(result, tmp_path / "store")
-    assert "20 of 20 sleighs in 1 chunks" in out.markdown
+    assert "20 of 50 sleighs in 1 chunks" in out.markdown  # chunk 0 of the quick draw of 50
     assert "| integral |" not in out.markdown  # the MPC only
     assert "| mpc (RTI + EKF) | 2 | heading_error_deg |" in out.markdown
     assert "| worst abs final heading error |" in out.markdown
