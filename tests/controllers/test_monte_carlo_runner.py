@@ -36,8 +36,11 @@ def test_the_shipped_problem_file_loads():
     problem = load_problem("problems/monte_carlo_turn.toml")
     assert isinstance(problem.settings, RobustnessSettings)  # the library's, field by field
     assert problem.settings.n == 1000 and problem.settings.spread == 0.2
-    assert problem.settings.mpc_options == {"samples_per_period": 8, "horizon_periods": 2,
-                                            "jit": False}  # fmt: skip
+    assert problem.settings.mpc_options == {
+        "samples_per_period": 8,
+        "horizon_periods": 2,
+        "jit": False,
+    }
     assert problem.settings.schedule == HeadingSchedule.from_degrees([(0.0, 0.0), (100.0, 90.0)])
 
 
@@ -102,8 +105,14 @@ def test_resume_continues_the_stored_mpc_runs_and_a_fresh_run_forgets_them(tmp_p
     path.write_text(text.replace("n = 60", "n = 2"))
     problem = load_problem(path)
     first = rob.draw_sleighs(problem.sleigh, 2, spread=0.2, seed=0)[0]
-    row = {"index": 0, "params": [first.m, first.b, first.c, first.I], "peak_abs_tau": 1.0,
-           "heading_error_deg": 0.125, "speed_error": -0.5, "settling_time": 7.0}  # fmt: skip
+    row = {
+        "index": 0,
+        "params": [first.m, first.b, first.c, first.I],
+        "peak_abs_tau": 1.0,
+        "heading_error_deg": 0.125,
+        "speed_error": -0.5,
+        "settling_time": 7.0,
+    }
     store = DirectoryStore(tmp_path / "out" / "checkpoints")
     store.append(rob.CHECKPOINT_KEY, json.dumps(row))
 

@@ -32,8 +32,9 @@ def test_chunks_joined_equal_the_whole_draw():
     np.testing.assert_array_equal(parts[0].samples[:, 3], [p.I for p in draw[4:8]])
     for name, values in whole.metrics["integral"].items():
         # one batch of 11 and batches of 4, 4, 3: the same arithmetic per sleigh
-        np.testing.assert_allclose(joined.metrics["integral"][name], values, rtol=1e-10,
-                                   atol=1e-12, err_msg=name)  # fmt: skip
+        np.testing.assert_allclose(
+            joined.metrics["integral"][name], values, rtol=1e-10, atol=1e-12, err_msg=name
+        )
     assert joined.settings["sleigh_range"] == [0, 11]
     assert joined.summary() == whole.summary()
 

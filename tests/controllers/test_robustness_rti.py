@@ -29,9 +29,19 @@ CORNER = 5
 
 def _rti(sleigh_range, **kw):
     return turn_robustness(
-        NOMINAL, 0.2, Omega=1.0, schedule=FIG3, t_final=350.0, slip=SLIP, n=1000,
-        n_mpc=1000, controllers=("mpc",), sleigh_range=sleigh_range, mpc="rti", **kw,
-    )  # fmt: skip
+        NOMINAL,
+        0.2,
+        Omega=1.0,
+        schedule=FIG3,
+        t_final=350.0,
+        slip=SLIP,
+        n=1000,
+        n_mpc=1000,
+        controllers=("mpc",),
+        sleigh_range=sleigh_range,
+        mpc="rti",
+        **kw,
+    )
 
 
 def test_rti_with_the_ekf_removes_the_nmpc_offset_on_the_slow_corner_sleigh():

@@ -39,8 +39,9 @@ WINDOW = 11  # body_velocities_from_markers' default window
 def _fit(t, states, t_k, rng):
     """The state ``(u_x, omega, x, y, theta)`` at ``t_k`` from the noisy markers of the
     frames ``t``: the local cubic least-squares fit (Savitzky-Golay) evaluated at ``t_k``."""
-    track = synthetic_marker_track(t, states[:, 2], states[:, 3], states[:, 4],
-                                   separation=SEPARATION, noise=NOISE, rng=rng)  # fmt: skip
+    track = synthetic_marker_track(
+        t, states[:, 2], states[:, 3], states[:, 4], separation=SEPARATION, noise=NOISE, rng=rng
+    )
     V = np.vander(t - t_k, 4, increasing=True)
     coef = np.linalg.lstsq(V, np.column_stack([track.centre, track.heading]), rcond=None)[0]
     (x, y, theta), (vx, vy, omega) = coef[0], coef[1]
@@ -62,16 +63,26 @@ def marker_loop(ctrl, fig3, t_final, seed):
     out_t, out_s, out_u = [], [], []
     for k in range(math.ceil(t_final / h - 1e-9)):
         t_k = k * h
-        y = s if len(ft) < WINDOW else _fit(np.array(ft[-WINDOW:]), np.array(fs[-WINDOW:]),
-                                            t_k, rng)  # fmt: skip
+        y = (
+            s
+            if len(ft) < WINDOW
+            else _fit(np.array(ft[-WINDOW:]), np.array(fs[-WINDOW:]), t_k, rng)
+        )
         out_t.append(t_k)
         out_s.append(s)
         tau = ctrl.command(PlantState.from_vector(t_k, y)).offset
         out_u.append(tau)
         frames = np.minimum(_frames_between(t_k, t_k + h, dt), t_k + h)  # rounding
         grid = frames if frames.size and frames[-1] >= t_k + h else np.r_[frames, t_k + h]
-        sol = solve_ivp(model.numpy_rhs(lambda t, tau=tau: tau), (t_k, t_k + h), s,
-                        method="DOP853", rtol=1e-10, atol=1e-12, t_eval=grid)  # fmt: skip
+        sol = solve_ivp(
+            model.numpy_rhs(lambda t, tau=tau: tau),
+            (t_k, t_k + h),
+            s,
+            method="DOP853",
+            rtol=1e-10,
+            atol=1e-12,
+            t_eval=grid,
+        )
         ft += list(sol.t[: frames.size])
         fs += list(sol.y.T[: frames.size])
         s = sol.y[:, -1]
@@ -79,21 +90,36 @@ def marker_loop(ctrl, fig3, t_final, seed):
 
 
 def _rti_ekf(fig3, *, filter_state=True):
-    rti = RealTimeMPC(fig3["params"], fig3["lc"].torque, v_ref=0.2, schedule=fig3["schedule"],
-                      slip=fig3["slip"], tau_max=1.1 * fig3["A"], compiled=True,
-                      preparation_iterations=1)  # fmt: skip  # the pure RTI, as measured
+    # the pure RTI (one preparation iteration), as measured
+    rti = RealTimeMPC(
+        fig3["params"],
+        fig3["lc"].torque,
+        v_ref=0.2,
+        schedule=fig3["schedule"],
+        slip=fig3["slip"],
+        tau_max=1.1 * fig3["A"],
+        compiled=True,
+        preparation_iterations=1,
+    )
     ekf = SleighEKF(fig3["params"], slip=fig3["slip"], measurement_std=0.02)
     return EstimatedMPC(rti, ekf, filter_state=filter_state)
 
 
 def test_the_fit_is_the_pipelines_savitzky_golay_on_a_frame(fig3):
     t = np.arange(WINDOW) / FRAMES_PER_PERIOD * fig3["T"]
-    states = np.column_stack([0.2 + 0.05 * np.sin(t), 0.3 * np.cos(t), 0.2 * t,
-                              0.1 * np.sin(t), 0.3 * np.sin(t)])  # fmt: skip
+    states = np.column_stack(
+        [0.2 + 0.05 * np.sin(t), 0.3 * np.cos(t), 0.2 * t, 0.1 * np.sin(t), 0.3 * np.sin(t)]
+    )
     ours = _fit(t, states, t[-1], np.random.default_rng(3))
-    track = synthetic_marker_track(t, states[:, 2], states[:, 3], states[:, 4],
-                                   separation=SEPARATION, noise=NOISE,
-                                   rng=np.random.default_rng(3))  # fmt: skip
+    track = synthetic_marker_track(
+        t,
+        states[:, 2],
+        states[:, 3],
+        states[:, 4],
+        separation=SEPARATION,
+        noise=NOISE,
+        rng=np.random.default_rng(3),
+    )
     bv = body_velocities_from_markers(track, window=WINDOW, polyorder=3)
     ref = [bv.u_x[-1], bv.omega[-1], bv.x[-1], bv.y[-1], bv.theta[-1]]
     np.testing.assert_allclose(ours, ref, rtol=1e-9, atol=1e-9)

@@ -32,25 +32,42 @@ def test_paper_timeline_with_the_robust_gain():
     sw = swimmer_from_settings(s)
     A, Omega = p.forcing.A, p.forcing.Omega
     ident = identify_foil(
-        sw, CosineTorque(A=A, Omega=Omega), periods=s.periods, fit_periods=s.fit_periods,
+        sw,
+        CosineTorque(A=A, Omega=Omega),
+        periods=s.periods,
+        fit_periods=s.fit_periods,
         steps_per_period=s.steps_per_period,
-    )  # fmt: skip
+    )
     v_ref = s.v_ref_bl * sw.chord
     lc, _, _ = tracking_limit_cycle(
         ident.params, v_ref, Omega, slip=ident.fit.slip, slip_reference_A=A
     )
     steer = identify_steering(
-        sw, CosineTorque(A=float(lc.torque.A), Omega=Omega), offset=s.steering_offset,
-        t_on=s.steering_t_on, t_final=s.steering_t_final, steps_per_period=s.steps_per_period,
+        sw,
+        CosineTorque(A=float(lc.torque.A), Omega=Omega),
+        offset=s.steering_offset,
+        t_on=s.steering_t_on,
+        t_final=s.steering_t_final,
+        steps_per_period=s.steps_per_period,
         slow_mode=True,
-    )  # fmt: skip
+    )
     # the finding: the foil turns markedly slower per unit bias than its surrogate predicts
     assert steer.gain < 0.8 * averaged_steering_gain(lc)
-    turn = turn_foil(sw, ident.params, v_ref, Omega=Omega, slip=ident.fit.slip,
-                     slip_reference_A=A, t_turn=s.t_turn, t_final=s.t_final,
-                     turn_deg=s.turn_deg, gain="robust", steering=steer,
-                     samples_per_period=s.samples_per_period,
-                     steps_per_period=s.steps_per_period)  # fmt: skip
+    turn = turn_foil(
+        sw,
+        ident.params,
+        v_ref,
+        Omega=Omega,
+        slip=ident.fit.slip,
+        slip_reference_A=A,
+        t_turn=s.t_turn,
+        t_final=s.t_final,
+        turn_deg=s.turn_deg,
+        gain="robust",
+        steering=steer,
+        samples_per_period=s.samples_per_period,
+        steps_per_period=s.steps_per_period,
+    )
     m = turn.metrics()
     assert m["target_heading_deg"] == pytest.approx(90.0)
     assert abs(m["foil_minus_target_heading_deg"]) < 2.0
