@@ -87,6 +87,11 @@ _REQUIRED = {
     "MPCController": lambda f, **kw: f(_SLEIGH, CosineTorque(A=1.0, Omega=1.0), v_ref=0.2, **kw),
     "RealTimeMPC": lambda f, **kw: f(_SLEIGH, CosineTorque(A=1.0, Omega=1.0), v_ref=0.2, **kw),
     "integral_gain": lambda f, **kw: f(swimopt.amplitude_for_speed(_SLEIGH, 0.2, Omega=1.0), **kw),
+    "turn_robustness": lambda f, **kw: f(_SLEIGH, 0.2, Omega=1.0, **kw),
+    "identify_steering": lambda f, **kw: f(
+        _SLEIGH, swimopt.CosineTorque(A=1.0, Omega=1.0), offset=0.1, t_on=0.0, t_final=30.0, **kw
+    ),
+    "robust_integral_gain": lambda f, **kw: f(None, [], **kw),
 }
 
 

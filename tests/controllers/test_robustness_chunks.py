@@ -14,7 +14,7 @@ from swimopt.sleigh import SleighParams, Slip
 NOMINAL = SleighParams(m=1.0, b=1.0, c=0.5, I=1.0)
 KW = dict(
     Omega=1.0,
-    headings=HeadingSchedule.from_degrees([(0.0, 0.0), (40.0, 90.0)]),
+    schedule=HeadingSchedule.from_degrees([(0.0, 0.0), (40.0, 90.0)]),
     t_final=20 * 2 * math.pi,
     slip=Slip(A_y=0.03, B_y=0.03),
     n=11,
@@ -32,8 +32,9 @@ def test_chunks_joined_equal_the_whole_draw():
     np.testing.assert_array_equal(parts[0].samples[:, 3], [p.I for p in draw[4:8]])
     for name, values in whole.metrics["integral"].items():
         # one batch of 11 and batches of 4, 4, 3: the same arithmetic per sleigh
-        np.testing.assert_allclose(joined.metrics["integral"][name], values, rtol=1e-10,
-                                   atol=1e-12, err_msg=name)  # fmt: skip
+        np.testing.assert_allclose(
+            joined.metrics["integral"][name], values, rtol=1e-10, atol=1e-12, err_msg=name
+        )
     assert joined.settings["sleigh_range"] == [0, 11]
     assert joined.summary() == whole.summary()
 
