@@ -109,14 +109,28 @@ def vortex_kernel() -> Any:
     except (OSError, subprocess.SubprocessError):
         return None
     # raw pointers (ndpointer's per-argument checks cost more than a small sum, measured)
-    fn.argtypes = [ctypes.c_long, ctypes.c_void_p, ctypes.c_long, ctypes.c_void_p,
-                   ctypes.c_void_p, ctypes.c_double, ctypes.c_double, ctypes.c_void_p]  # fmt: skip
+    fn.argtypes = [
+        ctypes.c_long,
+        ctypes.c_void_p,
+        ctypes.c_long,
+        ctypes.c_void_p,
+        ctypes.c_void_p,
+        ctypes.c_double,
+        ctypes.c_double,
+        ctypes.c_void_p,
+    ]
     fn.restype = None
     return fn
 
 
-def kernel_velocity(kernel: Any, targets: np.ndarray, sources: np.ndarray, gamma: np.ndarray,
-                    delta: float, cutoff: float) -> np.ndarray:  # fmt: skip
+def kernel_velocity(
+    kernel: Any,
+    targets: np.ndarray,
+    sources: np.ndarray,
+    gamma: np.ndarray,
+    delta: float,
+    cutoff: float,
+) -> np.ndarray:
     """Velocity ``u + i v`` (complex, m/s) at ``targets`` (complex, m) of the vortices at
     ``sources`` (complex, m) with circulations ``gamma`` (m^2/s) and core radius ``delta``
     (m), by the compiled ``kernel``; ``cutoff``: core radii beyond which the core factor is 1."""
@@ -126,6 +140,14 @@ def kernel_velocity(kernel: Any, targets: np.ndarray, sources: np.ndarray, gamma
     if g.size != s.size:
         raise ValueError(f"{s.size} sources but {g.size} circulations")
     out = np.empty(t.size, dtype=complex)
-    kernel(t.size, t.ctypes.data, s.size, s.ctypes.data, g.ctypes.data, 1.0 / delta**2,
-           (cutoff * delta) ** 2, out.ctypes.data)  # fmt: skip
+    kernel(
+        t.size,
+        t.ctypes.data,
+        s.size,
+        s.ctypes.data,
+        g.ctypes.data,
+        1.0 / delta**2,
+        (cutoff * delta) ** 2,
+        out.ctypes.data,
+    )
     return out

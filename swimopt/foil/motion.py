@@ -78,14 +78,35 @@ class BodyKinematics:
             object.__setattr__(self, name, check_real(name, getattr(self, name)))
 
     @classmethod
-    def trusted(cls, t: float, x: float, y: float, theta: float, u: float, v: float,
-                omega: float, du: float, dv: float, domega: float) -> BodyKinematics:  # fmt: skip
+    def trusted(
+        cls,
+        t: float,
+        x: float,
+        y: float,
+        theta: float,
+        u: float,
+        v: float,
+        omega: float,
+        du: float,
+        dv: float,
+        domega: float,
+    ) -> BodyKinematics:
         """The same without the validation of each field: for values a solver computed itself
         (Python floats, finite: the free swimmer's trial kinematics, checked by its residual),
         several times per time step, where the ten checks cost a tenth of a flow solve."""
         kin = object.__new__(cls)
-        values = {"t": t, "x": x, "y": y, "theta": theta, "u": u, "v": v, "omega": omega,
-                  "du": du, "dv": dv, "domega": domega}  # fmt: skip
+        values = {
+            "t": t,
+            "x": x,
+            "y": y,
+            "theta": theta,
+            "u": u,
+            "v": v,
+            "omega": omega,
+            "du": du,
+            "dv": dv,
+            "domega": domega,
+        }
         for name, value in values.items():
             object.__setattr__(kin, name, float(value))
         return kin

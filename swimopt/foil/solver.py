@@ -510,8 +510,9 @@ class PanelSolver:
         if not self.shedding or state.wake_z.size == 0 or kin is None:
             return replace(state, wake_velocity=np.zeros(state.wake_z.size, complex))
         if mutual is None:
-            v = self.convection_velocity(kin.to_body(state.wake_z), state.wake_gamma,
-                                         state.sigma, state.gamma)  # fmt: skip
+            v = self.convection_velocity(
+                kin.to_body(state.wake_z), state.wake_gamma, state.sigma, state.gamma
+            )
             vel = kin.rotate_to_inertial(v)
         else:
             zb = kin.to_body(state.wake_z)
@@ -667,8 +668,9 @@ class PanelSolver:
             z_in = kin.to_inertial(self._targets[inner])
             v[inner] += expansion.velocity(z_in) * np.exp(-1j * kin.theta)
             if not inner.all():  # the far end of the ray: direct
-                v[~inner] += direct_velocity(self._targets[~inner], zwb[i_far], g_far,
-                                             self.core_radius)  # fmt: skip
+                v[~inner] += direct_velocity(
+                    self._targets[~inner], zwb[i_far], g_far, self.core_radius
+                )
         return v
 
     def _history(self, state: FlowState, dt: float) -> tuple[float, float, np.ndarray]:
@@ -702,8 +704,9 @@ class PanelSolver:
         sigma = self.infl.solve(vbn - cn - gamma * self.infl.Bn)
         u_vort = gamma * self.infl.Bt + ct
         u = self.infl.At @ sigma + u_vort
-        return _Strengths(sigma, gamma, 0.0, 0j, u_vort, u, vbt, 0, False,
-                          complex(math.nan, math.nan))  # fmt: skip
+        return _Strengths(
+            sigma, gamma, 0.0, 0j, u_vort, u, vbt, 0, False, complex(math.nan, math.nan)
+        )
 
     def _first_wake_panel(self, kin: BodyKinematics, cw_te: complex, dt: float) -> complex:
         """A first wake panel along the TE bisector with the relative speed there."""
@@ -776,8 +779,9 @@ class PanelSolver:
         u = self.infl.At @ sigma + u_vort
         return _Strengths(sigma, gamma, gamma_w, wp, u_vort, u, vbt, iterations, fallback, q_mid)
 
-    def _aligned_panel(self, kin, dt, k, wp, sigma, gamma, zwb, gw, min_len
-                       ) -> tuple[complex, complex]:  # fmt: skip
+    def _aligned_panel(
+        self, kin, dt, k, wp, sigma, gamma, zwb, gw, min_len
+    ) -> tuple[complex, complex]:
         """Eq. 33: the panel ``q_mid dt`` along the relative velocity at its midpoint; returns
         it and ``q_mid``."""
         zm = self.z_te + 0.5 * wp
@@ -832,8 +836,7 @@ class PanelSolver:
         r2 = np.maximum(dz.real**2 + dz.imag**2, 1e-300)
         k_new = 1j * dz * (-np.expm1(-r2 / delta**2) / r2) / _TWO_PI
         v_self = np.concatenate([v_src + k_new * g_new[0], [-(k_new @ gw)]])
-        v_all = self.convection_velocity(zb_all, gw_all, sol.sigma, sol.gamma,
-                                         wake_induced=v_self)  # fmt: skip
+        v_all = self.convection_velocity(zb_all, gw_all, sol.sigma, sol.gamma, wake_induced=v_self)
         vel_inertial = kin.rotate_to_inertial(v_all)
         if not np.all(np.isfinite(vel_inertial)):
             raise SimulationError("non-finite free-vortex velocity", time=kin.t, step=k)

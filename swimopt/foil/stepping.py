@@ -42,9 +42,11 @@ def check_steps(n_steps: float, t_final: float, dt: float) -> None:
     ``dt`` are more than :data:`MAX_STEPS`."""
     if n_steps > MAX_STEPS:
         raise InvalidParameterError(
-            "t_final", t_final, f"<= {MAX_STEPS * dt:.6g} ({MAX_STEPS} steps of dt = {dt:.3g}; "
+            "t_final",
+            t_final,
+            f"<= {MAX_STEPS * dt:.6g} ({MAX_STEPS} steps of dt = {dt:.3g}; "
             "raise swimopt.foil.stepping.MAX_STEPS for more)",
-        )  # fmt: skip
+        )
 
 
 def run_steps(
@@ -98,9 +100,15 @@ class PanelExtrapolation:
     and the polynomial extrapolation of degree ``fallback_order`` (default ``order``) before.
     """
 
-    def __init__(self, previous: complex = 0j, *, order: int = 1,
-                 history: tuple[complex, ...] = (), period: int | None = None,
-                 fallback_order: int | None = None) -> None:  # fmt: skip
+    def __init__(
+        self,
+        previous: complex = 0j,
+        *,
+        order: int = 1,
+        history: tuple[complex, ...] = (),
+        period: int | None = None,
+        fallback_order: int | None = None,
+    ) -> None:
         self.order = order
         # periodic prediction (see next) keeps one period and order + 1 panels more; before
         # that many exist, the polynomial extrapolation of degree fallback_order

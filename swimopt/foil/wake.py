@@ -72,8 +72,9 @@ def direct_velocity(
         return np.zeros(targets.shape, dtype=complex)
     kernel = vortex_kernel()
     if kernel is not None:
-        return kernel_velocity(kernel, targets, np.asarray(sources, dtype=complex), gamma, delta,
-                               _CUTOFF)  # fmt: skip
+        return kernel_velocity(
+            kernel, targets, np.asarray(sources, dtype=complex), gamma, delta, _CUTOFF
+        )
     out = np.zeros(targets.shape, dtype=complex)
     sx, sy = sources.real, sources.imag
     g = gamma / _TWO_PI
@@ -243,8 +244,9 @@ def point_velocity(z: complex, sources: np.ndarray, gamma: np.ndarray, delta: fl
     of :func:`direct_velocity` where present)."""
     kernel = vortex_kernel()
     if kernel is not None and sources.size:
-        return complex(kernel_velocity(kernel, np.array([z], dtype=complex), sources, gamma,
-                                       delta, _CUTOFF)[0])  # fmt: skip
+        return complex(
+            kernel_velocity(kernel, np.array([z], dtype=complex), sources, gamma, delta, _CUTOFF)[0]
+        )
     dx = z.real - sources.real
     dy = z.imag - sources.imag
     r2 = dx * dx + dy * dy
@@ -335,9 +337,16 @@ class HeldMutualInduction:
         Of the full summation (:func:`wake_velocity`).
     """
 
-    def __init__(self, delta: float, *, every: int = 8, active: int = 96,
-                 min_vortices: int = 400, method: str = "auto",
-                 fmm_threshold: int = FMM_THRESHOLD) -> None:  # fmt: skip
+    def __init__(
+        self,
+        delta: float,
+        *,
+        every: int = 8,
+        active: int = 96,
+        min_vortices: int = 400,
+        method: str = "auto",
+        fmm_threshold: int = FMM_THRESHOLD,
+    ) -> None:
         self.delta = float(delta)
         self.every = int(every)
         self.active = int(active)
@@ -351,8 +360,10 @@ class HeldMutualInduction:
 
     def state(self) -> dict[str, np.ndarray]:
         """What a checkpoint must store to continue bit for bit (see :meth:`restore`)."""
-        return {"held_velocity": self.held.copy(),
-                "held_scalars": np.array([self.n_bulk, self.age, self.full_sums])}  # fmt: skip
+        return {
+            "held_velocity": self.held.copy(),
+            "held_scalars": np.array([self.n_bulk, self.age, self.full_sums]),
+        }
 
     def restore(self, state: dict[str, np.ndarray]) -> None:
         """Continue from :meth:`state`."""
@@ -363,8 +374,14 @@ class HeldMutualInduction:
         """Mutual-induction velocity (complex, m/s) of each vortex at positions ``z`` (m)."""
         K = z.size
         if K < self.min_vortices or self.n_bulk == 0 or self.age + 1 >= self.every:
-            _, v = wake_velocity(np.zeros(0, complex), z, gamma, self.delta, method=self.method,
-                                 fmm_threshold=self.fmm_threshold)  # fmt: skip
+            _, v = wake_velocity(
+                np.zeros(0, complex),
+                z,
+                gamma,
+                self.delta,
+                method=self.method,
+                fmm_threshold=self.fmm_threshold,
+            )
             self.full_sums += 1
             nb = K - self.active
             if K < self.min_vortices or nb <= 0 or self.every <= 1:
