@@ -215,7 +215,15 @@ _HEAVY = {
         "swimopt.identify",
     ),
     **dict.fromkeys(
-        ("FoilIdentification", "FoilTurn", "identify_foil", "turn_foil"), "swimopt.pipeline"
+        (
+            "FoilIdentification",
+            "FoilTurn",
+            "FoilTurnSettings",
+            "IdentifyFoilSettings",
+            "identify_foil",
+            "turn_foil",
+        ),
+        "swimopt.pipeline",
     ),
     **dict.fromkeys(
         (
@@ -232,7 +240,16 @@ _HEAVY = {
         "swimopt.foil",
     ),
     **dict.fromkeys(
-        ("FreeSwimmer", "FreeSwimRun", "default_swimmer", "simulate_free"),
+        (
+            "FoilRunSettings",
+            "FreeSwimSettings",
+            "FreeSwimmer",
+            "FreeSwimRun",
+            "JoukowskiSwimmer",
+            "default_swimmer",
+            "simulate_free",
+            "swim_from_rest",
+        ),
         "swimopt.foil.free_swimming",
     ),
     **dict.fromkeys(

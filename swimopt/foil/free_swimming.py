@@ -79,14 +79,18 @@ from __future__ import annotations
 
 import math
 import time as _time
-from dataclasses import dataclass, field, replace
+import warnings
+from dataclasses import dataclass, field, fields, replace
+from functools import partial
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .._checkpoint import CheckpointStore, DirectoryStore, as_store
 from .._io import atomic_path, write_json
 from .._periods import PeriodAverages, period_means
+from .._settings import resolve_settings
 from .._validation import (
     check_bool,
     check_int,
@@ -96,11 +100,11 @@ from .._validation import (
     make_folder,
 )
 from ..errors import ConvergenceError, InvalidParameterError, SimulationError
-from ..torque import PlantState, TorqueCommand
+from ..torque import Controller, CosineTorque, OpenLoop, PlantState, TorqueCommand
 from . import checkpoint as ckpt
 from .geometry import Foil, joukowski_foil
 from .motion import BodyKinematics
-from .record import FreeSwimRecord
+from .record import FreeSwimRecord, StepEntry
 from .solver import FlowState, PanelSolver, StepLoads
 from .stepping import (
     PanelExtrapolation,
@@ -119,11 +123,15 @@ __all__ = [
     "CORE_FRACTION",
     "COUPLINGS",
     "STRONG_TOL",
+    "FoilRunSettings",
     "FreeSwimRun",
+    "FreeSwimSettings",
     "FreeSwimmer",
+    "JoukowskiSwimmer",
     "body_frame_foil",
     "default_swimmer",
     "simulate_free",
+    "swim_from_rest",
 ]
 
 COUPLINGS = ("strong", "explicit", "legacy")
@@ -269,8 +277,10 @@ class FreeSwimmer:
 
     def drag(self, u: float) -> float:
         """Chordwise drag force (N/m) at chordwise velocity ``u`` (m/s)."""
-        return -(self.drag_linear + 0.5 * self.density * self.drag_coefficient * self.chord
-                 * abs(u)) * u  # fmt: skip
+        return (
+            -(self.drag_linear + 0.5 * self.density * self.drag_coefficient * self.chord * abs(u))
+            * u
+        )
 
     def drag_derivative(self, u: float) -> float:
         """``dD/du`` (N s/m^2)."""
@@ -291,15 +301,21 @@ class FreeSwimmer:
     def to_dict(self) -> dict:
         b = self.body
         return {
-            "foil": self.foil.name, "n_panels": b.n_panels, "chord_m": self.chord,
-            "width_m": float(np.ptp(b.nodes[:, 1])), "area_m2": b.area,
-            "density_kg_m3": self.density, "mass_kg_per_m": self.mass,
-            "inertia_kg_m": self.inertia, "buoyancy_ratio": self.buoyancy_ratio,
-            "drag_coefficient": self.drag_coefficient, "drag_linear_N_s_per_m2": self.drag_linear,
+            "foil": self.foil.name,
+            "n_panels": b.n_panels,
+            "chord_m": self.chord,
+            "width_m": float(np.ptp(b.nodes[:, 1])),
+            "area_m2": b.area,
+            "density_kg_m3": self.density,
+            "mass_kg_per_m": self.mass,
+            "inertia_kg_m": self.inertia,
+            "buoyancy_ratio": self.buoyancy_ratio,
+            "drag_coefficient": self.drag_coefficient,
+            "drag_linear_N_s_per_m2": self.drag_linear,
             "drag_model": "D = -(c_lin + 1/2 rho C_D chord |u|) u, chordwise, at the centroid",
             "core_radius_m": self.core_radius,
             "wake_method": self.wake_method,
-        }  # fmt: skip
+        }
 
 
 CORE_FRACTION = 0.05
@@ -331,6 +347,67 @@ def default_swimmer(*, n_panels: int = 64, **overrides) -> FreeSwimmer:
     foil = joukowski_foil(epsilon=0.445, n_panels=n_panels, chord=0.36)
     overrides.setdefault("drag_linear", DEFAULT_DRAG_LINEAR)
     return FreeSwimmer(foil=foil, **overrides)
+
+
+@dataclass(frozen=True, kw_only=True)
+class JoukowskiSwimmer:
+    """A free swimmer described by numbers: a symmetric Joukowski foil of uniform density (SI
+    units, per metre of span); a problem file's ``[swimmer]`` table maps onto it by field name.
+    The defaults are :func:`default_swimmer`'s robot (Sect. 3).
+
+    Parameters
+    ----------
+    chord
+        Chord = body length (m), > 0.
+    epsilon
+        Joukowski thickness parameter, in (0, 1) (0.445: 14 cm width at 36 cm chord).
+    n_panels
+        Panels of the body, 16 to 1024.
+    density
+        Fluid density (kg/m^3), > 0.
+    buoyancy
+        Body-to-fluid density ratio, > 0 (1: neutrally buoyant).
+    drag_linear, drag_coefficient
+        Chordwise drag ``-(c_lin + 1/2 rho C_D chord |u|) u``: ``c_lin`` (N s/m^2) and ``C_D``,
+        both >= 0.
+    core_fraction
+        Core radius of the shed vortices as a fraction of the chord, in (0, 0.5] (see
+        :data:`CORE_FRACTION`).
+    """
+
+    chord: float = 0.36
+    epsilon: float = 0.445
+    n_panels: int = 64
+    density: float = WATER_DENSITY
+    buoyancy: float = 1.0
+    drag_linear: float = 20.0
+    drag_coefficient: float = 0.0
+    core_fraction: float = CORE_FRACTION
+
+    def __post_init__(self) -> None:
+        _set = partial(object.__setattr__, self)
+        _set("chord", check_positive("chord", self.chord))
+        eps = check_real("epsilon", self.epsilon, low=0.0, high=1.0, low_open=True, high_open=True)
+        _set("epsilon", eps)
+        _set("n_panels", check_int("n_panels", self.n_panels, low=16, high=1024))
+        _set("density", check_positive("density", self.density))
+        _set("buoyancy", check_positive("buoyancy", self.buoyancy))
+        core = check_real("core_fraction", self.core_fraction, low=0.0, high=0.5, low_open=True)
+        _set("core_fraction", core)
+        for name in ("drag_linear", "drag_coefficient"):
+            _set(name, check_nonnegative(name, getattr(self, name)))
+
+    def build(self) -> FreeSwimmer:
+        """The :class:`FreeSwimmer` (mass ``buoyancy * density * area``)."""
+        foil = joukowski_foil(epsilon=self.epsilon, n_panels=self.n_panels, chord=self.chord)
+        return FreeSwimmer(
+            foil=foil,
+            density=self.density,
+            mass=self.buoyancy * self.density * foil.area,
+            drag_linear=self.drag_linear,
+            drag_coefficient=self.drag_coefficient,
+            core_radius=self.core_fraction * self.chord,
+        )
 
 
 # ----------------------------------------------------------------------------------------------
@@ -410,10 +487,30 @@ class FreeSwimRun:
     swimmer: dict = field(default_factory=dict)
     stats: dict = field(default_factory=dict)
 
-    SERIES = ("t", "u_x", "v", "omega", "x", "y", "theta", "tau", "tau_feedback", "force_x",
-              "force_y", "moment", "drag", "te_body_vy", "te_fluid_vy", "circulation",
-              "iterations", "correction", "n_vortices", "pushed", "panel_limited",
-              "inexact")  # fmt: skip
+    SERIES = (
+        "t",
+        "u_x",
+        "v",
+        "omega",
+        "x",
+        "y",
+        "theta",
+        "tau",
+        "tau_feedback",
+        "force_x",
+        "force_y",
+        "moment",
+        "drag",
+        "te_body_vy",
+        "te_fluid_vy",
+        "circulation",
+        "iterations",
+        "correction",
+        "n_vortices",
+        "pushed",
+        "panel_limited",
+        "inexact",
+    )
 
     @property
     def period(self) -> float:
@@ -454,9 +551,15 @@ class FreeSwimRun:
         (the mean velocity projected on the mean heading, m/s; divide by :attr:`chord` for
         BL/s) and ``mean_u_x`` (m/s).
         """
-        return period_means(self.t, self.x, self.y, self.theta, self.u_x,
-                            samples_per_period=self.steps_per_period,
-                            period=self.period)  # fmt: skip
+        return period_means(
+            self.t,
+            self.x,
+            self.y,
+            self.theta,
+            self.u_x,
+            samples_per_period=self.steps_per_period,
+            period=self.period,
+        )
 
     def mean_speed(self, periods: int = 1) -> float:
         """Eq. (18) averaged over the last ``periods`` whole periods (m/s)."""
@@ -487,11 +590,17 @@ class FreeSwimRun:
     def to_dict(self) -> dict:
         """JSON-ready summary."""
         pa = self.period_averages() if self.n_periods >= 1 else None
-        out = {"t_final_s": float(self.t[-1]), "steps": int(self.t.size - 1),
-               "Omega_rad_s": self.Omega, "frequency_Hz": self.Omega / (2 * math.pi),
-               "steps_per_period": self.steps_per_period, "chord_m": self.chord,
-               "n_vortices": int(self.n_vortices[-1]) if self.n_vortices.size else 0,
-               "swimmer": self.swimmer, "stats": self.stats}  # fmt: skip
+        out = {
+            "t_final_s": float(self.t[-1]),
+            "steps": int(self.t.size - 1),
+            "Omega_rad_s": self.Omega,
+            "frequency_Hz": self.Omega / (2 * math.pi),
+            "steps_per_period": self.steps_per_period,
+            "chord_m": self.chord,
+            "n_vortices": int(self.n_vortices[-1]) if self.n_vortices.size else 0,
+            "swimmer": self.swimmer,
+            "stats": self.stats,
+        }
         if pa is not None:
             out["mean_speed_m_s"] = float(pa.mean_speed[-1])
             out["mean_speed_bl_per_s"] = float(pa.mean_speed[-1] / self.chord)
@@ -547,8 +656,15 @@ class FreeSwimRun:
             z, g = z[keep], g[keep]
         if z.size:
             gmax = float(np.max(np.abs(g))) or 1.0
-            ax.scatter((z.real - zc.real) * 100, (z.imag - zc.imag) * 100, c=g, cmap="coolwarm",
-                       vmin=-gmax, vmax=gmax, s=3)  # fmt: skip
+            ax.scatter(
+                (z.real - zc.real) * 100,
+                (z.imag - zc.imag) * 100,
+                c=g,
+                cmap="coolwarm",
+                vmin=-gmax,
+                vmax=gmax,
+                s=3,
+            )
         if body is not None:
             zb = (np.asarray(body[0]) + 1j * np.asarray(body[1])) * e
             ax.fill(zb.real * 100, zb.imag * 100, color="0.6")
@@ -580,10 +696,20 @@ class _Stepper:
     slows and updated by Broyden's rule in between.
     """
 
-    def __init__(self, swimmer: FreeSwimmer, solver: PanelSolver, dt: float, *, tol: float,
-                 max_iterations: int, Omega: float, coupling: str,
-                 max_panel_angle_deg: float = 60.0, far_wake_every: int = 1,
-                 steps_per_period: int | None = None) -> None:  # fmt: skip
+    def __init__(
+        self,
+        swimmer: FreeSwimmer,
+        solver: PanelSolver,
+        dt: float,
+        *,
+        tol: float,
+        max_iterations: int,
+        Omega: float,
+        coupling: str,
+        max_panel_angle_deg: float = 60.0,
+        far_wake_every: int = 1,
+        steps_per_period: int | None = None,
+    ) -> None:
         self.sw = swimmer
         self.solver = solver
         self.dt = dt
@@ -617,10 +743,16 @@ class _Stepper:
         # the strong coupling's accepted pass: the old wake's self-induction held between
         # refreshes every far_wake_every steps (HeldMutualInduction), the rest exact
         self.mutual = (
-            HeldMutualInduction(solver.core_radius, every=far_wake_every, active=FAR_WAKE_ACTIVE,
-                                method=solver.wake_method, fmm_threshold=solver.fmm_threshold)
-            if coupling == "strong" else None
-        )  # fmt: skip
+            HeldMutualInduction(
+                solver.core_radius,
+                every=far_wake_every,
+                active=FAR_WAKE_ACTIVE,
+                method=solver.wake_method,
+                fmm_threshold=solver.fmm_threshold,
+            )
+            if coupling == "strong"
+            else None
+        )
         self._chord = swimmer.chord  # a Foil property recomputed on each access
         self.te_bisector = solver.foil.te_bisector  # likewise
 
@@ -683,7 +815,15 @@ class _Stepper:
         vel[idx] = (kin.to_inertial(p_new) - flow.wake_z[idx]) / dt
         return replace(flow, wake_velocity=vel), int(idx.size)
 
-    def evaluate(self, flow: FlowState, t: float, pose_prev, V_prev, X, tau: float):
+    def evaluate(
+        self,
+        flow: FlowState,
+        t: float,
+        pose_prev: tuple[float, float, float],
+        V_prev: np.ndarray,
+        X: np.ndarray,
+        tau: float,
+    ) -> tuple[np.ndarray, FlowState, StepLoads, tuple[float, float, float]]:
         """One flow pass with trial unknowns ``X``; returns ``(R, new_flow, loads, pose)``."""
         dt = self.dt
         V = X[:3]
@@ -693,8 +833,9 @@ class _Stepper:
         # finite trial values skip the per-field checks (a tenth of a flow solve); others get
         # them, and their named error
         make = BodyKinematics.trusted if np.all(np.isfinite(X)) else BodyKinematics
-        kin = make(t=t, x=x, y=y, theta=th, u=V[0], v=V[1], omega=V[2], du=dV[0], dv=dV[1],
-                   domega=dV[2])  # fmt: skip
+        kin = make(
+            t=t, x=x, y=y, theta=th, u=V[0], v=V[1], omega=V[2], du=dV[0], dv=dV[1], domega=dV[2]
+        )
         flow, pushed = self.push_out(flow, kin)
         self.last_pushed = pushed
         new_flow, loads = self.solver.advance(
@@ -707,8 +848,13 @@ class _Stepper:
         R[3], R[4] = d.real, d.imag
         return R, new_flow, loads, (x, y, th)
 
-    def panel_defect(self, new_flow: FlowState, kin: BodyKinematics, wp: complex,
-                     q_mid: complex = complex(math.nan, math.nan)) -> complex:  # fmt: skip
+    def panel_defect(
+        self,
+        new_flow: FlowState,
+        kin: BodyKinematics,
+        wp: complex,
+        q_mid: complex = complex(math.nan, math.nan),
+    ) -> complex:
         """``q_mid dt - wp``: eq. (33) at the wake panel's midpoint (the solver's own update).
 
         ``q_mid``: the relative velocity there if the flow pass computed it for this panel
@@ -745,19 +891,30 @@ class _Stepper:
     def drag(self, u: float) -> float:
         """:meth:`FreeSwimmer.drag` with the chord looked up once."""
         sw = self.sw
-        return -(sw.drag_linear + 0.5 * sw.density * sw.drag_coefficient * self._chord
-                 * abs(u)) * u  # fmt: skip
+        return -(sw.drag_linear + 0.5 * sw.density * sw.drag_coefficient * self._chord * abs(u)) * u
 
     def residual(self, V, V_prev, loads: StepLoads, tau: float) -> np.ndarray:
         m, I, dt = self.sw.mass, self.sw.inertia, self.dt
         F = loads.force_body
-        return np.array([
-            m * ((V[0] - V_prev[0]) / dt - V[1] * V[2]) - F.real - self.drag(V[0]),
-            m * ((V[1] - V_prev[1]) / dt + V[0] * V[2]) - F.imag,
-            I * (V[2] - V_prev[2]) / dt - loads.moment - tau,
-        ])  # fmt: skip
+        return np.array(
+            [
+                m * ((V[0] - V_prev[0]) / dt - V[1] * V[2]) - F.real - self.drag(V[0]),
+                m * ((V[1] - V_prev[1]) / dt + V[0] * V[2]) - F.imag,
+                I * (V[2] - V_prev[2]) / dt - loads.moment - tau,
+            ]
+        )
 
-    def jacobian(self, flow, t, pose_prev, V_prev, X, tau, R0) -> np.ndarray:
+    def jacobian(
+        self,
+        flow: FlowState,
+        t: float,
+        pose_prev: tuple[float, float, float],
+        V_prev: np.ndarray,
+        X: np.ndarray,
+        tau: float,
+        *,
+        R0: np.ndarray,
+    ) -> np.ndarray:
         """Forward-difference Jacobian ``dR/dX`` (five flow passes)."""
         J = np.empty((5, 5))
         for j in range(5):
@@ -773,6 +930,7 @@ class _Stepper:
         self,
         flow: FlowState,
         t: float,
+        *,
         pose_prev: tuple[float, float, float],
         V_prev: np.ndarray,
         V_guess: np.ndarray,
@@ -792,11 +950,13 @@ class _Stepper:
             Fp = 0j if loads_prev is None else loads_prev.force_body
             Mp = 0.0 if loads_prev is None else loads_prev.moment
             u, v, w = V_prev
-            V = np.array([
-                u + dt / m * (Fp.real + self.sw.drag(u)) + dt * v * w,
-                v + dt / m * Fp.imag - dt * u * w,
-                w + dt / I * (Mp + tau),
-            ])  # fmt: skip
+            V = np.array(
+                [
+                    u + dt / m * (Fp.real + self.sw.drag(u)) + dt * v * w,
+                    v + dt / m * Fp.imag - dt * u * w,
+                    w + dt / I * (Mp + tau),
+                ]
+            )
             X = np.array([*V, wp0.real, wp0.imag])
             for _ in range(self.max_iter):  # the wake panel alone, relaxed fixed point
                 R, new_flow, loads, pose = self.evaluate(flow, t, pose_prev, V_prev, X, tau)
@@ -820,7 +980,7 @@ class _Stepper:
             if not np.all(np.isfinite(R)):
                 raise SimulationError("non-finite coupling residual", time=t, step=flow.step + 1)
             if self.J is None:
-                self.J = self.jacobian(flow, t, pose_prev, V_prev, X, tau, R)
+                self.J = self.jacobian(flow, t, pose_prev, V_prev, X, tau, R0=R)
                 refreshed = True
             elif R_old is not None:  # Broyden's rank-one update on the last secant
                 s_ = X - X_old
@@ -837,7 +997,7 @@ class _Stepper:
             if corr < best[0]:
                 best = (corr, X.copy())
             if it % 6 == 0 and not (refreshed and it < 12):  # slow: a fresh Jacobian
-                self.J = self.jacobian(flow, t, pose_prev, V_prev, X, tau, R)
+                self.J = self.jacobian(flow, t, pose_prev, V_prev, X, tau, R0=R)
                 dX = -np.linalg.solve(self.J, R)
                 refreshed = True
             R_old, X_old = R, X
@@ -867,35 +1027,15 @@ def _check_controller(controller) -> None:
             )
 
 
-def simulate_free(
-    swimmer: FreeSwimmer,
-    controller,
-    t_final: float,
-    *,
-    steps_per_period: int = 32,
-    coupling: str = "strong",
-    tol: float | None = None,
-    max_iterations: int = 30,
-    checkpoint_dir: str | Path | None = None,
-    checkpoint_every: float | None = None,
-    resume: bool = False,
-    stop_after: int | None = None,
-    progress: bool = False,
-    far_wake_every: int = 8,
-) -> FreeSwimRun:
-    """Simulate the free swimmer from rest under a torque law.
+@dataclass(frozen=True, kw_only=True)
+class FreeSwimSettings:
+    """The method options of a free-swimming run (:func:`simulate_free`), validated once.
+
+    A problem file's ``[foil]`` table maps onto it (and onto :class:`FoilRunSettings`, which
+    adds the run's length and its fit) by field name.
 
     Parameters
     ----------
-    swimmer
-        The body (:class:`FreeSwimmer`).
-    controller
-        Any object with the controller interface of :mod:`swimopt.torque` (``Omega``,
-        ``sample_time``, ``reset()``, ``command(PlantState) -> TorqueCommand``). It is called at
-        ``t = 0`` and every ``sample_time`` (a whole number of time steps) with the state at that
-        instant; its command is held until the next sample.
-    t_final
-        Duration (s), > 0; the run ends at the first step at or after it.
     steps_per_period
         Time steps per forcing period ``2 pi / controller.Omega``, >= 8.
     coupling
@@ -915,27 +1055,124 @@ def simulate_free(
         and 0.03 degree (measured); over the 70 s maneuver see :data:`STRONG_TOL`.
     tol
         Convergence tolerance of the coupling iteration on the Newton correction, relative to
-        the velocity scales ``chord * Omega`` and ``Omega``, in (0, 1e-2]; ``None``:
-        :data:`STRONG_TOL` for the strong coupling, 1e-8 (as before issue 22) for the others.
+        the velocity scales ``chord * Omega`` and ``Omega`` (dimensionless), in (0, 1e-2];
+        ``None``: the coupling's own (:attr:`coupling_tol`: :data:`STRONG_TOL` for the strong
+        coupling, 1e-8, as before issue 22, for the others).
     max_iterations
-        Coupling iterations allowed per step.
-    checkpoint_dir
-        Folder for checkpoints (``free_swim_checkpoint.npz``); ``None``: no checkpoints.
+        Coupling iterations allowed per step, >= 2.
+    far_wake_every
+        Strong coupling: steps between full summations of the old wake's self-induction
+        (:class:`~swimopt.foil.wake.HeldMutualInduction`; 1: the full sum at every step);
+        >= 1. With 8 (default) the 20 s maneuver's mean speed moved by 8e-5 relative and its
+        final heading by 0.003 degree against 1 (measured).
     checkpoint_every
-        Simulated time (s) between checkpoints (rounded to whole steps); default 10 periods.
+        Simulated time (s) between checkpoints (rounded to whole steps, > 0), when the run is
+        given a store; ``None``: every 10 forcing periods.
+    """
+
+    steps_per_period: int = 32
+    coupling: str = "strong"
+    tol: float | None = None
+    max_iterations: int = 30
+    far_wake_every: int = 8
+    checkpoint_every: float | None = None
+
+    def __post_init__(self) -> None:
+        _set = partial(object.__setattr__, self)
+        _set("steps_per_period", check_int("steps_per_period", self.steps_per_period, low=8))
+        if self.coupling not in COUPLINGS:
+            raise InvalidParameterError("coupling", self.coupling, f"one of {COUPLINGS}")
+        if self.tol is not None:
+            _set("tol", check_real("tol", self.tol, low=0.0, high=1e-2, low_open=True))
+        _set("max_iterations", check_int("max_iterations", self.max_iterations, low=2))
+        _set("far_wake_every", check_int("far_wake_every", self.far_wake_every, low=1))
+        if self.checkpoint_every is not None:
+            _set("checkpoint_every", check_positive("checkpoint_every", self.checkpoint_every))
+
+    @property
+    def coupling_tol(self) -> float:
+        """The tolerance the coupling runs with: ``tol``, or the coupling's default (the strong
+        coupling's steps are cheap enough to converge further)."""
+        if self.tol is not None:
+            return self.tol
+        return STRONG_TOL if self.coupling == "strong" else 1e-8
+
+    def free_swim(self) -> FreeSwimSettings:
+        """These options alone, as a :class:`FreeSwimSettings` (for a subclass's instance)."""
+        names = [f.name for f in fields(FreeSwimSettings)]
+        return FreeSwimSettings(**{n: getattr(self, n) for n in names})
+
+
+@dataclass(frozen=True, kw_only=True)
+class FoilRunSettings(FreeSwimSettings):
+    """A run of the free swimmer from rest under ``A cos(Omega t)`` and the fit of its limit
+    cycle (:func:`swim_from_rest`; kind ``foil``): the options of :class:`FreeSwimSettings`
+    and
+
+    Parameters
+    ----------
+    periods
+        Forcing periods of the run, >= ``fit_periods + 2``.
+    fit_periods
+        Whole periods at the end of the run that are fitted, >= 2.
+    harmonics
+        ``K`` of the fit, 1 to 10 (1: the paper's five balance equations).
+    """
+
+    periods: int = 30
+    fit_periods: int = 4
+    harmonics: int = 1
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        _set = partial(object.__setattr__, self)
+        _set("fit_periods", check_int("fit_periods", self.fit_periods, low=2))
+        _set("periods", check_int("periods", self.periods, low=self.fit_periods + 2))
+        _set("harmonics", check_int("harmonics", self.harmonics, low=1, high=10))
+
+
+def simulate_free(
+    swimmer: FreeSwimmer,
+    controller: Controller,
+    t_final: float,
+    settings: FreeSwimSettings | None = None,
+    *,
+    store: CheckpointStore | None = None,
+    resume: bool = False,
+    stop_after: int | None = None,
+    progress: bool = False,
+    checkpoint_dir: str | Path | None = None,
+    **shorthand: Any,
+) -> FreeSwimRun:
+    """Simulate the free swimmer from rest under a torque law.
+
+    Parameters
+    ----------
+    swimmer
+        The body (:class:`FreeSwimmer`).
+    controller
+        Any object with the controller interface of :mod:`swimopt.torque` (``Omega``,
+        ``sample_time``, ``reset()``, ``command(PlantState) -> TorqueCommand``). It is called at
+        ``t = 0`` and every ``sample_time`` (a whole number of time steps) with the state at that
+        instant; its command is held until the next sample.
+    t_final
+        Duration (s), > 0; the run ends at the first step at or after it.
+    settings
+        The method's options (:class:`FreeSwimSettings`, or a subclass whose free-swimming
+        fields are used); its fields may also be given as keywords (``steps_per_period=16``).
+    store
+        Where checkpoints go (:class:`~swimopt._checkpoint.CheckpointStore`, key
+        ``free_swim_checkpoint.npz``), every ``settings.checkpoint_every``; ``None``: none.
     resume
-        Continue from the checkpoint in ``checkpoint_dir`` if one exists for the same swimmer,
+        Continue from the checkpoint in ``store`` if one exists for the same swimmer,
         controller and settings (the controller is rebuilt by replaying its recorded samples).
     stop_after
         Stop (as if interrupted) after this many steps of this call, writing a checkpoint first;
         for tests of the resume path.
     progress
         Show a tqdm progress bar.
-    far_wake_every
-        Strong coupling: steps between full summations of the old wake's self-induction
-        (:class:`~swimopt.foil.wake.HeldMutualInduction`; 1: the full sum at every step);
-        >= 1. With 8 (default) the 20 s maneuver's mean speed moved by 8e-5 relative and its
-        final heading by 0.003 degree against 1 (measured).
+    checkpoint_dir
+        Deprecated (use ``store``): a folder, as ``store=DirectoryStore(checkpoint_dir)``.
 
     Returns
     -------
@@ -950,54 +1187,140 @@ def simulate_free(
     SimulationError
         When the flow solver detects a vortex inside the body or a non-finite value.
     """
-    cfg = _free_settings(swimmer, controller, t_final, steps_per_period, coupling, tol,
-                         max_iterations, checkpoint_dir, checkpoint_every, resume,
-                         stop_after, far_wake_every)  # fmt: skip
-    dt, n_steps = cfg.dt, cfg.n_steps
+    s = resolve_settings(FreeSwimSettings, settings, shorthand, caller="simulate_free")
+    if checkpoint_dir is not None:
+        warnings.warn(
+            "simulate_free(checkpoint_dir=...) is deprecated: pass store=DirectoryStore(folder)",
+            DeprecationWarning,
+            stacklevel=2,
+        )
+        store = store if store is not None else DirectoryStore(checkpoint_dir)
+    cfg = _free_settings(
+        swimmer, controller, t_final, s, store=store, resume=resume, stop_after=stop_after
+    )
     wall = _time.perf_counter()
-    solver, stepper, loop = _start(cfg, swimmer, controller, coupling, resume, steps_per_period)
+    stepper, loop = _start(cfg, swimmer, controller)
     k0 = loop.k
-    rec = loop.rec
 
     def step(k: int) -> bool:
-        t = (k + 1) * dt
-        tau = float(loop.cmd(t))
-        guess = _predict_velocities(loop, k, dt, tau, swimmer.inertia, cfg.Omega)
-        wp_guess = loop.panel.next(loop.flow.wake_panel, k)
-        V, flow_new, loads, pose_new, it, corr = stepper.step(
-            loop.flow, t, loop.pose, loop.V_prev, guess, tau, loop.loads_prev, wp_guess
-        )
-        if not np.all(np.isfinite(V)) or np.max(np.abs(V) / stepper.scale[:3]) > 1e3:
-            raise SimulationError(
-                f"the body velocity diverged (u, v, omega) = {tuple(V)} (coupling={coupling})",
-                time=t, step=k + 1,
-            )  # fmt: skip
-        rec.store(k + 1, t, V, pose_new, tau, loop.cmd.offset, loads, swimmer.drag(V[0]),
-                  solver.bound_circulation(flow_new), it, corr, flow_new.n_vortices,
-                  stepper.last_pushed, stepper.panel_limited, stepper.inexact)  # fmt: skip
-        loop.V_prev2, loop.V_prev, loop.pose = loop.V_prev, V, pose_new
-        loop.flow, loop.loads_prev = flow_new, loads
-        return _after_step(loop, cfg, controller, stepper, k + 1, V, t, k0)
+        _advance(loop, stepper, cfg, swimmer, k)
+        return _after_step(loop, cfg, controller, stepper, k + 1)
 
-    k = run_steps(step, n_steps, start=k0, progress=progress, desc="free swimmer")
+    k = run_steps(step, cfg.n_steps, start=k0, progress=progress, desc="free swimmer")
     wall = _time.perf_counter() - wall
-    stats = _free_stats(cfg, stepper, rec, k, wall, loop.resumed_from, swimmer, controller)
+    stats = _free_stats(cfg, stepper, loop, k, wall=wall, swimmer=swimmer, controller=controller)
     return FreeSwimRun(
-        **rec.arrays(k + 1), wake_z=loop.flow.wake_z.copy(), wake_gamma=loop.flow.wake_gamma.copy(),
-        Omega=cfg.Omega, steps_per_period=steps_per_period, chord=swimmer.chord,
-        swimmer=swimmer.to_dict(), stats=stats,
-    )  # fmt: skip
+        **loop.rec.arrays(k + 1),
+        wake_z=loop.flow.wake_z.copy(),
+        wake_gamma=loop.flow.wake_gamma.copy(),
+        Omega=cfg.Omega,
+        steps_per_period=s.steps_per_period,
+        chord=swimmer.chord,
+        swimmer=swimmer.to_dict(),
+        stats=stats,
+    )
 
 
-def _start(cfg: _FreeSettings, swimmer: FreeSwimmer, controller, coupling: str, resume: bool,
-           steps_per_period: int) -> tuple[PanelSolver, _Stepper, _Loop]:  # fmt: skip
-    """The solver, the coupled stepper and the loop state: fresh, or from the checkpoint."""
+def swim_from_rest(
+    swimmer: FreeSwimmer,
+    torque: CosineTorque,
+    settings: FoilRunSettings | None = None,
+    *,
+    store: CheckpointStore | None = None,
+    resume: bool = False,
+    progress: bool = False,
+    **shorthand: Any,
+) -> FreeSwimRun:
+    """The free swimmer from rest under ``torque = A cos(Omega t)`` for ``settings.periods``
+    forcing periods (:func:`simulate_free` with an open loop; paper, Sect. 4).
+
+    Parameters
+    ----------
+    swimmer
+        The body.
+    torque
+        The forcing (``A`` in N m per metre of span, ``Omega`` in rad/s).
+    settings
+        :class:`FoilRunSettings` (or keywords of its fields).
+    store, resume, progress
+        As in :func:`simulate_free`.
+    """
+    s = resolve_settings(FoilRunSettings, settings, shorthand, caller="swim_from_rest")
+    if not isinstance(torque, CosineTorque):
+        raise InvalidParameterError("torque", torque, "a swimopt CosineTorque")
+    ctrl = OpenLoop(A=torque.A, Omega=torque.Omega)
+    t_final = s.periods * 2 * math.pi / torque.Omega
+    return simulate_free(
+        swimmer, ctrl, t_final, s.free_swim(), store=store, resume=resume, progress=progress
+    )
+
+
+def _advance(
+    loop: _Loop, stepper: _Stepper, cfg: _FreeSettings, swimmer: FreeSwimmer, k: int
+) -> None:
+    """The coupled step from ``t_k`` to ``t_{k+1}``, recorded into ``loop``."""
+    t = (k + 1) * cfg.dt
+    tau = float(loop.cmd(t))
+    guess = _predict_velocities(loop, k, cfg.dt, tau, swimmer.inertia, cfg.Omega)
+    wp_guess = loop.panel.next(loop.flow.wake_panel, k)
+    V, flow_new, loads, pose_new, it, corr = stepper.step(
+        loop.flow,
+        t,
+        pose_prev=loop.pose,
+        V_prev=loop.V_prev,
+        V_guess=guess,
+        tau=tau,
+        loads_prev=loop.loads_prev,
+        wp_guess=wp_guess,
+    )
+    if not np.all(np.isfinite(V)) or np.max(np.abs(V) / stepper.scale[:3]) > 1e3:
+        raise SimulationError(
+            f"the body velocity diverged (u, v, omega) = {tuple(V)} (coupling={stepper.coupling})",
+            time=t,
+            step=k + 1,
+        )
+    loop.rec.store(
+        k + 1,
+        StepEntry(
+            t=t,
+            V=V,
+            pose=pose_new,
+            tau=tau,
+            tau_feedback=loop.cmd.offset,
+            loads=loads,
+            drag=swimmer.drag(V[0]),
+            circulation=stepper.solver.bound_circulation(flow_new),
+            iterations=it,
+            correction=corr,
+            n_vortices=flow_new.n_vortices,
+            pushed=stepper.last_pushed,
+            panel_limited=stepper.panel_limited,
+            inexact=stepper.inexact,
+        ),
+    )
+    loop.V_prev2, loop.V_prev, loop.pose = loop.V_prev, V, pose_new
+    loop.flow, loop.loads_prev = flow_new, loads
+
+
+def _start(
+    cfg: _FreeSettings, swimmer: FreeSwimmer, controller: Controller
+) -> tuple[_Stepper, _Loop]:
+    """The coupled stepper and the loop state: fresh, or from the checkpoint."""
     solver = swimmer.solver()
-    stepper = _Stepper(swimmer, solver, cfg.dt, tol=cfg.tol, max_iterations=cfg.max_iterations,
-                       Omega=cfg.Omega, coupling=coupling, far_wake_every=cfg.far_wake_every,
-                       steps_per_period=steps_per_period)  # fmt: skip
+    s = cfg.options
+    stepper = _Stepper(
+        swimmer,
+        solver,
+        cfg.dt,
+        tol=cfg.tol,
+        max_iterations=s.max_iterations,
+        Omega=cfg.Omega,
+        coupling=s.coupling,
+        far_wake_every=s.far_wake_every,
+        steps_per_period=s.steps_per_period,
+    )
     controller.reset()
-    if resume and cfg.ck_path.exists():  # type: ignore[union-attr]  # resume => ck_path (checked)
+    if cfg.resume and cfg.store is not None and cfg.store.read(ckpt.FILE_NAME) is not None:
         loop = _resumed_loop(cfg, controller, stepper)
     else:
         loop = _fresh_loop(cfg, controller, solver)
@@ -1005,75 +1328,93 @@ def _start(cfg: _FreeSettings, swimmer: FreeSwimmer, controller, coupling: str, 
         raise InvalidParameterError(
             "controller.command", loop.cmd, "a swimopt.torque.TorqueCommand"
         )
-    return solver, stepper, loop
+    return stepper, loop
 
 
 @dataclass(frozen=True)
 class _FreeSettings:
-    """The validated settings of a free-swimming run."""
+    """What a free-swimming run derives from its validated inputs."""
 
+    options: FreeSwimSettings
     dt: float
     n_steps: int
     Omega: float
     tol: float
-    max_iterations: int
     sample_every: int | None
     every_steps: int
     stop_after: int | None
-    ck_path: Path | None
+    store: CheckpointStore | None
+    resume: bool
     settings: dict  # what a checkpoint must match
-    far_wake_every: int = 1
 
 
-def _free_settings(swimmer, controller, t_final, steps_per_period, coupling, tol,
-                   max_iterations, checkpoint_dir, checkpoint_every, resume,
-                   stop_after, far_wake_every=1) -> _FreeSettings:  # fmt: skip
-    """Validate the arguments of :func:`simulate_free` (named errors) and derive the step."""
+def _sample_every(controller: Controller, dt: float) -> int | None:
+    """The controller's sample time in whole steps (None: a continuous law)."""
+    if controller.sample_time is None:
+        return None
+    ts = check_positive("controller.sample_time", controller.sample_time)
+    sample_every = round(ts / dt)
+    if sample_every < 1 or abs(sample_every * dt - ts) > 1e-9 * ts:
+        raise InvalidParameterError(
+            "controller.sample_time",
+            ts,
+            f"a whole number of time steps dt = T/steps_per_period = {dt:.6g} s",
+        )
+    return sample_every
+
+
+def _free_settings(
+    swimmer: FreeSwimmer,
+    controller: Controller,
+    t_final: float,
+    s: FreeSwimSettings,
+    *,
+    store: CheckpointStore | None,
+    resume: bool,
+    stop_after: int | None,
+) -> _FreeSettings:
+    """Validate the inputs of :func:`simulate_free` (named errors) and derive the step."""
     if not isinstance(swimmer, FreeSwimmer):
         raise InvalidParameterError("swimmer", swimmer, "a FreeSwimmer")
     _check_controller(controller)
     t_final = check_positive("t_final", t_final)
-    steps_per_period = check_int("steps_per_period", steps_per_period, low=8)
-    if coupling not in COUPLINGS:
-        raise InvalidParameterError("coupling", coupling, f"one of {COUPLINGS}")
-    if tol is None:  # the strong coupling's steps are cheap enough to converge further
-        tol = STRONG_TOL if coupling == "strong" else 1e-8
-    tol = check_real("tol", tol, low=0.0, high=1e-2, low_open=True)
-    max_iterations = check_int("max_iterations", max_iterations, low=2)
-    far_wake_every = check_int("far_wake_every", far_wake_every, low=1)
     Omega = check_positive("controller.Omega", controller.Omega)
-    dt = 2.0 * math.pi / Omega / steps_per_period
-    if controller.sample_time is None:
-        sample_every = None
-    else:
-        ts = check_positive("controller.sample_time", controller.sample_time)
-        sample_every = round(ts / dt)
-        if sample_every < 1 or abs(sample_every * dt - ts) > 1e-9 * ts:
-            raise InvalidParameterError(
-                "controller.sample_time",
-                ts,
-                f"a whole number of time steps dt = T/steps_per_period = {dt:.6g} s",
-            )
+    dt = 2.0 * math.pi / Omega / s.steps_per_period
     if stop_after is not None:
         stop_after = check_int("stop_after", stop_after, low=1)
-    if checkpoint_every is None:
-        every_steps = 10 * steps_per_period
+    if s.checkpoint_every is None:
+        every_steps = 10 * s.steps_per_period
     else:
-        every_steps = max(1, round(check_positive("checkpoint_every", checkpoint_every) / dt))
-    ck_path = None if checkpoint_dir is None else Path(checkpoint_dir) / ckpt.FILE_NAME
+        every_steps = max(1, round(s.checkpoint_every / dt))
+    store = as_store(store)
     check_bool("resume", resume)  # "no" was read as True
-    if resume and ck_path is None:
-        raise InvalidParameterError("checkpoint_dir", None, "a folder when resume=True")
-    settings = {"dt": dt, "steps_per_period": steps_per_period, "coupling": coupling,
-                "tol": tol, "Omega": Omega, "swimmer": swimmer.to_dict(),
-                "controller": repr(controller), "far_wake_every": far_wake_every}  # fmt: skip
+    if resume and store is None:
+        raise InvalidParameterError("store", None, "a CheckpointStore when resume=True")
+    tol = s.coupling_tol
+    settings = {
+        "dt": dt,
+        "steps_per_period": s.steps_per_period,
+        "coupling": s.coupling,
+        "tol": tol,
+        "Omega": Omega,
+        "swimmer": swimmer.to_dict(),
+        "controller": repr(controller),
+        "far_wake_every": s.far_wake_every,
+    }
     check_steps(t_final / dt, t_final, dt)
-    n_steps = math.ceil(t_final / dt - 1e-9)
-    return _FreeSettings(dt=dt, n_steps=n_steps, Omega=Omega,
-                         tol=tol, max_iterations=max_iterations,
-                         sample_every=sample_every, every_steps=every_steps,
-                         stop_after=stop_after, ck_path=ck_path, settings=settings,
-                         far_wake_every=far_wake_every)  # fmt: skip
+    return _FreeSettings(
+        options=s,
+        dt=dt,
+        n_steps=math.ceil(t_final / dt - 1e-9),
+        Omega=Omega,
+        tol=tol,
+        sample_every=_sample_every(controller, dt),
+        every_steps=every_steps,
+        stop_after=stop_after,
+        store=store,
+        resume=resume,
+        settings=settings,
+    )
 
 
 @dataclass
@@ -1109,14 +1450,20 @@ def _period(cfg: _FreeSettings) -> int | None:
     return cfg.settings["steps_per_period"] if cfg.settings["coupling"] == "strong" else None
 
 
-def _panel_predictor(cfg: _FreeSettings, previous: complex = 0j,
-                     history: tuple[complex, ...] = ()) -> PanelExtrapolation:  # fmt: skip
+def _panel_predictor(
+    cfg: _FreeSettings, previous: complex = 0j, history: tuple[complex, ...] = ()
+) -> PanelExtrapolation:
     """The wake panel's predictor of the coupling (periodic for the strong one)."""
     period = _period(cfg)
     if period is None:
         return PanelExtrapolation(previous, order=_orders(cfg)[1], history=history)
-    return PanelExtrapolation(previous, order=PERIODIC_PREDICTOR_ORDER, history=history,
-                              period=period, fallback_order=_orders(cfg)[1])  # fmt: skip
+    return PanelExtrapolation(
+        previous,
+        order=PERIODIC_PREDICTOR_ORDER,
+        history=history,
+        period=period,
+        fallback_order=_orders(cfg)[1],
+    )
 
 
 def _fresh_loop(cfg: _FreeSettings, controller, solver: PanelSolver) -> _Loop:
@@ -1126,34 +1473,59 @@ def _fresh_loop(cfg: _FreeSettings, controller, solver: PanelSolver) -> _Loop:
     cmd = controller.command(PlantState(*st0))
     if isinstance(cmd, TorqueCommand):
         rec.set_initial(cmd)
-    return _Loop(flow=solver.initial_state(BodyKinematics(t=0.0)), V_prev=np.zeros(3),
-                 V_prev2=np.zeros(3), pose=(0.0, 0.0, 0.0), k=0, rec=rec, samples=[st0],
-                 cmd=cmd, panel=_panel_predictor(cfg), order=_orders(cfg)[0],
-                 period=_period(cfg))  # fmt: skip
+    return _Loop(
+        flow=solver.initial_state(BodyKinematics(t=0.0)),
+        V_prev=np.zeros(3),
+        V_prev2=np.zeros(3),
+        pose=(0.0, 0.0, 0.0),
+        k=0,
+        rec=rec,
+        samples=[st0],
+        cmd=cmd,
+        panel=_panel_predictor(cfg),
+        order=_orders(cfg)[0],
+        period=_period(cfg),
+    )
 
 
-def _resumed_loop(cfg: _FreeSettings, controller, stepper: _Stepper) -> _Loop:
+def _resumed_loop(cfg: _FreeSettings, controller: Controller, stepper: _Stepper) -> _Loop:
     """From the checkpoint: the controller rebuilt by replaying its recorded samples."""
-    flow, V_prev, V_prev2, pose, k0, stepper.J, rec, samples, extra = ckpt.load(
-        cfg.ck_path, cfg.settings)  # type: ignore[arg-type]  # fmt: skip  # resume => ck_path
-    stepper.restore(extra)
+    assert cfg.store is not None  # _start resumes only from a store holding the checkpoint
+    ck = ckpt.load(cfg.store, cfg.settings)
+    stepper.J = ck.J
+    stepper.restore(ck.extra)
+    rec = ck.rec
     rec.grow(cfg.n_steps + 1)
     cmd = None
-    for st_k in samples:  # replay the controller's history to rebuild its internal state
+    for st_k in ck.samples:  # replay the controller's history to rebuild its internal state
         cmd = controller.command(PlantState(*st_k))
     if cmd is None:
-        raise InvalidParameterError("checkpoint", str(cfg.ck_path), "a checkpoint with samples")
+        raise InvalidParameterError(
+            "checkpoint", f"{cfg.store!r}[{ckpt.FILE_NAME!r}]", "a checkpoint with samples"
+        )
     stepper.jacobian_evaluations = int(rec.meta.get("jacobian_evaluations", 0))
     stepper.solver_calls = int(rec.meta.get("solver_calls", 0))
     history = tuple(complex(*h) for h in rec.meta.get("wp_history", ()))
     panel = _panel_predictor(cfg, complex(*rec.meta.get("wp_prev", (0.0, 0.0))), history)
-    return _Loop(flow=flow, V_prev=V_prev, V_prev2=V_prev2, pose=pose, k=k0, rec=rec,
-                 samples=samples, cmd=cmd, panel=panel, resumed_from=k0,
-                 order=_orders(cfg)[0], period=_period(cfg))  # fmt: skip
+    return _Loop(
+        flow=ck.flow,
+        V_prev=ck.V_prev,
+        V_prev2=ck.V_prev2,
+        pose=ck.pose,
+        k=ck.k,
+        rec=rec,
+        samples=ck.samples,
+        cmd=cmd,
+        panel=panel,
+        resumed_from=ck.k,
+        order=_orders(cfg)[0],
+        period=_period(cfg),
+    )
 
 
-def _predict_velocities(loop: _Loop, k: int, dt: float, tau: float, inertia: float,
-                        Omega: float) -> np.ndarray:  # fmt: skip
+def _predict_velocities(
+    loop: _Loop, k: int, dt: float, tau: float, inertia: float, Omega: float
+) -> np.ndarray:
     """First guess of the body velocities at step ``k + 1``: the periodic predictor
     (:data:`PERIODIC_PREDICTOR_ORDER`) once a period and three steps are done, if
     ``loop.period`` is set; else the polynomial extrapolation of degree ``loop.order`` (fewer
@@ -1174,43 +1546,72 @@ def _predict_velocities(loop: _Loop, k: int, dt: float, tau: float, inertia: flo
     return np.array([0.0, 0.0, w0 if w0 != 0.0 else 1e-6 * Omega])
 
 
-def _after_step(loop: _Loop, cfg: _FreeSettings, controller, stepper: _Stepper, k: int, V,
-                t: float, k0: int) -> bool:  # fmt: skip
+def _after_step(
+    loop: _Loop, cfg: _FreeSettings, controller: Controller, stepper: _Stepper, k: int
+) -> bool:
     """After step ``k`` (now at ``t_k``): sample the controller, write a checkpoint when due;
     True to stop (``stop_after`` reached)."""
     loop.done_here += 1
     if cfg.sample_every is not None and k % cfg.sample_every == 0 and k < cfg.n_steps:
-        st_k = (t, V[0], V[2], loop.pose[0], loop.pose[1], loop.pose[2])
+        V = loop.V_prev
+        st_k = (k * cfg.dt, V[0], V[2], loop.pose[0], loop.pose[1], loop.pose[2])
         loop.samples.append(st_k)
         loop.cmd = controller.command(PlantState(*st_k))
-    at_checkpoint = cfg.ck_path is not None and (k % cfg.every_steps == 0)
-    stopping = (cfg.stop_after is not None and loop.done_here >= cfg.stop_after
-                and k < cfg.n_steps)  # fmt: skip
-    if cfg.ck_path is not None and (at_checkpoint or stopping):
+    at_checkpoint = k % cfg.every_steps == 0
+    stopping = cfg.stop_after is not None and loop.done_here >= cfg.stop_after and k < cfg.n_steps
+    if cfg.store is not None and (at_checkpoint or stopping):
         wp_prev = loop.panel.previous
-        loop.rec.meta.update(jacobian_evaluations=stepper.jacobian_evaluations,
-                             solver_calls=stepper.solver_calls,
-                             wp_prev=(wp_prev.real, wp_prev.imag),
-                             wp_history=[(h.real, h.imag) for h in loop.panel.history])  # fmt: skip
-        ckpt.save(cfg.ck_path, cfg.settings, loop.flow, loop.V_prev, loop.V_prev2, loop.pose, k,
-                  stepper.J, loop.rec, loop.samples, stepper.state())  # fmt: skip
+        loop.rec.meta.update(
+            jacobian_evaluations=stepper.jacobian_evaluations,
+            solver_calls=stepper.solver_calls,
+            wp_prev=(wp_prev.real, wp_prev.imag),
+            wp_history=[(h.real, h.imag) for h in loop.panel.history],
+        )
+        state = ckpt.Checkpoint(
+            flow=loop.flow,
+            V_prev=loop.V_prev,
+            V_prev2=loop.V_prev2,
+            pose=loop.pose,
+            k=k,
+            J=stepper.J,
+            rec=loop.rec,
+            samples=loop.samples,
+            extra=stepper.state(),
+        )
+        ckpt.save(cfg.store, cfg.settings, state)
     return stopping
 
 
-def _free_stats(cfg, stepper, rec, k, wall, resumed_from, swimmer, controller) -> dict:
+def _free_stats(
+    cfg: _FreeSettings,
+    stepper: _Stepper,
+    loop: _Loop,
+    k: int,
+    *,
+    wall: float,
+    swimmer: FreeSwimmer,
+    controller: Controller,
+) -> dict[str, Any]:
     """The run's statistics (:attr:`FreeSwimRun.stats`)."""
     m = k + 1
-    a = rec.a
-    return {"wall_time_s": wall, "solver_calls": stepper.solver_calls,
-            "vortices_pushed_out": int(a["pushed"][:k + 1].sum()),
-            "steps_panel_limited": int(a["panel_limited"][:k + 1].sum()),
-            "steps_inexact": int(a["inexact"][:k + 1].sum()),
-            "jacobian_evaluations": stepper.jacobian_evaluations,
-            "far_wake_every": cfg.far_wake_every,
-            "full_wake_sums": None if stepper.mutual is None else stepper.mutual.full_sums,
-            "coupling": cfg.settings["coupling"], "tol": cfg.tol, "dt_s": cfg.dt,
-            "steps": k, "complete": k >= cfg.n_steps, "resumed_from_step": resumed_from,
-            "mean_iterations": float(np.mean(a["iterations"][1:m])) if k else 0.0,
-            "max_iterations": int(np.max(a["iterations"][1:m])) if k else 0,
-            "body_nodes": [swimmer.body.nodes[:, 0].tolist(), swimmer.body.nodes[:, 1].tolist()],
-            "controller": repr(controller)}  # fmt: skip
+    a = loop.rec.a
+    return {
+        "wall_time_s": wall,
+        "solver_calls": stepper.solver_calls,
+        "vortices_pushed_out": int(a["pushed"][: k + 1].sum()),
+        "steps_panel_limited": int(a["panel_limited"][: k + 1].sum()),
+        "steps_inexact": int(a["inexact"][: k + 1].sum()),
+        "jacobian_evaluations": stepper.jacobian_evaluations,
+        "far_wake_every": cfg.options.far_wake_every,
+        "full_wake_sums": None if stepper.mutual is None else stepper.mutual.full_sums,
+        "coupling": cfg.settings["coupling"],
+        "tol": cfg.tol,
+        "dt_s": cfg.dt,
+        "steps": k,
+        "complete": k >= cfg.n_steps,
+        "resumed_from_step": loop.resumed_from,
+        "mean_iterations": float(np.mean(a["iterations"][1:m])) if k else 0.0,
+        "max_iterations": int(np.max(a["iterations"][1:m])) if k else 0,
+        "body_nodes": [swimmer.body.nodes[:, 0].tolist(), swimmer.body.nodes[:, 1].tolist()],
+        "controller": repr(controller),
+    }

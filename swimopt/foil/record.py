@@ -9,12 +9,14 @@ without importing each other.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from ..torque import TorqueCommand
 from .solver import StepLoads
 
-__all__ = ["FreeSwimRecord", "SeriesRecord"]
+__all__ = ["FreeSwimRecord", "SeriesRecord", "StepEntry"]
 
 
 class SeriesRecord:
@@ -44,12 +46,72 @@ class SeriesRecord:
         return {k: arr[:size].copy() for k, arr in self.a.items()}
 
 
+@dataclass(frozen=True, kw_only=True)
+class StepEntry:
+    """One accepted step of the free swimmer, as :meth:`FreeSwimRecord.store` records it.
+
+    Attributes
+    ----------
+    t
+        Time (s).
+    V
+        Body velocities ``(u, v, omega)`` (m/s, m/s, rad/s).
+    pose
+        ``(x, y, theta)`` (m, m, rad).
+    tau, tau_feedback
+        Applied torque and its held feedback part (N m per metre of span).
+    loads
+        The flow step's loads.
+    drag
+        Chordwise drag (N/m).
+    circulation
+        Bound circulation (m^2/s).
+    iterations, correction
+        Coupling iterations and the last relative Newton correction.
+    n_vortices, pushed
+        Free vortices after the step; vortices put back outside the body.
+    panel_limited, inexact
+        The wake panel at its angle limit; the step accepted at a kink.
+    """
+
+    t: float
+    V: np.ndarray
+    pose: tuple[float, float, float]
+    tau: float
+    tau_feedback: float
+    loads: StepLoads
+    drag: float
+    circulation: float
+    iterations: int
+    correction: float
+    n_vortices: int
+    pushed: int
+    panel_limited: bool
+    inexact: bool
+
+
 class FreeSwimRecord(SeriesRecord):
     """The free swimmer's series (index 0 is the initial state at rest)."""
 
-    FLOATS = ("t", "u_x", "v", "omega", "x", "y", "theta", "tau", "tau_feedback", "force_x",
-              "force_y", "moment", "drag", "te_body_vy", "te_fluid_vy", "circulation",
-              "correction")  # fmt: skip
+    FLOATS = (
+        "t",
+        "u_x",
+        "v",
+        "omega",
+        "x",
+        "y",
+        "theta",
+        "tau",
+        "tau_feedback",
+        "force_x",
+        "force_y",
+        "moment",
+        "drag",
+        "te_body_vy",
+        "te_fluid_vy",
+        "circulation",
+        "correction",
+    )
     INTS = ("iterations", "n_vortices", "pushed", "panel_limited", "inexact")
 
     def __init__(self, n_steps: int) -> None:
@@ -61,23 +123,22 @@ class FreeSwimRecord(SeriesRecord):
         self.a["tau"][0] = float(cmd(0.0))
         self.a["tau_feedback"][0] = cmd.offset
 
-    def store(self, i, t, V, pose, tau, tau_fb, loads: StepLoads, drag, circulation, it, corr,
-              n_vort, pushed, limited, inexact) -> None:  # fmt: skip
-        """Entry ``i``: time, velocities ``V = (u, v, omega)``, pose, torque, loads and the
-        step's diagnostics."""
+    def store(self, i: int, e: StepEntry) -> None:
+        """Entry ``i``: the step's time, velocities, pose, torque, loads and diagnostics."""
         a = self.a
-        a["t"][i] = t
-        a["u_x"][i], a["v"][i], a["omega"][i] = V
-        a["x"][i], a["y"][i], a["theta"][i] = pose
-        a["tau"][i], a["tau_feedback"][i] = tau, tau_fb
-        a["force_x"][i], a["force_y"][i] = loads.force_body.real, loads.force_body.imag
-        a["moment"][i], a["drag"][i] = loads.moment, drag
-        a["te_body_vy"][i], a["te_fluid_vy"][i] = loads.te_body_vy, loads.te_wake_vy
-        a["circulation"][i] = circulation
-        a["iterations"][i], a["correction"][i], a["n_vortices"][i] = it, corr, n_vort
-        a["pushed"][i] = pushed
-        a["panel_limited"][i] = int(limited)
-        a["inexact"][i] = int(inexact)
+        a["t"][i] = e.t
+        a["u_x"][i], a["v"][i], a["omega"][i] = e.V
+        a["x"][i], a["y"][i], a["theta"][i] = e.pose
+        a["tau"][i], a["tau_feedback"][i] = e.tau, e.tau_feedback
+        a["force_x"][i], a["force_y"][i] = e.loads.force_body.real, e.loads.force_body.imag
+        a["moment"][i], a["drag"][i] = e.loads.moment, e.drag
+        a["te_body_vy"][i], a["te_fluid_vy"][i] = e.loads.te_body_vy, e.loads.te_wake_vy
+        a["circulation"][i] = e.circulation
+        a["iterations"][i], a["correction"][i] = e.iterations, e.correction
+        a["n_vortices"][i] = e.n_vortices
+        a["pushed"][i] = e.pushed
+        a["panel_limited"][i] = int(e.panel_limited)
+        a["inexact"][i] = int(e.inexact)
 
     def velocities(self, i: int) -> np.ndarray:
         """``(u, v, omega)`` of entry ``i``."""

@@ -11,7 +11,8 @@ from __future__ import annotations
 import inspect
 import math
 import time as _time
-from dataclasses import replace
+from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 
@@ -22,7 +23,7 @@ from .influence import BodyInfluence
 from .motion import BodyKinematics, check_motion
 from .record import SeriesRecord
 from .results import FoilRun, SteadySolution
-from .solver import PanelSolver
+from .solver import FlowState, PanelSolver, StepLoads
 from .stepping import PanelExtrapolation, check_steps, run_steps
 
 __all__ = ["simulate_prescribed", "solve_steady"]
@@ -180,29 +181,39 @@ def simulate_prescribed(
         A prebuilt :class:`PanelSolver` for ``foil`` (reuses its factorization); overrides
         ``density``, ``core_radius``, ``shedding``, ``wake_method`` and ``time_derivative``.
     """
-    t_final, dt, n_steps, U, u_ref = _check_prescribed(
-        foil, motion, t_final, dt, freestream, reference_speed, max_vortices, shedding
+    cfg = _check_prescribed(
+        foil,
+        motion,
+        t_final,
+        dt,
+        freestream=freestream,
+        reference_speed=reference_speed,
+        max_vortices=max_vortices,
+        shedding=shedding,
+        moment_reference=moment_reference,
+        wake_every=wake_every,
     )
-    if wake_every is not None:
-        wake_every = check_int("wake_every", wake_every, low=1)
-    if solver is None:
-        solver = PanelSolver(foil, density=density, core_radius=core_radius, shedding=shedding,
-                             wake_method=wake_method, time_derivative=time_derivative)  # fmt: skip
-    elif solver.foil is not foil:
-        raise InvalidParameterError("solver", solver, "a PanelSolver built for this foil")
-    x_ref = (
-        getattr(motion, "pivot", 0.0)
-        if moment_reference is None
-        else check_real("moment_reference", moment_reference)
+    solver = _prescribed_solver(
+        foil,
+        solver,
+        density=density,
+        core_radius=core_radius,
+        shedding=shedding,
+        wake_method=wake_method,
+        time_derivative=time_derivative,
     )
-    kin_at = _kinematics_of(motion, U)
+    dt = cfg.dt
+    kin_at = _kinematics_of(motion, cfg.U)
     state = solver.initial_state(kin_at(0.0), circulation=initial_circulation)
-    rec = SeriesRecord(n_steps, _prescribed_fields(foil.n_panels))
-    impulse = _ImpulseForce(solver, initial_circulation, dt)
+    q_ref = 0.5 * solver.density * cfg.u_ref**2
+    rec = _PrescribedRecord(
+        SeriesRecord(cfg.n_steps, _prescribed_fields(foil.n_panels)),
+        solver,
+        _ImpulseForce(solver, initial_circulation, dt),
+        cfg=cfg,
+        q_ref=q_ref,
+    )
     panel = PanelExtrapolation()
-    q_ref = 0.5 * solver.density * u_ref**2
-    chord = foil.chord
-    snapshots: list[tuple] = []
 
     def step(k: int) -> bool:
         nonlocal state
@@ -211,27 +222,119 @@ def simulate_prescribed(
         state, loads = solver.advance(
             state if guess is None else replace(state, wake_panel=guess), kin, dt
         )
-        # moment about the body point (x_ref, 0): M_ref = M_o - r_ref x F (body frame)
-        m_ref = loads.moment - x_ref * loads.force_body.imag
-        rec.put(k, t=kin.t, force=loads.force, moment=loads.moment,
-                cm=-m_ref / (q_ref * chord**2), bound_circulation=solver.bound_circulation(state),
-                shed_circulation=float(np.sum(state.wake_gamma)), te_body_vy=loads.te_body_vy,
-                te_wake_vy=loads.te_wake_vy, x=kin.x, y=kin.y, theta=kin.theta,
-                cp=loads.pressure / q_ref, iterations=loads.iterations,
-                force_impulse=impulse.force(kin, state, loads),
-                kutta_fallback=loads.kutta_fallback)  # fmt: skip
-        if wake_every is not None and (k + 1) % wake_every == 0:
-            snapshots.append((kin.t, kin.x, kin.y, kin.theta, state.wake_z, state.wake_gamma))
+        rec.put(k, kin, state, loads)
         return False
 
     t_start = _time.perf_counter()
-    run_steps(step, n_steps, progress=progress, desc="foil")
-    wall = _time.perf_counter() - t_start
-    settings = {"foil": foil.name, "n_panels": foil.n_panels, "chord": chord,
-                "t_final": t_final, "dt": dt, "freestream": U, "reference_speed": u_ref,
-                "moment_reference_x": x_ref, "initial_circulation": initial_circulation,
-                "motion": repr(motion)}  # fmt: skip
-    return _prescribed_run(foil, solver, rec.a, state, tuple(snapshots), q_ref, wall, settings)
+    run_steps(step, cfg.n_steps, progress=progress, desc="foil")
+    return _prescribed_run(
+        foil,
+        solver,
+        rec.series.a,
+        state,
+        snapshots=tuple(rec.snapshots),
+        q_ref=q_ref,
+        wall=_time.perf_counter() - t_start,
+        settings=cfg.settings(foil, motion, initial_circulation=initial_circulation),
+    )
+
+
+@dataclass(frozen=True)
+class _PrescribedSetup:
+    """The validated step and references of a prescribed run."""
+
+    t_final: float
+    dt: float
+    n_steps: int
+    U: float  # the freestream (m/s)
+    u_ref: float  # the coefficients' reference speed (m/s)
+    x_ref: float  # the moment reference (body x, m)
+    wake_every: int | None
+
+    def settings(self, foil: Foil, motion: object, *, initial_circulation: float) -> dict[str, Any]:
+        """The run's settings as :attr:`FoilRun.parameters` reports them."""
+        return {
+            "foil": foil.name,
+            "n_panels": foil.n_panels,
+            "chord": foil.chord,
+            "t_final": self.t_final,
+            "dt": self.dt,
+            "freestream": self.U,
+            "reference_speed": self.u_ref,
+            "moment_reference_x": self.x_ref,
+            "initial_circulation": initial_circulation,
+            "motion": repr(motion),
+        }
+
+
+class _PrescribedRecord:
+    """What a prescribed run records after each step: the series, the pressure force's
+    impulse estimate and, every ``wake_every`` steps, a snapshot of the wake."""
+
+    def __init__(
+        self,
+        series: SeriesRecord,
+        solver: PanelSolver,
+        impulse: _ImpulseForce,
+        *,
+        cfg: _PrescribedSetup,
+        q_ref: float,
+    ) -> None:
+        self.series, self.solver, self.impulse = series, solver, impulse
+        self.x_ref, self.q_ref, self.wake_every = cfg.x_ref, q_ref, cfg.wake_every
+        self.chord = solver.foil.chord
+        self.snapshots: list[tuple] = []
+
+    def put(self, k: int, kin: BodyKinematics, state: FlowState, loads: StepLoads) -> None:
+        """Entry ``k``: the step to ``kin.t``."""
+        q_ref = self.q_ref
+        # moment about the body point (x_ref, 0): M_ref = M_o - r_ref x F (body frame)
+        m_ref = loads.moment - self.x_ref * loads.force_body.imag
+        self.series.put(
+            k,
+            t=kin.t,
+            force=loads.force,
+            moment=loads.moment,
+            cm=-m_ref / (q_ref * self.chord**2),
+            bound_circulation=self.solver.bound_circulation(state),
+            shed_circulation=float(np.sum(state.wake_gamma)),
+            te_body_vy=loads.te_body_vy,
+            te_wake_vy=loads.te_wake_vy,
+            x=kin.x,
+            y=kin.y,
+            theta=kin.theta,
+            cp=loads.pressure / q_ref,
+            iterations=loads.iterations,
+            force_impulse=self.impulse.force(kin, state, loads),
+            kutta_fallback=loads.kutta_fallback,
+        )
+        if self.wake_every is not None and (k + 1) % self.wake_every == 0:
+            self.snapshots.append((kin.t, kin.x, kin.y, kin.theta, state.wake_z, state.wake_gamma))
+
+
+def _prescribed_solver(
+    foil: Foil,
+    solver: PanelSolver | None,
+    *,
+    density: float,
+    core_radius: float | None,
+    shedding: bool,
+    wake_method: str,
+    time_derivative: str,
+) -> PanelSolver:
+    """The given solver (built for ``foil``) or a new one with these options."""
+    if solver is None:
+        return PanelSolver(
+            foil,
+            density=density,
+            core_radius=core_radius,
+            shedding=shedding,
+            wake_method=wake_method,
+            time_derivative=time_derivative,
+        )
+    if solver.foil is not foil:
+        raise InvalidParameterError("solver", solver, "a PanelSolver built for this foil")
+    return solver
 
 
 #: the speeds (m/s) a prescribed run accepts as ``freestream`` (besides 0) and
@@ -239,9 +342,20 @@ def simulate_prescribed(
 MIN_SPEED, MAX_SPEED = 1e-9, 1e6
 
 
-def _check_prescribed(foil, motion, t_final, dt, freestream, reference_speed, max_vortices,
-                      shedding) -> tuple[float, float, int, float, float]:  # fmt: skip
-    """Validated ``(t_final, dt, n_steps, freestream, reference_speed)`` of a prescribed run."""
+def _check_prescribed(
+    foil: Foil,
+    motion: object,
+    t_final: float,
+    dt: float,
+    *,
+    freestream: float,
+    reference_speed: float | None,
+    max_vortices: int,
+    shedding: bool,
+    moment_reference: float | None,
+    wake_every: int | None,
+) -> _PrescribedSetup:
+    """The validated step and references of a prescribed run."""
     if not isinstance(foil, Foil):  # None gave an AttributeError
         raise InvalidParameterError("foil", foil, "a swimopt.foil.Foil")
     check_bool("shedding", shedding)
@@ -271,7 +385,22 @@ def _check_prescribed(foil, motion, t_final, dt, freestream, reference_speed, ma
     u_ref = U
     if reference_speed is not None:
         u_ref = check_real("reference_speed", reference_speed, low=MIN_SPEED, high=MAX_SPEED)
-    return t_final, dt, n_steps, U, (1.0 if u_ref == 0 else u_ref)
+    if wake_every is not None:
+        wake_every = check_int("wake_every", wake_every, low=1)
+    x_ref = (
+        getattr(motion, "pivot", 0.0)
+        if moment_reference is None
+        else check_real("moment_reference", moment_reference)
+    )
+    return _PrescribedSetup(
+        t_final=t_final,
+        dt=dt,
+        n_steps=n_steps,
+        U=U,
+        u_ref=1.0 if u_ref == 0 else u_ref,
+        x_ref=x_ref,
+        wake_every=wake_every,
+    )
 
 
 def _kinematics_of(motion, U: float):
@@ -293,11 +422,23 @@ def _kinematics_of(motion, U: float):
 
 
 def _prescribed_fields(n_panels: int) -> dict:
-    return {"t": float, "force": complex, "moment": float, "cm": float,
-            "bound_circulation": float, "shed_circulation": float, "te_body_vy": float,
-            "te_wake_vy": float, "x": float, "y": float, "theta": float,
-            "cp": (float, (n_panels,)), "iterations": np.int32, "force_impulse": complex,
-            "kutta_fallback": bool}  # fmt: skip
+    return {
+        "t": float,
+        "force": complex,
+        "moment": float,
+        "cm": float,
+        "bound_circulation": float,
+        "shed_circulation": float,
+        "te_body_vy": float,
+        "te_wake_vy": float,
+        "x": float,
+        "y": float,
+        "theta": float,
+        "cp": (float, (n_panels,)),
+        "iterations": np.int32,
+        "force_impulse": complex,
+        "kutta_fallback": bool,
+    }
 
 
 class _ImpulseForce:
@@ -345,16 +486,45 @@ class _ImpulseForce:
         return complex(f)
 
 
-def _prescribed_run(foil, solver, a, state, snapshots, q_ref, wall, settings) -> FoilRun:
+def _prescribed_run(
+    foil: Foil,
+    solver: PanelSolver,
+    a: dict[str, np.ndarray],
+    state: FlowState,
+    *,
+    snapshots: tuple[tuple, ...],
+    q_ref: float,
+    wall: float,
+    settings: dict[str, Any],
+) -> FoilRun:
     """The :class:`FoilRun` of the recorded series ``a``."""
     chord, K, its = foil.chord, a["t"].size, a["iterations"]
     zc = foil.midpoints
-    parameters = {**settings, "density": solver.density, "core_radius": solver.core_radius,
-                  "shedding": solver.shedding, "wake_method": solver.wake_method,
-                  "time_derivative": solver.time_derivative}  # fmt: skip
-    order = ("foil", "n_panels", "chord", "t_final", "dt", "freestream", "reference_speed",
-             "density", "core_radius", "shedding", "wake_method", "time_derivative",
-             "moment_reference_x", "initial_circulation", "motion")  # fmt: skip
+    parameters = {
+        **settings,
+        "density": solver.density,
+        "core_radius": solver.core_radius,
+        "shedding": solver.shedding,
+        "wake_method": solver.wake_method,
+        "time_derivative": solver.time_derivative,
+    }
+    order = (
+        "foil",
+        "n_panels",
+        "chord",
+        "t_final",
+        "dt",
+        "freestream",
+        "reference_speed",
+        "density",
+        "core_radius",
+        "shedding",
+        "wake_method",
+        "time_derivative",
+        "moment_reference_x",
+        "initial_circulation",
+        "motion",
+    )
     return FoilRun(
         t=a["t"],
         cl=a["force"].imag / (q_ref * chord),

@@ -37,11 +37,11 @@ def test_foil_sweep_problem_files():
 @pytest.mark.slow
 def test_foil_sweep_point_is_the_direct_identification(tmp_path):
     """A 2-point sweep on one local worker against identify_foil on a swimmer built by hand."""
-    grid = {"forcing.A": [8.1, 10.0], "foil_identify.quick_n_panels": [16],
-            "foil_identify.quick_periods": [6]}  # fmt: skip
+    # the quick transform of kind foil_identify: at most 8 periods, 2 fitted, 32 panels
+    grid = {"forcing.A": [8.1, 10.0], "foil_identify.periods": [6]}
     spec = sweep_spec(PROBLEMS_DIR / "foil_identify.toml", grid, quick=True)
     ds = run_sweep(spec, tmp_path / "s", n_workers=1, progress=False).dataset.squeeze()
-    foil = joukowski_foil(epsilon=0.445, n_panels=16, chord=0.36)
+    foil = joukowski_foil(epsilon=0.445, n_panels=32, chord=0.36)
     sw = FreeSwimmer(foil=foil, density=1000.0, mass=1000.0 * foil.area, drag_linear=20.0,
                      core_radius=0.05 * 0.36)  # fmt: skip
     for A in grid["forcing.A"]:

@@ -14,12 +14,15 @@ import math
 import numpy as np
 import pytest
 
+from swimopt._checkpoint import DirectoryStore, MemoryStore
 from swimopt.controllers import IntegralHeading, OpenLoop
 from swimopt.errors import InvalidParameterError, SimulationError
 from swimopt.foil import BodyInfluence, RigidMotion, joukowski_foil, simulate_prescribed
 from swimopt.foil.free_swimming import (
     DEFAULT_TORQUE,
+    STRONG_TOL,
     FreeSwimmer,
+    FreeSwimSettings,
     body_frame_foil,
     default_swimmer,
     simulate_free,
@@ -249,43 +252,46 @@ def test_resume_equals_uninterrupted(tmp_path, swimmer):
         CosineTorque(A=DEFAULT_TORQUE, Omega=OMEGA), K_I=0.5, schedule=0.2, samples_per_period=8
     )
     full = simulate_free(swimmer, ctrl, 1.5, steps_per_period=16)
-    d = tmp_path / "ck"
-    part = simulate_free(
-        swimmer,
-        ctrl,
-        1.5,
-        steps_per_period=16,
-        checkpoint_dir=d,
-        checkpoint_every=0.25,
-        stop_after=13,
-    )
+    store = DirectoryStore(tmp_path / "ck")
+    settings = FreeSwimSettings(steps_per_period=16, checkpoint_every=0.25)
+    part = simulate_free(swimmer, ctrl, 1.5, settings, store=store, stop_after=13)
     assert not part.stats["complete"] and part.t.size == 13 + 1
+    assert (tmp_path / "ck" / "free_swim_checkpoint.npz").is_file()  # the store's file
     # an interruption after the last checkpoint loses at most one interval: checkpoint at step 12
     # (0.25 s = 4 steps) and the stop itself writes one at 13
-    resumed = simulate_free(
-        swimmer,
-        ctrl,
-        1.5,
-        steps_per_period=16,
-        checkpoint_dir=d,
-        checkpoint_every=0.25,
-        resume=True,
-    )
+    resumed = simulate_free(swimmer, ctrl, 1.5, settings, store=store, resume=True)
     assert resumed.stats["resumed_from_step"] == 13
     for name in ("u_x", "v", "omega", "x", "y", "theta", "tau", "circulation"):
         np.testing.assert_array_equal(getattr(resumed, name), getattr(full, name), err_msg=name)
     np.testing.assert_array_equal(resumed.wake_z, full.wake_z)
 
 
-def test_resume_rejects_a_foreign_checkpoint(tmp_path, swimmer):
-    d = tmp_path / "ck"
+def test_memory_store_resumes_and_the_old_checkpoint_dir_keyword_warns(tmp_path, swimmer):
+    """A MemoryStore resumes like a folder; ``checkpoint_dir=`` (deprecated) still writes the
+    folder's checkpoint, with a DeprecationWarning, and resumes from it."""
+    ctrl = OpenLoop(A=DEFAULT_TORQUE, Omega=OMEGA)
+    full = simulate_free(swimmer, ctrl, 0.5, steps_per_period=16)
+    mem = MemoryStore()
+    simulate_free(swimmer, ctrl, 0.5, steps_per_period=16, store=mem, stop_after=3)
+    assert set(mem.blobs) == {"free_swim_checkpoint.npz"}
+    resumed = simulate_free(swimmer, ctrl, 0.5, steps_per_period=16, store=mem, resume=True)
+    assert resumed.stats["resumed_from_step"] == 3
+    np.testing.assert_array_equal(resumed.u_x, full.u_x)
+    d = tmp_path / "old"
+    with pytest.warns(DeprecationWarning, match="store"):
+        simulate_free(swimmer, ctrl, 0.5, steps_per_period=16, checkpoint_dir=d, stop_after=5)
+    assert (d / "free_swim_checkpoint.npz").is_file()
+    again = simulate_free(
+        swimmer, ctrl, 0.5, steps_per_period=16, store=DirectoryStore(d), resume=True
+    )
+    assert again.stats["resumed_from_step"] == 5
+    np.testing.assert_array_equal(again.u_x, full.u_x)
+
+
+def test_resume_rejects_a_foreign_checkpoint(swimmer):
+    store = MemoryStore()
     simulate_free(
-        swimmer,
-        OpenLoop(A=1.0, Omega=OMEGA),
-        0.5,
-        steps_per_period=16,
-        checkpoint_dir=d,
-        stop_after=3,
+        swimmer, OpenLoop(A=1.0, Omega=OMEGA), 0.5, steps_per_period=16, store=store, stop_after=3
     )
     with pytest.raises(InvalidParameterError, match="settings differ"):
         simulate_free(
@@ -293,9 +299,22 @@ def test_resume_rejects_a_foreign_checkpoint(tmp_path, swimmer):
             OpenLoop(A=2.0, Omega=OMEGA),
             0.5,
             steps_per_period=16,
-            checkpoint_dir=d,
+            store=store,
             resume=True,
         )
+
+
+def test_settings_object_and_keyword_shorthand_are_one_call(swimmer):
+    """``settings=FreeSwimSettings(...)`` and its fields as keywords run the same simulation;
+    an unknown keyword is a TypeError naming the fields."""
+    ctrl = OpenLoop(A=DEFAULT_TORQUE, Omega=OMEGA)
+    a = simulate_free(swimmer, ctrl, 0.25, FreeSwimSettings(steps_per_period=16, tol=1e-9))
+    b = simulate_free(swimmer, ctrl, 0.25, steps_per_period=16, tol=1e-9)
+    np.testing.assert_array_equal(a.u_x, b.u_x)
+    assert a.stats["tol"] == 1e-9 and FreeSwimSettings().coupling_tol == STRONG_TOL
+    assert FreeSwimSettings(coupling="legacy").coupling_tol == 1e-8
+    with pytest.raises(TypeError, match="far_wake_every"):
+        simulate_free(swimmer, ctrl, 0.25, step_per_period=16)
 
 
 @pytest.mark.parametrize(
@@ -304,7 +323,10 @@ def test_resume_rejects_a_foreign_checkpoint(tmp_path, swimmer):
         ({"steps_per_period": 4}, "steps_per_period"),
         ({"coupling": "loose"}, "coupling"),
         ({"tol": 0.0}, "tol"),
-        ({"resume": True}, "checkpoint_dir"),
+        ({"resume": True}, "store"),
+        ({"max_iterations": 1}, "max_iterations"),
+        ({"far_wake_every": 0}, "far_wake_every"),
+        ({"checkpoint_every": -1.0}, "checkpoint_every"),
         ({"stop_after": 0}, "stop_after"),
     ],
 )

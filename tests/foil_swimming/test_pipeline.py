@@ -137,21 +137,42 @@ def test_turn_foil_bad_arguments():
     assert exc.value.name == "steering"
 
 
-def test_runner_settings_validation():
-    s = foil_runner.settings_from_table({"n_panels": 48, "periods": 20}, "x.toml")
-    assert s.n_panels == 48 and s.periods == 20
+def test_runner_settings_validation(tmp_path):
+    """The kinds' tables map onto the library's settings by field name (``foil``:
+    FoilRunSettings; ``foil_pipeline``: FoilPipelineSettings and the [swimmer], [identify] and
+    [turn] tables); bad keys and values name ``table.key``."""
+    from swimopt.app.problems import load_problem
+    from swimopt.foil.free_swimming import FoilRunSettings, JoukowskiSwimmer
+    from swimopt.pipeline import FoilPipelineSettings
+
+    s = foil_runner.settings_from_table({"periods": 20, "steps_per_period": 16}, "x.toml")
+    assert s == FoilRunSettings(periods=20, steps_per_period=16)
+    assert foil_runner.FoilRunner.Settings is FoilRunSettings
+    assert pipe_runner.FoilPipelineRunner.Settings is FoilPipelineSettings
     with pytest.raises(ProblemFileError, match=r"foil\.colour"):
         foil_runner.settings_from_table({"colour": 1}, "x.toml")
-    with pytest.raises(ProblemFileError, match=r"foil\.n_panels"):
-        foil_runner.settings_from_table({"n_panels": 4}, "x.toml")
-    with pytest.raises(ProblemFileError, match=r"foil\.quick_periods"):
+    with pytest.raises(ProblemFileError, match=r"foil\.periods"):  # < fit_periods + 2
+        foil_runner.settings_from_table({"periods": 5}, "x.toml")
+    with pytest.raises(ProblemFileError, match=r"foil\.quick_periods"):  # a transform now
         foil_runner.settings_from_table({"quick_periods": 3}, "x.toml")
-    with pytest.raises(ProblemFileError, match=r"foil_pipeline\.samples_per_period"):
-        pipe_runner.settings_from_table({"samples_per_period": 5}, "x.toml")
-    with pytest.raises(ProblemFileError, match=r"foil_pipeline\.slip"):
-        pipe_runner.settings_from_table({"slip": "maybe"}, "x.toml")
-    with pytest.raises(ProblemFileError, match=r"foil_pipeline\.quick_t_turn"):
-        pipe_runner.settings_from_table({"quick_t_turn": 30.0}, "x.toml")
+    with pytest.raises(ProblemFileError, match=r"foil_pipeline\.rti_c"):
+        pipe_runner.settings_from_table({"rti_c": True}, "x.toml")
+    root = Path(__file__).resolve().parents[2] / "problems"
+    text = (root / "foil_pipeline.toml").read_text()
+    for old, new, key in (
+        ("samples_per_period = 16", "samples_per_period = 5", r"turn\.samples_per_period"),
+        ('slip_model = "trailing_edge"', 'slip_model = "te"', r"identify\.slip_model"),
+        ("n_panels = 64", "n_panels = 4", r"swimmer\.n_panels"),
+        ("t_turn = 50.0", "quick_t_turn = 10.0", r"turn\.quick_t_turn"),
+    ):
+        path = tmp_path / "p.toml"
+        path.write_text(text.replace(old, new))
+        with pytest.raises(ProblemFileError, match=key):
+            load_problem(path)
+    spec = load_problem(root / "foil_swimmer.toml").tables["swimmer"]
+    assert spec == JoukowskiSwimmer()  # the file writes the default robot's numbers
+    sw = spec.build()
+    assert sw.mass == pytest.approx(1000.0 * sw.body.area) and sw.core_radius == 0.05 * 0.36
 
 
 def test_problem_files_load():
@@ -162,7 +183,49 @@ def test_problem_files_load():
     assert p.kind == "foil" and p.reproduce and p.forcing.Omega == pytest.approx(OMEGA)
     q = load_problem(root / "foil_pipeline.toml")
     assert q.kind == "foil_pipeline" and q.reproduce
-    assert q.settings.t_final == 70.0 and q.settings.v_ref_bl == 0.385
+    assert q.tables["turn"].t_final == 70.0 and q.settings.v_ref_bl == 0.385
+
+
+def test_quick_runs_are_settings_transforms():
+    """--quick is each kind's settings transform, the printed quick timeline of the files:
+    foil 14 periods; foil_identify 8 periods, 2 fitted, 32 panels; foil_pipeline the
+    identification over 14 periods, steering from 8 s to 16 s, the turn at 10 s of 30 s."""
+    from swimopt.app.problems import load_problem
+
+    root = Path(__file__).resolve().parents[2] / "problems"
+    p = load_problem(root / "foil_swimmer.toml")
+    assert p.runner.quick(p.settings).periods == 14
+    q = load_problem(root / "foil_identify.toml")
+    qs, qt = q.runner.quick(q.settings), q.runner.quick_tables(q.tables)
+    assert (qs.periods, qs.fit_periods, qt["swimmer"].n_panels) == (8, 2, 32)
+    r = load_problem(root / "foil_pipeline.toml")
+    rs, rt = r.runner.quick(r.settings), r.runner.quick_tables(r.tables)
+    assert (rs.steering_t_on, rs.steering_t_final, rs.mpc) == (8.0, 16.0, False)
+    assert rt["identify"].periods == 14
+    assert (rt["turn"].t_turn, rt["turn"].t_final) == (10.0, 30.0)
+    assert r.settings.mpc and r.tables["identify"].periods == 30  # the full run's
+
+
+def test_pipeline_turn_cases():
+    """The cases of the turn: the surrogate's K_I with the [turn] criterion, the robust K_I
+    with its own (none given), the MPCs under mpc_tau_max_factor * A, the NMPC at 8 samples."""
+    from swimopt.pipeline import FoilPipelineSettings, FoilTurnSettings, pipeline_turns
+
+    turn = FoilTurnSettings(samples_per_period=16, criterion="phase_margin", phase_margin=45.0)
+    cases = pipeline_turns(turn, FoilPipelineSettings(mpc=True, rti=True), A=8.0)
+    assert list(cases) == ["integral_surrogate", "integral_robust", "mpc", "rti"]
+    assert cases["integral_surrogate"].design_keywords() == {
+        "criterion": "phase_margin",
+        "phase_margin": 45.0,
+    }
+    assert cases["integral_robust"].design_keywords() == {}
+    assert cases["mpc"].design_keywords() == {"tau_max": 10.0} and cases["mpc"].samples == 8
+    assert cases["rti"].samples == 16 and cases["rti"].method == "rti"
+    steer = pipeline_turns(turn, FoilPipelineSettings(steering_gain="steering"), A=8.0)
+    assert steer["integral_steering"].design_keywords() == {
+        "criterion": "settling",
+        "phase_margin": 60.0,
+    }
 
 
 @pytest.mark.slow
@@ -174,10 +237,16 @@ def test_foil_runner_quick_with_resume(tmp_path):
 
     root = Path(__file__).resolve().parents[2] / "problems"
     p = load_problem(root / "foil_swimmer.toml")
-    p = replace(p, settings=replace(p.settings, n_panels=32, quick_periods=8, checkpoint_every=2.0))
+    swimmer = replace(p.tables["swimmer"], n_panels=32)
+    p = replace(
+        p,
+        settings=replace(p.settings, periods=8, checkpoint_every=2.0),
+        tables={"swimmer": swimmer},
+    )
     out = foil_runner.run(p, tmp_path, quick=True, progress=False)
     for f in out.figures.values():
         assert Path(f).is_file()
+    assert (tmp_path / "checkpoints_quick" / "free_swim_checkpoint.npz").is_file()
     assert {c.quantity: c.swimopt for c in out.comparisons}[
         "Fig. 12b: dominant harmonic of u_x / Omega"
     ] == 2.0
@@ -200,11 +269,22 @@ def test_foil_pipeline_runner_reports_both_gains(tmp_path):
 
     root = Path(__file__).resolve().parents[2] / "problems"
     p = load_problem(root / "foil_pipeline.toml")
-    p = replace(p, settings=replace(
-        p.settings, n_panels=24, quick_periods=8, steps_per_period=16, samples_per_period=8,
-        quick_steering_t_on=5.0, quick_steering_t_final=9.0, quick_t_turn=4.0,
-        quick_t_final=7.0, checkpoint_every=2.0, steering_gain="steering",
-        steering_slow_mode=False))  # fmt: skip
+    t = p.tables
+    tables = {
+        "swimmer": replace(t["swimmer"], n_panels=24),
+        "identify": replace(t["identify"], periods=8, steps_per_period=16, checkpoint_every=2.0),
+        "turn": replace(
+            t["turn"], steps_per_period=16, samples_per_period=8, t_turn=4.0, t_final=7.0
+        ),
+    }
+    settings = replace(
+        p.settings,
+        steering_t_on=5.0,
+        steering_t_final=9.0,
+        steering_gain="steering",
+        steering_slow_mode=False,
+    )
+    p = replace(p, settings=settings, tables=tables)
     # (the default steering_gain = "robust" needs a horizon the plants can settle in:
     # test_steering_timeline.py runs it on the paper's timeline)
     out = pipe_runner.run(p, tmp_path, quick=True, progress=False)

@@ -30,7 +30,7 @@ needs_cc = pytest.mark.skipif(shutil.which("cc") is None, reason="no C compiler"
 
 def test_rti_settings_of_the_kind():
     s = pipe_runner.settings_from_table({"rti": True, "rti_c": True}, "x.toml")
-    assert s.rti and s.rti_c and not pipe_runner.Settings().rti
+    assert s.rti and s.rti_c and not pipe_runner.FoilPipelineRunner.Settings().rti
     with pytest.raises(ProblemFileError, match=r"foil_pipeline\.rti_c"):
         pipe_runner.settings_from_table({"rti_c": True}, "x.toml")
     with pytest.raises(ProblemFileError, match=r"foil_pipeline\.rti"):

@@ -16,7 +16,7 @@ from pathlib import Path
 import pytest
 
 from swimopt.app.problems import load_problem
-from swimopt.app.runners.foil import swimmer_from_settings
+from swimopt.app.runners.foil import swimmer_of
 from swimopt.pipeline import identify_foil, tracking_limit_cycle, turn_foil
 from swimopt.steering import averaged_steering_gain, identify_steering
 from swimopt.torque import CosineTorque
@@ -27,30 +27,39 @@ ROOT = Path(__file__).resolve().parents[2]
 @pytest.mark.slow
 def test_paper_timeline_with_the_robust_gain():
     p = load_problem(ROOT / "problems" / "foil_pipeline.toml")
-    s = p.settings
-    assert (s.t_turn, s.t_final) == (50.0, 70.0)  # the paper's timeline is the default
-    sw = swimmer_from_settings(s)
+    s, si, st = p.settings, p.tables["identify"], p.tables["turn"]
+    assert (st.t_turn, st.t_final) == (50.0, 70.0)  # the paper's timeline is the default
+    sw = swimmer_of(p)
     A, Omega = p.forcing.A, p.forcing.Omega
-    ident = identify_foil(
-        sw, CosineTorque(A=A, Omega=Omega), periods=s.periods, fit_periods=s.fit_periods,
-        steps_per_period=s.steps_per_period,
-    )  # fmt: skip
+    ident = identify_foil(sw, CosineTorque(A=A, Omega=Omega), si)
     v_ref = s.v_ref_bl * sw.chord
     lc, _, _ = tracking_limit_cycle(
         ident.params, v_ref, Omega, slip=ident.fit.slip, slip_reference_A=A
     )
     steer = identify_steering(
-        sw, CosineTorque(A=float(lc.torque.A), Omega=Omega), offset=s.steering_offset,
-        t_on=s.steering_t_on, t_final=s.steering_t_final, steps_per_period=s.steps_per_period,
+        sw,
+        CosineTorque(A=float(lc.torque.A), Omega=Omega),
+        offset=s.steering_offset,
+        t_on=s.steering_t_on,
+        t_final=s.steering_t_final,
+        steps_per_period=si.steps_per_period,
         slow_mode=True,
-    )  # fmt: skip
+    )
     # the finding: the foil turns markedly slower per unit bias than its surrogate predicts
     assert steer.gain < 0.8 * averaged_steering_gain(lc)
-    turn = turn_foil(sw, ident.params, v_ref, Omega=Omega, slip=ident.fit.slip,
-                     slip_reference_A=A, t_turn=s.t_turn, t_final=s.t_final,
-                     turn_deg=s.turn_deg, gain="robust", steering=steer,
-                     samples_per_period=s.samples_per_period,
-                     steps_per_period=s.steps_per_period)  # fmt: skip
+    turn = turn_foil(
+        sw,
+        ident.params,
+        v_ref,
+        st,
+        Omega=Omega,
+        slip=ident.fit.slip,
+        slip_reference_A=A,
+        gain="robust",
+        criterion=None,
+        phase_margin=None,
+        steering=steer,
+    )
     m = turn.metrics()
     assert m["target_heading_deg"] == pytest.approx(90.0)
     assert abs(m["foil_minus_target_heading_deg"]) < 2.0
@@ -59,4 +68,4 @@ def test_paper_timeline_with_the_robust_gain():
     # the foil's early gain is its surrogate's, its steady one markedly lower (the slow mode)
     assert steer.gain_initial > 1.4 * steer.gain
     assert math.isfinite(turn.stats["K_I"])
-    assert turn.stats["design"]["worst_settling_time"] <= s.t_final - s.t_turn
+    assert turn.stats["design"]["worst_settling_time"] <= st.t_final - st.t_turn

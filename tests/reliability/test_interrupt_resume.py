@@ -103,8 +103,8 @@ def test_identification_run_interrupted_exits_130_and_resumes(tmp_path, monkeypa
 
 SMALL_FOIL = {
     r'name = "foil_identify"': 'name = "foil_identify_small"',
-    r"quick_periods = 8.*": "quick_periods = 6",
-    r"quick_n_panels = 32.*": "quick_n_panels = 16",
+    r"\nperiods = 30[^\n]*": "\nperiods = 6",  # quick: at most 8 periods, 2 fitted, 32 panels
+    r"n_panels = 64[^\n]*": "n_panels = 16",
     r"steps_per_period = 32": "steps_per_period = 16",
     r"checkpoint_every = 5.0": "checkpoint_every = 1.0",
 }

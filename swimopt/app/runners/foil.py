@@ -2,154 +2,61 @@
 (paper, Sect. 4, Figs. 10-12b): its figure-8 limit cycle, the slip at the trailing edge and the
 wake.
 
-The swimmer is built from the ``[foil]`` table (a symmetric Joukowski foil, SI units; default
-the 36 cm x 14 cm neutrally buoyant robot of :func:`swimopt.foil.free_swimming.default_swimmer`)
-and the torque from ``[forcing]`` (``A`` in N m per metre of span, ``Omega`` in rad/s). The run
-writes checkpoints into ``out_dir/checkpoints`` every ``checkpoint_every`` simulated seconds and,
-with ``resume`` (the setting, or ``swimopt run FILE --resume``), continues from the last one.
+The ``[foil]`` table is the run's :class:`~swimopt.foil.free_swimming.FoilRunSettings`
+(periods, the fit, the free-swimming options); the swimmer is the ``[swimmer]`` table, a
+:class:`~swimopt.foil.free_swimming.JoukowskiSwimmer` (SI units; default the 36 cm x 14 cm
+neutrally buoyant robot of :func:`swimopt.foil.free_swimming.default_swimmer`), and the torque
+``[forcing]`` (``A`` in N m per metre of span, ``Omega`` in rad/s). The run writes checkpoints
+into ``out_dir/checkpoints`` (a :class:`~swimopt._checkpoint.DirectoryStore`) every
+``checkpoint_every`` simulated seconds and, with ``swimopt run FILE --resume``, continues from
+the last one. The quick run: at most :data:`QUICK_PERIODS` periods.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
-from dataclasses import dataclass
+from collections.abc import Mapping
 from pathlib import Path
-from typing import TYPE_CHECKING, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
-from ..._validation import check_int, check_nonnegative, check_positive, check_real
-from ...errors import InvalidParameterError
+from ..._checkpoint import DirectoryStore
 from ...foil.analysis import figure_eight_checks
+from ...foil.free_swimming import FoilRunSettings, FreeSwimmer, FreeSwimRun, JoukowskiSwimmer
+from ...torque import CosineTorque
 from ..io import write_json
 from ..plotting import save_figure
-from .base import Comparison, Runner, RunOutput, pyplot, run_folder
+from .base import Comparison, ProblemLike, Runner, RunOutput, pyplot, run_folder
 
-if TYPE_CHECKING:  # annotations only: the foil's solver is imported where a run starts
-    from ...foil.free_swimming import FreeSwimmer
+if TYPE_CHECKING:  # annotations only: the identification stack is imported where a run starts
+    from ...periodic.limit_cycle import LimitCycle
 
 KIND = "foil"
+#: Forcing periods of the quick run at most (the foil is near its limit cycle after 14 s).
+QUICK_PERIODS = 14
+#: The swimmer's table, shared by the foil kinds.
+SWIMMER_TABLES: Mapping[str, type[Any]] = {"swimmer": JoukowskiSwimmer}
 
 
-@dataclass(frozen=True, kw_only=True)
-class Settings:
-    """Settings of a ``foil`` problem (SI units).
-
-    Parameters
-    ----------
-    chord, epsilon, n_panels
-        The Joukowski foil: chord (m), thickness parameter (0.445: 14 cm width at 36 cm chord),
-        panels.
-    density, buoyancy
-        Fluid density (kg/m^3) and body-to-fluid density ratio (1: neutrally buoyant).
-    drag_linear, drag_coefficient
-        Chordwise drag ``-(c_lin + 1/2 rho C_D chord |u|) u``: ``c_lin`` (N s/m^2), ``C_D``.
-    core_fraction
-        Core radius of the shed vortices as a fraction of the chord (see
-        :data:`swimopt.foil.free_swimming.CORE_FRACTION`).
-    periods, quick_periods
-        Forcing periods of the full and of the quick run.
-    steps_per_period
-        Time steps per forcing period.
-    fit_periods, harmonics
-        Whole periods fitted at the end of the run and ``K`` of the fit.
-    checkpoint_every
-        Simulated seconds between checkpoints (> 0).
-    resume
-        Continue from the last checkpoint in ``out_dir/checkpoints``.
-    """
-
-    chord: float = 0.36
-    epsilon: float = 0.445
-    n_panels: int = 64
-    density: float = 1000.0
-    buoyancy: float = 1.0
-    drag_linear: float = 20.0
-    drag_coefficient: float = 0.0
-    core_fraction: float = 0.05
-    periods: int = 30
-    quick_periods: int = 14
-    steps_per_period: int = 32
-    fit_periods: int = 4
-    harmonics: int = 1
-    checkpoint_every: float = 5.0
-    resume: bool = False
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "chord", check_positive("chord", self.chord))
-        object.__setattr__(
-            self,
-            "epsilon",
-            check_real("epsilon", self.epsilon, low=0.0, high=1.0, low_open=True, high_open=True),
-        )
-        object.__setattr__(
-            self, "n_panels", check_int("n_panels", self.n_panels, low=16, high=1024)
-        )
-        object.__setattr__(self, "density", check_positive("density", self.density))
-        object.__setattr__(self, "buoyancy", check_positive("buoyancy", self.buoyancy))
-        object.__setattr__(
-            self,
-            "core_fraction",
-            check_real("core_fraction", self.core_fraction, low=0.0, high=0.5, low_open=True),
-        )
-        for name in ("drag_linear", "drag_coefficient"):
-            object.__setattr__(self, name, check_nonnegative(name, getattr(self, name)))
-        fp = check_int("fit_periods", self.fit_periods, low=2)
-        object.__setattr__(self, "fit_periods", fp)
-        for name in ("periods", "quick_periods"):
-            object.__setattr__(self, name, check_int(name, getattr(self, name), low=fp + 2))
-        object.__setattr__(
-            self, "steps_per_period", check_int("steps_per_period", self.steps_per_period, low=8)
-        )
-        object.__setattr__(
-            self, "harmonics", check_int("harmonics", self.harmonics, low=1, high=10)
-        )
-        object.__setattr__(
-            self, "checkpoint_every", check_positive("checkpoint_every", self.checkpoint_every)
-        )
-        if not isinstance(self.resume, bool):
-            raise InvalidParameterError("resume", self.resume, "true or false")
+def swimmer_of(problem: ProblemLike) -> FreeSwimmer:
+    """The :class:`~swimopt.foil.free_swimming.FreeSwimmer` of a problem's ``[swimmer]``
+    table (the default :class:`~swimopt.foil.free_swimming.JoukowskiSwimmer` without one)."""
+    spec = problem.tables.get("swimmer") or JoukowskiSwimmer()
+    return spec.build()
 
 
-def swimmer_from_settings(s: Settings) -> FreeSwimmer:
-    """The :class:`~swimopt.foil.free_swimming.FreeSwimmer` of a settings object."""
-    from ...foil import joukowski_foil
-    from ...foil.free_swimming import FreeSwimmer
-
-    foil = joukowski_foil(epsilon=s.epsilon, n_panels=s.n_panels, chord=s.chord)
-    mass = s.buoyancy * s.density * foil.area
-    return FreeSwimmer(foil=foil, density=s.density, mass=mass, drag_linear=s.drag_linear,
-                       drag_coefficient=s.drag_coefficient,
-                       core_radius=s.core_fraction * s.chord)  # fmt: skip
+def checkpoint_store(out_dir: Path, name: str, *, quick: bool) -> DirectoryStore:
+    """The store of a run's checkpoints: ``out_dir/<name>`` (``<name>_quick`` for a quick
+    run, so that the two never continue each other)."""
+    return DirectoryStore(out_dir / (f"{name}_quick" if quick else name))
 
 
-def _run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True,
-        resume: bool = False) -> RunOutput:  # fmt: skip
-    plt = pyplot()
-
-    from ...controllers import OpenLoop
-    from ...foil.free_swimming import simulate_free
-    from ...identify import fit_limit_cycle
-
-    s: Settings = problem.settings
-    out_dir = run_folder(problem, out_dir, needs=("forcing",))
-    A, Omega = problem.forcing.A, problem.forcing.Omega
-    sw = swimmer_from_settings(s)
-    periods = s.periods
-    T = 2 * math.pi / Omega
-    ck = out_dir / ("checkpoints_quick" if quick else "checkpoints")
-    fr = simulate_free(sw, OpenLoop(A=A, Omega=Omega), periods * T,
-                       steps_per_period=s.steps_per_period, checkpoint_dir=ck,
-                       checkpoint_every=s.checkpoint_every, resume=resume or s.resume,
-                       progress=progress)  # fmt: skip
-    fr.save(out_dir, "foil_run")
-    lc = fit_limit_cycle(fr.t, fr.u_x, fr.omega, Omega, harmonics=s.harmonics,
-                         periods=s.fit_periods, A=A, u_y=fr.slip, drift_tol=None)  # fmt: skip
-    checks = figure_eight_checks(fr)
-    pa = fr.period_averages()
+def _figures(fr: FreeSwimRun, lc: LimitCycle, out_dir: Path, *, harmonics: int) -> dict[str, Path]:
+    """Figs. 10, 11 and 12b of the run ``fr`` with its fitted limit cycle ``lc``."""
+    plt = pyplot()  # the Agg backend before the run's plots import pyplot
     L = fr.chord
-
     figures = {}
     fig = fr.plot_wake()
     fig.suptitle("Fig. 10: the foil and its point-vortex wake")
@@ -161,37 +68,90 @@ def _run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True,
     save_figure(fig, figures["fig11_slip"], dpi=120, tight=False)
     fig, ax = plt.subplots(figsize=(5, 4))
     fr.plot(ax)
-    tt = np.linspace(0, T, 200)
+    tt = np.linspace(0, fr.period, 200)
     ax.plot(
         lc.u_x(tt) / L,
         np.degrees(lc.omega(tt)),
         "k--",
         lw=1.2,
-        label=f"fitted limit cycle (K={s.harmonics})",
+        label=f"fitted limit cycle (K={harmonics})",
     )
     ax.legend(fontsize=8)
     ax.set_title("Fig. 12b: the foil's figure-8 limit cycle")
     figures["fig12b_limit_cycle"] = out_dir / "fig12b_limit_cycle.png"
     save_figure(fig, figures["fig12b_limit_cycle"], dpi=120, tight=False)
 
+    return figures
+
+
+def _run(
+    problem: ProblemLike, out_dir: Path, *, quick: bool, progress: bool, resume: bool
+) -> RunOutput:
+    from ...foil.free_swimming import swim_from_rest
+    from ...identify import fit_limit_cycle
+
+    s: FoilRunSettings = problem.settings
+    out_dir = run_folder(problem, out_dir, needs=("forcing",))
+    torque = problem.forcing
+    assert isinstance(torque, CosineTorque)  # NEEDS forcing: load_problem checked A
+    A, Omega = torque.A, torque.Omega
+    sw = swimmer_of(problem)
+    store = checkpoint_store(out_dir, "checkpoints", quick=quick)
+    fr = swim_from_rest(sw, torque, s, store=store, resume=resume, progress=progress)
+    fr.save(out_dir, "foil_run")
+    lc = fit_limit_cycle(
+        fr.t,
+        fr.u_x,
+        fr.omega,
+        Omega,
+        harmonics=s.harmonics,
+        periods=s.fit_periods,
+        A=A,
+        u_y=fr.slip,
+        drift_tol=None,
+    )
+    checks = figure_eight_checks(fr)
+    pa = fr.period_averages()
+    L = fr.chord
+    figures = _figures(fr, lc, out_dir, harmonics=s.harmonics)
     slip = fr.slip[-s.steps_per_period :]
     te = fr.te_body_vy[-s.steps_per_period :]
+    periods = s.periods
     summary = {
-        "quick": quick, "A_N": A, "Omega_rad_s": Omega, "periods": periods,
+        "quick": quick,
+        "A_N": A,
+        "Omega_rad_s": Omega,
+        "periods": periods,
         "mean_speed_m_s": float(pa.mean_speed[-1]),
         "mean_speed_bl_per_s": float(pa.mean_speed[-1] / fr.chord),
         "mean_heading_deg": math.degrees(float(pa.mean_heading[-1])),
         **checks,
         "slip_amplitude_over_te_velocity": float(np.ptp(slip) / max(np.ptp(te), 1e-300)),
-        "fit": {"u_c": lc.u_c, "A_x": lc.A_x, "B_x": lc.B_x, "A_w": lc.A_w, "B_w": lc.B_w,
-                "drift": lc.stats["drift"], "fit_residual": lc.stats["fit_residual"]},
-        "coupling": {k: fr.stats[k] for k in ("mean_iterations", "max_iterations",
-                                              "jacobian_evaluations", "solver_calls",
-                                              "wall_time_s", "resumed_from_step",
-                                              "vortices_pushed_out", "steps_panel_limited",
-                                              "steps_inexact")},
+        "fit": {
+            "u_c": lc.u_c,
+            "A_x": lc.A_x,
+            "B_x": lc.B_x,
+            "A_w": lc.A_w,
+            "B_w": lc.B_w,
+            "drift": lc.stats["drift"],
+            "fit_residual": lc.stats["fit_residual"],
+        },
+        "coupling": {
+            k: fr.stats[k]
+            for k in (
+                "mean_iterations",
+                "max_iterations",
+                "jacobian_evaluations",
+                "solver_calls",
+                "wall_time_s",
+                "resumed_from_step",
+                "vortices_pushed_out",
+                "steps_panel_limited",
+                "steps_inexact",
+            )
+        },
         "swimmer": sw.to_dict(),
-    }  # fmt: skip
+    }
     write_json(out_dir / "summary_foil.json", summary)
     comparisons = [
         Comparison(
@@ -221,23 +181,21 @@ def _run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True,
     return RunOutput(summary=summary, figures=figures, comparisons=comparisons, markdown=md)
 
 
-_Settings = Settings  # (the class attribute below shadows the name)
-
-
 class FoilRunner(Runner):
     """Kind ``foil``: its runner (the contract: :class:`~.base.Runner`)."""
 
     KIND = KIND
-    Settings = Settings
+    Settings = FoilRunSettings
+    TABLES = SWIMMER_TABLES
     NEEDS = ("forcing",)
     PAPER_KEYS: ClassVar[dict[str, str]] = {"omega_harmonic": "finite", "u_x_harmonic": "finite"}
 
-    def quick(self, settings: _Settings) -> _Settings:
-        """The ``--quick`` run's settings."""
-        return dataclasses.replace(settings, periods=settings.quick_periods)
+    def quick(self, settings: FoilRunSettings) -> FoilRunSettings:
+        """The ``--quick`` run's settings: at most :data:`QUICK_PERIODS` periods."""
+        return dataclasses.replace(settings, periods=min(settings.periods, QUICK_PERIODS))
 
     def execute(
-        self, problem, out_dir: Path, *, quick: bool, progress: bool, resume: bool
+        self, problem: ProblemLike, out_dir: Path, *, quick: bool, progress: bool, resume: bool
     ) -> RunOutput:
         return _run(problem, out_dir, quick=quick, progress=progress, resume=resume)
 

@@ -1,98 +1,73 @@
 """Kind ``foil_identify``: one free-swimming foil identified by a surrogate sleigh (paper, Sect. 5,
 eq. (39), Fig. 12), the base problem of the foil sweep (``problems/foil_sweep.toml``).
 
-The foil (the ``[foil_identify]`` swimmer keys, as in kind ``foil``) swims from rest under
-``[forcing]``; :func:`swimopt.pipeline.identify_foil` fits its limit cycle, identifies the
-surrogate by the QP (39) and simulates the surrogate under the same torque. ``run`` writes the
-identification and Fig. 12; ``sweep_point`` returns the numbers of one point of a sweep (no
-files); ``sweep_report`` draws the maps of a sweep over ``forcing.A`` x ``forcing.Omega``.
+The foil (the ``[swimmer]`` table, as in kind ``foil``) swims from rest under ``[forcing]``;
+:func:`swimopt.pipeline.identify_foil` (its settings: the ``[foil_identify]`` table) fits its
+limit cycle, identifies the surrogate by the QP (39) and simulates the surrogate under the same
+torque. ``run`` writes the identification and Fig. 12; ``sweep_point`` returns the numbers of
+one point of a sweep (no files); ``sweep_report`` draws the maps of a sweep over ``forcing.A``
+x ``forcing.Omega``. The quick run: at most 8 periods (the last 2 fitted) on at most 32
+panels.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
-from dataclasses import dataclass
+from collections.abc import Mapping
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..._validation import check_int
 from ...errors import InvalidParameterError
 from ...foil.analysis import spectrum
+from ...foil.free_swimming import JoukowskiSwimmer
+from ...pipeline import IdentifyFoilSettings
+from ...torque import CosineTorque
 from ..io import write_json
-from .base import Runner, RunOutput, pyplot, run_folder, save_figure
-from .foil import Settings as FoilSettings
-from .foil import swimmer_from_settings
+from .base import ProblemLike, Runner, RunOutput, pyplot, run_folder, save_figure
+from .foil import SWIMMER_TABLES, checkpoint_store, swimmer_of
 
 if TYPE_CHECKING:  # annotations only: xarray and matplotlib are imported on first use
     import xarray as xr
     from matplotlib.figure import Figure
 
+    from ...pipeline import FoilIdentification
+
 KIND = "foil_identify"
 #: The limit-cycle harmonics reported per point: amplitudes of k Omega, k = 0..6.
 HARMONICS = 7
+#: The quick run at most: periods, fitted periods, panels (a coarse, short run for sweeps).
+QUICK_PERIODS, QUICK_FIT_PERIODS, QUICK_PANELS = 8, 2, 32
 
 
-@dataclass(frozen=True, kw_only=True)
-class Settings(FoilSettings):
-    """Settings of a ``foil_identify`` problem: the swimmer keys of kind ``foil`` and
-
-    Parameters
-    ----------
-    slip, weights
-        The surrogate's constraint and the row weights of (39), as in
-        :func:`swimopt.pipeline.identify_foil`.
-    quick_n_panels, quick_fit_periods
-        Panels and fitted periods of the quick run (with ``quick_periods`` periods): a coarse,
-        short run for quick sweeps.
-    """
-
-    slip: str = "te"
-    weights: str = "speed"
-    quick_n_panels: int = 32
-    quick_fit_periods: int = 2
-
-    def __post_init__(self) -> None:
-        super().__post_init__()
-        if self.slip not in ("te", "none"):
-            raise InvalidParameterError("slip", self.slip, "'te' or 'none'")
-        if self.weights not in ("speed", "paper", "unit"):
-            raise InvalidParameterError("weights", self.weights, "'speed', 'paper' or 'unit'")
-        object.__setattr__(
-            self, "quick_n_panels", check_int("quick_n_panels", self.quick_n_panels, low=16)
-        )
-        object.__setattr__(
-            self,
-            "quick_fit_periods",
-            check_int("quick_fit_periods", self.quick_fit_periods, low=2,
-                      high=self.quick_periods - 2),
-        )  # fmt: skip
-
-
-def _identify(problem, *, quick: bool, out_dir: Path | None = None, resume: bool = False,
-              progress: bool = False):  # fmt: skip
+def _identify(
+    problem: ProblemLike,
+    *,
+    out_dir: Path | None = None,
+    quick: bool = False,
+    resume: bool = False,
+    progress: bool = False,
+) -> FoilIdentification:
+    """The identification of ``problem`` (its quick transform already applied); checkpoints
+    in ``out_dir`` (none without)."""
     from ...pipeline import identify_foil
 
-    s: Settings = problem.settings
-    if problem.forcing is None:
+    if not isinstance(problem.forcing, CosineTorque):
         raise InvalidParameterError("problem", problem.name, "a problem with a [forcing] table")
-    sw = swimmer_from_settings(dataclasses.replace(s, n_panels=s.quick_n_panels) if quick else s)
-    tag = "_quick" if quick else ""
-    return identify_foil(sw, problem.forcing,
-                         periods=s.quick_periods if quick else s.periods,
-                         fit_periods=s.quick_fit_periods if quick else s.fit_periods,
-                         harmonics=s.harmonics,
-                         slip_model="trailing_edge" if s.slip == "te" else "none",
-                         weights=s.weights,  # type: ignore[arg-type]  # checked in Settings
-                         steps_per_period=s.steps_per_period,
-                         checkpoint_dir=out_dir / f"checkpoints{tag}" if out_dir else None,
-                         checkpoint_every=s.checkpoint_every if out_dir else None,
-                         resume=resume, progress=progress)  # fmt: skip
+    store = None if out_dir is None else checkpoint_store(out_dir, "checkpoints", quick=quick)
+    return identify_foil(
+        swimmer_of(problem),
+        problem.forcing,
+        problem.settings,
+        store=store,
+        resume=resume,
+        progress=progress,
+    )
 
 
-def point_values(ident) -> dict:
+def point_values(ident: FoilIdentification) -> dict[str, Any]:
     """The numbers of one identification: speeds, limit-cycle harmonics, surrogate, errors."""
     L = ident.run.chord
     f, lc = ident.fit, ident.limit_cycle
@@ -103,36 +78,35 @@ def point_values(ident) -> dict:
         "sleigh_mean_speed_bl_per_s": ident.sleigh_mean_speed / L,
         "speed_error": ident.speed_error,
         "orbit_mismatch": ident.orbit_mismatch,
-        "u_c": lc.u_c, "A_x": lc.A_x, "B_x": lc.B_x, "A_w": lc.A_w, "B_w": lc.B_w,
+        "u_c": lc.u_c,
+        "A_x": lc.A_x,
+        "B_x": lc.B_x,
+        "A_w": lc.A_w,
+        "B_w": lc.B_w,
         "u_x_harmonics_bl_per_s": (("harmonic",), sp["u_x"][:HARMONICS] / L),
         "omega_harmonics": (("harmonic",), sp["omega"][:HARMONICS]),
-        "m": f.m, "b": f.b, "c": f.c, "alpha": f.alpha, "I": f.I,
-        "slip_A_y": slip_a, "slip_B_y": slip_b, "slip_amplitude": math.hypot(slip_a, slip_b),
+        "m": f.m,
+        "b": f.b,
+        "c": f.c,
+        "alpha": f.alpha,
+        "I": f.I,
+        "slip_A_y": slip_a,
+        "slip_B_y": slip_b,
+        "slip_amplitude": math.hypot(slip_a, slip_b),
         "fit_relative_residual": f.relative_residual,
         "fit_drift": float(lc.stats.get("drift", np.nan)),
         "foil_orbit_repeatability": ident.run.orbit_repeatability(),
         "foil_wall_time_s": float(ident.run.stats.get("wall_time_s", np.nan)),
-    }  # fmt: skip
+    }
 
 
-def sweep_warm() -> None:
-    """Import what a point loads lazily (the pipeline, the identification with scipy.signal,
-    scipy.stats and cvxpy: ~1-3 s), once per worker before the first point."""
-    import swimopt.identify
-    import swimopt.pipeline
-    import swimopt.sleigh  # noqa: F401
-
-
-def sweep_point(problem, *, quick: bool = False) -> dict:
-    """One point of a sweep: the identification's numbers (no files, no progress)."""
-    return point_values(_identify(problem, quick=quick))
-
-
-def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True,
-        resume: bool = False) -> RunOutput:  # fmt: skip
+def _run(
+    problem: ProblemLike, out_dir: Path, *, quick: bool, progress: bool, resume: bool
+) -> RunOutput:
+    """The run of ``problem`` (its quick transform already applied) into ``out_dir``."""
+    assert isinstance(problem.forcing, CosineTorque)  # NEEDS forcing: load_problem checked A
     out_dir = run_folder(problem, out_dir, needs=("forcing",))
-    ident = _identify(problem, quick=quick, out_dir=out_dir, resume=resume or
-                      problem.settings.resume, progress=progress)  # fmt: skip
+    ident = _identify(problem, out_dir=out_dir, quick=quick, resume=resume, progress=progress)
     ident.save(out_dir / "identification")
     figures = {"fig12_identification": save_figure(ident.plot(), out_dir / "fig12.png")}
     values = point_values(ident)
@@ -185,8 +159,15 @@ def plot_maps(ds: xr.Dataset) -> Figure:
         for i in range(len(A)):
             for j in range(len(f)):
                 if np.isfinite(z[i, j]):
-                    ax.text(f[j], A[i], f"{z[i, j]:.3g}", ha="center", va="center", fontsize=7,
-                            color="w")  # fmt: skip
+                    ax.text(
+                        f[j],
+                        A[i],
+                        f"{z[i, j]:.3g}",
+                        ha="center",
+                        va="center",
+                        fontsize=7,
+                        color="w",
+                    )
         ax.set_title(label, fontsize=10)
         ax.set_xlabel("f [Hz]")
         ax.set_ylabel("A [N]")
@@ -199,8 +180,9 @@ def sweep_report(ds, out_dir: Path, *, spec=None) -> tuple[dict[str, Path], str]
     figure (written into ``out_dir``) and a markdown snippet with the ranges (``spec``, the
     sweep, is not needed)."""
     if tuple(ds["status"].dims) != ("forcing_A", "forcing_Omega"):
-        raise InvalidParameterError("sweep", tuple(ds["status"].dims),
-                                    "a grid over forcing.A x forcing.Omega")  # fmt: skip
+        raise InvalidParameterError(
+            "sweep", tuple(ds["status"].dims), "a grid over forcing.A x forcing.Omega"
+        )
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     ok = ds["status"].values == "ok"
@@ -233,25 +215,57 @@ def sweep_report(ds, out_dir: Path, *, spec=None) -> tuple[dict[str, Path], str]
 
 
 class FoilIdentifyRunner(Runner):
-    """Kind ``foil_identify``: its runner (the contract: :class:`~.base.Runner`)."""
+    """Kind ``foil_identify``: its runner (the contract: :class:`~.base.Runner`). The
+    ``[foil_identify]`` table is :class:`~swimopt.pipeline.IdentifyFoilSettings`, the swimmer
+    the ``[swimmer]`` table (:class:`~swimopt.foil.free_swimming.JoukowskiSwimmer`)."""
 
     KIND = KIND
-    Settings = Settings
+    Settings = IdentifyFoilSettings
+    TABLES = SWIMMER_TABLES
     NEEDS = ("forcing",)
 
+    def quick(self, settings: IdentifyFoilSettings) -> IdentifyFoilSettings:
+        """The ``--quick`` run: at most :data:`QUICK_PERIODS` periods, the last
+        :data:`QUICK_FIT_PERIODS` fitted."""
+        return dataclasses.replace(
+            settings,
+            periods=min(settings.periods, QUICK_PERIODS),
+            fit_periods=min(settings.fit_periods, QUICK_FIT_PERIODS),
+        )
+
+    def quick_tables(self, tables: Mapping[str, Any]) -> Mapping[str, Any]:
+        """The quick run's swimmer: at most :data:`QUICK_PANELS` panels."""
+        swimmer = tables.get("swimmer") or JoukowskiSwimmer()
+        n = min(swimmer.n_panels, QUICK_PANELS)
+        return {**tables, "swimmer": dataclasses.replace(swimmer, n_panels=n)}
+
     def execute(
-        self, problem, out_dir: Path, *, quick: bool, progress: bool, resume: bool
+        self, problem: ProblemLike, out_dir: Path, *, quick: bool, progress: bool, resume: bool
     ) -> RunOutput:
-        return run(problem, out_dir, quick=quick, progress=progress, resume=resume)
+        return _run(problem, out_dir, quick=quick, progress=progress, resume=resume)
 
     def sweep_warm(self) -> None:
-        return sweep_warm()
+        """Import what a point loads lazily (the pipeline, the identification with
+        scipy.signal, scipy.stats and cvxpy: ~1-3 s), once per worker before the first
+        point."""
+        import swimopt.identify
+        import swimopt.pipeline
+        import swimopt.sleigh  # noqa: F401
 
-    def sweep_point(self, problem, *, quick: bool) -> dict:
-        return sweep_point(problem, quick=quick)
+    def sweep_point(self, problem: ProblemLike, *, quick: bool) -> dict[str, Any]:
+        """One point of a sweep: the identification's numbers (no files, no progress)."""
+        if quick:
+            settings = self.quick(problem.settings)
+            tables = dict(self.quick_tables(problem.tables))
+            problem = dataclasses.replace(problem, settings=settings, tables=tables)  # type: ignore[type-var]
+        return point_values(_identify(problem))
 
-    def sweep_report(self, ds, out_dir: Path, *, spec=None) -> tuple[dict[str, Path], str]:
+    def sweep_report(
+        self, ds: Any, out_dir: Path, *, spec: Any = None
+    ) -> tuple[dict[str, Path], str]:
         return sweep_report(ds, out_dir, spec=spec)
 
 
 settings_from_table = FoilIdentifyRunner.settings_from_table
+#: ``run(problem, out_dir, *, quick=False, progress=True, resume=False)``: the quick variant applied
+run = FoilIdentifyRunner().run

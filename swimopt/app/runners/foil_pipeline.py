@@ -1,254 +1,124 @@
 """Kind ``foil_pipeline``: foil -> surrogate sleigh -> controller -> foil (paper, Sects. 5-6,
 Figs. 12-13).
 
-1. The free foil (``[foil_pipeline]`` swimmer keys, as in kind ``foil``) from rest under
-   ``[forcing]``; its limit cycle is fitted and the surrogate sleigh identified by (39); the
-   sleigh is simulated under the same torque and compared (Fig. 12a-c).
+1. The free foil (the ``[swimmer]`` table, as in kind ``foil``) from rest under
+   ``[forcing]``; its limit cycle is fitted and the surrogate sleigh identified by (39)
+   (:func:`swimopt.pipeline.identify_foil`, the ``[identify]`` table); the sleigh is simulated
+   under the same torque and compared (Fig. 12a-c).
 2. The foil's steering response (:mod:`swimopt.steering`): a short foil run at the turn's
    amplitude with a torque offset ``steering_offset`` from ``steering_t_on`` to
    ``steering_t_final``; its mean turning rate per unit offset against the surrogate's (the
    same experiment on the surrogate, and the averaged model's closed form).
-3. The turn: swim at ``v_ref_bl`` body lengths per second at heading 0, then turn by
-   ``turn_deg`` at ``t_turn`` (the paper: 50 s of 70 s). The integral heading law with
-   ``K_I`` designed on the surrogate (the paper's method as printed) and with ``K_I`` designed
-   on the foil's identified steering response, both applied to sleigh and foil (Fig. 13);
-   with ``mpc = true`` (full runs) also the MPC alternative, with ``rti = true`` (quick and
-   full runs) the real-time iteration MPC under the same torque limit, and with ``rti_c =
-   true`` its C export (``export_controller``, built with ``cc``) driven through ctypes with
-   the foil run's measured states: the torques of the same run from the C controller.
+3. The turn (:func:`swimopt.pipeline.turn_foil`, the ``[turn]`` table): swim at ``v_ref_bl``
+   body lengths per second at heading 0, then turn by ``turn_deg`` at ``t_turn`` (the paper:
+   50 s of 70 s). The cases of :func:`swimopt.pipeline.pipeline_turns`: the integral heading
+   law with ``K_I`` designed on the surrogate (the paper's method as printed) and with ``K_I``
+   designed on the foil's identified steering response, both applied to sleigh and foil
+   (Fig. 13); with ``mpc = true`` (full runs) also the MPC alternative, with ``rti = true``
+   (quick and full runs) the real-time iteration MPC under the same torque limit, and with
+   ``rti_c = true`` its C export (``export_controller``, built with ``cc``) driven through
+   ctypes with the foil run's measured states: the torques of the same run from the C
+   controller.
 
-Quick run: the identification over ``quick_periods``, the steering experiment from
-``quick_steering_t_on`` to ``quick_steering_t_final``, the turn at ``quick_t_turn`` of
-``quick_t_final`` (20 s after the turn, as in the paper, but 40 s earlier).
+The ``[foil_pipeline]`` table is :class:`swimopt.pipeline.FoilPipelineSettings`. Quick run: the
+identification over at most 14 periods, the steering experiment from at most 8 s for at most
+8 s, the turn at most at 10 s with the same time after it (the paper's 20 s, 40 s earlier),
+no NMPC.
 
-Checkpoints of both foil runs go to ``out_dir/checkpoints*``; ``resume`` continues them.
+Checkpoints of the foil runs go to ``out_dir/checkpoints*``; ``--resume`` continues them.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import dataclasses
+from collections.abc import Mapping
 from pathlib import Path
-from typing import Any, ClassVar, Literal
+from typing import Any, ClassVar
 
 import numpy as np
 
-from ..._validation import check_int, check_positive, check_real
-from ...errors import InvalidParameterError
+from ...pipeline import FoilPipelineSettings, FoilTurnSettings, IdentifyFoilSettings
+from ...torque import CosineTorque
 from ..io import write_json
 from ..plotting import save_figure
-from .base import Comparison, Runner, RunOutput, pyplot, run_folder
-from .base import settings_from_table as _from_table
-from .foil import Settings as FoilSettings
-from .foil import swimmer_from_settings
+from .base import Comparison, ProblemLike, Runner, RunOutput, pyplot, run_folder
+from .foil import SWIMMER_TABLES, checkpoint_store
 
 KIND = "foil_pipeline"
+#: The quick run at most: identification periods, steering onset and response (s), turn time (s).
+QUICK_PERIODS, QUICK_STEERING_T_ON, QUICK_STEERING_RESPONSE, QUICK_T_TURN = 14, 8.0, 8.0, 10.0
 
 
-@dataclass(frozen=True, kw_only=True)
-class Settings(FoilSettings):
-    """Settings of a ``foil_pipeline`` problem: the swimmer keys of kind ``foil`` and
-
-    Parameters
-    ----------
-    v_ref_bl
-        Target mean speed (body lengths per second).
-    turn_deg
-        The heading step (deg).
-    t_turn, t_final
-        Full run: time of the turn and end (s) (the paper: 50 and 70).
-    quick_t_turn, quick_t_final
-        The same for the quick run.
-    samples_per_period
-        Feedback samples per period of the integral law (divides ``steps_per_period``).
-    mpc
-        Also run the MPC alternative (full runs only: it is slow).
-    rti
-        Also run the real-time iteration MPC
-        (:class:`~swimopt.controllers.realtime.RealTimeMPC`, one QP per sample, the QP solver
-        of its C export) on the surrogate, under the MPC's torque limit
-        (``mpc_tau_max_factor``), in quick and full runs (its QPs cost milliseconds of the
-        foil run's minute).
-    rti_c
-        With ``rti``: export it to C (:func:`~swimopt.controllers.export.export_controller`
-        into ``out_dir/rti_c``), build a shared library with ``cc`` and drive it through
-        ctypes with the measured states of the foil run: the report gives the largest
-        difference of its torques from the Python controller's.
-    slip, weights
-        The surrogate's constraint (``"te"``: affine, the trailing edge's transverse velocity;
-        ``"none"``: homogeneous) and the row weights of (39) (``"speed"``, ``"paper"``,
-        ``"unit"``); see :func:`swimopt.pipeline.identify_foil`.
-    criterion, phase_margin
-        The choice of ``K_I`` on the surrogate (:func:`swimopt.controllers.design.integral_gain`):
-        ``"settling"`` (the fastest settling of the surrogate) or ``"phase_margin"`` with
-        ``phase_margin`` degrees on the surrogate's averaged heading loop (default 45: the
-        foil's averaged turning damping is about twice the surrogate's, so a loop with a
-        moderate margin on the surrogate is a well-damped, faster one on the foil).
-    mpc_tau_max_factor
-        The MPC's torque limit as a multiple of the forcing amplitude ``A`` (unbounded, the
-        MPC's plan for the surrogate drives the foil to bang-bang torques far beyond ``A``).
-    steering_offset
-        The steering experiment's torque offset (N m per metre of span).
-    steering_t_on, steering_t_final
-        Full run: when the offset starts (whole periods, after the foil's start from rest)
-        and the experiment's end (s).
-    quick_steering_t_on, quick_steering_t_final
-        The same for the quick run.
-    steering_slow_mode
-        Fit the foil's steering response with its slow mode (an early turning-rate gain that
-        relaxes to a lower steady one, :func:`swimopt.steering.fit_steering`).
-    steering_gain
-        The second integral-law case: ``"robust"`` (default: one ``K_I`` with the shortest
-        worst-case settling time over the foil's identified response and the surrogate,
-        :func:`swimopt.robust_gain.robust_integral_gain`) or ``"steering"`` (``K_I`` on the
-        foil's response alone, chosen by ``steering_criterion``, ``steering_phase_margin``).
-    steering_criterion, steering_phase_margin
-        The choice of ``K_I`` on the identified steering response for
-        ``steering_gain = "steering"`` (as ``criterion``, ``phase_margin``).
-    """
-
-    periods: int = 30
-    quick_periods: int = 14
-    v_ref_bl: float = 0.385
-    turn_deg: float = 90.0
-    t_turn: float = 50.0
-    t_final: float = 70.0
-    quick_t_turn: float = 10.0
-    quick_t_final: float = 30.0
-    samples_per_period: int = 16
-    mpc: bool = False
-    rti: bool = False
-    rti_c: bool = False
-    slip: str = "te"
-    weights: str = "speed"
-    criterion: str = "phase_margin"
-    phase_margin: float = 45.0
-    mpc_tau_max_factor: float = 1.25
-    steering_offset: float = 0.5
-    steering_t_on: float = 12.0
-    steering_t_final: float = 24.0
-    quick_steering_t_on: float = 8.0
-    quick_steering_t_final: float = 14.0
-    steering_slow_mode: bool = True
-    steering_gain: str = "robust"
-    steering_criterion: str = "settling"
-    steering_phase_margin: float = 60.0
-
-    def __post_init__(self) -> None:
-        super().__post_init__()
-        object.__setattr__(self, "v_ref_bl", check_positive("v_ref_bl", self.v_ref_bl))
-        object.__setattr__(
-            self, "turn_deg", check_real("turn_deg", self.turn_deg, low=-180.0, high=180.0)
-        )
-        for a, b in (("t_turn", "t_final"), ("quick_t_turn", "quick_t_final")):
-            tf = check_positive(b, getattr(self, b))
-            object.__setattr__(self, b, tf)
-            object.__setattr__(
-                self,
-                a,
-                check_real(a, getattr(self, a), low=0.0, high=tf, low_open=True, high_open=True),
-            )
-        n = check_int("samples_per_period", self.samples_per_period, low=4)
-        if self.steps_per_period % n:
-            raise InvalidParameterError(
-                "samples_per_period", n, f"a divisor of steps_per_period={self.steps_per_period}"
-            )
-        object.__setattr__(self, "samples_per_period", n)
-        for name in ("mpc", "rti", "rti_c"):
-            if not isinstance(getattr(self, name), bool):
-                raise InvalidParameterError(name, getattr(self, name), "true or false")
-        if self.rti_c and not self.rti:
-            raise InvalidParameterError("rti_c", self.rti_c, "false unless rti = true")
-        if self.slip not in ("te", "none"):
-            raise InvalidParameterError("slip", self.slip, "'te' or 'none'")
-        if self.criterion not in ("settling", "phase_margin"):
-            raise InvalidParameterError("criterion", self.criterion, "'settling' or 'phase_margin'")
-        object.__setattr__(
-            self, "phase_margin", check_real("phase_margin", self.phase_margin, low=20.0, high=85.0)
-        )
-        object.__setattr__(
-            self,
-            "mpc_tau_max_factor",
-            check_real("mpc_tau_max_factor", self.mpc_tau_max_factor, low=1.0, low_open=True),
-        )
-        if self.weights not in ("speed", "paper", "unit"):
-            raise InvalidParameterError("weights", self.weights, "'speed', 'paper' or 'unit'")
-        self._check_steering()
-
-    def _check_steering(self) -> None:
-        off = check_real("steering_offset", self.steering_offset)
-        if off == 0.0:
-            raise InvalidParameterError("steering_offset", off, "nonzero")
-        object.__setattr__(self, "steering_offset", off)
-        for a, b in (("steering_t_on", "steering_t_final"),
-                     ("quick_steering_t_on", "quick_steering_t_final")):  # fmt: skip
-            # whole periods and 4 periods of response are checked by swimopt.steering
-            t_on = check_positive(a, getattr(self, a))
-            object.__setattr__(self, a, t_on)
-            object.__setattr__(self, b, check_real(b, getattr(self, b), low=t_on, low_open=True))
-        if self.steering_criterion not in ("settling", "phase_margin"):
-            raise InvalidParameterError(
-                "steering_criterion", self.steering_criterion, "'settling' or 'phase_margin'"
-            )
-        if self.steering_gain not in ("robust", "steering"):
-            raise InvalidParameterError(
-                "steering_gain", self.steering_gain, "'robust' or 'steering'"
-            )
-        if not isinstance(self.steering_slow_mode, bool):
-            raise InvalidParameterError("steering_slow_mode", self.steering_slow_mode,
-                                        "true or false")  # fmt: skip
-        pm = check_real("steering_phase_margin", self.steering_phase_margin, low=20.0, high=85.0)
-        object.__setattr__(self, "steering_phase_margin", pm)
+def _tables(problem: ProblemLike) -> tuple[IdentifyFoilSettings, FoilTurnSettings]:
+    """The identification's and the turn's settings (their defaults without the tables)."""
+    ident = problem.tables.get("identify") or IdentifyFoilSettings()
+    turn = problem.tables.get("turn") or FoilTurnSettings()
+    return ident, turn
 
 
-def settings_from_table(table: dict, path: str) -> Settings:
-    return _from_table(Settings, table, path, KIND)
-
-
-def _steering(sw, ident, s: Settings, A_turn: float, slip, out_dir: Path, tag: str, *,
-              quick: bool, resume: bool, progress: bool) -> dict:  # fmt: skip
+def _steering(
+    sw: Any,
+    ident: Any,
+    slip: Any,
+    *,
+    A_turn: float,
+    settings: tuple[FoilPipelineSettings, IdentifyFoilSettings],
+    out_dir: Path,
+    quick: bool,
+    resume: bool,
+    progress: bool,
+) -> dict[str, Any]:
     """The foil's steering response at the turn's amplitude, and the surrogate's."""
     from ...steering import identify_steering
-    from ...torque import CosineTorque
 
-    t_on, t_end = ((s.quick_steering_t_on, s.quick_steering_t_final) if quick
-                   else (s.steering_t_on, s.steering_t_final))  # fmt: skip
+    s, si = settings
     torque = CosineTorque(A=A_turn, Omega=ident.Omega)
-    foil = identify_steering(sw, torque, offset=s.steering_offset, t_on=t_on, t_final=t_end,
-                             steps_per_period=s.steps_per_period,
-                             slow_mode=s.steering_slow_mode,
-                             checkpoint_dir=out_dir / f"checkpoints_steering{tag}",
-                             checkpoint_every=s.checkpoint_every, resume=resume,
-                             progress=progress)  # fmt: skip
-    sleigh = identify_steering(ident.params, torque, offset=s.steering_offset, t_on=t_on,
-                               t_final=t_end, slip=slip)  # fmt: skip
+    store = checkpoint_store(out_dir, "checkpoints_steering", quick=quick)
+    foil = identify_steering(
+        sw,
+        torque,
+        offset=s.steering_offset,
+        t_on=s.steering_t_on,
+        t_final=s.steering_t_final,
+        steps_per_period=si.steps_per_period,
+        slow_mode=s.steering_slow_mode,
+        checkpoint_dir=store.root,  # (identify_steering's keyword, swimopt.steering)
+        checkpoint_every=si.checkpoint_every,
+        resume=resume,
+        progress=progress,
+    )
+    sleigh = identify_steering(
+        ident.params,
+        torque,
+        offset=s.steering_offset,
+        t_on=s.steering_t_on,
+        t_final=s.steering_t_final,
+        slip=slip,
+    )
     foil.save(out_dir / "steering", "steering_foil")
     sleigh.save(out_dir / "steering", "steering_surrogate")
     return {"foil": foil, "surrogate": sleigh}
 
 
-def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True,
-        resume: bool = False) -> RunOutput:  # fmt: skip
+def _run(
+    problem: ProblemLike, out_dir: Path, *, quick: bool, progress: bool, resume: bool
+) -> RunOutput:
+    """The pipeline of ``problem`` (its quick transform already applied) into ``out_dir``."""
     pyplot()  # the Agg backend before the library's plots import pyplot
 
-    from ...pipeline import identify_foil, tracking_limit_cycle, turn_foil
+    from ...pipeline import identify_foil, pipeline_turns, tracking_limit_cycle
     from ...steering import averaged_steering_gain
-    from ...torque import CosineTorque
+    from .foil import swimmer_of
 
-    s: Settings = problem.settings
+    s: FoilPipelineSettings = problem.settings
+    si, st = _tables(problem)
     out_dir = run_folder(problem, out_dir, needs=("forcing",))
-    A, Omega = problem.forcing.A, problem.forcing.Omega
-    sw = swimmer_from_settings(s)
-    resume = resume or s.resume
-    tag = "_quick" if quick else ""
-    ident = identify_foil(sw, CosineTorque(A=A, Omega=Omega),
-                          periods=s.quick_periods if quick else s.periods,
-                          fit_periods=s.fit_periods, harmonics=s.harmonics,
-                          slip_model="trailing_edge" if s.slip == "te" else "none",
-                          weights=s.weights,  # type: ignore[arg-type]  # checked in Settings
-                          steps_per_period=s.steps_per_period,
-                          checkpoint_dir=out_dir / f"checkpoints_identify{tag}",
-                          checkpoint_every=s.checkpoint_every, resume=resume,
-                          progress=progress)  # fmt: skip
+    torque = problem.forcing
+    assert isinstance(torque, CosineTorque)  # NEEDS forcing: load_problem checked A
+    A, Omega = torque.A, torque.Omega
+    sw = swimmer_of(problem)
+    store = checkpoint_store(out_dir, "checkpoints_identify", quick=quick)
+    ident = identify_foil(sw, torque, si, store=store, resume=resume, progress=progress)
     ident.save(out_dir / "identification")
     figures = {}
     fig = ident.plot()
@@ -257,69 +127,107 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True,
 
     L = sw.chord
     v_ref = s.v_ref_bl * L
-    slip_ref = A if s.slip == "te" else None
-    lc, slip_turn, _ = tracking_limit_cycle(ident.params, v_ref, Omega, slip=ident.fit.slip,
-                                            slip_reference_A=slip_ref)  # fmt: skip
+    slip_ref = A if si.slip_model == "trailing_edge" else None
+    lc, slip_turn, _ = tracking_limit_cycle(
+        ident.params, v_ref, Omega, slip=ident.fit.slip, slip_reference_A=slip_ref
+    )
     assert lc.torque is not None  # amplitude_for_speed's cycle, with its torque
-    steer = _steering(sw, ident, s, float(lc.torque.A), slip_turn, out_dir, tag, quick=quick,
-                      resume=resume, progress=progress)  # fmt: skip
+    steer = _steering(
+        sw,
+        ident,
+        slip_turn,
+        A_turn=float(lc.torque.A),
+        settings=(s, si),
+        out_dir=out_dir,
+        quick=quick,
+        resume=resume,
+        progress=progress,
+    )
     fig = steer["foil"].plot(label="foil")
     steer["surrogate"].plot(ax=fig.axes[0], label="surrogate")
     figures["steering_response"] = out_dir / "steering_response.png"
     save_figure(fig, figures["steering_response"], dpi=120, tight=False)
     g_closed = averaged_steering_gain(lc)
 
-    t_turn, t_final = (s.quick_t_turn, s.quick_t_final) if quick else (s.t_turn, s.t_final)
-    cases: list[
-        tuple[Literal["integral", "mpc", "rti"], Literal["surrogate", "steering", "robust"]]
-    ]
-    cases = [("integral", "surrogate"), ("integral", s.steering_gain)]  # type: ignore[list-item]
-    cases += [("mpc", "surrogate")] if (s.mpc and not quick) else []
-    cases += [("rti", "surrogate")] if s.rti else []
+    turns = _turns(
+        problem,
+        sw,
+        ident,
+        pipeline_turns(st, s, A=A),
+        steering=steer["foil"],
+        v_ref=v_ref,
+        out_dir=out_dir,
+        figures=figures,
+        quick=quick,
+        resume=resume,
+        progress=progress,
+    )
+    if s.rti_c:
+        turns["rti"].stats["c_export"] = c_export_check(turns["rti"], out_dir / "rti_c")
+
+    steering_summary = {
+        "foil": steer["foil"].to_dict(),
+        "surrogate_same_experiment": steer["surrogate"].to_dict(),
+        "surrogate_averaged_model_gain": g_closed,
+        "ratio_foil_to_surrogate_experiment": steer["foil"].gain / steer["surrogate"].gain,
+        "ratio_foil_to_surrogate_averaged_model": steer["foil"].gain / g_closed,
+    }
+    summary = {
+        "quick": quick,
+        "identification": ident.to_dict(),
+        "steering": steering_summary,
+        "turns": {m: t.to_dict() for m, t in turns.items()},
+    }
+    write_json(out_dir / "summary_pipeline.json", summary)
+    return RunOutput(
+        summary=summary,
+        figures=figures,
+        comparisons=_comparisons(ident, turns, L=L, v_ref_bl=s.v_ref_bl, t_final=st.t_final),
+        markdown=_markdown(ident, steering_summary, turns, L=L, quick=quick, turn=st),
+    )
+
+
+def _turns(
+    problem: ProblemLike,
+    sw: Any,
+    ident: Any,
+    cases: Mapping[str, FoilTurnSettings],
+    *,
+    steering: Any,
+    v_ref: float,
+    out_dir: Path,
+    figures: dict[str, Path],
+    quick: bool,
+    resume: bool,
+    progress: bool,
+) -> dict[str, Any]:
+    """Each case of the turn, on sleigh and foil (Fig. 13), by label; their figures join
+    ``figures``."""
+    from ...pipeline import turn_foil
+
+    A = problem.forcing.A  # type: ignore[union-attr]  # run() checked the CosineTorque
+    slip_ref = A if ident.stats["slip_model"] == "trailing_edge" else None
     turns = {}
-    for method, gain in cases:
-        if method == "integral":
-            crit = ((s.criterion, s.phase_margin) if gain == "surrogate"
-                    else (s.steering_criterion, s.steering_phase_margin))  # fmt: skip
-            design: dict[str, Any] = {"criterion": crit[0], "phase_margin": crit[1],
-                      "samples_per_period": s.samples_per_period}  # fmt: skip
-            if gain != "surrogate":
-                design["steering"] = steer["foil"]
-            if gain == "robust":  # chosen by its own minimax criterion
-                del design["criterion"], design["phase_margin"]
-        else:
-            design = {"tau_max": s.mpc_tau_max_factor * A}
-            if method == "rti":  # the integral law's sampling (see turn_foil)
-                design["samples_per_period"] = s.samples_per_period
-        key = method if method != "integral" else f"integral_{gain}"
-        turn = turn_foil(sw, ident.params, v_ref, Omega=Omega, slip=ident.fit.slip,
-                         slip_reference_A=slip_ref, t_turn=t_turn, t_final=t_final,
-                         turn_deg=s.turn_deg, method=method, gain=gain,
-                         steps_per_period=s.steps_per_period,
-                         checkpoint_dir=out_dir / f"checkpoints_turn_{key}{tag}",
-                         checkpoint_every=s.checkpoint_every, resume=resume,
-                         progress=progress, **design)  # fmt: skip
+    for key, case in cases.items():
+        turn = turn_foil(
+            sw,
+            ident.params,
+            v_ref,
+            case,
+            Omega=ident.Omega,
+            slip=ident.fit.slip,
+            slip_reference_A=slip_ref,
+            steering=steering if case.gain != "surrogate" else None,
+            store=checkpoint_store(out_dir, f"checkpoints_turn_{key}", quick=quick),
+            resume=resume,
+            progress=progress,
+        )
         turn.save(out_dir / "turn")
         fig = turn.plot()
         figures[f"fig13_turn_{key}"] = out_dir / f"fig13_turn_{key}.png"
         save_figure(fig, figures[f"fig13_turn_{key}"], dpi=120, tight=False)
         turns[key] = turn
-    if s.rti_c:
-        turns["rti"].stats["c_export"] = c_export_check(turns["rti"], out_dir / "rti_c")
-
-    steering_summary = {
-        "foil": steer["foil"].to_dict(), "surrogate_same_experiment": steer["surrogate"].to_dict(),
-        "surrogate_averaged_model_gain": g_closed,
-        "ratio_foil_to_surrogate_experiment": steer["foil"].gain / steer["surrogate"].gain,
-        "ratio_foil_to_surrogate_averaged_model": steer["foil"].gain / g_closed,
-    }  # fmt: skip
-    summary = {"quick": quick, "identification": ident.to_dict(), "steering": steering_summary,
-               "turns": {m: t.to_dict() for m, t in turns.items()}}  # fmt: skip
-    write_json(out_dir / "summary_pipeline.json", summary)
-    return RunOutput(summary=summary, figures=figures,
-                     comparisons=_comparisons(ident, turns, L, s.v_ref_bl, t_final),
-                     markdown=_markdown(ident, steering_summary, turns, s, L, quick, t_turn,
-                                        t_final))  # fmt: skip
+    return turns
 
 
 _LABELS = {
@@ -331,7 +239,9 @@ _LABELS = {
 }
 
 
-def _comparisons(ident, turns, L, v_ref_bl, t_final) -> list[Comparison]:
+def _comparisons(
+    ident: Any, turns: Mapping[str, Any], *, L: float, v_ref_bl: float, t_final: float
+) -> list[Comparison]:
     rows = [
         Comparison(
             "Fig. 12c: surrogate vs foil mean speed difference [%]",
@@ -342,9 +252,13 @@ def _comparisons(ident, turns, L, v_ref_bl, t_final) -> list[Comparison]:
     ]
     for key, turn in turns.items():
         m = turn.metrics()
-        name = {"integral_surrogate": "", "integral_steering": " (steering K_I)",
-                "integral_robust": " (robust K_I)",
-                "mpc": " (MPC)", "rti": " (RTI)"}[key]  # fmt: skip
+        name = {
+            "integral_surrogate": "",
+            "integral_steering": " (steering K_I)",
+            "integral_robust": " (robust K_I)",
+            "mpc": " (MPC)",
+            "rti": " (RTI)",
+        }[key]
         rows += [
             Comparison(
                 f"Fig. 13a{name}: final mean heading, foil minus sleigh [deg]",
@@ -362,21 +276,32 @@ def _comparisons(ident, turns, L, v_ref_bl, t_final) -> list[Comparison]:
     return rows
 
 
-def _robust_line(turns) -> str:
+def _robust_line(turns: Mapping[str, Any]) -> str:
     """The robust design's choice and its predicted settling times, or nothing."""
     robust = turns.get("integral_robust")
     if robust is None:
         return ""
     dz = robust.stats["design"]
-    times = ", ".join(f"{n} {'not within' if v is None else f'{v:.1f} s'}"
-                      for n, v in dz["settling_times"].items())  # fmt: skip
+    times = ", ".join(
+        f"{n} {'not within' if v is None else f'{v:.1f} s'}"
+        for n, v in dz["settling_times"].items()
+    )
     return (
         f"Robust K_I = {dz['K_I']:.4g}: the shortest worst-case predicted settling into "
         f"{dz['band_deg']:g} deg within {dz['horizon']:g} s after the turn ({times}).\n\n"
     )
 
 
-def _markdown(ident, st, turns, s, L, quick, t_turn, t_final) -> str:
+def _markdown(
+    ident: Any,
+    st: Mapping[str, Any],
+    turns: Mapping[str, Any],
+    *,
+    L: float,
+    quick: bool,
+    turn: FoilTurnSettings,
+) -> str:
+    t_turn, t_final = turn.t_turn, turn.t_final
     f = ident.fit
     sf = st["foil"]
     md = (
@@ -403,7 +328,7 @@ def _markdown(ident, st, turns, s, L, quick, t_turn, t_final) -> str:
         )
         + "\n\n"
         + _robust_line(turns)
-        + f"Turn by {s.turn_deg:g} deg at t = {t_turn:g} s, state at t = {t_final:g} s:\n\n"
+        + f"Turn by {turn.turn_deg:g} deg at t = {t_turn:g} s, state at t = {t_final:g} s:\n\n"
         "| torque law | K_I | foil heading [deg] | sleigh [deg] | foil - target [deg] | "
         "foil - sleigh [deg] | foil speed [BL/s] | speed error |\n"
         "|---|---|---|---|---|---|---|---|\n"
@@ -423,7 +348,7 @@ def _markdown(ident, st, turns, s, L, quick, t_turn, t_final) -> str:
     return md
 
 
-def straight_headings(turn, *, settle: float = 0.5) -> dict[str, float]:
+def straight_headings(turn: Any, *, settle: float = 0.5) -> dict[str, float]:
     """The period-averaged foil heading on the two straights of a turn, against their
     references [deg]: before the turn (from half the time to it, when the start from rest
     is over, to the MPC's preview of the turn, its horizon before it) and after it (its
@@ -445,7 +370,7 @@ def straight_headings(turn, *, settle: float = 0.5) -> dict[str, float]:
     }
 
 
-def c_export_check(turn, folder: Path) -> dict:
+def c_export_check(turn: Any, folder: Path) -> dict[str, Any]:
     """The RTI of ``turn`` exported to C, built, and driven through ctypes with the
     measured states of its foil run (at the sample instants): the largest torque
     difference from the Python controller's, and the QP outcomes' agreement."""
@@ -458,9 +383,12 @@ def c_export_check(turn, folder: Path) -> dict:
     lib_path, build_s = build_shared(exported.folder)
     lib = ctypes.CDLL(str(lib_path))
     lib.swimopt_rti_size.restype = ctypes.c_ulong
-    lib.swimopt_rti_step.argtypes = [ctypes.c_void_p, ctypes.c_double,
-                                     ctypes.POINTER(ctypes.c_double),
-                                     ctypes.POINTER(ctypes.c_double)]  # fmt: skip
+    lib.swimopt_rti_step.argtypes = [
+        ctypes.c_void_p,
+        ctypes.c_double,
+        ctypes.POINTER(ctypes.c_double),
+        ctypes.POINTER(ctypes.c_double),
+    ]
     mem = ctypes.create_string_buffer(lib.swimopt_rti_size())
     lib.swimopt_rti_reset(mem)
     st, run = rti.stats, turn.foil  # the last run of the controller: the foil's
@@ -471,12 +399,16 @@ def c_export_check(turn, folder: Path) -> dict:
         status.append(lib.swimopt_rti_step(mem, ctypes.c_double(st.t[k]), s, ctypes.byref(tau)))
         out.append(tau.value)
     diff = np.abs(np.array(out) - st.tau)
-    return {"steps": int(diff.size), "max_abs_torque_difference": float(diff.max()),
-            "same_qp_outcomes": status == [0 if ok else 1 for ok in st.success],
-            "build_seconds": build_s, "folder": str(exported.folder)}  # fmt: skip
+    return {
+        "steps": int(diff.size),
+        "max_abs_torque_difference": float(diff.max()),
+        "same_qp_outcomes": status == [0 if ok else 1 for ok in st.success],
+        "build_seconds": build_s,
+        "folder": str(exported.folder),
+    }
 
 
-def _rti_line(turn) -> str:
+def _rti_line(turn: Any) -> str:
     """The real-time MPC's figures against issue 21's: the final heading, the straights,
     the torque limit, the C export."""
     m, sh = turn.metrics(), straight_headings(turn)
@@ -506,13 +438,47 @@ class FoilPipelineRunner(Runner):
     """Kind ``foil_pipeline``: its runner (the contract: :class:`~.base.Runner`)."""
 
     KIND = KIND
-    Settings = Settings
+    Settings = FoilPipelineSettings
+    TABLES: ClassVar[Mapping[str, type[Any]]] = {
+        **SWIMMER_TABLES,
+        "identify": IdentifyFoilSettings,
+        "turn": FoilTurnSettings,
+    }
     NEEDS = ("forcing",)
     PAPER_KEYS: ClassVar[dict[str, str]] = dict.fromkeys(
         ("speed_difference_percent", "heading_difference_deg", "v_ref_bl"), "finite"
     )
 
+    def quick(self, settings: FoilPipelineSettings) -> FoilPipelineSettings:
+        """The ``--quick`` run: the steering experiment from at most
+        :data:`QUICK_STEERING_T_ON` for at most :data:`QUICK_STEERING_RESPONSE` seconds, no
+        NMPC (it is slow)."""
+        t_on = min(settings.steering_t_on, QUICK_STEERING_T_ON)
+        response = min(settings.steering_t_final - settings.steering_t_on, QUICK_STEERING_RESPONSE)
+        return dataclasses.replace(
+            settings, steering_t_on=t_on, steering_t_final=t_on + response, mpc=False
+        )
+
+    def quick_tables(self, tables: Mapping[str, Any]) -> Mapping[str, Any]:
+        """The quick identification (at most :data:`QUICK_PERIODS` periods) and turn (at
+        most at :data:`QUICK_T_TURN`, the same time after it)."""
+        ident = tables.get("identify") or IdentifyFoilSettings()
+        turn = tables.get("turn") or FoilTurnSettings()
+        t_turn = min(turn.t_turn, QUICK_T_TURN)
+        return {
+            **tables,
+            "identify": dataclasses.replace(ident, periods=min(ident.periods, QUICK_PERIODS)),
+            "turn": dataclasses.replace(
+                turn, t_turn=t_turn, t_final=t_turn + (turn.t_final - turn.t_turn)
+            ),
+        }
+
     def execute(
-        self, problem, out_dir: Path, *, quick: bool, progress: bool, resume: bool
+        self, problem: ProblemLike, out_dir: Path, *, quick: bool, progress: bool, resume: bool
     ) -> RunOutput:
-        return run(problem, out_dir, quick=quick, progress=progress, resume=resume)
+        return _run(problem, out_dir, quick=quick, progress=progress, resume=resume)
+
+
+settings_from_table = FoilPipelineRunner.settings_from_table
+#: ``run(problem, out_dir, *, quick=False, progress=True, resume=False)``: the quick variant applied
+run = FoilPipelineRunner().run
