@@ -80,6 +80,7 @@ class BodyKinematics:
     @classmethod
     def trusted(
         cls,
+        *,
         t: float,
         x: float,
         y: float,

@@ -563,7 +563,9 @@ class PanelSolver:
         vb = kin.point_velocity(self.zc)
         history = self._history(state, dt)
         if self.shedding:
-            sol = self._solve_shedding(state, kin, dt, k, zwb, gw, cw, cw_te, vb, history)
+            sol = self._solve_shedding(
+                state, kin, dt, k, zwb, gw, cw=cw, cw_te=cw_te, vb=vb, history=history
+            )
         else:
             sol = self._solve_fixed_circulation(state, cw, vb)
         if not (math.isfinite(sol.gamma) and np.all(np.isfinite(sol.sigma))):
@@ -573,7 +575,9 @@ class PanelSolver:
         if not (math.isfinite(force.real) and math.isfinite(force.imag) and math.isfinite(moment)):
             raise SimulationError("non-finite force", time=kin.t, step=k)
         if self.shedding:
-            zw_all, gw_all, vel_inertial = self._shed(kin, k, zw, zwb, gw, v_src, sol, convect)
+            zw_all, gw_all, vel_inertial = self._shed(
+                kin, k, zw, zwb, gw, v_src, sol=sol, convect=convect
+            )
         else:
             zw_all, gw_all, vel_inertial = zw, gw, np.zeros(zw.size, complex)
         new_state = FlowState(
@@ -714,7 +718,20 @@ class PanelSolver:
         q_par = (q_te * np.conj(self.foil.te_bisector)).real
         return self.foil.te_bisector * max(abs(q_par), 1e-3 * abs(q_te) + 1e-12) * dt
 
-    def _solve_shedding(self, state, kin, dt, k, zwb, gw, cw, cw_te, vb, history) -> _Strengths:
+    def _solve_shedding(
+        self,
+        state: FlowState,
+        kin: BodyKinematics,
+        dt: float,
+        k: int,
+        zwb: np.ndarray,
+        gw: np.ndarray,
+        *,
+        cw: np.ndarray,
+        cw_te: complex,
+        vb: np.ndarray,
+        history: tuple,
+    ) -> _Strengths:
         """Steps 2-4: sources, the Kutta quadratic and the wake panel iterated to a fixed point.
 
         ``sigma = a - gamma b + f (gamma - gamma_prev) w`` with ``a = An^-1 (V.n - Cn)``,
@@ -763,7 +780,9 @@ class PanelSolver:
             gamma, fallback = self._kutta_root(qa, qb, qc, q1, qN, g_prev)
             gamma_w = -f * (gamma - g_prev)
             sigma = a_vec - gamma * self._b - gamma_w * w_vec
-            wp_new, q_mid = self._aligned_panel(kin, dt, k, wp, sigma, gamma, zwb, gw, min_len)
+            wp_new, q_mid = self._aligned_panel(
+                kin, dt, k, wp, sigma, gamma, zwb=zwb, gw=gw, min_len=min_len
+            )
             moved = abs(wp_new - wp)
             if moved <= self.tol * abs(wp_new):
                 break
@@ -780,7 +799,17 @@ class PanelSolver:
         return _Strengths(sigma, gamma, gamma_w, wp, u_vort, u, vbt, iterations, fallback, q_mid)
 
     def _aligned_panel(
-        self, kin, dt, k, wp, sigma, gamma, zwb, gw, min_len
+        self,
+        kin: BodyKinematics,
+        dt: float,
+        k: int,
+        wp: complex,
+        sigma: np.ndarray,
+        gamma: float,
+        *,
+        zwb: np.ndarray,
+        gw: np.ndarray,
+        min_len: float,
     ) -> tuple[complex, complex]:
         """Eq. 33: the panel ``q_mid dt`` along the relative velocity at its midpoint; returns
         it and ``q_mid``."""
@@ -818,7 +847,18 @@ class PanelSolver:
         moment = float(np.sum((np.conj(self.zc) * f_pan).imag))
         return phi, pressure, q, force_b, moment
 
-    def _shed(self, kin, k, zw, zwb, gw, v_src, sol: _Strengths, convect: bool):
+    def _shed(
+        self,
+        kin: BodyKinematics,
+        k: int,
+        zw: np.ndarray,
+        zwb: np.ndarray,
+        gw: np.ndarray,
+        v_src: np.ndarray | None,
+        *,
+        sol: _Strengths,
+        convect: bool,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Step 7: the wake panel becomes a point vortex at its midpoint; the velocities of all
         free vortices for the next convection (NaN without ``convect``)."""
         wp, gamma_w = sol.wp, sol.gamma_w

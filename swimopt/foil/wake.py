@@ -157,7 +157,7 @@ def fmm_velocity(
     rc = _CUTOFF * delta
     v_t = to_velocity(fldt)[: targets.size] if targets.size else np.zeros(0, complex)
     if targets.size:
-        _near_correction_targets(v_t, targets, sources, gamma, delta, tree, rc)
+        _near_correction_targets(v_t, targets, sources, gamma, delta, tree=tree, rc=rc)
     v_s = None
     if include_sources:
         v_s = to_velocity(fld)
@@ -180,7 +180,18 @@ def _correction(dz: np.ndarray, delta: float) -> np.ndarray:
     return c
 
 
-def _near_correction_targets(v, targets, sources, gamma, delta, tree, rc) -> None:
+def _near_correction_targets(
+    v: np.ndarray,
+    targets: np.ndarray,
+    sources: np.ndarray,
+    gamma: np.ndarray,
+    delta: float,
+    *,
+    tree: cKDTree,
+    rc: float,
+) -> None:
+    """Add to ``v`` the Gaussian cores' correction of the sources within ``rc`` of each
+    target (``tree``: a KD-tree of the sources)."""
     lists = tree.query_ball_point(np.column_stack([targets.real, targets.imag]), rc)
     counts = np.fromiter((len(x) for x in lists), dtype=np.intp, count=len(lists))
     if counts.sum() == 0:
