@@ -312,11 +312,14 @@ def main(repeats: int = 7) -> dict:
     if max(agree, agree_np) > 1e-8:
         raise RuntimeError(f"the baselines disagree with the solver: {agree:.2e}, {agree_np:.2e}")
     times = _interleaved(
-        {"swimopt": lambda: solver.advance(state, kin, dt),
-         "numpy": lambda: numpy_step(solver, state, kin, dt),
-         "loop": lambda: loop_step(solver, state, kin, dt)},
-        repeats, {"swimopt": 20, "numpy": 5, "loop": 1},
-    )  # fmt: skip
+        {
+            "swimopt": lambda: solver.advance(state, kin, dt),
+            "numpy": lambda: numpy_step(solver, state, kin, dt),
+            "loop": lambda: loop_step(solver, state, kin, dt),
+        },
+        repeats,
+        {"swimopt": 20, "numpy": 5, "loop": 1},
+    )
     t_vec, t_np, t_loop = (float(np.median(times[k])) for k in ("swimopt", "numpy", "loop"))
     ratio_np = float(np.median(np.divide(times["numpy"], times["swimopt"])))
     load = os.getloadavg()
@@ -339,13 +342,17 @@ def main(repeats: int = 7) -> dict:
         "wake_iterations": loads.iterations,
         "peak_memory_MiB_vectorized_step": peak / 2**20,
     }
-    print(f"foil step: 100 panels, 300 wake vortices (CPU time, median of {repeats} interleaved "
-          f"repeats; load average {load[0]:.1f} {load[1]:.1f} {load[2]:.1f})")  # fmt: skip
+    print(
+        f"foil step: 100 panels, 300 wake vortices (CPU time, median of {repeats} interleaved "
+        f"repeats; load average {load[0]:.1f} {load[1]:.1f} {load[2]:.1f})"
+    )
     print(f"  swimopt step (PanelSolver.advance)       {out['vectorized_ms_per_step']:8.3f} ms")
     print(f"  baseline: numpy textbook direct method   {1e3 * t_np:8.3f} ms")
     print(f"  baseline: per-element Python loop (here) {1e3 * t_loop:8.1f} ms")
-    print(f"  RATIO numpy direct / swimopt  {t_np / t_vec:7.1f}x  (the fair baseline; median of "
-          f"the per-repeat ratios {ratio_np:.1f}x)")  # fmt: skip
+    print(
+        f"  RATIO numpy direct / swimopt  {t_np / t_vec:7.1f}x  (the fair baseline; median of "
+        f"the per-repeat ratios {ratio_np:.1f}x)"
+    )
     print(
         f"  RATIO Python loop / swimopt   {t_loop / t_vec:7.1f}x  (a loop written for this bench)"
     )

@@ -74,9 +74,15 @@ def one_pass_replay(swimmer, run) -> float:
     with single_threaded_blas():
         wp = swimmer.body.te_bisector * 1e-4
         for k in range(1, run.t.size):
-            kin = BodyKinematics(t=float(run.t[k]), x=float(run.x[k]), y=float(run.y[k]),
-                                 theta=float(run.theta[k]), u=float(run.u_x[k]),
-                                 v=float(run.v[k]), omega=float(run.omega[k]))  # fmt: skip
+            kin = BodyKinematics(
+                t=float(run.t[k]),
+                x=float(run.x[k]),
+                y=float(run.y[k]),
+                theta=float(run.theta[k]),
+                u=float(run.u_x[k]),
+                v=float(run.v[k]),
+                omega=float(run.omega[k]),
+            )
             flow = replace(flow, wake_panel=flow.wake_panel if flow.wake_panel != 0 else wp)
             try:
                 flow, _ = solver.advance(flow, kin, dt)
@@ -95,56 +101,89 @@ def timed_run(sw, args, coupling: str, **options):
     )
     wall = time.perf_counter()
     cpu = time.process_time()
-    run = simulate_free(sw, ctrl, args.t_final, steps_per_period=32, coupling=coupling,
-                        progress=args.progress, **options)  # fmt: skip
+    run = simulate_free(
+        sw,
+        ctrl,
+        args.t_final,
+        steps_per_period=32,
+        coupling=coupling,
+        progress=args.progress,
+        **options,
+    )
     return run, time.perf_counter() - wall, time.process_time() - cpu
 
 
-VARIANTS = {"legacy": ("legacy", {}), "strong": ("strong", {}),
-            "strong-exact-wake": ("strong", {"far_wake_every": 1})}  # fmt: skip
+VARIANTS = {
+    "legacy": ("legacy", {}),
+    "strong": ("strong", {}),
+    "strong-exact-wake": ("strong", {"far_wake_every": 1}),
+}
 
 
 def _summary(run) -> tuple[float, float, float]:
     """Mean speed of the last period and of the last five (m/s), final mean heading (deg)."""
     pa = run.period_averages()
-    return (float(pa.mean_speed[-1]), float(np.mean(pa.mean_speed[-5:])),
-            math.degrees(float(pa.mean_heading[-1])))  # fmt: skip
+    return (
+        float(pa.mean_speed[-1]),
+        float(np.mean(pa.mean_speed[-5:])),
+        math.degrees(float(pa.mean_heading[-1])),
+    )
 
 
 def _row(tag: str, run, wall: float, cpu: float) -> dict:
     v, v5, h = _summary(run)
     st = run.stats
-    return {"variant": tag, "wall_s": wall, "cpu_s": cpu, "mean_speed_m_s": v,
-            "mean_speed_5_periods_m_s": v5, "heading_deg": h,
-            "solves_per_step": st["solver_calls"] / (run.t.size - 1),
-            "jacobians": st["jacobian_evaluations"], "full_wake_sums": st.get("full_wake_sums"),
-            "steps": run.t.size - 1, "final_vortices": int(run.n_vortices[-1])}  # fmt: skip
+    return {
+        "variant": tag,
+        "wall_s": wall,
+        "cpu_s": cpu,
+        "mean_speed_m_s": v,
+        "mean_speed_5_periods_m_s": v5,
+        "heading_deg": h,
+        "solves_per_step": st["solver_calls"] / (run.t.size - 1),
+        "jacobians": st["jacobian_evaluations"],
+        "full_wake_sums": st.get("full_wake_sums"),
+        "steps": run.t.size - 1,
+        "final_vortices": int(run.n_vortices[-1]),
+    }
 
 
 def _report(rows: list[dict], args) -> None:
     before = rows[0]
     r0 = rows[-1]
-    print(f"free swimmer, {r0['steps']} steps, {args.panels} panels, {r0['final_vortices']} "
-          f"vortices at the end, turn at {args.t_turn:g} s")  # fmt: skip
+    print(
+        f"free swimmer, {r0['steps']} steps, {args.panels} panels, {r0['final_vortices']} "
+        f"vortices at the end, turn at {args.t_turn:g} s"
+    )
     for r in rows:
-        print(f"  {r['variant']:>18}: {r['wall_s']:8.1f} s wall, {r['cpu_s']:8.1f} s CPU  "
-              f"({r['solves_per_step']:.2f} flow solves per step, {r['jacobians']} Jacobians, "
-              f"full wake sums {r['full_wake_sums']})")  # fmt: skip
+        print(
+            f"  {r['variant']:>18}: {r['wall_s']:8.1f} s wall, {r['cpu_s']:8.1f} s CPU  "
+            f"({r['solves_per_step']:.2f} flow solves per step, {r['jacobians']} Jacobians, "
+            f"full wake sums {r['full_wake_sums']})"
+        )
     for r in rows[1:]:
         dv = 100 * (r["mean_speed_m_s"] / before["mean_speed_m_s"] - 1)
         dv5 = 100 * (r["mean_speed_5_periods_m_s"] / before["mean_speed_5_periods_m_s"] - 1)
         dh = r["heading_deg"] - before["heading_deg"]
-        r.update(ratio_wall=before["wall_s"] / r["wall_s"], ratio_cpu=before["cpu_s"] / r["cpu_s"],
-                 speed_difference_percent=dv, speed_5_difference_percent=dv5,
-                 heading_difference_deg=dh)  # fmt: skip
-        print(f"  {r['variant']} vs {before['variant']}: {r['ratio_wall']:6.2f}x wall, "
-              f"{r['ratio_cpu']:6.2f}x CPU; mean speed {r['mean_speed_m_s']:.7f} vs "
-              f"{before['mean_speed_m_s']:.7f} m/s ({dv:+.2e} %, limit 0.1 %; last five "
-              f"periods {dv5:+.2e} %), heading {r['heading_deg']:.5f} vs "
-              f"{before['heading_deg']:.5f} deg ({dh:+.2e} deg, limit 0.1 deg)")  # fmt: skip
-    print(f"  AFTER within 60 s (issue 14): {r0['wall_s'] <= 60.0} (wall), {r0['cpu_s'] <= 60.0} "
-          f"(CPU); within 20 s (issue 22): {r0['wall_s'] <= 20.0} (wall), {r0['cpu_s'] <= 20.0} "
-          "(CPU)")  # fmt: skip
+        r.update(
+            ratio_wall=before["wall_s"] / r["wall_s"],
+            ratio_cpu=before["cpu_s"] / r["cpu_s"],
+            speed_difference_percent=dv,
+            speed_5_difference_percent=dv5,
+            heading_difference_deg=dh,
+        )
+        print(
+            f"  {r['variant']} vs {before['variant']}: {r['ratio_wall']:6.2f}x wall, "
+            f"{r['ratio_cpu']:6.2f}x CPU; mean speed {r['mean_speed_m_s']:.7f} vs "
+            f"{before['mean_speed_m_s']:.7f} m/s ({dv:+.2e} %, limit 0.1 %; last five "
+            f"periods {dv5:+.2e} %), heading {r['heading_deg']:.5f} vs "
+            f"{before['heading_deg']:.5f} deg ({dh:+.2e} deg, limit 0.1 deg)"
+        )
+    print(
+        f"  AFTER within 60 s (issue 14): {r0['wall_s'] <= 60.0} (wall), {r0['cpu_s'] <= 60.0} "
+        f"(CPU); within 20 s (issue 22): {r0['wall_s'] <= 20.0} (wall), {r0['cpu_s'] <= 20.0} "
+        "(CPU)"
+    )
 
 
 def main() -> dict:
@@ -154,11 +193,15 @@ def main() -> dict:
     ap.add_argument("--panels", type=int, default=64)
     ap.add_argument("--A", type=float, default=8.0)
     ap.add_argument("--replay", action="store_true", help="also time the one-pass replay")
-    ap.add_argument("--exact-wake", action="store_true",
-                    help="also time AFTER with the full convection sum at every step")  # fmt: skip
+    ap.add_argument(
+        "--exact-wake",
+        action="store_true",
+        help="also time AFTER with the full convection sum at every step",
+    )
     ap.add_argument("--progress", action="store_true")
-    ap.add_argument("--only", choices=sorted(VARIANTS),
-                    help="time one variant only (and write --json)")  # fmt: skip
+    ap.add_argument(
+        "--only", choices=sorted(VARIANTS), help="time one variant only (and write --json)"
+    )
     ap.add_argument("--json", help="write the timings and summaries here")
     args = ap.parse_args()
     sw = default_swimmer(n_panels=args.panels)
@@ -177,8 +220,13 @@ def main() -> dict:
         print(json.dumps(rows[0]))
     else:
         _report(rows, args)
-    out = {"t_final_s": args.t_final, "t_turn_s": args.t_turn, "panels": args.panels,
-           "rows": rows, "peak_rss_MiB": peak_mib}  # fmt: skip
+    out = {
+        "t_final_s": args.t_final,
+        "t_turn_s": args.t_turn,
+        "panels": args.panels,
+        "rows": rows,
+        "peak_rss_MiB": peak_mib,
+    }
     if args.replay:
         run = runs[names[-1]]
         base = one_pass_replay(sw, run)

@@ -137,6 +137,57 @@ def test_turn_foil_bad_arguments():
     assert exc.value.name == "steering"
 
 
+def test_turn_settings_validation_and_shorthand():
+    """FoilTurnSettings names the field of a bad value; turn_foil's keywords that are not its
+    fields join design_options (the old **design_options), the same settings as written
+    out; identify_foil's shorthand is its settings object."""
+    from swimopt.pipeline import FoilTurnSettings, IdentifyFoilSettings, turn_foil
+
+    for kwargs, name in (
+        ({"t_turn": 3.0, "t_final": 2.0}, "t_turn"),
+        ({"method": "nlp"}, "method"),
+        ({"samples_per_period": 5}, "samples_per_period"),  # not a divisor of 32
+        ({"criterion": "fast"}, "criterion"),
+        ({"phase_margin": 10.0}, "phase_margin"),
+        ({"tau_max": 0.0}, "tau_max"),
+        ({"steps_per_period": 4}, "steps_per_period"),  # FreeSwimSettings' own check
+    ):
+        with pytest.raises(InvalidParameterError) as exc:
+            FoilTurnSettings(**kwargs)
+        assert exc.value.name == name, kwargs
+    s = FoilTurnSettings(tau_max=2.0, design_options={"compiled": True})
+    assert s.design_keywords() == {"tau_max": 2.0, "compiled": True}
+    assert FoilTurnSettings(method="mpc").samples == 8 and FoilTurnSettings().samples == 16
+    sw = default_swimmer(n_panels=24)
+    from swimopt.sleigh import SleighParams
+
+    p = SleighParams(m=30.0, b=0.25, c=20.0, I=0.1)
+    seen = []
+
+    def capture(settings, steering):
+        seen.append(settings)
+        raise KeyboardInterrupt  # stop before any computation
+
+    import swimopt.pipeline as pipeline
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(pipeline, "_check_turn_gain", capture)
+        with pytest.raises(KeyboardInterrupt):
+            turn_foil(sw, p, 0.1, Omega=OMEGA, t_turn=1.0, t_final=2.0, method="rti",
+                      tau_max=2.0, compiled=True)  # fmt: skip
+        with pytest.raises(KeyboardInterrupt):
+            base = FoilTurnSettings(t_turn=1.0, t_final=2.0, design_options={"compiled": True})
+            turn_foil(sw, p, 0.1, base, Omega=OMEGA, method="rti", tau_max=2.0)
+    written = FoilTurnSettings(t_turn=1.0, t_final=2.0, method="rti", tau_max=2.0,
+                               design_options={"compiled": True})  # fmt: skip
+    assert seen == [written, written]
+    assert IdentifyFoilSettings(slip_model="none").surrogate_periods == 200
+    with pytest.raises(TypeError, match="sleigh_periods"):
+        from swimopt.pipeline import identify_foil
+
+        identify_foil(sw, TORQUE, sleigh_period=3)
+
+
 def test_runner_settings_validation(tmp_path):
     """The kinds' tables map onto the library's settings by field name (``foil``:
     FoilRunSettings; ``foil_pipeline``: FoilPipelineSettings and the [swimmer], [identify] and
