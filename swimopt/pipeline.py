@@ -65,6 +65,7 @@ __all__ = [
     "FoilTurn",
     "FoilTurnSettings",
     "IdentifyFoilSettings",
+    "TrackingSettings",
     "identify_foil",
     "pipeline_turns",
     "tracking_limit_cycle",
@@ -510,13 +511,38 @@ class FoilTurn:
         return d
 
 
+@dataclass(frozen=True, kw_only=True)
+class TrackingSettings:
+    """The options of :func:`tracking_limit_cycle`: the fixed-point iteration on the torque
+    amplitude when the slip scales with it.
+
+    Parameters
+    ----------
+    max_iterations
+        Fixed-point iterations on ``A``, >= 1.
+    rtol
+        Relative change of ``A`` (dimensionless) at which the iteration stops, in (0, 1e-2].
+    """
+
+    max_iterations: int = 50
+    rtol: float = 1e-10
+
+    def __post_init__(self) -> None:
+        n = check_int("max_iterations", self.max_iterations, low=1)
+        object.__setattr__(self, "max_iterations", n)
+        tol = check_real("rtol", self.rtol, low=0.0, high=1e-2, low_open=True)
+        object.__setattr__(self, "rtol", tol)
+
+
 def tracking_limit_cycle(
     surrogate: SleighParams,
     v_ref: float,
     Omega: float,
+    settings: TrackingSettings | None = None,
     *,
     slip: Slip | None = None,
     slip_reference_A: float | None = None,
+    **shorthand: Any,
 ) -> tuple[LimitCycle, Slip | None, int]:
     """The surrogate's speed-tracking limit cycle of a turn, and the slip it was solved with.
 
@@ -526,6 +552,20 @@ def tracking_limit_cycle(
     scaled accordingly: a surrogate whose slip is fixed at its identified value under-predicts
     how the foil's speed grows with ``A``.
 
+    Parameters
+    ----------
+    surrogate
+        The surrogate sleigh.
+    v_ref
+        Target mean speed (18) (m/s), > 0.
+    Omega
+        Forcing frequency (rad/s), > 0.
+    settings
+        :class:`TrackingSettings` (or keywords of its fields).
+    slip, slip_reference_A
+        The surrogate's slip or None, and the torque amplitude (N m per metre of span) at which
+        it was identified (None: the slip held fixed).
+
     Returns
     -------
     (limit_cycle, slip, iterations)
@@ -533,6 +573,7 @@ def tracking_limit_cycle(
     """
     from .periodic.tracking import amplitude_for_speed
 
+    s = resolve_settings(TrackingSettings, settings, shorthand, caller="tracking_limit_cycle")
     if not isinstance(surrogate, SleighParams):
         raise InvalidParameterError("surrogate", surrogate, "a swimopt SleighParams")
     v_ref = check_positive("v_ref", v_ref)
@@ -543,17 +584,17 @@ def tracking_limit_cycle(
         return amplitude_for_speed(surrogate, v_ref, Omega=Omega, slip=slip), slip, 0
     A_ref = check_positive("slip_reference_A", slip_reference_A)
     A_k = A_ref
-    for it in range(1, 51):
+    for it in range(1, s.max_iterations + 1):
         sk = Slip(A_y=slip.A_y * A_k / A_ref, B_y=slip.B_y * A_k / A_ref)
         lc = amplitude_for_speed(surrogate, v_ref, Omega=Omega, slip=sk)
         assert lc.torque is not None  # amplitude_for_speed returns the cycle of its torque
         A_new = float(lc.torque.A)
-        if abs(A_new - A_k) <= 1e-10 * A_k:
+        if abs(A_new - A_k) <= s.rtol * A_k:
             return lc, sk, it
         A_k = A_new
     raise ConvergenceError(
         "speed tracking with the slip scaled by the amplitude",
-        status=f"no fixed point of A after 50 iterations (last A = {A_k:.6g})",
+        status=f"no fixed point of A after {s.max_iterations} iterations (last A = {A_k:.6g})",
         hint="use slip_reference_A=None (a slip fixed at its identified value)",
     )
 

@@ -188,6 +188,24 @@ def test_turn_settings_validation_and_shorthand():
         identify_foil(sw, TORQUE, sleigh_period=3)
 
 
+def test_tracking_settings():
+    """TrackingSettings bound the fixed-point iteration on A (a slip identified at 8 N m
+    but a target speed that needs about 5.7 N m: one iteration cannot be a fixed point)."""
+    from swimopt.errors import ConvergenceError
+    from swimopt.pipeline import TrackingSettings, tracking_limit_cycle
+    from swimopt.sleigh import SleighParams, Slip
+
+    for kwargs, name in (({"max_iterations": 0}, "max_iterations"), ({"rtol": 0.0}, "rtol")):
+        with pytest.raises(InvalidParameterError) as exc:
+            TrackingSettings(**kwargs)
+        assert exc.value.name == name
+    p = SleighParams(m=30.0, b=0.1, c=20.0, I=0.5)
+    with pytest.raises(ConvergenceError, match="after 1 iterations"):
+        tracking_limit_cycle(
+            p, 0.1, OMEGA, slip=Slip(A_y=0.02, B_y=0.01), slip_reference_A=8.0, max_iterations=1
+        )
+
+
 def test_runner_settings_validation(tmp_path):
     """The kinds' tables map onto the library's settings by field name (``foil``:
     FoilRunSettings; ``foil_pipeline``: FoilPipelineSettings and the [swimmer], [identify] and
