@@ -510,8 +510,9 @@ class PanelSolver:
         if not self.shedding or state.wake_z.size == 0 or kin is None:
             return replace(state, wake_velocity=np.zeros(state.wake_z.size, complex))
         if mutual is None:
-            v = self.convection_velocity(kin.to_body(state.wake_z), state.wake_gamma,
-                                         state.sigma, state.gamma)  # fmt: skip
+            v = self.convection_velocity(
+                kin.to_body(state.wake_z), state.wake_gamma, state.sigma, state.gamma
+            )
             vel = kin.rotate_to_inertial(v)
         else:
             zb = kin.to_body(state.wake_z)
@@ -562,7 +563,9 @@ class PanelSolver:
         vb = kin.point_velocity(self.zc)
         history = self._history(state, dt)
         if self.shedding:
-            sol = self._solve_shedding(state, kin, dt, k, zwb, gw, cw, cw_te, vb, history)
+            sol = self._solve_shedding(
+                state, kin, dt, k, zwb, gw, cw=cw, cw_te=cw_te, vb=vb, history=history
+            )
         else:
             sol = self._solve_fixed_circulation(state, cw, vb)
         if not (math.isfinite(sol.gamma) and np.all(np.isfinite(sol.sigma))):
@@ -572,7 +575,9 @@ class PanelSolver:
         if not (math.isfinite(force.real) and math.isfinite(force.imag) and math.isfinite(moment)):
             raise SimulationError("non-finite force", time=kin.t, step=k)
         if self.shedding:
-            zw_all, gw_all, vel_inertial = self._shed(kin, k, zw, zwb, gw, v_src, sol, convect)
+            zw_all, gw_all, vel_inertial = self._shed(
+                kin, k, zw, zwb, gw, v_src, sol=sol, convect=convect
+            )
         else:
             zw_all, gw_all, vel_inertial = zw, gw, np.zeros(zw.size, complex)
         new_state = FlowState(
@@ -667,8 +672,9 @@ class PanelSolver:
             z_in = kin.to_inertial(self._targets[inner])
             v[inner] += expansion.velocity(z_in) * np.exp(-1j * kin.theta)
             if not inner.all():  # the far end of the ray: direct
-                v[~inner] += direct_velocity(self._targets[~inner], zwb[i_far], g_far,
-                                             self.core_radius)  # fmt: skip
+                v[~inner] += direct_velocity(
+                    self._targets[~inner], zwb[i_far], g_far, self.core_radius
+                )
         return v
 
     def _history(self, state: FlowState, dt: float) -> tuple[float, float, np.ndarray]:
@@ -702,8 +708,9 @@ class PanelSolver:
         sigma = self.infl.solve(vbn - cn - gamma * self.infl.Bn)
         u_vort = gamma * self.infl.Bt + ct
         u = self.infl.At @ sigma + u_vort
-        return _Strengths(sigma, gamma, 0.0, 0j, u_vort, u, vbt, 0, False,
-                          complex(math.nan, math.nan))  # fmt: skip
+        return _Strengths(
+            sigma, gamma, 0.0, 0j, u_vort, u, vbt, 0, False, complex(math.nan, math.nan)
+        )
 
     def _first_wake_panel(self, kin: BodyKinematics, cw_te: complex, dt: float) -> complex:
         """A first wake panel along the TE bisector with the relative speed there."""
@@ -711,7 +718,20 @@ class PanelSolver:
         q_par = (q_te * np.conj(self.foil.te_bisector)).real
         return self.foil.te_bisector * max(abs(q_par), 1e-3 * abs(q_te) + 1e-12) * dt
 
-    def _solve_shedding(self, state, kin, dt, k, zwb, gw, cw, cw_te, vb, history) -> _Strengths:
+    def _solve_shedding(
+        self,
+        state: FlowState,
+        kin: BodyKinematics,
+        dt: float,
+        k: int,
+        zwb: np.ndarray,
+        gw: np.ndarray,
+        *,
+        cw: np.ndarray,
+        cw_te: complex,
+        vb: np.ndarray,
+        history: tuple,
+    ) -> _Strengths:
         """Steps 2-4: sources, the Kutta quadratic and the wake panel iterated to a fixed point.
 
         ``sigma = a - gamma b + f (gamma - gamma_prev) w`` with ``a = An^-1 (V.n - Cn)``,
@@ -760,7 +780,9 @@ class PanelSolver:
             gamma, fallback = self._kutta_root(qa, qb, qc, q1, qN, g_prev)
             gamma_w = -f * (gamma - g_prev)
             sigma = a_vec - gamma * self._b - gamma_w * w_vec
-            wp_new, q_mid = self._aligned_panel(kin, dt, k, wp, sigma, gamma, zwb, gw, min_len)
+            wp_new, q_mid = self._aligned_panel(
+                kin, dt, k, wp, sigma, gamma, zwb=zwb, gw=gw, min_len=min_len
+            )
             moved = abs(wp_new - wp)
             if moved <= self.tol * abs(wp_new):
                 break
@@ -776,8 +798,19 @@ class PanelSolver:
         u = self.infl.At @ sigma + u_vort
         return _Strengths(sigma, gamma, gamma_w, wp, u_vort, u, vbt, iterations, fallback, q_mid)
 
-    def _aligned_panel(self, kin, dt, k, wp, sigma, gamma, zwb, gw, min_len
-                       ) -> tuple[complex, complex]:  # fmt: skip
+    def _aligned_panel(
+        self,
+        kin: BodyKinematics,
+        dt: float,
+        k: int,
+        wp: complex,
+        sigma: np.ndarray,
+        gamma: float,
+        *,
+        zwb: np.ndarray,
+        gw: np.ndarray,
+        min_len: float,
+    ) -> tuple[complex, complex]:
         """Eq. 33: the panel ``q_mid dt`` along the relative velocity at its midpoint; returns
         it and ``q_mid``."""
         zm = self.z_te + 0.5 * wp
@@ -814,7 +847,18 @@ class PanelSolver:
         moment = float(np.sum((np.conj(self.zc) * f_pan).imag))
         return phi, pressure, q, force_b, moment
 
-    def _shed(self, kin, k, zw, zwb, gw, v_src, sol: _Strengths, convect: bool):
+    def _shed(
+        self,
+        kin: BodyKinematics,
+        k: int,
+        zw: np.ndarray,
+        zwb: np.ndarray,
+        gw: np.ndarray,
+        v_src: np.ndarray | None,
+        *,
+        sol: _Strengths,
+        convect: bool,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Step 7: the wake panel becomes a point vortex at its midpoint; the velocities of all
         free vortices for the next convection (NaN without ``convect``)."""
         wp, gamma_w = sol.wp, sol.gamma_w
@@ -832,8 +876,7 @@ class PanelSolver:
         r2 = np.maximum(dz.real**2 + dz.imag**2, 1e-300)
         k_new = 1j * dz * (-np.expm1(-r2 / delta**2) / r2) / _TWO_PI
         v_self = np.concatenate([v_src + k_new * g_new[0], [-(k_new @ gw)]])
-        v_all = self.convection_velocity(zb_all, gw_all, sol.sigma, sol.gamma,
-                                         wake_induced=v_self)  # fmt: skip
+        v_all = self.convection_velocity(zb_all, gw_all, sol.sigma, sol.gamma, wake_induced=v_self)
         vel_inertial = kin.rotate_to_inertial(v_all)
         if not np.all(np.isfinite(vel_inertial)):
             raise SimulationError("non-finite free-vortex velocity", time=kin.t, step=k)
