@@ -60,7 +60,6 @@ surrogate's.
 
 from __future__ import annotations
 
-import inspect
 import math
 import warnings
 from dataclasses import dataclass, field
@@ -70,7 +69,7 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ._checkpoint import CheckpointStore, DirectoryStore, as_store
+from ._checkpoint import CheckpointStore, as_store
 from ._io import atomic_path, write_json
 from ._settings import resolve_settings
 from ._validation import check_bool, check_int, check_positive, check_real, make_folder
@@ -582,15 +581,8 @@ def _simulate_foil(
         "checkpoint_every": s.checkpoint_every,
         "resume": resume,
         "progress": progress,
+        "store": store,
     }
-    # the free-swimming run takes a store once its checkpoints go through one (issue 20,
-    # item 6); until then a DirectoryStore's folder is its checkpoint folder
-    if "store" in inspect.signature(simulate_free).parameters:
-        options["store"] = store
-    elif store is not None:
-        if not isinstance(store, DirectoryStore):
-            raise InvalidParameterError("store", store, "a DirectoryStore (or None) for the foil")
-        options["checkpoint_dir"] = store.root
     return simulate_free(plant, step, s.t_final, **options)
 
 

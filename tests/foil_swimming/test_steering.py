@@ -239,17 +239,16 @@ def test_the_foil_run_checkpoints_through_the_store(monkeypatch):
         identify_steering(foil, TORQUE, **args, store=store, resume=True)
     assert seen["checkpoint_every"] == 30.0 and seen["resume"] is True
     assert seen["t_final"] == 10 * T and seen["offset"] == 0.5
-    # the run's own keyword (a store once simulate_free takes one; its folder until then)
-    assert seen.get("store") is store or seen.get("checkpoint_dir") == store.root
+    assert seen["store"] is store and "checkpoint_dir" not in seen
     seen.clear()
     with pytest.raises(Stop), pytest.deprecated_call(match="checkpoint_dir"):
         identify_steering(foil, TORQUE, **args, checkpoint_dir="/nonexistent/old")
-    where = seen["store"].root if "store" in seen else seen["checkpoint_dir"]
-    assert str(where) == "/nonexistent/old"
-    if "checkpoint_dir" in seen:  # until the foil's run takes a store: only a folder will do
-        with pytest.raises(InvalidParameterError) as exc:
-            identify_steering(foil, TORQUE, **args, store=MemoryStore())
-        assert exc.value.name == "store"
+    assert str(seen["store"].root) == "/nonexistent/old"
+    seen.clear()
+    memory = MemoryStore()  # any store will do: the foil's run reads and writes through it
+    with pytest.raises(Stop):
+        identify_steering(foil, TORQUE, **args, store=memory)
+    assert seen["store"] is memory
     with pytest.raises(InvalidParameterError) as exc:  # a sleigh has no run to checkpoint
         identify_steering(P, TORQUE, offset=0.1, t_on=4 * T, t_final=10 * T, store=store)
     assert exc.value.name == "store"

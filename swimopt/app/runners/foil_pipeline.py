@@ -82,7 +82,7 @@ def _steering(
         t_final=s.steering_t_final,
         steps_per_period=si.steps_per_period,
         slow_mode=s.steering_slow_mode,
-        checkpoint_dir=store.root,  # (identify_steering's keyword, swimopt.steering)
+        store=store,
         checkpoint_every=si.checkpoint_every,
         resume=resume,
         progress=progress,
