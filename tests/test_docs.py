@@ -127,6 +127,9 @@ def test_problem_reference_has_every_kind_and_key(tmp_path):
         fields -= {"path", "name"} if kind == "sweep" else set()
         assert set(keys[kind]) == fields, kind
         assert f"``{kind}``" in text
+        for table, cls in runner_for(kind).TABLES.items():  # the further tables too
+            assert set(keys[f"{kind}:{table}"]) == {f.name for f in dataclasses.fields(cls)}
+            assert f"``[{table}]`` (optional)" in text
     for kind in KINDS:  # every key is explained
         cls = runner_for(kind).Settings
         for key, _, meaning in swimopt_api.settings_rows(cls, skip=("path", "name")):

@@ -245,8 +245,15 @@ def _table(rows: list[tuple[str, str, str]]) -> list[str]:
     return [*lines, ""]
 
 
+def _shown_name(cls: type) -> str:
+    """The documented (exported) name of a settings class, else its module path."""
+    full = f"{cls.__module__}.{cls.__qualname__}"
+    return resolve_alias(cls.__qualname__) or resolve_alias(full) or full
+
+
 def write_problem_reference(path: Path) -> dict[str, list[str]]:
-    """Write the problem-file reference (every kind, every key); return kind -> keys."""
+    """Write the problem-file reference (every kind, every key, and every further table a kind
+    declares in ``Runner.TABLES``); return kind (or ``kind:table``) -> keys."""
     from swimopt.app.kinds import KINDS, runner_for
     from swimopt.app.problems import TOP_KEYS
     from swimopt.sleigh.params import CosineTorque, SleighParams, Slip
@@ -283,8 +290,16 @@ def write_problem_reference(path: Path) -> dict[str, list[str]]:
         summary = (inspect.getdoc(module) or "").split("\n\n")[0]
         lines += [f"``{kind}``", "~" * (len(kind) + 4), ""]
         lines += [" ".join(summary.split()), ""]
-        lines += [f"Table ``[{kind}]``, from ``{cls.__module__}.Settings``.", ""]
+        lines += [f"Table ``[{kind}]``: the fields of :class:`{_shown_name(cls)}`.", ""]
         lines += _table(rows)
+        for table, table_cls in runner_for(kind).TABLES.items():
+            table_rows = settings_rows(table_cls)
+            keys[f"{kind}:{table}"] = [r[0] for r in table_rows]
+            lines += [
+                f"Table ``[{table}]`` (optional): the fields of :class:`{_shown_name(table_cls)}`.",
+                "",
+                *_table(table_rows),
+            ]
     _write_if_changed(path, "\n".join(lines) + "\n")
     return keys
 
