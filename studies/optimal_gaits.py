@@ -131,7 +131,7 @@ def turns(out: Path, quick: bool) -> dict:
     for objective in ("min_time",) if quick else ("min_time", "min_energy"):
         t = time.perf_counter()
         turn = optimal_turn(
-            FIG2, angle=math.pi / 2, v_mean=0.2, Omega=1.0, tau_max=1.0, slip=AFFINE,
+            FIG2, angle=math.pi / 2, v_ref=0.2, Omega=1.0, tau_max=1.0, slip=AFFINE,
             objective=objective,
         )  # fmt: skip
         wall = time.perf_counter() - t
@@ -277,7 +277,7 @@ def _foil_turn_laws(turn, P, slip, steering, t0, tf):
     from swimopt.steering import steering_integral_gain
 
     sched = HeadingSchedule(times=(0.0, t0), headings=(0.0, turn.angle))
-    lc = design_turn(P, turn.v_mean, sched, Omega=turn.Omega, method="integral", slip=slip,
+    lc = design_turn(P, turn.v_ref, sched, Omega=turn.Omega, method="integral", slip=slip,
                      samples_per_period=turn.samples_per_period).limit_cycle  # fmt: skip
     K = steering_integral_gain(
         steering, lc, samples_per_period=turn.samples_per_period, criterion="settling"
@@ -285,7 +285,7 @@ def _foil_turn_laws(turn, P, slip, steering, t0, tf):
     integral = IntegralHeading(lc.torque, K_I=K, schedule=sched,
                                samples_per_period=turn.samples_per_period)  # fmt: skip
     n_s = turn.samples_per_period
-    surrogate_K = design_turn(P, turn.v_mean, sched, Omega=turn.Omega, method="integral",
+    surrogate_K = design_turn(P, turn.v_ref, sched, Omega=turn.Omega, method="integral",
                               slip=slip, samples_per_period=n_s).gain.K_I  # fmt: skip
     integral_s = IntegralHeading(lc.torque, K_I=surrogate_K, schedule=sched,
                                  samples_per_period=turn.samples_per_period)  # fmt: skip
@@ -312,29 +312,30 @@ def foil_turn(out: Path, quick: bool, setup) -> dict:
     from swimopt.torque import CosineTorque
 
     swimmer, ident, _ = setup
-    s = load_problem(Path(__file__).parents[1] / "problems" / "turn_optimal.toml").settings
+    problem = load_problem(Path(__file__).parents[1] / "problems" / "turn_optimal.toml")
+    s, band_deg = problem.settings, problem.tables["comparison"].band_deg
+    check = problem.tables["foil_check"]
     A, Omega = ident.A, ident.Omega
     T = 2 * math.pi / Omega
     P, slip = ident.params, ident.fit.slip
     v_mean = 0.8 * ident.sleigh_mean_speed
-    turn = optimal_turn(P, angle=math.radians(s.angle_deg), v_mean=v_mean, Omega=Omega,
-                        tau_max=A, slip=slip, samples_per_period=s.samples_per_period)  # fmt: skip
+    turn = optimal_turn(P, Omega, s, v_ref=v_mean, tau_max=A, slip=slip)
     steering = identify_steering(swimmer, CosineTorque(A=turn.A_c, Omega=Omega),
-                                 offset=s.foil_steering_offset, t_on=8 * T, t_final=14 * T,
+                                 offset=check.steering_offset, t_on=8 * T, t_final=14 * T,
                                  progress=True)  # fmt: skip
-    k0, k1 = s.foil_cruise_periods, s.foil_after_periods
+    k0, k1 = check.cruise_periods, check.after_periods
     t0, tf = k0 * T, (k0 + k1) * T
     laws, K, K_s = _foil_turn_laws(turn, P, slip, steering, t0, tf)
     res: dict = {
         "v_mean": v_mean, "tau_max": A, "A_cruise": turn.A_c, "surrogate_duration_s": turn.duration,
-        "K_I": K, "K_I_surrogate": K_s, "steering": steering.to_dict(), "band_deg": s.band_deg,
+        "K_I": K, "K_I_surrogate": K_s, "steering": steering.to_dict(), "band_deg": band_deg,
         "t_switch": t0, "t_final": tf, "laws": {},
     }  # fmt: skip
     fig, ax = plt.subplots(figsize=(6, 3.6))
     for label, law in laws.items():
         run = simulate_free(swimmer, law, tf, progress=True)
         tr = simulate(P, law, tf, slip=slip, x0=turn.cruise_state, points_per_period=64)
-        kw = {"t_switch": t0, "target": turn.angle, "band_deg": s.band_deg}
+        kw = {"t_switch": t0, "target": turn.angle, "band_deg": band_deg}
         pa = run.period_averages()
         res["laws"][label] = {
             "foil_settling_s": settling_time(run.t, run.theta,
@@ -346,7 +347,7 @@ def foil_turn(out: Path, quick: bool, setup) -> dict:
         }  # fmt: skip
         ax.plot(pa.t_end, np.degrees(pa.mean_heading), ".-", label=label)
     ax.axvline(t0, color="0.6", lw=0.8)
-    ax.axhline(s.angle_deg, color="0.6", lw=0.8)
+    ax.axhline(math.degrees(s.angle), color="0.6", lw=0.8)
     ax.set(xlabel="t [s]", ylabel="foil mean heading [deg]")
     ax.legend(fontsize=7)
     fig.savefig(out / "foil_turn.png", dpi=110)

@@ -41,6 +41,7 @@ from .errors import ConvergenceError, InvalidParameterError
 
 __all__ = [
     "SLEIGH",
+    "TURN",
     "NLPSolution",
     "NLPSolver",
     "ParameterFields",
@@ -55,6 +56,7 @@ __all__ = [
     "sleigh_parameters",
     "slip_velocity",
     "torque_expression",
+    "turn_decisions",
     "velocity_rhs",
 ]
 
@@ -659,3 +661,38 @@ def _dense(sparsity: ca.Sparsity, nonzeros: np.ndarray) -> np.ndarray:
     rows, cols = sparsity.get_triplet()
     out[rows, cols] = nonzeros
     return out
+
+
+# --------------------------------------------------------------------------- turn layouts
+#: the parameters of the optimal-turn NLP (:mod:`swimopt.optimal.turn`): the sleigh, the
+#: slip (12), the cruise frequency and amplitude, the torque limit and the rotor's inertia and
+#: relative speed bound (1 where there is no rotor or no bound: unused then)
+TURN = ParameterLayout.scalars(
+    "m", "b", "c", "alpha", "A_y", "B_y", "Omega", "A_c", "tau_max", "I_r", "w_max"
+)
+
+
+@lru_cache(maxsize=128)
+def turn_decisions(intervals: int, degree: int, states: int) -> ParameterLayout:
+    """The decision vector of the optimal-turn NLP (:mod:`swimopt.optimal.turn`).
+
+    Blocks, in vector order: ``a`` and ``u``, the amplitude and the offset of the torque on
+    each of the ``M = intervals`` sample intervals [torque]; then for each interval ``k`` the
+    state ``X{k}`` at its start and ``Z{k}``, the states at its ``degree`` collocation points
+    (one after another); last ``X{M}``, the state at the end of the maneuver. A state has
+    ``states`` entries ``(u_x, omega, theta[, Omega_r])``.
+
+    Parameters
+    ----------
+    intervals
+        ``M`` >= 1.
+    degree
+        Collocation points per interval, >= 1.
+    states
+        Entries of a state, >= 1.
+    """
+    fields: list[tuple[str, int]] = [("a", intervals), ("u", intervals)]
+    for k in range(intervals):
+        fields += [(f"X{k}", states), (f"Z{k}", degree * states)]
+    fields.append((f"X{intervals}", states))
+    return ParameterLayout(tuple(fields))

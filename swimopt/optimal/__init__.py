@@ -22,9 +22,9 @@ if TYPE_CHECKING:  # the names for type checkers; at run time each loads on firs
     from .gait import Gait, PlayedWaveform
     from .optimize import GaitReplay, cosine_baseline, optimize_gait, simulate_gait
     from .pareto import TradeOff, tradeoff_curves
-    from .turn import OptimalTurn, TurnPlayer, optimal_turn
-    from .turn_comparison import TurnComparison, compare_turn
-    from .turn_tracking import PlanFeedback, settling_time, tracked_turn
+    from .turn import OptimalTurn, TurnPlayer, TurnSettings, optimal_turn
+    from .turn_comparison import TurnComparison, TurnComparisonSettings, compare_turn
+    from .turn_tracking import FoilTurnCheck, PlanFeedback, settling_time, tracked_turn
 
 _LAZY = {
     **names_from(
@@ -41,20 +41,21 @@ _LAZY = {
     ),
     **names_from(
         "swimopt.optimal.turn",
-        ("OptimalTurn", "TurnPlayer", "optimal_turn"),
+        ("OptimalTurn", "TurnPlayer", "TurnSettings", "optimal_turn"),
     ),
     **names_from(
         "swimopt.optimal.turn_comparison",
-        ("TurnComparison", "compare_turn"),
+        ("TurnComparison", "TurnComparisonSettings", "compare_turn"),
     ),
     **names_from(
         "swimopt.optimal.turn_tracking",
-        ("PlanFeedback", "settling_time", "tracked_turn"),
+        ("FoilTurnCheck", "PlanFeedback", "settling_time", "tracked_turn"),
     ),
 }
 __getattr__, __dir__ = attach(__name__, globals(), _LAZY)
 
 __all__ = [
+    "FoilTurnCheck",
     "Gait",
     "GaitReplay",
     "OptimalTurn",
@@ -62,7 +63,9 @@ __all__ = [
     "PlayedWaveform",
     "TradeOff",
     "TurnComparison",
+    "TurnComparisonSettings",
     "TurnPlayer",
+    "TurnSettings",
     "compare_turn",
     "cosine_baseline",
     "optimal_turn",

@@ -1,7 +1,7 @@
 """Optimal turns: change the mean heading by a given angle, fast or cheaply, under the limits.
 
 The sleigh cruises on the straight limit cycle of the cosine ``A_c cos(Omega t)`` that
-swims at ``v_mean`` (speed tracking). At ``t = 0`` (a whole period) the maneuver starts;
+swims at ``v_ref`` (speed tracking, eq. (18)). At ``t = 0`` (a whole period) the maneuver starts;
 it ends after ``M`` sample intervals of ``T / n_s`` back on the same limit cycle, at the
 phase of its end time, with every heading turned by ``angle``: from then on the cruise
 torque keeps it there, so the mean heading has changed by exactly ``angle``.
@@ -20,11 +20,16 @@ interval per sample, ``d`` Legendre points).
 * ``"min_energy"``: the least motor energy ``int P dt`` (power as in
   :mod:`swimopt.optimal._nlp`) over the maneuver, the final time free on the grid
   ``M in {1, 1.25, 1.5, 2, 3} x M_min``.
+
+The method's settings are one :class:`TurnSettings` (the ``[turn_optimal]`` table of a
+problem file); the NLP's parameters and unknowns are the named layouts
+:data:`swimopt._symbolic.TURN` and :func:`swimopt._symbolic.turn_decisions`.
 """
 
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from functools import lru_cache
@@ -35,7 +40,8 @@ import casadi as ca
 import numpy as np
 
 from .._io import write_json
-from .._symbolic import slip_velocity
+from .._settings import resolve_settings
+from .._symbolic import TURN, ParameterLayout, slip_velocity, turn_decisions
 from .._validation import check_int, check_positive, check_real, check_times
 from ..errors import ConvergenceError, InvalidParameterError
 from ..periodic.collocation import collocation_mesh, periodic_orbit
@@ -47,11 +53,86 @@ from ._nlp import _nlpsol, _sleigh_rhs, _solve
 if TYPE_CHECKING:  # annotations only: matplotlib is imported where a figure is drawn
     from matplotlib.figure import Figure
 
-__all__ = ["OptimalTurn", "TurnPlayer", "optimal_turn"]
+__all__ = ["OptimalTurn", "TurnPlayer", "TurnSettings", "optimal_turn"]
 
 TURN_OBJECTIVES = ("min_time", "min_energy")
-TURN_PARAMS = ("m", "b", "c", "alpha", "A_y", "B_y", "Omega", "A_c", "tau_max", "I_r", "w_max")
+#: the NLP's parameter names, in :data:`swimopt._symbolic.TURN`'s order (kept for callers)
+TURN_PARAMS = TURN.names
 MAX_PERIODS = 64
+#: the starts of a turn NLP, cheap first: the cruise torque, then a constant offset toward
+#: the turn of half the torque left above the cruise, then the cruise at full amplitude
+TURN_STARTS = ("cruise", "offset", "full amplitude")
+
+
+@dataclass(frozen=True, kw_only=True)
+class TurnSettings:
+    """The settings of :func:`optimal_turn` (the ``[turn_optimal]`` table of a problem file).
+
+    Parameters
+    ----------
+    angle
+        The change of mean heading [rad], ``0 < |angle| <= pi`` (a problem file writes it in
+        radians: 90 degrees is ``1.5707963267948966``).
+    v_ref
+        The cruise's mean speed (18) before and after [length/time], > 0 (speed tracking).
+    tau_max
+        ``|tau| <= tau_max`` [torque], > 0 and above the cruise amplitude.
+    objective
+        ``"min_time"`` (default) or ``"min_energy"`` (see :mod:`swimopt.optimal.turn`).
+    rotor_inertia, rotor_speed_max
+        The rotor model and its relative speed bound (as
+        :func:`~swimopt.optimal.optimize_gait`), > 0 each, or None (default: no rotor, no
+        bound; a bound needs the rotor); the rotor also returns to its cruise speed.
+    samples_per_period
+        ``n_s``, even, in [4, 64] (default 16): the maneuver's intervals per period (the
+        resolution of the final time).
+    degree
+        Collocation points per interval, in [2, 7] (default 4).
+    starts
+        The effort of the globalized solve: each NLP (a number of intervals ``M``) is tried
+        from the starts of :data:`TURN_STARTS` in turn until one converges (a feasibility
+        question must not be answered "no" by one unlucky IPOPT path), and at the final
+        ``M`` every start is solved and the best optimum kept. ``"auto"`` (default): the
+        first two; an int in [1, 3]: the first ``n``.
+    """
+
+    angle: float
+    v_ref: float
+    tau_max: float
+    objective: str = "min_time"
+    rotor_inertia: float | None = None
+    rotor_speed_max: float | None = None
+    samples_per_period: int = 16
+    degree: int = 4
+    starts: str | int = "auto"
+
+    def __post_init__(self) -> None:
+        set_ = object.__setattr__
+        angle = check_real("angle", self.angle, low=-math.pi, high=math.pi)
+        if angle == 0.0:
+            raise InvalidParameterError("angle", angle, "nonzero, |angle| <= pi")
+        set_(self, "angle", angle)
+        set_(self, "v_ref", check_positive("v_ref", self.v_ref))
+        set_(self, "tau_max", check_positive("tau_max", self.tau_max))
+        if not isinstance(self.objective, str) or self.objective not in TURN_OBJECTIVES:
+            raise InvalidParameterError("objective", self.objective, f"one of {TURN_OBJECTIVES}")
+        I_r, w_max = self.rotor_inertia, self.rotor_speed_max
+        set_(self, "rotor_inertia", None if I_r is None else check_positive("rotor_inertia", I_r))
+        w_max = None if w_max is None else check_positive("rotor_speed_max", w_max)
+        if w_max is not None and self.rotor_inertia is None:
+            raise InvalidParameterError("rotor_speed_max", w_max, "None unless rotor_inertia given")
+        set_(self, "rotor_speed_max", w_max)
+        n_s = check_int("samples_per_period", self.samples_per_period, low=4, high=64)
+        if n_s % 2:
+            raise InvalidParameterError("samples_per_period", n_s, "even")
+        set_(self, "samples_per_period", n_s)
+        set_(self, "degree", check_int("degree", self.degree, low=2, high=7))
+        _turn_starts(self.starts)  # checked here, counted where the solve runs
+
+    @property
+    def start_count(self) -> int:
+        """How many of :data:`TURN_STARTS` each NLP may try (``starts`` resolved)."""
+        return _turn_starts(self.starts)
 
 
 @dataclass(frozen=True)
@@ -68,59 +149,58 @@ class _TurnStructure:
         return 4 if self.rotor else 3
 
 
+def _decisions(S: _TurnStructure) -> ParameterLayout:
+    """The named blocks of this structure's decision vector."""
+    return turn_decisions(S.M, S.d, S.n)
+
+
 @lru_cache(maxsize=128)
-def _turn_nlp(S: _TurnStructure):
-    """The collocated maneuver NLP: unknowns ``(a[M], u[M], X_0, Z_0, ..., X_M)``."""
+def _turn_nlp(S: _TurnStructure) -> tuple[Any, ca.Function, np.ndarray, np.ndarray, int]:
+    """The collocated maneuver NLP: unknowns ``(a[M], u[M], X_0, Z_0, ..., X_M)`` in the
+    blocks of :func:`~swimopt._symbolic.turn_decisions`, parameters :data:`TURN`."""
     mesh = collocation_mesh("legendre", S.d)
     _, bq = mesh.runge_kutta()
     n, M, d = S.n, S.M, S.d
-    size = 2 * M + M * (d + 1) * n + n
-    w = ca.SX.sym("w", size)
-    p = ca.SX.sym("p", len(TURN_PARAMS))
-    P_ = dict(zip(TURN_PARAMS, ca.vertsplit(p), strict=True))
-    phys = [P_[k] for k in ("m", "b", "c", "alpha")]
-    Om = P_["Omega"]
+    layout = _decisions(S)
+    w = ca.SX.sym("w", layout.size)
+    v = layout.unpack(w)
+    p = TURN.symbol()
+    q = TURN.unpack(p)
+    phys = [q.m, q.b, q.c, q.alpha]
+    Om = q.Omega
     h = 2 * ca.pi / Om / S.n_s
-    a, u = w[:M], w[M : 2 * M]
-    off = 2 * M
-
-    def X(k: int) -> ca.SX:
-        return w[off + k * (d + 1) * n : off + k * (d + 1) * n + n]
-
-    def Z(k: int, j: int) -> ca.SX:
-        base = off + k * (d + 1) * n + n + j * n
-        return w[base : base + n]
+    amplitudes, offsets = ca.vertsplit(v.a), ca.vertsplit(v.u)
 
     energy: Any  # 0, then a CasADi expression
     reg: Any
     g, lo, hi, energy, reg = [], [], [], 0, 0
-    for k in range(M):
-        pts = [X(k)] + [Z(k, j) for j in range(d)]
+    for k, (a_k, u_k) in enumerate(zip(amplitudes, offsets, strict=True)):
+        pts = [v[f"X{k}"], *ca.vertsplit(v[f"Z{k}"], n)]
         for j in range(d):
             t = (k + mesh.tau[j + 1]) * h
-            tau = a[k] * ca.cos(Om * t) + u[k]
+            tau = a_k * ca.cos(Om * t) + u_k
             wt = Om * t
-            u_y, du_y = slip_velocity(P_["A_y"], P_["B_y"], ca.sin(wt), ca.cos(wt), Om)
-            I_r = P_["I_r"] if S.rotor else None
+            u_y, du_y = slip_velocity(q.A_y, q.B_y, ca.sin(wt), ca.cos(wt), Om)
+            I_r = q.I_r if S.rotor else None
             f = ca.vertcat(*_sleigh_rhs(pts[j + 1], tau, u_y, du_y, phys, rotor_inertia=I_r))
             g.append(sum(mesh.C[r, j] * pts[r] for r in range(d + 1)) - h * f)
             lo += [0.0] * n
             hi += [0.0] * n
-            om = pts[j + 1][1]
-            power = tau * (om - pts[j + 1][3]) if S.rotor else tau * om
+            _, om, _, *rotor = ca.vertsplit(pts[j + 1])  # (u_x, omega, theta[, Omega_r])
+            power = tau * (om - rotor[0]) if S.rotor else tau * om
             energy += h * bq[j] * power
             if S.rotor_bound:
-                g.append((pts[j + 1][3] - om) / P_["w_max"])
+                g.append((rotor[0] - om) / q.w_max)
                 lo.append(-1.0)
                 hi.append(1.0)
-        g.append(X(k + 1) - sum(mesh.D[r] * pts[r] for r in range(d + 1)))
+        g.append(v[f"X{k + 1}"] - sum(mesh.D[r] * pts[r] for r in range(d + 1)))
         lo += [0.0] * n
         hi += [0.0] * n
         for t in (k * h, (k + 1) * h):  # the torque bound, exact (monotone in the interval)
-            g.append((a[k] * ca.cos(Om * t) + u[k]) / P_["tau_max"])
+            g.append((a_k * ca.cos(Om * t) + u_k) / q.tau_max)
             lo.append(-1.0)
             hi.append(1.0)
-        reg += h * ((a[k] - P_["A_c"]) ** 2 + u[k] ** 2) / P_["tau_max"] ** 2
+        reg += h * ((a_k - q.A_c) ** 2 + u_k**2) / q.tau_max**2
     f_obj = reg if S.objective == "min_time" else energy + 1e-6 * reg
     solver = _nlpsol(
         f"turn_{S.objective}_{M}",
@@ -128,7 +208,7 @@ def _turn_nlp(S: _TurnStructure):
         {"ipopt.max_iter": 250, "ipopt.tol": 1e-9, "ipopt.constr_viol_tol": 1e-9},
     )
     energy_fn = ca.Function("turn_energy", [w, p], [energy])
-    return solver, energy_fn, np.array(lo), np.array(hi), size
+    return solver, energy_fn, np.array(lo), np.array(hi), layout.size
 
 
 # --------------------------------------------------------------------------- controller
@@ -167,12 +247,13 @@ class OptimalTurn:
 
     Attributes
     ----------
-    params, slip, Omega, tau_max, v_mean, angle, objective
-        The problem (``angle`` in radians).
-    samples_per_period
-        ``n_s``: the maneuver's intervals per period.
+    params, slip, Omega
+        The sleigh, its slip (12) and the cruise frequency [rad/time].
+    settings
+        The method's :class:`TurnSettings` (``angle``, ``v_ref``, ``tau_max``, ``objective``,
+        ...; each also readable as an attribute of the turn).
     A_c
-        The cruise amplitude (speed tracking at ``v_mean``) [torque].
+        The cruise amplitude (speed tracking at ``v_ref``) [torque].
     amplitudes, offsets
         ``a_k``, ``u_k`` on each of the ``M`` intervals [torque].
     mesh_states
@@ -188,20 +269,57 @@ class OptimalTurn:
     params: SleighParams
     slip: Slip
     Omega: float
-    tau_max: float
-    v_mean: float
-    angle: float
-    objective: str
-    samples_per_period: int
+    settings: TurnSettings
     A_c: float
     amplitudes: np.ndarray
     offsets: np.ndarray
     mesh_states: np.ndarray
     cruise_state: np.ndarray
     energy: float
-    rotor_inertia: float | None = None
-    rotor_speed_max: float | None = None
     stats: dict = field(default_factory=dict)
+
+    @property
+    def angle(self) -> float:
+        """The change of mean heading [rad]."""
+        return self.settings.angle
+
+    @property
+    def v_ref(self) -> float:
+        """The cruise's mean speed (18) [length/time]."""
+        return self.settings.v_ref
+
+    @property
+    def v_mean(self) -> float:
+        """Deprecated name of :attr:`v_ref` (one release)."""
+        warnings.warn(
+            "OptimalTurn.v_mean is deprecated: read OptimalTurn.v_ref", DeprecationWarning, 2
+        )
+        return self.settings.v_ref
+
+    @property
+    def tau_max(self) -> float:
+        """The torque limit [torque]."""
+        return self.settings.tau_max
+
+    @property
+    def objective(self) -> str:
+        """``"min_time"`` or ``"min_energy"``."""
+        return self.settings.objective
+
+    @property
+    def samples_per_period(self) -> int:
+        """``n_s``: the maneuver's intervals per period."""
+        return self.settings.samples_per_period
+
+    @property
+    def rotor_inertia(self) -> float | None:
+        """The rotor's inertia, or None (no rotor)."""
+        return self.settings.rotor_inertia
+
+    @property
+    def rotor_speed_max(self) -> float | None:
+        """The rotor's relative speed bound, or None."""
+        return self.settings.rotor_speed_max
 
     @property
     def period(self) -> float:
@@ -216,7 +334,7 @@ class OptimalTurn:
         """The maneuver's length ``M T / n_s`` [time]."""
         return self.intervals * self.period / self.samples_per_period
 
-    def torque(self, t) -> np.ndarray:
+    def torque(self, t: float | np.ndarray) -> np.ndarray:
         """The maneuver torque at ``t`` in ``[0, duration)`` (cruise outside) [torque]."""
         t = check_times("t", t)
         k = np.floor(t / (self.period / self.samples_per_period) + 1e-12).astype(int)
@@ -245,7 +363,7 @@ class OptimalTurn:
         return {
             "objective": self.objective,
             "angle_deg": math.degrees(self.angle),
-            "v_mean": self.v_mean,
+            "v_ref": self.v_ref,
             "Omega": self.Omega,
             "tau_max": self.tau_max,
             "params": self.params.to_dict(),
@@ -263,7 +381,7 @@ class OptimalTurn:
             "stats": {k: v for k, v in self.stats.items() if k != "solver"},
         }
 
-    def plot(self, ax=None) -> Figure:
+    def plot(self, ax: Any = None) -> Figure:
         """Torque and heading over the maneuver (with the cruise before and after)."""
         import matplotlib.pyplot as plt
 
@@ -297,8 +415,14 @@ class _Cruise:
     X: np.ndarray  # (n_s, n) states at the sample phases, mean heading 0
 
 
-def _cruise(params, slip, v_mean, Omega, n_s, d, I_r) -> _Cruise:
-    lc = amplitude_for_speed(params, v_mean, Omega=Omega, slip=slip, harmonics=6)
+#: the heading's column in the states ``(u_x, omega, theta[, Omega_r])``
+_THETA = 2
+
+
+def _cruise(params: SleighParams, slip: Slip, Omega: float, s: TurnSettings) -> _Cruise:
+    """The cruise limit cycle at ``s.v_ref`` (speed tracking), sampled at the ``n_s`` phases."""
+    n_s, I_r = s.samples_per_period, s.rotor_inertia
+    lc = amplitude_for_speed(params, s.v_ref, Omega=Omega, slip=slip, harmonics=6)
     assert lc.torque is not None  # amplitude_for_speed returns the cycle of its torque
     A = float(lc.torque.A)
     orbit = periodic_orbit(
@@ -306,148 +430,111 @@ def _cruise(params, slip, v_mean, Omega, n_s, d, I_r) -> _Cruise:
         CosineTorque(A=A, Omega=Omega),
         slip=slip,
         intervals=n_s,
-        degree=d,
+        degree=s.degree,
         heading=True,
         guess=lc,
     )
     T = orbit.period
     t_fine = np.linspace(0, T, 64 * n_s + 1)
-    theta_bar = np.trapezoid(orbit.state(t_fine)[:, 2], t_fine) / T
+    theta_bar = np.trapezoid(orbit.state(t_fine)[:, _THETA], t_fine) / T
     X = orbit.mesh_states[:-1].copy()
-    X[:, 2] -= theta_bar
+    X[:, _THETA] -= theta_bar
     if I_r is not None:  # Omega_r = -(1/I_r) int tau, zero mean (that of omega)
         t = np.arange(n_s) * T / n_s
         X = np.column_stack([X, -A * np.sin(Omega * t) / (Omega * I_r)])
     return _Cruise(A, X)
 
 
-def _turn_bounds(S: _TurnStructure, cruise: _Cruise, angle: float, tau_max: float, size: int):
-    lbx, ubx = np.full(size, -np.inf), np.full(size, np.inf)
-    M, n, d = S.M, S.n, S.d
-    lbx[: 2 * M], ubx[: 2 * M] = -2 * tau_max, 2 * tau_max
-    start = cruise.X[0]
-    end = cruise.X[M % S.n_s].copy()
-    end[2] += angle
-    i0 = 2 * M
-    iM = 2 * M + M * (d + 1) * n
-    lbx[i0 : i0 + n] = ubx[i0 : i0 + n] = start
-    lbx[iM : iM + n] = ubx[iM : iM + n] = end
-    return lbx, ubx
+def _turn_bounds(
+    S: _TurnStructure, cruise: _Cruise, angle: float, tau_max: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """The decision vector's bounds: ``|a_k|, |u_k| <= 2 tau_max``, the maneuver from the
+    cruise at ``t = 0`` to the cruise turned by ``angle`` at its end phase."""
+    layout = _decisions(S)
+    sizes = dict(layout.fields)
+    lo = {name: np.full(size, -np.inf) for name, size in sizes.items()}
+    hi = {name: np.full(size, np.inf) for name, size in sizes.items()}
+    for name in ("a", "u"):
+        lo[name], hi[name] = np.full(S.M, -2 * tau_max), np.full(S.M, 2 * tau_max)
+    end = cruise.X[S.M % S.n_s].copy()
+    end[_THETA] += angle
+    lo["X0"] = hi["X0"] = cruise.X[0]
+    lo[f"X{S.M}"] = hi[f"X{S.M}"] = end
+    return layout.pack(**lo), layout.pack(**hi)
 
 
-#: the starts of a turn NLP, cheap first: the cruise torque, then a constant offset toward
-#: the turn of half the torque left above the cruise, then the cruise at full amplitude
-TURN_STARTS = ("cruise", "offset", "full amplitude")
 #: one solve of the turn: its structure, the decision vector and the stats
 _Solved = tuple[_TurnStructure, np.ndarray, dict[str, Any]]
 
 
 def _turn_guess(
-    S: _TurnStructure, cruise: _Cruise, angle: float, size: int, start: str = "cruise",
-    tau_max: float = 0.0,
-) -> np.ndarray:  # fmt: skip
+    S: _TurnStructure, cruise: _Cruise, angle: float, *, start: str, tau_max: float
+) -> np.ndarray:
+    """The start ``start`` of :data:`TURN_STARTS`: its torque, and the cruise states
+    (linear between the sample states) turned gradually by ``angle``."""
     mesh = collocation_mesh("legendre", S.d)
-    M, n, d, n_s = S.M, S.n, S.d, S.n_s
-    w = np.zeros(size)
-    w[:M] = tau_max if start == "full amplitude" else cruise.A_c
+    M, d, n_s = S.M, S.d, S.n_s
+    a = np.full(M, tau_max if start == "full amplitude" else cruise.A_c)
+    u = np.zeros(M)
     if start == "offset":
-        w[M : 2 * M] = math.copysign(0.5 * (tau_max - cruise.A_c), angle)
+        u[:] = math.copysign(0.5 * (tau_max - cruise.A_c), angle)
     # cruise states at the collocation phases: linear between the sample states (a start)
     Xc = np.vstack([cruise.X, cruise.X[:1]])
-    Xc[-1, 2] = cruise.X[0, 2]
-    for k in range(M + 1):
-        for j in range(d + 1 if k < M else 1):
-            s = k + mesh.tau[j]
-            i, frac = int(s) % n_s, s - int(s)
-            x = (1 - frac) * Xc[i] + frac * Xc[i + 1]
-            x = x.copy()
-            x[2] += angle * s / M
-            w[2 * M + k * (d + 1) * n + j * n : 2 * M + k * (d + 1) * n + (j + 1) * n] = x
-    return w
+    Xc[-1, _THETA] = cruise.X[0, _THETA]
+
+    def state(s: float) -> np.ndarray:
+        i, frac = int(s) % n_s, s - int(s)
+        x = (1 - frac) * Xc[i] + frac * Xc[i + 1]
+        x[_THETA] += angle * s / M
+        return x
+
+    blocks: dict[str, np.ndarray] = {"a": a, "u": u, f"X{M}": state(M + mesh.tau[0])}
+    for k in range(M):
+        blocks[f"X{k}"] = state(k + mesh.tau[0])
+        blocks[f"Z{k}"] = np.concatenate([state(k + mesh.tau[j]) for j in range(1, d + 1)])
+    return _decisions(S).pack(**blocks)
 
 
-def _validate(
-    params: SleighParams,
-    slip: Slip | None,
-    angle: float,
-    v_mean: float,
-    Omega: float,
-    tau_max: float,
-    objective: str,
-    I_r: float | None,
-    w_max: float | None,
-    n_s: int,
-    d: int,
-) -> tuple[Slip, float, float, float, float, float | None, float | None, int, int]:
-    """The checked arguments of :func:`optimal_turn` (raises InvalidParameterError)."""
-    require("params", params, SleighParams)
-    slip = resolve_slip(slip)
-    angle = check_real("angle", angle, low=-math.pi, high=math.pi)
-    if angle == 0.0:
-        raise InvalidParameterError("angle", angle, "nonzero, |angle| <= pi")
-    v_mean = check_positive("v_mean", v_mean)
-    Omega = check_positive("Omega", Omega)
-    tau_max = check_positive("tau_max", tau_max)
-    if objective not in TURN_OBJECTIVES:
-        raise InvalidParameterError("objective", objective, f"one of {TURN_OBJECTIVES}")
-    I_r = None if I_r is None else check_positive("rotor_inertia", I_r)
-    w_max = None if w_max is None else check_positive("rotor_speed_max", w_max)
-    if w_max is not None and I_r is None:
-        raise InvalidParameterError("rotor_speed_max", w_max, "None unless rotor_inertia given")
-    n_s = check_int("samples_per_period", n_s, low=4, high=64)
-    if n_s % 2:
-        raise InvalidParameterError("samples_per_period", n_s, "even")
-    d = check_int("degree", d, low=2, high=7)
-    return slip, angle, v_mean, Omega, tau_max, I_r, w_max, n_s, d
+def _deprecated_names(shorthand: dict[str, Any], caller: str) -> dict[str, Any]:
+    """``shorthand`` with the old keyword ``v_mean`` renamed ``v_ref`` (one release, with a
+    DeprecationWarning; both at once is an error)."""
+    if "v_mean" not in shorthand:
+        return shorthand
+    if "v_ref" in shorthand:
+        raise TypeError(f"{caller}() got both v_ref and its deprecated name v_mean")
+    warnings.warn(
+        f"{caller}(v_mean=...) is deprecated: the mean speed is v_ref", DeprecationWarning, 3
+    )
+    out = dict(shorthand)
+    out["v_ref"] = out.pop("v_mean")
+    return out
 
 
 def optimal_turn(
     params: SleighParams,
-    *,
-    angle: float,
-    v_mean: float,
     Omega: float,
-    tau_max: float,
-    objective: str = "min_time",
+    settings: TurnSettings | None = None,
+    *,
     slip: Slip | None = None,
-    rotor_inertia: float | None = None,
-    rotor_speed_max: float | None = None,
-    samples_per_period: int = 16,
-    degree: int = 4,
-    starts: str | int = "auto",
+    **shorthand: Any,
 ) -> OptimalTurn:
-    """The fastest (or cheapest) change of mean heading by ``angle`` at mean speed ``v_mean``.
+    """The fastest (or cheapest) change of mean heading by ``angle`` at mean speed ``v_ref``.
 
     Parameters
     ----------
     params
         The sleigh.
-    angle
-        The change of mean heading [rad], ``0 < |angle| <= pi``.
-    v_mean
-        The cruise's mean speed (18) before and after [length/time] (speed tracking).
     Omega
-        The cruise frequency [rad/time].
-    tau_max
-        ``|tau| <= tau_max`` [torque], above the cruise amplitude.
-    objective
-        ``"min_time"`` or ``"min_energy"`` (see the module docstring).
+        The cruise frequency [rad/time], > 0.
+    settings
+        The method's :class:`TurnSettings` (``angle`` [rad], ``v_ref``, ``tau_max``,
+        ``objective``, the rotor, ``samples_per_period``, ``degree``, ``starts``).
     slip
         The slip (12), or ``None``.
-    rotor_inertia, rotor_speed_max
-        The rotor model and its relative speed bound (as :func:`optimize_gait`); the rotor
-        also returns to its cruise speed.
-    samples_per_period
-        ``n_s``, even, in [4, 64]: the maneuver's intervals per period (the resolution
-        of the final time).
-    degree
-        Collocation points per interval, in [2, 7].
-    starts
-        The effort of the globalized solve: each NLP (a number of intervals ``M``) is
-        tried from the starts of :data:`TURN_STARTS` in turn until one converges (a
-        feasibility question must not be answered "no" by one unlucky IPOPT path), and at
-        the final ``M`` every start is solved and the best optimum kept. ``"auto"``
-        (default): the first two; an int in [1, 3]: the first ``n``.
+    **shorthand
+        Fields of :class:`TurnSettings` as keywords, replacing those of ``settings``
+        (``optimal_turn(params, 1.0, angle=pi / 2, v_ref=0.2, tau_max=1.0)``).
+        ``v_mean`` is the deprecated name of ``v_ref`` (a DeprecationWarning).
 
     Returns
     -------
@@ -458,31 +545,51 @@ def optimal_turn(
     Raises
     ------
     InvalidParameterError
-        For a bad argument (named).
+        For a bad argument (named), or ``tau_max`` not above the cruise amplitude.
     ConvergenceError
         When no maneuver of up to 64 periods is found, or the final solve fails.
     """
-    slip, angle, v_mean, Omega, tau_max, I_r, w_max, n_s, d = _validate(
-        params, slip, angle, v_mean, Omega, tau_max, objective, rotor_inertia,
-        rotor_speed_max, samples_per_period, degree,
-    )  # fmt: skip
-    n_starts = _turn_starts(starts)
-    cruise = _cruise(params, slip, v_mean, Omega, n_s, d, I_r)
-    if cruise.A_c >= tau_max:
-        raise InvalidParameterError("tau_max", tau_max, f"> the cruise amplitude {cruise.A_c:.6g}")
-    # the NLP's parameters, in the order of TURN_PARAMS
-    p = np.array([params.m, params.b, params.c, params.alpha, slip.A_y, slip.B_y, Omega,
-                  cruise.A_c, tau_max, I_r or 1.0, w_max or 1.0])  # fmt: skip
+    shorthand = _deprecated_names(shorthand, "optimal_turn")
+    s = resolve_settings(TurnSettings, settings, shorthand, caller="optimal_turn")
+    require("params", params, SleighParams)
+    slip = resolve_slip(slip)
+    Omega = check_positive("Omega", Omega)
+    cruise = _cruise(params, slip, Omega, s)
+    if cruise.A_c >= s.tau_max:
+        raise InvalidParameterError(
+            "tau_max", s.tau_max, f"> the cruise amplitude {cruise.A_c:.6g}"
+        )
+    p = TURN.pack(
+        m=params.m,
+        b=params.b,
+        c=params.c,
+        alpha=params.alpha,
+        A_y=slip.A_y,
+        B_y=slip.B_y,
+        Omega=Omega,
+        A_c=cruise.A_c,
+        tau_max=s.tau_max,
+        I_r=s.rotor_inertia or 1.0,
+        w_max=s.rotor_speed_max or 1.0,
+    )
+    starts = TURN_STARTS[: s.start_count]
 
-    def solve_from(M: int, obj: str, start: str):
-        S = _TurnStructure(M, d, n_s, I_r is not None, w_max is not None, obj)
-        solver, energy_fn, lbg, ubg, size = _turn_nlp(S)
-        lbx, ubx = _turn_bounds(S, cruise, angle, tau_max, size)
+    def solve_from(M: int, obj: str, start: str) -> _Solved:
+        S = _TurnStructure(
+            M,
+            s.degree,
+            s.samples_per_period,
+            s.rotor_inertia is not None,
+            s.rotor_speed_max is not None,
+            obj,
+        )
+        solver, energy_fn, lbg, ubg, _ = _turn_nlp(S)
+        lbx, ubx = _turn_bounds(S, cruise, s.angle, s.tau_max)
         w, st = _solve(
             solver,
             what=f"optimal turn ({obj}, {M} intervals)",
             hint="more periods, a larger tau_max or a smaller angle",
-            x0=_turn_guess(S, cruise, angle, size, start, tau_max),
+            x0=_turn_guess(S, cruise, s.angle, start=start, tau_max=s.tau_max),
             p=p,
             lbx=lbx,
             ubx=ubx,
@@ -491,29 +598,24 @@ def optimal_turn(
         )
         return S, w, st | {"energy": float(energy_fn(w, p)), "start": start}
 
-    def solve(M: int, obj: str):
+    def solve(M: int, obj: str) -> _Solved:
         """The first start that converges (a feasibility answer), else the last error."""
-        for i, start in enumerate(TURN_STARTS[:n_starts]):
+        for i, start in enumerate(starts):
             try:
                 return solve_from(M, obj, start)
             except ConvergenceError:
-                if i == n_starts - 1:
+                if i == len(starts) - 1:
                     raise
         raise AssertionError("unreachable")  # pragma: no cover
 
-    M_best, best, trials = _min_intervals(solve, n_s)
-    if objective == "min_energy":
+    M_best, best, trials = _min_intervals(solve, s.samples_per_period)
+    if s.objective == "min_energy":
         best, M_best = _least_energy(solve, M_best, best, trials)
-    best = _best_start(solve_from, best, TURN_STARTS[:n_starts])
-    S, w, st = best
-    # the result's fields the problem already fixes (the solve adds the rest)
-    given = {"params": params, "slip": slip, "Omega": Omega, "tau_max": tau_max,
-             "v_mean": v_mean, "angle": angle, "objective": objective,
-             "samples_per_period": n_s, "rotor_inertia": I_r, "rotor_speed_max": w_max}  # fmt: skip
-    return _turn_result(given, cruise, S, w, st, trials)
+    best = _best_start(solve_from, best, starts)
+    return _turn_result(s, cruise, best, trials, params=params, slip=slip, Omega=Omega)
 
 
-def _turn_starts(starts) -> int:
+def _turn_starts(starts: object) -> int:
     """The number of starts of ``optimal_turn(starts=...)`` (raises InvalidParameterError)."""
     if isinstance(starts, str) and starts == "auto":
         return 2
@@ -523,7 +625,9 @@ def _turn_starts(starts) -> int:
     return check_int("starts", starts, low=1, high=len(TURN_STARTS))
 
 
-def _min_intervals(solve, n_s: int):
+def _min_intervals(
+    solve: Callable[[int, str], _Solved], n_s: int
+) -> tuple[int, _Solved, list[tuple[int, bool]]]:
     """Smallest feasible ``M`` (doubling from one period, then bisection)."""
     trials: list[tuple[int, bool]] = []
 
@@ -574,8 +678,14 @@ def _best_start(
                 outcomes.append({"start": start, "status": str(exc.status), "objective": None})
                 continue
         r = found[start][2]
-        outcomes.append({"start": start, "status": r["status"], "objective": r["objective"],
-                         "iterations": r["iterations"]})  # fmt: skip
+        outcomes.append(
+            {
+                "start": start,
+                "status": r["status"],
+                "objective": r["objective"],
+                "iterations": r["iterations"],
+            }
+        )
     values = [r[2]["objective"] for r in found.values()]
     top = min(values)
     key = next(
@@ -586,7 +696,13 @@ def _best_start(
     return S, w, st | {"starts": outcomes, "optima_spread": spread}
 
 
-def _least_energy(solve, M_min: int, best, trials):
+def _least_energy(
+    solve: Callable[[int, str], _Solved],
+    M_min: int,
+    best: _Solved,
+    trials: list[tuple[int, bool]],
+) -> tuple[_Solved, int]:
+    """The least-energy solve over ``M in {1, 1.25, 1.5, 2, 3} x M_min`` (``trials`` grows)."""
     results = []
     for f in (1.0, 1.25, 1.5, 2.0, 3.0):
         M = max(M_min, round(f * M_min))
@@ -601,19 +717,31 @@ def _least_energy(solve, M_min: int, best, trials):
     return out, M
 
 
-def _turn_result(given: dict, cruise, S, w, st, trials) -> OptimalTurn:
-    """The :class:`OptimalTurn` of a solve: ``given`` (the problem's fields) and the
-    solution's waveform, mesh states and energy."""
-    M, n, d = S.M, S.n, S.d
-    idx = 2 * M + np.arange(M + 1)[:, None] * (d + 1) * n + np.arange(n)[None, :]
+def _turn_result(
+    s: TurnSettings,
+    cruise: _Cruise,
+    best: _Solved,
+    trials: list[tuple[int, bool]],
+    *,
+    params: SleighParams,
+    slip: Slip,
+    Omega: float,
+) -> OptimalTurn:
+    """The :class:`OptimalTurn` of a solve: the problem, and the solution's waveform, mesh
+    states and energy (read from the named blocks of the decision vector)."""
+    S, w, st = best
+    v = _decisions(S).unpack(w)
     x0 = cruise.X[0]
     return OptimalTurn(
-        **given,
+        params=params,
+        slip=slip,
+        Omega=Omega,
+        settings=s,
         A_c=cruise.A_c,
-        amplitudes=w[:M].copy(),
-        offsets=w[M : 2 * M].copy(),
-        mesh_states=w[idx],
-        cruise_state=np.array([x0[0], x0[1], 0.0, 0.0, x0[2]]),
+        amplitudes=np.atleast_1d(v.a).copy(),
+        offsets=np.atleast_1d(v.u).copy(),
+        mesh_states=np.vstack([v[f"X{k}"] for k in range(S.M + 1)]),
+        cruise_state=np.array([x0[0], x0[1], 0.0, 0.0, x0[_THETA]]),
         energy=st["energy"],
         stats=st | {"trials": trials},
     )

@@ -1,6 +1,6 @@
 """The optimal turn beside the integral law (19)-(20) and the MPC, on the same sleigh and limits.
 
-All three start on the cruise limit cycle (mean heading 0, mean speed ``v_mean``); the
+All three start on the cruise limit cycle (mean heading 0, mean speed ``v_ref``); the
 reference switches to ``angle`` at ``t_switch`` (a whole number of periods). Each run
 is a direct simulation (:func:`swimopt.sleigh.simulate`).
 
@@ -14,6 +14,9 @@ is a direct simulation (:func:`swimopt.sleigh.simulate`).
   by default, so all three learn of the turn at the switch).
 * ``energy``: the motor energy ``int tau omega dt`` from the switch to the end of the run
   (trapezoid on the output grid); ``peak_torque``.
+
+The method's settings are one :class:`TurnComparisonSettings` (the ``[comparison]`` table of
+a ``turn_optimal`` problem file).
 """
 
 from __future__ import annotations
@@ -26,6 +29,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from .._io import write_json
+from .._settings import resolve_settings
 from .._validation import check_int, check_positive
 from ..controllers.comparison import turn_metrics
 from ..controllers.design import design_turn
@@ -34,15 +38,65 @@ from ..errors import InvalidParameterError
 from ..metrics import lead_time, settling_time, sliding_period_mean
 from ..sleigh.params import require
 from ..sleigh.simulate import simulate
+from ..sleigh.trajectory import Trajectory
 from ..torque import Controller
 from .turn import OptimalTurn
 
 if TYPE_CHECKING:  # annotations only: matplotlib is imported where a figure is drawn
     from matplotlib.figure import Figure
 
-__all__ = ["TurnComparison", "compare_turn"]
+__all__ = ["TurnComparison", "TurnComparisonSettings", "compare_turn"]
 
 COMPARED = ("integral", "mpc", "mpc_preview")
+
+
+@dataclass(frozen=True, kw_only=True)
+class TurnComparisonSettings:
+    """The settings of :func:`compare_turn` (the ``[comparison]`` table of a ``turn_optimal``
+    problem file).
+
+    Parameters
+    ----------
+    switch_periods
+        Periods of cruise before the switch, >= 2 (the integral law's window fills);
+        default 3.
+    after_periods
+        Periods simulated after the switch, >= 4; default 40.
+    band_deg
+        Settling band of the period-mean heading [deg], > 0; default 2.
+    controllers
+        Which of ``("integral", "mpc", "mpc_preview")`` to compare with (``"mpc"``: no
+        preview of the schedule; ``"mpc_preview"``: the MPC sees the switch coming);
+        default ``("integral", "mpc")``.
+    points_per_period
+        Output samples per period of the simulations, >= 8 (default 64; a multiple of the
+        controllers' samples per period, 16, keeps the grid as asked).
+    """
+
+    switch_periods: int = 3
+    after_periods: int = 40
+    band_deg: float = 2.0
+    controllers: tuple[str, ...] = ("integral", "mpc")
+    points_per_period: int = 64
+
+    def __post_init__(self) -> None:
+        set_ = object.__setattr__
+        set_(self, "switch_periods", check_int("switch_periods", self.switch_periods, low=2))
+        set_(self, "after_periods", check_int("after_periods", self.after_periods, low=4))
+        set_(self, "band_deg", check_positive("band_deg", self.band_deg))
+        names = self.controllers
+        if isinstance(names, str) or not isinstance(names, tuple | list):
+            raise InvalidParameterError(
+                "controllers", names, f"a sequence of names from {COMPARED}"
+            )
+        if any(not isinstance(c, str) or c not in COMPARED for c in names):
+            raise InvalidParameterError("controllers", names, f"names from {COMPARED}")
+        set_(self, "controllers", tuple(names))
+        set_(
+            self,
+            "points_per_period",
+            check_int("points_per_period", self.points_per_period, low=8),
+        )
 
 
 @dataclass(frozen=True)
@@ -75,7 +129,7 @@ class TurnComparison:
             "metrics": self.metrics,
         }
 
-    def plot(self, ax=None) -> Figure:
+    def plot(self, ax: Any = None) -> Figure:
         """Period-mean heading and torque of each run; returns the figure."""
         import matplotlib.pyplot as plt
 
@@ -112,33 +166,33 @@ class TurnComparison:
         return d
 
 
-def _energy(traj, t0: float) -> float:
+def _energy(traj: Trajectory, t0: float) -> float:
     """``int_{t0}^{end} tau omega dt`` on the output grid (trapezoid)."""
     keep = traj.t >= t0 - 1e-12
     p = np.asarray(traj.tau)[keep] * np.asarray(traj.omega)[keep]
     return float(np.trapezoid(p, np.asarray(traj.t)[keep]))
 
 
-def _sliding_settling(traj, t_switch: float, target: float, band_deg: float):
+def _sliding_settling(
+    traj: Trajectory, t_switch: float, target: float, band_deg: float
+) -> tuple[float, float]:
     """Settling (:func:`swimopt.metrics.settling_time`) and lead times of the one-period
     sliding mean of the heading."""
     tm, mean = sliding_period_mean(traj.t, traj.theta, traj.points_per_period)
     mean_deg = np.degrees(mean)
-    settle = float(settling_time(tm, mean_deg, target=math.degrees(target), band=band_deg,
-                                 t_start=t_switch))  # fmt: skip
+    settle = float(
+        settling_time(tm, mean_deg, target=math.degrees(target), band=band_deg, t_start=t_switch)
+    )
     lead = lead_time(tm, mean_deg, reference=0.0, band=band_deg, t_start=t_switch)
     return settle, lead
 
 
 def compare_turn(
     turn: OptimalTurn,
+    settings: TurnComparisonSettings | None = None,
     *,
-    switch_periods: int = 3,
-    after_periods: int = 40,
-    band_deg: float = 2.0,
-    controllers: tuple[str, ...] = ("integral", "mpc"),
-    points_per_period: int = 64,
     progress: bool = False,
+    **shorthand: Any,
 ) -> TurnComparison:
     """Simulate the optimal turn, the integral law and the MPC on the same maneuver.
 
@@ -146,39 +200,31 @@ def compare_turn(
     ----------
     turn
         The optimal turn (its sleigh, slip, speed, frequency and torque limit are used for all).
-    switch_periods
-        Periods of cruise before the switch, >= 2 (the integral law's window fills).
-    after_periods
-        Periods simulated after the switch, >= 4.
-    band_deg
-        Settling band of the period-mean heading [deg].
-    controllers
-        Which of ``("integral", "mpc", "mpc_preview")`` to compare with (``"mpc"``: no
-        preview of the schedule; ``"mpc_preview"``: the MPC sees the switch coming).
-    points_per_period
-        Output samples per period of the simulations (a multiple of 16).
+    settings
+        The method's :class:`TurnComparisonSettings` (``switch_periods``, ``after_periods``,
+        ``band_deg``, ``controllers``, ``points_per_period``).
     progress
         Progress bars of the feedback simulations.
+    **shorthand
+        Fields of :class:`TurnComparisonSettings` as keywords, replacing those of
+        ``settings`` (``compare_turn(turn, after_periods=20)``).
 
     Returns
     -------
     TurnComparison
     """
+    s = resolve_settings(TurnComparisonSettings, settings, shorthand, caller="compare_turn")
     require("turn", turn, OptimalTurn)
-    k0 = check_int("switch_periods", switch_periods, low=2)
-    k1 = check_int("after_periods", after_periods, low=4)
-    band_deg = check_positive("band_deg", band_deg)
+    band_deg = s.band_deg
     T = turn.period
-    t_switch, t_final = k0 * T, (k0 + k1) * T
+    t_switch, t_final = s.switch_periods * T, (s.switch_periods + s.after_periods) * T
     schedule = HeadingSchedule(times=(0.0, t_switch), headings=(0.0, turn.angle))
     runs: dict[str, Controller] = {"optimal": turn.controller(t_switch)}
-    for name in controllers:
-        if name not in COMPARED:
-            raise InvalidParameterError("controllers", controllers, f"names from {COMPARED}")
+    for name in s.controllers:
         opts: dict[str, Any] = {"preview": name == "mpc_preview"} if name != "integral" else {}
         runs[name] = design_turn(
             turn.params,
-            turn.v_mean,
+            turn.v_ref,
             schedule,
             Omega=turn.Omega,
             method=name.split("_")[0],
@@ -194,10 +240,10 @@ def compare_turn(
             t_final,
             slip=turn.slip,
             x0=turn.cruise_state,
-            points_per_period=points_per_period,
+            points_per_period=s.points_per_period,
             progress=progress,
         )
-        m = turn_metrics(traj, schedule, v_ref=turn.v_mean, tau_max=turn.tau_max, band_deg=band_deg)
+        m = turn_metrics(traj, schedule, v_ref=turn.v_ref, tau_max=turn.tau_max, band_deg=band_deg)
         settle, lead = _sliding_settling(traj, t_switch, turn.angle, band_deg)
         metrics[label] = {
             "settling_time": settle,

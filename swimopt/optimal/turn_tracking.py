@@ -15,11 +15,17 @@ plus the integral law (19) acting on the heading error about the *planned* headi
 saturated at the plan's ``|tau| <= tau_max`` (:class:`~swimopt.controllers.saturation.TorqueLimit`).
 Before and after the maneuver the plan is the cruise cosine, so the law is then the
 integral law (19)-(20) itself, holding the old and the new heading.
+
+:class:`FoilTurnCheck` holds the numbers of the foil check that plays a surrogate's plan on
+the foil (``studies/optimal_gaits.py``; the ``[foil_check]`` table of a ``turn_optimal``
+problem file).
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -34,7 +40,36 @@ from ..sleigh.simulate import simulate
 from ..torque import PlantState, TorqueCommand
 from .turn import OptimalTurn, TurnPlayer
 
-__all__ = ["PlanFeedback", "planned_heading", "settling_time", "tracked_turn"]
+__all__ = ["FoilTurnCheck", "PlanFeedback", "planned_heading", "settling_time", "tracked_turn"]
+
+
+@dataclass(frozen=True, kw_only=True)
+class FoilTurnCheck:
+    """The foil check of a turn plan (``studies/optimal_gaits.py``): the foil's surrogate's
+    optimal turn played on the foil open loop and closed loop (:func:`tracked_turn`), beside
+    the integral law (19)-(20) alone, both laws with ``K_I`` designed on the foil's steering
+    response (:mod:`swimopt.steering`), the limit ``|tau| <=`` the foil's ``A``.
+
+    Parameters
+    ----------
+    cruise_periods
+        Periods of cruise from rest before the turn, >= 4 (default 10).
+    after_periods
+        Periods simulated after the turn starts, >= 4 (default 20).
+    steering_offset
+        Torque offset of the foil's steering experiment, whose identified response gives
+        ``K_I`` of both laws [N m per metre of span], > 0 (default 0.5).
+    """
+
+    cruise_periods: int = 10
+    after_periods: int = 20
+    steering_offset: float = 0.5
+
+    def __post_init__(self) -> None:
+        set_ = object.__setattr__
+        set_(self, "cruise_periods", check_int("cruise_periods", self.cruise_periods, low=4))
+        set_(self, "after_periods", check_int("after_periods", self.after_periods, low=4))
+        set_(self, "steering_offset", check_positive("steering_offset", self.steering_offset))
 
 
 def planned_heading(turn: OptimalTurn, t_start: float, t_final: float) -> HeadingSchedule:
@@ -98,7 +133,9 @@ class PlanFeedback:
         Factor on the plan's offsets ``u_k`` (> 0).
     """
 
-    def __init__(self, feedforward: TurnPlayer, feedback, *, offset_scale: float = 1.0) -> None:
+    def __init__(
+        self, feedforward: TurnPlayer, feedback: Any, *, offset_scale: float = 1.0
+    ) -> None:
         require("feedforward", feedforward, TurnPlayer)
         ts = getattr(feedback, "sample_time", None)
         if ts is None or abs(ts - feedforward.sample_time) > 1e-12 * feedforward.sample_time:
@@ -177,7 +214,13 @@ def tracked_turn(
 
 
 def settling_time(
-    t, theta, *, samples_per_period: int, t_switch: float, target: float, band_deg: float = 2.0
+    t: Any,
+    theta: Any,
+    *,
+    samples_per_period: int,
+    t_switch: float,
+    target: float,
+    band_deg: float = 2.0,
 ) -> float:
     """When the one-period sliding mean of the heading enters the band for good.
 
@@ -214,5 +257,7 @@ def settling_time(
     tm, mean = sliding_period_mean(t, th, n)
     # the one definition (swimopt.metrics), on the sliding mean in degrees; the sample at
     # the switch itself is the mean of the period before it, not looked at
-    return float(_settling_time(tm, np.degrees(mean), target=math.degrees(target), band=band_deg,
-                                t_start=t_switch))  # fmt: skip
+    settle = _settling_time(
+        tm, np.degrees(mean), target=math.degrees(target), band=band_deg, t_start=t_switch
+    )
+    return float(settle)

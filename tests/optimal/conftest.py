@@ -13,6 +13,10 @@ def fig2_fastest_turn():
     """The minimum-time 90 degree turn of the Fig. 3 sleigh (affine slip, v = 0.2, |tau| <= 1),
     solved once for the files that use it."""
     return optimal_turn(
-        SleighParams(m=1, b=1, c=0.5, I=1), angle=math.pi / 2, v_mean=0.2, Omega=1.0,
-        tau_max=1.0, slip=Slip(A_y=0.03, B_y=0.03),
-    )  # fmt: skip
+        SleighParams(m=1, b=1, c=0.5, I=1),
+        1.0,
+        angle=math.pi / 2,
+        v_ref=0.2,
+        tau_max=1.0,
+        slip=Slip(A_y=0.03, B_y=0.03),
+    )

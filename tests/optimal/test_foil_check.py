@@ -61,13 +61,14 @@ def test_free_phase_gain_is_an_artifact_of_the_prescribed_slip(foil):
 def test_closed_loop_optimal_turn_settles_faster_on_the_foil(foil):
     swimmer, ident = foil
     P, slip = ident.params, ident.fit.slip
-    turn = optimal_turn(P, angle=math.pi / 2, v_mean=0.8 * ident.sleigh_mean_speed, Omega=OMEGA,
-                        tau_max=A, slip=slip)  # fmt: skip
+    turn = optimal_turn(
+        P, OMEGA, angle=math.pi / 2, v_ref=0.8 * ident.sleigh_mean_speed, tau_max=A, slip=slip
+    )
     steering = identify_steering(swimmer, CosineTorque(A=turn.A_c, Omega=OMEGA), offset=0.5,
                                  t_on=8 * T, t_final=14 * T)  # fmt: skip
     t0, tf = 10 * T, 30 * T
     sched = HeadingSchedule(times=(0.0, t0), headings=(0.0, math.pi / 2))
-    lc = design_turn(P, turn.v_mean, sched, Omega=OMEGA, slip=slip, samples_per_period=16)
+    lc = design_turn(P, turn.v_ref, sched, Omega=OMEGA, slip=slip, samples_per_period=16)
     K_I = steering_integral_gain(steering, lc.limit_cycle, samples_per_period=16,
                                  criterion="settling").K_I  # fmt: skip
     integral = TorqueLimit(IntegralHeading(lc.limit_cycle.torque, K_I=K_I, schedule=sched,

@@ -41,12 +41,7 @@ def _gait_problem(name):
 
 def _turn_problem():
     p = load_problem("problems/turn_optimal.toml")
-    s = p.settings
-    return lambda: optimal_turn(
-        p.sleigh, angle=math.radians(s.angle_deg), v_mean=s.v_mean, Omega=p.forcing.Omega,
-        tau_max=s.tau_max, objective=s.objective, slip=p.slip,
-        samples_per_period=s.samples_per_period,
-    )  # fmt: skip
+    return lambda: optimal_turn(p.sleigh, p.forcing.Omega, p.settings, slip=p.slip)
 
 
 def _margin_problem():
@@ -175,4 +170,4 @@ def test_starts_validated(bad):
     with pytest.raises(InvalidParameterError, match="starts"):
         optimize_gait(FIG2, Omega=1.0, tau_max=1.0, compare=False, starts=bad)
     with pytest.raises(InvalidParameterError, match="starts"):
-        optimal_turn(FIG2, angle=1.0, v_mean=0.2, Omega=1.0, tau_max=1.0, starts=bad)
+        optimal_turn(FIG2, 1.0, angle=1.0, v_ref=0.2, tau_max=1.0, starts=bad)

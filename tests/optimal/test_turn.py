@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from swimopt.errors import InvalidParameterError
-from swimopt.optimal.turn import optimal_turn
-from swimopt.optimal.turn_comparison import compare_turn
+from swimopt.optimal.turn import TurnSettings, optimal_turn
+from swimopt.optimal.turn_comparison import TurnComparisonSettings, compare_turn
 from swimopt.sleigh import SleighParams, Slip, simulate
 
 FIG2 = SleighParams(m=1, b=1, c=0.5, I=1)
@@ -50,18 +50,9 @@ def test_min_time_turn_settles_faster_than_integral_law_and_mpc(fastest_turn):
 
 
 def test_min_energy_turn_uses_less_energy():
-    fast = optimal_turn(
-        FIG2, angle=math.pi / 4, v_mean=0.2, Omega=1.0, tau_max=1.0, samples_per_period=8
-    )
-    cheap = optimal_turn(
-        FIG2,
-        angle=math.pi / 4,
-        v_mean=0.2,
-        Omega=1.0,
-        tau_max=1.0,
-        samples_per_period=8,
-        objective="min_energy",
-    )
+    settings = TurnSettings(angle=math.pi / 4, v_ref=0.2, tau_max=1.0, samples_per_period=8)
+    fast = optimal_turn(FIG2, 1.0, settings)
+    cheap = optimal_turn(FIG2, 1.0, settings, objective="min_energy")
     assert cheap.duration >= fast.duration
     T = fast.period
     energies = []
@@ -88,6 +79,54 @@ def test_min_energy_turn_uses_less_energy():
     ],
 )
 def test_invalid_turn_arguments(kw, name):
-    args = {"angle": 1.0, "v_mean": 0.2, "Omega": 1.0, "tau_max": 1.0} | kw
+    args = {"angle": 1.0, "v_ref": 0.2, "Omega": 1.0, "tau_max": 1.0} | kw
     with pytest.raises(InvalidParameterError, match=name):
         optimal_turn(FIG2, **args)
+
+
+def test_settings_object_and_keywords_are_one_call():
+    """The settings object, the keyword shorthand and the deprecated ``v_mean`` solve the
+    same problem: the same maneuver to the bit (an eighth-period grid, a 45 degree turn)."""
+    settings = TurnSettings(angle=math.pi / 4, v_ref=0.2, tau_max=1.0, samples_per_period=8)
+    by_object = optimal_turn(FIG2, 1.0, settings)
+    by_keywords = optimal_turn(
+        FIG2, Omega=1.0, angle=math.pi / 4, v_ref=0.2, tau_max=1.0, samples_per_period=8
+    )
+    with pytest.warns(DeprecationWarning, match="v_ref"):
+        by_old_name = optimal_turn(
+            FIG2, Omega=1.0, angle=math.pi / 4, v_mean=0.2, tau_max=1.0, samples_per_period=8
+        )
+    for other in (by_keywords, by_old_name):
+        assert other.settings == settings
+        np.testing.assert_array_equal(other.amplitudes, by_object.amplitudes)
+        np.testing.assert_array_equal(other.offsets, by_object.offsets)
+    with pytest.warns(DeprecationWarning, match="v_ref"):
+        assert by_object.v_mean == by_object.v_ref == 0.2
+
+
+def test_keyword_errors_name_the_field():
+    with pytest.raises(TypeError, match="v_target"):  # not a field: listed with the fields
+        optimal_turn(FIG2, 1.0, angle=1.0, v_target=0.2, tau_max=1.0)
+    with pytest.raises(TypeError, match="v_mean"):
+        optimal_turn(FIG2, 1.0, angle=1.0, v_ref=0.2, v_mean=0.2, tau_max=1.0)
+    with pytest.raises(InvalidParameterError, match="Omega"):
+        optimal_turn(FIG2, -1.0, angle=1.0, v_ref=0.2, tau_max=1.0)
+    with pytest.raises(InvalidParameterError, match="settings"):
+        optimal_turn(FIG2, 1.0, TurnComparisonSettings())
+
+
+@pytest.mark.parametrize(
+    ("kw", "name"),
+    [
+        ({"switch_periods": 1}, "switch_periods"),
+        ({"after_periods": 3}, "after_periods"),
+        ({"band_deg": 0.0}, "band_deg"),
+        ({"controllers": ("integral", "pid")}, "controllers"),
+        ({"controllers": "mpc"}, "controllers"),
+        ({"points_per_period": 4}, "points_per_period"),
+    ],
+)
+def test_invalid_comparison_settings(kw, name):
+    with pytest.raises(InvalidParameterError, match=name):
+        TurnComparisonSettings(**kw)
+    assert TurnComparisonSettings(controllers=["mpc"]).controllers == ("mpc",)  # a TOML list

@@ -34,8 +34,9 @@ def test_planned_heading_is_the_models_heading(plan):
     T = turn.period
     sched = planned_heading(turn, 2 * T, 6 * T)
     # an independent run of the plan on a finer output grid
-    tr = simulate(FIG2, turn.controller(2 * T), 6 * T, slip=AFFINE, x0=turn.cruise_state,
-                  points_per_period=64)  # fmt: skip
+    tr = simulate(
+        FIG2, turn.controller(2 * T), 6 * T, slip=AFFINE, x0=turn.cruise_state, points_per_period=64
+    )
     tk = np.arange(0, 6 * 16 + 1) * T / 16
     np.testing.assert_allclose(sched(tk), np.interp(tk, tr.t, tr.theta), atol=1e-7)
 
@@ -54,8 +55,8 @@ def test_feedback_corrects_the_plan_on_a_mismatched_plant(plan):
     t0, tf = 2 * T, 30 * T
     _, h_open = _final_mean_heading(HEAVIER, turn.controller(t0), turn, tf)
     assert abs(math.degrees(h_open) - 90) > 10  # measured 75.6 deg: open loop misses
-    tr, h = _final_mean_heading(HEAVIER, tracked_turn(turn, t_start=t0, t_final=tf, K_I=K_I),
-                                turn, tf)  # fmt: skip
+    tracked = tracked_turn(turn, t_start=t0, t_final=tf, K_I=K_I)
+    tr, h = _final_mean_heading(HEAVIER, tracked, turn, tf)
     assert math.degrees(h) == pytest.approx(90, abs=0.05)
     s = settling_time(tr.t, tr.theta, samples_per_period=64, t_switch=t0, target=math.pi / 2)
     assert math.isfinite(s)
