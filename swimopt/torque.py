@@ -14,7 +14,9 @@ controller, and take a ``CosineTorque``, without knowing of sleighs.
 
 from __future__ import annotations
 
+import bisect
 import math
+from collections import deque
 from dataclasses import dataclass
 from typing import Protocol, overload, runtime_checkable
 
@@ -162,7 +164,14 @@ class TorqueCommand:
     offset: float = 0.0
 
     def __post_init__(self) -> None:
-        # a controller's NaN (a failed solve) stops here, not in the integrator
+        # a controller's NaN (a failed solve) stops here, not in the integrator. Three finite
+        # floats (what the controllers hand over, several times per sample) need no
+        # conversion: checked inline, the three calls below were a tenth of a saturated
+        # feedback sample (profiled)
+        a, w, off = self.amplitude, self.Omega, self.offset
+        if type(a) is float and type(w) is float and type(off) is float:
+            if _isfinite(a) and _isfinite(w) and _isfinite(off) and w >= 0.0:
+                return
         object.__setattr__(self, "amplitude", check_real("amplitude", self.amplitude))
         object.__setattr__(self, "Omega", check_real("Omega", self.Omega, low=0.0))
         object.__setattr__(self, "offset", check_real("offset", self.offset))
@@ -172,8 +181,28 @@ class TorqueCommand:
     @overload
     def __call__(self, t: np.ndarray) -> np.ndarray: ...
     def __call__(self, t: float | np.ndarray) -> float | np.ndarray:
-        # one instant gives a number (the saturation's peak search), a grid an array
+        # one instant gives a number (the saturation's peak search), a grid an array; a
+        # float instant on floats (numpy's scalar path cost 20 us a call, profiled)
+        if type(t) is float:
+            return self.amplitude * math.cos(self.Omega * t) + self.offset
         return self.amplitude * np.cos(self.Omega * np.asarray(t)) + self.offset
+
+    @classmethod
+    def trusted(cls, amplitude: float, Omega: float, offset: float) -> TorqueCommand:
+        """A command from three finite floats a caller has already checked (a controller's
+        per-sample fast path: no checks, no conversion). Anything else: the constructor."""
+        cmd = object.__new__(cls)
+        _SET_AMPLITUDE(cmd, amplitude)
+        _SET_OMEGA(cmd, Omega)
+        _SET_OFFSET(cmd, offset)
+        return cmd
+
+
+_isfinite = math.isfinite
+# the slots' own setters (a frozen dataclass refuses setattr; its slots do not)
+_SET_AMPLITUDE, _SET_OMEGA, _SET_OFFSET = (
+    TorqueCommand.__dict__[name].__set__ for name in ("amplitude", "Omega", "offset")
+)
 
 
 @runtime_checkable
@@ -248,14 +277,18 @@ def period(Omega: float) -> float:
 
 def reference_heading(
     times: tuple[float, ...], headings: tuple[float, ...], t: float | np.ndarray
-) -> np.ndarray:
-    """The piecewise-constant reference heading ``theta_r(t)`` [rad] of a schedule.
+) -> np.ndarray | np.float64:
+    """The piecewise-constant reference heading ``theta_r(t)`` [rad] of a schedule (a numpy
+    scalar for one instant, as numpy's indexing gives).
 
     ``headings[i]`` from ``times[i]`` on (``times`` increasing, the first 0 [time]); before
     ``times[0]`` the first heading. The one lookup of
     :class:`~swimopt.controllers.heading.HeadingSchedule` and of the batch simulator's
     :class:`~swimopt.sleigh.IntegralFeedback`.
     """
+    if type(t) is float and t == t:  # one instant (a controller's sample): no arrays
+        # bisect_right is searchsorted(side="right") on the increasing times
+        return np.float64(headings[max(bisect.bisect_right(times, t) - 1, 0)])
     idx = np.searchsorted(times, np.asarray(t), side="right") - 1
     return np.asarray(headings)[np.clip(idx, 0, None)]
 
@@ -296,21 +329,54 @@ class HeadingErrorWindow:
             self.sample_time = h
         self._errors = np.zeros((self.samples_per_period + 1, n))
         self._count = 0
+        # one loop with one sample time (a scalar controller): the window as a deque of
+        # floats, the same sums in the same order without numpy's per-call cost (the
+        # array operations were a third of a saturated integral law's sample, profiled)
+        self._scalar: deque[float] | None = None
+        if n == 1 and isinstance(self.sample_time, float):
+            self._scalar = deque(maxlen=self.samples_per_period + 1)
 
     def reset(self) -> None:
         """Forget every sample."""
         self._errors[:] = 0.0
         self._count = 0
+        if self._scalar is not None:
+            self._scalar.clear()
 
     def push(self, error: float | np.ndarray) -> None:
         """Add the heading errors ``theta - theta_r`` [rad] of the ``n`` loops at one sample."""
+        if self._scalar is not None and type(error) is float:
+            self._scalar.append(error)
+            return
+        if self._scalar is not None:  # a non-float error: the array path from here on
+            self._to_array()
         e = self._errors
         e[:-1] = e[1:]  # oldest first; numpy copies overlapping slices safely
         e[-1] = error
         self._count = min(self._count + 1, e.shape[0])
 
+    def _to_array(self) -> None:
+        """Move the scalar window into the array (which then holds every sample)."""
+        assert self._scalar is not None
+        filled = list(self._scalar)
+        self._scalar = None
+        self._count = len(filled)
+        if filled:
+            self._errors[-len(filled) :, 0] = filled
+
+    def _scalar_integral(self, e: deque[float]) -> float:
+        """The integral of a scalar window: the array path's sum, term by term."""
+        total = 0.0
+        for i, x in enumerate(e):
+            total = x if i == 0 else total + x  # cumsum's order: e0 + e1 + ... (no 0.0 +)
+        assert isinstance(self.sample_time, float)
+        return (total - 0.5 * (e[0] + e[-1])) * self.sample_time
+
     def integral(self) -> np.ndarray:
         """``(n,)``: the trapezoidal integral of the errors over the last period [rad time]."""
+        if self._scalar is not None:
+            e_s = self._scalar
+            return np.array([self._scalar_integral(e_s) if len(e_s) >= 2 else 0.0])
         if self._count < 2:
             return np.zeros(self._errors.shape[1])
         e = self._errors[-self._count :]
@@ -321,4 +387,7 @@ class HeadingErrorWindow:
 
     def torque(self, K_I: float | np.ndarray) -> np.ndarray:
         """``(n,)``: the held feedback torque ``tau_I = -K_I * integral`` of eq. (19) [torque]."""
+        e_s = self._scalar
+        if e_s is not None and type(K_I) is float:
+            return np.array([-K_I * (self._scalar_integral(e_s) if len(e_s) >= 2 else 0.0)])
         return -np.asarray(K_I, dtype=float) * self.integral()

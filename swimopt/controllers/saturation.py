@@ -13,7 +13,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from .._validation import check_int, check_positive
+from .._validation import check_int, check_positive, check_real
 from ..errors import InvalidParameterError
 from ..torque import Controller, PlantState, TorqueCommand
 
@@ -21,14 +21,19 @@ __all__ = ["TorqueLimit"]
 
 
 def _interval_peak(cmd: TorqueCommand, t0: float, t1: float) -> float:
-    """``max |A cos(Omega t) + offset|`` over ``[t0, t1]``: endpoints and interior extrema."""
-    vals = [abs(cmd(t0)), abs(cmd(t1))]
-    if cmd.amplitude != 0.0:
-        k0 = math.ceil(cmd.Omega * t0 / math.pi)
-        k1 = math.floor(cmd.Omega * t1 / math.pi)
-        for k in range(k0, k1 + 1):
-            vals.append(abs(cmd(k * math.pi / cmd.Omega)))
-    return max(float(v) for v in vals)
+    """``max |A cos(Omega t) + offset|`` over ``[t0, t1]``: endpoints and interior extrema.
+
+    On the command's floats with :func:`math.cos` (numpy's scalar path was a third of a
+    saturated run, profiled); the values are those of ``cmd(t)``.
+    """
+    A, Omega, offset = cmd.amplitude, cmd.Omega, cmd.offset
+    cos = math.cos
+    peak = max(abs(A * cos(Omega * t0) + offset), abs(A * cos(Omega * t1) + offset))
+    if A != 0.0:
+        pi = math.pi
+        for k in range(math.ceil(Omega * t0 / pi), math.floor(Omega * t1 / pi) + 1):
+            peak = max(peak, abs(A * cos(Omega * (k * pi / Omega)) + offset))
+    return peak
 
 
 class TorqueLimit:
@@ -44,7 +49,7 @@ class TorqueLimit:
         Sub-intervals per inner sample, in [1, 64]: the resolution of the clipping.
     """
 
-    def __init__(self, controller, tau_max: float, *, subdivisions: int = 4) -> None:
+    def __init__(self, controller: Controller, tau_max: float, *, subdivisions: int = 4) -> None:
         if not isinstance(controller, Controller):  # the runtime-checkable protocol
             raise InvalidParameterError(
                 "controller", controller, "an object with the Controller interface"
@@ -57,6 +62,7 @@ class TorqueLimit:
         self.tau_max = check_positive("tau_max", tau_max)
         self.subdivisions = check_int("subdivisions", subdivisions, low=1, high=64)
         self.Omega = controller.Omega
+        self._Omega = check_real("controller.Omega", controller.Omega, low=0.0)
         self.sample_time = controller.sample_time / self.subdivisions
         self.reset()
 
@@ -72,12 +78,15 @@ class TorqueLimit:
         self._k += 1
         cmd = self._cmd
         assert cmd is not None  # set above on the first call after reset (_k == 0)
-        t0, t1 = state.t, state.t + self.sample_time
-        if _interval_peak(cmd, t0, t1) <= self.tau_max:
+        t0 = float(state.t)
+        t1 = t0 + self.sample_time
+        tau_max = self.tau_max
+        if _interval_peak(cmd, t0, t1) <= tau_max:
             return cmd
         self.clipped_steps += 1
-        mid = float(cmd(0.5 * (t0 + t1)))
-        return TorqueCommand(0.0, self.Omega, min(max(mid, -self.tau_max), self.tau_max))
+        mid = cmd.amplitude * math.cos(cmd.Omega * (0.5 * (t0 + t1))) + cmd.offset
+        # finite floats (the inner command was checked, tau_max at construction): unchecked
+        return TorqueCommand.trusted(0.0, self._Omega, min(max(mid, -tau_max), tau_max))
 
     def __getattr__(self, name: str) -> Any:
         # settings of the inner law (A, K_I, schedule) read through

@@ -168,7 +168,7 @@ class IntegralFeedback:
                 "law", law, "an IntegralHeading (K_I, schedule, samples_per_period)"
             ) from None
 
-    def reference(self, t: float | np.ndarray) -> np.ndarray:
+    def reference(self, t: float | np.ndarray) -> np.ndarray | np.float64:
         """The reference heading at times ``t`` [rad]."""
         return reference_heading(self.times, self.headings, t)
 
