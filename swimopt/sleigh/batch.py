@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import itertools
 import time as _time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -229,8 +229,15 @@ class BatchResult:
     stats: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        for name in ("A", "Omega", "period_state", "mean_speed", "mean_heading", "mean_u_x",
-                     "max_abs_tau_feedback"):  # fmt: skip
+        for name in (
+            "A",
+            "Omega",
+            "period_state",
+            "mean_speed",
+            "mean_heading",
+            "mean_u_x",
+            "max_abs_tau_feedback",
+        ):
             value = getattr(self, name)
             if not isinstance(value, np.ndarray) or value.dtype.kind != "f":
                 raise InvalidParameterError(name, type(value).__name__, "a float numpy array")
@@ -320,19 +327,82 @@ def _broadcast(name: str, value, kind: type) -> list:
     return list(items)
 
 
+def _batch_rhs(
+    p: Mapping[str, np.ndarray],
+    A: np.ndarray,
+    Omega: np.ndarray,
+    A_y: np.ndarray,
+    B_y: np.ndarray,
+) -> Callable[[np.ndarray, np.ndarray, np.ndarray | float], np.ndarray]:
+    """``(t, S, offset) -> dS/dt`` of all sets, eqs. (7)-(12), with the quadratures of
+    ``theta`` and ``u_x`` (the state ``S`` is ``(7, n)``)."""
+    with_slip = bool(np.any(A_y) or np.any(B_y))
+
+    def rhs(t: np.ndarray, S: np.ndarray, offset: np.ndarray | float) -> np.ndarray:
+        wt = Omega * t
+        if with_slip:
+            sin_wt, cos_wt = np.sin(wt), np.cos(wt)
+            u_y, du_y = slip_velocity(A_y, B_y, sin_wt, cos_wt, Omega)  # eq. (12)
+        else:
+            cos_wt, u_y, du_y = np.cos(wt), 0.0, 0.0
+        u_x, omega, theta = S[0], S[1], S[4]
+        du_x, domega = velocity_rhs(
+            u_x, omega, A * cos_wt + offset, u_y, du_y, p["m"], p["b"], p["c"], p["alpha"]
+        )
+        dx, dy, dtheta = pose_rhs(u_x, omega, theta, u_y, p["b"])
+        return np.array([du_x, domega, dx, dy, dtheta, theta, u_x])
+
+    return rhs
+
+
+def _check_run(
+    n_periods: int,
+    n: int,
+    *,
+    feedback: IntegralFeedback | None,
+    steps_per_period: int | None,
+) -> int:
+    """The checked steps per period of a batch of ``n`` sets over ``n_periods`` (its work
+    bounded, the feedback's sampling fitting the steps)."""
+    if feedback is not None and not isinstance(feedback, IntegralFeedback):
+        raise InvalidParameterError("feedback", feedback, "an IntegralFeedback or None")
+    if steps_per_period is None:
+        steps_per_period = 8 if feedback is None else feedback.samples_per_period
+    spp = check_size(
+        "steps_per_period",
+        steps_per_period,
+        low=4,
+        high=MAX_STEPS_PER_PERIOD,
+        setting="swimopt.sleigh.batch.MAX_STEPS_PER_PERIOD",
+    )
+    _check_work(n_periods, spp, n)
+    _check_feedback(feedback, spp, n)
+    return spp
+
+
 def _check_work(n_periods: int, spp: int, n: int) -> None:
     """Bound the steps (time) and the stored states (memory) of a batch."""
-    check_size("n_periods", n_periods, low=1, high=max(1, MAX_BATCH_STEPS // spp),
-               setting=f"swimopt.sleigh.batch.MAX_BATCH_STEPS (= {MAX_BATCH_STEPS})")  # fmt: skip
+    check_size(
+        "n_periods",
+        n_periods,
+        low=1,
+        high=max(1, MAX_BATCH_STEPS // spp),
+        setting=f"swimopt.sleigh.batch.MAX_BATCH_STEPS (= {MAX_BATCH_STEPS})",
+    )
     per_set = MAX_BATCH_STATES // n - 15  # the state and the Runge-Kutta stages besides
     if per_set < 1:
         raise InvalidParameterError(
-            "params", f"{n} parameter sets",
+            "params",
+            f"{n} parameter sets",
             f"at most {MAX_BATCH_STATES // 16} (raise swimopt.sleigh.batch.MAX_BATCH_STATES)",
-        )  # fmt: skip
-    check_size("n_periods", n_periods, low=1, high=per_set,
-               setting=f"swimopt.sleigh.batch.MAX_BATCH_STATES (= {MAX_BATCH_STATES} for "
-               f"{n} sets)")  # fmt: skip
+        )
+    check_size(
+        "n_periods",
+        n_periods,
+        low=1,
+        high=per_set,
+        setting=f"swimopt.sleigh.batch.MAX_BATCH_STATES (= {MAX_BATCH_STATES} for {n} sets)",
+    )
 
 
 def _sizes(**lists) -> int:
@@ -431,49 +501,48 @@ def simulate_batch(
     rows = [None] * (x0_rows.shape[0] if x0_rows is not None and x0_rows.ndim == 2 else 1)
     n = _sizes(params=plist, torque=tlist, slip=slist, x0=rows)
     n_periods = check_int("n_periods", n_periods, low=1)
-    if feedback is not None and not isinstance(feedback, IntegralFeedback):
-        raise InvalidParameterError("feedback", feedback, "an IntegralFeedback or None")
-    if steps_per_period is None:
-        steps_per_period = 8 if feedback is None else feedback.samples_per_period
-    spp = check_size("steps_per_period", steps_per_period, low=4, high=MAX_STEPS_PER_PERIOD,
-                     setting="swimopt.sleigh.batch.MAX_STEPS_PER_PERIOD")  # fmt: skip
-    _check_work(n_periods, spp, n)
+    spp = _check_run(n_periods, n, feedback=feedback, steps_per_period=steps_per_period)
     if method not in TABLEAUS:
         raise InvalidParameterError("method", method, f"one of {sorted(TABLEAUS)}")
-    _check_feedback(feedback, spp, n)
     gains = None if feedback is None else np.broadcast_to(np.asarray(feedback.K_I, float), (n,))
     S0 = _initial_states(x0_rows, n)
 
     p = {k: _column(plist, n, k) for k in ("m", "b", "c", "alpha")}
     A, Omega = _column(tlist, n, "A"), _column(tlist, n, "Omega")
     A_y, B_y = _column(slist, n, "A_y"), _column(slist, n, "B_y")
-    with_slip = bool(np.any(A_y) or np.any(B_y))
     h = 2.0 * np.pi / Omega / spp
-
-    def rhs(t: np.ndarray, S: np.ndarray, offset) -> np.ndarray:
-        wt = Omega * t
-        if with_slip:
-            sin_wt, cos_wt = np.sin(wt), np.cos(wt)
-            u_y, du_y = slip_velocity(A_y, B_y, sin_wt, cos_wt, Omega)  # eq. (12)
-        else:
-            cos_wt, u_y, du_y = np.cos(wt), 0.0, 0.0
-        u_x, omega, theta = S[0], S[1], S[4]
-        du_x, domega = velocity_rhs(
-            u_x, omega, A * cos_wt + offset, u_y, du_y, p["m"], p["b"], p["c"], p["alpha"]
-        )
-        dx, dy, dtheta = pose_rhs(u_x, omega, theta, u_y, p["b"])
-        return np.array([du_x, domega, dx, dy, dtheta, theta, u_x])
-
+    rhs = _batch_rhs(p, A, Omega, A_y, B_y)
     wall, max_tau_I = _time.perf_counter(), np.zeros(n)
     if feedback is None and method == "rk8" and compiled_path:
-        boundary, label = _compiled(p, A, Omega, A_y, B_y, S0, n_periods, spp), "rk8 (compiled C)"
+        boundary = _compiled(p, A, Omega, A_y, B_y, S0, n_periods=n_periods, spp=spp)
+        label = "rk8 (compiled C)"
     else:
         boundary, max_tau_I = _march(
-            rhs, TABLEAUS[method], S0, n_periods, spp, h, feedback, gains, progress
+            rhs,
+            TABLEAUS[method],
+            S0,
+            n_periods,
+            spp,
+            h,
+            feedback=feedback,
+            gains=gains,
+            progress=progress,
         )
         label = f"{method} (numpy, fixed step, vectorized over sets)"
     wall = _time.perf_counter() - wall
-    return _result(plist, slist, n, A, Omega, boundary, max_tau_I, spp, wall, feedback, label)
+    return _result(
+        plist,
+        slist,
+        boundary,
+        max_tau_I,
+        n=n,
+        A=A,
+        Omega=Omega,
+        spp=spp,
+        wall=wall,
+        feedback=feedback,
+        method=label,
+    )
 
 
 def _check_feedback(feedback: IntegralFeedback | None, spp: int, n: int) -> None:
@@ -490,7 +559,17 @@ def _check_feedback(feedback: IntegralFeedback | None, spp: int, n: int) -> None
         raise InvalidParameterError("feedback.K_I", feedback.K_I, f"1 or {n} gains")
 
 
-def _compiled(p, A, Omega, A_y, B_y, S0, n_periods, spp) -> np.ndarray:
+def _compiled(
+    p: Mapping[str, np.ndarray],
+    A: np.ndarray,
+    Omega: np.ndarray,
+    A_y: np.ndarray,
+    B_y: np.ndarray,
+    S0: np.ndarray,
+    *,
+    n_periods: int,
+    spp: int,
+) -> np.ndarray:
     """Open loop: the compiled march of :mod:`swimopt.sleigh.compiled`, set after set (the
     same formula and step as the numpy march, one C call per set instead of one numpy
     expression per stage over all sets)."""
@@ -507,6 +586,7 @@ def _march(
     n_periods: int,
     spp: int,
     h: np.ndarray,
+    *,
     feedback: IntegralFeedback | None,
     gains: np.ndarray | None,
     progress: bool,
@@ -530,7 +610,7 @@ def _march(
             if feedback is not None and gains is not None and j % per_sample == 0:  # gains: K_I
                 offset = feedback.held_torque(window, t, S[4], gains)
                 np.maximum(max_tau_I, np.abs(offset), out=max_tau_I)
-            S = _rk_step(rhs, tableau, t, S, h, offset, K)
+            S = _rk_step(rhs, tableau, t, S, h, offset=offset, K=K)
         boundary[k + 1] = S
         _check_finite(S, k * spp)
     return boundary, max_tau_I
@@ -542,7 +622,16 @@ def _check_finite(S: np.ndarray, step: int) -> None:
         raise SimulationError(f"non-finite state in sets {bad[:10].tolist()}", step=step)
 
 
-def _rk_step(rhs, tableau: Tableau, t, S, h, offset, K) -> np.ndarray:
+def _rk_step(
+    rhs: Callable[[np.ndarray, np.ndarray, np.ndarray | float], np.ndarray],
+    tableau: Tableau,
+    t: np.ndarray,
+    S: np.ndarray,
+    h: np.ndarray,
+    *,
+    offset: np.ndarray | float,
+    K: np.ndarray,
+) -> np.ndarray:
     """One explicit Runge-Kutta step of all sets; ``K`` is the stage buffer."""
     A, B, C = tableau.A, tableau.B, tableau.C
     K[0] = rhs(t, S, offset)
@@ -553,7 +642,18 @@ def _rk_step(rhs, tableau: Tableau, t, S, h, offset, K) -> np.ndarray:
 
 
 def _result(
-    plist, slist, n, A, Omega, boundary, max_tau_I, spp, wall, feedback, method
+    plist: list[SleighParams],
+    slist: list[Slip],
+    boundary: np.ndarray,
+    max_tau_I: np.ndarray,
+    *,
+    n: int,
+    A: np.ndarray,
+    Omega: np.ndarray,
+    spp: int,
+    wall: float,
+    feedback: IntegralFeedback | None,
+    method: str,
 ) -> BatchResult:
     """Per-period averages (17)-(18) from the states at the period boundaries."""
     T = 2.0 * np.pi / Omega

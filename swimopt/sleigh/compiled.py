@@ -512,9 +512,15 @@ def integral_blocks(window: int, steps: int) -> CompiledSleigh:
 
 
 def _march_integral(
-    fns: tuple[ca.Function, ...], z0: np.ndarray, window: int, steps: int, refs: np.ndarray,
-    aux: np.ndarray, gain: float,
-) -> tuple[np.ndarray, np.ndarray, float]:  # fmt: skip
+    fns: tuple[ca.Function, ...],
+    z0: np.ndarray,
+    refs: np.ndarray,
+    aux: np.ndarray,
+    *,
+    window: int,
+    steps: int,
+    gain: float,
+) -> tuple[np.ndarray, np.ndarray, float]:
     """All samples through the binary blocks; the states after every step, the offsets."""
     n = refs.size
     big = 2**SAMPLE_BITS
@@ -547,9 +553,16 @@ def _march_integral(
 
 
 def integral_heading(
-    p: np.ndarray, s0: np.ndarray, refs: np.ndarray, sample_time: float, sub: int,
-    gain: float, rtol: float, atol: float,
-) -> tuple[np.ndarray, np.ndarray] | None:  # fmt: skip
+    p: np.ndarray,
+    s0: np.ndarray,
+    refs: np.ndarray,
+    *,
+    sample_time: float,
+    sub: int,
+    gain: float,
+    rtol: float,
+    atol: float,
+) -> tuple[np.ndarray, np.ndarray] | None:
     """The integral heading law (19)-(20) and the sleigh, all samples in compiled code.
 
     Parameters
@@ -582,7 +595,7 @@ def integral_heading(
         built = integral_blocks(window, steps)
         aux = aux_vector(p, sample_time / steps, rtol, atol)
         Z, offsets, worst = _march_integral(
-            built.blocks, _augment(s0), window, steps, refs, aux, gain
+            built.blocks, _augment(s0), refs, aux, window=window, steps=steps, gain=gain
         )
         if worst <= 1.0 or not np.isfinite(worst):
             return np.vstack([s0, Z[per - 1 :: per, :5]]), offsets
@@ -593,11 +606,25 @@ def integral_heading(
 #: sets marched together in the batch kernel: every operation of the step is a loop over
 #: LANES sets, which the C compiler turns into SIMD instructions
 LANES = 4
-_C_BINARY = {"ADD": "{a} + {b}", "SUB": "{a} - {b}", "MUL": "{a} * {b}", "DIV": "{a} / {b}",
-             "FMAX": "fmax({a}, {b})", "FMIN": "fmin({a}, {b})"}  # fmt: skip
-_C_UNARY = {"SQ": "{a} * {a}", "FABS": "fabs({a})", "SIN": "sin({a})", "COS": "cos({a})",
-            "SQRT": "sqrt({a})", "NEG": "-{a}", "TWICE": "2.0 * {a}", "ASSIGN": "{a}",
-            "INV": "1.0 / {a}"}  # fmt: skip
+_C_BINARY = {
+    "ADD": "{a} + {b}",
+    "SUB": "{a} - {b}",
+    "MUL": "{a} * {b}",
+    "DIV": "{a} / {b}",
+    "FMAX": "fmax({a}, {b})",
+    "FMIN": "fmin({a}, {b})",
+}
+_C_UNARY = {
+    "SQ": "{a} * {a}",
+    "FABS": "fabs({a})",
+    "SIN": "sin({a})",
+    "COS": "cos({a})",
+    "SQRT": "sqrt({a})",
+    "NEG": "-{a}",
+    "TWICE": "2.0 * {a}",
+    "ASSIGN": "{a}",
+    "INV": "1.0 / {a}",
+}
 
 
 def _lane_statements(F: ca.Function) -> list[str]:

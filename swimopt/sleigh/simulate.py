@@ -151,21 +151,19 @@ def simulate(
 
     ctrl.reset()
     wall = _time.perf_counter()
-    if ctrl.sample_time is None:
-        n_samples = 1
-        sub = points_per_period
-        n_steps = max(1, math.ceil(t_final / period - 1e-9))
-        first = ctrl.command(PlantState.from_vector(0.0, s0))
-        t, S, used = _open_loop(
-            model_parameters(first), s0, t_final, period, points_per_period, rtol, atol, method
-        )
-        commands: Sequence[TorqueCommand | _Held] = [first]
-        cmd_index = np.zeros(t.size, dtype=int)
-    else:
-        t, S, commands, cmd_index, n_samples, sub, n_steps, used = _feedback_run(
-            ctrl, model_parameters, s0, t_final, period, points_per_period, rtol, atol, progress,
-            method,
-        )  # fmt: skip
+    run = _open_run if ctrl.sample_time is None else _feedback_run
+    t, S, commands, cmd_index, n_samples, sub, n_steps, used = run(
+        ctrl,
+        model_parameters,
+        s0,
+        t_final=t_final,
+        period=period,
+        points_per_period=points_per_period,
+        rtol=rtol,
+        atol=atol,
+        progress=progress,
+        method=method,
+    )
     wall = _time.perf_counter() - wall
 
     amp = np.array([c.amplitude for c in commands])[cmd_index]
@@ -253,10 +251,18 @@ def _initial_state(x0) -> np.ndarray:
     return s0
 
 
-def _feedback_run(
+#: what a run returns: the grid, the states, the commands, which command holds at each
+#: output, the samples per period, outputs per sample and samples, the integrator used
+_Run = tuple[
+    np.ndarray, np.ndarray, Sequence["TorqueCommand | _Held"], np.ndarray, int, int, int, str
+]
+
+
+def _open_run(
     ctrl: Controller,
     model_parameters: Callable[[TorqueCommand], np.ndarray],
     s0: np.ndarray,
+    *,
     t_final: float,
     period: float,
     points_per_period: int,
@@ -264,13 +270,44 @@ def _feedback_run(
     atol: float,
     progress: bool,
     method: str,
-) -> tuple[np.ndarray, np.ndarray, Sequence[TorqueCommand | _Held], np.ndarray, int, int, int, str]:
+) -> _Run:
+    """Open loop: one command, one march over the whole output grid (``progress`` unused)."""
+    first = ctrl.command(PlantState.from_vector(0.0, s0))
+    t, S, used = _open_loop(
+        model_parameters(first),
+        s0,
+        t_final,
+        period,
+        points_per_period,
+        rtol=rtol,
+        atol=atol,
+        method=method,
+    )
+    n_steps = max(1, math.ceil(t_final / period - 1e-9))
+    return t, S, [first], np.zeros(t.size, dtype=int), 1, points_per_period, n_steps, used
+
+
+def _feedback_run(
+    ctrl: Controller,
+    model_parameters: Callable[[TorqueCommand], np.ndarray],
+    s0: np.ndarray,
+    *,
+    t_final: float,
+    period: float,
+    points_per_period: int,
+    rtol: float,
+    atol: float,
+    progress: bool,
+    method: str,
+) -> _Run:
     """Step from one sampling instant to the next with the held command; returns the grid,
     the states, the commands, which command holds at each output, the step counts and the
     integrator used."""
     step, n_samples, sub, n_steps = _sample_grid(ctrl, period, points_per_period, t_final)
     if method == "rk8" and _is_integral_heading(ctrl):
-        run = _integral_run(ctrl, model_parameters, s0, step, sub, n_steps, rtol, atol)
+        run = _integral_run(
+            ctrl, model_parameters, s0, step=step, sub=sub, n_steps=n_steps, rtol=rtol, atol=atol
+        )
         if run is not None:
             return *run, n_samples, sub, n_steps, "rk8 (integral law compiled)"
     stepper = _sample_stepper(step, sub, rtol, atol, method)
@@ -348,6 +385,7 @@ def _integral_run(  # ctrl: an IntegralHeading (the sleigh does not import the c
     ctrl: Any,
     model_parameters: Callable[[TorqueCommand], np.ndarray],
     s0: np.ndarray,
+    *,
     step: float,
     sub: int,
     n_steps: int,
@@ -358,7 +396,9 @@ def _integral_run(  # ctrl: an IntegralHeading (the sleigh does not import the c
     grid, states, commands and command index of :func:`_feedback_run`, or ``None``."""
     refs = np.asarray(ctrl.schedule(step * np.arange(n_steps)), dtype=float).reshape(-1)
     p = model_parameters(TorqueCommand(ctrl.A, ctrl.Omega, 0.0))
-    run = compiled.integral_heading(p, s0, refs, step, sub, ctrl.K_I * step, rtol, atol)
+    run = compiled.integral_heading(
+        p, s0, refs, sample_time=step, sub=sub, gain=ctrl.K_I * step, rtol=rtol, atol=atol
+    )
     if run is None:
         return None
     S, offsets = run
@@ -406,10 +446,13 @@ def _open_loop(
     t_final: float,
     period: float,
     n_per: int,
+    *,
     rtol: float,
     atol: float,
     method: str,
 ) -> tuple[np.ndarray, np.ndarray, str]:
+    """Open loop over ``t_final``: the output grid (``n_per`` per period), the states and the
+    integrator used (the compiled fixed steps, else CVODES)."""
     dt = period / n_per
     n = math.ceil(t_final / dt - 1e-9)
     grid = dt * np.arange(1, n + 1)

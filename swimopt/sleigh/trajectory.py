@@ -78,9 +78,15 @@ class Trajectory:
 
     def period_averages(self) -> PeriodAverages:
         """Averages over each whole forcing period (eqs. (17)-(18))."""
-        return period_means(self.t, self.x, self.y, self.theta, self.u_x,
-                            samples_per_period=self.points_per_period,
-                            period=self.period)  # fmt: skip
+        return period_means(
+            self.t,
+            self.x,
+            self.y,
+            self.theta,
+            self.u_x,
+            samples_per_period=self.points_per_period,
+            period=self.period,
+        )
 
     def mean_speed(self, periods: int = 1) -> float:
         """Eq. (18) averaged over the last ``periods`` whole periods [length/time]."""
