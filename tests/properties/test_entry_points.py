@@ -168,7 +168,7 @@ def test_optimal_turn(angle, v_mean, Omega, tau_max, objective, samples):
     def call():
         if all(_real(v) and v > 0 for v in (v_mean, Omega, tau_max)) and _real(angle):
             return OUT_OF_BUDGET  # a plausible turn is an optimization: out of this budget
-        return optimal_turn(P, angle=angle, v_mean=v_mean, Omega=Omega, tau_max=tau_max,
+        return optimal_turn(P, angle=angle, v_ref=v_mean, Omega=Omega, tau_max=tau_max,
                             objective=objective, samples_per_period=samples)  # fmt: skip
 
     classify("optimal_turn", call, lambda r: False)  # every other case is refused
