@@ -32,7 +32,14 @@ Measured 2026-12-23 (2 shared cores, ``--repeats 5``): error <= 1e-9: swimopt 33
 against a scipy loop at rtol 1e-12 876 ms, 191.5x (load 2.8). Generic feedback
 (``--only generic --repeats 5``, load 5.9-6.1): the user-written law 21.8 ms against 691 ms,
 31.7x (its commands alone 10.7 ms); TorqueLimit 166 ms against 1.31 s, 7.9x (its commands
-alone 95 ms, 57 % of the run: the controller's own Python caps the ratio at 14x).
+alone 95 ms, 57 % of the run: the controller's own Python capped the ratio at 14x).
+After TorqueLimit's fast path (floats and ``math.cos`` in its peak search, commands without
+per-sample checks, the integral law's window on floats; the same trajectory), measured
+2026-12-23 with ``--only generic --repeats 5``: TorqueLimit 287 ms against 4.89 s, 17.0x
+(load 8.3; its commands alone 161 ms, with the benchmark's checked ``PlantState``); again
+261 ms against 4.33 s, 16.6x (load 12.7); the user-written law 34.1x and 38.3x in the same
+runs. Before the fast path, in this session: 7.4x (543 ms against 4.01 s, load 6.2,
+``--repeats 3``). The baseline loop calls the same controller, so it gained too.
 
 Run: python benchmarks/bench_simulate.py [--periods P] [--repeats R] [--fb-periods F]
 [--generic-periods G] [--only open|feedback|generic]
