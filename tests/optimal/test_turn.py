@@ -130,3 +130,31 @@ def test_invalid_comparison_settings(kw, name):
     with pytest.raises(InvalidParameterError, match=name):
         TurnComparisonSettings(**kw)
     assert TurnComparisonSettings(controllers=["mpc"]).controllers == ("mpc",)  # a TOML list
+
+
+def test_turn_problem_file_maps_onto_the_settings(tmp_path):
+    """The kind's table is TurnSettings itself; [comparison] and [foil_check] are the other
+    methods' settings; the quick run is a transform of the comparison's settings only."""
+    from swimopt.app.kinds import runner_for
+    from swimopt.app.problems import load_problem
+    from swimopt.optimal.turn_tracking import FoilTurnCheck
+
+    p = load_problem("problems/turn_optimal.toml")
+    runner = runner_for(p.kind)
+    assert runner.Settings is TurnSettings
+    assert p.settings == TurnSettings(angle=math.radians(90.0), v_ref=0.2, tau_max=1.0)
+    assert p.tables["comparison"] == TurnComparisonSettings(controllers=("integral", "mpc"))
+    assert p.tables["foil_check"] == FoilTurnCheck(
+        cruise_periods=10, after_periods=20, steering_offset=0.5
+    )
+    quick = runner.quick_tables(p.tables)
+    assert quick["comparison"].after_periods == 20 and p.tables["comparison"].after_periods == 40
+    assert quick["foil_check"] is p.tables["foil_check"]
+    assert runner.quick(p.settings) is p.settings  # the turn itself is the full one
+    # a file without [comparison]: the defaults, shortened the same way
+    text = open("problems/turn_optimal.toml").read()
+    bare = tmp_path / "bare.toml"
+    bare.write_text(text[: text.index("[comparison]")])
+    q = load_problem(bare)
+    assert q.tables["comparison"] is None
+    assert runner.quick_tables(q.tables)["comparison"].after_periods == 20
