@@ -23,7 +23,7 @@ interval per sample, ``d`` Legendre points).
 
 The method's settings are one :class:`TurnSettings` (the ``[turn_optimal]`` table of a
 problem file); the NLP's parameters and unknowns are the named layouts
-:data:`swimopt._symbolic.TURN` and :func:`swimopt._symbolic.turn_decisions`.
+``swimopt._symbolic.TURN`` and ``swimopt._symbolic.turn_decisions``.
 """
 
 from __future__ import annotations
@@ -56,7 +56,7 @@ if TYPE_CHECKING:  # annotations only: matplotlib is imported where a figure is 
 __all__ = ["OptimalTurn", "TurnPlayer", "TurnSettings", "optimal_turn"]
 
 TURN_OBJECTIVES = ("min_time", "min_energy")
-#: the NLP's parameter names, in :data:`swimopt._symbolic.TURN`'s order (kept for callers)
+#: the NLP's parameter names, in ``swimopt._symbolic.TURN``'s order (kept for callers)
 TURN_PARAMS = TURN.names
 MAX_PERIODS = 64
 #: the starts of a turn NLP, cheap first: the cruise torque, then a constant offset toward
@@ -90,7 +90,7 @@ class TurnSettings:
         Collocation points per interval, in [2, 7] (default 4).
     starts
         The effort of the globalized solve: each NLP (a number of intervals ``M``) is tried
-        from the starts of :data:`TURN_STARTS` in turn until one converges (a feasibility
+        from the starts of ``TURN_STARTS`` in turn until one converges (a feasibility
         question must not be answered "no" by one unlucky IPOPT path), and at the final
         ``M`` every start is solved and the best optimum kept. ``"auto"`` (default): the
         first two; an int in [1, 3]: the first ``n``.
@@ -131,7 +131,7 @@ class TurnSettings:
 
     @property
     def start_count(self) -> int:
-        """How many of :data:`TURN_STARTS` each NLP may try (``starts`` resolved)."""
+        """How many of ``TURN_STARTS`` each NLP may try (``starts`` resolved)."""
         return _turn_starts(self.starts)
 
 
@@ -157,7 +157,7 @@ def _decisions(S: _TurnStructure) -> ParameterLayout:
 @lru_cache(maxsize=128)
 def _turn_nlp(S: _TurnStructure) -> tuple[Any, ca.Function, np.ndarray, np.ndarray, int]:
     """The collocated maneuver NLP: unknowns ``(a[M], u[M], X_0, Z_0, ..., X_M)`` in the
-    blocks of :func:`~swimopt._symbolic.turn_decisions`, parameters :data:`TURN`."""
+    blocks of ``swimopt._symbolic.turn_decisions``, parameters ``swimopt._symbolic.TURN``."""
     mesh = collocation_mesh("legendre", S.d)
     _, bq = mesh.runge_kutta()
     n, M, d = S.n, S.M, S.d
@@ -290,7 +290,7 @@ class OptimalTurn:
 
     @property
     def v_mean(self) -> float:
-        """Deprecated name of :attr:`v_ref` (one release)."""
+        """Deprecated name of ``v_ref`` (one release)."""
         warnings.warn(
             "OptimalTurn.v_mean is deprecated: read OptimalTurn.v_ref", DeprecationWarning, 2
         )
@@ -470,7 +470,7 @@ _Solved = tuple[_TurnStructure, np.ndarray, dict[str, Any]]
 def _turn_guess(
     S: _TurnStructure, cruise: _Cruise, angle: float, *, start: str, tau_max: float
 ) -> np.ndarray:
-    """The start ``start`` of :data:`TURN_STARTS`: its torque, and the cruise states
+    """The start ``start`` of ``TURN_STARTS``: its torque, and the cruise states
     (linear between the sample states) turned gradually by ``angle``."""
     mesh = collocation_mesh("legendre", S.d)
     M, d, n_s = S.M, S.d, S.n_s

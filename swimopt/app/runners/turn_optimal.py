@@ -83,7 +83,7 @@ class TurnOptimalRunner(Runner):
     }
 
     def quick_tables(self, tables: Mapping[str, Any]) -> Mapping[str, Any]:
-        """The ``--quick`` run: :data:`QUICK_AFTER_PERIODS` periods after the switch."""
+        """The ``--quick`` run: ``QUICK_AFTER_PERIODS`` periods after the switch."""
         found = tables.get("comparison")
         comparison = TurnComparisonSettings() if found is None else found
         quick = dataclasses.replace(comparison, after_periods=QUICK_AFTER_PERIODS)
