@@ -24,7 +24,13 @@ if TYPE_CHECKING:  # the names for type checkers; at run time each loads on firs
     from .pareto import TradeOff, tradeoff_curves
     from .turn import OptimalTurn, TurnPlayer, TurnSettings, optimal_turn
     from .turn_comparison import TurnComparison, TurnComparisonSettings, compare_turn
-    from .turn_tracking import FoilTurnCheck, PlanFeedback, settling_time, tracked_turn
+    from .turn_tracking import (
+        FoilTurnCheck,
+        PlanFeedback,
+        TrackedTurnSettings,
+        settling_time,
+        tracked_turn,
+    )
 
 _LAZY = {
     **names_from(
@@ -49,7 +55,7 @@ _LAZY = {
     ),
     **names_from(
         "swimopt.optimal.turn_tracking",
-        ("FoilTurnCheck", "PlanFeedback", "settling_time", "tracked_turn"),
+        ("FoilTurnCheck", "PlanFeedback", "TrackedTurnSettings", "settling_time", "tracked_turn"),
     ),
 }
 __getattr__, __dir__ = attach(__name__, globals(), _LAZY)
@@ -61,6 +67,7 @@ __all__ = [
     "OptimalTurn",
     "PlanFeedback",
     "PlayedWaveform",
+    "TrackedTurnSettings",
     "TradeOff",
     "TurnComparison",
     "TurnComparisonSettings",

@@ -29,6 +29,7 @@ from typing import Any
 
 import numpy as np
 
+from .._settings import resolve_settings
 from .._validation import check_array, check_int, check_positive, check_real
 from ..controllers.heading import HeadingSchedule, IntegralHeading
 from ..controllers.saturation import TorqueLimit
@@ -40,7 +41,14 @@ from ..sleigh.simulate import simulate
 from ..torque import PlantState, TorqueCommand
 from .turn import OptimalTurn, TurnPlayer
 
-__all__ = ["FoilTurnCheck", "PlanFeedback", "planned_heading", "settling_time", "tracked_turn"]
+__all__ = [
+    "FoilTurnCheck",
+    "PlanFeedback",
+    "TrackedTurnSettings",
+    "planned_heading",
+    "settling_time",
+    "tracked_turn",
+]
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -166,14 +174,42 @@ class PlanFeedback:
         )
 
 
+@dataclass(frozen=True, kw_only=True)
+class TrackedTurnSettings:
+    """The settings of :func:`tracked_turn`.
+
+    Parameters
+    ----------
+    K_I
+        Gain of the integral law (19) on the error about the planned heading
+        [torque/(rad time)], >= 0 (0: the plan open loop, saturated).
+    offset_scale
+        Factor on the plan's offsets (e.g. the model's steering gain over the plant's), > 0
+        (default 1).
+    subdivisions
+        Of the saturation (:class:`~swimopt.controllers.saturation.TorqueLimit`), in [1, 64]
+        (default 2): its sample time is ``T / (n_s subdivisions)``, which a foil must resolve
+        with whole time steps.
+    """
+
+    K_I: float
+    offset_scale: float = 1.0
+    subdivisions: int = 2
+
+    def __post_init__(self) -> None:
+        set_ = object.__setattr__
+        set_(self, "K_I", check_real("K_I", self.K_I, low=0.0))
+        set_(self, "offset_scale", check_positive("offset_scale", self.offset_scale))
+        set_(self, "subdivisions", check_int("subdivisions", self.subdivisions, low=1, high=64))
+
+
 def tracked_turn(
     turn: OptimalTurn,
+    settings: TrackedTurnSettings | None = None,
     *,
     t_start: float,
     t_final: float,
-    K_I: float,
-    offset_scale: float = 1.0,
-    subdivisions: int = 2,
+    **shorthand: Any,
 ) -> TorqueLimit:
     """The optimal turn closed loop (see the module's docstring), saturated at its limit.
 
@@ -181,36 +217,32 @@ def tracked_turn(
     ----------
     turn
         The plan (computed on the model).
+    settings
+        The law's :class:`TrackedTurnSettings` (``K_I``, ``offset_scale``, ``subdivisions``).
     t_start
         When the maneuver starts [time], a whole number of periods.
     t_final
         The end of the run the controller is for [time] (the plan is sampled up to it).
-    K_I
-        Gain of the integral law (19) on the error about the planned heading
-        [torque/(rad time)], >= 0 (0: the plan open loop, saturated).
-    offset_scale
-        Factor on the plan's offsets (e.g. the model's steering gain over the plant's).
-    subdivisions
-        Of the saturation (:class:`~swimopt.controllers.saturation.TorqueLimit`): its sample time is
-        ``T / (n_s subdivisions)``, which a foil must resolve with whole time steps.
+    **shorthand
+        Fields of :class:`TrackedTurnSettings` as keywords, replacing those of ``settings``
+        (``tracked_turn(turn, t_start=t0, t_final=tf, K_I=0.5)``).
 
     Returns
     -------
     TorqueLimit
         ``|tau| <= turn.tau_max`` around :class:`PlanFeedback`.
     """
+    s = resolve_settings(TrackedTurnSettings, settings, shorthand, caller="tracked_turn")
     require("turn", turn, OptimalTurn)
-    K_I = check_real("K_I", K_I, low=0.0)
-    subdivisions = check_int("subdivisions", subdivisions, low=1, high=64)
     schedule = planned_heading(turn, t_start, t_final)
     feedback = IntegralHeading(
         CosineTorque(A=0.0, Omega=turn.Omega),
-        K_I=K_I,
+        K_I=s.K_I,
         schedule=schedule,
         samples_per_period=turn.samples_per_period,
     )
-    law = PlanFeedback(turn.controller(t_start), feedback, offset_scale=offset_scale)
-    return TorqueLimit(law, turn.tau_max, subdivisions=subdivisions)
+    law = PlanFeedback(turn.controller(t_start), feedback, offset_scale=s.offset_scale)
+    return TorqueLimit(law, turn.tau_max, subdivisions=s.subdivisions)
 
 
 def settling_time(

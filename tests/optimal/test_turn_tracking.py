@@ -9,7 +9,12 @@ import pytest
 
 from swimopt.controllers.design import design_turn
 from swimopt.errors import InvalidParameterError
-from swimopt.optimal.turn_tracking import planned_heading, settling_time, tracked_turn
+from swimopt.optimal.turn_tracking import (
+    TrackedTurnSettings,
+    planned_heading,
+    settling_time,
+    tracked_turn,
+)
 from swimopt.sleigh import SleighParams, Slip, simulate
 
 FIG2 = SleighParams(m=1, b=1, c=0.5, I=1)
@@ -75,3 +80,26 @@ def test_settling_time_against_closed_form():
     with pytest.raises(InvalidParameterError, match="samples_per_period"):
         settling_time(t, theta, samples_per_period=1, t_switch=0.0, target=target)
     assert math.isinf(settling_time(t, -theta, samples_per_period=n, t_switch=0, target=target))
+
+
+def test_tracked_turn_settings_object_and_keywords_are_one_law(plan):
+    turn, K_I = plan
+    T = turn.period
+    by_keywords = tracked_turn(turn, t_start=2 * T, t_final=8 * T, K_I=K_I, subdivisions=4)
+    settings = TrackedTurnSettings(K_I=K_I, subdivisions=4)
+    by_object = tracked_turn(turn, settings, t_start=2 * T, t_final=8 * T)
+    assert by_object.subdivisions == by_keywords.subdivisions == 4
+    runs = [
+        simulate(HEAVIER, law, 8 * T, slip=AFFINE, x0=turn.cruise_state)
+        for law in (by_keywords, by_object)
+    ]
+    np.testing.assert_array_equal(runs[0].theta, runs[1].theta)
+    for kw, name in (
+        ({"K_I": -1.0}, "K_I"),
+        ({"K_I": 1.0, "subdivisions": 0}, "subdivisions"),
+        ({"K_I": 1.0, "offset_scale": 0.0}, "offset_scale"),
+    ):
+        with pytest.raises(InvalidParameterError, match=name):
+            TrackedTurnSettings(**kw)
+    with pytest.raises(TypeError, match="gain"):
+        tracked_turn(turn, t_start=2 * T, t_final=8 * T, K_I=K_I, gain=1.0)
