@@ -187,10 +187,14 @@ def _turn_nlp(S: _TurnStructure) -> tuple[Any, ca.Function, np.ndarray, np.ndarr
             lo += [0.0] * n
             hi += [0.0] * n
             _, om, _, *rotor = ca.vertsplit(pts[j + 1])  # (u_x, omega, theta[, Omega_r])
-            power = tau * (om - rotor[0]) if S.rotor else tau * om
+            if S.rotor:
+                (w_r,) = rotor  # the rotor's absolute speed
+                power = tau * (om - w_r)
+            else:
+                power = tau * om
             energy += h * bq[j] * power
-            if S.rotor_bound:
-                g.append((rotor[0] - om) / q.w_max)
+            if S.rotor_bound:  # (only with a rotor)
+                g.append((w_r - om) / q.w_max)
                 lo.append(-1.0)
                 hi.append(1.0)
         g.append(v[f"X{k + 1}"] - sum(mesh.D[r] * pts[r] for r in range(d + 1)))
@@ -731,7 +735,7 @@ def _turn_result(
     states and energy (read from the named blocks of the decision vector)."""
     S, w, st = best
     v = _decisions(S).unpack(w)
-    x0 = cruise.X[0]
+    u_x, omega, theta, *_ = cruise.X[0]  # the cruise at t = 0
     return OptimalTurn(
         params=params,
         slip=slip,
@@ -741,7 +745,7 @@ def _turn_result(
         amplitudes=np.atleast_1d(v.a).copy(),
         offsets=np.atleast_1d(v.u).copy(),
         mesh_states=np.vstack([v[f"X{k}"] for k in range(S.M + 1)]),
-        cruise_state=np.array([x0[0], x0[1], 0.0, 0.0, x0[_THETA]]),
+        cruise_state=np.array([u_x, omega, 0.0, 0.0, theta]),
         energy=st["energy"],
         stats=st | {"trials": trials},
     )
