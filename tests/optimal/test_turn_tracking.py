@@ -9,7 +9,12 @@ import pytest
 
 from swimopt.controllers.design import design_turn
 from swimopt.errors import InvalidParameterError
-from swimopt.optimal.turn_tracking import planned_heading, settling_time, tracked_turn
+from swimopt.optimal.turn_tracking import (
+    TrackedTurnSettings,
+    planned_heading,
+    settling_time,
+    tracked_turn,
+)
 from swimopt.sleigh import SleighParams, Slip, simulate
 
 FIG2 = SleighParams(m=1, b=1, c=0.5, I=1)
@@ -34,8 +39,9 @@ def test_planned_heading_is_the_models_heading(plan):
     T = turn.period
     sched = planned_heading(turn, 2 * T, 6 * T)
     # an independent run of the plan on a finer output grid
-    tr = simulate(FIG2, turn.controller(2 * T), 6 * T, slip=AFFINE, x0=turn.cruise_state,
-                  points_per_period=64)  # fmt: skip
+    tr = simulate(
+        FIG2, turn.controller(2 * T), 6 * T, slip=AFFINE, x0=turn.cruise_state, points_per_period=64
+    )
     tk = np.arange(0, 6 * 16 + 1) * T / 16
     np.testing.assert_allclose(sched(tk), np.interp(tk, tr.t, tr.theta), atol=1e-7)
 
@@ -54,8 +60,8 @@ def test_feedback_corrects_the_plan_on_a_mismatched_plant(plan):
     t0, tf = 2 * T, 30 * T
     _, h_open = _final_mean_heading(HEAVIER, turn.controller(t0), turn, tf)
     assert abs(math.degrees(h_open) - 90) > 10  # measured 75.6 deg: open loop misses
-    tr, h = _final_mean_heading(HEAVIER, tracked_turn(turn, t_start=t0, t_final=tf, K_I=K_I),
-                                turn, tf)  # fmt: skip
+    tracked = tracked_turn(turn, t_start=t0, t_final=tf, K_I=K_I)
+    tr, h = _final_mean_heading(HEAVIER, tracked, turn, tf)
     assert math.degrees(h) == pytest.approx(90, abs=0.05)
     s = settling_time(tr.t, tr.theta, samples_per_period=64, t_switch=t0, target=math.pi / 2)
     assert math.isfinite(s)
@@ -74,3 +80,26 @@ def test_settling_time_against_closed_form():
     with pytest.raises(InvalidParameterError, match="samples_per_period"):
         settling_time(t, theta, samples_per_period=1, t_switch=0.0, target=target)
     assert math.isinf(settling_time(t, -theta, samples_per_period=n, t_switch=0, target=target))
+
+
+def test_tracked_turn_settings_object_and_keywords_are_one_law(plan):
+    turn, K_I = plan
+    T = turn.period
+    by_keywords = tracked_turn(turn, t_start=2 * T, t_final=8 * T, K_I=K_I, subdivisions=4)
+    settings = TrackedTurnSettings(K_I=K_I, subdivisions=4)
+    by_object = tracked_turn(turn, settings, t_start=2 * T, t_final=8 * T)
+    assert by_object.subdivisions == by_keywords.subdivisions == 4
+    runs = [
+        simulate(HEAVIER, law, 8 * T, slip=AFFINE, x0=turn.cruise_state)
+        for law in (by_keywords, by_object)
+    ]
+    np.testing.assert_array_equal(runs[0].theta, runs[1].theta)
+    for kw, name in (
+        ({"K_I": -1.0}, "K_I"),
+        ({"K_I": 1.0, "subdivisions": 0}, "subdivisions"),
+        ({"K_I": 1.0, "offset_scale": 0.0}, "offset_scale"),
+    ):
+        with pytest.raises(InvalidParameterError, match=name):
+            TrackedTurnSettings(**kw)
+    with pytest.raises(TypeError, match="gain"):
+        tracked_turn(turn, t_start=2 * T, t_final=8 * T, K_I=K_I, gain=1.0)
