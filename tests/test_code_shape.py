@@ -5,6 +5,8 @@ outside the app layer that picks a matplotlib backend."""
 import ast
 from pathlib import Path
 
+import pytest
+
 import swimopt
 
 PACKAGE = Path(swimopt.__file__).resolve().parent
@@ -36,3 +38,65 @@ def test_only_the_app_layer_picks_a_matplotlib_backend():
         and path.relative_to(PACKAGE).parts[0] != "app"
     ]
     assert not offenders
+
+
+# -- issue 20, item 7: at most 20 `# fmt: skip` markers, no function with more than 6
+# positional parameters (self/cls not counted). Both fail until the issue-20 branches merge.
+MAX_FMT_SKIP = 20
+MAX_POSITIONAL = 6
+
+
+def _fmt_skips(source: str) -> int:
+    """The ``# fmt: skip`` comments of ``source`` (comments only: not a docstring's mention)."""
+    import io
+    import tokenize
+
+    tokens = tokenize.generate_tokens(io.StringIO(source).readline)
+    return sum(
+        1
+        for tok in tokens
+        if tok.type == tokenize.COMMENT and tok.string.lstrip("#").strip() == "fmt: skip"
+    )
+
+
+def _positional(node: ast.FunctionDef | ast.AsyncFunctionDef) -> list[str]:
+    """The positional parameters of ``node`` (``self``/``cls`` not counted)."""
+    args = node.args.posonlyargs + node.args.args
+    return [a.arg for a in args if a.arg not in ("self", "cls")]
+
+
+def test_the_counters_of_the_shape_rules_count_what_they_say():
+    # the two rules below hold the tree to these counters: check them on known sources
+    src = 'x = (1,  2)  # fmt: skip\n"""# fmt: skip in a docstring"""\ny = 3  #fmt: skip\n'
+    assert _fmt_skips(src) == 2
+    tree = ast.parse(
+        "def f(a, b, c, d, e, f, g, *, h): pass\n"
+        "class C:\n    def m(self, a, b, c, d, e, f): pass\n"
+        "def g(a, /, b, *args, c=1, **kw): pass\n"
+    )
+    funcs = {n.name: n for n in ast.walk(tree) if isinstance(n, ast.FunctionDef)}
+    assert len(_positional(funcs["f"])) == 7
+    assert len(_positional(funcs["m"])) == 6
+    assert _positional(funcs["g"]) == ["a", "b"]
+
+
+@pytest.mark.xfail(strict=False, reason="until issue-20 branches merge")
+def test_at_most_20_fmt_skip_markers():
+    counts = {
+        str(path.relative_to(PACKAGE.parent)): n
+        for path in sorted(PACKAGE.rglob("*.py"))
+        if (n := _fmt_skips(path.read_text(encoding="utf-8")))
+    }
+    total = sum(counts.values())
+    worst = sorted(counts.items(), key=lambda kv: -kv[1])[:5]
+    assert total <= MAX_FMT_SKIP, f"{total} '# fmt: skip' markers (most: {worst})"
+
+
+@pytest.mark.xfail(strict=False, reason="until issue-20 branches merge")
+def test_no_function_with_more_than_6_positional_parameters():
+    many = [
+        f"{path}:{node.lineno} {node.name} ({len(_positional(node))})"
+        for path, node in _functions()
+        if len(_positional(node)) > MAX_POSITIONAL
+    ]
+    assert not many, "make the rest keyword-only or bundle them: " + "; ".join(many)

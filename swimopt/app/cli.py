@@ -42,10 +42,14 @@ def _accuracy_exit(summaries) -> int:
         print(_one_line(f"swimopt: accuracy warning: {name}: {text}"), file=sys.stderr)
     incomplete = [(name, s["sweep"]) for name, s in summaries if _incomplete(s)]
     for name, st in incomplete:
-        print(_one_line(f"swimopt: sweep {name}: {st['n_failed']} failed and "
-                        f"{st['n_missing']} missing of {st['n_points']} points; see its "
-                        "report.md, rerun with --resume --retry-failed"),
-              file=sys.stderr)  # fmt: skip
+        print(
+            _one_line(
+                f"swimopt: sweep {name}: {st['n_failed']} failed and "
+                f"{st['n_missing']} missing of {st['n_points']} points; see its "
+                "report.md, rerun with --resume --retry-failed"
+            ),
+            file=sys.stderr,
+        )
     if incomplete:
         return EXIT_INCOMPLETE
     return EXIT_ACCURACY if found else 0
@@ -168,15 +172,23 @@ def _cmd_sweep(args) -> int:
 
     spec = load_sweep(args.file, quick=args.quick)
     out = Path(args.out) if args.out else DEFAULT_RUNS / spec.name
-    result = run_sweep(spec, out, scheduler=args.scheduler, n_workers=args.workers,
-                       resume=args.resume, retry_failed=args.retry_failed,
-                       progress=not args.no_progress)  # fmt: skip
+    result = run_sweep(
+        spec,
+        out,
+        scheduler=args.scheduler,
+        n_workers=args.workers,
+        resume=args.resume,
+        retry_failed=args.retry_failed,
+        progress=not args.no_progress,
+    )
     output = sweep_output(result, out)
     write_text(out / "report.md", output.markdown)
     s = result.stats
-    print(f"{spec.name}: {s['n_ok']} ok, {s['n_failed']} failed, {s['n_missing']} missing of "
-          f"{s['n_points']} points ({s['computed']} computed, {s['reused']} reused) in "
-          f"{s['wall_time_s']:.1f} s; store {out}/ (sweep.nc, report.md)")  # fmt: skip
+    print(
+        f"{spec.name}: {s['n_ok']} ok, {s['n_failed']} failed, {s['n_missing']} missing of "
+        f"{s['n_points']} points ({s['computed']} computed, {s['reused']} reused) in "
+        f"{s['wall_time_s']:.1f} s; store {out}/ (sweep.nc, report.md)"
+    )
     # failed or missing points are not an internal error (exit 4): the store says which
     # points and why
     return _accuracy_exit([(spec.name, output.summary)])

@@ -100,8 +100,11 @@ class Problem:
             raise InvalidParameterError("path", self.path, "a file path")
         object.__setattr__(self, "path", Path(self.path))
         check_bool("reproduce", self.reproduce)
-        kinds = (("sleigh", (SleighParams,)), ("forcing", (CosineTorque, ForcingFrequency)),
-                 ("slip", (Slip,)))  # fmt: skip
+        kinds = (
+            ("sleigh", (SleighParams,)),
+            ("forcing", (CosineTorque, ForcingFrequency)),
+            ("slip", (Slip,)),
+        )
         for key, classes in kinds:
             value = getattr(self, key)
             if value is not None and not isinstance(value, classes):
@@ -297,9 +300,11 @@ def _forcing(runner: Runner, table: dict, path: Path) -> CosineTorque | ForcingF
     if "Omega" in runner.NEEDS:
         if "A" in table:
             raise ProblemFileError(
-                str(path), "forcing.A", f"not used by kind {runner.KIND}: its method chooses "
-                "the torque (give [forcing] Omega only)"
-            )  # fmt: skip
+                str(path),
+                "forcing.A",
+                f"not used by kind {runner.KIND}: its method chooses "
+                "the torque (give [forcing] Omega only)",
+            )
         return build_from_table(ForcingFrequency, table, path, "forcing")
     if "forcing" in runner.NEEDS and "A" not in table:
         raise ProblemFileError(
@@ -339,8 +344,9 @@ def _nested_problems(runner: Runner, table: dict, path: Path) -> dict:
     loaded into a :class:`Problem`: the runner then needs no problem loader of its own."""
     if not runner.PROBLEM_KEYS:
         return table
-    loaded = {k: _nested_problem(path, f"{runner.KIND}.{k}", table.get(k))
-              for k in runner.PROBLEM_KEYS}  # fmt: skip
+    loaded = {
+        k: _nested_problem(path, f"{runner.KIND}.{k}", table.get(k)) for k in runner.PROBLEM_KEYS
+    }
     return {**table, **loaded}
 
 

@@ -116,8 +116,16 @@ def sweep_spec(
     """
     if not isinstance(base, Problem):
         base = load_problem(base)
-    return _spec.make_spec(base, grid, name=name, quick=quick, retries=retries,
-                           max_points=max_points, path=path, label=label)  # fmt: skip
+    return _spec.make_spec(
+        base,
+        grid,
+        name=name,
+        quick=quick,
+        retries=retries,
+        max_points=max_points,
+        path=path,
+        label=label,
+    )
 
 
 def load_sweep(path: str | Path, *, quick: bool = False) -> SweepSpec:

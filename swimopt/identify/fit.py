@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 import time
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -285,14 +286,10 @@ def fit_limit_cycle(
     T = 2.0 * math.pi / Omega
     _check_samples(t, layout)
     periods = _window_periods(t, T, periods, drift_tol)
-    t_start, t_end, ph, ux_w, w_w, uy_w, per_period = _windowed(
-        layout, t, u_x, omega, u_y, Omega, periods
-    )
-    z, slip_coef, ux_fit, w_fit = _fit_window(layout, ph, ux_w, w_w, uy_w)
-    stats, drift, significant = _fit_stats(
-        ux_w, w_w, ux_fit, w_fit, per_period, K, periods, t_start, t_end, drift_tol
-    )
-    stats["transient_error"], stats["transient_ratio"] = _transient_error(per_period, z, K)
+    win = _windowed(layout, t, u_x, omega, u_y, Omega=Omega, periods=periods)
+    z, slip_coef, ux_fit, w_fit = _fit_window(layout, win.phase, win.u_x, win.omega, win.u_y)
+    stats, drift, significant = _fit_stats(win, ux_fit, w_fit, K=K, drift_tol=drift_tol)
+    stats["transient_error"], stats["transient_ratio"] = _transient_error(win.per_period, z, K)
     stats["wall_time_s"] = time.perf_counter() - wall
     if drift_tol is not None and periods >= 2 and drift > drift_tol and significant:
         _raise_not_converged(drift, drift_tol, stats)
@@ -310,17 +307,50 @@ def fit_limit_cycle(
     )
 
 
-def _windowed(layout, t, u_x, omega, u_y, Omega: float, periods: int):
-    """The fitted window of the record: ``(t_start, t_end, phase, u_x, omega, u_y,
-    per-period fits)``, its gaps checked."""
+@dataclass(frozen=True)
+class _Window:
+    """The fitted window of a record: its last ``periods`` whole periods."""
+
+    t_start: float
+    t_end: float
+    periods: int
+    phase: np.ndarray  # Omega t of the samples [rad]
+    u_x: np.ndarray
+    omega: np.ndarray
+    u_y: np.ndarray | None
+    per_period: np.ndarray  # the single-period fits (rows), for the drift check
+
+
+def _windowed(
+    layout: HarmonicLayout,
+    t: np.ndarray,
+    u_x: np.ndarray,
+    omega: np.ndarray,
+    u_y: np.ndarray | None,
+    *,
+    Omega: float,
+    periods: int,
+) -> _Window:
+    """The fitted window of the record, its gaps checked."""
     T = 2.0 * math.pi / Omega
     t_start, t_end, eps, inside = _window(t, T, periods)
     ph = Omega * t[inside]
     ux_w, w_w = u_x[inside], omega[inside]
     uy_w = None if u_y is None else u_y[inside]
     _check_gaps(t, t_start, eps, T, layout.K)
-    per_period = _per_period_fits(layout, t[inside], ph, ux_w, w_w, t_start, T, periods, eps)
-    return t_start, t_end, ph, ux_w, w_w, uy_w, per_period
+    per_period = _per_period_fits(
+        layout, t[inside], ph, ux_w, w_w, t_start=t_start, T=T, periods=periods, eps=eps
+    )
+    return _Window(
+        t_start=t_start,
+        t_end=t_end,
+        periods=periods,
+        phase=ph,
+        u_x=ux_w,
+        omega=w_w,
+        u_y=uy_w,
+        per_period=per_period,
+    )
 
 
 def _window(t: np.ndarray, T: float, periods: int):
@@ -438,7 +468,18 @@ def _check_gaps(t: np.ndarray, t_start: float, eps: float, T: float, K: int) -> 
         )
 
 
-def _per_period_fits(layout, t_in, ph, ux_w, w_w, t_start, T, periods, eps) -> np.ndarray:
+def _per_period_fits(
+    layout: HarmonicLayout,
+    t_in: np.ndarray,
+    ph: np.ndarray,
+    ux_w: np.ndarray,
+    w_w: np.ndarray,
+    *,
+    t_start: float,
+    T: float,
+    periods: int,
+    eps: float,
+) -> np.ndarray:
     """The single-period fits of the window (rows), for the drift check."""
     K = layout.K
     min_per_period = MIN_SAMPLES_PER_PERIOD_FACTOR * layout.size + 1
@@ -461,18 +502,15 @@ def _per_period_fits(layout, t_in, ph, ux_w, w_w, t_start, T, periods, eps) -> n
 
 
 def _fit_stats(
-    ux_w: np.ndarray,
-    w_w: np.ndarray,
+    win: _Window,
     ux_fit: np.ndarray,
     w_fit: np.ndarray,
-    per_period: np.ndarray,
+    *,
     K: int,
-    periods: int,
-    t_start: float,
-    t_end: float,
     drift_tol: float | None,
 ) -> tuple[dict[str, Any], float, bool]:
     """The fit's statistics (see :func:`fit_limit_cycle`), the drift and its significance."""
+    ux_w, w_w, per_period = win.u_x, win.omega, win.per_period
 
     def rms(v) -> float:
         # data near the float limit overflow here: an infinite residual fails the
@@ -488,10 +526,10 @@ def _fit_stats(
     stats = {
         "solver": "lstsq",
         "status": "converged",
-        "periods": periods,
+        "periods": win.periods,
         "samples": int(ux_w.size),
-        "t_start": float(t_start),
-        "t_end": float(t_end),
+        "t_start": float(win.t_start),
+        "t_end": float(win.t_end),
         "fit_residual": max(res_x, res_w),
         "fit_residual_u_x": res_x,
         "fit_residual_omega": res_w,

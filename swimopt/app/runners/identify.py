@@ -173,8 +173,11 @@ def _fig12b(traj, printed, path: Path) -> Path:
 
 def _markdown(fit, h: dict, torque, weights: str, rounding: np.ndarray) -> str:
     """The report section: the identified parameters against the printed ones."""
-    diffs = {k: abs(getattr(fit, k) / h[k] - 1) if h[k] else abs(getattr(fit, k))
-             for k in PARAMETER_KEYS if k in h}  # fmt: skip
+    diffs = {
+        k: abs(getattr(fit, k) / h[k] - 1) if h[k] else abs(getattr(fit, k))
+        for k in PARAMETER_KEYS
+        if k in h
+    }
     rows = "\n".join(
         f"| {k} | {h.get(k, math.nan):.6g} | {getattr(fit, k):.6g} | "
         f"{(getattr(fit, k) / h[k] - 1) * 100 if k in h else math.nan:+.2f} % |"

@@ -81,12 +81,21 @@ class Settings:
         for a, f in (("amplitudes", "frequencies"), ("quick_amplitudes", "quick_frequencies")):
             if len(getattr(self, a)) * len(getattr(self, f)) < 3:
                 raise InvalidParameterError(a, getattr(self, a), f"at least 3 gaits with {f}")
-        set_(self, "truth_harmonics", check_int("truth_harmonics", self.truth_harmonics,
-                                                 low=1, high=40))  # fmt: skip
-        set_(self, "harmonics", check_int("harmonics", self.harmonics, low=1,
-                                          high=self.truth_harmonics))  # fmt: skip
-        set_(self, "predict_harmonics", check_int("predict_harmonics", self.predict_harmonics,
-                                                   low=1, high=40))  # fmt: skip
+        set_(
+            self,
+            "truth_harmonics",
+            check_int("truth_harmonics", self.truth_harmonics, low=1, high=40),
+        )
+        set_(
+            self,
+            "harmonics",
+            check_int("harmonics", self.harmonics, low=1, high=self.truth_harmonics),
+        )
+        set_(
+            self,
+            "predict_harmonics",
+            check_int("predict_harmonics", self.predict_harmonics, low=1, high=40),
+        )
         if (
             isinstance(self.settings, str)
             or not self.settings
@@ -161,15 +170,20 @@ def good_rectangle(loo, name: str = "loo_error", tol: float = 0.01) -> dict:
     if best[1] is None:
         return {"A": None, "Omega": None, "n": 0}
     i0, i1, j0, j1 = best[1]
-    return {"A": [float(amps[j0]), float(amps[j1])],
-            "Omega": [float(freqs[i0]), float(freqs[i1])], "n": best[0]}  # fmt: skip
+    return {
+        "A": [float(amps[j0]), float(amps[j1])],
+        "Omega": [float(freqs[i0]), float(freqs[i1])],
+        "n": best[0],
+    }
 
 
 def _range_text(r: dict) -> str:
     if not r["n"]:
         return "no block of gaits"
-    return (f"A {r['A'][0]:g}-{r['A'][1]:g} x Omega {r['Omega'][0]:g}-{r['Omega'][1]:g} "
-            f"({r['n']} gaits)")  # fmt: skip
+    return (
+        f"A {r['A'][0]:g}-{r['A'][1]:g} x Omega {r['Omega'][0]:g}-{r['Omega'][1]:g} "
+        f"({r['n']} gaits)"
+    )
 
 
 def markdown(maps: dict, n_gaits: int) -> str:
@@ -182,10 +196,12 @@ def markdown(maps: dict, n_gaits: int) -> str:
         "| setting | surrogate | median | max | within 1% | within 5% | failed |",
         "|---|---|---|---|---|---|---|",
     ]
-    labels = {"loo_error": "leave-one-out (one sleigh, gait left out)",
-              "own_error": "per-gait (each gait its own sleigh)",
-              "reference_error": "one reference gait's sleigh",
-              "all_error": "one sleigh on all gaits (in sample)"}  # fmt: skip
+    labels = {
+        "loo_error": "leave-one-out (one sleigh, gait left out)",
+        "own_error": "per-gait (each gait its own sleigh)",
+        "reference_error": "one reference gait's sleigh",
+        "all_error": "one sleigh on all gaits (in sample)",
+    }
     for name, loo in maps.items():
         for key, row in loo.summary().items():
             lines.append(
@@ -194,14 +210,15 @@ def markdown(maps: dict, n_gaits: int) -> str:
                 f"{row['failed']} |"
             )
     lines.append("")
-    lines.append("Largest blocks of gaits (a range of A times a range of Omega) over which "
-                 "every gait's mean speed is predicted within the tolerance:")  # fmt: skip
+    lines.append(
+        "Largest blocks of gaits (a range of A times a range of Omega) over which "
+        "every gait's mean speed is predicted within the tolerance:"
+    )
     lines.append("")
     for name, loo in maps.items():
         ref = f"A = {loo.A[loo.reference]:g}, Omega = {loo.Omega[loo.reference]:g}"
         keys = ("loo_error", "own_error", "reference_error")
-        block = {(k, t): _range_text(good_rectangle(loo, k, t / 100))
-                 for k in keys for t in (1, 5)}  # fmt: skip
+        block = {(k, t): _range_text(good_rectangle(loo, k, t / 100)) for k in keys for t in (1, 5)}
         lines.append(
             f"- **{name}**: one sleigh (leave-one-out) within 1% over {block['loo_error', 1]},"
             f" within 5% over {block['loo_error', 5]}; per-gait surrogates within 1% over "
@@ -222,13 +239,15 @@ def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) -
         figures[f"leave_one_out_{name}"] = out_dir / name / "leave_one_out.png"
         summary[name] = {
             "summary": loo.summary(),
-            **{f"{k}_block_{p}pct": good_rectangle(loo, k, p / 100)
-               for k in ("loo_error", "own_error", "reference_error") for p in (1, 5)},
+            **{
+                f"{k}_block_{p}pct": good_rectangle(loo, k, p / 100)
+                for k in ("loo_error", "own_error", "reference_error")
+                for p in (1, 5)
+            },
             "all_gaits_sleigh": loo.all_fit.to_dict()["params"],
-        }  # fmt: skip
+        }
     write_json(out_dir / "summary_multi_gait.json", summary)  # NaN: null, noted
-    return RunOutput(summary=summary, figures=figures,
-                     markdown=markdown(maps, summary["gaits"]))  # fmt: skip
+    return RunOutput(summary=summary, figures=figures, markdown=markdown(maps, summary["gaits"]))
 
 
 class MultiGaitRunner(Runner):

@@ -9,6 +9,7 @@ import threading
 import time
 from collections.abc import Iterator, Sequence
 from pathlib import Path
+from typing import Any
 
 import dask
 import numpy as np
@@ -30,8 +31,9 @@ def _connect(client, scheduler: str | None, n_workers: int | None) -> Iterator[C
     """The client to use: the given one, one to ``scheduler``, or a LocalCluster's."""
     if client is not None:
         if scheduler is not None or n_workers is not None:
-            raise InvalidParameterError("scheduler/n_workers", (scheduler, n_workers),
-                                        "None when a client is given")  # fmt: skip
+            raise InvalidParameterError(
+                "scheduler/n_workers", (scheduler, n_workers), "None when a client is given"
+            )
         yield client
         return
     if scheduler is not None:
@@ -71,10 +73,18 @@ def local_cluster(n_workers: int | None = None) -> Iterator[Client]:
 
 def _failure(index: int, exc: BaseException | None) -> dict:
     text = f"{type(exc).__name__}: {exc}" if exc is not None else "unknown error"
-    return {"index": index, "status": "failed", "error": text, "attempt": "", "worker": "",
-            "pid": -1, "started": float("nan"), "wall_time_s": float("nan"),
-            "cpu_time_s": float("nan"),
-            "values": {}}  # fmt: skip
+    return {
+        "index": index,
+        "status": "failed",
+        "error": text,
+        "attempt": "",
+        "worker": "",
+        "pid": -1,
+        "started": float("nan"),
+        "wall_time_s": float("nan"),
+        "cpu_time_s": float("nan"),
+        "values": {},
+    }
 
 
 def run_sweep(
@@ -126,15 +136,27 @@ def run_sweep(
     start = time.perf_counter()
     counts = {"computed": 0, "failed_now": 0, "duplicates_ignored": 0}
     info = {"n_workers": 0, "scheduler": ""}
-    bar = tqdm(total=spec.n_points, initial=len(done), desc=spec.name, unit="point",
-               disable=not progress)  # fmt: skip
+    bar = tqdm(
+        total=spec.n_points, initial=len(done), desc=spec.name, unit="point", disable=not progress
+    )
     try:
         if todo:
             with _connect(client, scheduler, n_workers) as c:
                 assert c.scheduler is not None  # distributed types it Optional; connected here
-                info = {"n_workers": len(c.scheduler_info()["workers"]),
-                        "scheduler": c.scheduler.address}  # fmt: skip
-                _drive(c, spec, point, todo, out_dir, manifest["fingerprint"], counts, bar)
+                info = {
+                    "n_workers": len(c.scheduler_info()["workers"]),
+                    "scheduler": c.scheduler.address,
+                }
+                _drive(
+                    c,
+                    spec,
+                    point,
+                    todo,
+                    out_dir,
+                    token=manifest["fingerprint"],
+                    counts=counts,
+                    bar=bar,
+                )
     finally:
         bar.close()
     ds = open_sweep(out_dir)
@@ -216,9 +238,15 @@ class _Dispatcher:
                 i = self.queue.pop()
                 self.in_flight += 1
             try:
-                fut = self.c.submit(_execute, self.point, self.spec.problems[i], self.spec.quick,
-                                    i, key=f"swimopt-sweep-{self.token}-{i}",
-                                    retries=self.spec.retries)  # fmt: skip
+                fut = self.c.submit(
+                    _execute,
+                    self.point,
+                    self.spec.problems[i],
+                    self.spec.quick,
+                    i,
+                    key=f"swimopt-sweep-{self.token}-{i}",
+                    retries=self.spec.retries,
+                )
             except Exception:  # the client is closing: leave the point for a resume
                 with self.lock:
                     self.in_flight -= 1
@@ -245,7 +273,17 @@ class _Dispatcher:
         self.c.cancel([f for f in self.submitted if not f.done()])
 
 
-def _drive(c: Client, spec, point, todo, out_dir: Path, token: str, counts: dict, bar) -> None:
+def _drive(
+    c: Client,
+    spec: SweepSpec,
+    point: Any,
+    todo: list[int],
+    out_dir: Path,
+    *,
+    token: str,
+    counts: dict[str, int],
+    bar: Any,
+) -> None:
     """Hand out the points, commit them as they complete (as_completed), cancel leftovers.
 
     A point is submitted only when a worker thread is free (one in flight per thread of the

@@ -52,9 +52,16 @@ class Settings:
     def spec(self, quick: bool = False) -> SweepSpec:
         """The validated sweep of the full (or the quick) grid."""
         label = "sweep.quick_grid" if quick and self.quick_grid is not self.grid else "sweep.grid"
-        return make_spec(self.base, self.quick_grid if quick else self.grid, name=self.name,
-                          quick=quick, retries=self.retries, max_points=self.max_points,
-                          path=Path(self.path), label=label)  # fmt: skip
+        return make_spec(
+            self.base,
+            self.quick_grid if quick else self.grid,
+            name=self.name,
+            quick=quick,
+            retries=self.retries,
+            max_points=self.max_points,
+            path=Path(self.path),
+            label=label,
+        )
 
 
 def settings_from_table(table: dict, path: str) -> Settings:
@@ -70,10 +77,15 @@ def settings_from_table(table: dict, path: str) -> Settings:
         raise ProblemFileError(path, "sweep.grid", "an empty grid: give at least one key")
     quick_grid = table.get("quick_grid", grid)
     try:
-        s = Settings(base=base_problem, grid=grid, quick_grid=quick_grid,
-                     retries=table.get("retries", 0), max_points=table.get("max_points",
-                     MAX_POINTS), path=str(path), name=tomllib.loads(Path(path).read_text())
-                     .get("name", Path(path).stem))  # fmt: skip
+        s = Settings(
+            base=base_problem,
+            grid=grid,
+            quick_grid=quick_grid,
+            retries=table.get("retries", 0),
+            max_points=table.get("max_points", MAX_POINTS),
+            path=str(path),
+            name=tomllib.loads(Path(path).read_text()).get("name", Path(path).stem),
+        )
         s.spec(False)  # validate both grids now, before anything runs
         s.spec(True)
     except InvalidParameterError as exc:
@@ -81,8 +93,9 @@ def settings_from_table(table: dict, path: str) -> Settings:
     return s
 
 
-def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True,
-        resume: bool = False) -> RunOutput:  # fmt: skip
+def run(
+    problem, out_dir: Path, *, quick: bool = False, progress: bool = True, resume: bool = False
+) -> RunOutput:
     """``swimopt run`` of a sweep: a LocalCluster; the base kind's ``sweep_report`` if any."""
     from .driver import run_sweep
 

@@ -182,9 +182,11 @@ def _point_problem(base: ProblemLike, values: Mapping[str, Any], where, label: s
         else:
             tables = ", ".join([*_TABLES, base.kind])
             raise ProblemFileError(
-                where, f"{label}.{key}", f"no table '{table}' in a {base.kind} problem "
-                f"({base.path}); sweepable tables: {tables}"
-            )  # fmt: skip
+                where,
+                f"{label}.{key}",
+                f"no table '{table}' in a {base.kind} problem "
+                f"({base.path}); sweepable tables: {tables}",
+            )
         obj = getattr(problem, attr)
         if obj is None:
             raise ProblemFileError(where, f"{label}.{key}", f"{base.path} has no [{table}] table")
@@ -255,6 +257,12 @@ def make_spec(
     for ijk in np.ndindex(*(len(a.values) for a in axes)):
         values = {a.key: a.values[i] for a, i in zip(axes, ijk, strict=True)}
         problems.append(_point_problem(base, values, where, label))
-    return SweepSpec(name=name or f"{base.name}_sweep", base=base, axes=axes,
-                     problems=tuple(problems), quick=bool(quick), retries=retries,
-                     path=Path(path) if path else None)  # fmt: skip
+    return SweepSpec(
+        name=name or f"{base.name}_sweep",
+        base=base,
+        axes=axes,
+        problems=tuple(problems),
+        quick=bool(quick),
+        retries=retries,
+        path=Path(path) if path else None,
+    )

@@ -43,8 +43,20 @@ def _commit(out_dir: Path, record: dict) -> bool:
     if final.exists():
         return False
     data = {k: (dims, arr) for k, (dims, arr) in record.get("values", {}).items()}
-    attrs = {k: record[k] for k in ("index", "status", "error", "attempt", "worker", "pid",
-                                     "started", "wall_time_s", "cpu_time_s")}  # fmt: skip
+    attrs = {
+        k: record[k]
+        for k in (
+            "index",
+            "status",
+            "error",
+            "attempt",
+            "worker",
+            "pid",
+            "started",
+            "wall_time_s",
+            "cpu_time_s",
+        )
+    }
     attrs["accuracy_warnings"] = record.get("accuracy_warnings", "")
     fd, tmp = tempfile.mkstemp(prefix=f".p{index:06d}.", suffix=".tmp", dir=final.parent)
     os.close(fd)
@@ -94,14 +106,18 @@ def _prepare_store(out_dir: Path, manifest: dict, *, resume: bool, retry_failed:
         committed = sorted(points.glob("p*.nc"))
         if committed and not resume:
             raise InvalidParameterError(
-                "out_dir", str(out_dir), f"a new folder or resume=True (it holds "
-                f"{len(committed)} finished points of sweep '{old.get('name')}')"
-            )  # fmt: skip
+                "out_dir",
+                str(out_dir),
+                f"a new folder or resume=True (it holds "
+                f"{len(committed)} finished points of sweep '{old.get('name')}')",
+            )
         if committed and old.get("fingerprint") != manifest["fingerprint"]:
             raise InvalidParameterError(
-                "out_dir", str(out_dir), "the store of the same sweep to resume (its grid, base "
-                "problem or point function differ)"
-            )  # fmt: skip
+                "out_dir",
+                str(out_dir),
+                "the store of the same sweep to resume (its grid, base "
+                "problem or point function differ)",
+            )
     points.mkdir(parents=True, exist_ok=True)
     tmp = out_dir / ".sweep.json.tmp"
     tmp.write_text(json.dumps(manifest, indent=2, default=repr))
@@ -136,8 +152,10 @@ def open_sweep(out_dir: str | Path) -> xr.Dataset:
     axes = manifest["axes"]
     shape = tuple(len(a["values"]) for a in axes)
     dims = tuple(a["name"] for a in axes)
-    meta = {k: np.full(shape, "" if k != "status" else "missing", dtype=object)
-            for k in ("status", "error", "attempt", "worker", "accuracy_warnings")}  # fmt: skip
+    meta = {
+        k: np.full(shape, "" if k != "status" else "missing", dtype=object)
+        for k in ("status", "error", "attempt", "worker", "accuracy_warnings")
+    }
     wall = np.full(shape, np.nan)
     started = np.full(shape, np.nan)
     cpu = np.full(shape, np.nan)
@@ -210,8 +228,11 @@ class SweepResult:
         # str(): xarray types the names Hashable; ours are str already
         grid_dims = tuple(a.name for a in self.spec.axes)
         timing = ("wall_time_s", "started", "cpu_time_s")
-        names = [str(k) for k, v in ds.data_vars.items() if v.dims == grid_dims
-                 and v.dtype.kind == "f" and k not in timing]  # fmt: skip
+        names = [
+            str(k)
+            for k, v in ds.data_vars.items()
+            if v.dims == grid_dims and v.dtype.kind == "f" and k not in timing
+        ]
         variable = variable or (names[0] if names else "wall_time_s")
         if variable not in ds:
             raise InvalidParameterError(
