@@ -18,11 +18,13 @@ from typing import Any
 
 import numpy as np
 
-from .._validation import check_accuracy, check_int, check_real, enforce_accuracy
+from .._settings import resolve_settings
+from .._validation import check_int, enforce_accuracy
 from ..errors import ConvergenceError, InvalidParameterError, NotPeriodicWarning
 from ..periodic import HarmonicLayout, LimitCycle
 from ..sleigh import CosineTorque, Slip
 from ..torque import check_amplitude, check_frequency
+from .settings import DEFAULT_DRIFT_TOL, FIT_MAX_RESIDUAL, FIT_MAX_TRANSIENT, FitSettings
 
 __all__ = [
     "DEFAULT_DRIFT_TOL",
@@ -31,22 +33,6 @@ __all__ = [
     "InsufficientDataError",
     "fit_limit_cycle",
 ]
-
-FIT_MAX_RESIDUAL = 0.5
-"""Default tolerance of the fit's accuracy contract: the largest accepted ``fit_residual``
-(RMS misfit over the RMS of the data). At 0.5 the ansatz explains less than three quarters
-of the record's variance: the wrong Omega, far too few harmonics, or mostly noise (a
-one-term fit of the paper's orbits leaves 1e-3 to 1e-2)."""
-
-DEFAULT_DRIFT_TOL = 0.01
-"""Default bound on the trend of the single-period fits: the coefficients, relative to the
-RMS of each velocity over the window, may change by at most 1 % per period (and a larger
-trend counts only if it stands out of the period-to-period scatter, see ``_drift``)."""
-
-FIT_MAX_TRANSIENT = 0.01
-"""Default tolerance of the fit's periodicity contract: the largest accepted
-``transient_error``, the estimated relative distance of the fitted ``u_c`` and first
-harmonics from those of the periodic state the record is still converging to."""
 
 MIN_SAMPLES_PER_PERIOD_FACTOR = 2
 """Each fitted period needs more than ``2 (4K + 1)`` samples, twice the unknowns, so the
@@ -194,15 +180,11 @@ def fit_limit_cycle(
     u_x,
     omega,
     Omega: float,
+    settings: FitSettings | None = None,
     *,
-    harmonics: int = 1,
-    periods: int | None = None,
     A: float | None = None,
     u_y=None,
-    drift_tol: float | None = DEFAULT_DRIFT_TOL,
-    accuracy: str = "warn",
-    max_residual: float = FIT_MAX_RESIDUAL,
-    max_transient: float = FIT_MAX_TRANSIENT,
+    **shorthand: Any,
 ) -> LimitCycle:
     """The harmonics of the converged orbit in a record, by linear least squares.
 
@@ -224,12 +206,10 @@ def fit_limit_cycle(
         Longitudinal velocity [length/time] and angular velocity [rad/time] at ``t``.
     Omega
         Forcing frequency [rad/time], > 0.
-    harmonics
-        ``K`` in [1, 40], harmonics of each velocity.
-    periods
-        Number of whole periods at the end of the record to fit, >= 1. Default: half
-        the whole periods of the record (at least 2, at most 10), so that the drift
-        check has consecutive periods to compare.
+    settings
+        The fit's settings (:class:`~swimopt.identify.settings.FitSettings`: the harmonics ``K``,
+        the fitted periods,
+        the drift check and the accuracy contract); None: the defaults.
     A
         The torque amplitude, if known; stored in the result's ``torque`` so that the
         result can be handed to :func:`~swimopt.identify.identify_surrogate` without a
@@ -237,15 +217,17 @@ def fit_limit_cycle(
     u_y
         Optional measured slip (transverse velocity of the contact point) [length/time];
         its ``Omega`` harmonics (12) become the result's ``slip``.
-    drift_tol
-        Largest accepted drift per period (see Returns), in (0, 1]; ``None``: unchecked.
-    accuracy, max_residual, max_transient
-        The accuracy contract: when ``fit_residual`` (:attr:`LimitCycle.accuracy
-        <swimopt.periodic.LimitCycle.accuracy>`) exceeds ``max_residual`` (> 0, default
-        :data:`FIT_MAX_RESIDUAL`), ``"raise"`` (:class:`~swimopt.errors.AccuracyError`),
-        ``"warn"`` (default, :class:`~swimopt.errors.AccuracyWarning`) or ``"ignore"``;
-        ``transient_error`` above ``max_transient`` (default :data:`FIT_MAX_TRANSIENT`,
-        1 %), a record not yet periodic, warns :class:`~swimopt.errors.NotPeriodicWarning`.
+    **shorthand
+        Fields of :class:`~swimopt.identify.settings.FitSettings` as keywords (``harmonics=3``,
+        ``periods=4``,
+        ``drift_tol=None``, ...), replacing those of ``settings``. ``drift_tol`` bounds the
+        drift per period (see Returns). The accuracy contract: when ``fit_residual``
+        (:attr:`LimitCycle.accuracy <swimopt.periodic.LimitCycle.accuracy>`) exceeds
+        ``max_residual`` (default :data:`FIT_MAX_RESIDUAL`), ``"raise"``
+        (:class:`~swimopt.errors.AccuracyError`), ``"warn"`` (default,
+        :class:`~swimopt.errors.AccuracyWarning`) or ``"ignore"``; ``transient_error``
+        above ``max_transient`` (default :data:`FIT_MAX_TRANSIENT`, 1 %), a record not yet
+        periodic, warns :class:`~swimopt.errors.NotPeriodicWarning`.
 
     Returns
     -------
@@ -278,10 +260,12 @@ def fit_limit_cycle(
         With ``accuracy="raise"``, when ``fit_residual`` exceeds ``max_residual``.
     """
     wall = time.perf_counter()
+    st = resolve_settings(FitSettings, settings, shorthand, caller="fit_limit_cycle")
     t, u_x, omega, u_y = _check_series(t, u_x, omega, u_y)
-    Omega, K, drift_tol, A_val = _check_options(Omega, harmonics, drift_tol, A)
-    mode, max_residual = check_accuracy(accuracy, max_residual)
-    max_transient = check_accuracy(accuracy, max_transient, name="max_transient")[1]
+    Omega = check_frequency("Omega", Omega)
+    A_val = None if A is None else check_amplitude("A", A)
+    K, drift_tol, periods = st.harmonics, st.drift_tol, st.periods
+    mode, max_residual, max_transient = st.accuracy, st.max_residual, st.max_transient
     layout = HarmonicLayout(K)
     T = 2.0 * math.pi / Omega
     _check_samples(t, layout)
@@ -395,18 +379,6 @@ def _enforce_periodic(stats: dict, K: int, periods: int, max_transient: float, m
         "the last half)",
         warning=NotPeriodicWarning,
     )
-
-
-def _check_options(
-    Omega: float, harmonics: int, drift_tol: float | None, A: float | None
-) -> tuple[float, int, float | None, float | None]:
-    """Validate the scalar options of :func:`fit_limit_cycle`."""
-    Omega = check_frequency("Omega", Omega)
-    K = check_int("harmonics", harmonics, low=1, high=40)
-    if drift_tol is not None:
-        drift_tol = check_real("drift_tol", drift_tol, low=0.0, high=1.0, low_open=True)
-    A_val = None if A is None else check_amplitude("A", A)
-    return Omega, K, drift_tol, A_val
 
 
 def _raise_not_converged(drift: float, drift_tol: float, stats: dict) -> None:

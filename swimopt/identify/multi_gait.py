@@ -20,6 +20,7 @@ forcing, by harmonic balance), and the error is compared with the per-gait surro
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from collections.abc import Sequence
@@ -30,10 +31,12 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from .._io import atomic_path, jsonable_items, write_json
-from .._validation import check_array, check_int, make_folder
+from .._settings import resolve_settings
+from .._validation import check_array, check_bool, check_int, make_folder
 from ..errors import ConvergenceError, InvalidParameterError
 from ..periodic import LimitCycle, harmonic_balance
 from ..sleigh import CosineTorque, SleighParams, Slip
+from .settings import LeaveOneOutSettings, MultiGaitSettings
 from .surrogate import (
     X_NAMES,
     balance_rows,
@@ -46,7 +49,13 @@ from .surrogate import (
 if TYPE_CHECKING:  # annotations only: matplotlib is imported where a figure is drawn
     from matplotlib.figure import Figure
 
-__all__ = ["LeaveOneOut", "MultiGaitFit", "identify_multi_gait", "leave_one_out"]
+__all__ = [
+    "LeaveOneOut",
+    "MultiGaitFit",
+    "identify_multi_gait",
+    "leave_one_out",
+    "leave_one_out_grid",
+]
 
 
 @dataclass(frozen=True)
@@ -369,11 +378,8 @@ def _predict(params, torque, slip, harmonics, true_speed) -> float:
 def leave_one_out(
     limit_cycles: Sequence[LimitCycle],
     mean_speeds: Sequence[float] | None = None,
-    *,
-    harmonics: int | None = None,
-    predict_harmonics: int = 3,
-    use_slip: bool = True,
-    reference: int | None = None,
+    settings: LeaveOneOutSettings | None = None,
+    **shorthand: Any,
 ) -> LeaveOneOut:
     """Fit one sleigh without each gait in turn and predict that gait's mean speed.
 
@@ -384,19 +390,21 @@ def leave_one_out(
     mean_speeds
         The true mean speed (18) of each gait [length/time]; default each limit cycle's
         own (needs its ``params``: a harmonic-balance limit cycle of a known truth).
-    harmonics
-        ``K`` of the balance equations of the fits (default: the limit cycles' minimum).
-    predict_harmonics
-        ``K`` of the surrogates' own harmonic balance that predicts the speed, in [1, 40].
-    use_slip
-        Fit and predict with each gait's slip (12); ``False``: no-slip surrogates.
-    reference
-        The gait of the single-gait surrogate compared with; default the middle one.
+    settings
+        The check's settings (:class:`~swimopt.identify.settings.LeaveOneOutSettings`: the harmonics
+        of the fits and
+        of the predictions, the slip, the reference gait); None: the defaults.
+    **shorthand
+        Fields of :class:`~swimopt.identify.settings.LeaveOneOutSettings` as keywords
+        (``harmonics=1``,
+        ``predict_harmonics=2``, ...), replacing those of ``settings``.
 
     Returns
     -------
     LeaveOneOut
     """
+    st = resolve_settings(LeaveOneOutSettings, settings, shorthand, caller="leave_one_out")
+    harmonics, predict_harmonics, use_slip = st.harmonics, st.predict_harmonics, st.use_slip
     wall = time.perf_counter()
     if isinstance(limit_cycles, LimitCycle) or not isinstance(limit_cycles, Sequence):
         raise InvalidParameterError("limit_cycles", limit_cycles, "a sequence of LimitCycles")
@@ -416,12 +424,7 @@ def leave_one_out(
         truth = check_array("mean_speeds", mean_speeds, ndim=1)
         if truth.size != n or np.any(truth == 0):
             raise InvalidParameterError("mean_speeds", mean_speeds, f"{n} nonzero numbers")
-    predict_harmonics = check_int("predict_harmonics", predict_harmonics, low=1, high=40)
-    reference = (
-        n // 2 if reference is None else check_int("reference", reference, low=0, high=n - 1)
-    )
-    if not isinstance(use_slip, bool):
-        raise InvalidParameterError("use_slip", use_slip, "True or False")
+    reference = n // 2 if st.reference is None else check_int("reference", st.reference, high=n - 1)
     kw: dict[str, Any] = {"harmonics": harmonics, "use_slip": use_slip}
     slips = [lc.slip if use_slip else None for lc in limit_cycles]
     torques = [lc.torque for lc in limit_cycles]
@@ -456,3 +459,60 @@ def leave_one_out(
         },
         **errors,
     )
+
+
+def leave_one_out_grid(
+    params: SleighParams,
+    slip: Slip | None = None,
+    settings: MultiGaitSettings | None = None,
+    *,
+    progress: bool = False,
+    **shorthand: Any,
+) -> dict[str, LeaveOneOut]:
+    """The leave-one-out check (:func:`leave_one_out`) of a known sleigh over a grid of gaits.
+
+    The truth's limit cycles at every gait ``A cos(Omega t)`` of the grid come from harmonic
+    balance (``truth_harmonics`` harmonics, with the slip (12)); each fit of ``fits`` then
+    runs :func:`leave_one_out` on them, its reference the gait nearest ``reference``.
+
+    Parameters
+    ----------
+    params
+        The truth, the sleigh whose gaits are fitted.
+    slip
+        Its periodic slip (12), or None (no slip).
+    settings
+        The grid and the fits (:class:`~swimopt.identify.settings.MultiGaitSettings`); None: the
+        defaults.
+    progress
+        Show a progress bar over the truth's limit cycles.
+    **shorthand
+        Fields of :class:`~swimopt.identify.settings.MultiGaitSettings` as keywords, replacing those
+        of ``settings``.
+
+    Returns
+    -------
+    dict
+        Fit name (``"slip"``, ``"no_slip"``) -> its :class:`LeaveOneOut`.
+    """
+    from tqdm.auto import tqdm
+
+    st = resolve_settings(MultiGaitSettings, settings, shorthand, caller="leave_one_out_grid")
+    if not isinstance(params, SleighParams):
+        raise InvalidParameterError("params", params, "a swimopt SleighParams")
+    progress = check_bool("progress", progress)
+    gaits = st.gaits()
+    cycles = [
+        harmonic_balance(
+            params, CosineTorque(A=A, Omega=W), slip=slip, harmonics=st.truth_harmonics
+        )
+        for A, W in tqdm(gaits, desc="truth limit cycles", disable=not progress)
+    ]
+    ref = int(np.argmin([abs(A - st.reference[0]) + abs(W - st.reference[1]) for A, W in gaits]))
+    loo = LeaveOneOutSettings(harmonics=st.harmonics, predict_harmonics=st.predict_harmonics)
+    return {
+        name: leave_one_out(
+            cycles, settings=dataclasses.replace(loo, use_slip=name == "slip", reference=ref)
+        )
+        for name in st.fits
+    }

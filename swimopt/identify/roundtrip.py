@@ -9,16 +9,18 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from .._io import write_json
+from .._settings import resolve_settings
 from .._validation import check_int, check_positive, check_real, make_folder
 from ..errors import InvalidParameterError
 from ..periodic import harmonic_balance
 from ..sleigh import CosineTorque, SleighParams, Slip, Trajectory, simulate
 from .fit import fit_limit_cycle
+from .settings import FromRestSettings
 from .surrogate import SurrogateFit, identify_surrogate
 
 if TYPE_CHECKING:  # annotations only: matplotlib is imported where a figure is drawn
@@ -29,6 +31,7 @@ __all__ = [
     "orbit_mismatch",
     "round_trip",
     "settling_periods",
+    "simulate_from_rest",
     "simulate_to_limit_cycle",
 ]
 
@@ -63,6 +66,41 @@ def simulate_to_limit_cycle(
     n = min(settling_periods(params, torque), max_periods)
     return simulate(
         params, torque, n * torque.period, slip=slip, points_per_period=points_per_period
+    )
+
+
+def simulate_from_rest(
+    params: SleighParams,
+    torque: CosineTorque,
+    settings: FromRestSettings | None = None,
+    *,
+    slip: Slip | None = None,
+    **shorthand: Any,
+) -> Trajectory:
+    """Simulate the sleigh ``params`` from rest for ``periods`` forcing periods (7)-(8).
+
+    Parameters
+    ----------
+    params, torque
+        The sleigh and its forcing ``A cos(Omega t)``.
+    settings
+        The length and sampling (:class:`~swimopt.identify.settings.FromRestSettings`); None: the
+        defaults.
+    slip
+        The periodic slip (12), or None.
+    **shorthand
+        Fields of :class:`~swimopt.identify.settings.FromRestSettings` as keywords
+        (``periods=250``).
+    """
+    st = resolve_settings(FromRestSettings, settings, shorthand, caller="simulate_from_rest")
+    if not isinstance(torque, CosineTorque):
+        raise InvalidParameterError("torque", torque, "a CosineTorque")
+    return simulate(
+        params,
+        torque,
+        st.periods * torque.period,
+        slip=slip,
+        points_per_period=st.points_per_period,
     )
 
 

@@ -36,15 +36,15 @@ import warnings
 from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import cvxpy as cp
 import numpy as np
 from scipy.optimize import lsq_linear
 
 from .._io import jsonable_items, write_json
+from .._settings import resolve_settings
 from .._validation import (
-    check_accuracy,
     check_array,
     check_bool,
     check_int,
@@ -54,6 +54,7 @@ from .._validation import (
 from ..errors import ConvergenceError, InvalidParameterError
 from ..periodic import HarmonicLayout, LimitCycle, balance_matrix, harmonic_balance
 from ..sleigh import CosineTorque, SleighParams, Slip
+from .settings import SURROGATE_MAX_RESIDUAL, IdentifySettings
 
 if TYPE_CHECKING:  # annotations only: matplotlib is imported where a figure is drawn
     from matplotlib.figure import Figure
@@ -70,12 +71,6 @@ __all__ = [
 #: default tolerance of the surrogate's prediction contract: the largest accepted
 #: ``stats["prediction_error"]`` (a bound of the relative error of its predicted u_c)
 SURROGATE_MAX_PREDICTION = 0.05
-
-#: default tolerance of the surrogate's accuracy contract: the largest accepted relative
-#: residual of (39). The paper's example (the foil's printed harmonics) leaves 0.07; a
-#: limit cycle from a sleigh leaves ~0 for K = 1 balance harmonics; 0.5 means the best
-#: sleigh explains only half of the equations (the wrong forcing, or no sleigh-like orbit)
-SURROGATE_MAX_RESIDUAL = 0.5
 
 PARAMETER_NAMES = ("m", "b", "c", "alpha")
 X_NAMES = ("mb", "m", "c", "alpha")
@@ -523,13 +518,8 @@ def balance_rows(
 def identify_surrogate(
     limit_cycle: LimitCycle,
     torque: CosineTorque | None = None,
-    *,
-    harmonics: int | None = None,
-    weights="paper",
-    use_slip: bool = True,
-    verify: bool = True,
-    accuracy: str = "warn",
-    max_residual: float = SURROGATE_MAX_RESIDUAL,
+    settings: IdentifySettings | None = None,
+    **shorthand: Any,
 ) -> SurrogateFit:
     """The sleigh whose balance equations a limit cycle satisfies best: problem (39).
 
@@ -545,24 +535,19 @@ def identify_surrogate(
         The forcing ``A cos(Omega t)`` of the limit cycle; its ``Omega`` must match.
         ``None`` takes the limit cycle's own torque (which must be known: a fit made
         with ``A=...``, or a harmonic-balance limit cycle).
-    harmonics
-        ``K``, the harmonics of the balance equations (``4K + 1`` equations), in
-        ``[1, limit_cycle.harmonics]``; default all of the limit cycle's. ``K = 1`` is the
-        paper's five equations.
-    weights
-        Row weights: ``"paper"`` (default: the printed scaling of (39), the (15b) row
-        halved; reproduces the paper's example), ``"unit"``, or ``4K + 1`` positive numbers.
-    use_slip
-        Include the limit cycle's slip (12) in the balance equations (the affine terms);
-        ``False`` identifies a no-slip surrogate, as the paper does for the foil.
-    verify
-        Also solve with scipy's bounded least squares and record the difference.
-    accuracy, max_residual
-        The accuracy contract: when the fit's :attr:`SurrogateFit.relative_residual` (its
-        accuracy estimate: how much of the balance equations the identified sleigh leaves
-        unexplained) exceeds ``max_residual`` (> 0, default
-        :data:`SURROGATE_MAX_RESIDUAL`), ``"raise"`` (:class:`~swimopt.errors.AccuracyError`),
-        ``"warn"`` (default, :class:`~swimopt.errors.AccuracyWarning`) or ``"ignore"``.
+    settings
+        The method's settings (:class:`~swimopt.identify.settings.IdentifySettings`: the harmonics
+        ``K`` of the
+        balance equations, the row weights, the slip, the second solver and the accuracy
+        contract); None: the defaults.
+    **shorthand
+        Fields of :class:`~swimopt.identify.settings.IdentifySettings` as keywords (``harmonics=1``,
+        ``use_slip=False``, ...), replacing those of ``settings``. The accuracy contract:
+        when the fit's :attr:`SurrogateFit.relative_residual` (its accuracy estimate: how
+        much of the balance equations the identified sleigh leaves unexplained) exceeds
+        ``max_residual`` (default :data:`SURROGATE_MAX_RESIDUAL`), ``"raise"``
+        (:class:`~swimopt.errors.AccuracyError`), ``"warn"`` (default,
+        :class:`~swimopt.errors.AccuracyWarning`) or ``"ignore"``.
 
     Returns
     -------
@@ -577,14 +562,15 @@ def identify_surrogate(
     AccuracyError
         With ``accuracy="raise"``, when the relative residual exceeds ``max_residual``.
     """
-    mode, max_residual = check_accuracy(accuracy, max_residual)
+    st = resolve_settings(IdentifySettings, settings, shorthand, caller="identify_surrogate")
+    mode, max_residual = st.accuracy, st.max_residual
     wall = time.perf_counter()
     rows = balance_rows(
-        limit_cycle, torque, harmonics=harmonics, weights=weights, use_slip=use_slip
+        limit_cycle, torque, harmonics=st.harmonics, weights=st.weights, use_slip=st.use_slip
     )
     WC, Wd, C, d = rows.WC, rows.Wd, rows.C, rows.d
     z, K, w, slip, torque = rows.z, rows.harmonics, rows.weights, rows.slip, rows.torque
-    sol = solve_rows(WC, Wd, verify=verify)
+    sol = solve_rows(WC, Wd, verify=st.verify)
     x, s, free, stats = sol.x, sol.scale, sol.free, dict(sol.stats)
     sv, cond = sol.singular_values, sol.condition_number
 

@@ -12,7 +12,7 @@ from swimopt.app.kinds import KINDS
 from swimopt.app.problems import load_problem
 from swimopt.app.runners import multi_gait as runner
 from swimopt.errors import InvalidParameterError, ProblemFileError
-from swimopt.identify import identify_multi_gait
+from swimopt.identify import MultiGaitSettings, identify_multi_gait
 from swimopt.periodic import harmonic_balance
 from swimopt.sleigh import CosineTorque, SleighParams, Slip, simulate
 
@@ -22,7 +22,10 @@ PROBLEM = "problems/identify_multi_gait.toml"
 def test_kind_is_registered_and_the_file_loads():
     assert KINDS[runner.KIND] is runner.MultiGaitRunner
     p = load_problem(PROBLEM)
-    assert len(p.settings.gaits()) == 36 and len(p.settings.gaits(quick=True)) == 9
+    # the kind's settings are the library's (leave_one_out_grid), quick a transform of them
+    assert isinstance(p.settings, MultiGaitSettings)
+    assert len(p.settings.gaits()) == 36
+    assert len(runner.MultiGaitRunner().quick(p.settings).gaits()) == 9
 
 
 def _sim_mean_speed(params, torque, slip) -> float:
@@ -71,14 +74,15 @@ def test_a_leave_one_out_error_against_direct_simulation(quick_run):
     [
         ({"amplitudes": [1.0], "frequencies": [1.0, 2.0]}, "amplitudes"),
         ({"frequencies": [1.0, -1.0, 2.0]}, "frequencies"),
-        ({"settings": ["both"]}, "settings"),
+        ({"fits": ["both"]}, "fits"),
+        ({"fits": "slip"}, "fits"),
         ({"harmonics": 4}, "harmonics"),
         ({"reference": [1.0]}, "reference"),
     ],
 )
 def test_settings_validation(change, name):
     with pytest.raises(InvalidParameterError) as info:
-        runner.Settings(**change)
+        MultiGaitSettings(**change)
     assert info.value.name == name
     with pytest.raises(ProblemFileError, match=f"multi_gait.{name}"):
         runner.settings_from_table(change, "x.toml")

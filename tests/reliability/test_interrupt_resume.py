@@ -75,14 +75,15 @@ def test_floquet_stability_map_resumes_from_its_checkpoint_in_the_run_folder(tmp
 
 
 def test_identification_run_interrupted_exits_130_and_resumes(tmp_path, monkeypatch, capsys):
-    import swimopt.app.runners.identify as runner
+    import swimopt.identify.roundtrip as roundtrip
 
     problem = ROOT / "problems" / "identify_paper_example.toml"
     out = tmp_path / "run"
     args = ["run", str(problem), "--out", str(out), "--quick", "--no-progress"]
     # Ctrl-C during the long part: the surrogate's simulation of hundreds of periods
-    sim = _Interrupt(runner.simulate, at=1)
-    monkeypatch.setattr(runner, "simulate", sim)
+    # (simulate_from_rest, which the runner calls)
+    sim = _Interrupt(roundtrip.simulate, at=1)
+    monkeypatch.setattr(roundtrip, "simulate", sim)
     assert main(args) == 130
     assert "--resume" in capsys.readouterr().err
     # an interrupted run never looks finished, and leaves no half-written file

@@ -4,25 +4,28 @@ c = 22.3925, alpha = 0.4450).
 
 The harmonics ``u_c, A_x, B_x, A_w, B_w`` are read from the ``[paper]`` table (they are
 printed in the paper, the input of (39)), the forcing from ``[forcing]``. The runner
-solves (39) with Clarabel and scipy's bounded least squares, compares the parameters with
-the printed ones, then simulates the surrogate from rest and compares its limit cycle
-with the printed harmonics (as in Fig. 12b).
+solves (39) with Clarabel and scipy's bounded least squares
+(:func:`~swimopt.identify.identify_surrogate`; the ``[identify]`` table is its
+:class:`~swimopt.identify.IdentifySettings`), compares the parameters with the printed ones,
+then, with a ``[simulation]`` table (:class:`~swimopt.identify.FromRestSettings`), simulates
+the surrogate from rest and compares its limit cycle with the printed harmonics (as in
+Fig. 12b). ``--quick`` simulates at most 250 periods.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
-from dataclasses import dataclass
+from collections.abc import Mapping
 from pathlib import Path
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import numpy as np
 
-from ..._validation import check_int
 from ...errors import InvalidParameterError
+from ...identify.settings import FromRestSettings, IdentifySettings
 from ...periodic import HarmonicLayout, LimitCycle
-from ...sleigh import Slip, simulate
+from ...sleigh import Slip
 from ..io import write_json
 from ..plotting import save_figure
 from .base import Comparison, Runner, RunOutput, pyplot
@@ -31,36 +34,14 @@ KIND = "identify"
 HARMONIC_KEYS = ("u_c", "A_x", "B_x", "A_w", "B_w")
 PARAMETER_KEYS = ("m", "b", "c", "alpha")
 ROUNDING = 5e-7  # half a unit of the sixth decimal of the printed harmonics
+QUICK_PERIODS = 250  # the quick run's simulation from rest (at most)
 
 
-@dataclass(frozen=True, kw_only=True)
-class Settings:
-    """Settings of an ``identify`` problem.
+def _run(problem, out_dir: Path) -> RunOutput:
+    from ...identify import identify_surrogate, simulate_from_rest
 
-    Parameters
-    ----------
-    weights
-        Row weights of (39): ``"paper"`` (the printed scaling, (15b) halved) or ``"unit"``.
-    periods
-        Forcing periods of the surrogate's simulation from rest, >= 10 (0 skips it).
-    """
-
-    weights: str = "paper"
-    periods: int = 400
-
-    def __post_init__(self) -> None:
-        if self.weights not in ("paper", "unit"):
-            raise InvalidParameterError("weights", self.weights, "'paper' or 'unit'")
-        p = check_int("periods", self.periods, low=0)
-        if 0 < p < 10:
-            raise InvalidParameterError("periods", p, "0 or >= 10")
-        object.__setattr__(self, "periods", p)
-
-
-def _run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) -> RunOutput:
-    from ...identify import identify_surrogate
-
-    s: Settings = problem.settings
+    s: IdentifySettings = problem.settings
+    sim: FromRestSettings | None = problem.tables.get("simulation")
     if problem.forcing is None:
         raise InvalidParameterError("problem", problem.name, "a [forcing] table")
     missing = [k for k in HARMONIC_KEYS if k not in problem.paper]
@@ -80,7 +61,7 @@ def _run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) 
         slip=problem.slip or Slip(),
         stats={"source": "printed in the paper"},
     )
-    fit = identify_surrogate(printed, torque, weights=s.weights)
+    fit = identify_surrogate(printed, torque, s)
     fit.save(out_dir)
 
     comparisons = []
@@ -114,11 +95,9 @@ def _run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) 
     rounding = np.abs(fit.sensitivity) @ (ROUNDING / np.abs(z))
     summary["rounding_effect_relative"] = dict(zip(PARAMETER_KEYS, rounding.tolist(), strict=True))
     figures = {}
-    periods = s.periods
-    if periods and fit.params is not None:
-        traj = simulate(
-            fit.params, torque, periods * torque.period, slip=printed.slip, points_per_period=128
-        )
+    if sim is not None and fit.params is not None:
+        periods = sim.periods
+        traj = simulate_from_rest(fit.params, torque, sim, slip=printed.slip)
         pa = traj.period_averages()
         hb1 = fit.surrogate_limit_cycle(1)
         summary.update(
@@ -171,7 +150,7 @@ def _fig12b(traj, printed, path: Path) -> Path:
     return path
 
 
-def _markdown(fit, h: dict, torque, weights: str, rounding: np.ndarray) -> str:
+def _markdown(fit, h: dict, torque, weights: object, rounding: np.ndarray) -> str:
     """The report section: the identified parameters against the printed ones."""
     diffs = {
         k: abs(getattr(fit, k) / h[k] - 1) if h[k] else abs(getattr(fit, k))
@@ -219,14 +198,12 @@ def _num(v: object) -> int | float:
     raise TypeError(type(v))
 
 
-_Settings = Settings  # (the class attribute below shadows the name)
-
-
 class IdentifyRunner(Runner):
     """Kind ``identify``: its runner (the contract: :class:`~.base.Runner`)."""
 
     KIND = KIND
-    Settings = Settings
+    Settings = IdentifySettings
+    TABLES: ClassVar[Mapping[str, type[Any]]] = {"simulation": FromRestSettings}
     #: the printed surrogate (a printed sleigh parameter must be > 0: alpha = 0 divided by 0)
     PAPER_KEYS: ClassVar[dict[str, str]] = {
         **dict.fromkeys(HARMONIC_KEYS, "finite"),
@@ -234,14 +211,20 @@ class IdentifyRunner(Runner):
         "b": "nonnegative",
     }
 
-    def quick(self, settings: _Settings) -> _Settings:
-        """The ``--quick`` run's settings."""
-        return dataclasses.replace(settings, periods=min(settings.periods, 250))
+    def quick_tables(self, tables: Mapping[str, Any]) -> Mapping[str, Any]:
+        """The ``--quick`` run's simulation: at most :data:`QUICK_PERIODS` periods."""
+        sim = tables.get("simulation")
+        if sim is None:
+            return tables
+        return {
+            **tables,
+            "simulation": dataclasses.replace(sim, periods=min(sim.periods, QUICK_PERIODS)),
+        }
 
     def execute(
         self, problem, out_dir: Path, *, quick: bool, progress: bool, resume: bool
     ) -> RunOutput:
-        return _run(problem, out_dir, quick=quick, progress=progress)
+        return _run(problem, out_dir)
 
 
 #: ``run(problem, out_dir, *, quick=False, progress=True)``: the quick variant applied
