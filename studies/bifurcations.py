@@ -30,6 +30,8 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 import swimopt as so
+from swimopt.app.io import write_json
+from swimopt.app.plotting import pyplot, save_figure
 from swimopt.sleigh.model import SleighModel
 
 OUT = Path("runs/bifurcations")
@@ -103,10 +105,7 @@ def _compare(branches: dict, auto: list[dict]) -> list[dict]:
 
 
 def main(quick: bool = False) -> dict:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     OUT.mkdir(parents=True, exist_ok=True)
     results: dict = {"quick": quick}
@@ -156,11 +155,10 @@ def main(quick: bool = False) -> dict:
     axes[0].set_xlim(-0.08, 0.08)
     axes[0].set_title("Omega = 1, Fig. 2c slip: pitchforks and the turning branches")
     axes[1].set_title("bias torque 1e-7: the turning branch folds (LP)")
-    fig.savefig(OUT / "bifurcation_diagram.png", dpi=110, bbox_inches="tight")
-    curve.plot(flags=grid).savefig(OUT / "bp_curve.png", dpi=110, bbox_inches="tight")
+    save_figure(fig, OUT / "bifurcation_diagram.png", dpi=110)
+    save_figure(curve.plot(flags=grid), OUT / "bp_curve.png", dpi=110)
     plt.close("all")
-    so_json = json.dumps(results, indent=1, default=_plain)
-    (OUT / "results.json").write_text(so_json)
+    write_json(OUT / "results.json", results, default=_plain)
     (OUT / "report.md").write_text(_report(results))
     return results
 

@@ -49,12 +49,12 @@ Writes ``runs/fig11_wake_velocity/`` (``table.md``, ``results.json``). Run:
 from __future__ import annotations
 
 import argparse
-import json
 import math
 from pathlib import Path
 
 import numpy as np
 
+from swimopt.app.io import write_json
 from swimopt.controllers import OpenLoop
 from swimopt.foil import RigidMotion, simulate_prescribed
 from swimopt.foil.free_swimming import default_swimmer, simulate_free
@@ -187,7 +187,7 @@ def main(quick: bool = False, out_dir: Path | str = OUT) -> dict:
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     result = {"quick": quick, "periods": periods, "A_N": A_TORQUE, "Omega": OMEGA, "rows": rows}
-    (out / "results.json").write_text(json.dumps(result, indent=2))
+    write_json(out / "results.json", result)
     (out / "table.md").write_text(table(rows))
     print(table(rows))
     return result

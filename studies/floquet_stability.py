@@ -24,7 +24,6 @@ Writes runs/floquet_stability/ (results.json, figures). Run:
 from __future__ import annotations
 
 import argparse
-import json
 import math
 from pathlib import Path
 
@@ -32,6 +31,8 @@ import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
+from swimopt.app.io import write_json
+from swimopt.app.plotting import pyplot, save_figure
 from swimopt.periodic.collocation import collocation_mesh, periodic_orbit, unknown_index
 from swimopt.periodic.stability_map import stability_map
 from swimopt.sleigh import CosineTorque, SleighParams, Slip
@@ -64,10 +65,7 @@ def _guess_from_simulation(sol, t0: float, torque: CosineTorque, N: int, d: int)
 
 
 def main(quick: bool = False) -> dict:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     OUT.mkdir(parents=True, exist_ok=True)
     results: dict = {"quick": quick}
@@ -243,7 +241,7 @@ def main(quick: bool = False) -> dict:
     axes[2].set_title(r"small amplitude ($u_y = 0$); dotted: $m b u_c T / \alpha$")
     axes[2].legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(OUT / "maps.png", dpi=110)
+    save_figure(fig, OUT / "maps.png", dpi=110, tight=False)
     plt.close(fig)
 
     fig, axes = plt.subplots(1, 3, figsize=(16, 4.2))
@@ -271,10 +269,10 @@ def main(quick: bool = False) -> dict:
     new.plot(ax=axes[2], label=f"orbit reached (mean $\\omega$ = {new.mean_omega:.3f})", color="C3")
     axes[2].legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(OUT / "slip_instability.png", dpi=110)
+    save_figure(fig, OUT / "slip_instability.png", dpi=110, tight=False)
     plt.close(fig)
 
-    (OUT / "results.json").write_text(json.dumps(results, indent=2))
+    write_json(OUT / "results.json", results)
     return results
 
 

@@ -17,10 +17,11 @@ Writes runs/foil_limit_cycle_sweep/ (results.json, sweep.png). Run:
 from __future__ import annotations
 
 import argparse
-import json
 import math
 from pathlib import Path
 
+from swimopt.app.io import write_json
+from swimopt.app.plotting import pyplot, save_figure
 from swimopt.controllers import OpenLoop
 from swimopt.foil.analysis import figure_eight_checks
 from swimopt.foil.free_swimming import default_swimmer, simulate_free
@@ -76,11 +77,8 @@ def main(quick: bool = False) -> dict:
         "cases": cases,
         "all_have_limit_cycles": all(c["limit_cycle"] for c in cases),
     }
-    (OUT / "results.json").write_text(json.dumps(result, indent=2, default=float))
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    write_json(OUT / "results.json", result, default=float)
+    plt = pyplot()
 
     fig, ax = plt.subplots(figsize=(5, 4))
     for f in frequencies:
@@ -95,7 +93,7 @@ def main(quick: bool = False) -> dict:
     ax.set_ylabel("mean speed on the limit cycle [BL/s]")
     ax.legend()
     fig.tight_layout()
-    fig.savefig(OUT / "sweep.png", dpi=120)
+    save_figure(fig, OUT / "sweep.png", dpi=120, tight=False)
     plt.close(fig)
     return result
 

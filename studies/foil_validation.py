@@ -18,17 +18,14 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")  # the panel method's small products: threads only hurt
 
 import argparse  # noqa: E402
-import json  # noqa: E402
 import time  # noqa: E402
 from pathlib import Path  # noqa: E402
 
-import matplotlib  # noqa: E402
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from tqdm import tqdm  # noqa: E402
 
+from swimopt.app.io import write_json  # noqa: E402
+from swimopt.app.plotting import pyplot, save_figure  # noqa: E402
 from swimopt.foil import (  # noqa: E402
     BodyInfluence,
     Pitch,
@@ -54,6 +51,8 @@ from swimopt.foil.theory import (  # noqa: E402
     theodorsen_pitch_lift,
     wagner,
 )
+
+plt = pyplot()  # the app's Agg pyplot (no backend chosen here)
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -96,7 +95,7 @@ class Report:
 
     def save_figure(self, fig, name: str) -> str:
         fig.tight_layout()
-        fig.savefig(self.out / name, dpi=110)
+        save_figure(fig, self.out / name, dpi=110, tight=False)
         plt.close(fig)
         return name
 
@@ -109,7 +108,7 @@ class Report:
             "digitized data); the tolerances are those of issue 6 and `tests/foil`.\n\n"
         )
         (self.out / "report.md").write_text(head + "\n".join(self.sections))
-        (self.out / "summary.json").write_text(json.dumps(self.summary, indent=2, default=float))
+        write_json(self.out / "summary.json", self.summary, default=float)
 
 
 def section_steady(rep: Report, quick: bool):

@@ -13,22 +13,20 @@ Run: python studies/hb_error_vs_amplitude.py [--quick]
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
 import numpy as np
 
 import swimopt as so
+from swimopt.app.io import write_json
+from swimopt.app.plotting import pyplot, save_figure
 
 OUT = Path("runs/hb_error_vs_amplitude")
 SLEIGH = so.SleighParams(m=1.0, b=1.0, c=0.5, I=1.0)
 
 
 def main(quick: bool = False) -> dict:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     OUT.mkdir(parents=True, exist_ok=True)
     omegas = [0.5, 1.0, 2.0] if quick else [0.5, 1.0, 2.0, 4.0]
@@ -66,7 +64,7 @@ def main(quick: bool = False) -> dict:
         ax.legend(fontsize=8)
     fig.suptitle("One-term harmonic balance against the exact orbit (K = 10)")
     fig.tight_layout()
-    fig.savefig(OUT / "hb_error_vs_amplitude.png", dpi=120)
+    save_figure(fig, OUT / "hb_error_vs_amplitude.png", dpi=120, tight=False)
     plt.close(fig)
     # the amplitude at which the one-term speed error first exceeds 1%
     summary = {}
@@ -77,7 +75,7 @@ def main(quick: bool = False) -> dict:
             "max_A_solved": rows[-1]["A"] if rows else None,
         }
     out = {"results": results, "summary": summary}
-    (OUT / "results.json").write_text(json.dumps(out, indent=2))
+    write_json(OUT / "results.json", out)
     lines = [
         "# One-term HB error against forcing amplitude",
         "",

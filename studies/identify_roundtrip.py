@@ -27,11 +27,15 @@ from pathlib import Path
 import numpy as np
 from tqdm.auto import tqdm
 
+from swimopt._checkpoint import DirectoryStore
+from swimopt.app.io import json_line, strict_json, write_json
+from swimopt.app.plotting import pyplot, save_figure
 from swimopt.identify.roundtrip import round_trip, settling_periods, simulate_to_limit_cycle
 from swimopt.sleigh import CosineTorque, SleighParams
 
 NAME = "identify_roundtrip"
 OUT = Path("runs") / NAME
+CACHE = "samples.jsonl"  # the config, then one JSON record per draw (append-only)
 ANSATZ_TOL = 0.01  # "the one-term ansatz is accurate to 1 %"
 SPEED_TOL = 0.005  # acceptance: surrogate mean speed within 0.5 %
 MAX_PERIODS = 1500  # sleighs that settle slower are skipped (weak forcing, tiny speeds)
@@ -74,10 +78,8 @@ def sample_record(params, torque, harmonics=(1, 2, 3)) -> dict:
     return rec
 
 
-def _load_cache(path: Path, config: dict) -> list[dict]:
-    if not path.is_file():
-        return []
-    lines = path.read_text().splitlines()
+def _load_cache(store: DirectoryStore, config: dict) -> list[dict]:
+    lines = store.records(CACHE)
     if not lines or json.loads(lines[0]) != config:
         return []
     return [json.loads(x) for x in lines[1:]]
@@ -94,10 +96,11 @@ def main(quick: bool = False, out: Path | str = OUT, progress: bool = True) -> d
         "n_out": n_out,
         "max_draws": 6 * (n_in + n_out),
     }
-    cache = out / "samples.jsonl"
+    cache = DirectoryStore(out)  # samples.jsonl: the config, then one record per draw
     records = _load_cache(cache, config)
     if not records:
-        cache.write_text(json.dumps(config) + "\n")
+        cache.delete(CACHE)
+        cache.append(CACHE, json_line(config))
     rng = np.random.default_rng(config["seed"])
     bar = tqdm(total=n_in + n_out, desc=NAME, disable=not progress)
     count_in = count_out = 0
@@ -108,14 +111,12 @@ def main(quick: bool = False, out: Path | str = OUT, progress: bool = True) -> d
         elif settling_periods(params, torque) > MAX_PERIODS:
             rec = {"draw": draw_index, "skipped": "slow transient"}
             records.append(rec)
-            with cache.open("a") as fh:
-                fh.write(json.dumps(rec) + "\n")
+            cache.append(CACHE, json_line(rec))
         else:
             rec = sample_record(params, torque)
             rec["draw"] = draw_index
             records.append(rec)
-            with cache.open("a") as fh:
-                fh.write(json.dumps(rec) + "\n")
+            cache.append(CACHE, json_line(rec))
         rec["used"] = False
         if "skipped" in rec:
             continue
@@ -188,7 +189,7 @@ def main(quick: bool = False, out: Path | str = OUT, progress: bool = True) -> d
         }
     _write_csv(out / "samples.csv", used)
     _plots(out, inside, outside)
-    (out / "summary.json").write_text(json.dumps(result, indent=2))
+    write_json(out / "summary.json", result)
     (out / "report.md").write_text(_markdown(result))
     return result
 
@@ -278,10 +279,7 @@ def _write_csv(path: Path, recs: list[dict]) -> None:
 
 
 def _plots(out: Path, inside, outside) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     recs = inside + outside
     x = np.array([r["one_term_accuracy"] for r in recs])
@@ -295,7 +293,7 @@ def _plots(out: Path, inside, outside) -> None:
         ax.set_title(f"|relative error| of {key}")
     axes[0].legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(out / "param_errors.png", dpi=110)
+    save_figure(fig, out / "param_errors.png", dpi=110, tight=False)
     plt.close(fig)
     fig, ax = plt.subplots(figsize=(5.5, 4))
     for K, mk in ((1, "o"), (2, "s"), (3, "^")):
@@ -307,7 +305,7 @@ def _plots(out: Path, inside, outside) -> None:
     ax.set_ylabel("|surrogate / original mean speed - 1|")
     ax.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(out / "speed_errors.png", dpi=110)
+    save_figure(fig, out / "speed_errors.png", dpi=110, tight=False)
     plt.close(fig)
 
 
@@ -315,4 +313,4 @@ if __name__ == "__main__":
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true")
     args = ap.parse_args()
-    print(json.dumps(main(quick=args.quick), indent=2))
+    print(strict_json(main(quick=args.quick)))

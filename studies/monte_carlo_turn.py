@@ -17,13 +17,13 @@ Run: ``python studies/monte_carlo_turn.py [--quick]`` (quick: 50 sleighs, 2 MPC 
 from __future__ import annotations
 
 import argparse
-import json
 import os
 from pathlib import Path
 
 for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
+from swimopt.app.io import strict_json, study_output  # noqa: E402
 from swimopt.app.problems import load_problem  # noqa: E402
 from swimopt.app.runners import monte_carlo_turn as runner  # noqa: E402
 
@@ -35,9 +35,7 @@ def main() -> None:
     parser.add_argument("--quick", action="store_true", help="50 sleighs, 2 MPC runs")
     parser.add_argument("--out", type=Path, default=None, help="output folder")
     args = parser.parse_args()
-    out = args.out or Path("runs") / (
-        "monte_carlo_turn_quick" if args.quick else "monte_carlo_turn"
-    )
+    out = args.out or study_output("monte_carlo_turn", quick=args.quick)
     problem = load_problem(PROBLEM)
     output = runner.run(problem, out, quick=args.quick, progress=True)
     (out / "report.md").write_text(
@@ -45,12 +43,11 @@ def main() -> None:
     )
     print(output.markdown)
     print(
-        json.dumps(
+        strict_json(
             {
                 c: {m: {k: r.get(k) for k in ("mean", "p5", "p50", "p95")} for m, r in v.items()}
                 for c, v in output.summary.items()
-            },
-            indent=1,
+            }
         )
     )
 

@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import argparse
 import csv
-import json
 import math
 import os
 from pathlib import Path
@@ -27,6 +26,8 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
 
 import numpy as np  # noqa: E402  (after the BLAS thread settings)
 
+from swimopt.app.io import write_json  # noqa: E402
+from swimopt.app.plotting import pyplot, save_figure  # noqa: E402
 from swimopt.controllers.comparison import (  # noqa: E402
     plot_comparison,
     run_controllers,
@@ -73,10 +74,7 @@ def _fmt(fmt, v):
 
 def main(quick: bool = False, out_dir: Path | str = OUT) -> dict:
     """Run the comparison; returns the metrics rows and writes the report."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -117,7 +115,7 @@ def main(quick: bool = False, out_dir: Path | str = OUT) -> dict:
             )
             key = f"{name}_{'limit' if tau_max else 'free'}"
             figures[key] = out / f"{key}.png"
-            fig.savefig(figures[key], dpi=110)
+            save_figure(fig, figures[key], dpi=110, tight=False)
             plt.close(fig)
         if name == "waypoints":
             fig, ax = plt.subplots(figsize=(6, 5))
@@ -129,7 +127,7 @@ def main(quick: bool = False, out_dir: Path | str = OUT) -> dict:
             ax.legend(fontsize=8)
             ax.set_title("paths, torque limit 1.1 A")
             figures["waypoints_path"] = out / "waypoints_path.png"
-            fig.savefig(figures["waypoints_path"], dpi=110)
+            save_figure(fig, figures["waypoints_path"], dpi=110, tight=False)
             plt.close(fig)
 
     with (out / "metrics.csv").open("w", newline="") as fh:
@@ -149,7 +147,7 @@ def main(quick: bool = False, out_dir: Path | str = OUT) -> dict:
         "figures": {k: str(v) for k, v in figures.items()},
         "quick": quick,
     }
-    (out / "summary.json").write_text(json.dumps(summary, indent=2, default=float))
+    write_json(out / "summary.json", summary, default=float)
     (out / "report.md").write_text(_report(rows, figures, A, tau_limit, quick, design))
     return summary
 

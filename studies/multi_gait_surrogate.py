@@ -24,6 +24,7 @@ from pathlib import Path
 for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
+from swimopt.app.io import study_output  # noqa: E402
 from swimopt.app.problems import load_problem  # noqa: E402
 from swimopt.app.runners import multi_gait  # noqa: E402
 
@@ -35,9 +36,7 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument("--quick", action="store_true", help="a 3 x 3 grid of gaits")
     parser.add_argument("--out", type=Path, default=None)
     args = parser.parse_args(argv)
-    out = args.out or Path("runs") / (
-        "multi_gait_surrogate_quick" if args.quick else "multi_gait_surrogate"
-    )
+    out = args.out or study_output("multi_gait_surrogate", quick=args.quick)
     output = multi_gait.run(load_problem(PROBLEM), out, quick=args.quick)
     (out / "report.md").write_text(output.markdown)
     print(output.markdown)

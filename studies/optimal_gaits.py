@@ -45,17 +45,17 @@ import math
 import time
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
 
+from swimopt.app.io import write_json
+from swimopt.app.plotting import pyplot, save_figure
 from swimopt.optimal import optimize_gait, simulate_gait
 from swimopt.optimal.pareto import tradeoff_curves
 from swimopt.optimal.turn import optimal_turn
 from swimopt.optimal.turn_comparison import compare_turn
 from swimopt.sleigh import SleighParams, Slip
+
+plt = pyplot()  # the app's Agg pyplot (no backend chosen here)
 
 OUT = Path("runs/optimal_gaits")
 FIG2 = SleighParams(m=1.0, b=1.0, c=0.5, I=1.0)
@@ -82,7 +82,7 @@ def max_speed(out: Path) -> dict:
             "iterations": g.stats["iterations"],
             "wall_time_s": wall,
         }
-        g.plot().savefig(out / f"max_speed_{name}.png", dpi=110)
+        save_figure(g.plot(), out / f"max_speed_{name}.png", dpi=110, tight=False)
         g.save(out, f"max_speed_{name}")
     return res
 
@@ -104,7 +104,7 @@ def cost_of_transport(out: Path) -> dict:
             "peak_torque": g.peak_torque,
             "cosine_A": float(g.baseline.controls[0]),
         }
-        g.plot().savefig(out / f"min_cot_{name}.png", dpi=110)
+        save_figure(g.plot(), out / f"min_cot_{name}.png", dpi=110, tight=False)
     return res
 
 
@@ -113,7 +113,7 @@ def tradeoff(out: Path, quick: bool) -> dict:
     vs = np.linspace(0.05, 0.3, 4 if quick else 8)
     tr = tradeoff_curves(FIG2, Omega=1.0, tau_max_values=taus, v_targets=vs, progress=True)
     tr.save(out)
-    tr.plot().savefig(out / "tradeoff.png", dpi=110)
+    save_figure(tr.plot(), out / "tradeoff.png", dpi=110, tight=False)
     ds = tr.dataset
     err = np.nanmax(np.abs(ds["sim_mean_speed"] / ds["mean_speed"] - 1).values)
     return {
@@ -136,7 +136,7 @@ def turns(out: Path, quick: bool) -> dict:
         )  # fmt: skip
         wall = time.perf_counter() - t
         cmp = compare_turn(turn, after_periods=25 if quick else 40)
-        cmp.plot().savefig(out / f"turn_{objective}.png", dpi=110)
+        save_figure(cmp.plot(), out / f"turn_{objective}.png", dpi=110, tight=False)
         cmp.save(out, f"turn_{objective}")
         res[objective] = {
             "duration": turn.duration,
@@ -209,10 +209,10 @@ def foil_gait(out: Path, quick: bool, setup) -> dict:
         }  # fmt: skip
         pa = run.period_averages()
         ax.plot(pa.t_end, pa.mean_speed, ".-", label=label)
-        (out / "foil_gait.json").write_text(json.dumps(res, indent=2, default=float))
+        write_json(out / "foil_gait.json", res, default=float)
     ax.set(xlabel="t [s]", ylabel="foil mean speed (18) [m/s]", title="foil, open loop")
     ax.legend(fontsize=8)
-    fig.savefig(out / "foil_gait.png", dpi=110)
+    save_figure(fig, out / "foil_gait.png", dpi=110, tight=False)
     # the amplitude effect alone: the cosine of the anchored optimum's fundamental amplitude
     a1 = res["variants"]["anchored phase"]["fundamental_a1"]
     run = simulate_free(swimmer, OpenLoop(A=a1, Omega=Omega), periods * T, progress=True)
@@ -229,7 +229,7 @@ def foil_gait(out: Path, quick: bool, setup) -> dict:
         "params": hom.params.to_dict(), "predicted_gain": g_h.gain,
         "optimum_is_square_wave": bool(np.all(np.abs(np.abs(g_h.controls) / A - 1) < 1e-3)),
     }  # fmt: skip
-    (out / "foil_gait.json").write_text(json.dumps(res, indent=2, default=float))
+    write_json(out / "foil_gait.json", res, default=float)
     return res
 
 
@@ -349,8 +349,8 @@ def foil_turn(out: Path, quick: bool, setup) -> dict:
     ax.axhline(s.angle_deg, color="0.6", lw=0.8)
     ax.set(xlabel="t [s]", ylabel="foil mean heading [deg]")
     ax.legend(fontsize=7)
-    fig.savefig(out / "foil_turn.png", dpi=110)
-    (out / "foil_turn.json").write_text(json.dumps(res, indent=2, default=float))
+    save_figure(fig, out / "foil_turn.png", dpi=110, tight=False)
+    write_json(out / "foil_turn.json", res, default=float)
     return res
 
 
@@ -464,7 +464,7 @@ def main(quick: bool = False, with_foil: bool = True, parts: tuple[str, ...] = P
         # re-read before writing: another run of other parts may have written meanwhile
         results = (json.loads(path.read_text()) if path.exists() else {}) | {"quick": quick}
         results[part] = value
-        path.write_text(json.dumps(results, indent=2, default=float))
+        write_json(path, results, default=float)
         plt.close("all")
     if all(k in results for k in PARTS[:4]):
         (OUT / "report.md").write_text(report(results))

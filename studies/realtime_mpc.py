@@ -32,7 +32,7 @@ from pathlib import Path
 for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
-from swimopt.app.io import write_json, write_text  # noqa: E402
+from swimopt.app.io import study_output, write_json, write_text  # noqa: E402
 from swimopt.app.problems import load_problem  # noqa: E402
 from swimopt.app.runners.monte_carlo_turn import markdown  # noqa: E402
 from swimopt.controllers import HeadingSchedule  # noqa: E402
@@ -63,7 +63,7 @@ def main() -> None:
     ap.add_argument("--out", type=Path, default=None)
     args = ap.parse_args()
     n = args.n if args.n is not None else (6 if args.quick else 100)
-    out = args.out or Path("runs") / ("realtime_mpc_quick" if args.quick else "realtime_mpc")
+    out = args.out or study_output("realtime_mpc", quick=args.quick)
     result = run(n)
     result.save(out)
     write_json(out / "summary.json", result.to_dict())

@@ -12,12 +12,13 @@ Run: python studies/speed_tracking_range.py [--quick]
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
 import numpy as np
 
 import swimopt as so
+from swimopt.app.io import write_json
+from swimopt.app.plotting import pyplot, save_figure
 
 OUT = Path("runs/speed_tracking_range")
 SLEIGH = so.SleighParams(m=1.0, b=1.0, c=0.5, I=1.0)
@@ -25,10 +26,7 @@ V_REF = 0.2
 
 
 def main(quick: bool = False) -> dict:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     OUT.mkdir(parents=True, exist_ok=True)
     omegas = np.geomspace(0.3, 5.0, 5 if quick else 16)
@@ -61,9 +59,9 @@ def main(quick: bool = False) -> dict:
     axes[1].set_ylabel("A")
     axes[1].legend()
     fig.tight_layout()
-    fig.savefig(OUT / "speed_tracking_range.png", dpi=120)
+    save_figure(fig, OUT / "speed_tracking_range.png", dpi=120, tight=False)
     plt.close(fig)
-    (OUT / "results.json").write_text(json.dumps(rows, indent=2))
+    write_json(OUT / "results.json", rows)
     lines = [
         "# Reachable mean speeds",
         "",

@@ -29,13 +29,14 @@ stated experiment under report/.
 from __future__ import annotations
 
 import argparse
-import json
 import math
 from pathlib import Path
 
 import numpy as np
 from tqdm.auto import tqdm
 
+from swimopt.app.io import strict_json, write_json
+from swimopt.app.plotting import pyplot, save_figure
 from swimopt.app.reports.identify import write_identify_report
 from swimopt.identify import fit_limit_cycle, identify_from_markers, synthetic_marker_track
 from swimopt.identify.roundtrip import simulate_to_limit_cycle
@@ -184,7 +185,7 @@ def main(quick: bool = False, out: Path | str = OUT, progress: bool = True) -> d
         csv, TORQUE.A, TORQUE.Omega, out / "report", periods=int(stated_length)
     )
     result["report"] = str(report)
-    (out / "summary.json").write_text(json.dumps(result, indent=2, default=float))
+    write_json(out / "summary.json", result, default=float)
     (out / "study.md").write_text(_markdown(result))
     return result
 
@@ -237,10 +238,7 @@ def _write(out: Path, rows: list[dict]) -> None:
 
 
 def _plots(out, rows, lengths, noises, stated_length) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     labels = {
         "err_u_c_max": "u_c",
@@ -276,7 +274,7 @@ def _plots(out, rows, lengths, noises, stated_length) -> None:
         ax.set_ylabel("largest relative error over noise realizations")
         ax.legend(fontsize=7)
         fig.tight_layout()
-        fig.savefig(out / f"{name}.png", dpi=110)
+        save_figure(fig, out / f"{name}.png", dpi=110, tight=False)
         plt.close(fig)
 
 
@@ -285,4 +283,4 @@ if __name__ == "__main__":
     ap.add_argument("--quick", action="store_true")
     args = ap.parse_args()
     res = main(quick=args.quick)
-    print(json.dumps({k: v for k, v in res.items() if k != "grid"}, indent=2, default=float))
+    print(strict_json({k: v for k, v in res.items() if k != "grid"}, default=float))

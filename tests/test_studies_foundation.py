@@ -45,3 +45,47 @@ def test_bifurcations_study(tmp_path, monkeypatch):
         assert abs(t["radius_simulated"] / t["radius_continuation"] - 1) < 1e-6
     assert [sp["kind"] for sp in out["imperfect"]["special_points"]] == ["LP"]
     assert (tmp_path / "runs/bifurcations/report.md").is_file()
+
+
+# -- issue 20, item 6: the studies write through the app's writers (swimopt.app.io,
+# swimopt.app.plotting): no JSON writer and no matplotlib backend of their own
+FORBIDDEN = ("json.dump", "matplotlib.use", ".savefig(")
+
+
+def _own_writers(text: str) -> list[str]:
+    """The forbidden calls in ``text`` (``json.dump`` also matches ``json.dumps``)."""
+    return [f for f in FORBIDDEN if f in text]
+
+
+def test_the_studies_write_through_the_app_writers():
+    sample = 'import json\njson.dumps(x)\nmatplotlib.use("Agg")\nfig.savefig("a.png")\n'
+    assert _own_writers(sample) == list(FORBIDDEN)  # the check sees each of them
+    assert _own_writers("write_json(path, x)\nsave_figure(fig, path)\n") == []
+    scripts = sorted(STUDIES.glob("*.py"))
+    assert len(scripts) >= 13
+    offenders = {p.name: found for p in scripts if (found := _own_writers(p.read_text()))}
+    assert not offenders, f"use swimopt.app.io / swimopt.app.plotting: {offenders}"
+
+
+def test_a_study_output_folder_is_made_and_a_quick_run_has_its_own(tmp_path):
+    from swimopt.app.io import study_output
+    from swimopt.errors import InvalidParameterError
+
+    full = study_output("demo", root=tmp_path)
+    quick = study_output("demo", quick=True, root=tmp_path)
+    assert full == tmp_path / "demo" and full.is_dir()
+    assert quick == tmp_path / "demo_quick" and quick.is_dir()
+    with pytest.raises(InvalidParameterError, match="name"):
+        study_output("../elsewhere", root=tmp_path)
+
+
+def test_a_cache_record_keeps_its_non_finite_numbers():
+    import json
+    import math
+
+    from swimopt.app.io import json_line
+
+    line = json_line({"a": math.nan, "b": [1.5, math.inf]})
+    assert "\n" not in line
+    back = json.loads(line)
+    assert math.isnan(back["a"]) and back["b"] == [1.5, math.inf]
