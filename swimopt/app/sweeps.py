@@ -54,10 +54,9 @@ from ..errors import ProblemFileError
 from .problems import Problem, load_problem
 from .sweeping import spec as _spec
 from .sweeping.driver import local_cluster, run_sweep, warm_workers
-from .sweeping.kind import Settings as SweepSettings
-from .sweeping.kind import sweep_output
+from .sweeping.kind import SweepRunner, sweep_output
 from .sweeping.point import run_point
-from .sweeping.spec import KIND, MAX_POINTS, GridAxis, SweepSpec
+from .sweeping.spec import KIND, MAX_POINTS, GridAxis, SweepSettings, SweepSpec
 from .sweeping.store import SweepResult, open_sweep
 
 __all__ = [
@@ -65,6 +64,7 @@ __all__ = [
     "MAX_POINTS",
     "GridAxis",
     "SweepResult",
+    "SweepSettings",
     "SweepSpec",
     "load_sweep",
     "local_cluster",
@@ -131,6 +131,8 @@ def sweep_spec(
 def load_sweep(path: str | Path, *, quick: bool = False) -> SweepSpec:
     """The sweep of a problem file of kind ``sweep`` (its quick grid with ``quick``)."""
     problem = load_problem(path)
-    if not isinstance(problem.settings, SweepSettings):  # the kind sweep (its settings)
+    settings = problem.settings
+    if not isinstance(settings, SweepSettings):  # the kind sweep (its settings)
         raise ProblemFileError(problem.path, "kind", f"'{KIND}' (got '{problem.kind}')")
-    return problem.settings.spec(quick)
+    # the same quick transform as ``swimopt run --quick`` of the file (Runner.quick)
+    return (SweepRunner().quick(settings) if quick else settings).spec()

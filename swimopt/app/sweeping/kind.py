@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
 import tomllib
-from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -12,99 +12,43 @@ import numpy as np
 from ...errors import InvalidParameterError, ProblemFileError
 from ..accuracy import ACCURACY_KEY
 from ..runners.base import ProblemLike, Runner, RunOutput
-from .spec import KIND, MAX_POINTS, SweepSpec, make_spec
+from .spec import KIND, SweepSettings
 
 if TYPE_CHECKING:  # the store and Dask load when a sweep runs, not with the registry of kinds
     import xarray as xr
 
     from .store import SweepResult
 
-__all__ = ["Settings", "SweepRunner", "run", "settings_from_table", "sweep_output"]
+__all__ = ["SweepRunner", "run", "settings_from_table", "sweep_output"]
 
 
-@dataclass(frozen=True, kw_only=True)
-class Settings:
-    """Settings of a ``sweep`` problem (table ``[sweep]``).
-
-    Parameters
-    ----------
-    base
-        The base problem (from ``base = "file.toml"``, relative to the sweep file's folder, or
-        the name of a problem in ``problems/``).
-    grid
-        ``[sweep.grid]``: dotted key -> list of values.
-    quick_grid
-        ``[sweep.quick_grid]``: the grid of ``--quick`` runs (default: ``grid``).
-    retries
-        Dask retries of a point whose task raises.
-    max_points
-        Upper bound on the points (at most :data:`~swimopt.app.sweeping.spec.MAX_POINTS`).
-    """
-
-    base: ProblemLike
-    grid: dict
-    quick_grid: dict
-    retries: int = 0
-    max_points: int = MAX_POINTS
-    path: str = ""
-    name: str = ""
-
-    def spec(self, quick: bool = False) -> SweepSpec:
-        """The validated sweep of the full (or the quick) grid."""
-        label = "sweep.quick_grid" if quick and self.quick_grid is not self.grid else "sweep.grid"
-        return make_spec(
-            self.base,
-            self.quick_grid if quick else self.grid,
-            name=self.name,
-            quick=quick,
-            retries=self.retries,
-            max_points=self.max_points,
-            path=Path(self.path),
-            label=label,
-        )
-
-
-def settings_from_table(table: dict, path: str) -> Settings:
+def settings_from_table(table: dict, path: str) -> SweepSettings:
     """The ``[sweep]`` table, its ``base`` already loaded into a problem (``PROBLEM_KEYS``:
-    :func:`~swimopt.app.problems.load_problem` resolves and loads it)."""
+    :func:`~swimopt.app.problems.load_problem` resolves and loads it); the sweep's name is
+    the file's ``name`` (else its stem)."""
     allowed = {"base", "grid", "quick_grid", "retries", "max_points"}
     for k in table:
         if k not in allowed:
             raise ProblemFileError(path, f"sweep.{k}", f"unknown key (allowed: {sorted(allowed)})")
-    base_problem = table["base"]
-    grid = table.get("grid")
-    if not isinstance(grid, dict) or not grid:
+    if "grid" not in table:
         raise ProblemFileError(path, "sweep.grid", "an empty grid: give at least one key")
-    quick_grid = table.get("quick_grid", grid)
+    name = tomllib.loads(Path(path).read_text()).get("name", Path(path).stem)
     try:
-        s = Settings(
-            base=base_problem,
-            grid=grid,
-            quick_grid=quick_grid,
-            retries=table.get("retries", 0),
-            max_points=table.get("max_points", MAX_POINTS),
-            path=str(path),
-            name=tomllib.loads(Path(path).read_text()).get("name", Path(path).stem),
-        )
-        s.spec(False)  # validate both grids now, before anything runs
-        s.spec(True)
+        return SweepSettings(**table, name=name, path=Path(path))
     except InvalidParameterError as exc:
         raise ProblemFileError(path, f"sweep.{exc.name}", str(exc)) from None
-    return s
 
 
 def run(
-    problem, out_dir: Path, *, quick: bool = False, progress: bool = True, resume: bool = False
+    problem: ProblemLike,
+    out_dir: Path,
+    *,
+    quick: bool = False,
+    progress: bool = True,
+    resume: bool = False,
 ) -> RunOutput:
     """``swimopt run`` of a sweep: a LocalCluster; the base kind's ``sweep_report`` if any."""
-    from .driver import run_sweep
-
-    spec = problem.settings.spec(quick)
-    result = run_sweep(spec, Path(out_dir), resume=resume, progress=progress)
-    return sweep_output(result, Path(out_dir))
-
-
-_Settings = Settings  # (the class attribute below shadows the name)
+    return SweepRunner().run(problem, out_dir, quick=quick, progress=progress, resume=resume)
 
 
 class SweepRunner(Runner):
@@ -113,18 +57,26 @@ class SweepRunner(Runner):
     ``quick_grid`` of the base's quick points."""
 
     KIND = KIND
-    Settings = Settings
+    Settings = SweepSettings
     NEEDS = ()
     PROBLEM_KEYS = ("base",)
 
     @classmethod
-    def settings_from_table(cls, table: dict[str, Any], path: str) -> _Settings:
+    def settings_from_table(cls, table: dict[str, Any], path: str) -> SweepSettings:
         return settings_from_table(table, path)
+
+    def quick(self, settings: SweepSettings) -> SweepSettings:
+        """The ``--quick`` sweep: the quick grid (default the grid) of the base's quick points."""
+        grid = settings.grid if settings.quick_grid is None else settings.quick_grid
+        return dataclasses.replace(settings, grid=grid, quick_grid=None, quick=True)
 
     def execute(
         self, problem, out_dir: Path, *, quick: bool, progress: bool, resume: bool
     ) -> RunOutput:
-        return run(problem, out_dir, quick=quick, progress=progress, resume=resume)
+        from .driver import run_sweep
+
+        result = run_sweep(problem.settings.spec(), out_dir, resume=resume, progress=progress)
+        return sweep_output(result, out_dir)
 
 
 def sweep_output(result: SweepResult, out_dir: Path) -> RunOutput:

@@ -15,12 +15,20 @@ from typing import Any
 
 import numpy as np
 
-from ..._validation import check_int
+from ..._validation import check_bool, check_int
 from ...errors import InvalidParameterError, ProblemFileError
 from ...sleigh.params import SleighParams
 from ..runners.base import ProblemLike
 
-__all__ = ["KIND", "MAX_POINTS", "GridAxis", "PointFunction", "SweepSpec", "make_spec"]
+__all__ = [
+    "KIND",
+    "MAX_POINTS",
+    "GridAxis",
+    "PointFunction",
+    "SweepSettings",
+    "SweepSpec",
+    "make_spec",
+]
 
 #: the kind name of a sweep (a sweep's base problem cannot be one)
 KIND = "sweep"
@@ -266,3 +274,81 @@ def make_spec(
         retries=retries,
         path=Path(path) if path else None,
     )
+
+
+def _grid(name: str, grid: object, where: Path | str) -> dict[str, tuple]:
+    """A grid as given (a TOML table or a mapping): dotted key -> tuple of values."""
+    if not isinstance(grid, Mapping) or not grid:
+        raise ProblemFileError(where, f"sweep.{name}", "an empty grid: give at least one key")
+    return {
+        k: tuple(v) if isinstance(v, Sequence) and not isinstance(v, str | bytes) else v
+        for k, v in grid.items()
+    }
+
+
+@dataclass(frozen=True, kw_only=True)
+class SweepSettings:
+    """Settings of a sweep (table ``[sweep]`` of a problem file of kind ``sweep``): its base
+    problem and grid, validated once here (every point of both grids is built), the sweep of
+    ``swimopt sweep`` and ``swimopt run`` alike (:meth:`spec`).
+
+    Parameters
+    ----------
+    base
+        The base problem (from ``base = "file.toml"``, relative to the sweep file's folder, or
+        the name of a problem in ``problems/``); not itself a sweep.
+    grid
+        ``[sweep.grid]``: dotted key -> list of values (stored as tuples).
+    quick_grid
+        ``[sweep.quick_grid]``: the grid of ``--quick`` runs; None: ``grid``.
+    retries
+        Dask retries of a point whose task raises, in [0, 10].
+    max_points
+        Upper bound on the points of each grid, in [1, :data:`MAX_POINTS`].
+    name
+        The sweep's name (a sweep file: its ``name``); None: ``<base>_sweep``.
+    path
+        The sweep file, for error messages; None for a sweep built in Python.
+    quick
+        Each point runs its base problem's quick version (the ``--quick`` transform,
+        :meth:`~swimopt.app.sweeping.kind.SweepRunner.quick`, sets it with the quick grid).
+    """
+
+    base: ProblemLike
+    grid: Mapping[str, Sequence[Any]]
+    quick_grid: Mapping[str, Sequence[Any]] | None = None
+    retries: int = 0
+    max_points: int = MAX_POINTS
+    name: str | None = None
+    path: Path | None = None
+    quick: bool = False
+
+    def __post_init__(self) -> None:
+        set_ = object.__setattr__
+        where: Path | str = self.path or getattr(self.base, "path", None) or "sweep"
+        if self.path is not None:
+            set_(self, "path", Path(self.path))
+        set_(self, "retries", check_int("retries", self.retries, low=0, high=10))
+        set_(self, "max_points", check_int("max_points", self.max_points, low=1, high=MAX_POINTS))
+        set_(self, "quick", check_bool("quick", self.quick))
+        set_(self, "grid", _grid("grid", self.grid, where))
+        if self.quick_grid is not None:
+            set_(self, "quick_grid", _grid("quick_grid", self.quick_grid, where))
+            self._spec(self.quick_grid, "sweep.quick_grid")  # validate it now, before any run
+        self.spec()
+
+    def _spec(self, grid: Mapping[str, Sequence[Any]], label: str) -> SweepSpec:
+        return make_spec(
+            self.base,
+            grid,
+            name=self.name,
+            quick=self.quick,
+            retries=self.retries,
+            max_points=self.max_points,
+            path=self.path,
+            label=label,
+        )
+
+    def spec(self) -> SweepSpec:
+        """The validated sweep of :attr:`grid` (every point's problem built)."""
+        return self._spec(self.grid, "sweep.grid")
