@@ -207,9 +207,9 @@ def fit_limit_cycle(
     Omega
         Forcing frequency [rad/time], > 0.
     settings
-        The fit's settings (:class:`~swimopt.identify.settings.FitSettings`: the harmonics ``K``,
-        the fitted periods,
-        the drift check and the accuracy contract); None: the defaults.
+        The fit's settings (:class:`~swimopt.identify.settings.FitSettings`: the harmonics
+        ``K``, the fitted periods, the drift check and the accuracy contract); None: the
+        defaults.
     A
         The torque amplitude, if known; stored in the result's ``torque`` so that the
         result can be handed to :func:`~swimopt.identify.identify_surrogate` without a

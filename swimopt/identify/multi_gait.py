@@ -391,9 +391,9 @@ def leave_one_out(
         The true mean speed (18) of each gait [length/time]; default each limit cycle's
         own (needs its ``params``: a harmonic-balance limit cycle of a known truth).
     settings
-        The check's settings (:class:`~swimopt.identify.settings.LeaveOneOutSettings`: the harmonics
-        of the fits and
-        of the predictions, the slip, the reference gait); None: the defaults.
+        The check's settings (:class:`~swimopt.identify.settings.LeaveOneOutSettings`: the
+        harmonics of the fits and of the predictions, the slip, the reference gait); None: the
+        defaults.
     **shorthand
         Fields of :class:`~swimopt.identify.settings.LeaveOneOutSettings` as keywords
         (``harmonics=1``,

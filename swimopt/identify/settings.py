@@ -57,8 +57,8 @@ WEIGHTINGS = ("paper", "unit")
 @dataclass(frozen=True, kw_only=True)
 class IdentifySettings:
     """Settings of the surrogate identification (39),
-    :func:`~swimopt.identify.surrogate.identify_surrogate` (the
-    ``[identify]`` table of a problem file).
+    :func:`~swimopt.identify.surrogate.identify_surrogate` (the ``[identify]`` table of a
+    problem file).
 
     Parameters
     ----------
@@ -199,8 +199,8 @@ FITS = ("slip", "no_slip")
 @dataclass(frozen=True, kw_only=True)
 class MultiGaitSettings:
     """Settings of the leave-one-out check over a grid of gaits,
-    :func:`~swimopt.identify.multi_gait.leave_one_out_grid`
-    (the ``[multi_gait]`` table of a problem file).
+    :func:`~swimopt.identify.multi_gait.leave_one_out_grid` (the ``[multi_gait]`` table of a
+    problem file).
 
     Parameters
     ----------

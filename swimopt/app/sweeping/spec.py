@@ -289,8 +289,9 @@ def _grid(name: str, grid: object, where: Path | str) -> dict[str, tuple]:
 @dataclass(frozen=True, kw_only=True)
 class SweepSettings:
     """Settings of a sweep (table ``[sweep]`` of a problem file of kind ``sweep``): its base
-    problem and grid, validated once here (every point of both grids is built), the sweep of
-    ``swimopt sweep`` and ``swimopt run`` alike (:meth:`spec`).
+    problem and grid, validated once here (every point of both grids is built); the sweep of
+    ``swimopt sweep`` and ``swimopt run`` alike
+    (:meth:`~swimopt.app.sweeping.spec.SweepSettings.spec`).
 
     Parameters
     ----------
@@ -304,7 +305,8 @@ class SweepSettings:
     retries
         Dask retries of a point whose task raises, in [0, 10].
     max_points
-        Upper bound on the points of each grid, in [1, :data:`MAX_POINTS`].
+        Upper bound on the points of each grid, in
+        [1, :data:`~swimopt.app.sweeping.spec.MAX_POINTS`].
     name
         The sweep's name (a sweep file: its ``name``); None: ``<base>_sweep``.
     path
