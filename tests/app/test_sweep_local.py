@@ -61,12 +61,15 @@ def _loaded(name: str) -> bool:
 @pytest.mark.slow  # two workers import the identification stack (scipy.signal, cvxpy)
 def test_warm_workers_imports_what_the_points_load_lazily():
     spec = load_sweep("problems/foil_sweep.toml", quick=True)
+    # the identification's solver module (cvxpy): the lazy swimopt.identify package and its
+    # settings load with the registry of kinds, the solvers only when a point needs them
     with local_cluster(2) as client:
-        before = client.run(partial(_loaded, "swimopt.identify"))
+        before = client.run(partial(_loaded, "swimopt.identify.surrogate"))
         times = warm_workers(client, spec)
-        after = client.run(partial(_loaded, "swimopt.identify"))
+        after = client.run(partial(_loaded, "swimopt.identify.surrogate"))
+        cvxpy = client.run(partial(_loaded, "cvxpy"))
     assert not any(before.values())  # a fresh worker has not imported the identification
-    assert all(after.values()) and len(after) == 2
+    assert all(after.values()) and len(after) == 2 and all(cvxpy.values())
     assert set(times) == set(after) and all(t > 0 for t in times.values())
 
 

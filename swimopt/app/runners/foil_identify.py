@@ -118,7 +118,8 @@ def point_values(ident) -> dict:
 def sweep_warm() -> None:
     """Import what a point loads lazily (the pipeline, the identification with scipy.signal,
     scipy.stats and cvxpy: ~1-3 s), once per worker before the first point."""
-    import swimopt.identify
+    import swimopt.identify.markers  # scipy.signal (swimopt.identify itself is lazy)
+    import swimopt.identify.surrogate  # cvxpy
     import swimopt.pipeline
     import swimopt.sleigh  # noqa: F401
 
