@@ -124,7 +124,7 @@ def test_problem_reference_has_every_kind_and_key(tmp_path):
     assert set(KINDS) <= set(keys)
     for kind in KINDS:
         fields = {f.name for f in dataclasses.fields(runner_for(kind).Settings) if f.init}
-        fields -= {"path", "name"} if kind == "sweep" else set()
+        fields -= {"path", "name", "quick"} if kind == "sweep" else set()  # not table keys
         assert set(keys[kind]) == fields, kind
         assert f"``{kind}``" in text
     for kind in KINDS:  # every key is explained

@@ -275,7 +275,7 @@ def write_problem_reference(path: Path) -> dict[str, list[str]]:
     for kind in sorted(KINDS):
         module = sys.modules[type(runner_for(kind)).__module__]
         cls = runner_for(kind).Settings
-        skip = ("path", "name", "base") if kind == "sweep" else ()
+        skip = ("path", "name", "base", "quick") if kind == "sweep" else ()
         rows = settings_rows(cls, skip=skip)
         if kind == "sweep":
             rows = [("base", "required", _field_docs(cls).get("base", "")), *rows]
@@ -283,7 +283,7 @@ def write_problem_reference(path: Path) -> dict[str, list[str]]:
         summary = (inspect.getdoc(module) or "").split("\n\n")[0]
         lines += [f"``{kind}``", "~" * (len(kind) + 4), ""]
         lines += [" ".join(summary.split()), ""]
-        lines += [f"Table ``[{kind}]``, from ``{cls.__module__}.Settings``.", ""]
+        lines += [f"Table ``[{kind}]``, from ``{cls.__module__}.{cls.__qualname__}``.", ""]
         lines += _table(rows)
     _write_if_changed(path, "\n".join(lines) + "\n")
     return keys
