@@ -282,7 +282,7 @@ def write_problem_reference(path: Path) -> dict[str, list[str]]:
     for kind in sorted(KINDS):
         module = sys.modules[type(runner_for(kind)).__module__]
         cls = runner_for(kind).Settings
-        skip = ("path", "name", "base") if kind == "sweep" else ()
+        skip = ("path", "name", "base", "quick") if kind == "sweep" else ()
         rows = settings_rows(cls, skip=skip)
         if kind == "sweep":
             rows = [("base", "required", _field_docs(cls).get("base", "")), *rows]
