@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import inspect
 
+import numpy as np
 import pytest
 
 import swimopt
@@ -92,6 +93,13 @@ _REQUIRED = {
         _SLEIGH, swimopt.CosineTorque(A=1.0, Omega=1.0), offset=0.1, t_on=0.0, t_final=30.0, **kw
     ),
     "robust_integral_gain": lambda f, **kw: f(None, [], **kw),
+    "fit_limit_cycle": lambda f, **kw: f(*np.zeros((3, 64)), 1.0, **kw),
+    "swim_from_rest": lambda f, **kw: f(None, CosineTorque(A=1.0, Omega=1.0), **kw),
+    "identify_foil": lambda f, **kw: f(None, CosineTorque(A=1.0, Omega=1.0), **kw),
+    "leave_one_out_grid": lambda f, **kw: f(_SLEIGH, **kw),
+    "leave_one_out": lambda f, **kw: f([], **kw),
+    "identify_surrogate": lambda f, **kw: f(None, **kw),
+    "simulate_free": lambda f, **kw: f(None, None, 1.0, **kw),
 }
 
 

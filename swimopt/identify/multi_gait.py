@@ -463,9 +463,9 @@ def leave_one_out(
 
 def leave_one_out_grid(
     params: SleighParams,
-    slip: Slip | None = None,
     settings: MultiGaitSettings | None = None,
     *,
+    slip: Slip | None = None,
     progress: bool = False,
     **shorthand: Any,
 ) -> dict[str, LeaveOneOut]:

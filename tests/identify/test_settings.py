@@ -108,7 +108,7 @@ def test_fit_settings_and_leave_one_out_settings_carry_the_method():
 def test_leave_one_out_grid_is_the_check_on_the_truths_limit_cycles():
     s = MultiGaitSettings(amplitudes=(0.5, 1.0), frequencies=(0.8, 1.2), fits=("slip",))
     shorthand = {"truth_harmonics": 2, "harmonics": 2, "predict_harmonics": 2}
-    maps = leave_one_out_grid(TRUTH, None, s, **shorthand)
+    maps = leave_one_out_grid(TRUTH, s, **shorthand)
     assert list(maps) == ["slip"]
     loo = maps["slip"]
     assert sorted(zip(loo.A.tolist(), loo.Omega.tolist(), strict=True)) == sorted(s.gaits())

@@ -47,7 +47,9 @@ def leave_one_out_maps(problem: ProblemLike, *, progress: bool = False) -> dict:
 
     if problem.sleigh is None:  # NEEDS: load_problem refuses such a file; a hand-made one
         raise InvalidParameterError("problem", problem.name, "a problem with a [sleigh] table")
-    return leave_one_out_grid(problem.sleigh, problem.slip, problem.settings, progress=progress)
+    return leave_one_out_grid(
+        problem.sleigh, problem.settings, slip=problem.slip, progress=progress
+    )
 
 
 def good_rectangle(loo, name: str = "loo_error", tol: float = 0.01) -> dict:
