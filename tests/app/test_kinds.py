@@ -178,3 +178,18 @@ def test_declared_tables_map_onto_their_settings_and_are_checked(tmp_path, monke
     path.write_text(text + "\n[extra]\nn = 7\n")
     with pytest.raises(ProblemFileError, match="extra"):
         problems.load_problem(path)
+
+
+def test_a_sweep_varies_a_declared_table(tmp_path):
+    """A sweep's grid may name a kind's further table (Runner.TABLES), e.g. the foil's
+    ``[swimmer]``; an unknown field there names the key."""
+    from swimopt.app.problems import load_problem
+    from swimopt.app.sweeping.spec import make_spec
+    from swimopt.errors import ProblemFileError
+
+    base = load_problem(ROOT / "problems" / "foil_identify.toml")
+    spec = make_spec(base, {"swimmer.n_panels": [24, 40], "forcing.A": [8.1]})
+    assert [p.tables["swimmer"].n_panels for p in spec.problems] == [24, 40]
+    assert base.tables["swimmer"].n_panels == 64  # the base is untouched
+    with pytest.raises(ProblemFileError, match=r"swimmer\.n_pannels"):
+        make_spec(base, {"swimmer.n_pannels": [24]})

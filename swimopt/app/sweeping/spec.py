@@ -183,19 +183,21 @@ def _point_problem(base: ProblemLike, values: Mapping[str, Any], where, label: s
     problem = base
     for key, value in values.items():
         table, *parts = key.split(".")
+        declared = tuple(base.runner.TABLES)  # the kind's further tables ([swimmer], [mpc], ...)
         if table in _TABLES:
-            attr = table
+            obj = getattr(problem, table)
         elif table == base.kind:
-            attr = "settings"
+            obj = problem.settings
+        elif table in declared:
+            obj = problem.tables.get(table)
         else:
-            tables = ", ".join([*_TABLES, base.kind])
+            tables = ", ".join([*_TABLES, base.kind, *declared])
             raise ProblemFileError(
                 where,
                 f"{label}.{key}",
                 f"no table '{table}' in a {base.kind} problem "
                 f"({base.path}); sweepable tables: {tables}",
             )
-        obj = getattr(problem, attr)
         if obj is None:
             raise ProblemFileError(where, f"{label}.{key}", f"{base.path} has no [{table}] table")
         try:
@@ -206,8 +208,14 @@ def _point_problem(base: ProblemLike, values: Mapping[str, Any], where, label: s
             ) from None
         except (InvalidParameterError, TypeError) as exc:
             raise ProblemFileError(where, f"{label}.{key}", f"value {value!r}: {exc}") from None
+        if table in _TABLES:
+            changes: dict[str, Any] = {table: new}
+        elif table == base.kind:
+            changes = {"settings": new}
+        else:
+            changes = {"tables": {**problem.tables, table: new}}
         # a Problem (a dataclass) behind the protocol a runner receives
-        problem = dataclasses.replace(problem, **{attr: new})  # type: ignore[type-var]
+        problem = dataclasses.replace(problem, **changes)  # type: ignore[type-var]
     return problem
 
 
