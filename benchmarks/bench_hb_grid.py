@@ -71,7 +71,9 @@ def estimate_alone(ds) -> None:
     to the solve and the mean speed)."""
     AA, WW = np.meshgrid(A_VALUES, OMEGA_VALUES, indexing="ij")
     f = np.column_stack([AA.ravel(), WW.ravel(), np.zeros(AA.size), np.zeros(AA.size)])
-    _estimates(P, SLIP, 1, ds.coefficients.values, f, ds.converged.values, ds.mean_speed.values)
+    _estimates(
+        P, SLIP, 1, ds.coefficients.values, f, ds.converged.values, ds.mean_speed.values, 0.05
+    )
 
 
 def main(repeats: int = 5) -> dict:

@@ -125,7 +125,7 @@ def harmonic_balance_grid(
         speed = mean_speed_rows(zs, params.b, f[:, 1], slip.A_y, slip.B_y, K).reshape(nA, nW)
     speed[~OK] = np.nan
     Z[~OK] = np.nan
-    ode, err = _estimates(params, slip, K, Z, f, OK, speed if mean_speed else None)
+    ode, err = _estimates(params, slip, K, Z, f, OK, speed if mean_speed else None, max_residual)
     accurate = OK & (err <= max_residual)
     wall = time.perf_counter() - wall
     if OK.any():
@@ -165,14 +165,17 @@ def harmonic_balance_grid(
     )
 
 
-def _estimates(params, slip, K, Z, f, OK, speed):
+def _estimates(params, slip, K, Z, f, OK, speed, tolerance=None):
     """Per point: the ODE residual (a diagnostic) and the accuracy estimate (NaN where
-    not converged), each ``(nA, nW)``."""
+    not converged), each ``(nA, nW)``; a point shown above ``tolerance`` is not refined
+    (``hb_error_batch``'s ``settled_above``)."""
     shape = OK.shape
     zf = Z.reshape(-1, Z.shape[-1])
     ode = ode_residual_exact(params, slip, K, zf, f[:, 0], f[:, 1])
     v = None if speed is None else speed.ravel()
-    err = hb_error_batch(params, slip, K, zf, f[:, 0], f[:, 1], mean_speed=v)
+    err = hb_error_batch(
+        params, slip, K, zf, f[:, 0], f[:, 1], mean_speed=v, settled_above=tolerance
+    )
     ok = OK.ravel()
     return np.where(ok, ode, np.nan).reshape(shape), np.where(ok, err, np.nan).reshape(shape)
 

@@ -47,6 +47,19 @@ MARGIN = 10.0
 MAX_REFERENCE = 40
 #: points per Newton chunk x (4R+1)^2: bounds the memory of the batched Jacobians
 _CHUNK = 4_000_000
+#: a one-term balance (K = 1) with an ODE residual at most this, and well conditioned
+#: (:func:`_one_term_certified`), gets the a-priori estimate ``ONE_TERM_FACTOR * rho_1``
+#: instead of a reference balance
+ONE_TERM_RESIDUAL = 0.05
+#: the a-priori estimate's factor: 1.5 times the first-order ratio 2/3 of the error to
+#: the residual (see :func:`_one_term_certified`); where the certificate holds, the
+#: reference ladder's estimate was at most 0.78 rho_1 on grids of 10^4 and 3,600 points
+#: (three sleighs, three slips; the calibration grid's points included)
+ONE_TERM_FACTOR = 1.0
+#: the largest heading swing [rad] of a certified one-term balance (no cancellation in (18))
+_ONE_TERM_SWING = 1.0
+#: the largest condition number of u_c and of the mean speed (18) of a certified balance
+_ONE_TERM_CONDITION = 4.0
 
 
 def ode_residual_exact(params: SleighParams, slip: Slip, K: int, z, A, Omega) -> np.ndarray:
@@ -171,12 +184,62 @@ def _turning_exponent(params, slip, R: int, zR: np.ndarray, Omega: np.ndarray) -
     return -(P.mb / P.alpha) * (zR[:, 0] + mean)
 
 
+def _one_term_certified(
+    params: SleighParams,
+    slip: Slip,
+    z: np.ndarray,
+    Omega: np.ndarray,
+    rho: np.ndarray,
+    v: np.ndarray | None,
+) -> np.ndarray:
+    """Where a one-term balance ``z`` ``(n, 5)`` is certified by its ODE residual ``rho``
+    alone: a boolean ``(n,)``.
+
+    Why it suffices there: with ``K = 1`` equation (7) is balanced exactly (``omega^2``
+    and ``omega u_y`` hold the harmonics 0 and 2 only), and the whole residual is the
+    third harmonic ``m b (omega u_x)_3 / alpha`` of (8). To first order it drives
+    ``omega_3 = -(m b / alpha) (omega_1 u_2)_3 / (3 i Omega + m b u_c / alpha)``, which
+    feeds back into ``u_2`` and ``omega_1`` with a relative size ``2 |omega_3| /
+    |omega_1|``: at most ``(2/3) rho`` (the ``1/3`` from the third harmonic's
+    ``d/dt``; ``rho``'s denominator only adds the ``d u_x / dt`` part), and ``u_c`` and
+    (18) follow with relative errors of the same order when they are well conditioned.
+    So the certificate asks for a small residual (:data:`ONE_TERM_RESIDUAL`), ``u_c >
+    0`` (the ``omega_3`` response is damped, not resonant), a stable cycle (the turning
+    exponent negative with a margin), a heading swing ``|omega_1| / Omega`` below 1 rad
+    (no cancellation in (18), whose quadrature is then exact to round-off), and
+    condition numbers of ``u_c`` and (18) below :data:`_ONE_TERM_CONDITION`.
+    Elsewhere the reference ladder runs.
+    """
+    P = params
+    u_c, u2 = z[:, 0], np.hypot(z[:, 1], z[:, 2])
+    w1 = np.hypot(z[:, 3], z[:, 4])
+    s = float(np.hypot(slip.A_y, slip.B_y))
+    swing = w1 / Omega
+    with np.errstate(invalid="ignore", divide="ignore"):
+        # (15a): 2 c u_c = m b |omega_1|^2 + m (A_w A_y + B_w B_y), the slip term may cancel
+        cond_uc = (P.mb * w1**2 + P.m * w1 * s) / (2 * P.c * u_c)
+        lam = _turning_exponent(P, slip, 1, z, Omega)
+        ok = (rho <= ONE_TERM_RESIDUAL) & (u_c > 0) & (swing <= _ONE_TERM_SWING)
+        ok &= (cond_uc <= _ONE_TERM_CONDITION) & (lam <= -0.5 * (P.mb / P.alpha) * u_c)
+        if v is not None:  # (18) = mean(u_x cos(phi) - u_y sin(phi)): its terms' size
+            ok &= (v > 0) & ((u_c + u2 + s * swing) / v <= _ONE_TERM_CONDITION)
+    return ok
+
+
 def _relative(q, qR, rho) -> np.ndarray:
     e_R = MARGIN * rho * np.abs(qR)
     num, den = np.abs(q - qR) + e_R, np.abs(qR) - e_R
     with np.errstate(invalid="ignore", divide="ignore"):
         out = np.where(den > 0, num / np.where(den > 0, den, 1.0), np.inf)
     return np.where((num == 0.0) & (qR == 0.0), 0.0, out)  # an exactly zero quantity
+
+
+def _lower(q, qR, rho) -> np.ndarray:
+    """The smallest relative error of ``q`` that the reference ``qR`` (relative error at
+    most ``MARGIN * rho``) allows: the counterpart of :func:`_relative`."""
+    e_R = MARGIN * rho * np.abs(qR)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.maximum(np.abs(q - qR) - e_R, 0.0) / (np.abs(qR) + e_R)
 
 
 def hb_error_batch(
@@ -188,6 +251,7 @@ def hb_error_batch(
     Omega,
     *,
     mean_speed=None,
+    settled_above: float | None = None,
 ) -> np.ndarray:
     """The calibrated accuracy estimate of many ``K``-term balances (see the module).
 
@@ -204,6 +268,12 @@ def hb_error_batch(
     mean_speed
         The mean speeds (18) the balances report ``(n,)`` [length/time], or ``None``
         when none is reported (the estimate then bounds ``u_c`` and the amplitudes).
+    settled_above
+        A tolerance (relative error), or ``None``: a point whose reference already
+        shows an error above it (the smallest error its margin allows, :func:`_lower`)
+        climbs the ladder no further, its estimate is that reference's bound (looser,
+        still above the tolerance: the point's flag is the same). ``None``: every
+        point climbs until its reference is accurate.
 
     Returns
     -------
@@ -224,6 +294,12 @@ def hb_error_batch(
         ok = (rho <= REFERENCE_RESIDUAL) & (lam < 0.0)
         est[todo] = np.where(ok, e / np.where(ok, 1.0 - e, 1.0), np.inf)
         return est
+    if K == 1:  # the a-priori estimate where it is certified (most accurate points)
+        rho = ode_residual_exact(params, slip, 1, z[todo], A[todo], Omega[todo])
+        vt = None if v is None else v[todo]
+        cert = _one_term_certified(params, slip, z[todo], Omega[todo], rho, vt)
+        est[todo[cert]] = ONE_TERM_FACTOR * rho[cert]
+        todo = todo[~cert]
     start, K_start = z[todo], K
     # one BLAS thread: the products here are thin, and threads only contend for them
     with _blas_controller().limit(limits=1, user_api="blas"):
@@ -245,6 +321,8 @@ def hb_error_batch(
             # a reference is good enough when it is accurate, or when its own margin is
             # a small part of the difference it shows (the bound is then already tight)
             accept = (rho <= REFERENCE_RESIDUAL) | (MARGIN * rho <= np.minimum(0.25 * seen, 0.5))
+            if settled_above is not None:  # above the tolerance whatever the reference's error
+                accept |= np.max(_lower(qK, qR, rho[:, None]), axis=1) > settled_above
             # an unstable cycle is not the steady state the user reads it as
             lam = _turning_exponent(params, slip, R, zR[conv], Omega[todo[conv]])
             bound = np.where(lam >= 0.0, np.inf, bound)
