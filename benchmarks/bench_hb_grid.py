@@ -72,7 +72,14 @@ def estimate_alone(ds) -> None:
     AA, WW = np.meshgrid(A_VALUES, OMEGA_VALUES, indexing="ij")
     f = np.column_stack([AA.ravel(), WW.ravel(), np.zeros(AA.size), np.zeros(AA.size)])
     _estimates(
-        P, SLIP, 1, ds.coefficients.values, f, ds.converged.values, ds.mean_speed.values, 0.05
+        P,
+        SLIP,
+        1,
+        ds.coefficients.values,
+        f,
+        converged=ds.converged.values,
+        speed=ds.mean_speed.values,
+        tolerance=ds.attrs["max_residual"],
     )
 
 

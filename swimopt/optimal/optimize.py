@@ -470,7 +470,7 @@ def _balance_grid(pb: GaitProblem, A: np.ndarray, W: np.ndarray, K: int):
         res.reshape(A.size, W.size),
         ok.reshape(A.size, W.size),
     )
-    _continue_failed(pb.params, slip, K, A, W, Z, R, OK)
+    _continue_failed(pb.params, slip, K, A, W, grid=(Z, R, OK))
     zs = np.nan_to_num(Z.reshape(-1, L.size)).T
     speed = mean_speed_equation(zs, pb.params.b, f[:, 1:].T, K).reshape(A.size, W.size)
     speed[~OK] = np.nan

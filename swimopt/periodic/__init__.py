@@ -25,8 +25,8 @@ if TYPE_CHECKING:  # the names for type checkers; at run time each loads on firs
         scipy_variational_monodromy,
         variational_monodromy,
     )
-    from .grid import harmonic_balance_grid
-    from .harmonic_balance import harmonic_balance
+    from .grid import HarmonicBalanceGridSettings, harmonic_balance_grid
+    from .harmonic_balance import HarmonicBalanceSettings, harmonic_balance
     from .hb_accuracy import hb_accuracy, orbit_distance
     from .limit_cycle import LimitCycle
     from .multipliers import floquet_multipliers, multiplier_distance
@@ -69,11 +69,11 @@ _LAZY = {
     ),
     **names_from(
         "swimopt.periodic.grid",
-        ("harmonic_balance_grid",),
+        ("HarmonicBalanceGridSettings", "harmonic_balance_grid"),
     ),
     **names_from(
         "swimopt.periodic.harmonic_balance",
-        ("harmonic_balance",),
+        ("HarmonicBalanceSettings", "harmonic_balance"),
     ),
     **names_from(
         "swimopt.periodic.hb_accuracy",
@@ -100,6 +100,8 @@ __all__ = [
     "Branch",
     "ContinuationSettings",
     "FloquetAnalysis",
+    "HarmonicBalanceGridSettings",
+    "HarmonicBalanceSettings",
     "HarmonicLayout",
     "LimitCycle",
     "PeriodicOrbit",

@@ -316,9 +316,15 @@ def _speed_rows(K: int, nodes: int | None) -> tuple[np.ndarray, ...]:
 
 
 def mean_speed_compiled(
-    z: np.ndarray, b: float, Omega: np.ndarray, A_y: float, B_y: float, K: int,
+    z: np.ndarray,
+    b: float,
+    Omega: np.ndarray,
+    A_y: float,
+    B_y: float,
+    K: int,
+    *,
     nodes: int | None = None,
-) -> np.ndarray | None:  # fmt: skip
+) -> np.ndarray | None:
     """:func:`~swimopt.periodic.balance.mean_speed_equation` of ``(n, 4K+1)`` cycles in C
     (the same nodes, the half period's symmetry halving the work): ``(n,)``
     [length/time], or ``None`` without the compiled kernel or for an odd node count."""
@@ -335,12 +341,18 @@ def mean_speed_compiled(
 
 
 def mean_speed_rows(
-    z: np.ndarray, b: float, Omega: np.ndarray, A_y: float, B_y: float, K: int,
+    z: np.ndarray,
+    b: float,
+    Omega: np.ndarray,
+    A_y: float,
+    B_y: float,
+    K: int,
+    *,
     nodes: int | None = None,
-) -> np.ndarray:  # fmt: skip
+) -> np.ndarray:
     """Eq. (18) of ``(n, 4K+1)`` cycles ``(n,)``: compiled, else
     :func:`~swimopt.periodic.balance.mean_speed_equation` in numpy."""
-    out = mean_speed_compiled(z, b, Omega, A_y, B_y, K, nodes)
+    out = mean_speed_compiled(z, b, Omega, A_y, B_y, K, nodes=nodes)
     if out is not None:
         return out
     n = z.shape[0]

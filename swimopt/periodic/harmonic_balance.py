@@ -11,12 +11,14 @@ number of harmonics and reused: all parameters enter as NLP parameters.
 from __future__ import annotations
 
 import time
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from functools import lru_cache
+from typing import Any
 
 import casadi as ca
 import numpy as np
 
+from .._settings import resolve_settings
 from .._symbolic import (
     SLEIGH,
     NLPSolver,
@@ -25,13 +27,20 @@ from .._symbolic import (
     nlp_solver,
     sleigh_parameters,
 )
-from .._validation import check_accuracy, check_array, check_int, enforce_accuracy
+from .._validation import check_accuracy, check_array, check_int, check_real, enforce_accuracy
 from ..errors import ConvergenceError, InvalidParameterError
 from ..sleigh.params import CosineTorque, SleighParams, Slip, require, resolve_slip
 from .balance import HarmonicLayout, balance_function
 from .limit_cycle import LimitCycle
 
-__all__ = ["HB_MAX_ERROR", "HB_MAX_RESIDUAL", "harmonic_balance", "initial_guess", "start_cycle"]
+__all__ = [
+    "HB_MAX_ERROR",
+    "HB_MAX_RESIDUAL",
+    "HarmonicBalanceSettings",
+    "harmonic_balance",
+    "initial_guess",
+    "start_cycle",
+]
 
 MAX_HARMONICS = 40
 
@@ -43,6 +52,43 @@ MAX_HARMONICS = 40
 HB_MAX_ERROR = 0.05
 #: the same tolerance under its former name (the keyword is still ``max_residual``)
 HB_MAX_RESIDUAL = HB_MAX_ERROR
+
+
+@dataclass(frozen=True, kw_only=True)
+class HarmonicBalanceSettings:
+    """Settings of :func:`harmonic_balance` (validated on creation).
+
+    Parameters
+    ----------
+    harmonics
+        ``K`` in [1, 40]: ``K = 1`` is the paper's one-term balance (13)-(15); larger
+        ``K`` converges (exponentially fast) to the exact periodic orbit.
+    tol
+        Accepted max-norm of the balance equations (15) after the solve, in (0, 1e-3].
+    accuracy
+        The accuracy contract: what to do when the converged ansatz is far from the
+        true orbit (its ``stats["error_estimate"]``, a calibrated bound of the relative
+        error of the mean speed (18), ``u_c`` and the first harmonics, above
+        ``max_residual``; the solver's status cannot tell): ``"raise"`` an
+        :class:`~swimopt.errors.AccuracyError`, ``"warn"`` an
+        :class:`~swimopt.errors.AccuracyWarning` (default), or ``"ignore"``.
+    max_residual
+        The tolerance of that contract (a relative error, dimensionless), > 0; default
+        :data:`HB_MAX_ERROR` (0.05).
+    """
+
+    harmonics: int = 1
+    tol: float = 1e-10
+    accuracy: str = "warn"
+    max_residual: float = HB_MAX_ERROR
+
+    def __post_init__(self) -> None:
+        set_ = object.__setattr__  # frozen: the validated values replace the given ones
+        set_(self, "harmonics", check_int("harmonics", self.harmonics, low=1, high=MAX_HARMONICS))
+        set_(self, "tol", check_real("tol", self.tol, low=0.0, high=1e-3, low_open=True))
+        mode, max_residual = check_accuracy(self.accuracy, self.max_residual)
+        set_(self, "accuracy", mode)
+        set_(self, "max_residual", max_residual)
 
 
 @lru_cache(maxsize=16)
@@ -144,13 +190,11 @@ def initial_guess_batch(
 def harmonic_balance(
     params: SleighParams,
     torque: CosineTorque,
+    settings: HarmonicBalanceSettings | None = None,
     *,
     slip: Slip | None = None,
-    harmonics: int = 1,
     guess: LimitCycle | np.ndarray | None = None,
-    tol: float = 1e-10,
-    accuracy: str = "warn",
-    max_residual: float = HB_MAX_RESIDUAL,
+    **shorthand: Any,
 ) -> LimitCycle:
     """The limit cycle of the forced sleigh by harmonic balance, eqs. (13)-(15).
 
@@ -160,26 +204,17 @@ def harmonic_balance(
         The sleigh.
     torque
         The forcing ``A cos(Omega t)``.
+    settings
+        The method's settings (:class:`HarmonicBalanceSettings`: ``harmonics``, ``tol``,
+        ``accuracy``, ``max_residual``), or ``None`` for the defaults.
     slip
         The prescribed slip (12), or ``None`` for ``u_y = 0``.
-    harmonics
-        ``K`` in [1, 40]: ``K = 1`` is the paper's one-term balance; larger ``K``
-        converges (exponentially fast) to the exact periodic orbit.
     guess
         A starting point: a :class:`LimitCycle` (any ``K``) or a coefficient vector.
         By default a one-term fixed-point estimate, continued through ``K``.
-    tol
-        Accepted max-norm of the balance equations after the solve, in (0, 1e-3].
-    accuracy
-        The accuracy contract: what to do when the converged ansatz is far from the
-        true orbit (its ``stats["error_estimate"]``, a calibrated bound of the relative
-        error of the mean speed (18), ``u_c`` and the first harmonics, above
-        ``max_residual``; the solver's status cannot tell): ``"raise"`` an
-        :class:`~swimopt.errors.AccuracyError`, ``"warn"`` an
-        :class:`~swimopt.errors.AccuracyWarning` (default), or ``"ignore"``.
-    max_residual
-        The tolerance of that contract (a relative error), > 0; default
-        :data:`HB_MAX_ERROR` (0.05).
+    **shorthand
+        Fields of :class:`HarmonicBalanceSettings` as keywords (``harmonics=3``), replacing
+        those of ``settings``.
 
     Returns
     -------
@@ -197,20 +232,18 @@ def harmonic_balance(
     AccuracyError
         With ``accuracy="raise"``, when the error estimate exceeds ``max_residual``.
     """
+    s = resolve_settings(HarmonicBalanceSettings, settings, shorthand, caller="harmonic_balance")
     require("params", params, SleighParams)
     require("torque", torque, CosineTorque)
     slip = resolve_slip(slip)
-    K = check_int("harmonics", harmonics, low=1, high=MAX_HARMONICS)
-    if not (isinstance(tol, float | int) and 0 < tol <= 1e-3):
-        raise InvalidParameterError("tol", tol, "in (0, 1e-3]")
-    mode, max_residual = check_accuracy(accuracy, max_residual)
+    K = s.harmonics
     z0 = _start(guess, params, torque, slip, K)
-    lc = with_error_estimate(_solve(params, torque, slip, K, z0, tol))
+    lc = with_error_estimate(_solve(params, torque, slip, K, z0, s.tol))
     enforce_accuracy(
         f"harmonic balance (K={K}) at A={torque.A:g}, Omega={torque.Omega:g}",
         lc.stats["error_estimate"],
-        max_residual,
-        mode,
+        s.max_residual,
+        s.accuracy,
         hint="more harmonics (K) approximate the orbit better; or simulate it directly",
     )
     return lc
@@ -233,7 +266,7 @@ def start_cycle(params: SleighParams, torque: CosineTorque, slip: Slip) -> Limit
     f = np.array([torque.A, torque.Omega, slip.A_y, slip.B_y])
     z, res = _newton_start(z0, x, f)
     if not res <= 1e-12:
-        return _solve(params, torque, slip, 1, z0, 1e-10, False)
+        return _solve(params, torque, slip, 1, z0, 1e-10, diagnostics=False)
     stats = {"solver": "newton", "status": "converged", "balance_residual": res}
     return LimitCycle(
         coefficients=z, harmonics=1, torque=torque, slip=slip, params=params, stats=stats
@@ -283,7 +316,16 @@ def with_error_estimate(lc: LimitCycle) -> LimitCycle:
     return replace(lc, stats={**lc.stats, "error_estimate": lc.error_estimate()})
 
 
-def _solve(params, torque, slip, K, z0, tol, diagnostics: bool = True) -> LimitCycle:
+def _solve(
+    params: SleighParams,
+    torque: CosineTorque,
+    slip: Slip,
+    K: int,
+    z0: np.ndarray,
+    tol: float,
+    *,
+    diagnostics: bool = True,
+) -> LimitCycle:
     x = params.as_vector()
     f = np.array([torque.A, torque.Omega, slip.A_y, slip.B_y])
     p = sleigh_parameters(params, slip, A=torque.A, Omega=torque.Omega)

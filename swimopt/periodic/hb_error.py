@@ -158,7 +158,9 @@ def _reference_speed(params, slip, R: int, zR: np.ndarray, Omega: np.ndarray) ->
     out = np.full(zR.shape[0], np.nan)
     for N in np.unique(nodes):
         sel = nodes == N
-        out[sel] = mean_speed_rows(zR[sel], params.b, Omega[sel], slip.A_y, slip.B_y, R, int(N))
+        out[sel] = mean_speed_rows(
+            zR[sel], params.b, Omega[sel], slip.A_y, slip.B_y, R, nodes=int(N)
+        )
     return out
 
 

@@ -71,7 +71,7 @@ def test_the_compiled_mean_speed_is_casadis(K, nodes):
     slip = Slip(A_y=0.03, B_y=0.03)
     z = 0.5 * RNG.normal(size=(5, 4 * K + 1))
     Om = RNG.uniform(0.5, 3, 5)
-    v = _hb_kernel.mean_speed_compiled(z, P.b, Om, slip.A_y, slip.B_y, K, nodes)
+    v = _hb_kernel.mean_speed_compiled(z, P.b, Om, slip.A_y, slip.B_y, K, nodes=nodes)
     # CasADi's (18) on its full default nodes (64 + 32K): the integrand is smooth, so both
     # quadratures agree with the integral to round-off
     F = balance.mean_speed_function(K)

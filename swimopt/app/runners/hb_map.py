@@ -4,71 +4,33 @@ saved as netCDF, with maps of the mean speed (18) and of the ansatz's accuracy."
 from __future__ import annotations
 
 import dataclasses
-from dataclasses import dataclass
+from collections.abc import Mapping
 from pathlib import Path
-
-import numpy as np
+from typing import Any, ClassVar
 
 from ..._io import atomic_path
-from ..._validation import check_int, check_positive, check_real
 from ...errors import InvalidParameterError
-from ...periodic.grid import harmonic_balance_grid
+from ...periodic.grid import ForcingGrid, HarmonicBalanceGridSettings, harmonic_balance_grid
 from ..io import write_json
 from .base import Runner, RunOutput, pyplot, save_figure
 
 KIND = "hb_map"
 
 
-@dataclass(frozen=True, kw_only=True)
-class Settings:
-    """Settings of an ``hb_map`` problem.
-
-    Parameters
-    ----------
-    A_range
-        ``[low, high]`` torque amplitudes, ``low < high``.
-    Omega_range
-        ``[low, high]`` forcing frequencies, ``0 < low < high``.
-    points
-        Grid points along each axis, >= 2.
-    harmonics
-        ``K`` of the balance.
-    """
-
-    A_range: tuple[float, float] = (0.1, 5.0)
-    Omega_range: tuple[float, float] = (0.2, 5.0)
-    points: int = 100
-    harmonics: int = 1
-
-    def __post_init__(self) -> None:
-        for name in ("A_range", "Omega_range"):
-            value = tuple(getattr(self, name))
-            if len(value) != 2:
-                raise InvalidParameterError(name, value, "[low, high]")
-            low, high = (check_real(f"{name}[{i}]", v) for i, v in enumerate(value))
-            if not low < high:
-                raise InvalidParameterError(name, value, "low < high")
-            object.__setattr__(self, name, (low, high))
-        check_positive("Omega_range[0]", self.Omega_range[0])
-        object.__setattr__(self, "points", check_int("points", self.points, low=2, high=2000))
-        object.__setattr__(self, "harmonics", check_int("harmonics", self.harmonics, low=1))
-
-
-def _run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) -> RunOutput:
-    s: Settings = problem.settings
+def _run(problem: Any, out_dir: Path) -> RunOutput:
+    s: HarmonicBalanceGridSettings = problem.settings
+    axes: ForcingGrid = problem.tables.get("grid") or ForcingGrid()
     if problem.sleigh is None:
         raise InvalidParameterError("problem", problem.name, "a [sleigh] table")
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    n = s.points
-    A = np.linspace(*s.A_range, n)
-    W = np.linspace(*s.Omega_range, n)
-    ds = harmonic_balance_grid(problem.sleigh, A, W, slip=problem.slip, harmonics=s.harmonics)
+    W = axes.Omega_values
+    ds = harmonic_balance_grid(problem.sleigh, axes.A_values, W, s, slip=problem.slip)
     with atomic_path(out_dir / "hb_map.nc") as tmp:
         ds.to_netcdf(tmp)
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(6, 4.5))
-    mesh = ax.pcolormesh(W, A, ds.mean_speed.values, shading="auto", cmap="viridis")
+    mesh = ax.pcolormesh(W, axes.A_values, ds.mean_speed.values, shading="auto", cmap="viridis")
     fig.colorbar(mesh, ax=ax, label="mean speed (18)")
     ax.set_xlabel(r"$\Omega$")
     ax.set_ylabel("A")
@@ -102,24 +64,25 @@ def _run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) 
     return RunOutput(summary=summary, figures=figures, markdown=md)
 
 
-_Settings = Settings  # (the class attribute below shadows the name)
-
-
 class HBMapRunner(Runner):
-    """Kind ``hb_map``: its runner (the contract: :class:`~.base.Runner`)."""
+    """Kind ``hb_map``: its runner (the contract: :class:`~.base.Runner`). The kind's table
+    is :class:`~swimopt.periodic.grid.HarmonicBalanceGridSettings`; the optional ``[grid]``
+    table (:class:`~swimopt.periodic.grid.ForcingGrid`) spans the forcings."""
 
     KIND = KIND
-    Settings = Settings
+    Settings = HarmonicBalanceGridSettings
+    TABLES: ClassVar[Mapping[str, type[Any]]] = {"grid": ForcingGrid}
     NEEDS = ("sleigh",)
 
-    def quick(self, settings: _Settings) -> _Settings:
-        """The ``--quick`` run's settings."""
-        return dataclasses.replace(settings, points=min(settings.points, 40))
+    def quick_tables(self, tables: Mapping[str, Any]) -> Mapping[str, Any]:
+        """The ``--quick`` run's grid: at most 40 x 40 points."""
+        axes = tables.get("grid") or ForcingGrid()
+        return {**tables, "grid": dataclasses.replace(axes, points=min(axes.points, 40))}
 
     def execute(
-        self, problem, out_dir: Path, *, quick: bool, progress: bool, resume: bool
+        self, problem: Any, out_dir: Path, *, quick: bool, progress: bool, resume: bool
     ) -> RunOutput:
-        return _run(problem, out_dir, quick=quick, progress=progress)
+        return _run(problem, out_dir)
 
 
 #: ``run(problem, out_dir, *, quick=False, progress=True)``: the quick variant applied
