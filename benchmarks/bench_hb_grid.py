@@ -2,19 +2,27 @@
 
 swimopt's *default* call, ``harmonic_balance_grid(P, A, Omega)``: the vectorized Newton
 solve, the mean speed (18) of every point and its calibrated accuracy estimate (issue 19:
-a balance of more harmonics continued by Newton, :mod:`swimopt.periodic.hb_error`),
-against the baseline a careful user would write: a loop of scipy ``fsolve`` calls on the
-same equations (15) (coefficients only), continued along A (each point starts from the
-solution at the previous amplitude). Checks that the coefficients agree to 1e-9.
+a balance of more harmonics continued by Newton, :mod:`swimopt.periodic.hb_error`; since
+issue 22 a one-term point certified by its ODE residual needs none, and the grid stops the
+reference ladder at a point already shown above its tolerance), against the baseline a
+careful user would write: a loop of scipy ``fsolve`` calls on the same equations (15)
+(coefficients only), continued along A (each point starts from the solution at the
+previous amplitude). Checks that the coefficients agree to 1e-9.
 
 Timing: ``--repeats`` interleaved rounds (each contender once per round: the default call,
 the coefficients-only call ``mean_speed=False``, the accuracy estimate alone on the
-default call's answer, the fsolve loop), medians of wall time, the load average printed
-with the ratios. The estimate's share is its median over the default call's median.
+default call's answer (with the call's tolerance), the fsolve loop), medians of wall time,
+the load average printed with the ratios. The estimate's share is its median over the
+default call's median.
 
-Measured 2026-12-23 (2 shared cores, ``--repeats 7``, load 5.8): default call 333 ms,
-coefficients only 315 ms, the estimate alone 249 ms (75 % of the call), fsolve loop 4.30 s:
-12.9x the default call (earlier runs, load 10.3: 12.5x, estimate 70 %; 11.9x, 58 %).
+Measured 2026-12-23 (2 shared cores, ``--repeats 7``, load 8.2-9.9): default call 294 ms,
+coefficients only 290 ms, the estimate alone 151 ms (51 % of the call; goal 20 %: not
+met), fsolve loop 6.60 s: 22.4x the default call (another run, load 9.3-11.1: 22.2x,
+54 %). The estimate before (the issue-19 ladder at every point) against after, interleaved
+in one process (9 rounds, load 7-9): 322 ms -> 125 ms (0.39x); 82 % of the points are
+certified, the ladder runs at 1,801 (R = 3) and 257 (R = 8), whose Newton iterations are
+59 and 41 ms of the 147 ms left (profiled, load ~9). Before this change (load 5.8): 12.9x,
+the estimate 75 % of the call.
 
 Run: python benchmarks/bench_hb_grid.py [--repeats R]
 """

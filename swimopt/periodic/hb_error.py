@@ -23,6 +23,15 @@ reach the residual gets ``inf`` (flagged), and so does a cycle that is unstable
 the ansatz, as with slip at small forcing). Calibration: ``tests/periodic/
 test_hb_calibration.py`` against the independent scipy reference in
 ``tests/data/hb_reference``.
+
+Two shortcuts keep the estimate cheap (issue 22). A one-term balance (``K = 1``) whose
+ODE residual ``rho_1`` is at most :data:`ONE_TERM_RESIDUAL` and which is well
+conditioned (stable, ``u_c > 0``, a heading swing below 1 rad, ``u_c`` and (18) without
+cancellation) is certified without a reference: its error is, to first order,
+``(2/3) rho_1`` at most (``_one_term_certified``), and its estimate is
+``ONE_TERM_FACTOR * rho_1``. And a caller with a tolerance (the grid) may stop the ladder
+where a reference already shows the error above it (``settled_above``): the estimate is
+then that reference's looser bound, the point flagged either way.
 """
 
 from __future__ import annotations
@@ -36,7 +45,14 @@ from ..sleigh.params import SleighParams, Slip
 from ._hb_kernel import mean_speed_rows, newton_batch, ode_residual_compiled
 from .balance import HarmonicLayout
 
-__all__ = ["MARGIN", "REFERENCE_RESIDUAL", "hb_error_batch", "ode_residual_exact"]
+__all__ = [
+    "MARGIN",
+    "ONE_TERM_FACTOR",
+    "ONE_TERM_RESIDUAL",
+    "REFERENCE_RESIDUAL",
+    "hb_error_batch",
+    "ode_residual_exact",
+]
 
 #: the ODE residual below which a reference balance is trusted (its relative errors are
 #: then below ~1e-4 on the calibration grid, far below any sensible tolerance)
@@ -48,11 +64,11 @@ MAX_REFERENCE = 40
 #: points per Newton chunk x (4R+1)^2: bounds the memory of the batched Jacobians
 _CHUNK = 4_000_000
 #: a one-term balance (K = 1) with an ODE residual at most this, and well conditioned
-#: (:func:`_one_term_certified`), gets the a-priori estimate ``ONE_TERM_FACTOR * rho_1``
+#: (``_one_term_certified``), gets the a-priori estimate ``ONE_TERM_FACTOR * rho_1``
 #: instead of a reference balance
 ONE_TERM_RESIDUAL = 0.05
 #: the a-priori estimate's factor: 1.5 times the first-order ratio 2/3 of the error to
-#: the residual (see :func:`_one_term_certified`); where the certificate holds, the
+#: the residual (see ``_one_term_certified``); where the certificate holds, the
 #: reference ladder's estimate was at most 0.78 rho_1 on grids of 10^4 and 3,600 points
 #: (three sleighs, three slips; the calibration grid's points included)
 ONE_TERM_FACTOR = 1.0
@@ -238,7 +254,7 @@ def _relative(q, qR, rho) -> np.ndarray:
 
 def _lower(q, qR, rho) -> np.ndarray:
     """The smallest relative error of ``q`` that the reference ``qR`` (relative error at
-    most ``MARGIN * rho``) allows: the counterpart of :func:`_relative`."""
+    most ``MARGIN * rho``) allows: the counterpart of ``_relative``."""
     e_R = MARGIN * rho * np.abs(qR)
     with np.errstate(invalid="ignore", divide="ignore"):
         return np.maximum(np.abs(q - qR) - e_R, 0.0) / (np.abs(qR) + e_R)
@@ -272,7 +288,7 @@ def hb_error_batch(
         when none is reported (the estimate then bounds ``u_c`` and the amplitudes).
     settled_above
         A tolerance (relative error), or ``None``: a point whose reference already
-        shows an error above it (the smallest error its margin allows, :func:`_lower`)
+        shows an error above it (the smallest error its margin allows)
         climbs the ladder no further, its estimate is that reference's bound (looser,
         still above the tolerance: the point's flag is the same). ``None``: every
         point climbs until its reference is accurate.
