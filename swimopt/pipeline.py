@@ -925,15 +925,9 @@ class FoilPipelineSettings:
     mpc_tau_max_factor
         The MPCs' torque limit as a multiple (> 1) of the forcing amplitude ``A`` (unbounded,
         the MPC's plan for the surrogate drives the foil to bang-bang torques far beyond ``A``).
-    steering_offset
-        The steering experiment's torque offset (N m per metre of span), nonzero
-        (:func:`swimopt.steering.identify_steering`).
-    steering_t_on, steering_t_final
-        When the offset starts (s; whole periods, after the foil's start from rest) and the
-        experiment's end (s), ``0 < t_on < t_final``.
-    steering_slow_mode
-        Fit the foil's steering response with its slow mode (an early turning-rate gain that
-        relaxes to a lower steady one, :func:`swimopt.steering.fit_steering`).
+
+    The steering experiment itself (offset, window, slow mode) is the pipeline file's
+    ``[steering]`` table (:class:`swimopt.steering.SteeringSettings`).
     """
 
     v_ref_bl: float = 0.385
@@ -944,10 +938,6 @@ class FoilPipelineSettings:
     rti: bool = False
     rti_c: bool = False
     mpc_tau_max_factor: float = 1.25
-    steering_offset: float = 0.5
-    steering_t_on: float = 12.0
-    steering_t_final: float = 24.0
-    steering_slow_mode: bool = True
 
     def __post_init__(self) -> None:
         _set = partial(object.__setattr__, self)
@@ -962,21 +952,12 @@ class FoilPipelineSettings:
             )
         pm = check_real("steering_phase_margin", self.steering_phase_margin, low=20.0, high=85.0)
         _set("steering_phase_margin", pm)
-        for name in ("mpc", "rti", "rti_c", "steering_slow_mode"):
+        for name in ("mpc", "rti", "rti_c"):
             check_bool(name, getattr(self, name))
         if self.rti_c and not self.rti:
             raise InvalidParameterError("rti_c", self.rti_c, "false unless rti = true")
         factor = check_real("mpc_tau_max_factor", self.mpc_tau_max_factor, low=1.0, low_open=True)
         _set("mpc_tau_max_factor", factor)
-        off = check_real("steering_offset", self.steering_offset)
-        if off == 0.0:
-            raise InvalidParameterError("steering_offset", off, "nonzero")
-        _set("steering_offset", off)
-        # whole periods and 4 periods of response are checked by swimopt.steering
-        t_on = check_positive("steering_t_on", self.steering_t_on)
-        _set("steering_t_on", t_on)
-        t_end = check_real("steering_t_final", self.steering_t_final, low=t_on, low_open=True)
-        _set("steering_t_final", t_end)
 
 
 def pipeline_turns(

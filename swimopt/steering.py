@@ -60,6 +60,7 @@ surrogate's.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import warnings
 from dataclasses import dataclass, field
@@ -545,6 +546,13 @@ class SteeringSettings:
             set_(
                 self, "checkpoint_every", check_positive("checkpoint_every", self.checkpoint_every)
             )
+
+    def for_sleigh(self) -> SteeringSettings:
+        """The same experiment (offset and window) for a sleigh: the foil-only settings at
+        their sleigh values, fitted without the slow mode (the surrogate beside a foil)."""
+        return dataclasses.replace(
+            self, slow_mode=False, steps_per_period=32, checkpoint_every=None
+        )  # _FOIL_ONLY's values
 
 
 #: the foil-only settings and their values for a sleigh (anything else is refused, not ignored)

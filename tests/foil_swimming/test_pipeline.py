@@ -269,7 +269,8 @@ def test_quick_runs_are_settings_transforms():
     assert (qs.periods, qs.fit_periods, qt["swimmer"].n_panels) == (8, 2, 32)
     r = load_problem(root / "foil_pipeline.toml")
     rs, rt = r.runner.quick(r.settings), r.runner.quick_tables(r.tables)
-    assert (rs.steering_t_on, rs.steering_t_final, rs.mpc) == (8.0, 16.0, False)
+    assert (rt["steering"].t_on, rt["steering"].t_final, rs.mpc) == (8.0, 16.0, False)
+    assert r.tables["steering"].offset == 0.5 and r.tables["steering"].slow_mode
     assert rt["identify"].periods == 14
     assert (rt["turn"].t_turn, rt["turn"].t_final) == (10.0, 30.0)
     assert r.settings.mpc and r.tables["identify"].periods == 30  # the full run's
@@ -342,17 +343,14 @@ def test_foil_pipeline_runner_reports_both_gains(tmp_path):
     tables = {
         "swimmer": replace(t["swimmer"], n_panels=24),
         "identify": replace(t["identify"], periods=8, steps_per_period=16, checkpoint_every=2.0),
+        "steering": replace(
+            t["steering"], t_on=5.0, t_final=9.0, slow_mode=False, steps_per_period=16
+        ),
         "turn": replace(
             t["turn"], steps_per_period=16, samples_per_period=8, t_turn=4.0, t_final=7.0
         ),
     }
-    settings = replace(
-        p.settings,
-        steering_t_on=5.0,
-        steering_t_final=9.0,
-        steering_gain="steering",
-        steering_slow_mode=False,
-    )
+    settings = replace(p.settings, steering_gain="steering")
     p = replace(p, settings=settings, tables=tables)
     # (the default steering_gain = "robust" needs a horizon the plants can settle in:
     # test_steering_timeline.py runs it on the paper's timeline)

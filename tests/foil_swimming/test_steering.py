@@ -252,3 +252,19 @@ def test_the_foil_run_checkpoints_through_the_store(monkeypatch):
     with pytest.raises(InvalidParameterError) as exc:  # a sleigh has no run to checkpoint
         identify_steering(P, TORQUE, offset=0.1, t_on=4 * T, t_final=10 * T, store=store)
     assert exc.value.name == "store"
+
+
+def test_the_sleigh_variant_of_an_experiment_keeps_its_window():
+    """SteeringSettings.for_sleigh: the same offset and window with the foil-only settings at
+    the sleigh's values (so identify_steering accepts it for a sleigh), no slow mode."""
+    from swimopt.steering import _FOIL_ONLY, SteeringSettings
+
+    foil = SteeringSettings(
+        offset=0.5, t_on=4 * T, t_final=10 * T, slow_mode=True, steps_per_period=16
+    )
+    sleigh = foil.for_sleigh()
+    assert (sleigh.offset, sleigh.t_on, sleigh.t_final) == (0.5, 4 * T, 10 * T)
+    assert not sleigh.slow_mode
+    assert {k: getattr(sleigh, k) for k in _FOIL_ONLY} == _FOIL_ONLY
+    direct = identify_steering(P, TORQUE, offset=0.5, t_on=4 * T, t_final=10 * T)
+    assert identify_steering(P, TORQUE, sleigh).gain == direct.gain

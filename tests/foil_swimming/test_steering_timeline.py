@@ -36,15 +36,9 @@ def test_paper_timeline_with_the_robust_gain():
     lc, _, _ = tracking_limit_cycle(
         ident.params, v_ref, Omega, slip=ident.fit.slip, slip_reference_A=A
     )
-    steer = identify_steering(
-        sw,
-        CosineTorque(A=float(lc.torque.A), Omega=Omega),
-        offset=s.steering_offset,
-        t_on=s.steering_t_on,
-        t_final=s.steering_t_final,
-        steps_per_period=si.steps_per_period,
-        slow_mode=True,
-    )
+    steering = p.tables["steering"]  # the file's experiment: slow mode, [identify]'s steps
+    assert steering.slow_mode and steering.steps_per_period == si.steps_per_period
+    steer = identify_steering(sw, CosineTorque(A=float(lc.torque.A), Omega=Omega), steering)
     # the finding: the foil turns markedly slower per unit bias than its surrogate predicts
     assert steer.gain < 0.8 * averaged_steering_gain(lc)
     turn = turn_foil(

@@ -5,9 +5,9 @@ Figs. 12-13).
    ``[forcing]``; its limit cycle is fitted and the surrogate sleigh identified by (39)
    (:func:`swimopt.pipeline.identify_foil`, the ``[identify]`` table); the sleigh is simulated
    under the same torque and compared (Fig. 12a-c).
-2. The foil's steering response (:mod:`swimopt.steering`): a short foil run at the turn's
-   amplitude with a torque offset ``steering_offset`` from ``steering_t_on`` to
-   ``steering_t_final``; its mean turning rate per unit offset against the surrogate's (the
+2. The foil's steering response (:mod:`swimopt.steering`, the ``[steering]`` table): a short
+   foil run at the turn's amplitude with a torque offset ``offset`` from ``t_on`` to
+   ``t_final``; its mean turning rate per unit offset against the surrogate's (the
    same experiment on the surrogate, and the averaged model's closed form).
 3. The turn (:func:`swimopt.pipeline.turn_foil`, the ``[turn]`` table): swim at ``v_ref_bl``
    body lengths per second at heading 0, then turn by ``turn_deg`` at ``t_turn`` (the paper:
@@ -38,6 +38,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from ...pipeline import FoilPipelineSettings, FoilTurnSettings, IdentifyFoilSettings
+from ...steering import SteeringSettings
 from ...torque import CosineTorque
 from ..io import write_json
 from ..plotting import save_figure
@@ -47,6 +48,10 @@ from .foil import SWIMMER_TABLES, checkpoint_store
 KIND = "foil_pipeline"
 #: The quick run at most: identification periods, steering onset and response (s), turn time (s).
 QUICK_PERIODS, QUICK_STEERING_T_ON, QUICK_STEERING_RESPONSE, QUICK_T_TURN = 14, 8.0, 8.0, 10.0
+#: the steering experiment of a file without a ``[steering]`` table (the shipped file's)
+DEFAULT_STEERING = SteeringSettings(
+    offset=0.5, t_on=12.0, t_final=24.0, slow_mode=True, steps_per_period=32, checkpoint_every=5.0
+)
 
 
 def _tables(problem: ProblemLike) -> tuple[IdentifyFoilSettings, FoilTurnSettings]:
@@ -62,7 +67,7 @@ def _steering(
     slip: Any,
     *,
     A_turn: float,
-    settings: tuple[FoilPipelineSettings, IdentifyFoilSettings],
+    settings: SteeringSettings,
     out_dir: Path,
     quick: bool,
     resume: bool,
@@ -71,30 +76,10 @@ def _steering(
     """The foil's steering response at the turn's amplitude, and the surrogate's."""
     from ...steering import identify_steering
 
-    s, si = settings
     torque = CosineTorque(A=A_turn, Omega=ident.Omega)
     store = checkpoint_store(out_dir, "checkpoints_steering", quick=quick)
-    foil = identify_steering(
-        sw,
-        torque,
-        offset=s.steering_offset,
-        t_on=s.steering_t_on,
-        t_final=s.steering_t_final,
-        steps_per_period=si.steps_per_period,
-        slow_mode=s.steering_slow_mode,
-        store=store,
-        checkpoint_every=si.checkpoint_every,
-        resume=resume,
-        progress=progress,
-    )
-    sleigh = identify_steering(
-        ident.params,
-        torque,
-        offset=s.steering_offset,
-        t_on=s.steering_t_on,
-        t_final=s.steering_t_final,
-        slip=slip,
-    )
+    foil = identify_steering(sw, torque, settings, store=store, resume=resume, progress=progress)
+    sleigh = identify_steering(ident.params, torque, settings.for_sleigh(), slip=slip)
     foil.save(out_dir / "steering", "steering_foil")
     sleigh.save(out_dir / "steering", "steering_surrogate")
     return {"foil": foil, "surrogate": sleigh}
@@ -137,7 +122,7 @@ def _run(
         ident,
         slip_turn,
         A_turn=float(lc.torque.A),
-        settings=(s, si),
+        settings=problem.tables.get("steering") or DEFAULT_STEERING,
         out_dir=out_dir,
         quick=quick,
         resume=resume,
@@ -442,6 +427,7 @@ class FoilPipelineRunner(Runner):
     TABLES: ClassVar[Mapping[str, type[Any]]] = {
         **SWIMMER_TABLES,
         "identify": IdentifyFoilSettings,
+        "steering": SteeringSettings,
         "turn": FoilTurnSettings,
     }
     NEEDS = ("forcing",)
@@ -450,23 +436,23 @@ class FoilPipelineRunner(Runner):
     )
 
     def quick(self, settings: FoilPipelineSettings) -> FoilPipelineSettings:
-        """The ``--quick`` run: the steering experiment from at most
-        :data:`QUICK_STEERING_T_ON` for at most :data:`QUICK_STEERING_RESPONSE` seconds, no
-        NMPC (it is slow)."""
-        t_on = min(settings.steering_t_on, QUICK_STEERING_T_ON)
-        response = min(settings.steering_t_final - settings.steering_t_on, QUICK_STEERING_RESPONSE)
-        return dataclasses.replace(
-            settings, steering_t_on=t_on, steering_t_final=t_on + response, mpc=False
-        )
+        """The ``--quick`` run: no NMPC (it is slow)."""
+        return dataclasses.replace(settings, mpc=False)
 
     def quick_tables(self, tables: Mapping[str, Any]) -> Mapping[str, Any]:
-        """The quick identification (at most :data:`QUICK_PERIODS` periods) and turn (at
-        most at :data:`QUICK_T_TURN`, the same time after it)."""
+        """The quick identification (at most :data:`QUICK_PERIODS` periods), steering
+        experiment (from at most :data:`QUICK_STEERING_T_ON` for at most
+        :data:`QUICK_STEERING_RESPONSE` seconds) and turn (at most at :data:`QUICK_T_TURN`, the
+        same time after it)."""
         ident = tables.get("identify") or IdentifyFoilSettings()
+        steer = tables.get("steering") or DEFAULT_STEERING
         turn = tables.get("turn") or FoilTurnSettings()
         t_turn = min(turn.t_turn, QUICK_T_TURN)
+        t_on = min(steer.t_on, QUICK_STEERING_T_ON)
+        response = min(steer.t_final - steer.t_on, QUICK_STEERING_RESPONSE)
         return {
             **tables,
+            "steering": dataclasses.replace(steer, t_on=t_on, t_final=t_on + response),
             "identify": dataclasses.replace(ident, periods=min(ident.periods, QUICK_PERIODS)),
             "turn": dataclasses.replace(
                 turn, t_turn=t_turn, t_final=t_turn + (turn.t_final - turn.t_turn)
