@@ -42,6 +42,7 @@ if TYPE_CHECKING:  # the names for type checkers; at run time each loads on firs
     from .periodic import (
         BifurcationCurve,
         Branch,
+        CollocationSettings,
         ContinuationSettings,
         FloquetAnalysis,
         HarmonicLayout,
@@ -66,7 +67,12 @@ if TYPE_CHECKING:  # the names for type checkers; at run time each loads on firs
         switch_branch,
         variational_monodromy,
     )
-    from .periodic.stability_map import StabilityMap, bifurcation_flags, stability_map
+    from .periodic.stability_map import (
+        StabilityMap,
+        StabilityMapSettings,
+        bifurcation_flags,
+        stability_map,
+    )
     from .sleigh import (
         BatchResult,
         CosineTorque,
@@ -139,6 +145,7 @@ _LAZY = {
         (
             "BifurcationCurve",
             "Branch",
+            "CollocationSettings",
             "ContinuationSettings",
             "FloquetAnalysis",
             "HarmonicLayout",
@@ -166,7 +173,7 @@ _LAZY = {
     ),
     **names_from(
         "swimopt.periodic.stability_map",
-        ("StabilityMap", "bifurcation_flags", "stability_map"),
+        ("StabilityMap", "StabilityMapSettings", "bifurcation_flags", "stability_map"),
     ),
     **names_from(
         "swimopt.sleigh",
@@ -268,6 +275,7 @@ __all__ = [
     "PeriodicOrbit",
     "BifurcationCurve",
     "Branch",
+    "CollocationSettings",
     "ContinuationSettings",
     "SpecialPoint",
     "bifurcation_curve",
@@ -285,6 +293,7 @@ __all__ = [
     "Slip",
     "SpeedPeak",
     "StabilityMap",
+    "StabilityMapSettings",
     "SwimoptError",
     "TorqueCommand",
     "TorqueLimit",

@@ -16,7 +16,7 @@ if TYPE_CHECKING:  # the names for type checkers; at run time each loads on firs
     from .balance import HarmonicLayout, balance_function, balance_matrix, mean_speed_function
     from .bifurcation import bifurcation_curve
     from .branch import BifurcationCurve, Branch, SpecialPoint
-    from .collocation import PeriodicOrbit, periodic_orbit
+    from .collocation import CollocationSettings, PeriodicOrbit, periodic_orbit
     from .continuation import continuation, switch_branch
     from .floquet import (
         FloquetAnalysis,
@@ -51,7 +51,7 @@ _LAZY = {
     ),
     **names_from(
         "swimopt.periodic.collocation",
-        ("PeriodicOrbit", "periodic_orbit"),
+        ("CollocationSettings", "PeriodicOrbit", "periodic_orbit"),
     ),
     **names_from(
         "swimopt.periodic.continuation",
@@ -98,6 +98,7 @@ __all__ = [
     "CONTINUATION_PARAMETERS",
     "BifurcationCurve",
     "Branch",
+    "CollocationSettings",
     "ContinuationSettings",
     "FloquetAnalysis",
     "HarmonicLayout",

@@ -42,12 +42,13 @@ import time
 from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import casadi as ca
 import numpy as np
 
 from .._io import atomic_path, jsonable_items, write_json
+from .._settings import resolve_settings
 from .._symbolic import (
     SLEIGH,
     NLPSolver,
@@ -60,6 +61,7 @@ from .._validation import (
     check_accuracy,
     check_array,
     check_bool,
+    check_choice,
     check_int,
     check_real,
     check_times,
@@ -76,7 +78,13 @@ from .multipliers import floquet_multipliers, split_trivial
 if TYPE_CHECKING:  # annotations only: matplotlib is imported where a figure is drawn
     from matplotlib.figure import Figure
 
-__all__ = ["SCHEMES", "CollocationMesh", "PeriodicOrbit", "periodic_orbit"]
+__all__ = [
+    "SCHEMES",
+    "CollocationMesh",
+    "CollocationSettings",
+    "PeriodicOrbit",
+    "periodic_orbit",
+]
 
 SCHEMES = ("legendre", "radau")
 SOLVERS = ("newton", "ipopt")
@@ -606,33 +614,14 @@ class PeriodicOrbit:
         return d
 
 
-# --------------------------------------------------------------------------- solving
-def periodic_orbit(
-    params: SleighParams,
-    torque: CosineTorque,
-    *,
-    slip: Slip | None = None,
-    intervals: int = 40,
-    degree: int = 4,
-    scheme: str = "legendre",
-    heading: bool = False,
-    guess: PeriodicOrbit | LimitCycle | np.ndarray | None = None,
-    tol: float = 1e-10,
-    robust: bool = True,
-    solver: str = "newton",
-    accuracy: str = "warn",
-    max_defect: float = COLLOCATION_MAX_DEFECT,
-) -> PeriodicOrbit:
-    """The ``T``-periodic orbit of the forced sleigh (7)-(8) by direct collocation.
+# --------------------------------------------------------------------------- settings
+@dataclass(frozen=True, kw_only=True)
+class CollocationSettings:
+    """The collocation mesh and solver of a periodic orbit (:func:`periodic_orbit`), of the
+    Floquet analysis built on it and of the stability map's points.
 
     Parameters
     ----------
-    params
-        The sleigh.
-    torque
-        The forcing ``A cos(Omega t)``; the orbit has its period ``T = 2 pi / Omega``.
-    slip
-        The prescribed slip (12), or ``None`` for the homogeneous constraint ``u_y = 0``.
     intervals
         ``N`` in [4, 2000]: equal mesh intervals over one period.
     degree
@@ -642,10 +631,6 @@ def periodic_orbit(
         IIA, order ``2d - 1``).
     heading
         Extend the state by the heading ``theta`` (eq. (11)).
-    guess
-        A starting point: a :class:`PeriodicOrbit` (any mesh or dimension, e.g. a
-        neighbouring point of a sweep), a :class:`LimitCycle`, or an unknown vector of
-        the right size. By default the one-term harmonic-balance limit cycle.
     tol
         Accepted max-norm of the collocation equations, in (0, 1e-4].
     robust
@@ -662,6 +647,61 @@ def periodic_orbit(
         :class:`~swimopt.errors.AccuracyWarning`) or ``"ignore"``.
     max_defect
         The tolerance of the contract, > 0 (default :data:`COLLOCATION_MAX_DEFECT`).
+    """
+
+    intervals: int = 40
+    degree: int = 4
+    scheme: str = "legendre"
+    heading: bool = False
+    tol: float = 1e-10
+    robust: bool = True
+    solver: str = "newton"
+    accuracy: str = "warn"
+    max_defect: float = COLLOCATION_MAX_DEFECT
+
+    def __post_init__(self) -> None:
+        set_ = object.__setattr__
+        set_(self, "intervals", check_int("intervals", self.intervals, low=4, high=MAX_INTERVALS))
+        set_(self, "degree", check_int("degree", self.degree, low=1, high=MAX_DEGREE))
+        check_choice("scheme", self.scheme, SCHEMES)
+        check_bool("heading", self.heading)
+        set_(self, "tol", check_real("tol", self.tol, low=0.0, high=1e-4, low_open=True))
+        check_bool("robust", self.robust)
+        check_choice("solver", self.solver, SOLVERS)
+        _, max_defect = check_accuracy(self.accuracy, self.max_defect, name="max_defect")
+        set_(self, "max_defect", max_defect)
+
+
+# --------------------------------------------------------------------------- solving
+def periodic_orbit(
+    params: SleighParams,
+    torque: CosineTorque,
+    settings: CollocationSettings | None = None,
+    *,
+    slip: Slip | None = None,
+    guess: PeriodicOrbit | LimitCycle | np.ndarray | None = None,
+    **shorthand: Any,
+) -> PeriodicOrbit:
+    """The ``T``-periodic orbit of the forced sleigh (7)-(8) by direct collocation.
+
+    Parameters
+    ----------
+    params
+        The sleigh.
+    torque
+        The forcing ``A cos(Omega t)``; the orbit has its period ``T = 2 pi / Omega``.
+    settings
+        The mesh, the solver and the accuracy contract (:class:`CollocationSettings`;
+        default its defaults).
+    slip
+        The prescribed slip (12), or ``None`` for the homogeneous constraint ``u_y = 0``.
+    guess
+        A starting point: a :class:`PeriodicOrbit` (any mesh or dimension, e.g. a
+        neighbouring point of a sweep), a :class:`LimitCycle`, or an unknown vector of
+        the right size. By default the one-term harmonic-balance limit cycle.
+    **shorthand
+        Fields of :class:`CollocationSettings` given as keywords (``intervals=80``),
+        replacing those of ``settings``.
 
     Returns
     -------
@@ -678,21 +718,21 @@ def periodic_orbit(
     AccuracyError
         With ``accuracy="raise"``, when the relative defect exceeds ``max_defect``.
     """
+    s = resolve_settings(CollocationSettings, settings, shorthand, caller="periodic_orbit")
     require("params", params, SleighParams)
     require("torque", torque, CosineTorque)
     slip = resolve_slip(slip)
-    N, d, tol = _check_options(intervals, degree, scheme, heading, tol, robust, solver)
-    mode, max_defect = check_accuracy(accuracy, max_defect, name="max_defect")
+    N, d, heading, scheme = s.intervals, s.degree, s.heading, s.scheme
     p = parameter_values(params, torque, slip)
     wall = time.perf_counter()
-    w0 = _start(guess, params, torque, slip, N, d, heading, scheme)
+    w0 = _start(guess, params, torque, slip, s)
     system, w, solver, status, iters, res = _solve_system(
-        (N, d, heading, scheme), w0, p, tol, solver=solver, robust=robust
+        (N, d, heading, scheme), w0, p, s.tol, solver=s.solver, robust=s.robust
     )
     if status != "converged" or not np.isfinite(res):
         raise ConvergenceError(
             f"collocation of the periodic orbit (N={N}, d={d}, {scheme}) failed for "
-            f"A={torque.A:g}, Omega={torque.Omega:g} (residual {res:.3g}, tol {tol:g})",
+            f"A={torque.A:g}, Omega={torque.Omega:g} (residual {res:.3g}, tol {s.tol:g})",
             status=f"{solver}: {status}",
             hint="pass a guess from a nearby solved point (continuation), or more intervals",
         )
@@ -719,7 +759,7 @@ def periodic_orbit(
             "residual": res,
         },
     )
-    return _with_accuracy(orbit, max_defect, mode, p)
+    return _with_accuracy(orbit, s.max_defect, s.accuracy, p)
 
 
 def _with_accuracy(
@@ -740,22 +780,6 @@ def _with_accuracy(
         hint="more intervals or a higher degree resolve the orbit better",
     )
     return orbit.with_stats(defect=err, relative_defect=rel)
-
-
-def _check_options(
-    intervals: int, degree: int, scheme: str, heading: bool, tol: float, robust: bool, solver: str
-) -> tuple[int, int, float]:
-    """Validate the discretization and solver options of :func:`periodic_orbit`."""
-    N = check_int("intervals", intervals, low=4, high=MAX_INTERVALS)
-    d = check_int("degree", degree, low=1, high=MAX_DEGREE)
-    if scheme not in SCHEMES:
-        raise InvalidParameterError("scheme", scheme, f"one of {SCHEMES}")
-    check_bool("heading", heading)
-    tol = check_real("tol", tol, low=0.0, high=1e-4, low_open=True)
-    check_bool("robust", robust)
-    if solver not in SOLVERS:
-        raise InvalidParameterError("solver", solver, f"one of {SOLVERS}")
-    return N, d, tol
 
 
 def _solve_system(discretization, w0, p, tol, *, solver: str, robust: bool):
@@ -940,7 +964,16 @@ def rhs_function(heading: bool = False) -> ca.Function:
 
 
 # --------------------------------------------------------------------------- starting points
-def _start(guess, params, torque, slip, N, d, heading, scheme) -> np.ndarray:
+def _start(
+    guess: object,
+    params: SleighParams,
+    torque: CosineTorque,
+    slip: Slip,
+    s: CollocationSettings,
+) -> np.ndarray:
+    """The unknown vector Newton starts from: ``guess`` (an orbit, a limit cycle or a
+    vector) on the mesh of ``s``, by default the one-term harmonic balance."""
+    N, d, heading, scheme = s.intervals, s.degree, s.heading, s.scheme
     Xi, Zi, size = unknown_index(N, d, 3 if heading else 2, heading)
     if isinstance(guess, np.ndarray | list | tuple) and not isinstance(guess, PeriodicOrbit):
         g = check_array("guess", guess)  # real and finite

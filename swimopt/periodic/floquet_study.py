@@ -14,19 +14,21 @@ kind ``floquet``) shows, computed here and rendered by :mod:`swimopt.app.reports
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import math
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from .._validation import check_int, check_positive, check_real
+from .._checkpoint import CheckpointStore
+from .._settings import resolve_settings
+from .._validation import check_bool, check_int, check_positive, check_real
 from ..errors import InvalidParameterError
-from ..sleigh.params import CosineTorque, SleighParams, Slip
+from ..sleigh.params import CosineTorque, SleighParams, Slip, require
 from .arclength import ContinuationSettings
-from .collocation import periodic_orbit
+from .collocation import CollocationSettings, periodic_orbit
 from .continuation import continuation, switch_branch
 from .floquet import (
     floquet_analysis,
@@ -36,7 +38,7 @@ from .floquet import (
 )
 from .harmonic_balance import harmonic_balance
 from .hb_accuracy import hb_accuracy
-from .stability_map import stability_map
+from .stability_map import StabilityMap, StabilityMapSettings, stability_map
 
 __all__ = [
     "FloquetSettings",
@@ -44,6 +46,7 @@ __all__ = [
     "NominalOrbits",
     "compute_bifurcations",
     "floquet_study",
+    "quick_settings",
 ]
 
 
@@ -59,17 +62,15 @@ class FloquetSettings:
         ``[Omega_min, Omega_max]`` of the map [rad/time], > 0.
     grid
         Points per axis of the map, in [2, 400] (``grid x grid`` points).
-    quick_grid
-        Points per axis in the quick run, in [2, 400].
     intervals, degree, scheme
-        The collocation mesh of the orbits and the map.
+        The collocation mesh of the orbits and the map (:attr:`collocation`).
     refinement_degree
         ``d`` of the mesh-refinement study, in [1, 6] (low, so that the error is
         visible above round-off over the refined meshes).
     refinement_intervals
         The meshes ``N`` of the refinement study (increasing, each in [4, 2000]).
     crosscheck_sets
-        Parameter sets in the cross-check table, in [2, 40] (4 in the quick run).
+        Parameter sets in the cross-check table, in [2, 40].
     hb_harmonics
         The ``K`` of the harmonic-balance accuracy table, each in [1, 40].
     map_slip
@@ -78,12 +79,17 @@ class FloquetSettings:
         Add the continuation: the branch in ``A`` with its special points and the turning
         branch (:func:`compute_bifurcations`; the report's section:
         :mod:`swimopt.app.reports.bifurcations`).
+    continuation_points
+        Most points of each branch of the continuation, in [2, 100000].
+
+    Notes
+    -----
+    The quick run's settings are :func:`quick_settings` of these.
     """
 
     A_range: tuple[float, float] = (0.1, 5.0)
     Omega_range: tuple[float, float] = (0.2, 5.0)
     grid: int = 50
-    quick_grid: int = 12
     intervals: int = 40
     degree: int = 4
     scheme: str = "legendre"
@@ -93,13 +99,13 @@ class FloquetSettings:
     hb_harmonics: tuple[int, ...] = (1, 5, 10)
     map_slip: bool = True
     continuation: bool = True
+    continuation_points: int = 300
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
         set_(self, "A_range", _range("A_range", self.A_range, positive=False))
         set_(self, "Omega_range", _range("Omega_range", self.Omega_range, positive=True))
         set_(self, "grid", check_int("grid", self.grid, low=2, high=400))
-        set_(self, "quick_grid", check_int("quick_grid", self.quick_grid, low=2, high=400))
         set_(self, "intervals", check_int("intervals", self.intervals, low=4, high=2000))
         set_(self, "degree", check_int("degree", self.degree, low=1, high=9))
         if self.scheme not in ("legendre", "radau"):
@@ -129,6 +135,43 @@ class FloquetSettings:
             raise InvalidParameterError("map_slip", self.map_slip, "true or false")
         if not isinstance(self.continuation, bool):
             raise InvalidParameterError("continuation", self.continuation, "true or false")
+        points = check_int("continuation_points", self.continuation_points, low=2, high=100_000)
+        set_(self, "continuation_points", points)
+
+    @property
+    def collocation(self) -> CollocationSettings:
+        """The collocation settings of the study's orbits (its mesh)."""
+        return CollocationSettings(intervals=self.intervals, degree=self.degree, scheme=self.scheme)
+
+    @property
+    def map_settings(self) -> StabilityMapSettings:
+        """The settings of the study's stability map (its mesh)."""
+        return StabilityMapSettings(
+            intervals=self.intervals, degree=self.degree, scheme=self.scheme
+        )
+
+
+#: the quick run's map: points per axis (at most)
+QUICK_GRID = 12
+#: the quick run's refinement meshes and cross-check sets (at most)
+QUICK_MESHES = 4
+QUICK_CROSSCHECK_SETS = 4
+#: the quick run's branch length (at most)
+QUICK_CONTINUATION_POINTS = 80
+
+
+def quick_settings(settings: FloquetSettings) -> FloquetSettings:
+    """The settings of a quick Floquet study (``swimopt run --quick``, ``swimopt report
+    floquet --quick``): a map of at most :data:`QUICK_GRID` points per axis, the first
+    :data:`QUICK_MESHES` refinement meshes, at most :data:`QUICK_CROSSCHECK_SETS`
+    cross-check sets and branches of at most :data:`QUICK_CONTINUATION_POINTS` points."""
+    return dataclasses.replace(
+        settings,
+        grid=min(settings.grid, QUICK_GRID),
+        refinement_intervals=settings.refinement_intervals[:QUICK_MESHES],
+        crosscheck_sets=min(settings.crosscheck_sets, QUICK_CROSSCHECK_SETS),
+        continuation_points=min(settings.continuation_points, QUICK_CONTINUATION_POINTS),
+    )
 
 
 def _range(name, value, *, positive: bool) -> tuple[float, float]:
@@ -226,9 +269,7 @@ def _refinement(params, torque, s: FloquetSettings, Ns):
 def _crosscheck(params, sets, s: FloquetSettings):
     rows = []
     for torque, slip in sets:
-        orbit = periodic_orbit(
-            params, torque, slip=slip, intervals=s.intervals, degree=s.degree, scheme=s.scheme
-        )
+        orbit = periodic_orbit(params, torque, s.collocation, slip=slip)
         fa = floquet_analysis(orbit)
         sc = scipy_variational_monodromy(orbit)
         hb = hb_accuracy(orbit, harmonics=(5,))[5]
@@ -294,8 +335,6 @@ class FloquetStudy:
         The mesh-refinement study: its rows, observed slopes and reference.
     cc_rows
         The cross-check table (one row per parameter set).
-    quick, grid
-        Whether the quick variant ran, and the map's points per axis.
     bifurcations
         The continuation in ``A`` (:func:`compute_bifurcations`), or None.
     """
@@ -310,24 +349,22 @@ class FloquetStudy:
     slopes: dict
     ref_name: str
     cc_rows: list[dict]
-    quick: bool
-    grid: int
     bifurcations: dict | None = None
 
 
 def _nominal(P, torque, slip, s: FloquetSettings) -> NominalOrbits:
     """The orbits at the nominal forcing, with and without slip, and their analyses."""
-    mesh: dict[str, Any] = {"intervals": s.intervals, "degree": s.degree, "scheme": s.scheme}
-    orbit = periodic_orbit(P, torque, **mesh)
+    mesh = s.collocation
+    orbit = periodic_orbit(P, torque, mesh)
     fa = floquet_analysis(orbit)
-    heading = floquet_analysis(periodic_orbit(P, torque, **mesh, heading=True), refine=False)
+    heading = floquet_analysis(periodic_orbit(P, torque, mesh, heading=True), refine=False)
     orbit_slip = fa_slip = None
     if slip is not None:
-        orbit_slip = periodic_orbit(P, torque, slip=slip, **mesh)
+        orbit_slip = periodic_orbit(P, torque, mesh, slip=slip)
         fa_slip = floquet_analysis(orbit_slip)
     # time of one orbit with its multipliers once the solver exists (the first call above
     # built the CasADi functions)
-    timing = periodic_orbit(P, torque, **mesh)
+    timing = periodic_orbit(P, torque, mesh)
     orbit = orbit.with_stats(warm_wall_time_s=timing.stats["wall_time_s"])
     hb = hb_accuracy(orbit, harmonics=tuple(s.hb_harmonics))
     hb1 = harmonic_balance(P, torque, harmonics=1)
@@ -336,34 +373,40 @@ def _nominal(P, torque, slip, s: FloquetSettings) -> NominalOrbits:
     )
 
 
-def _stability_map(P, slip, s: FloquetSettings, n: int, progress: bool, checkpoint):
-    """The stability map over the settings' ranges (``n x n``); its partial results go to
-    ``checkpoint`` (a path, or None) while it runs."""
-    A_values = np.linspace(*s.A_range, n)
-    Omega_values = np.linspace(*s.Omega_range, n)
-    with_slip = {"slip": slip, "slip_scales": [0.0, 1.0]} if slip is not None and s.map_slip else {}
+def _stability_map(
+    P: SleighParams,
+    slip: Slip | None,
+    s: FloquetSettings,
+    *,
+    progress: bool,
+    store: CheckpointStore | None,
+) -> StabilityMap:
+    """The stability map over the settings' ranges (``grid x grid``); its finished rows are
+    kept in ``store`` (or nowhere) while it runs."""
+    A_values = np.linspace(*s.A_range, s.grid)
+    Omega_values = np.linspace(*s.Omega_range, s.grid)
+    with_slip = slip is not None and s.map_slip
     return stability_map(
         P,
         A_values,
         Omega_values,
-        **with_slip,
-        intervals=s.intervals,
-        degree=s.degree,
-        scheme=s.scheme,
+        s.map_settings,
+        slip=slip if with_slip else None,
+        slip_scales=[0.0, 1.0] if with_slip else None,
         progress=progress,
-        checkpoint=checkpoint,
+        store=store,
     )
 
 
 def floquet_study(
-    P: SleighParams,
+    params: SleighParams,
     torque: CosineTorque,
     slip: Slip | None = None,
     settings: FloquetSettings | None = None,
     *,
-    quick: bool = False,
     progress: bool = True,
-    checkpoint: str | Path | None = None,
+    store: CheckpointStore | None = None,
+    **shorthand: Any,
 ) -> FloquetStudy:
     """The Floquet study of a forced sleigh: the collocation orbits at ``torque`` and their
     multipliers (Sect. 3, (13)-(15) for the balance compared), the stability map, the
@@ -371,33 +414,34 @@ def floquet_study(
 
     Parameters
     ----------
-    P, torque, slip
+    params, torque, slip
         The sleigh, its forcing and its slip (a homogeneous slip counts as none).
     settings
-        The study's settings (default :class:`FloquetSettings`).
-    quick
-        A coarser map (``quick_grid``), the first four refinement meshes, four cross-check
-        sets and a shorter continuation.
+        The study's settings (default :class:`FloquetSettings`; the quick study's are
+        :func:`quick_settings`).
     progress
         Show the stability map's progress bar.
-    checkpoint
-        The stability map's partial results while it runs (None: none).
+    store
+        Where the stability map keeps its finished rows while it runs
+        (:func:`~swimopt.periodic.stability_map.stability_map`), or None.
+    **shorthand
+        Fields of :class:`FloquetSettings` as keywords (``grid=12``).
     """
-    s = FloquetSettings() if settings is None else settings
-    for name, v in (("quick", quick), ("progress", progress)):
-        if not isinstance(v, bool):
-            raise InvalidParameterError(name, v, "True or False")
+    s = resolve_settings(FloquetSettings, settings, shorthand, caller="floquet_study")
+    require("params", params, SleighParams)
+    require("torque", torque, CosineTorque)
+    check_bool("progress", progress)
     slip = slip if slip is not None and not slip.is_homogeneous else None
-    nominal = _nominal(P, torque, slip, s)
-    n = s.quick_grid if quick else s.grid
-    smap = _stability_map(P, slip, s, n, progress, checkpoint)
-    Ns = s.refinement_intervals[:4] if quick else s.refinement_intervals
-    ref_rows, slopes, ref_name = _refinement(P, torque, s, Ns)
-    sets = _crosscheck_sets(torque, slip, s, 4 if quick else s.crosscheck_sets)
-    cc_rows = _crosscheck(P, sets, s)
+    nominal = _nominal(params, torque, slip, s)
+    smap = _stability_map(params, slip, s, progress=progress, store=store)
+    ref_rows, slopes, ref_name = _refinement(params, torque, s, s.refinement_intervals)
+    sets = _crosscheck_sets(torque, slip, s, s.crosscheck_sets)
+    cc_rows = _crosscheck(params, sets, s)
     bif = None
     if s.continuation:
-        bif = compute_bifurcations(P, torque, slip, s.A_range[0] / 20.0, quick)
+        bif = compute_bifurcations(
+            params, torque, slip, s.A_range[0] / 20.0, max_points=s.continuation_points
+        )
     return FloquetStudy(
         settings=s,
         torque=torque,
@@ -409,15 +453,22 @@ def floquet_study(
         slopes=slopes,
         ref_name=ref_name,
         cc_rows=cc_rows,
-        quick=quick,
-        grid=n,
         bifurcations=bif,
     )
 
 
-def compute_bifurcations(P, torque, slip, A_low: float, quick: bool) -> dict[str, Any]:
-    """The branches in ``A`` (``u_y = 0`` and with ``slip``) and the turning branch."""
-    settings = ContinuationSettings(max_points=80 if quick else 300)
+def compute_bifurcations(
+    P: SleighParams,
+    torque: CosineTorque,
+    slip: Slip | None,
+    A_low: float,
+    *,
+    max_points: int = 300,
+) -> dict[str, Any]:
+    """The branches in ``A`` (``u_y = 0`` and with ``slip``) from ``torque.A`` down to
+    ``A_low``, of at most ``max_points`` points each, and the turning branch born at the
+    first branch point."""
+    settings = ContinuationSettings(max_points=max_points)
     bounds = (A_low, max(torque.A, A_low) * 3.0)
     out: dict[str, Any] = {"branches": {}, "turning": None, "bounds": bounds}
     for name, sl in (("u_y = 0", None), ("with slip", slip)):

@@ -19,17 +19,17 @@ flag says which multiplier crossed, not which bifurcation it is. The harmonic-ba
 error (distance of the ``K``-term limit cycle to the collocation orbit at the mesh
 points) is mapped alongside.
 
-Finished rows are written to a checkpoint file after each row, so an interrupted map
-is resumed where it stopped when called again with the same ``checkpoint``.
+Finished rows are written to a checkpoint store (:mod:`swimopt._checkpoint`) after each
+row, so an interrupted map is resumed where it stopped when called again with the same
+``store``; the map never opens a file itself (the caller chooses the store).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
-import os
 import time
-import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -39,11 +39,15 @@ from tqdm.auto import tqdm
 
 if TYPE_CHECKING:  # xarray is imported on first use (import cost)
     import xarray as xr
+    from numpy.typing import ArrayLike
 
+from .._checkpoint import CheckpointStore, read_arrays, write_arrays
 from .._io import atomic_path, write_json
+from .._settings import resolve_settings
 from .._validation import (
     check_accuracy,
     check_array,
+    check_bool,
     check_complex_array,
     check_int,
     enforce_accuracy,
@@ -54,14 +58,20 @@ from ..sleigh.params import CosineTorque, SleighParams, Slip, require, resolve_s
 from .balance import HarmonicLayout
 from .collocation import (
     COLLOCATION_MAX_DEFECT,
-    SCHEMES,
+    CollocationSettings,
     PeriodicOrbit,
     periodic_orbit,
     unknown_index,
 )
 from .grid import harmonic_balance_grid
 
-__all__ = ["StabilityMap", "bifurcation_flags", "stability_map"]
+__all__ = [
+    "CHECKPOINT_KEY",
+    "StabilityMap",
+    "StabilityMapSettings",
+    "bifurcation_flags",
+    "stability_map",
+]
 
 #: multipliers whose imaginary part is below this are treated as real
 REAL_TOL = 1e-9
@@ -78,9 +88,19 @@ CROSSING_LABELS = {
 
 #: the variables every map's dataset holds (what summary() and plot() read)
 _MAP_VARIABLES = (
-    "converged", "u_c", "mean_speed", "spectral_radius", "mu_real", "mu_imag", "hb_error",
-    "defect", "fold", "period_doubling", "torus", "stable",
-)  # fmt: skip
+    "converged",
+    "u_c",
+    "mean_speed",
+    "spectral_radius",
+    "mu_real",
+    "mu_imag",
+    "hb_error",
+    "defect",
+    "fold",
+    "period_doubling",
+    "torus",
+    "stable",
+)
 
 
 @dataclass(frozen=True)
@@ -261,9 +281,10 @@ def bifurcation_flags(mu: np.ndarray, ok: np.ndarray) -> dict[str, np.ndarray]:
         raise InvalidParameterError("mu", f"array of shape {mu.shape}", "at least 1 multiplier")
     if ok.dtype != bool or ok.shape != mu.shape[:-1]:
         raise InvalidParameterError(
-            "ok", f"array of shape {ok.shape}, dtype {ok.dtype}",
+            "ok",
+            f"array of shape {ok.shape}, dtype {ok.dtype}",
             f"a boolean array of the grid's shape {mu.shape[:-1]} (mu less its last axis)",
-        )  # fmt: skip
+        )
     is_real = np.abs(mu.imag) < REAL_TOL
     with np.errstate(invalid="ignore"):
         # signed distances from the critical points; NaN where no such multiplier
@@ -300,21 +321,66 @@ def bifurcation_flags(mu: np.ndarray, ok: np.ndarray) -> dict[str, np.ndarray]:
 
 
 # --------------------------------------------------------------------------- the map
+#: the store key of a map's checkpoint (:func:`stability_map` with a ``store``)
+CHECKPOINT_KEY = "stability_map.npz"
+
+
+@dataclass(frozen=True, kw_only=True)
+class StabilityMapSettings:
+    """The discretization and the accuracy contract of a stability map
+    (:func:`stability_map`).
+
+    Parameters
+    ----------
+    intervals, degree, scheme
+        The collocation mesh of every point (as
+        :class:`~swimopt.periodic.collocation.CollocationSettings`): ``intervals`` in
+        [4, 2000], ``degree`` in [1, 9], ``scheme`` ``"legendre"`` or ``"radau"``.
+    hb_harmonics
+        ``K`` of the harmonic balance whose error is mapped (``hb_error``), in [1, 40].
+    accuracy, max_defect
+        The accuracy contract of the map (as in
+        :func:`~swimopt.periodic.collocation.periodic_orbit`), applied once to the
+        largest relative defect of its converged points (:attr:`StabilityMap.accuracy`;
+        every point's is the variable ``relative_defect``); ``max_defect`` > 0.
+    """
+
+    intervals: int = 40
+    degree: int = 4
+    scheme: str = "legendre"
+    hb_harmonics: int = 1
+    accuracy: str = "warn"
+    max_defect: float = COLLOCATION_MAX_DEFECT
+
+    def __post_init__(self) -> None:
+        mesh = self.collocation  # validates the mesh, naming its fields
+        object.__setattr__(self, "intervals", mesh.intervals)
+        object.__setattr__(self, "degree", mesh.degree)
+        K = check_int("hb_harmonics", self.hb_harmonics, low=1, high=40)
+        object.__setattr__(self, "hb_harmonics", K)
+        _, max_defect = check_accuracy(self.accuracy, self.max_defect, name="max_defect")
+        object.__setattr__(self, "max_defect", max_defect)
+
+    @property
+    def collocation(self) -> CollocationSettings:
+        """The settings of one point's solve from harmonic balance (robust; the map
+        applies its accuracy contract to all points at once, so none per point)."""
+        return CollocationSettings(
+            intervals=self.intervals, degree=self.degree, scheme=self.scheme, accuracy="ignore"
+        )
+
+
 def stability_map(
     params: SleighParams,
-    A_values,
-    Omega_values,
+    A_values: ArrayLike,
+    Omega_values: ArrayLike,
+    settings: StabilityMapSettings | None = None,
     *,
     slip: Slip | None = None,
-    slip_scales=None,
-    intervals: int = 40,
-    degree: int = 4,
-    scheme: str = "legendre",
-    hb_harmonics: int = 1,
+    slip_scales: ArrayLike | None = None,
     progress: bool = True,
-    checkpoint: str | Path | None = None,
-    accuracy: str = "warn",
-    max_defect: float = COLLOCATION_MAX_DEFECT,
+    store: CheckpointStore | None = None,
+    **shorthand: Any,
 ) -> StabilityMap:
     """Mean speed, Floquet multipliers and HB error over a grid of forcings.
 
@@ -327,25 +393,22 @@ def stability_map(
         increasing ``|A|``, returned in the given order).
     Omega_values
         Forcing frequencies [rad/time], > 0, at least one.
+    settings
+        The mesh, the mapped balance and the accuracy contract
+        (:class:`StabilityMapSettings`; default its defaults).
     slip
         The prescribed slip (12), or ``None`` for ``u_y = 0``.
     slip_scales
         Optional factors multiplying ``slip`` (a third grid axis, the slip amplitude);
         requires ``slip``. Default: ``[1.0]``.
-    intervals, degree, scheme
-        The collocation mesh (see :func:`~swimopt.periodic.collocation.periodic_orbit`).
-    hb_harmonics
-        ``K`` of the harmonic balance whose error is mapped (``hb_error``), in [1, 40].
     progress
         Show a tqdm progress bar over the rows.
-    checkpoint
-        A file (``.npz``) in which finished rows are saved; a map interrupted and
-        called again with the same arguments resumes from it.
-    accuracy, max_defect
-        The accuracy contract of the map (as in
-        :func:`~swimopt.periodic.collocation.periodic_orbit`), applied once to the
-        largest relative defect of its converged points (:attr:`StabilityMap.accuracy`;
-        every point's is the variable ``relative_defect``).
+    store
+        Where finished rows are kept (under :data:`CHECKPOINT_KEY`), or None for no
+        checkpoints: a map interrupted and called again with the same arguments and store
+        resumes from it. The map never opens a file itself.
+    **shorthand
+        Fields of :class:`StabilityMapSettings` as keywords (``intervals=20``).
 
     Returns
     -------
@@ -355,10 +418,12 @@ def stability_map(
     Raises
     ------
     InvalidParameterError
-        For bad arguments (also when a checkpoint belongs to a different map).
+        For bad arguments (also, naming ``store``, when its checkpoint belongs to a
+        different map or cannot be read).
     AccuracyError
         With ``accuracy="raise"``, when a converged point's defect exceeds ``max_defect``.
     """
+    st = resolve_settings(StabilityMapSettings, settings, shorthand, caller="stability_map")
     require("params", params, SleighParams)
     slip = resolve_slip(slip)
     A_arr = check_array("A_values", A_values, ndim=1, min_length=1)
@@ -373,43 +438,49 @@ def stability_map(
                 "slip_scales", slip_scales, "used only with a nonzero slip (its direction)"
             )
         S_arr = check_array("slip_scales", slip_scales, ndim=1, min_length=1)
-    N = check_int("intervals", intervals, low=4, high=2000)
-    d = check_int("degree", degree, low=1, high=9)
-    if scheme not in SCHEMES:
-        raise InvalidParameterError("scheme", scheme, f"one of {SCHEMES}")
-    K = check_int("hb_harmonics", hb_harmonics, low=1, high=40)
-    if not isinstance(progress, bool):
-        raise InvalidParameterError("progress", progress, "True or False")
-    mode, max_defect = check_accuracy(accuracy, max_defect, name="max_defect")
+    check_bool("progress", progress)
+    if store is not None and not isinstance(store, CheckpointStore):
+        raise InvalidParameterError("store", type(store).__name__, "a CheckpointStore or None")
+    grid = _Grid(params, slip, S_arr, A_arr, W_arr)
 
+    N = st.intervals
     arrays = _empty_arrays((S_arr.size, W_arr.size, A_arr.size), N)
-    signature = _signature(params, slip, A_arr, W_arr, S_arr, N, d, scheme, K)
-    ckpt = None if checkpoint is None else Path(checkpoint)
-    if ckpt is not None and ckpt.exists():
-        arrays = _load_checkpoint(ckpt, signature, arrays)
+    signature = _signature(grid, st)
+    if store is not None:
+        arrays = _load_checkpoint(store, signature, arrays)
 
-    wall = _sweep(
-        params, slip, S_arr, A_arr, W_arr, (N, d, scheme), arrays, ckpt, signature, progress
-    )
-    _hb_errors(params, slip, S_arr, A_arr, W_arr, K, N, arrays)
+    wall = _sweep(grid, st, arrays, store, signature, progress)
+    _hb_errors(grid, st.hb_harmonics, N, arrays)
     elapsed = float(arrays["elapsed"][0] + time.perf_counter() - wall)
 
-    attrs = {"intervals": N, "degree": d, "scheme": scheme, "hb_harmonics": K}
-    result = StabilityMap(
-        dataset=_dataset(
-            params, slip, S_arr, A_arr, W_arr, arrays, attrs | {"wall_time_s": elapsed}
-        )
-    )
+    attrs = {
+        "intervals": N,
+        "degree": st.degree,
+        "scheme": st.scheme,
+        "hb_harmonics": st.hb_harmonics,
+    }
+    result = StabilityMap(dataset=_dataset(grid, arrays, attrs | {"wall_time_s": elapsed}))
     if result.n_converged:
-        above = int(np.sum(arrays["relative_defect"] > max_defect))
+        above = int(np.sum(arrays["relative_defect"] > st.max_defect))
         enforce_accuracy(
             f"stability map ({above} of {result.n_converged} converged points)",
             result.accuracy,
-            max_defect,
-            mode,
+            st.max_defect,
+            st.accuracy,
             hint="more intervals or a higher degree resolve the orbits better",
         )
     return result
+
+
+@dataclass(frozen=True)
+class _Grid:
+    """What a map is over: the sleigh, the slip direction and the three grid axes."""
+
+    params: SleighParams
+    slip: Slip
+    S: np.ndarray
+    A: np.ndarray
+    W: np.ndarray
 
 
 def _empty_arrays(shape: tuple[int, int, int], N: int) -> dict[str, np.ndarray]:
@@ -434,13 +505,23 @@ def _empty_arrays(shape: tuple[int, int, int], N: int) -> dict[str, np.ndarray]:
     }
 
 
-def _sweep(params, slip, S_arr, A_arr, W_arr, mesh, arrays, ckpt, signature, progress) -> float:
+def _sweep(
+    grid: _Grid,
+    st: StabilityMapSettings,
+    arrays: dict[str, np.ndarray],
+    store: CheckpointStore | None,
+    signature: str,
+    progress: bool,
+) -> float:
     """Solve the rows not yet done (continuation along increasing ``|A|``), checkpointing
     each finished row; returns the wall clock at the last checkpoint."""
-    N, d, scheme = mesh
+    slip, S_arr, A_arr, W_arr = grid.slip, grid.S, grid.A, grid.W
     nS, nW = S_arr.size, W_arr.size
     order = np.argsort(np.abs(A_arr), kind="stable")
     rows = [(s, j) for s in range(nS) for j in range(nW)]
+    cold = st.collocation
+    # a warm start that fails is retried from harmonic balance, so it need not be robust
+    warm = dataclasses.replace(cold, robust=False)
     wall = time.perf_counter()
     bar = tqdm(
         total=len(rows),
@@ -458,7 +539,7 @@ def _sweep(params, slip, S_arr, A_arr, W_arr, mesh, arrays, ckpt, signature, pro
             prev = row_start
             for n_in_row, i in enumerate(order):
                 torque = CosineTorque(A=float(A_arr[i]), Omega=float(W_arr[j]))
-                orbit = _solve_point(params, torque, slip_s, N, d, scheme, prev)
+                orbit = _solve_point(grid.params, torque, slip_s, (cold, warm), prev)
                 if orbit is None:
                     continue
                 if n_in_row == 0:
@@ -466,20 +547,21 @@ def _sweep(params, slip, S_arr, A_arr, W_arr, mesh, arrays, ckpt, signature, pro
                 prev = orbit
                 _record(arrays, (s, j, i), orbit)
             arrays["row_done"][s, j] = True
-            if ckpt is not None:
+            if store is not None:
                 arrays["elapsed"][0] += time.perf_counter() - wall
                 wall = time.perf_counter()
-                _save_checkpoint(ckpt, signature, arrays)
+                write_arrays(store, CHECKPOINT_KEY, arrays | {"signature": np.array(signature)})
             bar.update(1)
     finally:
         bar.close()
     return wall
 
 
-def _dataset(params, slip, S_arr, A_arr, W_arr, arrays, attrs) -> xr.Dataset:
+def _dataset(grid: _Grid, arrays: dict[str, np.ndarray], attrs: dict[str, Any]) -> xr.Dataset:
     """The filled arrays, the bifurcation flags and the stability as an xarray Dataset."""
     import xarray as xr
 
+    params, slip, S_arr, A_arr, W_arr = grid.params, grid.slip, grid.S, grid.A, grid.W
     N = attrs["intervals"]
     mu = arrays["mu_real"] + 1j * arrays["mu_imag"]
     ok = arrays["converged"]
@@ -533,30 +615,26 @@ def _dataset(params, slip, S_arr, A_arr, W_arr, arrays, attrs) -> xr.Dataset:
     return ds
 
 
-def _solve_point(params, torque, slip, N, d, scheme, prev) -> PeriodicOrbit | None:
-    """Warm start from the neighbour; if that fails, from harmonic balance (and IPOPT)."""
+def _solve_point(
+    params: SleighParams,
+    torque: CosineTorque,
+    slip: Slip,
+    settings: tuple[CollocationSettings, CollocationSettings],
+    prev: PeriodicOrbit | None,
+) -> PeriodicOrbit | None:
+    """Warm start from the neighbour; if that fails, from harmonic balance (and IPOPT).
+    ``settings`` are the cold (robust) and the warm solve's."""
+    cold, warm = settings
     if prev is not None:
-        guess = prev
+        guess: PeriodicOrbit | np.ndarray = prev
         if prev.torque.A * torque.A < 0:
             guess = _mirrored(prev)  # A -> -A mirrors omega (exactly, without slip)
         try:
-            return periodic_orbit(
-                params,
-                torque,
-                slip=slip,
-                intervals=N,
-                degree=d,
-                scheme=scheme,
-                guess=guess,
-                robust=False,
-                accuracy="ignore",  # the map applies its contract to all points at once
-            )
+            return periodic_orbit(params, torque, warm, slip=slip, guess=guess)
         except ConvergenceError:
             pass
     try:
-        return periodic_orbit(
-            params, torque, slip=slip, intervals=N, degree=d, scheme=scheme, accuracy="ignore"
-        )
+        return periodic_orbit(params, torque, cold, slip=slip)
     except ConvergenceError:
         return None
 
@@ -585,19 +663,20 @@ def _record(arrays, idx, orbit: PeriodicOrbit) -> None:
     arrays["mesh_omega"][idx] = orbit.mesh_states[:-1, 1]
 
 
-def _hb_errors(params, slip, S_arr, A_arr, W_arr, K, N, arrays) -> None:
+def _hb_errors(grid: _Grid, K: int, N: int, arrays: dict[str, np.ndarray]) -> None:
     """HB over the whole grid at once (vectorized Newton, :mod:`.grid`), compared with the
     collocation orbits at their mesh points, the phases ``2 pi k / N`` for every ``Omega``."""
+    params, slip, S_arr, A_arr, W_arr = grid.params, grid.slip, grid.S, grid.A, grid.W
     L = HarmonicLayout(K)
     Ux, _, Wb, _ = L.basis(2.0 * np.pi * np.arange(N) / N)
     for s, scale in enumerate(S_arr):
         slip_s = Slip(A_y=scale * slip.A_y, B_y=scale * slip.B_y)
         # the HB error is what is mapped here (hb_error): no contract on the HB itself
-        grid = harmonic_balance_grid(
+        hb = harmonic_balance_grid(
             params, A_arr, W_arr, slip=slip_s, harmonics=K, accuracy="ignore"
         )
-        Z = grid["coefficients"].values.transpose(1, 0, 2)  # (Omega, A, coefficient)
-        ok = grid["converged"].values.T
+        Z = hb["coefficients"].values.transpose(1, 0, 2)  # (Omega, A, coefficient)
+        ok = hb["converged"].values.T
         hb_u = np.einsum("mc,jic->jim", Ux, Z[..., : 2 * K + 1])
         hb_w = np.einsum("mc,jic->jim", Wb, Z[..., 2 * K + 1 :])
         err = np.maximum(
@@ -605,42 +684,45 @@ def _hb_errors(params, slip, S_arr, A_arr, W_arr, K, N, arrays) -> None:
             np.abs(hb_w - arrays["mesh_omega"][s]).max(axis=-1),
         )
         arrays["hb_error"][s] = np.where(ok & arrays["converged"][s], err, np.nan)
-        arrays["hb_mean_speed"][s] = np.where(ok, grid["mean_speed"].values.T, np.nan)
+        arrays["hb_mean_speed"][s] = np.where(ok, hb["mean_speed"].values.T, np.nan)
 
 
-def _signature(params, slip, A, W, S, N, d, scheme, K) -> str:
+def _signature(grid: _Grid, st: StabilityMapSettings) -> str:
+    """A hash of everything a map's numbers depend on (a checkpoint of another map is
+    refused)."""
     h = hashlib.sha256()
-    h.update(json.dumps([params.to_dict(), slip.to_dict(), N, d, scheme, K]).encode())
-    for arr in (A, W, S):
+    key: list[Any] = [grid.params.to_dict(), grid.slip.to_dict()]
+    key += [st.intervals, st.degree, st.scheme, st.hb_harmonics]
+    h.update(json.dumps(key).encode())
+    for arr in (grid.A, grid.W, grid.S):
         h.update(np.ascontiguousarray(arr, float).tobytes())
     return h.hexdigest()
 
 
-def _save_checkpoint(path: Path, signature: str, arrays: dict) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp.npz")
-    np.savez(tmp, signature=np.array(signature), **arrays)
-    os.replace(tmp, path)  # atomic: an interruption never leaves a half-written file
-
-
-def _load_checkpoint(path: Path, signature: str, arrays: dict) -> dict:
-    try:
-        with np.load(path) as data:
-            same = str(data["signature"]) == signature
-            loaded = {k: data[k].copy() for k in arrays} if same else None
-    except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile):
-        # truncated (killed while copied), foreign or corrupted: say how to recover
-        raise InvalidParameterError(
-            "checkpoint", str(path), "a readable stability-map checkpoint (delete it to start over)"
-        ) from None
+def _load_checkpoint(
+    store: CheckpointStore, signature: str, arrays: dict[str, np.ndarray]
+) -> dict[str, np.ndarray]:
+    """The arrays of the map's checkpoint in ``store``, or ``arrays`` if it has none."""
+    # an unreadable blob (truncated, foreign) raises, naming the store, with the way out
+    loaded = read_arrays(store, CHECKPOINT_KEY)
     if loaded is None:
+        return arrays
+    if "signature" not in loaded or any(k not in loaded for k in arrays):
         raise InvalidParameterError(
-            "checkpoint",
-            str(path),
+            "store",
+            f"{store!r}[{CHECKPOINT_KEY!r}]",
+            "a stability-map checkpoint (delete it to start over)",
+        )
+    if str(loaded["signature"]) != signature:
+        raise InvalidParameterError(
+            "store",
+            f"{store!r}[{CHECKPOINT_KEY!r}]",
             "a checkpoint of the same map (same grid and settings; delete it to start over)",
         )
     if any(loaded[k].shape != arrays[k].shape for k in arrays):
         raise InvalidParameterError(
-            "checkpoint", str(path), "a checkpoint of this map's shape (delete it to start over)"
+            "store",
+            f"{store!r}[{CHECKPOINT_KEY!r}]",
+            "a checkpoint of this map's shape (delete it to start over)",
         )
-    return loaded
+    return {k: loaded[k].copy() for k in arrays}

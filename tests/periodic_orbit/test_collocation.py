@@ -10,7 +10,7 @@ from periodic_references import PARAMETER_SETS, scipy_monodromy
 
 from swimopt.errors import ConvergenceError, InvalidParameterError
 from swimopt.periodic import harmonic_balance
-from swimopt.periodic.collocation import PeriodicOrbit, periodic_orbit
+from swimopt.periodic.collocation import CollocationSettings, PeriodicOrbit, periodic_orbit
 from swimopt.periodic.floquet import multiplier_distance
 from swimopt.periodic.hb_accuracy import hb_accuracy, orbit_distance
 from swimopt.sleigh import CosineTorque, Slip
@@ -163,6 +163,31 @@ def test_bad_input_names_the_parameter(fig2, kwargs, name):
     with pytest.raises(InvalidParameterError) as err:
         periodic_orbit(fig2, CosineTorque(A=1.0, Omega=1.0), **kwargs)
     assert err.value.name == name
+
+
+def test_settings_object_and_shorthand_are_one_call(fig2):
+    torque, slip = CosineTorque(A=1.0, Omega=1.0), Slip(A_y=0.03, B_y=0.03)
+    settings = CollocationSettings(intervals=24, degree=3, scheme="radau")
+    a = periodic_orbit(fig2, torque, settings, slip=slip)
+    b = periodic_orbit(fig2, torque, slip=slip, intervals=24, degree=3, scheme="radau")
+    c = periodic_orbit(
+        fig2, torque, CollocationSettings(), slip=slip, intervals=24, degree=3, scheme="radau"
+    )
+    assert (a.intervals, a.degree, a.scheme) == (24, 3, "radau")
+    assert np.array_equal(a.unknowns, b.unknowns) and np.array_equal(a.unknowns, c.unknowns)
+    # the long direct simulation's mean u_x (CVODES, as above), to the coarse mesh's accuracy
+    assert abs(a.u_c - 0.2543917) < 1e-5
+    with pytest.raises(TypeError, match="intervalls"):
+        periodic_orbit(fig2, torque, intervalls=24)  # a typo is no silent default
+    with pytest.raises(InvalidParameterError) as err:
+        periodic_orbit(fig2, torque, {"intervals": 24})
+    assert err.value.name == "settings"
+    with pytest.raises(InvalidParameterError) as err:
+        CollocationSettings(solver="lm")
+    assert err.value.name == "solver"
+    with pytest.raises(InvalidParameterError) as err:
+        CollocationSettings(accuracy="loud")
+    assert err.value.name == "accuracy"
 
 
 def test_bad_main_arguments(fig2):

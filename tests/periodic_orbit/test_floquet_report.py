@@ -53,7 +53,9 @@ def test_report_from_cli_is_complete(cli_report):
     for name in images:
         assert (cli_report / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert (cli_report / "stability_map.nc").exists()
-    assert not (cli_report / "stability_map.partial.npz").exists()
+    # the map's checkpoint lived in the store (checkpoints/) while it ran: gone when done
+    assert not (cli_report / "checkpoints" / "stability_map.npz").exists()
+    assert not list(cli_report.glob("*.npz"))
 
 
 def test_report_numbers(cli_report):
@@ -100,6 +102,19 @@ def test_settings_errors_name_the_key(table, key):
     with pytest.raises(ProblemFileError) as err:
         runner.settings_from_table(table, "x.toml")
     assert err.value.key == key
+
+
+def test_quick_is_a_settings_transform():
+    s = runner.settings_from_table({}, "x.toml")
+    q = runner.FloquetRunner().quick(s)
+    assert (q.grid, q.refinement_intervals, q.crosscheck_sets) == (12, (8, 16, 32, 64), 4)
+    assert q.continuation_points == 80 and q.intervals == s.intervals
+    # never larger than the full run
+    small = runner.settings_from_table({"grid": 5, "crosscheck_sets": 3}, "x.toml")
+    assert (runner.FloquetRunner().quick(small).grid, small.crosscheck_sets) == (5, 3)
+    with pytest.raises(ProblemFileError) as err:  # no quick_* keys: the transform decides
+        runner.settings_from_table({"quick_grid": 12}, "x.toml")
+    assert err.value.key == "floquet.quick_grid"
 
 
 def test_defaults_and_bad_problem(tmp_path):

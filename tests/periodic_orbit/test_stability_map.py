@@ -9,8 +9,14 @@ import xarray as xr
 from periodic_references import scipy_monodromy
 
 import swimopt.periodic.stability_map as smod
+from swimopt._checkpoint import DirectoryStore, MemoryStore, read_arrays
 from swimopt.errors import InvalidParameterError
-from swimopt.periodic.stability_map import StabilityMap, bifurcation_flags, stability_map
+from swimopt.periodic.stability_map import (
+    StabilityMap,
+    StabilityMapSettings,
+    bifurcation_flags,
+    stability_map,
+)
 from swimopt.sleigh import CosineTorque, Slip
 
 A_VALUES = np.array([0.2, 1.0, 2.5, 4.0])
@@ -80,8 +86,9 @@ def test_save_netcdf(small_map, tmp_path):
     assert (tmp_path / "stability_map.json").exists()
 
 
-def test_resume_after_interruption(fig2, small_map, tmp_path, monkeypatch):
-    ckpt = tmp_path / "map.npz"
+@pytest.mark.parametrize("kind", ["memory", "directory"])
+def test_resume_after_interruption(fig2, small_map, tmp_path, monkeypatch, kind):
+    store = MemoryStore() if kind == "memory" else DirectoryStore(tmp_path / "checkpoints")
     calls = {"n": 0}
     original = smod._solve_point
 
@@ -93,19 +100,46 @@ def test_resume_after_interruption(fig2, small_map, tmp_path, monkeypatch):
 
     monkeypatch.setattr(smod, "_solve_point", interrupted)
     with pytest.raises(KeyboardInterrupt):
-        stability_map(fig2, A_VALUES, OMEGA_VALUES, progress=False, checkpoint=ckpt)
-    with np.load(ckpt) as data:
-        assert data["row_done"].tolist() == [[True, True, False]]
+        stability_map(fig2, A_VALUES, OMEGA_VALUES, progress=False, store=store)
+    saved = read_arrays(store, smod.CHECKPOINT_KEY)
+    assert saved is not None and saved["row_done"].tolist() == [[True, True, False]]
+    if kind == "directory":  # the store's only file: the map opened none of its own
+        assert [f.name for f in tmp_path.rglob("*") if f.is_file()] == [smod.CHECKPOINT_KEY]
     calls["n"] = -1000  # no more interruptions; count the points solved on resume
-    resumed = stability_map(fig2, A_VALUES, OMEGA_VALUES, progress=False, checkpoint=ckpt)
+    resumed = stability_map(fig2, A_VALUES, OMEGA_VALUES, progress=False, store=store)
     assert calls["n"] == -1000 + A_VALUES.size  # only the unfinished row
     assert isinstance(resumed, StabilityMap)
     assert np.allclose(
         resumed.dataset.spectral_radius.values, small_map.dataset.spectral_radius.values, rtol=1e-9
     )
+    with pytest.raises(InvalidParameterError, match="same map") as err:
+        stability_map(fig2, A_VALUES, OMEGA_VALUES[:2], progress=False, store=store)
+    assert err.value.name == "store"
+    # another mesh is another map too (the settings are part of its signature)
+    with pytest.raises(InvalidParameterError, match="same map"):
+        stability_map(fig2, A_VALUES, OMEGA_VALUES, progress=False, store=store, intervals=20)
+
+
+def test_settings_object_and_shorthand_are_one_call(fig2):
+    settings = StabilityMapSettings(intervals=20, degree=3)
+    a = stability_map(fig2, [1.0], [1.0], settings, progress=False)
+    b = stability_map(fig2, [1.0], [1.0], progress=False, intervals=20, degree=3)
+    assert a.dataset.attrs["intervals"] == 20 and a.dataset.attrs["degree"] == 3
+    assert a.dataset.u_c.values == b.dataset.u_c.values
+    # the closed form (Liouville) holds on the coarse mesh too
+    mu = (a.dataset.mu_real + 1j * a.dataset.mu_imag).values[0, 0, 0]
+    T, u_c = 2 * np.pi, float(a.dataset.u_c.values[0, 0, 0])
+    assert (
+        abs(np.prod(mu).real - np.exp(-T * (fig2.c / fig2.m + fig2.mb * u_c / fig2.alpha))) < 1e-7
+    )
+    with pytest.raises(TypeError, match="checkpoint"):
+        stability_map(fig2, [1.0], [1.0], checkpoint="map.npz")  # the old keyword: a store now
     with pytest.raises(InvalidParameterError) as err:
-        stability_map(fig2, A_VALUES, OMEGA_VALUES[:2], progress=False, checkpoint=ckpt)
-    assert err.value.name == "checkpoint"
+        stability_map(fig2, [1.0], [1.0], store="map.npz")
+    assert err.value.name == "store"
+    with pytest.raises(InvalidParameterError) as err:
+        StabilityMapSettings(max_defect=0.0)
+    assert err.value.name == "max_defect"
 
 
 @pytest.mark.parametrize(
@@ -120,6 +154,8 @@ def test_resume_after_interruption(fig2, small_map, tmp_path, monkeypatch):
         (([1.0], [1.0]), {"hb_harmonics": 0}, "hb_harmonics"),
         (([1.0], [1.0]), {"intervals": 1}, "intervals"),
         (([1.0], [1.0]), {"progress": 1}, "progress"),
+        (([1.0], [1.0]), {"accuracy": "loud"}, "accuracy"),
+        (([1.0], [1.0]), {"degree": 10}, "degree"),
     ],
 )
 def test_bad_input(fig2, args, kwargs, name):

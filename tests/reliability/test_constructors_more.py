@@ -83,12 +83,17 @@ def test_stability_map_checks_its_dataset():
 
 
 def test_truncated_stability_map_checkpoint_says_how_to_recover(tmp_path):
-    ckpt = tmp_path / "map.npz"
-    stability_map(P, [0.5], [1.0], intervals=8, progress=False, checkpoint=ckpt)
+    from swimopt._checkpoint import DirectoryStore
+    from swimopt.periodic.stability_map import CHECKPOINT_KEY
+
+    store = DirectoryStore(tmp_path)
+    stability_map(P, [0.5], [1.0], intervals=8, progress=False, store=store)
+    ckpt = tmp_path / CHECKPOINT_KEY
     data = ckpt.read_bytes()
     ckpt.write_bytes(data[: len(data) // 2])  # killed while copied
-    with pytest.raises(InvalidParameterError, match="delete it to start over"):
-        stability_map(P, [0.5], [1.0], intervals=8, progress=False, checkpoint=ckpt)
+    with pytest.raises(InvalidParameterError, match="delete it to start over") as err:
+        stability_map(P, [0.5], [1.0], intervals=8, progress=False, store=store)
+    assert err.value.name == "store"
 
 
 # ------------------------------------------------------------------ turn_metrics

@@ -5,6 +5,7 @@ the result of an uninterrupted run, and lose no finished work."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import re
 from pathlib import Path
@@ -13,6 +14,7 @@ import numpy as np
 import pytest
 
 import swimopt.periodic.stability_map as smod
+from swimopt._checkpoint import DirectoryStore
 from swimopt.app.cli import main
 from swimopt.app.problems import load_problem
 from swimopt.app.run import run_problem
@@ -36,25 +38,26 @@ class _Interrupt:
 
 
 def test_floquet_stability_map_resumes_from_its_checkpoint_in_the_run_folder(tmp_path, monkeypatch):
-    # the Floquet study's map (the report passes <run folder>/stability_map.partial.npz)
+    # the Floquet study's map (the report passes DirectoryStore(<run folder>/checkpoints))
     problem = load_problem(ROOT / "problems" / "floquet_fig2.toml")
     s = problem.settings
     assert isinstance(s, FloquetSettings)
+    s = dataclasses.replace(s, grid=N)
     P = problem.sleigh
-    full = _stability_map(P, None, s, N, False, None)
+    full = _stability_map(P, None, s, progress=False, store=None)
 
     out = tmp_path / "run"
     out.mkdir()
-    partial = out / "stability_map.partial.npz"
+    store = DirectoryStore(out / "checkpoints")
     solve = _Interrupt(smod._solve_point, at=2 * N + 1)  # the first point of the third row
     monkeypatch.setattr(smod, "_solve_point", solve)
     with pytest.raises(KeyboardInterrupt):
-        _stability_map(P, None, s, N, False, partial)
-    with np.load(partial) as data:  # the two finished rows are kept
+        _stability_map(P, None, s, progress=False, store=store)
+    with np.load(out / "checkpoints" / smod.CHECKPOINT_KEY) as data:  # two rows are kept
         assert data["row_done"].tolist() == [[True, True, False]]
 
     solve.at, solve.calls = None, 0
-    resumed = _stability_map(P, None, s, N, False, partial)
+    resumed = _stability_map(P, None, s, progress=False, store=store)
     assert solve.calls == N  # only the unfinished row was solved again
     for name in ("spectral_radius", "mean_speed"):
         np.testing.assert_allclose(

@@ -25,32 +25,43 @@ import dataclasses
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from ..._checkpoint import DirectoryStore
+from ..._validation import check_bool
 from ...errors import InvalidParameterError
-from ...periodic.floquet_study import FloquetSettings, FloquetStudy, floquet_study
-from ...periodic.stability_map import CROSSING_LABELS
+from ...periodic.floquet_study import FloquetSettings, FloquetStudy, floquet_study, quick_settings
+from ...periodic.stability_map import CHECKPOINT_KEY, CROSSING_LABELS
 from ..io import write_json
 from ..plotting import pyplot, save_figure
 from .bifurcations import figures as bifurcation_figures
 from .bifurcations import section as bifurcation_section
 from .writer import write_report
 
+if TYPE_CHECKING:
+    from ..runners.base import ProblemLike
+
 __all__ = ["FloquetSettings", "write_floquet_report"]
+
+#: the folder of a report's checkpoints (a finished run's record skips it)
+CHECKPOINTS = "checkpoints"
 
 
 # --------------------------------------------------------------------------- the report
 @dataclass(frozen=True)
 class FloquetResults(FloquetStudy):
     """The study the Floquet report shows (:func:`~swimopt.periodic.floquet_study.floquet_study`)
-    with the problem it is of."""
+    with the problem it is of and whether it is the quick run's."""
 
     problem: Any = None
+    quick: bool = False
 
 
-def write_floquet_report(problem, out_dir, *, quick: bool = False, progress: bool = True) -> Path:
+def write_floquet_report(
+    problem: ProblemLike, out_dir: str | Path, *, quick: bool = False, progress: bool = True
+) -> Path:
     """Write the Floquet analysis of ``problem`` to ``out_dir/report.md`` (with PNGs).
 
     Parameters
@@ -62,7 +73,8 @@ def write_floquet_report(problem, out_dir, *, quick: bool = False, progress: boo
     out_dir
         The output folder (created).
     quick
-        A coarser map (``quick_grid``) and fewer cross-check sets.
+        The quick study (:func:`~swimopt.periodic.floquet_study.quick_settings`: a coarser
+        map, fewer refinement meshes and cross-check sets, shorter branches).
     progress
         Show progress bars.
 
@@ -71,22 +83,33 @@ def write_floquet_report(problem, out_dir, *, quick: bool = False, progress: boo
     Path
         The report's path.
     """
-    return build_floquet_report(problem, out_dir, quick=quick, progress=progress)["report"]
+    check_bool("quick", quick)
+    s = problem_settings(problem)
+    settings = quick_settings(s) if quick else s
+    out = build_floquet_report(problem, out_dir, settings, quick=quick, progress=progress)
+    return out["report"]
+
+
+def problem_settings(problem: ProblemLike) -> FloquetSettings:
+    """The problem's ``[floquet]`` settings, or the defaults for a problem of another kind."""
+    s = getattr(problem, "settings", None)
+    return s if isinstance(s, FloquetSettings) else FloquetSettings()
 
 
 def build_floquet_report(
-    problem,
-    out_dir,
+    problem: ProblemLike,
+    out_dir: str | Path,
+    settings: FloquetSettings,
     *,
     quick: bool = False,
     progress: bool = True,
     report_name: str = "report.md",
-) -> dict:
-    """As :func:`write_floquet_report` (the Markdown in ``out_dir/report_name``); returns
-    ``report``, ``summary``, ``figures`` and the nominal orbits (for the runner)."""
+) -> dict[str, Any]:
+    """As :func:`write_floquet_report`, with the study's ``settings`` as given (``quick``
+    only labels the report); the Markdown in ``out_dir/report_name``. Returns ``report``,
+    ``summary``, ``figures`` and the nominal orbits (for the runner)."""
     for name, v in (("quick", quick), ("progress", progress)):
-        if not isinstance(v, bool):
-            raise InvalidParameterError(name, v, "True or False")
+        check_bool(name, v)
     if getattr(problem, "sleigh", None) is None or getattr(problem, "forcing", None) is None:
         raise InvalidParameterError(
             "problem",
@@ -96,7 +119,7 @@ def build_floquet_report(
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     wall = time.perf_counter()
-    res = compute_floquet(problem, out, quick=quick, progress=progress)
+    res = compute_floquet(problem, out, settings, quick=quick, progress=progress)
     figures = _figures(res, out)
     wall = time.perf_counter() - wall
     summary = _summary(res, wall)
@@ -116,18 +139,20 @@ def build_floquet_report(
     }
 
 
-def compute_floquet(problem, out: Path, *, quick: bool, progress: bool) -> FloquetResults:
-    """The Floquet study of ``problem`` (its ``[floquet]`` settings, or the defaults) by
+def compute_floquet(
+    problem: ProblemLike, out: Path, settings: FloquetSettings, *, quick: bool, progress: bool
+) -> FloquetResults:
+    """The Floquet study of ``problem`` with ``settings`` by
     :func:`~swimopt.periodic.floquet_study.floquet_study`; its stability map is saved into
-    ``out`` (its partial checkpoint lives there while it runs)."""
-    s = problem.settings if isinstance(problem.settings, FloquetSettings) else FloquetSettings()
-    checkpoint = out / "stability_map.partial.npz"
-    study = floquet_study(problem.sleigh, problem.forcing, problem.slip, s, quick=quick,
-                          progress=progress, checkpoint=checkpoint)  # fmt: skip
+    ``out`` (its checkpoint lives in ``out/checkpoints`` while it runs)."""
+    store = DirectoryStore(out / CHECKPOINTS)
+    study = floquet_study(
+        problem.sleigh, problem.forcing, problem.slip, settings, progress=progress, store=store
+    )
     study.smap.save(out)
-    checkpoint.unlink(missing_ok=True)
+    store.delete(CHECKPOINT_KEY)  # the finished map is saved: its checkpoint is done
     fields = {f.name: getattr(study, f.name) for f in dataclasses.fields(study)}
-    return FloquetResults(**fields, problem=problem)
+    return FloquetResults(**fields, problem=problem, quick=quick)
 
 
 # --------------------------------------------------------------------------- the figures
@@ -332,9 +357,8 @@ def stability_answer(msum: dict, ds) -> str:
 def _markdown(res: FloquetResults, wall: float) -> str:
     """The report's Markdown, section by section."""
     L: list[str] = []
-    for section in (
-        _md_header, _md_orbit, _md_hb, _md_multipliers, _md_map, _md_refinement, _md_crosscheck
-    ):  # fmt: skip
+    sections = (_md_header, _md_orbit, _md_hb, _md_multipliers, _md_map)
+    for section in (*sections, _md_refinement, _md_crosscheck):
         section(res, wall, L)
     if res.bifurcations is not None:
         bifurcation_section(res.bifurcations, L)
@@ -465,7 +489,7 @@ def _md_multipliers(res: FloquetResults, wall: float, L: list[str]) -> None:
 def _md_map(res: FloquetResults, wall: float, L: list[str]) -> None:
     """The stability map."""
     s = res.settings
-    n = res.grid
+    n = s.grid
     smap = res.smap
     msum = res.msum
     L.append("## Stability map\n")

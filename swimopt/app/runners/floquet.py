@@ -6,8 +6,9 @@ from __future__ import annotations
 from pathlib import Path
 from typing import ClassVar
 
-from ..reports.floquet import FloquetSettings, build_floquet_report
-from .base import Comparison, Runner, RunOutput
+from ...periodic.floquet_study import FloquetSettings, quick_settings
+from ..reports.floquet import build_floquet_report, problem_settings
+from .base import Comparison, ProblemLike, Runner, RunOutput
 
 __all__ = ["KIND", "Settings", "run", "settings_from_table"]
 
@@ -19,16 +20,18 @@ FULL_REPORT = "floquet_report.md"
 Settings = FloquetSettings
 
 
-def run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) -> RunOutput:
-    """Write the Floquet report into ``out_dir`` and return its summary and comparisons.
+def _run(problem: ProblemLike, out_dir: Path, *, quick: bool, progress: bool) -> RunOutput:
+    """Write the Floquet report into ``out_dir`` and return its summary and comparisons
+    (the problem's settings already the quick run's with ``quick``, which only labels).
 
     ``[paper]`` keys used: ``u0`` (mean ``u_x`` with ``u_y = 0``) and ``u0_slip``
     (with the problem's slip), compared with the collocation orbit's mean ``u_x``.
     """
     # report.md of the folder is the run's section (swimopt.app.run): the full Floquet
     # report goes beside it
+    settings = problem_settings(problem)
     out = build_floquet_report(
-        problem, out_dir, quick=quick, progress=progress, report_name=FULL_REPORT
+        problem, out_dir, settings, quick=quick, progress=progress, report_name=FULL_REPORT
     )
     summary = out["summary"]
     comparisons = []
@@ -77,10 +80,17 @@ class FloquetRunner(Runner):
     Settings = Settings
     PAPER_KEYS: ClassVar[dict[str, str]] = {"u0": "finite", "u0_slip": "finite"}
 
+    def quick(self, settings: FloquetSettings) -> FloquetSettings:
+        """The ``--quick`` run's settings
+        (:func:`~swimopt.periodic.floquet_study.quick_settings`)."""
+        return quick_settings(settings)
+
     def execute(
-        self, problem, out_dir: Path, *, quick: bool, progress: bool, resume: bool
+        self, problem: ProblemLike, out_dir: Path, *, quick: bool, progress: bool, resume: bool
     ) -> RunOutput:
-        return run(problem, out_dir, quick=quick, progress=progress)
+        return _run(problem, out_dir, quick=quick, progress=progress)
 
 
+#: ``run(problem, out_dir, *, quick=False, progress=True)``: the quick variant applied
+run = FloquetRunner().run
 settings_from_table = FloquetRunner.settings_from_table
