@@ -18,6 +18,11 @@ if TYPE_CHECKING:  # the names for type checkers; at run time each loads on firs
     from .branch import BifurcationCurve, Branch, SpecialPoint
     from .collocation import CollocationSettings, PeriodicOrbit, periodic_orbit
     from .continuation import continuation, switch_branch
+    from .continuation_study import (
+        ContinuationStudy,
+        ContinuationStudySettings,
+        continuation_study,
+    )
     from .floquet import (
         FloquetAnalysis,
         VariationalMonodromy,
@@ -29,6 +34,7 @@ if TYPE_CHECKING:  # the names for type checkers; at run time each loads on firs
     from .harmonic_balance import harmonic_balance
     from .hb_accuracy import hb_accuracy, orbit_distance
     from .limit_cycle import LimitCycle
+    from .limit_cycle_study import LimitCycleStudy, LimitCycleStudySettings, limit_cycle_study
     from .multipliers import floquet_multipliers, multiplier_distance
     from .tracking import SpeedPeak, amplitude_for_speed, peak_speed
 
@@ -58,6 +64,10 @@ _LAZY = {
         ("continuation", "switch_branch"),
     ),
     **names_from(
+        "swimopt.periodic.continuation_study",
+        ("ContinuationStudy", "ContinuationStudySettings", "continuation_study"),
+    ),
+    **names_from(
         "swimopt.periodic.floquet",
         (
             "FloquetAnalysis",
@@ -84,6 +94,10 @@ _LAZY = {
         ("LimitCycle",),
     ),
     **names_from(
+        "swimopt.periodic.limit_cycle_study",
+        ("LimitCycleStudy", "LimitCycleStudySettings", "limit_cycle_study"),
+    ),
+    **names_from(
         "swimopt.periodic.multipliers",
         ("floquet_multipliers", "multiplier_distance"),
     ),
@@ -100,9 +114,13 @@ __all__ = [
     "Branch",
     "CollocationSettings",
     "ContinuationSettings",
+    "ContinuationStudy",
+    "ContinuationStudySettings",
     "FloquetAnalysis",
     "HarmonicLayout",
     "LimitCycle",
+    "LimitCycleStudy",
+    "LimitCycleStudySettings",
     "PeriodicOrbit",
     "SpecialPoint",
     "SpeedPeak",
@@ -112,11 +130,13 @@ __all__ = [
     "balance_matrix",
     "bifurcation_curve",
     "continuation",
+    "continuation_study",
     "floquet_analysis",
     "floquet_multipliers",
     "harmonic_balance",
     "harmonic_balance_grid",
     "hb_accuracy",
+    "limit_cycle_study",
     "mean_speed_function",
     "multiplier_distance",
     "orbit_distance",

@@ -40,7 +40,7 @@ import scipy.sparse.linalg as spla
 from tqdm.auto import tqdm
 
 from .._symbolic import SLEIGH
-from .._validation import check_int, check_real
+from .._validation import check_bool, check_choice, check_int, check_real
 from ..errors import ConvergenceError, InvalidParameterError
 from ..sleigh.params import CosineTorque, SleighParams, Slip, require, resolve_slip
 from .collocation import (
@@ -232,7 +232,7 @@ def base_value(params: SleighParams, torque: CosineTorque, slip: Slip, name: str
     return float(getattr(slip, name))
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class ContinuationSettings:
     """Step control and stopping of a branch (all checked on creation).
 
@@ -254,6 +254,14 @@ class ContinuationSettings:
     locate_tol
         The accuracy of a located special point in the parameter (absolute, relative
         to ``1 + |lambda|``), in (0, 1e-6].
+    intervals, degree, scheme
+        The collocation mesh of a new branch (:func:`~swimopt.periodic.continuation`):
+        ``intervals`` even, in [4, 2000] (the half-period symmetry), ``degree`` in [1, 9],
+        ``scheme`` ``"legendre"`` or ``"radau"``. A switched branch keeps its branch's.
+    detect_points
+        Locate LP, BP, PD and NS points along the branch.
+    checkpoint_every
+        Points between checkpoints of the branch (with a store), >= 1.
     """
 
     step: float = 0.02
@@ -264,6 +272,11 @@ class ContinuationSettings:
     max_newton: int = 8
     max_angle: float = 0.2
     locate_tol: float = 1e-11
+    intervals: int = 40
+    degree: int = 4
+    scheme: str = "legendre"
+    detect_points: bool = True
+    checkpoint_every: int = 25
 
     def __post_init__(self) -> None:
         check_real("step", self.step, low=0.0, low_open=True)
@@ -274,6 +287,13 @@ class ContinuationSettings:
         check_int("max_newton", self.max_newton, low=2, high=20)
         check_real("max_angle", self.max_angle, low=0.0, high=math.pi / 2, low_open=True)
         check_real("locate_tol", self.locate_tol, low=0.0, high=1e-6, low_open=True)
+        N = check_int("intervals", self.intervals, low=4, high=2000)
+        if N % 2:
+            raise InvalidParameterError("intervals", N, "an even integer (half-period symmetry)")
+        check_int("degree", self.degree, low=1, high=9)
+        check_choice("scheme", self.scheme, SCHEMES)
+        check_bool("detect_points", self.detect_points)
+        check_int("checkpoint_every", self.checkpoint_every, low=1)
 
 
 # --------------------------------------------------------------------------- symmetry

@@ -92,7 +92,8 @@ class SpecialPoint:
         }
 
 
-def _problem_attrs(problem: ContinuationProblem) -> dict[str, Any]:
+def problem_attrs(problem: ContinuationProblem) -> dict[str, Any]:
+    """The attributes that describe ``problem`` (JSON-ready; :func:`problem_from_attrs`)."""
     return {
         "parameter": problem.parameter,
         "params": json.dumps(problem.params.to_dict()),
@@ -272,25 +273,10 @@ class Branch:
             ds = ds.load()
         summary = json.loads((d / f"{name}.json").read_text())
         arrays = dict(np.load(d / f"{name}_special.npz"))
-        points = []
-        for i, sp in enumerate(summary["special_points"]):
-            mu = np.asarray(sp["multipliers_real"]) + 1j * np.asarray(sp["multipliers_imag"])
-            points.append(
-                SpecialPoint(
-                    sp["kind"],
-                    sp["parameter"],
-                    sp["value"],
-                    mu,
-                    sp["index"],
-                    sp["u_c"],
-                    sp["turning_rate"],
-                    sp["mean_speed"],
-                    sp["symmetry"],
-                    sp["half_map_eigenvalue"],
-                    arrays[f"w{i}"],
-                    arrays[f"t{i}"],
-                )
-            )
+        points = [
+            special_point(sp, arrays[f"w{i}"], arrays[f"t{i}"])
+            for i, sp in enumerate(summary["special_points"])
+        ]
         return cls(
             problem_from_attrs(ds.attrs),
             ds,
@@ -298,6 +284,25 @@ class Branch:
             summary["status"],
             float(summary["wall_time_s"]),
         )
+
+
+def special_point(sp: dict[str, Any], unknowns: np.ndarray, tangent: np.ndarray) -> SpecialPoint:
+    """The :class:`SpecialPoint` of its :meth:`SpecialPoint.to_dict` and its arrays."""
+    mu = np.asarray(sp["multipliers_real"]) + 1j * np.asarray(sp["multipliers_imag"])
+    return SpecialPoint(
+        sp["kind"],
+        sp["parameter"],
+        sp["value"],
+        mu,
+        sp["index"],
+        sp["u_c"],
+        sp["turning_rate"],
+        sp["mean_speed"],
+        sp["symmetry"],
+        sp["half_map_eigenvalue"],
+        unknowns,
+        tangent,
+    )
 
 
 def _special_value(sp: SpecialPoint, y: str, branch: Branch) -> float:
@@ -334,7 +339,7 @@ def branch_dataset(problem: ContinuationProblem, rows: list[dict], unknowns, tan
         "unknowns": (("point", "unknown"), np.asarray(unknowns)),
         "tangent": (("point", "tangent_component"), np.asarray(tangents)),
     }
-    return xr.Dataset(data, attrs=_problem_attrs(problem))
+    return xr.Dataset(data, attrs=problem_attrs(problem))
 
 
 @dataclass(frozen=True)

@@ -13,21 +13,23 @@ them), period doublings (PD) and Neimark-Sacker points (NS).
 branch, in either direction, and continues it;
 :func:`~swimopt.periodic.bifurcation.bifurcation_curve` follows a BP or PD in two parameters.
 
-Long branches write a checkpoint (the :class:`~swimopt.periodic.branch.Branch` so far)
-every ``checkpoint_every`` points when given a ``checkpoint`` folder, and
-``resume=True`` continues from its last point.
+Long branches keep a checkpoint (the branch so far, under :data:`CHECKPOINT_KEY`) every
+``checkpoint_every`` points in a :class:`~swimopt._checkpoint.CheckpointStore` when given
+one (the caller chooses it: no file is opened here), and ``resume=True`` continues from
+its last point.
 """
 
 from __future__ import annotations
 
 import json
 import math
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from .._validation import check_bool, check_int
+from .._checkpoint import CheckpointStore, read_arrays, write_arrays
+from .._settings import resolve_settings
+from .._validation import check_bool
 from ..errors import ConvergenceError, InvalidParameterError
 from ..sleigh.params import CosineTorque, SleighParams, Slip, require, resolve_slip
 from .arclength import (
@@ -46,10 +48,20 @@ from .arclength import (
     wall_clock,
 )
 from .bifurcation import detect, locate, null_vector, refine_on_symmetric
-from .branch import Branch, SpecialPoint, branch_dataset
+from .branch import (
+    Branch,
+    SpecialPoint,
+    branch_dataset,
+    problem_attrs,
+    problem_from_attrs,
+    special_point,
+)
 from .collocation import PeriodicOrbit
 
-__all__ = ["continuation", "switch_branch"]
+__all__ = ["CHECKPOINT_KEY", "continuation", "switch_branch"]
+
+#: the store key of a branch's checkpoint (:func:`continuation` with a ``store``)
+CHECKPOINT_KEY = "branch.npz"
 
 
 class _Recorder:
@@ -59,7 +71,7 @@ class _Recorder:
         self,
         solver: _Solver,
         detect_points: bool,
-        checkpoint: Path | None,
+        store: CheckpointStore | None,
         every: int,
         skip_first: bool = False,
     ) -> None:
@@ -68,7 +80,7 @@ class _Recorder:
         self.unknowns: list[np.ndarray] = []
         self.tangents: list[np.ndarray] = []
         self.special: list[SpecialPoint] = []
-        self.checkpoint, self.every, self.skip = checkpoint, every, skip_first
+        self.store, self.every, self.skip = store, every, skip_first
         self.wall0 = wall_clock()
         self.status = "running"
         self.rejoin = False
@@ -110,9 +122,27 @@ class _Recorder:
                     self.special.append(sp)
         self.skip = False
         self.add(point)
-        if self.checkpoint is not None and len(self.rows) % self.every == 0:
-            self.branch("checkpoint").save(self.checkpoint)
+        if self.store is not None and len(self.rows) % self.every == 0:
+            self.save()
         return stop
+
+    def save(self) -> None:
+        """The branch so far into the store, as one blob (replaced atomically)."""
+        assert self.store is not None
+        columns = [k for k in self.rows[0] if k != "mu"]
+        arrays: dict[str, Any] = {
+            "problem": np.array(json.dumps(problem_attrs(self.solver.problem))),
+            "columns": np.array(json.dumps(columns)),
+            "special": np.array(json.dumps([sp.to_dict() for sp in self.special])),
+            "notes": np.array(json.dumps(self.notes)),
+            "mu": np.array([r["mu"] for r in self.rows]),
+            "unknowns": np.asarray(self.unknowns),
+            "tangents": np.asarray(self.tangents),
+        }
+        arrays |= {f"row_{k}": np.array([r[k] for r in self.rows]) for k in columns}
+        for i, sp in enumerate(self.special):
+            arrays[f"special_w{i}"], arrays[f"special_t{i}"] = sp.unknowns, sp.tangent
+        write_arrays(self.store, CHECKPOINT_KEY, arrays)
 
     def branch(self, status: str) -> Branch:
         ds = branch_dataset(self.solver.problem, self.rows, self.unknowns, self.tangents)
@@ -136,25 +166,36 @@ def _same_problem(a: ContinuationProblem, b: ContinuationProblem) -> bool:
     return bool(np.allclose(a.p(), b.p(), rtol=1e-14, atol=0.0))
 
 
-def _resumed(recorder: _Recorder, directory: Path) -> bool:
-    """Load a checkpoint of the same problem into ``recorder``; ``True`` when loaded."""
-    if not (directory / "branch.nc").exists():
+def _resumed(recorder: _Recorder, store: CheckpointStore) -> bool:
+    """Load a checkpoint of the same problem from ``store`` into ``recorder``; ``True``
+    when loaded (False: the store holds none)."""
+    data = read_arrays(store, CHECKPOINT_KEY)
+    if data is None:
         return False
-    old = Branch.load(directory)
-    if not _same_problem(old.problem, recorder.solver.problem):
+    where = f"{store!r}[{CHECKPOINT_KEY!r}]"
+    try:
+        old = problem_from_attrs(json.loads(str(data["problem"])))
+        columns = json.loads(str(data["columns"]))
+        special = json.loads(str(data["special"]))
+    except (KeyError, ValueError, TypeError):
         raise InvalidParameterError(
-            "checkpoint", str(directory), "a folder of a branch of the same problem (or empty)"
+            "store", where, "a branch checkpoint (delete it to start over)"
+        ) from None
+    if not _same_problem(old, recorder.solver.problem):
+        raise InvalidParameterError(
+            "store", where, "a checkpoint of a branch of the same problem (or none)"
         )
-    ds = old.dataset
-    skip = {"mu_real", "mu_imag", "spectral_radius", "stable", "unknowns", "tangent"}
-    names = [k for k in ds.data_vars if k not in skip]
-    for i in range(int(ds.sizes["point"])):
-        row = {k: ds[k].values[i].item() for k in names}
-        row["mu"] = ds.mu_real.values[i] + 1j * ds.mu_imag.values[i]
+    for i in range(data["unknowns"].shape[0]):
+        row = {k: data[f"row_{k}"][i].item() for k in columns}
+        row["mu"] = data["mu"][i]
         recorder.rows.append(row)
-        recorder.unknowns.append(np.asarray(ds.unknowns.values[i]))
-        recorder.tangents.append(np.asarray(ds.tangent.values[i]))
-    recorder.special = list(old.special_points)
+        recorder.unknowns.append(np.asarray(data["unknowns"][i]))
+        recorder.tangents.append(np.asarray(data["tangents"][i]))
+    recorder.special = [
+        special_point(sp, data[f"special_w{i}"], data[f"special_t{i}"])
+        for i, sp in enumerate(special)
+    ]
+    recorder.notes = list(json.loads(str(data["notes"])))
     return True
 
 
@@ -162,21 +203,17 @@ def continuation(
     params: SleighParams,
     torque: CosineTorque,
     parameter: str,
-    bounds,
+    bounds: tuple[float, float],
+    settings: ContinuationSettings | None = None,
     *,
     slip: Slip | None = None,
     start: PeriodicOrbit | None = None,
     direction: int = 1,
-    settings: ContinuationSettings | None = None,
-    intervals: int = 40,
-    degree: int = 4,
-    scheme: str = "legendre",
-    detect_points: bool = True,
     progress: bool = False,
-    checkpoint: str | Path | None = None,
-    checkpoint_every: int = 25,
+    store: CheckpointStore | None = None,
     resume: bool = False,
     offset: float = 0.0,
+    **shorthand: Any,
 ) -> Branch:
     """The branch of periodic orbits through the problem's orbit, in one parameter.
 
@@ -195,25 +232,25 @@ def continuation(
     start
         The first orbit (velocity system), re-solved on the branch's mesh; by default
         from harmonic balance.
+    settings
+        The mesh, step control, stopping, detection and checkpoint interval
+        (:class:`~swimopt.periodic.arclength.ContinuationSettings`; default its defaults).
     direction
         +1 or -1: the sense of the parameter at the start.
-    settings
-        Step control and stopping (:class:`~swimopt.periodic.arclength.ContinuationSettings`).
-    intervals, degree, scheme
-        The collocation mesh (``intervals`` even).
-    detect_points
-        Locate LP, BP, PD and NS points along the branch.
     progress
         A tqdm bar over the points.
-    checkpoint, checkpoint_every
-        A folder for the branch so far (written every ``checkpoint_every`` points) and
-        the interval.
+    store
+        Where the branch so far is kept (every ``settings.checkpoint_every`` points and at
+        the end, under :data:`CHECKPOINT_KEY`), or None.
     resume
-        Continue from the checkpoint's last point (the same problem) instead of
-        starting over.
+        Continue from the store's checkpoint (the same problem) instead of starting over
+        (a store without one starts over).
     offset
         A constant bias torque [torque] added to the forcing: breaks the half-period
         symmetry (an imperfect pitchfork unfolds into a fold and a smooth branch).
+    **shorthand
+        Fields of :class:`~swimopt.periodic.arclength.ContinuationSettings` as keywords
+        (``intervals=40``, ``max_points=80``).
 
     Returns
     -------
@@ -228,22 +265,27 @@ def continuation(
     ConvergenceError
         When the start orbit cannot be solved.
     """
+    settings = resolve_settings(ContinuationSettings, settings, shorthand, caller="continuation")
     require("params", params, SleighParams)
     require("torque", torque, CosineTorque)
     problem = ContinuationProblem(
-        params, torque, resolve_slip(slip), parameter, intervals, degree, scheme, offset
+        params,
+        torque,
+        resolve_slip(slip),
+        parameter,
+        settings.intervals,
+        settings.degree,
+        settings.scheme,
+        offset,
     )
     bounds = check_bounds(bounds, problem.value)
     direction = check_direction(direction)
-    settings = ContinuationSettings() if settings is None else settings
-    require("settings", settings, ContinuationSettings)
-    check_bool("detect_points", detect_points)
     check_bool("progress", progress)
     check_bool("resume", resume)
-    every = check_int("checkpoint_every", checkpoint_every, low=1)
-    folder = None if checkpoint is None else Path(checkpoint)
-    if resume and folder is None:
-        raise InvalidParameterError("resume", resume, "False unless a checkpoint is given")
+    if store is not None and not isinstance(store, CheckpointStore):
+        raise InvalidParameterError("store", type(store).__name__, "a CheckpointStore or None")
+    if resume and store is None:
+        raise InvalidParameterError("resume", resume, "False unless a store is given")
     solver = _Solver(problem, settings, False)
     w = start_orbit(problem, start, settings.tol).unknowns
     if problem.offset != 0.0:
@@ -252,10 +294,11 @@ def continuation(
     # corrector does not wander onto a bifurcating branch near a pitchfork
     scale = 1.0 + float(np.max(np.abs(w)))
     solver.symmetric = (
-        problem.offset == 0.0 and symmetry_defect(w, intervals, degree) < 1e-7 * scale
+        problem.offset == 0.0
+        and symmetry_defect(w, problem.intervals, problem.degree) < 1e-7 * scale
     )
-    recorder = _Recorder(solver, detect_points, folder, every)
-    if resume and folder is not None and _resumed(recorder, folder):
+    recorder = _Recorder(solver, settings.detect_points, store, settings.checkpoint_every)
+    if resume and store is not None and _resumed(recorder, store):
         first = recorder.last_point()
     else:
         first = initial_point(solver, w, direction)
@@ -273,8 +316,8 @@ def continuation(
             max_points=remaining,
         )
     branch = recorder.branch(status)
-    if folder is not None:
-        branch.save(folder)
+    if store is not None:
+        recorder.save()
     return branch
 
 

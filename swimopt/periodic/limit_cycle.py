@@ -184,8 +184,13 @@ class LimitCycle:
         """
         if self.params is None:
             raise AttributeError("ode_residual needs params")
-        n = check_size("n", n, low=8, high=MAX_EVALUATION_POINTS,
-                       setting="swimopt._validation.MAX_EVALUATION_POINTS")  # fmt: skip
+        n = check_size(
+            "n",
+            n,
+            low=8,
+            high=MAX_EVALUATION_POINTS,
+            setting="swimopt._validation.MAX_EVALUATION_POINTS",
+        )
         P, K = self.params, self.harmonics
         ph = 2 * np.pi * np.arange(n) / n
         Ux, dUx, W, dW = self.layout.basis(ph)

@@ -16,10 +16,11 @@ import pytest
 import sleigh_reference as ref
 
 from swimopt import CosineTorque, InvalidParameterError, SleighParams, Slip
+from swimopt._checkpoint import DirectoryStore
 from swimopt.periodic.arclength import ContinuationSettings
 from swimopt.periodic.bifurcation import bifurcation_curve
 from swimopt.periodic.branch import Branch
-from swimopt.periodic.continuation import continuation, switch_branch
+from swimopt.periodic.continuation import CHECKPOINT_KEY, continuation, switch_branch
 
 SLEIGH = SleighParams(m=1.0, b=1.0, c=0.5, I=1.0)
 P = (SLEIGH.m, SLEIGH.b, SLEIGH.c, SLEIGH.alpha)
@@ -156,17 +157,20 @@ def test_save_load_plot_and_resume(slip_branch, tmp_path):
     styles = {line.get_linestyle() for line in fig.axes[0].lines}
     assert {"-", "--"} <= styles
     # resume: a short checkpointed branch, then the same call with more points
+    store = DirectoryStore(tmp_path / "ck")
     settings = ContinuationSettings(max_points=4)
     first = continuation(
         SLEIGH,
         CosineTorque(A=0.3, Omega=1.0),
         "A",
         (0.01, 0.5),
+        settings,
         slip=FIG2C,
         direction=-1,
-        settings=settings,
-        checkpoint=tmp_path / "ck",
+        store=store,
     )
+    # the store's one blob: the branch opened no file of its own
+    assert [f.name for f in (tmp_path / "ck").iterdir()] == [CHECKPOINT_KEY]
     more = continuation(
         SLEIGH,
         CosineTorque(A=0.3, Omega=1.0),
@@ -174,12 +178,19 @@ def test_save_load_plot_and_resume(slip_branch, tmp_path):
         (0.01, 0.5),
         slip=FIG2C,
         direction=-1,
-        settings=ContinuationSettings(max_points=8),
-        checkpoint=tmp_path / "ck",
+        max_points=8,  # the shorthand of ContinuationSettings(max_points=8)
+        store=store,
         resume=True,
     )
     assert len(first) == 4 and len(more) == 8
     np.testing.assert_array_equal(more.values[:4], first.values)
+    assert more.dataset.newton_iterations.dtype == first.dataset.newton_iterations.dtype
+    # a store of another problem's branch is refused, naming the store
+    with pytest.raises(InvalidParameterError, match="same problem") as err:
+        continuation(
+            SLEIGH, CosineTorque(A=0.3, Omega=1.0), "Omega", (0.5, 1.5), store=store, resume=True
+        )
+    assert err.value.name == "store"
 
 
 @pytest.mark.parametrize(
@@ -192,6 +203,8 @@ def test_save_load_plot_and_resume(slip_branch, tmp_path):
         ({"intervals": 41}, "intervals"),
         ({"resume": True}, "resume"),
         ({"checkpoint_every": 0}, "checkpoint_every"),
+        ({"store": "ck"}, "store"),
+        ({"degree": 0}, "degree"),
     ],
 )
 def test_invalid_arguments_are_named(kwargs, name):

@@ -4,68 +4,38 @@ over it (Fig. 2 of the paper), with the mean ``u_x`` against the printed value."
 from __future__ import annotations
 
 import dataclasses
-from dataclasses import dataclass
 from pathlib import Path
-from typing import ClassVar
+from typing import Any, ClassVar
 
-from ..._validation import check_file_name, check_int
-from ...errors import InvalidParameterError
-from ...periodic import harmonic_balance
-from ...sleigh import simulate
+from ...periodic.limit_cycle_study import (
+    MAX_PERIODS,
+    LimitCycleStudySettings,
+    limit_cycle_study,
+)
 from ..io import write_json
-from .base import Comparison, Runner, RunOutput, run_folder, save_figure
+from .base import Comparison, ProblemLike, Runner, RunOutput, run_folder, save_figure
+
+__all__ = ["KIND", "MAX_PERIODS", "Settings", "run", "settings_from_table"]
 
 KIND = "limit_cycle"
-#: the most periods a limit_cycle run simulates (1e7 samples at 64 per period)
-MAX_PERIODS = 150_000
+#: the settings of the ``[limit_cycle]`` table (documented on
+#: :class:`~swimopt.periodic.limit_cycle_study.LimitCycleStudySettings`)
+Settings = LimitCycleStudySettings
+#: the quick run's periods (at most)
+QUICK_PERIODS = 120
 
 
-@dataclass(frozen=True, kw_only=True)
-class Settings:
-    """Settings of a ``limit_cycle`` problem.
-
-    Parameters
-    ----------
-    periods
-        Forcing periods simulated from rest, in ``[10, MAX_PERIODS]``.
-    harmonics
-        ``K`` of the accurate balance compared beside the one-term balance, >= 1.
-    panels
-        Figure labels of the portrait and the path (``["a", "b"]`` for Fig. 2a-b).
-    figure
-        Figure number in the paper, used in file names.
-    """
-
-    periods: int = 200
-    harmonics: int = 5
-    panels: tuple[str, str] = ("a", "b")
-    figure: str = "2"
-
-    def __post_init__(self) -> None:
-        # bounded here, so that the error names this key (simulate's own bound, on the
-        # samples, would name its t_final, a parameter the file does not have)
-        periods = check_int("periods", self.periods, low=10, high=MAX_PERIODS)
-        object.__setattr__(self, "periods", periods)
-        object.__setattr__(self, "harmonics", check_int("harmonics", self.harmonics, low=1))
-        if not isinstance(self.panels, list | tuple) or len(self.panels) != 2:
-            raise InvalidParameterError("panels", self.panels, "two labels, e.g. ['a', 'b']")
-        # both go into file names: plain names only, nothing that leaves the run's folder
-        panels = tuple(check_file_name("panels", p) for p in self.panels)
-        object.__setattr__(self, "panels", panels)
-        check_file_name("figure", self.figure)
-
-
-def _run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) -> RunOutput:
-    s: Settings = problem.settings
+def _run(problem: ProblemLike, out_dir: Path, *, progress: bool) -> RunOutput:
+    """Compute the study, write its data, figures and summary into ``out_dir``."""
+    s: LimitCycleStudySettings = problem.settings
     out_dir = run_folder(problem, out_dir)
-    P, torque, slip = problem.sleigh, problem.forcing, problem.slip
-    periods = s.periods
-    traj = simulate(P, torque, periods * torque.period, slip=slip, progress=progress)
-    hb1 = harmonic_balance(P, torque, slip=slip, harmonics=1)
-    hbK = harmonic_balance(P, torque, slip=slip, harmonics=s.harmonics, guess=hb1)
+    study = limit_cycle_study(
+        problem.sleigh, problem.forcing, s, slip=problem.slip, progress=progress
+    )
+    traj, hb1, hbK, periods = study.trajectory, study.hb1, study.hbK, s.periods
     pa = traj.period_averages()
     sim_u0 = float(pa.mean_u_x[-1])
-    figures = {}
+    figures: dict[str, Path] = {}
     pa_label, pb_label = s.panels
     fig = traj.plot_velocity(limit_cycle=hb1)
     fig.axes[0].set_title(f"Fig. {s.figure}{pa_label}: convergence to the limit cycle")
@@ -78,7 +48,7 @@ def _run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) 
     traj.save(out_dir)
     hb1.save(out_dir, "limit_cycle_K1")
     hbK.save(out_dir, f"limit_cycle_K{s.harmonics}")
-    comparisons = []
+    comparisons: list[Comparison] = []
     if "u0" in problem.paper:
         u0 = problem.paper["u0"]
         comparisons += [
@@ -93,7 +63,7 @@ def _run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) 
                 f"Fig. {s.figure}: mean u_x (u_0)", u0, hbK.u_c, f"{s.harmonics}-harmonic HB"
             ),
         ]
-    summary = {
+    summary: dict[str, Any] = {
         "mean_u_x_simulation": sim_u0,
         "mean_u_x_hb1": hb1.u_c,
         f"mean_u_x_hb{s.harmonics}": hbK.u_c,
@@ -113,9 +83,6 @@ def _run(problem, out_dir: Path, *, quick: bool = False, progress: bool = True) 
     return RunOutput(summary=summary, figures=figures, comparisons=comparisons, markdown=md)
 
 
-_Settings = Settings  # (the class attribute below shadows the name)
-
-
 class LimitCycleRunner(Runner):
     """Kind ``limit_cycle``: its runner (the contract: :class:`~.base.Runner`)."""
 
@@ -123,14 +90,14 @@ class LimitCycleRunner(Runner):
     Settings = Settings
     PAPER_KEYS: ClassVar[dict[str, str]] = {"u0": "finite"}
 
-    def quick(self, settings: _Settings) -> _Settings:
-        """The ``--quick`` run's settings."""
-        return dataclasses.replace(settings, periods=min(settings.periods, 120))
+    def quick(self, settings: LimitCycleStudySettings) -> LimitCycleStudySettings:
+        """The ``--quick`` run's settings: at most :data:`QUICK_PERIODS` periods."""
+        return dataclasses.replace(settings, periods=min(settings.periods, QUICK_PERIODS))
 
     def execute(
-        self, problem, out_dir: Path, *, quick: bool, progress: bool, resume: bool
+        self, problem: ProblemLike, out_dir: Path, *, quick: bool, progress: bool, resume: bool
     ) -> RunOutput:
-        return _run(problem, out_dir, quick=quick, progress=progress)
+        return _run(problem, out_dir, progress=progress)
 
 
 #: ``run(problem, out_dir, *, quick=False, progress=True)``: the quick variant applied
