@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -420,16 +421,24 @@ def bifurcation_curve(
                 point,
                 second,
                 (second0, (lo, hi)),
-                step,
-                max_points,
-                s,
-                null,
+                step=step,
+                max_points=max_points,
+                direction=s,
+                null=null,
             )
             for s in senses
         ]
     else:
         parts = [
-            _trace_curve(ev, point, ranges, step, max_points, s, second, branch.parameter)
+            _trace_curve(
+                ev,
+                point,
+                ranges,
+                step=step,
+                max_points=max_points,
+                direction=s,
+                names=(branch.parameter, second),
+            )
             for s in senses
         ]
     if len(parts) == 1:
@@ -446,8 +455,20 @@ def bifurcation_curve(
     )
 
 
-def _trace_curve(ev, point: SpecialPoint, ranges, step, max_points, direction, second, first):
-    """The stepping loop of :func:`bifurcation_curve`."""
+def _trace_curve(
+    ev: Callable[[np.ndarray, Any], tuple[float | None, Any]],
+    point: SpecialPoint,
+    ranges: tuple[float, tuple[float, float], tuple[float, float]],
+    *,
+    step: float,
+    max_points: int,
+    direction: int,
+    names: tuple[str, str],
+) -> BifurcationCurve:
+    """The stepping loop of :func:`bifurcation_curve`: ``ev`` the test function at a point
+    of the plane, ``ranges`` the second parameter's start value and both bounds, ``names``
+    the ``(first, second)`` parameters."""
+    first, second = names
     second0, (lo, hi), (flo, fhi) = ranges
     wall = time.perf_counter()
     c = np.array([point.value, second0])

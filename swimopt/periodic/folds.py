@@ -75,6 +75,7 @@ def trace_fold(
     point: SpecialPoint,
     second: str,
     ranges: tuple[float, tuple[float, float]],
+    *,
     step: float,
     max_points: int,
     direction: int,

@@ -21,6 +21,7 @@ From a problem file with a ``[sleigh]`` and a ``[forcing]`` table (and optionall
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import time
 from dataclasses import dataclass
@@ -34,6 +35,7 @@ from ..._validation import check_bool
 from ...errors import InvalidParameterError
 from ...periodic.floquet_study import FloquetSettings, FloquetStudy, floquet_study, quick_settings
 from ...periodic.stability_map import CHECKPOINT_KEY, CROSSING_LABELS
+from ...sleigh.params import CosineTorque
 from ..io import write_json
 from ..plotting import pyplot, save_figure
 from .bifurcations import figures as bifurcation_figures
@@ -110,7 +112,8 @@ def build_floquet_report(
     ``summary``, ``figures`` and the nominal orbits (for the runner)."""
     for name, v in (("quick", quick), ("progress", progress)):
         check_bool(name, v)
-    if getattr(problem, "sleigh", None) is None or getattr(problem, "forcing", None) is None:
+    forcing = getattr(problem, "forcing", None)
+    if getattr(problem, "sleigh", None) is None or not isinstance(forcing, CosineTorque):
         raise InvalidParameterError(
             "problem",
             getattr(problem, "name", problem),
@@ -146,11 +149,13 @@ def compute_floquet(
     :func:`~swimopt.periodic.floquet_study.floquet_study`; its stability map is saved into
     ``out`` (its checkpoint lives in ``out/checkpoints`` while it runs)."""
     store = DirectoryStore(out / CHECKPOINTS)
-    study = floquet_study(
-        problem.sleigh, problem.forcing, problem.slip, settings, progress=progress, store=store
-    )
+    P, torque = problem.sleigh, problem.forcing
+    assert P is not None and isinstance(torque, CosineTorque)  # build_floquet_report checked
+    study = floquet_study(P, torque, problem.slip, settings, progress=progress, store=store)
     study.smap.save(out)
     store.delete(CHECKPOINT_KEY)  # the finished map is saved: its checkpoint is done
+    with contextlib.suppress(OSError):  # and the store's folder, if nothing else is in it
+        store.root.rmdir()
     fields = {f.name: getattr(study, f.name) for f in dataclasses.fields(study)}
     return FloquetResults(**fields, problem=problem, quick=quick)
 

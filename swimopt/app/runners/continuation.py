@@ -16,12 +16,14 @@ from pathlib import Path
 from typing import Any
 
 from ..._checkpoint import DirectoryStore
+from ...errors import InvalidParameterError
 from ...periodic.branch import BifurcationCurve, Branch
 from ...periodic.continuation_study import (
     ContinuationStudy,
     ContinuationStudySettings,
     continuation_study,
 )
+from ...sleigh.params import CosineTorque
 from ..io import write_json
 from .base import ProblemLike, Runner, RunOutput, pyplot, run_folder, save_figure
 
@@ -42,10 +44,13 @@ def _run(
     """Compute the study, write its branches, figures and summary into ``out_dir``."""
     s: ContinuationStudySettings = problem.settings
     out_dir = run_folder(problem, out_dir)
+    P, torque = problem.sleigh, problem.forcing
+    if P is None or not isinstance(torque, CosineTorque):  # what NEEDS asked of the file
+        raise InvalidParameterError("problem", problem.name, "[sleigh] and [forcing] with A")
     store = DirectoryStore(out_dir / ("checkpoints_quick" if quick else "checkpoints"))
     study = continuation_study(
-        problem.sleigh,
-        problem.forcing,
+        P,
+        torque,
         s,
         slip=problem.slip,
         progress=progress,

@@ -7,11 +7,13 @@ import dataclasses
 from pathlib import Path
 from typing import Any, ClassVar
 
+from ...errors import InvalidParameterError
 from ...periodic.limit_cycle_study import (
     MAX_PERIODS,
     LimitCycleStudySettings,
     limit_cycle_study,
 )
+from ...sleigh.params import CosineTorque
 from ..io import write_json
 from .base import Comparison, ProblemLike, Runner, RunOutput, run_folder, save_figure
 
@@ -29,9 +31,10 @@ def _run(problem: ProblemLike, out_dir: Path, *, progress: bool) -> RunOutput:
     """Compute the study, write its data, figures and summary into ``out_dir``."""
     s: LimitCycleStudySettings = problem.settings
     out_dir = run_folder(problem, out_dir)
-    study = limit_cycle_study(
-        problem.sleigh, problem.forcing, s, slip=problem.slip, progress=progress
-    )
+    P, torque = problem.sleigh, problem.forcing
+    if P is None or not isinstance(torque, CosineTorque):  # what NEEDS asked of the file
+        raise InvalidParameterError("problem", problem.name, "[sleigh] and [forcing] with A")
+    study = limit_cycle_study(P, torque, s, slip=problem.slip, progress=progress)
     traj, hb1, hbK, periods = study.trajectory, study.hb1, study.hbK, s.periods
     pa = traj.period_averages()
     sim_u0 = float(pa.mean_u_x[-1])
