@@ -412,22 +412,18 @@ def bifurcation_curve(
 
     ranges = (second0, (lo, hi), (flo, fhi))
     if point.kind == "LP":
-        from .folds import trace_fold
-
         null = null_vector(solver, point.unknowns, point.value)
-        parts = [
-            trace_fold(
-                _Solver(problem, ContinuationSettings(tol=tol), False, {second: second0}),
-                point,
-                second,
-                (second0, (lo, hi)),
-                step=step,
-                max_points=max_points,
-                direction=s,
-                null=null,
-            )
-            for s in senses
-        ]
+        fold_solver = _Solver(problem, ContinuationSettings(tol=tol), False, {second: second0})
+        parts = _fold_parts(
+            fold_solver,
+            point,
+            second,
+            (second0, (lo, hi)),
+            senses,
+            step=step,
+            max_points=max_points,
+            null=null,
+        )
     else:
         parts = [
             _trace_curve(
@@ -453,6 +449,36 @@ def bifurcation_curve(
         f"{down.status}; {up.status}",
         down.wall_time_s + up.wall_time_s,
     )
+
+
+def _fold_parts(
+    solver: _Solver,
+    point: SpecialPoint,
+    second: str,
+    ranges: tuple[float, tuple[float, float]],
+    senses: tuple[int, ...],
+    *,
+    step: float,
+    max_points: int,
+    null: np.ndarray,
+) -> list[BifurcationCurve]:
+    """The fold curve of an LP in each of ``senses``
+    (:func:`~swimopt.periodic.folds.trace_fold`)."""
+    from .folds import trace_fold
+
+    return [
+        trace_fold(
+            solver,
+            point,
+            second,
+            ranges,
+            step=step,
+            max_points=max_points,
+            direction=sense,
+            null=null,
+        )
+        for sense in senses
+    ]
 
 
 def _trace_curve(
