@@ -255,7 +255,7 @@ class ContinuationSettings:
         The accuracy of a located special point in the parameter (absolute, relative
         to ``1 + |lambda|``), in (0, 1e-6].
     intervals, degree, scheme
-        The collocation mesh of a new branch (:func:`~swimopt.periodic.continuation`):
+        The collocation mesh of a new branch (:func:`swimopt.continuation`):
         ``intervals`` even, in [4, 2000] (the half-period symmetry), ``degree`` in [1, 9],
         ``scheme`` ``"legendre"`` or ``"radau"``. A switched branch keeps its branch's.
     detect_points

@@ -125,7 +125,7 @@ class ContinuationStudySettings:
 
     @property
     def continuation(self) -> ContinuationSettings:
-        """The settings of the main branch (:func:`~swimopt.periodic.continuation`)."""
+        """The settings of the main branch (:func:`swimopt.continuation`)."""
         return ContinuationSettings(
             step=self.step,
             max_step=self.max_step,
