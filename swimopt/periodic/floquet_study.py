@@ -401,9 +401,9 @@ def _stability_map(
 def floquet_study(
     params: SleighParams,
     torque: CosineTorque,
-    slip: Slip | None = None,
     settings: FloquetSettings | None = None,
     *,
+    slip: Slip | None = None,
     progress: bool = True,
     store: CheckpointStore | None = None,
     **shorthand: Any,
@@ -414,11 +414,13 @@ def floquet_study(
 
     Parameters
     ----------
-    params, torque, slip
-        The sleigh, its forcing and its slip (a homogeneous slip counts as none).
+    params, torque
+        The sleigh and its forcing.
     settings
         The study's settings (default :class:`FloquetSettings`; the quick study's are
         :func:`quick_settings`).
+    slip
+        The slip (12) (a homogeneous slip counts as none), or None.
     progress
         Show the stability map's progress bar.
     store

@@ -1,5 +1,6 @@
 """The continuation section of the Floquet report: where along the forcing amplitude the
-limit cycle loses stability, of which kind, and what it becomes.
+limit cycle loses stability, of which kind, and what it becomes (computed by
+:func:`swimopt.periodic.floquet_study.compute_bifurcations`; rendered here).
 
 At the problem's ``Omega`` the orbit is continued in ``A`` (pseudo-arclength,
 :func:`swimopt.continuation`) from the problem's amplitude down to a twentieth of the
@@ -13,10 +14,9 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from ...periodic.floquet_study import compute_bifurcations
 from ..plotting import pyplot, save_figure
 
-__all__ = ["compute_bifurcations", "plot_bifurcations", "section"]
+__all__ = ["figures", "plot_bifurcations", "section"]
 
 
 def plot_bifurcations(res: dict[str, Any]):
@@ -37,6 +37,7 @@ def plot_bifurcations(res: dict[str, Any]):
 
 
 def figures(res: dict[str, Any], out: Path) -> dict[str, Path]:
+    """The section's figure, saved into ``out``."""
     return {"bifurcations": save_figure(plot_bifurcations(res), out / "bifurcations.png", dpi=110)}
 
 

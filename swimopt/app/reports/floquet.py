@@ -26,7 +26,7 @@ import dataclasses
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
@@ -41,9 +41,6 @@ from ..plotting import pyplot, save_figure
 from .bifurcations import figures as bifurcation_figures
 from .bifurcations import section as bifurcation_section
 from .writer import write_report
-
-if TYPE_CHECKING:
-    from ..runners.base import ProblemLike
 
 __all__ = ["FloquetSettings", "write_floquet_report"]
 
@@ -62,7 +59,7 @@ class FloquetResults(FloquetStudy):
 
 
 def write_floquet_report(
-    problem: ProblemLike, out_dir: str | Path, *, quick: bool = False, progress: bool = True
+    problem: Any, out_dir: str | Path, *, quick: bool = False, progress: bool = True
 ) -> Path:
     """Write the Floquet analysis of ``problem`` to ``out_dir/report.md`` (with PNGs).
 
@@ -92,14 +89,14 @@ def write_floquet_report(
     return out["report"]
 
 
-def problem_settings(problem: ProblemLike) -> FloquetSettings:
+def problem_settings(problem: Any) -> FloquetSettings:
     """The problem's ``[floquet]`` settings, or the defaults for a problem of another kind."""
     s = getattr(problem, "settings", None)
     return s if isinstance(s, FloquetSettings) else FloquetSettings()
 
 
 def build_floquet_report(
-    problem: ProblemLike,
+    problem: Any,
     out_dir: str | Path,
     settings: FloquetSettings,
     *,
@@ -143,7 +140,7 @@ def build_floquet_report(
 
 
 def compute_floquet(
-    problem: ProblemLike, out: Path, settings: FloquetSettings, *, quick: bool, progress: bool
+    problem: Any, out: Path, settings: FloquetSettings, *, quick: bool, progress: bool
 ) -> FloquetResults:
     """The Floquet study of ``problem`` with ``settings`` by
     :func:`~swimopt.periodic.floquet_study.floquet_study`; its stability map is saved into
@@ -151,7 +148,7 @@ def compute_floquet(
     store = DirectoryStore(out / CHECKPOINTS)
     P, torque = problem.sleigh, problem.forcing
     assert P is not None and isinstance(torque, CosineTorque)  # build_floquet_report checked
-    study = floquet_study(P, torque, problem.slip, settings, progress=progress, store=store)
+    study = floquet_study(P, torque, settings, slip=problem.slip, progress=progress, store=store)
     study.smap.save(out)
     store.delete(CHECKPOINT_KEY)  # the finished map is saved: its checkpoint is done
     with contextlib.suppress(OSError):  # and the store's folder, if nothing else is in it
