@@ -84,6 +84,9 @@ _REQUIRED = {
         None, _SLEIGH, 0.2, 1.0, t_turn=1.0, t_final=2.0, method="mpc", **kw
     ),
     "default_swimmer": lambda f, **kw: f(**kw),
+    "continuation": lambda f, **kw: f(
+        _SLEIGH, CosineTorque(A=1.0, Omega=1.0), "A", (0.5, 2.0), **kw
+    ),
     "periodic_orbit": lambda f, **kw: f(_SLEIGH, CosineTorque(A=1.0, Omega=1.0), **kw),
     "stability_map": lambda f, **kw: f(_SLEIGH, [1.0], [1.0], progress=False, **kw),
 }
