@@ -63,7 +63,7 @@ class FloquetSettings:
     grid
         Points per axis of the map, in [2, 400] (``grid x grid`` points).
     intervals, degree, scheme
-        The collocation mesh of the orbits and the map (:attr:`collocation`).
+        The collocation mesh of the orbits and the map (the property ``collocation``).
     refinement_degree
         ``d`` of the mesh-refinement study, in [1, 6] (low, so that the error is
         visible above round-off over the refined meshes).
