@@ -54,6 +54,7 @@ if TYPE_CHECKING:  # the names for type checkers; at run time each loads on firs
     from .periodic import (
         BifurcationCurve,
         Branch,
+        CollocationSettings,
         ContinuationSettings,
         FloquetAnalysis,
         HarmonicBalanceGridSettings,
@@ -80,7 +81,12 @@ if TYPE_CHECKING:  # the names for type checkers; at run time each loads on firs
         switch_branch,
         variational_monodromy,
     )
-    from .periodic.stability_map import StabilityMap, bifurcation_flags, stability_map
+    from .periodic.stability_map import (
+        StabilityMap,
+        StabilityMapSettings,
+        bifurcation_flags,
+        stability_map,
+    )
     from .sleigh import (
         BatchResult,
         CosineTorque,
@@ -160,6 +166,7 @@ _LAZY = {
         (
             "BifurcationCurve",
             "Branch",
+            "CollocationSettings",
             "ContinuationSettings",
             "FloquetAnalysis",
             "HarmonicBalanceGridSettings",
@@ -189,7 +196,7 @@ _LAZY = {
     ),
     **names_from(
         "swimopt.periodic.stability_map",
-        ("StabilityMap", "bifurcation_flags", "stability_map"),
+        ("StabilityMap", "StabilityMapSettings", "bifurcation_flags", "stability_map"),
     ),
     **names_from(
         "swimopt.sleigh",
@@ -321,6 +328,7 @@ __all__ = [
     "PeriodicOrbit",
     "BifurcationCurve",
     "Branch",
+    "CollocationSettings",
     "ContinuationSettings",
     "SpecialPoint",
     "bifurcation_curve",
@@ -340,6 +348,7 @@ __all__ = [
     "Slip",
     "SpeedPeak",
     "StabilityMap",
+    "StabilityMapSettings",
     "SwimoptError",
     "TorqueCommand",
     "TorqueLimit",

@@ -100,6 +100,13 @@ _REQUIRED = {
     "leave_one_out": lambda f, **kw: f([], **kw),
     "identify_surrogate": lambda f, **kw: f(None, **kw),
     "simulate_free": lambda f, **kw: f(None, None, 1.0, **kw),
+    "continuation": lambda f, **kw: f(
+        _SLEIGH, CosineTorque(A=1.0, Omega=1.0), "A", (0.5, 2.0), **kw
+    ),
+    "periodic_orbit": lambda f, **kw: f(_SLEIGH, CosineTorque(A=1.0, Omega=1.0), **kw),
+    "stability_map": lambda f, **kw: f(_SLEIGH, [1.0], [1.0], progress=False, **kw),
+    "harmonic_balance": lambda f, **kw: f(_SLEIGH, CosineTorque(A=1.0, Omega=1.0), **kw),
+    "harmonic_balance_grid": lambda f, **kw: f(_SLEIGH, [1.0], [1.0], **kw),
 }
 
 

@@ -16,8 +16,13 @@ if TYPE_CHECKING:  # the names for type checkers; at run time each loads on firs
     from .balance import HarmonicLayout, balance_function, balance_matrix, mean_speed_function
     from .bifurcation import bifurcation_curve
     from .branch import BifurcationCurve, Branch, SpecialPoint
-    from .collocation import PeriodicOrbit, periodic_orbit
+    from .collocation import CollocationSettings, PeriodicOrbit, periodic_orbit
     from .continuation import continuation, switch_branch
+    from .continuation_study import (
+        ContinuationStudy,
+        ContinuationStudySettings,
+        continuation_study,
+    )
     from .floquet import (
         FloquetAnalysis,
         VariationalMonodromy,
@@ -29,6 +34,7 @@ if TYPE_CHECKING:  # the names for type checkers; at run time each loads on firs
     from .harmonic_balance import HarmonicBalanceSettings, harmonic_balance
     from .hb_accuracy import hb_accuracy, orbit_distance
     from .limit_cycle import LimitCycle
+    from .limit_cycle_study import LimitCycleStudy, LimitCycleStudySettings, limit_cycle_study
     from .multipliers import floquet_multipliers, multiplier_distance
     from .tracking import SpeedPeak, amplitude_for_speed, peak_speed
 
@@ -51,11 +57,15 @@ _LAZY = {
     ),
     **names_from(
         "swimopt.periodic.collocation",
-        ("PeriodicOrbit", "periodic_orbit"),
+        ("CollocationSettings", "PeriodicOrbit", "periodic_orbit"),
     ),
     **names_from(
         "swimopt.periodic.continuation",
         ("continuation", "switch_branch"),
+    ),
+    **names_from(
+        "swimopt.periodic.continuation_study",
+        ("ContinuationStudy", "ContinuationStudySettings", "continuation_study"),
     ),
     **names_from(
         "swimopt.periodic.floquet",
@@ -84,6 +94,10 @@ _LAZY = {
         ("LimitCycle",),
     ),
     **names_from(
+        "swimopt.periodic.limit_cycle_study",
+        ("LimitCycleStudy", "LimitCycleStudySettings", "limit_cycle_study"),
+    ),
+    **names_from(
         "swimopt.periodic.multipliers",
         ("floquet_multipliers", "multiplier_distance"),
     ),
@@ -98,12 +112,17 @@ __all__ = [
     "CONTINUATION_PARAMETERS",
     "BifurcationCurve",
     "Branch",
+    "CollocationSettings",
     "ContinuationSettings",
+    "ContinuationStudy",
+    "ContinuationStudySettings",
     "FloquetAnalysis",
     "HarmonicBalanceGridSettings",
     "HarmonicBalanceSettings",
     "HarmonicLayout",
     "LimitCycle",
+    "LimitCycleStudy",
+    "LimitCycleStudySettings",
     "PeriodicOrbit",
     "SpecialPoint",
     "SpeedPeak",
@@ -113,11 +132,13 @@ __all__ = [
     "balance_matrix",
     "bifurcation_curve",
     "continuation",
+    "continuation_study",
     "floquet_analysis",
     "floquet_multipliers",
     "harmonic_balance",
     "harmonic_balance_grid",
     "hb_accuracy",
+    "limit_cycle_study",
     "mean_speed_function",
     "multiplier_distance",
     "orbit_distance",

@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -411,25 +412,29 @@ def bifurcation_curve(
 
     ranges = (second0, (lo, hi), (flo, fhi))
     if point.kind == "LP":
-        from .folds import trace_fold
-
         null = null_vector(solver, point.unknowns, point.value)
-        parts = [
-            trace_fold(
-                _Solver(problem, ContinuationSettings(tol=tol), False, {second: second0}),
-                point,
-                second,
-                (second0, (lo, hi)),
-                step,
-                max_points,
-                s,
-                null,
-            )
-            for s in senses
-        ]
+        fold_solver = _Solver(problem, ContinuationSettings(tol=tol), False, {second: second0})
+        parts = _fold_parts(
+            fold_solver,
+            point,
+            second,
+            (second0, (lo, hi)),
+            senses,
+            step=step,
+            max_points=max_points,
+            null=null,
+        )
     else:
         parts = [
-            _trace_curve(ev, point, ranges, step, max_points, s, second, branch.parameter)
+            _trace_curve(
+                ev,
+                point,
+                ranges,
+                step=step,
+                max_points=max_points,
+                direction=s,
+                names=(branch.parameter, second),
+            )
             for s in senses
         ]
     if len(parts) == 1:
@@ -446,8 +451,50 @@ def bifurcation_curve(
     )
 
 
-def _trace_curve(ev, point: SpecialPoint, ranges, step, max_points, direction, second, first):
-    """The stepping loop of :func:`bifurcation_curve`."""
+def _fold_parts(
+    solver: _Solver,
+    point: SpecialPoint,
+    second: str,
+    ranges: tuple[float, tuple[float, float]],
+    senses: tuple[int, ...],
+    *,
+    step: float,
+    max_points: int,
+    null: np.ndarray,
+) -> list[BifurcationCurve]:
+    """The fold curve of an LP in each of ``senses``
+    (:func:`~swimopt.periodic.folds.trace_fold`)."""
+    from .folds import trace_fold
+
+    return [
+        trace_fold(
+            solver,
+            point,
+            second,
+            ranges,
+            step=step,
+            max_points=max_points,
+            direction=sense,
+            null=null,
+        )
+        for sense in senses
+    ]
+
+
+def _trace_curve(
+    ev: Callable[[np.ndarray, Any], tuple[float | None, Any]],
+    point: SpecialPoint,
+    ranges: tuple[float, tuple[float, float], tuple[float, float]],
+    *,
+    step: float,
+    max_points: int,
+    direction: int,
+    names: tuple[str, str],
+) -> BifurcationCurve:
+    """The stepping loop of :func:`bifurcation_curve`: ``ev`` the test function at a point
+    of the plane, ``ranges`` the second parameter's start value and both bounds, ``names``
+    the ``(first, second)`` parameters."""
+    first, second = names
     second0, (lo, hi), (flo, fhi) = ranges
     wall = time.perf_counter()
     c = np.array([point.value, second0])
