@@ -30,7 +30,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -490,8 +490,9 @@ class ManeuverSettings:
     ----------
     v_ref
         Target mean speed (18) [length/time], > 0.
-    headings
-        ``[[t, heading_deg], ...]``: the reference heading schedule, from t = 0.
+    schedule
+        The reference heading (a :class:`~swimopt.controllers.heading.HeadingSchedule`, or
+        in a problem file ``[[t, heading_deg], ...]``), from t = 0.
     t_final
         Duration [time], > 0.
     K_I
@@ -505,7 +506,9 @@ class ManeuverSettings:
     """
 
     v_ref: float
-    headings: tuple[tuple[float, float], ...] = ((0.0, 0.0), (150.0, 90.0))
+    schedule: HeadingSchedule = field(
+        default_factory=lambda: HeadingSchedule.from_degrees(((0.0, 0.0), (150.0, 90.0)))
+    )
     t_final: float = 450.0
     K_I: float | None = None
     samples_per_period: int = 32
@@ -523,18 +526,13 @@ class ManeuverSettings:
             check_int("samples_per_period", self.samples_per_period, low=4),
         )
         set_(self, "harmonics", check_int("harmonics", self.harmonics, low=1))
-        set_(self, "headings", HeadingSchedule.validate_steps(self.headings))
-
-    @property
-    def schedule(self) -> HeadingSchedule:
-        """The heading schedule of ``headings``."""
-        return HeadingSchedule.from_degrees(self.headings)
+        set_(self, "schedule", HeadingSchedule.of(self.schedule))
 
     @property
     def turn_deg(self) -> float:
         """The last turn of the schedule [deg] (90 without a turn): the designed step."""
-        h = self.headings
-        return abs(h[-1][1] - h[-2][1]) if len(h) > 1 else 90.0
+        h = self.schedule.headings
+        return abs(math.degrees(h[-1] - h[-2])) if len(h) > 1 else 90.0
 
 
 @dataclass(frozen=True)
@@ -627,8 +625,9 @@ class ComparisonSettings:
     ----------
     v_ref
         Target mean speed (18) [length/time], > 0.
-    headings
-        ``[[t, heading_deg], ...]``: the reference heading schedule, from t = 0.
+    schedule
+        The reference heading (a :class:`~swimopt.controllers.heading.HeadingSchedule`, or
+        in a problem file ``[[t, heading_deg], ...]``), from t = 0.
     t_final
         Duration [time], > 0.
     limits
@@ -641,7 +640,9 @@ class ComparisonSettings:
     """
 
     v_ref: float = 0.2
-    headings: tuple[tuple[float, float], ...] = ((0.0, 0.0), (100.0, 90.0))
+    schedule: HeadingSchedule = field(
+        default_factory=lambda: HeadingSchedule.from_degrees(((0.0, 0.0), (100.0, 90.0)))
+    )
     t_final: float = 220.0
     limits: tuple[float, ...] = (0.0, 1.1)
     controllers: tuple[str, ...] = COMPARED
@@ -652,7 +653,7 @@ class ComparisonSettings:
         set_(self, "v_ref", check_positive("v_ref", self.v_ref))
         set_(self, "t_final", check_positive("t_final", self.t_final))
         set_(self, "band_deg", check_positive("band_deg", self.band_deg))
-        set_(self, "headings", HeadingSchedule.validate_steps(self.headings))
+        set_(self, "schedule", HeadingSchedule.of(self.schedule))
         if isinstance(self.limits, str | bytes) or not hasattr(self.limits, "__iter__"):
             raise InvalidParameterError("limits", self.limits, "a list of numbers")
         limits = tuple(check_real(f"limits[{i}]", x, low=0.0) for i, x in enumerate(self.limits))
@@ -669,11 +670,6 @@ class ComparisonSettings:
                 "controllers", self.controllers, f"distinct names from {list(COMPARED)}"
             )
         set_(self, "controllers", ctrls)
-
-    @property
-    def schedule(self) -> HeadingSchedule:
-        """The heading schedule of ``headings``."""
-        return HeadingSchedule.from_degrees(self.headings)
 
 
 @dataclass(frozen=True)

@@ -78,6 +78,15 @@ class HeadingSchedule:
         return pairs
 
     @classmethod
+    def of(cls, value: object, name: str = "schedule") -> HeadingSchedule:
+        """``value`` as a schedule: a :class:`HeadingSchedule` as it is, or
+        ``[[time, heading_deg], ...]`` (a problem file's form) converted; errors name
+        ``name``."""
+        if isinstance(value, HeadingSchedule):
+            return value
+        return cls.from_degrees(cls.validate_steps(value, name))
+
+    @classmethod
     def from_degrees(cls, steps: Sequence[tuple[float, float]]) -> HeadingSchedule:
         """From ``[(time, heading_in_degrees), ...]``."""
         return cls(

@@ -81,7 +81,7 @@ def test_runner_settings_errors():
         ({"band_deg": 0.0}, "turn_comparison.band_deg"),
         ({"mpc_horizon_periods": 2}, "turn_comparison.mpc_horizon_periods"),  # now [mpc]
         ({"v_ref": -1.0}, "turn_comparison.v_ref"),
-        ({"headings": [[5.0, 0.0]]}, "turn_comparison.times[0]"),
+        ({"schedule": [[5.0, 0.0]]}, "turn_comparison.times[0]"),
     ]:
         with pytest.raises(ProblemFileError) as info:
             settings_from_table(table, "x.toml")
@@ -95,7 +95,8 @@ def test_problem_file_loads():
 
     p = load_problem(Path(__file__).parents[2] / "problems" / "turn_comparison.toml")
     assert p.kind == "turn_comparison"
-    assert p.settings.headings[-1] == (100.0, 90.0)
+    assert p.settings.schedule.times[-1] == 100.0
+    assert p.settings.schedule.final == pytest.approx(math.pi / 2, abs=1e-15)
     assert p.slip.A_y == 0.03
 
 

@@ -233,7 +233,7 @@ def test_the_kinds_settings_are_the_library_classes():
     assert KINDS["turn_comparison"].TABLES == {"mpc": NMPCSettings}
     fig3 = load_problem(ROOT / "problems" / "fig3_turn.toml").settings
     assert fig3 == ManeuverSettings(
-        v_ref=0.2, headings=((0.0, 0.0), (150.0, 90.0)), t_final=450.0, samples_per_period=32
+        v_ref=0.2, schedule=((0.0, 0.0), (150.0, 90.0)), t_final=450.0, samples_per_period=32
     )
     assert fig3.turn_deg == 90.0 and fig3.schedule.final == pytest.approx(np.pi / 2)
     for cls, fields, name in [

@@ -3,6 +3,7 @@ schedule (Fig. 3 of the paper: mean speed 0.2, a 90 degree turn)."""
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import ClassVar
 
@@ -30,8 +31,8 @@ def run(
     assert lc.torque is not None  # amplitude_for_speed returns the cycle of its torque
     pa = traj.period_averages()
     heading_deg = np.degrees(pa.mean_heading)
-    target = s.headings[-1][1]
-    last_switch = s.headings[-1][0]
+    target = math.degrees(s.schedule.final)
+    last_switch = s.schedule.times[-1]
     tail = pa.t_end > s.t_final - 5 * traj.period
     final_heading = float(np.mean(heading_deg[tail]))
     final_speed = float(np.mean(pa.mean_speed[tail]))

@@ -50,7 +50,7 @@ def _run(problem: ProblemLike, out_dir: Path, *, quick: bool, progress: bool) ->
     assert lc.torque is not None  # amplitude_for_speed returns the cycle of its torque
     A = lc.torque.A
     rows, figures, comparisons = [], {}, []
-    target = s.headings[-1][1]
+    target = math.degrees(s.schedule.final)
     for limit in result.limits:
         label = limit.label
         for r in limit.runs:
