@@ -346,8 +346,7 @@ FIG3_SCHEDULE = ((0.0, 0.0), (100.0, 90.0))
 def _as_schedule(value: object) -> HeadingSchedule:
     """A :class:`HeadingSchedule` with a turn, or ``[[t, heading_deg], ...]`` (a problem
     file's form) as one."""
-    if not isinstance(value, HeadingSchedule):
-        value = HeadingSchedule.from_degrees(HeadingSchedule.validate_steps(value, "schedule"))
+    value = HeadingSchedule.of(value)
     if len(value.times) < 2:
         raise InvalidParameterError("schedule", value.to_dict(), "a schedule with a turn")
     return value
