@@ -92,7 +92,7 @@ def cost_of_transport(out: Path) -> dict:
     for name, slip in SLIPS.items():
         g = optimize_gait(
             FIG2, Omega=1.0, tau_max=1.0, slip=slip, objective="min_cost_of_transport",
-            v_target=0.2,
+            v_ref=0.2,
         )  # fmt: skip
         rep, rep_c = simulate_gait(g), simulate_gait(g.baseline)
         res[name] = {
@@ -162,9 +162,10 @@ def _foil_setup(quick: bool):
     from swimopt.pipeline import identify_foil
     from swimopt.torque import CosineTorque
 
-    s = load_problem(Path(__file__).parents[1] / "problems" / "gait_max_speed.toml").settings
-    A, Omega = s.foil_A, 2 * math.pi
-    periods = s.quick_foil_periods if quick else s.foil_periods
+    problem = load_problem(Path(__file__).parents[1] / "problems" / "gait_max_speed.toml")
+    tables = problem.runner.quick_tables(problem.tables) if quick else problem.tables
+    check = tables["foil_check"]
+    A, Omega, periods = check.A, 2 * math.pi, check.periods
     swimmer = default_swimmer()
     ident = identify_foil(swimmer, CosineTorque(A=A, Omega=Omega), periods=periods,
                           progress=True)  # fmt: skip

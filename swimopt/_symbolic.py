@@ -40,6 +40,8 @@ import numpy as np
 from .errors import ConvergenceError, InvalidParameterError
 
 __all__ = [
+    "GAIT_PARAMETERS",
+    "OPTIMAL_PHYSICAL",
     "SLEIGH",
     "NLPSolution",
     "NLPSolver",
@@ -189,10 +191,33 @@ class ParameterLayout:
         """A symbolic column of this layout's size (``ca.SX`` or ``ca.MX``)."""
         return kind.sym(name, self.size)
 
+    def slice(self, name: str) -> slice:
+        """The ``slice`` of field ``name`` in the vector."""
+        start, stop = self.offsets()[name]
+        return slice(start, stop)
+
+    def indices(self, name: str) -> np.ndarray:
+        """The positions of field ``name`` in the vector (an int array; for index arrays
+        of a decision vector's blocks)."""
+        start, stop = self.offsets()[name]
+        return np.arange(start, stop)
+
 
 #: the sleigh's model parameters and its forcing: the torque ``A cos(Omega t) + offset``
 #: and the slip (12) at ``Omega``
 SLEIGH = ParameterLayout.scalars("m", "b", "c", "alpha", "A_y", "B_y", "A", "Omega", "offset")
+
+# -- the layouts of swimopt.optimal's gait NLP (issue 20 item 4) ---------------------------
+#: the physical block of the optimal-control NLPs: the sleigh (7)-(11) and its slip (12)
+OPTIMAL_PHYSICAL = ParameterLayout.scalars("m", "b", "c", "alpha", "A_y", "B_y")
+#: the gait NLP's parameter vector: the physical block, then the problem's numbers (the
+#: period ``T``, the torque limit, the mean-speed target ``v_ref``, the mean turning rate,
+#: the rotor's inertia and speed bound, the smoothing of ``max(P, 0)``, the margin's radius)
+GAIT_PARAMETERS = OPTIMAL_PHYSICAL.extend(
+    *ParameterLayout.scalars(
+        "T", "tau_max", "v_ref", "turn_rate", "I_r", "rotor_speed_max", "eps_lost", "rho"
+    ).fields
+)
 
 
 def sleigh_parameters(

@@ -2,9 +2,11 @@
 
 * :func:`optimize_gait` -> :class:`Gait`: the periodic torque waveform that swims
   fastest, cheapest or with the least RMS torque under a motor's limits (direct
-  collocation, IPOPT), reported against :func:`cosine_baseline`, the best pure cosine.
+  collocation, IPOPT; its settings :class:`GaitSettings`), reported against
+  :func:`cosine_baseline`, the best pure cosine.
 * :func:`simulate_gait`: the independent replay of a gait's waveform.
-* :func:`tradeoff_curves` -> :class:`TradeOff`: cost of transport against speed.
+* :func:`tradeoff_curves` -> :class:`TradeOff`: cost of transport against speed (its
+  settings :class:`TradeoffSettings`); :class:`FoilCheckSettings`: a gait's check on the foil.
 * :func:`optimal_turn` -> :class:`OptimalTurn`: the fastest or cheapest change of mean
   heading; :func:`compare_turn` simulates it beside the integral law and the MPC.
 * :func:`tracked_turn`: the optimal turn closed loop on another plant (the foil): its
@@ -19,9 +21,9 @@ from typing import TYPE_CHECKING
 from .._lazy import attach, names_from
 
 if TYPE_CHECKING:  # the names for type checkers; at run time each loads on first use
-    from .gait import Gait, PlayedWaveform
+    from .gait import FoilCheckSettings, Gait, GaitSettings, PlayedWaveform
     from .optimize import GaitReplay, cosine_baseline, optimize_gait, simulate_gait
-    from .pareto import TradeOff, tradeoff_curves
+    from .pareto import TradeOff, TradeoffSettings, tradeoff_curves
     from .turn import OptimalTurn, TurnPlayer, optimal_turn
     from .turn_comparison import TurnComparison, compare_turn
     from .turn_tracking import PlanFeedback, settling_time, tracked_turn
@@ -29,7 +31,7 @@ if TYPE_CHECKING:  # the names for type checkers; at run time each loads on firs
 _LAZY = {
     **names_from(
         "swimopt.optimal.gait",
-        ("Gait", "PlayedWaveform"),
+        ("FoilCheckSettings", "Gait", "GaitSettings", "PlayedWaveform"),
     ),
     **names_from(
         "swimopt.optimal.optimize",
@@ -37,7 +39,7 @@ _LAZY = {
     ),
     **names_from(
         "swimopt.optimal.pareto",
-        ("TradeOff", "tradeoff_curves"),
+        ("TradeOff", "TradeoffSettings", "tradeoff_curves"),
     ),
     **names_from(
         "swimopt.optimal.turn",
@@ -55,12 +57,15 @@ _LAZY = {
 __getattr__, __dir__ = attach(__name__, globals(), _LAZY)
 
 __all__ = [
+    "FoilCheckSettings",
     "Gait",
     "GaitReplay",
+    "GaitSettings",
     "OptimalTurn",
     "PlanFeedback",
     "PlayedWaveform",
     "TradeOff",
+    "TradeoffSettings",
     "TurnComparison",
     "TurnPlayer",
     "compare_turn",

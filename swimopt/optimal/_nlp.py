@@ -34,20 +34,53 @@ negative power is counted as lost.
 
 from __future__ import annotations
 
+import hashlib
+import json
+import os
+import sys
+import tempfile
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Mapping, Sequence
+from functools import lru_cache
+from pathlib import Path
+from typing import Any
 
 import casadi as ca
 import numpy as np
 
-from .._symbolic import Expr, NLPSolver, nlp_solver
+from .._ccompile import cache_directory
+from .._symbolic import (
+    OPTIMAL_PHYSICAL,
+    Expr,
+    NLPSolver,
+    ParameterFields,
+    ParameterLayout,
+    nlp_solver,
+    slip_velocity,
+)
 from ..errors import ConvergenceError
 from ..sleigh.model import pose_rhs, velocity_rhs
 
-__all__ = ["IPOPT_OPTIONS", "_nlpsol", "_sleigh_rhs", "_solve"]
+__all__ = [
+    "IPOPT_OPTIONS",
+    "NLP_CACHE",
+    "_nlpsol",
+    "_sleigh_rhs",
+    "_solve",
+    "cached_functions",
+    "replay_interval",
+    "replay_layout",
+]
 
-#: The physical parameter layout of every NLP in this package.
-PHYSICAL = ("m", "b", "c", "alpha", "A_y", "B_y")
+#: The physical parameter names of every NLP in this package (the layout is
+#: :data:`swimopt._symbolic.OPTIMAL_PHYSICAL`; this tuple of its names stays importable)
+PHYSICAL = OPTIMAL_PHYSICAL.names
+#: the parameters of eqs. (7)-(11) themselves (the slip enters through ``u_y``)
+PHYSICAL_RHS = ("m", "b", "c", "alpha")
+
+#: what the right-hand sides take as the sleigh's parameters: named fields (a layout's
+#: :class:`~swimopt._symbolic.ParameterFields` or a dict), or ``(m, b, c, alpha, ...)`` in order
+Physical = ParameterFields | Mapping[str, Expr] | Sequence[Expr] | ca.SX
 
 #: This package's IPOPT settings on top of the defaults of :func:`swimopt._symbolic.nlp_solver`
 #: (collocation NLPs of a few thousand unknowns: the adaptive barrier update converges in
@@ -60,7 +93,7 @@ def _sleigh_rhs(
     tau: Expr,
     u_y: Expr,
     du_y: Expr,
-    phys: Sequence[Expr] | ca.SX,
+    phys: Physical,
     *,
     rotor_inertia: Expr | None = None,
 ) -> list[Expr]:
@@ -75,7 +108,9 @@ def _sleigh_rhs(
     u_y, du_y
         The prescribed slip (12) and its time derivative at this instant.
     phys
-        ``(m, b, c, alpha, ...)`` (:data:`PHYSICAL`), symbols or numbers.
+        The sleigh's ``m, b, c, alpha``: named fields (e.g. a layout's
+        :class:`~swimopt._symbolic.ParameterFields`) or a sequence in that order (symbols
+        or numbers).
     rotor_inertia
         ``I_r`` (symbol or number) when the rotor's absolute speed is a state.
 
@@ -84,7 +119,7 @@ def _sleigh_rhs(
     list
         The derivatives, in the state's order.
     """
-    m, b, c, alpha = phys[0], phys[1], phys[2], phys[3]
+    m, b, c, alpha = _physical(phys)
     du_x, domega = velocity_rhs(x[0], x[1], tau, u_y, du_y, m, b, c, alpha)
     out = [du_x, domega, x[1]]  # eq. (11): theta' = omega
     if rotor_inertia is not None:
@@ -92,9 +127,19 @@ def _sleigh_rhs(
     return out
 
 
-def _pose_rate(x: ca.SX, u_y: Expr, phys: Sequence[Expr] | ca.SX) -> tuple[Expr, Expr]:
+def _physical(phys: Physical) -> tuple[Expr, Expr, Expr, Expr]:
+    """``(m, b, c, alpha)`` of named fields or of a sequence in :data:`PHYSICAL_RHS` order."""
+    if isinstance(phys, ParameterFields | Mapping):
+        m, b, c, alpha = (phys[k] for k in PHYSICAL_RHS)
+    else:  # a sequence (or a CasADi column) in order, possibly longer
+        m, b, c, alpha, *_ = ca.vertsplit(phys) if isinstance(phys, ca.SX) else phys
+    return m, b, c, alpha
+
+
+def _pose_rate(x: ca.SX, u_y: Expr, phys: Physical) -> tuple[Expr, Expr]:
     """``(dx/dt, dy/dt)`` of the centre of mass, eqs. (9)-(10)."""
-    dx, dy, _ = pose_rhs(x[0], x[1], x[2], u_y, phys[1], cos=ca.cos, sin=ca.sin)
+    _, b, _, _ = _physical(phys)
+    dx, dy, _ = pose_rhs(x[0], x[1], x[2], u_y, b, cos=ca.cos, sin=ca.sin)
     return dx, dy
 
 
@@ -152,3 +197,163 @@ def _solve(solver: NLPSolver, *, what: str, hint: str, **args) -> tuple[np.ndarr
             stats=stats,
         )
     return sol.x, stats
+
+
+# --------------------------------------------------------------------------- disk cache
+#: keep built NLPs on disk (:func:`cached_functions`); False builds every one in memory
+NLP_CACHE = True
+#: the modules whose code shapes a built NLP (its equations, mesh, options and layouts): a
+#: change to any of them is a new cache key, so a stale entry is never loaded
+NLP_SOURCES = (
+    "swimopt.optimal._transcription",
+    "swimopt.optimal._nlp",
+    "swimopt._symbolic",
+    "swimopt.sleigh.model",
+    "swimopt.periodic.collocation",
+)
+_MAGIC = "swimopt-nlp-cache 1"
+
+Built = ca.Function | ca.DM
+
+
+def _sources_digest() -> str:
+    """The sha256 of :data:`NLP_SOURCES`' code (each module is imported by then)."""
+    h = hashlib.sha256()
+    for name in NLP_SOURCES:
+        module = sys.modules.get(name)
+        origin = getattr(module, "__file__", None)
+        h.update(name.encode())
+        if origin is not None:
+            h.update(Path(origin).read_bytes())
+    return h.hexdigest()
+
+
+def _encode(obj: Built) -> str:
+    s = ca.StringSerializer()
+    s.pack(obj)
+    return s.encode()
+
+
+def _decode(text: str) -> Built:
+    return ca.StringDeserializer(text).unpack()
+
+
+def _read_entry(path: Path, key: str) -> dict[str, Built] | None:
+    """The objects of a cache entry, or None when it is absent, foreign (another key) or
+    corrupt (a wrong checksum: checked before CasADi reads a byte of it)."""
+    try:
+        header, _, body = path.read_text(encoding="ascii").partition("\n")
+        meta = json.loads(header)
+        if meta.get("magic") != _MAGIC or meta.get("key") != key:
+            return None
+        if hashlib.sha256(body.encode("ascii")).hexdigest() != meta.get("sha256"):
+            return None
+        chunks = json.loads(body)
+        return {name: _decode(text) for name, text in chunks.items()}
+    except (OSError, ValueError, UnicodeError, RuntimeError, TypeError, AttributeError):
+        return None
+
+
+def _write_entry(path: Path, key: str, objects: Mapping[str, Built]) -> None:
+    """Write atomically: a temporary file in the same folder renamed into place (a
+    concurrent process sees the whole entry or none); a failed write only skips the cache."""
+    body = json.dumps({name: _encode(obj) for name, obj in objects.items()})
+    meta = {"magic": _MAGIC, "key": key, "sha256": hashlib.sha256(body.encode()).hexdigest()}
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+        with os.fdopen(fd, "w", encoding="ascii") as f:
+            f.write(json.dumps(meta) + "\n" + body)
+        os.replace(tmp, path)
+    except OSError:  # a read-only or full cache: the NLP is still built, just not kept
+        return
+
+
+def cached_functions(
+    name: str, key: str, build: Callable[[], Mapping[str, Built]]
+) -> dict[str, Built]:
+    """Built CasADi objects (an NLP solver, its helper Functions, its bound vectors) from the
+    disk cache, or ``build()`` and keep them there.
+
+    Building the gait NLP (its expression graph and ``nlpsol``) is most of a cold
+    :func:`~swimopt.optimal.optimize_gait` (issue 22: measured 2.8 s against 0.44 s to load
+    it). An entry is keyed by ``key`` (what shapes the NLP: its structure), CasADi's version
+    and the code of :data:`NLP_SOURCES`; it lives under the compile cache
+    (:func:`swimopt._ccompile.cache_directory`, ``nlp/``), is written atomically, and an
+    absent, foreign or corrupt entry is rebuilt and rewritten. Nothing is downloaded.
+
+    Parameters
+    ----------
+    name
+        The entry's file name stem (the NLP's name).
+    key
+        What shapes the built objects besides the code (e.g. ``repr`` of a structure).
+    build
+        Builds the objects: name -> ``casadi.Function`` or ``casadi.DM``.
+
+    Returns
+    -------
+    dict
+        name -> the built or loaded object.
+    """
+    if not NLP_CACHE:
+        return dict(build())
+    full = json.dumps([key, ca.CasadiMeta.version(), _sources_digest()])
+    digest = hashlib.sha256(full.encode()).hexdigest()[:20]
+    path = cache_directory() / "nlp" / f"{name}_{digest}.json"
+    found = _read_entry(path, full)
+    if found is not None:
+        return found
+    objects = dict(build())
+    _write_entry(path, full, objects)
+    return objects
+
+
+# --------------------------------------------------------------------------- the replay
+def replay_layout(control: str, K: int) -> ParameterLayout:
+    """The parameters of one interval of the replay (:func:`replay_interval`): the physical
+    block, the gait frequency ``Omega``, the interval's start ``t_start`` and length ``h``
+    [time], and the torque's coefficients ``coef`` (piecewise: the interval's torque; cosine:
+    ``A``; Fourier: ``(a_1..a_K, b_1..b_K)``)."""
+    n_coef = 2 * K if control == "fourier" else 1
+    return OPTIMAL_PHYSICAL.extend(("Omega", 1), ("t_start", 1), ("h", 1), ("coef", n_coef))
+
+
+@lru_cache(maxsize=16)
+def replay_interval(control: str, K: int, rtol: float, atol: float) -> ca.Function:
+    """CVODES over one mesh interval of a gait: ``(x0, p) -> xf`` of the state ``(u_x,
+    omega, x, y, theta)``, eqs. (7)-(11), driven by the gait's exact waveform (``p`` in
+    :func:`replay_layout`; the interval is scaled to ``[0, 1]``).
+
+    The accuracy check of :func:`~swimopt.optimal.optimize_gait` replays with it (CasADi's
+    own integrator, already loaded: scipy's import was most of a cold gait's replay);
+    :func:`~swimopt.optimal.simulate_gait` stays scipy's DOP853.
+    """
+    L = replay_layout(control, K)
+    y, s, p = ca.SX.sym("y", 5), ca.SX.sym("s"), L.symbol()
+    q = L.unpack(p)
+    t = q.t_start + q.h * s
+    if control == "piecewise":
+        tau = q.coef
+    elif control == "cosine":
+        tau = q.coef * ca.cos(q.Omega * t)
+    else:
+        a, b = ca.vertsplit(q.coef, [0, K, 2 * K])
+        harmonics = ca.DM(np.arange(1, K + 1))
+        tau = ca.dot(a, ca.cos(harmonics * q.Omega * t)) + ca.dot(
+            b, ca.sin(harmonics * q.Omega * t)
+        )
+    u_x, omega, _, _, theta = ca.vertsplit(y)
+    u_y, du_y = slip_velocity(q.A_y, q.B_y, ca.sin(q.Omega * t), ca.cos(q.Omega * t), q.Omega)
+    du_x, domega = velocity_rhs(u_x, omega, tau, u_y, du_y, q.m, q.b, q.c, q.alpha)
+    dx, dy, dth = pose_rhs(u_x, omega, theta, u_y, q.b, cos=ca.cos, sin=ca.sin)
+    ode = q.h * ca.vertcat(du_x, domega, dx, dy, dth)
+    opts: dict[str, Any] = {
+        "abstol": atol,
+        "reltol": rtol,
+        "max_num_steps": 100000,
+        "linear_multistep_method": "adams",
+        "disable_internal_warnings": True,
+    }
+    dae = {"x": y, "p": p, "t": s, "ode": ode}
+    return ca.integrator("gait_replay", "cvodes", dae, 0.0, 1.0, opts)

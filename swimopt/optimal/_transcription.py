@@ -65,29 +65,20 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
-from .._symbolic import Expr, NLPSolver, slip_velocity
-from ..periodic.collocation import collocation_mesh
-from ._nlp import _nlpsol, _pose_rate, _sleigh_rhs
-
-CONTROLS = ("piecewise", "fourier", "cosine")
-OBJECTIVES = ("max_speed", "min_cost_of_transport", "min_torque_rms")
-#: the NLP parameter vector: physical layout, then the problem's numbers
-PARAMS = (
-    "m",
-    "b",
-    "c",
-    "alpha",
-    "A_y",
-    "B_y",
-    "T",
-    "tau_max",
-    "v_target",
-    "turn_rate",
-    "I_r",
-    "rotor_speed_max",
-    "eps_lost",
-    "rho",
+from .._symbolic import (
+    GAIT_PARAMETERS,
+    Expr,
+    NLPSolver,
+    ParameterFields,
+    ParameterLayout,
+    slip_velocity,
 )
+from ..periodic.collocation import collocation_mesh
+from ._nlp import PHYSICAL_RHS, _nlpsol, _pose_rate, _sleigh_rhs, cached_functions
+from .gait import CONTROLS, OBJECTIVES
+
+__all__ = ["CONTROLS", "OBJECTIVES", "Structure", "Transcription", "transcribe"]
+
 #: relative back-off of the radius in the NLP: at a double eigenvalue on the circle the
 #: eigenvalues move as the square root of the Jury rows' residual (IPOPT's 1e-10 gives
 #: 1e-5 relative), so the NLP aims at ``rho (1 - 1e-4)`` to meet ``rho`` itself
@@ -140,26 +131,36 @@ class Transcription:
     monodromy: ca.Function | None = None  # (w, p) -> vec(M) (column-major), the NLP's own M
 
 
+def decision_layout(S: Structure) -> ParameterLayout:
+    """The named blocks of the unknown vector, in order: the period ``T`` (free period
+    only), the controls ``u``, then per interval ``k`` the mesh state ``X{k}`` and the
+    collocation states ``Z{k}`` (``d`` points of ``n``); with a stability margin then the
+    variational unknowns ``Phi_X`` (``vec(Phi)`` at mesh points 1..N-1) and ``Phi_Z`` (at
+    the collocation points), column-major."""
+    blocks: list[tuple[str, int]] = [("T", 1)] if S.free_period else []
+    blocks.append(("u", S.n_control))
+    for k in range(S.N):
+        blocks += [(f"X{k}", S.n), (f"Z{k}", S.d * S.n)]
+    if S.stability:
+        blocks += [("Phi_X", (S.N - 1) * 4), ("Phi_Z", S.N * S.d * 4)]
+    return ParameterLayout(tuple(blocks))
+
+
 def layout(S: Structure):
-    """Index arrays of the unknowns ``(T?, controls, X_0, Z_0, ..., X_{N-1}, Z_{N-1})``."""
-    off = 1 if S.free_period else 0
-    i_u = off + np.arange(S.n_control)
-    base = off + S.n_control + np.arange(S.N)[:, None] * (S.d + 1) * S.n
-    Xi = base + np.arange(S.n)[None, :]
-    Zi = (
-        base[:, :, None] + S.n + np.arange(S.d)[None, :, None] * S.n + np.arange(S.n)[None, None, :]
-    )
-    size = off + S.n_control + S.N * (S.d + 1) * S.n
-    return (0 if S.free_period else None), i_u, Xi, Zi, size
+    """Index arrays of the unknowns (:func:`decision_layout`): ``(i_T, i_u, Xi (N, n),
+    Zi (N, d, n), size)``, ``i_T`` None at a fixed period."""
+    L = decision_layout(S)
+    Xi = np.array([L.indices(f"X{k}") for k in range(S.N)])
+    Zi = np.array([L.indices(f"Z{k}").reshape(S.d, S.n) for k in range(S.N)])
+    i_T = int(L.indices("T")[0]) if S.free_period else None
+    return i_T, L.indices("u"), Xi, Zi, L.size
 
 
-def variational_layout(S: Structure, start: int):
-    """Index arrays of the variational unknowns ``vec(Phi)`` (4 each, column-major) after
-    the ``start`` unknowns of :func:`layout`: ``(PXi (N-1, 4), PZi (N, d, 4), size)``."""
-    PXi = start + np.arange((S.N - 1) * 4).reshape(S.N - 1, 4)
-    start += (S.N - 1) * 4
-    PZi = start + np.arange(S.N * S.d * 4).reshape(S.N, S.d, 4)
-    return PXi, PZi, start + S.N * S.d * 4
+def variational_layout(S: Structure):
+    """Index arrays of the variational unknowns ``vec(Phi)`` (4 each, column-major):
+    ``(PXi (N-1, 4), PZi (N, d, 4))`` (:func:`decision_layout` with a margin)."""
+    L = decision_layout(S)
+    return L.indices("Phi_X").reshape(S.N - 1, 4), L.indices("Phi_Z").reshape(S.N, S.d, 4)
 
 
 def torque_expr(S: Structure, U, k: int, s):
@@ -193,19 +194,55 @@ def _arc_factor(x: ca.SX) -> ca.SX:
     return ca.if_else(ca.fabs(x) < 1e-6, 1 + x**2 / 6, x / ca.sin(x))
 
 
+def _name(S: Structure) -> str:
+    tag = "_stable" if S.stability else ""
+    return f"gait_{S.control}_{S.objective}_{S.N}_{S.d}{tag}"
+
+
 @lru_cache(maxsize=64)
 def transcribe(S: Structure) -> Transcription:
-    """Build (once per :class:`Structure`) the NLP of the periodic gait problem."""
+    """The NLP of the periodic gait problem, built once per :class:`Structure` (and kept on
+    disk across processes: :func:`~swimopt.optimal._nlp.cached_functions`)."""
+    built = cached_functions(_name(S), repr(S), lambda: _built(S))
+    i_T, i_u, Xi, Zi, size = layout(S)
+    PXi, PZi = variational_layout(S) if S.stability else (None, None)
+    solver = built["solver"]
+    metrics = built["metrics"]
+    mono = built.get("monodromy")
+    assert isinstance(solver, ca.Function) and isinstance(metrics, ca.Function)
+    assert mono is None or isinstance(mono, ca.Function)
+    lbg, ubg = (np.asarray(built[k], dtype=float).ravel() for k in ("lbg", "ubg"))
+    return Transcription(
+        S, NLPSolver(solver, "ipopt"), metrics, lbg, ubg, size, i_T, i_u, Xi, Zi, PXi, PZi, mono
+    )
+
+
+def _built(S: Structure) -> dict[str, ca.Function | ca.DM]:
+    """:func:`_transcribe`'s CasADi objects (what :func:`transcribe` caches)."""
+    tr = _transcribe(S)
+    out: dict[str, ca.Function | ca.DM] = {
+        "solver": tr.solver.function,
+        "metrics": tr.metrics,
+        "lbg": ca.DM(tr.lbg),
+        "ubg": ca.DM(tr.ubg),
+    }
+    if tr.monodromy is not None:
+        out["monodromy"] = tr.monodromy
+    return out
+
+
+def _transcribe(S: Structure) -> Transcription:
+    """Build the NLP of the periodic gait problem."""
     mesh = collocation_mesh(S.scheme, S.d)
     _, bq = mesh.runge_kutta()
     i_T, i_u, Xi, Zi, size = layout(S)
     PXi = PZi = None
     if S.stability:
-        PXi, PZi, size = variational_layout(S, size)
+        PXi, PZi = variational_layout(S)
     w = ca.SX.sym("w", size)
-    p = ca.SX.sym("p", len(PARAMS))
-    P_ = dict(zip(PARAMS, ca.vertsplit(p), strict=True))
-    phys = [P_[k] for k in ("m", "b", "c", "alpha")]
+    p = GAIT_PARAMETERS.symbol("p")
+    P_ = GAIT_PARAMETERS.unpack(p)
+    phys = P_
     T = w[i_T] if S.free_period else P_["T"]
     U = w[i_u.tolist()]
     I_r = P_["I_r"] if S.rotor else None
@@ -271,20 +308,19 @@ def transcribe(S: Structure) -> Transcription:
     add(DY / T, 0.0, 0.0)  # the displacement along x fixes the rotation symmetry
     v = DX / T * _arc_factor(P_["turn_rate"] * T / 2)
     if S.objective != "max_speed":
-        add(v - P_["v_target"], 0.0, 0.0)
+        add(v - P_["v_ref"], 0.0, 0.0)
     if S.objective == "max_speed":
         f_obj: Expr = -v
     elif S.objective == "min_cost_of_transport":
         # divided by the target, not by v (equal at the solution): keeps the Hessian sparse
-        f_obj = (meanPp if S.lost else meanP) / P_["v_target"]
+        f_obj = (meanPp if S.lost else meanP) / P_["v_ref"]
     else:
         f_obj = meanT2
     M = None
     if S.stability:
         M = _stability_constraints(S, w, P_, T, (Zi, PXi, PZi), add)
     nlp = {"x": w, "p": p, "f": f_obj, "g": ca.vertcat(*g)}
-    tag = "_stable" if S.stability else ""
-    solver = _nlpsol(f"gait_{S.control}_{S.objective}_{S.N}_{S.d}{tag}", nlp)
+    solver = _nlpsol(_name(S), nlp)
     metrics = ca.Function("gait_metrics", [w, p], [v, meanP, meanPp, meanT2, DX, DY])
     mono = None if M is None else ca.Function("gait_monodromy", [w, p], [ca.vec(M)])
     return Transcription(
@@ -299,13 +335,14 @@ def _velocity_jacobian() -> ca.Function:
     ``theta`` and the rotor's speed do not enter (7)-(8), so this 2 x 2 block decides the
     stability of the gait; their own multipliers are exactly 1 (a rotation and a level).
     """
-    v, phys = ca.SX.sym("v", 2), ca.SX.sym("phys", 4)
+    v, phys = ca.SX.sym("v", 2), ca.SX.sym("phys", len(PHYSICAL_RHS))
     tau, u_y, du_y = ca.SX.sym("tau"), ca.SX.sym("u_y"), ca.SX.sym("du_y")
-    f = ca.vertcat(*_sleigh_rhs(ca.vertcat(v, 0), tau, u_y, du_y, ca.vertsplit(phys))[:2])
+    named = dict(zip(PHYSICAL_RHS, ca.vertsplit(phys), strict=True))
+    f = ca.vertcat(*_sleigh_rhs(ca.vertcat(v, 0), tau, u_y, du_y, named)[:2])
     return ca.Function("velocity_jacobian", [v, tau, u_y, du_y, phys], [ca.jacobian(f, v)])
 
 
-def _stability_constraints(S: Structure, w, P_: dict, T, idx, add):
+def _stability_constraints(S: Structure, w, P_: ParameterFields, T, idx, add):
     """Collocate the variational equations and bound the monodromy's eigenvalues.
 
     ``dPhi/dt = J(t) Phi``, ``Phi(0) = I`` (``J`` from :func:`_velocity_jacobian` at the
@@ -324,7 +361,7 @@ def _stability_constraints(S: Structure, w, P_: dict, T, idx, add):
     Zi, PXi, PZi = idx
     mesh = collocation_mesh(S.scheme, S.d)
     jac = _velocity_jacobian()
-    phys = ca.vertcat(*(P_[k] for k in ("m", "b", "c", "alpha")))
+    phys = ca.vertcat(*(P_[k] for k in PHYSICAL_RHS))
     U = w[layout(S)[1].tolist()]
     Phi0 = ca.SX.eye(2)
     for k in range(S.N):
@@ -357,14 +394,15 @@ def velocity_interval_jacobians(scheme: str, d: int) -> ca.Function:
     mesh = collocation_mesh(scheme, d)
     X, Zv = ca.SX.sym("X", 2), ca.SX.sym("Z", 2 * d)
     s0, h, T = ca.SX.sym("s0"), ca.SX.sym("h"), ca.SX.sym("T")
-    tau, p = ca.SX.sym("tau", d), ca.SX.sym("p", len(PARAMS))
+    tau, p = ca.SX.sym("tau", d), GAIT_PARAMETERS.symbol("p")
+    q = GAIT_PARAMETERS.unpack(p)
     pts = [X] + [Zv[2 * j : 2 * j + 2] for j in range(d)]
     rows = []
     for j in range(d):
         s = s0 + mesh.tau[j + 1] * h
-        u_y, du_y = slip_at(s, T, p[4], p[5])
+        u_y, du_y = slip_at(s, T, q.A_y, q.B_y)
         x3 = ca.vertcat(pts[j + 1], 0)
-        f = ca.vertcat(*_sleigh_rhs(x3, tau[j], u_y, du_y, ca.vertsplit(p))[:2])
+        f = ca.vertcat(*_sleigh_rhs(x3, tau[j], u_y, du_y, q)[:2])
         rows.append(sum(mesh.C[r, j] * pts[r] for r in range(d + 1)) - h * T * f)
     G = ca.vertcat(*rows)
     E = sum(mesh.D[r] * pts[r] for r in range(d + 1))
@@ -419,7 +457,7 @@ def _mapped_jacobians(scheme: str, d: int, N: int) -> ca.Function:
     F = velocity_interval_jacobians(scheme, d)
     X, Z = ca.MX.sym("X", 2, N), ca.MX.sym("Z", 2 * d, N)
     s0, T = ca.MX.sym("s0", 1, N), ca.MX.sym("T")
-    tau, p = ca.MX.sym("tau", d, N), ca.MX.sym("p", len(PARAMS))
+    tau, p = ca.MX.sym("tau", d, N), GAIT_PARAMETERS.symbol("p", ca.MX)
     out = F.map(N)(X, Z, s0, ca.DM.ones(1, N) / N, ca.repmat(T, 1, N), tau, ca.repmat(p, 1, N))
     # the stubs type a multi-output call as one MX; it returns the list of outputs
     return ca.Function("velocity_jacobians_mapped", [X, Z, s0, T, tau, p], out)  # type: ignore[call-overload]

@@ -13,6 +13,7 @@ against it. :func:`simulate_gait` replays a gait's waveform by direct integratio
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -20,20 +21,195 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from .._io import atomic_path, jsonable_items, write_json
-from .._validation import check_int, check_times
-from ..periodic.collocation import collocation_mesh
+from .._validation import (
+    check_accuracy,
+    check_bool,
+    check_choice,
+    check_int,
+    check_positive,
+    check_real,
+    check_times,
+)
+from ..errors import InvalidParameterError
+from ..periodic.collocation import SCHEMES, collocation_mesh
 from ..sleigh.params import SleighParams, Slip
 from ..torque import PlantState, TorqueCommand
 
 if TYPE_CHECKING:  # annotations only: matplotlib is imported where a figure is drawn
     from matplotlib.figure import Figure
 
-__all__ = ["Gait", "PlayedWaveform"]
+__all__ = ["FoilCheckSettings", "Gait", "GaitSettings", "PlayedWaveform"]
 
 NEGATIVE_POWER = ("counts", "lost")
+CONTROLS = ("piecewise", "fourier", "cosine")
+OBJECTIVES = ("max_speed", "min_cost_of_transport", "min_torque_rms")
+#: default tolerance of the gait's accuracy contract: relative error of its mean speed
+#: against the replay (the collocation at N = 32, d = 4 and Omega ~ 1 agrees to ~1e-9)
+GAIT_MAX_ERROR = 1e-4
+#: the most starts ``optimize_gait(starts=n)`` takes
+MAX_STARTS = 64
 #: slack of the "below margin" check: a margin met as an active NLP constraint (to IPOPT's
 #: constraint tolerance 1e-10 on the Jury conditions) is met, not missed by rounding
 MARGIN_SLACK = 1e-8
+
+
+# --------------------------------------------------------------------------- settings
+@dataclass(frozen=True, kw_only=True)
+class GaitSettings:
+    """The settings of a gait optimization (:func:`~swimopt.optimal.optimize_gait`): what is
+    optimized, under which limits, on which mesh, with what effort; the ``[gait]`` table of a
+    problem file. The physical inputs (the sleigh, the gait frequency ``Omega``, the slip)
+    are the call's arguments.
+
+    Parameters
+    ----------
+    tau_max
+        The motor's torque limit, > 0 [torque], enforced at every mesh point (everywhere for
+        piecewise-constant controls). Required: a limit is part of the problem.
+    objective
+        ``"max_speed"`` (mean speed (18)), ``"min_cost_of_transport"`` (mean motor power
+        over mean speed at ``v_ref``) or ``"min_torque_rms"`` (at ``v_ref``).
+    control
+        ``"piecewise"`` (constant on each of the ``intervals``), ``"fourier"``
+        (``harmonics`` harmonics) or ``"cosine"`` (``A cos(Omega t)``).
+    harmonics
+        ``K`` in [1, 30] for ``control="fourier"``.
+    v_ref
+        The mean speed to reach, > 0 [length/time]: required for the minimizations, None
+        for ``"max_speed"``. (Formerly ``v_target``, still accepted by the calls with a
+        ``DeprecationWarning``.)
+    turn_rate
+        The prescribed mean turning rate [rad/time], ``|r| <= Omega / 2`` (checked by the
+        call, which knows ``Omega``); 0 swims straight.
+    free_period
+        Optimize the period too, within ``[T/4, 4T]`` of ``T = 2 pi / Omega``.
+    anchor_phase
+        Pin the phase of the waveform's fundamental to ``cos(Omega t)`` (its ``sin``
+        coefficient zero, its ``cos`` coefficient >= 0): the phase at which a prescribed
+        slip was identified (a surrogate of a swimmer, :func:`swimopt.pipeline.identify_foil`).
+        Without it the optimizer may shift the waveform against the prescribed slip, which
+        the swimmer's own slip would follow (see :mod:`swimopt.optimal._transcription`).
+    rotor_inertia
+        ``I_r`` > 0 of the reaction wheel [mass length^2] (see :mod:`swimopt.optimal._nlp`);
+        None: no rotor model (power ``tau omega``).
+    rotor_speed_max
+        Bound on ``|Omega_r - omega|`` > 0 [rad/time] (needs ``rotor_inertia``); None: none.
+    stability_margin
+        Required ``1 - |mu|_max`` in [0, 1) at the period ``T0 = 2 pi / Omega``: a bound on
+        the Floquet exponent per unit time, ``log|mu|max / T <= log(1 - margin) / T0``, so
+        ``|mu|max <= (1 - margin)^(T / T0)`` at the gait's period ``T`` (with a free period,
+        a gait played twice per period does not meet it for free). A constraint of the NLP
+        (the Jury conditions on the collocated monodromy, see
+        :mod:`swimopt.optimal._transcription`; infeasible below Liouville's ``det M``),
+        and checked again on the independently computed multipliers (``"below margin"``).
+        The cosine baseline is not constrained. None: no margin.
+    negative_power
+        ``"counts"`` (regenerated) or ``"lost"`` (smoothly, ``max(P, 0)``).
+    intervals, degree, scheme
+        The collocation mesh: ``N`` in [8, 400], ``d`` in [1, 7], ``"legendre"`` or
+        ``"radau"``.
+    compare
+        Also compute the best cosine (:func:`~swimopt.optimal.cosine_baseline`) and report
+        the gain.
+    starts
+        The effort of the globalized solve: ``"auto"`` or an int in [1, 64] (see
+        :mod:`swimopt.optimal.optimize`). A start that fails is recorded and skipped.
+    accuracy, max_error
+        The accuracy contract (``"raise"``, ``"warn"``, ``"ignore"``; docs/reliability.md):
+        the estimate :attr:`Gait.accuracy` bounds the relative error of the mean speed;
+        ``max_error`` > 0 (default 1e-4).
+    """
+
+    tau_max: float
+    objective: str = "max_speed"
+    control: str = "piecewise"
+    harmonics: int = 5
+    v_ref: float | None = None
+    turn_rate: float = 0.0
+    free_period: bool = False
+    anchor_phase: bool = False
+    rotor_inertia: float | None = None
+    rotor_speed_max: float | None = None
+    stability_margin: float | None = None
+    negative_power: str = "counts"
+    intervals: int = 32
+    degree: int = 4
+    scheme: str = "legendre"
+    compare: bool = True
+    starts: str | int = "auto"
+    accuracy: str = "warn"
+    max_error: float = GAIT_MAX_ERROR
+
+    def __post_init__(self) -> None:
+        set_ = object.__setattr__  # frozen: the validated values replace the given ones
+        set_(self, "tau_max", check_positive("tau_max", self.tau_max))
+        check_choice("objective", self.objective, OBJECTIVES)
+        check_choice("control", self.control, CONTROLS)
+        set_(self, "harmonics", check_int("harmonics", self.harmonics, low=1, high=30))
+        if self.objective == "max_speed":
+            if self.v_ref is not None:
+                raise InvalidParameterError("v_ref", self.v_ref, "None for 'max_speed'")
+        elif self.v_ref is None:
+            raise InvalidParameterError("v_ref", None, f"a speed > 0 for {self.objective!r}")
+        else:
+            set_(self, "v_ref", check_positive("v_ref", self.v_ref))
+        set_(self, "turn_rate", check_real("turn_rate", self.turn_rate))
+        for flag in ("free_period", "anchor_phase", "compare"):
+            set_(self, flag, check_bool(flag, getattr(self, flag)))
+        if self.rotor_inertia is not None:
+            set_(self, "rotor_inertia", check_positive("rotor_inertia", self.rotor_inertia))
+        if self.rotor_speed_max is not None:
+            if self.rotor_inertia is None:
+                raise InvalidParameterError(
+                    "rotor_speed_max", self.rotor_speed_max, "None unless rotor_inertia is given"
+                )
+            set_(self, "rotor_speed_max", check_positive("rotor_speed_max", self.rotor_speed_max))
+        if self.stability_margin is not None:  # |mu| <= 1 - margin, 1 - margin > 0 (a radius)
+            margin = check_real(
+                "stability_margin", self.stability_margin, low=0.0, high=1.0, high_open=True
+            )
+            set_(self, "stability_margin", margin)
+        check_choice("negative_power", self.negative_power, NEGATIVE_POWER)
+        set_(self, "intervals", check_int("intervals", self.intervals, low=8, high=400))
+        set_(self, "degree", check_int("degree", self.degree, low=1, high=7))
+        check_choice("scheme", self.scheme, SCHEMES)
+        if self.starts != "auto":
+            if isinstance(self.starts, str):
+                raise InvalidParameterError(
+                    "starts", self.starts, f"'auto' or an int in [1, {MAX_STARTS}]"
+                )
+            set_(self, "starts", check_int("starts", self.starts, low=1, high=MAX_STARTS))
+        _, max_error = check_accuracy(self.accuracy, self.max_error, name="max_error")
+        set_(self, "max_error", max_error)
+
+    @property
+    def n_starts(self) -> int | None:
+        """``None`` for ``starts="auto"``, else the number of starts."""
+        return None if self.starts == "auto" else int(self.starts)
+
+
+@dataclass(frozen=True, kw_only=True)
+class FoilCheckSettings:
+    """The foil check of a max-speed gait (``studies/optimal_gaits.py``; the ``[foil_check]``
+    table of ``problems/gait_max_speed.toml``): the foil's own surrogate is identified at the
+    cosine ``A cos(Omega t)`` (:func:`swimopt.pipeline.identify_foil`), and its max-speed
+    waveform of peak ``A`` is played open loop on the panel-method foil beside the cosine.
+
+    Parameters
+    ----------
+    A
+        The peak torque of the waveform and the cosine's amplitude, > 0 [N m per metre of
+        span].
+    periods
+        The periods of each foil run from rest, >= 6.
+    """
+
+    A: float
+    periods: int = 16
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "A", check_positive("A", self.A))
+        object.__setattr__(self, "periods", check_int("periods", self.periods, low=6))
 
 
 # --------------------------------------------------------------------------- controller
@@ -82,10 +258,11 @@ class Gait:
     ----------
     params, slip
         The sleigh and its slip (12), at the gait's frequency.
-    objective, control, harmonics
-        What was optimized and how the torque was parameterized.
-    scheme, intervals, degree
-        The collocation mesh.
+    settings
+        What was asked (:class:`GaitSettings`): the objective, the limits and targets, the
+        control parameterization and the mesh; read through the properties below
+        (:attr:`objective`, :attr:`tau_max`, ...). A baseline cosine's are the problem's
+        with ``control="cosine"`` and no margin.
     period
         ``T`` [time].
     controls
@@ -93,25 +270,14 @@ class Gait:
         cosine: ``(A,)`` [torque].
     mesh_states, collocation_states
         ``(N + 1, n)`` and ``(N, d, n)``: ``(u_x, omega, theta[, Omega_r])``.
-    tau_max, turn_rate, v_target, rotor_inertia, rotor_speed_max, negative_power
-        The limits and targets of the problem.
     mean_speed
         Distance per period over ``T`` (arc of the mean path when circling) [length/time].
     mean_power, mean_positive_power
         Mean motor power, and its mean when negative power is lost [torque rad/time].
     torque_rms, peak_torque
         [torque].
-    objective_value
-        ``mean_speed``, the cost of transport, or ``torque_rms``.
     monodromy
         ``(2, 2)`` derivative of the period map of ``(u_x, omega)``.
-    stability_margin
-        The requested margin (or ``None``): ``1 - |mu|max >= margin`` at the reference period
-        :attr:`margin_period`, i.e. a bound on the Floquet exponent per unit time,
-        ``log|mu|max / T <= log(1 - margin) / margin_period`` (:attr:`margin_radius` at the
-        gait's own period), so that a gait played twice per period does not meet it for
-        free. A constraint of the optimization (:func:`~swimopt.optimal.optimize_gait`),
-        checked again on the independently computed :attr:`monodromy` by :attr:`status`.
     margin_period
         ``T0 = 2 pi / Omega`` of the problem (the period at which the margin is stated)
         [time]; ``None``: the gait's own period.
@@ -123,32 +289,97 @@ class Gait:
 
     params: SleighParams
     slip: Slip
-    objective: str
-    control: str
-    harmonics: int
-    scheme: str
-    intervals: int
-    degree: int
+    settings: GaitSettings
     period: float
     controls: np.ndarray
     mesh_states: np.ndarray
     collocation_states: np.ndarray
-    tau_max: float
-    turn_rate: float
-    v_target: float | None
-    rotor_inertia: float | None
-    rotor_speed_max: float | None
-    negative_power: str
     mean_speed: float
     mean_power: float
     mean_positive_power: float
     torque_rms: float
     peak_torque: float
     monodromy: np.ndarray
-    stability_margin: float | None = None
     margin_period: float | None = None
     baseline: Gait | None = None
     stats: dict = field(default_factory=dict)
+
+    # ------------------------------------------------------------ the problem's settings
+    @property
+    def objective(self) -> str:
+        """What was optimized (:attr:`GaitSettings.objective`)."""
+        return self.settings.objective
+
+    @property
+    def control(self) -> str:
+        """The torque's parameterization (:attr:`GaitSettings.control`)."""
+        return self.settings.control
+
+    @property
+    def harmonics(self) -> int:
+        """``K`` of a Fourier gait; 0 for the other controls."""
+        return self.settings.harmonics if self.control == "fourier" else 0
+
+    @property
+    def scheme(self) -> str:
+        """The collocation scheme."""
+        return self.settings.scheme
+
+    @property
+    def intervals(self) -> int:
+        """The mesh's ``N``."""
+        return self.settings.intervals
+
+    @property
+    def degree(self) -> int:
+        """The collocation degree ``d``."""
+        return self.settings.degree
+
+    @property
+    def tau_max(self) -> float:
+        """The torque limit [torque]."""
+        return self.settings.tau_max
+
+    @property
+    def turn_rate(self) -> float:
+        """The prescribed mean turning rate [rad/time]."""
+        return self.settings.turn_rate
+
+    @property
+    def v_ref(self) -> float | None:
+        """The mean-speed target of a minimization [length/time] (None for max speed)."""
+        return self.settings.v_ref
+
+    @property
+    def v_target(self) -> float | None:
+        """Deprecated name of :attr:`v_ref` (one release)."""
+        warnings.warn("Gait.v_target is now Gait.v_ref", DeprecationWarning, stacklevel=2)
+        return self.v_ref
+
+    @property
+    def rotor_inertia(self) -> float | None:
+        """``I_r`` of the rotor model, or None."""
+        return self.settings.rotor_inertia
+
+    @property
+    def rotor_speed_max(self) -> float | None:
+        """The bound on the rotor's relative speed [rad/time], or None."""
+        return self.settings.rotor_speed_max
+
+    @property
+    def negative_power(self) -> str:
+        """``"counts"`` or ``"lost"``."""
+        return self.settings.negative_power
+
+    @property
+    def stability_margin(self) -> float | None:
+        """The requested margin (or ``None``): ``1 - |mu|max >= margin`` at the reference
+        period :attr:`margin_period`, i.e. a bound on the Floquet exponent per unit time,
+        ``log|mu|max / T <= log(1 - margin) / margin_period`` (:attr:`margin_radius` at the
+        gait's own period), so that a gait played twice per period does not meet it for
+        free. A constraint of the optimization (:func:`~swimopt.optimal.optimize_gait`),
+        checked again on the independently computed :attr:`monodromy` by :attr:`status`."""
+        return self.settings.stability_margin
 
     # ------------------------------------------------------------ derived
     @property
@@ -297,7 +528,7 @@ class Gait:
             "Omega": self.Omega,
             "tau_max": self.tau_max,
             "turn_rate": self.turn_rate,
-            "v_target": self.v_target,
+            "v_ref": self.v_ref,
             "rotor_inertia": self.rotor_inertia,
             "rotor_speed_max": self.rotor_speed_max,
             "negative_power": self.negative_power,

@@ -27,20 +27,18 @@ from __future__ import annotations
 import itertools
 import math
 import time
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, field, fields, replace
 from typing import Any
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
 from .._compat import DictReads
-from .._symbolic import slip_velocity
+from .._settings import resolve_settings
+from .._symbolic import GAIT_PARAMETERS, slip_velocity
 from .._validation import (
-    check_accuracy,
     check_array,
-    check_bool,
-    check_int,
     check_positive,
     check_real,
     check_size,
@@ -49,32 +47,22 @@ from .._validation import (
 )
 from ..errors import ConvergenceError, InvalidParameterError
 from ..periodic.balance import HarmonicLayout, mean_speed_equation, newton_batch
-from ..periodic.collocation import SCHEMES, collocation_mesh, periodic_orbit
+from ..periodic.collocation import collocation_mesh, periodic_orbit
 from ..periodic.grid import _continue_failed
 from ..periodic.harmonic_balance import initial_guess_batch
 from ..sleigh.model import pose_rhs, velocity_rhs
 from ..sleigh.params import CosineTorque, SleighParams, Slip, require, resolve_slip
-from ._nlp import _solve
-from ._transcription import (
-    CONTROLS,
-    OBJECTIVES,
-    PARAMS,
-    Structure,
-    monodromy,
-    transcribe,
-    variational_points,
-)
-from .gait import NEGATIVE_POWER, Gait
+from ._nlp import _solve, replay_interval, replay_layout
+from ._transcription import Structure, arc_factor, monodromy, transcribe, variational_points
+from .gait import GAIT_MAX_ERROR, MAX_STARTS, Gait, GaitSettings
+
+# (GAIT_MAX_ERROR, MAX_STARTS: read here by callers of this module since before issue 20)
+_ = (GAIT_MAX_ERROR, MAX_STARTS)
 
 __all__ = ["GaitProblem", "GaitReplay", "cosine_baseline", "optimize_gait", "simulate_gait"]
 
 #: a free period ranges over [T / 4, 4 T] around the one of ``Omega``
 PERIOD_RANGE = 4.0
-#: default tolerance of the gait's accuracy contract: relative error of its mean speed
-#: against the replay (the collocation at N = 32, d = 4 and Omega ~ 1 agrees to ~1e-9)
-GAIT_MAX_ERROR = 1e-4
-#: the most starts ``optimize_gait(starts=n)`` takes
-MAX_STARTS = 64
 #: the most square-wave phases scanned (max speed under a prescribed slip)
 PHASE_SCAN = 32
 #: the smoothing factors of the continuation in ``max(P, 0)`` (negative power lost)
@@ -85,159 +73,106 @@ LOST_BRANCH_SHIFTS = (0.0, 0.5, -0.5)
 HOMOTOPY_STEP = 0.98
 #: objective values within this relative distance are one local optimum
 SAME_OPTIMUM = 1e-7
+#: CVODES's (rtol, atol) of the accuracy check's replay (see :func:`_check_replay`)
+CHECK_TOLERANCES = (1e-13, 1e-15)
+#: keywords renamed by issue 20 (old -> new), accepted with a DeprecationWarning for a release
+RENAMED = {"v_target": "v_ref"}
 
 
 @dataclass(frozen=True, kw_only=True)
 class GaitProblem:
-    """A validated gait problem (what :func:`optimize_gait` was asked)."""
+    """A validated gait problem (what :func:`optimize_gait` was asked): the physical inputs
+    and the :class:`GaitSettings`."""
 
     params: SleighParams
     slip: Slip
     Omega: float
-    tau_max: float
-    objective: str
-    control: str
-    harmonics: int
-    v_target: float | None
-    turn_rate: float
-    free_period: bool
-    anchor_phase: bool
-    rotor_inertia: float | None
-    rotor_speed_max: float | None
-    stability_margin: float | None
-    negative_power: str
-    intervals: int
-    degree: int
-    scheme: str
+    settings: GaitSettings
+
+    def with_settings(self, **changes: Any) -> GaitProblem:
+        """This problem with some settings replaced (validated again)."""
+        return replace(self, settings=replace(self.settings, **changes))
 
     def structure(self, control: str | None = None) -> Structure:
-        control = control or self.control
+        s = self.settings
+        control = control or s.control
         return Structure(
-            N=self.intervals,
-            d=self.degree,
-            scheme=self.scheme,
+            N=s.intervals,
+            d=s.degree,
+            scheme=s.scheme,
             control=control,
-            K=self.harmonics if control == "fourier" else 0,
-            objective=self.objective,
-            free_period=self.free_period,
-            rotor=self.rotor_inertia is not None,
-            rotor_bound=self.rotor_speed_max is not None,
-            lost=self.negative_power == "lost",
+            K=s.harmonics if control == "fourier" else 0,
+            objective=s.objective,
+            free_period=s.free_period,
+            rotor=s.rotor_inertia is not None,
+            rotor_bound=s.rotor_speed_max is not None,
+            lost=s.negative_power == "lost",
             homogeneous=self.slip.is_homogeneous,
-            anchored=self.anchor_phase and control != "cosine",
-            stability=self.stability_margin is not None,
+            anchored=s.anchor_phase and control != "cosine",
+            stability=s.stability_margin is not None,
         )
 
     def p(self, T: float | None = None) -> np.ndarray:
-        P, s = self.params, self.slip
-        vals = {
-            "m": P.m,
-            "b": P.b,
-            "c": P.c,
-            "alpha": P.alpha,
-            "A_y": s.A_y,
-            "B_y": s.B_y,
-            "T": T if T is not None else 2 * math.pi / self.Omega,
-            "tau_max": self.tau_max,
-            "v_target": self.v_target or 0.0,
-            "turn_rate": self.turn_rate,
-            "I_r": self.rotor_inertia or 1.0,
-            "rotor_speed_max": self.rotor_speed_max or 1.0,
+        """The NLP's parameter vector (:data:`swimopt._symbolic.GAIT_PARAMETERS`)."""
+        P, slip, s = self.params, self.slip, self.settings
+        return GAIT_PARAMETERS.pack(
+            m=P.m,
+            b=P.b,
+            c=P.c,
+            alpha=P.alpha,
+            A_y=slip.A_y,
+            B_y=slip.B_y,
+            T=T if T is not None else 2 * math.pi / self.Omega,
+            tau_max=s.tau_max,
+            v_ref=s.v_ref or 0.0,
+            turn_rate=s.turn_rate,
+            I_r=s.rotor_inertia or 1.0,
+            rotor_speed_max=s.rotor_speed_max or 1.0,
             # smoothing of max(P, 0): 1e-3 of the power scale tau_max * Omega
-            "eps_lost": 1e-3 * self.tau_max * self.Omega,
+            eps_lost=1e-3 * s.tau_max * self.Omega,
             # the radius the multipliers must stay within (used with a stability margin)
-            "rho": 1.0 - (self.stability_margin or 0.0),
-        }
-        return np.array([vals[k] for k in PARAMS])
+            rho=1.0 - (s.stability_margin or 0.0),
+        )
 
 
-def _problem(params, Omega, tau_max, objective, control, harmonics, **kw) -> GaitProblem:
-    """Validate every argument of the entry points (raises InvalidParameterError)."""
-    require("params", params, SleighParams)
-    slip = resolve_slip(kw["slip"])
-    Omega = check_positive("Omega", Omega)
-    tau_max = check_positive("tau_max", tau_max)
-    if objective not in OBJECTIVES:
-        raise InvalidParameterError("objective", objective, f"one of {OBJECTIVES}")
-    if control not in CONTROLS:
-        raise InvalidParameterError("control", control, f"one of {CONTROLS}")
-    K = check_int("harmonics", harmonics, low=1, high=30)
-    v_target = kw["v_target"]
-    if objective != "max_speed":
-        if v_target is None:
-            raise InvalidParameterError("v_target", None, f"a speed > 0 for {objective!r}")
-        v_target = check_positive("v_target", v_target)
-    elif v_target is not None:
-        raise InvalidParameterError("v_target", v_target, "None for 'max_speed'")
-    turn_rate = check_real("turn_rate", kw["turn_rate"], low=-Omega / 2, high=Omega / 2)
-    for name in ("free_period", "anchor_phase"):
-        if not isinstance(kw[name], bool):
-            raise InvalidParameterError(name, kw[name], "True or False")
-    I_r = kw["rotor_inertia"]
-    I_r = None if I_r is None else check_positive("rotor_inertia", I_r)
-    w_max = kw["rotor_speed_max"]
-    if w_max is not None:
-        if I_r is None:
-            raise InvalidParameterError(
-                "rotor_speed_max", w_max, "None unless rotor_inertia is given"
+def _settings(
+    settings: GaitSettings | None, shorthand: dict[str, Any], caller: str
+) -> GaitSettings:
+    """The call's :class:`GaitSettings`; renamed keywords (:data:`RENAMED`) still work, warned."""
+    for old, new in RENAMED.items():
+        if old in shorthand:
+            warnings.warn(
+                f"{caller}({old}=...) is now {caller}({new}=...)", DeprecationWarning, stacklevel=3
             )
-        w_max = check_positive("rotor_speed_max", w_max)
-    margin = kw["stability_margin"]
-    if margin is not None:  # |mu| <= 1 - margin with 1 - margin > 0 (a radius)
-        margin = check_real("stability_margin", margin, low=0, high=1, high_open=True)
-    if kw["negative_power"] not in NEGATIVE_POWER:
-        raise InvalidParameterError("negative_power", kw["negative_power"], str(NEGATIVE_POWER))
-    if kw["scheme"] not in SCHEMES:
-        raise InvalidParameterError("scheme", kw["scheme"], f"one of {SCHEMES}")
-    return GaitProblem(
-        params=params,
-        slip=slip,
-        Omega=Omega,
-        tau_max=tau_max,
-        objective=objective,
-        control=control,
-        harmonics=K,
-        v_target=v_target,
-        turn_rate=turn_rate,
-        free_period=kw["free_period"],
-        anchor_phase=kw["anchor_phase"],
-        rotor_inertia=I_r,
-        rotor_speed_max=w_max,
-        stability_margin=margin,
-        negative_power=kw["negative_power"],
-        intervals=check_int("intervals", kw["intervals"], low=8, high=400),
-        degree=check_int("degree", kw["degree"], low=1, high=7),
-        scheme=kw["scheme"],
-    )
+            if new in shorthand:
+                raise InvalidParameterError(old, shorthand[old], f"not given together with {new}")
+            shorthand[new] = shorthand.pop(old)
+    return resolve_settings(GaitSettings, settings, shorthand, caller=caller)
+
+
+def _problem(
+    params: SleighParams, Omega: float, settings: GaitSettings, slip: Slip | None
+) -> GaitProblem:
+    """Validate the physical inputs and the checks that need ``Omega`` (raises
+    InvalidParameterError)."""
+    require("params", params, SleighParams)
+    slip = resolve_slip(slip)
+    Omega = check_positive("Omega", Omega)
+    check_real("turn_rate", settings.turn_rate, low=-Omega / 2, high=Omega / 2)
+    return GaitProblem(params=params, slip=slip, Omega=Omega, settings=settings)
 
 
 def optimize_gait(
     params: SleighParams,
-    *,
     Omega: float,
-    tau_max: float,
-    objective: str = "max_speed",
-    control: str = "piecewise",
-    harmonics: int = 5,
+    settings: GaitSettings | None = None,
+    *,
     slip: Slip | None = None,
-    v_target: float | None = None,
-    turn_rate: float = 0.0,
-    free_period: bool = False,
-    anchor_phase: bool = False,
-    rotor_inertia: float | None = None,
-    rotor_speed_max: float | None = None,
-    stability_margin: float | None = None,
-    negative_power: str = "counts",
-    intervals: int = 32,
-    degree: int = 4,
-    scheme: str = "legendre",
-    compare: bool = True,
     guess: Gait | None = None,
-    starts: str | int = "auto",
-    accuracy: str = "warn",
-    max_error: float = GAIT_MAX_ERROR,
+    **shorthand: Any,
 ) -> Gait:
-    """The periodic torque waveform that is best for ``objective`` under ``|tau| <= tau_max``.
+    """The periodic torque waveform that is best for ``settings.objective`` under
+    ``|tau| <= tau_max``.
 
     The solve is globalized (several deterministic starts, the best feasible optimum kept;
     see the module's docstring).
@@ -248,61 +183,18 @@ def optimize_gait(
         The sleigh.
     Omega
         The gait frequency [rad/time] (the start of the search with ``free_period``).
-    tau_max
-        The motor's torque limit, > 0 [torque], enforced at every mesh point (everywhere
-        for piecewise-constant controls).
-    objective
-        ``"max_speed"`` (mean speed (18)), ``"min_cost_of_transport"`` (mean motor power
-        over mean speed at ``v_target``) or ``"min_torque_rms"`` (at ``v_target``).
-    control
-        ``"piecewise"`` (constant on each of the ``intervals``), ``"fourier"``
-        (``harmonics`` harmonics) or ``"cosine"`` (``A cos(Omega t)``).
-    harmonics
-        ``K`` in [1, 30] for ``control="fourier"``.
+    settings
+        What to optimize, the limits, the mesh and the effort (:class:`GaitSettings`; its
+        ``tau_max`` is required).
     slip
         The slip (12) at the gait frequency, or ``None`` (homogeneous).
-    v_target
-        The mean speed to reach [length/time] (required for the minimizations).
-    turn_rate
-        The prescribed mean turning rate [rad/time], ``|r| <= Omega / 2``; 0 swims straight.
-    free_period
-        Optimize the period too, within ``[T/4, 4T]`` of ``T = 2 pi / Omega``.
-    anchor_phase
-        Pin the phase of the waveform's fundamental to ``cos(Omega t)`` (its ``sin``
-        coefficient zero, its ``cos`` coefficient >= 0): the phase at which a prescribed
-        slip was identified (a surrogate of a swimmer, :func:`swimopt.pipeline.identify_foil`).
-        Without it the optimizer may shift the waveform against the prescribed slip, which
-        the swimmer's own slip would follow (see :mod:`swimopt.optimal._transcription`).
-    rotor_inertia
-        ``I_r`` > 0 of the reaction wheel (see :mod:`swimopt.optimal._nlp`); ``None``: no
-        rotor model (power ``tau omega``).
-    rotor_speed_max
-        Bound on ``|Omega_r - omega|`` [rad/time] (needs ``rotor_inertia``).
-    stability_margin
-        Required ``1 - |mu|_max`` in [0, 1) at the period ``T0 = 2 pi / Omega``: a bound on
-        the Floquet exponent per unit time, ``log|mu|max / T <= log(1 - margin) / T0``, so
-        ``|mu|max <= (1 - margin)^(T / T0)`` at the gait's period ``T`` (with a free period,
-        a gait played twice per period does not meet it for free). A constraint of the NLP
-        (the Jury conditions on the collocated monodromy, see
-        :mod:`swimopt.optimal._transcription`; infeasible below Liouville's ``det M``),
-        and checked again on the independently computed multipliers (``"below margin"``).
-        The cosine baseline is not constrained.
-    negative_power
-        ``"counts"`` (regenerated) or ``"lost"`` (smoothly, ``max(P, 0)``).
-    intervals, degree, scheme
-        The collocation mesh: ``N`` in [8, 400], ``d`` in [1, 7], Legendre or Radau.
-    compare
-        Also compute the best cosine (:func:`cosine_baseline`) and report the gain.
     guess
         A gait to start from (else the baseline cosine, else a cosine at ``0.7 tau_max``):
         the first start.
-    starts
-        The effort of the globalized solve: ``"auto"`` (default) or an int in [1, 64]
-        (see the module's docstring). A start that fails is recorded and skipped.
-    accuracy, max_error
-        The accuracy contract (``"raise"``, ``"warn"``, ``"ignore"``; docs/reliability.md):
-        the estimate :attr:`Gait.accuracy` bounds the relative error of the mean speed
-        (the replay's difference, see the module's docstring); ``max_error`` > 0.
+    **shorthand
+        Fields of :class:`GaitSettings` as keywords (``optimize_gait(params, 1.0,
+        tau_max=1.0)``), replacing those of ``settings``. ``v_target`` (now ``v_ref``) is
+        accepted with a ``DeprecationWarning``.
 
     Returns
     -------
@@ -317,36 +209,29 @@ def optimize_gait(
     ConvergenceError
         When IPOPT fails.
     """
-    pb = _problem(
-        params, Omega, tau_max, objective, control, harmonics, slip=slip, v_target=v_target,
-        turn_rate=turn_rate, free_period=free_period, anchor_phase=anchor_phase,
-        rotor_inertia=rotor_inertia, rotor_speed_max=rotor_speed_max,
-        stability_margin=stability_margin, negative_power=negative_power,
-        intervals=intervals, degree=degree, scheme=scheme,
-    )  # fmt: skip
+    s = _settings(settings, shorthand, "optimize_gait")
+    pb = _problem(params, Omega, s, slip)
     if guess is not None:
         require("guess", guess, Gait)
-    compare = check_bool("compare", compare)
-    n_starts = _check_starts(starts, pb)
-    mode, max_error = check_accuracy(accuracy, max_error, name="max_error")
-    return _optimize(pb, guess, compare, n_starts, mode, max_error)
+    return _optimize(pb, guess)
 
 
-def _optimize(pb: GaitProblem, guess, compare: bool, n_starts, mode: str, max_error: float):
+def _optimize(pb: GaitProblem, guess: Gait | None) -> Gait:
     """The baseline, the globalized solve and the accuracy contract of :func:`optimize_gait`."""
+    s = pb.settings
     baseline = None
-    if compare and pb.control != "cosine" and pb.turn_rate == 0.0:
+    if s.compare and s.control != "cosine" and s.turn_rate == 0.0:
         try:
             baseline = _cosine(pb)
         except ConvergenceError:
             baseline = None  # e.g. a target the cosine cannot reach: no baseline
-    gait = _global_gait(pb, guess or baseline, n_starts)
-    gait = _with_accuracy(replace(gait, baseline=baseline), max_error)
+    gait = _global_gait(pb, guess or baseline, s.n_starts)
+    gait = _with_accuracy(replace(gait, baseline=baseline), s.max_error)
     enforce_accuracy(
-        f"optimize_gait (Omega={pb.Omega:g}, {pb.intervals} intervals): mean speed vs replay",
+        f"optimize_gait (Omega={pb.Omega:g}, {s.intervals} intervals): mean speed vs replay",
         gait.accuracy,
-        max_error,
-        mode,
+        s.max_error,
+        s.accuracy,
         hint="more intervals (each should be short against the sleigh's time scale m/c)",
     )
     return gait
@@ -354,19 +239,11 @@ def _optimize(pb: GaitProblem, guess, compare: bool, n_starts, mode: str, max_er
 
 def cosine_baseline(
     params: SleighParams,
-    *,
     Omega: float,
-    tau_max: float,
-    objective: str = "max_speed",
+    settings: GaitSettings | None = None,
+    *,
     slip: Slip | None = None,
-    v_target: float | None = None,
-    free_period: bool = False,
-    rotor_inertia: float | None = None,
-    rotor_speed_max: float | None = None,
-    negative_power: str = "counts",
-    intervals: int = 32,
-    degree: int = 4,
-    scheme: str = "legendre",
+    **shorthand: Any,
 ) -> Gait:
     """The best pure cosine ``A cos(Omega t)``, ``0 < A <= tau_max``, for ``objective``.
 
@@ -374,79 +251,65 @@ def cosine_baseline(
     13 frequencies over ``[Omega/4, 4 Omega]`` when ``free_period``) finds the best
     candidate; a local solve of the same collocation as :func:`optimize_gait`, with the
     cosine's amplitude (and period) as the only controls, refines it, so the cosine and
-    the optimized gait are measured identically. Arguments as :func:`optimize_gait`.
+    the optimized gait are measured identically. Arguments as :func:`optimize_gait`; of the
+    settings, the control, turning rate, anchor and margin are those of a cosine (the
+    torque ``A cos(Omega t)``, straight, unconstrained).
     """
-    pb = _problem(
-        params,
-        Omega,
-        tau_max,
-        objective,
-        "cosine",
-        1,
-        slip=slip,
-        v_target=v_target,
-        turn_rate=0.0,
-        free_period=free_period,
-        anchor_phase=False,
-        rotor_inertia=rotor_inertia,
-        rotor_speed_max=rotor_speed_max,
-        stability_margin=None,
-        negative_power=negative_power,
-        intervals=intervals,
-        degree=degree,
-        scheme=scheme,
-    )
-    return _cosine(pb)
+    s = _settings(settings, shorthand, "cosine_baseline")
+    s = replace(s, control="cosine", harmonics=1, turn_rate=0.0, anchor_phase=False,
+                stability_margin=None)  # fmt: skip
+    return _cosine(_problem(params, Omega, s, slip))
 
 
 def _cosine(pb: GaitProblem) -> Gait:
     """Grid (harmonic balance) then the cosine-only collocation solve."""
     A, Om = _cosine_grid_best(pb)
-    pb = replace(pb, control="cosine", harmonics=1, Omega=Om, stability_margin=None)
+    pb = replace(pb, Omega=Om).with_settings(control="cosine", harmonics=1, stability_margin=None)
     orbit = periodic_orbit(
         pb.params,
         CosineTorque(A=A, Omega=Om),
         slip=pb.slip,
-        intervals=pb.intervals,
-        degree=pb.degree,
-        scheme=pb.scheme,
+        intervals=pb.settings.intervals,
+        degree=pb.settings.degree,
+        scheme=pb.settings.scheme,
         heading=True,
     )
     return _solve_gait(pb, _guess_from_orbit(orbit, A))
 
 
 def _cosine_grid_best(pb: GaitProblem) -> tuple[float, float]:
+    s = pb.settings
     n_A = 41
-    A = np.linspace(pb.tau_max / n_A, pb.tau_max, n_A)
+    A = np.linspace(pb.settings.tau_max / n_A, pb.settings.tau_max, n_A)
     W = (
         pb.Omega * np.geomspace(1 / PERIOD_RANGE, PERIOD_RANGE, 13)
-        if pb.free_period
+        if pb.settings.free_period
         else np.array([pb.Omega])
     )
     # only a starting point for the optimizer, whose own result is checked
     v, B_w = _balance_grid(pb, A, W, 6)  # (A, Omega)
-    if pb.objective == "max_speed":
+    if pb.settings.objective == "max_speed":
         score = np.where(np.isfinite(v), v, -np.inf)
         i, j = map(int, np.unravel_index(np.argmax(score), score.shape))
         return float(A[i]), float(W[j])
     # a target: on each frequency the smallest amplitude that reaches it (first branch)
     best, arg = math.inf, None
     for j in range(W.size):
-        ok = np.nonzero(np.isfinite(v[:, j]) & (v[:, j] >= pb.v_target))[0]
+        ok = np.nonzero(np.isfinite(v[:, j]) & (v[:, j] >= pb.settings.v_ref))[0]
         if ok.size == 0:
             continue
         i = int(ok[0])
-        if pb.objective == "min_torque_rms":
+        if pb.settings.objective == "min_torque_rms":
             J = A[i]
         else:  # mean(tau omega) = A B_w / 2 (B_w: cos amplitude of omega)
-            J = A[i] * B_w[i, j] / 2 / pb.v_target
+            J = A[i] * B_w[i, j] / 2 / pb.settings.v_ref
         if J < best:
             best, arg = J, (float(A[i]), float(W[j]))
     if arg is None:
         raise ConvergenceError(
-            f"no cosine with A <= tau_max={pb.tau_max:g} reaches v_target={pb.v_target:g}",
+            f"no cosine with A <= tau_max={s.tau_max:g} reaches v_ref={s.v_ref:g}",
             status="infeasible",
-            hint="raise tau_max, lower v_target or allow free_period",
+            hint="raise tau_max, lower v_ref or allow free_period",
         )
     return arg
 
@@ -520,7 +383,7 @@ def _initial(pb: GaitProblem, tr, start: _Guess) -> np.ndarray:
         fine = np.linspace(0.0, T, 64 * S.N + 1)
         tq = start.torque(fine)
         cum = np.concatenate([[0.0], np.cumsum(0.5 * (tq[1:] + tq[:-1]) * np.diff(fine))])
-        rot = -cum / pb.rotor_inertia
+        rot = -cum / pb.settings.rotor_inertia
         rot_pts = np.interp(phase.ravel() * T, fine, rot).reshape(S.N, S.d + 1, 1)
         rot_pts += np.mean(st[:, :, 1]) - np.mean(rot)
         st = np.concatenate([st, rot_pts], axis=2)
@@ -528,10 +391,12 @@ def _initial(pb: GaitProblem, tr, start: _Guess) -> np.ndarray:
     w[tr.Zi] = st[:, 1:, :]
     if S.free_period:
         w[tr.i_T] = T
-    w[tr.i_u] = _initial_controls(S, start, T, pb.tau_max)
+    w[tr.i_u] = _initial_controls(S, start, T, pb.settings.tau_max)
     if S.stability:  # the guess orbit's own sensitivities: the variational rows hold at w0
         t_col = (phase[:, 1:] * T).ravel()
-        taus = np.clip(start.torque(t_col), -pb.tau_max, pb.tau_max).reshape(S.N, S.d)
+        taus = np.clip(start.torque(t_col), -pb.settings.tau_max, pb.settings.tau_max).reshape(
+            S.N, S.d
+        )
         PX, PZ = variational_points(S.scheme, S.d, st[:, 0, :], st[:, 1:, :], taus, T, pb.p(T))
         w[tr.PXi] = PX[1:-1].transpose(0, 2, 1).reshape(S.N - 1, 4)  # vec: column-major
         w[tr.PZi] = PZ.transpose(0, 1, 3, 2).reshape(S.N, S.d, 4)
@@ -561,9 +426,9 @@ def _bounds(pb: GaitProblem, tr):
     if S.free_period:
         lbx[tr.i_T], ubx[tr.i_T] = T0 / PERIOD_RANGE, T0 * PERIOD_RANGE
     if S.control == "piecewise":
-        lbx[tr.i_u], ubx[tr.i_u] = -pb.tau_max, pb.tau_max
+        lbx[tr.i_u], ubx[tr.i_u] = -pb.settings.tau_max, pb.settings.tau_max
     elif S.control == "cosine":
-        lbx[tr.i_u], ubx[tr.i_u] = 0.0, pb.tau_max
+        lbx[tr.i_u], ubx[tr.i_u] = 0.0, pb.settings.tau_max
     elif S.homogeneous or S.anchored:  # b_1 = 0: the time shift of the autonomous
         lbx[tr.i_u[S.K]] = ubx[tr.i_u[S.K]] = 0.0  # problem, or the anchored phase
         if S.anchored:
@@ -572,23 +437,14 @@ def _bounds(pb: GaitProblem, tr):
 
 
 # --------------------------------------------------------------------------- globalization
-def _check_starts(starts, pb: GaitProblem) -> int | None:
-    """``None`` for ``"auto"``, else the number of starts (raises InvalidParameterError)."""
-    if isinstance(starts, str) and starts == "auto":
-        return None
-    if isinstance(starts, str):
-        raise InvalidParameterError("starts", starts, f"'auto' or an int in [1, {MAX_STARTS}]")
-    return check_int("starts", starts, low=1, high=MAX_STARTS)
-
-
 def _cosine_guess(pb: GaitProblem, A: float) -> _Guess:
     orbit = periodic_orbit(
         pb.params,
         CosineTorque(A=A, Omega=pb.Omega),
         slip=pb.slip,
-        intervals=pb.intervals,
-        degree=pb.degree,
-        scheme=pb.scheme,
+        intervals=pb.settings.intervals,
+        degree=pb.settings.degree,
+        scheme=pb.settings.scheme,
         heading=True,
         accuracy="ignore",  # only a start: the optimum's own accuracy is checked
     )
@@ -609,12 +465,12 @@ def _square(start: _Guess, A: float, shift: float = 0.0) -> _Guess:
 def _start_plan(pb: GaitProblem, first: _Guess, n: int | None) -> list[tuple[str, Callable]]:
     """The starts of the globalized solve, cheap ones first: (name, () -> Gait)."""
     plan: list[tuple[str, Callable]] = [("first", lambda: _solve_gait(pb, first))]
-    if pb.stability_margin is not None:
+    if pb.settings.stability_margin is not None:
         free: dict[str, Gait] = {}
 
         def unconstrained() -> Gait:
             if "g" not in free:
-                free["g"] = _global_gait(replace(pb, stability_margin=None), first, None)
+                free["g"] = _global_gait(pb.with_settings(stability_margin=None), first, None)
             return free["g"]
 
         plan += [
@@ -622,25 +478,27 @@ def _start_plan(pb: GaitProblem, first: _Guess, n: int | None) -> list[tuple[str
             ("homotopy", lambda: _homotopy(pb, unconstrained())),
         ]
     A = max(float(np.max(np.abs(first.torque(np.linspace(0, first.T, 257))))), 1e-3)
-    A = pb.tau_max if pb.objective == "max_speed" else min(A, pb.tau_max)
-    if n is None and pb.stability_margin is not None:
+    A = pb.settings.tau_max if pb.settings.objective == "max_speed" else min(A, pb.settings.tau_max)
+    if n is None and pb.settings.stability_margin is not None:
         return plan  # the square wave is far from a margin's optimum (measured: infeasible)
     plan.append(("square", lambda: _solve_gait(pb, _square(first, A))))
     # a prescribed slip makes the phase of the waveform matter, and on the mesh each phase
     # of a bang-bang gait is its own local optimum (Fig. 2 sleigh, affine slip: 0.3566 to
     # 0.3919 over the phases): a scan of square-wave phases at the mesh's resolution
-    m = min(pb.intervals, PHASE_SCAN)
+    m = min(pb.settings.intervals, PHASE_SCAN)
     scan: list[tuple[str, Callable]] = [
         (f"square shifted {k}/{m}", lambda k=k: _solve_gait(pb, _square(first, A, k / m)))
         for k in range(1, m)
     ]
-    if pb.objective != "max_speed" or pb.slip.is_homogeneous or pb.anchor_phase:
+    if pb.settings.objective != "max_speed" or pb.slip.is_homogeneous or pb.settings.anchor_phase:
         scan = []  # autonomous (a shift is a symmetry), or the phase is pinned
     if n is None:
         return plan + scan
     for frac in (1.0, 0.5, 0.25, 0.75):
         name = f"cosine {frac:g} tau_max"
-        plan.append((name, lambda f=frac: _solve_gait(pb, _cosine_guess(pb, f * pb.tau_max))))
+        plan.append(
+            (name, lambda f=frac: _solve_gait(pb, _cosine_guess(pb, f * pb.settings.tau_max)))
+        )
     plan += scan or [("square shifted 1/4", lambda: _solve_gait(pb, _square(first, A, 0.25)))]
     return plan[:n]
 
@@ -650,23 +508,23 @@ def _homotopy(pb: GaitProblem, free: Gait) -> Gait:
     at ``T0`` (``exp(exponent T0)`` of the free optimum to ``1 - margin``), each at most
     :data:`HOMOTOPY_STEP` smaller (larger steps from the free optimum can end in IPOPT's
     local infeasibility near the edge of the feasible margins)."""
-    assert pb.stability_margin is not None
+    assert pb.settings.stability_margin is not None
     T0 = 2 * math.pi / pb.Omega
-    rho_free, rho = math.exp(free.floquet_exponent * T0), 1.0 - pb.stability_margin
+    rho_free, rho = math.exp(free.floquet_exponent * T0), 1.0 - pb.settings.stability_margin
     if rho_free <= rho:  # the margin is inactive at the free optimum
         return _solve_gait(pb, _guess_from_gait(free))
     g = free
     n = min(16, max(2, math.ceil(math.log(rho_free / rho) / -math.log(HOMOTOPY_STEP))))
     for s in np.arange(1, n + 1) / n:
         r = rho_free ** (1 - s) * rho**s
-        g = _solve_gait(replace(pb, stability_margin=1.0 - r), _guess_from_gait(g))
+        g = _solve_gait(pb.with_settings(stability_margin=1.0 - r), _guess_from_gait(g))
     return g
 
 
 def _global_gait(pb: GaitProblem, start, n: int | None) -> Gait:
     """Solve from every start of :func:`_start_plan`, keep the best feasible optimum."""
     if start is None:
-        first = _cosine_guess(pb, 0.7 * pb.tau_max)
+        first = _cosine_guess(pb, 0.7 * pb.settings.tau_max)
     elif isinstance(start, Gait):
         first = _guess_from_gait(start)
     else:
@@ -688,7 +546,7 @@ def _global_gait(pb: GaitProblem, start, n: int | None) -> Gait:
         outcomes.append(row | {"wall_time_s": time.perf_counter() - wall})
     if not found:
         raise ConvergenceError(
-            f"gait optimization ({pb.objective}, {pb.control}, tau_max={pb.tau_max:g}): "
+            f"gait optimization {_label(pb)}: "
             f"no start converged ({', '.join(o['start'] + ': ' + o['status'] for o in outcomes)})",
             status=outcomes[-1]["status"],
             hint="try another control parameterization, more intervals, more starts or a guess",
@@ -704,11 +562,17 @@ def _global_gait(pb: GaitProblem, start, n: int | None) -> Gait:
         "effort": "auto" if n is None else n})  # fmt: skip
 
 
+def _label(pb: GaitProblem) -> str:
+    """``(objective, control, tau_max=...)``: a solve's name in messages."""
+    s = pb.settings
+    return f"({s.objective}, {s.control}, tau_max={s.tau_max:g})"
+
+
 def _best(pb: GaitProblem, found: list[tuple[str, Gait]]) -> tuple[str, Gait]:
     """The best optimum: those that pass the margin post-check first, then by objective;
     within :data:`SAME_OPTIMUM` the earliest start (a deterministic choice)."""
     ok = [(n, g) for n, g in found if g.status != "below margin"] or found
-    sign = -1.0 if pb.objective == "max_speed" else 1.0
+    sign = -1.0 if pb.settings.objective == "max_speed" else 1.0
     top = min(sign * g.objective_value for _, g in ok)
     for n, g in ok:
         if sign * g.objective_value <= top + SAME_OPTIMUM * max(abs(top), 1e-300):
@@ -718,20 +582,47 @@ def _best(pb: GaitProblem, found: list[tuple[str, Gait]]) -> tuple[str, Gait]:
 
 def _with_accuracy(g: Gait, max_error: float) -> Gait:
     """The accuracy estimate of the gait's mean speed: its relative difference to the
-    replay's (:func:`simulate_gait`, the second of two periods from the orbit's state),
-    plus the replay's own change from the first period to the second (what is left of a
-    start off the true limit cycle: a bound, not an estimate, for a stable gait)."""
+    replay's (the second of two periods from the orbit's state, CasADi's CVODES:
+    :func:`_check_replay`), plus the replay's own change from the first period to
+    the second (what is left of a start off the true limit cycle: a bound, not an estimate,
+    for a stable gait)."""
     try:
-        one = simulate_gait(g, periods=1, rtol=1e-10, atol=1e-12)
-        two = simulate_gait(g, periods=1, x0=one.final_state, rtol=1e-10, atol=1e-12)
-        v_rep = two.mean_speed
-        err = (abs(g.mean_speed - v_rep) + abs(v_rep - one.mean_speed)) / max(
-            abs(v_rep), 1e-12 * g.tau_max
-        )
+        v_one, end = _check_replay(g, g.initial_state())
+        v_rep, _ = _check_replay(g, end)
+        err = (abs(g.mean_speed - v_rep) + abs(v_rep - v_one)) / max(abs(v_rep), 1e-12 * g.tau_max)
     except ConvergenceError:
         v_rep, err = math.nan, math.inf
-    return replace(g, stats=g.stats | {"replay_mean_speed": v_rep, "accuracy": err,
-                                       "max_error": max_error})  # fmt: skip
+    if not math.isfinite(err):
+        v_rep, err = math.nan, math.inf
+    stats = {"replay_mean_speed": v_rep, "accuracy": err, "max_error": max_error}
+    return replace(g, stats=g.stats | stats)
+
+
+def _check_replay(g: Gait, x0: np.ndarray) -> tuple[float, np.ndarray]:
+    """One period of the gait's exact waveform from ``x0 = (u_x, omega, x, y, theta)``,
+    interval by interval (:func:`~swimopt.optimal._nlp.replay_interval`): its mean speed (as
+    :func:`simulate_gait`'s) and the end state. Independent of the collocation.
+
+    Why CVODES at :data:`CHECK_TOLERANCES`: the check needs no scipy (whose import was 0.6 s
+    CPU of a cold gait); Adams at rtol 1e-10 left 2.4e-10 in the mean speed of the Fig. 2
+    max-speed gait, at 1e-13 2e-14 (the former DOP853 check at 1e-10: 2e-13), 26 ms."""
+    K = g.settings.harmonics if g.control == "fourier" else 0
+    F = replay_interval(g.control, K, *CHECK_TOLERANCES)
+    L = replay_layout(g.control, K)
+    T, N = g.period, g.intervals
+    P, slip = g.params, g.slip
+    y = np.asarray(x0, dtype=float)
+    for k in range(N):
+        coef = g.controls[k] if g.control == "piecewise" else g.controls
+        q = L.pack(m=P.m, b=P.b, c=P.c, alpha=P.alpha, A_y=slip.A_y, B_y=slip.B_y,
+                   Omega=g.Omega, t_start=k * T / N, h=T / N, coef=coef)  # fmt: skip
+        try:
+            y = np.asarray(F(x0=y, p=q)["xf"]).ravel()
+        except RuntimeError as exc:  # CVODES's failure (too many steps, a NaN)
+            raise ConvergenceError("replay of the gait", status=str(exc)[:200]) from None
+    first = np.asarray(x0, dtype=float)
+    chord = math.hypot(y[2] - first[2], y[3] - first[3]) / T
+    return chord * arc_factor(g.turn_rate * T / 2), y
 
 
 def _shifted_controls(tr, w: np.ndarray, shift: float) -> np.ndarray:
@@ -760,7 +651,7 @@ def _lost_continuation(pb: GaitProblem, tr, w0, p, *, what: str, hint: str, **bo
     So the rest of the continuation runs from the blunt optimum and from it delayed and
     advanced by a quarter interval (the two branches, chosen on purpose), the best kept.
     """
-    eps = PARAMS.index("eps_lost")
+    eps = GAIT_PARAMETERS.slice("eps_lost")
     for factor in LOST_CONTINUATION[:-1]:
         p_blunt = p.copy()
         p_blunt[eps] *= factor
@@ -793,62 +684,50 @@ def _solve_gait(pb: GaitProblem, start) -> Gait:
     lbx, ubx = _bounds(pb, tr)
     p = pb.p()
     wall = time.perf_counter()
-    what = f"gait optimization ({pb.objective}, {pb.control}, tau_max={pb.tau_max:g})"
+    what = f"gait optimization {_label(pb)}"
     hint = "try another control parameterization, more intervals, or a guess gait"
     bounds = {"lbx": lbx, "ubx": ubx, "lbg": tr.lbg, "ubg": tr.ubg}
-    if pb.negative_power == "lost" and pb.objective == "min_cost_of_transport":
+    if pb.settings.negative_power == "lost" and pb.settings.objective == "min_cost_of_transport":
         w, stats = _lost_continuation(pb, tr, w0, p, what=what, hint=hint, **bounds)
     else:
         w, stats = _solve(tr.solver, what=what, hint=hint, x0=w0, p=p, **bounds)
     stats = stats | {
         "total_wall_time_s": time.perf_counter() - wall,
-        "anchor_phase": pb.anchor_phase,
+        "anchor_phase": pb.settings.anchor_phase,
     }
     return _gait(pb, tr, w, p, stats)
 
 
 def _gait(pb: GaitProblem, tr, w: np.ndarray, p: np.ndarray, stats: dict) -> Gait:
     S = tr.S
-    T = float(w[tr.i_T]) if S.free_period else float(p[PARAMS.index("T")])
+    T = float(w[tr.i_T]) if S.free_period else float(GAIT_PARAMETERS.unpack(p).T)
     p = p.copy()
-    p[PARAMS.index("T")] = T
+    p[GAIT_PARAMETERS.slice("T")] = T
     v, P, Pp, T2, _, _ = (float(x) for x in tr.metrics(w, p))
     X, Z = w[tr.Xi], w[tr.Zi]
     last = X[0].copy()
-    last[2] += pb.turn_rate * T
+    last[2] += pb.settings.turn_rate * T
     U = w[tr.i_u]
     g = Gait(
         params=pb.params,
         slip=pb.slip,
-        objective=pb.objective,
-        control=pb.control,
-        harmonics=S.K,
-        scheme=S.scheme,
-        intervals=S.N,
-        degree=S.d,
+        settings=pb.settings,
         period=T,
         controls=U,
         mesh_states=np.vstack([X, last]),
         collocation_states=Z,
-        tau_max=pb.tau_max,
-        turn_rate=pb.turn_rate,
-        v_target=pb.v_target,
-        rotor_inertia=pb.rotor_inertia,
-        rotor_speed_max=pb.rotor_speed_max,
-        negative_power=pb.negative_power,
         mean_speed=v,
         mean_power=P,
         mean_positive_power=Pp,
         torque_rms=math.sqrt(max(T2, 0.0)),
         peak_torque=0.0,
         monodromy=np.eye(2),
-        stability_margin=pb.stability_margin,
         margin_period=2 * math.pi / pb.Omega,
         stats=stats,
     )
     mesh = collocation_mesh(S.scheme, S.d)
     pts = np.vstack([X[-1][None, :], Z[-1]])
-    drift = float(mesh.D @ pts[:, 2] - X[0, 2] - pb.turn_rate * T)
+    drift = float(mesh.D @ pts[:, 2] - X[0, 2] - pb.settings.turn_rate * T)
     g = replace(g, stats=g.stats | {"heading_drift_error": drift})
     t_col = ((np.arange(S.N)[:, None] + mesh.tau[None, 1:]) / S.N) * T
     taus = g.torque(t_col.ravel()).reshape(S.N, S.d)
@@ -974,6 +853,8 @@ def simulate_gait(
         x0 = check_array("x0", x0, ndim=1)
         if x0.shape != (5,):
             raise InvalidParameterError("x0", x0.tolist(), "5 numbers (u_x, omega, x, y, theta)")
+    from scipy.integrate import solve_ivp  # here: its import is most of a cold gait's replay
+
     rhs = _replay_rhs(gait)
     I_r = gait.rotor_inertia
     s0 = gait.initial_state() if x0 is None else x0
@@ -998,8 +879,6 @@ def simulate_gait(
     Y = np.array(ys)
     first, end = Y[-N - 1], Y[-1]
     chord = math.hypot(end[2] - first[2], end[3] - first[3]) / T
-    from ._transcription import arc_factor
-
     return GaitReplay(
         mean_speed=chord * arc_factor(gait.turn_rate * T / 2),
         mean_power=(end[6] - first[6]) / T,

@@ -13,22 +13,24 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from tqdm.auto import tqdm
 
 from .._io import atomic_path, write_json
-from .._validation import check_array
+from .._settings import resolve_settings
+from .._validation import check_array, check_bool, check_choice, check_int
 from ..errors import ConvergenceError, InvalidParameterError
 from ..sleigh.params import SleighParams, Slip, require
+from .gait import CONTROLS, MAX_STARTS, NEGATIVE_POWER, GaitSettings
 from .optimize import optimize_gait, simulate_gait
 
 if TYPE_CHECKING:  # annotations only: xarray is imported where the dataset is built
     import xarray as xr
     from matplotlib.figure import Figure
 
-__all__ = ["TradeOff", "tradeoff_curves"]
+__all__ = ["TradeOff", "TradeoffSettings", "tradeoff_curves"]
 
 GAITS = ("optimized", "cosine")
 FIELDS = ("mean_speed", "cost_of_transport", "mean_power", "torque_rms", "peak_torque")
@@ -94,19 +96,79 @@ class TradeOff:
         return True
 
 
+@dataclass(frozen=True, kw_only=True)
+class TradeoffSettings:
+    """The settings of the trade-off curves (:func:`tradeoff_curves`; the ``[tradeoff]``
+    table of a ``gait`` problem file).
+
+    Parameters
+    ----------
+    tau_max_values
+        Torque limits [torque], each > 0: one curve each.
+    v_targets
+        Target mean speeds [length/time], increasing, each > 0: the points of a curve.
+    control, free_period, negative_power, intervals
+        As :class:`~swimopt.optimal.GaitSettings` (``control`` ``"piecewise"`` or
+        ``"fourier"``).
+    starts
+        The effort of each point's globalized solve (:func:`~swimopt.optimal.optimize_gait`);
+        the point's first start is its neighbour at the next lower speed.
+    """
+
+    tau_max_values: tuple[float, ...]
+    v_targets: tuple[float, ...]
+    control: str = "piecewise"
+    free_period: bool = False
+    negative_power: str = "counts"
+    intervals: int = 32
+    starts: str | int = "auto"
+
+    def __post_init__(self) -> None:
+        set_ = object.__setattr__  # frozen: the validated values replace the given ones
+        for name in ("tau_max_values", "v_targets"):
+            if isinstance(getattr(self, name), str):  # "" would iterate as no value
+                raise InvalidParameterError(name, getattr(self, name), "a list of numbers > 0")
+        taus = check_array("tau_max_values", self.tau_max_values, ndim=1, min_length=1)
+        vs = check_array("v_targets", self.v_targets, ndim=1, min_length=1)
+        if np.any(taus <= 0):
+            raise InvalidParameterError("tau_max_values", taus.tolist(), "each > 0")
+        if np.any(vs <= 0) or np.any(np.diff(vs) <= 0):
+            raise InvalidParameterError("v_targets", vs.tolist(), "increasing and > 0")
+        set_(self, "tau_max_values", tuple(float(x) for x in taus))
+        set_(self, "v_targets", tuple(float(x) for x in vs))
+        check_choice("control", self.control, CONTROLS)
+        set_(self, "free_period", check_bool("free_period", self.free_period))
+        check_choice("negative_power", self.negative_power, NEGATIVE_POWER)
+        set_(self, "intervals", check_int("intervals", self.intervals, low=8, high=400))
+        if self.starts != "auto":
+            if isinstance(self.starts, str):
+                raise InvalidParameterError(
+                    "starts", self.starts, f"'auto' or an int in [1, {MAX_STARTS}]"
+                )
+            set_(self, "starts", check_int("starts", self.starts, low=1, high=MAX_STARTS))
+
+    def point(self, tau_max: float, v_ref: float) -> GaitSettings:
+        """The :class:`~swimopt.optimal.GaitSettings` of one point of a curve."""
+        return GaitSettings(
+            tau_max=tau_max,
+            objective="min_cost_of_transport",
+            v_ref=v_ref,
+            control=self.control,
+            free_period=self.free_period,
+            negative_power=self.negative_power,
+            intervals=self.intervals,
+            starts=self.starts,
+        )
+
+
 def tradeoff_curves(
     params: SleighParams,
-    *,
     Omega: float,
-    tau_max_values,
-    v_targets,
+    settings: TradeoffSettings | None = None,
+    *,
     slip: Slip | None = None,
-    control: str = "piecewise",
-    free_period: bool = False,
-    negative_power: str = "counts",
-    intervals: int = 32,
     progress: bool = False,
-    starts: str | int = "auto",
+    **shorthand: Any,
 ) -> TradeOff:
     """Minimum cost of transport against mean speed, optimized and cosine gaits.
 
@@ -116,34 +178,28 @@ def tradeoff_curves(
         The sleigh.
     Omega
         The gait frequency [rad/time] (the start with ``free_period``).
-    tau_max_values
-        Torque limits [torque], each > 0.
-    v_targets
-        Target mean speeds [length/time], increasing, each > 0.
-    slip, control, free_period, negative_power, intervals
-        As :func:`optimize_gait`.
+    settings
+        The torque limits, target speeds, control and mesh (:class:`TradeoffSettings`).
+    slip
+        The slip (12) at the gait frequency, or ``None`` (homogeneous).
     progress
         Show a progress bar.
-    starts
-        The effort of each point's globalized solve (:func:`optimize_gait`); the point's
-        first start is its neighbour at the next lower speed. The spread of the local
-        optima each point found is the variable ``optima_spread``.
+    **shorthand
+        Fields of :class:`TradeoffSettings` as keywords (``tau_max_values=[1.0],
+        v_targets=[0.1, 0.2]``), replacing those of ``settings``.
 
     Returns
     -------
     TradeOff
         Points a solver could not reach (beyond the limit) are NaN with ``converged``
-        False.
+        False. The spread of the local optima each point found is the variable
+        ``optima_spread``.
     """
     import xarray as xr
 
     require("params", params, SleighParams)
-    taus = check_array("tau_max_values", tau_max_values, ndim=1, min_length=1)
-    vs = check_array("v_targets", v_targets, ndim=1, min_length=1)
-    if np.any(taus <= 0):
-        raise InvalidParameterError("tau_max_values", taus.tolist(), "each > 0")
-    if np.any(vs <= 0) or np.any(np.diff(vs) <= 0):
-        raise InvalidParameterError("v_targets", vs.tolist(), "increasing and > 0")
+    s = resolve_settings(TradeoffSettings, settings, shorthand, caller="tradeoff_curves")
+    taus, vs = np.array(s.tau_max_values), np.array(s.v_targets)
     shape = (len(GAITS), taus.size, vs.size)
     data = {
         k: np.full(shape, np.nan)
@@ -163,18 +219,7 @@ def tradeoff_curves(
             bar.update()
             try:
                 g = optimize_gait(
-                    params,
-                    Omega=Omega,
-                    tau_max=float(tm),
-                    objective="min_cost_of_transport",
-                    v_target=float(v),
-                    slip=slip,
-                    control=control,
-                    free_period=free_period,
-                    negative_power=negative_power,
-                    intervals=intervals,
-                    guess=guess,
-                    starts=starts,
+                    params, Omega, s.point(float(tm), float(v)), slip=slip, guess=guess
                 )
             except ConvergenceError:
                 continue
@@ -185,7 +230,8 @@ def tradeoff_curves(
                 rep = simulate_gait(gait)
                 for name in FIELDS:
                     data[name][k, i, j] = getattr(gait, name)
-                power = rep.mean_positive_power if negative_power == "lost" else rep.mean_power
+                lost = s.negative_power == "lost"
+                power = rep.mean_positive_power if lost else rep.mean_power
                 data["sim_mean_speed"][k, i, j] = rep.mean_speed
                 data["sim_cost_of_transport"][k, i, j] = power / rep.mean_speed
                 data["spectral_radius"][k, i, j] = gait.spectral_radius
@@ -201,11 +247,11 @@ def tradeoff_curves(
             "A_y": 0.0 if slip is None else slip.A_y,
             "B_y": 0.0 if slip is None else slip.B_y,
             "Omega": float(Omega),
-            "control": control,
-            "free_period": int(free_period),
-            "negative_power": negative_power,
-            "intervals": intervals,
-            "starts": str(starts),
+            "control": s.control,
+            "free_period": int(s.free_period),
+            "negative_power": s.negative_power,
+            "intervals": s.intervals,
+            "starts": str(s.starts),
             "cost_of_transport": "mean motor power / mean speed (swimopt.optimal._nlp)",
         },
     )

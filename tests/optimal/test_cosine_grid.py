@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 import swimopt as so
+from swimopt.optimal import GaitSettings
 
 OPT = importlib.import_module("swimopt.optimal.optimize")
 P = so.SleighParams(m=1.0, b=1.0, c=0.5, I=1.0)
@@ -16,12 +17,8 @@ P = so.SleighParams(m=1.0, b=1.0, c=0.5, I=1.0)
 
 @pytest.mark.parametrize("slip", [so.Slip(), so.Slip(A_y=0.03, B_y=0.03)])
 def test_balance_grid_is_harmonic_balance_grid(slip):
-    pb = OPT._problem(
-        P, 1.0, 1.0, "max_speed", "piecewise", 1, slip=slip, v_target=None, turn_rate=0.0,
-        free_period=True, anchor_phase=False, rotor_inertia=None, rotor_speed_max=None,
-        stability_margin=None, negative_power="counts", intervals=32, degree=4,
-        scheme="legendre",
-    )  # fmt: skip
+    settings = GaitSettings(tau_max=1.0, free_period=True)
+    pb = OPT._problem(P, 1.0, settings, slip)
     A = np.linspace(1 / 41, 1.0, 41)
     W = np.geomspace(1 / OPT.PERIOD_RANGE, OPT.PERIOD_RANGE, 13)
     ds = so.harmonic_balance_grid(P, A, W, slip=slip, harmonics=6, accuracy="ignore")

@@ -93,7 +93,7 @@ def test_finer_mesh_and_second_start_agree(fastest):
 
 def test_mean_power_is_the_dissipation():
     """Energy balance of (7)-(8) with u_y = 0: mean(tau omega) = c mean(u_x^2)."""
-    g = optimize_gait(FIG2, Omega=1.0, tau_max=1.0, objective="min_cost_of_transport", v_target=0.2)
+    g = optimize_gait(FIG2, Omega=1.0, tau_max=1.0, objective="min_cost_of_transport", v_ref=0.2)
     t = np.linspace(0, g.period, 20001)
     rep = simulate_gait(g, periods=1)
     u = g.state(t)[:, 0]
@@ -112,7 +112,7 @@ def test_min_cost_of_transport_at_turn_speed_beats_cosine():
             tau_max=1.0,
             slip=slip,
             objective="min_cost_of_transport",
-            v_target=0.2,
+            v_ref=0.2,
         )
         rep, rep_cos = simulate_gait(g), simulate_gait(g.baseline)
         cot, cot_cos = rep.mean_power / rep.mean_speed, rep_cos.mean_power / 0.2
@@ -136,7 +136,7 @@ def test_rotor_speed_bound_and_model():
 
 
 def test_lost_negative_power_costs_more():
-    kw = dict(Omega=1.0, tau_max=1.0, objective="min_cost_of_transport", v_target=0.2)
+    kw = dict(Omega=1.0, tau_max=1.0, objective="min_cost_of_transport", v_ref=0.2)
     counts = optimize_gait(FIG2, **kw, compare=False)
     lost = optimize_gait(FIG2, **kw, negative_power="lost", rotor_inertia=1.0, compare=False)
     rep = simulate_gait(lost)
@@ -151,7 +151,7 @@ def test_lost_negative_power_costs_more():
         ({"tau_max": -1.0}, "tau_max"),
         ({"objective": "fastest"}, "objective"),
         ({"control": "spline"}, "control"),
-        ({"objective": "min_torque_rms"}, "v_target"),
+        ({"objective": "min_torque_rms"}, "v_ref"),
         ({"rotor_speed_max": 1.0}, "rotor_speed_max"),
         ({"turn_rate": 5.0}, "turn_rate"),
         ({"negative_power": "ignored"}, "negative_power"),
@@ -167,9 +167,9 @@ def test_invalid_arguments_are_named(kw, name):
 
 def test_unreachable_target_raises_convergence_error():
     with pytest.raises(ConvergenceError):
-        optimize_gait(FIG2, Omega=1.0, tau_max=0.1, objective="min_torque_rms", v_target=5.0)
+        optimize_gait(FIG2, Omega=1.0, tau_max=0.1, objective="min_torque_rms", v_ref=5.0)
     with pytest.raises(ConvergenceError):
-        cosine_baseline(FIG2, Omega=1.0, tau_max=0.1, objective="min_torque_rms", v_target=5.0)
+        cosine_baseline(FIG2, Omega=1.0, tau_max=0.1, objective="min_torque_rms", v_ref=5.0)
 
 
 def test_result_is_frozen_and_saves(tmp_path, fastest):
@@ -186,8 +186,11 @@ def test_stability_margin_post_check(fastest):
     from dataclasses import replace
 
     _, g = fastest
-    assert replace(g, stability_margin=0.5).status == "stable"  # |mu| ~ 0.19
-    assert replace(g, stability_margin=0.9).status == "below margin"
+    def margin(m):
+        return replace(g, settings=replace(g.settings, stability_margin=m))
+
+    assert margin(0.5).status == "stable"  # |mu| ~ 0.19
+    assert margin(0.9).status == "below margin"
     assert replace(g, monodromy=np.diag([1.2, 0.1])).status == "unstable"
 
 

@@ -31,12 +31,7 @@ REL = 1e-6  # the agreement asked of the optimum's level
 
 def _gait_problem(name):
     p = load_problem(f"problems/{name}.toml")
-    s = p.settings
-    return lambda: optimize_gait(
-        p.sleigh, Omega=p.forcing.Omega, tau_max=s.tau_max, objective=s.objective,
-        control=s.control, harmonics=s.harmonics, slip=p.slip, v_target=s.v_target or None,
-        anchor_phase=s.anchor_phase, negative_power=s.negative_power, intervals=s.intervals,
-    )  # fmt: skip
+    return lambda: optimize_gait(p.sleigh, p.forcing.Omega, p.settings, slip=p.slip)
 
 
 def _turn_problem():
@@ -60,7 +55,7 @@ def _lost_power_problem():
     perturbed starts hit the iteration cap and the rest landed on 0.809426, 0.809530 or
     0.817774 (mirror and symmetric variants of one pulse shape on the mesh)."""
     return lambda: optimize_gait(
-        FIG2, Omega=1.0, tau_max=1.0, objective="min_cost_of_transport", v_target=0.2,
+        FIG2, Omega=1.0, tau_max=1.0, objective="min_cost_of_transport", v_ref=0.2,
         negative_power="lost", rotor_inertia=1.0, compare=False,
     )  # fmt: skip
 

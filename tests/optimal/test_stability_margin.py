@@ -84,13 +84,12 @@ def test_doubled_period_does_not_meet_a_margin_for_free(free):
     X, Z = g0.mesh_states, g0.collocation_states
     twice = replace(
         g0,
+        settings=replace(g0.settings, intervals=2 * g0.intervals, stability_margin=0.98),
         period=2 * g0.period,
-        intervals=2 * g0.intervals,
         controls=np.tile(g0.controls, 2),
         mesh_states=np.vstack([X[:-1], X]),
         collocation_states=np.concatenate([Z, Z]),
         monodromy=g0.monodromy @ g0.monodromy,
-        stability_margin=0.98,
         margin_period=T0,
     )
     # independent: the replay swims at the same speed and its period map has |mu|^2
@@ -101,7 +100,8 @@ def test_doubled_period_does_not_meet_a_margin_for_free(free):
     assert twice.spectral_radius < 0.02  # the per-period bound would be met ...
     assert twice.status == "below margin"  # ... the per-unit-time one is not
     assert twice.floquet_exponent == pytest.approx(g0.floquet_exponent, rel=1e-9)
-    assert replace(g0, stability_margin=0.98, margin_period=T0).status == "below margin"
+    margin = replace(g0.settings, stability_margin=0.98)
+    assert replace(g0, settings=margin, margin_period=T0).status == "below margin"
 
 
 def test_nlp_monodromy_agrees_with_variational_integration(free):

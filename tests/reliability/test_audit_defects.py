@@ -235,8 +235,8 @@ def test_problem_kind_is_a_known_kind():
 def test_tradeoff_lists_are_lists(tmp_path):
     src = (ROOT / "problems/gait_max_speed.toml").read_text()
     path = tmp_path / "g.toml"
-    path.write_text(src.replace("intervals = 32", 'intervals = 32\ntradeoff_tau_max = ""'))
-    _refused(lambda: load_problem(path), "gait.tradeoff_tau_max", "a list",
+    path.write_text(src + '\n[tradeoff]\ntau_max_values = ""\nv_targets = [0.1]\n')
+    _refused(lambda: load_problem(path), "tradeoff.tau_max_values", "a list",
              error=ProblemFileError)  # fmt: skip
 
 
