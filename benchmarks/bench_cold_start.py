@@ -67,8 +67,11 @@ def main(repeats: int = 7, compare_tree: str | None = None, quick: bool = False)
         (name, code, None) for name, code in WORKLOADS.items() if not (quick and name == "gait")
     ]
     if compare_tree:
-        jobs += [(f"{name} [compare tree]", WORKLOADS[name], compare_tree)
-                 for name in SWIMOPT if not (quick and name == "gait")]  # fmt: skip
+        jobs += [
+            (f"{name} [compare tree]", WORKLOADS[name], compare_tree)
+            for name in SWIMOPT
+            if not (quick and name == "gait")
+        ]
     for _, code, tree in jobs:  # warm the OS file cache and the on-disk caches: not timed
         run_once(code, tree)
     load_before = os.getloadavg()

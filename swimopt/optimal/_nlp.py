@@ -156,7 +156,9 @@ def _nlpsol(name: str, nlp: dict, options: dict | None = None) -> NLPSolver:
     )
 
 
-def _solve(solver: NLPSolver, *, what: str, hint: str, **args) -> tuple[np.ndarray, dict]:
+def _solve(
+    solver: NLPSolver, *, what: str, hint: str, **args: np.ndarray
+) -> tuple[np.ndarray, dict]:
     """Run ``solver`` and apply the failure policy.
 
     Parameters

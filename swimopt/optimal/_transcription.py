@@ -59,8 +59,10 @@ trade against speed. The NLP's own ``M`` is reported as ``stats["nlp_monodromy"]
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from functools import lru_cache
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -146,7 +148,7 @@ def decision_layout(S: Structure) -> ParameterLayout:
     return ParameterLayout(tuple(blocks))
 
 
-def layout(S: Structure):
+def layout(S: Structure) -> tuple[int | None, np.ndarray, np.ndarray, np.ndarray, int]:
     """Index arrays of the unknowns (:func:`decision_layout`): ``(i_T, i_u, Xi (N, n),
     Zi (N, d, n), size)``, ``i_T`` None at a fixed period."""
     L = decision_layout(S)
@@ -156,14 +158,14 @@ def layout(S: Structure):
     return i_T, L.indices("u"), Xi, Zi, L.size
 
 
-def variational_layout(S: Structure):
+def variational_layout(S: Structure) -> tuple[np.ndarray, np.ndarray]:
     """Index arrays of the variational unknowns ``vec(Phi)`` (4 each, column-major):
     ``(PXi (N-1, 4), PZi (N, d, 4))`` (:func:`decision_layout` with a margin)."""
     L = decision_layout(S)
     return L.indices("Phi_X").reshape(S.N - 1, 4), L.indices("Phi_Z").reshape(S.N, S.d, 4)
 
 
-def torque_expr(S: Structure, U, k: int, s):
+def torque_expr(S: Structure, U: Any, k: int, s: Any) -> Any:
     """The torque at scaled time ``s`` in interval ``k`` (symbols or numbers)."""
     if S.control == "piecewise":
         return U[k]
@@ -243,7 +245,7 @@ def _transcribe(S: Structure) -> Transcription:
     p = GAIT_PARAMETERS.symbol("p")
     P_ = GAIT_PARAMETERS.unpack(p)
     phys = P_
-    T = w[i_T] if S.free_period else P_["T"]
+    T = w[i_T] if i_T is not None else P_["T"]  # i_T: the free period's unknown
     U = w[i_u.tolist()]
     I_r = P_["I_r"] if S.rotor else None
     g, lo, hi = [], [], []
@@ -317,7 +319,7 @@ def _transcribe(S: Structure) -> Transcription:
     else:
         f_obj = meanT2
     M = None
-    if S.stability:
+    if PXi is not None and PZi is not None:  # S.stability
         M = _stability_constraints(S, w, P_, T, (Zi, PXi, PZi), add)
     nlp = {"x": w, "p": p, "f": f_obj, "g": ca.vertcat(*g)}
     solver = _nlpsol(_name(S), nlp)
@@ -342,7 +344,14 @@ def _velocity_jacobian() -> ca.Function:
     return ca.Function("velocity_jacobian", [v, tau, u_y, du_y, phys], [ca.jacobian(f, v)])
 
 
-def _stability_constraints(S: Structure, w, P_: ParameterFields, T, idx, add):
+def _stability_constraints(
+    S: Structure,
+    w: ca.SX,
+    P_: ParameterFields,
+    T: Expr,
+    idx: tuple[np.ndarray, np.ndarray, np.ndarray],
+    add: Callable[[Expr, float, float], None],
+) -> Any:
     """Collocate the variational equations and bound the monodromy's eigenvalues.
 
     ``dPhi/dt = J(t) Phi``, ``Phi(0) = I`` (``J`` from :func:`_velocity_jacobian` at the
@@ -414,7 +423,7 @@ def velocity_interval_jacobians(scheme: str, d: int) -> ca.Function:
 
 
 def monodromy(
-    scheme: str, d: int, X: np.ndarray, Z: np.ndarray, taus: np.ndarray, T: float, p
+    scheme: str, d: int, X: np.ndarray, Z: np.ndarray, taus: np.ndarray, *, T: float, p: np.ndarray
 ) -> np.ndarray:
     """The derivative of the discrete period map of ``(u_x, omega)`` at the orbit.
 
@@ -422,11 +431,11 @@ def monodromy(
     the collocation equations), ``M = Phi_{N-1} ... Phi_0``. ``theta`` (and the rotor)
     do not feed back on the velocities, so their multipliers are exactly 1 and left out.
     """
-    return variational_points(scheme, d, X, Z, taus, T, p)[0][-1]
+    return variational_points(scheme, d, X, Z, taus, T=T, p=p)[0][-1]
 
 
 def variational_points(
-    scheme: str, d: int, X: np.ndarray, Z: np.ndarray, taus: np.ndarray, T: float, p
+    scheme: str, d: int, X: np.ndarray, Z: np.ndarray, taus: np.ndarray, *, T: float, p: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
     """The sensitivities ``Phi`` of the discrete period map (see :func:`monodromy`) at every
     mesh point ``(N + 1, 2, 2)`` (``Phi_0 = I``, ``Phi_N = M``) and collocation point

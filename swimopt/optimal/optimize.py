@@ -33,6 +33,7 @@ from dataclasses import dataclass, field, fields, replace
 from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .._compat import DictReads
 from .._settings import resolve_settings
@@ -47,13 +48,20 @@ from .._validation import (
 )
 from ..errors import ConvergenceError, InvalidParameterError
 from ..periodic.balance import HarmonicLayout, mean_speed_equation, newton_batch
-from ..periodic.collocation import collocation_mesh, periodic_orbit
+from ..periodic.collocation import PeriodicOrbit, collocation_mesh, periodic_orbit
 from ..periodic.grid import _continue_failed
 from ..periodic.harmonic_balance import initial_guess_batch
 from ..sleigh.model import pose_rhs, velocity_rhs
 from ..sleigh.params import CosineTorque, SleighParams, Slip, require, resolve_slip
 from ._nlp import _solve, replay_interval, replay_layout
-from ._transcription import Structure, arc_factor, monodromy, transcribe, variational_points
+from ._transcription import (
+    Structure,
+    Transcription,
+    arc_factor,
+    monodromy,
+    transcribe,
+    variational_points,
+)
 from .gait import GAIT_MAX_ERROR, MAX_STARTS, Gait, GaitSettings
 
 # (GAIT_MAX_ERROR, MAX_STARTS: read here by callers of this module since before issue 20)
@@ -256,8 +264,9 @@ def cosine_baseline(
     torque ``A cos(Omega t)``, straight, unconstrained).
     """
     s = _settings(settings, shorthand, "cosine_baseline")
-    s = replace(s, control="cosine", harmonics=1, turn_rate=0.0, anchor_phase=False,
-                stability_margin=None)  # fmt: skip
+    s = replace(
+        s, control="cosine", harmonics=1, turn_rate=0.0, anchor_phase=False, stability_margin=None
+    )
     return _cosine(_problem(params, Omega, s, slip))
 
 
@@ -314,7 +323,9 @@ def _cosine_grid_best(pb: GaitProblem) -> tuple[float, float]:
     return arg
 
 
-def _balance_grid(pb: GaitProblem, A: np.ndarray, W: np.ndarray, K: int):
+def _balance_grid(
+    pb: GaitProblem, A: np.ndarray, W: np.ndarray, K: int
+) -> tuple[np.ndarray, np.ndarray]:
     """Mean speeds (18) and ``B_w`` of the ``K``-term balance on the grid ``A x W``, NaN
     where unconverged: the numbers of ``harmonic_balance_grid(..., accuracy="ignore")``
     (the same batch Newton and continuation) without its accuracy estimates and its
@@ -350,7 +361,7 @@ class _Guess:
     controls: np.ndarray | None = None
 
 
-def _guess_from_orbit(orbit, A: float) -> _Guess:
+def _guess_from_orbit(orbit: PeriodicOrbit, A: float) -> _Guess:
     T = orbit.period
     # rotate theta so that the displacement of the orbit is along +x
     t = np.linspace(0.0, T, 16 * orbit.intervals + 1)
@@ -372,7 +383,7 @@ def _guess_from_gait(g: Gait) -> _Guess:
     return _Guess(g.period, lambda tt: g.state(tt)[:, :3], g.torque, g.controls)
 
 
-def _initial(pb: GaitProblem, tr, start: _Guess) -> np.ndarray:
+def _initial(pb: GaitProblem, tr: Transcription, start: _Guess) -> np.ndarray:
     S = tr.S
     T = start.T
     mesh = collocation_mesh(S.scheme, S.d)
@@ -397,7 +408,8 @@ def _initial(pb: GaitProblem, tr, start: _Guess) -> np.ndarray:
         taus = np.clip(start.torque(t_col), -pb.settings.tau_max, pb.settings.tau_max).reshape(
             S.N, S.d
         )
-        PX, PZ = variational_points(S.scheme, S.d, st[:, 0, :], st[:, 1:, :], taus, T, pb.p(T))
+        X0, Zc = st[:, 0, :], st[:, 1:, :]
+        PX, PZ = variational_points(S.scheme, S.d, X0, Zc, taus, T=T, p=pb.p(T))
         w[tr.PXi] = PX[1:-1].transpose(0, 2, 1).reshape(S.N - 1, 4)  # vec: column-major
         w[tr.PZi] = PZ.transpose(0, 1, 3, 2).reshape(S.N, S.d, 4)
     return w
@@ -419,7 +431,7 @@ def _initial_controls(S: Structure, start: _Guess, T: float, tau_max: float) -> 
     return np.concatenate([a, b])
 
 
-def _bounds(pb: GaitProblem, tr):
+def _bounds(pb: GaitProblem, tr: Transcription) -> tuple[np.ndarray, np.ndarray]:
     S = tr.S
     lbx, ubx = np.full(tr.size, -np.inf), np.full(tr.size, np.inf)
     T0 = 2 * math.pi / pb.Omega
@@ -521,7 +533,7 @@ def _homotopy(pb: GaitProblem, free: Gait) -> Gait:
     return g
 
 
-def _global_gait(pb: GaitProblem, start, n: int | None) -> Gait:
+def _global_gait(pb: GaitProblem, start: Gait | _Guess | None, n: int | None) -> Gait:
     """Solve from every start of :func:`_start_plan`, keep the best feasible optimum."""
     if start is None:
         first = _cosine_guess(pb, 0.7 * pb.settings.tau_max)
@@ -537,11 +549,18 @@ def _global_gait(pb: GaitProblem, start, n: int | None) -> Gait:
         try:
             g = run()
         except ConvergenceError as exc:
-            row |= {"status": str(exc.status), "objective": None,
-                    "iterations": exc.stats.get("iterations")}  # fmt: skip
+            row |= {
+                "status": str(exc.status),
+                "objective": None,
+                "iterations": exc.stats.get("iterations"),
+            }
         else:
-            row |= {"status": g.stats["status"], "objective": g.objective_value,
-                    "iterations": g.stats["iterations"], "post_check": g.status}  # fmt: skip
+            row |= {
+                "status": g.stats["status"],
+                "objective": g.objective_value,
+                "iterations": g.stats["iterations"],
+                "post_check": g.status,
+            }
             found.append((name, g))
         outcomes.append(row | {"wall_time_s": time.perf_counter() - wall})
     if not found:
@@ -554,12 +573,23 @@ def _global_gait(pb: GaitProblem, start, n: int | None) -> Gait:
         )
     name, best = _best(pb, found)
     values = sorted(g.objective_value for _, g in found)
-    optima = [v for i, v in enumerate(values)
-              if i == 0 or abs(v - values[i - 1]) > SAME_OPTIMUM * max(abs(v), 1e-300)]  # fmt: skip
+    optima = [
+        v
+        for i, v in enumerate(values)
+        if i == 0 or abs(v - values[i - 1]) > SAME_OPTIMUM * max(abs(v), 1e-300)
+    ]
     spread = (values[-1] - values[0]) / max(abs(best.objective_value), 1e-300)
-    return replace(best, stats=best.stats | {
-        "start": name, "starts": outcomes, "local_optima": optima, "optima_spread": spread,
-        "effort": "auto" if n is None else n})  # fmt: skip
+    return replace(
+        best,
+        stats=best.stats
+        | {
+            "start": name,
+            "starts": outcomes,
+            "local_optima": optima,
+            "optima_spread": spread,
+            "effort": "auto" if n is None else n,
+        },
+    )
 
 
 def _label(pb: GaitProblem) -> str:
@@ -614,8 +644,18 @@ def _check_replay(g: Gait, x0: np.ndarray) -> tuple[float, np.ndarray]:
     y = np.asarray(x0, dtype=float)
     for k in range(N):
         coef = g.controls[k] if g.control == "piecewise" else g.controls
-        q = L.pack(m=P.m, b=P.b, c=P.c, alpha=P.alpha, A_y=slip.A_y, B_y=slip.B_y,
-                   Omega=g.Omega, t_start=k * T / N, h=T / N, coef=coef)  # fmt: skip
+        q = L.pack(
+            m=P.m,
+            b=P.b,
+            c=P.c,
+            alpha=P.alpha,
+            A_y=slip.A_y,
+            B_y=slip.B_y,
+            Omega=g.Omega,
+            t_start=k * T / N,
+            h=T / N,
+            coef=coef,
+        )
         try:
             y = np.asarray(F(x0=y, p=q)["xf"]).ravel()
         except RuntimeError as exc:  # CVODES's failure (too many steps, a NaN)
@@ -625,7 +665,7 @@ def _check_replay(g: Gait, x0: np.ndarray) -> tuple[float, np.ndarray]:
     return chord * arc_factor(g.turn_rate * T / 2), y
 
 
-def _shifted_controls(tr, w: np.ndarray, shift: float) -> np.ndarray:
+def _shifted_controls(tr: Transcription, w: np.ndarray, shift: float) -> np.ndarray:
     """``w`` with the waveform delayed by ``shift`` mesh intervals (piecewise: blended with
     the neighbouring interval; Fourier: its phases rotated); the states are unchanged."""
     S, w = tr.S, w.copy()
@@ -641,7 +681,16 @@ def _shifted_controls(tr, w: np.ndarray, shift: float) -> np.ndarray:
     return w
 
 
-def _lost_continuation(pb: GaitProblem, tr, w0, p, *, what: str, hint: str, **bounds):
+def _lost_continuation(
+    pb: GaitProblem,
+    tr: Transcription,
+    w0: np.ndarray,
+    p: np.ndarray,
+    *,
+    what: str,
+    hint: str,
+    **bounds: np.ndarray,
+) -> tuple[np.ndarray, dict[str, Any]]:
     """Negative power lost: continuation in the smoothing of ``max(P, 0)``.
 
     Blunt corners first (:data:`LOST_CONTINUATION`; those optima are unique: measured the
@@ -675,7 +724,7 @@ def _lost_continuation(pb: GaitProblem, tr, w0, p, *, what: str, hint: str, **bo
     return best
 
 
-def _solve_gait(pb: GaitProblem, start) -> Gait:
+def _solve_gait(pb: GaitProblem, start: Gait | _Guess) -> Gait:
     """Transcribe, start, solve, evaluate: one gait (one local solve)."""
     tr = transcribe(pb.structure())
     if isinstance(start, Gait):
@@ -698,7 +747,7 @@ def _solve_gait(pb: GaitProblem, start) -> Gait:
     return _gait(pb, tr, w, p, stats)
 
 
-def _gait(pb: GaitProblem, tr, w: np.ndarray, p: np.ndarray, stats: dict) -> Gait:
+def _gait(pb: GaitProblem, tr: Transcription, w: np.ndarray, p: np.ndarray, stats: dict) -> Gait:
     S = tr.S
     T = float(w[tr.i_T]) if S.free_period else float(GAIT_PARAMETERS.unpack(p).T)
     p = p.copy()
@@ -731,7 +780,7 @@ def _gait(pb: GaitProblem, tr, w: np.ndarray, p: np.ndarray, stats: dict) -> Gai
     g = replace(g, stats=g.stats | {"heading_drift_error": drift})
     t_col = ((np.arange(S.N)[:, None] + mesh.tau[None, 1:]) / S.N) * T
     taus = g.torque(t_col.ravel()).reshape(S.N, S.d)
-    M = monodromy(S.scheme, S.d, X, Z, taus, T, p)
+    M = monodromy(S.scheme, S.d, X, Z, taus, T=T, p=p)
     if tr.monodromy is not None:
         M_nlp = np.asarray(tr.monodromy(w, p)).reshape(2, 2, order="F")
         g = replace(g, stats=g.stats | {"nlp_monodromy": M_nlp.tolist()})
@@ -740,7 +789,7 @@ def _gait(pb: GaitProblem, tr, w: np.ndarray, p: np.ndarray, stats: dict) -> Gai
 
 
 # --------------------------------------------------------------------------- replay
-def _replay_rhs(gait: Gait):
+def _replay_rhs(gait: Gait) -> Callable[[float, np.ndarray, float | None], list[float]]:
     """Scalar right-hand side of eqs. (7)-(11), the rotor and the energy integrals."""
     P, slip, W = gait.params, gait.slip, gait.Omega
     m, b, c, alpha, I_r = P.m, P.b, P.c, P.alpha, gait.rotor_inertia
@@ -820,7 +869,7 @@ def simulate_gait(
     gait: Gait,
     *,
     periods: int = 1,
-    x0=None,
+    x0: ArrayLike | None = None,
     rtol: float = 1e-12,
     atol: float = 1e-13,
 ) -> GaitReplay:
@@ -846,8 +895,13 @@ def simulate_gait(
     GaitReplay
     """
     require("gait", gait, Gait)
-    periods = check_size("periods", periods, low=1, high=MAX_REPLAY_PERIODS,
-                         setting="swimopt.optimal.optimize.MAX_REPLAY_PERIODS")  # fmt: skip
+    periods = check_size(
+        "periods",
+        periods,
+        low=1,
+        high=MAX_REPLAY_PERIODS,
+        setting="swimopt.optimal.optimize.MAX_REPLAY_PERIODS",
+    )
     rtol, atol = check_tolerance("rtol", rtol), check_tolerance("atol", atol)
     if x0 is not None:
         x0 = check_array("x0", x0, ndim=1)
@@ -866,9 +920,15 @@ def simulate_gait(
     for k, (a, b) in enumerate(itertools.pairwise(edges)):
         U = float(gait.controls[k % N]) if gait.control == "piecewise" else None
         sol = solve_ivp(
-            rhs, (a, b), ys[-1], method="DOP853", rtol=rtol, atol=atol, args=(U,),
+            rhs,
+            (a, b),
+            ys[-1],
+            method="DOP853",
+            rtol=rtol,
+            atol=atol,
+            args=(U,),
             dense_output=I_r is not None,
-        )  # fmt: skip
+        )
         if not sol.success:
             raise ConvergenceError("replay of the gait", status=sol.message)
         if I_r:

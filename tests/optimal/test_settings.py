@@ -151,8 +151,9 @@ def _solve(tr, pb):
     start = opt._cosine_guess(pb, 0.5)
     lbx, ubx = opt._bounds(pb, tr)
     bounds = {"lbx": lbx, "ubx": ubx, "lbg": tr.lbg, "ubg": tr.ubg}
-    return nlp._solve(tr.solver, what="test", hint="", x0=opt._initial(pb, tr, start),
-                      p=pb.p(), **bounds)  # fmt: skip
+    return nlp._solve(
+        tr.solver, what="test", hint="", x0=opt._initial(pb, tr, start), p=pb.p(), **bounds
+    )
 
 
 def test_a_cached_nlp_reaches_the_same_optimum_and_a_bad_entry_is_rebuilt(tmp_path, monkeypatch):
