@@ -186,6 +186,7 @@ def test_stability_margin_post_check(fastest):
     from dataclasses import replace
 
     _, g = fastest
+
     def margin(m):
         return replace(g, settings=replace(g.settings, stability_margin=m))
 
