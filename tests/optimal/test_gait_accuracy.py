@@ -1,8 +1,10 @@
 """The gait's accuracy contract: its estimate bounds the relative error of its mean speed.
 
-The truth is independent of both the collocation and the estimate's replay (scipy DOP853,
-two periods): swimopt's CVODES simulation of the gait's zero-order-hold controller from the
-orbit's state over at least 4 periods and 50 time units, the last period measured. (From
+The truth is independent of both the collocation and the estimate's replay (CasADi's
+CVODES on the exact waveform, interval by interval, two periods): swimopt's simulation
+(:func:`swimopt.sleigh.simulate`, its compiled fixed-step RK8) of the gait's zero-order-hold
+controller from the orbit's state over at least 4 periods and 50 time units, the last period
+measured. (From
 rest is no truth for every gait: with affine slip at Omega = 8.4 a multiplier is 0.998, so
 the swimmer needs thousands of time units to settle, and at Omega = 20 the gait is unstable,
 which its ``status`` says; the accuracy estimate is about the orbit reported.) Issue 19's probe: at
