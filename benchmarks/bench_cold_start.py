@@ -6,7 +6,20 @@ Workloads (the issue-22 budget in brackets, on this machine):
 * ``periodic_orbit``: ``import swimopt`` and one orbit with its multipliers, the Fig. 2
   sleigh with the affine slip (the README's call) [<= 0.6 s];
 * ``gait``: the README's ``optimize_gait`` call (problems/gait_max_speed.toml's setup,
-  32 piecewise intervals) [<= 1 s].
+  32 piecewise intervals) [<= 1 s], its two NLPs loaded from the disk cache
+  (``swimopt.optimal._nlp.cached_functions``; the untimed warm-up run fills it);
+* ``gait, NLPs built``: the same with the disk cache off (a first use, or after a change
+  of the code that shapes the NLPs).
+
+Last measured (2026-12-23, medians of 5, load 2.7 before and 1.8 after, against a ``git
+archive`` of the branch's base 9730a9b as the compare tree): ``gait`` 1.28 s (compare tree
+2.89 s: 2.27x), ``gait, NLPs built`` 2.57 s, ``periodic_orbit`` 0.315 s (compare tree
+0.425 s), ``import swimopt`` 0.046 s, floors ``import numpy, scipy.integrate`` 0.638 s and
+``import casadi`` 0.164 s. The gait's goal of 1 s is not met: in one process at load ~1.3,
+``import swimopt.optimal`` 0.25 s, loading the two NLPs 0.26 s (CasADi's deserializer
+0.17 s of it), the first call after that 0.72 s, of which the globalized solve itself (34
+IPOPT starts of ~13 ms CPU each, ~1.5 ms of it in the NLP's functions) is the warm call's
+0.60 s. A cold gait imports no scipy (the accuracy check replays with CVODES).
 
 Baselines, in the same loop: ``import numpy, scipy.integrate`` (what a scipy user pays
 before any work: the floor of a script that integrates anything with scipy), ``import
@@ -45,6 +58,13 @@ WORKLOADS = {
         f"g = optimize_gait({SLEIGH}, Omega=1.0, tau_max=1.0, slip={SLIP}); "
         "assert g.gain > 0.5"
     ),
+    # the same without the disk cache of built NLPs (a first use, or a changed source)
+    "gait, NLPs built": (
+        "import swimopt as so; from swimopt.optimal import optimize_gait; "
+        "import swimopt.optimal._nlp as nlp; nlp.NLP_CACHE = False; "
+        f"g = optimize_gait({SLEIGH}, Omega=1.0, tau_max=1.0, slip={SLIP}); "
+        "assert g.gain > 0.5"
+    ),
 }
 SWIMOPT = ("import swimopt", "periodic_orbit", "gait")
 
@@ -64,7 +84,9 @@ def run_once(code: str, tree: str | None = None) -> float:
 
 def main(repeats: int = 7, compare_tree: str | None = None, quick: bool = False) -> dict:
     jobs: list[tuple[str, str, str | None]] = [
-        (name, code, None) for name, code in WORKLOADS.items() if not (quick and name == "gait")
+        (name, code, None)
+        for name, code in WORKLOADS.items()
+        if not (quick and name.startswith("gait"))
     ]
     if compare_tree:
         jobs += [
