@@ -11,15 +11,16 @@ Workloads (the issue-22 budget in brackets, on this machine):
 * ``gait, NLPs built``: the same with the disk cache off (a first use, or after a change
   of the code that shapes the NLPs).
 
-Last measured (2026-12-23, medians of 5, load 2.7 before and 1.8 after, against a ``git
-archive`` of the branch's base 9730a9b as the compare tree): ``gait`` 1.28 s (compare tree
-2.89 s: 2.27x), ``gait, NLPs built`` 2.57 s, ``periodic_orbit`` 0.315 s (compare tree
-0.425 s), ``import swimopt`` 0.046 s, floors ``import numpy, scipy.integrate`` 0.638 s and
-``import casadi`` 0.164 s. The gait's goal of 1 s is not met: in one process at load ~1.3,
-``import swimopt.optimal`` 0.25 s, loading the two NLPs 0.26 s (CasADi's deserializer
-0.17 s of it), the first call after that 0.72 s, of which the globalized solve itself (34
-IPOPT starts of ~13 ms CPU each, ~1.5 ms of it in the NLP's functions) is the warm call's
-0.60 s. A cold gait imports no scipy (the accuracy check replays with CVODES).
+Last measured (2026-12-23, medians of 7, load 0.8 before and 1.1 after, against a ``git
+archive`` of the branch's base 9730a9b as the compare tree): ``gait`` 1.56 s [1.20, 1.83]
+(compare tree 3.17 s: 2.03x), ``gait, NLPs built`` 2.65 s, ``periodic_orbit`` 0.408 s
+(compare tree 0.338 s), ``import swimopt`` 0.044 s, floors ``import numpy,
+scipy.integrate`` 0.692 s and ``import casadi`` 0.172 s; an earlier run (medians of 5, load
+2.7 -> 1.8): ``gait`` 1.28 s, compare tree 2.89 s (2.27x). The gait's goal of 1 s is not
+met: in one process at load ~1.3, ``import swimopt.optimal`` 0.25 s, loading the two NLPs
+0.26 s (CasADi's deserializer 0.17 s of it), the first call after that 0.72 s, of which the
+globalized solve itself (34 IPOPT starts of ~13 ms CPU each, ~1.5 ms of it in the NLP's
+functions) is the warm call's 0.60 s. A cold gait imports no scipy (the accuracy check replays with CVODES).
 
 Baselines, in the same loop: ``import numpy, scipy.integrate`` (what a scipy user pays
 before any work: the floor of a script that integrates anything with scipy), ``import
