@@ -20,7 +20,8 @@ scipy.integrate`` 0.692 s and ``import casadi`` 0.172 s; an earlier run (medians
 met: in one process at load ~1.3, ``import swimopt.optimal`` 0.25 s, loading the two NLPs
 0.26 s (CasADi's deserializer 0.17 s of it), the first call after that 0.72 s, of which the
 globalized solve itself (34 IPOPT starts of ~13 ms CPU each, ~1.5 ms of it in the NLP's
-functions) is the warm call's 0.60 s. A cold gait imports no scipy (the accuracy check replays with CVODES).
+functions) is the warm call's 0.60 s. A cold gait imports no scipy (the accuracy check
+replays with CVODES).
 
 Baselines, in the same loop: ``import numpy, scipy.integrate`` (what a scipy user pays
 before any work: the floor of a script that integrates anything with scipy), ``import
