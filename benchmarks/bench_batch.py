@@ -69,8 +69,10 @@ def stacked_dop853(sets: list[SleighParams], rtol: float) -> tuple[np.ndarray, i
         wt = Om * t
         u_y = Ay * math.sin(wt) + By * math.cos(wt)
         du_y = Om * (Ay * math.cos(wt) - By * math.sin(wt))
-        du_x, domega = velocity_rhs(s[0], s[1], A * math.cos(wt), u_y, du_y, m, b, c, alpha)
-        dx, dy, dth = pose_rhs(s[0], s[1], s[4], u_y, b)
+        du_x, domega = velocity_rhs(
+            s[0], s[1], A * math.cos(wt), u_y, du_y, m=m, b=b, c=c, alpha=alpha
+        )
+        dx, dy, dth = pose_rhs(s[0], s[1], s[4], u_y, b=b)
         return np.concatenate([du_x, domega, dx, dy, dth, s[4]])
 
     sol = solve_ivp(
@@ -100,8 +102,8 @@ def scalar_dop853(p: SleighParams, rtol: float) -> np.ndarray:
         wt = Om * t
         u_y = Ay * sin(wt) + By * cos(wt)
         du_y = Om * (Ay * cos(wt) - By * sin(wt))
-        du_x, domega = velocity_rhs(s[0], s[1], A * cos(wt), u_y, du_y, m, b, c, alpha)
-        return [du_x, domega, *pose_rhs(s[0], s[1], s[4], u_y, b, cos=cos, sin=sin), s[4]]
+        du_x, domega = velocity_rhs(s[0], s[1], A * cos(wt), u_y, du_y, m=m, b=b, c=c, alpha=alpha)
+        return [du_x, domega, *pose_rhs(s[0], s[1], s[4], u_y, b=b, cos=cos, sin=sin), s[4]]
 
     sol = solve_ivp(
         rhs,

@@ -267,6 +267,7 @@ def velocity_rhs(
     tau: Expr,
     u_y: Expr,
     du_y: Expr,
+    *,
     m: Expr,
     b: Expr,
     c: Expr,
@@ -300,6 +301,7 @@ def pose_rhs(
     omega: Expr,
     theta: Expr,
     u_y: Expr,
+    *,
     b: Expr,
     cos: Callable[[Expr], Expr] = np.cos,
     sin: Callable[[Expr], Expr] = np.sin,
@@ -347,8 +349,8 @@ def sleigh_functions() -> SleighFunctions:
     q = SLEIGH.unpack(p)
     wt = q.Omega * t
     u_y, du_y = slip_velocity(q.A_y, q.B_y, ca.sin(wt), ca.cos(wt), q.Omega)  # eq. (12)
-    du_x, domega = velocity_rhs(s[0], s[1], tau, u_y, du_y, q.m, q.b, q.c, q.alpha)
-    dx, dy, dtheta = pose_rhs(s[0], s[1], s[4], u_y, q.b, cos=ca.cos, sin=ca.sin)
+    du_x, domega = velocity_rhs(s[0], s[1], tau, u_y, du_y, m=q.m, b=q.b, c=q.c, alpha=q.alpha)
+    dx, dy, dtheta = pose_rhs(s[0], s[1], s[4], u_y, b=q.b, cos=ca.cos, sin=ca.sin)
     ds = ca.vertcat(du_x, domega, dx, dy, dtheta)
     # velocity depends only on s[0:2]; build it on its own symbols for clean inputs
     v = ca.SX.sym("v", 2)

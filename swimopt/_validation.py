@@ -205,9 +205,10 @@ def check_times(name: str, value: object) -> np.ndarray:
         raise InvalidParameterError(name, f"array of shape {arr.shape}", "a number or 1-d array")
     if arr.size and np.max(np.abs(arr)) > MAX_TIME:
         raise InvalidParameterError(
-            name, float(np.max(np.abs(arr))),
+            name,
+            float(np.max(np.abs(arr))),
             f"|t| <= {MAX_TIME:g} (raise swimopt._validation.MAX_TIME for more)",
-        )  # fmt: skip
+        )
     return arr
 
 

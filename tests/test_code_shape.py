@@ -5,8 +5,6 @@ outside the app layer that picks a matplotlib backend."""
 import ast
 from pathlib import Path
 
-import pytest
-
 import swimopt
 
 PACKAGE = Path(swimopt.__file__).resolve().parent
@@ -41,7 +39,8 @@ def test_only_the_app_layer_picks_a_matplotlib_backend():
 
 
 # -- issue 20, item 7: at most 20 `# fmt: skip` markers, no function with more than 6
-# positional parameters (self/cls not counted). Both fail until the issue-20 branches merge.
+# positional parameters (self/cls not counted). At the end of issue 20: 0 markers, 0 such
+# functions (before: 228 markers, 63 functions).
 MAX_FMT_SKIP = 20
 MAX_POSITIONAL = 6
 
@@ -80,7 +79,6 @@ def test_the_counters_of_the_shape_rules_count_what_they_say():
     assert _positional(funcs["g"]) == ["a", "b"]
 
 
-@pytest.mark.xfail(strict=False, reason="until issue-20 branches merge")
 def test_at_most_20_fmt_skip_markers():
     counts = {
         str(path.relative_to(PACKAGE.parent)): n
@@ -92,7 +90,6 @@ def test_at_most_20_fmt_skip_markers():
     assert total <= MAX_FMT_SKIP, f"{total} '# fmt: skip' markers (most: {worst})"
 
 
-@pytest.mark.xfail(strict=False, reason="until issue-20 branches merge")
 def test_no_function_with_more_than_6_positional_parameters():
     many = [
         f"{path}:{node.lineno} {node.name} ({len(_positional(node))})"

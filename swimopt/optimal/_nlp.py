@@ -120,7 +120,7 @@ def _sleigh_rhs(
         The derivatives, in the state's order.
     """
     m, b, c, alpha = _physical(phys)
-    du_x, domega = velocity_rhs(x[0], x[1], tau, u_y, du_y, m, b, c, alpha)
+    du_x, domega = velocity_rhs(x[0], x[1], tau, u_y, du_y, m=m, b=b, c=c, alpha=alpha)
     out = [du_x, domega, x[1]]  # eq. (11): theta' = omega
     if rotor_inertia is not None:
         out.append(-tau / rotor_inertia)  # I_r dOmega_r/dt = -tau (reaction on the rotor)
@@ -139,7 +139,7 @@ def _physical(phys: Physical) -> tuple[Expr, Expr, Expr, Expr]:
 def _pose_rate(x: ca.SX, u_y: Expr, phys: Physical) -> tuple[Expr, Expr]:
     """``(dx/dt, dy/dt)`` of the centre of mass, eqs. (9)-(10)."""
     _, b, _, _ = _physical(phys)
-    dx, dy, _ = pose_rhs(x[0], x[1], x[2], u_y, b, cos=ca.cos, sin=ca.sin)
+    dx, dy, _ = pose_rhs(x[0], x[1], x[2], u_y, b=b, cos=ca.cos, sin=ca.sin)
     return dx, dy
 
 
@@ -347,8 +347,8 @@ def replay_interval(control: str, K: int, rtol: float, atol: float) -> ca.Functi
         )
     u_x, omega, _, _, theta = ca.vertsplit(y)
     u_y, du_y = slip_velocity(q.A_y, q.B_y, ca.sin(q.Omega * t), ca.cos(q.Omega * t), q.Omega)
-    du_x, domega = velocity_rhs(u_x, omega, tau, u_y, du_y, q.m, q.b, q.c, q.alpha)
-    dx, dy, dth = pose_rhs(u_x, omega, theta, u_y, q.b, cos=ca.cos, sin=ca.sin)
+    du_x, domega = velocity_rhs(u_x, omega, tau, u_y, du_y, m=q.m, b=q.b, c=q.c, alpha=q.alpha)
+    dx, dy, dth = pose_rhs(u_x, omega, theta, u_y, b=q.b, cos=ca.cos, sin=ca.sin)
     ode = q.h * ca.vertcat(du_x, domega, dx, dy, dth)
     opts: dict[str, Any] = {
         "abstol": atol,

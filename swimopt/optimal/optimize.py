@@ -809,8 +809,8 @@ def _replay_rhs(gait: Gait) -> Callable[[float, np.ndarray, float | None], list[
         tau = U if U is not None else torque(t)
         wt = W * t
         u_y, du_y = slip_velocity(Ay, By, math.sin(wt), math.cos(wt), W)
-        du_x, dom = velocity_rhs(y[0], y[1], tau, u_y, du_y, m, b, c, alpha)
-        dx, dy, dth = pose_rhs(y[0], y[1], y[4], u_y, b, cos=math.cos, sin=math.sin)
+        du_x, dom = velocity_rhs(y[0], y[1], tau, u_y, du_y, m=m, b=b, c=c, alpha=alpha)
+        dx, dy, dth = pose_rhs(y[0], y[1], y[4], u_y, b=b, cos=math.cos, sin=math.sin)
         power = tau * (y[1] - y[5]) if I_r else tau * y[1]
         d_rot = -tau / I_r if I_r else 0.0
         return [du_x, dom, dx, dy, dth, d_rot, power, max(power, 0.0), tau * tau]

@@ -347,9 +347,17 @@ def _batch_rhs(
             cos_wt, u_y, du_y = np.cos(wt), 0.0, 0.0
         u_x, omega, theta = S[0], S[1], S[4]
         du_x, domega = velocity_rhs(
-            u_x, omega, A * cos_wt + offset, u_y, du_y, p["m"], p["b"], p["c"], p["alpha"]
+            u_x,
+            omega,
+            A * cos_wt + offset,
+            u_y,
+            du_y,
+            m=p["m"],
+            b=p["b"],
+            c=p["c"],
+            alpha=p["alpha"],
         )
-        dx, dy, dtheta = pose_rhs(u_x, omega, theta, u_y, p["b"])
+        dx, dy, dtheta = pose_rhs(u_x, omega, theta, u_y, b=p["b"])
         return np.array([du_x, domega, dx, dy, dtheta, theta, u_x])
 
     return rhs

@@ -83,7 +83,7 @@ def _rhs(z: Any, cw: Any, sw: Any, q: Any) -> Any:
     u_y = q.A_y * sw + q.B_y * cw  # eq. (12)
     du_y = q.Omega * (q.A_y * cw - q.B_y * sw)
     tau = q.A * cw + q.offset
-    du_x, domega = velocity_rhs(z[0], z[1], tau, u_y, du_y, q.m, q.b, q.c, q.alpha)
+    du_x, domega = velocity_rhs(z[0], z[1], tau, u_y, du_y, m=q.m, b=q.b, c=q.c, alpha=q.alpha)
     transverse = u_y + q.b * z[1]
     c, s = z[5], z[6]
     dx, dy = z[0] * c - transverse * s, z[0] * s + transverse * c  # eqs. (9)-(10)

@@ -103,8 +103,10 @@ class SleighModel:
 
         def f(t: float, s: np.ndarray) -> list[float]:
             u_y, du_y = slip.velocity(t, Omega)
-            du_x, domega = velocity_rhs(s[0], s[1], torque(t), u_y, du_y, P.m, P.b, P.c, P.alpha)
-            return [du_x, domega, *pose_rhs(s[0], s[1], s[4], u_y, P.b)]
+            du_x, domega = velocity_rhs(
+                s[0], s[1], torque(t), u_y, du_y, m=P.m, b=P.b, c=P.c, alpha=P.alpha
+            )
+            return [du_x, domega, *pose_rhs(s[0], s[1], s[4], u_y, b=P.b)]
 
         return f
 

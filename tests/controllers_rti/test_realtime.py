@@ -123,8 +123,8 @@ def _numpy_step(fig3, t, s, u, h, substeps=2):
     def f(tt, x):
         u_y = sl.A_y * math.sin(tt) + sl.B_y * math.cos(tt)
         du_y = sl.A_y * math.cos(tt) - sl.B_y * math.sin(tt)
-        dv = velocity_rhs(x[0], x[1], u, u_y, du_y, p.m, p.b, p.c, p.alpha)
-        return np.array([*dv, *pose_rhs(x[0], x[1], x[4], u_y, p.b)])
+        dv = velocity_rhs(x[0], x[1], u, u_y, du_y, m=p.m, b=p.b, c=p.c, alpha=p.alpha)
+        return np.array([*dv, *pose_rhs(x[0], x[1], x[4], u_y, b=p.b)])
 
     dt = h / substeps
     for i in range(substeps):

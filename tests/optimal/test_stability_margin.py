@@ -114,13 +114,19 @@ def test_nlp_monodromy_agrees_with_variational_integration(free):
     h = 1e-6
 
     def rhs(_t, y, tau):
-        f = np.array(velocity_rhs(y[0], y[1], tau, 0.0, 0.0, P.m, P.b, P.c, P.alpha))
+        f = np.array(velocity_rhs(y[0], y[1], tau, 0.0, 0.0, m=P.m, b=P.b, c=P.c, alpha=P.alpha))
         J = np.column_stack(
             [
                 (
-                    np.array(velocity_rhs(*(y[:2] + h * e), tau, 0.0, 0.0, P.m, P.b, P.c, P.alpha))
+                    np.array(
+                        velocity_rhs(
+                            *(y[:2] + h * e), tau, 0.0, 0.0, m=P.m, b=P.b, c=P.c, alpha=P.alpha
+                        )
+                    )
                     - np.array(
-                        velocity_rhs(*(y[:2] - h * e), tau, 0.0, 0.0, P.m, P.b, P.c, P.alpha)
+                        velocity_rhs(
+                            *(y[:2] - h * e), tau, 0.0, 0.0, m=P.m, b=P.b, c=P.c, alpha=P.alpha
+                        )
                     )
                 )
                 / (2 * h)
