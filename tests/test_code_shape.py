@@ -97,3 +97,11 @@ def test_no_function_with_more_than_6_positional_parameters():
         if len(_positional(node)) > MAX_POSITIONAL
     ]
     assert not many, "make the rest keyword-only or bundle them: " + "; ".join(many)
+
+
+def test_test_modules_have_unique_names():
+    """pytest imports test modules by basename (no packages under tests/): two files of one
+    name make the whole run fail at collection."""
+    root = PACKAGE.parent / "tests"
+    names = [p.name for p in root.rglob("test_*.py")]
+    assert sorted({n for n in names if names.count(n) > 1}) == []
