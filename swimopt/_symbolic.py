@@ -148,6 +148,15 @@ class ParameterLayout:
             i += size
         return out
 
+    def position(self, name: str) -> int:
+        """The index of the scalar field ``name`` in the vector (for hot loops that set one
+        entry of a packed vector in place, rather than re-packing it)."""
+        start, stop = self.offsets().get(name, (None, None))
+        if start is None or stop != start + 1:
+            scalars = [n for n, size in self.fields if size == 1]
+            raise InvalidParameterError("name", name, f"a scalar field of {scalars}")
+        return start
+
     def extend(self, *fields: tuple[str, int]) -> ParameterLayout:
         """This layout followed by more fields."""
         return ParameterLayout(self.fields + tuple(fields))

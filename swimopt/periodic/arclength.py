@@ -206,7 +206,7 @@ class ContinuationProblem:
 
     @property
     def size(self) -> int:
-        return unknown_index(self.intervals, self.degree, 2, False)[2]
+        return unknown_index(self.intervals, self.degree, 2, False).size
 
 
 #: the collocation parameter vector's fields, in order (the sleigh's named layout)

@@ -39,6 +39,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
@@ -224,18 +225,42 @@ def _rhs(t, x, p, heading: bool):
     return ca.vertcat(ds[0], ds[1], ds[4])
 
 
-def unknown_index(N: int, d: int, n: int, heading: bool):
-    """Index arrays into the unknown vector ``w``: ``X[k, i]`` and ``Z[k, j, i]``.
+@dataclass(frozen=True)
+class UnknownIndex:
+    """The named blocks of the collocation unknowns ``w``: index arrays ``X[k, i]`` (the
+    state at mesh point ``k``) and ``Z[k, j, i]`` (at its collocation point ``j``), the
+    vector's ``size`` and, with the heading, the position of ``theta_N``. Unpacks as
+    ``X, Z, size``."""
+
+    X: np.ndarray
+    Z: np.ndarray
+    size: int
+    heading: bool = False
+
+    def __iter__(self) -> Iterator[Any]:
+        return iter((self.X, self.Z, self.size))
+
+    @property
+    def theta_end(self) -> int:
+        """Where ``theta_N`` (the heading after one period; heading only) sits in ``w``."""
+        if not self.heading:
+            raise InvalidParameterError("heading", False, "true (theta_N is a heading unknown)")
+        return self.size - 1
+
+
+def unknown_index(N: int, d: int, n: int, heading: bool) -> UnknownIndex:
+    """The blocks of the unknown vector ``w`` (:class:`UnknownIndex`).
 
     ``w`` is ordered interval by interval, ``(X_k, Z_k1, ..., Z_kd)``, then (heading
     only) ``theta_N``, which keeps the Jacobian banded except for the periodic corner.
+    Unpacks as ``X, Z, size``.
     """
     block = (d + 1) * n
     base = np.arange(N)[:, None] * block
     X = base + np.arange(n)[None, :]
     Z = base[:, :, None] + n + np.arange(d)[None, :, None] * n + np.arange(n)[None, None, :]
     size = N * block + (1 if heading else 0)
-    return X, Z, size
+    return UnknownIndex(X, Z, size, heading)
 
 
 @lru_cache(maxsize=48)
@@ -246,7 +271,8 @@ def _system(
     # orbit has 2); the mesh spans ``periods T``
     n = 3 if heading else 2
     mesh = collocation_mesh(scheme, d)
-    Xi, Zi, size = unknown_index(N, d, n, heading)
+    unknowns = unknown_index(N, d, n, heading)
+    Xi, Zi, size = unknowns
     w = ca.SX.sym("w", size)
     p = PARAMETERS.symbol()
     Omega = PARAMETERS.unpack(p).Omega
@@ -279,7 +305,7 @@ def _system(
         if k < N - 1:
             X_next = w[Xi[k + 1].tolist()]
         elif heading:
-            X_next = ca.vertcat(w[Xi[0, :2].tolist()], w[size - 1])
+            X_next = ca.vertcat(w[Xi[0, :2].tolist()], w[unknowns.theta_end])
         else:
             X_next = w[Xi[0].tolist()]
         eqs += [g, X_next - e]
@@ -895,11 +921,12 @@ def _monodromy(system: _System, w, p) -> np.ndarray:
 
 
 def _unpack(system: _System, w, heading: bool):
-    Xi, Zi, _ = unknown_index(system.N, system.d, system.n, heading)
+    blocks = unknown_index(system.N, system.d, system.n, heading)
+    Xi, Zi, _ = blocks
     X = w[Xi]
     last = X[0].copy()
     if heading:
-        last[2] = w[-1]
+        last[2] = w[blocks.theta_end]
     return np.vstack([X, last]), w[Zi]
 
 
@@ -974,7 +1001,8 @@ def _start(
     """The unknown vector Newton starts from: ``guess`` (an orbit, a limit cycle or a
     vector) on the mesh of ``s``, by default the one-term harmonic balance."""
     N, d, heading, scheme = s.intervals, s.degree, s.heading, s.scheme
-    Xi, Zi, size = unknown_index(N, d, 3 if heading else 2, heading)
+    blocks = unknown_index(N, d, 3 if heading else 2, heading)
+    Xi, Zi, size = blocks
     if isinstance(guess, np.ndarray | list | tuple) and not isinstance(guess, PeriodicOrbit):
         g = check_array("guess", guess)  # real and finite
         if g.shape != (size,):
@@ -1017,12 +1045,12 @@ def _start(
     w[Xi] = vals[:, 0, :]
     w[Zi] = vals[:, 1:, :]
     if heading:
-        w[-1] = 0.0
+        w[blocks.theta_end] = 0.0
     return w
 
 
 def _integrate_omega(orbit: PeriodicOrbit, t: np.ndarray) -> np.ndarray:
     fine = np.linspace(0.0, orbit.period, 8 * orbit.intervals + 1)
-    w = orbit.omega(fine)
-    cum = np.concatenate([[0.0], np.cumsum(0.5 * (w[1:] + w[:-1]) * np.diff(fine))])
+    om = orbit.omega(fine)
+    cum = np.concatenate([[0.0], np.cumsum(0.5 * (om[1:] + om[:-1]) * np.diff(fine))])
     return np.interp(np.mod(t, orbit.period), fine, cum)

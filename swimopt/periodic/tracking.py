@@ -19,7 +19,7 @@ import casadi as ca
 import numpy as np
 
 from .. import torque as torque_module
-from .._symbolic import SLEIGH, NLPSolver, balance_inputs, nlp_solver
+from .._symbolic import SLEIGH, NLPSolver, ParameterLayout, balance_inputs, nlp_solver
 from .._validation import check_accuracy, check_int, check_positive, enforce_accuracy
 from ..errors import ConvergenceError, InfeasibleTargetError, InvalidParameterError
 from ..sleigh.params import CosineTorque, SleighParams, Slip, require, resolve_slip
@@ -56,10 +56,17 @@ TRACKING = SLEIGH.without("A", "offset").extend(("v_ref", 1))
 
 
 @lru_cache(maxsize=16)
+def tracking_unknowns(K: int) -> ParameterLayout:
+    """The unknowns of speed tracking: the ``K``-harmonic coefficients ``z`` of (15), then
+    the amplitude ``A``."""
+    return ParameterLayout((("z", HarmonicLayout(K).size), ("A", 1)))
+
+
+@lru_cache(maxsize=16)
 def _tracking_solver(K: int, maximize: bool) -> NLPSolver:
-    L = HarmonicLayout(K)
-    w = ca.MX.sym("w", L.size + 1)  # (z, A)
-    z, A = w[: L.size], w[L.size]
+    U = tracking_unknowns(K)
+    w = U.symbol("w", ca.MX)
+    z, A = U.unpack(w).z, U.unpack(w).A
     p = TRACKING.symbol("p", ca.MX)
     q = TRACKING.unpack(p)
     e = balance_function(K)(z, *balance_inputs(q, A=A))
@@ -179,26 +186,27 @@ def _peak_cached(params, Omega, slip, K, A_max) -> SpeedPeak:
     lo, hi, (A_best, v_best, lc_best) = _bracket_peak(params, Omega, slip, K, A_start, A_max)
     if A_best >= A_max:
         return SpeedPeak(speed=v_best, A=A_best, limit_cycle=lc_best)
-    w0 = np.concatenate([lc_best.coefficients, [A_best]])
+    U = tracking_unknowns(K)
+    w0 = U.pack(z=lc_best.coefficients, A=A_best)
     lbx = np.full(w0.size, -np.inf)
     ubx = np.full(w0.size, np.inf)
-    lbx[-1], ubx[-1] = lo, hi
+    lbx[U.slice("A")], ubx[U.slice("A")] = lo, hi
     sol = _tracking_solver(K, True).solve(
         x0=w0, p=_pvec(params, Omega, slip, 0.0), lbx=lbx, ubx=ubx, lbg=0, ubg=0
     )
     if not sol.ok:
         # the bracketing answer is still a valid lower bound of the peak
         return SpeedPeak(speed=v_best, A=A_best, limit_cycle=lc_best)
-    w = sol.x
+    best = U.unpack(np.asarray(sol.x, dtype=float))
     lc = harmonic_balance(
         params,
-        CosineTorque(A=float(w[-1]), Omega=Omega),
+        CosineTorque(A=float(best.A), Omega=Omega),
         slip=slip,
         harmonics=K,
-        guess=w[:-1],
+        guess=best.z,
         accuracy="ignore",
     )
-    return SpeedPeak(speed=lc.mean_speed, A=float(w[-1]), limit_cycle=lc)
+    return SpeedPeak(speed=lc.mean_speed, A=float(best.A), limit_cycle=lc)
 
 
 def amplitude_for_speed(
@@ -312,10 +320,11 @@ def _track(params, Omega, slip, K, peak: SpeedPeak, v_ref: float):
     lc0 = harmonic_balance(
         params, CosineTorque(A=A0, Omega=Omega), slip=slip, harmonics=K, accuracy="ignore"
     )
-    w0 = np.concatenate([lc0.coefficients, [A0]])
+    U = tracking_unknowns(K)
+    w0 = U.pack(z=lc0.coefficients, A=A0)
     lbx = np.full(w0.size, -np.inf)
     ubx = np.full(w0.size, np.inf)
-    lbx[-1], ubx[-1] = 0.0, peak.A
+    lbx[U.slice("A")], ubx[U.slice("A")] = 0.0, peak.A
     sol = _tracking_solver(K, False).solve(
         x0=w0, p=_pvec(params, Omega, slip, v_ref), lbx=lbx, ubx=ubx, lbg=0, ubg=0
     )
@@ -323,9 +332,9 @@ def _track(params, Omega, slip, K, peak: SpeedPeak, v_ref: float):
         f"speed tracking for v_ref={v_ref:g} at Omega={Omega:g} failed",
         hint="try harmonics=1, or a v_ref further below the peak speed",
     )
-    w = sol.x
-    A = float(w[-1])
-    z, res = newton_polish(w[:-1], K, params.as_vector(), [A, Omega, slip.A_y, slip.B_y])
+    found = U.unpack(np.asarray(sol.x, dtype=float))
+    A = float(found.A)
+    z, res = newton_polish(found.z, K, params.as_vector(), [A, Omega, slip.A_y, slip.B_y])
     return sol.return_status, sol.iterations, A, z, res
 
 

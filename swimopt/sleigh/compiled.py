@@ -332,7 +332,7 @@ def aux_vector(p: np.ndarray, h: float, rtol: float, atol: float) -> np.ndarray:
     return np.concatenate([p, [h, rtol, atol], cos_c, sin_c])
 
 
-_OMEGA = SLEIGH.names.index("Omega")
+_OMEGA = SLEIGH.position("Omega")
 _N_SLEIGH = SLEIGH.size  # a property summing the layout's sizes: read once
 #: blocks of up to 2^_SMALL_BITS steps keep a bound output buffer (:meth:`Marcher.march_loaded`)
 _SMALL_BITS = 6
@@ -460,7 +460,7 @@ def batch_open_loop(
 # --------------------------------------------------------------------------- integral law
 #: samples per compiled block of the integral-law march: 2^0 ... 2^SAMPLE_BITS
 SAMPLE_BITS = 10
-_OFFSET = SLEIGH.names.index("offset")
+_OFFSET = SLEIGH.position("offset")
 
 
 @lru_cache(maxsize=8)

@@ -212,7 +212,7 @@ def _model_parameters(
 ) -> Callable[[TorqueCommand], np.ndarray]:
     """``command -> SLEIGH vector``: the sleigh, the slip and the command's forcing."""
     base = parameter_vector(params, slip, Omega)
-    i_A, i_Omega, i_offset = (SLEIGH.names.index(n) for n in ("A", "Omega", "offset"))
+    i_A, i_Omega, i_offset = (SLEIGH.position(n) for n in ("A", "Omega", "offset"))
 
     def model_parameters(cmd: TorqueCommand) -> np.ndarray:
         # the slip oscillates at the command's frequency, like the torque. The vector is

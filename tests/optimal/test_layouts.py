@@ -67,11 +67,25 @@ def test_the_check_finds_what_it_forbids():
     assert violations(good) == []
 
 
+#: beyond optimal/: the other modules that pack a parameter vector or pose an NLP / Newton
+#: system on named unknowns (speed tracking's (z, A), collocation's X, Z, theta_N blocks, the
+#: compiled integrators' SLEIGH vectors). Not yet here: the bordered continuation vector
+#: y = (w, lambda) of arclength.py, bifurcation.py and folds.py, still split by position.
+BEYOND = (
+    "periodic/tracking.py",
+    "periodic/collocation.py",
+    "sleigh/compiled.py",
+    "sleigh/simulate.py",
+)
+
+
 @pytest.mark.parametrize(
-    "path", sorted(p.name for p in OPTIMAL.glob("*.py") if p.name not in PENDING)
+    "path",
+    [f"optimal/{p.name}" for p in sorted(OPTIMAL.glob("*.py")) if p.name not in PENDING]
+    + list(BEYOND),
 )
 def test_no_positional_reads_of_a_parameter_or_decision_vector(path):
-    assert violations((OPTIMAL / path).read_text()) == []
+    assert violations((OPTIMAL.parent / path).read_text()) == []
 
 
 def test_casadi_only_where_a_symbolic_model_or_solver_is_built():
