@@ -33,13 +33,14 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from tqdm.auto import tqdm
 
-from .._symbolic import SLEIGH
+from .._symbolic import SLEIGH, ParameterLayout
 from .._validation import check_bool, check_choice, check_int, check_real
 from ..errors import ConvergenceError, InvalidParameterError
 from ..sleigh.params import CosineTorque, SleighParams, Slip, require, resolve_slip
@@ -335,8 +336,29 @@ class _Point:
     det: tuple[float, float] = (1.0, 0.0)
 
     @property
+    def layout(self) -> ParameterLayout:
+        """The named blocks of ``y`` and ``t``: the orbit's ``w``, then ``lam``."""
+        return branch_layout(self.w.size)
+
+    @property
     def y(self) -> np.ndarray:
-        return np.append(self.w, self.lam)
+        return self.layout.pack(w=self.w, lam=self.lam)
+
+    @property
+    def t_lam(self) -> float:
+        """The tangent's component along the parameter (zero at a fold: the test LP)."""
+        return float(self.layout.unpack(self.t).lam)
+
+
+def branch_layout(n: int) -> ParameterLayout:
+    """The unknowns of a branch point (and of its tangent): the orbit's ``n`` collocation
+    unknowns ``w``, then the continuation parameter ``lam``."""
+    return _branch_layout(n)
+
+
+@lru_cache(maxsize=16)
+def _branch_layout(n: int) -> ParameterLayout:
+    return ParameterLayout((("w", n), ("lam", 1)))
 
 
 class _Solver:
@@ -357,6 +379,9 @@ class _Solver:
         sparsity = self.F.sparsity_out(1)
         self._ccs = tuple(np.asarray(v) for v in sparsity.get_ccs())
         self.n = problem.size
+        #: a branch point's unknowns ``y`` (and a tangent): the orbit's ``w``, then the
+        #: continuation parameter ``lam``
+        self.y_layout = branch_layout(self.n)
         colind, row = self._ccs
         self._border = _bordered_pattern(colind, row, self.n)
         _, _, rows, indptr = self._border
@@ -386,6 +411,15 @@ class _Solver:
         self.symmetric = symmetric
         self.last_lu = None  # the corrector's last factorization (for the tangent)
         self._sym = symmetry_permutation(N, d)
+
+    def split(self, y: np.ndarray) -> tuple[np.ndarray, float]:
+        """``(w, lam)`` of a branch vector ``y`` (``w`` a view: writing it writes ``y``)."""
+        parts = self.y_layout.unpack(y)
+        return parts.w, float(parts.lam)
+
+    def join(self, w: np.ndarray, lam: float) -> np.ndarray:
+        """The branch vector ``y`` of ``(w, lam)``."""
+        return self.y_layout.pack(w=w, lam=lam)
 
     def project(self, w: np.ndarray) -> np.ndarray:
         """The symmetric part of ``w`` on a symmetric branch (no-op otherwise): keeps
@@ -431,7 +465,8 @@ class _Solver:
         rhs = np.zeros(self.n + 1)
         rhs[-1] = 1.0
         t = lu.solve(rhs)
-        t = np.append(self.project(t[:-1]), t[-1])
+        t_w, t_lam = self.split(t)
+        t = self.join(self.project(t_w), t_lam)
         return t / self.norm(t)
 
     def bordered_det(self, w: np.ndarray, lam: float, t: np.ndarray) -> tuple[float, float]:
@@ -454,12 +489,13 @@ class _Solver:
         iterations."""
         s = self.settings
         y = y_pred.copy()
-        y[:-1] = self.project(y[:-1])
+        w_view, _ = self.split(y)
+        w_view[:] = self.project(w_view)
         previous = math.inf
         max_newton = s.max_newton if strict else 2 * s.max_newton
         for it in range(1, max_newton + 1):
             try:
-                g, jw, gl = self.evaluate(y[:-1], float(y[-1]))
+                g, jw, gl = self.evaluate(*self.split(y))
             except InvalidParameterError:
                 return y, it, "parameter left its valid range"
             res = float(np.max(np.abs(g)))
@@ -480,8 +516,9 @@ class _Solver:
                 return y, it, "Newton not contracting"
             previous = size
             y = y - dy
-            y[:-1] = self.project(y[:-1])
-        g, _, _ = self.evaluate(y[:-1], float(y[-1]))
+            w_view, _ = self.split(y)
+            w_view[:] = self.project(w_view)
+        g, _, _ = self.evaluate(*self.split(y))
         if float(np.max(np.abs(g))) <= s.tol:
             return y, max_newton, "converged"
         return y, max_newton, "max Newton iterations"
@@ -516,7 +553,8 @@ class _Solver:
         """The point with its multipliers (and, ``with_det``, its bordered determinant;
         otherwise computed only where :func:`~swimopt.periodic.bifurcation.detect` needs
         it)."""
-        w, lam = y[:-1].copy(), float(y[-1])
+        w, lam = self.split(y)
+        w = w.copy()
         det = (1.0, 0.0)
         if with_det:
             try:
@@ -668,7 +706,7 @@ def step_along(solver: _Solver, current: _Point, h: float):
     if status != "converged":
         return None, status
     try:
-        t = solver.tangent(y[:-1], float(y[-1]), current.t, solver.last_lu)
+        t = solver.tangent(*solver.split(y), current.t, solver.last_lu)
     except (RuntimeError, InvalidParameterError):
         return None, "singular bordered Jacobian"
     cos = float(np.sum(solver.weights * t * current.t))
@@ -782,11 +820,9 @@ def _newton_fixed(solver: _Solver, w: np.ndarray, lam: float) -> np.ndarray | No
 def initial_point(solver: _Solver, w: np.ndarray, direction: int) -> _Point:
     """The branch's first point with the tangent pointing to ``direction`` in lambda."""
     lam = solver.problem.value
-    guess = np.zeros(solver.n + 1)
-    guess[-1] = float(direction)
+    guess = solver.join(np.zeros(solver.n), float(direction))  # along lambda
     _, jw, gl = solver.evaluate(w, lam)
-    rhs = np.zeros(solver.n + 1)
-    rhs[-1] = 1.0
+    rhs = solver.join(np.zeros(solver.n), 1.0)  # the border row: t_lam ... = 1
     try:
         t = solver.bordered(jw, gl, guess).solve(rhs)
     except RuntimeError as exc:
@@ -796,9 +832,9 @@ def initial_point(solver: _Solver, w: np.ndarray, direction: int) -> _Point:
             hint="start at a regular point (not exactly at a fold)",
         ) from exc
     t = t / solver.norm(t)
-    if t[-1] * direction < 0:
+    if solver.split(t)[1] * direction < 0:
         t = -t
-    return solver.point(np.append(w, lam), t, with_det=True)
+    return solver.point(solver.join(w, lam), t, with_det=True)
 
 
 def wall_clock() -> float:

@@ -57,12 +57,12 @@ __all__ = ["bifurcation_curve", "detect", "locate", "test_functions"]
 NS_IMAG_TOL = 1e-8
 
 
-def test_functions(mu: np.ndarray, tangent: np.ndarray) -> dict[str, float]:
+def test_functions(mu: np.ndarray, tangent_lam: float) -> dict[str, float]:
     """The values of the module docstring's test functions at one point."""
     mu = np.asarray(mu, complex)
     pairs = [mu[i] * mu[j] - 1.0 for i in range(mu.size) for j in range(i + 1, mu.size)]
     return {
-        "LP": float(tangent[-1]),
+        "LP": float(tangent_lam),
         "P1": float(np.prod(mu - 1.0).real),
         "PD": float(np.prod(mu + 1.0).real),
         "NS": float(np.prod(pairs).real) if pairs else 1.0,
@@ -76,8 +76,8 @@ def detect(previous: _Point, current: _Point, solver: _Solver | None = None) -> 
     determinant decides: BP when its sign changes (both points bordered by the first
     one's tangent, two extra LUs only in such an interval), else LP. Without a
     ``solver`` the points' own determinants (``_Point.det``) are compared."""
-    a = test_functions(previous.mu, previous.t)
-    b = test_functions(current.mu, current.t)
+    a = test_functions(previous.mu, previous.t_lam)
+    b = test_functions(current.mu, current.t_lam)
     changed = {k: a[k] * b[k] < 0 or (b[k] == 0.0 and a[k] != 0.0) for k in a}
     out = []
     if changed["P1"] or changed["LP"]:
@@ -101,19 +101,19 @@ def _det_or_zero(solver: _Solver, w, lam, t) -> tuple[float, float]:
 def _test_value(solver: _Solver, kind: str, y: np.ndarray, t_ref: np.ndarray, log_ref: float = 0.0):
     """The test function of ``kind`` at a corrected point (and the point)."""
     if kind == "LP":
-        t = solver.tangent(y[:-1], float(y[-1]), t_ref)
+        t = solver.tangent(*solver.split(y), t_ref)
         if float(np.sum(solver.weights * t * t_ref)) < 0:
             t = -t
         point = solver.point(y, t)
-        return float(t[-1]), point
+        return solver.split(t)[1], point
     point = solver.point(y, t_ref)
     if kind == "BP":  # the bordered determinant, scaled by its size at the bracket's start
         try:
-            sign, log_abs = solver.bordered_det(y[:-1], float(y[-1]), t_ref)
+            sign, log_abs = solver.bordered_det(*solver.split(y), t_ref)
         except RuntimeError:  # an exactly zero pivot: on the branch point itself
             return 0.0, point
         return sign * math.exp(min(log_abs - log_ref, 700.0)), point
-    return test_functions(point.mu, t_ref)[kind], point
+    return test_functions(point.mu, solver.split(t_ref)[1])[kind], point
 
 
 def locate(
@@ -303,7 +303,7 @@ def _psi(solver: _Solver, second: str, kind: str, first: float, value: float, w0
     if w is None:
         return None, None
     mu = solver.multipliers(w, first)
-    return test_functions(mu, np.ones(1))["P1" if kind == "BP" else "PD"], (w, mu)
+    return test_functions(mu, 1.0)["P1" if kind == "BP" else "PD"], (w, mu)
 
 
 def _curve_corrector(ev, c_pred: np.ndarray, normal: np.ndarray, w0, h: float, tol: float):

@@ -18,11 +18,13 @@ curve must be single-valued in ``mu`` (it ends with a status if it turns).
 from __future__ import annotations
 
 import time
+from functools import lru_cache
 
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
+from .._symbolic import ParameterLayout
 from ..errors import ConvergenceError
 from .arclength import _Solver
 from .branch import BifurcationCurve, SpecialPoint
@@ -37,13 +39,27 @@ def _csc(dm) -> sp.csc_matrix:
     return sp.csc_matrix((np.array(dm.nonzeros()), row, colind), shape=dm.shape)
 
 
+@lru_cache(maxsize=16)
+def fold_layout(n: int) -> ParameterLayout:
+    """The unknowns of the extended fold system: the orbit's ``n`` collocation unknowns
+    ``w``, the null vector ``v`` of ``g_w``, then the first parameter ``lam``."""
+    return ParameterLayout((("w", n), ("v", n), ("lam", 1)))
+
+
+def _multipliers(solver: _Solver, layout: ParameterLayout, z: np.ndarray) -> np.ndarray:
+    """The Floquet multipliers of the orbit of a fold point ``z``."""
+    parts = layout.unpack(z)
+    return solver.multipliers(parts.w, float(parts.lam))
+
+
 def _fold_newton(solver: _Solver, F, z: np.ndarray, v0: np.ndarray, tol: float):
     """Newton on the extended fold system at the solver's fixed second parameter;
     ``(z, iterations)`` or ``(None, iterations)``."""
-    n = solver.n
+    layout = fold_layout(solver.n)
     name = solver.problem.parameter
     for it in range(1, 16):
-        w, v, lam = z[:n], z[n : 2 * n], float(z[-1])
+        parts = layout.unpack(z)
+        w, v, lam = parts.w, parts.v, float(parts.lam)
         g, jw, gl = solver.evaluate(w, lam)
         p, dp = solver.problem._vector(solver.fixed | {name: lam}, name)
         jv, H, Hl = F(w, v, p, dp)
@@ -91,8 +107,9 @@ def trace_fold(
     F = fold_function(problem.intervals, problem.degree, problem.scheme, problem.periods)
     solver.fixed[second] = s0
     v0 = null / float(null @ null)  # then v0 . null = 1: the normalization
+    layout = fold_layout(solver.n)
     z, _ = _fold_newton(
-        solver, F, np.concatenate([point.unknowns, null, [point.value]]), v0, solver.settings.tol
+        solver, F, layout.pack(w=point.unknowns, v=null, lam=point.value), v0, solver.settings.tol
     )
     if z is None:
         raise ConvergenceError(
@@ -100,7 +117,7 @@ def trace_fold(
             status="Newton failed",
             hint="locate the LP with a smaller locate_tol",
         )
-    pts, values, mus = [z], [s0], [solver.multipliers(z[: solver.n], float(z[-1]))]
+    pts, values, mus = [z], [s0], [_multipliers(solver, layout, z)]
     h, status = step, "max_points reached"
     while len(pts) < max_points:
         s_new = min(max(values[-1] + direction * h, lo), hi)
@@ -119,12 +136,12 @@ def trace_fold(
             continue
         pts.append(z)
         values.append(s_new)
-        mus.append(solver.multipliers(z[: solver.n], float(z[-1])))
+        mus.append(_multipliers(solver, layout, z))
         if s_new in (lo, hi):
             status = f"reached the bounds of {second}"
             break
         h = min(h * 1.5, 4 * step) if its <= 4 else h
-    first = np.array([float(p[-1]) for p in pts])
+    first = np.array([float(layout.unpack(p).lam) for p in pts])
     return BifurcationCurve(
         "LP",
         (solver.problem.parameter, second),

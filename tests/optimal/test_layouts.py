@@ -37,15 +37,15 @@ def _int_index(node: ast.expr) -> bool:
     return False
 
 
-def violations(source: str) -> list[str]:
-    """Positional reads of a vector of :data:`VECTORS` and ``.index`` calls on a layout
+def violations(source: str, vectors: frozenset[str] | set[str] = VECTORS) -> list[str]:
+    """Positional reads of a vector named in ``vectors`` and ``.index`` calls on a layout
     (an UPPER_CASE name), as ``line: text``."""
     out = []
     for node in ast.walk(ast.parse(source)):
         if (
             isinstance(node, ast.Subscript)
             and isinstance(node.value, ast.Name)
-            and node.value.id in VECTORS
+            and node.value.id in vectors
             and _int_index(node.slice)
         ):
             out.append(f"{node.lineno}: {ast.unparse(node)}")
@@ -69,8 +69,7 @@ def test_the_check_finds_what_it_forbids():
 
 #: beyond optimal/: the other modules that pack a parameter vector or pose an NLP / Newton
 #: system on named unknowns (speed tracking's (z, A), collocation's X, Z, theta_N blocks, the
-#: compiled integrators' SLEIGH vectors). Not yet here: the bordered continuation vector
-#: y = (w, lambda) of arclength.py, bifurcation.py and folds.py, still split by position.
+#: compiled integrators' SLEIGH vectors)
 BEYOND = (
     "periodic/tracking.py",
     "periodic/collocation.py",
@@ -86,6 +85,17 @@ BEYOND = (
 )
 def test_no_positional_reads_of_a_parameter_or_decision_vector(path):
     assert violations((OPTIMAL.parent / path).read_text()) == []
+
+
+#: the continuation's bordered unknowns: a branch point y = (w, lambda) and the fold
+#: system's z = (w, v, lambda) (named: arclength.branch_layout, folds.fold_layout)
+CONTINUATION = ("periodic/arclength.py", "periodic/bifurcation.py", "periodic/folds.py")
+
+
+@pytest.mark.parametrize("path", CONTINUATION)
+def test_no_positional_reads_of_a_branch_or_fold_vector(path):
+    source = (OPTIMAL.parent / path).read_text()
+    assert violations(source, VECTORS | {"y", "z", "t", "tangent"}) == []
 
 
 def test_casadi_only_where_a_symbolic_model_or_solver_is_built():
