@@ -1056,8 +1056,10 @@ class FreeSwimSettings:
     tol
         Convergence tolerance of the coupling iteration on the Newton correction, relative to
         the velocity scales ``chord * Omega`` and ``Omega`` (dimensionless), in (0, 1e-2];
-        ``None``: the coupling's own (:attr:`coupling_tol`: :data:`STRONG_TOL` for the strong
-        coupling, 1e-8, as before issue 22, for the others).
+        ``None``: the coupling's own
+        (:attr:`~swimopt.foil.free_swimming.FreeSwimSettings.coupling_tol`:
+        :data:`STRONG_TOL` for the strong coupling, 1e-8, as before issue 22, for the
+        others).
     max_iterations
         Coupling iterations allowed per step, >= 2.
     far_wake_every
