@@ -28,6 +28,7 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
+from .._symbolic import SLEIGH, ParameterLayout
 from .._validation import check_int, check_positive
 from ..errors import ConvergenceError, InvalidParameterError, SwimoptError
 from ..periodic.tracking import amplitude_for_speed
@@ -40,16 +41,29 @@ from .realtime import RealTimeMPC
 __all__ = ["EstimatedMPC", "SleighEKF"]
 
 _NAMES = ("m", "b", "c", "alpha")
+#: the filter's state: the plant's ``(u_x, omega, x, y, theta)``, then the sleigh's
+#: parameters ``(m, b, c, alpha)`` (constant in the model)
+EKF_STATE = ParameterLayout((("plant", 5), ("theta", len(_NAMES))))
+#: the filter's fixed inputs: the slip (12) and the forcing frequency
+EKF_FIXED = ParameterLayout.scalars("A_y", "B_y", "Omega")
 
 
 @lru_cache(maxsize=8)
 def _augmented(n_per: int, substeps: int) -> ca.Function:
-    """``(t, x[9], u, fixed[4]) -> (x_next, dx_next/dx)`` of the RK4 step of the state
-    augmented by ``(m, b, c, alpha)`` (constant); ``fixed = (A_y, B_y, Omega, 0)``."""
+    """``(t, x, u, fixed) -> (x_next, dx_next/dx)`` of the RK4 step of the state augmented
+    by ``(m, b, c, alpha)`` (constant): ``x`` in :data:`EKF_STATE`, ``fixed`` in
+    :data:`EKF_FIXED`."""
     F = _rk4(n_per, substeps, False)
-    t, x, u, fx = ca.SX.sym("t"), ca.SX.sym("x", 9), ca.SX.sym("u"), ca.SX.sym("fixed", 4)
-    model = ca.vertcat(x[5], x[6], x[7], x[8], fx[0], fx[1], 0.0, fx[2], 0.0)
-    x_next = ca.vertcat(F(t, x[:5], u, model), x[5:])
+    t, u = ca.SX.sym("t"), ca.SX.sym("u")
+    x, fx = EKF_STATE.symbol("x"), EKF_FIXED.symbol("fixed")
+    state, fixed = EKF_STATE.unpack(x), EKF_FIXED.unpack(fx)
+    theta = dict(zip(_NAMES, ca.vertsplit(state.theta), strict=True))
+    # the MPC model's parameters (SLEIGH): the estimated sleigh, the slip, no torque of its
+    # own (the held input is u)
+    named = {**theta, "A_y": fixed.A_y, "B_y": fixed.B_y, "Omega": fixed.Omega}
+    named |= {"A": 0.0, "offset": 0.0}
+    model = ca.vertcat(*(named[n] for n in SLEIGH.names))
+    x_next = ca.vertcat(F(t, state.plant, u, model), state.theta)
     return ca.Function("ekf_step", [t, x, u, fx], [x_next, ca.jacobian(x_next, x)])
 
 
@@ -106,7 +120,7 @@ class SleighEKF:
         self.substeps = check_int("substeps", substeps, low=1, high=8)
         self.sample_time = 2 * math.pi / self.Omega / self.samples_per_period
         self._f = _augmented(self.samples_per_period, self.substeps)
-        self._fixed = np.array([self.slip.A_y, self.slip.B_y, self.Omega, 0.0])
+        self._fixed = EKF_FIXED.pack(A_y=self.slip.A_y, B_y=self.slip.B_y, Omega=self.Omega)
         theta0 = np.array([params.m, params.b, params.c, params.alpha])
         scale = np.maximum(np.abs(theta0), 1e-3)  # b may be 0
         rel = [check_positive("param_std", param_std), check_positive("param_walk", param_walk)]
@@ -127,7 +141,7 @@ class SleighEKF:
     @property
     def theta(self) -> np.ndarray:
         """The estimate of ``(m, b, c, alpha)``."""
-        return self._theta0.copy() if self.x is None else self.x[5:].copy()
+        return self._theta0.copy() if self.x is None else EKF_STATE.unpack(self.x).theta.copy()
 
     @property
     def params(self) -> SleighParams:
@@ -143,7 +157,7 @@ class SleighEKF:
         the state). The interval must be the sample time."""
         y = np.array([state.u_x, state.omega, state.x, state.y, state.theta])
         if self.x is None:
-            self.x = np.r_[y, self._theta0]
+            self.x = EKF_STATE.pack(plant=y, theta=self._theta0)
             return
         dt = float(state.t) - float(t_prev)
         if not abs(dt - self.sample_time) <= 1e-9 * max(1.0, self.sample_time):
@@ -151,11 +165,12 @@ class SleighEKF:
         x_pred, Fx = self._f(float(t_prev), self.x, float(tau), self._fixed)
         x_pred, Fx = np.asarray(x_pred).ravel(), np.asarray(Fx)
         P = Fx @ self.P @ Fx.T + self._Q
-        S = P[:5, :5] + self._R
-        K = np.linalg.solve(S, P[:5, :]).T  # P H' S^-1, H = [I 0]
-        self.x = x_pred + K @ (y - x_pred[:5])
-        IKH = np.eye(9)
-        IKH[:, :5] -= K
+        plant = EKF_STATE.slice("plant")  # H = [I 0]: the plant block is measured
+        S = P[plant, plant] + self._R
+        K = np.linalg.solve(S, P[plant, :]).T  # P H' S^-1
+        self.x = x_pred + K @ (y - EKF_STATE.unpack(x_pred).plant)
+        IKH = np.eye(EKF_STATE.size)
+        IKH[:, plant] -= K
         self.P = IKH @ P @ IKH.T + K @ self._R @ K.T  # Joseph form: stays symmetric PSD
         if not (np.all(np.isfinite(self.x)) and np.all(np.isfinite(self.P))):
             # a diverged filter must not reach the controller as a model of NaN
@@ -275,7 +290,7 @@ class EstimatedMPC:
             adapt = self.adapt_feedforward and (est.updates - self.warmup_periods * N) % N == 0
             self._set_model(params, self._feedforward(params) if adapt else None)
         if self.filter_state and est.x is not None:
-            state = PlantState.from_vector(float(state.t), est.x[:5])
+            state = PlantState.from_vector(float(state.t), EKF_STATE.unpack(est.x).plant)
         cmd = self.controller.command(state)
         if cmd.amplitude != 0.0:
             raise InvalidParameterError("command.amplitude", cmd.amplitude, "0 (held torque)")
