@@ -396,6 +396,13 @@ def _build_banded(n_per: int, n: int, substeps: int, qp_solver: str) -> _RTIFunc
     return _RTIFunctions(prepare=prepare, feedback=feedback, guess=guess, n_z=n)
 
 
+def qp_unknowns(n: int, n_z: int) -> ParameterLayout:
+    """The unknowns of the real-time QP: the ``n`` torque moves ``du``, then (with the rotor
+    bound) the ``n_z - n`` slacks."""
+    slack = (("slack", n_z - n),) if n_z > n else ()
+    return ParameterLayout((("du", n), *slack))
+
+
 class _BandedFeedback:
     """``feedback(qp, ds) -> (du, viol)`` of the banded QP: ``ds`` enters the right-hand
     side of gap 0; ``du`` are the ``n`` moves of the solution, ``viol`` their bound
@@ -675,6 +682,7 @@ class RealTimeMPC:
                 self.samples_per_period, self._n, self.substeps, self._rotor, self.qp_solver
             )
         self._prepare_fn = self._fn.prepare
+        self._qp_unknowns = qp_unknowns(self._n, self._fn.n_z)
         self.compile_seconds = 0.0
         if self.compiled:
             # the preparation (the expensive phase) from C, cached on disk by its hash
@@ -722,7 +730,7 @@ class RealTimeMPC:
         # the line-searched SQP iterations (first sample, preparation_iterations > 1)
         # take no trust region: the line search is their globalization
         self._cst_free = self._cst.copy()
-        self._cst_free[CONSTANTS.offsets()["du_max"][0]] = math.inf
+        self._cst_free[CONSTANTS.position("du_max")] = math.inf
 
     # ------------------------------------------------------------------ interface
     def reset(self) -> None:
@@ -763,7 +771,7 @@ class RealTimeMPC:
         self._hist = np.column_stack([hist[:, 1:], [state.theta, state.x, state.y]]).ravel()
         # shift; the new last move repeats the one a period before (near-periodic plan)
         U_next = np.append(U_new[1:], U_new[n - N])
-        s_pred = np.asarray(self._F(t0, s, u, self._cst[: SLEIGH.size])).ravel()
+        s_pred = np.asarray(self._F(t0, s, u, self._cst[CONSTANTS.slice("model")])).ravel()
         if self.preparation_iterations > 1:
             self._sqp(t0 + self.sample_time, s_pred, U_next, self.preparation_iterations, False)
         else:
@@ -808,7 +816,7 @@ class RealTimeMPC:
                 z, viol = self._fn.feedback(self._qp, zero)
                 if float(viol) > VIOLATION_TOL:
                     raise RuntimeError(f"the solution violates its bounds by {float(viol):.3g}")
-                du = np.asarray(z).ravel()[: self._n]
+                du = self._qp_unknowns.unpack(np.asarray(z).ravel()).du
             except RuntimeError as err:
                 if not strict:
                     break
@@ -851,7 +859,7 @@ class RealTimeMPC:
         feedback_time = time.perf_counter() - wall
         if ok:
             self._failures = 0
-            U_new = self._U + np.asarray(z).ravel()[: self._n]
+            U_new = self._U + self._qp_unknowns.unpack(np.asarray(z).ravel()).du
         else:
             self._failures += 1
             if self._failures > self.max_failures:
@@ -875,10 +883,12 @@ class RealTimeMPC:
             args = (self._t_prep, self._s_pred, self._U, self._hist)
             qp, _ = fn.prepare(*args, self._references(self._t_prep), self._cst)
         v = np.asarray(qp).ravel()
-        H = v[: n_z * n_z].reshape(n_z, n_z, order="F")
-        g = v[n_z * n_z : n_z * n_z + n_z]
-        Fm = v[n_z * n_z + n_z : n_z * n_z + n_z + n_z * nx].reshape(n_z, nx, order="F")
-        return H, g, Fm
+        head = (("H", n_z * n_z), ("g", n_z), ("F", n_z * nx))
+        # the prepared QP's vector: H, g, F, then the bounds and constraints (not read here)
+        parts = ParameterLayout((*head, ("rest", v.size - sum(k for _, k in head)))).unpack(v)
+        H = parts.H.reshape(n_z, n_z, order="F")
+        Fm = parts.F.reshape(n_z, nx, order="F")
+        return H, parts.g, Fm
 
     def _references(self, t0: float) -> np.ndarray:
         tk = t0 + self.sample_time * np.arange(1, self._n + 1)

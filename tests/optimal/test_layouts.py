@@ -69,12 +69,15 @@ def test_the_check_finds_what_it_forbids():
 
 #: beyond optimal/: the other modules that pack a parameter vector or pose an NLP / Newton
 #: system on named unknowns (speed tracking's (z, A), collocation's X, Z, theta_N blocks, the
-#: compiled integrators' SLEIGH vectors)
+#: compiled integrators' SLEIGH vectors, the real-time QP's (du, slacks) and its constants, the
+#: EKF's augmented state)
 BEYOND = (
     "periodic/tracking.py",
     "periodic/collocation.py",
     "sleigh/compiled.py",
     "sleigh/simulate.py",
+    "controllers/realtime.py",
+    "controllers/estimator.py",
 )
 
 
