@@ -682,7 +682,8 @@ class RealTimeMPC:
                 self.samples_per_period, self._n, self.substeps, self._rotor, self.qp_solver
             )
         self._prepare_fn = self._fn.prepare
-        self._qp_unknowns = qp_unknowns(self._n, self._fn.n_z)
+        # where the torque moves sit in a QP solution (read once: this runs every sample)
+        self._du = qp_unknowns(self._n, self._fn.n_z).slice("du")
         self.compile_seconds = 0.0
         if self.compiled:
             # the preparation (the expensive phase) from C, cached on disk by its hash
@@ -816,7 +817,7 @@ class RealTimeMPC:
                 z, viol = self._fn.feedback(self._qp, zero)
                 if float(viol) > VIOLATION_TOL:
                     raise RuntimeError(f"the solution violates its bounds by {float(viol):.3g}")
-                du = self._qp_unknowns.unpack(np.asarray(z).ravel()).du
+                du = np.asarray(z).ravel()[self._du]
             except RuntimeError as err:
                 if not strict:
                     break
@@ -859,7 +860,7 @@ class RealTimeMPC:
         feedback_time = time.perf_counter() - wall
         if ok:
             self._failures = 0
-            U_new = self._U + self._qp_unknowns.unpack(np.asarray(z).ravel()).du
+            U_new = self._U + np.asarray(z).ravel()[self._du]
         else:
             self._failures += 1
             if self._failures > self.max_failures:
