@@ -88,31 +88,9 @@ def sweep_spec(
     path: Path | None = None,
     label: str = "grid",
 ) -> SweepSpec:
-    """Validate a grid over a base problem and build every point's problem.
-
-    Parameters
-    ----------
-    base
-        The base problem, or its file (or the name of one in ``problems/``).
-    grid
-        Dotted key -> values (see the module docstring). Keys and values are checked against
-        the base problem: every point is built and validated here, before anything runs.
-    name
-        The sweep's name (default ``<base>_sweep``).
-    quick
-        Run each point's quick version.
-    retries
-        Dask retries of a point whose task raises (0-10).
-    max_points
-        The most points allowed (at most :data:`MAX_POINTS`).
-    path, label
-        The sweep file and the table of the grid, for error messages.
-
-    Raises
-    ------
-    ProblemFileError
-        A key that the base problem does not have, a bad value, an empty grid or axis, or more
-        than ``max_points`` points (naming the file and the key).
+    """Validate a grid over a base problem and build every point's problem:
+    :func:`~swimopt.app.sweeping.spec.make_spec`, whose parameters and errors these are,
+    except that ``base`` may also be a problem file (or the name of one in ``problems/``).
     """
     if not isinstance(base, Problem):
         base = load_problem(base)
