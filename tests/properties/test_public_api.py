@@ -10,6 +10,7 @@ import os
 import tempfile
 
 import numpy as np
+import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
@@ -21,6 +22,17 @@ from swimopt.sleigh import CosineTorque, SleighParams, Slip, simulate
 from ._outcomes import classify
 
 P = SleighParams(m=1.0, b=1.0, c=0.5, I=1.0)
+
+
+@pytest.fixture(scope="module")
+def warm_harmonic_balance():
+    """Build the balance's solvers and accuracy kernels for K = 1..4 once, before the timed
+    cases: the deadline bounds a call, not the one-time build its first call triggers (a
+    cold first case took 15 s in a fresh CI clone, its rerun well under the deadline)."""
+    for K in range(1, 5):
+        harmonic_balance(P, CosineTorque(A=1.0, Omega=1.0), harmonics=K, accuracy="ignore")
+
+
 #: the default accuracy tolerance of harmonic_balance (HB_MAX_RESIDUAL)
 HB_TOL = 1.5
 
@@ -87,7 +99,7 @@ def _hb_ok(lc) -> bool:
     Omega=st.one_of(st.floats(1e-4, 50), anything),
     K=st.one_of(st.integers(1, 4), anything),
 )
-def test_harmonic_balance(A, Omega, K):
+def test_harmonic_balance(A, Omega, K, warm_harmonic_balance):
     classify(
         "harmonic_balance",
         lambda: harmonic_balance(P, CosineTorque(A=A, Omega=Omega), harmonics=K),
