@@ -61,6 +61,11 @@ REFERENCE_RESIDUAL = 1e-3
 MARGIN = 10.0
 #: the largest number of harmonics of a reference
 MAX_REFERENCE = 40
+#: the most quadrature nodes of a reference's mean speed (18): a heading swing
+#: ``max|omega| / Omega`` beyond about 4,000 rad (650 turns a period) needs more; (18) is
+#: then a cancellation of terms 10^3 times the speed, no reference is computed and the
+#: estimate is ``inf`` (a property case at ``Omega = 1e-4`` asked for 10^6 nodes: 70 s)
+MAX_SPEED_NODES = 8192
 #: points per Newton chunk x (4R+1)^2: bounds the memory of the batched Jacobians
 _CHUNK = 4_000_000
 #: a one-term balance (K = 1) with an ODE residual at most this, and well conditioned
@@ -162,7 +167,8 @@ def _quantities(z: np.ndarray, K: int) -> np.ndarray:
 
 
 def _reference_speed(params, slip, R: int, zR: np.ndarray, Omega: np.ndarray) -> np.ndarray:
-    """The mean speed (18) of ``R``-term cycles with enough quadrature nodes."""
+    """The mean speed (18) of ``R``-term cycles with enough quadrature nodes; ``inf``
+    where that is more than :data:`MAX_SPEED_NODES` (no reference)."""
     n1 = 2 * R + 1
     w_max = np.sum(np.abs(zR[:, n1:]), axis=1)
     # the integrand of (18) is band-limited to about max|omega| / Omega (the heading's
@@ -171,8 +177,8 @@ def _reference_speed(params, slip, R: int, zR: np.ndarray, Omega: np.ndarray) ->
     # with a margin, in buckets of 32 nodes (each bucket one batch)
     need = 2.0 * w_max / Omega + 4 * R + 16.0
     nodes = (32 * np.ceil(need / 32)).astype(int)
-    out = np.full(zR.shape[0], np.nan)
-    for N in np.unique(nodes):
+    out = np.full(zR.shape[0], np.inf)
+    for N in np.unique(nodes[nodes <= MAX_SPEED_NODES]):
         sel = nodes == N
         out[sel] = mean_speed_rows(
             zR[sel], params.b, Omega[sel], slip.A_y, slip.B_y, R, nodes=int(N)
@@ -334,6 +340,8 @@ def hb_error_batch(
                 vR = _reference_speed(params, slip, R, zR[conv], Omega[todo[conv]])
                 qK = np.column_stack([qK, v[todo[conv]]])
                 qR = np.column_stack([qR, vR])
+            unreferenced = ~np.all(np.isfinite(qR), axis=1)  # (18) beyond MAX_SPEED_NODES
+            qR = np.where(np.isfinite(qR), qR, 1.0)
             bound = np.max(_relative(qK, qR, rho[:, None]), axis=1)
             seen = np.max(_relative(qK, qR, np.zeros((rho.size, 1))), axis=1)
             # a reference is good enough when it is accurate, or when its own margin is
@@ -343,7 +351,8 @@ def hb_error_batch(
                 accept |= np.max(_lower(qK, qR, rho[:, None]), axis=1) > settled_above
             # an unstable cycle is not the steady state the user reads it as
             lam = _turning_exponent(params, slip, R, zR[conv], Omega[todo[conv]])
-            bound = np.where(lam >= 0.0, np.inf, bound)
+            bound = np.where((lam >= 0.0) | unreferenced, np.inf, bound)
+            accept |= unreferenced  # a larger reference needs still more nodes
             est[todo[conv[accept]]] = bound[accept]
             more = conv[~accept]
             todo, start, K_start = todo[more], zR[more], R

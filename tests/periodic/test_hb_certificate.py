@@ -84,3 +84,20 @@ def test_points_settled_above_the_tolerance_keep_their_flag(slip):
     assert np.array_equal(est > tol, full > tol)
     moved = est != full
     assert moved.any() and np.all(est[moved] > tol)
+
+
+def test_a_heading_swing_beyond_the_quadrature_cap_is_flagged_at_once():
+    """A property case (``A = 253218, Omega = 1e-4``) swings the heading by ~5e5 rad a
+    period: its reference mean speed would need ~10^6 quadrature nodes (70 s, gigabytes).
+    Beyond MAX_SPEED_NODES no reference is computed and the estimate is ``inf``, as the
+    ansatz's own ODE residual (far above 1) says it must be."""
+    from swimopt.periodic import harmonic_balance
+    from swimopt.sleigh import CosineTorque
+
+    with pytest.warns(UserWarning, match="accuracy estimate inf"):
+        lc = harmonic_balance(P, CosineTorque(A=253218.0, Omega=1e-4), harmonics=1)
+    z = lc.coefficients
+    swing = np.hypot(z[3], z[4]) / 1e-4
+    assert 2 * swing > hb_error.MAX_SPEED_NODES
+    assert lc.ode_residual() > 1.0
+    assert lc.error_estimate() == np.inf
