@@ -101,7 +101,8 @@ def _bracket_peak(params, Omega, slip, K, A_start: float, A_max: float):
     best = (prev_A, prev_v, prev)
     lo = prev_A
     while A < A_max:
-        A = min(A * 1.25, A_max)
+        # at least one ulp: * 1.25 rounds a subnormal A of 1 or 2 ulps back to itself
+        A = min(max(A * 1.25, math.nextafter(A, math.inf)), A_max)
         lc = harmonic_balance(
             params,
             CosineTorque(A=A, Omega=Omega),
@@ -177,8 +178,22 @@ def _enforce(lc: LimitCycle, max_residual: float, mode: str, what: str) -> None:
 MIN_SPEED_FRACTION = 1e-6
 
 
+#: the smallest amplitude scale ``alpha Omega^2`` [torque] of speed tracking: its bracket
+#: starts at 1e-3 of it and must be a normal float (a property case at ``Omega = 6e-164``
+#: started it subnormal, and the geometric march stood still)
+MIN_AMPLITUDE_SCALE = 1e-290
+
+
 @lru_cache(maxsize=256)
 def _peak_cached(params, Omega, slip, K, A_max) -> SpeedPeak:
+    if not params.alpha * Omega**2 >= MIN_AMPLITUDE_SCALE:
+        bound = math.sqrt(MIN_AMPLITUDE_SCALE / params.alpha)
+        raise InvalidParameterError(
+            "Omega",
+            Omega,
+            f">= {bound:g} = sqrt({MIN_AMPLITUDE_SCALE:g} / alpha) for speed tracking (below it "
+            f"the amplitude scale alpha Omega^2 underflows; alpha = {params.alpha:g})",
+        )
     if A_max is None:  # the default bracket, within the amplitudes a torque may have
         A_max = min(100 * params.alpha * Omega**2, torque_module.MAX_AMPLITUDE)
     # never start above the user's A_max (the answer must respect it)

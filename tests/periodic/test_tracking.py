@@ -60,3 +60,25 @@ def test_peak_speed_rejects_bad_input():
         peak_speed(P, harmonics=0, Omega=1.0)
     with pytest.raises(InvalidParameterError, match="params"):
         peak_speed("sleigh", Omega=1.0)
+
+
+@pytest.mark.parametrize("Omega", [5.79e-164, 1e-300, 5e-324])
+def test_a_frequency_whose_amplitude_scale_underflows_is_refused(Omega):
+    """A property case (``Omega = 5.79e-164``) started the amplitude bracket at a subnormal
+    A, which ``* 1.25`` rounds back to itself: the march never ended. The frequency is now
+    refused by name, with the bound."""
+    with pytest.raises(InvalidParameterError, match=r"Omega=.*>= 7.07107e-146"):
+        amplitude_for_speed(P, 0.1, Omega=Omega)
+    with pytest.raises(InvalidParameterError, match="Omega"):
+        peak_speed(P, Omega=Omega)
+
+
+def test_the_amplitude_march_moves_from_a_subnormal_start():
+    """``A * 1.25`` rounds a subnormal A of one ulp back to itself: the march steps at
+    least one ulp and reaches the bound (the mean speed (18) grows like A^2, zero in
+    doubles here, so it never turns down)."""
+    from swimopt.periodic.tracking import _bracket_peak
+
+    _, hi, (A_best, v_best, _) = _bracket_peak(P, 1.0, Slip(), 1, 5e-324, 1e-321)
+    assert hi == 1e-321 and A_best == 1e-321
+    assert v_best == 0.0
