@@ -146,7 +146,8 @@ def test_gait_evaluation(gait, t, which):
 def test_tradeoff_curves(tau_max_values, v_targets, intervals, free_period):
     def call():
         if _positive_list(tau_max_values) and _positive_list(v_targets):
-            if type(intervals) is int and type(free_period) is bool:
+            # free_period may be numpy's bool: check_bool accepts it as a flag
+            if type(intervals) is int and isinstance(free_period, bool | np.bool_):
                 return (
                     OUT_OF_BUDGET  # a valid curve takes many solves: out of this test's time budget
                 )
