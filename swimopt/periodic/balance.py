@@ -45,6 +45,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import lru_cache
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -221,16 +222,31 @@ def _mm(M: np.ndarray, v):
     return out
 
 
+#: the most harmonics whose balance is built of CasADi's SX scalars (the fastest to
+#: evaluate); above, of MX matrix operations: the scalar graph of the balance and of its
+#: derivatives grows like K^3 (the first harmonic_balance at K = 40 built for 72 s with SX:
+#: IPOPT's derivatives 17 s, the polish's Jacobian 16 s; 0.3 s and 0.03 s with MX)
+SX_MAX_HARMONICS = 10
+
+
+def symbol_type(K: int) -> Any:  # type[SX] | type[MX]: the stubs type each call apart
+    """``casadi.SX`` for ``K <= SX_MAX_HARMONICS``, else ``casadi.MX``: the symbols of the
+    ``K``-harmonic balance (a function built of MX is called with MX or numbers only)."""
+    return ca.SX if K <= SX_MAX_HARMONICS else ca.MX
+
+
 @lru_cache(maxsize=16)
 def balance_function(K: int) -> ca.Function:
-    """``e = hb_balance(z, x, f)``: the ``4K + 1`` balance equations as a CasADi Function.
+    """``e = hb_balance(z, x, f)``: the ``4K + 1`` balance equations as a CasADi Function
+    (of SX up to :data:`SX_MAX_HARMONICS`, of MX above).
 
     Inputs: ``z`` coefficients, ``x = (m b, m, c, alpha)``,
     ``f = (A, Omega, A_y, B_y)``. Output ``e`` (zero on a solution).
     """
-    z = ca.SX.sym("z", layout(K).size)
-    x = ca.SX.sym("x", 4)
-    f = ca.SX.sym("f", 4)
+    S = symbol_type(K)
+    z = S.sym("z", layout(K).size)
+    x = S.sym("x", 4)
+    f = S.sym("f", 4)
     e7, e8 = balance_equations(z, x, f, K)
     return ca.Function(f"hb_balance_K{K}", [z, x, f], [ca.vertcat(e7, e8)], ["z", "x", "f"], ["e"])
 
@@ -357,12 +373,13 @@ def mean_speed_function(K: int) -> ca.Function:
 
 @lru_cache(maxsize=16)
 def _balance_linear_parts(K: int) -> ca.Function:
-    L = layout(K)
-    z = ca.SX.sym("z", L.size)
-    x = ca.SX.sym("x", 4)
-    f = ca.SX.sym("f", 4)
+    L, S = layout(K), symbol_type(K)
+    z = S.sym("z", L.size)
+    x = S.sym("x", 4)
+    f = S.sym("f", 4)
     e = balance_function(K)(z, x, f)
-    C = ca.jacobian(e, x)  # e is linear in x: e = C x + e(x=0)
+    # e is linear in x: e = C x + e(x=0); MX's Jacobian still names x (constant in it)
+    C = ca.substitute(ca.jacobian(e, x), x, ca.DM.zeros(4))
     d = -ca.substitute(e, x, ca.DM.zeros(4))
     return ca.Function(f"hb_linear_K{K}", [z, f], [C, d], ["z", "f"], ["C", "d"])
 

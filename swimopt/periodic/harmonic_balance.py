@@ -30,7 +30,7 @@ from .._symbolic import (
 from .._validation import check_accuracy, check_array, check_int, check_real, enforce_accuracy
 from ..errors import ConvergenceError, InvalidParameterError
 from ..sleigh.params import CosineTorque, SleighParams, Slip, require, resolve_slip
-from .balance import HarmonicLayout, balance_function
+from .balance import HarmonicLayout, balance_function, symbol_type
 from .limit_cycle import LimitCycle
 
 __all__ = [
@@ -102,10 +102,10 @@ def _hb_solver(K: int) -> NLPSolver:
 
 @lru_cache(maxsize=16)
 def _residual_and_jacobian(K: int) -> ca.Function:
-    L = HarmonicLayout(K)
-    z = ca.SX.sym("z", L.size)
-    x = ca.SX.sym("x", 4)
-    f = ca.SX.sym("f", 4)
+    L, S = HarmonicLayout(K), symbol_type(K)
+    z = S.sym("z", L.size)
+    x = S.sym("x", 4)
+    f = S.sym("f", 4)
     e = balance_function(K)(z, x, f)
     return ca.Function(f"hb_newton_K{K}", [z, x, f], [e, ca.jacobian(e, z)])
 

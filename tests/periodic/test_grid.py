@@ -55,7 +55,7 @@ def test_grid_mean_speed_matches_limit_cycle():
     assert float(ds.mean_speed.sel(A=1.0, Omega=2.0)) == pytest.approx(lc.mean_speed, rel=1e-12)
 
 
-@pytest.mark.parametrize("K", [1, 2, 4])
+@pytest.mark.parametrize("K", [1, 2, 4, 11, 16])  # 11, 16: the balance is built of MX
 def test_batched_equations_and_jacobian_match_casadi(K):
     rng = np.random.default_rng(K)
     n = 20
@@ -105,3 +105,22 @@ def test_balance_matrix_rejects_bad_input():
         balance_matrix([0.1, 0, 0, 0.5, 0], K=1, A=1.0, Omega=0.0)
     with pytest.raises(InvalidParameterError, match="K"):
         balance_matrix([0.1, 0, 0, 0.5, 0], K=0, A=1.0, Omega=1.0)
+
+
+@pytest.mark.parametrize("K", [3, 11])
+def test_the_balance_is_built_of_sx_up_to_ten_harmonics_and_of_mx_above(K):
+    """SX's scalar graph of the balance and its derivatives grows like K^3 (a first
+    harmonic_balance at K = 40 built for 72 s); above SX_MAX_HARMONICS it is MX. Both
+    give the numpy equations, and the identification's linear form ``C x - d`` too."""
+    from swimopt.periodic.balance import SX_MAX_HARMONICS, balance_function, balance_matrix
+
+    kind = "SXFunction" if K <= SX_MAX_HARMONICS else "MXFunction"
+    assert balance_function(K).class_name() == kind
+    rng = np.random.default_rng(7)
+    z = rng.normal(size=4 * K + 1)
+    f = np.array([1.3, 0.8, 0.03, -0.02])
+    x = P.as_vector()
+    e = balance_residual_batch(z[None, :], x, f[None, :], K)[0]
+    assert np.allclose(np.asarray(balance_function(K)(z, x, f)).ravel(), e, atol=1e-12)
+    C, d = balance_matrix(z, K=K, A=f[0], Omega=f[1], A_y=f[2], B_y=f[3])
+    assert np.allclose(np.asarray(C) @ x - np.asarray(d).ravel(), e, atol=1e-12)
