@@ -10,8 +10,15 @@ Workloads (the issue-22 budget in brackets, on this machine):
   (``swimopt.optimal._nlp.cached_functions``; the untimed warm-up run fills it);
 * ``gait, NLPs built``: the same with the disk cache off (a first use, or after a change
   of the code that shapes the NLPs).
+* ``harmonic_balance K=40``: ``import swimopt`` and a first balance of 40 harmonics (its
+  CasADi functions are built in the call; of MX above 10 harmonics since the SX build took
+  over a minute).
 
-Last measured (2026-12-23, medians of 7, load 0.8 before and 1.1 after, against a ``git
+Last measured (2026-12-23, medians of 3, load 0.8 before and 1.0 after, against a ``git
+archive`` of 17d61e3, the balance still of SX above 10 harmonics): ``harmonic_balance
+K=40`` 2.16 s [2.02, 2.21] (compare tree 82.9 s: 38.4x), ``gait`` 1.29 s (compare tree
+1.33 s), ``periodic_orbit`` 0.303 s, ``import swimopt`` 0.045 s, floors 0.648 s (scipy)
+and 0.159 s (casadi). Before that (medians of 7, load 0.8 before and 1.1 after, against a ``git
 archive`` of the branch's base 9730a9b as the compare tree): ``gait`` 1.56 s [1.20, 1.83]
 (compare tree 3.17 s: 2.03x), ``gait, NLPs built`` 2.65 s, ``periodic_orbit`` 0.408 s
 (compare tree 0.338 s), ``import swimopt`` 0.044 s, floors ``import numpy,
@@ -60,6 +67,12 @@ WORKLOADS = {
         f"g = optimize_gait({SLEIGH}, Omega=1.0, tau_max=1.0, slip={SLIP}); "
         "assert g.gain > 0.5"
     ),
+    # a first balance of many harmonics: its CasADi functions are built in the call
+    "harmonic_balance K=40": (
+        "import swimopt as so; "
+        f"lc = so.harmonic_balance({SLEIGH}, so.CosineTorque(A=3.0, Omega=1.0), harmonics=40); "
+        "assert lc.accuracy < 1e-10"
+    ),
     # the same without the disk cache of built NLPs (a first use, or a changed source)
     "gait, NLPs built": (
         "import swimopt as so; from swimopt.optimal import optimize_gait; "
@@ -68,7 +81,7 @@ WORKLOADS = {
         "assert g.gain > 0.5"
     ),
 }
-SWIMOPT = ("import swimopt", "periodic_orbit", "gait")
+SWIMOPT = ("import swimopt", "periodic_orbit", "gait", "harmonic_balance K=40")
 
 
 def run_once(code: str, tree: str | None = None) -> float:
@@ -94,7 +107,7 @@ def main(repeats: int = 7, compare_tree: str | None = None, quick: bool = False)
         jobs += [
             (f"{name} [compare tree]", WORKLOADS[name], compare_tree)
             for name in SWIMOPT
-            if not (quick and name == "gait")
+            if not (quick and name in ("gait", "harmonic_balance K=40"))
         ]
     for _, code, tree in jobs:  # warm the OS file cache and the on-disk caches: not timed
         run_once(code, tree)
