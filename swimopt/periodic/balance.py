@@ -363,10 +363,13 @@ def mean_speed_equation(z, b, g, K: int, *, cos=np.cos, sin=np.sin, nodes: int |
 
 @lru_cache(maxsize=16)
 def mean_speed_function(K: int) -> ca.Function:
-    """``v = hb_mean_speed(z, b, g)``: :func:`mean_speed_equation` as a CasADi Function."""
-    z = ca.SX.sym("z", layout(K).size)
-    b = ca.SX.sym("b")
-    g = ca.SX.sym("g", 3)
+    """``v = hb_mean_speed(z, b, g)``: :func:`mean_speed_equation` as a CasADi Function
+    (of SX up to :data:`SX_MAX_HARMONICS`, of MX above: speed tracking's Hessian of the
+    SX form took 41 s to build at K = 25)."""
+    S = symbol_type(K)
+    z = S.sym("z", layout(K).size)
+    b = S.sym("b")
+    g = S.sym("g", 3)
     v = mean_speed_equation(z, b, g, K, cos=ca.cos, sin=ca.sin)
     return ca.Function(f"hb_mean_speed_K{K}", [z, b, g], [v], ["z", "b", "g"], ["v"])
 

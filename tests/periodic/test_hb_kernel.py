@@ -66,7 +66,7 @@ def test_a_singular_point_comes_back_not_converged():
     assert np.isnan(res[0]) and np.all(np.isnan(zc))
 
 
-@pytest.mark.parametrize("K, nodes", [(1, None), (3, 64), (3, 160)])
+@pytest.mark.parametrize("K, nodes", [(1, None), (3, 64), (3, 160), (12, None)])  # 12: MX
 def test_the_compiled_mean_speed_is_casadis(K, nodes):
     slip = Slip(A_y=0.03, B_y=0.03)
     z = 0.5 * RNG.normal(size=(5, 4 * K + 1))
