@@ -822,6 +822,15 @@ def _replay_rhs(gait: Gait) -> Callable[[float, np.ndarray, float | None], list[
 #: million periods ran for hours, ten million ran out of memory). Raise it
 #: (``swimopt.optimal.optimize.MAX_REPLAY_PERIODS = ...``) for a longer replay.
 MAX_REPLAY_PERIODS = 10_000
+#: the most right-hand-side evaluations of one mesh interval of :func:`simulate_gait`
+#: (hundreds on a gait's own scale even at rtol 1e-16; an initial speed of 1e12 made the
+#: turning rate's dynamics so fast that DOP853 stepped 1e-11 time units at a time, without
+#: end). Raise it (``swimopt.optimal.optimize.MAX_INTERVAL_EVALUATIONS = ...``) if needed.
+MAX_INTERVAL_EVALUATIONS = 200_000
+
+
+class _ReplayBudget(Exception):
+    """An interval of the replay used up :data:`MAX_INTERVAL_EVALUATIONS`."""
 
 
 @dataclass(frozen=True)
@@ -909,7 +918,14 @@ def simulate_gait(
             raise InvalidParameterError("x0", x0.tolist(), "5 numbers (u_x, omega, x, y, theta)")
     from scipy.integrate import solve_ivp  # here: its import is most of a cold gait's replay
 
-    rhs = _replay_rhs(gait)
+    unbounded_rhs, evaluations = _replay_rhs(gait), [0]
+
+    def rhs(t: float, y: np.ndarray, U: float | None) -> list[float]:
+        evaluations[0] += 1
+        if evaluations[0] > MAX_INTERVAL_EVALUATIONS:
+            raise _ReplayBudget
+        return unbounded_rhs(t, y, U)
+
     I_r = gait.rotor_inertia
     s0 = gait.initial_state() if x0 is None else x0
     om_r0 = gait.mesh_states[0, 3] if I_r else 0.0
@@ -919,16 +935,27 @@ def simulate_gait(
     ys, rel = [y], 0.0
     for k, (a, b) in enumerate(itertools.pairwise(edges)):
         U = float(gait.controls[k % N]) if gait.control == "piecewise" else None
-        sol = solve_ivp(
-            rhs,
-            (a, b),
-            ys[-1],
-            method="DOP853",
-            rtol=rtol,
-            atol=atol,
-            args=(U,),
-            dense_output=I_r is not None,
-        )
+        evaluations[0] = 0
+        try:
+            sol = solve_ivp(
+                rhs,
+                (a, b),
+                ys[-1],
+                method="DOP853",
+                rtol=rtol,
+                atol=atol,
+                args=(U,),
+                dense_output=I_r is not None,
+            )
+        except _ReplayBudget:
+            raise ConvergenceError(
+                f"replay of the gait: mesh interval {k} took more than "
+                f"{MAX_INTERVAL_EVALUATIONS} right-hand-side evaluations",
+                status="evaluation budget exceeded",
+                hint="an initial state x0 far from the gait's scale makes the dynamics stiff: "
+                "start on the orbit (x0=None) or nearer it; or raise "
+                "swimopt.optimal.optimize.MAX_INTERVAL_EVALUATIONS",
+            ) from None
         if not sol.success:
             raise ConvergenceError("replay of the gait", status=sol.message)
         if I_r:

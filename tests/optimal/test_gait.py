@@ -209,3 +209,19 @@ def test_the_replay_is_a_dataclass_with_deprecated_dict_reads(fastest):
         rep["speed"]
     d = rep.to_dict()
     assert "states" not in d and len(d["final_state"]) == 5
+
+
+def test_a_replay_from_a_far_off_state_ends_with_a_named_error(monkeypatch):
+    """A property case replayed from ``u_x = 1e12``: the turning rate's dynamics became so
+    fast that DOP853 stepped 1e-11 time units at a time without end. Each mesh interval now
+    has a budget of right-hand-side evaluations; the gait's own replay needs about 200 at
+    rtol 1e-16 (so a budget of 2,000 still passes it) and the far-off start overruns it."""
+    import swimopt.optimal.optimize as optimize_module
+
+    gait = optimize_gait(FIG2, Omega=1.0, tau_max=1.0, intervals=8, compare=False)
+    monkeypatch.setattr(optimize_module, "MAX_INTERVAL_EVALUATIONS", 2_000)
+    replay = simulate_gait(gait, rtol=1e-16, atol=1e-16)
+    assert replay.mean_speed == pytest.approx(gait.mean_speed, rel=1e-6)
+    with pytest.raises(ConvergenceError, match="right-hand-side evaluations") as info:
+        simulate_gait(gait, periods=6, rtol=1e-10, atol=1e-12, x0=[1e12, 0, 1e-12, 0, 0])
+    assert info.value.status == "evaluation budget exceeded"
