@@ -751,6 +751,13 @@ class PanelSolver:
         wp = state.wake_panel
         if wp == 0:
             wp = self._first_wake_panel(kin, cw_te, dt)
+            if not abs(wp) > 0.0:  # dt times the TE speed underflowed (dt = 5e-324)
+                raise SimulationError(
+                    f"the first wake panel has zero length (dt={dt:g} times the trailing "
+                    "edge's relative speed underflows): use a larger dt",
+                    time=kin.t,
+                    step=k,
+                )
         min_len = self._min_panel_length
         a_vec = self._solve(vbn - cn)
         kws, kw = self.kutta_weights_src, self.kutta_weights

@@ -318,3 +318,13 @@ def test_kutta_condition_equal_te_pressures():
     run = simulate_prescribed(f, Pitch(amplitude=0.2, frequency=0.5, pivot=0.25), 2.0, 0.02)
     scale = np.max(np.abs(run.cp))
     assert np.max(np.abs(run.cp[:, 0] - run.cp[:, -1])) < 1e-9 * scale
+
+
+def test_a_step_too_short_for_a_wake_panel_is_a_simulation_error():
+    """A property case (``dt = 5e-324``, no freestream): the first wake panel's length
+    ``dt`` times the trailing edge's speed underflowed to zero and its unit vector divided
+    by it (a bare ZeroDivisionError). Now a SimulationError naming the step."""
+    f = naca4("0012", n_panels=40)
+    with pytest.raises(SimulationError, match="zero length") as err:
+        simulate_prescribed(f, Steady(alpha=0.05), 5e-324, 5e-324, freestream=0.0)
+    assert err.value.step == 1
