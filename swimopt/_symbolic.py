@@ -231,22 +231,25 @@ GAIT_PARAMETERS = OPTIMAL_PHYSICAL.extend(
 )
 
 
+def physical_fields(params: Any, slip: Any) -> dict[str, float]:
+    """``m, b, c, alpha`` of a sleigh and ``A_y, B_y`` of a slip, by name: the leading block
+    of every parameter layout that extends :data:`SLEIGH`'s physical fields (``pack(**...)``)."""
+    return {
+        "m": params.m,
+        "b": params.b,
+        "c": params.c,
+        "alpha": params.alpha,
+        "A_y": slip.A_y,
+        "B_y": slip.B_y,
+    }
+
+
 def sleigh_parameters(
     params: Any, slip: Any, *, A: float = 0.0, Omega: float, offset: float = 0.0
 ) -> np.ndarray:
     """The :data:`SLEIGH` vector of a sleigh (anything with ``m, b, c, alpha``), a slip
     (``A_y, B_y``) and the torque ``A cos(Omega t) + offset``."""
-    return SLEIGH.pack(
-        m=params.m,
-        b=params.b,
-        c=params.c,
-        alpha=params.alpha,
-        A_y=slip.A_y,
-        B_y=slip.B_y,
-        A=A,
-        Omega=Omega,
-        offset=offset,
-    )
+    return SLEIGH.pack(**physical_fields(params, slip), A=A, Omega=Omega, offset=offset)
 
 
 def torque_expression(t: Any, q: ParameterFields) -> Any:

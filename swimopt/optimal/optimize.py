@@ -37,7 +37,7 @@ from numpy.typing import ArrayLike
 
 from .._compat import DictReads
 from .._settings import resolve_settings
-from .._symbolic import GAIT_PARAMETERS, slip_velocity
+from .._symbolic import GAIT_PARAMETERS, physical_fields, slip_velocity
 from .._validation import (
     check_array,
     check_positive,
@@ -124,12 +124,7 @@ class GaitProblem:
         """The NLP's parameter vector (:data:`swimopt._symbolic.GAIT_PARAMETERS`)."""
         P, slip, s = self.params, self.slip, self.settings
         return GAIT_PARAMETERS.pack(
-            m=P.m,
-            b=P.b,
-            c=P.c,
-            alpha=P.alpha,
-            A_y=slip.A_y,
-            B_y=slip.B_y,
+            **physical_fields(P, slip),
             T=T if T is not None else 2 * math.pi / self.Omega,
             tau_max=s.tau_max,
             v_ref=s.v_ref or 0.0,
@@ -645,12 +640,7 @@ def _check_replay(g: Gait, x0: np.ndarray) -> tuple[float, np.ndarray]:
     for k in range(N):
         coef = g.controls[k] if g.control == "piecewise" else g.controls
         q = L.pack(
-            m=P.m,
-            b=P.b,
-            c=P.c,
-            alpha=P.alpha,
-            A_y=slip.A_y,
-            B_y=slip.B_y,
+            **physical_fields(P, slip),
             Omega=g.Omega,
             t_start=k * T / N,
             h=T / N,

@@ -41,7 +41,7 @@ import numpy as np
 
 from .._io import write_json
 from .._settings import resolve_settings
-from .._symbolic import TURN, ParameterLayout, slip_velocity, turn_decisions
+from .._symbolic import TURN, ParameterLayout, physical_fields, slip_velocity, turn_decisions
 from .._validation import check_int, check_positive, check_real, check_times
 from ..errors import ConvergenceError, InvalidParameterError
 from ..periodic.collocation import collocation_mesh, periodic_orbit
@@ -564,12 +564,7 @@ def optimal_turn(
             "tau_max", s.tau_max, f"> the cruise amplitude {cruise.A_c:.6g}"
         )
     p = TURN.pack(
-        m=params.m,
-        b=params.b,
-        c=params.c,
-        alpha=params.alpha,
-        A_y=slip.A_y,
-        B_y=slip.B_y,
+        **physical_fields(params, slip),
         Omega=Omega,
         A_c=cruise.A_c,
         tau_max=s.tau_max,

@@ -19,7 +19,14 @@ import casadi as ca
 import numpy as np
 
 from .. import torque as torque_module
-from .._symbolic import SLEIGH, NLPSolver, ParameterLayout, balance_inputs, nlp_solver
+from .._symbolic import (
+    SLEIGH,
+    NLPSolver,
+    ParameterLayout,
+    balance_inputs,
+    nlp_solver,
+    physical_fields,
+)
 from .._validation import check_accuracy, check_int, check_positive, enforce_accuracy
 from ..errors import ConvergenceError, InfeasibleTargetError, InvalidParameterError
 from ..sleigh.params import CosineTorque, SleighParams, Slip, require, resolve_slip
@@ -79,16 +86,7 @@ def _tracking_solver(K: int, maximize: bool) -> NLPSolver:
 
 
 def _pvec(params: SleighParams, Omega: float, slip: Slip, v_ref: float) -> np.ndarray:
-    return TRACKING.pack(
-        m=params.m,
-        b=params.b,
-        c=params.c,
-        alpha=params.alpha,
-        A_y=slip.A_y,
-        B_y=slip.B_y,
-        Omega=Omega,
-        v_ref=v_ref,
-    )
+    return TRACKING.pack(**physical_fields(params, slip), Omega=Omega, v_ref=v_ref)
 
 
 def _bracket_peak(params, Omega, slip, K, A_start: float, A_max: float):
