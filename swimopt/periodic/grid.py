@@ -20,6 +20,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from .._settings import resolve_settings
+from .._symbolic import physical_fields
 from .._validation import (
     check_accuracy,
     check_array,
@@ -287,12 +288,7 @@ def _dataset(
         coords={"A": A_arr, "Omega": W_arr, "coefficient": np.arange(Z.shape[-1])},
         attrs={
             "harmonics": K,
-            "m": params.m,
-            "b": params.b,
-            "c": params.c,
-            "alpha": params.alpha,
-            "A_y": slip.A_y,
-            "B_y": slip.B_y,
+            **physical_fields(params, slip),
             **attrs,
         },
     )

@@ -44,6 +44,7 @@ if TYPE_CHECKING:  # xarray is imported on first use (import cost)
 from .._checkpoint import CheckpointStore, read_arrays, write_arrays
 from .._io import atomic_path, write_json
 from .._settings import resolve_settings
+from .._symbolic import physical_fields
 from .._validation import (
     check_accuracy,
     check_array,
@@ -603,12 +604,7 @@ def _dataset(grid: _Grid, arrays: dict[str, np.ndarray], attrs: dict[str, Any]) 
             "mesh": np.arange(N),
         },
         attrs={
-            "m": params.m,
-            "b": params.b,
-            "c": params.c,
-            "alpha": params.alpha,
-            "A_y": slip.A_y,
-            "B_y": slip.B_y,
+            **physical_fields(params, slip),
             **attrs,
         },
     )
