@@ -8,11 +8,13 @@ the best optimum that passes the post-checks (the earliest start among optima wi
 :data:`SAME_OPTIMUM`). ``"auto"``: the first start (the guess, else the best cosine, else
 a cosine at ``0.7 tau_max``) and the square wave (the bang-bang shape of the max-speed
 optimum), and for the maximum speed under a prescribed slip (not autonomous: the phase
-matters) square waves at ``min(N, 32)`` phases; with a stability margin instead the first
+matters) a scan of square-wave phases on the mesh's resolution (``min(N, 32)`` phases):
+every fourth, then the phases within four of the best (:func:`_refined_phases`; 13
+solves instead of 31 on 32 intervals); with a stability margin instead the first
 start, continuation from the unconstrained optimum and a homotopy in the margin
 (:data:`HOMOTOPY_STEP`). An int ``n``: the first ``n`` of (the first start, [margin:
 continuation, homotopy], the square wave, cosines at ``1, 0.5, 0.25, 0.75 tau_max``, the
-phase scan or a quarter-period-shifted square wave).
+full phase scan (every phase) or a quarter-period-shifted square wave).
 
 Accuracy. A converged collocation can still be a poor approximation (at Omega = 0.02 the
 intervals are 10 time units long against the sleigh's ``m / c = 2``: 9.6 % off). The
@@ -73,6 +75,9 @@ __all__ = ["GaitProblem", "GaitReplay", "cosine_baseline", "optimize_gait", "sim
 PERIOD_RANGE = 4.0
 #: the most square-wave phases scanned (max speed under a prescribed slip)
 PHASE_SCAN = 32
+#: the ``"auto"`` scan solves every PHASE_STRIDE-th phase, then the phases about the best
+#: (:func:`_refined_phases`)
+PHASE_STRIDE = 4
 #: the smoothing factors of the continuation in ``max(P, 0)`` (negative power lost)
 LOST_CONTINUATION = (100.0, 10.0, 3.0)
 #: the branches the sharpening of the lost-power continuation is started on (intervals)
@@ -266,22 +271,48 @@ def cosine_baseline(
 
 
 def _cosine(pb: GaitProblem) -> Gait:
-    """Grid (harmonic balance) then the cosine-only collocation solve."""
-    A, Om = _cosine_grid_best(pb)
+    """Grid (harmonic balance) then the cosine-only collocation solve, started on the
+    grid's balance (:func:`_guess_from_balance`)."""
+    A, Om, z = _cosine_grid_best(pb)
     pb = replace(pb, Omega=Om).with_settings(control="cosine", harmonics=1, stability_margin=None)
-    orbit = periodic_orbit(
-        pb.params,
-        CosineTorque(A=A, Omega=Om),
-        slip=pb.slip,
-        intervals=pb.settings.intervals,
-        degree=pb.settings.degree,
-        scheme=pb.settings.scheme,
-        heading=True,
-    )
-    return _solve_gait(pb, _guess_from_orbit(orbit, A))
+    return _solve_gait(pb, _guess_from_balance(pb, z, A))
 
 
-def _cosine_grid_best(pb: GaitProblem) -> tuple[float, float]:
+def _guess_from_balance(pb: GaitProblem, z: np.ndarray, A: float) -> _Guess:
+    """The start of the cosine ``A cos(Omega t)`` on its ``K``-term balance ``z`` (13)-(14)
+    (``K = (len(z) - 1) / 4``): ``u_x`` and ``omega`` of the ansatz, the heading its
+    zero-mean integral turned so that the mean displacement is along ``+x``.
+
+    Why not the collocated orbit (:func:`_guess_from_orbit`): the 6-term balance of the
+    grid is already within ~1e-6 of it (the solve converges from either in as few
+    iterations), and a first orbit builds its CasADi functions (80 ms of a cold
+    :func:`optimize_gait`).
+    """
+    K, Om, b = (z.size - 1) // 4, pb.Omega, pb.params.b
+    L, n1 = HarmonicLayout(K), 2 * K + 1
+
+    def ansatz(tt: np.ndarray) -> np.ndarray:
+        ph = Om * np.asarray(tt, dtype=float).ravel()
+        Ux, _, W, _ = L.basis(ph)
+        return np.column_stack([Ux @ z[:n1], W @ z[n1:], L.heading_basis(ph) @ z[n1:] / Om])
+
+    T = 2 * math.pi / Om
+    t = np.linspace(0.0, T, 16 * pb.settings.intervals, endpoint=False)
+    st = ansatz(t)
+    v = pb.slip.u_y(t, Om) + b * st[:, 1]  # eqs. (9)-(10): the lateral velocity of the point
+    dx = np.mean(st[:, 0] * np.cos(st[:, 2]) - v * np.sin(st[:, 2]))
+    dy = np.mean(st[:, 0] * np.sin(st[:, 2]) + v * np.cos(st[:, 2]))
+    rot = -math.atan2(dy, dx)
+
+    def state(tt: np.ndarray) -> np.ndarray:
+        out = ansatz(tt)
+        out[:, 2] += rot
+        return out
+
+    return _Guess(T, state, lambda tt: A * np.cos(Om * np.asarray(tt)))
+
+
+def _cosine_grid_best(pb: GaitProblem) -> tuple[float, float, np.ndarray]:
     s = pb.settings
     n_A = 41
     A = np.linspace(pb.settings.tau_max / n_A, pb.settings.tau_max, n_A)
@@ -291,11 +322,12 @@ def _cosine_grid_best(pb: GaitProblem) -> tuple[float, float]:
         else np.array([pb.Omega])
     )
     # only a starting point for the optimizer, whose own result is checked
-    v, B_w = _balance_grid(pb, A, W, 6)  # (A, Omega)
+    v, Z = _balance_grid(pb, A, W, 6)  # (A, Omega)
+    B_w = Z[..., 2 * 6 + 2]
     if pb.settings.objective == "max_speed":
         score = np.where(np.isfinite(v), v, -np.inf)
         i, j = map(int, np.unravel_index(np.argmax(score), score.shape))
-        return float(A[i]), float(W[j])
+        return float(A[i]), float(W[j]), Z[i, j]
     # a target: on each frequency the smallest amplitude that reaches it (first branch)
     best, arg = math.inf, None
     for j in range(W.size):
@@ -308,7 +340,7 @@ def _cosine_grid_best(pb: GaitProblem) -> tuple[float, float]:
         else:  # mean(tau omega) = A B_w / 2 (B_w: cos amplitude of omega)
             J = A[i] * B_w[i, j] / 2 / pb.settings.v_ref
         if J < best:
-            best, arg = J, (float(A[i]), float(W[j]))
+            best, arg = J, (float(A[i]), float(W[j]), Z[i, j])
     if arg is None:
         raise ConvergenceError(
             f"no cosine with A <= tau_max={s.tau_max:g} reaches v_ref={s.v_ref:g}",
@@ -321,11 +353,12 @@ def _cosine_grid_best(pb: GaitProblem) -> tuple[float, float]:
 def _balance_grid(
     pb: GaitProblem, A: np.ndarray, W: np.ndarray, K: int
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Mean speeds (18) and ``B_w`` of the ``K``-term balance on the grid ``A x W``, NaN
-    where unconverged: the numbers of ``harmonic_balance_grid(..., accuracy="ignore")``
-    (the same batch Newton and continuation) without its accuracy estimates and its
-    xarray Dataset, whose import (with the array libraries xarray probes, dask among
-    them) was a third of a cold :func:`optimize_gait`."""
+    """Mean speeds (18) ``(nA, nW)`` and coefficients ``(nA, nW, 4K+1)`` of the ``K``-term
+    balance on the grid ``A x W``, NaN where unconverged: the numbers of
+    ``harmonic_balance_grid(..., accuracy="ignore")`` (the same batch Newton and
+    continuation) without its accuracy estimates and its xarray Dataset, whose import
+    (with the array libraries xarray probes, dask among them) was a third of a cold
+    :func:`optimize_gait`."""
     L, x, slip = HarmonicLayout(K), pb.params.as_vector(), pb.slip
     AA, WW = np.meshgrid(A, W, indexing="ij")
     f = np.column_stack(
@@ -343,7 +376,7 @@ def _balance_grid(
     zs = np.nan_to_num(Z.reshape(-1, L.size)).T
     speed = mean_speed_equation(zs, pb.params.b, f[:, 1:].T, K).reshape(A.size, W.size)
     speed[~OK] = np.nan
-    return speed, np.where(OK, Z[..., 2 * K + 2], np.nan)
+    return speed, np.where(OK[..., None], Z, np.nan)
 
 
 @dataclass(frozen=True)
@@ -492,15 +525,11 @@ def _start_plan(pb: GaitProblem, first: _Guess, n: int | None) -> list[tuple[str
     # a prescribed slip makes the phase of the waveform matter, and on the mesh each phase
     # of a bang-bang gait is its own local optimum (Fig. 2 sleigh, affine slip: 0.3566 to
     # 0.3919 over the phases): a scan of square-wave phases at the mesh's resolution
-    m = min(pb.settings.intervals, PHASE_SCAN)
-    scan: list[tuple[str, Callable]] = [
-        (f"square shifted {k}/{m}", lambda k=k: _solve_gait(pb, _square(first, A, k / m)))
-        for k in range(1, m)
-    ]
-    if pb.settings.objective != "max_speed" or pb.slip.is_homogeneous or pb.settings.anchor_phase:
-        scan = []  # autonomous (a shift is a symmetry), or the phase is pinned
-    if n is None:
-        return plan + scan
+    m = _phase_count(pb)
+    scan = [_phase_start(pb, first, A, k, m) for k in range(1, m)]
+    if n is None:  # "auto": the coarse phases; _refined_phases adds the fine ones
+        stride = _phase_stride(m)
+        return plan + scan[stride - 1 :: stride]
     for frac in (1.0, 0.5, 0.25, 0.75):
         name = f"cosine {frac:g} tau_max"
         plan.append(
@@ -508,6 +537,59 @@ def _start_plan(pb: GaitProblem, first: _Guess, n: int | None) -> list[tuple[str
         )
     plan += scan or [("square shifted 1/4", lambda: _solve_gait(pb, _square(first, A, 0.25)))]
     return plan[:n]
+
+
+def _phase_count(pb: GaitProblem) -> int:
+    """The phases of the square-wave scan (the square itself the first): 0 where there is
+    no scan (autonomous: a shift is a symmetry; or the phase is pinned)."""
+    if pb.settings.objective != "max_speed" or pb.slip.is_homogeneous or pb.settings.anchor_phase:
+        return 0
+    return min(pb.settings.intervals, PHASE_SCAN)
+
+
+def _phase_start(pb: GaitProblem, first: _Guess, A: float, k: int, m: int) -> tuple[str, Callable]:
+    """The start "square shifted k/m": the square wave delayed by ``k / m`` of a period."""
+    return f"square shifted {k}/{m}", lambda: _solve_gait(pb, _square(first, A, k / m))
+
+
+def _refined_phases(
+    pb: GaitProblem, first: _Guess, found: list[tuple[str, Gait]]
+) -> list[tuple[str, Callable]]:
+    """The fine phases of the ``"auto"`` scan: every phase of the mesh within
+    :data:`PHASE_STRIDE` of the best coarse phase (of each coarse phase at the best optimum,
+    within :data:`SAME_OPTIMUM`: a tie decided by the last bits would otherwise pick the
+    phases to refine).
+
+    Why a coarse-to-fine scan finds the optimum of the full one: the slip (12) is one
+    harmonic, so the best speed over a start's phase is a smooth function of it, one peak
+    a period (Fig. 2 sleigh, affine slip: the optima 0.3861, 0.3919, 0.3873, 0.3624 ... from
+    the phases 0, 1/8, 2/8, 3/8 ...); the 8 coarse phases bracket the peak and the fine ones
+    about it find it on the mesh's resolution, with 13 solves instead of 31 (the same
+    optimum as the full scan's on three slips: ``tests/optimal/test_phase_scan.py``).
+    """
+    m = _phase_count(pb)
+    stride = _phase_stride(m)
+    if stride == 1:  # every phase is coarse
+        return []
+    by_phase: dict[int, Gait] = {}
+    for name, g in found:
+        if name == "square":
+            by_phase[0] = g
+        elif name.startswith("square shifted "):
+            by_phase[int(name.rsplit(" ", 1)[1].split("/")[0])] = g
+    if not by_phase:
+        return []
+    top = max(g.objective_value for g in by_phase.values())  # max speed: the larger
+    peaks = [k for k, g in by_phase.items() if g.objective_value >= top - SAME_OPTIMUM * abs(top)]
+    near = {(k + j) % m for k in peaks for j in range(1 - stride, stride)}
+    fine = sorted(near - set(range(0, m, stride)))
+    return [_phase_start(pb, first, pb.settings.tau_max, k, m) for k in fine]
+
+
+def _phase_stride(m: int) -> int:
+    """The coarse scan's stride over ``m`` phases: :data:`PHASE_STRIDE`, or 1 (every phase)
+    on a mesh of at most twice that."""
+    return PHASE_STRIDE if m > 2 * PHASE_STRIDE else 1
 
 
 def _homotopy(pb: GaitProblem, free: Gait) -> Gait:
@@ -538,26 +620,9 @@ def _global_gait(pb: GaitProblem, start: Gait | _Guess | None, n: int | None) ->
         first = start
     outcomes: list[dict[str, Any]] = []
     found: list[tuple[str, Gait]] = []
-    for name, run in _start_plan(pb, first, n):
-        wall = time.perf_counter()
-        row: dict[str, Any] = {"start": name}
-        try:
-            g = run()
-        except ConvergenceError as exc:
-            row |= {
-                "status": str(exc.status),
-                "objective": None,
-                "iterations": exc.stats.get("iterations"),
-            }
-        else:
-            row |= {
-                "status": g.stats["status"],
-                "objective": g.objective_value,
-                "iterations": g.stats["iterations"],
-                "post_check": g.status,
-            }
-            found.append((name, g))
-        outcomes.append(row | {"wall_time_s": time.perf_counter() - wall})
+    _run_starts(_start_plan(pb, first, n), outcomes, found)
+    if n is None:
+        _run_starts(_refined_phases(pb, first, found), outcomes, found)
     if not found:
         raise ConvergenceError(
             f"gait optimization {_label(pb)}: "
@@ -585,6 +650,35 @@ def _global_gait(pb: GaitProblem, start: Gait | _Guess | None, n: int | None) ->
             "effort": "auto" if n is None else n,
         },
     )
+
+
+def _run_starts(
+    plan: list[tuple[str, Callable]],
+    outcomes: list[dict[str, Any]],
+    found: list[tuple[str, Gait]],
+) -> None:
+    """Solve from each start of ``plan``; a row per start to ``outcomes`` (name, IPOPT
+    status, objective, iterations, post-check, wall time), each converged gait to ``found``."""
+    for name, run in plan:
+        wall = time.perf_counter()
+        row: dict[str, Any] = {"start": name}
+        try:
+            g = run()
+        except ConvergenceError as exc:
+            row |= {
+                "status": str(exc.status),
+                "objective": None,
+                "iterations": exc.stats.get("iterations"),
+            }
+        else:
+            row |= {
+                "status": g.stats["status"],
+                "objective": g.objective_value,
+                "iterations": g.stats["iterations"],
+                "post_check": g.status,
+            }
+            found.append((name, g))
+        outcomes.append(row | {"wall_time_s": time.perf_counter() - wall})
 
 
 def _label(pb: GaitProblem) -> str:

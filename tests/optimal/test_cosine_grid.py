@@ -22,8 +22,8 @@ def test_balance_grid_is_harmonic_balance_grid(slip):
     A = np.linspace(1 / 41, 1.0, 41)
     W = np.geomspace(1 / OPT.PERIOD_RANGE, OPT.PERIOD_RANGE, 13)
     ds = so.harmonic_balance_grid(P, A, W, slip=slip, harmonics=6, accuracy="ignore")
-    speed, B_w = OPT._balance_grid(pb, A, W, 6)
+    speed, Z = OPT._balance_grid(pb, A, W, 6)
     # to round-off: the public grid's Newton and (18) run in compiled C (periodic/_hb_kernel),
     # in another order of summation (measured: 5e-16 absolute, 4e-14 relative)
     np.testing.assert_allclose(speed, ds["mean_speed"].values, rtol=1e-12, atol=1e-15)
-    np.testing.assert_allclose(B_w, ds["B_w"].values, rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(Z, ds["coefficients"].values, rtol=1e-12, atol=1e-15)
