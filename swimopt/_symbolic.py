@@ -528,6 +528,10 @@ IPOPT_DEFAULTS = {
     # nothing reads lam_p; computing it printed "Failed to calculate multipliers" after a
     # failed (NaN) solve
     "calc_lam_p": False,
+    # nor the Lagrangian's gradient CasADi builds for it (lam_x is IPOPT's own bound
+    # multipliers): the largest function of a collocation NLP, 37 % of a built gait NLP's
+    # instructions and of the time to load it from the disk cache (issue 22)
+    "no_nlp_grad": True,
 }
 #: the warm start of a receding-horizon solve from the previous plan and multipliers
 IPOPT_WARM_START = {
