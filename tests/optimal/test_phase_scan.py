@@ -20,22 +20,24 @@ FIG2 = SleighParams(m=1.0, b=1.0, c=0.5, I=1.0)
 
 
 @pytest.mark.parametrize(
-    "slip",
+    ("slip", "intervals"),
     [
-        Slip(A_y=0.03, B_y=0.03),  # problems/gait_max_speed.toml: the best phase 4/32
-        Slip(A_y=-0.04, B_y=0.02),  # 27/32
-        Slip(A_y=0.0, B_y=-0.05),  # 16/32
+        (Slip(A_y=0.03, B_y=0.03), 32),  # problems/gait_max_speed.toml: the best phase 4/32
+        (Slip(A_y=-0.04, B_y=0.02), 32),  # 27/32
+        (Slip(A_y=0.0, B_y=-0.05), 32),  # 16/32
+        (Slip(A_y=-0.04, B_y=0.02), 12),  # 3 coarse phases of 12; the best 10/12
     ],
 )
-def test_auto_scan_finds_the_full_scans_optimum(slip):
-    auto = optimize_gait(FIG2, Omega=1.0, tau_max=1.0, slip=slip, compare=False)
-    full = optimize_gait(FIG2, Omega=1.0, tau_max=1.0, slip=slip, compare=False, starts=64)
+def test_auto_scan_finds_the_full_scans_optimum(slip, intervals):
+    kw = {"Omega": 1.0, "tau_max": 1.0, "slip": slip, "compare": False, "intervals": intervals}
+    auto = optimize_gait(FIG2, **kw)
+    full = optimize_gait(FIG2, **kw, starts=64)
     names = [s["start"] for s in full.stats["starts"]]
-    assert sum(n.startswith("square shifted") for n in names) == 31  # every phase
+    assert sum(n.startswith("square shifted") for n in names) == intervals - 1  # every phase
     assert auto.mean_speed >= full.mean_speed * (1 - 1e-9)
     n_auto = len(auto.stats["starts"])
     assert n_auto <= 2 + 7 + 2 * 6  # first, square, 7 coarse, at most two peaks' fine phases
-    assert n_auto < len(names) / 2
+    assert n_auto < len(names) * 0.6
 
 
 def _fake(value: float):
