@@ -14,20 +14,23 @@ Workloads (the issue-22 budget in brackets, on this machine):
   CasADi functions are built in the call; of MX above 10 harmonics since the SX build took
   over a minute).
 
-Last measured (2026-12-23, medians of 3, load 0.8 before and 1.0 after, against a ``git
-archive`` of 17d61e3, the balance still of SX above 10 harmonics): ``harmonic_balance
-K=40`` 2.16 s [2.02, 2.21] (compare tree 82.9 s: 38.4x), ``gait`` 1.29 s (compare tree
-1.33 s), ``periodic_orbit`` 0.303 s, ``import swimopt`` 0.045 s, floors 0.648 s (scipy)
-and 0.159 s (casadi). Before that (medians of 7, load 0.8 before and 1.1 after, against a ``git
-archive`` of the branch's base 9730a9b as the compare tree): ``gait`` 1.56 s [1.20, 1.83]
-(compare tree 3.17 s: 2.03x), ``gait, NLPs built`` 2.65 s, ``periodic_orbit`` 0.408 s
-(compare tree 0.338 s), ``import swimopt`` 0.044 s, floors ``import numpy,
-scipy.integrate`` 0.692 s and ``import casadi`` 0.172 s; an earlier run (medians of 5, load
-2.7 -> 1.8): ``gait`` 1.28 s, compare tree 2.89 s (2.27x). The gait's goal of 1 s is not
-met: in one process at load ~1.3, ``import swimopt.optimal`` 0.25 s, loading the two NLPs
-0.26 s (CasADi's deserializer 0.17 s of it), the first call after that 0.72 s, of which the
-globalized solve itself (34 IPOPT starts of ~13 ms CPU each, ~1.5 ms of it in the NLP's
-functions) is the warm call's 0.60 s. A cold gait imports no scipy (the accuracy check
+Last measured (2026-12-23 23:50 UTC, medians of 7, load 0.85 before and 1.47 after, against
+a ``git archive`` of 94fc01b, every run with its bytecode cached): ``gait`` **0.685 s**
+[0.589, 0.778] (goal 1 s: met; compare tree 1.264 s: 1.85x), ``gait, NLPs built`` 1.82 s,
+``periodic_orbit`` 0.266 s (compare tree 0.275 s), ``harmonic_balance K=40`` 1.43 s
+(compare tree 1.44 s), ``import swimopt`` 0.037 s, floors 0.681 s (scipy) and 0.166 s
+(casadi). What made the gait's second: the ``"auto"`` phase scan solves every fourth
+square-wave phase and then the six about the best (15 IPOPT starts instead of 34, the same
+optimum: ``tests/optimal/test_phase_scan.py``); the IPOPT solves build no ``nlp_grad``
+(the gait NLP's cache entry 8.7 -> 4.1 MB, its load about halved); the cosine baseline
+starts on its balance (no first ``periodic_orbit``). In one process at load ~0.7: import
+0.23 s, the first call 0.52 s, of it the 16 solves (with the metrics and multipliers of
+each) ~0.22 s and the two NLPs' deserialization 0.16 s. Before this run the benchmark
+inherited ``PYTHONDONTWRITEBYTECODE`` from the shell, which recompiled swimopt's modules in
+every run (0.1 s of a cold gait); the figures before it, measured that way: ``gait`` 1.29 s
+and 1.56 s (medians of 3 and 7, load 0.8 -> 1.1; compare trees 17d61e3 and 9730a9b),
+``harmonic_balance K=40`` 2.16 s against 82.9 s before the MX balance (38.4x),
+``periodic_orbit`` 0.303 and 0.408 s. A cold gait imports no scipy (the accuracy check
 replays with CVODES).
 
 Baselines, in the same loop: ``import numpy, scipy.integrate`` (what a scipy user pays
@@ -87,6 +90,11 @@ SWIMOPT = ("import swimopt", "periodic_orbit", "gait", "harmonic_balance K=40")
 def run_once(code: str, tree: str | None = None) -> float:
     """Wall time [s] of one fresh interpreter running ``code`` (raises if it fails)."""
     env = dict(os.environ, OPENBLAS_NUM_THREADS=os.environ.get("OPENBLAS_NUM_THREADS", "1"))
+    # a user's interpreter keeps the compiled bytecode of swimopt's modules (pip compiles an
+    # install; an editable one writes __pycache__ on the first import, the untimed warm-up
+    # here): a shell with PYTHONDONTWRITEBYTECODE would recompile every module in every run
+    # (0.1 s of a cold gait, measured), which no user pays
+    env.pop("PYTHONDONTWRITEBYTECODE", None)
     if tree is not None:
         env["PYTHONPATH"] = tree + os.pathsep + env.get("PYTHONPATH", "")
     wall = time.perf_counter()
