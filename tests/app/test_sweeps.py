@@ -235,7 +235,10 @@ def test_killed_sweep_resumes_without_recomputing_finished_points(tmp_path):
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
             proc.wait(timeout=30)
-    first = {i for i, *_ in _commits(out)}
+    # the point files are the truth: the kill may fall between a point's file and its line
+    # in commits.log (the resume writes that line, below: each point once)
+    first = {int(f.stem[1:]) for f in (out / "points").glob("p*.nc")}
+    assert {i for i, *_ in _commits(out)} <= first
     assert 3 <= len(first) < spec.n_points
     # the partial store already opens, with the missing points marked
     partial_ds = open_sweep(out)

@@ -132,7 +132,34 @@ def _prepare_store(out_dir: Path, manifest: dict, *, resume: bool, retry_failed:
                 f.unlink()
                 continue
         done.add(index)
+    _repair_commit_log(out_dir, done)
     return done
+
+
+def _repair_commit_log(out_dir: Path, done: set[int]) -> None:
+    """Give every committed point its line in ``commits.log``.
+
+    A process killed after a point's file was linked into place but before its line was
+    appended (or while the line was being written) leaves a committed point without its
+    record. The file is the truth, so on the next start the log is rewritten atomically
+    with its whole lines and one line for each such point, made from the file's own
+    attributes, with the file's time. The audit trail then holds each committed point
+    exactly once."""
+    log = out_dir / "commits.log"
+    text = log.read_text() if log.exists() else ""
+    lines = [ln for ln in text.split("\n")[:-1] if len(ln.split()) == 5]  # whole lines only
+    logged = {int(ln.split()[0]) for ln in lines}
+    missing = sorted(done - logged)
+    if not missing and len(lines) == text.count("\n") and text.endswith("\n") == bool(text):
+        return
+    for index in missing:
+        f = _point_file(out_dir, index)
+        with _local_io(), xr.open_dataset(f) as ds:
+            a = ds.attrs
+        lines.append(f"{index} {a['status']} {a['attempt']} {a['worker']} {f.stat().st_mtime:.3f}")
+    tmp = out_dir / ".commits.log.tmp"
+    tmp.write_text("".join(ln + "\n" for ln in lines))
+    os.replace(tmp, log)
 
 
 def open_sweep(out_dir: str | Path) -> xr.Dataset:
