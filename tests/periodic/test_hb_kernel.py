@@ -1,4 +1,4 @@
-"""Issue 22: the compiled harmonic-balance kernel (Newton, Jacobian, mean speed) against
+"""Issue 22: the compiled harmonic-balance kernel (Newton, Jacobian, residual, mean speed) against
 independent references: CasADi's automatic differentiation of the balance equations, the
 numpy Newton iteration, and CasADi's mean speed (18) on all the nodes (the kernel uses
 half of them by the half-period symmetry)."""
@@ -32,6 +32,20 @@ def test_the_frequency_domain_jacobian_is_casadis(K):
     for i in range(6):
         ref = np.asarray(jac(z[i], x, f[i]))
         assert np.max(np.abs(J[i] - ref)) <= 1e-12 * (1 + np.max(np.abs(ref)))
+
+
+@pytest.mark.parametrize("K", [1, 3, 8, 20])
+def test_the_compiled_residual_is_the_sampled_equations(K):
+    """The kernel evaluates (15) as c + (J(z) + J(0)) z / 2 (the equations are quadratic in
+    z): the numpy balance_equations on the nodes, to round-off, at random points with slip
+    (the forcing and slip terms of c, the quadratic and linear parts of J)."""
+    z = 2.0 * RNG.normal(size=(7, 4 * K + 1))
+    x = [0.7, 1.3, 0.5, 2.1]
+    f = np.column_stack([RNG.normal(size=7), RNG.uniform(0.1, 5, 7), RNG.normal(size=(7, 2))])
+    e = _hb_kernel.residual_compiled(z, x, f, K)
+    ref = balance.balance_residual_batch(z, x, f, K)
+    assert np.max(np.abs(e - ref)) <= 1e-13 * np.max(np.abs(ref))
+    assert np.max(np.abs(ref)) > 1.0  # not a trivially small residual
 
 
 @pytest.mark.parametrize("slip", [Slip(), Slip(A_y=0.03, B_y=0.03)])
