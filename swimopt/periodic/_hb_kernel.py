@@ -39,95 +39,15 @@ _SOURCE = r"""
 #include <stdlib.h>
 #include <string.h>
 
-/* y[r] = sum_c M[r * nc + c] v[c], with M given transposed, MT[c * nr + r]: the rows'
-   sums are independent, so the loop over them vectorizes (summing a row at a time is a
-   chain of dependent additions, its latency the cost) */
-static void mvt(int nr, int nc, const double *MT, const double *v, double *y) {
-  for (int r = 0; r < nr; r++) y[r] = 0.0;
-  for (int c = 0; c < nc; c++) {
-    const double vc = v[c], *col = MT + (size_t)c * nr;
-    for (int r = 0; r < nr; r++) y[r] += col[r] * vc;
-  }
-}
-
-/* MT (nc, nr) = the transpose of M (nr, nc) */
-static void transpose(int nr, int nc, const double *M, double *MT) {
-  for (int r = 0; r < nr; r++)
-    for (int c = 0; c < nc; c++) MT[c * nr + r] = M[r * nc + c];
-}
-
-/* The L x L matrices of the Newton iteration are stored in rows of PAD(L) doubles (the
-   padding zero), so an elimination step updates whole rows from a multiple of 4 on: loops of
-   a constant length that vectorize without remainders (the 13 x 13 elimination of the
-   estimate's first reference took 3 times as long row segment by row segment). */
-#define PAD(L) (((L) + 3) & ~3)
+/* The Newton iteration runs on NL points at once, their numbers interleaved (x[i][l]: entry
+   i of point l): every loop over the points' lanes is one vector operation, and NL
+   independent eliminations hide each other's latencies (one 13 x 13 elimination at a time
+   is a chain of dependent pivot searches, divisions and row updates: the estimate's first
+   references took 2-3 times as long point by point). Each lane computes what the scalar
+   iteration computes, in the same order. */
+#define NL 4
 #define INLINE static inline __attribute__((always_inline))
-
-/* s = sum_j a[j] b[j] in four interleaved partial sums (one sum's additions are a chain) */
-INLINE double dot(int n, const double *a, const double *b) {
-  double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
-  int j = 0;
-  for (; j + 4 <= n; j += 4) {
-    s0 += a[j] * b[j]; s1 += a[j + 1] * b[j + 1];
-    s2 += a[j + 2] * b[j + 2]; s3 += a[j + 3] * b[j + 3];
-  }
-  for (; j < n; j++) s0 += a[j] * b[j];
-  return (s0 + s1) + (s2 + s3);
-}
-
-/* LU factors of J (L x L, rows of PAD(L)) by partial pivoting, in place: U in the upper
-   triangle, the multipliers in Lt (column-major: Lt[k L + r] of row r at step k; rows
-   swapped with J's, LAPACK's convention); the entries below the diagonal of J are left
-   as round-off. 0 if singular. */
-INLINE int lu(int L, double *J, double *Lt, int *piv) {
-  const int P = PAD(L);
-  for (int k = 0; k < L; k++) {
-    int p = k;
-    double best = fabs(J[k * P + k]);
-    for (int r = k + 1; r < L; r++) {
-      const double a = fabs(J[r * P + k]);
-      p = a > best ? r : p;
-      best = a > best ? a : best;
-    }
-    if (!(best > 0.0)) return 0;
-    piv[k] = p;
-    if (p != k) {
-      for (int c = 0; c < P; c++) {
-        const double t = J[k * P + c];
-        J[k * P + c] = J[p * P + c];
-        J[p * P + c] = t;
-      }
-      for (int j = 0; j < k; j++) {
-        const double t = Lt[j * L + k];
-        Lt[j * L + k] = Lt[j * L + p];
-        Lt[j * L + p] = t;
-      }
-    }
-    const double inv = 1.0 / J[k * P + k];
-    const double *Jk = J + k * P;
-    const int c0 = k & ~3;
-    for (int r = k + 1; r < L; r++) {
-      double *Jr = J + r * P;
-      const double l = Jr[k] * inv;
-      Lt[k * L + r] = l;
-      for (int c = c0; c < P; c++) Jr[c] -= l * Jk[c];
-    }
-  }
-  return 1;
-}
-
-/* solve J d = e in place (e -> d) with the factors of lu() */
-INLINE void lus(int L, const double *J, const double *Lt, const int *piv, double *e) {
-  const int P = PAD(L);
-  for (int k = 0; k < L; k++)
-    if (piv[k] != k) { const double t = e[k]; e[k] = e[piv[k]]; e[piv[k]] = t; }
-  for (int k = 0; k < L; k++) { /* by columns of Lt: independent updates */
-    const double ek = e[k], *l = Lt + k * L;
-    for (int r = k + 1; r < L; r++) e[r] -= l[r] * ek;
-  }
-  for (int k = L - 1; k >= 0; k--)
-    e[k] = (e[k] - dot(L - k - 1, J + k * P + k + 1, e + k + 1)) / J[k * P + k];
-}
+typedef double lane[NL];
 
 /* the basis of z: type (0 sin, 1 cos), order and projection weight of each entry */
 static void basis(int K, int *ty, int *ord, double *wt) {
@@ -184,152 +104,250 @@ static void tables(int K, int *i0, int *i1, double *w0, double *w1) {
     }
 }
 
-/* the workspace of the Newton iteration: the gather tables, one point's constants (lin: the
-   Jacobian's linear part, Jc: the Jacobian at z = 0, c: the residual at z = 0), the
-   Jacobian J at the iterate and the factors (Jf, Lt, piv) of the last one factored; the
-   matrices in rows of PAD(L) */
+/* the workspace of NL points: the gather tables (i0, i1, w0, w1), the points' constants
+   (lin: the Jacobian's linear part, Jc: the Jacobian at z = 0, c: the residual at z = 0,
+   f: A, Omega, A_y, B_y), the iterate z, its Jacobian J and residual e, the factors (Jf, Lt,
+   piv) of the last Jacobian factored, the step d, the multipliers G; L x L matrices by rows */
 typedef struct {
-  int *i0, *i1, *piv;
-  double *w0, *w1, *lin, *Jc, *J, *Jf, *Lt, *G, *c, *zprev, *d, *r8, *PwT_T;
+  int *i0, *i1;
+  double *w0, *w1, *PwT_T;
+  lane *lin, *Jc, *J, *Jf, *Lt, *G, *c, *z, *e, *d, *f, *r8;
+  int (*piv)[NL];
 } work;
 
-static void work_free(work *s) { free(s->i0); free(s->w0); }
+static void work_free(work *s) { free(s->i0); free(s->w0); free(s->lin); }
 
-/* 0 without memory; PwT (nw, N) given: its transpose kept (for setup_point) */
+/* 0 without memory; PwT (nw, N) given: its transpose kept (for setup) */
 static int work_alloc(int K, int N, const double *PwT, work *s) {
-  const int L = 4 * K + 1, P = PAD(L), H = 4 * K + 1;
-  s->i0 = calloc(2 * L * L + L, sizeof(int));
-  s->w0 = calloc(3 * L * L + 4 * L * P + 6 * H + 1 + 2 * L + P + N + 2 * K * N, sizeof(double));
-  if (!s->i0 || !s->w0) { work_free(s); return 0; }
-  s->i1 = s->i0 + L * L; s->piv = s->i1 + L * L;
-  s->w1 = s->w0 + L * L; s->Lt = s->w1 + L * L; s->lin = s->Lt + L * L; s->Jc = s->lin + L * P;
-  s->J = s->Jc + L * P; s->Jf = s->J + L * P; s->G = s->Jf + L * P; s->c = s->G + 6 * H + 1;
-  s->zprev = s->c + L; s->d = s->zprev + L; s->r8 = s->d + P; s->PwT_T = s->r8 + N;
+  const int L = 4 * K + 1, H = 4 * K + 1;
+  s->i0 = calloc(2 * L * L, sizeof(int));
+  s->w0 = calloc(2 * L * L + 2 * K * N, sizeof(double));
+  s->lin = aligned_alloc(32, sizeof(lane) * (5 * L * L + 6 * H + 1 + 4 * L + 4 + N) + 32 * L);
+  if (!s->i0 || !s->w0 || !s->lin) { work_free(s); return 0; }
+  memset(s->lin, 0, sizeof(lane) * (5 * L * L + 6 * H + 1 + 4 * L + 4 + N));
+  s->i1 = s->i0 + L * L; s->w1 = s->w0 + L * L; s->PwT_T = s->w1 + L * L;
+  s->Jc = s->lin + L * L; s->J = s->Jc + L * L; s->Jf = s->J + L * L; s->Lt = s->Jf + L * L;
+  s->G = s->Lt + L * L; s->c = s->G + 6 * H + 1; s->z = s->c + L; s->e = s->z + L;
+  s->d = s->e + L; s->f = s->d + L; s->r8 = s->f + 4;
+  s->piv = (int (*)[NL])(s->r8 + N);
   tables(K, s->i0, s->i1, s->w0, s->w1);
-  if (PwT) transpose(2 * K, N, PwT, s->PwT_T);
+  if (PwT) {
+    for (int r = 0; r < 2 * K; r++)
+      for (int q = 0; q < N; q++) s->PwT_T[q * 2 * K + r] = PwT[r * N + q];
+  }
   return 1;
 }
 
-/* the Jacobian's linear part at one point: m Omega Xd + c Xu (e7/zx), alpha Omega Wd
-   (e8/zw), zero elsewhere (rows of PAD(L)) */
-INLINE void linear_part(int K, const double *Xd, const double *Xu, const double *Wd, double m,
-                        double c, double alpha, double Om, double *lin) {
-  const int nx = 2 * K + 1, nw = 2 * K, L = nx + nw, P = PAD(L);
-  for (int e = 0; e < L * P; e++) lin[e] = 0.0;
-  for (int i = 0; i < nx; i++)
-    for (int j = 0; j < nx; j++) lin[i * P + j] = m * Om * Xd[i * nx + j] + c * Xu[i * nx + j];
-  for (int i = 0; i < nw; i++)
-    for (int j = 0; j < nw; j++) lin[(nx + i) * P + nx + j] = alpha * Om * Wd[i * nw + j];
+/* d e / d z of balance_equations (balance_jacobian_batch) at z into J: the multipliers'
+   coefficients into G (whose other entries stay zero), then one gather per entry of the
+   product blocks */
+INLINE void jacobian(int K, double mb, double m, const lane *z, work *s, lane *J) {
+  const int nx = 2 * K + 1, L = 4 * K + 1, H = 4 * K + 1;
+  lane *G = s->G;
+  const lane *Ay = s->f + 2, *By = s->f + 3;
+  for (int k = 1; k <= K; k++)
+    for (int l = 0; l < NL; l++) {
+      const double ws = z[nx + 2 * k - 2][l], wc = z[nx + 2 * k - 1][l];
+      G[2 * k - 1][l] = -2.0 * mb * ws; G[H + 2 * k - 1][l] = -2.0 * mb * wc; /* g */
+      G[2 * H + 2 * k - 1][l] = mb * ws; G[3 * H + 2 * k - 1][l] = mb * wc;   /* mb w */
+      G[4 * H + 2 * k][l] = mb * z[2 * k - 1][l]; G[5 * H + 2 * k][l] = mb * z[2 * k][l];
+    }
+  for (int l = 0; l < NL; l++) {
+    G[1][l] -= m * (*Ay)[l]; G[H + 1][l] -= m * (*By)[l];
+    G[5 * H][l] = mb * z[0][l];
+  }
+  for (int i = 0; i < L; i++) /* the block e7/zx has no product: J there is lin (setup) */
+    for (int j = i < nx ? nx : 0; j < L; j++) {
+      const int e = i * L + j;
+      const double a = s->w0[e], b = s->w1[e];
+      const lane *ga = G + s->i0[e], *gb = G + s->i1[e], *li = s->lin + e;
+      for (int l = 0; l < NL; l++) J[e][l] = (*li)[l] + a * (*ga)[l] + b * (*gb)[l];
+    }
 }
 
-/* d e / d z of balance_equations (balance_jacobian_batch) at zp into J (rows of PAD(L)):
-   the multipliers' coefficients into G (whose other entries stay zero), then one gather
-   per entry */
-INLINE void jacobian(int K, double mb, double m, double Ay, double By, const double *zp,
-                     const work *s, double *J) {
-  const int nx = 2 * K + 1, L = 4 * K + 1, P = PAD(L), H = 4 * K + 1;
-  double *G = s->G;
-  for (int k = 1; k <= K; k++) {
-    const double ws = zp[nx + 2 * k - 2], wc = zp[nx + 2 * k - 1];
-    G[2 * k - 1] = -2.0 * mb * ws; G[H + 2 * k - 1] = -2.0 * mb * wc; /* g */
-    G[2 * H + 2 * k - 1] = mb * ws; G[3 * H + 2 * k - 1] = mb * wc;   /* mb w */
-    G[4 * H + 2 * k] = mb * zp[2 * k - 1]; G[5 * H + 2 * k] = mb * zp[2 * k]; /* mb u_x */
-  }
-  G[1] -= m * Ay; G[H + 1] -= m * By;
-  G[5 * H] = mb * zp[0];
-  for (int i = 0; i < L; i++) {
-    const int *a = s->i0 + i * L, *b = s->i1 + i * L;
-    const double *wa = s->w0 + i * L, *wb = s->w1 + i * L, *li = s->lin + i * P;
-    double *Ji = J + i * P;
-    for (int j = 0; j < L; j++) Ji[j] = li[j] + wa[j] * G[a[j]] + wb[j] * G[b[j]];
-  }
-}
-
-/* one point's constants: lin, Jc = the Jacobian at z = 0 (lin and the slip's term) and
+/* the NL points' constants: lin, Jc = the Jacobian at z = 0 (lin and the slip's term) and
    c = the residual at z = 0: in (7) zero, in (8) the projection of -A cos + mb du_y/dt */
-static void setup_point(int K, int N, const double *s1, const double *c1, const double *Xd,
-                        const double *Xu, const double *Wd, const double *x, const double *fp,
-                        work *s) {
-  const int nx = 2 * K + 1, L = 4 * K + 1;
-  const double A = fp[0], Om = fp[1], Ay = fp[2], By = fp[3];
-  for (int q = 0; q < N; q++) s->r8[q] = -A * c1[q] + x[0] * Om * (Ay * c1[q] - By * s1[q]);
-  linear_part(K, Xd, Xu, Wd, x[1], x[2], x[3], Om, s->lin);
-  for (int i = 0; i < L; i++) s->d[i] = 0.0;
-  jacobian(K, x[0], x[1], Ay, By, s->d, s, s->Jc);
-  for (int i = 0; i < nx; i++) s->c[i] = 0.0;
-  mvt(2 * K, N, s->PwT_T, s->r8, s->c + nx);
+static void setup(int K, int N, const double *s1, const double *c1, const double *Xd,
+                  const double *Xu, const double *Wd, const double *x, work *s) {
+  const int nx = 2 * K + 1, nw = 2 * K, L = 4 * K + 1;
+  const double mb = x[0], m = x[1], c = x[2], alpha = x[3];
+  const lane *f = s->f;
+  for (int q = 0; q < N; q++)
+    for (int l = 0; l < NL; l++)
+      s->r8[q][l] = -f[0][l] * c1[q] + mb * f[1][l] * (f[2][l] * c1[q] - f[3][l] * s1[q]);
+  for (int e = 0; e < L * L; e++)
+    for (int l = 0; l < NL; l++) s->lin[e][l] = 0.0;
+  for (int i = 0; i < nx; i++)
+    for (int j = 0; j < nx; j++)
+      for (int l = 0; l < NL; l++)
+        s->lin[i * L + j][l] = m * f[1][l] * Xd[i * nx + j] + c * Xu[i * nx + j];
+  for (int i = 0; i < nw; i++)
+    for (int j = 0; j < nw; j++)
+      for (int l = 0; l < NL; l++)
+        s->lin[(nx + i) * L + nx + j][l] = alpha * f[1][l] * Wd[i * nw + j];
+  memcpy(s->J, s->lin, sizeof(lane) * L * L);
+  memcpy(s->Jc, s->lin, sizeof(lane) * L * L);
+  for (int i = 0; i < L; i++)
+    for (int l = 0; l < NL; l++) s->d[i][l] = 0.0;
+  jacobian(K, mb, m, s->d, s, s->Jc);
+  for (int i = 0; i < L; i++)
+    for (int l = 0; l < NL; l++) s->c[i][l] = 0.0;
+  for (int q = 0; q < N; q++) /* c8 = PwT r8 */
+    for (int i = 0; i < nw; i++)
+      for (int l = 0; l < NL; l++) s->c[nx + i][l] += s->PwT_T[q * nw + i] * s->r8[q][l];
 }
 
-/* the Jacobian J at zp and the residual e there, returning its max-norm (NaN if one entry is
-   not finite, as numpy's max propagates it). The equations are quadratic in z: with
-   e = c + Jc z + q(z), q homogeneous quadratic, dq/dz z = 2 q(z), so e = c + (J + Jc) z / 2:
-   no sampling, and the Jacobian is needed anyway */
-INLINE double evaluate(int K, const double *x, const double *fp, const double *zp, work *s,
-                       double *e) {
-  const int L = 4 * K + 1, P = PAD(L);
-  jacobian(K, x[0], x[1], fp[2], fp[3], zp, s, s->J);
-  double r = 0.0;
+/* the Jacobian J at s->z and the residual s->e there; r: its max-norm per point (NaN if an
+   entry is not finite, as numpy's max propagates it). The equations are quadratic in z:
+   with e = c + Jc z + q(z), q homogeneous quadratic, dq/dz z = 2 q(z), so
+   e = c + (J + Jc) z / 2: no sampling, and the Jacobian is needed anyway */
+INLINE void evaluate(int K, const double *x, work *s, double *r) {
+  const int L = 4 * K + 1;
+  jacobian(K, x[0], x[1], s->z, s, s->J);
+  lane mx = {0.0}, bad = {0.0};
   for (int i = 0; i < L; i++) {
-    const double *Ji = s->J + i * P, *Jci = s->Jc + i * P;
-    double acc = 0.0;
-    for (int j = 0; j < L; j++) acc += (Ji[j] + Jci[j]) * zp[j];
-    e[i] = s->c[i] + 0.5 * acc;
-    const double a = fabs(e[i]);
-    if (a != a) r = NAN;
-    else if (a > r) r = a; /* NaN stays: a > NaN is false */
+    lane acc = {0.0};
+    const lane *Ji = s->J + i * L, *Jci = s->Jc + i * L;
+    for (int j = 0; j < L; j++)
+      for (int l = 0; l < NL; l++) acc[l] += (Ji[j][l] + Jci[j][l]) * s->z[j][l];
+    for (int l = 0; l < NL; l++) {
+      const double ei = s->c[i][l] + 0.5 * acc[l], a = fabs(ei);
+      s->e[i][l] = ei;
+      bad[l] = a != a ? 1.0 : bad[l];
+      mx[l] = a > mx[l] ? a : mx[l];
+    }
   }
-  return r;
+  for (int l = 0; l < NL; l++) r[l] = bad[l] != 0.0 ? NAN : mx[l];
 }
 
-/* the balance equations (15) of n points, e (n, L), as hb_newton evaluates them (for the
-   tests); arguments as hb_newton's */
+/* LU factors of the NL matrices Jf by partial pivoting, in place: U in the upper triangle,
+   the multipliers in Lt (Lt[k L + r] of row r at step k; rows swapped with Jf's, LAPACK's
+   convention); below the diagonal Jf keeps its old entries. ok[l] = 0 if singular. */
+INLINE void lu(int L, lane *Jf, lane *Lt, int (*piv)[NL], int *ok) {
+  for (int k = 0; k < L; k++) {
+    int p[NL];
+    lane best;
+    for (int l = 0; l < NL; l++) { p[l] = k; best[l] = fabs(Jf[k * L + k][l]); }
+    for (int r = k + 1; r < L; r++)
+      for (int l = 0; l < NL; l++) {
+        const double a = fabs(Jf[r * L + k][l]);
+        p[l] = a > best[l] ? r : p[l];
+        best[l] = a > best[l] ? a : best[l];
+      }
+    for (int l = 0; l < NL; l++) {
+      ok[l] &= best[l] > 0.0;
+      piv[k][l] = p[l];
+      if (p[l] != k) { /* this lane's rows k and p from column k on, and its multipliers */
+        for (int c = k; c < L; c++) {
+          const double t = Jf[k * L + c][l];
+          Jf[k * L + c][l] = Jf[p[l] * L + c][l];
+          Jf[p[l] * L + c][l] = t;
+        }
+        for (int j = 0; j < k; j++) {
+          const double t = Lt[j * L + k][l];
+          Lt[j * L + k][l] = Lt[j * L + p[l]][l];
+          Lt[j * L + p[l]][l] = t;
+        }
+      }
+    }
+    lane inv;
+    for (int l = 0; l < NL; l++) inv[l] = 1.0 / Jf[k * L + k][l];
+    for (int r = k + 1; r < L; r++) {
+      lane m;
+      for (int l = 0; l < NL; l++) { m[l] = Jf[r * L + k][l] * inv[l]; Lt[k * L + r][l] = m[l]; }
+      for (int c = k + 1; c < L; c++)
+        for (int l = 0; l < NL; l++) Jf[r * L + c][l] -= m[l] * Jf[k * L + c][l];
+    }
+  }
+}
+
+/* solve Jf d = d in place with the factors of lu() */
+INLINE void lus(int L, const lane *Jf, const lane *Lt, int (*piv)[NL], lane *d) {
+  for (int k = 0; k < L; k++)
+    for (int l = 0; l < NL; l++) {
+      const int p = piv[k][l];
+      const double t = d[k][l];
+      d[k][l] = d[p][l];
+      d[p][l] = t;
+    }
+  for (int k = 0; k < L; k++)
+    for (int r = k + 1; r < L; r++)
+      for (int l = 0; l < NL; l++) d[r][l] -= Lt[k * L + r][l] * d[k][l];
+  for (int k = L - 1; k >= 0; k--) {
+    lane acc;
+    for (int l = 0; l < NL; l++) acc[l] = d[k][l];
+    for (int c = k + 1; c < L; c++)
+      for (int l = 0; l < NL; l++) acc[l] -= Jf[k * L + c][l] * d[c][l];
+    for (int l = 0; l < NL; l++) d[k][l] = acc[l] / Jf[k * L + k][l];
+  }
+}
+
+/* Newton's iteration on the NL points of s (set up), in place, each at most max_iter steps
+   (a point stops at its tolerance, its numbers then kept): the final residuals' max-norms.
+   Inlined into hb_newton for a few sizes K, its loops' bounds then constants */
+INLINE void newton_lanes(int K, const double *x, const double *tol, int max_iter, work *s,
+                         double *res) {
+  const int L = 4 * K + 1;
+  double r[NL];
+  int live[NL], ok[NL];
+  evaluate(K, x, s, res);
+  for (int l = 0; l < NL; l++) live[l] = isfinite(res[l]) && !(res[l] < tol[l]);
+  for (int it = 0; it < max_iter; it++) {
+    int any = 0;
+    for (int l = 0; l < NL; l++) any |= live[l];
+    if (!any) break;
+    memcpy(s->Jf, s->J, sizeof(lane) * L * L);
+    for (int l = 0; l < NL; l++) ok[l] = 1;
+    lu(L, s->Jf, s->Lt, s->piv, ok);
+    memcpy(s->d, s->e, sizeof(lane) * L);
+    lus(L, s->Jf, s->Lt, s->piv, s->d);
+    for (int l = 0; l < NL; l++)
+      if (live[l] && !ok[l]) { /* singular: NaN, left to the fallback */
+        for (int i = 0; i < L; i++) s->z[i][l] = NAN;
+        res[l] = NAN;
+        live[l] = 0;
+      }
+    for (int i = 0; i < L; i++)
+      for (int l = 0; l < NL; l++) s->z[i][l] -= live[l] ? s->d[i][l] : 0.0;
+    evaluate(K, x, s, r);
+    for (int l = 0; l < NL; l++)
+      if (live[l]) {
+        res[l] = r[l];
+        live[l] = isfinite(r[l]) && !(r[l] < tol[l]);
+      }
+  }
+}
+
+/* points p0 .. p0 + NL - 1 of (n, L) z and (n, 4) f into the lanes (the last point repeated
+   past n) */
+static void load(int K, int n, int p0, const double *z, const double *f, work *s) {
+  const int L = 4 * K + 1;
+  for (int l = 0; l < NL; l++) {
+    const int p = p0 + l < n ? p0 + l : n - 1;
+    for (int i = 0; i < L; i++) s->z[i][l] = z[(size_t)p * L + i];
+    for (int i = 0; i < 4; i++) s->f[i][l] = f[4 * p + i];
+  }
+}
+
+/* the balance equations (15) of n points, e (n, L), as hb_newton evaluates them, and their
+   Jacobians J (n, L, L) (for the tests); arguments as hb_newton's */
 void hb_residual(int n, int K, int N, const double *PwT, const double *s1, const double *c1,
                  const double *Xd, const double *Xu, const double *Wd, const double *x,
-                 const double *f, const double *z, double *e) {
+                 const double *f, const double *z, double *e, double *J) {
   const int L = 4 * K + 1;
   work s;
+  double r[NL];
   if (!work_alloc(K, N, PwT, &s)) return;
-  for (int p = 0; p < n; p++) {
-    setup_point(K, N, s1, c1, Xd, Xu, Wd, x, f + 4 * p, &s);
-    evaluate(K, x, f + 4 * p, z + (size_t)p * L, &s, e + (size_t)p * L);
-  }
-  work_free(&s);
-}
-
-/* the Jacobians of n points (for the tests): J (n, L, L) */
-void hb_jacobian(int n, int K, const double *Xd, const double *Xu, const double *Wd,
-                 const double *x, const double *f, const double *z, double *J) {
-  const int L = 4 * K + 1, P = PAD(L);
-  work s;
-  if (!work_alloc(K, 1, NULL, &s)) return;
-  for (int p = 0; p < n; p++) {
-    linear_part(K, Xd, Xu, Wd, x[1], x[2], x[3], f[4 * p + 1], s.lin);
-    jacobian(K, x[0], x[1], f[4 * p + 2], f[4 * p + 3], z + (size_t)p * L, &s, s.J);
-    for (int i = 0; i < L; i++)
-      memcpy(J + (size_t)p * L * L + i * L, s.J + i * P, sizeof(double) * L);
-  }
-  work_free(&s);
-}
-
-/* Newton's iteration at one point from zp (set up by setup_point), in place, at most
-   max_iter steps: the final residual's max-norm. Inlined into hb_newton for a few sizes K,
-   its loops' bounds then constants */
-INLINE double newton_point(int K, const double *x, const double *fp, double tol, int max_iter,
-                           double *zp, work *s, double *e) {
-  const int L = 4 * K + 1;
-  double r = evaluate(K, x, fp, zp, s, e);
-  for (int it = 0; it < max_iter && isfinite(r) && !(r < tol); it++) {
-    memcpy(s->Jf, s->J, sizeof(double) * L * PAD(L));
-    if (!lu(L, s->Jf, s->Lt, s->piv)) { /* singular: NaN, left to the fallback */
-      for (int i = 0; i < L; i++) zp[i] = NAN;
-      return NAN;
+  for (int p0 = 0; p0 < n; p0 += NL) {
+    load(K, n, p0, z, f, &s);
+    setup(K, N, s1, c1, Xd, Xu, Wd, x, &s);
+    evaluate(K, x, &s, r);
+    for (int l = 0; l < NL && p0 + l < n; l++) {
+      for (int i = 0; i < L; i++) e[(size_t)(p0 + l) * L + i] = s.e[i][l];
+      for (int i = 0; i < L * L; i++) J[(size_t)(p0 + l) * L * L + i] = s.J[i][l];
     }
-    memcpy(s->d, e, sizeof(double) * L);
-    lus(L, s->Jf, s->Lt, s->piv, s->d);
-    for (int i = 0; i < L; i++) zp[i] -= s->d[i];
-    r = evaluate(K, x, fp, zp, s, e);
   }
-  return r;
+  work_free(&s);
 }
 
 /* Newton's method on n balances (15) of K harmonics: PwT (nw, N), s1, c1 (N) the
@@ -342,28 +360,30 @@ void hb_newton(int n, int K, int N, const double *PwT, const double *s1, const d
                const double *f, const double *tol, int max_iter, double *z, double *res) {
   const int L = 4 * K + 1;
   work s;
-  double *e = malloc(sizeof(double) * L);
-  if (!e || !work_alloc(K, N, PwT, &s)) {
-    free(e);
+  if (!work_alloc(K, N, PwT, &s)) {
     for (int p = 0; p < n; p++) res[p] = NAN;
     return;
   }
-  for (int p = 0; p < n; p++) {
-    double *zp = z + (size_t)p * L;
-    const double *fp = f + 4 * p;
-    setup_point(K, N, s1, c1, Xd, Xu, Wd, x, fp, &s);
-#define NEWTON(k) newton_point(k, x, fp, tol[p], max_iter, zp, &s, e)
+  for (int p0 = 0; p0 < n; p0 += NL) {
+    double tl[NL], rl[NL];
+    for (int l = 0; l < NL; l++) tl[l] = tol[p0 + l < n ? p0 + l : n - 1];
+    load(K, n, p0, z, f, &s);
+    setup(K, N, s1, c1, Xd, Xu, Wd, x, &s);
+#define NEWTON(k) newton_lanes(k, x, tl, max_iter, &s, rl)
     switch (K) { /* constant sizes: the grid's, and the first references of K = 1, 2, 3 */
-      case 1: res[p] = NEWTON(1); break;
-      case 3: res[p] = NEWTON(3); break;
-      case 4: res[p] = NEWTON(4); break;
-      case 5: res[p] = NEWTON(5); break;
-      case 8: res[p] = NEWTON(8); break;
-      default: res[p] = NEWTON(K);
+      case 1: NEWTON(1); break;
+      case 3: NEWTON(3); break;
+      case 4: NEWTON(4); break;
+      case 5: NEWTON(5); break;
+      case 8: NEWTON(8); break;
+      default: NEWTON(K);
     }
 #undef NEWTON
+    for (int l = 0; l < NL && p0 + l < n; l++) {
+      res[p0 + l] = rl[l];
+      for (int i = 0; i < L; i++) z[(size_t)(p0 + l) * L + i] = s.z[i][l];
+    }
   }
-  free(e);
   work_free(&s);
 }
 /* eq. (18) on n K-harmonic cycles by the trapezoidal rule on N nodes, of which the first
@@ -433,10 +453,8 @@ def _kernel() -> Any:
     dbl = ctypes.c_double
     lib.hb_mean_speed.argtypes = [ctypes.c_int] * 3 + [arr] * 7 + [dbl] * 3 + [arr]
     lib.hb_mean_speed.restype = None
-    lib.hb_residual.argtypes = [ctypes.c_int] * 3 + [arr] * 10
+    lib.hb_residual.argtypes = [ctypes.c_int] * 3 + [arr] * 11
     lib.hb_residual.restype = None
-    lib.hb_jacobian.argtypes = [ctypes.c_int] * 2 + [arr] * 7
-    lib.hb_jacobian.restype = None
     lib.hb_ode_residual.argtypes = [ctypes.c_int] * 3 + [arr] * 10 + [dbl, dbl, arr]
     lib.hb_ode_residual.restype = None
     return lib
@@ -524,36 +542,32 @@ def mean_speed_rows(
     return np.asarray(balance.mean_speed_equation(z.T, b, g, K, nodes=nodes))
 
 
-def jacobian_compiled(z: np.ndarray, x, f: np.ndarray, K: int) -> np.ndarray | None:
-    """The compiled kernel's Jacobians ``(n, 4K+1, 4K+1)`` (frequency domain), to check
-    them against :func:`~swimopt.periodic.balance.balance_jacobian_batch`; ``None``
-    without the kernel."""
+def residual_compiled(
+    z: np.ndarray, x, f: np.ndarray, K: int
+) -> tuple[np.ndarray, np.ndarray] | None:
+    """The balance equations (15) ``(n, 4K+1)`` and their Jacobians ``(n, 4K+1, 4K+1)``
+    (frequency domain) at ``(n, 4K+1)`` points as the compiled Newton iteration evaluates
+    them (the residual from the Jacobian, the equations being quadratic), to check them
+    against :func:`~swimopt.periodic.balance.balance_residual_batch` and
+    :func:`~swimopt.periodic.balance.balance_jacobian_batch`; ``None`` without the
+    kernel."""
     lib = _kernel()
     if lib is None:
         return None
     z = np.ascontiguousarray(z, dtype=float)
-    L = z.shape[1]
-    J = np.empty((z.shape[0], L, L))
-    xv = np.ascontiguousarray([float(v) for v in x])
-    Xd, Xu, Wd = _matrices(K)[-3:]
-    lib.hb_jacobian(z.shape[0], K, Xd, Xu, Wd, xv, np.ascontiguousarray(f, dtype=float), z, J)
-    return J
-
-
-def residual_compiled(z: np.ndarray, x, f: np.ndarray, K: int) -> np.ndarray | None:
-    """The balance equations (15) ``(n, 4K+1)`` at ``(n, 4K+1)`` points as the compiled
-    Newton iteration evaluates them (from its Jacobian, the equations being quadratic), to
-    check them against :func:`~swimopt.periodic.balance.balance_residual_batch`; ``None``
-    without the kernel."""
-    lib = _kernel()
-    if lib is None:
-        return None
-    z = np.ascontiguousarray(z, dtype=float)
-    e = np.empty_like(z)
+    n, L = z.shape
+    e, J = np.empty_like(z), np.empty((n, L, L))
     xv = np.ascontiguousarray([float(v) for v in x])
     fv = np.ascontiguousarray(f, dtype=float)
-    lib.hb_residual(z.shape[0], K, 6 * K + 2, *_matrices(K), xv, fv, z, e)
-    return e
+    lib.hb_residual(n, K, 6 * K + 2, *_matrices(K), xv, fv, z, e, J)
+    return e, J
+
+
+def jacobian_compiled(z: np.ndarray, x, f: np.ndarray, K: int) -> np.ndarray | None:
+    """The compiled kernel's Jacobians ``(n, 4K+1, 4K+1)`` (:func:`residual_compiled`'s
+    second part); ``None`` without the kernel."""
+    out = residual_compiled(z, x, f, K)
+    return None if out is None else out[1]
 
 
 def newton_batch(z, x, f, K: int, *, tol: float = 1e-13, max_iter: int = 25):

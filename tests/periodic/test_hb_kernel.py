@@ -42,7 +42,7 @@ def test_the_compiled_residual_is_the_sampled_equations(K):
     z = 2.0 * RNG.normal(size=(7, 4 * K + 1))
     x = [0.7, 1.3, 0.5, 2.1]
     f = np.column_stack([RNG.normal(size=7), RNG.uniform(0.1, 5, 7), RNG.normal(size=(7, 2))])
-    e = _hb_kernel.residual_compiled(z, x, f, K)
+    e, _ = _hb_kernel.residual_compiled(z, x, f, K)
     ref = balance.balance_residual_batch(z, x, f, K)
     assert np.max(np.abs(e - ref)) <= 1e-13 * np.max(np.abs(ref))
     assert np.max(np.abs(ref)) > 1.0  # not a trivially small residual
