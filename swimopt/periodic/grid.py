@@ -314,7 +314,15 @@ def _estimates(
     ode = ode_residual_exact(params, slip, K, zf, f[:, 0], f[:, 1])
     v = None if speed is None else speed.ravel()
     err = hb_error_batch(
-        params, slip, K, zf, f[:, 0], f[:, 1], mean_speed=v, settled_above=tolerance
+        params,
+        slip,
+        K,
+        zf,
+        f[:, 0],
+        f[:, 1],
+        mean_speed=v,
+        settled_above=tolerance,
+        ode_residual=ode,
     )
     ok = OK.ravel()
     return np.where(ok, ode, np.nan).reshape(shape), np.where(ok, err, np.nan).reshape(shape)

@@ -242,11 +242,13 @@ def _one_term_certified(
     with np.errstate(invalid="ignore", divide="ignore"):
         # (15a): 2 c u_c = m b |omega_1|^2 + m (A_w A_y + B_w B_y), the slip term may cancel
         cond_uc = (P.mb * w1**2 + P.m * w1 * s) / (2 * P.c * u_c)
-        lam = _turning_exponent(P, slip, 1, z, Omega)
         ok = (rho <= ONE_TERM_RESIDUAL) & (u_c > 0) & (swing <= _ONE_TERM_SWING)
-        ok &= (cond_uc <= _ONE_TERM_CONDITION) & (lam <= -0.5 * (P.mb / P.alpha) * u_c)
+        ok &= cond_uc <= _ONE_TERM_CONDITION
         if v is not None:  # (18) = mean(u_x cos(phi) - u_y sin(phi)): its terms' size
             ok &= (v > 0) & ((u_c + u2 + s * swing) / v <= _ONE_TERM_CONDITION)
+    idx = np.flatnonzero(ok)  # the stability of those that pass the rest
+    lam = _turning_exponent(P, slip, 1, z[idx], Omega[idx])
+    ok[idx] = lam <= -0.5 * (P.mb / P.alpha) * u_c[idx]
     return ok
 
 
@@ -276,6 +278,7 @@ def hb_error_batch(
     *,
     mean_speed=None,
     settled_above: float | None = None,
+    ode_residual: np.ndarray | None = None,
 ) -> np.ndarray:
     """The calibrated accuracy estimate of many ``K``-term balances (see the module).
 
@@ -298,6 +301,9 @@ def hb_error_batch(
         climbs the ladder no further, its estimate is that reference's bound (looser,
         still above the tolerance: the point's flag is the same). ``None``: every
         point climbs until its reference is accurate.
+    ode_residual
+        The balances' ODE residuals :func:`ode_residual_exact` ``(n,)`` if the caller
+        has them (the grid reports them), else ``None`` (computed here where needed).
 
     Returns
     -------
@@ -308,18 +314,23 @@ def hb_error_batch(
     z = np.atleast_2d(np.asarray(z, dtype=float))
     A, Omega = np.asarray(A, dtype=float).ravel(), np.asarray(Omega, dtype=float).ravel()
     v = None if mean_speed is None else np.asarray(mean_speed, dtype=float).ravel()
-    est = np.full(z.shape[0], np.inf)
-    est[~np.all(np.isfinite(z), axis=1)] = np.nan
-    todo = np.flatnonzero(np.all(np.isfinite(z), axis=1))
+    finite = np.isfinite(z).all(axis=1)
+    est = np.where(finite, np.inf, np.nan)
+    todo = np.flatnonzero(finite)
+    if K == 1 or not _ladder(K):  # the residual of the balances themselves is used
+        if ode_residual is None:
+            rho_K = ode_residual_exact(params, slip, K, z[todo], A[todo], Omega[todo])
+        else:  # the caller's (the grid reports them): not computed twice
+            rho_K = np.asarray(ode_residual, dtype=float).ravel()[todo]
     if not _ladder(K):  # K = 40: no larger reference; the margin of a trusted reference
-        rho = ode_residual_exact(params, slip, K, z[todo], A[todo], Omega[todo])
+        rho = rho_K
         lam = _turning_exponent(params, slip, K, z[todo], Omega[todo])
         e = MARGIN * rho
         ok = (rho <= REFERENCE_RESIDUAL) & (lam < 0.0)
         est[todo] = np.where(ok, e / np.where(ok, 1.0 - e, 1.0), np.inf)
         return est
     if K == 1:  # the a-priori estimate where it is certified (most accurate points)
-        rho = ode_residual_exact(params, slip, 1, z[todo], A[todo], Omega[todo])
+        rho = rho_K
         vt = None if v is None else v[todo]
         cert = _one_term_certified(params, slip, z[todo], Omega[todo], rho, vt)
         est[todo[cert]] = ONE_TERM_FACTOR * rho[cert]

@@ -101,3 +101,23 @@ def test_a_heading_swing_beyond_the_quadrature_cap_is_flagged_at_once():
     assert 2 * swing > hb_error.MAX_SPEED_NODES
     assert lc.ode_residual() > 1.0
     assert lc.error_estimate() == np.inf
+
+
+def test_the_callers_ode_residual_is_the_one_computed_here():
+    """The grid passes its ODE residuals in (computed once for the dataset): the same
+    estimates as hb_error_batch computing them, with non-finite rows among the points;
+    and a wrong residual passed in moves the certified points' estimates (it is used)."""
+    slip = Slip(A_y=0.03, B_y=0.03)
+    _, z, a, w, v, _ = _points(P, slip)
+    z = np.vstack([z, np.full((1, 5), np.nan), z[:5]])
+    a, w, v = (np.concatenate([x, [1.0], x[:5]]) for x in (a, w, v))
+    rho = hb_error.ode_residual_exact(P, slip, 1, z, a, w)
+    own = hb_error.hb_error_batch(P, slip, 1, z, a, w, mean_speed=v, settled_above=0.05)
+    given = hb_error.hb_error_batch(
+        P, slip, 1, z, a, w, mean_speed=v, settled_above=0.05, ode_residual=rho
+    )
+    assert np.array_equal(own, given, equal_nan=True) and np.isnan(own[-6])
+    halved = hb_error.hb_error_batch(P, slip, 1, z, a, w, mean_speed=v, ode_residual=rho / 2)
+    certified = own == hb_error.ONE_TERM_FACTOR * rho
+    assert certified.sum() > 100
+    assert np.allclose(halved[certified], own[certified] / 2)
