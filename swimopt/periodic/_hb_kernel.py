@@ -410,30 +410,54 @@ void hb_mean_speed(int n, int K, int M, const double *Ux, const double *W, const
 /* the relative ODE residual of n K-term cycles (hb_error.ode_residual_exact): the RMS of
    d(u_x, omega)/dt - f over M of the 8K + 4 nodes of its exact quadrature (the squared
    residual has period pi in the phase, as the integrand of (18)), over the RMS of d/dt.
-   P = (m, b, c, mb, alpha); basis rows Ux, dUx (M, nx), W, dW (M, nw) */
+   P = (m, b, c, mb, alpha); basis rows Ux, dUx (M, nx), W, dW (M, nw). NL points at once in
+   lanes, as hb_newton (the sums of a point are a chain of dependent additions) */
 void hb_ode_residual(int n, int K, int M, const double *Ux, const double *dUx, const double *W,
                      const double *dW, const double *s1, const double *c1, const double *P,
                      const double *z, const double *A, const double *Om, double Ay, double By,
                      double *out) {
   const int nx = 2 * K + 1, nw = 2 * K, L = nx + nw;
   const double m = P[0], b = P[1], c = P[2], mb = P[3], alpha = P[4];
-  for (int p = 0; p < n; p++) {
-    const double *zx = z + (size_t)p * L, *zw = zx + nx;
-    double num = 0.0, den = 0.0;
-    for (int q = 0; q < M; q++) {
-      double u = 0.0, du = 0.0, w = 0.0, dw = 0.0;
-      for (int j = 0; j < nx; j++) { u += Ux[q * nx + j] * zx[j]; du += dUx[q * nx + j] * zx[j]; }
-      for (int j = 0; j < nw; j++) { w += W[q * nw + j] * zw[j]; dw += dW[q * nw + j] * zw[j]; }
-      du *= Om[p]; dw *= Om[p];
-      const double uy = Ay * s1[q] + By * c1[q], duy = Om[p] * (Ay * c1[q] - By * s1[q]);
-      const double fu = b * w * w + w * uy - c / m * u;
-      const double fw = (A[p] * c1[q] - mb * w * u - mb * duy) / alpha;
-      num += (du - fu) * (du - fu) + (dw - fw) * (dw - fw);
-      den += du * du + dw * dw;
-    }
-    num = sqrt(num / M); den = sqrt(den / M);
-    out[p] = den == 0.0 ? (num == 0.0 ? 0.0 : INFINITY) : num / den;
+  lane *zl = malloc(sizeof(lane) * L);
+  if (!zl) {
+    for (int p = 0; p < n; p++) out[p] = NAN;
+    return;
   }
+  for (int p0 = 0; p0 < n; p0 += NL) {
+    lane Al, Oml, num = {0.0}, den = {0.0};
+    for (int l = 0; l < NL; l++) {
+      const int p = p0 + l < n ? p0 + l : n - 1;
+      for (int j = 0; j < L; j++) zl[j][l] = z[(size_t)p * L + j];
+      Al[l] = A[p]; Oml[l] = Om[p];
+    }
+    for (int q = 0; q < M; q++) {
+      lane u = {0.0}, du = {0.0}, w = {0.0}, dw = {0.0};
+      for (int j = 0; j < nx; j++)
+        for (int l = 0; l < NL; l++) {
+          u[l] += Ux[q * nx + j] * zl[j][l];
+          du[l] += dUx[q * nx + j] * zl[j][l];
+        }
+      for (int j = 0; j < nw; j++)
+        for (int l = 0; l < NL; l++) {
+          w[l] += W[q * nw + j] * zl[nx + j][l];
+          dw[l] += dW[q * nw + j] * zl[nx + j][l];
+        }
+      const double uy = Ay * s1[q] + By * c1[q];
+      for (int l = 0; l < NL; l++) {
+        const double d_u = du[l] * Oml[l], d_w = dw[l] * Oml[l];
+        const double duy = Oml[l] * (Ay * c1[q] - By * s1[q]);
+        const double fu = b * w[l] * w[l] + w[l] * uy - c / m * u[l];
+        const double fw = (Al[l] * c1[q] - mb * w[l] * u[l] - mb * duy) / alpha;
+        num[l] += (d_u - fu) * (d_u - fu) + (d_w - fw) * (d_w - fw);
+        den[l] += d_u * d_u + d_w * d_w;
+      }
+    }
+    for (int l = 0; l < NL && p0 + l < n; l++) {
+      const double nu = sqrt(num[l] / M), de = sqrt(den[l] / M);
+      out[p0 + l] = de == 0.0 ? (nu == 0.0 ? 0.0 : INFINITY) : nu / de;
+    }
+  }
+  free(zl);
 }
 """
 
