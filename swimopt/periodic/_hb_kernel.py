@@ -42,9 +42,10 @@ _SOURCE = r"""
 /* The Newton iteration runs on NL points at once, their numbers interleaved (x[i][l]: entry
    i of point l): every loop over the points' lanes is one vector operation, and NL
    independent eliminations hide each other's latencies (one 13 x 13 elimination at a time
-   is a chain of dependent pivot searches, divisions and row updates: the estimate's first
-   references took 2-3 times as long point by point). Each lane computes what the scalar
-   iteration computes, in the same order. */
+   is a chain of dependent pivot searches, divisions and row updates: the benchmark grid's
+   references, 1,801 of 13 and 257 of 33 unknowns, took 9.0 and 6.1 ms point by point, 5.5
+   and 4.4 ms in lanes). Each lane computes what one point's iteration computes, in the
+   same order. */
 #define NL 4
 #define INLINE static inline __attribute__((always_inline))
 typedef double lane[NL];
@@ -122,9 +123,9 @@ static int work_alloc(int K, int N, const double *PwT, work *s) {
   const int L = 4 * K + 1, H = 4 * K + 1;
   s->i0 = calloc(2 * L * L, sizeof(int));
   s->w0 = calloc(2 * L * L + 2 * K * N, sizeof(double));
-  s->lin = aligned_alloc(32, sizeof(lane) * (5 * L * L + 6 * H + 1 + 4 * L + 4 + N) + 32 * L);
+  /* lin, Jc, J, Jf, Lt; G; c, z, e, d; f; r8; piv (L ints a lane: within L lanes) */
+  s->lin = calloc(5 * L * L + 6 * H + 1 + 4 * L + 4 + N + L, sizeof(lane));
   if (!s->i0 || !s->w0 || !s->lin) { work_free(s); return 0; }
-  memset(s->lin, 0, sizeof(lane) * (5 * L * L + 6 * H + 1 + 4 * L + 4 + N));
   s->i1 = s->i0 + L * L; s->w1 = s->w0 + L * L; s->PwT_T = s->w1 + L * L;
   s->Jc = s->lin + L * L; s->J = s->Jc + L * L; s->Jf = s->J + L * L; s->Lt = s->Jf + L * L;
   s->G = s->Lt + L * L; s->c = s->G + 6 * H + 1; s->z = s->c + L; s->e = s->z + L;
