@@ -107,12 +107,13 @@ static void tables(int K, int *i0, int *i1, double *w0, double *w1) {
 
 /* the workspace of NL points: the gather tables (i0, i1, w0, w1), the points' constants
    (lin: the Jacobian's linear part, Jc: the Jacobian at z = 0, c: the residual at z = 0,
-   f: A, Omega, A_y, B_y), the iterate z, its Jacobian J and residual e, the factors (Jf, Lt,
-   piv) of the last Jacobian factored, the step d, the multipliers G; L x L matrices by rows */
+   f: A, Omega, A_y, B_y), the iterate z, its Jacobian J (factored in place: U and the
+   multipliers Lt, piv) and residual e, the step d, the multipliers G; L x L matrices by
+   rows */
 typedef struct {
   int *i0, *i1;
   double *w0, *w1, *PwT_T;
-  lane *lin, *Jc, *J, *Jf, *Lt, *G, *c, *z, *e, *d, *f, *r8;
+  lane *lin, *Jc, *J, *Lt, *G, *c, *z, *e, *d, *f, *r8;
   int (*piv)[NL];
 } work;
 
@@ -123,11 +124,11 @@ static int work_alloc(int K, int N, const double *PwT, work *s) {
   const int L = 4 * K + 1, H = 4 * K + 1;
   s->i0 = calloc(2 * L * L, sizeof(int));
   s->w0 = calloc(2 * L * L + 2 * K * N, sizeof(double));
-  /* lin, Jc, J, Jf, Lt; G; c, z, e, d; f; r8; piv (L ints a lane: within L lanes) */
-  s->lin = calloc(5 * L * L + 6 * H + 1 + 4 * L + 4 + N + L, sizeof(lane));
+  /* lin, Jc, J, Lt; G; c, z, e, d; f; r8; piv (L ints a lane: within L lanes) */
+  s->lin = calloc(4 * L * L + 6 * H + 1 + 4 * L + 4 + N + L, sizeof(lane));
   if (!s->i0 || !s->w0 || !s->lin) { work_free(s); return 0; }
   s->i1 = s->i0 + L * L; s->w1 = s->w0 + L * L; s->PwT_T = s->w1 + L * L;
-  s->Jc = s->lin + L * L; s->J = s->Jc + L * L; s->Jf = s->J + L * L; s->Lt = s->Jf + L * L;
+  s->Jc = s->lin + L * L; s->J = s->Jc + L * L; s->Lt = s->J + L * L;
   s->G = s->Lt + L * L; s->c = s->G + 6 * H + 1; s->z = s->c + L; s->e = s->z + L;
   s->d = s->e + L; s->f = s->d + L; s->r8 = s->f + 4;
   s->piv = (int (*)[NL])(s->r8 + N);
@@ -141,7 +142,7 @@ static int work_alloc(int K, int N, const double *PwT, work *s) {
 
 /* d e / d z of balance_equations (balance_jacobian_batch) at z into J: the multipliers'
    coefficients into G (whose other entries stay zero), then one gather per entry of the
-   product blocks */
+   product blocks; the block e7/zx has no product, J there is lin */
 INLINE void jacobian(int K, double mb, double m, const lane *z, work *s, lane *J) {
   const int nx = 2 * K + 1, L = 4 * K + 1, H = 4 * K + 1;
   lane *G = s->G;
@@ -157,7 +158,8 @@ INLINE void jacobian(int K, double mb, double m, const lane *z, work *s, lane *J
     G[1][l] -= m * (*Ay)[l]; G[H + 1][l] -= m * (*By)[l];
     G[5 * H][l] = mb * z[0][l];
   }
-  for (int i = 0; i < L; i++) /* the block e7/zx has no product: J there is lin (setup) */
+  for (int i = 0; i < nx; i++) memcpy(J + i * L, s->lin + i * L, sizeof(lane) * nx);
+  for (int i = 0; i < L; i++)
     for (int j = i < nx ? nx : 0; j < L; j++) {
       const int e = i * L + j;
       const double a = s->w0[e], b = s->w1[e];
@@ -176,9 +178,7 @@ static void setup(int K, int N, const double *s1, const double *c1, const double
   for (int q = 0; q < N; q++)
     for (int l = 0; l < NL; l++)
       s->r8[q][l] = -f[0][l] * c1[q] + mb * f[1][l] * (f[2][l] * c1[q] - f[3][l] * s1[q]);
-  for (int e = 0; e < L * L; e++)
-    for (int l = 0; l < NL; l++) s->lin[e][l] = 0.0;
-  for (int i = 0; i < nx; i++)
+  for (int i = 0; i < nx; i++) /* the blocks e7/zw, e8/zx of lin stay zero (calloc) */
     for (int j = 0; j < nx; j++)
       for (int l = 0; l < NL; l++)
         s->lin[i * L + j][l] = m * f[1][l] * Xd[i * nx + j] + c * Xu[i * nx + j];
@@ -186,8 +186,6 @@ static void setup(int K, int N, const double *s1, const double *c1, const double
     for (int j = 0; j < nw; j++)
       for (int l = 0; l < NL; l++)
         s->lin[(nx + i) * L + nx + j][l] = alpha * f[1][l] * Wd[i * nw + j];
-  memcpy(s->J, s->lin, sizeof(lane) * L * L);
-  memcpy(s->Jc, s->lin, sizeof(lane) * L * L);
   for (int i = 0; i < L; i++)
     for (int l = 0; l < NL; l++) s->d[i][l] = 0.0;
   jacobian(K, mb, m, s->d, s, s->Jc);
@@ -297,11 +295,10 @@ INLINE void newton_lanes(int K, const double *x, const double *tol, int max_iter
     int any = 0;
     for (int l = 0; l < NL; l++) any |= live[l];
     if (!any) break;
-    memcpy(s->Jf, s->J, sizeof(lane) * L * L);
     for (int l = 0; l < NL; l++) ok[l] = 1;
-    lu(L, s->Jf, s->Lt, s->piv, ok);
+    lu(L, s->J, s->Lt, s->piv, ok); /* in place: evaluate() writes all of J again */
     memcpy(s->d, s->e, sizeof(lane) * L);
-    lus(L, s->Jf, s->Lt, s->piv, s->d);
+    lus(L, s->J, s->Lt, s->piv, s->d);
     for (int l = 0; l < NL; l++)
       if (live[l] && !ok[l]) { /* singular: NaN, left to the fallback */
         for (int i = 0; i < L; i++) s->z[i][l] = NAN;
