@@ -113,7 +113,7 @@ static void tables(int K, int *i0, int *i1, double *w0, double *w1) {
 typedef struct {
   int *i0, *i1;
   double *w0, *w1, *PwT_T;
-  lane *lin, *Jc, *J, *Lt, *G, *c, *z, *e, *d, *f, *r8;
+  lane *lin, *Jc, *J, *Lt, *G, *c, *z, *e, *d, *f, *r8, *Ai, *X, *S;
   int (*piv)[NL];
 } work;
 
@@ -124,14 +124,15 @@ static int work_alloc(int K, int N, const double *PwT, work *s) {
   const int L = 4 * K + 1, H = 4 * K + 1;
   s->i0 = calloc(2 * L * L, sizeof(int));
   s->w0 = calloc(2 * L * L + 2 * K * N, sizeof(double));
-  /* lin, Jc, J, Lt; G; c, z, e, d; f; r8; piv (L ints a lane: within L lanes) */
-  s->lin = calloc(4 * L * L + 6 * H + 1 + 4 * L + 4 + N + L, sizeof(lane));
+  /* lin, Jc, J, Lt; G; c, z, e, d; f; r8; piv (L ints a lane: within L lanes); Ai, X, S */
+  s->lin = calloc(5 * L * L + 6 * H + 1 + 6 * L + 4 + N, sizeof(lane));
   if (!s->i0 || !s->w0 || !s->lin) { work_free(s); return 0; }
   s->i1 = s->i0 + L * L; s->w1 = s->w0 + L * L; s->PwT_T = s->w1 + L * L;
   s->Jc = s->lin + L * L; s->J = s->Jc + L * L; s->Lt = s->J + L * L;
   s->G = s->Lt + L * L; s->c = s->G + 6 * H + 1; s->z = s->c + L; s->e = s->z + L;
   s->d = s->e + L; s->f = s->d + L; s->r8 = s->f + 4;
   s->piv = (int (*)[NL])(s->r8 + N);
+  s->Ai = s->r8 + N + L; s->X = s->Ai + L; s->S = s->X + (2 * K + 1) * 2 * K;
   tables(K, s->i0, s->i1, s->w0, s->w1);
   if (PwT) {
     for (int r = 0; r < 2 * K; r++)
@@ -281,12 +282,80 @@ INLINE void lus(int L, const lane *Jf, const lane *Lt, int (*piv)[NL], lane *d) 
   }
 }
 
+/* The block elimination of J = [[A, B], [C, D]], A = d e7 / d zx: (7) is linear in u_x, so A
+   is lin's block m Omega Xd + c Xu, one 1 x 1 and K 2 x 2 blocks (the harmonics of u_x; the
+   rest of A is round-off of the projections, which a Newton step may ignore: the residual is
+   evaluated whole). J's factors are then A's blocks' inverses Ai, X = A^-1 B and the LU of the
+   Schur complement S = D - C X (nw x nw): for K = 3 a 6 x 6 elimination replaces the
+   13 x 13 one. Used where c > 0 (A invertible: its blocks' determinants are 4c^2 and
+   4c^2 + (4 k m Omega)^2 up to the projections' weights). */
+INLINE void schur(int K, work *s, int *ok) {
+  const int nx = 2 * K + 1, nw = 2 * K, L = 4 * K + 1;
+  const lane *restrict J = s->J;
+  lane *restrict Ai = s->Ai, *restrict X = s->X, *restrict S = s->S;
+  for (int l = 0; l < NL; l++) Ai[0][l] = 1.0 / J[0][l];
+  for (int k = 1; k <= K; k++) {
+    const int a = 2 * k - 1, b = 2 * k;
+    for (int l = 0; l < NL; l++) {
+      const double p = J[a * L + a][l], q = J[a * L + b][l], r = J[b * L + a][l];
+      const double t = J[b * L + b][l], det = p * t - q * r;
+      Ai[4 * k - 3][l] = t / det; Ai[4 * k - 2][l] = -q / det;
+      Ai[4 * k - 1][l] = -r / det; Ai[4 * k][l] = p / det;
+    }
+  }
+  for (int j = 0; j < nw; j++) { /* X = A^-1 B */
+    for (int l = 0; l < NL; l++) X[j][l] = Ai[0][l] * J[nx + j][l];
+    for (int k = 1; k <= K; k++) {
+      const int a = 2 * k - 1, b = 2 * k;
+      for (int l = 0; l < NL; l++) {
+        const double ba = J[a * L + nx + j][l], bb = J[b * L + nx + j][l];
+        X[a * nw + j][l] = Ai[4 * k - 3][l] * ba + Ai[4 * k - 2][l] * bb;
+        X[b * nw + j][l] = Ai[4 * k - 1][l] * ba + Ai[4 * k][l] * bb;
+      }
+    }
+  }
+  for (int i = 0; i < nw; i++) { /* S = D - C X */
+    const lane *restrict Ci = J + (nx + i) * L;
+    lane *restrict Si = S + i * nw;
+    for (int j = 0; j < nw; j++)
+      for (int l = 0; l < NL; l++) Si[j][l] = Ci[nx + j][l];
+    for (int c = 0; c < nx; c++) {
+      const lane *restrict Xc = X + c * nw;
+      for (int j = 0; j < nw; j++)
+        for (int l = 0; l < NL; l++) Si[j][l] -= Ci[c][l] * Xc[j][l];
+    }
+  }
+  lu(nw, S, s->Lt, s->piv, ok);
+}
+
+/* solve J d = d in place with the factors of schur() */
+INLINE void schur_solve(int K, const work *s, lane *d) {
+  const int nx = 2 * K + 1, nw = 2 * K, L = 4 * K + 1;
+  const lane *J = s->J, *Ai = s->Ai, *X = s->X;
+  for (int l = 0; l < NL; l++) d[0][l] *= Ai[0][l]; /* y = A^-1 e_x */
+  for (int k = 1; k <= K; k++)
+    for (int l = 0; l < NL; l++) {
+      const double ea = d[2 * k - 1][l], eb = d[2 * k][l];
+      d[2 * k - 1][l] = Ai[4 * k - 3][l] * ea + Ai[4 * k - 2][l] * eb;
+      d[2 * k][l] = Ai[4 * k - 1][l] * ea + Ai[4 * k][l] * eb;
+    }
+  for (int i = 0; i < nw; i++) /* e_w - C y */
+    for (int c = 0; c < nx; c++)
+      for (int l = 0; l < NL; l++) d[nx + i][l] -= J[(nx + i) * L + c][l] * d[c][l];
+  lus(nw, s->S, s->Lt, s->piv, d + nx);
+  for (int c = 0; c < nx; c++) /* d_x = y - X d_w */
+    for (int j = 0; j < nw; j++)
+      for (int l = 0; l < NL; l++) d[c][l] -= X[c * nw + j][l] * d[nx + j][l];
+}
+
 /* Newton's iteration on the NL points of s (set up), in place, each at most max_iter steps
    (a point stops at its tolerance, its numbers then kept): the final residuals' max-norms.
    Inlined into hb_newton for a few sizes K, its loops' bounds then constants */
 INLINE void newton_lanes(int K, const double *x, const double *tol, int max_iter, work *s,
                          double *res) {
-  const int L = 4 * K + 1;
+  /* the block elimination where it is faster (measured: K = 3, 4, 5 took 0.82, 0.84, 0.91
+     of the time of the whole elimination; K = 6, 8: 1.24, 1.45) and A is invertible */
+  const int L = 4 * K + 1, schur_ok = K >= 3 && K <= 5 && x[2] > 0.0;
   double r[NL];
   int live[NL], ok[NL];
   evaluate(K, x, s, res);
@@ -296,9 +365,14 @@ INLINE void newton_lanes(int K, const double *x, const double *tol, int max_iter
     for (int l = 0; l < NL; l++) any |= live[l];
     if (!any) break;
     for (int l = 0; l < NL; l++) ok[l] = 1;
-    lu(L, s->J, s->Lt, s->piv, ok); /* in place: evaluate() writes all of J again */
     memcpy(s->d, s->e, sizeof(lane) * L);
-    lus(L, s->J, s->Lt, s->piv, s->d);
+    if (schur_ok) {
+      schur(K, s, ok);
+      schur_solve(K, s, s->d);
+    } else {
+      lu(L, s->J, s->Lt, s->piv, ok); /* in place: evaluate() writes all of J again */
+      lus(L, s->J, s->Lt, s->piv, s->d);
+    }
     for (int l = 0; l < NL; l++)
       if (live[l] && !ok[l]) { /* singular: NaN, left to the fallback */
         for (int i = 0; i < L; i++) s->z[i][l] = NAN;

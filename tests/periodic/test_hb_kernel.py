@@ -67,6 +67,31 @@ def test_the_compiled_newton_is_the_numpy_iteration(slip):
     assert np.array_equal(okc3, okn3) and np.max(np.abs(zc3[okc3] - zn3[okn3])) <= 1e-10
 
 
+@pytest.mark.parametrize("K", [3, 4, 5, 6])
+def test_one_compiled_newton_step_is_numpys(K):
+    """One step from the same starts: the kernel's linear solve (K = 3 to 5: the block
+    elimination through the Schur complement of d e7 / d u_x; K = 6: the whole elimination)
+    is LAPACK's in numpy, to round-off of the step; with slip, a weakly damped sleigh
+    (c = 0.05: large multipliers of the block elimination) and the benchmark's."""
+    for P_, slip in (
+        (P, Slip(A_y=0.03, B_y=0.03)),
+        (SleighParams(m=1.0, b=1.0, c=0.05, I=1.0), Slip()),
+    ):
+        A, W = np.meshgrid(np.linspace(0.1, 5, 6), np.linspace(0.2, 5, 6), indexing="ij")
+        f = np.column_stack(
+            [A.ravel(), W.ravel(), np.full(A.size, slip.A_y), np.full(A.size, slip.B_y)]
+        )
+        z1 = initial_guess_batch(P_, f[:, 0], f[:, 1], slip)
+        z0 = np.array([balance.HarmonicLayout(1).resize(g, K) for g in z1])
+        z0 += 0.05 * RNG.normal(size=z0.shape)  # every harmonic in play
+        x = P_.as_vector()
+        zc, _ = _hb_kernel.newton_compiled(z0, x, f, K, 0.0, 1)
+        zn, _, _ = balance.newton_batch(z0, x, f, K, tol=0.0, max_iter=1)
+        step = np.max(np.abs(zn - z0), axis=1)
+        assert np.all(step > 1e-3)  # a real step
+        assert np.all(np.max(np.abs(zc - zn), axis=1) <= 1e-11 * (1.0 + step))
+
+
 def test_a_singular_point_comes_back_not_converged():
     # omega = 0 and no forcing at c = 0: the Jacobian's omega block is singular at Omega -> 0
     z = np.zeros((1, 5))
