@@ -44,11 +44,17 @@ _SOURCE = r"""
    independent eliminations hide each other's latencies (one 13 x 13 elimination at a time
    is a chain of dependent pivot searches, divisions and row updates: the benchmark grid's
    references, 1,801 of 13 and 257 of 33 unknowns, took 9.0 and 6.1 ms point by point, 5.5
-   and 4.4 ms in lanes). Each lane computes what one point's iteration computes, in the
-   same order. */
+   and 4.4 ms in lanes, before the block elimination below). Each lane computes what one
+   point's iteration computes, in the same order. */
 #define NL 4
 #define INLINE static inline __attribute__((always_inline))
 typedef double lane[NL];
+/* a lane as one vector (GCC's and Clang's vector extension; without AVX two SSE2 halves):
+   the hot loops are written with it, the compiler's own vectorization of the loops over the
+   lanes fell back to shuffles and scalar stores for the larger sizes (K = 6, 8) */
+typedef double vec __attribute__((vector_size(8 * NL), aligned(8), may_alias));
+#define V(x) (*(vec *)(x))
+#define CV(x) (*(const vec *)(x))
 
 /* the basis of z: type (0 sin, 1 cos), order and projection weight of each entry */
 static void basis(int K, int *ty, int *ord, double *wt) {
@@ -165,7 +171,7 @@ INLINE void jacobian(int K, double mb, double m, const lane *z, work *s, lane *J
       const int e = i * L + j;
       const double a = s->w0[e], b = s->w1[e];
       const lane *ga = G + s->i0[e], *gb = G + s->i1[e], *li = s->lin + e;
-      for (int l = 0; l < NL; l++) J[e][l] = (*li)[l] + a * (*ga)[l] + b * (*gb)[l];
+      V(J[e]) = CV(*li) + a * CV(*ga) + b * CV(*gb);
     }
 }
 
@@ -209,7 +215,7 @@ INLINE void evaluate(int K, const double *x, work *s, double *r) {
     lane acc = {0.0};
     const lane *Ji = s->J + i * L, *Jci = s->Jc + i * L;
     for (int j = 0; j < L; j++)
-      for (int l = 0; l < NL; l++) acc[l] += (Ji[j][l] + Jci[j][l]) * s->z[j][l];
+      V(acc) += (CV(Ji[j]) + CV(Jci[j])) * CV(s->z[j]);
     for (int l = 0; l < NL; l++) {
       const double ei = s->c[i][l] + 0.5 * acc[l], a = fabs(ei);
       s->e[i][l] = ei;
@@ -255,8 +261,7 @@ INLINE void lu(int L, lane *Jf, lane *Lt, int (*piv)[NL], int *ok) {
     for (int r = k + 1; r < L; r++) {
       lane m;
       for (int l = 0; l < NL; l++) { m[l] = Jf[r * L + k][l] * inv[l]; Lt[k * L + r][l] = m[l]; }
-      for (int c = k + 1; c < L; c++)
-        for (int l = 0; l < NL; l++) Jf[r * L + c][l] -= m[l] * Jf[k * L + c][l];
+      for (int c = k + 1; c < L; c++) V(Jf[r * L + c]) -= CV(m) * CV(Jf[k * L + c]);
     }
   }
 }
@@ -272,12 +277,12 @@ INLINE void lus(int L, const lane *Jf, const lane *Lt, int (*piv)[NL], lane *d) 
     }
   for (int k = 0; k < L; k++)
     for (int r = k + 1; r < L; r++)
-      for (int l = 0; l < NL; l++) d[r][l] -= Lt[k * L + r][l] * d[k][l];
+      V(d[r]) -= CV(Lt[k * L + r]) * CV(d[k]);
   for (int k = L - 1; k >= 0; k--) {
     lane acc;
     for (int l = 0; l < NL; l++) acc[l] = d[k][l];
     for (int c = k + 1; c < L; c++)
-      for (int l = 0; l < NL; l++) acc[l] -= Jf[k * L + c][l] * d[c][l];
+      V(acc) -= CV(Jf[k * L + c]) * CV(d[c]);
     for (int l = 0; l < NL; l++) d[k][l] = acc[l] / Jf[k * L + k][l];
   }
 }
@@ -286,9 +291,10 @@ INLINE void lus(int L, const lane *Jf, const lane *Lt, int (*piv)[NL], lane *d) 
    is lin's block m Omega Xd + c Xu, one 1 x 1 and K 2 x 2 blocks (the harmonics of u_x; the
    rest of A is round-off of the projections, which a Newton step may ignore: the residual is
    evaluated whole). J's factors are then A's blocks' inverses Ai, X = A^-1 B and the LU of the
-   Schur complement S = D - C X (nw x nw): for K = 3 a 6 x 6 elimination replaces the
-   13 x 13 one. Used where c > 0 (A invertible: its blocks' determinants are 4c^2 and
-   4c^2 + (4 k m Omega)^2 up to the projections' weights). */
+   Schur complement S = D - C X (nw x nw): for K = 3 and 8 the 6 x 6 and 16 x 16
+   eliminations replace the 13 x 13 and 33 x 33 ones. Used where c > 0 (A invertible: its
+   blocks' determinants are 4c^2 and 4c^2 + (4 k m Omega)^2 up to the projections'
+   weights). */
 INLINE void schur(int K, work *s, int *ok) {
   const int nx = 2 * K + 1, nw = 2 * K, L = 4 * K + 1;
   const lane *restrict J = s->J;
@@ -322,7 +328,7 @@ INLINE void schur(int K, work *s, int *ok) {
     for (int c = 0; c < nx; c++) {
       const lane *restrict Xc = X + c * nw;
       for (int j = 0; j < nw; j++)
-        for (int l = 0; l < NL; l++) Si[j][l] -= Ci[c][l] * Xc[j][l];
+        V(Si[j]) -= CV(Ci[c]) * CV(Xc[j]);
     }
   }
   lu(nw, S, s->Lt, s->piv, ok);
@@ -353,9 +359,10 @@ INLINE void schur_solve(int K, const work *s, lane *d) {
    Inlined into hb_newton for a few sizes K, its loops' bounds then constants */
 INLINE void newton_lanes(int K, const double *x, const double *tol, int max_iter, work *s,
                          double *res) {
-  /* the block elimination where it is faster (measured: K = 3, 4, 5 took 0.82, 0.84, 0.91
-     of the time of the whole elimination; K = 6, 8: 1.24, 1.45) and A is invertible */
-  const int L = 4 * K + 1, schur_ok = K >= 3 && K <= 5 && x[2] > 0.0;
+  /* the block elimination from K = 3 on (the benchmark grid's references, K = 3 and 8,
+     took 3.5 and 3.1 ms with it, 3.6 and 4.9 ms with the whole elimination), where A is
+     invertible */
+  const int L = 4 * K + 1, schur_ok = K >= 3 && x[2] > 0.0;
   double r[NL];
   int live[NL], ok[NL];
   evaluate(K, x, s, res);

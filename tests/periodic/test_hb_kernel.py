@@ -67,10 +67,10 @@ def test_the_compiled_newton_is_the_numpy_iteration(slip):
     assert np.array_equal(okc3, okn3) and np.max(np.abs(zc3[okc3] - zn3[okn3])) <= 1e-10
 
 
-@pytest.mark.parametrize("K", [3, 4, 5, 6])
+@pytest.mark.parametrize("K", [2, 3, 5, 8])
 def test_one_compiled_newton_step_is_numpys(K):
-    """One step from the same starts: the kernel's linear solve (K = 3 to 5: the block
-    elimination through the Schur complement of d e7 / d u_x; K = 6: the whole elimination)
+    """One step from the same starts: the kernel's linear solve (K >= 3: the block
+    elimination through the Schur complement of d e7 / d u_x; K = 2: the whole elimination)
     is LAPACK's in numpy, to round-off of the step; with slip, a weakly damped sleigh
     (c = 0.05: large multipliers of the block elimination) and the benchmark's."""
     for P_, slip in (
