@@ -510,26 +510,22 @@ void hb_ode_residual(int n, int K, int M, const double *Ux, const double *dUx, c
       Al[l] = A[p]; Oml[l] = Om[p];
     }
     for (int q = 0; q < M; q++) {
-      lane u = {0.0}, du = {0.0}, w = {0.0}, dw = {0.0};
-      for (int j = 0; j < nx; j++)
-        for (int l = 0; l < NL; l++) {
-          u[l] += Ux[q * nx + j] * zl[j][l];
-          du[l] += dUx[q * nx + j] * zl[j][l];
-        }
-      for (int j = 0; j < nw; j++)
-        for (int l = 0; l < NL; l++) {
-          w[l] += W[q * nw + j] * zl[nx + j][l];
-          dw[l] += dW[q * nw + j] * zl[nx + j][l];
-        }
-      const double uy = Ay * s1[q] + By * c1[q];
-      for (int l = 0; l < NL; l++) {
-        const double d_u = du[l] * Oml[l], d_w = dw[l] * Oml[l];
-        const double duy = Oml[l] * (Ay * c1[q] - By * s1[q]);
-        const double fu = b * w[l] * w[l] + w[l] * uy - c / m * u[l];
-        const double fw = (Al[l] * c1[q] - mb * w[l] * u[l] - mb * duy) / alpha;
-        num[l] += (d_u - fu) * (d_u - fu) + (d_w - fw) * (d_w - fw);
-        den[l] += d_u * d_u + d_w * d_w;
+      vec u = {0.0}, du = {0.0}, w = {0.0}, dw = {0.0};
+      for (int j = 0; j < nx; j++) {
+        u += Ux[q * nx + j] * CV(zl[j]);
+        du += dUx[q * nx + j] * CV(zl[j]);
       }
+      for (int j = 0; j < nw; j++) {
+        w += W[q * nw + j] * CV(zl[nx + j]);
+        dw += dW[q * nw + j] * CV(zl[nx + j]);
+      }
+      const double uy = Ay * s1[q] + By * c1[q];
+      const vec d_u = du * CV(Oml), d_w = dw * CV(Oml);
+      const vec duy = CV(Oml) * (Ay * c1[q] - By * s1[q]);
+      const vec fu = b * w * w + w * uy - c / m * u;
+      const vec fw = (CV(Al) * c1[q] - mb * w * u - mb * duy) / alpha;
+      V(num) += (d_u - fu) * (d_u - fu) + (d_w - fw) * (d_w - fw);
+      V(den) += d_u * d_u + d_w * d_w;
     }
     for (int l = 0; l < NL && p0 + l < n; l++) {
       const double nu = sqrt(num[l] / M), de = sqrt(den[l] / M);
