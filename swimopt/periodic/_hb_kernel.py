@@ -2,18 +2,22 @@
 
 :func:`~swimopt.periodic.balance.newton_batch` in numpy spends its time in the overheads
 of thin batched arrays (a 13 x 13 solve per point, ~5 us each in the LAPACK loop); the same
-iteration per point in C keeps the point's data in the cache. The kernel is a transcript of
+iteration in C keeps the points' data in the cache. The kernel is a transcript of
 :func:`~swimopt.periodic.balance.balance_jacobian_batch` (the exact Jacobian in the
-frequency domain, each entry a gather from tables built once per call) with Gaussian
-elimination with partial pivoting (LAPACK's ``gesv``). The equations (15) being quadratic
-in ``z``, their residual is ``c + (J(z) + J(0)) z / 2`` with ``c`` the residual at ``z = 0``
-(issue 22: no sampling on the nodes, and the Jacobian is needed anyway); ``c`` is the
-projection of :func:`~swimopt.periodic.balance.balance_equations`' forcing terms with the
-node and projection matrices passed in from :mod:`~swimopt.periodic.balance`, so the
-equations are still written once (the tests check both against the numpy path). Built
-with the system's ``cc`` on first use and cached
-(:func:`swimopt.sleigh.compiled.compile_library`); without a compiler, ``None`` and the
-numpy path runs.
+frequency domain, each entry a gather from tables built once per call). The equations (15)
+being quadratic in ``z``, their residual is ``c + (J(z) + J(0)) z / 2`` with ``c`` the
+residual at ``z = 0``: no sampling on the nodes, and the Jacobian is needed anyway; ``c``
+is the projection of :func:`~swimopt.periodic.balance.balance_equations`' forcing terms
+with the node and projection matrices passed in from :mod:`~swimopt.periodic.balance`, so
+the equations are still written once (the tests check the residual, the Jacobian and one
+Newton step against the numpy path and CasADi). The linear systems are solved by Gaussian
+elimination with partial pivoting (LAPACK's ``gesv``) or, from ``K = 3`` on, by block
+elimination: (7) is linear in ``u_x``, so ``d e7 / d u_x`` is block diagonal and only its
+Schur complement (``2K x 2K``) is eliminated with pivoting. Four points run at once, their
+numbers interleaved in lanes of one vector (the eliminations of one point are chains of
+dependent operations; four hide each other's latency). Built with the system's ``cc`` on
+first use and cached (:func:`swimopt.sleigh.compiled.compile_library`); without a compiler,
+``None`` and the numpy path runs.
 """
 
 from __future__ import annotations
@@ -671,9 +675,9 @@ def jacobian_compiled(z: np.ndarray, x, f: np.ndarray, K: int) -> np.ndarray | N
 
 def newton_batch(z, x, f, K: int, *, tol: float = 1e-13, max_iter: int = 25):
     """Newton's method on ``n`` independent balance systems at once, compiled (the
-    iteration of the numpy ``balance.newton_batch`` point by point in C, with the exact
-    Jacobian of :func:`~swimopt.periodic.balance.balance_equations`; that numpy function
-    without a compiler).
+    iteration of the numpy ``balance.newton_batch`` per point in C, four at a time, with
+    the exact Jacobian of :func:`~swimopt.periodic.balance.balance_equations`; that numpy
+    function without a compiler).
 
     Parameters
     ----------
