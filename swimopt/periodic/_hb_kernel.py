@@ -477,18 +477,33 @@ void hb_mean_speed(int n, int K, int M, const double *Ux, const double *W, const
                    const double *s1, const double *c1, const double *z, const double *Om,
                    double Ay, double By, double b, double *out) {
   const int nx = 2 * K + 1, nw = 2 * K, L = nx + nw;
-  for (int p = 0; p < n; p++) {
-    const double *zx = z + (size_t)p * L, *zw = zx + nx;
-    double acc = 0.0;
-    for (int q = 0; q < M; q++) {
-      double u = 0.0, w = 0.0, ph = 0.0;
-      for (int j = 0; j < nx; j++) u += Ux[q * nx + j] * zx[j];
-      for (int j = 0; j < nw; j++) { w += W[q * nw + j] * zw[j]; ph += H[q * nw + j] * zw[j]; }
-      ph /= Om[p];
-      acc += u * cos(ph) - (Ay * s1[q] + By * c1[q] + b * w) * sin(ph);
-    }
-    out[p] = acc / M;
+  lane *zl = malloc(sizeof(lane) * L);
+  if (!zl) {
+    for (int p = 0; p < n; p++) out[p] = NAN;
+    return;
   }
+  for (int p0 = 0; p0 < n; p0 += NL) { /* NL cycles in lanes, as hb_newton */
+    lane Oml, acc = {0.0};
+    for (int l = 0; l < NL; l++) {
+      const int p = p0 + l < n ? p0 + l : n - 1;
+      for (int j = 0; j < L; j++) zl[j][l] = z[(size_t)p * L + j];
+      Oml[l] = Om[p];
+    }
+    for (int q = 0; q < M; q++) {
+      vec u = {0.0}, w = {0.0}, ph = {0.0};
+      lane cs, sn;
+      for (int j = 0; j < nx; j++) u += Ux[q * nx + j] * CV(zl[j]);
+      for (int j = 0; j < nw; j++) {
+        w += W[q * nw + j] * CV(zl[nx + j]);
+        ph += H[q * nw + j] * CV(zl[nx + j]);
+      }
+      ph /= CV(Oml);
+      for (int l = 0; l < NL; l++) { cs[l] = cos(ph[l]); sn[l] = sin(ph[l]); }
+      V(acc) += u * CV(cs) - (Ay * s1[q] + By * c1[q] + b * w) * CV(sn);
+    }
+    for (int l = 0; l < NL && p0 + l < n; l++) out[p0 + l] = acc[l] / M;
+  }
+  free(zl);
 }
 /* the relative ODE residual of n K-term cycles (hb_error.ode_residual_exact): the RMS of
    d(u_x, omega)/dt - f over M of the 8K + 4 nodes of its exact quadrature (the squared
