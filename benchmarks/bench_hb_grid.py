@@ -15,14 +15,21 @@ default call's answer (with the call's tolerance), the fsolve loop), medians of 
 the load average printed with the ratios. The estimate's share is its median over the
 default call's median.
 
-Measured 2026-12-23 (2 shared cores, ``--repeats 7``, load 8.2-9.9): default call 294 ms,
-coefficients only 290 ms, the estimate alone 151 ms (51 % of the call; goal 20 %: not
-met), fsolve loop 6.60 s: 22.4x the default call (another run, load 9.3-11.1: 22.2x,
-54 %). The estimate before (the issue-19 ladder at every point) against after, interleaved
-in one process (9 rounds, load 7-9): 322 ms -> 125 ms (0.39x); 82 % of the points are
-certified, the ladder runs at 1,801 (R = 3) and 257 (R = 8), whose Newton iterations are
-59 and 41 ms of the 147 ms left (profiled, load ~9). Before this change (load 5.8): 12.9x,
-the estimate 75 % of the call.
+Measured 2026-12-24 (2 shared cores, ``--repeats 7``, load 1.9-2.0): default call 38.8 ms,
+coefficients only 33.1 ms, the estimate alone 15.9 ms (41 % of the call; goal 20 %: not
+met), fsolve loop 1.55 s: 39.9x the default call (another run, load 2.0: 40.7 ms, 16.4 ms,
+40 %, 39.2x). Main at 94fc01b (its package copied under another name) against this version,
+interleaved in one process (9 rounds, load 2.0): the estimate 40.6 -> 16.3 ms (0.40x), the
+default call 79.2 -> 40.9 ms (0.52x: its one-term solve and mean speed run in the same
+kernels, so the share fell only from 51 % to 40 %), the same 1,625 flags, the estimates
+within 2e-10 relative. The kernels (``_hb_kernel``): the Jacobian gathered from tables, the
+residual from it, four points at once in vector lanes, block elimination from K = 3. Where
+the estimate's time goes (instrumented, load 2.0, 13.6 ms that run): Newton on the
+references 6.3 ms (R = 3 at 1,801 points 3.6 ms, R = 8 at 257 points 2.7 ms), their mean
+speeds (18) 1.7 ms (libm's sin and cos), ODE residuals 0.8 ms, numpy bookkeeping of the
+ladder and the certificate about 4.7 ms. Earlier (2026-12-23, load 8.2-9.9): 294 ms, 151 ms
+(51 %), 22.4x; before the one-term certificate (load 5.8): 12.9x, the estimate 75 % of the
+call.
 
 Run: python benchmarks/bench_hb_grid.py [--repeats R]
 """
