@@ -1,4 +1,4 @@
-"""Issue 22: the compiled harmonic-balance kernel (Newton, Jacobian, mean speed) against
+"""Issue 22: the compiled harmonic-balance kernel (Newton, Jacobian, residual, mean speed) against
 independent references: CasADi's automatic differentiation of the balance equations, the
 numpy Newton iteration, and CasADi's mean speed (18) on all the nodes (the kernel uses
 half of them by the half-period symmetry)."""
@@ -34,6 +34,20 @@ def test_the_frequency_domain_jacobian_is_casadis(K):
         assert np.max(np.abs(J[i] - ref)) <= 1e-12 * (1 + np.max(np.abs(ref)))
 
 
+@pytest.mark.parametrize("K", [1, 3, 8, 20])
+def test_the_compiled_residual_is_the_sampled_equations(K):
+    """The kernel evaluates (15) as c + (J(z) + J(0)) z / 2 (the equations are quadratic in
+    z): the numpy balance_equations on the nodes, to round-off, at random points with slip
+    (the forcing and slip terms of c, the quadratic and linear parts of J)."""
+    z = 2.0 * RNG.normal(size=(7, 4 * K + 1))
+    x = [0.7, 1.3, 0.5, 2.1]
+    f = np.column_stack([RNG.normal(size=7), RNG.uniform(0.1, 5, 7), RNG.normal(size=(7, 2))])
+    e, _ = _hb_kernel.residual_compiled(z, x, f, K)
+    ref = balance.balance_residual_batch(z, x, f, K)
+    assert np.max(np.abs(e - ref)) <= 1e-13 * np.max(np.abs(ref))
+    assert np.max(np.abs(ref)) > 1.0  # not a trivially small residual
+
+
 @pytest.mark.parametrize("slip", [Slip(), Slip(A_y=0.03, B_y=0.03)])
 def test_the_compiled_newton_is_the_numpy_iteration(slip):
     A, W = np.meshgrid(np.linspace(0.1, 5, 20), np.linspace(0.2, 5, 20), indexing="ij")
@@ -51,6 +65,31 @@ def test_the_compiled_newton_is_the_numpy_iteration(slip):
     zc3, _, okc3 = _hb_kernel.newton_batch(z3, x, f, 3, tol=1e-8, max_iter=30)
     zn3, _, okn3 = balance.newton_batch(z3, x, f, 3, tol=1e-8, max_iter=30)
     assert np.array_equal(okc3, okn3) and np.max(np.abs(zc3[okc3] - zn3[okn3])) <= 1e-10
+
+
+@pytest.mark.parametrize("K", [2, 3, 5, 8])
+def test_one_compiled_newton_step_is_numpys(K):
+    """One step from the same starts: the kernel's linear solve (K >= 3: the block
+    elimination through the Schur complement of d e7 / d u_x; K = 2: the whole elimination)
+    is LAPACK's in numpy, to round-off of the step; with slip, a weakly damped sleigh
+    (c = 0.05: large multipliers of the block elimination) and the benchmark's."""
+    for P_, slip in (
+        (P, Slip(A_y=0.03, B_y=0.03)),
+        (SleighParams(m=1.0, b=1.0, c=0.05, I=1.0), Slip()),
+    ):
+        A, W = np.meshgrid(np.linspace(0.1, 5, 6), np.linspace(0.2, 5, 6), indexing="ij")
+        f = np.column_stack(
+            [A.ravel(), W.ravel(), np.full(A.size, slip.A_y), np.full(A.size, slip.B_y)]
+        )
+        z1 = initial_guess_batch(P_, f[:, 0], f[:, 1], slip)
+        z0 = np.array([balance.HarmonicLayout(1).resize(g, K) for g in z1])
+        z0 += 0.05 * RNG.normal(size=z0.shape)  # every harmonic in play
+        x = P_.as_vector()
+        zc, _ = _hb_kernel.newton_compiled(z0, x, f, K, 0.0, 1)
+        zn, _, _ = balance.newton_batch(z0, x, f, K, tol=0.0, max_iter=1)
+        step = np.max(np.abs(zn - z0), axis=1)
+        assert np.all(step > 1e-3)  # a real step
+        assert np.all(np.max(np.abs(zc - zn), axis=1) <= 1e-11 * (1.0 + step))
 
 
 def test_a_singular_point_comes_back_not_converged():
