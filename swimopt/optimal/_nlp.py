@@ -204,6 +204,10 @@ def _solve(
 # --------------------------------------------------------------------------- disk cache
 #: keep built NLPs on disk (:func:`cached_functions`); False builds every one in memory
 NLP_CACHE = True
+#: the most bytes the NLP disk cache keeps: writing an entry removes the least recently used
+#: ones beyond it (every change to :data:`NLP_SOURCES` or to CasADi's version makes new
+#: entries, 1-8 MB each; a developer's cache had grown to 1.4 GB)
+NLP_CACHE_MAX_BYTES = 512 * 2**20
 #: the modules whose code shapes a built NLP (its equations, mesh, options and layouts): a
 #: change to any of them is a new cache key, so a stale entry is never loaded
 NLP_SOURCES = (
@@ -305,10 +309,40 @@ def cached_functions(
     path = cache_directory() / "nlp" / f"{name}_{digest}.json"
     found = _read_entry(path, full)
     if found is not None:
+        try:
+            os.utime(path)  # used now: the last the pruning removes
+        except OSError:
+            pass
         return found
     objects = dict(build())
     _write_entry(path, full, objects)
+    _prune(path.parent, keep=path)
     return objects
+
+
+def _prune(folder: Path, *, keep: Path) -> None:
+    """Remove the least recently used entries of ``folder`` (by modification time, which a
+    read refreshes) until it holds at most :data:`NLP_CACHE_MAX_BYTES`; ``keep`` stays. A
+    file another process removes or reads meanwhile is skipped (a reader of a removed entry
+    rebuilds it)."""
+    entries = []
+    for f in folder.glob("*.json"):
+        try:
+            st = f.stat()
+        except OSError:
+            continue
+        entries.append((st.st_mtime, st.st_size, f))
+    total = sum(size for _, size, _ in entries)
+    for _, size, f in sorted(entries):
+        if total <= NLP_CACHE_MAX_BYTES:
+            return
+        if f == keep:
+            continue
+        try:
+            f.unlink()
+        except OSError:
+            continue
+        total -= size
 
 
 # --------------------------------------------------------------------------- the replay

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
 from pathlib import Path
 
 import numpy as np
@@ -194,6 +195,26 @@ def test_a_body_changed_under_its_checksum_is_not_loaded(tmp_path, monkeypatch):
     assert nlp._read_entry(entry, "anything") is None
     again = nlp.cached_functions("t", "k", lambda: {"lbg": tx.ca.DM([1.0, 2.0])})
     np.testing.assert_array_equal(np.asarray(again["lbg"]), np.asarray(x["lbg"]))
+
+
+def test_the_cache_keeps_its_size_by_removing_the_least_recently_used(tmp_path, monkeypatch):
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    entry = lambda name: nlp.cached_functions(name, "k", lambda: {"v": tx.ca.DM.ones(2000)})  # noqa: E731
+    entry("a")
+    folder = tmp_path / "swimopt" / "nlp"
+    (a,) = folder.glob("a_*.json")
+    size = a.stat().st_size
+    monkeypatch.setattr(nlp, "NLP_CACHE_MAX_BYTES", int(2.5 * size))  # room for two entries
+    for name, when in (("a", 1_000), ("b", 2_000)):
+        entry(name)
+        (f,) = folder.glob(f"{name}_*.json")
+        os.utime(f, (when, when))
+    entry("a")  # read: now the most recently used
+    entry("c")  # written: b, the least recently used, goes
+    assert sorted(f.name[0] for f in folder.glob("*.json")) == ["a", "c"]
+    monkeypatch.setattr(nlp, "NLP_CACHE_MAX_BYTES", 0)
+    entry("d")  # a cap below one entry keeps the entry just written
+    assert [f.name[0] for f in folder.glob("*.json")] == ["d"]
 
 
 # ----------------------------------------------------------------------- the check's replay
