@@ -20,9 +20,10 @@ a ``git archive`` of 94fc01b, every run with its bytecode cached): ``gait`` **0.
 ``periodic_orbit`` 0.266 s (compare tree 0.275 s), ``harmonic_balance K=40`` 1.43 s
 (compare tree 1.44 s), ``import swimopt`` 0.037 s, floors 0.681 s (scipy) and 0.166 s
 (casadi). What made the gait's second: the ``"auto"`` phase scan solves every fourth
-square-wave phase and then the six about the best (15 IPOPT starts instead of 34, the same
-optimum: ``tests/optimal/test_phase_scan.py``); the IPOPT solves build no ``nlp_grad``
-(the gait NLP's cache entry 8.7 -> 4.1 MB, its load about halved); the cosine baseline
+square-wave phase and then the six about the best (15 starts instead of 33, 16 IPOPT solves
+with the cosine baseline instead of 34; the same optimum: ``tests/optimal/test_phase_scan.py``);
+the IPOPT solves build no ``nlp_grad`` (the gait NLP's cache entry 8.7 -> 4.1 MB, its
+solver deserialized in 52 ms instead of 120 ms); the cosine baseline
 starts on its balance (no first ``periodic_orbit``). In one process at load ~0.7: import
 0.23 s, the first call 0.52 s, of it the 16 solves (with the metrics and multipliers of
 each) ~0.22 s and the two NLPs' deserialization 0.16 s. Before this run the benchmark
