@@ -297,12 +297,8 @@ def _guess_from_balance(pb: GaitProblem, z: np.ndarray, A: float) -> _Guess:
         return np.column_stack([Ux @ z[:n1], W @ z[n1:], L.heading_basis(ph) @ z[n1:] / Om])
 
     T = 2 * math.pi / Om
-    t = np.linspace(0.0, T, 16 * pb.settings.intervals, endpoint=False)
-    st = ansatz(t)
-    v = pb.slip.u_y(t, Om) + b * st[:, 1]  # eqs. (9)-(10): the lateral velocity of the point
-    dx = np.mean(st[:, 0] * np.cos(st[:, 2]) - v * np.sin(st[:, 2]))
-    dy = np.mean(st[:, 0] * np.sin(st[:, 2]) + v * np.cos(st[:, 2]))
-    rot = -math.atan2(dy, dx)
+    t = np.linspace(0.0, T, 16 * pb.settings.intervals + 1)
+    rot = _heading_turn(t, ansatz(t), pb.slip.u_y(t, Om), b)
 
     def state(tt: np.ndarray) -> np.ndarray:
         out = ansatz(tt)
@@ -393,11 +389,7 @@ def _guess_from_orbit(orbit: PeriodicOrbit, A: float) -> _Guess:
     T = orbit.period
     # rotate theta so that the displacement of the orbit is along +x
     t = np.linspace(0.0, T, 16 * orbit.intervals + 1)
-    st = orbit.state(t)
-    v = orbit.slip.u_y(t, orbit.Omega) + orbit.params.b * st[:, 1]
-    dx = np.trapezoid(st[:, 0] * np.cos(st[:, 2]) - v * np.sin(st[:, 2]), t)
-    dy = np.trapezoid(st[:, 0] * np.sin(st[:, 2]) + v * np.cos(st[:, 2]), t)
-    rot = -math.atan2(dy, dx)
+    rot = _heading_turn(t, orbit.state(t), orbit.slip.u_y(t, orbit.Omega), orbit.params.b)
 
     def state(tt: np.ndarray) -> np.ndarray:
         s = orbit.state(tt)
@@ -405,6 +397,17 @@ def _guess_from_orbit(orbit: PeriodicOrbit, A: float) -> _Guess:
         return s
 
     return _Guess(T, state, lambda tt: A * np.cos(2 * np.pi * np.asarray(tt) / T))
+
+
+def _heading_turn(t: np.ndarray, states: np.ndarray, u_y: np.ndarray | float, b: float) -> float:
+    """The angle [rad] to add to a guess's heading so that its displacement over the period
+    ``t[0] .. t[-1]`` is along ``+x`` (the NLP's rotation symmetry fixed as in the
+    transcription): eqs. (9)-(10) integrated on the samples ``states`` ``(n, 3)`` =
+    ``(u_x, omega, theta)``, ``u_y`` the slip (12) there, ``b`` [length]."""
+    u, v, th = states[:, 0], u_y + b * states[:, 1], states[:, 2]
+    dx = np.trapezoid(u * np.cos(th) - v * np.sin(th), t)
+    dy = np.trapezoid(u * np.sin(th) + v * np.cos(th), t)
+    return -math.atan2(dy, dx)
 
 
 def _guess_from_gait(g: Gait) -> _Guess:
@@ -521,7 +524,7 @@ def _start_plan(pb: GaitProblem, first: _Guess, n: int | None) -> list[tuple[str
     A = pb.settings.tau_max if pb.settings.objective == "max_speed" else min(A, pb.settings.tau_max)
     if n is None and pb.settings.stability_margin is not None:
         return plan  # the square wave is far from a margin's optimum (measured: infeasible)
-    plan.append(("square", lambda: _solve_gait(pb, _square(first, A))))
+    plan.append((_phase_name(0, 1), lambda: _solve_gait(pb, _square(first, A))))
     # a prescribed slip makes the phase of the waveform matter, and on the mesh each phase
     # of a bang-bang gait is its own local optimum (Fig. 2 sleigh, affine slip: 0.3566 to
     # 0.3919 over the phases): a scan of square-wave phases at the mesh's resolution
@@ -547,9 +550,14 @@ def _phase_count(pb: GaitProblem) -> int:
     return min(pb.settings.intervals, PHASE_SCAN)
 
 
+def _phase_name(k: int, m: int) -> str:
+    """The name of the start at phase ``k / m``: "square" (``k = 0``), "square shifted k/m"."""
+    return "square" if k == 0 else f"square shifted {k}/{m}"
+
+
 def _phase_start(pb: GaitProblem, first: _Guess, A: float, k: int, m: int) -> tuple[str, Callable]:
     """The start "square shifted k/m": the square wave delayed by ``k / m`` of a period."""
-    return f"square shifted {k}/{m}", lambda: _solve_gait(pb, _square(first, A, k / m))
+    return _phase_name(k, m), lambda: _solve_gait(pb, _square(first, A, k / m))
 
 
 def _refined_phases(
@@ -571,12 +579,9 @@ def _refined_phases(
     stride = _phase_stride(m)
     if stride == 1:  # every phase is coarse
         return []
-    by_phase: dict[int, Gait] = {}
-    for name, g in found:
-        if name == "square":
-            by_phase[0] = g
-        elif name.startswith("square shifted "):
-            by_phase[int(name.rsplit(" ", 1)[1].split("/")[0])] = g
+    solved = dict(found)
+    coarse = ((k, _phase_name(k, m)) for k in range(0, m, stride))
+    by_phase = {k: solved[name] for k, name in coarse if name in solved}
     if not by_phase:
         return []
     top = max(g.objective_value for g in by_phase.values())  # max speed: the larger

@@ -149,16 +149,16 @@ def _repair_commit_log(out_dir: Path, done: set[int]) -> None:
     text = log.read_text() if log.exists() else ""
     lines = [ln for ln in text.split("\n")[:-1] if len(ln.split()) == 5]  # whole lines only
     logged = {int(ln.split()[0]) for ln in lines}
-    missing = sorted(done - logged)
-    if not missing and len(lines) == text.count("\n") and text.endswith("\n") == bool(text):
-        return
-    for index in missing:
+    for index in sorted(done - logged):
         f = _point_file(out_dir, index)
         with _local_io(), xr.open_dataset(f) as ds:
             a = ds.attrs
         lines.append(f"{index} {a['status']} {a['attempt']} {a['worker']} {f.stat().st_mtime:.3f}")
+    repaired = "".join(ln + "\n" for ln in lines)
+    if repaired == text:  # whole, nothing missing: left as it is
+        return
     tmp = out_dir / ".commits.log.tmp"
-    tmp.write_text("".join(ln + "\n" for ln in lines))
+    tmp.write_text(repaired)
     os.replace(tmp, log)
 
 
