@@ -40,11 +40,16 @@ import argparse
 import os
 import statistics
 import time
+import timeit
 import warnings
+from contextlib import contextmanager
 
 import numpy as np
 from scipy.optimize import fsolve
 
+import swimopt.periodic.grid as grid_module
+from swimopt.periodic import hb_error
+from swimopt.periodic._hb_kernel import newton_batch
 from swimopt.periodic.grid import _estimates, harmonic_balance_grid
 from swimopt.periodic.harmonic_balance import initial_guess
 from swimopt.sleigh import CosineTorque, SleighParams, Slip
@@ -141,7 +146,117 @@ def main(repeats: int = 5) -> dict:
     return {"ratio": base / call, "estimate_share": share, "max_difference": diff, **med}
 
 
+#: the parts of the default call the profile times: (module, function)
+_PARTS = [
+    (grid_module, "initial_guess_batch"),
+    (grid_module, "newton_batch"),
+    (grid_module, "mean_speed_rows"),
+    (grid_module, "_dataset"),
+    (grid_module, "_estimates"),
+    (hb_error, "ode_residual_exact"),
+    (hb_error, "_one_term_certified"),
+    (hb_error, "_newton_reference"),
+    (hb_error, "_reference_speed"),
+    (hb_error, "_turning_exponent"),
+]
+
+
+@contextmanager
+def _timed_parts(totals: dict[str, float], calls: list[tuple]):
+    """Wrap the parts of ``_PARTS`` to add their wall times to ``totals``; the reference
+    solves' inputs are appended to ``calls`` (for the floor below). Restored on exit."""
+    saved = [(mod, name, getattr(mod, name)) for mod, name in _PARTS]
+
+    def wrapper(name, fn):
+        def timed(*args, **kw):
+            if name == "_newton_reference":
+                calls.append(args)
+            t0 = time.perf_counter()
+            out = fn(*args, **kw)
+            totals[name] = totals.get(name, 0.0) + time.perf_counter() - t0
+            return out
+
+        return timed
+
+    for mod, name, fn in saved:
+        setattr(mod, name, wrapper(name, fn))
+    try:
+        yield
+    finally:
+        for mod, name, fn in saved:
+            setattr(mod, name, fn)
+
+
+def _best(fn, *args, **kw) -> float:
+    """The best of 5 x 5 calls of ``fn(*args, **kw)`` [s]."""
+    return min(timeit.repeat(lambda: fn(*args, **kw), number=5, repeat=5)) / 5
+
+
+def profile(repeats: int = 20) -> dict:
+    """Where the default call's time goes (each part's mean over ``repeats`` calls; the
+    wrappers add a few microseconds a call), and the floor of the estimate's method: each
+    reference solve stopped after ONE Newton iteration, its mean speed (18) and ODE
+    residual, nothing else (no ladder bookkeeping), against the share's allowance (a
+    quarter of the rest of the call)."""
+    grid()  # compiled kernels loaded
+    totals: dict[str, float] = {}
+    calls: list[tuple] = []
+    with _timed_parts(totals, calls):
+        t0 = time.perf_counter()
+        for _ in range(repeats):
+            ds = grid()
+        call = (time.perf_counter() - t0) / repeats
+    part = {k: v / repeats for k, v in totals.items()}
+    print(f"the default call, {repeats} calls instrumented: {call * 1e3:.2f} ms a call")
+    for name, t in sorted(part.items(), key=lambda kv: -kv[1]):
+        print(f"  {name:<22s} {t * 1e3:7.3f} ms")
+    # the floor: the last call's reference solves (their rungs, points and starts)
+    x = P.as_vector()
+    floor: dict[str, float] = {}
+    converged_excess = 0.0
+    for args in calls[-len(calls) // repeats :]:
+        params, slip, R, z0, A, Om = args
+        f = np.column_stack([A, Om, np.full(A.size, slip.A_y), np.full(A.size, slip.B_y)])
+        zR = newton_batch(z0, x, f, R, max_iter=1)[0]
+        floor[f"R={R}, {A.size} points: one Newton iteration"] = _best(
+            newton_batch, z0, x, f, R, max_iter=1
+        )
+        floor[f"R={R}: mean speed (18)"] = _best(hb_error._reference_speed, params, slip, R, zR, Om)
+        floor[f"R={R}: ODE residual"] = _best(
+            hb_error.ode_residual_exact, params, slip, R, zR, A, Om
+        )
+        # what solving the references to convergence (as the estimate does) adds
+        one = floor[f"R={R}, {A.size} points: one Newton iteration"]
+        converged_excess += _best(hb_error._newton_reference, *args) - one
+    AA, WW = np.meshgrid(A_VALUES, OMEGA_VALUES, indexing="ij")
+    z1 = ds.coefficients.values.reshape(-1, 5)
+    floor["K=1 ODE residual, 10^4 points"] = _best(
+        hb_error.ode_residual_exact, P, SLIP, 1, z1, AA.ravel(), WW.ravel()
+    )
+    print("the estimate's floor (best of 5 x 5 each):")
+    for name, t in floor.items():
+        print(f"  {name:<46s} {t * 1e3:7.3f} ms")
+    total = sum(floor.values())
+    rest = call - part["_estimates"]
+    allowance = 0.25 * rest
+    print(
+        f"floor {total * 1e3:.2f} ms; with the references converged (as the estimate solves "
+        f"them) {(total + converged_excess) * 1e3:.2f} ms; the allowance of a 20 % share "
+        f"{allowance * 1e3:.2f} ms (a quarter of the call's other {rest * 1e3:.2f} ms)"
+    )
+    load = os.getloadavg()
+    print(f"load average {load[0]:.1f} {load[1]:.1f} {load[2]:.1f} (2 cores)")
+    return {"call": call, "parts": part, "floor": floor, "allowance": allowance}
+
+
 if __name__ == "__main__":
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=5)
-    main(ap.parse_args().repeats)
+    ap.add_argument(
+        "--profile", action="store_true", help="where the call's time goes, and the floor"
+    )
+    args = ap.parse_args()
+    if args.profile:
+        profile()
+    else:
+        main(args.repeats)
