@@ -6,16 +6,19 @@ sleigh, Omega = 1, tau_max = 1, homogeneous and affine slip).
 * Baseline (what a careful user would do without swimopt.optimal): a grid search over
   pure cosines ``A cos(Omega t)``, ``0 < A <= tau_max``, by the batched harmonic-balance
   grid (``harmonic_balance_grid``, 6 harmonics, 41 amplitudes), taking the fastest
-  converged point: at the fixed frequency Omega = 1 ("fixed"), and over 13 frequencies
-  in [1/4, 4] too ("free period").
+  point whose accuracy estimate passes: at the fixed frequency Omega = 1 ("fixed"), and
+  over 13 frequencies in [1/4, 4] too ("free period").
 * swimopt: ``optimize_gait(..., compare=False)`` (collocation with a piecewise-constant
   torque on 32 intervals, degree 4, IPOPT), warm (the NLP is built once per process; its
   start is a collocated cosine orbit), with the same freedom (``free_period=True`` for
   the second row).
 
-Printed: medians over repetitions, the ratio baseline / swimopt (> 1: the optimization
-is faster than the grid), and both objective values (mean speed): the optimization
-also finds a faster gait than any cosine.
+Printed, per case: the GAIN, the optimized gait's mean speed over the best cosine's
+(``RATIO`` lines: what the optimization is for; > 1: faster swimming), the optimized speed
+replayed by direct simulation (an independent check of the optimum's level), and the wall
+times of both, medians over ``--repeats`` interleaved rounds (each round runs the
+optimization and the grid once). The time ratio is NOT a speed-up: the grid searches
+cosines only, the optimization a larger space (it finds a faster gait than any cosine).
 
 Usage: ``python benchmarks/bench_gait.py [--quick]``
 """
@@ -23,6 +26,7 @@ Usage: ``python benchmarks/bench_gait.py [--quick]``
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import time
 
@@ -39,19 +43,11 @@ AFFINE = Slip(A_y=0.03, B_y=0.03)
 def grid_search(slip, free):
     A = np.linspace(1 / 41, 1.0, 41)
     W = np.geomspace(0.25, 4.0, 13) if free else np.array([1.0])
-    ds = harmonic_balance_grid(P, A, W, slip=slip, harmonics=6)
-    v = np.nan_to_num(ds["mean_speed"].values, nan=-np.inf)
+    ds = harmonic_balance_grid(P, A, W, slip=slip, harmonics=6, accuracy="ignore")
+    # only the points whose accuracy estimate passes (a flagged speed may be wrong)
+    v = np.where(ds["accurate"].values, ds["mean_speed"].values, -np.inf)
     i, j = np.unravel_index(np.argmax(v), v.shape)
     return float(v[i, j]), float(A[i]), float(W[j])
-
-
-def timed(f, repeats):
-    out, times = None, []
-    for _ in range(repeats):
-        t = time.perf_counter()
-        out = f()
-        times.append(time.perf_counter() - t)
-    return out, statistics.median(times)
 
 
 def main(quick: bool = False) -> dict:
@@ -68,19 +64,29 @@ def main(quick: bool = False) -> dict:
 
         opt()  # warm-up: builds the NLP once per process
         grid_search(slip, free)
-        gait, t_opt = timed(opt, repeats)
-        (v_grid, A, W), t_grid = timed(
-            lambda slip=slip, free=free: grid_search(slip, free), repeats
-        )
+        t_opt, t_grid = [], []
+        for _ in range(repeats):  # interleaved: one of each a round
+            t0 = time.perf_counter()
+            gait = opt()
+            t_opt.append(time.perf_counter() - t0)
+            t0 = time.perf_counter()
+            v_grid, A, W = grid_search(slip, free)
+            t_grid.append(time.perf_counter() - t0)
+        t_o, t_g = statistics.median(t_opt), statistics.median(t_grid)
         v_sim = simulate_gait(gait).mean_speed
-        results[label] = {"t_opt": t_opt, "t_grid": t_grid, "v_opt": gait.mean_speed}
+        gain = gait.mean_speed / v_grid
+        results[label] = {"t_opt": t_o, "t_grid": t_g, "v_opt": gait.mean_speed, "gain": gain}
         print(
-            f"{label:28s} optimize_gait {t_opt * 1e3:8.1f} ms  cosine grid {t_grid * 1e3:8.1f} ms"
-            f"  ratio grid/opt {t_grid / t_opt:6.2f}\n"
-            f"{'':28s} speed: optimized {gait.mean_speed:.6f} at Omega={gait.Omega:.3f} "
-            f"(replayed {v_sim:.6f}); best cosine on the grid {v_grid:.6f} "
-            f"(A={A:.3f}, Omega={W:.3f}); gain {gait.mean_speed / v_grid - 1:+.1%}"
+            f"{label}:\n"
+            f"  RATIO gain: optimized / best cosine mean speed = {gain:.4f} ({gain - 1:+.1%})\n"
+            f"  speed: optimized {gait.mean_speed:.6f} at Omega={gait.Omega:.3f} (replayed by "
+            f"simulation {v_sim:.6f}); best cosine on the grid {v_grid:.6f} (A={A:.3f}, "
+            f"Omega={W:.3f})\n"
+            f"  time (medians of {repeats}, interleaved): optimize_gait {t_o * 1e3:.1f} ms, "
+            f"cosine grid {t_g * 1e3:.1f} ms (not a speed-up: another search space)"
         )
+    load = os.getloadavg()
+    print(f"load average {load[0]:.1f} {load[1]:.1f} {load[2]:.1f} (2 cores)")
     return results
 
 

@@ -7,12 +7,18 @@ Prints the time per solve of
 * a cvxpy problem rebuilt for every solve (what building once saves),
 * the baseline, scipy.optimize.lsq_linear (BVLS) on the same scaled matrix,
 for the paper's example (K = 1, 5 x 4) and a K = 5 limit cycle (21 x 4), and the ratios
-against the baseline, all in one process.
+baseline / contender (> 1: faster than the baseline), all in one process, interleaved
+(``--rounds`` rounds, each running every contender ``--number`` times; medians).
+
+Run: ``python benchmarks/bench_identify.py [--rounds 7] [--number 20]``
 """
 
 from __future__ import annotations
 
+import argparse
 import math
+import os
+import statistics
 import time
 
 import cvxpy as cp
@@ -25,12 +31,19 @@ from swimopt.periodic import HarmonicLayout, LimitCycle, harmonic_balance
 from swimopt.sleigh import CosineTorque, SleighParams, Slip
 
 
-def timeit(fn, repeat: int) -> float:
-    fn()  # warm-up (canonicalization, imports)
-    t0 = time.perf_counter()
-    for _ in range(repeat):
-        fn()
-    return (time.perf_counter() - t0) / repeat
+def interleaved(contenders: dict, rounds: int, number: int) -> dict[str, float]:
+    """Median over ``rounds`` of each contender's mean time over ``number`` calls [s]; each
+    round runs every contender once, in turn (a drift of the shared machine falls on all)."""
+    for fn in contenders.values():
+        fn()  # warm-up (canonicalization, imports)
+    times: dict[str, list[float]] = {k: [] for k in contenders}
+    for _ in range(rounds):
+        for name, fn in contenders.items():
+            t0 = time.perf_counter()
+            for _ in range(number):
+                fn()
+            times[name].append((time.perf_counter() - t0) / number)
+    return {k: statistics.median(v) for k, v in times.items()}
 
 
 def cases():
@@ -41,12 +54,12 @@ def cases():
     yield "sleigh HB, K=5", harmonic_balance(P, CosineTorque(A=1.0, Omega=1.0), harmonics=5)
 
 
-def main(repeat: int = 200) -> None:
+def main(rounds: int = 7, number: int = 20) -> None:
     for name, lc in cases():
-        bench_case(name, lc, repeat)
+        bench_case(name, lc, rounds, number)
 
 
-def bench_case(name: str, lc: LimitCycle, repeat: int) -> None:
+def bench_case(name: str, lc: LimitCycle, rounds: int, number: int) -> None:
     fit = identify_surrogate(lc)
     G = fit.weights[:, None] * fit.C
     G = G / np.linalg.norm(G, axis=0)
@@ -63,30 +76,33 @@ def bench_case(name: str, lc: LimitCycle, repeat: int) -> None:
         Gp.value, hp.value = G, h
         problem.solve(solver=cp.CLARABEL, **CLARABEL_OPTIONS)
 
-    t_base = timeit(lambda: lsq_linear(G, h, bounds=(0, np.inf), method="bvls"), repeat)
-    t_full = timeit(lambda: identify_surrogate(lc), max(20, repeat // 10))
-    t_cached = timeit(cached, repeat)
-    t_polish = timeit(lambda: _solve_scaled(G, h), repeat)
-    t_rebuilt = timeit(rebuilt, max(20, repeat // 10))
-    print(f"{name} ({G.shape[0]} x 4):")
-    print(f"  baseline scipy lsq_linear (bvls)      {t_base * 1e3:8.3f} ms")
-    print(
-        f"  cvxpy/Clarabel, cached DPP problem    {t_cached * 1e3:8.3f} ms"
-        f"   ratio {t_cached / t_base:6.1f}"
+    base = "baseline scipy lsq_linear (bvls)"
+    med = interleaved(
+        {
+            base: lambda: lsq_linear(G, h, bounds=(0, np.inf), method="bvls"),
+            "cvxpy/Clarabel, cached DPP problem": cached,
+            "... + active-set polish": lambda: _solve_scaled(G, h),
+            "cvxpy/Clarabel, rebuilt every solve": rebuilt,
+            "identify_surrogate (whole call)": lambda: identify_surrogate(lc),
+        },
+        rounds,
+        number,
     )
-    print(
-        f"  ... + active-set polish               {t_polish * 1e3:8.3f} ms"
-        f"   ratio {t_polish / t_base:6.1f}"
-    )
-    print(
-        f"  cvxpy/Clarabel, rebuilt every solve   {t_rebuilt * 1e3:8.3f} ms"
-        f"   ratio {t_rebuilt / t_base:6.1f}"
-    )
-    print(
-        f"  identify_surrogate (whole call)       {t_full * 1e3:8.3f} ms"
-        f"   ratio {t_full / t_base:6.1f}"
-    )
+    # the answers agree: the QP's minimizer against BVLS's
+    y_bvls = lsq_linear(G, h, bounds=(0, np.inf), method="bvls").x
+    y_ours = _solve_scaled(G, h)[0]
+    print(f"{name} ({G.shape[0]} x 4), medians of {rounds} interleaved rounds x {number} calls:")
+    print(f"  |y_clarabel+polish - y_bvls|_max = {np.max(np.abs(y_ours - y_bvls)):.1e}")
+    for label, t in med.items():
+        ratio = "" if label == base else f"   RATIO baseline / this {med[base] / t:6.3f}x"
+        print(f"  {label:<38s} {t * 1e3:8.3f} ms{ratio}")
+    load = os.getloadavg()
+    print(f"  load average {load[0]:.1f} {load[1]:.1f} {load[2]:.1f} (2 cores)")
 
 
 if __name__ == "__main__":
-    main()
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--rounds", type=int, default=7)
+    ap.add_argument("--number", type=int, default=20, help="calls per contender per round")
+    args = ap.parse_args()
+    main(args.rounds, args.number)
