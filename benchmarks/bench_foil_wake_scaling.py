@@ -3,7 +3,8 @@
 For each wake size M, a step of the 100-panel foil with a synthetic wake of M vortices (a
 wavy vortex street behind the TE) is timed with the default summation (``"auto"``: direct
 below ``FMM_THRESHOLD`` vortices, pyfmmlib's FMM above) and with the named baseline, direct
-O(M^2) summation in the same process. Prints ms per step, the ratio direct/auto, and the
+O(M^2) summation in the same process, interleaved (three repeats, each timing both; the
+best of each). Prints ms per step, the ratio direct/auto, and the
 log-log slope of the auto cost (1 = linear). Then a run that reaches 1e4 vortices (by default:
 200 steps continuing a 9,800-vortex wake; ``--full`` simulates all 1e4 steps from rest) is
 measured for its peak memory (tracemalloc, and the process's maximum resident set size).
@@ -56,14 +57,17 @@ def synthetic_state(solver: PanelSolver, m: int, dt: float) -> FlowState:
     )
 
 
-def time_step(solver, state, dt, number) -> float:
+def time_steps(solvers: dict, state, dt, numbers: dict, repeats: int = 3) -> dict:
+    """The best over ``repeats`` of each solver's mean step time [s] on ``state``,
+    interleaved (each repeat times every solver once, ``numbers[name]`` steps)."""
     kin = BodyKinematics(t=state.t + dt, x=-(state.t + dt), u=-1.0)
-    best = math.inf
-    for _ in range(3):
-        t0 = time.perf_counter()
-        for _ in range(number):
-            solver.advance(state, kin, dt)
-        best = min(best, (time.perf_counter() - t0) / number)
+    best = dict.fromkeys(solvers, math.inf)
+    for _ in range(repeats):
+        for name, solver in solvers.items():
+            t0 = time.perf_counter()
+            for _ in range(numbers[name]):
+                solver.advance(state, kin, dt)
+            best[name] = min(best[name], (time.perf_counter() - t0) / numbers[name])
     return best
 
 
@@ -77,8 +81,13 @@ def main(sizes=(100, 300, 1000, 3000, 10000), full: bool = False) -> dict:
     for m in sizes:
         st = synthetic_state(auto, m, dt)
         number = max(1, int(2000 / m))
-        ta = time_step(auto, st, dt, number)
-        td = time_step(direct, st, dt, max(1, number // 4)) if m <= 10000 else float("nan")
+        t = time_steps(
+            {"auto": auto, "direct": direct},
+            st,
+            dt,
+            {"auto": number, "direct": max(1, number // 4)},
+        )
+        ta, td = t["auto"], t["direct"]
         rows.append((m, ta, td))
         print(f"{m:9d}   {1e3 * ta:12.2f}   {1e3 * td:14.2f}   {td / ta:11.1f}")
     ms = np.array([r[0] for r in rows], float)

@@ -15,7 +15,16 @@ default call's answer (with the call's tolerance), the fsolve loop), medians of 
 the load average printed with the ratios. The estimate's share is its median over the
 default call's median.
 
-Measured 2026-12-24 (2 shared cores, ``--repeats 7``, load 1.9-2.0): default call 38.8 ms,
+Measured 2026-12-24 (``--repeats 7``, load 0.3): default call 32.9 ms, coefficients only
+26.6 ms, the estimate alone 12.7 ms (39 %; goal 20 %: not met), fsolve loop 1.234 s: 37.6x.
+``--profile`` (three runs, load 0.2-0.3): the floor of the estimate's method (each reference
+solve stopped after one Newton iteration, its mean speed (18) and ODE residual, the
+one-term ODE residual of all points, nothing else) 5.64-6.31 ms, with the references
+converged 9.4 ms, against the allowance of a 20 % share (a quarter of the call's other
+21.4-24.3 ms) 5.35-6.08 ms: this method cannot meet 20 % on this grid (see
+``benchmarks/README.md``).
+
+Earlier the same day (2 shared cores, ``--repeats 7``, load 1.9-2.0): default call 38.8 ms,
 coefficients only 33.1 ms, the estimate alone 15.9 ms (41 % of the call; goal 20 %: not
 met), fsolve loop 1.55 s: 39.9x the default call (another run, load 2.0: 40.7 ms, 16.4 ms,
 40 %, 39.2x). Main at 94fc01b (its package copied under another name) against this version,
@@ -31,7 +40,7 @@ ladder and the certificate about 4.7 ms. Earlier (2026-12-23, load 8.2-9.9): 294
 (51 %), 22.4x; before the one-term certificate (load 5.8): 12.9x, the estimate 75 % of the
 call.
 
-Run: python benchmarks/bench_hb_grid.py [--repeats R]
+Run: python benchmarks/bench_hb_grid.py [--repeats R] [--profile]
 """
 
 from __future__ import annotations

@@ -16,7 +16,11 @@ reaches the optimum: with its default absolute ``ftol = 1e-6`` it can stop at th
 when the cost is small) and with its DEFAULTS (what a user gets out of the box; faster, at the
 cost it reaches, printed beside it). Both ratios are printed.
 
-Run: ``python benchmarks/bench_mpc.py [--snapshots 3]``.
+do-mpc (the ``[bench]`` extra) gets the same OCP too (``bench_realtime_mpc.py``'s
+``DoMPCController``: stage-wise, IPOPT): its closed-loop ``make_step`` times beside ours,
+``--rounds`` interleaved rounds of the 150 s run, and the ratio of the medians.
+
+Run: ``python benchmarks/bench_mpc.py [--snapshots 3] [--rounds 2]``.
 """
 
 from __future__ import annotations
@@ -95,7 +99,7 @@ def _python_control_problem(mpc):
     return sys, timepts, cost, terminal, constraints, node_terms
 
 
-def main(snapshots: int = 3) -> dict:
+def main(snapshots: int = 3, rounds: int = 2) -> dict:
     import control.optimal as opt
 
     from swimopt.controllers.mpc import MPCController, mpc_objective
@@ -145,6 +149,10 @@ def main(snapshots: int = 3) -> dict:
         }
         if solver == "ipopt":
             snapshots_ipopt = snaps
+    # --- 1b. do-mpc on the same OCP (bench_realtime_mpc's DoMPCController: the problem of
+    # _python_control_problem in do-mpc's stage-wise form, IPOPT), closed loop beside ours,
+    # interleaved rounds
+    results["dompc"] = _dompc_rounds(params, slip, A, schedule, tau_max, rounds)
     # --- 2. the same problems, python-control vs ours, same warm start
     ours, theirs, theirs_default, mpc_iosys, costs = [], [], [], [], []
     for state, hist, w_prev, lam_g, lam_x in snapshots_ipopt:
@@ -252,6 +260,49 @@ def main(snapshots: int = 3) -> dict:
     return results
 
 
+def _dompc_rounds(params, slip, A, schedule, tau_max, rounds: int) -> dict | None:
+    """Closed-loop step times of our MPC (IPOPT) and of do-mpc's ``make_step`` on the same
+    OCP, ``rounds`` interleaved rounds of the 150 s run each; ``None`` without do-mpc (the
+    ``[bench]`` extra)."""
+    import importlib.util
+    from pathlib import Path
+
+    from swimopt.controllers.mpc import MPCController
+    from swimopt.sleigh import CosineTorque, simulate
+
+    try:
+        import do_mpc  # type: ignore[import-untyped]  # noqa: F401
+    except ImportError:
+        return None
+    path = Path(__file__).resolve().parent / "bench_realtime_mpc.py"
+    spec = importlib.util.spec_from_file_location("bench_realtime_mpc", path)
+    assert spec is not None and spec.loader is not None
+    rt = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(rt)
+    kw = {"v_ref": 0.2, "schedule": schedule, "slip": slip, "tau_max": tau_max}
+    ours = MPCController(params, CosineTorque(A=A, Omega=1.0), **kw)
+    theirs = rt.DoMPCController(ours)
+    t_ours: list[float] = []
+    t_theirs: list[float] = []
+    finals = {}
+    for _ in range(rounds):
+        for name, ctrl in (("ours", ours), ("dompc", theirs)):
+            traj = simulate(params, ctrl, 150.0, slip=slip)
+            pa = traj.period_averages()
+            finals[name] = (math.degrees(pa.mean_heading[-1]), float(pa.mean_speed[-1]))
+            if name == "ours":
+                t_ours += list(ours.stats.solve_time)
+            else:
+                t_theirs += theirs.solve_time
+    return {
+        "ours_median_ms": float(np.median(t_ours) * 1e3),
+        "dompc_median_ms": float(np.median(t_theirs) * 1e3),
+        "ratio": float(np.median(t_theirs) / np.median(t_ours)),
+        "steps": (len(t_ours), len(t_theirs)),
+        "finals": finals,
+    }
+
+
 def _vec(state):
     return np.array([state.u_x, state.omega, state.x, state.y, state.theta])
 
@@ -259,7 +310,20 @@ def _vec(state):
 if __name__ == "__main__":
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--snapshots", type=int, default=7)
-    r = main(ap.parse_args().snapshots)
+    ap.add_argument("--rounds", type=int, default=2, help="closed-loop rounds beside do-mpc")
+    args = ap.parse_args()
+    r = main(args.snapshots, args.rounds)
+    d = r["dompc"]
+    if d is None:
+        print("do-mpc: not installed (the [bench] extra), skipped")
+    else:
+        print(
+            f"do-mpc make_step (IPOPT) on the same OCP: median {d['dompc_median_ms']:.2f} ms "
+            f"against ours {d['ours_median_ms']:.2f} ms ({d['steps'][0]} and {d['steps'][1]} "
+            f"steps, interleaved rounds): RATIO do-mpc / ours {d['ratio']:.1f}x"
+        )
+        for k, (hd, v) in d["finals"].items():
+            print(f"  closed loop {k:5s}: last period's heading {hd:.4f} deg, speed {v:.5f}")
     for solver in ("ipopt", "sqpmethod"):
         s = r[solver]
         print(
