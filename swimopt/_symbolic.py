@@ -503,7 +503,12 @@ class NLPSolver:
     def solve(self, **args: Any) -> NLPSolution:
         """Solve with the nlpsol arguments (``x0, p, lbx, ubx, lbg, ubg, lam_x0, lam_g0``)."""
         sol = self.function(**args)
-        st = self.function.stats()
+        try:
+            st = self.function.stats()
+        except RuntimeError as exc:
+            # CasADi 3.8's sqpmethod can fail to report (its stats() raised after
+            # convexify_strategy="eigen-clip"): an unknown status, never a success
+            st = {"return_status": f"stats unavailable ({str(exc).splitlines()[-1]})"}
         raw = str(st.get("return_status") or "unknown")
         return NLPSolution(
             x=np.asarray(sol["x"]).ravel(),

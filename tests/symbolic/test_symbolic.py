@@ -83,6 +83,31 @@ def test_failed_solve_raises_convergence_error_with_status_and_hint():
     assert err.value.hint == "there is no solution"
 
 
+def test_a_solver_that_cannot_report_its_stats_gives_an_unknown_failed_status():
+    """CasADi's stats() raised a RuntimeError after some sqpmethod solves: the solution
+    is returned with an unknown status (not ok), not the RuntimeError."""
+    x = ca.SX.sym("x")
+    solver = nlp_solver("stats_test", {"x": x, "f": (x - 1) ** 2})
+
+    class NoStats:
+        def __init__(self, f):
+            self.f = f
+
+        def __call__(self, **args):
+            return self.f(**args)
+
+        def stats(self):
+            raise RuntimeError("Error in Function::stats\nbasic_string: construction from null")
+
+    solver.function = NoStats(solver.function)
+    sol = solver.solve(x0=0.0)
+    assert sol.status is SolveStatus.UNKNOWN and not sol.ok
+    assert "construction from null" in sol.return_status
+    assert sol.x == pytest.approx([1.0])
+    with pytest.raises(ConvergenceError, match="unrecognized status"):
+        sol.require("the test solve", hint="none")
+
+
 def test_solver_solves_and_reports():
     x = ca.MX.sym("x", 2)
     solver = nlp_solver("quad_test", {"x": x, "f": ca.sumsqr(x - ca.DM([1, 2])), "g": x[0]})
