@@ -557,6 +557,11 @@ SQP_DEFAULTS = {
         "print_header": False,
         "print_info": False,
         "error_on_fail": False,
+        # qrqp's default is 1,000 active-set iterations: on the MPC's Fig. 3 turn the QPs
+        # of its 3 failing SQP solves (of 191) ran into it, one step taking 4.3 s; with 100
+        # the closed loop is bitwise the same (every torque and SQP iteration count) and
+        # its slowest step 0.55 s (issue 22)
+        "max_iter": 100,
     },
     "error_on_fail": False,
 }

@@ -60,6 +60,21 @@ def test_fig3_turn_with_binding_torque_limit(fig3, limited_run):
     assert np.max(np.abs(st.tau)) <= tau_max
 
 
+def test_the_sqp_solver_turns_as_ipopt_does(fig3, limited_run):
+    """``solver="sqpmethod"`` (CasADi's SQP with qrqp) on the same turn: a second solver of
+    the same NLP. It fails a few solves (the shifted plan is applied there) but swims the
+    same turn: the last five periods' speed and heading agree with IPOPT's run."""
+    _, ref, tau_max = limited_run
+    sqp = _fig3_mpc(fig3, tau_max=tau_max, solver="sqpmethod")
+    traj = simulate(fig3["params"], sqp, 150.0, slip=fig3["slip"])
+    pa, pa_ref = traj.period_averages(), ref.period_averages()
+    assert np.allclose(pa.mean_speed[-5:], pa_ref.mean_speed[-5:], atol=2e-4)
+    assert np.allclose(pa.mean_heading[-5:], pa_ref.mean_heading[-5:], atol=math.radians(0.05))
+    st = sqp.stats
+    assert np.sum(~st.success) <= 5  # measured: 3 of 191 (the first step, two before the turn)
+    assert np.max(np.abs(st.tau)) <= tau_max
+
+
 def test_unlimited_mpc_swims_at_the_reference_speed_straight(fig3):
     mpc = _fig3_mpc(fig3, schedule=0.0)
     traj = simulate(fig3["params"], mpc, 60.0, slip=fig3["slip"])
