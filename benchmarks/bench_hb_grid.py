@@ -162,6 +162,7 @@ _PARTS = [
     (grid_module, "mean_speed_rows"),
     (grid_module, "_dataset"),
     (grid_module, "_estimates"),
+    (grid_module, "ode_residual_exact"),  # the grid's own (the one-term residuals), added
     (hb_error, "ode_residual_exact"),
     (hb_error, "_one_term_certified"),
     (hb_error, "_newton_reference"),
