@@ -17,12 +17,12 @@ default call's median.
 
 Measured 2026-12-24 (``--repeats 7``, load 0.3): default call 32.9 ms, coefficients only
 26.6 ms, the estimate alone 12.7 ms (39 %; goal 20 %: not met), fsolve loop 1.234 s: 37.6x.
-``--profile`` (three runs, load 0.2-0.3): the floor of the estimate's method (each reference
+``--profile`` (four runs, load 0.2-0.3): the floor of the estimate's method (each reference
 solve stopped after one Newton iteration, its mean speed (18) and ODE residual, the
-one-term ODE residual of all points, nothing else) 5.64-6.31 ms, with the references
-converged 9.4 ms, against the allowance of a 20 % share (a quarter of the call's other
-21.4-24.3 ms) 5.35-6.08 ms: this method cannot meet 20 % on this grid (see
-``benchmarks/README.md``).
+one-term ODE residual of all points, nothing else) 5.29-6.31 ms, with the references
+converged 8.5-9.4 ms, against the allowance of a 20 % share (a quarter of the call's other
+19.5-24.3 ms) 4.87-6.08 ms (each run's floor 3-9 % above its allowance): this method
+cannot meet 20 % on this grid (see ``benchmarks/README.md``).
 
 Earlier the same day (2 shared cores, ``--repeats 7``, load 1.9-2.0): default call 38.8 ms,
 coefficients only 33.1 ms, the estimate alone 15.9 ms (41 % of the call; goal 20 %: not
