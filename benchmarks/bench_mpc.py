@@ -264,9 +264,6 @@ def _dompc_rounds(params, slip, A, schedule, tau_max, rounds: int) -> dict | Non
     """Closed-loop step times of our MPC (IPOPT) and of do-mpc's ``make_step`` on the same
     OCP, ``rounds`` interleaved rounds of the 150 s run each; ``None`` without do-mpc (the
     ``[bench]`` extra)."""
-    import importlib.util
-    from pathlib import Path
-
     from swimopt.controllers.mpc import MPCController
     from swimopt.sleigh import CosineTorque, simulate
 
@@ -274,11 +271,9 @@ def _dompc_rounds(params, slip, A, schedule, tau_max, rounds: int) -> dict | Non
         import do_mpc  # type: ignore[import-untyped]  # noqa: F401
     except ImportError:
         return None
-    path = Path(__file__).resolve().parent / "bench_realtime_mpc.py"
-    spec = importlib.util.spec_from_file_location("bench_realtime_mpc", path)
-    assert spec is not None and spec.loader is not None
-    rt = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(rt)
+    # this folder is the script's, first on sys.path: its do-mpc controller, not a copy
+    import bench_realtime_mpc as rt
+
     kw = {"v_ref": 0.2, "schedule": schedule, "slip": slip, "tau_max": tau_max}
     ours = MPCController(params, CosineTorque(A=A, Omega=1.0), **kw)
     theirs = rt.DoMPCController(ours)

@@ -26,7 +26,6 @@ load average is printed with the figures.
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import math
 import os
 import subprocess
@@ -45,12 +44,11 @@ HERE = Path(__file__).resolve().parent
 
 
 def _bench_mpc():
-    """``bench_mpc.py``'s setup and its python-control problem (the same OCP)."""
-    spec = importlib.util.spec_from_file_location("bench_mpc", HERE / "bench_mpc.py")
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    """``bench_mpc.py``'s setup and its python-control problem (the same OCP; this folder
+    is the script's, first on sys.path)."""
+    import bench_mpc
+
+    return bench_mpc
 
 
 class _Recorder:
